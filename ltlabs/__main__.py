@@ -1,0 +1,3 @@
+from ltlabs.cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,79 @@
+"""Command line: ``ltlabs {check,plan,product,run} SPEC``.
+
+Exit codes: 0 ok; 1 invalid spec or bad input; 2 no plan exists; 3 a monitored guarantee was
+violated during execution (``run``) or an internal error (a bug: a traceback is printed);
+130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import traceback
+
+from ltlabs.errors import LtlabsError
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="ltlabs",
+        description="Plan and execute LTL missions for teams of mobile manipulators.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("check", help="validate a spec and print the paper's assumption checks")
+    p.add_argument("spec", help="YAML spec file")
+    p.add_argument("--json", action="store_true", help="print the checks as JSON")
+
+    p = sub.add_parser("plan", help="find an optimal connectivity-feasible team plan")
+    p.add_argument("spec", help="YAML spec file")
+    p.add_argument("--json", action="store_true", help="print the plan as JSON")
+
+    p = sub.add_parser("product", help="print a product automaton (T_i ⊗ B_i, or the team's)")
+    p.add_argument("spec", help="YAML spec file")
+    p.add_argument("--agent", help="agent whose product T_i ⊗ B_i to print (default: the team)")
+    p.add_argument("--format", choices=("hoa", "dot", "json"), default="hoa")
+
+    p = sub.add_parser("run", help="plan, then execute the plan in simulation and report")
+    p.add_argument("spec", help="YAML spec file")
+    p.add_argument("--out", help="directory for trace, summary, plots and animation")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--no-animation", action="store_true", help="skip the animation")
+    p.add_argument("--quiet", action="store_true", help="no progress line")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        if args.command == "check":
+            from ltlabs.commands.check import run_check
+
+            return run_check(args)
+        if args.command == "plan":
+            from ltlabs.commands.plan import run_plan
+
+            return run_plan(args)
+        if args.command == "product":
+            from ltlabs.commands.product import run_product
+
+            return run_product(args)
+        if args.command == "run":
+            from ltlabs.commands.run import run_run
+
+            return run_run(args)
+    except KeyboardInterrupt:
+        print("ltlabs: interrupted", file=sys.stderr)
+        return 130
+    except LtlabsError as exc:
+        print(f"ltlabs: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except Exception:  # a bug, not bad input
+        traceback.print_exc()
+        print("ltlabs: internal error (a bug); please report it with the spec file", file=sys.stderr)
+        return 3
+    raise AssertionError(args.command)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,65 @@
+"""One exception hierarchy for everything ltlabs reports to a user.
+
+The CLI catches :class:`LtlabsError` and prints its message (no traceback); any other exception
+is a bug and exits with code 3.
+"""
+
+from __future__ import annotations
+
+
+class LtlabsError(Exception):
+    """Root of every error ltlabs raises on purpose."""
+
+    exit_code = 1
+
+
+class SpecError(LtlabsError, ValueError):
+    """A spec file is invalid. The message names the file and the place in it.
+
+    >>> str(SpecError("agents.a2.sensing_radius", "expected a positive number, got 'far'",
+    ...               source="specs/x.yaml"))
+    "specs/x.yaml: agents.a2.sensing_radius: expected a positive number, got 'far'"
+    """
+
+    def __init__(self, location: str, message: str, *, source: str | None = None):
+        self.location = location
+        self.message = message
+        self.source = source
+        parts = [p for p in (source, location) if p]
+        super().__init__(": ".join([*parts, message]))
+
+
+class PlanningError(LtlabsError):
+    """No plan exists; ``diagnosis`` says why (exit code 2)."""
+
+    exit_code = 2
+    status = "no-plan"
+
+    def __init__(self, message: str, *, diagnosis: dict | None = None):
+        super().__init__(message)
+        self.diagnosis = diagnosis or {}
+
+
+class UnsatisfiableError(PlanningError):
+    """A task (an agent's, or the team's) has no accepting run on the transition systems."""
+
+    status = "unsatisfiable"
+
+
+class InfeasibleError(PlanningError):
+    """The tasks are satisfiable alone but not under the connectivity constraints."""
+
+    status = "infeasible"
+
+
+class GuaranteeViolation(LtlabsError):
+    """A monitored guarantee of the paper failed during execution (exit code 3)."""
+
+    exit_code = 3
+
+    def __init__(self, message: str, *, agent: str | None = None, time: float | None = None,
+                 guarantee: str | None = None):
+        super().__init__(message)
+        self.agent = agent
+        self.time = time
+        self.guarantee = guarantee

@@ -1,0 +1,166 @@
+"""The validated, frozen form of a spec file: :class:`Mission` and its parts.
+
+Everything downstream (abstraction, logic, planning, execution, report) reads a ``Mission``;
+nothing downstream reads YAML. Vectors are tuples so the objects stay hashable and frozen;
+use ``np.asarray(region.center)`` where arithmetic is needed.
+
+Fields may be added (with defaults); existing names are the contract between the packages.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class Workspace:
+    """The workspace W: the open ball of radius ``radius`` (r0) at the origin, in ``dim`` = 2 or 3."""
+
+    radius: float
+    dim: int
+
+
+@dataclass(frozen=True)
+class Region:
+    """A region of interest π_k = B(p_k, r_k) (paper eq. region matrix) with its labels L(π_k)."""
+
+    name: str
+    center: tuple[float, ...]
+    radius: float
+    labels: frozenset[str]
+
+
+@dataclass(frozen=True)
+class LinkSpec:
+    """One rigid link of a built-in arm, approximated by one ellipsoid.
+
+    ``length`` is joint-to-joint; the ellipsoid is centred on the link's centre of mass (its
+    midpoint) with semi-axes (``length``/2 + ``pad``, ``width``, ``width``), the first one along
+    the link.
+    """
+
+    length: float
+    mass: float
+    width: float
+    pad: float = 0.0
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """The robot model of one agent, as the spec gives it (the Pinocchio model is built in
+    :mod:`ltlabs.robots`).
+
+    ``model``:
+      - ``"paper"``: the paper's agent, an omnidirectional planar base and one revolute link;
+      - ``"planar_arm"``: planar base + n revolute links (axes along z);
+      - ``"spatial_arm"``: planar base moving in 3D + an arm of ≥ 3 joints (yaw, then pitch axes);
+      - ``"urdf"``: a URDF file (``urdf``, resolved to an absolute path) mounted on the base.
+    """
+
+    model: str = "paper"
+    links: tuple[LinkSpec, ...] = ()
+    base_semi_axes: tuple[float, ...] = (0.3, 0.3, 0.2)
+    base_mass: float = 10.0
+    base_height: float = 0.0
+    urdf: str | None = None
+    urdf_base: str = "planar"
+    ellipsoids_from: str = "collision"
+
+
+@dataclass(frozen=True)
+class AgentSpec:
+    """One agent: robot, start configuration, sensing radius d_con_i, must-stay neighbours Ñ_i,
+    and its own LTL task (Spot syntax over region labels), if any."""
+
+    name: str
+    robot: RobotSpec
+    start_base: tuple[float, ...]
+    start_joints: tuple[float, ...]
+    sensing_radius: float
+    connected_to: tuple[str, ...] = ()
+    task: str | None = None
+
+
+@dataclass(frozen=True)
+class PlannerOptions:
+    """Cost and feasibility settings of the team planner (issue 2 §4).
+
+    ``connectivity``: ``"exists"`` (goal configurations exist in the two target regions with bases
+    within d_con − ``connectivity_margin``) or ``"strict"`` (paper Problem 1:
+    ‖p_k'i − p_k'j‖ + r_k'i + r_k'j ≤ d_con).
+    """
+
+    suffix_weight: float = 10.0
+    stay_cost: float = 0.0
+    connectivity: str = "exists"
+    connectivity_margin: float = 0.1
+
+
+@dataclass(frozen=True)
+class ControllerOptions:
+    """Gains of the decentralized controller (paper Section IV and eq. control law/adaptation law).
+
+    ``k``: navigation-function exponent; ``lambda_``: damping λ_i; ``rho``: ρ_i; ``sigma``: σ_i
+    (adaptation gain); ``c_hat0``: ĉ_i(t0); ``epsilon``: ε, how far inside the Definition-1 disc the
+    goal base position lies.
+    """
+
+    k: float = 5.0
+    lambda_: float = 10.0
+    rho: float = 1.0
+    sigma: float = 0.01
+    c_hat0: float = 0.0
+    epsilon: float = 0.25
+
+
+@dataclass(frozen=True)
+class SimulationOptions:
+    """Simulation settings. ``friction`` maps agent name → the true c_i of Assumption 1 (never given
+    to the controller)."""
+
+    friction: tuple[tuple[str, float], ...] = ()
+    suffix_repeats: int = 1
+    max_time_per_round: float = 120.0
+    method: str = "DOP853"
+    rtol: float = 1e-6
+    atol: float = 1e-8
+    sample_dt: float = 0.05
+    seed: int = 0
+
+    def friction_of(self, agent: str, default: float = 0.0) -> float:
+        return dict(self.friction).get(agent, default)
+
+
+@dataclass(frozen=True)
+class Mission:
+    """A validated spec file. ``source`` is the path it was read from (for messages)."""
+
+    name: str
+    workspace: Workspace
+    regions: tuple[Region, ...]
+    agents: tuple[AgentSpec, ...]
+    team_task: str | None = None
+    planner: PlannerOptions = field(default_factory=PlannerOptions)
+    controller: ControllerOptions = field(default_factory=ControllerOptions)
+    simulation: SimulationOptions = field(default_factory=SimulationOptions)
+    source: str | None = None
+
+    def region(self, name: str) -> Region:
+        for r in self.regions:
+            if r.name == name:
+                return r
+        raise KeyError(name)
+
+    def agent(self, name: str) -> AgentSpec:
+        for a in self.agents:
+            if a.name == name:
+                return a
+        raise KeyError(name)
+
+    @property
+    def region_names(self) -> tuple[str, ...]:
+        return tuple(r.name for r in self.regions)
+
+    @property
+    def agent_names(self) -> tuple[str, ...]:
+        return tuple(a.name for a in self.agents)
