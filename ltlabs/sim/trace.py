@@ -1,0 +1,133 @@
+"""The record of one execution: what the simulator writes and the report reads.
+
+Arrays are sampled at the times ``t`` (dense output of the integrator, every
+``SimulationOptions.sample_dt`` and at every event). Per-agent arrays whose width depends on the
+agent (q, q̇, τ) are dicts keyed by agent name; per-team arrays have one column per agent in the
+order of ``agents``.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+
+@dataclass
+class RoundRecord:
+    """One synchronous round of the plan: every agent transits ``source → target`` (paper
+    Def. agent transition)."""
+
+    index: int
+    phase: str  # "prefix" or "suffix"
+    sources: dict[str, str]
+    targets: dict[str, str]
+    t_start: float
+    t_end: float
+    status: str = "ok"  # "ok", "timeout" or "violated"
+    min_beta: dict[str, float] = field(default_factory=dict)
+    min_clearance: float = float("inf")
+    min_connectivity_margin: float = float("inf")
+    max_tau: dict[str, float] = field(default_factory=dict)
+    c_tilde_final: dict[str, float] = field(default_factory=dict)
+    rhs_evaluations: int = 0
+
+    @property
+    def duration(self) -> float:
+        return self.t_end - self.t_start
+
+
+@dataclass
+class Violation:
+    """A monitored guarantee that failed: which agent, when, which guarantee, and details."""
+
+    agent: str
+    time: float
+    guarantee: str
+    message: str
+
+
+@dataclass
+class Trace:
+    """Sampled execution of a plan (see module docstring for the layout)."""
+
+    agents: tuple[str, ...]
+    t: np.ndarray  # (T,)
+    round: np.ndarray  # (T,) int, index into ``rounds``
+    q: dict[str, np.ndarray]  # agent -> (T, n_i)
+    dq: dict[str, np.ndarray]
+    tau: dict[str, np.ndarray]
+    c_hat: np.ndarray  # (T, N)
+    c_true: np.ndarray  # (N,)
+    beta: np.ndarray  # (T, N)
+    gamma: np.ndarray  # (T, N)
+    V: np.ndarray  # (T,)
+    link_center: np.ndarray  # (T, Lt, d)
+    link_rotation: np.ndarray  # (T, Lt, d, d)
+    link_semi_axes: np.ndarray  # (Lt, d)
+    link_agent: np.ndarray  # (Lt,) int, index into ``agents``
+    link_name: tuple[str, ...]
+    rounds: list[RoundRecord] = field(default_factory=list)
+    violation: Violation | None = None
+    wall_seconds: float = 0.0
+
+    @property
+    def c_tilde(self) -> np.ndarray:
+        """c̃_i = ĉ_i − c_i (paper, proof of the main theorem), (T, N)."""
+        return self.c_hat - self.c_true[None, :]
+
+    def save(self, path: str | Path) -> None:
+        """Write ``trace.npz``; per-agent arrays are stored as ``q__<agent>`` etc."""
+        arrays = {
+            "agents": np.array(self.agents),
+            "t": self.t,
+            "round": self.round,
+            "c_hat": self.c_hat,
+            "c_true": self.c_true,
+            "c_tilde": self.c_tilde,
+            "beta": self.beta,
+            "gamma": self.gamma,
+            "V": self.V,
+            "link_center": self.link_center,
+            "link_rotation": self.link_rotation,
+            "link_semi_axes": self.link_semi_axes,
+            "link_agent": self.link_agent,
+            "link_name": np.array(self.link_name),
+            "rounds_json": np.array(json.dumps([asdict(r) for r in self.rounds])),
+            "violation_json": np.array(
+                json.dumps(asdict(self.violation) if self.violation else None)
+            ),
+        }
+        for name in self.agents:
+            arrays[f"q__{name}"] = self.q[name]
+            arrays[f"dq__{name}"] = self.dq[name]
+            arrays[f"tau__{name}"] = self.tau[name]
+        np.savez_compressed(path, **arrays)
+
+    @classmethod
+    def load(cls, path: str | Path) -> Trace:
+        with np.load(path, allow_pickle=False) as z:
+            agents = tuple(str(a) for a in z["agents"])
+            violation = json.loads(str(z["violation_json"]))
+            return cls(
+                agents=agents,
+                t=z["t"],
+                round=z["round"],
+                q={a: z[f"q__{a}"] for a in agents},
+                dq={a: z[f"dq__{a}"] for a in agents},
+                tau={a: z[f"tau__{a}"] for a in agents},
+                c_hat=z["c_hat"],
+                c_true=z["c_true"],
+                beta=z["beta"],
+                gamma=z["gamma"],
+                V=z["V"],
+                link_center=z["link_center"],
+                link_rotation=z["link_rotation"],
+                link_semi_axes=z["link_semi_axes"],
+                link_agent=z["link_agent"],
+                link_name=tuple(str(n) for n in z["link_name"]),
+                rounds=[RoundRecord(**r) for r in json.loads(str(z["rounds_json"]))],
+                violation=Violation(**violation) if violation else None,
+            )
