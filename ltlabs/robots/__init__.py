@@ -1,1 +1,48 @@
-"""ltlabs.robots"""
+"""ltlabs.robots: Pinocchio models of the agents (paper Section III) built from a ``RobotSpec``.
+
+>>> from ltlabs.spec.model import RobotSpec
+>>> robot = build_robot(RobotSpec(model="paper"), dim=2)
+>>> robot.nq, robot.link_names, round(robot.d_B_bar, 9)
+(3, ('base', 'link1'), 1.0)
+"""
+
+from __future__ import annotations
+
+from ltlabs.errors import SpecError
+from ltlabs.robots.robot import Kinematics, LinkInfo, Robot
+from ltlabs.spec.model import RobotSpec
+
+__all__ = ["Kinematics", "LinkInfo", "Robot", "build_robot"]
+
+BUILTIN_MODELS = ("paper", "planar_arm", "spatial_arm")
+
+
+def build_robot(spec: RobotSpec, dim: int, **urdf_options) -> Robot:
+    """The :class:`Robot` of one agent.
+
+    Parameters
+    ----------
+    spec : RobotSpec
+        ``model`` is ``"paper"``, ``"planar_arm"``, ``"spatial_arm"`` or ``"urdf"``.
+    dim : int
+        Workspace dimension, 2 or 3 (``spatial_arm`` and ``urdf`` need 3).
+    **urdf_options
+        For ``urdf`` only: ``package_dirs``, ``lock_joints``, ``end_effector``
+        (see :func:`ltlabs.robots.urdf.build_urdf`).
+    """
+    if dim not in (2, 3):
+        raise SpecError("workspace.dim", f"expected 2 or 3, got {dim!r}")
+    if spec.model in BUILTIN_MODELS:
+        if urdf_options:
+            raise TypeError(f"options {sorted(urdf_options)} apply to urdf robots only")
+        from ltlabs.robots.builtin import build_builtin
+
+        return build_builtin(spec, dim)
+    if spec.model == "urdf":
+        from ltlabs.robots.urdf import build_urdf
+
+        return build_urdf(spec, dim, **urdf_options)
+    raise SpecError(
+        "robot.model",
+        f"unknown model {spec.model!r}; expected one of {[*BUILTIN_MODELS, 'urdf']}",
+    )

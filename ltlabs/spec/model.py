@@ -79,6 +79,9 @@ class AgentSpec:
     sensing_radius: float
     connected_to: tuple[str, ...] = ()
     task: str | None = None
+    # ``connected_to`` is symmetric (a pair listed by either agent binds both, in agent order);
+    # ``declared_connected_to`` is the list exactly as this agent's entry in the file wrote it.
+    declared_connected_to: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -164,3 +167,14 @@ class Mission:
     @property
     def agent_names(self) -> tuple[str, ...]:
         return tuple(a.name for a in self.agents)
+
+    @property
+    def connectivity_pairs(self) -> tuple[tuple[str, str], ...]:
+        """The must-stay-connected pairs (i, j), i before j in agent order, each once."""
+        order = {a.name: n for n, a in enumerate(self.agents)}
+        return tuple(
+            (a.name, b)
+            for a in self.agents
+            for b in a.connected_to
+            if order[a.name] < order[b]
+        )

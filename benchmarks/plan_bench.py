@@ -1,0 +1,137 @@
+"""Planning benchmark (issue 2 §5): product size and planning time.
+
+Cases: one agent on K regions on a ring (K = 20, 100, 200; every pair of regions connected by a
+transition) with the tasks patrol-5 (GF r1 & … & GF r5) and visit-8-in-sequence; coupled teams of
+3 and 5 agents chained by ``connected_to``, each patrolling two regions. The baseline is what
+users have today: a networkx product graph searched with networkx Dijkstra (one search from the
+initial state, one per accepting state for the cycle), run on the same product.
+
+Run: ``.venv/bin/python benchmarks/plan_bench.py``
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import networkx as nx
+import numpy as np
+
+from ltlabs.abstraction import transition_system
+from ltlabs.logic import product, translate
+from ltlabs.planning import group_product, must_stay_pairs, optimal_lasso
+from ltlabs.spec.model import AgentSpec, Mission, PlannerOptions, Region, RobotSpec, Workspace
+
+D_BAR = 1.0
+
+
+def ring_mission(k: int, agents: list[tuple[str, int, tuple[str, ...], str]], d_con: float):
+    """K regions of radius 2 on a ring whose neighbours are 8 m apart."""
+    rad = 8.0 * k / (2 * math.pi)
+    regs = tuple(
+        Region(
+            f"r{i + 1}",
+            (rad * math.cos(2 * math.pi * i / k), rad * math.sin(2 * math.pi * i / k)),
+            2.0,
+            frozenset({f"r{i + 1}"}),
+        )
+        for i in range(k)
+    )
+    ags = tuple(
+        AgentSpec(n, RobotSpec(), regs[s].center, (0.0,), d_con, c, task) for n, s, c, task in agents
+    )
+    return Mission("bench", Workspace(rad + 10, 2), regs, ags, planner=PlannerOptions())
+
+
+def baseline(prod, w: float) -> float:
+    """networkx: product as a DiGraph, Dijkstra from the initial state, and for every accepting
+    state the cheapest cycle through it (Dijkstra from each of its successors back to it)."""
+    g = nx.DiGraph()
+    g.add_weighted_edges_from(zip(prod.src.tolist(), prod.dst.tolist(), prod.cost.tolist()))
+    init = int(prod.initial[0])
+    d0 = nx.single_source_dijkstra_path_length(g, init)
+    best = math.inf
+    for s in np.flatnonzero(prod.accepting).tolist():
+        if s not in d0:
+            continue
+        dist_to_s = nx.single_source_dijkstra_path_length(g.reverse(copy=False), s)
+        cyc = min(
+            (g[s][t]["weight"] + dist_to_s[t] for t in g.successors(s) if t in dist_to_s),
+            default=math.inf,
+        )
+        best = min(best, d0[s] + w * cyc)
+    return best
+
+
+def timed(fn, repeat=3):
+    best, out = math.inf, None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t)
+    return best, out
+
+
+def single(k: int, task_name: str, task: str, run_baseline: bool):
+    m = ring_mission(k, [("a1", 0, (), task)], 100.0)
+    ts = transition_system(m, "a1", d_bar=D_BAR)
+    b = translate(task)
+    w = m.planner.suffix_weight
+
+    def plan():
+        p = product(ts, b)
+        return p, optimal_lasso(p, w)
+
+    sec, (p, lasso) = timed(plan)
+    total = lasso.prefix_cost + w * lasso.suffix_cost
+    line = (
+        f"K={k:4d} {task_name:8s} product {p.num_states:6d} states {p.num_edges:8d} edges  "
+        f"ltlabs {sec * 1e3:8.1f} ms  cost {total:9.2f}"
+    )
+    if run_baseline:
+        bsec, bcost = timed(lambda: baseline(p, w), repeat=1)
+        line += f"  | networkx {bsec:7.2f} s  cost {bcost:9.2f}  ({bsec / sec:.0f}x)"
+    print(line, flush=True)
+
+
+def team(n: int, k: int, d_con: float):
+    agents = []
+    for i in range(n):
+        a, b = 2 * i % k, (2 * i + 1) % k
+        nxt = (f"a{i + 2}",) if i + 1 < n else ()
+        agents.append((f"a{i + 1}", a, nxt, f"GF r{a + 1} & GF r{b + 1}"))
+    m = ring_mission(k, agents, d_con)
+    d = {a: D_BAR for a in m.agent_names}
+    tss = {a: transition_system(m, a, d_bar=D_BAR) for a in m.agent_names}
+    w = m.planner.suffix_weight
+
+    def build():
+        return group_product(m, m.agent_names, tss, d)
+
+    bsec, p = timed(build)
+    lsec, lasso = timed(lambda: optimal_lasso(p, w))
+    pairs = len(must_stay_pairs(m))
+    print(
+        f"team of {n} on K={k} ({pairs} must-stay pairs, d_con {d_con:g}): product "
+        f"{p.num_states} states {p.num_edges} edges, built in {bsec:.3f} s "
+        f"({p.num_edges / bsec / 1e6:.1f}·10⁶ edges/s), lasso in {lsec:.3f} s, "
+        f"total {(p.num_edges) / (bsec + lsec) / 1e6:.1f}·10⁶ edges/s; cost "
+        f"{lasso.prefix_cost + w * lasso.suffix_cost:.2f}",
+        flush=True,
+    )
+
+
+def main():
+    patrol = " & ".join(f"GF r{i}" for i in range(1, 6))
+    seq = "F(r1 & F(r2 & F(r3 & F(r4 & F(r5 & F(r6 & F(r7 & F r8)))))))"
+    print("single agent on a ring (all pairs of regions connected), best of 3")
+    for k in (20, 100, 200):
+        for name, task in (("patrol-5", patrol), ("visit-8", seq)):
+            single(k, name, task, run_baseline=True)
+    print("coupled teams chained by connected_to, each agent patrolling two regions")
+    team(3, 12, 20.0)
+    team(5, 8, 20.0)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,154 @@
+"""Connectivity feasibility of a team round (issue 2 §4).
+
+A round moves every agent to a target region; for every must-stay pair (i, j ∈ Ñ_i) the targets
+(π_k'i, π_k'j) must allow agent i and agent j to end the round connected. Two tests:
+
+``strict`` — paper Problem 1, as written: ‖p_k'i − p_k'j‖ + r_k'i + r_k'j ≤ d_con. Any two points
+of the two regions are within d_con (a worst case: it fails for the paper's own first transition,
+11.05 + 8 > 8).
+
+``exists`` (default) — goal configurations exist: agent i's goal base lies in the disc
+D_i = B(p_k'i, ρ_i), ρ_i = r_k'i − d̄_B_i − ε (Definition 1 with the ε margin of the goal
+configuration condition under paper eq. (gamma_i)), likewise for j; the round is feasible iff there
+are b_i ∈ D_i, b_j ∈ D_j with
+
+    d̄_B_i + d̄_B_j ≤ ‖b_i − b_j‖ ≤ d_con − margin.
+
+The upper bound is connectivity with a safety margin. The lower bound keeps the two agents'
+volumes apart (each lies within d̄_B of its base); it only matters when both target the same
+region, since distinct regions are separated by more than 2 d̄_B (Assumption 2(ii)). Distances
+between points of two discs at centre distance D fill the interval
+[max(0, D − ρ_i − ρ_j), D + ρ_i + ρ_j], so the test is
+
+    ρ_i ≥ 0, ρ_j ≥ 0,  D − ρ_i − ρ_j ≤ d_con − margin,  D + ρ_i + ρ_j ≥ d̄_B_i + d̄_B_j,
+    d̄_B_i + d̄_B_j ≤ d_con − margin,
+
+which for D > 0 (distinct regions) is ‖p_k'i − p_k'j‖ − (r_k'i − d̄_i − ε) − (r_k'j − d̄_j − ε)
+≤ d_con − margin, and for the same region (D = 0) asks that the region's discs let the two bases
+be d̄_B_i + d̄_B_j apart. With three or more agents in one region the pairwise test does not
+prove that all of them fit; that is Assumption 2(i), checked with the spec.
+
+d_con of a pair is min(d_con_i, d_con_j): Ñ is symmetric (see
+:func:`ltlabs.abstraction.transition_system.must_stay_neighbours`), so j must be within agent i's
+sensing radius and i within agent j's.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from ltlabs.errors import SpecError
+from ltlabs.spec.model import Mission
+
+MODES = ("exists", "strict")
+
+
+def _d_bar(robots: Mapping, agent: str) -> float:
+    r = robots[agent]
+    return float(getattr(r, "d_B_bar", r))
+
+
+def _mode(mission: Mission, mode: str | None) -> str:
+    mode = mode or mission.planner.connectivity
+    if mode not in MODES:
+        raise SpecError(
+            "planner.connectivity",
+            f"expected one of {', '.join(MODES)}, got {mode!r}",
+            source=mission.source,
+        )
+    return mode
+
+
+def pair_d_con(mission: Mission, i: str, j: str) -> float:
+    """d_con of the pair: min of the two sensing radii."""
+    return min(mission.agent(i).sensing_radius, mission.agent(j).sensing_radius)
+
+
+def feasibility_matrix(
+    mission: Mission, robots: Mapping, i: str, j: str, mode: str | None = None
+) -> np.ndarray:
+    """(K, K) bool: entry [k, k'] says whether agent i in region k and agent j in region k' is a
+    feasible end of a round (regions in spec order). ``robots`` maps agent → d̄_B_i (a float) or
+    a ``Robot`` (its ``d_B_bar``)."""
+    mode = _mode(mission, mode)
+    p = np.array([r.center for r in mission.regions], dtype=float)
+    r = np.array([r.radius for r in mission.regions], dtype=float)
+    dist = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=-1)
+    d_con = pair_d_con(mission, i, j)
+    if mode == "strict":
+        # paper Problem 1: ‖p_k'i − p_k'j‖ + r_k'i + r_k'j ≤ d_con_i
+        return dist + r[:, None] + r[None, :] <= d_con + 1e-12
+    eps = mission.controller.epsilon
+    margin = mission.planner.connectivity_margin
+    di, dj = _d_bar(robots, i), _d_bar(robots, j)
+    rho_i = r - di - eps
+    rho_j = r - dj - eps
+    reach = d_con - margin
+    ok = (rho_i[:, None] >= 0) & (rho_j[None, :] >= 0)
+    ok &= dist - rho_i[:, None] - rho_j[None, :] <= reach + 1e-12
+    ok &= dist + rho_i[:, None] + rho_j[None, :] >= di + dj - 1e-12
+    ok &= di + dj <= reach + 1e-12
+    return ok
+
+
+def round_feasible(
+    mission: Mission,
+    robots: Mapping,
+    i: str,
+    j: str,
+    region_i: str,
+    region_j: str,
+    mode: str | None = None,
+) -> bool:
+    """Whether a round that ends with agent i in ``region_i`` and agent j in ``region_j`` keeps
+    the pair connectable (module docstring; ``mode`` defaults to ``mission.planner.connectivity``).
+
+    >>> from ltlabs.spec.model import AgentSpec, Mission, Region, RobotSpec, Workspace
+    >>> rs = (Region("p1", (-5.0, -5.0), 4.0, frozenset({"p1"})),
+    ...       Region("p2", (6.0, -4.0), 4.0, frozenset({"p2"})))
+    >>> ag = lambda n: AgentSpec(n, RobotSpec(), (0.0, 0.0), (0.0,), 8.0)
+    >>> m = Mission("paper", Workspace(12.0, 2), rs, (ag("a1"), ag("a2")))
+    >>> d = {"a1": 1.0, "a2": 1.0}
+    >>> round_feasible(m, d, "a1", "a2", "p1", "p2", "exists")   # 11.05 - 2.75 - 2.75 <= 7.9
+    True
+    >>> round_feasible(m, d, "a1", "a2", "p1", "p2", "strict")   # 11.05 + 4 + 4 > 8
+    False
+    """
+    k = mission.region_names.index(region_i)
+    kk = mission.region_names.index(region_j)
+    return bool(feasibility_matrix(mission, robots, i, j, mode)[k, kk])
+
+
+def explain_pair(
+    mission: Mission, robots: Mapping, i: str, j: str, region_i: str, region_j: str, mode=None
+) -> str:
+    """One line saying why (or that) the pair's round end is infeasible, with the numbers."""
+    mode = _mode(mission, mode)
+    ri, rj = mission.region(region_i), mission.region(region_j)
+    dist = float(np.linalg.norm(np.subtract(ri.center, rj.center)))
+    d_con = pair_d_con(mission, i, j)
+    if mode == "strict":
+        lhs = dist + ri.radius + rj.radius
+        return (
+            f"{i} in {region_i}, {j} in {region_j}: ‖p − p'‖ + r + r' = {dist:.2f} + "
+            f"{ri.radius:g} + {rj.radius:g} = {lhs:.2f} > d_con = {d_con:g} (strict)"
+        )
+    eps = mission.controller.epsilon
+    margin = mission.planner.connectivity_margin
+    di, dj = _d_bar(robots, i), _d_bar(robots, j)
+    rho_i, rho_j = ri.radius - di - eps, rj.radius - dj - eps
+    if rho_i < 0 or rho_j < 0:
+        return f"{i} in {region_i} / {j} in {region_j}: a region is too small for the agent"
+    if region_i == region_j:
+        return (
+            f"{i} and {j} both in {region_i}: bases cannot be {di + dj:g} apart "
+            f"(2ρ = {rho_i + rho_j:.2f}) within d_con − margin = {d_con - margin:g}"
+        )
+    lhs = dist - rho_i - rho_j
+    return (
+        f"{i} in {region_i}, {j} in {region_j}: closest goal bases are {lhs:.2f} apart "
+        f"(‖p − p'‖ = {dist:.2f} minus ρ = {rho_i:.2f}, {rho_j:.2f}) > d_con − margin = "
+        f"{d_con - margin:g}"
+    )

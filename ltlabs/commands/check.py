@@ -1,0 +1,71 @@
+"""``ltlabs check SPEC [--json]``: validate a spec and print the paper's assumption checks.
+
+Exit codes: 0 every check passed; 1 the spec is invalid or a check failed.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+from ltlabs.abstraction.assumptions import Check, check_assumptions
+from ltlabs.errors import SpecError
+from ltlabs.spec import Mission, load_mission
+
+__all__ = ["format_checks", "run_check"]
+
+
+def _marks() -> tuple[str, str]:
+    """✓/✗, or ASCII where stdout cannot encode them."""
+    enc = getattr(sys.stdout, "encoding", None) or "ascii"
+    try:
+        "✓✗".encode(enc)
+    except (UnicodeEncodeError, LookupError):
+        return "ok", "FAIL"
+    return "✓", "✗"
+
+
+def _spec_check(mission: Mission) -> Check:
+    tasks = sum(a.task is not None for a in mission.agents) + (mission.team_task is not None)
+    counts = [
+        (len(mission.regions), "region"),
+        (len(mission.agents), "agent"),
+        (len(mission.connectivity_pairs), "must-stay pair"),
+        (tasks, "task"),
+    ]
+    text = ", ".join(f"{n} {w}{'s' * (n != 1)}" for n, w in counts)
+    ws = mission.workspace
+    return Check("spec file valid", True, f"{text}; workspace r0 = {ws.radius:g} m, dim {ws.dim}")
+
+
+def format_checks(checks: list[Check], source: str) -> str:
+    """The text ``ltlabs check`` prints: one line per check, then the verdict."""
+    ok, bad = _marks()
+    lines = [f"{ok if c.passed else bad} {c.name}: {c.detail}" for c in checks]
+    failed = [c.name for c in checks if not c.passed]
+    if failed:
+        lines.append(f"{source}: {len(failed)} of {len(checks)} checks failed")
+    else:
+        lines.append(f"{source}: all {len(checks)} checks passed")
+    return "\n".join(lines)
+
+
+def run_check(args) -> int:
+    """Load ``args.spec``, run :func:`~ltlabs.abstraction.assumptions.check_assumptions`, print.
+
+    An invalid spec prints its error (to stderr, or as a one-item JSON list with ``--json``) and
+    returns 1.
+    """
+    try:
+        mission = load_mission(args.spec)
+    except SpecError as exc:
+        if not args.json:
+            raise
+        checks = [Check("spec file valid", False, str(exc), True, ((exc.location, exc.message),))]
+    else:
+        checks = [_spec_check(mission), *check_assumptions(mission)]
+    if args.json:
+        print(json.dumps([c.as_dict() for c in checks], indent=2, ensure_ascii=False))
+    else:
+        print(format_checks(checks, args.spec))
+    return 0 if all(c.passed for c in checks) else 1

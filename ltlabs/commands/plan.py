@@ -1,0 +1,81 @@
+"""``ltlabs plan SPEC [--json]``: an optimal connectivity-feasible team plan.
+
+Exit codes: 0 a plan was found; 1 invalid spec; 2 no plan exists (status ``unsatisfiable`` or
+``infeasible``, with the diagnosis); 130 interrupted (handled by :mod:`ltlabs.cli`).
+"""
+
+from __future__ import annotations
+
+import json
+
+from ltlabs.errors import PlanningError
+from ltlabs.planning import TeamPlan, plan_mission
+from ltlabs.spec.model import Mission
+
+__all__ = ["format_plan", "run_plan"]
+
+
+def _load(path: str) -> Mission:
+    from ltlabs.abstraction.assumptions import require_valid
+    from ltlabs.spec import load_mission
+
+    mission = load_mission(path)
+    require_valid(mission)
+    return mission
+
+
+def format_plan(mission: Mission, plan: TeamPlan) -> str:
+    """The readable table: one row per team state, each agent's region and F_i (the regions of
+    its must-stay neighbours, paper eq. (TS)); rows after the prefix are one suffix cycle."""
+    agents = list(plan.agents)
+    states = plan.states()
+    n_pre = plan.num_prefix_rounds
+
+    def cell(a, st):
+        f = plan.F(a, st)
+        return st[a] + (f"  F=({','.join(f)})" if f else "")
+
+    rows = [["round", "", *agents]]
+    for k, st in enumerate(states):
+        part = "start" if k == 0 else ("prefix" if k <= n_pre else "suffix")
+        rows.append([str(k), part, *(cell(a, st) for a in agents)])
+    widths = [max(len(r[c]) for r in rows) for c in range(len(rows[0]))]
+    lines = [
+        f"{mission.name}: optimal team plan ({len(agents)} agents, {len(plan.groups)} "
+        f"group{'s' if len(plan.groups) != 1 else ''}, connectivity: {plan.connectivity})"
+    ]
+    for r in rows:
+        lines.append("  ".join(x.ljust(w) for x, w in zip(r, widths, strict=True)).rstrip())
+    n_suf = len(states) - 1 - n_pre
+    lines.append(
+        f"prefix: {n_pre} round{'s' if n_pre != 1 else ''}, then the {n_suf}-round suffix "
+        f"(rounds {n_pre + 1}–{n_pre + n_suf}) repeats forever"
+    )
+    c = plan.cost
+    lines.append(
+        f"cost: prefix {c.prefix:.3f} + {c.suffix_weight:g} × suffix {c.suffix:.3f} = {c.total:.3f}"
+    )
+    for g in plan.groups:
+        lines.append(
+            f"group {','.join(g.agents)}: {g.formula}  (product {g.product_states} states, "
+            f"{g.product_edges} edges; cost {g.cost.total:.3f})"
+        )
+    lines.append(f"planned in {plan.seconds:.3f} s")
+    return "\n".join(lines)
+
+
+def run_plan(args) -> int:
+    mission = _load(args.spec)
+    try:
+        plan = plan_mission(mission)
+    except PlanningError as exc:
+        if not args.json:
+            raise
+        out = {"status": exc.status, "message": str(exc), "diagnosis": exc.diagnosis}
+        print(json.dumps(out, indent=1, ensure_ascii=False))
+        return exc.exit_code
+    if args.json:
+        print(json.dumps(plan.to_dict(), indent=1, ensure_ascii=False))
+    else:
+        print(format_plan(mission, plan))
+    return 0

@@ -1,0 +1,47 @@
+"""``ltlabs product SPEC [--agent A] --format {hoa,dot,json}``: print a product automaton.
+
+With ``--agent``: T_i ⊗ B_i of that agent alone (its own task; connectivity is a team matter).
+Without: the product each group plans on (one automaton per group; HOA and DOT print them one
+after the other, JSON as ``{"groups": [...]}``).
+"""
+
+from __future__ import annotations
+
+import difflib
+import json
+
+from ltlabs.abstraction import transition_system
+from ltlabs.errors import LtlabsError
+from ltlabs.logic import product, translate
+from ltlabs.planning import d_bars_of, group_product, groups_of
+
+__all__ = ["products_of", "run_product"]
+
+
+def products_of(mission, agent: str | None = None):
+    """The products ``ltlabs product`` prints."""
+    d_bars = d_bars_of(mission)
+    tss = {a: transition_system(mission, a, d_bar=d_bars[a]) for a in mission.agent_names}
+    if agent is not None:
+        if agent not in tss:
+            near = difflib.get_close_matches(agent, mission.agent_names, n=1)
+            hint = f"; did you mean {near[0]!r}?" if near else ""
+            raise LtlabsError(f"--agent: no agent named {agent!r}{hint}")
+        task = mission.agent(agent).task or "true"
+        return [product(tss[agent], translate(task, location=f"agents.{agent}.task"))]
+    return [group_product(mission, g, tss, d_bars) for g in groups_of(mission)]
+
+
+def run_product(args) -> int:
+    from ltlabs.commands.plan import _load
+
+    mission = _load(args.spec)
+    prods = products_of(mission, args.agent)
+    if args.format == "hoa":
+        print("".join(p.to_hoa() for p in prods), end="")
+    elif args.format == "dot":
+        print("".join(p.to_dot() for p in prods), end="")
+    else:
+        data = prods[0].to_dict() if args.agent else {"groups": [p.to_dict() for p in prods]}
+        print(json.dumps(data, indent=1, ensure_ascii=False))
+    return 0

@@ -1,0 +1,160 @@
+"""``ltlabs run SPEC [--out DIR] [--json] [--no-animation] [--quiet]``: plan, execute, report.
+
+Steps: load and validate the spec, check the output directory (before any long computation),
+plan (printed briefly), execute every round in simulation (a progress line on stderr when it is
+a terminal), write the report (trace, summary, plots, animation), print the per-round table and
+the files written.
+
+Exit codes: 0 every round completed with every monitored guarantee kept; 1 invalid spec or an
+output directory ltlabs may not write into; 2 no plan exists; 3 a monitored guarantee was
+violated, or a round timed out before every agent arrived (the transition of Def. agent
+transition did not happen); 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import sys
+import time
+from pathlib import Path
+
+from ltlabs.abstraction.assumptions import require_valid
+from ltlabs.report import format_table, prepare_out_dir, write_report
+from ltlabs.report.summary import plan_cost
+from ltlabs.spec import load_mission
+
+__all__ = ["ProgressLine", "default_out_dir", "format_plan_brief", "run_run"]
+
+FILE_NOTES = {
+    "summary.json": "mission, status, plan, per-round figures, violation, versions",
+    "trace.npz": "sampled trace: t, q, q̇, τ, ĉ, β, γ, V, link ellipsoids",
+    "workspace.png": "regions and agents' paths, one panel per round",
+    "beta.png": "β_i(t)",
+    "tau.png": "τ_i(t), per agent and component",
+    "c_tilde.png": "c̃_i(t) = ĉ_i − c_i",
+    "V.png": "V(t), round boundaries dashed",
+    "animation.gif": "the agents' ellipsoids moving through the rounds",
+    "animation.mp4": "the agents' ellipsoids moving through the rounds",
+}
+
+
+def default_out_dir(mission_name: str) -> Path:
+    """``out/<mission name>/``, the name reduced to characters safe in a file name."""
+    safe = re.sub(r"[^\w.-]+", "_", mission_name).strip("._") or "mission"
+    return Path("out") / safe
+
+
+class ProgressLine:
+    """The ``progress(round_index, n_rounds, t_sim)`` callback of ``ltlabs.sim.execute``: one
+    ``\\r``-rewritten line on ``stream`` (at most every ``min_interval`` wall seconds), cleared
+    by :meth:`close`. ``round_index`` counts from 0; the line shows it from 1.
+    """
+
+    def __init__(self, stream, *, min_interval: float = 0.1):
+        self.stream = stream
+        self.min_interval = min_interval
+        self._start = time.monotonic()
+        self._last = -float("inf")
+        self._width = 0
+
+    def __call__(self, round_index: int, n_rounds: int, t_sim: float) -> None:
+        now = time.monotonic()
+        if now - self._last < self.min_interval:
+            return
+        self._last = now
+        text = (
+            f"executing: round {round_index + 1}/{n_rounds}, t = {t_sim:8.2f} s simulated, "
+            f"{now - self._start:6.1f} s wall"
+        )
+        self.stream.write("\r" + text.ljust(self._width))
+        self.stream.flush()
+        self._width = max(self._width, len(text))
+
+    def close(self) -> None:
+        if self._width:
+            self.stream.write("\r" + " " * self._width + "\r")
+            self.stream.flush()
+            self._width = 0
+
+
+def format_plan_brief(plan) -> str:
+    """Cost, then one line per round of the plan: ``agent src→dst`` for every agent."""
+    rounds = plan.rounds()
+    n_prefix = getattr(plan, "num_prefix_rounds", None)
+    split = f"{n_prefix} prefix + {len(rounds) - n_prefix} suffix" if n_prefix is not None else ""
+    lines = [f"plan: cost {plan_cost(plan):g}, {len(rounds)} rounds ({split or 'prefix, suffix'})"]
+    for k, step in enumerate(rounds):
+        moves = ", ".join(f"{a} {src}→{dst}" for a, (src, dst) in step.items())
+        lines.append(f"  round {k}: {moves}")
+    return "\n".join(lines)
+
+
+def _print_files(out: Path, files: list[str]) -> None:
+    print(f"\nfiles written to {out}/:")
+    width = max(len(f) for f in files)
+    for f in files:
+        print(f"  {f.ljust(width)}  {FILE_NOTES.get(f, '')}".rstrip())
+    pictures = [f for f in files if f.endswith((".png", ".gif", ".mp4"))]
+    if pictures:
+        print(f"plots: {', '.join(str(out / f) for f in pictures)}")
+
+
+def run_run(args) -> int:
+    """Run ``ltlabs run`` for parsed ``args`` (see :func:`ltlabs.cli.build_parser`)."""
+    mission = load_mission(args.spec)
+    require_valid(mission)
+    out = Path(args.out) if args.out else default_out_dir(mission.name)
+    prepare_out_dir(out)  # refuse a foreign directory before planning and simulating
+
+    from ltlabs.planning import plan_mission
+    from ltlabs.sim import execute
+
+    plan = plan_mission(mission)
+    if not args.json:
+        print(format_plan_brief(plan), flush=True)
+
+    progress = None
+    if not args.quiet and sys.stderr.isatty():
+        progress = ProgressLine(sys.stderr)
+    try:
+        trace = execute(mission, plan, progress=progress)
+    finally:
+        if progress is not None:
+            progress.close()
+
+    summary = write_report(mission, plan, trace, out, animation=not args.no_animation)
+
+    if args.json:
+        print(json.dumps(summary, indent=2, ensure_ascii=False))
+    else:
+        n = len(summary["rounds"])
+        print(
+            f"\nexecution: {summary['status']}, {n} rounds, "
+            f"{summary['simulated_seconds']:.2f} s simulated in {summary['wall_seconds']:.2f} s "
+            f"wall"
+        )
+        print(format_table(summary))
+        _print_files(out, summary["files"])
+
+    v = summary["violation"]
+    if v is not None:
+        print(
+            f"ltlabs: guarantee violated: agent {v['agent']} at t = {v['time']:.3f} s: "
+            f"{v['guarantee']}: {v['message']}",
+            file=sys.stderr,
+        )
+        return 3
+    if summary["status"] == "violated":
+        bad = [r["index"] for r in summary["rounds"] if r["status"] == "violated"]
+        print(f"ltlabs: guarantee violated in round {bad[0]}", file=sys.stderr)
+        return 3
+    if summary["status"] == "timeout":
+        late = [r["index"] for r in summary["rounds"] if r["status"] == "timeout"]
+        print(
+            f"ltlabs: round {late[0]} timed out before every agent reached its target "
+            f"(simulation.max_time_per_round = {mission.simulation.max_time_per_round:g} s)",
+            file=sys.stderr,
+        )
+        return 3
+    return 0

@@ -1,0 +1,480 @@
+"""The paper's decentralized controller (Section IV): γ_i, β_i, φ_i, τ_i and ĉ̇_i.
+
+Two evaluations of the same law:
+
+- :meth:`TeamController.local_potential` / :meth:`TeamController.agent_torque`: agent i alone,
+  called with its own state and the states of the agents it senses (base within d_con), and with
+  the messages ∇_{q_i}φ_j those agents send it. This is the decentralized form of eq. (control law).
+- :meth:`TeamController.evaluate`: the whole team at once, all link pairs in one vectorised
+  ``pair_barrier`` call masked by sensing; what the simulator calls. Tests prove both equal.
+
+Structure of β_i (paper eq. betas), every factor normalised to ≤ 1 (a constant rescaling of the
+paper's factor) and evaluated in lengths divided by L (``Gains.length``):
+
+    β_i = (det J_i J_iᵀ)² · β_iw · Π_{j∈Ñ_i} β_{ij,c} · Π_{m, (j,l)} β_{i_m,j_l} · Π_{m, k∈L̃} Δ_{i_m,π_k}
+
+- β_iw = 1 − ‖p_Bi‖² / (r0 − d̄_Bi)² (paper: (r_w − d̄)² − ‖p_B‖², r_w meaning r0);
+- β_{ij,c} = φ_c(η_{ij,c} / d_con²), η_{ij,c} = d_con² − ‖p_Bi − p_Bj‖² (quintic, C² everywhere);
+- β_{i_m,j_l} = φ_a(Δ_{i_m,j_l} / Δ̄) over links of sensed agents j and over the agent's own
+  link pairs that are not joined by a joint (``Robot.adjacent_pairs`` are left out: they touch by
+  construction); Δ is the geometry layer's ``pair_barrier`` value;
+- Δ_{i_m,π_k}: the same barrier between link m and the region sphere π_k, for every region other
+  than the current and the target one. The paper leaves it unsaturated; it grows like distance⁸, so
+  β_i would not be bounded (the paper says it is): it is saturated by φ_a like the pair terms.
+
+Symmetry (needed by the Lyapunov argument: φ_j depends on q_i only if i ∈ N_j, and then j ∈ N_i
+so that τ_i cancels ∇_{q_i}φ_j): the neighbourhood uses d_con_ij = min(d_con_i, d_con_j).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ltlabs.control.dbar import activation_bar, sensing_bar
+from ltlabs.control.navigation import navigation
+from ltlabs.control.params import Gains
+from ltlabs.control.saturation import phi_a, phi_c
+from ltlabs.geometry import pair_barrier
+
+# ln of a factor ≤ 0 (collision, connectivity loss, singularity): β_i = 0, outside D_i.
+_NEG_INF = -np.inf
+
+
+@dataclass
+class TeamEval:
+    """Everything the team evaluation computes at one configuration (arrays over agents)."""
+
+    tau: list[np.ndarray]
+    c_hat_dot: np.ndarray  # (N,)
+    beta: np.ndarray  # (N,)
+    gamma: np.ndarray  # (N,)
+    phi: np.ndarray  # (N,)
+    grad: list[np.ndarray]  # ∇_{q_i}φ_i + Σ_{j∈N_i} ∇_{q_i}φ_j
+    centers: np.ndarray  # (Lt,d)
+    rotations: np.ndarray  # (Lt,d,d)
+    base: np.ndarray  # (N,d)
+    sensed: np.ndarray  # (N,N) bool
+    manipulability: np.ndarray  # (N,)
+    min_factor_agent: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+
+@dataclass
+class LocalPotential:
+    """What agent i computes from its own sensing: φ_i, β_i, γ_i, ∇_{q_i}φ_i and, for every sensed
+    agent j, ∇_{q_j}φ_i (the message it sends to j)."""
+
+    phi: float
+    beta: float
+    gamma: float
+    grad_self: np.ndarray
+    grad_neighbours: dict[int, np.ndarray]
+
+
+class TeamController:
+    """The controller of every agent of a team, for one round at a time.
+
+    Parameters
+    ----------
+    mission : Mission
+    robots : list of Robot, in the order of ``mission.agents``
+    gains : Gains, optional (``Gains.from_mission(mission)``)
+    """
+
+    def __init__(self, mission, robots, gains: Gains | None = None):
+        self.mission = mission
+        self.robots = list(robots)
+        self.gains = gains or Gains.from_mission(mission)
+        g = self.gains
+        self.N = N = len(self.robots)
+        self.dim = mission.workspace.dim
+        self.r0 = float(mission.workspace.radius)
+        self.L = float(g.length) if g.length else self.r0
+        self.names = mission.agent_names
+        d_con = np.array([a.sensing_radius for a in mission.agents], float)
+        self.d_con = np.minimum(d_con[:, None], d_con[None, :])  # symmetric d_con_ij
+        idx = {n: i for i, n in enumerate(self.names)}
+        self.must = np.zeros((N, N), bool)  # must[i, j]: j ∈ Ñ_i
+        for i, a in enumerate(mission.agents):
+            for nb in a.connected_to:
+                self.must[i, idx[nb]] = True
+        self.d_B = np.array([r.d_B_bar for r in self.robots], float)
+        self.n = [r.nq for r in self.robots]
+        self.q_off = np.concatenate([[0], np.cumsum(self.n)]).astype(int)
+        nl = [len(r.link_names) for r in self.robots]
+        self.l_off = np.concatenate([[0], np.cumsum(nl)]).astype(int)
+        self.Lt = int(self.l_off[-1])
+        self.link_agent = np.repeat(np.arange(N), nl)
+        self.semi = np.concatenate([np.asarray(r.link_semi_axes, float) for r in self.robots])
+        # γ_i metric: base translations in units of L, joint angles in radians.
+        self.scale2 = []
+        for r in self.robots:
+            s = np.ones(r.nq)
+            s[: r.n_base] = 1.0 / self.L
+            self.scale2.append(s**2)
+        self._build_pairs()
+        self.region_c = np.array([np.asarray(r.center, float) for r in mission.regions])
+        self.region_r = np.array([r.radius for r in mission.regions], float)
+        self.goals = [np.zeros(n) for n in self.n]
+        self.set_round(None, None, None)
+
+    # ------------------------------------------------------------------ round constants
+    def _build_pairs(self):
+        """Static link-pair lists with their Δ̄ (cached per pair of link shapes)."""
+        g, N = self.gains, self.N
+        ia, ib = [], []
+        for i in range(N):
+            for j in range(i + 1, N):
+                a = np.arange(self.l_off[i], self.l_off[i + 1])
+                b = np.arange(self.l_off[j], self.l_off[j + 1])
+                A, B = np.meshgrid(a, b, indexing="ij")
+                ia.append(A.ravel())
+                ib.append(B.ravel())
+        self.inter_a = np.concatenate(ia) if ia else np.zeros(0, int)
+        self.inter_b = np.concatenate(ib) if ib else np.zeros(0, int)
+        self.inter_ag_a = self.link_agent[self.inter_a]
+        self.inter_ag_b = self.link_agent[self.inter_b]
+        sa, sb = [], []
+        for i, r in enumerate(self.robots):
+            adj = set(map(tuple, r.adjacent_pairs))
+            L = len(r.link_names)
+            for m in range(L):
+                for l in range(m + 1, L):
+                    if (m, l) not in adj:
+                        sa.append(self.l_off[i] + m)
+                        sb.append(self.l_off[i] + l)
+        self.self_a = np.array(sa, int)
+        self.self_b = np.array(sb, int)
+
+        def tup(x):
+            return tuple(float(v) for v in x)
+
+        inter_bar = np.empty(len(self.inter_a))
+        for p, (a, b) in enumerate(zip(self.inter_a, self.inter_b)):
+            i, j = self.link_agent[a], self.link_agent[b]
+            act = activation_bar(tup(self.semi[a]), tup(self.semi[b]), 0.0, g.activation)
+            sen = sensing_bar(
+                tup(self.semi[a]), tup(self.semi[b]), self.d_B[i], self.d_B[j], self.d_con[i, j]
+            )
+            inter_bar[p] = min(act, sen)
+        self.inter_bar = inter_bar
+        self.self_bar = np.array(
+            [
+                activation_bar(tup(self.semi[a]), tup(self.semi[b]), 0.0, g.activation)
+                for a, b in zip(self.self_a, self.self_b)
+            ]
+        )
+
+    def set_round(self, goals, sources, targets):
+        """Fix the round's goal configurations q_{k'_i} and the regions L̃ each agent avoids
+        (every region other than its current and target one)."""
+        if goals is not None:
+            self.goals = [np.asarray(goals[n], float) for n in self.names]
+        names = self.mission.region_names
+        K = len(names)
+        rl_link, rl_reg = [], []
+        for i, n in enumerate(self.names):
+            skip = set()
+            if sources is not None:
+                skip = {names.index(sources[n]), names.index(targets[n])}
+            for k in range(K):
+                if k in skip:
+                    continue
+                for link in range(self.l_off[i], self.l_off[i + 1]):
+                    rl_link.append(link)
+                    rl_reg.append(k)
+        self.reg_link = np.array(rl_link, int)
+        self.reg_k = np.array(rl_reg, int)
+        self.reg_bar = np.array(
+            [
+                activation_bar(
+                    tuple(float(v) for v in self.semi[a]),
+                    None,
+                    float(self.region_r[k]),
+                    self.gains.activation,
+                )
+                for a, k in zip(self.reg_link, self.reg_k)
+            ]
+        )
+
+    # ------------------------------------------------------------------ helpers
+    def split(self, y_q):
+        return [y_q[self.q_off[i] : self.q_off[i + 1]] for i in range(self.N)]
+
+    def _gamma(self, i, q):
+        e = q - self.goals[i]
+        s2 = self.scale2[i]
+        return float(np.sum(s2 * e * e)), 2.0 * s2 * e
+
+    def _workspace(self, i, p, Jb):
+        R2 = (self.r0 - self.d_B[i]) ** 2
+        val = 1.0 - float(p @ p) / R2
+        if val <= 0.0:
+            return _NEG_INF, np.zeros(Jb.shape[1])
+        return np.log(val), (-2.0 / (R2 * val)) * (p @ Jb)
+
+    def _connect(self, i, j, pi, pj):
+        """ln β_{ij,c} and d ln / d p_Bi (d ln / d p_Bj is its negative)."""
+        d2 = self.d_con[i, j] ** 2
+        e = pi - pj
+        u = 1.0 - float(e @ e) / d2
+        f, fp = phi_c(np.array(u))
+        f, fp = float(f), float(fp)
+        if f <= 0.0:
+            return _NEG_INF, np.zeros_like(e)
+        return np.log(f), (fp / f) * (-2.0 / d2) * e
+
+    @staticmethod
+    def _pair_factors(value, bar):
+        """ln φ_a(Δ/Δ̄) and d ln / dΔ, vectorised."""
+        u = value / bar
+        f, fp = phi_a(u)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lnf = np.where(f > 0.0, np.log(np.where(f > 0.0, f, 1.0)), _NEG_INF)
+            dln = np.where(f > 0.0, fp / (np.where(f > 0.0, f, 1.0) * bar), 0.0)
+        return lnf, dln
+
+    # ------------------------------------------------------------------ team evaluation
+    def evaluate(self, q, dq, c_hat, *, kin=None) -> TeamEval:
+        """τ_i and ĉ̇_i of every agent (eq. control law, eq. adaptation law), batched.
+
+        Parameters
+        ----------
+        q, dq : list of (n_i,) arrays
+        c_hat : (N,) array
+        """
+        g, N, d = self.gains, self.N, self.dim
+        kin = kin or [r.kinematics(qi) for r, qi in zip(self.robots, q)]
+        centers = np.concatenate([k.centers for k in kin])
+        rotations = np.concatenate([k.rotations for k in kin])
+        base = np.stack([k.base for k in kin])
+        diff = base[:, None, :] - base[None, :, :]
+        dist = np.sqrt(np.sum(diff * diff, axis=-1))
+        sensed = dist <= self.d_con
+        np.fill_diagonal(sensed, False)
+
+        # --- every ellipsoid pair in one vectorised barrier call
+        act = np.flatnonzero(sensed[self.inter_ag_a, self.inter_ag_b])
+        pa = np.concatenate([self.inter_a[act], self.self_a, self.reg_link])
+        pb_link = np.concatenate([self.inter_b[act], self.self_b])
+        n_link_pairs = len(pb_link)
+        bar = np.concatenate([self.inter_bar[act], self.self_bar, self.reg_bar])
+        cb = np.concatenate([centers[pb_link], self.region_c[self.reg_k]])
+        Rb = np.concatenate(
+            [rotations[pb_link], np.broadcast_to(np.eye(d), (len(self.reg_k), d, d))]
+        )
+        sb = np.concatenate(
+            [self.semi[pb_link], np.repeat(self.region_r[self.reg_k][:, None], d, axis=1)]
+        )
+        P = len(pa)
+        if P:
+            B = pair_barrier(centers[pa], rotations[pa], self.semi[pa], cb, Rb, sb)
+            lnf, dln = self._pair_factors(B.value, bar)
+        else:
+            lnf = dln = np.zeros(0)
+        ag_a = self.link_agent[pa]
+        ag_b = np.full(P, -1)
+        ag_b[: len(act)] = self.link_agent[pb_link[: len(act)]]
+        ag_b[len(act) : n_link_pairs] = -1  # self pairs: counted once, on agent a
+        ln_beta = np.bincount(ag_a, weights=lnf, minlength=N)
+        inter = slice(0, len(act))
+        ln_beta += np.bincount(ag_b[inter], weights=lnf[inter], minlength=N)
+
+        # --- base terms: workspace, connectivity; manipulability
+        Gb = np.zeros((N, d))  # d ln(base factors of β_i) / d p_B, per agent i's own β
+        man = np.empty(N)
+        man_grad = []
+        ws_grad = []
+        for i in range(N):
+            lw, gw = self._workspace(i, base[i], kin[i].J_base)
+            ln_beta[i] += lw
+            ws_grad.append(gw)
+            m, gm = self.robots[i].manipulability(q[i])
+            man[i] = m
+            if m > 0.0:
+                ln_beta[i] += 2.0 * np.log(m)
+                man_grad.append(2.0 * gm / m)
+            else:
+                ln_beta[i] = _NEG_INF
+                man_grad.append(np.zeros(self.n[i]))
+        conn = []
+        for i in range(N):
+            for j in np.flatnonzero(self.must[i]):
+                lc, gc = self._connect(i, j, base[i], base[j])
+                ln_beta[i] += lc
+                conn.append((i, j, gc))
+
+        beta = np.exp(ln_beta)
+        gam = [self._gamma(i, q[i]) for i in range(N)]
+        gamma = np.array([x[0] for x in gam])
+        phi, dphi_dg, dphi_db = navigation(gamma, beta, k=g.k, rho=g.rho, E0=g.E0)
+        w = dphi_db * beta  # coefficient of ∇ ln β_i in ∇φ_i
+
+        # --- assemble ∇_{q_i}φ_i + Σ_j ∇_{q_i}φ_j through the frame Jacobians
+        Gc = np.zeros((self.Lt, d))
+        Gw = None
+        if P:
+            coef = w[ag_a].copy()
+            coef[inter] += w[ag_b[inter]]
+            s = (coef * dln)[:, None]
+            ca_w = s * B.d_ca
+            np.add.at(Gc, pa, ca_w)
+            np.add.at(Gc, pb_link, (s[:n_link_pairs] * B.d_cb[:n_link_pairs]))
+            wdim = B.d_wa.shape[1]
+            Gw = np.zeros((self.Lt, wdim))
+            np.add.at(Gw, pa, s * B.d_wa)
+            np.add.at(Gw, pb_link, s[:n_link_pairs] * B.d_wb[:n_link_pairs])
+        for i, j, gc in conn:
+            Gb[i] += w[i] * gc
+            Gb[j] -= w[i] * gc
+        grads, taus = [], []
+        c_hat = np.asarray(c_hat, float)
+        c_dot = np.empty(N)
+        for i in range(N):
+            k_i = kin[i]
+            sl = slice(self.l_off[i], self.l_off[i + 1])
+            gr = dphi_dg[i] * gam[i][1]
+            gr = gr + w[i] * (ws_grad[i] + man_grad[i]) + Gb[i] @ k_i.J_base
+            gr = gr + np.einsum("ldn,ld->n", k_i.J_lin, Gc[sl])
+            if Gw is not None:
+                gr = gr + np.einsum("lwn,lw->n", k_i.J_ang, Gw[sl])
+            grads.append(gr)
+            qn = float(np.linalg.norm(q[i]))
+            v = np.asarray(dq[i], float)
+            grav = self.robots[i].gravity(q[i]) if d == 3 else 0.0
+            taus.append(grav - gr - c_hat[i] * qn * v - g.lambda_ * v)
+            c_dot[i] = g.sigma * float(v @ v) * qn
+        return TeamEval(
+            tau=taus,
+            c_hat_dot=c_dot,
+            beta=beta,
+            gamma=gamma,
+            phi=phi,
+            grad=grads,
+            centers=centers,
+            rotations=rotations,
+            base=base,
+            sensed=sensed,
+            manipulability=man,
+        )
+
+    # ------------------------------------------------------------------ decentralized form
+    def local_potential(self, i: int, q_i, others: dict[int, np.ndarray]) -> LocalPotential:
+        """φ_i, β_i, γ_i and their gradients, computed by agent i from what it senses.
+
+        ``others`` maps agent index → q_j for agents whose state i may receive; any whose base is
+        beyond d_con_ij is ignored (agent i cannot sense it), so the result depends only on agents
+        within the sensing radius.
+        """
+        g, d = self.gains, self.dim
+        r_i = self.robots[i]
+        k_i = r_i.kinematics(q_i)
+        kin_j, sensed = {}, []
+        for j, q_j in sorted(others.items()):
+            if j == i:
+                continue
+            p_j = self.robots[j].base_position(q_j)
+            if np.linalg.norm(k_i.base - p_j) <= self.d_con[i, j]:
+                kin_j[j] = self.robots[j].kinematics(q_j)
+                sensed.append(j)
+        n_i = self.n[i]
+        ln_beta = 0.0
+        d_self = np.zeros(n_i)  # d ln β_i / d q_i
+        d_nb = {j: np.zeros(self.n[j]) for j in sensed}
+        # own links vs sensed agents' links, own non-adjacent pairs, avoided regions
+        L_i = len(r_i.link_names)
+        rows = []  # (m, source, l_or_k, bar)
+        for j in sensed:
+            for m in range(L_i):
+                for l in range(len(self.robots[j].link_names)):
+                    a, b = self.l_off[i] + m, self.l_off[j] + l
+                    p = np.flatnonzero(
+                        ((self.inter_a == a) & (self.inter_b == b))
+                        | ((self.inter_a == b) & (self.inter_b == a))
+                    )[0]
+                    rows.append((m, j, l, self.inter_bar[p]))
+        for p, (a, b) in enumerate(zip(self.self_a, self.self_b)):
+            if self.link_agent[a] == i:
+                rows.append((a - self.l_off[i], i, b - self.l_off[i], self.self_bar[p]))
+        for p, (a, k) in enumerate(zip(self.reg_link, self.reg_k)):
+            if self.link_agent[a] == i:
+                rows.append((a - self.l_off[i], -1, k, self.reg_bar[p]))
+        if rows:
+            m_idx = np.array([r[0] for r in rows])
+            cb, Rb, sb = [], [], []
+            for m, src, l, _ in rows:
+                if src == -1:
+                    cb.append(self.region_c[l])
+                    Rb.append(np.eye(d))
+                    sb.append(np.full(d, self.region_r[l]))
+                else:
+                    kk = k_i if src == i else kin_j[src]
+                    cb.append(kk.centers[l])
+                    Rb.append(kk.rotations[l])
+                    sb.append(self.semi[self.l_off[src] + l])
+            B = pair_barrier(
+                k_i.centers[m_idx],
+                k_i.rotations[m_idx],
+                self.semi[self.l_off[i] + m_idx],
+                np.array(cb),
+                np.array(Rb),
+                np.array(sb),
+            )
+            lnf, dln = self._pair_factors(B.value, np.array([r[3] for r in rows]))
+            ln_beta += float(np.sum(lnf))
+            for p, (m, src, l, _) in enumerate(rows):
+                d_self += dln[p] * (k_i.J_lin[m].T @ B.d_ca[p] + k_i.J_ang[m].T @ B.d_wa[p])
+                if src == -1:
+                    continue
+                kk = k_i if src == i else kin_j[src]
+                gb = dln[p] * (kk.J_lin[l].T @ B.d_cb[p] + kk.J_ang[l].T @ B.d_wb[p])
+                if src == i:
+                    d_self += gb
+                else:
+                    d_nb[src] += gb
+        lw, gw = self._workspace(i, k_i.base, k_i.J_base)
+        ln_beta += lw
+        d_self += gw
+        m_val, gm = r_i.manipulability(q_i)
+        if m_val > 0.0:
+            ln_beta += 2.0 * np.log(m_val)
+            d_self += 2.0 * gm / m_val
+        else:
+            ln_beta = _NEG_INF
+        for j in np.flatnonzero(self.must[i]):
+            if j not in kin_j:
+                ln_beta = _NEG_INF  # a must-stay neighbour out of range: connectivity lost
+                continue
+            lc, gc = self._connect(i, j, k_i.base, kin_j[j].base)
+            ln_beta += lc
+            d_self += gc @ k_i.J_base
+            d_nb[j] -= gc @ kin_j[j].J_base
+        beta = float(np.exp(ln_beta))
+        gamma, dgam = self._gamma(i, np.asarray(q_i, float))
+        phi, dg, db = navigation(np.array(gamma), np.array(beta), k=g.k, rho=g.rho, E0=g.E0)
+        w = float(db) * beta
+        return LocalPotential(
+            phi=float(phi),
+            beta=beta,
+            gamma=gamma,
+            grad_self=float(dg) * dgam + w * d_self,
+            grad_neighbours={j: w * v for j, v in d_nb.items()},
+        )
+
+    def agent_torque(self, i, q_i, dq_i, c_hat_i, local: LocalPotential, messages) -> np.ndarray:
+        """τ_i of eq. (control law): g_i − ∇_{q_i}φ_i − Σ_{j∈N_i} ∇_{q_i}φ_j − ĉ_i‖q_i‖q̇_i − λ_i q̇_i.
+
+        ``messages`` maps each sensed agent j to the ∇_{q_i}φ_j it sent (from its own
+        :meth:`local_potential`).
+        """
+        q_i = np.asarray(q_i, float)
+        v = np.asarray(dq_i, float)
+        gr = local.grad_self + sum(messages.values(), np.zeros_like(q_i))
+        grav = self.robots[i].gravity(q_i) if self.dim == 3 else 0.0
+        return grav - gr - c_hat_i * np.linalg.norm(q_i) * v - self.gains.lambda_ * v
+
+    def adaptation(self, q_i, dq_i) -> float:
+        """ĉ̇_i = σ_i ‖q̇_i‖² ‖q_i‖ (eq. adaptation law)."""
+        v = np.asarray(dq_i, float)
+        return self.gains.sigma * float(v @ v) * float(np.linalg.norm(q_i))

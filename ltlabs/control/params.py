@@ -1,0 +1,40 @@
+"""Gains and normalisation constants of the controller (paper Section IV, eq. control law)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Everything the controller needs besides the robots and the round's goals.
+
+    From the paper (Section V uses k = 5, λ = 10, ρ = 1, σ = 0.01):
+
+    ``k``: exponent of the navigation function; ``lambda_``: damping λ_i of eq. (control law);
+    ``rho``: ρ_i, the weight of β_i against γ_i^k (see :mod:`ltlabs.control.navigation`);
+    ``sigma``: σ_i of eq. (adaptation law); ``c_hat0``: ĉ_i(t0).
+
+    Left free by the paper (our values, documented in docs/control.md):
+
+    ``length``: the length scale L [m] that γ_i and β_i are evaluated in (positions / L); ``None``
+    means the workspace radius r0. ``E0``: the energy scale [J] of φ_i. ``activation``: the
+    clearance [m] (bounding spheres) below which a link-pair or link-region factor of β_i starts to
+    act; Δ̄ is the smaller of the barrier value there and the sound sensing bound Δ̃.
+    """
+
+    k: float = 5.0
+    lambda_: float = 10.0
+    rho: float = 1.0
+    sigma: float = 0.01
+    c_hat0: float = 0.0
+    length: float | None = None
+    E0: float = 200.0
+    activation: float = 0.5
+
+    @classmethod
+    def from_mission(cls, mission, **overrides) -> Gains:
+        """The mission's controller options, with the free constants at their defaults."""
+        c = mission.controller
+        g = cls(k=c.k, lambda_=c.lambda_, rho=c.rho, sigma=c.sigma, c_hat0=c.c_hat0)
+        return replace(g, **overrides)

@@ -1,0 +1,453 @@
+"""Vectorised separation tests and collision barriers with analytic pose gradients.
+
+Poses are batched over P pairs: centres ``c (P,d)``, rotations ``R (P,d,d)``, semi-axes
+``s (P,d)``. Gradients are taken along a translation of the centre (``d_c``) and along a
+world-frame infinitesimal rotation about the ellipsoid's own centre, Ṙ = [ω]× R (``d_w``;
+in 2D ω is the scalar rate about z). A robot layer therefore gets
+∇_q v = J_linᵀ d_c + J_angᵀ d_w from LOCAL_WORLD_ALIGNED frame Jacobians.
+
+Two barrier kinds:
+
+``"paper"``
+    Σ_s δ(Δ^s) over the shadows on the xy, xz, yz planes (one plane in 2D), Δ^s the
+    discriminant of det(λE^s_a − E^s_b) with both conics normalised to |det| = 1
+    (paper eq. (delta) and Δ_{i_m,j_l}, Section III). Sound in 2D; **not** sound in 3D (see
+    :func:`pair_barrier`).
+``"pencil"``
+    r = (μ1 − μ2)² / (μ1 μ2) built on the two negative roots μ1 < μ2 < 0 of the full
+    (d+1)×(d+1) pencil det(μE_a − E_b) (Wang, Wang & Kim 2001; Choi et al. 2009 in 2D).
+    Sound in 2D and 3D.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from ltlabs.geometry._linalg import (
+    adj2,
+    axial,
+    bracketed_root,
+    cof3,
+    cross2,
+    det2,
+    det3,
+    horner,
+    inner,
+    inv2,
+    matmul,
+    real_roots_cubic,
+    real_roots_quadratic,
+)
+from ltlabs.geometry.ellipsoid import PLANES, Ellipsoid, dual_matrix
+
+KINDS = ("paper", "pencil", "auto")
+
+
+class Barrier(NamedTuple):
+    """Barrier values and gradients over P pairs (a, b).
+
+    ``value (P,)``; ``d_ca, d_cb (P,d)`` w.r.t. the centres; ``d_wa, d_wb (P,w)`` w.r.t.
+    world-frame rotations (w = 1 in 2D, 3 in 3D).
+    """
+
+    value: np.ndarray
+    d_ca: np.ndarray
+    d_wa: np.ndarray
+    d_cb: np.ndarray
+    d_wb: np.ndarray
+
+
+def _batch(c, R, s):
+    c = np.asarray(c, dtype=float)
+    R = np.asarray(R, dtype=float)
+    s = np.asarray(s, dtype=float)
+    if c.ndim == 1:
+        c = c[None]
+    d = c.shape[1]
+    if d not in (2, 3):
+        raise ValueError(f"centres must have 2 or 3 coordinates, got {d}")
+    R = np.broadcast_to(R, (c.shape[0], d, d)) if R.ndim == 2 else R
+    s = np.broadcast_to(s, (c.shape[0], d)) if s.ndim == 1 else s
+    return c, R, s
+
+
+def _pairs(ca, Ra, sa, cb, Rb, sb):
+    ca, Ra, sa = _batch(ca, Ra, sa)
+    cb, Rb, sb = _batch(cb, Rb, sb)
+    P = max(ca.shape[0], cb.shape[0])
+    d = ca.shape[1]
+    if cb.shape[1] != d:
+        raise ValueError("both ellipsoids of a pair must have the same dimension")
+    out = []
+    for x, shp in ((ca, (P, d)), (Ra, (P, d, d)), (sa, (P, d))):
+        out.append(np.broadcast_to(x, shp))
+    for x, shp in ((cb, (P, d)), (Rb, (P, d, d)), (sb, (P, d))):
+        out.append(np.broadcast_to(x, shp))
+    return out
+
+
+def _shape(R, s):
+    """Q = R diag(s²) Rᵀ (P,d,d)."""
+    return matmul(R * (s * s)[:, None, :], np.swapaxes(R, 1, 2))
+
+
+# --------------------------------------------------------------------------- paper kind
+
+
+def _dual_pose_grad(G, GQ, Q, cs, ix, d):
+    """Pose gradient of ⟨G, dD^s⟩ + ⟨GQ, dQ^s⟩ for the shadow dual D^s on axes ``ix``.
+
+    D^s = [[Q_s − c_s c_sᵀ, −c_s], [−c_sᵀ, −1]]: a translation dc changes the off-diagonal and
+    the c cᵀ term, giving −2 (G11 c_s + g12); a rotation changes Q by [ω]×Q + Q[ω]×ᵀ, giving
+    2 axial(Q G11_full).
+    """
+    P = Q.shape[0]
+    G11 = G[:, :2, :2]
+    g12 = G[:, :2, 2]
+    d_c = np.zeros((P, d))
+    d_c[:, ix] = -2.0 * (np.einsum("pij,pj->pi", G11, cs) + g12)
+    Gfull = np.zeros((P, d, d))
+    Gfull[:, ix[:, None], ix[None, :]] = G11 + GQ
+    d_w = 2.0 * axial(matmul(Q, Gfull))
+    return d_c, d_w
+
+
+def _paper(ca, Ra, sa, cb, Rb, sb, *, grad=True):
+    P, d = ca.shape
+    Qa, Qb = _shape(Ra, sa), _shape(Rb, sb)
+    w = 1 if d == 2 else 3
+    value = np.zeros(P)
+    d_ca, d_cb = np.zeros((P, d)), np.zeros((P, d))
+    d_wa, d_wb = np.zeros((P, w)), np.zeros((P, w))
+    planes = [PLANES["xy"]] if d == 2 else list(PLANES.values())
+    for plane in planes:
+        ix = np.asarray(plane)
+        Qas = Qa[:, ix[:, None], ix[None, :]]
+        Qbs = Qb[:, ix[:, None], ix[None, :]]
+        cas, cbs = ca[:, ix], cb[:, ix]
+        # Duals of the shadows: the dual pencil has the reciprocal roots, and with |det| = 1
+        # on both sides its discriminant equals the primal one exactly (Δ' = Δ / (det A det B)⁴).
+        Da, Db = dual_matrix(Qas, cas), dual_matrix(Qbs, cbs)
+        Ca, Cb = cof3(Da), cof3(Db)
+        c3, c0 = det3(Da), -det3(Db)
+        c2, c1 = -inner(Ca, Db), inner(Da, Cb)
+        raw = (
+            18 * c3 * c2 * c1 * c0
+            - 4 * c2**3 * c0
+            + c2**2 * c1**2
+            - 4 * c3 * c1**3
+            - 27 * c3**2 * c0**2
+        )
+        # |det D^s| = det Q_s; Δ is homogeneous of degree 6 in each conic.
+        dqa, dqb = det2(Qas), det2(Qbs)
+        norm = 1.0 / (dqa * dqb) ** 2
+        Dn = norm * raw
+        pos = Dn > 0
+        value += np.where(pos, Dn**3, 0.0)
+        if not grad:
+            continue
+        fac = np.where(pos, 3 * Dn**2, 0.0)
+        D3 = 18 * c2 * c1 * c0 - 4 * c1**3 - 54 * c3 * c0**2
+        D2 = 18 * c3 * c1 * c0 - 12 * c2**2 * c0 + 2 * c2 * c1**2
+        D1 = 18 * c3 * c2 * c0 + 2 * c2**2 * c1 - 12 * c3 * c1**2
+        D0 = 18 * c3 * c2 * c1 - 4 * c2**3 - 54 * c3**2 * c0
+        # ∂⟨cof A, B⟩/∂A = cof(A+B) − cof A − cof B (polarised cofactor, 3×3).
+        Pm = cof3(Da + Db) - Ca - Cb
+        e = lambda x: x[:, None, None]  # noqa: E731
+        GA = e(D3) * Ca - e(D2) * Pm + e(D1) * Cb
+        GB = -e(D2) * Ca + e(D1) * Pm - e(D0) * Cb
+        f = e(fac * norm)
+        GQa = e(-2 * fac * Dn) * inv2(Qas)
+        GQb = e(-2 * fac * Dn) * inv2(Qbs)
+        gca, gwa = _dual_pose_grad(f * GA, GQa, Qa, cas, ix, d)
+        gcb, gwb = _dual_pose_grad(f * GB, GQb, Qb, cbs, ix, d)
+        d_ca += gca
+        d_wa += gwa
+        d_cb += gcb
+        d_wb += gwb
+    return Barrier(value, d_ca, d_wa, d_cb, d_wb)
+
+
+# -------------------------------------------------------------------------- pencil kind
+
+
+def _relative(ca, Ra, sa, cb, Rb, sb):
+    """b in a's unit frame (a = unit ball at 0): shape Q' = N Nᵀ, centre c'."""
+    RaT = np.swapaxes(Ra, 1, 2)
+    Nm = matmul(RaT, Rb) * sb[:, None, :] / sa[:, :, None]
+    Qp = matmul(Nm, np.swapaxes(Nm, 1, 2))
+    r = cb - ca
+    cp = np.einsum("pij,pi->pj", Ra, r) / sa
+    return Qp, cp, r
+
+
+def _pencil_poly(Qp, cp):
+    """q(μ) with the roots of det(μE_a − E_b), signed so that q(0) < 0 and q(−∞) = −∞.
+
+    In a's unit frame the dual pencil det(μJ − D') (J = diag(1,…,1,−1), D' = b's dual) is
+    p(μ) = (1 − μ) det(μI − Q') − μ c'ᵀ adj(μI − Q') c'. Its roots are reciprocals of the
+    primal pencil's, with the same signs; r(μ1, μ2) is unchanged by μ ↦ 1/μ.
+    Returns (coefficients (P, d+2) highest first, sign σ with q = σ p, invariants).
+    """
+    d = Qp.shape[-1]
+    k0 = np.sum(cp * cp, axis=-1)
+    t1 = np.trace(Qp, axis1=1, axis2=2)
+    if d == 3:
+        adjQ = cof3(Qp)
+        t2 = np.trace(adjQ, axis1=1, axis2=2)
+        t3 = det3(Qp)
+        Qc = np.einsum("pij,pj->pi", Qp, cp)
+        aQc = np.einsum("pij,pj->pi", adjQ, cp)
+        k1 = np.sum(cp * Qc, -1) - t1 * k0
+        k2 = np.sum(cp * aQc, -1)
+        one = np.ones_like(t1)
+        coef = np.stack([-one, 1 + t1 - k0, -(t1 + t2 + k1), t2 + t3 - k2, -t3], axis=-1)
+        inv = dict(t1=t1, t2=t2, k0=k0, adjQ=adjQ, Qc=Qc, aQc=aQc)
+        return coef, 1.0, inv
+    adjQ = adj2(Qp)
+    t2 = det2(Qp)
+    aQc = np.einsum("pij,pj->pi", adjQ, cp)
+    k2 = np.sum(cp * aQc, -1)
+    one = np.ones_like(t1)
+    # p = −μ³ + (1 + t1 − k0) μ² + (k2 − t1 − t2) μ + t2; q = −p.
+    coef = np.stack([one, -(1 + t1 - k0), -(k2 - t1 - t2), -t2], axis=-1)
+    inv = dict(t1=t1, t2=t2, k0=k0, adjQ=adjQ, aQc=aQc)
+    return coef, -1.0, inv
+
+
+def _critical_max(coef):
+    """(μ*, q(μ*)): the maximum of q over the negative half-line, attained at a critical point."""
+    n = coef.shape[1] - 1
+    dcoef = coef[:, :-1] * np.arange(n, 0, -1)[None, :]
+    if n == 4:
+        crit = real_roots_cubic(*dcoef.T)
+    else:
+        crit = real_roots_quadratic(*dcoef.T)
+    crit = np.where(np.isfinite(crit) & (crit < 0), crit, 0.0)
+    vals = np.stack([horner(coef, crit[:, k])[0] for k in range(crit.shape[1])], axis=-1)
+    best = np.argmax(vals, axis=1)
+    idx = np.arange(coef.shape[0])
+    return crit[idx, best], vals[idx, best]
+
+
+def pencil_separated(ca, Ra, sa, cb, Rb, sb) -> np.ndarray:
+    """Exact separation by the pencil: separated ⇔ det(μE_a − E_b) has two distinct negative roots.
+
+    The normalised q (q(0) < 0, q → −∞ as μ → −∞, at most two negative roots) has two distinct
+    negative roots iff it is positive somewhere on μ < 0, i.e. iff max over its negative
+    critical points is > 0 (Wang, Wang & Kim 2001, Thm. 1; Choi et al. 2009 in 2D).
+    """
+    ca, Ra, sa, cb, Rb, sb = _pairs(ca, Ra, sa, cb, Rb, sb)
+    Qp, cp, _ = _relative(ca, Ra, sa, cb, Rb, sb)
+    coef, _, _ = _pencil_poly(Qp, cp)
+    return _critical_max(coef)[1] > 0
+
+
+def _pencil(ca, Ra, sa, cb, Rb, sb, *, grad=True):
+    P, d = ca.shape
+    w = 1 if d == 2 else 3
+    Qp, cp, r = _relative(ca, Ra, sa, cb, Rb, sb)
+    coef, sigma, inv = _pencil_poly(Qp, cp)
+    mu_s, q_s = _critical_max(coef)
+    sep = q_s > 0
+    value = np.zeros(P)
+    out = Barrier(value, np.zeros((P, d)), np.zeros((P, w)), np.zeros((P, d)), np.zeros((P, w)))
+    if not sep.any():
+        return out
+    cs = coef[sep]
+    ms, qs = mu_s[sep], q_s[sep]
+    n = cs.shape[1] - 1
+    # q''(μ*) for the first Newton guess μ* ∓ sqrt(2 q* / |q''|) (exact for a parabola).
+    d2 = cs[:, :-2] * (np.arange(n, 1, -1) * np.arange(n - 1, 0, -1))[None, :]
+    q2 = horner(d2, ms)[0]
+    h = np.sqrt(2 * qs / np.maximum(np.abs(q2), 1e-300))
+    lo = -(1 + np.max(np.abs(cs[:, 1:] / cs[:, :1]), axis=1))
+    mu1 = bracketed_root(cs, lo, ms, ms - h)
+    mu2 = bracketed_root(cs, ms, np.zeros_like(ms), ms + h)
+    value[sep] = (mu1 - mu2) ** 2 / (mu1 * mu2)
+    if not grad:
+        return out
+    # r = μ1/μ2 + μ2/μ1 − 2; dμ_i = −σ ∂p(μ_i) / q'(μ_i) (implicit function theorem).
+    wts = []
+    for mu, dr in ((mu1, 1 / mu2 - mu2 / mu1**2), (mu2, 1 / mu1 - mu1 / mu2**2)):
+        dq = horner(cs, mu)[1]
+        wts.append((mu, -sigma * dr / dq))
+    inv = {k: v[sep] for k, v in inv.items()}
+    Q, c = Qp[sep], cp[sep]
+    eye = np.eye(d)[None]
+    e = lambda x: x[:, None, None]  # noqa: E731
+    if d == 3:
+        # p = −μ⁴ + (1+t1−k0)μ³ − (t1+t2+k1)μ² + (t2+t3−k2)μ − t3.
+        pt1 = sum(wi * (m**3 - m**2) for m, wi in wts)
+        pt2 = sum(wi * (m - m**2) for m, wi in wts)
+        pt3 = sum(wi * (m - 1) for m, wi in wts)
+        pk0 = sum(wi * (-(m**3)) for m, wi in wts)
+        pk1 = sum(wi * (-(m**2)) for m, wi in wts)
+        pk2 = sum(wi * (-m) for m, wi in wts)
+        t1, k0, adjQ = inv["t1"], inv["k0"], inv["adjQ"]
+        ccT = c[:, :, None] * c[:, None, :]
+        H = (
+            e(pt1) * eye
+            + e(pt2) * (e(t1) * eye - Q)
+            + e(pt3) * adjQ
+            + e(pk1) * (ccT - e(k0) * eye)
+            + e(pk2) * (cof3(Q + ccT) - adjQ)
+        )
+        hv = (
+            2 * pk0[:, None] * c
+            + pk1[:, None] * (2 * inv["Qc"] - 2 * t1[:, None] * c)
+            + 2 * pk2[:, None] * inv["aQc"]
+        )
+    else:
+        # p = −μ³ + (1+t1−k0)μ² + (k2−t1−t2)μ + t2.
+        pt1 = sum(wi * (m**2 - m) for m, wi in wts)
+        pt2 = sum(wi * (1 - m) for m, wi in wts)
+        pk0 = sum(wi * (-(m**2)) for m, wi in wts)
+        pk2 = sum(wi * m for m, wi in wts)
+        k0 = inv["k0"]
+        ccT = c[:, :, None] * c[:, None, :]
+        H = e(pt1) * eye + e(pt2) * inv["adjQ"] + e(pk2) * (e(k0) * eye - ccT)
+        hv = 2 * pk0[:, None] * c + 2 * pk2[:, None] * inv["aQc"]
+    # Back to the world: Q' = A⁻¹ Q_b A⁻ᵀ, c' = A⁻¹ (c_b − c_a) with A = R_a S_a.
+    Ras = Ra[sep] / sa[sep][:, None, :]
+    Gb = matmul(matmul(Ras, H), np.swapaxes(Ras, 1, 2))
+    Qb = _shape(Rb[sep], sb[sep])
+    d_wb = 2.0 * axial(matmul(Qb, Gb))
+    d_cb = np.einsum("pij,pj->pi", Ras, hv)
+    # Rigid invariance: translating / rotating both about c_a leaves r unchanged.
+    out.d_cb[sep] = d_cb
+    out.d_ca[sep] = -d_cb
+    out.d_wb[sep] = d_wb
+    out.d_wa[sep] = -d_wb - cross2(r[sep], d_cb)
+    return out
+
+
+# ------------------------------------------------------------------------------ public
+
+
+def pair_barrier(ca, Ra, sa, cb, Rb, sb, *, kind: str = "auto") -> Barrier:
+    """Collision barrier of P ellipsoid pairs with analytic pose gradients.
+
+    Parameters
+    ----------
+    ca, Ra, sa, cb, Rb, sb : centres (P,d), rotations (P,d,d), semi-axes (P,d) of a and b
+        (single (d,) / (d,d) inputs broadcast).
+    kind : "paper", "pencil" or "auto" (paper in 2D, pencil in 3D).
+
+    Returns
+    -------
+    Barrier
+        ``value`` > 0 on separated pairs, 0 when not separated, → 0 at tangency.
+
+    Notes
+    -----
+    ``"paper"``: Δ_{i_m,j_l} = Σ_s δ(Δ^s), δ(x) = x³ for x > 0 (paper eq. (delta)), Δ^s the
+    discriminant of the shadow pencil on plane s, both shadow conics scaled to |det| = 1.
+    With unit |det|, Δ^s is invariant under any affine map applied to both shadows; it grows
+    like (distance/size)⁸, so δ(Δ^s) like (distance/size)²⁴: the controller must saturate it
+    (β with Δ̄, paper eq. (betas)). In 2D (one plane) this is sound: along a continuous motion
+    from a separated start, Δ first vanishes at external tangency (paper Prop. "ellipsoids").
+
+    In 3D it is **not** sound as a barrier. (i) It is only sufficient: the disjoint unit spheres
+    at 0 and (1.3, 1.3, 1.3) have all three shadows overlapping, so the value is 0 on a
+    separated pair. (ii) A shadow whose two ellipses already cross in four points has Δ^s > 0
+    although they overlap; e.g. two crossed needles above each other keep Δ^xy > 0 while they
+    are lowered into each other, so Σ_s δ(Δ^s) stays > 0 through the collision.
+
+    ``"pencil"``: let μ1 < μ2 < 0 be the two negative roots of det(μE_a − E_b) (they exist and
+    are distinct iff the pair is separated: Wang, Wang & Kim 2001 in 3D, Choi et al. 2009 in
+    2D). The value is r = (μ1 − μ2)² / (μ1 μ2). Claims and proof:
+
+    * r > 0 iff separated: μ1 ≠ μ2 and μ1 μ2 > 0 exactly when two distinct negative roots exist;
+      otherwise the value is defined as 0.
+    * r → 0 at tangency, linearly: at external tangency μ1 = μ2 (a negative double root). The
+      two roots near the double root are the roots of an analytic quadratic factor
+      μ² − S μ + Π of the pencil polynomial, so r = S²/Π − 4 is analytic across tangency and
+      changes sign there (the pair becomes complex); its gradient stays bounded.
+    * Sound along continuous motion: roots move continuously with the pose; leaving the
+      separated set requires the two negative roots to meet (r = 0) since none can cross 0
+      (the polynomial is nonzero at 0) nor escape to −∞ (the leading coefficient is det E_a ≠ 0).
+    * r depends only on the roots, which are invariant under positive rescaling of either
+      quadric and under any affine map applied to both, so no normalisation is needed; r is
+      symmetric in (a, b) (μ ↦ 1/μ) and grows like (distance/size)², a sane range.
+
+    Gradients: d_c w.r.t. the centres, d_w w.r.t. world-frame infinitesimal rotations about
+    each centre (Ṙ = [ω]×R), by the chain rule (implicit differentiation of the roots for the
+    pencil, of the cubic coefficients for the paper kind).
+    """
+    if kind not in KINDS:
+        raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
+    ca, Ra, sa, cb, Rb, sb = _pairs(ca, Ra, sa, cb, Rb, sb)
+    d = ca.shape[1]
+    if kind == "auto":
+        kind = "paper" if d == 2 else "pencil"
+    fn = _paper if kind == "paper" else _pencil
+    return fn(ca, Ra, sa, cb, Rb, sb)
+
+
+def region_barrier(ca, Ra, sa, centers, radii, *, kind: str = "auto") -> Barrier:
+    """Barrier between link ellipsoids and region spheres π_k (paper's Δ_{i_m,π_k}).
+
+    The sphere is an ellipsoid with identity rotation (``sphere``); ``d_cb`` is the gradient
+    w.r.t. the region centre (usually unused), ``d_wb`` is zero (a sphere has no orientation).
+    """
+    ca, Ra, sa = _batch(ca, Ra, sa)
+    centers = np.asarray(centers, dtype=float)
+    d = ca.shape[1]
+    centers = np.broadcast_to(centers, (max(ca.shape[0], np.atleast_2d(centers).shape[0]), d))
+    radii = np.broadcast_to(np.asarray(radii, dtype=float), centers.shape[:1])
+    sb = np.repeat(radii[:, None], d, axis=1)
+    Rb = np.broadcast_to(np.eye(d), (centers.shape[0], d, d))
+    out = pair_barrier(ca, Ra, sa, centers, Rb, sb, kind=kind)
+    return out._replace(d_wb=np.zeros_like(out.d_wb))
+
+
+def pair_separated(ca, Ra, sa, cb, Rb, sb) -> np.ndarray:
+    """Exact separation test over P pairs (bool (P,)).
+
+    2D: the root-sign test on the cubic det(λE_a − E_b) (computed on the normalised duals,
+    whose roots are reciprocal with the same signs): separated ⇔ Δ > 0 and not
+    (−c2/c3 > 0 and c1/c3 > 0). With Δ > 0 the three roots are real and distinct and one is
+    positive (Choi et al. 2009); the other two are then both negative (separated) or both
+    positive (overlap). If r1, r2 < 0 < r3 and r1 + r2 + r3 > 0, then
+    r1r2 + r3(r1 + r2) < (r1+r2)²/4 − (r1+r2)² < 0, so "sum and pairwise sum both positive"
+    happens exactly when all three roots are positive.
+    3D: :func:`pencil_separated` (Wang, Wang & Kim 2001).
+    """
+    ca, Ra, sa, cb, Rb, sb = _pairs(ca, Ra, sa, cb, Rb, sb)
+    if ca.shape[1] == 3:
+        return pencil_separated(ca, Ra, sa, cb, Rb, sb)
+    Qa, Qb = _shape(Ra, sa), _shape(Rb, sb)
+    Da = dual_matrix(Qa, ca) / np.cbrt(det2(Qa))[:, None, None]
+    Db = dual_matrix(Qb, cb) / np.cbrt(det2(Qb))[:, None, None]
+    c3, c0 = det3(Da), -det3(Db)
+    c2, c1 = -inner(cof3(Da), Db), inner(Da, cof3(Db))
+    disc = 18 * c3 * c2 * c1 * c0 - 4 * c2**3 * c0 + c2**2 * c1**2 - 4 * c3 * c1**3
+    disc = disc - 27 * c3**2 * c0**2
+    return (disc > 0) & ~((-c2 / c3 > 0) & (c1 / c3 > 0))
+
+
+def separated(a: Ellipsoid, b: Ellipsoid) -> bool:
+    """Whether two ellipsoids (or two ellipses) are disjoint; exact up to round-off.
+
+    >>> from ltlabs.geometry import sphere
+    >>> separated(sphere([0, 0, 0], 1), sphere([1.3, 1.3, 1.3], 1))
+    True
+    >>> separated(sphere([0, 0], 1), sphere([1.9, 0], 1))
+    False
+    """
+    if a.dim != b.dim:
+        raise ValueError("both ellipsoids must have the same dimension")
+    return bool(
+        pair_separated(a.center, a.rotation, a.semi_axes, b.center, b.rotation, b.semi_axes)[0]
+    )
+
+
+def barrier(a: Ellipsoid, b: Ellipsoid, *, kind: str = "auto") -> float:
+    """Scalar barrier value of one pair (see :func:`pair_barrier`)."""
+    out = pair_barrier(
+        a.center, a.rotation, a.semi_axes, b.center, b.rotation, b.semi_axes, kind=kind
+    )
+    return float(out.value[0])

@@ -1,0 +1,134 @@
+"""LTL → Büchi automata with Spot.
+
+Every task is translated by ``spot.translate(f, "Buchi", "sbacc")``: a *state-based* Büchi
+automaton (one acceptance set, on states). State-based acceptance makes the accepting product
+states a plain set, so an optimal lasso is "the cheapest way to reach an accepting product state
+s plus the cheapest cycle through s" (:mod:`ltlabs.planning`). Spot marks a state accepting by
+putting the mark on all of its outgoing edges; ``state_is_accepting`` reads it.
+
+A coupled group of agents is planned against one automaton for the conjunction of the agents'
+tasks (each over propositions renamed ``agent.label``) and the team task. Spot translates the
+conjunction to a transition-based *generalized* Büchi automaton, one acceptance set per
+``GF`` obligation, and degeneralizes it (a counter over the sets) into the state-based automaton
+returned here. That is what makes "a1 visits π1 infinitely often and a2 visits π2 infinitely
+often" plannable when the two can never happen in the same round. Translating the conjunction
+is much smaller than ``spot.product`` of the per-agent automata followed by
+``spot.degeneralize``: 11 against 1,021 states for five agents each with ``GF p & GF q``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import spot
+from spot import buddy
+
+from ltlabs.errors import SpecError
+
+
+def parse_formula(text: str, *, location: str = "task", source: str | None = None):
+    """``spot.formula(text)``; a syntax error becomes a :class:`SpecError` with Spot's caret
+    text."""
+    try:
+        return spot.formula(text)
+    except SyntaxError as exc:
+        raise SpecError(location, f"LTL syntax error:\n{str(exc).strip()}", source=source) from None
+
+
+def rename_aps(formula, prefix: str):
+    """The formula with every atomic proposition ``p`` renamed ``prefix.p``.
+
+    >>> str(rename_aps(spot.formula("G(pi1 -> F pi2)"), "a1"))
+    'G(a1.pi1 -> Fa1.pi2)'
+    """
+
+    def ren(f):
+        if f.kind() == spot.op_ap:
+            return spot.formula.ap(f"{prefix}.{f.ap_name()}")
+        return f.map(ren)
+
+    return ren(formula)
+
+
+@dataclass(eq=False)
+class Buchi:
+    """A state-based Büchi automaton B = (Q, 2^AP, δ, q0, F) wrapping Spot's ``twa_graph``.
+
+    ``accepting[q]`` says whether q ∈ F. :meth:`delta` evaluates δ on label sets.
+    """
+
+    formula: str
+    aut: spot.twa_graph
+    aps: tuple[str, ...]
+    init: int
+    accepting: np.ndarray
+
+    @property
+    def num_states(self) -> int:
+        return self.aut.num_states()
+
+    def valuation_bdd(self, labels: Iterable[str]):
+        """The BDD of the full valuation of :attr:`aps` in which exactly ``labels`` hold."""
+        d = self.aut.get_dict()
+        true = set(labels)
+        v = buddy.bddtrue
+        for p in self.aps:
+            var = d.varnum(spot.formula.ap(p))
+            v &= buddy.bdd_ithvar(var) if p in true else buddy.bdd_nithvar(var)
+        return v
+
+    def delta(self, valuations: Sequence[Iterable[str]]) -> np.ndarray:
+        """δ as a (Q, Λ, Q) bool array: ``[q, l, q']`` iff q' ∈ δ(q, valuations[l]).
+
+        The valuation BDD is built once per label set and tested against each edge guard with
+        ``cond & val != bddfalse``: Q·Λ·(edges per state) BDD conjunctions, independent of how
+        many regions share a label set.
+        """
+        q = self.num_states
+        out = np.zeros((q, len(valuations), q), dtype=bool)
+        vals = [self.valuation_bdd(v) for v in valuations]
+        for s in range(q):
+            for e in self.aut.out(s):
+                for li, v in enumerate(vals):
+                    if (e.cond & v) != buddy.bddfalse:
+                        out[s, li, e.dst] = True
+        return out
+
+    def edges(self) -> list[tuple[int, str, int]]:
+        """(src, guard as a formula string, dst) for every edge."""
+        d = self.aut.get_dict()
+        return [
+            (e.src, spot.bdd_format_formula(d, e.cond), e.dst)
+            for s in range(self.num_states)
+            for e in self.aut.out(s)
+        ]
+
+
+def translate(
+    formula, *, location: str = "task", source: str | None = None, aps: Iterable[str] = ()
+) -> Buchi:
+    """Translate an LTL formula (a string in Spot syntax, or a ``spot.formula``) to a state-based
+    Büchi automaton.
+
+    ``aps`` adds propositions to the automaton's alphabet (a proposition the formula does not
+    mention does not change δ; listing it keeps exported products over one alphabet).
+
+    >>> b = translate("F pi2")
+    >>> b.num_states, b.aps, b.accepting.tolist()
+    (2, ('pi2',), [True, False])
+    >>> b.delta([set(), {"pi2"}])[b.init].astype(int).tolist()   # rows: label sets, cols: q'
+    [[0, 1], [1, 0]]
+    """
+    f = (
+        parse_formula(formula, location=location, source=source)
+        if isinstance(formula, str)
+        else formula
+    )
+    aut = spot.translate(f, "Buchi", "sbacc")
+    for p in aps:
+        aut.register_ap(p)
+    names = tuple(str(p) for p in aut.ap())
+    acc = np.array([aut.state_is_accepting(s) for s in range(aut.num_states())], dtype=bool)
+    return Buchi(str(f), aut, names, aut.get_init_state_number(), acc)

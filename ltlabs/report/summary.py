@@ -1,0 +1,204 @@
+"""Per-round figures of an execution, the ``summary.json`` content and the table ``ltlabs run``
+prints.
+
+The per-agent numbers (min β_i, max ‖τ_i‖, final c̃_i) are recomputed here from the trace
+samples of each round, so the table says exactly what the plots show. The clearance and
+connectivity margins need the exact ellipsoid geometry; they are taken from the simulator's
+monitors (``RoundRecord.min_clearance``, ``RoundRecord.min_connectivity_margin``), which sample
+at least as densely as the trace.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict
+
+import numpy as np
+
+from ltlabs.sim.trace import Trace
+
+SUMMARY_FORMAT = "ltlabs-run-summary/1"
+
+
+def run_status(trace: Trace) -> str:
+    """``"violated"`` if a monitored guarantee failed, ``"timeout"`` if a round ran out of time
+    before every agent arrived (Def. agent transition not completed), else ``"ok"``."""
+    if trace.violation is not None or any(r.status == "violated" for r in trace.rounds):
+        return "violated"
+    if any(r.status == "timeout" for r in trace.rounds):
+        return "timeout"
+    return "ok"
+
+
+def _finite(x: float) -> float | None:
+    """JSON has no inf/nan: a monitor value that was never set becomes ``null``."""
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def round_summaries(trace: Trace) -> list[dict]:
+    """One dict per round of ``trace.rounds``: timing, targets and the table's figures.
+
+    ``min_beta``, ``max_tau`` (max over the round's samples of ‖τ_i‖₂) and ``c_tilde_final``
+    (c̃_i = ĉ_i − c_i at the round's last sample) are per agent, from the samples with
+    ``trace.round == index``; ``min_clearance`` [m] and ``min_connectivity_margin`` [m]
+    (d_con_i − ‖p_Bi − p_Bj‖ over the must-stay pairs) come from the monitors.
+    """
+    c_tilde = trace.c_tilde
+    out = []
+    for rec in trace.rounds:
+        sel = np.flatnonzero(trace.round == rec.index)
+        row = {
+            "index": rec.index,
+            "phase": rec.phase,
+            "sources": dict(rec.sources),
+            "targets": dict(rec.targets),
+            "status": rec.status,
+            "t_start": float(rec.t_start),
+            "t_end": float(rec.t_end),
+            "duration": float(rec.duration),
+            "samples": int(sel.size),
+            "min_clearance": _finite(rec.min_clearance),
+            "min_connectivity_margin": _finite(rec.min_connectivity_margin),
+            "rhs_evaluations": int(rec.rhs_evaluations),
+            "min_beta": {},
+            "max_tau": {},
+            "c_tilde_final": {},
+        }
+        if sel.size:
+            for i, name in enumerate(trace.agents):
+                row["min_beta"][name] = float(np.min(trace.beta[sel, i]))
+                row["max_tau"][name] = float(np.max(np.linalg.norm(trace.tau[name][sel], axis=1)))
+                row["c_tilde_final"][name] = float(c_tilde[sel[-1], i])
+        out.append(row)
+    return out
+
+
+def _part(agent_plan, name: str, index: int):
+    """``AgentPlan.prefix``/``.suffix``, or item 0/1 of a plain ``(prefix, suffix)`` pair."""
+    return getattr(agent_plan, name) if hasattr(agent_plan, name) else agent_plan[index]
+
+
+def plan_cost(plan) -> float:
+    """The plan's total cost (``TeamPlan.cost.total``, or a plain number)."""
+    cost = plan.cost
+    return float(cost.total) if hasattr(cost, "total") else float(cost)
+
+
+def plan_dict(plan) -> dict:
+    """The plan as JSON: ``TeamPlan.to_dict()`` where the plan has it (cost breakdown, product
+    size, groups), else per-agent prefix/suffix and the cost; plus the executed ``rounds``."""
+    if hasattr(plan, "to_dict"):
+        out = dict(plan.to_dict())
+    else:
+        out = {
+            "cost": plan_cost(plan),
+            "agents": {
+                name: {
+                    "prefix": list(_part(ap, "prefix", 0)),
+                    "suffix": list(_part(ap, "suffix", 1)),
+                }
+                for name, ap in plan.agents.items()
+            },
+        }
+    out["rounds"] = [
+        {agent: [src, dst] for agent, (src, dst) in step.items()} for step in plan.rounds()
+    ]
+    return out
+
+
+def dependency_versions() -> dict:
+    """Versions of the libraries that decide the results (Spot, Pinocchio, numpy, scipy)."""
+    import numpy
+    import pinocchio
+    import scipy
+    import spot
+
+    import ltlabs
+
+    return {
+        "ltlabs": ltlabs.__version__,
+        "spot": spot.version(),
+        "pinocchio": pinocchio.__version__,
+        "numpy": numpy.__version__,
+        "scipy": scipy.__version__,
+    }
+
+
+def summary_dict(mission, plan, trace: Trace) -> dict:
+    """The content of ``summary.json`` (without the ``files`` list, which the writer adds)."""
+    t = trace.t
+    return {
+        "format": SUMMARY_FORMAT,
+        "mission": mission.name,
+        "source": mission.source,
+        "status": run_status(trace),
+        "agents": list(trace.agents),
+        "c_true": {a: float(c) for a, c in zip(trace.agents, trace.c_true, strict=True)},
+        "plan": plan_dict(plan),
+        "cost": plan_cost(plan),
+        "rounds": round_summaries(trace),
+        "violation": asdict(trace.violation) if trace.violation is not None else None,
+        "simulated_seconds": float(t[-1] - t[0]) if t.size else 0.0,
+        "samples": int(t.size),
+        "wall_seconds": float(trace.wall_seconds),
+        "versions": dependency_versions(),
+        "files": [],
+    }
+
+
+def _transition(row: dict, agent: str) -> str:
+    return f"{row['sources'].get(agent, '?')}→{row['targets'].get(agent, '?')}"
+
+
+def _num(x: float | None, fmt: str) -> str:
+    return "—" if x is None else format(x, fmt)
+
+
+def format_table(summary: dict) -> str:
+    """The per-round table ``ltlabs run`` prints: one line per round and agent; the round-wide
+    columns (duration, clearance, connectivity margin) on the round's first line."""
+    head = (
+        "round",
+        "phase",
+        "status",
+        "duration[s]",
+        "min clear.[m]",
+        "min conn.[m]",
+        "agent",
+        "transition",
+        "min β_i",
+        "max ‖τ_i‖",
+        "final c̃_i",
+    )
+    rows = []
+    for r in summary["rounds"]:
+        for k, agent in enumerate(summary["agents"]):
+            first = k == 0
+            rows.append(
+                (
+                    str(r["index"]) if first else "",
+                    r["phase"] if first else "",
+                    r["status"] if first else "",
+                    f"{r['duration']:.2f}" if first else "",
+                    _num(r["min_clearance"], ".3f") if first else "",
+                    _num(r["min_connectivity_margin"], ".3f") if first else "",
+                    agent,
+                    _transition(r, agent),
+                    _num(r["min_beta"].get(agent), ".3e"),
+                    _num(r["max_tau"].get(agent), ".2f"),
+                    _num(r["c_tilde_final"].get(agent), "+.4f"),
+                )
+            )
+    widths = [
+        max(len(h), *(len(row[c]) for row in rows)) if rows else len(h) for c, h in enumerate(head)
+    ]
+    numeric = {3, 4, 5, 8, 9, 10}
+
+    def line(cells):
+        return "  ".join(
+            c.rjust(w) if j in numeric else c.ljust(w)
+            for j, (c, w) in enumerate(zip(cells, widths, strict=True))
+        ).rstrip()
+
+    return "\n".join([line(head), line(["-" * w for w in widths]), *(line(r) for r in rows)])

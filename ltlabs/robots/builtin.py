@@ -1,0 +1,146 @@
+"""Built-in agents: ``paper``, ``planar_arm``, ``spatial_arm`` (see :class:`RobotSpec`).
+
+Every model starts with the chained base: prismatic x (placed at height ``base_height`` in 3D,
+0 in 2D), prismatic y carrying the base body (a solid ellipsoid with the base semi-axes and mass)
+and the base ellipsoid frame ``base``. No base yaw: the paper's agent is driven by a 2D base force
+and one joint torque, so q = (x, y, θ). Links are uniform solid ellipsoids of semi-axes
+(length/2, width, width) centred at their midpoints; the collision ellipsoid adds ``pad`` along the
+link.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from ltlabs.errors import SpecError
+from ltlabs.robots.fitting import farthest_distance
+from ltlabs.robots.robot import PLANAR_TASK_ROWS, LinkInfo, Robot
+from ltlabs.spec.model import LinkSpec, RobotSpec
+
+GRAVITY = np.array([0.0, 0.0, -9.81])
+
+DEFAULT_LINKS = {
+    # The paper's Section V agent: d̄_B = 1.0 m exactly (link 1 m from the base centre).
+    "paper": (LinkSpec(length=1.0, mass=1.0, width=0.1),),
+    "planar_arm": (
+        LinkSpec(length=0.5, mass=1.0, width=0.05),
+        LinkSpec(length=0.5, mass=1.0, width=0.05),
+        LinkSpec(length=0.5, mass=1.0, width=0.05),
+    ),
+    "spatial_arm": (
+        LinkSpec(length=0.4, mass=2.0, width=0.06),
+        LinkSpec(length=0.5, mass=1.0, width=0.05),
+        LinkSpec(length=0.4, mass=0.5, width=0.04),
+    ),
+}
+
+# Rotation taking the ellipsoid's first axis (x) to z: columns (e_z, e_x, e_y), det = +1.
+_X_TO_Z = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
+
+
+def base_semi_axes3(spec: RobotSpec) -> tuple[float, float, float]:
+    s = tuple(float(x) for x in spec.base_semi_axes)
+    if len(s) == 2:
+        s = (*s, min(s))
+    if len(s) != 3 or min(s) <= 0:
+        raise SpecError("robot.base_semi_axes", f"expected 2 or 3 positive numbers, got {s}")
+    return s
+
+
+def base_model(dim: int, base_height: float) -> tuple[pin.Model, int]:
+    """The chained prismatic base (x, y) with no body yet; returns (model, id of the y joint)."""
+    model = pin.Model()
+    model.gravity = pin.Motion(GRAVITY, np.zeros(3))
+    h = float(base_height) if dim == 3 else 0.0
+    jx = model.addJoint(0, pin.JointModelPX(), pin.SE3(np.eye(3), np.array([0.0, 0.0, h])), "base_x")
+    jy = model.addJoint(jx, pin.JointModelPY(), pin.SE3.Identity(), "base_y")
+    return model, jy
+
+
+def _add_link(model, joint, name, link: LinkSpec, axis_rot):
+    """Body and ellipsoid frame of one link lying along ``axis_rot @ e_x`` from its joint."""
+    a = 0.5 * link.length
+    centre = axis_rot @ np.array([a, 0.0, 0.0])
+    inertia = pin.Inertia.FromEllipsoid(link.mass, a, link.width, link.width)
+    inertia = inertia.se3Action(pin.SE3(axis_rot, np.zeros(3)))
+    model.appendBodyToJoint(joint, inertia, pin.SE3(np.eye(3), centre))
+    fid = model.addFrame(
+        pin.Frame(name, joint, pin.SE3(axis_rot, centre), pin.FrameType.OP_FRAME)
+    )
+    return LinkInfo(name, fid, (a + link.pad, link.width, link.width))
+
+
+def _check_links(spec: RobotSpec, links) -> None:
+    for m, link in enumerate(links):
+        loc = f"robot.links[{m}]"
+        if link.length <= 0 or link.width <= 0 or link.mass <= 0 or link.pad < 0:
+            raise SpecError(loc, "length, width and mass must be positive and pad ≥ 0")
+
+
+def build_builtin(spec: RobotSpec, dim: int) -> Robot:
+    """A built-in agent (``paper``, ``planar_arm`` or ``spatial_arm``)."""
+    kind = spec.model
+    links = tuple(spec.links) or DEFAULT_LINKS[kind]
+    _check_links(spec, links)
+    if kind == "paper" and len(links) != 1:
+        raise SpecError("robot.links", f"the paper's agent has one link, got {len(links)}")
+    if kind == "spatial_arm":
+        if dim != 3:
+            raise SpecError("robot.model", "spatial_arm needs workspace.dim: 3")
+        if len(links) < 3:
+            raise SpecError("robot.links", f"spatial_arm needs ≥ 3 links, got {len(links)}")
+    if spec.base_mass <= 0:
+        raise SpecError("robot.base_mass", f"expected a positive mass, got {spec.base_mass}")
+    sa = base_semi_axes3(spec)
+    model, jy = base_model(dim, spec.base_height)
+    model.appendBodyToJoint(jy, pin.Inertia.FromEllipsoid(spec.base_mass, *sa), pin.SE3.Identity())
+    base_f = model.addFrame(pin.Frame("base", jy, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
+    infos = [LinkInfo("base", base_f, sa)]
+    parent = jy
+    I3 = np.eye(3)
+    exact = True
+    if kind in ("paper", "planar_arm"):
+        # Revolute-z joints; joint 1 at the base centre (paper Section V: link of length 1 from
+        # the base, d̄_B = 1).
+        placement = pin.SE3.Identity()
+        for m, link in enumerate(links):
+            j = model.addJoint(parent, pin.JointModelRZ(), placement, f"joint{m + 1}")
+            infos.append(_add_link(model, j, f"link{m + 1}", link, I3))
+            placement = pin.SE3(I3, np.array([link.length, 0.0, 0.0]))
+            parent = j
+        task_rows = PLANAR_TASK_ROWS
+    else:
+        # Yaw joint on top of the base with a vertical first link, then pitch joints; at q = 0
+        # the arm is stretched horizontally along the base's x.
+        j = model.addJoint(
+            parent, pin.JointModelRZ(), pin.SE3(I3, np.array([0.0, 0.0, sa[2]])), "joint1"
+        )
+        infos.append(_add_link(model, j, "link1", links[0], _X_TO_Z))
+        # Exact d̄_B needs link 1's farthest point from its joint on its axis (collinear with
+        # the base-to-joint offset); a fat first link makes the triangle bound strict.
+        l0 = links[0]
+        far1 = farthest_distance(np.array([0.5 * l0.length, 0, 0]), np.array(infos[-1].semi_axes))
+        exact = abs(far1 - (l0.length + l0.pad)) <= 1e-12 * (1 + far1)
+        placement = pin.SE3(I3, np.array([0.0, 0.0, l0.length]))
+        parent = j
+        for m, link in enumerate(links[1:], start=2):
+            j = model.addJoint(parent, pin.JointModelRY(), placement, f"joint{m}")
+            infos.append(_add_link(model, j, f"link{m}", link, I3))
+            placement = pin.SE3(I3, np.array([link.length, 0.0, 0.0]))
+            parent = j
+        task_rows = None
+    ee = model.addFrame(pin.Frame("ee", parent, placement, pin.FrameType.OP_FRAME))
+    adjacent = [(m, m + 1) for m in range(len(infos) - 1)]
+    return Robot(
+        model,
+        infos,
+        dim=dim,
+        n_base=2,
+        base_height=spec.base_height if dim == 3 else 0.0,
+        ee_frame=ee,
+        adjacent_pairs=adjacent,
+        task_rows=task_rows,
+        kind=kind,
+        d_B_bar_exact=exact,
+    )

@@ -1,0 +1,321 @@
+"""The :class:`Robot` of one agent: a Pinocchio model with Euclidean q, its link ellipsoids,
+Jacobians, manipulability and Lagrangian dynamics (paper eq. dynamics).
+
+Coordinates: q = (x, y, arm joints...), nq = nv; the first ``n_base`` = 2 entries are the base's
+chained prismatic x and y joints (paper Section III: the free-flyer/planar joints of Pinocchio are
+not Euclidean, the paper's ‖q‖ and ∇_q assume they are).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from ltlabs.errors import SpecError
+from ltlabs.robots.fitting import farthest_distance
+
+LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+# Task-space rows of a 6-row LOCAL_WORLD_ALIGNED Jacobian (vx, vy, vz, wx, wy, wz).
+PLANAR_TASK_ROWS = (0, 1, 5)
+SPATIAL_TASK_ROW_CANDIDATES = ((0, 1, 2, 3, 4, 5), (0, 1, 2, 5), (0, 1, 2))
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """Link ellipsoid poses and their Jacobians at one configuration.
+
+    ``centers (L,d)``, ``rotations (L,d,d)`` (columns: the ellipsoid's axes in the world),
+    ``J_lin (L,d,nq)``, ``J_ang (L,w,nq)`` (LOCAL_WORLD_ALIGNED: ċ = J_lin q̇, Ṙ = [J_ang q̇]× R;
+    w = 1 in 2D, the rate about z), ``base (d,)`` = p_B(q), ``J_base (d,nq)``.
+    """
+
+    centers: np.ndarray
+    rotations: np.ndarray
+    J_lin: np.ndarray
+    J_ang: np.ndarray
+    base: np.ndarray
+    J_base: np.ndarray
+
+
+@dataclass(frozen=True)
+class LinkInfo:
+    """One link ellipsoid: a Pinocchio OP_FRAME at its centre, axes along its semi-axes."""
+
+    name: str
+    frame_id: int
+    semi_axes: tuple[float, float, float]
+
+
+class Robot:
+    """One agent's model. Build it with :func:`ltlabs.robots.build_robot`.
+
+    Attributes
+    ----------
+    model, data : pinocchio.Model, pinocchio.Data
+    nq : int
+        Number of coordinates (= nv).
+    n_base : int
+        Base coordinates at the front of q (x, y).
+    dim : int
+        Workspace dimension (2 or 3); centres, rotations and Jacobian rows are of this dimension.
+    link_names : tuple[str, ...]
+        Link 0 is the base ellipsoid.
+    link_semi_axes : (L, d) array
+    adjacent_pairs : tuple[tuple[int, int], ...]
+        Link index pairs joined by a joint (parent, child), including base–first link. Their
+        ellipsoids overlap by construction (the joint sits inside both), so they are excluded from
+        self-collision.
+    touching_pairs : tuple[tuple[int, int], ...]
+        Further pairs excluded from self-collision: for URDF robots, the non-adjacent pairs whose
+        fitted ellipsoids already overlap at q = 0 (e.g. fingers inside the palm); empty for the
+        built-in models.
+    self_collision_pairs : tuple[tuple[int, int], ...]
+        All other pairs (i < j): those a self-collision barrier must keep apart.
+    d_B_bar : float
+        d̄_B of paper Section III: max over q of the distance from p_B(q) to the agent's volume.
+        ``d_B_bar_exact`` says whether it is the exact supremum or an upper bound.
+    task_rows : tuple[int, ...]
+        Rows (of vx, vy, vz, wx, wy, wz) of the end-effector Jacobian used by
+        :meth:`manipulability`.
+    ee_frame : int
+        Pinocchio frame id of the end effector.
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        links: list[LinkInfo],
+        *,
+        dim: int,
+        n_base: int,
+        base_height: float,
+        ee_frame: int,
+        adjacent_pairs: list[tuple[int, int]],
+        task_rows: tuple[int, ...] | None = None,
+        touching_pairs=(),
+        kind: str = "",
+        collision_model: pin.GeometryModel | None = None,
+        d_B_bar_exact: bool = False,
+    ):
+        if dim not in (2, 3):
+            raise SpecError("workspace.dim", f"expected 2 or 3, got {dim!r}")
+        self.model = model
+        self.data = model.createData()
+        self.kind = kind
+        self.dim = dim
+        self.nq = model.nq
+        if model.nq != model.nv:
+            raise SpecError("robot", "the model's configuration is not Euclidean (nq != nv)")
+        self.n_base = n_base
+        self.base_height = float(base_height)
+        self.links = tuple(links)
+        self.link_names = tuple(li.name for li in links)
+        self.link_frames = tuple(li.frame_id for li in links)
+        semi3 = np.array([li.semi_axes for li in links], dtype=float)
+        self.link_semi_axes = semi3[:, :dim].copy()
+        self.adjacent_pairs = tuple(sorted({(min(a, b), max(a, b)) for a, b in adjacent_pairs}))
+        L = len(links)
+        adj = set(self.adjacent_pairs)
+        self.touching_pairs = tuple(
+            sorted({(min(a, b), max(a, b)) for a, b in touching_pairs} - adj)
+        )
+        skip = adj | set(self.touching_pairs)
+        self.self_collision_pairs = tuple(
+            (i, j) for i in range(L) for j in range(i + 1, L) if (i, j) not in skip
+        )
+        self.ee_frame = ee_frame
+        self.collision_model = collision_model
+        self._ang_rows = [5] if dim == 2 else [3, 4, 5]
+        J_base = np.zeros((dim, self.nq))
+        J_base[0, 0] = J_base[1, 1] = 1.0
+        self._J_base = J_base
+        self.task_rows = tuple(task_rows) if task_rows is not None else self._generic_task_rows()
+        self.d_B_bar = self._d_B_bar()
+        self.d_B_bar_exact = bool(d_B_bar_exact)
+
+    # ----------------------------------------------------------------- configuration
+    def q_from(self, base, joints=()) -> np.ndarray:
+        """q from a base position (x, y) (or (x, y, z) in 3D, z = the fixed base height) and the
+        arm joints (empty: all zero)."""
+        base = np.asarray(base, dtype=float).ravel()
+        if base.size == 3 and self.dim == 3:
+            if abs(base[2] - self.base_height) > 1e-9:
+                raise SpecError(
+                    "start_base",
+                    f"the base moves at the fixed height {self.base_height}, got z = {base[2]}",
+                )
+            base = base[:2]
+        if base.size != self.n_base:
+            raise SpecError("start_base", f"expected {self.n_base} coordinates, got {base.size}")
+        joints = np.asarray(joints, dtype=float).ravel()
+        n_arm = self.nq - self.n_base
+        if joints.size == 0:
+            joints = np.zeros(n_arm)
+        if joints.size != n_arm:
+            raise SpecError("start_joints", f"expected {n_arm} joint values, got {joints.size}")
+        return np.concatenate([base, joints])
+
+    def base_position(self, q) -> np.ndarray:
+        """p_B(q): the base centre, (x, y) in 2D and (x, y, base_height) in 3D."""
+        if self.dim == 2:
+            return np.array([q[0], q[1]], dtype=float)
+        return np.array([q[0], q[1], self.base_height], dtype=float)
+
+    # ----------------------------------------------------------------- kinematics
+    def kinematics(self, q) -> Kinematics:
+        """Link ellipsoid poses T_{i_m}(q) and their frame Jacobians (LOCAL_WORLD_ALIGNED).
+
+        One ``computeJointJacobians`` (forward kinematics included) and one
+        ``updateFramePlacements``; then one ``getFrameJacobian`` per link.
+        """
+        model, data, d = self.model, self.data, self.dim
+        q = np.asarray(q, dtype=float)
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        L = len(self.link_frames)
+        centers = np.empty((L, d))
+        rotations = np.empty((L, d, d))
+        J = np.empty((L, 6, self.nq))
+        oMf = data.oMf
+        for l, f in enumerate(self.link_frames):
+            T = oMf[f]
+            centers[l] = T.translation[:d]
+            rotations[l] = T.rotation[:d, :d]
+            J[l] = pin.getFrameJacobian(model, data, f, LWA)
+        return Kinematics(
+            centers=centers,
+            rotations=rotations,
+            J_lin=J[:, :d],
+            J_ang=J[:, self._ang_rows],
+            base=self.base_position(q),
+            J_base=self._J_base.copy(),
+        )
+
+    def ee_jacobian(self, q) -> np.ndarray:
+        """The 6×nq LOCAL_WORLD_ALIGNED Jacobian J_i(q) of the end effector."""
+        pin.computeJointJacobians(self.model, self.data, np.asarray(q, dtype=float))
+        pin.updateFramePlacements(self.model, self.data)
+        return pin.getFrameJacobian(self.model, self.data, self.ee_frame, LWA)
+
+    def manipulability(self, q) -> tuple[float, np.ndarray]:
+        """det(J Jᵀ) on the task rows (paper: the singular set S_i, the factor (det J Jᵀ)² of
+        eq. betas) and its exact gradient in q.
+
+        ∂J/∂q_k comes from the closed form of the derivative of a geometric Jacobian at a point
+        (columns J_i = (v_i, ω_i)): for k ≤ i, ∂J_i/∂q_k = (ω_k × v_i, ω_k × ω_i); for k > i,
+        (ω_i × v_k, 0), with k, i along the end effector's kinematic chain (Pinocchio orders
+        ancestors first). Then ∂det A = tr(adj(A) ∂A) with A = J Jᵀ.
+        """
+        J6 = self.ee_jacobian(q)
+        Jv, Jw = J6[:3].T, J6[3:].T  # (n, 3) per column
+        n = self.nq
+        Cwv = np.cross(Jw[:, None, :], Jv[None, :, :])  # [k, i] = ω_k × v_i
+        Cww = np.cross(Jw[:, None, :], Jw[None, :, :])  # [k, i] = ω_k × ω_i
+        upper = self._upper(n)
+        lin = np.where(upper[0][..., None], Cwv, Cwv.transpose(1, 0, 2))
+        ang = np.where(upper[1][..., None], Cww, 0.0)
+        H6 = np.concatenate([lin, ang], axis=2)  # [k, i, row] = ∂J[row, i]/∂q_k
+        rows = list(self.task_rows)
+        Jr = J6[rows]
+        Hr = H6[:, :, rows]
+        A = Jr @ Jr.T
+        det = float(np.linalg.det(A))
+        adj = _adjugate_spd(A, det)
+        # ∂det/∂q_k = tr(adj (H_k Jᵀ + J H_kᵀ)) = 2 Σ_ab (adj J)_ab (H_k)_ab
+        grad = 2.0 * np.einsum("ai,kia->k", adj @ Jr, Hr)
+        return det, grad
+
+    _upper_cache: dict = {}
+
+    @classmethod
+    def _upper(cls, n):
+        m = cls._upper_cache.get(n)
+        if m is None:
+            K, I = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+            m = cls._upper_cache[n] = (K <= I, K < I)
+        return m
+
+    # ----------------------------------------------------------------- dynamics
+    def mass_matrix(self, q) -> np.ndarray:
+        """M(q) of paper eq. dynamics (crba, symmetrised)."""
+        M = pin.crba(self.model, self.data, np.asarray(q, dtype=float))
+        M = np.triu(M)
+        return M + np.triu(M, 1).T
+
+    def coriolis_matrix(self, q, v) -> np.ndarray:
+        """N(q, q̇) of paper eq. dynamics, with Ṁ − 2N skew-symmetric (computeCoriolisMatrix)."""
+        return pin.computeCoriolisMatrix(
+            self.model, self.data, np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+        ).copy()
+
+    def gravity(self, q) -> np.ndarray:
+        """g(q) of paper eq. dynamics (zero for planar robots: gravity is along −z)."""
+        return pin.computeGeneralizedGravity(self.model, self.data, np.asarray(q, dtype=float)).copy()
+
+    def forward_dynamics(self, q, v, tau) -> np.ndarray:
+        """q̈ = M⁻¹(τ − N q̇ − g) (aba)."""
+        return pin.aba(
+            self.model,
+            self.data,
+            np.asarray(q, dtype=float),
+            np.asarray(v, dtype=float),
+            np.asarray(tau, dtype=float),
+        ).copy()
+
+    # ----------------------------------------------------------------- build-time helpers
+    def _generic_task_rows(self) -> tuple[int, ...]:
+        """Largest candidate row set whose Jacobian block has full row rank at random q."""
+        rng = np.random.default_rng(0)
+        qs = [rng.uniform(-np.pi, np.pi, self.nq) for _ in range(3)]
+        Js = [self.ee_jacobian(q).copy() for q in qs]
+        for rows in SPATIAL_TASK_ROW_CANDIDATES:
+            if all(np.linalg.matrix_rank(J[list(rows)], tol=1e-8) == len(rows) for J in Js):
+                return rows
+        return (0, 1)
+
+    def _d_B_bar(self) -> float:
+        """Upper bound of d̄_B by the triangle inequality along each link's kinematic chain.
+
+        max ‖p − p_B‖ ≤ Σ_joints ‖joint offset‖ (+ max |q| of prismatic joints) + the exact
+        farthest point of the link ellipsoid from its joint. Revolute limits are ignored, so the
+        bound holds for all q ∈ ℝⁿ (paper's sup); it is the exact supremum when every chain can
+        be stretched straight towards the farthest point (revolute chains without limits, as in
+        the built-in models).
+        """
+        model, d = self.model, self.dim
+        reach = np.zeros(model.njoints)
+        base_joint = self.n_base  # joints 1..n_base are the base; p_B is the origin of the last
+        for j in range(base_joint + 1, model.njoints):
+            t = model.jointPlacements[j].translation[:d]
+            r = reach[model.parents[j]] + float(np.linalg.norm(t))
+            if _is_prismatic(model.joints[j]):
+                i = model.joints[j].idx_q
+                lim = max(abs(model.lowerPositionLimit[i]), abs(model.upperPositionLimit[i]))
+                r += float(lim) if np.isfinite(lim) else np.inf
+            reach[j] = r
+        best = 0.0
+        for li in self.links:
+            fr = model.frames[li.frame_id]
+            pl = fr.placement
+            off = pl.rotation.T @ pl.translation  # ellipsoid centre in its own frame
+            far = farthest_distance(off[:d], np.asarray(li.semi_axes)[:d])
+            best = max(best, reach[fr.parentJoint] + far)
+        return float(best)
+
+
+def _is_prismatic(joint) -> bool:
+    name = joint.shortname()
+    return name in ("JointModelPX", "JointModelPY", "JointModelPZ") or "Prismatic" in name
+
+
+def _adjugate_spd(A, det):
+    """adj(A) of a symmetric positive semidefinite A, also where A is singular."""
+    if det > 1e-10 * max(np.trace(A), 1e-300) ** A.shape[0]:
+        return det * np.linalg.inv(A)
+    w, V = np.linalg.eigh(A)
+    k = A.shape[0]
+    prod = np.array([np.prod(np.delete(w, i)) for i in range(k)])
+    return (V * prod) @ V.T

@@ -1,0 +1,292 @@
+"""URDF robots mounted on the chained planar base, one ellipsoid fitted per rigid body.
+
+Loading (``RobotSpec(model="urdf", urdf=path, urdf_base="planar", ellipsoids_from=...)``):
+
+1. ``pinocchio.buildModelFromUrdf`` (fixed root) and ``buildGeomFromUrdf`` for the collision and
+   visual geometry, meshes resolved with ``package_dirs`` (default: every ancestor directory of
+   the URDF file, which is where ``package://`` roots live in ROS-style trees such as
+   example-robot-data's ``share/``).
+2. Joints are locked at their neutral value with ``buildReducedModel``: continuous joints
+   (nq = 2, not Euclidean; on a mobile base these are the wheels, replaced by the planar base),
+   prismatic joints (a prismatic joint makes d̄_B unbounded over q ∈ ℝⁿ, paper Section III;
+   TIAGo's torso lift stays at 0), and any joint named in ``lock_joints``.
+3. The reduced model is appended (``appendModel``) on the base's y joint at (x, y, base_height):
+   p_B is where the URDF root frame sits (TIAGo: ``base_footprint``, on the floor).
+4. Links: URDF links welded by fixed joints form one Pinocchio body; each body with geometry gets
+   one ellipsoid enclosing all of it (link 0: everything fixed to the base). Meshes contribute their
+   vertices, boxes their corners, cylinders two circumscribed 16-gons, spheres and capsules their
+   balls (enclosed exactly); the ellipsoid is Khachiyan's minimum-volume ellipsoid of the hull,
+   scaled so that all of it is inside. ``ellipsoids_from="collision"`` falls back to the visual
+   geometry for bodies without collision geometry, then to the body's length (its joint and its
+   child joints' origins, with a 0.05 m radius); bodies with none of these have no ellipsoid.
+   The link frame sits at the ellipsoid's centre, aligned with its axes (for URDF robots this is
+   not the body's centre of mass).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from ltlabs.errors import SpecError
+from ltlabs.robots.builtin import base_model
+from ltlabs.robots.fitting import circumscribed_polygon, enclosing_ellipsoid
+from ltlabs.robots.robot import LinkInfo, Robot, _is_prismatic
+from ltlabs.spec.model import RobotSpec
+
+LENGTH_RADIUS = 0.05
+
+
+def default_package_dirs(urdf_path: str | os.PathLike) -> list[str]:
+    """Every ancestor directory of the URDF file (``package://name/...`` is searched in each)."""
+    return [str(p) for p in Path(urdf_path).resolve().parents]
+
+
+def geometry_points(obj: pin.GeometryObject):
+    """Points and balls, in the parent joint's frame, whose convex hull contains ``obj``."""
+    g = obj.geometry
+    M = obj.placement
+    R, t = M.rotation, M.translation
+    pts, balls = [], []
+    if isinstance(g, coal.Box):
+        h = np.asarray(g.halfSide)
+        corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+        pts.append(corners * h)
+    elif isinstance(g, coal.Cylinder):
+        for z in (-g.halfLength, g.halfLength):
+            pts.append(circumscribed_polygon([0, 0, z], [0, 0, 1], g.radius))
+    elif isinstance(g, coal.Sphere):
+        balls.append((np.zeros(3), float(g.radius)))
+    elif isinstance(g, coal.Capsule):
+        balls += [(np.array([0, 0, z]), float(g.radius)) for z in (-g.halfLength, g.halfLength)]
+    elif hasattr(g, "vertices"):
+        pts.append(np.asarray(g.vertices(), dtype=float).reshape(-1, 3))
+    elif hasattr(g, "points"):
+        pts.append(np.asarray(g.points(), dtype=float).reshape(-1, 3))
+    else:
+        # Anything else: the corners of its local bounding box enclose it.
+        g.computeLocalAABB()
+        lo, hi = np.asarray(g.aabb_local.min_), np.asarray(g.aabb_local.max_)
+        pts.append(np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                             for z in (lo[2], hi[2])]))
+    P = (np.vstack(pts) @ R.T + t) if pts else np.zeros((0, 3))
+    balls = [(R @ c + t, r) for c, r in balls]
+    return P, balls
+
+
+def _lock_list(model: pin.Model, names) -> list[int]:
+    lock = []
+    for j in range(1, model.njoints):
+        jm = model.joints[j]
+        if jm.nq != jm.nv or _is_prismatic(jm) or model.names[j] in names:
+            lock.append(j)
+    missing = set(names) - {model.names[j] for j in range(1, model.njoints)}
+    if missing:
+        raise SpecError("robot.lock_joints", f"no such joints in the URDF: {sorted(missing)}")
+    return lock
+
+
+def build_urdf(
+    spec: RobotSpec,
+    dim: int,
+    *,
+    package_dirs=None,
+    lock_joints=(),
+    end_effector: str | None = None,
+) -> Robot:
+    """A URDF robot on the chained planar base (see the module docstring for every step).
+
+    Parameters
+    ----------
+    spec : RobotSpec
+        ``urdf`` (path), ``urdf_base`` (``"planar"``), ``ellipsoids_from`` (``"collision"``,
+        ``"visual"`` or ``"length"``), ``base_height``.
+    dim : int
+        Must be 3.
+    package_dirs : list of str, optional
+        Where ``package://`` URIs resolve; default :func:`default_package_dirs`.
+    lock_joints : sequence of str
+        Joints to lock at 0 in addition to the default ones.
+    end_effector : str, optional
+        Frame whose Jacobian :meth:`Robot.manipulability` uses; default: the last body frame on
+        the deepest joint (most joints between it and the base).
+    """
+    if dim != 3:
+        raise SpecError("robot.model", "urdf robots need workspace.dim: 3")
+    if spec.urdf_base != "planar":
+        raise SpecError("robot.base", f"expected 'planar', got {spec.urdf_base!r}")
+    if spec.ellipsoids_from not in ("collision", "visual", "length"):
+        raise SpecError(
+            "robot.ellipsoids_from",
+            f"expected 'collision', 'visual' or 'length', got {spec.ellipsoids_from!r}",
+        )
+    if not spec.urdf or not Path(spec.urdf).is_file():
+        raise SpecError("robot.urdf", f"no such file: {spec.urdf!r}")
+    path = str(Path(spec.urdf).resolve())
+    pkg = list(package_dirs) if package_dirs is not None else default_package_dirs(path)
+    try:
+        urdf_model = pin.buildModelFromUrdf(path)
+        col0 = pin.buildGeomFromUrdf(
+            urdf_model, path, pin.GeometryType.COLLISION, package_dirs=pkg
+        )
+        # Visual meshes are large: load them only where they are used.
+        with_col = {o.parentJoint for o in col0.geometryObjects}
+        need_vis = spec.ellipsoids_from == "visual" or (
+            spec.ellipsoids_from == "collision" and len(with_col) < urdf_model.njoints
+        )
+        vis0 = (
+            pin.buildGeomFromUrdf(urdf_model, path, pin.GeometryType.VISUAL, package_dirs=pkg)
+            if need_vis
+            else pin.GeometryModel()
+        )
+        geoms = [col0, vis0]
+    except (RuntimeError, ValueError) as exc:
+        raise SpecError("robot.urdf", f"{path}: {exc}") from exc
+    lock = _lock_list(urdf_model, set(lock_joints))
+    locked_names = tuple(urdf_model.names[j] for j in lock)
+    root_inertia = urdf_model.inertias[0].copy()
+    if lock:
+        urdf_model, geoms = pin.buildReducedModel(
+            urdf_model, geoms, lock, pin.neutral(urdf_model)
+        )
+        geoms = list(geoms)
+    base, jy = base_model(dim, spec.base_height)
+    mount = base.addFrame(pin.Frame("base_mount", jy, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
+    merged = []
+    model = None
+    for g in geoms:
+        model, gm = pin.appendModel(base, urdf_model, pin.GeometryModel(), g, mount, pin.SE3.Identity())
+        merged.append(gm)
+    col, vis = merged
+    if model.inertias[jy].mass <= 0.0 and root_inertia.mass > 0.0:
+        model.appendBodyToJoint(jy, root_inertia, pin.SE3.Identity())
+
+    order = {"collision": (col, vis), "visual": (vis, col), "length": ()}[spec.ellipsoids_from]
+    by_joint = {}
+    for gm in (col, vis):
+        groups = by_joint[id(gm)] = {}
+        for o in gm.geometryObjects:
+            groups.setdefault(o.parentJoint, []).append(o)
+    infos, link_joint, link_geoms = [], [], []
+    for j in range(jy, model.njoints):
+        fitted = None
+        for gm in order:
+            objs = by_joint[id(gm)].get(j, [])
+            if objs:
+                parts = [geometry_points(o) for o in objs]
+                P = np.vstack([p for p, _ in parts])
+                balls = [b for _, bs in parts for b in bs]
+                fitted = enclosing_ellipsoid(P, balls)
+                if gm is col:
+                    link_geoms.append(tuple(o.name for o in objs))
+                else:
+                    link_geoms.append(())
+                break
+        if fitted is None:
+            children = [k for k in range(j + 1, model.njoints) if model.parents[k] == j]
+            if not children:
+                if j == jy:
+                    raise SpecError("robot.urdf", f"{path}: the base has no geometry")
+                continue
+            P = np.vstack([np.zeros(3)] + [model.jointPlacements[k].translation for k in children])
+            fitted = enclosing_ellipsoid(P, [(p, LENGTH_RADIUS) for p in P])
+            link_geoms.append(())
+        c, R, s = fitted
+        name = _body_name(model, j) if j != jy else _body_name(model, jy, after=mount)
+        fid = model.addFrame(
+            pin.Frame(f"{name}_ellipsoid", j, pin.SE3(R, c), pin.FrameType.OP_FRAME)
+        )
+        infos.append(LinkInfo(name, fid, tuple(float(x) for x in s)))
+        link_joint.append(j)
+
+    joint_link = {j: m for m, j in enumerate(link_joint)}
+    adjacent = []
+    for m, j in enumerate(link_joint[1:], start=1):
+        p = model.parents[j]
+        while p not in joint_link and p > jy:
+            p = model.parents[p]
+        adjacent.append((joint_link.get(p, 0), m))
+
+    ee = _end_effector(model, end_effector)
+    touching = _overlapping_at_neutral(model, infos, set(adjacent))
+    robot = Robot(
+        model,
+        infos,
+        dim=dim,
+        n_base=2,
+        base_height=spec.base_height,
+        ee_frame=ee,
+        adjacent_pairs=adjacent,
+        touching_pairs=touching,
+        kind="urdf",
+        collision_model=col,
+        d_B_bar_exact=False,
+    )
+    robot.link_geometries = tuple(link_geoms)
+    robot.urdf_path = path
+    robot.locked_joints = locked_names
+    return robot
+
+
+def _body_name(model: pin.Model, joint: int, after: int | None = None) -> str:
+    """Name of the first URDF link (BODY frame) carried by ``joint`` (after frame ``after``)."""
+    for f, fr in enumerate(model.frames):
+        if fr.parentJoint == joint and fr.type == pin.FrameType.BODY and (after is None or f > after):
+            return fr.name
+    return model.names[joint]
+
+
+def _end_effector(model: pin.Model, name: str | None) -> int:
+    if name is not None:
+        if not model.existFrame(name):
+            raise SpecError("robot.end_effector", f"no frame named {name!r}")
+        return model.getFrameId(name)
+    depth = [len(model.supports[j]) for j in range(model.njoints)]
+    deepest = max(range(model.njoints), key=lambda j: (depth[j], j))
+    bodies = [
+        f for f, fr in enumerate(model.frames)
+        if fr.parentJoint == deepest and fr.type == pin.FrameType.BODY
+    ]
+    return bodies[-1] if bodies else model.addFrame(
+        pin.Frame("ee", deepest, pin.SE3.Identity(), pin.FrameType.OP_FRAME)
+    )
+
+
+def _quadric(c, R, s):
+    """4×4 quadric of an ellipsoid, negative inside (paper eq. region matrix form)."""
+    A = R @ np.diag(1.0 / np.asarray(s) ** 2) @ R.T
+    Q = np.empty((4, 4))
+    Q[:3, :3] = A
+    Q[:3, 3] = Q[3, :3] = -A @ c
+    Q[3, 3] = c @ A @ c - 1.0
+    return Q
+
+
+def ellipsoids_separated(a, b) -> bool:
+    """Wang, Wang & Kim (2001): two ellipsoids are disjoint iff det(λA − B) has two distinct
+    negative roots. ``a``, ``b`` are (center, rotation, semi_axes)."""
+    lam = np.linalg.eigvals(np.linalg.solve(_quadric(*a), _quadric(*b)))
+    real = np.abs(lam.imag) <= 1e-9 * np.abs(lam)
+    neg = lam.real[real & (lam.real < 0)]
+    return len(neg) >= 2 and neg.max() - neg.min() > 1e-9 * np.abs(neg).max()
+
+
+def _overlapping_at_neutral(model, infos, adjacent) -> list[tuple[int, int]]:
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, pin.neutral(model))
+    ell = [
+        (data.oMf[li.frame_id].translation.copy(), data.oMf[li.frame_id].rotation.copy(),
+         np.asarray(li.semi_axes))
+        for li in infos
+    ]
+    L = len(infos)
+    return [
+        (i, j)
+        for i in range(L)
+        for j in range(i + 1, L)
+        if (i, j) not in adjacent and not ellipsoids_separated(ell[i], ell[j])
+    ]

@@ -1,0 +1,78 @@
+"""Closed-loop team dynamics: paper eq. (dynamics) M q̈ + N q̇ + g + f = τ with eq. (control law)
+and eq. (adaptation law), as one ODE for ``scipy.integrate.solve_ivp``.
+
+State y = (q_1 … q_N, q̇_1 … q̇_N, ĉ_1 … ĉ_N). Forward dynamics by Pinocchio's ABA
+(``Robot.forward_dynamics(q, q̇, τ − f)``).
+
+Unknown friction (Assumption 1): f_i = c_i ‖q_i‖ R_i q̇_i with R_i a fixed orthogonal matrix
+(planar rotations by 60° on coordinate pairs (0,1), (2,3), …; identity on a last odd one), so
+‖f_i‖ = c_i ‖q_i‖ ‖q̇_i‖ exactly (the bound holds with equality) and f_i is not plain damping: half
+of it (cos 60°) dissipates, the rest couples the coordinates. The true c_i
+(``mission.simulation.friction_of(agent)``) is only known here, never to the controller.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+FRICTION_ANGLE = np.pi / 3
+
+
+def friction_mixing(n: int) -> np.ndarray:
+    """The fixed orthogonal R_i of the friction model (n×n)."""
+    R = np.eye(n)
+    c, s = np.cos(FRICTION_ANGLE), np.sin(FRICTION_ANGLE)
+    for a in range(0, n - 1, 2):
+        R[a : a + 2, a : a + 2] = [[c, -s], [s, c]]
+    return R
+
+
+class TeamODE:
+    """The right-hand side; counts its evaluations and keeps the last controller evaluation."""
+
+    def __init__(self, controller, c_true, progress=None):
+        self.ctrl = controller
+        self.c_true = np.asarray(c_true, float)
+        self.R = [friction_mixing(n) for n in controller.n]
+        self.nq = int(controller.q_off[-1])
+        self.N = controller.N
+        self.evaluations = 0
+        self.last_y = None
+        self.last_eval = None
+        self.progress = progress
+
+    def unpack(self, y):
+        nq, N = self.nq, self.N
+        q = self.ctrl.split(y[:nq])
+        dq = self.ctrl.split(y[nq : 2 * nq])
+        return q, dq, y[2 * nq : 2 * nq + N]
+
+    def friction(self, i, q_i, dq_i):
+        return self.c_true[i] * np.linalg.norm(q_i) * (self.R[i] @ dq_i)
+
+    def evaluate(self, y):
+        if self.last_y is not None and np.array_equal(y, self.last_y):
+            return self.last_eval
+        q, dq, c_hat = self.unpack(y)
+        ev = self.ctrl.evaluate(q, dq, c_hat)
+        self.last_y = np.array(y, copy=True)
+        self.last_eval = ev
+        return ev
+
+    def __call__(self, t, y):
+        self.evaluations += 1
+        q, dq, _ = self.unpack(y)
+        ev = self.evaluate(y)
+        out = np.empty_like(y)
+        nq = self.nq
+        out[:nq] = y[nq : 2 * nq]
+        off = self.ctrl.q_off
+        for i, r in enumerate(self.ctrl.robots):
+            tau = ev.tau[i] - self.friction(i, q[i], dq[i])
+            if not np.all(np.isfinite(tau)):
+                tau = np.zeros_like(tau)  # outside D_i: the guarantee event stops the run
+            out[nq + off[i] : nq + off[i + 1]] = r.forward_dynamics(q[i], dq[i], tau)
+        out[2 * nq :] = ev.c_hat_dot
+        if self.progress is not None and self.evaluations % 400 == 0:
+            self.progress(t)
+        return out

@@ -1,0 +1,134 @@
+"""Goal configurations q_{k'_i} of a round (paper eq. gamma_i and the text under it).
+
+For every agent the goal base position lies at least ε inside the disc of Definition 1:
+‖p_B(q_{k'}) − p_{k'}‖ ≤ r_{k'} − d̄_B − ε (the paper's condition is garbled; this is its meaning).
+Candidates are tried in order of distance from the agent's current base (short motions first):
+the nearest point of that disc, then a deterministic (seeded) set of points of the disc. The arm
+joints keep their current values. A candidate is accepted when
+
+- it is not singular (det J Jᵀ > ``MIN_MANIPULABILITY``),
+- its link ellipsoids are separated, with clearance ≥ ``CLEARANCE``, from those of every agent
+  already placed (agents sharing a target among them),
+- every must-stay pair already placed has bases within d_con − ``CONNECT_MARGIN``.
+
+Agents are placed greedily; if one cannot be placed, the whole placement is retried with the
+agents in a different (seeded) order.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ltlabs.errors import LtlabsError
+from ltlabs.geometry import Ellipsoid, clearance
+
+CLEARANCE = 0.3
+CONNECT_MARGIN = 0.2
+MIN_MANIPULABILITY = 1e-3
+N_CANDIDATES = 400
+
+
+class GoalError(LtlabsError):
+    """No goal configurations satisfy the round's constraints."""
+
+
+def _disc(mission, robot, region, epsilon):
+    """Centre (d,), radius of the set of admissible base positions, in the base's plane."""
+    c = np.asarray(region.center, float)
+    R = region.radius - robot.d_B_bar - epsilon
+    if mission.workspace.dim == 3:
+        dz = robot.base_height - c[2]
+        R = np.sqrt(max(R * R - dz * dz, 0.0)) if R > abs(dz) else -1.0
+        c = np.array([c[0], c[1], robot.base_height])
+    return c, R
+
+
+def _candidates(center, R, current, rng):
+    """Base positions in the disc, nearest to ``current`` first."""
+    d = center.size
+    planar = 2
+    e = current - center
+    e[planar:] = 0.0
+    n = np.linalg.norm(e)
+    first = current.copy() if n <= R else center + e * (R / n)
+    th = rng.uniform(0, 2 * np.pi, N_CANDIDATES)
+    r = R * np.sqrt(rng.uniform(0, 1, N_CANDIDATES))
+    pts = np.repeat(center[None, :], N_CANDIDATES, axis=0)
+    pts[:, 0] += r * np.cos(th)
+    pts[:, 1] += r * np.sin(th)
+    order = np.argsort(np.linalg.norm(pts[:, :planar] - current[:planar], axis=1))
+    return [first, *pts[order]] if d else [first]
+
+
+def _ellipsoids(robot, q):
+    k = robot.kinematics(q)
+    return [
+        Ellipsoid(robot.link_semi_axes[m], k.rotations[m], k.centers[m])
+        for m in range(len(robot.link_names))
+    ]
+
+
+def goal_configurations(mission, robots, q_now, targets, *, epsilon=None, seed=None):
+    """q_{k'_i} for every agent (dict name → (n_i,) array), deterministic for a given seed.
+
+    Parameters
+    ----------
+    mission : Mission
+    robots : list of Robot (order of ``mission.agents``)
+    q_now : dict name → current configuration
+    targets : dict name → target region name
+    """
+    eps = mission.controller.epsilon if epsilon is None else epsilon
+    seed = mission.simulation.seed if seed is None else seed
+    names = list(mission.agent_names)
+    robot_of = dict(zip(names, robots))
+    d_con = {a.name: a.sensing_radius for a in mission.agents}
+    must = {(a.name, b) for a in mission.agents for b in a.connected_to}
+    rng = np.random.default_rng(seed)
+    order = list(names)
+    for attempt in range(20):
+        placed: dict[str, np.ndarray] = {}
+        ells: dict[str, list] = {}
+        ok = True
+        for name in order:
+            robot = robot_of[name]
+            region = mission.region(targets[name])
+            center, R = _disc(mission, robot, region, eps)
+            if R < 0:
+                raise GoalError(
+                    f"region {region.name} is too small for agent {name} "
+                    f"(r − d̄_B − ε = {region.radius - robot.d_B_bar - eps:.3f} m)"
+                )
+            q0 = np.asarray(q_now[name], float)
+            found = None
+            for p in _candidates(center, R, robot.base_position(q0), rng):
+                q = q0.copy()
+                q[:2] = p[:2]
+                if robot.manipulability(q)[0] <= MIN_MANIPULABILITY:
+                    continue
+                if any(
+                    np.linalg.norm(robot.base_position(q) - robot_of[o].base_position(placed[o]))
+                    > min(d_con[name], d_con[o]) - CONNECT_MARGIN
+                    for o in placed
+                    if (name, o) in must or (o, name) in must
+                ):
+                    continue
+                mine = _ellipsoids(robot, q)
+                if any(
+                    clearance(a, b) < CLEARANCE for o in placed for a in mine for b in ells[o]
+                ):
+                    continue
+                found = q
+                break
+            if found is None:
+                ok = False
+                break
+            placed[name] = found
+            ells[name] = _ellipsoids(robot, found)
+        if ok:
+            return {n: placed[n] for n in names}
+        order = list(rng.permutation(names))
+    raise GoalError(
+        "no goal configurations satisfy Definition 1 with margin ε, collision freedom and "
+        f"connectivity for targets {targets}"
+    )

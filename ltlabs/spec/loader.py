@@ -1,0 +1,539 @@
+"""YAML spec → validated, frozen :class:`~ltlabs.spec.model.Mission`.
+
+Every problem is a :class:`~ltlabs.errors.SpecError` whose text is ``file: location: message``,
+the location being the dotted path of the offending key (``agents.a2.sensing_radius``). The
+format of the file is documented in ``docs/spec.md``. The input is never modified: the loader
+reads the file once and builds new objects.
+
+Checks that need the robot models (d̄_B, collisions at the start, joint counts of URDF robots,
+initial neighbours in range, …) are in :mod:`ltlabs.abstraction.assumptions`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from pathlib import Path
+
+from ltlabs.errors import SpecError
+from ltlabs.spec.ltl import (
+    IDENTIFIER,
+    LtlSyntaxError,
+    atomic_propositions,
+    parse_ltl,
+    reads_as_itself,
+    suggest,
+)
+from ltlabs.spec.model import (
+    AgentSpec,
+    ControllerOptions,
+    LinkSpec,
+    Mission,
+    PlannerOptions,
+    Region,
+    RobotSpec,
+    SimulationOptions,
+    Workspace,
+)
+from ltlabs.spec.yamlio import read_yaml
+
+__all__ = ["BUILTIN_MODELS", "default_links", "load_mission", "parse_mission"]
+
+#: Built-in robot models (``robot.model``); a URDF robot is given by ``robot.urdf`` instead.
+BUILTIN_MODELS = ("paper", "planar_arm", "spatial_arm")
+URDF_BASES = ("planar",)
+ELLIPSOIDS_FROM = ("collision", "visual", "length")
+CONNECTIVITY = ("exists", "strict")
+METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
+
+_TOP = ("name", "workspace", "regions", "agents", "team_task", "planner", "controller", "simulation")
+_WORKSPACE = ("radius", "dim")
+_REGION = ("center", "radius", "labels")
+_AGENT = ("robot", "start", "sensing_radius", "connected_to", "task")
+_START = ("base", "joints")
+_LINK = ("length", "mass", "width", "pad")
+_ROBOT_BUILTIN = ("model", "links", "base_semi_axes", "base_mass", "base_height")
+_ROBOT_URDF = ("urdf", "base", "ellipsoids_from", "base_semi_axes", "base_mass", "base_height")
+_PLANNER = ("suffix_weight", "stay_cost", "connectivity", "connectivity_margin")
+_CONTROLLER = ("k", "lambda", "rho", "sigma", "c_hat0", "epsilon")
+_SIMULATION = (
+    "friction",
+    "suffix_repeats",
+    "max_time_per_round",
+    "method",
+    "rtol",
+    "atol",
+    "sample_dt",
+    "seed",
+)
+
+# The paper's agent (Section V): one link of 1.0 m on an omnidirectional base, so d̄_B = 1.0 m.
+_PAPER_LINK = LinkSpec(length=1.0, mass=1.0, width=0.1, pad=0.0)
+
+
+def default_links(model: str) -> tuple[LinkSpec, ...]:
+    """The links a built-in ``model`` gets when the spec gives none (the same values as
+    ``ltlabs.robots.builtin.DEFAULT_LINKS``, written into the Mission so it is explicit).
+
+    ``paper``: one link of 1.0 m (d̄_B = 1.0 m); ``planar_arm``: three links of 0.5 m;
+    ``spatial_arm``: links of 0.4, 0.5 and 0.4 m.
+    """
+    if model == "paper":
+        return (_PAPER_LINK,)
+    if model == "planar_arm":
+        return (LinkSpec(0.5, 1.0, 0.05),) * 3
+    if model == "spatial_arm":
+        return (LinkSpec(0.4, 2.0, 0.06), LinkSpec(0.5, 1.0, 0.05), LinkSpec(0.4, 0.5, 0.04))
+    raise ValueError(model)
+
+
+def load_mission(path: str | Path) -> Mission:
+    """Read and validate the spec file at ``path``.
+
+    Raises
+    ------
+    SpecError
+        ``file: location: message`` for anything wrong (``file:line:col: …`` for YAML syntax).
+    """
+    data = read_yaml(path)
+    return parse_mission(data, source=str(path))
+
+
+def parse_mission(data: object, *, source: str) -> Mission:
+    """Validate an already parsed spec (``data``, as from ``yaml.safe_load``).
+
+    ``source`` names the file in messages; relative URDF paths are resolved against its folder.
+    """
+    return _Parser(source).mission(data)
+
+
+def _show(value: object) -> str:
+    """A value as the user wrote it, for messages (YAML spelling of null and booleans)."""
+    if value is None:
+        return "nothing"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, Mapping):
+        return "a mapping"
+    return repr(value) if isinstance(value, str) else str(value)
+
+
+def _is_number(value: object) -> bool:
+    return (
+        isinstance(value, (int, float))
+        and not isinstance(value, bool)
+        and math.isfinite(float(value))
+    )
+
+
+class _Parser:
+    def __init__(self, source: str):
+        self.source = source
+
+    def fail(self, location: str, message: str) -> SpecError:
+        return SpecError(location, message, source=self.source)
+
+    # ----------------------------------------------------------------- generic values
+    def mapping(
+        self,
+        value: object,
+        loc: str,
+        allowed: tuple[str, ...],
+        required: tuple[str, ...] = (),
+        *,
+        what: str = "a mapping",
+    ) -> dict:
+        if not isinstance(value, Mapping):
+            raise self.fail(loc, f"expected {what}, got {_show(value)}")
+        for key in value:
+            if key not in allowed:
+                hint = suggest(str(key), allowed) or f" (expected one of: {', '.join(allowed)})"
+                raise self.fail(loc, f"unknown key {_show(key)}{hint}")
+        for key in required:
+            if key not in value:
+                raise self.fail(loc, f"missing required key {key!r}")
+        return dict(value)
+
+    def number(self, value: object, loc: str, *, kind: str = "any") -> float:
+        """``kind``: "any", "positive" or "non-negative"."""
+        text = {"any": "a number", "positive": "a positive number"}.get(kind, f"a {kind} number")
+        if not _is_number(value):
+            raise self.fail(loc, f"expected {text}, got {_show(value)}")
+        x = float(value)
+        if (kind == "positive" and x <= 0) or (kind == "non-negative" and x < 0):
+            raise self.fail(loc, f"expected {text}, got {_show(value)}")
+        return x
+
+    def integer(self, value: object, loc: str, *, minimum: int) -> int:
+        if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+            raise self.fail(loc, f"expected an integer ≥ {minimum}, got {_show(value)}")
+        return int(value)
+
+    def choice(self, value: object, loc: str, choices: tuple[str, ...]) -> str:
+        if value not in choices:
+            hint = suggest(str(value), choices) if isinstance(value, str) else ""
+            listed = " or ".join(f"{c!r}" for c in choices)
+            if len(choices) > 2:
+                listed = "one of " + ", ".join(f"{c!r}" for c in choices)
+            raise self.fail(loc, f"expected {listed}, got {_show(value)}{hint}")
+        return str(value)
+
+    def name(self, value: object, loc: str, what: str) -> str:
+        if not isinstance(value, str) or not IDENTIFIER.match(value):
+            raise self.fail(
+                loc,
+                f"{what} {_show(value)} is not a valid name (letters, digits and '_', "
+                "not starting with a digit)",
+            )
+        return value
+
+    def vector(self, value: object, loc: str, dim: int, what: str) -> tuple[float, ...]:
+        if not isinstance(value, (list, tuple)) or not all(_is_number(v) for v in value):
+            raise self.fail(loc, f"expected a list of {dim} numbers, got {_show(value)}")
+        if len(value) != dim:
+            raise self.fail(
+                loc, f"expected {dim} coordinates ({what}; workspace.dim is {dim}), got {len(value)}"
+            )
+        return tuple(float(v) for v in value)
+
+    def string_list(self, value: object, loc: str, what: str) -> list[str]:
+        if not isinstance(value, (list, tuple)):
+            raise self.fail(loc, f"expected a list of {what}, got {_show(value)}")
+        out: list[str] = []
+        for n, item in enumerate(value):
+            if not isinstance(item, str):
+                raise self.fail(f"{loc}[{n}]", f"expected a name, got {_show(item)}")
+            if item in out:
+                raise self.fail(loc, f"{item!r} is listed twice")
+            out.append(item)
+        return out
+
+    # ----------------------------------------------------------------- sections
+    def mission(self, data: object) -> Mission:
+        if data is None:
+            raise self.fail("", "the file is empty; expected a mapping with workspace, regions, agents")
+        top = self.mapping(
+            data, "", _TOP, ("workspace", "regions", "agents"), what="a mapping at the top level"
+        )
+        name = top.get("name", Path(self.source).stem)
+        if not isinstance(name, str) or not name.strip():
+            raise self.fail("name", f"expected a non-empty string, got {_show(name)}")
+        workspace = self.workspace(top["workspace"])
+        regions = self.regions(top["regions"], workspace.dim)
+        labels = sorted(set().union(*(r.labels for r in regions)))
+        agents = self.agents(top["agents"], workspace.dim, labels)
+        team_task = None
+        if top.get("team_task") is not None:
+            team_task = self.team_task(top["team_task"], agents, labels)
+        return Mission(
+            name=name,
+            workspace=workspace,
+            regions=regions,
+            agents=agents,
+            team_task=team_task,
+            planner=self.planner(top.get("planner", {})),
+            controller=self.controller(top.get("controller", {})),
+            simulation=self.simulation(top.get("simulation", {}), [a.name for a in agents]),
+            source=self.source,
+        )
+
+    def workspace(self, value: object) -> Workspace:
+        ws = self.mapping(value, "workspace", _WORKSPACE, ("radius",))
+        radius = self.number(ws["radius"], "workspace.radius", kind="positive")
+        dim = ws.get("dim", 2)
+        if isinstance(dim, bool) or dim not in (2, 3):
+            raise self.fail("workspace.dim", f"expected 2 or 3, got {_show(dim)}")
+        return Workspace(radius=radius, dim=int(dim))
+
+    def regions(self, value: object, dim: int) -> tuple[Region, ...]:
+        if not isinstance(value, Mapping) or not value:
+            raise self.fail("regions", f"expected a mapping of region names, got {_show(value)}")
+        out = []
+        for key, body in value.items():
+            name = self.name(key, "regions", "region name")
+            loc = f"regions.{name}"
+            r = self.mapping(body, loc, _REGION, ("center", "radius"))
+            center = self.vector(r["center"], f"{loc}.center", dim, "the region's centre")
+            radius = self.number(r["radius"], f"{loc}.radius", kind="positive")
+            labels = [name]
+            if "labels" in r:
+                labels = self.string_list(r["labels"], f"{loc}.labels", "labels")
+                if not labels:
+                    raise self.fail(f"{loc}.labels", "expected at least one label")
+                for n, label in enumerate(labels):
+                    self.name(label, f"{loc}.labels[{n}]", "label")
+            out.append(Region(name=name, center=center, radius=radius, labels=frozenset(labels)))
+        return tuple(out)
+
+    def robot(self, value: object, loc: str, dim: int) -> RobotSpec:
+        if value is None:
+            return RobotSpec(model="paper", links=default_links("paper"))
+        if isinstance(value, Mapping) and "urdf" in value:
+            return self.urdf_robot(value, loc, dim)
+        r = self.mapping(value, loc, _ROBOT_BUILTIN)
+        model = self.choice(r.get("model", "paper"), f"{loc}.model", BUILTIN_MODELS)
+        if model == "spatial_arm" and dim != 3:
+            raise self.fail(f"{loc}.model", f"'spatial_arm' needs workspace.dim 3, got {dim}")
+        links = default_links(model)
+        if "links" in r:
+            links = self.links(r["links"], f"{loc}.links", model)
+        return RobotSpec(model=model, links=links, **self.base_fields(r, loc, dim))
+
+    def urdf_robot(self, value: Mapping, loc: str, dim: int) -> RobotSpec:
+        r = self.mapping(value, loc, _ROBOT_URDF)
+        urdf = r["urdf"]
+        if dim != 3:
+            raise self.fail(f"{loc}.urdf", f"a URDF robot needs workspace.dim 3, got {dim}")
+        if not isinstance(urdf, str) or not urdf:
+            raise self.fail(f"{loc}.urdf", f"expected a path to a URDF file, got {_show(urdf)}")
+        path = Path(urdf).expanduser()
+        if not path.is_absolute():
+            path = Path(self.source).resolve().parent / path
+        if not path.is_file():
+            raise self.fail(f"{loc}.urdf", f"no such file: {str(path)!r}")
+        return RobotSpec(
+            model="urdf",
+            links=(),
+            urdf=str(path),
+            urdf_base=self.choice(r.get("base", "planar"), f"{loc}.base", URDF_BASES),
+            ellipsoids_from=self.choice(
+                r.get("ellipsoids_from", "collision"), f"{loc}.ellipsoids_from", ELLIPSOIDS_FROM
+            ),
+            **self.base_fields(r, loc, dim),
+        )
+
+    def base_fields(self, r: dict, loc: str, dim: int) -> dict:
+        out: dict = {}
+        if "base_semi_axes" in r:
+            axes = r["base_semi_axes"]
+            sub = f"{loc}.base_semi_axes"
+            if _is_number(axes):
+                out["base_semi_axes"] = (self.number(axes, sub, kind="positive"),) * 3
+            elif isinstance(axes, (list, tuple)) and len(axes) in (dim, 3):
+                vals = [self.number(a, f"{sub}[{n}]", kind="positive") for n, a in enumerate(axes)]
+                # Stored with 3 axes; in a planar workspace the vertical one is never used.
+                out["base_semi_axes"] = tuple(vals) if len(vals) == 3 else (*vals, min(vals))
+            else:
+                n = "2 or 3" if dim == 2 else "3"
+                raise self.fail(
+                    sub, f"expected a positive number or a list of {n} numbers, got {_show(axes)}"
+                )
+        if "base_mass" in r:
+            out["base_mass"] = self.number(r["base_mass"], f"{loc}.base_mass", kind="positive")
+        if "base_height" in r:
+            out["base_height"] = self.number(
+                r["base_height"], f"{loc}.base_height", kind="non-negative"
+            )
+        return out
+
+    def links(self, value: object, loc: str, model: str) -> tuple[LinkSpec, ...]:
+        if not isinstance(value, (list, tuple)) or not value:
+            raise self.fail(loc, f"expected a non-empty list of links, got {_show(value)}")
+        if model == "paper" and len(value) != 1:
+            raise self.fail(loc, f"the 'paper' model has exactly one link, got {len(value)}")
+        if model == "spatial_arm" and len(value) < 3:
+            raise self.fail(loc, f"the 'spatial_arm' model needs at least 3 links, got {len(value)}")
+        out = []
+        for n, item in enumerate(value):
+            sub = f"{loc}[{n}]"
+            link = self.mapping(item, sub, _LINK, ("length",))
+            out.append(
+                LinkSpec(
+                    length=self.number(link["length"], f"{sub}.length", kind="positive"),
+                    mass=self.number(link.get("mass", 1.0), f"{sub}.mass", kind="positive"),
+                    width=self.number(link.get("width", 0.1), f"{sub}.width", kind="positive"),
+                    pad=self.number(link.get("pad", 0.0), f"{sub}.pad", kind="non-negative"),
+                )
+            )
+        return tuple(out)
+
+    def agents(self, value: object, dim: int, labels: list[str]) -> tuple[AgentSpec, ...]:
+        if not isinstance(value, Mapping) or not value:
+            raise self.fail("agents", f"expected a mapping of agent names, got {_show(value)}")
+        names = [self.name(k, "agents", "agent name") for k in value]
+        parsed = []
+        for name in names:
+            loc = f"agents.{name}"
+            a = self.mapping(value[name], loc, _AGENT, ("start", "sensing_radius"))
+            robot = self.robot(a.get("robot"), f"{loc}.robot", dim)
+            start = self.mapping(a["start"], f"{loc}.start", _START, ("base",))
+            base = self.vector(start["base"], f"{loc}.start.base", dim, "the base position")
+            if dim == 3 and abs(base[2] - robot.base_height) > 1e-9:
+                raise self.fail(
+                    f"{loc}.start.base",
+                    f"z = {base[2]:g}, but the base moves in the plane at robot.base_height = "
+                    f"{robot.base_height:g}",
+                )
+            joints = self.joints(start.get("joints"), f"{loc}.start.joints", robot)
+            sensing = self.number(a["sensing_radius"], f"{loc}.sensing_radius", kind="positive")
+            declared = self.string_list(
+                a.get("connected_to", []), f"{loc}.connected_to", "agent names"
+            )
+            for other in declared:
+                if other == name:
+                    raise self.fail(f"{loc}.connected_to", f"{name!r} cannot be connected to itself")
+                if other not in names:
+                    raise self.fail(
+                        f"{loc}.connected_to",
+                        f"{other!r} is not an agent{suggest(other, names)} "
+                        f"(agents: {', '.join(names)})",
+                    )
+            task = None
+            if a.get("task") is not None:
+                task = self.agent_task(a["task"], f"{loc}.task", labels)
+            parsed.append((name, robot, base, joints, sensing, tuple(declared), task))
+        # Ñ is symmetric: a pair listed by either agent must stay connected for both.
+        linked = {n: set() for n in names}
+        for name, *_, declared, _task in parsed:
+            for other in declared:
+                linked[name].add(other)
+                linked[other].add(name)
+        return tuple(
+            AgentSpec(
+                name=name,
+                robot=robot,
+                start_base=base,
+                start_joints=joints,
+                sensing_radius=sensing,
+                connected_to=tuple(n for n in names if n in linked[name]),
+                task=task,
+                declared_connected_to=declared,
+            )
+            for name, robot, base, joints, sensing, declared, task in parsed
+        )
+
+    def joints(self, value: object, loc: str, robot: RobotSpec) -> tuple[float, ...]:
+        count = len(robot.links) if robot.model != "urdf" else None
+        if value is None:
+            if count is None:
+                raise self.fail(loc, "a URDF robot needs its start joint angles (a list)")
+            return (0.0,) * count
+        if not isinstance(value, (list, tuple)) or not all(_is_number(v) for v in value):
+            raise self.fail(loc, f"expected a list of joint angles (numbers), got {_show(value)}")
+        if count is not None and len(value) != count:
+            raise self.fail(
+                loc, f"expected {count} joint angle{'s' * (count != 1)} (one per link), "
+                f"got {len(value)}"
+            )
+        return tuple(float(v) for v in value)
+
+    def formula(self, value: object, loc: str):
+        if not isinstance(value, str) or not value.strip():
+            raise self.fail(loc, f"expected an LTL formula (a string), got {_show(value)}")
+        try:
+            return parse_ltl(value)
+        except LtlSyntaxError as exc:
+            raise self.fail(loc, f"LTL syntax error\n{exc.caret}") from None
+
+    def unknown_label(self, loc: str, prop: str, labels: list[str], text: str, lead: str) -> None:
+        hint = suggest(prop, labels)
+        quoted = [lb for lb in labels if lb in text and not reads_as_itself(lb)]
+        if quoted:
+            hint += f" (Spot reads {quoted[0]} as an operator applied to a name: write \"{quoted[0]}\")"
+        raise self.fail(
+            loc, f"{lead} {prop!r} is not a label of any region{hint} (labels: {', '.join(labels)})"
+        )
+
+    def agent_task(self, value: object, loc: str, labels: list[str]) -> str:
+        f = self.formula(value, loc)
+        for prop in atomic_propositions(f):
+            if prop not in labels:
+                self.unknown_label(loc, prop, labels, value, "proposition")
+        return value
+
+    def team_task(self, value: object, agents: tuple[AgentSpec, ...], labels: list[str]) -> str:
+        loc = "team_task"
+        f = self.formula(value, loc)
+        names = [a.name for a in agents]
+        for prop in atomic_propositions(f):
+            agent, dot, label = prop.partition(".")
+            if not dot:
+                raise self.fail(
+                    loc, f"proposition {prop!r} must name an agent: write agent.label "
+                    f"(e.g. {names[0]}.{prop})"
+                )
+            if agent not in names:
+                raise self.fail(
+                    loc, f"proposition {prop!r}: {agent!r} is not an agent{suggest(agent, names)} "
+                    f"(agents: {', '.join(names)})"
+                )
+            if label not in labels:
+                self.unknown_label(loc, label, labels, value, f"proposition {prop!r}: label")
+        return value
+
+    def planner(self, value: object) -> PlannerOptions:
+        p = self.mapping(value, "planner", _PLANNER)
+        d = PlannerOptions()
+        return PlannerOptions(
+            suffix_weight=self.number(
+                p.get("suffix_weight", d.suffix_weight), "planner.suffix_weight", kind="non-negative"
+            ),
+            stay_cost=self.number(
+                p.get("stay_cost", d.stay_cost), "planner.stay_cost", kind="non-negative"
+            ),
+            connectivity=self.choice(
+                p.get("connectivity", d.connectivity), "planner.connectivity", CONNECTIVITY
+            ),
+            connectivity_margin=self.number(
+                p.get("connectivity_margin", d.connectivity_margin),
+                "planner.connectivity_margin",
+                kind="non-negative",
+            ),
+        )
+
+    def controller(self, value: object) -> ControllerOptions:
+        c = self.mapping(value, "controller", _CONTROLLER)
+        d = ControllerOptions()
+
+        def get(key: str, default: float, kind: str) -> float:
+            return self.number(c.get(key, default), f"controller.{key}", kind=kind)
+
+        return ControllerOptions(
+            k=get("k", d.k, "positive"),
+            lambda_=get("lambda", d.lambda_, "positive"),
+            rho=get("rho", d.rho, "positive"),
+            sigma=get("sigma", d.sigma, "positive"),
+            c_hat0=get("c_hat0", d.c_hat0, "non-negative"),
+            epsilon=get("epsilon", d.epsilon, "positive"),
+        )
+
+    def simulation(self, value: object, agents: list[str]) -> SimulationOptions:
+        s = self.mapping(value, "simulation", _SIMULATION)
+        d = SimulationOptions()
+        friction: tuple[tuple[str, float], ...] = ()
+        raw = s.get("friction")
+        if raw is not None:
+            if _is_number(raw) or not isinstance(raw, Mapping):
+                c = self.number(raw, "simulation.friction", kind="non-negative")
+                friction = tuple((a, c) for a in agents)
+            else:
+                for key in raw:
+                    if key not in agents:
+                        raise self.fail(
+                            "simulation.friction",
+                            f"{_show(key)} is not an agent{suggest(str(key), agents)} "
+                            f"(agents: {', '.join(agents)})",
+                        )
+                friction = tuple(
+                    (a, self.number(raw[a], f"simulation.friction.{a}", kind="non-negative"))
+                    for a in agents
+                    if a in raw
+                )
+        return SimulationOptions(
+            friction=friction,
+            suffix_repeats=self.integer(
+                s.get("suffix_repeats", d.suffix_repeats), "simulation.suffix_repeats", minimum=1
+            ),
+            max_time_per_round=self.number(
+                s.get("max_time_per_round", d.max_time_per_round),
+                "simulation.max_time_per_round",
+                kind="positive",
+            ),
+            method=self.choice(s.get("method", d.method), "simulation.method", METHODS),
+            rtol=self.number(s.get("rtol", d.rtol), "simulation.rtol", kind="positive"),
+            atol=self.number(s.get("atol", d.atol), "simulation.atol", kind="positive"),
+            sample_dt=self.number(
+                s.get("sample_dt", d.sample_dt), "simulation.sample_dt", kind="positive"
+            ),
+            seed=self.integer(s.get("seed", d.seed), "simulation.seed", minimum=0),
+        )

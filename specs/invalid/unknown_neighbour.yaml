@@ -1,0 +1,9 @@
+# connected_to names an agent that does not exist.
+name: bad
+workspace: {radius: 15.0, dim: 2}
+regions:
+  pi1: {center: [-6, 0], radius: 3}
+  pi2: {center: [6, 0], radius: 3}
+agents:
+  a1: {start: {base: [-6, 0]}, sensing_radius: 13, connected_to: [a3]}
+  a2: {start: {base: [6, 0]}, sensing_radius: 13}

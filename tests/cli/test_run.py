@@ -1,0 +1,158 @@
+"""``ltlabs run``: output-directory safety, progress line, and the paper spec end to end."""
+
+from __future__ import annotations
+
+import io
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from ltlabs.cli import main
+from ltlabs.commands.run import ProgressLine, default_out_dir
+
+ROOT = Path(__file__).resolve().parents[2]
+TINY = """\
+name: tiny
+workspace: {radius: 10}
+regions:
+  home: {center: [0, 0], radius: 3}
+agents:
+  a1:
+    start: {base: [0.5, 0]}
+    sensing_radius: 4
+    task: G home
+"""
+
+
+def snapshot(d: Path) -> dict:
+    return {p.relative_to(d).as_posix(): p.read_bytes() for p in d.rglob("*") if p.is_file()}
+
+
+def test_run_refuses_a_foreign_directory(tmp_path, capsys):
+    spec = tmp_path / "tiny.yaml"
+    spec.write_text(TINY)
+    out = tmp_path / "results"
+    out.mkdir()
+    (out / "thesis.tex").write_text("\\section{mine}")
+    (out / "sub").mkdir()
+    (out / "sub" / "data.csv").write_text("1,2\n")
+    before = snapshot(out)
+    assert main(["run", str(spec), "--out", str(out), "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert f"ltlabs: {out}: directory is not empty and holds no summary.json" in err
+    assert snapshot(out) == before
+    assert sorted(p.name for p in out.iterdir()) == ["sub", "thesis.tex"]
+
+
+def test_run_refuses_a_file_as_out(tmp_path, capsys):
+    spec = tmp_path / "tiny.yaml"
+    spec.write_text(TINY)
+    target = tmp_path / "out.txt"
+    target.write_text("x")
+    assert main(["run", str(spec), "--out", str(target)]) == 1
+    assert "exists and is not a directory" in capsys.readouterr().err
+    assert target.read_text() == "x"
+
+
+def test_run_invalid_spec_exits_1(tmp_path, capsys):
+    spec = tmp_path / "bad.yaml"
+    spec.write_text(TINY.replace("sensing_radius: 4", "sensing_radius: far"))
+    assert main(["run", str(spec), "--out", str(tmp_path / "o")]) == 1
+    assert "agents.a1.sensing_radius" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+def test_progress_line_rewrites_one_line():
+    buf = io.StringIO()
+    p = ProgressLine(buf, min_interval=0.0)
+    p(0, 3, 1.5)
+    p(2, 3, 12.25)
+    p.close()
+    text = buf.getvalue()
+    assert "\n" not in text
+    parts = text.split("\r")
+    assert "round 1/3, t =     1.50 s simulated" in parts[1]
+    assert "round 3/3, t =    12.25 s simulated" in parts[2]
+    assert parts[-1] == "" and parts[-2].strip() == ""  # cleared at the end
+
+
+def test_default_out_dir():
+    assert default_out_dir("paper-cdc2017") == Path("out/paper-cdc2017")
+    assert default_out_dir("my mission/2") == Path("out/my_mission_2")
+
+
+@pytest.mark.slow
+def test_paper_spec_end_to_end(tmp_path):
+    out = tmp_path / "paper"
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "ltlabs",
+            "run",
+            "specs/paper_cdc2017.yaml",
+            "--out",
+            str(out),
+            "--no-animation",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "\r" not in proc.stderr  # not a terminal: no progress line
+    names = {p.name for p in out.iterdir()}
+    assert names == {
+        "summary.json",
+        "trace.npz",
+        "workspace.png",
+        "beta.png",
+        "tau.png",
+        "c_tilde.png",
+        "V.png",
+    }
+    summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    assert summary["status"] == "ok" and summary["violation"] is None
+    assert summary["complete"] is True
+    assert f"plots: {out / 'workspace.png'}" in proc.stdout
+    with np.load(out / "trace.npz") as z:
+        beta, rounds = z["beta"], z["round"]
+    assert len(summary["rounds"]) == len(np.unique(rounds))
+    for r in summary["rounds"]:
+        assert r["status"] == "ok"
+        sel = rounds == r["index"]
+        assert min(r["min_beta"].values()) == pytest.approx(beta[sel].min(), rel=1e-12)
+        assert min(r["min_beta"].values()) > 0
+        assert r["min_clearance"] > 0 and r["min_connectivity_margin"] > 0
+    for name in ("workspace.png", "beta.png", "V.png"):
+        with Image.open(out / name) as im:
+            assert im.format == "PNG" and min(im.size) > 300
+
+    # Running again into its own directory is allowed and keeps a user's file.
+    (out / "notes.txt").write_text("mine")
+    again = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "ltlabs",
+            "run",
+            "specs/paper_cdc2017.yaml",
+            "--out",
+            str(out),
+            "--no-animation",
+            "--json",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert again.returncode == 0, again.stderr
+    assert json.loads(again.stdout)["status"] == "ok"
+    assert (out / "notes.txt").read_text() == "mine"

@@ -1,0 +1,247 @@
+"""Error messages of the spec loader, asserted word for word (file: location: message)."""
+
+import pytest
+
+from ltlabs.errors import SpecError
+from ltlabs.spec import load_mission, parse_mission
+
+
+def message(data, source="x.yaml") -> str:
+    with pytest.raises(SpecError) as info:
+        parse_mission(data, source=source)
+    return str(info.value)
+
+
+def test_wrong_type(spec):
+    spec["agents"]["a2"]["sensing_radius"] = "far"
+    assert message(spec, "specs/x.yaml") == (
+        "specs/x.yaml: agents.a2.sensing_radius: expected a positive number, got 'far'"
+    )
+
+
+@pytest.mark.parametrize(
+    ("value", "shown"), [(-3, "-3"), (0, "0"), (True, "true"), (None, "nothing"), ([3], "[3]")]
+)
+def test_not_a_positive_number(spec, value, shown):
+    spec["regions"]["pi1"]["radius"] = value
+    assert message(spec) == f"x.yaml: regions.pi1.radius: expected a positive number, got {shown}"
+
+
+def test_unknown_key_with_suggestion(spec):
+    spec["agents"]["a2"]["sensing_radus"] = spec["agents"]["a2"].pop("sensing_radius")
+    assert message(spec) == (
+        "x.yaml: agents.a2: unknown key 'sensing_radus'; did you mean 'sensing_radius'?"
+    )
+
+
+def test_unknown_top_level_key(spec):
+    spec["regoins"] = spec.pop("regions")
+    assert message(spec) == "x.yaml: unknown key 'regoins'; did you mean 'regions'?"
+
+
+def test_unknown_key_without_close_match(spec):
+    spec["agents"]["a1"]["colour"] = "red"
+    assert message(spec) == (
+        "x.yaml: agents.a1: unknown key 'colour' "
+        "(expected one of: robot, start, sensing_radius, connected_to, task)"
+    )
+
+
+def test_missing_key(spec):
+    del spec["agents"]["a1"]["sensing_radius"]
+    assert message(spec) == "x.yaml: agents.a1: missing required key 'sensing_radius'"
+
+
+def test_ltl_syntax_error_shows_spots_carets(spec):
+    spec["agents"]["a1"]["task"] = "F (pi2 & F pi1"
+    assert message(spec) == (
+        "x.yaml: agents.a1.task: LTL syntax error\n"
+        ">>> F (pi2 & F pi1\n"
+        "      ^^^^^^^^^^^^\n"
+        "missing closing parenthesis"
+    )
+
+
+def test_ltl_error_that_spot_recovers_from_is_still_an_error(spec):
+    # Spot returns a formula for "pi1 &&& pi2" (and reports errors): refused.
+    spec["agents"]["a1"]["task"] = "pi1 &&& pi2"
+    assert message(spec).startswith("x.yaml: agents.a1.task: LTL syntax error\n>>> pi1 &&& pi2\n")
+
+
+def test_unknown_proposition(spec):
+    spec["agents"]["a1"]["task"] = "F pi3 & G !dock"
+    assert message(spec) == (
+        "x.yaml: agents.a1.task: proposition 'pi3' is not a label of any region; "
+        "did you mean 'pi2'? (labels: dock, pi1, pi2)"
+    )
+
+
+def test_label_that_spot_reads_as_an_operator(spec):
+    spec["regions"]["pi2"]["labels"] = ["Fred"]
+    spec["agents"]["a1"]["task"] = "F Fred"
+    assert message(spec) == (
+        "x.yaml: agents.a1.task: proposition 'red' is not a label of any region; did you mean "
+        "'Fred'? (Spot reads Fred as an operator applied to a name: write \"Fred\") "
+        "(labels: Fred, pi1)"
+    )
+    spec["agents"]["a1"]["task"] = 'F "Fred"'
+    assert parse_mission(spec, source="x.yaml").agent("a1").task == 'F "Fred"'
+
+
+def test_team_task_propositions(spec):
+    spec["team_task"] = "G !(a1.dock & a3.dock)"
+    assert message(spec) == (
+        "x.yaml: team_task: proposition 'a3.dock': 'a3' is not an agent (agents: a1, a2)"
+    )
+    spec["team_task"] = "G !(a1.dock & a2.dok)"
+    assert message(spec) == (
+        "x.yaml: team_task: proposition 'a2.dok': label 'dok' is not a label of any region; "
+        "did you mean 'dock'? (labels: dock, pi1, pi2)"
+    )
+    spec["team_task"] = "G !dock"
+    assert message(spec) == (
+        "x.yaml: team_task: proposition 'dock' must name an agent: write agent.label "
+        "(e.g. a1.dock)"
+    )
+
+
+def test_team_task_dotted_names_quoted_or_not(spec):
+    for text in ('G !("a1.dock" & "a2.dock")', "G !(a1.dock & a2.dock)"):
+        spec["team_task"] = text
+        assert parse_mission(spec, source="x.yaml").team_task == text
+
+
+def test_connected_to_unknown_agent_and_itself(spec):
+    spec["agents"]["a1"]["connected_to"] = ["a22"]
+    assert message(spec) == (
+        "x.yaml: agents.a1.connected_to: 'a22' is not an agent; did you mean 'a2'? "
+        "(agents: a1, a2)"
+    )
+    spec["agents"]["a1"]["connected_to"] = ["a1"]
+    assert message(spec) == "x.yaml: agents.a1.connected_to: 'a1' cannot be connected to itself"
+    spec["agents"]["a1"]["connected_to"] = ["a2", "a2"]
+    assert message(spec) == "x.yaml: agents.a1.connected_to: 'a2' is listed twice"
+
+
+def test_dimension_mismatch(spec):
+    spec["regions"]["pi1"]["center"] = [1, 2, 3]
+    assert message(spec) == (
+        "x.yaml: regions.pi1.center: expected 2 coordinates "
+        "(the region's centre; workspace.dim is 2), got 3"
+    )
+    spec["regions"]["pi1"]["center"] = [-6, 0]
+    spec["agents"]["a2"]["start"]["base"] = [6]
+    assert message(spec) == (
+        "x.yaml: agents.a2.start.base: expected 2 coordinates "
+        "(the base position; workspace.dim is 2), got 1"
+    )
+
+
+def test_joint_count(spec):
+    spec["agents"]["a1"]["start"]["joints"] = [0.0, 1.0]
+    assert message(spec) == (
+        "x.yaml: agents.a1.start.joints: expected 1 joint angle (one per link), got 2"
+    )
+    spec["agents"]["a1"]["robot"] = {"model": "planar_arm", "links": [{"length": 0.5}] * 3}
+    spec["agents"]["a1"]["start"]["joints"] = [0.0]
+    assert message(spec) == (
+        "x.yaml: agents.a1.start.joints: expected 3 joint angles (one per link), got 1"
+    )
+
+
+def test_robot_errors(spec, tmp_path):
+    spec["agents"]["a1"]["robot"] = {"model": "planar"}
+    assert message(spec) == (
+        "x.yaml: agents.a1.robot.model: expected one of 'paper', 'planar_arm', 'spatial_arm', "
+        "got 'planar'; did you mean 'planar_arm'?"
+    )
+    spec["agents"]["a1"]["robot"] = {"model": "spatial_arm"}
+    assert message(spec) == (
+        "x.yaml: agents.a1.robot.model: 'spatial_arm' needs workspace.dim 3, got 2"
+    )
+    spec["agents"]["a1"]["robot"] = {"links": [{"length": 1}, {"length": 1}]}
+    assert message(spec) == (
+        "x.yaml: agents.a1.robot.links: the 'paper' model has exactly one link, got 2"
+    )
+    spec["agents"]["a1"]["robot"] = {"links": [{"length": 1, "widht": 0.1}]}
+    assert message(spec) == (
+        "x.yaml: agents.a1.robot.links[0]: unknown key 'widht'; did you mean 'width'?"
+    )
+    spec["workspace"]["dim"] = 3
+    for r in spec["regions"].values():
+        r["center"].append(0)
+    for a in spec["agents"].values():
+        a["start"]["base"].append(0)
+    spec["agents"]["a1"]["robot"] = {"urdf": "missing.urdf"}
+    expected = tmp_path / "missing.urdf"
+    assert message(spec, str(tmp_path / "x.yaml")) == (
+        f"{tmp_path / 'x.yaml'}: agents.a1.robot.urdf: no such file: '{expected}'"
+    )
+
+
+def test_names_and_labels(spec):
+    spec["regions"]["pi2"]["labels"] = ["pi2", "dock-1"]
+    assert message(spec) == (
+        "x.yaml: regions.pi2.labels[1]: label 'dock-1' is not a valid name "
+        "(letters, digits and '_', not starting with a digit)"
+    )
+
+
+def test_options(spec):
+    spec["planner"] = {"connectivity": "loose"}
+    assert message(spec) == (
+        "x.yaml: planner.connectivity: expected 'exists' or 'strict', got 'loose'"
+    )
+    spec["planner"] = {}
+    spec["simulation"] = {"friction": {"a3": 0.1}}
+    assert message(spec) == (
+        "x.yaml: simulation.friction: 'a3' is not an agent (agents: a1, a2)"
+    )
+    spec["simulation"] = {"seed": 1.5}
+    assert message(spec) == "x.yaml: simulation.seed: expected an integer ≥ 0, got 1.5"
+    spec["simulation"] = {}
+    spec["controller"] = {"lamda": 10}
+    assert message(spec) == "x.yaml: controller: unknown key 'lamda'; did you mean 'lambda'?"
+
+
+def test_top_level_shape():
+    assert message(None) == "x.yaml: the file is empty; expected a mapping with workspace, regions, agents"
+    assert message([1, 2]) == "x.yaml: expected a mapping at the top level, got [1, 2]"
+
+
+def write(tmp_path, text: str):
+    p = tmp_path / "s.yaml"
+    p.write_text(text, encoding="utf-8")
+    return p
+
+
+def load_message(path) -> str:
+    with pytest.raises(SpecError) as info:
+        load_mission(path)
+    return str(info.value)
+
+
+def test_yaml_syntax_error_has_line_and_column(tmp_path):
+    p = write(tmp_path, "workspace: {radius: 1}\nagents:\n  a1:\n    start: {base: [0, 0]}\n   x: 1\n")
+    assert load_message(p) == (
+        f"{p}:5:4: YAML syntax error: expected <block end>, but found '<block mapping start>' "
+        "(check the indentation, and quote values that contain ': ')"
+    )
+
+
+def test_yaml_unquoted_negation(tmp_path):
+    p = write(tmp_path, "agents:\n  a1:\n    task: !pi1\n")
+    assert load_message(p) == (
+        f"{p}:3:11: YAML syntax error: could not determine a constructor for the tag '!pi1' "
+        "(a value starting with '!', '&' or '*' means something else in YAML: quote it, "
+        'e.g. task: "!pi1 & F pi2")'
+    )
+
+
+def test_yaml_duplicate_key(tmp_path):
+    p = write(tmp_path, "workspace: {radius: 1}\nworkspace: {radius: 2}\n")
+    assert load_message(p) == f"{p}:2:1: YAML syntax error: duplicate key 'workspace'"
+
+
+def test_missing_file(tmp_path):
+    assert load_message(tmp_path / "nope.yaml") == f"{tmp_path / 'nope.yaml'}: no such file"
