@@ -3,8 +3,9 @@
 Cases: one agent on K regions on a ring (K = 20, 100, 200; every pair of regions connected by a
 transition) with the tasks patrol-5 (GF r1 & … & GF r5) and visit-8-in-sequence; coupled teams of
 3 and 5 agents chained by ``connected_to``, each patrolling two regions. The baseline is what
-users have today: a networkx product graph searched with networkx Dijkstra (one search from the
-initial state, one per accepting state for the cycle), run on the same product.
+users have today (ltl_automaton_core, P_MAS_TG): the product built by BFS into a networkx
+DiGraph in Python, searched with networkx Dijkstra (one search from the initial state, one per
+reachable accepting state for the cycle). Both must find the same optimal cost.
 
 Run: ``.venv/bin/python benchmarks/plan_bench.py``
 """
@@ -15,11 +16,11 @@ import math
 import time
 
 import networkx as nx
-import numpy as np
+from spot import buddy
 
-from ltlabs.abstraction import transition_system
-from ltlabs.logic import product, translate
-from ltlabs.planning import group_product, must_stay_pairs, optimal_lasso
+from ltlabs.abstraction import feasibility_matrix, transition_system
+from ltlabs.logic import product, team_product, translate
+from ltlabs.planning import group_formula, must_stay_pairs, optimal_lasso
 from ltlabs.spec.model import AgentSpec, Mission, PlannerOptions, Region, RobotSpec, Workspace
 
 D_BAR = 1.0
@@ -38,23 +39,51 @@ def ring_mission(k: int, agents: list[tuple[str, int, tuple[str, ...], str]], d_
         for i in range(k)
     )
     ags = tuple(
-        AgentSpec(n, RobotSpec(), regs[s].center, (0.0,), d_con, c, task) for n, s, c, task in agents
+        AgentSpec(n, RobotSpec(), regs[s].center, (0.0,), d_con, c, task)
+        for n, s, c, task in agents
     )
     return Mission("bench", Workspace(rad + 10, 2), regs, ags, planner=PlannerOptions())
 
 
-def baseline(prod, w: float) -> float:
-    """networkx: product as a DiGraph, Dijkstra from the initial state, and for every accepting
-    state the cheapest cycle through it (Dijkstra from each of its successors back to it)."""
+def baseline_product(ts, buchi) -> tuple[nx.DiGraph, tuple, set]:
+    """The product as users' tools build it: a networkx DiGraph grown by BFS in Python, one
+    Büchi edge guard evaluated per (Büchi state, entered region)."""
+    aut = buchi.aut
+    val = {r: buchi.valuation_bdd(ts.label(r)) for r in ts.states}
     g = nx.DiGraph()
-    g.add_weighted_edges_from(zip(prod.src.tolist(), prod.dst.tolist(), prod.cost.tolist()))
-    init = int(prod.initial[0])
+    init = ("init", -1)
+    stack = []
+    for r in ts.initial:
+        for e in aut.out(aut.get_init_state_number()):
+            if (e.cond & val[r]) != buddy.bddfalse:
+                g.add_edge(init, (r, e.dst), weight=0.0)
+                stack.append((r, e.dst))
+    seen = set(stack)
+    while stack:
+        r, q = stack.pop()
+        for r2 in ts.states:
+            for e in aut.out(q):
+                if (e.cond & val[r2]) != buddy.bddfalse:
+                    g.add_edge((r, q), (r2, e.dst), weight=ts.cost(r, r2))
+                    if (r2, e.dst) not in seen:
+                        seen.add((r2, e.dst))
+                        stack.append((r2, e.dst))
+    accepting = {s for s in seen if buchi.accepting[s[1]]}
+    return g, init, accepting
+
+
+def baseline(ts, buchi, w: float) -> float:
+    """networkx: build the product (:func:`baseline_product`), Dijkstra from the initial state,
+    and for every reachable accepting state the cheapest cycle through it (one Dijkstra per
+    accepting state on the reversed graph)."""
+    g, init, accepting = baseline_product(ts, buchi)
     d0 = nx.single_source_dijkstra_path_length(g, init)
     best = math.inf
-    for s in np.flatnonzero(prod.accepting).tolist():
+    rev = g.reverse(copy=False)
+    for s in accepting:
         if s not in d0:
             continue
-        dist_to_s = nx.single_source_dijkstra_path_length(g.reverse(copy=False), s)
+        dist_to_s = nx.single_source_dijkstra_path_length(rev, s)
         cyc = min(
             (g[s][t]["weight"] + dist_to_s[t] for t in g.successors(s) if t in dist_to_s),
             default=math.inf,
@@ -85,11 +114,12 @@ def single(k: int, task_name: str, task: str, run_baseline: bool):
     sec, (p, lasso) = timed(plan)
     total = lasso.prefix_cost + w * lasso.suffix_cost
     line = (
-        f"K={k:4d} {task_name:8s} product {p.num_states:6d} states {p.num_edges:8d} edges  "
+        f"K={k:4d} {task_name:8s} product {p.num_states:5d} states "
+        f"({int(p.accepting.sum()):3d} accepting) {p.num_edges:7d} edges  "
         f"ltlabs {sec * 1e3:8.1f} ms  cost {total:9.2f}"
     )
     if run_baseline:
-        bsec, bcost = timed(lambda: baseline(p, w), repeat=1)
+        bsec, bcost = timed(lambda: baseline(ts, b, w), repeat=1)
         line += f"  | networkx {bsec:7.2f} s  cost {bcost:9.2f}  ({bsec / sec:.0f}x)"
     print(line, flush=True)
 
@@ -102,20 +132,18 @@ def team(n: int, k: int, d_con: float):
         agents.append((f"a{i + 1}", a, nxt, f"GF r{a + 1} & GF r{b + 1}"))
     m = ring_mission(k, agents, d_con)
     d = {a: D_BAR for a in m.agent_names}
-    tss = {a: transition_system(m, a, d_bar=D_BAR) for a in m.agent_names}
+    tss = [transition_system(m, a, d_bar=D_BAR) for a in m.agent_names]
     w = m.planner.suffix_weight
-
-    def build():
-        return group_product(m, m.agent_names, tss, d)
-
-    bsec, p = timed(build)
-    lsec, lasso = timed(lambda: optimal_lasso(p, w))
-    pairs = len(must_stay_pairs(m))
+    tsec, buchi = timed(lambda: translate(group_formula(m, m.agent_names)), repeat=1)
+    pairs = must_stay_pairs(m)
+    feas = {p: feasibility_matrix(m, d, *p) for p in pairs}
+    bsec, p = timed(lambda: team_product(tss, buchi, feas), repeat=1)
+    lsec, lasso = timed(lambda: optimal_lasso(p, w), repeat=1)
     print(
-        f"team of {n} on K={k} ({pairs} must-stay pairs, d_con {d_con:g}): product "
-        f"{p.num_states} states {p.num_edges} edges, built in {bsec:.3f} s "
-        f"({p.num_edges / bsec / 1e6:.1f}·10⁶ edges/s), lasso in {lsec:.3f} s, "
-        f"total {(p.num_edges) / (bsec + lsec) / 1e6:.1f}·10⁶ edges/s; cost "
+        f"team of {n} on K={k:2d} ({len(pairs)} must-stay pairs, d_con {d_con:g}): Büchi "
+        f"{buchi.num_states} states ({tsec:.2f} s in Spot); product {p.num_states} states "
+        f"{p.num_edges} edges explored in {bsec:.3f} s, lasso in {lsec:.3f} s: "
+        f"{p.num_edges / (bsec + lsec) / 1e6:.1f}·10⁶ product edges/s; cost "
         f"{lasso.prefix_cost + w * lasso.suffix_cost:.2f}",
         flush=True,
     )
@@ -130,7 +158,7 @@ def main():
             single(k, name, task, run_baseline=True)
     print("coupled teams chained by connected_to, each agent patrolling two regions")
     team(3, 12, 20.0)
-    team(5, 8, 20.0)
+    team(5, 8, 12.0)
 
 
 if __name__ == "__main__":

@@ -65,6 +65,10 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("ltlabs: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # The reader went away (`ltlabs plan --json x | head`): not an error of ours.
+        sys.stderr.close()
+        return 0
     except LtlabsError as exc:
         print(f"ltlabs: {exc}", file=sys.stderr)
         return exc.exit_code

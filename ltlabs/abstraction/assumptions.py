@@ -70,6 +70,10 @@ def _m(x: float) -> str:
     return f"{x:.3f} m"
 
 
+def _n(count: int, noun: str) -> str:
+    return f"{count} {noun}{'s' * (count != 1)}"
+
+
 class _Agents:
     """Robot models and start configurations, built once per agent."""
 
@@ -95,7 +99,7 @@ class _Agents:
                 self.errors.append(
                     (
                         f"agents.{a.name}.start.joints",
-                        f"{a.name}: the robot has {n_joints} joint(s), start.joints gives "
+                        f"{a.name}: the robot has {_n(n_joints, 'joint')}, start.joints gives "
                         f"{len(a.start_joints)}",
                     )
                 )
@@ -148,7 +152,7 @@ def check_assumptions(mission: Mission) -> list[Check]:
         if a.name in agents.robot:
             robot = agents.robot[a.name]
             n = len(robot.link_names) - 1
-            kind = f"{a.robot.model} ({n} link{'s' * (n != 1)}, d̄_B = {_m(robot.d_B_bar)})"
+            kind = f"{a.robot.model} ({_n(n, 'link')}, d̄_B = {_m(robot.d_B_bar)})"
             groups.setdefault(kind, []).append(a.name)
     model_ok = "; ".join(f"{', '.join(names)}: {kind}" for kind, names in groups.items())
     checks.append(_check("robot models and start joints", agents.errors, model_ok, fatal=True))
@@ -226,8 +230,7 @@ def check_assumptions(mission: Mission) -> list[Check]:
     fails = [
         (
             f"agents.{a.name}.sensing_radius",
-            f"{a.name}: d_con = {_m(a.sensing_radius)}, need more than 2 max d̄_B = "
-            f"{_m(2 * d_max)}",
+            f"{a.name}: d_con = {_m(a.sensing_radius)}, need more than 2 max d̄_B = {_m(2 * d_max)}",
         )
         for a in mission.agents
         if a.sensing_radius - 2 * d_max <= TOL
@@ -332,8 +335,8 @@ def check_assumptions(mission: Mission) -> list[Check]:
         _check(
             "start collision-free (Problem 1)",
             fails,
-            f"{n_links} link ellipsoids, all pairs of different agents and {pairs} non-adjacent "
-            "pairs within agents separated",
+            f"{n_links} link ellipsoids: all pairs of different agents and "
+            f"{_n(pairs, 'non-adjacent pair')} within agents separated",
         )
     )
 
@@ -344,12 +347,13 @@ def check_assumptions(mission: Mission) -> list[Check]:
         dets.append((det, a.name))
         if not det > SINGULAR:
             fails.append(
-                (f"agents.{a.name}.start.joints", f"{a.name} starts singular: det(J Jᵀ) = {det:.3g}")
+                (
+                    f"agents.{a.name}.start.joints",
+                    f"{a.name} starts singular: det(J Jᵀ) = {det:.3g}",
+                )
             )
     det, who = min(dets)
-    checks.append(
-        _check("start non-singular (Problem 1)", fails, f"det(J Jᵀ) ≥ {det:.3g} ({who})")
-    )
+    checks.append(_check("start non-singular (Problem 1)", fails, f"det(J Jᵀ) ≥ {det:.3g} ({who})"))
 
     # Problem 1: Ñ_i ⊆ N_i(q(0)), symmetric: ‖p_Bi − p_Bj‖ ≤ min(d_con_i, d_con_j).
     fails, shown = [], []

@@ -47,9 +47,10 @@ def format_plan(mission: Mission, plan: TeamPlan) -> str:
     for r in rows:
         lines.append("  ".join(x.ljust(w) for x, w in zip(r, widths, strict=True)).rstrip())
     n_suf = len(states) - 1 - n_pre
+    span = f"round {n_pre + 1}" if n_suf == 1 else f"rounds {n_pre + 1}–{n_pre + n_suf}"
     lines.append(
         f"prefix: {n_pre} round{'s' if n_pre != 1 else ''}, then the {n_suf}-round suffix "
-        f"(rounds {n_pre + 1}–{n_pre + n_suf}) repeats forever"
+        f"({span}) repeats forever"
     )
     c = plan.cost
     lines.append(

@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 from ltlabs.abstraction.assumptions import require_valid
+from ltlabs.errors import PlanningError
 from ltlabs.report import format_table, prepare_out_dir, write_report
 from ltlabs.report.summary import plan_cost
 from ltlabs.spec import load_mission
@@ -67,6 +68,10 @@ class ProgressLine:
             f"executing: round {round_index + 1}/{n_rounds}, t = {t_sim:8.2f} s simulated, "
             f"{now - self._start:6.1f} s wall"
         )
+        self.show(text)
+
+    def show(self, text: str) -> None:
+        """Replace the line with ``text`` (e.g. what runs after the simulation)."""
         self.stream.write("\r" + text.ljust(self._width))
         self.stream.flush()
         self._width = max(self._width, len(text))
@@ -78,15 +83,20 @@ class ProgressLine:
             self._width = 0
 
 
-def format_plan_brief(plan) -> str:
-    """Cost, then one line per round of the plan: ``agent src→dst`` for every agent."""
+def format_plan_brief(plan, suffix_repeats: int = 1) -> str:
+    """Cost, then one line per round of the plan (prefix rounds, one suffix cycle):
+    ``agent src→dst`` for every agent; rounds in which no agent moves are marked."""
     rounds = plan.rounds()
     n_prefix = getattr(plan, "num_prefix_rounds", None)
-    split = f"{n_prefix} prefix + {len(rounds) - n_prefix} suffix" if n_prefix is not None else ""
-    lines = [f"plan: cost {plan_cost(plan):g}, {len(rounds)} rounds ({split or 'prefix, suffix'})"]
+    split = ""
+    if n_prefix is not None:
+        split = f" ({n_prefix} prefix + {len(rounds) - n_prefix} suffix"
+        split += f", suffix executed {suffix_repeats}×)" if suffix_repeats != 1 else ")"
+    lines = [f"plan: cost {plan_cost(plan):g}, {len(rounds)} rounds{split}"]
     for k, step in enumerate(rounds):
         moves = ", ".join(f"{a} {src}→{dst}" for a, (src, dst) in step.items())
-        lines.append(f"  round {k}: {moves}")
+        idle = "  (no agent moves)" if all(src == dst for src, dst in step.values()) else ""
+        lines.append(f"  round {k}: {moves}{idle}")
     return "\n".join(lines)
 
 
@@ -97,7 +107,7 @@ def _print_files(out: Path, files: list[str]) -> None:
         print(f"  {f.ljust(width)}  {FILE_NOTES.get(f, '')}".rstrip())
     pictures = [f for f in files if f.endswith((".png", ".gif", ".mp4"))]
     if pictures:
-        print(f"plots: {', '.join(str(out / f) for f in pictures)}")
+        print(f"plots are in {out}/: {', '.join(pictures)}")
 
 
 def run_run(args) -> int:
@@ -110,29 +120,37 @@ def run_run(args) -> int:
     from ltlabs.planning import plan_mission
     from ltlabs.sim import execute
 
-    plan = plan_mission(mission)
+    try:
+        plan = plan_mission(mission)
+    except PlanningError as exc:
+        if not args.json:
+            raise
+        out_json = {"status": exc.status, "message": str(exc), "diagnosis": exc.diagnosis}
+        print(json.dumps(out_json, indent=2, ensure_ascii=False))
+        return exc.exit_code
     if not args.json:
-        print(format_plan_brief(plan), flush=True)
+        print(format_plan_brief(plan, mission.simulation.suffix_repeats), flush=True)
 
     progress = None
     if not args.quiet and sys.stderr.isatty():
         progress = ProgressLine(sys.stderr)
     try:
         trace = execute(mission, plan, progress=progress)
+        if progress is not None:
+            progress.show(f"writing the report to {out}/ ...")
+        summary = write_report(mission, plan, trace, out, animation=not args.no_animation)
     finally:
         if progress is not None:
             progress.close()
-
-    summary = write_report(mission, plan, trace, out, animation=not args.no_animation)
 
     if args.json:
         print(json.dumps(summary, indent=2, ensure_ascii=False))
     else:
         n = len(summary["rounds"])
         print(
-            f"\nexecution: {summary['status']}, {n} rounds, "
-            f"{summary['simulated_seconds']:.2f} s simulated in {summary['wall_seconds']:.2f} s "
-            f"wall"
+            f"\nexecution: {summary['status']}; {n} round{'s' if n != 1 else ''} simulated "
+            f"(idle rounds skipped), {summary['simulated_seconds']:.2f} s simulated in "
+            f"{summary['wall_seconds']:.2f} s wall"
         )
         print(format_table(summary))
         _print_files(out, summary["files"])

@@ -28,7 +28,7 @@ so that τ_i cancels ∇_{q_i}φ_j): the neighbourhood uses d_con_ij = min(d_con
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -57,7 +57,6 @@ class TeamEval:
     base: np.ndarray  # (N,d)
     sensed: np.ndarray  # (N,N) bool
     manipulability: np.ndarray  # (N,)
-    min_factor_agent: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
 @dataclass
@@ -70,6 +69,27 @@ class LocalPotential:
     gamma: float
     grad_self: np.ndarray
     grad_neighbours: dict[int, np.ndarray]
+
+
+def _constant_manipulability(robot, samples: int = 16):
+    """(det J Jᵀ, zero gradient) if the robot's manipulability does not depend on q, else None.
+
+    E.g. the paper's agent (planar base + one revolute link, task rows x, y, yaw): J is unit upper
+    triangular, det J Jᵀ ≡ 1. Decided on seeded random configurations (det is a trigonometric
+    polynomial in the joints; equal values and zero gradients at 16 random points mean it is
+    constant); it saves the per-evaluation Jacobian-derivative computation in the hot path.
+    """
+    rng = np.random.default_rng(7)
+    vals = []
+    for _ in range(samples):
+        q = rng.uniform(-3.0, 3.0, robot.nq)
+        m, g = robot.manipulability(q)
+        if np.max(np.abs(g)) > 1e-12 * max(1.0, abs(m)):
+            return None
+        vals.append(m)
+    if np.ptp(vals) > 1e-12 * max(1.0, np.max(np.abs(vals))):
+        return None
+    return float(np.mean(vals)), np.zeros(robot.nq)
 
 
 class TeamController:
@@ -107,13 +127,25 @@ class TeamController:
         self.Lt = int(self.l_off[-1])
         self.link_agent = np.repeat(np.arange(N), nl)
         self.semi = np.concatenate([np.asarray(r.link_semi_axes, float) for r in self.robots])
-        # γ_i metric: base translations in units of L, joint angles in radians.
+        self.rho = np.max(self.semi, axis=1)  # bounding-sphere radius of every link
+        # γ_i metric: lengths in units of L. Base translations / L; a joint angle moves points of
+        # the agent by at most d̄_B per radian, so joint angles are weighted by d̄_B / L.
         self.scale2 = []
         for r in self.robots:
-            s = np.ones(r.nq)
+            s = np.full(r.nq, r.d_B_bar / self.L)
             s[: r.n_base] = 1.0 / self.L
             self.scale2.append(s**2)
         self._build_pairs()
+        self.const_manip = [_constant_manipulability(r) for r in self.robots]
+        self.const_ln_man = [
+            2.0 * np.log(c[0]) if c is not None and c[0] > 0 else _NEG_INF for c in self.const_manip
+        ]
+        self.ws_R2 = (self.r0 - self.d_B) ** 2
+        ci, cj = np.nonzero(self.must)
+        self.conn_i, self.conn_j = ci.astype(int), cj.astype(int)
+        self.conn_d2 = self.d_con[ci, cj] ** 2
+        self.coord_agent = np.repeat(np.arange(N), self.n)
+        self.scale2_all = np.concatenate(self.scale2)
         self.region_c = np.array([np.asarray(r.center, float) for r in mission.regions])
         self.region_r = np.array([r.radius for r in mission.regions], float)
         self.goals = [np.zeros(n) for n in self.n]
@@ -171,6 +203,7 @@ class TeamController:
         (every region other than its current and target one)."""
         if goals is not None:
             self.goals = [np.asarray(goals[n], float) for n in self.names]
+        self.goal_all = np.concatenate(self.goals)
         names = self.mission.region_names
         K = len(names)
         rl_link, rl_reg = [], []
@@ -254,21 +287,34 @@ class TeamController:
         sensed = dist <= self.d_con
         np.fill_diagonal(sensed, False)
 
-        # --- every ellipsoid pair in one vectorised barrier call
-        act = np.flatnonzero(sensed[self.inter_ag_a, self.inter_ag_b])
-        pa = np.concatenate([self.inter_a[act], self.self_a, self.reg_link])
-        pb_link = np.concatenate([self.inter_b[act], self.self_b])
+        # --- every near ellipsoid pair in one vectorised barrier call. Pairs of agents beyond
+        # the sensing radius, and pairs whose bounding spheres are ≥ activation apart, are
+        # saturated (factor 1, no gradient: see ltlabs.control.dbar) and skipped.
+        rho, act_d = self.rho, self.gains.activation
+        cand = sensed[self.inter_ag_a, self.inter_ag_b]
+        dc = centers[self.inter_a] - centers[self.inter_b]
+        near = np.sum(dc * dc, axis=1) < (rho[self.inter_a] + rho[self.inter_b] + act_d) ** 2
+        act = np.flatnonzero(cand & near)
+        ds = centers[self.self_a] - centers[self.self_b]
+        s_act = np.flatnonzero(
+            np.sum(ds * ds, axis=1) < (rho[self.self_a] + rho[self.self_b] + act_d) ** 2
+        )
+        dr = centers[self.reg_link] - self.region_c[self.reg_k]
+        r_act = np.flatnonzero(
+            np.sum(dr * dr, axis=1)
+            < (rho[self.reg_link] + self.region_r[self.reg_k] + act_d) ** 2
+        )
+        sa_, sb_ = self.self_a[s_act], self.self_b[s_act]
+        rl, rk = self.reg_link[r_act], self.reg_k[r_act]
+        pa = np.concatenate([self.inter_a[act], sa_, rl])
+        pb_link = np.concatenate([self.inter_b[act], sb_])
         n_link_pairs = len(pb_link)
-        bar = np.concatenate([self.inter_bar[act], self.self_bar, self.reg_bar])
-        cb = np.concatenate([centers[pb_link], self.region_c[self.reg_k]])
-        Rb = np.concatenate(
-            [rotations[pb_link], np.broadcast_to(np.eye(d), (len(self.reg_k), d, d))]
-        )
-        sb = np.concatenate(
-            [self.semi[pb_link], np.repeat(self.region_r[self.reg_k][:, None], d, axis=1)]
-        )
+        bar = np.concatenate([self.inter_bar[act], self.self_bar[s_act], self.reg_bar[r_act]])
         P = len(pa)
         if P:
+            cb = np.concatenate([centers[pb_link], self.region_c[rk]])
+            Rb = np.concatenate([rotations[pb_link], np.broadcast_to(np.eye(d), (len(rk), d, d))])
+            sb = np.concatenate([self.semi[pb_link], np.repeat(self.region_r[rk][:, None], d, 1)])
             B = pair_barrier(centers[pa], rotations[pa], self.semi[pa], cb, Rb, sb)
             lnf, dln = self._pair_factors(B.value, bar)
         else:
@@ -277,74 +323,101 @@ class TeamController:
         ag_b = np.full(P, -1)
         ag_b[: len(act)] = self.link_agent[pb_link[: len(act)]]
         ag_b[len(act) : n_link_pairs] = -1  # self pairs: counted once, on agent a
-        ln_beta = np.bincount(ag_a, weights=lnf, minlength=N)
-        inter = slice(0, len(act))
-        ln_beta += np.bincount(ag_b[inter], weights=lnf[inter], minlength=N)
+        ln_beta = np.zeros(N)
+        if P:
+            inter = slice(0, len(act))
+            ln_beta += np.bincount(ag_a, weights=lnf, minlength=N)
+            ln_beta += np.bincount(ag_b[inter], weights=lnf[inter], minlength=N)
 
-        # --- base terms: workspace, connectivity; manipulability
-        Gb = np.zeros((N, d))  # d ln(base factors of β_i) / d p_B, per agent i's own β
+        # --- base terms: workspace, connectivity (vectorised); manipulability
+        R2 = self.ws_R2
+        val = 1.0 - np.sum(base * base, axis=1) / R2
+        ok = val > 0.0
+        ln_beta += np.where(ok, np.log(np.where(ok, val, 1.0)), _NEG_INF)
+        Gb_own = np.where(ok[:, None], (-2.0 / (R2 * np.where(ok, val, 1.0)))[:, None] * base, 0.0)
+        ci, cj = self.conn_i, self.conn_j
+        if ci.size:
+            e = base[ci] - base[cj]
+            d2 = self.conn_d2
+            fc, fpc = phi_c(1.0 - np.sum(e * e, axis=1) / d2)
+            okc = fc > 0.0
+            fs = np.where(okc, fc, 1.0)
+            ln_beta += np.bincount(ci, weights=np.where(okc, np.log(fs), _NEG_INF), minlength=N)
+            gc = np.where(okc, fpc / fs * (-2.0 / d2), 0.0)[:, None] * e
         man = np.empty(N)
         man_grad = []
-        ws_grad = []
         for i in range(N):
-            lw, gw = self._workspace(i, base[i], kin[i].J_base)
-            ln_beta[i] += lw
-            ws_grad.append(gw)
-            m, gm = self.robots[i].manipulability(q[i])
+            cm = self.const_manip[i]
+            m, gm = cm if cm is not None else self.robots[i].manipulability(q[i])
             man[i] = m
             if m > 0.0:
-                ln_beta[i] += 2.0 * np.log(m)
-                man_grad.append(2.0 * gm / m)
+                if cm is None:
+                    ln_beta[i] += 2.0 * np.log(m)
+                    man_grad.append(2.0 * gm / m)
+                else:
+                    ln_beta[i] += self.const_ln_man[i]
+                    man_grad.append(None)
             else:
                 ln_beta[i] = _NEG_INF
-                man_grad.append(np.zeros(self.n[i]))
-        conn = []
-        for i in range(N):
-            for j in np.flatnonzero(self.must[i]):
-                lc, gc = self._connect(i, j, base[i], base[j])
-                ln_beta[i] += lc
-                conn.append((i, j, gc))
+                man_grad.append(None)
 
         beta = np.exp(ln_beta)
-        gam = [self._gamma(i, q[i]) for i in range(N)]
-        gamma = np.array([x[0] for x in gam])
+        qa = np.concatenate(q)
+        err = qa - self.goal_all
+        gamma = np.bincount(self.coord_agent, weights=self.scale2_all * err * err, minlength=N)
         phi, dphi_dg, dphi_db = navigation(gamma, beta, k=g.k, rho=g.rho, E0=g.E0)
         w = dphi_db * beta  # coefficient of ∇ ln β_i in ∇φ_i
+        grad_all = (dphi_dg[self.coord_agent] * 2.0 * self.scale2_all) * err
 
         # --- assemble ∇_{q_i}φ_i + Σ_j ∇_{q_i}φ_j through the frame Jacobians
-        Gc = np.zeros((self.Lt, d))
-        Gw = None
+        Gb = w[:, None] * Gb_own
+        if ci.size:
+            wc = w[ci][:, None] * gc
+            np.add.at(Gb, ci, wc)
+            np.add.at(Gb, cj, -wc)
+        Gc = Gw = None
         if P:
             coef = w[ag_a].copy()
             coef[inter] += w[ag_b[inter]]
             s = (coef * dln)[:, None]
-            ca_w = s * B.d_ca
-            np.add.at(Gc, pa, ca_w)
-            np.add.at(Gc, pb_link, (s[:n_link_pairs] * B.d_cb[:n_link_pairs]))
-            wdim = B.d_wa.shape[1]
-            Gw = np.zeros((self.Lt, wdim))
+            Gc = np.zeros((self.Lt, d))
+            np.add.at(Gc, pa, s * B.d_ca)
+            np.add.at(Gc, pb_link, s[:n_link_pairs] * B.d_cb[:n_link_pairs])
+            Gw = np.zeros((self.Lt, B.d_wa.shape[1]))
             np.add.at(Gw, pa, s * B.d_wa)
             np.add.at(Gw, pb_link, s[:n_link_pairs] * B.d_wb[:n_link_pairs])
-        for i, j, gc in conn:
-            Gb[i] += w[i] * gc
-            Gb[j] -= w[i] * gc
-        grads, taus = [], []
-        c_hat = np.asarray(c_hat, float)
-        c_dot = np.empty(N)
+            near_links = np.zeros(self.Lt, bool)
+            near_links[pa] = True
+            near_links[pb_link] = True
+            near_agents = np.unique(self.link_agent[near_links])
+        else:
+            near_agents = ()
+        grads = [grad_all[self.q_off[i] : self.q_off[i + 1]] for i in range(N)]
         for i in range(N):
+            grads[i] = grads[i] + Gb[i] @ kin[i].J_base
+            if man_grad[i] is not None:
+                grads[i] = grads[i] + w[i] * man_grad[i]
+        for i in near_agents:
             k_i = kin[i]
             sl = slice(self.l_off[i], self.l_off[i + 1])
-            gr = dphi_dg[i] * gam[i][1]
-            gr = gr + w[i] * (ws_grad[i] + man_grad[i]) + Gb[i] @ k_i.J_base
-            gr = gr + np.einsum("ldn,ld->n", k_i.J_lin, Gc[sl])
-            if Gw is not None:
-                gr = gr + np.einsum("lwn,lw->n", k_i.J_ang, Gw[sl])
-            grads.append(gr)
-            qn = float(np.linalg.norm(q[i]))
-            v = np.asarray(dq[i], float)
-            grav = self.robots[i].gravity(q[i]) if d == 3 else 0.0
-            taus.append(grav - gr - c_hat[i] * qn * v - g.lambda_ * v)
-            c_dot[i] = g.sigma * float(v @ v) * qn
+            grads[i] = (
+                grads[i]
+                + np.einsum("ldn,ld->n", k_i.J_lin, Gc[sl])
+                + np.einsum("lwn,lw->n", k_i.J_ang, Gw[sl])
+            )
+        v_all = np.concatenate(dq)
+        c_hat = np.asarray(c_hat, float)
+        qn = np.sqrt(np.bincount(self.coord_agent, weights=qa * qa, minlength=N))
+        vv = np.bincount(self.coord_agent, weights=v_all * v_all, minlength=N)
+        c_dot = g.sigma * vv * qn
+        damp = (c_hat * qn + g.lambda_)[self.coord_agent] * v_all
+        taus = []
+        for i in range(N):
+            sl = slice(self.q_off[i], self.q_off[i + 1])
+            tau = -grads[i] - damp[sl]
+            if d == 3:
+                tau = tau + self.robots[i].gravity(q[i])
+            taus.append(tau)
         return TeamEval(
             tau=taus,
             c_hat_dot=c_dot,
@@ -436,7 +509,8 @@ class TeamController:
         lw, gw = self._workspace(i, k_i.base, k_i.J_base)
         ln_beta += lw
         d_self += gw
-        m_val, gm = r_i.manipulability(q_i)
+        cm = self.const_manip[i]
+        m_val, gm = cm if cm is not None else r_i.manipulability(q_i)
         if m_val > 0.0:
             ln_beta += 2.0 * np.log(m_val)
             d_self += 2.0 * gm / m_val

@@ -16,7 +16,9 @@ monitors verify at every sample that no pair beyond the sensing radius is below 
 On top of that bound, Δ̄ may be chosen smaller (the paper allows any value in (0, Δ̃]): a factor then
 acts only near contact. ``activation`` is the bounding-sphere clearance at which it starts to act:
 Δ̄_act is the sampled minimum of the barrier over orientations with the two centres at distance
-ρ_a + ρ_b + activation (ρ the largest semi-axis). Δ̄ = min(Δ̄_act, Δ̃ / SAFETY).
+ρ_a + ρ_b + s·activation, s ∈ {1, 1.5, 2, 4, 10} (ρ the largest semi-axis). Δ̄ = min(Δ̄_act, Δ̃ / SAFETY).
+Pairs whose bounding spheres are ``activation`` or more apart are then saturated and the
+controller does not evaluate them (the hot path evaluates only the pairs that are near).
 """
 
 from __future__ import annotations
@@ -57,25 +59,31 @@ def _in_ball(rng, n, dim, radius):
 @lru_cache(maxsize=4096)
 def activation_bar(sa: tuple, sb: tuple | None, rb: float, activation: float) -> float:
     """Δ̄_act for a link with semi-axes ``sa`` against a link ``sb`` or (``sb`` None) a region
-    sphere of radius ``rb``: the sampled minimum of the barrier at bounding-sphere clearance
-    ``activation``."""
+    sphere of radius ``rb``: the sampled minimum of the barrier over orientations and directions
+    with bounding-sphere clearance ``activation`` · {1, 1.5, 2, 4, 10}.
+
+    Every pair whose bounding spheres are at least ``activation`` apart is therefore saturated
+    (by this sampling): the controller skips such pairs without evaluating them.
+    """
     dim = len(sa)
     rng = np.random.default_rng(12345)
     n = N_SAMPLES
-    sa_ = np.broadcast_to(np.asarray(sa, float), (n, dim))
-    Ra = _random_rotations(rng, n, dim)
-    if sb is None:
-        sb_ = np.full((n, dim), float(rb))
-        Rb = np.broadcast_to(np.eye(dim), (n, dim, dim))
-        dist = max(sa) + rb + activation
-    else:
-        sb_ = np.broadcast_to(np.asarray(sb, float), (n, dim))
-        Rb = _random_rotations(rng, n, dim)
-        dist = max(sa) + max(sb) + activation
-    ca = np.zeros((n, dim))
-    cb = _random_directions(rng, n, dim) * dist
-    v = pair_barrier(ca, Ra, sa_, cb, Rb, sb_).value
-    return float(np.min(v))
+    vals = []
+    for scale in (1.0, 1.5, 2.0, 4.0, 10.0):
+        sa_ = np.broadcast_to(np.asarray(sa, float), (n, dim))
+        Ra = _random_rotations(rng, n, dim)
+        if sb is None:
+            sb_ = np.full((n, dim), float(rb))
+            Rb = np.broadcast_to(np.eye(dim), (n, dim, dim))
+            dist = max(sa) + rb + scale * activation
+        else:
+            sb_ = np.broadcast_to(np.asarray(sb, float), (n, dim))
+            Rb = _random_rotations(rng, n, dim)
+            dist = max(sa) + max(sb) + scale * activation
+        ca = np.zeros((n, dim))
+        cb = _random_directions(rng, n, dim) * dist
+        vals.append(np.min(pair_barrier(ca, Ra, sa_, cb, Rb, sb_).value))
+    return float(min(vals))
 
 
 @lru_cache(maxsize=4096)

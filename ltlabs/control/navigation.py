@@ -36,13 +36,15 @@ def navigation(
     beta = np.asarray(beta, dtype=float)
     ok = beta > 0.0
     b = np.where(ok, beta, 1.0)
-    g_k = gamma**k
-    s = (g_k + rho * b) ** (1.0 / k)
-    # s − γ = ρβ / (Σ_{m<k} s^{k−1−m} γ^m): avoids cancellation when γ^k ≫ ρβ.
-    m = np.arange(int(np.ceil(k))) if float(k).is_integer() else None
-    if m is not None:
-        denom = np.sum(s[..., None] ** (k - 1 - m) * gamma[..., None] ** m, axis=-1)
-        D = rho * b / denom
+    s = (gamma**k + rho * b) ** (1.0 / k)
+    if float(k).is_integer() and k >= 1:
+        # s − γ = ρβ / Σ_{m<k} s^{k−1−m} γ^m: no cancellation when γ^k ≫ ρβ (Horner in s).
+        total = np.zeros_like(s)
+        g_m = np.ones_like(s)
+        for _ in range(int(k)):
+            total = total * s + g_m
+            g_m = g_m * gamma
+        D = rho * b / total
     else:
         D = s - gamma
     s_1k = s ** (1.0 - k)

@@ -63,8 +63,13 @@ def inner(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
 
 
 def matmul(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
-    """Batched product of small matrices by broadcasting (faster than np.matmul for 2×2, 3×3)."""
-    return np.sum(X[..., :, :, None] * Y[..., None, :, :], axis=-2)
+    """Batched product of small matrices."""
+    return np.matmul(X, Y)
+
+
+def matvec(X: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Batched matrix-vector product (..., n, n) × (..., n)."""
+    return np.matmul(X, v[..., None])[..., 0]
 
 
 def axial(M: np.ndarray) -> np.ndarray:
@@ -86,12 +91,7 @@ def cross2(r: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 def horner(coef: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Value and derivative of polynomials ``coef (P, n+1)`` (highest degree first) at ``x (P,)``."""
-    f = coef[:, 0].copy()
-    df = np.zeros_like(x)
-    for k in range(1, coef.shape[1]):
-        df = df * x + f
-        f = f * x + coef[:, k]
-    return f, df
+    return _horner_t(coef.T, x)
 
 
 def real_roots_quadratic(a, b, c):
@@ -106,58 +106,87 @@ def real_roots_quadratic(a, b, c):
     return np.stack([r1, r2], axis=-1)
 
 
-def real_roots_cubic(a, b, c, d):
-    """Real roots of a x³ + b x² + c x + d (a ≠ 0) as (P, 3), NaN where complex.
+def smallest_real_root_cubic(a, b, c, d):
+    """Smallest real root of a x³ + b x² + c x + d (a ≠ 0), vectorised.
 
-    Closed form (trigonometric for three real roots, Cardano for one), then two Newton
-    steps on the original cubic to remove the cancellation of the closed form.
+    Closed form (trigonometric branch k = 2 for three real roots, Cardano for one), then two
+    Newton steps on the cubic to remove the cancellation of the closed form.
     """
     B, C, D = b / a, c / a, d / a
-    p = C - B * B / 3
-    q = 2 * B**3 / 27 - B * C / 3 + D
-    disc = (q / 2) ** 2 + (p / 3) ** 3
+    B3 = B / 3
+    p = C - B * B3
+    q = (2 * B3 * B3 - C) * B3 + D
+    disc = 0.25 * q * q + p * p * p / 27
     three = disc <= 0
     m = 2 * np.sqrt(np.maximum(-p / 3, 0))
     with np.errstate(divide="ignore", invalid="ignore"):
         arg = np.where(m > 0, 3 * q / (p * m), 0.0)
-    theta = np.arccos(np.clip(arg, -1, 1)) / 3
-    k = np.arange(3) * (2 * np.pi / 3)
-    t3 = m[:, None] * np.cos(theta[:, None] - k[None, :])
-    sq = np.sqrt(np.maximum(disc, 0))
-    t1 = np.cbrt(-q / 2 + sq) + np.cbrt(-q / 2 - sq)
-    t = np.where(three[:, None], t3, np.stack([t1, np.full_like(t1, np.nan), t1 * np.nan], -1))
-    x = t - (B / 3)[:, None]
+    t_three = m * np.cos(np.arccos(np.clip(arg, -1, 1)) / 3 + 2 * np.pi / 3)
+    if three.all():
+        t = t_three
+    else:
+        sq = np.sqrt(np.maximum(disc, 0))
+        t = np.where(three, t_three, np.cbrt(-q / 2 + sq) + np.cbrt(-q / 2 - sq))
+    x = t - B3
     for _ in range(2):
-        f = ((x + B[:, None]) * x + C[:, None]) * x + D[:, None]
-        df = (3 * x + 2 * B[:, None]) * x + C[:, None]
+        f = ((x + B) * x + C) * x + D
+        df = (3 * x + 2 * B) * x + C
         with np.errstate(divide="ignore", invalid="ignore"):
-            step = np.where(df != 0, f / df, 0.0)
+            step = f / df
         x = x - np.where(np.isfinite(step), step, 0.0)
     return x
 
 
-def bracketed_root(coef, lo, hi, x0, *, iters=80):
-    """Root of each polynomial in (lo, hi) where it changes sign: safeguarded Newton.
+def _horner_t(coefT, x):
+    """Value and derivative for coefficients given as (n+1, P) rows (highest degree first)."""
+    f = coefT[0] * np.ones_like(x)
+    df = np.zeros_like(x)
+    for row in coefT[1:]:
+        df = df * x + f
+        f = f * x + row
+    return f, df
 
-    Newton steps that leave the current bracket are replaced by bisection, so the iteration
-    always converges (linearly at worst, quadratically near a simple root).
+
+def bracketed_root(coef, lo, hi, x0, *, iters=100):
+    """Root of each polynomial ``coef (P, n+1)`` in (lo, hi) where it changes sign.
+
+    Safeguarded Newton: a step that leaves the current bracket is replaced by bisection, so the
+    iteration always converges (linearly at worst, quadratically near a simple root). A root is
+    frozen one Newton step after its step fell below 1e-9 |x|; only unfrozen roots are iterated.
     """
-    lo = lo.copy()
-    hi = hi.copy()
-    flo, _ = horner(coef, lo)
-    neg_lo = flo < 0
-    x = np.clip(x0, lo, hi)
-    for _ in range(iters):
-        f, df = horner(coef, x)
+    coefT = np.ascontiguousarray(coef.T)
+    x = np.clip(x0, lo, hi).astype(float)
+    lo = np.array(lo, dtype=float)
+    hi = np.array(hi, dtype=float)
+    neg_lo = _horner_t(coefT, lo)[0] < 0
+    act = np.arange(x.size)
+    last = np.zeros(x.size, dtype=bool)
+    # The first steps run on the full arrays (nearly all roots need them), no index gathering.
+    for _ in range(3):
+        f, df = _horner_t(coefT, x)
         same = (f < 0) == neg_lo
         lo = np.where(same, x, lo)
         hi = np.where(same, hi, x)
         with np.errstate(divide="ignore", invalid="ignore"):
             xn = x - f / df
-        bad = ~((xn > lo) & (xn < hi)) | ~np.isfinite(xn)
-        xn = np.where(bad, 0.5 * (lo + hi), xn)
-        done = (np.abs(xn - x) <= 4e-16 * np.abs(x) + 1e-300) | (f == 0)
-        x = np.where(f == 0, x, xn)
-        if done.all():
+        bad = ~((xn >= lo) & (xn <= hi)) | ~np.isfinite(xn)
+        x = np.where(f == 0, x, np.where(bad, 0.5 * (lo + hi), xn))
+    for _ in range(iters):
+        if act.size == 0:
             break
+        xa, la, ha, ca = x[act], lo[act], hi[act], coefT[:, act]
+        f, df = _horner_t(ca, xa)
+        same = (f < 0) == neg_lo[act]
+        la = np.where(same, xa, la)
+        ha = np.where(same, ha, xa)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xn = xa - f / df
+        bad = ~((xn >= la) & (xn <= ha)) | ~np.isfinite(xn)
+        xn = np.where(f == 0, xa, np.where(bad, 0.5 * (la + ha), xn))
+        small = (np.abs(xn - xa) <= 1e-9 * np.abs(xa) + 1e-300) | (f == 0)
+        x[act], lo[act], hi[act] = xn, la, ha
+        # Newton converges quadratically: after a step ≤ 1e-9 |x|, one more step is exact.
+        keep = ~last[act]
+        last[act] = small
+        act = act[keep]
     return x

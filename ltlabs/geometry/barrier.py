@@ -37,8 +37,9 @@ from ltlabs.geometry._linalg import (
     inner,
     inv2,
     matmul,
-    real_roots_cubic,
+    matvec,
     real_roots_quadratic,
+    smallest_real_root_cubic,
 )
 from ltlabs.geometry.ellipsoid import PLANES, Ellipsoid, dual_matrix
 
@@ -107,7 +108,7 @@ def _dual_pose_grad(G, GQ, Q, cs, ix, d):
     G11 = G[:, :2, :2]
     g12 = G[:, :2, 2]
     d_c = np.zeros((P, d))
-    d_c[:, ix] = -2.0 * (np.einsum("pij,pj->pi", G11, cs) + g12)
+    d_c[:, ix] = -2.0 * (matvec(G11, cs) + g12)
     Gfull = np.zeros((P, d, d))
     Gfull[:, ix[:, None], ix[None, :]] = G11 + GQ
     d_w = 2.0 * axial(matmul(Q, Gfull))
@@ -179,7 +180,7 @@ def _relative(ca, Ra, sa, cb, Rb, sb):
     Nm = matmul(RaT, Rb) * sb[:, None, :] / sa[:, :, None]
     Qp = matmul(Nm, np.swapaxes(Nm, 1, 2))
     r = cb - ca
-    cp = np.einsum("pij,pi->pj", Ra, r) / sa
+    cp = matvec(RaT, r) / sa
     return Qp, cp, r
 
 
@@ -198,8 +199,8 @@ def _pencil_poly(Qp, cp):
         adjQ = cof3(Qp)
         t2 = np.trace(adjQ, axis1=1, axis2=2)
         t3 = det3(Qp)
-        Qc = np.einsum("pij,pj->pi", Qp, cp)
-        aQc = np.einsum("pij,pj->pi", adjQ, cp)
+        Qc = matvec(Qp, cp)
+        aQc = matvec(adjQ, cp)
         k1 = np.sum(cp * Qc, -1) - t1 * k0
         k2 = np.sum(cp * aQc, -1)
         one = np.ones_like(t1)
@@ -208,7 +209,7 @@ def _pencil_poly(Qp, cp):
         return coef, 1.0, inv
     adjQ = adj2(Qp)
     t2 = det2(Qp)
-    aQc = np.einsum("pij,pj->pi", adjQ, cp)
+    aQc = matvec(adjQ, cp)
     k2 = np.sum(cp * aQc, -1)
     one = np.ones_like(t1)
     # p = −μ³ + (1 + t1 − k0) μ² + (k2 − t1 − t2) μ + t2; q = −p.
@@ -218,18 +219,21 @@ def _pencil_poly(Qp, cp):
 
 
 def _critical_max(coef):
-    """(μ*, q(μ*)): the maximum of q over the negative half-line, attained at a critical point."""
+    """(μ*, q(μ*)) with μ* the smallest real critical point of q, or 0 if it is not negative.
+
+    max_{μ<0} q > 0 iff the pair is separated, and then the maximiser is the smallest critical
+    point: with roots μ1 < μ2 < 0 < μ3 ≤ μ4 the critical points lie in (μ1, μ2) (a maximum),
+    (μ2, μ3) (a minimum, q < 0 there) and (μ3, μ4). Otherwise q ≤ 0 on μ < 0 and q(μ*) ≤ 0 too.
+    """
     n = coef.shape[1] - 1
     dcoef = coef[:, :-1] * np.arange(n, 0, -1)[None, :]
     if n == 4:
-        crit = real_roots_cubic(*dcoef.T)
+        crit = smallest_real_root_cubic(*dcoef.T)
     else:
-        crit = real_roots_quadratic(*dcoef.T)
+        with np.errstate(invalid="ignore"):
+            crit = np.min(real_roots_quadratic(*dcoef.T), axis=1)
     crit = np.where(np.isfinite(crit) & (crit < 0), crit, 0.0)
-    vals = np.stack([horner(coef, crit[:, k])[0] for k in range(crit.shape[1])], axis=-1)
-    best = np.argmax(vals, axis=1)
-    idx = np.arange(coef.shape[0])
-    return crit[idx, best], vals[idx, best]
+    return crit, horner(coef, crit)[0]
 
 
 def pencil_separated(ca, Ra, sa, cb, Rb, sb) -> np.ndarray:
@@ -256,8 +260,9 @@ def _pencil(ca, Ra, sa, cb, Rb, sb, *, grad=True):
     out = Barrier(value, np.zeros((P, d)), np.zeros((P, w)), np.zeros((P, d)), np.zeros((P, w)))
     if not sep.any():
         return out
-    cs = coef[sep]
-    ms, qs = mu_s[sep], q_s[sep]
+    sel = slice(None) if sep.all() else sep
+    cs = coef[sel]
+    ms, qs = mu_s[sel], q_s[sel]
     n = cs.shape[1] - 1
     # q''(μ*) for the first Newton guess μ* ∓ sqrt(2 q* / |q''|) (exact for a parabola).
     d2 = cs[:, :-2] * (np.arange(n, 1, -1) * np.arange(n - 1, 0, -1))[None, :]
@@ -265,36 +270,35 @@ def _pencil(ca, Ra, sa, cb, Rb, sb, *, grad=True):
     h = np.sqrt(2 * qs / np.maximum(np.abs(q2), 1e-300))
     lo = -(1 + np.max(np.abs(cs[:, 1:] / cs[:, :1]), axis=1))
     mu1 = bracketed_root(cs, lo, ms, ms - h)
-    mu2 = bracketed_root(cs, ms, np.zeros_like(ms), ms + h)
-    value[sep] = (mu1 - mu2) ** 2 / (mu1 * mu2)
+    # μ2: Newton from 0 converges in ~5 steps unless near tangency, where the parabola is better.
+    x2 = np.where(h < 0.25 * np.abs(ms), ms + h, 0.0)
+    mu2 = bracketed_root(cs, ms, np.zeros_like(ms), x2)
+    value[sel] = (mu1 - mu2) ** 2 / (mu1 * mu2)
     if not grad:
         return out
     # r = μ1/μ2 + μ2/μ1 − 2; dμ_i = −σ ∂p(μ_i) / q'(μ_i) (implicit function theorem).
-    wts = []
-    for mu, dr in ((mu1, 1 / mu2 - mu2 / mu1**2), (mu2, 1 / mu1 - mu1 / mu2**2)):
-        dq = horner(cs, mu)[1]
-        wts.append((mu, -sigma * dr / dq))
-    inv = {k: v[sep] for k, v in inv.items()}
-    Q, c = Qp[sep], cp[sep]
+    w1 = -sigma * (1 / mu2 - mu2 / mu1**2) / horner(cs, mu1)[1]
+    w2 = -sigma * (1 / mu1 - mu1 / mu2**2) / horner(cs, mu2)[1]
+    # Σ_i w_i μ_i^k for k = 0…3: every ∂p/∂(invariant) is a polynomial in μ.
+    m1 = w1 + w2
+    m2 = w1 * mu1 + w2 * mu2
+    m3 = w1 * mu1**2 + w2 * mu2**2
+    m4 = w1 * mu1**3 + w2 * mu2**3
+    inv = {k: v[sel] for k, v in inv.items()}
+    Q, c = Qp[sel], cp[sel]
     eye = np.eye(d)[None]
     e = lambda x: x[:, None, None]  # noqa: E731
     if d == 3:
         # p = −μ⁴ + (1+t1−k0)μ³ − (t1+t2+k1)μ² + (t2+t3−k2)μ − t3.
-        pt1 = sum(wi * (m**3 - m**2) for m, wi in wts)
-        pt2 = sum(wi * (m - m**2) for m, wi in wts)
-        pt3 = sum(wi * (m - 1) for m, wi in wts)
-        pk0 = sum(wi * (-(m**3)) for m, wi in wts)
-        pk1 = sum(wi * (-(m**2)) for m, wi in wts)
-        pk2 = sum(wi * (-m) for m, wi in wts)
+        pt1, pt2, pt3 = m4 - m3, m2 - m3, m2 - m1
+        pk0, pk1, pk2 = -m4, -m3, -m2
         t1, k0, adjQ = inv["t1"], inv["k0"], inv["adjQ"]
         ccT = c[:, :, None] * c[:, None, :]
-        H = (
-            e(pt1) * eye
-            + e(pt2) * (e(t1) * eye - Q)
-            + e(pt3) * adjQ
-            + e(pk1) * (ccT - e(k0) * eye)
-            + e(pk2) * (cof3(Q + ccT) - adjQ)
-        )
+        # Σ of ∂p/∂t1 I + ∂p/∂t2 (t1 I − Q) + ∂p/∂t3 adj Q + ∂p/∂k1 (c cᵀ − k0 I)
+        #   + ∂p/∂k2 (adj(Q + c cᵀ) − adj Q), grouped to keep (P,3,3) temporaries few.
+        H = e(pt3 - pk2) * adjQ - e(pt2) * Q + e(pk1) * ccT + e(pk2) * cof3(Q + ccT)
+        diag = pt1 + pt2 * t1 - pk1 * k0
+        H[:, [0, 1, 2], [0, 1, 2]] += diag[:, None]
         hv = (
             2 * pk0[:, None] * c
             + pk1[:, None] * (2 * inv["Qc"] - 2 * t1[:, None] * c)
@@ -302,25 +306,26 @@ def _pencil(ca, Ra, sa, cb, Rb, sb, *, grad=True):
         )
     else:
         # p = −μ³ + (1+t1−k0)μ² + (k2−t1−t2)μ + t2.
-        pt1 = sum(wi * (m**2 - m) for m, wi in wts)
-        pt2 = sum(wi * (1 - m) for m, wi in wts)
-        pk0 = sum(wi * (-(m**2)) for m, wi in wts)
-        pk2 = sum(wi * m for m, wi in wts)
+        pt1, pt2 = m3 - m2, m1 - m2
+        pk0, pk2 = -m3, m2
         k0 = inv["k0"]
         ccT = c[:, :, None] * c[:, None, :]
         H = e(pt1) * eye + e(pt2) * inv["adjQ"] + e(pk2) * (e(k0) * eye - ccT)
         hv = 2 * pk0[:, None] * c + 2 * pk2[:, None] * inv["aQc"]
     # Back to the world: Q' = A⁻¹ Q_b A⁻ᵀ, c' = A⁻¹ (c_b − c_a) with A = R_a S_a.
-    Ras = Ra[sep] / sa[sep][:, None, :]
-    Gb = matmul(matmul(Ras, H), np.swapaxes(Ras, 1, 2))
-    Qb = _shape(Rb[sep], sb[sep])
-    d_wb = 2.0 * axial(matmul(Qb, Gb))
-    d_cb = np.einsum("pij,pj->pi", Ras, hv)
+    # G_b = A⁻ᵀ H A⁻¹ and Q_b = A Q' Aᵀ, so Q_b G_b = R_a (S_a Q' H S_a⁻¹) R_aᵀ, and the axial
+    # vector of R X Rᵀ is R axial(X).
+    Ras, sas = Ra[sel], sa[sel]
+    X = matmul(Q, H) * (sas[:, :, None] / sas[:, None, :])
+    d_wb = 2.0 * axial(X)
+    if d == 3:
+        d_wb = matvec(Ras, d_wb)
+    d_cb = matvec(Ras, hv / sas)
     # Rigid invariance: translating / rotating both about c_a leaves r unchanged.
-    out.d_cb[sep] = d_cb
-    out.d_ca[sep] = -d_cb
-    out.d_wb[sep] = d_wb
-    out.d_wa[sep] = -d_wb - cross2(r[sep], d_cb)
+    out.d_cb[sel] = d_cb
+    out.d_ca[sel] = -d_cb
+    out.d_wb[sel] = d_wb
+    out.d_wa[sel] = -d_wb - cross2(r[sel], d_cb)
     return out
 
 

@@ -11,7 +11,13 @@ coupled group plans on the synchronous product of its T_i restricted to rounds t
 for every must-stay pair of the group (:mod:`ltlabs.abstraction.feasibility`), against one Büchi
 automaton for the conjunction of its tasks (:mod:`ltlabs.logic.buchi`). The plan of each group is
 an optimal lasso of its product (:mod:`ltlabs.planning.lasso`): optimal among the lassos whose
-cycle closes in the product automaton, i.e. the suffix is a cycle of product states.
+cycle closes in the product automaton, i.e. the suffix is a cycle of product states (the usual
+prefix–suffix optimality). That lasso is then shortened to the cheapest lasso of the same
+ω-word (:func:`shorten`): Spot's automata often need one lap of the cycle before the run settles
+(``GF a & GF c`` from a: product optimum a c a (c a)^ω, reported as a (c a)^ω), and the
+region lasso is what the cost of issue 2 §4 counts. A word whose run needs several laps of a
+short region cycle to close may still have a cheaper region lasso than the one found; the
+optimum over region lassos in general is not a shortest-path problem.
 
 Alignment. Groups are independent, but a team plan has one prefix and one suffix length: the
 team prefix has the length of the longest group prefix (shorter groups continue around their
@@ -41,7 +47,7 @@ from ltlabs.abstraction.transition_system import (
 from ltlabs.errors import InfeasibleError, UnsatisfiableError
 from ltlabs.logic.buchi import parse_formula, rename_aps, translate
 from ltlabs.logic.product import Product, product, team_product
-from ltlabs.planning.lasso import Lasso, optimal_lasso
+from ltlabs.planning.lasso import optimal_lasso
 from ltlabs.spec.model import Mission
 
 
@@ -72,6 +78,7 @@ class GroupPlan:
     cost: PlanCost
     product_states: int
     product_edges: int
+    product_cost: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -242,22 +249,53 @@ def group_product(
     return team_product([tss[a] for a in agents], translate(f), feas)
 
 
-def _lasso_regions(prod: Product, lasso: Lasso) -> dict[str, AgentPlan]:
-    agents = prod.system.agents
-    pre = [prod.regions(s) for s in lasso.prefix]
-    cyc = [prod.regions(s) for s in lasso.cycle]
-    return {
-        a: AgentPlan(tuple(r[i] for r in pre), tuple(r[i] for r in cyc))
-        for i, a in enumerate(agents)
-    }
+def _joint_cost(prod: Product, pre, cyc, w) -> PlanCost:
+    names = prod.system.region_names
+    c = prod.system.C
+
+    def step(x, y):
+        return float(sum(c[names.index(u), names.index(v)] for u, v in zip(x, y, strict=True)))
+
+    p = sum(step(x, y) for x, y in itertools.pairwise(pre))
+    q = sum(step(x, y) for x, y in itertools.pairwise([pre[-1], *cyc]))
+    return PlanCost(p, q, p + w * q, w)
+
+
+def shorten(prefix: list, cycle: list) -> tuple[list, list]:
+    """The cheapest lasso of the same ω-word: a cycle made of m equal laps becomes one lap, and
+    while the prefix's last round equals the cycle's last round the prefix ends one round earlier
+    (the cycle rotated). Both keep the word, so acceptance, and never raise the cost.
+
+    >>> shorten(["a", "c", "a"], ["c", "a", "c", "a"])
+    (['a'], ['c', 'a'])
+    """
+    n = len(cycle)
+    for p in range(1, n + 1):
+        if n % p == 0 and cycle == cycle[:p] * (n // p):
+            cycle = cycle[:p]
+            break
+    while len(prefix) > 1 and (len(cycle) == 1 or prefix[-2] == cycle[-2]):
+        if len(cycle) == 1 and prefix[-2] != cycle[-1]:
+            break
+        prefix = prefix[:-1]
+        cycle = [cycle[-1], *cycle[:-1]]
+    return prefix, cycle
 
 
 def _solve(prod: Product, w: float):
+    """(plans, cost of the shortened plan, lasso cost in the product) or None."""
     lasso = optimal_lasso(prod, w)
     if lasso is None:
         return None
-    c = PlanCost(lasso.prefix_cost, lasso.suffix_cost, lasso.prefix_cost + w * lasso.suffix_cost, w)
-    return _lasso_regions(prod, lasso), c
+    pre = [prod.regions(s) for s in lasso.prefix]
+    cyc = [prod.regions(s) for s in lasso.cycle]
+    pre, cyc = shorten(pre, cyc)
+    plans = {
+        a: AgentPlan(tuple(r[i] for r in pre), tuple(r[i] for r in cyc))
+        for i, a in enumerate(prod.system.agents)
+    }
+    cost = _joint_cost(prod, pre, cyc, w)
+    return plans, cost, lasso.prefix_cost + w * lasso.suffix_cost
 
 
 def align(plans: Sequence[Mapping[str, AgentPlan]]) -> dict[str, AgentPlan]:
@@ -420,7 +458,7 @@ def plan_mission(mission: Mission, *, d_bars: Mapping[str, float] | None = None)
             res = _solve(prod, w)
             if res is None:
                 _diagnose_group(mission, agents, tss, d_bars)
-        plans, cost = res
+        plans, cost, product_cost = res
         groups.append(
             GroupPlan(
                 agents,
@@ -429,6 +467,7 @@ def plan_mission(mission: Mission, *, d_bars: Mapping[str, float] | None = None)
                 cost,
                 prod.num_states,
                 prod.num_edges,
+                product_cost,
             )
         )
     aligned = align([g.plans for g in groups])

@@ -23,6 +23,7 @@ from ltlabs.report.plots import (
     draw_workspace,
     ellipse_xy,
     new_figure,
+    round_segments,
 )
 from ltlabs.sim.trace import Trace
 
@@ -68,19 +69,22 @@ def write_animation(
     *,
     max_frames: int = MAX_FRAMES,
     fps: int = 15,
-    dpi: int = 72,
+    dpi: int = 80,
 ) -> Path:
     """Write the animation to ``path`` (``.gif`` or ``.mp4``, by its suffix) and return it.
 
     Each frame shows the workspace and regions, every link ellipsoid (xy shadow in 3D), the base
-    paths so far, and the round and simulated time in the title (so no two frames are equal:
-    Pillow would merge identical consecutive GIF frames).
+    paths since the start of the current round, and the round and simulated time in the title
+    (so no two frames are equal: Pillow would merge identical consecutive GIF frames).
     """
     path = Path(path)
     frames = frame_indices(trace.t, max_frames, trace.round)
     colors = agent_colors(len(trace.agents))
     bases = base_link_indices(trace)
-    records = {r.index: r for r in trace.rounds}
+    records = dict(enumerate(trace.rounds))  # trace.round indexes trace.rounds
+    round_start = np.zeros(trace.t.size, dtype=int)  # first sample of each sample's round
+    for _, idx in round_segments(trace):
+        round_start[idx] = idx[0]
 
     # A fixed layout: a layout engine would re-run its solver on every frame.
     fig = new_figure(5.0, 5.2, layout=None)
@@ -107,12 +111,11 @@ def write_animation(
             e.set_height(h)
             e.set_angle(ang)
         for i, line in enumerate(trails):
-            p = trace.link_center[: k + 1, bases[i]]
+            p = trace.link_center[round_start[k] : k + 1, bases[i]]
             line.set_data(p[:, 0], p[:, 1])
-        ri = int(trace.round[k])
-        rec = records.get(ri)
-        phase = f" ({rec.phase})" if rec is not None else ""
-        title.set_text(f"{mission.name}{note}: round {ri}{phase}, t = {trace.t[k]:7.2f} s")
+        rec = records.get(int(trace.round[k]))
+        label = f"round {rec.index} ({rec.phase})" if rec is not None else f"round {trace.round[k]}"
+        title.set_text(f"{mission.name}{note}: {label}, t = {trace.t[k]:7.2f} s")
 
     if path.suffix == ".mp4":
         writer = animation.FFMpegWriter(fps=fps, bitrate=800)

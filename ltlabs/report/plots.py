@@ -64,7 +64,9 @@ def ellipse_xy(center, rotation, semi_axes) -> tuple[np.ndarray, float, float, f
 
 
 def round_segments(trace: Trace) -> list[tuple[int, np.ndarray]]:
-    """Contiguous runs of samples of one round: [(round index, sample indices), ...]."""
+    """Contiguous runs of samples of one round: [(position in ``trace.rounds``, sample
+    indices), ...]. ``trace.round`` indexes ``trace.rounds``; ``RoundRecord.index`` is the
+    round's number in the plan (idle rounds are skipped by the simulator, so they differ)."""
     r = np.asarray(trace.round)
     if r.size == 0:
         return []
@@ -162,7 +164,7 @@ def plot_workspace(mission, trace: Trace, path: str | Path) -> Path:
     axes = np.atleast_1d(fig.subplots(nrows, ncols, squeeze=False)).ravel()
     colors = agent_colors(len(trace.agents))
     bases = base_link_indices(trace)
-    records = {r.index: r for r in trace.rounds}
+    records = dict(enumerate(trace.rounds))  # trace.round indexes trace.rounds
     for ax, (ri, idx) in zip(axes[: len(segs)], segs, strict=True):
         draw_workspace(ax, mission)
         rec = records.get(ri)
@@ -174,8 +176,8 @@ def plot_workspace(mission, trace: Trace, path: str | Path) -> Path:
             if rec is not None:
                 move = f": {rec.sources.get(name, '?')}→{rec.targets.get(name, '?')}"
             ax.plot(p[:, 0], p[:, 1], color=colors[i], lw=1.2, zorder=2, label=f"{name}{move}")
-        phase = f" ({rec.phase})" if rec is not None else ""
-        title = f"round {ri}{phase}, t = {trace.t[idx[0]]:.1f}–{trace.t[idx[-1]]:.1f} s"
+        label = f"round {rec.index} ({rec.phase})" if rec is not None else f"round {ri}"
+        title = f"{label}, t = {trace.t[idx[0]]:.1f}–{trace.t[idx[-1]]:.1f} s"
         if rec is not None and rec.status != "ok":
             title += f" [{rec.status}]"
         ax.set_title(title, fontsize=9)

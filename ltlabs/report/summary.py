@@ -23,7 +23,10 @@ SUMMARY_FORMAT = "ltlabs-run-summary/1"
 def run_status(trace: Trace) -> str:
     """``"violated"`` if a monitored guarantee failed, ``"timeout"`` if a round ran out of time
     before every agent arrived (Def. agent transition not completed), else ``"ok"``."""
-    if trace.violation is not None or any(r.status == "violated" for r in trace.rounds):
+    v = trace.violation
+    if v is not None and v.guarantee == "time limit":
+        return "timeout"
+    if v is not None or any(r.status == "violated" for r in trace.rounds):
         return "violated"
     if any(r.status == "timeout" for r in trace.rounds):
         return "timeout"
@@ -41,13 +44,15 @@ def round_summaries(trace: Trace) -> list[dict]:
 
     ``min_beta``, ``max_tau`` (max over the round's samples of ‖τ_i‖₂) and ``c_tilde_final``
     (c̃_i = ĉ_i − c_i at the round's last sample) are per agent, from the samples with
-    ``trace.round == index``; ``min_clearance`` [m] and ``min_connectivity_margin`` [m]
-    (d_con_i − ‖p_Bi − p_Bj‖ over the must-stay pairs) come from the monitors.
+    ``trace.round`` equal to the round's position in ``trace.rounds`` (``index`` is its number
+    in the plan, which differs once the simulator has skipped an idle round);
+    ``min_clearance`` [m] and ``min_connectivity_margin`` [m] (d_con_i − ‖p_Bi − p_Bj‖ over the
+    must-stay pairs) come from the monitors.
     """
     c_tilde = trace.c_tilde
     out = []
-    for rec in trace.rounds:
-        sel = np.flatnonzero(trace.round == rec.index)
+    for pos, rec in enumerate(trace.rounds):
+        sel = np.flatnonzero(trace.round == pos)
         row = {
             "index": rec.index,
             "phase": rec.phase,
@@ -157,19 +162,21 @@ def _num(x: float | None, fmt: str) -> str:
 
 def format_table(summary: dict) -> str:
     """The per-round table ``ltlabs run`` prints: one line per round and agent; the round-wide
-    columns (duration, clearance, connectivity margin) on the round's first line."""
+    columns on the round's first line: duration ``dur``, min signed clearance ``clear`` and min
+    connectivity margin ``conn`` over the round. Per agent: ``move`` (source→target), min β_i,
+    max ‖τ_i‖ and c̃_i at the end of the round."""
     head = (
         "round",
         "phase",
         "status",
-        "duration[s]",
-        "min clear.[m]",
-        "min conn.[m]",
+        "dur[s]",
+        "clear[m]",
+        "conn[m]",
         "agent",
-        "transition",
+        "move",
         "min β_i",
-        "max ‖τ_i‖",
-        "final c̃_i",
+        "max‖τ_i‖",
+        "c̃_i end",
     )
     rows = []
     for r in summary["rounds"]:

@@ -8,6 +8,8 @@
 
 from __future__ import annotations
 
+import copy
+
 from ltlabs.errors import SpecError
 from ltlabs.robots.robot import Kinematics, LinkInfo, Robot
 from ltlabs.spec.model import RobotSpec
@@ -15,6 +17,9 @@ from ltlabs.spec.model import RobotSpec
 __all__ = ["Kinematics", "LinkInfo", "Robot", "build_robot"]
 
 BUILTIN_MODELS = ("paper", "planar_arm", "spatial_arm")
+
+# Loading a URDF and fitting its ellipsoids takes 0.1–1 s; several packages build the same robot.
+_URDF_CACHE: dict = {}
 
 
 def build_robot(spec: RobotSpec, dim: int, **urdf_options) -> Robot:
@@ -39,10 +44,28 @@ def build_robot(spec: RobotSpec, dim: int, **urdf_options) -> Robot:
 
         return build_builtin(spec, dim)
     if spec.model == "urdf":
-        from ltlabs.robots.urdf import build_urdf
-
-        return build_urdf(spec, dim, **urdf_options)
+        return _cached_urdf(spec, dim, urdf_options)
     raise SpecError(
         "robot.model",
         f"unknown model {spec.model!r}; expected one of {[*BUILTIN_MODELS, 'urdf']}",
     )
+
+
+def _cached_urdf(spec: RobotSpec, dim: int, options: dict) -> Robot:
+    """A URDF robot built once per (spec, dim, options); each call gets its own Pinocchio data
+    (the model is shared and never modified after the build)."""
+    from ltlabs.robots.urdf import build_urdf
+
+    key = (spec, dim, tuple(sorted((k, _freeze(v)) for k, v in options.items())))
+    robot = _URDF_CACHE.get(key)
+    if robot is None:
+        robot = _URDF_CACHE[key] = build_urdf(spec, dim, **options)
+    twin = copy.copy(robot)
+    twin.data = robot.model.createData()
+    return twin
+
+
+def _freeze(value):
+    if isinstance(value, (list, tuple)):
+        return tuple(value)
+    return value

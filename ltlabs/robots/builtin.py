@@ -53,7 +53,9 @@ def base_model(dim: int, base_height: float) -> tuple[pin.Model, int]:
     model = pin.Model()
     model.gravity = pin.Motion(GRAVITY, np.zeros(3))
     h = float(base_height) if dim == 3 else 0.0
-    jx = model.addJoint(0, pin.JointModelPX(), pin.SE3(np.eye(3), np.array([0.0, 0.0, h])), "base_x")
+    jx = model.addJoint(
+        0, pin.JointModelPX(), pin.SE3(np.eye(3), np.array([0.0, 0.0, h])), "base_x"
+    )
     jy = model.addJoint(jx, pin.JointModelPY(), pin.SE3.Identity(), "base_y")
     return model, jy
 
@@ -65,9 +67,7 @@ def _add_link(model, joint, name, link: LinkSpec, axis_rot):
     inertia = pin.Inertia.FromEllipsoid(link.mass, a, link.width, link.width)
     inertia = inertia.se3Action(pin.SE3(axis_rot, np.zeros(3)))
     model.appendBodyToJoint(joint, inertia, pin.SE3(np.eye(3), centre))
-    fid = model.addFrame(
-        pin.Frame(name, joint, pin.SE3(axis_rot, centre), pin.FrameType.OP_FRAME)
-    )
+    fid = model.addFrame(pin.Frame(name, joint, pin.SE3(axis_rot, centre), pin.FrameType.OP_FRAME))
     return LinkInfo(name, fid, (a + link.pad, link.width, link.width))
 
 

@@ -8,10 +8,13 @@ not Euclidean, the paper's ‖q‖ and ∇_q assume they are).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg.lapack import dpotrf, dpotrs
 
 from ltlabs.errors import SpecError
 from ltlabs.robots.fitting import farthest_distance
@@ -23,13 +26,13 @@ PLANAR_TASK_ROWS = (0, 1, 5)
 SPATIAL_TASK_ROW_CANDIDATES = ((0, 1, 2, 3, 4, 5), (0, 1, 2, 5), (0, 1, 2))
 
 
-@dataclass(frozen=True)
-class Kinematics:
+class Kinematics(NamedTuple):
     """Link ellipsoid poses and their Jacobians at one configuration.
 
     ``centers (L,d)``, ``rotations (L,d,d)`` (columns: the ellipsoid's axes in the world),
     ``J_lin (L,d,nq)``, ``J_ang (L,w,nq)`` (LOCAL_WORLD_ALIGNED: ċ = J_lin q̇, Ṙ = [J_ang q̇]× R;
-    w = 1 in 2D, the rate about z), ``base (d,)`` = p_B(q), ``J_base (d,nq)``.
+    w = 1 in 2D, the rate about z), ``base (d,)`` = p_B(q), ``J_base (d,nq)`` (read-only).
+    The arrays are fresh for every call (views into two per-call buffers).
     """
 
     centers: np.ndarray
@@ -82,6 +85,10 @@ class Robot:
         :meth:`manipulability`.
     ee_frame : int
         Pinocchio frame id of the end effector.
+    collision_model : pinocchio.GeometryModel or None
+        URDF robots: the collision geometry on ``model`` (what the link ellipsoids enclose); URDF
+        robots also carry ``link_geometries`` (collision object names per link), ``locked_joints``
+        and ``urdf_path``.
     """
 
     def __init__(
@@ -128,13 +135,24 @@ class Robot:
         )
         self.ee_frame = ee_frame
         self.collision_model = collision_model
-        self._ang_rows = [5] if dim == 2 else [3, 4, 5]
+        self._ang = slice(5, 6) if dim == 2 else slice(3, 6)
         J_base = np.zeros((dim, self.nq))
         J_base[0, 0] = J_base[1, 1] = 1.0
+        J_base.flags.writeable = False
         self._J_base = J_base
+        self._base0 = np.zeros(dim)
+        if dim == 3:
+            self._base0[2] = self.base_height
         self.task_rows = tuple(task_rows) if task_rows is not None else self._generic_task_rows()
+        self._setup_manipulability()
         self.d_B_bar = self._d_B_bar()
         self.d_B_bar_exact = bool(d_B_bar_exact)
+
+    def __repr__(self) -> str:
+        return (
+            f"Robot(kind={self.kind!r}, dim={self.dim}, nq={self.nq}, "
+            f"links={len(self.link_names)}, d_B_bar={self.d_B_bar:.6g})"
+        )
 
     # ----------------------------------------------------------------- configuration
     def q_from(self, base, joints=()) -> np.ndarray:
@@ -160,9 +178,9 @@ class Robot:
 
     def base_position(self, q) -> np.ndarray:
         """p_B(q): the base centre, (x, y) in 2D and (x, y, base_height) in 3D."""
-        if self.dim == 2:
-            return np.array([q[0], q[1]], dtype=float)
-        return np.array([q[0], q[1], self.base_height], dtype=float)
+        base = self._base0.copy()
+        base[:2] = np.asarray(q, dtype=float)[:2]
+        return base
 
     # ----------------------------------------------------------------- kinematics
     def kinematics(self, q) -> Kinematics:
@@ -176,23 +194,15 @@ class Robot:
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
         L = len(self.link_frames)
-        centers = np.empty((L, d))
-        rotations = np.empty((L, d, d))
+        H = np.empty((L, 4, 4))
         J = np.empty((L, 6, self.nq))
         oMf = data.oMf
         for l, f in enumerate(self.link_frames):
-            T = oMf[f]
-            centers[l] = T.translation[:d]
-            rotations[l] = T.rotation[:d, :d]
+            H[l] = oMf[f].homogeneous
             J[l] = pin.getFrameJacobian(model, data, f, LWA)
-        return Kinematics(
-            centers=centers,
-            rotations=rotations,
-            J_lin=J[:, :d],
-            J_ang=J[:, self._ang_rows],
-            base=self.base_position(q),
-            J_base=self._J_base.copy(),
-        )
+        base = self._base0.copy()
+        base[:2] = q[:2]
+        return Kinematics(H[:, :d, 3], H[:, :d, :d], J[:, :d], J[:, self._ang], base, self._J_base)
 
     def ee_jacobian(self, q) -> np.ndarray:
         """The 6×nq LOCAL_WORLD_ALIGNED Jacobian J_i(q) of the end effector."""
@@ -209,41 +219,81 @@ class Robot:
         (ω_i × v_k, 0), with k, i along the end effector's kinematic chain (Pinocchio orders
         ancestors first). Then ∂det A = tr(adj(A) ∂A) with A = J Jᵀ.
         """
-        J6 = self.ee_jacobian(q)
-        Jv, Jw = J6[:3].T, J6[3:].T  # (n, 3) per column
-        n = self.nq
-        Cwv = np.cross(Jw[:, None, :], Jv[None, :, :])  # [k, i] = ω_k × v_i
-        Cww = np.cross(Jw[:, None, :], Jw[None, :, :])  # [k, i] = ω_k × ω_i
-        upper = self._upper(n)
-        lin = np.where(upper[0][..., None], Cwv, Cwv.transpose(1, 0, 2))
-        ang = np.where(upper[1][..., None], Cww, 0.0)
-        H6 = np.concatenate([lin, ang], axis=2)  # [k, i, row] = ∂J[row, i]/∂q_k
-        rows = list(self.task_rows)
-        Jr = J6[rows]
-        Hr = H6[:, :, rows]
+        model, data = self.model, self.data
+        pin.computeJointJacobians(model, data, np.asarray(q, dtype=float))
+        J6 = pin.getFrameJacobian(model, data, self.ee_frame, LWA)
+        rows = self._rows
+        Jr = J6.take(rows, 0)
         A = Jr @ Jr.T
-        det = float(np.linalg.det(A))
-        adj = _adjugate_spd(A, det)
-        # ∂det/∂q_k = tr(adj (H_k Jᵀ + J H_kᵀ)) = 2 Σ_ab (adj J)_ab (H_k)_ab
-        grad = 2.0 * np.einsum("ai,kia->k", adj @ Jr, Hr)
-        return det, grad
+        chol, info = dpotrf(A)
+        if info == 0:
+            root = math.prod(chol.diagonal().tolist())
+            det = root * root
+            X, _ = dpotrs(chol, Jr)
+            G = det * X  # adj(A) Jr
+        else:
+            det = float(np.linalg.det(A))
+            G = _adjugate_spd(A, det) @ Jr
+        # ∂det/∂q_k = 2 Σ_i G_i · ∂J_i/∂q_k (G padded to 6 rows); by the triple product:
+        # 2 [ω_k · Σ_{i≥k} v_i × g_i + v_k · Σ_{i<k} g_i × ω_i + ω_k · Σ_{i>k} ω_i × h_i]
+        # (g, h: linear and angular rows of G).
+        if self._planar:
+            # Rows (x, y, ωz), every ω along z: ω_k × ω_i = 0 and ω_k × v_i = ω_k (−v_iy, v_ix),
+            # so with K[i, j] = g_i · (−v_jy, v_jx):
+            # ∂det/∂q_k = 2 [ω_k Σ_{i≥k} K[i, i] + Σ_{i<k} ω_i K[i, k]].
+            K = G[:2].T @ (_ROT90 @ Jr[:2])
+            w2 = 2.0 * Jr[2]
+            return float(det), w2 * (K.diagonal() @ self._U) + w2 @ (K * self._Ls)
+        # Z = [v; ω; G; 0] flattened; flat index tables pick the three column-wise crosses
+        # (v × g | g × ω | ω × h) as one (3, 3n) array, and [ω | v] for the final dot products.
+        Zf = np.concatenate((J6, G, self._zero_row)).ravel()
+        I1, I2, I3, I4, I5 = self._cross_idx
+        C = Zf.take(I1) * Zf.take(I2) - Zf.take(I3) * Zf.take(I4)
+        Wt = C @ self._sums  # (3, 2n): [S1 + S3 | P]
+        return float(det), (_ONES3 @ (Zf.take(I5) * Wt)) @ self._fold
 
-    _upper_cache: dict = {}
+    def _setup_manipulability(self):
+        n = self.nq
+        idx = np.arange(n)
+        U = (idx[:, None] >= idx[None, :]).astype(float)  # [i, k] = 1 for i >= k
+        Ls = (idx[:, None] < idx[None, :]).astype(float)  # i < k
+        Us = (idx[:, None] > idx[None, :]).astype(float)  # i > k
+        Z = np.zeros((n, n))
+        self._U, self._Ls = U, Ls
+        self._sums = np.block([[U, Z], [Z, Ls], [Us, Z]])
+        self._rows = np.array(self.task_rows)
+        self._planar = self.task_rows == PLANAR_TASK_ROWS
+        r = len(self.task_rows)
+        pos = {row: 6 + m for m, row in enumerate(self.task_rows)}
+        zero = 6 + r
+        v_row, w_row = [0, 1, 2], [3, 4, 5]
+        g_row = [pos.get(a, zero) for a in (0, 1, 2)]
+        h_row = [pos.get(3 + a, zero) for a in (0, 1, 2)]
+        pairs = ((v_row, g_row), (g_row, w_row), (w_row, h_row))
+        cols = np.arange(n)
 
-    @classmethod
-    def _upper(cls, n):
-        m = cls._upper_cache.get(n)
-        if m is None:
-            K, I = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
-            m = cls._upper_cache[n] = (K <= I, K < I)
-        return m
+        def table(first, second):
+            # [a, p n + i] -> flat index of component (a + first) % 3 of X_p (second = 0) or
+            # Y_p (second = 1) in column i.
+            return np.array(
+                [
+                    np.concatenate([pr[second][(a + first) % 3] * n + cols for pr in pairs])
+                    for a in range(3)
+                ]
+            )
+
+        I5 = np.array(
+            [np.concatenate([w_row[a] * n + cols, v_row[a] * n + cols]) for a in range(3)]
+        )
+        self._cross_idx = (table(1, 0), table(2, 1), table(2, 0), table(1, 1), I5)
+        self._zero_row = np.zeros((1, n))
+        self._fold = 2.0 * np.vstack([np.eye(n), np.eye(n)])
 
     # ----------------------------------------------------------------- dynamics
     def mass_matrix(self, q) -> np.ndarray:
         """M(q) of paper eq. dynamics (crba, symmetrised)."""
-        M = pin.crba(self.model, self.data, np.asarray(q, dtype=float))
-        M = np.triu(M)
-        return M + np.triu(M, 1).T
+        # The Python binding of crba fills the lower triangle too (checked in the tests).
+        return pin.crba(self.model, self.data, np.asarray(q, dtype=float)).copy()
 
     def coriolis_matrix(self, q, v) -> np.ndarray:
         """N(q, q̇) of paper eq. dynamics, with Ṁ − 2N skew-symmetric (computeCoriolisMatrix)."""
@@ -253,7 +303,9 @@ class Robot:
 
     def gravity(self, q) -> np.ndarray:
         """g(q) of paper eq. dynamics (zero for planar robots: gravity is along −z)."""
-        return pin.computeGeneralizedGravity(self.model, self.data, np.asarray(q, dtype=float)).copy()
+        return pin.computeGeneralizedGravity(
+            self.model, self.data, np.asarray(q, dtype=float)
+        ).copy()
 
     def forward_dynamics(self, q, v, tau) -> np.ndarray:
         """q̈ = M⁻¹(τ − N q̇ − g) (aba)."""
@@ -304,6 +356,13 @@ class Robot:
             far = farthest_distance(off[:d], np.asarray(li.semi_axes)[:d])
             best = max(best, reach[fr.parentJoint] + far)
         return float(best)
+
+
+# Cyclic row shifts: x × y = x[_CYC1] * y[_CYC2] - x[_CYC2] * y[_CYC1] (rows = components).
+_CYC1 = np.array([1, 2, 0])
+_CYC2 = np.array([2, 0, 1])
+_ROT90 = np.array([[0.0, -1.0], [1.0, 0.0]])
+_ONES3 = np.ones(3)
 
 
 def _is_prismatic(joint) -> bool:

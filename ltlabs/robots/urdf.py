@@ -64,6 +64,7 @@ def geometry_points(obj: pin.GeometryObject):
     elif isinstance(g, coal.Capsule):
         balls += [(np.array([0, 0, z]), float(g.radius)) for z in (-g.halfLength, g.halfLength)]
     elif hasattr(g, "vertices"):
+        # Pinocchio applies the URDF mesh scale when it loads the mesh (vertices are scaled).
         pts.append(np.asarray(g.vertices(), dtype=float).reshape(-1, 3))
     elif hasattr(g, "points"):
         pts.append(np.asarray(g.points(), dtype=float).reshape(-1, 3))
@@ -71,8 +72,11 @@ def geometry_points(obj: pin.GeometryObject):
         # Anything else: the corners of its local bounding box enclose it.
         g.computeLocalAABB()
         lo, hi = np.asarray(g.aabb_local.min_), np.asarray(g.aabb_local.max_)
-        pts.append(np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
-                             for z in (lo[2], hi[2])]))
+        pts.append(
+            np.array(
+                [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+            )
+        )
     P = (np.vstack(pts) @ R.T + t) if pts else np.zeros((0, 3))
     balls = [(R @ c + t, r) for c, r in balls]
     return P, balls
@@ -130,9 +134,7 @@ def build_urdf(
     pkg = list(package_dirs) if package_dirs is not None else default_package_dirs(path)
     try:
         urdf_model = pin.buildModelFromUrdf(path)
-        col0 = pin.buildGeomFromUrdf(
-            urdf_model, path, pin.GeometryType.COLLISION, package_dirs=pkg
-        )
+        col0 = pin.buildGeomFromUrdf(urdf_model, path, pin.GeometryType.COLLISION, package_dirs=pkg)
         # Visual meshes are large: load them only where they are used.
         with_col = {o.parentJoint for o in col0.geometryObjects}
         need_vis = spec.ellipsoids_from == "visual" or (
@@ -150,16 +152,16 @@ def build_urdf(
     locked_names = tuple(urdf_model.names[j] for j in lock)
     root_inertia = urdf_model.inertias[0].copy()
     if lock:
-        urdf_model, geoms = pin.buildReducedModel(
-            urdf_model, geoms, lock, pin.neutral(urdf_model)
-        )
+        urdf_model, geoms = pin.buildReducedModel(urdf_model, geoms, lock, pin.neutral(urdf_model))
         geoms = list(geoms)
     base, jy = base_model(dim, spec.base_height)
     mount = base.addFrame(pin.Frame("base_mount", jy, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
     merged = []
     model = None
     for g in geoms:
-        model, gm = pin.appendModel(base, urdf_model, pin.GeometryModel(), g, mount, pin.SE3.Identity())
+        model, gm = pin.appendModel(
+            base, urdf_model, pin.GeometryModel(), g, mount, pin.SE3.Identity()
+        )
         merged.append(gm)
     col, vis = merged
     if model.inertias[jy].mass <= 0.0 and root_inertia.mass > 0.0:
@@ -235,7 +237,11 @@ def build_urdf(
 def _body_name(model: pin.Model, joint: int, after: int | None = None) -> str:
     """Name of the first URDF link (BODY frame) carried by ``joint`` (after frame ``after``)."""
     for f, fr in enumerate(model.frames):
-        if fr.parentJoint == joint and fr.type == pin.FrameType.BODY and (after is None or f > after):
+        if (
+            fr.parentJoint == joint
+            and fr.type == pin.FrameType.BODY
+            and (after is None or f > after)
+        ):
             return fr.name
     return model.names[joint]
 
@@ -248,11 +254,14 @@ def _end_effector(model: pin.Model, name: str | None) -> int:
     depth = [len(model.supports[j]) for j in range(model.njoints)]
     deepest = max(range(model.njoints), key=lambda j: (depth[j], j))
     bodies = [
-        f for f, fr in enumerate(model.frames)
+        f
+        for f, fr in enumerate(model.frames)
         if fr.parentJoint == deepest and fr.type == pin.FrameType.BODY
     ]
-    return bodies[-1] if bodies else model.addFrame(
-        pin.Frame("ee", deepest, pin.SE3.Identity(), pin.FrameType.OP_FRAME)
+    return (
+        bodies[-1]
+        if bodies
+        else model.addFrame(pin.Frame("ee", deepest, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
     )
 
 
@@ -279,8 +288,11 @@ def _overlapping_at_neutral(model, infos, adjacent) -> list[tuple[int, int]]:
     data = model.createData()
     pin.framesForwardKinematics(model, data, pin.neutral(model))
     ell = [
-        (data.oMf[li.frame_id].translation.copy(), data.oMf[li.frame_id].rotation.copy(),
-         np.asarray(li.semi_axes))
+        (
+            data.oMf[li.frame_id].translation.copy(),
+            data.oMf[li.frame_id].rotation.copy(),
+            np.asarray(li.semi_axes),
+        )
         for li in infos
     ]
     L = len(infos)

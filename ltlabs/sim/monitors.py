@@ -132,8 +132,6 @@ class Monitor:
                 viol = Violation(names[i], t, "workspace boundary", f"‖p_B‖ + d̄_B = {r:.3f}")
             if manip[i] <= MIN_MANIPULABILITY and viol is None:
                 viol = Violation(names[i], t, "singularity", f"det(J Jᵀ) = {manip[i]:.3g}")
-            if not (beta[i] > 0.0) and viol is None:
-                viol = Violation(names[i], t, "beta positive", f"β = {beta[i]:.3g}")
         margin = np.inf
         for i, j in self.must_pairs:
             mg = c.d_con[i, j] - np.linalg.norm(base[i] - base[j])
@@ -142,7 +140,10 @@ class Monitor:
                 viol = Violation(
                     names[i], t, "connectivity", f"{names[i]}–{names[j]} {-mg:.3f} m beyond d_con"
                 )
-        # --- V non-increasing within the round
+        # --- the controller's own claims: β_i > 0, V non-increasing within the round
+        for i in range(c.N):
+            if not (beta[i] > 0.0) and viol is None:
+                viol = Violation(names[i], t, "beta positive", f"β = {beta[i]:.3g}")
         if self.prev_V is not None and viol is None:
             tol = self.v_rtol * (1.0 + abs(self.prev_V))
             if V > self.prev_V + tol:

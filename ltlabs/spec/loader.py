@@ -20,6 +20,7 @@ from ltlabs.spec.ltl import (
     IDENTIFIER,
     LtlSyntaxError,
     atomic_propositions,
+    is_constant,
     parse_ltl,
     reads_as_itself,
     suggest,
@@ -46,7 +47,16 @@ ELLIPSOIDS_FROM = ("collision", "visual", "length")
 CONNECTIVITY = ("exists", "strict")
 METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 
-_TOP = ("name", "workspace", "regions", "agents", "team_task", "planner", "controller", "simulation")
+_TOP = (
+    "name",
+    "workspace",
+    "regions",
+    "agents",
+    "team_task",
+    "planner",
+    "controller",
+    "simulation",
+)
 _WORKSPACE = ("radius", "dim")
 _REGION = ("center", "radius", "labels")
 _AGENT = ("robot", "start", "sensing_radius", "connected_to", "task")
@@ -192,7 +202,8 @@ class _Parser:
             raise self.fail(loc, f"expected a list of {dim} numbers, got {_show(value)}")
         if len(value) != dim:
             raise self.fail(
-                loc, f"expected {dim} coordinates ({what}; workspace.dim is {dim}), got {len(value)}"
+                loc,
+                f"expected {dim} coordinates ({what}; workspace.dim is {dim}), got {len(value)}",
             )
         return tuple(float(v) for v in value)
 
@@ -211,7 +222,9 @@ class _Parser:
     # ----------------------------------------------------------------- sections
     def mission(self, data: object) -> Mission:
         if data is None:
-            raise self.fail("", "the file is empty; expected a mapping with workspace, regions, agents")
+            raise self.fail(
+                "", "the file is empty; expected a mapping with workspace, regions, agents"
+            )
         top = self.mapping(
             data, "", _TOP, ("workspace", "regions", "agents"), what="a mapping at the top level"
         )
@@ -262,15 +275,25 @@ class _Parser:
                     raise self.fail(f"{loc}.labels", "expected at least one label")
                 for n, label in enumerate(labels):
                     self.name(label, f"{loc}.labels[{n}]", "label")
+            for n, label in enumerate(labels):
+                if is_constant(label):
+                    where = f"{loc}.labels[{n}]" if "labels" in r else "regions"
+                    raise self.fail(where, f"{label!r} is a constant in LTL, not usable as a label")
             out.append(Region(name=name, center=center, radius=radius, labels=frozenset(labels)))
         return tuple(out)
 
     def robot(self, value: object, loc: str, dim: int) -> RobotSpec:
         if value is None:
             return RobotSpec(model="paper", links=default_links("paper"))
+        if isinstance(value, str):  # shorthand: robot: planar_arm
+            value = {"model": value}
         if isinstance(value, Mapping) and "urdf" in value:
             return self.urdf_robot(value, loc, dim)
-        r = self.mapping(value, loc, _ROBOT_BUILTIN)
+        if isinstance(value, Mapping):
+            for key in value:
+                if key in _ROBOT_URDF and key not in _ROBOT_BUILTIN:
+                    raise self.fail(loc, f"key {key!r} applies to URDF robots only (robot.urdf)")
+        r = self.mapping(value, loc, _ROBOT_BUILTIN, what="a mapping or a model name")
         model = self.choice(r.get("model", "paper"), f"{loc}.model", BUILTIN_MODELS)
         if model == "spatial_arm" and dim != 3:
             raise self.fail(f"{loc}.model", f"'spatial_arm' needs workspace.dim 3, got {dim}")
@@ -332,7 +355,9 @@ class _Parser:
         if model == "paper" and len(value) != 1:
             raise self.fail(loc, f"the 'paper' model has exactly one link, got {len(value)}")
         if model == "spatial_arm" and len(value) < 3:
-            raise self.fail(loc, f"the 'spatial_arm' model needs at least 3 links, got {len(value)}")
+            raise self.fail(
+                loc, f"the 'spatial_arm' model needs at least 3 links, got {len(value)}"
+            )
         out = []
         for n, item in enumerate(value):
             sub = f"{loc}[{n}]"
@@ -371,7 +396,9 @@ class _Parser:
             )
             for other in declared:
                 if other == name:
-                    raise self.fail(f"{loc}.connected_to", f"{name!r} cannot be connected to itself")
+                    raise self.fail(
+                        f"{loc}.connected_to", f"{name!r} cannot be connected to itself"
+                    )
                 if other not in names:
                     raise self.fail(
                         f"{loc}.connected_to",
@@ -412,8 +439,9 @@ class _Parser:
             raise self.fail(loc, f"expected a list of joint angles (numbers), got {_show(value)}")
         if count is not None and len(value) != count:
             raise self.fail(
-                loc, f"expected {count} joint angle{'s' * (count != 1)} (one per link), "
-                f"got {len(value)}"
+                loc,
+                f"expected {count} joint angle{'s' * (count != 1)} (one per link), "
+                f"got {len(value)}",
             )
         return tuple(float(v) for v in value)
 
@@ -429,7 +457,9 @@ class _Parser:
         hint = suggest(prop, labels)
         quoted = [lb for lb in labels if lb in text and not reads_as_itself(lb)]
         if quoted:
-            hint += f" (Spot reads {quoted[0]} as an operator applied to a name: write \"{quoted[0]}\")"
+            hint += (
+                f' (Spot reads {quoted[0]} as an operator applied to a name: write "{quoted[0]}")'
+            )
         raise self.fail(
             loc, f"{lead} {prop!r} is not a label of any region{hint} (labels: {', '.join(labels)})"
         )
@@ -437,6 +467,12 @@ class _Parser:
     def agent_task(self, value: object, loc: str, labels: list[str]) -> str:
         f = self.formula(value, loc)
         for prop in atomic_propositions(f):
+            if "." in prop:
+                raise self.fail(
+                    loc,
+                    f"proposition {prop!r}: an agent's task uses plain region labels (write "
+                    f"{prop.partition('.')[2]}); agent.label propositions belong in team_task",
+                )
             if prop not in labels:
                 self.unknown_label(loc, prop, labels, value, "proposition")
         return value
@@ -449,13 +485,15 @@ class _Parser:
             agent, dot, label = prop.partition(".")
             if not dot:
                 raise self.fail(
-                    loc, f"proposition {prop!r} must name an agent: write agent.label "
-                    f"(e.g. {names[0]}.{prop})"
+                    loc,
+                    f"proposition {prop!r} must name an agent: write agent.label "
+                    f"(e.g. {names[0]}.{prop})",
                 )
             if agent not in names:
                 raise self.fail(
-                    loc, f"proposition {prop!r}: {agent!r} is not an agent{suggest(agent, names)} "
-                    f"(agents: {', '.join(names)})"
+                    loc,
+                    f"proposition {prop!r}: {agent!r} is not an agent{suggest(agent, names)} "
+                    f"(agents: {', '.join(names)})",
                 )
             if label not in labels:
                 self.unknown_label(loc, label, labels, value, f"proposition {prop!r}: label")
@@ -466,7 +504,9 @@ class _Parser:
         d = PlannerOptions()
         return PlannerOptions(
             suffix_weight=self.number(
-                p.get("suffix_weight", d.suffix_weight), "planner.suffix_weight", kind="non-negative"
+                p.get("suffix_weight", d.suffix_weight),
+                "planner.suffix_weight",
+                kind="non-negative",
             ),
             stay_cost=self.number(
                 p.get("stay_cost", d.stay_cost), "planner.stay_cost", kind="non-negative"

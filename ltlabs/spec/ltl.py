@@ -8,6 +8,7 @@ Only parsing happens here (``spot.parse_infix_psl``); translation to automata is
 - a name that starts with ``F``, ``G`` or ``X`` followed by a lower-case letter is read as that
   operator applied to the rest: ``Fred`` is ``F red``, ``Xray.pi1`` is ``X ray.pi1``; such names
   must be quoted (``"Fred"``);
+- ``true``/``false`` (also ``TRUE``, ``FALSE``, ``1``, ``0``) are constants, refused as labels;
 - a syntax error comes with caret text (``>>> formula`` / ``^^^`` / reason), kept verbatim.
 """
 
@@ -22,6 +23,7 @@ __all__ = [
     "IDENTIFIER",
     "LtlSyntaxError",
     "atomic_propositions",
+    "is_constant",
     "parse_ltl",
     "reads_as_itself",
     "suggest",
@@ -66,9 +68,18 @@ def atomic_propositions(f: spot.formula) -> list[str]:
 def reads_as_itself(name: str) -> bool:
     """Whether Spot reads ``name`` unquoted as the single atomic proposition ``name``."""
     parsed = spot.parse_infix_psl(name)
-    return not parsed.errors and parsed.f.is_leaf() and parsed.f.kind() == spot.op_ap and (
-        parsed.f.ap_name() == name
+    return (
+        not parsed.errors
+        and parsed.f.is_leaf()
+        and parsed.f.kind() == spot.op_ap
+        and (parsed.f.ap_name() == name)
     )
+
+
+def is_constant(name: str) -> bool:
+    """Whether Spot reads ``name`` unquoted as the constant true or false (``true``, ``TRUE``…)."""
+    parsed = spot.parse_infix_psl(name)
+    return not parsed.errors and (parsed.f.is_tt() or parsed.f.is_ff())
 
 
 def suggest(word: str, choices) -> str:

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 @dataclass(frozen=True)
 class Workspace:
-    """The workspace W: the open ball of radius ``radius`` (r0) at the origin, in ``dim`` = 2 or 3."""
+    """The workspace W: the open ball of radius ``radius`` (r0) at the origin, ``dim`` = 2 or 3."""
 
     radius: float
     dim: int
@@ -173,8 +173,5 @@ class Mission:
         """The must-stay-connected pairs (i, j), i before j in agent order, each once."""
         order = {a.name: n for n, a in enumerate(self.agents)}
         return tuple(
-            (a.name, b)
-            for a in self.agents
-            for b in a.connected_to
-            if order[a.name] < order[b]
+            (a.name, b) for a in self.agents for b in a.connected_to if order[a.name] < order[b]
         )

@@ -68,7 +68,7 @@ def read_yaml(path: str | Path) -> object:
     except OSError as exc:
         raise SpecError("", f"cannot read the file: {exc.strerror}", source=source) from None
     try:
-        return yaml.load(text, Loader=_Loader)  # noqa: S506 (a SafeLoader subclass)
+        return yaml.load(text, Loader=_Loader)  # a SafeLoader subclass
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         where = f"{source}:{mark.line + 1}:{mark.column + 1}" if mark else source
@@ -78,7 +78,7 @@ def read_yaml(path: str | Path) -> object:
         if re.search(r":\s+[!&*@`%]", line) or ("tag" in problem and "!" in problem):
             hint = (
                 " (a value starting with '!', '&' or '*' means something else in YAML: quote "
-                "it, e.g. task: \"!pi1 & F pi2\")"
+                'it, e.g. task: "!pi1 & F pi2")'
             )
         elif "expected <block end>" in problem or "mapping values are not allowed" in problem:
             hint = " (check the indentation, and quote values that contain ': ')"

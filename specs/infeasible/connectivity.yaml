@@ -1,6 +1,7 @@
 # Infeasible kind 2: each task is satisfiable alone, but not while a1 and a2 stay connected.
-# Range 8 m; west and east are 14 m from mid: 14 − 2·2 = 10 m > 7.9 m (existence test), so
-# neither agent can leave mid while the other is there, and west–east (28 − 4 = 24 m) is worse.
+# a1 must end up in west for good, a2 in east; range 8 m, and west–east is 28 − 2·2 = 24 m
+# > 7.9 m (existence test; even mid–west, 14 − 4 = 10 m, is out of range). Travelling
+# together is feasible, settling apart is not.
 name: infeasible-connectivity
 workspace: {radius: 20.0, dim: 2}
 regions:
@@ -12,8 +13,8 @@ agents:
     start: {base: [-1, 0], joints: [3.141592653589793]}
     sensing_radius: 8.0
     connected_to: [a2]
-    task: "F west"
+    task: "F G west"
   a2:
     start: {base: [1, 0], joints: [0.0]}
     sensing_radius: 8.0
-    task: "F east"
+    task: "F G east"

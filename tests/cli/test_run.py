@@ -120,13 +120,14 @@ def test_paper_spec_end_to_end(tmp_path):
     summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
     assert summary["status"] == "ok" and summary["violation"] is None
     assert summary["complete"] is True
-    assert f"plots: {out / 'workspace.png'}" in proc.stdout
+    last = proc.stdout.strip().splitlines()[-1]
+    assert last.startswith(f"plots are in {out}/: workspace.png, beta.png")
     with np.load(out / "trace.npz") as z:
         beta, rounds = z["beta"], z["round"]
     assert len(summary["rounds"]) == len(np.unique(rounds))
-    for r in summary["rounds"]:
+    for k, r in enumerate(summary["rounds"]):
         assert r["status"] == "ok"
-        sel = rounds == r["index"]
+        sel = rounds == k
         assert min(r["min_beta"].values()) == pytest.approx(beta[sel].min(), rel=1e-12)
         assert min(r["min_beta"].values()) > 0
         assert r["min_clearance"] > 0 and r["min_connectivity_margin"] > 0
@@ -156,3 +157,23 @@ def test_paper_spec_end_to_end(tmp_path):
     assert again.returncode == 0, again.stderr
     assert json.loads(again.stdout)["status"] == "ok"
     assert (out / "notes.txt").read_text() == "mine"
+
+
+def test_run_exits_3_when_a_round_runs_out_of_time(tmp_path, capsys):
+    """The paper spec with a 0.5 s time limit per round: the first transition cannot finish,
+    the monitors report it, the report is still written and the exit code is 3."""
+    spec = tmp_path / "short.yaml"
+    text = (ROOT / "specs" / "paper_cdc2017.yaml").read_text()
+    spec.write_text(text.replace("simulation:\n", "simulation:\n  max_time_per_round: 0.5\n"))
+    out = tmp_path / "short"
+    assert main(["run", str(spec), "--out", str(out), "--no-animation", "--quiet"]) == 3
+    captured = capsys.readouterr()
+    summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    t_v = summary["violation"]["time"]
+    assert 0.0 < t_v <= 0.5
+    assert f"ltlabs: guarantee violated: agent team at t = {t_v:.3f} s: time limit" in captured.err
+    assert summary["status"] == "timeout"
+    assert summary["violation"]["guarantee"] == "time limit"
+    assert [r["status"] for r in summary["rounds"]] == ["timeout"]
+    assert (out / "workspace.png").is_file() and (out / "trace.npz").is_file()
+    assert "execution: timeout; 1 round simulated" in captured.out

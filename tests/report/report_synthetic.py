@@ -129,7 +129,7 @@ def make_trace(dim: int = 2, per_round: int = 200, seed: int = 0) -> Trace:
         sel = rnd == k
         rounds.append(
             RoundRecord(
-                index=k,
+                index=2 * k,  # plan numbering: as if an idle round 1 had been skipped
                 phase="prefix" if k == 0 else "suffix",
                 sources={a: ROUNDS[k][a][0] for a in agents},
                 targets={a: ROUNDS[k][a][1] for a in agents},

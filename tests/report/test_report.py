@@ -102,8 +102,8 @@ def test_summary_numbers_match_the_arrays(report_dir, synthetic):
     out, _ = report_dir
     summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
     assert len(summary["rounds"]) == 2
-    for r in summary["rounds"]:
-        k = r["index"]
+    assert [r["index"] for r in summary["rounds"]] == [0, 2]
+    for k, r in enumerate(summary["rounds"]):
         samples = [s for s in range(trace.t.size) if trace.round[s] == k]
         assert r["samples"] == len(samples) == 200
         assert r["duration"] == pytest.approx(trace.t[samples[-1]] - trace.t[samples[0]])
@@ -243,3 +243,30 @@ def test_rewrites_its_own_directory_and_leaves_user_files(tmp_path):
     assert json.loads((out / "summary.json").read_text())["violation"]["guarantee"] == (
         "connectivity"
     )
+
+
+def test_a_plan_with_nothing_to_execute(tmp_path):
+    """Every round idle: no samples; summary and trace only, no plots, status ok."""
+    full = make_trace(per_round=5)
+    empty = Trace(
+        agents=full.agents,
+        t=np.zeros(0),
+        round=np.zeros(0, int),
+        q={a: np.zeros((0, 3)) for a in full.agents},
+        dq={a: np.zeros((0, 3)) for a in full.agents},
+        tau={a: np.zeros((0, 3)) for a in full.agents},
+        c_hat=np.zeros((0, 3)),
+        c_true=full.c_true,
+        beta=np.zeros((0, 3)),
+        gamma=np.zeros((0, 3)),
+        V=np.zeros(0),
+        link_center=np.zeros((0, 6, 2)),
+        link_rotation=np.zeros((0, 6, 2, 2)),
+        link_semi_axes=full.link_semi_axes,
+        link_agent=full.link_agent,
+        link_name=full.link_name,
+    )
+    summary = write_report(make_mission(), make_plan(), empty, tmp_path / "idle")
+    assert summary["status"] == "ok" and summary["rounds"] == []
+    assert summary["files"] == ["summary.json", "trace.npz"]
+    assert format_table(summary).count("\n") == 1  # header and rule only

@@ -88,6 +88,19 @@ def test_label_that_spot_reads_as_an_operator(spec):
     assert parse_mission(spec, source="x.yaml").agent("a1").task == 'F "Fred"'
 
 
+def test_constant_label_and_dotted_agent_task(spec):
+    spec["regions"]["pi2"]["labels"] = ["pi2", "true"]
+    assert message(spec) == (
+        "x.yaml: regions.pi2.labels[1]: 'true' is a constant in LTL, not usable as a label"
+    )
+    spec["regions"]["pi2"]["labels"] = ["pi2"]
+    spec["agents"]["a1"]["task"] = "F a1.pi2"
+    assert message(spec) == (
+        "x.yaml: agents.a1.task: proposition 'a1.pi2': an agent's task uses plain region labels "
+        "(write pi2); agent.label propositions belong in team_task"
+    )
+
+
 def test_team_task_propositions(spec):
     spec["team_task"] = "G !(a1.dock & a3.dock)"
     assert message(spec) == (
@@ -100,8 +113,7 @@ def test_team_task_propositions(spec):
     )
     spec["team_task"] = "G !dock"
     assert message(spec) == (
-        "x.yaml: team_task: proposition 'dock' must name an agent: write agent.label "
-        "(e.g. a1.dock)"
+        "x.yaml: team_task: proposition 'dock' must name an agent: write agent.label (e.g. a1.dock)"
     )
 
 
@@ -114,8 +126,7 @@ def test_team_task_dotted_names_quoted_or_not(spec):
 def test_connected_to_unknown_agent_and_itself(spec):
     spec["agents"]["a1"]["connected_to"] = ["a22"]
     assert message(spec) == (
-        "x.yaml: agents.a1.connected_to: 'a22' is not an agent; did you mean 'a2'? "
-        "(agents: a1, a2)"
+        "x.yaml: agents.a1.connected_to: 'a22' is not an agent; did you mean 'a2'? (agents: a1, a2)"
     )
     spec["agents"]["a1"]["connected_to"] = ["a1"]
     assert message(spec) == "x.yaml: agents.a1.connected_to: 'a1' cannot be connected to itself"
@@ -155,6 +166,12 @@ def test_robot_errors(spec, tmp_path):
         "x.yaml: agents.a1.robot.model: expected one of 'paper', 'planar_arm', 'spatial_arm', "
         "got 'planar'; did you mean 'planar_arm'?"
     )
+    spec["agents"]["a1"]["robot"] = {"ellipsoids_from": "visual"}
+    assert message(spec) == (
+        "x.yaml: agents.a1.robot: key 'ellipsoids_from' applies to URDF robots only (robot.urdf)"
+    )
+    spec["agents"]["a1"]["robot"] = 3
+    assert message(spec) == "x.yaml: agents.a1.robot: expected a mapping or a model name, got 3"
     spec["agents"]["a1"]["robot"] = {"model": "spatial_arm"}
     assert message(spec) == (
         "x.yaml: agents.a1.robot.model: 'spatial_arm' needs workspace.dim 3, got 2"
@@ -194,9 +211,7 @@ def test_options(spec):
     )
     spec["planner"] = {}
     spec["simulation"] = {"friction": {"a3": 0.1}}
-    assert message(spec) == (
-        "x.yaml: simulation.friction: 'a3' is not an agent (agents: a1, a2)"
-    )
+    assert message(spec) == ("x.yaml: simulation.friction: 'a3' is not an agent (agents: a1, a2)")
     spec["simulation"] = {"seed": 1.5}
     assert message(spec) == "x.yaml: simulation.seed: expected an integer ≥ 0, got 1.5"
     spec["simulation"] = {}
@@ -205,7 +220,10 @@ def test_options(spec):
 
 
 def test_top_level_shape():
-    assert message(None) == "x.yaml: the file is empty; expected a mapping with workspace, regions, agents"
+    assert (
+        message(None)
+        == "x.yaml: the file is empty; expected a mapping with workspace, regions, agents"
+    )
     assert message([1, 2]) == "x.yaml: expected a mapping at the top level, got [1, 2]"
 
 
@@ -222,7 +240,9 @@ def load_message(path) -> str:
 
 
 def test_yaml_syntax_error_has_line_and_column(tmp_path):
-    p = write(tmp_path, "workspace: {radius: 1}\nagents:\n  a1:\n    start: {base: [0, 0]}\n   x: 1\n")
+    p = write(
+        tmp_path, "workspace: {radius: 1}\nagents:\n  a1:\n    start: {base: [0, 0]}\n   x: 1\n"
+    )
     assert load_message(p) == (
         f"{p}:5:4: YAML syntax error: expected <block end>, but found '<block mapping start>' "
         "(check the indentation, and quote values that contain ': ')"
@@ -245,3 +265,15 @@ def test_yaml_duplicate_key(tmp_path):
 
 def test_missing_file(tmp_path):
     assert load_message(tmp_path / "nope.yaml") == f"{tmp_path / 'nope.yaml'}: no such file"
+
+
+def test_3d_base_height(spec):
+    spec["workspace"]["dim"] = 3
+    for r in spec["regions"].values():
+        r["center"].append(0)
+    spec["agents"]["a1"]["start"]["base"].append(0)
+    spec["agents"]["a2"]["start"]["base"].append(0.5)
+    assert message(spec) == (
+        "x.yaml: agents.a2.start.base: z = 0.5, but the base moves in the plane at "
+        "robot.base_height = 0"
+    )

@@ -28,8 +28,7 @@ def test_defaults(spec):
 
 
 def test_connectivity_is_symmetric(spec):
-    spec["agents"]["a3"] = {"start": {"base": [-5, 1]}, "sensing_radius": 8,
-                            "connected_to": ["a1"]}
+    spec["agents"]["a3"] = {"start": {"base": [-5, 1]}, "sensing_radius": 8, "connected_to": ["a1"]}
     m = parse_mission(spec, source="t.yaml")
     assert m.agent("a1").connected_to == ("a2", "a3")
     assert m.agent("a1").declared_connected_to == ("a2",)
@@ -45,7 +44,10 @@ def test_options(spec):
     spec["simulation"] = {"friction": 0.2, "seed": 7, "method": "RK45"}
     m = parse_mission(spec, source="t.yaml")
     assert (m.planner.suffix_weight, m.planner.stay_cost, m.planner.connectivity) == (
-        3.0, 0.5, "strict")
+        3.0,
+        0.5,
+        "strict",
+    )
     assert (m.controller.k, m.controller.lambda_, m.controller.epsilon) == (4.0, 7.0, 0.1)
     assert m.controller.rho == 1.0 and m.controller.sigma == 0.01
     assert m.simulation.friction == (("a1", 0.2), ("a2", 0.2))
@@ -66,6 +68,13 @@ def test_robot_sections(spec):
     r = parse_mission(spec, source="t.yaml").agent("a1").robot
     assert r.links == (LinkSpec(0.6, 2.0, 0.08, 0.01), LinkSpec(0.4, 1.0, 0.1, 0.0))
     assert r.base_semi_axes == (0.4, 0.3, 0.3) and r.base_mass == 12.0
+
+
+def test_robot_model_shorthand(spec):
+    spec["agents"]["a1"]["robot"] = "planar_arm"
+    spec["agents"]["a1"]["start"]["joints"] = [0.0, 0.0, 0.0]
+    r = parse_mission(spec, source="t.yaml").agent("a1").robot
+    assert r.model == "planar_arm" and len(r.links) == 3
 
 
 def test_urdf_path_is_resolved_against_the_spec(tmp_path, spec):

@@ -39,7 +39,10 @@ def test_paper_spec_matches_the_paper():
     m = load_mission(SPECS / "paper_cdc2017.yaml")
     assert (m.workspace.radius, m.workspace.dim) == (12.0, 2)
     assert [(r.name, r.center, r.radius) for r in m.regions] == [
-        ("pi1", (-5.0, -5.0), 4.0), ("pi2", (6.0, -4.0), 4.0), ("pi3", (-3.0, 6.0), 4.0)]
+        ("pi1", (-5.0, -5.0), 4.0),
+        ("pi2", (6.0, -4.0), 4.0),
+        ("pi3", (-3.0, 6.0), 4.0),
+    ]
     assert [a.start_base for a in m.agents] == [(-3.0, -4.0), (3.0, -4.0), (-4.0, -5.0)]
     assert [a.connected_to for a in m.agents] == [("a2",), ("a1", "a3"), ("a2",)]
     assert {a.sensing_radius for a in m.agents} == {8.0}
@@ -55,8 +58,7 @@ LOAD_ERRORS = {
     "missing closing parenthesis",
     "unknown_proposition": "agents.a1.task: proposition 'pi3' is not a label of any region; "
     "did you mean 'pi2'? (labels: pi1, pi2)",
-    "team_unknown_agent": "team_task: proposition 'a3.pi2': 'a3' is not an agent "
-    "(agents: a1, a2)",
+    "team_unknown_agent": "team_task: proposition 'a3.pi2': 'a3' is not an agent (agents: a1, a2)",
     "unknown_neighbour": "agents.a1.connected_to: 'a3' is not an agent (agents: a1, a2)",
     "wrong_dimension": "regions.pi1.center: expected 2 coordinates (the region's centre; "
     "workspace.dim is 2), got 3",
@@ -83,14 +85,50 @@ def test_invalid_specs_fail_as_documented(path):
         assert CHECK_ERRORS[path.stem] in failed
 
 
+def _snapshot():
+    return {
+        p: (hashlib.sha256(p.read_bytes()).hexdigest(), p.stat().st_mtime_ns)
+        for p in sorted(SPECS.rglob("*"))
+        if p.is_file()
+    }
+
+
 def test_no_input_file_is_modified():
-    paths = sorted(SPECS.rglob("*.yaml"))
-    before = {p: (hashlib.sha256(p.read_bytes()).hexdigest(), p.stat().st_mtime_ns) for p in paths}
-    for p in paths:
-        try:
-            check_assumptions(load_mission(p))
-        except SpecError:
-            pass
-    after = {p: (hashlib.sha256(p.read_bytes()).hexdigest(), p.stat().st_mtime_ns) for p in paths}
-    assert after == before
-    assert sorted(SPECS.rglob("*")) == sorted(SPECS.rglob("*"))  # nothing written beside them
+    before = _snapshot()
+    for p in before:
+        if p.suffix == ".yaml":
+            try:
+                check_assumptions(load_mission(p))
+            except SpecError:
+                pass
+    assert _snapshot() == before  # same files, same bytes, not even touched
+
+
+def test_paper_tasks_admit_exactly_the_papers_word():
+    # Oracle: Spot's language equivalence. With one region label true at each position, each
+    # task has exactly one word, the paper's: a1 pi1 pi2 pi1^ω, a2 pi2 pi1 pi2^ω, a3 pi1 pi3 pi2^ω.
+    import spot
+
+    m = load_mission(SPECS / "paper_cdc2017.yaml")
+    one = "G((pi1 & !pi2 & !pi3) | (!pi1 & pi2 & !pi3) | (!pi1 & !pi2 & pi3))"
+    words = {"a1": ("pi1", "pi2", "pi1"), "a2": ("pi2", "pi1", "pi2"), "a3": ("pi1", "pi3", "pi2")}
+    for name, (w0, w1, w2) in words.items():
+        task = spot.formula(f"({m.agent(name).task}) & {one}")
+        word = spot.formula(f"{w0} & X({w1} & X G {w2}) & {one}")
+        assert spot.are_equivalent(task, word), name
+        delayed = spot.formula(f"{w0} & X({w0} & X({w1} & X G {w2})) & {one}")
+        assert not spot.are_equivalent(task, delayed)
+
+
+def test_paper_plan_is_the_papers_two_rounds():
+    from ltlabs.planning import plan_mission
+
+    plan = plan_mission(load_mission(SPECS / "paper_cdc2017.yaml"))
+    assert {a: (p.prefix, p.suffix) for a, p in plan.agents.items()} == {
+        "a1": (("pi1", "pi2", "pi1"), ("pi1",)),
+        "a2": (("pi2", "pi1", "pi2"), ("pi2",)),
+        "a3": (("pi1", "pi3", "pi2"), ("pi2",)),
+    }
+    # Hand-computed: round 1 = 2·√122 + √125, round 2 = 2·√122 + √181, suffix 0.
+    expected = 4 * 122**0.5 + 125**0.5 + 181**0.5
+    assert abs(plan.cost.prefix - expected) < 1e-9 and plan.cost.suffix == 0.0

@@ -1,0 +1,186 @@
+"""The decentralized controller: exact gradients, batched = per-agent, decentralization."""
+
+import numpy as np
+import pytest
+
+from ltlabs.control import Gains, TeamController
+from ltlabs.control.saturation import phi_a
+from ltlabs.geometry import pair_barrier
+from ltlabs.robots import build_robot
+from ltlabs.spec.model import AgentSpec, LinkSpec, Mission, Region, RobotSpec, Workspace
+
+ARM = RobotSpec(model="planar_arm", links=(LinkSpec(0.5, 1.0, 0.06),) * 3)
+ARM3 = RobotSpec(
+    model="spatial_arm",
+    links=(LinkSpec(0.3, 1.0, 0.06), LinkSpec(0.5, 1.0, 0.05), LinkSpec(0.4, 0.5, 0.04)),
+)
+
+
+def _mission(dim=2, robot=ARM, bases=((0, 0), (1.6, 0.4), (0.5, 1.7), (9.0, 0.0))):
+    regions = (
+        Region("r1", (0.0,) * dim, 4.0, frozenset({"r1"})),
+        Region("r2", (-7.0, 0.0) + (0.0,) * (dim - 2), 3.0, frozenset({"r2"})),
+        Region("r3", (1.0, -8.0) + (0.0,) * (dim - 2), 3.0, frozenset({"r3"})),
+    )
+    agents = tuple(
+        AgentSpec(
+            name=f"a{i}",
+            robot=robot,
+            start_base=tuple(float(v) for v in b),
+            start_joints=(),
+            sensing_radius=5.0,
+            connected_to=c,
+        )
+        for i, (b, c) in enumerate(zip(bases, [("a1",), ("a0", "a2"), ("a1",), ()]))
+    )
+    return Mission("t", Workspace(14.0, dim), regions, agents)
+
+
+def _team(mission, seed=0, joint_spread=1.2):
+    robots = [build_robot(a.robot, mission.workspace.dim) for a in mission.agents]
+    ctrl = TeamController(mission, robots, Gains.from_mission(mission, E0=3.0, activation=0.6))
+    rng = np.random.default_rng(seed)
+    q = []
+    for r, a in zip(robots, mission.agents):
+        joints = rng.uniform(-joint_spread, joint_spread, r.nq - 2)
+        q.append(r.q_from(a.start_base[:2], joints))
+    goals = {a.name: qi + rng.normal(scale=0.5, size=qi.size) for a, qi in zip(mission.agents, q)}
+    src = {a.name: "r1" for a in mission.agents}
+    tgt = {a.name: "r2" for a in mission.agents}
+    ctrl.set_round(goals, src, tgt)
+    return robots, ctrl, q
+
+
+def _active_team(mission, seed):
+    """The first seeded team (from ``seed`` on) that is collision-free (every β_i > 0) and in
+    which some link pair terms are active."""
+    for s in range(seed, seed + 200):
+        robots, ctrl, q = _team(mission, s)
+        zero = [np.zeros(x.size) for x in q]
+        ok = np.all(ctrl.evaluate(q, zero, np.zeros(ctrl.N)).beta > 0)
+        if ok and _active_pairs(ctrl, q) > 0:
+            return robots, ctrl, q
+    raise AssertionError("no seed gives active pairs")
+
+
+def _active_pairs(ctrl, q):
+    """Number of link pairs whose factor is < 1 (so the test exercises the pair terms)."""
+    kin = [r.kinematics(x) for r, x in zip(ctrl.robots, q)]
+    c = np.concatenate([k.centers for k in kin])
+    R = np.concatenate([k.rotations for k in kin])
+    a, b = ctrl.inter_a, ctrl.inter_b
+    v = pair_barrier(c[a], R[a], ctrl.semi[a], c[b], R[b], ctrl.semi[b]).value
+    return int(np.sum(v < ctrl.inter_bar))
+
+
+def _local_team(ctrl, q, dq, c_hat):
+    """Every agent computes its potential from what it senses, then τ_i from the messages."""
+    local = [
+        ctrl.local_potential(i, q[i], {j: q[j] for j in range(ctrl.N) if j != i})
+        for i in range(ctrl.N)
+    ]
+    taus = []
+    for i in range(ctrl.N):
+        msgs = {j: local[j].grad_neighbours[i] for j in range(ctrl.N) if i in local[j].grad_neighbours}
+        taus.append(ctrl.agent_torque(i, q[i], dq[i], c_hat[i], local[i], msgs))
+    return local, taus
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_batched_equals_per_agent(seed):
+    robots, ctrl, q = _active_team(_mission(), seed)
+    rng = np.random.default_rng(seed + 10)
+    dq = [rng.normal(size=x.size) for x in q]
+    c_hat = rng.uniform(0, 1, ctrl.N)
+    ev = ctrl.evaluate(q, dq, c_hat)
+    local, taus = _local_team(ctrl, q, dq, c_hat)
+    for i in range(ctrl.N):
+        assert np.isclose(ev.beta[i], local[i].beta, rtol=1e-10)
+        assert np.isclose(ev.phi[i], local[i].phi, rtol=1e-10)
+        assert np.allclose(ev.tau[i], taus[i], rtol=1e-9, atol=1e-9)
+        assert np.isclose(ev.c_hat_dot[i], ctrl.adaptation(q[i], dq[i]))
+
+
+@pytest.mark.parametrize(("dim", "robot"), [(2, ARM), (3, ARM3)])
+def test_gradients_match_finite_differences(dim, robot):
+    mission = _mission(dim, robot)
+    robots, ctrl, q = _active_team(mission, 3)
+    h = 1e-6
+    for i in range(ctrl.N):
+        others = {j: q[j] for j in range(ctrl.N) if j != i}
+        lp = ctrl.local_potential(i, q[i], others)
+
+        def phi_i(qi, qo, _i=i):
+            return ctrl.local_potential(_i, qi, qo).phi
+
+        fd = np.array([
+            (phi_i(q[i] + h * e, others) - phi_i(q[i] - h * e, others)) / (2 * h)
+            for e in np.eye(q[i].size)
+        ])
+        assert np.allclose(lp.grad_self, fd, rtol=1e-5, atol=1e-6 * (1 + np.abs(fd).max()))
+        for j, g in lp.grad_neighbours.items():
+            fdj = []
+            for e in np.eye(q[j].size):
+                op, om = dict(others), dict(others)
+                op[j], om[j] = q[j] + h * e, q[j] - h * e
+                fdj.append((phi_i(q[i], op) - phi_i(q[i], om)) / (2 * h))
+            assert np.allclose(g, fdj, rtol=1e-5, atol=1e-6 * (1 + np.abs(fdj).max()))
+    # the batched total ∇_{q_i} Σ_j φ_j equals finite differences of Σ_j φ_j
+    zero = [np.zeros(x.size) for x in q]
+    ev = ctrl.evaluate(q, zero, np.zeros(ctrl.N))
+    for i in range(ctrl.N):
+        fd = []
+        for e in np.eye(q[i].size):
+            qp, qm = list(q), list(q)
+            qp[i], qm[i] = q[i] + h * e, q[i] - h * e
+            fd.append(
+                (ctrl.evaluate(qp, zero, np.zeros(ctrl.N)).phi.sum()
+                 - ctrl.evaluate(qm, zero, np.zeros(ctrl.N)).phi.sum()) / (2 * h)
+            )
+        assert np.allclose(ev.grad[i], fd, rtol=1e-5, atol=1e-6 * (1 + np.abs(fd).max()))
+
+
+def test_agent_beyond_sensing_does_not_change_tau():
+    # a3 at (9, 0) is beyond every other agent's 5 m sensing radius; moving it (still beyond)
+    # changes nothing for a0, a1, a2, neither in the per-agent law nor in the batched one.
+    robots, ctrl, q = _team(_mission(), 4)
+    dq = [np.full(x.size, 0.1) for x in q]
+    c_hat = np.full(ctrl.N, 0.2)
+    ev = ctrl.evaluate(q, dq, c_hat)
+    local, taus = _local_team(ctrl, q, dq, c_hat)
+    q2 = list(q)
+    q2[3] = q[3] + np.concatenate([[2.0, 3.0], np.full(q[3].size - 2, 0.7)])
+    ev2 = ctrl.evaluate(q2, dq, c_hat)
+    local2, taus2 = _local_team(ctrl, q2, dq, c_hat)
+    for i in range(3):
+        assert not ev.sensed[i, 3] and not ev2.sensed[i, 3]
+        assert np.array_equal(taus[i], taus2[i])
+        assert np.allclose(ev.tau[i], ev2.tau[i], rtol=1e-12, atol=1e-12)
+    # and agent i's own computation ignores states it is given of agents it cannot sense
+    lp_all = ctrl.local_potential(0, q[0], {1: q[1], 2: q[2], 3: q[3]})
+    lp_sensed = ctrl.local_potential(0, q[0], {j: q[j] for j in (1, 2)})
+    assert lp_all.phi == lp_sensed.phi and np.array_equal(lp_all.grad_self, lp_sensed.grad_self)
+
+
+def test_pairs_beyond_sensing_or_activation_are_saturated():
+    """Δ̄ is sound on random configurations: every link pair of agents whose bases are beyond
+    d_con, and every pair whose bounding spheres are ≥ activation apart, has Δ ≥ Δ̄ (factor 1),
+    which is what lets the controller skip them."""
+    mission = _mission()
+    robots, ctrl, _ = _team(mission, 0)
+    rng = np.random.default_rng(5)
+    checked = 0
+    for _ in range(40):
+        q = [r.q_from(rng.uniform(-8, 8, 2), rng.uniform(-np.pi, np.pi, r.nq - 2)) for r in robots]
+        kin = [r.kinematics(x) for r, x in zip(robots, q)]
+        c = np.concatenate([k.centers for k in kin])
+        R = np.concatenate([k.rotations for k in kin])
+        base = np.stack([k.base for k in kin])
+        a, b = ctrl.inter_a, ctrl.inter_b
+        far = np.linalg.norm(base[ctrl.inter_ag_a] - base[ctrl.inter_ag_b], axis=1) > 5.0
+        gap = np.linalg.norm(c[a] - c[b], axis=1) - ctrl.rho[a] - ctrl.rho[b]
+        skip = far | (gap >= ctrl.gains.activation)
+        v = pair_barrier(c[a], R[a], ctrl.semi[a], c[b], R[b], ctrl.semi[b]).value
+        assert np.all(phi_a(v[skip] / ctrl.inter_bar[skip])[0] == 1.0)
+        checked += int(skip.sum())
+    assert checked > 1000

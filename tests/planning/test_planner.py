@@ -1,0 +1,251 @@
+"""Team planner: optimality against brute force, connectivity, alignment, diagnosis."""
+
+import itertools
+import math
+
+import pytest
+import spot
+from spot import buddy
+
+from ltlabs.errors import InfeasibleError, UnsatisfiableError
+from ltlabs.planning import plan_mission
+from ltlabs.spec.model import AgentSpec, Mission, PlannerOptions, Region, RobotSpec, Workspace
+
+D = 1.0
+CENTRES = {"a": (0.0, 0.0), "b": (7.0, 0.0), "c": (3.0, 9.0)}
+LABELS = {"a": {"a"}, "b": {"b", "dock"}, "c": {"c", "dock"}}
+
+
+def _mission(tasks, *, connected=False, team_task=None, d_con=8.0, w=10.0, stay=0.0, starts=None):
+    regions = tuple(Region(n, CENTRES[n], 2.5, frozenset(LABELS[n])) for n in "abc")
+    starts = starts or ["a"] * len(tasks)
+    agents = tuple(
+        AgentSpec(
+            f"r{i}",
+            RobotSpec(),
+            CENTRES[s],
+            (0.0,),
+            d_con,
+            (f"r{i + 1}",) if connected and i + 1 < len(tasks) else (),
+            t,
+        )
+        for i, (t, s) in enumerate(zip(tasks, starts, strict=True))
+    )
+    return Mission(
+        "t",
+        Workspace(30.0, 2),
+        regions,
+        agents,
+        team_task=team_task,
+        planner=PlannerOptions(suffix_weight=w, stay_cost=stay),
+    )
+
+
+def _step(u, v, stay):
+    return stay if u == v else math.dist(CENTRES[u], CENTRES[v])
+
+
+def _feasible(ri, rj, d_con, eps=0.25, margin=0.1):
+    """The existence test written out for these regions (radius 2.5, d̄ = 1)."""
+    rho = 2.5 - D - eps
+    dist = math.dist(CENTRES[ri], CENTRES[rj])
+    return dist - 2 * rho <= d_con - margin and dist + 2 * rho >= 2 * D and 2 * D <= d_con - margin
+
+
+def _letter(names, regions, aps):
+    true = set()
+    for n, r in zip(names, regions, strict=True):
+        true |= {f"{n}.{lab}" for lab in LABELS[r]} if len(names) > 1 else set(LABELS[r])
+    lits = [f'"{p}"' if p in true else f'!"{p}"' for p in aps]
+    return " & ".join(lits) or "1"
+
+
+def _accepts(aut, aps, names, prefix, suffix):
+    word = "; ".join(_letter(names, t, aps) for t in prefix)
+    cyc = "; ".join(_letter(names, t, aps) for t in suffix)
+    w = spot.parse_word(f"{word}; cycle{{{cyc}}}" if word else f"cycle{{{cyc}}}")
+    return aut.intersects(w.as_automaton())
+
+
+def _succ(aut, qs, letter_aps):
+    d = aut.get_dict()
+    v = buddy.bddtrue
+    for ap in aut.ap():
+        var = buddy.bdd_ithvar(d.varnum(ap))
+        v &= var if str(ap) in letter_aps else buddy.bdd_not(var)
+    return {e.dst for q in qs for e in aut.out(q) if (e.cond & v) != buddy.bddfalse}
+
+
+def _true_aps(names, t):
+    if len(names) == 1:
+        return set(LABELS[t[0]])
+    return {f"{n}.{lab}" for n, r in zip(names, t, strict=True) for lab in LABELS[r]}
+
+
+def _brute_force(formula, names, start, w, stay, feasible, max_prefix, max_suffix):
+    """Over all lassos (prefix of ≤ max_prefix rounds, cycle of ≤ max_suffix rounds) whose every
+    round is feasible: (U, R) with U the least cost of a lasso whose cycle closes in the Büchi
+    automaton (the word's run is at an accepting state q at the end of the prefix and reading one
+    cycle from q can return to q: the planner's notion) and R the least cost of a lasso whose
+    ω-word Spot accepts (a lower bound)."""
+    aut = spot.translate(formula, "Buchi", "sbacc")
+    aps = [str(p) for p in aut.ap()]
+    joint = [t for t in itertools.product("abc", repeat=len(names)) if feasible(t)]
+    acc = {q for q in range(aut.num_states()) if aut.state_is_accepting(q)}
+
+    def cost(seq):
+        return sum(
+            sum(_step(u, v, stay) for u, v in zip(x, y, strict=True))
+            for x, y in itertools.pairwise(seq)
+        )
+
+    best_u = best_r = math.inf
+    for n_p in range(max_prefix + 1):
+        for mid in itertools.product(joint, repeat=n_p):
+            pre = [start, *mid]
+            cost_p = cost(pre)
+            if cost_p >= max(best_u, best_r):
+                continue
+            qs = {aut.get_init_state_number()}
+            for t in pre:
+                qs = _succ(aut, qs, _true_aps(names, t))
+            for n_s in range(1, max_suffix + 1):
+                for cyc in itertools.product(joint, repeat=n_s - 1):
+                    suf = [*cyc, pre[-1]]
+                    total = cost_p + w * cost([pre[-1], *suf])
+                    if total < best_u - 1e-9:
+                        for q in qs & acc:
+                            reach = {q}
+                            for t in suf:
+                                reach = _succ(aut, reach, _true_aps(names, t))
+                            if q in reach:
+                                best_u = total
+                                break
+                    if total < best_r - 1e-9 and _accepts(aut, aps, names, pre, suf):
+                        best_r = total
+    return best_u, best_r
+
+
+def _check(plan, formula, names, bf):
+    u, r = bf
+    (g,) = plan.groups
+    assert g.product_cost == pytest.approx(u, abs=1e-6)  # optimal among product lassos
+    # shortened to the cheapest lasso of its word: on these cases, the optimum over all lassos
+    assert plan.cost.total == pytest.approx(r, abs=1e-6)
+    assert plan.cost.total <= u + 1e-6
+    aut = spot.translate(formula)
+    aps = [str(p) for p in aut.ap()]
+    states = plan.states()
+    n_p = plan.num_prefix_rounds + 1
+    pre = [tuple(st[a] for a in names) for st in states[:n_p]]
+    suf = [tuple(st[a] for a in names) for st in states[n_p:]]
+    assert _accepts(aut, aps, names, pre, suf)
+
+
+SINGLE = [
+    ("F c", 10.0, 0.0),
+    ("GF a & GF c", 10.0, 0.0),
+    ("G(a -> X b) & GF c", 2.0, 1.0),
+    ("!dock U c & GF b", 1.0, 0.0),
+    ("F(b & X c) & G F a", 3.0, 0.5),
+    ("FG dock & GF c", 10.0, 2.0),
+]
+
+
+@pytest.mark.parametrize("formula,w,stay", SINGLE)
+def test_single_agent_optimal_against_brute_force(formula, w, stay):
+    m = _mission([formula], w=w, stay=stay)
+    plan = plan_mission(m, d_bars={"r0": D})
+    ap = plan.agents["r0"]
+    assert ap.prefix[0] == "a" and ap.prefix[-1] == ap.suffix[-1]
+    bf = _brute_force(formula, ["r0"], ("a",), w, stay, lambda t: True, 3, 3)
+    _check(plan, formula, ["r0"], bf)
+
+
+TEAM = [
+    (["GF b", "GF c"], None, 8.0),
+    (["F c", "F b"], None, 8.0),
+    (["GF a & GF b", "G !c"], None, 9.0),
+    (["GF c", None], "G !(r0.dock & r1.dock)", 30.0),
+]
+
+
+@pytest.mark.parametrize("tasks,team_task,d_con", TEAM)
+def test_coupled_pair_optimal_against_brute_force(tasks, team_task, d_con):
+    m = _mission(tasks, connected=True, team_task=team_task, d_con=d_con, w=3.0)
+    plan = plan_mission(m, d_bars={"r0": D, "r1": D})
+    parts = []
+    for i, t in enumerate(tasks):
+        if t:
+            f = spot.formula(t)
+            parts.append(str(_ren(f, f"r{i}")))
+    if team_task:
+        parts.append(team_task)
+    formula = " & ".join(f"({p})" for p in parts)
+    feas = lambda t: _feasible(t[0], t[1], d_con)  # noqa: E731
+    bf = _brute_force(formula, ["r0", "r1"], ("a", "a"), 3.0, 0.0, feas, 2, 3)
+    _check(plan, formula, ["r0", "r1"], bf)
+    for st in plan.states()[1:]:  # every round ends connectable
+        assert feas((st["r0"], st["r1"]))
+
+
+def _ren(f, agent):
+    if f.kind() == spot.op_ap:
+        return spot.formula.ap(f"{agent}.{f.ap_name()}")
+    return f.map(lambda g: _ren(g, agent))
+
+
+def test_connectivity_changes_the_plan():
+    # alone, r0 ends in b and r1 in c; with d_con 6 the pair cannot end a round in (b, c):
+    # 9.85 − 2·1.25 = 7.35 > 5.9
+    tasks = ["F G b", "F G c"]
+    free = plan_mission(_mission(tasks, d_con=6.0), d_bars={"r0": D, "r1": D})
+    assert free.agents["r0"].suffix == ("b",) and free.agents["r1"].suffix == ("c",)
+    with pytest.raises(InfeasibleError) as exc:
+        plan_mission(_mission(tasks, connected=True, d_con=6.0), d_bars={"r0": D, "r1": D})
+    diag = exc.value.diagnosis
+    assert diag["kind"] == "connectivity" and diag["pairs"] == [["r0", "r1"]]
+    assert {"agents": ["r0", "r1"], "regions": ["b", "c"]} in diag["blocking"]
+    assert "r0–r1" in str(exc.value)
+
+
+def test_unsatisfiable_agent_task_is_named():
+    with pytest.raises(UnsatisfiableError) as exc:
+        plan_mission(_mission(["GF c", "F (a & b)"]), d_bars={"r0": D, "r1": D})
+    assert exc.value.diagnosis == {"kind": "agent-task", "agent": "r1", "task": "F (a & b)"}
+
+
+def test_team_task_unsatisfiable_and_conflict():
+    d = {"r0": D, "r1": D}
+    with pytest.raises(UnsatisfiableError) as exc:
+        plan_mission(_mission(["GF c", None], team_task="F r0.a & G !r0.a"), d_bars=d)
+    assert exc.value.diagnosis["kind"] == "team-task"
+    with pytest.raises(UnsatisfiableError) as exc:
+        plan_mission(_mission(["FG c", "FG c"], team_task="G !(r0.c & r1.c)"), d_bars=d)
+    assert exc.value.diagnosis["kind"] == "team-conflict"
+
+
+def test_uncoupled_groups_are_aligned():
+    # r0 cycles a → b (2 rounds), r1 cycles a → b → c (3 rounds): suffix lcm = 6
+    m = _mission(["GF a & GF b & G !c", "GF a & GF b & GF c"])
+    plan = plan_mission(m, d_bars={"r0": D, "r1": D})
+    lens = {len(p.suffix) for p in plan.agents.values()}
+    assert lens == {6}
+    assert len({len(p.prefix) for p in plan.agents.values()}) == 1
+    for a, p in plan.agents.items():
+        assert p.prefix[-1] == p.suffix[-1]
+        g = next(g for g in plan.groups if a in g.agents).plans[a]
+        # the same ω-word as the group's own plan
+        word = lambda x, n: [*x.prefix, *(x.suffix * n)][:n]  # noqa: E731
+        assert word(p, 30) == word(g, 30)
+    assert [len(g.plans[g.agents[0]].suffix) for g in plan.groups] == [2, 3]
+    rounds = plan.rounds()
+    assert len(rounds) == len(plan.agents["r0"].prefix) - 1 + 6
+    assert rounds[0]["r0"][0] == "a"
+
+
+def test_stay_forever_plan_format():
+    plan = plan_mission(_mission(["F G b"]), d_bars={"r0": D})
+    assert plan.agents["r0"] == type(plan.agents["r0"])(("a", "b"), ("b",))
+    assert plan.cost.prefix == pytest.approx(7.0) and plan.cost.suffix == 0.0
+    assert plan.rounds() == [{"r0": ("a", "b")}, {"r0": ("b", "b")}]

@@ -1,0 +1,64 @@
+"""The shipped specs: the paper's plan, and every spec plans or fails with a diagnosis."""
+
+import dataclasses
+from pathlib import Path
+
+import pytest
+
+from ltlabs.abstraction import round_feasible
+from ltlabs.errors import InfeasibleError, PlanningError, UnsatisfiableError
+from ltlabs.planning import d_bars_of, plan_mission
+from ltlabs.spec import load_mission
+
+SPECS = Path(__file__).resolve().parents[2] / "specs"
+
+
+def test_paper_plan_is_the_papers_two_transitions():
+    m = load_mission(SPECS / "paper_cdc2017.yaml")
+    plan = plan_mission(m)
+    states = [tuple(st[a] for a in ("a1", "a2", "a3")) for st in plan.states()]
+    assert states[:3] == [("pi1", "pi2", "pi1"), ("pi2", "pi1", "pi3"), ("pi1", "pi2", "pi2")]
+    assert {a: p.suffix for a, p in plan.agents.items()} == {
+        "a1": ("pi1",),
+        "a2": ("pi2",),
+        "a3": ("pi2",),
+    }
+    # hand-computed in the spec's comment: 33.271 + 35.544, suffix 0
+    assert plan.cost.prefix == pytest.approx(68.815, abs=1e-3) and plan.cost.suffix == 0.0
+    d = d_bars_of(m)
+    for st in plan.states()[1:]:
+        assert round_feasible(m, d, "a1", "a2", st["a1"], st["a2"])
+        assert round_feasible(m, d, "a2", "a3", st["a2"], st["a3"])
+
+
+def test_paper_plan_is_infeasible_under_strict_connectivity():
+    m = load_mission(SPECS / "paper_cdc2017.yaml")
+    strict = dataclasses.replace(m, planner=dataclasses.replace(m.planner, connectivity="strict"))
+    with pytest.raises(InfeasibleError) as exc:
+        plan_mission(strict)
+    assert exc.value.diagnosis["mode"] == "strict"
+
+
+@pytest.mark.parametrize(
+    "path",
+    sorted(SPECS.glob("*.yaml")) + sorted(SPECS.glob("infeasible/*.yaml")),
+    ids=lambda p: p.name,
+)
+def test_every_spec_plans_or_is_diagnosed(path):
+    m = load_mission(path)
+    try:
+        plan = plan_mission(m)
+    except PlanningError as exc:
+        assert path.parent.name == "infeasible", str(exc)
+        assert exc.diagnosis.get("kind") in {
+            "agent-task",
+            "team-task",
+            "team-conflict",
+            "connectivity",
+        }
+        if "unsatisfiable" in path.name or "conflict" in path.name:
+            assert isinstance(exc, UnsatisfiableError)
+        return
+    for p in plan.agents.values():
+        assert p.prefix[-1] == p.suffix[-1]
+    assert len({len(p.prefix) for p in plan.agents.values()}) == 1
