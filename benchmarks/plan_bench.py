@@ -20,7 +20,7 @@ from spot import buddy
 
 from ltlabs.abstraction import feasibility_matrix, transition_system
 from ltlabs.logic import product, team_product, translate
-from ltlabs.planning import group_formula, must_stay_pairs, optimal_lasso
+from ltlabs.planning import group_formula, must_stay_pairs, optimal_lasso, plan_mission
 from ltlabs.spec.model import AgentSpec, Mission, PlannerOptions, Region, RobotSpec, Workspace
 
 D_BAR = 1.0
@@ -156,6 +156,12 @@ def main():
     for k in (20, 100, 200):
         for name, task in (("patrol-5", patrol), ("visit-8", seq)):
             single(k, name, task, run_baseline=True)
+    m = ring_mission(200, [("a1", 0, (), patrol)], 100.0)
+    sec, plan = timed(lambda: plan_mission(m, d_bars={"a1": D_BAR}))
+    print(
+        f"K= 200 patrol-5 end to end (plan_mission: T_i, Spot, product, lasso, shortening): "
+        f"{sec * 1e3:.1f} ms, cost {plan.cost.total:.2f} (prefix {plan.cost.prefix:.2f})"
+    )
     print("coupled teams chained by connected_to, each agent patrolling two regions")
     team(3, 12, 20.0)
     team(5, 8, 12.0)

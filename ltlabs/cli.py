@@ -8,6 +8,7 @@ violated during execution (``run``) or an internal error (a bug: a traceback is 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import traceback
 
@@ -67,14 +68,14 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     except BrokenPipeError:
         # The reader went away (`ltlabs plan --json x | head`): not an error of ours.
-        sys.stderr.close()
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     except LtlabsError as exc:
         print(f"ltlabs: {exc}", file=sys.stderr)
         return exc.exit_code
     except Exception:  # a bug, not bad input
         traceback.print_exc()
-        print("ltlabs: internal error (a bug); please report it with the spec file", file=sys.stderr)
+        print("ltlabs: internal error (a bug); please report it with the spec", file=sys.stderr)
         return 3
     raise AssertionError(args.command)
 

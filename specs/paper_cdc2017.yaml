@@ -1,5 +1,6 @@
-# The simulation of Section V of the paper (Verginis, Nikou & Dimarogonas, CDC 2017):
-# three agents, each an omnidirectional planar base with one revolute link, three regions.
+# The simulation of Section V of the paper (Verginis & Dimarogonas, "Robust Decentralized
+# Abstractions for Multiple Mobile Manipulators"): three agents, each an omnidirectional planar
+# base with one revolute link, and three regions.
 #
 # d̄_B: the paper gives both 1 m and 1.25 m. With 1.25 m agent a2 (3.0 m from the centre of pi2)
 # would be outside the 2.75 m that Definition 1 allows; with 1.0 m it sits exactly on the limit

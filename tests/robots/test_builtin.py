@@ -226,3 +226,21 @@ def test_self_collision_pairs_exclude_adjacent_links():
     robot = _robot("planar_arm", 2)
     assert robot.adjacent_pairs == ((0, 1), (1, 2), (2, 3))
     assert robot.self_collision_pairs == ((0, 2), (0, 3), (1, 3))
+
+
+def test_manipulability_at_a_singular_configuration():
+    # Arm pointing straight up: the pitch joints cannot move the tip along z, det(J Jᵀ) = 0.
+    robot = _robot("spatial_arm", 3)
+    q = np.array([0.2, -0.1, 0.3, -np.pi / 2, 0.0])
+    det, grad = robot.manipulability(q)
+    assert abs(det) < 1e-12
+    h = 1e-5
+    fd = [
+        (robot.manipulability(q + h * e)[0] - robot.manipulability(q - h * e)[0]) / (2 * h)
+        for e in np.eye(robot.nq)
+    ]
+    np.testing.assert_allclose(grad, fd, atol=1e-8)
+    # Near the singularity det grows quadratically: along the pitch it is ≈ c h².
+    d1 = robot.manipulability(q + 1e-3 * np.eye(5)[3])[0]
+    d2 = robot.manipulability(q + 2e-3 * np.eye(5)[3])[0]
+    assert d2 / d1 == pytest.approx(4.0, rel=1e-2)
