@@ -182,9 +182,12 @@ def transition_system(
         g.add_node(r.name, label=frozenset(r.labels), center=tuple(r.center), radius=r.radius)
     order = mission.region_names
     c = cost_matrix(np.array([r.center for r in mission.regions], dtype=float), stay)
-    for a, u in enumerate(order):
-        for b, v in enumerate(order):
-            g.add_edge(u, v, cost=float(c[a, b]))
+    k = len(order)
+    ii, jj = np.divmod(np.arange(k * k), k)
+    g.add_weighted_edges_from(
+        zip([order[i] for i in ii], [order[j] for j in jj], c.ravel().tolist(), strict=True),
+        weight="cost",
+    )
     ap = frozenset().union(*(r.labels for r in mission.regions)) if mission.regions else frozenset()
     return TransitionSystem(
         agent=agent,

@@ -110,7 +110,7 @@ class TeamController:
         self.N = N = len(self.robots)
         self.dim = mission.workspace.dim
         self.r0 = float(mission.workspace.radius)
-        self.L = float(g.length) if g.length else self.r0
+        self.L = float(g.length) if g.length else self.r0  # until a round sets L_i
         self.names = mission.agent_names
         d_con = np.array([a.sensing_radius for a in mission.agents], float)
         self.d_con = np.minimum(d_con[:, None], d_con[None, :])  # symmetric d_con_ij
@@ -128,13 +128,7 @@ class TeamController:
         self.link_agent = np.repeat(np.arange(N), nl)
         self.semi = np.concatenate([np.asarray(r.link_semi_axes, float) for r in self.robots])
         self.rho = np.max(self.semi, axis=1)  # bounding-sphere radius of every link
-        # γ_i metric: lengths in units of L. Base translations / L; a joint angle moves points of
-        # the agent by at most d̄_B per radian, so joint angles are weighted by d̄_B / L.
-        self.scale2 = []
-        for r in self.robots:
-            s = np.full(r.nq, r.d_B_bar / self.L)
-            s[: r.n_base] = 1.0 / self.L
-            self.scale2.append(s**2)
+        self._set_scales([self.L] * N)
         self._build_pairs()
         self.const_manip = [_constant_manipulability(r) for r in self.robots]
         self.const_ln_man = [
@@ -145,7 +139,6 @@ class TeamController:
         self.conn_i, self.conn_j = ci.astype(int), cj.astype(int)
         self.conn_d2 = self.d_con[ci, cj] ** 2
         self.coord_agent = np.repeat(np.arange(N), self.n)
-        self.scale2_all = np.concatenate(self.scale2)
         self.region_c = np.array([np.asarray(r.center, float) for r in mission.regions])
         self.region_r = np.array([r.radius for r in mission.regions], float)
         self.goals = [np.zeros(n) for n in self.n]
@@ -198,12 +191,42 @@ class TeamController:
             ]
         )
 
-    def set_round(self, goals, sources, targets):
-        """Fix the round's goal configurations q_{k'_i} and the regions L̃ each agent avoids
-        (every region other than its current and target one)."""
+    def _set_scales(self, lengths):
+        """γ_i metric (paper eq. gamma_i in normalised lengths): base translations / L_i; a joint
+        angle moves points of the agent by at most d̄_B per radian, so joints are weighted
+        d̄_B / L_i."""
+        self.lengths = np.asarray(lengths, float)
+        self.scale2 = []
+        for r, L in zip(self.robots, self.lengths):
+            s = np.full(r.nq, r.d_B_bar / L)
+            s[: r.n_base] = 1.0 / L
+            self.scale2.append(s**2)
+        self.scale2_all = np.concatenate(self.scale2)
+
+    def set_round(self, goals, sources, targets, q_start=None):
+        """Fix the round's goal configurations q_{k'_i}, the regions L̃ each agent avoids (every
+        region other than its current and target one) and the length scales L_i of γ_i.
+
+        L_i = ``Gains.length`` if set, else max(f ‖p_B(q_i(t0)) − p_B(q_{k'_i})‖, r_{k'_i}) with
+        f = ``Gains.length_factor``: every moving agent starts its round at γ_i ≈ 1/f² whatever
+        the distance, so the
+        navigation function has the same shape (and the agents similar transit times) in a
+        12 m and a 100 m workspace.
+        """
         if goals is not None:
             self.goals = [np.asarray(goals[n], float) for n in self.names]
         self.goal_all = np.concatenate(self.goals)
+        if self.gains.length:
+            self._set_scales([float(self.gains.length)] * self.N)
+        elif q_start is not None and targets is not None:
+            L = []
+            for i, n in enumerate(self.names):
+                r = self.robots[i]
+                dist = np.linalg.norm(
+                    r.base_position(q_start[n]) - r.base_position(self.goals[i])
+                )
+                L.append(max(self.gains.length_factor * dist, self.mission.region(targets[n]).radius))
+            self._set_scales(L)
         names = self.mission.region_names
         K = len(names)
         rl_link, rl_reg = [], []

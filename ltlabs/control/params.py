@@ -17,8 +17,9 @@ class Gains:
 
     Left free by the paper (our values, documented in docs/control.md):
 
-    ``length``: the length scale L [m] that γ_i and β_i are evaluated in (positions / L); ``None``
-    means the workspace radius r0. ``E0``: the energy scale [J] of φ_i. ``activation``: the
+    ``length``: the length scale L [m] of γ_i (positions / L); ``None`` means per agent and round,
+    L_i = max(``length_factor`` × distance to the goal, target radius) (see ``TeamController.set_round``); the
+    factors of β_i are ratios (‖p_B‖²/(r0 − d̄)², η/d_con², Δ/Δ̄) and need no length scale. ``E0``: the energy scale [J] of φ_i. ``activation``: the
     clearance [m] (bounding spheres) below which a link-pair or link-region factor of β_i starts to
     act; Δ̄ is the smaller of the barrier value there and the sound sensing bound Δ̃.
     """
@@ -29,7 +30,8 @@ class Gains:
     sigma: float = 0.01
     c_hat0: float = 0.0
     length: float | None = None
-    E0: float = 200.0
+    length_factor: float = 3.0
+    E0: float = 800.0
     activation: float = 0.5
 
     @classmethod

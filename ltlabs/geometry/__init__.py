@@ -3,7 +3,7 @@
 Pure numpy except :func:`clearance`, which calls coal. See ``docs/geometry.md``.
 """
 
-from ltlabs.geometry.barrier import (
+from ltlabs.geometry.barriers import (
     KINDS,
     Barrier,
     barrier,
@@ -13,7 +13,7 @@ from ltlabs.geometry.barrier import (
     region_barrier,
     separated,
 )
-from ltlabs.geometry.clearance import clearance
+from ltlabs.geometry.distance import clearance
 from ltlabs.geometry.ellipsoid import (
     PLANES,
     Ellipsoid,

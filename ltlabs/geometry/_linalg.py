@@ -31,7 +31,7 @@ def adj2(X: np.ndarray) -> np.ndarray:
 
 
 def cof3(X: np.ndarray) -> np.ndarray:
-    """Cofactor matrix of (..., 3, 3) matrices (= adjugate transposed; symmetric in, symmetric out)."""
+    """Cofactor matrix of (..., 3, 3) matrices (adjugate transposed; symmetric stays symmetric)."""
     a, b, c = X[..., 0, 0], X[..., 0, 1], X[..., 0, 2]
     d, e, f = X[..., 1, 0], X[..., 1, 1], X[..., 1, 2]
     g, h, i = X[..., 2, 0], X[..., 2, 1], X[..., 2, 2]
@@ -73,7 +73,7 @@ def matvec(X: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 def axial(M: np.ndarray) -> np.ndarray:
-    """Vector m with tr([ω]× M) = ω·m for every ω: (..., 3, 3) → (..., 3); (..., 2, 2) → (..., 1)."""
+    """m with tr([ω]× M) = ω·m for all ω: (..., 3, 3) → (..., 3); (..., 2, 2) → (..., 1)."""
     if M.shape[-1] == 2:
         return (M[..., 0, 1] - M[..., 1, 0])[..., None]
     return np.stack(
@@ -90,7 +90,7 @@ def cross2(r: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 def horner(coef: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Value and derivative of polynomials ``coef (P, n+1)`` (highest degree first) at ``x (P,)``."""
+    """Value and derivative of polynomials ``coef (P, n+1)`` (highest first) at ``x (P,)``."""
     return _horner_t(coef.T, x)
 
 
@@ -147,6 +147,37 @@ def _horner_t(coefT, x):
     return f, df
 
 
+def _root_scalar(coef, lo, hi, x, iters=100):
+    """Scalar twin of :func:`bracketed_root` (same steps, same stopping rule)."""
+    flo = 0.0
+    for c in coef:
+        flo = flo * lo + c
+    neg_lo = flo < 0
+    x = min(max(x, lo), hi)
+    last = False
+    for _ in range(iters):
+        f = coef[0]
+        df = 0.0
+        for c in coef[1:]:
+            df = df * x + f
+            f = f * x + c
+        if f == 0:
+            return x
+        if (f < 0) == neg_lo:
+            lo = x
+        else:
+            hi = x
+        xn = x - f / df if df != 0 else lo - 1.0
+        if not (lo <= xn <= hi):
+            xn = 0.5 * (lo + hi)
+        small = abs(xn - x) <= 1e-9 * abs(x) + 1e-300
+        x = xn
+        if last:
+            break
+        last = small
+    return x
+
+
 def bracketed_root(coef, lo, hi, x0, *, iters=100):
     """Root of each polynomial ``coef (P, n+1)`` in (lo, hi) where it changes sign.
 
@@ -154,6 +185,14 @@ def bracketed_root(coef, lo, hi, x0, *, iters=100):
     iteration always converges (linearly at worst, quadratically near a simple root). A root is
     frozen one Newton step after its step fell below 1e-9 |x|; only unfrozen roots are iterated.
     """
+    if coef.shape[0] <= 16:
+        # Few pairs: plain floats cost far less than numpy calls on tiny arrays.
+        return np.array(
+            [
+                _root_scalar(c, a, b, x)
+                for c, a, b, x in zip(coef.tolist(), lo.tolist(), hi.tolist(), x0.tolist())
+            ]
+        )
     coefT = np.ascontiguousarray(coef.T)
     x = np.clip(x0, lo, hi).astype(float)
     lo = np.array(lo, dtype=float)

@@ -34,10 +34,13 @@ import spot
 from scipy.sparse import csr_matrix
 
 from ltlabs.abstraction.transition_system import TransitionSystem
+from ltlabs.errors import LtlabsError
 from ltlabs.logic.buchi import Buchi
 
 #: Largest number of product edges materialised in one numpy block.
 _BLOCK = 1 << 22
+#: Products larger than this (about 2 GB of edge arrays) are refused with a message.
+MAX_EDGES = 80_000_000
 
 
 @dataclass(eq=False)
@@ -282,6 +285,7 @@ class Product:
 
     def to_dict(self) -> dict:
         b = self.buchi
+        init = set(self.initial.tolist())
         return {
             "agents": list(self.system.agents),
             "formula": b.formula,
@@ -300,7 +304,7 @@ class Product:
                     "name": self.state_name(s),
                     "regions": list(self.regions(s)),
                     "buchi": int(self.state_q[s]),
-                    "initial": bool(s in set(self.initial.tolist())),
+                    "initial": s in init,
                     "accepting": bool(self.accepting[s]),
                 }
                 for s in range(self.num_states)
@@ -341,6 +345,16 @@ def build_product(system: System, buchi: Buchi) -> Product:
     sid[ts_, qs_] = np.arange(ts_.size)
     tuples = system.tuples
     n_agents = tuples.shape[1]
+    if tgt.size:
+        out_deg = delta[:, lab[tgt], :].sum(axis=(1, 2))  # product successors per Büchi state
+        n_edges = int(present.sum(axis=0) @ out_deg)
+        if n_edges > MAX_EDGES:
+            raise LtlabsError(
+                f"the product of {', '.join(system.agents)} would have {n_edges:,} edges "
+                f"({len(tgt):,} feasible joint regions × {q_n} Büchi states), more than "
+                f"{MAX_EDGES:,}: split the group (fewer connected_to links or a smaller team "
+                f"task) or use fewer regions"
+            )
     src_l, dst_l, cost_l = [], [], []
     for q in np.flatnonzero(reach):
         s_sys = np.flatnonzero(present[:, q])

@@ -148,7 +148,7 @@ def execute(mission, plan, *, progress=None, gains: Gains | None = None, method=
         if all(sources[a] == targets[a] for a in names):
             continue
         goals = goal_configurations(mission, robots, dict(zip(names, q)), targets)
-        ctrl.set_round(goals, sources, targets)
+        ctrl.set_round(goals, sources, targets, dict(zip(names, q)))
         monitor.new_round(sources, targets)
         ri = len(records)
         if progress is not None:

@@ -261,3 +261,20 @@ def test_team_product_language_equals_spot_product(formula):
         _team_ts_automaton(("r0", "r1"), ("a", "a"), joint, b.aut.get_dict(), b.aps), b.aut
     )
     assert spot.are_equivalent(p.to_spot(), ref)
+
+
+def test_oversized_product_is_refused_with_a_message(monkeypatch):
+    import importlib
+
+    from ltlabs.errors import LtlabsError
+
+    lp = importlib.import_module("ltlabs.logic.product")  # the module, not the function
+
+    ts = transition_system(_line(), "r0", d_bar=D)
+    b = translate("GF a & GF c")
+    n = product(ts, b).num_edges
+    monkeypatch.setattr(lp, "MAX_EDGES", n)
+    assert product(ts, b).num_edges == n  # the estimate is exact: at the limit it still builds
+    monkeypatch.setattr(lp, "MAX_EDGES", n - 1)
+    with pytest.raises(LtlabsError, match=f"would have {n:,} edges"):
+        product(ts, b)

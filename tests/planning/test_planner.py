@@ -249,3 +249,52 @@ def test_stay_forever_plan_format():
     assert plan.agents["r0"] == type(plan.agents["r0"])(("a", "b"), ("b",))
     assert plan.cost.prefix == pytest.approx(7.0) and plan.cost.suffix == 0.0
     assert plan.rounds() == [{"r0": ("a", "b")}, {"r0": ("b", "b")}]
+
+
+def test_jointly_infeasible_chain_names_all_pairs():
+    # d_con 6: c is within reach of no other region, so r1 cannot stay with r0 (ending in a)
+    # and with r2 (ending in c) at once, though each pair alone can stay together
+    m = _mission(["F G a", None, "F G c"], connected=True, d_con=6.0)
+    d = {"r0": D, "r1": D, "r2": D}
+    assert not _feasible("a", "c", 6.0) and not _feasible("b", "c", 6.0)
+    with pytest.raises(InfeasibleError) as exc:
+        plan_mission(m, d_bars=d)
+    diag = exc.value.diagnosis
+    assert diag["pairs"] == [["r0", "r1"], ["r1", "r2"]]
+    assert "jointly" in str(exc.value)
+    for b in diag["blocking"]:
+        assert not _feasible(*b["regions"], 6.0)
+
+
+def test_random_formulas_optimal_against_brute_force():
+    """Random LTL formulas (Spot's randltl, fixed seed) on one agent and on a coupled pair."""
+    gen = spot.randltl(["a", "b", "c", "dock"], seed=5, tree_size=(5, 12), simplify=3)
+    done = 0
+    for f in gen:
+        if done == 15:
+            break
+        f = str(f)
+        m = _mission([f], w=3.0, stay=0.5)
+        try:
+            plan = plan_mission(m, d_bars={"r0": D})
+        except UnsatisfiableError:
+            assert _brute_force(f, ["r0"], ("a",), 3.0, 0.5, lambda t: True, 3, 3)[1] == math.inf
+            continue
+        _check(plan, f, ["r0"], _brute_force(f, ["r0"], ("a",), 3.0, 0.5, lambda t: True, 3, 3))
+        done += 1
+    gen = spot.randltl(["a", "b", "c"], seed=11, tree_size=(4, 9), simplify=3)
+    done = 0
+    for f1, f2 in zip(gen, gen, strict=False):
+        if done == 4:
+            break
+        m = _mission([str(f1), str(f2)], connected=True, d_con=8.0, w=3.0)
+        try:
+            plan = plan_mission(m, d_bars={"r0": D, "r1": D})
+        except (UnsatisfiableError, InfeasibleError):
+            continue
+        f = f"({_ren(f1, 'r0')}) & ({_ren(f2, 'r1')})"
+        feas = lambda t: _feasible(t[0], t[1], 8.0)  # noqa: E731
+        _check(
+            plan, f, ["r0", "r1"], _brute_force(f, ["r0", "r1"], ("a", "a"), 3.0, 0.0, feas, 2, 3)
+        )
+        done += 1

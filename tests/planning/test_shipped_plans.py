@@ -62,3 +62,26 @@ def test_every_spec_plans_or_is_diagnosed(path):
     for p in plan.agents.values():
         assert p.prefix[-1] == p.suffix[-1]
     assert len({len(p.prefix) for p in plan.agents.values()}) == 1
+
+
+def test_paper_product_automata():
+    """Each paper agent's task pins one word, so T_i ⊗ B_i is a chain of 3 states ending in an
+    accepting self-loop; likewise the team product over the joint regions."""
+    from ltlabs.commands.product import products_of
+
+    m = load_mission(SPECS / "paper_cdc2017.yaml")
+    words = {"a1": ["pi1", "pi2", "pi1"], "a2": ["pi2", "pi1", "pi2"], "a3": ["pi1", "pi3", "pi2"]}
+    for agent, word in words.items():
+        (p,) = products_of(m, agent)
+        assert p.num_states == 3 and p.num_edges == 3
+        (s0,) = p.initial.tolist()
+        chain = [s0]
+        for _ in range(3):
+            (nxt,) = p.dst[p.src == chain[-1]].tolist()
+            chain.append(nxt)
+        assert [p.regions(s)[0] for s in chain] == [*word, word[-1]]
+        assert chain[2] == chain[3] and p.accepting[chain[2]]
+    (team,) = products_of(m)
+    joint = {(team.regions(a), team.regions(b)) for a, b in zip(team.src, team.dst, strict=True)}
+    t0, t1, t2 = ("pi1", "pi2", "pi1"), ("pi2", "pi1", "pi3"), ("pi1", "pi2", "pi2")
+    assert joint == {(t0, t1), (t1, t2), (t2, t2)}

@@ -115,7 +115,7 @@ def _dual_pose_grad(G, GQ, Q, cs, ix, d):
     return d_c, d_w
 
 
-def _paper(ca, Ra, sa, cb, Rb, sb, *, grad=True):
+def _paper(ca, Ra, sa, cb, Rb, sb, *, grad=True, gate=False):
     P, d = ca.shape
     Qa, Qb = _shape(Ra, sa), _shape(Rb, sb)
     w = 1 if d == 2 else 3
@@ -146,6 +146,10 @@ def _paper(ca, Ra, sa, cb, Rb, sb, *, grad=True):
         norm = 1.0 / (dqa * dqb) ** 2
         Dn = norm * raw
         pos = Dn > 0
+        if gate:
+            # Zero on overlapping pairs too (four-point crossing and nesting also give Δ > 0):
+            # the root-sign test of :func:`pair_separated` on the same cubic.
+            pos = pos & ~((-c2 / c3 > 0) & (c1 / c3 > 0))
         value += np.where(pos, Dn**3, 0.0)
         if not grad:
             continue
@@ -339,7 +343,9 @@ def pair_barrier(ca, Ra, sa, cb, Rb, sb, *, kind: str = "auto") -> Barrier:
     ----------
     ca, Ra, sa, cb, Rb, sb : centres (P,d), rotations (P,d,d), semi-axes (P,d) of a and b
         (single (d,) / (d,d) inputs broadcast).
-    kind : "paper", "pencil" or "auto" (paper in 2D, pencil in 3D).
+    kind : "paper", "pencil" or "auto". "auto" is the paper barrier in 2D, set to 0 on pairs
+        that the exact test finds overlapping (same values on every separated pair), and the
+        pencil barrier in 3D.
 
     Returns
     -------
@@ -352,8 +358,12 @@ def pair_barrier(ca, Ra, sa, cb, Rb, sb, *, kind: str = "auto") -> Barrier:
     discriminant of the shadow pencil on plane s, both shadow conics scaled to |det| = 1.
     With unit |det|, Δ^s is invariant under any affine map applied to both shadows; it grows
     like (distance/size)⁸, so δ(Δ^s) like (distance/size)²⁴: the controller must saturate it
-    (β with Δ̄, paper eq. (betas)). In 2D (one plane) this is sound: along a continuous motion
+    (β with Δ̄, paper eq. (betas)). In 2D (one plane) this is sound along continuous motion:
     from a separated start, Δ first vanishes at external tangency (paper Prop. "ellipsoids").
+    It is not an instantaneous test: a four-point crossing or one ellipse inside the other also
+    has Δ > 0, which is why "auto" multiplies it by the exact separation indicator (continuous,
+    and C², because δ(Δ) and its first two derivatives vanish at tangency, the only place where
+    the indicator switches along a continuous motion).
 
     In 3D it is **not** sound as a barrier. (i) It is only sufficient: the disjoint unit spheres
     at 0 and (1.3, 1.3, 1.3) have all three shadows overlapping, so the value is 0 on a
@@ -387,7 +397,9 @@ def pair_barrier(ca, Ra, sa, cb, Rb, sb, *, kind: str = "auto") -> Barrier:
     ca, Ra, sa, cb, Rb, sb = _pairs(ca, Ra, sa, cb, Rb, sb)
     d = ca.shape[1]
     if kind == "auto":
-        kind = "paper" if d == 2 else "pencil"
+        if d == 2:
+            return _paper(ca, Ra, sa, cb, Rb, sb, gate=True)
+        kind = "pencil"
     fn = _paper if kind == "paper" else _pencil
     return fn(ca, Ra, sa, cb, Rb, sb)
 

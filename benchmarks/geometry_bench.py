@@ -1,0 +1,132 @@
+"""Cost of the collision barriers (value + analytic gradient), per ellipsoid pair.
+
+Run: ``.venv/bin/python benchmarks/geometry_bench.py``. Pairs are random separated pairs (the
+controller's operating regime), vectorised over 1, 100 and 10,000 pairs; each figure is the best
+of several repeats (wall clock). coal's signed distance (no gradient, one pair per call) is
+timed in the same run for scale. If ``benchmarks/kinematics_bench.py`` exists, its figures are
+printed after these.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import pathlib
+import time
+
+import coal
+import numpy as np
+
+from ltlabs.geometry import pair_barrier, pair_separated
+
+SIZES = (1, 100, 10_000)
+CASES = (  # (label, dim, kind); the defaults first
+    ("2D auto  (paper Σδ(Δ), gated)", 2, "auto"),
+    ("3D auto  (pencil root gap)   ", 3, "auto"),
+    ("2D paper (as written)        ", 2, "paper"),
+    ("2D pencil                    ", 2, "pencil"),
+    ("3D paper (not sound)         ", 3, "paper"),
+)
+
+
+def _rotations(rng, n, d):
+    if d == 2:
+        t = rng.uniform(0, 2 * np.pi, n)
+        return np.stack([np.cos(t), -np.sin(t), np.sin(t), np.cos(t)], -1).reshape(n, 2, 2)
+    q = rng.normal(size=(n, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    w, x, y, z = q.T
+    return np.stack(
+        [
+            1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w),
+            2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
+            2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y),
+        ],
+        -1,
+    ).reshape(n, 3, 3)  # fmt: skip
+
+
+def separated_pairs(n: int, d: int, *, seed: int = 0):
+    """n random separated pairs: semi-axes 0.1–0.6 m, centres 0.5–3 m apart."""
+    rng = np.random.default_rng(seed)
+    m = 3 * n + 10
+    ca = rng.uniform(-5, 5, (m, d))
+    u = rng.normal(size=(m, d))
+    cb = ca + u / np.linalg.norm(u, axis=1, keepdims=True) * rng.uniform(0.5, 3, (m, 1))
+    sa, sb = rng.uniform(0.1, 0.6, (m, d)), rng.uniform(0.1, 0.6, (m, d))
+    Ra, Rb = _rotations(rng, m, d), _rotations(rng, m, d)
+    keep = np.nonzero(pair_separated(ca, Ra, sa, cb, Rb, sb))[0][:n]
+    return tuple(x[keep] for x in (ca, Ra, sa, cb, Rb, sb))
+
+
+def _best_us_per_pair(fn, P: int, budget: float = 0.3) -> float:
+    fn()
+    reps = max(1, int(budget / max(1e-6, _once(fn))))
+    best = np.inf
+    for _ in range(5):
+        t = time.perf_counter()
+        for _ in range(reps):
+            fn()
+        best = min(best, (time.perf_counter() - t) / reps)
+    return best / P * 1e6
+
+
+def _once(fn) -> float:
+    t = time.perf_counter()
+    fn()
+    return time.perf_counter() - t
+
+
+def bench_geometry() -> list[str]:
+    lines = [
+        "µs per pair, value + gradient (best of 5)",
+        f"{'':32s}" + "".join(f"{f'P={P:,}':>12s}" for P in SIZES),
+    ]
+    for label, d, kind in CASES:
+        row = []
+        for P in SIZES:
+            pose = separated_pairs(P, d, seed=P + d)
+            row.append(_best_us_per_pair(lambda pose=pose, kind=kind: pair_barrier(*pose, kind=kind), P))
+        lines.append(f"{label:32s}" + "".join(f"{x:12.2f}" for x in row))
+    pose = separated_pairs(1000, 3, seed=7)
+    shapes = [
+        (coal.Ellipsoid(*pose[2][i]), coal.Transform3s(pose[1][i], pose[0][i]),
+         coal.Ellipsoid(*pose[5][i]), coal.Transform3s(pose[4][i], pose[3][i]))
+        for i in range(1000)
+    ]  # fmt: skip
+    req = coal.DistanceRequest()
+
+    def run_coal():
+        for s1, t1, s2, t2 in shapes:
+            coal.distance(s1, t1, s2, t2, req, coal.DistanceResult())
+
+    lines.append(
+        f"{'coal.distance 3D (value only)':32s}{'':24s}"
+        f"{_best_us_per_pair(run_coal, 1000):12.2f}  (Python loop, 1,000 pairs)"
+    )
+    return lines
+
+
+def _kinematics_lines() -> list[str]:
+    path = pathlib.Path(__file__).with_name("kinematics_bench.py")
+    if not path.exists():
+        return []
+    spec = importlib.util.spec_from_file_location("kinematics_bench", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    if hasattr(mod, "bench_kinematics"):
+        return ["", *mod.bench_kinematics()]
+    print()
+    mod.main()
+    return []
+
+
+def main() -> int:
+    for line in bench_geometry():
+        print(line)
+    for line in _kinematics_lines():
+        print(line)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
