@@ -85,7 +85,9 @@ def bench_geometry() -> list[str]:
         row = []
         for P in SIZES:
             pose = separated_pairs(P, d, seed=P + d)
-            row.append(_best_us_per_pair(lambda pose=pose, kind=kind: pair_barrier(*pose, kind=kind), P))
+            row.append(
+                _best_us_per_pair(lambda pose=pose, kind=kind: pair_barrier(*pose, kind=kind), P)
+            )
         lines.append(f"{label:32s}" + "".join(f"{x:12.2f}" for x in row))
     pose = separated_pairs(1000, 3, seed=7)
     shapes = [

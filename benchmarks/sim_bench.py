@@ -30,6 +30,11 @@ from ltlabs.spec.model import (
 
 ROOT = Path(__file__).resolve().parents[1]
 
+# True c_i of Assumption 1 in the generated scenarios. The bound is c_i ‖q_i‖ ‖q̇_i‖ with q_i
+# measured from the workspace centre: agents 46 m out feel ~8× the friction of the paper's agents
+# (‖q‖ ≈ 6 m) at the same c_i, so c_i = 0.1 gives them about the paper's c_i = 0.5–0.8 damping.
+FRICTION = 0.1
+
 
 class RoundPlan:
     """A fixed list of rounds with the planner's interface (``rounds()``, prefix length)."""
@@ -64,7 +69,7 @@ def swap_scenario(n_agents: int, *, spacing=8.0, h=4.0, r=2.5, d_con=12.0):
         agents=tuple(agents),
         controller=ControllerOptions(),
         simulation=SimulationOptions(
-            friction=tuple((a.name, 0.5) for a in agents), max_time_per_round=120.0
+            friction=tuple((a.name, FRICTION) for a in agents), max_time_per_round=120.0
         ),
     )
     there = {}

@@ -135,6 +135,14 @@ class TeamController:
             2.0 * np.log(c[0]) if c is not None and c[0] > 0 else _NEG_INF for c in self.const_manip
         ]
         self.ws_R2 = (self.r0 - self.d_B) ** 2
+        self.varying_manip = np.array([c is None for c in self.const_manip])
+        d = self.dim
+        self.JB_all = np.zeros((N * d, int(self.q_off[-1])))
+        for i, r in enumerate(self.robots):
+            q0 = np.zeros(r.nq)
+            self.JB_all[i * d : (i + 1) * d, self.q_off[i] : self.q_off[i + 1]] = (
+                r.kinematics(q0).J_base
+            )
         ci, cj = np.nonzero(self.must)
         self.conn_i, self.conn_j = ci.astype(int), cj.astype(int)
         self.conn_d2 = self.d_con[ci, cj] ** 2
@@ -415,32 +423,28 @@ class TeamController:
             near_agents = np.unique(self.link_agent[near_links])
         else:
             near_agents = ()
-        grads = [grad_all[self.q_off[i] : self.q_off[i + 1]] for i in range(N)]
-        for i in range(N):
-            grads[i] = grads[i] + Gb[i] @ kin[i].J_base
+        # base factors: p_B = J_base q is linear in the base coordinates (robot contract), so the
+        # team's base Jacobians form one constant matrix
+        grad_all = grad_all + Gb.ravel() @ self.JB_all
+        for i in np.flatnonzero(self.varying_manip):
             if man_grad[i] is not None:
-                grads[i] = grads[i] + w[i] * man_grad[i]
+                grad_all[self.q_off[i] : self.q_off[i + 1]] += w[i] * man_grad[i]
         for i in near_agents:
             k_i = kin[i]
             sl = slice(self.l_off[i], self.l_off[i + 1])
-            grads[i] = (
-                grads[i]
-                + np.einsum("ldn,ld->n", k_i.J_lin, Gc[sl])
-                + np.einsum("lwn,lw->n", k_i.J_ang, Gw[sl])
-            )
+            grad_all[self.q_off[i] : self.q_off[i + 1]] += np.einsum(
+                "ldn,ld->n", k_i.J_lin, Gc[sl]
+            ) + np.einsum("lwn,lw->n", k_i.J_ang, Gw[sl])
         v_all = np.concatenate(dq)
         c_hat = np.asarray(c_hat, float)
         qn = np.sqrt(np.bincount(self.coord_agent, weights=qa * qa, minlength=N))
         vv = np.bincount(self.coord_agent, weights=v_all * v_all, minlength=N)
         c_dot = g.sigma * vv * qn
-        damp = (c_hat * qn + g.lambda_)[self.coord_agent] * v_all
-        taus = []
-        for i in range(N):
-            sl = slice(self.q_off[i], self.q_off[i + 1])
-            tau = -grads[i] - damp[sl]
-            if d == 3:
-                tau = tau + self.robots[i].gravity(q[i])
-            taus.append(tau)
+        tau_all = -grad_all - (c_hat * qn + g.lambda_)[self.coord_agent] * v_all
+        if d == 3:
+            tau_all += np.concatenate([r.gravity(x) for r, x in zip(self.robots, q)])
+        taus = [tau_all[self.q_off[i] : self.q_off[i + 1]] for i in range(N)]
+        grads = [grad_all[self.q_off[i] : self.q_off[i + 1]] for i in range(N)]
         return TeamEval(
             tau=taus,
             c_hat_dot=c_dot,

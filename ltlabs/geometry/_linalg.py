@@ -190,7 +190,9 @@ def bracketed_root(coef, lo, hi, x0, *, iters=100):
         return np.array(
             [
                 _root_scalar(c, a, b, x)
-                for c, a, b, x in zip(coef.tolist(), lo.tolist(), hi.tolist(), x0.tolist())
+                for c, a, b, x in zip(
+                    coef.tolist(), lo.tolist(), hi.tolist(), x0.tolist(), strict=True
+                )
             ]
         )
     coefT = np.ascontiguousarray(coef.T)

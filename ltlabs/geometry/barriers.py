@@ -17,6 +17,9 @@ Two barrier kinds:
     r = (μ1 − μ2)² / (μ1 μ2) built on the two negative roots μ1 < μ2 < 0 of the full
     (d+1)×(d+1) pencil det(μE_a − E_b) (Wang, Wang & Kim 2001; Choi et al. 2009 in 2D).
     Sound in 2D and 3D.
+
+Default ``"auto"``: in 2D the paper's barrier (what the paper simulates), set to 0 on pairs the
+exact test finds overlapping; in 3D the pencil barrier, because the paper's is unsound there.
 """
 
 from __future__ import annotations
@@ -69,8 +72,10 @@ def _batch(c, R, s):
     d = c.shape[1]
     if d not in (2, 3):
         raise ValueError(f"centres must have 2 or 3 coordinates, got {d}")
-    R = np.broadcast_to(R, (c.shape[0], d, d)) if R.ndim == 2 else R
-    s = np.broadcast_to(s, (c.shape[0], d)) if s.ndim == 1 else s
+    if R.ndim == 2:
+        R = np.broadcast_to(R, (c.shape[0], d, d))
+    if s.ndim <= 1:
+        s = np.broadcast_to(s, (c.shape[0], d))
     return c, R, s
 
 
@@ -81,12 +86,11 @@ def _pairs(ca, Ra, sa, cb, Rb, sb):
     d = ca.shape[1]
     if cb.shape[1] != d:
         raise ValueError("both ellipsoids of a pair must have the same dimension")
-    out = []
-    for x, shp in ((ca, (P, d)), (Ra, (P, d, d)), (sa, (P, d))):
-        out.append(np.broadcast_to(x, shp))
-    for x, shp in ((cb, (P, d)), (Rb, (P, d, d)), (sb, (P, d))):
-        out.append(np.broadcast_to(x, shp))
-    return out
+    shapes = ((P, d), (P, d, d), (P, d)) * 2
+    return [
+        x if x.shape == shp else np.broadcast_to(x, shp)
+        for x, shp in zip((ca, Ra, sa, cb, Rb, sb), shapes, strict=True)
+    ]
 
 
 def _shape(R, s):
@@ -240,6 +244,30 @@ def _critical_max(coef):
     return crit, horner(coef, crit)[0]
 
 
+def _smallest_root_after(cs, mu2, lo, ms, h):
+    """μ1 < μ* from q = (μ − μ2) g: the smallest root of the cubic g (all roots of q are real
+    when separated, and μ1 is the smallest), one Newton polish on q; bracketed Newton where the
+    closed form leaves (lo, μ*)."""
+    if cs.shape[1] == 4:  # 2D: g is a quadratic
+        g0, g1 = cs[:, 0], cs[:, 1] + mu2 * cs[:, 0]
+        g2 = cs[:, 2] + mu2 * g1
+        with np.errstate(invalid="ignore"):
+            mu1 = np.min(real_roots_quadratic(g0, g1, g2), axis=1)
+    else:
+        g0 = cs[:, 0]
+        g1 = cs[:, 1] + mu2 * g0
+        g2 = cs[:, 2] + mu2 * g1
+        g3 = cs[:, 3] + mu2 * g2
+        mu1 = smallest_real_root_cubic(g0, g1, g2, g3)
+    f, df = horner(cs, mu1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        mu1 = mu1 - f / df
+    bad = ~(np.isfinite(mu1) & (mu1 >= lo) & (mu1 < ms))
+    if bad.any():
+        mu1[bad] = bracketed_root(cs[bad], lo[bad], ms[bad], ms[bad] - h[bad])
+    return mu1
+
+
 def pencil_separated(ca, Ra, sa, cb, Rb, sb) -> np.ndarray:
     """Exact separation by the pencil: separated ⇔ det(μE_a − E_b) has two distinct negative roots.
 
@@ -273,10 +301,13 @@ def _pencil(ca, Ra, sa, cb, Rb, sb, *, grad=True):
     q2 = horner(d2, ms)[0]
     h = np.sqrt(2 * qs / np.maximum(np.abs(q2), 1e-300))
     lo = -(1 + np.max(np.abs(cs[:, 1:] / cs[:, :1]), axis=1))
-    mu1 = bracketed_root(cs, lo, ms, ms - h)
     # μ2: Newton from 0 converges in ~5 steps unless near tangency, where the parabola is better.
     x2 = np.where(h < 0.25 * np.abs(ms), ms + h, 0.0)
     mu2 = bracketed_root(cs, ms, np.zeros_like(ms), x2)
+    if cs.shape[0] > 16:
+        mu1 = _smallest_root_after(cs, mu2, lo, ms, h)
+    else:
+        mu1 = bracketed_root(cs, lo, ms, ms - h)
     value[sel] = (mu1 - mu2) ** 2 / (mu1 * mu2)
     if not grad:
         return out
@@ -386,7 +417,11 @@ def pair_barrier(ca, Ra, sa, cb, Rb, sb, *, kind: str = "auto") -> Barrier:
       (the polynomial is nonzero at 0) nor escape to −∞ (the leading coefficient is det E_a ≠ 0).
     * r depends only on the roots, which are invariant under positive rescaling of either
       quadric and under any affine map applied to both, so no normalisation is needed; r is
-      symmetric in (a, b) (μ ↦ 1/μ) and grows like (distance/size)², a sane range.
+      symmetric in (a, b) (μ ↦ 1/μ) and grows like (distance/size)⁴ (unit spheres: 0.33 at
+      gap 0.02, 45 at gap 1, 9.6e3 at centre distance 10), far below δ(Δ) (4.8e10 at gap 1).
+    * Reported as 0 on non-separated pairs, the value is continuous everywhere and smooth on
+      the separated set; it is not C¹ across tangency (slope > 0 outside, 0 inside). Compose
+      with δ (paper eq. (delta)) if a C² extension by zero is wanted.
 
     Gradients: d_c w.r.t. the centres, d_w w.r.t. world-frame infinitesimal rotations about
     each centre (Ṙ = [ω]×R), by the chain rule (implicit differentiation of the roots for the

@@ -34,6 +34,12 @@ class TeamODE:
         self.ctrl = controller
         self.c_true = np.asarray(c_true, float)
         self.R = [friction_mixing(n) for n in controller.n]
+        nq = int(controller.q_off[-1])
+        self.R_all = np.zeros((nq, nq))  # block-diagonal R_i, one matvec for the team
+        for i, R in enumerate(self.R):
+            sl = slice(controller.q_off[i], controller.q_off[i + 1])
+            self.R_all[sl, sl] = R
+        self.c_coord = self.c_true[controller.coord_agent]
         self.nq = int(controller.q_off[-1])
         self.N = controller.N
         self.evaluations = 0
@@ -67,11 +73,15 @@ class TeamODE:
         nq = self.nq
         out[:nq] = y[nq : 2 * nq]
         off = self.ctrl.q_off
+        v = y[nq : 2 * nq]
+        qn = np.sqrt(np.bincount(self.ctrl.coord_agent, weights=y[:nq] ** 2, minlength=self.N))
+        f = (self.c_coord * qn[self.ctrl.coord_agent]) * (self.R_all @ v)
+        tau = np.concatenate(ev.tau) - f
+        if not np.all(np.isfinite(tau)):
+            tau = np.where(np.isfinite(tau), tau, 0.0)  # outside D_i: the guarantee event stops
         for i, r in enumerate(self.ctrl.robots):
-            tau = ev.tau[i] - self.friction(i, q[i], dq[i])
-            if not np.all(np.isfinite(tau)):
-                tau = np.zeros_like(tau)  # outside D_i: the guarantee event stops the run
-            out[nq + off[i] : nq + off[i + 1]] = r.forward_dynamics(q[i], dq[i], tau)
+            sl = slice(off[i], off[i + 1])
+            out[nq + off[i] : nq + off[i + 1]] = r.forward_dynamics(q[i], dq[i], tau[sl])
         out[2 * nq :] = ev.c_hat_dot
         if self.progress is not None and self.evaluations % 400 == 0:
             self.progress(t)

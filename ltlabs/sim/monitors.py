@@ -62,9 +62,16 @@ class Monitor:
     def new_round(self, sources, targets):
         self.prev_V = None
         regs = self.m.region_names
-        self.avoid = [
-            [k for k, r in enumerate(regs) if r not in (sources[n], targets[n])] for n in self.names
-        ]
+        links, ks = [], []
+        for i, n in enumerate(self.names):
+            for k, r in enumerate(regs):
+                if r in (sources[n], targets[n]):
+                    continue
+                for link in range(self.c.l_off[i], self.c.l_off[i + 1]):
+                    links.append(link)
+                    ks.append(k)
+        self.avoid_link = np.array(links, int)
+        self.avoid_k = np.array(ks, int)
 
     def _ell(self, centers, rotations, a):
         return Ellipsoid(self.c.semi[a], rotations[a], centers[a])
@@ -108,23 +115,24 @@ class Monitor:
                     names[c.link_agent[a]], t, kind, f"clearance {cl:.3g} m between links {a}, {b}"
                 )
         # --- regions other than current and target
-        for i, ks in enumerate(self.avoid):
-            for link in range(c.l_off[i], c.l_off[i + 1]):
-                for k in ks:
-                    gap = np.linalg.norm(centers[link] - c.region_c[k]) - self.rho[link]
-                    if gap - c.region_r[k] > 0.0:
-                        continue
-                    e = self._ell(centers, rotations, link)
-                    reg = Ellipsoid(np.full(c.dim, c.region_r[k]), np.eye(c.dim), c.region_c[k])
-                    cl = clearance(e, reg)
-                    if cl <= 0.0 and viol is None:
-                        viol = Violation(
-                            names[i],
-                            t,
-                            "region intrusion",
-                            f"link {c.robots[i].link_names[link - c.l_off[i]]} enters region "
-                            f"{self.m.regions[k].name} (clearance {cl:.3g} m)",
-                        )
+        al, ak = self.avoid_link, self.avoid_k
+        gap = (
+            np.linalg.norm(centers[al] - c.region_c[ak], axis=1) - self.rho[al] - c.region_r[ak]
+        )
+        for p in np.flatnonzero(gap <= 0.0):
+            link, k = al[p], ak[p]
+            i = c.link_agent[link]
+            e = self._ell(centers, rotations, link)
+            reg = Ellipsoid(np.full(c.dim, c.region_r[k]), np.eye(c.dim), c.region_c[k])
+            cl = clearance(e, reg)
+            if cl <= 0.0 and viol is None:
+                viol = Violation(
+                    names[i],
+                    t,
+                    "region intrusion",
+                    f"link {c.robots[i].link_names[link - c.l_off[i]]} enters region "
+                    f"{self.m.regions[k].name} (clearance {cl:.3g} m)",
+                )
         # --- workspace boundary (Problem 1, item 2), connectivity (item 3), singularity (item 4)
         for i in range(c.N):
             r = np.linalg.norm(base[i]) + c.d_B[i]

@@ -39,11 +39,21 @@ def _fd_gradient(f, ca, Ra, cb, Rb, h=1e-6):
 
 
 @pytest.mark.parametrize(
-    ("d", "kind"), [(2, "paper"), (2, "pencil"), (2, "auto"), (3, "paper"), (3, "pencil")]
+    ("d", "kind", "family"),
+    [
+        (2, "paper", "uniform"),
+        (2, "pencil", "uniform"),
+        (2, "auto", "uniform"),
+        (3, "paper", "uniform"),
+        (3, "pencil", "uniform"),
+        # Within 1e-5…1e-3 of tangency: the pencil barrier stays smooth there.
+        (2, "pencil", "near"),
+        (3, "pencil", "near"),
+    ],
 )
-def test_gradients_match_central_differences(d, kind):
+def test_gradients_match_central_differences(d, kind, family):
     rng = np.random.default_rng(10 + d)
-    ca, Ra, sa, cb, Rb, sb = random_pairs(rng, 200, d, "uniform")
+    ca, Ra, sa, cb, Rb, sb = random_pairs(rng, 200 if family == "uniform" else 40, d, family)
     B = pair_barrier(ca, Ra, sa, cb, Rb, sb, kind=kind)
     idx = np.nonzero(B.value > 0)[0][:12]
     assert len(idx) == 12
