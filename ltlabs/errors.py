@@ -39,6 +39,10 @@ class PlanningError(LtlabsError):
         super().__init__(message)
         self.diagnosis = diagnosis or {}
 
+    def to_dict(self) -> dict:
+        """The ``--json`` form of a failed plan: ``{status, message, diagnosis}``."""
+        return {"status": self.status, "message": str(self), "diagnosis": self.diagnosis}
+
 
 class UnsatisfiableError(PlanningError):
     """A task (an agent's, or the team's) has no accepting run on the transition systems."""

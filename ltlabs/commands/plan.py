@@ -72,8 +72,7 @@ def run_plan(args) -> int:
     except PlanningError as exc:
         if not args.json:
             raise
-        out = {"status": exc.status, "message": str(exc), "diagnosis": exc.diagnosis}
-        print(json.dumps(out, indent=1, ensure_ascii=False))
+        print(json.dumps(exc.to_dict(), indent=1, ensure_ascii=False))
         return exc.exit_code
     if args.json:
         print(json.dumps(plan.to_dict(), indent=1, ensure_ascii=False))

@@ -125,8 +125,7 @@ def run_run(args) -> int:
     except PlanningError as exc:
         if not args.json:
             raise
-        out_json = {"status": exc.status, "message": str(exc), "diagnosis": exc.diagnosis}
-        print(json.dumps(out_json, indent=2, ensure_ascii=False))
+        print(json.dumps(exc.to_dict(), indent=2, ensure_ascii=False))
         return exc.exit_code
     if not args.json:
         print(format_plan_brief(plan, mission.simulation.suffix_repeats), flush=True)
