@@ -184,13 +184,16 @@ def check_assumptions(mission: Mission) -> list[Check]:
     )
 
     # Assumption 2(ii): ‖p_k − p_k'‖ ≥ 2 max d̄_B + r_k + r_k' + ε_p, ε_p > 0 (strict).
-    fails, slack = [], []
+    # Overlapping regions are fatal: an agent could then be in two regions at once, so T_i's
+    # labels (one region's) would hide propositions that hold, and a plan would be unsound.
+    fails, slack, overlap = [], [], False
     for a, b in combinations(regions, 2):
         dist = float(np.linalg.norm(centers[a.name] - centers[b.name]))
         need = 2 * d_max + a.radius + b.radius
         slack.append((dist - need, f"{a.name}–{b.name}"))
         if dist - need <= TOL:
             kind = "overlap" if dist <= a.radius + b.radius else "are too close"
+            overlap |= kind == "overlap"
             fails.append(
                 (
                     f"regions.{b.name}.center",
@@ -202,7 +205,9 @@ def check_assumptions(mission: Mission) -> list[Check]:
     if slack:
         s, worst = min(slack)
         detail = f"‖p_k − p_k'‖ − (2 max d̄_B + r_k + r_k') ≥ {_m(s)} ({worst})"
-    checks.append(_check("regions disjoint and separated (Assumption 2(ii))", fails, detail))
+    checks.append(
+        _check("regions disjoint and separated (Assumption 2(ii))", fails, detail, fatal=overlap)
+    )
 
     # Assumption 2(i), its one-agent part: the goal disc of Definition 1, shrunk by the
     # controller's ε (paper eq. gamma_i), is non-empty for every agent in every region.

@@ -9,9 +9,11 @@ Two evaluations of the same law:
   ``pair_barrier`` call masked by sensing; what the simulator calls. Tests prove both equal.
 
 Structure of β_i (paper eq. betas), every factor normalised to ≤ 1 (a constant rescaling of the
-paper's factor) and evaluated in lengths divided by L (``Gains.length``):
+paper's factor; all of them are ratios, so no length scale enters β_i; γ_i uses the per-agent
+length L_i of :meth:`TeamController.set_round`):
 
-    β_i = (det J_i J_iᵀ)² · β_iw · Π_{j∈Ñ_i} β_{ij,c} · Π_{m, (j,l)} β_{i_m,j_l} · Π_{m, k∈L̃} Δ_{i_m,π_k}
+    β_i = (det J_i J_iᵀ)² · β_iw · Π_{j∈Ñ_i} β_{ij,c} · Π_{m,(j,l)} β_{i_m,j_l}
+          · Π_{m, k∈L̃} Δ_{i_m,π_k}
 
 - β_iw = 1 − ‖p_Bi‖² / (r0 − d̄_Bi)² (paper: (r_w − d̄)² − ‖p_B‖², r_w meaning r0);
 - β_{ij,c} = φ_c(η_{ij,c} / d_con²), η_{ij,c} = d_con² − ‖p_Bi − p_Bj‖² (quintic, C² everywhere);
@@ -140,9 +142,9 @@ class TeamController:
         self.JB_all = np.zeros((N * d, int(self.q_off[-1])))
         for i, r in enumerate(self.robots):
             q0 = np.zeros(r.nq)
-            self.JB_all[i * d : (i + 1) * d, self.q_off[i] : self.q_off[i + 1]] = (
-                r.kinematics(q0).J_base
-            )
+            self.JB_all[i * d : (i + 1) * d, self.q_off[i] : self.q_off[i + 1]] = r.kinematics(
+                q0
+            ).J_base
         ci, cj = np.nonzero(self.must)
         self.conn_i, self.conn_j = ci.astype(int), cj.astype(int)
         self.conn_d2 = self.d_con[ci, cj] ** 2
@@ -184,7 +186,7 @@ class TeamController:
             return tuple(float(v) for v in x)
 
         inter_bar = np.empty(len(self.inter_a))
-        for p, (a, b) in enumerate(zip(self.inter_a, self.inter_b)):
+        for p, (a, b) in enumerate(zip(self.inter_a, self.inter_b, strict=True)):
             i, j = self.link_agent[a], self.link_agent[b]
             act = activation_bar(tup(self.semi[a]), tup(self.semi[b]), 0.0, g.activation)
             sen = sensing_bar(
@@ -195,7 +197,7 @@ class TeamController:
         self.self_bar = np.array(
             [
                 activation_bar(tup(self.semi[a]), tup(self.semi[b]), 0.0, g.activation)
-                for a, b in zip(self.self_a, self.self_b)
+                for a, b in zip(self.self_a, self.self_b, strict=True)
             ]
         )
 
@@ -205,7 +207,7 @@ class TeamController:
         d̄_B / L_i."""
         self.lengths = np.asarray(lengths, float)
         self.scale2 = []
-        for r, L in zip(self.robots, self.lengths):
+        for r, L in zip(self.robots, self.lengths, strict=True):
             s = np.full(r.nq, r.d_B_bar / L)
             s[: r.n_base] = 1.0 / L
             self.scale2.append(s**2)
@@ -230,10 +232,10 @@ class TeamController:
             L = []
             for i, n in enumerate(self.names):
                 r = self.robots[i]
-                dist = np.linalg.norm(
-                    r.base_position(q_start[n]) - r.base_position(self.goals[i])
+                dist = np.linalg.norm(r.base_position(q_start[n]) - r.base_position(self.goals[i]))
+                L.append(
+                    max(self.gains.length_factor * dist, self.mission.region(targets[n]).radius)
                 )
-                L.append(max(self.gains.length_factor * dist, self.mission.region(targets[n]).radius))
             self._set_scales(L)
         names = self.mission.region_names
         K = len(names)
@@ -258,7 +260,7 @@ class TeamController:
                     float(self.region_r[k]),
                     self.gains.activation,
                 )
-                for a, k in zip(self.reg_link, self.reg_k)
+                for a, k in zip(self.reg_link, self.reg_k, strict=True)
             ]
         )
 
@@ -309,7 +311,7 @@ class TeamController:
         c_hat : (N,) array
         """
         g, N, d = self.gains, self.N, self.dim
-        kin = kin or [r.kinematics(qi) for r, qi in zip(self.robots, q)]
+        kin = kin or [r.kinematics(qi) for r, qi in zip(self.robots, q, strict=True)]
         centers = np.concatenate([k.centers for k in kin])
         rotations = np.concatenate([k.rotations for k in kin])
         base = np.stack([k.base for k in kin])
@@ -332,8 +334,7 @@ class TeamController:
         )
         dr = centers[self.reg_link] - self.region_c[self.reg_k]
         r_act = np.flatnonzero(
-            np.sum(dr * dr, axis=1)
-            < (rho[self.reg_link] + self.region_r[self.reg_k] + act_d) ** 2
+            np.sum(dr * dr, axis=1) < (rho[self.reg_link] + self.region_r[self.reg_k] + act_d) ** 2
         )
         sa_, sb_ = self.self_a[s_act], self.self_b[s_act]
         rl, rk = self.reg_link[r_act], self.reg_k[r_act]
@@ -442,7 +443,7 @@ class TeamController:
         c_dot = g.sigma * vv * qn
         tau_all = -grad_all - (c_hat * qn + g.lambda_)[self.coord_agent] * v_all
         if d == 3:
-            tau_all += np.concatenate([r.gravity(x) for r, x in zip(self.robots, q)])
+            tau_all += np.concatenate([r.gravity(x) for r, x in zip(self.robots, q, strict=True)])
         taus = [tau_all[self.q_off[i] : self.q_off[i + 1]] for i in range(N)]
         grads = [grad_all[self.q_off[i] : self.q_off[i + 1]] for i in range(N)]
         return TeamEval(
@@ -494,16 +495,16 @@ class TeamController:
                         | ((self.inter_a == b) & (self.inter_b == a))
                     )[0]
                     rows.append((m, j, l, self.inter_bar[p]))
-        for p, (a, b) in enumerate(zip(self.self_a, self.self_b)):
+        for p, (a, b) in enumerate(zip(self.self_a, self.self_b, strict=True)):
             if self.link_agent[a] == i:
                 rows.append((a - self.l_off[i], i, b - self.l_off[i], self.self_bar[p]))
-        for p, (a, k) in enumerate(zip(self.reg_link, self.reg_k)):
+        for p, (a, k) in enumerate(zip(self.reg_link, self.reg_k, strict=True)):
             if self.link_agent[a] == i:
                 rows.append((a - self.l_off[i], -1, k, self.reg_bar[p]))
         if rows:
             m_idx = np.array([r[0] for r in rows])
             cb, Rb, sb = [], [], []
-            for m, src, l, _ in rows:
+            for _m, src, l, _ in rows:
                 if src == -1:
                     cb.append(self.region_c[l])
                     Rb.append(np.eye(d))
@@ -564,7 +565,8 @@ class TeamController:
         )
 
     def agent_torque(self, i, q_i, dq_i, c_hat_i, local: LocalPotential, messages) -> np.ndarray:
-        """τ_i of eq. (control law): g_i − ∇_{q_i}φ_i − Σ_{j∈N_i} ∇_{q_i}φ_j − ĉ_i‖q_i‖q̇_i − λ_i q̇_i.
+        """τ_i of eq. (control law):
+        g_i − ∇_{q_i}φ_i − Σ_{j∈N_i} ∇_{q_i}φ_j − ĉ_i‖q_i‖q̇_i − λ_i q̇_i.
 
         ``messages`` maps each sensed agent j to the ∇_{q_i}φ_j it sent (from its own
         :meth:`local_potential`).

@@ -6,17 +6,20 @@ decentralized: every term of an agent beyond the sensing radius is saturated (co
 needs nothing from it, and β_i stays continuous when neighbours enter or leave.
 
 The infimum has no closed form for a discriminant barrier, so it is estimated by sampling every
-kinematically possible pose: with base i at the origin and base j at distance D ∈ {1, 1.5, 2, 4}·d_con,
+kinematically possible pose: with base i at the origin and base j at distance
+D ∈ {1, 1.5, 2, 4}·d_con,
 each link centre is drawn in the ball of radius d̄_B − (largest semi-axis) around its base (every
 pose a link of the agent can take lies there), with a uniformly random orientation. The sampled
-minimum is divided by ``SAFETY`` = 4. This is an estimate, not a proof; the run checks it: the
-monitors verify at every sample that no pair beyond the sensing radius is below its Δ̄
-(``decentralization``) — see :mod:`ltlabs.sim.monitors`.
+minimum is divided by ``SAFETY`` = 4. This is an estimate, not a proof; the run checks it: at
+every sample the monitors evaluate every pair the controller skipped as saturated within 10 ×
+``activation`` and report ``decentralization`` if one is below its Δ̄ (see
+:mod:`ltlabs.sim.monitors`).
 
 On top of that bound, Δ̄ may be chosen smaller (the paper allows any value in (0, Δ̃]): a factor then
 acts only near contact. ``activation`` is the bounding-sphere clearance at which it starts to act:
 Δ̄_act is the sampled minimum of the barrier over orientations with the two centres at distance
-ρ_a + ρ_b + s·activation, s ∈ {1, 1.5, 2, 4, 10} (ρ the largest semi-axis). Δ̄ = min(Δ̄_act, Δ̃ / SAFETY).
+ρ_a + ρ_b + s·activation, s ∈ {1, 1.5, 2, 4, 10} (ρ the largest semi-axis).
+Δ̄ = min(Δ̄_act, Δ̃ / SAFETY).
 Pairs whose bounding spheres are ``activation`` or more apart are then saturated and the
 controller does not evaluate them (the hot path evaluates only the pairs that are near).
 """

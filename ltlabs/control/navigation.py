@@ -1,4 +1,4 @@
-"""The decentralized navigation function φ_i (paper Section IV, footnote to "Examples can be found").
+"""The decentralized navigation function φ_i (paper Section IV and its footnote).
 
 The paper leaves φ_i to Dimarogonas & Kyriakopoulos (2007) and suggests φ_i = 1/(1 − φ_i^DK). We use
 that footnote form, shifted so that φ_i = 0 at the goal and scaled to energy units:

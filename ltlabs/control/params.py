@@ -17,9 +17,10 @@ class Gains:
 
     Left free by the paper (our values, documented in docs/control.md):
 
-    ``length``: the length scale L [m] of γ_i (positions / L); ``None`` means per agent and round,
-    L_i = max(``length_factor`` × distance to the goal, target radius) (see ``TeamController.set_round``); the
-    factors of β_i are ratios (‖p_B‖²/(r0 − d̄)², η/d_con², Δ/Δ̄) and need no length scale. ``E0``: the energy scale [J] of φ_i. ``activation``: the
+    ``length``: the length scale L [m] of γ_i (positions / L); ``None`` means per agent and
+    round, L_i = max(``length_factor`` × distance to the goal, target radius) (see
+    ``TeamController.set_round``); the factors of β_i are ratios (‖p_B‖²/(r0 − d̄)², η/d_con²,
+    Δ/Δ̄) and need no length scale. ``E0``: the energy scale [J] of φ_i. ``activation``: the
     clearance [m] (bounding spheres) below which a link-pair or link-region factor of β_i starts to
     act; Δ̄ is the smaller of the barrier value there and the sound sensing bound Δ̃.
     """

@@ -10,8 +10,9 @@ these (a constant factor, which changes neither the zeros, nor smoothness, nor d
   h(1) = 1, h'(1) = h''(1) = 0 (C² at the saturation point), h'(u) = 3(1 − u)² > 0 on [0, 1),
   h(0) = 0 with h'(0) = 3: the barrier vanishes linearly at contact (Δ ≥ 0 is the domain).
 - ``phi_c``: quintic smoothstep h(u) = 10u³ − 15u⁴ + 6u⁵ on [0, 1), 0 below, 1 beyond.
-  h(0) = h'(0) = h''(0) = 0 and h(1) = 1, h'(1) = h''(1) = 0, so β_{ij,c} is C² everywhere, including
-  at η = 0 where the paper's definition switches to 0; h'(u) = 30u²(1 − u)² > 0 on (0, 1).
+  h(0) = h'(0) = h''(0) = 0 and h(1) = 1, h'(1) = h''(1) = 0, so β_{ij,c} is C² everywhere,
+  including at η = 0 where the paper's definition switches to 0; h'(u) = 30u²(1 − u)² > 0 on
+  (0, 1).
 """
 
 from __future__ import annotations

@@ -282,6 +282,66 @@ def shorten(prefix: list, cycle: list) -> tuple[list, list]:
     return prefix, cycle
 
 
+def _cycle_accepted_from(prod: Product, q: int, cycle: Sequence[tuple[str, ...]]) -> bool:
+    """Whether the Büchi automaton, started in state q, accepts the word L(cycle)^ω (Spot's
+    emptiness check on the intersection with the one-word automaton)."""
+    b = prod.buchi
+    sys_of = {tuple(t): n for n, t in enumerate(prod.system.tuples.tolist())}
+    idx = {r: k for k, r in enumerate(prod.system.region_names)}
+    aut = spot.make_twa_graph(b.aut, spot.twa_prop_set.all())
+    aut.set_init_state(int(q))
+    word = spot.make_twa_graph(b.aut.get_dict())
+    word.copy_ap_of(b.aut)
+    word.set_buchi()
+    n = len(cycle)
+    word.new_states(n)
+    word.set_init_state(0)
+    for k, t in enumerate(cycle):
+        s = sys_of[tuple(idx[r] for r in t)]
+        val = b.valuation_bdd(prod.system.valuations[prod.system.valuation[s]])
+        word.new_edge(k, (k + 1) % n, val, [0])
+    return bool(aut.intersects(word))
+
+
+def reprefix(prod: Product, pre: list, cyc: list, w: float) -> tuple[list, list]:
+    """The cheapest prefix for the region cycle ``cyc`` (any rotation), keeping the ω-word
+    accepted: over the product states x = (c, q) with c the rotation's last joint region and
+    L(rotation)^ω accepted from q (Spot), the shortest product path to x.
+
+    The product lasso closes its cycle in the *product*; with a degeneralized automaton the
+    counter state at the end of the cheapest prefix may not be the one the cycle closes in, so
+    the lasso search can pay for a detour (patrol.yaml: 30 m of prefix where 10 m suffice).
+    For a fixed cycle this prefix is optimal; the lasso found is one of the candidates, so the
+    cost never rises.
+    """
+    from scipy.sparse.csgraph import dijkstra
+
+    g = prod.csr().copy()
+    g.data = g.data + 1e-7  # fewer rounds among equal costs (as in the lasso search)
+    d0, pred, _ = dijkstra(g, indices=prod.initial, min_only=True, return_predecessors=True)
+    by_regions: dict[tuple, list[int]] = {}
+    for s in np.flatnonzero(np.isfinite(d0)):
+        by_regions.setdefault(prod.regions(int(s)), []).append(int(s))
+    best = (_joint_cost(prod, pre, cyc, w).total, pre, cyc)
+    n = len(cyc)
+    for r in range(n):
+        rot = cyc[r + 1 :] + cyc[: r + 1]  # ends in cyc[r]
+        cands = sorted(by_regions.get(rot[-1], ()), key=lambda x: d0[x])
+        for x in cands:
+            if d0[x] + w * _joint_cost(prod, [rot[-1]], rot, w).suffix >= best[0] - 1e-9:
+                break
+            if _cycle_accepted_from(prod, int(prod.state_q[x]), rot):
+                path = [x]
+                while pred[path[-1]] >= 0:
+                    path.append(int(pred[path[-1]]))
+                p2, c2 = shorten([prod.regions(s) for s in path[::-1]], list(rot))
+                total = _joint_cost(prod, p2, c2, w).total
+                if total < best[0] - 1e-9:
+                    best = (total, p2, c2)
+                break
+    return best[1], best[2]
+
+
 def _solve(prod: Product, w: float):
     """(plans, cost of the shortened plan, lasso cost in the product) or None."""
     lasso = optimal_lasso(prod, w)
@@ -290,6 +350,7 @@ def _solve(prod: Product, w: float):
     pre = [prod.regions(s) for s in lasso.prefix]
     cyc = [prod.regions(s) for s in lasso.cycle]
     pre, cyc = shorten(pre, cyc)
+    pre, cyc = reprefix(prod, pre, cyc, w)
     plans = {
         a: AgentPlan(tuple(r[i] for r in pre), tuple(r[i] for r in cyc))
         for i, a in enumerate(prod.system.agents)

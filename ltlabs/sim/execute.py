@@ -50,7 +50,9 @@ def build_team(mission, gains: Gains | None = None):
 
 def lyapunov(ctrl, q, dq, c_hat, c_true, phi):
     """V = Σ φ_i + ½ q̇_iᵀ M_i q̇_i + c̃_i² / (2σ_i) (paper, proof of the theorem)."""
-    kin = sum(0.5 * float(v @ r.mass_matrix(qi) @ v) for r, qi, v in zip(ctrl.robots, q, dq))
+    kin = sum(
+        0.5 * float(v @ r.mass_matrix(qi) @ v) for r, qi, v in zip(ctrl.robots, q, dq, strict=True)
+    )
     ct = np.asarray(c_hat) - c_true
     return float(np.sum(phi)) + kin + float(np.sum(ct * ct)) / (2.0 * ctrl.gains.sigma)
 
@@ -103,7 +105,7 @@ class _Recorder:
             link_semi_axes=c.semi.copy(),
             link_agent=c.link_agent.copy(),
             link_name=tuple(
-                f"{n}/{ln}" for n, r in zip(names, c.robots) for ln in r.link_names
+                f"{n}/{ln}" for n, r in zip(names, c.robots, strict=True) for ln in r.link_names
             ),
             rounds=rounds,
             violation=violation,
@@ -131,7 +133,9 @@ def execute(mission, plan, *, progress=None, gains: Gains | None = None, method=
     names = mission.agent_names
     N = len(names)
     c_true = np.array([sim.friction_of(n) for n in names], float)
-    q = [r.q_from(a.start_base, a.start_joints) for r, a in zip(robots, mission.agents)]
+    q = [
+        r.q_from(a.start_base, a.start_joints) for r, a in zip(robots, mission.agents, strict=True)
+    ]
     dq = [np.zeros(r.nq) for r in robots]
     c_hat = np.full(N, ctrl.gains.c_hat0)
     monitor = Monitor(mission, ctrl)
@@ -141,14 +145,13 @@ def execute(mission, plan, *, progress=None, gains: Gains | None = None, method=
     plan_rounds = schedule(mission, plan)
     n_rounds = len(plan_rounds)
     t0 = 0.0
-    nq = int(ctrl.q_off[-1])
     for index, (phase, moves) in enumerate(plan_rounds):
         sources = {a: moves[a][0] for a in names}
         targets = {a: moves[a][1] for a in names}
         if all(sources[a] == targets[a] for a in names):
             continue
-        goals = goal_configurations(mission, robots, dict(zip(names, q)), targets)
-        ctrl.set_round(goals, sources, targets, dict(zip(names, q)))
+        goals = goal_configurations(mission, robots, dict(zip(names, q, strict=True)), targets)
+        ctrl.set_round(goals, sources, targets, dict(zip(names, q, strict=True)))
         monitor.new_round(sources, targets)
         ri = len(records)
         if progress is not None:
@@ -159,7 +162,10 @@ def execute(mission, plan, *, progress=None, gains: Gains | None = None, method=
             progress=(lambda tt, _i=index: progress(_i, n_rounds, tt)) if progress else None,
         )
         tgt_c = [np.asarray(mission.region(targets[a]).center, float) for a in names]
-        tgt_r = [mission.region(targets[a]).radius - r.d_B_bar for a, r in zip(names, robots)]
+        tgt_r = [
+            mission.region(targets[a]).radius - r.d_B_bar
+            for a, r in zip(names, robots, strict=True)
+        ]
 
         def arrived(t, y, _c=tgt_c, _r=tgt_r):
             return max(
@@ -168,8 +174,8 @@ def execute(mission, plan, *, progress=None, gains: Gains | None = None, method=
                 for i, r in enumerate(robots)
             )
 
-        def guarantee(t, y):
-            ev = ode.evaluate(y)
+        def guarantee(t, y, _ode=ode):
+            ev = _ode.evaluate(y)
             with np.errstate(divide="ignore"):
                 lb = np.log(np.maximum(ev.beta, 0.0))
             m = float(np.min(lb))
@@ -213,7 +219,7 @@ def execute(mission, plan, *, progress=None, gains: Gains | None = None, method=
         )
         min_beta = np.full(N, np.inf)
         max_tau = np.zeros(N)
-        for t, y in zip(ts, ys):
+        for t, y in zip(ts, ys, strict=True):
             qs, dqs, ch = ode.unpack(y)
             ev = ode.evaluate(y)
             V = lyapunov(ctrl, qs, dqs, ch, c_true, ev.phi)
@@ -222,7 +228,9 @@ def execute(mission, plan, *, progress=None, gains: Gains | None = None, method=
             min_beta = np.minimum(min_beta, ev.beta)
             max_tau = np.maximum(max_tau, [np.linalg.norm(x) for x in ev.tau])
             rr.min_clearance = min(rr.min_clearance, chk.min_clearance)
-            rr.min_connectivity_margin = min(rr.min_connectivity_margin, chk.min_connectivity_margin)
+            rr.min_connectivity_margin = min(
+                rr.min_connectivity_margin, chk.min_connectivity_margin
+            )
             if chk.violation is not None:
                 violation = chk.violation
                 rr.t_end = t
@@ -251,7 +259,6 @@ def execute(mission, plan, *, progress=None, gains: Gains | None = None, method=
         t0 = rr.t_end
         if violation is not None:
             break
-    del nq
     return rec.trace(mission, c_true, records, violation, time.perf_counter() - wall0)
 
 

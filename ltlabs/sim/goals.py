@@ -81,12 +81,12 @@ def goal_configurations(mission, robots, q_now, targets, *, epsilon=None, seed=N
     eps = mission.controller.epsilon if epsilon is None else epsilon
     seed = mission.simulation.seed if seed is None else seed
     names = list(mission.agent_names)
-    robot_of = dict(zip(names, robots))
+    robot_of = dict(zip(names, robots, strict=True))
     d_con = {a.name: a.sensing_radius for a in mission.agents}
     must = {(a.name, b) for a in mission.agents for b in a.connected_to}
     rng = np.random.default_rng(seed)
     order = list(names)
-    for attempt in range(20):
+    for _attempt in range(20):
         placed: dict[str, np.ndarray] = {}
         ells: dict[str, list] = {}
         ok = True
@@ -114,9 +114,7 @@ def goal_configurations(mission, robots, q_now, targets, *, epsilon=None, seed=N
                 ):
                     continue
                 mine = _ellipsoids(robot, q)
-                if any(
-                    clearance(a, b) < CLEARANCE for o in placed for a in mine for b in ells[o]
-                ):
+                if any(clearance(a, b) < CLEARANCE for o in placed for a in mine for b in ells[o]):
                     continue
                 found = q
                 break

@@ -9,6 +9,9 @@ claims about it).
 Guarantee names (``Violation.guarantee``): ``"inter-agent collision"``, ``"self collision"``,
 ``"region intrusion"``, ``"workspace boundary"``, ``"connectivity"``, ``"singularity"``,
 ``"beta positive"``, ``"lyapunov"`` (V increased within a round by more than the tolerance),
+``"decentralization"`` (a pair the controller skips as saturated — beyond the sensing radius or
+with bounding spheres ≥ ``activation`` apart — has a barrier value below its Δ̄; checked for the
+skipped pairs within 10 × ``activation``, farther ones are orders of magnitude above Δ̄),
 ``"time limit"`` (a round did not end within ``max_time_per_round``).
 """
 
@@ -18,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ltlabs.geometry import Ellipsoid, clearance, pair_separated
+from ltlabs.geometry import Ellipsoid, clearance, pair_barrier, pair_separated
 from ltlabs.sim.trace import Violation
 
 MIN_MANIPULABILITY = 1e-9
@@ -50,6 +53,7 @@ class Monitor:
         pa.extend(controller.self_a.tolist())
         pb.extend(controller.self_b.tolist())
         self.pa, self.pb = np.array(pa, int), np.array(pb, int)
+        self.bar = np.concatenate([controller.inter_bar, controller.self_bar])
         self.must_pairs = [
             (i, j) for i in range(controller.N) for j in np.flatnonzero(controller.must[i]) if i < j
         ] + [
@@ -60,6 +64,8 @@ class Monitor:
         ]
 
     def new_round(self, sources, targets):
+        """Call after ``controller.set_round`` for the same round."""
+        c_ = self.c
         self.prev_V = None
         regs = self.m.region_names
         links, ks = [], []
@@ -72,6 +78,11 @@ class Monitor:
                     ks.append(k)
         self.avoid_link = np.array(links, int)
         self.avoid_k = np.array(ks, int)
+        # Δ̄ of each (link, region) pair, as the controller set it for this round
+        bars = {
+            (int(a), int(k)): b for a, k, b in zip(c_.reg_link, c_.reg_k, c_.reg_bar, strict=True)
+        }
+        self.reg_bar = np.array([bars[(int(a), int(k))] for a, k in zip(links, ks, strict=True)])
 
     def _ell(self, centers, rotations, a):
         return Ellipsoid(self.c.semi[a], rotations[a], centers[a])
@@ -102,6 +113,30 @@ class Monitor:
                 f"links {a} and {b} ({names[c.link_agent[a]]}, {names[c.link_agent[b]]}) "
                 "are not separated",
             )
+        # --- the controller's skipping is sound here: skipped near-ish pairs are saturated
+        act = c.gains.activation
+        sensed = np.ones(len(self.pa), bool)
+        base_d = np.linalg.norm(base[:, None] - base[None], axis=-1)
+        ia, ib = c.link_agent[self.pa[: self.n_inter]], c.link_agent[self.pb[: self.n_inter]]
+        sensed[: self.n_inter] = base_d[ia, ib] <= c.d_con[ia, ib]
+        skipped = (~sensed | (lb >= act)) & (lb < 10.0 * act) & sep
+        chk = np.flatnonzero(skipped)
+        dviol = None
+        if chk.size:
+            a, b = self.pa[chk], self.pb[chk]
+            v = pair_barrier(
+                centers[a], rotations[a], c.semi[a], centers[b], rotations[b], c.semi[b]
+            ).value
+            low = np.flatnonzero(v < self.bar[chk] * (1.0 - 1e-9))
+            if low.size:
+                p = chk[low[0]]
+                dviol = Violation(
+                    names[c.link_agent[self.pa[p]]],
+                    t,
+                    "decentralization",
+                    f"skipped pair {self.pa[p]}, {self.pb[p]} is not saturated "
+                    f"(Δ = {v[low[0]]:.3g} < Δ̄ = {self.bar[p]:.3g})",
+                )
         best = np.inf
         for p in np.argsort(lb):
             if lb[p] >= best:
@@ -116,9 +151,26 @@ class Monitor:
                 )
         # --- regions other than current and target
         al, ak = self.avoid_link, self.avoid_k
-        gap = (
-            np.linalg.norm(centers[al] - c.region_c[ak], axis=1) - self.rho[al] - c.region_r[ak]
-        )
+        gap = np.linalg.norm(centers[al] - c.region_c[ak], axis=1) - self.rho[al] - c.region_r[ak]
+        rchk = np.flatnonzero((gap >= act) & (gap < 10.0 * act))
+        if rchk.size and dviol is None:
+            al_, ak_ = al[rchk], ak[rchk]
+            v = pair_barrier(
+                centers[al_],
+                rotations[al_],
+                c.semi[al_],
+                c.region_c[ak_],
+                np.broadcast_to(np.eye(c.dim), (rchk.size, c.dim, c.dim)),
+                np.repeat(c.region_r[ak_][:, None], c.dim, axis=1),
+            ).value
+            low = np.flatnonzero(v < self.reg_bar[rchk] * (1.0 - 1e-9))
+            if low.size:
+                dviol = Violation(
+                    names[c.link_agent[al_[low[0]]]],
+                    t,
+                    "decentralization",
+                    f"skipped link–region pair is not saturated (Δ = {v[low[0]]:.3g})",
+                )
         for p in np.flatnonzero(gap <= 0.0):
             link, k = al[p], ak[p]
             i = c.link_agent[link]
@@ -148,6 +200,8 @@ class Monitor:
                 viol = Violation(
                     names[i], t, "connectivity", f"{names[i]}–{names[j]} {-mg:.3f} m beyond d_con"
                 )
+        if viol is None:
+            viol = dviol
         # --- the controller's own claims: β_i > 0, V non-increasing within the round
         for i in range(c.N):
             if not (beta[i] > 0.0) and viol is None:
@@ -155,8 +209,6 @@ class Monitor:
         if self.prev_V is not None and viol is None:
             tol = self.v_rtol * (1.0 + abs(self.prev_V))
             if V > self.prev_V + tol:
-                viol = Violation(
-                    "team", t, "lyapunov", f"V rose from {self.prev_V:.9g} to {V:.9g}"
-                )
+                viol = Violation("team", t, "lyapunov", f"V rose from {self.prev_V:.9g} to {V:.9g}")
         self.prev_V = V
         return SampleCheck(best, margin, viol)

@@ -12,6 +12,7 @@ initial neighbours in range, …) are in :mod:`ltlabs.abstraction.assumptions`.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -124,16 +125,29 @@ def _show(value: object) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, Mapping):
-        return "a mapping"
-    return repr(value) if isinstance(value, str) else str(value)
+        return "a mapping" if value else "an empty mapping"
+    if isinstance(value, int) and abs(value) >= 10**20:  # beyond float range, 400 digits
+        return f"an integer of {len(str(abs(value)))} digits"
+    text = repr(value) if isinstance(value, str) else str(value)
+    return text if len(text) <= 80 else text[:77] + "…"
+
+
+#: Largest magnitude of any number in a spec (metres, seconds, kilograms, weights). Beyond it
+#: squares of distances lose all precision or overflow (1e200 m → inf), and the numbers make no
+#: sense for a robot team; refused with the place in the file.
+MAX_MAGNITUDE = 1e6
+#: Smallest robot dimension (link length and width, base semi-axis) in metres: thinner ellipsoids
+#: make the separation tests of ltlabs.geometry ill-conditioned (1e-300 overflows).
+MIN_LENGTH = 1e-4
 
 
 def _is_number(value: object) -> bool:
-    return (
-        isinstance(value, (int, float))
-        and not isinstance(value, bool)
-        and math.isfinite(float(value))
-    )
+    if not isinstance(value, (int, float)) or isinstance(value, bool):
+        return False
+    try:
+        return math.isfinite(float(value))
+    except OverflowError:  # an int beyond float range (10**400)
+        return False
 
 
 class _Parser:
@@ -164,14 +178,21 @@ class _Parser:
                 raise self.fail(loc, f"missing required key {key!r}")
         return dict(value)
 
-    def number(self, value: object, loc: str, *, kind: str = "any") -> float:
-        """``kind``: "any", "positive" or "non-negative"."""
+    def number(
+        self, value: object, loc: str, *, kind: str = "any", minimum: float | None = None
+    ) -> float:
+        """``kind``: "any", "positive" or "non-negative"; ``minimum``: a lower bound (for
+        positive lengths). Every number is at most :data:`MAX_MAGNITUDE` in magnitude."""
         text = {"any": "a number", "positive": "a positive number"}.get(kind, f"a {kind} number")
         if not _is_number(value):
             raise self.fail(loc, f"expected {text}, got {_show(value)}")
         x = float(value)
         if (kind == "positive" and x <= 0) or (kind == "non-negative" and x < 0):
             raise self.fail(loc, f"expected {text}, got {_show(value)}")
+        if abs(x) > MAX_MAGNITUDE:
+            raise self.fail(loc, f"expected {text} of at most {MAX_MAGNITUDE:g}, got {_show(value)}")
+        if minimum is not None and x < minimum:
+            raise self.fail(loc, f"expected {text} of at least {minimum:g}, got {_show(value)}")
         return x
 
     def integer(self, value: object, loc: str, *, minimum: int) -> int:
@@ -205,7 +226,7 @@ class _Parser:
                 loc,
                 f"expected {dim} coordinates ({what}; workspace.dim is {dim}), got {len(value)}",
             )
-        return tuple(float(v) for v in value)
+        return tuple(self.number(v, f"{loc}[{n}]") for n, v in enumerate(value))
 
     def string_list(self, value: object, loc: str, what: str) -> list[str]:
         if not isinstance(value, (list, tuple)):
@@ -312,6 +333,8 @@ class _Parser:
         path = Path(urdf).expanduser()
         if not path.is_absolute():
             path = Path(self.source).resolve().parent / path
+        if path.is_dir():
+            raise self.fail(f"{loc}.urdf", f"is a directory, expected a URDF file: {str(path)!r}")
         if not path.is_file():
             raise self.fail(f"{loc}.urdf", f"no such file: {str(path)!r}")
         return RobotSpec(
@@ -331,9 +354,12 @@ class _Parser:
             axes = r["base_semi_axes"]
             sub = f"{loc}.base_semi_axes"
             if _is_number(axes):
-                out["base_semi_axes"] = (self.number(axes, sub, kind="positive"),) * 3
+                out["base_semi_axes"] = (self.number(axes, sub, kind="positive", minimum=MIN_LENGTH),) * 3
             elif isinstance(axes, (list, tuple)) and len(axes) in (dim, 3):
-                vals = [self.number(a, f"{sub}[{n}]", kind="positive") for n, a in enumerate(axes)]
+                vals = [
+                    self.number(a, f"{sub}[{n}]", kind="positive", minimum=MIN_LENGTH)
+                    for n, a in enumerate(axes)
+                ]
                 # Stored with 3 axes; in a planar workspace the vertical one is never used.
                 out["base_semi_axes"] = tuple(vals) if len(vals) == 3 else (*vals, min(vals))
             else:
@@ -364,9 +390,13 @@ class _Parser:
             link = self.mapping(item, sub, _LINK, ("length",))
             out.append(
                 LinkSpec(
-                    length=self.number(link["length"], f"{sub}.length", kind="positive"),
+                    length=self.number(
+                        link["length"], f"{sub}.length", kind="positive", minimum=MIN_LENGTH
+                    ),
                     mass=self.number(link.get("mass", 1.0), f"{sub}.mass", kind="positive"),
-                    width=self.number(link.get("width", 0.1), f"{sub}.width", kind="positive"),
+                    width=self.number(
+                        link.get("width", 0.1), f"{sub}.width", kind="positive", minimum=MIN_LENGTH
+                    ),
                     pad=self.number(link.get("pad", 0.0), f"{sub}.pad", kind="non-negative"),
                 )
             )
@@ -443,15 +473,24 @@ class _Parser:
                 f"expected {count} joint angle{'s' * (count != 1)} (one per link), "
                 f"got {len(value)}",
             )
-        return tuple(float(v) for v in value)
+        return tuple(self.number(v, f"{loc}[{n}]") for n, v in enumerate(value))
 
-    def formula(self, value: object, loc: str):
+    def formula(self, value: object, loc: str, labels: list[str] = ()):
         if not isinstance(value, str) or not value.strip():
             raise self.fail(loc, f"expected an LTL formula (a string), got {_show(value)}")
         try:
             return parse_ltl(value)
         except LtlSyntaxError as exc:
-            raise self.fail(loc, f"LTL syntax error\n{exc.caret}") from None
+            # A label such as X, U or M is an operator to Spot unless quoted.
+            words = set(re.findall(r"[A-Za-z_][A-Za-z0-9_]*", value))
+            ops = [lb for lb in labels if lb in words and not reads_as_itself(lb)]
+            hint = (
+                f"\n(label {ops[0]!r} is an LTL operator to Spot: quote it, "
+                f'e.g. F "{ops[0]}")'
+                if ops
+                else ""
+            )
+            raise self.fail(loc, f"LTL syntax error\n{exc.caret}{hint}") from None
 
     def unknown_label(self, loc: str, prop: str, labels: list[str], text: str, lead: str) -> None:
         hint = suggest(prop, labels)
@@ -465,7 +504,7 @@ class _Parser:
         )
 
     def agent_task(self, value: object, loc: str, labels: list[str]) -> str:
-        f = self.formula(value, loc)
+        f = self.formula(value, loc, labels)
         for prop in atomic_propositions(f):
             if "." in prop:
                 raise self.fail(

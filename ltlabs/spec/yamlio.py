@@ -83,5 +83,18 @@ def read_yaml(path: str | Path) -> object:
         elif "expected <block end>" in problem or "mapping values are not allowed" in problem:
             hint = " (check the indentation, and quote values that contain ': ')"
         raise SpecError("", f"YAML syntax error: {problem}{hint}", source=where) from None
+    except yaml.reader.ReaderError as exc:  # a character YAML does not allow (NUL, …)
+        line = text.count("\n", 0, exc.position) + 1
+        col = exc.position - (text.rfind("\n", 0, exc.position) + 1) + 1
+        raise SpecError(
+            "",
+            f"YAML syntax error: unacceptable character #x{exc.character:04x} "
+            f"(special characters are not allowed)",
+            source=f"{source}:{line}:{col}",
+        ) from None
     except yaml.YAMLError as exc:
         raise SpecError("", f"YAML syntax error: {exc}", source=source) from None
+    except RecursionError:  # PyYAML recurses once per nesting level
+        raise SpecError(
+            "", "YAML nested too deeply (hundreds of levels); expected a spec file", source=source
+        ) from None

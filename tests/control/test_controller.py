@@ -31,7 +31,7 @@ def _mission(dim=2, robot=ARM, bases=((0, 0), (1.6, 0.4), (0.5, 1.7), (9.0, 0.0)
             sensing_radius=5.0,
             connected_to=c,
         )
-        for i, (b, c) in enumerate(zip(bases, [("a1",), ("a0", "a2"), ("a1",), ()]))
+        for i, (b, c) in enumerate(zip(bases, [("a1",), ("a0", "a2"), ("a1",), ()], strict=True))
     )
     return Mission("t", Workspace(14.0, dim), regions, agents)
 
@@ -41,10 +41,13 @@ def _team(mission, seed=0, joint_spread=1.2):
     ctrl = TeamController(mission, robots, Gains.from_mission(mission, E0=3.0, activation=0.6))
     rng = np.random.default_rng(seed)
     q = []
-    for r, a in zip(robots, mission.agents):
+    for r, a in zip(robots, mission.agents, strict=True):
         joints = rng.uniform(-joint_spread, joint_spread, r.nq - 2)
         q.append(r.q_from(a.start_base[:2], joints))
-    goals = {a.name: qi + rng.normal(scale=0.5, size=qi.size) for a, qi in zip(mission.agents, q)}
+    goals = {
+        a.name: qi + rng.normal(scale=0.5, size=qi.size)
+        for a, qi in zip(mission.agents, q, strict=True)
+    }
     src = {a.name: "r1" for a in mission.agents}
     tgt = {a.name: "r2" for a in mission.agents}
     ctrl.set_round(goals, src, tgt)
@@ -65,7 +68,7 @@ def _active_team(mission, seed):
 
 def _active_pairs(ctrl, q):
     """Number of link pairs whose factor is < 1 (so the test exercises the pair terms)."""
-    kin = [r.kinematics(x) for r, x in zip(ctrl.robots, q)]
+    kin = [r.kinematics(x) for r, x in zip(ctrl.robots, q, strict=True)]
     c = np.concatenate([k.centers for k in kin])
     R = np.concatenate([k.rotations for k in kin])
     a, b = ctrl.inter_a, ctrl.inter_b
@@ -81,14 +84,16 @@ def _local_team(ctrl, q, dq, c_hat):
     ]
     taus = []
     for i in range(ctrl.N):
-        msgs = {j: local[j].grad_neighbours[i] for j in range(ctrl.N) if i in local[j].grad_neighbours}
+        msgs = {
+            j: local[j].grad_neighbours[i] for j in range(ctrl.N) if i in local[j].grad_neighbours
+        }
         taus.append(ctrl.agent_torque(i, q[i], dq[i], c_hat[i], local[i], msgs))
     return local, taus
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_batched_equals_per_agent(seed):
-    robots, ctrl, q = _active_team(_mission(), seed)
+    _robots, ctrl, q = _active_team(_mission(), seed)
     rng = np.random.default_rng(seed + 10)
     dq = [rng.normal(size=x.size) for x in q]
     c_hat = rng.uniform(0, 1, ctrl.N)
@@ -104,7 +109,7 @@ def test_batched_equals_per_agent(seed):
 @pytest.mark.parametrize(("dim", "robot"), [(2, ARM), (3, ARM3)])
 def test_gradients_match_finite_differences(dim, robot):
     mission = _mission(dim, robot)
-    robots, ctrl, q = _active_team(mission, 3)
+    _robots, ctrl, q = _active_team(mission, 3)
     h = 1e-6
     for i in range(ctrl.N):
         others = {j: q[j] for j in range(ctrl.N) if j != i}
@@ -113,10 +118,12 @@ def test_gradients_match_finite_differences(dim, robot):
         def phi_i(qi, qo, _i=i):
             return ctrl.local_potential(_i, qi, qo).phi
 
-        fd = np.array([
-            (phi_i(q[i] + h * e, others) - phi_i(q[i] - h * e, others)) / (2 * h)
-            for e in np.eye(q[i].size)
-        ])
+        fd = np.array(
+            [
+                (phi_i(q[i] + h * e, others) - phi_i(q[i] - h * e, others)) / (2 * h)
+                for e in np.eye(q[i].size)
+            ]
+        )
         assert np.allclose(lp.grad_self, fd, rtol=1e-5, atol=1e-6 * (1 + np.abs(fd).max()))
         for j, g in lp.grad_neighbours.items():
             fdj = []
@@ -134,8 +141,11 @@ def test_gradients_match_finite_differences(dim, robot):
             qp, qm = list(q), list(q)
             qp[i], qm[i] = q[i] + h * e, q[i] - h * e
             fd.append(
-                (ctrl.evaluate(qp, zero, np.zeros(ctrl.N)).phi.sum()
-                 - ctrl.evaluate(qm, zero, np.zeros(ctrl.N)).phi.sum()) / (2 * h)
+                (
+                    ctrl.evaluate(qp, zero, np.zeros(ctrl.N)).phi.sum()
+                    - ctrl.evaluate(qm, zero, np.zeros(ctrl.N)).phi.sum()
+                )
+                / (2 * h)
             )
         assert np.allclose(ev.grad[i], fd, rtol=1e-5, atol=1e-6 * (1 + np.abs(fd).max()))
 
@@ -143,15 +153,15 @@ def test_gradients_match_finite_differences(dim, robot):
 def test_agent_beyond_sensing_does_not_change_tau():
     # a3 at (9, 0) is beyond every other agent's 5 m sensing radius; moving it (still beyond)
     # changes nothing for a0, a1, a2, neither in the per-agent law nor in the batched one.
-    robots, ctrl, q = _team(_mission(), 4)
+    _robots, ctrl, q = _team(_mission(), 4)
     dq = [np.full(x.size, 0.1) for x in q]
     c_hat = np.full(ctrl.N, 0.2)
     ev = ctrl.evaluate(q, dq, c_hat)
-    local, taus = _local_team(ctrl, q, dq, c_hat)
+    _local, taus = _local_team(ctrl, q, dq, c_hat)
     q2 = list(q)
     q2[3] = q[3] + np.concatenate([[2.0, 3.0], np.full(q[3].size - 2, 0.7)])
     ev2 = ctrl.evaluate(q2, dq, c_hat)
-    local2, taus2 = _local_team(ctrl, q2, dq, c_hat)
+    _local2, taus2 = _local_team(ctrl, q2, dq, c_hat)
     for i in range(3):
         assert not ev.sensed[i, 3] and not ev2.sensed[i, 3]
         assert np.array_equal(taus[i], taus2[i])
@@ -172,7 +182,7 @@ def test_pairs_beyond_sensing_or_activation_are_saturated():
     checked = 0
     for _ in range(40):
         q = [r.q_from(rng.uniform(-8, 8, 2), rng.uniform(-np.pi, np.pi, r.nq - 2)) for r in robots]
-        kin = [r.kinematics(x) for r, x in zip(robots, q)]
+        kin = [r.kinematics(x) for r, x in zip(robots, q, strict=True)]
         c = np.concatenate([k.centers for k in kin])
         R = np.concatenate([k.rotations for k in kin])
         base = np.stack([k.base for k in kin])

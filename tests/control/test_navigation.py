@@ -17,15 +17,17 @@ def test_matches_footnote_form_and_derivatives():
     phi, dg, db = navigation(g, b, k=5, rho=1.0, E0=3.0)
     assert np.allclose(phi, _direct(g, b, 5, 1.0, 3.0), rtol=1e-9)
     h = 1e-7
-    assert np.allclose(dg, (_direct(g + h, b, 5, 1, 3) - _direct(g - h, b, 5, 1, 3)) / (2 * h),
-                       rtol=1e-5)
+    assert np.allclose(
+        dg, (_direct(g + h, b, 5, 1, 3) - _direct(g - h, b, 5, 1, 3)) / (2 * h), rtol=1e-5
+    )
     hb = 1e-9
-    assert np.allclose(db, (_direct(g, b + hb, 5, 1, 3) - _direct(g, b - hb, 5, 1, 3)) / (2 * hb),
-                       rtol=1e-4)
+    assert np.allclose(
+        db, (_direct(g, b + hb, 5, 1, 3) - _direct(g, b - hb, 5, 1, 3)) / (2 * hb), rtol=1e-4
+    )
 
 
 def test_zero_at_goal_and_barrier_at_beta_zero():
-    phi, dg, db = navigation(np.array([0.0]), np.array([0.5]), k=5, rho=1.0, E0=1.0)
+    phi, _dg, db = navigation(np.array([0.0]), np.array([0.5]), k=5, rho=1.0, E0=1.0)
     assert phi[0] == 0.0 and db[0] == 0.0
     vals = navigation(np.full(4, 0.3), np.array([1e-2, 1e-4, 1e-8, 1e-12]), k=5, rho=1, E0=1)[0]
     assert np.all(np.diff(vals) > 0) and vals[-1] > 1e8

@@ -16,7 +16,10 @@ def test_friction_mixing_is_orthogonal_and_not_damping():
 def test_rhs_satisfies_the_lagrangian_dynamics(paper_mission):
     robots, ctrl = build_team(paper_mission)
     rng = np.random.default_rng(0)
-    q = [r.q_from(a.start_base, a.start_joints) for r, a in zip(robots, paper_mission.agents)]
+    q = [
+        r.q_from(a.start_base, a.start_joints)
+        for r, a in zip(robots, paper_mission.agents, strict=True)
+    ]
     dq = [rng.normal(size=r.nq) for r in robots]
     c_hat = np.array([0.1, 0.2, 0.3])
     c_true = np.array([0.5, 0.8, 0.3])
@@ -31,7 +34,9 @@ def test_rhs_satisfies_the_lagrangian_dynamics(paper_mission):
         assert np.allclose(out[:nq][sl], dq[i])
         f = ode.friction(i, q[i], dq[i])
         # Assumption 1 holds with equality: ‖f_i‖ = c_i ‖q_i‖ ‖q̇_i‖
-        assert np.isclose(np.linalg.norm(f), c_true[i] * np.linalg.norm(q[i]) * np.linalg.norm(dq[i]))
+        assert np.isclose(
+            np.linalg.norm(f), c_true[i] * np.linalg.norm(q[i]) * np.linalg.norm(dq[i])
+        )
         # M q̈ + N q̇ + g + f = τ, with M (crba), N (Coriolis matrix), g from Pinocchio
         lhs = r.mass_matrix(q[i]) @ ddq + r.coriolis_matrix(q[i], dq[i]) @ dq[i] + r.gravity(q[i])
         assert np.allclose(lhs + f, ev.tau[i], rtol=1e-9, atol=1e-8)

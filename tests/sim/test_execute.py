@@ -43,8 +43,10 @@ def test_time_limit_stops_the_run_deterministically(paper_mission):
         paper_mission,
         simulation=dataclasses.replace(paper_mission.simulation, max_time_per_round=0.5),
     )
-    a = execute(m, _Plan(PAPER_ROUNDS, 2))
+    calls = []
+    a = execute(m, _Plan(PAPER_ROUNDS, 2), progress=lambda *args: calls.append(args))
     b = execute(m, _Plan(PAPER_ROUNDS, 2))
+    assert calls and calls[0] == (0, 3, 0.0) and all(c[:2] == (0, 3) for c in calls)
     assert a.violation is not None and a.violation.guarantee == "time limit"
     assert len(a.rounds) == 1 and a.rounds[0].status == "timeout"
     assert np.array_equal(a.t, b.t) and np.array_equal(a.q["a2"], b.q["a2"])
@@ -54,7 +56,9 @@ def test_time_limit_stops_the_run_deterministically(paper_mission):
 
 
 def _ellipse(trace, k, link):
-    return Ellipsoid(trace.link_semi_axes[link], trace.link_rotation[k, link], trace.link_center[k, link])
+    return Ellipsoid(
+        trace.link_semi_axes[link], trace.link_rotation[k, link], trace.link_center[k, link]
+    )
 
 
 @pytest.mark.slow

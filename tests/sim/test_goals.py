@@ -17,28 +17,32 @@ ROUNDS = (
 
 def _ells(robot, q):
     k = robot.kinematics(q)
-    return [Ellipsoid(s, R, c) for s, R, c in zip(robot.link_semi_axes, k.rotations, k.centers)]
+    return [
+        Ellipsoid(s, R, c)
+        for s, R, c in zip(robot.link_semi_axes, k.rotations, k.centers, strict=True)
+    ]
 
 
 def test_goals_satisfy_the_round_constraints(paper_mission):
     m = paper_mission
     robots, _ = build_team(m)
-    q = {a.name: r.q_from(a.start_base, a.start_joints) for r, a in zip(robots, m.agents)}
+    q = {
+        a.name: r.q_from(a.start_base, a.start_joints)
+        for r, a in zip(robots, m.agents, strict=True)
+    }
     eps = m.controller.epsilon
     for targets in ROUNDS:
         goals = goal_configurations(m, robots, q, targets)
         again = goal_configurations(m, robots, q, targets)
         assert all(np.array_equal(goals[n], again[n]) for n in goals)  # deterministic
-        for (a, r) in zip(m.agents, robots):
+        for a, r in zip(m.agents, robots, strict=True):
             reg = m.region(targets[a.name])
             d = np.linalg.norm(r.base_position(goals[a.name]) - np.asarray(reg.center))
             assert d <= reg.radius - r.d_B_bar - eps + 1e-9
             assert r.manipulability(goals[a.name])[0] > 1e-3
-        for (a, ra), (b, rb) in itertools.combinations(zip(m.agents, robots), 2):
+        for (a, ra), (b, rb) in itertools.combinations(zip(m.agents, robots, strict=True), 2):
             gap = min(
-                clearance(x, y)
-                for x in _ells(ra, goals[a.name])
-                for y in _ells(rb, goals[b.name])
+                clearance(x, y) for x in _ells(ra, goals[a.name]) for y in _ells(rb, goals[b.name])
             )
             assert gap >= CLEARANCE - 1e-9
             if b.name in a.connected_to:
@@ -51,6 +55,9 @@ def test_nearest_admissible_point_is_preferred(paper_mission):
     # radius 4 − d̄_B − ε = 2.75 is (3.25, -4), and nothing else is in the way there.
     m = paper_mission
     robots, _ = build_team(m)
-    q = {a.name: r.q_from(a.start_base, a.start_joints) for r, a in zip(robots, m.agents)}
+    q = {
+        a.name: r.q_from(a.start_base, a.start_joints)
+        for r, a in zip(robots, m.agents, strict=True)
+    }
     goals = goal_configurations(m, robots, q, {"a1": "pi2", "a2": "pi1", "a3": "pi3"})
     assert np.allclose(goals["a1"], [6 - 4 + 1.0 + 0.25, -4.0, q["a1"][2]])

@@ -15,7 +15,7 @@ def _check(mission, bases, joints=(0.0, 0.0, 0.0), V=(1.0, 1.0)):
     ctrl.set_round(None, SRC, TGT)
     mon = Monitor(mission, ctrl)
     mon.new_round(SRC, TGT)
-    q = [r.q_from(b, (j,)) for r, b, j in zip(robots, bases, joints)]
+    q = [r.q_from(b, (j,)) for r, b, j in zip(robots, bases, joints, strict=True)]
     zero = [np.zeros(3)] * 3
     out = None
     for v in V:
@@ -40,11 +40,29 @@ def test_start_is_clean(paper_mission):
     ("bases", "joints", "V", "guarantee", "agent"),
     [
         # a3's link points at a1's base, 0.9 m away: the ellipsoids overlap
-        (((-3.0, -4.0), (3.0, -4.0), (-3.9, -4.0)), (1.57, 0.0, 0.0), (1.0,), "inter-agent collision", "a1"),
+        (
+            ((-3.0, -4.0), (3.0, -4.0), (-3.9, -4.0)),
+            (1.57, 0.0, 0.0),
+            (1.0,),
+            "inter-agent collision",
+            "a1",
+        ),
         # a2 moved 9 m from a1: connectivity lost
-        (((-3.0, -4.0), (6.0, -4.0), (-4.0, -5.0)), (0.78, 0.0, -2.36), (1.0,), "connectivity", "a1"),
+        (
+            ((-3.0, -4.0), (6.0, -4.0), (-4.0, -5.0)),
+            (0.78, 0.0, -2.36),
+            (1.0,),
+            "connectivity",
+            "a1",
+        ),
         # a1's link reaches into pi3 (not its current nor its target)
-        (((-3.0, 1.2), (3.0, -4.0), (-4.0, -5.0)), (1.57, 0.0, -2.36), (1.0,), "region intrusion", "a1"),
+        (
+            ((-3.0, 1.2), (3.0, -4.0), (-4.0, -5.0)),
+            (1.57, 0.0, -2.36),
+            (1.0,),
+            "region intrusion",
+            "a1",
+        ),
         # V increased between two samples of one round
         ((START), (0.78, 0.0, -2.36), (1.0, 1.1), "lyapunov", "team"),
     ],
@@ -54,3 +72,17 @@ def test_violations_are_reported(paper_mission, bases, joints, V, guarantee, age
     assert res.violation is not None
     assert res.violation.guarantee == guarantee
     assert res.violation.agent == agent
+
+
+def test_unsaturated_skipped_pair_is_reported(paper_mission):
+    # With Δ̄ forced far above every barrier value, the pairs the controller skips (a1–a3 bases
+    # are 0.81 m apart, ≥ the 0.5 m activation) are not saturated: the monitor says so.
+    robots, ctrl = build_team(paper_mission)
+    ctrl.set_round(None, SRC, TGT)
+    ctrl.inter_bar = ctrl.inter_bar * 1e30
+    mon = Monitor(paper_mission, ctrl)
+    mon.new_round(SRC, TGT)
+    q = [r.q_from(b, (j,)) for r, b, j in zip(robots, START, (0.785, 0.0, -2.356), strict=True)]
+    ev = ctrl.evaluate(q, [np.zeros(3)] * 3, np.zeros(3))
+    res = mon.check(0.0, ev.centers, ev.rotations, ev.base, ev.beta, ev.manipulability, 1.0)
+    assert res.violation is not None and res.violation.guarantee == "decentralization"
