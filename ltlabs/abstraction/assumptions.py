@@ -222,6 +222,25 @@ def check_assumptions(mission: Mission) -> list[Check]:
         for a in mission.agents
         if r.radius - d_bar[a.name] < eps - TOL
     ]
+    if ws.dim == 3:
+        # The base keeps to its plane z = base_height: the goal disc is the plane's cut of
+        # B(p_k, r_k − d̄_B − ε), empty when |z_k − base_height| exceeds that radius.
+        from ltlabs.abstraction.feasibility import goal_discs
+
+        for a in mission.agents:
+            cut = goal_discs(mission, d_bar, a.name)[1]
+            for k, r in enumerate(regions):
+                rho = r.radius - d_bar[a.name] - eps
+                if rho >= -TOL and cut[k] < 0:
+                    h = a.robot.base_height
+                    fails.append(
+                        (
+                            f"regions.{r.name}.center",
+                            f"{a.name} cannot reach {r.name}: its base plane z = {h:g} is "
+                            f"{_m(abs(r.center[2] - h))} from the centre, more than "
+                            f"r_k − d̄_B − ε = {_m(rho)}",
+                        )
+                    )
     small = min(regions, key=lambda r: r.radius)
     checks.append(
         _check(

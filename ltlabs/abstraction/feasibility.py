@@ -80,17 +80,38 @@ def feasibility_matrix(
     if mode == "strict":
         # paper Problem 1: ‖p_k'i − p_k'j‖ + r_k'i + r_k'j ≤ d_con_i
         return dist + r[:, None] + r[None, :] <= d_con + 1e-12
-    eps = mission.controller.epsilon
     margin = mission.planner.connectivity_margin
     di, dj = _d_bar(robots, i), _d_bar(robots, j)
-    rho_i = r - di - eps
-    rho_j = r - dj - eps
+    ci, rho_i, hi = goal_discs(mission, robots, i)
+    cj, rho_j, hj = goal_discs(mission, robots, j)
+    plane = np.linalg.norm(ci[:, None, :] - cj[None, :, :], axis=-1)  # between disc centres
     reach = d_con - margin
+    # distances between points of the two discs: [√(lo² + Δh²), √(hi² + Δh²)] (Δh = 0 in 2D)
+    lo = np.maximum(0.0, plane - rho_i[:, None] - rho_j[None, :])
+    up = plane + rho_i[:, None] + rho_j[None, :]
+    dh2 = (hi - hj) ** 2
     ok = (rho_i[:, None] >= 0) & (rho_j[None, :] >= 0)
-    ok &= dist - rho_i[:, None] - rho_j[None, :] <= reach + 1e-12
-    ok &= dist + rho_i[:, None] + rho_j[None, :] >= di + dj - 1e-12
+    ok &= np.sqrt(lo**2 + dh2) <= reach + 1e-12
+    ok &= np.sqrt(up**2 + dh2) >= di + dj - 1e-12
     ok &= di + dj <= reach + 1e-12
     return ok
+
+
+def goal_discs(mission: Mission, robots: Mapping, agent: str):
+    """Where agent ``agent``'s goal base may lie in each region: ``(centres (K, 2), radii (K,),
+    height)``. The base keeps to its plane (2D: the workspace; 3D: z = ``robot.base_height``), so
+    the disc is the plane's cut of the ball B(p_k, r_k − d̄_B − ε) (Definition 1 with the ε of
+    the goal condition under paper eq. (gamma_i)); radius −1 when the plane misses the ball.
+    """
+    eps = mission.controller.epsilon
+    p = np.array([r.center for r in mission.regions], dtype=float)
+    rho = np.array([r.radius for r in mission.regions], dtype=float) - _d_bar(robots, agent) - eps
+    if mission.workspace.dim == 2:
+        return p, rho, 0.0
+    h = float(mission.agent(agent).robot.base_height)
+    dz = np.abs(p[:, 2] - h)
+    cut = np.where(rho >= dz, np.sqrt(np.maximum(rho**2 - dz**2, 0.0)), -1.0)
+    return p[:, :2], cut, h
 
 
 def round_feasible(
@@ -135,12 +156,16 @@ def explain_pair(
             f"{i} in {region_i}, {j} in {region_j}: ‖p − p'‖ + r + r' = {dist:.2f} + "
             f"{ri.radius:g} + {rj.radius:g} = {lhs:.2f} > d_con = {d_con:g} (strict)"
         )
-    eps = mission.controller.epsilon
     margin = mission.planner.connectivity_margin
     di, dj = _d_bar(robots, i), _d_bar(robots, j)
-    rho_i, rho_j = ri.radius - di - eps, rj.radius - dj - eps
+    names = mission.region_names
+    rho_i = float(goal_discs(mission, robots, i)[1][names.index(region_i)])
+    rho_j = float(goal_discs(mission, robots, j)[1][names.index(region_j)])
     if rho_i < 0 or rho_j < 0:
-        return f"{i} in {region_i} / {j} in {region_j}: a region is too small for the agent"
+        return (
+            f"{i} in {region_i} / {j} in {region_j}: a region is too small for the agent "
+            "(or, in 3D, out of reach of the base's plane)"
+        )
     if region_i == region_j:
         return (
             f"{i} and {j} both in {region_i}: bases cannot be {di + dj:g} apart "

@@ -26,7 +26,8 @@ def products_of(mission, agent: str | None = None):
         if agent not in tss:
             near = difflib.get_close_matches(agent, mission.agent_names, n=1)
             hint = f"; did you mean {near[0]!r}?" if near else ""
-            raise LtlabsError(f"--agent: no agent named {agent!r}{hint}")
+            names = ", ".join(mission.agent_names)
+            raise LtlabsError(f"--agent: no agent named {agent!r}{hint} (agents: {names})")
         task = mission.agent(agent).task or "true"
         return [product(tss[agent], translate(task, location=f"agents.{agent}.task"))]
     return [group_product(mission, g, tss, d_bars) for g in groups_of(mission)]

@@ -22,7 +22,7 @@ class Gains:
     ``TeamController.set_round``); the factors of β_i are ratios (‖p_B‖²/(r0 − d̄)², η/d_con²,
     Δ/Δ̄) and need no length scale. ``E0``: the energy scale [J] of φ_i. ``activation``: the
     clearance [m] (bounding spheres) below which a link-pair or link-region factor of β_i starts to
-    act; Δ̄ is the smaller of the barrier value there and the sound sensing bound Δ̃.
+    act; Δ̄ is the smaller of the barrier value there and the sampled sensing bound Δ̃ / 4.
     """
 
     k: float = 5.0

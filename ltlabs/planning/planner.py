@@ -282,11 +282,13 @@ def shorten(prefix: list, cycle: list) -> tuple[list, list]:
     return prefix, cycle
 
 
-def _cycle_accepted_from(prod: Product, q: int, cycle: Sequence[tuple[str, ...]]) -> bool:
+def _cycle_accepted_from(
+    prod: Product, q: int, cycle: Sequence[tuple[str, ...]], sys_of: Mapping[tuple, int]
+) -> bool:
     """Whether the Büchi automaton, started in state q, accepts the word L(cycle)^ω (Spot's
-    emptiness check on the intersection with the one-word automaton)."""
+    emptiness check on the intersection with the one-word automaton). ``sys_of`` maps a tuple
+    of region indices to its system state."""
     b = prod.buchi
-    sys_of = {tuple(t): n for n, t in enumerate(prod.system.tuples.tolist())}
     idx = {r: k for k, r in enumerate(prod.system.region_names)}
     aut = spot.make_twa_graph(b.aut, spot.twa_prop_set.all())
     aut.set_init_state(int(q))
@@ -322,15 +324,16 @@ def reprefix(prod: Product, pre: list, cyc: list, w: float) -> tuple[list, list]
     by_regions: dict[tuple, list[int]] = {}
     for s in np.flatnonzero(np.isfinite(d0)):
         by_regions.setdefault(prod.regions(int(s)), []).append(int(s))
-    best = (_joint_cost(prod, pre, cyc, w).total, pre, cyc)
-    n = len(cyc)
-    for r in range(n):
+    here = _joint_cost(prod, pre, cyc, w)
+    best = (here.total, pre, cyc)
+    sys_of = {tuple(t): n for n, t in enumerate(prod.system.tuples.tolist())}
+    for r in range(len(cyc)):
         rot = cyc[r + 1 :] + cyc[: r + 1]  # ends in cyc[r]
         cands = sorted(by_regions.get(rot[-1], ()), key=lambda x: d0[x])
         for x in cands:
-            if d0[x] + w * _joint_cost(prod, [rot[-1]], rot, w).suffix >= best[0] - 1e-9:
+            if d0[x] + w * here.suffix >= best[0] - 1e-9:
                 break
-            if _cycle_accepted_from(prod, int(prod.state_q[x]), rot):
+            if _cycle_accepted_from(prod, int(prod.state_q[x]), rot, sys_of):
                 path = [x]
                 while pred[path[-1]] >= 0:
                     path.append(int(pred[path[-1]]))

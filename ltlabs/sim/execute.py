@@ -198,7 +198,7 @@ def execute(mission, plan, *, progress=None, gains: Gains | None = None, method=
             events=[arrived, guarantee],
             t_eval=t_eval,
         )
-        ts, ys = list(sol.t), list(sol.y.T)
+        ts, ys = [float(x) for x in sol.t], list(sol.y.T)
         ended = None
         if sol.t_events[0].size:
             ended = "arrived"
@@ -213,7 +213,7 @@ def execute(mission, plan, *, progress=None, gains: Gains | None = None, method=
             phase=phase,
             sources=sources,
             targets=targets,
-            t_start=t0,
+            t_start=float(t0),
             t_end=ts[-1],
             rhs_evaluations=ode.evaluations,
         )

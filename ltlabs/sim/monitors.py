@@ -88,7 +88,9 @@ class Monitor:
         return Ellipsoid(self.c.semi[a], rotations[a], centers[a])
 
     def check(self, t, centers, rotations, base, beta, manip, V) -> SampleCheck:
+        """Check one sample (time ``t``) and return its minima and first violation."""
         c, names = self.c, self.names
+        t = float(t)
         # --- link pairs: exact separation, then clearance in order of the bounding lower bound
         sep = pair_separated(
             centers[self.pa],

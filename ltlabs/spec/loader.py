@@ -190,7 +190,9 @@ class _Parser:
         if (kind == "positive" and x <= 0) or (kind == "non-negative" and x < 0):
             raise self.fail(loc, f"expected {text}, got {_show(value)}")
         if abs(x) > MAX_MAGNITUDE:
-            raise self.fail(loc, f"expected {text} of at most {MAX_MAGNITUDE:g}, got {_show(value)}")
+            raise self.fail(
+                loc, f"expected {text} of at most {MAX_MAGNITUDE:g}, got {_show(value)}"
+            )
         if minimum is not None and x < minimum:
             raise self.fail(loc, f"expected {text} of at least {minimum:g}, got {_show(value)}")
         return x
@@ -354,7 +356,9 @@ class _Parser:
             axes = r["base_semi_axes"]
             sub = f"{loc}.base_semi_axes"
             if _is_number(axes):
-                out["base_semi_axes"] = (self.number(axes, sub, kind="positive", minimum=MIN_LENGTH),) * 3
+                out["base_semi_axes"] = (
+                    self.number(axes, sub, kind="positive", minimum=MIN_LENGTH),
+                ) * 3
             elif isinstance(axes, (list, tuple)) and len(axes) in (dim, 3):
                 vals = [
                     self.number(a, f"{sub}[{n}]", kind="positive", minimum=MIN_LENGTH)
@@ -485,8 +489,7 @@ class _Parser:
             words = set(re.findall(r"[A-Za-z_][A-Za-z0-9_]*", value))
             ops = [lb for lb in labels if lb in words and not reads_as_itself(lb)]
             hint = (
-                f"\n(label {ops[0]!r} is an LTL operator to Spot: quote it, "
-                f'e.g. F "{ops[0]}")'
+                f'\n(label {ops[0]!r} is an LTL operator to Spot: quote it, e.g. F "{ops[0]}")'
                 if ops
                 else ""
             )

@@ -253,3 +253,18 @@ def test_d_B_bar_comes_from_the_model():
     )
     c = result(m, "regions disjoint and separated (Assumption 2(ii))")
     assert not c.passed and "need more than 2 max d̄_B + r_k + r_k' = 11.000 m" in c.detail
+
+
+def test_overlapping_regions_are_fatal_too_close_is_not():
+    # overlap (8 m < 4 + 4): an agent could be in both regions at once, planning is unsound
+    name = "regions disjoint and separated (Assumption 2(ii))"
+    assert result(two_regions(-4.0), name).fatal is True
+    with pytest.raises(SpecError) as exc:
+        require_valid(two_regions(-4.0))
+    assert str(exc.value) == (
+        "x.yaml: regions.q.center: p and q overlap: ‖p_k − p_k'‖ = 6.000 m, need more than "
+        "2 max d̄_B + r_k + r_k' = 10.000 m (regions disjoint and separated (Assumption 2(ii)))"
+    )
+    # too close but disjoint (8.5 m > 8 m): a failed check, not fatal
+    assert result(two_regions(-1.5), name).fatal is False
+    require_valid(two_regions(-1.5))

@@ -1,6 +1,7 @@
 """Connectivity feasibility of a round: paper numbers and a sampling oracle."""
 
 import numpy as np
+import pytest
 
 from ltlabs.abstraction import feasibility_matrix, round_feasible
 from ltlabs.spec.model import (
@@ -98,3 +99,38 @@ def test_exists_mode_matches_sampling_oracle():
         assert got == want, (c, r, dc, dbar, same)
         checked += 1
     assert checked > 30
+
+
+def _plane_points(center, rho, h, n=161):
+    """Base positions z = h within distance ρ of ``center`` (3D), on a dense grid."""
+    g = np.linspace(-rho, rho, n)
+    x, y = np.meshgrid(center[0] + g, center[1] + g)
+    pts = np.stack([x.ravel(), y.ravel(), np.full(x.size, h)], -1)
+    return pts[np.linalg.norm(pts - np.asarray(center), axis=1) <= rho]
+
+
+def test_3d_goal_discs_are_cut_by_the_base_plane():
+    """In 3D the base keeps to z = base_height: a region whose centre is above that plane
+    offers a smaller disc (or none). Oracle: a dense grid of base positions in each plane."""
+    regions = (
+        Region("p", (0.0, 0.0, 1.0), 3.0, frozenset({"p"})),
+        Region("q", (10.0, 0.0, 1.0), 3.0, frozenset({"q"})),
+        Region("high", (0.0, 10.0, 2.0), 3.0, frozenset({"high"})),
+    )
+    ag = [AgentSpec(f"a{i}", RobotSpec(), (0.0, 0.0, 0.0), (0.0,), 7.1) for i in (1, 2)]
+    m = Mission("m3", Workspace(30.0, 3), regions, tuple(ag))
+    d = {"a1": 1.0, "a2": 1.0}
+    rho = 3.0 - 1.0 - 0.25
+    reach = 7.1 - 0.1
+    pp = _plane_points(regions[0].center, rho, 0.0)
+    qq = _plane_points(regions[1].center, rho, 0.0)
+    closest = np.min(np.linalg.norm(pp[:, None, :2] - qq[None, :, :2], axis=-1))
+    # by hand: cut radius √(1.75² − 1) = 1.436, closest bases 10 − 2.872 = 7.128 > 7.0 (the
+    # uncut discs would give 10 − 3.5 = 6.5 and call it feasible)
+    assert closest == pytest.approx(10 - 2 * np.sqrt(rho**2 - 1), abs=0.05)
+    assert closest > reach
+    assert not round_feasible(m, d, "a1", "a2", "p", "q")
+    assert round_feasible(m, d, "a1", "a2", "p", "p")
+    # the base plane misses B(p_high, 1.75) (dz = 2): no goal there at all
+    assert _plane_points(regions[2].center, rho, 0.0).size == 0
+    assert not feasibility_matrix(m, d, "a1", "a2")[2].any()

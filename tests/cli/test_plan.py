@@ -3,6 +3,7 @@
 import json
 from pathlib import Path
 
+import pytest
 import spot
 
 from ltlabs.cli import main
@@ -58,3 +59,117 @@ def test_product_formats(capsys):
     assert main(["product", PAPER, "--format", "dot"]) == 0
     assert capsys.readouterr().out.startswith("digraph")
     assert main(["product", PAPER, "--agent", "a7"]) == 1
+
+
+BASE = """\
+workspace: {radius: 15}
+regions:
+  pi1: {center: [-6, 0], radius: 3}
+  pi2: {center: [6, 0], radius: 3, labels: [pi2, dock]}
+agents:
+  a1: {start: {base: [-6, 0], joints: [3.14]}, sensing_radius: 13, connected_to: [a2],
+       task: "F pi2"}
+  a2: {start: {base: [6, 0]}, sensing_radius: 13}
+"""
+
+BAD = [
+    ("", "the file is empty; expected a mapping with workspace, regions, agents"),
+    ("- a\n- b\n", "expected a mapping at the top level, got ['a', 'b']"),
+    (
+        BASE.replace("radius: 15", "radius: .nan"),
+        "workspace.radius: expected a positive number, got nan",
+    ),
+    (
+        BASE.replace("[-6, 0], radius: 3", "[-6, 0], radius: -3"),
+        "regions.pi1.radius: expected a positive number, got -3",
+    ),
+    (
+        BASE.replace("radius: 15", "radius: 1" + "0" * 400),
+        "workspace.radius: expected a positive number, got an integer of 401 digits",
+    ),
+    (
+        BASE.replace("sensing_radius: 13,", "sensing_radius: true,"),
+        "agents.a1.sensing_radius: expected a positive number, got true",
+    ),
+    (
+        BASE.replace("radius: 3}", "radius: 3, labels: []}", 1),
+        "regions.pi1.labels: expected at least one label",
+    ),
+    (
+        BASE.replace("connected_to: [a2]", "connected_to: [a1]"),
+        "agents.a1.connected_to: 'a1' cannot be connected to itself",
+    ),
+    (
+        BASE.replace('task: "F pi2"', 'task: "F shed"'),
+        "agents.a1.task: proposition 'shed' is not a label of any region (labels: dock, pi1, pi2)",
+    ),
+    (
+        BASE + 'team_task: "G !(a1.pi2 & pi2)"\n',
+        "team_task: proposition 'pi2' must name an agent: write agent.label (e.g. a1.pi2)",
+    ),
+    (
+        BASE.replace("[-6, 0], radius: 3", "[-2, 0], radius: 3")
+        .replace("[6, 0], radius: 3", "[2, 0], radius: 3")
+        .replace("base: [6, 0]", "base: [2.5, 0]")
+        .replace("base: [-6, 0]", "base: [-2.5, 0]"),
+        "regions.pi2.center: pi1 and pi2 overlap",
+    ),
+]
+
+
+@pytest.mark.parametrize("command", ["plan", "product"])
+@pytest.mark.parametrize(("text", "expected"), BAD, ids=range(len(BAD)))
+def test_bad_input_exits_1_with_the_place_and_no_traceback(
+    tmp_path, capsys, command, text, expected
+):
+    path = tmp_path / "x.yaml"
+    path.write_text(text)
+    assert main([command, str(path)]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith(f"ltlabs: {path}: {expected}"), err
+    assert "Traceback" not in err
+
+
+def test_non_utf8_directory_and_missing_spec(tmp_path, capsys):
+    bad = tmp_path / "latin1.yaml"
+    bad.write_bytes(b"name: caf\xe9\n")
+    for path, text in [
+        (bad, "not a UTF-8 text file (invalid continuation byte)"),
+        (tmp_path, "is a directory, expected a YAML spec file"),
+        (tmp_path / "none.yaml", "no such file"),
+    ]:
+        assert main(["plan", str(path)]) == 1
+        assert capsys.readouterr().err == f"ltlabs: {path}: {text}\n"
+
+
+def test_plan_warns_about_failed_non_fatal_checks(capsys):
+    spec = str(SPECS / "invalid" / "start_collision.yaml")
+    assert main(["plan", spec, "--json"]) == 0
+    captured = capsys.readouterr()
+    assert json.loads(captured.out)["status"] == "ok"
+    assert (
+        f"ltlabs: warning: {spec}: agents.a2.start: a1.base and a2.link1 collide "
+        "(start collision-free (Problem 1))"
+    ) in captured.err.splitlines()
+
+
+def test_product_on_a_team_with_a_team_task(tmp_path, capsys):
+    path = tmp_path / "x.yaml"
+    path.write_text(BASE.replace("connected_to: [a2],", "") + 'team_task: "G !(a1.pi2 & a2.pi2)"\n')
+    assert main(["product", str(path), "--format", "hoa"]) == 0
+    aut = spot.automaton(capsys.readouterr().out)
+    # a1 must reach pi2 while a2 (starting there) is not in it at the same time
+    word = lambda a1, a2: " & ".join(  # noqa: E731
+        [("" if a1 else "!") + '"a1.pi2"', ("" if a2 else "!") + '"a2.pi2"']
+    )
+    good = spot.parse_word(f"{word(0, 1)}; {word(0, 0)}; cycle{{{word(1, 0)}}}")
+    clash = spot.parse_word(f"{word(0, 1)}; cycle{{{word(1, 1)}}}")
+    assert aut.intersects(good.as_automaton()) and not aut.intersects(clash.as_automaton())
+    assert main(["product", str(path), "--format", "json"]) == 0
+    (g,) = json.loads(capsys.readouterr().out)["groups"]
+    assert g["agents"] == ["a1", "a2"]
+    assert not any(s["regions"] == ["pi2", "pi2"] for s in g["states"])
+    assert main(["product", str(path), "--format", "dot"]) == 0
+    assert capsys.readouterr().out.startswith("digraph product {")
+    assert main(["product", str(path), "--agent", "a3"]) == 1
+    assert capsys.readouterr().err == ("ltlabs: --agent: no agent named 'a3' (agents: a1, a2)\n")

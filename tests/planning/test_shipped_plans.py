@@ -85,3 +85,42 @@ def test_paper_product_automata():
     joint = {(team.regions(a), team.regions(b)) for a, b in zip(team.src, team.dst, strict=True)}
     t0, t1, t2 = ("pi1", "pi2", "pi1"), ("pi2", "pi1", "pi3"), ("pi1", "pi2", "pi2")
     assert joint == {(t0, t1), (t1, t2), (t2, t2)}
+
+
+def test_patrol_plan_is_no_worse_than_a_hand_built_plan():
+    """patrol.yaml: a hand-built plan (a1 goes straight to west, then circles south, east,
+    north, waits in north while a2 fetches the east charger, back to west) costs
+    10 + 10 · (4 · 10√2 + 2 · 10) = 775.685. The product lasso alone returned 795.685 (its
+    degeneralized automaton wanted a 30 m prefix); the plan must be accepted by Spot, feasible in
+    every round and cost at most the hand-built one."""
+    import math
+
+    import spot
+
+    m = load_mission(SPECS / "patrol.yaml")
+    hand = 10 + 10 * (4 * 10 * math.sqrt(2) + 2 * 10)
+    plan = plan_mission(m)
+    assert plan.cost.total <= hand + 1e-6
+    f = (
+        " & ".join(f"GF a1.{r}" for r in ("north", "east", "south", "west"))
+        + " & GF a2.control & GF a2.charger"
+    )
+    aut = spot.translate(f)
+    labels = {r.name: r.labels for r in m.regions}
+
+    def letter(st):
+        true = {f"{a}.{lab}" for a in ("a1", "a2") for lab in labels[st[a]]}
+        return " & ".join(f'"{p}"' if str(p) in true else f'!"{p}"' for p in aut.ap())
+
+    states = plan.states()
+    n_p = plan.num_prefix_rounds + 1
+    word = (
+        "; ".join(map(letter, states[:n_p]))
+        + "; cycle{"
+        + "; ".join(map(letter, states[n_p:]))
+        + "}"
+    )
+    assert aut.intersects(spot.parse_word(word).as_automaton())
+    d = d_bars_of(m)
+    for st in states[1:]:
+        assert round_feasible(m, d, "a1", "a2", st["a1"], st["a2"])

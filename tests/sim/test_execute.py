@@ -117,3 +117,44 @@ def test_paper_example_reproduces(paper_mission, tmp_path):
                     assert clearance(_ellipse(tr, k, link), ball) > 0.0
         dV = np.diff(tr.V[sel])
         assert np.all(dV <= 1e-5 * (1 + np.abs(tr.V[sel][:-1])))
+
+
+@pytest.mark.slow
+def test_spatial_arms_swap_in_3d():
+    """Two 3-joint spatial arms swap regions in 3D (pencil barrier, gravity compensation)."""
+    from ltlabs.robots import build_robot
+    from ltlabs.spec.model import (
+        AgentSpec,
+        LinkSpec,
+        Mission,
+        Region,
+        RobotSpec,
+        SimulationOptions,
+        Workspace,
+    )
+
+    arm = RobotSpec(
+        model="spatial_arm",
+        links=(LinkSpec(0.4, 2.0, 0.06), LinkSpec(0.5, 1.0, 0.05), LinkSpec(0.4, 0.5, 0.04)),
+    )
+    regions = (
+        Region("A", (-4.0, 0.0, 0.0), 3.0, frozenset({"A"})),
+        Region("B", (4.0, 0.0, 0.0), 3.0, frozenset({"B"})),
+    )
+    agents = (
+        AgentSpec("a", arm, (-4.5, 0.5), (0.3, 0.4, 0.5), 10.0, ("b",)),
+        AgentSpec("b", arm, (4.5, -0.5), (2.0, 0.4, 0.5), 10.0, ("a",)),
+    )
+    # LSODA: the light links under λ = 10 make this system stiff (docs/control.md)
+    sim = SimulationOptions(
+        friction=(("a", 0.3), ("b", 0.3)), max_time_per_round=60, method="LSODA"
+    )
+    m = Mission("swap-3d", Workspace(12.0, 3), regions, agents, simulation=sim)
+    trace = execute(m, _Plan([{"a": ("A", "B"), "b": ("B", "A")}], 1))
+    assert trace.violation is None, trace.violation
+    (r,) = trace.rounds
+    assert r.status == "ok" and r.min_clearance > 0 and min(r.min_beta.values()) > 0
+    d_B = build_robot(arm, 3).d_B_bar
+    for name, reg in (("a", regions[1]), ("b", regions[0])):
+        base = np.append(trace.q[name][-1][:2], 0.0)  # base_height 0
+        assert np.linalg.norm(base - np.asarray(reg.center)) <= reg.radius - d_B + 1e-9

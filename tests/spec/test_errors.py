@@ -277,3 +277,111 @@ def test_3d_base_height(spec):
         "x.yaml: agents.a2.start.base: z = 0.5, but the base moves in the plane at "
         "robot.base_height = 0"
     )
+
+
+# -- found by the adversarial review: each asserts the message of a case that used to crash or
+# -- to pass absurd input through
+
+
+@pytest.mark.parametrize(
+    ("where", "value", "loc", "text"),
+    [
+        (
+            ("workspace", "radius"),
+            10**400,
+            "workspace.radius",
+            "expected a positive number, got an integer of 401 digits",
+        ),
+        (
+            ("workspace", "radius"),
+            1e308,
+            "workspace.radius",
+            "expected a positive number of at most 1e+06, got 1e+308",
+        ),
+        (
+            ("regions", "pi1", "radius"),
+            2e6,
+            "regions.pi1.radius",
+            "expected a positive number of at most 1e+06, got 2000000.0",
+        ),
+        (
+            ("planner", "suffix_weight"),
+            1e300,
+            "planner.suffix_weight",
+            "expected a non-negative number of at most 1e+06, got 1e+300",
+        ),
+    ],
+)
+def test_huge_numbers(spec, where, value, loc, text):
+    node = spec
+    for key in where[:-1]:
+        node = node.setdefault(key, {})
+    node[where[-1]] = value
+    assert message(spec) == f"x.yaml: {loc}: {text}"
+
+
+def test_huge_coordinates_and_tiny_links(spec):
+    spec["regions"]["pi1"]["center"] = [-6, 1e200]
+    assert message(spec) == (
+        "x.yaml: regions.pi1.center[1]: expected a number of at most 1e+06, got 1e+200"
+    )
+    spec["regions"]["pi1"]["center"] = [-6, 0]
+    spec["agents"]["a1"]["start"]["joints"] = [1e300]
+    assert message(spec) == (
+        "x.yaml: agents.a1.start.joints[0]: expected a number of at most 1e+06, got 1e+300"
+    )
+    spec["agents"]["a1"]["start"]["joints"] = [0.0]
+    spec["agents"]["a1"]["robot"] = {"links": [{"length": 1.0, "width": 1e-300}]}
+    assert message(spec) == (
+        "x.yaml: agents.a1.robot.links[0].width: expected a positive number of at least 0.0001, "
+        "got 1e-300"
+    )
+
+
+def test_empty_sections_say_empty(spec):
+    spec["agents"] = {}
+    assert message(spec) == (
+        "x.yaml: agents: expected a mapping of agent names, got an empty mapping"
+    )
+
+
+def test_label_that_is_an_operator_gets_a_hint_on_syntax_error(spec):
+    spec["regions"]["X"] = spec["regions"].pop("pi1")
+    spec["agents"]["a1"]["task"] = "F X"
+    text = message(spec)
+    assert text.startswith("x.yaml: agents.a1.task: LTL syntax error\n>>> F X\n")
+    assert text.endswith("\n(label 'X' is an LTL operator to Spot: quote it, e.g. F \"X\")")
+    spec["agents"]["a1"]["task"] = 'F "X"'
+    assert parse_mission(spec, source="x.yaml").agent("a1").task == 'F "X"'
+
+
+def test_urdf_path_that_is_a_directory(spec, tmp_path):
+    spec["workspace"]["dim"] = 3
+    for r in spec["regions"].values():
+        r["center"].append(0)
+    for a in spec["agents"].values():
+        a["start"]["base"].append(0)
+    (tmp_path / "robot.urdf").mkdir()
+    spec["agents"]["a1"]["robot"] = {"urdf": "robot.urdf"}
+    assert message(spec, str(tmp_path / "x.yaml")) == (
+        f"{tmp_path / 'x.yaml'}: agents.a1.robot.urdf: is a directory, expected a URDF file: "
+        f"'{tmp_path / 'robot.urdf'}'"
+    )
+
+
+def test_yaml_nested_too_deeply_and_nul_character(tmp_path):
+    deep = tmp_path / "deep.yaml"
+    deep.write_text("a: " + "[" * 5000 + "]" * 5000 + "\n")
+    with pytest.raises(SpecError) as info:
+        load_mission(deep)
+    assert str(info.value) == (
+        f"{deep}: YAML nested too deeply (hundreds of levels); expected a spec file"
+    )
+    nul = tmp_path / "nul.yaml"
+    nul.write_text("workspace:\n  radius: 1\x00\n")
+    with pytest.raises(SpecError) as info:
+        load_mission(nul)
+    assert str(info.value) == (
+        f"{nul}:2:12: YAML syntax error: unacceptable character #x0000 "
+        "(special characters are not allowed)"
+    )
