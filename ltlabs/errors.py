@@ -61,8 +61,14 @@ class GuaranteeViolation(LtlabsError):
 
     exit_code = 3
 
-    def __init__(self, message: str, *, agent: str | None = None, time: float | None = None,
-                 guarantee: str | None = None):
+    def __init__(
+        self,
+        message: str,
+        *,
+        agent: str | None = None,
+        time: float | None = None,
+        guarantee: str | None = None,
+    ):
         super().__init__(message)
         self.agent = agent
         self.time = time

@@ -41,6 +41,10 @@ from ltlabs.logic.buchi import Buchi
 _BLOCK = 1 << 22
 #: Products larger than this (about 2 GB of edge arrays) are refused with a message.
 MAX_EDGES = 80_000_000
+#: Joint regions enumerated at most. Every feasible joint region is a successor of every product
+#: state, so a product with n of them has at least n² edges: beyond √MAX_EDGES ≈ 9,000 it is
+#: refused anyway, and the enumeration itself (n × agents int64) must not exhaust memory first.
+MAX_TUPLES = 4_000_000
 
 
 @dataclass(eq=False)
@@ -107,6 +111,13 @@ def feasible_tuples(k: int, m: int, pair_masks: Mapping[tuple[int, int], np.ndar
     (i < j), enumerated agent by agent so infeasible partial tuples are dropped early."""
     t = np.arange(k, dtype=np.int64)[:, None]
     for a in range(1, m):
+        if len(t) * k > MAX_TUPLES:
+            raise LtlabsError(
+                f"a coupled group of {m} agents on {k} regions has {len(t) * k:,} joint "
+                f"regions of its first {a + 1} agents to enumerate, more than {MAX_TUPLES:,}: "
+                f"split the group (fewer connected_to links or a smaller team task) or use "
+                f"fewer regions"
+            )
         t = np.concatenate(
             [np.repeat(t, k, axis=0), np.tile(np.arange(k, dtype=np.int64), len(t))[:, None]],
             axis=1,

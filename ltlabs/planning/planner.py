@@ -321,16 +321,16 @@ def reprefix(prod: Product, pre: list, cyc: list, w: float) -> tuple[list, list]
     g = prod.csr().copy()
     g.data = g.data + 1e-7  # fewer rounds among equal costs (as in the lasso search)
     d0, pred, _ = dijkstra(g, indices=prod.initial, min_only=True, return_predecessors=True)
-    by_regions: dict[tuple, list[int]] = {}
-    for s in np.flatnonzero(np.isfinite(d0)):
-        by_regions.setdefault(prod.regions(int(s)), []).append(int(s))
     here = _joint_cost(prod, pre, cyc, w)
     best = (here.total, pre, cyc)
     sys_of = {tuple(t): n for n, t in enumerate(prod.system.tuples.tolist())}
+    idx = {r: k for k, r in enumerate(prod.system.region_names)}
+    reached = np.isfinite(d0)
     for r in range(len(cyc)):
         rot = cyc[r + 1 :] + cyc[: r + 1]  # ends in cyc[r]
-        cands = sorted(by_regions.get(rot[-1], ()), key=lambda x: d0[x])
-        for x in cands:
+        last = sys_of[tuple(idx[x] for x in rot[-1])]
+        cands = np.flatnonzero(reached & (prod.state_sys == last))
+        for x in cands[np.argsort(d0[cands], kind="stable")].tolist():
             if d0[x] + w * here.suffix >= best[0] - 1e-9:
                 break
             if _cycle_accepted_from(prod, int(prod.state_q[x]), rot, sys_of):
@@ -515,7 +515,8 @@ def plan_mission(mission: Mission, *, d_bars: Mapping[str, float] | None = None)
     groups = []
     for agents in groups_of(mission):
         single_alone = len(agents) == 1 and agents[0] in alone
-        if single_alone and agents[0] not in team_task_agents(mission):
+        # a team task over no agent ("false") concerns every group, so no shortcut then
+        if single_alone and not _has_team_task(mission, agents):
             res, prod = alone[agents[0]]
         else:
             prod = group_product(mission, agents, tss, d_bars)

@@ -268,3 +268,20 @@ def test_overlapping_regions_are_fatal_too_close_is_not():
     # too close but disjoint (8.5 m > 8 m): a failed check, not fatal
     assert result(two_regions(-1.5), name).fatal is False
     require_valid(two_regions(-1.5))
+
+
+def test_3d_region_out_of_the_base_plane_is_reported():
+    # ρ = 3 − 1 − 0.25 = 1.75; the region centre 2 m above the base plane z = 0: unreachable
+    m = mission(
+        {"p": {"center": [0, 0, 0], "radius": 3}, "high": {"center": [0, 10, 2], "radius": 3}},
+        {"a1": agent([0, 0, 0])},
+        dim=3,
+    )
+    c = result(m, "regions fit an agent (Assumption 2(i))")
+    assert c.failures == (
+        (
+            "regions.high.center",
+            "a1 cannot reach high: its base plane z = 0 is 2.000 m from the centre, more than "
+            "r_k − d̄_B − ε = 1.750 m",
+        ),
+    )

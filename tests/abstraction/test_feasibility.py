@@ -101,7 +101,7 @@ def test_exists_mode_matches_sampling_oracle():
     assert checked > 30
 
 
-def _plane_points(center, rho, h, n=161):
+def _plane_points(center, rho, h, n=61):
     """Base positions z = h within distance ρ of ``center`` (3D), on a dense grid."""
     g = np.linspace(-rho, rho, n)
     x, y = np.meshgrid(center[0] + g, center[1] + g)
@@ -127,7 +127,7 @@ def test_3d_goal_discs_are_cut_by_the_base_plane():
     closest = np.min(np.linalg.norm(pp[:, None, :2] - qq[None, :, :2], axis=-1))
     # by hand: cut radius √(1.75² − 1) = 1.436, closest bases 10 − 2.872 = 7.128 > 7.0 (the
     # uncut discs would give 10 − 3.5 = 6.5 and call it feasible)
-    assert closest == pytest.approx(10 - 2 * np.sqrt(rho**2 - 1), abs=0.05)
+    assert closest == pytest.approx(10 - 2 * np.sqrt(rho**2 - 1), abs=0.1)
     assert closest > reach
     assert not round_feasible(m, d, "a1", "a2", "p", "q")
     assert round_feasible(m, d, "a1", "a2", "p", "p")

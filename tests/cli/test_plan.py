@@ -1,5 +1,6 @@
 """``ltlabs plan`` and ``ltlabs product`` end to end."""
 
+import itertools
 import json
 from pathlib import Path
 
@@ -173,3 +174,68 @@ def test_product_on_a_team_with_a_team_task(tmp_path, capsys):
     assert capsys.readouterr().out.startswith("digraph product {")
     assert main(["product", str(path), "--agent", "a3"]) == 1
     assert capsys.readouterr().err == ("ltlabs: --agent: no agent named 'a3' (agents: a1, a2)\n")
+
+
+SHIPPED = sorted(SPECS.glob("*.yaml"))
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.name)
+def test_plan_json_contract_on_every_shipped_spec(path, capsys):
+    """The --json contract of issue 2 §4, checked against the YAML itself (not the Mission):
+    prefix[0] is the region the start base is in (Definition 1, d̄_B = 1 m for the paper's agent
+    that every shipped spec uses), prefix[-1] == suffix[-1], one length for all agents, a plan
+    where everyone stays has suffix == [prefix[-1]], and the costs recomputed from the centres."""
+    import math
+
+    import yaml
+
+    assert main(["plan", str(path), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    raw = yaml.safe_load(path.read_text())
+    regions, agents = raw["regions"], raw["agents"]
+    planner = raw.get("planner") or {}
+    w, stay = planner.get("suffix_weight", 10), planner.get("stay_cost", 0)
+
+    def step(u, v):
+        return stay if u == v else math.dist(regions[u]["center"], regions[v]["center"])
+
+    assert set(out) >= {"status", "cost", "agents", "product", "seconds"}
+    assert out["status"] == "ok" and set(out["agents"]) == set(agents)
+    pre = suf = 0.0
+    for name, p in out["agents"].items():
+        base = agents[name]["start"]["base"]
+        (start,) = [
+            r
+            for r, reg in regions.items()
+            if math.dist(base, reg["center"]) <= reg["radius"] - 1.0 + 1e-9
+        ]
+        assert p["prefix"][0] == start
+        assert p["prefix"][-1] == p["suffix"][-1]
+        pre += sum(step(u, v) for u, v in itertools.pairwise(p["prefix"]))
+        cyc = [p["prefix"][-1], *p["suffix"]]
+        suf += sum(step(u, v) for u, v in itertools.pairwise(cyc))
+    assert len({(len(p["prefix"]), len(p["suffix"])) for p in out["agents"].values()}) == 1
+    if all(set(p["suffix"]) == {p["prefix"][-1]} for p in out["agents"].values()):
+        assert all(p["suffix"] == [p["prefix"][-1]] for p in out["agents"].values())
+    c = out["cost"]
+    assert c["prefix"] == pytest.approx(pre, abs=1e-6)
+    assert c["suffix"] == pytest.approx(suf, abs=1e-6)
+    assert c["total"] == pytest.approx(pre + w * suf, abs=1e-6) and c["suffix_weight"] == w
+    assert out["product"]["states"] > 0 and out["product"]["edges"] > 0
+    assert isinstance(out["seconds"], float) and out["seconds"] >= 0
+
+
+def test_plan_table_shows_every_round_of_a_plan_with_a_cycle(capsys):
+    """patrol.yaml: the table has a row per team state (start, prefix, one suffix cycle), each
+    agent's region and F_i = the other guard's region in that row."""
+    assert main(["plan", str(SPECS / "patrol.yaml"), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    a1, a2 = out["agents"]["a1"], out["agents"]["a2"]
+    seq1, seq2 = a1["prefix"] + a1["suffix"], a2["prefix"] + a2["suffix"]
+    assert main(["plan", str(SPECS / "patrol.yaml")]) == 0
+    rows = [x.split() for x in capsys.readouterr().out.splitlines() if x[:1].isdigit()]
+    assert len(rows) == len(seq1)
+    n_pre = len(a1["prefix"]) - 1
+    for k, row in enumerate(rows):
+        part = "start" if k == 0 else ("prefix" if k <= n_pre else "suffix")
+        assert row == [str(k), part, seq1[k], f"F=({seq2[k]})", seq2[k], f"F=({seq1[k]})"]

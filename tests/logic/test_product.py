@@ -278,3 +278,23 @@ def test_oversized_product_is_refused_with_a_message(monkeypatch):
     monkeypatch.setattr(lp, "MAX_EDGES", n - 1)
     with pytest.raises(LtlabsError, match=f"would have {n:,} edges"):
         product(ts, b)
+
+
+def test_too_many_joint_regions_are_refused_before_enumeration(monkeypatch):
+    import importlib
+
+    from ltlabs.errors import LtlabsError
+
+    lp = importlib.import_module("ltlabs.logic.product")
+    m = _line(agents=3, connected=False)
+    tss = [transition_system(m, a, d_bar=D) for a in ("r0", "r1", "r2")]
+    b = translate("GF r0.a")
+    assert team_product(tss, b).system.tuples.shape == (27, 3)  # 3 regions, free: 3³ by hand
+    monkeypatch.setattr(lp, "MAX_TUPLES", 8)
+    with pytest.raises(LtlabsError) as exc:
+        team_product(tss, b)
+    assert str(exc.value) == (
+        "a coupled group of 3 agents on 3 regions has 9 joint regions of its first 2 agents to "
+        "enumerate, more than 8: split the group (fewer connected_to links or a smaller team "
+        "task) or use fewer regions"
+    )

@@ -298,3 +298,14 @@ def test_random_formulas_optimal_against_brute_force():
             plan, f, ["r0", "r1"], _brute_force(f, ["r0", "r1"], ("a", "a"), 3.0, 0.0, feas, 2, 3)
         )
         done += 1
+
+
+def test_team_task_over_no_agent_binds_uncoupled_agents():
+    # "false" names no agent; the agents are uncoupled and each task is satisfiable alone. The
+    # team task still holds for the whole team: no plan (it used to be ignored).
+    d = {"r0": D, "r1": D}
+    with pytest.raises(UnsatisfiableError) as exc:
+        plan_mission(_mission(["F c", "F b"], team_task="false"), d_bars=d)
+    assert exc.value.diagnosis["kind"] == "team-task"
+    plan = plan_mission(_mission(["F c", "F b"], team_task="true"), d_bars=d)
+    assert plan.agents["r0"].suffix == ("c",) and plan.agents["r1"].suffix == ("b",)
