@@ -26,8 +26,8 @@ lint: $(VENV)/.installed-test
 	$(BIN)/ruff format --check .
 
 test: lint
-	$(BIN)/python -m pytest
 	for f in examples/*.py; do echo "== $$f"; $(BIN)/python $$f || exit 1; done
+	$(BIN)/python -m pytest
 
 format: $(VENV)/.installed-test
 	$(BIN)/ruff format .

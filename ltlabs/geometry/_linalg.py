@@ -10,16 +10,6 @@ def det2(X: np.ndarray) -> np.ndarray:
     return X[..., 0, 0] * X[..., 1, 1] - X[..., 0, 1] * X[..., 1, 0]
 
 
-def inv2(X: np.ndarray) -> np.ndarray:
-    """Inverse of (..., 2, 2) matrices."""
-    adj = np.empty_like(X)
-    adj[..., 0, 0] = X[..., 1, 1]
-    adj[..., 1, 1] = X[..., 0, 0]
-    adj[..., 0, 1] = -X[..., 0, 1]
-    adj[..., 1, 0] = -X[..., 1, 0]
-    return adj / det2(X)[..., None, None]
-
-
 def adj2(X: np.ndarray) -> np.ndarray:
     """Adjugate of (..., 2, 2) matrices."""
     adj = np.empty_like(X)
@@ -28,6 +18,11 @@ def adj2(X: np.ndarray) -> np.ndarray:
     adj[..., 0, 1] = -X[..., 0, 1]
     adj[..., 1, 0] = -X[..., 1, 0]
     return adj
+
+
+def inv2(X: np.ndarray) -> np.ndarray:
+    """Inverse of (..., 2, 2) matrices."""
+    return adj2(X) / det2(X)[..., None, None]
 
 
 def cof3(X: np.ndarray) -> np.ndarray:

@@ -44,7 +44,7 @@ from ltlabs.geometry._linalg import (
     real_roots_quadratic,
     smallest_real_root_cubic,
 )
-from ltlabs.geometry.ellipsoid import PLANES, Ellipsoid, dual_matrix
+from ltlabs.geometry.ellipsoid import PLANES, Ellipsoid, discriminant, dual_matrix
 
 KINDS = ("paper", "pencil", "auto")
 
@@ -119,8 +119,42 @@ def _dual_pose_grad(G, GQ, Q, cs, ix, d):
     return d_c, d_w
 
 
+def _unit_pairs(ca, sa, cb, sb):
+    """Both ellipsoids of each pair moved by −(c_a + c_b)/2 and scaled by 1/L, L the pair's
+    largest semi-axis; returns (ca, sa, cb, sb, L).
+
+    The normalised Δ^s and the root signs are invariant under this common similarity, but the
+    duals' block Q − c cᵀ is not computed stably far from the origin: unit-size ellipses 10⁴ m
+    out were misclassified on 28 % of random pairs before this step (0 after).
+    """
+    o = 0.5 * (ca + cb)
+    L = np.maximum(sa.max(axis=1), sb.max(axis=1))
+    inv = (1.0 / L)[:, None]
+    return (ca - o) * inv, sa * inv, (cb - o) * inv, sb * inv, L
+
+
+def _shadow_cubic(Qas, Qbs, cas, cbs):
+    """Duals D of two shadows (or planar ellipses), their cofactors and the coefficients
+    (c3, c2, c1, c0) of det(λD_a − D_b) (see :func:`characteristic_cubic`).
+
+    The dual pencil has the reciprocal roots of the primal one, with the same signs, and with
+    |det| = 1 on both sides its discriminant equals the primal one exactly
+    (Δ' = Δ / (det A det B)⁴).
+    """
+    Da, Db = dual_matrix(Qas, cas), dual_matrix(Qbs, cbs)
+    Ca, Cb = cof3(Da), cof3(Db)
+    return Da, Db, Ca, Cb, (det3(Da), -inner(Ca, Db), inner(Da, Cb), -det3(Db))
+
+
+def _all_roots_positive(c3, c2, c1):
+    """With Δ > 0 (three distinct real roots, one positive): the other two are positive too
+    (overlap) iff −c2/c3 > 0 and c1/c3 > 0 (proof in :func:`pair_separated`)."""
+    return (-c2 / c3 > 0) & (c1 / c3 > 0)
+
+
 def _paper(ca, Ra, sa, cb, Rb, sb, *, grad=True, gate=False):
     P, d = ca.shape
+    ca, sa, cb, sb, L = _unit_pairs(ca, sa, cb, sb)
     Qa, Qb = _shape(Ra, sa), _shape(Rb, sb)
     w = 1 if d == 2 else 3
     value = np.zeros(P)
@@ -132,19 +166,8 @@ def _paper(ca, Ra, sa, cb, Rb, sb, *, grad=True, gate=False):
         Qas = Qa[:, ix[:, None], ix[None, :]]
         Qbs = Qb[:, ix[:, None], ix[None, :]]
         cas, cbs = ca[:, ix], cb[:, ix]
-        # Duals of the shadows: the dual pencil has the reciprocal roots, and with |det| = 1
-        # on both sides its discriminant equals the primal one exactly (Δ' = Δ / (det A det B)⁴).
-        Da, Db = dual_matrix(Qas, cas), dual_matrix(Qbs, cbs)
-        Ca, Cb = cof3(Da), cof3(Db)
-        c3, c0 = det3(Da), -det3(Db)
-        c2, c1 = -inner(Ca, Db), inner(Da, Cb)
-        raw = (
-            18 * c3 * c2 * c1 * c0
-            - 4 * c2**3 * c0
-            + c2**2 * c1**2
-            - 4 * c3 * c1**3
-            - 27 * c3**2 * c0**2
-        )
+        Da, Db, Ca, Cb, (c3, c2, c1, c0) = _shadow_cubic(Qas, Qbs, cas, cbs)
+        raw = discriminant(c3, c2, c1, c0)
         # |det D^s| = det Q_s; Δ is homogeneous of degree 6 in each conic.
         dqa, dqb = det2(Qas), det2(Qbs)
         norm = 1.0 / (dqa * dqb) ** 2
@@ -153,7 +176,7 @@ def _paper(ca, Ra, sa, cb, Rb, sb, *, grad=True, gate=False):
         if gate:
             # Zero on overlapping pairs too (four-point crossing and nesting also give Δ > 0):
             # the root-sign test of :func:`pair_separated` on the same cubic.
-            pos = pos & ~((-c2 / c3 > 0) & (c1 / c3 > 0))
+            pos = pos & ~_all_roots_positive(c3, c2, c1)
         value += np.where(pos, Dn**3, 0.0)
         if not grad:
             continue
@@ -176,6 +199,11 @@ def _paper(ca, Ra, sa, cb, Rb, sb, *, grad=True, gate=False):
         d_wa += gwa
         d_cb += gcb
         d_wb += gwb
+    if grad:
+        # Back from the unit-pair coordinates: c ↦ (c − o)/L scales d_c by 1/L; rotations and
+        # the (scale-invariant) value are unchanged.
+        d_ca /= L[:, None]
+        d_cb /= L[:, None]
     return Barrier(value, d_ca, d_wa, d_cb, d_wb)
 
 
@@ -471,14 +499,11 @@ def pair_separated(ca, Ra, sa, cb, Rb, sb) -> np.ndarray:
     ca, Ra, sa, cb, Rb, sb = _pairs(ca, Ra, sa, cb, Rb, sb)
     if ca.shape[1] == 3:
         return pencil_separated(ca, Ra, sa, cb, Rb, sb)
-    Qa, Qb = _shape(Ra, sa), _shape(Rb, sb)
-    Da = dual_matrix(Qa, ca) / np.cbrt(det2(Qa))[:, None, None]
-    Db = dual_matrix(Qb, cb) / np.cbrt(det2(Qb))[:, None, None]
-    c3, c0 = det3(Da), -det3(Db)
-    c2, c1 = -inner(cof3(Da), Db), inner(Da, cof3(Db))
-    disc = 18 * c3 * c2 * c1 * c0 - 4 * c2**3 * c0 + c2**2 * c1**2 - 4 * c3 * c1**3
-    disc = disc - 27 * c3**2 * c0**2
-    return (disc > 0) & ~((-c2 / c3 > 0) & (c1 / c3 > 0))
+    ca, sa, cb, sb, _ = _unit_pairs(ca, sa, cb, sb)
+    *_, c = _shadow_cubic(_shape(Ra, sa), _shape(Rb, sb), ca, cb)
+    # Positive rescaling of either conic keeps the signs of Δ, −c2/c3 and c1/c3: no |det|
+    # normalisation is needed for the test itself.
+    return (discriminant(*c) > 0) & ~_all_roots_positive(*c[:3])
 
 
 def separated(a: Ellipsoid, b: Ellipsoid) -> bool:

@@ -64,7 +64,9 @@ def read_yaml(path: str | Path) -> object:
     except IsADirectoryError:
         raise SpecError("", "is a directory, expected a YAML spec file", source=source) from None
     except UnicodeDecodeError as exc:
-        raise SpecError("", f"not a UTF-8 text file ({exc.reason})", source=source) from None
+        raise SpecError(
+            "", f"not a UTF-8 text file ({exc.reason} at byte {exc.start})", source=source
+        ) from None
     except OSError as exc:
         raise SpecError("", f"cannot read the file: {exc.strerror}", source=source) from None
     try:

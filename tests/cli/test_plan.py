@@ -135,7 +135,7 @@ def test_non_utf8_directory_and_missing_spec(tmp_path, capsys):
     bad = tmp_path / "latin1.yaml"
     bad.write_bytes(b"name: caf\xe9\n")
     for path, text in [
-        (bad, "not a UTF-8 text file (invalid continuation byte)"),
+        (bad, "not a UTF-8 text file (invalid continuation byte at byte 9)"),
         (tmp_path, "is a directory, expected a YAML spec file"),
         (tmp_path / "none.yaml", "no such file"),
     ]:
