@@ -159,8 +159,10 @@ def explain_pair(
     margin = mission.planner.connectivity_margin
     di, dj = _d_bar(robots, i), _d_bar(robots, j)
     names = mission.region_names
-    rho_i = float(goal_discs(mission, robots, i)[1][names.index(region_i)])
-    rho_j = float(goal_discs(mission, robots, j)[1][names.index(region_j)])
+    ki, kj = names.index(region_i), names.index(region_j)
+    ci, cut_i, hi = goal_discs(mission, robots, i)
+    cj, cut_j, hj = goal_discs(mission, robots, j)
+    rho_i, rho_j = float(cut_i[ki]), float(cut_j[kj])
     if rho_i < 0 or rho_j < 0:
         return (
             f"{i} in {region_i} / {j} in {region_j}: a region is too small for the agent "
@@ -171,7 +173,9 @@ def explain_pair(
             f"{i} and {j} both in {region_i}: bases cannot be {di + dj:g} apart "
             f"(2ρ = {rho_i + rho_j:.2f}) within d_con − margin = {d_con - margin:g}"
         )
-    lhs = dist - rho_i - rho_j
+    # closest goal bases, as in feasibility_matrix (in 3D: in the base planes)
+    plane = float(np.linalg.norm(ci[ki] - cj[kj]))
+    lhs = float(np.hypot(max(0.0, plane - rho_i - rho_j), hi - hj))
     return (
         f"{i} in {region_i}, {j} in {region_j}: closest goal bases are {lhs:.2f} apart "
         f"(‖p − p'‖ = {dist:.2f} minus ρ = {rho_i:.2f}, {rho_j:.2f}) > d_con − margin = "

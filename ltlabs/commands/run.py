@@ -154,6 +154,8 @@ def run_run(args) -> int:
         print(format_table(summary))
         _print_files(out, summary["files"])
 
+    # exit 3 exactly when the summary's status is not "ok" (run_status: "violated", or "timeout"
+    # for guarantee "time limit"); execute() records what failed as trace.violation
     v = summary["violation"]
     if v is not None:
         print(
@@ -161,17 +163,4 @@ def run_run(args) -> int:
             f"{v['guarantee']}: {v['message']}",
             file=sys.stderr,
         )
-        return 3
-    if summary["status"] == "violated":
-        bad = [r["index"] for r in summary["rounds"] if r["status"] == "violated"]
-        print(f"ltlabs: guarantee violated in round {bad[0]}", file=sys.stderr)
-        return 3
-    if summary["status"] == "timeout":
-        late = [r["index"] for r in summary["rounds"] if r["status"] == "timeout"]
-        print(
-            f"ltlabs: round {late[0]} timed out before every agent reached its target "
-            f"(simulation.max_time_per_round = {mission.simulation.max_time_per_round:g} s)",
-            file=sys.stderr,
-        )
-        return 3
-    return 0
+    return 0 if summary["status"] == "ok" else 3

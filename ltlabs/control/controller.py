@@ -46,19 +46,35 @@ _NEG_INF = -np.inf
 
 @dataclass
 class TeamEval:
-    """Everything the team evaluation computes at one configuration (arrays over agents)."""
+    """Everything the team evaluation computes at one configuration (arrays over agents).
 
-    tau: list[np.ndarray]
+    τ and the potential gradient are kept as one team vector (what the simulator consumes);
+    ``tau`` and ``grad`` give the per-agent views.
+    """
+
+    tau_all: np.ndarray  # (Σ n_i,)
     c_hat_dot: np.ndarray  # (N,)
     beta: np.ndarray  # (N,)
     gamma: np.ndarray  # (N,)
     phi: np.ndarray  # (N,)
-    grad: list[np.ndarray]  # ∇_{q_i}φ_i + Σ_{j∈N_i} ∇_{q_i}φ_j
+    grad_all: np.ndarray  # (Σ n_i,) ∇_{q_i}φ_i + Σ_{j∈N_i} ∇_{q_i}φ_j
     centers: np.ndarray  # (Lt,d)
     rotations: np.ndarray  # (Lt,d,d)
     base: np.ndarray  # (N,d)
     sensed: np.ndarray  # (N,N) bool
     manipulability: np.ndarray  # (N,)
+    q_norm: np.ndarray  # (N,) ‖q_i‖
+    q_off: np.ndarray  # (N+1,) offsets of each agent's coordinates in the team vectors
+
+    @property
+    def tau(self) -> list[np.ndarray]:
+        """τ_i of every agent (views into ``tau_all``)."""
+        return np.split(self.tau_all, self.q_off[1:-1])
+
+    @property
+    def grad(self) -> list[np.ndarray]:
+        """∇_{q_i}φ_i + Σ_{j∈N_i} ∇_{q_i}φ_j of every agent (views into ``grad_all``)."""
+        return np.split(self.grad_all, self.q_off[1:-1])
 
 
 @dataclass
@@ -133,11 +149,17 @@ class TeamController:
         self._set_scales([self.L] * N)
         self._build_pairs()
         self.const_manip = [_constant_manipulability(r) for r in self.robots]
-        self.const_ln_man = [
-            2.0 * np.log(c[0]) if c is not None and c[0] > 0 else _NEG_INF for c in self.const_manip
-        ]
+        # ln (det J Jᵀ)² and det J Jᵀ of the constant-manipulability agents (0 and nan where it
+        # varies: those are evaluated per call)
+        self.const_ln_man = np.array(
+            [
+                0.0 if c is None else (2.0 * np.log(c[0]) if c[0] > 0 else _NEG_INF)
+                for c in self.const_manip
+            ]
+        )
+        self.const_man = np.array([np.nan if c is None else c[0] for c in self.const_manip])
         self.ws_R2 = (self.r0 - self.d_B) ** 2
-        self.varying_manip = np.array([c is None for c in self.const_manip])
+        self.varying_manip = np.flatnonzero([c is None for c in self.const_manip])
         d = self.dim
         self.JB_all = np.zeros((N * d, int(self.q_off[-1])))
         for i, r in enumerate(self.robots):
@@ -194,6 +216,11 @@ class TeamController:
             )
             inter_bar[p] = min(act, sen)
         self.inter_bar = inter_bar
+        # squared centre distance below which a pair is evaluated (bounding spheres closer than
+        # ``activation``): constants of the team, compared against on every evaluation
+        act, rho = g.activation, self.rho
+        self.inter_act2 = (rho[self.inter_a] + rho[self.inter_b] + act) ** 2
+        self.self_act2 = (rho[self.self_a] + rho[self.self_b] + act) ** 2
         self.self_bar = np.array(
             [
                 activation_bar(tup(self.semi[a]), tup(self.semi[b]), 0.0, g.activation)
@@ -252,6 +279,10 @@ class TeamController:
                     rl_reg.append(k)
         self.reg_link = np.array(rl_link, int)
         self.reg_k = np.array(rl_reg, int)
+        self.reg_center = self.region_c[self.reg_k]
+        self.reg_act2 = (
+            self.rho[self.reg_link] + self.region_r[self.reg_k] + self.gains.activation
+        ) ** 2
         self.reg_bar = np.array(
             [
                 activation_bar(
@@ -316,26 +347,19 @@ class TeamController:
         rotations = np.concatenate([k.rotations for k in kin])
         base = np.stack([k.base for k in kin])
         diff = base[:, None, :] - base[None, :, :]
-        dist = np.sqrt(np.sum(diff * diff, axis=-1))
-        sensed = dist <= self.d_con
+        sensed = np.sqrt(np.sum(diff * diff, axis=-1)) <= self.d_con
         np.fill_diagonal(sensed, False)
 
         # --- every near ellipsoid pair in one vectorised barrier call. Pairs of agents beyond
         # the sensing radius, and pairs whose bounding spheres are ≥ activation apart, are
         # saturated (factor 1, no gradient: see ltlabs.control.dbar) and skipped.
-        rho, act_d = self.rho, self.gains.activation
         cand = sensed[self.inter_ag_a, self.inter_ag_b]
         dc = centers[self.inter_a] - centers[self.inter_b]
-        near = np.sum(dc * dc, axis=1) < (rho[self.inter_a] + rho[self.inter_b] + act_d) ** 2
-        act = np.flatnonzero(cand & near)
+        act = np.flatnonzero(cand & (np.sum(dc * dc, axis=1) < self.inter_act2))
         ds = centers[self.self_a] - centers[self.self_b]
-        s_act = np.flatnonzero(
-            np.sum(ds * ds, axis=1) < (rho[self.self_a] + rho[self.self_b] + act_d) ** 2
-        )
-        dr = centers[self.reg_link] - self.region_c[self.reg_k]
-        r_act = np.flatnonzero(
-            np.sum(dr * dr, axis=1) < (rho[self.reg_link] + self.region_r[self.reg_k] + act_d) ** 2
-        )
+        s_act = np.flatnonzero(np.sum(ds * ds, axis=1) < self.self_act2)
+        dr = centers[self.reg_link] - self.reg_center
+        r_act = np.flatnonzero(np.sum(dr * dr, axis=1) < self.reg_act2)
         sa_, sb_ = self.self_a[s_act], self.self_b[s_act]
         rl, rk = self.reg_link[r_act], self.reg_k[r_act]
         pa = np.concatenate([self.inter_a[act], sa_, rl])
@@ -376,22 +400,17 @@ class TeamController:
             fs = np.where(okc, fc, 1.0)
             ln_beta += np.bincount(ci, weights=np.where(okc, np.log(fs), _NEG_INF), minlength=N)
             gc = np.where(okc, fpc / fs * (-2.0 / d2), 0.0)[:, None] * e
-        man = np.empty(N)
-        man_grad = []
-        for i in range(N):
-            cm = self.const_manip[i]
-            m, gm = cm if cm is not None else self.robots[i].manipulability(q[i])
+        ln_beta += self.const_ln_man
+        man = self.const_man.copy()
+        man_grad = {}
+        for i in self.varying_manip:
+            m, gm = self.robots[i].manipulability(q[i])
             man[i] = m
             if m > 0.0:
-                if cm is None:
-                    ln_beta[i] += 2.0 * np.log(m)
-                    man_grad.append(2.0 * gm / m)
-                else:
-                    ln_beta[i] += self.const_ln_man[i]
-                    man_grad.append(None)
+                ln_beta[i] += 2.0 * np.log(m)
+                man_grad[i] = 2.0 * gm / m
             else:
                 ln_beta[i] = _NEG_INF
-                man_grad.append(None)
 
         beta = np.exp(ln_beta)
         qa = np.concatenate(q)
@@ -427,9 +446,8 @@ class TeamController:
         # base factors: p_B = J_base q is linear in the base coordinates (robot contract), so the
         # team's base Jacobians form one constant matrix
         grad_all = grad_all + Gb.ravel() @ self.JB_all
-        for i in np.flatnonzero(self.varying_manip):
-            if man_grad[i] is not None:
-                grad_all[self.q_off[i] : self.q_off[i + 1]] += w[i] * man_grad[i]
+        for i, gm in man_grad.items():
+            grad_all[self.q_off[i] : self.q_off[i + 1]] += w[i] * gm
         for i in near_agents:
             k_i = kin[i]
             sl = slice(self.l_off[i], self.l_off[i + 1])
@@ -444,20 +462,20 @@ class TeamController:
         tau_all = -grad_all - (c_hat * qn + g.lambda_)[self.coord_agent] * v_all
         if d == 3:
             tau_all += np.concatenate([r.gravity(x) for r, x in zip(self.robots, q, strict=True)])
-        taus = [tau_all[self.q_off[i] : self.q_off[i + 1]] for i in range(N)]
-        grads = [grad_all[self.q_off[i] : self.q_off[i + 1]] for i in range(N)]
         return TeamEval(
-            tau=taus,
+            tau_all=tau_all,
             c_hat_dot=c_dot,
             beta=beta,
             gamma=gamma,
             phi=phi,
-            grad=grads,
+            grad_all=grad_all,
             centers=centers,
             rotations=rotations,
             base=base,
             sensed=sensed,
             manipulability=man,
+            q_norm=qn,
+            q_off=self.q_off,
         )
 
     # ------------------------------------------------------------------ decentralized form

@@ -35,7 +35,6 @@ from ltlabs.geometry._linalg import (
     cof3,
     cross2,
     det2,
-    det3,
     horner,
     inner,
     inv2,
@@ -139,11 +138,12 @@ def _shadow_cubic(Qas, Qbs, cas, cbs):
 
     The dual pencil has the reciprocal roots of the primal one, with the same signs, and with
     |det| = 1 on both sides its discriminant equals the primal one exactly
-    (Δ' = Δ / (det A det B)⁴).
+    (Δ' = Δ / (det A det B)⁴). det D = −det Q in closed form: expanding det D (entries ~ |c|²)
+    flipped the sign of c3 for circles 10⁷ radii apart.
     """
     Da, Db = dual_matrix(Qas, cas), dual_matrix(Qbs, cbs)
     Ca, Cb = cof3(Da), cof3(Db)
-    return Da, Db, Ca, Cb, (det3(Da), -inner(Ca, Db), inner(Da, Cb), -det3(Db))
+    return Da, Db, Ca, Cb, (-det2(Qas), -inner(Ca, Db), inner(Da, Cb), det2(Qbs))
 
 
 def _all_roots_positive(c3, c2, c1):
@@ -211,16 +211,29 @@ def _paper(ca, Ra, sa, cb, Rb, sb, *, grad=True, gate=False):
 
 
 def _relative(ca, Ra, sa, cb, Rb, sb):
-    """b in a's unit frame (a = unit ball at 0): shape Q' = N Nᵀ, centre c'."""
+    """b in a's unit frame (a = unit ball at 0): shape Q' = N Nᵀ, centre c', adj Q', det Q'.
+
+    det Q' = (Π s_b / Π s_a)² and, in 3D, adj Q' = det Q' · KᵀK with K = N⁻¹ = S_b⁻¹ R_bᵀ R_a S_a
+    are taken in closed form: expanding det/cofactors of Q' (entries up to (s_max/s_min)²)
+    cancels catastrophically for thin ellipsoids (needles of aspect 10⁶ gave det Q' < 0, hence
+    q(0) > 0 and a root at 0, so the value was −inf).
+    """
     RaT = np.swapaxes(Ra, 1, 2)
-    Nm = matmul(RaT, Rb) * sb[:, None, :] / sa[:, :, None]
+    RaTRb = matmul(RaT, Rb)
+    Nm = RaTRb * sb[:, None, :] / sa[:, :, None]
     Qp = matmul(Nm, np.swapaxes(Nm, 1, 2))
     r = cb - ca
     cp = matvec(RaT, r) / sa
-    return Qp, cp, r
+    det = (np.prod(sb, axis=1) / np.prod(sa, axis=1)) ** 2
+    if sa.shape[1] == 2:
+        adjQ = adj2(Qp)  # exact (a permutation with signs)
+    else:
+        K = np.swapaxes(RaTRb, 1, 2) * sa[:, None, :] / sb[:, :, None]
+        adjQ = det[:, None, None] * matmul(np.swapaxes(K, 1, 2), K)
+    return Qp, cp, r, adjQ, det
 
 
-def _pencil_poly(Qp, cp):
+def _pencil_poly(Qp, cp, adjQ, det):
     """q(μ) with the roots of det(μE_a − E_b), signed so that q(0) < 0 and q(−∞) = −∞.
 
     In a's unit frame the dual pencil det(μJ − D') (J = diag(1,…,1,−1), D' = b's dual) is
@@ -232,9 +245,8 @@ def _pencil_poly(Qp, cp):
     k0 = np.sum(cp * cp, axis=-1)
     t1 = np.trace(Qp, axis1=1, axis2=2)
     if d == 3:
-        adjQ = cof3(Qp)
         t2 = np.trace(adjQ, axis1=1, axis2=2)
-        t3 = det3(Qp)
+        t3 = det
         Qc = matvec(Qp, cp)
         aQc = matvec(adjQ, cp)
         k1 = np.sum(cp * Qc, -1) - t1 * k0
@@ -243,8 +255,7 @@ def _pencil_poly(Qp, cp):
         coef = np.stack([-one, 1 + t1 - k0, -(t1 + t2 + k1), t2 + t3 - k2, -t3], axis=-1)
         inv = dict(t1=t1, t2=t2, k0=k0, adjQ=adjQ, Qc=Qc, aQc=aQc)
         return coef, 1.0, inv
-    adjQ = adj2(Qp)
-    t2 = det2(Qp)
+    t2 = det
     aQc = matvec(adjQ, cp)
     k2 = np.sum(cp * aQc, -1)
     one = np.ones_like(t1)
@@ -304,16 +315,16 @@ def pencil_separated(ca, Ra, sa, cb, Rb, sb) -> np.ndarray:
     critical points is > 0 (Wang, Wang & Kim 2001, Thm. 1; Choi et al. 2009 in 2D).
     """
     ca, Ra, sa, cb, Rb, sb = _pairs(ca, Ra, sa, cb, Rb, sb)
-    Qp, cp, _ = _relative(ca, Ra, sa, cb, Rb, sb)
-    coef, _, _ = _pencil_poly(Qp, cp)
+    Qp, cp, _, adjQ, det = _relative(ca, Ra, sa, cb, Rb, sb)
+    coef, _, _ = _pencil_poly(Qp, cp, adjQ, det)
     return _critical_max(coef)[1] > 0
 
 
 def _pencil(ca, Ra, sa, cb, Rb, sb, *, grad=True):
     P, d = ca.shape
     w = 1 if d == 2 else 3
-    Qp, cp, r = _relative(ca, Ra, sa, cb, Rb, sb)
-    coef, sigma, inv = _pencil_poly(Qp, cp)
+    Qp, cp, r, adjQ, det = _relative(ca, Ra, sa, cb, Rb, sb)
+    coef, sigma, inv = _pencil_poly(Qp, cp, adjQ, det)
     mu_s, q_s = _critical_max(coef)
     sep = q_s > 0
     value = np.zeros(P)
@@ -460,11 +471,24 @@ def pair_barrier(ca, Ra, sa, cb, Rb, sb, *, kind: str = "auto") -> Barrier:
     ca, Ra, sa, cb, Rb, sb = _pairs(ca, Ra, sa, cb, Rb, sb)
     d = ca.shape[1]
     if kind == "auto":
-        if d == 2:
-            return _paper(ca, Ra, sa, cb, Rb, sb, gate=True)
-        kind = "pencil"
-    fn = _paper if kind == "paper" else _pencil
-    return fn(ca, Ra, sa, cb, Rb, sb)
+        kind = "gated" if d == 2 else "pencil"
+    if kind == "pencil":
+        out = _pencil(ca, Ra, sa, cb, Rb, sb)
+    else:
+        out = _paper(ca, Ra, sa, cb, Rb, sb, gate=kind == "gated")
+    return _finite(out)
+
+
+def _finite(B: Barrier) -> Barrier:
+    """No NaN or inf reaches the controller: a value that overflowed (δ(Δ) grows like
+    (distance/size)²⁴, past 1e308 beyond a ratio of ~10¹²) becomes the largest float, a NaN
+    value 0, and a non-finite gradient 0. One scalar check on the normal path."""
+    if np.isfinite(B.value.sum() + B.d_ca.sum() + B.d_wa.sum() + B.d_cb.sum() + B.d_wb.sum()):
+        return B
+    big = np.finfo(float).max
+    value = np.nan_to_num(B.value, nan=0.0, posinf=big, neginf=0.0)
+    grads = [np.nan_to_num(g, nan=0.0, posinf=0.0, neginf=0.0) for g in B[1:]]
+    return Barrier(value, *grads)
 
 
 def region_barrier(ca, Ra, sa, centers, radii, *, kind: str = "auto") -> Barrier:

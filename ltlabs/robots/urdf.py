@@ -33,6 +33,7 @@ import numpy as np
 import pinocchio as pin
 
 from ltlabs.errors import SpecError
+from ltlabs.geometry import pair_separated
 from ltlabs.robots.builtin import base_model
 from ltlabs.robots.fitting import circumscribed_polygon, enclosing_ellipsoid
 from ltlabs.robots.robot import LinkInfo, Robot, _is_prismatic
@@ -265,40 +266,23 @@ def _end_effector(model: pin.Model, name: str | None) -> int:
     )
 
 
-def _quadric(c, R, s):
-    """4×4 quadric of an ellipsoid, negative inside (paper eq. region matrix form)."""
-    A = R @ np.diag(1.0 / np.asarray(s) ** 2) @ R.T
-    Q = np.empty((4, 4))
-    Q[:3, :3] = A
-    Q[:3, 3] = Q[3, :3] = -A @ c
-    Q[3, 3] = c @ A @ c - 1.0
-    return Q
-
-
 def ellipsoids_separated(a, b) -> bool:
-    """Wang, Wang & Kim (2001): two ellipsoids are disjoint iff det(λA − B) has two distinct
-    negative roots. ``a``, ``b`` are (center, rotation, semi_axes)."""
-    lam = np.linalg.eigvals(np.linalg.solve(_quadric(*a), _quadric(*b)))
-    real = np.abs(lam.imag) <= 1e-9 * np.abs(lam)
-    neg = lam.real[real & (lam.real < 0)]
-    return len(neg) >= 2 and neg.max() - neg.min() > 1e-9 * np.abs(neg).max()
+    """Whether two ellipsoids ``(center, rotation, semi_axes)`` are disjoint: the exact pencil
+    test of :func:`ltlabs.geometry.pair_separated` (Wang, Wang & Kim 2001)."""
+    return bool(pair_separated(*a, *b)[0])
 
 
 def _overlapping_at_neutral(model, infos, adjacent) -> list[tuple[int, int]]:
+    """Non-adjacent link pairs whose ellipsoids overlap at q = 0 (one vectorised exact test)."""
     data = model.createData()
     pin.framesForwardKinematics(model, data, pin.neutral(model))
-    ell = [
-        (
-            data.oMf[li.frame_id].translation.copy(),
-            data.oMf[li.frame_id].rotation.copy(),
-            np.asarray(li.semi_axes),
-        )
-        for li in infos
-    ]
-    L = len(infos)
-    return [
-        (i, j)
-        for i in range(L)
-        for j in range(i + 1, L)
-        if (i, j) not in adjacent and not ellipsoids_separated(ell[i], ell[j])
-    ]
+    c = np.array([data.oMf[li.frame_id].translation for li in infos])
+    R = np.array([data.oMf[li.frame_id].rotation for li in infos])
+    s = np.array([li.semi_axes for li in infos], dtype=float)
+    pairs = [(i, j) for i in range(len(infos)) for j in range(i + 1, len(infos))]
+    pairs = [p for p in pairs if p not in adjacent]
+    if not pairs:
+        return []
+    a, b = np.array(pairs).T
+    sep = pair_separated(c[a], R[a], s[a], c[b], R[b], s[b])
+    return [p for p, ok in zip(pairs, sep, strict=True) if not ok]

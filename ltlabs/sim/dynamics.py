@@ -33,14 +33,12 @@ class TeamODE:
     def __init__(self, controller, c_true, progress=None):
         self.ctrl = controller
         self.c_true = np.asarray(c_true, float)
-        self.R = [friction_mixing(n) for n in controller.n]
-        nq = int(controller.q_off[-1])
+        self.nq = nq = int(controller.q_off[-1])
         self.R_all = np.zeros((nq, nq))  # block-diagonal R_i, one matvec for the team
-        for i, R in enumerate(self.R):
+        for i, n in enumerate(controller.n):
             sl = slice(controller.q_off[i], controller.q_off[i + 1])
-            self.R_all[sl, sl] = R
+            self.R_all[sl, sl] = friction_mixing(n)
         self.c_coord = self.c_true[controller.coord_agent]
-        self.nq = int(controller.q_off[-1])
         self.N = controller.N
         self.evaluations = 0
         self.last_y = None
@@ -53,10 +51,15 @@ class TeamODE:
         dq = self.ctrl.split(y[nq : 2 * nq])
         return q, dq, y[2 * nq : 2 * nq + N]
 
-    def friction(self, i, q_i, dq_i):
-        return self.c_true[i] * np.linalg.norm(q_i) * (self.R[i] @ dq_i)
+    def friction(self, y) -> np.ndarray:
+        """f of every agent (team vector): f_i = c_i ‖q_i‖ R_i q̇_i (Assumption 1)."""
+        nq, ca = self.nq, self.ctrl.coord_agent
+        qn = np.sqrt(np.bincount(ca, weights=y[:nq] ** 2, minlength=self.N))
+        return (self.c_coord * qn[ca]) * (self.R_all @ y[nq : 2 * nq])
 
     def evaluate(self, y):
+        """The controller's evaluation at state ``y`` (cached for the last state: the events and
+        the monitors ask again for the state the integrator just evaluated)."""
         if self.last_y is not None and np.array_equal(y, self.last_y):
             return self.last_eval
         q, dq, c_hat = self.unpack(y)
@@ -67,21 +70,18 @@ class TeamODE:
 
     def __call__(self, t, y):
         self.evaluations += 1
-        q, dq, _ = self.unpack(y)
         ev = self.evaluate(y)
+        q, dq, _ = self.unpack(y)
+        nq, off = self.nq, self.ctrl.q_off
         out = np.empty_like(y)
-        nq = self.nq
         out[:nq] = y[nq : 2 * nq]
-        off = self.ctrl.q_off
-        v = y[nq : 2 * nq]
-        qn = np.sqrt(np.bincount(self.ctrl.coord_agent, weights=y[:nq] ** 2, minlength=self.N))
-        f = (self.c_coord * qn[self.ctrl.coord_agent]) * (self.R_all @ v)
-        tau = np.concatenate(ev.tau) - f
+        tau = ev.tau_all - self.friction(y)
         if not np.all(np.isfinite(tau)):
             tau = np.where(np.isfinite(tau), tau, 0.0)  # outside D_i: the guarantee event stops
         for i, r in enumerate(self.ctrl.robots):
-            sl = slice(off[i], off[i + 1])
-            out[nq + off[i] : nq + off[i + 1]] = r.forward_dynamics(q[i], dq[i], tau[sl])
+            out[nq + off[i] : nq + off[i + 1]] = r.forward_dynamics(
+                q[i], dq[i], tau[off[i] : off[i + 1]]
+            )
         out[2 * nq :] = ev.c_hat_dot
         if self.progress is not None and self.evaluations % 400 == 0:
             self.progress(t)

@@ -224,7 +224,9 @@ def execute(mission, plan, *, progress=None, gains: Gains | None = None, method=
             ev = ode.evaluate(y)
             V = lyapunov(ctrl, qs, dqs, ch, c_true, ev.phi)
             rec.add(t, ri, qs, dqs, ch, ev, V)
-            chk = monitor.check(t, ev.centers, ev.rotations, ev.base, ev.beta, ev.manipulability, V)
+            # det J Jᵀ from the robot model, not the controller's (it caches a constant one)
+            manip = [r.manipulability(x)[0] for r, x in zip(robots, qs, strict=True)]
+            chk = monitor.check(t, ev.centers, ev.rotations, ev.base, ev.beta, manip, V)
             min_beta = np.minimum(min_beta, ev.beta)
             max_tau = np.maximum(max_tau, [np.linalg.norm(x) for x in ev.tau])
             rr.min_clearance = min(rr.min_clearance, chk.min_clearance)

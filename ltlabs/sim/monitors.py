@@ -3,8 +3,9 @@
 The controller's own barrier values are not trusted here: collisions are checked with the exact
 separation test (``pair_separated``) and the signed clearance (coal, ``clearance``) of the link
 ellipsoids; region intrusion, the workspace boundary and connectivity from the base positions and
-ellipsoids. Only β_i > 0 and V(t) come from the controller's evaluation (they are what the paper
-claims about it).
+ellipsoids; singularity from det J Jᵀ of the robot model (the simulator computes it per sample,
+not taken from the controller). Only β_i > 0 and V(t) come from the controller's evaluation (they
+are what the paper claims about it).
 
 Guarantee names (``Violation.guarantee``): ``"inter-agent collision"``, ``"self collision"``,
 ``"region intrusion"``, ``"workspace boundary"``, ``"connectivity"``, ``"singularity"``,

@@ -139,6 +139,8 @@ MAX_MAGNITUDE = 1e6
 #: Smallest robot dimension (link length and width, base semi-axis) in metres: thinner ellipsoids
 #: make the separation tests of ltlabs.geometry ill-conditioned (1e-300 overflows).
 MIN_LENGTH = 1e-4
+#: Smallest mass in kilograms: lighter links make the mass matrix numerically singular.
+MIN_MASS = 1e-4
 
 
 def _is_number(value: object) -> bool:
@@ -372,7 +374,9 @@ class _Parser:
                     sub, f"expected a positive number or a list of {n} numbers, got {_show(axes)}"
                 )
         if "base_mass" in r:
-            out["base_mass"] = self.number(r["base_mass"], f"{loc}.base_mass", kind="positive")
+            out["base_mass"] = self.number(
+                r["base_mass"], f"{loc}.base_mass", kind="positive", minimum=MIN_MASS
+            )
         if "base_height" in r:
             out["base_height"] = self.number(
                 r["base_height"], f"{loc}.base_height", kind="non-negative"
@@ -397,7 +401,9 @@ class _Parser:
                     length=self.number(
                         link["length"], f"{sub}.length", kind="positive", minimum=MIN_LENGTH
                     ),
-                    mass=self.number(link.get("mass", 1.0), f"{sub}.mass", kind="positive"),
+                    mass=self.number(
+                        link.get("mass", 1.0), f"{sub}.mass", kind="positive", minimum=MIN_MASS
+                    ),
                     width=self.number(
                         link.get("width", 0.1), f"{sub}.width", kind="positive", minimum=MIN_LENGTH
                     ),

@@ -1,5 +1,7 @@
 """The decentralized controller: exact gradients, batched = per-agent, decentralization."""
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -194,3 +196,49 @@ def test_pairs_beyond_sensing_or_activation_are_saturated():
         assert np.all(phi_a(v[skip] / ctrl.inter_bar[skip])[0] == 1.0)
         checked += int(skip.sum())
     assert checked > 1000
+
+
+def _taus_with_a3(ctrl, q, dq, c_hat, base3, joints3):
+    q2 = list(q)
+    q2[3] = ctrl.robots[3].q_from(base3, joints3)
+    ev = ctrl.evaluate(q2, dq, c_hat)
+    local, taus = _local_team(ctrl, q2, dq, c_hat)
+    return q2, ev, local, taus
+
+
+def test_agent_just_beyond_sensing_moves_without_changing_tau():
+    """a3 sits 5.05 m from a1 (d_con = 5 m) and moves along the sensing boundary, its joints
+    turning by up to 1.5 rad: τ_0, τ_1, τ_2 stay bit-identical (per-agent law) and a3 is in
+    nobody's messages. Control: the same agent brought within a1's sensing radius, near its
+    links, does change τ_1, so the test can see a3 when the law lets it matter."""
+    _robots, ctrl, q = _team(_mission(), 4)
+    rng = np.random.default_rng(11)
+    dq = [rng.normal(scale=0.3, size=x.size) for x in q]
+    c_hat = np.full(ctrl.N, 0.2)
+    p1 = q[1][:2]
+    n3 = ctrl.n[3] - 2
+
+    def beyond(angle):
+        return p1 + 5.05 * np.array([np.cos(angle), np.sin(angle)])
+
+    _, ev_ref, local_ref, taus_ref = _taus_with_a3(ctrl, q, dq, c_hat, beyond(0.0), [0.0] * n3)
+    for angle, joints in ((-1.0, [1.5] * n3), (-0.6, [-0.7, 1.1, 0.3][:n3])):
+        q2, ev, local, taus = _taus_with_a3(ctrl, q, dq, c_hat, beyond(angle), joints)
+        dist = [np.linalg.norm(q2[3][:2] - q2[i][:2]) for i in range(3)]
+        assert min(dist) > 5.0 and dist[1] < 5.1  # outside every radius, on a1's boundary
+        for i in range(3):
+            assert np.array_equal(taus[i], taus_ref[i])
+            assert 3 not in local[i].grad_neighbours
+            assert np.allclose(ev.tau[i], ev_ref.tau[i], rtol=1e-12, atol=1e-12)
+    # control: inside a1's radius and near its links, a3 changes τ_1
+    changed = False
+    for r, angle in itertools.product((1.6, 2.0, 2.4), np.linspace(-np.pi, np.pi, 12)):
+        base3 = p1 + r * np.array([np.cos(angle), np.sin(angle)])
+        _, ev, local, taus = _taus_with_a3(ctrl, q, dq, c_hat, base3, [0.0] * n3)
+        if not np.all(ev.beta > 0):
+            continue
+        assert 3 in local[1].grad_neighbours
+        if np.max(np.abs(taus[1] - taus_ref[1])) > 1e-6:
+            changed = True
+            break
+    assert changed

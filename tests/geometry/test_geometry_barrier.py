@@ -166,3 +166,37 @@ def test_kind_is_checked_and_single_pairs_broadcast():
         np.zeros(3), np.eye(3), np.ones(3), [[3.0, 0, 0], [0, 4.0, 0]], np.eye(3), 1.0 * np.ones(3)
     )
     assert out.value.shape == (2,) and out.d_wa.shape == (2, 3)
+
+
+@pytest.mark.parametrize("d", [2, 3])
+@pytest.mark.parametrize("kind", ["auto", "paper", "pencil"])
+def test_no_nan_or_inf_reaches_the_caller_at_extreme_ratios(d, kind):
+    # Spheres of radius 1e-7 at distance/size ratios 10⁷ and 10¹⁴. δ(Δ) ~ ratio²⁴: the paper
+    # kind is representable up to ~10⁸ (6e195 at 10⁸); beyond, it must still return numbers.
+    for dist, positive in ((1.0, True), (1e7, kind == "pencil" or (d == 3 and kind == "auto"))):
+        B = pair_barrier(
+            np.zeros(d), np.eye(d), np.full(d, 1e-7), np.full(d, dist), np.eye(d),
+            np.full(d, 1e-7), kind=kind,
+        )  # fmt: skip
+        assert all(np.all(np.isfinite(x)) for x in B)
+        assert (B.value[0] > 0) or not positive
+
+
+@pytest.mark.parametrize(("d", "kind"), [(2, "auto"), (2, "paper"), (3, "pencil"), (3, "paper")])
+def test_gradients_far_from_the_origin(d, kind):
+    """Pairs 10³ m out at 0.1 scale: the centring/scaling of the paper kind must carry into d_c."""
+    rng = np.random.default_rng(40 + d)
+    ca, Ra, sa, cb, Rb, sb = random_pairs(rng, 200, d, "uniform")
+    o = np.full(d, 1e3)
+    ca, sa, cb, sb = 0.1 * ca + o, 0.1 * sa, 0.1 * cb + o, 0.1 * sb
+    B = pair_barrier(ca, Ra, sa, cb, Rb, sb, kind=kind)
+    idx = np.nonzero(B.value > 0)[0][:6]
+    assert len(idx) == 6
+    for i in idx:
+
+        def f(ca_, Ra_, cb_, Rb_, i=i):
+            return pair_barrier(ca_, Ra_, sa[i], cb_, Rb_, sb[i], kind=kind).value[0]
+
+        fd = _fd_gradient(f, ca[i], Ra[i], cb[i], Rb[i], h=1e-7)
+        an = np.concatenate([B.d_ca[i], B.d_wa[i], B.d_cb[i], B.d_wb[i]])
+        assert np.max(np.abs(fd - an)) <= 1e-5 * np.max(np.abs(an))

@@ -7,7 +7,7 @@ planar pair is, and the gaps agree. Nothing in coal uses the pencil or the cubic
 
 import numpy as np
 import pytest
-from geometry_oracles import rot2
+from geometry_oracles import coal_distance, random_rotations, rot2
 
 from ltlabs.geometry import (
     Ellipsoid,
@@ -103,3 +103,50 @@ def test_planar_penetration_depth_of_circles_is_exact():
     for d_c in (0.1, 0.9, 1.7):
         cl = clearance(sphere([0.0, 0.0], 1.0), sphere([d_c, 0.0], 0.8))
         assert abs(cl - (d_c - 1.8)) < 1e-6
+
+
+@pytest.mark.parametrize("d", [2, 3])
+@pytest.mark.parametrize(("scale", "offset"), [(1e-3, 0.0), (1e3, 0.0), (1.0, 1e4), (1e-3, 1e2)])
+def test_separation_and_barriers_survive_scale_and_distance_from_origin(
+    pair_sets, d, scale, offset
+):
+    """A common similarity changes no coal sign; the exact test and the sound barriers must not
+    change their verdict either (before the pairs were centred and scaled, 2D pairs of unit size
+    10⁴ m from the origin were misclassified on 28 % of pairs)."""
+    *pose, dist = (x[:3000] for x in pair_sets[d])
+    ca, Ra, sa, cb, Rb, sb = pose
+    o = np.full(d, offset)
+    moved = (scale * ca + o, Ra, scale * sa, scale * cb + o, Rb, scale * sb)
+    sure = np.abs(dist) > 1e-6
+    with np.errstate(all="raise"):
+        sep = pair_separated(*moved)
+        B = pair_barrier(*moved)
+    assert np.array_equal(sep[sure], dist[sure] > 0)
+    assert np.array_equal((B.value > 0)[sure], dist[sure] > 0)
+    assert all(np.all(np.isfinite(x)) for x in B)
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_degenerate_pairs_identical_concentric_thin(d):
+    """Identical and concentric ellipsoids, needles of aspect 10⁶ crossing or apart: verdicts
+    against coal, finite barriers, zero on every overlapping pair for the sound kinds."""
+    rng = np.random.default_rng(7)
+    R = random_rotations(rng, 1, d)[0]
+    thin = np.r_[1.0, np.full(d - 1, 1e-6)]
+    cases = [
+        (np.zeros(d), R, np.full(d, 0.5), np.zeros(d), R, np.full(d, 0.5)),  # identical
+        (np.ones(d), R, 0.3 * np.arange(1, d + 1), np.ones(d), R, 0.3 * np.arange(1, d + 1)),
+        (np.zeros(d), R, np.ones(d), np.zeros(d), np.eye(d), np.full(d, 0.3)),  # concentric
+        (np.zeros(d), np.eye(d), thin, np.zeros(d), np.eye(d), np.roll(thin, 1)),  # crossing
+        (np.zeros(d), R, thin, np.full(d, 3.0), np.eye(d), np.roll(thin, 1)),  # apart
+        (np.zeros(d), R, np.full(d, 1e3), np.full(d, 2e3), R, np.full(d, 1e-3)),  # 10⁶ ratio
+    ]
+    for pose in cases:
+        dist = coal_distance(*pose)
+        with np.errstate(all="raise"):
+            sep = pair_separated(*pose)[0]
+            values = {k: pair_barrier(*pose, kind=k) for k in ("auto", "pencil")}
+        assert sep == (dist > 0)
+        for B in values.values():
+            assert all(np.all(np.isfinite(x)) for x in B)
+            assert (B.value[0] > 0) == (dist > 0)

@@ -309,3 +309,19 @@ def test_team_task_over_no_agent_binds_uncoupled_agents():
     assert exc.value.diagnosis["kind"] == "team-task"
     plan = plan_mission(_mission(["F c", "F b"], team_task="true"), d_bars=d)
     assert plan.agents["r0"].suffix == ("c",) and plan.agents["r1"].suffix == ("b",)
+
+
+def test_diagnosis_names_the_second_pair_of_a_chain():
+    # r0–r1–r2 chained, d_con 6: r1 ends in b and r2 in c forever, 9.85 − 2·1.25 = 7.35 > 5.9;
+    # r0 (no task) can always follow r1, so only the pair r1–r2 blocks
+    assert not _feasible("b", "c", 6.0) and _feasible("b", "b", 6.0)
+    m = _mission([None, "F G b", "F G c"], connected=True, d_con=6.0)
+    with pytest.raises(InfeasibleError) as exc:
+        plan_mission(m, d_bars={"r0": D, "r1": D, "r2": D})
+    assert exc.value.diagnosis == {
+        "kind": "connectivity",
+        "mode": "exists",
+        "pairs": [["r1", "r2"]],
+        "blocking": [{"agents": ["r1", "r2"], "regions": ["b", "c"]}],
+    }
+    assert "pair r1–r2 blocks" in str(exc.value) and "7.35 apart" in str(exc.value)

@@ -244,3 +244,36 @@ def test_manipulability_at_a_singular_configuration():
     d1 = robot.manipulability(q + 1e-3 * np.eye(5)[3])[0]
     d2 = robot.manipulability(q + 2e-3 * np.eye(5)[3])[0]
     assert d2 / d1 == pytest.approx(4.0, rel=1e-2)
+
+
+@pytest.mark.parametrize(("kind", "dim"), CASES)
+def test_barrier_gradient_in_q_through_frame_jacobians(kind, dim):
+    """∇_q of Σ_links barrier(link, obstacle) = Σ J_linᵀ d_c + J_angᵀ d_w (the controller's
+    chain rule), against central differences of the barrier of the moved links in q."""
+    from ltlabs.geometry import pair_barrier
+
+    robot = _robot(kind, dim)
+    rng = np.random.default_rng(11)
+    q = _rng_q(robot, 5)
+    R_obs = np.linalg.qr(rng.normal(size=(dim, dim)))[0]
+    R_obs[:, 0] *= np.sign(np.linalg.det(R_obs))
+    c_obs = robot.base_position(q) + np.r_[2.6, 0.4, 0.3][:dim]
+    s_obs = np.r_[0.5, 0.3, 0.4][:dim]
+    kin_kind = "pencil" if dim == 3 else "auto"
+
+    def value(q_):
+        k = robot.kinematics(q_)
+        B = pair_barrier(
+            k.centers, k.rotations, robot.link_semi_axes, c_obs, R_obs, s_obs, kind=kin_kind
+        )
+        return B, k
+
+    B, k = value(q)
+    assert np.all(B.value > 0)
+    grad = np.einsum("ldn,ld->n", k.J_lin, B.d_ca) + np.einsum("lwn,lw->n", k.J_ang, B.d_wa)
+    h = 1e-6
+    fd = [
+        (value(q + h * e)[0].value.sum() - value(q - h * e)[0].value.sum()) / (2 * h)
+        for e in np.eye(robot.nq)
+    ]
+    np.testing.assert_allclose(grad, fd, rtol=1e-5, atol=1e-7 * np.abs(grad).max())

@@ -4,12 +4,13 @@ enclose every collision geometry (checked by evaluating points, at several confi
 from __future__ import annotations
 
 import importlib.metadata
+from pathlib import Path
 
 import coal
 import numpy as np
 import pinocchio as pin
 import pytest
-from robot_oracles import inside, sphere_directions, surface_points
+from robot_oracles import inside, skew, sphere_directions, surface_points
 
 from ltlabs.errors import SpecError
 from ltlabs.robots import build_robot
@@ -112,6 +113,10 @@ def test_tiago_jacobians_and_manipulability_gradient(tiago):
         e[j] = h
         kp, km = tiago.kinematics(q + e), tiago.kinematics(q - e)
         np.testing.assert_allclose((kp.centers - km.centers) / (2 * h), k.J_lin[:, :, j], atol=1e-7)
+        # Rotation rate of every link frame: (R(q + h e_j) − R(q − h e_j)) / 2h · Rᵀ = [ω]×.
+        dR = np.einsum("lab,lcb->lac", (kp.rotations - km.rotations) / (2 * h), k.rotations)
+        om = k.J_ang[:, :, j]
+        np.testing.assert_allclose(dR, np.stack([skew(w) for w in om]), atol=1e-7)
         fd = (tiago.manipulability(q + e)[0] - tiago.manipulability(q - e)[0]) / (2 * h)
         assert grad[j] == pytest.approx(fd, abs=1e-7 * max(1.0, det))
 
@@ -170,3 +175,29 @@ def test_urdf_build_is_cached_with_fresh_data(tiago):
     again = build_robot(RobotSpec(model="urdf", urdf=_tiago_urdf()), 3)
     assert again.model is tiago.model and again.data is not tiago.data
     np.testing.assert_array_equal(again.link_semi_axes, tiago.link_semi_axes)
+
+
+def test_ellipsoids_enclose_the_geometry_of_an_independent_load(tiago):
+    """Pinocchio loads the URDF again, untouched (wheels and torso at neutral): every collision
+    object is there, and its points, placed by this independent model at q = 0 and lifted to
+    the base height, lie in the ellipsoid of the link it belongs to."""
+    path = _tiago_urdf()
+    model = pin.buildModelFromUrdf(path)
+    pkg = [str(p) for p in Path(path).resolve().parents]
+    geom = pin.buildGeomFromUrdf(model, path, pin.GeometryType.COLLISION, package_dirs=pkg)
+    data, gdata = model.createData(), geom.createData()
+    pin.updateGeometryPlacements(model, data, geom, gdata, pin.neutral(model))
+    assert sorted(o.name for o in geom.geometryObjects) == sorted(
+        o.name for o in tiago.collision_model.geometryObjects
+    )
+    k = tiago.kinematics(np.zeros(tiago.nq))
+    link_of_joint = {tiago.model.frames[f].parentJoint: l for l, f in enumerate(tiago.link_frames)}
+    ours = {o.name: link_of_joint[o.parentJoint] for o in tiago.collision_model.geometryObjects}
+    lift = np.array([0.0, 0.0, tiago.base_height])
+    rng = np.random.default_rng(3)
+    for i, obj in enumerate(geom.geometryObjects):
+        M = gdata.oMg[i]
+        P = _geometry_points(obj, rng) @ M.rotation.T + M.translation + lift
+        l = ours[obj.name]
+        val = inside(P, k.centers[l], k.rotations[l], tiago.link_semi_axes[l])
+        assert val.max() <= 1.0 + 1e-9, (obj.name, val.max())

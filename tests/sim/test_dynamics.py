@@ -32,7 +32,9 @@ def test_rhs_satisfies_the_lagrangian_dynamics(paper_mission):
         sl = slice(ctrl.q_off[i], ctrl.q_off[i + 1])
         ddq = out[nq:][sl]
         assert np.allclose(out[:nq][sl], dq[i])
-        f = ode.friction(i, q[i], dq[i])
+        # the friction the plant feels, from Assumption 1's model (not the ODE's own helper)
+        f = c_true[i] * np.linalg.norm(q[i]) * (friction_mixing(r.nq) @ dq[i])
+        assert np.allclose(ode.friction(y)[sl], f)
         # Assumption 1 holds with equality: ‖f_i‖ = c_i ‖q_i‖ ‖q̇_i‖
         assert np.isclose(
             np.linalg.norm(f), c_true[i] * np.linalg.norm(q[i]) * np.linalg.norm(dq[i])

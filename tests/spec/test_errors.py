@@ -385,3 +385,11 @@ def test_yaml_nested_too_deeply_and_nul_character(tmp_path):
         f"{nul}:2:12: YAML syntax error: unacceptable character #x0000 "
         "(special characters are not allowed)"
     )
+
+
+def test_tiny_mass(spec):
+    spec["agents"]["a1"]["robot"] = {"base_mass": 1e-300}
+    assert message(spec) == (
+        "x.yaml: agents.a1.robot.base_mass: expected a positive number of at least 0.0001, "
+        "got 1e-300"
+    )
