@@ -63,6 +63,14 @@ def test_start_is_clean(paper_mission):
             "region intrusion",
             "a1",
         ),
+        # a1's base 11.5 m from the centre: ‖p_B‖ + d̄_B = 12.5 m ≥ r0 = 12 m
+        (
+            ((-11.5, 0.0), (3.0, -4.0), (-4.0, -5.0)),
+            (0.0, 0.0, -2.36),
+            (1.0,),
+            "workspace boundary",
+            "a1",
+        ),
         # V increased between two samples of one round
         ((START), (0.78, 0.0, -2.36), (1.0, 1.1), "lyapunov", "team"),
     ],
