@@ -43,6 +43,29 @@ def cof3(X: np.ndarray) -> np.ndarray:
     return C
 
 
+def gram(M: np.ndarray) -> np.ndarray:
+    """M Mᵀ of (P, k, k) matrices, k = 2 or 3, entry by entry (2–5× faster than a batched
+    matmul on such small matrices)."""
+    if M.shape[-1] == 2:
+        a, b, c, d = M[:, 0, 0], M[:, 0, 1], M[:, 1, 0], M[:, 1, 1]
+        G = np.empty_like(M)
+        G[:, 0, 0] = a * a + b * b
+        G[:, 1, 1] = c * c + d * d
+        G[:, 0, 1] = G[:, 1, 0] = a * c + b * d
+        return G
+    a, b, c = M[:, 0, 0], M[:, 0, 1], M[:, 0, 2]
+    d, e, f = M[:, 1, 0], M[:, 1, 1], M[:, 1, 2]
+    g, h, i = M[:, 2, 0], M[:, 2, 1], M[:, 2, 2]
+    G = np.empty_like(M)
+    G[:, 0, 0] = a * a + b * b + c * c
+    G[:, 1, 1] = d * d + e * e + f * f
+    G[:, 2, 2] = g * g + h * h + i * i
+    G[:, 0, 1] = G[:, 1, 0] = a * d + b * e + c * f
+    G[:, 0, 2] = G[:, 2, 0] = a * g + b * h + c * i
+    G[:, 1, 2] = G[:, 2, 1] = d * g + e * h + f * i
+    return G
+
+
 def det3(X: np.ndarray) -> np.ndarray:
     """Determinant of (..., 3, 3) matrices."""
     return (
@@ -173,6 +196,19 @@ def _root_scalar(coef, lo, hi, x, iters=100):
     return x
 
 
+def _newton_bisect_step(coefT, x, lo, hi, neg_lo):
+    """One safeguarded Newton step: shrink the bracket to the sign change, then take the Newton
+    step, or bisect where it leaves the bracket. Returns (x, lo, hi, f(x before the step))."""
+    f, df = _horner_t(coefT, x)
+    same = (f < 0) == neg_lo
+    lo = np.where(same, x, lo)
+    hi = np.where(same, hi, x)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xn = x - f / df
+    bad = ~((xn >= lo) & (xn <= hi)) | ~np.isfinite(xn)
+    return np.where(f == 0, x, np.where(bad, 0.5 * (lo + hi), xn)), lo, hi, f
+
+
 def bracketed_root(coef, lo, hi, x0, *, iters=100):
     """Root of each polynomial ``coef (P, n+1)`` in (lo, hi) where it changes sign.
 
@@ -199,26 +235,12 @@ def bracketed_root(coef, lo, hi, x0, *, iters=100):
     last = np.zeros(x.size, dtype=bool)
     # The first steps run on the full arrays (nearly all roots need them), no index gathering.
     for _ in range(3):
-        f, df = _horner_t(coefT, x)
-        same = (f < 0) == neg_lo
-        lo = np.where(same, x, lo)
-        hi = np.where(same, hi, x)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            xn = x - f / df
-        bad = ~((xn >= lo) & (xn <= hi)) | ~np.isfinite(xn)
-        x = np.where(f == 0, x, np.where(bad, 0.5 * (lo + hi), xn))
+        x, lo, hi, _ = _newton_bisect_step(coefT, x, lo, hi, neg_lo)
     for _ in range(iters):
         if act.size == 0:
             break
-        xa, la, ha, ca = x[act], lo[act], hi[act], coefT[:, act]
-        f, df = _horner_t(ca, xa)
-        same = (f < 0) == neg_lo[act]
-        la = np.where(same, xa, la)
-        ha = np.where(same, ha, xa)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            xn = xa - f / df
-        bad = ~((xn >= la) & (xn <= ha)) | ~np.isfinite(xn)
-        xn = np.where(f == 0, xa, np.where(bad, 0.5 * (la + ha), xn))
+        xa = x[act]
+        xn, la, ha, f = _newton_bisect_step(coefT[:, act], xa, lo[act], hi[act], neg_lo[act])
         small = (np.abs(xn - xa) <= 1e-9 * np.abs(xa) + 1e-300) | (f == 0)
         x[act], lo[act], hi[act] = xn, la, ha
         # Newton converges quadratically: after a step ≤ 1e-9 |x|, one more step is exact.

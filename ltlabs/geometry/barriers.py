@@ -35,6 +35,7 @@ from ltlabs.geometry._linalg import (
     cof3,
     cross2,
     det2,
+    gram,
     horner,
     inner,
     inv2,
@@ -94,7 +95,7 @@ def _pairs(ca, Ra, sa, cb, Rb, sb):
 
 def _shape(R, s):
     """Q = R diag(s²) Rᵀ (P,d,d)."""
-    return matmul(R * (s * s)[:, None, :], np.swapaxes(R, 1, 2))
+    return gram(R * s[:, None, :])
 
 
 # --------------------------------------------------------------------------- paper kind
@@ -213,7 +214,7 @@ def _paper(ca, Ra, sa, cb, Rb, sb, *, grad=True, gate=False):
 def _relative(ca, Ra, sa, cb, Rb, sb):
     """b in a's unit frame (a = unit ball at 0): shape Q' = N Nᵀ, centre c', adj Q', det Q'.
 
-    det Q' = (Π s_b / Π s_a)² and, in 3D, adj Q' = det Q' · KᵀK with K = N⁻¹ = S_b⁻¹ R_bᵀ R_a S_a
+    det Q' = (Π s_b / Π s_a)² and, in 3D, adj Q' = det Q' · M Mᵀ with M = N⁻ᵀ = S_a R_aᵀ R_b S_b⁻¹
     are taken in closed form: expanding det/cofactors of Q' (entries up to (s_max/s_min)²)
     cancels catastrophically for thin ellipsoids (needles of aspect 10⁶ gave det Q' < 0, hence
     q(0) > 0 and a root at 0, so the value was −inf).
@@ -221,15 +222,14 @@ def _relative(ca, Ra, sa, cb, Rb, sb):
     RaT = np.swapaxes(Ra, 1, 2)
     RaTRb = matmul(RaT, Rb)
     Nm = RaTRb * sb[:, None, :] / sa[:, :, None]
-    Qp = matmul(Nm, np.swapaxes(Nm, 1, 2))
+    Qp = gram(Nm)
     r = cb - ca
     cp = matvec(RaT, r) / sa
     det = (np.prod(sb, axis=1) / np.prod(sa, axis=1)) ** 2
     if sa.shape[1] == 2:
         adjQ = adj2(Qp)  # exact (a permutation with signs)
     else:
-        K = np.swapaxes(RaTRb, 1, 2) * sa[:, None, :] / sb[:, :, None]
-        adjQ = det[:, None, None] * matmul(np.swapaxes(K, 1, 2), K)
+        adjQ = det[:, None, None] * gram(RaTRb * (sa[:, :, None] / sb[:, None, :]))
     return Qp, cp, r, adjQ, det
 
 
@@ -517,7 +517,9 @@ def pair_separated(ca, Ra, sa, cb, Rb, sb) -> np.ndarray:
     positive (Choi et al. 2009); the other two are then both negative (separated) or both
     positive (overlap). If r1, r2 < 0 < r3 and r1 + r2 + r3 > 0, then
     r1r2 + r3(r1 + r2) < (r1+r2)²/4 − (r1+r2)² < 0, so "sum and pairwise sum both positive"
-    happens exactly when all three roots are positive.
+    happens exactly when all three roots are positive. The pair is first moved to the midpoint
+    of its centres and scaled by its largest semi-axis (:func:`_unit_pairs`), which keeps every
+    sign and keeps Q − c cᵀ accurate far from the origin.
     3D: :func:`pencil_separated` (Wang, Wang & Kim 2001).
     """
     ca, Ra, sa, cb, Rb, sb = _pairs(ca, Ra, sa, cb, Rb, sb)

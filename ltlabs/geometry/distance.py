@@ -30,7 +30,8 @@ def clearance(a: Ellipsoid, b: Ellipsoid) -> float:
     each z-slice of an extruded ellipsoid is its ellipse shrunk about its centre, so the 3D gap
     equals the 2D gap; and with h ≥ every in-plane semi-axis the support function in a tilted
     direction (m cos φ, sin φ) is ≥ the in-plane one along m, so no tilted translation separates
-    the pair more cheaply than an in-plane one: the penetration depths agree too.
+    the pair more cheaply than an in-plane one: the penetration depths agree too. Where coal's
+    EPA returns a depth that is not the minimum, the planar support-function minimum replaces it.
 
     >>> from ltlabs.geometry import sphere
     >>> round(clearance(sphere([0, 0], 1), sphere([3, 0], 1)), 9)
@@ -51,4 +52,35 @@ def clearance(a: Ellipsoid, b: Ellipsoid) -> float:
         dist = float(coal.distance(sa, Ta, sb, Tb, req, coal.DistanceResult()))
         if np.isfinite(dist) and abs(dist) < 1e300:
             break
+    if dist < 0 and a.dim == 2:
+        # EPA on the extruded pair sometimes stops on a face that is not the nearest one (1 of
+        # 15 random overlapping pairs: depth 1.602 for 1.278). Every direction u gives a
+        # separating translation of length g(u), so the depth is min_u g(u) in the plane.
+        dist = max(dist, -_planar_depth(a, b))
     return dist
+
+
+def _planar_depth(a: Ellipsoid, b: Ellipsoid, n: int = 720) -> float:
+    """Penetration depth of two ellipses: min over unit u of g(u) = h_a(u) + h_b(−u) − u·(c_b − c_a)
+    (support functions h(u) = |S Rᵀ u| about the centres), on a grid of n angles refined by
+    golden-section search between the neighbours of every local minimum of the grid."""
+    dc = b.center - a.center
+
+    def g(th):
+        u = np.stack([np.cos(th), np.sin(th)], axis=-1)
+        ha = np.linalg.norm((u @ a.rotation) * a.semi_axes, axis=-1)
+        hb = np.linalg.norm((u @ b.rotation) * b.semi_axes, axis=-1)
+        return ha + hb - u @ dc
+
+    step = 2 * np.pi / n
+    th = step * np.arange(n)
+    v = g(th)
+    loc = np.flatnonzero((v <= np.roll(v, 1)) & (v <= np.roll(v, -1)))
+    lo, hi = th[loc] - step, th[loc] + step
+    phi = 0.5 * (np.sqrt(5.0) - 1.0)
+    for _ in range(40):  # bracket shrinks by 0.618⁴⁰ ≈ 4e-9 of a grid step
+        m1, m2 = hi - phi * (hi - lo), lo + phi * (hi - lo)
+        left = g(m1) <= g(m2)
+        hi = np.where(left, m2, hi)
+        lo = np.where(left, lo, m1)
+    return float(min(v.min(), g(0.5 * (lo + hi)).min()))

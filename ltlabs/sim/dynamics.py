@@ -71,7 +71,6 @@ class TeamODE:
     def __call__(self, t, y):
         self.evaluations += 1
         ev = self.evaluate(y)
-        q, dq, _ = self.unpack(y)
         nq, off = self.nq, self.ctrl.q_off
         out = np.empty_like(y)
         out[:nq] = y[nq : 2 * nq]
@@ -79,9 +78,8 @@ class TeamODE:
         if not np.all(np.isfinite(tau)):
             tau = np.where(np.isfinite(tau), tau, 0.0)  # outside D_i: the guarantee event stops
         for i, r in enumerate(self.ctrl.robots):
-            out[nq + off[i] : nq + off[i + 1]] = r.forward_dynamics(
-                q[i], dq[i], tau[off[i] : off[i + 1]]
-            )
+            a, b = off[i], off[i + 1]
+            out[nq + a : nq + b] = r.forward_dynamics(y[a:b], y[nq + a : nq + b], tau[a:b])
         out[2 * nq :] = ev.c_hat_dot
         if self.progress is not None and self.evaluations % 400 == 0:
             self.progress(t)

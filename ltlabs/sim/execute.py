@@ -75,10 +75,10 @@ class _Recorder:
         R["V"].append(V)
         R["lc"].append(ev.centers)
         R["lr"].append(ev.rotations)
-        for i in range(self.ctrl.N):
+        for i, tau in enumerate(ev.tau):
             self.q[i].append(np.array(q[i]))
             self.dq[i].append(np.array(dq[i]))
-            self.tau[i].append(ev.tau[i])
+            self.tau[i].append(tau)
 
     def trace(self, mission, c_true, rounds, violation, wall):
         c, R, N = self.ctrl, self.rows, self.ctrl.N

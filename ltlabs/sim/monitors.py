@@ -92,17 +92,17 @@ class Monitor:
         """Check one sample (time ``t``) and return its minima and first violation."""
         c, names = self.c, self.names
         t = float(t)
-        # --- link pairs: exact separation, then clearance in order of the bounding lower bound
-        sep = pair_separated(
-            centers[self.pa],
-            rotations[self.pa],
-            c.semi[self.pa],
-            centers[self.pb],
-            rotations[self.pb],
-            c.semi[self.pb],
-        )
+        # --- link pairs: exact separation, then clearance in order of the bounding lower bound.
+        # Disjoint bounding spheres prove separation; the exact test runs on the other pairs.
         dc = np.linalg.norm(centers[self.pa] - centers[self.pb], axis=1)
         lb = dc - self.rho[self.pa] - self.rho[self.pb]
+        sep = lb > 0.0
+        near = np.flatnonzero(~sep)
+        if near.size:
+            a, b = self.pa[near], self.pb[near]
+            sep[near] = pair_separated(
+                centers[a], rotations[a], c.semi[a], centers[b], rotations[b], c.semi[b]
+            )
         viol = None
         bad = np.flatnonzero(~sep)
         if bad.size:

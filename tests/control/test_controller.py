@@ -228,6 +228,7 @@ def test_agent_just_beyond_sensing_moves_without_changing_tau():
         assert min(dist) > 5.0 and dist[1] < 5.1  # outside every radius, on a1's boundary
         for i in range(3):
             assert np.array_equal(taus[i], taus_ref[i])
+            assert local[i].phi == local_ref[i].phi and local[i].beta == local_ref[i].beta
             assert 3 not in local[i].grad_neighbours
             assert np.allclose(ev.tau[i], ev_ref.tau[i], rtol=1e-12, atol=1e-12)
     # control: inside a1's radius and near its links, a3 changes τ_1

@@ -150,3 +150,30 @@ def test_degenerate_pairs_identical_concentric_thin(d):
         for B in values.values():
             assert all(np.all(np.isfinite(x)) for x in B)
             assert (B.value[0] > 0) == (dist > 0)
+
+
+def test_planar_penetration_depth_of_ellipses_matches_support_functions():
+    """Overlapping ellipses: the depth is min over directions u of h_A(u) + h_B(−u) (support
+    functions of the Minkowski difference, h(u) = c·u + |S Rᵀ u|), sampled densely; this checks
+    the extrusion argument of `clearance` beyond circles."""
+    rng = np.random.default_rng(8)
+    th = np.linspace(0, 2 * np.pi, 200_000, endpoint=False)
+    U = np.stack([np.cos(th), np.sin(th)], 1)
+    checked = 0
+    while checked < 15:
+        a = Ellipsoid(rng.uniform(0.2, 2, 2), rot2(rng.uniform(0, 6.3)), rng.uniform(-1, 1, 2))
+        b = Ellipsoid(rng.uniform(0.2, 2, 2), rot2(rng.uniform(0, 6.3)), rng.uniform(-1, 1, 2))
+        if separated(a, b):
+            continue
+        ha = np.linalg.norm((U @ a.rotation) * a.semi_axes, axis=1)
+        hb = np.linalg.norm((U @ b.rotation) * b.semi_axes, axis=1)
+        g = ha + hb - U @ (b.center - a.center)
+        k = np.argmin(g)
+        depth = g[k]
+        assert clearance(a, b) == pytest.approx(-depth, abs=2e-6)
+        # coal's GJK (no EPA): moving b by depth ± 1e-5 along the best u just separates it.
+        pose = (a.center, a.rotation, a.semi_axes)
+        for t, sign in ((depth + 1e-5, 1), (depth - 1e-5, -1)):
+            moved = (b.center + t * U[k], b.rotation, b.semi_axes)
+            assert np.sign(coal_distance(*pose, *moved)) == sign
+        checked += 1
