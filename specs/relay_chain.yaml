@@ -34,4 +34,6 @@ agents:
     start: {base: [18, 0], joints: [1.5707963267948966]}
     sensing_radius: 14.0
     task: "GF far & GF home"
-simulation: {friction: 0.4}
+# a5's rounds are 36 m transits past the occupied regions m2 and m1; with the paper's damping
+# (λ + ĉ‖q‖, ĉ adapting up to ≈ 4 here) they take a few minutes of simulated time.
+simulation: {friction: 0.4, max_time_per_round: 400}

@@ -233,6 +233,8 @@ class TeamController:
         angle moves points of the agent by at most d̄_B per radian, so joints are weighted
         d̄_B / L_i."""
         self.lengths = np.asarray(lengths, float)
+        # per-agent energy scale: E0, grown with L_i² beyond stiff_length (see Gains)
+        self.E0 = self.gains.E0 * np.maximum(1.0, self.lengths / self.gains.stiff_length) ** 2
         self.scale2 = []
         for r, L in zip(self.robots, self.lengths, strict=True):
             s = np.full(r.nq, r.d_B_bar / L)
@@ -416,7 +418,7 @@ class TeamController:
         qa = np.concatenate(q)
         err = qa - self.goal_all
         gamma = np.bincount(self.coord_agent, weights=self.scale2_all * err * err, minlength=N)
-        phi, dphi_dg, dphi_db = navigation(gamma, beta, k=g.k, rho=g.rho, E0=g.E0)
+        phi, dphi_dg, dphi_db = navigation(gamma, beta, k=g.k, rho=g.rho, E0=self.E0)
         w = dphi_db * beta  # coefficient of ∇ ln β_i in ∇φ_i
         grad_all = (dphi_dg[self.coord_agent] * 2.0 * self.scale2_all) * err
 
@@ -572,7 +574,7 @@ class TeamController:
             d_nb[j] -= gc @ kin_j[j].J_base
         beta = float(np.exp(ln_beta))
         gamma, dgam = self._gamma(i, np.asarray(q_i, float))
-        phi, dg, db = navigation(np.array(gamma), np.array(beta), k=g.k, rho=g.rho, E0=g.E0)
+        phi, dg, db = navigation(np.array(gamma), np.array(beta), k=g.k, rho=g.rho, E0=self.E0[i])
         w = float(db) * beta
         return LocalPotential(
             phi=float(phi),

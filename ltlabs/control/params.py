@@ -20,7 +20,10 @@ class Gains:
     ``length``: the length scale L [m] of γ_i (positions / L); ``None`` means per agent and
     round, L_i = max(``length_factor`` × distance to the goal, target radius) (see
     ``TeamController.set_round``); the factors of β_i are ratios (‖p_B‖²/(r0 − d̄)², η/d_con²,
-    Δ/Δ̄) and need no length scale. ``E0``: the energy scale [J] of φ_i. ``activation``: the
+    Δ/Δ̄) and need no length scale. ``E0``: the energy scale [J] of φ_i; for a round whose L_i
+    exceeds ``stiff_length`` it is E0 (L_i / ``stiff_length``)², so that the potential's stiffness
+    near the goal, ∝ E0 / L_i², does not fade on long transits (without it a 36 m transit took
+    > 600 s). ``activation``: the
     clearance [m] (bounding spheres) below which a link-pair or link-region factor of β_i starts to
     act; Δ̄ is the smaller of the barrier value there and the sampled sensing bound Δ̃ / 4.
     """
@@ -33,6 +36,7 @@ class Gains:
     length: float | None = None
     length_factor: float = 3.0
     E0: float = 800.0
+    stiff_length: float = 40.0
     activation: float = 0.5
 
     @classmethod

@@ -243,3 +243,34 @@ def test_agent_just_beyond_sensing_moves_without_changing_tau():
             changed = True
             break
     assert changed
+
+
+def test_near_goal_stiffness_does_not_fade_on_long_transits():
+    """Beyond ``Gains.stiff_length`` the energy scale grows with L_i², so the force at the same
+    small offset from the goal is the same for a 60 m and a 150 m transit (with a fixed E0 it
+    would fall like 1/L_i²); below it nothing changes."""
+    mission = _mission(bases=((0, 0), (3.0, 0.0), (3.0, 3.0), (9.0, 0.0)))
+    robots = [build_robot(a.robot, 2) for a in mission.agents]
+    ctrl = TeamController(mission, robots, Gains.from_mission(mission))
+    q = [r.q_from(a.start_base[:2], ()) for r, a in zip(robots, mission.agents, strict=True)]
+    src = {a.name: "r1" for a in mission.agents}
+
+    def force_on_a0(transit):
+        # a0's round starts `transit` m from its goal, which lies 0.3 m from where a0 is now
+        goals = {a.name: qi.copy() for a, qi in zip(mission.agents, q, strict=True)}
+        goals["a0"] = q[0] + np.r_[0.3, 0.0, np.zeros(q[0].size - 2)]
+        start = {a.name: qi.copy() for a, qi in zip(mission.agents, q, strict=True)}
+        start["a0"] = goals["a0"] + np.r_[transit, 0.0, np.zeros(q[0].size - 2)]
+        ctrl.set_round(goals, src, src, q_start=start)
+        zero = [np.zeros(x.size) for x in q]
+        return ctrl.evaluate(q, zero, np.zeros(ctrl.N)).grad[0][:2], ctrl.lengths[0]
+
+    f_60, L_60 = force_on_a0(20.0)
+    f_150, L_150 = force_on_a0(50.0)
+    f_short, L_short = force_on_a0(5.0)
+    assert L_60 > ctrl.gains.stiff_length and L_150 > L_60 and L_short < ctrl.gains.stiff_length
+    assert np.linalg.norm(f_60) > 0
+    np.testing.assert_allclose(f_150, f_60, rtol=1e-3)
+    # below stiff_length E0 is the plain one: the force grows as L_i shrinks, like 1/L_i²
+    ratio = np.linalg.norm(f_short) / np.linalg.norm(f_60)
+    assert ratio == pytest.approx((ctrl.gains.stiff_length / L_short) ** 2, rel=1e-2)
