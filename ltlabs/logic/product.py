@@ -290,7 +290,7 @@ class Product:
         for s in self.initial:
             lines.append(f"  init -> {s};")
         for a, c, w in _edges(self):
-            lines.append(f'  {a} -> {c} [label="{w:.3g}"];')
+            lines.append(f'  {a} -> {c} [label="{w:.6g}"];')
         lines.append("}")
         return "\n".join(lines) + "\n"
 
