@@ -62,6 +62,14 @@ def format_plan(mission: Mission, plan: TeamPlan) -> str:
     lines.append(
         f"cost: prefix {c.prefix:.3f} + {c.suffix_weight:g} × suffix {c.suffix:.3f} = {c.total:.3f}"
     )
+    if plan.optimality == "exact":
+        lines.append("optimality: exact (optimal over all region lassos)")
+    else:
+        over = ",".join(a for g in plan.groups if g.optimality != "exact" for a in g.agents)
+        lines.append(
+            f"optimality: product-lasso (optimal among lassos whose cycle closes in the product; "
+            f"the exact search ran out of budget for {over})"
+        )
     for g in plan.groups:
         lines.append(
             f"group {','.join(g.agents)}: {g.formula}  (product {g.product_states} states, "

@@ -1,5 +1,6 @@
 """ltlabs.planning: optimal connectivity-feasible team lasso plans, and diagnosis when none."""
 
+from ltlabs.planning.exact import ExactResult, exact_lasso
 from ltlabs.planning.lasso import Lasso, optimal_lasso
 from ltlabs.planning.planner import (
     AgentPlan,
@@ -19,12 +20,14 @@ from ltlabs.planning.planner import (
 
 __all__ = [
     "AgentPlan",
+    "ExactResult",
     "GroupPlan",
     "Lasso",
     "PlanCost",
     "TeamPlan",
     "align",
     "d_bars_of",
+    "exact_lasso",
     "group_formula",
     "group_product",
     "groups_of",

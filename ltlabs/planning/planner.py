@@ -16,8 +16,11 @@ prefix–suffix optimality). That lasso is then shortened to the cheapest lasso 
 ω-word (:func:`shorten`): Spot's automata often need one lap of the cycle before the run settles
 (``GF a & GF c`` from a: product optimum a c a (c a)^ω, reported as a (c a)^ω), and the
 region lasso is what the cost of issue 2 §4 counts. A word whose run needs several laps of a
-short region cycle to close may still have a cheaper region lasso than the one found; the
-optimum over region lassos in general is not a shortest-path problem.
+short region cycle to close may still have a cheaper region lasso than the one found, so each
+group's plan is then certified or improved by an exact search over region lassos
+(:mod:`ltlabs.planning.exact`, Dijkstra over lap relations) that runs under a budget:
+:attr:`GroupPlan.optimality` says ``"exact"`` when it finished, ``"product-lasso"`` when it ran out
+and the fast plan was kept.
 
 Alignment. Groups are independent, but a team plan has one prefix and one suffix length: the
 team prefix has the length of the longest group prefix (shorter groups continue around their
@@ -47,6 +50,7 @@ from ltlabs.abstraction.transition_system import (
 from ltlabs.errors import InfeasibleError, UnsatisfiableError
 from ltlabs.logic.buchi import parse_formula, rename_aps, translate
 from ltlabs.logic.product import Product, product, team_product
+from ltlabs.planning.exact import exact_lasso
 from ltlabs.planning.lasso import optimal_lasso
 from ltlabs.spec.model import Mission
 
@@ -79,6 +83,9 @@ class GroupPlan:
     product_states: int
     product_edges: int
     product_cost: float = 0.0
+    #: "exact": optimal over all region lassos (:mod:`ltlabs.planning.exact` finished within its
+    #: budget); "product-lasso": optimal among lassos whose cycle closes in the product.
+    optimality: str = "product-lasso"
 
 
 @dataclass(frozen=True)
@@ -122,6 +129,13 @@ class TeamPlan:
         """F_i (paper eq. (TS)): the regions of agent i's must-stay neighbours in ``state``."""
         return tuple(state[j] for j in self.neighbours[agent])
 
+    @property
+    def optimality(self) -> str:
+        """ "exact" when every group's plan is optimal over region lassos, else
+        "product-lasso" (see :attr:`GroupPlan.optimality`)."""
+        ok = all(g.optimality == "exact" for g in self.groups)
+        return "exact" if ok else "product-lasso"
+
     def to_dict(self) -> dict:
         return {
             "status": "ok",
@@ -138,6 +152,7 @@ class TeamPlan:
             "product": {"states": self.product_states, "edges": self.product_edges},
             "seconds": round(self.seconds, 4),
             "connectivity": self.connectivity,
+            "optimality": self.optimality,
             "groups": [
                 {
                     "agents": list(g.agents),
@@ -148,6 +163,7 @@ class TeamPlan:
                         "total": round(g.cost.total, 9),
                     },
                     "product": {"states": g.product_states, "edges": g.product_edges},
+                    "optimality": g.optimality,
                 }
                 for g in self.groups
             ],
@@ -345,8 +361,12 @@ def reprefix(prod: Product, pre: list, cyc: list, w: float) -> tuple[list, list]
     return best[1], best[2]
 
 
-def _solve(prod: Product, w: float):
-    """(plans, cost of the shortened plan, lasso cost in the product) or None."""
+def _solve(prod: Product, w: float, *, exact: bool = False):
+    """(plans, cost of the shortened plan, lasso cost in the product, optimality) or None.
+
+    With ``exact`` the plan is then certified (or improved) by the search over region lassos of
+    :mod:`ltlabs.planning.exact`: optimality ``"exact"`` when it finished within its budget,
+    ``"product-lasso"`` otherwise (and always without ``exact``)."""
     lasso = optimal_lasso(prod, w)
     if lasso is None:
         return None
@@ -354,12 +374,25 @@ def _solve(prod: Product, w: float):
     cyc = [prod.regions(s) for s in lasso.cycle]
     pre, cyc = shorten(pre, cyc)
     pre, cyc = reprefix(prod, pre, cyc, w)
+    cost = _joint_cost(prod, pre, cyc, w)
+    optimality = "product-lasso"
+    if exact:
+        res = exact_lasso(prod, w, cost.total)
+        if res.complete:
+            optimality = "exact"
+        if res.cycle:
+            p2 = [prod.regions(s) for s in res.prefix]
+            names = prod.system.region_names
+            c2 = [tuple(names[k] for k in prod.system.tuples[s]) for s in res.cycle]
+            p2, c2 = shorten(p2, c2)
+            cost2 = _joint_cost(prod, p2, c2, w)
+            if cost2.total < cost.total - 1e-9:
+                pre, cyc, cost = p2, c2, cost2
     plans = {
         a: AgentPlan(tuple(r[i] for r in pre), tuple(r[i] for r in cyc))
         for i, a in enumerate(prod.system.agents)
     }
-    cost = _joint_cost(prod, pre, cyc, w)
-    return plans, cost, lasso.prefix_cost + w * lasso.suffix_cost
+    return plans, cost, lasso.prefix_cost + w * lasso.suffix_cost, optimality
 
 
 def align(plans: Sequence[Mapping[str, AgentPlan]]) -> dict[str, AgentPlan]:
@@ -508,7 +541,7 @@ def plan_mission(mission: Mission, *, d_bars: Mapping[str, float] | None = None)
     for a in mission.agent_names:
         if mission.agent(a).task:
             prod = group_product(mission, (a,), tss, d_bars, team=False)
-            res = _solve(prod, w)
+            res = _solve(prod, w, exact=True)
             if res is None:
                 _unsat_agent(mission, a, tss[a])
             alone[a] = (res, prod)
@@ -520,10 +553,10 @@ def plan_mission(mission: Mission, *, d_bars: Mapping[str, float] | None = None)
             res, prod = alone[agents[0]]
         else:
             prod = group_product(mission, agents, tss, d_bars)
-            res = _solve(prod, w)
+            res = _solve(prod, w, exact=True)
             if res is None:
                 _diagnose_group(mission, agents, tss, d_bars)
-        plans, cost, product_cost = res
+        plans, cost, product_cost, optimality = res
         groups.append(
             GroupPlan(
                 agents,
@@ -533,6 +566,7 @@ def plan_mission(mission: Mission, *, d_bars: Mapping[str, float] | None = None)
                 prod.num_states,
                 prod.num_edges,
                 product_cost,
+                optimality,
             )
         )
     aligned = align([g.plans for g in groups])

@@ -7,8 +7,11 @@ import pytest
 import spot
 from spot import buddy
 
+from ltlabs.abstraction.transition_system import transition_system
+from ltlabs.commands.plan import format_plan
 from ltlabs.errors import InfeasibleError, UnsatisfiableError
-from ltlabs.planning import plan_mission
+from ltlabs.planning import group_product, plan_mission
+from ltlabs.planning.planner import _solve
 from ltlabs.spec.model import AgentSpec, Mission, PlannerOptions, Region, RobotSpec, Workspace
 
 D = 1.0
@@ -126,13 +129,15 @@ def _brute_force(formula, names, start, w, stay, feasible, max_prefix, max_suffi
     return best_u, best_r
 
 
-def _check(plan, formula, names, bf):
+def _check(plan, formula, names, bf, *, product_lasso=True):
     u, r = bf
     (g,) = plan.groups
-    assert g.product_cost == pytest.approx(u, abs=1e-6)  # optimal among product lassos
+    if product_lasso:  # optimal among product lassos (cycles that may need > 3 rounds: skip)
+        assert g.product_cost == pytest.approx(u, abs=1e-6)
     # shortened to the cheapest lasso of its word: on these cases, the optimum over all lassos
     assert plan.cost.total == pytest.approx(r, abs=1e-6)
-    assert plan.cost.total <= u + 1e-6
+    assert plan.cost.total <= u + 1e-6 or not product_lasso
+    assert plan.optimality == "exact" and g.optimality == "exact"
     aut = spot.translate(formula)
     aps = [str(p) for p in aut.ap()]
     states = plan.states()
@@ -193,6 +198,67 @@ def _ren(f, agent):
     if f.kind() == spot.op_ap:
         return spot.formula.ap(f"{agent}.{f.ap_name()}")
     return f.map(lambda g: _ren(g, agent))
+
+
+def _abstraction(m):
+    d = {a: D for a in m.agent_names}
+    return {a: transition_system(m, a, d_bar=D) for a in m.agent_names}, d
+
+
+def _pair_formula(tasks):
+    return " & ".join(f"({_ren(spot.formula(t), f'r{i}')})" for i, t in enumerate(tasks))
+
+
+def test_multi_lap_cycle_is_found():
+    # the region cycle (b,a) (c,c) (a,a) closes in the degeneralized product only after two laps,
+    # so the product-lasso optimum (45.671) misses it; the exact pass finds 45.309
+    tasks = ["GF c & GF b", "GF a & GF c"]
+    m = _mission(tasks, connected=True, w=1.0)
+    plan = plan_mission(m, d_bars={"r0": D, "r1": D})
+    feas = lambda t: _feasible(t[0], t[1], 8.0)  # noqa: E731
+    f = _pair_formula(tasks)
+    _, r = _brute_force(f, ["r0", "r1"], ("a", "a"), 1.0, 0.0, feas, 2, 3)
+    assert r == pytest.approx(45.309357, abs=1e-6)
+    assert plan.cost.total == pytest.approx(r, abs=1e-6)
+    # the fast product-lasso plan alone is dearer: the case is a real multi-lap gap
+    prod = group_product(m, ("r0", "r1"), *_abstraction(m))
+    assert _solve(prod, 1.0)[1].total > r + 0.3
+    assert plan.optimality == "exact" and plan.to_dict()["optimality"] == "exact"
+    states = plan.states()
+    n_p = plan.num_prefix_rounds + 1
+    pre = [(st["r0"], st["r1"]) for st in states[:n_p]]
+    suf = [(st["r0"], st["r1"]) for st in states[n_p:]]
+    aut = spot.translate(f)
+    assert _accepts(aut, [str(p) for p in aut.ap()], ["r0", "r1"], pre, suf)
+    assert "optimality: exact" in format_plan(m, plan)
+
+
+def test_exact_pass_over_budget_keeps_the_fast_plan(monkeypatch):
+    import ltlabs.planning.exact as exact
+
+    monkeypatch.setattr(exact, "MAX_EXPANDED", 1)
+    m = _mission(["GF c & GF b", "GF a & GF c"], connected=True, w=1.0)
+    plan = plan_mission(m, d_bars={"r0": D, "r1": D})
+    assert plan.optimality == "product-lasso" and plan.groups[0].optimality == "product-lasso"
+    assert plan.to_dict()["optimality"] == "product-lasso"
+    assert plan.cost.total > 45.309357 + 0.3  # the fast plan, not the brute-force optimum
+    assert "optimality: product-lasso" in format_plan(m, plan)
+
+
+def test_random_gf_pairs_exact_against_brute_force():
+    """30 random coupled pairs with GF-conjunction tasks, the family of the multi-lap gap (5 of
+    these 30 cost 0.36–0.72 more with the product-lasso plan alone)."""
+    import random
+
+    rng = random.Random(7)
+    feas = lambda t: _feasible(t[0], t[1], 8.0)  # noqa: E731
+    for _ in range(30):
+        tasks = [" & ".join(f"GF {x}" for x in rng.sample("abc", rng.choice((1, 2)))) for _ in "01"]
+        w = rng.choice((1.0, 3.0))
+        plan = plan_mission(_mission(tasks, connected=True, w=w), d_bars={"r0": D, "r1": D})
+        f = _pair_formula(tasks)
+        bf = _brute_force(f, ["r0", "r1"], ("a", "a"), w, 0.0, feas, 2, 3)
+        _check(plan, f, ["r0", "r1"], bf, product_lasso=False)
 
 
 def test_connectivity_changes_the_plan():
