@@ -28,9 +28,14 @@ def friction_mixing(n: int) -> np.ndarray:
 
 
 class TeamODE:
-    """The right-hand side; counts its evaluations and keeps the last controller evaluation."""
+    """The right-hand side; counts its evaluations and keeps the last controller evaluation.
 
-    def __init__(self, controller, c_true, progress=None):
+    ``perturbation`` (:class:`ltlabs.sim.perturbation.Perturbation`, optional): the friction
+    model, the external disturbance d(t) (added to τ) and the sensing noise n(t) (the controller's
+    law is evaluated at q + n(t); :meth:`evaluate`, which the monitors and the trace use, stays at
+    the true state)."""
+
+    def __init__(self, controller, c_true, progress=None, perturbation=None):
         self.ctrl = controller
         self.c_true = np.asarray(c_true, float)
         self.nq = nq = int(controller.q_off[-1])
@@ -44,6 +49,7 @@ class TeamODE:
         self.last_y = None
         self.last_eval = None
         self.progress = progress
+        self.perturbation = perturbation
 
     def unpack(self, y):
         nq, N = self.nq, self.N
@@ -53,6 +59,8 @@ class TeamODE:
 
     def friction(self, y) -> np.ndarray:
         """f of every agent (team vector): f_i = c_i ‖q_i‖ R_i q̇_i (Assumption 1)."""
+        if self.perturbation is not None:
+            return self.perturbation.friction(y)
         nq, ca = self.nq, self.ctrl.coord_agent
         qn = np.sqrt(np.bincount(ca, weights=y[:nq] ** 2, minlength=self.N))
         return (self.c_coord * qn[ca]) * (self.R_all @ y[nq : 2 * nq])
@@ -70,11 +78,21 @@ class TeamODE:
 
     def __call__(self, t, y):
         self.evaluations += 1
-        ev = self.evaluate(y)
+        self.last_t, self.last_rhs_y = t, y  # where an interrupted run stops
+        pert = self.perturbation
+        noise = pert.noise(t) if pert is not None else None
+        if noise is None:
+            ev = self.evaluate(y)
+        else:  # the controller reads noisy positions; the plant moves with the true ones
+            _, dq, c_hat = self.unpack(y)
+            ev = self.ctrl.evaluate(self.ctrl.split(y[: self.nq] + noise), dq, c_hat)
         nq, off = self.nq, self.ctrl.q_off
         out = np.empty_like(y)
         out[:nq] = y[nq : 2 * nq]
         tau = ev.tau_all - self.friction(y)
+        d = pert.disturbance(t) if pert is not None else None
+        if d is not None:
+            tau = tau + d
         if not np.all(np.isfinite(tau)):
             tau = np.where(np.isfinite(tau), tau, 0.0)  # outside D_i: the guarantee event stops
         for i, r in enumerate(self.ctrl.robots):

@@ -27,7 +27,8 @@ from ltlabs.robots import build_robot
 from ltlabs.sim.dynamics import TeamODE
 from ltlabs.sim.goals import goal_configurations
 from ltlabs.sim.monitors import Monitor
-from ltlabs.sim.trace import RoundRecord, Trace, Violation
+from ltlabs.sim.perturbation import Perturbation, lyapunov_applies
+from ltlabs.sim.trace import Event, RoundRecord, Trace, Violation
 
 LN_BETA_MIN = np.log(1e-200)
 
@@ -49,10 +50,15 @@ def build_team(mission, gains: Gains | None = None):
 
 
 def lyapunov(ctrl, q, dq, c_hat, c_true, phi):
-    """V = Σ φ_i + ½ q̇_iᵀ M_i q̇_i + c̃_i² / (2σ_i) (paper, proof of the theorem)."""
+    """V = Σ φ_i + ½ q̇_iᵀ M_i q̇_i + c̃_i² / (2σ_i) (paper, proof of the theorem).
+
+    With σ = 0 (no adaptation, ĉ constant) the last term is dropped: V is then only recorded,
+    the paper's argument does not cover that case (:func:`lyapunov_applies`)."""
     kin = sum(
         0.5 * float(v @ r.mass_matrix(qi) @ v) for r, qi, v in zip(ctrl.robots, q, dq, strict=True)
     )
+    if ctrl.gains.sigma <= 0.0:
+        return float(np.sum(phi)) + kin
     ct = np.asarray(c_hat) - c_true
     return float(np.sum(phi)) + kin + float(np.sum(ct * ct)) / (2.0 * ctrl.gains.sigma)
 
@@ -116,6 +122,10 @@ class _Recorder:
 def execute(mission, plan, *, progress=None, gains: Gains | None = None, method=None) -> Trace:
     """Execute every round of ``plan`` on the team's dynamics and return the :class:`Trace`.
 
+    Ctrl-C (``KeyboardInterrupt``) does not lose the run: the trace so far is returned with
+    ``partial = True`` and an ``"interrupt"`` event (the round in progress ends at the last state
+    the integrator evaluated, with status ``"interrupted"``).
+
     Parameters
     ----------
     mission : Mission
@@ -127,6 +137,64 @@ def execute(mission, plan, *, progress=None, gains: Gains | None = None, method=
     A violated guarantee ends the run: ``trace.violation`` says which (agent, time, guarantee);
     :func:`raise_on_violation` turns it into :class:`GuaranteeViolation` (exit code 3).
     """
+    state: dict = {}
+    try:
+        return _execute(mission, plan, progress, gains, method, state)
+    except KeyboardInterrupt:
+        return _interrupted_trace(mission, state)
+
+
+def _interrupted_trace(mission, state) -> Trace:
+    """The trace of a run stopped by Ctrl-C, up to the last state the integrator evaluated."""
+    if "rec" not in state:
+        raise KeyboardInterrupt  # before anything was simulated: nothing to keep
+    rec, records, log, ctrl = state["rec"], state["records"], state["log"], state["ctrl"]
+    t_stop = records[-1].t_end if records else 0.0
+    ode, meta = state.get("ode"), state.get("round")
+    if ode is not None and meta is not None and getattr(ode, "last_rhs_y", None) is not None:
+        index, phase, sources, targets, t0 = meta
+        if not records or records[-1].index != index:
+            y = np.array(ode.last_rhs_y)
+            qs, dqs, ch = ode.unpack(y)
+            ev = ode.evaluate(y)
+            t_stop = float(getattr(ode, "last_t", t0))
+            rec.add(
+                t_stop,
+                len(records),
+                qs,
+                dqs,
+                ch,
+                ev,
+                lyapunov(ctrl, qs, dqs, ch, state["c_true"], ev.phi),
+            )
+            names = mission.agent_names
+            records.append(
+                RoundRecord(
+                    index=index,
+                    phase=phase,
+                    sources=sources,
+                    targets=targets,
+                    t_start=float(t0),
+                    t_end=t_stop,
+                    status="interrupted",
+                    rhs_evaluations=ode.evaluations,
+                    min_beta={n: float(ev.beta[i]) for i, n in enumerate(names)},
+                    max_tau={n: float(np.linalg.norm(ev.tau[i])) for i, n in enumerate(names)},
+                    c_tilde_final={
+                        n: float(ch[i] - state["c_true"][i]) for i, n in enumerate(names)
+                    },
+                )
+            )
+    log.append(
+        Event("interrupt", t_stop, len(records) - 1, "interrupted (Ctrl-C): the trace ends here")
+    )
+    trace = rec.trace(mission, state["c_true"], records, None, time.perf_counter() - state["wall0"])
+    trace.events = log
+    trace.partial = True
+    return trace
+
+
+def _execute(mission, plan, progress, gains, method, state) -> Trace:
     wall0 = time.perf_counter()
     sim = mission.simulation
     robots, ctrl = build_team(mission, gains)
@@ -136,11 +204,17 @@ def execute(mission, plan, *, progress=None, gains: Gains | None = None, method=
     q = [
         r.q_from(a.start_base, a.start_joints) for r, a in zip(robots, mission.agents, strict=True)
     ]
-    dq = [np.zeros(r.nq) for r in robots]
+    pert = Perturbation(sim, ctrl.n, ctrl.coord_agent, c_true)
+    dq = pert.initial_velocities()
     c_hat = np.full(N, ctrl.gains.c_hat0)
-    monitor = Monitor(mission, ctrl)
+    v_applies, v_why = lyapunov_applies(sim, ctrl.gains.sigma)
+    monitor = Monitor(mission, ctrl, check_lyapunov=v_applies)
+    log: list[Event] = []
+    if not v_applies:
+        log.append(Event("lyapunov unchecked", 0.0, -1, f"V recorded, not checked: {v_why}"))
     rec = _Recorder(ctrl)
     records: list[RoundRecord] = []
+    state.update(rec=rec, records=records, log=log, ctrl=ctrl, c_true=c_true, wall0=wall0)
     violation = None
     plan_rounds = schedule(mission, plan)
     n_rounds = len(plan_rounds)
@@ -160,7 +234,9 @@ def execute(mission, plan, *, progress=None, gains: Gains | None = None, method=
             ctrl,
             c_true,
             progress=(lambda tt, _i=index: progress(_i, n_rounds, tt)) if progress else None,
+            perturbation=pert,
         )
+        state.update(ode=ode, round=(index, phase, sources, targets, t0))
         tgt_c = [np.asarray(mission.region(targets[a]).center, float) for a in names]
         tgt_r = [
             mission.region(targets[a]).radius - r.d_B_bar
@@ -261,7 +337,9 @@ def execute(mission, plan, *, progress=None, gains: Gains | None = None, method=
         t0 = rr.t_end
         if violation is not None:
             break
-    return rec.trace(mission, c_true, records, violation, time.perf_counter() - wall0)
+    trace = rec.trace(mission, c_true, records, violation, time.perf_counter() - wall0)
+    trace.events = log
+    return trace
 
 
 def raise_on_violation(trace: Trace) -> Trace:

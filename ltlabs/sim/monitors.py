@@ -40,12 +40,14 @@ class SampleCheck:
 class Monitor:
     """Stateful checker of one run (V is compared with the previous sample of the same round)."""
 
-    def __init__(self, mission, controller, *, v_rtol=1e-5):
+    def __init__(self, mission, controller, *, v_rtol=1e-5, check_lyapunov=True):
         self.m = mission
         self.c = controller
         self.names = mission.agent_names
         self.rho = np.max(controller.semi, axis=1)  # bounding radius of each link
         self.v_rtol = v_rtol
+        # False outside the paper's assumptions (σ = 0, disturbance, noise): V only recorded
+        self.check_lyapunov = check_lyapunov
         self.prev_V = None
         pa, pb = [], []
         pa.extend(controller.inter_a.tolist())
@@ -209,7 +211,7 @@ class Monitor:
         for i in range(c.N):
             if not (beta[i] > 0.0) and viol is None:
                 viol = Violation(names[i], t, "beta positive", f"β = {beta[i]:.3g}")
-        if self.prev_V is not None and viol is None:
+        if self.check_lyapunov and self.prev_V is not None and viol is None:
             tol = self.v_rtol * (1.0 + abs(self.prev_V))
             if V > self.prev_V + tol:
                 viol = Violation("team", t, "lyapunov", f"V rose from {self.prev_V:.9g} to {V:.9g}")

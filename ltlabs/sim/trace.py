@@ -9,6 +9,8 @@ order of ``agents``.
 from __future__ import annotations
 
 import json
+import os
+import tempfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -50,6 +52,21 @@ class Violation:
 
 
 @dataclass
+class Event:
+    """Something that happened during the run besides the plan's own rounds: ``kind`` is
+    ``"stall"`` (a round stopped progressing), ``"retry"`` (new goal configurations in the same
+    target regions), ``"replan"`` (a new plan from the current regions), ``"recovered"``,
+    ``"interrupt"`` (Ctrl-C: the trace ends here) or ``"lyapunov unchecked"`` (the run leaves
+    the assumptions of the paper's V argument, V is only recorded)."""
+
+    kind: str
+    time: float
+    round: int  # position in ``Trace.rounds`` (-1: before any round)
+    message: str
+    agents: tuple[str, ...] = ()
+
+
+@dataclass
 class Trace:
     """Sampled execution of a plan (see module docstring for the layout)."""
 
@@ -72,6 +89,8 @@ class Trace:
     rounds: list[RoundRecord] = field(default_factory=list)
     violation: Violation | None = None
     wall_seconds: float = 0.0
+    events: list[Event] = field(default_factory=list)
+    partial: bool = False  # the run was interrupted: the trace ends before the plan did
 
     @property
     def c_tilde(self) -> np.ndarray:
@@ -79,7 +98,11 @@ class Trace:
         return self.c_hat - self.c_true[None, :]
 
     def save(self, path: str | Path) -> None:
-        """Write ``trace.npz``; per-agent arrays are stored as ``q__<agent>`` etc."""
+        """Write ``trace.npz``; per-agent arrays are stored as ``q__<agent>`` etc.
+
+        Atomic: written to a temporary file in the same directory, flushed to disk, then renamed
+        over ``path``, so an interrupt never leaves a truncated file (the old one, if any, stays
+        until the new one is complete)."""
         arrays = {
             "agents": np.array(self.agents),
             "t": self.t,
@@ -99,12 +122,24 @@ class Trace:
             "violation_json": np.array(
                 json.dumps(asdict(self.violation) if self.violation else None)
             ),
+            "events_json": np.array(json.dumps([asdict(e) for e in self.events])),
+            "partial": np.array(bool(self.partial)),
         }
         for name in self.agents:
             arrays[f"q__{name}"] = self.q[name]
             arrays[f"dq__{name}"] = self.dq[name]
             arrays[f"tau__{name}"] = self.tau[name]
-        np.savez_compressed(path, **arrays)
+        path = Path(path)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        try:
+            with os.fdopen(fd, "wb") as f:
+                np.savez_compressed(f, **arrays)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
 
     @classmethod
     def load(cls, path: str | Path) -> Trace:
@@ -130,4 +165,9 @@ class Trace:
                 link_name=tuple(str(n) for n in z["link_name"]),
                 rounds=[RoundRecord(**r) for r in json.loads(str(z["rounds_json"]))],
                 violation=Violation(**violation) if violation else None,
+                events=[
+                    Event(**{**e, "agents": tuple(e.get("agents", ()))})
+                    for e in (json.loads(str(z["events_json"])) if "events_json" in z else [])
+                ],
+                partial=bool(z["partial"]) if "partial" in z else False,
             )

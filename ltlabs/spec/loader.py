@@ -46,6 +46,8 @@ BUILTIN_MODELS = ("paper", "planar_arm", "spatial_arm")
 URDF_BASES = ("planar",)
 ELLIPSOIDS_FROM = ("collision", "visual", "length")
 CONNECTIVITY = ("exists", "strict")
+FRICTION_MODELS = ("dissipative", "adversarial")  # ltlabs.sim.perturbation
+DISTURBANCE_KINDS = ("none", "sinusoidal", "random")
 METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 
 _TOP = (
@@ -76,7 +78,14 @@ _SIMULATION = (
     "atol",
     "sample_dt",
     "seed",
+    "friction_model",
+    "initial_velocity",
+    "disturbance",
+    "sensing_noise",
+    "stall",
 )
+_DISTURBANCE = ("kind", "bound", "frequency")
+_STALL = ("window", "progress", "speed", "replan")
 
 # The paper's agent (Section V): one link of 1.0 m on an omnidirectional base, so d̄_B = 1.0 m.
 _PAPER_LINK = LinkSpec(length=1.0, mass=1.0, width=0.1, pad=0.0)
@@ -580,7 +589,7 @@ class _Parser:
             k=get("k", d.k, "positive"),
             lambda_=get("lambda", d.lambda_, "positive"),
             rho=get("rho", d.rho, "positive"),
-            sigma=get("sigma", d.sigma, "positive"),
+            sigma=get("sigma", d.sigma, "non-negative"),  # 0: no adaptation, for comparison
             c_hat0=get("c_hat0", d.c_hat0, "non-negative"),
             epsilon=get("epsilon", d.epsilon, "positive"),
         )
@@ -624,4 +633,66 @@ class _Parser:
                 s.get("sample_dt", d.sample_dt), "simulation.sample_dt", kind="positive"
             ),
             seed=self.integer(s.get("seed", d.seed), "simulation.seed", minimum=0),
+            friction_model=self.choice(
+                s.get("friction_model", d.friction_model),
+                "simulation.friction_model",
+                FRICTION_MODELS,
+            ),
+            initial_velocity=self.number(
+                s.get("initial_velocity", d.initial_velocity),
+                "simulation.initial_velocity",
+                kind="non-negative",
+            ),
+            **self.disturbance(s.get("disturbance", {}), d),
+            sensing_noise=self.number(
+                s.get("sensing_noise", d.sensing_noise),
+                "simulation.sensing_noise",
+                kind="non-negative",
+            ),
+            **self.stall(s.get("stall", {}), d),
         )
+
+    def disturbance(self, value: object, d: SimulationOptions) -> dict:
+        """``simulation.disturbance: {kind: none|sinusoidal|random, bound, frequency}``."""
+        m = self.mapping(value, "simulation.disturbance", _DISTURBANCE)
+        kind = self.choice(
+            m.get("kind", "sinusoidal" if m else "none"),
+            "simulation.disturbance.kind",
+            DISTURBANCE_KINDS,
+        )
+        return {
+            "disturbance_kind": kind,
+            "disturbance_bound": self.number(
+                m.get("bound", d.disturbance_bound),
+                "simulation.disturbance.bound",
+                kind="non-negative",
+            ),
+            "disturbance_frequency": self.number(
+                m.get("frequency", d.disturbance_frequency),
+                "simulation.disturbance.frequency",
+                kind="positive",
+            ),
+        }
+
+    def stall(self, value: object, d: SimulationOptions) -> dict:
+        """``simulation.stall: {window, progress, speed, replan}`` (stall detection/recovery)."""
+        m = self.mapping(value, "simulation.stall", _STALL)
+        replan = m.get("replan", d.replan)
+        if not isinstance(replan, bool):
+            raise self.fail(
+                "simulation.stall.replan", f"expected true or false, got {_show(replan)}"
+            )
+        return {
+            "stall_window": self.number(
+                m.get("window", d.stall_window), "simulation.stall.window", kind="positive"
+            ),
+            "stall_progress": self.number(
+                m.get("progress", d.stall_progress),
+                "simulation.stall.progress",
+                kind="positive",
+            ),
+            "stall_speed": self.number(
+                m.get("speed", d.stall_speed), "simulation.stall.speed", kind="positive"
+            ),
+            "replan": replan,
+        }

@@ -119,7 +119,13 @@ class ControllerOptions:
 @dataclass(frozen=True)
 class SimulationOptions:
     """Simulation settings. ``friction`` maps agent name → the true c_i of Assumption 1 (never given
-    to the controller)."""
+    to the controller). Perturbations (:mod:`ltlabs.sim.perturbation`, seeded by ``seed``):
+    ``friction_model`` (``dissipative`` | ``adversarial``), ``initial_velocity`` (bound on each
+    q̇ coordinate at t0), ``disturbance_kind`` (``none`` | ``sinusoidal`` | ``random``) with
+    ``disturbance_bound`` (‖d_i(t)‖ ≤ bound) and ``disturbance_frequency`` [Hz],
+    ``sensing_noise`` (bound per coordinate of the noise on the positions the controller reads).
+    Stall detection and recovery (:mod:`ltlabs.sim.recovery`): ``stall_window`` [s],
+    ``stall_progress`` (relative), ``stall_speed`` [1/s, ‖q̇‖ per agent], ``replan``."""
 
     friction: tuple[tuple[str, float], ...] = ()
     suffix_repeats: int = 1
@@ -129,6 +135,16 @@ class SimulationOptions:
     atol: float = 1e-8
     sample_dt: float = 0.05
     seed: int = 0
+    friction_model: str = "dissipative"
+    initial_velocity: float = 0.0
+    disturbance_kind: str = "none"
+    disturbance_bound: float = 0.0
+    disturbance_frequency: float = 0.5
+    sensing_noise: float = 0.0
+    stall_window: float = 10.0
+    stall_progress: float = 1e-3
+    stall_speed: float = 0.05
+    replan: bool = True
 
     def friction_of(self, agent: str, default: float = 0.0) -> float:
         return dict(self.friction).get(agent, default)

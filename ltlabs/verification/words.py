@@ -1,0 +1,164 @@
+"""Executed region words: what the team actually did, letter by letter, read from a trace.
+
+At every sample, agent i is *in* region π_k when Definition 1 holds for it,
+‖p_Bi − p_k‖ ≤ r_k − d̄_Bi (its bounding ball lies inside π_k); the regions are disjoint
+(Assumption 2), so at most one holds. A sample in no region is the *transit* letter: no label of
+any region holds, so ``G !b`` is checked while the agent moves, and a region crossed on the way
+(Definition 1 met on the way) shows up as its own letter.
+
+Runs of equal letters are merged (a stutter-invariant formula cannot tell them apart, Spot's
+``is_stutter_invariant`` says which formulas are). The executed lasso is the word up to the start
+of the last executed repetition of the plan's suffix cycle (the prefix) and the letters of that
+repetition (the cycle, repeated forever); a plan whose suffix is "stay" has the last letter as
+its cycle.
+
+For a formula that is not stutter-invariant (it uses ``X``), the executed word with its transit
+letters is not the word the plan was made for (one letter per round); such formulas are checked
+on the *round word*: the letter measured at the end of every round of the schedule (an idle
+round repeats the letter before it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+TRANSIT = None  # the region of a sample in no region (the transit letter)
+
+
+@dataclass
+class ExecutedWord:
+    """A lasso prefix · cycle^ω of letters; a letter is the region name (or ``TRANSIT``) of each
+    agent, in ``agents`` order. ``prefix_samples[k]`` / ``cycle_samples[k]`` is the first trace
+    sample of letter k. ``complete`` is False for a run that stopped before its plan ended (then
+    ``cycle`` is empty and only the finite prefix can be judged)."""
+
+    agents: tuple[str, ...]
+    kind: str  # "samples" (every sample, transit letters) or "rounds" (one letter per round)
+    prefix: list[tuple] = field(default_factory=list)
+    prefix_samples: list[int] = field(default_factory=list)
+    cycle: list[tuple] = field(default_factory=list)
+    cycle_samples: list[int] = field(default_factory=list)
+    complete: bool = True
+
+    def letters(self):
+        """(letter, first sample, in_cycle) of the prefix, then of the cycle."""
+        yield from ((x, s, False) for x, s in zip(self.prefix, self.prefix_samples, strict=True))
+        yield from ((x, s, True) for x, s in zip(self.cycle, self.cycle_samples, strict=True))
+
+
+def _robots(mission):
+    from ltlabs.robots import build_robot
+
+    return [build_robot(a.robot, mission.workspace.dim) for a in mission.agents]
+
+
+def executed_letters(mission, trace, robots=None) -> dict[str, list]:
+    """Per agent, the region (name, or ``TRANSIT``) holding it by Definition 1 at every sample."""
+    robots = robots if robots is not None else _robots(mission)
+    centers = np.array([r.center for r in mission.regions], float)
+    radii = np.array([r.radius for r in mission.regions], float)
+    names = mission.region_names
+    out = {}
+    for a, robot in zip(mission.agent_names, robots, strict=True):
+        q = trace.q[a]
+        base = np.array([robot.base_position(x) for x in q]).reshape(len(q), -1)
+        dist = np.linalg.norm(base[:, None, :] - centers[None, :, :], axis=-1)
+        inside = dist <= (radii - robot.d_B_bar)[None, :] + 1e-9
+        out[a] = [names[int(np.argmax(row))] if row.any() else TRANSIT for row in inside]
+    return out
+
+
+def _schedule_shape(mission, plan) -> tuple[int, int]:
+    """(rounds in the executed schedule, rounds of one suffix cycle)."""
+    rounds = plan.rounds()
+    n_p = getattr(plan, "num_prefix_rounds", len(rounds))
+    n_s = len(rounds) - n_p
+    return n_p + mission.simulation.suffix_repeats * n_s, n_s
+
+
+def _last_sample(trace, pos: int) -> int:
+    sel = np.flatnonzero(trace.round == pos)
+    return int(sel[-1]) if sel.size else -1
+
+
+def executed_word(mission, plan, trace, *, kind="samples", letters=None, agents=None):
+    """The executed lasso of ``agents`` (all by default), see the module docstring.
+
+    ``letters``: :func:`executed_letters` of the trace (computed when not given).
+    """
+    letters = letters if letters is not None else executed_letters(mission, trace)
+    agents = tuple(agents or mission.agent_names)
+    T = len(trace.t)
+    joint = [tuple(letters[a][s] for a in agents) for s in range(T)]
+    n_sched, n_suffix = _schedule_shape(mission, plan)
+    cycle_from = n_sched - n_suffix  # schedule index of the last suffix repetition's first round
+    recs = list(trace.rounds)
+    complete = (
+        trace.violation is None
+        and not getattr(trace, "partial", False)
+        and T > 0
+        and _plan_finished(mission, plan, recs)
+    )
+    word = ExecutedWord(agents=agents, kind=kind, complete=complete)
+    if T == 0:
+        return word
+    if kind == "samples":
+        # the boundary: last sample of the last executed round before the final cycle
+        boundary = 0
+        for pos, r in enumerate(recs):
+            if r.index < cycle_from:
+                boundary = max(boundary, _last_sample(trace, pos))
+        pre = range(0, boundary + 1) if complete else range(T)
+        _collapse(joint, pre, word.prefix, word.prefix_samples)
+        if complete:
+            _collapse(joint, range(boundary + 1, T), word.cycle, word.cycle_samples)
+            if not word.cycle:  # the suffix is "stay": the last letter forever
+                word.cycle, word.cycle_samples = [joint[-1]], [T - 1]
+        return word
+    # kind == "rounds": the letter at the end of every schedule round
+    by_index = {r.index: pos for pos, r in enumerate(recs)}
+    seq, at = [joint[0]], [0]
+    for k in range(n_sched):
+        if k in by_index:
+            s = _last_sample(trace, by_index[k])
+            if s < 0:
+                break
+            seq.append(joint[s])
+            at.append(s)
+        elif recs and k > recs[-1].index:
+            break  # not executed: the run stopped before this round
+        else:
+            seq.append(seq[-1])
+            at.append(at[-1])
+    if complete:
+        c = 1 + cycle_from
+        word.prefix, word.prefix_samples = seq[:c], at[:c]
+        word.cycle, word.cycle_samples = seq[c:] or [seq[-1]], at[c:] or [at[-1]]
+    else:
+        word.prefix, word.prefix_samples = seq, at
+    return word
+
+
+def _plan_finished(mission, plan, recs) -> bool:
+    """Whether the trace's rounds reach the last non-idle round of the schedule, all ok."""
+    from ltlabs.sim.execute import schedule
+
+    moving = [
+        k
+        for k, (_, mv) in enumerate(schedule(mission, plan))
+        if any(s != d for s, d in mv.values())
+    ]
+    if any(r.status != "ok" for r in recs):
+        return False
+    if not moving:
+        return True
+    return bool(recs) and recs[-1].index == moving[-1]
+
+
+def _collapse(joint, samples, out_letters, out_first) -> None:
+    for s in samples:
+        if not out_letters or joint[s] != out_letters[-1]:
+            out_letters.append(joint[s])
+            out_first.append(s)
