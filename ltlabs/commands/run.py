@@ -22,7 +22,7 @@ from pathlib import Path
 from ltlabs.abstraction.assumptions import require_valid
 from ltlabs.errors import PlanningError
 from ltlabs.report import format_table, prepare_out_dir, write_report
-from ltlabs.report.summary import plan_cost
+from ltlabs.report.summary import format_events, format_verification, plan_cost
 from ltlabs.spec import load_mission
 
 __all__ = ["ProgressLine", "default_out_dir", "format_plan_brief", "run_run"]
@@ -153,6 +153,10 @@ def run_run(args) -> int:
         )
         print(format_table(summary))
         _print_files(out, summary["files"])
+        events = format_events(summary)
+        if events:
+            print(events)
+        print(format_verification(summary))
 
     # exit 3 exactly when the summary's status is not "ok" (run_status: "violated", or "timeout"
     # for guarantee "time limit"); execute() records what failed as trace.violation
@@ -163,4 +167,9 @@ def run_run(args) -> int:
             f"{v['guarantee']}: {v['message']}",
             file=sys.stderr,
         )
+    if summary.get("partial"):
+        print(
+            "ltlabs: interrupted; the trace so far is saved (summary says partial)", file=sys.stderr
+        )
+        return 130
     return 0 if summary["status"] == "ok" else 3

@@ -24,6 +24,8 @@ def run_status(trace: Trace) -> str:
     """``"violated"`` if a monitored guarantee failed, ``"timeout"`` if a round ran out of time
     before every agent arrived (Def. agent transition not completed), else ``"ok"``."""
     v = trace.violation
+    if getattr(trace, "partial", False):
+        return "interrupted"
     if v is not None and v.guarantee == "time limit":
         return "timeout"
     if v is not None or any(r.status == "violated" for r in trace.rounds):
@@ -131,7 +133,13 @@ def dependency_versions() -> dict:
 
 
 def summary_dict(mission, plan, trace: Trace) -> dict:
-    """The content of ``summary.json`` (without the ``files`` list, which the writer adds)."""
+    """The content of ``summary.json`` (without the ``files`` list, which the writer adds).
+
+    ``verification``: Spot's verdict on the executed run, per agent task and for the team
+    (:func:`ltlabs.verification.verify_trace`); ``events``: stalls, retries, replans, interrupts
+    (:class:`ltlabs.sim.trace.Event`); ``partial``: the run was interrupted."""
+    from ltlabs.verification import verify_trace
+
     t = trace.t
     return {
         "format": SUMMARY_FORMAT,
@@ -144,6 +152,9 @@ def summary_dict(mission, plan, trace: Trace) -> dict:
         "cost": plan_cost(plan),
         "rounds": round_summaries(trace),
         "violation": asdict(trace.violation) if trace.violation is not None else None,
+        "partial": bool(getattr(trace, "partial", False)),
+        "verification": verify_trace(mission, plan, trace),
+        "events": [asdict(e) for e in getattr(trace, "events", [])],
         "simulated_seconds": float(t[-1] - t[0]) if t.size else 0.0,
         "samples": int(t.size),
         "wall_seconds": float(trace.wall_seconds),
@@ -209,3 +220,34 @@ def format_table(summary: dict) -> str:
         ).rstrip()
 
     return "\n".join([line(head), line(["-" * w for w in widths]), *(line(r) for r in rows)])
+
+
+def format_verification(summary: dict) -> str:
+    """``verification (Spot): …``: one line when every task holds, else one per verdict that does
+    not, with what broke it first."""
+    ver = summary.get("verification")
+    items = [*ver["agents"].values(), *([ver["team"]] if ver.get("team") else [])] if ver else []
+    if not items:
+        return "verification (Spot): no task to check"
+    if all(v["status"] == "satisfied" for v in items):
+        who = ", ".join(v["subject"] for v in items)
+        return f"verification (Spot): the executed run satisfies every task ({who})"
+    lines = []
+    for v in items:
+        if v["status"] == "satisfied":
+            continue
+        text = f"verification (Spot): {v['subject']} {v['status']}"
+        if v.get("reason"):
+            text += f": {v['reason']}"
+        if v.get("first_sample") is not None:
+            text += f" (sample {v['first_sample']})"
+        lines.append(text)
+    return "\n".join(lines)
+
+
+def format_events(summary: dict) -> str:
+    """One line per event of the run (stall, retry, replan, interrupt, …), or ''."""
+    return "\n".join(
+        f"event: {e['kind']} at t = {e['time']:.2f} s: {e['message']}"
+        for e in summary.get("events", [])
+    )

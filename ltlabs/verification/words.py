@@ -113,7 +113,10 @@ def executed_word(mission, plan, trace, *, kind="samples", letters=None, agents=
         pre = range(0, boundary + 1) if complete else range(T)
         _collapse(joint, pre, word.prefix, word.prefix_samples)
         if complete:
-            _collapse(joint, range(boundary + 1, T), word.cycle, word.cycle_samples)
+            # the cycle starts where the prefix ends: a repeat of that letter is stutter
+            cyc, at = [word.prefix[-1]], [word.prefix_samples[-1]]
+            _collapse(joint, range(boundary + 1, T), cyc, at)
+            word.cycle, word.cycle_samples = cyc[1:], at[1:]
             if not word.cycle:  # the suffix is "stay": the last letter forever
                 word.cycle, word.cycle_samples = [joint[-1]], [T - 1]
         return word

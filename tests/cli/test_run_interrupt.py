@@ -1,0 +1,53 @@
+"""Ctrl-C during ``ltlabs run``: exit 130, the trace so far saved and loadable, the summary says
+the run is partial."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from ltlabs.sim.trace import Trace
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.mark.slow
+def test_ctrl_c_during_run_keeps_a_partial_trace(tmp_path):
+    out = tmp_path / "out"
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "ltlabs",
+            "run",
+            "specs/relay_chain.yaml",
+            "--out",
+            str(out),
+            "--no-animation",
+        ],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    # the plan is printed before the simulation starts; the simulation takes far longer than 2 s
+    for line in proc.stdout:
+        if line.startswith("  round"):
+            break
+    time.sleep(2.0)
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=300)
+    assert proc.returncode == 130, stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["partial"] is True
+    assert summary["status"] == "interrupted"
+    assert summary["events"][-1]["kind"] == "interrupt"
+    trace = Trace.load(out / "trace.npz")
+    assert trace.partial and trace.t.size > 0
+    assert "interrupted" in stderr
