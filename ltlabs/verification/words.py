@@ -126,8 +126,8 @@ def executed_word(mission, plan, trace, *, kind="samples", letters=None, agents=
     for k in range(n_sched):
         if k in by_index:
             s = _last_sample(trace, by_index[k])
-            if s < 0:
-                break
+            if s < 0 or recs[by_index[k]].status != "ok":
+                break  # a round that did not end in its targets reads no letter
             seq.append(joint[s])
             at.append(s)
         elif recs and k > recs[-1].index:
