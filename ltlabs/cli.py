@@ -1,4 +1,4 @@
-"""Command line: ``ltlabs {check,plan,product,run} SPEC``.
+"""Command line: ``ltlabs {check,plan,product,run,sweep} SPEC``.
 
 Exit codes: 0 ok; 1 invalid spec or bad input; 2 no plan exists; 3 a monitored guarantee was
 violated during execution (``run``) or an internal error (a bug: a traceback is printed);
@@ -41,6 +41,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--no-animation", action="store_true", help="skip the animation")
     p.add_argument("--quiet", action="store_true", help="no progress line")
+
+    p = sub.add_parser(
+        "sweep", help="Monte Carlo robustness: many runs under sampled perturbations"
+    )
+    p.add_argument("spec", help="YAML spec file")
+    p.add_argument("--runs", type=int, default=10, help="runs (per grid point; default 10)")
+    p.add_argument(
+        "--vary",
+        action="append",
+        metavar="KEY=LO:HI|A,B|V",
+        help="a parameter to vary: simulation.<key>, controller.<key>, friction-scale, "
+        "start-jitter (repeatable)",
+    )
+    p.add_argument("--dask", metavar="ADDRESS", help="Dask scheduler (tcp://host:8786) or 'local'")
+    p.add_argument("--workers", type=int, help="processes (default: all cores)")
+    p.add_argument("--seed", type=int, help="base seed (default: simulation.seed)")
+    p.add_argument("--out", help="directory for sweep.csv, sweep.json, sweep.png, failed/")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
 
 
@@ -63,6 +81,10 @@ def main(argv: list[str] | None = None) -> int:
             from ltlabs.commands.run import run_run
 
             return run_run(args)
+        if args.command == "sweep":
+            from ltlabs.commands.sweep import run_sweep
+
+            return run_sweep(args)
     except KeyboardInterrupt:
         print("ltlabs: interrupted", file=sys.stderr)
         return 130

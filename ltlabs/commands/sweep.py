@@ -1,0 +1,104 @@
+"""``ltlabs sweep SPEC --runs N [--vary KEY=…]… [--dask ADDRESS|local] [--workers W]``: Monte
+Carlo robustness of one spec (see :mod:`ltlabs.sweep.study` for the ``--vary`` forms).
+
+Steps: load and validate the spec, check the output directory, build the runs (seeded), run them
+on a process pool (all cores by default) or on Dask, with a progress bar on stderr, then write
+``sweep.csv``, ``sweep.json``, ``sweep.png`` and the traces of failed runs under ``failed/``,
+and print the rates. Exit codes: 0 the sweep ran (failed runs are results, not errors); 1 bad
+input; 130 interrupted (the runs finished so far are written).
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+import time
+from pathlib import Path
+
+from ltlabs.abstraction.assumptions import require_valid
+from ltlabs.spec import load_mission
+
+
+def _fmt_q(q: dict | None, fmt: str) -> str:
+    if not q:
+        return "—"
+    return f"min {q['min']:{fmt}}, median {q['median']:{fmt}}, max {q['max']:{fmt}}"
+
+
+def format_aggregate(agg: dict) -> str:
+    n = agg["runs"]
+    lines = [
+        f"runs: {n}; ok {agg['ok']} ({100 * (agg['success_rate'] or 0):.1f} %), verified by Spot "
+        f"{agg['verified']} ({100 * (agg['verification_rate'] or 0):.1f} %); status "
+        + ", ".join(f"{k} {v}" for k, v in sorted(agg["status"].items())),
+        f"stalls {agg['stalls']} (recovered {agg['stalls_recovered']}), retries {agg['retries']}, "
+        f"replans {agg['replans']}",
+        f"min clearance [m]: {_fmt_q(agg['min_clearance'], '.3f')}",
+        f"min connectivity margin [m]: {_fmt_q(agg['min_connectivity_margin'], '.3f')}",
+        f"peak ‖τ_i‖: {_fmt_q(agg['peak_tau'], '.1f')}",
+    ]
+    if agg["guarantees"]:
+        lines.append(
+            "failed guarantees: " + ", ".join(f"{k} {v}" for k, v in agg["guarantees"].items())
+        )
+    return "\n".join(lines)
+
+
+def run_sweep(args) -> int:
+    from ltlabs.sweep import by_label, make_tasks, parse_vary, run_dask, run_pool, write_results
+    from ltlabs.sweep.study import prepare_sweep_dir
+
+    mission = load_mission(args.spec)
+    require_valid(mission)
+    varies = [parse_vary(v) for v in args.vary or []]
+    seed = mission.simulation.seed if args.seed is None else args.seed
+    safe = re.sub(r"[^\w.-]+", "_", mission.name).strip("._") or "mission"
+    out = prepare_sweep_dir(Path(args.out) if args.out else Path("out") / f"{safe}-sweep")
+    tasks = make_tasks(mission, varies, args.runs, seed)
+    engine = f"dask {args.dask}" if args.dask else "process pool"
+    print(f"sweep: {len(tasks)} runs of {mission.name} on {engine}", flush=True)
+    wall0 = time.perf_counter()
+    done: list[dict] = []
+    interrupted = False
+    try:
+        if args.dask:
+            results = run_dask(
+                tasks, args.dask, workers=args.workers, quiet=args.quiet, on_result=done.append
+            )
+        else:
+            results = run_pool(tasks, workers=args.workers, quiet=args.quiet, on_result=done.append)
+    except KeyboardInterrupt:
+        interrupted = True
+        results = sorted(done, key=lambda r: r["run"])
+    wall = time.perf_counter() - wall0
+    header = {
+        "spec": str(args.spec),
+        "mission": mission.name,
+        "engine": engine,
+        "workers": args.workers,
+        "seed": seed,
+        "runs_requested": len(tasks),
+        "interrupted": interrupted,
+        "varies": [{"key": v.key, "kind": v.kind, "values": list(v.values)} for v in varies],
+        "wall_seconds": round(wall, 3),
+    }
+    files = write_results(out, header, results)
+    from ltlabs.sweep import aggregate
+
+    print(format_aggregate(aggregate(results)))
+    groups = by_label(results)
+    if len(groups) > 1:
+        print("per grid point:")
+        for label, agg in groups.items():
+            print(
+                f"  {label}: ok {agg['ok']}/{agg['runs']}, verified {agg['verified']}, "
+                f"timeouts {agg['timeouts']}, stalls {agg['stalls']}"
+            )
+    print(
+        f"{len(results)} runs in {wall:.1f} s wall; files in {out}/: {', '.join(files[:3])}"
+        + (f" and {len(files) - 3} failed traces under failed/" if len(files) > 3 else "")
+    )
+    if interrupted:
+        print(f"ltlabs: interrupted after {len(results)} of {len(tasks)} runs", file=sys.stderr)
+        return 130
+    return 0

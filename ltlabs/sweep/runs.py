@@ -1,0 +1,191 @@
+"""One run of a sweep: a mission with sampled perturbations, planned, executed, verified.
+
+A :class:`RunTask` holds everything a worker needs (the frozen ``Mission`` is picklable, so it
+travels to process-pool and Dask workers as it is); :func:`run_one` returns a plain dict of
+results (and the trace as ``trace.npz`` bytes when the run failed, so the parent keeps it for
+inspection even when the worker is on another machine). A run depends only on its task: same
+task, same result, on any engine.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+# figures compared across engines (wall times are not)
+RESULT_KEYS = (
+    "run",
+    "seed",
+    "status",
+    "verification",
+    "guarantee",
+    "rounds",
+    "stalls",
+    "retries",
+    "replans",
+    "recovered",
+    "min_clearance",
+    "min_connectivity_margin",
+    "peak_tau",
+    "max_abs_c_tilde",
+    "simulated_seconds",
+    "plan_cost",
+)
+
+
+@dataclass(frozen=True)
+class RunTask:
+    """Run ``run`` of a sweep: ``mission`` with ``params`` applied (see :func:`apply_params`),
+    ``seed`` as ``simulation.seed``."""
+
+    run: int
+    seed: int
+    mission: object
+    params: tuple[tuple[str, object], ...] = ()
+    keep_trace: bool = True  # return the trace bytes of a failed run
+    label: str = ""
+    extra: dict = field(default_factory=dict)
+
+
+def _replace_section(mission, section: str, key: str, value):
+    obj = getattr(mission, section)
+    names = {f.name for f in dataclasses.fields(obj)}
+    attr = "lambda_" if (section == "controller" and key == "lambda") else key
+    if section == "simulation" and key == "friction":
+        value = tuple((a, float(value)) for a in mission.agent_names)
+    elif section == "simulation" and key == "disturbance":
+        return dataclasses.replace(
+            mission,
+            simulation=dataclasses.replace(
+                obj,
+                disturbance_bound=float(value),
+                disturbance_kind=obj.disturbance_kind
+                if obj.disturbance_kind != "none"
+                else "sinusoidal",
+            ),
+        )
+    if attr not in names:
+        raise KeyError(f"{section}.{key}")
+    return dataclasses.replace(mission, **{section: dataclasses.replace(obj, **{attr: value})})
+
+
+def apply_params(mission, params, rng):
+    """``mission`` with each ``(key, value)`` of ``params`` applied:
+
+    - ``simulation.<key>`` / ``controller.<key>``: that option (``simulation.friction``: the same
+      c_i for every agent; ``simulation.disturbance``: the bound, sinusoidal unless the spec says);
+    - ``friction-scale``: every agent's c_i of the spec multiplied by the value;
+    - ``start-jitter``: every start base moved by a random vector of norm ≤ the value (uniform in
+      the disc/ball), kept inside its start region's Definition-1 disc.
+    """
+    from ltlabs.robots import build_robot
+
+    for key, value in params:
+        if key == "friction-scale":
+            sim = mission.simulation
+            fr = tuple((a, sim.friction_of(a) * float(value)) for a in mission.agent_names)
+            mission = dataclasses.replace(mission, simulation=dataclasses.replace(sim, friction=fr))
+        elif key == "start-jitter":
+            agents = []
+            for a in mission.agents:
+                p = np.asarray(a.start_base, float)
+                d = rng.normal(size=p.size)
+                d *= float(value) * rng.uniform() ** (1.0 / p.size) / max(np.linalg.norm(d), 1e-12)
+                robot = build_robot(a.robot, mission.workspace.dim)
+                reg = _start_region(mission, p, robot.d_B_bar)
+                new = p + d
+                if reg is not None:
+                    c = np.asarray(reg.center, float)
+                    lim = reg.radius - robot.d_B_bar - 1e-6
+                    off = new - c
+                    if np.linalg.norm(off) > lim:
+                        new = c + off * (lim / np.linalg.norm(off))
+                agents.append(dataclasses.replace(a, start_base=tuple(float(x) for x in new)))
+            mission = dataclasses.replace(mission, agents=tuple(agents))
+        else:
+            section, _, name = key.partition(".")
+            if section not in ("simulation", "controller") or not name:
+                raise KeyError(key)
+            mission = _replace_section(mission, section, name, value)
+    return mission
+
+
+def _start_region(mission, p, d_bar):
+    for r in mission.regions:
+        if np.linalg.norm(p - np.asarray(r.center, float)) <= r.radius - d_bar + 1e-9:
+            return r
+    return None
+
+
+def _finite(x):
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def run_one(task: RunTask) -> dict:
+    """Plan, execute and verify one run; never raises for a failed run (``status`` says)."""
+    from ltlabs.abstraction.assumptions import require_valid
+    from ltlabs.errors import LtlabsError
+    from ltlabs.planning import plan_mission
+    from ltlabs.report.summary import run_status
+    from ltlabs.sim import execute
+    from ltlabs.verification import verify_trace
+
+    wall0 = time.perf_counter()
+    rng = np.random.default_rng(task.seed)
+    out = {k: None for k in RESULT_KEYS}
+    out.update(run=task.run, seed=task.seed, label=task.label, params=dict(task.params))
+    out.update(task.extra)
+    try:
+        m = apply_params(task.mission, task.params, rng)
+        m = dataclasses.replace(m, simulation=dataclasses.replace(m.simulation, seed=task.seed))
+        require_valid(m)
+        plan = plan_mission(m)
+    except LtlabsError as exc:
+        out.update(status="no plan", error=str(exc), wall_seconds=time.perf_counter() - wall0)
+        return out
+    trace = execute(m, plan)
+    ver = verify_trace(m, plan, trace)
+    kinds = [e.kind for e in trace.events]
+    recs = trace.rounds
+    out.update(
+        status=run_status(trace),
+        verification=ver["status"],
+        guarantee=trace.violation.guarantee if trace.violation else None,
+        rounds=len(recs),
+        stalls=kinds.count("stall"),
+        retries=kinds.count("retry"),
+        replans=kinds.count("replan"),
+        recovered=kinds.count("recovered"),
+        min_clearance=_finite(min((r.min_clearance for r in recs), default=math.inf)),
+        min_connectivity_margin=_finite(
+            min((r.min_connectivity_margin for r in recs), default=math.inf)
+        ),
+        peak_tau=_finite(max((max(r.max_tau.values(), default=0.0) for r in recs), default=0.0)),
+        max_abs_c_tilde=_finite(np.max(np.abs(trace.c_tilde))) if trace.t.size else None,
+        simulated_seconds=float(trace.t[-1]) if trace.t.size else 0.0,
+        plan_cost=float(plan.cost.total) if hasattr(plan.cost, "total") else float(plan.cost),
+        wall_seconds=time.perf_counter() - wall0,
+    )
+    failed = out["status"] != "ok" or out["verification"] != "satisfied"
+    if failed and task.keep_trace:
+        buf = io.BytesIO()
+        _save_trace(trace, buf)
+        out["trace_npz"] = buf.getvalue()
+    return out
+
+
+def _save_trace(trace, fileobj) -> None:
+    """``Trace.save`` into a file object (the bytes of ``trace.npz``)."""
+    import tempfile
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory() as d:
+        p = Path(d) / "trace.npz"
+        trace.save(p)
+        fileobj.write(p.read_bytes())
