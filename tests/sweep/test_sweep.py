@@ -1,0 +1,123 @@
+"""``ltlabs sweep``: the same seeded runs give identical results on the process pool, on a Dask
+LocalCluster and alone; failed runs keep their trace; outputs and bad input."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+
+from ltlabs.cli import main
+from ltlabs.sim.trace import Trace
+from ltlabs.spec import load_mission
+from ltlabs.sweep import comparable, make_tasks, parse_vary, run_dask, run_one, run_pool
+
+SHORT = """\
+name: short
+workspace: {radius: 10}
+regions:
+  home: {center: [-4, 0], radius: 2.5}
+  dock: {center: [4, 0], radius: 2.5}
+agents:
+  a1:
+    start: {base: [-4, 0]}
+    sensing_radius: 10
+    task: F dock
+simulation: {friction: 0.3}
+"""
+
+
+@pytest.fixture(scope="module")
+def spec(tmp_path_factory):
+    p = tmp_path_factory.mktemp("sweep") / "short.yaml"
+    p.write_text(SHORT)
+    return p
+
+
+def tasks_of(spec, runs=2):
+    m = load_mission(spec)
+    varies = [
+        parse_vary("friction-scale=0.5:3"),
+        parse_vary("start-jitter=0.5"),
+        parse_vary("simulation.friction_model=dissipative,adversarial"),
+    ]
+    return make_tasks(m, varies, runs, seed=11)
+
+
+def test_pool_and_local_cluster_give_identical_results(spec):
+    tasks = tasks_of(spec)
+    pool = run_pool(tasks, workers=2, quiet=True)
+    dask = run_dask(tasks, "local", workers=2, quiet=True)
+    assert [r["run"] for r in pool] == [0, 1, 2, 3]
+    assert comparable(pool) == comparable(dask)
+    assert all(r["status"] == "ok" and r["verification"] == "satisfied" for r in pool)
+    # each run alone, from its task, reproduces its result
+    assert comparable([run_one(tasks[2])]) == comparable(pool[2:3])
+    # the seeds matter: sampled friction scales and hence the runs differ
+    scales = [dict(t.params)["friction-scale"] for t in tasks]
+    assert len(set(scales)) == 4
+    assert len({r["simulated_seconds"] for r in pool}) == 4
+
+
+def test_make_tasks_grid_seeds_and_ranges(spec):
+    tasks = tasks_of(spec, runs=3)
+    assert [t.seed for t in tasks] == list(range(11, 17))
+    assert [dict(t.params)["simulation.friction_model"] for t in tasks] == ["dissipative"] * 3 + [
+        "adversarial"
+    ] * 3
+    assert all(0.5 <= dict(t.params)["friction-scale"] <= 3 for t in tasks)
+    again = tasks_of(spec, runs=3)
+    assert [t.params for t in tasks] == [t.params for t in again]
+
+
+def test_cli_sweep_writes_csv_json_plot_and_failed_traces(spec, tmp_path, capsys):
+    out = tmp_path / "sw"
+    rc = main(
+        [
+            "sweep",
+            str(spec),
+            "--runs",
+            "1",
+            "--workers",
+            "2",
+            "--quiet",
+            "--out",
+            str(out),
+            "--vary",
+            "simulation.max_time_per_round=0.5,60",
+        ]
+    )
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "runs: 2; ok 1 (50.0 %)" in text
+    doc = json.loads((out / "sweep.json").read_text())
+    assert doc["format"] == "ltlabs-sweep/1"
+    assert doc["aggregate"]["status"] == {"ok": 1, "timeout": 1}
+    assert doc["aggregate"]["timeouts"] == 1
+    rows = list(csv.DictReader(open(out / "sweep.csv")))
+    assert [r["status"] for r in rows] == ["timeout", "ok"]
+    assert rows[0]["trace"] == "failed/run_0000.npz"
+    trace = Trace.load(out / rows[0]["trace"])
+    assert trace.violation.guarantee == "time limit"
+    assert 0.4 < trace.t[-1] <= 0.5  # stopped by the 0.5 s round limit
+    assert (out / "sweep.png").stat().st_size > 0
+    assert not (out / "failed" / "run_0001.npz").exists()
+
+
+@pytest.mark.parametrize(
+    ("vary", "msg"),
+    [
+        ("friction", "--vary 'friction': expected KEY=LO:HI, KEY=A,B,C or KEY=VALUE"),
+        (
+            "speed=3",
+            "--vary 'speed=3': unknown key 'speed' (expected simulation.<key>, "
+            "controller.<key>, friction-scale or start-jitter)",
+        ),
+        ("friction-scale=5:1", "--vary 'friction-scale=5:1': empty range (1 < 5)"),
+    ],
+)
+def test_bad_vary_is_refused_with_its_text(spec, tmp_path, capsys, vary, msg):
+    rc = main(["sweep", str(spec), "--runs", "1", "--out", str(tmp_path / "o"), "--vary", vary])
+    assert rc == 1
+    assert capsys.readouterr().err.strip() == f"ltlabs: {msg}"
