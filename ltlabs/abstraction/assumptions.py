@@ -339,13 +339,13 @@ def check_assumptions(mission: Mission) -> list[Check]:
                             f"{b.name}.{agents.robot[b.name].link_names[n]} collide",
                         )
                     )
-    pairs = 0
+    # Within an agent: Robot.self_collision_pairs, the non-adjacent pairs minus those touching
+    # at q = 0 (SRDF convention), the same set as the controller's β and the monitors.
+    pairs = excluded = 0
     for a in mission.agents:
         robot = agents.robot[a.name]
-        adjacent = {tuple(sorted(map(int, p))) for p in robot.adjacent_pairs}
-        for m, n in combinations(range(len(links[a.name])), 2):
-            if (m, n) in adjacent:
-                continue
+        excluded += len(robot.touching_pairs)
+        for m, n in robot.self_collision_pairs:
             pairs += 1
             if not separated(links[a.name][m], links[a.name][n]):
                 fails.append(
@@ -360,7 +360,8 @@ def check_assumptions(mission: Mission) -> list[Check]:
             "start collision-free (Problem 1)",
             fails,
             f"{n_links} link ellipsoids: all pairs of different agents and "
-            f"{_n(pairs, 'non-adjacent pair')} within agents separated",
+            f"{_n(pairs, 'self-collision pair')} within agents separated"
+            + (f" ({excluded} touching at q = 0 not monitored)" if excluded else ""),
         )
     )
 

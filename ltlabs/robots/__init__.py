@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import copy
 
+import numpy as np
+
 from ltlabs.errors import SpecError
 from ltlabs.robots.robot import Kinematics, LinkInfo, Robot
 from ltlabs.spec.model import RobotSpec
@@ -42,13 +44,37 @@ def build_robot(spec: RobotSpec, dim: int, **urdf_options) -> Robot:
             raise TypeError(f"options {sorted(urdf_options)} apply to urdf robots only")
         from ltlabs.robots.builtin import build_builtin
 
-        return build_builtin(spec, dim)
-    if spec.model == "urdf":
-        return _cached_urdf(spec, dim, urdf_options)
-    raise SpecError(
-        "robot.model",
-        f"unknown model {spec.model!r}; expected one of {[*BUILTIN_MODELS, 'urdf']}",
-    )
+        robot = build_builtin(spec, dim)
+    elif spec.model == "urdf":
+        robot = _cached_urdf(spec, dim, urdf_options)
+    else:
+        raise SpecError(
+            "robot.model",
+            f"unknown model {spec.model!r}; expected one of {[*BUILTIN_MODELS, 'urdf']}",
+        )
+    robot.torque_limit = torque_limits(spec, robot)
+    return robot
+
+
+def torque_limits(spec: RobotSpec, robot: Robot) -> np.ndarray | None:
+    """``spec.torque_limit`` as one bound per coordinate of q ((nq,) array), or None."""
+    lim = spec.torque_limit
+    if lim is None:
+        return None
+    if isinstance(lim, (int, float)):
+        out = np.full(robot.nq, float(lim))
+    else:
+        out = np.asarray(lim, dtype=float)
+        if out.shape != (robot.nq,):
+            names = ", ".join(robot.model.names[1:])
+            raise SpecError(
+                "robot.torque_limit",
+                f"expected one number or {robot.nq} (one per coordinate: {names}), got {out.size}",
+            )
+    if not np.all(out > 0):
+        raise SpecError("robot.torque_limit", f"expected positive numbers, got {lim}")
+    out.flags.writeable = False
+    return out
 
 
 def _cached_urdf(spec: RobotSpec, dim: int, options: dict) -> Robot:

@@ -72,11 +72,17 @@ class Robot:
         ellipsoids overlap by construction (the joint sits inside both), so they are excluded from
         self-collision.
     touching_pairs : tuple[tuple[int, int], ...]
-        Further pairs excluded from self-collision: for URDF robots, the non-adjacent pairs whose
-        fitted ellipsoids already overlap at q = 0 (e.g. fingers inside the palm); empty for the
-        built-in models.
+        Non-adjacent pairs whose ellipsoids overlap in the reference pose q = 0 (base at the
+        origin, every joint at 0; for URDF robots the locked joints sit at their neutral value),
+        computed once at build with the exact separation test. Robotics' SRDF convention
+        (``disable_collisions`` with reason "Default"): pairs that touch at rest (fingers in the
+        palm, covers on the torso) are not monitored; a barrier on them would be 0 from the start.
     self_collision_pairs : tuple[tuple[int, int], ...]
-        All other pairs (i < j): those a self-collision barrier must keep apart.
+        All other pairs (i < j), i.e. the non-adjacent pairs separated at q = 0: the one set the
+        start check, the controller's β and the monitors keep apart.
+    torque_limit : (nq,) array or None
+        |τ_k| bound per coordinate (base forces, then joint torques) from ``robot.torque_limit``
+        of the spec (set by :func:`ltlabs.robots.build_robot`); None: unlimited.
     d_B_bar : float
         d̄_B of paper Section III: max over q of the distance from p_B(q) to the agent's volume.
         ``d_B_bar_exact`` says whether it is the exact supremum or an upper bound.
@@ -102,7 +108,6 @@ class Robot:
         ee_frame: int,
         adjacent_pairs: list[tuple[int, int]],
         task_rows: tuple[int, ...] | None = None,
-        touching_pairs=(),
         kind: str = "",
         collision_model: pin.GeometryModel | None = None,
         d_B_bar_exact: bool = False,
@@ -112,6 +117,7 @@ class Robot:
         self.model = model
         self.data = model.createData()
         self.kind = kind
+        self.torque_limit: np.ndarray | None = None
         self.dim = dim
         self.nq = model.nq
         if model.nq != model.nv:
@@ -124,15 +130,6 @@ class Robot:
         semi3 = np.array([li.semi_axes for li in links], dtype=float)
         self.link_semi_axes = semi3[:, :dim].copy()
         self.adjacent_pairs = tuple(sorted({(min(a, b), max(a, b)) for a, b in adjacent_pairs}))
-        L = len(links)
-        adj = set(self.adjacent_pairs)
-        self.touching_pairs = tuple(
-            sorted({(min(a, b), max(a, b)) for a, b in touching_pairs} - adj)
-        )
-        skip = adj | set(self.touching_pairs)
-        self.self_collision_pairs = tuple(
-            (i, j) for i in range(L) for j in range(i + 1, L) if (i, j) not in skip
-        )
         self.ee_frame = ee_frame
         self.collision_model = collision_model
         self._ang = slice(5, 6) if dim == 2 else slice(3, 6)
@@ -145,6 +142,7 @@ class Robot:
             self._base0[2] = self.base_height
         self.task_rows = tuple(task_rows) if task_rows is not None else self._generic_task_rows()
         self._setup_manipulability()
+        self.touching_pairs, self.self_collision_pairs = self._self_collision_pairs()
         self.d_B_bar = self._d_B_bar()
         self.d_B_bar_exact = bool(d_B_bar_exact)
 
@@ -318,6 +316,24 @@ class Robot:
         ).copy()
 
     # ----------------------------------------------------------------- build-time helpers
+    def _self_collision_pairs(self):
+        """(touching, monitored): the non-adjacent link pairs split by whether their ellipsoids
+        overlap at the reference pose q = 0 (one vectorised exact test)."""
+        from ltlabs.geometry import pair_separated
+
+        L = len(self.links)
+        adj = set(self.adjacent_pairs)
+        pairs = [(i, j) for i in range(L) for j in range(i + 1, L) if (i, j) not in adj]
+        if not pairs:
+            return (), ()
+        k = self.kinematics(np.zeros(self.nq))
+        a, b = np.array(pairs).T
+        s = self.link_semi_axes
+        sep = pair_separated(k.centers[a], k.rotations[a], s[a], k.centers[b], k.rotations[b], s[b])
+        touching = tuple(p for p, ok in zip(pairs, sep, strict=True) if not ok)
+        monitored = tuple(p for p, ok in zip(pairs, sep, strict=True) if ok)
+        return touching, monitored
+
     def _generic_task_rows(self) -> tuple[int, ...]:
         """Largest candidate row set whose Jacobian block has full row rank at random q."""
         rng = np.random.default_rng(0)

@@ -215,7 +215,6 @@ def build_urdf(
         adjacent.append((joint_link.get(p, 0), m))
 
     ee = _end_effector(model, end_effector)
-    touching = _overlapping_at_neutral(model, infos, set(adjacent))
     robot = Robot(
         model,
         infos,
@@ -224,7 +223,6 @@ def build_urdf(
         base_height=spec.base_height,
         ee_frame=ee,
         adjacent_pairs=adjacent,
-        touching_pairs=touching,
         kind="urdf",
         collision_model=col,
         d_B_bar_exact=False,
@@ -270,19 +268,3 @@ def ellipsoids_separated(a, b) -> bool:
     """Whether two ellipsoids ``(center, rotation, semi_axes)`` are disjoint: the exact pencil
     test of :func:`ltlabs.geometry.pair_separated` (Wang, Wang & Kim 2001)."""
     return bool(pair_separated(*a, *b)[0])
-
-
-def _overlapping_at_neutral(model, infos, adjacent) -> list[tuple[int, int]]:
-    """Non-adjacent link pairs whose ellipsoids overlap at q = 0 (one vectorised exact test)."""
-    data = model.createData()
-    pin.framesForwardKinematics(model, data, pin.neutral(model))
-    c = np.array([data.oMf[li.frame_id].translation for li in infos])
-    R = np.array([data.oMf[li.frame_id].rotation for li in infos])
-    s = np.array([li.semi_axes for li in infos], dtype=float)
-    pairs = [(i, j) for i in range(len(infos)) for j in range(i + 1, len(infos))]
-    pairs = [p for p in pairs if p not in adjacent]
-    if not pairs:
-        return []
-    a, b = np.array(pairs).T
-    sep = pair_separated(c[a], R[a], s[a], c[b], R[b], s[b])
-    return [p for p, ok in zip(pairs, sep, strict=True) if not ok]

@@ -63,8 +63,16 @@ _REGION = ("center", "radius", "labels")
 _AGENT = ("robot", "start", "sensing_radius", "connected_to", "task")
 _START = ("base", "joints")
 _LINK = ("length", "mass", "width", "pad")
-_ROBOT_BUILTIN = ("model", "links", "base_semi_axes", "base_mass", "base_height")
-_ROBOT_URDF = ("urdf", "base", "ellipsoids_from", "base_semi_axes", "base_mass", "base_height")
+_ROBOT_BUILTIN = ("model", "links", "base_semi_axes", "base_mass", "base_height", "torque_limit")
+_ROBOT_URDF = (
+    "urdf",
+    "base",
+    "ellipsoids_from",
+    "base_semi_axes",
+    "base_mass",
+    "base_height",
+    "torque_limit",
+)
 _PLANNER = ("suffix_weight", "stay_cost", "connectivity", "connectivity_margin")
 _CONTROLLER = ("k", "lambda", "rho", "sigma", "c_hat0", "epsilon")
 _SIMULATION = (
@@ -325,7 +333,8 @@ class _Parser:
         links = default_links(model)
         if "links" in r:
             links = self.links(r["links"], f"{loc}.links", model)
-        return RobotSpec(model=model, links=links, **self.base_fields(r, loc, dim))
+        fields = self.base_fields(r, loc, dim, n_coordinates=2 + len(links))
+        return RobotSpec(model=model, links=links, **fields)
 
     def urdf_robot(self, value: Mapping, loc: str, dim: int) -> RobotSpec:
         r = self.mapping(value, loc, _ROBOT_URDF)
@@ -352,8 +361,12 @@ class _Parser:
             **self.base_fields(r, loc, dim),
         )
 
-    def base_fields(self, r: dict, loc: str, dim: int) -> dict:
+    def base_fields(self, r: dict, loc: str, dim: int, n_coordinates: int | None = None) -> dict:
         out: dict = {}
+        if "torque_limit" in r:
+            out["torque_limit"] = self.torque_limit(
+                r["torque_limit"], f"{loc}.torque_limit", n_coordinates
+            )
         if "base_semi_axes" in r:
             axes = r["base_semi_axes"]
             sub = f"{loc}.base_semi_axes"
@@ -382,6 +395,20 @@ class _Parser:
                 r["base_height"], f"{loc}.base_height", kind="non-negative"
             )
         return out
+
+    def torque_limit(self, value: object, loc: str, count: int | None):
+        """One positive number, or one per coordinate of q (``count``; None: a URDF robot, whose
+        count is checked when the model is built)."""
+        if _is_number(value):
+            return self.number(value, loc, kind="positive")
+        what = f"{count} numbers (base x, base y, then one per joint)" if count else "numbers"
+        if not isinstance(value, (list, tuple)) or not value:
+            raise self.fail(
+                loc, f"expected a positive number or a list of {what}, got {_show(value)}"
+            )
+        if count is not None and len(value) != count:
+            raise self.fail(loc, f"expected {what}, got {len(value)}")
+        return tuple(self.number(v, f"{loc}[{n}]", kind="positive") for n, v in enumerate(value))
 
     def links(self, value: object, loc: str, model: str) -> tuple[LinkSpec, ...]:
         if not isinstance(value, (list, tuple)) or not value:

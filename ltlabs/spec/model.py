@@ -55,6 +55,11 @@ class RobotSpec:
       - ``"planar_arm"``: planar base + n revolute links (axes along z);
       - ``"spatial_arm"``: planar base moving in 3D + an arm of ≥ 3 joints (yaw, then pitch axes);
       - ``"urdf"``: a URDF file (``urdf``, resolved to an absolute path) mounted on the base.
+
+    ``torque_limit``: None (no limit), one positive number (|τ_k| ≤ it for every coordinate: base
+    forces in N, joint torques in N·m) or one per coordinate of q (base x, base y, then the joints
+    in the order of ``start.joints``). The built :class:`~ltlabs.robots.Robot` carries it as the
+    (nq,) array ``robot.torque_limit`` (or None).
     """
 
     model: str = "paper"
@@ -65,6 +70,7 @@ class RobotSpec:
     urdf: str | None = None
     urdf_base: str = "planar"
     ellipsoids_from: str = "collision"
+    torque_limit: float | tuple[float, ...] | None = None
 
 
 @dataclass(frozen=True)
