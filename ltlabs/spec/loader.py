@@ -66,6 +66,7 @@ _LINK = ("length", "mass", "width", "pad")
 _ROBOT_BUILTIN = ("model", "links", "base_semi_axes", "base_mass", "base_height", "torque_limit")
 _ROBOT_URDF = (
     "urdf",
+    "example",
     "base",
     "ellipsoids_from",
     "base_semi_axes",
@@ -320,7 +321,7 @@ class _Parser:
             return RobotSpec(model="paper", links=default_links("paper"))
         if isinstance(value, str):  # shorthand: robot: planar_arm
             value = {"model": value}
-        if isinstance(value, Mapping) and "urdf" in value:
+        if isinstance(value, Mapping) and ("urdf" in value or "example" in value):
             return self.urdf_robot(value, loc, dim)
         if isinstance(value, Mapping):
             for key in value:
@@ -338,14 +339,24 @@ class _Parser:
 
     def urdf_robot(self, value: Mapping, loc: str, dim: int) -> RobotSpec:
         r = self.mapping(value, loc, _ROBOT_URDF)
-        urdf = r["urdf"]
+        if "urdf" in r and "example" in r:
+            raise self.fail(
+                loc, "give either 'urdf' (a file) or 'example' (a robot name), not both"
+            )
+        key = "urdf" if "urdf" in r else "example"
+        urdf = r[key]
         if dim != 3:
-            raise self.fail(f"{loc}.urdf", f"a URDF robot needs workspace.dim 3, got {dim}")
-        if not isinstance(urdf, str) or not urdf:
+            raise self.fail(f"{loc}.{key}", f"a URDF robot needs workspace.dim 3, got {dim}")
+        if key == "example":
+            path = self.example_urdf(urdf, f"{loc}.example")
+        elif not isinstance(urdf, str) or not urdf:
             raise self.fail(f"{loc}.urdf", f"expected a path to a URDF file, got {_show(urdf)}")
-        path = Path(urdf).expanduser()
-        if not path.is_absolute():
-            path = Path(self.source).resolve().parent / path
+        elif urdf.startswith("package://"):
+            path = self.package_urdf(urdf, f"{loc}.urdf")
+        else:
+            path = Path(urdf).expanduser()
+            if not path.is_absolute():
+                path = Path(self.source).resolve().parent / path
         if path.is_dir():
             raise self.fail(f"{loc}.urdf", f"is a directory, expected a URDF file: {str(path)!r}")
         if not path.is_file():
@@ -360,6 +371,26 @@ class _Parser:
             ),
             **self.base_fields(r, loc, dim),
         )
+
+    def example_urdf(self, name: object, loc: str) -> Path:
+        from ltlabs.spec.packages import resolve_example
+
+        if not isinstance(name, str) or not name:
+            raise self.fail(
+                loc, f"expected the name of an example-robot-data robot, got {_show(name)}"
+            )
+        try:
+            return resolve_example(name)
+        except LookupError as exc:
+            raise self.fail(loc, str(exc)) from None
+
+    def package_urdf(self, uri: str, loc: str) -> Path:
+        from ltlabs.spec.packages import resolve_package_uri
+
+        try:
+            return resolve_package_uri(uri)
+        except LookupError as exc:
+            raise self.fail(loc, str(exc)) from None
 
     def base_fields(self, r: dict, loc: str, dim: int, n_coordinates: int | None = None) -> dict:
         out: dict = {}
