@@ -78,7 +78,7 @@ class _Agents:
     """Robot models and start configurations, built once per agent."""
 
     def __init__(self, mission: Mission):
-        from ltlabs.robots import build_robot
+        from ltlabs.robots.team import robot_of
 
         dim = mission.workspace.dim
         self.robot, self.q, self.errors = {}, {}, []
@@ -87,7 +87,7 @@ class _Agents:
             loc = f"agents.{a.name}.robot"
             try:
                 if a.robot not in cache:
-                    cache[a.robot] = build_robot(a.robot, dim)
+                    cache[a.robot] = robot_of(a.robot, dim)
                 robot = cache[a.robot]
             except LtlabsError as exc:
                 msg = exc.message if isinstance(exc, SpecError) else str(exc)

@@ -130,9 +130,9 @@ def cost_matrix(centers: np.ndarray, stay_cost: float) -> np.ndarray:
 
 
 def _d_bar_of(mission: Mission, agent: str) -> float:
-    from ltlabs.robots import build_robot
+    from ltlabs.robots.team import build_team
 
-    return float(build_robot(mission.agent(agent).robot, mission.workspace.dim).d_B_bar)
+    return build_team(mission).d_bar[agent]
 
 
 def transition_system(

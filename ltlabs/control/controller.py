@@ -18,8 +18,9 @@ length L_i of :meth:`TeamController.set_round`):
 - β_iw = 1 − ‖p_Bi‖² / (r0 − d̄_Bi)² (paper: (r_w − d̄)² − ‖p_B‖², r_w meaning r0);
 - β_{ij,c} = φ_c(η_{ij,c} / d_con²), η_{ij,c} = d_con² − ‖p_Bi − p_Bj‖² (quintic, C² everywhere);
 - β_{i_m,j_l} = φ_a(Δ_{i_m,j_l} / Δ̄) over links of sensed agents j and over the agent's own
-  link pairs that are not joined by a joint (``Robot.adjacent_pairs`` are left out: they touch by
-  construction); Δ is the geometry layer's ``pair_barrier`` value;
+  monitored self-collision pairs (``Robot.self_collision_pairs``: non-adjacent pairs minus those
+  touching at the reference pose, the SRDF convention; ``Team.self_a/self_b``); Δ is the geometry
+  layer's ``pair_barrier`` value;
 - Δ_{i_m,π_k}: the same barrier between link m and the region sphere π_k, for every region other
   than the current and the target one. The paper leaves it unsaturated; it grows like distance⁸, so
   β_i would not be bounded (the paper says it is): it is saturated by φ_a like the pair terms.
@@ -89,6 +90,10 @@ class LocalPotential:
     grad_neighbours: dict[int, np.ndarray]
 
 
+def _tup(x) -> tuple:
+    return tuple(float(v) for v in x)
+
+
 def _constant_manipulability(robot, samples: int = 16):
     """(det J Jᵀ, zero gradient) if the robot's manipulability does not depend on q, else None.
 
@@ -110,44 +115,100 @@ def _constant_manipulability(robot, samples: int = 16):
     return float(np.mean(vals)), np.zeros(robot.nq)
 
 
+@dataclass
+class _NearPairs:
+    """The pair factors of β that act at one configuration: rows ``[0, n_inter)`` are link pairs
+    of two agents, ``[n_inter, n_link)`` own link pairs, ``[n_link, P)`` link–region pairs."""
+
+    a: np.ndarray  # (P,) first link of every row
+    b: np.ndarray  # (n_link,) second link of the link rows
+    region: np.ndarray  # (P − n_link,) region of the link–region rows
+    bar: np.ndarray  # (P,) Δ̄ of every row
+    n_inter: int
+
+    @property
+    def n_link(self) -> int:
+        return len(self.b)
+
+    @property
+    def size(self) -> int:
+        return len(self.a)
+
+
 class TeamController:
     """The controller of every agent of a team, for one round at a time.
 
     Parameters
     ----------
-    mission : Mission
-    robots : list of Robot, in the order of ``mission.agents``
-    gains : Gains, optional (``Gains.from_mission(mission)``)
+    team : ltlabs.robots.team.Team (``build_team(mission)``)
+    gains : Gains, optional (the mission's ``controller:`` options)
     """
 
-    def __init__(self, mission, robots, gains: Gains | None = None):
-        self.mission = mission
-        self.robots = list(robots)
-        self.gains = gains or Gains.from_mission(mission)
-        g = self.gains
-        self.N = N = len(self.robots)
-        self.dim = mission.workspace.dim
-        self.r0 = float(mission.workspace.radius)
+    def __init__(self, team, gains: Gains | None = None):
+        self.team = team
+        self.mission = mission = team.mission
+        self.gains = g = gains or mission.controller
+        self.robots = list(team.robots)
+        self.N = team.N
+        self.dim = team.dim
+        self.r0 = team.r0
+        self.names = team.names
+        self.d_con, self.must, self.d_B = team.d_con, team.must, team.d_B
+        self.n, self.q_off, self.coord_agent = list(team.n), team.q_off, team.coord_agent
+        self.l_off, self.Lt, self.link_agent = team.l_off, team.Lt, team.link_agent
+        self.semi, self.rho = team.semi, team.rho
+        self.region_c, self.region_r = team.region_c, team.region_r
+        self.JB_all = team.J_base
+        self.ws_R2 = (self.r0 - self.d_B) ** 2
+        ci, cj = np.nonzero(self.must)
+        self.conn_i, self.conn_j = ci.astype(int), cj.astype(int)
+        self.conn_d2 = self.d_con[ci, cj] ** 2
         self.L = float(g.length) if g.length else self.r0  # until a round sets L_i
-        self.names = mission.agent_names
-        d_con = np.array([a.sensing_radius for a in mission.agents], float)
-        self.d_con = np.minimum(d_con[:, None], d_con[None, :])  # symmetric d_con_ij
-        idx = {n: i for i, n in enumerate(self.names)}
-        self.must = np.zeros((N, N), bool)  # must[i, j]: j ∈ Ñ_i
-        for i, a in enumerate(mission.agents):
-            for nb in a.connected_to:
-                self.must[i, idx[nb]] = True
-        self.d_B = np.array([r.d_B_bar for r in self.robots], float)
-        self.n = [r.nq for r in self.robots]
-        self.q_off = np.concatenate([[0], np.cumsum(self.n)]).astype(int)
-        nl = [len(r.link_names) for r in self.robots]
-        self.l_off = np.concatenate([[0], np.cumsum(nl)]).astype(int)
-        self.Lt = int(self.l_off[-1])
-        self.link_agent = np.repeat(np.arange(N), nl)
-        self.semi = np.concatenate([np.asarray(r.link_semi_axes, float) for r in self.robots])
-        self.rho = np.max(self.semi, axis=1)  # bounding-sphere radius of every link
-        self._set_scales([self.L] * N)
+        self._set_scales([self.L] * self.N)
         self._build_pairs()
+        self._build_manipulability()
+        self.goals = [np.zeros(n) for n in self.n]
+        self.set_round(None, None, None)
+
+    # ------------------------------------------------------------------ team constants
+    def _build_pairs(self):
+        """Link-pair lists of the team with their Δ̄ (cached per pair of link shapes) and the
+        squared centre distances below which each pair is evaluated."""
+        t, act = self.team, self.gains.activation
+        self.inter_a, self.inter_b = t.inter_a, t.inter_b
+        self.inter_ag_a = self.link_agent[self.inter_a]
+        self.inter_ag_b = self.link_agent[self.inter_b]
+        self.self_a, self.self_b = t.self_a, t.self_b
+        self.inter_bar = np.array(
+            [
+                min(
+                    activation_bar(_tup(self.semi[a]), _tup(self.semi[b]), 0.0, act),
+                    sensing_bar(
+                        _tup(self.semi[a]),
+                        _tup(self.semi[b]),
+                        self.d_B[i],
+                        self.d_B[j],
+                        self.d_con[i, j],
+                    ),
+                )
+                for a, b, i, j in zip(
+                    self.inter_a, self.inter_b, self.inter_ag_a, self.inter_ag_b, strict=True
+                )
+            ]
+        )
+        self.self_bar = np.array(
+            [
+                activation_bar(_tup(self.semi[a]), _tup(self.semi[b]), 0.0, act)
+                for a, b in zip(self.self_a, self.self_b, strict=True)
+            ]
+        )
+        # bounding spheres closer than ``activation``: constants compared on every evaluation
+        rho = self.rho
+        self.inter_act2 = (rho[self.inter_a] + rho[self.inter_b] + act) ** 2
+        self.self_act2 = (rho[self.self_a] + rho[self.self_b] + act) ** 2
+
+    def _build_manipulability(self):
+        """Which agents have a constant det J Jᵀ (their factor is a constant of the team)."""
         self.const_manip = [_constant_manipulability(r) for r in self.robots]
         # ln (det J Jᵀ)² and det J Jᵀ of the constant-manipulability agents (0 and nan where it
         # varies: those are evaluated per call)
@@ -158,83 +219,16 @@ class TeamController:
             ]
         )
         self.const_man = np.array([np.nan if c is None else c[0] for c in self.const_manip])
-        self.ws_R2 = (self.r0 - self.d_B) ** 2
         self.varying_manip = np.flatnonzero([c is None for c in self.const_manip])
-        d = self.dim
-        self.JB_all = np.zeros((N * d, int(self.q_off[-1])))
-        for i, r in enumerate(self.robots):
-            q0 = np.zeros(r.nq)
-            self.JB_all[i * d : (i + 1) * d, self.q_off[i] : self.q_off[i + 1]] = r.kinematics(
-                q0
-            ).J_base
-        ci, cj = np.nonzero(self.must)
-        self.conn_i, self.conn_j = ci.astype(int), cj.astype(int)
-        self.conn_d2 = self.d_con[ci, cj] ** 2
-        self.coord_agent = np.repeat(np.arange(N), self.n)
-        self.region_c = np.array([np.asarray(r.center, float) for r in mission.regions])
-        self.region_r = np.array([r.radius for r in mission.regions], float)
-        self.goals = [np.zeros(n) for n in self.n]
-        self.set_round(None, None, None)
-
-    # ------------------------------------------------------------------ round constants
-    def _build_pairs(self):
-        """Static link-pair lists with their Δ̄ (cached per pair of link shapes)."""
-        g, N = self.gains, self.N
-        ia, ib = [], []
-        for i in range(N):
-            for j in range(i + 1, N):
-                a = np.arange(self.l_off[i], self.l_off[i + 1])
-                b = np.arange(self.l_off[j], self.l_off[j + 1])
-                A, B = np.meshgrid(a, b, indexing="ij")
-                ia.append(A.ravel())
-                ib.append(B.ravel())
-        self.inter_a = np.concatenate(ia) if ia else np.zeros(0, int)
-        self.inter_b = np.concatenate(ib) if ib else np.zeros(0, int)
-        self.inter_ag_a = self.link_agent[self.inter_a]
-        self.inter_ag_b = self.link_agent[self.inter_b]
-        sa, sb = [], []
-        for i, r in enumerate(self.robots):
-            adj = set(map(tuple, r.adjacent_pairs))
-            L = len(r.link_names)
-            for m in range(L):
-                for l in range(m + 1, L):
-                    if (m, l) not in adj:
-                        sa.append(self.l_off[i] + m)
-                        sb.append(self.l_off[i] + l)
-        self.self_a = np.array(sa, int)
-        self.self_b = np.array(sb, int)
-
-        def tup(x):
-            return tuple(float(v) for v in x)
-
-        inter_bar = np.empty(len(self.inter_a))
-        for p, (a, b) in enumerate(zip(self.inter_a, self.inter_b, strict=True)):
-            i, j = self.link_agent[a], self.link_agent[b]
-            act = activation_bar(tup(self.semi[a]), tup(self.semi[b]), 0.0, g.activation)
-            sen = sensing_bar(
-                tup(self.semi[a]), tup(self.semi[b]), self.d_B[i], self.d_B[j], self.d_con[i, j]
-            )
-            inter_bar[p] = min(act, sen)
-        self.inter_bar = inter_bar
-        # squared centre distance below which a pair is evaluated (bounding spheres closer than
-        # ``activation``): constants of the team, compared against on every evaluation
-        act, rho = g.activation, self.rho
-        self.inter_act2 = (rho[self.inter_a] + rho[self.inter_b] + act) ** 2
-        self.self_act2 = (rho[self.self_a] + rho[self.self_b] + act) ** 2
-        self.self_bar = np.array(
-            [
-                activation_bar(tup(self.semi[a]), tup(self.semi[b]), 0.0, g.activation)
-                for a, b in zip(self.self_a, self.self_b, strict=True)
-            ]
-        )
 
     def _set_scales(self, lengths):
         """γ_i metric (paper eq. gamma_i in normalised lengths): base translations / L_i; a joint
         angle moves points of the agent by at most d̄_B per radian, so joints are weighted
         d̄_B / L_i."""
+        g = self.gains
         self.lengths = np.asarray(lengths, float)
         # per-agent energy scale: E0, grown with L_i² beyond stiff_length (see Gains)
-        self.E0 = self.gains.E0 * np.maximum(1.0, self.lengths / self.gains.stiff_length) ** 2
+        self.E0 = g.E0 * np.maximum(1.0, self.lengths / g.stiff_length) ** 2
         self.scale2 = []
         for r, L in zip(self.robots, self.lengths, strict=True):
             s = np.full(r.nq, r.d_B_bar / L)
@@ -242,30 +236,36 @@ class TeamController:
             self.scale2.append(s**2)
         self.scale2_all = np.concatenate(self.scale2)
 
+    # ------------------------------------------------------------------ round constants
     def set_round(self, goals, sources, targets, q_start=None):
         """Fix the round's goal configurations q_{k'_i}, the regions L̃ each agent avoids (every
         region other than its current and target one) and the length scales L_i of γ_i.
 
         L_i = ``Gains.length`` if set, else max(f ‖p_B(q_i(t0)) − p_B(q_{k'_i})‖, r_{k'_i}) with
         f = ``Gains.length_factor``: every moving agent starts its round at γ_i ≈ 1/f² whatever
-        the distance, so the
-        navigation function has the same shape (and the agents similar transit times) in a
-        12 m and a 100 m workspace.
+        the distance, so the navigation function has the same shape (and the agents similar
+        transit times) in a 12 m and a 100 m workspace.
         """
         if goals is not None:
             self.goals = [np.asarray(goals[n], float) for n in self.names]
         self.goal_all = np.concatenate(self.goals)
-        if self.gains.length:
-            self._set_scales([float(self.gains.length)] * self.N)
+        self._set_round_lengths(targets, q_start)
+        self._set_avoided_regions(sources, targets)
+
+    def _set_round_lengths(self, targets, q_start):
+        g = self.gains
+        if g.length:
+            self._set_scales([float(g.length)] * self.N)
         elif q_start is not None and targets is not None:
             L = []
             for i, n in enumerate(self.names):
                 r = self.robots[i]
                 dist = np.linalg.norm(r.base_position(q_start[n]) - r.base_position(self.goals[i]))
-                L.append(
-                    max(self.gains.length_factor * dist, self.mission.region(targets[n]).radius)
-                )
+                L.append(max(g.length_factor * dist, self.mission.region(targets[n]).radius))
             self._set_scales(L)
+
+    def _set_avoided_regions(self, sources, targets):
+        """Link–region pairs of the round (every region but the agent's source and target)."""
         names = self.mission.region_names
         K = len(names)
         rl_link, rl_reg = [], []
@@ -279,20 +279,14 @@ class TeamController:
                 for link in range(self.l_off[i], self.l_off[i + 1]):
                     rl_link.append(link)
                     rl_reg.append(k)
+        act = self.gains.activation
         self.reg_link = np.array(rl_link, int)
         self.reg_k = np.array(rl_reg, int)
         self.reg_center = self.region_c[self.reg_k]
-        self.reg_act2 = (
-            self.rho[self.reg_link] + self.region_r[self.reg_k] + self.gains.activation
-        ) ** 2
+        self.reg_act2 = (self.rho[self.reg_link] + self.region_r[self.reg_k] + act) ** 2
         self.reg_bar = np.array(
             [
-                activation_bar(
-                    tuple(float(v) for v in self.semi[a]),
-                    None,
-                    float(self.region_r[k]),
-                    self.gains.activation,
-                )
+                activation_bar(_tup(self.semi[a]), None, float(self.region_r[k]), act)
                 for a, k in zip(self.reg_link, self.reg_k, strict=True)
             ]
         )
@@ -343,77 +337,17 @@ class TeamController:
         q, dq : list of (n_i,) arrays
         c_hat : (N,) array
         """
-        g, N, d = self.gains, self.N, self.dim
+        g, N = self.gains, self.N
         kin = kin or [r.kinematics(qi) for r, qi in zip(self.robots, q, strict=True)]
         centers = np.concatenate([k.centers for k in kin])
         rotations = np.concatenate([k.rotations for k in kin])
         base = np.stack([k.base for k in kin])
-        diff = base[:, None, :] - base[None, :, :]
-        sensed = np.sqrt(np.sum(diff * diff, axis=-1)) <= self.d_con
-        np.fill_diagonal(sensed, False)
-
-        # --- every near ellipsoid pair in one vectorised barrier call. Pairs of agents beyond
-        # the sensing radius, and pairs whose bounding spheres are ≥ activation apart, are
-        # saturated (factor 1, no gradient: see ltlabs.control.dbar) and skipped.
-        cand = sensed[self.inter_ag_a, self.inter_ag_b]
-        dc = centers[self.inter_a] - centers[self.inter_b]
-        act = np.flatnonzero(cand & (np.sum(dc * dc, axis=1) < self.inter_act2))
-        ds = centers[self.self_a] - centers[self.self_b]
-        s_act = np.flatnonzero(np.sum(ds * ds, axis=1) < self.self_act2)
-        dr = centers[self.reg_link] - self.reg_center
-        r_act = np.flatnonzero(np.sum(dr * dr, axis=1) < self.reg_act2)
-        sa_, sb_ = self.self_a[s_act], self.self_b[s_act]
-        rl, rk = self.reg_link[r_act], self.reg_k[r_act]
-        pa = np.concatenate([self.inter_a[act], sa_, rl])
-        pb_link = np.concatenate([self.inter_b[act], sb_])
-        n_link_pairs = len(pb_link)
-        bar = np.concatenate([self.inter_bar[act], self.self_bar[s_act], self.reg_bar[r_act]])
-        P = len(pa)
-        if P:
-            cb = np.concatenate([centers[pb_link], self.region_c[rk]])
-            Rb = np.concatenate([rotations[pb_link], np.broadcast_to(np.eye(d), (len(rk), d, d))])
-            sb = np.concatenate([self.semi[pb_link], np.repeat(self.region_r[rk][:, None], d, 1)])
-            B = pair_barrier(centers[pa], rotations[pa], self.semi[pa], cb, Rb, sb)
-            lnf, dln = self._pair_factors(B.value, bar)
-        else:
-            lnf = dln = np.zeros(0)
-        ag_a = self.link_agent[pa]
-        ag_b = np.full(P, -1)
-        ag_b[: len(act)] = self.link_agent[pb_link[: len(act)]]
-        ag_b[len(act) : n_link_pairs] = -1  # self pairs: counted once, on agent a
+        sensed = self._sensing(base)
+        near = self._near_pairs(centers, sensed)
         ln_beta = np.zeros(N)
-        if P:
-            inter = slice(0, len(act))
-            ln_beta += np.bincount(ag_a, weights=lnf, minlength=N)
-            ln_beta += np.bincount(ag_b[inter], weights=lnf[inter], minlength=N)
-
-        # --- base terms: workspace, connectivity (vectorised); manipulability
-        R2 = self.ws_R2
-        val = 1.0 - np.sum(base * base, axis=1) / R2
-        ok = val > 0.0
-        ln_beta += np.where(ok, np.log(np.where(ok, val, 1.0)), _NEG_INF)
-        Gb_own = np.where(ok[:, None], (-2.0 / (R2 * np.where(ok, val, 1.0)))[:, None] * base, 0.0)
-        ci, cj = self.conn_i, self.conn_j
-        if ci.size:
-            e = base[ci] - base[cj]
-            d2 = self.conn_d2
-            fc, fpc = phi_c(1.0 - np.sum(e * e, axis=1) / d2)
-            okc = fc > 0.0
-            fs = np.where(okc, fc, 1.0)
-            ln_beta += np.bincount(ci, weights=np.where(okc, np.log(fs), _NEG_INF), minlength=N)
-            gc = np.where(okc, fpc / fs * (-2.0 / d2), 0.0)[:, None] * e
-        ln_beta += self.const_ln_man
-        man = self.const_man.copy()
-        man_grad = {}
-        for i in self.varying_manip:
-            m, gm = self.robots[i].manipulability(q[i])
-            man[i] = m
-            if m > 0.0:
-                ln_beta[i] += 2.0 * np.log(m)
-                man_grad[i] = 2.0 * gm / m
-            else:
-                ln_beta[i] = _NEG_INF
-
+        B, dln = self._add_pair_factors(ln_beta, near, centers, rotations)
+        G_base = self._add_base_factors(ln_beta, base)
+        man, man_grad = self._add_manipulability_factors(ln_beta, q)
         beta = np.exp(ln_beta)
         qa = np.concatenate(q)
         err = qa - self.goal_all
@@ -421,49 +355,8 @@ class TeamController:
         phi, dphi_dg, dphi_db = navigation(gamma, beta, k=g.k, rho=g.rho, E0=self.E0)
         w = dphi_db * beta  # coefficient of ∇ ln β_i in ∇φ_i
         grad_all = (dphi_dg[self.coord_agent] * 2.0 * self.scale2_all) * err
-
-        # --- assemble ∇_{q_i}φ_i + Σ_j ∇_{q_i}φ_j through the frame Jacobians
-        Gb = w[:, None] * Gb_own
-        if ci.size:
-            wc = w[ci][:, None] * gc
-            np.add.at(Gb, ci, wc)
-            np.add.at(Gb, cj, -wc)
-        Gc = Gw = None
-        if P:
-            coef = w[ag_a].copy()
-            coef[inter] += w[ag_b[inter]]
-            s = (coef * dln)[:, None]
-            Gc = np.zeros((self.Lt, d))
-            np.add.at(Gc, pa, s * B.d_ca)
-            np.add.at(Gc, pb_link, s[:n_link_pairs] * B.d_cb[:n_link_pairs])
-            Gw = np.zeros((self.Lt, B.d_wa.shape[1]))
-            np.add.at(Gw, pa, s * B.d_wa)
-            np.add.at(Gw, pb_link, s[:n_link_pairs] * B.d_wb[:n_link_pairs])
-            near_links = np.zeros(self.Lt, bool)
-            near_links[pa] = True
-            near_links[pb_link] = True
-            near_agents = np.unique(self.link_agent[near_links])
-        else:
-            near_agents = ()
-        # base factors: p_B = J_base q is linear in the base coordinates (robot contract), so the
-        # team's base Jacobians form one constant matrix
-        grad_all = grad_all + Gb.ravel() @ self.JB_all
-        for i, gm in man_grad.items():
-            grad_all[self.q_off[i] : self.q_off[i + 1]] += w[i] * gm
-        for i in near_agents:
-            k_i = kin[i]
-            sl = slice(self.l_off[i], self.l_off[i + 1])
-            grad_all[self.q_off[i] : self.q_off[i + 1]] += np.einsum(
-                "ldn,ld->n", k_i.J_lin, Gc[sl]
-            ) + np.einsum("lwn,lw->n", k_i.J_ang, Gw[sl])
-        v_all = np.concatenate(dq)
-        c_hat = np.asarray(c_hat, float)
-        qn = np.sqrt(np.bincount(self.coord_agent, weights=qa * qa, minlength=N))
-        vv = np.bincount(self.coord_agent, weights=v_all * v_all, minlength=N)
-        c_dot = g.sigma * vv * qn
-        tau_all = -grad_all - (c_hat * qn + g.lambda_)[self.coord_agent] * v_all
-        if d == 3:
-            tau_all += np.concatenate([r.gravity(x) for r, x in zip(self.robots, q, strict=True)])
+        grad_all += self._beta_gradient(w, G_base, man_grad, near, B, dln, kin)
+        tau_all, c_dot, qn = self._control_law(q, qa, np.concatenate(dq), c_hat, grad_all)
         return TeamEval(
             tau_all=tau_all,
             c_hat_dot=c_dot,
@@ -479,6 +372,136 @@ class TeamController:
             q_norm=qn,
             q_off=self.q_off,
         )
+
+    def _sensing(self, base):
+        """sensed[i, j]: j's base is within d_con_ij of i's (i ≠ j)."""
+        diff = base[:, None, :] - base[None, :, :]
+        sensed = np.sqrt(np.sum(diff * diff, axis=-1)) <= self.d_con
+        np.fill_diagonal(sensed, False)
+        return sensed
+
+    def _near_pairs(self, centers, sensed) -> _NearPairs:
+        """The pair factors that act: link pairs of sensed agents, own link pairs and link–region
+        pairs whose bounding spheres are closer than ``activation``. The others are saturated
+        (factor 1, no gradient: see :mod:`ltlabs.control.dbar`) and skipped."""
+        cand = sensed[self.inter_ag_a, self.inter_ag_b]
+        dc = centers[self.inter_a] - centers[self.inter_b]
+        act = np.flatnonzero(cand & (np.sum(dc * dc, axis=1) < self.inter_act2))
+        ds = centers[self.self_a] - centers[self.self_b]
+        s_act = np.flatnonzero(np.sum(ds * ds, axis=1) < self.self_act2)
+        dr = centers[self.reg_link] - self.reg_center
+        r_act = np.flatnonzero(np.sum(dr * dr, axis=1) < self.reg_act2)
+        return _NearPairs(
+            a=np.concatenate([self.inter_a[act], self.self_a[s_act], self.reg_link[r_act]]),
+            b=np.concatenate([self.inter_b[act], self.self_b[s_act]]),
+            region=self.reg_k[r_act],
+            bar=np.concatenate([self.inter_bar[act], self.self_bar[s_act], self.reg_bar[r_act]]),
+            n_inter=len(act),
+        )
+
+    def _add_pair_factors(self, ln_beta, near: _NearPairs, centers, rotations):
+        """Add ln φ_a(Δ/Δ̄) of every acting pair to ln β of the agents it belongs to (an
+        inter-agent pair to both, an own pair once); return the barrier and d ln φ_a / dΔ."""
+        if not near.size:
+            return None, np.zeros(0)
+        d, rk, pb = self.dim, near.region, near.b
+        cb = np.concatenate([centers[pb], self.region_c[rk]])
+        Rb = np.concatenate([rotations[pb], np.broadcast_to(np.eye(d), (len(rk), d, d))])
+        sb = np.concatenate([self.semi[pb], np.repeat(self.region_r[rk][:, None], d, 1)])
+        pa = near.a
+        B = pair_barrier(centers[pa], rotations[pa], self.semi[pa], cb, Rb, sb)
+        lnf, dln = self._pair_factors(B.value, near.bar)
+        inter = slice(0, near.n_inter)
+        ln_beta += np.bincount(self.link_agent[pa], weights=lnf, minlength=self.N)
+        ln_beta += np.bincount(self.link_agent[pb[inter]], weights=lnf[inter], minlength=self.N)
+        return B, dln
+
+    def _add_base_factors(self, ln_beta, base):
+        """Add ln β_iw (workspace) and ln β_{ij,c} (connectivity) to ln β; return the gradient
+        of each agent's ln β in its base position as (own term (N, d), connectivity terms)."""
+        N = self.N
+        R2 = self.ws_R2
+        val = 1.0 - np.sum(base * base, axis=1) / R2
+        ok = val > 0.0
+        ln_beta += np.where(ok, np.log(np.where(ok, val, 1.0)), _NEG_INF)
+        G_own = np.where(ok[:, None], (-2.0 / (R2 * np.where(ok, val, 1.0)))[:, None] * base, 0.0)
+        ci, cj = self.conn_i, self.conn_j
+        G_conn = None
+        if ci.size:
+            e = base[ci] - base[cj]
+            d2 = self.conn_d2
+            fc, fpc = phi_c(1.0 - np.sum(e * e, axis=1) / d2)
+            okc = fc > 0.0
+            fs = np.where(okc, fc, 1.0)
+            ln_beta += np.bincount(ci, weights=np.where(okc, np.log(fs), _NEG_INF), minlength=N)
+            G_conn = np.where(okc, fpc / fs * (-2.0 / d2), 0.0)[:, None] * e
+        return G_own, G_conn
+
+    def _add_manipulability_factors(self, ln_beta, q):
+        """Add ln (det J_i J_iᵀ)² to ln β; return det J Jᵀ of every agent and the gradient of
+        its ln² for the agents where it varies."""
+        ln_beta += self.const_ln_man
+        man = self.const_man.copy()
+        man_grad = {}
+        for i in self.varying_manip:
+            m, gm = self.robots[i].manipulability(q[i])
+            man[i] = m
+            if m > 0.0:
+                ln_beta[i] += 2.0 * np.log(m)
+                man_grad[i] = 2.0 * gm / m
+            else:
+                ln_beta[i] = _NEG_INF
+        return man, man_grad
+
+    def _beta_gradient(self, w, G_base, man_grad, near: _NearPairs, B, dln, kin):
+        """Σ_j w_j ∇_{q_i} ln β_j of every agent i (team vector): the base factors through the
+        constant base Jacobian, the pair factors through the link frame Jacobians."""
+        G_own, G_conn = G_base
+        Gb = w[:, None] * G_own
+        ci, cj = self.conn_i, self.conn_j
+        if G_conn is not None:
+            wc = w[ci][:, None] * G_conn
+            np.add.at(Gb, ci, wc)
+            np.add.at(Gb, cj, -wc)
+        # p_B = J_base q is linear in the base coordinates (robot contract)
+        grad = Gb.ravel() @ self.JB_all
+        for i, gm in man_grad.items():
+            grad[self.q_off[i] : self.q_off[i + 1]] += w[i] * gm
+        if not near.size:
+            return grad
+        pa, pb, nl = near.a, near.b, near.n_link
+        inter = slice(0, near.n_inter)
+        coef = w[self.link_agent[pa]]
+        coef[inter] += w[self.link_agent[pb[inter]]]
+        s = (coef * dln)[:, None]
+        Gc = np.zeros((self.Lt, self.dim))
+        np.add.at(Gc, pa, s * B.d_ca)
+        np.add.at(Gc, pb, s[:nl] * B.d_cb[:nl])
+        Gw = np.zeros((self.Lt, B.d_wa.shape[1]))
+        np.add.at(Gw, pa, s * B.d_wa)
+        np.add.at(Gw, pb, s[:nl] * B.d_wb[:nl])
+        near_links = np.zeros(self.Lt, bool)
+        near_links[pa] = True
+        near_links[pb] = True
+        for i in np.unique(self.link_agent[near_links]):
+            k_i = kin[i]
+            sl = slice(self.l_off[i], self.l_off[i + 1])
+            grad[self.q_off[i] : self.q_off[i + 1]] += np.einsum(
+                "ldn,ld->n", k_i.J_lin, Gc[sl]
+            ) + np.einsum("lwn,lw->n", k_i.J_ang, Gw[sl])
+        return grad
+
+    def _control_law(self, q, qa, v_all, c_hat, grad_all):
+        """τ (eq. control law) and ĉ̇ (eq. adaptation law) of every agent, and ‖q_i‖."""
+        g, N, ca = self.gains, self.N, self.coord_agent
+        c_hat = np.asarray(c_hat, float)
+        qn = np.sqrt(np.bincount(ca, weights=qa * qa, minlength=N))
+        vv = np.bincount(ca, weights=v_all * v_all, minlength=N)
+        c_dot = g.sigma * vv * qn
+        tau_all = -grad_all - (c_hat * qn + g.lambda_)[ca] * v_all
+        if self.dim == 3:
+            tau_all += np.concatenate([r.gravity(x) for r, x in zip(self.robots, q, strict=True)])
+        return tau_all, c_dot, qn
 
     # ------------------------------------------------------------------ decentralized form
     def local_potential(self, i: int, q_i, others: dict[int, np.ndarray]) -> LocalPotential:
@@ -503,7 +526,7 @@ class TeamController:
         ln_beta = 0.0
         d_self = np.zeros(n_i)  # d ln β_i / d q_i
         d_nb = {j: np.zeros(self.n[j]) for j in sensed}
-        # own links vs sensed agents' links, own non-adjacent pairs, avoided regions
+        # own links vs sensed agents' links, own monitored pairs, avoided regions
         L_i = len(r_i.link_names)
         rows = []  # (m, source, l_or_k, bar)
         for j in sensed:

@@ -174,11 +174,10 @@ class TeamPlan:
 
 
 def d_bars_of(mission: Mission) -> dict[str, float]:
-    """d̄_B_i of every agent, from its robot model (``ltlabs.robots.build_robot``)."""
-    from ltlabs.robots import build_robot
+    """d̄_B_i of every agent, from its robot model (the mission's ``Team``, built once)."""
+    from ltlabs.robots.team import build_team
 
-    dim = mission.workspace.dim
-    return {a.name: float(build_robot(a.robot, dim).d_B_bar) for a in mission.agents}
+    return build_team(mission).d_bar
 
 
 def must_stay_pairs(mission: Mission) -> list[tuple[str, str]]:

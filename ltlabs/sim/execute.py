@@ -23,7 +23,7 @@ from scipy.integrate import solve_ivp
 from ltlabs.control.controller import TeamController
 from ltlabs.control.params import Gains
 from ltlabs.errors import GuaranteeViolation
-from ltlabs.robots import build_robot
+from ltlabs.robots.team import build_team
 from ltlabs.sim.dynamics import TeamODE
 from ltlabs.sim.goals import goal_configurations
 from ltlabs.sim.monitors import Monitor
@@ -40,12 +40,6 @@ def schedule(mission, plan) -> list[tuple[str, dict[str, tuple[str, str]]]]:
     for _ in range(mission.simulation.suffix_repeats):
         out.extend(("suffix", r) for r in rounds[n_p:])
     return out
-
-
-def build_team(mission, gains: Gains | None = None):
-    """The robots and the :class:`TeamController` of a mission."""
-    robots = [build_robot(a.robot, mission.workspace.dim) for a in mission.agents]
-    return robots, TeamController(mission, robots, gains)
 
 
 def lyapunov(ctrl, q, dq, c_hat, c_true, phi):
@@ -104,9 +98,7 @@ class _Recorder:
             link_rotation=arr("lr", (c.Lt, d, d)),
             link_semi_axes=c.semi.copy(),
             link_agent=c.link_agent.copy(),
-            link_name=tuple(
-                f"{n}/{ln}" for n, r in zip(names, c.robots, strict=True) for ln in r.link_names
-            ),
+            link_name=c.team.link_names,
             rounds=rounds,
             violation=violation,
             wall_seconds=wall,
@@ -128,105 +120,159 @@ def execute(mission, plan, *, progress=None, gains: Gains | None = None, method=
     :func:`raise_on_violation` turns it into :class:`GuaranteeViolation` (exit code 3).
     """
     wall0 = time.perf_counter()
-    sim = mission.simulation
-    robots, ctrl = build_team(mission, gains)
-    names = mission.agent_names
-    N = len(names)
-    c_true = np.array([sim.friction_of(n) for n in names], float)
-    q = [
-        r.q_from(a.start_base, a.start_joints) for r, a in zip(robots, mission.agents, strict=True)
-    ]
-    dq = [np.zeros(r.nq) for r in robots]
-    c_hat = np.full(N, ctrl.gains.c_hat0)
-    monitor = Monitor(mission, ctrl)
-    rec = _Recorder(ctrl)
-    records: list[RoundRecord] = []
-    violation = None
+    run = Execution(mission, gains=gains, method=method, progress=progress)
     plan_rounds = schedule(mission, plan)
-    n_rounds = len(plan_rounds)
-    t0 = 0.0
     for index, (phase, moves) in enumerate(plan_rounds):
-        sources = {a: moves[a][0] for a in names}
-        targets = {a: moves[a][1] for a in names}
-        if all(sources[a] == targets[a] for a in names):
+        sources = {a: moves[a][0] for a in run.names}
+        targets = {a: moves[a][1] for a in run.names}
+        if all(sources[a] == targets[a] for a in run.names):
             continue
-        goals = goal_configurations(mission, robots, dict(zip(names, q, strict=True)), targets)
-        ctrl.set_round(goals, sources, targets, dict(zip(names, q, strict=True)))
-        monitor.new_round(sources, targets)
-        ri = len(records)
-        if progress is not None:
-            progress(index, n_rounds, t0)
+        run.run_round(index, len(plan_rounds), phase, sources, targets)
+        if run.violation is not None:
+            break
+    return run.trace(time.perf_counter() - wall0)
+
+
+class Execution:
+    """The state of one run (team, controller, monitors, the team state between rounds) and its
+    named steps; :func:`execute` drives it round by round."""
+
+    def __init__(self, mission, *, gains=None, method=None, progress=None):
+        self.mission = mission
+        self.sim = sim = mission.simulation
+        self.team = team = build_team(mission)
+        self.ctrl = TeamController(team, gains)
+        self.names = team.names
+        self.method = method or sim.method
+        self.progress = progress
+        self.c_true = np.array([sim.friction_of(n) for n in self.names], float)
+        self.q = team.start_configurations()
+        self.dq = [np.zeros(n) for n in team.n]
+        self.c_hat = np.full(team.N, self.ctrl.gains.c_hat0)
+        self.monitor = Monitor(self.ctrl)
+        self.recorder = _Recorder(self.ctrl)
+        self.records: list[RoundRecord] = []
+        self.violation = None
+        self.t = 0.0
+
+    def trace(self, wall: float) -> Trace:
+        return self.recorder.trace(self.mission, self.c_true, self.records, self.violation, wall)
+
+    def run_round(self, index, n_rounds, phase, sources, targets) -> RoundRecord:
+        """One round: goals, integration to arrival, checks of every sample, the round record."""
+        self.start_round(sources, targets)
+        if self.progress is not None:
+            self.progress(index, n_rounds, self.t)
         ode = TeamODE(
-            ctrl,
-            c_true,
-            progress=(lambda tt, _i=index: progress(_i, n_rounds, tt)) if progress else None,
+            self.ctrl,
+            self.c_true,
+            progress=(lambda tt: self.progress(index, n_rounds, tt)) if self.progress else None,
         )
-        tgt_c = [np.asarray(mission.region(targets[a]).center, float) for a in names]
-        tgt_r = [
-            mission.region(targets[a]).radius - r.d_B_bar
-            for a, r in zip(names, robots, strict=True)
-        ]
-
-        def arrived(t, y, _c=tgt_c, _r=tgt_r):
-            return max(
-                float(np.linalg.norm(r.base_position(y[ctrl.q_off[i] : ctrl.q_off[i + 1]]) - _c[i]))
-                - _r[i]
-                for i, r in enumerate(robots)
-            )
-
-        def guarantee(t, y, _ode=ode):
-            ev = _ode.evaluate(y)
-            with np.errstate(divide="ignore"):
-                lb = np.log(np.maximum(ev.beta, 0.0))
-            m = float(np.min(lb))
-            return max(m, 2.0 * LN_BETA_MIN) - LN_BETA_MIN
-
-        arrived.terminal = True
-        arrived.direction = -1
-        guarantee.terminal = True
-        guarantee.direction = -1
-        y0 = np.concatenate([*q, *dq, c_hat])
-        T = sim.max_time_per_round
-        t_eval = t0 + np.arange(0.0, T, sim.sample_dt)
-        sol = solve_ivp(
-            ode,
-            (t0, t0 + T),
-            y0,
-            method=method or sim.method,
-            rtol=sim.rtol,
-            atol=sim.atol,
-            events=[arrived, guarantee],
-            t_eval=t_eval,
-        )
-        ts, ys = [float(x) for x in sol.t], list(sol.y.T)
-        ended = None
-        if sol.t_events[0].size:
-            ended = "arrived"
-            ts.append(float(sol.t_events[0][0]))
-            ys.append(sol.y_events[0][0])
-        elif sol.t_events[1].size:
-            ended = "guarantee"
-            ts.append(float(sol.t_events[1][0]))
-            ys.append(sol.y_events[1][0])
+        ts, ys, ended = self.integrate(ode, targets)
         rr = RoundRecord(
             index=index,
             phase=phase,
             sources=sources,
             targets=targets,
-            t_start=float(t0),
+            t_start=float(self.t),
             t_end=ts[-1],
             rhs_evaluations=ode.evaluations,
         )
+        y_end = self.check_samples(ode, ts, ys, rr)
+        q, dq, c_hat = ode.unpack(np.array(y_end))
+        self.q, self.dq, self.c_hat = [x.copy() for x in q], [x.copy() for x in dq], c_hat.copy()
+        rr.c_tilde_final = {
+            n: float(self.c_hat[i] - self.c_true[i]) for i, n in enumerate(self.names)
+        }
+        self.close_round(rr, ode, ended, y_end, targets)
+        self.records.append(rr)
+        self.t = rr.t_end
+        return rr
+
+    def start_round(self, sources, targets):
+        """Goal configurations of the round; the controller's and monitors' round constants."""
+        q_now = dict(zip(self.names, self.q, strict=True))
+        goals = goal_configurations(self.team, q_now, targets, gains=self.ctrl.gains)
+        self.ctrl.set_round(goals, sources, targets, q_now)
+        self.monitor.new_round(sources, targets)
+
+    def arrival_event(self, targets):
+        """max_i (‖p_B − p_k'‖ − (r_k' − d̄_B)): crosses 0 downwards when the last agent arrives
+        (Definition 1)."""
+        mission, team = self.mission, self.team
+        tgt_c = [np.asarray(mission.region(targets[a]).center, float) for a in self.names]
+        tgt_r = [
+            mission.region(targets[a]).radius - d for a, d in zip(self.names, team.d_B, strict=True)
+        ]
+        off = team.q_off
+
+        def arrived(t, y):
+            return max(
+                float(np.linalg.norm(r.base_position(y[off[i] : off[i + 1]]) - tgt_c[i])) - tgt_r[i]
+                for i, r in enumerate(team.robots)
+            )
+
+        arrived.terminal = True
+        arrived.direction = -1
+        return arrived
+
+    @staticmethod
+    def guarantee_event(ode):
+        """ln min_i β_i − ln 1e-200: crosses 0 when the controller leaves its domain."""
+
+        def guarantee(t, y):
+            ev = ode.evaluate(y)
+            with np.errstate(divide="ignore"):
+                lb = np.log(np.maximum(ev.beta, 0.0))
+            return max(float(np.min(lb)), 2.0 * LN_BETA_MIN) - LN_BETA_MIN
+
+        guarantee.terminal = True
+        guarantee.direction = -1
+        return guarantee
+
+    def integrate(self, ode, targets):
+        """solve_ivp of the round; the samples every ``sample_dt`` plus the terminal event's
+        state, and how the round ended (``arrived``, ``guarantee`` or None: time limit)."""
+        sim, t0 = self.sim, self.t
+        y0 = np.concatenate([*self.q, *self.dq, self.c_hat])
+        T = sim.max_time_per_round
+        sol = solve_ivp(
+            ode,
+            (t0, t0 + T),
+            y0,
+            method=self.method,
+            rtol=sim.rtol,
+            atol=sim.atol,
+            events=[self.arrival_event(targets), self.guarantee_event(ode)],
+            t_eval=t0 + np.arange(0.0, T, sim.sample_dt),
+        )
+        ts, ys = [float(x) for x in sol.t], list(sol.y.T)
+        ended = None
+        for name, t_ev, y_ev in zip(
+            ("arrived", "guarantee"), sol.t_events, sol.y_events, strict=True
+        ):
+            if t_ev.size:
+                ended = name
+                ts.append(float(t_ev[0]))
+                ys.append(y_ev[0])
+                break
+        return ts, ys, ended
+
+    def check_samples(self, ode, ts, ys, rr):
+        """Record and monitor every sample; fill the round's minima and maxima. Returns the
+        state the round ends in (the first violating sample, or the last one)."""
+        N, robots, ctrl = self.team.N, self.team.robots, self.ctrl
         min_beta = np.full(N, np.inf)
         max_tau = np.zeros(N)
+        y_end = ys[-1]
         for t, y in zip(ts, ys, strict=True):
             qs, dqs, ch = ode.unpack(y)
             ev = ode.evaluate(y)
-            V = lyapunov(ctrl, qs, dqs, ch, c_true, ev.phi)
-            rec.add(t, ri, qs, dqs, ch, ev, V)
+            V = lyapunov(ctrl, qs, dqs, ch, self.c_true, ev.phi)
+            self.recorder.add(t, len(self.records), qs, dqs, ch, ev, V)
             # det J Jᵀ from the robot model, not the controller's (it caches a constant one)
             manip = [r.manipulability(x)[0] for r, x in zip(robots, qs, strict=True)]
-            chk = monitor.check(t, ev.centers, ev.rotations, ev.base, ev.beta, manip, V)
+            chk = self.monitor.check(t, ev.centers, ev.rotations, ev.base, ev.beta, manip, V)
             min_beta = np.minimum(min_beta, ev.beta)
             max_tau = np.maximum(max_tau, [np.linalg.norm(x) for x in ev.tau])
             rr.min_clearance = min(rr.min_clearance, chk.min_clearance)
@@ -234,34 +280,33 @@ def execute(mission, plan, *, progress=None, gains: Gains | None = None, method=
                 rr.min_connectivity_margin, chk.min_connectivity_margin
             )
             if chk.violation is not None:
-                violation = chk.violation
+                self.violation = chk.violation
                 rr.t_end = t
+                y_end = y
                 break
-        y_end = ys[-1] if violation is None else y
-        q, dq, c_hat = ode.unpack(np.array(y_end))
-        q, dq, c_hat = [x.copy() for x in q], [x.copy() for x in dq], c_hat.copy()
-        rr.min_beta = {n: float(min_beta[i]) for i, n in enumerate(names)}
-        rr.max_tau = {n: float(max_tau[i]) for i, n in enumerate(names)}
-        rr.c_tilde_final = {n: float(c_hat[i] - c_true[i]) for i, n in enumerate(names)}
-        if violation is None and ended != "arrived":
+        rr.min_beta = {n: float(min_beta[i]) for i, n in enumerate(self.names)}
+        rr.max_tau = {n: float(max_tau[i]) for i, n in enumerate(self.names)}
+        return y_end
+
+    def close_round(self, rr, ode, ended, y_end, targets):
+        """The round's status: ``ok``, ``violated`` (a guarantee, or β reached 0) or ``timeout``."""
+        if self.violation is None and ended != "arrived":
             if ended == "guarantee":
                 i = int(np.argmin(ode.evaluate(np.array(y_end)).beta))
-                violation = Violation(names[i], rr.t_end, "beta positive", "β_i reached 0")
+                self.violation = Violation(
+                    self.names[i], rr.t_end, "beta positive", "β_i reached 0"
+                )
             else:
-                violation = Violation(
+                self.violation = Violation(
                     "team",
                     rr.t_end,
                     "time limit",
-                    f"round {index} did not end within {T} s (targets {targets})",
+                    f"round {rr.index} did not end within {self.sim.max_time_per_round} s "
+                    f"(targets {targets})",
                 )
-        rr.status = "ok" if violation is None else "violated"
-        if violation is not None and violation.guarantee == "time limit":
+        rr.status = "ok" if self.violation is None else "violated"
+        if self.violation is not None and self.violation.guarantee == "time limit":
             rr.status = "timeout"
-        records.append(rr)
-        t0 = rr.t_end
-        if violation is not None:
-            break
-    return rec.trace(mission, c_true, records, violation, time.perf_counter() - wall0)
 
 
 def raise_on_violation(trace: Trace) -> Trace:

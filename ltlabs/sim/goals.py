@@ -6,10 +6,12 @@ Candidates are tried in order of distance from the agent's current base (short m
 the nearest point of that disc, then a deterministic (seeded) set of points of the disc. The arm
 joints keep their current values. A candidate is accepted when
 
-- it is not singular (det J Jᵀ > ``MIN_MANIPULABILITY``),
-- its link ellipsoids are separated, with clearance ≥ ``CLEARANCE``, from those of every agent
-  already placed (agents sharing a target among them),
-- every must-stay pair already placed has bases within d_con − ``CONNECT_MARGIN``.
+- it is not singular,
+- its link ellipsoids are separated, with clearance ≥ ``controller.goal_clearance``, from those of
+  every agent already placed (agents sharing a target among them),
+- every must-stay pair already placed has bases within d_con − ``controller.goal_connect_margin``.
+
+(and det J Jᵀ > ``controller.goal_min_manipulability``; all three from the spec's ``controller:``.)
 
 Agents are placed greedily; if one cannot be placed, the whole placement is retried with the
 agents in a different (seeded) order.
@@ -22,9 +24,6 @@ import numpy as np
 from ltlabs.errors import LtlabsError
 from ltlabs.geometry import Ellipsoid, clearance
 
-CLEARANCE = 0.3
-CONNECT_MARGIN = 0.2
-MIN_MANIPULABILITY = 1e-3
 N_CANDIDATES = 400
 
 
@@ -68,17 +67,20 @@ def _ellipsoids(robot, q):
     ]
 
 
-def goal_configurations(mission, robots, q_now, targets, *, epsilon=None, seed=None):
+def goal_configurations(team, q_now, targets, *, gains=None, seed=None):
     """q_{k'_i} for every agent (dict name → (n_i,) array), deterministic for a given seed.
 
     Parameters
     ----------
-    mission : Mission
-    robots : list of Robot (order of ``mission.agents``)
+    team : Team (``ltlabs.robots.team.build_team(mission)``)
     q_now : dict name → current configuration
     targets : dict name → target region name
+    gains : ControllerOptions, optional (the mission's): ``epsilon``, ``goal_clearance``,
+        ``goal_connect_margin``, ``goal_min_manipulability``
     """
-    eps = mission.controller.epsilon if epsilon is None else epsilon
+    mission, robots = team.mission, team.robots
+    g = gains or mission.controller
+    eps = g.epsilon
     seed = mission.simulation.seed if seed is None else seed
     names = list(mission.agent_names)
     robot_of = dict(zip(names, robots, strict=True))
@@ -104,17 +106,22 @@ def goal_configurations(mission, robots, q_now, targets, *, epsilon=None, seed=N
             for p in _candidates(center, R, robot.base_position(q0), rng):
                 q = q0.copy()
                 q[:2] = p[:2]
-                if robot.manipulability(q)[0] <= MIN_MANIPULABILITY:
+                if robot.manipulability(q)[0] <= g.goal_min_manipulability:
                     continue
                 if any(
                     np.linalg.norm(robot.base_position(q) - robot_of[o].base_position(placed[o]))
-                    > min(d_con[name], d_con[o]) - CONNECT_MARGIN
+                    > min(d_con[name], d_con[o]) - g.goal_connect_margin
                     for o in placed
                     if (name, o) in must or (o, name) in must
                 ):
                     continue
                 mine = _ellipsoids(robot, q)
-                if any(clearance(a, b) < CLEARANCE for o in placed for a in mine for b in ells[o]):
+                if any(
+                    clearance(a, b) < g.goal_clearance
+                    for o in placed
+                    for a in mine
+                    for b in ells[o]
+                ):
                     continue
                 found = q
                 break

@@ -40,11 +40,11 @@ class SampleCheck:
 class Monitor:
     """Stateful checker of one run (V is compared with the previous sample of the same round)."""
 
-    def __init__(self, mission, controller, *, v_rtol=1e-5):
-        self.m = mission
+    def __init__(self, controller, *, v_rtol=1e-5):
+        self.m = mission = controller.mission
         self.c = controller
         self.names = mission.agent_names
-        self.rho = np.max(controller.semi, axis=1)  # bounding radius of each link
+        self.rho = controller.rho  # bounding radius of each link
         self.v_rtol = v_rtol
         self.prev_V = None
         pa, pb = [], []

@@ -66,7 +66,22 @@ _LINK = ("length", "mass", "width", "pad")
 _ROBOT_BUILTIN = ("model", "links", "base_semi_axes", "base_mass", "base_height")
 _ROBOT_URDF = ("urdf", "base", "ellipsoids_from", "base_semi_axes", "base_mass", "base_height")
 _PLANNER = ("suffix_weight", "stay_cost", "connectivity", "connectivity_margin")
-_CONTROLLER = ("k", "lambda", "rho", "sigma", "c_hat0", "epsilon")
+_CONTROLLER = (
+    "k",
+    "lambda",
+    "rho",
+    "sigma",
+    "c_hat0",
+    "epsilon",
+    "length",
+    "length_factor",
+    "E0",
+    "stiff_length",
+    "activation",
+    "goal_clearance",
+    "goal_connect_margin",
+    "goal_min_manipulability",
+)
 _SIMULATION = (
     "friction",
     "suffix_repeats",
@@ -583,6 +598,16 @@ class _Parser:
             sigma=get("sigma", d.sigma, "positive"),
             c_hat0=get("c_hat0", d.c_hat0, "non-negative"),
             epsilon=get("epsilon", d.epsilon, "positive"),
+            length=None if c.get("length") is None else get("length", d.length, "positive"),
+            length_factor=get("length_factor", d.length_factor, "positive"),
+            E0=get("E0", d.E0, "positive"),
+            stiff_length=get("stiff_length", d.stiff_length, "positive"),
+            activation=get("activation", d.activation, "positive"),
+            goal_clearance=get("goal_clearance", d.goal_clearance, "non-negative"),
+            goal_connect_margin=get("goal_connect_margin", d.goal_connect_margin, "non-negative"),
+            goal_min_manipulability=get(
+                "goal_min_manipulability", d.goal_min_manipulability, "positive"
+            ),
         )
 
     def simulation(self, value: object, agents: list[str]) -> SimulationOptions:

@@ -101,11 +101,25 @@ class PlannerOptions:
 
 @dataclass(frozen=True)
 class ControllerOptions:
-    """Gains of the decentralized controller (paper Section IV and eq. control law/adaptation law).
+    """Every parameter of the decentralized controller and of its goal synthesis (the spec's
+    ``controller:`` section; the one source: ``ltlabs.control.Gains`` is this class).
 
-    ``k``: navigation-function exponent; ``lambda_``: damping λ_i; ``rho``: ρ_i; ``sigma``: σ_i
-    (adaptation gain); ``c_hat0``: ĉ_i(t0); ``epsilon``: ε, how far inside the Definition-1 disc the
-    goal base position lies.
+    From the paper (Section V uses k = 5, λ = 10, ρ = 1, σ = 0.01): ``k``: navigation-function
+    exponent; ``lambda_``: damping λ_i of eq. (control law); ``rho``: ρ_i, the weight of β_i
+    against γ_i^k; ``sigma``: σ_i of eq. (adaptation law); ``c_hat0``: ĉ_i(t0); ``epsilon``: ε, how
+    far inside the Definition-1 disc the goal base position lies.
+
+    Left free by the paper (our values, docs/control.md says why):
+
+    - ``length``: the length scale L [m] of γ_i; ``None``: per agent and round,
+      L_i = max(``length_factor`` × distance to the goal, target radius);
+    - ``E0``: the energy scale [J] of φ_i; for a round whose L_i exceeds ``stiff_length`` [m] it is
+      E0 (L_i / ``stiff_length``)², so the stiffness near the goal, ∝ E0 / L_i², does not fade;
+    - ``activation``: the bounding-sphere clearance [m] below which a link-pair or link-region
+      factor of β_i starts to act (farther pairs are saturated and skipped);
+    - ``goal_clearance``: the least clearance [m] between link ellipsoids of agents placed at
+      their goal configurations; ``goal_connect_margin``: how far [m] inside d_con must-stay
+      neighbours' goal bases lie; ``goal_min_manipulability``: the least det J Jᵀ of a goal.
     """
 
     k: float = 5.0
@@ -114,6 +128,21 @@ class ControllerOptions:
     sigma: float = 0.01
     c_hat0: float = 0.0
     epsilon: float = 0.25
+    length: float | None = None
+    length_factor: float = 3.0
+    E0: float = 800.0
+    stiff_length: float = 40.0
+    activation: float = 0.5
+    goal_clearance: float = 0.3
+    goal_connect_margin: float = 0.2
+    goal_min_manipulability: float = 1e-3
+
+    @classmethod
+    def from_mission(cls, mission, **overrides) -> ControllerOptions:
+        """The mission's controller options, with ``overrides`` (field names) replaced."""
+        from dataclasses import replace
+
+        return replace(mission.controller, **overrides)
 
 
 @dataclass(frozen=True)

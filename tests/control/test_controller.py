@@ -8,7 +8,7 @@ import pytest
 from ltlabs.control import Gains, TeamController
 from ltlabs.control.saturation import phi_a
 from ltlabs.geometry import pair_barrier
-from ltlabs.robots import build_robot
+from ltlabs.robots.team import build_team
 from ltlabs.spec.model import AgentSpec, LinkSpec, Mission, Region, RobotSpec, Workspace
 
 ARM = RobotSpec(model="planar_arm", links=(LinkSpec(0.5, 1.0, 0.06),) * 3)
@@ -39,8 +39,9 @@ def _mission(dim=2, robot=ARM, bases=((0, 0), (1.6, 0.4), (0.5, 1.7), (9.0, 0.0)
 
 
 def _team(mission, seed=0, joint_spread=1.2):
-    robots = [build_robot(a.robot, mission.workspace.dim) for a in mission.agents]
-    ctrl = TeamController(mission, robots, Gains.from_mission(mission, E0=3.0, activation=0.6))
+    team = build_team(mission)
+    robots = team.robots
+    ctrl = TeamController(team, Gains.from_mission(mission, E0=3.0, activation=0.6))
     rng = np.random.default_rng(seed)
     q = []
     for r, a in zip(robots, mission.agents, strict=True):
@@ -250,8 +251,9 @@ def test_near_goal_stiffness_does_not_fade_on_long_transits():
     small offset from the goal is the same for a 60 m and a 150 m transit (with a fixed E0 it
     would fall like 1/L_i²); below it nothing changes."""
     mission = _mission(bases=((0, 0), (3.0, 0.0), (3.0, 3.0), (9.0, 0.0)))
-    robots = [build_robot(a.robot, 2) for a in mission.agents]
-    ctrl = TeamController(mission, robots, Gains.from_mission(mission))
+    team = build_team(mission)
+    robots = team.robots
+    ctrl = TeamController(team, Gains.from_mission(mission))
     q = [r.q_from(a.start_base[:2], ()) for r, a in zip(robots, mission.agents, strict=True)]
     src = {a.name: "r1" for a in mission.agents}
 

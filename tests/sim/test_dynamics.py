@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from ltlabs.control import TeamController
 from ltlabs.sim import build_team
 from ltlabs.sim.dynamics import TeamODE, friction_mixing
 
@@ -14,7 +15,8 @@ def test_friction_mixing_is_orthogonal_and_not_damping():
 
 
 def test_rhs_satisfies_the_lagrangian_dynamics(paper_mission):
-    robots, ctrl = build_team(paper_mission)
+    ctrl = TeamController(build_team(paper_mission))
+    robots = ctrl.robots
     rng = np.random.default_rng(0)
     q = [
         r.q_from(a.start_base, a.start_joints)

@@ -6,7 +6,6 @@ import numpy as np
 
 from ltlabs.geometry import Ellipsoid, clearance
 from ltlabs.sim import build_team, goal_configurations
-from ltlabs.sim.goals import CLEARANCE, CONNECT_MARGIN
 
 ROUNDS = (
     {"a1": "pi2", "a2": "pi1", "a3": "pi3"},
@@ -25,15 +24,16 @@ def _ells(robot, q):
 
 def test_goals_satisfy_the_round_constraints(paper_mission):
     m = paper_mission
-    robots, _ = build_team(m)
+    team = build_team(m)
+    robots = team.robots
     q = {
         a.name: r.q_from(a.start_base, a.start_joints)
         for r, a in zip(robots, m.agents, strict=True)
     }
     eps = m.controller.epsilon
     for targets in ROUNDS:
-        goals = goal_configurations(m, robots, q, targets)
-        again = goal_configurations(m, robots, q, targets)
+        goals = goal_configurations(team, q, targets)
+        again = goal_configurations(team, q, targets)
         assert all(np.array_equal(goals[n], again[n]) for n in goals)  # deterministic
         for a, r in zip(m.agents, robots, strict=True):
             reg = m.region(targets[a.name])
@@ -44,20 +44,22 @@ def test_goals_satisfy_the_round_constraints(paper_mission):
             gap = min(
                 clearance(x, y) for x in _ells(ra, goals[a.name]) for y in _ells(rb, goals[b.name])
             )
-            assert gap >= CLEARANCE - 1e-9
+            assert gap >= m.controller.goal_clearance - 1e-9
             if b.name in a.connected_to:
                 dist = np.linalg.norm(goals[a.name][:2] - goals[b.name][:2])
-                assert dist <= min(a.sensing_radius, b.sensing_radius) - CONNECT_MARGIN
+                margin = m.controller.goal_connect_margin
+                assert dist <= min(a.sensing_radius, b.sensing_radius) - margin
 
 
 def test_nearest_admissible_point_is_preferred(paper_mission):
     # Agent a1 alone going from (-3, -4) to pi2 = B((6, -4), 4): the nearest point of the disc of
     # radius 4 − d̄_B − ε = 2.75 is (3.25, -4), and nothing else is in the way there.
     m = paper_mission
-    robots, _ = build_team(m)
+    team = build_team(m)
+    robots = team.robots
     q = {
         a.name: r.q_from(a.start_base, a.start_joints)
         for r, a in zip(robots, m.agents, strict=True)
     }
-    goals = goal_configurations(m, robots, q, {"a1": "pi2", "a2": "pi1", "a3": "pi3"})
+    goals = goal_configurations(team, q, {"a1": "pi2", "a2": "pi1", "a3": "pi3"})
     assert np.allclose(goals["a1"], [6 - 4 + 1.0 + 0.25, -4.0, q["a1"][2]])

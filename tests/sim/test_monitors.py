@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from ltlabs.control import TeamController
 from ltlabs.sim import build_team
 from ltlabs.sim.monitors import Monitor
 
@@ -11,9 +12,10 @@ TGT = {"a1": "pi2", "a2": "pi1", "a3": "pi3"}
 
 
 def _check(mission, bases, joints=(0.0, 0.0, 0.0), V=(1.0, 1.0)):
-    robots, ctrl = build_team(mission)
+    ctrl = TeamController(build_team(mission))
+    robots = ctrl.robots
     ctrl.set_round(None, SRC, TGT)
-    mon = Monitor(mission, ctrl)
+    mon = Monitor(ctrl)
     mon.new_round(SRC, TGT)
     q = [r.q_from(b, (j,)) for r, b, j in zip(robots, bases, joints, strict=True)]
     zero = [np.zeros(3)] * 3
@@ -85,10 +87,11 @@ def test_violations_are_reported(paper_mission, bases, joints, V, guarantee, age
 def test_unsaturated_skipped_pair_is_reported(paper_mission):
     # With Δ̄ forced far above every barrier value, the pairs the controller skips (a1–a3 bases
     # are 0.81 m apart, ≥ the 0.5 m activation) are not saturated: the monitor says so.
-    robots, ctrl = build_team(paper_mission)
+    ctrl = TeamController(build_team(paper_mission))
+    robots = ctrl.robots
     ctrl.set_round(None, SRC, TGT)
     ctrl.inter_bar = ctrl.inter_bar * 1e30
-    mon = Monitor(paper_mission, ctrl)
+    mon = Monitor(ctrl)
     mon.new_round(SRC, TGT)
     q = [r.q_from(b, (j,)) for r, b, j in zip(robots, START, (0.785, 0.0, -2.356), strict=True)]
     ev = ctrl.evaluate(q, [np.zeros(3)] * 3, np.zeros(3))
