@@ -24,9 +24,8 @@ too (paper Section V lists Ñ_1 = {2}, Ñ_2 = {1, 3}, Ñ_3 = {2}, which is symme
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
-import networkx as nx
 import numpy as np
 
 from ltlabs.errors import SpecError
@@ -64,40 +63,40 @@ def start_regions(mission: Mission, agent: str, d_bar: float) -> frozenset[str]:
     return frozenset(inside)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class TransitionSystem:
-    """T_i = (Π, Π_i0, →_i, AP_i, L_i, F_i) of paper eq. (TS), backed by a networkx DiGraph.
-
-    ``graph`` has one node per region (attributes ``label`` (frozenset), ``center``, ``radius``)
-    and an edge for every ordered pair of regions, self-loops included, with attribute ``cost``:
-    ‖p_k' − p_k‖ between centres, or ``stay_cost`` on a self-loop (the cost model of issue 2 §4).
+    """T_i = (Π, Π_i0, →_i, AP_i, L_i, F_i) of paper eq. (TS), as the arrays the product and the
+    planner read: ``states`` (Π in spec order), ``labels[k]`` = L_i(π_k), ``centers`` (K, d) and
+    the round cost matrix C[k, k'] = ‖p_k' − p_k‖, ``stay_cost`` on the diagonal (issue 2 §4).
+    →_i is complete (every ordered pair, staying included), so it is not stored as edges.
     """
 
     agent: str
-    graph: nx.DiGraph
+    states: tuple[str, ...]
+    labels: tuple[frozenset[str], ...]
+    centers: np.ndarray
     initial: frozenset[str]
     ap: frozenset[str]
     neighbours: tuple[str, ...]
     d_bar: float
     stay_cost: float = 0.0
-    _order: tuple[str, ...] = field(default=(), repr=False)
-
-    @property
-    def states(self) -> tuple[str, ...]:
-        """Π, in spec order."""
-        return self._order
 
     @property
     def transitions(self) -> set[tuple[str, str]]:
-        """→_i as a set of (from, to) region pairs."""
-        return set(self.graph.edges)
+        """→_i as a set of (from, to) region pairs (all of them: K² pairs)."""
+        return {(u, v) for u in self.states for v in self.states}
+
+    def index(self, region: str) -> int:
+        return self.states.index(region)
 
     def label(self, region: str) -> frozenset[str]:
         """L_i(π_k)."""
-        return self.graph.nodes[region]["label"]
+        return self.labels[self.states.index(region)]
 
     def cost(self, u: str, v: str) -> float:
-        return float(self.graph.edges[u, v]["cost"])
+        if u == v:
+            return float(self.stay_cost)
+        return float(np.linalg.norm(self.centers[self.index(u)] - self.centers[self.index(v)]))
 
     def F(self, team_state: Mapping[str, str]) -> tuple[str, ...]:
         """F_i: the regions of agent i's must-stay neighbours Ñ_i (sorted by name) in a team state.
@@ -112,14 +111,15 @@ class TransitionSystem:
         """
         return tuple(team_state[j] for j in self.neighbours)
 
-    @property
-    def centers(self) -> np.ndarray:
-        """(K, d) region centres, in :attr:`states` order."""
-        return np.array([self.graph.nodes[r]["center"] for r in self._order], dtype=float)
-
     def cost_matrix(self) -> np.ndarray:
         """(K, K) round costs C[k, k'] of one agent, in :attr:`states` order."""
         return cost_matrix(self.centers, self.stay_cost)
+
+    def starting_in(self, region: str) -> TransitionSystem:
+        """The same T_i with Π_i0 = {region} (replanning from where an execution stands)."""
+        import dataclasses
+
+        return dataclasses.replace(self, initial=frozenset({region}))
 
 
 def cost_matrix(centers: np.ndarray, stay_cost: float) -> np.ndarray:
@@ -177,25 +177,17 @@ def transition_system(
             source=mission.source,
         )
     stay = float(mission.planner.stay_cost)
-    g = nx.DiGraph(agent=agent)
-    for r in mission.regions:
-        g.add_node(r.name, label=frozenset(r.labels), center=tuple(r.center), radius=r.radius)
-    order = mission.region_names
-    c = cost_matrix(np.array([r.center for r in mission.regions], dtype=float), stay)
-    k = len(order)
-    ii, jj = np.divmod(np.arange(k * k), k)
-    g.add_weighted_edges_from(
-        zip([order[i] for i in ii], [order[j] for j in jj], c.ravel().tolist(), strict=True),
-        weight="cost",
-    )
     ap = frozenset().union(*(r.labels for r in mission.regions)) if mission.regions else frozenset()
     return TransitionSystem(
         agent=agent,
-        graph=g,
+        states=mission.region_names,
+        labels=tuple(frozenset(r.labels) for r in mission.regions),
+        centers=np.array([r.center for r in mission.regions], dtype=float).reshape(
+            len(mission.regions), -1
+        ),
         initial=initial,
         ap=ap,
         neighbours=must_stay_neighbours(mission)[agent],
         d_bar=float(d_bar),
         stay_cost=stay,
-        _order=order,
     )

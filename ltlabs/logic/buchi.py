@@ -18,6 +18,7 @@ is much smaller than ``spot.product`` of the per-agent automata followed by
 
 from __future__ import annotations
 
+import multiprocessing
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
@@ -25,7 +26,15 @@ import numpy as np
 import spot
 from spot import buddy
 
-from ltlabs.errors import SpecError
+from ltlabs.errors import LtlabsError, SpecError
+
+#: Formulas up to this length (``spot.length``) and this many propositions are translated in
+#: process; larger ones in a forked child process that is stopped after ``time_limit`` seconds
+#: (Spot's translator cannot be interrupted from Python).
+IN_PROCESS_LENGTH = 60
+IN_PROCESS_APS = 10
+#: Default time limit of one translation, seconds.
+TRANSLATE_TIME_LIMIT = 30.0
 
 
 def parse_formula(text: str, *, location: str = "task", source: str | None = None):
@@ -96,6 +105,55 @@ class Buchi:
                         out[s, li, e.dst] = True
         return out
 
+    def states_after(self, letters: Iterable[Iterable[str]]) -> np.ndarray:
+        """Bool mask over Q: the states reachable from q0 reading ``letters`` (label sets), in
+        order. The first letter is the start region's label (B&K Def. 4.62, as in
+        :mod:`ltlabs.logic.product`); an all-false mask means no run survives the word.
+
+        >>> b = translate("a U b")
+        >>> bool(b.states_after([{"a"}, {"a"}]).any()), bool(b.states_after([set()]).any())
+        (True, False)
+        """
+        mask = np.zeros(self.num_states, dtype=bool)
+        mask[self.init] = True
+        for letter in letters:
+            step = self.delta([frozenset(letter)])[:, 0, :]
+            mask = step[mask].any(axis=0)
+        return mask
+
+    def letter(self, labels: Iterable[str]) -> str:
+        """The full valuation of :attr:`aps` in which exactly ``labels`` hold, as a Spot formula
+        string (``"1"`` without propositions)."""
+        true = set(labels)
+        lits = [spot.formula.ap(p) for p in self.aps]
+        f = spot.formula.And([a if a.ap_name() in true else spot.formula.Not(a) for a in lits])
+        return str(f)
+
+    def accepts(
+        self,
+        prefix: Sequence[Iterable[str]],
+        cycle: Sequence[Iterable[str]],
+        *,
+        start: int | None = None,
+    ) -> bool:
+        """Whether the ω-word prefix · cycle^ω (label sets) is accepted from state ``start``
+        (default q0): Spot's ``parse_word(...).as_automaton()`` intersected with the automaton.
+
+        >>> b = translate("GF a & GF b")
+        >>> b.accepts([{"a"}], [{"b"}, {"a"}]), b.accepts([{"a"}], [{"a"}])
+        (True, False)
+        """
+        if not cycle:
+            raise ValueError("an ω-word needs a non-empty cycle")
+        pre = "; ".join(self.letter(x) for x in prefix)
+        cyc = "cycle{" + "; ".join(self.letter(x) for x in cycle) + "}"
+        word = spot.parse_word(f"{pre}; {cyc}" if pre else cyc, self.aut.get_dict())
+        aut = self.aut
+        if start is not None and start != self.init:
+            aut = spot.make_twa_graph(self.aut, spot.twa_prop_set.all())
+            aut.set_init_state(int(start))
+        return bool(aut.intersects(word.as_automaton()))
+
     def edges(self) -> list[tuple[int, str, int]]:
         """(src, guard as a formula string, dst) for every edge."""
         d = self.aut.get_dict()
@@ -106,14 +164,59 @@ class Buchi:
         ]
 
 
+def _translate_child(text: str, conn) -> None:  # pragma: no cover (runs in the child)
+    aut = spot.translate(spot.formula(text), "Buchi", "sbacc")
+    conn.send(aut.to_str("hoa"))
+    conn.close()
+
+
+def _spot_translate(f, time_limit: float | None, location: str, source: str | None):
+    """``spot.translate(f, "Buchi", "sbacc")``, in a forked child under ``time_limit`` seconds
+    when the formula is large (:data:`IN_PROCESS_LENGTH`, :data:`IN_PROCESS_APS`)."""
+    n_aps = len(spot.atomic_prop_collect(f))
+    if time_limit is None or (spot.length(f) <= IN_PROCESS_LENGTH and n_aps <= IN_PROCESS_APS):
+        return spot.translate(f, "Buchi", "sbacc")
+    ctx = multiprocessing.get_context("fork")
+    recv, send = ctx.Pipe(duplex=False)
+    child = ctx.Process(target=_translate_child, args=(str(f), send), daemon=True)
+    child.start()
+    send.close()
+    try:
+        if not recv.poll(time_limit):
+            text = str(f)
+            short = text if len(text) <= 200 else text[:200] + " …"
+            raise LtlabsError(
+                f"{location}: Spot's translation of the formula ({spot.length(f)} operators, "
+                f"{n_aps} propositions) did not finish within {time_limit:g} s "
+                f"(planner.time_limit / --time-limit): {short}; split the task into smaller "
+                f"formulas (fewer propositions, fewer nested operators)"
+            )
+        hoa = recv.recv()
+    except EOFError:
+        raise LtlabsError(f"{location}: Spot's translation failed (out of memory?)") from None
+    finally:
+        if child.is_alive():
+            child.kill()
+        child.join()
+        recv.close()
+    return spot.automaton(hoa)
+
+
 def translate(
-    formula, *, location: str = "task", source: str | None = None, aps: Iterable[str] = ()
+    formula,
+    *,
+    location: str = "task",
+    source: str | None = None,
+    aps: Iterable[str] = (),
+    time_limit: float | None = TRANSLATE_TIME_LIMIT,
 ) -> Buchi:
     """Translate an LTL formula (a string in Spot syntax, or a ``spot.formula``) to a state-based
     Büchi automaton.
 
     ``aps`` adds propositions to the automaton's alphabet (a proposition the formula does not
     mention does not change δ; listing it keeps exported products over one alphabet).
+    ``time_limit`` (seconds, None: none) bounds the translation of a large formula: past it an
+    :class:`~ltlabs.errors.LtlabsError` names the formula and suggests a smaller one.
 
     >>> b = translate("F pi2")
     >>> b.num_states, b.aps, b.accepting.tolist()
@@ -126,9 +229,10 @@ def translate(
         if isinstance(formula, str)
         else formula
     )
-    aut = spot.translate(f, "Buchi", "sbacc")
+    aut = _spot_translate(f, time_limit, location, source)
     for p in aps:
         aut.register_ap(p)
-    names = tuple(str(p) for p in aut.ap())
+    # ap_name, not str: str quotes names Spot would read as operators ("Garage" → '"Garage"')
+    names = tuple(p.ap_name() for p in aut.ap())
     acc = np.array([aut.state_is_accepting(s) for s in range(aut.num_states())], dtype=bool)
     return Buchi(str(f), aut, names, aut.get_init_state_number(), acc)

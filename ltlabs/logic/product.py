@@ -65,6 +65,21 @@ class System:
     valuation: np.ndarray
     valuations: list[frozenset[str]]
     C: np.ndarray
+    #: L(π_k) of every region, and whether propositions read ``agent.label`` (a group)
+    labels: tuple[frozenset[str], ...] = ()
+    prefixed: bool = False
+
+    def label_of(self, regions: Sequence[str], aps: Sequence[str]) -> frozenset[str]:
+        """L(s) ∩ ``aps`` of the system state with these regions (one per agent)."""
+        idx = {r: k for k, r in enumerate(self.region_names)}
+        if not self.prefixed:
+            return frozenset(p for p in aps if p in self.labels[idx[regions[0]]])
+        out = set()
+        for p in aps:
+            agent, _, lab = p.partition(".")
+            if agent in self.agents and lab in self.labels[idx[regions[self.agents.index(agent)]]]:
+                out.add(p)
+        return frozenset(out)
 
     def name(self, s: int) -> str:
         regs = [self.region_names[k] for k in self.tuples[s]]
@@ -102,7 +117,16 @@ def agent_system(ts: TransitionSystem, buchi: Buchi) -> System:
     val, vals = _valuations(tuples, (ts.agent,), labels, buchi.aps, prefixed=False)
     initial = np.array(sorted(ts.states.index(r) for r in ts.initial), dtype=np.int64)
     return System(
-        (ts.agent,), ts.states, tuples, initial, np.ones(k, bool), val, vals, ts.cost_matrix()
+        (ts.agent,),
+        ts.states,
+        tuples,
+        initial,
+        np.ones(k, bool),
+        val,
+        vals,
+        ts.cost_matrix(),
+        tuple(labels),
+        False,
     )
 
 
@@ -170,7 +194,16 @@ def group_system(
     labels = [tss[0].label(r) for r in regions]
     val, vals = _valuations(tuples, agents, labels, buchi.aps, prefixed=True)
     return System(
-        agents, regions, tuples, np.array(init, np.int64), targets, val, vals, tss[0].cost_matrix()
+        agents,
+        regions,
+        tuples,
+        np.array(init, np.int64),
+        targets,
+        val,
+        vals,
+        tss[0].cost_matrix(),
+        tuple(labels),
+        True,
     )
 
 
@@ -216,6 +249,10 @@ class Product:
     def regions(self, s: int) -> tuple[str, ...]:
         """The region of each agent in product state s."""
         return tuple(self.system.region_names[k] for k in self.system.tuples[self.state_sys[s]])
+
+    def label_of(self, regions: Sequence[str]) -> frozenset[str]:
+        """L(s) over the Büchi automaton's propositions of the system state with these regions."""
+        return self.system.label_of(regions, self.buchi.aps)
 
     def state(self, s: int) -> tuple[str | tuple[str, ...], int]:
         """(region, q) for one agent, ((region, …), q) for a group."""

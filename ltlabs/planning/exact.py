@@ -25,13 +25,13 @@ import numpy as np
 from scipy.sparse.csgraph import dijkstra
 
 from ltlabs.logic.product import Product
+from ltlabs.planning.lasso import ROUND_TIE
 
 #: Budget per group: expanded search nodes, and successors examined from them (those within the
 #: cost limit), which is what the time follows (≈ 1 µs each); beyond either the fast plan is kept,
 #: uncertified.
 MAX_EXPANDED = 200_000
 MAX_SCANNED = 300_000
-_TIE = 1e-7
 
 
 @dataclass(frozen=True)
@@ -94,7 +94,7 @@ def exact_lasso(
     if prod.num_states == 0 or prod.initial.size == 0:
         return ExactResult(True, 0)
     g = prod.csr().copy()
-    g.data = g.data + _TIE
+    g.data = g.data + ROUND_TIE
     d0, pred, _ = dijkstra(g, indices=prod.initial, min_only=True, return_predecessors=True)
     dq = np.full((m, q_n), np.inf)
     dq[prod.state_sys, prod.state_q] = d0
@@ -157,7 +157,7 @@ def exact_lasso(
                 per_lab[li] = (r2, a2, r2.tobytes(), a2.tobytes())
             memo[key[2:]] = per_lab
         lim = (top[0] - dmin[s0]) / w if w > 0 else np.inf
-        new = cost + c_row + _TIE
+        new = cost + c_row + ROUND_TIE
         ok = np.flatnonzero(new + h_row < lim) if w > 0 else np.arange(tgt.size)
         scanned += ok.size
         for i in ok.tolist():

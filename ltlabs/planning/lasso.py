@@ -27,7 +27,8 @@ from ltlabs.logic.product import Product
 _BATCH = 16
 #: Added to every round's cost so that, among lassos of equal cost, one with fewer rounds wins
 #: (no idle rounds); 1e-7 per round cannot reorder plans whose costs differ by more than that.
-_TIE = 1e-7
+#: The one source of this tie-break for every search of :mod:`ltlabs.planning`.
+ROUND_TIE = 1e-7
 
 
 @dataclass(frozen=True)
@@ -56,7 +57,7 @@ def optimal_lasso(prod: Product, suffix_weight: float) -> Lasso | None:
         return None
     exact = prod.csr()
     g = exact.copy()
-    g.data = g.data + _TIE
+    g.data = g.data + ROUND_TIE
     d0, pred0, _ = dijkstra(g, indices=prod.initial, min_only=True, return_predecessors=True)
     acc = np.flatnonzero(prod.accepting & np.isfinite(d0))
     if acc.size == 0:

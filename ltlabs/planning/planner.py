@@ -51,7 +51,7 @@ from ltlabs.errors import InfeasibleError, UnsatisfiableError
 from ltlabs.logic.buchi import parse_formula, rename_aps, translate
 from ltlabs.logic.product import Product, product, team_product
 from ltlabs.planning.exact import exact_lasso
-from ltlabs.planning.lasso import optimal_lasso
+from ltlabs.planning.lasso import ROUND_TIE, optimal_lasso
 from ltlabs.spec.model import Mission
 
 
@@ -193,7 +193,7 @@ def team_task_agents(mission: Mission) -> tuple[str, ...]:
     if not mission.team_task:
         return ()
     f = parse_formula(mission.team_task, location="team_task", source=mission.source)
-    names = {str(p).partition(".")[0] for p in spot.atomic_prop_collect(f)}
+    names = {p.ap_name().partition(".")[0] for p in spot.atomic_prop_collect(f)}
     return tuple(a for a in mission.agent_names if a in names)
 
 
@@ -298,27 +298,10 @@ def shorten(prefix: list, cycle: list) -> tuple[list, list]:
     return prefix, cycle
 
 
-def _cycle_accepted_from(
-    prod: Product, q: int, cycle: Sequence[tuple[str, ...]], sys_of: Mapping[tuple, int]
-) -> bool:
-    """Whether the Büchi automaton, started in state q, accepts the word L(cycle)^ω (Spot's
-    emptiness check on the intersection with the one-word automaton). ``sys_of`` maps a tuple
-    of region indices to its system state."""
-    b = prod.buchi
-    idx = {r: k for k, r in enumerate(prod.system.region_names)}
-    aut = spot.make_twa_graph(b.aut, spot.twa_prop_set.all())
-    aut.set_init_state(int(q))
-    word = spot.make_twa_graph(b.aut.get_dict())
-    word.copy_ap_of(b.aut)
-    word.set_buchi()
-    n = len(cycle)
-    word.new_states(n)
-    word.set_init_state(0)
-    for k, t in enumerate(cycle):
-        s = sys_of[tuple(idx[r] for r in t)]
-        val = b.valuation_bdd(prod.system.valuations[prod.system.valuation[s]])
-        word.new_edge(k, (k + 1) % n, val, [0])
-    return bool(aut.intersects(word))
+def _cycle_accepted_from(prod: Product, q: int, cycle: Sequence[tuple[str, ...]]) -> bool:
+    """Whether the Büchi automaton, started in state q, accepts the word L(cycle)^ω (Spot:
+    :meth:`ltlabs.logic.buchi.Buchi.accepts`, ``parse_word(...).as_automaton()``)."""
+    return prod.buchi.accepts([], [prod.label_of(t) for t in cycle], start=q)
 
 
 def reprefix(prod: Product, pre: list, cyc: list, w: float) -> tuple[list, list]:
@@ -335,7 +318,7 @@ def reprefix(prod: Product, pre: list, cyc: list, w: float) -> tuple[list, list]
     from scipy.sparse.csgraph import dijkstra
 
     g = prod.csr().copy()
-    g.data = g.data + 1e-7  # fewer rounds among equal costs (as in the lasso search)
+    g.data = g.data + ROUND_TIE  # fewer rounds among equal costs
     d0, pred, _ = dijkstra(g, indices=prod.initial, min_only=True, return_predecessors=True)
     here = _joint_cost(prod, pre, cyc, w)
     best = (here.total, pre, cyc)
@@ -349,7 +332,7 @@ def reprefix(prod: Product, pre: list, cyc: list, w: float) -> tuple[list, list]
         for x in cands[np.argsort(d0[cands], kind="stable")].tolist():
             if d0[x] + w * here.suffix >= best[0] - 1e-9:
                 break
-            if _cycle_accepted_from(prod, int(prod.state_q[x]), rot, sys_of):
+            if _cycle_accepted_from(prod, int(prod.state_q[x]), rot):
                 path = [x]
                 while pred[path[-1]] >= 0:
                     path.append(int(pred[path[-1]]))

@@ -1,6 +1,5 @@
 """T_i of paper eq. (TS) on hand-built missions."""
 
-import networkx as nx
 import pytest
 
 from ltlabs.abstraction import must_stay_neighbours, transition_system
@@ -26,7 +25,6 @@ def _mission(stay_cost=0.0):
 
 def test_states_transitions_labels_and_costs():
     ts = transition_system(_mission(stay_cost=0.5), "a1", d_bar=1.0)
-    assert isinstance(ts.graph, nx.DiGraph)
     assert ts.states == ("p1", "p2", "p3")
     # every ordered pair, staying included
     assert ts.transitions == {(u, v) for u in ts.states for v in ts.states}
