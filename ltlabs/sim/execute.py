@@ -11,6 +11,12 @@ conditions: ``arrived`` (every agent satisfies Definition 1, ‖p_B − p_k'‖ 
 ``guarantee`` (some β_i ≤ 1e-200, i.e. the controller left its domain) and the time limit
 ``max_time_per_round``. Samples every ``sample_dt`` of the dense output (plus the event) are
 checked by :class:`ltlabs.sim.monitors.Monitor`; the first violation ends the run.
+
+A fourth terminal condition, ``stalled`` (:mod:`ltlabs.sim.recovery`), ends an attempt that
+stopped progressing; the round is retried with new goals, then with an arrival order, and
+finally (``simulation.stall.replan``) the rest of the task is replanned. Perturbations
+(friction model, initial velocities, disturbance, sensing noise) are
+:mod:`ltlabs.sim.perturbation`. Ctrl-C returns the trace so far, marked partial.
 """
 
 from __future__ import annotations
@@ -23,11 +29,18 @@ from scipy.integrate import solve_ivp
 from ltlabs.control.controller import TeamController
 from ltlabs.control.params import Gains
 from ltlabs.errors import GuaranteeViolation
-from ltlabs.robots import build_robot
+from ltlabs.robots.team import build_team
 from ltlabs.sim.dynamics import TeamODE
 from ltlabs.sim.goals import goal_configurations
 from ltlabs.sim.monitors import Monitor
 from ltlabs.sim.perturbation import Perturbation, lyapunov_applies
+from ltlabs.sim.recovery import (
+    GOAL_SEED_STRIDE,
+    RETRIES,
+    StallDetector,
+    arrival_order,
+    executed_history,
+)
 from ltlabs.sim.trace import Event, RoundRecord, Trace, Violation
 
 LN_BETA_MIN = np.log(1e-200)
@@ -41,12 +54,6 @@ def schedule(mission, plan) -> list[tuple[str, dict[str, tuple[str, str]]]]:
     for _ in range(mission.simulation.suffix_repeats):
         out.extend(("suffix", r) for r in rounds[n_p:])
     return out
-
-
-def build_team(mission, gains: Gains | None = None):
-    """The robots and the :class:`TeamController` of a mission."""
-    robots = [build_robot(a.robot, mission.workspace.dim) for a in mission.agents]
-    return robots, TeamController(mission, robots, gains)
 
 
 def lyapunov(ctrl, q, dq, c_hat, c_true, phi):
@@ -110,21 +117,17 @@ class _Recorder:
             link_rotation=arr("lr", (c.Lt, d, d)),
             link_semi_axes=c.semi.copy(),
             link_agent=c.link_agent.copy(),
-            link_name=tuple(
-                f"{n}/{ln}" for n, r in zip(names, c.robots, strict=True) for ln in r.link_names
-            ),
+            link_name=c.team.link_names,
             rounds=rounds,
             violation=violation,
             wall_seconds=wall,
         )
 
 
-def execute(mission, plan, *, progress=None, gains: Gains | None = None, method=None) -> Trace:
+def execute(
+    mission, plan, *, progress=None, gains: Gains | None = None, method=None, replan=None
+) -> Trace:
     """Execute every round of ``plan`` on the team's dynamics and return the :class:`Trace`.
-
-    Ctrl-C (``KeyboardInterrupt``) does not lose the run: the trace so far is returned with
-    ``partial = True`` and an ``"interrupt"`` event (the round in progress ends at the last state
-    the integrator evaluated, with status ``"interrupted"``).
 
     Parameters
     ----------
@@ -133,176 +136,400 @@ def execute(mission, plan, *, progress=None, gains: Gains | None = None, method=
     progress : callable(round_index, n_rounds, t_sim), optional, called now and then
     gains : Gains, optional; the mission's controller options by default
     method : str, optional; ``solve_ivp`` method (default ``mission.simulation.method``)
+    replan : bool, optional; replan the rest of the task when a stalled round cannot be
+        recovered (default ``mission.simulation.replan``)
 
     A violated guarantee ends the run: ``trace.violation`` says which (agent, time, guarantee);
     :func:`raise_on_violation` turns it into :class:`GuaranteeViolation` (exit code 3).
+    Ctrl-C (``KeyboardInterrupt``) does not lose the run: the trace so far is returned with
+    ``partial = True`` and an ``"interrupt"`` event (the round in progress ends at the last state
+    the integrator evaluated, with status ``"interrupted"``).
     """
-    state: dict = {}
-    try:
-        return _execute(mission, plan, progress, gains, method, state)
-    except KeyboardInterrupt:
-        return _interrupted_trace(mission, state)
-
-
-def _interrupted_trace(mission, state) -> Trace:
-    """The trace of a run stopped by Ctrl-C, up to the last state the integrator evaluated."""
-    if "rec" not in state:
-        raise KeyboardInterrupt  # before anything was simulated: nothing to keep
-    rec, records, log, ctrl = state["rec"], state["records"], state["log"], state["ctrl"]
-    t_stop = records[-1].t_end if records else 0.0
-    ode, meta = state.get("ode"), state.get("round")
-    if ode is not None and meta is not None and getattr(ode, "last_rhs_y", None) is not None:
-        index, phase, sources, targets, t0 = meta
-        if not records or records[-1].index != index:
-            y = np.array(ode.last_rhs_y)
-            qs, dqs, ch = ode.unpack(y)
-            ev = ode.evaluate(y)
-            t_stop = float(getattr(ode, "last_t", t0))
-            rec.add(
-                t_stop,
-                len(records),
-                qs,
-                dqs,
-                ch,
-                ev,
-                lyapunov(ctrl, qs, dqs, ch, state["c_true"], ev.phi),
-            )
-            names = mission.agent_names
-            records.append(
-                RoundRecord(
-                    index=index,
-                    phase=phase,
-                    sources=sources,
-                    targets=targets,
-                    t_start=float(t0),
-                    t_end=t_stop,
-                    status="interrupted",
-                    rhs_evaluations=ode.evaluations,
-                    min_beta={n: float(ev.beta[i]) for i, n in enumerate(names)},
-                    max_tau={n: float(np.linalg.norm(ev.tau[i])) for i, n in enumerate(names)},
-                    c_tilde_final={
-                        n: float(ch[i] - state["c_true"][i]) for i, n in enumerate(names)
-                    },
-                )
-            )
-    log.append(
-        Event("interrupt", t_stop, len(records) - 1, "interrupted (Ctrl-C): the trace ends here")
-    )
-    trace = rec.trace(mission, state["c_true"], records, None, time.perf_counter() - state["wall0"])
-    trace.events = log
-    trace.partial = True
-    return trace
-
-
-def _execute(mission, plan, progress, gains, method, state) -> Trace:
     wall0 = time.perf_counter()
-    sim = mission.simulation
-    robots, ctrl = build_team(mission, gains)
-    names = mission.agent_names
-    N = len(names)
-    c_true = np.array([sim.friction_of(n) for n in names], float)
-    q = [
-        r.q_from(a.start_base, a.start_joints) for r, a in zip(robots, mission.agents, strict=True)
-    ]
-    pert = Perturbation(sim, ctrl.n, ctrl.coord_agent, c_true)
-    dq = pert.initial_velocities()
-    c_hat = np.full(N, ctrl.gains.c_hat0)
-    v_applies, v_why = lyapunov_applies(sim, ctrl.gains.sigma)
-    monitor = Monitor(mission, ctrl, check_lyapunov=v_applies)
-    log: list[Event] = []
-    if not v_applies:
-        log.append(Event("lyapunov unchecked", 0.0, -1, f"V recorded, not checked: {v_why}"))
-    rec = _Recorder(ctrl)
-    records: list[RoundRecord] = []
-    state.update(rec=rec, records=records, log=log, ctrl=ctrl, c_true=c_true, wall0=wall0)
-    violation = None
-    plan_rounds = schedule(mission, plan)
-    n_rounds = len(plan_rounds)
-    t0 = 0.0
-    for index, (phase, moves) in enumerate(plan_rounds):
-        sources = {a: moves[a][0] for a in names}
-        targets = {a: moves[a][1] for a in names}
-        if all(sources[a] == targets[a] for a in names):
-            continue
-        goals = goal_configurations(mission, robots, dict(zip(names, q, strict=True)), targets)
-        ctrl.set_round(goals, sources, targets, dict(zip(names, q, strict=True)))
-        monitor.new_round(sources, targets)
-        ri = len(records)
-        if progress is not None:
-            progress(index, n_rounds, t0)
-        ode = TeamODE(
-            ctrl,
-            c_true,
-            progress=(lambda tt, _i=index: progress(_i, n_rounds, tt)) if progress else None,
-            perturbation=pert,
-        )
-        state.update(ode=ode, round=(index, phase, sources, targets, t0))
-        tgt_c = [np.asarray(mission.region(targets[a]).center, float) for a in names]
-        tgt_r = [
-            mission.region(targets[a]).radius - r.d_B_bar
-            for a, r in zip(names, robots, strict=True)
-        ]
+    run = Execution(mission, gains=gains, method=method, progress=progress)
+    replan = mission.simulation.replan if replan is None else replan
+    try:
+        plan_rounds = schedule(mission, plan)
+        k = 0
+        while k < len(plan_rounds):
+            index, (phase, moves) = k, plan_rounds[k]
+            k += 1
+            sources = {a: moves[a][0] for a in run.names}
+            targets = {a: moves[a][1] for a in run.names}
+            if all(sources[a] == targets[a] for a in run.names):
+                continue
+            rr = run.run_round(index + run.index_offset, len(plan_rounds), phase, sources, targets)
+            if rr.status == "stalled":
+                if not replan:
+                    run.give_up(rr)
+                    break
+                new = run.replan(plan_rounds[k - 1 :], rr)
+                if new is None:
+                    break
+                plan_rounds, k = new, 0
+                continue
+            if run.violation is not None:
+                break
+    except KeyboardInterrupt:
+        run.interrupted()
+    return run.trace(time.perf_counter() - wall0)
 
-        def arrived(t, y, _c=tgt_c, _r=tgt_r):
-            return max(
-                float(np.linalg.norm(r.base_position(y[ctrl.q_off[i] : ctrl.q_off[i + 1]]) - _c[i]))
-                - _r[i]
-                for i, r in enumerate(robots)
+
+class Execution:
+    """The state of one run (team, controller, monitors, the team state between rounds) and its
+    named steps; :func:`execute` drives it round by round."""
+
+    def __init__(self, mission, *, gains=None, method=None, progress=None):
+        self.mission = mission
+        self.sim = sim = mission.simulation
+        self.team = team = build_team(mission)
+        self.ctrl = TeamController(team, gains)
+        self.names = team.names
+        self.method = method or sim.method
+        self.progress = progress
+        self.c_true = np.array([sim.friction_of(n) for n in self.names], float)
+        self.q = team.start_configurations()
+        self.pert = Perturbation(sim, team.n, self.ctrl.coord_agent, self.c_true)
+        self.dq = self.pert.initial_velocities()
+        self.c_hat = np.full(team.N, self.ctrl.gains.c_hat0)
+        v_applies, v_why = lyapunov_applies(sim, self.ctrl.gains.sigma)
+        self.monitor = Monitor(self.ctrl, check_lyapunov=v_applies)
+        self.recorder = _Recorder(self.ctrl)
+        self.records: list[RoundRecord] = []
+        self.events: list[Event] = []
+        if not v_applies:
+            self.events.append(
+                Event("lyapunov unchecked", 0.0, -1, f"V recorded, not checked: {v_why}")
             )
+        self.violation = None
+        self.partial = False
+        self.t = 0.0
+        self.index_offset = 0  # schedule indices of a replanned rest continue after the old ones
+        self.current = None  # (ode, RoundRecord) of the attempt being integrated
 
-        def guarantee(t, y, _ode=ode):
-            ev = _ode.evaluate(y)
-            with np.errstate(divide="ignore"):
-                lb = np.log(np.maximum(ev.beta, 0.0))
-            m = float(np.min(lb))
-            return max(m, 2.0 * LN_BETA_MIN) - LN_BETA_MIN
+    def trace(self, wall: float) -> Trace:
+        tr = self.recorder.trace(self.mission, self.c_true, self.records, self.violation, wall)
+        tr.events = list(self.events)
+        tr.partial = self.partial
+        tr.replan_offset = self.index_offset
+        tr.final_plan = getattr(self, "final_plan", None)  # the plan the run ended on (not saved)
+        return tr
 
-        arrived.terminal = True
-        arrived.direction = -1
-        guarantee.terminal = True
-        guarantee.direction = -1
-        y0 = np.concatenate([*q, *dq, c_hat])
-        T = sim.max_time_per_round
-        t_eval = t0 + np.arange(0.0, T, sim.sample_dt)
-        sol = solve_ivp(
-            ode,
-            (t0, t0 + T),
-            y0,
-            method=method or sim.method,
-            rtol=sim.rtol,
-            atol=sim.atol,
-            events=[arrived, guarantee],
-            t_eval=t_eval,
-        )
-        ts, ys = [float(x) for x in sol.t], list(sol.y.T)
-        ended = None
-        if sol.t_events[0].size:
-            ended = "arrived"
-            ts.append(float(sol.t_events[0][0]))
-            ys.append(sol.y_events[0][0])
-        elif sol.t_events[1].size:
-            ended = "guarantee"
-            ts.append(float(sol.t_events[1][0]))
-            ys.append(sol.y_events[1][0])
+    def event(self, kind, message, agents=()):
+        self.events.append(Event(kind, float(self.t), len(self.records), message, tuple(agents)))
+
+    def run_round(self, index, n_rounds, phase, sources, targets) -> RoundRecord:
+        """One round: goals, integration to arrival, checks of every sample, the round record.
+        A stalled attempt is retried (:data:`ltlabs.sim.recovery.RETRIES`) from where it
+        stopped; after the last retry the round's status is ``"stalled"``."""
         rr = RoundRecord(
             index=index,
             phase=phase,
             sources=sources,
             targets=targets,
-            t_start=float(t0),
-            t_end=ts[-1],
-            rhs_evaluations=ode.evaluations,
+            t_start=float(self.t),
+            t_end=float(self.t),
         )
+        t_limit = self.t + self.sim.max_time_per_round
+        self.start_round(sources, targets)
+        attempt, queue, ended = 0, None, None
+        while True:
+            if self.progress is not None:
+                self.progress(index, n_rounds, self.t)
+            ode = TeamODE(
+                self.ctrl,
+                self.c_true,
+                progress=(lambda tt: self.progress(index, n_rounds, tt)) if self.progress else None,
+                perturbation=self.pert,
+            )
+            self.current = (ode, rr)
+            movers = queue[:1] if queue else list(self.names)
+            if t_limit - self.t < self.sim.sample_dt:  # the round's time is up
+                ended = None
+                break
+            ts, ys, ended, stall = self.integrate(ode, targets, movers, t_limit)
+            rr.rhs_evaluations += ode.evaluations
+            rr.t_end = ts[-1]
+            y_end = self.check_samples(ode, ts, ys, rr)
+            q, dq, c_hat = ode.unpack(np.array(y_end))
+            self.q, self.dq, self.c_hat = (
+                [x.copy() for x in q],
+                [x.copy() for x in dq],
+                c_hat.copy(),
+            )
+            self.t = rr.t_end
+            self.current = None
+            if self.violation is not None:
+                break
+            if ended == "arrived" and queue:  # one agent of the arrival order is in: next one
+                queue = [a for a in queue[1:] if not self.in_target(a, targets)]
+                if queue:
+                    self.hold_all_but(queue[0], sources, targets)
+                    continue
+                if not self.all_arrived(targets):
+                    self.start_round(sources, targets, seed_offset=attempt)
+                    queue = None
+                    continue
+                ended = "arrived"
+            if ended != "stalled":
+                break
+            pending = [a for a in self.names if not self.in_target(a, targets)]
+            self.event("stall", f"round {index}: {stall.reason}", pending)
+            if attempt >= len(RETRIES):
+                rr.status = "stalled"
+                break
+            how = RETRIES[attempt]
+            attempt += 1
+            if how == "new goals":
+                self.start_round(sources, targets, seed_offset=attempt)
+                self.event(
+                    "retry",
+                    f"round {index}: new goal configurations (seed offset "
+                    f"{attempt * GOAL_SEED_STRIDE})",
+                    pending,
+                )
+            else:
+                dist = [self.target_distance(a, targets) for a in self.names]
+                queue = arrival_order(self.names, dist, [a in pending for a in self.names])
+                self.event("retry", f"round {index}: arrival order {' → '.join(queue)}", pending)
+                self.hold_all_but(queue[0], sources, targets)
+        rr.c_tilde_final = {
+            n: float(self.c_hat[i] - self.c_true[i]) for i, n in enumerate(self.names)
+        }
+        if rr.status != "stalled":
+            self.close_round(rr, ode, ended, y_end, targets)
+            if attempt and rr.status == "ok":
+                self.event(
+                    "recovered",
+                    f"round {index} completed after {attempt} retr{'y' if attempt == 1 else 'ies'}",
+                )
+        self.records.append(rr)
+        return rr
+
+    def in_target(self, a, targets) -> bool:
+        return self.target_distance(a, targets) <= 0.0
+
+    def all_arrived(self, targets) -> bool:
+        return all(self.in_target(a, targets) for a in self.names)
+
+    def target_distance(self, a, targets) -> float:
+        """‖p_B − p_k'‖ − (r_k' − d̄_B): ≤ 0 when agent a is in its target (Definition 1)."""
+        i = self.names.index(a)
+        reg = self.mission.region(targets[a])
+        p = self.team.robots[i].base_position(self.q[i])
+        return float(np.linalg.norm(p - np.asarray(reg.center, float))) - (
+            reg.radius - self.team.d_B[i]
+        )
+
+    def hold_all_but(self, mover, sources, targets):
+        """Goals of an arrival-order step: ``mover`` to its goal, every other agent holds its
+        current configuration."""
+        q_now = dict(zip(self.names, self.q, strict=True))
+        goals = goal_configurations(self.team, q_now, targets, gains=self.ctrl.gains)
+        goals = {a: (goals[a] if a == mover else np.array(q_now[a])) for a in self.names}
+        self.ctrl.set_round(goals, sources, targets, q_now)
+        self.monitor.new_round(sources, targets)
+
+    def give_up(self, rr):
+        """A stalled round that is not replanned ends the run like a timeout."""
+        self.violation = Violation(
+            "team",
+            rr.t_end,
+            "time limit",
+            f"round {rr.index} stalled and was not recovered (replanning off)",
+        )
+        rr.status = "timeout"
+
+    def replan(self, rest, rr):
+        """A new schedule for the rest of the task from the team's current regions and the
+        reached automaton states; None (and the run ends as timed out) when there is none."""
+        from ltlabs.errors import PlanningError
+        from ltlabs.planning import plan_mission
+
+        names = self.names
+        start = dict(self.records[0].sources) if self.records else dict(rr.sources)
+        hist = executed_history(self.records, start, names)
+        # an agent in transit counts as still in the round's source region (where it came from)
+        current = {}
+        for a in names:
+            inside = [
+                r.name for r in self.mission.regions if self.target_distance(a, {a: r.name}) <= 0.0
+            ]
+            current[a] = inside[0] if inside else rr.sources[a]
+        for a in names:
+            if hist[a][-1] != current[a]:
+                hist[a].append(current[a])
+        n = max(len(h) for h in hist.values())
+        for a in names:  # one length: an agent that did not move repeats its letter
+            hist[a] += [hist[a][-1]] * (n - len(hist[a]))
+        try:
+            plan = plan_mission(self.mission, history=hist)
+        except (PlanningError, TypeError) as exc:
+            self.event("replan", f"no new plan from {current}: {exc}")
+            self.give_up(rr)
+            return None
+        self.event(
+            "replan",
+            f"new plan from {current} (cost {plan_cost_of(plan):g}, {len(plan.rounds())} rounds)",
+            names,
+        )
+        self.index_offset = rr.index + 1
+        self.final_plan = plan
+        return schedule(self.mission, plan)
+
+    def interrupted(self):
+        """Ctrl-C: close the round in progress at the last state the integrator evaluated."""
+        self.partial = True
+        if self.current is not None:
+            ode, rr = self.current
+            y = getattr(ode, "last_rhs_y", None)
+            if y is not None:
+                y = np.array(y)
+                qs, dqs, ch = ode.unpack(y)
+                ev = ode.evaluate(y)
+                t = float(getattr(ode, "last_t", rr.t_end))
+                V = lyapunov(self.ctrl, qs, dqs, ch, self.c_true, ev.phi)
+                self.recorder.add(t, len(self.records), qs, dqs, ch, ev, V)
+                rr.t_end = t
+                rr.min_beta = {
+                    n: min(rr.min_beta.get(n, np.inf), float(ev.beta[i]))
+                    for i, n in enumerate(self.names)
+                }
+                rr.c_tilde_final = {
+                    n: float(ch[i] - self.c_true[i]) for i, n in enumerate(self.names)
+                }
+                self.t = t
+            rr.status = "interrupted"
+            self.records.append(rr)
+            self.current = None
+        self.event("interrupt", "interrupted (Ctrl-C): the trace ends here")
+
+    def start_round(self, sources, targets, seed_offset=0):
+        """Goal configurations of the round; the controller's and monitors' round constants.
+        ``seed_offset`` > 0: other goal points (a retry)."""
+        q_now = dict(zip(self.names, self.q, strict=True))
+        seed = self.sim.seed + GOAL_SEED_STRIDE * seed_offset
+        goals = goal_configurations(self.team, q_now, targets, gains=self.ctrl.gains, seed=seed)
+        self.ctrl.set_round(goals, sources, targets, q_now)
+        self.monitor.new_round(sources, targets)
+
+    def arrival_event(self, targets, movers=None):
+        """max_i (‖p_B − p_k'‖ − (r_k' − d̄_B)) over ``movers`` (all agents by default): crosses 0
+        downwards when the last of them arrives (Definition 1)."""
+        mission, team = self.mission, self.team
+        tgt_c = [np.asarray(mission.region(targets[a]).center, float) for a in self.names]
+        tgt_r = [
+            mission.region(targets[a]).radius - d for a, d in zip(self.names, team.d_B, strict=True)
+        ]
+        off = team.q_off
+        who = [i for i, a in enumerate(self.names) if movers is None or a in movers]
+
+        def arrived(t, y):
+            return max(
+                float(
+                    np.linalg.norm(team.robots[i].base_position(y[off[i] : off[i + 1]]) - tgt_c[i])
+                )
+                - tgt_r[i]
+                for i in who
+            )
+
+        arrived.terminal = True
+        arrived.direction = -1
+        return arrived
+
+    @staticmethod
+    def guarantee_event(ode):
+        """ln min_i β_i − ln 1e-200: crosses 0 when the controller leaves its domain."""
+
+        def guarantee(t, y):
+            ev = ode.evaluate(y)
+            with np.errstate(divide="ignore"):
+                lb = np.log(np.maximum(ev.beta, 0.0))
+            return max(float(np.min(lb)), 2.0 * LN_BETA_MIN) - LN_BETA_MIN
+
+        guarantee.terminal = True
+        guarantee.direction = -1
+        return guarantee
+
+    def stall_event(self, ode, targets):
+        """The ``stalled`` terminal event of :mod:`ltlabs.sim.recovery` for this attempt."""
+        ctrl, sim, off = self.ctrl, self.sim, self.team.q_off
+        nq = int(off[-1])
+        arrived = self.arrival_event(targets)
+        per = [self.arrival_event(targets, [a]) for a in self.names]
+
+        def V_of(y):
+            qs, dqs, ch = ode.unpack(y)
+            return lyapunov(ctrl, qs, dqs, ch, self.c_true, ode.evaluate(y).phi)
+
+        def speeds_of(y):
+            v = y[nq : 2 * nq]
+            return [float(np.linalg.norm(v[off[i] : off[i + 1]])) for i in range(self.team.N)]
+
+        def pending(y):
+            if arrived(0.0, y) <= 0.0:
+                return np.zeros(self.team.N, bool)
+            return np.array([f(0.0, y) > 0.0 for f in per])
+
+        return StallDetector(
+            self.t,
+            V_of,
+            speeds_of,
+            pending,
+            window=sim.stall_window,
+            progress=sim.stall_progress,
+            speed=sim.stall_speed,
+        )
+
+    def integrate(self, ode, targets, movers=None, t_limit=None):
+        """solve_ivp of the round (or of one attempt of it, until ``t_limit``); the samples every
+        ``sample_dt`` plus the terminal event's state, how it ended (``arrived``, ``guarantee``,
+        ``stalled`` or None: time limit) and the stall detector."""
+        sim, t0 = self.sim, self.t
+        y0 = np.concatenate([*self.q, *self.dq, self.c_hat])
+        t_limit = t0 + sim.max_time_per_round if t_limit is None else t_limit
+        stall = self.stall_event(ode, targets)
+        # samples on the round's grid (every sample_dt from the round's start)
+        grid = np.arange(0.0, t_limit - t0, sim.sample_dt)
+        sol = solve_ivp(
+            ode,
+            (t0, t_limit),
+            y0,
+            method=self.method,
+            rtol=sim.rtol,
+            atol=sim.atol,
+            events=[self.arrival_event(targets, movers), self.guarantee_event(ode), stall],
+            t_eval=t0 + grid,
+        )
+        ts, ys = [float(x) for x in sol.t], list(sol.y.T)
+        ended = None
+        for name, t_ev, y_ev in zip(
+            ("arrived", "guarantee", "stalled"), sol.t_events, sol.y_events, strict=True
+        ):
+            if t_ev.size:
+                ended = name
+                ts.append(float(t_ev[0]))
+                ys.append(y_ev[0])
+                break
+        if not ts:  # an attempt that ended at once (an event at t0)
+            ts, ys = [float(t0)], [y0]
+        return ts, ys, ended, stall
+
+    def check_samples(self, ode, ts, ys, rr):
+        """Record and monitor every sample; fill the round's minima and maxima. Returns the
+        state the round ends in (the first violating sample, or the last one)."""
+        N, robots, ctrl = self.team.N, self.team.robots, self.ctrl
         min_beta = np.full(N, np.inf)
         max_tau = np.zeros(N)
+        y_end = ys[-1]
         for t, y in zip(ts, ys, strict=True):
             qs, dqs, ch = ode.unpack(y)
             ev = ode.evaluate(y)
-            V = lyapunov(ctrl, qs, dqs, ch, c_true, ev.phi)
-            rec.add(t, ri, qs, dqs, ch, ev, V)
+            V = lyapunov(ctrl, qs, dqs, ch, self.c_true, ev.phi)
+            self.recorder.add(t, len(self.records), qs, dqs, ch, ev, V)
             # det J Jᵀ from the robot model, not the controller's (it caches a constant one)
             manip = [r.manipulability(x)[0] for r, x in zip(robots, qs, strict=True)]
-            chk = monitor.check(t, ev.centers, ev.rotations, ev.base, ev.beta, manip, V)
+            chk = self.monitor.check(t, ev.centers, ev.rotations, ev.base, ev.beta, manip, V)
             min_beta = np.minimum(min_beta, ev.beta)
             max_tau = np.maximum(max_tau, [np.linalg.norm(x) for x in ev.tau])
             rr.min_clearance = min(rr.min_clearance, chk.min_clearance)
@@ -310,36 +537,42 @@ def _execute(mission, plan, progress, gains, method, state) -> Trace:
                 rr.min_connectivity_margin, chk.min_connectivity_margin
             )
             if chk.violation is not None:
-                violation = chk.violation
+                self.violation = chk.violation
                 rr.t_end = t
+                y_end = y
                 break
-        y_end = ys[-1] if violation is None else y
-        q, dq, c_hat = ode.unpack(np.array(y_end))
-        q, dq, c_hat = [x.copy() for x in q], [x.copy() for x in dq], c_hat.copy()
-        rr.min_beta = {n: float(min_beta[i]) for i, n in enumerate(names)}
-        rr.max_tau = {n: float(max_tau[i]) for i, n in enumerate(names)}
-        rr.c_tilde_final = {n: float(c_hat[i] - c_true[i]) for i, n in enumerate(names)}
-        if violation is None and ended != "arrived":
+        rr.min_beta = {
+            n: min(rr.min_beta.get(n, np.inf), float(min_beta[i])) for i, n in enumerate(self.names)
+        }
+        rr.max_tau = {
+            n: max(rr.max_tau.get(n, 0.0), float(max_tau[i])) for i, n in enumerate(self.names)
+        }
+        return y_end
+
+    def close_round(self, rr, ode, ended, y_end, targets):
+        """The round's status: ``ok``, ``violated`` (a guarantee, or β reached 0) or ``timeout``."""
+        if self.violation is None and ended != "arrived":
             if ended == "guarantee":
                 i = int(np.argmin(ode.evaluate(np.array(y_end)).beta))
-                violation = Violation(names[i], rr.t_end, "beta positive", "β_i reached 0")
+                self.violation = Violation(
+                    self.names[i], rr.t_end, "beta positive", "β_i reached 0"
+                )
             else:
-                violation = Violation(
+                self.violation = Violation(
                     "team",
                     rr.t_end,
                     "time limit",
-                    f"round {index} did not end within {T} s (targets {targets})",
+                    f"round {rr.index} did not end within {self.sim.max_time_per_round} s "
+                    f"(targets {targets})",
                 )
-        rr.status = "ok" if violation is None else "violated"
-        if violation is not None and violation.guarantee == "time limit":
+        rr.status = "ok" if self.violation is None else "violated"
+        if self.violation is not None and self.violation.guarantee == "time limit":
             rr.status = "timeout"
-        records.append(rr)
-        t0 = rr.t_end
-        if violation is not None:
-            break
-    trace = rec.trace(mission, c_true, records, violation, time.perf_counter() - wall0)
-    trace.events = log
-    return trace
+
+
+def plan_cost_of(plan) -> float:
+    cost = plan.cost
+    return float(cost.total) if hasattr(cost, "total") else float(cost)
 
 
 def raise_on_violation(trace: Trace) -> Trace:

@@ -91,6 +91,10 @@ class Trace:
     wall_seconds: float = 0.0
     events: list[Event] = field(default_factory=list)
     partial: bool = False  # the run was interrupted: the trace ends before the plan did
+    # after a replan: rounds with index ≥ replan_offset follow the new plan (final_plan, kept in
+    # memory only; summary.json records it)
+    replan_offset: int = 0
+    final_plan: object = None
 
     @property
     def c_tilde(self) -> np.ndarray:
@@ -124,6 +128,7 @@ class Trace:
             ),
             "events_json": np.array(json.dumps([asdict(e) for e in self.events])),
             "partial": np.array(bool(self.partial)),
+            "replan_offset": np.array(int(self.replan_offset)),
         }
         for name in self.agents:
             arrays[f"q__{name}"] = self.q[name]
@@ -170,4 +175,5 @@ class Trace:
                     for e in (json.loads(str(z["events_json"])) if "events_json" in z else [])
                 ],
                 partial=bool(z["partial"]) if "partial" in z else False,
+                replan_offset=int(z["replan_offset"]) if "replan_offset" in z else 0,
             )

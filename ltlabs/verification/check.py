@@ -132,6 +132,7 @@ def verify_trace(mission, plan, trace, *, robots=None) -> dict:
     """``{"agents": {name: verdict dict}, "team": verdict dict or None, "satisfied": bool}``:
     Spot's decision on the executed lasso of each agent task and of the team's specification.
     ``satisfied`` is True when every verdict is satisfied."""
+    plan = getattr(trace, "final_plan", None) or plan  # after a replan: the plan it ended on
     letters = executed_letters(mission, trace, robots)
     agents_out = {}
     for a in mission.agents:

@@ -92,14 +92,16 @@ def executed_word(mission, plan, trace, *, kind="samples", letters=None, agents=
     agents = tuple(agents or mission.agent_names)
     T = len(trace.t)
     joint = [tuple(letters[a][s] for a in agents) for s in range(T)]
+    offset = int(getattr(trace, "replan_offset", 0))  # rounds ≥ offset follow ``plan``
     n_sched, n_suffix = _schedule_shape(mission, plan)
-    cycle_from = n_sched - n_suffix  # schedule index of the last suffix repetition's first round
+    # schedule index of the last suffix repetition's first round
+    cycle_from = offset + n_sched - n_suffix
     recs = list(trace.rounds)
     complete = (
         trace.violation is None
         and not getattr(trace, "partial", False)
         and T > 0
-        and _plan_finished(mission, plan, recs)
+        and _plan_finished(mission, plan, recs, offset)
     )
     word = ExecutedWord(agents=agents, kind=kind, complete=complete)
     if T == 0:
@@ -123,7 +125,7 @@ def executed_word(mission, plan, trace, *, kind="samples", letters=None, agents=
     # kind == "rounds": the letter at the end of every schedule round
     by_index = {r.index: pos for pos, r in enumerate(recs)}
     seq, at = [joint[0]], [0]
-    for k in range(n_sched):
+    for k in range(offset + n_sched):
         if k in by_index:
             s = _last_sample(trace, by_index[k])
             if s < 0 or recs[by_index[k]].status != "ok":
@@ -144,16 +146,17 @@ def executed_word(mission, plan, trace, *, kind="samples", letters=None, agents=
     return word
 
 
-def _plan_finished(mission, plan, recs) -> bool:
-    """Whether the trace's rounds reach the last non-idle round of the schedule, all ok."""
+def _plan_finished(mission, plan, recs, offset=0) -> bool:
+    """Whether the trace's rounds reach the last non-idle round of the schedule, all ok (after a
+    replan: the new plan's rounds, numbered from ``offset``)."""
     from ltlabs.sim.execute import schedule
 
     moving = [
-        k
+        offset + k
         for k, (_, mv) in enumerate(schedule(mission, plan))
         if any(s != d for s, d in mv.values())
     ]
-    if any(r.status != "ok" for r in recs):
+    if any(r.status != "ok" for r in recs if r.index >= offset):
         return False
     if not moving:
         return True
