@@ -40,6 +40,7 @@ from ltlabs.sim.recovery import (
     StallDetector,
     arrival_order,
     executed_history,
+    retry_anchor,
 )
 from ltlabs.sim.trace import Event, RoundRecord, Trace, Violation
 
@@ -330,13 +331,13 @@ class Execution:
         self.ctrl.set_round(goals, sources, targets, q_now)
         self.monitor.new_round(sources, targets)
 
-    def give_up(self, rr):
+    def give_up(self, rr, why="replanning off"):
         """A stalled round that is not replanned ends the run like a timeout."""
         self.violation = Violation(
             "team",
             rr.t_end,
             "time limit",
-            f"round {rr.index} stalled and was not recovered (replanning off)",
+            f"round {rr.index} stalled and was not recovered ({why})",
         )
         rr.status = "timeout"
 
@@ -366,7 +367,7 @@ class Execution:
             plan = plan_mission(self.mission, history=hist)
         except (PlanningError, TypeError) as exc:
             self.event("replan", f"no new plan from {current}: {exc}")
-            self.give_up(rr)
+            self.give_up(rr, "no new plan")
             return None
         self.event(
             "replan",
@@ -406,10 +407,15 @@ class Execution:
 
     def start_round(self, sources, targets, seed_offset=0):
         """Goal configurations of the round; the controller's and monitors' round constants.
-        ``seed_offset`` > 0: other goal points (a retry)."""
+        ``seed_offset`` > 0 (a retry): other goal points, the ones the sampler finds nearest to a
+        random point of each target disc instead of nearest to the agent (the sampler's first
+        choice, which a stalled agent would get again)."""
         q_now = dict(zip(self.names, self.q, strict=True))
         seed = self.sim.seed + GOAL_SEED_STRIDE * seed_offset
-        goals = goal_configurations(self.team, q_now, targets, gains=self.ctrl.gains, seed=seed)
+        near = q_now
+        if seed_offset:
+            near = retry_anchor(self.team, q_now, targets, np.random.default_rng(seed))
+        goals = goal_configurations(self.team, near, targets, gains=self.ctrl.gains, seed=seed)
         self.ctrl.set_round(goals, sources, targets, q_now)
         self.monitor.new_round(sources, targets)
 

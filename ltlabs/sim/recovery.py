@@ -39,6 +39,7 @@ import bisect
 import numpy as np
 
 RETRIES = ("new goals", "arrival order")
+CHECKS_PER_WINDOW = 20  # V samples per stall window
 GOAL_SEED_STRIDE = 1009  # seed offset of the goal sampler per retry (a prime: no overlap)
 
 
@@ -47,7 +48,7 @@ class StallDetector:
 
     ``V_of(y)``: V at state y; ``speeds_of(y)``: ‖q̇_i‖ per agent; ``pending(y)``: mask of the
     agents not yet in their target. The history of V is kept at increasing times (root finding
-    may call back at earlier times inside the last step; those calls are not recorded)."""
+    may call back at earlier times inside the last step)."""
 
     def __init__(self, t0, V_of, speeds_of, pending, *, window, progress, speed):
         self.t0 = float(t0)
@@ -56,15 +57,29 @@ class StallDetector:
         self.ts: list[float] = []
         self.Vs: list[float] = []
         self.reason = ""
+        self.t_stall = None
         self.terminal = True
         self.direction = -1
 
     def __call__(self, t, y) -> float:
+        # V is evaluated every window / CHECKS_PER_WINDOW seconds of simulated time only (the
+        # mass matrices cost about as much as a right-hand side). The value is a step at the
+        # time the stall was found (+1 before, −1 from then on), so the integrator's root
+        # finding between two steps sees a sign change and ends the attempt there.
         t = float(t)
+        if self.t_stall is not None:
+            return -1.0 if t >= self.t_stall else 1.0
+        if self.ts and t < self.ts[-1] + self.window / CHECKS_PER_WINDOW:
+            return 1.0
         V = self.V_of(y)
-        if not self.ts or t > self.ts[-1]:
-            self.ts.append(t)
-            self.Vs.append(V)
+        self.ts.append(t)
+        self.Vs.append(V)
+        if self._verdict(t, V, y) < 0.0:
+            self.t_stall = t
+            return -1.0
+        return 1.0
+
+    def _verdict(self, t, V, y) -> float:
         if t - self.t0 < self.window:
             return 1.0
         k = bisect.bisect_right(self.ts, t - self.window) - 1
@@ -81,7 +96,8 @@ class StallDetector:
         if float(np.max(sp)) > self.speed:
             return 1.0
         self.reason = (
-            f"V fell by {drop:.3g} (≤ {self.progress:g} × {abs(V_old):.4g}) in {self.window:g} s "
+            f"V fell by {drop:.3g} (≤ {self.progress:g} × {abs(V_old):.4g}) "
+            f"in {t - self.ts[k]:.3g} s "
             f"and max ‖q̇_i‖ = {float(np.max(sp)):.3g} ≤ {self.speed:g} among agents not arrived"
         )
         return -1.0
@@ -102,3 +118,19 @@ def executed_history(records, start_regions, names) -> dict[str, list[str]]:
             for a in names:
                 hist[a].append(r.targets[a])
     return hist
+
+
+def retry_anchor(team, q_now, targets, rng) -> dict:
+    """Configurations whose bases sit at a random point of each agent's target disc (the joints
+    as now): the goal sampler, asked for goals nearest to them, returns other goal points than
+    the stalled ones (retry 1, ``new goals``)."""
+    out = {}
+    for a, robot in zip(team.names, team.robots, strict=True):
+        reg = team.mission.region(targets[a])
+        q = np.array(q_now[a], float)
+        R = max(reg.radius - robot.d_B_bar, 0.0)
+        th, r = rng.uniform(0.0, 2.0 * np.pi), R * np.sqrt(rng.uniform())
+        q[0] = reg.center[0] + r * np.cos(th)
+        q[1] = reg.center[1] + r * np.sin(th)
+        out[a] = q
+    return out
