@@ -63,17 +63,25 @@ def format_plan(mission: Mission, plan: TeamPlan) -> str:
         f"cost: prefix {c.prefix:.3f} + {c.suffix_weight:g} × suffix {c.suffix:.3f} = {c.total:.3f}"
     )
     if plan.optimality == "exact":
-        lines.append("optimality: exact (optimal over all region lassos)")
+        lines.append(
+            f"optimality: exact (optimal over all region lassos; lower bound "
+            f"{plan.lower_bound:.3f}, gap 0)"
+        )
     else:
         over = ",".join(a for g in plan.groups if g.optimality != "exact" for a in g.agents)
         lines.append(
-            f"optimality: product-lasso (optimal among lassos whose cycle closes in the product; "
-            f"the exact search ran out of budget for {over})"
+            f"optimality: bounded (lower bound {plan.lower_bound:.3f}, gap "
+            f"{100 * plan.gap:.1f} % of the groups' cost; not proven optimal for {over} "
+            f"within the time limit)"
         )
     for g in plan.groups:
+        if g.method == "anytime":
+            how = f"anytime search on the agents' own products, {g.product_states} states"
+        else:
+            how = f"product {g.product_states} states, {g.product_edges} edges"
         lines.append(
-            f"group {','.join(g.agents)}: {g.formula}  (product {g.product_states} states, "
-            f"{g.product_edges} edges; cost {g.cost.total:.3f})"
+            f"group {','.join(g.agents)}: {g.formula}  ({how}; cost {g.cost.total:.3f}, "
+            f"{g.optimality}, lower bound {g.lower_bound:.3f})"
         )
     lines.append(f"planned in {plan.seconds:.3f} s")
     return "\n".join(lines)

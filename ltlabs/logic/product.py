@@ -366,8 +366,12 @@ class Product:
         return json.dumps(self.to_dict(), indent=1, ensure_ascii=False) + "\n"
 
 
-def build_product(system: System, buchi: Buchi) -> Product:
-    """The reachable part of ``system`` ⊗ ``buchi`` (module docstring), built with numpy."""
+def build_product(system: System, buchi: Buchi, start: np.ndarray | None = None) -> Product:
+    """The reachable part of ``system`` ⊗ ``buchi`` (module docstring), built with numpy.
+
+    ``start`` (bool mask over Q) replaces δ(q0, L(s0)) for the initial states: the Büchi states
+    reached by reading an executed word whose last letter is L(s0) (replanning,
+    :meth:`ltlabs.logic.buchi.Buchi.states_after`)."""
     m = len(system.tuples)
     q_n = buchi.num_states
     delta = buchi.delta(system.valuations)  # (Q, Λ, Q)
@@ -375,7 +379,7 @@ def build_product(system: System, buchi: Buchi) -> Product:
     tgt = np.flatnonzero(system.targets)
     present = np.zeros((m, q_n), dtype=bool)
     for t in system.initial:
-        present[t, delta[buchi.init, lab[t]]] = True
+        present[t, delta[buchi.init, lab[t]] if start is None else start] = True
     init_mask = present.copy()
     # Büchi states reachable: closure of the initial ones under the labels of feasible targets
     step = delta[:, np.unique(lab[tgt]), :].any(axis=1) if tgt.size else np.zeros((q_n, q_n), bool)
@@ -439,7 +443,7 @@ def build_product(system: System, buchi: Buchi) -> Product:
     )
 
 
-def product(ts: TransitionSystem, buchi: Buchi) -> Product:
+def product(ts: TransitionSystem, buchi: Buchi, start: np.ndarray | None = None) -> Product:
     """T_i ⊗ B_i (Baier & Katoen Def. 4.62; T_i of paper eq. (TS)).
 
     >>> from ltlabs.spec.model import AgentSpec, Mission, Region, RobotSpec, Workspace
@@ -454,14 +458,15 @@ def product(ts: TransitionSystem, buchi: Buchi) -> Product:
     >>> p.num_states, p.num_edges
     (5, 15)
     """
-    return build_product(agent_system(ts, buchi), buchi)
+    return build_product(agent_system(ts, buchi), buchi, start)
 
 
 def team_product(
     tss: Sequence[TransitionSystem],
     buchi: Buchi,
     feasible: Mapping[tuple[str, str], np.ndarray] | None = None,
+    start: np.ndarray | None = None,
 ) -> Product:
     """(T_1 × … × T_m restricted to feasible rounds) ⊗ B for a coupled group (module docstring);
-    ``buchi`` is over propositions ``agent.label``."""
-    return build_product(group_system(tss, buchi, feasible), buchi)
+    ``buchi`` is over propositions ``agent.label``; ``start`` as in :func:`build_product`."""
+    return build_product(group_system(tss, buchi, feasible), buchi, start)

@@ -46,6 +46,9 @@ class ExactResult:
     total: float = np.inf
     prefix: tuple[int, ...] = ()
     cycle: tuple[int, ...] = ()
+    #: No region lasso costs less than min(this, the bound given): the least A* key left when the
+    #: search stopped early (admissible: the heuristic is consistent), the bound when complete.
+    lower_bound: float = 0.0
 
 
 def _closure(r: np.ndarray) -> np.ndarray:
@@ -72,6 +75,7 @@ def exact_lasso(
     *,
     max_expanded: int | None = None,
     max_scanned: int | None = None,
+    deadline: float = np.inf,
 ) -> ExactResult:
     """The cheapest region lasso of cost below ``bound`` (module docstring), if any.
 
@@ -84,7 +88,11 @@ def exact_lasso(
     max_expanded, max_scanned : int
         Budget of expanded nodes and of successors examined (default :data:`MAX_EXPANDED`,
         :data:`MAX_SCANNED`); when either runs out the result has ``complete=False``.
+    deadline : float
+        ``time.perf_counter()`` value past which the search stops (``complete=False``).
     """
+    import time
+
     max_expanded = MAX_EXPANDED if max_expanded is None else max_expanded
     max_scanned = MAX_SCANNED if max_scanned is None else max_scanned
     w = float(suffix_weight)
@@ -92,7 +100,7 @@ def exact_lasso(
     q_n = prod.buchi.num_states
     m = len(sysn.tuples)
     if prod.num_states == 0 or prod.initial.size == 0:
-        return ExactResult(True, 0)
+        return ExactResult(True, 0, lower_bound=bound)
     g = prod.csr().copy()
     g.data = g.data + ROUND_TIE
     d0, pred, _ = dijkstra(g, indices=prod.initial, min_only=True, return_predecessors=True)
@@ -137,8 +145,12 @@ def exact_lasso(
             continue
         s0, s = key[0], key[1]
         _, _, _, r, a = entry
-        if expanded >= max_expanded or scanned >= max_scanned:
-            return ExactResult(False, expanded, scanned)
+        if (
+            expanded >= max_expanded
+            or scanned >= max_scanned
+            or (expanded % 256 == 0 and time.perf_counter() > deadline)
+        ):
+            return ExactResult(False, expanded, scanned, lower_bound=min(lb, top[0]))
         expanded += 1
         c_row = np.zeros(tgt.size)
         h_row = np.zeros(tgt.size)
@@ -185,7 +197,7 @@ def exact_lasso(
             counter += 1
     total, k, q = top
     if k is None:
-        return ExactResult(True, expanded, scanned)
+        return ExactResult(True, expanded, scanned, lower_bound=bound)
     cycle = []
     while best[k][1] is not None:  # back to the start node (s0, s0, Id, ∅)
         cycle.append(best[k][2])
@@ -194,4 +206,6 @@ def exact_lasso(
     path = [int(sid[cycle[-1], q])]
     while pred[path[-1]] >= 0:
         path.append(int(pred[path[-1]]))
-    return ExactResult(True, expanded, scanned, total, tuple(path[::-1]), tuple(cycle))
+    return ExactResult(
+        True, expanded, scanned, total, tuple(path[::-1]), tuple(cycle), lower_bound=total
+    )

@@ -32,6 +32,7 @@ suffix), and each group's own optimal cost is in :attr:`TeamPlan.groups`.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import time
@@ -47,7 +48,7 @@ from ltlabs.abstraction.transition_system import (
     must_stay_neighbours,
     transition_system,
 )
-from ltlabs.errors import InfeasibleError, UnsatisfiableError
+from ltlabs.errors import InfeasibleError, LtlabsError, UnsatisfiableError
 from ltlabs.logic.buchi import parse_formula, rename_aps, translate
 from ltlabs.logic.product import Product, product, team_product
 from ltlabs.planning.exact import exact_lasso
@@ -83,9 +84,25 @@ class GroupPlan:
     product_states: int
     product_edges: int
     product_cost: float = 0.0
-    #: "exact": optimal over all region lassos (:mod:`ltlabs.planning.exact` finished within its
-    #: budget); "product-lasso": optimal among lassos whose cycle closes in the product.
-    optimality: str = "product-lasso"
+    #: "exact": optimal over all region lassos (the exact search of :mod:`ltlabs.planning.exact`
+    #: finished, or the cost meets the lower bound); "bounded": within ``gap`` of the optimum.
+    optimality: str = "bounded"
+    #: Admissible lower bound on the group's optimal cost (module docstring, "Bounds").
+    lower_bound: float = 0.0
+    #: "product": searched on the group's product automaton; "anytime": rollout and best
+    #: responses on the agents' own products (:mod:`ltlabs.planning.anytime`).
+    method: str = "product"
+
+    @property
+    def gap(self) -> float:
+        """(cost − lower_bound) / cost, 0 when the cost is 0."""
+        return _gap(self.cost.total, self.lower_bound)
+
+
+def _gap(cost: float, lower: float) -> float:
+    if cost <= 0:
+        return 0.0
+    return max(0.0, (cost - lower) / cost)
 
 
 @dataclass(frozen=True)
@@ -131,10 +148,21 @@ class TeamPlan:
 
     @property
     def optimality(self) -> str:
-        """ "exact" when every group's plan is optimal over region lassos, else
-        "product-lasso" (see :attr:`GroupPlan.optimality`)."""
+        """ "exact" when every group's plan is optimal over region lassos, else "bounded" (see
+        :attr:`GroupPlan.optimality`)."""
         ok = all(g.optimality == "exact" for g in self.groups)
-        return "exact" if ok else "product-lasso"
+        return "exact" if ok else "bounded"
+
+    @property
+    def lower_bound(self) -> float:
+        """Σ of the groups' lower bounds: no team plan's groups cost less in total."""
+        return float(sum(g.lower_bound for g in self.groups))
+
+    @property
+    def gap(self) -> float:
+        """(Σ group costs − :attr:`lower_bound`) / Σ group costs. Relative to the groups' own
+        costs, which alignment repeats but does not change (module docstring)."""
+        return _gap(float(sum(g.cost.total for g in self.groups)), self.lower_bound)
 
     def to_dict(self) -> dict:
         return {
@@ -153,6 +181,8 @@ class TeamPlan:
             "seconds": round(self.seconds, 4),
             "connectivity": self.connectivity,
             "optimality": self.optimality,
+            "lower_bound": round(self.lower_bound, 9),
+            "gap": round(self.gap, 9),
             "groups": [
                 {
                     "agents": list(g.agents),
@@ -163,7 +193,10 @@ class TeamPlan:
                         "total": round(g.cost.total, 9),
                     },
                     "product": {"states": g.product_states, "edges": g.product_edges},
+                    "method": g.method,
                     "optimality": g.optimality,
+                    "lower_bound": round(g.lower_bound, 9),
+                    "gap": round(g.gap, 9),
                 }
                 for g in self.groups
             ],
@@ -252,17 +285,43 @@ def group_product(
     tasks: bool = True,
     team: bool = True,
     mode: str | None = None,
+    history: Mapping[str, Sequence[str]] | None = None,
+    time_limit: float | None = None,
 ) -> Product:
     """The product a group plans on. One agent without the team task: T_i ⊗ B_i. Otherwise the
     synchronous product restricted to rounds feasible for ``pairs`` (default: the group's
-    must-stay pairs) ⊗ B of :func:`group_formula`."""
+    must-stay pairs) ⊗ B of :func:`group_formula`.
+
+    ``history`` (agent → regions visited, the current one last; ``tss`` start there) starts the
+    automaton in the states reached by reading it (replanning)."""
     f = group_formula(mission, agents, tasks=tasks, team=team)
-    if len(agents) == 1 and not _has_team_task(mission, agents, team):
-        return product(tss[agents[0]], translate(f))
+    kw = {"time_limit": time_limit} if time_limit is not None else {}
+    single = len(agents) == 1 and not _has_team_task(mission, agents, team)
+    buchi = translate(f, location=f"the group {', '.join(agents)}", **kw)
+    start = None
+    if history:
+        start = buchi.states_after(_letters(mission, agents, history, prefixed=not single))
+    if single:
+        return product(tss[agents[0]], buchi, start)
     if pairs is None:
         pairs = [p for p in must_stay_pairs(mission) if p[0] in agents and p[1] in agents]
     feas = {(i, j): feasibility_matrix(mission, d_bars, i, j, mode) for i, j in pairs}
-    return team_product([tss[a] for a in agents], translate(f), feas)
+    return team_product([tss[a] for a in agents], buchi, feas, start)
+
+
+def _letters(mission: Mission, agents: Sequence[str], history, *, prefixed: bool):
+    """The joint label sets of the executed rounds of ``agents`` (``agent.label`` if
+    ``prefixed``)."""
+    n = len(history[agents[0]])
+    out = []
+    for t in range(n):
+        if prefixed:
+            out.append(
+                {f"{a}.{lab}" for a in agents for lab in mission.region(history[a][t]).labels}
+            )
+        else:
+            out.append(set(mission.region(history[agents[0]][t]).labels))
+    return out
 
 
 def _joint_cost(prod: Product, pre, cyc, w) -> PlanCost:
@@ -304,7 +363,9 @@ def _cycle_accepted_from(prod: Product, q: int, cycle: Sequence[tuple[str, ...]]
     return prod.buchi.accepts([], [prod.label_of(t) for t in cycle], start=q)
 
 
-def reprefix(prod: Product, pre: list, cyc: list, w: float) -> tuple[list, list]:
+def reprefix(
+    prod: Product, pre: list, cyc: list, w: float, *, deadline: float = math.inf
+) -> tuple[list, list]:
     """The cheapest prefix for the region cycle ``cyc`` (any rotation), keeping the ω-word
     accepted: over the product states x = (c, q) with c the rotation's last joint region and
     L(rotation)^ω accepted from q (Spot), the shortest product path to x.
@@ -326,6 +387,8 @@ def reprefix(prod: Product, pre: list, cyc: list, w: float) -> tuple[list, list]
     idx = {r: k for k, r in enumerate(prod.system.region_names)}
     reached = np.isfinite(d0)
     for r in range(len(cyc)):
+        if time.perf_counter() > deadline:
+            break
         rot = cyc[r + 1 :] + cyc[: r + 1]  # ends in cyc[r]
         last = sys_of[tuple(idx[x] for x in rot[-1])]
         cands = np.flatnonzero(reached & (prod.state_sys == last))
@@ -344,25 +407,34 @@ def reprefix(prod: Product, pre: list, cyc: list, w: float) -> tuple[list, list]
     return best[1], best[2]
 
 
-def _solve(prod: Product, w: float, *, exact: bool = False):
-    """(plans, cost of the shortened plan, lasso cost in the product, optimality) or None.
+@dataclass(frozen=True)
+class _Solved:
+    plans: dict[str, AgentPlan]
+    cost: PlanCost
+    product_cost: float
+    optimality: str
+    lower_bound: float
+
+
+def _solve(prod: Product, w: float, *, exact: bool = False, deadline: float = math.inf):
+    """The group's plan on its product (:class:`_Solved`) or None when the product has no
+    accepting run (no plan exists).
 
     With ``exact`` the plan is then certified (or improved) by the search over region lassos of
-    :mod:`ltlabs.planning.exact`: optimality ``"exact"`` when it finished within its budget,
-    ``"product-lasso"`` otherwise (and always without ``exact``)."""
+    :mod:`ltlabs.planning.exact`, until ``deadline``: optimality ``"exact"`` when it finished,
+    ``"bounded"`` with the search's lower bound otherwise (and always without ``exact``, with
+    lower bound 0)."""
     lasso = optimal_lasso(prod, w)
     if lasso is None:
         return None
     pre = [prod.regions(s) for s in lasso.prefix]
     cyc = [prod.regions(s) for s in lasso.cycle]
     pre, cyc = shorten(pre, cyc)
-    pre, cyc = reprefix(prod, pre, cyc, w)
+    pre, cyc = reprefix(prod, pre, cyc, w, deadline=deadline)
     cost = _joint_cost(prod, pre, cyc, w)
-    optimality = "product-lasso"
+    optimality, lower = "bounded", 0.0
     if exact:
-        res = exact_lasso(prod, w, cost.total)
-        if res.complete:
-            optimality = "exact"
+        res = exact_lasso(prod, w, cost.total, deadline=deadline)
         if res.cycle:
             p2 = [prod.regions(s) for s in res.prefix]
             names = prod.system.region_names
@@ -371,11 +443,15 @@ def _solve(prod: Product, w: float, *, exact: bool = False):
             cost2 = _joint_cost(prod, p2, c2, w)
             if cost2.total < cost.total - 1e-9:
                 pre, cyc, cost = p2, c2, cost2
+        if res.complete:
+            optimality, lower = "exact", cost.total
+        else:  # the A* keys carry the per-round tie-break: take it off
+            lower = min(cost.total, max(0.0, res.lower_bound * (1 - 1e-9) - 1e-6))
     plans = {
         a: AgentPlan(tuple(r[i] for r in pre), tuple(r[i] for r in cyc))
         for i, a in enumerate(prod.system.agents)
     }
-    return plans, cost, lasso.prefix_cost + w * lasso.suffix_cost, optimality
+    return _Solved(plans, cost, lasso.prefix_cost + w * lasso.suffix_cost, optimality, lower)
 
 
 def align(plans: Sequence[Mapping[str, AgentPlan]]) -> dict[str, AgentPlan]:
@@ -419,10 +495,11 @@ def plan_cost(mission: Mission, plans: Mapping[str, AgentPlan]) -> PlanCost:
 # -- diagnosis ---------------------------------------------------------------------------------
 
 
-def _unsat_agent(mission, a, ts):
+def _unsat_agent(mission, a, ts, *, replanning=False):
     task = mission.agent(a).task
+    after = " after the executed word" if replanning else ""
     raise UnsatisfiableError(
-        f"agent {a}'s task is unsatisfiable on its own: no run of T_{a} (regions "
+        f"agent {a}'s task is unsatisfiable on its own{after}: no run of T_{a} (regions "
         f"{', '.join(ts.states)}) satisfies {task!r}",
         diagnosis={"kind": "agent-task", "agent": a, "task": task},
     )
@@ -455,10 +532,10 @@ def _diagnose_group(mission, agents, tss, d_bars):
         if _solve(sub, w) is not None:
             continue
         loose = _solve(group_product(mission, (i, j), tss, d_bars, pairs=(), team=False), w)
-        raise _infeasible(mission, d_bars, [(i, j)], loose[0] if loose else {}, mode)
+        raise _infeasible(mission, d_bars, [(i, j)], loose.plans if loose else {}, mode)
     if free is None:
         free = _solve(group_product(mission, agents, tss, d_bars, pairs=()), w)
-    raise _infeasible(mission, d_bars, pairs, free[0] if free else {}, mode, joint=True)
+    raise _infeasible(mission, d_bars, pairs, free.plans if free else {}, mode, joint=True)
 
 
 def _infeasible(mission, d_bars, pairs, loose_plans, mode, *, joint=False):
@@ -496,14 +573,88 @@ def _infeasible(mission, d_bars, pairs, loose_plans, mode, *, joint=False):
 # -- the planner -------------------------------------------------------------------------------
 
 
-def plan_mission(mission: Mission, *, d_bars: Mapping[str, float] | None = None) -> TeamPlan:
-    """An optimal connectivity-feasible team lasso plan (module docstring).
+#: Default of ``planner.time_limit`` (seconds) when the spec does not set it.
+DEFAULT_TIME_LIMIT = 20.0
+#: A coupled group is planned on its product automaton when it has at most this many feasible
+#: joint regions (the product has ≥ that number squared edges per Büchi state) and at most
+#: :data:`EXACT_MAX_TASKED` agents with tasks (the conjunction's automaton can be exponential in
+#: their number); otherwise by the anytime search (:mod:`ltlabs.planning.anytime`).
+EXACT_MAX_JOINT = 2_000
+EXACT_MAX_TASKED = 6
+#: Products planned on are refused beyond this many edges (≈ 24 bytes each while built).
+PLAN_MAX_EDGES = 20_000_000
+
+
+def _history(mission, start_regions, history) -> dict[str, tuple[str, ...]] | None:
+    """Validated executed words: agent → regions (start first, current last), all one length."""
+    if history is None and start_regions is None:
+        return None
+    hist = {a: tuple(v) for a, v in (history or {}).items()}
+    for a, r in (start_regions or {}).items():
+        hist.setdefault(a, (r,))
+    names = set(mission.region_names)
+    for a, word in hist.items():
+        if a not in mission.agent_names:
+            raise LtlabsError(f"replanning: no agent named {a!r} (agents: {mission.agent_names})")
+        bad = [r for r in word if r not in names]
+        if not word or bad:
+            raise LtlabsError(
+                f"replanning: agent {a}'s executed word {list(word)} must be a non-empty list of "
+                f"regions of the mission ({', '.join(mission.region_names)})"
+            )
+    lengths = {len(w) for w in hist.values()}
+    if len(lengths) > 1:
+        raise LtlabsError(
+            f"replanning: executed words of different lengths {sorted(lengths)}: rounds are "
+            f"synchronous, every agent's word has one region per round"
+        )
+    return hist
+
+
+def reached_states(
+    mission: Mission, history: Mapping[str, Sequence[str]]
+) -> dict[tuple[str, ...], frozenset[int]]:
+    """Per group of :func:`groups_of`, the states of the group's Büchi automaton
+    (``translate(group_formula(mission, group))``) reached by reading the executed word
+    ``history`` (agent → regions, start first, current last). An empty set means the group's
+    tasks can no longer be satisfied. Informative: :func:`plan_mission` with ``history`` computes
+    the states it needs itself."""
+    hist = _history(mission, None, history)
+    out = {}
+    for agents in groups_of(mission):
+        single = len(agents) == 1 and not _has_team_task(mission, agents)
+        b = translate(group_formula(mission, agents))
+        mask = b.states_after(_letters(mission, agents, hist, prefixed=not single))
+        out[agents] = frozenset(np.flatnonzero(mask).tolist())
+    return out
+
+
+def plan_mission(
+    mission: Mission,
+    *,
+    d_bars: Mapping[str, float] | None = None,
+    start_regions: Mapping[str, str] | None = None,
+    history: Mapping[str, Sequence[str]] | None = None,
+    time_limit: float | None = None,
+) -> TeamPlan:
+    """A connectivity-feasible team lasso plan, optimal or with a stated bound (module docstring).
 
     Parameters
     ----------
     mission : Mission
     d_bars : mapping agent → d̄_B_i, optional
         Computed from the robot models when omitted.
+    start_regions : mapping agent → region, optional
+        Plan from these regions instead of the spec's start (Π_i0); the tasks start afresh.
+    history : mapping agent → sequence of regions, optional
+        Replanning: the executed word of every agent (its region at the start and after every
+        executed round, the current region last; all words one length). The plan starts in the
+        last regions and each automaton in the states reached by reading the word, so the rest
+        of the tasks is planned under the same connectivity rules. ``prefix[0]`` of the new plan
+        is the current region; its cost counts the rounds still to go.
+    time_limit : float, optional
+        Seconds (default ``mission.planner.time_limit``, else :data:`DEFAULT_TIME_LIMIT`) after
+        which the search stops improving and returns the best plan with its bound.
 
     Raises
     ------
@@ -513,20 +664,33 @@ def plan_mission(mission: Mission, *, d_bars: Mapping[str, float] | None = None)
     InfeasibleError
         The tasks are satisfiable, but not under the connectivity constraints; the diagnosis
         names the pair(s) and the regions that block.
+    PlanningError
+        (kind ``search-limit``) the anytime search of a large group found no plan in time.
     """
     t0 = time.perf_counter()
+    if time_limit is None:
+        time_limit = getattr(mission.planner, "time_limit", None) or DEFAULT_TIME_LIMIT
+    deadline = t0 + float(time_limit)
     if d_bars is None:
         d_bars = d_bars_of(mission)
     d_bars = dict(d_bars)
+    hist = _history(mission, start_regions, history)
     tss = {a: transition_system(mission, a, d_bar=d_bars[a]) for a in mission.agent_names}
+    if hist:
+        tss = {a: (ts.starting_in(hist[a][-1]) if a in hist else ts) for a, ts in tss.items()}
+        missing = [a for a in mission.agent_names if a not in hist]
+        if missing:  # the others stay where the spec starts them, word of the same length
+            n = len(next(iter(hist.values())))
+            for a in missing:
+                hist[a] = (sorted(tss[a].initial)[0],) * n
     w = mission.planner.suffix_weight
-    alone = {}
+    alone: dict[str, tuple[_Solved, Product]] = {}
     for a in mission.agent_names:
         if mission.agent(a).task:
-            prod = group_product(mission, (a,), tss, d_bars, team=False)
-            res = _solve(prod, w, exact=True)
+            prod = group_product(mission, (a,), tss, d_bars, team=False, history=_sub(hist, (a,)))
+            res = _solve(prod, w, exact=True, deadline=deadline)
             if res is None:
-                _unsat_agent(mission, a, tss[a])
+                _unsat_agent(mission, a, tss[a], replanning=hist is not None)
             alone[a] = (res, prod)
     groups = []
     for agents in groups_of(mission):
@@ -534,24 +698,10 @@ def plan_mission(mission: Mission, *, d_bars: Mapping[str, float] | None = None)
         # a team task over no agent ("false") concerns every group, so no shortcut then
         if single_alone and not _has_team_task(mission, agents):
             res, prod = alone[agents[0]]
-        else:
-            prod = group_product(mission, agents, tss, d_bars)
-            res = _solve(prod, w, exact=True)
-            if res is None:
-                _diagnose_group(mission, agents, tss, d_bars)
-        plans, cost, product_cost, optimality = res
-        groups.append(
-            GroupPlan(
-                agents,
-                prod.buchi.formula,
-                plans,
-                cost,
-                prod.num_states,
-                prod.num_edges,
-                product_cost,
-                optimality,
-            )
-        )
+            groups.append(_group_plan(agents, prod, res, "product"))
+            continue
+        relaxed = float(sum(alone[a][0].lower_bound for a in agents if a in alone))
+        groups.append(_plan_group(mission, agents, tss, d_bars, hist, alone, relaxed, w, deadline))
     aligned = align([g.plans for g in groups])
     aligned = {a: aligned[a] for a in mission.agent_names}
     return TeamPlan(
@@ -562,6 +712,182 @@ def plan_mission(mission: Mission, *, d_bars: Mapping[str, float] | None = None)
         seconds=time.perf_counter() - t0,
         connectivity=mission.planner.connectivity,
     )
+
+
+def _sub(hist, agents):
+    return {a: hist[a] for a in agents} if hist else None
+
+
+def _group_plan(agents, prod: Product, res: _Solved, method: str, lower: float | None = None):
+    lb = res.lower_bound if lower is None else max(res.lower_bound, lower)
+    lb = min(lb, res.cost.total)
+    optimality = res.optimality
+    if optimality != "exact" and res.cost.total - lb <= 1e-9 * max(1.0, res.cost.total):
+        optimality = "exact"  # the plan meets the lower bound
+    return GroupPlan(
+        agents,
+        prod.buchi.formula if prod is not None else "",
+        res.plans,
+        res.cost,
+        prod.num_states if prod is not None else 0,
+        prod.num_edges if prod is not None else 0,
+        res.product_cost,
+        optimality,
+        lb,
+        method,
+    )
+
+
+def _joint_count(mission, agents, d_bars) -> float:
+    """Number of joint regions feasible for the group's must-stay pairs along a spanning forest
+    (exact for a tree, an upper bound otherwise), counted without enumerating them."""
+    from ltlabs.planning.anytime import _Tree, masks_of
+
+    pairs = [p for p in must_stay_pairs(mission) if p[0] in agents and p[1] in agents]
+    mode = mission.planner.connectivity
+    masks = masks_of(agents, {p: feasibility_matrix(mission, d_bars, *p, mode) for p in pairs})
+    tree = _Tree(len(agents), masks)
+    k = len(mission.region_names)
+    total = 1.0
+    for order, parent in tree.orders(0):
+        cnt = {v: np.ones(k) for v in order}
+        for v in reversed(order[1:]):
+            u = parent[v]
+            cnt[u] = cnt[u] * (tree.adj[u][v].astype(float) @ cnt[v])
+        total *= float(cnt[order[0]].sum())
+    return total
+
+
+def _plan_group(mission, agents, tss, d_bars, hist, alone, relaxed, w, deadline) -> GroupPlan:
+    """One coupled group: on its product when that is small enough, else the anytime search."""
+    tasked = [a for a in agents if mission.agent(a).task]
+    team = _has_team_task(mission, agents)
+    joint = _joint_count(mission, agents, d_bars)
+    small = joint <= EXACT_MAX_JOINT and len(tasked) <= EXACT_MAX_TASKED
+    if small or team:
+        remaining = max(1.0, deadline - time.perf_counter())
+        try:
+            prod = group_product(
+                mission, agents, tss, d_bars, history=_sub(hist, agents), time_limit=remaining
+            )
+            if prod.num_edges > PLAN_MAX_EDGES:
+                raise LtlabsError("product too large")
+        except LtlabsError as exc:
+            if team:
+                raise LtlabsError(
+                    f"the group {', '.join(agents)} has a team task, which only the product "
+                    f"search handles, and its product cannot be built: {exc}"
+                ) from None
+        else:
+            res = _solve(prod, w, exact=True, deadline=deadline)
+            if res is None:
+                _diagnose_group(mission, agents, tss, d_bars)
+            return _group_plan(agents, prod, res, "product", relaxed)
+    return _anytime_group(mission, agents, tss, d_bars, hist, alone, relaxed, w, deadline)
+
+
+def _anytime_group(mission, agents, tss, d_bars, hist, alone, relaxed, w, deadline):
+    from ltlabs.planning import anytime as at
+
+    models = []
+    for a in agents:
+        if a in alone:
+            prod = alone[a][1]
+        else:
+            prod = group_product(
+                mission, (a,), tss, d_bars, tasks=False, team=False, history=_sub(hist, (a,))
+            )
+        models.append(at.agent_model(prod))
+    pairs = [p for p in must_stay_pairs(mission) if p[0] in agents and p[1] in agents]
+    mode = mission.planner.connectivity
+    masks = at.masks_of(agents, {p: feasibility_matrix(mission, d_bars, *p, mode) for p in pairs})
+    tree = at._Tree(len(agents), masks)
+    C = tss[agents[0]].cost_matrix()
+    best = None
+    tried = 0
+    for order, lam in zip(at.orders_to_try(models), itertools.cycle((1.0, 0.5, 0.0))):
+        if time.perf_counter() > deadline or tried >= at.MAX_ROLLOUTS:
+            break
+        if best is not None and at.lasso_cost(C, best.regions, best.n_prefix, w) <= relaxed:
+            break
+        tried += 1
+        lasso = at.rollout(models, C, tree, order, follower_weight=lam, deadline=deadline)
+        if lasso is None:
+            continue
+        lasso = at.improve(models, lasso, C, tree, w, deadline)
+        if best is None or at.lasso_cost(C, lasso.regions, lasso.n_prefix, w) < at.lasso_cost(
+            C, best.regions, best.n_prefix, w
+        ):
+            best = lasso
+    if best is None:
+        from ltlabs.errors import PlanningError
+
+        raise PlanningError(
+            f"no plan found for the group {', '.join(agents)} ({len(agents)} coupled agents) "
+            f"within the time limit (planner.time_limit / --time-limit) after {tried} rollouts "
+            f"of the anytime search; its tasks are satisfiable alone. Raise the time limit, or "
+            f"loosen the must-stay links",
+            diagnosis={"kind": "search-limit", "agents": list(agents), "rollouts": tried},
+        )
+    names = tss[agents[0]].states
+    rows = [tuple(names[k] for k in r) for r in best.regions]
+    pre, cyc = shorten(rows[: best.n_prefix], rows[best.n_prefix :])
+    _check_plan(mission, agents, models, alone, tss, d_bars, pre, cyc, hist)
+    fake = _JointCost(tss[agents[0]])
+    cost = fake.cost(pre, cyc, w)
+    plans = {
+        a: AgentPlan(tuple(r[i] for r in pre), tuple(r[i] for r in cyc))
+        for i, a in enumerate(agents)
+    }
+    res = _Solved(plans, cost, cost.total, "bounded", 0.0)
+    g = _group_plan(agents, None, res, "anytime", relaxed)
+    n_states = sum(
+        int(np.isfinite(md.H).sum()) for md in models
+    )  # the agents' own products, all that was searched
+    return dataclasses.replace(g, formula=_formula_text(mission, agents), product_states=n_states)
+
+
+def _formula_text(mission, agents) -> str:
+    return " & ".join(f"({mission.agent(a).task}) for {a}" for a in agents if mission.agent(a).task)
+
+
+class _JointCost:
+    def __init__(self, ts):
+        self.names = {r: k for k, r in enumerate(ts.states)}
+        self.C = ts.cost_matrix()
+
+    def cost(self, pre, cyc, w) -> PlanCost:
+        def step(x, y):
+            return float(
+                sum(self.C[self.names[u], self.names[v]] for u, v in zip(x, y, strict=True))
+            )
+
+        p = sum(step(x, y) for x, y in itertools.pairwise(pre))
+        q = sum(step(x, y) for x, y in itertools.pairwise([pre[-1], *cyc]))
+        return PlanCost(p, q, p + w * q, w)
+
+
+def _check_plan(mission, agents, models, alone, tss, d_bars, pre, cyc, hist):
+    """The anytime plan is valid: every agent's ω-word accepted by its automaton (Spot), every
+    round feasible for every must-stay pair. A failure is a bug, not bad input."""
+    mode = mission.planner.connectivity
+    names = tss[agents[0]].states
+    idx = {r: k for k, r in enumerate(names)}
+    for i, j in [p for p in must_stay_pairs(mission) if p[0] in agents and p[1] in agents]:
+        mk = feasibility_matrix(mission, d_bars, i, j, mode)
+        a, b = agents.index(i), agents.index(j)
+        for row in [*pre[1:], *cyc]:
+            if not mk[idx[row[a]], idx[row[b]]]:
+                raise AssertionError(f"anytime plan: round ending in {row} infeasible for {i}–{j}")
+    for n, a in enumerate(agents):
+        if a not in alone:
+            continue
+        buchi = alone[a][1].buchi
+        past = list(hist[a][:-1]) if hist else []
+        word_pre = [mission.region(r).labels for r in [*past, *(row[n] for row in pre)]]
+        word_cyc = [mission.region(row[n]).labels for row in cyc]
+        if not buchi.accepts(word_pre, word_cyc):
+            raise AssertionError(f"anytime plan: agent {a}'s word is not accepted by its task")
 
 
 __all__ = [
@@ -577,5 +903,6 @@ __all__ = [
     "must_stay_pairs",
     "plan_cost",
     "plan_mission",
+    "reached_states",
     "team_task_agents",
 ]

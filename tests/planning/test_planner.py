@@ -222,7 +222,7 @@ def test_multi_lap_cycle_is_found():
     assert plan.cost.total == pytest.approx(r, abs=1e-6)
     # the fast product-lasso plan alone is dearer: the case is a real multi-lap gap
     prod = group_product(m, ("r0", "r1"), *_abstraction(m))
-    assert _solve(prod, 1.0)[1].total > r + 0.3
+    assert _solve(prod, 1.0).cost.total > r + 0.3
     assert plan.optimality == "exact" and plan.to_dict()["optimality"] == "exact"
     states = plan.states()
     n_p = plan.num_prefix_rounds + 1
@@ -239,10 +239,14 @@ def test_exact_pass_over_budget_keeps_the_fast_plan(monkeypatch):
     monkeypatch.setattr(exact, "MAX_EXPANDED", 1)
     m = _mission(["GF c & GF b", "GF a & GF c"], connected=True, w=1.0)
     plan = plan_mission(m, d_bars={"r0": D, "r1": D})
-    assert plan.optimality == "product-lasso" and plan.groups[0].optimality == "product-lasso"
-    assert plan.to_dict()["optimality"] == "product-lasso"
+    assert plan.optimality == "bounded" and plan.groups[0].optimality == "bounded"
+    d = plan.to_dict()
+    assert d["optimality"] == "bounded"
     assert plan.cost.total > 45.309357 + 0.3  # the fast plan, not the brute-force optimum
-    assert "optimality: product-lasso" in format_plan(m, plan)
+    # the bound is admissible: at most the brute-force optimum, and the gap says how far
+    assert d["lower_bound"] <= 45.309357 + 1e-6
+    assert d["gap"] == pytest.approx((plan.cost.total - d["lower_bound"]) / plan.cost.total)
+    assert "optimality: bounded" in format_plan(m, plan)
 
 
 def test_random_gf_pairs_exact_against_brute_force():
