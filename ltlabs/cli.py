@@ -29,6 +29,12 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("plan", help="find an optimal connectivity-feasible team plan")
     p.add_argument("spec", help="YAML spec file")
     p.add_argument("--json", action="store_true", help="print the plan as JSON")
+    p.add_argument(
+        "--time-limit",
+        type=_seconds,
+        metavar="SECONDS",
+        help="stop improving an unproven plan after this long (default: planner.time_limit)",
+    )
 
     p = sub.add_parser("product", help="print a product automaton (T_i ⊗ B_i, or the team's)")
     p.add_argument("spec", help="YAML spec file")
@@ -42,6 +48,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-animation", action="store_true", help="skip the animation")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     return parser
+
+
+def _seconds(text: str) -> float:
+    try:
+        x = float(text)
+    except ValueError:
+        x = -1.0
+    if not (0 < x < 1e7):
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
+    return x
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -90,7 +90,7 @@ def format_plan(mission: Mission, plan: TeamPlan) -> str:
 def run_plan(args) -> int:
     mission = _load(args.spec)
     try:
-        plan = plan_mission(mission)
+        plan = plan_mission(mission, time_limit=getattr(args, "time_limit", None))
     except PlanningError as exc:
         if not args.json:
             raise

@@ -573,8 +573,6 @@ def _infeasible(mission, d_bars, pairs, loose_plans, mode, *, joint=False):
 # -- the planner -------------------------------------------------------------------------------
 
 
-#: Default of ``planner.time_limit`` (seconds) when the spec does not set it.
-DEFAULT_TIME_LIMIT = 20.0
 #: A coupled group is planned on its product automaton when it has at most this many feasible
 #: joint regions (the product has ≥ that number squared edges per Büchi state) and at most
 #: :data:`EXACT_MAX_TASKED` agents with tasks (the conjunction's automaton can be exponential in
@@ -653,8 +651,8 @@ def plan_mission(
         of the tasks is planned under the same connectivity rules. ``prefix[0]`` of the new plan
         is the current region; its cost counts the rounds still to go.
     time_limit : float, optional
-        Seconds (default ``mission.planner.time_limit``, else :data:`DEFAULT_TIME_LIMIT`) after
-        which the search stops improving and returns the best plan with its bound.
+        Seconds (default ``mission.planner.time_limit``) after which the search stops improving
+        and returns the best plan with its bound; Spot's translations share it.
 
     Raises
     ------
@@ -669,7 +667,7 @@ def plan_mission(
     """
     t0 = time.perf_counter()
     if time_limit is None:
-        time_limit = getattr(mission.planner, "time_limit", None) or DEFAULT_TIME_LIMIT
+        time_limit = mission.planner.time_limit
     deadline = t0 + float(time_limit)
     if d_bars is None:
         d_bars = d_bars_of(mission)
@@ -687,7 +685,15 @@ def plan_mission(
     alone: dict[str, tuple[_Solved, Product]] = {}
     for a in mission.agent_names:
         if mission.agent(a).task:
-            prod = group_product(mission, (a,), tss, d_bars, team=False, history=_sub(hist, (a,)))
+            prod = group_product(
+                mission,
+                (a,),
+                tss,
+                d_bars,
+                team=False,
+                history=_sub(hist, (a,)),
+                time_limit=max(1.0, deadline - time.perf_counter()),
+            )
             res = _solve(prod, w, exact=True, deadline=deadline)
             if res is None:
                 _unsat_agent(mission, a, tss[a], replanning=hist is not None)

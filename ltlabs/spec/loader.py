@@ -65,7 +65,7 @@ _START = ("base", "joints")
 _LINK = ("length", "mass", "width", "pad")
 _ROBOT_BUILTIN = ("model", "links", "base_semi_axes", "base_mass", "base_height")
 _ROBOT_URDF = ("urdf", "base", "ellipsoids_from", "base_semi_axes", "base_mass", "base_height")
-_PLANNER = ("suffix_weight", "stay_cost", "connectivity", "connectivity_margin")
+_PLANNER = ("suffix_weight", "stay_cost", "connectivity", "connectivity_margin", "time_limit")
 _CONTROLLER = ("k", "lambda", "rho", "sigma", "c_hat0", "epsilon")
 _SIMULATION = (
     "friction",
@@ -566,6 +566,9 @@ class _Parser:
                 p.get("connectivity_margin", d.connectivity_margin),
                 "planner.connectivity_margin",
                 kind="non-negative",
+            ),
+            time_limit=self.number(
+                p.get("time_limit", d.time_limit), "planner.time_limit", kind="positive"
             ),
         )
 

@@ -91,12 +91,15 @@ class PlannerOptions:
     ``connectivity``: ``"exists"`` (goal configurations exist in the two target regions with bases
     within d_con − ``connectivity_margin``) or ``"strict"`` (paper Problem 1:
     ‖p_k'i − p_k'j‖ + r_k'i + r_k'j ≤ d_con).
+    ``time_limit``: seconds the planner may spend improving a plan it cannot prove optimal
+    (it then reports the plan with its lower bound and gap).
     """
 
     suffix_weight: float = 10.0
     stay_cost: float = 0.0
     connectivity: str = "exists"
     connectivity_margin: float = 0.1
+    time_limit: float = 20.0
 
 
 @dataclass(frozen=True)
