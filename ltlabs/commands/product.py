@@ -17,6 +17,11 @@ from ltlabs.planning import d_bars_of, group_product, groups_of
 
 __all__ = ["products_of", "run_product"]
 
+#: Products printed at most this large: every feasible joint region is a successor of every
+#: product state, so n joint regions mean ≥ n² edges per Büchi state (≈ 40 bytes of text each).
+EXPORT_MAX_JOINT = 1_500
+EXPORT_MAX_EDGES = 2_000_000
+
 
 def products_of(mission, agent: str | None = None):
     """The products ``ltlabs product`` prints."""
@@ -30,7 +35,27 @@ def products_of(mission, agent: str | None = None):
             raise LtlabsError(f"--agent: no agent named {agent!r}{hint} (agents: {names})")
         task = mission.agent(agent).task or "true"
         return [product(tss[agent], translate(task, location=f"agents.{agent}.task"))]
-    return [group_product(mission, g, tss, d_bars) for g in groups_of(mission)]
+    from ltlabs.planning.planner import _joint_count
+
+    out = []
+    for g in groups_of(mission):
+        n = _joint_count(mission, g, d_bars) if len(g) > 1 else len(mission.region_names)
+        if n > EXPORT_MAX_JOINT:
+            raise LtlabsError(
+                f"the product of the group {', '.join(g)} has {n:,.0f} feasible joint regions, "
+                f"so at least {n * n:,.0f} edges per Büchi state, more than {EXPORT_MAX_JOINT:,} "
+                f"joint regions / {EXPORT_MAX_EDGES:,} edges are printed: use --agent A for one "
+                f"agent's product (the planner does not build this product either)"
+            )
+        p = group_product(mission, g, tss, d_bars)
+        if p.num_edges > EXPORT_MAX_EDGES:
+            raise LtlabsError(
+                f"the product of the group {', '.join(g)} has {p.num_states:,} states and "
+                f"{p.num_edges:,} edges, more than {EXPORT_MAX_EDGES:,} edges are printed: use "
+                f"--agent A for one agent's product"
+            )
+        out.append(p)
+    return out
 
 
 def run_product(args) -> int:

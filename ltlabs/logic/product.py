@@ -39,10 +39,11 @@ from ltlabs.logic.buchi import Buchi
 
 #: Largest number of product edges materialised in one numpy block.
 _BLOCK = 1 << 22
-#: Products larger than this (about 2 GB of edge arrays) are refused with a message.
-MAX_EDGES = 80_000_000
+#: Products larger than this are refused with a message: 24 bytes an edge while built, about as
+#: much again for the sparse matrices of the searches, so ≈ 0.5 GB at the limit.
+MAX_EDGES = 10_000_000
 #: Joint regions enumerated at most. Every feasible joint region is a successor of every product
-#: state, so a product with n of them has at least n² edges: beyond √MAX_EDGES ≈ 9,000 it is
+#: state, so a product with n of them has at least n² edges: beyond √MAX_EDGES ≈ 3,200 it is
 #: refused anyway, and the enumeration itself (n × agents int64) must not exhaust memory first.
 MAX_TUPLES = 4_000_000
 

@@ -579,8 +579,6 @@ def _infeasible(mission, d_bars, pairs, loose_plans, mode, *, joint=False):
 #: their number); otherwise by the anytime search (:mod:`ltlabs.planning.anytime`).
 EXACT_MAX_JOINT = 2_000
 EXACT_MAX_TASKED = 6
-#: Products planned on are refused beyond this many edges (≈ 24 bytes each while built).
-PLAN_MAX_EDGES = 20_000_000
 
 
 def _history(mission, start_regions, history) -> dict[str, tuple[str, ...]] | None:
@@ -771,13 +769,13 @@ def _plan_group(mission, agents, tss, d_bars, hist, alone, relaxed, w, deadline)
     joint = _joint_count(mission, agents, d_bars)
     small = joint <= EXACT_MAX_JOINT and len(tasked) <= EXACT_MAX_TASKED
     if small or team:
-        remaining = max(1.0, deadline - time.perf_counter())
+        left = deadline - time.perf_counter()
+        # the conjunction's automaton may blow up: leave the anytime search time when it does
+        spot_time = max(1.0, left if team else left / 4)
         try:
             prod = group_product(
-                mission, agents, tss, d_bars, history=_sub(hist, agents), time_limit=remaining
+                mission, agents, tss, d_bars, history=_sub(hist, agents), time_limit=spot_time
             )
-            if prod.num_edges > PLAN_MAX_EDGES:
-                raise LtlabsError("product too large")
         except LtlabsError as exc:
             if team:
                 raise LtlabsError(
@@ -811,20 +809,31 @@ def _anytime_group(mission, agents, tss, d_bars, hist, alone, relaxed, w, deadli
     C = tss[agents[0]].cost_matrix()
     best = None
     tried = 0
+    # first plan: the first rollout that succeeds, improved by best responses
     for order, lam in zip(at.orders_to_try(models), itertools.cycle((1.0, 0.5, 0.0))):
         if time.perf_counter() > deadline or tried >= at.MAX_ROLLOUTS:
             break
-        if best is not None and at.lasso_cost(C, best.regions, best.n_prefix, w) <= relaxed:
-            break
         tried += 1
         lasso = at.rollout(models, C, tree, order, follower_weight=lam, deadline=deadline)
-        if lasso is None:
-            continue
-        lasso = at.improve(models, lasso, C, tree, w, deadline)
-        if best is None or at.lasso_cost(C, lasso.regions, lasso.n_prefix, w) < at.lasso_cost(
-            C, best.regions, best.n_prefix, w
-        ):
-            best = lasso
+        if lasso is not None:
+            best = at.improve(models, lasso, C, tree, w, deadline)
+            break
+    if best is not None:
+        relaxed = max(relaxed, _pair_bound(mission, agents, tss, d_bars, hist, alone, w, deadline))
+        for order, lam in zip(at.orders_to_try(models, seed=1), itertools.cycle((1.0, 0.5, 0.0))):
+            if time.perf_counter() > deadline or tried >= at.MAX_ROLLOUTS:
+                break
+            if at.lasso_cost(C, best.regions, best.n_prefix, w) <= relaxed + 1e-9:
+                break
+            tried += 1
+            lasso = at.rollout(models, C, tree, order, follower_weight=lam, deadline=deadline)
+            if lasso is None:
+                continue
+            lasso = at.improve(models, lasso, C, tree, w, deadline)
+            if at.lasso_cost(C, lasso.regions, lasso.n_prefix, w) < at.lasso_cost(
+                C, best.regions, best.n_prefix, w
+            ):
+                best = lasso
     if best is None:
         from ltlabs.errors import PlanningError
 
@@ -851,6 +860,44 @@ def _anytime_group(mission, agents, tss, d_bars, hist, alone, relaxed, w, deadli
         int(np.isfinite(md.H).sum()) for md in models
     )  # the agents' own products, all that was searched
     return dataclasses.replace(g, formula=_formula_text(mission, agents), product_states=n_states)
+
+
+def _pair_bound(mission, agents, tss, d_bars, hist, alone, w, deadline) -> float:
+    """A lower bound at least the relaxed one: for a matching M of must-stay pairs,
+    Σ_{(i,j) ∈ M} opt_ij + Σ_{i unmatched} opt_i, opt_ij the optimum of the pair alone (its two
+    tasks, connectivity between the two only; a lower bound of it when its exact search stops
+    early). The group's plan restricted to a pair is a plan of the pair, so this is admissible;
+    the best matching (networkx ``max_weight_matching`` on opt_ij − opt_i − opt_j) is taken."""
+    import networkx as nx
+
+    single = {a: (alone[a][0].lower_bound if a in alone else 0.0) for a in agents}
+    g = nx.Graph()
+    pairs = [p for p in must_stay_pairs(mission) if p[0] in agents and p[1] in agents]
+    for i, j in pairs:
+        if time.perf_counter() > deadline:
+            break
+        left = max(0.5, deadline - time.perf_counter())
+        try:
+            prod = group_product(
+                mission,
+                (i, j),
+                tss,
+                d_bars,
+                pairs=[(i, j)],
+                team=False,
+                history=_sub(hist, (i, j)),
+                time_limit=left,
+            )
+        except LtlabsError:
+            continue
+        res = _solve(prod, w, exact=True, deadline=deadline)
+        if res is None:
+            continue
+        gain = res.lower_bound - single[i] - single[j]
+        if gain > 1e-9:
+            g.add_edge(i, j, weight=gain)
+    match = nx.max_weight_matching(g)
+    return float(sum(single.values()) + sum(g[i][j]["weight"] for i, j in match))
 
 
 def _formula_text(mission, agents) -> str:

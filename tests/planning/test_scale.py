@@ -1,0 +1,116 @@
+"""Large coupled groups (issue 9): the anytime search gives valid plans with an admissible bound.
+
+Validity is checked independently of the planner: each agent's ω-word against ``spot.translate``
+of its own task (``spot.parse_word``), and every round against
+:func:`ltlabs.abstraction.round_feasible` for every must-stay pair. Bounds are checked against
+the brute force of ``test_planner.py``.
+"""
+
+import time
+
+import pytest
+import spot
+from test_planner import _brute_force, _feasible, _mission, _ren
+
+import ltlabs.planning.planner as planner
+from ltlabs.abstraction import round_feasible
+from ltlabs.errors import LtlabsError
+from ltlabs.logic import translate
+from ltlabs.planning import must_stay_pairs, plan_mission
+from ltlabs.planning.families import chain_spec, team_spec
+from ltlabs.spec import parse_mission
+
+
+def _word(mission, plan, agent):
+    """The agent's ω-word as Spot text: prefix letters; cycle{…}."""
+    aut = spot.translate(mission.agent(agent).task)
+    aps = [p.ap_name() for p in aut.ap()]
+
+    def letter(region):
+        labs = mission.region(region).labels
+        lits = [spot.formula.ap(p) for p in aps]
+        f = spot.formula.And([a if a.ap_name() in labs else spot.formula.Not(a) for a in lits])
+        return str(f)
+
+    p = plan.agents[agent]
+    pre = "; ".join(letter(r) for r in p.prefix)
+    cyc = "; ".join(letter(r) for r in p.suffix)
+    return aut, spot.parse_word(f"{pre}; cycle{{{cyc}}}")
+
+
+def _assert_valid(mission, plan, d_bars):
+    for a in mission.agent_names:
+        if mission.agent(a).task:
+            aut, word = _word(mission, plan, a)
+            assert aut.intersects(word.as_automaton()), a
+    for st in plan.states()[1:]:
+        for i, j in must_stay_pairs(mission):
+            assert round_feasible(mission, d_bars, i, j, st[i], st[j]), (i, j, st)
+
+
+@pytest.mark.parametrize(
+    "family,n,k", [(chain_spec, 8, 5), (chain_spec, 10, 6), (team_spec, 9, 6)], ids=str
+)
+def test_anytime_plans_of_the_benchmark_families_are_valid(family, n, k):
+    m = parse_mission(family(n, k, time_limit=3.0), source="family")
+    d = {a: 1.0 for a in m.agent_names}
+    plan = plan_mission(m, d_bars=d)
+    (g,) = plan.groups
+    assert g.method == "anytime"
+    _assert_valid(m, plan, d)
+    assert 0 < plan.lower_bound <= plan.cost.total + 1e-9
+    assert plan.gap == pytest.approx((g.cost.total - g.lower_bound) / g.cost.total)
+    # the admissible bound is at least every agent's own optimum (connectivity relaxed)
+    own = sum(plan_mission(_alone(m, a), d_bars={a: 1.0}).cost.total for a in _tasked(m))
+    assert plan.lower_bound >= own - 1e-6
+
+
+def _tasked(m):
+    return [a for a in m.agent_names if m.agent(a).task]
+
+
+def _alone(m, a):
+    import dataclasses
+
+    ag = dataclasses.replace(m.agent(a), connected_to=())
+    return dataclasses.replace(m, agents=(ag,), team_task=None)
+
+
+@pytest.mark.parametrize(
+    "tasks",
+    [["GF b", None, "GF c"], ["F c", "GF a & GF b", None], ["GF c & GF b", "GF a", "F b"]],
+    ids=str,
+)
+def test_anytime_bound_below_brute_force_on_three_agent_chains(tasks, monkeypatch):
+    monkeypatch.setattr(planner, "EXACT_MAX_JOINT", 0)  # force the anytime search
+    m = _mission(tasks, connected=True, w=3.0)
+    d = {a: 1.0 for a in m.agent_names}
+    plan = plan_mission(m, d_bars=d)
+    assert plan.groups[0].method == "anytime"
+    names = list(m.agent_names)
+    f = " & ".join(f"({_ren(spot.formula(t), n)})" for t, n in zip(tasks, names, strict=True) if t)
+    feas = lambda t: _feasible(t[0], t[1], 8.0) and _feasible(t[1], t[2], 8.0)  # noqa: E731
+    _, best = _brute_force(f, names, ("a", "a", "a"), 3.0, 0.0, feas, 1, 3)
+    assert plan.lower_bound <= best + 1e-6
+    assert plan.cost.total >= plan.lower_bound - 1e-9
+    _assert_valid(m, plan, d)
+    # the product search on the same mission (exact here) is no cheaper than the bound either
+    monkeypatch.setattr(planner, "EXACT_MAX_JOINT", 10_000)
+    exact = plan_mission(m, d_bars=d)
+    assert plan.lower_bound <= exact.cost.total + 1e-6 and exact.cost.total <= best + 1e-6
+
+
+def test_translation_time_limit_names_the_formula():
+    f = " & ".join(f"F p{i}" for i in range(40))
+    t = time.perf_counter()
+    with pytest.raises(LtlabsError, match=r"agents\.a1\.task: Spot's translation .* within 1 s"):
+        translate(f, location="agents.a1.task", time_limit=1.0)
+    assert time.perf_counter() - t < 30  # stopped, not run to completion (it takes minutes)
+
+
+def test_product_of_a_large_group_is_refused_with_numbers():
+    from ltlabs.commands.product import products_of
+
+    m = parse_mission(chain_spec(12, 8), source="chain")
+    with pytest.raises(LtlabsError, match=r"more than [\d,]+"):
+        products_of(m)
