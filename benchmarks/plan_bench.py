@@ -1,4 +1,10 @@
-"""Planning benchmark (issue 2 §5): product size and planning time.
+"""Planning benchmark (issue 2 §5, issue 9): product size and planning time.
+
+Large coupled teams (issue 9): the chain and multi-task team families of
+:mod:`ltlabs.planning.families`, each planned by ``ltlabs plan --json`` as a whole process (spec
+written to a temporary folder), with wall time, peak memory (max RSS of the child), the plan's
+optimality, lower bound and relative gap. Targets on 2 cores, ≤ 1 GB: 10 × 6 ≤ 20 s,
+16 × 8 ≤ 60 s, 24 × 10 ≤ 120 s.
 
 Cases: one agent on K regions on a ring (K = 20, 100, 200; every pair of regions connected by a
 transition) with the tasks patrol-5 (GF r1 & … & GF r5) and visit-8-in-sequence; coupled teams of
@@ -12,8 +18,16 @@ Run: ``.venv/bin/python benchmarks/plan_bench.py``
 
 from __future__ import annotations
 
+import json
 import math
+import resource
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
+
+import yaml
 
 import networkx as nx
 from spot import buddy
@@ -21,6 +35,7 @@ from spot import buddy
 from ltlabs.abstraction import feasibility_matrix, transition_system
 from ltlabs.logic import product, team_product, translate
 from ltlabs.planning import group_formula, must_stay_pairs, optimal_lasso, plan_mission
+from ltlabs.planning.families import chain_spec, team_spec
 from ltlabs.spec.model import AgentSpec, Mission, PlannerOptions, Region, RobotSpec, Workspace
 
 D_BAR = 1.0
@@ -149,7 +164,62 @@ def team(n: int, k: int, d_con: float):
     )
 
 
+#: (family, N, K, target seconds) of issue 9
+LARGE = [
+    ("chain", 10, 6, 20),
+    ("chain", 16, 8, 60),
+    ("chain", 24, 10, 120),
+    ("team", 10, 6, 20),
+    ("team", 16, 8, 60),
+    ("team", 24, 10, 120),
+]
+
+
+def whole_process(spec: dict, time_limit: float | None = None) -> tuple[dict, float, float]:
+    """``ltlabs plan --json`` on ``spec`` in a child process: (plan JSON, seconds, peak MB)."""
+    exe = Path(sys.executable).with_name("ltlabs")
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "spec.yaml"
+        path.write_text(yaml.safe_dump(spec, sort_keys=False))
+        cmd = [str(exe), "plan", "--json", str(path)]
+        if time_limit is not None:
+            cmd += ["--time-limit", str(time_limit)]
+        t = time.perf_counter()
+        out = subprocess.run(cmd, capture_output=True, text=True, check=False)
+        sec = time.perf_counter() - t
+    # RUSAGE_CHILDREN keeps the largest child so far: the cases run in increasing size
+    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    if out.returncode != 0:
+        raise RuntimeError(f"ltlabs plan failed ({out.returncode}): {out.stderr.strip()}")
+    return json.loads(out.stdout), sec, peak
+
+
+def large(time_limit: float | None = None):
+    print(
+        "large coupled teams, `ltlabs plan --json` as a whole process"
+        + (f" (--time-limit {time_limit:g})" if time_limit else " (default time limit)")
+    )
+    print(
+        f"{'family':7s} {'N×K':>6s} {'seconds':>8s} {'target':>7s} {'peak MB':>8s} "
+        f"{'cost':>9s} {'lower bound':>12s} {'gap':>6s}  optimality  method"
+    )
+    for fam, n, k, target in LARGE:
+        spec = (chain_spec if fam == "chain" else team_spec)(n, k)
+        plan, sec, peak = whole_process(spec, time_limit)
+        (g,) = plan["groups"]
+        print(
+            f"{fam:7s} {f'{n}×{k}':>6s} {sec:8.1f} {target:7d} {peak:8.0f} "
+            f"{plan['cost']['total']:9.1f} {plan['lower_bound']:12.1f} "
+            f"{100 * plan['gap']:5.1f}%  {plan['optimality']:10s}  {g['method']}",
+            flush=True,
+        )
+
+
 def main():
+    if "--large" in sys.argv:
+        large()
+        return
+    large()
     patrol = " & ".join(f"GF r{i}" for i in range(1, 6))
     seq = "F(r1 & F(r2 & F(r3 & F(r4 & F(r5 & F(r6 & F(r7 & F r8)))))))"
     print("single agent on a ring (all pairs of regions connected), best of 3")

@@ -1,4 +1,5 @@
-"""``ltlabs plan SPEC [--json]``: an optimal connectivity-feasible team plan.
+"""``ltlabs plan SPEC [--json] [--time-limit S]``: a connectivity-feasible team plan, optimal or
+with a lower bound and gap.
 
 Exit codes: 0 a plan was found; 1 invalid spec; 2 no plan exists (status ``unsatisfiable`` or
 ``infeasible``, with the diagnosis); 130 interrupted (handled by :mod:`ltlabs.cli`).
@@ -47,7 +48,8 @@ def format_plan(mission: Mission, plan: TeamPlan) -> str:
         rows.append([str(k), part, *(cell(a, st) for a in agents)])
     widths = [max(len(r[c]) for r in rows) for c in range(len(rows[0]))]
     lines = [
-        f"{mission.name}: optimal team plan ({len(agents)} agents, {len(plan.groups)} "
+        f"{mission.name}: {'optimal ' if plan.optimality == 'exact' else ''}team plan "
+        f"({len(agents)} agent{'s' if len(agents) != 1 else ''}, {len(plan.groups)} "
         f"group{'s' if len(plan.groups) != 1 else ''}, connectivity: {plan.connectivity})"
     ]
     for r in rows:

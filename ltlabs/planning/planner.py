@@ -867,11 +867,10 @@ def _pair_bound(mission, agents, tss, d_bars, hist, alone, w, deadline) -> float
     Σ_{(i,j) ∈ M} opt_ij + Σ_{i unmatched} opt_i, opt_ij the optimum of the pair alone (its two
     tasks, connectivity between the two only; a lower bound of it when its exact search stops
     early). The group's plan restricted to a pair is a plan of the pair, so this is admissible;
-    the best matching (networkx ``max_weight_matching`` on opt_ij − opt_i − opt_j) is taken."""
-    import networkx as nx
-
+    the matching of most gain (opt_ij − opt_i − opt_j) among the pairs of a spanning forest of
+    the must-stay graph is taken (exact tree DP; on a chain, all pairs)."""
     single = {a: (alone[a][0].lower_bound if a in alone else 0.0) for a in agents}
-    g = nx.Graph()
+    gains: dict[tuple[str, str], float] = {}
     pairs = [p for p in must_stay_pairs(mission) if p[0] in agents and p[1] in agents]
     for i, j in pairs:
         if time.perf_counter() > deadline:
@@ -895,9 +894,37 @@ def _pair_bound(mission, agents, tss, d_bars, hist, alone, w, deadline) -> float
             continue
         gain = res.lower_bound - single[i] - single[j]
         if gain > 1e-9:
-            g.add_edge(i, j, weight=gain)
-    match = nx.max_weight_matching(g)
-    return float(sum(single.values()) + sum(g[i][j]["weight"] for i, j in match))
+            gains[(i, j)] = gains[(j, i)] = gain
+    return float(sum(single.values()) + _forest_matching(agents, gains))
+
+
+def _forest_matching(agents, gains: Mapping[tuple[str, str], float]) -> float:
+    """Largest total gain of a matching among the edges of a BFS spanning forest of the graph
+    ``gains`` (both directions listed): the tree DP "v matched to a child or not"."""
+    adj: dict[str, list[str]] = {a: [] for a in agents}
+    for i, j in gains:
+        adj[i].append(j)
+    seen: set[str] = set()
+    total = 0.0
+    for r in agents:
+        if r in seen:
+            continue
+        order, parent = [r], {r: None}
+        seen.add(r)
+        for u in order:  # BFS (the list grows while read)
+            for v in adj[u]:
+                if v not in seen:
+                    seen.add(v)
+                    parent[v] = u
+                    order.append(v)
+        free = dict.fromkeys(order, 0.0)  # best of the subtree with v unmatched
+        best = dict.fromkeys(order, 0.0)  # best of the subtree
+        for v in reversed(order):
+            kids = [c for c in adj[v] if parent.get(c) == v]
+            free[v] = sum(best[c] for c in kids)
+            best[v] = max([free[v]] + [free[v] - best[c] + free[c] + gains[(v, c)] for c in kids])
+        total += best[r]
+    return total
 
 
 def _formula_text(mission, agents) -> str:

@@ -114,3 +114,26 @@ def test_product_of_a_large_group_is_refused_with_numbers():
     m = parse_mission(chain_spec(12, 8), source="chain")
     with pytest.raises(LtlabsError, match=r"more than [\d,]+"):
         products_of(m)
+
+
+def test_forest_matching_against_all_matchings():
+    import itertools
+    import random
+
+    from ltlabs.planning.planner import _forest_matching
+
+    rng = random.Random(3)
+    for _ in range(40):
+        n = rng.randint(2, 7)
+        names = [f"v{i}" for i in range(n)]
+        edges = [(names[i], names[rng.randrange(i)]) for i in range(1, n)]  # a random tree
+        gains = {}
+        for i, j in edges:
+            gains[(i, j)] = gains[(j, i)] = rng.uniform(0, 5)
+        best = 0.0
+        for r in range(len(edges) + 1):
+            for sub in itertools.combinations(edges, r):
+                ends = [x for e in sub for x in e]
+                if len(ends) == len(set(ends)):
+                    best = max(best, sum(gains[e] for e in sub))
+        assert _forest_matching(names, gains) == pytest.approx(best)
