@@ -76,7 +76,7 @@ _ROBOT_URDF = (
     "base_height",
     "torque_limit",
 )
-_PLANNER = ("suffix_weight", "stay_cost", "connectivity", "connectivity_margin")
+_PLANNER = ("suffix_weight", "stay_cost", "connectivity", "connectivity_margin", "time_limit")
 _CONTROLLER = (
     "k",
     "lambda",
@@ -648,6 +648,9 @@ class _Parser:
                 p.get("connectivity_margin", d.connectivity_margin),
                 "planner.connectivity_margin",
                 kind="non-negative",
+            ),
+            time_limit=self.number(
+                p.get("time_limit", d.time_limit), "planner.time_limit", kind="positive"
             ),
         )
 
