@@ -36,9 +36,7 @@ def _regions(rng, k):
                 p = rng.uniform(-R0, R0, 2)
                 if R0 - np.linalg.norm(p) - r < 0.3:
                     continue
-                if all(
-                    np.linalg.norm(p - q) - (2 * D_BAR + r + s) >= 0.5 for q, s in out
-                ):
+                if all(np.linalg.norm(p - q) - (2 * D_BAR + r + s) >= 0.5 for q, s in out):
                     out.append((p, r))
                     break
         if len(out) == k:

@@ -134,7 +134,8 @@ def run_run(args) -> int:
     if not args.quiet and sys.stderr.isatty():
         progress = ProgressLine(sys.stderr)
     try:
-        trace = execute(mission, plan, progress=progress)
+        replan = False if getattr(args, "no_replan", False) else None  # None: the spec's
+        trace = execute(mission, plan, progress=progress, replan=replan)
         if progress is not None:
             progress.show(f"writing the report to {out}/ ...")
         summary = write_report(mission, plan, trace, out, animation=not args.no_animation)
