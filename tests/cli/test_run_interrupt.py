@@ -42,7 +42,7 @@ def test_ctrl_c_during_run_keeps_a_partial_trace(tmp_path):
             break
     time.sleep(2.0)
     proc.send_signal(signal.SIGINT)
-    stdout, stderr = proc.communicate(timeout=300)
+    _stdout, stderr = proc.communicate(timeout=300)
     assert proc.returncode == 130, stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["partial"] is True
