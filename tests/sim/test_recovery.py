@@ -137,3 +137,29 @@ def test_no_replan_without_retries_keeps_todays_timeout(saddle):
     assert [e.kind for e in tr.events][:2] == ["stall", "retry"]
     assert tr.violation is not None and tr.violation.guarantee == "time limit"
     assert tr.rounds[-1].status == "timeout"
+
+
+def test_replan_continues_the_task_from_the_reached_regions(paper_mission):
+    """After round 0 of the paper plan, a replan from where the team is (each agent at the
+    centre of its round-0 target) and the executed word gives the rest of the same plan."""
+    from ltlabs.planning import plan_mission
+    from ltlabs.sim.execute import Execution, schedule
+
+    m = paper_mission
+    plan = plan_mission(m)
+    sched = schedule(m, plan)
+    run = Execution(m)
+    (_, r0), (_, r1) = sched[0], sched[1]
+    run.records.append(
+        RoundRecord(0, "prefix", {a: r0[a][0] for a in r0}, {a: r0[a][1] for a in r0}, 0, 1, "ok")
+    )
+    for i, a in enumerate(run.names):
+        run.q[i][:2] = m.region(r0[a][1]).center
+    stalled = RoundRecord(
+        1, "prefix", {a: r1[a][0] for a in r1}, {a: r1[a][1] for a in r1}, 1, 2, "stalled"
+    )
+    new = run.replan(sched[1:], stalled)
+    assert [e.kind for e in run.events] == ["replan"]
+    moving = [mv for _, mv in new if any(s != d for s, d in mv.values())]
+    assert moving[0] == r1  # round 1 of the original plan: (π2, π1, π3) → (π1, π2, π2)
+    assert run.index_offset == 2
