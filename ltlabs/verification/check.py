@@ -95,9 +95,9 @@ def decide(mission, formula, word, t, *, team: bool) -> Verdict:
         if not states:
             verdict.status = "violated"
             verdict.first_sample = int(sample)
-            verdict.first_time = float(t[sample])
+            verdict.first_time = float(t[sample]) if len(t) else 0.0
             verdict.reason = (
-                f"no continuation satisfies the task after t = {t[sample]:.2f} s "
+                f"no continuation satisfies the task after t = {verdict.first_time:.2f} s "
                 f"({_describe(agents, letter)})"
             )
             return verdict

@@ -61,8 +61,11 @@ def executed_letters(mission, trace, robots=None) -> dict[str, list]:
     radii = np.array([r.radius for r in mission.regions], float)
     names = mission.region_names
     out = {}
-    for a, robot in zip(mission.agent_names, robots, strict=True):
+    for ag, robot in zip(mission.agents, robots, strict=True):
+        a = ag.name
         q = trace.q[a]
+        if len(q) == 0:  # nothing was executed (every round idle): the team at its start
+            q = [robot.q_from(ag.start_base, ag.start_joints)]
         base = np.array([robot.base_position(x) for x in q]).reshape(len(q), -1)
         dist = np.linalg.norm(base[:, None, :] - centers[None, :, :], axis=-1)
         inside = dist <= (radii - robot.d_B_bar)[None, :] + 1e-9
@@ -90,7 +93,7 @@ def executed_word(mission, plan, trace, *, kind="samples", letters=None, agents=
     """
     letters = letters if letters is not None else executed_letters(mission, trace)
     agents = tuple(agents or mission.agent_names)
-    T = len(trace.t)
+    T = len(letters[agents[0]]) if agents else 0  # ≥ 1: an empty trace reads the start
     joint = [tuple(letters[a][s] for a in agents) for s in range(T)]
     offset = int(getattr(trace, "replan_offset", 0))  # rounds ≥ offset follow ``plan``
     n_sched, n_suffix = _schedule_shape(mission, plan)
