@@ -43,6 +43,9 @@ from ltlabs.geometry import pair_barrier
 
 # ln of a factor ≤ 0 (collision, connectivity loss, singularity): β_i = 0, outside D_i.
 _NEG_INF = -np.inf
+# Teams larger than this find sensed agent pairs with a k-d tree of the bases (scipy cKDTree)
+# instead of all N(N−1)/2 base distances.
+KD_TREE_AGENTS = 32
 
 
 @dataclass
@@ -62,10 +65,19 @@ class TeamEval:
     centers: np.ndarray  # (Lt,d)
     rotations: np.ndarray  # (Lt,d,d)
     base: np.ndarray  # (N,d)
-    sensed: np.ndarray  # (N,N) bool
+    sensed_pairs: np.ndarray  # (S, 2) agent pairs (i < j) within sensing radius of each other
     manipulability: np.ndarray  # (N,)
     q_norm: np.ndarray  # (N,) ‖q_i‖
     q_off: np.ndarray  # (N+1,) offsets of each agent's coordinates in the team vectors
+
+    @property
+    def sensed(self) -> np.ndarray:
+        """(N,N) bool: sensed[i, j] iff j's base is within d_con_ij of i's (i ≠ j)."""
+        N = len(self.q_off) - 1
+        out = np.zeros((N, N), bool)
+        i, j = self.sensed_pairs.T
+        out[i, j] = out[j, i] = True
+        return out
 
     @property
     def tau(self) -> list[np.ndarray]:
@@ -163,9 +175,14 @@ class TeamController:
         ci, cj = np.nonzero(self.must)
         self.conn_i, self.conn_j = ci.astype(int), cj.astype(int)
         self.conn_d2 = self.d_con[ci, cj] ** 2
+        # (N, C): +1 at (i, c), −1 at (j, c) for connectivity term c = (i, j)
+        self._conn_scatter = np.zeros((self.N, len(ci)))
+        self._conn_scatter[ci, np.arange(len(ci))] += 1.0
+        self._conn_scatter[cj, np.arange(len(ci))] -= 1.0
         self.L = float(g.length) if g.length else self.r0  # until a round sets L_i
         self._set_scales([self.L] * self.N)
         self._build_pairs()
+        self._build_sensing()
         self._build_manipulability()
         self.goals = [np.zeros(n) for n in self.n]
         self.set_round(None, None, None)
@@ -206,6 +223,37 @@ class TeamController:
         rho = self.rho
         self.inter_act2 = (rho[self.inter_a] + rho[self.inter_b] + act) ** 2
         self.self_act2 = (rho[self.self_a] + rho[self.self_b] + act) ** 2
+
+    def _build_sensing(self):
+        """Agent pairs (i < j) in the order of the team's inter-agent link pairs, the range of
+        each pair's link pairs, the base coordinates in q, and (large teams) the k-d tree radius."""
+        N, t = self.N, self.team
+        ai, aj = np.triu_indices(N, 1)
+        self.ap_i, self.ap_j = ai.astype(int), aj.astype(int)
+        self.ap_dcon2 = self.d_con[ai, aj] ** 2
+        nl = np.diff(self.l_off)
+        count = nl[ai] * nl[aj]
+        self.ap_start = np.concatenate([[0], np.cumsum(count)[:-1]]).astype(int)
+        self.ap_count = count.astype(int)
+        # p_B(q) = (q_0, q_1[, base height]): the base coordinates come first (robot contract)
+        self.base_idx = np.concatenate([self.q_off[:-1, None] + np.arange(2)]).ravel()
+        self.base0 = np.zeros((N, self.dim))
+        if self.dim == 3:
+            self.base0[:, 2] = [r.base_height for r in self.robots]
+        self.d_con_max = float(self.d_con.max()) if N else 0.0
+        self.use_tree = N > KD_TREE_AGENTS
+        assert np.array_equal(t.inter_a, self._range_pairs(np.arange(len(ai)))[0])
+
+    def _range_pairs(self, pairs):
+        """Indices into the inter-agent link pairs of the given agent pairs (dense order)."""
+        counts = self.ap_count[pairs]
+        total = int(counts.sum())
+        if not total:
+            return np.zeros(0, int), np.zeros(0, int)
+        starts = self.ap_start[pairs]
+        ends = np.cumsum(counts)
+        idx = np.arange(total) + np.repeat(starts - (ends - counts), counts)
+        return self.inter_a[idx], idx
 
     def _build_manipulability(self):
         """Which agents have a constant det J Jᵀ (their factor is a constant of the team)."""
@@ -341,7 +389,9 @@ class TeamController:
         kin = kin or [r.kinematics(qi) for r, qi in zip(self.robots, q, strict=True)]
         centers = np.concatenate([k.centers for k in kin])
         rotations = np.concatenate([k.rotations for k in kin])
-        base = np.stack([k.base for k in kin])
+        qa = np.concatenate(q)
+        base = self.base0.copy()
+        base[:, :2] = qa[self.base_idx].reshape(N, 2)
         sensed = self._sensing(base)
         near = self._near_pairs(centers, sensed)
         ln_beta = np.zeros(N)
@@ -349,13 +399,12 @@ class TeamController:
         G_base = self._add_base_factors(ln_beta, base)
         man, man_grad = self._add_manipulability_factors(ln_beta, q)
         beta = np.exp(ln_beta)
-        qa = np.concatenate(q)
         err = qa - self.goal_all
         gamma = np.bincount(self.coord_agent, weights=self.scale2_all * err * err, minlength=N)
         phi, dphi_dg, dphi_db = navigation(gamma, beta, k=g.k, rho=g.rho, E0=self.E0)
         w = dphi_db * beta  # coefficient of ∇ ln β_i in ∇φ_i
         grad_all = (dphi_dg[self.coord_agent] * 2.0 * self.scale2_all) * err
-        grad_all += self._beta_gradient(w, G_base, man_grad, near, B, dln, kin)
+        self._add_beta_gradient(grad_all, w, G_base, man_grad, near, B, dln, kin)
         tau_all, c_dot, qn = self._control_law(q, qa, np.concatenate(dq), c_hat, grad_all)
         return TeamEval(
             tau_all=tau_all,
@@ -367,36 +416,57 @@ class TeamController:
             centers=centers,
             rotations=rotations,
             base=base,
-            sensed=sensed,
+            sensed_pairs=np.stack([self.ap_i[sensed], self.ap_j[sensed]], axis=1),
             manipulability=man,
             q_norm=qn,
             q_off=self.q_off,
         )
 
     def _sensing(self, base):
-        """sensed[i, j]: j's base is within d_con_ij of i's (i ≠ j)."""
-        diff = base[:, None, :] - base[None, :, :]
-        sensed = np.sqrt(np.sum(diff * diff, axis=-1)) <= self.d_con
-        np.fill_diagonal(sensed, False)
-        return sensed
+        """Indices (dense order i < j) of the agent pairs whose bases are within d_con_ij. Large
+        teams: candidates from a k-d tree of the bases (no all-pairs distance)."""
+        if self.use_tree:
+            from scipy.spatial import cKDTree
+
+            cand = cKDTree(base).query_pairs(self.d_con_max, output_type="ndarray")
+            if not len(cand):
+                return np.zeros(0, int)
+            i, j = cand.min(axis=1), cand.max(axis=1)
+            p = i * self.N - (i * (i + 1)) // 2 + (j - i - 1)
+            e = base[i] - base[j]
+            return np.sort(p[np.einsum("pd,pd->p", e, e) <= self.ap_dcon2[p]])
+        e = base[self.ap_i] - base[self.ap_j]
+        return np.flatnonzero(np.einsum("pd,pd->p", e, e) <= self.ap_dcon2)
 
     def _near_pairs(self, centers, sensed) -> _NearPairs:
         """The pair factors that act: link pairs of sensed agents, own link pairs and link–region
         pairs whose bounding spheres are closer than ``activation``. The others are saturated
         (factor 1, no gradient: see :mod:`ltlabs.control.dbar`) and skipped."""
-        cand = sensed[self.inter_ag_a, self.inter_ag_b]
-        dc = centers[self.inter_a] - centers[self.inter_b]
-        act = np.flatnonzero(cand & (np.sum(dc * dc, axis=1) < self.inter_act2))
-        ds = centers[self.self_a] - centers[self.self_b]
-        s_act = np.flatnonzero(np.sum(ds * ds, axis=1) < self.self_act2)
-        dr = centers[self.reg_link] - self.reg_center
-        r_act = np.flatnonzero(np.sum(dr * dr, axis=1) < self.reg_act2)
+        ia, cand = self._range_pairs(sensed)
+        ib = self.inter_b[cand]
+        dc = centers[ia] - centers[ib]
+        act = np.einsum("pd,pd->p", dc, dc) < self.inter_act2[cand]
+        a_parts, b_parts, bars = [ia[act]], [ib[act]], [self.inter_bar[cand[act]]]
+        n_inter = len(a_parts[0])
+        if len(self.self_a):
+            ds = centers[self.self_a] - centers[self.self_b]
+            s_act = np.einsum("pd,pd->p", ds, ds) < self.self_act2
+            a_parts.append(self.self_a[s_act])
+            b_parts.append(self.self_b[s_act])
+            bars.append(self.self_bar[s_act])
+        region = self.reg_k[:0]
+        if len(self.reg_link):
+            dr = centers[self.reg_link] - self.reg_center
+            r_act = np.einsum("pd,pd->p", dr, dr) < self.reg_act2
+            a_parts.append(self.reg_link[r_act])
+            region = self.reg_k[r_act]
+            bars.append(self.reg_bar[r_act])
         return _NearPairs(
-            a=np.concatenate([self.inter_a[act], self.self_a[s_act], self.reg_link[r_act]]),
-            b=np.concatenate([self.inter_b[act], self.self_b[s_act]]),
-            region=self.reg_k[r_act],
-            bar=np.concatenate([self.inter_bar[act], self.self_bar[s_act], self.reg_bar[r_act]]),
-            n_inter=len(act),
+            a=np.concatenate(a_parts),
+            b=np.concatenate(b_parts),
+            region=region,
+            bar=np.concatenate(bars),
+            n_inter=n_inter,
         )
 
     def _add_pair_factors(self, ln_beta, near: _NearPairs, centers, rotations):
@@ -405,9 +475,11 @@ class TeamController:
         if not near.size:
             return None, np.zeros(0)
         d, rk, pb = self.dim, near.region, near.b
-        cb = np.concatenate([centers[pb], self.region_c[rk]])
-        Rb = np.concatenate([rotations[pb], np.broadcast_to(np.eye(d), (len(rk), d, d))])
-        sb = np.concatenate([self.semi[pb], np.repeat(self.region_r[rk][:, None], d, 1)])
+        cb, Rb, sb = centers[pb], rotations[pb], self.semi[pb]
+        if len(rk):
+            cb = np.concatenate([cb, self.region_c[rk]])
+            Rb = np.concatenate([Rb, np.broadcast_to(np.eye(d), (len(rk), d, d))])
+            sb = np.concatenate([sb, np.repeat(self.region_r[rk][:, None], d, 1)])
         pa = near.a
         B = pair_barrier(centers[pa], rotations[pa], self.semi[pa], cb, Rb, sb)
         lnf, dln = self._pair_factors(B.value, near.bar)
@@ -419,22 +491,30 @@ class TeamController:
     def _add_base_factors(self, ln_beta, base):
         """Add ln β_iw (workspace) and ln β_{ij,c} (connectivity) to ln β; return the gradient
         of each agent's ln β in its base position as (own term (N, d), connectivity terms)."""
-        N = self.N
         R2 = self.ws_R2
-        val = 1.0 - np.sum(base * base, axis=1) / R2
-        ok = val > 0.0
-        ln_beta += np.where(ok, np.log(np.where(ok, val, 1.0)), _NEG_INF)
-        G_own = np.where(ok[:, None], (-2.0 / (R2 * np.where(ok, val, 1.0)))[:, None] * base, 0.0)
+        val = 1.0 - np.einsum("nd,nd->n", base, base) / R2
+        if val.min() > 0.0:
+            ln_beta += np.log(val)
+            G_own = (-2.0 / (R2 * val))[:, None] * base
+        else:
+            ok = val > 0.0
+            ln_beta += np.where(ok, np.log(np.where(ok, val, 1.0)), _NEG_INF)
+            G_own = np.where(ok[:, None], (-2.0 / (R2 * np.where(ok, val, 1.0)))[:, None] * base, 0)
         ci, cj = self.conn_i, self.conn_j
         G_conn = None
         if ci.size:
             e = base[ci] - base[cj]
             d2 = self.conn_d2
-            fc, fpc = phi_c(1.0 - np.sum(e * e, axis=1) / d2)
-            okc = fc > 0.0
-            fs = np.where(okc, fc, 1.0)
-            ln_beta += np.bincount(ci, weights=np.where(okc, np.log(fs), _NEG_INF), minlength=N)
-            G_conn = np.where(okc, fpc / fs * (-2.0 / d2), 0.0)[:, None] * e
+            fc, fpc = phi_c(1.0 - np.einsum("pd,pd->p", e, e) / d2)
+            if fc.min() > 0.0:
+                ln_beta += np.bincount(ci, weights=np.log(fc), minlength=self.N)
+                G_conn = (fpc / fc * (-2.0 / d2))[:, None] * e
+            else:
+                okc = fc > 0.0
+                fs = np.where(okc, fc, 1.0)
+                lnc = np.where(okc, np.log(fs), _NEG_INF)
+                ln_beta += np.bincount(ci, weights=lnc, minlength=self.N)
+                G_conn = np.where(okc, fpc / fs * (-2.0 / d2), 0.0)[:, None] * e
         return G_own, G_conn
 
     def _add_manipulability_factors(self, ln_beta, q):
@@ -453,43 +533,37 @@ class TeamController:
                 ln_beta[i] = _NEG_INF
         return man, man_grad
 
-    def _beta_gradient(self, w, G_base, man_grad, near: _NearPairs, B, dln, kin):
-        """Σ_j w_j ∇_{q_i} ln β_j of every agent i (team vector): the base factors through the
-        constant base Jacobian, the pair factors through the link frame Jacobians."""
+    def _add_beta_gradient(self, grad, w, G_base, man_grad, near: _NearPairs, B, dln, kin):
+        """Add Σ_j w_j ∇_{q_i} ln β_j of every agent i to ``grad`` (team vector): the base
+        factors through the base coordinates, the pair factors through the link frame
+        Jacobians."""
         G_own, G_conn = G_base
         Gb = w[:, None] * G_own
-        ci, cj = self.conn_i, self.conn_j
         if G_conn is not None:
-            wc = w[ci][:, None] * G_conn
-            np.add.at(Gb, ci, wc)
-            np.add.at(Gb, cj, -wc)
-        # p_B = J_base q is linear in the base coordinates (robot contract)
-        grad = Gb.ravel() @ self.JB_all
+            wc = w[self.conn_i][:, None] * G_conn
+            Gb += self._conn_scatter @ wc
+        # p_B = (q_0, q_1[, h]): ∇_q of a base term is its x, y components (robot contract)
+        grad[self.base_idx] += Gb[:, :2].ravel()
         for i, gm in man_grad.items():
             grad[self.q_off[i] : self.q_off[i + 1]] += w[i] * gm
         if not near.size:
-            return grad
+            return
         pa, pb, nl = near.a, near.b, near.n_link
         inter = slice(0, near.n_inter)
         coef = w[self.link_agent[pa]]
         coef[inter] += w[self.link_agent[pb[inter]]]
         s = (coef * dln)[:, None]
-        Gc = np.zeros((self.Lt, self.dim))
-        np.add.at(Gc, pa, s * B.d_ca)
-        np.add.at(Gc, pb, s[:nl] * B.d_cb[:nl])
-        Gw = np.zeros((self.Lt, B.d_wa.shape[1]))
-        np.add.at(Gw, pa, s * B.d_wa)
-        np.add.at(Gw, pb, s[:nl] * B.d_wb[:nl])
-        near_links = np.zeros(self.Lt, bool)
-        near_links[pa] = True
-        near_links[pb] = True
-        for i in np.unique(self.link_agent[near_links]):
+        links = np.concatenate([pa, pb])
+        Gc = np.concatenate([s * B.d_ca, s[:nl] * B.d_cb[:nl]])
+        Gw = np.concatenate([s * B.d_wa, s[:nl] * B.d_wb[:nl]])
+        ag = self.link_agent[links]
+        for i in np.unique(ag):
             k_i = kin[i]
-            sl = slice(self.l_off[i], self.l_off[i + 1])
+            mine = ag == i
+            loc = links[mine] - self.l_off[i]
             grad[self.q_off[i] : self.q_off[i + 1]] += np.einsum(
-                "ldn,ld->n", k_i.J_lin, Gc[sl]
-            ) + np.einsum("lwn,lw->n", k_i.J_ang, Gw[sl])
-        return grad
+                "pdn,pd->n", k_i.J_lin[loc], Gc[mine]
+            ) + np.einsum("pwn,pw->n", k_i.J_ang[loc], Gw[mine])
 
     def _control_law(self, q, qa, v_all, c_hat, grad_all):
         """τ (eq. control law) and ĉ̇ (eq. adaptation law) of every agent, and ‖q_i‖."""

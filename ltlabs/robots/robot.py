@@ -121,6 +121,7 @@ class Robot:
         self.links = tuple(links)
         self.link_names = tuple(li.name for li in links)
         self.link_frames = tuple(li.frame_id for li in links)
+        self._n_links = len(links)
         semi3 = np.array([li.semi_axes for li in links], dtype=float)
         self.link_semi_axes = semi3[:, :dim].copy()
         self.adjacent_pairs = tuple(sorted({(min(a, b), max(a, b)) for a, b in adjacent_pairs}))
@@ -187,19 +188,20 @@ class Robot:
         """Link ellipsoid poses T_{i_m}(q) and their frame Jacobians (LOCAL_WORLD_ALIGNED).
 
         One ``computeJointJacobians`` (forward kinematics included) and one
-        ``updateFramePlacements``; then one ``getFrameJacobian`` per link.
+        ``updateFramePlacements``; then one ``getFrameJacobian`` and one placement per link,
+        written into two fresh arrays (the hot path of every controller evaluation).
         """
         model, data, d = self.model, self.data, self.dim
         q = np.asarray(q, dtype=float)
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
-        L = len(self.link_frames)
-        H = np.empty((L, 4, 4))
-        J = np.empty((L, 6, self.nq))
+        H = np.empty((self._n_links, 4, 4))
+        J = np.empty((self._n_links, 6, self.nq))
         oMf = data.oMf
+        jac = pin.getFrameJacobian
         for l, f in enumerate(self.link_frames):
             H[l] = oMf[f].homogeneous
-            J[l] = pin.getFrameJacobian(model, data, f, LWA)
+            J[l] = jac(model, data, f, LWA)
         base = self._base0.copy()
         base[:2] = q[:2]
         return Kinematics(H[:, :d, 3], H[:, :d, :d], J[:, :d], J[:, self._ang], base, self._J_base)

@@ -33,11 +33,13 @@ class TeamODE:
     def __init__(self, controller, c_true, progress=None):
         self.ctrl = controller
         self.c_true = np.asarray(c_true, float)
-        self.nq = nq = int(controller.q_off[-1])
-        self.R_all = np.zeros((nq, nq))  # block-diagonal R_i, one matvec for the team
-        for i, n in enumerate(controller.n):
-            sl = slice(controller.q_off[i], controller.q_off[i + 1])
-            self.R_all[sl, sl] = friction_mixing(n)
+        self.nq = int(controller.q_off[-1])
+        # R_i rotates coordinate pairs (a, a+1) of each agent: the team's pairs as index arrays
+        first = [
+            controller.q_off[i] + a for i, n in enumerate(controller.n) for a in range(0, n - 1, 2)
+        ]
+        self.rot_a = np.array(first, int)
+        self.rot_b = self.rot_a + 1
         self.c_coord = self.c_true[controller.coord_agent]
         self.N = controller.N
         self.evaluations = 0
@@ -55,7 +57,13 @@ class TeamODE:
         """f of every agent (team vector): f_i = c_i ‖q_i‖ R_i q̇_i (Assumption 1)."""
         nq, ca = self.nq, self.ctrl.coord_agent
         qn = np.sqrt(np.bincount(ca, weights=y[:nq] ** 2, minlength=self.N))
-        return (self.c_coord * qn[ca]) * (self.R_all @ y[nq : 2 * nq])
+        v = y[nq : 2 * nq]
+        Rv = v.copy()
+        a, b = self.rot_a, self.rot_b
+        c, s = np.cos(FRICTION_ANGLE), np.sin(FRICTION_ANGLE)
+        Rv[a] = c * v[a] - s * v[b]
+        Rv[b] = s * v[a] + c * v[b]
+        return (self.c_coord * qn[ca]) * Rv
 
     def evaluate(self, y):
         """The controller's evaluation at state ``y`` (cached for the last state: the events and
