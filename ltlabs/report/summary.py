@@ -22,7 +22,9 @@ SUMMARY_FORMAT = "ltlabs-run-summary/1"
 
 def run_status(trace: Trace) -> str:
     """``"violated"`` if a monitored guarantee failed, ``"timeout"`` if a round ran out of time
-    before every agent arrived (Def. agent transition not completed), else ``"ok"``."""
+    before every agent arrived (Def. agent transition not completed), ``"torque limit"`` /
+    ``"torque alarm"`` if a round's torques were clipped by a robot's limit or exceeded
+    ``simulation.torque_alarm``, else ``"ok"``."""
     v = trace.violation
     if v is not None and v.guarantee == "time limit":
         return "timeout"
@@ -30,7 +32,8 @@ def run_status(trace: Trace) -> str:
         return "violated"
     if any(r.status == "timeout" for r in trace.rounds):
         return "timeout"
-    return "ok"
+    # "torque limit" / "torque alarm": arrived, but not under the controller's guarantees
+    return next((r.status for r in trace.rounds if r.status != "ok"), "ok")
 
 
 def _finite(x: float) -> float | None:
@@ -42,7 +45,8 @@ def _finite(x: float) -> float | None:
 def round_summaries(trace: Trace) -> list[dict]:
     """One dict per round of ``trace.rounds``: timing, targets and the table's figures.
 
-    ``min_beta``, ``max_tau`` (max over the round's samples of ‖τ_i‖₂) and ``c_tilde_final``
+    ``min_beta``, ``max_tau`` (peak ‖τ_i‖₂ over every accepted RHS evaluation and the
+    samples) and ``c_tilde_final``
     (c̃_i = ĉ_i − c_i at the round's last sample) are per agent, from the samples with
     ``trace.round`` equal to the round's position in ``trace.rounds`` (``index`` is its number
     in the plan, which differs once the simulator has skipped an idle round);
@@ -73,7 +77,9 @@ def round_summaries(trace: Trace) -> list[dict]:
         if sel.size:
             for i, name in enumerate(trace.agents):
                 row["min_beta"][name] = float(np.min(trace.beta[sel, i]))
-                row["max_tau"][name] = float(np.max(np.linalg.norm(trace.tau[name][sel], axis=1)))
+                sampled = float(np.max(np.linalg.norm(trace.tau[name][sel], axis=1)))
+                # the integration's own peak (every accepted RHS evaluation) when recorded
+                row["max_tau"][name] = max(sampled, rec.max_tau.get(name, 0.0))
                 row["c_tilde_final"][name] = float(c_tilde[sel[-1], i])
         out.append(row)
     return out

@@ -9,11 +9,25 @@ Unknown friction (Assumption 1): f_i = c_i ‖q_i‖ R_i q̇_i with R_i a fixed 
 ‖f_i‖ = c_i ‖q_i‖ ‖q̇_i‖ exactly (the bound holds with equality) and f_i is not plain damping: half
 of it (cos 60°) dissipates, the rest couples the coordinates. The true c_i
 (``mission.simulation.friction_of(agent)``) is only known here, never to the controller.
+
+Actuators: a robot with ``torque_limit`` gets the controller's τ clipped per coordinate,
+|τ_k| ≤ limit_k, before ABA (the plant applies what the motors can give).
+
+Peak torques: every RHS evaluation's ‖τ_i‖ (commanded) and whether the limit clipped it are kept
+until the integrator accepts a step; :func:`accepting` wraps a solver so that, after each accepted
+step, the evaluations of that step are folded into ``peak_tau`` and ``saturated`` (explicit
+Runge–Kutta: the last ``n_stages`` evaluations, those of the accepted trial; implicit methods and
+LSODA: every evaluation since the previous step, Newton iterates and Jacobian columns included,
+so an upper bound).
 """
 
 from __future__ import annotations
 
 import numpy as np
+from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, OdeSolver, Radau
+from scipy.integrate._ivp.rk import RungeKutta
+
+SOLVERS = {"RK45": RK45, "RK23": RK23, "DOP853": DOP853, "Radau": Radau, "BDF": BDF, "LSODA": LSODA}
 
 FRICTION_ANGLE = np.pi / 3
 
@@ -41,7 +55,22 @@ class TeamODE:
         self.rot_a = np.array(first, int)
         self.rot_b = self.rot_a + 1
         self.c_coord = self.c_true[controller.coord_agent]
-        self.N = controller.N
+        self.N = N = controller.N
+        lims = [r.torque_limit for r in controller.robots]
+        self.tau_limit = (
+            None
+            if all(lim is None for lim in lims)
+            else np.concatenate(
+                [
+                    np.full(n, np.inf) if lim is None else lim
+                    for lim, n in zip(lims, controller.n, strict=True)
+                ]
+            )
+        )
+        self.peak_tau = np.zeros(N)  # max ‖τ_i‖ over the accepted steps' evaluations
+        self.saturated = np.zeros(N, int)  # accepted evaluations in which the limit clipped τ_i
+        self._pending_norm: list[np.ndarray] = []
+        self._pending_sat: list[np.ndarray] = []
         self.evaluations = 0
         self.last_y = None
         self.last_eval = None
@@ -82,9 +111,16 @@ class TeamODE:
         nq, off = self.nq, self.ctrl.q_off
         out = np.empty_like(y)
         out[:nq] = y[nq : 2 * nq]
-        tau = ev.tau_all - self.friction(y)
+        tau = ev.tau_all
         if not np.all(np.isfinite(tau)):
             tau = np.where(np.isfinite(tau), tau, 0.0)  # outside D_i: the guarantee event stops
+        ca = self.ctrl.coord_agent
+        self._pending_norm.append(np.sqrt(np.bincount(ca, weights=tau * tau, minlength=self.N)))
+        if self.tau_limit is not None:
+            clipped = np.abs(tau) > self.tau_limit
+            self._pending_sat.append(np.bincount(ca, weights=clipped, minlength=self.N) > 0)
+            tau = np.clip(tau, -self.tau_limit, self.tau_limit)
+        tau = tau - self.friction(y)
         for i, r in enumerate(self.ctrl.robots):
             a, b = off[i], off[i + 1]
             out[nq + a : nq + b] = r.forward_dynamics(y[a:b], y[nq + a : nq + b], tau[a:b])
@@ -92,3 +128,32 @@ class TeamODE:
         if self.progress is not None and self.evaluations % 400 == 0:
             self.progress(t)
         return out
+
+    def accept(self, last: int | None = None):
+        """The integrator accepted a step: fold the ``last`` pending evaluations (all if None)
+        into ``peak_tau`` and ``saturated``; drop the others (rejected trials)."""
+        norms = self._pending_norm if last is None else self._pending_norm[-last:]
+        if norms:
+            self.peak_tau = np.maximum(self.peak_tau, np.max(norms, axis=0))
+        if self._pending_sat:
+            sats = self._pending_sat if last is None else self._pending_sat[-last:]
+            self.saturated += np.sum(sats, axis=0)
+        self._pending_norm.clear()
+        self._pending_sat.clear()
+
+
+def accepting(method, ode: TeamODE) -> type[OdeSolver]:
+    """The solver class ``method`` (a name of :data:`SOLVERS` or an ``OdeSolver`` class) with a
+    hook that calls ``ode.accept`` after every accepted step."""
+    base = SOLVERS[method] if isinstance(method, str) else method
+    explicit_rk = issubclass(base, RungeKutta)
+
+    class Accepting(base):
+        def _step_impl(self):
+            ok, msg = super()._step_impl()
+            if ok:
+                ode.accept(self.n_stages if explicit_rk else None)
+            return ok, msg
+
+    Accepting.__name__ = f"Accepting{base.__name__}"
+    return Accepting

@@ -24,7 +24,7 @@ from ltlabs.control.controller import TeamController
 from ltlabs.control.params import Gains
 from ltlabs.errors import GuaranteeViolation
 from ltlabs.robots.team import build_team
-from ltlabs.sim.dynamics import TeamODE
+from ltlabs.sim.dynamics import TeamODE, accepting
 from ltlabs.sim.goals import goal_configurations
 from ltlabs.sim.monitors import Monitor
 from ltlabs.sim.trace import RoundRecord, Trace, Violation
@@ -240,7 +240,7 @@ class Execution:
             ode,
             (t0, t0 + T),
             y0,
-            method=self.method,
+            method=accepting(self.method, ode),
             rtol=sim.rtol,
             atol=sim.atol,
             events=[self.arrival_event(targets), self.guarantee_event(ode)],
@@ -285,7 +285,9 @@ class Execution:
                 y_end = y
                 break
         rr.min_beta = {n: float(min_beta[i]) for i, n in enumerate(self.names)}
+        max_tau = np.maximum(max_tau, ode.peak_tau)
         rr.max_tau = {n: float(max_tau[i]) for i, n in enumerate(self.names)}
+        rr.tau_saturated = {n: int(ode.saturated[i]) for i, n in enumerate(self.names)}
         return y_end
 
     def close_round(self, rr, ode, ended, y_end, targets):
@@ -307,6 +309,10 @@ class Execution:
         rr.status = "ok" if self.violation is None else "violated"
         if self.violation is not None and self.violation.guarantee == "time limit":
             rr.status = "timeout"
+        if rr.status == "ok" and any(rr.tau_saturated.values()):
+            rr.status = "torque limit"
+        elif rr.status == "ok" and max(rr.max_tau.values(), default=0.0) > self.sim.torque_alarm:
+            rr.status = "torque alarm"
 
 
 def raise_on_violation(trace: Trace) -> Trace:

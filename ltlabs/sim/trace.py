@@ -26,11 +26,17 @@ class RoundRecord:
     targets: dict[str, str]
     t_start: float
     t_end: float
-    status: str = "ok"  # "ok", "timeout" or "violated"
+    # "ok" (arrived, every guarantee held), "timeout", "violated", "torque limit" (a robot's
+    # torque_limit clipped τ: the controller's guarantees assume the commanded τ is applied) or
+    # "torque alarm" (no limit, but a peak ‖τ_i‖ above simulation.torque_alarm)
+    status: str = "ok"
     min_beta: dict[str, float] = field(default_factory=dict)
     min_clearance: float = float("inf")
     min_connectivity_margin: float = float("inf")
+    # peak commanded ‖τ_i‖ over every RHS evaluation of the accepted integration steps and the
+    # samples (not only the samples); tau_saturated: accepted evaluations the limit clipped
     max_tau: dict[str, float] = field(default_factory=dict)
+    tau_saturated: dict[str, int] = field(default_factory=dict)
     c_tilde_final: dict[str, float] = field(default_factory=dict)
     rhs_evaluations: int = 0
 

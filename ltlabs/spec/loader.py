@@ -100,6 +100,7 @@ _SIMULATION = (
     "atol",
     "sample_dt",
     "seed",
+    "torque_alarm",
 )
 
 # The paper's agent (Section V): one link of 1.0 m on an omnidirectional base, so d̄_B = 1.0 m.
@@ -707,4 +708,7 @@ class _Parser:
                 s.get("sample_dt", d.sample_dt), "simulation.sample_dt", kind="positive"
             ),
             seed=self.integer(s.get("seed", d.seed), "simulation.seed", minimum=0),
+            torque_alarm=self.number(
+                s.get("torque_alarm", d.torque_alarm), "simulation.torque_alarm", kind="positive"
+            ),
         )

@@ -164,6 +164,8 @@ class SimulationOptions:
     atol: float = 1e-8
     sample_dt: float = 0.05
     seed: int = 0
+    # peak ‖τ_i‖ [N, N·m] above which a round's status is "torque alarm" (not "ok")
+    torque_alarm: float = 1e5
 
     def friction_of(self, agent: str, default: float = 0.0) -> float:
         return dict(self.friction).get(agent, default)
