@@ -1,12 +1,22 @@
-"""Speed of plan execution: wall time, simulated time and right-hand-side evaluations.
+"""Speed of plan execution: robot kind × team size, per-RHS cost and real-time factor.
 
 Scenarios: the paper's example (specs/paper_cdc2017.yaml, both transitions, planned by
-``plan_mission``) and generated teams of 6, 12 and 24 paper agents: pairs of agents, each pair
-with its two regions A_k, B_k 8 m apart, on a grid of bands (up to 4 pairs a band), swap regions
-twice; each pair must stay connected, every agent senses its neighbours' columns (d_con = 12 m).
-Targets (issue 4 §5): the paper spec in ≤ 5 s wall; 24 agents at ≥ 1× real time.
+``plan_mission``); generated swaps: pairs of agents, each pair with its two regions A_k, B_k on a
+grid of bands (up to 4 pairs a band), every agent crossing to the other region and back (two
+rounds); each pair must stay connected, every agent senses its neighbours' columns. Robot kinds:
+the paper's agent (2, 6, 12, 24 and 100 agents), planar arms of 2 and 3 links, a 3-joint spatial
+arm in a 3-D workspace, and TIAGo (``tiago_no_hand.urdf`` of example-robot-data; skipped with a
+note when that package is missing: ``pip install ltlabs[robots]``).
 
-    .venv/bin/python benchmarks/sim_bench.py [--method RK45] [--only paper|6|12|24]
+Printed per scenario: agents, rounds, simulated s, wall s of ``execute`` (goals, integration,
+monitors, trace), RHS evaluations, µs per RHS (wall inside the right-hand side), real-time factor
+(simulated / wall) and status. Targets (issue 7): paper team ≤ 100 µs per RHS; 24 paper agents
+≥ 10× real time; 100 paper agents ≥ 1×; every robot kind ≥ 2× on a two-agent swap.
+
+    .venv/bin/python benchmarks/sim_bench.py [--quick] [--only NAME] [--method M]
+
+``--quick``: the paper spec, the 2-agent swaps of every kind with one round, 24 agents with one
+round (no 100-agent run). ``--only``: run the scenarios whose name contains NAME.
 """
 
 from __future__ import annotations
@@ -18,11 +28,13 @@ import time
 from pathlib import Path
 
 from ltlabs.planning import plan_mission
+from ltlabs.robots.team import build_team
 from ltlabs.sim import execute
 from ltlabs.spec import load_mission
 from ltlabs.spec.model import (
     AgentSpec,
     ControllerOptions,
+    LinkSpec,
     Mission,
     Region,
     RobotSpec,
@@ -37,6 +49,17 @@ ROOT = Path(__file__).resolve().parents[1]
 # (‖q‖ ≈ 6 m) at the same c_i, so c_i = 0.2 gives them about the paper's damping.
 FRICTION = 0.2
 
+PAPER = RobotSpec()
+PLANAR2 = RobotSpec(model="planar_arm", links=(LinkSpec(0.6, 1.0, 0.06), LinkSpec(0.5, 0.5, 0.05)))
+PLANAR3 = RobotSpec(
+    model="planar_arm",
+    links=(LinkSpec(0.5, 1.0, 0.06), LinkSpec(0.4, 0.6, 0.05), LinkSpec(0.3, 0.4, 0.04)),
+)
+SPATIAL = RobotSpec(
+    model="spatial_arm",
+    links=(LinkSpec(0.4, 2.0, 0.06), LinkSpec(0.5, 1.0, 0.05), LinkSpec(0.4, 0.5, 0.04)),
+)
+
 
 class RoundPlan:
     """A fixed list of rounds with the planner's interface (``rounds()``, prefix length)."""
@@ -49,26 +72,51 @@ class RoundPlan:
         return self._rounds
 
 
-def swap_scenario(n_agents: int, *, spacing=8.0, h=4.0, band=16.0, r=2.5, d_con=12.0):
-    """n_agents/2 pairs on a grid of bands; pair k has regions A_k = (x, y_b + h) and
-    B_k = (x, y_b − h) and starts with u_k in A_k, d_k in B_k (offset sideways so they pass)."""
+def tiago_spec() -> RobotSpec | None:
+    """TIAGo without hand from example-robot-data, or None if the package is not installed."""
+    from ltlabs.spec.packages import resolve_example
+
+    try:
+        urdf = resolve_example("tiago_no_hand")
+    except LookupError:  # example-robot-data missing: the row says so
+        return None
+    return RobotSpec(model="urdf", urdf=str(urdf))
+
+
+def swap_scenario(n_agents: int, robot: RobotSpec = PAPER, *, dim=2, rounds=2, d_con=None):
+    """n_agents/2 pairs on a grid of bands; pair k has regions A_k (up) and B_k (down) and
+    starts with u_k in A_k, d_k in B_k (offset sideways so they pass). Region radius, spacing
+    and sensing radius grow with the robot's d̄_B."""
+    probe = Mission(
+        "probe",
+        Workspace(100.0, dim),
+        (Region("p", (0.0,) * dim, 50.0, frozenset({"p"})),),
+        (AgentSpec("p", robot, (0.0, 0.0), (), 10.0),),
+    )
+    d_B = build_team(probe).d_B[0]
+    z = (robot.base_height,) if dim == 3 else ()
+    r = max(2.5, d_B + 1.5)
+    h = r + d_B + 0.5  # A_k, B_k centres 2h apart: disjoint with a margin of 2 d̄_B + 1 m
+    spacing = max(8.0, 2 * r + 2 * d_B + 1.0)
+    band = 2 * h + spacing
+    d_con = d_con or max(12.0, 2 * h + 4.0)
     pairs = n_agents // 2
     bands = math.ceil(pairs / 4)
     cols = math.ceil(pairs / bands)
     cells = [(b, c) for b in range(bands) for c in range(cols)][:pairs]
+    off = min(0.8, r - d_B - 0.3)
     regions, agents = [], []
     for k, (b, c) in enumerate(cells):
         x = (c - (cols - 1) / 2) * spacing
         y = (b - (bands - 1) / 2) * band
-        regions.append(Region(f"A{k}", (x, y + h), r, frozenset({f"A{k}"})))
-        regions.append(Region(f"B{k}", (x, y - h), r, frozenset({f"B{k}"})))
-        agents.append(AgentSpec(f"u{k}", RobotSpec(), (x - 0.8, y + h), (-1.2,), d_con, (f"d{k}",)))
-        agents.append(AgentSpec(f"d{k}", RobotSpec(), (x + 0.8, y - h), (1.9,), d_con, (f"u{k}",)))
+        regions.append(Region(f"A{k}", (x, y + h, *z), r, frozenset({f"A{k}"})))
+        regions.append(Region(f"B{k}", (x, y - h, *z), r, frozenset({f"B{k}"})))
+        agents.append(AgentSpec(f"u{k}", robot, (x - off, y + h), (), d_con, (f"d{k}",)))
+        agents.append(AgentSpec(f"d{k}", robot, (x + off, y - h), (), d_con, (f"u{k}",)))
     far = max(math.hypot(abs(reg.center[0]) + r, abs(reg.center[1]) + r) for reg in regions)
-    r0 = far + 4.0
     mission = Mission(
         name=f"swap-{n_agents}",
-        workspace=Workspace(r0, 2),
+        workspace=Workspace(far + 2 * d_B + 2.0, dim),
         regions=tuple(regions),
         agents=tuple(agents),
         controller=ControllerOptions(),
@@ -76,12 +124,11 @@ def swap_scenario(n_agents: int, *, spacing=8.0, h=4.0, band=16.0, r=2.5, d_con=
             friction=tuple((a.name, FRICTION) for a in agents), max_time_per_round=120.0
         ),
     )
-    there = {}
-    back = {}
+    there, back = {}, {}
     for k in range(pairs):
         there[f"u{k}"], there[f"d{k}"] = (f"A{k}", f"B{k}"), (f"B{k}", f"A{k}")
         back[f"u{k}"], back[f"d{k}"] = (f"B{k}", f"A{k}"), (f"A{k}", f"B{k}")
-    return mission, RoundPlan([there, back])
+    return mission, RoundPlan([there, back][:rounds])
 
 
 def run(name, mission, plan, method):
@@ -89,37 +136,65 @@ def run(name, mission, plan, method):
         mission = dataclasses.replace(
             mission, simulation=dataclasses.replace(mission.simulation, method=method)
         )
+    build_team(mission)  # robot models (URDF fitting) are built once per process, not timed
     t0 = time.perf_counter()
     trace = execute(mission, plan)
     wall = time.perf_counter() - t0
     sim = sum(r.duration for r in trace.rounds)
     evals = sum(r.rhs_evaluations for r in trace.rounds)
+    rhs_s = sum(r.rhs_seconds for r in trace.rounds)
     status = "ok" if trace.violation is None else f"{trace.violation.guarantee}"
+    status = next((r.status for r in trace.rounds if r.status != "ok"), status)
     rounds = " + ".join(f"{r.duration:.1f}" for r in trace.rounds)
     print(
-        f"{name:<14} {len(mission.agents):>3} {len(trace.rounds):>3} {sim:>9.1f} {wall:>8.2f} "
-        f"{evals:>8d} {sim / wall:>8.1f}x  {status:<8} rounds {rounds} s",
+        f"{name:<16} {len(mission.agents):>3} {len(trace.rounds):>3} {sim:>8.1f} {wall:>8.2f} "
+        f"{evals:>8d} {1e6 * rhs_s / max(evals, 1):>8.0f} {sim / wall:>7.2f}x  {status:<12} "
+        f"rounds {rounds} s",
         flush=True,
     )
     return trace
 
 
+def scenarios(quick: bool):
+    """(name, thunk returning (mission, plan)) in the order they run."""
+    r = 1 if quick else 2
+    out = [
+        (
+            "paper_cdc2017",
+            lambda: (
+                (m := load_mission(ROOT / "specs" / "paper_cdc2017.yaml")),
+                plan_mission(m),
+            ),
+        ),
+        ("paper-2", lambda: swap_scenario(2, PAPER, rounds=r)),
+        ("planar_arm2-2", lambda: swap_scenario(2, PLANAR2, rounds=r)),
+        ("planar_arm3-2", lambda: swap_scenario(2, PLANAR3, rounds=r)),
+        ("spatial_arm-3d-2", lambda: swap_scenario(2, SPATIAL, dim=3, rounds=r)),
+        ("tiago-3d-2", lambda: (s := tiago_spec()) and swap_scenario(2, s, dim=3, rounds=r)),
+    ]
+    sizes = (24,) if quick else (6, 12, 24, 100)
+    out += [(f"paper-{n}", lambda n=n: swap_scenario(n, PAPER, rounds=r)) for n in sizes]
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--method", default=None, help="solve_ivp method (default: the mission's)")
-    ap.add_argument("--only", default=None, help="paper, 6, 12 or 24")
+    ap.add_argument("--only", default=None, help="run the scenarios whose name contains this")
+    ap.add_argument("--quick", action="store_true", help="one round, no 100-agent run")
     args = ap.parse_args(argv)
     print(
-        f"{'scenario':<14} {'N':>3} {'rnd':>3} {'sim [s]':>9} {'wall [s]':>8} "
-        f"{'rhs':>8} {'speed':>9}  status"
+        f"{'scenario':<16} {'N':>3} {'rnd':>3} {'sim [s]':>8} {'wall [s]':>8} "
+        f"{'rhs':>8} {'µs/rhs':>8} {'speed':>8}  status"
     )
-    if args.only in (None, "paper"):
-        m = load_mission(ROOT / "specs" / "paper_cdc2017.yaml")
-        run("paper_cdc2017", m, plan_mission(m), args.method)
-    for n in (6, 12, 24):
-        if args.only in (None, str(n)):
-            m, plan = swap_scenario(n)
-            run(f"swap-{n}", m, plan, args.method)
+    for name, make in scenarios(args.quick):
+        if args.only and args.only not in name:
+            continue
+        made = make()
+        if not made:
+            print(f"{name:<16} skipped: example-robot-data is not installed (ltlabs[robots])")
+            continue
+        run(name, *made, args.method)
     return 0
 
 

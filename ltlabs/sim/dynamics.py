@@ -23,6 +23,8 @@ so an upper bound).
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, OdeSolver, Radau
 from scipy.integrate._ivp.rk import RungeKutta
@@ -72,6 +74,7 @@ class TeamODE:
         self._pending_norm: list[np.ndarray] = []
         self._pending_sat: list[np.ndarray] = []
         self.evaluations = 0
+        self.rhs_seconds = 0.0  # wall time inside __call__ (benchmarks: per-RHS cost)
         self.last_y = None
         self.last_eval = None
         self.progress = progress
@@ -106,6 +109,7 @@ class TeamODE:
         return ev
 
     def __call__(self, t, y):
+        start = time.perf_counter()
         self.evaluations += 1
         ev = self.evaluate(y)
         nq, off = self.nq, self.ctrl.q_off
@@ -125,6 +129,7 @@ class TeamODE:
             a, b = off[i], off[i + 1]
             out[nq + a : nq + b] = r.forward_dynamics(y[a:b], y[nq + a : nq + b], tau[a:b])
         out[2 * nq :] = ev.c_hat_dot
+        self.rhs_seconds += time.perf_counter() - start
         if self.progress is not None and self.evaluations % 400 == 0:
             self.progress(t)
         return out

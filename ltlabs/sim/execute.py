@@ -177,6 +177,7 @@ class Execution:
             t_start=float(self.t),
             t_end=ts[-1],
             rhs_evaluations=ode.evaluations,
+            rhs_seconds=ode.rhs_seconds,
         )
         y_end = self.check_samples(ode, ts, ys, rr)
         q, dq, c_hat = ode.unpack(np.array(y_end))

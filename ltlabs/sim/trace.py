@@ -39,6 +39,7 @@ class RoundRecord:
     tau_saturated: dict[str, int] = field(default_factory=dict)
     c_tilde_final: dict[str, float] = field(default_factory=dict)
     rhs_evaluations: int = 0
+    rhs_seconds: float = 0.0  # wall time spent in those evaluations
 
     @property
     def duration(self) -> float:
