@@ -34,10 +34,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ltlabs.control.dbar import activation_bar, sensing_bar
+from ltlabs.control.dbar import (
+    activation_bar,
+    inter_activation,
+    pair_log_factors,
+    reach,
+    self_activation,
+)
 from ltlabs.control.navigation import navigation
 from ltlabs.control.params import Gains
 from ltlabs.control.saturation import phi_a, phi_c
+from ltlabs.control.scaling import TeamDamping
 from ltlabs.geometry import pair_barrier
 
 # ln of a factor ≤ 0 (collision, connectivity loss, singularity): β_i = 0, outside D_i.
@@ -140,6 +147,8 @@ class TeamController:
         self.d_B = np.array([r.d_B_bar for r in self.robots], float)
         self.n = [r.nq for r in self.robots]
         self.q_off = np.concatenate([[0], np.cumsum(self.n)]).astype(int)
+        # Λ_i(q) q̇_i: λ_i I, capped along light modes (ltlabs.control.scaling)
+        self.damping = TeamDamping(self.robots, g.lambda_, g.damping_rate_cap, self.q_off)
         nl = [len(r.link_names) for r in self.robots]
         self.l_off = np.concatenate([[0], np.cumsum(nl)]).astype(int)
         self.Lt = int(self.l_off[-1])
@@ -203,28 +212,45 @@ class TeamController:
                         sb.append(self.l_off[i] + l)
         self.self_a = np.array(sa, int)
         self.self_b = np.array(sb, int)
+        # per-pair activation distances a_ab (ltlabs.control.dbar): inter-agent pairs capped so
+        # that every factor is 1 beyond the sensing radius, self pairs at half their gap at q = 0
+        R = np.concatenate([reach(r) for r in self.robots])
+        self.inter_act = np.array(
+            [
+                inter_activation(g.activation, self.d_con[i, j], R[a], R[b])
+                for a, b, i, j in zip(
+                    self.inter_a, self.inter_b, self.inter_ag_a, self.inter_ag_b, strict=True
+                )
+            ]
+        )
+        c_ref = np.concatenate([r.kinematics(np.zeros(r.nq)).centers for r in self.robots])
+        gap_ref = (
+            np.linalg.norm(c_ref[self.self_a] - c_ref[self.self_b], axis=1)
+            - self.rho[self.self_a]
+            - self.rho[self.self_b]
+        )
+        self.self_act = np.array([self_activation(g.activation, x) for x in gap_ref])
 
         def tup(x):
             return tuple(float(v) for v in x)
 
-        inter_bar = np.empty(len(self.inter_a))
-        for p, (a, b) in enumerate(zip(self.inter_a, self.inter_b, strict=True)):
-            i, j = self.link_agent[a], self.link_agent[b]
-            act = activation_bar(tup(self.semi[a]), tup(self.semi[b]), 0.0, g.activation)
-            sen = sensing_bar(
-                tup(self.semi[a]), tup(self.semi[b]), self.d_B[i], self.d_B[j], self.d_con[i, j]
-            )
-            inter_bar[p] = min(act, sen)
-        self.inter_bar = inter_bar
+        self.inter_bar = np.array(
+            [
+                activation_bar(tup(self.semi[a]), tup(self.semi[b]), 0.0, float(x))
+                for a, b, x in zip(self.inter_a, self.inter_b, self.inter_act, strict=True)
+            ]
+        )
         # squared centre distance below which a pair is evaluated (bounding spheres closer than
-        # ``activation``): constants of the team, compared against on every evaluation
-        act, rho = g.activation, self.rho
-        self.inter_act2 = (rho[self.inter_a] + rho[self.inter_b] + act) ** 2
-        self.self_act2 = (rho[self.self_a] + rho[self.self_b] + act) ** 2
+        # its activation distance; F = 1 exactly beyond): constants of the team
+        rho = self.rho
+        self.inter_rho = rho[self.inter_a] + rho[self.inter_b]
+        self.self_rho = rho[self.self_a] + rho[self.self_b]
+        self.inter_act2 = (self.inter_rho + self.inter_act) ** 2
+        self.self_act2 = (self.self_rho + self.self_act) ** 2
         self.self_bar = np.array(
             [
-                activation_bar(tup(self.semi[a]), tup(self.semi[b]), 0.0, g.activation)
-                for a, b in zip(self.self_a, self.self_b, strict=True)
+                activation_bar(tup(self.semi[a]), tup(self.semi[b]), 0.0, float(x))
+                for a, b, x in zip(self.self_a, self.self_b, self.self_act, strict=True)
             ]
         )
 
@@ -374,9 +400,16 @@ class TeamController:
             Rb = np.concatenate([rotations[pb_link], np.broadcast_to(np.eye(d), (len(rk), d, d))])
             sb = np.concatenate([self.semi[pb_link], np.repeat(self.region_r[rk][:, None], d, 1)])
             B = pair_barrier(centers[pa], rotations[pa], self.semi[pa], cb, Rb, sb)
-            lnf, dln = self._pair_factors(B.value, bar)
+            rho_sum = np.concatenate(
+                [self.inter_rho[act], self.self_rho[s_act], self.rho[rl] + self.region_r[rk]]
+            )
+            a_ab = np.concatenate(
+                [self.inter_act[act], self.self_act[s_act], np.full(len(rk), g.activation)]
+            )
+            B = pair_log_factors(B, bar, centers[pa], cb, rho_sum, a_ab)
+            lnf = B.ln
         else:
-            lnf = dln = np.zeros(0)
+            lnf = np.zeros(0)
         ag_a = self.link_agent[pa]
         ag_b = np.full(P, -1)
         ag_b[: len(act)] = self.link_agent[pb_link[: len(act)]]
@@ -432,7 +465,7 @@ class TeamController:
         if P:
             coef = w[ag_a].copy()
             coef[inter] += w[ag_b[inter]]
-            s = (coef * dln)[:, None]
+            s = coef[:, None]  # B holds the gradients of ln F (pair_log_factors)
             Gc = np.zeros((self.Lt, d))
             np.add.at(Gc, pa, s * B.d_ca)
             np.add.at(Gc, pb_link, s[:n_link_pairs] * B.d_cb[:n_link_pairs])
@@ -461,7 +494,7 @@ class TeamController:
         qn = np.sqrt(np.bincount(self.coord_agent, weights=qa * qa, minlength=N))
         vv = np.bincount(self.coord_agent, weights=v_all * v_all, minlength=N)
         c_dot = g.sigma * vv * qn
-        tau_all = -grad_all - (c_hat * qn + g.lambda_)[self.coord_agent] * v_all
+        tau_all = -grad_all - (c_hat * qn)[self.coord_agent] * v_all - self.damping(q, v_all)
         if d == 3:
             tau_all += np.concatenate([r.gravity(x) for r, x in zip(self.robots, q, strict=True)])
         return TeamEval(
@@ -505,7 +538,7 @@ class TeamController:
         d_nb = {j: np.zeros(self.n[j]) for j in sensed}
         # own links vs sensed agents' links, own non-adjacent pairs, avoided regions
         L_i = len(r_i.link_names)
-        rows = []  # (m, source, l_or_k, bar)
+        rows = []  # (m, source, l_or_k, Δ̄, activation distance)
         for j in sensed:
             for m in range(L_i):
                 for l in range(len(self.robots[j].link_names)):
@@ -514,17 +547,19 @@ class TeamController:
                         ((self.inter_a == a) & (self.inter_b == b))
                         | ((self.inter_a == b) & (self.inter_b == a))
                     )[0]
-                    rows.append((m, j, l, self.inter_bar[p]))
+                    rows.append((m, j, l, self.inter_bar[p], self.inter_act[p]))
         for p, (a, b) in enumerate(zip(self.self_a, self.self_b, strict=True)):
             if self.link_agent[a] == i:
-                rows.append((a - self.l_off[i], i, b - self.l_off[i], self.self_bar[p]))
+                rows.append(
+                    (a - self.l_off[i], i, b - self.l_off[i], self.self_bar[p], self.self_act[p])
+                )
         for p, (a, k) in enumerate(zip(self.reg_link, self.reg_k, strict=True)):
             if self.link_agent[a] == i:
-                rows.append((a - self.l_off[i], -1, k, self.reg_bar[p]))
+                rows.append((a - self.l_off[i], -1, k, self.reg_bar[p], g.activation))
         if rows:
             m_idx = np.array([r[0] for r in rows])
             cb, Rb, sb = [], [], []
-            for _m, src, l, _ in rows:
+            for _m, src, l, *_ in rows:
                 if src == -1:
                     cb.append(self.region_c[l])
                     Rb.append(np.eye(d))
@@ -534,22 +569,31 @@ class TeamController:
                     cb.append(kk.centers[l])
                     Rb.append(kk.rotations[l])
                     sb.append(self.semi[self.l_off[src] + l])
+            cb = np.array(cb)
             B = pair_barrier(
                 k_i.centers[m_idx],
                 k_i.rotations[m_idx],
                 self.semi[self.l_off[i] + m_idx],
-                np.array(cb),
+                cb,
                 np.array(Rb),
                 np.array(sb),
             )
-            lnf, dln = self._pair_factors(B.value, np.array([r[3] for r in rows]))
-            ln_beta += float(np.sum(lnf))
-            for p, (m, src, l, _) in enumerate(rows):
-                d_self += dln[p] * (k_i.J_lin[m].T @ B.d_ca[p] + k_i.J_ang[m].T @ B.d_wa[p])
+            rho_b = np.array([np.max(x) for x in sb])
+            B = pair_log_factors(
+                B,
+                np.array([r[3] for r in rows]),
+                k_i.centers[m_idx],
+                cb,
+                self.rho[self.l_off[i] + m_idx] + rho_b,
+                np.array([r[4] for r in rows]),
+            )
+            ln_beta += float(np.sum(B.ln))
+            for p, (m, src, l, *_) in enumerate(rows):
+                d_self += k_i.J_lin[m].T @ B.d_ca[p] + k_i.J_ang[m].T @ B.d_wa[p]
                 if src == -1:
                     continue
                 kk = k_i if src == i else kin_j[src]
-                gb = dln[p] * (kk.J_lin[l].T @ B.d_cb[p] + kk.J_ang[l].T @ B.d_wb[p])
+                gb = kk.J_lin[l].T @ B.d_cb[p] + kk.J_ang[l].T @ B.d_wb[p]
                 if src == i:
                     d_self += gb
                 else:
@@ -586,7 +630,8 @@ class TeamController:
 
     def agent_torque(self, i, q_i, dq_i, c_hat_i, local: LocalPotential, messages) -> np.ndarray:
         """τ_i of eq. (control law):
-        g_i − ∇_{q_i}φ_i − Σ_{j∈N_i} ∇_{q_i}φ_j − ĉ_i‖q_i‖q̇_i − λ_i q̇_i.
+        g_i − ∇_{q_i}φ_i − Σ_{j∈N_i} ∇_{q_i}φ_j − ĉ_i‖q_i‖q̇_i − Λ_i(q_i) q̇_i
+        (Λ_i = λ_i I unless a light mode is capped, :mod:`ltlabs.control.scaling`).
 
         ``messages`` maps each sensed agent j to the ∇_{q_i}φ_j it sent (from its own
         :meth:`local_potential`).
@@ -595,7 +640,7 @@ class TeamController:
         v = np.asarray(dq_i, float)
         gr = local.grad_self + sum(messages.values(), np.zeros_like(q_i))
         grav = self.robots[i].gravity(q_i) if self.dim == 3 else 0.0
-        return grav - gr - c_hat_i * np.linalg.norm(q_i) * v - self.gains.lambda_ * v
+        return grav - gr - c_hat_i * np.linalg.norm(q_i) * v - self.damping.agent(i, q_i, v)
 
     def adaptation(self, q_i, dq_i) -> float:
         """ĉ̇_i = σ_i ‖q̇_i‖² ‖q_i‖ (eq. adaptation law)."""

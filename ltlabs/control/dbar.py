@@ -1,39 +1,137 @@
-"""The saturation constants Δ̄ of β_{i_m,j_l} and of the region terms (paper Section IV).
+"""The saturated pair factors β_{i_m,j_l}, their saturation constants Δ̄ and the sound skip rule.
 
-The paper asks for 0 < Δ̄_{i_m,j_l} ≤ Δ̃_{i_m,j_l}, the greatest lower bound of Δ_{i_m,j_l} over all
-configurations with the link of j on the boundary of i's sensing disc. That is what makes β_i
-decentralized: every term of an agent beyond the sensing radius is saturated (constant), so agent i
-needs nothing from it, and β_i stays continuous when neighbours enter or leave.
+Paper Section IV: β_{i_m,j_l} = φ_a(Δ_{i_m,j_l}) saturates at Δ̄_{i_m,j_l} ≤ Δ̃_{i_m,j_l}, the
+greatest lower bound of Δ with the link of j on the boundary of i's sensing disc, so that every
+term of an agent beyond the sensing radius is constant (β_i decentralized, continuous when
+neighbours enter or leave). Δ̃ has no closed form for a discriminant barrier, and a sampled
+estimate of it is not a bound: the minimum over orientations at a given gap is overestimated by
+random sampling (2.9× for the paper's links on a 721² grid, 4–11.5× for spatial-arm links), so
+a pair skipped as "saturated" could have been unsaturated and β_i, φ_i jumped (issue 7 item 4).
 
-The infimum has no closed form for a discriminant barrier, so it is estimated by sampling every
-kinematically possible pose: with base i at the origin and base j at distance
-D ∈ {1, 1.5, 2, 4}·d_con,
-each link centre is drawn in the ball of radius d̄_B − (largest semi-axis) around its base (every
-pose a link of the agent can take lies there), with a uniformly random orientation. The sampled
-minimum is divided by ``SAFETY`` = 4. This is an estimate, not a proof; the run checks it: at
-every sample the monitors evaluate every pair the controller skipped as saturated within 10 ×
-``activation`` and report ``decentralization`` if one is below its Δ̄ (see
-:mod:`ltlabs.sim.monitors`).
+What is implemented instead makes saturation hold **by construction**, without any bound on Δ:
 
-On top of that bound, Δ̄ may be chosen smaller (the paper allows any value in (0, Δ̃]): a factor then
-acts only near contact. ``activation`` is the bounding-sphere clearance at which it starts to act:
-Δ̄_act is the sampled minimum of the barrier over orientations with the two centres at distance
-ρ_a + ρ_b + s·activation, s ∈ {1, 1.5, 2, 4, 10} (ρ the largest semi-axis).
-Δ̄ = min(Δ̄_act, Δ̃ / SAFETY).
-Pairs whose bounding spheres are ``activation`` or more apart are then saturated and the
-controller does not evaluate them (the hot path evaluates only the pairs that are near).
+    F_ab = 1 − (1 − φ_a(Δ_ab / Δ̄_ab)) · w(g_ab / a_ab)
+
+with g_ab = ‖c_a − c_b‖ − ρ_a − ρ_b the gap of the two bounding spheres (ρ the largest
+semi-axis), a_ab > 0 the pair's activation distance and w(u) = 1 − S(u) the C² quintic cutoff
+(S = ``phi_c``: w = 1 for u ≤ 0, w = 0 for u ≥ 1, w' = w'' = 0 at both ends). Claims:
+
+* F_ab = 1 exactly when g_ab ≥ a_ab, whatever Δ and whatever the orientations: the controller
+  skips exactly those pairs, and skipping is exact (no estimate involved);
+* F_ab = φ_a(Δ/Δ̄) when the bounding spheres meet (g ≤ 0), the only poses where the ellipsoids
+  can touch: the paper's factor is kept where it matters;
+* F_ab ≥ φ_a(Δ/Δ̄) > 0 on separated pairs, and F_ab = 0 iff Δ = 0 (contact needs g ≤ 0, where
+  w = 1): β_i still vanishes exactly at contact;
+* F_ab is C² (φ_a is C² at its saturation, w at 0 and 1) and takes values in (0, 1];
+* beyond the sensing radius every inter-agent factor is 1: with R_i = d̄_Bi − s_min + ρ (a sound
+  bound of how far a link's bounding sphere reaches from the base: the ellipsoid contains the
+  ball of radius s_min around its centre, and d̄_B bounds every point of the agent),
+  ‖p_Bi − p_Bj‖ ≥ d_con implies g ≥ d_con − R_i − R_j ≥ a_ab, because a_ab is capped there
+  (:func:`inter_activation`). The paper's Δ̃ is therefore not needed at all.
+
+Δ̄ is then only a scale (the paper allows any 0 < Δ̄): the smallest barrier value found over
+orientations at gap a_ab, so that F starts to act at about the activation distance. How it is
+found no longer matters for soundness.
 """
 
 from __future__ import annotations
 
 from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 
+from ltlabs.control.saturation import phi_a, phi_c
 from ltlabs.geometry import pair_barrier
 
-SAFETY = 4.0
 N_SAMPLES = 256
+
+
+class PairFactors(NamedTuple):
+    """ln F over P pairs and its pose gradients (the same layout as ``geometry.Barrier``)."""
+
+    ln: np.ndarray  # (P,) ln F, −inf on pairs in contact
+    d_ca: np.ndarray  # (P,d)
+    d_wa: np.ndarray  # (P,w)
+    d_cb: np.ndarray  # (P,d)
+    d_wb: np.ndarray  # (P,w)
+
+
+def cutoff(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """w(u) = 1 − S(u) (1 for u ≤ 0, 0 for u ≥ 1, C²) and w'(u).
+
+    >>> w, dw = cutoff(np.array([-1.0, 0.0, 0.5, 1.0, 2.0]))
+    >>> w.tolist(), dw.tolist()
+    ([1.0, 1.0, 0.5, 0.0, 0.0], [-0.0, -0.0, -1.875, -0.0, -0.0])
+    """
+    s, ds = phi_c(u)
+    return 1.0 - s, -ds
+
+
+def pair_log_factors(B, bar, ca, cb, rho_sum, act) -> PairFactors:
+    """ln F_ab and its gradients from the barrier ``B`` (values and pose gradients of Δ) of
+    P pairs with centres ``ca``, ``cb`` (P,d), bounding-radius sums ``rho_sum`` (P,),
+    saturation constants ``bar`` and activation distances ``act`` (P,).
+    """
+    dc = ca - cb
+    dist = np.sqrt(np.sum(dc * dc, axis=1))
+    # exactly 1 (w = 0) from the activation distance on, also under round-off
+    u_gap = np.where(dist >= rho_sum + act, 1.0, (dist - rho_sum) / act)
+    w, dw = cutoff(u_gap)
+    f, fp = phi_a(B.value / bar)
+    F = 1.0 - (1.0 - f) * w
+    ok = F > 0.0
+    Fs = np.where(ok, F, 1.0)
+    with np.errstate(divide="ignore"):
+        ln = np.where(ok, np.log(Fs), -np.inf)
+    # ∂ ln F/∂Δ and ∂ ln F/∂g; dg/dc_a = (c_a − c_b)/‖·‖ = −dg/dc_b
+    k_delta = np.where(ok, w * fp / (bar * Fs), 0.0)[:, None]
+    k_gap = np.where(ok, -(1.0 - f) * dw / (act * Fs), 0.0)
+    unit = dc / np.where(dist > 0.0, dist, 1.0)[:, None]
+    g_c = k_gap[:, None] * unit
+    return PairFactors(
+        ln,
+        k_delta * B.d_ca + g_c,
+        k_delta * B.d_wa,
+        k_delta * B.d_cb - g_c,
+        k_delta * B.d_wb,
+    )
+
+
+def reach(robot) -> np.ndarray:
+    """R_m for every link m of ``robot``: a sound bound of ‖c_m − p_B‖ + ρ_m over all q
+    (d̄_B − s_min,m + ρ_m; the base ellipsoid is centred at p_B: R = ρ_base)."""
+    semi = np.asarray(robot.link_semi_axes, float)
+    R = robot.d_B_bar - semi.min(axis=1) + semi.max(axis=1)
+    R[0] = semi[0].max()
+    return R
+
+
+def inter_activation(activation: float, d_con: float, reach_a: float, reach_b: float) -> float:
+    """a_ab of a pair of links of two agents: ``activation``, capped at d_con − R_a − R_b so that
+    every factor is exactly 1 while the agents are beyond the sensing radius.
+
+    Raises ValueError when the sensing radius is too small for the two robots' reach.
+    """
+    room = d_con - reach_a - reach_b
+    if room <= 0.0:
+        raise ValueError(
+            f"sensing radius {d_con:g} m is too small: two links can reach {reach_a + reach_b:.3f} m "
+            "from their bases, so links could touch with the agents beyond sensing range"
+        )
+    return float(min(activation, room))
+
+
+def self_activation(activation: float, reference_gap: float) -> float:
+    """a_ab of a pair of links of one agent: ``activation``, capped at half the pair's
+    bounding-sphere gap in the robot's reference pose (q = 0), so that a robot's own shape does
+    not keep the factor acting in its ordinary poses (a planar arm's base and second link are at
+    most 0.2 m apart, far below the 0.5 m default: with the full distance the factor stayed
+    ≈ 8·10⁻⁴ for good and β_i ≈ 10⁻⁴). Pairs whose bounding spheres overlap at q = 0 keep
+    ``activation``."""
+    if reference_gap <= 0.0:
+        return float(activation)
+    return float(min(activation, 0.5 * reference_gap))
 
 
 def _random_rotations(rng, n, dim):
@@ -54,60 +152,24 @@ def _random_directions(rng, n, dim):
     return v / np.linalg.norm(v, axis=1, keepdims=True)
 
 
-def _in_ball(rng, n, dim, radius):
-    r = radius * rng.uniform(0.0, 1.0, n) ** (1.0 / dim)
-    return _random_directions(rng, n, dim) * r[:, None]
-
-
 @lru_cache(maxsize=4096)
 def activation_bar(sa: tuple, sb: tuple | None, rb: float, activation: float) -> float:
-    """Δ̄_act for a link with semi-axes ``sa`` against a link ``sb`` or (``sb`` None) a region
-    sphere of radius ``rb``: the sampled minimum of the barrier over orientations and directions
-    with bounding-sphere clearance ``activation`` · {1, 1.5, 2, 4, 10}.
-
-    Every pair whose bounding spheres are at least ``activation`` apart is therefore saturated
-    (by this sampling): the controller skips such pairs without evaluating them.
-    """
+    """Δ̄ (a scale, see the module docstring) for a link with semi-axes ``sa`` against a link
+    ``sb`` or (``sb`` None) a region sphere of radius ``rb``: the smallest barrier value found
+    over seeded random orientations and directions at bounding-sphere gap ``activation``."""
     dim = len(sa)
     rng = np.random.default_rng(12345)
     n = N_SAMPLES
-    vals = []
-    for scale in (1.0, 1.5, 2.0, 4.0, 10.0):
-        sa_ = np.broadcast_to(np.asarray(sa, float), (n, dim))
-        Ra = _random_rotations(rng, n, dim)
-        if sb is None:
-            sb_ = np.full((n, dim), float(rb))
-            Rb = np.broadcast_to(np.eye(dim), (n, dim, dim))
-            dist = max(sa) + rb + scale * activation
-        else:
-            sb_ = np.broadcast_to(np.asarray(sb, float), (n, dim))
-            Rb = _random_rotations(rng, n, dim)
-            dist = max(sa) + max(sb) + scale * activation
-        ca = np.zeros((n, dim))
-        cb = _random_directions(rng, n, dim) * dist
-        vals.append(np.min(pair_barrier(ca, Ra, sa_, cb, Rb, sb_).value))
-    return float(min(vals))
-
-
-@lru_cache(maxsize=4096)
-def sensing_bar(sa: tuple, sb: tuple, dbar_a: float, dbar_b: float, d_con: float) -> float:
-    """Δ̃ / SAFETY: the sampled lower bound of the barrier between a link of agent i and a link of
-    agent j whose bases are at distance ≥ ``d_con`` (see module docstring)."""
-    dim = len(sa)
-    rng = np.random.default_rng(54321)
-    n = N_SAMPLES
-    vals = []
-    for scale in (1.0, 1.5, 2.0, 4.0):
-        ca = _in_ball(rng, n, dim, max(dbar_a - max(sa), 0.0))
-        cb = _in_ball(rng, n, dim, max(dbar_b - max(sb), 0.0))
-        cb = cb + _random_directions(rng, n, dim) * (scale * d_con)
-        v = pair_barrier(
-            ca,
-            _random_rotations(rng, n, dim),
-            np.broadcast_to(np.asarray(sa, float), (n, dim)),
-            cb,
-            _random_rotations(rng, n, dim),
-            np.broadcast_to(np.asarray(sb, float), (n, dim)),
-        ).value
-        vals.append(np.min(v))
-    return float(min(vals)) / SAFETY
+    sa_ = np.broadcast_to(np.asarray(sa, float), (n, dim))
+    Ra = _random_rotations(rng, n, dim)
+    if sb is None:
+        sb_ = np.full((n, dim), float(rb))
+        Rb = np.broadcast_to(np.eye(dim), (n, dim, dim))
+        dist = max(sa) + rb + activation
+    else:
+        sb_ = np.broadcast_to(np.asarray(sb, float), (n, dim))
+        Rb = _random_rotations(rng, n, dim)
+        dist = max(sa) + max(sb) + activation
+    ca = np.zeros((n, dim))
+    cb = _random_directions(rng, n, dim) * dist
+    return float(np.min(pair_barrier(ca, Ra, sa_, cb, Rb, sb_).value))

@@ -25,7 +25,9 @@ class Gains:
     near the goal, ∝ E0 / L_i², does not fade on long transits (without it a 36 m transit took
     > 600 s). ``activation``: the
     clearance [m] (bounding spheres) below which a link-pair or link-region factor of β_i starts to
-    act; Δ̄ is the smaller of the barrier value there and the sampled sensing bound Δ̃ / 4.
+    act; beyond it the factor is exactly 1 (:mod:`ltlabs.control.dbar`). ``damping_rate_cap``
+    [1/s]: the fastest decay rate λ_i / m_k the damping may give a mode of mass m_k; lighter modes
+    get κ m_k instead of λ_i (:mod:`ltlabs.control.scaling`; never active for the paper's agent).
     """
 
     k: float = 5.0
@@ -38,6 +40,7 @@ class Gains:
     E0: float = 800.0
     stiff_length: float = 40.0
     activation: float = 0.5
+    damping_rate_cap: float = 40.0
 
     @classmethod
     def from_mission(cls, mission, **overrides) -> Gains:

@@ -11,8 +11,9 @@ Guarantee names (``Violation.guarantee``): ``"inter-agent collision"``, ``"self 
 ``"region intrusion"``, ``"workspace boundary"``, ``"connectivity"``, ``"singularity"``,
 ``"beta positive"``, ``"lyapunov"`` (V increased within a round by more than the tolerance),
 ``"decentralization"`` (a pair the controller skips as saturated — beyond the sensing radius or
-with bounding spheres ≥ ``activation`` apart — has a barrier value below its Δ̄; checked for the
-skipped pairs within 10 × ``activation``, farther ones are orders of magnitude above Δ̄),
+with bounding spheres ≥ its activation distance apart — has a factor F < 1, see
+:mod:`ltlabs.control.dbar`; checked for the skipped pairs within 10 × ``activation``, and for
+inter-agent pairs within d_con),
 ``"time limit"`` (a round did not end within ``max_time_per_round``).
 """
 
@@ -22,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ltlabs.control.dbar import pair_log_factors
 from ltlabs.geometry import Ellipsoid, clearance, pair_barrier, pair_separated
 from ltlabs.sim.trace import Violation
 
@@ -55,6 +57,7 @@ class Monitor:
         pb.extend(controller.self_b.tolist())
         self.pa, self.pb = np.array(pa, int), np.array(pb, int)
         self.bar = np.concatenate([controller.inter_bar, controller.self_bar])
+        self.pair_act = np.concatenate([controller.inter_act, controller.self_act])
         self.must_pairs = [
             (i, j) for i in range(controller.N) for j in np.flatnonzero(controller.must[i]) if i < j
         ] + [
@@ -122,15 +125,26 @@ class Monitor:
         base_d = np.linalg.norm(base[:, None] - base[None], axis=-1)
         ia, ib = c.link_agent[self.pa[: self.n_inter]], c.link_agent[self.pb[: self.n_inter]]
         sensed[: self.n_inter] = base_d[ia, ib] <= c.d_con[ia, ib]
-        skipped = (~sensed | (lb >= act)) & (lb < 10.0 * act) & sep
+        # window: near pairs, and pairs of agents just beyond the sensing radius
+        window = np.full(len(self.pa), 10.0 * act)
+        window[: self.n_inter] = np.maximum(window[: self.n_inter], c.d_con[ia, ib])
+        skipped = (~sensed | (lb >= self.pair_act)) & (lb < window) & sep
         chk = np.flatnonzero(skipped)
         dviol = None
         if chk.size:
             a, b = self.pa[chk], self.pb[chk]
-            v = pair_barrier(
+            B = pair_barrier(
                 centers[a], rotations[a], c.semi[a], centers[b], rotations[b], c.semi[b]
-            ).value
-            low = np.flatnonzero(v < self.bar[chk] * (1.0 - 1e-9))
+            )
+            F = pair_log_factors(
+                B,
+                self.bar[chk],
+                centers[a],
+                centers[b],
+                self.rho[a] + self.rho[b],
+                self.pair_act[chk],
+            ).ln
+            low = np.flatnonzero(F < 0.0)
             if low.size:
                 p = chk[low[0]]
                 dviol = Violation(
@@ -138,7 +152,7 @@ class Monitor:
                     t,
                     "decentralization",
                     f"skipped pair {self.pa[p]}, {self.pb[p]} is not saturated "
-                    f"(Δ = {v[low[0]]:.3g} < Δ̄ = {self.bar[p]:.3g})",
+                    f"(factor {np.exp(F[low[0]]):.6g} < 1, Δ = {B.value[low[0]]:.3g})",
                 )
         best = np.inf
         for p in np.argsort(lb):
@@ -158,21 +172,29 @@ class Monitor:
         rchk = np.flatnonzero((gap >= act) & (gap < 10.0 * act))
         if rchk.size and dviol is None:
             al_, ak_ = al[rchk], ak[rchk]
-            v = pair_barrier(
+            B = pair_barrier(
                 centers[al_],
                 rotations[al_],
                 c.semi[al_],
                 c.region_c[ak_],
                 np.broadcast_to(np.eye(c.dim), (rchk.size, c.dim, c.dim)),
                 np.repeat(c.region_r[ak_][:, None], c.dim, axis=1),
-            ).value
-            low = np.flatnonzero(v < self.reg_bar[rchk] * (1.0 - 1e-9))
+            )
+            F = pair_log_factors(
+                B,
+                self.reg_bar[rchk],
+                centers[al_],
+                c.region_c[ak_],
+                self.rho[al_] + c.region_r[ak_],
+                np.full(rchk.size, act),
+            ).ln
+            low = np.flatnonzero(F < 0.0)
             if low.size:
                 dviol = Violation(
                     names[c.link_agent[al_[low[0]]]],
                     t,
                     "decentralization",
-                    f"skipped link–region pair is not saturated (Δ = {v[low[0]]:.3g})",
+                    f"skipped link–region pair is not saturated (Δ = {B.value[low[0]]:.3g})",
                 )
         for p in np.flatnonzero(gap <= 0.0):
             link, k = al[p], ak[p]

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from ltlabs.control import Gains, TeamController
-from ltlabs.control.saturation import phi_a
+from ltlabs.control.dbar import pair_log_factors
 from ltlabs.geometry import pair_barrier
 from ltlabs.robots import build_robot
 from ltlabs.spec.model import AgentSpec, LinkSpec, Mission, Region, RobotSpec, Workspace
@@ -75,7 +75,8 @@ def _active_pairs(ctrl, q):
     R = np.concatenate([k.rotations for k in kin])
     a, b = ctrl.inter_a, ctrl.inter_b
     v = pair_barrier(c[a], R[a], ctrl.semi[a], c[b], R[b], ctrl.semi[b]).value
-    return int(np.sum(v < ctrl.inter_bar))
+    gap = np.linalg.norm(c[a] - c[b], axis=1) - ctrl.inter_rho
+    return int(np.sum((v < ctrl.inter_bar) & (gap < ctrl.inter_act)))
 
 
 def _local_team(ctrl, q, dq, c_hat):
@@ -175,9 +176,10 @@ def test_agent_beyond_sensing_does_not_change_tau():
 
 
 def test_pairs_beyond_sensing_or_activation_are_saturated():
-    """Δ̄ is sound on random configurations: every link pair of agents whose bases are beyond
-    d_con, and every pair whose bounding spheres are ≥ activation apart, has Δ ≥ Δ̄ (factor 1),
-    which is what lets the controller skip them."""
+    """On random configurations every link pair of agents whose bases are beyond d_con, and every
+    pair whose bounding spheres are at least its activation distance apart, has factor exactly 1
+    (ln F = 0), which is what lets the controller skip them; the pairs it evaluates are the
+    others."""
     mission = _mission()
     robots, ctrl, _ = _team(mission, 0)
     rng = np.random.default_rng(5)
@@ -191,11 +193,33 @@ def test_pairs_beyond_sensing_or_activation_are_saturated():
         a, b = ctrl.inter_a, ctrl.inter_b
         far = np.linalg.norm(base[ctrl.inter_ag_a] - base[ctrl.inter_ag_b], axis=1) > 5.0
         gap = np.linalg.norm(c[a] - c[b], axis=1) - ctrl.rho[a] - ctrl.rho[b]
-        skip = far | (gap >= ctrl.gains.activation)
-        v = pair_barrier(c[a], R[a], ctrl.semi[a], c[b], R[b], ctrl.semi[b]).value
-        assert np.all(phi_a(v[skip] / ctrl.inter_bar[skip])[0] == 1.0)
+        skip = far | (gap >= ctrl.inter_act)
+        B = pair_barrier(c[a], R[a], ctrl.semi[a], c[b], R[b], ctrl.semi[b])
+        lnF = pair_log_factors(B, ctrl.inter_bar, c[a], c[b], ctrl.inter_rho, ctrl.inter_act).ln
+        assert np.all(lnF[skip] == 0.0)
         checked += int(skip.sum())
     assert checked > 1000
+    # just beyond the sensing radius, arms stretched towards each other: still exactly 1
+    closest = np.inf
+    for _ in range(200):
+        u = rng.normal(size=2)
+        u /= np.linalg.norm(u)
+        p0 = rng.uniform(-3, 3, 2)
+        th = np.arctan2(u[1], u[0])
+        q = [
+            robots[0].q_from(p0, rng.normal(th, 0.3, 1).tolist() + [0.0, 0.0]),
+            robots[1].q_from(p0 + 5.0001 * u, rng.normal(th + np.pi, 0.3, 1).tolist() + [0, 0]),
+        ] + [r.q_from((20.0 + 5 * i, 0.0), np.zeros(r.nq - 2)) for i, r in enumerate(robots[2:])]
+        kin = [r.kinematics(x) for r, x in zip(robots, q, strict=True)]
+        c = np.concatenate([k.centers for k in kin])
+        R = np.concatenate([k.rotations for k in kin])
+        a, b = ctrl.inter_a, ctrl.inter_b
+        B = pair_barrier(c[a], R[a], ctrl.semi[a], c[b], R[b], ctrl.semi[b])
+        lnF = pair_log_factors(B, ctrl.inter_bar, c[a], c[b], ctrl.inter_rho, ctrl.inter_act).ln
+        assert np.all(lnF == 0.0)
+        gap = np.linalg.norm(c[a] - c[b], axis=1) - ctrl.inter_rho
+        closest = min(closest, float(np.min(gap)))
+    assert closest < 2.2  # the arms came within 2.2 m (bounding spheres) of each other
 
 
 def _taus_with_a3(ctrl, q, dq, c_hat, base3, joints3):

@@ -83,14 +83,26 @@ def test_violations_are_reported(paper_mission, bases, joints, V, guarantee, age
 
 
 def test_unsaturated_skipped_pair_is_reported(paper_mission):
-    # With Δ̄ forced far above every barrier value, the pairs the controller skips (a1–a3 bases
-    # are 0.81 m apart, ≥ the 0.5 m activation) are not saturated: the monitor says so.
+    # a3 moved beyond the sensing radius of a1 (8.32 m; d_con = 8), still near a2: the controller
+    # skips its pairs with a1 as saturated. With the activation distances forced far beyond what
+    # the robots' reach allows (and Δ̄ far above every barrier value), those skipped factors are
+    # < 1: the monitor says so.
     robots, ctrl = build_team(paper_mission)
     ctrl.set_round(None, SRC, TGT)
+    ctrl.inter_act = ctrl.inter_act * 100.0
     ctrl.inter_bar = ctrl.inter_bar * 1e30
     mon = Monitor(paper_mission, ctrl)
     mon.new_round(SRC, TGT)
-    q = [r.q_from(b, (j,)) for r, b, j in zip(robots, START, (0.785, 0.0, -2.356), strict=True)]
+    bases = (START[0], START[1], (4.0, 0.5))
+    q = [r.q_from(b, (j,)) for r, b, j in zip(robots, bases, (0.785, 0.0, -2.356), strict=True)]
     ev = ctrl.evaluate(q, [np.zeros(3)] * 3, np.zeros(3))
     res = mon.check(0.0, ev.centers, ev.rotations, ev.base, ev.beta, ev.manipulability, 1.0)
     assert res.violation is not None and res.violation.guarantee == "decentralization"
+    # with the activation distances the controller computed, nothing is reported
+    _, ctrl = build_team(paper_mission)
+    ctrl.set_round(None, SRC, TGT)
+    mon = Monitor(paper_mission, ctrl)
+    mon.new_round(SRC, TGT)
+    ev = ctrl.evaluate(q, [np.zeros(3)] * 3, np.zeros(3))
+    res = mon.check(0.0, ev.centers, ev.rotations, ev.base, ev.beta, ev.manipulability, 1.0)
+    assert res.violation is None
