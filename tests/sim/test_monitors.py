@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from ltlabs.control import TeamController
 from ltlabs.sim import build_team
 from ltlabs.sim.monitors import Monitor
 
@@ -11,9 +12,10 @@ TGT = {"a1": "pi2", "a2": "pi1", "a3": "pi3"}
 
 
 def _check(mission, bases, joints=(0.0, 0.0, 0.0), V=(1.0, 1.0)):
-    robots, ctrl = build_team(mission)
+    ctrl = TeamController(build_team(mission))
+    robots = ctrl.robots
     ctrl.set_round(None, SRC, TGT)
-    mon = Monitor(mission, ctrl)
+    mon = Monitor(ctrl)
     mon.new_round(SRC, TGT)
     q = [r.q_from(b, (j,)) for r, b, j in zip(robots, bases, joints, strict=True)]
     zero = [np.zeros(3)] * 3
@@ -87,21 +89,22 @@ def test_unsaturated_skipped_pair_is_reported(paper_mission):
     # skips its pairs with a1 as saturated. With the activation distances forced far beyond what
     # the robots' reach allows (and Δ̄ far above every barrier value), those skipped factors are
     # < 1: the monitor says so.
-    robots, ctrl = build_team(paper_mission)
+    bases = (START[0], START[1], (4.0, 0.5))
+    ctrl = TeamController(build_team(paper_mission))
+    robots = ctrl.robots
     ctrl.set_round(None, SRC, TGT)
     ctrl.inter_act = ctrl.inter_act * 100.0
     ctrl.inter_bar = ctrl.inter_bar * 1e30
-    mon = Monitor(paper_mission, ctrl)
+    mon = Monitor(ctrl)
     mon.new_round(SRC, TGT)
-    bases = (START[0], START[1], (4.0, 0.5))
     q = [r.q_from(b, (j,)) for r, b, j in zip(robots, bases, (0.785, 0.0, -2.356), strict=True)]
     ev = ctrl.evaluate(q, [np.zeros(3)] * 3, np.zeros(3))
     res = mon.check(0.0, ev.centers, ev.rotations, ev.base, ev.beta, ev.manipulability, 1.0)
     assert res.violation is not None and res.violation.guarantee == "decentralization"
     # with the activation distances the controller computed, nothing is reported
-    _, ctrl = build_team(paper_mission)
+    ctrl = TeamController(build_team(paper_mission))
     ctrl.set_round(None, SRC, TGT)
-    mon = Monitor(paper_mission, ctrl)
+    mon = Monitor(ctrl)
     mon.new_round(SRC, TGT)
     ev = ctrl.evaluate(q, [np.zeros(3)] * 3, np.zeros(3))
     res = mon.check(0.0, ev.centers, ev.rotations, ev.base, ev.beta, ev.manipulability, 1.0)
