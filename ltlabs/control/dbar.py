@@ -116,8 +116,9 @@ def inter_activation(activation: float, d_con: float, reach_a: float, reach_b: f
     room = d_con - reach_a - reach_b
     if room <= 0.0:
         raise ValueError(
-            f"sensing radius {d_con:g} m is too small: two links can reach {reach_a + reach_b:.3f} m "
-            "from their bases, so links could touch with the agents beyond sensing range"
+            f"sensing radius {d_con:g} m is too small: two links can reach "
+            f"{reach_a + reach_b:.3f} m from their bases, so links could touch with the agents "
+            "beyond sensing range"
         )
     return float(min(activation, room))
 

@@ -208,8 +208,8 @@ def test_pairs_beyond_sensing_or_activation_are_saturated():
         p0 = rng.uniform(-3, 3, 2)
         th = np.arctan2(u[1], u[0])
         q = [
-            robots[0].q_from(p0, rng.normal(th, 0.3, 1).tolist() + [0.0, 0.0]),
-            robots[1].q_from(p0 + 5.0001 * u, rng.normal(th + np.pi, 0.3, 1).tolist() + [0, 0]),
+            robots[0].q_from(p0, [rng.normal(th, 0.3), 0.0, 0.0]),
+            robots[1].q_from(p0 + 5.0001 * u, [rng.normal(th + np.pi, 0.3), 0.0, 0.0]),
         ] + [r.q_from((20.0 + 5 * i, 0.0), np.zeros(r.nq - 2)) for i, r in enumerate(robots[2:])]
         kin = [r.kinematics(x) for r, x in zip(robots, q, strict=True)]
         c = np.concatenate([k.centers for k in kin])

@@ -121,9 +121,9 @@ def test_factor_vanishes_exactly_at_contact(sa, sb):
     for _ in range(300):
         x = rng.uniform(-np.pi, np.pi, 2 if dim == 2 else 6)
         gap = rng.uniform(-max(sa) - max(sb) + 0.02, 0.0)
-        ca, Ra, cb, Rb = _pose(x, sa, sb, gap)
+        _, Ra, cb, Rb = _pose(x, sa, sb, gap)
         ln_f, delta = _log_factor(x, sa, sb, gap, bar, 0.5)
-        s3a, s3b = (tuple(sa) + (min(sa),))[:3], (tuple(sb) + (min(sb),))[:3]
+        s3a, s3b = (*sa, min(sa))[:3], (*sb, min(sb))[:3]
         Ta, Tb = coal.Transform3s(), coal.Transform3s()
         R3a, R3b = np.eye(3), np.eye(3)
         R3a[:dim, :dim], R3b[:dim, :dim] = Ra, Rb
@@ -131,7 +131,8 @@ def test_factor_vanishes_exactly_at_contact(sa, sb):
         Tb.setRotation(R3b)
         Tb.setTranslation(np.append(cb, [0.0] * (3 - dim)))
         res = coal.DistanceResult()
-        dist = coal.distance(coal.Ellipsoid(*s3a), Ta, coal.Ellipsoid(*s3b), Tb, coal.DistanceRequest(), res)
+        ea, eb = coal.Ellipsoid(*s3a), coal.Ellipsoid(*s3b)
+        dist = coal.distance(ea, Ta, eb, Tb, coal.DistanceRequest(), res)
         if abs(dist) < 1e-6:
             continue  # numerically tangent
         seen[dist > 0] += 1
@@ -172,9 +173,7 @@ def test_log_factor_gradients_match_finite_differences():
                 assert np.isclose(G.d_cb[0, k], fd_b, rtol=1e-5, atol=1e-7)
 
 
-@pytest.mark.parametrize(
-    ("model", "dim"), [("paper", 2), ("planar_arm", 2), ("spatial_arm", 3)]
-)
+@pytest.mark.parametrize(("model", "dim"), [("paper", 2), ("planar_arm", 2), ("spatial_arm", 3)])
 def test_reach_bounds_every_link_bounding_sphere(model, dim):
     """Brute force over random joints: ‖c_m − p_B‖ + ρ_m ≤ R_m (what makes the sensing cap of
     the activation distance sound)."""
