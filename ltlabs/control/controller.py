@@ -35,10 +35,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ltlabs.control.dbar import activation_bar, sensing_bar
+from ltlabs.control.dbar import (
+    activation_bar,
+    inter_activation,
+    pair_log_factors,
+    reach,
+    self_activation,
+)
 from ltlabs.control.navigation import navigation
 from ltlabs.control.params import Gains
-from ltlabs.control.saturation import phi_a, phi_c
+from ltlabs.control.saturation import phi_c
+from ltlabs.control.scaling import TeamDamping
 from ltlabs.geometry import pair_barrier
 
 # ln of a factor ≤ 0 (collision, connectivity loss, singularity): β_i = 0, outside D_i.
@@ -136,6 +143,8 @@ class _NearPairs:
     b: np.ndarray  # (n_link,) second link of the link rows
     region: np.ndarray  # (P − n_link,) region of the link–region rows
     bar: np.ndarray  # (P,) Δ̄ of every row
+    act: np.ndarray  # (P,) activation distance a_ab of every row
+    rho_sum: np.ndarray  # (P,) sum of the two bounding-sphere radii of every row
     n_inter: int
 
     @property
@@ -184,45 +193,55 @@ class TeamController:
         self._build_pairs()
         self._build_sensing()
         self._build_manipulability()
+        # Λ_i(q) q̇_i: λ_i I, capped along light modes (ltlabs.control.scaling)
+        self.damping = TeamDamping(self.robots, g.lambda_, g.damping_rate_cap, self.q_off)
         self.goals = [np.zeros(n) for n in self.n]
         self.set_round(None, None, None)
 
     # ------------------------------------------------------------------ team constants
     def _build_pairs(self):
-        """Link-pair lists of the team with their Δ̄ (cached per pair of link shapes) and the
-        squared centre distances below which each pair is evaluated."""
+        """Link-pair lists of the team with their activation distances a_ab and Δ̄ (cached per
+        pair of link shapes; :mod:`ltlabs.control.dbar`) and the squared centre distances below
+        which each pair is evaluated (beyond them its factor is exactly 1)."""
         t, act = self.team, self.gains.activation
         self.inter_a, self.inter_b = t.inter_a, t.inter_b
         self.inter_ag_a = self.link_agent[self.inter_a]
         self.inter_ag_b = self.link_agent[self.inter_b]
         self.self_a, self.self_b = t.self_a, t.self_b
-        self.inter_bar = np.array(
+        # inter-agent pairs: capped so that every factor is 1 beyond the sensing radius; own
+        # pairs: at most half their bounding-sphere gap in the reference pose q = 0
+        R = np.concatenate([reach(r) for r in self.robots]) if self.robots else np.zeros(0)
+        self.inter_act = np.array(
             [
-                min(
-                    activation_bar(_tup(self.semi[a]), _tup(self.semi[b]), 0.0, act),
-                    sensing_bar(
-                        _tup(self.semi[a]),
-                        _tup(self.semi[b]),
-                        self.d_B[i],
-                        self.d_B[j],
-                        self.d_con[i, j],
-                    ),
-                )
+                inter_activation(act, self.d_con[i, j], R[a], R[b])
                 for a, b, i, j in zip(
                     self.inter_a, self.inter_b, self.inter_ag_a, self.inter_ag_b, strict=True
                 )
             ]
         )
-        self.self_bar = np.array(
+        rho = self.rho
+        self.inter_rho = rho[self.inter_a] + rho[self.inter_b]
+        self.self_rho = rho[self.self_a] + rho[self.self_b]
+        if len(self.self_a):
+            c_ref = np.concatenate([r.kinematics(np.zeros(r.nq)).centers for r in self.robots])
+            gap_ref = np.linalg.norm(c_ref[self.self_a] - c_ref[self.self_b], axis=1)
+            self.self_act = np.array([self_activation(act, x) for x in gap_ref - self.self_rho])
+        else:
+            self.self_act = np.zeros(0)
+        self.inter_bar = np.array(
             [
-                activation_bar(_tup(self.semi[a]), _tup(self.semi[b]), 0.0, act)
-                for a, b in zip(self.self_a, self.self_b, strict=True)
+                activation_bar(_tup(self.semi[a]), _tup(self.semi[b]), 0.0, float(x))
+                for a, b, x in zip(self.inter_a, self.inter_b, self.inter_act, strict=True)
             ]
         )
-        # bounding spheres closer than ``activation``: constants compared on every evaluation
-        rho = self.rho
-        self.inter_act2 = (rho[self.inter_a] + rho[self.inter_b] + act) ** 2
-        self.self_act2 = (rho[self.self_a] + rho[self.self_b] + act) ** 2
+        self.self_bar = np.array(
+            [
+                activation_bar(_tup(self.semi[a]), _tup(self.semi[b]), 0.0, float(x))
+                for a, b, x in zip(self.self_a, self.self_b, self.self_act, strict=True)
+            ]
+        )
+        self.inter_act2 = (self.inter_rho + self.inter_act) ** 2
+        self.self_act2 = (self.self_rho + self.self_act) ** 2
 
     def _build_sensing(self):
         """Agent pairs (i < j) in the order of the team's inter-agent link pairs, the range of
@@ -366,16 +385,6 @@ class TeamController:
             return _NEG_INF, np.zeros_like(e)
         return np.log(f), (fp / f) * (-2.0 / d2) * e
 
-    @staticmethod
-    def _pair_factors(value, bar):
-        """ln φ_a(Δ/Δ̄) and d ln / dΔ, vectorised."""
-        u = value / bar
-        f, fp = phi_a(u)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            lnf = np.where(f > 0.0, np.log(np.where(f > 0.0, f, 1.0)), _NEG_INF)
-            dln = np.where(f > 0.0, fp / (np.where(f > 0.0, f, 1.0) * bar), 0.0)
-        return lnf, dln
-
     # ------------------------------------------------------------------ team evaluation
     def evaluate(self, q, dq, c_hat, *, kin=None) -> TeamEval:
         """τ_i and ĉ̇_i of every agent (eq. control law, eq. adaptation law), batched.
@@ -395,7 +404,7 @@ class TeamController:
         sensed = self._sensing(base)
         near = self._near_pairs(centers, sensed)
         ln_beta = np.zeros(N)
-        B, dln = self._add_pair_factors(ln_beta, near, centers, rotations)
+        B = self._add_pair_factors(ln_beta, near, centers, rotations)
         G_base = self._add_base_factors(ln_beta, base)
         man, man_grad = self._add_manipulability_factors(ln_beta, q)
         beta = np.exp(ln_beta)
@@ -404,7 +413,7 @@ class TeamController:
         phi, dphi_dg, dphi_db = navigation(gamma, beta, k=g.k, rho=g.rho, E0=self.E0)
         w = dphi_db * beta  # coefficient of ∇ ln β_i in ∇φ_i
         grad_all = (dphi_dg[self.coord_agent] * 2.0 * self.scale2_all) * err
-        self._add_beta_gradient(grad_all, w, G_base, man_grad, near, B, dln, kin)
+        self._add_beta_gradient(grad_all, w, G_base, man_grad, near, B, kin)
         tau_all, c_dot, qn = self._control_law(q, qa, np.concatenate(dq), c_hat, grad_all)
         return TeamEval(
             tau_all=tau_all,
@@ -447,6 +456,7 @@ class TeamController:
         dc = centers[ia] - centers[ib]
         act = np.einsum("pd,pd->p", dc, dc) < self.inter_act2[cand]
         a_parts, b_parts, bars = [ia[act]], [ib[act]], [self.inter_bar[cand[act]]]
+        acts, rhos = [self.inter_act[cand[act]]], [self.inter_rho[cand[act]]]
         n_inter = len(a_parts[0])
         if len(self.self_a):
             ds = centers[self.self_a] - centers[self.self_b]
@@ -454,6 +464,8 @@ class TeamController:
             a_parts.append(self.self_a[s_act])
             b_parts.append(self.self_b[s_act])
             bars.append(self.self_bar[s_act])
+            acts.append(self.self_act[s_act])
+            rhos.append(self.self_rho[s_act])
         region = self.reg_k[:0]
         if len(self.reg_link):
             dr = centers[self.reg_link] - self.reg_center
@@ -461,19 +473,24 @@ class TeamController:
             a_parts.append(self.reg_link[r_act])
             region = self.reg_k[r_act]
             bars.append(self.reg_bar[r_act])
+            acts.append(np.full(len(region), self.gains.activation))
+            rhos.append(self.rho[self.reg_link[r_act]] + self.region_r[region])
         return _NearPairs(
             a=np.concatenate(a_parts),
             b=np.concatenate(b_parts),
             region=region,
             bar=np.concatenate(bars),
+            act=np.concatenate(acts),
+            rho_sum=np.concatenate(rhos),
             n_inter=n_inter,
         )
 
     def _add_pair_factors(self, ln_beta, near: _NearPairs, centers, rotations):
-        """Add ln φ_a(Δ/Δ̄) of every acting pair to ln β of the agents it belongs to (an
-        inter-agent pair to both, an own pair once); return the barrier and d ln φ_a / dΔ."""
+        """Add ln F of every acting pair (F = 1 − (1 − φ_a(Δ/Δ̄)) w(gap/a_ab),
+        :mod:`ltlabs.control.dbar`) to ln β of the agents it belongs to (an inter-agent pair to
+        both, an own pair once); return the pose gradients of ln F."""
         if not near.size:
-            return None, np.zeros(0)
+            return None
         d, rk, pb = self.dim, near.region, near.b
         cb, Rb, sb = centers[pb], rotations[pb], self.semi[pb]
         if len(rk):
@@ -482,11 +499,11 @@ class TeamController:
             sb = np.concatenate([sb, np.repeat(self.region_r[rk][:, None], d, 1)])
         pa = near.a
         B = pair_barrier(centers[pa], rotations[pa], self.semi[pa], cb, Rb, sb)
-        lnf, dln = self._pair_factors(B.value, near.bar)
+        G = pair_log_factors(B, near.bar, centers[pa], cb, near.rho_sum, near.act)
         inter = slice(0, near.n_inter)
-        ln_beta += np.bincount(self.link_agent[pa], weights=lnf, minlength=self.N)
-        ln_beta += np.bincount(self.link_agent[pb[inter]], weights=lnf[inter], minlength=self.N)
-        return B, dln
+        ln_beta += np.bincount(self.link_agent[pa], weights=G.ln, minlength=self.N)
+        ln_beta += np.bincount(self.link_agent[pb[inter]], weights=G.ln[inter], minlength=self.N)
+        return G
 
     def _add_base_factors(self, ln_beta, base):
         """Add ln β_iw (workspace) and ln β_{ij,c} (connectivity) to ln β; return the gradient
@@ -533,7 +550,7 @@ class TeamController:
                 ln_beta[i] = _NEG_INF
         return man, man_grad
 
-    def _add_beta_gradient(self, grad, w, G_base, man_grad, near: _NearPairs, B, dln, kin):
+    def _add_beta_gradient(self, grad, w, G_base, man_grad, near: _NearPairs, B, kin):
         """Add Σ_j w_j ∇_{q_i} ln β_j of every agent i to ``grad`` (team vector): the base
         factors through the base coordinates, the pair factors through the link frame
         Jacobians."""
@@ -552,7 +569,7 @@ class TeamController:
         inter = slice(0, near.n_inter)
         coef = w[self.link_agent[pa]]
         coef[inter] += w[self.link_agent[pb[inter]]]
-        s = (coef * dln)[:, None]
+        s = coef[:, None]  # B: gradients of ln F (pair_log_factors)
         links = np.concatenate([pa, pb])
         Gc = np.concatenate([s * B.d_ca, s[:nl] * B.d_cb[:nl]])
         Gw = np.concatenate([s * B.d_wa, s[:nl] * B.d_wb[:nl]])
@@ -572,7 +589,7 @@ class TeamController:
         qn = np.sqrt(np.bincount(ca, weights=qa * qa, minlength=N))
         vv = np.bincount(ca, weights=v_all * v_all, minlength=N)
         c_dot = g.sigma * vv * qn
-        tau_all = -grad_all - (c_hat * qn + g.lambda_)[ca] * v_all
+        tau_all = -grad_all - (c_hat * qn)[ca] * v_all - self.damping(q, v_all)
         if self.dim == 3:
             tau_all += np.concatenate([r.gravity(x) for r, x in zip(self.robots, q, strict=True)])
         return tau_all, c_dot, qn
@@ -602,7 +619,7 @@ class TeamController:
         d_nb = {j: np.zeros(self.n[j]) for j in sensed}
         # own links vs sensed agents' links, own monitored pairs, avoided regions
         L_i = len(r_i.link_names)
-        rows = []  # (m, source, l_or_k, bar)
+        rows = []  # (m, source, l_or_k, Δ̄, activation distance)
         for j in sensed:
             for m in range(L_i):
                 for l in range(len(self.robots[j].link_names)):
@@ -611,17 +628,19 @@ class TeamController:
                         ((self.inter_a == a) & (self.inter_b == b))
                         | ((self.inter_a == b) & (self.inter_b == a))
                     )[0]
-                    rows.append((m, j, l, self.inter_bar[p]))
+                    rows.append((m, j, l, self.inter_bar[p], self.inter_act[p]))
         for p, (a, b) in enumerate(zip(self.self_a, self.self_b, strict=True)):
             if self.link_agent[a] == i:
-                rows.append((a - self.l_off[i], i, b - self.l_off[i], self.self_bar[p]))
+                rows.append(
+                    (a - self.l_off[i], i, b - self.l_off[i], self.self_bar[p], self.self_act[p])
+                )
         for p, (a, k) in enumerate(zip(self.reg_link, self.reg_k, strict=True)):
             if self.link_agent[a] == i:
-                rows.append((a - self.l_off[i], -1, k, self.reg_bar[p]))
+                rows.append((a - self.l_off[i], -1, k, self.reg_bar[p], g.activation))
         if rows:
             m_idx = np.array([r[0] for r in rows])
             cb, Rb, sb = [], [], []
-            for _m, src, l, _ in rows:
+            for _m, src, l, *_ in rows:
                 if src == -1:
                     cb.append(self.region_c[l])
                     Rb.append(np.eye(d))
@@ -631,22 +650,30 @@ class TeamController:
                     cb.append(kk.centers[l])
                     Rb.append(kk.rotations[l])
                     sb.append(self.semi[self.l_off[src] + l])
+            cb = np.array(cb)
             B = pair_barrier(
                 k_i.centers[m_idx],
                 k_i.rotations[m_idx],
                 self.semi[self.l_off[i] + m_idx],
-                np.array(cb),
+                cb,
                 np.array(Rb),
                 np.array(sb),
             )
-            lnf, dln = self._pair_factors(B.value, np.array([r[3] for r in rows]))
-            ln_beta += float(np.sum(lnf))
-            for p, (m, src, l, _) in enumerate(rows):
-                d_self += dln[p] * (k_i.J_lin[m].T @ B.d_ca[p] + k_i.J_ang[m].T @ B.d_wa[p])
+            B = pair_log_factors(
+                B,
+                np.array([r[3] for r in rows]),
+                k_i.centers[m_idx],
+                cb,
+                self.rho[self.l_off[i] + m_idx] + np.array([np.max(x) for x in sb]),
+                np.array([r[4] for r in rows]),
+            )
+            ln_beta += float(np.sum(B.ln))
+            for p, (m, src, l, *_) in enumerate(rows):
+                d_self += k_i.J_lin[m].T @ B.d_ca[p] + k_i.J_ang[m].T @ B.d_wa[p]
                 if src == -1:
                     continue
                 kk = k_i if src == i else kin_j[src]
-                gb = dln[p] * (kk.J_lin[l].T @ B.d_cb[p] + kk.J_ang[l].T @ B.d_wb[p])
+                gb = kk.J_lin[l].T @ B.d_cb[p] + kk.J_ang[l].T @ B.d_wb[p]
                 if src == i:
                     d_self += gb
                 else:
@@ -683,7 +710,8 @@ class TeamController:
 
     def agent_torque(self, i, q_i, dq_i, c_hat_i, local: LocalPotential, messages) -> np.ndarray:
         """τ_i of eq. (control law):
-        g_i − ∇_{q_i}φ_i − Σ_{j∈N_i} ∇_{q_i}φ_j − ĉ_i‖q_i‖q̇_i − λ_i q̇_i.
+        g_i − ∇_{q_i}φ_i − Σ_{j∈N_i} ∇_{q_i}φ_j − ĉ_i‖q_i‖q̇_i − Λ_i(q_i) q̇_i
+        (Λ_i = λ_i I unless a light mode is capped, :mod:`ltlabs.control.scaling`).
 
         ``messages`` maps each sensed agent j to the ∇_{q_i}φ_j it sent (from its own
         :meth:`local_potential`).
@@ -692,7 +720,7 @@ class TeamController:
         v = np.asarray(dq_i, float)
         gr = local.grad_self + sum(messages.values(), np.zeros_like(q_i))
         grav = self.robots[i].gravity(q_i) if self.dim == 3 else 0.0
-        return grav - gr - c_hat_i * np.linalg.norm(q_i) * v - self.gains.lambda_ * v
+        return grav - gr - c_hat_i * np.linalg.norm(q_i) * v - self.damping.agent(i, q_i, v)
 
     def adaptation(self, q_i, dq_i) -> float:
         """ĉ̇_i = σ_i ‖q̇_i‖² ‖q_i‖ (eq. adaptation law)."""

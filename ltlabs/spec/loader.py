@@ -87,6 +87,7 @@ _CONTROLLER = (
     "E0",
     "stiff_length",
     "activation",
+    "damping_rate_cap",
     "goal_clearance",
     "goal_connect_margin",
     "goal_min_manipulability",
@@ -662,6 +663,7 @@ class _Parser:
             E0=get("E0", d.E0, "positive"),
             stiff_length=get("stiff_length", d.stiff_length, "positive"),
             activation=get("activation", d.activation, "positive"),
+            damping_rate_cap=get("damping_rate_cap", d.damping_rate_cap, "positive"),
             goal_clearance=get("goal_clearance", d.goal_clearance, "non-negative"),
             goal_connect_margin=get("goal_connect_margin", d.goal_connect_margin, "non-negative"),
             goal_min_manipulability=get(

@@ -122,7 +122,11 @@ class ControllerOptions:
     - ``E0``: the energy scale [J] of φ_i; for a round whose L_i exceeds ``stiff_length`` [m] it is
       E0 (L_i / ``stiff_length``)², so the stiffness near the goal, ∝ E0 / L_i², does not fade;
     - ``activation``: the bounding-sphere clearance [m] below which a link-pair or link-region
-      factor of β_i starts to act (farther pairs are saturated and skipped);
+      factor of β_i starts to act (farther pairs have factor exactly 1 and are skipped;
+      :mod:`ltlabs.control.dbar`);
+    - ``damping_rate_cap`` [1/s]: the fastest decay rate λ_i / m_k the damping may give a mode of
+      inertia m_k (eigenvalue of M_i(q)); lighter modes get damping κ m_k instead of λ_i
+      (:mod:`ltlabs.control.scaling`; never active for the paper's agent, whose fastest is 35.9);
     - ``goal_clearance``: the least clearance [m] between link ellipsoids of agents placed at
       their goal configurations; ``goal_connect_margin``: how far [m] inside d_con must-stay
       neighbours' goal bases lie; ``goal_min_manipulability``: the least det J Jᵀ of a goal.
@@ -139,6 +143,7 @@ class ControllerOptions:
     E0: float = 800.0
     stiff_length: float = 40.0
     activation: float = 0.5
+    damping_rate_cap: float = 40.0
     goal_clearance: float = 0.3
     goal_connect_margin: float = 0.2
     goal_min_manipulability: float = 1e-3
