@@ -300,3 +300,25 @@ def test_near_goal_stiffness_does_not_fade_on_long_transits():
     # below stiff_length E0 is the plain one: the force grows as L_i shrinks, like 1/L_i²
     ratio = np.linalg.norm(f_short) / np.linalg.norm(f_60)
     assert ratio == pytest.approx((ctrl.gains.stiff_length / L_short) ** 2, rel=1e-2)
+
+
+def test_kd_tree_sensing_equals_all_pairs():
+    """Large teams find sensed agent pairs with a k-d tree; on the same team (tree forced by
+    use_tree) it gives exactly the all-pairs result, and the whole evaluation is unchanged."""
+    _robots, ctrl, q = _active_team(_mission(), 0)
+    rng = np.random.default_rng(3)
+    dq = [rng.normal(size=x.size) for x in q]
+    c_hat = rng.uniform(0, 1, ctrl.N)
+    dense = ctrl.evaluate(q, dq, c_hat)
+    ctrl.use_tree = True
+    tree = ctrl.evaluate(q, dq, c_hat)
+    assert np.array_equal(dense.sensed_pairs, tree.sensed_pairs)
+    assert np.array_equal(dense.tau_all, tree.tau_all)
+    # brute force over random base clouds, agents at the sensing boundary included
+    for _ in range(20):
+        base = rng.uniform(-8, 8, (ctrl.N, 2))
+        base[1] = base[0] + [5.0, 0.0]  # exactly d_con apart: sensed (≤)
+        d = np.linalg.norm(base[:, None] - base[None], axis=-1)
+        want = [(i, j) for i in range(ctrl.N) for j in range(i + 1, ctrl.N) if d[i, j] <= 5.0]
+        got = ctrl._sensing(base)
+        assert [(ctrl.ap_i[p], ctrl.ap_j[p]) for p in got] == want
