@@ -14,16 +14,25 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib import animation
+from matplotlib.collections import LineCollection
+from matplotlib.lines import Line2D
 from PIL import Image
 
 from ltlabs.report.plots import (
+    LEGEND_INSIDE,
     agent_colors,
     base_link_indices,
-    draw_ellipses,
     draw_workspace,
-    ellipse_xy,
+    ellipse_collection,
+    ellipse_shadow,
+    grid,
+    legend_below,
+    legend_rows_height,
     new_figure,
     round_segments,
+    side_view_limits,
+    text_height,
+    wrap,
 )
 from ltlabs.sim.trace import Trace
 
@@ -73,49 +82,97 @@ def write_animation(
 ) -> Path:
     """Write the animation to ``path`` (``.gif`` or ``.mp4``, by its suffix) and return it.
 
-    Each frame shows the workspace and regions, every link ellipsoid (xy shadow in 3D), the base
-    paths since the start of the current round, and the round and simulated time in the title
-    (so no two frames are equal: Pillow would merge identical consecutive GIF frames).
+    Each frame shows the workspace and regions, every link ellipsoid, the base paths since the
+    start of the current round, and the round and simulated time in the title (so no two frames
+    are equal: Pillow would merge identical consecutive GIF frames). In 3D the top view (xy) is
+    drawn above the side view (xz), both as shadows. The ellipses of all frames are computed in
+    one vectorised call; each frame redraws one ellipse collection per view.
     """
     path = Path(path)
     frames = frame_indices(trace.t, max_frames, trace.round)
-    colors = agent_colors(len(trace.agents))
+    N = len(trace.agents)
+    colors = agent_colors(N)
     bases = base_link_indices(trace)
     records = dict(enumerate(trace.rounds))  # trace.round indexes trace.rounds
     round_start = np.zeros(trace.t.size, dtype=int)  # first sample of each sample's round
     for _, idx in round_segments(trace):
         round_start[idx] = idx[0]
+    three_d = mission.workspace.dim == 3
+    planes = [(0, 1), (0, 2)] if three_d else [(0, 1)]
 
     # A fixed layout: a layout engine would re-run its solver on every frame.
-    fig = new_figure(5.0, 5.2, layout=None)
-    ax = fig.add_axes((0.12, 0.09, 0.85, 0.84))
-    draw_workspace(ax, mission)
-    patches = draw_ellipses(ax, trace, int(frames[0]), colors, alpha=0.8, lw=0.5, zorder=4)
-    trails = [
-        ax.plot([], [], color=colors[i], lw=1.0, zorder=2, label=name)[0]
-        for i, name in enumerate(trace.agents)
+    side = 4.2
+    x_half = 1.05 * mission.workspace.radius
+    heights, gaps = [side], []
+    if three_d:
+        z_lo, z_hi, ratio = side_view_limits(mission, trace, x_half)
+        heights.append(side * ratio)
+        gaps.append(0.5)
+    head = wrap(
+        mission.name + (" — top view (xy), side view (xz), shadows" if three_d else ""),
+        side + 0.8,
+        9,
+    )
+    top = 0.1 + text_height(head + "\nround", 9)
+    inside = N <= LEGEND_INSIDE
+    bottom = 0.5 + (0.0 if inside else legend_rows_height(trace.agents, 0.7 + side + 0.2))
+    fig = new_figure(1.0, 1.0)
+    axes = [
+        row[0]
+        for row in grid(
+            fig, [side], heights, top=top, bottom=bottom, hgaps=gaps, left=0.7, right=0.2
+        )
     ]
-    ax.legend(fontsize=7, loc="upper right")
-    title = ax.set_title("", fontsize=9)
-    note = " (xy shadow)" if mission.workspace.dim == 3 else ""
+    handles = [Line2D([], [], color=colors[i], lw=1.0) for i in range(N)]
+    moving = []
+    ells, shadows, trails = [], [], []
+    for ax, plane in zip(axes, planes, strict=True):
+        draw_workspace(ax, mission, plane, labels=plane == (0, 1))
+        if plane == (0, 2):
+            ax.set_ylim(z_lo, z_hi)
+        coll = ellipse_collection(
+            ax, trace, int(frames[0]), colors, plane, alpha=0.8, lw=0.5, zorder=4
+        )
+        ells.append(coll)
+        shadows.append(
+            ellipse_shadow(
+                trace.link_center[frames],
+                trace.link_rotation[frames],
+                trace.link_semi_axes[None],
+                plane,
+            )
+        )
+        # All agents' trails as one collection: one draw per view and frame.
+        lines = LineCollection([np.zeros((0, 2))] * N, colors=colors, lw=1.0, zorder=2)
+        ax.add_collection(lines)
+        trails.append((plane, lines))
+    if inside:
+        axes[0].legend(handles, list(trace.agents), fontsize=7, loc="upper right")
+    else:
+        legend_below(fig, handles, list(trace.agents))
+    H = fig.get_size_inches()[1]
+    # The static line is drawn once with the background; only the short round/time line is
+    # redrawn per frame (glyph rendering was most of the GIF's time).
+    fig.text(0.5, 1.0 - 0.06 / H, head, ha="center", va="top", fontsize=9)
+    title = fig.text(
+        0.5, 1.0 - (0.06 + text_height(head, 9)) / H, "", ha="center", va="top", fontsize=9
+    )
+    moving = [*ells, *(lines for _, lines in trails), title]
+    frame_of = {int(k): f for f, k in enumerate(frames)}
 
     def update(k: int):
-        for link, e in enumerate(patches):
-            c, w, h, ang = ellipse_xy(
-                trace.link_center[k, link],
-                trace.link_rotation[k, link],
-                trace.link_semi_axes[link],
-            )
-            e.set_center(c)
-            e.set_width(w)
-            e.set_height(h)
-            e.set_angle(ang)
-        for i, line in enumerate(trails):
-            p = trace.link_center[round_start[k] : k + 1, bases[i]]
-            line.set_data(p[:, 0], p[:, 1])
+        f = frame_of[k]
+        for coll, (c, w, h, ang) in zip(ells, shadows, strict=True):
+            coll.set_offsets(c[f])
+            coll.set_widths(w[f])
+            coll.set_heights(h[f])
+            coll.set_angles(ang[f])
+        trail = trace.link_center[round_start[k] : k + 1][:, bases]  # (samples, N, d)
+        for (i, j), lines in trails:
+            lines.set_segments(list(np.swapaxes(trail[:, :, [i, j]], 0, 1)))
         rec = records.get(int(trace.round[k]))
         label = f"round {rec.index} ({rec.phase})" if rec is not None else f"round {trace.round[k]}"
-        title.set_text(f"{mission.name}{note}: {label}, t = {trace.t[k]:7.2f} s")
+        title.set_text(f"{label}, t = {trace.t[k]:7.2f} s")
 
     if path.suffix == ".mp4":
         writer = animation.FFMpegWriter(fps=fps, bitrate=800)
@@ -128,7 +185,6 @@ def write_animation(
     # GIF: draw the static part (workspace, regions, axes, legend) once and blit only the moving
     # artists on it; measured 3x faster than PillowWriter's full redraw of every frame.
     fig.set_dpi(dpi)
-    moving = [*patches, *trails, title]
     for artist in moving:
         artist.set_animated(True)
     canvas = fig.canvas

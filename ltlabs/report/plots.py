@@ -4,63 +4,189 @@ Every function takes the trace (and the mission where regions are drawn), writes
 returns its path. Figures are built on :class:`matplotlib.figure.Figure` with an Agg canvas,
 never through ``pyplot``, so no global state or display is involved.
 
-Time series are drawn one segment per round: at a round boundary the target changes, so γ_i,
-φ_i, β_i (the set of avoided regions) and V jump, and a line joining the rounds would be drawn
-where no state was. Round starts are marked with dashed vertical lines.
+Speed (the report of the paper spec is written in well under the 1.5 s of issue 7): every figure
+has a fixed layout computed here in inches (:func:`grid`), so it is drawn once — a layout engine
+(``constrained``, ``tight_layout``) draws every figure twice to measure its text. Long titles are
+wrapped to the width they get (:func:`wrap`), and the margins grow with the wrapped lines and the
+legend rows, so nothing is clipped (the tests check every text's extent against the canvas).
+Series are one line per agent and component with NaN breaks at round boundaries, round starts
+one collection, link ellipses one :class:`~matplotlib.collections.EllipseCollection` per panel.
+
+Time series break at round boundaries: the target changes there, so γ_i, φ_i, β_i (the set of
+avoided regions) and V jump, and a line joining the rounds would be drawn where no state was.
+Round starts are marked with dashed vertical lines.
+
+3-D workspaces are drawn as two projections per round: the top view (xy) and, under it, the side
+view (xz) with the same x scale, so heights (arm poses, regions at other heights) are visible.
+Both show shadows (:func:`ellipse_shadow`), not slices.
 """
 
 from __future__ import annotations
 
+import math
+import textwrap
 from pathlib import Path
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import EllipseCollection, PatchCollection
 from matplotlib.figure import Figure
-from matplotlib.patches import Circle, Ellipse
+from matplotlib.lines import Line2D
+from matplotlib.patches import Circle
+from matplotlib.ticker import MaxNLocator
 
 from ltlabs.sim.trace import Trace
 
-DPI = 110
+DPI = 100
+#: Font sizes (points): figure titles, panel titles, legends and small labels.
+TITLE_PT, PANEL_PT, SMALL_PT = 10, 9, 7
+#: Average advance of a DejaVu Sans character in em, rounded up (for wrapping titles).
+CHAR_EM = 0.62
+#: Agents up to which legends sit inside the axes; more go in rows under the figure.
+LEGEND_INSIDE = 6
+#: Columns of a legend under the figure.
+LEGEND_COLUMNS = 8
 
 
 def agent_colors(n: int) -> list:
-    """One colour per agent (tab10, cycled)."""
+    """One colour per agent (tab10, then tab20's light shades, cycled)."""
     from matplotlib import colormaps
 
-    cmap = colormaps["tab10"]
-    return [cmap(i % 10) for i in range(n)]
+    if n <= 10:
+        return [colormaps["tab10"](i) for i in range(n)]
+    cmap = colormaps["tab20"]
+    return [cmap((2 * i) % 20 + (i // 10) % 2) for i in range(n)]
 
 
-def new_figure(width: float, height: float, layout: str | None = "constrained") -> Figure:
-    fig = Figure(figsize=(width, height), layout=layout)
+def new_figure(width: float, height: float) -> Figure:
+    """A figure with an Agg canvas and no layout engine (see the module docstring)."""
+    fig = Figure(figsize=(width, height), dpi=DPI)
     FigureCanvasAgg(fig)
     return fig
 
 
+def save(fig: Figure, path: str | Path) -> Path:
+    """Write ``fig`` as PNG (zlib level 3: measured as fast as level 1 and within 4 % of level 6's
+    size on these figures)."""
+    path = Path(path)
+    fig.savefig(path, dpi=DPI, pil_kwargs={"compress_level": 3})
+    return path
+
+
+def wrap(text: str, width_in: float, points: float) -> str:
+    """``text`` wrapped to lines that fit ``width_in`` inches at font size ``points``."""
+    chars = max(16, int(width_in * 72.0 / (CHAR_EM * points)))
+    return "\n".join(textwrap.wrap(text, chars, break_on_hyphens=False)) or text
+
+
+def text_height(text: str, points: float) -> float:
+    """Height in inches of ``text`` (its line count) at ``points``, line spacing included."""
+    return (text.count("\n") + 1) * points * 1.3 / 72.0
+
+
+def grid(
+    fig: Figure,
+    col_widths,
+    row_heights,
+    *,
+    left=0.8,
+    right=0.25,
+    top=0.45,
+    bottom=0.5,
+    wgap=0.75,
+    hgaps=None,
+):
+    """Axes on a fixed grid given in inches; sets the figure size and returns rows × columns of
+    axes (a list of lists). ``hgaps``: the gap above each row after the first (default 0.55)."""
+    hgaps = list(hgaps) if hgaps is not None else [0.55] * (len(row_heights) - 1)
+    W = left + sum(col_widths) + wgap * (len(col_widths) - 1) + right
+    H = top + sum(row_heights) + sum(hgaps) + bottom
+    fig.set_size_inches(W, H)
+    axes, y = [], H - top
+    for r, h in enumerate(row_heights):
+        if r:
+            y -= hgaps[r - 1]
+        y -= h
+        row, x = [], left
+        for w in col_widths:
+            row.append(fig.add_axes((x / W, y / H, w / W, h / H)))
+            x += w + wgap
+        axes.append(row)
+    return axes
+
+
+def figure_title(fig: Figure, text: str, top_in: float) -> None:
+    """A figure title centred ``top_in`` inches below the top edge (``text`` already wrapped)."""
+    H = fig.get_size_inches()[1]
+    fig.text(0.5, 1.0 - top_in / H, text, ha="center", va="top", fontsize=TITLE_PT)
+
+
+def legend_columns(labels, width_in: float) -> int:
+    """Columns of a :func:`legend_below` of ``labels`` that fit ``width_in`` inches (at most
+    :data:`LEGEND_COLUMNS`)."""
+    em = SMALL_PT / 72.0
+    entry = (max(len(str(x)) for x in labels) * CHAR_EM + 1.5 + 1.2 + 0.8) * em
+    return int(max(1, min(len(labels), LEGEND_COLUMNS, (width_in - 0.2) // entry)))
+
+
+def legend_below(fig: Figure, handles, labels, bottom_in: float = 0.05) -> None:
+    """A legend in rows along the bottom of the figure (:func:`legend_columns` per row)."""
+    W, H = fig.get_size_inches()
+    fig.legend(
+        handles,
+        labels,
+        loc="lower center",
+        bbox_to_anchor=(0.5, bottom_in / H),
+        ncols=legend_columns(labels, W),
+        fontsize=SMALL_PT,
+        frameon=False,
+        handlelength=1.5,
+        columnspacing=1.2,
+    )
+
+
+def legend_rows_height(labels, width_in: float) -> float:
+    """Inches a :func:`legend_below` of ``labels`` takes on a figure ``width_in`` wide."""
+    rows = math.ceil(len(labels) / legend_columns(labels, width_in))
+    return rows * SMALL_PT * 1.55 / 72.0 + 0.1
+
+
+def ellipse_shadow(center, rotation, semi_axes, plane=(0, 1)):
+    """The shadow of ellipsoids {c + R diag(s) u : ‖u‖ ≤ 1} on a coordinate plane, vectorised.
+
+    The shadow (every point of the plane some point of the ellipsoid projects to, not the slice)
+    is {c_P + A^{1/2} v : ‖v‖ ≤ 1} with A the ``plane`` block of R diag(s²) Rᵀ, i.e. of the dual
+    quadric (design notes, "Geometry"). In 2D with plane (0, 1) it is the ellipse itself.
+
+    ``center (..., d)``, ``rotation (..., d, d)``, ``semi_axes (..., d)``; returns the centres
+    (..., 2), full widths and heights along the principal axes (...,) and the angle of the first
+    axis in degrees (...,), as :class:`matplotlib.patches.Ellipse` and ``EllipseCollection`` take
+    them.
+    """
+    center = np.asarray(center, dtype=float)
+    R = np.asarray(rotation, dtype=float)
+    s = np.asarray(semi_axes, dtype=float)
+    i, j = plane
+    P = R[..., [i, j], :] * s[..., None, :]  # rows i, j of R diag(s)
+    A = P @ np.swapaxes(P, -1, -2)  # (..., 2, 2)
+    a, b, c = A[..., 0, 0], A[..., 0, 1], A[..., 1, 1]
+    # Eigen-decomposition of a symmetric 2×2 in closed form.
+    mean, diff = 0.5 * (a + c), 0.5 * (a - c)
+    rad = np.hypot(diff, b)
+    big, small = mean + rad, np.clip(mean - rad, 0.0, None)
+    angle = np.degrees(0.5 * np.arctan2(2.0 * b, a - c))
+    return center[..., [i, j]], 2.0 * np.sqrt(big), 2.0 * np.sqrt(small), angle
+
+
 def ellipse_xy(center, rotation, semi_axes) -> tuple[np.ndarray, float, float, float]:
-    """The xy shadow of an ellipsoid {c + R diag(s) u : ‖u‖ ≤ 1} as a matplotlib ellipse.
-
-    The shadow (every point of the plane some point of the ellipsoid projects to, not the slice
-    z = const) is {c_xy + A^{1/2} v : ‖v‖ ≤ 1} with A the xy block of R diag(s²) Rᵀ, i.e. the
-    xy block of the dual quadric (design notes, "Geometry"). In 2D it is the ellipse itself.
-
-    Returns the centre (2,), full width and height along the principal axes, and the angle of
-    the first axis in degrees, as :class:`matplotlib.patches.Ellipse` takes them.
+    """The xy shadow of one ellipsoid (or the ellipse itself in 2D); see :func:`ellipse_shadow`.
 
     >>> c, w, h, ang = ellipse_xy([1.0, 2.0], np.eye(2), [3.0, 1.0])
     >>> c.tolist(), round(w, 9), round(h, 9), round(ang % 180.0, 9)
     ([1.0, 2.0], 6.0, 2.0, 0.0)
     """
-    center = np.asarray(center, dtype=float)
-    rotation = np.asarray(rotation, dtype=float)
-    s = np.asarray(semi_axes, dtype=float)
-    A = (rotation * s**2) @ rotation.T
-    A = A[:2, :2]
-    evals, evecs = np.linalg.eigh(A)  # ascending
-    evals = np.clip(evals, 0.0, None)
-    major = evecs[:, 1]
-    angle = float(np.degrees(np.arctan2(major[1], major[0])))
-    return center[:2].copy(), 2.0 * float(np.sqrt(evals[1])), 2.0 * float(np.sqrt(evals[0])), angle
+    c, w, h, ang = ellipse_shadow(center, rotation, semi_axes)
+    return c.copy(), float(w), float(h), float(ang)
 
 
 def round_segments(trace: Trace) -> list[tuple[int, np.ndarray]]:
@@ -74,18 +200,35 @@ def round_segments(trace: Trace) -> list[tuple[int, np.ndarray]]:
     return [(int(r[idx[0]]), idx) for idx in np.split(np.arange(r.size), cuts)]
 
 
-def mark_rounds(ax, trace: Trace) -> None:
-    """Dashed vertical lines at round starts, labelled with the round index."""
-    for rec in trace.rounds:
-        ax.axvline(rec.t_start, color="0.5", lw=0.8, ls="--", zorder=0)
+def _round_cuts(trace: Trace) -> np.ndarray:
+    return np.flatnonzero(np.diff(np.asarray(trace.round)) != 0) + 1
+
+
+def _broken(values, cuts) -> np.ndarray:
+    """``values`` (T, ...) with a NaN row before each round start: one line, gaps between
+    rounds."""
+    return np.insert(np.asarray(values, dtype=float), cuts, np.nan, axis=0)
+
+
+def mark_rounds(ax, trace: Trace, labels: bool = True) -> None:
+    """Dashed vertical lines at round starts (one collection), labelled with the round index
+    (at most 12 labels; with more rounds every k-th; none with ``labels=False``)."""
+    if not trace.rounds:
+        return
+    starts = [rec.t_start for rec in trace.rounds]
+    ax.vlines(
+        starts, 0, 1, transform=ax.get_xaxis_transform(), colors="0.5", lw=0.8, ls="--", zorder=0
+    )
+    step = max(1, math.ceil(len(starts) / 12))
+    for rec in trace.rounds[::step] if labels else ():
         ax.text(
             rec.t_start,
-            1.0,
+            0.99,
             f" r{rec.index}",
             transform=ax.get_xaxis_transform(),
             va="top",
             ha="left",
-            fontsize=7,
+            fontsize=SMALL_PT,
             color="0.4",
         )
 
@@ -98,172 +241,340 @@ def _auto_log(ax, values: np.ndarray) -> None:
         ax.set_yscale("log")
 
 
-def _series(ax, trace: Trace, y: np.ndarray, color, label: str, **kw) -> None:
-    for k, (_, idx) in enumerate(round_segments(trace)):
-        ax.plot(trace.t[idx], y[idx], color=color, label=label if k == 0 else None, **kw)
-
-
 def base_link_indices(trace: Trace) -> list[int]:
     """Index of each agent's base link (link 0 of each agent, the base ellipsoid)."""
     link_agent = np.asarray(trace.link_agent)
     return [int(np.flatnonzero(link_agent == i)[0]) for i in range(len(trace.agents))]
 
 
-def draw_workspace(ax, mission) -> None:
-    """Workspace boundary (the circle of radius r0) and the regions of interest, labelled."""
+def region_label(region) -> str:
+    labels = ",".join(sorted(region.labels))
+    return region.name if not labels or labels == region.name else f"{region.name}\n{{{labels}}}"
+
+
+def draw_workspace(ax, mission, plane=(0, 1), labels=True) -> None:
+    """Workspace boundary (the shadow of the ball of radius r0: a circle) and the regions of
+    interest on ``plane`` (their shadows are circles too), labelled in the top view."""
     r0 = mission.workspace.radius
+    i, j = plane
     ax.add_patch(Circle((0.0, 0.0), r0, fill=False, ec="black", lw=1.2))
-    for region in mission.regions:
-        c = region.center
-        ax.add_patch(Circle((c[0], c[1]), region.radius, fc="0.92", ec="0.55", lw=0.8, zorder=0))
-        labels = ",".join(sorted(region.labels))
-        text = (
-            region.name if not labels or labels == region.name else f"{region.name}\n{{{labels}}}"
-        )
-        # Near the top of the disc, where agents (which end near the centre) rarely cover it.
-        ax.text(
-            c[0],
-            c[1] + 0.72 * region.radius,
-            text,
-            ha="center",
-            va="center",
-            fontsize=8,
-            color="0.35",
-            zorder=1,
-        )
+    discs = [Circle((r.center[i], r.center[j]), r.radius) for r in mission.regions]
+    ax.add_collection(PatchCollection(discs, fc="0.92", ec="0.55", lw=0.8, zorder=0))
+    if labels:
+        for region in mission.regions:
+            c = region.center
+            # Near the top of the disc, where agents (which end near the centre) rarely are.
+            ax.text(
+                c[i],
+                c[j] + 0.72 * region.radius,
+                region_label(region),
+                ha="center",
+                va="center",
+                fontsize=8,
+                color="0.35",
+                zorder=1,
+            )
     ax.set_xlim(-1.05 * r0, 1.05 * r0)
     ax.set_ylim(-1.05 * r0, 1.05 * r0)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
+    ax.set_aspect("equal", adjustable="box")
+    names = "xyz"
+    ax.set_xlabel(f"{names[i]} [m]")
+    ax.set_ylabel(f"{names[j]} [m]")
 
 
-def draw_ellipses(ax, trace: Trace, k: int, colors, **kw) -> list[Ellipse]:
-    """All link ellipses (xy shadows) at sample ``k``, coloured by agent."""
-    patches = []
-    for link in range(len(trace.link_name)):
-        c, w, h, ang = ellipse_xy(
-            trace.link_center[k, link], trace.link_rotation[k, link], trace.link_semi_axes[link]
-        )
-        e = Ellipse(c, w, height=h, angle=ang, color=colors[int(trace.link_agent[link])], **kw)
-        ax.add_patch(e)
-        patches.append(e)
-    return patches
+def ellipse_collection(ax, trace: Trace, k: int, colors, plane=(0, 1), **kw) -> EllipseCollection:
+    """All link ellipses (shadows on ``plane``) at sample ``k`` as one collection, coloured by
+    agent."""
+    c, w, h, ang = ellipse_shadow(
+        trace.link_center[k], trace.link_rotation[k], trace.link_semi_axes, plane
+    )
+    col = [colors[int(a)] for a in trace.link_agent]
+    coll = EllipseCollection(w, h, ang, units="xy", offsets=c, offset_transform=ax.transData, **kw)
+    if kw.get("facecolors") is None and "fc" not in kw:
+        coll.set_facecolor(col)
+    coll.set_edgecolor(col)
+    ax.add_collection(coll)
+    return coll
 
 
-def plot_workspace(mission, trace: Trace, path: str | Path) -> Path:
+def side_view_limits(mission, trace: Trace, x_half: float) -> tuple[float, float, float]:
+    """z limits of the side view (xz) and the height/width ratio of its axes: every region's
+    ball and every link ellipsoid's height range fit, with equal scales on x and z."""
+    zs = [(r.center[2] - r.radius, r.center[2] + r.radius) for r in mission.regions]
+    if trace.t.size:
+        # z half-extent of each ellipsoid: sqrt of the zz entry of R diag(s²) Rᵀ.
+        R, s = trace.link_rotation, trace.link_semi_axes
+        ext = np.sqrt(np.einsum("tlk,lk->tl", R[:, :, 2, :] ** 2, s**2))
+        z = trace.link_center[:, :, 2]
+        zs.append((float(np.min(z - ext)), float(np.max(z + ext))))
+    lo = min(a for a, _ in zs)
+    hi = max(b for _, b in zs)
+    pad = 0.08 * (hi - lo) + 0.1
+    lo, hi = lo - pad, hi + pad
+    ratio = float(np.clip((hi - lo) / (2.0 * x_half), 0.25, 1.0))
+    mid = 0.5 * (lo + hi)
+    half = ratio * x_half
+    return mid - half, mid + half, ratio
+
+
+def workspace_figure(mission, trace: Trace) -> Figure:
     """The paper's Fig. "navigation": one panel per round with the workspace, the labelled
-    regions, each agent's base path and its link ellipsoids at the start (outlined) and end
-    (filled) of the round. In 3D the xy shadow is drawn, and the title says so."""
-    path = Path(path)
+    regions, each agent's base path and its link ellipsoids at the start (dashed) and end
+    (filled) of the round. In 3D each round also gets the side view (xz) under its top view."""
     segs = round_segments(trace)
     n = max(len(segs), 1)
     ncols = min(n, 3)
     nrows = -(-n // ncols)
-    fig = new_figure(4.2 * ncols, 4.4 * nrows)
-    axes = np.atleast_1d(fig.subplots(nrows, ncols, squeeze=False)).ravel()
-    colors = agent_colors(len(trace.agents))
+    three_d = mission.workspace.dim == 3
+    side = 3.6 if ncols > 1 else 4.4
+    x_half = 1.05 * mission.workspace.radius
+    N = len(trace.agents)
+    inside = N <= LEGEND_INSIDE
+    what = "base paths; links at the round's start (dashed) and end (filled)"
+    if three_d:
+        what += "; top view xy over side view xz (shadows)"
+    title = wrap(f"{mission.name}: {what}", ncols * (side + 0.75), TITLE_PT)
+    top = 0.15 + text_height(title, TITLE_PT) + 0.1 + text_height("x", PANEL_PT)
+    width_in = 0.8 + ncols * side + 0.75 * (ncols - 1) + 0.25  # grid()'s default margins
+    bottom = 0.5 + (0.0 if inside else legend_rows_height(trace.agents, width_in))
+    if three_d:
+        z_lo, z_hi, ratio = side_view_limits(mission, trace, x_half)
+        heights = [side, side * ratio] * nrows
+        # Gaps alternate: under a top view (its x label), then before the next round's title.
+        gaps = [
+            0.5 if k % 2 == 0 else 0.55 + text_height("x", PANEL_PT) for k in range(2 * nrows - 1)
+        ]
+    else:
+        heights, gaps = [side] * nrows, [0.55 + text_height("x", PANEL_PT)] * (nrows - 1)
+    fig = new_figure(1.0, 1.0)
+    axes = grid(fig, [side] * ncols, heights, top=top, bottom=bottom, hgaps=gaps)
+    colors = agent_colors(N)
     bases = base_link_indices(trace)
     records = dict(enumerate(trace.rounds))  # trace.round indexes trace.rounds
-    for ax, (ri, idx) in zip(axes[: len(segs)], segs, strict=True):
-        draw_workspace(ax, mission)
+    planes = [(0, 1), (0, 2)] if three_d else [(0, 1)]
+    per = len(planes)
+    handles = [Line2D([], [], color=colors[i], lw=1.2) for i in range(N)]
+    for s, (ri, idx) in enumerate(segs):
+        r, c = divmod(s, ncols)
         rec = records.get(ri)
-        draw_ellipses(ax, trace, idx[0], colors, fill=False, lw=1.0, ls="--", zorder=3)
-        draw_ellipses(ax, trace, idx[-1], colors, alpha=0.75, lw=0.5, zorder=4)
-        for i, name in enumerate(trace.agents):
-            p = trace.link_center[idx, bases[i]]
-            move = ""
-            if rec is not None:
-                move = f": {rec.sources.get(name, '?')}→{rec.targets.get(name, '?')}"
-            ax.plot(p[:, 0], p[:, 1], color=colors[i], lw=1.2, zorder=2, label=f"{name}{move}")
-        label = f"round {rec.index} ({rec.phase})" if rec is not None else f"round {ri}"
-        title = f"{label}, t = {trace.t[idx[0]]:.1f}–{trace.t[idx[-1]]:.1f} s"
-        if rec is not None and rec.status != "ok":
-            title += f" [{rec.status}]"
-        ax.set_title(title, fontsize=9)
-        ax.legend(fontsize=7, loc="upper right", framealpha=0.8)
-    for ax in axes[len(segs) :]:
-        ax.set_axis_off()
-    note = " — xy projection (shadows) of the 3D workspace" if mission.workspace.dim == 3 else ""
-    fig.suptitle(
-        f"{mission.name}: paths per round; ellipsoids at start (dashed) and end (filled){note}",
-        fontsize=10,
-    )
-    fig.savefig(path, dpi=DPI)
-    return path
+        for p, plane in enumerate(planes):
+            ax = axes[per * r + p][c]
+            draw_workspace(ax, mission, plane, labels=p == 0)
+            if p == 1:
+                ax.set_ylim(z_lo, z_hi)
+            ellipse_collection(
+                ax, trace, idx[0], colors, plane, facecolors="none", lw=1.0, ls="--", zorder=3
+            )
+            ellipse_collection(ax, trace, idx[-1], colors, plane, alpha=0.75, lw=0.5, zorder=4)
+            for i in range(N):
+                pth = trace.link_center[idx, bases[i]]
+                ax.plot(pth[:, plane[0]], pth[:, plane[1]], color=colors[i], lw=1.2, zorder=2)
+            if p == 0:
+                label = f"round {rec.index} ({rec.phase})" if rec is not None else f"round {ri}"
+                head = f"{label}, t = {trace.t[idx[0]]:.1f}–{trace.t[idx[-1]]:.1f} s"
+                if rec is not None and rec.status != "ok":
+                    head += f" [{rec.status}]"
+                ax.set_title(head, fontsize=PANEL_PT)
+                if inside:
+                    moves = [
+                        f"{name}: {rec.sources.get(name, '?')}→{rec.targets.get(name, '?')}"
+                        if rec is not None
+                        else name
+                        for name in trace.agents
+                    ]
+                    ax.legend(handles, moves, fontsize=SMALL_PT, loc="upper right", framealpha=0.8)
+    for s in range(len(segs), nrows * ncols):
+        r, c = divmod(s, ncols)
+        for p in range(per):
+            axes[per * r + p][c].set_axis_off()
+    figure_title(fig, title, 0.15)
+    if not inside:
+        legend_below(fig, handles, list(trace.agents))
+    return fig
 
 
-def plot_beta(trace: Trace, path: str | Path) -> Path:
+def _time_axes(title: str, labels=(), height: float = 2.8, width: float = 6.2):
+    """One time-series axes with its title wrapped to fit; the legend goes under the figure
+    when it has more than :data:`LEGEND_INSIDE` entries."""
+    text = wrap(title, width, TITLE_PT)
+    fig = new_figure(1.0, 1.0)
+    below = len(labels) > LEGEND_INSIDE
+    bottom = 0.5 + (legend_rows_height(labels, 0.8 + width + 0.25) if below else 0.0)
+    ((ax,),) = grid(fig, [width], [height], top=0.12 + text_height(text, TITLE_PT), bottom=bottom)
+    figure_title(fig, text, 0.08)
+    return fig, ax
+
+
+def _agent_series(fig, ax, trace: Trace, Y: np.ndarray, labels) -> None:
+    """One line per agent (columns of ``Y``), broken at round boundaries, with the legend."""
+    cuts = _round_cuts(trace)
+    t = _broken(trace.t, cuts)
+    Yb = _broken(Y, cuts)
+    colors = agent_colors(Y.shape[1])
+    lines = [ax.plot(t, Yb[:, i], color=colors[i], lw=1.2)[0] for i in range(Y.shape[1])]
+    if len(labels) > LEGEND_INSIDE:
+        legend_below(fig, lines, labels)
+    else:
+        ax.legend(lines, labels, fontsize=8, loc="upper right", framealpha=0.8)
+
+
+def beta_figure(trace: Trace) -> Figure:
     """β_i(t) for every agent (paper eq. betas; the paper's Fig. "gamma beta")."""
-    path = Path(path)
-    fig = new_figure(7.0, 3.6)
-    ax = fig.subplots()
-    for i, (name, color) in enumerate(
-        zip(trace.agents, agent_colors(len(trace.agents)), strict=True)
-    ):
-        _series(ax, trace, trace.beta[:, i], color, f"β_{name}", lw=1.2)
+    labels = [f"β_{name}" for name in trace.agents]
+    fig, ax = _time_axes(
+        "β_i(t): collision/connectivity/singularity function (> 0 is safe)", labels
+    )
+    _agent_series(fig, ax, trace, trace.beta, labels)
     _auto_log(ax, trace.beta)
     if ax.get_yscale() == "linear":
         ax.axhline(0.0, color="black", lw=0.6)
     mark_rounds(ax, trace)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("β_i")
-    ax.set_title("β_i(t): collision/connectivity/singularity function (> 0 is safe)", fontsize=10)
-    ax.legend(fontsize=8)
-    fig.savefig(path, dpi=DPI)
-    return path
+    return fig
 
 
-def plot_tau(trace: Trace, path: str | Path) -> Path:
+def torque_limits(mission, name: str, n: int) -> np.ndarray | None:
+    """The (n,) |τ| bounds of agent ``name`` from its ``robot.torque_limit``, or None."""
+    if mission is None:
+        return None
+    try:
+        lim = mission.agent(name).robot.torque_limit
+    except KeyError:
+        return None
+    if lim is None:
+        return None
+    out = np.broadcast_to(np.asarray(lim, dtype=float), (n,))
+    return out if out.shape == (n,) else None
+
+
+def tau_figure(trace: Trace, mission=None) -> Figure:
     """τ_i(t), one panel per agent, one line per component of q_i (eq. control law; the paper's
-    Fig. "inputs")."""
-    path = Path(path)
-    n = len(trace.agents)
-    fig = new_figure(7.0, 2.3 * n + 0.6)
-    axes = np.atleast_1d(fig.subplots(n, 1, sharex=True, squeeze=False)).ravel()
-    for ax, name in zip(axes, trace.agents, strict=True):
+    Fig. "inputs"). With ``mission`` given, each agent's ``robot.torque_limit`` is drawn as
+    dashed ±limit lines (one per component when they differ), or named in the panel when it is
+    more than 3× above the peak (a line there would flatten the plot)."""
+    names = trace.agents
+    N = len(names)
+    ncols = 1 if N <= 4 else min(3, math.ceil(N / 8))
+    nrows = math.ceil(N / ncols)
+    width = 6.2 if ncols == 1 else 3.6
+    height = 1.9 if N <= 4 else 1.45
+    limits = {name: torque_limits(mission, name, trace.tau[name].shape[1]) for name in names}
+    title = wrap(
+        "control inputs τ_i(t) (components in the order of q_i"
+        + (
+            "; dashed: the robot's torque limit ±τ_max)"
+            if any(v is not None for v in limits.values())
+            else ")"
+        ),
+        ncols * (width + 0.75),
+        TITLE_PT,
+    )
+    fig = new_figure(1.0, 1.0)
+    axes = grid(
+        fig,
+        [width] * ncols,
+        [height] * nrows,
+        top=0.12 + text_height(title, TITLE_PT),
+        hgaps=[0.3] * (nrows - 1),
+        left=0.85,
+    )
+    figure_title(fig, title, 0.08)
+    cuts = _round_cuts(trace)
+    t = _broken(trace.t, cuts)
+    flat = [ax for row in axes for ax in row]
+    t_lo = float(trace.t[0]) if trace.t.size else 0.0
+    t_hi = float(trace.t[-1]) if trace.t.size else 1.0
+    for k, (ax, name) in enumerate(zip(flat, names, strict=False)):
         tau = trace.tau[name]
-        for c in range(tau.shape[1]):
-            _series(ax, trace, tau[:, c], f"C{c % 10}", f"τ[{c}]", lw=1.0)
-        mark_rounds(ax, trace)
-        ax.set_ylabel(f"τ_{name}")
-        ax.legend(fontsize=7, loc="upper right", ncols=min(tau.shape[1], 6))
-    axes[-1].set_xlabel("t [s]")
-    fig.suptitle("control inputs τ_i(t) (components in the order of q_i)", fontsize=10)
-    fig.savefig(path, dpi=DPI)
-    return path
+        Tb = _broken(tau, cuts)
+        lines = [ax.plot(t, Tb[:, c], color=f"C{c % 10}", lw=1.0)[0] for c in range(tau.shape[1])]
+        lim = limits[name]
+        if lim is not None:
+            peak = float(np.max(np.abs(tau))) if tau.size else 0.0
+            if np.max(lim) > 3.0 * max(peak, 1e-300):
+                ax.text(
+                    0.01,
+                    0.04,
+                    f"limit ±{np.max(lim):g} (off scale)",
+                    transform=ax.transAxes,
+                    fontsize=SMALL_PT,
+                    color="0.3",
+                )
+            elif np.all(lim == lim[0]):
+                ax.hlines([lim[0], -lim[0]], t_lo, t_hi, colors="crimson", lw=0.9, ls="--")
+            else:
+                for c, v in enumerate(lim):
+                    ax.hlines([v, -v], t_lo, t_hi, colors=f"C{c % 10}", lw=0.8, ls="--")
+        # Many panels: round labels on the top row only, four y ticks (text is the cost).
+        mark_rounds(ax, trace, labels=k < ncols)
+        ax.set_ylabel(f"τ_{name}", fontsize=8)
+        ax.tick_params(labelsize=8)
+        if N > 4:
+            ax.yaxis.set_major_locator(MaxNLocator(4))
+        ax.set_xlim(t_lo, t_hi)
+        if k == 0 or (ncols > 1 and k < ncols):
+            ax.legend(
+                lines,
+                [f"τ[{c}]" for c in range(tau.shape[1])],
+                fontsize=SMALL_PT,
+                loc="upper right",
+                ncols=min(tau.shape[1], 6),
+                framealpha=0.8,
+            )
+        if k < N - ncols:
+            ax.tick_params(labelbottom=False)
+        else:
+            ax.set_xlabel("t [s]")
+    for ax in flat[N:]:
+        ax.set_axis_off()
+    return fig
 
 
-def plot_c_tilde(trace: Trace, path: str | Path) -> Path:
+def c_tilde_figure(trace: Trace) -> Figure:
     """c̃_i(t) = ĉ_i(t) − c_i (the paper's Fig. "c tilde")."""
-    path = Path(path)
-    fig = new_figure(7.0, 3.4)
-    ax = fig.subplots()
-    c_tilde = trace.c_tilde
-    for i, (name, color) in enumerate(
-        zip(trace.agents, agent_colors(len(trace.agents)), strict=True)
-    ):
-        _series(ax, trace, c_tilde[:, i], color, f"c̃_{name} (c = {trace.c_true[i]:g})", lw=1.2)
+    labels = [f"c̃_{n} (c = {c:g})" for n, c in zip(trace.agents, trace.c_true, strict=True)]
+    fig, ax = _time_axes("adaptation error c̃_i(t) = ĉ_i(t) − c_i (eq. adaptation law)", labels)
+    _agent_series(fig, ax, trace, trace.c_tilde, labels)
     ax.axhline(0.0, color="black", lw=0.6)
     mark_rounds(ax, trace)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("c̃_i")
-    ax.set_title("adaptation error c̃_i(t) = ĉ_i(t) − c_i (eq. adaptation law)", fontsize=10)
-    ax.legend(fontsize=8)
-    fig.savefig(path, dpi=DPI)
-    return path
+    return fig
 
 
-def plot_V(trace: Trace, path: str | Path) -> Path:
+def V_figure(trace: Trace) -> Figure:
     """V(t), the Lyapunov-like function of the paper's proof; non-increasing within a round."""
-    path = Path(path)
-    fig = new_figure(7.0, 3.4)
-    ax = fig.subplots()
-    _series(ax, trace, trace.V, "C0", "V", lw=1.2)
+    fig, ax = _time_axes("V(t) = Σ_i φ_i + ½ q̇_iᵀ M_i q̇_i + c̃_i²/(2σ_i); rounds dashed")
+    cuts = _round_cuts(trace)
+    ax.plot(_broken(trace.t, cuts), _broken(trace.V, cuts), color="C0", lw=1.2)
     _auto_log(ax, trace.V)
     mark_rounds(ax, trace)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("V")
-    ax.set_title("V(t) = Σ_i φ_i + ½ q̇_iᵀ M_i q̇_i + c̃_i²/(2σ_i); rounds dashed", fontsize=10)
-    fig.savefig(path, dpi=DPI)
-    return path
+    return fig
+
+
+def plot_workspace(mission, trace: Trace, path: str | Path) -> Path:
+    """Write :func:`workspace_figure` to ``path`` (PNG)."""
+    return save(workspace_figure(mission, trace), path)
+
+
+def plot_beta(trace: Trace, path: str | Path) -> Path:
+    """Write :func:`beta_figure` to ``path`` (PNG)."""
+    return save(beta_figure(trace), path)
+
+
+def plot_tau(trace: Trace, path: str | Path, mission=None) -> Path:
+    """Write :func:`tau_figure` to ``path`` (PNG)."""
+    return save(tau_figure(trace, mission), path)
+
+
+def plot_c_tilde(trace: Trace, path: str | Path) -> Path:
+    """Write :func:`c_tilde_figure` to ``path`` (PNG)."""
+    return save(c_tilde_figure(trace), path)
+
+
+def plot_V(trace: Trace, path: str | Path) -> Path:
+    """Write :func:`V_figure` to ``path`` (PNG)."""
+    return save(V_figure(trace), path)

@@ -99,6 +99,8 @@ def write_report(
         for name, plot in PLOTS.items():
             if plot is plot_workspace:
                 plot(mission, trace, out / name)
+            elif plot is plot_tau:
+                plot(trace, out / name, mission=mission)  # draws robot.torque_limit
             else:
                 plot(trace, out / name)
             files.append(name)

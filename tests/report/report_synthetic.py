@@ -164,3 +164,92 @@ def make_trace(dim: int = 2, per_round: int = 200, seed: int = 0) -> Trace:
         violation=None,
         wall_seconds=1.25,
     )
+
+
+def make_team(n_agents: int, dim: int = 2, per_round: int = 60, rounds: int = 4, seed: int = 0):
+    """A mission and trace of ``n_agents`` agents on a ring of 8 regions, ``rounds`` rounds, each
+    agent with a base and two links (the second raised and pitched in 3D): a large team for the
+    layout tests."""
+    rng = np.random.default_rng(seed)
+    pad = (0.8,) if dim == 3 else ()
+    names_r = [f"reg{k}" for k in range(8)]
+    centre = {
+        n: 14.0 * np.array([np.cos(k * np.pi / 4), np.sin(k * np.pi / 4)])
+        for k, n in enumerate(names_r)
+    }
+    regions = tuple(
+        Region(n, (*centre[n], *pad), 4.0, frozenset({n, f"{n}_dock"})) for n in names_r
+    )
+    agents = tuple(f"agent_{i:02d}" for i in range(n_agents))
+    where = {a: names_r[i % 8] for i, a in enumerate(agents)}
+    specs = tuple(
+        AgentSpec(a, RobotSpec(torque_limit=50.0), (*centre[where[a]], *pad), (0.0,), 30.0)
+        for a in agents
+    )
+    mission = Mission(
+        "a_team_mission_with_a_rather_long_name_to_wrap", Workspace(20.0, dim), regions, specs
+    )
+    T = per_round * rounds
+    t = np.linspace(0.0, 10.0 * rounds, T)
+    rnd = np.repeat(np.arange(rounds), per_round)
+    L = 3 * n_agents
+    link_center = np.zeros((T, L, dim))
+    link_rotation = np.zeros((T, L, dim, dim))
+    link_rotation[:] = np.eye(dim)
+    recs, q, tau = [], {}, {}
+    pos = {a: centre[where[a]] + rng.uniform(-1, 1, 2) for a in agents}
+    for k in range(rounds):
+        sel = np.flatnonzero(rnd == k)
+        targets = {a: names_r[(names_r.index(where[a]) + 1) % 8] for a in agents}
+        s = np.linspace(0, 1, sel.size)[:, None]
+        for i, a in enumerate(agents):
+            goal = centre[targets[a]] + rng.uniform(-1, 1, 2)
+            xy = pos[a] + s * (goal - pos[a])
+            th = np.linspace(0, 2, sel.size) + i
+            link_center[sel, 3 * i, :2] = xy
+            link_center[sel, 3 * i + 1, :2] = xy + 0.5 * np.column_stack([np.cos(th), np.sin(th)])
+            link_center[sel, 3 * i + 2, :2] = xy + 1.2 * np.column_stack([np.cos(th), np.sin(th)])
+            for m in (1, 2):
+                link_rotation[sel, 3 * i + m] = np.array([rot(x, dim) for x in th])
+            if dim == 3:
+                link_center[sel, 3 * i, 2] = 0.8
+                link_center[sel, 3 * i + 1, 2] = 1.2
+                link_center[sel, 3 * i + 2, 2] = 1.2 + 0.6 * np.sin(th)
+            pos[a] = goal
+        recs.append(
+            RoundRecord(
+                index=k,
+                phase="prefix",
+                sources=dict(where),
+                targets=targets,
+                t_start=float(t[sel[0]]),
+                t_end=float(t[sel[-1]]),
+            )
+        )
+        where = targets
+    for i, a in enumerate(agents):
+        q[a] = np.column_stack([link_center[:, 3 * i, 0], link_center[:, 3 * i, 1], np.zeros(T)])
+        tau[a] = rng.normal(scale=20.0, size=(T, 3))
+    semi = np.array(
+        [s[:dim] for _ in agents for s in [(0.4, 0.4, 0.3), (0.3, 0.06, 0.06), (0.4, 0.05, 0.05)]]
+    )
+    return mission, Trace(
+        agents=agents,
+        t=t,
+        round=rnd,
+        q=q,
+        dq={a: np.zeros((T, 3)) for a in agents},
+        tau=tau,
+        c_hat=np.zeros((T, n_agents)),
+        c_true=np.full(n_agents, 0.1),
+        beta=np.exp(rng.normal(size=(T, n_agents))) * 1e-2,
+        gamma=rng.uniform(size=(T, n_agents)),
+        V=np.linspace(50.0, 1.0, T),
+        link_center=link_center,
+        link_rotation=link_rotation,
+        link_semi_axes=semi,
+        link_agent=np.repeat(np.arange(n_agents), 3),
+        link_name=tuple(f"{a}/{n}" for a in agents for n in ("base", "link1", "link2")),
+        rounds=recs,
+        wall_seconds=1.0,
+    )
