@@ -75,7 +75,22 @@ _ROBOT_URDF = (
     "torque_limit",
 )
 _PLANNER = ("suffix_weight", "stay_cost", "connectivity", "connectivity_margin")
-_CONTROLLER = ("k", "lambda", "rho", "sigma", "c_hat0", "epsilon")
+_CONTROLLER = (
+    "k",
+    "lambda",
+    "rho",
+    "sigma",
+    "c_hat0",
+    "epsilon",
+    "length",
+    "length_factor",
+    "E0",
+    "stiff_length",
+    "activation",
+    "goal_clearance",
+    "goal_connect_margin",
+    "goal_min_manipulability",
+)
 _SIMULATION = (
     "friction",
     "suffix_repeats",
@@ -641,6 +656,16 @@ class _Parser:
             sigma=get("sigma", d.sigma, "positive"),
             c_hat0=get("c_hat0", d.c_hat0, "non-negative"),
             epsilon=get("epsilon", d.epsilon, "positive"),
+            length=None if c.get("length") is None else get("length", d.length, "positive"),
+            length_factor=get("length_factor", d.length_factor, "positive"),
+            E0=get("E0", d.E0, "positive"),
+            stiff_length=get("stiff_length", d.stiff_length, "positive"),
+            activation=get("activation", d.activation, "positive"),
+            goal_clearance=get("goal_clearance", d.goal_clearance, "non-negative"),
+            goal_connect_margin=get("goal_connect_margin", d.goal_connect_margin, "non-negative"),
+            goal_min_manipulability=get(
+                "goal_min_manipulability", d.goal_min_manipulability, "positive"
+            ),
         )
 
     def simulation(self, value: object, agents: list[str]) -> SimulationOptions:
