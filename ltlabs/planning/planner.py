@@ -870,6 +870,8 @@ def _pair_bound(mission, agents, tss, d_bars, hist, alone, w, deadline) -> float
     the matching of most gain (opt_ij − opt_i − opt_j) among the pairs of a spanning forest of
     the must-stay graph is taken (exact tree DP; on a chain, all pairs)."""
     single = {a: (alone[a][0].lower_bound if a in alone else 0.0) for a in agents}
+    dil = _dilated_bounds(mission, agents, tss, d_bars, hist, w, deadline)
+    single = {a: max(single[a], dil.get(a, 0.0)) for a in agents}
     gains: dict[tuple[str, str], float] = {}
     pairs = [p for p in must_stay_pairs(mission) if p[0] in agents and p[1] in agents]
     for i, j in pairs:
@@ -896,6 +898,107 @@ def _pair_bound(mission, agents, tss, d_bars, hist, alone, w, deadline) -> float
         if gain > 1e-9:
             gains[(i, j)] = gains[(j, i)] = gain
     return float(sum(single.values()) + _forest_matching(agents, gains))
+
+
+def _positive(f) -> bool:
+    """Whether no proposition occurs negated in the negative normal form of f (f is then
+    monotone: making more propositions true keeps a word accepted)."""
+    nnf = spot.negative_normal_form(f)
+    found = []
+
+    def walk(g):
+        if g.kind() == spot.op_Not:
+            found.append(g)
+        for c in g:
+            walk(c)
+
+    walk(nnf)
+    return not found
+
+
+def _dilated_bounds(mission, agents, tss, d_bars, hist, w, deadline) -> dict[str, float]:
+    """Per agent j, a lower bound on its own cost in any plan of the group: the largest over
+    witnesses i (agents with a task φ_i in which no proposition is negated) of j's optimum for
+    φ_j ∧ φ_i dilated along the must-stay path i → j.
+
+    Every round ends feasible for each pair of the path, so when i is in region k', j is in a
+    region k with R[k', k], R the composition of the pairs' feasibility matrices along the path.
+    Renaming each proposition p of φ_i to one that holds where some p-region relates by R gives
+    a formula j's word satisfies whenever i's satisfies φ_i, since φ_i is monotone (the start
+    letter, not constrained by feasibility, gets every renamed proposition, which monotonicity
+    allows). So j's optimum for the conjunction bounds j's cost: the chain's tip patrolling both
+    ends forces the agents behind it to sweep too, which the relaxed bound does not see."""
+    mode = mission.planner.connectivity
+    nb = {a: [b for b in must_stay_neighbours(mission)[a] if b in agents] for a in agents}
+    names = mission.region_names
+    k_n = len(names)
+    feas: dict[tuple[str, str], np.ndarray] = {}
+
+    def mask(a, b):
+        if (a, b) not in feas:
+            feas[(a, b)] = feasibility_matrix(mission, d_bars, a, b, mode)
+        return feas[(a, b)]
+
+    out: dict[str, float] = {}
+    witnesses = []
+    for i in agents:
+        task = mission.agent(i).task
+        if task:
+            f = parse_formula(task, location=f"agents.{i}.task", source=mission.source)
+            if _positive(f):
+                witnesses.append((i, f))
+    for i, f_i in witnesses:
+        parent = {i: None}  # BFS tree of the must-stay graph from i
+        queue = [i]
+        for u in queue:
+            for v in nb[u]:
+                if v not in parent:
+                    parent[v] = u
+                    queue.append(v)
+        rel = {i: np.eye(k_n, dtype=bool)}
+        for v in queue[1:]:
+            u = parent[v]
+            rel[v] = (rel[u].astype(np.uint8) @ mask(u, v).astype(np.uint8)) > 0
+        labels_i = [r.labels for r in mission.regions]
+        aps = sorted(p.ap_name() for p in spot.atomic_prop_collect(f_i))
+        for j in queue[1:]:
+            if time.perf_counter() > deadline:
+                return out
+            # where the renamed proposition "@p" holds for j: regions related to a p-region
+            holds = {
+                p: rel[j][[k for k in range(k_n) if p in labels_i[k]]].any(axis=0) for p in aps
+            }
+            if all(h.all() for h in holds.values()):
+                continue  # dilated to "everywhere": nothing to learn
+            ren = {p: f"@{i}.{p}" for p in aps}
+
+            def sub(g, ren=ren):
+                if g.kind() == spot.op_ap:
+                    return spot.formula.ap(ren[g.ap_name()])
+                return g.map(sub)
+
+            parts = [sub(f_i)]
+            if mission.agent(j).task:
+                parts.append(parse_formula(mission.agent(j).task, location=f"agents.{j}.task"))
+            ts = tss[j]
+            new_labels = tuple(
+                frozenset(ts.labels[k] | {ren[p] for p in aps if holds[p][k]}) for k in range(k_n)
+            )
+            ts2 = dataclasses.replace(ts, labels=new_labels)
+            left = max(0.5, deadline - time.perf_counter())
+            try:
+                buchi = translate(spot.formula.And(parts), location=f"agents.{j}", time_limit=left)
+            except LtlabsError:
+                continue
+            # the start letter (and any executed round) gets every renamed proposition
+            past = [hist[j][t] for t in range(len(hist[j]))] if hist else [sorted(ts.initial)[0]]
+            letters = [set(mission.region(r).labels) | set(ren.values()) for r in past]
+            start = buchi.states_after(letters)
+            res = _solve(product(ts2, buchi, start), w, exact=True, deadline=deadline)
+            if res is None:  # cannot happen when the group has a plan; no bound from it
+                continue
+            out[j] = max(out.get(j, 0.0), res.lower_bound)
+    return out
 
 
 def _forest_matching(agents, gains: Mapping[tuple[str, str], float]) -> float:

@@ -77,23 +77,35 @@ def _alone(m, a):
 
 
 @pytest.mark.parametrize(
-    "tasks",
-    [["GF b", None, "GF c"], ["F c", "GF a & GF b", None], ["GF c & GF b", "GF a", "F b"]],
+    "tasks,d_con",
+    [
+        (["GF b", None, "GF c"], 8.0),
+        (["F c", "GF a & GF b", None], 8.0),
+        (["GF c & GF b", "GF a", "F b"], 8.0),
+        # d_con 6: c is within reach of no other region, so the followers must sweep with the
+        # tip; the dilated bound sees it (relaxed bound 66.093 / 9.487)
+        (["GF b & GF c", None, None], 6.0),
+        (["GF c", None, None], 6.0),
+    ],
     ids=str,
 )
-def test_anytime_bound_below_brute_force_on_three_agent_chains(tasks, monkeypatch):
+def test_anytime_bound_below_brute_force_on_three_agent_chains(tasks, d_con, monkeypatch):
     monkeypatch.setattr(planner, "EXACT_MAX_JOINT", 0)  # force the anytime search
-    m = _mission(tasks, connected=True, w=3.0)
+    m = _mission(tasks, connected=True, w=3.0, d_con=d_con)
     d = {a: 1.0 for a in m.agent_names}
     plan = plan_mission(m, d_bars=d)
     assert plan.groups[0].method == "anytime"
     names = list(m.agent_names)
     f = " & ".join(f"({_ren(spot.formula(t), n)})" for t, n in zip(tasks, names, strict=True) if t)
-    feas = lambda t: _feasible(t[0], t[1], 8.0) and _feasible(t[1], t[2], 8.0)  # noqa: E731
+    feas = lambda t: _feasible(t[0], t[1], d_con) and _feasible(t[1], t[2], d_con)  # noqa: E731
     _, best = _brute_force(f, names, ("a", "a", "a"), 3.0, 0.0, feas, 1, 3)
     assert plan.lower_bound <= best + 1e-6
     assert plan.cost.total >= plan.lower_bound - 1e-9
     _assert_valid(m, plan, d)
+    own = sum(plan_mission(_alone(m, a), d_bars={a: 1.0}).cost.total for a in _tasked(m))
+    assert plan.lower_bound >= own - 1e-6
+    if d_con == 6.0:  # the followers' forced sweep is in the bound
+        assert plan.lower_bound > own + 10
     # the product search on the same mission (exact here) is no cheaper than the bound either
     monkeypatch.setattr(planner, "EXACT_MAX_JOINT", 10_000)
     exact = plan_mission(m, d_bars=d)
