@@ -27,9 +27,8 @@ import tempfile
 import time
 from pathlib import Path
 
-import yaml
-
 import networkx as nx
+import yaml
 from spot import buddy
 
 from ltlabs.abstraction import feasibility_matrix, transition_system
