@@ -30,7 +30,7 @@ from ltlabs.control.controller import TeamController
 from ltlabs.control.params import Gains
 from ltlabs.errors import GuaranteeViolation
 from ltlabs.robots.team import build_team
-from ltlabs.sim.dynamics import TeamODE
+from ltlabs.sim.dynamics import TeamODE, accepting
 from ltlabs.sim.goals import goal_configurations
 from ltlabs.sim.monitors import Monitor
 from ltlabs.sim.perturbation import Perturbation, lyapunov_applies
@@ -250,6 +250,7 @@ class Execution:
                 break
             ts, ys, ended, stall = self.integrate(ode, targets, movers, t_limit)
             rr.rhs_evaluations += ode.evaluations
+            rr.rhs_seconds += ode.rhs_seconds
             rr.t_end = ts[-1]
             y_end = self.check_samples(ode, ts, ys, rr)
             q, dq, c_hat = ode.unpack(np.array(y_end))
@@ -501,7 +502,7 @@ class Execution:
             ode,
             (t0, t_limit),
             y0,
-            method=self.method,
+            method=accepting(self.method, ode),
             rtol=sim.rtol,
             atol=sim.atol,
             events=[self.arrival_event(targets, movers), self.guarantee_event(ode), stall],
@@ -547,11 +548,16 @@ class Execution:
                 rr.t_end = t
                 y_end = y
                 break
+        # minima and maxima over every attempt of the round (a retried round has several)
         rr.min_beta = {
             n: min(rr.min_beta.get(n, np.inf), float(min_beta[i])) for i, n in enumerate(self.names)
         }
+        max_tau = np.maximum(max_tau, ode.peak_tau)
         rr.max_tau = {
             n: max(rr.max_tau.get(n, 0.0), float(max_tau[i])) for i, n in enumerate(self.names)
+        }
+        rr.tau_saturated = {
+            n: rr.tau_saturated.get(n, 0) + int(ode.saturated[i]) for i, n in enumerate(self.names)
         }
         return y_end
 
@@ -574,6 +580,10 @@ class Execution:
         rr.status = "ok" if self.violation is None else "violated"
         if self.violation is not None and self.violation.guarantee == "time limit":
             rr.status = "timeout"
+        if rr.status == "ok" and any(rr.tau_saturated.values()):
+            rr.status = "torque limit"
+        elif rr.status == "ok" and max(rr.max_tau.values(), default=0.0) > self.sim.torque_alarm:
+            rr.status = "torque alarm"
 
 
 def plan_cost_of(plan) -> float:

@@ -114,7 +114,7 @@ def executed_history(records, start_regions, names) -> dict[str, list[str]]:
     every completed round (the region it is in), one letter per round."""
     hist = {a: [start_regions[a]] for a in names}
     for r in records:
-        if r.status == "ok":
+        if r.status not in ("timeout", "violated", "stalled", "interrupted"):
             for a in names:
                 hist[a].append(r.targets[a])
     return hist

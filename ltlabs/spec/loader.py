@@ -89,6 +89,7 @@ _CONTROLLER = (
     "E0",
     "stiff_length",
     "activation",
+    "damping_rate_cap",
     "goal_clearance",
     "goal_connect_margin",
     "goal_min_manipulability",
@@ -107,6 +108,7 @@ _SIMULATION = (
     "disturbance",
     "sensing_noise",
     "stall",
+    "torque_alarm",
 )
 _DISTURBANCE = ("kind", "bound", "frequency")
 _STALL = ("window", "progress", "speed", "replan")
@@ -673,6 +675,7 @@ class _Parser:
             E0=get("E0", d.E0, "positive"),
             stiff_length=get("stiff_length", d.stiff_length, "positive"),
             activation=get("activation", d.activation, "positive"),
+            damping_rate_cap=get("damping_rate_cap", d.damping_rate_cap, "positive"),
             goal_clearance=get("goal_clearance", d.goal_clearance, "non-negative"),
             goal_connect_margin=get("goal_connect_margin", d.goal_connect_margin, "non-negative"),
             goal_min_manipulability=get(
@@ -736,6 +739,9 @@ class _Parser:
                 kind="non-negative",
             ),
             **self.stall(s.get("stall", {}), d),
+            torque_alarm=self.number(
+                s.get("torque_alarm", d.torque_alarm), "simulation.torque_alarm", kind="positive"
+            ),
         )
 
     def disturbance(self, value: object, d: SimulationOptions) -> dict:

@@ -25,6 +25,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 TRANSIT = None  # the region of a sample in no region (the transit letter)
+# round statuses in which every agent reached its target (a torque status still arrived)
+NOT_ARRIVED = ("timeout", "violated", "stalled", "interrupted")
 
 
 @dataclass
@@ -131,7 +133,7 @@ def executed_word(mission, plan, trace, *, kind="samples", letters=None, agents=
     for k in range(offset + n_sched):
         if k in by_index:
             s = _last_sample(trace, by_index[k])
-            if s < 0 or recs[by_index[k]].status != "ok":
+            if s < 0 or recs[by_index[k]].status in NOT_ARRIVED:
                 break  # a round that did not end in its targets reads no letter
             seq.append(joint[s])
             at.append(s)
@@ -159,7 +161,7 @@ def _plan_finished(mission, plan, recs, offset=0) -> bool:
         for k, (_, mv) in enumerate(schedule(mission, plan))
         if any(s != d for s, d in mv.values())
     ]
-    if any(r.status != "ok" for r in recs if r.index >= offset):
+    if any(r.status in NOT_ARRIVED for r in recs if r.index >= offset):
         return False
     if not moving:
         return True
