@@ -102,7 +102,11 @@ def bench_friction(args):
     # every run with the spec's own seed: the grid differs only in the varied parameters
     tasks = [type(t)(t.run, m.simulation.seed, t.mission, t.params, True, t.label) for t in tasks]
     engine = _engines(args.engine)[0]
-    res, wall = _run(tasks, engine, args.workers)
+    saved = ROOT / "out" / "bench" / "friction.json"
+    if args.replot:  # the table and plot again from the last run's results
+        res, wall = json.loads(saved.read_text()), 0.0
+    else:
+        res, wall = _run(tasks, engine, args.workers)
     print(f"{len(res)} runs of the paper spec in {wall:.1f} s wall on {engine}")
     rows = {}
     for r in res:
@@ -147,13 +151,13 @@ def _plot_friction(rows, scales, path):
         axes[0].plot(ok, dur, ls, color=color, label=lab)
         if bad:
             axes[0].scatter(bad, [0.0] * len(bad), marker="v", color=color, s=50)
-        ct = [cells[s][1]["max_abs_c_tilde"] or 0.0 for s in ok]
-        axes[1].plot(ok, ct, ls, color=color, label=lab)
+        cl = [cells[s][1]["min_clearance"] for s in ok]
+        axes[1].plot(ok, cl, ls, color=color, label=lab)
     for ax in axes:
         ax.set_xscale("log")
         ax.set_xlabel("friction × (paper's c_i)")
     axes[0].set_ylabel("simulated time to finish [s]\n(▼ at 0: run failed)")
-    axes[1].set_ylabel("max |c̃_i| over the run")
+    axes[1].set_ylabel("min clearance between links [m]")
     axes[1].set_yscale("log")
     axes[0].legend(fontsize=8)
     fig.suptitle(
@@ -177,6 +181,9 @@ def main(argv=None):
     f.add_argument("--scales", default="0.2,0.5,1,2,5,10,20")
     f.add_argument("--engine", choices=("pool", "dask"), default="pool")
     f.add_argument("--workers", type=int)
+    f.add_argument(
+        "--replot", action="store_true", help="table and plot from out/bench/friction.json"
+    )
     args = p.parse_args(argv)
     bench_random(args) if args.which == "random" else bench_friction(args)
 

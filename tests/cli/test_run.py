@@ -120,8 +120,13 @@ def test_paper_spec_end_to_end(tmp_path):
     summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
     assert summary["status"] == "ok" and summary["violation"] is None
     assert summary["complete"] is True
-    last = proc.stdout.strip().splitlines()[-1]
-    assert last.startswith(f"plots are in {out}/: workspace.png, beta.png")
+    lines = proc.stdout.strip().splitlines()
+    assert lines[-2].startswith(f"plots are in {out}/: workspace.png, beta.png")
+    # the last line: Spot's verdict on the executed run (issue 8)
+    assert lines[-1] == (
+        "verification (Spot): the executed run satisfies every task (a1, a2, a3, team)"
+    )
+    assert summary["verification"]["status"] == "satisfied"
     with np.load(out / "trace.npz") as z:
         beta, rounds = z["beta"], z["round"]
     assert len(summary["rounds"]) == len(np.unique(rounds))
