@@ -36,6 +36,7 @@ from ltlabs.sim.monitors import Monitor
 from ltlabs.sim.perturbation import Perturbation, lyapunov_applies
 from ltlabs.sim.recovery import (
     GOAL_SEED_STRIDE,
+    MAX_REPLANS,
     RETRIES,
     StallDetector,
     arrival_order,
@@ -164,6 +165,10 @@ def execute(
                 if not replan:
                     run.give_up(rr)
                     break
+                if run.replans >= MAX_REPLANS:
+                    run.give_up(rr, f"stalled again after {MAX_REPLANS} replans")
+                    break
+                run.replans += 1
                 new = run.replan(plan_rounds[k - 1 :], rr)
                 if new is None:
                     break
@@ -205,6 +210,7 @@ class Execution:
         self.violation = None
         self.partial = False
         self.t = 0.0
+        self.replans = 0
         self.index_offset = 0  # schedule indices of a replanned rest continue after the old ones
         self.current = None  # (ode, RoundRecord) of the attempt being integrated
 
@@ -234,6 +240,7 @@ class Execution:
         t_limit = self.t + self.sim.max_time_per_round
         self.start_round(sources, targets)
         attempt, queue, ended = 0, None, None
+        ode, y_end = None, np.concatenate([*self.q, *self.dq, self.c_hat])
         while True:
             if self.progress is not None:
                 self.progress(index, n_rounds, self.t)

@@ -40,6 +40,7 @@ import numpy as np
 
 RETRIES = ("new goals", "arrival order")
 CHECKS_PER_WINDOW = 20  # V samples per stall window
+MAX_REPLANS = 3  # per run: a stall that comes back after as many replans ends the run
 GOAL_SEED_STRIDE = 1009  # seed offset of the goal sampler per retry (a prime: no overlap)
 
 

@@ -149,8 +149,19 @@ def run_one(task: RunTask) -> dict:
     except LtlabsError as exc:
         out.update(status="no plan", error=str(exc), wall_seconds=time.perf_counter() - wall0)
         return out
-    trace = execute(m, plan)
-    ver = verify_trace(m, plan, trace)
+    try:
+        trace = execute(m, plan)
+        ver = verify_trace(m, plan, trace)
+    except Exception as exc:  # a bug in one run must not end the sweep: recorded as an error
+        import traceback
+
+        out.update(
+            status="error",
+            error=f"{type(exc).__name__}: {exc}",
+            traceback=traceback.format_exc(),
+            wall_seconds=time.perf_counter() - wall0,
+        )
+        return out
     kinds = [e.kind for e in trace.events]
     recs = trace.rounds
     out.update(

@@ -113,30 +113,35 @@ def test_a_stall_is_detected_and_recovered(saddle):
     assert "recovered" in kinds
     assert tr.violation is None and [r.status for r in tr.rounds] == ["ok"]
     stall = tr.events[0]
-    # independent check of the stall: over the window before it the agent was at rest
-    sel = (tr.t > stall.time - 5.0) & (tr.t <= stall.time)
-    speeds = np.linalg.norm(tr.dq["a1"][sel], axis=1)
-    assert speeds.max() < 0.05
-    assert np.ptp(tr.V[sel]) <= 1.5e-3 * abs(tr.V[sel][0])  # the 1e-3 threshold, sampled
-    # and it stopped on the line, short of the region it must not enter
-    x, y = tr.q["a1"][sel][-1][:2]
+    # independent check of the stall from the trace: at rest when it was found, V flat over
+    # the window before, stopped on the line short of the region it must not enter
+    before = np.flatnonzero(tr.t <= stall.time)
+    k = before[-1]
+    assert np.linalg.norm(tr.dq["a1"][k]) < 0.05
+    w = np.flatnonzero(tr.t >= tr.t[k] - 5.0)[0]
+    assert tr.V[w] - tr.V[k] <= 1.5e-3 * abs(tr.V[w])  # the 1e-3 threshold, sampled
+    x, y = tr.q["a1"][k][:2]
     assert abs(y) < 1e-6 and -5.0 < x < -2.0
+    assert stall.time < 40.0  # long before the 100 s round limit
     assert verify_trace(saddle, plan, tr)["status"] == "satisfied"
 
 
 @pytest.mark.slow
-def test_no_replan_without_retries_keeps_todays_timeout(saddle):
-    from dataclasses import replace
+def test_no_replan_ends_a_stalled_round_as_a_timeout_long_before_the_limit(saddle, monkeypatch):
+    """Without retries and with replanning off (``--no-replan``), a stall ends the run as
+    today's timeout, but at its detection rather than at the 100 s round limit."""
+    import importlib
 
     from ltlabs.planning import plan_mission
-    from ltlabs.sim import execute
 
-    m = replace(saddle, simulation=replace(saddle.simulation, max_time_per_round=12.0))
-    tr = execute(m, plan_mission(m), replan=False)
-    # the stall is found at about 5 + 5 s; the first retry runs into the 12 s round limit
-    assert [e.kind for e in tr.events][:2] == ["stall", "retry"]
+    ex = importlib.import_module("ltlabs.sim.execute")  # the module (ltlabs.sim.execute the name
+    monkeypatch.setattr(ex, "RETRIES", ())  # is the function re-exported by ltlabs.sim)
+    tr = ex.execute(saddle, plan_mission(saddle), replan=False)
+    assert [e.kind for e in tr.events] == ["stall"]
     assert tr.violation is not None and tr.violation.guarantee == "time limit"
+    assert "not recovered" in tr.violation.message
     assert tr.rounds[-1].status == "timeout"
+    assert tr.t[-1] < 40.0
 
 
 def test_replan_continues_the_task_from_the_reached_regions(paper_mission):
