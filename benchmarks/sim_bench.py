@@ -8,9 +8,10 @@ the paper's agent (2, 6, 12, 24 and 100 agents), planar arms of 2 and 3 links, a
 arm in a 3-D workspace, and TIAGo (``tiago_no_hand.urdf`` of example-robot-data; skipped with a
 note when that package is missing: ``pip install ltlabs[robots]``).
 
-Printed per scenario: agents, rounds, simulated s, wall s of ``execute`` (goals, integration,
-monitors, trace), RHS evaluations, µs per RHS (wall inside the right-hand side), real-time factor
-(simulated / wall) and status. Targets (issue 7): paper team ≤ 100 µs per RHS; 24 paper agents
+Printed per scenario: agents, rounds, simulated s, wall s and CPU s of ``execute`` (goals,
+integration, monitors, trace), RHS evaluations, µs per RHS (wall inside the right-hand side),
+real-time factors simulated / wall and simulated / CPU (the CPU figure moves less with the load
+of a shared machine) and status. Targets (issue 7): paper team ≤ 100 µs per RHS; 24 paper agents
 ≥ 10× real time; 100 paper agents ≥ 1×; every robot kind ≥ 2× on a two-agent swap.
 
     .venv/bin/python benchmarks/sim_bench.py [--quick] [--only NAME] [--method M]
@@ -137,9 +138,9 @@ def run(name, mission, plan, method):
             mission, simulation=dataclasses.replace(mission.simulation, method=method)
         )
     build_team(mission)  # robot models (URDF fitting) are built once per process, not timed
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     trace = execute(mission, plan)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     sim = sum(r.duration for r in trace.rounds)
     evals = sum(r.rhs_evaluations for r in trace.rounds)
     rhs_s = sum(r.rhs_seconds for r in trace.rounds)
@@ -148,7 +149,8 @@ def run(name, mission, plan, method):
     rounds = " + ".join(f"{r.duration:.1f}" for r in trace.rounds)
     print(
         f"{name:<16} {len(mission.agents):>3} {len(trace.rounds):>3} {sim:>8.1f} {wall:>8.2f} "
-        f"{evals:>8d} {1e6 * rhs_s / max(evals, 1):>8.0f} {sim / wall:>7.2f}x  {status:<12} "
+        f"{cpu:>8.2f} {evals:>8d} {1e6 * rhs_s / max(evals, 1):>8.0f} {sim / wall:>7.2f}x "
+        f"{sim / cpu:>7.2f}x  {status:<12} "
         f"rounds {rounds} s",
         flush=True,
     )
@@ -184,8 +186,8 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="one round, no 100-agent run")
     args = ap.parse_args(argv)
     print(
-        f"{'scenario':<16} {'N':>3} {'rnd':>3} {'sim [s]':>8} {'wall [s]':>8} "
-        f"{'rhs':>8} {'µs/rhs':>8} {'speed':>8}  status"
+        f"{'scenario':<16} {'N':>3} {'rnd':>3} {'sim [s]':>8} {'wall [s]':>8} {'cpu [s]':>8} "
+        f"{'rhs':>8} {'µs/rhs':>8} {'rt wall':>8} {'rt cpu':>8}  status"
     )
     for name, make in scenarios(args.quick):
         if args.only and args.only not in name:

@@ -395,9 +395,13 @@ class TeamController:
         c_hat : (N,) array
         """
         g, N = self.gains, self.N
-        kin = kin or [r.kinematics(qi) for r, qi in zip(self.robots, q, strict=True)]
-        centers = np.concatenate([k.centers for k in kin])
-        rotations = np.concatenate([k.rotations for k in kin])
+        if kin is None:
+            poses = [r.link_poses(qi) for r, qi in zip(self.robots, q, strict=True)]
+            centers = np.concatenate([p[0] for p in poses])
+            rotations = np.concatenate([p[1] for p in poses])
+        else:
+            centers = np.concatenate([k.centers for k in kin])
+            rotations = np.concatenate([k.rotations for k in kin])
         qa = np.concatenate(q)
         base = self.base0.copy()
         base[:, :2] = qa[self.base_idx].reshape(N, 2)
@@ -413,7 +417,7 @@ class TeamController:
         phi, dphi_dg, dphi_db = navigation(gamma, beta, k=g.k, rho=g.rho, E0=self.E0)
         w = dphi_db * beta  # coefficient of ∇ ln β_i in ∇φ_i
         grad_all = (dphi_dg[self.coord_agent] * 2.0 * self.scale2_all) * err
-        self._add_beta_gradient(grad_all, w, G_base, man_grad, near, B, kin)
+        self._add_beta_gradient(grad_all, w, G_base, man_grad, near, B, q, kin)
         tau_all, c_dot, qn = self._control_law(q, qa, np.concatenate(dq), c_hat, grad_all)
         return TeamEval(
             tau_all=tau_all,
@@ -550,7 +554,7 @@ class TeamController:
                 ln_beta[i] = _NEG_INF
         return man, man_grad
 
-    def _add_beta_gradient(self, grad, w, G_base, man_grad, near: _NearPairs, B, kin):
+    def _add_beta_gradient(self, grad, w, G_base, man_grad, near: _NearPairs, B, q, kin):
         """Add Σ_j w_j ∇_{q_i} ln β_j of every agent i to ``grad`` (team vector): the base
         factors through the base coordinates, the pair factors through the link frame
         Jacobians."""
@@ -575,12 +579,15 @@ class TeamController:
         Gw = np.concatenate([s * B.d_wa, s[:nl] * B.d_wb[:nl]])
         ag = self.link_agent[links]
         for i in np.unique(ag):
-            k_i = kin[i]
             mine = ag == i
             loc = links[mine] - self.l_off[i]
+            if kin is None:  # Jacobians of the acting links only
+                J_lin, J_ang = self.robots[i].link_jacobians(q[i], loc)
+            else:
+                J_lin, J_ang = kin[i].J_lin[loc], kin[i].J_ang[loc]
             grad[self.q_off[i] : self.q_off[i + 1]] += np.einsum(
-                "pdn,pd->n", k_i.J_lin[loc], Gc[mine]
-            ) + np.einsum("pwn,pw->n", k_i.J_ang[loc], Gw[mine])
+                "pdn,pd->n", J_lin, Gc[mine]
+            ) + np.einsum("pwn,pw->n", J_ang, Gw[mine])
 
     def _control_law(self, q, qa, v_all, c_hat, grad_all):
         """τ (eq. control law) and ĉ̇ (eq. adaptation law) of every agent, and ‖q_i‖."""

@@ -204,6 +204,28 @@ class Robot:
         base[:2] = q[:2]
         return Kinematics(H[:, :d, 3], H[:, :d, :d], J[:, :d], J[:, self._ang], base, self._J_base)
 
+    def link_poses(self, q) -> tuple[np.ndarray, np.ndarray]:
+        """Centres (L,d) and rotations (L,d,d) of the link ellipsoids: forward kinematics only
+        (the controller asks for Jacobians only of the links whose pair factors act)."""
+        model, data, d = self.model, self.data, self.dim
+        pin.forwardKinematics(model, data, np.asarray(q, dtype=float))
+        pin.updateFramePlacements(model, data)
+        H = np.empty((self._n_links, 4, 4))
+        oMf = data.oMf
+        for l, f in enumerate(self.link_frames):
+            H[l] = oMf[f].homogeneous
+        return H[:, :d, 3], H[:, :d, :d]
+
+    def link_jacobians(self, q, links) -> tuple[np.ndarray, np.ndarray]:
+        """J_lin (m,d,nq) and J_ang (m,w,nq) (LOCAL_WORLD_ALIGNED) of the links ``links``."""
+        model, data = self.model, self.data
+        pin.computeJointJacobians(model, data, np.asarray(q, dtype=float))
+        J = np.empty((len(links), 6, self.nq))
+        frames, jac = self.link_frames, pin.getFrameJacobian
+        for m, l in enumerate(links):
+            J[m] = jac(model, data, frames[l], LWA)
+        return J[:, : self.dim], J[:, self._ang]
+
     def ee_jacobian(self, q) -> np.ndarray:
         """The 6×nq LOCAL_WORLD_ALIGNED Jacobian J_i(q) of the end effector."""
         pin.computeJointJacobians(self.model, self.data, np.asarray(q, dtype=float))

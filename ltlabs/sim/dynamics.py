@@ -26,6 +26,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+import pinocchio as pin
 from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, OdeSolver, Radau
 from scipy.integrate._ivp.rk import RungeKutta
 
@@ -127,7 +128,9 @@ class TeamODE:
         tau = tau - self.friction(y)
         for i, r in enumerate(self.ctrl.robots):
             a, b = off[i], off[i + 1]
-            out[nq + a : nq + b] = r.forward_dynamics(y[a:b], y[nq + a : nq + b], tau[a:b])
+            # Robot.forward_dynamics without its input conversions and output copy (the
+            # result is copied into ``out`` at once): the contiguous slices go straight to ABA
+            out[nq + a : nq + b] = pin.aba(r.model, r.data, y[a:b], y[nq + a : nq + b], tau[a:b])
         out[2 * nq :] = ev.c_hat_dot
         self.rhs_seconds += time.perf_counter() - start
         if self.progress is not None and self.evaluations % 400 == 0:
