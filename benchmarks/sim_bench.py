@@ -94,7 +94,13 @@ def swap_scenario(n_agents: int, robot: RobotSpec = PAPER, *, dim=2, rounds=2, d
         (Region("p", (0.0,) * dim, 50.0, frozenset({"p"})),),
         (AgentSpec("p", robot, (0.0, 0.0), (), 10.0),),
     )
-    d_B = build_team(probe).d_B[0]
+    probe_team = build_team(probe)
+    d_B, n_joints = probe_team.d_B[0], probe_team.n[0] - 2
+    # first joint turned so the pair's links point away from each other (the paper agent's
+    # scenario of earlier versions: −1.2 and 1.9 rad), the others at 0
+    turn = n_joints and robot.model != "urdf"
+    ju = (-1.2,) + (0.0,) * (n_joints - 1) if turn else ()
+    jd = (1.9,) + (0.0,) * (n_joints - 1) if turn else ()
     z = (robot.base_height,) if dim == 3 else ()
     r = max(2.5, d_B + 1.5)
     h = r + d_B + 0.5  # A_k, B_k centres 2h apart: disjoint with a margin of 2 d̄_B + 1 m
@@ -112,8 +118,8 @@ def swap_scenario(n_agents: int, robot: RobotSpec = PAPER, *, dim=2, rounds=2, d
         y = (b - (bands - 1) / 2) * band
         regions.append(Region(f"A{k}", (x, y + h, *z), r, frozenset({f"A{k}"})))
         regions.append(Region(f"B{k}", (x, y - h, *z), r, frozenset({f"B{k}"})))
-        agents.append(AgentSpec(f"u{k}", robot, (x - off, y + h), (), d_con, (f"d{k}",)))
-        agents.append(AgentSpec(f"d{k}", robot, (x + off, y - h), (), d_con, (f"u{k}",)))
+        agents.append(AgentSpec(f"u{k}", robot, (x - off, y + h), ju, d_con, (f"d{k}",)))
+        agents.append(AgentSpec(f"d{k}", robot, (x + off, y - h), jd, d_con, (f"u{k}",)))
     far = max(math.hypot(abs(reg.center[0]) + r, abs(reg.center[1]) + r) for reg in regions)
     mission = Mission(
         name=f"swap-{n_agents}",
