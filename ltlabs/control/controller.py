@@ -41,6 +41,7 @@ from ltlabs.control.dbar import (
     pair_log_factors,
     reach,
     self_activation,
+    self_bar,
 )
 from ltlabs.control.navigation import navigation
 from ltlabs.control.params import Gains
@@ -222,10 +223,17 @@ class TeamController:
         rho = self.rho
         self.inter_rho = rho[self.inter_a] + rho[self.inter_b]
         self.self_rho = rho[self.self_a] + rho[self.self_b]
+        delta_ref = np.zeros(len(self.self_a))
         if len(self.self_a):
-            c_ref = np.concatenate([r.kinematics(np.zeros(r.nq)).centers for r in self.robots])
-            gap_ref = np.linalg.norm(c_ref[self.self_a] - c_ref[self.self_b], axis=1)
+            k_ref = [r.kinematics(np.zeros(r.nq)) for r in self.robots]
+            c_ref = np.concatenate([k.centers for k in k_ref])
+            R_ref = np.concatenate([k.rotations for k in k_ref])
+            sa, sb = self.self_a, self.self_b
+            gap_ref = np.linalg.norm(c_ref[sa] - c_ref[sb], axis=1)
             self.self_act = np.array([self_activation(act, x) for x in gap_ref - self.self_rho])
+            delta_ref = pair_barrier(
+                c_ref[sa], R_ref[sa], self.semi[sa], c_ref[sb], R_ref[sb], self.semi[sb]
+            ).value
         else:
             self.self_act = np.zeros(0)
         self.inter_bar = np.array(
@@ -236,8 +244,10 @@ class TeamController:
         )
         self.self_bar = np.array(
             [
-                activation_bar(_tup(self.semi[a]), _tup(self.semi[b]), 0.0, float(x))
-                for a, b, x in zip(self.self_a, self.self_b, self.self_act, strict=True)
+                self_bar(activation_bar(_tup(self.semi[a]), _tup(self.semi[b]), 0.0, float(x)), v)
+                for a, b, x, v in zip(
+                    self.self_a, self.self_b, self.self_act, delta_ref, strict=True
+                )
             ]
         )
         self.inter_act2 = (self.inter_rho + self.inter_act) ** 2

@@ -135,6 +135,15 @@ def self_activation(activation: float, reference_gap: float) -> float:
     return float(min(activation, 0.5 * reference_gap))
 
 
+def self_bar(bar: float, reference_value: float) -> float:
+    """Δ̄ of a pair of links of one agent: at most half the pair's barrier value in the reference
+    pose, so that the factor is saturated there even when the bounding spheres overlap at rest
+    (TIAGo: 15 of its 62 monitored pairs; with the plain Δ̄ they kept β_i ≈ 10⁻³ for good)."""
+    if reference_value > 0.0:
+        return float(min(bar, 0.5 * reference_value))
+    return float(bar)
+
+
 def _random_rotations(rng, n, dim):
     if dim == 2:
         th = rng.uniform(-np.pi, np.pi, n)

@@ -70,6 +70,8 @@ def round_summaries(trace: Trace) -> list[dict]:
             "min_clearance": _finite(rec.min_clearance),
             "min_connectivity_margin": _finite(rec.min_connectivity_margin),
             "rhs_evaluations": int(rec.rhs_evaluations),
+            "method": rec.method,
+            "stiffness": rec.stiffness,
             "min_beta": {},
             "max_tau": {},
             "c_tilde_final": {},

@@ -26,6 +26,7 @@ from ltlabs.errors import GuaranteeViolation
 from ltlabs.robots.team import build_team
 from ltlabs.sim.dynamics import TeamODE, accepting
 from ltlabs.sim.goals import goal_configurations
+from ltlabs.sim.integrator import choose_method
 from ltlabs.sim.monitors import Monitor
 from ltlabs.sim.trace import RoundRecord, Trace, Violation
 
@@ -177,6 +178,8 @@ class Execution:
             t_start=float(self.t),
             t_end=ts[-1],
             rhs_evaluations=ode.evaluations,
+            method=self.round_method,
+            stiffness=self.round_stiffness,
         )
         y_end = self.check_samples(ode, ts, ys, rr)
         q, dq, c_hat = ode.unpack(np.array(y_end))
@@ -236,11 +239,14 @@ class Execution:
         sim, t0 = self.sim, self.t
         y0 = np.concatenate([*self.q, *self.dq, self.c_hat])
         T = sim.max_time_per_round
+        # simulation.method, or RK45 / LSODA by the stiffness at the round start
+        self.round_method, self.round_stiffness = choose_method(self.method, ode, t0, y0)
+        ode.discard_pending()
         sol = solve_ivp(
             ode,
             (t0, t0 + T),
             y0,
-            method=accepting(self.method, ode),
+            method=accepting(self.round_method, ode),
             rtol=sim.rtol,
             atol=sim.atol,
             events=[self.arrival_event(targets), self.guarantee_event(ode)],

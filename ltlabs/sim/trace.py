@@ -39,6 +39,10 @@ class RoundRecord:
     tau_saturated: dict[str, int] = field(default_factory=dict)
     c_tilde_final: dict[str, float] = field(default_factory=dict)
     rhs_evaluations: int = 0
+    # the round's integrator (``simulation.method``, or chosen by ltlabs.sim.integrator) and the
+    # spectral radius [1/s] of the linearisation at the round start it was chosen on
+    method: str = ""
+    stiffness: float | None = None
 
     @property
     def duration(self) -> float:

@@ -46,7 +46,7 @@ BUILTIN_MODELS = ("paper", "planar_arm", "spatial_arm")
 URDF_BASES = ("planar",)
 ELLIPSOIDS_FROM = ("collision", "visual", "length")
 CONNECTIVITY = ("exists", "strict")
-METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
+METHODS = ("auto", "RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 
 _TOP = (
     "name",

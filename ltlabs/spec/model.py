@@ -164,7 +164,7 @@ class SimulationOptions:
     friction: tuple[tuple[str, float], ...] = ()
     suffix_repeats: int = 1
     max_time_per_round: float = 120.0
-    method: str = "RK45"  # measured fastest overall (docs/control.md)
+    method: str = "auto"  # RK45, or LSODA when the round is stiff (ltlabs.sim.integrator)
     rtol: float = 1e-6
     atol: float = 1e-8
     sample_dt: float = 0.05
