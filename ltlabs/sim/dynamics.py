@@ -142,11 +142,6 @@ class TeamODE:
         self._pending_norm.clear()
         self._pending_sat.clear()
 
-    def discard_pending(self):
-        """Forget the evaluations since the last accepted step (not part of the trajectory)."""
-        self._pending_norm.clear()
-        self._pending_sat.clear()
-
     def accept(self, last: int | None = None):
         """The integrator accepted a step: fold the ``last`` pending evaluations (all if None)
         into ``peak_tau`` and ``saturated``; drop the others (rejected trials)."""

@@ -243,7 +243,6 @@ class Execution:
         # simulation.method, or RK45 / LSODA by the stiffness at the round start
         self.round_method, self.round_stiffness = choose_method(self.method, ode, t0, y0)
         ode.discard_pending()  # the probes' perturbed states are no step of the trajectory
-        ode.discard_pending()
         sol = solve_ivp(
             ode,
             (t0, t0 + T),
