@@ -30,6 +30,16 @@ from ltlabs.sim.trace import Violation
 MIN_MANIPULABILITY = 1e-9
 
 
+def _link_ellipsoid(semi_axes, rotation, center) -> Ellipsoid:
+    """An :class:`Ellipsoid` of a link pose from Pinocchio (a proper rotation by construction)
+    without the constructor's RᵀR = I check, which costs more than coal's distance query."""
+    e = object.__new__(Ellipsoid)
+    object.__setattr__(e, "semi_axes", np.asarray(semi_axes, float))
+    object.__setattr__(e, "rotation", np.asarray(rotation, float))
+    object.__setattr__(e, "center", np.asarray(center, float))
+    return e
+
+
 @dataclass
 class SampleCheck:
     """Minima found on one sample, and the first violation (or None)."""
@@ -89,7 +99,7 @@ class Monitor:
         self.reg_bar = np.array([bars[(int(a), int(k))] for a, k in zip(links, ks, strict=True)])
 
     def _ell(self, centers, rotations, a):
-        return Ellipsoid(self.c.semi[a], rotations[a], centers[a])
+        return _link_ellipsoid(self.c.semi[a], rotations[a], centers[a])
 
     def check(self, t, centers, rotations, base, beta, manip, V) -> SampleCheck:
         """Check one sample (time ``t``) and return its minima and first violation."""
