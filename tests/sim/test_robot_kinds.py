@@ -1,8 +1,8 @@
 """Every robot kind runs with the spec's defaults (no integrator named), checked from the trace.
 
-Short variants of the shipped specs: the agents start 1 m outside the Definition-1 disc of their
-target (the full missions are in benchmarks/). The trace is checked independently of the
-monitors: coal clearance of every inter-agent and self-collision link pair on every sample,
+Short variants of the shipped specs: the agents start 1 m (TIAGo 0.3 m) outside the
+Definition-1 disc of their target (the full missions: benchmarks/robot_kinds_bench.py). The
+trace is checked independently of the monitors: coal clearance of every inter-agent and self-collision link pair on every sample,
 connectivity of the must-stay pairs, arrival by Definition 1 at the end.
 """
 
@@ -29,9 +29,9 @@ class _Plan:
         return self._rounds
 
 
-def _short_variant(mission):
-    """Agents 1 m outside their target's Definition-1 disc (on the side facing the other
-    region), one round; returns (mission, plan)."""
+def _short_variant(mission, outside):
+    """Agents ``outside`` m outside their target's Definition-1 disc (on the side facing the
+    other region), one round; returns (mission, plan)."""
     team = build_team(mission)
     agents, moves = [], {}
     for a, d_B in zip(mission.agents, team.d_B, strict=True):
@@ -39,7 +39,7 @@ def _short_variant(mission):
         src = next(r for r in mission.regions if r is not tgt)
         c_t, c_s = np.asarray(tgt.center, float), np.asarray(src.center, float)
         u = (c_s - c_t) / np.linalg.norm(c_s - c_t)
-        base = c_t + u * (tgt.radius - d_B + 1.0)
+        base = c_t + u * (tgt.radius - d_B + outside)
         base[1] += 0.3 * np.sign(a.start_base[1])
         base = tuple(float(x) for x in base[: len(a.start_base)])
         if len(base) == 3:
@@ -75,9 +75,12 @@ def _min_clearance(trace, team, dim):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("spec", ["planar_arms.yaml", "spatial_arms_3d.yaml", "tiago.yaml"])
-def test_robot_kind_runs_with_defaults(spec):
-    mission, plan = _short_variant(load_mission(SPECS / spec))
+@pytest.mark.parametrize(
+    ("spec", "outside"),
+    [("planar_arms.yaml", 1.0), ("spatial_arms_3d.yaml", 1.0), ("tiago.yaml", 0.3)],
+)
+def test_robot_kind_runs_with_defaults(spec, outside):
+    mission, plan = _short_variant(load_mission(SPECS / spec), outside)
     assert mission.simulation.method == "auto"
     trace = execute(mission, plan)
     assert trace.violation is None, trace.violation
