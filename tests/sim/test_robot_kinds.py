@@ -2,8 +2,9 @@
 
 Short variants of the shipped specs: the agents start 1 m (TIAGo 0.3 m) outside the
 Definition-1 disc of their target (the full missions: benchmarks/robot_kinds_bench.py). The
-trace is checked independently of the monitors: coal clearance of every inter-agent and self-collision link pair on every sample,
-connectivity of the must-stay pairs, arrival by Definition 1 at the end.
+trace is checked independently of the monitors: coal clearance of every inter-agent and
+self-collision link pair on every sample, connectivity of the must-stay pairs, arrival by
+Definition 1 at the end.
 """
 
 import dataclasses
