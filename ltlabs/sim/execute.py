@@ -178,6 +178,7 @@ class Execution:
             t_start=float(self.t),
             t_end=ts[-1],
             rhs_evaluations=ode.evaluations,
+            rhs_seconds=ode.rhs_seconds,
             method=self.round_method,
             stiffness=self.round_stiffness,
         )
@@ -241,7 +242,7 @@ class Execution:
         T = sim.max_time_per_round
         # simulation.method, or RK45 / LSODA by the stiffness at the round start
         self.round_method, self.round_stiffness = choose_method(self.method, ode, t0, y0)
-        ode.discard_pending()
+        ode.discard_pending()  # the probes' perturbed states are no step of the trajectory
         sol = solve_ivp(
             ode,
             (t0, t0 + T),
