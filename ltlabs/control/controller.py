@@ -250,8 +250,9 @@ class TeamController:
                 )
             ]
         )
-        self.inter_act2 = (self.inter_rho + self.inter_act) ** 2
-        self.self_act2 = (self.self_rho + self.self_act) ** 2
+        # F = 1 exactly from bounding-sphere gap 2 a_ab on (ltlabs.control.dbar)
+        self.inter_act2 = (self.inter_rho + 2.0 * self.inter_act) ** 2
+        self.self_act2 = (self.self_rho + 2.0 * self.self_act) ** 2
 
     def _build_sensing(self):
         """Agent pairs (i < j) in the order of the team's inter-agent link pairs, the range of
@@ -360,7 +361,7 @@ class TeamController:
         self.reg_link = np.array(rl_link, int)
         self.reg_k = np.array(rl_reg, int)
         self.reg_center = self.region_c[self.reg_k]
-        self.reg_act2 = (self.rho[self.reg_link] + self.region_r[self.reg_k] + act) ** 2
+        self.reg_act2 = (self.rho[self.reg_link] + self.region_r[self.reg_k] + 2.0 * act) ** 2
         self.reg_bar = np.array(
             [
                 activation_bar(_tup(self.semi[a]), None, float(self.region_r[k]), act)

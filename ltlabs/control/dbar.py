@@ -10,23 +10,24 @@ a pair skipped as "saturated" could have been unsaturated and β_i, φ_i jumped 
 
 What is implemented instead makes saturation hold **by construction**, without any bound on Δ:
 
-    F_ab = 1 − (1 − φ_a(Δ_ab / Δ̄_ab)) · w(g_ab / a_ab)
+    F_ab = 1 − (1 − φ_a(Δ_ab / Δ̄_ab)) · w((g_ab − a_ab) / a_ab)
 
 with g_ab = ‖c_a − c_b‖ − ρ_a − ρ_b the gap of the two bounding spheres (ρ the largest
 semi-axis), a_ab > 0 the pair's activation distance and w(u) = 1 − S(u) the C² quintic cutoff
 (S = ``phi_c``: w = 1 for u ≤ 0, w = 0 for u ≥ 1, w' = w'' = 0 at both ends). Claims:
 
-* F_ab = 1 exactly when g_ab ≥ a_ab, whatever Δ and whatever the orientations: the controller
+* F_ab = 1 exactly when g_ab ≥ 2 a_ab, whatever Δ and whatever the orientations: the controller
   skips exactly those pairs, and skipping is exact (no estimate involved);
-* F_ab = φ_a(Δ/Δ̄) when the bounding spheres meet (g ≤ 0), the only poses where the ellipsoids
-  can touch: the paper's factor is kept where it matters;
+* F_ab = φ_a(Δ/Δ̄), the paper's factor, while g_ab ≤ a_ab (in particular wherever the ellipsoids
+  can touch, g ≤ 0): the cutoff only replaces the tail that a sampled Δ̄ claimed, unsoundly, to
+  be saturated;
 * F_ab ≥ φ_a(Δ/Δ̄) > 0 on separated pairs, and F_ab = 0 iff Δ = 0 (contact needs g ≤ 0, where
   w = 1): β_i still vanishes exactly at contact;
 * F_ab is C² (φ_a is C² at its saturation, w at 0 and 1) and takes values in (0, 1];
 * beyond the sensing radius every inter-agent factor is 1: with R_i = d̄_Bi − s_min + ρ (a sound
   bound of how far a link's bounding sphere reaches from the base: the ellipsoid contains the
   ball of radius s_min around its centre, and d̄_B bounds every point of the agent),
-  ‖p_Bi − p_Bj‖ ≥ d_con implies g ≥ d_con − R_i − R_j ≥ a_ab, because a_ab is capped there
+  ‖p_Bi − p_Bj‖ ≥ d_con implies g ≥ d_con − R_i − R_j ≥ 2 a_ab, because a_ab is capped there
   (:func:`inter_activation`). The paper's Δ̃ is therefore not needed at all.
 
 Δ̄ is then only a scale (the paper allows any 0 < Δ̄): the smallest barrier value found over
@@ -75,8 +76,8 @@ def pair_log_factors(B, bar, ca, cb, rho_sum, act) -> PairFactors:
     """
     dc = ca - cb
     dist = np.sqrt(np.sum(dc * dc, axis=1))
-    # exactly 1 (w = 0) from the activation distance on, also under round-off
-    u_gap = np.where(dist >= rho_sum + act, 1.0, (dist - rho_sum) / act)
+    # exactly 1 (w = 0) from twice the activation distance on, also under round-off
+    u_gap = np.where(dist >= rho_sum + 2.0 * act, 1.0, (dist - rho_sum - act) / act)
     w, dw = cutoff(u_gap)
     f, fp = phi_a(B.value / bar)
     F = 1.0 - (1.0 - f) * w
@@ -108,8 +109,8 @@ def reach(robot) -> np.ndarray:
 
 
 def inter_activation(activation: float, d_con: float, reach_a: float, reach_b: float) -> float:
-    """a_ab of a pair of links of two agents: ``activation``, capped at d_con − R_a − R_b so that
-    every factor is exactly 1 while the agents are beyond the sensing radius.
+    """a_ab of a pair of links of two agents: ``activation``, capped at (d_con − R_a − R_b) / 2
+    so that every factor is exactly 1 while the agents are beyond the sensing radius.
 
     Raises ValueError when the sensing radius is too small for the two robots' reach.
     """
@@ -120,19 +121,19 @@ def inter_activation(activation: float, d_con: float, reach_a: float, reach_b: f
             f"{reach_a + reach_b:.3f} m from their bases, so links could touch with the agents "
             "beyond sensing range"
         )
-    return float(min(activation, room))
+    return float(min(activation, 0.5 * room))
 
 
 def self_activation(activation: float, reference_gap: float) -> float:
-    """a_ab of a pair of links of one agent: ``activation``, capped at half the pair's
-    bounding-sphere gap in the robot's reference pose (q = 0), so that a robot's own shape does
-    not keep the factor acting in its ordinary poses (a planar arm's base and second link are at
+    """a_ab of a pair of links of one agent: ``activation``, capped at a quarter of the pair's
+    bounding-sphere gap in the robot's reference pose (q = 0; the factor is then 1 from half that
+    gap on), so that a robot's own shape does not keep the factor acting in its ordinary poses (a planar arm's base and second link are at
     most 0.2 m apart, far below the 0.5 m default: with the full distance the factor stayed
     ≈ 8·10⁻⁴ for good and β_i ≈ 10⁻⁴). Pairs whose bounding spheres overlap at q = 0 keep
     ``activation``."""
     if reference_gap <= 0.0:
         return float(activation)
-    return float(min(activation, 0.5 * reference_gap))
+    return float(min(activation, 0.25 * reference_gap))
 
 
 def self_bar(bar: float, reference_value: float) -> float:

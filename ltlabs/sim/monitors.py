@@ -128,7 +128,7 @@ class Monitor:
         # window: near pairs, and pairs of agents just beyond the sensing radius
         window = np.full(len(self.pa), 10.0 * act)
         window[: self.n_inter] = np.maximum(window[: self.n_inter], c.d_con[ia, ib])
-        skipped = (~sensed | (lb >= self.pair_act)) & (lb < window) & sep
+        skipped = (~sensed | (lb >= 2.0 * self.pair_act)) & (lb < window) & sep
         chk = np.flatnonzero(skipped)
         dviol = None
         if chk.size:
@@ -169,7 +169,7 @@ class Monitor:
         # --- regions other than current and target
         al, ak = self.avoid_link, self.avoid_k
         gap = np.linalg.norm(centers[al] - c.region_c[ak], axis=1) - self.rho[al] - c.region_r[ak]
-        rchk = np.flatnonzero((gap >= act) & (gap < 10.0 * act))
+        rchk = np.flatnonzero((gap >= 2.0 * act) & (gap < 10.0 * act))
         if rchk.size and dviol is None:
             al_, ak_ = al[rchk], ak[rchk]
             B = pair_barrier(

@@ -77,7 +77,7 @@ def _active_pairs(ctrl, q):
     a, b = ctrl.inter_a, ctrl.inter_b
     v = pair_barrier(c[a], R[a], ctrl.semi[a], c[b], R[b], ctrl.semi[b]).value
     gap = np.linalg.norm(c[a] - c[b], axis=1) - ctrl.inter_rho
-    return int(np.sum((v < ctrl.inter_bar) & (gap < ctrl.inter_act)))
+    return int(np.sum((v < ctrl.inter_bar) & (gap < 2.0 * ctrl.inter_act)))
 
 
 def _local_team(ctrl, q, dq, c_hat):
@@ -194,7 +194,7 @@ def test_pairs_beyond_sensing_or_activation_are_saturated():
         a, b = ctrl.inter_a, ctrl.inter_b
         far = np.linalg.norm(base[ctrl.inter_ag_a] - base[ctrl.inter_ag_b], axis=1) > 5.0
         gap = np.linalg.norm(c[a] - c[b], axis=1) - ctrl.rho[a] - ctrl.rho[b]
-        skip = far | (gap >= ctrl.inter_act)
+        skip = far | (gap >= 2.0 * ctrl.inter_act)
         B = pair_barrier(c[a], R[a], ctrl.semi[a], c[b], R[b], ctrl.semi[b])
         lnF = pair_log_factors(B, ctrl.inter_bar, c[a], c[b], ctrl.inter_rho, ctrl.inter_act).ln
         assert np.all(lnF[skip] == 0.0)

@@ -102,8 +102,8 @@ def test_skipped_pair_is_saturated_at_its_worst_orientation(sa, sb):
     # The old rule (skip when the bounding spheres are ≥ activation apart, factor φ_a(Δ/Δ̄) with
     # Δ̄ the sampled minimum) is not sound: the worst orientation lies below the sampled Δ̄.
     assert delta_min < bar
-    # The factor used now is exactly 1 there, and at every larger gap
-    for gap in (act, 1.01 * act, 2 * act, 10 * act):
+    # The factor used now is exactly 1 from twice the activation gap on
+    for gap in (2 * act, 2.02 * act, 4 * act, 20 * act):
         ln_f, _ = _log_factor(x_worst, sa, sb, gap, bar, act)
         assert ln_f == 0.0
     # ... while it acts just inside the activation distance (so the test is not vacuous)
@@ -144,7 +144,7 @@ def test_factor_vanishes_exactly_at_contact(sa, sb):
 
 
 def test_log_factor_gradients_match_finite_differences():
-    """In the cutoff zone (0 < gap < activation) both Δ and the gap move F."""
+    """In the cutoff zone (activation < gap < 2 activation) both Δ and the gap move F."""
     rng = np.random.default_rng(2)
     for dim, (sa, sb) in ((2, CASES[0]), (3, CASES[2])):
         for _ in range(5):
@@ -152,7 +152,7 @@ def test_log_factor_gradients_match_finite_differences():
             Ra = _rot2(rng.uniform(-3, 3)) if dim == 2 else _rot3(rng.normal(size=3))
             Rb = _rot2(rng.uniform(-3, 3)) if dim == 2 else _rot3(rng.normal(size=3))
             u = rng.normal(size=dim)
-            cb = ca + u / np.linalg.norm(u) * (max(sa) + max(sb) + 0.25)
+            cb = ca + u / np.linalg.norm(u) * (max(sa) + max(sb) + 0.75)
             sa_, sb_ = np.array(sa), np.array(sb)
             bar = 10.0 * float(pair_barrier(ca, Ra, sa_, cb, Rb, sb_).value[0])
             rs, act = np.array([max(sa) + max(sb)]), np.array([0.5])
@@ -191,10 +191,10 @@ def test_reach_bounds_every_link_bounding_sphere(model, dim):
 
 def test_activation_distances():
     assert inter_activation(0.5, 8.0, 1.4, 1.4) == 0.5
-    assert inter_activation(0.5, 3.0, 1.4, 1.4) == pytest.approx(0.2)
+    assert inter_activation(0.5, 3.0, 1.4, 1.4) == pytest.approx(0.1)
     with pytest.raises(ValueError, match="sensing radius 2 m is too small"):
         inter_activation(0.5, 2.0, 1.4, 1.4)
-    assert self_activation(0.5, 0.2) == pytest.approx(0.1)
+    assert self_activation(0.5, 0.2) == pytest.approx(0.05)
     assert self_activation(0.5, 3.0) == 0.5
     assert self_activation(0.5, -0.1) == 0.5
     # a planar arm's base and second link: 0.2 m apart in the stretched pose

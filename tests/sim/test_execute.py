@@ -145,10 +145,8 @@ def test_spatial_arms_swap_in_3d():
         AgentSpec("a", arm, (-4.5, 0.5), (0.3, 0.4, 0.5), 10.0, ("b",)),
         AgentSpec("b", arm, (4.5, -0.5), (2.0, 0.4, 0.5), 10.0, ("a",)),
     )
-    # LSODA: the light links under λ = 10 make this system stiff (docs/control.md)
-    sim = SimulationOptions(
-        friction=(("a", 0.3), ("b", 0.3)), max_time_per_round=60, method="LSODA"
-    )
+    # no integrator named: the round's stiffness chooses it (docs/control.md, "Robot kinds")
+    sim = SimulationOptions(friction=(("a", 0.3), ("b", 0.3)), max_time_per_round=60)
     m = Mission("swap-3d", Workspace(12.0, 3), regions, agents, simulation=sim)
     trace = execute(m, _Plan([{"a": ("A", "B"), "b": ("B", "A")}], 1))
     assert trace.violation is None, trace.violation
