@@ -127,10 +127,11 @@ def inter_activation(activation: float, d_con: float, reach_a: float, reach_b: f
 def self_activation(activation: float, reference_gap: float) -> float:
     """a_ab of a pair of links of one agent: ``activation``, capped at a quarter of the pair's
     bounding-sphere gap in the robot's reference pose (q = 0; the factor is then 1 from half that
-    gap on), so that a robot's own shape does not keep the factor acting in its ordinary poses (a planar arm's base and second link are at
-    most 0.2 m apart, far below the 0.5 m default: with the full distance the factor stayed
-    ≈ 8·10⁻⁴ for good and β_i ≈ 10⁻⁴). Pairs whose bounding spheres overlap at q = 0 keep
-    ``activation``."""
+    gap on), so that a robot's own shape does not keep the factor acting in its ordinary poses
+    (a planar arm's base and second link are at most 0.2 m apart, far below the 0.5 m default:
+    with the full distance the factor stayed ≈ 8·10⁻⁴ for good and β_i ≈ 10⁻⁴). Pairs whose
+    bounding spheres overlap at q = 0 keep ``activation`` (their Δ̄ is capped: :func:`self_bar`).
+    """
     if reference_gap <= 0.0:
         return float(activation)
     return float(min(activation, 0.25 * reference_gap))
