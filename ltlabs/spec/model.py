@@ -125,7 +125,7 @@ class ControllerOptions:
     - ``E0``: the energy scale [J] of φ_i; for a round whose L_i exceeds ``stiff_length`` [m] it is
       E0 (L_i / ``stiff_length``)², so the stiffness near the goal, ∝ E0 / L_i², does not fade;
     - ``activation``: the bounding-sphere clearance [m] below which a link-pair or link-region
-      factor of β_i starts to act (farther pairs have factor exactly 1 and are skipped;
+      factor of β_i starts to act (pairs twice as far apart have factor exactly 1 and are skipped;
       :mod:`ltlabs.control.dbar`);
     - ``damping_rate_cap`` [1/s]: the fastest decay rate λ_i / m_k the damping may give a mode of
       inertia m_k (eigenvalue of M_i(q)); lighter modes get damping κ m_k instead of λ_i
