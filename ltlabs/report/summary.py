@@ -69,6 +69,8 @@ def round_summaries(trace: Trace) -> list[dict]:
             "min_beta": {},
             "max_tau": {},
             "c_tilde_final": {},
+            # accepted RHS evaluations whose τ the robot's torque_limit clipped (the simulator's)
+            "tau_saturated": {a: int(n) for a, n in getattr(rec, "tau_saturated", {}).items()},
         }
         if sel.size:
             for i, name in enumerate(trace.agents):
@@ -164,7 +166,8 @@ def format_table(summary: dict) -> str:
     """The per-round table ``ltlabs run`` prints: one line per round and agent; the round-wide
     columns on the round's first line: duration ``dur``, min signed clearance ``clear`` and min
     connectivity margin ``conn`` over the round. Per agent: ``move`` (source→target), min β_i,
-    max ‖τ_i‖ and c̃_i at the end of the round."""
+    max ‖τ_i‖ and c̃_i at the end of the round; when some robot's ``torque_limit`` clipped τ, a
+    last column ``τ clipped`` (accepted RHS evaluations clipped, per agent and round)."""
     head = (
         "round",
         "phase",
@@ -178,6 +181,9 @@ def format_table(summary: dict) -> str:
         "max‖τ_i‖",
         "c̃_i end",
     )
+    clipped = any(sum(r.get("tau_saturated", {}).values()) for r in summary["rounds"])
+    if clipped:
+        head = (*head, "τ clipped")
     rows = []
     for r in summary["rounds"]:
         for k, agent in enumerate(summary["agents"]):
@@ -197,10 +203,12 @@ def format_table(summary: dict) -> str:
                     _num(r["c_tilde_final"].get(agent), "+.4f"),
                 )
             )
+            if clipped:
+                rows[-1] = (*rows[-1], str(r.get("tau_saturated", {}).get(agent, 0)))
     widths = [
         max(len(h), *(len(row[c]) for row in rows)) if rows else len(h) for c, h in enumerate(head)
     ]
-    numeric = {3, 4, 5, 8, 9, 10}
+    numeric = {3, 4, 5, 8, 9, 10, 11}
 
     def line(cells):
         return "  ".join(

@@ -270,3 +270,19 @@ def test_a_plan_with_nothing_to_execute(tmp_path):
     assert summary["status"] == "ok" and summary["rounds"] == []
     assert summary["files"] == ["summary.json", "trace.npz"]
     assert format_table(summary).count("\n") == 1  # header and rule only
+
+
+def test_table_counts_clipped_torques_when_a_limit_clipped():
+    mission, plan, trace = make_mission(), make_plan(), make_trace(per_round=10)
+    from ltlabs.report import summary_dict
+
+    plain = format_table(summary_dict(mission, plan, trace))
+    assert "τ clipped" not in plain
+    trace.rounds[1].tau_saturated = {"a1": 0, "a2": 17, "a3": 0}
+    summary = summary_dict(mission, plan, trace)
+    assert summary["rounds"][1]["tau_saturated"] == {"a1": 0, "a2": 17, "a3": 0}
+    lines = format_table(summary).splitlines()
+    assert lines[0].rstrip().endswith("τ clipped")
+    row = next(line for line in lines[2:] if " a2 " in line and "p1→p2" in line)
+    assert row.rstrip().endswith(" 17")
+    assert all(line.rstrip().endswith(" 0") for line in lines[2:] if line not in (row,))
