@@ -49,13 +49,14 @@ LEGEND_COLUMNS = 8
 
 
 def agent_colors(n: int) -> list:
-    """One colour per agent (tab10, then tab20's light shades, cycled)."""
+    """One colour per agent: tab10 up to 10 agents, else tab20, tab20b and tab20c (60 distinct
+    colours), cycled beyond."""
     from matplotlib import colormaps
 
     if n <= 10:
         return [colormaps["tab10"](i) for i in range(n)]
-    cmap = colormaps["tab20"]
-    return [cmap((2 * i) % 20 + (i // 10) % 2) for i in range(n)]
+    pool = [colormaps[m](k) for m in ("tab20", "tab20b", "tab20c") for k in range(20)]
+    return [pool[i % len(pool)] for i in range(n)]
 
 
 def new_figure(width: float, height: float) -> Figure:
