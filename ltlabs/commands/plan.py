@@ -1,4 +1,5 @@
-"""``ltlabs plan SPEC [--json]``: an optimal connectivity-feasible team plan.
+"""``ltlabs plan SPEC [--json] [--time-limit S]``: a connectivity-feasible team plan, optimal or
+with a lower bound and gap.
 
 Exit codes: 0 a plan was found; 1 invalid spec; 2 no plan exists (status ``unsatisfiable`` or
 ``infeasible``, with the diagnosis); 130 interrupted (handled by :mod:`ltlabs.cli`).
@@ -47,7 +48,8 @@ def format_plan(mission: Mission, plan: TeamPlan) -> str:
         rows.append([str(k), part, *(cell(a, st) for a in agents)])
     widths = [max(len(r[c]) for r in rows) for c in range(len(rows[0]))]
     lines = [
-        f"{mission.name}: optimal team plan ({len(agents)} agents, {len(plan.groups)} "
+        f"{mission.name}: {'optimal ' if plan.optimality == 'exact' else ''}team plan "
+        f"({len(agents)} agent{'s' if len(agents) != 1 else ''}, {len(plan.groups)} "
         f"group{'s' if len(plan.groups) != 1 else ''}, connectivity: {plan.connectivity})"
     ]
     for r in rows:
@@ -63,17 +65,25 @@ def format_plan(mission: Mission, plan: TeamPlan) -> str:
         f"cost: prefix {c.prefix:.3f} + {c.suffix_weight:g} × suffix {c.suffix:.3f} = {c.total:.3f}"
     )
     if plan.optimality == "exact":
-        lines.append("optimality: exact (optimal over all region lassos)")
+        lines.append(
+            f"optimality: exact (optimal over all region lassos; lower bound "
+            f"{plan.lower_bound:.3f}, gap 0)"
+        )
     else:
         over = ",".join(a for g in plan.groups if g.optimality != "exact" for a in g.agents)
         lines.append(
-            f"optimality: product-lasso (optimal among lassos whose cycle closes in the product; "
-            f"the exact search ran out of budget for {over})"
+            f"optimality: bounded (lower bound {plan.lower_bound:.3f}, gap "
+            f"{100 * plan.gap:.1f} % of the groups' cost; not proven optimal for {over} "
+            f"within the time limit)"
         )
     for g in plan.groups:
+        if g.method == "anytime":
+            how = f"anytime search on the agents' own products, {g.product_states} states"
+        else:
+            how = f"product {g.product_states} states, {g.product_edges} edges"
         lines.append(
-            f"group {','.join(g.agents)}: {g.formula}  (product {g.product_states} states, "
-            f"{g.product_edges} edges; cost {g.cost.total:.3f})"
+            f"group {','.join(g.agents)}: {g.formula}  ({how}; cost {g.cost.total:.3f}, "
+            f"{g.optimality}, lower bound {g.lower_bound:.3f})"
         )
     lines.append(f"planned in {plan.seconds:.3f} s")
     return "\n".join(lines)
@@ -82,7 +92,7 @@ def format_plan(mission: Mission, plan: TeamPlan) -> str:
 def run_plan(args) -> int:
     mission = _load(args.spec)
     try:
-        plan = plan_mission(mission)
+        plan = plan_mission(mission, time_limit=getattr(args, "time_limit", None))
     except PlanningError as exc:
         if not args.json:
             raise

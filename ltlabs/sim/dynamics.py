@@ -9,11 +9,27 @@ Unknown friction (Assumption 1): f_i = c_i ‖q_i‖ R_i q̇_i with R_i a fixed 
 ‖f_i‖ = c_i ‖q_i‖ ‖q̇_i‖ exactly (the bound holds with equality) and f_i is not plain damping: half
 of it (cos 60°) dissipates, the rest couples the coordinates. The true c_i
 (``mission.simulation.friction_of(agent)``) is only known here, never to the controller.
+
+Actuators: a robot with ``torque_limit`` gets the controller's τ clipped per coordinate,
+|τ_k| ≤ limit_k, before ABA (the plant applies what the motors can give).
+
+Peak torques: every RHS evaluation's ‖τ_i‖ (commanded) and whether the limit clipped it are kept
+until the integrator accepts a step; :func:`accepting` wraps a solver so that, after each accepted
+step, the evaluations of that step are folded into ``peak_tau`` and ``saturated`` (explicit
+Runge–Kutta: the last ``n_stages`` evaluations, those of the accepted trial; implicit methods and
+LSODA: every evaluation since the previous step, Newton iterates and Jacobian columns included,
+so an upper bound).
 """
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
+from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, OdeSolver, Radau
+from scipy.integrate._ivp.rk import RungeKutta
+
+SOLVERS = {"RK45": RK45, "RK23": RK23, "DOP853": DOP853, "Radau": Radau, "BDF": BDF, "LSODA": LSODA}
 
 FRICTION_ANGLE = np.pi / 3
 
@@ -33,14 +49,32 @@ class TeamODE:
     def __init__(self, controller, c_true, progress=None):
         self.ctrl = controller
         self.c_true = np.asarray(c_true, float)
-        self.nq = nq = int(controller.q_off[-1])
-        self.R_all = np.zeros((nq, nq))  # block-diagonal R_i, one matvec for the team
-        for i, n in enumerate(controller.n):
-            sl = slice(controller.q_off[i], controller.q_off[i + 1])
-            self.R_all[sl, sl] = friction_mixing(n)
+        self.nq = int(controller.q_off[-1])
+        # R_i rotates coordinate pairs (a, a+1) of each agent: the team's pairs as index arrays
+        first = [
+            controller.q_off[i] + a for i, n in enumerate(controller.n) for a in range(0, n - 1, 2)
+        ]
+        self.rot_a = np.array(first, int)
+        self.rot_b = self.rot_a + 1
         self.c_coord = self.c_true[controller.coord_agent]
-        self.N = controller.N
+        self.N = N = controller.N
+        lims = [r.torque_limit for r in controller.robots]
+        self.tau_limit = (
+            None
+            if all(lim is None for lim in lims)
+            else np.concatenate(
+                [
+                    np.full(n, np.inf) if lim is None else lim
+                    for lim, n in zip(lims, controller.n, strict=True)
+                ]
+            )
+        )
+        self.peak_tau = np.zeros(N)  # max ‖τ_i‖ over the accepted steps' evaluations
+        self.saturated = np.zeros(N, int)  # accepted evaluations in which the limit clipped τ_i
+        self._pending_norm: list[np.ndarray] = []
+        self._pending_sat: list[np.ndarray] = []
         self.evaluations = 0
+        self.rhs_seconds = 0.0  # wall time inside __call__ (benchmarks: per-RHS cost)
         self.last_y = None
         self.last_eval = None
         self.progress = progress
@@ -55,7 +89,13 @@ class TeamODE:
         """f of every agent (team vector): f_i = c_i ‖q_i‖ R_i q̇_i (Assumption 1)."""
         nq, ca = self.nq, self.ctrl.coord_agent
         qn = np.sqrt(np.bincount(ca, weights=y[:nq] ** 2, minlength=self.N))
-        return (self.c_coord * qn[ca]) * (self.R_all @ y[nq : 2 * nq])
+        v = y[nq : 2 * nq]
+        Rv = v.copy()
+        a, b = self.rot_a, self.rot_b
+        c, s = np.cos(FRICTION_ANGLE), np.sin(FRICTION_ANGLE)
+        Rv[a] = c * v[a] - s * v[b]
+        Rv[b] = s * v[a] + c * v[b]
+        return (self.c_coord * qn[ca]) * Rv
 
     def evaluate(self, y):
         """The controller's evaluation at state ``y`` (cached for the last state: the events and
@@ -69,18 +109,56 @@ class TeamODE:
         return ev
 
     def __call__(self, t, y):
+        start = time.perf_counter()
         self.evaluations += 1
         ev = self.evaluate(y)
         nq, off = self.nq, self.ctrl.q_off
         out = np.empty_like(y)
         out[:nq] = y[nq : 2 * nq]
-        tau = ev.tau_all - self.friction(y)
+        tau = ev.tau_all
         if not np.all(np.isfinite(tau)):
             tau = np.where(np.isfinite(tau), tau, 0.0)  # outside D_i: the guarantee event stops
+        ca = self.ctrl.coord_agent
+        self._pending_norm.append(np.sqrt(np.bincount(ca, weights=tau * tau, minlength=self.N)))
+        if self.tau_limit is not None:
+            clipped = np.abs(tau) > self.tau_limit
+            self._pending_sat.append(np.bincount(ca, weights=clipped, minlength=self.N) > 0)
+            tau = np.clip(tau, -self.tau_limit, self.tau_limit)
+        tau = tau - self.friction(y)
         for i, r in enumerate(self.ctrl.robots):
             a, b = off[i], off[i + 1]
             out[nq + a : nq + b] = r.forward_dynamics(y[a:b], y[nq + a : nq + b], tau[a:b])
         out[2 * nq :] = ev.c_hat_dot
+        self.rhs_seconds += time.perf_counter() - start
         if self.progress is not None and self.evaluations % 400 == 0:
             self.progress(t)
         return out
+
+    def accept(self, last: int | None = None):
+        """The integrator accepted a step: fold the ``last`` pending evaluations (all if None)
+        into ``peak_tau`` and ``saturated``; drop the others (rejected trials)."""
+        norms = self._pending_norm if last is None else self._pending_norm[-last:]
+        if norms:
+            self.peak_tau = np.maximum(self.peak_tau, np.max(norms, axis=0))
+        if self._pending_sat:
+            sats = self._pending_sat if last is None else self._pending_sat[-last:]
+            self.saturated += np.sum(sats, axis=0)
+        self._pending_norm.clear()
+        self._pending_sat.clear()
+
+
+def accepting(method, ode: TeamODE) -> type[OdeSolver]:
+    """The solver class ``method`` (a name of :data:`SOLVERS` or an ``OdeSolver`` class) with a
+    hook that calls ``ode.accept`` after every accepted step."""
+    base = SOLVERS[method] if isinstance(method, str) else method
+    explicit_rk = issubclass(base, RungeKutta)
+
+    class Accepting(base):
+        def _step_impl(self):
+            ok, msg = super()._step_impl()
+            if ok:
+                ode.accept(self.n_stages if explicit_rk else None)
+            return ok, msg
+
+    Accepting.__name__ = f"Accepting{base.__name__}"
+    return Accepting

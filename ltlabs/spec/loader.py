@@ -74,7 +74,7 @@ _ROBOT_URDF = (
     "base_height",
     "torque_limit",
 )
-_PLANNER = ("suffix_weight", "stay_cost", "connectivity", "connectivity_margin")
+_PLANNER = ("suffix_weight", "stay_cost", "connectivity", "connectivity_margin", "time_limit")
 _CONTROLLER = (
     "k",
     "lambda",
@@ -87,6 +87,7 @@ _CONTROLLER = (
     "E0",
     "stiff_length",
     "activation",
+    "damping_rate_cap",
     "goal_clearance",
     "goal_connect_margin",
     "goal_min_manipulability",
@@ -100,6 +101,7 @@ _SIMULATION = (
     "atol",
     "sample_dt",
     "seed",
+    "torque_alarm",
 )
 
 # The paper's agent (Section V): one link of 1.0 m on an omnidirectional base, so d̄_B = 1.0 m.
@@ -640,6 +642,9 @@ class _Parser:
                 "planner.connectivity_margin",
                 kind="non-negative",
             ),
+            time_limit=self.number(
+                p.get("time_limit", d.time_limit), "planner.time_limit", kind="positive"
+            ),
         )
 
     def controller(self, value: object) -> ControllerOptions:
@@ -661,6 +666,7 @@ class _Parser:
             E0=get("E0", d.E0, "positive"),
             stiff_length=get("stiff_length", d.stiff_length, "positive"),
             activation=get("activation", d.activation, "positive"),
+            damping_rate_cap=get("damping_rate_cap", d.damping_rate_cap, "positive"),
             goal_clearance=get("goal_clearance", d.goal_clearance, "non-negative"),
             goal_connect_margin=get("goal_connect_margin", d.goal_connect_margin, "non-negative"),
             goal_min_manipulability=get(
@@ -707,4 +713,7 @@ class _Parser:
                 s.get("sample_dt", d.sample_dt), "simulation.sample_dt", kind="positive"
             ),
             seed=self.integer(s.get("seed", d.seed), "simulation.seed", minimum=0),
+            torque_alarm=self.number(
+                s.get("torque_alarm", d.torque_alarm), "simulation.torque_alarm", kind="positive"
+            ),
         )

@@ -97,12 +97,15 @@ class PlannerOptions:
     ``connectivity``: ``"exists"`` (goal configurations exist in the two target regions with bases
     within d_con − ``connectivity_margin``) or ``"strict"`` (paper Problem 1:
     ‖p_k'i − p_k'j‖ + r_k'i + r_k'j ≤ d_con).
+    ``time_limit``: seconds the planner may spend improving a plan it cannot prove optimal
+    (it then reports the plan with its lower bound and gap).
     """
 
     suffix_weight: float = 10.0
     stay_cost: float = 0.0
     connectivity: str = "exists"
     connectivity_margin: float = 0.1
+    time_limit: float = 20.0
 
 
 @dataclass(frozen=True)
@@ -122,7 +125,11 @@ class ControllerOptions:
     - ``E0``: the energy scale [J] of φ_i; for a round whose L_i exceeds ``stiff_length`` [m] it is
       E0 (L_i / ``stiff_length``)², so the stiffness near the goal, ∝ E0 / L_i², does not fade;
     - ``activation``: the bounding-sphere clearance [m] below which a link-pair or link-region
-      factor of β_i starts to act (farther pairs are saturated and skipped);
+      factor of β_i starts to act (farther pairs have factor exactly 1 and are skipped;
+      :mod:`ltlabs.control.dbar`);
+    - ``damping_rate_cap`` [1/s]: the fastest decay rate λ_i / m_k the damping may give a mode of
+      inertia m_k (eigenvalue of M_i(q)); lighter modes get damping κ m_k instead of λ_i
+      (:mod:`ltlabs.control.scaling`; never active for the paper's agent, whose fastest is 35.9);
     - ``goal_clearance``: the least clearance [m] between link ellipsoids of agents placed at
       their goal configurations; ``goal_connect_margin``: how far [m] inside d_con must-stay
       neighbours' goal bases lie; ``goal_min_manipulability``: the least det J Jᵀ of a goal.
@@ -139,6 +146,7 @@ class ControllerOptions:
     E0: float = 800.0
     stiff_length: float = 40.0
     activation: float = 0.5
+    damping_rate_cap: float = 40.0
     goal_clearance: float = 0.3
     goal_connect_margin: float = 0.2
     goal_min_manipulability: float = 1e-3
@@ -164,6 +172,8 @@ class SimulationOptions:
     atol: float = 1e-8
     sample_dt: float = 0.05
     seed: int = 0
+    # peak ‖τ_i‖ [N, N·m] above which a round's status is "torque alarm" (not "ok")
+    torque_alarm: float = 1e5
 
     def friction_of(self, agent: str, default: float = 0.0) -> float:
         return dict(self.friction).get(agent, default)

@@ -39,6 +39,7 @@ def test_every_field_is_a_spec_key_and_reaches_the_controller():
         "E0": 321.0,
         "stiff_length": 33.0,
         "activation": 0.4,
+        "damping_rate_cap": 25.0,
         "goal_clearance": 0.25,
         "goal_connect_margin": 0.15,
         "goal_min_manipulability": 2e-3,
@@ -55,6 +56,7 @@ def test_every_field_is_a_spec_key_and_reaches_the_controller():
     # the activation clearance sets which pairs are evaluated (bounding spheres + 0.4 m)
     rho = ctrl.rho
     assert ctrl.inter_act2 == pytest.approx((rho[ctrl.inter_a] + rho[ctrl.inter_b] + 0.4) ** 2)
+    assert ctrl.damping.lambda_ == 7.0 and ctrl.damping.rate_cap == 25.0
 
 
 def test_defaults_and_null_length():
