@@ -74,7 +74,7 @@ def round_summaries(trace: Trace) -> list[dict]:
             "max_tau": {},
             "c_tilde_final": {},
             # accepted RHS evaluations whose τ the robot's torque_limit clipped (the simulator's)
-            "tau_saturated": {a: int(n) for a, n in getattr(rec, "tau_saturated", {}).items()},
+            "tau_saturated": {a: int(n) for a, n in rec.tau_saturated.items()},
         }
         if sel.size:
             for i, name in enumerate(trace.agents):

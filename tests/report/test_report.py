@@ -278,7 +278,7 @@ def test_table_counts_clipped_torques_when_a_limit_clipped():
 
     plain = format_table(summary_dict(mission, plan, trace))
     assert "τ clipped" not in plain
-    trace.rounds[1].tau_saturated = {"a1": 0, "a2": 17, "a3": 0}
+    trace.rounds[1].tau_saturated = {"a1": 0, "a2": 17, "a3": 0}  # as the simulator records it
     summary = summary_dict(mission, plan, trace)
     assert summary["rounds"][1]["tau_saturated"] == {"a1": 0, "a2": 17, "a3": 0}
     lines = format_table(summary).splitlines()
