@@ -124,7 +124,9 @@ class TransitionSystem:
 
 def cost_matrix(centers: np.ndarray, stay_cost: float) -> np.ndarray:
     """C[k, k'] = ‖p_k' − p_k‖ for k ≠ k', ``stay_cost`` on the diagonal."""
-    c = np.linalg.norm(centers[:, None, :] - centers[None, :, :], axis=-1)
+    from scipy.spatial.distance import cdist
+
+    c = cdist(centers, centers) if len(centers) else np.zeros((0, 0))
     np.fill_diagonal(c, stay_cost)
     return c
 

@@ -12,7 +12,14 @@ A run (s0, q1)(s1, q2)… of the product visits an accepting state infinitely of
 L(s0) L(s1) … is accepted by B along the run q0 q1 q2 …. Only the part reachable from the
 initial states is built.
 
-For one agent the system is T_i (paper eq. (TS)): s ranges over regions. For a coupled group of
+For one agent the system is T_i (paper eq. (TS)): s ranges over regions. With stay cost 0 the
+product of one agent leaves out the edges between two *distinct* regions with the same label set
+L(s) ∩ AP (self-loops kept): in any lasso, a move x → y between such regions can be replaced by
+staying in x, which keeps the ω-word (same letter, so the same Büchi runs) and does not raise the
+cost (‖x − z‖ ≤ ‖x − y‖ + ‖y − z‖ for the next region z; the cycle is replaced lap by lap). So
+optimal costs are unchanged, and on a map of many regions most of which no task mentions the
+product has O(K · labelled regions) edges instead of K². (Not for groups: y may be needed to stay
+connected.) For a coupled group of
 agents the system is their synchronous product restricted to connectivity-feasible rounds: s
 ranges over the joint regions (k_1, …, k_m) that pass
 :func:`ltlabs.abstraction.feasibility.feasibility_matrix` for every must-stay pair of the group,
@@ -41,7 +48,7 @@ from ltlabs.logic.buchi import Buchi
 _BLOCK = 1 << 22
 #: Products larger than this are refused with a message: 24 bytes an edge while built, about as
 #: much again for the sparse matrices of the searches, so ≈ 0.5 GB at the limit.
-MAX_EDGES = 10_000_000
+MAX_EDGES = 25_000_000
 #: Joint regions enumerated at most. Every feasible joint region is a successor of every product
 #: state, so a product with n of them has at least n² edges: beyond √MAX_EDGES ≈ 3,200 it is
 #: refused anyway, and the enumeration itself (n × agents int64) must not exhaust memory first.
@@ -69,6 +76,8 @@ class System:
     #: L(π_k) of every region, and whether propositions read ``agent.label`` (a group)
     labels: tuple[frozenset[str], ...] = ()
     prefixed: bool = False
+    #: One agent with stay cost 0: no edges between distinct regions of one label set (below).
+    prune_same_label: bool = False
 
     def label_of(self, regions: Sequence[str], aps: Sequence[str]) -> frozenset[str]:
         """L(s) ∩ ``aps`` of the system state with these regions (one per agent)."""
@@ -114,7 +123,7 @@ def agent_system(ts: TransitionSystem, buchi: Buchi) -> System:
     """T_i as a :class:`System` (propositions are the plain region labels)."""
     k = len(ts.states)
     tuples = np.arange(k, dtype=np.int64)[:, None]
-    labels = [ts.label(r) for r in ts.states]
+    labels = list(ts.labels)
     val, vals = _valuations(tuples, (ts.agent,), labels, buchi.aps, prefixed=False)
     initial = np.array(sorted(ts.states.index(r) for r in ts.initial), dtype=np.int64)
     return System(
@@ -128,6 +137,7 @@ def agent_system(ts: TransitionSystem, buchi: Buchi) -> System:
         ts.cost_matrix(),
         tuple(labels),
         False,
+        ts.stay_cost == 0.0,
     )
 
 
@@ -192,7 +202,7 @@ def group_system(
     if extra:
         tuples = np.concatenate([tuples, np.array(extra, dtype=np.int64)])
         targets = np.concatenate([targets, np.zeros(len(extra), dtype=bool)])
-    labels = [tss[0].label(r) for r in regions]
+    labels = list(tss[0].labels)
     val, vals = _valuations(tuples, agents, labels, buchi.aps, prefixed=True)
     return System(
         agents,
@@ -367,6 +377,27 @@ class Product:
         return json.dumps(self.to_dict(), indent=1, ensure_ascii=False) + "\n"
 
 
+def _block(system, sid, q, s_sys, p_sys, q2, src_l, dst_l, cost_l) -> None:
+    """Edges (s, q) → (p, q2) for every source s and every (target, Büchi state) pair, in blocks
+    of at most :data:`_BLOCK` edges; round cost Σ_agents C[k_s, k_p]."""
+    if s_sys.size == 0 or p_sys.size == 0:
+        return
+    tuples = system.tuples
+    p_ids = sid[p_sys, q2]
+    s_ids = sid[s_sys, q]
+    p_tup = tuples[p_sys]
+    rows = max(1, _BLOCK // p_ids.size)
+    for lo in range(0, s_sys.size, rows):
+        blk = slice(lo, lo + rows)
+        s_tup = tuples[s_sys[blk]]
+        c = np.zeros((s_tup.shape[0], p_ids.size))
+        for a in range(tuples.shape[1]):
+            c += system.C[s_tup[:, a][:, None], p_tup[:, a][None, :]]
+        src_l.append(np.repeat(s_ids[blk], p_ids.size))
+        dst_l.append(np.tile(p_ids, s_tup.shape[0]))
+        cost_l.append(c.ravel())
+
+
 def build_product(system: System, buchi: Buchi, start: np.ndarray | None = None) -> Product:
     """The reachable part of ``system`` ⊗ ``buchi`` (module docstring), built with numpy.
 
@@ -396,11 +427,20 @@ def build_product(system: System, buchi: Buchi, start: np.ndarray | None = None)
     ts_, qs_ = np.nonzero(present)
     sid = np.full((m, q_n), -1, dtype=np.int64)
     sid[ts_, qs_] = np.arange(ts_.size)
-    tuples = system.tuples
-    n_agents = tuples.shape[1]
+    prune = system.prune_same_label
     if tgt.size:
-        out_deg = delta[:, lab[tgt], :].sum(axis=(1, 2))  # product successors per Büchi state
-        n_edges = int(present.sum(axis=0) @ out_deg)
+        if prune:  # per Büchi state and source label set: targets of another label set, + self
+            n_edges = 0
+            n_lab = len(system.valuations)
+            tgt_lab = np.bincount(lab[tgt], minlength=n_lab)
+            for q in np.flatnonzero(reach):
+                succ_q = delta[q].sum(axis=1)  # successors per label set entered
+                src_lab = np.bincount(lab[present[:, q]], minlength=n_lab)
+                to_all = int(succ_q @ tgt_lab)
+                n_edges += int(src_lab @ (to_all - succ_q * tgt_lab + succ_q))
+        else:
+            out_deg = delta[:, lab[tgt], :].sum(axis=(1, 2))  # product successors per Büchi state
+            n_edges = int(present.sum(axis=0) @ out_deg)
         if n_edges > MAX_EDGES:
             raise LtlabsError(
                 f"the product of {', '.join(system.agents)} would have {n_edges:,} edges "
@@ -417,19 +457,17 @@ def build_product(system: System, buchi: Buchi, start: np.ndarray | None = None)
         if i_t.size == 0:
             continue
         p_sys = tgt[i_t]
-        p_ids = sid[p_sys, q2]
-        s_ids = sid[s_sys, q]
-        p_tup = tuples[p_sys]
-        rows = max(1, _BLOCK // p_ids.size)
-        for lo in range(0, s_sys.size, rows):
-            blk = slice(lo, lo + rows)
-            s_tup = tuples[s_sys[blk]]
-            c = np.zeros((s_tup.shape[0], p_ids.size))
-            for a in range(n_agents):
-                c += system.C[s_tup[:, a][:, None], p_tup[:, a][None, :]]
-            src_l.append(np.repeat(s_ids[blk], p_ids.size))
-            dst_l.append(np.tile(p_ids, s_tup.shape[0]))
-            cost_l.append(c.ravel())
+        classes = np.unique(lab[s_sys]) if prune else [None]
+        for v in classes:
+            src = s_sys if v is None else s_sys[lab[s_sys] == v]
+            keep = slice(None) if v is None else lab[p_sys] != v
+            _block(system, sid, q, src, p_sys[keep], q2[keep], src_l, dst_l, cost_l)
+            if v is not None:  # staying: the self-loops of the sources
+                q_self = np.flatnonzero(delta[q][v])
+                for q3 in q_self.tolist():
+                    src_l.append(sid[src, q])
+                    dst_l.append(sid[src, q3])
+                    cost_l.append(system.C[src, src].astype(float))
     cat = lambda xs, dt: np.concatenate(xs).astype(dt) if xs else np.zeros(0, dt)  # noqa: E731
     return Product(
         system=system,
@@ -456,8 +494,8 @@ def product(ts: TransitionSystem, buchi: Buchi, start: np.ndarray | None = None)
     >>> p = product(transition_system(m, "r", d_bar=1.0), translate("F c"))
     >>> sorted(p.initial_states), sorted(p.accepting_states)
     ([('a', 1)], [('a', 0), ('b', 0), ('c', 0)])
-    >>> p.num_states, p.num_edges
-    (5, 15)
+    >>> p.num_states, p.num_edges   # 15 less a ↔ b in both Büchi states (same letter, module doc)
+    (5, 11)
     """
     return build_product(agent_system(ts, buchi), buchi, start)
 

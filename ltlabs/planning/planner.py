@@ -357,6 +357,20 @@ def shorten(prefix: list, cycle: list) -> tuple[list, list]:
     return prefix, cycle
 
 
+def drop_idle_rounds(prefix: list, cycle: list) -> tuple[list, list]:
+    """The lasso without rounds in which nobody moves (consecutive equal states, also around the
+    cycle). The ω-word changes only by stuttering, so a plan whose tasks are all stutter
+    invariant (Spot's ``is_stutter_invariant``: no X) stays accepted; the rounds are a subset of
+    the old ones (feasible), and the cost drops by the stays removed.
+
+    >>> drop_idle_rounds(["a", "a", "b"], ["b", "c", "c", "b"])
+    (['a', 'b'], ['c', 'b'])
+    """
+    pre = [x for t, x in enumerate(prefix) if t == 0 or x != prefix[t - 1]]
+    cyc = [x for t, x in enumerate(cycle) if x != cycle[t - 1]]  # cycle[-1] precedes cycle[0]
+    return pre, cyc or [cycle[-1]]
+
+
 def _cycle_accepted_from(prod: Product, q: int, cycle: Sequence[tuple[str, ...]]) -> bool:
     """Whether the Büchi automaton, started in state q, accepts the word L(cycle)^ω (Spot:
     :meth:`ltlabs.logic.buchi.Buchi.accepts`, ``parse_word(...).as_automaton()``)."""
@@ -847,6 +861,12 @@ def _anytime_group(mission, agents, tss, d_bars, hist, alone, relaxed, w, deadli
     names = tss[agents[0]].states
     rows = [tuple(names[k] for k in r) for r in best.regions]
     pre, cyc = shorten(rows[: best.n_prefix], rows[best.n_prefix :])
+    if all(
+        spot.is_stutter_invariant(parse_formula(mission.agent(a).task))
+        for a in agents
+        if mission.agent(a).task
+    ):
+        pre, cyc = drop_idle_rounds(pre, cyc)
     _check_plan(mission, agents, models, alone, tss, d_bars, pre, cyc, hist)
     fake = _JointCost(tss[agents[0]])
     cost = fake.cost(pre, cyc, w)
