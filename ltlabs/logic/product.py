@@ -12,16 +12,17 @@ A run (s0, q1)(s1, q2)… of the product visits an accepting state infinitely of
 L(s0) L(s1) … is accepted by B along the run q0 q1 q2 …. Only the part reachable from the
 initial states is built.
 
-For one agent the system is T_i (paper eq. (TS)): s ranges over regions. With stay cost 0 the
-product of one agent leaves out the edges between two *distinct* regions with the same label set
-L(s) ∩ AP (self-loops kept): in any lasso, a move x → y between such regions can be replaced by
-staying in x, which keeps the ω-word (same letter, so the same Büchi runs) and does not raise the
-cost (‖x − z‖ ≤ ‖x − y‖ + ‖y − z‖ for the next region z; the cycle is replaced lap by lap). So
-optimal costs are unchanged, and on a map of many regions most of which no task mentions the
-product has O(K · labelled regions) edges instead of K². (Not for groups: y may be needed to stay
-connected.) For a coupled group of
-agents the system is their synchronous product restricted to connectivity-feasible rounds: s
-ranges over the joint regions (k_1, …, k_m) that pass
+For one agent the system is T_i (paper eq. (TS)): s ranges over regions. With ``prune=True``
+(what the planner uses) and stay cost 0, the product of one agent leaves out the edges between
+two *distinct* regions with the same label set L(s) ∩ AP (self-loops kept): in any lasso, a move
+x → y between such regions can be replaced by staying in x, which keeps the ω-word (same letter,
+so the same Büchi runs) and does not raise the cost (‖x − z‖ ≤ ‖x − y‖ + ‖y − z‖ for the next
+region z; the cycle is replaced lap by lap). So optimal costs are unchanged, and on a map of many
+regions, most of which no task mentions, the product has O(K · labelled regions) edges instead of
+K². (Not for groups: y may be needed to stay connected.)
+
+For a coupled group of agents the system is their synchronous product restricted to
+connectivity-feasible rounds: s ranges over the joint regions (k_1, …, k_m) that pass
 :func:`ltlabs.abstraction.feasibility.feasibility_matrix` for every must-stay pair of the group,
 every agent moves in every round, L(s) = {agent.label} and the cost of a round is
 Σ_i C[k_i, k'_i]. A round's feasibility depends only on where it ends, so every state has the
@@ -76,7 +77,8 @@ class System:
     #: L(π_k) of every region, and whether propositions read ``agent.label`` (a group)
     labels: tuple[frozenset[str], ...] = ()
     prefixed: bool = False
-    #: One agent with stay cost 0: no edges between distinct regions of one label set (below).
+    #: One agent with stay cost 0, ``prune=True``: no edges between distinct regions of one label
+    #: set (module docstring).
     prune_same_label: bool = False
 
     def label_of(self, regions: Sequence[str], aps: Sequence[str]) -> frozenset[str]:
@@ -137,7 +139,6 @@ def agent_system(ts: TransitionSystem, buchi: Buchi) -> System:
         ts.cost_matrix(),
         tuple(labels),
         False,
-        ts.stay_cost == 0.0,
     )
 
 
@@ -482,7 +483,9 @@ def build_product(system: System, buchi: Buchi, start: np.ndarray | None = None)
     )
 
 
-def product(ts: TransitionSystem, buchi: Buchi, start: np.ndarray | None = None) -> Product:
+def product(
+    ts: TransitionSystem, buchi: Buchi, start: np.ndarray | None = None, *, prune: bool = False
+) -> Product:
     """T_i ⊗ B_i (Baier & Katoen Def. 4.62; T_i of paper eq. (TS)).
 
     >>> from ltlabs.spec.model import AgentSpec, Mission, Region, RobotSpec, Workspace
@@ -494,10 +497,14 @@ def product(ts: TransitionSystem, buchi: Buchi, start: np.ndarray | None = None)
     >>> p = product(transition_system(m, "r", d_bar=1.0), translate("F c"))
     >>> sorted(p.initial_states), sorted(p.accepting_states)
     ([('a', 1)], [('a', 0), ('b', 0), ('c', 0)])
-    >>> p.num_states, p.num_edges   # 15 less a ↔ b in both Büchi states (same letter, module doc)
-    (5, 11)
+    >>> p.num_states, p.num_edges
+    (5, 15)
+    >>> product(transition_system(m, "r", d_bar=1.0), translate("F c"), prune=True).num_edges
+    11
     """
-    return build_product(agent_system(ts, buchi), buchi, start)
+    system = agent_system(ts, buchi)
+    system.prune_same_label = prune and ts.stay_cost == 0.0
+    return build_product(system, buchi, start)
 
 
 def team_product(

@@ -287,13 +287,15 @@ def group_product(
     mode: str | None = None,
     history: Mapping[str, Sequence[str]] | None = None,
     time_limit: float | None = None,
+    prune: bool = False,
 ) -> Product:
     """The product a group plans on. One agent without the team task: T_i ⊗ B_i. Otherwise the
     synchronous product restricted to rounds feasible for ``pairs`` (default: the group's
     must-stay pairs) ⊗ B of :func:`group_formula`.
 
     ``history`` (agent → regions visited, the current one last; ``tss`` start there) starts the
-    automaton in the states reached by reading it (replanning)."""
+    automaton in the states reached by reading it (replanning). ``prune``: one agent's product
+    without moves between regions of one label set (:func:`ltlabs.logic.product.product`)."""
     f = group_formula(mission, agents, tasks=tasks, team=team)
     kw = {"time_limit": time_limit} if time_limit is not None else {}
     single = len(agents) == 1 and not _has_team_task(mission, agents, team)
@@ -302,7 +304,7 @@ def group_product(
     if history:
         start = buchi.states_after(_letters(mission, agents, history, prefixed=not single))
     if single:
-        return product(tss[agents[0]], buchi, start)
+        return product(tss[agents[0]], buchi, start, prune=prune)
     if pairs is None:
         pairs = [p for p in must_stay_pairs(mission) if p[0] in agents and p[1] in agents]
     feas = {(i, j): feasibility_matrix(mission, d_bars, i, j, mode) for i, j in pairs}
@@ -705,6 +707,7 @@ def plan_mission(
                 team=False,
                 history=_sub(hist, (a,)),
                 time_limit=max(1.0, deadline - time.perf_counter()),
+                prune=True,
             )
             res = _solve(prod, w, exact=True, deadline=deadline)
             if res is None:
@@ -1014,7 +1017,7 @@ def _dilated_bounds(mission, agents, tss, d_bars, hist, w, deadline) -> dict[str
             past = [hist[j][t] for t in range(len(hist[j]))] if hist else [sorted(ts.initial)[0]]
             letters = [set(mission.region(r).labels) | set(ren.values()) for r in past]
             start = buchi.states_after(letters)
-            res = _solve(product(ts2, buchi, start), w, exact=True, deadline=deadline)
+            res = _solve(product(ts2, buchi, start, prune=True), w, exact=True, deadline=deadline)
             if res is None:  # cannot happen when the group has a plan; no bound from it
                 continue
             out[j] = max(out.get(j, 0.0), res.lower_bound)
