@@ -15,7 +15,7 @@ from test_planner import _brute_force, _feasible, _mission, _ren
 import ltlabs.planning.planner as planner
 from ltlabs.abstraction import round_feasible
 from ltlabs.errors import LtlabsError
-from ltlabs.logic import translate
+from ltlabs.logic import product, translate
 from ltlabs.planning import must_stay_pairs, plan_mission
 from ltlabs.planning.families import chain_spec, team_spec
 from ltlabs.spec import parse_mission
@@ -149,3 +149,47 @@ def test_forest_matching_against_all_matchings():
                 if len(ends) == len(set(ends)):
                     best = max(best, sum(gains[e] for e in sub))
         assert _forest_matching(names, gains) == pytest.approx(best)
+
+
+def test_pruned_single_agent_product_keeps_the_optimum():
+    """Leaving out moves between distinct regions of one label set (stay cost 0) keeps the
+    optimal cost: checked against the full product on random formulas over maps where several
+    regions share labels (or have none a task mentions)."""
+    import random
+
+    import numpy as np
+
+    from ltlabs.abstraction import transition_system
+    from ltlabs.planning.planner import _solve
+    from ltlabs.spec.model import AgentSpec, Mission, Region, RobotSpec, Workspace
+
+    rng = random.Random(5)
+    gen = spot.randltl(["a", "b", "c"], seed=3, tree_size=(4, 10), simplify=3)
+    checked = fewer = 0
+    for f in gen:
+        if checked == 12:
+            break
+        regions = tuple(
+            Region(
+                f"x{i}",
+                (rng.uniform(-20, 20), rng.uniform(-20, 20)),
+                1.0,
+                frozenset(rng.sample(["a", "b", "c"], rng.choice((0, 0, 1, 2)))),
+            )
+            for i in range(7)
+        )
+        ag = AgentSpec("r", RobotSpec(), regions[0].center, (0.0,), 8.0, (), str(f))
+        m = Mission("m", Workspace(40.0, 2), regions, (ag,))
+        ts = transition_system(m, "r", d_bar=0.5)
+        b = translate(f)
+        full, pruned = product(ts, b), product(ts, b, prune=True)
+        a, z = _solve(full, 3.0, exact=True), _solve(pruned, 3.0, exact=True)
+        assert (a is None) == (z is None)
+        if a is None:
+            continue
+        assert pruned.num_edges <= full.num_edges
+        fewer += pruned.num_edges < full.num_edges
+        assert z.cost.total == pytest.approx(a.cost.total, abs=1e-6), str(f)
+        assert np.isfinite(a.cost.total)
+        checked += 1
+    assert checked == 12 and fewer >= 6  # the pruning is exercised
