@@ -63,10 +63,35 @@ _REGION = ("center", "radius", "labels")
 _AGENT = ("robot", "start", "sensing_radius", "connected_to", "task")
 _START = ("base", "joints")
 _LINK = ("length", "mass", "width", "pad")
-_ROBOT_BUILTIN = ("model", "links", "base_semi_axes", "base_mass", "base_height")
-_ROBOT_URDF = ("urdf", "base", "ellipsoids_from", "base_semi_axes", "base_mass", "base_height")
+_ROBOT_BUILTIN = ("model", "links", "base_semi_axes", "base_mass", "base_height", "torque_limit")
+_ROBOT_URDF = (
+    "urdf",
+    "example",
+    "base",
+    "ellipsoids_from",
+    "base_semi_axes",
+    "base_mass",
+    "base_height",
+    "torque_limit",
+)
 _PLANNER = ("suffix_weight", "stay_cost", "connectivity", "connectivity_margin", "time_limit")
-_CONTROLLER = ("k", "lambda", "rho", "sigma", "c_hat0", "epsilon")
+_CONTROLLER = (
+    "k",
+    "lambda",
+    "rho",
+    "sigma",
+    "c_hat0",
+    "epsilon",
+    "length",
+    "length_factor",
+    "E0",
+    "stiff_length",
+    "activation",
+    "damping_rate_cap",
+    "goal_clearance",
+    "goal_connect_margin",
+    "goal_min_manipulability",
+)
 _SIMULATION = (
     "friction",
     "suffix_repeats",
@@ -76,6 +101,7 @@ _SIMULATION = (
     "atol",
     "sample_dt",
     "seed",
+    "torque_alarm",
 )
 
 # The paper's agent (Section V): one link of 1.0 m on an omnidirectional base, so d̄_B = 1.0 m.
@@ -312,7 +338,7 @@ class _Parser:
             return RobotSpec(model="paper", links=default_links("paper"))
         if isinstance(value, str):  # shorthand: robot: planar_arm
             value = {"model": value}
-        if isinstance(value, Mapping) and "urdf" in value:
+        if isinstance(value, Mapping) and ("urdf" in value or "example" in value):
             return self.urdf_robot(value, loc, dim)
         if isinstance(value, Mapping):
             for key in value:
@@ -325,18 +351,29 @@ class _Parser:
         links = default_links(model)
         if "links" in r:
             links = self.links(r["links"], f"{loc}.links", model)
-        return RobotSpec(model=model, links=links, **self.base_fields(r, loc, dim))
+        fields = self.base_fields(r, loc, dim, n_coordinates=2 + len(links))
+        return RobotSpec(model=model, links=links, **fields)
 
     def urdf_robot(self, value: Mapping, loc: str, dim: int) -> RobotSpec:
         r = self.mapping(value, loc, _ROBOT_URDF)
-        urdf = r["urdf"]
+        if "urdf" in r and "example" in r:
+            raise self.fail(
+                loc, "give either 'urdf' (a file) or 'example' (a robot name), not both"
+            )
+        key = "urdf" if "urdf" in r else "example"
+        urdf = r[key]
         if dim != 3:
-            raise self.fail(f"{loc}.urdf", f"a URDF robot needs workspace.dim 3, got {dim}")
-        if not isinstance(urdf, str) or not urdf:
+            raise self.fail(f"{loc}.{key}", f"a URDF robot needs workspace.dim 3, got {dim}")
+        if key == "example":
+            path = self.example_urdf(urdf, f"{loc}.example")
+        elif not isinstance(urdf, str) or not urdf:
             raise self.fail(f"{loc}.urdf", f"expected a path to a URDF file, got {_show(urdf)}")
-        path = Path(urdf).expanduser()
-        if not path.is_absolute():
-            path = Path(self.source).resolve().parent / path
+        elif urdf.startswith("package://"):
+            path = self.package_urdf(urdf, f"{loc}.urdf")
+        else:
+            path = Path(urdf).expanduser()
+            if not path.is_absolute():
+                path = Path(self.source).resolve().parent / path
         if path.is_dir():
             raise self.fail(f"{loc}.urdf", f"is a directory, expected a URDF file: {str(path)!r}")
         if not path.is_file():
@@ -352,8 +389,32 @@ class _Parser:
             **self.base_fields(r, loc, dim),
         )
 
-    def base_fields(self, r: dict, loc: str, dim: int) -> dict:
+    def example_urdf(self, name: object, loc: str) -> Path:
+        from ltlabs.spec.packages import resolve_example
+
+        if not isinstance(name, str) or not name:
+            raise self.fail(
+                loc, f"expected the name of an example-robot-data robot, got {_show(name)}"
+            )
+        try:
+            return resolve_example(name)
+        except LookupError as exc:
+            raise self.fail(loc, str(exc)) from None
+
+    def package_urdf(self, uri: str, loc: str) -> Path:
+        from ltlabs.spec.packages import resolve_package_uri
+
+        try:
+            return resolve_package_uri(uri)
+        except LookupError as exc:
+            raise self.fail(loc, str(exc)) from None
+
+    def base_fields(self, r: dict, loc: str, dim: int, n_coordinates: int | None = None) -> dict:
         out: dict = {}
+        if "torque_limit" in r:
+            out["torque_limit"] = self.torque_limit(
+                r["torque_limit"], f"{loc}.torque_limit", n_coordinates
+            )
         if "base_semi_axes" in r:
             axes = r["base_semi_axes"]
             sub = f"{loc}.base_semi_axes"
@@ -382,6 +443,20 @@ class _Parser:
                 r["base_height"], f"{loc}.base_height", kind="non-negative"
             )
         return out
+
+    def torque_limit(self, value: object, loc: str, count: int | None):
+        """One positive number, or one per coordinate of q (``count``; None: a URDF robot, whose
+        count is checked when the model is built)."""
+        if _is_number(value):
+            return self.number(value, loc, kind="positive")
+        what = f"{count} numbers (base x, base y, then one per joint)" if count else "numbers"
+        if not isinstance(value, (list, tuple)) or not value:
+            raise self.fail(
+                loc, f"expected a positive number or a list of {what}, got {_show(value)}"
+            )
+        if count is not None and len(value) != count:
+            raise self.fail(loc, f"expected {what}, got {len(value)}")
+        return tuple(self.number(v, f"{loc}[{n}]", kind="positive") for n, v in enumerate(value))
 
     def links(self, value: object, loc: str, model: str) -> tuple[LinkSpec, ...]:
         if not isinstance(value, (list, tuple)) or not value:
@@ -586,6 +661,17 @@ class _Parser:
             sigma=get("sigma", d.sigma, "positive"),
             c_hat0=get("c_hat0", d.c_hat0, "non-negative"),
             epsilon=get("epsilon", d.epsilon, "positive"),
+            length=None if c.get("length") is None else get("length", d.length, "positive"),
+            length_factor=get("length_factor", d.length_factor, "positive"),
+            E0=get("E0", d.E0, "positive"),
+            stiff_length=get("stiff_length", d.stiff_length, "positive"),
+            activation=get("activation", d.activation, "positive"),
+            damping_rate_cap=get("damping_rate_cap", d.damping_rate_cap, "positive"),
+            goal_clearance=get("goal_clearance", d.goal_clearance, "non-negative"),
+            goal_connect_margin=get("goal_connect_margin", d.goal_connect_margin, "non-negative"),
+            goal_min_manipulability=get(
+                "goal_min_manipulability", d.goal_min_manipulability, "positive"
+            ),
         )
 
     def simulation(self, value: object, agents: list[str]) -> SimulationOptions:
@@ -627,4 +713,7 @@ class _Parser:
                 s.get("sample_dt", d.sample_dt), "simulation.sample_dt", kind="positive"
             ),
             seed=self.integer(s.get("seed", d.seed), "simulation.seed", minimum=0),
+            torque_alarm=self.number(
+                s.get("torque_alarm", d.torque_alarm), "simulation.torque_alarm", kind="positive"
+            ),
         )
