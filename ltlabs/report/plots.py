@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.collections import EllipseCollection, PatchCollection
+from matplotlib.collections import EllipseCollection, LineCollection, PatchCollection
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
@@ -334,9 +334,9 @@ def workspace_figure(mission, trace: Trace) -> Figure:
     what = "base paths; links at the round's start (dashed) and end (filled)"
     if three_d:
         what += "; top view xy over side view xz (shadows)"
-    title = wrap(f"{mission.name}: {what}", ncols * (side + 0.75), TITLE_PT)
-    top = 0.15 + text_height(title, TITLE_PT) + 0.1 + text_height("x", PANEL_PT)
     width_in = 0.8 + ncols * side + 0.75 * (ncols - 1) + 0.25  # grid()'s default margins
+    title = wrap(f"{mission.name}: {what}", width_in - 0.3, TITLE_PT)
+    top = 0.15 + text_height(title, TITLE_PT) + 0.1 + text_height("x", PANEL_PT)
     bottom = 0.5 + (0.0 if inside else legend_rows_height(trace.agents, width_in))
     if three_d:
         z_lo, z_hi, ratio = side_view_limits(mission, trace, x_half)
@@ -367,9 +367,10 @@ def workspace_figure(mission, trace: Trace) -> Figure:
                 ax, trace, idx[0], colors, plane, facecolors="none", lw=1.0, ls="--", zorder=3
             )
             ellipse_collection(ax, trace, idx[-1], colors, plane, alpha=0.75, lw=0.5, zorder=4)
-            for i in range(N):
-                pth = trace.link_center[idx, bases[i]]
-                ax.plot(pth[:, plane[0]], pth[:, plane[1]], color=colors[i], lw=1.2, zorder=2)
+            paths = trace.link_center[idx][:, bases][:, :, list(plane)]  # (samples, N, 2)
+            ax.add_collection(
+                LineCollection(list(np.swapaxes(paths, 0, 1)), colors=colors, lw=1.2, zorder=2)
+            )
             if p == 0:
                 label = f"round {rec.index} ({rec.phase})" if rec is not None else f"round {ri}"
                 head = f"{label}, t = {trace.t[idx[0]]:.1f}–{trace.t[idx[-1]]:.1f} s"
