@@ -465,7 +465,7 @@ def tau_figure(trace: Trace, mission=None) -> Figure:
     title = wrap(
         "control inputs τ_i(t) (components in the order of q_i"
         + (
-            "; dashed: the robot's torque limit ±τ_max)"
+            "; commanded τ, dashed: the robot's torque limit ±τ_max, which the plant clips to)"
             if any(v is not None for v in limits.values())
             else ")"
         ),

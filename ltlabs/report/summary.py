@@ -205,7 +205,10 @@ def format_table(summary: dict) -> str:
                     agent,
                     _transition(r, agent),
                     _num(r["min_beta"].get(agent), ".3e"),
-                    _num(r["max_tau"].get(agent), ".2f"),
+                    _num(
+                        r["max_tau"].get(agent),
+                        ".2f" if r["max_tau"].get(agent, 0) < 1e6 else ".3e",
+                    ),
                     _num(r["c_tilde_final"].get(agent), "+.4f"),
                 )
             )
