@@ -286,3 +286,12 @@ def test_table_counts_clipped_torques_when_a_limit_clipped():
     row = next(line for line in lines[2:] if " a2 " in line and "p1→p2" in line)
     assert row.rstrip().endswith(" 17")
     assert all(line.rstrip().endswith(" 0") for line in lines[2:] if line not in (row,))
+
+
+def test_table_writes_absurd_torques_in_e_notation():
+    from ltlabs.report import summary_dict
+
+    summary = summary_dict(make_mission(), make_plan(), make_trace(per_round=10))
+    summary["rounds"][0]["max_tau"]["a1"] = 6.466e18
+    row = next(line for line in format_table(summary).splitlines() if " a1 " in line)
+    assert " 6.466e+18 " in row
