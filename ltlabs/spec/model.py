@@ -54,7 +54,9 @@ class RobotSpec:
       - ``"paper"``: the paper's agent, an omnidirectional planar base and one revolute link;
       - ``"planar_arm"``: planar base + n revolute links (axes along z);
       - ``"spatial_arm"``: planar base moving in 3D + an arm of ≥ 3 joints (yaw, then pitch axes);
-      - ``"urdf"``: a URDF file (``urdf``, resolved to an absolute path) mounted on the base.
+      - ``"urdf"``: a URDF file (``urdf``, resolved to an absolute path; the spec gives a path,
+        a ``package://`` URI or ``example: NAME`` of example-robot-data, see
+        :mod:`ltlabs.spec.packages`) mounted on the base.
 
     ``torque_limit``: None (no limit), one positive number (|τ_k| ≤ it for every coordinate: base
     forces in N, joint torques in N·m) or one per coordinate of q (base x, base y, then the joints
