@@ -286,13 +286,15 @@ def group_product(
     mode: str | None = None,
     history: Mapping[str, Sequence[str]] | None = None,
     time_limit: float | None = None,
+    prune: bool = False,
 ) -> Product:
     """The product a group plans on. One agent without the team task: T_i ⊗ B_i. Otherwise the
     synchronous product restricted to rounds feasible for ``pairs`` (default: the group's
     must-stay pairs) ⊗ B of :func:`group_formula`.
 
     ``history`` (agent → regions visited, the current one last; ``tss`` start there) starts the
-    automaton in the states reached by reading it (replanning)."""
+    automaton in the states reached by reading it (replanning). ``prune``: one agent's product
+    without moves between regions of one label set (:func:`ltlabs.logic.product.product`)."""
     f = group_formula(mission, agents, tasks=tasks, team=team)
     kw = {"time_limit": time_limit} if time_limit is not None else {}
     single = len(agents) == 1 and not _has_team_task(mission, agents, team)
@@ -301,7 +303,7 @@ def group_product(
     if history:
         start = buchi.states_after(_letters(mission, agents, history, prefixed=not single))
     if single:
-        return product(tss[agents[0]], buchi, start)
+        return product(tss[agents[0]], buchi, start, prune=prune)
     if pairs is None:
         pairs = [p for p in must_stay_pairs(mission) if p[0] in agents and p[1] in agents]
     feas = {(i, j): feasibility_matrix(mission, d_bars, i, j, mode) for i, j in pairs}
@@ -354,6 +356,20 @@ def shorten(prefix: list, cycle: list) -> tuple[list, list]:
         prefix = prefix[:-1]
         cycle = [cycle[-1], *cycle[:-1]]
     return prefix, cycle
+
+
+def drop_idle_rounds(prefix: list, cycle: list) -> tuple[list, list]:
+    """The lasso without rounds in which nobody moves (consecutive equal states, also around the
+    cycle). The ω-word changes only by stuttering, so a plan whose tasks are all stutter
+    invariant (Spot's ``is_stutter_invariant``: no X) stays accepted; the rounds are a subset of
+    the old ones (feasible), and the cost drops by the stays removed.
+
+    >>> drop_idle_rounds(["a", "a", "b"], ["b", "c", "c", "b"])
+    (['a', 'b'], ['c', 'b'])
+    """
+    pre = [x for t, x in enumerate(prefix) if t == 0 or x != prefix[t - 1]]
+    cyc = [x for t, x in enumerate(cycle) if x != cycle[t - 1]]  # cycle[-1] precedes cycle[0]
+    return pre, cyc or [cycle[-1]]
 
 
 def _cycle_accepted_from(prod: Product, q: int, cycle: Sequence[tuple[str, ...]]) -> bool:
@@ -690,6 +706,7 @@ def plan_mission(
                 team=False,
                 history=_sub(hist, (a,)),
                 time_limit=max(1.0, deadline - time.perf_counter()),
+                prune=True,
             )
             res = _solve(prod, w, exact=True, deadline=deadline)
             if res is None:
@@ -846,6 +863,12 @@ def _anytime_group(mission, agents, tss, d_bars, hist, alone, relaxed, w, deadli
     names = tss[agents[0]].states
     rows = [tuple(names[k] for k in r) for r in best.regions]
     pre, cyc = shorten(rows[: best.n_prefix], rows[best.n_prefix :])
+    if all(
+        spot.is_stutter_invariant(parse_formula(mission.agent(a).task))
+        for a in agents
+        if mission.agent(a).task
+    ):
+        pre, cyc = drop_idle_rounds(pre, cyc)
     _check_plan(mission, agents, models, alone, tss, d_bars, pre, cyc, hist)
     fake = _JointCost(tss[agents[0]])
     cost = fake.cost(pre, cyc, w)
@@ -993,7 +1016,7 @@ def _dilated_bounds(mission, agents, tss, d_bars, hist, w, deadline) -> dict[str
             past = [hist[j][t] for t in range(len(hist[j]))] if hist else [sorted(ts.initial)[0]]
             letters = [set(mission.region(r).labels) | set(ren.values()) for r in past]
             start = buchi.states_after(letters)
-            res = _solve(product(ts2, buchi, start), w, exact=True, deadline=deadline)
+            res = _solve(product(ts2, buchi, start, prune=True), w, exact=True, deadline=deadline)
             if res is None:  # cannot happen when the group has a plan; no bound from it
                 continue
             out[j] = max(out.get(j, 0.0), res.lower_bound)

@@ -40,6 +40,10 @@ class RoundRecord:
     c_tilde_final: dict[str, float] = field(default_factory=dict)
     rhs_evaluations: int = 0
     rhs_seconds: float = 0.0  # wall time spent in those evaluations
+    # the round's integrator (``simulation.method``, or chosen by ltlabs.sim.integrator) and the
+    # spectral radius [1/s] of the linearisation at the round start it was chosen on
+    method: str = ""
+    stiffness: float | None = None
 
     @property
     def duration(self) -> float:

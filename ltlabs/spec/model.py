@@ -127,7 +127,7 @@ class ControllerOptions:
     - ``E0``: the energy scale [J] of φ_i; for a round whose L_i exceeds ``stiff_length`` [m] it is
       E0 (L_i / ``stiff_length``)², so the stiffness near the goal, ∝ E0 / L_i², does not fade;
     - ``activation``: the bounding-sphere clearance [m] below which a link-pair or link-region
-      factor of β_i starts to act (farther pairs have factor exactly 1 and are skipped;
+      factor of β_i starts to act (pairs twice as far apart have factor exactly 1 and are skipped;
       :mod:`ltlabs.control.dbar`);
     - ``damping_rate_cap`` [1/s]: the fastest decay rate λ_i / m_k the damping may give a mode of
       inertia m_k (eigenvalue of M_i(q)); lighter modes get damping κ m_k instead of λ_i
@@ -169,7 +169,7 @@ class SimulationOptions:
     friction: tuple[tuple[str, float], ...] = ()
     suffix_repeats: int = 1
     max_time_per_round: float = 120.0
-    method: str = "RK45"  # measured fastest overall (docs/control.md)
+    method: str = "auto"  # RK45, or LSODA when the round is stiff (ltlabs.sim.integrator)
     rtol: float = 1e-6
     atol: float = 1e-8
     sample_dt: float = 0.05
