@@ -214,11 +214,28 @@ def large(time_limit: float | None = None):
         )
 
 
+def big_maps():
+    """One agent, patrol-5, on K = 1,000 / 5,000 regions of a ring (5 of them labelled in the
+    task): the planner's product leaves out moves between regions of one label set."""
+    patrol = " & ".join(f"GF r{i}" for i in range(1, 6))
+    print("one agent on a large map, patrol-5 (plan_mission end to end, once)")
+    for k in (1000, 5000):
+        m = ring_mission(k, [("a1", 0, (), patrol)], 100.0)
+        sec, plan = timed(lambda m=m: plan_mission(m, d_bars={"a1": D_BAR}), repeat=1)
+        print(
+            f"K={k:5d}: {sec:6.2f} s, product {plan.product_states:,} states "
+            f"{plan.product_edges:,} edges (K² = {k * k:,}), cost {plan.cost.total:.2f}, "
+            f"{plan.optimality}",
+            flush=True,
+        )
+
+
 def main():
     if "--large" in sys.argv:
         large()
         return
     large()
+    big_maps()
     patrol = " & ".join(f"GF r{i}" for i in range(1, 6))
     seq = "F(r1 & F(r2 & F(r3 & F(r4 & F(r5 & F(r6 & F(r7 & F r8)))))))"
     print("single agent on a ring (all pairs of regions connected), best of 3")

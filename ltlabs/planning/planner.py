@@ -18,9 +18,26 @@ prefix–suffix optimality). That lasso is then shortened to the cheapest lasso 
 region lasso is what the cost of issue 2 §4 counts. A word whose run needs several laps of a
 short region cycle to close may still have a cheaper region lasso than the one found, so each
 group's plan is then certified or improved by an exact search over region lassos
-(:mod:`ltlabs.planning.exact`, Dijkstra over lap relations) that runs under a budget:
-:attr:`GroupPlan.optimality` says ``"exact"`` when it finished, ``"product-lasso"`` when it ran out
-and the fast plan was kept.
+(:mod:`ltlabs.planning.exact`, Dijkstra over lap relations) that runs under a budget and the
+time limit: :attr:`GroupPlan.optimality` says ``"exact"`` when it finished, ``"bounded"`` when it
+ran out and the fast plan was kept.
+
+Large groups. A coupled group with too many feasible joint regions (:data:`EXACT_MAX_JOINT`) or
+tasked agents (:data:`EXACT_MAX_TASKED`) is planned without its product, by the anytime search
+of :mod:`ltlabs.planning.anytime` (a prioritised rollout, then best responses until the time
+limit) on the agents' own products T_i ⊗ B_i; its plan is checked by Spot and the feasibility
+test before it is returned.
+
+Bounds. Every group reports an admissible ``lower_bound`` on its optimal cost and the relative
+``gap``: Σ of its agents' own optima with connectivity relaxed; for anytime groups also each
+agent bound by its neighbours' monotone tasks dilated along the must-stay graph
+(:func:`_dilated_bounds`) and a matching of must-stay pairs planned alone (:func:`_pair_bound`);
+the exact pass's frontier when it stopped early. A plan whose cost meets its bound is
+``"exact"``.
+
+Replanning. ``plan_mission(mission, history=...)`` plans the rest of the tasks from the agents'
+current regions, with every automaton started in the states reached by reading the executed
+word (:meth:`ltlabs.logic.buchi.Buchi.states_after`).
 
 Alignment. Groups are independent, but a team plan has one prefix and one suffix length: the
 team prefix has the length of the longest group prefix (shorter groups continue around their
