@@ -48,11 +48,10 @@ def _assert_valid(mission, plan, d_bars):
             assert round_feasible(mission, d_bars, i, j, st[i], st[j]), (i, j, st)
 
 
-@pytest.mark.parametrize(
-    "family,n,k", [(chain_spec, 8, 5), (chain_spec, 10, 6), (team_spec, 9, 6)], ids=str
-)
+@pytest.mark.parametrize("family,n,k", [("chain", 8, 5), ("chain", 10, 6), ("team", 9, 6)], ids=str)
 def test_anytime_plans_of_the_benchmark_families_are_valid(family, n, k):
-    m = parse_mission(family(n, k, time_limit=3.0), source="family")
+    spec = (chain_spec if family == "chain" else team_spec)(n, k, time_limit=3.0)
+    m = parse_mission(spec, source=family)
     d = {a: 1.0 for a in m.agent_names}
     plan = plan_mission(m, d_bars=d)
     (g,) = plan.groups
