@@ -224,7 +224,10 @@ def rollout(
             hq = np.where(md.succ[qs[i]], md.H, np.inf)  # (K, Q)
             Q2[i] = hq.argmin(axis=1)
             H2[i] = hq[np.arange(k_n), Q2[i]]
-            U[i] = C[ks[i]] + follower_weight * H2[i]
+            # ∞ stays ∞ (no live successor) whatever the weight, also for λ = 0 (no 0 · ∞)
+            live = np.isfinite(H2[i])
+            U[i] = np.inf
+            U[i][live] = C[ks[i]][live] + follower_weight * H2[i][live]
         chosen = None
         for p in [i for i in order if not seen[i]]:
             h_now = models[p].H[ks[p], qs[p]]

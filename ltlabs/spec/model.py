@@ -105,7 +105,7 @@ class PlannerOptions:
     stay_cost: float = 0.0
     connectivity: str = "exists"
     connectivity_margin: float = 0.1
-    time_limit: float = 20.0
+    time_limit: float = 15.0
 
 
 @dataclass(frozen=True)

@@ -192,3 +192,63 @@ def test_pruned_single_agent_product_keeps_the_optimum():
         assert np.isfinite(a.cost.total)
         checked += 1
     assert checked == 12 and fewer >= 6  # the pruning is exercised
+
+
+def test_random_chains_anytime_valid_and_bound_below_the_optimum(monkeypatch):
+    """Random chains of 3–4 agents (random labels, random LTL tasks, sometimes a must-stay
+    cycle): the anytime plan is valid, and its lower bound is at most the optimum that the
+    product search proves on the same mission."""
+    import random
+
+    from ltlabs.errors import PlanningError
+    from ltlabs.spec.model import AgentSpec, Mission, PlannerOptions, Region, RobotSpec, Workspace
+
+    rng = random.Random(7)
+    gen = spot.randltl(["a", "b", "c"], seed=rng.randrange(1000), tree_size=(3, 8), simplify=3)
+    compared = 0
+    for _ in range(16):
+        regions = tuple(
+            Region(
+                f"x{i}",
+                (8.0 * i + rng.uniform(-1, 1), rng.uniform(-3, 3)),
+                2.5,
+                frozenset(rng.sample(["a", "b", "c"], rng.choice((0, 1, 1, 2)))),
+            )
+            for i in range(5)
+        )
+        n = rng.choice((3, 4))
+        agents = []
+        for i in range(n):
+            task = str(next(gen)) if rng.random() < 0.7 else None
+            conn = (f"r{i + 1}",) if i + 1 < n else ()
+            if i + 1 == n and n == 4 and rng.random() < 0.3:
+                conn = ("r0",)
+            start = regions[rng.randrange(5)].center if i == 0 else agents[-1].start_base
+            agents.append(
+                AgentSpec(f"r{i}", RobotSpec(), start, (0.0,), rng.choice((10.0, 12.0)), conn, task)
+            )
+        m = Mission(
+            "m",
+            Workspace(60.0, 2),
+            regions,
+            tuple(agents),
+            planner=PlannerOptions(suffix_weight=3.0, time_limit=5.0),
+        )
+        d = {a: 1.0 for a in m.agent_names}
+        monkeypatch.setattr(planner, "EXACT_MAX_JOINT", 10**9)
+        try:
+            exact = plan_mission(m, d_bars=d)
+        except PlanningError:
+            continue
+        monkeypatch.setattr(planner, "EXACT_MAX_JOINT", 0)
+        try:
+            plan = plan_mission(m, d_bars=d)
+        except PlanningError as exc:  # the rollout is not complete: it may find nothing
+            assert exc.diagnosis["kind"] == "search-limit"
+            continue
+        _assert_valid(m, plan, d)
+        if exact.optimality == "exact":
+            assert plan.lower_bound <= exact.cost.total + 1e-6
+            assert plan.cost.total >= exact.cost.total - 1e-6
+            compared += 1
+    assert compared >= 4
