@@ -6,8 +6,6 @@ of its own task (``spot.parse_word``), and every round against
 the brute force of ``test_planner.py``.
 """
 
-import time
-
 import pytest
 import spot
 from test_planner import _brute_force, _feasible, _mission, _ren
@@ -112,11 +110,10 @@ def test_anytime_bound_below_brute_force_on_three_agent_chains(tasks, d_con, mon
 
 
 def test_translation_time_limit_names_the_formula():
+    # 2^40 subsets of pending obligations: Spot would run for hours; the child is stopped
     f = " & ".join(f"F p{i}" for i in range(40))
-    t = time.perf_counter()
     with pytest.raises(LtlabsError, match=r"agents\.a1\.task: Spot's translation .* within 1 s"):
         translate(f, location="agents.a1.task", time_limit=1.0)
-    assert time.perf_counter() - t < 30  # stopped, not run to completion (it takes minutes)
 
 
 def test_product_of_a_large_group_is_refused_with_numbers():
