@@ -74,7 +74,7 @@ def format_plan(mission: Mission, plan: TeamPlan) -> str:
         lines.append(
             f"optimality: bounded (lower bound {plan.lower_bound:.3f}, gap "
             f"{100 * plan.gap:.1f} % of the groups' cost; not proven optimal for {over} "
-            f"within the time limit)"
+            f"within the time limit or the search budget)"
         )
     for g in plan.groups:
         if g.method == "anytime":

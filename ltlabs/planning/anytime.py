@@ -23,8 +23,9 @@ every must-stay pair: an exact min-sum dynamic programme over the must-stay tree
 agent has been accepting since the previous lap. When the joint state (regions and automaton
 states) at the end of a lap repeats, the rounds between the two laps are a cycle in which every
 agent's automaton visits an accepting state, so prefix · cycle^ω is a plan. Must-stay graphs with
-cycles are handled by the DP over a spanning tree; arrangements that break a non-tree pair are
-rejected.
+cycles: one endpoint of every pair off a spanning tree is cut and its regions enumerated (at most
+:data:`MAX_CUT_ASSIGNMENTS` assignments), which keeps the DP exact; beyond that, arrangements of
+the tree DP that break an off-tree pair are rejected.
 
 **Improvement: best responses** (:func:`best_response`). With the other agents' rounds fixed,
 agent i's cheapest lasso with the same prefix and cycle lengths, feasible with its neighbours in
@@ -185,6 +186,52 @@ def _min_sum(tree: _Tree, U: np.ndarray, root: int):
     return val[root], solve, forests
 
 
+#: Assignments of the agents cut out of must-stay cycles enumerated at most per DP
+#: (:func:`_min_sum_all`); beyond, the spanning-tree DP's answer is only checked.
+MAX_CUT_ASSIGNMENTS = 4096
+
+
+def _min_sum_all(tree: _Tree, U: np.ndarray, root: int):
+    """Exact min-sum subject to *every* must-stay pair, also when the must-stay graph has cycles:
+    one endpoint of each pair off the spanning forest is cut, and for every assignment of the cut
+    agents (at most :data:`MAX_CUT_ASSIGNMENTS`) the off-forest pairs become unary restrictions
+    of the tree DP. Returns (root_values (K,), solve(k_root) -> regions or None)."""
+    forests = tree.orders(root)
+    on = {(p, v) for _, parent in forests for v, p in parent.items() if p >= 0}
+    extra = [(i, j, mk) for i, j, mk in tree.pairs if (i, j) not in on and (j, i) not in on]
+    k_n = U.shape[1]
+    cut = sorted({i for i, _, _ in extra})
+    if not extra or k_n ** len(cut) > MAX_CUT_ASSIGNMENTS:
+        val, solve, _ = _min_sum(tree, U, root)
+        return val, solve
+    best = np.full(k_n, np.inf)
+    solvers: list = [None] * k_n
+    for assign in itertools.product(range(k_n), repeat=len(cut)):
+        at = dict(zip(cut, assign, strict=True))
+        Uc = U.copy()
+        for c, kc in at.items():
+            keep = Uc[c, kc]
+            Uc[c] = np.inf
+            Uc[c, kc] = keep
+        ok = True
+        for i, j, mk in extra:
+            if j in at:
+                ok &= bool(mk[at[i], at[j]])
+            else:
+                Uc[j][~mk[at[i]]] = np.inf
+        if not ok:
+            continue
+        val, solve, _ = _min_sum(tree, Uc, root)
+        for kp in np.flatnonzero(val < best).tolist():
+            solvers[kp] = solve
+        best = np.minimum(best, val)
+
+    def solve_all(k_root: int):
+        return solvers[k_root](k_root) if solvers[k_root] is not None else None
+
+    return best, solve_all
+
+
 def rollout(
     models: Sequence[AgentModel],
     C: np.ndarray,
@@ -236,7 +283,7 @@ def rollout(
             Up = U.copy()
             Up[p] = C[ks[p]] + H2[p]
             Up[p][~(H2[p] < h_now - 1e-12)] = np.inf  # p must make progress
-            root_val, solve, _ = _min_sum(tree, Up, p)
+            root_val, solve = _min_sum_all(tree, Up, p)
             for kp in np.argsort(root_val, kind="stable").tolist():
                 if not np.isfinite(root_val[kp]):
                     break
