@@ -30,6 +30,16 @@ from ltlabs.sim.trace import Violation
 MIN_MANIPULABILITY = 1e-9
 
 
+def _link_ellipsoid(semi_axes, rotation, center) -> Ellipsoid:
+    """An :class:`Ellipsoid` of a link pose from Pinocchio (a proper rotation by construction)
+    without the constructor's RᵀR = I check, which costs more than coal's distance query."""
+    e = object.__new__(Ellipsoid)
+    object.__setattr__(e, "semi_axes", np.asarray(semi_axes, float))
+    object.__setattr__(e, "rotation", np.asarray(rotation, float))
+    object.__setattr__(e, "center", np.asarray(center, float))
+    return e
+
+
 @dataclass
 class SampleCheck:
     """Minima found on one sample, and the first violation (or None)."""
@@ -89,7 +99,7 @@ class Monitor:
         self.reg_bar = np.array([bars[(int(a), int(k))] for a, k in zip(links, ks, strict=True)])
 
     def _ell(self, centers, rotations, a):
-        return Ellipsoid(self.c.semi[a], rotations[a], centers[a])
+        return _link_ellipsoid(self.c.semi[a], rotations[a], centers[a])
 
     def check(self, t, centers, rotations, base, beta, manip, V) -> SampleCheck:
         """Check one sample (time ``t``) and return its minima and first violation."""
@@ -128,7 +138,7 @@ class Monitor:
         # window: near pairs, and pairs of agents just beyond the sensing radius
         window = np.full(len(self.pa), 10.0 * act)
         window[: self.n_inter] = np.maximum(window[: self.n_inter], c.d_con[ia, ib])
-        skipped = (~sensed | (lb >= self.pair_act)) & (lb < window) & sep
+        skipped = (~sensed | (lb >= 2.0 * self.pair_act)) & (lb < window) & sep
         chk = np.flatnonzero(skipped)
         dviol = None
         if chk.size:
@@ -169,7 +179,7 @@ class Monitor:
         # --- regions other than current and target
         al, ak = self.avoid_link, self.avoid_k
         gap = np.linalg.norm(centers[al] - c.region_c[ak], axis=1) - self.rho[al] - c.region_r[ak]
-        rchk = np.flatnonzero((gap >= act) & (gap < 10.0 * act))
+        rchk = np.flatnonzero((gap >= 2.0 * act) & (gap < 10.0 * act))
         if rchk.size and dviol is None:
             al_, ak_ = al[rchk], ak[rchk]
             B = pair_barrier(
