@@ -8,11 +8,14 @@ violated during execution (``run``) or an internal error (a bug: a traceback is 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import traceback
+import warnings
 
-from ltlabs.errors import LtlabsError
+from ltlabs import __version__
+from ltlabs.errors import LtlabsError, SpecError
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -20,6 +23,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="ltlabs",
         description="Plan and execute LTL missions for teams of mobile manipulators.",
     )
+    parser.add_argument("--version", action="version", version=f"ltlabs {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     p = sub.add_parser("check", help="validate a spec and print the paper's assumption checks")
@@ -44,8 +48,23 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _json_error(exc: LtlabsError) -> dict:
+    """The ``--json`` form of an error that ends a command before it has a result."""
+    if isinstance(exc, SpecError):
+        return {"status": "invalid", "message": str(exc), "location": exc.location}
+    return {"status": "error", "message": str(exc)}
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    # Numerical warnings (numpy overflow in a barrier far from its domain, matplotlib's font
+    # fallback) are not the user's business: every guarantee is monitored and reported instead.
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return _dispatch(args)
+
+
+def _dispatch(args: argparse.Namespace) -> int:
     try:
         if args.command == "check":
             from ltlabs.commands.check import run_check
@@ -71,6 +90,8 @@ def main(argv: list[str] | None = None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     except LtlabsError as exc:
+        if getattr(args, "json", False):
+            print(json.dumps(_json_error(exc), indent=1, ensure_ascii=False))
         print(f"ltlabs: {exc}", file=sys.stderr)
         return exc.exit_code
     except Exception:  # a bug, not bad input

@@ -17,26 +17,51 @@ Where the paper is vague, the sound reading is used and said so:
 - Connectivity is symmetric: a must-stay pair (i, j) needs ‖p_Bi − p_Bj‖ ≤ min(d_con_i, d_con_j).
 
 Comparisons allow 1e-9 m of rounding (:data:`TOL`), so an agent exactly on the Definition-1 limit
-(agent 2 of the paper, 3.0 m from the centre of π2 with d̄_B = 1.0 m) is in the region.
+(agent 2 of the paper, 3.0 m from the centre of π2 with d̄_B = 1.0 m) is in the region. The start
+conditions the controller needs are checked with the controller's own strict inequalities: a
+must-stay neighbour exactly at the sensing radius has β_ij,c = 0 (η_ij,c = d_con² − ‖p_Bi − p_Bj‖²
+must be > 0), and a region touching the boundary of the open workspace ball is not inside it.
+
+Each assumption is one function registered in :data:`ASSUMPTIONS` (in the order ``ltlabs check``
+prints them); a fatal failure is one that makes planning or execution meaningless (the plan would
+route into a region no agent can reach, or the run would end at t = 0): :func:`require_valid`
+raises on it, so ``ltlabs check`` passes exactly the specs ``plan`` and ``run`` accept, and the
+other failures are the warnings ``plan`` and ``run`` print.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cached_property
 from itertools import combinations
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ltlabs.errors import LtlabsError, SpecError
 from ltlabs.spec.model import AgentSpec, Mission
 
-__all__ = ["TOL", "Check", "check_assumptions", "require_valid"]
+if TYPE_CHECKING:
+    from ltlabs.geometry import Ellipsoid
+
+__all__ = [
+    "ASSUMPTIONS",
+    "TOL",
+    "Assumption",
+    "Check",
+    "check_assumptions",
+    "require_valid",
+    "warnings_of",
+]
 
 #: Rounding allowance of every comparison, in metres.
 TOL = 1e-9
 
 #: det(J Jᵀ) at or below this is a singular start.
 SINGULAR = 1e-9
+
+Failures = list[tuple[str, str]]
 
 
 @dataclass(frozen=True)
@@ -60,10 +85,47 @@ class Check:
         }
 
 
-def _check(name: str, failures: list[tuple[str, str]], ok_detail: str, *, fatal=False) -> Check:
-    if failures:
-        return Check(name, False, "; ".join(m for _, m in failures), fatal, tuple(failures))
-    return Check(name, True, ok_detail, fatal)
+@dataclass(frozen=True)
+class Outcome:
+    """What one assumption function returns: its failures, the detail printed when it passes, and
+    whether the failures are fatal (None: the assumption's default)."""
+
+    failures: Failures
+    detail: str
+    fatal: bool | None = None
+
+
+@dataclass(frozen=True)
+class Assumption:
+    """A registered check: ``check(ctx) -> Outcome``; ``needs_robots`` checks are left out when a
+    robot model cannot be built."""
+
+    name: str
+    check: Callable[[_Context], Outcome]
+    fatal: bool
+    needs_robots: bool
+
+    def run(self, ctx: _Context) -> Check:
+        out = self.check(ctx)
+        fatal = self.fatal if out.fatal is None else out.fatal
+        if out.failures:
+            detail = "; ".join(m for _, m in out.failures)
+            return Check(self.name, False, detail, fatal, tuple(out.failures))
+        return Check(self.name, True, out.detail, fatal)
+
+
+#: Every assumption check, by name, in the order they run and print.
+ASSUMPTIONS: dict[str, Assumption] = {}
+
+
+def _assumption(
+    name: str, *, fatal: bool = False, needs_robots: bool = True
+) -> Callable[[Callable[[_Context], Outcome]], Callable[[_Context], Outcome]]:
+    def register(fn: Callable[[_Context], Outcome]) -> Callable[[_Context], Outcome]:
+        ASSUMPTIONS[name] = Assumption(name, fn, fatal, needs_robots)
+        return fn
+
+    return register
 
 
 def _m(x: float) -> str:
@@ -81,7 +143,9 @@ class _Agents:
         from ltlabs.robots import build_robot
 
         dim = mission.workspace.dim
-        self.robot, self.q, self.errors = {}, {}, []
+        self.robot: dict[str, Any] = {}
+        self.q: dict[str, np.ndarray] = {}
+        self.errors: Failures = []
         cache: dict = {}
         for a in mission.agents:
             loc = f"agents.{a.name}.robot"
@@ -110,86 +174,128 @@ class _Agents:
         return np.asarray(self.robot[a.name].base_position(self.q[a.name]), dtype=float)
 
 
-def check_assumptions(mission: Mission) -> list[Check]:
-    """Check the paper's assumptions on ``mission``; one :class:`Check` per named condition.
+class _Context:
+    """What the checks share, each part computed once when first asked for."""
 
-    Needs the robot models (:func:`ltlabs.robots.build_robot`) for d̄_B, the link ellipsoids and
-    the manipulability of the start configurations. When a robot model cannot be built or the
-    start joints do not fit it, the checks that need it are left out (that failure is fatal).
-    """
-    from ltlabs.geometry import Ellipsoid, separated, sphere
+    def __init__(self, mission: Mission):
+        self.mission = mission
+        self.r0 = mission.workspace.radius
+        self.centers = {r.name: np.asarray(r.center, dtype=float) for r in mission.regions}
 
-    ws, regions = mission.workspace, mission.regions
-    r0 = ws.radius
-    centers = {r.name: np.asarray(r.center, dtype=float) for r in regions}
-    checks: list[Check] = []
+    @cached_property
+    def agents(self) -> _Agents:
+        return _Agents(self.mission)
 
-    # Regions inside the (open) workspace ball: r0 − ‖p_k‖ ≥ r_k.
+    @cached_property
+    def d_bar(self) -> dict[str, float]:
+        return {a.name: float(self.agents.robot[a.name].d_B_bar) for a in self.mission.agents}
+
+    @cached_property
+    def d_max(self) -> float:
+        return max(self.d_bar.values())
+
+    @cached_property
+    def start_region(self) -> dict[str, str]:
+        """The region each agent starts in (Definition 1), nearest centre first."""
+        out = {}
+        for a in self.mission.agents:
+            p = self.agents.base(a)
+            inside = [
+                (float(np.linalg.norm(p - self.centers[r.name])), r.name)
+                for r in self.mission.regions
+                if np.linalg.norm(p - self.centers[r.name]) <= r.radius - self.d_bar[a.name] + TOL
+            ]
+            if inside:
+                out[a.name] = min(inside)[1]
+        return out
+
+    @cached_property
+    def links(self) -> dict[str, list[Ellipsoid]]:
+        """Every agent's link ellipsoids at its start configuration."""
+        from ltlabs.geometry import Ellipsoid
+
+        out = {}
+        for a in self.mission.agents:
+            robot = self.agents.robot[a.name]
+            kin = robot.kinematics(self.agents.q[a.name])
+            out[a.name] = [
+                Ellipsoid(
+                    semi_axes=np.asarray(robot.link_semi_axes[m], dtype=float),
+                    rotation=np.asarray(kin.rotations[m], dtype=float),
+                    center=np.asarray(kin.centers[m], dtype=float),
+                )
+                for m in range(len(robot.link_names))
+            ]
+        return out
+
+
+@_assumption("regions inside workspace", fatal=True, needs_robots=False)
+def _regions_inside(ctx: _Context) -> Outcome:
+    """π_k ⊂ W for the open ball W: r0 − ‖p_k‖ − r_k > 0 (a plan into a region outside W could
+    never be executed)."""
     fails, slack = [], []
-    for r in regions:
-        gap = r0 - float(np.linalg.norm(centers[r.name])) - r.radius
+    for r in ctx.mission.regions:
+        gap = ctx.r0 - float(np.linalg.norm(ctx.centers[r.name])) - r.radius
         slack.append((gap, r.name))
-        if gap < -TOL:
+        if gap <= 0:
+            if gap <= -2 * r.radius:
+                where = "lies entirely outside the workspace"
+            elif gap < 0:
+                where = f"reaches {_m(-gap)} beyond the workspace"
+            else:
+                where = "touches the workspace boundary"
             fails.append(
                 (
                     f"regions.{r.name}",
-                    f"{r.name} reaches {_m(-gap)} beyond the workspace "
-                    f"(r0 − ‖p_k‖ = {_m(gap + r.radius)} < r_k = {_m(r.radius)})",
+                    f"{r.name} {where} (r0 − ‖p_k‖ = {_m(gap + r.radius)}, need more than "
+                    f"r_k = {_m(r.radius)})",
                 )
             )
     gap, worst = min(slack)
-    checks.append(
-        _check(
-            "regions inside workspace",
-            fails,
-            f"r0 − ‖p_k‖ − r_k ≥ {_m(gap)} ({worst})",
-        )
-    )
+    return Outcome(fails, f"r0 − ‖p_k‖ − r_k ≥ {_m(gap)} ({worst})")
 
-    agents = _Agents(mission)
+
+@_assumption("robot models and start joints", fatal=True, needs_robots=False)
+def _robot_models(ctx: _Context) -> Outcome:
     groups: dict[str, list[str]] = {}
-    for a in mission.agents:
-        if a.name in agents.robot:
-            robot = agents.robot[a.name]
+    for a in ctx.mission.agents:
+        if a.name in ctx.agents.robot:
+            robot = ctx.agents.robot[a.name]
             n = len(robot.link_names) - 1
             kind = f"{a.robot.model} ({_n(n, 'link')}, d̄_B = {_m(robot.d_B_bar)})"
             groups.setdefault(kind, []).append(a.name)
-    model_ok = "; ".join(f"{', '.join(names)}: {kind}" for kind, names in groups.items())
-    checks.append(_check("robot models and start joints", agents.errors, model_ok, fatal=True))
-    if agents.errors:
-        return checks
+    detail = "; ".join(f"{', '.join(names)}: {kind}" for kind, names in groups.items())
+    return Outcome(ctx.agents.errors, detail)
 
-    d_bar = {a.name: float(agents.robot[a.name].d_B_bar) for a in mission.agents}
-    d_max = max(d_bar.values())
 
-    # Assumption 2(ii), boundary part, as the paper writes it: r0 − ‖p_k‖ ≥ 2 max_i d̄_B_i.
+@_assumption("region-boundary margin (Assumption 2(ii))")
+def _boundary_margin(ctx: _Context) -> Outcome:
+    """Assumption 2(ii), boundary part, as the paper writes it: r0 − ‖p_k‖ ≥ 2 max_i d̄_B_i."""
     fails, slack = [], []
-    for r in regions:
-        margin = r0 - float(np.linalg.norm(centers[r.name]))
-        slack.append((margin - 2 * d_max, r.name))
-        if margin < 2 * d_max - TOL:
+    for r in ctx.mission.regions:
+        margin = ctx.r0 - float(np.linalg.norm(ctx.centers[r.name]))
+        slack.append((margin - 2 * ctx.d_max, r.name))
+        if margin < 2 * ctx.d_max - TOL:
             fails.append(
                 (
                     f"regions.{r.name}.center",
-                    f"{r.name}: r0 − ‖p_k‖ = {_m(margin)} < 2 max d̄_B = {_m(2 * d_max)}",
+                    f"{r.name}: r0 − ‖p_k‖ = {_m(margin)} < 2 max d̄_B = {_m(2 * ctx.d_max)}",
                 )
             )
     s, worst = min(slack)
-    checks.append(
-        _check(
-            "region-boundary margin (Assumption 2(ii))",
-            fails,
-            f"r0 − ‖p_k‖ − 2 max d̄_B ≥ {_m(s)} ({worst})",
-        )
-    )
+    return Outcome(fails, f"r0 − ‖p_k‖ − 2 max d̄_B ≥ {_m(s)} ({worst})")
 
-    # Assumption 2(ii): ‖p_k − p_k'‖ ≥ 2 max d̄_B + r_k + r_k' + ε_p, ε_p > 0 (strict).
-    # Overlapping regions are fatal: an agent could then be in two regions at once, so T_i's
-    # labels (one region's) would hide propositions that hold, and a plan would be unsound.
+
+@_assumption("regions disjoint and separated (Assumption 2(ii))")
+def _regions_separated(ctx: _Context) -> Outcome:
+    """‖p_k − p_k'‖ ≥ 2 max d̄_B + r_k + r_k' + ε_p, ε_p > 0 (strict). Overlapping regions are
+    fatal: an agent could then be in two regions at once, so T_i's labels (one region's) would
+    hide propositions that hold, and a plan would be unsound."""
     fails, slack, overlap = [], [], False
-    for a, b in combinations(regions, 2):
+    centers = ctx.centers
+    for a, b in combinations(ctx.mission.regions, 2):
         dist = float(np.linalg.norm(centers[a.name] - centers[b.name]))
-        need = 2 * d_max + a.radius + b.radius
+        need = 2 * ctx.d_max + a.radius + b.radius
         slack.append((dist - need, f"{a.name}–{b.name}"))
         if dist - need <= TOL:
             kind = "overlap" if dist <= a.radius + b.radius else "are too close"
@@ -205,31 +311,33 @@ def check_assumptions(mission: Mission) -> list[Check]:
     if slack:
         s, worst = min(slack)
         detail = f"‖p_k − p_k'‖ − (2 max d̄_B + r_k + r_k') ≥ {_m(s)} ({worst})"
-    checks.append(
-        _check("regions disjoint and separated (Assumption 2(ii))", fails, detail, fatal=overlap)
-    )
+    return Outcome(fails, detail, fatal=overlap)
 
-    # Assumption 2(i), its one-agent part: the goal disc of Definition 1, shrunk by the
-    # controller's ε (paper eq. gamma_i), is non-empty for every agent in every region.
-    eps = mission.controller.epsilon
+
+@_assumption("regions fit an agent (Assumption 2(i))")
+def _regions_fit(ctx: _Context) -> Outcome:
+    """Assumption 2(i), its one-agent part: the goal disc of Definition 1, shrunk by the
+    controller's ε (paper eq. gamma_i), is non-empty for every agent in every region."""
+    m, d_bar = ctx.mission, ctx.d_bar
+    eps = m.controller.epsilon
     fails = [
         (
             f"regions.{r.name}.radius",
             f"{a.name} does not fit in {r.name}: r_k − d̄_B = {_m(r.radius - d_bar[a.name])} "
             f"< controller.epsilon = {_m(eps)}",
         )
-        for r in regions
-        for a in mission.agents
+        for r in m.regions
+        for a in m.agents
         if r.radius - d_bar[a.name] < eps - TOL
     ]
-    if ws.dim == 3:
+    if m.workspace.dim == 3:
         # The base keeps to its plane z = base_height: the goal disc is the plane's cut of
         # B(p_k, r_k − d̄_B − ε), empty when |z_k − base_height| exceeds that radius.
         from ltlabs.abstraction.feasibility import goal_discs
 
-        for a in mission.agents:
-            cut = goal_discs(mission, d_bar, a.name)[1]
-            for k, r in enumerate(regions):
+        for a in m.agents:
+            cut = goal_discs(m, d_bar, a.name)[1]
+            for k, r in enumerate(m.regions):
                 rho = r.radius - d_bar[a.name] - eps
                 if rho >= -TOL and cut[k] < 0:
                     h = a.robot.base_height
@@ -241,133 +349,121 @@ def check_assumptions(mission: Mission) -> list[Check]:
                             f"r_k − d̄_B − ε = {_m(rho)}",
                         )
                     )
-    small = min(regions, key=lambda r: r.radius)
-    checks.append(
-        _check(
-            "regions fit an agent (Assumption 2(i))",
-            fails,
-            f"r_k − max d̄_B − ε ≥ {_m(small.radius - d_max - eps)} ({small.name})",
-        )
+    small = min(m.regions, key=lambda r: r.radius)
+    return Outcome(
+        fails, f"r_k − max d̄_B − ε ≥ {_m(small.radius - ctx.d_max - eps)} ({small.name})"
     )
 
-    # Section III: d_con_i ≥ 2 max d̄_B + ε_d, ε_d > 0 (strict).
+
+@_assumption("sensing radius (Section III)")
+def _sensing_radius(ctx: _Context) -> Outcome:
+    """Section III: d_con_i ≥ 2 max d̄_B + ε_d, ε_d > 0 (strict)."""
+    agents, d_max = ctx.mission.agents, ctx.d_max
     fails = [
         (
             f"agents.{a.name}.sensing_radius",
             f"{a.name}: d_con = {_m(a.sensing_radius)}, need more than 2 max d̄_B = {_m(2 * d_max)}",
         )
-        for a in mission.agents
+        for a in agents
         if a.sensing_radius - 2 * d_max <= TOL
     ]
-    low = min(mission.agents, key=lambda a: a.sensing_radius)
-    checks.append(
-        _check(
-            "sensing radius (Section III)",
-            fails,
-            f"d_con − 2 max d̄_B ≥ {_m(low.sensing_radius - 2 * d_max)} ({low.name})",
+    low = min(agents, key=lambda a: a.sensing_radius)
+    return Outcome(fails, f"d_con − 2 max d̄_B ≥ {_m(low.sensing_radius - 2 * d_max)} ({low.name})")
+
+
+@_assumption("agents start in a region (Definition 1)", fatal=True)
+def _start_in_region(ctx: _Context) -> Outcome:
+    """Definition 1: A_i(q_i(0)) ∈ π_k ⇔ ‖p_B − p_k‖ ≤ r_k − d̄_B (base form)."""
+    fails, placed = [], []
+    for a in ctx.mission.agents:
+        p = ctx.agents.base(a)
+        d_bar = ctx.d_bar[a.name]
+        if a.name in ctx.start_region:
+            r = ctx.mission.region(ctx.start_region[a.name])
+            d = float(np.linalg.norm(p - ctx.centers[r.name]))
+            placed.append(f"{a.name} in {r.name} ({_m(d)} ≤ {_m(r.radius - d_bar)})")
+            continue
+        dists = [(float(np.linalg.norm(p - ctx.centers[r.name])), r) for r in ctx.mission.regions]
+        d, r = min(dists, key=lambda t: t[0] - t[1].radius)
+        fails.append(
+            (
+                f"agents.{a.name}.start.base",
+                f"{a.name} is in no region: nearest is {r.name}, base {_m(d)} from its "
+                f"centre, more than r_k − d̄_B = {_m(r.radius - d_bar)}",
+            )
         )
-    )
+    return Outcome(fails, ", ".join(placed))
 
-    # Definition 1: A_i(q_i(0)) ∈ π_k ⇔ ‖p_B − p_k‖ ≤ r_k − d̄_B (base form).
-    fails, placed, start_region = [], [], {}
-    for a in mission.agents:
-        p = agents.base(a)
-        dists = [(float(np.linalg.norm(p - centers[r.name])), r) for r in regions]
-        inside = [(d, r) for d, r in dists if d <= r.radius - d_bar[a.name] + TOL]
-        if inside:
-            d, r = min(inside, key=lambda t: t[0])
-            start_region[a.name] = r.name
-            placed.append(f"{a.name} in {r.name} ({_m(d)} ≤ {_m(r.radius - d_bar[a.name])})")
-        else:
-            d, r = min(dists, key=lambda t: t[0] - t[1].radius)
-            fails.append(
-                (
-                    f"agents.{a.name}.start.base",
-                    f"{a.name} is in no region: nearest is {r.name}, base {_m(d)} from its "
-                    f"centre, more than r_k − d̄_B = {_m(r.radius - d_bar[a.name])}",
-                )
-            )
-    checks.append(
-        _check("agents start in a region (Definition 1)", fails, ", ".join(placed), fatal=True)
-    )
 
-    # Link ellipsoids at the start, for the collision and region-intrusion checks.
-    links: dict[str, list[Ellipsoid]] = {}
-    for a in mission.agents:
-        robot = agents.robot[a.name]
-        kin = robot.kinematics(agents.q[a.name])
-        links[a.name] = [
-            Ellipsoid(
-                semi_axes=np.asarray(robot.link_semi_axes[m], dtype=float),
-                rotation=np.asarray(kin.rotations[m], dtype=float),
-                center=np.asarray(kin.centers[m], dtype=float),
-            )
-            for m in range(len(robot.link_names))
-        ]
+@_assumption("start clear of other regions (Def. 3)", fatal=True)
+def _start_clear_of_regions(ctx: _Context) -> Outcome:
+    """Def. agent transition: no link meets a region other than the agent's own (the run's
+    region-intrusion monitor would stop at t = 0)."""
+    from ltlabs.geometry import separated, sphere
 
-    # Def. agent transition: no link meets a region other than the agent's own.
     fails = []
-    for a in mission.agents:
-        for r in regions:
-            if r.name == start_region.get(a.name):
+    for a in ctx.mission.agents:
+        for r in ctx.mission.regions:
+            if r.name == ctx.start_region.get(a.name):
                 continue
-            ball = sphere(centers[r.name], r.radius)
-            hit = [m for m, e in enumerate(links[a.name]) if not separated(e, ball)]
+            ball = sphere(ctx.centers[r.name], r.radius)
+            hit = [m for m, e in enumerate(ctx.links[a.name]) if not separated(e, ball)]
             if hit:
-                names = ", ".join(agents.robot[a.name].link_names[m] for m in hit)
+                names = ", ".join(ctx.agents.robot[a.name].link_names[m] for m in hit)
                 fails.append(
                     (f"agents.{a.name}.start", f"{a.name} intrudes into {r.name} ({names})")
                 )
-    checks.append(
-        _check(
-            "start clear of other regions (Def. 3)",
-            fails,
-            "no link meets a region other than its agent's start region",
-        )
-    )
+    return Outcome(fails, "no link meets a region other than its agent's start region")
 
-    # Problem 1: A_i ≢ A_j for i ≠ j, and non-adjacent links of one agent disjoint.
+
+@_assumption("start collision-free (Problem 1)", fatal=True)
+def _start_collision_free(ctx: _Context) -> Outcome:
+    """Problem 1: A_i ≢ A_j for i ≠ j, and non-adjacent links of one agent disjoint (β_i = 0 on a
+    colliding start, so the run could not begin)."""
+    from ltlabs.geometry import separated
+
+    agents, robot, links = ctx.mission.agents, ctx.agents.robot, ctx.links
     fails = []
-    for a, b in combinations(mission.agents, 2):
+    for a, b in combinations(agents, 2):
         for m, ea in enumerate(links[a.name]):
             for n, eb in enumerate(links[b.name]):
                 if not separated(ea, eb):
                     fails.append(
                         (
                             f"agents.{b.name}.start",
-                            f"{a.name}.{agents.robot[a.name].link_names[m]} and "
-                            f"{b.name}.{agents.robot[b.name].link_names[n]} collide",
+                            f"{a.name}.{robot[a.name].link_names[m]} and "
+                            f"{b.name}.{robot[b.name].link_names[n]} collide",
                         )
                     )
     pairs = 0
-    for a in mission.agents:
-        robot = agents.robot[a.name]
-        adjacent = {tuple(sorted(map(int, p))) for p in robot.adjacent_pairs}
+    for a in agents:
+        adjacent = {tuple(sorted(map(int, p))) for p in robot[a.name].adjacent_pairs}
         for m, n in combinations(range(len(links[a.name])), 2):
             if (m, n) in adjacent:
                 continue
             pairs += 1
             if not separated(links[a.name][m], links[a.name][n]):
+                names = robot[a.name].link_names
                 fails.append(
                     (
                         f"agents.{a.name}.start.joints",
-                        f"{a.name}: links {robot.link_names[m]} and {robot.link_names[n]} collide",
+                        f"{a.name}: links {names[m]} and {names[n]} collide",
                     )
                 )
     n_links = sum(len(v) for v in links.values())
-    checks.append(
-        _check(
-            "start collision-free (Problem 1)",
-            fails,
-            f"{n_links} link ellipsoids: all pairs of different agents and "
-            f"{_n(pairs, 'non-adjacent pair')} within agents separated",
-        )
+    return Outcome(
+        fails,
+        f"{n_links} link ellipsoids: all pairs of different agents and "
+        f"{_n(pairs, 'non-adjacent pair')} within agents separated",
     )
 
-    # Problem 1: det(J_i J_iᵀ) ≠ 0 at q_i(0).
+
+@_assumption("start non-singular (Problem 1)", fatal=True)
+def _start_non_singular(ctx: _Context) -> Outcome:
+    """Problem 1: det(J_i J_iᵀ) ≠ 0 at q_i(0) (β_i holds (det J Jᵀ)² as a factor)."""
     fails, dets = [], []
-    for a in mission.agents:
-        det = float(agents.robot[a.name].manipulability(agents.q[a.name])[0])
+    for a in ctx.mission.agents:
+        det = float(ctx.agents.robot[a.name].manipulability(ctx.agents.q[a.name])[0])
         dets.append((det, a.name))
         if not det > SINGULAR:
             fails.append(
@@ -377,33 +473,53 @@ def check_assumptions(mission: Mission) -> list[Check]:
                 )
             )
     det, who = min(dets)
-    checks.append(_check("start non-singular (Problem 1)", fails, f"det(J Jᵀ) ≥ {det:.3g} ({who})"))
+    return Outcome(fails, f"det(J Jᵀ) ≥ {det:.3g} ({who})")
 
-    # Problem 1: Ñ_i ⊆ N_i(q(0)), symmetric: ‖p_Bi − p_Bj‖ ≤ min(d_con_i, d_con_j).
+
+@_assumption("initial neighbours within sensing radius (Problem 1)", fatal=True)
+def _initial_neighbours(ctx: _Context) -> Outcome:
+    """Problem 1: Ñ_i ⊆ N_i(q(0)), symmetric, and strict as the controller needs it:
+    η_ij,c = d_con² − ‖p_Bi − p_Bj‖² > 0 with d_con = min(d_con_i, d_con_j), else β_ij,c = 0."""
+    m = ctx.mission
     fails, shown = [], []
-    for i, j in mission.connectivity_pairs:
-        ai, aj = mission.agent(i), mission.agent(j)
-        dist = float(np.linalg.norm(agents.base(ai) - agents.base(aj)))
+    for i, j in m.connectivity_pairs:
+        ai, aj = m.agent(i), m.agent(j)
+        diff = ctx.agents.base(ai) - ctx.agents.base(aj)
+        dist = float(np.linalg.norm(diff))
         d_con = min(ai.sensing_radius, aj.sensing_radius)
-        shown.append(f"{i}–{j} {_m(dist)} ≤ {_m(d_con)}")
-        if dist > d_con + TOL:
+        shown.append(f"{i}–{j} {_m(dist)} < {_m(d_con)}")
+        if not d_con * d_con - float(diff @ diff) > 0:
             owner = i if j in ai.declared_connected_to else j
             other = j if owner == i else i
+            text = f"beyond the sensing radius {_m(d_con)}"
+            if dist <= d_con:
+                text = (
+                    f"at the sensing radius {_m(d_con)} (a must-stay pair needs "
+                    "‖p_Bi − p_Bj‖ < d_con)"
+                )
             fails.append(
                 (
                     f"agents.{owner}.connected_to",
-                    f"{other} is {_m(dist)} from {owner} at the start, beyond the sensing "
-                    f"radius {_m(d_con)}",
+                    f"{other} is {_m(dist)} from {owner} at the start, {text}",
                 )
             )
-    checks.append(
-        _check(
-            "initial neighbours within sensing radius (Problem 1)",
-            fails,
-            ", ".join(shown) if shown else "no must-stay pairs",
-            fatal=True,
-        )
-    )
+    return Outcome(fails, ", ".join(shown) if shown else "no must-stay pairs")
+
+
+def check_assumptions(mission: Mission) -> list[Check]:
+    """Check the paper's assumptions on ``mission``; one :class:`Check` per entry of
+    :data:`ASSUMPTIONS`.
+
+    Needs the robot models (:func:`ltlabs.robots.build_robot`) for d̄_B, the link ellipsoids and
+    the manipulability of the start configurations. When a robot model cannot be built or the
+    start joints do not fit it, the checks that need it are left out (that failure is fatal).
+    """
+    ctx = _Context(mission)
+    checks: list[Check] = []
+    for assumption in ASSUMPTIONS.values():
+        if assumption.needs_robots and ctx.agents.errors:
+            continue
+        checks.append(assumption.run(ctx))
     return checks
 
 
@@ -413,8 +529,9 @@ def require_valid(mission: Mission) -> list[Check]:
     Raises
     ------
     SpecError
-        naming the place in the spec file, for the first failed fatal check (robot model or
-        joint count, an agent in no region, an initial neighbour out of range).
+        naming the place in the spec file, for the first failed fatal check (a region outside
+        the workspace, robot model or joint count, an agent in no region, a start that meets
+        another region, collides or is singular, an initial neighbour not strictly in range).
     """
     checks = check_assumptions(mission)
     for c in checks:
@@ -422,3 +539,9 @@ def require_valid(mission: Mission) -> list[Check]:
             loc, msg = c.failures[0]
             raise SpecError(loc, f"{msg} ({c.name})", source=mission.source)
     return checks
+
+
+def warnings_of(checks: list[Check]) -> list[tuple[str, str, str]]:
+    """(location, message, check name) of every non-fatal failure: what ``plan`` and ``run``
+    print as warnings."""
+    return [(loc, msg, c.name) for c in checks if not c.passed for loc, msg in c.failures]

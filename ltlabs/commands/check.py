@@ -8,11 +8,23 @@ from __future__ import annotations
 import json
 import sys
 
-from ltlabs.abstraction.assumptions import Check, check_assumptions
+from ltlabs.abstraction.assumptions import Check, check_assumptions, require_valid, warnings_of
 from ltlabs.errors import SpecError
 from ltlabs.spec import Mission, load_mission
 
-__all__ = ["format_checks", "run_check"]
+__all__ = ["format_checks", "load_valid", "run_check"]
+
+
+def load_valid(path: str) -> Mission:
+    """Load and validate the spec at ``path`` as ``plan``, ``product`` and ``run`` do: a failed
+    fatal check raises :class:`SpecError`; every other failed check is printed on stderr as
+    ``ltlabs: warning: FILE: LOCATION: MESSAGE (CHECK)`` (the plan is computed, but the paper's
+    guarantees assume the check)."""
+    mission = load_mission(path)
+    for loc, msg, name in warnings_of(require_valid(mission)):
+        where = ": ".join(x for x in (path, loc) if x)
+        print(f"ltlabs: warning: {where}: {msg} ({name})", file=sys.stderr)
+    return mission
 
 
 def _marks() -> tuple[str, str]:

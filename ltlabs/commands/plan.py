@@ -7,7 +7,6 @@ Exit codes: 0 a plan was found; 1 invalid spec; 2 no plan exists (status ``unsat
 from __future__ import annotations
 
 import json
-import sys
 
 from ltlabs.errors import PlanningError
 from ltlabs.planning import TeamPlan, plan_mission
@@ -17,17 +16,10 @@ __all__ = ["format_plan", "run_plan"]
 
 
 def _load(path: str) -> Mission:
-    """Load and validate; a failed fatal check raises, any other failed check is a warning on
-    stderr (the plan is computed, but the paper's guarantees assume the check)."""
-    from ltlabs.abstraction.assumptions import require_valid
-    from ltlabs.spec import load_mission
+    """Load and validate; fatal checks raise, the others are warnings on stderr."""
+    from ltlabs.commands.check import load_valid
 
-    mission = load_mission(path)
-    for c in require_valid(mission):
-        for loc, msg in c.failures:
-            where = ": ".join(x for x in (path, loc) if x)
-            print(f"ltlabs: warning: {where}: {msg} ({c.name})", file=sys.stderr)
-    return mission
+    return load_valid(path)
 
 
 def format_plan(mission: Mission, plan: TeamPlan) -> str:

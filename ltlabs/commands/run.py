@@ -19,11 +19,8 @@ import sys
 import time
 from pathlib import Path
 
-from ltlabs.abstraction.assumptions import require_valid
+from ltlabs.commands.check import load_valid
 from ltlabs.errors import PlanningError
-from ltlabs.report import format_table, prepare_out_dir, write_report
-from ltlabs.report.summary import plan_cost
-from ltlabs.spec import load_mission
 
 __all__ = ["ProgressLine", "default_out_dir", "format_plan_brief", "run_run"]
 
@@ -49,7 +46,7 @@ def default_out_dir(mission_name: str) -> Path:
 class ProgressLine:
     """The ``progress(round_index, n_rounds, t_sim)`` callback of ``ltlabs.sim.execute``: one
     ``\\r``-rewritten line on ``stream`` (at most every ``min_interval`` wall seconds), cleared
-    by :meth:`close`. ``round_index`` counts from 0; the line shows it from 1.
+    by :meth:`close`. ``round_index`` counts from 0, as the plan and the table number rounds.
     """
 
     def __init__(self, stream, *, min_interval: float = 0.1):
@@ -65,8 +62,8 @@ class ProgressLine:
             return
         self._last = now
         text = (
-            f"executing: round {round_index + 1}/{n_rounds}, t = {t_sim:8.2f} s simulated, "
-            f"{now - self._start:6.1f} s wall"
+            f"executing: round {round_index} (rounds 0–{n_rounds - 1}), "
+            f"t = {t_sim:8.2f} s simulated, {now - self._start:6.1f} s wall"
         )
         self.show(text)
 
@@ -92,6 +89,8 @@ def format_plan_brief(plan, suffix_repeats: int = 1) -> str:
     if n_prefix is not None:
         split = f" ({n_prefix} prefix + {len(rounds) - n_prefix} suffix"
         split += f", suffix executed {suffix_repeats}×)" if suffix_repeats != 1 else ")"
+    from ltlabs.report.summary import plan_cost
+
     lines = [f"plan: cost {plan_cost(plan):g}, {len(rounds)} rounds{split}"]
     for k, step in enumerate(rounds):
         moves = ", ".join(f"{a} {src}→{dst}" for a, (src, dst) in step.items())
@@ -112,12 +111,18 @@ def _print_files(out: Path, files: list[str]) -> None:
 
 def run_run(args) -> int:
     """Run ``ltlabs run`` for parsed ``args`` (see :func:`ltlabs.cli.build_parser`)."""
-    mission = load_mission(args.spec)
-    require_valid(mission)
-    out = Path(args.out) if args.out else default_out_dir(mission.name)
-    prepare_out_dir(out)  # refuse a foreign directory before planning and simulating
+    from ltlabs.report.writer import locked_out_dir
 
+    mission = load_valid(args.spec)
+    out = Path(args.out) if args.out is not None else default_out_dir(mission.name)
+    # refuse a foreign or busy directory before planning and simulating; hold it until the end
+    with locked_out_dir(out) as out:
+        return _plan_execute_report(args, mission, out)
+
+
+def _plan_execute_report(args, mission, out: Path) -> int:
     from ltlabs.planning import plan_mission
+    from ltlabs.report import format_table, write_report
     from ltlabs.sim import execute
 
     try:

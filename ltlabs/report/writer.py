@@ -1,15 +1,26 @@
 """``write_report``: everything ``ltlabs run`` leaves in its output directory.
 
 An output directory belongs to ltlabs once it holds a ``summary.json`` whose ``format`` is
-:data:`~ltlabs.report.summary.SUMMARY_FORMAT`. ltlabs writes only into an empty (or new)
-directory or into one of its own, and there it replaces only its own file names: a user's
-``notes.txt`` beside the plots is never touched.
+:data:`~ltlabs.report.summary.SUMMARY_FORMAT` and whose ``files`` lists what that run wrote.
+ltlabs writes only into an empty (or new) directory or into one of its own, and there it replaces
+only the files the previous summary lists: a user's ``notes.txt`` beside the plots is never
+touched, and neither is a ``workspace.png`` that a (crafted or foreign) summary does not list.
+
+Every file is written to a temporary name in the same directory and renamed into place
+(``os.replace``, atomic on POSIX), so a reader never sees half a file. A run holds an exclusive
+lock (``fcntl.flock`` on the directory itself, so no lock file is left behind) from before
+planning until the report is complete: a second run into the same directory is refused at once.
 """
 
 from __future__ import annotations
 
+import contextlib
+import errno
+import fcntl
 import json
+import os
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 from ltlabs.errors import LtlabsError
@@ -29,19 +40,40 @@ PLOTS = {
 }
 OUTPUT_NAMES = frozenset({SUMMARY, TRACE, *PLOTS, "animation.gif", "animation.mp4"})
 
+#: Directories this process has locked (a second flock conflicts even within one process).
+_HELD: dict[Path, int] = {}
+
 
 def read_own_summary(out_dir: Path) -> dict | None:
-    """The ``summary.json`` of a previous ltlabs run in ``out_dir``, or None if there is none."""
+    """The ``summary.json`` of a previous ltlabs run in ``out_dir``, or None if there is none
+    (or it is not one: it must carry the format line and the list of the files it wrote)."""
     f = out_dir / SUMMARY
     if not f.is_file():
         return None
     try:
-        data = json.loads(f.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        with f.open("rb") as fh:
+            raw = fh.read(_MAX_SUMMARY_BYTES + 1)
+        data = json.loads(raw.decode("utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError):
         return None
-    if isinstance(data, dict) and data.get("format") == SUMMARY_FORMAT:
-        return data
-    return None
+    if len(raw) > _MAX_SUMMARY_BYTES or not isinstance(data, dict):
+        return None
+    files = data.get("files")
+    if (
+        data.get("format") != SUMMARY_FORMAT
+        or not isinstance(files, list)
+        or not all(isinstance(x, str) for x in files)
+    ):
+        return None
+    return data
+
+
+#: A summary.json larger than this is not one ltlabs wrote (the paper run's is 6 kB).
+_MAX_SUMMARY_BYTES = 50_000_000
+
+
+def _bad_out(out: Path, why: str) -> LtlabsError:
+    return LtlabsError(f"--out {str(out)!r}: {why}")
 
 
 def prepare_out_dir(out_dir: str | Path) -> Path:
@@ -50,23 +82,95 @@ def prepare_out_dir(out_dir: str | Path) -> Path:
     Raises
     ------
     LtlabsError
-        (exit code 1) if ``out_dir`` is a file, or a non-empty directory without a previous
-        ltlabs ``summary.json``.
+        (exit code 1) if ``out_dir`` is empty text, cannot be created (below a file, in /proc, no
+        permission), is a file, a non-empty directory without a previous ltlabs
+        ``summary.json``, or holds an output file name that summary does not list.
     """
+    if str(out_dir) == "":
+        raise LtlabsError("--out: expected a directory name, got an empty string")
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
-        raise LtlabsError(f"{out}: exists and is not a directory; choose another --out")
-    if out.is_dir() and any(out.iterdir()) and read_own_summary(out) is None:
-        raise LtlabsError(
-            f"{out}: directory is not empty and holds no summary.json of a previous ltlabs run; "
-            "refusing to write into it (choose another --out, or empty it)"
-        )
-    out.mkdir(parents=True, exist_ok=True)
+        raise _bad_out(out, "exists and is not a directory; choose another --out")
+    if out.is_dir():
+        present = {p.name for p in out.iterdir()}
+        previous = read_own_summary(out)
+        if present and previous is None:
+            raise _bad_out(
+                out,
+                "directory is not empty and holds no summary.json of a previous ltlabs run; "
+                "refusing to write into it (choose another --out, or empty it)",
+            )
+        if previous is not None:
+            foreign = sorted((present & OUTPUT_NAMES) - set(previous["files"]) - {SUMMARY})
+            if foreign:
+                raise _bad_out(
+                    out,
+                    f"holds {', '.join(foreign)}, which its summary.json does not list as "
+                    "written by ltlabs; refusing to overwrite (choose another --out)",
+                )
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise _bad_out(out, f"cannot create the directory: {exc.strerror}") from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise _bad_out(out, "directory is not writable")
     return out
 
 
+@contextlib.contextmanager
+def locked_out_dir(out_dir: str | Path) -> Iterator[Path]:
+    """Prepare ``out_dir`` (:func:`prepare_out_dir`) and hold its lock while the block runs.
+
+    Re-entrant within one process (``write_report`` inside ``ltlabs run``'s lock).
+
+    Raises
+    ------
+    LtlabsError
+        if another process holds the lock (another ``ltlabs run`` writes there).
+    """
+    out = prepare_out_dir(out_dir)
+    key = out.resolve()
+    if key in _HELD:
+        yield out
+        return
+    try:
+        fd = os.open(out, os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
+    except OSError as exc:
+        raise _bad_out(out, f"cannot open the directory: {exc.strerror}") from None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError as exc:
+        os.close(fd)
+        if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
+            raise _bad_out(
+                out,
+                "another ltlabs run is writing into this directory (it holds its lock); "
+                "wait for it or choose another --out",
+            ) from None
+        raise _bad_out(out, f"cannot lock the directory: {exc.strerror}") from None
+    _HELD[key] = fd
+    try:
+        yield out
+    finally:
+        del _HELD[key]
+        os.close(fd)  # closing the last descriptor releases the flock
+
+
+def _atomic(path: Path, write) -> None:
+    """``write(tmp)`` to a temporary name beside ``path`` (same suffix, so writers that choose
+    the format by it still do), then rename it over ``path``."""
+    tmp = path.with_name(f".{path.stem}.partial-{os.getpid()}{path.suffix}")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+
+
 def _write_json(path: Path, data: dict) -> None:
-    path.write_text(json.dumps(data, indent=2, ensure_ascii=False) + "\n", encoding="utf-8")
+    text = json.dumps(data, indent=2, ensure_ascii=False) + "\n"
+    _atomic(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
 
 
 def write_report(
@@ -81,39 +185,50 @@ def write_report(
     """Write ``summary.json``, ``trace.npz``, the plots and (unless ``animation=False``) the
     animation into ``out_dir``; return the summary dict (the content of ``summary.json``).
 
-    ``summary.json`` is written first with ``"complete": false`` (so an interrupted report still
-    marks the directory as ltlabs's) and rewritten at the end with the list of files. Files of a
-    previous ltlabs run in the same directory that this run does not write again (e.g. the
-    animation after ``--no-animation``) are removed, so the directory never mixes two runs.
+    ``summary.json`` is written first with ``"complete": false`` and the files this run is about
+    to write (so an interrupted report still marks the directory and its files as ltlabs's) and
+    rewritten at the end with the files written. Files of a previous ltlabs run in the same
+    directory that this run does not write again (e.g. the animation after ``--no-animation``)
+    are removed, so the directory never mixes two runs. The directory is locked meanwhile
+    (:func:`locked_out_dir`).
     """
     start = time.perf_counter()
-    out = prepare_out_dir(out_dir)
-    previous = read_own_summary(out)
-    summary = summary_dict(mission, plan, trace)
-    summary["complete"] = False
-    _write_json(out / SUMMARY, summary)
+    with locked_out_dir(out_dir) as out:
+        previous = read_own_summary(out)
+        summary = summary_dict(mission, plan, trace)
+        planned = [SUMMARY, TRACE]
+        if trace.t.size:
+            planned += list(PLOTS)
+            if animation:
+                planned.append("animation" + animation_suffix())
+        summary["complete"] = False
+        summary["files"] = planned
+        _write_json(out / SUMMARY, summary)
 
-    trace.save(out / TRACE)
-    files = [SUMMARY, TRACE]
-    if trace.t.size:
-        for name, plot in PLOTS.items():
-            if plot is plot_workspace:
-                plot(mission, trace, out / name)
-            else:
-                plot(trace, out / name)
-            files.append(name)
-        if animation:
-            name = "animation" + animation_suffix()
-            write_animation(mission, trace, out / name, max_frames=max_frames)
-            files.append(name)
+        _atomic(out / TRACE, trace.save)
+        files = [SUMMARY, TRACE]
+        if trace.t.size:
+            for name, plot in PLOTS.items():
+                if plot is plot_workspace:
+                    _atomic(out / name, lambda tmp, _p=plot: _p(mission, trace, tmp))
+                else:
+                    _atomic(out / name, lambda tmp, _p=plot: _p(trace, tmp))
+                files.append(name)
+            if animation:
+                name = "animation" + animation_suffix()
+                _atomic(
+                    out / name,
+                    lambda tmp: write_animation(mission, trace, tmp, max_frames=max_frames),
+                )
+                files.append(name)
 
-    if previous is not None:
-        for name in previous.get("files", []):
-            stale = out / str(name)
-            if name in OUTPUT_NAMES and name not in files and stale.is_file():
-                stale.unlink()
-    summary["files"] = files
-    summary["complete"] = True
-    summary["report_seconds"] = round(time.perf_counter() - start, 3)
-    _write_json(out / SUMMARY, summary)
+        if previous is not None:
+            for name in previous["files"]:
+                stale = out / name
+                if name in OUTPUT_NAMES and name not in files and stale.is_file():
+                    stale.unlink()
+        summary["files"] = files
+        summary["complete"] = True
+        summary["report_seconds"] = round(time.perf_counter() - start, 3)
+        _write_json(out / SUMMARY, summary)
     return summary

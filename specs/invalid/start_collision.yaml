@@ -1,4 +1,4 @@
-# the two agents start with their links overlapping (a check fails, the spec loads).
+# the two agents start with their links overlapping: the spec loads, check, plan and run refuse it.
 name: bad
 workspace: {radius: 15.0, dim: 2}
 regions:

@@ -105,8 +105,9 @@ def test_sensing_radius_limit(d_con, passed):
     assert result(m, "sensing radius (Section III)").passed is passed
 
 
-@pytest.mark.parametrize(("gap", "passed"), [(-EPS, True), (0.0, True), (EPS, False)])
+@pytest.mark.parametrize(("gap", "passed"), [(-EPS, True), (0.0, False), (EPS, False)])
 def test_initial_neighbours_limit(gap, passed):
+    # Strict, as the controller needs it: at ‖p_Bi − p_Bj‖ = d_con, β_ij,c = φ_c(0) = 0.
     m = mission(
         {"r": {"center": [0, 0], "radius": 4}},
         {
@@ -117,6 +118,14 @@ def test_initial_neighbours_limit(gap, passed):
     )
     c = result(m, "initial neighbours within sensing radius (Problem 1)")
     assert c.passed is passed and c.fatal
+    if gap == 0.0:
+        assert c.failures == (
+            (
+                "agents.a1.connected_to",
+                "a2 is 5.000 m from a1 at the start, at the sensing radius 5.000 m "
+                "(a must-stay pair needs ‖p_Bi − p_Bj‖ < d_con)",
+            ),
+        )
 
 
 def test_initial_neighbours_use_the_smaller_radius():

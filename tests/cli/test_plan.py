@@ -143,15 +143,33 @@ def test_non_utf8_directory_and_missing_spec(tmp_path, capsys):
         assert capsys.readouterr().err == f"ltlabs: {path}: {text}\n"
 
 
-def test_plan_warns_about_failed_non_fatal_checks(capsys):
+def test_plan_refuses_a_colliding_start(capsys):
     spec = str(SPECS / "invalid" / "start_collision.yaml")
-    assert main(["plan", spec, "--json"]) == 0
+    assert main(["plan", spec, "--json"]) == 1
+    captured = capsys.readouterr()
+    assert json.loads(captured.out) == {
+        "status": "invalid",
+        "message": f"{spec}: agents.a2.start: a1.base and a2.link1 collide "
+        "(start collision-free (Problem 1))",
+        "location": "agents.a2.start",
+    }
+
+
+def test_plan_warns_about_failed_non_fatal_checks(tmp_path, capsys):
+    # d_con = 2.0 = 2 max d̄_B: Section III's strict inequality fails; nothing else does.
+    spec = tmp_path / "x.yaml"
+    spec.write_text(
+        "workspace: {radius: 20}\n"
+        "regions: {p: {center: [0, 0], radius: 4}}\n"
+        "agents: {a1: {start: {base: [0, 0]}, sensing_radius: 2.0}}\n"
+    )
+    assert main(["plan", str(spec), "--json"]) == 0
     captured = capsys.readouterr()
     assert json.loads(captured.out)["status"] == "ok"
-    assert (
-        f"ltlabs: warning: {spec}: agents.a2.start: a1.base and a2.link1 collide "
-        "(start collision-free (Problem 1))"
-    ) in captured.err.splitlines()
+    assert captured.err.splitlines() == [
+        f"ltlabs: warning: {spec}: agents.a1.sensing_radius: a1: d_con = 2.000 m, need more "
+        "than 2 max d̄_B = 2.000 m (sensing radius (Section III))"
+    ]
 
 
 def test_product_on_a_team_with_a_team_task(tmp_path, capsys):

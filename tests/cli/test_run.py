@@ -44,7 +44,7 @@ def test_run_refuses_a_foreign_directory(tmp_path, capsys):
     before = snapshot(out)
     assert main(["run", str(spec), "--out", str(out), "--quiet"]) == 1
     err = capsys.readouterr().err
-    assert f"ltlabs: {out}: directory is not empty and holds no summary.json" in err
+    assert f"ltlabs: --out {str(out)!r}: directory is not empty and holds no summary.json" in err
     assert snapshot(out) == before
     assert sorted(p.name for p in out.iterdir()) == ["sub", "thesis.tex"]
 
@@ -76,8 +76,9 @@ def test_progress_line_rewrites_one_line():
     text = buf.getvalue()
     assert "\n" not in text
     parts = text.split("\r")
-    assert "round 1/3, t =     1.50 s simulated" in parts[1]
-    assert "round 3/3, t =    12.25 s simulated" in parts[2]
+    # rounds numbered from 0, as in the plan and the per-round table
+    assert "executing: round 0 (rounds 0–2), t =     1.50 s simulated" in parts[1]
+    assert "executing: round 2 (rounds 0–2), t =    12.25 s simulated" in parts[2]
     assert parts[-1] == "" and parts[-2].strip() == ""  # cleared at the end
 
 
