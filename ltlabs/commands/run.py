@@ -14,15 +14,27 @@ transition did not happen); 130 interrupted.
 from __future__ import annotations
 
 import json
+import math
 import re
 import sys
 import time
 from pathlib import Path
 
 from ltlabs.commands.check import load_valid
-from ltlabs.errors import PlanningError
+from ltlabs.errors import LtlabsError, PlanningError
 
-__all__ = ["ProgressLine", "default_out_dir", "format_plan_brief", "run_run"]
+__all__ = [
+    "MAX_SAMPLES_PER_RUN",
+    "ProgressLine",
+    "check_sample_budget",
+    "default_out_dir",
+    "format_plan_brief",
+    "run_run",
+]
+
+#: Most samples a run may store in the worst case (every round running to
+#: ``simulation.max_time_per_round``); the paper spec needs 2 × 2,400.
+MAX_SAMPLES_PER_RUN = 1_000_000
 
 FILE_NOTES = {
     "summary.json": "mission, status, plan, per-round figures, violation, versions",
@@ -99,6 +111,28 @@ def format_plan_brief(plan, suffix_repeats: int = 1) -> str:
     return "\n".join(lines)
 
 
+def check_sample_budget(mission, plan) -> int:
+    """The worst-case number of samples of executing ``plan`` (rounds in which some agent moves
+    × ``max_time_per_round / sample_dt``); raises when it exceeds :data:`MAX_SAMPLES_PER_RUN`,
+    before any simulation (memory grows with it)."""
+    from ltlabs.sim.execute import schedule
+
+    sim = mission.simulation
+    moving = sum(
+        any(src != dst for src, dst in moves.values()) for _, moves in schedule(mission, plan)
+    )
+    per_round = math.ceil(sim.max_time_per_round / sim.sample_dt)
+    if moving * per_round > MAX_SAMPLES_PER_RUN:
+        raise LtlabsError(
+            f"{mission.source}: simulation: {moving} rounds to execute "
+            f"(suffix_repeats = {sim.suffix_repeats}) × {per_round:,} samples per round "
+            f"(max_time_per_round / sample_dt) = {moving * per_round:,} samples, more than "
+            f"the {MAX_SAMPLES_PER_RUN:,} a run may store; raise simulation.sample_dt or lower "
+            "simulation.suffix_repeats"
+        )
+    return moving * per_round
+
+
 def _print_files(out: Path, files: list[str]) -> None:
     print(f"\nfiles written to {out}/:")
     width = max(len(f) for f in files)
@@ -114,9 +148,9 @@ def run_run(args) -> int:
     from ltlabs.report.writer import locked_out_dir
 
     mission = load_valid(args.spec)
-    out = Path(args.out) if args.out is not None else default_out_dir(mission.name)
+    target = args.out if args.out is not None else default_out_dir(mission.name)
     # refuse a foreign or busy directory before planning and simulating; hold it until the end
-    with locked_out_dir(out) as out:
+    with locked_out_dir(target) as out:
         return _plan_execute_report(args, mission, out)
 
 
@@ -132,6 +166,7 @@ def _plan_execute_report(args, mission, out: Path) -> int:
             raise
         print(json.dumps(exc.to_dict(), indent=2, ensure_ascii=False))
         return exc.exit_code
+    check_sample_budget(mission, plan)
     if not args.json:
         print(format_plan_brief(plan, mission.simulation.suffix_repeats), flush=True)
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import re
+import reprlib
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -119,7 +120,9 @@ def parse_mission(data: object, *, source: str) -> Mission:
 
 
 def _show(value: object) -> str:
-    """A value as the user wrote it, for messages (YAML spelling of null and booleans)."""
+    """A value as the user wrote it, for messages (YAML spelling of null and booleans), at most
+    80 characters, in time bounded whatever the value's size (a list of 10⁹ items from YAML
+    aliases, an integer of 5,000 digits that Python refuses to print)."""
     if value is None:
         return "nothing"
     if isinstance(value, bool):
@@ -127,9 +130,17 @@ def _show(value: object) -> str:
     if isinstance(value, Mapping):
         return "a mapping" if value else "an empty mapping"
     if isinstance(value, int) and abs(value) >= 10**20:  # beyond float range, 400 digits
+        digits = int(abs(value).bit_length() * math.log10(2)) + 1
+        if digits > 4000:  # str() refuses beyond 4,300 digits (sys.get_int_max_str_digits)
+            return f"an integer of about {digits} digits"
         return f"an integer of {len(str(abs(value)))} digits"
-    text = repr(value) if isinstance(value, str) else str(value)
+    text = _SHORT.repr(value)
     return text if len(text) <= 80 else text[:77] + "…"
+
+
+_SHORT = reprlib.Repr()
+_SHORT.maxlevel, _SHORT.maxlist, _SHORT.maxtuple, _SHORT.maxdict = 2, 6, 6, 4
+_SHORT.maxstring, _SHORT.maxother, _SHORT.maxlong = 78, 78, 40
 
 
 #: Largest magnitude of any number in a spec (metres, seconds, kilograms, weights). Beyond it
@@ -141,6 +152,15 @@ MAX_MAGNITUDE = 1e6
 MIN_LENGTH = 1e-4
 #: Smallest mass in kilograms: lighter links make the mass matrix numerically singular.
 MIN_MASS = 1e-4
+#: Most regions and agents of a spec: the assumption checks compare every pair, and the plan's
+#: products grow with both (limits far above what the planner can solve, so never in the way).
+MAX_REGIONS = 1000
+MAX_AGENTS = 500
+#: Most times the suffix cycle is executed (``simulation.suffix_repeats``).
+MAX_SUFFIX_REPEATS = 1000
+#: Most samples of one round, ``simulation.max_time_per_round / simulation.sample_dt`` (each
+#: sample stores every link's pose; the default is 120 s / 0.05 s = 2,400).
+MAX_SAMPLES_PER_ROUND = 100_000
 
 
 def _is_number(value: object) -> bool:
@@ -199,9 +219,11 @@ class _Parser:
             raise self.fail(loc, f"expected {text} of at least {minimum:g}, got {_show(value)}")
         return x
 
-    def integer(self, value: object, loc: str, *, minimum: int) -> int:
+    def integer(self, value: object, loc: str, *, minimum: int, maximum: int | None = None) -> int:
         if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
             raise self.fail(loc, f"expected an integer ≥ {minimum}, got {_show(value)}")
+        if maximum is not None and value > maximum:
+            raise self.fail(loc, f"expected an integer of at most {maximum:,}, got {_show(value)}")
         return int(value)
 
     def choice(self, value: object, loc: str, choices: tuple[str, ...]) -> str:
@@ -286,6 +308,8 @@ class _Parser:
     def regions(self, value: object, dim: int) -> tuple[Region, ...]:
         if not isinstance(value, Mapping) or not value:
             raise self.fail("regions", f"expected a mapping of region names, got {_show(value)}")
+        if len(value) > MAX_REGIONS:
+            raise self.fail("regions", f"{len(value)} regions; a spec has at most {MAX_REGIONS}")
         out = []
         for key, body in value.items():
             name = self.name(key, "regions", "region name")
@@ -415,6 +439,8 @@ class _Parser:
     def agents(self, value: object, dim: int, labels: list[str]) -> tuple[AgentSpec, ...]:
         if not isinstance(value, Mapping) or not value:
             raise self.fail("agents", f"expected a mapping of agent names, got {_show(value)}")
+        if len(value) > MAX_AGENTS:
+            raise self.fail("agents", f"{len(value)} agents; a spec has at most {MAX_AGENTS}")
         names = [self.name(k, "agents", "agent name") for k in value]
         parsed = []
         for name in names:
@@ -607,21 +633,33 @@ class _Parser:
                     for a in agents
                     if a in raw
                 )
+        max_time = self.number(
+            s.get("max_time_per_round", d.max_time_per_round),
+            "simulation.max_time_per_round",
+            kind="positive",
+        )
+        sample_dt = self.number(
+            s.get("sample_dt", d.sample_dt), "simulation.sample_dt", kind="positive"
+        )
+        if max_time / sample_dt > MAX_SAMPLES_PER_ROUND:
+            raise self.fail(
+                "simulation.sample_dt",
+                f"{sample_dt:g} s gives {max_time / sample_dt:,.0f} samples in a round of "
+                f"max_time_per_round = {max_time:g} s; at most {MAX_SAMPLES_PER_ROUND:,} "
+                f"(sample_dt ≥ {max_time / MAX_SAMPLES_PER_ROUND:g} s)",
+            )
         return SimulationOptions(
             friction=friction,
             suffix_repeats=self.integer(
-                s.get("suffix_repeats", d.suffix_repeats), "simulation.suffix_repeats", minimum=1
+                s.get("suffix_repeats", d.suffix_repeats),
+                "simulation.suffix_repeats",
+                minimum=1,
+                maximum=MAX_SUFFIX_REPEATS,
             ),
-            max_time_per_round=self.number(
-                s.get("max_time_per_round", d.max_time_per_round),
-                "simulation.max_time_per_round",
-                kind="positive",
-            ),
+            max_time_per_round=max_time,
             method=self.choice(s.get("method", d.method), "simulation.method", METHODS),
             rtol=self.number(s.get("rtol", d.rtol), "simulation.rtol", kind="positive"),
             atol=self.number(s.get("atol", d.atol), "simulation.atol", kind="positive"),
-            sample_dt=self.number(
-                s.get("sample_dt", d.sample_dt), "simulation.sample_dt", kind="positive"
-            ),
+            sample_dt=sample_dt,
             seed=self.integer(s.get("seed", d.seed), "simulation.seed", minimum=0),
         )

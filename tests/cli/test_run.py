@@ -178,3 +178,65 @@ def test_run_exits_3_when_a_round_runs_out_of_time(tmp_path, capsys):
     assert [r["status"] for r in summary["rounds"]] == ["timeout"]
     assert (out / "workspace.png").is_file() and (out / "trace.npz").is_file()
     assert "execution: timeout; 1 round simulated" in captured.out
+
+
+def test_a_second_run_into_a_locked_directory_is_refused(tmp_path, capsys):
+    import fcntl
+    import os
+
+    spec = tmp_path / "tiny.yaml"
+    spec.write_text(TINY)
+    out = tmp_path / "o"
+    out.mkdir()
+    fd = os.open(out, os.O_RDONLY | os.O_DIRECTORY)  # what a running `ltlabs run` holds
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        assert main(["run", str(spec), "--out", str(out), "--quiet"]) == 1
+    finally:
+        os.close(fd)
+    assert capsys.readouterr().err == (
+        f"ltlabs: --out {str(out)!r}: another ltlabs run is writing into this directory (it "
+        "holds its lock); wait for it or choose another --out\n"
+    )
+    assert list(out.iterdir()) == []
+
+
+def test_a_crafted_summary_does_not_make_run_overwrite(tmp_path, capsys):
+    from ltlabs.report.summary import SUMMARY_FORMAT
+
+    spec = tmp_path / "tiny.yaml"
+    spec.write_text(TINY)
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "workspace.png").write_bytes(b"my own figure")
+    (out / "summary.json").write_text(json.dumps({"format": SUMMARY_FORMAT}))
+    before = snapshot(out)
+    assert main(["run", str(spec), "--out", str(out), "--quiet"]) == 1
+    assert "holds no summary.json of a previous ltlabs run" in capsys.readouterr().err
+    # a summary that lists its files, but not this one
+    (out / "summary.json").write_text(json.dumps({"format": SUMMARY_FORMAT, "files": []}))
+    before = snapshot(out)
+    assert main(["run", str(spec), "--out", str(out), "--quiet"]) == 1
+    assert capsys.readouterr().err == (
+        f"ltlabs: --out {str(out)!r}: holds workspace.png, which its summary.json does not list "
+        "as written by ltlabs; refusing to overwrite (choose another --out)\n"
+    )
+    assert snapshot(out) == before
+
+
+def test_writes_are_atomic(tmp_path):
+    from ltlabs.report.writer import _atomic
+
+    target = tmp_path / "beta.png"
+    target.write_bytes(b"previous run")
+
+    def half_written(tmp):
+        tmp.write_bytes(b"half")
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        _atomic(target, half_written)
+    assert target.read_bytes() == b"previous run"
+    assert [p.name for p in tmp_path.iterdir()] == ["beta.png"]  # no temporary left
+    _atomic(target, lambda tmp: tmp.write_bytes(b"new"))
+    assert target.read_bytes() == b"new" and len(list(tmp_path.iterdir())) == 1
