@@ -37,6 +37,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("product", help="print a product automaton (T_i ⊗ B_i, or the team's)")
     p.add_argument("spec", help="YAML spec file")
     p.add_argument("--agent", help="agent whose product T_i ⊗ B_i to print (default: the team)")
+    p.add_argument(
+        "--buchi",
+        action="store_true",
+        help="print the task's Büchi automaton alone (--agent A's task, else the team task)",
+    )
     p.add_argument("--format", choices=("hoa", "dot", "json"), default="hoa")
 
     p = sub.add_parser("run", help="plan, then execute the plan in simulation and report")

@@ -39,7 +39,8 @@ def format_plan(mission: Mission, plan: TeamPlan) -> str:
         rows.append([str(k), part, *(cell(a, st) for a in agents)])
     widths = [max(len(r[c]) for r in rows) for c in range(len(rows[0]))]
     lines = [
-        f"{mission.name}: optimal team plan ({len(agents)} agents, {len(plan.groups)} "
+        f"{mission.name}: optimal team plan ({len(agents)} agent{'s' * (len(agents) != 1)}, "
+        f"{len(plan.groups)} "
         f"group{'s' if len(plan.groups) != 1 else ''}, connectivity: {plan.connectivity})"
     ]
     for r in rows:

@@ -1,8 +1,10 @@
-"""``ltlabs product SPEC [--agent A] --format {hoa,dot,json}``: print a product automaton.
+"""``ltlabs product SPEC [--agent A] [--buchi] --format {hoa,dot,json}``: print an automaton.
 
 With ``--agent``: T_i ⊗ B_i of that agent alone (its own task; connectivity is a team matter).
 Without: the product each group plans on (one automaton per group; HOA and DOT print them one
-after the other, JSON as ``{"groups": [...]}``).
+after the other, JSON as ``{"groups": [...]}``). With ``--buchi``: the task's Büchi automaton
+B_i alone, as Spot translates it (``--agent A``: agent A's task; without: the team task), in
+Spot's own HOA or DOT, or as JSON (states, initial state, accepting states, edges with guards).
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from ltlabs.errors import LtlabsError
 from ltlabs.logic import product, translate
 from ltlabs.planning import d_bars_of, group_product, groups_of
 
-__all__ = ["products_of", "run_product"]
+__all__ = ["buchi_of", "products_of", "run_product"]
 
 
 def products_of(mission, agent: str | None = None):
@@ -23,20 +25,52 @@ def products_of(mission, agent: str | None = None):
     d_bars = d_bars_of(mission)
     tss = {a: transition_system(mission, a, d_bar=d_bars[a]) for a in mission.agent_names}
     if agent is not None:
-        if agent not in tss:
-            near = difflib.get_close_matches(agent, mission.agent_names, n=1)
-            hint = f"; did you mean {near[0]!r}?" if near else ""
-            names = ", ".join(mission.agent_names)
-            raise LtlabsError(f"--agent: no agent named {agent!r}{hint} (agents: {names})")
+        _agent_named(mission, agent)
         task = mission.agent(agent).task or "true"
         return [product(tss[agent], translate(task, location=f"agents.{agent}.task"))]
     return [group_product(mission, g, tss, d_bars) for g in groups_of(mission)]
+
+
+def buchi_of(mission, agent: str | None = None):
+    """The Büchi automaton of ``agent``'s task, or of the team task when ``agent`` is None."""
+    if agent is not None:
+        _agent_named(mission, agent)
+        return translate(mission.agent(agent).task or "true", location=f"agents.{agent}.task")
+    if mission.team_task is None:
+        raise LtlabsError("--buchi: the spec has no team_task; name an agent with --agent A")
+    return translate(mission.team_task, location="team_task")
+
+
+def _agent_named(mission, agent: str) -> None:
+    if agent not in mission.agent_names:
+        near = difflib.get_close_matches(agent, mission.agent_names, n=1)
+        hint = f"; did you mean {near[0]!r}?" if near else ""
+        names = ", ".join(mission.agent_names)
+        raise LtlabsError(f"--agent: no agent named {agent!r}{hint} (agents: {names})")
+
+
+def _print_buchi(b, fmt: str) -> None:
+    if fmt == "json":
+        data = {
+            "formula": b.formula,
+            "aps": list(b.aps),
+            "states": b.num_states,
+            "initial": b.init,
+            "accepting": [int(q) for q in b.accepting.nonzero()[0]],
+            "edges": [{"src": s, "guard": g, "dst": d} for s, g, d in b.edges()],
+        }
+        print(json.dumps(data, indent=1, ensure_ascii=False))
+    else:
+        print(b.aut.to_str(fmt), end="\n")
 
 
 def run_product(args) -> int:
     from ltlabs.commands.plan import _load
 
     mission = _load(args.spec)
+    if getattr(args, "buchi", False):
+        _print_buchi(buchi_of(mission, args.agent), args.format)
+        return 0
     prods = products_of(mission, args.agent)
     if args.format == "hoa":
         print("".join(p.to_hoa() for p in prods), end="")
