@@ -44,6 +44,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--format", choices=("hoa", "dot", "json"), default="hoa")
 
+    sub.add_parser("schema", help="print the JSON Schema of the spec format (for editors)")
+
     p = sub.add_parser("run", help="plan, then execute the plan in simulation and report")
     p.add_argument("spec", help="YAML spec file")
     p.add_argument("--out", help="directory for trace, summary, plots and animation")
@@ -83,6 +85,11 @@ def _dispatch(args: argparse.Namespace) -> int:
             from ltlabs.commands.product import run_product
 
             return run_product(args)
+        if args.command == "schema":
+            from ltlabs.spec.schema import spec_schema
+
+            print(json.dumps(spec_schema(), indent=1, ensure_ascii=False))
+            return 0
         if args.command == "run":
             from ltlabs.commands.run import run_run
 

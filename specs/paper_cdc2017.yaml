@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=spec.schema.json
 # The simulation of Section V of the paper (Verginis & Dimarogonas, "Robust Decentralized
 # Abstractions for Multiple Mobile Manipulators"): three agents, each an omnidirectional planar
 # base with one revolute link, and three regions.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=spec.schema.json
 # Two guards patrol a site and must stay within radio range of each other.
 # a1 circles the four outer posts; a2 alternates between the control room and a charger (two
 # regions carry the label "charger"). Range 15 m: with the existence test (issue 2 §4) the posts

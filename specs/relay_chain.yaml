@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=spec.schema.json
 # A radio relay of five agents: a1 (the base station) stays home, a5 (the tip) keeps going
 # between the far site and home, and every consecutive pair must stay connected (range 14 m).
 # The four regions are 12 m apart on a line: neighbouring regions are feasible for a pair

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=spec.schema.json
 # Fetch a tool, have it inspected, drop it, return home, never entering the wet area.
 # Two sheds carry the label "tools"; the near one is also labelled "hazard", so the task's
 # G !hazard sends a1 to the far shed (home → shed_far 9.43 m instead of → shed_near 7.81 m).

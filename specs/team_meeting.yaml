@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=spec.schema.json
 # Two agents share one dock (mutual exclusion: never both in it) and must meet once.
 # Each keeps visiting its own field and the dock; the team task uses agent.label propositions.
 name: team-meeting

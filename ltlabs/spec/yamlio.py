@@ -33,8 +33,9 @@ __all__ = ["MAX_INT_DIGITS", "MAX_SPEC_BYTES", "MAX_YAML_VALUES", "read_yaml"]
 MAX_SPEC_BYTES = 1_000_000
 #: Most YAML values (scalars, lists, mappings) a spec may hold once its aliases are expanded.
 MAX_YAML_VALUES = 200_000
-#: Longest integer literal, in digits (every number of a spec is at most 1e6 anyway).
-MAX_INT_DIGITS = 100
+#: Longest integer literal, in digits (Python refuses to convert more than 4,300; every number
+#: of a spec is at most 1e6 anyway, which the loader says with the place in the file).
+MAX_INT_DIGITS = 4000
 
 _BASE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml ships with PyYAML wheels
 
@@ -141,15 +142,16 @@ def _read_text(path: Path, source: str) -> str:
         raise SpecError("", "is a directory, expected a YAML spec file", source=source) from None
     except OSError as exc:
         raise SpecError("", f"cannot read the file: {exc.strerror}", source=source) from None
-    with os.fdopen(fd, "rb") as fh:
-        mode = os.fstat(fd).st_mode
+    mode = os.fstat(fd).st_mode
+    if not stat.S_ISREG(mode):
+        os.close(fd)
         if stat.S_ISDIR(mode):
             raise SpecError("", "is a directory, expected a YAML spec file", source=source)
-        if not stat.S_ISREG(mode):
-            kind = "a FIFO" if stat.S_ISFIFO(mode) else "a device or socket"
-            raise SpecError(
-                "", f"is {kind}, not a regular file; expected a YAML spec file", source=source
-            )
+        kind = "a FIFO" if stat.S_ISFIFO(mode) else "a device or socket"
+        raise SpecError(
+            "", f"is {kind}, not a regular file; expected a YAML spec file", source=source
+        )
+    with os.fdopen(fd, "rb") as fh:
         try:
             raw = fh.read(MAX_SPEC_BYTES + 1)
         except OSError as exc:

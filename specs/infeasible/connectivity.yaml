@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../spec.schema.json
 # Infeasible kind 2: each task is satisfiable alone, but not while a1 and a2 stay connected.
 # a1 must end up in west for good, a2 in east; range 8 m, and west–east is 28 − 2·2 = 24 m
 # > 7.9 m (existence test; even mid–west, 14 − 4 = 10 m, is out of range). Travelling

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../spec.schema.json
 # Infeasible kind 3: the team task conflicts with the agent tasks. Both agents must end up in the
 # dock for good, the team task forbids them to be in it together.
 name: team-conflict

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../spec.schema.json
 # Infeasible kind 1: an agent's own task is unsatisfiable (a1 must reach east but never leave
 # home), whatever the other agents do.
 name: unsatisfiable-agent

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../spec.schema.json
 # an unbalanced parenthesis in an LTL task.
 name: bad
 workspace: {radius: 15.0, dim: 2}

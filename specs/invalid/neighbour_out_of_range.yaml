@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../spec.schema.json
 # a must-stay neighbour is out of sensing range at the start (12 m > 8 m).
 name: bad
 workspace: {radius: 15.0, dim: 2}

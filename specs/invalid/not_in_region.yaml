@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../spec.schema.json
 # a2 starts between the regions (Definition 1).
 name: bad
 workspace: {radius: 15.0, dim: 2}

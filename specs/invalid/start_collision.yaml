@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../spec.schema.json
 # the two agents start with their links overlapping: the spec loads, check, plan and run refuse it.
 name: bad
 workspace: {radius: 15.0, dim: 2}

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../spec.schema.json
 # the team task names an agent that does not exist.
 name: bad
 workspace: {radius: 15.0, dim: 2}

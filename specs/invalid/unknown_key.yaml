@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../spec.schema.json
 # a misspelt key.
 name: bad
 workspace: {radius: 15.0, dim: 2}

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../spec.schema.json
 # a task names a label that no region carries.
 name: bad
 workspace: {radius: 15.0, dim: 2}

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../spec.schema.json
 # a region centre with three coordinates in a planar workspace.
 name: bad
 workspace: {radius: 15.0, dim: 2}

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../spec.schema.json
 # agents.a2.sensing_radius is a word, not a number.
 name: bad
 workspace: {radius: 15.0, dim: 2}

@@ -109,7 +109,7 @@ def test_a_5000_digit_integer(tmp_path):
     refused(
         proc,
         f"{spec}:{line}:{col}: YAML syntax error: an integer of 5000 digits; a spec's integers "
-        "have at most 100",
+        "have at most 4000",
     )
 
 

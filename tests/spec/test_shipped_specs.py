@@ -74,7 +74,7 @@ CHECK_ERRORS = {
 @pytest.mark.parametrize("path", INVALID, ids=lambda p: p.stem)
 def test_invalid_specs_fail_as_documented(path):
     if path.stem == "yaml_syntax":
-        with pytest.raises(SpecError, match=r"^.*yaml_syntax\.yaml:9:4: YAML syntax error"):
+        with pytest.raises(SpecError, match=r"^.*yaml_syntax\.yaml:10:4: YAML syntax error"):
             load_mission(path)
     elif path.stem in LOAD_ERRORS:
         with pytest.raises(SpecError) as info:
