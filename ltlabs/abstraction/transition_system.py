@@ -25,12 +25,15 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
-import networkx as nx
 import numpy as np
 
 from ltlabs.errors import SpecError
 from ltlabs.spec.model import Mission
+
+if TYPE_CHECKING:
+    import networkx as nx
 
 
 def must_stay_neighbours(mission: Mission) -> dict[str, tuple[str, ...]]:
@@ -177,6 +180,8 @@ def transition_system(
             source=mission.source,
         )
     stay = float(mission.planner.stay_cost)
+    import networkx as nx  # lazily: 0.35 s of start-up that `ltlabs check` does not need
+
     g = nx.DiGraph(agent=agent)
     for r in mission.regions:
         g.add_node(r.name, label=frozenset(r.labels), center=tuple(r.center), radius=r.radius)

@@ -7,7 +7,6 @@ An ellipsoid here is ``(center (3,), rotation (3,3), semi_axes (3,))``: the set 
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import ConvexHull, QhullError
 
 # Smallest semi-axis given to a fitted ellipsoid: flat geometry (a single face, a thin plate)
 # still gets a volume, so that its quadric is invertible.
@@ -138,6 +137,8 @@ def enclosing_ellipsoid(points, balls=()):
     allp = np.vstack([P, *ball_pts]) if ball_pts else P
     if len(allp) == 0:
         raise ValueError("no points to enclose")
+    from scipy.spatial import ConvexHull, QhullError  # lazily: 0.3 s of start-up
+
     try:
         hull = ConvexHull(allp)
         H = allp[hull.vertices]

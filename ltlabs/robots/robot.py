@@ -14,7 +14,6 @@ from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg.lapack import dpotrf, dpotrs
 
 from ltlabs.errors import SpecError
 from ltlabs.robots.fitting import farthest_distance
@@ -24,6 +23,20 @@ LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 # Task-space rows of a 6-row LOCAL_WORLD_ALIGNED Jacobian (vx, vy, vz, wx, wy, wz).
 PLANAR_TASK_ROWS = (0, 1, 5)
 SPATIAL_TASK_ROW_CANDIDATES = ((0, 1, 2, 3, 4, 5), (0, 1, 2, 5), (0, 1, 2))
+
+
+def _lapack():
+    """scipy's LAPACK Cholesky, imported on first use: scipy.linalg costs ≈ 0.4 s of start-up
+    that ``ltlabs check`` and ``plan`` do not need."""
+    global _LAPACK
+    if _LAPACK is None:
+        from scipy.linalg.lapack import dpotrf, dpotrs
+
+        _LAPACK = (dpotrf, dpotrs)
+    return _LAPACK
+
+
+_LAPACK = None
 
 
 class Kinematics(NamedTuple):
@@ -225,15 +238,21 @@ class Robot:
         rows = self._rows
         Jr = J6.take(rows, 0)
         A = Jr @ Jr.T
-        chol, info = dpotrf(A)
-        if info == 0:
-            root = math.prod(chol.diagonal().tolist())
-            det = root * root
-            X, _ = dpotrs(chol, Jr)
-            G = det * X  # adj(A) Jr
+        if A.shape[0] == 3:
+            # closed-form cofactors (exact polynomials, no LAPACK, valid where A is singular)
+            det, adj = _det_adj3(A)
+            G = adj @ Jr
         else:
-            det = float(np.linalg.det(A))
-            G = _adjugate_spd(A, det) @ Jr
+            dpotrf, dpotrs = _lapack()
+            chol, info = dpotrf(A)
+            if info == 0:
+                root = math.prod(chol.diagonal().tolist())
+                det = root * root
+                X, _ = dpotrs(chol, Jr)
+                G = det * X  # adj(A) Jr
+            else:
+                det = float(np.linalg.det(A))
+                G = _adjugate_spd(A, det) @ Jr
         # ∂det/∂q_k = 2 Σ_i G_i · ∂J_i/∂q_k (G padded to 6 rows); by the triple product:
         # 2 [ω_k · Σ_{i≥k} v_i × g_i + v_k · Σ_{i<k} g_i × ω_i + ω_k · Σ_{i>k} ω_i × h_i]
         # (g, h: linear and angular rows of G).
@@ -368,6 +387,20 @@ _ONES3 = np.ones(3)
 def _is_prismatic(joint) -> bool:
     name = joint.shortname()
     return name in ("JointModelPX", "JointModelPY", "JointModelPZ") or "Prismatic" in name
+
+
+def _det_adj3(A):
+    """det(A) and adj(A) of a 3×3 matrix by cofactors, in Python floats (2 µs, no LAPACK)."""
+    (a, b, c), (d, e, f), (g, h, i) = A.tolist()
+    c00, c01, c02 = e * i - f * h, f * g - d * i, d * h - e * g
+    adj = np.array(
+        [
+            [c00, c * h - b * i, b * f - c * e],
+            [c01, a * i - c * g, c * d - a * f],
+            [c02, b * g - a * h, a * e - b * d],
+        ]
+    )
+    return a * c00 + b * c01 + c * c02, adj
 
 
 def _adjugate_spd(A, det):
