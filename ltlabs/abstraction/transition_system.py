@@ -37,7 +37,8 @@ if TYPE_CHECKING:
 
 
 def must_stay_neighbours(mission: Mission) -> dict[str, tuple[str, ...]]:
-    """Ñ_i for every agent: the symmetric closure of ``connected_to``, sorted by name.
+    """Ñ_i for every agent: the symmetric closure of ``connected_to``, in agent order
+    (:attr:`Mission.neighbours <ltlabs.spec.model.Mission.neighbours>`, the one derivation).
 
     >>> from ltlabs.spec.model import AgentSpec, Mission, Region, RobotSpec, Workspace
     >>> ag = lambda n, c: AgentSpec(n, RobotSpec(), (0.0, 0.0), (0.0,), 8.0, c)
@@ -45,13 +46,7 @@ def must_stay_neighbours(mission: Mission) -> dict[str, tuple[str, ...]]:
     >>> must_stay_neighbours(m)
     {'a1': ('a2',), 'a2': ('a1',), 'a3': ()}
     """
-    nbrs: dict[str, set[str]] = {a.name: set() for a in mission.agents}
-    for a in mission.agents:
-        for b in a.connected_to:
-            if b in nbrs and b != a.name:
-                nbrs[a.name].add(b)
-                nbrs[b].add(a.name)
-    return {a: tuple(sorted(s)) for a, s in nbrs.items()}
+    return mission.neighbours
 
 
 def start_regions(mission: Mission, agent: str, d_bar: float) -> frozenset[str]:

@@ -182,10 +182,8 @@ def d_bars_of(mission: Mission) -> dict[str, float]:
 
 
 def must_stay_pairs(mission: Mission) -> list[tuple[str, str]]:
-    """Unordered must-stay pairs (i, j), i before j in spec order."""
-    nb = must_stay_neighbours(mission)
-    order = mission.agent_names
-    return [(i, j) for i in order for j in nb[i] if order.index(i) < order.index(j)]
+    """Unordered must-stay pairs (i, j), i before j in spec order (Mission.connectivity_pairs)."""
+    return list(mission.connectivity_pairs)
 
 
 def team_task_agents(mission: Mission) -> tuple[str, ...]:

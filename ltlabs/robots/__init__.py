@@ -16,7 +16,7 @@ from ltlabs.spec.model import RobotSpec
 
 __all__ = ["Kinematics", "LinkInfo", "Robot", "build_robot"]
 
-BUILTIN_MODELS = ("paper", "planar_arm", "spatial_arm")
+from ltlabs.spec.model import BUILTIN_MODELS
 
 # Loading a URDF and fitting its ellipsoids takes 0.1–1 s; several packages build the same robot.
 _URDF_CACHE: dict = {}

@@ -16,24 +16,9 @@ import pinocchio as pin
 from ltlabs.errors import SpecError
 from ltlabs.robots.fitting import farthest_distance
 from ltlabs.robots.robot import PLANAR_TASK_ROWS, LinkInfo, Robot
-from ltlabs.spec.model import LinkSpec, RobotSpec
+from ltlabs.spec.model import DEFAULT_LINKS, LinkSpec, RobotSpec
 
 GRAVITY = np.array([0.0, 0.0, -9.81])
-
-DEFAULT_LINKS = {
-    # The paper's Section V agent: d̄_B = 1.0 m exactly (link 1 m from the base centre).
-    "paper": (LinkSpec(length=1.0, mass=1.0, width=0.1),),
-    "planar_arm": (
-        LinkSpec(length=0.5, mass=1.0, width=0.05),
-        LinkSpec(length=0.5, mass=1.0, width=0.05),
-        LinkSpec(length=0.5, mass=1.0, width=0.05),
-    ),
-    "spatial_arm": (
-        LinkSpec(length=0.4, mass=2.0, width=0.06),
-        LinkSpec(length=0.5, mass=1.0, width=0.05),
-        LinkSpec(length=0.4, mass=0.5, width=0.04),
-    ),
-}
 
 # Rotation taking the ellipsoid's first axis (x) to z: columns (e_z, e_x, e_y), det = +1.
 _X_TO_Z = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])

@@ -28,6 +28,8 @@ from ltlabs.spec.ltl import (
     suggest,
 )
 from ltlabs.spec.model import (
+    BUILTIN_MODELS,
+    DEFAULT_LINKS,
     AgentSpec,
     ControllerOptions,
     LinkSpec,
@@ -42,8 +44,6 @@ from ltlabs.spec.yamlio import read_yaml
 
 __all__ = ["BUILTIN_MODELS", "default_links", "load_mission", "parse_mission"]
 
-#: Built-in robot models (``robot.model``); a URDF robot is given by ``robot.urdf`` instead.
-BUILTIN_MODELS = ("paper", "planar_arm", "spatial_arm")
 URDF_BASES = ("planar",)
 ELLIPSOIDS_FROM = ("collision", "visual", "length")
 CONNECTIVITY = ("exists", "strict")
@@ -79,24 +79,20 @@ _SIMULATION = (
     "seed",
 )
 
-# The paper's agent (Section V): one link of 1.0 m on an omnidirectional base, so d̄_B = 1.0 m.
-_PAPER_LINK = LinkSpec(length=1.0, mass=1.0, width=0.1, pad=0.0)
-
 
 def default_links(model: str) -> tuple[LinkSpec, ...]:
-    """The links a built-in ``model`` gets when the spec gives none (the same values as
-    ``ltlabs.robots.builtin.DEFAULT_LINKS``, written into the Mission so it is explicit).
+    """The links a built-in ``model`` gets when the spec gives none
+    (:data:`~ltlabs.spec.model.DEFAULT_LINKS`, written into the Mission so it is explicit).
 
     ``paper``: one link of 1.0 m (d̄_B = 1.0 m); ``planar_arm``: three links of 0.5 m;
     ``spatial_arm``: links of 0.4, 0.5 and 0.4 m.
+
+    >>> [link.length for link in default_links("spatial_arm")]
+    [0.4, 0.5, 0.4]
     """
-    if model == "paper":
-        return (_PAPER_LINK,)
-    if model == "planar_arm":
-        return (LinkSpec(0.5, 1.0, 0.05),) * 3
-    if model == "spatial_arm":
-        return (LinkSpec(0.4, 2.0, 0.06), LinkSpec(0.5, 1.0, 0.05), LinkSpec(0.4, 0.5, 0.04))
-    raise ValueError(model)
+    if model not in DEFAULT_LINKS:
+        raise ValueError(model)
+    return DEFAULT_LINKS[model]
 
 
 def load_mission(path: str | Path) -> Mission:

@@ -45,6 +45,23 @@ class LinkSpec:
     pad: float = 0.0
 
 
+#: Built-in robot models (``robot.model``); a URDF robot is given by ``robot.urdf`` instead.
+BUILTIN_MODELS = ("paper", "planar_arm", "spatial_arm")
+
+#: The links a built-in model gets when the spec gives none (the one source: the loader writes
+#: them into the Mission, ``ltlabs.robots`` builds them).
+DEFAULT_LINKS: dict[str, tuple[LinkSpec, ...]] = {
+    # The paper's Section V agent: d̄_B = 1.0 m exactly (link 1 m from the base centre).
+    "paper": (LinkSpec(length=1.0, mass=1.0, width=0.1),),
+    "planar_arm": (LinkSpec(length=0.5, mass=1.0, width=0.05),) * 3,
+    "spatial_arm": (
+        LinkSpec(length=0.4, mass=2.0, width=0.06),
+        LinkSpec(length=0.5, mass=1.0, width=0.05),
+        LinkSpec(length=0.4, mass=0.5, width=0.04),
+    ),
+}
+
+
 @dataclass(frozen=True)
 class RobotSpec:
     """The robot model of one agent, as the spec gives it (the Pinocchio model is built in
@@ -169,9 +186,26 @@ class Mission:
         return tuple(a.name for a in self.agents)
 
     @property
+    def neighbours(self) -> dict[str, tuple[str, ...]]:
+        """Ñ_i of every agent: the symmetric closure of ``connected_to``, in agent order (the one
+        derivation of the must-stay relation; the loader already stores it symmetric).
+
+        >>> ag = lambda n, c: AgentSpec(n, RobotSpec(), (0.0, 0.0), (0.0,), 8.0, c)
+        >>> agents = (ag("a1", ("a2",)), ag("a2", ()), ag("a3", ()))
+        >>> m = Mission("m", Workspace(10.0, 2), (), agents)
+        >>> m.neighbours, m.connectivity_pairs
+        ({'a1': ('a2',), 'a2': ('a1',), 'a3': ()}, (('a1', 'a2'),))
+        """
+        linked: dict[str, set[str]] = {a.name: set() for a in self.agents}
+        for a in self.agents:
+            for b in a.connected_to:
+                if b in linked and b != a.name:
+                    linked[a.name].add(b)
+                    linked[b].add(a.name)
+        return {n: tuple(x for x in self.agent_names if x in linked[n]) for n in linked}
+
+    @property
     def connectivity_pairs(self) -> tuple[tuple[str, str], ...]:
         """The must-stay-connected pairs (i, j), i before j in agent order, each once."""
-        order = {a.name: n for n, a in enumerate(self.agents)}
-        return tuple(
-            (a.name, b) for a in self.agents for b in a.connected_to if order[a.name] < order[b]
-        )
+        order = {n: k for k, n in enumerate(self.agent_names)}
+        return tuple((i, j) for i, nb in self.neighbours.items() for j in nb if order[i] < order[j])
