@@ -2,7 +2,23 @@
 
 Data flows one way: ``spec`` → ``abstraction`` → ``logic`` → ``planning`` → ``sim``
 (using ``control``, ``robots``, ``geometry``) → ``report``; ``cli`` ties them together.
+
+The four steps of ``ltlabs run``, from Python (imported on first use, so ``import ltlabs`` stays
+cheap)::
+
+    import ltlabs
+
+    mission = ltlabs.load_mission("specs/paper_cdc2017.yaml")   # ltlabs.spec
+    ltlabs.require_valid(mission)          # the paper's assumptions; raises on a fatal failure
+    plan = ltlabs.plan_mission(mission)    # ltlabs.planning
+    trace = ltlabs.execute(mission, plan)  # ltlabs.sim
+    summary = ltlabs.write_report(mission, plan, trace, "out/paper")   # ltlabs.report
 """
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
 
 from ltlabs.errors import (
     GuaranteeViolation,
@@ -15,6 +31,16 @@ from ltlabs.errors import (
 
 __version__ = "0.1.0"
 
+#: The facade: name → the module that defines it.
+_FACADE = {
+    "load_mission": "ltlabs.spec.loader",
+    "check_assumptions": "ltlabs.abstraction.assumptions",
+    "require_valid": "ltlabs.abstraction.assumptions",
+    "plan_mission": "ltlabs.planning",
+    "execute": "ltlabs.sim.execute",
+    "write_report": "ltlabs.report.writer",
+}
+
 __all__ = [
     "GuaranteeViolation",
     "InfeasibleError",
@@ -23,4 +49,17 @@ __all__ = [
     "SpecError",
     "UnsatisfiableError",
     "__version__",
+    *sorted(_FACADE),
 ]
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _FACADE:
+        raise AttributeError(f"module 'ltlabs' has no attribute {name!r}")
+    value = getattr(importlib.import_module(_FACADE[name]), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_FACADE})

@@ -6,6 +6,8 @@ is a bug and exits with code 3.
 
 from __future__ import annotations
 
+from typing import Any
+
 
 class LtlabsError(Exception):
     """Root of every error ltlabs raises on purpose."""
@@ -35,11 +37,11 @@ class PlanningError(LtlabsError):
     exit_code = 2
     status = "no-plan"
 
-    def __init__(self, message: str, *, diagnosis: dict | None = None):
+    def __init__(self, message: str, *, diagnosis: dict[str, Any] | None = None):
         super().__init__(message)
         self.diagnosis = diagnosis or {}
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """The ``--json`` form of a failed plan: ``{status, message, diagnosis}``."""
         return {"status": self.status, "message": str(self), "diagnosis": self.diagnosis}
 

@@ -75,7 +75,7 @@ class Check:
     fatal: bool = False
     failures: tuple[tuple[str, str], ...] = field(default=())
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
         return {
             "name": self.name,
             "passed": self.passed,
@@ -146,7 +146,7 @@ class _Agents:
         self.robot: dict[str, Any] = {}
         self.q: dict[str, np.ndarray] = {}
         self.errors: Failures = []
-        cache: dict = {}
+        cache: dict[Any, Any] = {}
         for a in mission.agents:
             loc = f"agents.{a.name}.robot"
             try:

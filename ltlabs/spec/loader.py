@@ -14,10 +14,14 @@ from __future__ import annotations
 import math
 import re
 import reprlib
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from ltlabs.errors import SpecError
+
+if TYPE_CHECKING:
+    import spot
 from ltlabs.spec.ltl import (
     IDENTIFIER,
     LtlSyntaxError,
@@ -184,7 +188,7 @@ class _Parser:
         required: tuple[str, ...] = (),
         *,
         what: str = "a mapping",
-    ) -> dict:
+    ) -> dict[Any, Any]:
         if not isinstance(value, Mapping):
             raise self.fail(loc, f"expected {what}, got {_show(value)}")
         for key in value:
@@ -204,7 +208,7 @@ class _Parser:
         text = {"any": "a number", "positive": "a positive number"}.get(kind, f"a {kind} number")
         if not _is_number(value):
             raise self.fail(loc, f"expected {text}, got {_show(value)}")
-        x = float(value)
+        x = float(value)  # type: ignore[arg-type]  # _is_number: an int or a float
         if (kind == "positive" and x <= 0) or (kind == "non-negative" and x < 0):
             raise self.fail(loc, f"expected {text}, got {_show(value)}")
         if abs(x) > MAX_MAGNITUDE:
@@ -347,7 +351,7 @@ class _Parser:
             links = self.links(r["links"], f"{loc}.links", model)
         return RobotSpec(model=model, links=links, **self.base_fields(r, loc, dim))
 
-    def urdf_robot(self, value: Mapping, loc: str, dim: int) -> RobotSpec:
+    def urdf_robot(self, value: Mapping[str, Any], loc: str, dim: int) -> RobotSpec:
         r = self.mapping(value, loc, _ROBOT_URDF)
         urdf = r["urdf"]
         if dim != 3:
@@ -372,8 +376,8 @@ class _Parser:
             **self.base_fields(r, loc, dim),
         )
 
-    def base_fields(self, r: dict, loc: str, dim: int) -> dict:
-        out: dict = {}
+    def base_fields(self, r: dict[str, Any], loc: str, dim: int) -> dict[str, Any]:
+        out: dict[str, Any] = {}
         if "base_semi_axes" in r:
             axes = r["base_semi_axes"]
             sub = f"{loc}.base_semi_axes"
@@ -472,11 +476,11 @@ class _Parser:
                 task = self.agent_task(a["task"], f"{loc}.task", labels)
             parsed.append((name, robot, base, joints, sensing, tuple(declared), task))
         # Ñ is symmetric: a pair listed by either agent must stay connected for both.
-        linked = {n: set() for n in names}
-        for name, *_, declared, _task in parsed:
-            for other in declared:
-                linked[name].add(other)
-                linked[other].add(name)
+        linked: dict[str, set[str]] = {n: set() for n in names}
+        for entry in parsed:
+            for other in entry[5]:  # declared connected_to
+                linked[entry[0]].add(other)
+                linked[other].add(entry[0])
         return tuple(
             AgentSpec(
                 name=name,
@@ -507,7 +511,7 @@ class _Parser:
             )
         return tuple(self.number(v, f"{loc}[{n}]") for n, v in enumerate(value))
 
-    def formula(self, value: object, loc: str, labels: list[str] = ()):
+    def formula(self, value: object, loc: str, labels: Sequence[str] = ()) -> spot.formula:
         if not isinstance(value, str) or not value.strip():
             raise self.fail(loc, f"expected an LTL formula (a string), got {_show(value)}")
         try:
@@ -544,8 +548,8 @@ class _Parser:
                     f"{prop.partition('.')[2]}); agent.label propositions belong in team_task",
                 )
             if prop not in labels:
-                self.unknown_label(loc, prop, labels, value, "proposition")
-        return value
+                self.unknown_label(loc, prop, labels, str(value), "proposition")
+        return str(value)
 
     def team_task(self, value: object, agents: tuple[AgentSpec, ...], labels: list[str]) -> str:
         loc = "team_task"
@@ -566,8 +570,8 @@ class _Parser:
                     f"(agents: {', '.join(names)})",
                 )
             if label not in labels:
-                self.unknown_label(loc, label, labels, value, f"proposition {prop!r}: label")
-        return value
+                self.unknown_label(loc, label, labels, str(value), f"proposition {prop!r}: label")
+        return str(value)
 
     def planner(self, value: object) -> PlannerOptions:
         p = self.mapping(value, "planner", _PLANNER)

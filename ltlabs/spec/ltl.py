@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import difflib
 import re
+from collections.abc import Iterable
 
 import spot
 
@@ -82,7 +83,7 @@ def is_constant(name: str) -> bool:
     return not parsed.errors and (parsed.f.is_tt() or parsed.f.is_ff())
 
 
-def suggest(word: str, choices) -> str:
+def suggest(word: str, choices: Iterable[object]) -> str:
     """'; did you mean 'x'?' for the closest choice (difflib), or '' when none is close."""
     close = difflib.get_close_matches(word, [str(c) for c in choices], n=1, cutoff=0.6)
     return f"; did you mean {close[0]!r}?" if close else ""

@@ -138,9 +138,11 @@ _TYPES: dict[str, dict[str, Schema]] = {
 }
 
 
-def _section(name: str, keys: tuple[str, ...], required: tuple[str, ...] = (), **extra) -> Schema:
+def _section(
+    name: str, keys: tuple[str, ...], required: tuple[str, ...] = (), **extra: Schema
+) -> Schema:
     types = _TYPES.get(name, {})
-    props = {k: extra.pop(k, None) or types.get(k, {}) for k in keys}
+    props = {k: extra.pop(k) if k in extra else types.get(k, {}) for k in keys}
     s: Schema = {"type": "object", "properties": props, "additionalProperties": False}
     if required:
         s["required"] = list(required)

@@ -22,6 +22,7 @@ import os
 import re
 import stat
 from pathlib import Path
+from typing import Any
 
 import yaml
 
@@ -55,9 +56,11 @@ for _cls in (_Loader, _PyLoader):
     _cls.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_12, list("-+0123456789."))
 
 
-def _construct_mapping(loader: _Loader, node: yaml.MappingNode, deep: bool = False) -> dict:
+def _construct_mapping(
+    loader: _Loader, node: yaml.MappingNode, deep: bool = False
+) -> dict[Any, Any]:
     loader.flatten_mapping(node)
-    seen: dict = {}
+    seen: dict[Any, bool] = {}
     for key_node, _ in node.value:
         key = loader.construct_object(key_node, deep=deep)
         try:
@@ -71,7 +74,8 @@ def _construct_mapping(loader: _Loader, node: yaml.MappingNode, deep: bool = Fal
                 None, None, f"duplicate key {key!r}", key_node.start_mark
             )
         seen[key] = True
-    return loader.construct_mapping(node, deep=deep)
+    mapping: dict[Any, Any] = loader.construct_mapping(node, deep=deep)
+    return mapping
 
 
 for _cls in (_Loader, _PyLoader):
@@ -223,13 +227,13 @@ def read_yaml(path: str | Path) -> object:
             hint = " (check the indentation, and quote values that contain ': ')"
         raise SpecError("", f"YAML syntax error: {problem}{hint}", source=where) from None
     except yaml.reader.ReaderError as exc:  # a character YAML does not allow (NUL, …)
-        line = text.count("\n", 0, exc.position) + 1
+        row = text.count("\n", 0, exc.position) + 1
         col = exc.position - (text.rfind("\n", 0, exc.position) + 1) + 1
         raise SpecError(
             "",
             f"YAML syntax error: unacceptable character #x{exc.character:04x} "
             f"(special characters are not allowed)",
-            source=f"{source}:{line}:{col}",
+            source=f"{source}:{row}:{col}",
         ) from None
     except yaml.YAMLError as exc:
         raise SpecError("", f"YAML syntax error: {exc}", source=source) from None
