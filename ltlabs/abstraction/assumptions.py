@@ -40,6 +40,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ltlabs.errors import LtlabsError, SpecError
+from ltlabs.robots.robot import SINGULAR  # det(J Jᵀ) ≤ SINGULAR: singular, as the run's monitor
 from ltlabs.spec.model import AgentSpec, Mission
 
 if TYPE_CHECKING:
@@ -58,8 +59,6 @@ __all__ = [
 #: Rounding allowance of every comparison, in metres.
 TOL = 1e-9
 
-#: det(J Jᵀ) at or below this is a singular start.
-SINGULAR = 1e-9
 
 Failures = list[tuple[str, str]]
 

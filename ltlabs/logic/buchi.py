@@ -29,12 +29,14 @@ from ltlabs.errors import SpecError
 
 
 def parse_formula(text: str, *, location: str = "task", source: str | None = None):
-    """``spot.formula(text)``; a syntax error becomes a :class:`SpecError` with Spot's caret
-    text."""
+    """The formula, parsed by the spec's parser (:func:`ltlabs.spec.ltl.parse_ltl`, the one LTL
+    parser); a syntax error becomes a :class:`SpecError` with Spot's caret text."""
+    from ltlabs.spec.ltl import LtlSyntaxError, parse_ltl
+
     try:
-        return spot.formula(text)
-    except SyntaxError as exc:
-        raise SpecError(location, f"LTL syntax error:\n{str(exc).strip()}", source=source) from None
+        return parse_ltl(text)
+    except LtlSyntaxError as exc:
+        raise SpecError(location, f"LTL syntax error:\n{exc.caret}", source=source) from None
 
 
 def rename_aps(formula, prefix: str):

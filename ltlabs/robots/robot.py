@@ -22,6 +22,10 @@ LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 # Task-space rows of a 6-row LOCAL_WORLD_ALIGNED Jacobian (vx, vy, vz, wx, wy, wz).
 PLANAR_TASK_ROWS = (0, 1, 5)
+
+#: det(J Jᵀ) at or below this is a singular configuration (Problem 1's det ≠ 0 with rounding):
+#: the one threshold of the start check and the run's singularity monitor.
+SINGULAR = 1e-9
 SPATIAL_TASK_ROW_CANDIDATES = ((0, 1, 2, 3, 4, 5), (0, 1, 2, 5), (0, 1, 2))
 
 

@@ -24,7 +24,7 @@ from ltlabs.geometry import Ellipsoid, clearance
 
 CLEARANCE = 0.3
 CONNECT_MARGIN = 0.2
-MIN_MANIPULABILITY = 1e-3
+MIN_MANIPULABILITY = 1e-3  # goals keep well away from ltlabs.robots.robot.SINGULAR (1e-9)
 N_CANDIDATES = 400
 
 

@@ -23,9 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ltlabs.geometry import Ellipsoid, clearance, pair_barrier, pair_separated
+from ltlabs.robots.robot import SINGULAR as MIN_MANIPULABILITY
 from ltlabs.sim.trace import Violation
-
-MIN_MANIPULABILITY = 1e-9
 
 
 @dataclass
