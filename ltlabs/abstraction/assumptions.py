@@ -139,7 +139,7 @@ class _Agents:
     """Robot models and start configurations, built once per agent."""
 
     def __init__(self, mission: Mission):
-        from ltlabs.robots import build_robot
+        from ltlabs.robots.team import robot_of
 
         dim = mission.workspace.dim
         self.robot: dict[str, Any] = {}
@@ -150,7 +150,7 @@ class _Agents:
             loc = f"agents.{a.name}.robot"
             try:
                 if a.robot not in cache:
-                    cache[a.robot] = build_robot(a.robot, dim)
+                    cache[a.robot] = robot_of(a.robot, dim)
                 robot = cache[a.robot]
             except LtlabsError as exc:
                 msg = exc.message if isinstance(exc, SpecError) else str(exc)
@@ -434,12 +434,12 @@ def _start_collision_free(ctx: _Context) -> Outcome:
                             f"{b.name}.{robot[b.name].link_names[n]} collide",
                         )
                     )
-    pairs = 0
+    # Within an agent: Robot.self_collision_pairs, the non-adjacent pairs minus those touching
+    # at q = 0 (SRDF convention), the same set as the controller's β and the monitors.
+    pairs = excluded = 0
     for a in agents:
-        adjacent = {tuple(sorted(map(int, p))) for p in robot[a.name].adjacent_pairs}
-        for m, n in combinations(range(len(links[a.name])), 2):
-            if (m, n) in adjacent:
-                continue
+        excluded += len(robot[a.name].touching_pairs)
+        for m, n in robot[a.name].self_collision_pairs:
             pairs += 1
             if not separated(links[a.name][m], links[a.name][n]):
                 names = robot[a.name].link_names
@@ -453,7 +453,8 @@ def _start_collision_free(ctx: _Context) -> Outcome:
     return Outcome(
         fails,
         f"{n_links} link ellipsoids: all pairs of different agents and "
-        f"{_n(pairs, 'non-adjacent pair')} within agents separated",
+        f"{_n(pairs, 'self-collision pair')} within agents separated"
+        + (f" ({excluded} touching at q = 0 not monitored)" if excluded else ""),
     )
 
 

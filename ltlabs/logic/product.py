@@ -12,9 +12,17 @@ A run (s0, q1)(s1, q2)… of the product visits an accepting state infinitely of
 L(s0) L(s1) … is accepted by B along the run q0 q1 q2 …. Only the part reachable from the
 initial states is built.
 
-For one agent the system is T_i (paper eq. (TS)): s ranges over regions. For a coupled group of
-agents the system is their synchronous product restricted to connectivity-feasible rounds: s
-ranges over the joint regions (k_1, …, k_m) that pass
+For one agent the system is T_i (paper eq. (TS)): s ranges over regions. With ``prune=True``
+(what the planner uses) and stay cost 0, the product of one agent leaves out the edges between
+two *distinct* regions with the same label set L(s) ∩ AP (self-loops kept): in any lasso, a move
+x → y between such regions can be replaced by staying in x, which keeps the ω-word (same letter,
+so the same Büchi runs) and does not raise the cost (‖x − z‖ ≤ ‖x − y‖ + ‖y − z‖ for the next
+region z; the cycle is replaced lap by lap). So optimal costs are unchanged, and on a map of many
+regions, most of which no task mentions, the product has O(K · labelled regions) edges instead of
+K². (Not for groups: y may be needed to stay connected.)
+
+For a coupled group of agents the system is their synchronous product restricted to
+connectivity-feasible rounds: s ranges over the joint regions (k_1, …, k_m) that pass
 :func:`ltlabs.abstraction.feasibility.feasibility_matrix` for every must-stay pair of the group,
 every agent moves in every round, L(s) = {agent.label} and the cost of a round is
 Σ_i C[k_i, k'_i]. A round's feasibility depends only on where it ends, so every state has the
@@ -39,10 +47,11 @@ from ltlabs.logic.buchi import Buchi
 
 #: Largest number of product edges materialised in one numpy block.
 _BLOCK = 1 << 22
-#: Products larger than this (about 2 GB of edge arrays) are refused with a message.
-MAX_EDGES = 80_000_000
+#: Products larger than this are refused with a message: 24 bytes an edge while built, about as
+#: much again for the sparse matrices of the searches, so ≈ 0.5 GB at the limit.
+MAX_EDGES = 25_000_000
 #: Joint regions enumerated at most. Every feasible joint region is a successor of every product
-#: state, so a product with n of them has at least n² edges: beyond √MAX_EDGES ≈ 9,000 it is
+#: state, so a product with n of them has at least n² edges: beyond √MAX_EDGES ≈ 3,200 it is
 #: refused anyway, and the enumeration itself (n × agents int64) must not exhaust memory first.
 MAX_TUPLES = 4_000_000
 
@@ -65,6 +74,24 @@ class System:
     valuation: np.ndarray
     valuations: list[frozenset[str]]
     C: np.ndarray
+    #: L(π_k) of every region, and whether propositions read ``agent.label`` (a group)
+    labels: tuple[frozenset[str], ...] = ()
+    prefixed: bool = False
+    #: One agent with stay cost 0, ``prune=True``: no edges between distinct regions of one label
+    #: set (module docstring).
+    prune_same_label: bool = False
+
+    def label_of(self, regions: Sequence[str], aps: Sequence[str]) -> frozenset[str]:
+        """L(s) ∩ ``aps`` of the system state with these regions (one per agent)."""
+        idx = {r: k for k, r in enumerate(self.region_names)}
+        if not self.prefixed:
+            return frozenset(p for p in aps if p in self.labels[idx[regions[0]]])
+        out = set()
+        for p in aps:
+            agent, _, lab = p.partition(".")
+            if agent in self.agents and lab in self.labels[idx[regions[self.agents.index(agent)]]]:
+                out.add(p)
+        return frozenset(out)
 
     def name(self, s: int) -> str:
         regs = [self.region_names[k] for k in self.tuples[s]]
@@ -98,11 +125,20 @@ def agent_system(ts: TransitionSystem, buchi: Buchi) -> System:
     """T_i as a :class:`System` (propositions are the plain region labels)."""
     k = len(ts.states)
     tuples = np.arange(k, dtype=np.int64)[:, None]
-    labels = [ts.label(r) for r in ts.states]
+    labels = list(ts.labels)
     val, vals = _valuations(tuples, (ts.agent,), labels, buchi.aps, prefixed=False)
     initial = np.array(sorted(ts.states.index(r) for r in ts.initial), dtype=np.int64)
     return System(
-        (ts.agent,), ts.states, tuples, initial, np.ones(k, bool), val, vals, ts.cost_matrix()
+        (ts.agent,),
+        ts.states,
+        tuples,
+        initial,
+        np.ones(k, bool),
+        val,
+        vals,
+        ts.cost_matrix(),
+        tuple(labels),
+        False,
     )
 
 
@@ -167,10 +203,19 @@ def group_system(
     if extra:
         tuples = np.concatenate([tuples, np.array(extra, dtype=np.int64)])
         targets = np.concatenate([targets, np.zeros(len(extra), dtype=bool)])
-    labels = [tss[0].label(r) for r in regions]
+    labels = list(tss[0].labels)
     val, vals = _valuations(tuples, agents, labels, buchi.aps, prefixed=True)
     return System(
-        agents, regions, tuples, np.array(init, np.int64), targets, val, vals, tss[0].cost_matrix()
+        agents,
+        regions,
+        tuples,
+        np.array(init, np.int64),
+        targets,
+        val,
+        vals,
+        tss[0].cost_matrix(),
+        tuple(labels),
+        True,
     )
 
 
@@ -216,6 +261,10 @@ class Product:
     def regions(self, s: int) -> tuple[str, ...]:
         """The region of each agent in product state s."""
         return tuple(self.system.region_names[k] for k in self.system.tuples[self.state_sys[s]])
+
+    def label_of(self, regions: Sequence[str]) -> frozenset[str]:
+        """L(s) over the Büchi automaton's propositions of the system state with these regions."""
+        return self.system.label_of(regions, self.buchi.aps)
 
     def state(self, s: int) -> tuple[str | tuple[str, ...], int]:
         """(region, q) for one agent, ((region, …), q) for a group."""
@@ -329,8 +378,33 @@ class Product:
         return json.dumps(self.to_dict(), indent=1, ensure_ascii=False) + "\n"
 
 
-def build_product(system: System, buchi: Buchi) -> Product:
-    """The reachable part of ``system`` ⊗ ``buchi`` (module docstring), built with numpy."""
+def _block(system, sid, q, s_sys, p_sys, q2, src_l, dst_l, cost_l) -> None:
+    """Edges (s, q) → (p, q2) for every source s and every (target, Büchi state) pair, in blocks
+    of at most :data:`_BLOCK` edges; round cost Σ_agents C[k_s, k_p]."""
+    if s_sys.size == 0 or p_sys.size == 0:
+        return
+    tuples = system.tuples
+    p_ids = sid[p_sys, q2]
+    s_ids = sid[s_sys, q]
+    p_tup = tuples[p_sys]
+    rows = max(1, _BLOCK // p_ids.size)
+    for lo in range(0, s_sys.size, rows):
+        blk = slice(lo, lo + rows)
+        s_tup = tuples[s_sys[blk]]
+        c = np.zeros((s_tup.shape[0], p_ids.size))
+        for a in range(tuples.shape[1]):
+            c += system.C[s_tup[:, a][:, None], p_tup[:, a][None, :]]
+        src_l.append(np.repeat(s_ids[blk], p_ids.size))
+        dst_l.append(np.tile(p_ids, s_tup.shape[0]))
+        cost_l.append(c.ravel())
+
+
+def build_product(system: System, buchi: Buchi, start: np.ndarray | None = None) -> Product:
+    """The reachable part of ``system`` ⊗ ``buchi`` (module docstring), built with numpy.
+
+    ``start`` (bool mask over Q) replaces δ(q0, L(s0)) for the initial states: the Büchi states
+    reached by reading an executed word whose last letter is L(s0) (replanning,
+    :meth:`ltlabs.logic.buchi.Buchi.states_after`)."""
     m = len(system.tuples)
     q_n = buchi.num_states
     delta = buchi.delta(system.valuations)  # (Q, Λ, Q)
@@ -338,7 +412,7 @@ def build_product(system: System, buchi: Buchi) -> Product:
     tgt = np.flatnonzero(system.targets)
     present = np.zeros((m, q_n), dtype=bool)
     for t in system.initial:
-        present[t, delta[buchi.init, lab[t]]] = True
+        present[t, delta[buchi.init, lab[t]] if start is None else start] = True
     init_mask = present.copy()
     # Büchi states reachable: closure of the initial ones under the labels of feasible targets
     step = delta[:, np.unique(lab[tgt]), :].any(axis=1) if tgt.size else np.zeros((q_n, q_n), bool)
@@ -354,11 +428,20 @@ def build_product(system: System, buchi: Buchi) -> Product:
     ts_, qs_ = np.nonzero(present)
     sid = np.full((m, q_n), -1, dtype=np.int64)
     sid[ts_, qs_] = np.arange(ts_.size)
-    tuples = system.tuples
-    n_agents = tuples.shape[1]
+    prune = system.prune_same_label
     if tgt.size:
-        out_deg = delta[:, lab[tgt], :].sum(axis=(1, 2))  # product successors per Büchi state
-        n_edges = int(present.sum(axis=0) @ out_deg)
+        if prune:  # per Büchi state and source label set: targets of another label set, + self
+            n_edges = 0
+            n_lab = len(system.valuations)
+            tgt_lab = np.bincount(lab[tgt], minlength=n_lab)
+            for q in np.flatnonzero(reach):
+                succ_q = delta[q].sum(axis=1)  # successors per label set entered
+                src_lab = np.bincount(lab[present[:, q]], minlength=n_lab)
+                to_all = int(succ_q @ tgt_lab)
+                n_edges += int(src_lab @ (to_all - succ_q * tgt_lab + succ_q))
+        else:
+            out_deg = delta[:, lab[tgt], :].sum(axis=(1, 2))  # product successors per Büchi state
+            n_edges = int(present.sum(axis=0) @ out_deg)
         if n_edges > MAX_EDGES:
             raise LtlabsError(
                 f"the product of {', '.join(system.agents)} would have {n_edges:,} edges "
@@ -375,19 +458,17 @@ def build_product(system: System, buchi: Buchi) -> Product:
         if i_t.size == 0:
             continue
         p_sys = tgt[i_t]
-        p_ids = sid[p_sys, q2]
-        s_ids = sid[s_sys, q]
-        p_tup = tuples[p_sys]
-        rows = max(1, _BLOCK // p_ids.size)
-        for lo in range(0, s_sys.size, rows):
-            blk = slice(lo, lo + rows)
-            s_tup = tuples[s_sys[blk]]
-            c = np.zeros((s_tup.shape[0], p_ids.size))
-            for a in range(n_agents):
-                c += system.C[s_tup[:, a][:, None], p_tup[:, a][None, :]]
-            src_l.append(np.repeat(s_ids[blk], p_ids.size))
-            dst_l.append(np.tile(p_ids, s_tup.shape[0]))
-            cost_l.append(c.ravel())
+        classes = np.unique(lab[s_sys]) if prune else [None]
+        for v in classes:
+            src = s_sys if v is None else s_sys[lab[s_sys] == v]
+            keep = slice(None) if v is None else lab[p_sys] != v
+            _block(system, sid, q, src, p_sys[keep], q2[keep], src_l, dst_l, cost_l)
+            if v is not None:  # staying: the self-loops of the sources
+                q_self = np.flatnonzero(delta[q][v])
+                for q3 in q_self.tolist():
+                    src_l.append(sid[src, q])
+                    dst_l.append(sid[src, q3])
+                    cost_l.append(system.C[src, src].astype(float))
     cat = lambda xs, dt: np.concatenate(xs).astype(dt) if xs else np.zeros(0, dt)  # noqa: E731
     return Product(
         system=system,
@@ -402,7 +483,9 @@ def build_product(system: System, buchi: Buchi) -> Product:
     )
 
 
-def product(ts: TransitionSystem, buchi: Buchi) -> Product:
+def product(
+    ts: TransitionSystem, buchi: Buchi, start: np.ndarray | None = None, *, prune: bool = False
+) -> Product:
     """T_i ⊗ B_i (Baier & Katoen Def. 4.62; T_i of paper eq. (TS)).
 
     >>> from ltlabs.spec.model import AgentSpec, Mission, Region, RobotSpec, Workspace
@@ -416,15 +499,20 @@ def product(ts: TransitionSystem, buchi: Buchi) -> Product:
     ([('a', 1)], [('a', 0), ('b', 0), ('c', 0)])
     >>> p.num_states, p.num_edges
     (5, 15)
+    >>> product(transition_system(m, "r", d_bar=1.0), translate("F c"), prune=True).num_edges
+    11
     """
-    return build_product(agent_system(ts, buchi), buchi)
+    system = agent_system(ts, buchi)
+    system.prune_same_label = prune and ts.stay_cost == 0.0
+    return build_product(system, buchi, start)
 
 
 def team_product(
     tss: Sequence[TransitionSystem],
     buchi: Buchi,
     feasible: Mapping[tuple[str, str], np.ndarray] | None = None,
+    start: np.ndarray | None = None,
 ) -> Product:
     """(T_1 × … × T_m restricted to feasible rounds) ⊗ B for a coupled group (module docstring);
-    ``buchi`` is over propositions ``agent.label``."""
-    return build_product(group_system(tss, buchi, feasible), buchi)
+    ``buchi`` is over propositions ``agent.label``; ``start`` as in :func:`build_product`."""
+    return build_product(group_system(tss, buchi, feasible), buchi, start)

@@ -32,6 +32,7 @@ suffix), and each group's own optimal cost is in :attr:`TeamPlan.groups`.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import time
@@ -47,11 +48,11 @@ from ltlabs.abstraction.transition_system import (
     must_stay_neighbours,
     transition_system,
 )
-from ltlabs.errors import InfeasibleError, UnsatisfiableError
+from ltlabs.errors import InfeasibleError, LtlabsError, UnsatisfiableError
 from ltlabs.logic.buchi import parse_formula, rename_aps, translate
 from ltlabs.logic.product import Product, product, team_product
 from ltlabs.planning.exact import exact_lasso
-from ltlabs.planning.lasso import optimal_lasso
+from ltlabs.planning.lasso import ROUND_TIE, optimal_lasso
 from ltlabs.spec.model import Mission
 
 
@@ -83,9 +84,25 @@ class GroupPlan:
     product_states: int
     product_edges: int
     product_cost: float = 0.0
-    #: "exact": optimal over all region lassos (:mod:`ltlabs.planning.exact` finished within its
-    #: budget); "product-lasso": optimal among lassos whose cycle closes in the product.
-    optimality: str = "product-lasso"
+    #: "exact": optimal over all region lassos (the exact search of :mod:`ltlabs.planning.exact`
+    #: finished, or the cost meets the lower bound); "bounded": within ``gap`` of the optimum.
+    optimality: str = "bounded"
+    #: Admissible lower bound on the group's optimal cost (module docstring, "Bounds").
+    lower_bound: float = 0.0
+    #: "product": searched on the group's product automaton; "anytime": rollout and best
+    #: responses on the agents' own products (:mod:`ltlabs.planning.anytime`).
+    method: str = "product"
+
+    @property
+    def gap(self) -> float:
+        """(cost − lower_bound) / cost, 0 when the cost is 0."""
+        return _gap(self.cost.total, self.lower_bound)
+
+
+def _gap(cost: float, lower: float) -> float:
+    if cost <= 0:
+        return 0.0
+    return max(0.0, (cost - lower) / cost)
 
 
 @dataclass(frozen=True)
@@ -131,10 +148,21 @@ class TeamPlan:
 
     @property
     def optimality(self) -> str:
-        """ "exact" when every group's plan is optimal over region lassos, else
-        "product-lasso" (see :attr:`GroupPlan.optimality`)."""
+        """ "exact" when every group's plan is optimal over region lassos, else "bounded" (see
+        :attr:`GroupPlan.optimality`)."""
         ok = all(g.optimality == "exact" for g in self.groups)
-        return "exact" if ok else "product-lasso"
+        return "exact" if ok else "bounded"
+
+    @property
+    def lower_bound(self) -> float:
+        """Σ of the groups' lower bounds: no team plan's groups cost less in total."""
+        return float(sum(g.lower_bound for g in self.groups))
+
+    @property
+    def gap(self) -> float:
+        """(Σ group costs − :attr:`lower_bound`) / Σ group costs. Relative to the groups' own
+        costs, which alignment repeats but does not change (module docstring)."""
+        return _gap(float(sum(g.cost.total for g in self.groups)), self.lower_bound)
 
     def to_dict(self) -> dict:
         return {
@@ -153,6 +181,8 @@ class TeamPlan:
             "seconds": round(self.seconds, 4),
             "connectivity": self.connectivity,
             "optimality": self.optimality,
+            "lower_bound": round(self.lower_bound, 9),
+            "gap": round(self.gap, 9),
             "groups": [
                 {
                     "agents": list(g.agents),
@@ -163,7 +193,10 @@ class TeamPlan:
                         "total": round(g.cost.total, 9),
                     },
                     "product": {"states": g.product_states, "edges": g.product_edges},
+                    "method": g.method,
                     "optimality": g.optimality,
+                    "lower_bound": round(g.lower_bound, 9),
+                    "gap": round(g.gap, 9),
                 }
                 for g in self.groups
             ],
@@ -174,11 +207,10 @@ class TeamPlan:
 
 
 def d_bars_of(mission: Mission) -> dict[str, float]:
-    """d̄_B_i of every agent, from its robot model (``ltlabs.robots.build_robot``)."""
-    from ltlabs.robots import build_robot
+    """d̄_B_i of every agent, from its robot model (the mission's ``Team``, built once)."""
+    from ltlabs.robots.team import build_team
 
-    dim = mission.workspace.dim
-    return {a.name: float(build_robot(a.robot, dim).d_B_bar) for a in mission.agents}
+    return build_team(mission).d_bar
 
 
 def must_stay_pairs(mission: Mission) -> list[tuple[str, str]]:
@@ -191,7 +223,7 @@ def team_task_agents(mission: Mission) -> tuple[str, ...]:
     if not mission.team_task:
         return ()
     f = parse_formula(mission.team_task, location="team_task", source=mission.source)
-    names = {str(p).partition(".")[0] for p in spot.atomic_prop_collect(f)}
+    names = {p.ap_name().partition(".")[0] for p in spot.atomic_prop_collect(f)}
     return tuple(a for a in mission.agent_names if a in names)
 
 
@@ -250,17 +282,45 @@ def group_product(
     tasks: bool = True,
     team: bool = True,
     mode: str | None = None,
+    history: Mapping[str, Sequence[str]] | None = None,
+    time_limit: float | None = None,
+    prune: bool = False,
 ) -> Product:
     """The product a group plans on. One agent without the team task: T_i ⊗ B_i. Otherwise the
     synchronous product restricted to rounds feasible for ``pairs`` (default: the group's
-    must-stay pairs) ⊗ B of :func:`group_formula`."""
+    must-stay pairs) ⊗ B of :func:`group_formula`.
+
+    ``history`` (agent → regions visited, the current one last; ``tss`` start there) starts the
+    automaton in the states reached by reading it (replanning). ``prune``: one agent's product
+    without moves between regions of one label set (:func:`ltlabs.logic.product.product`)."""
     f = group_formula(mission, agents, tasks=tasks, team=team)
-    if len(agents) == 1 and not _has_team_task(mission, agents, team):
-        return product(tss[agents[0]], translate(f))
+    kw = {"time_limit": time_limit} if time_limit is not None else {}
+    single = len(agents) == 1 and not _has_team_task(mission, agents, team)
+    buchi = translate(f, location=f"the group {', '.join(agents)}", **kw)
+    start = None
+    if history:
+        start = buchi.states_after(_letters(mission, agents, history, prefixed=not single))
+    if single:
+        return product(tss[agents[0]], buchi, start, prune=prune)
     if pairs is None:
         pairs = [p for p in must_stay_pairs(mission) if p[0] in agents and p[1] in agents]
     feas = {(i, j): feasibility_matrix(mission, d_bars, i, j, mode) for i, j in pairs}
-    return team_product([tss[a] for a in agents], translate(f), feas)
+    return team_product([tss[a] for a in agents], buchi, feas, start)
+
+
+def _letters(mission: Mission, agents: Sequence[str], history, *, prefixed: bool):
+    """The joint label sets of the executed rounds of ``agents`` (``agent.label`` if
+    ``prefixed``)."""
+    n = len(history[agents[0]])
+    out = []
+    for t in range(n):
+        if prefixed:
+            out.append(
+                {f"{a}.{lab}" for a in agents for lab in mission.region(history[a][t]).labels}
+            )
+        else:
+            out.append(set(mission.region(history[agents[0]][t]).labels))
+    return out
 
 
 def _joint_cost(prod: Product, pre, cyc, w) -> PlanCost:
@@ -296,30 +356,29 @@ def shorten(prefix: list, cycle: list) -> tuple[list, list]:
     return prefix, cycle
 
 
-def _cycle_accepted_from(
-    prod: Product, q: int, cycle: Sequence[tuple[str, ...]], sys_of: Mapping[tuple, int]
-) -> bool:
-    """Whether the Büchi automaton, started in state q, accepts the word L(cycle)^ω (Spot's
-    emptiness check on the intersection with the one-word automaton). ``sys_of`` maps a tuple
-    of region indices to its system state."""
-    b = prod.buchi
-    idx = {r: k for k, r in enumerate(prod.system.region_names)}
-    aut = spot.make_twa_graph(b.aut, spot.twa_prop_set.all())
-    aut.set_init_state(int(q))
-    word = spot.make_twa_graph(b.aut.get_dict())
-    word.copy_ap_of(b.aut)
-    word.set_buchi()
-    n = len(cycle)
-    word.new_states(n)
-    word.set_init_state(0)
-    for k, t in enumerate(cycle):
-        s = sys_of[tuple(idx[r] for r in t)]
-        val = b.valuation_bdd(prod.system.valuations[prod.system.valuation[s]])
-        word.new_edge(k, (k + 1) % n, val, [0])
-    return bool(aut.intersects(word))
+def drop_idle_rounds(prefix: list, cycle: list) -> tuple[list, list]:
+    """The lasso without rounds in which nobody moves (consecutive equal states, also around the
+    cycle). The ω-word changes only by stuttering, so a plan whose tasks are all stutter
+    invariant (Spot's ``is_stutter_invariant``: no X) stays accepted; the rounds are a subset of
+    the old ones (feasible), and the cost drops by the stays removed.
+
+    >>> drop_idle_rounds(["a", "a", "b"], ["b", "c", "c", "b"])
+    (['a', 'b'], ['c', 'b'])
+    """
+    pre = [x for t, x in enumerate(prefix) if t == 0 or x != prefix[t - 1]]
+    cyc = [x for t, x in enumerate(cycle) if x != cycle[t - 1]]  # cycle[-1] precedes cycle[0]
+    return pre, cyc or [cycle[-1]]
 
 
-def reprefix(prod: Product, pre: list, cyc: list, w: float) -> tuple[list, list]:
+def _cycle_accepted_from(prod: Product, q: int, cycle: Sequence[tuple[str, ...]]) -> bool:
+    """Whether the Büchi automaton, started in state q, accepts the word L(cycle)^ω (Spot:
+    :meth:`ltlabs.logic.buchi.Buchi.accepts`, ``parse_word(...).as_automaton()``)."""
+    return prod.buchi.accepts([], [prod.label_of(t) for t in cycle], start=q)
+
+
+def reprefix(
+    prod: Product, pre: list, cyc: list, w: float, *, deadline: float = math.inf
+) -> tuple[list, list]:
     """The cheapest prefix for the region cycle ``cyc`` (any rotation), keeping the ω-word
     accepted: over the product states x = (c, q) with c the rotation's last joint region and
     L(rotation)^ω accepted from q (Spot), the shortest product path to x.
@@ -333,7 +392,7 @@ def reprefix(prod: Product, pre: list, cyc: list, w: float) -> tuple[list, list]
     from scipy.sparse.csgraph import dijkstra
 
     g = prod.csr().copy()
-    g.data = g.data + 1e-7  # fewer rounds among equal costs (as in the lasso search)
+    g.data = g.data + ROUND_TIE  # fewer rounds among equal costs
     d0, pred, _ = dijkstra(g, indices=prod.initial, min_only=True, return_predecessors=True)
     here = _joint_cost(prod, pre, cyc, w)
     best = (here.total, pre, cyc)
@@ -341,13 +400,15 @@ def reprefix(prod: Product, pre: list, cyc: list, w: float) -> tuple[list, list]
     idx = {r: k for k, r in enumerate(prod.system.region_names)}
     reached = np.isfinite(d0)
     for r in range(len(cyc)):
+        if time.perf_counter() > deadline:
+            break
         rot = cyc[r + 1 :] + cyc[: r + 1]  # ends in cyc[r]
         last = sys_of[tuple(idx[x] for x in rot[-1])]
         cands = np.flatnonzero(reached & (prod.state_sys == last))
         for x in cands[np.argsort(d0[cands], kind="stable")].tolist():
             if d0[x] + w * here.suffix >= best[0] - 1e-9:
                 break
-            if _cycle_accepted_from(prod, int(prod.state_q[x]), rot, sys_of):
+            if _cycle_accepted_from(prod, int(prod.state_q[x]), rot):
                 path = [x]
                 while pred[path[-1]] >= 0:
                     path.append(int(pred[path[-1]]))
@@ -359,25 +420,34 @@ def reprefix(prod: Product, pre: list, cyc: list, w: float) -> tuple[list, list]
     return best[1], best[2]
 
 
-def _solve(prod: Product, w: float, *, exact: bool = False):
-    """(plans, cost of the shortened plan, lasso cost in the product, optimality) or None.
+@dataclass(frozen=True)
+class _Solved:
+    plans: dict[str, AgentPlan]
+    cost: PlanCost
+    product_cost: float
+    optimality: str
+    lower_bound: float
+
+
+def _solve(prod: Product, w: float, *, exact: bool = False, deadline: float = math.inf):
+    """The group's plan on its product (:class:`_Solved`) or None when the product has no
+    accepting run (no plan exists).
 
     With ``exact`` the plan is then certified (or improved) by the search over region lassos of
-    :mod:`ltlabs.planning.exact`: optimality ``"exact"`` when it finished within its budget,
-    ``"product-lasso"`` otherwise (and always without ``exact``)."""
+    :mod:`ltlabs.planning.exact`, until ``deadline``: optimality ``"exact"`` when it finished,
+    ``"bounded"`` with the search's lower bound otherwise (and always without ``exact``, with
+    lower bound 0)."""
     lasso = optimal_lasso(prod, w)
     if lasso is None:
         return None
     pre = [prod.regions(s) for s in lasso.prefix]
     cyc = [prod.regions(s) for s in lasso.cycle]
     pre, cyc = shorten(pre, cyc)
-    pre, cyc = reprefix(prod, pre, cyc, w)
+    pre, cyc = reprefix(prod, pre, cyc, w, deadline=deadline)
     cost = _joint_cost(prod, pre, cyc, w)
-    optimality = "product-lasso"
+    optimality, lower = "bounded", 0.0
     if exact:
-        res = exact_lasso(prod, w, cost.total)
-        if res.complete:
-            optimality = "exact"
+        res = exact_lasso(prod, w, cost.total, deadline=deadline)
         if res.cycle:
             p2 = [prod.regions(s) for s in res.prefix]
             names = prod.system.region_names
@@ -386,11 +456,15 @@ def _solve(prod: Product, w: float, *, exact: bool = False):
             cost2 = _joint_cost(prod, p2, c2, w)
             if cost2.total < cost.total - 1e-9:
                 pre, cyc, cost = p2, c2, cost2
+        if res.complete:
+            optimality, lower = "exact", cost.total
+        else:  # the A* keys carry the per-round tie-break: take it off
+            lower = min(cost.total, max(0.0, res.lower_bound * (1 - 1e-9) - 1e-6))
     plans = {
         a: AgentPlan(tuple(r[i] for r in pre), tuple(r[i] for r in cyc))
         for i, a in enumerate(prod.system.agents)
     }
-    return plans, cost, lasso.prefix_cost + w * lasso.suffix_cost, optimality
+    return _Solved(plans, cost, lasso.prefix_cost + w * lasso.suffix_cost, optimality, lower)
 
 
 def align(plans: Sequence[Mapping[str, AgentPlan]]) -> dict[str, AgentPlan]:
@@ -434,10 +508,11 @@ def plan_cost(mission: Mission, plans: Mapping[str, AgentPlan]) -> PlanCost:
 # -- diagnosis ---------------------------------------------------------------------------------
 
 
-def _unsat_agent(mission, a, ts):
+def _unsat_agent(mission, a, ts, *, replanning=False):
     task = mission.agent(a).task
+    after = " after the executed word" if replanning else ""
     raise UnsatisfiableError(
-        f"agent {a}'s task is unsatisfiable on its own: no run of T_{a} (regions "
+        f"agent {a}'s task is unsatisfiable on its own{after}: no run of T_{a} (regions "
         f"{', '.join(ts.states)}) satisfies {task!r}",
         diagnosis={"kind": "agent-task", "agent": a, "task": task},
     )
@@ -470,10 +545,10 @@ def _diagnose_group(mission, agents, tss, d_bars):
         if _solve(sub, w) is not None:
             continue
         loose = _solve(group_product(mission, (i, j), tss, d_bars, pairs=(), team=False), w)
-        raise _infeasible(mission, d_bars, [(i, j)], loose[0] if loose else {}, mode)
+        raise _infeasible(mission, d_bars, [(i, j)], loose.plans if loose else {}, mode)
     if free is None:
         free = _solve(group_product(mission, agents, tss, d_bars, pairs=()), w)
-    raise _infeasible(mission, d_bars, pairs, free[0] if free else {}, mode, joint=True)
+    raise _infeasible(mission, d_bars, pairs, free.plans if free else {}, mode, joint=True)
 
 
 def _infeasible(mission, d_bars, pairs, loose_plans, mode, *, joint=False):
@@ -511,14 +586,84 @@ def _infeasible(mission, d_bars, pairs, loose_plans, mode, *, joint=False):
 # -- the planner -------------------------------------------------------------------------------
 
 
-def plan_mission(mission: Mission, *, d_bars: Mapping[str, float] | None = None) -> TeamPlan:
-    """An optimal connectivity-feasible team lasso plan (module docstring).
+#: A coupled group is planned on its product automaton when it has at most this many feasible
+#: joint regions (the product has ≥ that number squared edges per Büchi state) and at most
+#: :data:`EXACT_MAX_TASKED` agents with tasks (the conjunction's automaton can be exponential in
+#: their number); otherwise by the anytime search (:mod:`ltlabs.planning.anytime`).
+EXACT_MAX_JOINT = 2_000
+EXACT_MAX_TASKED = 6
+
+
+def _history(mission, start_regions, history) -> dict[str, tuple[str, ...]] | None:
+    """Validated executed words: agent → regions (start first, current last), all one length."""
+    if history is None and start_regions is None:
+        return None
+    hist = {a: tuple(v) for a, v in (history or {}).items()}
+    for a, r in (start_regions or {}).items():
+        hist.setdefault(a, (r,))
+    names = set(mission.region_names)
+    for a, word in hist.items():
+        if a not in mission.agent_names:
+            raise LtlabsError(f"replanning: no agent named {a!r} (agents: {mission.agent_names})")
+        bad = [r for r in word if r not in names]
+        if not word or bad:
+            raise LtlabsError(
+                f"replanning: agent {a}'s executed word {list(word)} must be a non-empty list of "
+                f"regions of the mission ({', '.join(mission.region_names)})"
+            )
+    lengths = {len(w) for w in hist.values()}
+    if len(lengths) > 1:
+        raise LtlabsError(
+            f"replanning: executed words of different lengths {sorted(lengths)}: rounds are "
+            f"synchronous, every agent's word has one region per round"
+        )
+    return hist
+
+
+def reached_states(
+    mission: Mission, history: Mapping[str, Sequence[str]]
+) -> dict[tuple[str, ...], frozenset[int]]:
+    """Per group of :func:`groups_of`, the states of the group's Büchi automaton
+    (``translate(group_formula(mission, group))``) reached by reading the executed word
+    ``history`` (agent → regions, start first, current last). An empty set means the group's
+    tasks can no longer be satisfied. Informative: :func:`plan_mission` with ``history`` computes
+    the states it needs itself."""
+    hist = _history(mission, None, history)
+    out = {}
+    for agents in groups_of(mission):
+        single = len(agents) == 1 and not _has_team_task(mission, agents)
+        b = translate(group_formula(mission, agents))
+        mask = b.states_after(_letters(mission, agents, hist, prefixed=not single))
+        out[agents] = frozenset(np.flatnonzero(mask).tolist())
+    return out
+
+
+def plan_mission(
+    mission: Mission,
+    *,
+    d_bars: Mapping[str, float] | None = None,
+    start_regions: Mapping[str, str] | None = None,
+    history: Mapping[str, Sequence[str]] | None = None,
+    time_limit: float | None = None,
+) -> TeamPlan:
+    """A connectivity-feasible team lasso plan, optimal or with a stated bound (module docstring).
 
     Parameters
     ----------
     mission : Mission
     d_bars : mapping agent → d̄_B_i, optional
         Computed from the robot models when omitted.
+    start_regions : mapping agent → region, optional
+        Plan from these regions instead of the spec's start (Π_i0); the tasks start afresh.
+    history : mapping agent → sequence of regions, optional
+        Replanning: the executed word of every agent (its region at the start and after every
+        executed round, the current region last; all words one length). The plan starts in the
+        last regions and each automaton in the states reached by reading the word, so the rest
+        of the tasks is planned under the same connectivity rules. ``prefix[0]`` of the new plan
+        is the current region; its cost counts the rounds still to go.
+    time_limit : float, optional
+        Seconds (default ``mission.planner.time_limit``) after which the search stops improving
+        and returns the best plan with its bound; Spot's translations share it.
 
     Raises
     ------
@@ -528,20 +673,42 @@ def plan_mission(mission: Mission, *, d_bars: Mapping[str, float] | None = None)
     InfeasibleError
         The tasks are satisfiable, but not under the connectivity constraints; the diagnosis
         names the pair(s) and the regions that block.
+    PlanningError
+        (kind ``search-limit``) the anytime search of a large group found no plan in time.
     """
     t0 = time.perf_counter()
+    if time_limit is None:
+        time_limit = mission.planner.time_limit
+    deadline = t0 + float(time_limit)
     if d_bars is None:
         d_bars = d_bars_of(mission)
     d_bars = dict(d_bars)
+    hist = _history(mission, start_regions, history)
     tss = {a: transition_system(mission, a, d_bar=d_bars[a]) for a in mission.agent_names}
+    if hist:
+        tss = {a: (ts.starting_in(hist[a][-1]) if a in hist else ts) for a, ts in tss.items()}
+        missing = [a for a in mission.agent_names if a not in hist]
+        if missing:  # the others stay where the spec starts them, word of the same length
+            n = len(next(iter(hist.values())))
+            for a in missing:
+                hist[a] = (sorted(tss[a].initial)[0],) * n
     w = mission.planner.suffix_weight
-    alone = {}
+    alone: dict[str, tuple[_Solved, Product]] = {}
     for a in mission.agent_names:
         if mission.agent(a).task:
-            prod = group_product(mission, (a,), tss, d_bars, team=False)
-            res = _solve(prod, w, exact=True)
+            prod = group_product(
+                mission,
+                (a,),
+                tss,
+                d_bars,
+                team=False,
+                history=_sub(hist, (a,)),
+                time_limit=max(1.0, deadline - time.perf_counter()),
+                prune=True,
+            )
+            res = _solve(prod, w, exact=True, deadline=deadline)
             if res is None:
-                _unsat_agent(mission, a, tss[a])
+                _unsat_agent(mission, a, tss[a], replanning=hist is not None)
             alone[a] = (res, prod)
     groups = []
     for agents in groups_of(mission):
@@ -549,24 +716,10 @@ def plan_mission(mission: Mission, *, d_bars: Mapping[str, float] | None = None)
         # a team task over no agent ("false") concerns every group, so no shortcut then
         if single_alone and not _has_team_task(mission, agents):
             res, prod = alone[agents[0]]
-        else:
-            prod = group_product(mission, agents, tss, d_bars)
-            res = _solve(prod, w, exact=True)
-            if res is None:
-                _diagnose_group(mission, agents, tss, d_bars)
-        plans, cost, product_cost, optimality = res
-        groups.append(
-            GroupPlan(
-                agents,
-                prod.buchi.formula,
-                plans,
-                cost,
-                prod.num_states,
-                prod.num_edges,
-                product_cost,
-                optimality,
-            )
-        )
+            groups.append(_group_plan(agents, prod, res, "product"))
+            continue
+        relaxed = float(sum(alone[a][0].lower_bound for a in agents if a in alone))
+        groups.append(_plan_group(mission, agents, tss, d_bars, hist, alone, relaxed, w, deadline))
     aligned = align([g.plans for g in groups])
     aligned = {a: aligned[a] for a in mission.agent_names}
     return TeamPlan(
@@ -577,6 +730,367 @@ def plan_mission(mission: Mission, *, d_bars: Mapping[str, float] | None = None)
         seconds=time.perf_counter() - t0,
         connectivity=mission.planner.connectivity,
     )
+
+
+def _sub(hist, agents):
+    return {a: hist[a] for a in agents} if hist else None
+
+
+def _group_plan(agents, prod: Product, res: _Solved, method: str, lower: float | None = None):
+    lb = res.lower_bound if lower is None else max(res.lower_bound, lower)
+    lb = min(lb, res.cost.total)
+    optimality = res.optimality
+    if optimality != "exact" and res.cost.total - lb <= 1e-9 * max(1.0, res.cost.total):
+        optimality = "exact"  # the plan meets the lower bound
+    return GroupPlan(
+        agents,
+        prod.buchi.formula if prod is not None else "",
+        res.plans,
+        res.cost,
+        prod.num_states if prod is not None else 0,
+        prod.num_edges if prod is not None else 0,
+        res.product_cost,
+        optimality,
+        lb,
+        method,
+    )
+
+
+def _joint_count(mission, agents, d_bars) -> float:
+    """Number of joint regions feasible for the group's must-stay pairs along a spanning forest
+    (exact for a tree, an upper bound otherwise), counted without enumerating them."""
+    from ltlabs.planning.anytime import _Tree, masks_of
+
+    pairs = [p for p in must_stay_pairs(mission) if p[0] in agents and p[1] in agents]
+    mode = mission.planner.connectivity
+    masks = masks_of(agents, {p: feasibility_matrix(mission, d_bars, *p, mode) for p in pairs})
+    tree = _Tree(len(agents), masks)
+    k = len(mission.region_names)
+    total = 1.0
+    for order, parent in tree.orders(0):
+        cnt = {v: np.ones(k) for v in order}
+        for v in reversed(order[1:]):
+            u = parent[v]
+            cnt[u] = cnt[u] * (tree.adj[u][v].astype(float) @ cnt[v])
+        total *= float(cnt[order[0]].sum())
+    return total
+
+
+def _plan_group(mission, agents, tss, d_bars, hist, alone, relaxed, w, deadline) -> GroupPlan:
+    """One coupled group: on its product when that is small enough, else the anytime search."""
+    tasked = [a for a in agents if mission.agent(a).task]
+    team = _has_team_task(mission, agents)
+    joint = _joint_count(mission, agents, d_bars)
+    small = joint <= EXACT_MAX_JOINT and len(tasked) <= EXACT_MAX_TASKED
+    if small or team:
+        left = deadline - time.perf_counter()
+        # the conjunction's automaton may blow up: leave the anytime search time when it does
+        spot_time = max(1.0, left if team else left / 4)
+        try:
+            prod = group_product(
+                mission, agents, tss, d_bars, history=_sub(hist, agents), time_limit=spot_time
+            )
+        except LtlabsError as exc:
+            if team:
+                raise LtlabsError(
+                    f"the group {', '.join(agents)} has a team task, which only the product "
+                    f"search handles, and its product cannot be built: {exc}"
+                ) from None
+        else:
+            res = _solve(prod, w, exact=True, deadline=deadline)
+            if res is None:
+                _diagnose_group(mission, agents, tss, d_bars)
+            return _group_plan(agents, prod, res, "product", relaxed)
+    return _anytime_group(mission, agents, tss, d_bars, hist, alone, relaxed, w, deadline)
+
+
+def _anytime_group(mission, agents, tss, d_bars, hist, alone, relaxed, w, deadline):
+    from ltlabs.planning import anytime as at
+
+    models = []
+    for a in agents:
+        if a in alone:
+            prod = alone[a][1]
+        else:
+            prod = group_product(
+                mission, (a,), tss, d_bars, tasks=False, team=False, history=_sub(hist, (a,))
+            )
+        models.append(at.agent_model(prod))
+    pairs = [p for p in must_stay_pairs(mission) if p[0] in agents and p[1] in agents]
+    mode = mission.planner.connectivity
+    masks = at.masks_of(agents, {p: feasibility_matrix(mission, d_bars, *p, mode) for p in pairs})
+    tree = at._Tree(len(agents), masks)
+    C = tss[agents[0]].cost_matrix()
+    best = None
+    tried = 0
+    # first plan: the first rollout that succeeds, improved by best responses
+    for order, lam in zip(at.orders_to_try(models), itertools.cycle((1.0, 0.5, 0.0))):
+        if time.perf_counter() > deadline or tried >= at.MAX_ROLLOUTS:
+            break
+        tried += 1
+        lasso = at.rollout(models, C, tree, order, follower_weight=lam, deadline=deadline)
+        if lasso is not None:
+            best = at.improve(models, lasso, C, tree, w, deadline)
+            break
+    if best is not None:
+        relaxed = max(relaxed, _pair_bound(mission, agents, tss, d_bars, hist, alone, w, deadline))
+        for order, lam in zip(at.orders_to_try(models, seed=1), itertools.cycle((1.0, 0.5, 0.0))):
+            if time.perf_counter() > deadline or tried >= at.MAX_ROLLOUTS:
+                break
+            if at.lasso_cost(C, best.regions, best.n_prefix, w) <= relaxed + 1e-9:
+                break
+            tried += 1
+            lasso = at.rollout(models, C, tree, order, follower_weight=lam, deadline=deadline)
+            if lasso is None:
+                continue
+            lasso = at.improve(models, lasso, C, tree, w, deadline)
+            if at.lasso_cost(C, lasso.regions, lasso.n_prefix, w) < at.lasso_cost(
+                C, best.regions, best.n_prefix, w
+            ):
+                best = lasso
+    if best is None:
+        from ltlabs.errors import PlanningError
+
+        raise PlanningError(
+            f"no plan found for the group {', '.join(agents)} ({len(agents)} coupled agents) "
+            f"within the time limit (planner.time_limit / --time-limit) after {tried} rollouts "
+            f"of the anytime search; its tasks are satisfiable alone. Raise the time limit, or "
+            f"loosen the must-stay links",
+            diagnosis={"kind": "search-limit", "agents": list(agents), "rollouts": tried},
+        )
+    names = tss[agents[0]].states
+    rows = [tuple(names[k] for k in r) for r in best.regions]
+    pre, cyc = shorten(rows[: best.n_prefix], rows[best.n_prefix :])
+    if all(
+        spot.is_stutter_invariant(parse_formula(mission.agent(a).task))
+        for a in agents
+        if mission.agent(a).task
+    ):
+        pre, cyc = drop_idle_rounds(pre, cyc)
+    _check_plan(mission, agents, models, alone, tss, d_bars, pre, cyc, hist)
+    fake = _JointCost(tss[agents[0]])
+    cost = fake.cost(pre, cyc, w)
+    plans = {
+        a: AgentPlan(tuple(r[i] for r in pre), tuple(r[i] for r in cyc))
+        for i, a in enumerate(agents)
+    }
+    res = _Solved(plans, cost, cost.total, "bounded", 0.0)
+    g = _group_plan(agents, None, res, "anytime", relaxed)
+    n_states = sum(
+        int(np.isfinite(md.H).sum()) for md in models
+    )  # the agents' own products, all that was searched
+    return dataclasses.replace(g, formula=_formula_text(mission, agents), product_states=n_states)
+
+
+def _pair_bound(mission, agents, tss, d_bars, hist, alone, w, deadline) -> float:
+    """A lower bound at least the relaxed one: for a matching M of must-stay pairs,
+    Σ_{(i,j) ∈ M} opt_ij + Σ_{i unmatched} opt_i, opt_ij the optimum of the pair alone (its two
+    tasks, connectivity between the two only; a lower bound of it when its exact search stops
+    early). The group's plan restricted to a pair is a plan of the pair, so this is admissible;
+    the matching of most gain (opt_ij − opt_i − opt_j) among the pairs of a spanning forest of
+    the must-stay graph is taken (exact tree DP; on a chain, all pairs)."""
+    single = {a: (alone[a][0].lower_bound if a in alone else 0.0) for a in agents}
+    dil = _dilated_bounds(mission, agents, tss, d_bars, hist, w, deadline)
+    single = {a: max(single[a], dil.get(a, 0.0)) for a in agents}
+    gains: dict[tuple[str, str], float] = {}
+    pairs = [p for p in must_stay_pairs(mission) if p[0] in agents and p[1] in agents]
+    for i, j in pairs:
+        if time.perf_counter() > deadline:
+            break
+        left = max(0.5, deadline - time.perf_counter())
+        try:
+            prod = group_product(
+                mission,
+                (i, j),
+                tss,
+                d_bars,
+                pairs=[(i, j)],
+                team=False,
+                history=_sub(hist, (i, j)),
+                time_limit=left,
+            )
+        except LtlabsError:
+            continue
+        res = _solve(prod, w, exact=True, deadline=deadline)
+        if res is None:
+            continue
+        gain = res.lower_bound - single[i] - single[j]
+        if gain > 1e-9:
+            gains[(i, j)] = gains[(j, i)] = gain
+    return float(sum(single.values()) + _forest_matching(agents, gains))
+
+
+def _positive(f) -> bool:
+    """Whether no proposition occurs negated in the negative normal form of f (f is then
+    monotone: making more propositions true keeps a word accepted)."""
+    nnf = spot.negative_normal_form(f)
+    found = []
+
+    def walk(g):
+        if g.kind() == spot.op_Not:
+            found.append(g)
+        for c in g:
+            walk(c)
+
+    walk(nnf)
+    return not found
+
+
+def _dilated_bounds(mission, agents, tss, d_bars, hist, w, deadline) -> dict[str, float]:
+    """Per agent j, a lower bound on its own cost in any plan of the group: the largest over
+    witnesses i (agents with a task φ_i in which no proposition is negated) of j's optimum for
+    φ_j ∧ φ_i dilated along the must-stay path i → j.
+
+    Every round ends feasible for each pair of the path, so when i is in region k', j is in a
+    region k with R[k', k], R the composition of the pairs' feasibility matrices along the path.
+    Renaming each proposition p of φ_i to one that holds where some p-region relates by R gives
+    a formula j's word satisfies whenever i's satisfies φ_i, since φ_i is monotone (the start
+    letter, not constrained by feasibility, gets every renamed proposition, which monotonicity
+    allows). So j's optimum for the conjunction bounds j's cost: the chain's tip patrolling both
+    ends forces the agents behind it to sweep too, which the relaxed bound does not see."""
+    mode = mission.planner.connectivity
+    nb = {a: [b for b in must_stay_neighbours(mission)[a] if b in agents] for a in agents}
+    names = mission.region_names
+    k_n = len(names)
+    feas: dict[tuple[str, str], np.ndarray] = {}
+
+    def mask(a, b):
+        if (a, b) not in feas:
+            feas[(a, b)] = feasibility_matrix(mission, d_bars, a, b, mode)
+        return feas[(a, b)]
+
+    out: dict[str, float] = {}
+    witnesses = []
+    for i in agents:
+        task = mission.agent(i).task
+        if task:
+            f = parse_formula(task, location=f"agents.{i}.task", source=mission.source)
+            if _positive(f):
+                witnesses.append((i, f))
+    for i, f_i in witnesses:
+        parent = {i: None}  # BFS tree of the must-stay graph from i
+        queue = [i]
+        for u in queue:
+            for v in nb[u]:
+                if v not in parent:
+                    parent[v] = u
+                    queue.append(v)
+        rel = {i: np.eye(k_n, dtype=bool)}
+        for v in queue[1:]:
+            u = parent[v]
+            rel[v] = (rel[u].astype(np.uint8) @ mask(u, v).astype(np.uint8)) > 0
+        labels_i = [r.labels for r in mission.regions]
+        aps = sorted(p.ap_name() for p in spot.atomic_prop_collect(f_i))
+        for j in queue[1:]:
+            if time.perf_counter() > deadline:
+                return out
+            # where the renamed proposition "@p" holds for j: regions related to a p-region
+            holds = {
+                p: rel[j][[k for k in range(k_n) if p in labels_i[k]]].any(axis=0) for p in aps
+            }
+            if all(h.all() for h in holds.values()):
+                continue  # dilated to "everywhere": nothing to learn
+            ren = {p: f"@{i}.{p}" for p in aps}
+
+            def sub(g, ren=ren):
+                if g.kind() == spot.op_ap:
+                    return spot.formula.ap(ren[g.ap_name()])
+                return g.map(sub)
+
+            parts = [sub(f_i)]
+            if mission.agent(j).task:
+                parts.append(parse_formula(mission.agent(j).task, location=f"agents.{j}.task"))
+            ts = tss[j]
+            new_labels = tuple(
+                frozenset(ts.labels[k] | {ren[p] for p in aps if holds[p][k]}) for k in range(k_n)
+            )
+            ts2 = dataclasses.replace(ts, labels=new_labels)
+            left = max(0.5, deadline - time.perf_counter())
+            try:
+                buchi = translate(spot.formula.And(parts), location=f"agents.{j}", time_limit=left)
+            except LtlabsError:
+                continue
+            # the start letter (and any executed round) gets every renamed proposition
+            past = [hist[j][t] for t in range(len(hist[j]))] if hist else [sorted(ts.initial)[0]]
+            letters = [set(mission.region(r).labels) | set(ren.values()) for r in past]
+            start = buchi.states_after(letters)
+            res = _solve(product(ts2, buchi, start, prune=True), w, exact=True, deadline=deadline)
+            if res is None:  # cannot happen when the group has a plan; no bound from it
+                continue
+            out[j] = max(out.get(j, 0.0), res.lower_bound)
+    return out
+
+
+def _forest_matching(agents, gains: Mapping[tuple[str, str], float]) -> float:
+    """Largest total gain of a matching among the edges of a BFS spanning forest of the graph
+    ``gains`` (both directions listed): the tree DP "v matched to a child or not"."""
+    adj: dict[str, list[str]] = {a: [] for a in agents}
+    for i, j in gains:
+        adj[i].append(j)
+    seen: set[str] = set()
+    total = 0.0
+    for r in agents:
+        if r in seen:
+            continue
+        order, parent = [r], {r: None}
+        seen.add(r)
+        for u in order:  # BFS (the list grows while read)
+            for v in adj[u]:
+                if v not in seen:
+                    seen.add(v)
+                    parent[v] = u
+                    order.append(v)
+        free = dict.fromkeys(order, 0.0)  # best of the subtree with v unmatched
+        best = dict.fromkeys(order, 0.0)  # best of the subtree
+        for v in reversed(order):
+            kids = [c for c in adj[v] if parent.get(c) == v]
+            free[v] = sum(best[c] for c in kids)
+            best[v] = max([free[v]] + [free[v] - best[c] + free[c] + gains[(v, c)] for c in kids])
+        total += best[r]
+    return total
+
+
+def _formula_text(mission, agents) -> str:
+    return " & ".join(f"({mission.agent(a).task}) for {a}" for a in agents if mission.agent(a).task)
+
+
+class _JointCost:
+    def __init__(self, ts):
+        self.names = {r: k for k, r in enumerate(ts.states)}
+        self.C = ts.cost_matrix()
+
+    def cost(self, pre, cyc, w) -> PlanCost:
+        def step(x, y):
+            return float(
+                sum(self.C[self.names[u], self.names[v]] for u, v in zip(x, y, strict=True))
+            )
+
+        p = sum(step(x, y) for x, y in itertools.pairwise(pre))
+        q = sum(step(x, y) for x, y in itertools.pairwise([pre[-1], *cyc]))
+        return PlanCost(p, q, p + w * q, w)
+
+
+def _check_plan(mission, agents, models, alone, tss, d_bars, pre, cyc, hist):
+    """The anytime plan is valid: every agent's ω-word accepted by its automaton (Spot), every
+    round feasible for every must-stay pair. A failure is a bug, not bad input."""
+    mode = mission.planner.connectivity
+    names = tss[agents[0]].states
+    idx = {r: k for k, r in enumerate(names)}
+    for i, j in [p for p in must_stay_pairs(mission) if p[0] in agents and p[1] in agents]:
+        mk = feasibility_matrix(mission, d_bars, i, j, mode)
+        a, b = agents.index(i), agents.index(j)
+        for row in [*pre[1:], *cyc]:
+            if not mk[idx[row[a]], idx[row[b]]]:
+                raise AssertionError(f"anytime plan: round ending in {row} infeasible for {i}–{j}")
+    for n, a in enumerate(agents):
+        if a not in alone:
+            continue
+        buchi = alone[a][1].buchi
+        past = list(hist[a][:-1]) if hist else []
+        word_pre = [mission.region(r).labels for r in [*past, *(row[n] for row in pre)]]
+        word_cyc = [mission.region(row[n]).labels for row in cyc]
+        if not buchi.accepts(word_pre, word_cyc):
+            raise AssertionError(f"anytime plan: agent {a}'s word is not accepted by its task")
 
 
 __all__ = [
@@ -592,5 +1106,6 @@ __all__ = [
     "must_stay_pairs",
     "plan_cost",
     "plan_mission",
+    "reached_states",
     "team_task_agents",
 ]

@@ -22,7 +22,9 @@ SUMMARY_FORMAT = "ltlabs-run-summary/1"
 
 def run_status(trace: Trace) -> str:
     """``"violated"`` if a monitored guarantee failed, ``"timeout"`` if a round ran out of time
-    before every agent arrived (Def. agent transition not completed), else ``"ok"``."""
+    before every agent arrived (Def. agent transition not completed), ``"torque limit"`` /
+    ``"torque alarm"`` if a round's torques were clipped by a robot's limit or exceeded
+    ``simulation.torque_alarm``, else ``"ok"``."""
     v = trace.violation
     if v is not None and v.guarantee == "time limit":
         return "timeout"
@@ -30,7 +32,8 @@ def run_status(trace: Trace) -> str:
         return "violated"
     if any(r.status == "timeout" for r in trace.rounds):
         return "timeout"
-    return "ok"
+    # "torque limit" / "torque alarm": arrived, but not under the controller's guarantees
+    return next((r.status for r in trace.rounds if r.status != "ok"), "ok")
 
 
 def _finite(x: float) -> float | None:
@@ -42,7 +45,8 @@ def _finite(x: float) -> float | None:
 def round_summaries(trace: Trace) -> list[dict]:
     """One dict per round of ``trace.rounds``: timing, targets and the table's figures.
 
-    ``min_beta``, ``max_tau`` (max over the round's samples of ‖τ_i‖₂) and ``c_tilde_final``
+    ``min_beta``, ``max_tau`` (peak ‖τ_i‖₂ over every accepted RHS evaluation and the
+    samples) and ``c_tilde_final``
     (c̃_i = ĉ_i − c_i at the round's last sample) are per agent, from the samples with
     ``trace.round`` equal to the round's position in ``trace.rounds`` (``index`` is its number
     in the plan, which differs once the simulator has skipped an idle round);
@@ -66,14 +70,20 @@ def round_summaries(trace: Trace) -> list[dict]:
             "min_clearance": _finite(rec.min_clearance),
             "min_connectivity_margin": _finite(rec.min_connectivity_margin),
             "rhs_evaluations": int(rec.rhs_evaluations),
+            "method": rec.method,
+            "stiffness": rec.stiffness,
             "min_beta": {},
             "max_tau": {},
             "c_tilde_final": {},
+            # accepted RHS evaluations whose τ the robot's torque_limit clipped (the simulator's)
+            "tau_saturated": {a: int(n) for a, n in rec.tau_saturated.items()},
         }
         if sel.size:
             for i, name in enumerate(trace.agents):
                 row["min_beta"][name] = float(np.min(trace.beta[sel, i]))
-                row["max_tau"][name] = float(np.max(np.linalg.norm(trace.tau[name][sel], axis=1)))
+                sampled = float(np.max(np.linalg.norm(trace.tau[name][sel], axis=1)))
+                # the integration's own peak (every accepted RHS evaluation) when recorded
+                row["max_tau"][name] = max(sampled, rec.max_tau.get(name, 0.0))
                 row["c_tilde_final"][name] = float(c_tilde[sel[-1], i])
         out.append(row)
     return out
@@ -164,7 +174,8 @@ def format_table(summary: dict) -> str:
     """The per-round table ``ltlabs run`` prints: one line per round and agent; the round-wide
     columns on the round's first line: duration ``dur``, min signed clearance ``clear`` and min
     connectivity margin ``conn`` over the round. Per agent: ``move`` (source→target), min β_i,
-    max ‖τ_i‖ and c̃_i at the end of the round."""
+    max ‖τ_i‖ and c̃_i at the end of the round; when some robot's ``torque_limit`` clipped τ, a
+    last column ``τ clipped`` (accepted RHS evaluations clipped, per agent and round)."""
     head = (
         "round",
         "phase",
@@ -178,6 +189,9 @@ def format_table(summary: dict) -> str:
         "max‖τ_i‖",
         "c̃_i end",
     )
+    clipped = any(sum(r.get("tau_saturated", {}).values()) for r in summary["rounds"])
+    if clipped:
+        head = (*head, "τ clipped")
     rows = []
     for r in summary["rounds"]:
         for k, agent in enumerate(summary["agents"]):
@@ -197,10 +211,12 @@ def format_table(summary: dict) -> str:
                     _num(r["c_tilde_final"].get(agent), "+.4f"),
                 )
             )
+            if clipped:
+                rows[-1] = (*rows[-1], str(r.get("tau_saturated", {}).get(agent, 0)))
     widths = [
         max(len(h), *(len(row[c]) for row in rows)) if rows else len(h) for c, h in enumerate(head)
     ]
-    numeric = {3, 4, 5, 8, 9, 10}
+    numeric = {3, 4, 5, 8, 9, 10, 11}
 
     def line(cells):
         return "  ".join(

@@ -211,6 +211,8 @@ def write_report(
             for name, plot in PLOTS.items():
                 if plot is plot_workspace:
                     _atomic(out / name, lambda tmp, _p=plot: _p(mission, trace, tmp))
+                elif plot is plot_tau:  # draws robot.torque_limit
+                    _atomic(out / name, lambda tmp, _p=plot: _p(trace, tmp, mission=mission))
                 else:
                     _atomic(out / name, lambda tmp, _p=plot: _p(trace, tmp))
                 files.append(name)

@@ -11,8 +11,9 @@ Guarantee names (``Violation.guarantee``): ``"inter-agent collision"``, ``"self 
 ``"region intrusion"``, ``"workspace boundary"``, ``"connectivity"``, ``"singularity"``,
 ``"beta positive"``, ``"lyapunov"`` (V increased within a round by more than the tolerance),
 ``"decentralization"`` (a pair the controller skips as saturated — beyond the sensing radius or
-with bounding spheres ≥ ``activation`` apart — has a barrier value below its Δ̄; checked for the
-skipped pairs within 10 × ``activation``, farther ones are orders of magnitude above Δ̄),
+with bounding spheres ≥ its activation distance apart — has a factor F < 1, see
+:mod:`ltlabs.control.dbar`; checked for the skipped pairs within 10 × ``activation``, and for
+inter-agent pairs within d_con),
 ``"time limit"`` (a round did not end within ``max_time_per_round``).
 """
 
@@ -22,9 +23,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ltlabs.control.dbar import pair_log_factors
 from ltlabs.geometry import Ellipsoid, clearance, pair_barrier, pair_separated
 from ltlabs.robots.robot import SINGULAR as MIN_MANIPULABILITY
 from ltlabs.sim.trace import Violation
+
+
+def _link_ellipsoid(semi_axes, rotation, center) -> Ellipsoid:
+    """An :class:`Ellipsoid` of a link pose from Pinocchio (a proper rotation by construction)
+    without the constructor's RᵀR = I check, which costs more than coal's distance query."""
+    e = object.__new__(Ellipsoid)
+    object.__setattr__(e, "semi_axes", np.asarray(semi_axes, float))
+    object.__setattr__(e, "rotation", np.asarray(rotation, float))
+    object.__setattr__(e, "center", np.asarray(center, float))
+    return e
 
 
 @dataclass
@@ -39,11 +51,11 @@ class SampleCheck:
 class Monitor:
     """Stateful checker of one run (V is compared with the previous sample of the same round)."""
 
-    def __init__(self, mission, controller, *, v_rtol=1e-5):
-        self.m = mission
+    def __init__(self, controller, *, v_rtol=1e-5):
+        self.m = mission = controller.mission
         self.c = controller
         self.names = mission.agent_names
-        self.rho = np.max(controller.semi, axis=1)  # bounding radius of each link
+        self.rho = controller.rho  # bounding radius of each link
         self.v_rtol = v_rtol
         self.prev_V = None
         pa, pb = [], []
@@ -54,6 +66,7 @@ class Monitor:
         pb.extend(controller.self_b.tolist())
         self.pa, self.pb = np.array(pa, int), np.array(pb, int)
         self.bar = np.concatenate([controller.inter_bar, controller.self_bar])
+        self.pair_act = np.concatenate([controller.inter_act, controller.self_act])
         self.must_pairs = [
             (i, j) for i in range(controller.N) for j in np.flatnonzero(controller.must[i]) if i < j
         ] + [
@@ -85,7 +98,7 @@ class Monitor:
         self.reg_bar = np.array([bars[(int(a), int(k))] for a, k in zip(links, ks, strict=True)])
 
     def _ell(self, centers, rotations, a):
-        return Ellipsoid(self.c.semi[a], rotations[a], centers[a])
+        return _link_ellipsoid(self.c.semi[a], rotations[a], centers[a])
 
     def check(self, t, centers, rotations, base, beta, manip, V) -> SampleCheck:
         """Check one sample (time ``t``) and return its minima and first violation."""
@@ -121,15 +134,26 @@ class Monitor:
         base_d = np.linalg.norm(base[:, None] - base[None], axis=-1)
         ia, ib = c.link_agent[self.pa[: self.n_inter]], c.link_agent[self.pb[: self.n_inter]]
         sensed[: self.n_inter] = base_d[ia, ib] <= c.d_con[ia, ib]
-        skipped = (~sensed | (lb >= act)) & (lb < 10.0 * act) & sep
+        # window: near pairs, and pairs of agents just beyond the sensing radius
+        window = np.full(len(self.pa), 10.0 * act)
+        window[: self.n_inter] = np.maximum(window[: self.n_inter], c.d_con[ia, ib])
+        skipped = (~sensed | (lb >= 2.0 * self.pair_act)) & (lb < window) & sep
         chk = np.flatnonzero(skipped)
         dviol = None
         if chk.size:
             a, b = self.pa[chk], self.pb[chk]
-            v = pair_barrier(
+            B = pair_barrier(
                 centers[a], rotations[a], c.semi[a], centers[b], rotations[b], c.semi[b]
-            ).value
-            low = np.flatnonzero(v < self.bar[chk] * (1.0 - 1e-9))
+            )
+            F = pair_log_factors(
+                B,
+                self.bar[chk],
+                centers[a],
+                centers[b],
+                self.rho[a] + self.rho[b],
+                self.pair_act[chk],
+            ).ln
+            low = np.flatnonzero(F < 0.0)
             if low.size:
                 p = chk[low[0]]
                 dviol = Violation(
@@ -137,7 +161,7 @@ class Monitor:
                     t,
                     "decentralization",
                     f"skipped pair {self.pa[p]}, {self.pb[p]} is not saturated "
-                    f"(Δ = {v[low[0]]:.3g} < Δ̄ = {self.bar[p]:.3g})",
+                    f"(factor {np.exp(F[low[0]]):.6g} < 1, Δ = {B.value[low[0]]:.3g})",
                 )
         best = np.inf
         for p in np.argsort(lb):
@@ -154,24 +178,32 @@ class Monitor:
         # --- regions other than current and target
         al, ak = self.avoid_link, self.avoid_k
         gap = np.linalg.norm(centers[al] - c.region_c[ak], axis=1) - self.rho[al] - c.region_r[ak]
-        rchk = np.flatnonzero((gap >= act) & (gap < 10.0 * act))
+        rchk = np.flatnonzero((gap >= 2.0 * act) & (gap < 10.0 * act))
         if rchk.size and dviol is None:
             al_, ak_ = al[rchk], ak[rchk]
-            v = pair_barrier(
+            B = pair_barrier(
                 centers[al_],
                 rotations[al_],
                 c.semi[al_],
                 c.region_c[ak_],
                 np.broadcast_to(np.eye(c.dim), (rchk.size, c.dim, c.dim)),
                 np.repeat(c.region_r[ak_][:, None], c.dim, axis=1),
-            ).value
-            low = np.flatnonzero(v < self.reg_bar[rchk] * (1.0 - 1e-9))
+            )
+            F = pair_log_factors(
+                B,
+                self.reg_bar[rchk],
+                centers[al_],
+                c.region_c[ak_],
+                self.rho[al_] + c.region_r[ak_],
+                np.full(rchk.size, act),
+            ).ln
+            low = np.flatnonzero(F < 0.0)
             if low.size:
                 dviol = Violation(
                     names[c.link_agent[al_[low[0]]]],
                     t,
                     "decentralization",
-                    f"skipped link–region pair is not saturated (Δ = {v[low[0]]:.3g})",
+                    f"skipped link–region pair is not saturated (Δ = {B.value[low[0]]:.3g})",
                 )
         for p in np.flatnonzero(gap <= 0.0):
             link, k = al[p], ak[p]

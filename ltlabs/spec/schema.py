@@ -101,12 +101,15 @@ _TYPES: dict[str, dict[str, Schema]] = {
         },
         "base_mass": _num("positive", L.MIN_MASS),
         "base_height": _num("non-negative"),
+        "example": {"type": "string", "minLength": 1, "description": "example-robot-data name"},
+        "torque_limit": {"anyOf": [_num("positive"), {"type": "array", "items": _num("positive")}]},
     },
     "planner": {
         "suffix_weight": _num("non-negative"),
         "stay_cost": _num("non-negative"),
         "connectivity": _enum(L.CONNECTIVITY),
         "connectivity_margin": _num("non-negative"),
+        "time_limit": _num("positive"),
     },
     "controller": {
         "k": _num("positive"),
@@ -115,6 +118,15 @@ _TYPES: dict[str, dict[str, Schema]] = {
         "sigma": _num("positive"),
         "c_hat0": _num("non-negative"),
         "epsilon": _num("positive"),
+        "length": {"anyOf": [_num("positive"), {"type": "null"}]},
+        "length_factor": _num("positive"),
+        "E0": _num("positive"),
+        "stiff_length": _num("positive"),
+        "activation": _num("positive"),
+        "damping_rate_cap": _num("positive"),
+        "goal_clearance": _num("non-negative"),
+        "goal_connect_margin": _num("non-negative"),
+        "goal_min_manipulability": _num("positive"),
     },
     "simulation": {
         "friction": {
@@ -134,6 +146,7 @@ _TYPES: dict[str, dict[str, Schema]] = {
         "atol": _num("positive"),
         "sample_dt": _num("positive"),
         "seed": _int(0),
+        "torque_alarm": _num("positive"),
     },
 }
 
@@ -168,7 +181,8 @@ def spec_schema() -> Schema:
         L._ROBOT_BUILTIN,
         links={"type": "array", "minItems": 1, "items": link},
     )
-    urdf = _section("robot", L._ROBOT_URDF, ("urdf",))
+    urdf = _section("robot", L._ROBOT_URDF)
+    urdf["anyOf"] = [{"required": ["urdf"]}, {"required": ["example"]}]
     robot = {"anyOf": [{"type": "null"}, _enum(L.BUILTIN_MODELS), builtin, urdf]}
     start = _section("start", L._START, ("base",))
     agent = _section("agent", L._AGENT, ("start", "sensing_radius"), robot=robot, start=start)

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-HEAVY = ("matplotlib", "scipy.integrate", "scipy.spatial", "PIL")
+HEAVY = ("matplotlib", "scipy.integrate", "PIL")
 
 
 def modules_after(command: str) -> set[str]:
@@ -31,7 +31,8 @@ def modules_after(command: str) -> set[str]:
 @pytest.mark.parametrize(
     ("command", "unused"),
     [
-        ("check", (*HEAVY, "networkx", "scipy.linalg", "scipy.sparse", "ltlabs.planning")),
+        ("check", (*HEAVY, "networkx", "scipy", "ltlabs.planning")),
+        # plan uses scipy.sparse.csgraph (Dijkstra) and scipy.spatial (cdist of region centres)
         ("plan", (*HEAVY, "ltlabs.sim", "ltlabs.control", "ltlabs.report")),
     ],
 )
