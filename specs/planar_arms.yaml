@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=spec.schema.json
 # A 2-link and a 3-link planar arm (built-in `planar_arm`, 0.5 m / 1 kg links) swap their docks
 # and stay there. Their light distal links make the paper's damping λ = 10 a 570–1150 /s mode;
 # the controller caps it per mode (controller.damping_rate_cap) and no integrator is named

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=spec.schema.json
 # Two spatial arms (built-in `spatial_arm`: a base moving in the floor plane, a yaw joint with a
 # vertical first link, then two pitch joints) swap docks in a 3-D workspace and stay there.
 # The controller uses the pencil barrier, sound in 3-D (docs/geometry.md), and compensates gravity.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=spec.schema.json
 # Two TIAGo mobile manipulators (PAL Robotics; the URDF from example-robot-data, named portably:
 # `robot: {example: ...}` needs `pip install 'ltlabs[robots]'`) swap their docks in a 3-D
 # workspace and stay there. `tiago_no_hand` is TIAGo without the 36 finger joints of its hand

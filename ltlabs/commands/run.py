@@ -14,18 +14,27 @@ transition did not happen); 130 interrupted.
 from __future__ import annotations
 
 import json
+import math
 import re
 import sys
 import time
 from pathlib import Path
 
-from ltlabs.abstraction.assumptions import require_valid
-from ltlabs.errors import PlanningError
-from ltlabs.report import format_table, prepare_out_dir, write_report
-from ltlabs.report.summary import plan_cost
-from ltlabs.spec import load_mission
+from ltlabs.commands.check import load_valid
+from ltlabs.errors import LtlabsError, PlanningError
 
-__all__ = ["ProgressLine", "default_out_dir", "format_plan_brief", "run_run"]
+__all__ = [
+    "MAX_SAMPLES_PER_RUN",
+    "ProgressLine",
+    "check_sample_budget",
+    "default_out_dir",
+    "format_plan_brief",
+    "run_run",
+]
+
+#: Most samples a run may store in the worst case (every round running to
+#: ``simulation.max_time_per_round``); the paper spec needs 2 × 2,400.
+MAX_SAMPLES_PER_RUN = 1_000_000
 
 FILE_NOTES = {
     "summary.json": "mission, status, plan, per-round figures, violation, versions",
@@ -49,7 +58,7 @@ def default_out_dir(mission_name: str) -> Path:
 class ProgressLine:
     """The ``progress(round_index, n_rounds, t_sim)`` callback of ``ltlabs.sim.execute``: one
     ``\\r``-rewritten line on ``stream`` (at most every ``min_interval`` wall seconds), cleared
-    by :meth:`close`. ``round_index`` counts from 0; the line shows it from 1.
+    by :meth:`close`. ``round_index`` counts from 0, as the plan and the table number rounds.
     """
 
     def __init__(self, stream, *, min_interval: float = 0.1):
@@ -65,8 +74,8 @@ class ProgressLine:
             return
         self._last = now
         text = (
-            f"executing: round {round_index + 1}/{n_rounds}, t = {t_sim:8.2f} s simulated, "
-            f"{now - self._start:6.1f} s wall"
+            f"executing: round {round_index} (rounds 0–{n_rounds - 1}), "
+            f"t = {t_sim:8.2f} s simulated, {now - self._start:6.1f} s wall"
         )
         self.show(text)
 
@@ -92,12 +101,36 @@ def format_plan_brief(plan, suffix_repeats: int = 1) -> str:
     if n_prefix is not None:
         split = f" ({n_prefix} prefix + {len(rounds) - n_prefix} suffix"
         split += f", suffix executed {suffix_repeats}×)" if suffix_repeats != 1 else ")"
+    from ltlabs.report.summary import plan_cost
+
     lines = [f"plan: cost {plan_cost(plan):g}, {len(rounds)} rounds{split}"]
     for k, step in enumerate(rounds):
         moves = ", ".join(f"{a} {src}→{dst}" for a, (src, dst) in step.items())
         idle = "  (no agent moves)" if all(src == dst for src, dst in step.values()) else ""
         lines.append(f"  round {k}: {moves}{idle}")
     return "\n".join(lines)
+
+
+def check_sample_budget(mission, plan) -> int:
+    """The worst-case number of samples of executing ``plan`` (rounds in which some agent moves
+    × ``max_time_per_round / sample_dt``); raises when it exceeds :data:`MAX_SAMPLES_PER_RUN`,
+    before any simulation (memory grows with it)."""
+    from ltlabs.sim.execute import schedule
+
+    sim = mission.simulation
+    moving = sum(
+        any(src != dst for src, dst in moves.values()) for _, moves in schedule(mission, plan)
+    )
+    per_round = math.ceil(sim.max_time_per_round / sim.sample_dt)
+    if moving * per_round > MAX_SAMPLES_PER_RUN:
+        raise LtlabsError(
+            f"{mission.source}: simulation: {moving} rounds to execute "
+            f"(suffix_repeats = {sim.suffix_repeats}) × {per_round:,} samples per round "
+            f"(max_time_per_round / sample_dt) = {moving * per_round:,} samples, more than "
+            f"the {MAX_SAMPLES_PER_RUN:,} a run may store; raise simulation.sample_dt or lower "
+            "simulation.suffix_repeats"
+        )
+    return moving * per_round
 
 
 def _print_files(out: Path, files: list[str]) -> None:
@@ -112,12 +145,18 @@ def _print_files(out: Path, files: list[str]) -> None:
 
 def run_run(args) -> int:
     """Run ``ltlabs run`` for parsed ``args`` (see :func:`ltlabs.cli.build_parser`)."""
-    mission = load_mission(args.spec)
-    require_valid(mission)
-    out = Path(args.out) if args.out else default_out_dir(mission.name)
-    prepare_out_dir(out)  # refuse a foreign directory before planning and simulating
+    from ltlabs.report.writer import locked_out_dir
 
+    mission = load_valid(args.spec)
+    target = args.out if args.out is not None else default_out_dir(mission.name)
+    # refuse a foreign or busy directory before planning and simulating; hold it until the end
+    with locked_out_dir(target) as out:
+        return _plan_execute_report(args, mission, out)
+
+
+def _plan_execute_report(args, mission, out: Path) -> int:
     from ltlabs.planning import plan_mission
+    from ltlabs.report import format_table, write_report
     from ltlabs.sim import execute
 
     try:
@@ -127,6 +166,7 @@ def run_run(args) -> int:
             raise
         print(json.dumps(exc.to_dict(), indent=2, ensure_ascii=False))
         return exc.exit_code
+    check_sample_budget(mission, plan)
     if not args.json:
         print(format_plan_brief(plan, mission.simulation.suffix_repeats), flush=True)
 

@@ -13,10 +13,15 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Mapping
+import reprlib
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from ltlabs.errors import SpecError
+
+if TYPE_CHECKING:
+    import spot
 from ltlabs.spec.ltl import (
     IDENTIFIER,
     LtlSyntaxError,
@@ -27,6 +32,8 @@ from ltlabs.spec.ltl import (
     suggest,
 )
 from ltlabs.spec.model import (
+    BUILTIN_MODELS,
+    DEFAULT_LINKS,
     AgentSpec,
     ControllerOptions,
     LinkSpec,
@@ -41,8 +48,6 @@ from ltlabs.spec.yamlio import read_yaml
 
 __all__ = ["BUILTIN_MODELS", "default_links", "load_mission", "parse_mission"]
 
-#: Built-in robot models (``robot.model``); a URDF robot is given by ``robot.urdf`` instead.
-BUILTIN_MODELS = ("paper", "planar_arm", "spatial_arm")
 URDF_BASES = ("planar",)
 ELLIPSOIDS_FROM = ("collision", "visual", "length")
 CONNECTIVITY = ("exists", "strict")
@@ -104,24 +109,20 @@ _SIMULATION = (
     "torque_alarm",
 )
 
-# The paper's agent (Section V): one link of 1.0 m on an omnidirectional base, so d̄_B = 1.0 m.
-_PAPER_LINK = LinkSpec(length=1.0, mass=1.0, width=0.1, pad=0.0)
-
 
 def default_links(model: str) -> tuple[LinkSpec, ...]:
-    """The links a built-in ``model`` gets when the spec gives none (the same values as
-    ``ltlabs.robots.builtin.DEFAULT_LINKS``, written into the Mission so it is explicit).
+    """The links a built-in ``model`` gets when the spec gives none
+    (:data:`~ltlabs.spec.model.DEFAULT_LINKS`, written into the Mission so it is explicit).
 
     ``paper``: one link of 1.0 m (d̄_B = 1.0 m); ``planar_arm``: three links of 0.5 m;
     ``spatial_arm``: links of 0.4, 0.5 and 0.4 m.
+
+    >>> [link.length for link in default_links("spatial_arm")]
+    [0.4, 0.5, 0.4]
     """
-    if model == "paper":
-        return (_PAPER_LINK,)
-    if model == "planar_arm":
-        return (LinkSpec(0.5, 1.0, 0.05),) * 3
-    if model == "spatial_arm":
-        return (LinkSpec(0.4, 2.0, 0.06), LinkSpec(0.5, 1.0, 0.05), LinkSpec(0.4, 0.5, 0.04))
-    raise ValueError(model)
+    if model not in DEFAULT_LINKS:
+        raise ValueError(model)
+    return DEFAULT_LINKS[model]
 
 
 def load_mission(path: str | Path) -> Mission:
@@ -145,7 +146,9 @@ def parse_mission(data: object, *, source: str) -> Mission:
 
 
 def _show(value: object) -> str:
-    """A value as the user wrote it, for messages (YAML spelling of null and booleans)."""
+    """A value as the user wrote it, for messages (YAML spelling of null and booleans), at most
+    80 characters, in time bounded whatever the value's size (a list of 10⁹ items from YAML
+    aliases, an integer of 5,000 digits that Python refuses to print)."""
     if value is None:
         return "nothing"
     if isinstance(value, bool):
@@ -153,9 +156,17 @@ def _show(value: object) -> str:
     if isinstance(value, Mapping):
         return "a mapping" if value else "an empty mapping"
     if isinstance(value, int) and abs(value) >= 10**20:  # beyond float range, 400 digits
+        digits = int(abs(value).bit_length() * math.log10(2)) + 1
+        if digits > 4000:  # str() refuses beyond 4,300 digits (sys.get_int_max_str_digits)
+            return f"an integer of about {digits} digits"
         return f"an integer of {len(str(abs(value)))} digits"
-    text = repr(value) if isinstance(value, str) else str(value)
+    text = _SHORT.repr(value)
     return text if len(text) <= 80 else text[:77] + "…"
+
+
+_SHORT = reprlib.Repr()
+_SHORT.maxlevel, _SHORT.maxlist, _SHORT.maxtuple, _SHORT.maxdict = 2, 6, 6, 4
+_SHORT.maxstring, _SHORT.maxother, _SHORT.maxlong = 78, 78, 40
 
 
 #: Largest magnitude of any number in a spec (metres, seconds, kilograms, weights). Beyond it
@@ -167,6 +178,15 @@ MAX_MAGNITUDE = 1e6
 MIN_LENGTH = 1e-4
 #: Smallest mass in kilograms: lighter links make the mass matrix numerically singular.
 MIN_MASS = 1e-4
+#: Most regions and agents of a spec: the assumption checks compare every pair, and the plan's
+#: products grow with both (limits far above what the planner can solve, so never in the way).
+MAX_REGIONS = 1000
+MAX_AGENTS = 500
+#: Most times the suffix cycle is executed (``simulation.suffix_repeats``).
+MAX_SUFFIX_REPEATS = 1000
+#: Most samples of one round, ``simulation.max_time_per_round / simulation.sample_dt`` (each
+#: sample stores every link's pose; the default is 120 s / 0.05 s = 2,400).
+MAX_SAMPLES_PER_ROUND = 100_000
 
 
 def _is_number(value: object) -> bool:
@@ -194,7 +214,7 @@ class _Parser:
         required: tuple[str, ...] = (),
         *,
         what: str = "a mapping",
-    ) -> dict:
+    ) -> dict[Any, Any]:
         if not isinstance(value, Mapping):
             raise self.fail(loc, f"expected {what}, got {_show(value)}")
         for key in value:
@@ -214,7 +234,7 @@ class _Parser:
         text = {"any": "a number", "positive": "a positive number"}.get(kind, f"a {kind} number")
         if not _is_number(value):
             raise self.fail(loc, f"expected {text}, got {_show(value)}")
-        x = float(value)
+        x = float(value)  # type: ignore[arg-type]  # _is_number: an int or a float
         if (kind == "positive" and x <= 0) or (kind == "non-negative" and x < 0):
             raise self.fail(loc, f"expected {text}, got {_show(value)}")
         if abs(x) > MAX_MAGNITUDE:
@@ -225,9 +245,11 @@ class _Parser:
             raise self.fail(loc, f"expected {text} of at least {minimum:g}, got {_show(value)}")
         return x
 
-    def integer(self, value: object, loc: str, *, minimum: int) -> int:
+    def integer(self, value: object, loc: str, *, minimum: int, maximum: int | None = None) -> int:
         if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
             raise self.fail(loc, f"expected an integer ≥ {minimum}, got {_show(value)}")
+        if maximum is not None and value > maximum:
+            raise self.fail(loc, f"expected an integer of at most {maximum:,}, got {_show(value)}")
         return int(value)
 
     def choice(self, value: object, loc: str, choices: tuple[str, ...]) -> str:
@@ -312,6 +334,8 @@ class _Parser:
     def regions(self, value: object, dim: int) -> tuple[Region, ...]:
         if not isinstance(value, Mapping) or not value:
             raise self.fail("regions", f"expected a mapping of region names, got {_show(value)}")
+        if len(value) > MAX_REGIONS:
+            raise self.fail("regions", f"{len(value)} regions; a spec has at most {MAX_REGIONS}")
         out = []
         for key, body in value.items():
             name = self.name(key, "regions", "region name")
@@ -354,7 +378,7 @@ class _Parser:
         fields = self.base_fields(r, loc, dim, n_coordinates=2 + len(links))
         return RobotSpec(model=model, links=links, **fields)
 
-    def urdf_robot(self, value: Mapping, loc: str, dim: int) -> RobotSpec:
+    def urdf_robot(self, value: Mapping[str, Any], loc: str, dim: int) -> RobotSpec:
         r = self.mapping(value, loc, _ROBOT_URDF)
         if "urdf" in r and "example" in r:
             raise self.fail(
@@ -409,8 +433,10 @@ class _Parser:
         except LookupError as exc:
             raise self.fail(loc, str(exc)) from None
 
-    def base_fields(self, r: dict, loc: str, dim: int, n_coordinates: int | None = None) -> dict:
-        out: dict = {}
+    def base_fields(
+        self, r: dict[str, Any], loc: str, dim: int, n_coordinates: int | None = None
+    ) -> dict[str, Any]:
+        out: dict[str, Any] = {}
         if "torque_limit" in r:
             out["torque_limit"] = self.torque_limit(
                 r["torque_limit"], f"{loc}.torque_limit", n_coordinates
@@ -444,7 +470,7 @@ class _Parser:
             )
         return out
 
-    def torque_limit(self, value: object, loc: str, count: int | None):
+    def torque_limit(self, value: object, loc: str, count: int | None) -> float | tuple[float, ...]:
         """One positive number, or one per coordinate of q (``count``; None: a URDF robot, whose
         count is checked when the model is built)."""
         if _is_number(value):
@@ -490,6 +516,8 @@ class _Parser:
     def agents(self, value: object, dim: int, labels: list[str]) -> tuple[AgentSpec, ...]:
         if not isinstance(value, Mapping) or not value:
             raise self.fail("agents", f"expected a mapping of agent names, got {_show(value)}")
+        if len(value) > MAX_AGENTS:
+            raise self.fail("agents", f"{len(value)} agents; a spec has at most {MAX_AGENTS}")
         names = [self.name(k, "agents", "agent name") for k in value]
         parsed = []
         for name in names:
@@ -525,11 +553,11 @@ class _Parser:
                 task = self.agent_task(a["task"], f"{loc}.task", labels)
             parsed.append((name, robot, base, joints, sensing, tuple(declared), task))
         # Ñ is symmetric: a pair listed by either agent must stay connected for both.
-        linked = {n: set() for n in names}
-        for name, *_, declared, _task in parsed:
-            for other in declared:
-                linked[name].add(other)
-                linked[other].add(name)
+        linked: dict[str, set[str]] = {n: set() for n in names}
+        for entry in parsed:
+            for other in entry[5]:  # declared connected_to
+                linked[entry[0]].add(other)
+                linked[other].add(entry[0])
         return tuple(
             AgentSpec(
                 name=name,
@@ -560,7 +588,7 @@ class _Parser:
             )
         return tuple(self.number(v, f"{loc}[{n}]") for n, v in enumerate(value))
 
-    def formula(self, value: object, loc: str, labels: list[str] = ()):
+    def formula(self, value: object, loc: str, labels: Sequence[str] = ()) -> spot.formula:
         if not isinstance(value, str) or not value.strip():
             raise self.fail(loc, f"expected an LTL formula (a string), got {_show(value)}")
         try:
@@ -597,8 +625,8 @@ class _Parser:
                     f"{prop.partition('.')[2]}); agent.label propositions belong in team_task",
                 )
             if prop not in labels:
-                self.unknown_label(loc, prop, labels, value, "proposition")
-        return value
+                self.unknown_label(loc, prop, labels, str(value), "proposition")
+        return str(value)
 
     def team_task(self, value: object, agents: tuple[AgentSpec, ...], labels: list[str]) -> str:
         loc = "team_task"
@@ -619,8 +647,8 @@ class _Parser:
                     f"(agents: {', '.join(names)})",
                 )
             if label not in labels:
-                self.unknown_label(loc, label, labels, value, f"proposition {prop!r}: label")
-        return value
+                self.unknown_label(loc, label, labels, str(value), f"proposition {prop!r}: label")
+        return str(value)
 
     def planner(self, value: object) -> PlannerOptions:
         p = self.mapping(value, "planner", _PLANNER)
@@ -651,7 +679,7 @@ class _Parser:
         c = self.mapping(value, "controller", _CONTROLLER)
         d = ControllerOptions()
 
-        def get(key: str, default: float, kind: str) -> float:
+        def get(key: str, default: float | None, kind: str) -> float:
             return self.number(c.get(key, default), f"controller.{key}", kind=kind)
 
         return ControllerOptions(
@@ -696,22 +724,34 @@ class _Parser:
                     for a in agents
                     if a in raw
                 )
+        max_time = self.number(
+            s.get("max_time_per_round", d.max_time_per_round),
+            "simulation.max_time_per_round",
+            kind="positive",
+        )
+        sample_dt = self.number(
+            s.get("sample_dt", d.sample_dt), "simulation.sample_dt", kind="positive"
+        )
+        if max_time / sample_dt > MAX_SAMPLES_PER_ROUND:
+            raise self.fail(
+                "simulation.sample_dt",
+                f"{sample_dt:g} s gives {max_time / sample_dt:,.0f} samples in a round of "
+                f"max_time_per_round = {max_time:g} s; at most {MAX_SAMPLES_PER_ROUND:,} "
+                f"(sample_dt ≥ {max_time / MAX_SAMPLES_PER_ROUND:g} s)",
+            )
         return SimulationOptions(
             friction=friction,
             suffix_repeats=self.integer(
-                s.get("suffix_repeats", d.suffix_repeats), "simulation.suffix_repeats", minimum=1
+                s.get("suffix_repeats", d.suffix_repeats),
+                "simulation.suffix_repeats",
+                minimum=1,
+                maximum=MAX_SUFFIX_REPEATS,
             ),
-            max_time_per_round=self.number(
-                s.get("max_time_per_round", d.max_time_per_round),
-                "simulation.max_time_per_round",
-                kind="positive",
-            ),
+            max_time_per_round=max_time,
             method=self.choice(s.get("method", d.method), "simulation.method", METHODS),
             rtol=self.number(s.get("rtol", d.rtol), "simulation.rtol", kind="positive"),
             atol=self.number(s.get("atol", d.atol), "simulation.atol", kind="positive"),
-            sample_dt=self.number(
-                s.get("sample_dt", d.sample_dt), "simulation.sample_dt", kind="positive"
-            ),
+            sample_dt=sample_dt,
             seed=self.integer(s.get("seed", d.seed), "simulation.seed", minimum=0),
             torque_alarm=self.number(
                 s.get("torque_alarm", d.torque_alarm), "simulation.torque_alarm", kind="positive"

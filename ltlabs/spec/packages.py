@@ -54,14 +54,14 @@ def _share_dir() -> Path:
         raise MissingPackageError(
             f"the package {DISTRIBUTION} is not installed; install it with {INSTALL_HINT}"
         ) from None
-    share = Path(dist.locate_file(_SHARE))
+    share = Path(str(dist.locate_file(_SHARE)))
     if (share / "robots").is_dir():
         return share
     # Another layout: find robots/ through the installed file list.
     for f in dist.files or ():
         parts = Path(str(f)).parts
         if "robots" in parts and str(f).endswith(".urdf"):
-            root = Path(dist.locate_file(Path(*parts[: parts.index("robots")])))
+            root = Path(str(dist.locate_file(Path(*parts[: parts.index("robots")]))))
             if (root / "robots").is_dir():
                 return root
     raise MissingPackageError(
