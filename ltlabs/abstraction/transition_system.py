@@ -33,7 +33,8 @@ from ltlabs.spec.model import Mission
 
 
 def must_stay_neighbours(mission: Mission) -> dict[str, tuple[str, ...]]:
-    """Ñ_i for every agent: the symmetric closure of ``connected_to``, sorted by name.
+    """Ñ_i for every agent: the symmetric closure of ``connected_to``, in agent order
+    (:attr:`Mission.neighbours <ltlabs.spec.model.Mission.neighbours>`, the one derivation).
 
     >>> from ltlabs.spec.model import AgentSpec, Mission, Region, RobotSpec, Workspace
     >>> ag = lambda n, c: AgentSpec(n, RobotSpec(), (0.0, 0.0), (0.0,), 8.0, c)
@@ -41,13 +42,7 @@ def must_stay_neighbours(mission: Mission) -> dict[str, tuple[str, ...]]:
     >>> must_stay_neighbours(m)
     {'a1': ('a2',), 'a2': ('a1',), 'a3': ()}
     """
-    nbrs: dict[str, set[str]] = {a.name: set() for a in mission.agents}
-    for a in mission.agents:
-        for b in a.connected_to:
-            if b in nbrs and b != a.name:
-                nbrs[a.name].add(b)
-                nbrs[b].add(a.name)
-    return {a: tuple(sorted(s)) for a, s in nbrs.items()}
+    return mission.neighbours
 
 
 def start_regions(mission: Mission, agent: str, d_bar: float) -> frozenset[str]:
@@ -124,7 +119,9 @@ class TransitionSystem:
 
 def cost_matrix(centers: np.ndarray, stay_cost: float) -> np.ndarray:
     """C[k, k'] = ‖p_k' − p_k‖ for k ≠ k', ``stay_cost`` on the diagonal."""
-    c = np.linalg.norm(centers[:, None, :] - centers[None, :, :], axis=-1)
+    from scipy.spatial.distance import cdist
+
+    c = cdist(centers, centers) if len(centers) else np.zeros((0, 0))
     np.fill_diagonal(c, stay_cost)
     return c
 

@@ -8,7 +8,6 @@ Exit codes: 0 a plan was found; 1 invalid spec; 2 no plan exists (status ``unsat
 from __future__ import annotations
 
 import json
-import sys
 
 from ltlabs.errors import PlanningError
 from ltlabs.planning import TeamPlan, plan_mission
@@ -18,17 +17,10 @@ __all__ = ["format_plan", "run_plan"]
 
 
 def _load(path: str) -> Mission:
-    """Load and validate; a failed fatal check raises, any other failed check is a warning on
-    stderr (the plan is computed, but the paper's guarantees assume the check)."""
-    from ltlabs.abstraction.assumptions import require_valid
-    from ltlabs.spec import load_mission
+    """Load and validate; fatal checks raise, the others are warnings on stderr."""
+    from ltlabs.commands.check import load_valid
 
-    mission = load_mission(path)
-    for c in require_valid(mission):
-        for loc, msg in c.failures:
-            where = ": ".join(x for x in (path, loc) if x)
-            print(f"ltlabs: warning: {where}: {msg} ({c.name})", file=sys.stderr)
-    return mission
+    return load_valid(path)
 
 
 def format_plan(mission: Mission, plan: TeamPlan) -> str:
@@ -74,7 +66,7 @@ def format_plan(mission: Mission, plan: TeamPlan) -> str:
         lines.append(
             f"optimality: bounded (lower bound {plan.lower_bound:.3f}, gap "
             f"{100 * plan.gap:.1f} % of the groups' cost; not proven optimal for {over} "
-            f"within the time limit)"
+            f"within the time limit or the search budget)"
         )
     for g in plan.groups:
         if g.method == "anytime":

@@ -41,6 +41,7 @@ from ltlabs.control.dbar import (
     pair_log_factors,
     reach,
     self_activation,
+    self_bar,
 )
 from ltlabs.control.navigation import navigation
 from ltlabs.control.params import Gains
@@ -222,10 +223,17 @@ class TeamController:
         rho = self.rho
         self.inter_rho = rho[self.inter_a] + rho[self.inter_b]
         self.self_rho = rho[self.self_a] + rho[self.self_b]
+        delta_ref = np.zeros(len(self.self_a))
         if len(self.self_a):
-            c_ref = np.concatenate([r.kinematics(np.zeros(r.nq)).centers for r in self.robots])
-            gap_ref = np.linalg.norm(c_ref[self.self_a] - c_ref[self.self_b], axis=1)
+            k_ref = [r.kinematics(np.zeros(r.nq)) for r in self.robots]
+            c_ref = np.concatenate([k.centers for k in k_ref])
+            R_ref = np.concatenate([k.rotations for k in k_ref])
+            sa, sb = self.self_a, self.self_b
+            gap_ref = np.linalg.norm(c_ref[sa] - c_ref[sb], axis=1)
             self.self_act = np.array([self_activation(act, x) for x in gap_ref - self.self_rho])
+            delta_ref = pair_barrier(
+                c_ref[sa], R_ref[sa], self.semi[sa], c_ref[sb], R_ref[sb], self.semi[sb]
+            ).value
         else:
             self.self_act = np.zeros(0)
         self.inter_bar = np.array(
@@ -236,12 +244,15 @@ class TeamController:
         )
         self.self_bar = np.array(
             [
-                activation_bar(_tup(self.semi[a]), _tup(self.semi[b]), 0.0, float(x))
-                for a, b, x in zip(self.self_a, self.self_b, self.self_act, strict=True)
+                self_bar(activation_bar(_tup(self.semi[a]), _tup(self.semi[b]), 0.0, float(x)), v)
+                for a, b, x, v in zip(
+                    self.self_a, self.self_b, self.self_act, delta_ref, strict=True
+                )
             ]
         )
-        self.inter_act2 = (self.inter_rho + self.inter_act) ** 2
-        self.self_act2 = (self.self_rho + self.self_act) ** 2
+        # F = 1 exactly from bounding-sphere gap 2 a_ab on (ltlabs.control.dbar)
+        self.inter_act2 = (self.inter_rho + 2.0 * self.inter_act) ** 2
+        self.self_act2 = (self.self_rho + 2.0 * self.self_act) ** 2
 
     def _build_sensing(self):
         """Agent pairs (i < j) in the order of the team's inter-agent link pairs, the range of
@@ -350,7 +361,7 @@ class TeamController:
         self.reg_link = np.array(rl_link, int)
         self.reg_k = np.array(rl_reg, int)
         self.reg_center = self.region_c[self.reg_k]
-        self.reg_act2 = (self.rho[self.reg_link] + self.region_r[self.reg_k] + act) ** 2
+        self.reg_act2 = (self.rho[self.reg_link] + self.region_r[self.reg_k] + 2.0 * act) ** 2
         self.reg_bar = np.array(
             [
                 activation_bar(_tup(self.semi[a]), None, float(self.region_r[k]), act)
@@ -395,9 +406,13 @@ class TeamController:
         c_hat : (N,) array
         """
         g, N = self.gains, self.N
-        kin = kin or [r.kinematics(qi) for r, qi in zip(self.robots, q, strict=True)]
-        centers = np.concatenate([k.centers for k in kin])
-        rotations = np.concatenate([k.rotations for k in kin])
+        if kin is None:
+            poses = [r.link_poses(qi) for r, qi in zip(self.robots, q, strict=True)]
+            centers = np.concatenate([p[0] for p in poses])
+            rotations = np.concatenate([p[1] for p in poses])
+        else:
+            centers = np.concatenate([k.centers for k in kin])
+            rotations = np.concatenate([k.rotations for k in kin])
         qa = np.concatenate(q)
         base = self.base0.copy()
         base[:, :2] = qa[self.base_idx].reshape(N, 2)
@@ -413,7 +428,7 @@ class TeamController:
         phi, dphi_dg, dphi_db = navigation(gamma, beta, k=g.k, rho=g.rho, E0=self.E0)
         w = dphi_db * beta  # coefficient of ∇ ln β_i in ∇φ_i
         grad_all = (dphi_dg[self.coord_agent] * 2.0 * self.scale2_all) * err
-        self._add_beta_gradient(grad_all, w, G_base, man_grad, near, B, kin)
+        self._add_beta_gradient(grad_all, w, G_base, man_grad, near, B, q, kin)
         tau_all, c_dot, qn = self._control_law(q, qa, np.concatenate(dq), c_hat, grad_all)
         return TeamEval(
             tau_all=tau_all,
@@ -550,7 +565,7 @@ class TeamController:
                 ln_beta[i] = _NEG_INF
         return man, man_grad
 
-    def _add_beta_gradient(self, grad, w, G_base, man_grad, near: _NearPairs, B, kin):
+    def _add_beta_gradient(self, grad, w, G_base, man_grad, near: _NearPairs, B, q, kin):
         """Add Σ_j w_j ∇_{q_i} ln β_j of every agent i to ``grad`` (team vector): the base
         factors through the base coordinates, the pair factors through the link frame
         Jacobians."""
@@ -575,12 +590,15 @@ class TeamController:
         Gw = np.concatenate([s * B.d_wa, s[:nl] * B.d_wb[:nl]])
         ag = self.link_agent[links]
         for i in np.unique(ag):
-            k_i = kin[i]
             mine = ag == i
             loc = links[mine] - self.l_off[i]
+            if kin is None:  # Jacobians of the acting links only
+                J_lin, J_ang = self.robots[i].link_jacobians(q[i], loc)
+            else:
+                J_lin, J_ang = kin[i].J_lin[loc], kin[i].J_ang[loc]
             grad[self.q_off[i] : self.q_off[i + 1]] += np.einsum(
-                "pdn,pd->n", k_i.J_lin[loc], Gc[mine]
-            ) + np.einsum("pwn,pw->n", k_i.J_ang[loc], Gw[mine])
+                "pdn,pd->n", J_lin, Gc[mine]
+            ) + np.einsum("pwn,pw->n", J_ang, Gw[mine])
 
     def _control_law(self, q, qa, v_all, c_hat, grad_all):
         """τ (eq. control law) and ĉ̇ (eq. adaptation law) of every agent, and ‖q_i‖."""

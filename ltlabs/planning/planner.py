@@ -18,9 +18,26 @@ prefix–suffix optimality). That lasso is then shortened to the cheapest lasso 
 region lasso is what the cost of issue 2 §4 counts. A word whose run needs several laps of a
 short region cycle to close may still have a cheaper region lasso than the one found, so each
 group's plan is then certified or improved by an exact search over region lassos
-(:mod:`ltlabs.planning.exact`, Dijkstra over lap relations) that runs under a budget:
-:attr:`GroupPlan.optimality` says ``"exact"`` when it finished, ``"product-lasso"`` when it ran out
-and the fast plan was kept.
+(:mod:`ltlabs.planning.exact`, Dijkstra over lap relations) that runs under a budget and the
+time limit: :attr:`GroupPlan.optimality` says ``"exact"`` when it finished, ``"bounded"`` when it
+ran out and the fast plan was kept.
+
+Large groups. A coupled group with too many feasible joint regions (:data:`EXACT_MAX_JOINT`) or
+tasked agents (:data:`EXACT_MAX_TASKED`) is planned without its product, by the anytime search
+of :mod:`ltlabs.planning.anytime` (a prioritised rollout, then best responses until the time
+limit) on the agents' own products T_i ⊗ B_i; its plan is checked by Spot and the feasibility
+test before it is returned.
+
+Bounds. Every group reports an admissible ``lower_bound`` on its optimal cost and the relative
+``gap``: Σ of its agents' own optima with connectivity relaxed; for anytime groups also each
+agent bound by its neighbours' monotone tasks dilated along the must-stay graph
+(:func:`_dilated_bounds`) and a matching of must-stay pairs planned alone (:func:`_pair_bound`);
+the exact pass's frontier when it stopped early. A plan whose cost meets its bound is
+``"exact"``.
+
+Replanning. ``plan_mission(mission, history=...)`` plans the rest of the tasks from the agents'
+current regions, with every automaton started in the states reached by reading the executed
+word (:meth:`ltlabs.logic.buchi.Buchi.states_after`).
 
 Alignment. Groups are independent, but a team plan has one prefix and one suffix length: the
 team prefix has the length of the longest group prefix (shorter groups continue around their
@@ -214,10 +231,8 @@ def d_bars_of(mission: Mission) -> dict[str, float]:
 
 
 def must_stay_pairs(mission: Mission) -> list[tuple[str, str]]:
-    """Unordered must-stay pairs (i, j), i before j in spec order."""
-    nb = must_stay_neighbours(mission)
-    order = mission.agent_names
-    return [(i, j) for i in order for j in nb[i] if order.index(i) < order.index(j)]
+    """Unordered must-stay pairs (i, j), i before j in spec order (Mission.connectivity_pairs)."""
+    return list(mission.connectivity_pairs)
 
 
 def team_task_agents(mission: Mission) -> tuple[str, ...]:
@@ -286,13 +301,15 @@ def group_product(
     mode: str | None = None,
     history: Mapping[str, Sequence[str]] | None = None,
     time_limit: float | None = None,
+    prune: bool = False,
 ) -> Product:
     """The product a group plans on. One agent without the team task: T_i ⊗ B_i. Otherwise the
     synchronous product restricted to rounds feasible for ``pairs`` (default: the group's
     must-stay pairs) ⊗ B of :func:`group_formula`.
 
     ``history`` (agent → regions visited, the current one last; ``tss`` start there) starts the
-    automaton in the states reached by reading it (replanning)."""
+    automaton in the states reached by reading it (replanning). ``prune``: one agent's product
+    without moves between regions of one label set (:func:`ltlabs.logic.product.product`)."""
     f = group_formula(mission, agents, tasks=tasks, team=team)
     kw = {"time_limit": time_limit} if time_limit is not None else {}
     single = len(agents) == 1 and not _has_team_task(mission, agents, team)
@@ -301,7 +318,7 @@ def group_product(
     if history:
         start = buchi.states_after(_letters(mission, agents, history, prefixed=not single))
     if single:
-        return product(tss[agents[0]], buchi, start)
+        return product(tss[agents[0]], buchi, start, prune=prune)
     if pairs is None:
         pairs = [p for p in must_stay_pairs(mission) if p[0] in agents and p[1] in agents]
     feas = {(i, j): feasibility_matrix(mission, d_bars, i, j, mode) for i, j in pairs}
@@ -354,6 +371,20 @@ def shorten(prefix: list, cycle: list) -> tuple[list, list]:
         prefix = prefix[:-1]
         cycle = [cycle[-1], *cycle[:-1]]
     return prefix, cycle
+
+
+def drop_idle_rounds(prefix: list, cycle: list) -> tuple[list, list]:
+    """The lasso without rounds in which nobody moves (consecutive equal states, also around the
+    cycle). The ω-word changes only by stuttering, so a plan whose tasks are all stutter
+    invariant (Spot's ``is_stutter_invariant``: no X) stays accepted; the rounds are a subset of
+    the old ones (feasible), and the cost drops by the stays removed.
+
+    >>> drop_idle_rounds(["a", "a", "b"], ["b", "c", "c", "b"])
+    (['a', 'b'], ['c', 'b'])
+    """
+    pre = [x for t, x in enumerate(prefix) if t == 0 or x != prefix[t - 1]]
+    cyc = [x for t, x in enumerate(cycle) if x != cycle[t - 1]]  # cycle[-1] precedes cycle[0]
+    return pre, cyc or [cycle[-1]]
 
 
 def _cycle_accepted_from(prod: Product, q: int, cycle: Sequence[tuple[str, ...]]) -> bool:
@@ -690,6 +721,7 @@ def plan_mission(
                 team=False,
                 history=_sub(hist, (a,)),
                 time_limit=max(1.0, deadline - time.perf_counter()),
+                prune=True,
             )
             res = _solve(prod, w, exact=True, deadline=deadline)
             if res is None:
@@ -846,6 +878,12 @@ def _anytime_group(mission, agents, tss, d_bars, hist, alone, relaxed, w, deadli
     names = tss[agents[0]].states
     rows = [tuple(names[k] for k in r) for r in best.regions]
     pre, cyc = shorten(rows[: best.n_prefix], rows[best.n_prefix :])
+    if all(
+        spot.is_stutter_invariant(parse_formula(mission.agent(a).task))
+        for a in agents
+        if mission.agent(a).task
+    ):
+        pre, cyc = drop_idle_rounds(pre, cyc)
     _check_plan(mission, agents, models, alone, tss, d_bars, pre, cyc, hist)
     fake = _JointCost(tss[agents[0]])
     cost = fake.cost(pre, cyc, w)
@@ -993,7 +1031,7 @@ def _dilated_bounds(mission, agents, tss, d_bars, hist, w, deadline) -> dict[str
             past = [hist[j][t] for t in range(len(hist[j]))] if hist else [sorted(ts.initial)[0]]
             letters = [set(mission.region(r).labels) | set(ren.values()) for r in past]
             start = buchi.states_after(letters)
-            res = _solve(product(ts2, buchi, start), w, exact=True, deadline=deadline)
+            res = _solve(product(ts2, buchi, start, prune=True), w, exact=True, deadline=deadline)
             if res is None:  # cannot happen when the group has a plan; no bound from it
                 continue
             out[j] = max(out.get(j, 0.0), res.lower_bound)

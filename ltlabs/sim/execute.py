@@ -32,6 +32,7 @@ from ltlabs.errors import GuaranteeViolation
 from ltlabs.robots.team import build_team
 from ltlabs.sim.dynamics import TeamODE, accepting
 from ltlabs.sim.goals import goal_configurations
+from ltlabs.sim.integrator import choose_method
 from ltlabs.sim.monitors import Monitor
 from ltlabs.sim.perturbation import Perturbation, lyapunov_applies
 from ltlabs.sim.recovery import (
@@ -258,6 +259,7 @@ class Execution:
             ts, ys, ended, stall = self.integrate(ode, targets, movers, t_limit)
             rr.rhs_evaluations += ode.evaluations
             rr.rhs_seconds += ode.rhs_seconds
+            rr.method, rr.stiffness = self.round_method, self.round_stiffness
             rr.t_end = ts[-1]
             y_end = self.check_samples(ode, ts, ys, rr)
             q, dq, c_hat = ode.unpack(np.array(y_end))
@@ -502,14 +504,17 @@ class Execution:
         sim, t0 = self.sim, self.t
         y0 = np.concatenate([*self.q, *self.dq, self.c_hat])
         t_limit = t0 + sim.max_time_per_round if t_limit is None else t_limit
+        # simulation.method, or RK45 / LSODA by the stiffness at the attempt's start
+        self.round_method, self.round_stiffness = choose_method(self.method, ode, t0, y0)
+        ode.discard_pending()  # the probes' perturbed states are no step of the trajectory
         stall = self.stall_event(ode, targets)
-        # samples on the round's grid (every sample_dt from the round's start)
+        # samples on the attempt's grid (every sample_dt from its start)
         grid = np.arange(0.0, t_limit - t0, sim.sample_dt)
         sol = solve_ivp(
             ode,
             (t0, t_limit),
             y0,
-            method=accepting(self.method, ode),
+            method=accepting(self.round_method, ode),
             rtol=sim.rtol,
             atol=sim.atol,
             events=[self.arrival_event(targets, movers), self.guarantee_event(ode), stall],

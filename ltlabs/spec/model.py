@@ -10,6 +10,7 @@ Fields may be added (with defaults); existing names are the contract between the
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 
 @dataclass(frozen=True)
@@ -45,6 +46,23 @@ class LinkSpec:
     pad: float = 0.0
 
 
+#: Built-in robot models (``robot.model``); a URDF robot is given by ``robot.urdf`` instead.
+BUILTIN_MODELS = ("paper", "planar_arm", "spatial_arm")
+
+#: The links a built-in model gets when the spec gives none (the one source: the loader writes
+#: them into the Mission, ``ltlabs.robots`` builds them).
+DEFAULT_LINKS: dict[str, tuple[LinkSpec, ...]] = {
+    # The paper's Section V agent: d̄_B = 1.0 m exactly (link 1 m from the base centre).
+    "paper": (LinkSpec(length=1.0, mass=1.0, width=0.1),),
+    "planar_arm": (LinkSpec(length=0.5, mass=1.0, width=0.05),) * 3,
+    "spatial_arm": (
+        LinkSpec(length=0.4, mass=2.0, width=0.06),
+        LinkSpec(length=0.5, mass=1.0, width=0.05),
+        LinkSpec(length=0.4, mass=0.5, width=0.04),
+    ),
+}
+
+
 @dataclass(frozen=True)
 class RobotSpec:
     """The robot model of one agent, as the spec gives it (the Pinocchio model is built in
@@ -54,7 +72,9 @@ class RobotSpec:
       - ``"paper"``: the paper's agent, an omnidirectional planar base and one revolute link;
       - ``"planar_arm"``: planar base + n revolute links (axes along z);
       - ``"spatial_arm"``: planar base moving in 3D + an arm of ≥ 3 joints (yaw, then pitch axes);
-      - ``"urdf"``: a URDF file (``urdf``, resolved to an absolute path) mounted on the base.
+      - ``"urdf"``: a URDF file (``urdf``, resolved to an absolute path; the spec gives a path,
+        a ``package://`` URI or ``example: NAME`` of example-robot-data, see
+        :mod:`ltlabs.spec.packages`) mounted on the base.
 
     ``torque_limit``: None (no limit), one positive number (|τ_k| ≤ it for every coordinate: base
     forces in N, joint torques in N·m) or one per coordinate of q (base x, base y, then the joints
@@ -105,7 +125,7 @@ class PlannerOptions:
     stay_cost: float = 0.0
     connectivity: str = "exists"
     connectivity_margin: float = 0.1
-    time_limit: float = 20.0
+    time_limit: float = 15.0
 
 
 @dataclass(frozen=True)
@@ -125,7 +145,7 @@ class ControllerOptions:
     - ``E0``: the energy scale [J] of φ_i; for a round whose L_i exceeds ``stiff_length`` [m] it is
       E0 (L_i / ``stiff_length``)², so the stiffness near the goal, ∝ E0 / L_i², does not fade;
     - ``activation``: the bounding-sphere clearance [m] below which a link-pair or link-region
-      factor of β_i starts to act (farther pairs have factor exactly 1 and are skipped;
+      factor of β_i starts to act (pairs twice as far apart have factor exactly 1 and are skipped;
       :mod:`ltlabs.control.dbar`);
     - ``damping_rate_cap`` [1/s]: the fastest decay rate λ_i / m_k the damping may give a mode of
       inertia m_k (eigenvalue of M_i(q)); lighter modes get damping κ m_k instead of λ_i
@@ -152,11 +172,12 @@ class ControllerOptions:
     goal_min_manipulability: float = 1e-3
 
     @classmethod
-    def from_mission(cls, mission, **overrides) -> ControllerOptions:
+    def from_mission(cls, mission: Mission, **overrides: Any) -> ControllerOptions:
         """The mission's controller options, with ``overrides`` (field names) replaced."""
         from dataclasses import replace
 
-        return replace(mission.controller, **overrides)
+        options: ControllerOptions = replace(mission.controller, **overrides)
+        return options
 
 
 @dataclass(frozen=True)
@@ -173,7 +194,7 @@ class SimulationOptions:
     friction: tuple[tuple[str, float], ...] = ()
     suffix_repeats: int = 1
     max_time_per_round: float = 120.0
-    method: str = "RK45"  # measured fastest overall (docs/control.md)
+    method: str = "auto"  # RK45, or LSODA when the round is stiff (ltlabs.sim.integrator)
     rtol: float = 1e-6
     atol: float = 1e-8
     sample_dt: float = 0.05
@@ -230,9 +251,26 @@ class Mission:
         return tuple(a.name for a in self.agents)
 
     @property
+    def neighbours(self) -> dict[str, tuple[str, ...]]:
+        """Ñ_i of every agent: the symmetric closure of ``connected_to``, in agent order (the one
+        derivation of the must-stay relation; the loader already stores it symmetric).
+
+        >>> ag = lambda n, c: AgentSpec(n, RobotSpec(), (0.0, 0.0), (0.0,), 8.0, c)
+        >>> agents = (ag("a1", ("a2",)), ag("a2", ()), ag("a3", ()))
+        >>> m = Mission("m", Workspace(10.0, 2), (), agents)
+        >>> m.neighbours, m.connectivity_pairs
+        ({'a1': ('a2',), 'a2': ('a1',), 'a3': ()}, (('a1', 'a2'),))
+        """
+        linked: dict[str, set[str]] = {a.name: set() for a in self.agents}
+        for a in self.agents:
+            for b in a.connected_to:
+                if b in linked and b != a.name:
+                    linked[a.name].add(b)
+                    linked[b].add(a.name)
+        return {n: tuple(x for x in self.agent_names if x in linked[n]) for n in linked}
+
+    @property
     def connectivity_pairs(self) -> tuple[tuple[str, str], ...]:
         """The must-stay-connected pairs (i, j), i before j in agent order, each once."""
-        order = {a.name: n for n, a in enumerate(self.agents)}
-        return tuple(
-            (a.name, b) for a in self.agents for b in a.connected_to if order[a.name] < order[b]
-        )
+        order = {n: k for k, n in enumerate(self.agent_names)}
+        return tuple((i, j) for i, nb in self.neighbours.items() for j in nb if order[i] < order[j])
