@@ -784,7 +784,7 @@ class _Parser:
             ),
         )
 
-    def disturbance(self, value: object, d: SimulationOptions) -> dict:
+    def disturbance(self, value: object, d: SimulationOptions) -> dict[str, Any]:
         """``simulation.disturbance: {kind: none|sinusoidal|random, bound, frequency}``."""
         m = self.mapping(value, "simulation.disturbance", _DISTURBANCE)
         kind = self.choice(
@@ -806,7 +806,7 @@ class _Parser:
             ),
         }
 
-    def stall(self, value: object, d: SimulationOptions) -> dict:
+    def stall(self, value: object, d: SimulationOptions) -> dict[str, Any]:
         """``simulation.stall: {window, progress, speed, replan}`` (stall detection/recovery)."""
         m = self.mapping(value, "simulation.stall", _STALL)
         replan = m.get("replan", d.replan)

@@ -26,7 +26,7 @@ def default_workers() -> int:
 def _progress(total: int, quiet: bool):
     if quiet:
         return None
-    from tqdm import tqdm
+    from tqdm import tqdm  # type: ignore[import-untyped]
 
     tty = sys.stderr.isatty()
     # off a terminal (CI logs, nohup) a line every 10 s rather than a redrawn bar
@@ -43,7 +43,7 @@ def run_pool(
 
     workers = workers or default_workers()
     bar = _progress(len(tasks), quiet)
-    out = []
+    out: list[dict] = []
     with ProcessPoolExecutor(max_workers=min(workers, max(1, len(tasks)))) as pool:
         futures = [pool.submit(run_one, t) for t in tasks]
         try:
@@ -91,7 +91,7 @@ def run_dask(
             except OSError as exc:
                 raise LtlabsError(f"--dask {address}: cannot reach the scheduler ({exc})") from None
         bar = _progress(len(tasks), quiet)
-        out = []
+        out: list[dict] = []
         try:
             futures = client.map(run_one, list(tasks), pure=False)
             for f in as_completed(futures):

@@ -14,6 +14,7 @@ import io
 import math
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -138,7 +139,7 @@ def run_one(task: RunTask) -> dict:
 
     wall0 = time.perf_counter()
     rng = np.random.default_rng(task.seed)
-    out = {k: None for k in RESULT_KEYS}
+    out: dict[str, Any] = {k: None for k in RESULT_KEYS}
     out.update(run=task.run, seed=task.seed, label=task.label, params=dict(task.params))
     out.update(task.extra)
     try:
@@ -180,7 +181,7 @@ def run_one(task: RunTask) -> dict:
         peak_tau=_finite(max((max(r.max_tau.values(), default=0.0) for r in recs), default=0.0)),
         max_abs_c_tilde=_finite(np.max(np.abs(trace.c_tilde))) if trace.t.size else None,
         simulated_seconds=float(trace.t[-1]) if trace.t.size else 0.0,
-        plan_cost=float(plan.cost.total) if hasattr(plan.cost, "total") else float(plan.cost),
+        plan_cost=_plan_cost(plan),
         wall_seconds=time.perf_counter() - wall0,
     )
     failed = out["status"] != "ok" or out["verification"] != "satisfied"
@@ -189,6 +190,11 @@ def run_one(task: RunTask) -> dict:
         _save_trace(trace, buf)
         out["trace_npz"] = buf.getvalue()
     return out
+
+
+def _plan_cost(plan) -> float:
+    cost: Any = plan.cost
+    return float(cost.total) if hasattr(cost, "total") else float(cost)
 
 
 def _save_trace(trace, fileobj) -> None:

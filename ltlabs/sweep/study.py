@@ -112,10 +112,10 @@ def _quantiles(xs) -> dict | None:
 def aggregate(results: list[dict]) -> dict:
     """Counts and rates of a list of run results, and the distributions of the margins."""
     n = len(results)
-    status = {}
+    status: dict[str, int] = {}
     for r in results:
         status[r["status"]] = status.get(r["status"], 0) + 1
-    guarantees = {}
+    guarantees: dict[str, int] = {}
     for r in results:
         if r.get("guarantee"):
             guarantees[r["guarantee"]] = guarantees.get(r["guarantee"], 0) + 1
