@@ -24,6 +24,7 @@ demo: $(VENV)/.installed
 lint: $(VENV)/.installed-test
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/mypy
 
 test: lint
 	for f in examples/*.py; do echo "== $$f"; $(BIN)/python $$f || exit 1; done
@@ -37,6 +38,7 @@ bench: $(VENV)/.installed
 	$(BIN)/python benchmarks/plan_bench.py
 	$(BIN)/python benchmarks/geometry_bench.py
 	$(BIN)/python benchmarks/sim_bench.py
+	$(BIN)/python benchmarks/startup_bench.py
 
 clean:
 	rm -rf $(VENV) out build *.egg-info

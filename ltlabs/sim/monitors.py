@@ -25,9 +25,8 @@ import numpy as np
 
 from ltlabs.control.dbar import pair_log_factors
 from ltlabs.geometry import Ellipsoid, clearance, pair_barrier, pair_separated
+from ltlabs.robots.robot import SINGULAR as MIN_MANIPULABILITY
 from ltlabs.sim.trace import Violation
-
-MIN_MANIPULABILITY = 1e-9
 
 
 def _link_ellipsoid(semi_axes, rotation, center) -> Ellipsoid:

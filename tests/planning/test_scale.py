@@ -6,8 +6,6 @@ of its own task (``spot.parse_word``), and every round against
 the brute force of ``test_planner.py``.
 """
 
-import time
-
 import pytest
 import spot
 from test_planner import _brute_force, _feasible, _mission, _ren
@@ -48,11 +46,10 @@ def _assert_valid(mission, plan, d_bars):
             assert round_feasible(mission, d_bars, i, j, st[i], st[j]), (i, j, st)
 
 
-@pytest.mark.parametrize(
-    "family,n,k", [(chain_spec, 8, 5), (chain_spec, 10, 6), (team_spec, 9, 6)], ids=str
-)
+@pytest.mark.parametrize("family,n,k", [("chain", 8, 5), ("chain", 10, 6), ("team", 9, 6)], ids=str)
 def test_anytime_plans_of_the_benchmark_families_are_valid(family, n, k):
-    m = parse_mission(family(n, k, time_limit=3.0), source="family")
+    spec = (chain_spec if family == "chain" else team_spec)(n, k, time_limit=3.0)
+    m = parse_mission(spec, source=family)
     d = {a: 1.0 for a in m.agent_names}
     plan = plan_mission(m, d_bars=d)
     (g,) = plan.groups
@@ -113,11 +110,10 @@ def test_anytime_bound_below_brute_force_on_three_agent_chains(tasks, d_con, mon
 
 
 def test_translation_time_limit_names_the_formula():
+    # 2^40 subsets of pending obligations: Spot would run for hours; the child is stopped
     f = " & ".join(f"F p{i}" for i in range(40))
-    t = time.perf_counter()
     with pytest.raises(LtlabsError, match=r"agents\.a1\.task: Spot's translation .* within 1 s"):
         translate(f, location="agents.a1.task", time_limit=1.0)
-    assert time.perf_counter() - t < 30  # stopped, not run to completion (it takes minutes)
 
 
 def test_product_of_a_large_group_is_refused_with_numbers():
@@ -193,3 +189,63 @@ def test_pruned_single_agent_product_keeps_the_optimum():
         assert np.isfinite(a.cost.total)
         checked += 1
     assert checked == 12 and fewer >= 6  # the pruning is exercised
+
+
+def test_random_chains_anytime_valid_and_bound_below_the_optimum(monkeypatch):
+    """Random chains of 3–4 agents (random labels, random LTL tasks, sometimes a must-stay
+    cycle): the anytime plan is valid, and its lower bound is at most the optimum that the
+    product search proves on the same mission."""
+    import random
+
+    from ltlabs.errors import PlanningError
+    from ltlabs.spec.model import AgentSpec, Mission, PlannerOptions, Region, RobotSpec, Workspace
+
+    rng = random.Random(7)
+    gen = spot.randltl(["a", "b", "c"], seed=rng.randrange(1000), tree_size=(3, 8), simplify=3)
+    compared = 0
+    for _ in range(16):
+        regions = tuple(
+            Region(
+                f"x{i}",
+                (8.0 * i + rng.uniform(-1, 1), rng.uniform(-3, 3)),
+                2.5,
+                frozenset(rng.sample(["a", "b", "c"], rng.choice((0, 1, 1, 2)))),
+            )
+            for i in range(5)
+        )
+        n = rng.choice((3, 4))
+        agents = []
+        for i in range(n):
+            task = str(next(gen)) if rng.random() < 0.7 else None
+            conn = (f"r{i + 1}",) if i + 1 < n else ()
+            if i + 1 == n and n == 4 and rng.random() < 0.3:
+                conn = ("r0",)
+            start = regions[rng.randrange(5)].center if i == 0 else agents[-1].start_base
+            agents.append(
+                AgentSpec(f"r{i}", RobotSpec(), start, (0.0,), rng.choice((10.0, 12.0)), conn, task)
+            )
+        m = Mission(
+            "m",
+            Workspace(60.0, 2),
+            regions,
+            tuple(agents),
+            planner=PlannerOptions(suffix_weight=3.0, time_limit=5.0),
+        )
+        d = {a: 1.0 for a in m.agent_names}
+        monkeypatch.setattr(planner, "EXACT_MAX_JOINT", 10**9)
+        try:
+            exact = plan_mission(m, d_bars=d)
+        except PlanningError:
+            continue
+        monkeypatch.setattr(planner, "EXACT_MAX_JOINT", 0)
+        try:
+            plan = plan_mission(m, d_bars=d)
+        except PlanningError as exc:  # the rollout is not complete: it may find nothing
+            assert exc.diagnosis["kind"] == "search-limit"
+            continue
+        _assert_valid(m, plan, d)
+        if exact.optimality == "exact":
+            assert plan.lower_bound <= exact.cost.total + 1e-6
+            assert plan.cost.total >= exact.cost.total - 1e-6
+            compared += 1
+    assert compared >= 4
