@@ -33,8 +33,10 @@ from spot import buddy
 
 from ltlabs.abstraction import feasibility_matrix, transition_system
 from ltlabs.logic import product, team_product, translate
-from ltlabs.planning import group_formula, must_stay_pairs, optimal_lasso, plan_mission
+from ltlabs.planning import plan_mission
 from ltlabs.planning.families import chain_spec, team_spec
+from ltlabs.planning.lasso import optimal_lasso
+from ltlabs.planning.planner import group_formula, must_stay_pairs
 from ltlabs.spec.model import AgentSpec, Mission, PlannerOptions, Region, RobotSpec, Workspace
 
 D_BAR = 1.0

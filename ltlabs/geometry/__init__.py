@@ -1,6 +1,8 @@
 """Ellipsoids, exact separation, clearance and collision barriers with analytic gradients.
 
-Pure numpy except :func:`clearance`, which calls coal. See ``docs/geometry.md``.
+Pure numpy except :func:`clearance`, which calls coal. See ``docs/geometry.md``. The building
+blocks of the tests (``characteristic_cubic``, ``discriminant``, ``shadow``, ``delta``,
+``normalize_conic``, ``dual_matrix``) are imported from :mod:`ltlabs.geometry.ellipsoid`.
 """
 
 from ltlabs.geometry.barriers import (
@@ -14,37 +16,18 @@ from ltlabs.geometry.barriers import (
     separated,
 )
 from ltlabs.geometry.distance import clearance
-from ltlabs.geometry.ellipsoid import (
-    PLANES,
-    Ellipsoid,
-    characteristic_cubic,
-    delta,
-    discriminant,
-    dual_matrix,
-    normalize_conic,
-    shadow,
-    shadow_discriminant,
-    sphere,
-)
+from ltlabs.geometry.ellipsoid import Ellipsoid, sphere
 
 __all__ = [
     "KINDS",
-    "PLANES",
     "Barrier",
     "Ellipsoid",
     "barrier",
-    "characteristic_cubic",
     "clearance",
-    "delta",
-    "discriminant",
-    "dual_matrix",
-    "normalize_conic",
     "pair_barrier",
     "pair_separated",
     "pencil_separated",
     "region_barrier",
     "separated",
-    "shadow",
-    "shadow_discriminant",
     "sphere",
 ]

@@ -4,16 +4,14 @@ import numpy as np
 import pytest
 from geometry_oracles import random_rotations, rot2
 
-from ltlabs.geometry import (
-    Ellipsoid,
+from ltlabs.geometry import Ellipsoid, pair_barrier, sphere
+from ltlabs.geometry.ellipsoid import (
     characteristic_cubic,
     delta,
     discriminant,
     normalize_conic,
-    pair_barrier,
     shadow,
     shadow_discriminant,
-    sphere,
 )
 
 

@@ -11,7 +11,7 @@ from spot import buddy
 
 from ltlabs.abstraction import feasibility_matrix, transition_system
 from ltlabs.logic import product, team_product, translate
-from ltlabs.planning import optimal_lasso
+from ltlabs.planning.lasso import optimal_lasso
 from ltlabs.spec.model import AgentSpec, Mission, Region, RobotSpec, Workspace
 
 D = 1.0

@@ -16,8 +16,9 @@ import ltlabs.planning.planner as planner
 from ltlabs.abstraction import round_feasible
 from ltlabs.errors import LtlabsError
 from ltlabs.logic import product, translate
-from ltlabs.planning import must_stay_pairs, plan_mission
+from ltlabs.planning import plan_mission
 from ltlabs.planning.families import chain_spec, team_spec
+from ltlabs.planning.planner import must_stay_pairs
 from ltlabs.spec import parse_mission
 
 
