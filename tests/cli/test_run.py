@@ -240,3 +240,16 @@ def test_writes_are_atomic(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["beta.png"]  # no temporary left
     _atomic(target, lambda tmp: tmp.write_bytes(b"new"))
     assert target.read_bytes() == b"new" and len(list(tmp_path.iterdir())) == 1
+
+
+def test_run_prints_the_non_fatal_check_warnings(tmp_path, capsys):
+    # d_con = 2.0 = 2 max d̄_B fails Section III's strict inequality (a warning); --out "" then
+    # stops the run before planning, so the test shows the warning without simulating.
+    spec = tmp_path / "warn.yaml"
+    spec.write_text(TINY.replace("sensing_radius: 4", "sensing_radius: 2.0"))
+    assert main(["run", str(spec), "--out", ""]) == 1
+    assert capsys.readouterr().err.splitlines() == [
+        f"ltlabs: warning: {spec}: agents.a1.sensing_radius: a1: d_con = 2.000 m, need more "
+        "than 2 max d̄_B = 2.000 m (sensing radius (Section III))",
+        "ltlabs: --out: expected a directory name, got an empty string",
+    ]
