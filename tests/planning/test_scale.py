@@ -235,7 +235,9 @@ def test_random_chains_anytime_valid_and_bound_below_the_optimum(monkeypatch):
         d = {a: 1.0 for a in m.agent_names}
         monkeypatch.setattr(planner, "EXACT_MAX_JOINT", 10**9)
         try:
-            exact = plan_mission(m, d_bars=d)
+            # the reference is bounded by the exact pass's node budget, not by the clock, so
+            # how many missions it certifies does not depend on the machine's load
+            exact = plan_mission(m, d_bars=d, time_limit=3600.0)
         except PlanningError:
             continue
         monkeypatch.setattr(planner, "EXACT_MAX_JOINT", 0)
