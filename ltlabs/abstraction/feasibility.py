@@ -36,18 +36,27 @@ sensing radius and i within agent j's.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
+import numpy.typing as npt
 
 from ltlabs.errors import SpecError
 from ltlabs.spec.model import Mission
 
+if TYPE_CHECKING:
+    from ltlabs.robots.robot import Robot
+
+#: agent → d̄_B_i (a float) or a ``Robot`` (its ``d_B_bar``)
+DBars = Mapping[str, "float | Robot"]
+
 MODES = ("exists", "strict")
 
 
-def _d_bar(robots: Mapping, agent: str) -> float:
+def _d_bar(robots: DBars, agent: str) -> float:
     r = robots[agent]
-    return float(getattr(r, "d_B_bar", r))
+    # a Robot's d_B_bar, else the float itself
+    return float(cast("float", getattr(r, "d_B_bar", r)))
 
 
 def _mode(mission: Mission, mode: str | None) -> str:
@@ -67,7 +76,7 @@ def pair_d_con(mission: Mission, i: str, j: str) -> float:
 
 
 def feasibility_matrix(
-    mission: Mission, robots: Mapping, i: str, j: str, mode: str | None = None
+    mission: Mission, robots: DBars, i: str, j: str, mode: str | None = None
 ) -> np.ndarray:
     """(K, K) bool: entry [k, k'] says whether agent i in region k and agent j in region k' is a
     feasible end of a round (regions in spec order). ``robots`` maps agent → d̄_B_i (a float) or
@@ -79,7 +88,8 @@ def feasibility_matrix(
     d_con = pair_d_con(mission, i, j)
     if mode == "strict":
         # paper Problem 1: ‖p_k'i − p_k'j‖ + r_k'i + r_k'j ≤ d_con_i
-        return dist + r[:, None] + r[None, :] <= d_con + 1e-12
+        ok: npt.NDArray[np.bool_] = dist + r[:, None] + r[None, :] <= d_con + 1e-12
+        return ok
     margin = mission.planner.connectivity_margin
     di, dj = _d_bar(robots, i), _d_bar(robots, j)
     ci, rho_i, hi = goal_discs(mission, robots, i)
@@ -97,7 +107,9 @@ def feasibility_matrix(
     return ok
 
 
-def goal_discs(mission: Mission, robots: Mapping, agent: str):
+def goal_discs(
+    mission: Mission, robots: DBars, agent: str
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], float]:
     """Where agent ``agent``'s goal base may lie in each region: ``(centres (K, 2), radii (K,),
     height)``. The base keeps to its plane (2D: the workspace; 3D: z = ``robot.base_height``), so
     the disc is the plane's cut of the ball B(p_k, r_k − d̄_B − ε) (Definition 1 with the ε of
@@ -116,7 +128,7 @@ def goal_discs(mission: Mission, robots: Mapping, agent: str):
 
 def round_feasible(
     mission: Mission,
-    robots: Mapping,
+    robots: DBars,
     i: str,
     j: str,
     region_i: str,
@@ -143,7 +155,13 @@ def round_feasible(
 
 
 def explain_pair(
-    mission: Mission, robots: Mapping, i: str, j: str, region_i: str, region_j: str, mode=None
+    mission: Mission,
+    robots: DBars,
+    i: str,
+    j: str,
+    region_i: str,
+    region_j: str,
+    mode: str | None = None,
 ) -> str:
     """One line saying why (or that) the pair's round end is infeasible, with the numbers."""
     mode = _mode(mission, mode)
