@@ -21,8 +21,10 @@ from __future__ import annotations
 import multiprocessing
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from multiprocessing.connection import Connection
 
 import numpy as np
+import numpy.typing as npt
 import spot
 from spot import buddy
 
@@ -37,7 +39,7 @@ IN_PROCESS_APS = 10
 TRANSLATE_TIME_LIMIT = 30.0
 
 
-def parse_formula(text: str, *, location: str = "task", source: str | None = None):
+def parse_formula(text: str, *, location: str = "task", source: str | None = None) -> spot.formula:
     """The formula, parsed by the spec's parser (:func:`ltlabs.spec.ltl.parse_ltl`, the one LTL
     parser); a syntax error becomes a :class:`SpecError` with Spot's caret text."""
     from ltlabs.spec.ltl import LtlSyntaxError, parse_ltl
@@ -48,14 +50,14 @@ def parse_formula(text: str, *, location: str = "task", source: str | None = Non
         raise SpecError(location, f"LTL syntax error:\n{exc.caret}", source=source) from None
 
 
-def rename_aps(formula, prefix: str):
+def rename_aps(formula: spot.formula, prefix: str) -> spot.formula:
     """The formula with every atomic proposition ``p`` renamed ``prefix.p``.
 
     >>> str(rename_aps(spot.formula("G(pi1 -> F pi2)"), "a1"))
     'G(a1.pi1 -> Fa1.pi2)'
     """
 
-    def ren(f):
+    def ren(f: spot.formula) -> spot.formula:
         if f.kind() == spot.op_ap:
             return spot.formula.ap(f"{prefix}.{f.ap_name()}")
         return f.map(ren)
@@ -74,13 +76,13 @@ class Buchi:
     aut: spot.twa_graph
     aps: tuple[str, ...]
     init: int
-    accepting: np.ndarray
+    accepting: npt.NDArray[np.bool_]
 
     @property
     def num_states(self) -> int:
-        return self.aut.num_states()
+        return int(self.aut.num_states())
 
-    def valuation_bdd(self, labels: Iterable[str]):
+    def valuation_bdd(self, labels: Iterable[str]) -> buddy.bdd:
         """The BDD of the full valuation of :attr:`aps` in which exactly ``labels`` hold."""
         d = self.aut.get_dict()
         true = set(labels)
@@ -90,7 +92,7 @@ class Buchi:
             v &= buddy.bdd_ithvar(var) if p in true else buddy.bdd_nithvar(var)
         return v
 
-    def delta(self, valuations: Sequence[Iterable[str]]) -> np.ndarray:
+    def delta(self, valuations: Sequence[Iterable[str]]) -> npt.NDArray[np.bool_]:
         """δ as a (Q, Λ, Q) bool array: ``[q, l, q']`` iff q' ∈ δ(q, valuations[l]).
 
         The valuation BDD is built once per label set and tested against each edge guard with
@@ -107,7 +109,7 @@ class Buchi:
                         out[s, li, e.dst] = True
         return out
 
-    def states_after(self, letters: Iterable[Iterable[str]]) -> np.ndarray:
+    def states_after(self, letters: Iterable[Iterable[str]]) -> npt.NDArray[np.bool_]:
         """Bool mask over Q: the states reachable from q0 reading ``letters`` (label sets), in
         order. The first letter is the start region's label (B&K Def. 4.62, as in
         :mod:`ltlabs.logic.product`); an all-false mask means no run survives the word.
@@ -120,7 +122,7 @@ class Buchi:
         mask[self.init] = True
         for letter in letters:
             step = self.delta([frozenset(letter)])[:, 0, :]
-            mask = step[mask].any(axis=0)
+            mask = np.asarray(step[mask].any(axis=0))
         return mask
 
     def letter(self, labels: Iterable[str]) -> str:
@@ -166,13 +168,15 @@ class Buchi:
         ]
 
 
-def _translate_child(text: str, conn) -> None:  # pragma: no cover (runs in the child)
+def _translate_child(text: str, conn: Connection) -> None:  # pragma: no cover (runs in the child)
     aut = spot.translate(spot.formula(text), "Buchi", "sbacc")
     conn.send(aut.to_str("hoa"))
     conn.close()
 
 
-def _spot_translate(f, time_limit: float | None, location: str, source: str | None):
+def _spot_translate(
+    f: spot.formula, time_limit: float | None, location: str, source: str | None
+) -> spot.twa_graph:
     """``spot.translate(f, "Buchi", "sbacc")``, in a forked child under ``time_limit`` seconds
     when the formula is large (:data:`IN_PROCESS_LENGTH`, :data:`IN_PROCESS_APS`)."""
     n_aps = len(spot.atomic_prop_collect(f))
@@ -205,7 +209,7 @@ def _spot_translate(f, time_limit: float | None, location: str, source: str | No
 
 
 def translate(
-    formula,
+    formula: str | spot.formula,
     *,
     location: str = "task",
     source: str | None = None,
