@@ -34,10 +34,12 @@ from __future__ import annotations
 
 import itertools
 import json
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import spot
 from scipy.sparse import csr_matrix
 
@@ -54,6 +56,9 @@ MAX_EDGES = 25_000_000
 #: state, so a product with n of them has at least n² edges: beyond √MAX_EDGES ≈ 3,200 it is
 #: refused anyway, and the enumeration itself (n × agents int64) must not exhaust memory first.
 MAX_TUPLES = 4_000_000
+
+#: A product state as :meth:`Product.state` names it: (region, q) or ((region, …), q).
+ProductState = tuple[str | tuple[str, ...], int]
 
 
 @dataclass(eq=False)
@@ -99,7 +104,11 @@ class System:
 
 
 def _valuations(
-    tuples: np.ndarray, agents: Sequence[str], labels: Sequence[frozenset[str]], aps, prefixed
+    tuples: np.ndarray,
+    agents: Sequence[str],
+    labels: Sequence[frozenset[str]],
+    aps: Sequence[str],
+    prefixed: bool,
 ) -> tuple[np.ndarray, list[frozenset[str]]]:
     """L(s) ∩ AP for every system state, deduplicated: (valuation index per state, label sets)."""
     m = len(tuples)
@@ -219,7 +228,7 @@ def group_system(
     )
 
 
-def _edges(p):
+def _edges(p: Product) -> Iterator[tuple[int, int, float]]:
     return zip(p.src.tolist(), p.dst.tolist(), p.cost.tolist(), strict=True)
 
 
@@ -266,7 +275,7 @@ class Product:
         """L(s) over the Büchi automaton's propositions of the system state with these regions."""
         return self.system.label_of(regions, self.buchi.aps)
 
-    def state(self, s: int) -> tuple[str | tuple[str, ...], int]:
+    def state(self, s: int) -> ProductState:
         """(region, q) for one agent, ((region, …), q) for a group."""
         regs = self.regions(s)
         return (regs[0] if len(regs) == 1 else regs), int(self.state_q[s])
@@ -276,18 +285,18 @@ class Product:
 
     # -- sets for tests and users ------------------------------------------------------------
     @property
-    def states(self) -> set:
+    def states(self) -> set[ProductState]:
         return {self.state(s) for s in range(self.num_states)}
 
     @property
-    def initial_states(self) -> set:
+    def initial_states(self) -> set[ProductState]:
         return {self.state(s) for s in self.initial}
 
     @property
-    def accepting_states(self) -> set:
-        return {self.state(s) for s in np.flatnonzero(self.accepting)}
+    def accepting_states(self) -> set[ProductState]:
+        return {self.state(int(s)) for s in np.flatnonzero(self.accepting)}
 
-    def edge_set(self, *, costs: bool = False) -> set:
+    def edge_set(self, *, costs: bool = False) -> set[tuple[Any, ...]]:
         if costs:
             return {
                 (self.state(a), self.state(b), round(float(c), 9))
@@ -323,7 +332,7 @@ class Product:
 
     def to_hoa(self) -> str:
         """HOA v1, written by Spot (round costs are in :meth:`to_json`; HOA has no weights)."""
-        return self.to_spot().to_str("hoa") + "\n"
+        return str(self.to_spot().to_str("hoa")) + "\n"
 
     def to_dot(self) -> str:
         """Graphviz DOT: accepting states double-circled, edges labelled with their cost."""
@@ -343,7 +352,7 @@ class Product:
         lines.append("}")
         return "\n".join(lines) + "\n"
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         b = self.buchi
         init = set(self.initial.tolist())
         return {
@@ -378,7 +387,17 @@ class Product:
         return json.dumps(self.to_dict(), indent=1, ensure_ascii=False) + "\n"
 
 
-def _block(system, sid, q, s_sys, p_sys, q2, src_l, dst_l, cost_l) -> None:
+def _block(
+    system: System,
+    sid: npt.NDArray[np.int64],
+    q: int | np.intp,
+    s_sys: npt.NDArray[np.intp],
+    p_sys: npt.NDArray[np.intp],
+    q2: npt.NDArray[np.intp],
+    src_l: list[np.ndarray],
+    dst_l: list[np.ndarray],
+    cost_l: list[np.ndarray],
+) -> None:
     """Edges (s, q) → (p, q2) for every source s and every (target, Büchi state) pair, in blocks
     of at most :data:`_BLOCK` edges; round cost Σ_agents C[k_s, k_p]."""
     if s_sys.size == 0 or p_sys.size == 0:
@@ -415,7 +434,11 @@ def build_product(system: System, buchi: Buchi, start: np.ndarray | None = None)
         present[t, delta[buchi.init, lab[t]] if start is None else start] = True
     init_mask = present.copy()
     # Büchi states reachable: closure of the initial ones under the labels of feasible targets
-    step = delta[:, np.unique(lab[tgt]), :].any(axis=1) if tgt.size else np.zeros((q_n, q_n), bool)
+    step = (
+        np.asarray(delta[:, np.unique(lab[tgt]), :].any(axis=1))
+        if tgt.size
+        else np.zeros((q_n, q_n), bool)
+    )
     reach = init_mask.any(axis=0)
     while True:
         nxt = reach | step[reach].any(axis=0)
@@ -449,7 +472,9 @@ def build_product(system: System, buchi: Buchi, start: np.ndarray | None = None)
                 f"{MAX_EDGES:,}: split the group (fewer connected_to links or a smaller team "
                 f"task) or use fewer regions"
             )
-    src_l, dst_l, cost_l = [], [], []
+    src_l: list[np.ndarray] = []
+    dst_l: list[np.ndarray] = []
+    cost_l: list[np.ndarray] = []
     for q in np.flatnonzero(reach):
         s_sys = np.flatnonzero(present[:, q])
         if s_sys.size == 0 or tgt.size == 0:
@@ -469,7 +494,10 @@ def build_product(system: System, buchi: Buchi, start: np.ndarray | None = None)
                     src_l.append(sid[src, q])
                     dst_l.append(sid[src, q3])
                     cost_l.append(system.C[src, src].astype(float))
-    cat = lambda xs, dt: np.concatenate(xs).astype(dt) if xs else np.zeros(0, dt)  # noqa: E731
+
+    def cat(xs: list[np.ndarray], dt: npt.DTypeLike) -> np.ndarray:
+        return np.concatenate(xs).astype(dt) if xs else np.zeros(0, dt)
+
     return Product(
         system=system,
         buchi=buchi,
