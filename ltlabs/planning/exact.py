@@ -22,6 +22,7 @@ import heapq
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 from scipy.sparse.csgraph import dijkstra
 
 from ltlabs.logic.product import Product
@@ -32,6 +33,13 @@ from ltlabs.planning.lasso import ROUND_TIE
 #: uncertified.
 MAX_EXPANDED = 200_000
 MAX_SCANNED = 300_000
+
+#: A search node: (start system state s0, system state s, lap relations R and A as bytes).
+_Key = tuple[int, int, bytes, bytes]
+#: best[key]: (cost, parent key, system state, R, A).
+_Entry = tuple[float, "_Key | None", int, npt.NDArray[np.bool_], npt.NDArray[np.bool_]]
+#: Lap relations after one more letter: (R', A', R' bytes, A' bytes).
+_Lap = tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_], bytes, bytes]
 
 
 @dataclass(frozen=True)
@@ -65,7 +73,8 @@ def _good(r: np.ndarray, a: np.ndarray) -> np.ndarray:
     """Büchi states q from which L(v)^ω is accepted, v the lap with relations (r, a)."""
     star = _closure(r)
     on_acc_cycle = (a & star.T).any(axis=1)  # x with (x, y) ∈ A and y →* x
-    return (star.astype(np.uint8) @ on_acc_cycle.astype(np.uint8)) > 0
+    good: npt.NDArray[np.bool_] = (star.astype(np.uint8) @ on_acc_cycle.astype(np.uint8)) > 0
+    return good
 
 
 def exact_lasso(
@@ -121,20 +130,20 @@ def exact_lasso(
     np.fill_diagonal(Cz, 0.0)  # h: a path back to s0 costs at least the direct distances
     slack = 1e-9 * max(1.0, abs(bound)) if np.isfinite(bound) else 0.0
 
-    heap: list = []
-    best: dict = {}  # key -> (cost, parent key, system state)
-    memo: dict = {}  # (R, A) bytes -> {label: (R', A', bytes, bytes)}
-    goods: dict = {}  # (R, A) bytes -> accepted-from mask
+    heap: list[tuple[float, float, int, _Key]] = []
+    best: dict[_Key, _Entry] = {}  # key -> (cost, parent key, system state, R, A)
+    memo: dict[tuple[bytes, bytes], dict[int, _Lap]] = {}  # (R, A) bytes -> {label: lap}
+    goods: dict[tuple[bytes, bytes], npt.NDArray[np.bool_]] = {}  # (R, A) bytes -> mask
     counter = 0
     for s0 in np.flatnonzero(np.isfinite(dmin) & (dmin < bound - slack)).tolist():
         r0 = np.diag(np.isfinite(dq[s0]))
         a0 = np.zeros((q_n, q_n), dtype=bool)
-        key = (s0, s0, r0.tobytes(), a0.tobytes())
+        key: _Key = (s0, s0, r0.tobytes(), a0.tobytes())
         best[key] = (0.0, None, s0, r0, a0)
         heap.append((float(dmin[s0]), 0.0, counter, key))
         counter += 1
     heapq.heapify(heap)
-    top = (bound - slack, None, -1)  # total, node key, q
+    top: tuple[float, _Key | None, int] = (bound - slack, None, -1)  # total, node key, q
     expanded = scanned = 0
     while heap:
         lb, cost, _, key = heapq.heappop(heap)
@@ -195,13 +204,13 @@ def exact_lasso(
                         top = (total, k2, q)
             heapq.heappush(heap, (float(dmin[s0]) + w * (c2 + h_row[i]), c2, counter, k2))
             counter += 1
-    total, k, q = top
-    if k is None:
+    total, node, q = top
+    if node is None:
         return ExactResult(True, expanded, scanned, lower_bound=bound)
-    cycle = []
-    while best[k][1] is not None:  # back to the start node (s0, s0, Id, ∅)
-        cycle.append(best[k][2])
-        k = best[k][1]
+    cycle: list[int] = []
+    while (parent := best[node][1]) is not None:  # back to the start node (s0, s0, Id, ∅)
+        cycle.append(best[node][2])
+        node = parent
     cycle = cycle[::-1]
     path = [int(sid[cycle[-1], q])]
     while pred[path[-1]] >= 0:

@@ -16,6 +16,7 @@ back from the end), the others have no task (followers).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 #: Distance between neighbouring region centres, region radius, sensing radius (metres).
 SPACING = 12.0
@@ -25,7 +26,7 @@ SENSING = 14.0
 _OFFSETS = {1: (0.0,), 2: (-1.25, 1.25), 3: (-2.5, 0.0, 2.5)}
 
 
-def _line(k: int) -> dict:
+def _line(k: int) -> dict[str, dict[str, Any]]:
     x0 = -SPACING * (k - 1) / 2
     return {f"r{i + 1}": {"center": [x0 + SPACING * i, 0.0], "radius": RADIUS} for i in range(k)}
 
@@ -37,19 +38,19 @@ def _starts(n: int, k: int) -> list[int]:
     if n <= k:
         return [round(i * (k - 1) / max(1, n - 1)) for i in range(n)]
     base, extra = divmod(n, k)
-    out = []
+    out: list[int] = []
     for r in range(k):
         out += [r] * (base + (1 if r < extra else 0))
     return out
 
 
-def _agents(n: int, k: int, tasks: list[str | None]) -> dict:
+def _agents(n: int, k: int, tasks: list[str | None]) -> dict[str, dict[str, Any]]:
     regions = _line(k)
     names = list(regions)
     starts = _starts(n, k)
     per = {r: starts.count(r) for r in set(starts)}
     seen: dict[int, int] = {}
-    agents = {}
+    agents: dict[str, dict[str, Any]] = {}
     for i, (r, task) in enumerate(zip(starts, tasks, strict=True)):
         j = seen.get(r, 0)
         seen[r] = j + 1
@@ -67,12 +68,12 @@ def _agents(n: int, k: int, tasks: list[str | None]) -> dict:
     return agents
 
 
-def chain_spec(n: int, k: int, *, time_limit: float | None = None) -> dict:
+def chain_spec(n: int, k: int, *, time_limit: float | None = None) -> dict[str, Any]:
     """The chain family N × K (module docstring), as a spec dict."""
     starts = _starts(n, k)
     tasks: list[str | None] = [f"GF r1 & GF r{k}"]
     tasks += [f"F r{k - s}" for s in starts[1:]]
-    spec = {
+    spec: dict[str, Any] = {
         "name": f"chain-{n}x{k}",
         "workspace": {"radius": SPACING * (k - 1) / 2 + 2 * RADIUS + 2, "dim": 2},
         "regions": _line(k),
@@ -83,7 +84,7 @@ def chain_spec(n: int, k: int, *, time_limit: float | None = None) -> dict:
     return spec
 
 
-def team_spec(n: int, k: int, *, time_limit: float | None = None) -> dict:
+def team_spec(n: int, k: int, *, time_limit: float | None = None) -> dict[str, Any]:
     """The multi-task team family N × K (module docstring), as a spec dict."""
     starts = _starts(n, k)
     tasks: list[str | None] = []
@@ -93,7 +94,7 @@ def team_spec(n: int, k: int, *, time_limit: float | None = None) -> dict:
             tasks.append(f"GF r{s + 1} & GF r{far + 1}")
         else:
             tasks.append(None)
-    spec = {
+    spec: dict[str, Any] = {
         "name": f"team-{n}x{k}",
         "workspace": {"radius": SPACING * (k - 1) / 2 + 2 * RADIUS + 2, "dim": 2},
         "regions": _line(k),

@@ -73,7 +73,8 @@ def optimal_lasso(prod: Product, suffix_weight: float) -> Lasso | None:
     rev = g.T.tocsr()
     indptr, indices, data = g.indptr, g.indices, g.data
     w = float(suffix_weight)
-    best = (np.inf, -1, -1, None, np.inf)  # total, s, t, reverse predecessors, cycle
+    # total, s, t, reverse predecessors, cycle
+    best: tuple[float, int, int, np.ndarray | None, float] = (np.inf, -1, -1, None, np.inf)
     for lo in range(0, acc.size, _BATCH):
         batch = acc[lo : lo + _BATCH]
         batch = batch[d0[batch] < best[0]]
@@ -97,6 +98,7 @@ def optimal_lasso(prod: Product, suffix_weight: float) -> Lasso | None:
     total, s, t, pr, cyc = best
     if s < 0:
         return None
+    assert pr is not None  # set with s
     prefix = _path(pred0, s)
     cycle = [t]
     while cycle[-1] != s:
