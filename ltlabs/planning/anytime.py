@@ -44,7 +44,7 @@ from __future__ import annotations
 import itertools
 import time
 from collections import deque
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -57,6 +57,10 @@ from ltlabs.planning.lasso import ROUND_TIE
 MAX_ROLLOUTS = 12
 #: Cells of one best-response DP block (bounds its memory: 8 bytes each).
 _DP_CELLS = 4_000_000
+#: solve(k_root) of the min-sum DPs: the (m,) regions with the root in k_root, or None.
+_Solver = Callable[[int], "np.ndarray | None"]
+#: A BFS tree of the must-stay forest: (order, parent of each vertex, -1 at the root).
+_Forest = tuple[list[int], dict[int, int]]
 #: Rounds one rollout may take before it gives up (per agent and region of the group).
 ROLLOUT_ROUNDS_PER_AGENT_REGION = 4
 
@@ -129,10 +133,10 @@ class _Tree:
             self.adj[j][i] = self.adj[i][j].T
         self.pairs = [(i, j, self.adj[i][j]) for i in range(m) for j in self.adj[i] if i < j]
 
-    def orders(self, root: int):
+    def orders(self, root: int) -> list[_Forest]:
         """BFS forests: list of (order, parent) per tree, the first tree rooted at ``root``."""
         seen = np.zeros(self.m, dtype=bool)
-        out = []
+        out: list[_Forest] = []
         for r in [root, *range(self.m)]:
             if seen[r]:
                 continue
@@ -154,7 +158,7 @@ class _Tree:
         return all(mk[ks[i], ks[j]] for i, j, mk in self.pairs)
 
 
-def _min_sum(tree: _Tree, U: np.ndarray, root: int):
+def _min_sum(tree: _Tree, U: np.ndarray, root: int) -> tuple[np.ndarray, _Solver, list[_Forest]]:
     """Exact min-sum over the spanning forest of Σ_i U[i, k_i] subject to the forest pairs.
 
     Returns (root_values (K,), solve(k_root) -> (m,) regions or None): root_values[k] is the
@@ -172,7 +176,7 @@ def _min_sum(tree: _Tree, U: np.ndarray, root: int):
             val[u] = val[u] + cand[np.arange(k_n), best]
             arg[v] = best
 
-    def solve(k_root: int):
+    def solve(k_root: int) -> np.ndarray | None:
         ks = np.full(m, -1, dtype=np.int64)
         for ti, (order, parent) in enumerate(forests):
             r = order[0]
@@ -191,7 +195,7 @@ def _min_sum(tree: _Tree, U: np.ndarray, root: int):
 MAX_CUT_ASSIGNMENTS = 4096
 
 
-def _min_sum_all(tree: _Tree, U: np.ndarray, root: int):
+def _min_sum_all(tree: _Tree, U: np.ndarray, root: int) -> tuple[np.ndarray, _Solver]:
     """Exact min-sum subject to *every* must-stay pair, also when the must-stay graph has cycles:
     one endpoint of each pair off the spanning forest is cut, and for every assignment of the cut
     agents (at most :data:`MAX_CUT_ASSIGNMENTS`) the off-forest pairs become unary restrictions
@@ -205,7 +209,7 @@ def _min_sum_all(tree: _Tree, U: np.ndarray, root: int):
         val, solve, _ = _min_sum(tree, U, root)
         return val, solve
     best = np.full(k_n, np.inf)
-    solvers: list = [None] * k_n
+    solvers: list[_Solver | None] = [None] * k_n
     for assign in itertools.product(range(k_n), repeat=len(cut)):
         at = dict(zip(cut, assign, strict=True))
         Uc = U.copy()
@@ -226,8 +230,9 @@ def _min_sum_all(tree: _Tree, U: np.ndarray, root: int):
             solvers[kp] = solve
         best = np.minimum(best, val)
 
-    def solve_all(k_root: int):
-        return solvers[k_root](k_root) if solvers[k_root] is not None else None
+    def solve_all(k_root: int) -> np.ndarray | None:
+        solver = solvers[k_root]
+        return solver(k_root) if solver is not None else None
 
     return best, solve_all
 
@@ -338,7 +343,7 @@ def best_response(
     live = np.isfinite(md.H)  # states with an accepting continuation
     succ = md.succ & live[None, :, :]  # (Q, K, Q)
 
-    def step(D):
+    def step(D: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """D (.., K, Q) → min over (k, q) of D + C[k, k'] entering (k', q'): (.., K, Q)."""
         # E[.., q, k'] = min_k D[.., k, q] + C[k, k']
         Dq = np.moveaxis(D, -1, -2)  # (.., Q, K)
@@ -353,7 +358,7 @@ def best_response(
     # prefix layers 0 … n_p − 1
     D = np.full((k_n, q_n), np.inf)
     D[md.start_region, md.start_q & live[md.start_region]] = 0.0
-    back = []
+    back: list[tuple[np.ndarray, np.ndarray]] = []
     for t in range(1, n_p):
         D2, aq, ak = step(D)
         D2[~allowed[t]] = np.inf
@@ -363,14 +368,17 @@ def best_response(
     if loops.size == 0:
         return None
     chunk = max(1, _DP_CELLS // (2 * q_n * k_n * k_n))
-    best = (np.inf, None, None, None)  # total, loop index in chunk, chunk loops, cycle back
+    # total, loop index in chunk, chunk loops, cycle back
+    best: tuple[
+        float, int | None, np.ndarray | None, list[tuple[np.ndarray, np.ndarray, np.ndarray]] | None
+    ] = (np.inf, None, None, None)
     for lo in range(0, len(loops), chunk):
         lp = loops[lo : lo + chunk]
         L = len(lp)
         # cycle layers n_p … T−1 from each loop state, with a flag "accepting seen"
         Z = np.full((L, 2, k_n, q_n), np.inf)
         Z[np.arange(L), 0, lp[:, 0], lp[:, 1]] = 0.0
-        cback = []
+        cback: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         for t in range(n_p, T):
             Z2, aq, ak = step(Z)  # (L, 2, K, Q)
             Z2[:, :, ~allowed[t]] = np.inf
@@ -385,9 +393,11 @@ def best_response(
         b = int(np.argmin(total))
         if total[b] < best[0]:
             best = (float(total[b]), b, lp, cback)
-    if best[1] is None:
+    _, b_best, lp_best, cback_best = best
+    if b_best is None:
         return None
-    _, b, lp, cback = best
+    assert lp_best is not None and cback_best is not None  # set with the loop index
+    b, lp, cback = b_best, lp_best, cback_best
     loops = lp
     # backtrack the cycle
     kk, qq, ff = int(loops[b, 0]), int(loops[b, 1]), 1
@@ -451,7 +461,7 @@ def improve(
     return cur
 
 
-def orders_to_try(models: Sequence[AgentModel], seed: int = 0):
+def orders_to_try(models: Sequence[AgentModel], seed: int = 0) -> Iterator[list[int]]:
     """Agent orders for the rollouts: spec order, reversed, by decreasing H at the start, then
     seeded random permutations."""
     m = len(models)
@@ -464,8 +474,10 @@ def orders_to_try(models: Sequence[AgentModel], seed: int = 0):
         yield rng.permutation(m).tolist()
 
 
-def masks_of(agents: Sequence[str], feasible: Mapping[tuple[str, str], np.ndarray]):
-    out = {}
+def masks_of(
+    agents: Sequence[str], feasible: Mapping[tuple[str, str], np.ndarray]
+) -> dict[tuple[int, int], np.ndarray]:
+    out: dict[tuple[int, int], np.ndarray] = {}
     for (a, b), mk in feasible.items():
         i, j = agents.index(a), agents.index(b)
         mk = np.asarray(mk, dtype=bool)
