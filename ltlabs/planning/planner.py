@@ -55,6 +55,7 @@ import math
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, NoReturn, TypeVar
 
 import numpy as np
 import spot
@@ -71,6 +72,15 @@ from ltlabs.logic.product import Product, product, team_product
 from ltlabs.planning.exact import exact_lasso
 from ltlabs.planning.lasso import ROUND_TIE, optimal_lasso
 from ltlabs.spec.model import Mission
+
+if TYPE_CHECKING:
+    from ltlabs.planning.anytime import AgentModel
+
+#: A joint region: one region name per agent of a group, in group order.
+Joint = tuple[str, ...]
+#: Validated executed words (:func:`_history`): agent → regions, start first, current last.
+_Hist = dict[str, tuple[str, ...]]
+_T = TypeVar("_T")
 
 
 @dataclass(frozen=True)
@@ -181,7 +191,7 @@ class TeamPlan:
         costs, which alignment repeats but does not change (module docstring)."""
         return _gap(float(sum(g.cost.total for g in self.groups)), self.lower_bound)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {
             "status": "ok",
             "cost": {
@@ -249,7 +259,7 @@ def groups_of(mission: Mission) -> list[tuple[str, ...]]:
     group; in spec order."""
     parent = {a: a for a in mission.agent_names}
 
-    def find(a):
+    def find(a: str) -> str:
         while parent[a] != a:
             parent[a] = parent[parent[a]]
             a = parent[a]
@@ -270,11 +280,13 @@ def _has_team_task(mission: Mission, agents: Sequence[str], team: bool = True) -
     return bool(team and mission.team_task and set(team_task_agents(mission)) <= set(agents))
 
 
-def group_formula(mission: Mission, agents: Sequence[str], *, tasks=True, team=True):
+def group_formula(
+    mission: Mission, agents: Sequence[str], *, tasks: bool = True, team: bool = True
+) -> spot.formula:
     """The LTL formula a group plans against: the conjunction of its agents' tasks (renamed
     ``agent.label`` when the group has more than one agent) and of the team task if it concerns
     the group."""
-    parts = []
+    parts: list[spot.formula] = []
     single = len(agents) == 1
     tt = _has_team_task(mission, agents, team)
     for a in agents:
@@ -282,7 +294,7 @@ def group_formula(mission: Mission, agents: Sequence[str], *, tasks=True, team=T
         if tasks and task:
             f = parse_formula(task, location=f"agents.{a}.task", source=mission.source)
             parts.append(f if single and not tt else rename_aps(f, a))
-    if tt:
+    if tt and mission.team_task:  # tt implies a team task
         parts.append(parse_formula(mission.team_task, location="team_task", source=mission.source))
     if not parts:
         return spot.formula.tt()
@@ -311,7 +323,7 @@ def group_product(
     automaton in the states reached by reading it (replanning). ``prune``: one agent's product
     without moves between regions of one label set (:func:`ltlabs.logic.product.product`)."""
     f = group_formula(mission, agents, tasks=tasks, team=team)
-    kw = {"time_limit": time_limit} if time_limit is not None else {}
+    kw: dict[str, Any] = {"time_limit": time_limit} if time_limit is not None else {}
     single = len(agents) == 1 and not _has_team_task(mission, agents, team)
     buchi = translate(f, location=f"the group {', '.join(agents)}", **kw)
     start = None
@@ -325,11 +337,13 @@ def group_product(
     return team_product([tss[a] for a in agents], buchi, feas, start)
 
 
-def _letters(mission: Mission, agents: Sequence[str], history, *, prefixed: bool):
+def _letters(
+    mission: Mission, agents: Sequence[str], history: Mapping[str, Sequence[str]], *, prefixed: bool
+) -> list[set[str]]:
     """The joint label sets of the executed rounds of ``agents`` (``agent.label`` if
     ``prefixed``)."""
     n = len(history[agents[0]])
-    out = []
+    out: list[set[str]] = []
     for t in range(n):
         if prefixed:
             out.append(
@@ -340,11 +354,11 @@ def _letters(mission: Mission, agents: Sequence[str], history, *, prefixed: bool
     return out
 
 
-def _joint_cost(prod: Product, pre, cyc, w) -> PlanCost:
+def _joint_cost(prod: Product, pre: Sequence[Joint], cyc: Sequence[Joint], w: float) -> PlanCost:
     names = prod.system.region_names
     c = prod.system.C
 
-    def step(x, y):
+    def step(x: Joint, y: Joint) -> float:
         return float(sum(c[names.index(u), names.index(v)] for u, v in zip(x, y, strict=True)))
 
     p = sum(step(x, y) for x, y in itertools.pairwise(pre))
@@ -352,7 +366,7 @@ def _joint_cost(prod: Product, pre, cyc, w) -> PlanCost:
     return PlanCost(p, q, p + w * q, w)
 
 
-def shorten(prefix: list, cycle: list) -> tuple[list, list]:
+def shorten(prefix: list[_T], cycle: list[_T]) -> tuple[list[_T], list[_T]]:
     """The cheapest lasso of the same ω-word: a cycle made of m equal laps becomes one lap, and
     while the prefix's last round equals the cycle's last round the prefix ends one round earlier
     (the cycle rotated). Both keep the word, so acceptance, and never raise the cost.
@@ -373,7 +387,7 @@ def shorten(prefix: list, cycle: list) -> tuple[list, list]:
     return prefix, cycle
 
 
-def drop_idle_rounds(prefix: list, cycle: list) -> tuple[list, list]:
+def drop_idle_rounds(prefix: list[_T], cycle: list[_T]) -> tuple[list[_T], list[_T]]:
     """The lasso without rounds in which nobody moves (consecutive equal states, also around the
     cycle). The ω-word changes only by stuttering, so a plan whose tasks are all stutter
     invariant (Spot's ``is_stutter_invariant``: no X) stays accepted; the rounds are a subset of
@@ -394,8 +408,8 @@ def _cycle_accepted_from(prod: Product, q: int, cycle: Sequence[tuple[str, ...]]
 
 
 def reprefix(
-    prod: Product, pre: list, cyc: list, w: float, *, deadline: float = math.inf
-) -> tuple[list, list]:
+    prod: Product, pre: list[Joint], cyc: list[Joint], w: float, *, deadline: float = math.inf
+) -> tuple[list[Joint], list[Joint]]:
     """The cheapest prefix for the region cycle ``cyc`` (any rotation), keeping the ω-word
     accepted: over the product states x = (c, q) with c the rotation's last joint region and
     L(rotation)^ω accepted from q (Spot), the shortest product path to x.
@@ -446,7 +460,9 @@ class _Solved:
     lower_bound: float
 
 
-def _solve(prod: Product, w: float, *, exact: bool = False, deadline: float = math.inf):
+def _solve(
+    prod: Product, w: float, *, exact: bool = False, deadline: float = math.inf
+) -> _Solved | None:
     """The group's plan on its product (:class:`_Solved`) or None when the product has no
     accepting run (no plan exists).
 
@@ -489,12 +505,12 @@ def align(plans: Sequence[Mapping[str, AgentPlan]]) -> dict[str, AgentPlan]:
     groups, without changing any agent's ω-word (module docstring)."""
     n_p = max(len(next(iter(p.values())).prefix) for p in plans)
     n_s = math.lcm(*[len(next(iter(p.values())).suffix) for p in plans])
-    out = {}
+    out: dict[str, AgentPlan] = {}
     for p in plans:
         for a, ap in p.items():
             pre, cyc = list(ap.prefix), list(ap.suffix)
 
-            def at(k, pre=pre, cyc=cyc):
+            def at(k: int, pre: list[str] = pre, cyc: list[str] = cyc) -> str:
                 return pre[k] if k < len(pre) else cyc[(k - len(pre)) % len(cyc)]
 
             out[a] = AgentPlan(
@@ -510,7 +526,7 @@ def plan_cost(mission: Mission, plans: Mapping[str, AgentPlan]) -> PlanCost:
     p = np.array([r.center for r in mission.regions], dtype=float)
     stay = mission.planner.stay_cost
 
-    def step(u, v):
+    def step(u: str, v: str) -> float:
         return stay if u == v else float(np.linalg.norm(p[idx[u]] - p[idx[v]]))
 
     pre = suf = 0.0
@@ -525,7 +541,9 @@ def plan_cost(mission: Mission, plans: Mapping[str, AgentPlan]) -> PlanCost:
 # -- diagnosis ---------------------------------------------------------------------------------
 
 
-def _unsat_agent(mission, a, ts, *, replanning=False):
+def _unsat_agent(
+    mission: Mission, a: str, ts: TransitionSystem, *, replanning: bool = False
+) -> NoReturn:
     task = mission.agent(a).task
     after = " after the executed word" if replanning else ""
     raise UnsatisfiableError(
@@ -535,7 +553,12 @@ def _unsat_agent(mission, a, ts, *, replanning=False):
     )
 
 
-def _diagnose_group(mission, agents, tss, d_bars):
+def _diagnose_group(
+    mission: Mission,
+    agents: Sequence[str],
+    tss: Mapping[str, TransitionSystem],
+    d_bars: Mapping[str, float],
+) -> NoReturn:
     """Raise the error that says why the group has no plan (called when it has none)."""
     w = mission.planner.suffix_weight
     mode = mission.planner.connectivity
@@ -568,10 +591,19 @@ def _diagnose_group(mission, agents, tss, d_bars):
     raise _infeasible(mission, d_bars, pairs, free.plans if free else {}, mode, joint=True)
 
 
-def _infeasible(mission, d_bars, pairs, loose_plans, mode, *, joint=False):
+def _infeasible(
+    mission: Mission,
+    d_bars: Mapping[str, float],
+    pairs: Sequence[tuple[str, str]],
+    loose_plans: Mapping[str, AgentPlan],
+    mode: str,
+    *,
+    joint: bool = False,
+) -> InfeasibleError:
     """InfeasibleError naming the pair(s) and the region pairs that block, read off the plan the
     agents would follow without connectivity constraints."""
-    blocks, lines = [], []
+    blocks: list[list[str]] = []
+    lines: list[str] = []
     feas = {p: feasibility_matrix(mission, d_bars, *p, mode) for p in pairs}
     names = mission.region_names
     for i, j in pairs:
@@ -611,7 +643,11 @@ EXACT_MAX_JOINT = 2_000
 EXACT_MAX_TASKED = 6
 
 
-def _history(mission, start_regions, history) -> dict[str, tuple[str, ...]] | None:
+def _history(
+    mission: Mission,
+    start_regions: Mapping[str, str] | None,
+    history: Mapping[str, Sequence[str]] | None,
+) -> _Hist | None:
     """Validated executed words: agent → regions (start first, current last), all one length."""
     if history is None and start_regions is None:
         return None
@@ -646,7 +682,8 @@ def reached_states(
     tasks can no longer be satisfied. Informative: :func:`plan_mission` with ``history`` computes
     the states it needs itself."""
     hist = _history(mission, None, history)
-    out = {}
+    assert hist is not None  # history is given
+    out: dict[tuple[str, ...], frozenset[int]] = {}
     for agents in groups_of(mission):
         single = len(agents) == 1 and not _has_team_task(mission, agents)
         b = translate(group_formula(mission, agents))
@@ -727,7 +764,7 @@ def plan_mission(
             if res is None:
                 _unsat_agent(mission, a, tss[a], replanning=hist is not None)
             alone[a] = (res, prod)
-    groups = []
+    groups: list[GroupPlan] = []
     for agents in groups_of(mission):
         single_alone = len(agents) == 1 and agents[0] in alone
         # a team task over no agent ("false") concerns every group, so no shortcut then
@@ -749,11 +786,17 @@ def plan_mission(
     )
 
 
-def _sub(hist, agents):
+def _sub(hist: _Hist | None, agents: Sequence[str]) -> _Hist | None:
     return {a: hist[a] for a in agents} if hist else None
 
 
-def _group_plan(agents, prod: Product, res: _Solved, method: str, lower: float | None = None):
+def _group_plan(
+    agents: tuple[str, ...],
+    prod: Product | None,
+    res: _Solved,
+    method: str,
+    lower: float | None = None,
+) -> GroupPlan:
     lb = res.lower_bound if lower is None else max(res.lower_bound, lower)
     lb = min(lb, res.cost.total)
     optimality = res.optimality
@@ -773,7 +816,7 @@ def _group_plan(agents, prod: Product, res: _Solved, method: str, lower: float |
     )
 
 
-def _joint_count(mission, agents, d_bars) -> float:
+def _joint_count(mission: Mission, agents: Sequence[str], d_bars: Mapping[str, float]) -> float:
     """Number of joint regions feasible for the group's must-stay pairs along a spanning forest
     (exact for a tree, an upper bound otherwise), counted without enumerating them."""
     from ltlabs.planning.anytime import _Tree, masks_of
@@ -793,7 +836,17 @@ def _joint_count(mission, agents, d_bars) -> float:
     return total
 
 
-def _plan_group(mission, agents, tss, d_bars, hist, alone, relaxed, w, deadline) -> GroupPlan:
+def _plan_group(
+    mission: Mission,
+    agents: tuple[str, ...],
+    tss: Mapping[str, TransitionSystem],
+    d_bars: Mapping[str, float],
+    hist: _Hist | None,
+    alone: Mapping[str, tuple[_Solved, Product]],
+    relaxed: float,
+    w: float,
+    deadline: float,
+) -> GroupPlan:
     """One coupled group: on its product when that is small enough, else the anytime search."""
     tasked = [a for a in agents if mission.agent(a).task]
     team = _has_team_task(mission, agents)
@@ -821,7 +874,17 @@ def _plan_group(mission, agents, tss, d_bars, hist, alone, relaxed, w, deadline)
     return _anytime_group(mission, agents, tss, d_bars, hist, alone, relaxed, w, deadline)
 
 
-def _anytime_group(mission, agents, tss, d_bars, hist, alone, relaxed, w, deadline):
+def _anytime_group(
+    mission: Mission,
+    agents: tuple[str, ...],
+    tss: Mapping[str, TransitionSystem],
+    d_bars: Mapping[str, float],
+    hist: _Hist | None,
+    alone: Mapping[str, tuple[_Solved, Product]],
+    relaxed: float,
+    w: float,
+    deadline: float,
+) -> GroupPlan:
     from ltlabs.planning import anytime as at
 
     models = []
@@ -878,11 +941,8 @@ def _anytime_group(mission, agents, tss, d_bars, hist, alone, relaxed, w, deadli
     names = tss[agents[0]].states
     rows = [tuple(names[k] for k in r) for r in best.regions]
     pre, cyc = shorten(rows[: best.n_prefix], rows[best.n_prefix :])
-    if all(
-        spot.is_stutter_invariant(parse_formula(mission.agent(a).task))
-        for a in agents
-        if mission.agent(a).task
-    ):
+    tasks = [mission.agent(a).task for a in agents]
+    if all(spot.is_stutter_invariant(parse_formula(t)) for t in tasks if t):
         pre, cyc = drop_idle_rounds(pre, cyc)
     _check_plan(mission, agents, models, alone, tss, d_bars, pre, cyc, hist)
     fake = _JointCost(tss[agents[0]])
@@ -899,7 +959,16 @@ def _anytime_group(mission, agents, tss, d_bars, hist, alone, relaxed, w, deadli
     return dataclasses.replace(g, formula=_formula_text(mission, agents), product_states=n_states)
 
 
-def _pair_bound(mission, agents, tss, d_bars, hist, alone, w, deadline) -> float:
+def _pair_bound(
+    mission: Mission,
+    agents: tuple[str, ...],
+    tss: Mapping[str, TransitionSystem],
+    d_bars: Mapping[str, float],
+    hist: _Hist | None,
+    alone: Mapping[str, tuple[_Solved, Product]],
+    w: float,
+    deadline: float,
+) -> float:
     """A lower bound at least the relaxed one: for a matching M of must-stay pairs,
     Σ_{(i,j) ∈ M} opt_ij + Σ_{i unmatched} opt_i, opt_ij the optimum of the pair alone (its two
     tasks, connectivity between the two only; a lower bound of it when its exact search stops
@@ -937,13 +1006,13 @@ def _pair_bound(mission, agents, tss, d_bars, hist, alone, w, deadline) -> float
     return float(sum(single.values()) + _forest_matching(agents, gains))
 
 
-def _positive(f) -> bool:
+def _positive(f: spot.formula) -> bool:
     """Whether no proposition occurs negated in the negative normal form of f (f is then
     monotone: making more propositions true keeps a word accepted)."""
     nnf = spot.negative_normal_form(f)
-    found = []
+    found: list[spot.formula] = []
 
-    def walk(g):
+    def walk(g: spot.formula) -> None:
         if g.kind() == spot.op_Not:
             found.append(g)
         for c in g:
@@ -953,7 +1022,15 @@ def _positive(f) -> bool:
     return not found
 
 
-def _dilated_bounds(mission, agents, tss, d_bars, hist, w, deadline) -> dict[str, float]:
+def _dilated_bounds(
+    mission: Mission,
+    agents: Sequence[str],
+    tss: Mapping[str, TransitionSystem],
+    d_bars: Mapping[str, float],
+    hist: _Hist | None,
+    w: float,
+    deadline: float,
+) -> dict[str, float]:
     """Per agent j, a lower bound on its own cost in any plan of the group: the largest over
     witnesses i (agents with a task φ_i in which no proposition is negated) of j's optimum for
     φ_j ∧ φ_i dilated along the must-stay path i → j.
@@ -971,13 +1048,13 @@ def _dilated_bounds(mission, agents, tss, d_bars, hist, w, deadline) -> dict[str
     k_n = len(names)
     feas: dict[tuple[str, str], np.ndarray] = {}
 
-    def mask(a, b):
+    def mask(a: str, b: str) -> np.ndarray:
         if (a, b) not in feas:
             feas[(a, b)] = feasibility_matrix(mission, d_bars, a, b, mode)
         return feas[(a, b)]
 
     out: dict[str, float] = {}
-    witnesses = []
+    witnesses: list[tuple[str, spot.formula]] = []
     for i in agents:
         task = mission.agent(i).task
         if task:
@@ -985,7 +1062,7 @@ def _dilated_bounds(mission, agents, tss, d_bars, hist, w, deadline) -> dict[str
             if _positive(f):
                 witnesses.append((i, f))
     for i, f_i in witnesses:
-        parent = {i: None}  # BFS tree of the must-stay graph from i
+        parent: dict[str, str | None] = {i: None}  # BFS tree of the must-stay graph from i
         queue = [i]
         for u in queue:
             for v in nb[u]:
@@ -994,8 +1071,9 @@ def _dilated_bounds(mission, agents, tss, d_bars, hist, w, deadline) -> dict[str
                     queue.append(v)
         rel = {i: np.eye(k_n, dtype=bool)}
         for v in queue[1:]:
-            u = parent[v]
-            rel[v] = (rel[u].astype(np.uint8) @ mask(u, v).astype(np.uint8)) > 0
+            pv = parent[v]
+            assert pv is not None  # only i has no parent
+            rel[v] = (rel[pv].astype(np.uint8) @ mask(pv, v).astype(np.uint8)) > 0
         labels_i = [r.labels for r in mission.regions]
         aps = sorted(p.ap_name() for p in spot.atomic_prop_collect(f_i))
         for j in queue[1:]:
@@ -1003,20 +1081,22 @@ def _dilated_bounds(mission, agents, tss, d_bars, hist, w, deadline) -> dict[str
                 return out
             # where the renamed proposition "@p" holds for j: regions related to a p-region
             holds = {
-                p: rel[j][[k for k in range(k_n) if p in labels_i[k]]].any(axis=0) for p in aps
+                p: np.asarray(rel[j][[k for k in range(k_n) if p in labels_i[k]]].any(axis=0))
+                for p in aps
             }
             if all(h.all() for h in holds.values()):
                 continue  # dilated to "everywhere": nothing to learn
             ren = {p: f"@{i}.{p}" for p in aps}
 
-            def sub(g, ren=ren):
+            def sub(g: spot.formula, ren: dict[str, str] = ren) -> spot.formula:
                 if g.kind() == spot.op_ap:
                     return spot.formula.ap(ren[g.ap_name()])
                 return g.map(sub)
 
             parts = [sub(f_i)]
-            if mission.agent(j).task:
-                parts.append(parse_formula(mission.agent(j).task, location=f"agents.{j}.task"))
+            task_j = mission.agent(j).task
+            if task_j:
+                parts.append(parse_formula(task_j, location=f"agents.{j}.task"))
             ts = tss[j]
             new_labels = tuple(
                 frozenset(ts.labels[k] | {ren[p] for p in aps if holds[p][k]}) for k in range(k_n)
@@ -1038,7 +1118,7 @@ def _dilated_bounds(mission, agents, tss, d_bars, hist, w, deadline) -> dict[str
     return out
 
 
-def _forest_matching(agents, gains: Mapping[tuple[str, str], float]) -> float:
+def _forest_matching(agents: Sequence[str], gains: Mapping[tuple[str, str], float]) -> float:
     """Largest total gain of a matching among the edges of a BFS spanning forest of the graph
     ``gains`` (both directions listed): the tree DP "v matched to a child or not"."""
     adj: dict[str, list[str]] = {a: [] for a in agents}
@@ -1049,7 +1129,8 @@ def _forest_matching(agents, gains: Mapping[tuple[str, str], float]) -> float:
     for r in agents:
         if r in seen:
             continue
-        order, parent = [r], {r: None}
+        order = [r]
+        parent: dict[str, str | None] = {r: None}
         seen.add(r)
         for u in order:  # BFS (the list grows while read)
             for v in adj[u]:
@@ -1067,17 +1148,17 @@ def _forest_matching(agents, gains: Mapping[tuple[str, str], float]) -> float:
     return total
 
 
-def _formula_text(mission, agents) -> str:
+def _formula_text(mission: Mission, agents: Sequence[str]) -> str:
     return " & ".join(f"({mission.agent(a).task}) for {a}" for a in agents if mission.agent(a).task)
 
 
 class _JointCost:
-    def __init__(self, ts):
+    def __init__(self, ts: TransitionSystem) -> None:
         self.names = {r: k for k, r in enumerate(ts.states)}
         self.C = ts.cost_matrix()
 
-    def cost(self, pre, cyc, w) -> PlanCost:
-        def step(x, y):
+    def cost(self, pre: Sequence[Joint], cyc: Sequence[Joint], w: float) -> PlanCost:
+        def step(x: Joint, y: Joint) -> float:
             return float(
                 sum(self.C[self.names[u], self.names[v]] for u, v in zip(x, y, strict=True))
             )
@@ -1087,7 +1168,17 @@ class _JointCost:
         return PlanCost(p, q, p + w * q, w)
 
 
-def _check_plan(mission, agents, models, alone, tss, d_bars, pre, cyc, hist):
+def _check_plan(
+    mission: Mission,
+    agents: tuple[str, ...],
+    models: Sequence[AgentModel],
+    alone: Mapping[str, tuple[_Solved, Product]],
+    tss: Mapping[str, TransitionSystem],
+    d_bars: Mapping[str, float],
+    pre: Sequence[Joint],
+    cyc: Sequence[Joint],
+    hist: _Hist | None,
+) -> None:
     """The anytime plan is valid: every agent's ω-word accepted by its automaton (Spot), every
     round feasible for every must-stay pair. A failure is a bug, not bad input."""
     mode = mission.planner.connectivity
@@ -1095,9 +1186,9 @@ def _check_plan(mission, agents, models, alone, tss, d_bars, pre, cyc, hist):
     idx = {r: k for k, r in enumerate(names)}
     for i, j in [p for p in must_stay_pairs(mission) if p[0] in agents and p[1] in agents]:
         mk = feasibility_matrix(mission, d_bars, i, j, mode)
-        a, b = agents.index(i), agents.index(j)
+        ia, ib = agents.index(i), agents.index(j)
         for row in [*pre[1:], *cyc]:
-            if not mk[idx[row[a]], idx[row[b]]]:
+            if not mk[idx[row[ia]], idx[row[ib]]]:
                 raise AssertionError(f"anytime plan: round ending in {row} infeasible for {i}–{j}")
     for n, a in enumerate(agents):
         if a not in alone:
