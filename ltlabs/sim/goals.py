@@ -14,7 +14,11 @@ joints keep their current values. A candidate is accepted when
 (and det J Jᵀ > ``controller.goal_min_manipulability``; all three from the spec's ``controller:``.)
 
 Agents are placed greedily; if one cannot be placed, the whole placement is retried with the
-agents in a different (seeded) order.
+agents in a different (seeded) order. When 20 such attempts fail, a constructive pass places the
+agents along the must-stay graph, each first at the point of its disc nearest to a placed partner,
+with the planner's connectivity margin: every round that the planner's pairwise "exists" test
+accepts for one must-stay pair is then placed (tests/sim/test_goals.py). Several agents competing
+for one region can still fail (GoalError); the pairwise test does not see them.
 """
 
 from __future__ import annotations
@@ -25,6 +29,8 @@ from ltlabs.errors import LtlabsError
 from ltlabs.geometry import Ellipsoid, clearance
 
 N_CANDIDATES = 400
+# the planner's "exists" test is an exact inequality; its boundary case must place
+_ROUNDING = 1e-9
 
 
 class GoalError(LtlabsError):
@@ -87,11 +93,11 @@ def goal_configurations(team, q_now, targets, *, gains=None, seed=None):
     d_con = {a.name: a.sensing_radius for a in mission.agents}
     must = {(a.name, b) for a in mission.agents for b in a.connected_to}
     rng = np.random.default_rng(seed)
-    order = list(names)
-    for _attempt in range(20):
+
+    def place(order, anchor_of, connect_margin):
+        """Greedy placement in ``order``; None when an agent cannot be placed."""
         placed: dict[str, np.ndarray] = {}
         ells: dict[str, list] = {}
-        ok = True
         for name in order:
             robot = robot_of[name]
             region = mission.region(targets[name])
@@ -102,15 +108,16 @@ def goal_configurations(team, q_now, targets, *, gains=None, seed=None):
                     f"(r − d̄_B − ε = {region.radius - robot.d_B_bar - eps:.3f} m)"
                 )
             q0 = np.asarray(q_now[name], float)
+            toward = anchor_of(name, placed, robot.base_position(q0))
             found = None
-            for p in _candidates(center, R, robot.base_position(q0), rng):
+            for p in _candidates(center, R, toward, rng):
                 q = q0.copy()
                 q[:2] = p[:2]
                 if robot.manipulability(q)[0] <= g.goal_min_manipulability:
                     continue
                 if any(
                     np.linalg.norm(robot.base_position(q) - robot_of[o].base_position(placed[o]))
-                    > min(d_con[name], d_con[o]) - g.goal_connect_margin
+                    > min(d_con[name], d_con[o]) - connect_margin + _ROUNDING
                     for o in placed
                     if (name, o) in must or (o, name) in must
                 ):
@@ -126,13 +133,52 @@ def goal_configurations(team, q_now, targets, *, gains=None, seed=None):
                 found = q
                 break
             if found is None:
-                ok = False
-                break
+                return None
             placed[name] = found
             ells[name] = _ellipsoids(robot, found)
-        if ok:
-            return {n: placed[n] for n in names}
+        return {n: placed[n] for n in names}
+
+    def own_base(name, placed, current):
+        return current
+
+    order = list(names)
+    for _attempt in range(20):
+        goals = place(order, own_base, g.goal_connect_margin)
+        if goals is not None:
+            return goals
         order = list(rng.permutation(names))
+
+    # Constructive pass: the planner's round test (abstraction.feasibility, "exists") proves
+    # that each must-stay pair has goal bases within d_con − planner.connectivity_margin, the
+    # closest points of the two discs along their centre line. Place agents along the must-stay
+    # graph, each first trying the point of its disc nearest to a placed partner (or to an
+    # unplaced partner's target), with the planner's margin, so a pairwise-feasible round is
+    # placed whenever the pairs do not also compete for space.
+    def partners(name):
+        return [o for o in names if (name, o) in must or (o, name) in must]
+
+    def toward_partner(name, placed, current):
+        done = [o for o in partners(name) if o in placed]
+        if done:
+            return robot_of[done[0]].base_position(placed[done[0]])
+        todo = partners(name)
+        if todo:
+            return np.asarray(mission.region(targets[todo[0]]).center, float)
+        return current
+
+    order, seen = [], set()
+    for root in names:
+        stack = [root]
+        while stack:
+            a = stack.pop(0)
+            if a not in seen:
+                seen.add(a)
+                order.append(a)
+                stack.extend(partners(a))
+    margin = min(g.goal_connect_margin, mission.planner.connectivity_margin)
+    goals = place(order, toward_partner, margin)
+    if goals is not None:
+        return goals
     raise GoalError(
         "no goal configurations satisfy Definition 1 with margin ε, collision freedom and "
         f"connectivity for targets {targets}"
