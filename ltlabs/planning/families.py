@@ -68,13 +68,12 @@ def _agents(n: int, k: int, tasks: list[str | None]) -> dict[str, dict[str, Any]
     return agents
 
 
-def chain_spec(n: int, k: int, *, time_limit: float | None = None) -> dict[str, Any]:
-    """The chain family N × K (module docstring), as a spec dict."""
-    starts = _starts(n, k)
-    tasks: list[str | None] = [f"GF r1 & GF r{k}"]
-    tasks += [f"F r{k - s}" for s in starts[1:]]
+def _spec(
+    name: str, n: int, k: int, tasks: list[str | None], time_limit: float | None
+) -> dict[str, Any]:
+    """The spec dict shared by both families: K regions on a line, N agents in a chain."""
     spec: dict[str, Any] = {
-        "name": f"chain-{n}x{k}",
+        "name": name,
         "workspace": {"radius": SPACING * (k - 1) / 2 + 2 * RADIUS + 2, "dim": 2},
         "regions": _line(k),
         "agents": _agents(n, k, tasks),
@@ -82,6 +81,14 @@ def chain_spec(n: int, k: int, *, time_limit: float | None = None) -> dict[str, 
     if time_limit is not None:
         spec["planner"] = {"time_limit": time_limit}
     return spec
+
+
+def chain_spec(n: int, k: int, *, time_limit: float | None = None) -> dict[str, Any]:
+    """The chain family N × K (module docstring), as a spec dict."""
+    starts = _starts(n, k)
+    tasks: list[str | None] = [f"GF r1 & GF r{k}"]
+    tasks += [f"F r{k - s}" for s in starts[1:]]
+    return _spec(f"chain-{n}x{k}", n, k, tasks, time_limit)
 
 
 def team_spec(n: int, k: int, *, time_limit: float | None = None) -> dict[str, Any]:
@@ -94,15 +101,7 @@ def team_spec(n: int, k: int, *, time_limit: float | None = None) -> dict[str, A
             tasks.append(f"GF r{s + 1} & GF r{far + 1}")
         else:
             tasks.append(None)
-    spec: dict[str, Any] = {
-        "name": f"team-{n}x{k}",
-        "workspace": {"radius": SPACING * (k - 1) / 2 + 2 * RADIUS + 2, "dim": 2},
-        "regions": _line(k),
-        "agents": _agents(n, k, tasks),
-    }
-    if time_limit is not None:
-        spec["planner"] = {"time_limit": time_limit}
-    return spec
+    return _spec(f"team-{n}x{k}", n, k, tasks, time_limit)
 
 
 __all__ = ["chain_spec", "team_spec"]

@@ -168,13 +168,13 @@ def goal_configurations(team, q_now, targets, *, gains=None, seed=None):
 
     order, seen = [], set()
     for root in names:
-        stack = [root]
-        while stack:
-            a = stack.pop(0)
+        queue = [root]  # breadth first: partners are placed next to each other
+        while queue:
+            a = queue.pop(0)
             if a not in seen:
                 seen.add(a)
                 order.append(a)
-                stack.extend(partners(a))
+                queue.extend(partners(a))
     margin = min(g.goal_connect_margin, mission.planner.connectivity_margin)
     goals = place(order, toward_partner, margin)
     if goals is not None:
