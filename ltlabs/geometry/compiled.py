@@ -16,7 +16,8 @@ The functions are ``@njit`` so that compiled callers (the team kernel of ``ltlab
 call them without leaving machine code; :func:`pair_barriers` also works from Python. numba is
 imported here only: ``import ltlabs.geometry`` does not import this module, so ``ltlabs check``
 and ``ltlabs plan`` never pay numba's import. ``error_model="numpy"`` gives IEEE division
-(x/0 → ±inf or NaN, as in numpy) instead of Python's ZeroDivisionError.
+(x/0 → ±inf or NaN, as in numpy) instead of Python's ZeroDivisionError. Small matrices are
+tuples (row-major), never arrays: an array allocation costs ≈ 0.1 µs, the whole 2D row ≈ 0.2 µs.
 """
 
 from __future__ import annotations
@@ -26,90 +27,152 @@ import math
 import numpy as np
 from numba import njit
 
+from ltlabs.geometry.barriers import Barrier, _pairs
+
 _JIT = {"cache": True, "error_model": "numpy"}
 _BIG = np.finfo(np.float64).max
 _TWO_PI_3 = 2.0 * np.pi / 3.0
 
 
-# ----------------------------------------------------------------------- scalar helpers
+# ------------------------------------------------------- 3×3 matrices as row-major 9-tuples
 
 
 @njit(**_JIT)
-def _cof3(X, C):
-    """Cofactor matrix of a 3×3 ``X`` into ``C`` (``_linalg.cof3``)."""
-    a, b, c = X[0, 0], X[0, 1], X[0, 2]
-    d, e, f = X[1, 0], X[1, 1], X[1, 2]
-    g, h, i = X[2, 0], X[2, 1], X[2, 2]
-    C[0, 0] = e * i - f * h
-    C[0, 1] = f * g - d * i
-    C[0, 2] = d * h - e * g
-    C[1, 0] = c * h - b * i
-    C[1, 1] = a * i - c * g
-    C[1, 2] = b * g - a * h
-    C[2, 0] = b * f - c * e
-    C[2, 1] = c * d - a * f
-    C[2, 2] = a * e - b * d
+def _mat(X, p):
+    """Row p of a (P,3,3) array as a 9-tuple."""
+    return (
+        X[p, 0, 0], X[p, 0, 1], X[p, 0, 2],
+        X[p, 1, 0], X[p, 1, 1], X[p, 1, 2],
+        X[p, 2, 0], X[p, 2, 1], X[p, 2, 2],
+    )  # fmt: skip
 
 
 @njit(**_JIT)
-def _inner3(X, Y):
-    """Frobenius inner product of two 3×3 matrices."""
-    s = 0.0
-    for i in range(3):
-        for j in range(3):
-            s += X[i, j] * Y[i, j]
-    return s
+def _mm(A, B):
+    """A B."""
+    return (
+        A[0] * B[0] + A[1] * B[3] + A[2] * B[6],
+        A[0] * B[1] + A[1] * B[4] + A[2] * B[7],
+        A[0] * B[2] + A[1] * B[5] + A[2] * B[8],
+        A[3] * B[0] + A[4] * B[3] + A[5] * B[6],
+        A[3] * B[1] + A[4] * B[4] + A[5] * B[7],
+        A[3] * B[2] + A[4] * B[5] + A[5] * B[8],
+        A[6] * B[0] + A[7] * B[3] + A[8] * B[6],
+        A[6] * B[1] + A[7] * B[4] + A[8] * B[7],
+        A[6] * B[2] + A[7] * B[5] + A[8] * B[8],
+    )
 
 
 @njit(**_JIT)
-def _dual2(Q, c, D):
-    """[[Q − c cᵀ, −c], [−cᵀ, −1]] of a planar shape Q and centre c into ``D`` (3×3)."""
-    for i in range(2):
-        for j in range(2):
-            D[i, j] = Q[i, j] - c[i] * c[j]
-        D[i, 2] = -c[i]
-        D[2, i] = -c[i]
-    D[2, 2] = -1.0
+def _mtm(A, B):
+    """Aᵀ B."""
+    return (
+        A[0] * B[0] + A[3] * B[3] + A[6] * B[6],
+        A[0] * B[1] + A[3] * B[4] + A[6] * B[7],
+        A[0] * B[2] + A[3] * B[5] + A[6] * B[8],
+        A[1] * B[0] + A[4] * B[3] + A[7] * B[6],
+        A[1] * B[1] + A[4] * B[4] + A[7] * B[7],
+        A[1] * B[2] + A[4] * B[5] + A[7] * B[8],
+        A[2] * B[0] + A[5] * B[3] + A[8] * B[6],
+        A[2] * B[1] + A[5] * B[4] + A[8] * B[7],
+        A[2] * B[2] + A[5] * B[5] + A[8] * B[8],
+    )
 
 
 @njit(**_JIT)
-def _shape2(R, s, Q):
-    """Q = R diag(s²) Rᵀ of a planar ellipse (``barriers._shape``, entry by entry as ``gram``)."""
-    a, b = R[0, 0] * s[0], R[0, 1] * s[1]
-    c, d = R[1, 0] * s[0], R[1, 1] * s[1]
-    Q[0, 0] = a * a + b * b
-    Q[1, 1] = c * c + d * d
-    Q[0, 1] = Q[1, 0] = a * c + b * d
+def _gram(M):
+    """M Mᵀ (``_linalg.gram``)."""
+    g00 = M[0] * M[0] + M[1] * M[1] + M[2] * M[2]
+    g11 = M[3] * M[3] + M[4] * M[4] + M[5] * M[5]
+    g22 = M[6] * M[6] + M[7] * M[7] + M[8] * M[8]
+    g01 = M[0] * M[3] + M[1] * M[4] + M[2] * M[5]
+    g02 = M[0] * M[6] + M[1] * M[7] + M[2] * M[8]
+    g12 = M[3] * M[6] + M[4] * M[7] + M[5] * M[8]
+    return (g00, g01, g02, g01, g11, g12, g02, g12, g22)
 
 
 @njit(**_JIT)
-def _gram3(M, G):
-    """M Mᵀ of a 3×3 ``M`` into ``G`` (``_linalg.gram``)."""
-    for i in range(3):
-        for j in range(i, 3):
-            v = M[i, 0] * M[j, 0] + M[i, 1] * M[j, 1] + M[i, 2] * M[j, 2]
-            G[i, j] = v
-            G[j, i] = v
+def _mv(A, v0, v1, v2):
+    """A v."""
+    return (
+        A[0] * v0 + A[1] * v1 + A[2] * v2,
+        A[3] * v0 + A[4] * v1 + A[5] * v2,
+        A[6] * v0 + A[7] * v1 + A[8] * v2,
+    )
 
 
 @njit(**_JIT)
-def _horner(coef, n, x):
-    """Value and derivative at x of the polynomial ``coef[:n]`` (highest degree first)."""
+def _cof3(X):
+    """Cofactor matrix (``_linalg.cof3``; symmetric stays symmetric)."""
+    a, b, c, d, e, f, g, h, i = X
+    return (
+        e * i - f * h, f * g - d * i, d * h - e * g,
+        c * h - b * i, a * i - c * g, b * g - a * h,
+        b * f - c * e, c * d - a * f, a * e - b * d,
+    )  # fmt: skip
+
+
+@njit(**_JIT)
+def _inner(X, Y):
+    """Frobenius inner product ⟨X, Y⟩."""
+    return (
+        X[0] * Y[0] + X[1] * Y[1] + X[2] * Y[2]
+        + X[3] * Y[3] + X[4] * Y[4] + X[5] * Y[5]
+        + X[6] * Y[6] + X[7] * Y[7] + X[8] * Y[8]
+    )  # fmt: skip
+
+
+@njit(**_JIT)
+def _add(X, Y):
+    return (
+        X[0] + Y[0], X[1] + Y[1], X[2] + Y[2],
+        X[3] + Y[3], X[4] + Y[4], X[5] + Y[5],
+        X[6] + Y[6], X[7] + Y[7], X[8] + Y[8],
+    )  # fmt: skip
+
+
+@njit(**_JIT)
+def _scale(x, X):
+    return (
+        x * X[0], x * X[1], x * X[2],
+        x * X[3], x * X[4], x * X[5],
+        x * X[6], x * X[7], x * X[8],
+    )  # fmt: skip
+
+
+@njit(**_JIT)
+def _comb(x, X, y, Y, z, Z):
+    """x X + y Y + z Z, entry by entry, summed left to right."""
+    return (
+        x * X[0] + y * Y[0] + z * Z[0], x * X[1] + y * Y[1] + z * Z[1],
+        x * X[2] + y * Y[2] + z * Z[2], x * X[3] + y * Y[3] + z * Z[3],
+        x * X[4] + y * Y[4] + z * Z[4], x * X[5] + y * Y[5] + z * Z[5],
+        x * X[6] + y * Y[6] + z * Z[6], x * X[7] + y * Y[7] + z * Z[7],
+        x * X[8] + y * Y[8] + z * Z[8],
+    )  # fmt: skip
+
+
+# ------------------------------------------------------------------ scalar root finding
+
+
+@njit(**_JIT)
+def _horner(coef, x):
+    """Value and derivative at x of the polynomial ``coef`` (a tuple, highest degree first)."""
     f = coef[0]
     df = 0.0
-    for k in range(1, n):
+    for k in range(1, len(coef)):
         df = df * x + f
         f = f * x + coef[k]
     return f, df
 
 
 @njit(**_JIT)
-def _root_scalar(coef, n, lo, hi, x):
-    """Safeguarded Newton root of ``coef[:n]`` in (lo, hi) where it changes sign: a step that
+def _root_scalar(coef, lo, hi, x):
+    """Safeguarded Newton root of ``coef`` in (lo, hi) where it changes sign: a step that
     leaves the bracket bisects instead; stops one step after a step ≤ 1e-9 |x|
     (``_linalg._root_scalar``, same steps and stopping rule)."""
     flo = 0.0
-    for k in range(n):
+    for k in range(len(coef)):
         flo = flo * lo + coef[k]
     neg_lo = flo < 0
     # Python's min(max(x, lo), hi), NaN passing through as it does there.
@@ -119,7 +182,7 @@ def _root_scalar(coef, n, lo, hi, x):
         x = hi
     last = False
     for _ in range(100):
-        f, df = _horner(coef, n, x)
+        f, df = _horner(coef, x)
         if f == 0:
             return x
         if (f < 0) == neg_lo:
@@ -167,6 +230,16 @@ def _smallest_real_root_cubic(a, b, c, d):
     return x
 
 
+# ------------------------------------------------------------------------ row outputs
+
+
+@njit(**_JIT)
+def _clean(g, p):
+    for k in range(g.shape[1]):
+        if not math.isfinite(g[p, k]):
+            g[p, k] = 0.0
+
+
 @njit(**_JIT)
 def _finite_row(p, value, d_ca, d_wa, d_cb, d_wb):
     """``barriers._finite`` on row p: NaN value → 0, +inf → largest float, −inf → 0; every
@@ -176,37 +249,61 @@ def _finite_row(p, value, d_ca, d_wa, d_cb, d_wb):
         value[p] = 0.0
     elif v == math.inf:
         value[p] = _BIG
-    for g in (d_ca, d_wa, d_cb, d_wb):
-        for k in range(g.shape[1]):
-            if not math.isfinite(g[p, k]):
-                g[p, k] = 0.0
+    _clean(d_ca, p)
+    _clean(d_wa, p)
+    _clean(d_cb, p)
+    _clean(d_wb, p)
 
 
 @njit(**_JIT)
 def _zero_row(p, value, d_ca, d_wa, d_cb, d_wb):
     value[p] = 0.0
-    for g in (d_ca, d_wa, d_cb, d_wb):
-        for k in range(g.shape[1]):
-            g[p, k] = 0.0
+    d_ca[p, :] = 0.0
+    d_wa[p, :] = 0.0
+    d_cb[p, :] = 0.0
+    d_wb[p, :] = 0.0
 
 
 # ------------------------------------------------------------------------------ 2D
 
 
 @njit(**_JIT)
-def _dual_pose_grad2(f, GX, Gq, Q, c, L, d_c, d_w, p):
-    """Pose gradient of f⟨GX, dD⟩ + ⟨Gq, dQ⟩ of a planar dual D (``barriers._dual_pose_grad``):
-    d_c = −2 (G11 c + g12) / L (back from unit-pair coordinates), d_w = 2 axial(Q (G11 + Gq))."""
-    for i in range(2):
-        d_c[p, i] = -2.0 * (f * GX[i, 0] * c[0] + f * GX[i, 1] * c[1] + f * GX[i, 2]) / L
-    # axial(M) = M01 − M10 with M = Q (G11 + Gq).
-    g00 = f * GX[0, 0] + Gq[0, 0]
-    g01 = f * GX[0, 1] + Gq[0, 1]
-    g10 = f * GX[1, 0] + Gq[1, 0]
-    g11 = f * GX[1, 1] + Gq[1, 1]
-    m01 = Q[0, 0] * g01 + Q[0, 1] * g11
-    m10 = Q[1, 0] * g00 + Q[1, 1] * g10
-    d_w[p, 0] = 2.0 * (m01 - m10)
+def _unit_side(c0, c1, o0, o1, s0, s1, R00, R01, R10, R11, inv):
+    """One ellipse of the unit pair (``barriers._unit_pairs``): centre (c − o)/L, shape
+    Q = R diag((s/L)²) Rᵀ (entry by entry as ``gram``), and its dual
+    [[Q − c cᵀ, −c], [−cᵀ, −1]] (``ellipsoid.dual_matrix``)."""
+    x0 = (c0 - o0) * inv
+    x1 = (c1 - o1) * inv
+    u0 = s0 * inv
+    u1 = s1 * inv
+    a, b = R00 * u0, R01 * u1
+    c, d = R10 * u0, R11 * u1
+    q00 = a * a + b * b
+    q11 = c * c + d * d
+    q01 = a * c + b * d
+    D = (
+        q00 - x0 * x0, q01 - x0 * x1, -x0,
+        q01 - x1 * x0, q11 - x1 * x1, -x1,
+        -x0, -x1, -1.0,
+    )  # fmt: skip
+    return x0, x1, q00, q01, q11, D
+
+
+@njit(**_JIT)
+def _dual_pose_grad2(f, G, g, q00, q01, q11, x0, x1, L, d_c, d_w, p):
+    """Pose gradient of ⟨f G, dD⟩ + ⟨g Q⁻¹, dQ⟩ of a planar dual D (``barriers._dual_pose_grad``):
+    d_c = −2 (G11 c + g12) / L (back from unit-pair coordinates), d_w = 2 axial(Q (G11 + g Q⁻¹))."""
+    G00, G01, G02 = f * G[0], f * G[1], f * G[2]
+    G10, G11, G12 = f * G[3], f * G[4], f * G[5]
+    d_c[p, 0] = -2.0 * (G00 * x0 + G01 * x1 + G02) / L
+    d_c[p, 1] = -2.0 * (G10 * x0 + G11 * x1 + G12) / L
+    det = q00 * q11 - q01 * q01
+    g00 = G00 + g * (q11 / det)
+    g01 = G01 + g * (-q01 / det)
+    g10 = G10 + g * (-q01 / det)
+    g11 = G11 + g * (q00 / det)
+    # axial(M) = M01 − M10 with M = Q (G11 + g Q⁻¹).
+    d_w[p, 0] = 2.0 * ((q00 * g01 + q01 * g11) - (q01 * g00 + q11 * g10))
 
 
 @njit(**_JIT)
@@ -216,85 +313,56 @@ def barrier_row_2d(p, ca, Ra, sa, cb, Rb, sb, value, d_ca, d_wa, d_cb, d_wb):
     Inputs ca, cb (P,2), Ra, Rb (P,2,2), sa, sb (P,2); outputs value (P,), d_ca, d_cb (P,2),
     d_wa, d_wb (P,1), row p overwritten.
     """
-    # Midpoint and largest semi-axis (barriers._unit_pairs).
+    # The pair moved to its midpoint and scaled by its largest semi-axis.
     L = max(max(sa[p, 0], sa[p, 1]), max(sb[p, 0], sb[p, 1]))
     inv = 1.0 / L
-    xa = np.empty(2)
-    xb = np.empty(2)
-    ua = np.empty(2)
-    ub = np.empty(2)
-    for i in range(2):
-        o = 0.5 * (ca[p, i] + cb[p, i])
-        xa[i] = (ca[p, i] - o) * inv
-        xb[i] = (cb[p, i] - o) * inv
-        ua[i] = sa[p, i] * inv
-        ub[i] = sb[p, i] * inv
-    Qa = np.empty((2, 2))
-    Qb = np.empty((2, 2))
-    _shape2(Ra[p], ua, Qa)
-    _shape2(Rb[p], ub, Qb)
-    Da = np.empty((3, 3))
-    Db = np.empty((3, 3))
-    Ca = np.empty((3, 3))
-    Cb = np.empty((3, 3))
-    _dual2(Qa, xa, Da)
-    _dual2(Qb, xb, Db)
-    _cof3(Da, Ca)
-    _cof3(Db, Cb)
-    dqa = Qa[0, 0] * Qa[1, 1] - Qa[0, 1] * Qa[1, 0]
-    dqb = Qb[0, 0] * Qb[1, 1] - Qb[0, 1] * Qb[1, 0]
+    o0 = 0.5 * (ca[p, 0] + cb[p, 0])
+    o1 = 0.5 * (ca[p, 1] + cb[p, 1])
+    xa0, xa1, qa00, qa01, qa11, Da = _unit_side(
+        ca[p, 0], ca[p, 1], o0, o1, sa[p, 0], sa[p, 1],
+        Ra[p, 0, 0], Ra[p, 0, 1], Ra[p, 1, 0], Ra[p, 1, 1], inv,
+    )  # fmt: skip
+    xb0, xb1, qb00, qb01, qb11, Db = _unit_side(
+        cb[p, 0], cb[p, 1], o0, o1, sb[p, 0], sb[p, 1],
+        Rb[p, 0, 0], Rb[p, 0, 1], Rb[p, 1, 0], Rb[p, 1, 1], inv,
+    )  # fmt: skip
+    Ca = _cof3(Da)
+    Cb = _cof3(Db)
+    # Cubic det(λD_a − D_b) with det D = −det Q in closed form (barriers._shadow_cubic).
+    dqa = qa00 * qa11 - qa01 * qa01
+    dqb = qb00 * qb11 - qb01 * qb01
     c3 = -dqa
-    c2 = -_inner3(Ca, Db)
-    c1 = _inner3(Da, Cb)
+    c2 = -_inner(Ca, Db)
+    c1 = _inner(Da, Cb)
     c0 = dqb
-    raw = (
-        18 * c3 * c2 * c1 * c0
-        - 4 * c2**3 * c0
-        + c2**2 * c1**2
-        - 4 * c3 * c1**3
-        - 27 * c3**2 * c0**2
-    )
+    # Powers as products: numba lowers x**n to a libm pow call (≈ 25 ns each).
+    c3s, c2s, c1s, c0s = c3 * c3, c2 * c2, c1 * c1, c0 * c0
+    c2c, c1c = c2s * c2, c1s * c1
+    raw = 18 * c3 * c2 * c1 * c0 - 4 * c2c * c0 + c2s * c1s - 4 * c3 * c1c - 27 * c3s * c0s
     # |det D| = det Q; Δ is homogeneous of degree 6 in each conic.
-    norm = 1.0 / (dqa * dqb) ** 2
+    dq = dqa * dqb
+    norm = 1.0 / (dq * dq)
     Dn = norm * raw
     # Separated iff Δ > 0 and not all three roots positive (barriers._all_roots_positive).
-    pos = Dn > 0 and not (-c2 / c3 > 0 and c1 / c3 > 0)
-    if not pos:
+    if not (Dn > 0 and not (-c2 / c3 > 0 and c1 / c3 > 0)):
         _zero_row(p, value, d_ca, d_wa, d_cb, d_wb)
         return
-    value[p] = Dn**3
-    fac = 3 * Dn**2
-    D3 = 18 * c2 * c1 * c0 - 4 * c1**3 - 54 * c3 * c0**2
-    D2 = 18 * c3 * c1 * c0 - 12 * c2**2 * c0 + 2 * c2 * c1**2
-    D1 = 18 * c3 * c2 * c0 + 2 * c2**2 * c1 - 12 * c3 * c1**2
-    D0 = 18 * c3 * c2 * c1 - 4 * c2**3 - 54 * c3**2 * c0
+    Dn2 = Dn * Dn
+    value[p] = Dn2 * Dn
+    fac = 3 * Dn2
+    D3 = 18 * c2 * c1 * c0 - 4 * c1c - 54 * c3 * c0s
+    D2 = 18 * c3 * c1 * c0 - 12 * c2s * c0 + 2 * c2 * c1s
+    D1 = 18 * c3 * c2 * c0 + 2 * c2s * c1 - 12 * c3 * c1s
+    D0 = 18 * c3 * c2 * c1 - 4 * c2c - 54 * c3s * c0
     # ∂⟨cof A, B⟩/∂A = cof(A+B) − cof A − cof B (polarised cofactor).
-    S = Da + Db
-    Pm = np.empty((3, 3))
-    _cof3(S, Pm)
-    GA = np.empty((3, 3))
-    GB = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            pm = Pm[i, j] - Ca[i, j] - Cb[i, j]
-            GA[i, j] = D3 * Ca[i, j] - D2 * pm + D1 * Cb[i, j]
-            GB[i, j] = -D2 * Ca[i, j] + D1 * pm - D0 * Cb[i, j]
+    S = _cof3(_add(Da, Db))
+    Pm = _comb(1.0, S, -1.0, Ca, -1.0, Cb)
+    GA = _comb(D3, Ca, -D2, Pm, D1, Cb)
+    GB = _comb(-D2, Ca, D1, Pm, -D0, Cb)
     f = fac * norm
     g = -2 * fac * Dn
-    GQa = np.empty((2, 2))
-    GQb = np.empty((2, 2))
-    # g · Q⁻¹ = g · adj Q / det Q (inv2).
-    GQa[0, 0] = g * (Qa[1, 1] / dqa)
-    GQa[1, 1] = g * (Qa[0, 0] / dqa)
-    GQa[0, 1] = g * (-Qa[0, 1] / dqa)
-    GQa[1, 0] = g * (-Qa[1, 0] / dqa)
-    GQb[0, 0] = g * (Qb[1, 1] / dqb)
-    GQb[1, 1] = g * (Qb[0, 0] / dqb)
-    GQb[0, 1] = g * (-Qb[0, 1] / dqb)
-    GQb[1, 0] = g * (-Qb[1, 0] / dqb)
-    # Back from unit-pair coordinates: d_c scales by 1/L; rotations are unchanged.
-    _dual_pose_grad2(f, GA, GQa, Qa, xa, L, d_ca, d_wa, p)
-    _dual_pose_grad2(f, GB, GQb, Qb, xb, L, d_cb, d_wb, p)
+    _dual_pose_grad2(f, GA, g, qa00, qa01, qa11, xa0, xa1, L, d_ca, d_wa, p)
+    _dual_pose_grad2(f, GB, g, qb00, qb01, qb11, xb0, xb1, L, d_cb, d_wb, p)
     _finite_row(p, value, d_ca, d_wa, d_cb, d_wb)
 
 
@@ -310,65 +378,52 @@ def barrier_row_3d(p, ca, Ra, sa, cb, Rb, sb, value, d_ca, d_wa, d_cb, d_wb):
     q(μ) (``_pencil_poly``), its maximum on μ < 0 (``_critical_max``), the two negative roots
     by bracketed Newton, gradients by implicit differentiation of the roots.
     """
-    Ra_ = Ra[p]
-    Rb_ = Rb[p]
-    RaTRb = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            RaTRb[i, j] = Ra_[0, i] * Rb_[0, j] + Ra_[1, i] * Rb_[1, j] + Ra_[2, i] * Rb_[2, j]
-    Nm = np.empty((3, 3))
-    Mm = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            Nm[i, j] = RaTRb[i, j] * sb[p, j] / sa[p, i]
-            Mm[i, j] = RaTRb[i, j] * (sa[p, i] / sb[p, j])
-    Q = np.empty((3, 3))
-    _gram3(Nm, Q)
-    r = np.empty(3)
-    c = np.empty(3)
-    for i in range(3):
-        r[i] = cb[p, i] - ca[p, i]
-    for i in range(3):
-        c[i] = (Ra_[0, i] * r[0] + Ra_[1, i] * r[1] + Ra_[2, i] * r[2]) / sa[p, i]
-    det = ((sb[p, 0] * sb[p, 1] * sb[p, 2]) / (sa[p, 0] * sa[p, 1] * sa[p, 2])) ** 2
-    adjQ = np.empty((3, 3))
-    _gram3(Mm, adjQ)
-    for i in range(3):
-        for j in range(3):
-            adjQ[i, j] = det * adjQ[i, j]
+    A = _mat(Ra, p)
+    sa0, sa1, sa2 = sa[p, 0], sa[p, 1], sa[p, 2]
+    sb0, sb1, sb2 = sb[p, 0], sb[p, 1], sb[p, 2]
+    M = _mtm(A, _mat(Rb, p))  # R_aᵀ R_b
+    # Q' = N Nᵀ, N = S_a⁻¹ R_aᵀ R_b S_b; adj Q' = det Q' · M' M'ᵀ, M' = S_a R_aᵀ R_b S_b⁻¹.
+    Q = _gram(
+        (
+            M[0] * sb0 / sa0, M[1] * sb1 / sa0, M[2] * sb2 / sa0,
+            M[3] * sb0 / sa1, M[4] * sb1 / sa1, M[5] * sb2 / sa1,
+            M[6] * sb0 / sa2, M[7] * sb1 / sa2, M[8] * sb2 / sa2,
+        )
+    )  # fmt: skip
+    det = (sb0 * sb1 * sb2) / (sa0 * sa1 * sa2)
+    det = det * det
+    G = _gram(
+        (
+            M[0] * (sa0 / sb0), M[1] * (sa0 / sb1), M[2] * (sa0 / sb2),
+            M[3] * (sa1 / sb0), M[4] * (sa1 / sb1), M[5] * (sa1 / sb2),
+            M[6] * (sa2 / sb0), M[7] * (sa2 / sb1), M[8] * (sa2 / sb2),
+        )
+    )  # fmt: skip
+    adjQ = _scale(det, G)
+    r0, r1, r2 = cb[p, 0] - ca[p, 0], cb[p, 1] - ca[p, 1], cb[p, 2] - ca[p, 2]
+    c0 = (A[0] * r0 + A[3] * r1 + A[6] * r2) / sa0
+    c1 = (A[1] * r0 + A[4] * r1 + A[7] * r2) / sa1
+    c2 = (A[2] * r0 + A[5] * r1 + A[8] * r2) / sa2
     # q(μ) = −μ⁴ + (1+t1−k0)μ³ − (t1+t2+k1)μ² + (t2+t3−k2)μ − t3 (σ = 1).
-    k0 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2]
-    t1 = Q[0, 0] + Q[1, 1] + Q[2, 2]
-    t2 = adjQ[0, 0] + adjQ[1, 1] + adjQ[2, 2]
+    k0 = c0 * c0 + c1 * c1 + c2 * c2
+    t1 = Q[0] + Q[4] + Q[8]
+    t2 = adjQ[0] + adjQ[4] + adjQ[8]
     t3 = det
-    Qc = np.empty(3)
-    aQc = np.empty(3)
-    for i in range(3):
-        Qc[i] = Q[i, 0] * c[0] + Q[i, 1] * c[1] + Q[i, 2] * c[2]
-        aQc[i] = adjQ[i, 0] * c[0] + adjQ[i, 1] * c[1] + adjQ[i, 2] * c[2]
-    k1 = (c[0] * Qc[0] + c[1] * Qc[1] + c[2] * Qc[2]) - t1 * k0
-    k2 = c[0] * aQc[0] + c[1] * aQc[1] + c[2] * aQc[2]
-    coef = np.empty(5)
-    coef[0] = -1.0
-    coef[1] = 1 + t1 - k0
-    coef[2] = -(t1 + t2 + k1)
-    coef[3] = t2 + t3 - k2
-    coef[4] = -t3
-    # Smallest real critical point μ* (0 if not negative) and q(μ*): separated iff q(μ*) > 0.
-    crit = _smallest_real_root_cubic(4 * coef[0], 3 * coef[1], 2 * coef[2], coef[3])
-    if not (math.isfinite(crit) and crit < 0):
-        crit = 0.0
-    ms = crit
-    qs = _horner(coef, 5, ms)[0]
+    Qc = _mv(Q, c0, c1, c2)
+    aQc = _mv(adjQ, c0, c1, c2)
+    k1 = (c0 * Qc[0] + c1 * Qc[1] + c2 * Qc[2]) - t1 * k0
+    k2 = c0 * aQc[0] + c1 * aQc[1] + c2 * aQc[2]
+    coef = (-1.0, 1 + t1 - k0, -(t1 + t2 + k1), t2 + t3 - k2, -t3)
+    # Smallest real critical point μ* (0 if not negative); separated iff q(μ*) > 0.
+    ms = _smallest_real_root_cubic(4 * coef[0], 3 * coef[1], 2 * coef[2], coef[3])
+    if not (math.isfinite(ms) and ms < 0):
+        ms = 0.0
+    qs = _horner(coef, ms)[0]
     if not qs > 0:
         _zero_row(p, value, d_ca, d_wa, d_cb, d_wb)
         return
     # First Newton guesses μ* ∓ sqrt(2 q* / |q''(μ*)|) (exact for a parabola).
-    d2 = np.empty(3)
-    d2[0] = 12 * coef[0]
-    d2[1] = 6 * coef[1]
-    d2[2] = 2 * coef[2]
-    aq2 = abs(_horner(d2, 3, ms)[0])
+    aq2 = abs(_horner((12 * coef[0], 6 * coef[1], 2 * coef[2]), ms)[0])
     if aq2 < 1e-300:
         aq2 = 1e-300
     h = math.sqrt(2 * qs / aq2)
@@ -378,59 +433,53 @@ def barrier_row_3d(p, ca, Ra, sa, cb, Rb, sb, value, d_ca, d_wa, d_cb, d_wb):
         if x > lo or math.isnan(x):
             lo = x
     lo = -(1 + lo)
-    x2 = ms + h if h < 0.25 * abs(ms) else 0.0
-    mu2 = _root_scalar(coef, 5, ms, 0.0, x2)
-    mu1 = _root_scalar(coef, 5, lo, ms, ms - h)
-    value[p] = (mu1 - mu2) ** 2 / (mu1 * mu2)
+    mu2 = _root_scalar(coef, ms, 0.0, ms + h if h < 0.25 * abs(ms) else 0.0)
+    mu1 = _root_scalar(coef, lo, ms, ms - h)
+    gap = mu1 - mu2
+    value[p] = gap * gap / (mu1 * mu2)
     # r = μ1/μ2 + μ2/μ1 − 2; dμ_i = −σ ∂p(μ_i) / q'(μ_i) (implicit function theorem).
-    w1 = -(1 / mu2 - mu2 / mu1**2) / _horner(coef, 5, mu1)[1]
-    w2 = -(1 / mu1 - mu1 / mu2**2) / _horner(coef, 5, mu2)[1]
+    mu1s, mu2s = mu1 * mu1, mu2 * mu2
+    w1 = -(1 / mu2 - mu2 / mu1s) / _horner(coef, mu1)[1]
+    w2 = -(1 / mu1 - mu1 / mu2s) / _horner(coef, mu2)[1]
     m1 = w1 + w2
     m2 = w1 * mu1 + w2 * mu2
-    m3 = w1 * mu1**2 + w2 * mu2**2
-    m4 = w1 * mu1**3 + w2 * mu2**3
+    m3 = w1 * mu1s + w2 * mu2s
+    m4 = w1 * (mu1s * mu1) + w2 * (mu2s * mu2)
     pt1, pt2, pt3 = m4 - m3, m2 - m3, m2 - m1
     pk0, pk1, pk2 = -m4, -m3, -m2
     # H = ∂p/∂t1 I + ∂p/∂t2 (t1 I − Q) + ∂p/∂t3 adj Q + ∂p/∂k1 (c cᵀ − k0 I)
     #   + ∂p/∂k2 (adj(Q + c cᵀ) − adj Q).
-    QccT = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            QccT[i, j] = Q[i, j] + c[i] * c[j]
-    cofQc = np.empty((3, 3))
-    _cof3(QccT, cofQc)
-    H = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            H[i, j] = (
-                (pt3 - pk2) * adjQ[i, j] - pt2 * Q[i, j] + pk1 * (c[i] * c[j]) + pk2 * cofQc[i, j]
-            )
+    ccT = (
+        c0 * c0, c0 * c1, c0 * c2,
+        c1 * c0, c1 * c1, c1 * c2,
+        c2 * c0, c2 * c1, c2 * c2,
+    )  # fmt: skip
+    H3 = _comb(pt3 - pk2, adjQ, -pt2, Q, pk1, ccT)
+    K = _cof3(_add(Q, ccT))
     diag = pt1 + pt2 * t1 - pk1 * k0
-    for i in range(3):
-        H[i, i] += diag
+    H = (
+        H3[0] + pk2 * K[0] + diag, H3[1] + pk2 * K[1], H3[2] + pk2 * K[2],
+        H3[3] + pk2 * K[3], H3[4] + pk2 * K[4] + diag, H3[5] + pk2 * K[5],
+        H3[6] + pk2 * K[6], H3[7] + pk2 * K[7], H3[8] + pk2 * K[8] + diag,
+    )  # fmt: skip
     # Back to the world: Q_b G_b = R_a (S_a Q' H S_a⁻¹) R_aᵀ; axial(R X Rᵀ) = R axial(X).
-    X = np.empty((3, 3))
+    X = _mm(Q, H)
+    ax0 = 2.0 * (X[5] * (sa1 / sa2) - X[7] * (sa2 / sa1))
+    ax1 = 2.0 * (X[6] * (sa2 / sa0) - X[2] * (sa0 / sa2))
+    ax2 = 2.0 * (X[1] * (sa0 / sa1) - X[3] * (sa1 / sa0))
+    h0 = (2 * pk0 * c0 + pk1 * (2 * Qc[0] - 2 * t1 * c0) + 2 * pk2 * aQc[0]) / sa0
+    h1 = (2 * pk0 * c1 + pk1 * (2 * Qc[1] - 2 * t1 * c1) + 2 * pk2 * aQc[1]) / sa1
+    h2 = (2 * pk0 * c2 + pk1 * (2 * Qc[2] - 2 * t1 * c2) + 2 * pk2 * aQc[2]) / sa2
+    wb = _mv(A, ax0, ax1, ax2)
+    gb = _mv(A, h0, h1, h2)
     for i in range(3):
-        for j in range(3):
-            X[i, j] = (Q[i, 0] * H[0, j] + Q[i, 1] * H[1, j] + Q[i, 2] * H[2, j]) * (
-                sa[p, i] / sa[p, j]
-            )
-    ax0 = 2.0 * (X[1, 2] - X[2, 1])
-    ax1 = 2.0 * (X[2, 0] - X[0, 2])
-    ax2 = 2.0 * (X[0, 1] - X[1, 0])
-    hs = np.empty(3)
-    for i in range(3):
-        hs[i] = (2 * pk0 * c[i] + pk1 * (2 * Qc[i] - 2 * t1 * c[i]) + 2 * pk2 * aQc[i]) / sa[p, i]
-    for i in range(3):
-        wb = Ra_[i, 0] * ax0 + Ra_[i, 1] * ax1 + Ra_[i, 2] * ax2
-        cbg = Ra_[i, 0] * hs[0] + Ra_[i, 1] * hs[1] + Ra_[i, 2] * hs[2]
-        d_wb[p, i] = wb
-        d_cb[p, i] = cbg
-        d_ca[p, i] = -cbg
+        d_wb[p, i] = wb[i]
+        d_cb[p, i] = gb[i]
+        d_ca[p, i] = -gb[i]
     # Rigid invariance: d_wa = −d_wb − r × d_cb.
-    d_wa[p, 0] = -d_wb[p, 0] - (r[1] * d_cb[p, 2] - r[2] * d_cb[p, 1])
-    d_wa[p, 1] = -d_wb[p, 1] - (r[2] * d_cb[p, 0] - r[0] * d_cb[p, 2])
-    d_wa[p, 2] = -d_wb[p, 2] - (r[0] * d_cb[p, 1] - r[1] * d_cb[p, 0])
+    d_wa[p, 0] = -wb[0] - (r1 * gb[2] - r2 * gb[1])
+    d_wa[p, 1] = -wb[1] - (r2 * gb[0] - r0 * gb[2])
+    d_wa[p, 2] = -wb[2] - (r0 * gb[1] - r1 * gb[0])
     _finite_row(p, value, d_ca, d_wa, d_cb, d_wb)
 
 
@@ -457,3 +506,12 @@ def pair_barriers(ca, Ra, sa, cb, Rb, sb):
         else:
             barrier_row_3d(p, ca, Ra, sa, cb, Rb, sb, value, d_ca, d_wa, d_cb, d_wb)
     return value, d_ca, d_wa, d_cb, d_wb
+
+
+def pair_barrier_compiled(ca, Ra, sa, cb, Rb, sb) -> Barrier:
+    """``pair_barrier(..., kind="auto")`` through the compiled rows, from Python.
+
+    Same inputs (single poses broadcast) and the same :class:`~ltlabs.geometry.Barrier`.
+    """
+    pose = [np.ascontiguousarray(x, dtype=np.float64) for x in _pairs(ca, Ra, sa, cb, Rb, sb)]
+    return Barrier(*pair_barriers(*pose))
