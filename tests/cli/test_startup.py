@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-HEAVY = ("matplotlib", "scipy.integrate", "PIL")
+HEAVY = ("matplotlib", "scipy.integrate", "PIL", "numba")
 
 
 def modules_after(command: str) -> set[str]:
