@@ -5,6 +5,12 @@ controller's operating regime), vectorised over 1, 100 and 10,000 pairs; each fi
 of several repeats (wall clock). coal's signed distance (no gradient, one pair per call) is
 timed in the same run for scale. If ``benchmarks/kinematics_bench.py`` exists, its figures are
 printed after these.
+
+The second table compares the numpy reference with the compiled rows of
+:mod:`ltlabs.geometry.compiled` (numba) at the sizes a controller meets (P = 1, 6, 50, 500):
+called from Python (``pair_barriers``, numba's dispatch included) and from compiled code, the way
+the team kernel calls ``barrier_row_2d/3d`` (a jitted loop over the rows into preallocated
+arrays). numba's compile (or cache load) happens before the clock starts and is timed apart.
 """
 
 from __future__ import annotations
@@ -19,6 +25,7 @@ import numpy as np
 from ltlabs.geometry import pair_barrier, pair_separated
 
 SIZES = (1, 100, 10_000)
+COMPILED_SIZES = (1, 6, 50, 500)
 CASES = (  # (label, dim, kind); the defaults first
     ("2D auto  (paper Σδ(Δ), gated)", 2, "auto"),
     ("3D auto  (pencil root gap)   ", 3, "auto"),
@@ -108,6 +115,63 @@ def bench_geometry() -> list[str]:
     return lines
 
 
+def bench_compiled() -> list[str]:
+    """numpy vs compiled µs per pair (value + all four gradients), compile excluded."""
+    t0 = time.perf_counter()
+    from numba import njit
+
+    from ltlabs.geometry import compiled
+
+    @njit(cache=True)
+    def rows_2d(reps, ca, Ra, sa, cb, Rb, sb, value, d_ca, d_wa, d_cb, d_wb):
+        for _ in range(reps):
+            for p in range(ca.shape[0]):
+                compiled.barrier_row_2d(p, ca, Ra, sa, cb, Rb, sb, value, d_ca, d_wa, d_cb, d_wb)
+
+    @njit(cache=True)
+    def rows_3d(reps, ca, Ra, sa, cb, Rb, sb, value, d_ca, d_wa, d_cb, d_wb):
+        for _ in range(reps):
+            for p in range(ca.shape[0]):
+                compiled.barrier_row_3d(p, ca, Ra, sa, cb, Rb, sb, value, d_ca, d_wa, d_cb, d_wb)
+
+    t_import = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    for d, rows in ((2, rows_2d), (3, rows_3d)):
+        pose = [np.ascontiguousarray(x) for x in separated_pairs(2, d, seed=1)]
+        rows(1, *pose, *compiled.pair_barriers(*pose))
+    t_compile = time.perf_counter() - t0
+    lines = [
+        "",
+        "numpy vs compiled (numba), µs per pair, value + gradients (best of 5); random separated "
+        "pairs",
+        f"{'':34s}" + "".join(f"{f'P={P:,}':>10s}" for P in COMPILED_SIZES),
+    ]
+    for d, rows in ((2, rows_2d), (3, rows_3d)):
+        table: dict[str, list[float]] = {"numpy pair_barrier": [], "compiled, from Python": []}
+        table["compiled, from compiled code"] = []
+        for P in COMPILED_SIZES:
+            pose = [np.ascontiguousarray(x) for x in separated_pairs(P, d, seed=P + 10 * d)]
+            out = compiled.pair_barriers(*pose)
+            table["numpy pair_barrier"].append(
+                _best_us_per_pair(lambda p=pose: pair_barrier(*p), P)
+            )
+            table["compiled, from Python"].append(
+                _best_us_per_pair(lambda p=pose: compiled.pair_barriers(*p), P)
+            )
+            # Repeated inside the jitted loop: no Python dispatch in the figure.
+            reps = max(1, 2000 // P)
+            table["compiled, from compiled code"].append(
+                _best_us_per_pair(lambda p=pose, o=out, f=rows, n=reps: f(n, *p, *o), P * reps)
+            )
+        for label, row in table.items():
+            lines.append(f"{f'{d}D {label}':34s}" + "".join(f"{x:10.3f}" for x in row))
+    lines.append(
+        f"(not timed above: importing numba + ltlabs.geometry.compiled {t_import:.2f} s, "
+        f"compiling or loading the cached rows {t_compile:.2f} s)"
+    )
+    return lines
+
+
 def _kinematics_lines() -> list[str]:
     path = pathlib.Path(__file__).with_name("kinematics_bench.py")
     if not path.exists():
@@ -124,6 +188,8 @@ def _kinematics_lines() -> list[str]:
 
 def main() -> int:
     for line in bench_geometry():
+        print(line)
+    for line in bench_compiled():
         print(line)
     for line in _kinematics_lines():
         print(line)
