@@ -29,7 +29,7 @@ from numba import njit
 
 from ltlabs.geometry.barriers import Barrier, _pairs
 
-_JIT = {"cache": True, "error_model": "numpy"}
+_jit = njit(cache=True, error_model="numpy")
 _BIG = np.finfo(np.float64).max
 _TWO_PI_3 = 2.0 * np.pi / 3.0
 
@@ -37,7 +37,7 @@ _TWO_PI_3 = 2.0 * np.pi / 3.0
 # ------------------------------------------------------- 3×3 matrices as row-major 9-tuples
 
 
-@njit(**_JIT)
+@_jit
 def _mat(X, p):
     """Row p of a (P,3,3) array as a 9-tuple."""
     return (
@@ -47,7 +47,7 @@ def _mat(X, p):
     )  # fmt: skip
 
 
-@njit(**_JIT)
+@_jit
 def _mm(A, B):
     """A B."""
     return (
@@ -63,7 +63,7 @@ def _mm(A, B):
     )
 
 
-@njit(**_JIT)
+@_jit
 def _mtm(A, B):
     """Aᵀ B."""
     return (
@@ -79,7 +79,7 @@ def _mtm(A, B):
     )
 
 
-@njit(**_JIT)
+@_jit
 def _gram(M):
     """M Mᵀ (``_linalg.gram``)."""
     g00 = M[0] * M[0] + M[1] * M[1] + M[2] * M[2]
@@ -91,7 +91,7 @@ def _gram(M):
     return (g00, g01, g02, g01, g11, g12, g02, g12, g22)
 
 
-@njit(**_JIT)
+@_jit
 def _mv(A, v0, v1, v2):
     """A v."""
     return (
@@ -101,7 +101,7 @@ def _mv(A, v0, v1, v2):
     )
 
 
-@njit(**_JIT)
+@_jit
 def _cof3(X):
     """Cofactor matrix (``_linalg.cof3``; symmetric stays symmetric)."""
     a, b, c, d, e, f, g, h, i = X
@@ -112,7 +112,7 @@ def _cof3(X):
     )  # fmt: skip
 
 
-@njit(**_JIT)
+@_jit
 def _inner(X, Y):
     """Frobenius inner product ⟨X, Y⟩."""
     return (
@@ -122,7 +122,7 @@ def _inner(X, Y):
     )  # fmt: skip
 
 
-@njit(**_JIT)
+@_jit
 def _add(X, Y):
     return (
         X[0] + Y[0], X[1] + Y[1], X[2] + Y[2],
@@ -131,7 +131,7 @@ def _add(X, Y):
     )  # fmt: skip
 
 
-@njit(**_JIT)
+@_jit
 def _scale(x, X):
     return (
         x * X[0], x * X[1], x * X[2],
@@ -140,7 +140,7 @@ def _scale(x, X):
     )  # fmt: skip
 
 
-@njit(**_JIT)
+@_jit
 def _comb(x, X, y, Y, z, Z):
     """x X + y Y + z Z, entry by entry, summed left to right."""
     return (
@@ -155,7 +155,7 @@ def _comb(x, X, y, Y, z, Z):
 # ------------------------------------------------------------------ scalar root finding
 
 
-@njit(**_JIT)
+@_jit
 def _horner(coef, x):
     """Value and derivative at x of the polynomial ``coef`` (a tuple, highest degree first)."""
     f = coef[0]
@@ -166,7 +166,7 @@ def _horner(coef, x):
     return f, df
 
 
-@njit(**_JIT)
+@_jit
 def _root_scalar(coef, lo, hi, x):
     """Safeguarded Newton root of ``coef`` in (lo, hi) where it changes sign: a step that
     leaves the bracket bisects instead; stops one step after a step ≤ 1e-9 |x|
@@ -200,7 +200,7 @@ def _root_scalar(coef, lo, hi, x):
     return x
 
 
-@njit(**_JIT)
+@_jit
 def _smallest_real_root_cubic(a, b, c, d):
     """Smallest real root of a x³ + b x² + c x + d (``_linalg.smallest_real_root_cubic``):
     trigonometric form for three real roots, Cardano for one, then two Newton steps."""
@@ -233,14 +233,14 @@ def _smallest_real_root_cubic(a, b, c, d):
 # ------------------------------------------------------------------------ row outputs
 
 
-@njit(**_JIT)
+@_jit
 def _clean(g, p):
     for k in range(g.shape[1]):
         if not math.isfinite(g[p, k]):
             g[p, k] = 0.0
 
 
-@njit(**_JIT)
+@_jit
 def _finite_row(p, value, d_ca, d_wa, d_cb, d_wb):
     """``barriers._finite`` on row p: NaN value → 0, +inf → largest float, −inf → 0; every
     non-finite gradient entry → 0."""
@@ -255,7 +255,7 @@ def _finite_row(p, value, d_ca, d_wa, d_cb, d_wb):
     _clean(d_wb, p)
 
 
-@njit(**_JIT)
+@_jit
 def _zero_row(p, value, d_ca, d_wa, d_cb, d_wb):
     value[p] = 0.0
     d_ca[p, :] = 0.0
@@ -267,7 +267,7 @@ def _zero_row(p, value, d_ca, d_wa, d_cb, d_wb):
 # ------------------------------------------------------------------------------ 2D
 
 
-@njit(**_JIT)
+@_jit
 def _unit_side(c0, c1, o0, o1, s0, s1, R00, R01, R10, R11, inv):
     """One ellipse of the unit pair (``barriers._unit_pairs``): centre (c − o)/L, shape
     Q = R diag((s/L)²) Rᵀ (entry by entry as ``gram``), and its dual
@@ -289,7 +289,7 @@ def _unit_side(c0, c1, o0, o1, s0, s1, R00, R01, R10, R11, inv):
     return x0, x1, q00, q01, q11, D
 
 
-@njit(**_JIT)
+@_jit
 def _dual_pose_grad2(f, G, g, q00, q01, q11, x0, x1, L, d_c, d_w, p):
     """Pose gradient of ⟨f G, dD⟩ + ⟨g Q⁻¹, dQ⟩ of a planar dual D (``barriers._dual_pose_grad``):
     d_c = −2 (G11 c + g12) / L (back from unit-pair coordinates), d_w = 2 axial(Q (G11 + g Q⁻¹))."""
@@ -306,7 +306,7 @@ def _dual_pose_grad2(f, G, g, q00, q01, q11, x0, x1, L, d_c, d_w, p):
     d_w[p, 0] = 2.0 * ((q00 * g01 + q01 * g11) - (q01 * g00 + q11 * g10))
 
 
-@njit(**_JIT)
+@_jit
 def barrier_row_2d(p, ca, Ra, sa, cb, Rb, sb, value, d_ca, d_wa, d_cb, d_wb):
     """Row p of ``pair_barrier(..., kind="auto")`` in 2D: δ(Δ) gated by the exact test.
 
@@ -369,7 +369,7 @@ def barrier_row_2d(p, ca, Ra, sa, cb, Rb, sb, value, d_ca, d_wa, d_cb, d_wb):
 # ------------------------------------------------------------------------------ 3D
 
 
-@njit(**_JIT)
+@_jit
 def barrier_row_3d(p, ca, Ra, sa, cb, Rb, sb, value, d_ca, d_wa, d_cb, d_wb):
     """Row p of ``pair_barrier(..., kind="auto")`` in 3D: the pencil barrier.
 
@@ -486,7 +486,7 @@ def barrier_row_3d(p, ca, Ra, sa, cb, Rb, sb, value, d_ca, d_wa, d_cb, d_wb):
 # ------------------------------------------------------------------------------ batch
 
 
-@njit(**_JIT)
+@_jit
 def pair_barriers(ca, Ra, sa, cb, Rb, sb):
     """(value, d_ca, d_wa, d_cb, d_wb) of P pairs, row by row; the dimension from ``ca``.
 
