@@ -122,19 +122,19 @@ def bench_compiled() -> list[str]:
 
     from ltlabs.geometry import compiled
 
-    @njit(cache=True)
+    @njit  # not cached: numba's cache would keep old rows after compiled.py changes
     def rows_2d(reps, ca, Ra, sa, cb, Rb, sb, value, d_ca, d_wa, d_cb, d_wb):
         for _ in range(reps):
             for p in range(ca.shape[0]):
                 compiled.barrier_row_2d(p, ca, Ra, sa, cb, Rb, sb, value, d_ca, d_wa, d_cb, d_wb)
 
-    @njit(cache=True)
+    @njit  # not cached: numba's cache would keep old rows after compiled.py changes
     def rows_3d(reps, ca, Ra, sa, cb, Rb, sb, value, d_ca, d_wa, d_cb, d_wb):
         for _ in range(reps):
             for p in range(ca.shape[0]):
                 compiled.barrier_row_3d(p, ca, Ra, sa, cb, Rb, sb, value, d_ca, d_wa, d_cb, d_wb)
 
-    t_import = time.perf_counter() - t0
+    t_import = time.perf_counter() - t0  # the loops above are compiled below, with the rows
     t0 = time.perf_counter()
     for d, rows in ((2, rows_2d), (3, rows_3d)):
         pose = [np.ascontiguousarray(x) for x in separated_pairs(2, d, seed=1)]
