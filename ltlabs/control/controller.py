@@ -197,6 +197,7 @@ class TeamController:
         # Λ_i(q) q̇_i: λ_i I, capped along light modes (ltlabs.control.scaling)
         self.damping = TeamDamping(self.robots, g.lambda_, g.damping_rate_cap, self.q_off)
         self.goals = [np.zeros(n) for n in self.n]
+        self._kernel = None  # the compiled evaluation, built on first use
         self.set_round(None, None, None)
 
     # ------------------------------------------------------------------ team constants
@@ -329,6 +330,8 @@ class TeamController:
         self.goal_all = np.concatenate(self.goals)
         self._set_round_lengths(targets, q_start)
         self._set_avoided_regions(sources, targets)
+        if self._kernel is not None:
+            self._kernel.set_round()
 
     def _set_round_lengths(self, targets, q_start):
         g = self.gains
@@ -397,13 +400,33 @@ class TeamController:
         return np.log(f), (fp / f) * (-2.0 / d2) * e
 
     # ------------------------------------------------------------------ team evaluation
-    def evaluate(self, q, dq, c_hat, *, kin=None) -> TeamEval:
-        """τ_i and ĉ̇_i of every agent (eq. control law, eq. adaptation law), batched.
+    def evaluate(self, q, dq, c_hat) -> TeamEval:
+        """τ_i and ĉ̇_i of every agent (eq. control law, eq. adaptation law), batched: the
+        compiled kernel (:mod:`ltlabs.control.kernel`, numba, imported on first use).
 
         Parameters
         ----------
         q, dq : list of (n_i,) arrays
         c_hat : (N,) array
+        """
+        return self.evaluate_state(np.concatenate(q), np.concatenate(dq), c_hat)
+
+    def evaluate_state(self, q_all, v_all, c_hat) -> TeamEval:
+        """:meth:`evaluate` from team vectors q (Σ n_i,), q̇ (Σ n_i,) and ĉ (N,)."""
+        if self._kernel is None:
+            from ltlabs.control.kernel import TeamKernel
+
+            self._kernel = TeamKernel(self)
+        return self._kernel.evaluate(q_all, v_all, c_hat)
+
+    def evaluate_reference(self, q, dq, c_hat, *, kin=None) -> TeamEval:
+        """The same as :meth:`evaluate` in numpy (the reference the kernel is tested against).
+
+        Parameters
+        ----------
+        q, dq : list of (n_i,) arrays
+        c_hat : (N,) array
+        kin : list of ``Robot.kinematics`` results, optional (else computed here)
         """
         g, N = self.gains, self.N
         if kin is None:

@@ -111,8 +111,8 @@ class TeamODE:
         the monitors ask again for the state the integrator just evaluated)."""
         if self.last_y is not None and np.array_equal(y, self.last_y):
             return self.last_eval
-        q, dq, c_hat = self.unpack(y)
-        ev = self.ctrl.evaluate(q, dq, c_hat)
+        nq, N = self.nq, self.N
+        ev = self.ctrl.evaluate_state(y[:nq], y[nq : 2 * nq], y[2 * nq : 2 * nq + N])
         self.last_y = np.array(y, copy=True)
         self.last_eval = ev
         return ev
@@ -126,8 +126,8 @@ class TeamODE:
         if noise is None:
             ev = self.evaluate(y)
         else:  # the controller reads noisy positions; the plant moves with the true ones
-            _, dq, c_hat = self.unpack(y)
-            ev = self.ctrl.evaluate(self.ctrl.split(y[: self.nq] + noise), dq, c_hat)
+            nq, N = self.nq, self.N
+            ev = self.ctrl.evaluate_state(y[:nq] + noise, y[nq : 2 * nq], y[2 * nq : 2 * nq + N])
         nq, off = self.nq, self.ctrl.q_off
         out = np.empty_like(y)
         out[:nq] = y[nq : 2 * nq]

@@ -309,9 +309,9 @@ def test_kd_tree_sensing_equals_all_pairs():
     rng = np.random.default_rng(3)
     dq = [rng.normal(size=x.size) for x in q]
     c_hat = rng.uniform(0, 1, ctrl.N)
-    dense = ctrl.evaluate(q, dq, c_hat)
+    dense = ctrl.evaluate_reference(q, dq, c_hat)
     ctrl.use_tree = True
-    tree = ctrl.evaluate(q, dq, c_hat)
+    tree = ctrl.evaluate_reference(q, dq, c_hat)
     assert np.array_equal(dense.sensed_pairs, tree.sensed_pairs)
     assert np.array_equal(dense.tau_all, tree.tau_all)
     # brute force over random base clouds, agents at the sensing boundary included

@@ -1,0 +1,591 @@
+"""The whole team's controller evaluation (``TeamController.evaluate``) as compiled numba calls.
+
+The same law as the numpy reference (``TeamController.evaluate_reference``), in the same named
+steps, each a small ``@njit`` function:
+
+1. ``team_kinematics_into`` (:mod:`ltlabs.robots.compiled`): link frames and Jacobians;
+2. :func:`base_positions`, :func:`sense`: p_Bi and the agent pairs within d_con_ij (all pairs:
+   N(N−1)/2 distance tests cost less than a k-d tree query below a few hundred agents);
+3. :func:`near_rows`: the acting pair factors (link pairs of sensed agents, own monitored pairs,
+   link–region pairs closer than their activation distance), gathered as barrier rows;
+4. the barrier Δ of every row with its pose gradients (the geometry layer's ``pair_barrier``:
+   compiled per-row functions when ``ltlabs.geometry.compiled`` provides them, else the numpy
+   ``pair_barrier`` between two compiled calls);
+5. :func:`pair_factors`: ln F and its gradients (``control/dbar.py:pair_log_factors``);
+6. :func:`base_factors`: workspace and connectivity factors; manipulability (computed by the
+   robot in Python for the agents where det J Jᵀ varies, passed in);
+7. :func:`navigation_values`: φ_i and its partials (``control/navigation.py``, same Horner form);
+8. :func:`beta_gradient`: Σ_j w_j ∇_{q_i} ln β_j through the base coordinates and the Jacobians;
+9. :func:`control_law`: τ (eq. control law, the λ I part of the damping) and ĉ̇ (eq. adaptation
+   law). The capped damping of light modes and gravity (3-D) are Pinocchio calls and are added
+   by the caller.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ltlabs.robots.compiled import team_kinematics_into
+
+NEG_INF = -np.inf
+
+
+# ---------------------------------------------------------------------------- saturations
+@njit(cache=True, inline="always")
+def phi_a(u):
+    """Cubic saturation 1 − (1 − u)³ on [0, 1] and its slope (``control/saturation.py``)."""
+    if u < 0.0:
+        return 0.0, 0.0
+    w = min(max(1.0 - u, 0.0), 1.0)
+    return 1.0 - w * w * w, 3.0 * w * w
+
+
+@njit(cache=True, inline="always")
+def phi_c(u):
+    """Quintic smoothstep clipped to [0, 1] and its slope (``control/saturation.py``)."""
+    u = min(max(u, 0.0), 1.0)
+    return u * u * u * (10.0 - 15.0 * u + 6.0 * u * u), 30.0 * u * u * (1.0 - u) * (1.0 - u)
+
+
+# ---------------------------------------------------------------------------- 2. sensing
+@njit(cache=True)
+def base_positions(q_all, q_off, base0, base):
+    """p_Bi = (q_i0, q_i1[, base height]) (the robot contract: base coordinates first)."""
+    for i in range(base.shape[0]):
+        for k in range(base.shape[1]):
+            base[i, k] = base0[i, k]
+        base[i, 0] = q_all[q_off[i]]
+        base[i, 1] = q_all[q_off[i] + 1]
+
+
+@njit(cache=True)
+def sense(base, ap_i, ap_j, ap_dcon2, sensed):
+    """Indices (dense order i < j) of the agent pairs within d_con_ij into ``sensed``; count."""
+    S = 0
+    d = base.shape[1]
+    for p in range(len(ap_i)):
+        e2 = 0.0
+        for k in range(d):
+            x = base[ap_i[p], k] - base[ap_j[p], k]
+            e2 += x * x
+        if e2 <= ap_dcon2[p]:
+            sensed[S] = p
+            S += 1
+    return S
+
+
+# ---------------------------------------------------------------------------- 3. near rows
+@njit(cache=True, inline="always")
+def _dist2(c, a, b, d):
+    s = 0.0
+    for k in range(d):
+        x = c[a, k] - c[b, k]
+        s += x * x
+    return s
+
+
+@njit(cache=True)
+def near_rows(centers, d, sensed, S, T, R, rows):
+    """Gather the acting pair factors as rows: link a, link b (−1 for a region row), region (−1
+    for a link row), Δ̄, activation distance, sum of the bounding radii. Returns (P, n_inter,
+    n_link)."""
+    (ap_start, ap_count, inter_a, inter_b, inter_bar, inter_act, inter_rho, inter_act2) = T[0]
+    self_a, self_b, self_bar, self_act, self_rho, self_act2 = T[1]
+    rho = T[2][0]
+    reg_link, reg_k, reg_center, reg_act2, reg_bar, activation, region_r = R
+    row_a, row_b, row_reg, row_bar, row_act, row_rho = rows
+    P = 0
+    for s in range(S):
+        p = sensed[s]
+        for c in range(ap_start[p], ap_start[p] + ap_count[p]):
+            a, b = inter_a[c], inter_b[c]
+            if _dist2(centers, a, b, d) < inter_act2[c]:
+                row_a[P], row_b[P], row_reg[P] = a, b, -1
+                row_bar[P], row_act[P], row_rho[P] = inter_bar[c], inter_act[c], inter_rho[c]
+                P += 1
+    n_inter = P
+    for c in range(len(self_a)):
+        a, b = self_a[c], self_b[c]
+        if _dist2(centers, a, b, d) < self_act2[c]:
+            row_a[P], row_b[P], row_reg[P] = a, b, -1
+            row_bar[P], row_act[P], row_rho[P] = self_bar[c], self_act[c], self_rho[c]
+            P += 1
+    n_link = P
+    for c in range(len(reg_link)):
+        a, k = reg_link[c], reg_k[c]
+        e2 = 0.0
+        for x in range(d):
+            y = centers[a, x] - reg_center[c, x]
+            e2 += y * y
+        if e2 < reg_act2[c]:
+            row_a[P], row_b[P], row_reg[P] = a, -1, k
+            row_bar[P], row_act[P], row_rho[P] = reg_bar[c], activation, rho[a] + region_r[k]
+            P += 1
+    return P, n_inter, n_link
+
+
+@njit(cache=True)
+def gather_rows(P, centers, rotations, semi, region_c, region_r, rows, g):
+    """The barrier inputs of rows [0, P): (ca, Ra, sa, cb, Rb, sb) into the arrays ``g``."""
+    row_a, row_b, row_reg = rows[0], rows[1], rows[2]
+    ca, Ra, sa, cb, Rb, sb = g
+    d = ca.shape[1]
+    for p in range(P):
+        a = row_a[p]
+        for x in range(d):
+            ca[p, x] = centers[a, x]
+            sa[p, x] = semi[a, x]
+            for y in range(d):
+                Ra[p, x, y] = rotations[a, x, y]
+        b = row_b[p]
+        if b >= 0:
+            for x in range(d):
+                cb[p, x] = centers[b, x]
+                sb[p, x] = semi[b, x]
+                for y in range(d):
+                    Rb[p, x, y] = rotations[b, x, y]
+        else:
+            k = row_reg[p]
+            for x in range(d):
+                cb[p, x] = region_c[k, x]
+                sb[p, x] = region_r[k]
+                for y in range(d):
+                    Rb[p, x, y] = 1.0 if x == y else 0.0
+
+
+# ---------------------------------------------------------------------------- 5. pair factors
+@njit(cache=True)
+def pair_factors(P, n_inter, link_agent, rows, g, bar_out, ln_beta, G):
+    """ln F of every row (F = 1 − (1 − φ_a(Δ/Δ̄)) w(gap/a), ``dbar.pair_log_factors``) added to
+    ln β of its agents (an inter-agent row to both); its pose gradients into ``G``."""
+    row_a, row_b = rows[0], rows[1]
+    row_bar, row_act, row_rho = rows[3], rows[4], rows[5]
+    ca, cb = g[0], g[3]
+    value, d_ca, d_wa, d_cb, d_wb = bar_out
+    gca, gwa, gcb, gwb = G
+    d = ca.shape[1]
+    nw = d_wa.shape[1]
+    for p in range(P):
+        dist2 = 0.0
+        for x in range(d):
+            e = ca[p, x] - cb[p, x]
+            dist2 += e * e
+        dist = np.sqrt(dist2)
+        act, rs, bar = row_act[p], row_rho[p], row_bar[p]
+        u = 1.0 if dist >= rs + 2.0 * act else (dist - rs - act) / act
+        s, ds = phi_c(u)
+        w, dw = 1.0 - s, -ds
+        f, fp = phi_a(value[p] / bar)
+        F = 1.0 - (1.0 - f) * w
+        if F > 0.0:
+            ln = np.log(F)
+            k_delta = w * fp / (bar * F)
+            k_gap = -(1.0 - f) * dw / (act * F)
+        else:
+            ln = NEG_INF
+            k_delta = 0.0
+            k_gap = 0.0
+        inv = 1.0 / dist if dist > 0.0 else 1.0
+        for x in range(d):
+            gc = k_gap * (ca[p, x] - cb[p, x]) * inv
+            gca[p, x] = k_delta * d_ca[p, x] + gc
+            gcb[p, x] = k_delta * d_cb[p, x] - gc
+        for x in range(nw):
+            gwa[p, x] = k_delta * d_wa[p, x]
+            gwb[p, x] = k_delta * d_wb[p, x]
+        ln_beta[link_agent[row_a[p]]] += ln
+        if p < n_inter:
+            ln_beta[link_agent[row_b[p]]] += ln
+
+
+# ---------------------------------------------------------------------------- 6. base factors
+@njit(cache=True)
+def base_factors(base, ws_R2, conn_i, conn_j, conn_d2, ln_beta, G_own, G_conn):
+    """ln β_iw (workspace) and ln β_{ij,c} (connectivity) added to ln β; their base gradients."""
+    N, d = base.shape
+    for i in range(N):
+        b2 = 0.0
+        for x in range(d):
+            b2 += base[i, x] * base[i, x]
+        val = 1.0 - b2 / ws_R2[i]
+        if val > 0.0:
+            ln_beta[i] += np.log(val)
+            k = -2.0 / (ws_R2[i] * val)
+        else:
+            ln_beta[i] += NEG_INF
+            k = 0.0
+        for x in range(d):
+            G_own[i, x] = k * base[i, x]
+    for c in range(len(conn_i)):
+        i, j = conn_i[c], conn_j[c]
+        e2 = 0.0
+        for x in range(d):
+            e = base[i, x] - base[j, x]
+            e2 += e * e
+        fc, fpc = phi_c(1.0 - e2 / conn_d2[c])
+        if fc > 0.0:
+            ln_beta[i] += np.log(fc)
+            k = fpc / fc * (-2.0 / conn_d2[c])
+        else:
+            ln_beta[i] += NEG_INF
+            k = 0.0
+        for x in range(d):
+            G_conn[c, x] = k * (base[i, x] - base[j, x])
+
+
+# ---------------------------------------------------------------------------- 7. navigation
+@njit(cache=True)
+def navigation_values(gamma, beta, k, rho, E0, phi, dphi_dg, dphi_db):
+    """φ_i, ∂φ/∂γ, ∂φ/∂β (``control/navigation.py``; inf and zero derivatives where β ≤ 0)."""
+    k_int = k == np.floor(k) and k >= 1.0
+    for i in range(len(gamma)):
+        g = gamma[i]
+        if not beta[i] > 0.0:
+            phi[i], dphi_dg[i], dphi_db[i] = np.inf, 0.0, 0.0
+            continue
+        b = beta[i]
+        s = (g**k + rho * b) ** (1.0 / k)
+        if k_int:
+            # s − γ = ρβ / Σ_{m<k} s^{k−1−m} γ^m (Horner in s): no cancellation when γ^k ≫ ρβ
+            total, g_m = 0.0, 1.0
+            for _ in range(int(k)):
+                total = total * s + g_m
+                g_m = g_m * g
+            D = rho * b / total
+        else:
+            D = s - g
+        s_1k = s ** (1.0 - k)
+        ds_dg = g ** (k - 1.0) * s_1k
+        ds_db = (rho / k) * s_1k
+        phi[i] = E0[i] * g / D
+        dphi_dg[i] = E0[i] * (s - g * ds_dg) / (D * D)
+        dphi_db[i] = -E0[i] * g * ds_db / (D * D)
+
+
+# ---------------------------------------------------------------------------- 8. β gradient
+@njit(cache=True)
+def beta_gradient(w, q_off, l_off, link_agent, G_own, G_conn, conn_i, conn_j, man_grad, pairs, grad):
+    """Σ_j w_j ∇_{q_i} ln β_j of every agent into ``grad``: base factors through the base
+    coordinates, manipulability, and the pair factors through the link frame Jacobians."""
+    N = len(w)
+    for i in range(N):
+        o = q_off[i]
+        grad[o] += w[i] * G_own[i, 0]
+        grad[o + 1] += w[i] * G_own[i, 1]
+        for c in range(o, q_off[i + 1]):
+            grad[c] += w[i] * man_grad[c]
+    for c in range(len(conn_i)):
+        i, j = conn_i[c], conn_j[c]
+        wc = w[i]
+        for x in range(2):  # ∇_q of a base term: its x, y components
+            grad[q_off[i] + x] += wc * G_conn[c, x]
+            grad[q_off[j] + x] -= wc * G_conn[c, x]
+    P, n_inter, n_link, rows, G, J_lin, J_ang = pairs
+    row_a, row_b = rows[0], rows[1]
+    gca, gwa, gcb, gwb = G
+    d = gca.shape[1]
+    nw = gwa.shape[1]
+    a0 = 2 if nw == 1 else 0  # planar: the rate about z is row 2 of the angular Jacobian
+    for p in range(P):
+        a = row_a[p]
+        ia = link_agent[a]
+        coef = w[ia]
+        if p < n_inter:
+            coef += w[link_agent[row_b[p]]]
+        _add_link_gradient(grad, q_off[ia], q_off[ia + 1] - q_off[ia], J_lin, J_ang, a, coef,
+                           gca, gwa, p, d, nw, a0)
+        if p < n_link:
+            b = row_b[p]
+            ib = link_agent[b]
+            _add_link_gradient(grad, q_off[ib], q_off[ib + 1] - q_off[ib], J_lin, J_ang, b, coef,
+                               gcb, gwb, p, d, nw, a0)
+
+
+@njit(cache=True, inline="always")
+def _add_link_gradient(grad, o, n, J_lin, J_ang, m, coef, gc, gw, p, d, nw, a0):
+    for col in range(n):
+        acc = 0.0
+        for x in range(d):
+            acc += J_lin[m, x, col] * gc[p, x]
+        for x in range(nw):
+            acc += J_ang[m, a0 + x, col] * gw[p, x]
+        grad[o + col] += coef * acc
+
+
+# ---------------------------------------------------------------------------- 9. control law
+@njit(cache=True)
+def control_law(q_all, v_all, c_hat, q_off, grad, sigma, lambda_, tau, c_dot, q_norm):
+    """τ = −∇ − ĉ_i‖q_i‖q̇_i − λ q̇_i (eq. control law without g and the capped damping) and
+    ĉ̇_i = σ ‖q̇_i‖² ‖q_i‖ (eq. adaptation law)."""
+    for i in range(len(c_hat)):
+        qq = 0.0
+        vv = 0.0
+        for c in range(q_off[i], q_off[i + 1]):
+            qq += q_all[c] * q_all[c]
+            vv += v_all[c] * v_all[c]
+        qn = np.sqrt(qq)
+        q_norm[i] = qn
+        c_dot[i] = sigma * vv * qn
+        k = c_hat[i] * qn + lambda_
+        for c in range(q_off[i], q_off[i + 1]):
+            tau[c] = -grad[c] - k * v_all[c]
+
+
+# ---------------------------------------------------------------------------- the two halves
+@njit(cache=True)
+def prepare(q_all, q_off, d, KJ, KL, kin, base0, base, A, sensed, T, R, rows, semi, region_c, g):
+    """Steps 1–3: kinematics, sensing, acting rows and their barrier inputs; returns
+    (S, P, n_inter, n_link)."""
+    oR, ot, cR, cp, J_lin, J_ang = kin
+    team_kinematics_into(q_all, q_off, KJ, KL, oR, ot, cR, cp, J_lin, J_ang)
+    base_positions(q_all, q_off, base0, base)
+    S = sense(base, A[0], A[1], A[2], sensed)
+    P, n_inter, n_link = near_rows(cp, d, sensed, S, T, R, rows)
+    gather_rows(P, cp, cR, semi, region_c, R[6], rows, g)
+    return S, P, n_inter, n_link
+
+
+@njit(cache=True)
+def finish(counts, q_all, v_all, c_hat, C, rows, g, bar_out, G, kin, base, man, out):
+    """Steps 5–9 from the barrier values of the rows; fills ``out``."""
+    P, n_inter, n_link = counts
+    (q_off, l_off, link_agent, coord_agent, scale2, goal, E0, ws_R2, conn_i, conn_j, conn_d2) = C[0]
+    k, rho, sigma, lambda_ = C[1]
+    ln_man, man_grad = man
+    tau, c_dot, beta, gamma, phi, grad, q_norm, G_own, G_conn, dphi_dg, dphi_db = out
+    N = len(c_hat)
+    ln_beta = ln_man.copy()
+    pair_factors(P, n_inter, link_agent, rows, g, bar_out, ln_beta, G)
+    base_factors(base, ws_R2, conn_i, conn_j, conn_d2, ln_beta, G_own, G_conn)
+    for i in range(N):
+        beta[i] = np.exp(ln_beta[i])
+        gamma[i] = 0.0
+    for c in range(len(q_all)):
+        e = q_all[c] - goal[c]
+        gamma[coord_agent[c]] += scale2[c] * e * e
+    navigation_values(gamma, beta, k, rho, E0, phi, dphi_dg, dphi_db)
+    w = dphi_db * beta  # coefficient of ∇ ln β_i in ∇φ_i
+    for c in range(len(q_all)):
+        grad[c] = dphi_dg[coord_agent[c]] * 2.0 * scale2[c] * (q_all[c] - goal[c])
+    pairs = (P, n_inter, n_link, rows, G, kin[4], kin[5])
+    beta_gradient(w, q_off, l_off, link_agent, G_own, G_conn, conn_i, conn_j, man_grad, pairs,
+                  grad)
+    control_law(q_all, v_all, c_hat, q_off, grad, sigma, lambda_, tau, c_dot, q_norm)
+
+
+# ---------------------------------------------------------------------------- the driver
+def _f(x, shape=None):
+    a = np.ascontiguousarray(x, dtype=np.float64)
+    return a if shape is None else a.reshape(shape)
+
+
+def _i(x):
+    return np.ascontiguousarray(x, dtype=np.int64)
+
+
+class TeamKernel:
+    """The compiled evaluation of one :class:`~ltlabs.control.controller.TeamController`: the
+    team's constant tables (built once), the round's (rebuilt by :meth:`set_round`) and the
+    preallocated work arrays."""
+
+    def __init__(self, ctrl):
+        from ltlabs.robots.compiled import TeamKinematics
+
+        self.ctrl = c = ctrl
+        self.d = d = c.dim
+        self.N = N = c.N
+        self.nq = nq = int(c.q_off[-1])
+        self.kinematics = K = TeamKinematics(c.robots, c.q_off)
+        self.kin = (K.oR, K.ot, K.rotations, K.centers, K.J_lin, K.J_ang)
+        self.q_off = _i(c.q_off)
+        self.base0 = _f(c.base0)
+        self.A = (_i(c.ap_i), _i(c.ap_j), _f(c.ap_dcon2))
+        self.T = (
+            (
+                _i(c.ap_start),
+                _i(c.ap_count),
+                _i(c.inter_a),
+                _i(c.inter_b),
+                _f(c.inter_bar),
+                _f(c.inter_act),
+                _f(c.inter_rho),
+                _f(c.inter_act2),
+            ),
+            (
+                _i(c.self_a),
+                _i(c.self_b),
+                _f(c.self_bar),
+                _f(c.self_act),
+                _f(c.self_rho),
+                _f(c.self_act2),
+            ),
+            (_f(c.rho),),
+        )
+        self.semi = _f(c.semi)
+        self.region_c = _f(c.region_c, (-1, d))
+        self.sensed = np.empty(len(c.ap_i), np.int64)
+        self.base = np.empty((N, d))
+        w = 1 if d == 2 else 3
+        self.w = w
+        self.G_own = np.empty((N, d))
+        self.G_conn = np.empty((len(c.conn_i), d))
+        self.dphi_dg = np.empty(N)
+        self.dphi_db = np.empty(N)
+        self.ln_man = np.array(c.const_ln_man, dtype=np.float64)  # own copy: written per call
+        self.man_grad = np.zeros(nq)
+        self.gains = (float(c.gains.k), float(c.gains.rho), float(c.gains.sigma))
+        self.lambda_ = float(c.gains.lambda_)
+        self.capped = list(c.damping.capped)
+        self.set_round()
+
+    def set_round(self):
+        """Refresh the round's constants (goals, γ scales, E0, avoided regions) and the row
+        buffers sized for every possible acting row."""
+        c, d, w = self.ctrl, self.d, self.w
+        self.R = (
+            _i(c.reg_link),
+            _i(c.reg_k),
+            _f(c.reg_center, (-1, d)),
+            _f(c.reg_act2),
+            _f(c.reg_bar),
+            float(c.gains.activation),
+            _f(c.region_r),
+        )
+        self.C = (
+            (
+                self.q_off,
+                _i(c.l_off),
+                _i(c.link_agent),
+                _i(c.coord_agent),
+                _f(c.scale2_all),
+                _f(c.goal_all),
+                _f(c.E0),
+                _f(np.broadcast_to(c.ws_R2, (self.N,))),
+                _i(c.conn_i),
+                _i(c.conn_j),
+                _f(c.conn_d2),
+            ),
+            (*self.gains, self.lambda_),
+        )
+        P = max(1, len(c.inter_a) + len(c.self_a) + len(c.reg_link))
+        self.rows = (
+            np.empty(P, np.int64),
+            np.empty(P, np.int64),
+            np.empty(P, np.int64),
+            np.empty(P),
+            np.empty(P),
+            np.empty(P),
+        )
+        self.g = (
+            np.empty((P, d)),
+            np.empty((P, d, d)),
+            np.empty((P, d)),
+            np.empty((P, d)),
+            np.empty((P, d, d)),
+            np.empty((P, d)),
+        )
+        self.G = (np.empty((P, d)), np.empty((P, w)), np.empty((P, d)), np.empty((P, w)))
+
+    def _manipulability(self, q_all):
+        """ln (det J Jᵀ)² and the gradient of it of the agents where it varies (Pinocchio)."""
+        c = self.ctrl
+        man = c.const_man.copy()
+        for i in c.varying_manip:
+            a, b = self.q_off[i], self.q_off[i + 1]
+            m, gm = c.robots[i].manipulability(q_all[a:b])
+            man[i] = m
+            if m > 0.0:
+                self.ln_man[i] = 2.0 * np.log(m)
+                self.man_grad[a:b] = 2.0 * gm / m
+            else:
+                self.ln_man[i] = NEG_INF
+                self.man_grad[a:b] = 0.0
+        return man
+
+    def evaluate(self, q_all, v_all, c_hat):
+        """The team evaluation at (q, q̇, ĉ) (team vectors): a ``TeamEval``."""
+        from ltlabs.control.controller import TeamEval
+        from ltlabs.geometry import pair_barrier
+
+        c, d, N, nq = self.ctrl, self.d, self.N, self.nq
+        q_all = _f(q_all)
+        v_all = _f(v_all)
+        c_hat = _f(c_hat)
+        man = self._manipulability(q_all) if len(c.varying_manip) else c.const_man
+        S, P, n_inter, n_link = prepare(
+            q_all,
+            self.q_off,
+            d,
+            self.kinematics.tables_j,
+            self.kinematics.tables_l,
+            self.kin,
+            self.base0,
+            self.base,
+            self.A,
+            self.sensed,
+            self.T,
+            self.R,
+            self.rows,
+            self.semi,
+            self.region_c,
+            self.g,
+        )
+        ca, Ra, sa, cb, Rb, sb = (x[:P] for x in self.g)
+        B = pair_barrier(ca, Ra, sa, cb, Rb, sb)
+        bar_out = (_f(B.value), _f(B.d_ca), _f(B.d_wa, (P, self.w)), _f(B.d_cb),
+                   _f(B.d_wb, (P, self.w)))
+        out = (
+            np.empty(nq),  # tau
+            np.empty(N),  # c_dot
+            np.empty(N),  # beta
+            np.empty(N),  # gamma
+            np.empty(N),  # phi
+            np.empty(nq),  # grad
+            np.empty(N),  # q_norm
+            self.G_own,
+            self.G_conn,
+            self.dphi_dg,
+            self.dphi_db,
+        )
+        finish(
+            (P, n_inter, n_link),
+            q_all,
+            v_all,
+            c_hat,
+            self.C,
+            self.rows,
+            self.g,
+            bar_out,
+            self.G,
+            self.kin,
+            self.base,
+            (self.ln_man, self.man_grad),
+            out,
+        )
+        tau = out[0]
+        if self.capped or d == 3:
+            q = c.split(q_all)
+            for i in self.capped:  # Λ_i(q) q̇_i instead of λ q̇_i along capped light modes
+                sl = slice(self.q_off[i], self.q_off[i + 1])
+                tau[sl] += self.lambda_ * v_all[sl] - c.damping.agent(i, q[i], v_all[sl])
+            if d == 3:
+                for i, r in enumerate(c.robots):
+                    tau[self.q_off[i] : self.q_off[i + 1]] += r.gravity(q[i])
+        sensed = self.sensed[:S]
+        K = self.kinematics
+        return TeamEval(
+            tau_all=tau,
+            c_hat_dot=out[1],
+            beta=out[2],
+            gamma=out[3],
+            phi=out[4],
+            grad_all=out[5],
+            centers=K.centers[:, :d].copy(),
+            rotations=K.rotations[:, :d, :d].copy(),
+            base=self.base.copy(),
+            sensed_pairs=np.stack([c.ap_i[sensed], c.ap_j[sensed]], axis=1),
+            manipulability=np.array(man, float),
+            q_norm=out[6],
+            q_off=c.q_off,
+        )
