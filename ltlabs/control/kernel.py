@@ -26,6 +26,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ltlabs.geometry.compiled import barrier_row_2d, barrier_row_3d
 from ltlabs.robots.compiled import team_kinematics_into
 
 NEG_INF = -np.inf
@@ -265,7 +266,9 @@ def navigation_values(gamma, beta, k, rho, E0, phi, dphi_dg, dphi_db):
 
 # ---------------------------------------------------------------------------- 8. β gradient
 @njit(cache=True)
-def beta_gradient(w, q_off, l_off, link_agent, G_own, G_conn, conn_i, conn_j, man_grad, pairs, grad):
+def beta_gradient(
+    w, q_off, l_off, link_agent, G_own, G_conn, conn_i, conn_j, man_grad, pairs, grad
+):
     """Σ_j w_j ∇_{q_i} ln β_j of every agent into ``grad``: base factors through the base
     coordinates, manipulability, and the pair factors through the link frame Jacobians."""
     N = len(w)
@@ -293,13 +296,39 @@ def beta_gradient(w, q_off, l_off, link_agent, G_own, G_conn, conn_i, conn_j, ma
         coef = w[ia]
         if p < n_inter:
             coef += w[link_agent[row_b[p]]]
-        _add_link_gradient(grad, q_off[ia], q_off[ia + 1] - q_off[ia], J_lin, J_ang, a, coef,
-                           gca, gwa, p, d, nw, a0)
+        _add_link_gradient(
+            grad,
+            q_off[ia],
+            q_off[ia + 1] - q_off[ia],
+            J_lin,
+            J_ang,
+            a,
+            coef,
+            gca,
+            gwa,
+            p,
+            d,
+            nw,
+            a0,
+        )
         if p < n_link:
             b = row_b[p]
             ib = link_agent[b]
-            _add_link_gradient(grad, q_off[ib], q_off[ib + 1] - q_off[ib], J_lin, J_ang, b, coef,
-                               gcb, gwb, p, d, nw, a0)
+            _add_link_gradient(
+                grad,
+                q_off[ib],
+                q_off[ib + 1] - q_off[ib],
+                J_lin,
+                J_ang,
+                b,
+                coef,
+                gcb,
+                gwb,
+                p,
+                d,
+                nw,
+                a0,
+            )
 
 
 @njit(cache=True, inline="always")
@@ -369,9 +398,35 @@ def finish(counts, q_all, v_all, c_hat, C, rows, g, bar_out, G, kin, base, man, 
     for c in range(len(q_all)):
         grad[c] = dphi_dg[coord_agent[c]] * 2.0 * scale2[c] * (q_all[c] - goal[c])
     pairs = (P, n_inter, n_link, rows, G, kin[4], kin[5])
-    beta_gradient(w, q_off, l_off, link_agent, G_own, G_conn, conn_i, conn_j, man_grad, pairs,
-                  grad)
+    beta_gradient(w, q_off, l_off, link_agent, G_own, G_conn, conn_i, conn_j, man_grad, pairs, grad)
     control_law(q_all, v_all, c_hat, q_off, grad, sigma, lambda_, tau, c_dot, q_norm)
+
+
+# ---------------------------------------------------------------------------- 4. barriers
+@njit(cache=True)
+def barrier_rows(P, g, bar_out):
+    """Δ and its pose gradients of rows [0, P) (``ltlabs.geometry.compiled``, the compiled
+    twins of ``pair_barrier(kind="auto")``)."""
+    ca, Ra, sa, cb, Rb, sb = g
+    value, d_ca, d_wa, d_cb, d_wb = bar_out
+    for p in range(P):
+        if ca.shape[1] == 2:
+            barrier_row_2d(p, ca, Ra, sa, cb, Rb, sb, value, d_ca, d_wa, d_cb, d_wb)
+        else:
+            barrier_row_3d(p, ca, Ra, sa, cb, Rb, sb, value, d_ca, d_wa, d_cb, d_wb)
+
+
+@njit(cache=True)
+def evaluate_team(q_all, v_all, c_hat, K, R, C, work, man, out):
+    """The whole evaluation (steps 1–9) in one call; returns the number of sensed agent pairs."""
+    KJ, KL, kin, base0, base, A, sensed, d = K
+    T, rows, semi, region_c, g, bar_out, G = work
+    S, P, n_inter, n_link = prepare(
+        q_all, C[0][0], d, KJ, KL, kin, base0, base, A, sensed, T, R, rows, semi, region_c, g
+    )
+    barrier_rows(P, g, bar_out)
+    finish((P, n_inter, n_link), q_all, v_all, c_hat, C, rows, g, bar_out, G, kin, base, man, out)
+    return S
 
 
 # ---------------------------------------------------------------------------- the driver
@@ -437,6 +492,16 @@ class TeamKernel:
         self.gains = (float(c.gains.k), float(c.gains.rho), float(c.gains.sigma))
         self.lambda_ = float(c.gains.lambda_)
         self.capped = list(c.damping.capped)
+        self.K = (
+            K.tables_j,
+            K.tables_l,
+            self.kin,
+            self.base0,
+            self.base,
+            self.A,
+            self.sensed,
+            d,
+        )
         self.set_round()
 
     def set_round(self):
@@ -486,6 +551,14 @@ class TeamKernel:
             np.empty((P, d)),
         )
         self.G = (np.empty((P, d)), np.empty((P, w)), np.empty((P, d)), np.empty((P, w)))
+        self.bar_out = (
+            np.empty(P),
+            np.empty((P, d)),
+            np.empty((P, w)),
+            np.empty((P, d)),
+            np.empty((P, w)),
+        )
+        self.work = (self.T, self.rows, self.semi, self.region_c, self.g, self.bar_out, self.G)
 
     def _manipulability(self, q_all):
         """ln (det J Jᵀ)² and the gradient of it of the agents where it varies (Pinocchio)."""
@@ -506,35 +579,12 @@ class TeamKernel:
     def evaluate(self, q_all, v_all, c_hat):
         """The team evaluation at (q, q̇, ĉ) (team vectors): a ``TeamEval``."""
         from ltlabs.control.controller import TeamEval
-        from ltlabs.geometry import pair_barrier
 
         c, d, N, nq = self.ctrl, self.d, self.N, self.nq
         q_all = _f(q_all)
         v_all = _f(v_all)
         c_hat = _f(c_hat)
         man = self._manipulability(q_all) if len(c.varying_manip) else c.const_man
-        S, P, n_inter, n_link = prepare(
-            q_all,
-            self.q_off,
-            d,
-            self.kinematics.tables_j,
-            self.kinematics.tables_l,
-            self.kin,
-            self.base0,
-            self.base,
-            self.A,
-            self.sensed,
-            self.T,
-            self.R,
-            self.rows,
-            self.semi,
-            self.region_c,
-            self.g,
-        )
-        ca, Ra, sa, cb, Rb, sb = (x[:P] for x in self.g)
-        B = pair_barrier(ca, Ra, sa, cb, Rb, sb)
-        bar_out = (_f(B.value), _f(B.d_ca), _f(B.d_wa, (P, self.w)), _f(B.d_cb),
-                   _f(B.d_wb, (P, self.w)))
         out = (
             np.empty(nq),  # tau
             np.empty(N),  # c_dot
@@ -548,18 +598,14 @@ class TeamKernel:
             self.dphi_dg,
             self.dphi_db,
         )
-        finish(
-            (P, n_inter, n_link),
+        S = evaluate_team(
             q_all,
             v_all,
             c_hat,
+            self.K,
+            self.R,
             self.C,
-            self.rows,
-            self.g,
-            bar_out,
-            self.G,
-            self.kin,
-            self.base,
+            self.work,
             (self.ln_man, self.man_grad),
             out,
         )
