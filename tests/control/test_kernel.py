@@ -44,9 +44,9 @@ def _mission(kind, bases):
     robot, dim, d_con, _ = KINDS[kind]
     z = (0.0,) * (dim - 2)
     regions = (
-        Region("r1", (0.0, 0.0) + z, 4.0, frozenset({"r1"})),
-        Region("r2", (-7.0, 0.0) + z, 3.0, frozenset({"r2"})),
-        Region("r3", (1.0, -8.0) + z, 3.0, frozenset({"r3"})),
+        Region("r1", (0.0, 0.0, *z), 4.0, frozenset({"r1"})),
+        Region("r2", (-7.0, 0.0, *z), 3.0, frozenset({"r2"})),
+        Region("r3", (1.0, -8.0, *z), 3.0, frozenset({"r3"})),
     )
     names = [f"a{i}" for i in range(len(bases))]
     agents = tuple(
@@ -67,7 +67,10 @@ def _controller(mission, seed):
     team = build_team(mission)
     ctrl = TeamController(team, Gains.from_mission(mission, E0=3.0, activation=0.6))
     rng = np.random.default_rng(seed)
-    goals = {a.name: rng.normal(scale=2.0, size=r.nq) for a, r in zip(mission.agents, team.robots)}
+    goals = {
+        a.name: rng.normal(scale=2.0, size=r.nq)
+        for a, r in zip(mission.agents, team.robots, strict=True)
+    }
     src = {a.name: "r1" for a in mission.agents}
     tgt = {a.name: "r2" for a in mission.agents}
     ctrl.set_round(goals, src, tgt)
