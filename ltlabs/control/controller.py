@@ -413,11 +413,17 @@ class TeamController:
 
     def evaluate_state(self, q_all, v_all, c_hat) -> TeamEval:
         """:meth:`evaluate` from team vectors q (Σ n_i,), q̇ (Σ n_i,) and ĉ (N,)."""
+        return self.kernel.evaluate(q_all, v_all, c_hat)
+
+    @property
+    def kernel(self):
+        """The compiled evaluation (:class:`ltlabs.control.kernel.TeamKernel`), built on first
+        use (numba is imported then, not by ``ltlabs check`` or ``plan``)."""
         if self._kernel is None:
             from ltlabs.control.kernel import TeamKernel
 
             self._kernel = TeamKernel(self)
-        return self._kernel.evaluate(q_all, v_all, c_hat)
+        return self._kernel
 
     def evaluate_reference(self, q, dq, c_hat, *, kin=None) -> TeamEval:
         """The same as :meth:`evaluate` in numpy (the reference the kernel is tested against).

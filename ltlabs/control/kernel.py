@@ -492,6 +492,9 @@ class TeamKernel:
         self.gains = (float(c.gains.k), float(c.gains.rho), float(c.gains.sigma))
         self.lambda_ = float(c.gains.lambda_)
         self.capped = list(c.damping.capped)
+        self.scratch = (self.G_own, self.G_conn, self.dphi_dg, self.dphi_db)
+        self.man = (self.ln_man, self.man_grad)
+        self.calls = 0
         self.K = (
             K.tables_j,
             K.tables_l,
@@ -576,52 +579,43 @@ class TeamKernel:
                 self.man_grad[a:b] = 0.0
         return man
 
-    def evaluate(self, q_all, v_all, c_hat):
-        """The team evaluation at (q, q̇, ĉ) (team vectors): a ``TeamEval``."""
-        from ltlabs.control.controller import TeamEval
-
-        c, d, N, nq = self.ctrl, self.d, self.N, self.nq
+    def evaluate_raw(self, q_all, v_all, c_hat):
+        """τ and the other team outputs at (q, q̇, ĉ) (team vectors) without building a
+        ``TeamEval`` (the right-hand side needs τ and ĉ̇ only): a tuple for :meth:`make_eval`."""
+        c, N, nq = self.ctrl, self.N, self.nq
         q_all = _f(q_all)
         v_all = _f(v_all)
-        c_hat = _f(c_hat)
         man = self._manipulability(q_all) if len(c.varying_manip) else c.const_man
-        out = (
-            np.empty(nq),  # tau
-            np.empty(N),  # c_dot
-            np.empty(N),  # beta
-            np.empty(N),  # gamma
-            np.empty(N),  # phi
-            np.empty(nq),  # grad
-            np.empty(N),  # q_norm
-            self.G_own,
-            self.G_conn,
-            self.dphi_dg,
-            self.dphi_db,
-        )
-        S = evaluate_team(
-            q_all,
-            v_all,
-            c_hat,
-            self.K,
-            self.R,
-            self.C,
-            self.work,
-            (self.ln_man, self.man_grad),
-            out,
-        )
-        tau = out[0]
-        if self.capped or d == 3:
+        buf = np.empty(2 * nq + 5 * N)
+        tau, grad = buf[:nq], buf[nq : 2 * nq]
+        o = 2 * nq
+        c_dot, beta, gamma, phi, q_norm = (buf[o + k * N : o + (k + 1) * N] for k in range(5))
+        out = (tau, c_dot, beta, gamma, phi, grad, q_norm, *self.scratch)
+        S = evaluate_team(q_all, v_all, _f(c_hat), self.K, self.R, self.C, self.work, self.man, out)
+        if self.capped or self.d == 3:
             q = c.split(q_all)
             for i in self.capped:  # Λ_i(q) q̇_i instead of λ q̇_i along capped light modes
                 sl = slice(self.q_off[i], self.q_off[i + 1])
                 tau[sl] += self.lambda_ * v_all[sl] - c.damping.agent(i, q[i], v_all[sl])
-            if d == 3:
+            if self.d == 3:
                 for i, r in enumerate(c.robots):
                     tau[self.q_off[i] : self.q_off[i + 1]] += r.gravity(q[i])
+        self.calls += 1
+        return out, S, man, self.calls
+
+    def make_eval(self, raw):
+        """The ``TeamEval`` of :meth:`evaluate_raw`'s result ``raw``; only valid before the next
+        evaluation (link poses, bases and sensed pairs are read from the work arrays)."""
+        from ltlabs.control.controller import TeamEval
+
+        out, S, man, call = raw
+        if call != self.calls:
+            raise RuntimeError("make_eval after a later evaluation: the work arrays moved on")
+        c, d = self.ctrl, self.d
         sensed = self.sensed[:S]
         K = self.kinematics
         return TeamEval(
-            tau_all=tau,
+            tau_all=out[0],
             c_hat_dot=out[1],
             beta=out[2],
             gamma=out[3],
@@ -635,3 +629,7 @@ class TeamKernel:
             q_norm=out[6],
             q_off=c.q_off,
         )
+
+    def evaluate(self, q_all, v_all, c_hat):
+        """The team evaluation at (q, q̇, ĉ) (team vectors): a ``TeamEval``."""
+        return self.make_eval(self.evaluate_raw(q_all, v_all, c_hat))

@@ -85,6 +85,16 @@ class TeamODE:
         self.last_eval = None
         self.progress = progress
         self.perturbation = perturbation
+        # the compiled controller evaluation and plant torque (numba: imported here, at run time)
+        from ltlabs.sim.plant import plant_torque
+
+        self._plant = plant_torque
+        self.kernel = controller.kernel
+        self._last_raw = None
+        self._q_off = np.asarray(controller.q_off, np.int64)
+        self._rot_cs = np.array([np.cos(FRICTION_ANGLE), np.sin(FRICTION_ANGLE)])
+        self._limit = np.full(self.nq, np.inf) if self.tau_limit is None else self.tau_limit
+        self._own_friction = perturbation is None or perturbation.friction_model == "dissipative"
 
     def unpack(self, y):
         nq, N = self.nq, self.N
@@ -110,6 +120,8 @@ class TeamODE:
         """The controller's evaluation at state ``y`` (cached for the last state: the events and
         the monitors ask again for the state the integrator just evaluated)."""
         if self.last_y is not None and np.array_equal(y, self.last_y):
+            if self.last_eval is None:
+                self.last_eval = self.kernel.make_eval(self._last_raw)
             return self.last_eval
         nq, N = self.nq, self.N
         ev = self.ctrl.evaluate_state(y[:nq], y[nq : 2 * nq], y[2 * nq : 2 * nq + N])
@@ -121,35 +133,47 @@ class TeamODE:
         start = time.perf_counter()
         self.evaluations += 1
         self.last_t, self.last_rhs_y = t, y  # where an interrupted run stops
+        nq, N, off = self.nq, self.N, self.ctrl.q_off
         pert = self.perturbation
         noise = pert.noise(t) if pert is not None else None
-        if noise is None:
-            ev = self.evaluate(y)
-        else:  # the controller reads noisy positions; the plant moves with the true ones
-            nq, N = self.nq, self.N
-            ev = self.ctrl.evaluate_state(y[:nq] + noise, y[nq : 2 * nq], y[2 * nq : 2 * nq + N])
-        nq, off = self.nq, self.ctrl.q_off
-        out = np.empty_like(y)
-        out[:nq] = y[nq : 2 * nq]
-        tau = ev.tau_all
-        if not np.all(np.isfinite(tau)):
-            tau = np.where(np.isfinite(tau), tau, 0.0)  # outside D_i: the guarantee event stops
-        ca = self.ctrl.coord_agent
-        self._pending_norm.append(np.sqrt(np.bincount(ca, weights=tau * tau, minlength=self.N)))
+        q = y[:nq] if noise is None else y[:nq] + noise
+        # the controller reads (noisy) positions; the plant moves with the true ones
+        raw = self.kernel.evaluate_raw(q, y[nq : 2 * nq], y[2 * nq : 2 * nq + N])
+        if noise is None:  # evaluate(y) of this state builds its TeamEval only if asked
+            self.last_y = np.array(y, copy=True)
+            self.last_eval = None
+            self._last_raw = raw
+        tau = raw[0][0].copy()
+        norm = np.empty(N)
+        sat = np.empty(N, np.bool_)
+        self._plant(
+            y,
+            tau,
+            self._q_off,
+            self.c_true,
+            self._rot_cs,
+            self._limit,
+            self._own_friction,
+            norm,
+            sat,
+        )
+        self._pending_norm.append(norm)
         if self.tau_limit is not None:
-            clipped = np.abs(tau) > self.tau_limit
-            self._pending_sat.append(np.bincount(ca, weights=clipped, minlength=self.N) > 0)
-            tau = np.clip(tau, -self.tau_limit, self.tau_limit)
-        tau = tau - self.friction(y)
+            self._pending_sat.append(sat)
+        if not self._own_friction:
+            tau -= self.friction(y)
         d = pert.disturbance(t) if pert is not None else None
         if d is not None:  # the external disturbance acts on the plant, not through the motors
-            tau = tau + d
+            tau += d
+        out = np.empty_like(y)
+        out[:nq] = y[nq : 2 * nq]
+        aba = pin.aba
         for i, r in enumerate(self.ctrl.robots):
             a, b = off[i], off[i + 1]
             # Robot.forward_dynamics without its input conversions and output copy (the
             # result is copied into ``out`` at once): the contiguous slices go straight to ABA
-            out[nq + a : nq + b] = pin.aba(r.model, r.data, y[a:b], y[nq + a : nq + b], tau[a:b])
-        out[2 * nq :] = ev.c_hat_dot
+            out[nq + a : nq + b] = aba(r.model, r.data, y[a:b], y[nq + a : nq + b], tau[a:b])
+        out[2 * nq :] = raw[0][1]
         self.rhs_seconds += time.perf_counter() - start
         if self.progress is not None and self.evaluations % 400 == 0:
             self.progress(t)

@@ -24,9 +24,18 @@ from dataclasses import dataclass
 import numpy as np
 
 from ltlabs.control.dbar import pair_log_factors
-from ltlabs.geometry import Ellipsoid, clearance, pair_barrier, pair_separated
+from ltlabs.geometry import Barrier, Ellipsoid, clearance, pair_separated
 from ltlabs.robots.robot import SINGULAR as MIN_MANIPULABILITY
 from ltlabs.sim.trace import Violation
+
+
+def _barrier(ca, Ra, sa, cb, Rb, sb) -> Barrier:
+    """``pair_barrier`` (kind "auto") by its compiled twins (``ltlabs.geometry.compiled``, tested
+    equal to it): the decentralization checks run it on every sample."""
+    from ltlabs.geometry.compiled import pair_barriers
+
+    f = np.ascontiguousarray
+    return Barrier(*pair_barriers(f(ca), f(Ra), f(sa), f(cb), f(Rb), f(sb)))
 
 
 def _link_ellipsoid(semi_axes, rotation, center) -> Ellipsoid:
@@ -144,9 +153,7 @@ class Monitor:
         dviol = None
         if chk.size:
             a, b = self.pa[chk], self.pb[chk]
-            B = pair_barrier(
-                centers[a], rotations[a], c.semi[a], centers[b], rotations[b], c.semi[b]
-            )
+            B = _barrier(centers[a], rotations[a], c.semi[a], centers[b], rotations[b], c.semi[b])
             F = pair_log_factors(
                 B,
                 self.bar[chk],
@@ -183,7 +190,7 @@ class Monitor:
         rchk = np.flatnonzero((gap >= 2.0 * act) & (gap < 10.0 * act))
         if rchk.size and dviol is None:
             al_, ak_ = al[rchk], ak[rchk]
-            B = pair_barrier(
+            B = _barrier(
                 centers[al_],
                 rotations[al_],
                 c.semi[al_],
