@@ -1,7 +1,10 @@
 """One exception hierarchy for everything ltlabs reports to a user.
 
-The CLI catches :class:`LtlabsError` and prints its message (no traceback); any other exception
-is a bug and exits with code 3.
+The CLI catches :class:`LtlabsError` and prints its message (no traceback) and exits with its
+``exit_code``: 1 for an invalid spec or input (:class:`SpecError`), 2 for a planning-level outcome
+(:class:`PlanningError`: no plan, or a round that cannot be placed, :class:`PlacementError`), 3
+for a violated guarantee during execution (:class:`GuaranteeViolation`). Any other exception is a
+bug and exits with code 3.
 """
 
 from __future__ import annotations
@@ -56,6 +59,16 @@ class InfeasibleError(PlanningError):
     """The tasks are satisfiable alone but not under the connectivity constraints."""
 
     status = "infeasible"
+
+
+class PlacementError(PlanningError):
+    """A round's agents cannot all be given goal configurations: their footprints do not fit in
+    a target region, or must-stay partners cannot be placed within reach
+    (:func:`ltlabs.abstraction.placement.place_round`). A planning-level outcome: exit code 2,
+    the spec itself is valid. ``diagnosis``: ``kind`` "placement", ``round``, ``targets``,
+    ``reason``."""
+
+    status = "unplaceable"
 
 
 class GuaranteeViolation(LtlabsError):

@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import itertools
 import json
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -179,12 +179,15 @@ def group_system(
     tss: Sequence[TransitionSystem],
     buchi: Buchi,
     feasible: Mapping[tuple[str, str], np.ndarray] | None = None,
+    joint: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> System:
     """The synchronous product of several agents' T_i restricted to feasible rounds.
 
     ``feasible`` maps an agent pair (i, j) to a (K, K) bool matrix [k_i, k_j] (from
     :func:`ltlabs.abstraction.feasibility.feasibility_matrix`); pairs not listed are free.
-    Propositions are ``agent.label``.
+    ``joint`` keeps the joint regions (rows of an (N, m) array of region indices) a whole-round
+    test accepts (:func:`ltlabs.abstraction.placement.place_round`); it sees only rows that pass
+    ``feasible``. Propositions are ``agent.label``.
     """
     agents = tuple(ts.agent for ts in tss)
     regions = tss[0].states
@@ -196,6 +199,8 @@ def group_system(
         key, mk = ((a, b), mask) if a < b else ((b, a), mask.T)
         masks[key] = masks[key] & mk if key in masks else mk
     tuples = feasible_tuples(k, m, masks)
+    if joint is not None and len(tuples):
+        tuples = tuples[np.asarray(joint(tuples), dtype=bool)]
     targets = np.ones(len(tuples), dtype=bool)
     code = tuples @ (k ** np.arange(m, dtype=np.int64))
     starts = itertools.product(*[sorted(regions.index(r) for r in ts.initial) for ts in tss])
@@ -540,7 +545,9 @@ def team_product(
     buchi: Buchi,
     feasible: Mapping[tuple[str, str], np.ndarray] | None = None,
     start: np.ndarray | None = None,
+    joint: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> Product:
     """(T_1 × … × T_m restricted to feasible rounds) ⊗ B for a coupled group (module docstring);
-    ``buchi`` is over propositions ``agent.label``; ``start`` as in :func:`build_product`."""
-    return build_product(group_system(tss, buchi, feasible), buchi, start)
+    ``buchi`` is over propositions ``agent.label``; ``start`` as in :func:`build_product`;
+    ``joint`` as in :func:`group_system`."""
+    return build_product(group_system(tss, buchi, feasible, joint), buchi, start)

@@ -124,8 +124,15 @@ class JointLasso:
 class _Tree:
     """The must-stay graph of a group as a spanning forest plus the pairs off the forest."""
 
-    def __init__(self, m: int, masks: Mapping[tuple[int, int], np.ndarray]):
+    def __init__(
+        self,
+        m: int,
+        masks: Mapping[tuple[int, int], np.ndarray],
+        joint: Callable[[np.ndarray], np.ndarray] | None = None,
+    ):
         self.m = m
+        # the whole-round test on (N, m) joint regions (planner.placeable_rows), or None
+        self.joint = joint
         self.adj: list[dict[int, np.ndarray]] = [{} for _ in range(m)]
         for (i, j), mk in masks.items():
             # mask[k_i, k_j]; store both directions, combining repeated pairs
@@ -155,7 +162,10 @@ class _Tree:
         return out
 
     def feasible(self, ks: np.ndarray) -> bool:
-        return all(mk[ks[i], ks[j]] for i, j, mk in self.pairs)
+        """Joint regions (m,) that end a round: every pair's mask, then the whole round."""
+        if not all(mk[ks[i], ks[j]] for i, j, mk in self.pairs):
+            return False
+        return self.joint is None or bool(self.joint(np.asarray(ks)[None, :])[0])
 
 
 def _min_sum(tree: _Tree, U: np.ndarray, root: int) -> tuple[np.ndarray, _Solver, list[_Forest]]:
@@ -456,6 +466,8 @@ def improve(
                 regs = cur.regions.copy()
                 qsn = cur.qs.copy()
                 regs[:, i], qsn[:, i] = ks, qv
+                if tree.joint is not None and not tree.joint(regs[1:]).all():
+                    continue  # the pairwise masks allow it, the whole round does not
                 cur = JointLasso(regs, qsn, cur.n_prefix)
                 improved = True
     return cur

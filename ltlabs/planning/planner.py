@@ -53,7 +53,7 @@ import dataclasses
 import itertools
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, NoReturn, TypeVar
 
@@ -61,12 +61,13 @@ import numpy as np
 import spot
 
 from ltlabs.abstraction.feasibility import explain_pair, feasibility_matrix
+from ltlabs.abstraction.placement import place_round
 from ltlabs.abstraction.transition_system import (
     TransitionSystem,
     must_stay_neighbours,
     transition_system,
 )
-from ltlabs.errors import InfeasibleError, LtlabsError, UnsatisfiableError
+from ltlabs.errors import InfeasibleError, LtlabsError, PlacementError, UnsatisfiableError
 from ltlabs.logic.buchi import parse_formula, rename_aps, translate
 from ltlabs.logic.product import Product, product, team_product
 from ltlabs.planning.exact import exact_lasso
@@ -314,6 +315,7 @@ def group_product(
     history: Mapping[str, Sequence[str]] | None = None,
     time_limit: float | None = None,
     prune: bool = False,
+    placement: bool = True,
 ) -> Product:
     """The product a group plans on. One agent without the team task: T_i ⊗ B_i. Otherwise the
     synchronous product restricted to rounds feasible for ``pairs`` (default: the group's
@@ -321,7 +323,9 @@ def group_product(
 
     ``history`` (agent → regions visited, the current one last; ``tss`` start there) starts the
     automaton in the states reached by reading it (replanning). ``prune``: one agent's product
-    without moves between regions of one label set (:func:`ltlabs.logic.product.product`)."""
+    without moves between regions of one label set (:func:`ltlabs.logic.product.product`).
+    ``placement``: keep only the joint regions :func:`placeable_rows` places (with ``pairs``
+    connected); False only to diagnose."""
     f = group_formula(mission, agents, tasks=tasks, team=team)
     kw: dict[str, Any] = {"time_limit": time_limit} if time_limit is not None else {}
     single = len(agents) == 1 and not _has_team_task(mission, agents, team)
@@ -334,7 +338,66 @@ def group_product(
     if pairs is None:
         pairs = [p for p in must_stay_pairs(mission) if p[0] in agents and p[1] in agents]
     feas = {(i, j): feasibility_matrix(mission, d_bars, i, j, mode) for i, j in pairs}
-    return team_product([tss[a] for a in agents], buchi, feas, start)
+    joint = placeable_rows(mission, agents, d_bars, pairs) if placement else None
+    return team_product([tss[a] for a in agents], buchi, feas, start, joint)
+
+
+def placeable_rows(
+    mission: Mission,
+    agents: Sequence[str],
+    d_bars: Mapping[str, float],
+    pairs: Sequence[tuple[str, str]] | None = None,
+) -> Callable[[np.ndarray], np.ndarray]:
+    """The whole-round test of the product: (N, m) joint regions (indices, ``agents`` order) →
+    (N,) bool, True where :func:`ltlabs.abstraction.placement.place_round` places the group's
+    agents (the pairwise masks cannot see agents competing for one region, nor an agent that
+    must be near two partners)."""
+    names = mission.region_names
+    memo: dict[tuple[int, ...], bool] = {}
+
+    def one(row: tuple[int, ...]) -> bool:
+        if row not in memo:
+            targets = dict(zip(agents, (names[k] for k in row), strict=True))
+            memo[row] = place_round(mission, d_bars, targets, pairs=pairs).ok
+        return memo[row]
+
+    def keep(rows: np.ndarray) -> np.ndarray:
+        return np.array([one(tuple(r)) for r in np.asarray(rows).tolist()], dtype=bool)
+
+    return keep
+
+
+def check_placeable(
+    mission: Mission,
+    plan: TeamPlan,
+    d_bars: Mapping[str, float],
+    agents: Sequence[str] | None = None,
+) -> None:
+    """Every round of the team plan (independent groups together; ``agents``: those of the plan,
+    default all) can be placed; raise :class:`PlacementError` naming the first one that cannot."""
+    seen: set[tuple[str, ...]] = set()
+    rounds = plan.rounds()
+    for n, rnd in enumerate(rounds):
+        targets = {a: rnd[a][1] for a in agents or mission.agent_names}
+        key = tuple(targets.values())
+        if key in seen:
+            continue
+        seen.add(key)
+        res = place_round(mission, d_bars, targets)
+        if not res.ok:
+            shown = ", ".join(f"{a} → {r}" for a, r in targets.items())
+            raise PlacementError(
+                f"round {n} of the plan ({shown}) cannot be placed: {res.reason}. The regions "
+                "are too small for the agents sent there together: enlarge them, lower "
+                "controller.goal_clearance / planner.connectivity_margin, or give the agents "
+                "tasks that do not crowd one region",
+                diagnosis={
+                    "kind": "placement",
+                    "round": n,
+                    "targets": targets,
+                    "reason": res.reason,
+                },
+            )
 
 
 def _letters(
@@ -588,7 +651,32 @@ def _diagnose_group(
         raise _infeasible(mission, d_bars, [(i, j)], loose.plans if loose else {}, mode)
     if free is None:
         free = _solve(group_product(mission, agents, tss, d_bars, pairs=()), w)
+    _unplaceable_group(mission, agents, tss, d_bars)  # pairwise feasible, but not placeable?
     raise _infeasible(mission, d_bars, pairs, free.plans if free else {}, mode, joint=True)
+
+
+def _unplaceable_group(
+    mission: Mission,
+    agents: Sequence[str],
+    tss: Mapping[str, TransitionSystem],
+    d_bars: Mapping[str, float],
+) -> None:
+    """Raise PlacementError when the group has plans whose rounds pass the pairwise tests, but
+    none whose rounds can all be placed (agents crowding a region, or a must-stay chain)."""
+    w = mission.planner.suffix_weight
+    res = _solve(group_product(mission, agents, tss, d_bars, placement=False), w)
+    if res is None:
+        return
+    aligned = {a: res.plans[a] for a in agents}
+    plan = TeamPlan(aligned, plan_cost(mission, aligned), (), must_stay_neighbours(mission))
+    try:
+        check_placeable(mission, plan, d_bars, agents)
+    except PlacementError as exc:
+        raise PlacementError(
+            f"the group {', '.join(agents)} has no plan whose rounds can all be placed; the "
+            f"best plan of the pairwise tests fails: {exc}",
+            diagnosis=exc.diagnosis,
+        ) from None
 
 
 def _infeasible(
@@ -776,7 +864,7 @@ def plan_mission(
         groups.append(_plan_group(mission, agents, tss, d_bars, hist, alone, relaxed, w, deadline))
     aligned = align([g.plans for g in groups])
     aligned = {a: aligned[a] for a in mission.agent_names}
-    return TeamPlan(
+    plan = TeamPlan(
         agents=aligned,
         cost=plan_cost(mission, aligned),
         groups=tuple(groups),
@@ -784,6 +872,10 @@ def plan_mission(
         seconds=time.perf_counter() - t0,
         connectivity=mission.planner.connectivity,
     )
+    # the groups were planned apart (and large ones by the anytime search on pairwise masks):
+    # the whole team's rounds must still be placeable
+    check_placeable(mission, plan, d_bars)
+    return plan
 
 
 def _sub(hist: _Hist | None, agents: Sequence[str]) -> _Hist | None:
@@ -899,7 +991,7 @@ def _anytime_group(
     pairs = [p for p in must_stay_pairs(mission) if p[0] in agents and p[1] in agents]
     mode = mission.planner.connectivity
     masks = at.masks_of(agents, {p: feasibility_matrix(mission, d_bars, *p, mode) for p in pairs})
-    tree = at._Tree(len(agents), masks)
+    tree = at._Tree(len(agents), masks, placeable_rows(mission, agents, d_bars))
     C = tss[agents[0]].cost_matrix()
     best = None
     tried = 0

@@ -6,35 +6,34 @@ Candidates are tried in order of distance from the agent's current base (short m
 the nearest point of that disc, then a deterministic (seeded) set of points of the disc. The arm
 joints keep their current values. A candidate is accepted when
 
-- it is not singular,
+- it is not singular (det J Jᵀ > ``controller.goal_min_manipulability``),
 - its link ellipsoids are separated, with clearance ≥ ``controller.goal_clearance``, from those of
-  every agent already placed (agents sharing a target among them),
-- every must-stay pair already placed has bases within d_con − ``controller.goal_connect_margin``.
-
-(and det J Jᵀ > ``controller.goal_min_manipulability``; all three from the spec's ``controller:``.)
+  every agent already placed,
+- every must-stay pair already placed has bases within d_con − ``planner.connectivity_margin``
+  (the one margin the planner's round test uses too).
 
 Agents are placed greedily; if one cannot be placed, the whole placement is retried with the
-agents in a different (seeded) order. When 20 such attempts fail, a constructive pass places the
-agents along the must-stay graph, each first at the point of its disc nearest to a placed partner,
-with the planner's connectivity margin: every round that the planner's pairwise "exists" test
-accepts for one must-stay pair is then placed (tests/sim/test_goals.py). Several agents competing
-for one region can still fail (GoalError); the pairwise test does not see them.
+agents in a different (seeded) order. When 20 such attempts fail, the bases of the planner's own
+whole-round test (:func:`ltlabs.abstraction.placement.place_round`, footprints d̄_B +
+goal_clearance apart) are used: every round the planner accepts is placed. A round it refuses
+raises :class:`GoalError`, a :class:`~ltlabs.errors.PlacementError` (exit code 2) naming the
+round's targets and what did not fit.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ltlabs.errors import LtlabsError
+from ltlabs.abstraction.placement import ROUNDING, place_round
+from ltlabs.errors import PlacementError
 from ltlabs.geometry import Ellipsoid, clearance
 
 N_CANDIDATES = 400
-# the planner's "exists" test is an exact inequality; its boundary case must place
-_ROUNDING = 1e-9
 
 
-class GoalError(LtlabsError):
-    """No goal configurations satisfy the round's constraints."""
+class GoalError(PlacementError):
+    """No goal configurations satisfy the round's constraints (exit code 2: the plan's round,
+    not the spec, is at fault)."""
 
 
 def _disc(mission, robot, region, epsilon):
@@ -82,7 +81,13 @@ def goal_configurations(team, q_now, targets, *, gains=None, seed=None):
     q_now : dict name → current configuration
     targets : dict name → target region name
     gains : ControllerOptions, optional (the mission's): ``epsilon``, ``goal_clearance``,
-        ``goal_connect_margin``, ``goal_min_manipulability``
+        ``goal_min_manipulability`` (the connectivity margin is ``planner.connectivity_margin``)
+
+    Raises
+    ------
+    GoalError
+        the round cannot be placed (the planner refuses such rounds, so only a round given by
+        hand, or gains other than the mission's, get here)
     """
     mission, robots = team.mission, team.robots
     g = gains or mission.controller
@@ -94,7 +99,10 @@ def goal_configurations(team, q_now, targets, *, gains=None, seed=None):
     must = {(a.name, b) for a in mission.agents for b in a.connected_to}
     rng = np.random.default_rng(seed)
 
-    def place(order, anchor_of, connect_margin):
+    connect_margin = mission.planner.connectivity_margin
+    d_bar = {n: robot_of[n].d_B_bar for n in names}
+
+    def place(order, anchor_of):
         """Greedy placement in ``order``; None when an agent cannot be placed."""
         placed: dict[str, np.ndarray] = {}
         ells: dict[str, list] = {}
@@ -117,7 +125,7 @@ def goal_configurations(team, q_now, targets, *, gains=None, seed=None):
                     continue
                 if any(
                     np.linalg.norm(robot.base_position(q) - robot_of[o].base_position(placed[o]))
-                    > min(d_con[name], d_con[o]) - connect_margin + _ROUNDING
+                    > min(d_con[name], d_con[o]) - connect_margin + ROUNDING
                     for o in placed
                     if (name, o) in must or (o, name) in must
                 ):
@@ -143,43 +151,34 @@ def goal_configurations(team, q_now, targets, *, gains=None, seed=None):
 
     order = list(names)
     for _attempt in range(20):
-        goals = place(order, own_base, g.goal_connect_margin)
+        goals = place(order, own_base)
         if goals is not None:
             return goals
         order = list(rng.permutation(names))
+    return _shared_placement(team, q_now, targets, g, d_bar)
 
-    # Constructive pass: the planner's round test (abstraction.feasibility, "exists") proves
-    # that each must-stay pair has goal bases within d_con − planner.connectivity_margin, the
-    # closest points of the two discs along their centre line. Place agents along the must-stay
-    # graph, each first trying the point of its disc nearest to a placed partner (or to an
-    # unplaced partner's target), with the planner's margin, so a pairwise-feasible round is
-    # placed whenever the pairs do not also compete for space.
-    def partners(name):
-        return [o for o in names if (name, o) in must or (o, name) in must]
 
-    def toward_partner(name, placed, current):
-        done = [o for o in partners(name) if o in placed]
-        if done:
-            return robot_of[done[0]].base_position(placed[done[0]])
-        todo = partners(name)
-        if todo:
-            return np.asarray(mission.region(targets[todo[0]]).center, float)
-        return current
-
-    order, seen = [], set()
-    for root in names:
-        queue = [root]  # breadth first: partners are placed next to each other
-        while queue:
-            a = queue.pop(0)
-            if a not in seen:
-                seen.add(a)
-                order.append(a)
-                queue.extend(partners(a))
-    margin = min(g.goal_connect_margin, mission.planner.connectivity_margin)
-    goals = place(order, toward_partner, margin)
-    if goals is not None:
-        return goals
-    raise GoalError(
-        "no goal configurations satisfy Definition 1 with margin ε, collision freedom and "
-        f"connectivity for targets {targets}"
-    )
+def _shared_placement(team, q_now, targets, g, d_bar):
+    """The bases of the planner's whole-round test; the arm joints keep their values (det J Jᵀ
+    does not depend on the base position, the footprints keep the ellipsoids apart)."""
+    mission = team.mission
+    res = place_round(mission, d_bar, targets, epsilon=g.epsilon, clearance=g.goal_clearance)
+    shown = ", ".join(f"{a} → {r}" for a, r in targets.items())
+    if not res.ok:
+        raise GoalError(
+            f"no goal configurations for the round {shown}: {res.reason}",
+            diagnosis={"kind": "placement", "targets": dict(targets), "reason": res.reason},
+        )
+    goals = {}
+    for name, robot in zip(mission.agent_names, team.robots, strict=True):
+        q = np.asarray(q_now[name], float).copy()
+        q[:2] = res.bases[name]
+        if robot.manipulability(q)[0] <= g.goal_min_manipulability:
+            raise GoalError(
+                f"no goal configurations for the round {shown}: {name}'s arm is singular "
+                f"(det J Jᵀ ≤ controller.goal_min_manipulability = "
+                f"{g.goal_min_manipulability:g}) at its current joints",
+                diagnosis={"kind": "placement", "targets": dict(targets), "reason": "singular"},
+            )
+        goals[name] = q
+    return goals

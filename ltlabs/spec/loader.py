@@ -326,7 +326,7 @@ class _Parser:
             regions=regions,
             agents=agents,
             team_task=team_task,
-            planner=self.planner(top.get("planner", {})),
+            planner=self.planner(top.get("planner", {}), top.get("controller", {})),
             controller=self.controller(top.get("controller", {})),
             simulation=self.simulation(top.get("simulation", {}), [a.name for a in agents]),
             source=self.source,
@@ -659,9 +659,26 @@ class _Parser:
                 self.unknown_label(loc, label, labels, str(value), f"proposition {prop!r}: label")
         return str(value)
 
-    def planner(self, value: object) -> PlannerOptions:
+    def planner(self, value: object, controller: object = None) -> PlannerOptions:
         p = self.mapping(value, "planner", _PLANNER)
         d = PlannerOptions()
+        margin = p.get("connectivity_margin", d.connectivity_margin)
+        # deprecated alias: controller.goal_connect_margin was a second source for the margin
+        old = controller.get("goal_connect_margin") if isinstance(controller, Mapping) else None
+        if old is not None:
+            old = self.number(old, "controller.goal_connect_margin", kind="non-negative")
+            if (
+                "connectivity_margin" in p
+                and self.number(margin, "planner.connectivity_margin", kind="non-negative") != old
+            ):
+                raise self.fail(
+                    "controller.goal_connect_margin",
+                    f"{old:g} differs from planner.connectivity_margin = {margin}: they are one "
+                    "setting (the margin inside d_con of must-stay goal bases, for the planner "
+                    "and goal placement alike); keep planner.connectivity_margin only "
+                    "(goal_connect_margin is a deprecated alias)",
+                )
+            margin = old
         return PlannerOptions(
             suffix_weight=self.number(
                 p.get("suffix_weight", d.suffix_weight),
@@ -675,7 +692,7 @@ class _Parser:
                 p.get("connectivity", d.connectivity), "planner.connectivity", CONNECTIVITY
             ),
             connectivity_margin=self.number(
-                p.get("connectivity_margin", d.connectivity_margin),
+                margin,
                 "planner.connectivity_margin",
                 kind="non-negative",
             ),
@@ -705,7 +722,6 @@ class _Parser:
             activation=get("activation", d.activation, "positive"),
             damping_rate_cap=get("damping_rate_cap", d.damping_rate_cap, "positive"),
             goal_clearance=get("goal_clearance", d.goal_clearance, "non-negative"),
-            goal_connect_margin=get("goal_connect_margin", d.goal_connect_margin, "non-negative"),
             goal_min_manipulability=get(
                 "goal_min_manipulability", d.goal_min_manipulability, "positive"
             ),

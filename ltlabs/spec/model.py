@@ -115,8 +115,8 @@ class PlannerOptions:
     """Cost and feasibility settings of the team planner (issue 2 §4).
 
     ``connectivity``: ``"exists"`` (goal configurations exist in the two target regions with bases
-    within d_con − ``connectivity_margin``) or ``"strict"`` (paper Problem 1:
-    ‖p_k'i − p_k'j‖ + r_k'i + r_k'j ≤ d_con).
+    within d_con − ``connectivity_margin``, the margin goal placement keeps too) or ``"strict"``
+    (paper Problem 1: ‖p_k'i − p_k'j‖ + r_k'i + r_k'j ≤ d_con).
     ``time_limit``: seconds the planner may spend improving a plan it cannot prove optimal
     (it then reports the plan with its lower bound and gap).
     """
@@ -151,8 +151,10 @@ class ControllerOptions:
       inertia m_k (eigenvalue of M_i(q)); lighter modes get damping κ m_k instead of λ_i
       (:mod:`ltlabs.control.scaling`; never active for the paper's agent, whose fastest is 35.9);
     - ``goal_clearance``: the least clearance [m] between link ellipsoids of agents placed at
-      their goal configurations; ``goal_connect_margin``: how far [m] inside d_con must-stay
-      neighbours' goal bases lie; ``goal_min_manipulability``: the least det J Jᵀ of a goal.
+      their goal configurations; ``goal_min_manipulability``: the least det J Jᵀ of a goal.
+      How far inside d_con must-stay neighbours' goal bases lie is
+      ``PlannerOptions.connectivity_margin``, the one margin of the planner and goal placement
+      (the spec key ``controller.goal_connect_margin`` is its deprecated alias).
     """
 
     k: float = 5.0
@@ -168,7 +170,6 @@ class ControllerOptions:
     activation: float = 0.5
     damping_rate_cap: float = 40.0
     goal_clearance: float = 0.3
-    goal_connect_margin: float = 0.2
     goal_min_manipulability: float = 1e-3
 
     @classmethod

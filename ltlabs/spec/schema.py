@@ -125,7 +125,11 @@ _TYPES: dict[str, dict[str, Schema]] = {
         "activation": _num("positive"),
         "damping_rate_cap": _num("positive"),
         "goal_clearance": _num("non-negative"),
-        "goal_connect_margin": _num("non-negative"),
+        "goal_connect_margin": {
+            **_num("non-negative"),
+            "deprecated": True,
+            "description": "deprecated alias of planner.connectivity_margin",
+        },
         "goal_min_manipulability": _num("positive"),
     },
     "simulation": {

@@ -41,7 +41,6 @@ def test_every_field_is_a_spec_key_and_reaches_the_controller():
         "activation": 0.4,
         "damping_rate_cap": 25.0,
         "goal_clearance": 0.25,
-        "goal_connect_margin": 0.15,
         "goal_min_manipulability": 2e-3,
     }
     m = _mission(values)

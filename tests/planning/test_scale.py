@@ -74,16 +74,19 @@ def _alone(m, a):
     return dataclasses.replace(m, agents=(ag,), team_task=None)
 
 
+def _room(regions):
+    """Independent room check for these regions (goal discs of radius 2.5 − 1 − 0.25 = 1.25,
+    footprints 1 + 1 + 0.3 = 2.3 apart): two agents fit in one region (2.3 ≤ 2.5), three do not
+    (three points 2.3 apart have a circumradius of at least 2.3 / √3 = 1.33 > 1.25)."""
+    return max(regions.count(r) for r in regions) <= 2
+
+
 @pytest.mark.parametrize(
     "tasks,d_con",
     [
         (["GF b", None, "GF c"], 8.0),
         (["F c", "GF a & GF b", None], 8.0),
         (["GF c & GF b", "GF a", "F b"], 8.0),
-        # d_con 6: c is within reach of no other region, so the followers must sweep with the
-        # tip; the dilated bound sees it (relaxed bound 66.093 / 9.487)
-        (["GF b & GF c", None, None], 6.0),
-        (["GF c", None, None], 6.0),
     ],
     ids=str,
 )
@@ -95,19 +98,33 @@ def test_anytime_bound_below_brute_force_on_three_agent_chains(tasks, d_con, mon
     assert plan.groups[0].method == "anytime"
     names = list(m.agent_names)
     f = " & ".join(f"({_ren(spot.formula(t), n)})" for t, n in zip(tasks, names, strict=True) if t)
-    feas = lambda t: _feasible(t[0], t[1], d_con) and _feasible(t[1], t[2], d_con)  # noqa: E731
+    feas = lambda t: (  # noqa: E731
+        _feasible(t[0], t[1], d_con) and _feasible(t[1], t[2], d_con) and _room(t)
+    )
     _, best = _brute_force(f, names, ("a", "a", "a"), 3.0, 0.0, feas, 1, 3)
     assert plan.lower_bound <= best + 1e-6
     assert plan.cost.total >= plan.lower_bound - 1e-9
     _assert_valid(m, plan, d)
+    assert all(_room(tuple(st.values())) for st in plan.states()[1:])
     own = sum(plan_mission(_alone(m, a), d_bars={a: 1.0}).cost.total for a in _tasked(m))
     assert plan.lower_bound >= own - 1e-6
-    if d_con == 6.0:  # the followers' forced sweep is in the bound
-        assert plan.lower_bound > own + 10
     # the product search on the same mission (exact here) is no cheaper than the bound either
     monkeypatch.setattr(planner, "EXACT_MAX_JOINT", 10_000)
     exact = plan_mission(m, d_bars=d)
     assert plan.lower_bound <= exact.cost.total + 1e-6 and exact.cost.total <= best + 1e-6
+
+
+@pytest.mark.parametrize("tasks", [["GF b & GF c", None, None], ["GF c", None, None]], ids=str)
+def test_a_chain_that_must_crowd_one_region_is_refused_by_the_planner(tasks):
+    """d_con 6: c is within reach of no other region, so whenever r0 is in c the followers r1,
+    r2 must be there too: three agents in a region that holds two (:func:`_room`). The pairwise
+    tests accept every such round; the planner refuses the mission as unplaceable (exit 2),
+    naming the region and the agents."""
+    from ltlabs.errors import PlacementError
+
+    m = _mission(tasks, connected=True, w=3.0, d_con=6.0)
+    with pytest.raises(PlacementError, match=r"cannot be placed in c: .*2 agents already there"):
+        plan_mission(m, d_bars={a: 1.0 for a in m.agent_names})
 
 
 def test_translation_time_limit_names_the_formula():

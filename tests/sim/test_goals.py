@@ -47,7 +47,7 @@ def test_goals_satisfy_the_round_constraints(paper_mission):
             assert gap >= m.controller.goal_clearance - 1e-9
             if b.name in a.connected_to:
                 dist = np.linalg.norm(goals[a.name][:2] - goals[b.name][:2])
-                margin = m.controller.goal_connect_margin
+                margin = m.planner.connectivity_margin
                 assert dist <= min(a.sensing_radius, b.sensing_radius) - margin
 
 
