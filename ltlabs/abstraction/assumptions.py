@@ -313,17 +313,21 @@ def _regions_separated(ctx: _Context) -> Outcome:
     return Outcome(fails, detail, fatal=overlap)
 
 
-@_assumption("regions fit an agent (Assumption 2(i))")
+@_assumption("regions fit an agent (Assumption 2(i))", fatal=True)
 def _regions_fit(ctx: _Context) -> Outcome:
     """Assumption 2(i), its one-agent part: the goal disc of Definition 1, shrunk by the
-    controller's ε (paper eq. gamma_i), is non-empty for every agent in every region."""
+    controller's ε (paper eq. gamma_i), is non-empty for every agent in every region. Fatal: T_i
+    lets every agent enter every region, so a plan could send an agent where no goal exists.
+    (Room for several agents at once depends on the plan's rounds: the planner keeps only rounds
+    that :func:`ltlabs.abstraction.placement.place_round` places.)"""
     m, d_bar = ctx.mission, ctx.d_bar
     eps = m.controller.epsilon
     fails = [
         (
             f"regions.{r.name}.radius",
-            f"{a.name} does not fit in {r.name}: r_k − d̄_B = {_m(r.radius - d_bar[a.name])} "
-            f"< controller.epsilon = {_m(eps)}",
+            f"{a.name} does not fit in {r.name}: r_k − d̄_B = {r.radius:g} − "
+            f"{d_bar[a.name]:.3f} = {_m(r.radius - d_bar[a.name])} < controller.epsilon = "
+            f"{_m(eps)}",
         )
         for r in m.regions
         for a in m.agents
@@ -530,8 +534,9 @@ def require_valid(mission: Mission) -> list[Check]:
     ------
     SpecError
         naming the place in the spec file, for the first failed fatal check (a region outside
-        the workspace, robot model or joint count, an agent in no region, a start that meets
-        another region, collides or is singular, an initial neighbour not strictly in range).
+        the workspace, robot model or joint count, a region an agent does not fit in, an agent
+        in no region, a start that meets another region, collides or is singular, an initial
+        neighbour not strictly in range).
     """
     checks = check_assumptions(mission)
     for c in checks:

@@ -59,6 +59,9 @@ class Placement:
 
     bases: Mapping[str, F64] = field(default_factory=dict)
     reason: str = ""
+    #: on failure: the agent that could not be placed and its target region
+    agent: str = ""
+    region: str = ""
 
     @property
     def ok(self) -> bool:
@@ -263,6 +266,8 @@ def place_round(
                 f"{a} does not fit in {reg.name}: r_k − d̄_B − ε = "
                 f"{reg.radius - _d_bar(d_bars, a) - eps:.3f} m < 0"
                 + (" in its base plane" if mission.workspace.dim == 3 else ""),
+                a,
+                reg.name,
             )
     best: tuple[dict[int, F64], str] | None = None
     for order in _orders(rd):
@@ -272,7 +277,9 @@ def place_round(
         if best is None or len(placed) > len(best[0]):  # the attempt that got furthest
             best = (placed, why)
     assert best is not None
-    return Placement({}, _explain(mission, rd, targets, *best, margin=mrg, clearance=clr))
+    who = rd.names[next(n for n in range(len(rd.names)) if n not in best[0])]
+    why = _explain(mission, rd, targets, *best, margin=mrg, clearance=clr)
+    return Placement({}, why, who, targets[who])
 
 
 def _explain(

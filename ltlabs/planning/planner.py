@@ -387,7 +387,8 @@ def check_placeable(
         if not res.ok:
             shown = ", ".join(f"{a} → {r}" for a, r in targets.items())
             raise PlacementError(
-                f"round {n} of the plan ({shown}) cannot be placed: {res.reason}. The regions "
+                f"round {n} of the plan (into row {n + 1} of its table: {shown}) cannot be placed: "
+                f"{res.reason}. The regions "
                 "are too small for the agents sent there together: enlarge them, lower "
                 "controller.goal_clearance / planner.connectivity_margin, or give the agents "
                 "tasks that do not crowd one region",
@@ -395,6 +396,8 @@ def check_placeable(
                     "kind": "placement",
                     "round": n,
                     "targets": targets,
+                    "agent": res.agent,
+                    "region": res.region,
                     "reason": res.reason,
                 },
             )
@@ -852,30 +855,48 @@ def plan_mission(
             if res is None:
                 _unsat_agent(mission, a, tss[a], replanning=hist is not None)
             alone[a] = (res, prod)
-    groups: list[GroupPlan] = []
-    for agents in groups_of(mission):
-        single_alone = len(agents) == 1 and agents[0] in alone
-        # a team task over no agent ("false") concerns every group, so no shortcut then
-        if single_alone and not _has_team_task(mission, agents):
-            res, prod = alone[agents[0]]
-            groups.append(_group_plan(agents, prod, res, "product"))
+    done: dict[tuple[str, ...], GroupPlan] = {}
+    parts = groups_of(mission)
+    while True:
+        for agents in parts:
+            if agents in done:
+                continue
+            single_alone = len(agents) == 1 and agents[0] in alone
+            # a team task over no agent ("false") concerns every group, so no shortcut then
+            if single_alone and not _has_team_task(mission, agents):
+                res, prod = alone[agents[0]]
+                done[agents] = _group_plan(agents, prod, res, "product")
+                continue
+            relaxed = float(sum(alone[a][0].lower_bound for a in agents if a in alone))
+            done[agents] = _plan_group(
+                mission, agents, tss, d_bars, hist, alone, relaxed, w, deadline
+            )
+        groups = [done[g] for g in parts]
+        aligned = align([g.plans for g in groups])
+        aligned = {a: aligned[a] for a in mission.agent_names}
+        plan = TeamPlan(
+            agents=aligned,
+            cost=plan_cost(mission, aligned),
+            groups=tuple(groups),
+            neighbours=must_stay_neighbours(mission),
+            seconds=time.perf_counter() - t0,
+            connectivity=mission.planner.connectivity,
+        )
+        # groups planned apart may crowd one region in the same round: plan the groups that
+        # meet there as one (its product keeps only placeable rounds), until every round places
+        try:
+            check_placeable(mission, plan, d_bars)
+        except PlacementError as exc:
+            diag = exc.diagnosis
+            crowd = {a for a, r in diag["targets"].items() if r == diag["region"]}
+            meet = [g for g in parts if crowd & set(g)]
+            if len(meet) < 2:
+                raise
+            merged = tuple(a for a in mission.agent_names if any(a in g for g in meet))
+            parts = [g for g in parts if g not in meet] + [merged]
+            parts.sort(key=lambda g: mission.agent_names.index(g[0]))
             continue
-        relaxed = float(sum(alone[a][0].lower_bound for a in agents if a in alone))
-        groups.append(_plan_group(mission, agents, tss, d_bars, hist, alone, relaxed, w, deadline))
-    aligned = align([g.plans for g in groups])
-    aligned = {a: aligned[a] for a in mission.agent_names}
-    plan = TeamPlan(
-        agents=aligned,
-        cost=plan_cost(mission, aligned),
-        groups=tuple(groups),
-        neighbours=must_stay_neighbours(mission),
-        seconds=time.perf_counter() - t0,
-        connectivity=mission.planner.connectivity,
-    )
-    # the groups were planned apart (and large ones by the anytime search on pairwise masks):
-    # the whole team's rounds must still be placeable
-    check_placeable(mission, plan, d_bars)
-    return plan
+        return plan
 
 
 def _sub(hist: _Hist | None, agents: Sequence[str]) -> _Hist | None:

@@ -42,7 +42,7 @@ def _disc(mission, robot, region, epsilon):
     R = region.radius - robot.d_B_bar - epsilon
     if mission.workspace.dim == 3:
         dz = robot.base_height - c[2]
-        R = np.sqrt(max(R * R - dz * dz, 0.0)) if R > abs(dz) else -1.0
+        R = np.sqrt(max(R * R - dz * dz, 0.0)) if R >= abs(dz) else -1.0  # as goal_discs
         c = np.array([c[0], c[1], robot.base_height])
     return c, R
 

@@ -3,11 +3,13 @@
 Random specs are generated within ±1 mm of every start condition's boundary (and exactly on it):
 a must-stay neighbour at the sensing radius, a region touching the workspace boundary with its
 agent's link reaching for it, two agents' links touching, a link touching another region, a base
-on Definition 1's limit. For each, the verdict of the checks (:func:`require_valid`) is compared
-with what planning and execution do without them: :func:`plan_mission`, then :func:`execute` for
-a round of 1 µs, whose monitors (independent of the checks) judge the start, at t = 0. (Within
-1 mm of a boundary β_i is 1e-11 and the run may well fail soon after t = 0: the paper's
-guarantees need β_i > 0, which is all a start check can ask.)
+on Definition 1's limit, a region an agent's task sends it to that is just too small for it (in
+2D, and in 3D out of reach of its base plane). For each, the verdict of the checks
+(:func:`require_valid`) is compared with what planning and execution do without them:
+:func:`plan_mission`, then :func:`execute` for a round of 1 µs, whose monitors (independent of
+the checks) judge the start, at t = 0. (Within 1 mm of a boundary β_i is 1e-11 and the run may
+well fail soon after t = 0: the paper's guarantees need β_i > 0, which is all a start check can
+ask.)
 """
 
 from __future__ import annotations
@@ -106,9 +108,34 @@ def definition_1(d):
     )
 
 
+def region_fit(d):
+    # q's goal disc has radius r_q − d̄_B − ε = d (empty for d < 0); a1's task sends it there
+    return spec(
+        {"p": {"center": [0, 0], "radius": 4}, "q": {"center": [0, 12], "radius": 1.25 + d}},
+        {"a1": agent([0, 0], task="F q")},
+    )
+
+
+def region_fit_3d(d):
+    # q's centre lies d above the reach of a1's base plane: |z_q − 0| = r_q − d̄_B − ε − d
+    return parse_mission(
+        {
+            "workspace": {"radius": 20.0, "dim": 3},
+            "regions": {
+                "p": {"center": [0, 0, 0], "radius": 4},
+                "q": {"center": [0, 12, 1.75 - d], "radius": 3},
+            },
+            "agents": {"a1": agent([0, 0, 0], task="F q")},
+        },
+        source="x.yaml",
+    )
+
+
 @pytest.mark.parametrize("d", OFFSETS)
 @pytest.mark.parametrize(
-    "build", [neighbour, workspace, collision, intrusion, definition_1], ids=lambda f: f.__name__
+    "build",
+    [neighbour, workspace, collision, intrusion, definition_1, region_fit, region_fit_3d],
+    ids=lambda f: f.__name__,
 )
 def test_check_accepts_exactly_what_plan_and_run_accept(build, d):
     m = build(d)
