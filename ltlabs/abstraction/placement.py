@@ -108,10 +108,10 @@ def _round(
     index = {a: n for n, a in enumerate(names)}
     for i, j in mission.connectivity_pairs if pairs is None else pairs:
         if i in index and j in index:
-            a, b = index[i], index[j]
-            reach[a, b] = reach[b, a] = pair_d_con(mission, i, j) - margin
-            partners[a].append(b)
-            partners[b].append(a)
+            u, v = index[i], index[j]
+            reach[u, v] = reach[v, u] = pair_d_con(mission, i, j) - margin
+            partners[u].append(v)
+            partners[v].append(u)
     return _Round(names, centre, rho, height, sep, reach, tuple(tuple(p) for p in partners))
 
 
@@ -156,15 +156,17 @@ def _candidates(rd: _Round, i: int, placed: Mapping[int, F64]) -> F64:
         count = min(MAX_RING_POINTS, max(6, math.ceil(2 * math.pi * r / (step / 2))))
         th = np.arange(count) * (2 * math.pi / count)
         pts += list(c + r * np.stack([np.cos(th), np.sin(th)], axis=1))
-    out = np.array(pts, dtype=float)
+    out: F64 = np.array(pts, dtype=float)
     inside = np.hypot(*(out - c).T) <= rho + ROUNDING
-    return out[inside]
+    kept: F64 = out[inside]
+    return kept
 
 
 def _dist(rd: _Round, i: int, pts: F64, j: int, q: F64) -> F64:
     """Base distances (in 3D with the base heights) from agent i at ``pts`` to agent j at q."""
     plane = np.hypot(*(pts - q).T)
-    return np.asarray(np.hypot(plane, rd.height[i] - rd.height[j]), dtype=float)
+    out: F64 = np.hypot(plane, rd.height[i] - rd.height[j])
+    return out
 
 
 def _place(rd: _Round, order: Sequence[int]) -> tuple[dict[int, F64], str]:

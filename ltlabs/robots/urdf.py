@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Any
 
 import coal
 import numpy as np
@@ -38,6 +39,17 @@ from ltlabs.robots.builtin import base_model
 from ltlabs.robots.fitting import circumscribed_polygon, enclosing_ellipsoid
 from ltlabs.robots.robot import LinkInfo, Robot, _is_prismatic
 from ltlabs.spec.model import RobotSpec
+
+
+class UrdfRobot(Robot):
+    """A :class:`Robot` built from a URDF, with what it was built from: the collision object
+    names per link (``()`` for a link fitted from visual meshes or joint offsets), the joints
+    locked at 0 and the resolved file path."""
+
+    link_geometries: tuple[tuple[str, ...], ...] = ()
+    locked_joints: tuple[str, ...] = ()
+    urdf_path: str = ""
+
 
 LENGTH_RADIUS = 0.05
 
@@ -158,18 +170,19 @@ def build_urdf(
     base, jy = base_model(dim, spec.base_height)
     mount = base.addFrame(pin.Frame("base_mount", jy, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
     merged = []
-    model = None
+    model: pin.Model | None = None
     for g in geoms:
         model, gm = pin.appendModel(
             base, urdf_model, pin.GeometryModel(), g, mount, pin.SE3.Identity()
         )
         merged.append(gm)
+    assert model is not None  # geoms holds the collision and the visual model
     col, vis = merged
     if model.inertias[jy].mass <= 0.0 and root_inertia.mass > 0.0:
         model.appendBodyToJoint(jy, root_inertia, pin.SE3.Identity())
 
     order = {"collision": (col, vis), "visual": (vis, col), "length": ()}[spec.ellipsoids_from]
-    by_joint = {}
+    by_joint: dict[int, dict[int, list[Any]]] = {}
     for gm in (col, vis):
         groups = by_joint[id(gm)] = {}
         for o in gm.geometryObjects:
@@ -203,7 +216,7 @@ def build_urdf(
         fid = model.addFrame(
             pin.Frame(f"{name}_ellipsoid", j, pin.SE3(R, c), pin.FrameType.OP_FRAME)
         )
-        infos.append(LinkInfo(name, fid, tuple(float(x) for x in s)))
+        infos.append(LinkInfo(name, fid, (float(s[0]), float(s[1]), float(s[2]))))
         link_joint.append(j)
 
     joint_link = {j: m for m, j in enumerate(link_joint)}
@@ -215,7 +228,7 @@ def build_urdf(
         adjacent.append((joint_link.get(p, 0), m))
 
     ee = _end_effector(model, end_effector)
-    robot = Robot(
+    robot = UrdfRobot(
         model,
         infos,
         dim=dim,
