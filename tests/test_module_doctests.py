@@ -21,8 +21,25 @@ MODULES = sorted(
 )
 
 
+#: Modules whose docstrings must hold examples (the reference examples of the API docs); the
+#: per-package doctest files that asked for this are folded in here.
+WITH_EXAMPLES = {
+    "ltlabs.spec",
+    "ltlabs.abstraction.transition_system",
+    "ltlabs.abstraction.feasibility",
+    "ltlabs.abstraction.placement",
+    "ltlabs.logic.buchi",
+    "ltlabs.logic.product",
+    "ltlabs.planning.planner",
+    "ltlabs.geometry.barriers",
+    "ltlabs.geometry.distance",
+    "ltlabs.geometry.ellipsoid",
+}
+
+
 def test_every_module_is_listed():
     assert {"ltlabs.spec.loader", "ltlabs.abstraction.assumptions", "ltlabs.cli"} <= set(MODULES)
+    assert set(MODULES) >= WITH_EXAMPLES
 
 
 @pytest.mark.parametrize("name", MODULES)
@@ -30,3 +47,4 @@ def test_module_examples(name):
     module = importlib.import_module(name)
     result = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
     assert result.failed == 0
+    assert result.attempted > 0 or name not in WITH_EXAMPLES

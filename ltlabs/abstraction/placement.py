@@ -248,12 +248,13 @@ def place_round(
     >>> from ltlabs.spec.model import AgentSpec, Mission, Region, RobotSpec, Workspace
     >>> rs = (Region("A", (0.0, 0.0), 4.0, frozenset({"A"})),)
     >>> ag = lambda n: AgentSpec(n, RobotSpec(), (0.0, 0.0), (0.0,), 8.0)
-    >>> m = Mission("m", Workspace(12.0, 2), rs, tuple(ag(f"a{i}") for i in range(4)))
-    >>> d = {f"a{i}": 1.0 for i in range(4)}   # discs of radius 2.75, footprints 2.3 apart
-    >>> place_round(m, d, {f"a{i}": "A" for i in range(3)}).ok
+    >>> m = Mission("m", Workspace(12.0, 2), rs, tuple(ag(f"a{i}") for i in range(9)))
+    >>> d = {f"a{i}": 1.0 for i in range(9)}   # discs of radius 2.75, footprints 2.3 apart
+    >>> place_round(m, d, {f"a{i}": "A" for i in range(8)}).ok   # 2·2.75/2.3 + 1 ≥ 3.305
     True
-    >>> print(place_round(m, d, {f"a{i}": "A" for i in range(4)}).reason)  # doctest: +ELLIPSIS
-    a3 cannot be placed in A: ... 3 agents already there (a0, a1, a2) ...
+    >>> why = place_round(m, d, {f"a{i}": "A" for i in range(9)}).reason  # 9 need 3.613
+    >>> print(why)  # doctest: +ELLIPSIS
+    a... cannot be placed in A: its goal disc has radius 2.750 m; 8 agents already there ...
     """
     g = mission.controller
     eps = g.epsilon if epsilon is None else epsilon

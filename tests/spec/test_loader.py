@@ -1,15 +1,8 @@
 """What a valid spec becomes: defaults, symmetric connectivity, options."""
 
-import doctest
-
 import pytest
 
-import ltlabs.spec
 from ltlabs.spec import LinkSpec, load_mission, parse_mission
-
-
-def test_doctests():
-    assert doctest.testmod(ltlabs.spec).failed == 0
 
 
 def test_defaults(spec):
