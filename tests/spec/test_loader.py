@@ -102,3 +102,28 @@ def test_mission_is_frozen(spec):
     with pytest.raises(AttributeError):
         m.name = "other"
     hash(m)
+
+
+def test_one_connectivity_margin_and_its_deprecated_alias(spec):
+    from ltlabs.errors import SpecError
+    from ltlabs.spec.model import ControllerOptions
+
+    assert parse_mission(spec, source="t.yaml").planner.connectivity_margin == 0.1
+    assert not hasattr(ControllerOptions(), "goal_connect_margin")  # one source
+    spec["controller"] = {"goal_connect_margin": 0.35}  # the alias alone sets the one margin
+    assert parse_mission(spec, source="t.yaml").planner.connectivity_margin == 0.35
+    spec["planner"] = {"connectivity_margin": 0.35}  # both, equal: fine
+    assert parse_mission(spec, source="t.yaml").planner.connectivity_margin == 0.35
+    spec["planner"] = {"connectivity_margin": 0.1}
+    with pytest.raises(SpecError) as exc:
+        parse_mission(spec, source="t.yaml")
+    assert str(exc.value) == (
+        "t.yaml: controller.goal_connect_margin: 0.35 differs from planner.connectivity_margin "
+        "= 0.1: they are one setting (the margin inside d_con of must-stay goal bases, for the "
+        "planner and goal placement alike); keep planner.connectivity_margin only "
+        "(goal_connect_margin is a deprecated alias)"
+    )
+    spec["planner"] = {}
+    spec["controller"] = {"goal_connect_margin": -1}
+    with pytest.raises(SpecError, match=r"controller\.goal_connect_margin: expected a non-neg"):
+        parse_mission(spec, source="t.yaml")
