@@ -1,7 +1,10 @@
 """Seeded random missions of the kind the robustness study asks for: 2–4 paper agents, 3–5
 regions, random tasks, a random must-stay tree, friction 0–0.5.
 
-Each mission is drawn, then kept only if every assumption check of ``ltlabs check`` passes and
+Each mission is drawn, then kept only if every assumption check of ``ltlabs check`` passes, every
+must-stay pair starts at least ``controller.goal_connect_margin`` inside its d_con (the margin the
+goal placement keeps at every round's end: the start is where round 0 begins, as a goal is where
+the next round begins; closer starts make the first input ≈ 1e5, see docs/robustness.md) and
 the planner finds a plan (rejection sampling; the draw number that produced it is recorded, so
 ``random_mission(seed)`` is reproducible alone).
 
@@ -16,6 +19,7 @@ import numpy as np
 
 R0 = 14.0  # workspace radius (the paper's 12 fits three regions, not five)
 D_BAR = 1.0  # d̄_B of the paper agent
+GOAL_CONNECT_MARGIN = 0.5  # controller.goal_connect_margin of every mission [m]
 TEMPLATES = (
     "F {a}",
     "F ({a} & F {b})",
@@ -85,11 +89,26 @@ def draw(rng) -> dict:
             for nm, (c, r) in zip(names, regs, strict=True)
         },
         "agents": agents,
+        # goals 0.5 m inside d_con rather than the default 0.2 m: with d_con of 10–16 m, 0.2 m
+        # leaves the next round starting at a connectivity factor ≈ 1e-4, β ≈ 1e-5 and a first
+        # input ≈ 2e5 (random-4 of the first 16: a torque alarm; docs/robustness.md)
+        "controller": {"goal_connect_margin": GOAL_CONNECT_MARGIN},
         "simulation": {
             "friction": {a: float(rng.uniform(0.0, 0.5)) for a in agents},
             "max_time_per_round": 200.0,
         },
     }
+
+
+def start_connect_margin(m) -> float:
+    """min over must-stay pairs of d_con_ij − ‖p_Bi − p_Bj‖ at the start (d_con_ij the smaller
+    sensing radius, as the controller's connectivity factor uses)."""
+    out = np.inf
+    for a, b in m.connectivity_pairs:
+        pa, pb = (np.asarray(m.agent(x).start_base, float) for x in (a, b))
+        d_con = min(m.agent(a).sensing_radius, m.agent(b).sensing_radius)
+        out = min(out, d_con - float(np.linalg.norm(pa - pb)))
+    return float(out)
 
 
 def random_mission(seed: int, *, max_draws: int = 200):
@@ -107,6 +126,8 @@ def random_mission(seed: int, *, max_draws: int = 200):
         try:
             m = parse_mission(data, source=f"random-{seed}")
             if not all(c.passed for c in check_assumptions(m)):
+                continue
+            if start_connect_margin(m) < m.controller.goal_connect_margin:
                 continue
             plan_mission(m)
         except LtlabsError:

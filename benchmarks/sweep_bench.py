@@ -41,6 +41,19 @@ def _run(tasks, engine, workers):
     return res, time.perf_counter() - t0
 
 
+COUNTS = (
+    "runs",
+    "ok",
+    "timeouts",
+    "violations",
+    "verified",
+    "stalls",
+    "stalls_recovered",
+    "retries",
+    "replans",
+)
+
+
 def bench_random(args):
     from random_missions import random_mission
 
@@ -51,41 +64,57 @@ def bench_random(args):
     for s in range(args.missions):
         _data, m, _draws = random_mission(args.first + s)
         tasks.append(RunTask(s, args.first + s, m, (), True, f"random-{args.first + s}"))
-    print(f"{len(tasks)} random missions generated in {time.perf_counter() - t0:.1f} s")
-    out = {}
+    print(f"{len(tasks)} random missions generated in {time.perf_counter() - t0:.1f} s", flush=True)
+    out, summary = {}, {"missions": args.missions, "first_seed": args.first, "engines": {}}
     for engine in _engines(args.engine):
         res, wall = _run(tasks, engine, args.workers)
         agg = aggregate(res)
-        out[engine] = (res, wall)
-        viol = sum(v for k, v in agg["guarantees"].items() if k != "time limit")
-        print(
-            f"{engine}: {agg['runs']} runs in {wall:.1f} s wall ({args.workers or 'all'} workers); "
-            f"ok {agg['ok']}, timeouts {agg['timeouts']}, guarantee violations {viol}, "
-            f"verified by Spot {agg['verified']}; stalls {agg['stalls']}, retries "
-            f"{agg['retries']}, recovered {agg['stalls_recovered']}, replans {agg['replans']}; "
-            f"{agg['simulated_seconds']:.0f} s simulated"
+        out[engine] = res
+        row = {k: agg[k] for k in COUNTS}
+        row.update(
+            status=agg["status"],
+            wall_seconds=round(wall, 1),
+            cpu_seconds=round(agg["cpu_seconds"], 1),
+            workers=args.workers or "all",
+            simulated_seconds=round(agg["simulated_seconds"], 1),
+            not_ok=[
+                {k: r.get(k) for k in ("label", "status", "guarantee", "verification", "error")}
+                for r in res
+                if r["status"] != "ok" or r["verification"] != "satisfied"
+            ],
         )
-        for r in res:
-            if r["status"] != "ok" or r["verification"] != "satisfied":
-                print(
-                    f"  not ok: {r['label']}: {r['status']} {r.get('guarantee')} "
-                    f"verification {r['verification']} {r.get('error', '')}"
-                )
+        summary["engines"][engine] = row
+        print(
+            f"{engine}: {agg['runs']} runs in {wall:.1f} s wall, {agg['cpu_seconds']:.1f} s CPU "
+            f"in the runs ({args.workers or 'all'} workers); ok {agg['ok']}, timeouts "
+            f"{agg['timeouts']}, guarantee violations {agg['violations']}, verified by Spot "
+            f"{agg['verified']}; stalls {agg['stalls']}, recovered {agg['stalls_recovered']}, "
+            f"retries {agg['retries']}, replans {agg['replans']}; "
+            f"{agg['simulated_seconds']:.0f} s simulated",
+            flush=True,
+        )
+        for r in row["not_ok"]:
+            print(
+                f"  not ok: {r['label']}: {r['status']} {r['guarantee'] or ''} "
+                f"verification {r['verification']} {r['error'] or ''}"
+            )
     if len(out) == 2:
-        same = comparable(out["pool"][0]) == comparable(out["dask"][0])
+        same = comparable(out["pool"]) == comparable(out["dask"])
+        summary["identical_results"] = same
         print(f"pool and LocalCluster results identical run for run: {same}")
     dest = ROOT / "out" / "bench"
     dest.mkdir(parents=True, exist_ok=True)
-    for engine, (res, wall) in out.items():
+    for engine, res in out.items():
         for r in res:
             r.pop("trace_npz", None)
         (dest / f"random_{engine}.json").write_text(
             json.dumps(
-                {"wall_seconds": wall, "aggregate": aggregate(res), "results": res},
-                indent=1,
-                default=str,
+                {"summary": summary["engines"][engine], "results": res}, indent=1, default=str
             )
         )
+    path = dest / "random_summary.json"
+    path.write_text(json.dumps(summary, indent=1, default=str) + "\n")
+    print(f"counts: {path.relative_to(ROOT)}; per run: out/bench/random_<engine>.json")
 
 
 def bench_friction(args):

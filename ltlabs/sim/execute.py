@@ -309,7 +309,9 @@ class Execution:
         }
         if rr.status != "stalled":
             self.close_round(rr, ode, ended, y_end, targets)
-            if attempt and rr.status == "ok":
+            # the stall is recovered when the round completes (arrived, no guarantee broken);
+            # a torque status (``torque alarm`` / ``torque limit``) is about the inputs, not this
+            if attempt and self.violation is None:
                 self.event(
                     "recovered",
                     f"round {index} completed after {attempt} retr{'y' if attempt == 1 else 'ies'}",

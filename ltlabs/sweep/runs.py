@@ -137,7 +137,7 @@ def run_one(task: RunTask) -> dict:
     from ltlabs.sim import execute
     from ltlabs.verification import verify_trace
 
-    wall0 = time.perf_counter()
+    wall0, cpu0 = time.perf_counter(), time.thread_time()
     rng = np.random.default_rng(task.seed)
     out: dict[str, Any] = {k: None for k in RESULT_KEYS}
     out.update(run=task.run, seed=task.seed, label=task.label, params=dict(task.params))
@@ -149,6 +149,7 @@ def run_one(task: RunTask) -> dict:
         plan = plan_mission(m)
     except LtlabsError as exc:
         out.update(status="no plan", error=str(exc), wall_seconds=time.perf_counter() - wall0)
+        out["cpu_seconds"] = time.thread_time() - cpu0
         return out
     try:
         trace = execute(m, plan)
@@ -161,6 +162,7 @@ def run_one(task: RunTask) -> dict:
             error=f"{type(exc).__name__}: {exc}",
             traceback=traceback.format_exc(),
             wall_seconds=time.perf_counter() - wall0,
+            cpu_seconds=time.thread_time() - cpu0,
         )
         return out
     kinds = [e.kind for e in trace.events]
@@ -183,6 +185,9 @@ def run_one(task: RunTask) -> dict:
         simulated_seconds=float(trace.t[-1]) if trace.t.size else 0.0,
         plan_cost=_plan_cost(plan),
         wall_seconds=time.perf_counter() - wall0,
+        # CPU time of the thread that ran it: unlike the wall time, independent of the load
+        # and of the engine (engines are compared on it)
+        cpu_seconds=time.thread_time() - cpu0,
     )
     failed = out["status"] != "ok" or out["verification"] != "satisfied"
     if failed and task.keep_trace:

@@ -130,6 +130,8 @@ def aggregate(results: list[dict]) -> dict:
         "status": status,
         "guarantees": guarantees,
         "timeouts": status.get("timeout", 0),
+        # runs that broke a monitored guarantee (a timeout is counted above, not here)
+        "violations": sum(k != "time limit" for r in results if (k := r.get("guarantee"))),
         "stalls": sum(r.get("stalls") or 0 for r in results),
         "stalls_recovered": sum(r.get("recovered") or 0 for r in results),
         "retries": sum(r.get("retries") or 0 for r in results),
@@ -138,6 +140,7 @@ def aggregate(results: list[dict]) -> dict:
         "min_connectivity_margin": _quantiles(r.get("min_connectivity_margin") for r in results),
         "peak_tau": _quantiles(r.get("peak_tau") for r in results),
         "simulated_seconds": sum(r.get("simulated_seconds") or 0.0 for r in results),
+        "cpu_seconds": sum(r.get("cpu_seconds") or 0.0 for r in results),
     }
 
 
@@ -187,7 +190,17 @@ def write_results(out: Path, header: dict, results: list[dict]) -> list[str]:
             r["trace"] = name
             files.append(name)
     params = sorted({k for r in results for k in r.get("params", {})})
-    cols = ["run", "seed", "label", *params, *RESULT_KEYS[2:], "wall_seconds", "trace", "error"]
+    cols = [
+        "run",
+        "seed",
+        "label",
+        *params,
+        *RESULT_KEYS[2:],
+        "wall_seconds",
+        "cpu_seconds",
+        "trace",
+        "error",
+    ]
     with open(out / "sweep.csv", "w", newline="", encoding="utf-8") as f:
         w = csv.writer(f)
         w.writerow(cols)
