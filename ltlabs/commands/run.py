@@ -5,6 +5,12 @@ plan (printed briefly), execute every round in simulation (a progress line on st
 a terminal), write the report (trace, summary, plots, animation), print the per-round table and
 the files written.
 
+``run.log`` in the output directory logs the same steps (``logging``, logger ``ltlabs.run``):
+the plan, a progress line every :data:`LOG_INTERVAL` seconds of wall time while the rounds are
+simulated (on a terminal or not), every stall / retry / replan event, the status and the
+verification, so a long run started off a terminal (nohup, CI, a batch job) can be followed with
+``tail -f``.
+
 Exit codes: 0 every round completed with every monitored guarantee kept; 1 invalid spec or an
 output directory ltlabs may not write into; 2 no plan exists; 3 a monitored guarantee was
 violated, or a round timed out before every agent arrived (the transition of Def. agent
@@ -13,7 +19,9 @@ transition did not happen); 130 interrupted.
 
 from __future__ import annotations
 
+import contextlib
 import json
+import logging
 import math
 import re
 import sys
@@ -24,8 +32,11 @@ from ltlabs.commands.check import load_valid
 from ltlabs.errors import LtlabsError, PlanningError
 
 __all__ = [
+    "LOG_INTERVAL",
     "MAX_SAMPLES_PER_RUN",
+    "RUN_LOG",
     "ProgressLine",
+    "ProgressLog",
     "check_sample_budget",
     "default_out_dir",
     "format_plan_brief",
@@ -36,7 +47,15 @@ __all__ = [
 #: ``simulation.max_time_per_round``); the paper spec needs 2 × 2,400.
 MAX_SAMPLES_PER_RUN = 1_000_000
 
+#: The log file ``ltlabs run`` writes into its output directory.
+RUN_LOG = "run.log"
+#: Wall seconds between two progress lines of the log.
+LOG_INTERVAL = 10.0
+
+log = logging.getLogger("ltlabs.run")
+
 FILE_NOTES = {
+    RUN_LOG: "log of the run: plan, progress every 10 s of wall time, events, status",
     "summary.json": "mission, status, plan, per-round figures, violation, versions",
     "trace.npz": "sampled trace: t, q, q̇, τ, ĉ, β, γ, V, link ellipsoids",
     "workspace.png": "regions and agents' paths, one panel per round",
@@ -90,6 +109,52 @@ class ProgressLine:
             self.stream.write("\r" + " " * self._width + "\r")
             self.stream.flush()
             self._width = 0
+
+
+class ProgressLog:
+    """The ``progress`` callback of ``ltlabs.sim.execute`` for the log: one ``INFO`` record
+    every ``interval`` wall seconds (the first one at once), then passes the call on to ``then``
+    (a :class:`ProgressLine`, or None)."""
+
+    def __init__(self, logger: logging.Logger, *, interval: float = LOG_INTERVAL, then=None):
+        self.logger, self.interval, self.then = logger, interval, then
+        self._start = time.monotonic()
+        self._last = -float("inf")
+
+    def __call__(self, round_index: int, n_rounds: int, t_sim: float) -> None:
+        now = time.monotonic()
+        if now - self._last >= self.interval:
+            self._last = now
+            self.logger.info(
+                "executing: round %d (rounds 0–%d), t = %.2f s simulated, %.1f s wall",
+                round_index,
+                n_rounds - 1,
+                t_sim,
+                now - self._start,
+            )
+        if self.then is not None:
+            self.then(round_index, n_rounds, t_sim)
+
+
+@contextlib.contextmanager
+def run_log(path: Path):
+    """Log records of ``ltlabs.*`` into ``path`` (replaced) while the block runs."""
+    handler = logging.FileHandler(path, mode="w", encoding="utf-8")
+    handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
+    root = logging.getLogger("ltlabs")
+    level = root.level
+    root.addHandler(handler)
+    root.setLevel(logging.INFO)
+    try:
+        yield handler
+    except BaseException as exc:
+        # an error (the CLI prints it), Ctrl-C or a bug: the log says how the run ended
+        log.error("ended by %s: %s", type(exc).__name__, exc)
+        raise
+    finally:
+        root.removeHandler(handler)
+        root.setLevel(level)
+        handler.close()
 
 
 def format_plan_brief(plan, suffix_repeats: int = 1) -> str:
@@ -150,8 +215,11 @@ def run_run(args) -> int:
     mission = load_valid(args.spec)
     target = args.out if args.out is not None else default_out_dir(mission.name)
     # refuse a foreign or busy directory before planning and simulating; hold it until the end
-    with locked_out_dir(target) as out:
-        return _plan_execute_report(args, mission, out)
+    with locked_out_dir(target) as out, run_log(out / RUN_LOG):
+        log.info("ltlabs run %s: mission %s, output %s/", args.spec, mission.name, out)
+        rc = _plan_execute_report(args, mission, out)
+        log.info("exit code %d", rc)
+        return rc
 
 
 def _plan_execute_report(args, mission, out: Path) -> int:
@@ -168,21 +236,34 @@ def _plan_execute_report(args, mission, out: Path) -> int:
         print(json.dumps(exc.to_dict(), indent=2, ensure_ascii=False))
         return exc.exit_code
     check_sample_budget(mission, plan)
+    brief = format_plan_brief(plan, mission.simulation.suffix_repeats)
+    log.info("%s", brief)
     if not args.json:
-        print(format_plan_brief(plan, mission.simulation.suffix_repeats), flush=True)
+        print(brief, flush=True)
 
     progress = None
     if not args.quiet and sys.stderr.isatty():
         progress = ProgressLine(sys.stderr)
     try:
         replan = False if getattr(args, "no_replan", False) else None  # None: the spec's
-        trace = execute(mission, plan, progress=progress, replan=replan)
+        trace = execute(mission, plan, progress=ProgressLog(log, then=progress), replan=replan)
+        log.info(
+            "executed: %d rounds, %.2f s simulated in %.1f s wall",
+            len(trace.rounds),
+            float(trace.t[-1]) if trace.t.size else 0.0,
+            trace.wall_seconds,
+        )
+        for e in trace.events:
+            log.info("event: %s at t = %.2f s: %s", e.kind, e.time, e.message)
         if progress is not None:
             progress.show(f"writing the report to {out}/ ...")
+        log.info("writing the report to %s/", out)
         summary = write_report(mission, plan, trace, out, animation=not args.no_animation)
     finally:
         if progress is not None:
             progress.close()
+    log.info("execution: %s; files: %s", summary["status"], ", ".join(summary["files"]))
+    log.info("%s", format_verification(summary))
 
     if args.json:
         print(json.dumps(summary, indent=2, ensure_ascii=False))
@@ -194,7 +275,7 @@ def _plan_execute_report(args, mission, out: Path) -> int:
             f"{summary['wall_seconds']:.2f} s wall"
         )
         print(format_table(summary))
-        _print_files(out, summary["files"])
+        _print_files(out, [*summary["files"], RUN_LOG])
         events = format_events(summary)
         if events:
             print(events)
@@ -204,6 +285,13 @@ def _plan_execute_report(args, mission, out: Path) -> int:
     # for guarantee "time limit"); execute() records what failed as trace.violation
     v = summary["violation"]
     if v is not None:
+        log.warning(
+            "guarantee violated: agent %s at t = %.3f s: %s: %s",
+            v["agent"],
+            v["time"],
+            v["guarantee"],
+            v["message"],
+        )
         print(
             f"ltlabs: guarantee violated: agent {v['agent']} at t = {v['time']:.3f} s: "
             f"{v['guarantee']}: {v['message']}",

@@ -4,12 +4,15 @@ Carlo robustness of one spec (see :mod:`ltlabs.sweep.study` for the ``--vary`` f
 Steps: load and validate the spec, check the output directory, build the runs (seeded), run them
 on a process pool (all cores by default) or on Dask, with a progress bar on stderr, then write
 ``sweep.csv``, ``sweep.json``, ``sweep.png`` and the traces of failed runs under ``failed/``,
-and print the rates. Exit codes: 0 the sweep ran (failed runs are results, not errors); 1 bad
+and print the rates. ``sweep.log`` in the output directory logs every finished run (status,
+verification, wall time, how many are done and ok) and the result, for sweeps followed off a
+terminal. Exit codes: 0 the sweep ran (failed runs are results, not errors); 1 bad
 input; 130 interrupted (the runs finished so far are written).
 """
 
 from __future__ import annotations
 
+import logging
 import re
 import sys
 import time
@@ -17,6 +20,9 @@ from pathlib import Path
 
 from ltlabs.abstraction.assumptions import require_valid
 from ltlabs.spec import load_mission
+
+SWEEP_LOG = "sweep.log"
+log = logging.getLogger("ltlabs.sweep")
 
 
 def _fmt_q(q: dict | None, fmt: str) -> str:
@@ -45,7 +51,8 @@ def format_aggregate(agg: dict) -> str:
 
 
 def run_sweep(args) -> int:
-    from ltlabs.sweep import by_label, make_tasks, parse_vary, run_dask, run_pool, write_results
+    from ltlabs.commands.run import run_log
+    from ltlabs.sweep import make_tasks, parse_vary
     from ltlabs.sweep.study import prepare_sweep_dir
 
     mission = load_mission(args.spec)
@@ -57,16 +64,41 @@ def run_sweep(args) -> int:
     tasks = make_tasks(mission, varies, args.runs, seed)
     engine = f"dask {args.dask}" if args.dask else "process pool"
     print(f"sweep: {len(tasks)} runs of {mission.name} on {engine}", flush=True)
+    with run_log(out / SWEEP_LOG):
+        log.info(
+            "ltlabs sweep %s: %d runs of %s on %s", args.spec, len(tasks), mission.name, engine
+        )
+        return _sweep(args, mission, varies, seed, out, tasks, engine)
+
+
+def _sweep(args, mission, varies, seed, out, tasks, engine) -> int:
+    from ltlabs.sweep import aggregate, by_label, run_dask, run_pool, write_results
+
     wall0 = time.perf_counter()
     done: list[dict] = []
+
+    def finished(r: dict) -> None:
+        done.append(r)
+        log.info(
+            "run %d done (%d of %d, %d ok): %s, verification %s, %.1f s wall%s",
+            r["run"],
+            len(done),
+            len(tasks),
+            sum(x["status"] == "ok" for x in done),
+            r["status"],
+            r.get("verification"),
+            r.get("wall_seconds") or 0.0,
+            f", {r['label']}" if r.get("label") else "",
+        )
+
     interrupted = False
     try:
         if args.dask:
             results = run_dask(
-                tasks, args.dask, workers=args.workers, quiet=args.quiet, on_result=done.append
+                tasks, args.dask, workers=args.workers, quiet=args.quiet, on_result=finished
             )
         else:
-            results = run_pool(tasks, workers=args.workers, quiet=args.quiet, on_result=done.append)
+            results = run_pool(tasks, workers=args.workers, quiet=args.quiet, on_result=finished)
     except KeyboardInterrupt:
         interrupted = True
         results = sorted(done, key=lambda r: r["run"])
@@ -83,9 +115,9 @@ def run_sweep(args) -> int:
         "wall_seconds": round(wall, 3),
     }
     files = write_results(out, header, results)
-    from ltlabs.sweep import aggregate
-
-    print(format_aggregate(aggregate(results)))
+    text = format_aggregate(aggregate(results))
+    log.info("%d runs in %.1f s wall\n%s", len(results), wall, text)
+    print(text)
     groups = by_label(results)
     if len(groups) > 1:
         print("per grid point:")
@@ -95,10 +127,12 @@ def run_sweep(args) -> int:
                 f"timeouts {agg['timeouts']}, stalls {agg['stalls']}"
             )
     print(
-        f"{len(results)} runs in {wall:.1f} s wall; files in {out}/: {', '.join(files[:3])}"
+        f"{len(results)} runs in {wall:.1f} s wall; files in {out}/: "
+        f"{', '.join([*files[:3], SWEEP_LOG])}"
         + (f" and {len(files) - 3} failed traces under failed/" if len(files) > 3 else "")
     )
     if interrupted:
+        log.warning("interrupted after %d of %d runs", len(results), len(tasks))
         print(f"ltlabs: interrupted after {len(results)} of {len(tasks)} runs", file=sys.stderr)
         return 130
     return 0

@@ -92,7 +92,8 @@ def prepare_out_dir(out_dir: str | Path) -> Path:
     if out.exists() and not out.is_dir():
         raise _bad_out(out, "exists and is not a directory; choose another --out")
     if out.is_dir():
-        present = {p.name for p in out.iterdir()}
+        # run.log: ltlabs run's log (commands/run.py), written before any summary exists
+        present = {p.name for p in out.iterdir()} - {"run.log"}
         previous = read_own_summary(out)
         if present and previous is None:
             raise _bad_out(

@@ -161,7 +161,8 @@ def prepare_sweep_dir(out: Path) -> Path:
     """Create ``out``; refuse a non-empty directory that holds no previous sweep."""
     if out.exists() and not out.is_dir():
         raise LtlabsError(f"{out}: exists and is not a directory; choose another --out")
-    if out.is_dir() and any(out.iterdir()):
+    # sweep.log alone: a sweep that ended before writing its results (commands/sweep.py)
+    if out.is_dir() and any(p.name != "sweep.log" for p in out.iterdir()):
         f = out / "sweep.json"
         try:
             own = json.loads(f.read_text(encoding="utf-8")).get("format") == SWEEP_FORMAT

@@ -117,9 +117,12 @@ def test_paper_spec_end_to_end(tmp_path):
         "tau.png",
         "c_tilde.png",
         "V.png",
+        "run.log",
     }
     summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
     assert summary["status"] == "ok" and summary["violation"] is None
+    # off a terminal the progress goes to the log (every 10 s of wall time, the first at once)
+    assert "INFO executing: round 0 (rounds 0–" in (out / "run.log").read_text()
     assert summary["complete"] is True
     lines = proc.stdout.strip().splitlines()
     assert lines[-2].startswith(f"plots are in {out}/: workspace.png, beta.png")

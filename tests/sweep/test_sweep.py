@@ -103,6 +103,11 @@ def test_cli_sweep_writes_csv_json_plot_and_failed_traces(spec, tmp_path, capsys
     assert 0.4 < trace.t[-1] <= 0.5  # stopped by the 0.5 s round limit
     assert (out / "sweep.png").stat().st_size > 0
     assert not (out / "failed" / "run_0001.npz").exists()
+    log = (out / "sweep.log").read_text()
+    assert "INFO ltlabs sweep " in log and ": 2 runs of short on process pool" in log
+    assert "run 0 done (" in log and "): timeout, verification " in log
+    assert "run 1 done (" in log and "): ok, verification satisfied" in log
+    assert "2 of 2" in log and "runs: 2; ok 1 (50.0 %)" in log
 
 
 @pytest.mark.parametrize(
