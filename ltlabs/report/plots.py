@@ -201,8 +201,42 @@ def round_segments(trace: Trace) -> list[tuple[int, np.ndarray]]:
     return [(int(r[idx[0]]), idx) for idx in np.split(np.arange(r.size), cuts)]
 
 
+#: Events drawn on the time plots, with their colours; the others (``"lyapunov unchecked"``)
+#: concern the whole run and are listed in the table only.
+EVENT_COLORS = {
+    "stall": "crimson",
+    "retry": "darkorange",
+    "replan": "purple",
+    "recovered": "seagreen",
+    "interrupt": "black",
+}
+#: Events closer than this fraction of the plotted time span share one label.
+EVENT_LABEL_GAP = 0.02
+#: Events after which the goals change within a round (the series jump there).
+GOAL_CHANGES = ("retry", "replan")
+
+
+def timed_events(trace: Trace) -> list:
+    """The trace's events drawn on the time plots (kinds of :data:`EVENT_COLORS`), by time."""
+    events = [e for e in getattr(trace, "events", []) if e.kind in EVENT_COLORS]
+    return sorted(events, key=lambda e: e.time)
+
+
 def _round_cuts(trace: Trace) -> np.ndarray:
-    return np.flatnonzero(np.diff(np.asarray(trace.round)) != 0) + 1
+    """Sample indices where a series must break: round starts, and the restart after a retry
+    or replan (new goals within the round; the simulator records the event's time twice,
+    before and after the change, else the first sample after it)."""
+    t = np.asarray(trace.t, dtype=float)
+    cuts = set((np.flatnonzero(np.diff(np.asarray(trace.round)) != 0) + 1).tolist())
+    for e in getattr(trace, "events", []):
+        if e.kind not in GOAL_CHANGES or t.size < 2:
+            continue
+        k = int(np.searchsorted(t, e.time + 1e-9 * max(1.0, abs(e.time)), side="right"))
+        if 1 < k <= t.size and t[k - 1] == t[k - 2]:
+            k -= 1  # the second of two samples at the event's time holds the new goals
+        if 0 < k < t.size:
+            cuts.add(k)
+    return np.array(sorted(cuts), dtype=int)
 
 
 def _broken(values, cuts) -> np.ndarray:
@@ -231,6 +265,63 @@ def mark_rounds(ax, trace: Trace, labels: bool = True) -> None:
             ha="left",
             fontsize=SMALL_PT,
             color="0.4",
+        )
+
+
+def event_groups(trace: Trace) -> list[tuple[float, list]]:
+    """:func:`timed_events` in groups that share one label: each group starts at its first
+    event's time and holds the events less than :data:`EVENT_LABEL_GAP` of the time span after
+    it (a stall and its retry happen at the same instant)."""
+    events = timed_events(trace)
+    if not events:
+        return []
+    t = np.asarray(trace.t, dtype=float)
+    span = float(t[-1] - t[0]) if t.size > 1 else 1.0
+    groups: list[tuple[float, list]] = []
+    for e in events:
+        if groups and e.time - groups[-1][0] < EVENT_LABEL_GAP * max(span, 1e-9):
+            groups[-1][1].append(e)
+        else:
+            groups.append((float(e.time), [e]))
+    return groups
+
+
+def event_label(events) -> str:
+    """``stall + retry`` for a group of events (each kind once, in order)."""
+    return " + ".join(dict.fromkeys(e.kind for e in events))
+
+
+def mark_events(ax, trace: Trace, labels: bool = True) -> None:
+    """Stalls, retries, replans, recoveries and interrupts (:class:`~ltlabs.sim.trace.Event`)
+    as dotted vertical lines in their colours (one collection), each group labelled along its
+    line at the bottom of the axes (``labels=False``: lines only)."""
+    events = timed_events(trace)
+    if not events:
+        return
+    ax.vlines(
+        [e.time for e in events],
+        0,
+        1,
+        transform=ax.get_xaxis_transform(),
+        colors=[EVENT_COLORS[e.kind] for e in events],
+        lw=1.1,
+        ls=":",
+        zorder=1,
+        gid="events",
+    )
+    for time, group in event_groups(trace) if labels else ():
+        ax.text(
+            time,
+            0.02,
+            f" {event_label(group)}",
+            transform=ax.get_xaxis_transform(),
+            rotation=90,
+            va="bottom",
+            ha="right",
+            fontsize=SMALL_PT,
+            color=EVENT_COLORS[group[0].kind],
+            bbox={"fc": "white", "ec": "none", "alpha": 0.75, "pad": 0.6},
+            gid="event label",
         )
 
 
@@ -431,6 +522,7 @@ def beta_figure(trace: Trace) -> Figure:
     if ax.get_yscale() == "linear":
         ax.axhline(0.0, color="black", lw=0.6)
     mark_rounds(ax, trace)
+    mark_events(ax, trace)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("β_i")
     return fig
@@ -510,6 +602,7 @@ def tau_figure(trace: Trace, mission=None) -> Figure:
                     ax.hlines([v, -v], t_lo, t_hi, colors=f"C{c % 10}", lw=0.8, ls="--")
         # Many panels: round labels on the top row only, four y ticks (text is the cost).
         mark_rounds(ax, trace, labels=k < ncols)
+        mark_events(ax, trace, labels=k < ncols)
         ax.set_ylabel(f"τ_{name}", fontsize=8)
         ax.tick_params(labelsize=8)
         if N > 4:
@@ -540,6 +633,7 @@ def c_tilde_figure(trace: Trace) -> Figure:
     _agent_series(fig, ax, trace, trace.c_tilde, labels)
     ax.axhline(0.0, color="black", lw=0.6)
     mark_rounds(ax, trace)
+    mark_events(ax, trace)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("c̃_i")
     return fig
@@ -552,6 +646,7 @@ def V_figure(trace: Trace) -> Figure:
     ax.plot(_broken(trace.t, cuts), _broken(trace.V, cuts), color="C0", lw=1.2)
     _auto_log(ax, trace.V)
     mark_rounds(ax, trace)
+    mark_events(ax, trace)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("V")
     return fig

@@ -204,8 +204,11 @@ def format_table(summary: dict) -> str:
     clipped = any(sum(r.get("tau_saturated", {}).values()) for r in summary["rounds"])
     if clipped:
         head = (*head, "τ clipped")
+    events = round_events(summary)
+    if any(events):
+        head = (*head, "events [t s]")
     rows = []
-    for r in summary["rounds"]:
+    for pos, r in enumerate(summary["rounds"]):
         for k, agent in enumerate(summary["agents"]):
             first = k == 0
             rows.append(
@@ -228,10 +231,12 @@ def format_table(summary: dict) -> str:
             )
             if clipped:
                 rows[-1] = (*rows[-1], str(r.get("tau_saturated", {}).get(agent, 0)))
+            if any(events):
+                rows[-1] = (*rows[-1], events[pos] if first else "")
     widths = [
         max(len(h), *(len(row[c]) for row in rows)) if rows else len(h) for c, h in enumerate(head)
     ]
-    numeric = {3, 4, 5, 8, 9, 10, 11}
+    numeric = {3, 4, 5, 8, 9, 10, *([11] if clipped else [])}
 
     def line(cells):
         return "  ".join(
@@ -240,6 +245,18 @@ def format_table(summary: dict) -> str:
         ).rstrip()
 
     return "\n".join([line(head), line(["-" * w for w in widths]), *(line(r) for r in rows)])
+
+
+def round_events(summary: dict) -> list[str]:
+    """Per row of ``summary["rounds"]``, its events as ``stall 14.52, retry 14.52`` (kind and
+    time [s]), or ''. An event's ``round`` is its round's position in the list; one before any
+    round (-1, e.g. "lyapunov unchecked") goes with the first, one after the last with the last."""
+    rounds = summary.get("rounds", [])
+    out = [[] for _ in rounds]
+    for e in summary.get("events", []) if rounds else ():
+        pos = min(max(int(e.get("round", 0)), 0), len(rounds) - 1)
+        out[pos].append(f"{e['kind']} {e['time']:.2f}")
+    return [", ".join(x) for x in out]
 
 
 def format_verification(summary: dict) -> str:

@@ -1,5 +1,10 @@
-"""``ltlabs check`` and ``ltlabs plan`` import only what they use (their CPU time is shown by
-``benchmarks/startup_bench.py``; tests never assert times)."""
+"""``ltlabs check``, ``plan``, ``product`` and ``schema`` import only what they use (their CPU
+time is shown by ``benchmarks/startup_bench.py``; tests never assert times).
+
+Each command runs in a fresh interpreter and its ``sys.modules`` is read afterwards: the
+execution path's compiled kernels (numba), plotting (matplotlib, Pillow) and the integrator
+(scipy.integrate) must not be loaded by a command that does not simulate or draw.
+"""
 
 from __future__ import annotations
 
@@ -10,14 +15,16 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-HEAVY = ("matplotlib", "scipy.integrate", "PIL")
+SPEC = "specs/paper_cdc2017.yaml"
+HEAVY = ("numba", "llvmlite", "matplotlib", "scipy.integrate", "PIL")
 
 
-def modules_after(command: str) -> set[str]:
+def modules_after(args: list[str]) -> set[str]:
     code = (
-        "import sys\n"
+        "import contextlib, io, sys\n"
         "from ltlabs.cli import main\n"
-        f"rc = main([{command!r}, 'specs/paper_cdc2017.yaml'])\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        f"    rc = main({args!r})\n"
         "print(rc, *sorted(sys.modules))\n"
     )
     out = subprocess.run(
@@ -28,14 +35,36 @@ def modules_after(command: str) -> set[str]:
     return set(names)
 
 
+def loaded_of(loaded: set[str], packages) -> set[str]:
+    return {m for m in loaded if m in packages or m.startswith(tuple(p + "." for p in packages))}
+
+
 @pytest.mark.parametrize(
-    ("command", "unused"),
+    ("args", "unused"),
     [
-        ("check", (*HEAVY, "networkx", "scipy", "ltlabs.planning")),
+        (["check", SPEC], (*HEAVY, "networkx", "scipy", "ltlabs.planning", "ltlabs.sim")),
         # plan uses scipy.sparse.csgraph (Dijkstra) and scipy.spatial (cdist of region centres)
-        ("plan", (*HEAVY, "ltlabs.sim", "ltlabs.control", "ltlabs.report")),
+        (["plan", SPEC], (*HEAVY, "ltlabs.sim", "ltlabs.control", "ltlabs.report")),
+        (["product", SPEC], (*HEAVY, "ltlabs.sim", "ltlabs.control", "ltlabs.report")),
+        # schema loads ltlabs.spec, whose LTL parser imports spot (not the robots: no pinocchio)
+        (["schema"], (*HEAVY, "scipy", "networkx", "pinocchio", "ltlabs.robots")),
     ],
+    ids=lambda v: v[0] if isinstance(v, list) else None,
 )
-def test_commands_import_only_what_they_use(command, unused):
-    loaded = modules_after(command)
-    assert not {m for m in loaded if m in unused or m.startswith(tuple(u + "." for u in unused))}
+def test_commands_import_only_what_they_use(args, unused):
+    assert not loaded_of(modules_after(args), unused)
+
+
+def test_the_check_sees_a_heavy_import():
+    """The assertion above can fail: ``run``'s import of the simulator and the report loads
+    scipy.integrate and matplotlib, and ``modules_after`` sees them."""
+    code = (
+        "import sys\n"
+        "import ltlabs.commands.run, ltlabs.report, ltlabs.sim\n"
+        "print(0, *sorted(sys.modules))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True
+    ).stdout
+    loaded = set(out.split("\n")[-2].split()[1:])
+    assert {"matplotlib", "scipy.integrate"} <= loaded_of(loaded, HEAVY)
