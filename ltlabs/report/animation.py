@@ -14,13 +14,19 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib import animation
-from matplotlib.collections import LineCollection
+from matplotlib.collections import EllipseCollection, LineCollection
 from matplotlib.lines import Line2D
 from PIL import Image
 
 from ltlabs.report.plots import (
+    ARM_GAP,
+    ARM_VIEWS_MAX,
     LEGEND_INSIDE,
     agent_colors,
+    arm_axes_style,
+    arm_panel_size,
+    arm_view,
+    arm_view_limits,
     base_link_indices,
     draw_workspace,
     ellipse_collection,
@@ -31,6 +37,7 @@ from ltlabs.report.plots import (
     new_figure,
     round_segments,
     side_view_limits,
+    split_axes,
     text_height,
     wrap,
 )
@@ -104,15 +111,21 @@ def write_animation(
     side = 4.2
     x_half = 1.05 * mission.workspace.radius
     heights, gaps = [side], []
+    arms = three_d and 0 < N <= ARM_VIEWS_MAX
+    per_row, arm_w = arm_panel_size(N, side)
+    arm_rows = -(-N // per_row) if arms else 0
     if three_d:
         z_lo, z_hi, ratio = side_view_limits(mission, trace, x_half)
         heights.append(side * ratio)
         gaps.append(0.5)
-    head = wrap(
-        mission.name + (" — top view (xy), side view (xz), shadows" if three_d else ""),
-        side + 0.8,
-        9,
+        heights += [arm_w] * arm_rows
+        gaps += [0.55 + text_height("x", 9)] * arm_rows
+    views = (
+        " — top view (xy), side view (xz)"
+        + (", each agent in the plane of its reach" if arms else "")
+        + "; shadows"
     )
+    head = wrap(mission.name + (views if three_d else ""), side + 0.8, 9)
     top = 0.1 + text_height(head + "\nround", 9)
     inside = N <= LEGEND_INSIDE
     bottom = 0.5 + (0.0 if inside else legend_rows_height(trace.agents, 0.7 + side + 0.2))
@@ -123,6 +136,11 @@ def write_animation(
             fig, [side], heights, top=top, bottom=bottom, hgaps=gaps, left=0.7, right=0.2
         )
     ]
+    arm_axes = []
+    for a in range(arm_rows):
+        row = list(range(a * per_row, min(N, (a + 1) * per_row)))
+        arm_axes += split_axes(fig, axes[len(planes) + a], len(row), ARM_GAP, side)
+    axes = axes[: len(planes)]
     handles = [Line2D([], [], color=colors[i], lw=1.0) for i in range(N)]
     moving = []
     ells, shadows, trails = [], [], []
@@ -146,6 +164,28 @@ def write_animation(
         lines = LineCollection([np.zeros((0, 2))] * N, colors=colors, lw=1.0, zorder=2)
         ax.add_collection(lines)
         trails.append((plane, lines))
+    # Arm views: one collection per agent, the shadows of all frames computed at once.
+    arm_ells, arm_shadows = [], []
+    for i, ax in enumerate(arm_axes):
+        row_first = i % per_row == 0
+        arm_axes_style(ax, trace.agents[i], arm_view_limits(trace, i), first=row_first)
+        c, w, h, ang, _ = arm_view(trace, i, frames)
+        coll = EllipseCollection(
+            w[0],
+            h[0],
+            ang[0],
+            units="xy",
+            offsets=c[0],
+            offset_transform=ax.transData,
+            facecolors=[colors[i]],
+            edgecolors=[colors[i]],
+            alpha=0.8,
+            lw=0.5,
+            zorder=4,
+        )
+        ax.add_collection(coll)
+        arm_ells.append(coll)
+        arm_shadows.append((c, w, h, ang))
     if inside:
         axes[0].legend(handles, list(trace.agents), fontsize=7, loc="upper right")
     else:
@@ -157,12 +197,12 @@ def write_animation(
     title = fig.text(
         0.5, 1.0 - (0.06 + text_height(head, 9)) / H, "", ha="center", va="top", fontsize=9
     )
-    moving = [*ells, *(lines for _, lines in trails), title]
+    moving = [*ells, *arm_ells, *(lines for _, lines in trails), title]
     frame_of = {int(k): f for f, k in enumerate(frames)}
 
     def update(k: int):
         f = frame_of[k]
-        for coll, (c, w, h, ang) in zip(ells, shadows, strict=True):
+        for coll, (c, w, h, ang) in zip([*ells, *arm_ells], [*shadows, *arm_shadows], strict=True):
             coll.set_offsets(c[f])
             coll.set_widths(w[f])
             coll.set_heights(h[f])

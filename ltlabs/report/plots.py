@@ -409,6 +409,115 @@ def side_view_limits(mission, trace: Trace, x_half: float) -> tuple[float, float
     return mid - half, mid + half, ratio
 
 
+#: 3-D runs: teams up to this size get arm views (one panel per agent and round, and in the
+#: GIF); a larger team only the top and side views (its panels would be too small to read).
+ARM_VIEWS_MAX = 6
+#: Arm-view panels per row, and the gap between two of them (inches: their y tick labels).
+ARM_VIEWS_PER_ROW = 3
+ARM_GAP = 0.45
+
+
+def arm_view(trace: Trace, agent: int, samples=None):
+    """Agent ``agent``'s links seen from the side, in the vertical plane of its reach: the
+    horizontal axis points from the base's centre to the link centre farthest from it (0 at the
+    base), the vertical axis is the height z. This is the view of an arm pose that a top view
+    and a world-fixed side view (xz) cannot give: on the whole workspace an arm is a few pixels,
+    and an arm pointing along y has no extent in xz. Shadows, as the other views.
+
+    Returns, for ``samples`` (default all) and the agent's links, the shadows' centres
+    (K, L, 2), full widths, heights and angles (K, L) and half-extents along the two axes
+    (K, L, 2).
+    """
+    links = np.flatnonzero(np.asarray(trace.link_agent) == agent)
+    k = np.arange(trace.t.size) if samples is None else np.asarray(samples)
+    C = trace.link_center[k][:, links]  # (K, L, 3)
+    R = trace.link_rotation[k][:, links]  # (K, L, 3, 3)
+    s = trace.link_semi_axes[links]
+    rel = C - C[:, :1]
+    horiz = rel[..., :2]
+    far = np.argmax(np.linalg.norm(horiz, axis=-1), axis=1)
+    u = horiz[np.arange(k.size), far]
+    # a folded arm (nothing away from the base): the base's own x axis, else world x
+    u = np.where(np.linalg.norm(u, axis=1, keepdims=True) > 1e-9, u, R[:, 0, :2, 0])
+    norm = np.linalg.norm(u, axis=1, keepdims=True)
+    u = np.where(norm > 1e-9, u / np.maximum(norm, 1e-300), [1.0, 0.0])
+    Q = np.zeros((k.size, 3, 3))
+    Q[:, 0, 0], Q[:, 0, 1] = u[:, 0], u[:, 1]
+    Q[:, 1, 0], Q[:, 1, 1] = -u[:, 1], u[:, 0]
+    Q[:, 2, 2] = 1.0
+    local = np.einsum("kij,klj->kli", Q, rel)
+    local[..., 2] = C[..., 2]  # absolute height: the floor stays at z = 0
+    Rl = np.einsum("kij,kljm->klim", Q, R)
+    c, w, h, ang = ellipse_shadow(local, Rl, s[None], plane=(0, 2))
+    P = Rl[..., [0, 2], :] * s[None, :, None, :]
+    return c, w, h, ang, np.sqrt(np.sum(P**2, axis=-1))
+
+
+def arm_view_limits(trace: Trace, agent: int) -> tuple[tuple[float, float], tuple[float, float]]:
+    """x (reach) and z limits of :func:`arm_view` that hold every link of the agent over the
+    whole run (one scale for all rounds and frames), padded."""
+    c, _, _, _, ext = arm_view(trace, agent)
+    lo, hi = (c - ext).min(axis=(0, 1)), (c + ext).max(axis=(0, 1))
+    pad = 0.08 * (hi - lo) + 0.05
+    return (float(lo[0] - pad[0]), float(hi[0] + pad[0])), (
+        float(lo[1] - pad[1]),
+        float(hi[1] + pad[1]),
+    )
+
+
+def arm_axes_style(ax, agent_name: str, limits, first: bool) -> None:
+    """Equal scales on a square panel (the shorter range grows about its middle), the floor,
+    the agent as title."""
+    (x0, x1), (z0, z1) = limits
+    half = 0.5 * max(x1 - x0, z1 - z0)
+    xm, zm = 0.5 * (x0 + x1), 0.5 * (z0 + z1)
+    ax.set_xlim(xm - half, xm + half)
+    ax.set_ylim(zm - half, zm + half)
+    ax.set_aspect("equal", adjustable="box")
+    if z0 < 0.0 < z1:
+        ax.axhline(0.0, color="0.6", lw=0.8, zorder=0)
+    ax.set_title(agent_name, fontsize=PANEL_PT)
+    ax.set_xlabel("reach [m]", fontsize=SMALL_PT)
+    if first:
+        ax.set_ylabel("z [m]", fontsize=SMALL_PT)
+    ax.tick_params(labelsize=SMALL_PT)
+    ax.xaxis.set_major_locator(MaxNLocator(4))
+    ax.yaxis.set_major_locator(MaxNLocator(4))
+
+
+def split_axes(fig: Figure, ax, n: int, gap_in: float, width_in: float) -> list:
+    """Replace ``ax`` (``width_in`` inches wide) by ``n`` axes side by side, ``gap_in`` apart,
+    each 1/n of the width less the gaps (left-aligned)."""
+    W = fig.get_size_inches()[0]
+    x0, y0, _, h = ax.get_position().bounds
+    fig.delaxes(ax)
+    w = (width_in - gap_in * (n - 1)) / n
+    return [fig.add_axes((x0 + k * (w + gap_in) / W, y0, w / W, h)) for k in range(n)]
+
+
+def arm_panel_size(n_agents: int, width_in: float) -> tuple[int, float]:
+    """Panels per row and the width (= height) of each, for arm views in ``width_in``."""
+    k = max(1, min(n_agents, ARM_VIEWS_PER_ROW))
+    return k, min((width_in - ARM_GAP * (k - 1)) / k, 1.8)
+
+
+def draw_arm_view(ax, trace: Trace, agent: int, color, view, start: int, end: int) -> None:
+    """The agent's links at two samples of :func:`arm_view` output ``view``: ``start`` dashed,
+    ``end`` filled."""
+    c, w, h, ang, _ = view
+    for f, kw in (
+        (start, {"facecolors": "none", "ls": "--", "lw": 1.0, "zorder": 3}),
+        (end, {"alpha": 0.75, "lw": 0.5, "zorder": 4}),
+    ):
+        coll = EllipseCollection(
+            w[f], h[f], ang[f], units="xy", offsets=c[f], offset_transform=ax.transData, **kw
+        )
+        if "facecolors" not in kw:
+            coll.set_facecolor(color)
+        coll.set_edgecolor(color)
+        ax.add_collection(coll)
+
+
 def workspace_figure(mission, trace: Trace) -> Figure:
     """The paper's Fig. "navigation": one panel per round with the workspace, the labelled
     regions, each agent's base path and its link ellipsoids at the start (dashed) and end
@@ -424,27 +533,37 @@ def workspace_figure(mission, trace: Trace) -> Figure:
     inside = N <= LEGEND_INSIDE
     what = "base paths; links at the round's start (dashed) and end (filled)"
     if three_d:
-        what += "; top view xy over side view xz (shadows)"
+        what += (
+            "; top view xy, side view xz, each agent in the vertical plane of its reach (shadows)"
+            if N <= ARM_VIEWS_MAX
+            else f"; top view xy over side view xz (shadows; arm views: ≤ {ARM_VIEWS_MAX} agents)"
+        )
     width_in = 0.8 + ncols * side + 0.75 * (ncols - 1) + 0.25  # grid()'s default margins
     title = wrap(f"{mission.name}: {what}", width_in - 0.3, TITLE_PT)
     top = 0.15 + text_height(title, TITLE_PT) + 0.1 + text_height("x", PANEL_PT)
     bottom = 0.5 + (0.0 if inside else legend_rows_height(trace.agents, width_in))
+    arms = three_d and 0 < N <= ARM_VIEWS_MAX
+    per_row, arm_w = arm_panel_size(N, side)
+    arm_rows = -(-N // per_row) if arms else 0
+    head_gap = 0.55 + text_height("x", PANEL_PT)  # tick and axis labels, then a panel title
     if three_d:
         z_lo, z_hi, ratio = side_view_limits(mission, trace, x_half)
-        heights = [side, side * ratio] * nrows
-        # Gaps alternate: under a top view (its x label), then before the next round's title.
-        gaps = [
-            0.5 if k % 2 == 0 else 0.55 + text_height("x", PANEL_PT) for k in range(2 * nrows - 1)
-        ]
+        # Per round: top view, side view under it (x labels only between them), arm views.
+        heights = [side, side * ratio, *[arm_w] * arm_rows] * nrows
+        gaps = [0.5, *[head_gap] * arm_rows, head_gap] * nrows
+        gaps = gaps[: len(heights) - 1]
     else:
-        heights, gaps = [side] * nrows, [0.55 + text_height("x", PANEL_PT)] * (nrows - 1)
+        heights, gaps = [side] * nrows, [head_gap] * (nrows - 1)
     fig = new_figure(1.0, 1.0)
     axes = grid(fig, [side] * ncols, heights, top=top, bottom=bottom, hgaps=gaps)
     colors = agent_colors(N)
     bases = base_link_indices(trace)
     records = dict(enumerate(trace.rounds))  # trace.round indexes trace.rounds
     planes = [(0, 1), (0, 2)] if three_d else [(0, 1)]
-    per = len(planes)
+    per = len(planes) + arm_rows
+    if arms:
+        views = [arm_view(trace, i) for i in range(N)]
+        view_limits = [arm_view_limits(trace, i) for i in range(N)]
     handles = [Line2D([], [], color=colors[i], lw=1.2) for i in range(N)]
     for s, (ri, idx) in enumerate(segs):
         r, c = divmod(s, ncols)
@@ -476,6 +595,13 @@ def workspace_figure(mission, trace: Trace) -> Figure:
                         for name in trace.agents
                     ]
                     ax.legend(handles, moves, fontsize=SMALL_PT, loc="upper right", framealpha=0.8)
+        for a in range(arm_rows):
+            row = list(range(a * per_row, min(N, (a + 1) * per_row)))
+            panels = split_axes(fig, axes[per * r + len(planes) + a][c], len(row), ARM_GAP, side)
+            panels += [None] * (per_row - len(row))
+            for i, ax in zip(row, panels, strict=False):
+                arm_axes_style(ax, trace.agents[i], view_limits[i], first=i == row[0])
+                draw_arm_view(ax, trace, i, colors[i], views[i], int(idx[0]), int(idx[-1]))
     for s in range(len(segs), nrows * ncols):
         r, c = divmod(s, ncols)
         for p in range(per):

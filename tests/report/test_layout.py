@@ -83,7 +83,7 @@ def test_nothing_clipped_or_overlapping(case, name):
 def test_3d_side_view_shows_every_height():
     mission, trace = make_team(5, dim=3, rounds=2, per_round=30)
     fig = plots.workspace_figure(mission, trace)
-    side = [ax for ax in fig.axes if ax.get_ylabel() == "z [m]"]
+    side = [ax for ax in fig.axes if (ax.get_xlabel(), ax.get_ylabel()) == ("x [m]", "z [m]")]
     top = [ax for ax in fig.axes if ax.get_ylabel() == "y [m]"]
     assert len(side) == len(top) == 2  # one side view under each round's top view
     # Brute force: the z range of every link ellipsoid surface and every region ball.
@@ -104,6 +104,65 @@ def test_3d_side_view_shows_every_height():
         (x0, x1), (z0, z1) = ax.get_xlim(), ax.get_ylim()
         assert (w / (x1 - x0)) == pytest.approx(h / (z1 - z0), rel=0.02)
         assert ax.get_position().x0 == pytest.approx(top[side.index(ax)].get_position().x0)
+
+
+def reach_plane_points(trace, agent, k, rng):
+    """Brute force for the arm view: surface points of the agent's links at sample ``k`` in
+    (horizontal distance along the base→farthest-link-centre direction, height z)."""
+    links = np.flatnonzero(trace.link_agent == agent)
+    C = trace.link_center[k, links]
+    rel = C[:, :2] - C[0, :2]
+    u = rel[np.argmax(np.linalg.norm(rel, axis=1))]
+    u = u / np.linalg.norm(u)
+    pts = []
+    for j, link in enumerate(links):
+        d = rng.normal(size=(3000, 3))
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+        p = C[j] + (d * trace.link_semi_axes[link]) @ trace.link_rotation[k, link].T
+        pts.append(np.column_stack([(p[:, :2] - C[0, :2]) @ u, p[:, 2]]))
+    return np.vstack(pts)
+
+
+def test_3d_arm_views_hold_each_agents_links_large():
+    """Under each round, one panel per agent in the vertical plane of its reach: every surface
+    point of its links (brute force, every sample) inside, equal scales, and the links span at
+    least half the panel (on the xz view of the whole workspace they span a few per cent)."""
+    mission, trace = make_team(3, dim=3, rounds=2, per_round=15)
+    fig = plots.workspace_figure(mission, trace)
+    arm = [ax for ax in fig.axes if ax.get_xlabel() == "reach [m]"]
+    assert [ax.get_title() for ax in arm] == list(trace.agents) * 2
+    rng = np.random.default_rng(1)
+    for i in range(len(trace.agents)):
+        pts = np.vstack([reach_plane_points(trace, i, k, rng) for k in range(trace.t.size)])
+        for ax in arm[i :: len(trace.agents)]:
+            (x0, x1), (z0, z1) = ax.get_xlim(), ax.get_ylim()
+            assert x0 <= pts[:, 0].min() and pts[:, 0].max() <= x1
+            assert z0 <= pts[:, 1].min() and pts[:, 1].max() <= z1
+            span = max(np.ptp(pts[:, 0]) / (x1 - x0), np.ptp(pts[:, 1]) / (z1 - z0))
+            assert span >= 0.5
+            box = ax.get_window_extent()
+            assert box.width / (x1 - x0) == pytest.approx(box.height / (z1 - z0), rel=0.02)
+    # The drawn shadows: the filled collection at the round's end equals the brute force's
+    # extent along the reach axis (support function in direction ±x).
+    from matplotlib.collections import EllipseCollection
+
+    end = int(np.flatnonzero(trace.round == 0)[-1])
+    pts = reach_plane_points(trace, 0, end, rng)
+    c, w, h, ang, ext = plots.arm_view(trace, 0, [end])
+    assert (c[0, :, 0] + ext[0, :, 0]).max() == pytest.approx(pts[:, 0].max(), rel=0.01)
+    assert (c[0, :, 1] - ext[0, :, 1]).min() == pytest.approx(pts[:, 1].min(), abs=0.01)
+    colls = [x for x in arm[0].collections if isinstance(x, EllipseCollection)]
+    assert len(colls) == 2  # start (dashed) and end (filled)
+    np.testing.assert_allclose(colls[1].get_offsets(), c[0])
+
+
+def test_large_3d_team_has_no_arm_views_and_says_so():
+    mission, trace = make_team(plots.ARM_VIEWS_MAX + 1, dim=3, rounds=1, per_round=10)
+    fig = plots.workspace_figure(mission, trace)
+    assert not [ax for ax in fig.axes if ax.get_xlabel() == "reach [m]"]
+    assert f"arm views: ≤ {plots.ARM_VIEWS_MAX} agents" in fig.texts[0].get_text().replace(
+        "\n", " "
+    )
 
 
 def test_shadow_on_xz_is_the_projection():
