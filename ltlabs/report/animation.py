@@ -11,9 +11,11 @@ from __future__ import annotations
 
 import shutil
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 from matplotlib import animation
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import EllipseCollection, LineCollection
 from matplotlib.lines import Line2D
 from PIL import Image
@@ -227,7 +229,7 @@ def write_animation(
     fig.set_dpi(dpi)
     for artist in moving:
         artist.set_animated(True)
-    canvas = fig.canvas
+    canvas = cast(FigureCanvasAgg, fig.canvas)  # new_figure attaches an Agg canvas
     canvas.draw()
     background = canvas.copy_from_bbox(fig.bbox)
     images = []

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict
+from typing import Any
 
 import numpy as np
 
@@ -60,7 +61,7 @@ def round_summaries(trace: Trace) -> list[dict]:
     out = []
     for pos, rec in enumerate(trace.rounds):
         sel = np.flatnonzero(trace.round == pos)
-        row = {
+        row: dict[str, Any] = {
             "index": rec.index,
             "phase": rec.phase,
             "sources": dict(rec.sources),
@@ -188,7 +189,7 @@ def format_table(summary: dict) -> str:
     connectivity margin ``conn`` over the round. Per agent: ``move`` (source→target), min β_i,
     max ‖τ_i‖ and c̃_i at the end of the round; when some robot's ``torque_limit`` clipped τ, a
     last column ``τ clipped`` (accepted RHS evaluations clipped, per agent and round)."""
-    head = (
+    head: tuple[str, ...] = (
         "round",
         "phase",
         "status",
@@ -207,7 +208,7 @@ def format_table(summary: dict) -> str:
     events = round_events(summary)
     if any(events):
         head = (*head, "events [t s]")
-    rows = []
+    rows: list[tuple[str, ...]] = []
     for pos, r in enumerate(summary["rounds"]):
         for k, agent in enumerate(summary["agents"]):
             first = k == 0
@@ -252,7 +253,7 @@ def round_events(summary: dict) -> list[str]:
     time [s]), or ''. An event's ``round`` is its round's position in the list; one before any
     round (-1, e.g. "lyapunov unchecked") goes with the first, one after the last with the last."""
     rounds = summary.get("rounds", [])
-    out = [[] for _ in rounds]
+    out: list[list[str]] = [[] for _ in rounds]
     for e in summary.get("events", []) if rounds else ():
         pos = min(max(int(e.get("round", 0)), 0), len(rounds) - 1)
         out[pos].append(f"{e['kind']} {e['time']:.2f}")
