@@ -14,11 +14,11 @@ from pathlib import Path
 from typing import cast
 
 import numpy as np
-from matplotlib import animation
+from matplotlib import animation, font_manager
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import EllipseCollection, LineCollection
 from matplotlib.lines import Line2D
-from PIL import Image
+from PIL import Image, ImageDraw, ImageFont
 
 from ltlabs.report.plots import (
     ARM_GAP,
@@ -225,21 +225,33 @@ def write_animation(
         return path
 
     # GIF: draw the static part (workspace, regions, axes, legend) once and blit only the moving
-    # artists on it; measured 3x faster than PillowWriter's full redraw of every frame.
+    # artists on it; measured 3x faster than PillowWriter's full redraw of every frame. The
+    # round/time line is written by Pillow on each frame, in matplotlib's font file and size:
+    # matplotlib's text layout and glyph rendering of that one line were half of the GIF's time.
     fig.set_dpi(dpi)
+    moving.remove(title)
+    title.set_visible(False)
     for artist in moving:
         artist.set_animated(True)
     canvas = cast(FigureCanvasAgg, fig.canvas)  # new_figure attaches an Agg canvas
     canvas.draw()
     background = canvas.copy_from_bbox(fig.bbox)
+    font = ImageFont.truetype(
+        font_manager.findfont(title.get_fontproperties()), round(9 * dpi / 72.0)
+    )
+    width_px, height_px = canvas.get_width_height()
+    title_xy = (0.5 * width_px, (1.0 - title.get_position()[1]) * height_px)
     images = []
     for k in frames:
         update(int(k))
         canvas.restore_region(background)
         for artist in moving:
             fig.draw_artist(artist)
-        rgba = np.asarray(canvas.buffer_rgba())
-        images.append(Image.fromarray(rgba[..., :3].copy()))
+        im = Image.frombuffer(
+            "RGBA", (width_px, height_px), canvas.buffer_rgba(), "raw", "RGBA", 0, 1
+        ).convert("RGB")
+        ImageDraw.Draw(im).text(title_xy, title.get_text(), fill="black", font=font, anchor="ma")
+        images.append(im)
     # One palette for all frames (from the first, which shows every agent's colour).
     palette = images[0].quantize(colors=128, method=Image.Quantize.MEDIANCUT)
     frames_p = [im.quantize(palette=palette, dither=Image.Dither.NONE) for im in images]
