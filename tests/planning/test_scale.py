@@ -259,7 +259,9 @@ def test_random_chains_anytime_valid_and_bound_below_the_optimum(monkeypatch):
             continue
         monkeypatch.setattr(planner, "EXACT_MAX_JOINT", 0)
         try:
-            plan = plan_mission(m, d_bars=d)
+            # the rollout and the descent are bounded by their round and rollout counts; a
+            # generous clock keeps a loaded machine from cutting them short
+            plan = plan_mission(m, d_bars=d, time_limit=600.0)
         except PlanningError as exc:  # the rollout is not complete: it may find nothing
             assert exc.diagnosis["kind"] == "search-limit"
             continue
