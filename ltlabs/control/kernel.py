@@ -24,6 +24,7 @@ steps, each a small ``@njit`` function:
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 from numba import njit
 
 from ltlabs.geometry.compiled import barrier_row_2d, barrier_row_3d
@@ -235,6 +236,104 @@ def base_factors(base, ws_R2, conn_i, conn_j, conn_d2, ln_beta, G_own, G_conn):
             G_conn[c, x] = k * (base[i, x] - base[j, x])
 
 
+@njit(cache=True)
+def _det_adj(A, r):
+    """det A and adj A of the symmetric positive semidefinite r×r ``A`` (``Robot.manipulability``:
+    cofactors for r = 3, else det·A⁻¹, or the eigen-decomposition where A is singular)."""
+    adj = np.empty((r, r))
+    if r == 3:
+        a, b, c = A[0, 0], A[0, 1], A[0, 2]
+        d, e, f = A[1, 0], A[1, 1], A[1, 2]
+        g, h, i = A[2, 0], A[2, 1], A[2, 2]
+        c00, c01, c02 = e * i - f * h, f * g - d * i, d * h - e * g
+        adj[0, 0], adj[0, 1], adj[0, 2] = c00, c * h - b * i, b * f - c * e
+        adj[1, 0], adj[1, 1], adj[1, 2] = c01, a * i - c * g, c * d - a * f
+        adj[2, 0], adj[2, 1], adj[2, 2] = c02, b * g - a * h, a * e - b * d
+        return a * c00 + b * c01 + c * c02, adj
+    det = np.linalg.det(A)
+    tr = 0.0
+    for k in range(r):
+        tr += A[k, k]
+    if det > 1e-10 * max(tr, 1e-300) ** r:
+        return det, det * np.linalg.inv(A)
+    w, V = np.linalg.eigh(A)
+    for x in range(r):
+        for y in range(r):
+            acc = 0.0
+            for k in range(r):
+                p = 1.0
+                for m in range(r):
+                    if m != k:
+                        p *= w[m]
+                acc += V[x, k] * p * V[y, k]
+            adj[x, y] = acc
+    return det, adj
+
+
+@njit(cache=True)
+def manipulability_factors(M, q_off, J_lin, J_ang):
+    """det J_i J_iᵀ on the task rows and ln (det)², ∇ ln (det)² of the agents where it varies
+    (``Robot.manipulability``: ∂det/∂q_k = 2 Σ_c G_c · ∂J_c/∂q_k, G = adj(J Jᵀ) J, with
+    ∂J_c/∂q_k = (ω_k × v_c, ω_k × ω_c) for k ≤ c and (ω_c × v_k, 0) for k > c along the chain;
+    columns off the end effector's chain are 0 and drop out)."""
+    ln_man, man_grad, man, varying, rows, n_rows, Lt = M
+    J6 = np.empty((6, J_lin.shape[2]))
+    for i in varying:
+        e = Lt + i
+        n = q_off[i + 1] - q_off[i]
+        for x in range(3):
+            for col in range(n):
+                J6[x, col] = J_lin[e, x, col]
+                J6[3 + x, col] = J_ang[e, x, col]
+        r = n_rows[i]
+        Jr = np.empty((r, n))
+        for x in range(r):
+            for col in range(n):
+                Jr[x, col] = J6[rows[i, x], col]
+        A = np.empty((r, r))
+        for x in range(r):
+            for y in range(r):
+                acc = 0.0
+                for col in range(n):
+                    acc += Jr[x, col] * Jr[y, col]
+                A[x, y] = acc
+        det, adj = _det_adj(A, r)
+        G = np.ascontiguousarray(adj) @ Jr
+        G6 = np.zeros((6, n))
+        for x in range(r):
+            for col in range(n):
+                G6[rows[i, x], col] = G[x, col]
+        o = q_off[i]
+        man[i] = det
+        if not det > 0.0:
+            ln_man[i] = NEG_INF
+            for col in range(n):
+                man_grad[o + col] = 0.0
+            continue
+        ln_man[i] = 2.0 * np.log(det)
+        for k in range(n):
+            wk0, wk1, wk2 = J6[3, k], J6[4, k], J6[5, k]
+            acc = 0.0
+            for c in range(n):
+                g0, g1, g2 = G6[0, c], G6[1, c], G6[2, c]
+                u0, u1, u2 = J6[3, c], J6[4, c], J6[5, c]
+                if c >= k:  # g_c · (ω_k × v_c) + h_c · (ω_k × ω_c)
+                    v0, v1, v2 = J6[0, c], J6[1, c], J6[2, c]
+                    acc += g0 * (wk1 * v2 - wk2 * v1)
+                    acc += g1 * (wk2 * v0 - wk0 * v2)
+                    acc += g2 * (wk0 * v1 - wk1 * v0)
+                    acc += G6[3, c] * (wk1 * u2 - wk2 * u1)
+                    acc += G6[4, c] * (wk2 * u0 - wk0 * u2)
+                    acc += G6[5, c] * (wk0 * u1 - wk1 * u0)
+                else:  # g_c · (ω_c × v_k)
+                    v0, v1, v2 = J6[0, k], J6[1, k], J6[2, k]
+                    acc += g0 * (u1 * v2 - u2 * v1)
+                    acc += g1 * (u2 * v0 - u0 * v2)
+                    acc += g2 * (u0 * v1 - u1 * v0)
+            # ∇ ln det² = 2 ∇det / det with ∇det = 2 acc
+            man_grad[o + k] = 4.0 * acc / det
+
+
 # ---------------------------------------------------------------------------- 7. navigation
 @njit(cache=True)
 def navigation_values(gamma, beta, k, rho, E0, phi, dphi_dg, dphi_db):
@@ -361,6 +460,21 @@ def control_law(q_all, v_all, c_hat, q_off, grad, sigma, lambda_, tau, c_dot, q_
             tau[c] = -grad[c] - k * v_all[c]
 
 
+@njit(cache=True)
+def capped_damping_force(M, lambda_, rate_cap, v, out):
+    """Λ(q) q̇ with Λ = V diag(min(λ, κ m_k)) Vᵀ, M = V diag(m_k) Vᵀ (``control/scaling.py``
+    ``capped_damping``) into ``out``."""
+    m, V = np.linalg.eigh(M)
+    n = len(v)
+    for k in range(n):
+        gain = min(lambda_, rate_cap * m[k])
+        proj = 0.0
+        for r in range(n):
+            proj += V[r, k] * v[r]
+        for r in range(n):
+            out[r] += gain * proj * V[r, k]
+
+
 # ---------------------------------------------------------------------------- the two halves
 @njit(cache=True)
 def prepare(q_all, q_off, d, KJ, KL, kin, base0, base, A, sensed, T, R, rows, semi, region_c, g):
@@ -381,7 +495,7 @@ def finish(counts, q_all, v_all, c_hat, C, rows, g, bar_out, G, kin, base, man, 
     P, n_inter, n_link = counts
     (q_off, l_off, link_agent, coord_agent, scale2, goal, E0, ws_R2, conn_i, conn_j, conn_d2) = C[0]
     k, rho, sigma, lambda_ = C[1]
-    ln_man, man_grad = man
+    ln_man, man_grad = man[0], man[1]
     tau, c_dot, beta, gamma, phi, grad, q_norm, G_own, G_conn, dphi_dg, dphi_db = out
     N = len(c_hat)
     ln_beta = ln_man.copy()
@@ -425,6 +539,7 @@ def evaluate_team(q_all, v_all, c_hat, K, R, C, work, man, out):
         q_all, C[0][0], d, KJ, KL, kin, base0, base, A, sensed, T, R, rows, semi, region_c, g
     )
     barrier_rows(P, g, bar_out)
+    manipulability_factors(man, C[0][0], kin[4], kin[5])
     finish((P, n_inter, n_link), q_all, v_all, c_hat, C, rows, g, bar_out, G, kin, base, man, out)
     return S
 
@@ -451,7 +566,7 @@ class TeamKernel:
         self.d = d = c.dim
         self.N = N = c.N
         self.nq = nq = int(c.q_off[-1])
-        self.kinematics = K = TeamKinematics(c.robots, c.q_off)
+        self.kinematics = K = TeamKinematics(c.robots, c.q_off, with_ee=True)
         self.kin = (K.oR, K.ot, K.rotations, K.centers, K.J_lin, K.J_ang)
         self.q_off = _i(c.q_off)
         self.base0 = _f(c.base0)
@@ -493,8 +608,24 @@ class TeamKernel:
         self.lambda_ = float(c.gains.lambda_)
         self.capped = list(c.damping.capped)
         self.scratch = (self.G_own, self.G_conn, self.dphi_dg, self.dphi_db)
-        self.man = (self.ln_man, self.man_grad)
+        # manipulability of the agents where it varies: their end-effector rows follow the links
+        self.man_val = np.array(c.const_man, dtype=np.float64)
+        rows = np.zeros((N, 6), np.int64)
+        n_rows = np.zeros(N, np.int64)
+        for i, r in enumerate(c.robots):
+            rows[i, : len(r.task_rows)] = r.task_rows
+            n_rows[i] = len(r.task_rows)
+        self.man = (
+            self.ln_man,
+            self.man_grad,
+            self.man_val,
+            _i(c.varying_manip),
+            rows,
+            n_rows,
+            int(c.l_off[-1]),
+        )
         self.calls = 0
+        self.Lt = int(c.l_off[-1])
         self.K = (
             K.tables_j,
             K.tables_l,
@@ -563,40 +694,29 @@ class TeamKernel:
         )
         self.work = (self.T, self.rows, self.semi, self.region_c, self.g, self.bar_out, self.G)
 
-    def _manipulability(self, q_all):
-        """ln (det J Jᵀ)² and the gradient of it of the agents where it varies (Pinocchio)."""
-        c = self.ctrl
-        man = c.const_man.copy()
-        for i in c.varying_manip:
-            a, b = self.q_off[i], self.q_off[i + 1]
-            m, gm = c.robots[i].manipulability(q_all[a:b])
-            man[i] = m
-            if m > 0.0:
-                self.ln_man[i] = 2.0 * np.log(m)
-                self.man_grad[a:b] = 2.0 * gm / m
-            else:
-                self.ln_man[i] = NEG_INF
-                self.man_grad[a:b] = 0.0
-        return man
-
     def evaluate_raw(self, q_all, v_all, c_hat):
         """τ and the other team outputs at (q, q̇, ĉ) (team vectors) without building a
         ``TeamEval`` (the right-hand side needs τ and ĉ̇ only): a tuple for :meth:`make_eval`."""
         c, N, nq = self.ctrl, self.N, self.nq
         q_all = _f(q_all)
         v_all = _f(v_all)
-        man = self._manipulability(q_all) if len(c.varying_manip) else c.const_man
+        man = self.man_val.copy()
         buf = np.empty(2 * nq + 5 * N)
         tau, grad = buf[:nq], buf[nq : 2 * nq]
         o = 2 * nq
         c_dot, beta, gamma, phi, q_norm = (buf[o + k * N : o + (k + 1) * N] for k in range(5))
         out = (tau, c_dot, beta, gamma, phi, grad, q_norm, *self.scratch)
-        S = evaluate_team(q_all, v_all, _f(c_hat), self.K, self.R, self.C, self.work, self.man, out)
+        M = (*self.man[:2], man, *self.man[3:])
+        S = evaluate_team(q_all, v_all, _f(c_hat), self.K, self.R, self.C, self.work, M, out)
         if self.capped or self.d == 3:
             q = c.split(q_all)
+            lam, cap = self.lambda_, c.damping.rate_cap
             for i in self.capped:  # Λ_i(q) q̇_i instead of λ q̇_i along capped light modes
                 sl = slice(self.q_off[i], self.q_off[i + 1])
-                tau[sl] += self.lambda_ * v_all[sl] - c.damping.agent(i, q[i], v_all[sl])
+                M = pin.crba(c.robots[i].model, c.robots[i].data, q[i])
+                damp = -lam * v_all[sl]
+                capped_damping_force(M, lam, cap, v_all[sl], damp)
+                tau[sl] -= damp
             if self.d == 3:
                 for i, r in enumerate(c.robots):
                     tau[self.q_off[i] : self.q_off[i + 1]] += r.gravity(q[i])
@@ -621,8 +741,8 @@ class TeamKernel:
             gamma=out[3],
             phi=out[4],
             grad_all=out[5],
-            centers=K.centers[:, :d].copy(),
-            rotations=K.rotations[:, :d, :d].copy(),
+            centers=K.centers[: self.Lt, :d].copy(),
+            rotations=K.rotations[: self.Lt, :d, :d].copy(),
             base=self.base.copy(),
             sensed_pairs=np.stack([c.ap_i[sensed], c.ap_j[sensed]], axis=1),
             manipulability=np.array(man, float),

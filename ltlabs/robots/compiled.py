@@ -70,6 +70,19 @@ class KinematicTables(NamedTuple):
     n_max: int  # largest n_i (columns of the Jacobian arrays)
 
 
+def _frame_tables(model, frames):
+    n = len(frames)
+    joint = np.empty(n, np.int64)
+    R = np.empty((n, 3, 3))
+    t = np.empty((n, 3))
+    for m, f in enumerate(frames):
+        fr = model.frames[f]
+        joint[m] = fr.parentJoint - 1
+        R[m] = fr.placement.rotation
+        t[m] = fr.placement.translation
+    return joint, R, t
+
+
 def robot_tables(robot) -> tuple:
     """The per-joint and per-link-frame tables of one robot's Pinocchio model (refuses a joint
     kind it does not support, naming it)."""
@@ -100,29 +113,26 @@ def robot_tables(robot) -> tuple:
         place_R[j - 1] = pl.rotation
         place_t[j - 1] = pl.translation
         coord[j - 1] = jm.idx_q
-    L = len(robot.link_frames)
-    link_joint = np.empty(L, np.int64)
-    link_R = np.empty((L, 3, 3))
-    link_t = np.empty((L, 3))
-    for m, f in enumerate(robot.link_frames):
-        fr = model.frames[f]
-        link_joint[m] = fr.parentJoint - 1
-        link_R[m] = fr.placement.rotation
-        link_t[m] = fr.placement.translation
+    link_joint, link_R, link_t = _frame_tables(model, robot.link_frames)
     if np.any(link_joint < 0):
         raise SpecError("robot", f"a link frame of the {robot.kind} model is fixed to the world")
     return parent, kind, axis, place_R, place_t, coord, link_joint, link_R, link_t
 
 
-def kinematic_tables(robots) -> KinematicTables:
-    """The concatenated tables of a team (built once, at controller construction)."""
+def kinematic_tables(robots, with_ee: bool = False) -> KinematicTables:
+    """The concatenated tables of a team (built once, at controller construction). With
+    ``with_ee`` every agent's end-effector frame follows all the links (row Lt + i)."""
     parts = [robot_tables(r) for r in robots]
     nj = [len(p[0]) for p in parts]
     j_off = np.concatenate([[0], np.cumsum(nj)]).astype(np.int64)
     parent = np.concatenate(
         [np.where(p[0] >= 0, p[0] + j_off[i], -1) for i, p in enumerate(parts)]
     ).astype(np.int64)
-    link_joint = np.concatenate([p[6] + j_off[i] for i, p in enumerate(parts)]).astype(np.int64)
+    frames = [(p[6] + j_off[i], p[7], p[8]) for i, p in enumerate(parts)]
+    if with_ee:
+        for i, r in enumerate(robots):
+            joint, R, t = _frame_tables(r.model, [r.ee_frame])
+            frames.append((joint + j_off[i], R, t))
     return KinematicTables(
         j_off=j_off,
         parent=parent,
@@ -131,9 +141,9 @@ def kinematic_tables(robots) -> KinematicTables:
         place_R=np.concatenate([p[3] for p in parts]),
         place_t=np.concatenate([p[4] for p in parts]),
         coord=np.concatenate([p[5] for p in parts]).astype(np.int64),
-        link_joint=link_joint,
-        link_R=np.concatenate([p[7] for p in parts]),
-        link_t=np.concatenate([p[8] for p in parts]),
+        link_joint=np.concatenate([f[0] for f in frames]).astype(np.int64),
+        link_R=np.concatenate([f[1] for f in frames]),
+        link_t=np.concatenate([f[2] for f in frames]),
         n_max=max(r.nq for r in robots),
     )
 
@@ -265,8 +275,8 @@ class TeamKinematics:
     """Preallocated buffers and the compiled call of a team's kinematics (3-D arrays; a planar
     team reads the xy rows, the 2×2 rotation block and the z angular row)."""
 
-    def __init__(self, robots, q_off):
-        t = kinematic_tables(robots)
+    def __init__(self, robots, q_off, with_ee: bool = False):
+        t = kinematic_tables(robots, with_ee)
         self.tables = t
         self.q_off = np.asarray(q_off, np.int64)
         self.tables_j = (t.j_off, t.parent, t.kind, t.axis, t.place_R, t.place_t, t.coord)
