@@ -95,6 +95,11 @@ class TeamODE:
         self._rot_cs = np.array([np.cos(FRICTION_ANGLE), np.sin(FRICTION_ANGLE)])
         self._limit = np.full(self.nq, np.inf) if self.tau_limit is None else self.tau_limit
         self._own_friction = perturbation is None or perturbation.friction_model == "dissipative"
+        off, nq = controller.q_off, self.nq
+        self._aba_args = [
+            (r.model, r.data, slice(off[i], off[i + 1]), slice(nq + off[i], nq + off[i + 1]))
+            for i, r in enumerate(controller.robots)
+        ]
 
     def unpack(self, y):
         nq, N = self.nq, self.N
@@ -133,7 +138,7 @@ class TeamODE:
         start = time.perf_counter()
         self.evaluations += 1
         self.last_t, self.last_rhs_y = t, y  # where an interrupted run stops
-        nq, N, off = self.nq, self.N, self.ctrl.q_off
+        nq, N = self.nq, self.N
         pert = self.perturbation
         noise = pert.noise(t) if pert is not None else None
         q = y[:nq] if noise is None else y[:nq] + noise
@@ -168,11 +173,10 @@ class TeamODE:
         out = np.empty_like(y)
         out[:nq] = y[nq : 2 * nq]
         aba = pin.aba
-        for i, r in enumerate(self.ctrl.robots):
-            a, b = off[i], off[i + 1]
-            # Robot.forward_dynamics without its input conversions and output copy (the
-            # result is copied into ``out`` at once): the contiguous slices go straight to ABA
-            out[nq + a : nq + b] = aba(r.model, r.data, y[a:b], y[nq + a : nq + b], tau[a:b])
+        # Robot.forward_dynamics without its input conversions and output copy (the result is
+        # copied into ``out`` at once): the contiguous slices go straight to ABA
+        for model, data, sq, sv in self._aba_args:
+            out[sv] = aba(model, data, y[sq], y[sv], tau[sq])
         out[2 * nq :] = raw[0][1]
         self.rhs_seconds += time.perf_counter() - start
         if self.progress is not None and self.evaluations % 400 == 0:
