@@ -14,10 +14,12 @@ real-time factors simulated / wall and simulated / CPU (the CPU figure moves les
 of a shared machine) and status. Targets (issue 7): paper team ≤ 100 µs per RHS; 24 paper agents
 ≥ 10× real time; 100 paper agents ≥ 1×; every robot kind ≥ 2× on a two-agent swap.
 
-    .venv/bin/python benchmarks/sim_bench.py [--quick] [--only NAME] [--method M]
+    .venv/bin/python benchmarks/sim_bench.py [--quick] [--only NAME] [--method M] [--rhs]
 
 ``--quick``: the paper spec, the 2-agent swaps of every kind with one round, 24 agents with one
-round (no 100-agent run). ``--only``: run the scenarios whose name contains NAME.
+round (no 100-agent run). ``--only``: run the scenarios whose name contains NAME. ``--rhs``:
+instead of running, the CPU µs of one right-hand side (compiled kernel, plant, ABA) at each
+scenario's start state, next to the numpy reference controller evaluation alone.
 """
 
 from __future__ import annotations
@@ -163,6 +165,43 @@ def run(name, mission, plan, method):
     return trace
 
 
+def rhs_cost(name, mission, plan, repeats=1000):
+    """CPU µs of one right-hand side (``TeamODE``, compiled controller kernel + plant) and of the
+    numpy reference evaluation of the controller (``evaluate_reference``) at the start state of
+    the first round, with small random velocities (median of 5 blocks)."""
+    import numpy as np
+
+    from ltlabs.control import TeamController
+    from ltlabs.sim.dynamics import TeamODE
+
+    team = build_team(mission)
+    ctrl = TeamController(team)
+    rnd = plan.rounds()[0]  # {agent: (from, to)}: the avoided regions of the first round
+    ctrl.set_round(None, {a: v[0] for a, v in rnd.items()}, {a: v[1] for a, v in rnd.items()})
+    q = np.concatenate(team.start_configurations())
+    v = np.random.default_rng(0).normal(scale=0.1, size=q.size)
+    y = np.concatenate([q, v, np.zeros(team.N)])
+    ode = TeamODE(ctrl, np.zeros(team.N))
+    qs, vs = team.split(q), team.split(v)
+    c0 = np.zeros(team.N)
+
+    def per_call(f, n):
+        f()
+        blocks = []
+        for _ in range(5):
+            t = time.process_time()
+            for _ in range(n):
+                f()
+            blocks.append((time.process_time() - t) / n * 1e6)
+        return sorted(blocks)[2]
+
+    states = [y + 1e-12 * k for k in range(repeats)]  # distinct states: no cache hit
+    it = iter(states * 6)
+    kernel = per_call(lambda: ode(0.0, next(it)), repeats)
+    ref = per_call(lambda: ctrl.evaluate_reference(qs, vs, c0), max(20, repeats // 20))
+    print(f"{name:<16} {team.N:>3}  RHS {kernel:>9.1f} µs   numpy controller alone {ref:>9.1f} µs")
+
+
 def scenarios(quick: bool):
     """(name, thunk returning (mission, plan)) in the order they run."""
     r = 1 if quick else 2
@@ -190,7 +229,20 @@ def main(argv=None):
     ap.add_argument("--method", default=None, help="solve_ivp method (default: the mission's)")
     ap.add_argument("--only", default=None, help="run the scenarios whose name contains this")
     ap.add_argument("--quick", action="store_true", help="one round, no 100-agent run")
+    ap.add_argument(
+        "--rhs",
+        action="store_true",
+        help="per-RHS CPU µs at the start state (kernel) against the numpy controller",
+    )
     args = ap.parse_args(argv)
+    if args.rhs:
+        for name, make in scenarios(args.quick):
+            if args.only and args.only not in name:
+                continue
+            made = make()
+            if made:
+                rhs_cost(name, *made)
+        return 0
     print(
         f"{'scenario':<16} {'N':>3} {'rnd':>3} {'sim [s]':>8} {'wall [s]':>8} {'cpu [s]':>8} "
         f"{'rhs':>8} {'µs/rhs':>8} {'rt wall':>8} {'rt cpu':>8}  status"
