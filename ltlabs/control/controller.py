@@ -5,8 +5,10 @@ Two evaluations of the same law:
 - :meth:`TeamController.local_potential` / :meth:`TeamController.agent_torque`: agent i alone,
   called with its own state and the states of the agents it senses (base within d_con), and with
   the messages ∇_{q_i}φ_j those agents send it. This is the decentralized form of eq. (control law).
-- :meth:`TeamController.evaluate`: the whole team at once, all link pairs in one vectorised
-  ``pair_barrier`` call masked by sensing; what the simulator calls. Tests prove both equal.
+- :meth:`TeamController.evaluate`: the whole team at once in one compiled call
+  (:mod:`ltlabs.control.kernel`, numba); what the simulator calls. Tests prove both equal.
+- :meth:`TeamController.evaluate_reference`: the same batched law in numpy (all acting link
+  pairs in one vectorised ``pair_barrier`` call), the kernel's test oracle.
 
 Structure of β_i (paper eq. betas), every factor normalised to ≤ 1 (a constant rescaling of the
 paper's factor; all of them are ratios, so no length scale enters β_i; γ_i uses the per-agent

@@ -125,9 +125,10 @@ class TeamODE:
         """The controller's evaluation at state ``y`` (cached for the last state: the events and
         the monitors ask again for the state the integrator just evaluated)."""
         if self.last_y is not None and np.array_equal(y, self.last_y):
-            if self.last_eval is None:
+            if self.last_eval is None and self._last_raw[-1] == self.kernel.calls:
                 self.last_eval = self.kernel.make_eval(self._last_raw)
-            return self.last_eval
+            if self.last_eval is not None:
+                return self.last_eval
         nq, N = self.nq, self.N
         ev = self.ctrl.evaluate_state(y[:nq], y[nq : 2 * nq], y[2 * nq : 2 * nq + N])
         self.last_y = np.array(y, copy=True)
