@@ -32,7 +32,7 @@ placement places.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -71,6 +71,7 @@ class Placement:
 @dataclass(frozen=True)
 class _Round:
     names: tuple[str, ...]
+    region: tuple[str, ...]  # each agent's target
     centre: F64  # (m, 2) disc centres in the base planes
     rho: F64  # (m,) disc radii (< 0: empty)
     height: F64  # (m,) base heights (0 in 2D)
@@ -112,7 +113,16 @@ def _round(
             reach[u, v] = reach[v, u] = pair_d_con(mission, i, j) - margin
             partners[u].append(v)
             partners[v].append(u)
-    return _Round(names, centre, rho, height, sep, reach, tuple(tuple(p) for p in partners))
+    return _Round(
+        names,
+        tuple(targets[a] for a in names),
+        centre,
+        rho,
+        height,
+        sep,
+        reach,
+        tuple(tuple(p) for p in partners),
+    )
 
 
 def _toward(c: F64, rho: float, p: F64) -> F64:
@@ -135,14 +145,20 @@ def _circle_meets(c1: F64, r1: float, c2: F64, r2: float) -> list[F64]:
     return [mid + off, mid - off]
 
 
-def _candidates(rd: _Round, i: int, placed: Mapping[int, F64]) -> F64:
+def _near(rd: _Round, i: int, placed: Mapping[int, F64]) -> list[int]:
+    """Placed agents whose footprint can reach agent i's disc (the others cannot constrain it)."""
+    c, rho = rd.centre[i], float(rd.rho[i])
+    return [j for j in placed if np.hypot(*(placed[j] - c)) < rho + rd.sep[i, j] + 1e-9]
+
+
+def _candidates(rd: _Round, i: int, placed: Mapping[int, F64], *, rings: bool = True) -> F64:
     """Candidate bases of agent i, (C, 2): anchors toward partners, points touching the rim and
-    the placed footprints, then rings."""
+    the placed footprints, then (``rings``) rings."""
     c, rho = rd.centre[i], float(rd.rho[i])
     pts: list[F64] = [c.copy()]
     for j in rd.partners[i]:
         pts.append(_toward(c, rho, placed[j] if j in placed else rd.centre[j]))
-    near = [j for j in placed if np.hypot(*(placed[j] - c)) < rho + rd.sep[i, j] + 1e-9]
+    near = _near(rd, i, placed)
     for j in near:
         s = float(rd.sep[i, j])
         pts += _circle_meets(c, rho, placed[j], s)  # on the rim, touching j
@@ -151,12 +167,14 @@ def _candidates(rd: _Round, i: int, placed: Mapping[int, F64]) -> F64:
         for k in near:
             if k > j:
                 pts += _circle_meets(placed[j], s, placed[k], float(rd.sep[i, k]))
-    step = max(float(rd.sep[i].min()) / 2.0, rho / MAX_RINGS, 1e-6)
-    for r in np.arange(rho, 0.0, -step):
-        count = min(MAX_RING_POINTS, max(6, math.ceil(2 * math.pi * r / (step / 2))))
-        th = np.arange(count) * (2 * math.pi / count)
-        pts += list(c + r * np.stack([np.cos(th), np.sin(th)], axis=1))
-    out: F64 = np.array(pts, dtype=float)
+    out: F64 = np.array(pts, dtype=float).reshape(-1, 2)
+    if rings:
+        step = max(float(rd.sep[i].min()) / 2.0, rho / MAX_RINGS, 1e-6)
+        radii = np.arange(rho, 0.0, -step)
+        counts = np.clip(np.ceil(2 * np.pi * radii / (step / 2)), 6, MAX_RING_POINTS).astype(int)
+        r = np.repeat(radii, counts)
+        th = np.concatenate([np.arange(n) * (2 * np.pi / n) for n in counts.tolist()] or [[]])
+        out = np.concatenate([out, c + np.stack([r * np.cos(th), r * np.sin(th)], axis=1)])
     inside = np.hypot(*(out - c).T) <= rho + ROUNDING
     kept: F64 = out[inside]
     return kept
@@ -169,37 +187,53 @@ def _dist(rd: _Round, i: int, pts: F64, j: int, q: F64) -> F64:
     return out
 
 
+def _choose(rd: _Round, i: int, placed: Mapping[int, F64], pts: F64) -> tuple[int, str, float]:
+    """Index of the best valid candidate in ``pts`` and its pull (−1 and "room" or "reach" when
+    none)."""
+    ok = np.ones(len(pts), dtype=bool)
+    for j in _near(rd, i, placed):
+        ok &= _dist(rd, i, pts, j, placed[j]) >= rd.sep[i, j] - ROUNDING
+    if not ok.any():
+        return -1, "room", 0.0
+    pull = np.zeros(len(pts))
+    for j in rd.partners[i]:
+        if j in placed:
+            d = _dist(rd, i, pts, j, placed[j])
+        else:  # look ahead: j's disc must stay within reach
+            gap = np.maximum(np.hypot(*(pts - rd.centre[j]).T) - rd.rho[j], 0.0)
+            d = np.hypot(gap, rd.height[i] - rd.height[j])
+        ok &= d <= rd.reach[i, j] + ROUNDING
+        pull += d
+    if not ok.any():
+        return -1, "reach", 0.0
+    # nearest to the partners; without partners, hug the rim (leaves the middle free)
+    hug = -np.round(np.hypot(*(pts - rd.centre[i]).T), 6)  # ties: the first candidate
+    score = np.where(ok, np.round(pull, 9) * 1e3 + hug, np.inf)
+    k = int(np.argmin(score))
+    return k, "", float(pull[k])
+
+
 def _place(rd: _Round, order: Sequence[int]) -> tuple[dict[int, F64], str]:
-    """Greedy placement in ``order``; (bases, "") or (partial bases, why the next one failed)."""
+    """Greedy placement in ``order``; (bases, "") or (partial bases, why the next one failed).
+    An agent whose partners pull it (they are not all in reach from anywhere) first tries the
+    anchors alone: the points nearest its partners, which the score prefers anyway; otherwise
+    (or when no anchor is valid) the rings too, where hugging the rim decides."""
     placed: dict[int, F64] = {}
     for i in order:
-        pts = _candidates(rd, i, placed)
-        ok = np.ones(len(pts), dtype=bool)
-        for j in placed:
-            ok &= _dist(rd, i, pts, j, placed[j]) >= rd.sep[i, j] - ROUNDING
-        if not ok.any():
-            return placed, "room"
-        pull = np.zeros(len(pts))
-        for j in rd.partners[i]:
-            if j in placed:
-                d = _dist(rd, i, pts, j, placed[j])
-                ok &= d <= rd.reach[i, j] + ROUNDING
-                pull += d
-            else:  # look ahead: j's disc must stay within reach
-                gap = np.maximum(np.hypot(*(pts - rd.centre[j]).T) - rd.rho[j], 0.0)
-                d = np.hypot(gap, rd.height[i] - rd.height[j])
-                ok &= d <= rd.reach[i, j] + ROUNDING
-                pull += d
-        if not ok.any():
-            return placed, "reach"
-        # nearest to the partners; without partners, hug the rim (leaves the middle free)
-        hug = -np.round(np.hypot(*(pts - rd.centre[i]).T), 6)  # ties: the first candidate
-        score = np.where(ok, np.round(pull, 9) * 1e3 + hug, np.inf)
-        placed[i] = pts[int(np.argmin(score))]
+        k, why, pull = -1, "", 0.0
+        if rd.partners[i]:
+            pts = _candidates(rd, i, placed, rings=False)
+            k, why, pull = _choose(rd, i, placed, pts)
+        if k < 0 or pull <= ROUNDING:
+            pts = _candidates(rd, i, placed)
+            k, why, _ = _choose(rd, i, placed, pts)
+        if k < 0:
+            return placed, why
+        placed[i] = pts[k]
     return placed, ""
 
 
-def _orders(rd: _Round) -> list[list[int]]:
+def _orders(rd: _Round) -> Iterator[list[int]]:
     """Placement orders tried: breadth first along the must-stay graph from the agent with most
     partners; the same from the most crowded region; spec order."""
     m = len(rd.names)
@@ -218,15 +252,11 @@ def _orders(rd: _Round) -> list[list[int]]:
         return out
 
     by_degree = sorted(range(m), key=lambda a: (-len(rd.partners[a]), a))
-    same = [
-        int(np.sum(np.all(np.isclose(rd.centre, rd.centre[a]), axis=1))) for a in range(m)
-    ]  # agents sharing a's region
+    yield bfs(by_degree)
+    same = [rd.region.count(rd.region[a]) for a in range(m)]  # agents sharing a's region
     by_crowd = sorted(range(m), key=lambda a: (-same[a], float(rd.rho[a]), a))
-    orders: list[list[int]] = []
-    for o in (bfs(by_degree), bfs(by_crowd), list(range(m))):
-        if o not in orders:
-            orders.append(o)
-    return orders
+    yield bfs(by_crowd)
+    yield list(range(m))
 
 
 def place_round(
