@@ -11,16 +11,24 @@ from __future__ import annotations
 
 import shutil
 from pathlib import Path
+from typing import cast
 
 import numpy as np
-from matplotlib import animation
-from matplotlib.collections import LineCollection
+from matplotlib import animation, font_manager
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import EllipseCollection, LineCollection
 from matplotlib.lines import Line2D
-from PIL import Image
+from PIL import Image, ImageDraw, ImageFont
 
 from ltlabs.report.plots import (
+    ARM_GAP,
+    ARM_VIEWS_MAX,
     LEGEND_INSIDE,
     agent_colors,
+    arm_axes_style,
+    arm_panel_size,
+    arm_view,
+    arm_view_limits,
     base_link_indices,
     draw_workspace,
     ellipse_collection,
@@ -31,6 +39,7 @@ from ltlabs.report.plots import (
     new_figure,
     round_segments,
     side_view_limits,
+    split_axes,
     text_height,
     wrap,
 )
@@ -104,15 +113,21 @@ def write_animation(
     side = 4.2
     x_half = 1.05 * mission.workspace.radius
     heights, gaps = [side], []
+    arms = three_d and 0 < N <= ARM_VIEWS_MAX
+    per_row, arm_w = arm_panel_size(N, side)
+    arm_rows = -(-N // per_row) if arms else 0
     if three_d:
         z_lo, z_hi, ratio = side_view_limits(mission, trace, x_half)
         heights.append(side * ratio)
         gaps.append(0.5)
-    head = wrap(
-        mission.name + (" — top view (xy), side view (xz), shadows" if three_d else ""),
-        side + 0.8,
-        9,
+        heights += [arm_w] * arm_rows
+        gaps += [0.55 + text_height("x", 9)] * arm_rows
+    views = (
+        " — top view (xy), side view (xz)"
+        + (", each agent in the plane of its reach" if arms else "")
+        + "; shadows"
     )
+    head = wrap(mission.name + (views if three_d else ""), side + 0.8, 9)
     top = 0.1 + text_height(head + "\nround", 9)
     inside = N <= LEGEND_INSIDE
     bottom = 0.5 + (0.0 if inside else legend_rows_height(trace.agents, 0.7 + side + 0.2))
@@ -123,6 +138,11 @@ def write_animation(
             fig, [side], heights, top=top, bottom=bottom, hgaps=gaps, left=0.7, right=0.2
         )
     ]
+    arm_axes = []
+    for a in range(arm_rows):
+        row = list(range(a * per_row, min(N, (a + 1) * per_row)))
+        arm_axes += split_axes(fig, axes[len(planes) + a], len(row), ARM_GAP, side)
+    axes = axes[: len(planes)]
     handles = [Line2D([], [], color=colors[i], lw=1.0) for i in range(N)]
     moving = []
     ells, shadows, trails = [], [], []
@@ -146,6 +166,28 @@ def write_animation(
         lines = LineCollection([np.zeros((0, 2))] * N, colors=colors, lw=1.0, zorder=2)
         ax.add_collection(lines)
         trails.append((plane, lines))
+    # Arm views: one collection per agent, the shadows of all frames computed at once.
+    arm_ells, arm_shadows = [], []
+    for i, ax in enumerate(arm_axes):
+        row_first = i % per_row == 0
+        arm_axes_style(ax, trace.agents[i], arm_view_limits(trace, i), first=row_first)
+        c, w, h, ang, _ = arm_view(trace, i, frames)
+        coll = EllipseCollection(
+            w[0],
+            h[0],
+            ang[0],
+            units="xy",
+            offsets=c[0],
+            offset_transform=ax.transData,
+            facecolors=[colors[i]],
+            edgecolors=[colors[i]],
+            alpha=0.8,
+            lw=0.5,
+            zorder=4,
+        )
+        ax.add_collection(coll)
+        arm_ells.append(coll)
+        arm_shadows.append((c, w, h, ang))
     if inside:
         axes[0].legend(handles, list(trace.agents), fontsize=7, loc="upper right")
     else:
@@ -157,12 +199,12 @@ def write_animation(
     title = fig.text(
         0.5, 1.0 - (0.06 + text_height(head, 9)) / H, "", ha="center", va="top", fontsize=9
     )
-    moving = [*ells, *(lines for _, lines in trails), title]
+    moving = [*ells, *arm_ells, *(lines for _, lines in trails), title]
     frame_of = {int(k): f for f, k in enumerate(frames)}
 
     def update(k: int):
         f = frame_of[k]
-        for coll, (c, w, h, ang) in zip(ells, shadows, strict=True):
+        for coll, (c, w, h, ang) in zip([*ells, *arm_ells], [*shadows, *arm_shadows], strict=True):
             coll.set_offsets(c[f])
             coll.set_widths(w[f])
             coll.set_heights(h[f])
@@ -183,21 +225,33 @@ def write_animation(
         return path
 
     # GIF: draw the static part (workspace, regions, axes, legend) once and blit only the moving
-    # artists on it; measured 3x faster than PillowWriter's full redraw of every frame.
+    # artists on it; measured 3x faster than PillowWriter's full redraw of every frame. The
+    # round/time line is written by Pillow on each frame, in matplotlib's font file and size:
+    # matplotlib's text layout and glyph rendering of that one line were half of the GIF's time.
     fig.set_dpi(dpi)
+    moving.remove(title)
+    title.set_visible(False)
     for artist in moving:
         artist.set_animated(True)
-    canvas = fig.canvas
+    canvas = cast(FigureCanvasAgg, fig.canvas)  # new_figure attaches an Agg canvas
     canvas.draw()
     background = canvas.copy_from_bbox(fig.bbox)
+    font = ImageFont.truetype(
+        font_manager.findfont(title.get_fontproperties()), round(9 * dpi / 72.0)
+    )
+    width_px, height_px = canvas.get_width_height()
+    title_xy = (0.5 * width_px, (1.0 - title.get_position()[1]) * height_px)
     images = []
     for k in frames:
         update(int(k))
         canvas.restore_region(background)
         for artist in moving:
             fig.draw_artist(artist)
-        rgba = np.asarray(canvas.buffer_rgba())
-        images.append(Image.fromarray(rgba[..., :3].copy()))
+        im = Image.frombuffer(
+            "RGBA", (width_px, height_px), canvas.buffer_rgba(), "raw", "RGBA", 0, 1
+        ).convert("RGB")
+        ImageDraw.Draw(im).text(title_xy, title.get_text(), fill="black", font=font, anchor="ma")
+        images.append(im)
     # One palette for all frames (from the first, which shows every agent's colour).
     palette = images[0].quantize(colors=128, method=Image.Quantize.MEDIANCUT)
     frames_p = [im.quantize(palette=palette, dither=Image.Dither.NONE) for im in images]
