@@ -51,7 +51,7 @@ agents:
     connected_to: [a2]
     task: "pi1 & X (pi3 & X G pi2)"
 
-planner: {suffix_weight: 10, stay_cost: 0, connectivity: exists, connectivity_margin: 0.1}
+planner: {suffix_weight: 10, stay_cost: 0, connectivity: exists, connectivity_margin: 0.2}
 
 # The paper's gains: k_i = 5, λ_i = 10, ρ_i = 1, σ_i = 0.01.
 controller: {k: 5, lambda: 10, rho: 1, sigma: 0.01, c_hat0: 0.0, epsilon: 0.25}

@@ -221,7 +221,9 @@ def test_random_chains_anytime_valid_and_bound_below_the_optimum(monkeypatch):
     rng = random.Random(7)
     gen = spot.randltl(["a", "b", "c"], seed=rng.randrange(1000), tree_size=(3, 8), simplify=3)
     compared = 0
-    for _ in range(16):
+    # 24 missions: regions of radius 2.5 hold two agents, so the whole-round placement test
+    # leaves some missions without a plan
+    for _ in range(24):
         regions = tuple(
             Region(
                 f"x{i}",
