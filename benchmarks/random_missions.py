@@ -2,7 +2,7 @@
 regions, random tasks, a random must-stay tree, friction 0–0.5.
 
 Each mission is drawn, then kept only if every assumption check of ``ltlabs check`` passes, every
-must-stay pair starts at least ``controller.goal_connect_margin`` inside its d_con (the margin the
+must-stay pair starts at least ``planner.connectivity_margin`` inside its d_con (the margin the
 goal placement keeps at every round's end: the start is where round 0 begins, as a goal is where
 the next round begins; closer starts make the first input ≈ 1e5, see docs/robustness.md) and
 the planner finds a plan (rejection sampling; the draw number that produced it is recorded, so
@@ -19,7 +19,7 @@ import numpy as np
 
 R0 = 14.0  # workspace radius (the paper's 12 fits three regions, not five)
 D_BAR = 1.0  # d̄_B of the paper agent
-GOAL_CONNECT_MARGIN = 0.5  # controller.goal_connect_margin of every mission [m]
+CONNECTIVITY_MARGIN = 0.5  # planner.connectivity_margin of every mission [m]
 TEMPLATES = (
     "F {a}",
     "F ({a} & F {b})",
@@ -89,10 +89,10 @@ def draw(rng) -> dict:
             for nm, (c, r) in zip(names, regs, strict=True)
         },
         "agents": agents,
-        # goals 0.5 m inside d_con rather than the default 0.2 m: with d_con of 10–16 m, 0.2 m
+        # goals 0.5 m inside d_con rather than the default 0.1 m: with d_con of 10–16 m, 0.2 m
         # leaves the next round starting at a connectivity factor ≈ 1e-4, β ≈ 1e-5 and a first
         # input ≈ 2e5 (random-4 of the first 16: a torque alarm; docs/robustness.md)
-        "controller": {"goal_connect_margin": GOAL_CONNECT_MARGIN},
+        "planner": {"connectivity_margin": CONNECTIVITY_MARGIN},
         "simulation": {
             "friction": {a: float(rng.uniform(0.0, 0.5)) for a in agents},
             "max_time_per_round": 200.0,
@@ -127,7 +127,7 @@ def random_mission(seed: int, *, max_draws: int = 200):
             m = parse_mission(data, source=f"random-{seed}")
             if not all(c.passed for c in check_assumptions(m)):
                 continue
-            if start_connect_margin(m) < m.controller.goal_connect_margin:
+            if start_connect_margin(m) < m.planner.connectivity_margin:
                 continue
             plan_mission(m)
         except LtlabsError:
