@@ -174,18 +174,26 @@ def _plot_friction(rows, scales, path):
     for key, cells in rows.items():
         color, ls = styles.get(key, ("k", "-"))
         lab = f"{key[0]}, σ = {key[1]:g}"
-        ok = [s for s in scales if cells[s][1]["status"] == "ok"]
-        bad = [s for s in scales if cells[s][1]["status"] != "ok"]
-        dur = [cells[s][1]["simulated_seconds"] for s in ok]
-        axes[0].plot(ok, dur, ls, color=color, label=lab)
+        # completed: every round done with every guarantee kept (a torque alarm included, ringed)
+        done = [s for s in scales if cells[s][1]["status"] in ("ok", "torque alarm")]
+        alarm = [s for s in done if cells[s][1]["status"] == "torque alarm"]
+        bad = [s for s in scales if s not in done]
+        dur = [cells[s][1]["simulated_seconds"] for s in done]
+        axes[0].plot(done, dur, ls, color=color, label=lab)
         if bad:
-            axes[0].scatter(bad, [0.0] * len(bad), marker="v", color=color, s=50)
-        cl = [cells[s][1]["min_clearance"] for s in ok]
-        axes[1].plot(ok, cl, ls, color=color, label=lab)
+            mark = "v" if key[1] > 0 else "X"
+            axes[0].scatter(bad, [0.0] * len(bad), marker=mark, color=color, s=50)
+        cl = [cells[s][1]["min_clearance"] for s in done]
+        axes[1].plot(done, cl, ls, color=color, label=lab)
+        for ax, ys in ((axes[0], dur), (axes[1], cl)):
+            pts = [(s, y) for s, y in zip(done, ys, strict=True) if s in alarm]
+            if pts:
+                ax.scatter(*zip(*pts, strict=True), s=160, facecolors="none", edgecolors="k")
     for ax in axes:
         ax.set_xscale("log")
         ax.set_xlabel("friction × (paper's c_i)")
-    axes[0].set_ylabel("simulated time to finish [s]\n(▼ at 0: run failed)")
+    axes[0].set_ylabel("simulated time to finish [s]\n(▼ σ > 0, ✕ σ = 0 at 0: run failed)")
+    axes[0].set_title("ringed: completed, with a torque alarm", fontsize=8)
     axes[1].set_ylabel("min clearance between links [m]")
     axes[1].set_yscale("log")
     axes[0].legend(fontsize=8)
