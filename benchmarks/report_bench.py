@@ -5,7 +5,9 @@ first executes the paper spec (``specs/paper_cdc2017.yaml``, the trace of ``make
 15 s) and then times the report on its trace; then on the synthetic traces of the report tests: a
 3-D team (5 spatial agents, 4 rounds) and 24 agents (4 rounds, 150 samples each). Issue 7's
 target: the paper spec's PNGs in ≤ 1.5 s. Each figure is the best of ``REPEATS`` (the machine is
-shared; the minimum is the least disturbed).
+shared; the minimum is the least disturbed). First, as ``ltlabs run`` meets them, the same figures
+drawn once each in a fresh process (fonts and caches cold), after the import of ``ltlabs.report``
+(matplotlib), which is shown on its own line.
 """
 
 from __future__ import annotations
@@ -55,6 +57,38 @@ def bench(label, mission, trace, out: Path) -> None:
     print(f"  {'GIF':10s} {c:6.3f} s CPU  {w:6.3f} s wall (120 frames)")
 
 
+COLD = """
+import sys, time
+from pathlib import Path
+from ltlabs.sim.trace import Trace
+from ltlabs.spec import load_mission
+trace, mission, out = Trace.load(sys.argv[1]), load_mission(sys.argv[2]), Path(sys.argv[3])
+c = time.process_time()
+from ltlabs.report import animation, plots
+print(f"  {'import':10s} {time.process_time() - c:6.3f} s CPU  (ltlabs.report: matplotlib, Pillow)")
+c = time.process_time()
+plots.plot_workspace(mission, trace, out / "workspace.png")
+plots.plot_beta(trace, out / "beta.png")
+plots.plot_tau(trace, out / "tau.png", mission=mission)
+plots.plot_c_tilde(trace, out / "c_tilde.png")
+plots.plot_V(trace, out / "V.png")
+print(f"  {'five PNGs':10s} {time.process_time() - c:6.3f} s CPU  (each drawn once)")
+c = time.process_time()
+animation.write_animation(mission, trace, out / "animation.gif")
+print(f"  {'GIF':10s} {time.process_time() - c:6.3f} s CPU")
+"""
+
+
+def cold(trace_path: Path, spec: Path, out: Path) -> None:
+    """The report as ``ltlabs run`` draws it: each figure once, in a fresh interpreter."""
+    import subprocess
+
+    print("\npaper spec, fresh process (as in ltlabs run):", flush=True)
+    subprocess.run(
+        [sys.executable, "-c", COLD, str(trace_path), str(spec), str(out)], cwd=ROOT, check=True
+    )
+
+
 def main(argv) -> None:
     from report_synthetic import make_team
 
@@ -71,6 +105,11 @@ def main(argv) -> None:
         mission = load_mission(ROOT / "specs" / "paper_cdc2017.yaml")
         print("executing specs/paper_cdc2017.yaml for its trace …", flush=True)
         trace = execute(mission, plan_mission(mission))
+    if len(argv) == 2:
+        cold(Path(argv[0]), Path(argv[1]), tmp)
+    else:
+        trace.save(tmp / "trace.npz")
+        cold(tmp / "trace.npz", ROOT / "specs" / "paper_cdc2017.yaml", tmp)
     bench("paper spec", mission, trace, tmp)
     bench("3-D team (synthetic)", *make_team(5, dim=3, rounds=4, per_round=150), tmp)
     bench("24 agents (synthetic)", *make_team(24, rounds=4, per_round=150), tmp)

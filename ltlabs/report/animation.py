@@ -141,7 +141,7 @@ def write_animation(
     arm_axes = []
     for a in range(arm_rows):
         row = list(range(a * per_row, min(N, (a + 1) * per_row)))
-        arm_axes += split_axes(fig, axes[len(planes) + a], len(row), ARM_GAP, side)
+        arm_axes += split_axes(fig, axes[len(planes) + a], len(row), ARM_GAP, arm_w)
     axes = axes[: len(planes)]
     handles = [Line2D([], [], color=colors[i], lw=1.0) for i in range(N)]
     moving = []
@@ -168,9 +168,9 @@ def write_animation(
         trails.append((plane, lines))
     # Arm views: one collection per agent, the shadows of all frames computed at once.
     arm_ells, arm_shadows = [], []
+    limits = arm_view_limits([arm_view(trace, i) for i in range(len(arm_axes))]) if arms else None
     for i, ax in enumerate(arm_axes):
-        row_first = i % per_row == 0
-        arm_axes_style(ax, trace.agents[i], arm_view_limits(trace, i), first=row_first)
+        arm_axes_style(ax, trace.agents[i], limits, first=i % per_row == 0)
         c, w, h, ang, _ = arm_view(trace, i, frames)
         coll = EllipseCollection(
             w[0],

@@ -453,11 +453,12 @@ def arm_view(trace: Trace, agent: int, samples=None):
     return c, w, h, ang, np.sqrt(np.sum(P**2, axis=-1))
 
 
-def arm_view_limits(trace: Trace, agent: int) -> tuple[tuple[float, float], tuple[float, float]]:
-    """x (reach) and z limits of :func:`arm_view` that hold every link of the agent over the
-    whole run (one scale for all rounds and frames), padded."""
-    c, _, _, _, ext = arm_view(trace, agent)
-    lo, hi = (c - ext).min(axis=(0, 1)), (c + ext).max(axis=(0, 1))
+def arm_view_limits(views) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Reach and z limits that hold every link of every agent in ``views`` (:func:`arm_view`
+    of each agent over the whole run), padded: one scale for all agents, rounds and frames, so
+    arm poses compare at a glance."""
+    lo = np.min([(c - ext).min(axis=(0, 1)) for c, _, _, _, ext in views], axis=0)
+    hi = np.max([(c + ext).max(axis=(0, 1)) for c, _, _, _, ext in views], axis=0)
     pad = 0.08 * (hi - lo) + 0.05
     return (float(lo[0] - pad[0]), float(hi[0] + pad[0])), (
         float(lo[1] - pad[1]),
@@ -467,32 +468,33 @@ def arm_view_limits(trace: Trace, agent: int) -> tuple[tuple[float, float], tupl
 
 def arm_axes_style(ax, agent_name: str, limits, first: bool) -> None:
     """Equal scales on a square panel (the shorter range grows about its middle), the floor,
-    the agent as title."""
+    the agent as title; axis labels and the z tick labels on the ``first`` panel of a row only
+    (the panels share the limits)."""
     (x0, x1), (z0, z1) = limits
     half = 0.5 * max(x1 - x0, z1 - z0)
     xm, zm = 0.5 * (x0 + x1), 0.5 * (z0 + z1)
     ax.set_xlim(xm - half, xm + half)
     ax.set_ylim(zm - half, zm + half)
     ax.set_aspect("equal", adjustable="box")
+    ax.set_gid("arm view")
     if z0 < 0.0 < z1:
         ax.axhline(0.0, color="0.6", lw=0.8, zorder=0)
     ax.set_title(agent_name, fontsize=PANEL_PT)
-    ax.set_xlabel("reach [m]", fontsize=SMALL_PT)
+    ax.tick_params(labelsize=SMALL_PT, labelleft=first)
     if first:
+        ax.set_xlabel("reach [m]", fontsize=SMALL_PT)
         ax.set_ylabel("z [m]", fontsize=SMALL_PT)
-    ax.tick_params(labelsize=SMALL_PT)
-    ax.xaxis.set_major_locator(MaxNLocator(4))
+    ax.xaxis.set_major_locator(MaxNLocator(3))
     ax.yaxis.set_major_locator(MaxNLocator(4))
 
 
-def split_axes(fig: Figure, ax, n: int, gap_in: float, width_in: float) -> list:
-    """Replace ``ax`` (``width_in`` inches wide) by ``n`` axes side by side, ``gap_in`` apart,
-    each 1/n of the width less the gaps (left-aligned)."""
+def split_axes(fig: Figure, ax, n: int, gap_in: float, panel_in: float) -> list:
+    """Replace ``ax`` by ``n`` axes ``panel_in`` inches wide, ``gap_in`` apart, from its left
+    edge (a short last row of panels keeps the others' size and columns)."""
     W = fig.get_size_inches()[0]
     x0, y0, _, h = ax.get_position().bounds
     fig.delaxes(ax)
-    w = (width_in - gap_in * (n - 1)) / n
-    return [fig.add_axes((x0 + k * (w + gap_in) / W, y0, w / W, h)) for k in range(n)]
+    return [fig.add_axes((x0 + k * (panel_in + gap_in) / W, y0, panel_in / W, h)) for k in range(n)]
 
 
 def arm_panel_size(n_agents: int, width_in: float) -> tuple[int, float]:
@@ -563,7 +565,7 @@ def workspace_figure(mission, trace: Trace) -> Figure:
     per = len(planes) + arm_rows
     if arms:
         views = [arm_view(trace, i) for i in range(N)]
-        view_limits = [arm_view_limits(trace, i) for i in range(N)]
+        view_limits = arm_view_limits(views)
     handles = [Line2D([], [], color=colors[i], lw=1.2) for i in range(N)]
     for s, (ri, idx) in enumerate(segs):
         r, c = divmod(s, ncols)
@@ -597,10 +599,10 @@ def workspace_figure(mission, trace: Trace) -> Figure:
                     ax.legend(handles, moves, fontsize=SMALL_PT, loc="upper right", framealpha=0.8)
         for a in range(arm_rows):
             row = list(range(a * per_row, min(N, (a + 1) * per_row)))
-            panels = split_axes(fig, axes[per * r + len(planes) + a][c], len(row), ARM_GAP, side)
+            panels = split_axes(fig, axes[per * r + len(planes) + a][c], len(row), ARM_GAP, arm_w)
             panels += [None] * (per_row - len(row))
             for i, ax in zip(row, panels, strict=False):
-                arm_axes_style(ax, trace.agents[i], view_limits[i], first=i == row[0])
+                arm_axes_style(ax, trace.agents[i], view_limits, first=i == row[0])
                 draw_arm_view(ax, trace, i, colors[i], views[i], int(idx[0]), int(idx[-1]))
     for s in range(len(segs), nrows * ncols):
         r, c = divmod(s, ncols)

@@ -129,7 +129,7 @@ def test_3d_arm_views_hold_each_agents_links_large():
     least half the panel (on the xz view of the whole workspace they span a few per cent)."""
     mission, trace = make_team(3, dim=3, rounds=2, per_round=15)
     fig = plots.workspace_figure(mission, trace)
-    arm = [ax for ax in fig.axes if ax.get_xlabel() == "reach [m]"]
+    arm = [ax for ax in fig.axes if ax.get_gid() == "arm view"]
     assert [ax.get_title() for ax in arm] == list(trace.agents) * 2
     rng = np.random.default_rng(1)
     for i in range(len(trace.agents)):
@@ -150,6 +150,9 @@ def test_3d_arm_views_hold_each_agents_links_large():
     pts = reach_plane_points(trace, 0, end, rng)
     c, w, h, ang, ext = plots.arm_view(trace, 0, [end])
     assert (c[0, :, 0] + ext[0, :, 0]).max() == pytest.approx(pts[:, 0].max(), rel=0.01)
+    # the drawn ellipses' support along the reach axis is that half-extent
+    a = np.radians(ang[0])
+    np.testing.assert_allclose(np.hypot(w[0] / 2 * np.cos(a), h[0] / 2 * np.sin(a)), ext[0, :, 0])
     assert (c[0, :, 1] - ext[0, :, 1]).min() == pytest.approx(pts[:, 1].min(), abs=0.01)
     colls = [x for x in arm[0].collections if isinstance(x, EllipseCollection)]
     assert len(colls) == 2  # start (dashed) and end (filled)
@@ -159,7 +162,7 @@ def test_3d_arm_views_hold_each_agents_links_large():
 def test_large_3d_team_has_no_arm_views_and_says_so():
     mission, trace = make_team(plots.ARM_VIEWS_MAX + 1, dim=3, rounds=1, per_round=10)
     fig = plots.workspace_figure(mission, trace)
-    assert not [ax for ax in fig.axes if ax.get_xlabel() == "reach [m]"]
+    assert not [ax for ax in fig.axes if ax.get_gid() == "arm view"]
     assert f"arm views: ≤ {plots.ARM_VIEWS_MAX} agents" in fig.texts[0].get_text().replace(
         "\n", " "
     )
