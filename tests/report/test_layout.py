@@ -148,7 +148,7 @@ def test_3d_arm_views_hold_each_agents_links_large():
 
     end = int(np.flatnonzero(trace.round == 0)[-1])
     pts = reach_plane_points(trace, 0, end, rng)
-    c, _w, _h, _ang, ext = plots.arm_view(trace, 0, [end])
+    c, w, h, ang, ext = plots.arm_view(trace, 0, [end])
     assert (c[0, :, 0] + ext[0, :, 0]).max() == pytest.approx(pts[:, 0].max(), rel=0.01)
     # the drawn ellipses' support along the reach axis is that half-extent
     a = np.radians(ang[0])
