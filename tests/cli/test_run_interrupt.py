@@ -4,6 +4,7 @@ the run is partial."""
 from __future__ import annotations
 
 import json
+import re
 import signal
 import subprocess
 import sys
@@ -36,11 +37,15 @@ def test_ctrl_c_during_run_keeps_a_partial_trace(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
     )
-    # the plan is printed before the simulation starts; the simulation takes far longer than 2 s
-    for line in proc.stdout:
-        if line.startswith("  round"):
-            break
-    time.sleep(2.0)
+    # interrupt once run.log shows simulated time past 0 (the first evaluation may compile the
+    # numba kernels for many seconds; an interrupt before the first sample leaves an empty trace)
+    log = out / "run.log"
+    deadline = time.monotonic() + 300.0
+    while not re.search(
+        r"t = (?!0\.00 )[0-9.]+ s simulated", log.read_text() if log.exists() else ""
+    ):
+        assert proc.poll() is None and time.monotonic() < deadline, "no simulation progress"
+        time.sleep(0.2)
     proc.send_signal(signal.SIGINT)
     _stdout, stderr = proc.communicate(timeout=300)
     assert proc.returncode == 130, stderr
