@@ -17,8 +17,10 @@ Peak torques: every RHS evaluation's ‖τ_i‖ (commanded) and whether the limi
 until the integrator accepts a step; :func:`accepting` wraps a solver so that, after each accepted
 step, the evaluations of that step are folded into ``peak_tau`` and ``saturated`` (explicit
 Runge–Kutta: the last ``n_stages`` evaluations, those of the accepted trial; implicit methods and
-LSODA: every evaluation since the previous step, Newton iterates and Jacobian columns included,
-so an upper bound).
+LSODA: one extra evaluation at each accepted state, because their evaluations since the previous
+step include Newton iterates and finite-difference Jacobian columns at states off the trajectory,
+which raised false torque alarms: paper spec, adversarial friction ×10, 2.7e5 under LSODA on the
+trajectory whose RK45 stages peak at 8.5e3).
 """
 
 from __future__ import annotations
@@ -204,15 +206,22 @@ class TeamODE:
 
 def accepting(method, ode: TeamODE) -> type[OdeSolver]:
     """The solver class ``method`` (a name of :data:`SOLVERS` or an ``OdeSolver`` class) with a
-    hook that calls ``ode.accept`` after every accepted step."""
+    hook that calls ``ode.accept`` after every accepted step (module docstring: explicit
+    Runge–Kutta folds the accepted trial's stages, the other methods τ at the accepted state)."""
     base = SOLVERS[method] if isinstance(method, str) else method
     explicit_rk = issubclass(base, RungeKutta)
 
     class Accepting(base):
         def _step_impl(self):
             ok, msg = super()._step_impl()
+            if explicit_rk:
+                if ok:
+                    ode.accept(self.n_stages)
+                return ok, msg
+            ode.discard_pending()  # Newton iterates and Jacobian columns: off the trajectory
             if ok:
-                ode.accept(self.n_stages if explicit_rk else None)
+                ode(self.t, self.y)  # τ at the accepted state
+                ode.accept(1)
             return ok, msg
 
     Accepting.__name__ = f"Accepting{base.__name__}"

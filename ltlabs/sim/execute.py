@@ -25,7 +25,6 @@ import time
 
 import numpy as np
 from scipy.integrate import solve_ivp
-from scipy.integrate._ivp.rk import RungeKutta
 
 from ltlabs.control.controller import TeamController
 from ltlabs.control.params import Gains
@@ -48,32 +47,6 @@ from ltlabs.sim.recovery import (
 from ltlabs.sim.trace import Event, RoundRecord, Trace, Violation
 
 LN_BETA_MIN = np.log(1e-200)
-
-
-def on_trajectory(method, ode):
-    """The solver class of a round: :func:`ltlabs.sim.dynamics.accepting`, except that for
-    implicit methods and LSODA the peak ‖τ_i‖ (and the actuator-limit count) is taken at each
-    accepted state, one extra right-hand side per step, instead of over every evaluation since
-    the previous step. Those include Newton iterates and finite-difference Jacobian columns at
-    states off the trajectory: an upper bound that raised false torque alarms (paper spec,
-    adversarial friction ×10: 2.7e5 under LSODA on the trajectory whose RK45 stages peak at
-    8.5e3). Explicit Runge–Kutta keeps the accepted trial's stages."""
-    cls = accepting(method, ode)
-    solver = cls.__mro__[1]  # the scipy solver under the hook
-    if issubclass(solver, RungeKutta):
-        return cls
-
-    class OnTrajectory(cls):
-        def _step_impl(self):
-            ok, msg = solver._step_impl(self)  # not the hook: it would fold every evaluation
-            ode.discard_pending()
-            if ok:
-                ode(self.t, self.y)  # τ at the accepted state
-                ode.accept(1)
-            return ok, msg
-
-    OnTrajectory.__name__ = f"OnTrajectory{solver.__name__}"
-    return OnTrajectory
 
 
 def schedule(mission, plan) -> list[tuple[str, dict[str, tuple[str, str]]]]:
@@ -543,7 +516,7 @@ class Execution:
             ode,
             (t0, t_limit),
             y0,
-            method=on_trajectory(self.round_method, ode),
+            method=accepting(self.round_method, ode),
             rtol=sim.rtol,
             atol=sim.atol,
             events=[self.arrival_event(targets, movers), self.guarantee_event(ode), stall],

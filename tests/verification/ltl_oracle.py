@@ -55,7 +55,7 @@ def holds(f: spot.formula, prefix: list[set[str]], cycle: list[set[str]]) -> boo
             a, b = sat(g[0]), sat(g[1])
             ga = set(range(n)) - until(set(range(n)), set(range(n)) - a)
             return until(a, b) | ga
-        raise NotImplementedError(g.kindstr())
+        raise ValueError(f"ltl_oracle: operator {g.kindstr()} is outside the oracle's semantics")
 
     def until(a: set[int], b: set[int]) -> set[int]:
         out = set(b)
