@@ -9,7 +9,6 @@ PATH.
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 from typing import cast
 
@@ -46,11 +45,6 @@ from ltlabs.report.plots import (
 from ltlabs.sim.trace import Trace
 
 MAX_FRAMES = 120
-
-
-def animation_suffix() -> str:
-    """``.mp4`` where ffmpeg is on PATH, else ``.gif``."""
-    return ".mp4" if shutil.which("ffmpeg") else ".gif"
 
 
 def frame_indices(t: np.ndarray, max_frames: int = MAX_FRAMES, rounds=None) -> np.ndarray:

@@ -19,24 +19,25 @@ import errno
 import fcntl
 import json
 import os
+import shutil
 import time
 from collections.abc import Iterator
 from pathlib import Path
 
 from ltlabs.errors import LtlabsError
-from ltlabs.report.animation import MAX_FRAMES, animation_suffix, write_animation
-from ltlabs.report.plots import plot_beta, plot_c_tilde, plot_tau, plot_V, plot_workspace
 from ltlabs.report.summary import SUMMARY_FORMAT, summary_dict
 from ltlabs.sim.trace import Trace
 
 SUMMARY = "summary.json"
 TRACE = "trace.npz"
+#: The plots, file name → function of :mod:`ltlabs.report.plots` (imported when they are drawn:
+#: matplotlib is not loaded before the run has a trace to draw).
 PLOTS = {
-    "workspace.png": plot_workspace,
-    "beta.png": plot_beta,
-    "tau.png": plot_tau,
-    "c_tilde.png": plot_c_tilde,
-    "V.png": plot_V,
+    "workspace.png": "plot_workspace",
+    "beta.png": "plot_beta",
+    "tau.png": "plot_tau",
+    "c_tilde.png": "plot_c_tilde",
+    "V.png": "plot_V",
 }
 OUTPUT_NAMES = frozenset({SUMMARY, TRACE, *PLOTS, "animation.gif", "animation.mp4"})
 
@@ -169,6 +170,11 @@ def _atomic(path: Path, write) -> None:
             tmp.unlink()
 
 
+def animation_suffix() -> str:
+    """``.mp4`` where ffmpeg is on PATH, else ``.gif``."""
+    return ".mp4" if shutil.which("ffmpeg") else ".gif"
+
+
 def _write_json(path: Path, data: dict) -> None:
     text = json.dumps(data, indent=2, ensure_ascii=False) + "\n"
     _atomic(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
@@ -181,7 +187,7 @@ def write_report(
     out_dir: str | Path,
     *,
     animation: bool = True,
-    max_frames: int = MAX_FRAMES,
+    max_frames: int | None = None,
 ) -> dict:
     """Write ``summary.json``, ``trace.npz``, the plots and (unless ``animation=False``) the
     animation into ``out_dir``; return the summary dict (the content of ``summary.json``).
@@ -191,7 +197,9 @@ def write_report(
     rewritten at the end with the files written. Files of a previous ltlabs run in the same
     directory that this run does not write again (e.g. the animation after ``--no-animation``)
     are removed, so the directory never mixes two runs. The directory is locked meanwhile
-    (:func:`locked_out_dir`).
+    (:func:`locked_out_dir`). ``max_frames``: of the animation (default
+    :data:`ltlabs.report.animation.MAX_FRAMES`); the animation module (and its imports) is
+    loaded only when an animation is written.
     """
     start = time.perf_counter()
     with locked_out_dir(out_dir) as out:
@@ -209,19 +217,25 @@ def write_report(
         _atomic(out / TRACE, trace.save)
         files = [SUMMARY, TRACE]
         if trace.t.size:
-            for name, plot in PLOTS.items():
-                if plot is plot_workspace:
+            from ltlabs.report import plots
+
+            for name, function in PLOTS.items():
+                plot = getattr(plots, function)
+                if function == "plot_workspace":
                     _atomic(out / name, lambda tmp, _p=plot: _p(mission, trace, tmp))
-                elif plot is plot_tau:  # draws robot.torque_limit
+                elif function == "plot_tau":  # draws robot.torque_limit
                     _atomic(out / name, lambda tmp, _p=plot: _p(trace, tmp, mission=mission))
                 else:
                     _atomic(out / name, lambda tmp, _p=plot: _p(trace, tmp))
                 files.append(name)
             if animation:
+                from ltlabs.report.animation import MAX_FRAMES, write_animation
+
+                frames = MAX_FRAMES if max_frames is None else max_frames
                 name = "animation" + animation_suffix()
                 _atomic(
                     out / name,
-                    lambda tmp: write_animation(mission, trace, tmp, max_frames=max_frames),
+                    lambda tmp: write_animation(mission, trace, tmp, max_frames=frames),
                 )
                 files.append(name)
 

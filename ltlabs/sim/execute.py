@@ -33,7 +33,7 @@ from ltlabs.robots.team import build_team
 from ltlabs.sim.dynamics import TeamODE, accepting
 from ltlabs.sim.goals import goal_configurations
 from ltlabs.sim.integrator import choose_method
-from ltlabs.sim.monitors import Monitor
+from ltlabs.sim.monitors import Monitor, kinetic_energies, model_manipulability
 from ltlabs.sim.perturbation import Perturbation, lyapunov_applies
 from ltlabs.sim.recovery import (
     GOAL_SEED_STRIDE,
@@ -59,18 +59,32 @@ def schedule(mission, plan) -> list[tuple[str, dict[str, tuple[str, str]]]]:
     return out
 
 
-def lyapunov(ctrl, q, dq, c_hat, c_true, phi):
+def lyapunov(ctrl, q, dq, c_hat, c_true, phi) -> float:
     """V = Σ φ_i + ½ q̇_iᵀ M_i q̇_i + c̃_i² / (2σ_i) (paper, proof of the theorem).
 
     With σ = 0 (no adaptation, ĉ constant) the last term is dropped: V is then only recorded,
     the paper's argument does not cover that case (:func:`lyapunov_applies`)."""
-    kin = sum(
-        0.5 * float(v @ r.mass_matrix(qi) @ v) for r, qi, v in zip(ctrl.robots, q, dq, strict=True)
+    V = lyapunov_samples(
+        ctrl,
+        [np.asarray(x, float)[None] for x in q],
+        [np.asarray(x, float)[None] for x in dq],
+        np.asarray(c_hat, float)[None],
+        c_true,
+        np.asarray(phi, float)[None],
+    )
+    return float(V[0])
+
+
+def lyapunov_samples(ctrl, q, dq, c_hat, c_true, phi) -> np.ndarray:
+    """:func:`lyapunov` at T samples: ``q``, ``dq`` per agent (T, n_i), ``c_hat`` and ``phi``
+    (T, N); M_i(q_i) from each robot's model."""
+    V = np.sum(phi, axis=1) + sum(
+        kinetic_energies(r, qi, vi) for r, qi, vi in zip(ctrl.robots, q, dq, strict=True)
     )
     if ctrl.gains.sigma <= 0.0:
-        return float(np.sum(phi)) + kin
+        return V
     ct = np.asarray(c_hat) - c_true
-    return float(np.sum(phi)) + kin + float(np.sum(ct * ct)) / (2.0 * ctrl.gains.sigma)
+    return V + np.sum(ct * ct, axis=1) / (2.0 * ctrl.gains.sigma)
 
 
 class _Recorder:
@@ -538,42 +552,58 @@ class Execution:
 
     def check_samples(self, ode, ts, ys, rr):
         """Record and monitor every sample; fill the round's minima and maxima. Returns the
-        state the round ends in (the first violating sample, or the last one)."""
-        N, robots, ctrl = self.team.N, self.team.robots, self.ctrl
-        min_beta = np.full(N, np.inf)
-        max_tau = np.zeros(N)
-        y_end = ys[-1]
-        for t, y in zip(ts, ys, strict=True):
-            qs, dqs, ch = ode.unpack(y)
-            ev = ode.evaluate(y)
-            V = lyapunov(ctrl, qs, dqs, ch, self.c_true, ev.phi)
-            self.recorder.add(t, len(self.records), qs, dqs, ch, ev, V)
-            # det J Jᵀ from the robot model, not the controller's (it caches a constant one)
-            manip = [r.manipulability(x)[0] for r, x in zip(robots, qs, strict=True)]
-            chk = self.monitor.check(t, ev.centers, ev.rotations, ev.base, ev.beta, manip, V)
-            min_beta = np.minimum(min_beta, ev.beta)
-            max_tau = np.maximum(max_tau, [np.linalg.norm(x) for x in ev.tau])
-            rr.min_clearance = min(rr.min_clearance, chk.min_clearance)
-            rr.min_connectivity_margin = min(
-                rr.min_connectivity_margin, chk.min_connectivity_margin
-            )
-            if chk.violation is not None:
-                self.violation = chk.violation
-                rr.t_end = t
-                y_end = y
-                break
+        state the round ends in (the first violating sample, or the last one).
+
+        The controller's evaluation (τ, β, φ, link poses) is per sample; V, det J Jᵀ (from the
+        robot model, not the controller's, which caches a constant one) and every monitor run
+        on all samples at once (:meth:`Monitor.check_samples`)."""
+        names, robots, ctrl = self.names, self.team.robots, self.ctrl
+        evs = [ode.evaluate(y) for y in ys]
+        Y = np.array(ys, float)
+        nq, N, off = ode.nq, ode.N, self.team.q_off
+        q = [Y[:, off[i] : off[i + 1]] for i in range(N)]
+        dq = [Y[:, nq + off[i] : nq + off[i + 1]] for i in range(N)]
+        c_hat = Y[:, 2 * nq : 2 * nq + N]
+        beta = np.array([ev.beta for ev in evs])
+        phi = np.array([ev.phi for ev in evs])
+        V = lyapunov_samples(ctrl, q, dq, c_hat, self.c_true, phi)
+        manip = np.stack([model_manipulability(r, qi) for r, qi in zip(robots, q, strict=True)], 1)
+        chk = self.monitor.check_samples(
+            np.asarray(ts, float),
+            np.array([ev.centers for ev in evs]),
+            np.array([ev.rotations for ev in evs]),
+            np.array([ev.base for ev in evs]),
+            beta,
+            manip,
+            V,
+        )
+        end = chk.end
+        round_index = len(self.records)
+        for k in range(end + 1):
+            qs, dqs, ch = ode.unpack(ys[k])
+            self.recorder.add(ts[k], round_index, qs, dqs, ch, evs[k], float(V[k]))
+        tau = np.array([ev.tau_all for ev in evs[: end + 1]])
+        tau_norm = np.stack(
+            [np.linalg.norm(tau[:, off[i] : off[i + 1]], axis=1) for i in range(N)], axis=1
+        )
+        rr.min_clearance = min(rr.min_clearance, chk.min_clearance)
+        rr.min_connectivity_margin = min(rr.min_connectivity_margin, chk.min_connectivity_margin)
+        if chk.violation is not None:
+            self.violation = chk.violation
+            rr.t_end = ts[end]
         # minima and maxima over every attempt of the round (a retried round has several)
+        min_beta = beta[: end + 1].min(axis=0)
         rr.min_beta = {
-            n: min(rr.min_beta.get(n, np.inf), float(min_beta[i])) for i, n in enumerate(self.names)
+            n: min(rr.min_beta.get(n, np.inf), float(min_beta[i])) for i, n in enumerate(names)
         }
-        max_tau = np.maximum(max_tau, ode.peak_tau)
+        max_tau = np.maximum(tau_norm.max(axis=0), ode.peak_tau)
         rr.max_tau = {
-            n: max(rr.max_tau.get(n, 0.0), float(max_tau[i])) for i, n in enumerate(self.names)
+            n: max(rr.max_tau.get(n, 0.0), float(max_tau[i])) for i, n in enumerate(names)
         }
         rr.tau_saturated = {
-            n: rr.tau_saturated.get(n, 0) + int(ode.saturated[i]) for i, n in enumerate(self.names)
+            n: rr.tau_saturated.get(n, 0) + int(ode.saturated[i]) for i, n in enumerate(names)
         }
-        return y_end
+        return ys[end]
 
     def close_round(self, rr, ode, ended, y_end, targets):
         """The round's status: ``ok``, ``violated`` (a guarantee, or β reached 0) or ``timeout``."""

@@ -57,6 +57,46 @@ class SampleCheck:
     violation: Violation | None
 
 
+@dataclass
+class SamplesCheck:
+    """Minima over the samples of :meth:`Monitor.check_samples` up to ``end`` (the first sample
+    with a violation, or the last one), and that violation (or None)."""
+
+    min_clearance: float
+    min_connectivity_margin: float
+    violation: Violation | None
+    end: int
+
+
+def model_manipulability(robot, Q) -> np.ndarray:
+    """det(J Jᵀ) on the robot's task rows at each configuration of ``Q`` (T, n), from its
+    Pinocchio model (the value of :meth:`ltlabs.robots.robot.Robot.manipulability`, without the
+    gradient; the monitors do not trust the controller's value, which it may cache)."""
+    import pinocchio as pin
+
+    model, data, frame = robot.model, robot.data, robot.ee_frame
+    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    rows = np.asarray(robot.task_rows, int)
+    Q = np.asarray(Q, float)
+    J = np.empty((len(Q), len(rows), Q.shape[1]))
+    for k, q in enumerate(Q):
+        pin.computeJointJacobians(model, data, q)
+        J[k] = pin.getFrameJacobian(model, data, frame, lwa)[rows]
+    return np.linalg.det(J @ J.transpose(0, 2, 1))
+
+
+def kinetic_energies(robot, Q, dQ) -> np.ndarray:
+    """½ q̇ᵀ M(q) q̇ at each sample of ``Q``, ``dQ`` (T, n), M from the robot's model (crba)."""
+    import pinocchio as pin
+
+    model, data = robot.model, robot.data
+    Q, dQ = np.asarray(Q, float), np.asarray(dQ, float)
+    M = np.empty((len(Q), Q.shape[1], Q.shape[1]))
+    for k, q in enumerate(Q):
+        M[k] = pin.crba(model, data, q)
+    return 0.5 * np.einsum("ti,tij,tj->t", dQ, M, dQ)
+
+
 class Monitor:
     """Stateful checker of one run (V is compared with the previous sample of the same round)."""
 
@@ -107,6 +147,173 @@ class Monitor:
             (int(a), int(k)): b for a, k, b in zip(c_.reg_link, c_.reg_k, c_.reg_bar, strict=True)
         }
         self.reg_bar = np.array([bars[(int(a), int(k))] for a, k in zip(links, ks, strict=True)])
+
+    def check_samples(self, ts, centers, rotations, base, beta, manip, V) -> SamplesCheck:
+        """:meth:`check` of every sample of a round at once (arrays with a leading axis of T
+        samples), with the same conditions: the first sample that breaks any of them ends the
+        batch, and :meth:`check` itself is run on it for the violation it reports (the same
+        guarantee and message as a sample-by-sample loop). The minima are those of the samples
+        up to that one: the smallest clearance over every link pair and sample by coal, in the
+        order of the bounding-sphere lower bound (a pair whose bound is above the best clearance
+        found cannot be nearer)."""
+        T = len(ts)
+        if T == 0:
+            return SamplesCheck(np.inf, np.inf, None, -1)
+        centers, rotations = np.asarray(centers, float), np.asarray(rotations, float)
+        base, beta = np.asarray(base, float), np.asarray(beta, float)
+        manip, V = np.asarray(manip, float), np.asarray(V, float)
+        lb, bad, known = self._link_pair_screen(centers, rotations, base)
+        bad |= self._region_screen(centers, rotations)
+        bad |= self._agent_screen(base, beta, manip, V)
+        margins = self._connectivity_margins(base)
+        if margins.size:
+            bad |= np.any(margins < 0.0, axis=1)
+        end, violation = T - 1, None
+        prev_V = self.prev_V
+        for k in np.flatnonzero(bad):
+            self.prev_V = V[k - 1] if k > 0 else prev_V
+            chk = self.check(ts[k], centers[k], rotations[k], base[k], beta[k], manip[k], V[k])
+            if chk.violation is not None:
+                end, violation = int(k), chk.violation
+                break
+        self.prev_V = float(V[end])
+        margin = float(margins[: end + 1].min()) if margins.size else np.inf
+        best = self._min_clearance(centers, rotations, lb[: end + 1], known)
+        return SamplesCheck(best, margin, violation, end)
+
+    def _link_pair_screen(self, centers, rotations, base):
+        """The bounding-sphere lower bounds (T, P) of the link pairs' clearance; per sample
+        whether a pair is not separated (exact test, and coal where the bound allows contact) or
+        a skipped pair is not saturated (:meth:`check`'s conditions); the coal clearances
+        computed on the way, {(sample, pair): clearance}."""
+        c, pa, pb = self.c, self.pa, self.pb
+        T = len(centers)
+        bad = np.zeros(T, bool)
+        known: dict[tuple[int, int], float] = {}
+        if pa.size == 0:
+            return np.zeros((T, 0)), bad, known
+        dc = np.linalg.norm(centers[:, pa] - centers[:, pb], axis=-1)
+        lb = dc - self.rho[pa] - self.rho[pb]
+        sep = lb > 0.0
+        t, p = np.nonzero(~sep)
+        if t.size:
+            a, b = pa[p], pb[p]
+            sep[t, p] = pair_separated(
+                centers[t, a], rotations[t, a], c.semi[a], centers[t, b], rotations[t, b], c.semi[b]
+            )
+            # check() also reports a separated pair whose coal clearance is ≤ 0
+            for tk, pk in zip(t.tolist(), p.tolist(), strict=True):
+                if sep[tk, pk] and not bad[tk]:
+                    known[tk, pk] = cl = self._pair_clearance(centers[tk], rotations[tk], pk)
+                    bad[tk] |= cl <= 0.0
+        bad |= ~np.all(sep, axis=1)
+        # skipped pairs (beyond the sensing radius, or bounding spheres ≥ 2 a apart) near enough
+        # to be checked: their factor must be exactly 1
+        act, n = c.gains.activation, self.n_inter
+        ia, ib = c.link_agent[pa[:n]], c.link_agent[pb[:n]]
+        sensed = np.ones(lb.shape, bool)
+        sensed[:, :n] = np.linalg.norm(base[:, ia] - base[:, ib], axis=-1) <= c.d_con[ia, ib]
+        window = np.full(len(pa), 10.0 * act)
+        window[:n] = np.maximum(window[:n], c.d_con[ia, ib])
+        skipped = (~sensed | (lb >= 2.0 * self.pair_act)) & (lb < window) & sep
+        t, p = np.nonzero(skipped)
+        if t.size:
+            a, b = pa[p], pb[p]
+            B = _barrier(
+                centers[t, a], rotations[t, a], c.semi[a], centers[t, b], rotations[t, b], c.semi[b]
+            )
+            F = pair_log_factors(
+                B,
+                self.bar[p],
+                centers[t, a],
+                centers[t, b],
+                self.rho[a] + self.rho[b],
+                self.pair_act[p],
+            ).ln
+            bad[t[F < 0.0]] = True
+        return lb, bad, known
+
+    def _region_screen(self, centers, rotations):
+        """Per sample: a link meets a region other than its agent's current and target one, or
+        a skipped link–region factor is not saturated (:meth:`check`'s conditions)."""
+        c, al, ak = self.c, self.avoid_link, self.avoid_k
+        T = len(centers)
+        bad = np.zeros(T, bool)
+        if al.size == 0:
+            return bad
+        act = c.gains.activation
+        gap = (
+            np.linalg.norm(centers[:, al] - c.region_c[ak], axis=-1) - self.rho[al] - c.region_r[ak]
+        )
+        t, p = np.nonzero((gap >= 2.0 * act) & (gap < 10.0 * act))
+        if t.size:
+            a, k = al[p], ak[p]
+            B = _barrier(
+                centers[t, a],
+                rotations[t, a],
+                c.semi[a],
+                c.region_c[k],
+                np.broadcast_to(np.eye(c.dim), (t.size, c.dim, c.dim)),
+                np.repeat(c.region_r[k][:, None], c.dim, axis=1),
+            )
+            F = pair_log_factors(
+                B,
+                self.reg_bar[p],
+                centers[t, a],
+                c.region_c[k],
+                self.rho[a] + c.region_r[k],
+                np.full(t.size, act),
+            ).ln
+            bad[t[F < 0.0]] = True
+        for tk, pk in zip(*np.nonzero(gap <= 0.0), strict=True):
+            if bad[tk]:
+                continue
+            link, k = al[pk], ak[pk]
+            reg = Ellipsoid(np.full(c.dim, c.region_r[k]), np.eye(c.dim), c.region_c[k])
+            bad[tk] = clearance(self._ell(centers[tk], rotations[tk], link), reg) <= 0.0
+        return bad
+
+    def _agent_screen(self, base, beta, manip, V):
+        """Per sample: workspace boundary, singularity, β_i > 0 and V non-increasing within the
+        round (:meth:`check`'s conditions, V against the previous sample)."""
+        c = self.c
+        bad = np.any(np.linalg.norm(base, axis=-1) + c.d_B >= c.r0, axis=1)
+        bad |= np.any(manip <= MIN_MANIPULABILITY, axis=1)
+        bad |= ~np.all(beta > 0.0, axis=1)
+        if self.check_lyapunov:
+            prev = np.concatenate(([np.nan if self.prev_V is None else self.prev_V], V[:-1]))
+            with np.errstate(invalid="ignore"):
+                bad |= V > prev + self.v_rtol * (1.0 + np.abs(prev))
+        return bad
+
+    def _connectivity_margins(self, base) -> np.ndarray:
+        """d_con − ‖p_Bi − p_Bj‖ of every must-stay pair at every sample (T, M)."""
+        if not self.must_pairs:
+            return np.zeros((len(base), 0))
+        i, j = np.array(self.must_pairs, int).T
+        return self.c.d_con[i, j] - np.linalg.norm(base[:, i] - base[:, j], axis=-1)
+
+    def _pair_clearance(self, centers, rotations, p) -> float:
+        """coal's signed clearance of link pair ``p`` at one sample."""
+        a, b = self.pa[p], self.pb[p]
+        return clearance(self._ell(centers, rotations, a), self._ell(centers, rotations, b))
+
+    def _min_clearance(self, centers, rotations, lb, known) -> float:
+        """The smallest coal clearance over every link pair and sample of ``lb`` (T, P, the
+        pairs' lower bounds), in the order of the bound, stopping at the first bound above the
+        best found; ``known``: clearances already computed."""
+        best = np.inf
+        flat = lb.ravel()
+        P = lb.shape[1]
+        for f in np.argsort(flat, kind="stable").tolist():
+            if flat[f] >= best:
+                break
+            t, p = divmod(f, P)
+            cl = known.get((t, p))
+            if cl is None:
+                cl = self._pair_clearance(centers[t], rotations[t], p)
+            best = min(best, cl)
+        return float(best)
 
     def _ell(self, centers, rotations, a):
         return _link_ellipsoid(self.c.semi[a], rotations[a], centers[a])

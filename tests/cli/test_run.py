@@ -93,6 +93,8 @@ def test_paper_spec_end_to_end(tmp_path):
     proc = subprocess.run(
         [
             sys.executable,
+            "-X",
+            "importtime",  # every module imported, one line each on stderr
             "-m",
             "ltlabs",
             "run",
@@ -108,6 +110,10 @@ def test_paper_spec_end_to_end(tmp_path):
     )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "\r" not in proc.stderr  # not a terminal: no progress line
+    imported = {line.rsplit("|", 1)[-1].strip() for line in proc.stderr.splitlines()}
+    # the plots were drawn; without an animation its module and matplotlib's are never loaded
+    assert {"ltlabs.report.plots", "matplotlib.figure"} <= imported
+    assert not imported & {"ltlabs.report.animation", "matplotlib.animation"}
     names = {p.name for p in out.iterdir()}
     assert names == {
         "summary.json",

@@ -21,13 +21,20 @@ ROOT = Path(__file__).resolve().parents[2]
 @pytest.mark.slow
 def test_ctrl_c_during_run_keeps_a_partial_trace(tmp_path):
     out = tmp_path / "out"
+    # the relay chain with its suffix executed 4 times: a run that lasts long past the first
+    # 10 s progress line of the log, however fast the machine (the spec alone takes 10–20 s)
+    spec = tmp_path / "relay_long.yaml"
+    text = (ROOT / "specs/relay_chain.yaml").read_text()
+    long = "simulation: {friction: 0.4, max_time_per_round: 400, suffix_repeats: 4}"
+    spec.write_text(text.replace("simulation: {friction: 0.4, max_time_per_round: 400}", long))
+    assert long in spec.read_text()
     proc = subprocess.Popen(
         [
             sys.executable,
             "-m",
             "ltlabs",
             "run",
-            "specs/relay_chain.yaml",
+            str(spec),
             "--out",
             str(out),
             "--no-animation",

@@ -55,16 +55,35 @@ def test_commands_import_only_what_they_use(args, unused):
     assert not loaded_of(modules_after(args), unused)
 
 
-def test_the_check_sees_a_heavy_import():
-    """The assertion above can fail: ``run``'s import of the simulator and the report loads
-    scipy.integrate and matplotlib, and ``modules_after`` sees them."""
-    code = (
-        "import sys\n"
-        "import ltlabs.commands.run, ltlabs.report, ltlabs.sim\n"
-        "print(0, *sorted(sys.modules))\n"
-    )
+def modules_of(imports: str) -> set[str]:
+    """``sys.modules`` of a fresh interpreter after ``import <imports>``."""
+    code = f"import sys\nimport {imports}\nprint(0, *sorted(sys.modules))\n"
     out = subprocess.run(
         [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True
     ).stdout
-    loaded = set(out.split("\n")[-2].split()[1:])
+    return set(out.split("\n")[-2].split()[1:])
+
+
+def test_the_check_sees_a_heavy_import():
+    """The assertion above can fail: the simulator and the plots (what ``run`` imports once it
+    executes and draws) load scipy.integrate and matplotlib, and ``modules_after`` sees them."""
+    loaded = modules_of("ltlabs.commands.run, ltlabs.report.plots, ltlabs.sim.execute")
     assert {"matplotlib", "scipy.integrate"} <= loaded_of(loaded, HEAVY)
+
+
+def test_the_packages_import_their_names_on_first_use():
+    """``ltlabs.sim``, ``ltlabs.report`` and the modules ``run`` needs before it has a trace
+    (output directory, summary, trace format) load neither the integrator, numba nor
+    matplotlib; the names are still there when asked for."""
+    loaded = modules_of(
+        "ltlabs.commands.run, ltlabs.report, ltlabs.report.writer, ltlabs.sim, ltlabs.sim.trace"
+    )
+    assert not loaded_of(loaded, (*HEAVY, "ltlabs.sim.execute", "ltlabs.report.plots"))
+    import ltlabs.report
+    import ltlabs.sim
+    from ltlabs.sim.execute import execute
+
+    assert ltlabs.sim.execute is execute  # the function, also once the submodule is loaded
+    assert callable(ltlabs.report.write_report) and callable(ltlabs.report.plot_V)
+    with pytest.raises(AttributeError):
+        _ = ltlabs.sim.no_such_name

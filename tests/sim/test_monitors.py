@@ -109,3 +109,127 @@ def test_unsaturated_skipped_pair_is_reported(paper_mission):
     ev = ctrl.evaluate(q, [np.zeros(3)] * 3, np.zeros(3))
     res = mon.check(0.0, ev.centers, ev.rotations, ev.base, ev.beta, ev.manipulability, 1.0)
     assert res.violation is None
+
+
+def _samples(mission, bases_from, bases_to, joints, T):
+    """T samples of the paper team moving on straight lines from ``bases_from`` to
+    ``bases_to`` (joints fixed): the controller's link poses, bases, β, det J Jᵀ per sample."""
+    ctrl = TeamController(build_team(mission))
+    ctrl.set_round(None, SRC, TGT)
+    zero = [np.zeros(3)] * 3
+    rows = []
+    for s in np.linspace(0.0, 1.0, T):
+        bases = [
+            (1 - s) * np.array(a) + s * np.array(b)
+            for a, b in zip(bases_from, bases_to, strict=True)
+        ]
+        q = [r.q_from(b, (j,)) for r, b, j in zip(ctrl.robots, bases, joints, strict=True)]
+        ev = ctrl.evaluate(q, zero, np.zeros(3))
+        rows.append((ev.centers, ev.rotations, ev.base, ev.beta, ev.manipulability))
+    return ctrl, [np.array(x) for x in zip(*rows, strict=True)]
+
+
+def _loop(ctrl, ts, arrays, V, prev_V=None):
+    """The sample-by-sample reference: Monitor.check on each sample until the first violation."""
+    mon = Monitor(ctrl)
+    mon.new_round(SRC, TGT)
+    mon.prev_V = prev_V
+    best, margin = np.inf, np.inf
+    for k, t in enumerate(ts):
+        chk = mon.check(t, *(a[k] for a in arrays), V[k])
+        best, margin = min(best, chk.min_clearance), min(margin, chk.min_connectivity_margin)
+        if chk.violation is not None:
+            return best, margin, chk.violation, k
+    return best, margin, None, len(ts) - 1
+
+
+def _coal_min_clearance(ctrl, mon, centers, rotations):
+    """Brute force: coal's clearance of every monitored link pair at every sample."""
+    from ltlabs.geometry import Ellipsoid, clearance
+
+    return min(
+        clearance(
+            Ellipsoid(ctrl.semi[a], rotations[t, a], centers[t, a]),
+            Ellipsoid(ctrl.semi[b], rotations[t, b], centers[t, b]),
+        )
+        for t in range(len(centers))
+        for a, b in zip(mon.pa, mon.pb, strict=True)
+    )
+
+
+@pytest.mark.parametrize(
+    ("to", "joints", "V_step", "guarantee"),
+    [
+        # every agent stays clean: the minima of every sample
+        (((-2.0, -3.0), (2.0, -3.5), (-5.0, -5.5)), (0.785398, 0.0, -2.356194), -1.0, None),
+        # a3 drives its link into a1's base half-way
+        (
+            ((-3.0, -4.0), (3.0, -4.0), (-3.9, -4.0)),
+            (1.57, 0.0, 0.0),
+            -1.0,
+            "inter-agent collision",
+        ),
+        # a2 drives away from a1 beyond d_con
+        (((-3.0, -4.0), (6.0, -4.0), (-4.0, -5.0)), (0.78, 0.0, -2.36), -1.0, "connectivity"),
+        # V rises from the first sample on
+        (((-2.0, -3.0), (2.0, -3.5), (-5.0, -5.5)), (0.785398, 0.0, -2.356194), 1.0, "lyapunov"),
+    ],
+)
+def test_batch_check_agrees_with_the_sample_loop(paper_mission, to, joints, V_step, guarantee):
+    """Monitor.check_samples ends at the sample where Monitor.check first reports a violation,
+    with the same violation, and its minima are those of the samples up to there: the
+    clearance equal to coal's over every pair and sample (brute force)."""
+    ctrl, arrays = _samples(paper_mission, START, to, joints, 25)
+    ts = np.linspace(0.0, 2.4, 25)
+    V = 100.0 + V_step * np.arange(25)
+    best, margin, viol, end = _loop(ctrl, ts, arrays, V)
+    mon = Monitor(ctrl)
+    mon.new_round(SRC, TGT)
+    got = mon.check_samples(ts, *arrays, V)
+    assert got.end == end
+    assert (got.violation is None) == (guarantee is None) == (viol is None)
+    if guarantee is not None:
+        assert got.violation == viol and viol.guarantee == guarantee
+        assert 0 < end < 24 or guarantee == "lyapunov"
+    assert got.min_connectivity_margin == pytest.approx(margin, abs=1e-12)
+    assert got.min_clearance == pytest.approx(best, abs=1e-12)
+    coal_min = _coal_min_clearance(ctrl, mon, arrays[0][: end + 1], arrays[1][: end + 1])
+    assert got.min_clearance == pytest.approx(coal_min, abs=1e-9)
+    assert mon.prev_V == V[end]
+
+
+def test_batch_check_compares_V_with_the_previous_batch(paper_mission):
+    """V of a batch's first sample is checked against the last sample of the batch before."""
+    ctrl, arrays = _samples(paper_mission, START, START, (0.785398, 0.0, -2.356194), 3)
+    mon = Monitor(ctrl)
+    mon.new_round(SRC, TGT)
+    assert mon.check_samples(np.zeros(3), *arrays, np.array([5.0, 4.0, 3.0])).violation is None
+    got = mon.check_samples(np.ones(3), *arrays, np.array([3.5, 3.0, 2.0]))
+    assert got.end == 0 and got.violation.guarantee == "lyapunov"
+
+
+@pytest.mark.parametrize(("kind", "dim"), [("planar_arm", 2), ("spatial_arm", 3)])
+def test_model_manipulability_and_kinetic_energy_are_pinocchios(kind, dim):
+    """det J Jᵀ on the task rows against Pinocchio's computeFrameJacobian, ½ q̇ᵀ M q̇ against
+    Pinocchio's computeKineticEnergy, at random configurations."""
+    import pinocchio as pin
+
+    from ltlabs.robots import build_robot
+    from ltlabs.sim.monitors import kinetic_energies, model_manipulability
+    from ltlabs.spec.model import RobotSpec
+
+    robot = build_robot(RobotSpec(model=kind), dim)
+    rng = np.random.default_rng(7)
+    Q = rng.uniform(-2.0, 2.0, (6, robot.nq))
+    dQ = rng.normal(size=(6, robot.nq))
+    rows = list(robot.task_rows)
+    want_det, want_kin = [], []
+    for q, v in zip(Q, dQ, strict=True):
+        data = robot.model.createData()
+        J = pin.computeFrameJacobian(
+            robot.model, data, q, robot.ee_frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )[rows]
+        want_det.append(np.linalg.det(J @ J.T))
+        want_kin.append(pin.computeKineticEnergy(robot.model, robot.model.createData(), q, v))
+    np.testing.assert_allclose(model_manipulability(robot, Q), want_det, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(kinetic_energies(robot, Q, dQ), want_kin, rtol=1e-12)
