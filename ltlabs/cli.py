@@ -8,6 +8,7 @@ violated during execution (``run``) or an internal error (a bug: a traceback is 
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import os
 import sys
@@ -97,12 +98,32 @@ def _seconds(text: str) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the command of ``argv`` (default: the process's command line) and return its exit
+    code. Called with ``argv=None`` (the ``ltlabs`` script, ``python -m ltlabs``) the process
+    exits next, and :func:`skip_final_collections` is applied."""
     args = build_parser().parse_args(argv)
     # Numerical warnings (numpy overflow in a barrier far from its domain, matplotlib's font
     # fallback) are not the user's business: every guarantee is monitored and reported instead.
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return _dispatch(args)
+        rc = _dispatch(args)
+    if argv is None:
+        skip_final_collections()
+    return rc
+
+
+def skip_final_collections() -> None:
+    """Move every object to the garbage collector's permanent generation (``gc.freeze``) just
+    before the process exits.
+
+    The interpreter's shutdown runs full collections that traverse every live object; after a
+    run that is numba's typing and target tables and matplotlib's artists: 0.3–0.4 s of CPU
+    (measured: loading one cached numba kernel, then exiting, 0.35 s after the last atexit
+    handler; 0.04 s with this), only to free memory the OS reclaims anyway. Nothing else
+    changes: atexit handlers still run, modules are still torn down and stdout/stderr flushed;
+    every file ltlabs writes is closed before the command returns.
+    """
+    gc.freeze()
 
 
 def _dispatch(args: argparse.Namespace) -> int:
