@@ -8,6 +8,7 @@ violated during execution (``run``) or an internal error (a bug: a traceback is 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import gc
 import json
 import os
@@ -99,31 +100,46 @@ def _seconds(text: str) -> float:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command of ``argv`` (default: the process's command line) and return its exit
-    code. Called with ``argv=None`` (the ``ltlabs`` script, ``python -m ltlabs``) the process
-    exits next, and :func:`skip_final_collections` is applied."""
+    code. Called with ``argv=None`` (the ``ltlabs`` script, ``python -m ltlabs``) the command is
+    the whole process, and runs under :func:`process_gc`."""
     args = build_parser().parse_args(argv)
-    # Numerical warnings (numpy overflow in a barrier far from its domain, matplotlib's font
-    # fallback) are not the user's business: every guarantee is monitored and reported instead.
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        rc = _dispatch(args)
-    if argv is None:
-        skip_final_collections()
-    return rc
+    with process_gc() if argv is None else contextlib.nullcontext():
+        # Numerical warnings (numpy overflow in a barrier far from its domain, matplotlib's font
+        # fallback) are not the user's business: every guarantee is monitored and reported.
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return _dispatch(args)
 
 
-def skip_final_collections() -> None:
-    """Move every object to the garbage collector's permanent generation (``gc.freeze``) just
-    before the process exits.
+#: Allocations between two young-generation collections while a command is the whole process
+#: (Python's default: 700).
+YOUNG_GC_THRESHOLD = 50_000
 
-    The interpreter's shutdown runs full collections that traverse every live object; after a
-    run that is numba's typing and target tables and matplotlib's artists: 0.3–0.4 s of CPU
-    (measured: loading one cached numba kernel, then exiting, 0.35 s after the last atexit
-    handler; 0.04 s with this), only to free memory the OS reclaims anyway. Nothing else
-    changes: atexit handlers still run, modules are still torn down and stdout/stderr flushed;
-    every file ltlabs writes is closed before the command returns.
+
+@contextlib.contextmanager
+def process_gc():
+    """The garbage collector tuned for one command that is the whole process.
+
+    ``ltlabs run`` imports numba's typing and target tables, scipy and matplotlib: some
+    2·10⁵ tracked objects that live until the process ends. With Python's default thresholds the
+    collector traverses them again and again (paper spec: 437 young, 40 middle and 3 full
+    collections, 0.27 s of CPU); with :data:`YOUNG_GC_THRESHOLD` 6 young ones (0.09 s). Garbage
+    cycles are still collected, every 50,000 allocations instead of 700.
+
+    On the way out every object is moved to the permanent generation (``gc.freeze``): the
+    interpreter's shutdown otherwise runs full collections over all of them only to free memory
+    the OS reclaims anyway (measured: loading one cached numba kernel, then exiting, 0.35 s of
+    CPU after the last atexit handler; 0.04 s with this). atexit handlers still run, modules are
+    still torn down and stdout/stderr flushed; every file ltlabs writes is closed before the
+    command returns.
     """
-    gc.freeze()
+    threshold = gc.get_threshold()
+    gc.set_threshold(YOUNG_GC_THRESHOLD, *threshold[1:])
+    try:
+        yield
+    finally:
+        gc.set_threshold(*threshold)
+        gc.freeze()
 
 
 def _dispatch(args: argparse.Namespace) -> int:

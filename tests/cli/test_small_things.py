@@ -86,3 +86,22 @@ def test_numerical_warnings_do_not_reach_the_terminal(tmp_path):
     )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert proc.returncode == 0 and proc.stderr == ""
+
+
+def test_process_gc_tunes_the_collector_for_one_command_and_restores_it():
+    """``main()`` as the whole process: young collections every YOUNG_GC_THRESHOLD allocations
+    while the command runs, the thresholds restored after it and every object frozen (the
+    shutdown's full collections skip them)."""
+    import gc
+
+    from ltlabs.cli import YOUNG_GC_THRESHOLD, process_gc
+
+    before = gc.get_threshold()
+    assert before[0] != YOUNG_GC_THRESHOLD
+    try:
+        with process_gc():
+            assert gc.get_threshold() == (YOUNG_GC_THRESHOLD, *before[1:])
+        assert gc.get_threshold() == before
+        assert gc.get_freeze_count() > 0
+    finally:
+        gc.unfreeze()
