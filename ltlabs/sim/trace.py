@@ -13,6 +13,7 @@ import os
 import tempfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -118,7 +119,8 @@ class Trace:
         Atomic: written to a temporary file in the same directory, flushed to disk, then renamed
         over ``path``, so an interrupt never leaves a truncated file (the old one, if any, stays
         until the new one is complete)."""
-        arrays = {
+        # Any: numpy's stub types the **kwds of savez_compressed like its keyword allow_pickle
+        arrays: dict[str, Any] = {
             "agents": np.array(self.agents),
             "t": self.t,
             "round": self.round,
