@@ -15,7 +15,7 @@ paper's factor; all of them are ratios, so no length scale enters β_i; γ_i use
 length L_i of :meth:`TeamController.set_round`):
 
     β_i = (det J_i J_iᵀ)² · β_iw · Π_{j∈Ñ_i} β_{ij,c} · Π_{m,(j,l)} β_{i_m,j_l}
-          · Π_{m, k∈L̃} Δ_{i_m,π_k}
+          · Π_{m, k∈L̃} Δ_{i_m,π_k} [· β_i,stay]
 
 - β_iw = 1 − ‖p_Bi‖² / (r0 − d̄_Bi)² (paper: (r_w − d̄)² − ‖p_B‖², r_w meaning r0);
 - β_{ij,c} = φ_c(η_{ij,c} / d_con²), η_{ij,c} = d_con² − ‖p_Bi − p_Bj‖² (quintic, C² everywhere);
@@ -26,6 +26,17 @@ length L_i of :meth:`TeamController.set_round`):
 - Δ_{i_m,π_k}: the same barrier between link m and the region sphere π_k, for every region other
   than the current and the target one. The paper leaves it unsaturated; it grows like distance⁸, so
   β_i would not be bounded (the paper says it is): it is saturated by φ_a like the pair terms.
+- β_i,stay = 1 − ‖p_Bi − p_k‖² / (r_k − d̄_Bi)², only in a round whose source and target region
+  of agent i are the same π_k (it stays while others move). Not in the paper: its abstraction
+  reads π_k → π_k as "stays in π_k" (Definition 1 at every instant), but its β_i does not keep
+  the agent there, and an agent pushed by one entering π_k, or still moving when the previous
+  round ended, leaves π_k for a moment (measured: 3 of 100 random missions, docs/robustness.md).
+  With this factor β_i > 0 along the closed loop (the theorem: V bounded ⇒ β_i > 0) is
+  Definition 1 for the staying agent at every instant of the round; its goal lies ε inside the
+  disc (``ltlabs.sim.goals``), so the factor does not move the minimum of φ_i. An agent that
+  starts the round on the disc's boundary (β_i,stay = 0: only a mission start can, rounds end
+  with every agent ``ARRIVAL_DEPTH`` inside, ``ltlabs.sim.execute``) gets no stay factor
+  (``stay_dropped``).
 
 Symmetry (needed by the Lyapunov argument: φ_j depends on q_i only if i ∈ N_j, and then j ∈ N_i
 so that τ_i cancels ∇_{q_i}φ_j): the neighbourhood uses d_con_ij = min(d_con_i, d_con_j).
@@ -332,6 +343,7 @@ class TeamController:
         self.goal_all = np.concatenate(self.goals)
         self._set_round_lengths(targets, q_start)
         self._set_avoided_regions(sources, targets)
+        self._set_stays(sources, targets, q_start)
         if self._kernel is not None:
             self._kernel.set_round()
 
@@ -374,6 +386,30 @@ class TeamController:
             ]
         )
 
+    def _set_stays(self, sources, targets, q_start):
+        """The stay factors of the round (module docstring): every agent whose source and
+        target region are the same, unless it starts on or beyond that region's Definition-1
+        disc (listed in ``stay_dropped``: the factor would be ≤ 0 at the round's start)."""
+        agents, centers, radii = [], [], []
+        self.stay_dropped: list[str] = []
+        for i, n in enumerate(self.names):
+            if sources is None or sources[n] != targets[n]:
+                continue
+            reg = self.mission.region(sources[n])
+            c = np.asarray(reg.center, float)
+            R = reg.radius - self.d_B[i]
+            if q_start is not None:
+                p = self.robots[i].base_position(np.asarray(q_start[n], float))
+                if not (R > 0.0 and float(np.linalg.norm(p - c)) < R):
+                    self.stay_dropped.append(n)
+                    continue
+            agents.append(i)
+            centers.append(c)
+            radii.append(R)
+        self.stay_agent = np.array(agents, int)
+        self.stay_c = np.array(centers, float).reshape(-1, self.dim)
+        self.stay_R2 = np.array(radii, float) ** 2
+
     # ------------------------------------------------------------------ helpers
     def split(self, y_q):
         return [y_q[self.q_off[i] : self.q_off[i + 1]] for i in range(self.N)]
@@ -389,6 +425,18 @@ class TeamController:
         if val <= 0.0:
             return _NEG_INF, np.zeros(Jb.shape[1])
         return np.log(val), (-2.0 / (R2 * val)) * (p @ Jb)
+
+    def _stay(self, i, p, Jb):
+        """ln β_i,stay and its gradient in q_i (0 and zeros when agent i does not stay)."""
+        s = np.flatnonzero(self.stay_agent == i)
+        if not s.size:
+            return 0.0, np.zeros(Jb.shape[1])
+        e = p - self.stay_c[s[0]]
+        R2 = self.stay_R2[s[0]]
+        val = 1.0 - float(e @ e) / R2
+        if val <= 0.0:
+            return _NEG_INF, np.zeros(Jb.shape[1])
+        return np.log(val), (-2.0 / (R2 * val)) * (e @ Jb)
 
     def _connect(self, i, j, pi, pj):
         """ln β_{ij,c} and d ln / d p_Bi (d ln / d p_Bj is its negative)."""
@@ -578,7 +626,20 @@ class TeamController:
                 lnc = np.where(okc, np.log(fs), _NEG_INF)
                 ln_beta += np.bincount(ci, weights=lnc, minlength=self.N)
                 G_conn = np.where(okc, fpc / fs * (-2.0 / d2), 0.0)[:, None] * e
+        self._add_stay_factors(ln_beta, base, G_own)
         return G_own, G_conn
+
+    def _add_stay_factors(self, ln_beta, base, G_own):
+        """Add ln β_i,stay of the staying agents to ln β and its base gradient to ``G_own``."""
+        si = self.stay_agent
+        if not si.size:
+            return
+        e = base[si] - self.stay_c
+        val = 1.0 - np.einsum("nd,nd->n", e, e) / self.stay_R2
+        ok = val > 0.0
+        safe = np.where(ok, val, 1.0)
+        ln_beta[si] += np.where(ok, np.log(safe), _NEG_INF)
+        G_own[si] += np.where(ok, -2.0 / (self.stay_R2 * safe), 0.0)[:, None] * e
 
     def _add_manipulability_factors(self, ln_beta, q):
         """Add ln (det J_i J_iᵀ)² to ln β; return det J Jᵀ of every agent and the gradient of
@@ -730,6 +791,9 @@ class TeamController:
         lw, gw = self._workspace(i, k_i.base, k_i.J_base)
         ln_beta += lw
         d_self += gw
+        ls, gs = self._stay(i, k_i.base, k_i.J_base)
+        ln_beta += ls
+        d_self += gs
         cm = self.const_manip[i]
         m_val, gm = cm if cm is not None else r_i.manipulability(q_i)
         if m_val > 0.0:

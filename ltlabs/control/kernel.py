@@ -12,7 +12,8 @@ steps, each a small ``@njit`` function:
    compiled per-row functions when ``ltlabs.geometry.compiled`` provides them, else the numpy
    ``pair_barrier`` between two compiled calls);
 5. :func:`pair_factors`: ln F and its gradients (``control/dbar.py:pair_log_factors``);
-6. :func:`base_factors`: workspace and connectivity factors; manipulability (computed by the
+6. :func:`base_factors`: workspace and connectivity factors; :func:`stay_factors`: the stay
+   factor of an agent whose round keeps it in its region; manipulability (computed by the
    robot in Python for the agents where det J Jᵀ varies, passed in);
 7. :func:`navigation_values`: φ_i and its partials (``control/navigation.py``, same Horner form);
 8. :func:`beta_gradient`: Σ_j w_j ∇_{q_i} ln β_j through the base coordinates and the Jacobians;
@@ -234,6 +235,28 @@ def base_factors(base, ws_R2, conn_i, conn_j, conn_d2, ln_beta, G_own, G_conn):
             k = 0.0
         for x in range(d):
             G_conn[c, x] = k * (base[i, x] - base[j, x])
+
+
+@njit(cache=True)
+def stay_factors(base, stay_agent, stay_c, stay_R2, ln_beta, G_own):
+    """ln β_i,stay = ln(1 − ‖p_Bi − c_r‖² / (r − d̄_Bi)²) of every agent that stays in region r
+    this round (its source and target), added to ln β and to the own base gradient ``G_own``."""
+    d = base.shape[1]
+    for s in range(len(stay_agent)):
+        i = stay_agent[s]
+        e2 = 0.0
+        for x in range(d):
+            e = base[i, x] - stay_c[s, x]
+            e2 += e * e
+        val = 1.0 - e2 / stay_R2[s]
+        if val > 0.0:
+            ln_beta[i] += np.log(val)
+            k = -2.0 / (stay_R2[s] * val)
+        else:
+            ln_beta[i] += NEG_INF
+            k = 0.0
+        for x in range(d):
+            G_own[i, x] += k * (base[i, x] - stay_c[s, x])
 
 
 @njit(cache=True)
@@ -501,6 +524,8 @@ def finish(counts, q_all, v_all, c_hat, C, rows, g, bar_out, G, kin, base, man, 
     ln_beta = ln_man.copy()
     pair_factors(P, n_inter, link_agent, rows, g, bar_out, ln_beta, G)
     base_factors(base, ws_R2, conn_i, conn_j, conn_d2, ln_beta, G_own, G_conn)
+    stay_agent, stay_c, stay_R2 = C[2]
+    stay_factors(base, stay_agent, stay_c, stay_R2, ln_beta, G_own)
     for i in range(N):
         beta[i] = np.exp(ln_beta[i])
         gamma[i] = 0.0
@@ -666,6 +691,7 @@ class TeamKernel:
                 _f(c.conn_d2),
             ),
             (*self.gains, self.lambda_),
+            (_i(c.stay_agent), _f(c.stay_c, (-1, d)), _f(c.stay_R2)),
         )
         P = max(1, len(c.inter_a) + len(c.self_a) + len(c.reg_link))
         self.rows = (

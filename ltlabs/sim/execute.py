@@ -7,7 +7,8 @@ the next (the paper's remark: the Lyapunov argument covers one transition; the m
 each round separately).
 
 Per round: goal configurations (:mod:`ltlabs.sim.goals`), then ``solve_ivp`` with three terminal
-conditions: ``arrived`` (every agent satisfies Definition 1, ‖p_B − p_k'‖ ≤ r_k' − d̄_B),
+conditions: ``arrived`` (every agent satisfies Definition 1 with a margin,
+‖p_B − p_k'‖ ≤ r_k' − d̄_B − ``ARRIVAL_DEPTH``·ε),
 ``guarantee`` (some β_i ≤ 1e-200, i.e. the controller left its domain) and the time limit
 ``max_time_per_round``. Samples every ``sample_dt`` of the dense output (plus the event) are
 checked by :class:`ltlabs.sim.monitors.Monitor`; the first violation ends the run.
@@ -47,6 +48,12 @@ from ltlabs.sim.recovery import (
 from ltlabs.sim.trace import Event, RoundRecord, Trace, Violation
 
 LN_BETA_MIN = np.log(1e-200)
+# A round ends when every agent is this fraction of controller.epsilon inside its target's
+# Definition-1 disc, ‖p_B − p_k'‖ ≤ r_k' − d̄_B − ARRIVAL_DEPTH·ε (goals lie ε inside, so it is
+# reached): Definition 1 with room to spare. An agent that stays in its region next round then
+# starts it strictly inside, where its stay factor (ltlabs.control.controller, β_i,stay) is > 0;
+# on the boundary itself (the root of the old arrival event) that factor would be 0, β_i = 0.
+ARRIVAL_DEPTH = 0.01
 
 
 def schedule(mission, plan) -> list[tuple[str, dict[str, tuple[str, str]]]]:
@@ -213,6 +220,7 @@ class Execution:
         self.t = 0.0
         self.replans = 0
         self.index_offset = 0  # schedule indices of a replanned rest continue after the old ones
+        self.arrival_depth = ARRIVAL_DEPTH * float(self.ctrl.gains.epsilon)
         self.current = None  # (ode, RoundRecord) of the attempt being integrated
 
     def trace(self, wall: float) -> Trace:
@@ -320,7 +328,9 @@ class Execution:
         return rr
 
     def in_target(self, a, targets) -> bool:
-        return self.target_distance(a, targets) <= 0.0
+        """Arrived: ``ARRIVAL_DEPTH``·ε inside the target's Definition-1 disc (to 1e-9 m, the
+        arrival event's root is found to rounding)."""
+        return self.target_distance(a, targets) <= 1e-9 - self.arrival_depth
 
     def all_arrived(self, targets) -> bool:
         return all(self.in_target(a, targets) for a in self.names)
@@ -430,14 +440,24 @@ class Execution:
         goals = goal_configurations(self.team, near, targets, gains=self.ctrl.gains, seed=seed)
         self.ctrl.set_round(goals, sources, targets, q_now)
         self.monitor.new_round(sources, targets)
+        if not seed_offset:
+            for a in self.ctrl.stay_dropped:
+                self.event(
+                    "stay unguaranteed",
+                    f"{a} starts the round on the edge of {sources[a]}'s Definition-1 disc: no "
+                    "stay factor, its staying in the region is not guaranteed",
+                    (a,),
+                )
 
     def arrival_event(self, targets, movers=None):
-        """max_i (‖p_B − p_k'‖ − (r_k' − d̄_B)) over ``movers`` (all agents by default): crosses 0
-        downwards when the last of them arrives (Definition 1)."""
+        """max_i (‖p_B − p_k'‖ − (r_k' − d̄_B − δ)) over ``movers`` (all agents by default),
+        δ = ``ARRIVAL_DEPTH``·ε: crosses 0 downwards when the last of them arrives (Definition 1
+        with the margin δ)."""
         mission, team = self.mission, self.team
         tgt_c = [np.asarray(mission.region(targets[a]).center, float) for a in self.names]
         tgt_r = [
-            mission.region(targets[a]).radius - d for a, d in zip(self.names, team.d_B, strict=True)
+            mission.region(targets[a]).radius - d - self.arrival_depth
+            for a, d in zip(self.names, team.d_B, strict=True)
         ]
         off = team.q_off
         who = [i for i, a in enumerate(self.names) if movers is None or a in movers]

@@ -14,7 +14,10 @@ Guarantee names (``Violation.guarantee``): ``"inter-agent collision"``, ``"self 
 with bounding spheres ≥ its activation distance apart — has a factor F < 1, see
 :mod:`ltlabs.control.dbar`; checked for the skipped pairs within 10 × ``activation``, and for
 inter-agent pairs within d_con),
-``"time limit"`` (a round did not end within ``max_time_per_round``).
+``"time limit"`` (a round did not end within ``max_time_per_round``),
+``"stay in region"`` (an agent whose round keeps it in its region, source = target, is outside
+that region's Definition-1 disc, ‖p_B − p_k‖ > r_k − d̄_B; the stay factor of the controller
+guarantees it, :meth:`Monitor.stay_violation`).
 """
 
 from __future__ import annotations
@@ -107,6 +110,32 @@ class Monitor:
             (int(a), int(k)): b for a, k, b in zip(c_.reg_link, c_.reg_k, c_.reg_bar, strict=True)
         }
         self.reg_bar = np.array([bars[(int(a), int(k))] for a, k in zip(links, ks, strict=True)])
+        self.set_stays(sources, targets)
+
+    def set_stays(self, sources, targets):
+        """The staying agents of the round (source = target) whose stay the controller
+        guarantees (not those it lists in ``stay_dropped``), with their region's centre and
+        Definition-1 radius r_k − d̄_B, from the mission."""
+        dropped = set(getattr(self.c, "stay_dropped", ()))
+        self.stays = [
+            (i, np.asarray(reg.center, float), reg.radius - self.c.d_B[i], reg.name)
+            for i, n in enumerate(self.names)
+            if sources[n] == targets[n] and n not in dropped
+            for reg in [self.m.region(sources[n])]
+        ]
+
+    def stay_violation(self, t, base) -> Violation | None:
+        """The first staying agent outside its region's Definition-1 disc at this sample."""
+        for i, c, R, name in self.stays:
+            dist = float(np.linalg.norm(base[i] - c))
+            if dist > R:
+                return Violation(
+                    self.names[i],
+                    float(t),
+                    "stay in region",
+                    f"base {dist:.4f} m from the centre of {name}, beyond r − d̄_B = {R:.4f} m",
+                )
+        return None
 
     def _ell(self, centers, rotations, a):
         return _link_ellipsoid(self.c.semi[a], rotations[a], centers[a])
@@ -243,6 +272,8 @@ class Monitor:
                 viol = Violation(
                     names[i], t, "connectivity", f"{names[i]}–{names[j]} {-mg:.3f} m beyond d_con"
                 )
+        if viol is None:
+            viol = self.stay_violation(t, base)
         if viol is None:
             viol = dviol
         # --- the controller's own claims: β_i > 0, V non-increasing within the round

@@ -154,6 +154,29 @@ def test_gradients_match_finite_differences(dim, robot):
         assert np.allclose(ev.grad[i], fd, rtol=1e-5, atol=1e-6 * (1 + np.abs(fd).max()))
 
 
+@pytest.mark.parametrize("seed", [0, 1])
+def test_batched_equals_per_agent_with_staying_agents(seed):
+    """a1 and a2 stay in r1 (source = target: the stay factor β_i,stay); the per-agent law
+    (decentralized, ``local_potential``) and the batched one agree, and the staying agents' φ
+    differs from the round where they move (the factor acts)."""
+    _robots, ctrl, q = _active_team(_mission(), seed)
+    rng = np.random.default_rng(seed + 20)
+    dq = [rng.normal(size=x.size) for x in q]
+    c_hat = rng.uniform(0, 1, ctrl.N)
+    moving = ctrl.evaluate(q, dq, c_hat)
+    src = {a: "r1" for a in ctrl.names}
+    tgt = {"a0": "r2", "a1": "r1", "a2": "r1", "a3": "r2"}
+    ctrl.set_round(None, src, tgt)
+    assert list(ctrl.stay_agent) == [1, 2]
+    ev = ctrl.evaluate(q, dq, c_hat)
+    local, taus = _local_team(ctrl, q, dq, c_hat)
+    for i in range(ctrl.N):
+        assert np.isclose(ev.beta[i], local[i].beta, rtol=1e-10)
+        assert np.isclose(ev.phi[i], local[i].phi, rtol=1e-10)
+        assert np.allclose(ev.tau[i], taus[i], rtol=1e-9, atol=1e-9)
+    assert ev.beta[1] < moving.beta[1] and ev.beta[2] < moving.beta[2]
+
+
 def test_agent_beyond_sensing_does_not_change_tau():
     # a3 at (9, 0) is beyond every other agent's 5 m sensing radius; moving it (still beyond)
     # changes nothing for a0, a1, a2, neither in the per-agent law nor in the batched one.

@@ -170,3 +170,111 @@ def test_kernel_equals_reference_on_a_large_team():
     for _ in range(3):
         q, dq, c_hat = _state(ctrl, bases + rng.normal(scale=0.1, size=bases.shape), rng, 3.0)
         _assert_equal_to_reference(ctrl, q, dq, c_hat)
+
+
+# ---------------------------------------------------------------------------- the stay factor
+def _stay_round(kind, seed):
+    """a0 and a1 stay in r1 (source = target: the stay factor), a2 and a3 go r1 → r2."""
+    bases = _cluster(KINDS[kind][3])
+    ctrl = _controller(_mission(kind, bases), seed)
+    rng = np.random.default_rng(seed)
+    goals = {f"a{i}": rng.normal(scale=1.0, size=r.nq) for i, r in enumerate(ctrl.robots)}
+    src = {f"a{i}": "r1" for i in range(4)}
+    tgt = {"a0": "r1", "a1": "r1", "a2": "r2", "a3": "r2"}
+    ctrl.set_round(goals, src, tgt)
+    assert list(ctrl.stay_agent) == [0, 1]
+    return ctrl, bases
+
+
+def _stay_state(ctrl, bases, rng, radius):
+    """A state with a0's base ``radius`` from r1's centre (away from a1, a2) and no link pair
+    within rounding of contact (every β_i > 1e-6 but a0's, which its stay factor may zero)."""
+    for _ in range(100):
+        b = bases + rng.normal(scale=0.1, size=bases.shape)
+        th = rng.uniform(np.pi, 1.5 * np.pi)
+        b[0] = radius * np.array([np.cos(th), np.sin(th)])
+        q, dq, c_hat = _state(ctrl, b, rng, 1.0)
+        beta = ctrl.evaluate_reference(q, dq, c_hat).beta
+        if np.all(beta[1:] > 1e-6) and (beta[0] > 1e-6 or radius >= _stay_radius(ctrl, 0)):
+            return q, dq, c_hat
+    raise AssertionError("no well-conditioned state in 100 draws")
+
+
+def _stay_radius(ctrl, i):
+    """r1's Definition-1 radius r − d̄_B of agent i, in the base's plane (3-D: the base height
+    is off the region's centre plane)."""
+    R = 4.0 - ctrl.d_B[i]
+    return float(np.sqrt(R * R - ctrl.base0[i, 2] ** 2)) if ctrl.dim == 3 else R
+
+
+@pytest.mark.parametrize("kind", list(KINDS))
+def test_kernel_equals_reference_with_a_staying_agent(kind):
+    """Random states with a0 from r1's centre to beyond its Definition-1 disc (β_a0 = 0
+    there): the kernel's τ, β, φ, gradient equal the numpy reference's."""
+    ctrl, bases = _stay_round(kind, 11)
+    R = _stay_radius(ctrl, 0)
+    rng = np.random.default_rng(12)
+    outside = 0
+    for radius in np.linspace(0.0, 1.05 * R, 9):
+        q, dq, c_hat = _stay_state(ctrl, bases, rng, radius)
+        _ev, ref = _assert_equal_to_reference(ctrl, q, dq, c_hat)
+        outside += int(ref.beta[0] == 0.0)
+    assert outside >= 1  # a0 beyond the disc: β_a0 = 0 in both
+
+
+@pytest.mark.parametrize("kind", ["paper", "spatial"])
+def test_stay_factor_is_the_definition_1_disc(kind):
+    """β_a0 with the stay factor over β_a0 without it is 1 − ‖p_B − p_r1‖² / (r1 − d̄_B)²,
+    p_B from Pinocchio's forward kinematics of the base frame (not the controller's base)."""
+    ctrl, bases = _stay_round(kind, 13)
+    rng = np.random.default_rng(14)
+    R = 4.0 - ctrl.d_B[0]
+    robot = ctrl.robots[0]
+    for radius in (0.0, 1.0, 2.0, 0.9 * _stay_radius(ctrl, 0)):
+        q, dq, c_hat = _stay_state(ctrl, bases, rng, radius)
+        with_stay = ctrl.evaluate(q, dq, c_hat).beta
+        keep = ctrl.stay_agent, ctrl.stay_c, ctrl.stay_R2
+        ctrl.stay_agent, ctrl.stay_c, ctrl.stay_R2 = keep[0][1:], keep[1][1:], keep[2][1:]
+        ctrl.kernel.set_round()
+        without = ctrl.evaluate(q, dq, c_hat).beta
+        ctrl.stay_agent, ctrl.stay_c, ctrl.stay_R2 = keep
+        ctrl.kernel.set_round()
+        import pinocchio as pin
+
+        pin.framesForwardKinematics(robot.model, robot.data, q[0])
+        p = robot.data.oMf[robot.model.getFrameId("base")].translation[: ctrl.dim]
+        expected = 1.0 - float(p @ p) / R**2  # r1 is centred at the origin
+        assert with_stay[0] / without[0] == pytest.approx(expected, rel=1e-10)
+        np.testing.assert_allclose(with_stay[1:], without[1:], rtol=1e-12)
+
+
+@pytest.mark.parametrize("kind", ["paper", "planar3", "spatial"])
+def test_stay_factor_gradient_matches_finite_differences(kind):
+    """The kernel's ∇_{q_i} Σ_j φ_j (what τ_i descends) equals central differences of Σ_j φ_j
+    at states where the staying agents are near the edge of their disc (steep stay factor)."""
+    ctrl, bases = _stay_round(kind, 15)
+    rng = np.random.default_rng(16)
+    R = _stay_radius(ctrl, 0)
+    h = 1e-6
+    checked = 0
+    for radius in (0.8 * R, 0.97 * R):
+        q, _dq, _c_hat = _stay_state(ctrl, bases, rng, radius)
+        zero = [np.zeros(x.size) for x in q]
+        c0 = np.zeros(ctrl.N)
+        ev = ctrl.evaluate(q, zero, c0)
+        if not np.all(ev.beta > 1e-8):
+            continue
+        for i in (0, 1):
+            fd = []
+            for e in np.eye(q[i].size):
+                qp, qm = list(q), list(q)
+                qp[i], qm[i] = q[i] + h * e, q[i] - h * e
+                fp = ctrl.evaluate(qp, zero, c0).phi.sum()
+                fm = ctrl.evaluate(qm, zero, c0).phi.sum()
+                fd.append((fp - fm) / (2 * h))
+            fd = np.array(fd)
+            np.testing.assert_allclose(
+                ev.grad[i], fd, rtol=1e-5, atol=1e-6 * (1 + np.abs(fd).max())
+            )
+            checked += 1
+    assert checked >= 2

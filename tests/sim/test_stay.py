@@ -1,0 +1,107 @@
+"""A staying agent (its round's source and target region are the same) stays in its region at
+every instant of the round: the stay factor β_i,stay of the controller makes Definition 1
+invariant, even for an agent that starts the round moving outward next to the region's edge
+(the mechanism of the 3 unverified random missions of issue 8, docs/robustness.md).
+
+Independent checks: Definition 1 from Pinocchio's forward kinematics of the trace's q (the base
+frame), not from the controller; Spot's verdict on the executed run."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from ltlabs.planning import plan_mission
+from ltlabs.robots.team import build_team
+from ltlabs.sim import execute
+from ltlabs.sim.execute import Execution
+from ltlabs.spec import parse_mission
+from ltlabs.verification import verify_trace
+
+HOME_R = 3.0  # a1 stays in `home`; Definition 1: ‖p_B‖ ≤ HOME_R − d̄_B = 2 m
+START = (1.9, 0.0)  # 0.1 m from the edge of that disc
+
+
+def _spec(initial_velocity, seed):
+    return {
+        "name": "stay",
+        "workspace": {"radius": 12.0, "dim": 2},
+        "regions": {
+            "home": {"center": [0.0, 0.0], "radius": HOME_R},
+            "west": {"center": [-7.0, 0.0], "radius": 3.0},
+            "north": {"center": [0.0, 7.5], "radius": 3.0},
+        },
+        "agents": {
+            "a1": {
+                "start": {"base": list(START), "joints": [0.0]},
+                "sensing_radius": 8.0,
+                "task": "G home",
+            },
+            "a2": {
+                "start": {"base": [-7.0, 0.0], "joints": [0.0]},
+                "sensing_radius": 8.0,
+                "task": "F north",
+            },
+        },
+        "simulation": {"initial_velocity": initial_velocity, "seed": seed},
+    }
+
+
+def _outward_seed(v):
+    """A seed whose drawn q̇_a1(t0) points out of `home` at ≥ 0.6 v (the test's premise)."""
+    for seed in range(200):
+        m = parse_mission(_spec(v, seed), source="stay")
+        dq = Execution(m).dq[0]
+        if dq[0] >= 0.6 * v:
+            return m
+    raise AssertionError("no seed draws an outward velocity")
+
+
+def _base_distances(mission, trace, agent, center):
+    """‖p_B − c‖ at every sample, p_B = translation of the robot's base frame (Pinocchio FK)."""
+    team = build_team(mission)
+    robot = team.robots[mission.agent_names.index(agent)]
+    fid = robot.model.getFrameId("base")
+    out = []
+    for q in trace.q[agent]:
+        pin.framesForwardKinematics(robot.model, robot.data, q)
+        p = robot.data.oMf[fid].translation[:2]
+        out.append(float(np.linalg.norm(p - np.asarray(center))))
+    return np.array(out), robot.d_B_bar
+
+
+@pytest.mark.slow
+def test_staying_agent_started_outward_stays_in_its_region():
+    v = 1.5
+    mission = _outward_seed(v)
+    plan = plan_mission(mission)
+    assert plan.rounds()[0]["a1"] == ("home", "home")  # a1 stays while a2 moves
+    trace = execute(mission, plan)
+    assert trace.violation is None, trace.violation
+    dist, d_bar = _base_distances(mission, trace, "a1", (0.0, 0.0))
+    limit = HOME_R - d_bar
+    # premise: the outward start carried a1 toward the edge (beyond where it started) ...
+    assert dist.max() > np.hypot(*START) + 0.03
+    # ... and Definition 1 held at every sample of the run
+    assert np.all(dist <= limit), f"a1 {dist.max() - limit:.4f} m outside home"
+    ver = verify_trace(mission, plan, trace)
+    assert ver["satisfied"], ver
+
+
+def test_stay_factor_dropped_for_an_agent_starting_on_the_edge():
+    """An agent that starts its round on its region's Definition-1 edge cannot be given the
+    stay factor (it would be 0, β_i = 0): the controller drops it, the run says so with an
+    event, and the monitor does not claim the stay."""
+    spec = _spec(0.0, 0)
+    spec["agents"]["a1"]["start"]["base"] = [2.0, 0.0]  # exactly r − d̄_B from the centre
+    mission = parse_mission(spec, source="stay")
+    run = Execution(mission)
+    run.start_round({"a1": "home", "a2": "west"}, {"a1": "home", "a2": "north"})
+    assert run.ctrl.stay_dropped == ["a1"] and run.ctrl.stay_agent.size == 0
+    assert [e.kind for e in run.events] == ["stay unguaranteed"]
+    assert run.monitor.stays == []
+    # strictly inside: the factor applies and the monitor checks the stay
+    spec["agents"]["a1"]["start"]["base"] = [1.99, 0.0]
+    run = Execution(parse_mission(spec, source="stay"))
+    run.start_round({"a1": "home", "a2": "west"}, {"a1": "home", "a2": "north"})
+    assert list(run.ctrl.stay_agent) == [0] and run.ctrl.stay_dropped == []
+    assert [s[0] for s in run.monitor.stays] == [0]
