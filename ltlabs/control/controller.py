@@ -475,7 +475,7 @@ class TeamController:
             self._kernel = TeamKernel(self)
         return self._kernel
 
-    def evaluate_reference(self, q, dq, c_hat, *, kin=None) -> TeamEval:
+    def evaluate_reference(self, q, dq, c_hat, *, kin=None, q_sensed=None) -> TeamEval:
         """The same as :meth:`evaluate` in numpy (the reference the kernel is tested against).
 
         Parameters
@@ -483,7 +483,11 @@ class TeamController:
         q, dq : list of (n_i,) arrays
         c_hat : (N,) array
         kin : list of ``Robot.kinematics`` results, optional (else computed here)
+        q_sensed : list of (n_i,) arrays, optional: the configurations the agents sense of each
+            other (sensing noise on neighbours, :meth:`evaluate_views`)
         """
+        if q_sensed is not None:
+            return self.evaluate_views(q, dq, c_hat, q_sensed)
         g, N = self.gains, self.N
         if kin is None:
             poses = [r.link_poses(qi) for r, qi in zip(self.robots, q, strict=True)]
@@ -522,6 +526,51 @@ class TeamController:
             sensed_pairs=np.stack([self.ap_i[sensed], self.ap_j[sensed]], axis=1),
             manipulability=man,
             q_norm=qn,
+            q_off=self.q_off,
+        )
+
+    def evaluate_views(self, q, dq, c_hat, q_sensed) -> TeamEval:
+        """The team under sensing noise on neighbours only, by the decentralized law itself:
+        agent i computes :meth:`local_potential` from its true q_i and the sensed q̃_j of the
+        others, and τ_i (:meth:`agent_torque`) from the messages ∇_{q_i}φ_j each agent j
+        computed in its own view. The kernel's ``evaluate_raw(q, q̇, ĉ, q_sensed)`` equals it."""
+        N = self.N
+        q = [np.asarray(x, float) for x in q]
+        local = [
+            self.local_potential(i, q[i], {j: q_sensed[j] for j in range(N) if j != i})
+            for i in range(N)
+        ]
+        taus, grads = [], []
+        for i in range(N):
+            msgs = {
+                j: local[j].grad_neighbours[i] for j in range(N) if i in local[j].grad_neighbours
+            }
+            taus.append(self.agent_torque(i, q[i], dq[i], c_hat[i], local[i], msgs))
+            grads.append(local[i].grad_self + sum(msgs.values(), np.zeros_like(q[i])))
+        pairs = [
+            (i, j)
+            for i in range(N)
+            for j in range(i + 1, N)
+            if j in local[i].grad_neighbours or i in local[j].grad_neighbours
+        ]
+        poses = [r.link_poses(qi) for r, qi in zip(self.robots, q, strict=True)]
+        base = self.base0.copy()
+        base[:, :2] = np.concatenate(q)[self.base_idx].reshape(N, 2)
+        return TeamEval(
+            tau_all=np.concatenate(taus),
+            c_hat_dot=np.array([self.adaptation(q[i], dq[i]) for i in range(N)]),
+            beta=np.array([lp.beta for lp in local]),
+            gamma=np.array([lp.gamma for lp in local]),
+            phi=np.array([lp.phi for lp in local]),
+            grad_all=np.concatenate(grads),
+            centers=np.concatenate([p[0] for p in poses]),
+            rotations=np.concatenate([p[1] for p in poses]),
+            base=base,
+            sensed_pairs=np.array(pairs, int).reshape(-1, 2),
+            manipulability=np.array(
+                [r.manipulability(x)[0] for r, x in zip(self.robots, q, strict=True)]
+            ),
+            q_norm=np.array([np.linalg.norm(x) for x in q]),
             q_off=self.q_off,
         )
 

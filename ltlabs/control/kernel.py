@@ -78,6 +78,46 @@ def sense(base, ap_i, ap_j, ap_dcon2, sensed):
     return S
 
 
+@njit(cache=True)
+def sense_views(base, base_s, ap_i, ap_j, ap_dcon2, T0, centers, d, off, sensed, rows):
+    """Sensing noise on the neighbours only: agent i sees agent j at its sensed base p̃_Bj and
+    links (the rows ``off`` + m of ``centers``), itself at the true ones. Each link pair of two
+    agents gives one row per agent that senses the other (‖p_Bi − p̃_Bj‖ ≤ d_con_ij): own link
+    first, the other's sensed copy second, a factor of ln β_i alone (like an own pair, so the
+    gradient reaches j through the Jacobian of its sensed copy: the message ∇_{q_j}φ_i that i
+    computes). Returns (S, D): agent pairs sensed by either agent into ``sensed``, rows
+    written."""
+    ap_start, ap_count, inter_a, inter_b, inter_bar, inter_act, inter_rho, inter_act2 = T0
+    row_a, row_b, row_reg, row_bar, row_act, row_rho = rows
+    S = 0
+    D = 0
+    for p in range(len(ap_i)):
+        seen = False
+        for view in range(2):
+            me, other = (ap_i[p], ap_j[p]) if view == 0 else (ap_j[p], ap_i[p])
+            e2 = 0.0
+            for k in range(d):
+                x = base[me, k] - base_s[other, k]
+                e2 += x * x
+            if e2 > ap_dcon2[p]:
+                continue
+            seen = True
+            for c in range(ap_start[p], ap_start[p] + ap_count[p]):
+                own, oth = (inter_a[c], inter_b[c]) if view == 0 else (inter_b[c], inter_a[c])
+                s2 = 0.0
+                for k in range(d):
+                    x = centers[own, k] - centers[off + oth, k]
+                    s2 += x * x
+                if s2 < inter_act2[c]:
+                    row_a[D], row_b[D], row_reg[D] = own, off + oth, -1
+                    row_bar[D], row_act[D], row_rho[D] = inter_bar[c], inter_act[c], inter_rho[c]
+                    D += 1
+        if seen:
+            sensed[S] = p
+            S += 1
+    return S, D
+
+
 # ---------------------------------------------------------------------------- 3. near rows
 @njit(cache=True, inline="always")
 def _dist2(c, a, b, d):
@@ -204,8 +244,10 @@ def pair_factors(P, n_inter, link_agent, rows, g, bar_out, ln_beta, G):
 
 # ---------------------------------------------------------------------------- 6. base factors
 @njit(cache=True)
-def base_factors(base, ws_R2, conn_i, conn_j, conn_d2, ln_beta, G_own, G_conn):
-    """ln β_iw (workspace) and ln β_{ij,c} (connectivity) added to ln β; their base gradients."""
+def base_factors(base, base_other, ws_R2, conn_i, conn_j, conn_d2, ln_beta, G_own, G_conn):
+    """ln β_iw (workspace) and ln β_{ij,c} (connectivity) added to ln β; their base gradients.
+    Agent i's connectivity factor reads its own base from ``base`` and neighbour j's from
+    ``base_other`` (the same array without sensing noise; the sensed bases with it)."""
     N, d = base.shape
     for i in range(N):
         b2 = 0.0
@@ -224,7 +266,7 @@ def base_factors(base, ws_R2, conn_i, conn_j, conn_d2, ln_beta, G_own, G_conn):
         i, j = conn_i[c], conn_j[c]
         e2 = 0.0
         for x in range(d):
-            e = base[i, x] - base[j, x]
+            e = base[i, x] - base_other[j, x]
             e2 += e * e
         fc, fpc = phi_c(1.0 - e2 / conn_d2[c])
         if fc > 0.0:
@@ -234,7 +276,7 @@ def base_factors(base, ws_R2, conn_i, conn_j, conn_d2, ln_beta, G_own, G_conn):
             ln_beta[i] += NEG_INF
             k = 0.0
         for x in range(d):
-            G_conn[c, x] = k * (base[i, x] - base[j, x])
+            G_conn[c, x] = k * (base[i, x] - base_other[j, x])
 
 
 @njit(cache=True)
@@ -513,8 +555,9 @@ def prepare(q_all, q_off, d, KJ, KL, kin, base0, base, A, sensed, T, R, rows, se
 
 
 @njit(cache=True)
-def finish(counts, q_all, v_all, c_hat, C, rows, g, bar_out, G, kin, base, man, out):
-    """Steps 5–9 from the barrier values of the rows; fills ``out``."""
+def finish(counts, q_all, v_all, c_hat, C, rows, g, bar_out, G, kin, base, base_other, man, out):
+    """Steps 5–9 from the barrier values of the rows; fills ``out`` (``base_other``: the
+    neighbours' bases as sensed, :func:`base_factors`)."""
     P, n_inter, n_link = counts
     (q_off, l_off, link_agent, coord_agent, scale2, goal, E0, ws_R2, conn_i, conn_j, conn_d2) = C[0]
     k, rho, sigma, lambda_ = C[1]
@@ -523,7 +566,7 @@ def finish(counts, q_all, v_all, c_hat, C, rows, g, bar_out, G, kin, base, man, 
     N = len(c_hat)
     ln_beta = ln_man.copy()
     pair_factors(P, n_inter, link_agent, rows, g, bar_out, ln_beta, G)
-    base_factors(base, ws_R2, conn_i, conn_j, conn_d2, ln_beta, G_own, G_conn)
+    base_factors(base, base_other, ws_R2, conn_i, conn_j, conn_d2, ln_beta, G_own, G_conn)
     stay_agent, stay_c, stay_R2 = C[2]
     stay_factors(base, stay_agent, stay_c, stay_R2, ln_beta, G_own)
     for i in range(N):
@@ -565,7 +608,38 @@ def evaluate_team(q_all, v_all, c_hat, K, R, C, work, man, out):
     )
     barrier_rows(P, g, bar_out)
     manipulability_factors(man, C[0][0], kin[4], kin[5])
-    finish((P, n_inter, n_link), q_all, v_all, c_hat, C, rows, g, bar_out, G, kin, base, man, out)
+    counts = (P, n_inter, n_link)
+    finish(counts, q_all, v_all, c_hat, C, rows, g, bar_out, G, kin, base, base, man, out)
+    return S
+
+
+@njit(cache=True)
+def evaluate_team_views(q_all, q_sensed, v_all, c_hat, K, V, R, C, work, man, out):
+    """:func:`evaluate_team` with sensing noise on the neighbours only: every agent's own terms
+    (own links and pairs, regions, workspace, stay, singularity, γ_i, its law) at the true
+    ``q_all``, the neighbours it senses at ``q_sensed`` (:func:`sense_views`). The kinematics
+    of both go into one table of link rows, the sensed copy of row m at ``off + m``."""
+    KJ, KL, _kin, base0, base, A, sensed, d = K
+    kin, base_s, off = V
+    T, rows, semi, region_c, g, bar_out, G = work
+    q_off = C[0][0]
+    oR, ot, cR, cp, J_lin, J_ang = kin
+    team_kinematics_into(q_all, q_off, KJ, KL, oR, ot, cR[:off], cp[:off], J_lin[:off], J_ang[:off])
+    team_kinematics_into(
+        q_sensed, q_off, KJ, KL, oR, ot, cR[off:], cp[off:], J_lin[off:], J_ang[off:]
+    )
+    base_positions(q_all, q_off, base0, base)
+    base_positions(q_sensed, q_off, base0, base_s)
+    S, D = sense_views(base, base_s, A[0], A[1], A[2], T[0], cp, d, off, sensed, rows)
+    rest = (rows[0][D:], rows[1][D:], rows[2][D:], rows[3][D:], rows[4][D:], rows[5][D:])
+    P, _n_inter, n_link = near_rows(cp, d, sensed, 0, T, R, rest)  # own pairs, regions
+    P += D
+    n_link += D
+    gather_rows(P, cp, cR, semi, region_c, R[6], rows, g)
+    barrier_rows(P, g, bar_out)
+    manipulability_factors(man, q_off, J_lin, J_ang)
+    counts = (P, 0, n_link)
+    finish(counts, q_all, v_all, c_hat, C, rows, g, bar_out, G, kin, base, base_s, man, out)
     return S
 
 
@@ -650,7 +724,24 @@ class TeamKernel:
             int(c.l_off[-1]),
         )
         self.calls = 0
-        self.Lt = int(c.l_off[-1])
+        self.Lt = Lt = int(c.l_off[-1])
+        # sensing noise on neighbours (evaluate_team_views): link rows true at [0, L), sensed at
+        # [L, 2L) (L = links + end effectors, the kinematics' rows)
+        L = K.centers.shape[0]
+        n_max = K.J_lin.shape[2]
+        self.view_kin = (
+            K.oR,
+            K.ot,
+            np.empty((2 * L, 3, 3)),
+            np.empty((2 * L, 3)),
+            np.empty((2 * L, 3, n_max)),
+            np.empty((2 * L, 3, n_max)),
+        )
+        self.view_semi = np.zeros((2 * L, d))
+        self.view_semi[:Lt] = self.view_semi[L : L + Lt] = self.semi
+        self.view_link_agent = np.zeros(2 * L, np.int64)
+        self.view_link_agent[:Lt] = self.view_link_agent[L : L + Lt] = c.link_agent
+        self.V = (self.view_kin, np.empty((N, d)), L)
         self.K = (
             K.tables_j,
             K.tables_l,
@@ -666,7 +757,7 @@ class TeamKernel:
     def set_round(self):
         """Refresh the round's constants (goals, γ scales, E0, avoided regions) and the row
         buffers sized for every possible acting row."""
-        c, d, w = self.ctrl, self.d, self.w
+        c, d = self.ctrl, self.d
         self.R = (
             _i(c.reg_link),
             _i(c.reg_k),
@@ -693,36 +784,53 @@ class TeamKernel:
             (*self.gains, self.lambda_),
             (_i(c.stay_agent), _f(c.stay_c, (-1, d)), _f(c.stay_R2)),
         )
-        P = max(1, len(c.inter_a) + len(c.self_a) + len(c.reg_link))
-        self.rows = (
-            np.empty(P, np.int64),
-            np.empty(P, np.int64),
-            np.empty(P, np.int64),
-            np.empty(P),
-            np.empty(P),
-            np.empty(P),
-        )
-        self.g = (
-            np.empty((P, d)),
-            np.empty((P, d, d)),
-            np.empty((P, d)),
-            np.empty((P, d)),
-            np.empty((P, d, d)),
-            np.empty((P, d)),
-        )
-        self.G = (np.empty((P, d)), np.empty((P, w)), np.empty((P, d)), np.empty((P, w)))
-        self.bar_out = (
-            np.empty(P),
-            np.empty((P, d)),
-            np.empty((P, w)),
-            np.empty((P, d)),
-            np.empty((P, w)),
-        )
+        own = len(c.self_a) + len(c.reg_link)
+        self.rows, self.g, self.G, self.bar_out = self._row_buffers(len(c.inter_a) + own)
         self.work = (self.T, self.rows, self.semi, self.region_c, self.g, self.bar_out, self.G)
+        # with sensing noise an inter-agent link pair is a row in each agent's view
+        rows, g, G, bar_out = self._row_buffers(2 * len(c.inter_a) + own)
+        self.view_work = (self.T, rows, self.view_semi, self.region_c, g, bar_out, G)
+        C0 = self.C[0]
+        self.view_C = ((C0[0], C0[1], self.view_link_agent, *C0[3:]), *self.C[1:])
 
-    def evaluate_raw(self, q_all, v_all, c_hat):
+    def _row_buffers(self, P):
+        """Row arrays (link a, link b, region, Δ̄, activation, bounding radii), barrier inputs,
+        pose gradients and barrier outputs for up to ``P`` acting rows."""
+        d, w = self.d, self.w
+        P = max(1, P)
+        rows = (
+            np.empty(P, np.int64),
+            np.empty(P, np.int64),
+            np.empty(P, np.int64),
+            np.empty(P),
+            np.empty(P),
+            np.empty(P),
+        )
+        g = (
+            np.empty((P, d)),
+            np.empty((P, d, d)),
+            np.empty((P, d)),
+            np.empty((P, d)),
+            np.empty((P, d, d)),
+            np.empty((P, d)),
+        )
+        G = (np.empty((P, d)), np.empty((P, w)), np.empty((P, d)), np.empty((P, w)))
+        bar_out = (
+            np.empty(P),
+            np.empty((P, d)),
+            np.empty((P, w)),
+            np.empty((P, d)),
+            np.empty((P, w)),
+        )
+        return rows, g, G, bar_out
+
+    def evaluate_raw(self, q_all, v_all, c_hat, q_sensed=None):
         """τ and the other team outputs at (q, q̇, ĉ) (team vectors) without building a
-        ``TeamEval`` (the right-hand side needs τ and ĉ̇ only): a tuple for :meth:`make_eval`."""
+        ``TeamEval`` (the right-hand side needs τ and ĉ̇ only): a tuple for :meth:`make_eval`.
+
+        ``q_sensed`` (sensing noise): the configurations the agents sense of each other; every
+        agent's own terms use its true configuration in ``q_all`` (:func:`evaluate_team_views`).
+        Such a result has no ``TeamEval`` (:meth:`make_eval` refuses it)."""
         c, N, nq = self.ctrl, self.N, self.nq
         q_all = _f(q_all)
         v_all = _f(v_all)
@@ -733,7 +841,22 @@ class TeamKernel:
         c_dot, beta, gamma, phi, q_norm = (buf[o + k * N : o + (k + 1) * N] for k in range(5))
         out = (tau, c_dot, beta, gamma, phi, grad, q_norm, *self.scratch)
         M = (*self.man[:2], man, *self.man[3:])
-        S = evaluate_team(q_all, v_all, _f(c_hat), self.K, self.R, self.C, self.work, M, out)
+        if q_sensed is None:
+            S = evaluate_team(q_all, v_all, _f(c_hat), self.K, self.R, self.C, self.work, M, out)
+        else:
+            S = evaluate_team_views(
+                q_all,
+                _f(q_sensed),
+                v_all,
+                _f(c_hat),
+                self.K,
+                self.V,
+                self.R,
+                self.view_C,
+                self.view_work,
+                M,
+                out,
+            )
         if self.capped or self.d == 3:
             q = c.split(q_all)
             lam, cap = self.lambda_, c.damping.rate_cap
@@ -747,7 +870,7 @@ class TeamKernel:
                 for i, r in enumerate(c.robots):
                     tau[self.q_off[i] : self.q_off[i + 1]] += r.gravity(q[i])
         self.calls += 1
-        return out, S, man, self.calls
+        return out, S, man, self.calls if q_sensed is None else -self.calls
 
     def make_eval(self, raw):
         """The ``TeamEval`` of :meth:`evaluate_raw`'s result ``raw``; only valid before the next
@@ -755,6 +878,8 @@ class TeamKernel:
         from ltlabs.control.controller import TeamEval
 
         out, S, man, call = raw
+        if call < 0:
+            raise RuntimeError("make_eval of a sensing-noise evaluation: there is no one team view")
         if call != self.calls:
             raise RuntimeError("make_eval after a later evaluation: the work arrays moved on")
         c, d = self.ctrl, self.d

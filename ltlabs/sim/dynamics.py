@@ -50,9 +50,9 @@ class TeamODE:
     """The right-hand side; counts its evaluations and keeps the last controller evaluation.
 
     ``perturbation`` (:class:`ltlabs.sim.perturbation.Perturbation`, optional): the friction
-    model, the external disturbance d(t) (added to τ) and the sensing noise n(t) (the controller's
-    law is evaluated at q + n(t); :meth:`evaluate`, which the monitors and the trace use, stays at
-    the true state)."""
+    model, the external disturbance d(t) (added to τ) and the sensing noise n(t) (each agent senses
+    its neighbours at q + n(t), itself at q; :meth:`evaluate`, which the monitors and the trace
+    use, stays at the true state)."""
 
     def __init__(self, controller, c_true, progress=None, perturbation=None):
         self.ctrl = controller
@@ -144,9 +144,9 @@ class TeamODE:
         nq, N = self.nq, self.N
         pert = self.perturbation
         noise = pert.noise(t) if pert is not None else None
-        q = y[:nq] if noise is None else y[:nq] + noise
-        # the controller reads (noisy) positions; the plant moves with the true ones
-        raw = self.kernel.evaluate_raw(q, y[nq : 2 * nq], y[2 * nq : 2 * nq + N])
+        # each agent reads its own q and its neighbours' q + n(t); the plant moves with the true q
+        q_sensed = None if noise is None else y[:nq] + noise
+        raw = self.kernel.evaluate_raw(y[:nq], y[nq : 2 * nq], y[2 * nq : 2 * nq + N], q_sensed)
         if noise is None:  # evaluate(y) of this state builds its TeamEval only if asked
             self.last_y = np.array(y, copy=True)
             self.last_eval = None

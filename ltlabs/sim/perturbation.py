@@ -13,11 +13,14 @@
   ``random``: a band-limited random signal, Σ_m a_m u_im sin(2π f_m t + φ_m) with random
   frequencies f_m ≤ ``frequency``, unit directions and Σ a_m = bound. Both are smooth functions of
   t (the adaptive integrator needs that; a sample-and-hold signal would not be).
-- **Sensing noise** ``simulation.sensing_noise``: the controller evaluates its law at q + n(t),
-  n a band-limited random signal with |n_k(t)| ≤ the bound per coordinate (metres, radians); the
-  plant, the monitors and the trace use the true q. The team's controller is evaluated batched
-  over one shared state (``TeamController.evaluate``), so the noise is on every position the
-  controller reads, an agent's own included, not only on its neighbours'.
+- **Sensing noise** ``simulation.sensing_noise``: agent i senses each neighbour j at
+  q_j + n_j(t), n a band-limited random signal with |n_k(t)| ≤ the bound per coordinate
+  (metres, radians); its own terms (own links and pairs, regions, workspace, stay, singularity,
+  γ_i, its control and adaptation law, its side of pair and connectivity factors) use its true
+  q_i (``TeamKernel.evaluate_raw(q, q̇, ĉ, q_sensed)``, one batched call in which every
+  inter-agent pair is a factor in each agent's own view). One noise signal per coordinate: every
+  agent that senses j sees the same q_j + n_j(t) (one measurement of j, shared). The plant, the
+  monitors and the trace use the true q.
 
 The paper's Lyapunov argument (V non-increasing) holds for both friction models and any initial
 velocity when σ > 0; it does not cover σ = 0 (no adaptation), a disturbance or sensing noise.

@@ -278,3 +278,49 @@ def test_stay_factor_gradient_matches_finite_differences(kind):
             )
             checked += 1
     assert checked >= 2
+
+
+# ---------------------------------------------------------------------------- sensing noise
+def _views(ctrl, q, dq, c_hat, q_sensed):
+    """The kernel's evaluation with sensing noise (τ, ĉ̇, β, γ, φ, gradient as team arrays)."""
+    out, _S, _man, _call = ctrl.kernel.evaluate_raw(
+        np.concatenate(q), np.concatenate(dq), c_hat, q_sensed=np.concatenate(q_sensed)
+    )
+    tau, c_dot, beta, gamma, phi, grad = out[:6]
+    return dict(
+        tau_all=tau.copy(),
+        c_hat_dot=c_dot.copy(),
+        beta=beta.copy(),
+        gamma=gamma.copy(),
+        phi=phi.copy(),
+        grad_all=grad.copy(),
+    )
+
+
+@pytest.mark.parametrize("kind", list(KINDS))
+def test_kernel_with_sensing_noise_equals_the_decentralized_law(kind):
+    """Neighbours sensed with noise, own state true: the kernel's views (one batched call)
+    equal every agent's own computation (``local_potential`` from its true q_i and the others'
+    sensed q̃_j, τ_i from the messages computed in each sender's view); with a staying agent."""
+    ctrl, bases = _stay_round(kind, 17)
+    rng = np.random.default_rng(18)
+    acting = 0
+    for radius in (0.5, 1.5, 0.95 * _stay_radius(ctrl, 0)):
+        q, dq, c_hat = _stay_state(ctrl, bases, rng, radius)
+        q_s = [x + rng.uniform(-0.05, 0.05, x.size) for x in q]
+        ev = _views(ctrl, q, dq, c_hat, q_s)
+        ref = ctrl.evaluate_reference(q, dq, c_hat, q_sensed=q_s)
+        if np.min(ref.beta) < 1e-6:
+            continue
+        for f in FIELDS:
+            a, b = ev[f], getattr(ref, f)
+            scale = max(1.0, float(np.max(np.abs(b))))
+            np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9 * scale, err_msg=f)
+        acting += int(np.sum(ref.beta < 0.999))
+    assert acting > 0
+    # no noise: the views are the one team evaluation
+    q, dq, c_hat = _stay_state(ctrl, bases, rng, 1.0)
+    ev = _views(ctrl, q, dq, c_hat, q)
+    one = ctrl.evaluate(q, dq, c_hat)
+    for f in FIELDS:
+        np.testing.assert_allclose(ev[f], getattr(one, f), rtol=1e-12, atol=1e-12, err_msg=f)

@@ -169,3 +169,61 @@ def test_negative_sigma_is_still_refused():
     with pytest.raises(SpecError) as info:
         parse(controller={"sigma": -0.1})
     assert str(info.value) == "x.yaml: controller.sigma: expected a non-negative number, got -0.1"
+
+
+def _noise_team(a2_base):
+    """a1 and a2 (paper agents, d_con 5 m, no friction) with sensing noise 0.05; a3 far away;
+    a2 bound to a1 (a must-stay pair: a1's connectivity factor reads a2's base) when near."""
+    spec = {
+        "name": "noise",
+        "workspace": {"radius": 14.0, "dim": 2},
+        "regions": {
+            "A": {"center": [0.0, 0.0], "radius": 4.0},
+            "B": {"center": [9.0, 0.0], "radius": 4.0},
+        },
+        "agents": {
+            a: {"start": {"base": b, "joints": [j]}, "sensing_radius": 5.0, "task": "F B"}
+            for a, b, j in (("a1", [0.0, 0.0], 0.3), ("a2", a2_base, 2.0), ("a3", [9.0, 0.0], 1.0))
+        },
+        "simulation": {"sensing_noise": 0.05, "seed": 3, "friction": 0.0},
+    }
+    if np.linalg.norm(a2_base) < 5.0:
+        spec["agents"]["a2"]["connected_to"] = ["a1"]
+    return parse_mission(spec, source="noise")
+
+
+@pytest.mark.parametrize(("a2_base", "a1_senses"), [([6.0, 0.0], False), ([2.2, 0.5], True)])
+def test_sensing_noise_acts_on_neighbours_only(a2_base, a1_senses):
+    """The right-hand side with sensing noise: a1's acceleration is the one of the noise-free
+    reference law (``evaluate_reference`` without noise, then Pinocchio ABA) when no neighbour
+    is within its sensing radius (its own state is read without noise), and differs from it
+    when a2 is (a2's position is sensed with noise)."""
+    import pinocchio as pin
+
+    from ltlabs.control import TeamController
+    from ltlabs.robots.team import build_team
+    from ltlabs.sim.dynamics import TeamODE
+
+    m = _noise_team(a2_base)
+    team = build_team(m)
+    ctrl = TeamController(team)
+    q = team.start_configurations()
+    goals = {a: qi + np.r_[1.0, -0.5, 0.2] for a, qi in zip(team.names, q, strict=True)}
+    ctrl.set_round(goals, dict.fromkeys(team.names, "A"), dict.fromkeys(team.names, "B"))
+    rng = np.random.default_rng(5)
+    dq = [rng.normal(scale=0.3, size=x.size) for x in q]
+    c_hat = np.full(team.N, 0.1)
+    c_true = np.zeros(team.N)
+    pert = Perturbation(m.simulation, team.n, ctrl.coord_agent, c_true)
+    ode = TeamODE(ctrl, c_true, perturbation=pert)
+    nq = int(ctrl.q_off[-1])
+    ref = ctrl.evaluate_reference(q, dq, c_hat)  # no noise
+    r1 = team.robots[0]
+    for t in (0.1, 0.7, 1.3):
+        assert np.max(np.abs(pert.noise(t))) > 1e-3  # the noise is on
+        acc = ode(t, np.concatenate([*q, *dq, c_hat]))[nq : nq + ctrl.n[0]]
+        expected = pin.aba(r1.model, r1.data, q[0], dq[0], ref.tau[0])
+        if a1_senses:
+            assert not np.allclose(acc, expected, rtol=1e-6, atol=1e-6)
+        else:
+            np.testing.assert_allclose(acc, expected, rtol=1e-9, atol=1e-9)
