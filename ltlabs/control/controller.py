@@ -34,9 +34,9 @@ length L_i of :meth:`TeamController.set_round`):
   With this factor β_i > 0 along the closed loop (the theorem: V bounded ⇒ β_i > 0) is
   Definition 1 for the staying agent at every instant of the round; its goal lies ε inside the
   disc (``ltlabs.sim.goals``), so the factor does not move the minimum of φ_i. An agent that
-  starts the round on the disc's boundary (β_i,stay = 0: only a mission start can, rounds end
-  with every agent ``ARRIVAL_DEPTH`` inside, ``ltlabs.sim.execute``) gets no stay factor
-  (``stay_dropped``).
+  starts the round on or beyond the disc's edge (β_i,stay ≤ 0: a mission start, or a round
+  after a replan; a round ends with an agent that stays next ``STAY_DEPTH``·ε inside,
+  ``ltlabs.sim.execute``) gets no stay factor (``stay_dropped``).
 
 Symmetry (needed by the Lyapunov argument: φ_j depends on q_i only if i ∈ N_j, and then j ∈ N_i
 so that τ_i cancels ∇_{q_i}φ_j): the neighbourhood uses d_con_ij = min(d_con_i, d_con_j).

@@ -7,8 +7,8 @@ the next (the paper's remark: the Lyapunov argument covers one transition; the m
 each round separately).
 
 Per round: goal configurations (:mod:`ltlabs.sim.goals`), then ``solve_ivp`` with three terminal
-conditions: ``arrived`` (every agent satisfies Definition 1 with a margin,
-‖p_B − p_k'‖ ≤ r_k' − d̄_B − ``ARRIVAL_DEPTH``·ε),
+conditions: ``arrived`` (every agent satisfies Definition 1, ‖p_B − p_k'‖ ≤ r_k' − d̄_B, one
+that stays in its region next round ``STAY_DEPTH``·ε inside that),
 ``guarantee`` (some β_i ≤ 1e-200, i.e. the controller left its domain) and the time limit
 ``max_time_per_round``. Samples every ``sample_dt`` of the dense output (plus the event) are
 checked by :class:`ltlabs.sim.monitors.Monitor`; the first violation ends the run.
@@ -48,12 +48,14 @@ from ltlabs.sim.recovery import (
 from ltlabs.sim.trace import Event, RoundRecord, Trace, Violation
 
 LN_BETA_MIN = np.log(1e-200)
-# A round ends when every agent is this fraction of controller.epsilon inside its target's
-# Definition-1 disc, ‖p_B − p_k'‖ ≤ r_k' − d̄_B − ARRIVAL_DEPTH·ε (goals lie ε inside, so it is
-# reached): Definition 1 with room to spare. An agent that stays in its region next round then
-# starts it strictly inside, where its stay factor (ltlabs.control.controller, β_i,stay) is > 0;
-# on the boundary itself (the root of the old arrival event) that factor would be 0, β_i = 0.
-ARRIVAL_DEPTH = 0.01
+# An agent that stays in its region in the next round (source = target there) arrives only
+# STAY_DEPTH·ε inside its target's Definition-1 disc, ‖p_B − p_k'‖ ≤ r_k' − d̄_B − STAY_DEPTH·ε
+# (goals lie ε inside, so it is reached); the others on the disc itself (Definition 1, the
+# paper's round end). The staying round then starts with the agent's stay factor
+# (ltlabs.control.controller, β_i,stay ≈ 2 STAY_DEPTH·ε / (r − d̄_B)) away from 0: on the edge it
+# would be 0 (β_i = 0), and its gradient, ≈ 1/depth, sets the input at that round's start
+# (docs/robustness.md: ε/100 gave peaks of 2.5·10⁵ N).
+STAY_DEPTH = 0.1
 
 
 def schedule(mission, plan) -> list[tuple[str, dict[str, tuple[str, str]]]]:
@@ -64,6 +66,15 @@ def schedule(mission, plan) -> list[tuple[str, dict[str, tuple[str, str]]]]:
     for _ in range(mission.simulation.suffix_repeats):
         out.extend(("suffix", r) for r in rounds[n_p:])
     return out
+
+
+def staying_next(rest, names) -> set[str]:
+    """The agents that stay in their region (source = target) in the first round of ``rest``
+    (schedule entries) in which some agent moves."""
+    for _phase, moves in rest:
+        if any(moves[a][0] != moves[a][1] for a in names):
+            return {a for a in names if moves[a][0] == moves[a][1]}
+    return set()
 
 
 def lyapunov(ctrl, q, dq, c_hat, c_true, phi):
@@ -168,6 +179,7 @@ def execute(
             targets = {a: moves[a][1] for a in run.names}
             if all(sources[a] == targets[a] for a in run.names):
                 continue
+            run.staying_next = staying_next(plan_rounds[k:], run.names)
             rr = run.run_round(index + run.index_offset, len(plan_rounds), phase, sources, targets)
             if rr.status == "stalled":
                 if not replan:
@@ -220,7 +232,7 @@ class Execution:
         self.t = 0.0
         self.replans = 0
         self.index_offset = 0  # schedule indices of a replanned rest continue after the old ones
-        self.arrival_depth = ARRIVAL_DEPTH * float(self.ctrl.gains.epsilon)
+        self.staying_next: set[str] = set()  # agents arriving STAY_DEPTH·ε inside
         self.current = None  # (ode, RoundRecord) of the attempt being integrated
 
     def trace(self, wall: float) -> Trace:
@@ -327,10 +339,14 @@ class Execution:
         self.records.append(rr)
         return rr
 
+    def arrival_depth(self, a) -> float:
+        """How far inside its target's Definition-1 disc agent a arrives (``STAY_DEPTH``)."""
+        return STAY_DEPTH * float(self.ctrl.gains.epsilon) if a in self.staying_next else 0.0
+
     def in_target(self, a, targets) -> bool:
-        """Arrived: ``ARRIVAL_DEPTH``·ε inside the target's Definition-1 disc (to 1e-9 m, the
+        """Arrived (:meth:`arrival_depth` inside the target's Definition-1 disc, to 1e-9 m: the
         arrival event's root is found to rounding)."""
-        return self.target_distance(a, targets) <= 1e-9 - self.arrival_depth
+        return self.target_distance(a, targets) <= 1e-9 - self.arrival_depth(a)
 
     def all_arrived(self, targets) -> bool:
         return all(self.in_target(a, targets) for a in self.names)
@@ -436,7 +452,9 @@ class Execution:
         seed = self.sim.seed + GOAL_SEED_STRIDE * seed_offset
         near = q_now
         if seed_offset:
-            near = retry_anchor(self.team, q_now, targets, np.random.default_rng(seed))
+            pending = [a for a in self.names if not self.in_target(a, targets)]
+            rng = np.random.default_rng(seed)
+            near = retry_anchor(self.team, q_now, targets, rng, pending)
         goals = goal_configurations(self.team, near, targets, gains=self.ctrl.gains, seed=seed)
         self.ctrl.set_round(goals, sources, targets, q_now)
         self.monitor.new_round(sources, targets)
@@ -450,13 +468,13 @@ class Execution:
                 )
 
     def arrival_event(self, targets, movers=None):
-        """max_i (‖p_B − p_k'‖ − (r_k' − d̄_B − δ)) over ``movers`` (all agents by default),
-        δ = ``ARRIVAL_DEPTH``·ε: crosses 0 downwards when the last of them arrives (Definition 1
-        with the margin δ)."""
+        """max_i (‖p_B − p_k'‖ − (r_k' − d̄_B − δ_i)) over ``movers`` (all agents by default),
+        δ_i = :meth:`arrival_depth`: crosses 0 downwards when the last of them arrives
+        (Definition 1; δ_i inside for an agent that stays next round)."""
         mission, team = self.mission, self.team
         tgt_c = [np.asarray(mission.region(targets[a]).center, float) for a in self.names]
         tgt_r = [
-            mission.region(targets[a]).radius - d - self.arrival_depth
+            mission.region(targets[a]).radius - d - self.arrival_depth(a)
             for a, d in zip(self.names, team.d_B, strict=True)
         ]
         off = team.q_off

@@ -121,14 +121,20 @@ def executed_history(records, start_regions, names) -> dict[str, list[str]]:
     return hist
 
 
-def retry_anchor(team, q_now, targets, rng) -> dict:
-    """Configurations whose bases sit at a random point of each agent's target disc (the joints
-    as now): the goal sampler, asked for goals nearest to them, returns other goal points than
-    the stalled ones (retry 1, ``new goals``)."""
+def retry_anchor(team, q_now, targets, rng, pending=None) -> dict:
+    """Configurations whose bases sit at a random point of each pending agent's target disc (the
+    joints as now): the goal sampler, asked for goals nearest to them, returns other goal points
+    than the stalled ones (retry 1, ``new goals``). An agent already in its target (``pending``
+    given and it is not in it) keeps its own configuration as anchor, so its new goal is the one
+    nearest to where it is: a random goal across its region gave a staying agent near its stay
+    factor's edge inputs of 10⁷ N (docs/robustness.md)."""
     out = {}
     for a, robot in zip(team.names, team.robots, strict=True):
         reg = team.mission.region(targets[a])
         q = np.array(q_now[a], float)
+        if pending is not None and a not in pending:
+            out[a] = q
+            continue
         R = max(reg.radius - robot.d_B_bar, 0.0)
         th, r = rng.uniform(0.0, 2.0 * np.pi), R * np.sqrt(rng.uniform())
         q[0] = reg.center[0] + r * np.cos(th)

@@ -34,7 +34,7 @@ def test_interrupt_keeps_the_trace_so_far(paper_mission, tmp_path):
     # the samples run up to the interrupt, in order, and the first round is whole
     assert np.all(np.diff(trace.t) >= 0)
     assert 15.0 < trace.t[-1] < 20.0
-    assert trace.rounds[0].t_end == pytest.approx(12.43, abs=0.01)  # arrival ε/100 inside
+    assert trace.rounds[0].t_end == pytest.approx(12.40, abs=0.01)
     trace.save(tmp_path / "trace.npz")
     back = Trace.load(tmp_path / "trace.npz")
     assert back.partial and back.events[-1].kind == "interrupt"

@@ -105,3 +105,26 @@ def test_stay_factor_dropped_for_an_agent_starting_on_the_edge():
     run.start_round({"a1": "home", "a2": "west"}, {"a1": "home", "a2": "north"})
     assert list(run.ctrl.stay_agent) == [0] and run.ctrl.stay_dropped == []
     assert [s[0] for s in run.monitor.stays] == [0]
+
+
+def test_agents_arrive_deeper_only_before_a_round_they_stay_in():
+    """The agents that stay in the next round that moves anyone (idle rounds skipped) arrive
+    STAY_DEPTH·ε inside their target's Definition-1 disc, the others on it (the paper's round
+    end, unchanged)."""
+    from ltlabs.sim.execute import STAY_DEPTH, staying_next
+
+    names = ["a1", "a2"]
+    idle = ("suffix", {"a1": ("B", "B"), "a2": ("C", "C")})
+    a1_stays = ("suffix", {"a1": ("B", "B"), "a2": ("C", "A")})
+    assert staying_next([idle, a1_stays], names) == {"a1"}
+    assert staying_next([idle], names) == set() and staying_next([], names) == set()
+    run = Execution(parse_mission(_spec(0.0, 0), source="stay"))
+    run.staying_next = {"a1"}
+    eps = run.ctrl.gains.epsilon
+    assert run.arrival_depth("a1") == pytest.approx(STAY_DEPTH * eps) and STAY_DEPTH * eps > 0
+    assert run.arrival_depth("a2") == 0.0
+    # a1 at the start, 0.1 m inside home: arrived with depth STAY_DEPTH·ε (< 0.1 m) and with 0
+    targets = {"a1": "home", "a2": "west"}
+    assert run.in_target("a1", targets)
+    run.staying_next = set()
+    assert run.in_target("a1", targets)
