@@ -17,11 +17,13 @@ Link pairs (indices into the team's link arrays, link 0 of each agent its base e
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import numpy as np
 
 from ltlabs.robots import Robot, build_robot
+from ltlabs.robots.team_model import TeamDynamics
+from ltlabs.spec.model import Mission
 
 
 @dataclass(frozen=True, eq=False)
@@ -29,7 +31,7 @@ class Team:
     """Everything about a mission's agents that does not change during a run (arrays over agents,
     links or coordinates, in ``mission.agents`` order)."""
 
-    mission: object
+    mission: Mission
     names: tuple[str, ...]
     robots: tuple[Robot, ...]
     dim: int
@@ -75,6 +77,12 @@ class Team:
         return tuple(
             f"{n}/{ln}" for n, r in zip(self.names, self.robots, strict=True) for ln in r.link_names
         )
+
+    @cached_property
+    def dynamics(self) -> TeamDynamics:
+        """One Pinocchio model of the whole team (forward dynamics of every agent in one call),
+        built on first use: ``check`` and ``plan`` never integrate."""
+        return TeamDynamics(self.robots, self.q_off)
 
     def index(self, name: str) -> int:
         return self.names.index(name)

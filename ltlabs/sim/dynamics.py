@@ -1,8 +1,9 @@
 """Closed-loop team dynamics: paper eq. (dynamics) M q̈ + N q̇ + g + f = τ with eq. (control law)
 and eq. (adaptation law), as one ODE for ``scipy.integrate.solve_ivp``.
 
-State y = (q_1 … q_N, q̇_1 … q̇_N, ĉ_1 … ĉ_N). Forward dynamics by Pinocchio's ABA
-(``Robot.forward_dynamics(q, q̇, τ − f)``).
+State y = (q_1 … q_N, q̇_1 … q̇_N, ĉ_1 … ĉ_N). Forward dynamics by Pinocchio's ABA, one call on
+the team's model for every agent at once (``Team.dynamics``, :mod:`ltlabs.robots.team_model`;
+equal to each agent's ``Robot.forward_dynamics(q_i, q̇_i, τ_i − f_i)``).
 
 Unknown friction (Assumption 1): f_i = c_i ‖q_i‖ R_i q̇_i with R_i a fixed orthogonal matrix
 (planar rotations by 60° on coordinate pairs (0,1), (2,3), …; identity on a last odd one), so
@@ -28,7 +29,6 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import pinocchio as pin
 from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, OdeSolver, Radau
 from scipy.integrate._ivp.rk import RungeKutta
 
@@ -92,16 +92,13 @@ class TeamODE:
 
         self._plant = plant_torque
         self.kernel = controller.kernel
-        self._last_raw = None
+        self._last_raw: tuple | None = None  # the kernel's output of the last state
         self._q_off = np.asarray(controller.q_off, np.int64)
         self._rot_cs = np.array([np.cos(FRICTION_ANGLE), np.sin(FRICTION_ANGLE)])
         self._limit = np.full(self.nq, np.inf) if self.tau_limit is None else self.tau_limit
         self._own_friction = perturbation is None or perturbation.friction_model == "dissipative"
-        off, nq = controller.q_off, self.nq
-        self._aba_args = [
-            (r.model, r.data, slice(off[i], off[i + 1]), slice(nq + off[i], nq + off[i + 1]))
-            for i, r in enumerate(controller.robots)
-        ]
+        self._team_dynamics = controller.team.dynamics
+        self._disturbed = perturbation is not None and perturbation.has_disturbance
 
     def unpack(self, y):
         nq, N = self.nq, self.N
@@ -127,8 +124,9 @@ class TeamODE:
         """The controller's evaluation at state ``y`` (cached for the last state: the events and
         the monitors ask again for the state the integrator just evaluated)."""
         if self.last_y is not None and np.array_equal(y, self.last_y):
-            if self.last_eval is None and self._last_raw[-1] == self.kernel.calls:
-                self.last_eval = self.kernel.make_eval(self._last_raw)
+            raw = self._last_raw
+            if self.last_eval is None and raw is not None and raw[-1] == self.kernel.calls:
+                self.last_eval = self.kernel.make_eval(raw)
             if self.last_eval is not None:
                 return self.last_eval
         nq, N = self.nq, self.N
@@ -170,16 +168,13 @@ class TeamODE:
             self._pending_sat.append(sat)
         if not self._own_friction:
             tau -= self.friction(y)
-        d = pert.disturbance(t) if pert is not None else None
+        d = pert.disturbance(t) if self._disturbed else None
         if d is not None:  # the external disturbance acts on the plant, not through the motors
             tau += d
         out = np.empty_like(y)
         out[:nq] = y[nq : 2 * nq]
-        aba = pin.aba
-        # Robot.forward_dynamics without its input conversions and output copy (the result is
-        # copied into ``out`` at once): the contiguous slices go straight to ABA
-        for model, data, sq, sv in self._aba_args:
-            out[sv] = aba(model, data, y[sq], y[sv], tau[sq])
+        # every agent's q̈ in one ABA on the team model (its result is copied into ``out``)
+        out[nq : 2 * nq] = self._team_dynamics.forward_dynamics(y[:nq], y[nq : 2 * nq], tau)
         out[2 * nq :] = raw[0][1]
         self.rhs_seconds += time.perf_counter() - start
         if self.progress is not None and self.evaluations % 400 == 0:
@@ -211,7 +206,8 @@ def accepting(method, ode: TeamODE) -> type[OdeSolver]:
     base = SOLVERS[method] if isinstance(method, str) else method
     explicit_rk = issubclass(base, RungeKutta)
 
-    class Accepting(base):
+    # a base class chosen at run time: mypy cannot check it (python/mypy#2477)
+    class Accepting(base):  # type: ignore[valid-type, misc]
         def _step_impl(self):
             ok, msg = super()._step_impl()
             if explicit_rk:
