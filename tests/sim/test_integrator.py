@@ -10,7 +10,7 @@ from ltlabs.planning import plan_mission
 from ltlabs.robots.team import build_team
 from ltlabs.sim.dynamics import TeamODE
 from ltlabs.sim.goals import goal_configurations
-from ltlabs.sim.integrator import STIFF_RATE, choose_method, spectral_radius
+from ltlabs.sim.integrator import STIFF_RATE, choose_method, spectral_radius, stiff_rate
 from ltlabs.spec import load_mission
 
 SPECS = Path(__file__).resolve().parents[2] / "specs"
@@ -67,4 +67,5 @@ def test_auto_choice_follows_the_eigenvalues(spec, method):
     rate = _full_spectral_radius(ode, y0)
     chosen, est = choose_method("auto", ode, 0.0, y0)
     assert est == pytest.approx(rate, rel=0.02)
-    assert chosen == method == ("LSODA" if rate > STIFF_RATE else "RK45")
+    assert chosen == method == ("LSODA" if rate > stiff_rate(y0.size) else "RK45")
+    assert y0.size > 21 or stiff_rate(y0.size) == STIFF_RATE  # small teams: the measured switch
