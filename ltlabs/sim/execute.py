@@ -439,17 +439,18 @@ class Execution:
         tgt_r = [
             mission.region(targets[a]).radius - d for a, d in zip(self.names, team.d_B, strict=True)
         ]
-        off = team.q_off
         who = [i for i, a in enumerate(self.names) if movers is None or a in movers]
+        # p_B of the movers in one array op (evaluated on every step): the robot contract puts
+        # the base x, y first in q_i; the rest of p_B (3-D: the base height) is constant
+        base = np.array([team.robots[i].base_position(np.zeros(team.n[i])) for i in who])
+        x_at = np.asarray(team.q_off, int)[who]
+        centre = np.array([tgt_c[i] for i in who])
+        radius = np.array([tgt_r[i] for i in who])
 
         def arrived(t, y):
-            return max(
-                float(
-                    np.linalg.norm(team.robots[i].base_position(y[off[i] : off[i + 1]]) - tgt_c[i])
-                )
-                - tgt_r[i]
-                for i in who
-            )
+            base[:, 0] = y[x_at]
+            base[:, 1] = y[x_at + 1]
+            return float(np.max(np.sqrt(np.sum((base - centre) ** 2, axis=1)) - radius))
 
         arrived.terminal = True
         arrived.direction = -1
@@ -480,9 +481,9 @@ class Execution:
             qs, dqs, ch = ode.unpack(y)
             return lyapunov(ctrl, qs, dqs, ch, self.c_true, ode.evaluate(y).phi)
 
-        def speeds_of(y):
+        def speeds_of(y):  # ‖q̇_i‖ of every agent
             v = y[nq : 2 * nq]
-            return [float(np.linalg.norm(v[off[i] : off[i + 1]])) for i in range(self.team.N)]
+            return np.sqrt(np.add.reduceat(v * v, np.asarray(off[:-1], int)))
 
         def pending(y):
             if arrived(0.0, y) <= 0.0:
