@@ -34,6 +34,7 @@ so that τ_i cancels ∇_{q_i}φ_j): the neighbourhood uses d_con_ij = min(d_con
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -50,6 +51,9 @@ from ltlabs.control.params import Gains
 from ltlabs.control.saturation import phi_c
 from ltlabs.control.scaling import TeamDamping
 from ltlabs.geometry import pair_barrier
+
+if TYPE_CHECKING:
+    from ltlabs.control.kernel import TeamKernel
 
 # ln of a factor ≤ 0 (collision, connectivity loss, singularity): β_i = 0, outside D_i.
 _NEG_INF = -np.inf
@@ -199,7 +203,7 @@ class TeamController:
         # Λ_i(q) q̇_i: λ_i I, capped along light modes (ltlabs.control.scaling)
         self.damping = TeamDamping(self.robots, g.lambda_, g.damping_rate_cap, self.q_off)
         self.goals = [np.zeros(n) for n in self.n]
-        self._kernel = None  # the compiled evaluation, built on first use
+        self._kernel: TeamKernel | None = None  # the compiled evaluation, built on first use
         self.set_round(None, None, None)
 
     # ------------------------------------------------------------------ team constants
@@ -395,8 +399,8 @@ class TeamController:
         d2 = self.d_con[i, j] ** 2
         e = pi - pj
         u = 1.0 - float(e @ e) / d2
-        f, fp = phi_c(np.array(u))
-        f, fp = float(f), float(fp)
+        f_arr, fp_arr = phi_c(np.array(u))
+        f, fp = float(f_arr), float(fp_arr)
         if f <= 0.0:
             return _NEG_INF, np.zeros_like(e)
         return np.log(f), (fp / f) * (-2.0 / d2) * e
@@ -699,20 +703,20 @@ class TeamController:
                     cb.append(kk.centers[l])
                     Rb.append(kk.rotations[l])
                     sb.append(self.semi[self.l_off[src] + l])
-            cb = np.array(cb)
-            B = pair_barrier(
+            cb_all = np.array(cb)
+            bar = pair_barrier(
                 k_i.centers[m_idx],
                 k_i.rotations[m_idx],
                 self.semi[self.l_off[i] + m_idx],
-                cb,
+                cb_all,
                 np.array(Rb),
                 np.array(sb),
             )
             B = pair_log_factors(
-                B,
+                bar,
                 np.array([r[3] for r in rows]),
                 k_i.centers[m_idx],
-                cb,
+                cb_all,
                 self.rho[self.l_off[i] + m_idx] + np.array([np.max(x) for x in sb]),
                 np.array([r[4] for r in rows]),
             )
@@ -737,7 +741,7 @@ class TeamController:
             d_self += 2.0 * gm / m_val
         else:
             ln_beta = _NEG_INF
-        for j in np.flatnonzero(self.must[i]):
+        for j in np.flatnonzero(self.must[i]).tolist():
             if j not in kin_j:
                 ln_beta = _NEG_INF  # a must-stay neighbour out of range: connectivity lost
                 continue

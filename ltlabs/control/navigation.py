@@ -22,7 +22,7 @@ import numpy as np
 
 
 def navigation(
-    gamma: np.ndarray, beta: np.ndarray, *, k: float, rho: float, E0: float
+    gamma: np.ndarray, beta: np.ndarray, *, k: float, rho: float, E0: float | np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """φ_i and its partial derivatives ∂φ/∂γ, ∂φ/∂β (vectorised over agents).
 

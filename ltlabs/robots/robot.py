@@ -40,7 +40,7 @@ def _lapack():
     return _LAPACK
 
 
-_LAPACK = None
+_LAPACK: tuple | None = None
 
 
 class Kinematics(NamedTuple):
