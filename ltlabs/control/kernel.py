@@ -4,8 +4,8 @@ The same law as the numpy reference (``TeamController.evaluate_reference``), in 
 steps, each a small ``@njit`` function:
 
 1. ``team_kinematics_into`` (:mod:`ltlabs.robots.compiled`): link frames and Jacobians;
-2. :func:`base_positions`, :func:`sense`: p_Bi and the agent pairs within d_con_ij (all pairs:
-   N(N−1)/2 distance tests cost less than a k-d tree query below a few hundred agents);
+2. :func:`base_positions`, :func:`sense`: p_Bi and the agent pairs within d_con_ij (sort and
+   sweep along x: the pairs closer than the largest d_con in x are tested);
 3. :func:`near_rows`: the acting pair factors (link pairs of sensed agents, own monitored pairs,
    link–region pairs closer than their activation distance), gathered as barrier rows;
 4. the barrier Δ of every row with its pose gradients (the geometry layer's ``pair_barrier``:
@@ -31,6 +31,8 @@ from ltlabs.geometry.compiled import barrier_row_2d, barrier_row_3d
 from ltlabs.robots.compiled import team_kinematics_into
 
 NEG_INF = -np.inf
+#: teams above this many agents find their sensed pairs by sort and sweep (:func:`sense`)
+SWEEP_AGENTS = 32
 
 
 # ---------------------------------------------------------------------------- saturations
@@ -63,17 +65,50 @@ def base_positions(q_all, q_off, base0, base):
 
 @njit(cache=True)
 def sense(base, ap_i, ap_j, ap_dcon2, sensed):
-    """Indices (dense order i < j) of the agent pairs within d_con_ij into ``sensed``; count."""
+    """Indices (dense order i < j, ascending) of the agent pairs within d_con_ij into ``sensed``;
+    their count.
+
+    Sort and sweep along the horizontal axis (x or y) of the larger spread of the bases: only
+    pairs closer than the largest d_con_ij along it are tested, O(N log N + N·neighbours) for
+    teams spread over more than d_con instead of all N(N−1)/2 pairs (above :data:`SWEEP_AGENTS`
+    agents; measured on the swap scenarios, same minutes: 24 agents 2.2 µs all pairs, 3.4 µs
+    sweep; 100 agents 26.7 µs all pairs, 16.1 µs sweep). The dense index of pair (i, j), i < j, is
+    i N − i(i+1)/2 + j − i − 1 (``ap_i``, ``ap_j`` are ``np.triu_indices(N, 1)``)."""
+    N, d = base.shape
+    if N <= SWEEP_AGENTS:  # every pair: fewer operations than sorting for small teams
+        S = 0
+        for p in range(len(ap_i)):
+            e2 = 0.0
+            for k in range(d):
+                x = base[ap_i[p], k] - base[ap_j[p], k]
+                e2 += x * x
+            if e2 <= ap_dcon2[p]:
+                sensed[S] = p
+                S += 1
+        return S
+    reach = np.sqrt(np.max(ap_dcon2))
+    spread_x = np.max(base[:, 0]) - np.min(base[:, 0])
+    spread_y = np.max(base[:, 1]) - np.min(base[:, 1])
+    axis = 0 if spread_x >= spread_y else 1
+    order = np.argsort(base[:, axis])
     S = 0
-    d = base.shape[1]
-    for p in range(len(ap_i)):
-        e2 = 0.0
-        for k in range(d):
-            x = base[ap_i[p], k] - base[ap_j[p], k]
-            e2 += x * x
-        if e2 <= ap_dcon2[p]:
-            sensed[S] = p
-            S += 1
+    for a in range(N):
+        u = order[a]
+        xu = base[u, axis]
+        for b in range(a + 1, N):
+            w = order[b]
+            if base[w, axis] - xu > reach:
+                break
+            i, j = (u, w) if u < w else (w, u)
+            p = i * N - (i * (i + 1)) // 2 + j - i - 1
+            e2 = 0.0
+            for k in range(d):
+                x = base[i, k] - base[j, k]
+                e2 += x * x
+            if e2 <= ap_dcon2[p]:
+                sensed[S] = p
+                S += 1
+    sensed[:S].sort()
     return S
 
 
