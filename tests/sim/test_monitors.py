@@ -233,3 +233,38 @@ def test_model_manipulability_and_kinetic_energy_are_pinocchios(kind, dim):
         want_kin.append(pin.computeKineticEnergy(robot.model, robot.model.createData(), q, v))
     np.testing.assert_allclose(model_manipulability(robot, Q), want_det, rtol=1e-10, atol=1e-12)
     np.testing.assert_allclose(kinetic_energies(robot, Q, dQ), want_kin, rtol=1e-12)
+
+
+def test_batch_check_sees_a_staying_agent_leave_its_region(paper_mission):
+    """a2 should stay in pi2 (the monitors' round: source = target) and drifts out of its
+    Definition-1 disc (‖p_B − c‖ ≤ r − d̄_B = 3 m): the batch ends where the sample loop first
+    reports "stay in region". The controller's round moves a2 (no stay factor in β), so β stays
+    positive and only the stay condition can end the batch."""
+    stay_src = {"a1": "pi1", "a2": "pi2", "a3": "pi1"}
+    stay_tgt = {"a1": "pi2", "a2": "pi2", "a3": "pi3"}
+    ctrl = TeamController(build_team(paper_mission))
+    ctrl.set_round(None, SRC, TGT)
+    joints = (0.785398, 0.0, -2.356194)
+    rows = []
+    for x in np.linspace(3.5, 2.5, 20):  # a2 from 2.5 m to 3.5 m left of pi2's centre (6, -4)
+        bases = (START[0], (x, -4.0), START[2])
+        q = [r.q_from(b, (j,)) for r, b, j in zip(ctrl.robots, bases, joints, strict=True)]
+        ev = ctrl.evaluate(q, [np.zeros(3)] * 3, np.zeros(3))
+        rows.append((ev.centers, ev.rotations, ev.base, ev.beta, ev.manipulability))
+    arrays = [np.array(x) for x in zip(*rows, strict=True)]
+    assert np.all(arrays[3] > 0.0)
+    ts, V = np.linspace(0.0, 1.0, 20), np.full(20, 10.0)
+    monitors = []
+    for _ in range(2):
+        mon = Monitor(ctrl)
+        mon.new_round(SRC, TGT)
+        mon.set_stays(stay_src, stay_tgt)
+        monitors.append(mon)
+    loop, batch = monitors
+    for k in range(20):
+        want = loop.check(ts[k], *(a[k] for a in arrays), V[k]).violation
+        if want is not None:
+            break
+    assert want is not None and want.guarantee == "stay in region" and want.agent == "a2"
+    got = batch.check_samples(ts, *arrays, V)
+    assert got.end == k > 0 and got.violation == want
