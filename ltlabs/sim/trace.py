@@ -150,6 +150,11 @@ class Trace:
         path = Path(path)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
         try:
+            # mkstemp makes the file 0600: give it the mode a plain open() would (0666 − umask),
+            # like the report's other files
+            umask = os.umask(0)
+            os.umask(umask)
+            os.fchmod(fd, 0o666 & ~umask)
             with os.fdopen(fd, "wb") as f:
                 np.savez_compressed(f, **arrays)
                 f.flush()

@@ -79,3 +79,7 @@ def test_interrupted_save_leaves_the_previous_trace_whole(tmp_path, monkeypatch)
     np.testing.assert_array_equal(back.t, t)
     assert back.events[0].kind == "stall"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["trace.npz"]
+    # the saved trace is as readable as a file open() writes (mkstemp alone would make it 0600)
+    plain = tmp_path / "plain"
+    plain.write_bytes(b"")
+    assert (path.stat().st_mode & 0o777) == (plain.stat().st_mode & 0o777)
