@@ -128,3 +128,28 @@ def test_agents_arrive_deeper_only_before_a_round_they_stay_in():
     assert run.in_target("a1", targets)
     run.staying_next = set()
     assert run.in_target("a1", targets)
+
+
+def test_monitor_flags_a_staying_agent_outside_its_region():
+    """The batched per-sample check reports `stay in region` at the first sample where the
+    staying agent's base is beyond r − d̄_B, from the samples' geometry: the controller's stay
+    factor is removed here (β_a1 stays > 0 outside), so no other check flags those samples."""
+    run = Execution(parse_mission(_spec(0.0, 0), source="stay"))
+    run.start_round({"a1": "home", "a2": "west"}, {"a1": "home", "a2": "north"})
+    assert [s[0] for s in run.monitor.stays] == [0]
+    run.ctrl._set_stays(None, None, None)  # the controller without the factor
+    run.ctrl.kernel.set_round()
+    zero = [np.zeros(x.size) for x in run.q]
+    samples = []
+    for x in (1.9, 1.99, 2.01, 2.1):  # a1's base; the limit is 2 m
+        q = [qi.copy() for qi in run.q]
+        q[0][0] = x
+        ev = run.ctrl.evaluate(q, zero, np.zeros(2))
+        man = [r.manipulability(qi)[0] for r, qi in zip(run.team.robots, q, strict=True)]
+        samples.append((ev.centers, ev.rotations, ev.base, ev.beta, man))
+    ts = np.array([0.0, 0.05, 0.1, 0.15])
+    cols = [np.array([s[k] for s in samples]) for k in range(5)]
+    chk = run.monitor.check_samples(ts, *cols, np.zeros(4))
+    assert chk.violation is not None and chk.violation.guarantee == "stay in region"
+    assert chk.violation.agent == "a1" and chk.violation.time == pytest.approx(0.1)
+    assert np.all(cols[3] > 0.0)  # β > 0 at every sample: only the stay check saw it
