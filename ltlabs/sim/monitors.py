@@ -177,14 +177,6 @@ class Monitor:
                 )
         return None
 
-    def _stay_screen(self, base):
-        """Per sample (base (T, N, d)): a staying agent outside its region's Definition-1 disc
-        (:meth:`stay_violation`'s condition)."""
-        bad = np.zeros(len(base), bool)
-        for i, c, R, _name in self.stays:
-            bad |= np.linalg.norm(base[:, i] - c, axis=-1) > R
-        return bad
-
     def check_samples(self, ts, centers, rotations, base, beta, manip, V) -> SamplesCheck:
         """:meth:`check` of every sample of a round at once (arrays with a leading axis of T
         samples), with the same conditions: the first sample that breaks any of them ends the
@@ -202,7 +194,6 @@ class Monitor:
         lb, bad, known = self._link_pair_screen(centers, rotations, base)
         bad |= self._region_screen(centers, rotations)
         bad |= self._agent_screen(base, beta, manip, V)
-        bad |= self._stay_screen(base)
         margins = self._connectivity_margins(base)
         if margins.size:
             bad |= np.any(margins < 0.0, axis=1)
