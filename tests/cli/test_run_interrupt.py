@@ -43,6 +43,9 @@ def test_ctrl_c_during_run_keeps_a_partial_trace(tmp_path):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        # a shell's background job inherits SIGINT ignored, and Python then keeps it ignored: give
+        # the child the default disposition a terminal's Ctrl-C meets
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     # interrupt once run.log shows simulated time past 0 (the first evaluation may compile the
     # numba kernels for many seconds; an interrupt before the first sample leaves an empty trace)
