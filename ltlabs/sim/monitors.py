@@ -60,6 +60,9 @@ class SampleCheck:
     violation: Violation | None
 
 
+SCREEN_CHUNK = 32  # samples screened at once by Monitor.check_samples
+
+
 @dataclass
 class SamplesCheck:
     """Minima over the samples of :meth:`Monitor.check_samples` up to ``end`` (the first sample
@@ -188,6 +191,24 @@ class Monitor:
         T = len(ts)
         if T == 0:
             return SamplesCheck(np.inf, np.inf, None, -1)
+        # the screens hold (samples, link pairs, d) arrays: in chunks, so memory does not grow
+        # with the round's length (100 paper agents, 19,800 pairs: 262 MB for 200 samples at
+        # once), and a violation ends the screening at its chunk
+        best, margin = np.inf, np.inf
+        for a in range(0, T, SCREEN_CHUNK):
+            b = min(T, a + SCREEN_CHUNK)
+            part = self._check_chunk(
+                ts[a:b], centers[a:b], rotations[a:b], base[a:b], beta[a:b], manip[a:b], V[a:b]
+            )
+            best = min(best, part.min_clearance)
+            margin = min(margin, part.min_connectivity_margin)
+            if part.violation is not None:
+                return SamplesCheck(best, margin, part.violation, a + part.end)
+        return SamplesCheck(best, margin, None, T - 1)
+
+    def _check_chunk(self, ts, centers, rotations, base, beta, manip, V) -> SamplesCheck:
+        """:meth:`check_samples` on consecutive samples (one chunk), ``prev_V`` carried over."""
+        T = len(ts)
         centers, rotations = np.asarray(centers, float), np.asarray(rotations, float)
         base, beta = np.asarray(base, float), np.asarray(beta, float)
         manip, V = np.asarray(manip, float), np.asarray(V, float)

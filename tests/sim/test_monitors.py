@@ -175,10 +175,17 @@ def _coal_min_clearance(ctrl, mon, centers, rotations):
         (((-2.0, -3.0), (2.0, -3.5), (-5.0, -5.5)), (0.785398, 0.0, -2.356194), 1.0, "lyapunov"),
     ],
 )
-def test_batch_check_agrees_with_the_sample_loop(paper_mission, to, joints, V_step, guarantee):
+@pytest.mark.parametrize("chunk", [32, 4])
+def test_batch_check_agrees_with_the_sample_loop(
+    paper_mission, to, joints, V_step, guarantee, chunk, monkeypatch
+):
     """Monitor.check_samples ends at the sample where Monitor.check first reports a violation,
     with the same violation, and its minima are those of the samples up to there: the
-    clearance equal to coal's over every pair and sample (brute force)."""
+    clearance equal to coal's over every pair and sample (brute force). With chunks of 4 of the
+    25 samples the violation lies in a later chunk than the first."""
+    from ltlabs.sim import monitors
+
+    monkeypatch.setattr(monitors, "SCREEN_CHUNK", chunk)
     ctrl, arrays = _samples(paper_mission, START, to, joints, 25)
     ts = np.linspace(0.0, 2.4, 25)
     V = 100.0 + V_step * np.arange(25)
