@@ -56,6 +56,7 @@ LN_BETA_MIN = np.log(1e-200)
 # would be 0 (β_i = 0), and its gradient, ≈ 1/depth, sets the input at that round's start
 # (docs/robustness.md: ε/100 gave peaks of 2.5·10⁵ N).
 STAY_DEPTH = 0.1
+ROOT_TOL = 1e-9  # m: the arrival event's root is found to rounding, a base there counts as in
 
 
 def schedule(mission, plan) -> list[tuple[str, dict[str, tuple[str, str]]]]:
@@ -248,6 +249,7 @@ class Execution:
         self.index_offset = 0  # schedule indices of a replanned rest continue after the old ones
         self.staying_next: set[str] = set()  # agents arriving STAY_DEPTH·ε inside
         self.current = None  # (ode, RoundRecord) of the attempt being integrated
+        self.stay_reported: set[tuple[int, str]] = set()  # (round, agent) "stay unguaranteed"
 
     def trace(self, wall: float) -> Trace:
         tr = self.recorder.trace(self.mission, self.c_true, self.records, self.violation, wall)
@@ -360,7 +362,11 @@ class Execution:
     def in_target(self, a, targets) -> bool:
         """Arrived (:meth:`arrival_depth` inside the target's Definition-1 disc, to 1e-9 m: the
         arrival event's root is found to rounding)."""
-        return self.target_distance(a, targets) <= 1e-9 - self.arrival_depth(a)
+        return self.target_distance(a, targets) <= ROOT_TOL - self.arrival_depth(a)
+
+    def in_region(self, a, region) -> bool:
+        """Definition 1 for agent a in ``region`` (to the arrival event's rounding)."""
+        return self.target_distance(a, {a: region}) <= ROOT_TOL
 
     def all_arrived(self, targets) -> bool:
         return all(self.in_target(a, targets) for a in self.names)
@@ -380,8 +386,23 @@ class Execution:
         q_now = dict(zip(self.names, self.q, strict=True))
         goals = goal_configurations(self.team, q_now, targets, gains=self.ctrl.gains)
         goals = {a: (goals[a] if a == mover else np.array(q_now[a])) for a in self.names}
+        self.set_round(goals, sources, targets, q_now)
+
+    def set_round(self, goals, sources, targets, q_now):
+        """The controller's and the monitors' round constants (each decides from ``q_now``
+        which staying agents get their stay guaranteed); a staying agent without it is an event."""
         self.ctrl.set_round(goals, sources, targets, q_now)
-        self.monitor.new_round(sources, targets)
+        self.monitor.new_round(sources, targets, q_now)
+        for a in self.ctrl.stay_dropped:
+            if (len(self.records), a) in self.stay_reported:
+                continue  # an attempt of the same round: said once
+            self.stay_reported.add((len(self.records), a))
+            self.event(
+                "stay unguaranteed",
+                f"{a} starts the round on the edge of {sources[a]}'s Definition-1 disc: no "
+                "stay factor, its staying in the region is not guaranteed",
+                (a,),
+            )
 
     def give_up(self, rr, why="replanning off"):
         """A stalled round that is not replanned ends the run like a timeout."""
@@ -405,9 +426,7 @@ class Execution:
         # an agent in transit counts as still in the round's source region (where it came from)
         current = {}
         for a in names:
-            inside = [
-                r.name for r in self.mission.regions if self.target_distance(a, {a: r.name}) <= 0.0
-            ]
+            inside = [r.name for r in self.mission.regions if self.in_region(a, r.name)]
             current[a] = inside[0] if inside else rr.sources[a]
         for a in names:
             if hist[a][-1] != current[a]:
@@ -466,20 +485,14 @@ class Execution:
         seed = self.sim.seed + GOAL_SEED_STRIDE * seed_offset
         near = q_now
         if seed_offset:
-            pending = [a for a in self.names if not self.in_target(a, targets)]
+            # new anchors only for the agents outside their target's Definition-1 disc: one that
+            # is inside but short of its arrival depth keeps its goal (a random anchor sent a
+            # staying agent across its region into its stay factor's edge, 10⁷ N)
+            pending = [a for a in self.names if not self.in_region(a, targets[a])]
             rng = np.random.default_rng(seed)
             near = retry_anchor(self.team, q_now, targets, rng, pending)
         goals = goal_configurations(self.team, near, targets, gains=self.ctrl.gains, seed=seed)
-        self.ctrl.set_round(goals, sources, targets, q_now)
-        self.monitor.new_round(sources, targets)
-        if not seed_offset:
-            for a in self.ctrl.stay_dropped:
-                self.event(
-                    "stay unguaranteed",
-                    f"{a} starts the round on the edge of {sources[a]}'s Definition-1 disc: no "
-                    "stay factor, its staying in the region is not guaranteed",
-                    (a,),
-                )
+        self.set_round(goals, sources, targets, q_now)
 
     def arrival_event(self, targets, movers=None):
         """max_i (‖p_B − p_k'‖ − (r_k' − d̄_B − δ_i)) over ``movers`` (all agents by default),

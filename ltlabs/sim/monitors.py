@@ -133,8 +133,9 @@ class Monitor:
             if i > j and not controller.must[j, i]
         ]
 
-    def new_round(self, sources, targets):
-        """Call after ``controller.set_round`` for the same round."""
+    def new_round(self, sources, targets, q_start=None):
+        """Call after ``controller.set_round`` for the same round; ``q_start`` ({agent: q}) is
+        where the round starts (the stay check's exemptions, :meth:`set_stays`)."""
         c_ = self.c
         self.prev_V = None
         regs = self.m.region_names
@@ -153,19 +154,25 @@ class Monitor:
             (int(a), int(k)): b for a, k, b in zip(c_.reg_link, c_.reg_k, c_.reg_bar, strict=True)
         }
         self.reg_bar = np.array([bars[(int(a), int(k))] for a, k in zip(links, ks, strict=True)])
-        self.set_stays(sources, targets)
+        self.set_stays(sources, targets, q_start)
 
-    def set_stays(self, sources, targets):
-        """The staying agents of the round (source = target) whose stay the controller
-        guarantees (not those it lists in ``stay_dropped``), with their region's centre and
-        Definition-1 radius r_k − d̄_B, from the mission."""
-        dropped = set(getattr(self.c, "stay_dropped", ()))
-        self.stays = [
-            (i, np.asarray(reg.center, float), reg.radius - self.c.d_B[i], reg.name)
-            for i, n in enumerate(self.names)
-            if sources[n] == targets[n] and n not in dropped
-            for reg in [self.m.region(sources[n])]
-        ]
+    def set_stays(self, sources, targets, q_start=None):
+        """The staying agents of the round (source = target) with their region's centre and
+        Definition-1 radius r_k − d̄_B, from the mission. An agent whose base (robot model's
+        forward kinematics of ``q_start``) starts the round on or beyond that radius is not
+        checked: the paper's argument needs β_i > 0 at the start, and no stay factor is positive
+        there (the controller drops it too; the run records a "stay unguaranteed" event)."""
+        self.stays = []
+        for i, n in enumerate(self.names):
+            if sources[n] != targets[n]:
+                continue
+            reg = self.m.region(sources[n])
+            centre, R = np.asarray(reg.center, float), reg.radius - self.c.d_B[i]
+            if q_start is not None:
+                p = self.c.robots[i].base_position(np.asarray(q_start[n], float))
+                if not (R > 0.0 and float(np.linalg.norm(p - centre)) < R):
+                    continue
+            self.stays.append((i, centre, R, reg.name))
 
     def stay_violation(self, t, base) -> Violation | None:
         """The first staying agent outside its region's Definition-1 disc at this sample."""

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
+import secrets
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -148,13 +148,11 @@ class Trace:
             arrays[f"dq__{name}"] = self.dq[name]
             arrays[f"tau__{name}"] = self.tau[name]
         path = Path(path)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        # a fresh name beside the target; os.open applies the umask to 0666 as open() does
+        # (mkstemp would make it 0600; changing the process's umask is not thread-safe)
+        tmp = str(path.parent / f".{path.name}.{secrets.token_hex(8)}.tmp")
+        fd = os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666)
         try:
-            # mkstemp makes the file 0600: give it the mode a plain open() would (0666 − umask),
-            # like the report's other files
-            umask = os.umask(0)
-            os.umask(umask)
-            os.fchmod(fd, 0o666 & ~umask)
             with os.fdopen(fd, "wb") as f:
                 np.savez_compressed(f, **arrays)
                 f.flush()

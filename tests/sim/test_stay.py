@@ -99,6 +99,17 @@ def test_stay_factor_dropped_for_an_agent_starting_on_the_edge():
     assert run.ctrl.stay_dropped == ["a1"] and run.ctrl.stay_agent.size == 0
     assert [e.kind for e in run.events] == ["stay unguaranteed"]
     assert run.monitor.stays == []
+    # the monitor decides from the start configuration alone, not from the controller's list
+    from ltlabs.sim.monitors import Monitor
+
+    run.ctrl.stay_dropped = []
+    mon = Monitor(run.ctrl)
+    mon.new_round(
+        {"a1": "home", "a2": "west"},
+        {"a1": "home", "a2": "north"},
+        dict(zip(run.names, run.q, strict=True)),
+    )
+    assert mon.stays == []
     # strictly inside: the factor applies and the monitor checks the stay
     spec["agents"]["a1"]["start"]["base"] = [1.99, 0.0]
     run = Execution(parse_mission(spec, source="stay"))
@@ -128,6 +139,18 @@ def test_agents_arrive_deeper_only_before_a_round_they_stay_in():
     assert run.in_target("a1", targets)
     run.staying_next = set()
     assert run.in_target("a1", targets)
+    # a1 ε/20 inside its Definition-1 disc (radius 2 m): short of the stay depth ε/10
+    i = run.names.index("a1")
+    run.q[i] = run.team.robots[i].q_from((2.0 - eps / 20.0, 0.0), (0.0,))
+    assert run.in_region("a1", "home")
+    assert run.in_target("a1", targets)  # arrived: a1 does not stay next
+    run.staying_next = {"a1"}
+    assert not run.in_target("a1", targets)  # not yet: it stays next, it goes ε/10 in
+    # the arrival event's sign agrees (> 0: not arrived, < 0: arrived)
+    y = np.concatenate([*run.q, *run.dq, run.c_hat])
+    assert run.arrival_event(targets, ["a1"])(0.0, y) > 0.0
+    run.staying_next = set()
+    assert run.arrival_event(targets, ["a1"])(0.0, y) < 0.0
 
 
 def test_monitor_flags_a_staying_agent_outside_its_region():
