@@ -201,8 +201,8 @@ def round_segments(trace: Trace) -> list[tuple[int, np.ndarray]]:
     return [(int(r[idx[0]]), idx) for idx in np.split(np.arange(r.size), cuts)]
 
 
-#: Events drawn on the time plots, with their colours; the others (``"lyapunov unchecked"``)
-#: concern the whole run and are listed in the table only.
+#: Events drawn on the time plots, with their colours; the others (``"lyapunov unchecked"``,
+#: ``"stay unguaranteed"``) are about a whole run or round and are listed in the table only.
 EVENT_COLORS = {
     "stall": "crimson",
     "retry": "darkorange",

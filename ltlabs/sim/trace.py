@@ -68,8 +68,10 @@ class Event:
     """Something that happened during the run besides the plan's own rounds: ``kind`` is
     ``"stall"`` (a round stopped progressing), ``"retry"`` (new goal configurations in the same
     target regions), ``"replan"`` (a new plan from the current regions), ``"recovered"``,
-    ``"interrupt"`` (Ctrl-C: the trace ends here) or ``"lyapunov unchecked"`` (the run leaves
-    the assumptions of the paper's V argument, V is only recorded)."""
+    ``"interrupt"`` (Ctrl-C: the trace ends here), ``"lyapunov unchecked"`` (the run leaves
+    the assumptions of the paper's V argument, V is only recorded) or ``"stay unguaranteed"``
+    (a staying agent starts its round on its region's Definition-1 edge: no stay factor, its
+    stay is neither guaranteed nor monitored in that round)."""
 
     kind: str
     time: float
