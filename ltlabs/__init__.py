@@ -17,9 +17,7 @@ cheap)::
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
-
+from ltlabs._lazy import lazy_attributes
 from ltlabs.errors import (
     GuaranteeViolation,
     InfeasibleError,
@@ -55,13 +53,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> Any:
-    if name not in _FACADE:
-        raise AttributeError(f"module 'ltlabs' has no attribute {name!r}")
-    value = getattr(importlib.import_module(_FACADE[name]), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_FACADE})
+__getattr__, __dir__ = lazy_attributes(__name__, _FACADE)

@@ -9,8 +9,9 @@ matplotlib nor the animation module, which ``ltlabs run --no-animation`` never l
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from ltlabs._lazy import lazy_attributes
 
 if TYPE_CHECKING:
     from ltlabs.report.animation import frame_indices, write_animation
@@ -65,13 +66,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> Any:
-    if name not in _NAMES:
-        raise AttributeError(f"module 'ltlabs.report' has no attribute {name!r}")
-    value = getattr(importlib.import_module(_NAMES[name]), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_NAMES})
+__getattr__, __dir__ = lazy_attributes(__name__, _NAMES)

@@ -7,10 +7,11 @@ integrator (scipy.integrate), the controller or numba.
 
 from __future__ import annotations
 
-import importlib
 import sys
 import types
 from typing import TYPE_CHECKING, Any
+
+from ltlabs._lazy import lazy_attributes
 
 if TYPE_CHECKING:
     from ltlabs.robots.team import Team, build_team
@@ -48,12 +49,7 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> Any:
-    if name not in _NAMES:
-        raise AttributeError(f"module 'ltlabs.sim' has no attribute {name!r}")
-    value = getattr(importlib.import_module(_NAMES[name]), name)
-    globals()[name] = value
-    return value
+__getattr__, __dir__ = lazy_attributes(__name__, _NAMES)
 
 
 class _Package(types.ModuleType):
@@ -68,7 +64,3 @@ class _Package(types.ModuleType):
 
 
 sys.modules[__name__].__class__ = _Package
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_NAMES})
