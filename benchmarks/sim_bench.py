@@ -14,12 +14,14 @@ real-time factors simulated / wall and simulated / CPU (the CPU figure moves les
 of a shared machine) and status. Targets (issue 7): paper team ≤ 100 µs per RHS; 24 paper agents
 ≥ 10× real time; 100 paper agents ≥ 1×; every robot kind ≥ 2× on a two-agent swap.
 
-    .venv/bin/python benchmarks/sim_bench.py [--quick] [--only NAME] [--method M] [--rhs]
+    .venv/bin/python benchmarks/sim_bench.py [--quick] [--only NAME] [--method M] [--rhs] [--aba]
 
 ``--quick``: the paper spec, the 2-agent swaps of every kind with one round, 24 agents with one
 round (no 100-agent run). ``--only``: run the scenarios whose name contains NAME. ``--rhs``:
 instead of running, the CPU µs of one right-hand side (compiled kernel, plant, ABA) at each
-scenario's start state, next to the numpy reference controller evaluation alone.
+scenario's start state, next to the numpy reference controller evaluation alone. ``--aba``:
+interleaved in one process, the team's forward dynamics as one Pinocchio call per agent against
+the team model's call (``ltlabs/robots/team_model.py``), alone and inside the RHS.
 """
 
 from __future__ import annotations
@@ -202,6 +204,65 @@ def rhs_cost(name, mission, plan, repeats=1000):
     print(f"{name:<16} {team.N:>3}  RHS {kernel:>9.1f} µs   numpy controller alone {ref:>9.1f} µs")
 
 
+def aba_ab(name, mission, plan, blocks=15):
+    """Interleaved A/B in one process (CPU µs, median of ``blocks`` alternating blocks): the
+    forward dynamics as one ``pin.aba`` per agent (the loop ``TeamODE`` had before the team
+    model) against the team model's call (``Team.dynamics``), and the whole right-hand side with
+    each, at the start state of the first round."""
+    import numpy as np
+    import pinocchio as pin
+
+    from ltlabs.control import TeamController
+    from ltlabs.sim.dynamics import TeamODE
+
+    team = build_team(mission)
+    ctrl = TeamController(team)
+    rnd = plan.rounds()[0]
+    ctrl.set_round(None, {a: v[0] for a, v in rnd.items()}, {a: v[1] for a, v in rnd.items()})
+    q = np.concatenate(team.start_configurations())
+    v = np.random.default_rng(0).normal(scale=0.1, size=q.size)
+    y = np.concatenate([q, v, np.zeros(team.N)])
+    nq = team.nq
+    per_agent = [
+        (r.model, r.data, slice(int(a), int(b)))
+        for r, a, b in zip(team.robots, team.q_off[:-1], team.q_off[1:], strict=True)
+    ]
+
+    class PerAgent:
+        def __init__(self):
+            self.out = np.empty(nq)
+
+        def forward_dynamics(self, qq, vv, tau):
+            for model, data, sl in per_agent:
+                self.out[sl] = pin.aba(model, data, qq[sl], vv[sl], tau[sl])
+            return self.out
+
+    loop = PerAgent()
+    before = TeamODE(ctrl, np.zeros(team.N))
+    before._team_dynamics = loop
+    after = TeamODE(ctrl, np.zeros(team.N))
+    tau = np.random.default_rng(1).normal(size=nq)
+    qv = (y[:nq], y[nq : 2 * nq], tau)
+    cases = {
+        "ABA per agent": lambda: loop.forward_dynamics(*qv),
+        "team ABA": lambda: team.dynamics.forward_dynamics(*qv),
+        "RHS per-agent ABA": lambda: before(0.0, y),
+        "RHS team ABA": lambda: after(0.0, y),
+    }
+    n = max(50, 40000 // max(team.N, 1))
+    times = {k: [] for k in cases}
+    for f in cases.values():
+        f()
+    for _ in range(blocks):
+        for k, f in cases.items():
+            t = time.process_time()
+            for _ in range(n):
+                f()
+            times[k].append((time.process_time() - t) / n * 1e6)
+    shown = "   ".join(f"{k} {sorted(x)[len(x) // 2]:.1f} µs" for k, x in times.items())
+    print(f"{name:<16} {team.N:>3}  {shown}", flush=True)
+
+
 def scenarios(quick: bool):
     """(name, thunk returning (mission, plan)) in the order they run."""
     r = 1 if quick else 2
@@ -234,7 +295,20 @@ def main(argv=None):
         action="store_true",
         help="per-RHS CPU µs at the start state (kernel) against the numpy controller",
     )
+    ap.add_argument(
+        "--aba",
+        action="store_true",
+        help="interleaved A/B: per-agent ABA calls against the team model's (and the RHS)",
+    )
     args = ap.parse_args(argv)
+    if args.aba:
+        for name, make in scenarios(args.quick):
+            if args.only and args.only not in name:
+                continue
+            made = make()
+            if made:
+                aba_ab(name, *made)
+        return 0
     if args.rhs:
         for name, make in scenarios(args.quick):
             if args.only and args.only not in name:
