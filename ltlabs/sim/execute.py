@@ -7,7 +7,8 @@ the next (the paper's remark: the Lyapunov argument covers one transition; the m
 each round separately).
 
 Per round: goal configurations (:mod:`ltlabs.sim.goals`), then ``solve_ivp`` with three terminal
-conditions: ``arrived`` (every agent satisfies Definition 1, ‖p_B − p_k'‖ ≤ r_k' − d̄_B),
+conditions: ``arrived`` (every agent satisfies Definition 1, ‖p_B − p_k'‖ ≤ r_k' − d̄_B, one
+that stays in its region next round ``STAY_DEPTH``·ε inside that),
 ``guarantee`` (some β_i ≤ 1e-200, i.e. the controller left its domain) and the time limit
 ``max_time_per_round``. Samples every ``sample_dt`` of the dense output (plus the event) are
 checked by :class:`ltlabs.sim.monitors.Monitor`; the first violation ends the run.
@@ -33,7 +34,7 @@ from ltlabs.robots.team import build_team
 from ltlabs.sim.dynamics import TeamODE, accepting
 from ltlabs.sim.goals import goal_configurations
 from ltlabs.sim.integrator import choose_method
-from ltlabs.sim.monitors import Monitor
+from ltlabs.sim.monitors import Monitor, kinetic_energies, model_manipulability
 from ltlabs.sim.perturbation import Perturbation, lyapunov_applies
 from ltlabs.sim.recovery import (
     GOAL_SEED_STRIDE,
@@ -47,6 +48,14 @@ from ltlabs.sim.recovery import (
 from ltlabs.sim.trace import Event, RoundRecord, Trace, Violation
 
 LN_BETA_MIN = np.log(1e-200)
+# An agent that stays in its region in the next round (source = target there) arrives only
+# STAY_DEPTH·ε inside its target's Definition-1 disc, ‖p_B − p_k'‖ ≤ r_k' − d̄_B − STAY_DEPTH·ε
+# (goals lie ε inside, so it is reached); the others on the disc itself (Definition 1, the
+# paper's round end). The staying round then starts with the agent's stay factor
+# (ltlabs.control.controller, β_i,stay ≈ 2 STAY_DEPTH·ε / (r − d̄_B)) away from 0: on the edge it
+# would be 0 (β_i = 0), and its gradient, ≈ 1/depth, sets the input at that round's start
+# (docs/robustness.md: ε/100 gave peaks of 2.5·10⁵ N).
+STAY_DEPTH = 0.1
 
 
 def schedule(mission, plan) -> list[tuple[str, dict[str, tuple[str, str]]]]:
@@ -59,18 +68,41 @@ def schedule(mission, plan) -> list[tuple[str, dict[str, tuple[str, str]]]]:
     return out
 
 
-def lyapunov(ctrl, q, dq, c_hat, c_true, phi):
+def staying_next(rest, names) -> set[str]:
+    """The agents that stay in their region (source = target) in the first round of ``rest``
+    (schedule entries) in which some agent moves."""
+    for _phase, moves in rest:
+        if any(moves[a][0] != moves[a][1] for a in names):
+            return {a for a in names if moves[a][0] == moves[a][1]}
+    return set()
+
+
+def lyapunov(ctrl, q, dq, c_hat, c_true, phi) -> float:
     """V = Σ φ_i + ½ q̇_iᵀ M_i q̇_i + c̃_i² / (2σ_i) (paper, proof of the theorem).
 
     With σ = 0 (no adaptation, ĉ constant) the last term is dropped: V is then only recorded,
     the paper's argument does not cover that case (:func:`lyapunov_applies`)."""
-    kin = sum(
-        0.5 * float(v @ r.mass_matrix(qi) @ v) for r, qi, v in zip(ctrl.robots, q, dq, strict=True)
+    V = lyapunov_samples(
+        ctrl,
+        [np.asarray(x, float)[None] for x in q],
+        [np.asarray(x, float)[None] for x in dq],
+        np.asarray(c_hat, float)[None],
+        c_true,
+        np.asarray(phi, float)[None],
+    )
+    return float(V[0])
+
+
+def lyapunov_samples(ctrl, q, dq, c_hat, c_true, phi) -> np.ndarray:
+    """:func:`lyapunov` at T samples: ``q``, ``dq`` per agent (T, n_i), ``c_hat`` and ``phi``
+    (T, N); M_i(q_i) from each robot's model."""
+    V = np.sum(phi, axis=1) + sum(
+        kinetic_energies(r, qi, vi) for r, qi, vi in zip(ctrl.robots, q, dq, strict=True)
     )
     if ctrl.gains.sigma <= 0.0:
-        return float(np.sum(phi)) + kin
+        return V
     ct = np.asarray(c_hat) - c_true
-    return float(np.sum(phi)) + kin + float(np.sum(ct * ct)) / (2.0 * ctrl.gains.sigma)
+    return V + np.sum(ct * ct, axis=1) / (2.0 * ctrl.gains.sigma)
 
 
 class _Recorder:
@@ -161,6 +193,7 @@ def execute(
             targets = {a: moves[a][1] for a in run.names}
             if all(sources[a] == targets[a] for a in run.names):
                 continue
+            run.staying_next = staying_next(plan_rounds[k:], run.names)
             rr = run.run_round(index + run.index_offset, len(plan_rounds), phase, sources, targets)
             if rr.status == "stalled":
                 if not replan:
@@ -213,6 +246,7 @@ class Execution:
         self.t = 0.0
         self.replans = 0
         self.index_offset = 0  # schedule indices of a replanned rest continue after the old ones
+        self.staying_next: set[str] = set()  # agents arriving STAY_DEPTH·ε inside
         self.current = None  # (ode, RoundRecord) of the attempt being integrated
 
     def trace(self, wall: float) -> Trace:
@@ -319,8 +353,14 @@ class Execution:
         self.records.append(rr)
         return rr
 
+    def arrival_depth(self, a) -> float:
+        """How far inside its target's Definition-1 disc agent a arrives (``STAY_DEPTH``)."""
+        return STAY_DEPTH * float(self.ctrl.gains.epsilon) if a in self.staying_next else 0.0
+
     def in_target(self, a, targets) -> bool:
-        return self.target_distance(a, targets) <= 0.0
+        """Arrived (:meth:`arrival_depth` inside the target's Definition-1 disc, to 1e-9 m: the
+        arrival event's root is found to rounding)."""
+        return self.target_distance(a, targets) <= 1e-9 - self.arrival_depth(a)
 
     def all_arrived(self, targets) -> bool:
         return all(self.in_target(a, targets) for a in self.names)
@@ -426,18 +466,30 @@ class Execution:
         seed = self.sim.seed + GOAL_SEED_STRIDE * seed_offset
         near = q_now
         if seed_offset:
-            near = retry_anchor(self.team, q_now, targets, np.random.default_rng(seed))
+            pending = [a for a in self.names if not self.in_target(a, targets)]
+            rng = np.random.default_rng(seed)
+            near = retry_anchor(self.team, q_now, targets, rng, pending)
         goals = goal_configurations(self.team, near, targets, gains=self.ctrl.gains, seed=seed)
         self.ctrl.set_round(goals, sources, targets, q_now)
         self.monitor.new_round(sources, targets)
+        if not seed_offset:
+            for a in self.ctrl.stay_dropped:
+                self.event(
+                    "stay unguaranteed",
+                    f"{a} starts the round on the edge of {sources[a]}'s Definition-1 disc: no "
+                    "stay factor, its staying in the region is not guaranteed",
+                    (a,),
+                )
 
     def arrival_event(self, targets, movers=None):
-        """max_i (‖p_B − p_k'‖ − (r_k' − d̄_B)) over ``movers`` (all agents by default): crosses 0
-        downwards when the last of them arrives (Definition 1)."""
+        """max_i (‖p_B − p_k'‖ − (r_k' − d̄_B − δ_i)) over ``movers`` (all agents by default),
+        δ_i = :meth:`arrival_depth`: crosses 0 downwards when the last of them arrives
+        (Definition 1; δ_i inside for an agent that stays next round)."""
         mission, team = self.mission, self.team
         tgt_c = [np.asarray(mission.region(targets[a]).center, float) for a in self.names]
         tgt_r = [
-            mission.region(targets[a]).radius - d for a, d in zip(self.names, team.d_B, strict=True)
+            mission.region(targets[a]).radius - d - self.arrival_depth(a)
+            for a, d in zip(self.names, team.d_B, strict=True)
         ]
         who = [i for i, a in enumerate(self.names) if movers is None or a in movers]
         # p_B of the movers in one array op (evaluated on every step): the robot contract puts
@@ -539,42 +591,58 @@ class Execution:
 
     def check_samples(self, ode, ts, ys, rr):
         """Record and monitor every sample; fill the round's minima and maxima. Returns the
-        state the round ends in (the first violating sample, or the last one)."""
-        N, robots, ctrl = self.team.N, self.team.robots, self.ctrl
-        min_beta = np.full(N, np.inf)
-        max_tau = np.zeros(N)
-        y_end = ys[-1]
-        for t, y in zip(ts, ys, strict=True):
-            qs, dqs, ch = ode.unpack(y)
-            ev = ode.evaluate(y)
-            V = lyapunov(ctrl, qs, dqs, ch, self.c_true, ev.phi)
-            self.recorder.add(t, len(self.records), qs, dqs, ch, ev, V)
-            # det J Jᵀ from the robot model, not the controller's (it caches a constant one)
-            manip = [r.manipulability(x)[0] for r, x in zip(robots, qs, strict=True)]
-            chk = self.monitor.check(t, ev.centers, ev.rotations, ev.base, ev.beta, manip, V)
-            min_beta = np.minimum(min_beta, ev.beta)
-            max_tau = np.maximum(max_tau, [np.linalg.norm(x) for x in ev.tau])
-            rr.min_clearance = min(rr.min_clearance, chk.min_clearance)
-            rr.min_connectivity_margin = min(
-                rr.min_connectivity_margin, chk.min_connectivity_margin
-            )
-            if chk.violation is not None:
-                self.violation = chk.violation
-                rr.t_end = t
-                y_end = y
-                break
+        state the round ends in (the first violating sample, or the last one).
+
+        The controller's evaluation (τ, β, φ, link poses) is per sample; V, det J Jᵀ (from the
+        robot model, not the controller's, which caches a constant one) and every monitor run
+        on all samples at once (:meth:`Monitor.check_samples`)."""
+        names, robots, ctrl = self.names, self.team.robots, self.ctrl
+        evs = [ode.evaluate(y) for y in ys]
+        Y = np.array(ys, float)
+        nq, N, off = ode.nq, ode.N, self.team.q_off
+        q = [Y[:, off[i] : off[i + 1]] for i in range(N)]
+        dq = [Y[:, nq + off[i] : nq + off[i + 1]] for i in range(N)]
+        c_hat = Y[:, 2 * nq : 2 * nq + N]
+        beta = np.array([ev.beta for ev in evs])
+        phi = np.array([ev.phi for ev in evs])
+        V = lyapunov_samples(ctrl, q, dq, c_hat, self.c_true, phi)
+        manip = np.stack([model_manipulability(r, qi) for r, qi in zip(robots, q, strict=True)], 1)
+        chk = self.monitor.check_samples(
+            np.asarray(ts, float),
+            np.array([ev.centers for ev in evs]),
+            np.array([ev.rotations for ev in evs]),
+            np.array([ev.base for ev in evs]),
+            beta,
+            manip,
+            V,
+        )
+        end = chk.end
+        round_index = len(self.records)
+        for k in range(end + 1):
+            qs, dqs, ch = ode.unpack(ys[k])
+            self.recorder.add(ts[k], round_index, qs, dqs, ch, evs[k], float(V[k]))
+        tau = np.array([ev.tau_all for ev in evs[: end + 1]])
+        tau_norm = np.stack(
+            [np.linalg.norm(tau[:, off[i] : off[i + 1]], axis=1) for i in range(N)], axis=1
+        )
+        rr.min_clearance = min(rr.min_clearance, chk.min_clearance)
+        rr.min_connectivity_margin = min(rr.min_connectivity_margin, chk.min_connectivity_margin)
+        if chk.violation is not None:
+            self.violation = chk.violation
+            rr.t_end = ts[end]
         # minima and maxima over every attempt of the round (a retried round has several)
+        min_beta = beta[: end + 1].min(axis=0)
         rr.min_beta = {
-            n: min(rr.min_beta.get(n, np.inf), float(min_beta[i])) for i, n in enumerate(self.names)
+            n: min(rr.min_beta.get(n, np.inf), float(min_beta[i])) for i, n in enumerate(names)
         }
-        max_tau = np.maximum(max_tau, ode.peak_tau)
+        max_tau = np.maximum(tau_norm.max(axis=0), ode.peak_tau)
         rr.max_tau = {
-            n: max(rr.max_tau.get(n, 0.0), float(max_tau[i])) for i, n in enumerate(self.names)
+            n: max(rr.max_tau.get(n, 0.0), float(max_tau[i])) for i, n in enumerate(names)
         }
         rr.tau_saturated = {
-            n: rr.tau_saturated.get(n, 0) + int(ode.saturated[i]) for i, n in enumerate(self.names)
+            n: rr.tau_saturated.get(n, 0) + int(ode.saturated[i]) for i, n in enumerate(names)
         }
-        return y_end
+        return ys[end]
 
     def close_round(self, rr, ode, ended, y_end, targets):
         """The round's status: ``ok``, ``violated`` (a guarantee, or β reached 0) or ``timeout``."""
