@@ -164,14 +164,18 @@ def _dist2(c, a, b, d):
 
 
 @njit(cache=True)
-def near_rows(centers, d, sensed, S, T, R, rows):
+def near_rows(centers, d, sensed, S, T, R, rows, base):
     """Gather the acting pair factors as rows: link a, link b (−1 for a region row), region (−1
     for a link row), Δ̄, activation distance, sum of the bounding radii. Returns (P, n_inter,
-    n_link)."""
+    n_link).
+
+    Link–region pairs are visited through :func:`region_groups` (``R[7]``): per agent the
+    regions near its base p_B (``base``), O(N·nearby regions) instead of every link against
+    every avoided region (100 paper agents: 19,600 pairs an evaluation)."""
     (ap_start, ap_count, inter_a, inter_b, inter_bar, inter_act, inter_rho, inter_act2) = T[0]
     self_a, self_b, self_bar, self_act, self_rho, self_act2 = T[1]
     rho = T[2][0]
-    reg_link, reg_k, reg_center, reg_act2, reg_bar, activation, region_r = R
+    reg_link, reg_k, reg_center, reg_act2, reg_bar, activation, region_r = R[:7]
     row_a, row_b, row_reg, row_bar, row_act, row_rho = rows
     P = 0
     for s in range(S):
@@ -190,16 +194,47 @@ def near_rows(centers, d, sensed, S, T, R, rows):
             row_bar[P], row_act[P], row_rho[P] = self_bar[c], self_act[c], self_rho[c]
             P += 1
     n_link = P
-    for c in range(len(reg_link)):
-        a, k = reg_link[c], reg_k[c]
-        e2 = 0.0
-        for x in range(d):
-            y = centers[a, x] - reg_center[c, x]
-            e2 += y * y
-        if e2 < reg_act2[c]:
-            row_a[P], row_b[P], row_reg[P] = a, -1, k
-            row_bar[P], row_act[P], row_rho[P] = reg_bar[c], activation, rho[a] + region_r[k]
-            P += 1
+    # link–region pairs, grouped by (agent i, region k) in pair order: only the groups of the
+    # regions within the largest group reach of p_Bi along the sorted axis, and of those only
+    # the groups whose bound ‖p_Bi − p_k‖ < d̄_B,i + max activation distance holds (a link
+    # centre is within d̄_B,i of p_Bi, so outside it no pair of the group acts)
+    g_start, g_count, g_reach2, group_of, order, axis_at, region_c, reach, axis = R[7]
+    cand = np.empty(max(len(order), 1), np.int64)
+    for i in range(base.shape[0]):
+        lo = np.searchsorted(axis_at, base[i, axis] - reach)
+        hi = np.searchsorted(axis_at, base[i, axis] + reach, side="right")
+        m = 0
+        for t in range(lo, hi):
+            gi = group_of[i, order[t]]
+            if gi >= 0:
+                cand[m] = gi
+                m += 1
+        for t in range(1, m):  # insertion sort (a few groups): pair order, as a full scan
+            g_t, u = cand[t], t - 1
+            while u >= 0 and cand[u] > g_t:
+                cand[u + 1] = cand[u]
+                u -= 1
+            cand[u + 1] = g_t
+        for t in range(m):
+            gi = cand[t]
+            k = reg_k[g_start[gi]]
+            e2 = 0.0
+            for x in range(d):
+                y = base[i, x] - region_c[k, x]
+                e2 += y * y
+            if e2 >= g_reach2[gi]:
+                continue
+            for c in range(g_start[gi], g_start[gi] + g_count[gi]):
+                a = reg_link[c]
+                e2 = 0.0
+                for x in range(d):
+                    y = centers[a, x] - reg_center[c, x]
+                    e2 += y * y
+                if e2 < reg_act2[c]:
+                    row_a[P], row_b[P], row_reg[P] = a, -1, k
+                    row_bar[P], row_act[P] = reg_bar[c], activation
+                    row_rho[P] = rho[a] + region_r[k]
+                    P += 1
     return P, n_inter, n_link
 
 
@@ -584,7 +619,7 @@ def prepare(q_all, q_off, d, KJ, KL, kin, base0, base, A, sensed, T, R, rows, se
     team_kinematics_into(q_all, q_off, KJ, KL, oR, ot, cR, cp, J_lin, J_ang)
     base_positions(q_all, q_off, base0, base)
     S = sense(base, A[0], A[1], A[2], sensed)
-    P, n_inter, n_link = near_rows(cp, d, sensed, S, T, R, rows)
+    P, n_inter, n_link = near_rows(cp, d, sensed, S, T, R, rows, base)
     gather_rows(P, cp, cR, semi, region_c, R[6], rows, g)
     return S, P, n_inter, n_link
 
@@ -667,7 +702,7 @@ def evaluate_team_views(q_all, q_sensed, v_all, c_hat, K, V, R, C, work, man, ou
     base_positions(q_sensed, q_off, base0, base_s)
     S, D = sense_views(base, base_s, A[0], A[1], A[2], T[0], cp, d, off, sensed, rows)
     rest = (rows[0][D:], rows[1][D:], rows[2][D:], rows[3][D:], rows[4][D:], rows[5][D:])
-    P, _n_inter, n_link = near_rows(cp, d, sensed, 0, T, R, rest)  # own pairs, regions
+    P, _n_inter, n_link = near_rows(cp, d, sensed, 0, T, R, rest, base)  # own pairs, regions
     P += D
     n_link += D
     gather_rows(P, cp, cR, semi, region_c, R[6], rows, g)
@@ -679,6 +714,47 @@ def evaluate_team_views(q_all, q_sensed, v_all, c_hat, K, V, R, C, work, man, ou
 
 
 # ---------------------------------------------------------------------------- the driver
+def region_groups(c, d):
+    """The link–region pairs of the round (``c.reg_link``, ``c.reg_k``: per agent, per avoided
+    region, the agent's links) as groups (agent i, region k) for :func:`near_rows`: first pair
+    and count of every group, its squared bound (d̄_B,i + max activation distance of its pairs,
+    with a relative margin of 1e-9 against rounding), the group of every (i, k) (−1: none), the
+    regions sorted along the horizontal axis of larger spread, their coordinates on it, the
+    region centres and the largest bound (the window of the axis search)."""
+    reg_link, reg_k = np.asarray(c.reg_link, np.int64), np.asarray(c.reg_k, np.int64)
+    region_c = _f(c.region_c, (-1, d))
+    K = region_c.shape[0]
+    group_of = np.full((c.N, max(K, 1)), -1, np.int64)
+    if len(reg_link):
+        agent = np.asarray(c.link_agent, np.int64)[reg_link]
+        new = np.r_[True, (agent[1:] != agent[:-1]) | (reg_k[1:] != reg_k[:-1])]
+        start = np.flatnonzero(new)
+        count = np.diff(np.r_[start, len(reg_link)])
+        g_agent, g_k = agent[start], reg_k[start]
+        reach = np.asarray(c.d_B, float)[g_agent] + np.maximum.reduceat(
+            np.sqrt(np.asarray(c.reg_act2, float)), start
+        )
+        reach = reach * (1.0 + 1e-9) + 1e-9
+        group_of[g_agent, g_k] = np.arange(len(start))
+    else:
+        start = count = np.zeros(0, np.int64)
+        reach = np.zeros(0)
+    spread = np.ptp(region_c[:, :2], axis=0) if K else np.zeros(2)
+    axis = 0 if spread[0] >= spread[1] else 1
+    order = np.argsort(region_c[:, axis], kind="stable") if K else np.zeros(0, np.int64)
+    return (
+        _i(start),
+        _i(count),
+        _f(reach * reach),
+        group_of,
+        _i(order),
+        _f(region_c[order, axis]) if K else np.zeros(0),
+        region_c,
+        float(reach.max()) if len(reach) else 0.0,
+        int(axis),
+    )
+
+
 def _f(x, shape=None):
     a = np.ascontiguousarray(x, dtype=np.float64)
     return a if shape is None else a.reshape(shape)
@@ -801,6 +877,7 @@ class TeamKernel:
             _f(c.reg_bar),
             float(c.gains.activation),
             _f(c.region_r),
+            region_groups(c, d),
         )
         self.C = (
             (
