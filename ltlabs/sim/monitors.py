@@ -303,10 +303,13 @@ class Monitor:
         return bad
 
     def _agent_screen(self, base, beta, manip, V):
-        """Per sample: workspace boundary, singularity, β_i > 0 and V non-increasing within the
+        """Per sample: workspace boundary, singularity, a staying agent outside its region's
+        Definition-1 disc (:meth:`stay_violation`), β_i > 0 and V non-increasing within the
         round (:meth:`check`'s conditions, V against the previous sample)."""
         c = self.c
         bad = np.any(np.linalg.norm(base, axis=-1) + c.d_B >= c.r0, axis=1)
+        for i, centre, R, _name in self.stays:
+            bad |= np.linalg.norm(base[:, i] - centre, axis=-1) > R
         bad |= np.any(manip <= MIN_MANIPULABILITY, axis=1)
         bad |= ~np.all(beta > 0.0, axis=1)
         if self.check_lyapunov:

@@ -13,6 +13,7 @@ import os
 import tempfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -118,7 +119,8 @@ class Trace:
         Atomic: written to a temporary file in the same directory, flushed to disk, then renamed
         over ``path``, so an interrupt never leaves a truncated file (the old one, if any, stays
         until the new one is complete)."""
-        arrays = {
+        # Any: numpy's stub types the **kwds of savez_compressed like its keyword allow_pickle
+        arrays: dict[str, Any] = {
             "agents": np.array(self.agents),
             "t": self.t,
             "round": self.round,
@@ -148,6 +150,11 @@ class Trace:
         path = Path(path)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
         try:
+            # mkstemp makes the file 0600: give it the mode a plain open() would (0666 − umask),
+            # like the report's other files
+            umask = os.umask(0)
+            os.umask(umask)
+            os.fchmod(fd, 0o666 & ~umask)
             with os.fdopen(fd, "wb") as f:
                 np.savez_compressed(f, **arrays)
                 f.flush()
