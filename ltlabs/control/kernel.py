@@ -4,8 +4,8 @@ The same law as the numpy reference (``TeamController.evaluate_reference``), in 
 steps, each a small ``@njit`` function:
 
 1. ``team_kinematics_into`` (:mod:`ltlabs.robots.compiled`): link frames and Jacobians;
-2. :func:`base_positions`, :func:`sense`: p_Bi and the agent pairs within d_con_ij (sort and
-   sweep along x: the pairs closer than the largest d_con in x are tested);
+2. :func:`base_positions`, :func:`sense`: p_Bi and the agent pairs within d_con_ij (every
+   pair up to ``SWEEP_AGENTS`` agents; above, sort and sweep along the axis of larger spread);
 3. :func:`near_rows`: the acting pair factors (link pairs of sensed agents, own monitored pairs,
    link–region pairs closer than their activation distance), gathered as barrier rows;
 4. the barrier Δ of every row with its pose gradients (the geometry layer's ``pair_barrier``:

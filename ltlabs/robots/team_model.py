@@ -13,7 +13,7 @@ Blocks: one model holds at most :data:`MAX_BLOCK_COORDS` coordinates, because Pi
 model); larger teams get consecutive blocks, one ABA call each.
 
 Why: at 24 and 100 paper agents the per-agent Python loop of ``pin.aba`` calls was about half
-of a right-hand side; the binding's per-call overhead was most of each call (README, "Speed",
+of a right-hand side; the binding's per-call overhead was most of each call (README, "Measured",
 for the figures). ``Robot.forward_dynamics`` stays the per-agent API;
 ``tests/robots/test_team_model.py`` checks the team call against ``pin.aba`` of every agent.
 

@@ -13,7 +13,7 @@ evaluations (plus an n_y × n_y LU). So the rate at which LSODA starts to pay gr
 switch is at :data:`STIFF_RATE` for states up to :data:`REFERENCE_STATES` (the size it was
 measured on) and at STIFF_RATE · n_y / REFERENCE_STATES above. Measured on 100 paper agents
 (n_y = 700, ρ ≈ 108 /s at the round start, one round cut at 3 s): LSODA 42,509 evaluations
-(63 a step), RK45 2,924, i.e. 0.10× against 0.99× real time on CPU (README, "Speed").
+(63 a step), RK45 2,924, i.e. 0.10× against 0.99× real time on CPU (README, "Measured").
 
 At the start of every round the spectral radius is estimated by power iteration on
 Jacobian–vector products (finite differences of the right-hand side, :data:`POWER_STEPS`
