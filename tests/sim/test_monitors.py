@@ -173,20 +173,34 @@ def _coal_min_clearance(ctrl, mon, centers, rotations):
         (((-3.0, -4.0), (6.0, -4.0), (-4.0, -5.0)), (0.78, 0.0, -2.36), -1.0, "connectivity"),
         # V rises from the first sample on
         (((-2.0, -3.0), (2.0, -3.5), (-5.0, -5.5)), (0.785398, 0.0, -2.356194), 1.0, "lyapunov"),
+        # the team drives down to the workspace's edge (‖p_B‖ + d̄_B ≥ r0 = 12)
+        (
+            ((-3.0, -11.0), (3.0, -11.0), (-4.0, -12.0)),
+            (0.785398, 0.0, -2.356194),
+            -1.0,
+            "workspace boundary",
+        ),
+        # the team drives up until a1's link reaches into pi3 (neither its source nor its target)
+        (((-3.0, 3.0), (3.0, 1.0), (-4.0, -1.0)), (1.57, 0.0, -2.36), -1.0, "region intrusion"),
     ],
 )
 @pytest.mark.parametrize("chunk", [32, 4])
+@pytest.mark.parametrize("trust_beta", [True, False])
 def test_batch_check_agrees_with_the_sample_loop(
-    paper_mission, to, joints, V_step, guarantee, chunk, monkeypatch
+    paper_mission, to, joints, V_step, guarantee, chunk, trust_beta, monkeypatch
 ):
     """Monitor.check_samples ends at the sample where Monitor.check first reports a violation,
     with the same violation, and its minima are those of the samples up to there: the
     clearance equal to coal's over every pair and sample (brute force). With chunks of 4 of the
-    25 samples the violation lies in a later chunk than the first."""
+    25 samples the violation lies in a later chunk than the first. With the controller's β
+    replaced by 1 (a controller whose barrier misses the breach) the monitors' own screens must
+    still find it: β ≤ 0 is not what catches the collision, workspace or region breach."""
     from ltlabs.sim import monitors
 
     monkeypatch.setattr(monitors, "SCREEN_CHUNK", chunk)
     ctrl, arrays = _samples(paper_mission, START, to, joints, 25)
+    if not trust_beta:
+        arrays[3] = np.ones_like(arrays[3])
     ts = np.linspace(0.0, 2.4, 25)
     V = 100.0 + V_step * np.arange(25)
     best, margin, viol, end = _loop(ctrl, ts, arrays, V)
