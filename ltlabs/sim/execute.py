@@ -23,6 +23,8 @@ finally (``simulation.stall.replan``) the rest of the task is replanned. Perturb
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -57,6 +59,15 @@ LN_BETA_MIN = np.log(1e-200)
 # (docs/robustness.md: ε/100 gave peaks of 2.5·10⁵ N).
 STAY_DEPTH = 0.1
 ROOT_TOL = 1e-9  # m: the arrival event's root is found to rounding, a base there counts as in
+
+
+def terminal_event(
+    fn: Callable[[float, np.ndarray], float],
+) -> Callable[[float, np.ndarray], float]:
+    """``fn`` marked as a terminal ``solve_ivp`` event that fires when it crosses 0 downwards."""
+    fn.terminal = True  # type: ignore[attr-defined]
+    fn.direction = -1  # type: ignore[attr-defined]
+    return fn
 
 
 def schedule(mission, plan) -> list[tuple[str, dict[str, tuple[str, str]]]]:
@@ -109,10 +120,11 @@ def lyapunov_samples(ctrl, q, dq, c_hat, c_true, phi) -> np.ndarray:
 class _Recorder:
     def __init__(self, ctrl):
         self.ctrl = ctrl
-        self.rows = {k: [] for k in ("t", "round", "c_hat", "beta", "gamma", "V", "lc", "lr")}
-        self.q = [[] for _ in range(ctrl.N)]
-        self.dq = [[] for _ in range(ctrl.N)]
-        self.tau = [[] for _ in range(ctrl.N)]
+        keys = ("t", "round", "c_hat", "beta", "gamma", "V", "lc", "lr")
+        self.rows: dict[str, list[Any]] = {k: [] for k in keys}
+        self.q: list[list[np.ndarray]] = [[] for _ in range(ctrl.N)]
+        self.dq: list[list[np.ndarray]] = [[] for _ in range(ctrl.N)]
+        self.tau: list[list[np.ndarray]] = [[] for _ in range(ctrl.N)]
 
     def add(self, t, r, q, dq, c_hat, ev, V):
         R = self.rows
@@ -517,9 +529,7 @@ class Execution:
             base[:, 1] = y[x_at + 1]
             return float(np.max(np.sqrt(np.sum((base - centre) ** 2, axis=1)) - radius))
 
-        arrived.terminal = True
-        arrived.direction = -1
-        return arrived
+        return terminal_event(arrived)
 
     @staticmethod
     def guarantee_event(ode):
@@ -531,9 +541,7 @@ class Execution:
                 lb = np.log(np.maximum(ev.beta, 0.0))
             return max(float(np.min(lb)), 2.0 * LN_BETA_MIN) - LN_BETA_MIN
 
-        guarantee.terminal = True
-        guarantee.direction = -1
-        return guarantee
+        return terminal_event(guarantee)
 
     def stall_event(self, ode, targets):
         """The ``stalled`` terminal event of :mod:`ltlabs.sim.recovery` for this attempt."""
