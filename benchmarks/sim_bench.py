@@ -301,21 +301,14 @@ def main(argv=None):
         help="interleaved A/B: per-agent ABA calls against the team model's (and the RHS)",
     )
     args = ap.parse_args(argv)
-    if args.aba:
+    if args.aba or args.rhs:
+        measure = aba_ab if args.aba else rhs_cost
         for name, make in scenarios(args.quick):
             if args.only and args.only not in name:
                 continue
             made = make()
             if made:
-                aba_ab(name, *made)
-        return 0
-    if args.rhs:
-        for name, make in scenarios(args.quick):
-            if args.only and args.only not in name:
-                continue
-            made = make()
-            if made:
-                rhs_cost(name, *made)
+                measure(name, *made)
         return 0
     print(
         f"{'scenario':<16} {'N':>3} {'rnd':>3} {'sim [s]':>8} {'wall [s]':>8} {'cpu [s]':>8} "

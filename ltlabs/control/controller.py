@@ -68,6 +68,25 @@ if TYPE_CHECKING:
 
 # ln of a factor ≤ 0 (collision, connectivity loss, singularity): β_i = 0, outside D_i.
 _NEG_INF = -np.inf
+
+
+def _disc_log_factor(e, R2, Jb):
+    """ln(1 − ‖e‖²/R2) of a disc factor (workspace β_iw: e = p_Bi; stay β_i,stay: e = p_Bi − p_k)
+    and its gradient in q_i through the base Jacobian ``Jb``; (−∞, zeros) outside the disc."""
+    val = 1.0 - float(e @ e) / R2
+    if val <= 0.0:
+        return _NEG_INF, np.zeros(Jb.shape[1])
+    return np.log(val), (-2.0 / (R2 * val)) * (e @ Jb)
+
+
+def _disc_log_factors(e, R2):
+    """:func:`_disc_log_factor` of n discs at once: ln (n,) and the gradients in p_B (n, d)."""
+    val = 1.0 - np.einsum("nd,nd->n", e, e) / R2
+    ok = val > 0.0
+    safe = np.where(ok, val, 1.0)
+    return np.where(ok, np.log(safe), _NEG_INF), np.where(ok, -2.0 / (R2 * safe), 0.0)[:, None] * e
+
+
 # Teams larger than this find sensed agent pairs with a k-d tree of the bases (scipy cKDTree)
 # instead of all N(N−1)/2 base distances.
 KD_TREE_AGENTS = 32
@@ -424,23 +443,15 @@ class TeamController:
         return float(np.sum(s2 * e * e)), 2.0 * s2 * e
 
     def _workspace(self, i, p, Jb):
-        R2 = (self.r0 - self.d_B[i]) ** 2
-        val = 1.0 - float(p @ p) / R2
-        if val <= 0.0:
-            return _NEG_INF, np.zeros(Jb.shape[1])
-        return np.log(val), (-2.0 / (R2 * val)) * (p @ Jb)
+        """ln β_iw and its gradient in q_i."""
+        return _disc_log_factor(p, self.ws_R2[i], Jb)
 
     def _stay(self, i, p, Jb):
         """ln β_i,stay and its gradient in q_i (0 and zeros when agent i does not stay)."""
         s = np.flatnonzero(self.stay_agent == i)
         if not s.size:
             return 0.0, np.zeros(Jb.shape[1])
-        e = p - self.stay_c[s[0]]
-        R2 = self.stay_R2[s[0]]
-        val = 1.0 - float(e @ e) / R2
-        if val <= 0.0:
-            return _NEG_INF, np.zeros(Jb.shape[1])
-        return np.log(val), (-2.0 / (R2 * val)) * (e @ Jb)
+        return _disc_log_factor(p - self.stay_c[s[0]], self.stay_R2[s[0]], Jb)
 
     def _connect(self, i, j, pi, pj):
         """ln β_{ij,c} and d ln / d p_Bi (d ln / d p_Bj is its negative)."""
@@ -655,15 +666,8 @@ class TeamController:
     def _add_base_factors(self, ln_beta, base):
         """Add ln β_iw (workspace) and ln β_{ij,c} (connectivity) to ln β; return the gradient
         of each agent's ln β in its base position as (own term (N, d), connectivity terms)."""
-        R2 = self.ws_R2
-        val = 1.0 - np.einsum("nd,nd->n", base, base) / R2
-        if val.min() > 0.0:
-            ln_beta += np.log(val)
-            G_own = (-2.0 / (R2 * val))[:, None] * base
-        else:
-            ok = val > 0.0
-            ln_beta += np.where(ok, np.log(np.where(ok, val, 1.0)), _NEG_INF)
-            G_own = np.where(ok[:, None], (-2.0 / (R2 * np.where(ok, val, 1.0)))[:, None] * base, 0)
+        ln_w, G_own = _disc_log_factors(base, self.ws_R2)
+        ln_beta += ln_w
         ci, cj = self.conn_i, self.conn_j
         G_conn = None
         if ci.size:
@@ -687,12 +691,9 @@ class TeamController:
         si = self.stay_agent
         if not si.size:
             return
-        e = base[si] - self.stay_c
-        val = 1.0 - np.einsum("nd,nd->n", e, e) / self.stay_R2
-        ok = val > 0.0
-        safe = np.where(ok, val, 1.0)
-        ln_beta[si] += np.where(ok, np.log(safe), _NEG_INF)
-        G_own[si] += np.where(ok, -2.0 / (self.stay_R2 * safe), 0.0)[:, None] * e
+        ln_s, G_s = _disc_log_factors(base[si] - self.stay_c, self.stay_R2)
+        ln_beta[si] += ln_s
+        G_own[si] += G_s
 
     def _add_manipulability_factors(self, ln_beta, q):
         """Add ln (det J_i J_iᵀ)² to ln β; return det J Jᵀ of every agent and the gradient of

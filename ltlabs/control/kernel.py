@@ -314,6 +314,16 @@ def pair_factors(P, n_inter, link_agent, rows, g, bar_out, ln_beta, G):
 
 # ---------------------------------------------------------------------------- 6. base factors
 @njit(cache=True)
+def disc_log_factor(e2, R2):
+    """ln(1 − e2/R2) of a disc factor (workspace β_iw, stay β_i,stay: e2 = ‖p_Bi − c‖², R2 the
+    disc's squared radius) and k with ∇_{p_Bi} ln = k (p_Bi − c); (−∞, 0) outside the disc."""
+    val = 1.0 - e2 / R2
+    if val > 0.0:
+        return np.log(val), -2.0 / (R2 * val)
+    return NEG_INF, 0.0
+
+
+@njit(cache=True)
 def base_factors(base, base_other, ws_R2, conn_i, conn_j, conn_d2, ln_beta, G_own, G_conn):
     """ln β_iw (workspace) and ln β_{ij,c} (connectivity) added to ln β; their base gradients.
     Agent i's connectivity factor reads its own base from ``base`` and neighbour j's from
@@ -323,13 +333,8 @@ def base_factors(base, base_other, ws_R2, conn_i, conn_j, conn_d2, ln_beta, G_ow
         b2 = 0.0
         for x in range(d):
             b2 += base[i, x] * base[i, x]
-        val = 1.0 - b2 / ws_R2[i]
-        if val > 0.0:
-            ln_beta[i] += np.log(val)
-            k = -2.0 / (ws_R2[i] * val)
-        else:
-            ln_beta[i] += NEG_INF
-            k = 0.0
+        ln, k = disc_log_factor(b2, ws_R2[i])
+        ln_beta[i] += ln
         for x in range(d):
             G_own[i, x] = k * base[i, x]
     for c in range(len(conn_i)):
@@ -360,13 +365,8 @@ def stay_factors(base, stay_agent, stay_c, stay_R2, ln_beta, G_own):
         for x in range(d):
             e = base[i, x] - stay_c[s, x]
             e2 += e * e
-        val = 1.0 - e2 / stay_R2[s]
-        if val > 0.0:
-            ln_beta[i] += np.log(val)
-            k = -2.0 / (stay_R2[s] * val)
-        else:
-            ln_beta[i] += NEG_INF
-            k = 0.0
+        ln, k = disc_log_factor(e2, stay_R2[s])
+        ln_beta[i] += ln
         for x in range(d):
             G_own[i, x] += k * (base[i, x] - stay_c[s, x])
 

@@ -290,6 +290,29 @@ class Monitor:
             bad[t[F < 0.0]] = True
         return lb, bad, known
 
+    def _region_log_factors(self, centers, rotations, p):
+        """The barrier (``_barrier``) and ln factor of the link–region pairs ``p`` (indices into
+        ``avoid_link``/``avoid_k``), their links at ``centers``, ``rotations`` (one row each)."""
+        c = self.c
+        a, k = self.avoid_link[p], self.avoid_k[p]
+        B = _barrier(
+            centers,
+            rotations,
+            c.semi[a],
+            c.region_c[k],
+            np.broadcast_to(np.eye(c.dim), (len(p), c.dim, c.dim)),
+            np.repeat(c.region_r[k][:, None], c.dim, axis=1),
+        )
+        F = pair_log_factors(
+            B,
+            self.reg_bar[p],
+            centers,
+            c.region_c[k],
+            self.rho[a] + c.region_r[k],
+            np.full(len(p), c.gains.activation),
+        ).ln
+        return B, F
+
     def _region_screen(self, centers, rotations):
         """Per sample: a link meets a region other than its agent's current and target one, or
         a skipped link–region factor is not saturated (:meth:`check`'s conditions)."""
@@ -304,23 +327,8 @@ class Monitor:
         )
         t, p = np.nonzero((gap >= 2.0 * act) & (gap < 10.0 * act))
         if t.size:
-            a, k = al[p], ak[p]
-            B = _barrier(
-                centers[t, a],
-                rotations[t, a],
-                c.semi[a],
-                c.region_c[k],
-                np.broadcast_to(np.eye(c.dim), (t.size, c.dim, c.dim)),
-                np.repeat(c.region_r[k][:, None], c.dim, axis=1),
-            )
-            F = pair_log_factors(
-                B,
-                self.reg_bar[p],
-                centers[t, a],
-                c.region_c[k],
-                self.rho[a] + c.region_r[k],
-                np.full(t.size, act),
-            ).ln
+            a = al[p]
+            _B, F = self._region_log_factors(centers[t, a], rotations[t, a], p)
             bad[t[F < 0.0]] = True
         for tk, pk in zip(*np.nonzero(gap <= 0.0), strict=True):
             if bad[tk]:
@@ -456,23 +464,8 @@ class Monitor:
         gap = np.linalg.norm(centers[al] - c.region_c[ak], axis=1) - self.rho[al] - c.region_r[ak]
         rchk = np.flatnonzero((gap >= 2.0 * act) & (gap < 10.0 * act))
         if rchk.size and dviol is None:
-            al_, ak_ = al[rchk], ak[rchk]
-            B = _barrier(
-                centers[al_],
-                rotations[al_],
-                c.semi[al_],
-                c.region_c[ak_],
-                np.broadcast_to(np.eye(c.dim), (rchk.size, c.dim, c.dim)),
-                np.repeat(c.region_r[ak_][:, None], c.dim, axis=1),
-            )
-            F = pair_log_factors(
-                B,
-                self.reg_bar[rchk],
-                centers[al_],
-                c.region_c[ak_],
-                self.rho[al_] + c.region_r[ak_],
-                np.full(rchk.size, act),
-            ).ln
+            al_ = al[rchk]
+            B, F = self._region_log_factors(centers[al_], rotations[al_], rchk)
             low = np.flatnonzero(F < 0.0)
             if low.size:
                 dviol = Violation(

@@ -95,6 +95,15 @@ def _local_team(ctrl, q, dq, c_hat):
     return local, taus
 
 
+def _assert_batched_is_per_agent(ctrl, ev, q, dq, c_hat):
+    """The batched evaluation ``ev`` has every agent's β_i, φ_i and τ_i of the decentralized law."""
+    local, taus = _local_team(ctrl, q, dq, c_hat)
+    for i in range(ctrl.N):
+        assert np.isclose(ev.beta[i], local[i].beta, rtol=1e-10)
+        assert np.isclose(ev.phi[i], local[i].phi, rtol=1e-10)
+        assert np.allclose(ev.tau[i], taus[i], rtol=1e-9, atol=1e-9)
+
+
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_batched_equals_per_agent(seed):
     _robots, ctrl, q = _active_team(_mission(), seed)
@@ -102,11 +111,8 @@ def test_batched_equals_per_agent(seed):
     dq = [rng.normal(size=x.size) for x in q]
     c_hat = rng.uniform(0, 1, ctrl.N)
     ev = ctrl.evaluate(q, dq, c_hat)
-    local, taus = _local_team(ctrl, q, dq, c_hat)
+    _assert_batched_is_per_agent(ctrl, ev, q, dq, c_hat)
     for i in range(ctrl.N):
-        assert np.isclose(ev.beta[i], local[i].beta, rtol=1e-10)
-        assert np.isclose(ev.phi[i], local[i].phi, rtol=1e-10)
-        assert np.allclose(ev.tau[i], taus[i], rtol=1e-9, atol=1e-9)
         assert np.isclose(ev.c_hat_dot[i], ctrl.adaptation(q[i], dq[i]))
 
 
@@ -169,11 +175,7 @@ def test_batched_equals_per_agent_with_staying_agents(seed):
     ctrl.set_round(None, src, tgt)
     assert list(ctrl.stay_agent) == [1, 2]
     ev = ctrl.evaluate(q, dq, c_hat)
-    local, taus = _local_team(ctrl, q, dq, c_hat)
-    for i in range(ctrl.N):
-        assert np.isclose(ev.beta[i], local[i].beta, rtol=1e-10)
-        assert np.isclose(ev.phi[i], local[i].phi, rtol=1e-10)
-        assert np.allclose(ev.tau[i], taus[i], rtol=1e-9, atol=1e-9)
+    _assert_batched_is_per_agent(ctrl, ev, q, dq, c_hat)
     assert ev.beta[1] < moving.beta[1] and ev.beta[2] < moving.beta[2]
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import importlib.metadata
+
 import numpy as np
 
 
@@ -26,3 +28,12 @@ def inside(points, center, rotation, semi_axes):
     """Value of the ellipsoid's quadric form at points (≤ 1 inside)."""
     loc = (points - center) @ rotation / semi_axes
     return np.sum(loc * loc, axis=-1)
+
+
+def tiago_urdf(name="tiago.urdf") -> str:
+    """Path of TIAGo's URDF ``name`` in the installed example-robot-data (found through the
+    package's file list, not through ltlabs's reference resolver)."""
+    dist = importlib.metadata.distribution("example-robot-data")
+    files = [f for f in dist.files if str(f).endswith(f"tiago_description/robots/{name}")]
+    assert files, f"example-robot-data does not ship {name}"
+    return str(dist.locate_file(files[0]))

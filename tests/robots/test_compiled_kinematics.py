@@ -2,31 +2,22 @@
 rotations and LOCAL_WORLD_ALIGNED frame Jacobians (``Robot.kinematics``: computeJointJacobians
 and getFrameJacobian) at seeded random configurations of every robot kind, also in one team."""
 
-import importlib.metadata
-
 import numpy as np
 import pinocchio as pin
 import pytest
+from robot_oracles import tiago_urdf
 
 from ltlabs.errors import SpecError
 from ltlabs.robots import build_robot
 from ltlabs.robots.compiled import TeamKinematics, kinematic_tables
 from ltlabs.spec.model import LinkSpec, RobotSpec
 
-
-def _tiago_urdf(name) -> str:
-    dist = importlib.metadata.distribution("example-robot-data")
-    files = [f for f in dist.files if str(f).endswith(f"tiago_description/robots/{name}")]
-    assert files, f"example-robot-data does not ship {name}"
-    return str(dist.locate_file(files[0]))
-
-
 CASES = {
     "paper": (RobotSpec(model="paper"), 2),
     "planar2": (RobotSpec(model="planar_arm", links=(LinkSpec(0.5, 1.0, 0.06),) * 2), 2),
     "planar3": (RobotSpec(model="planar_arm", links=(LinkSpec(0.5, 1.0, 0.06),) * 3), 2),
     "spatial": (RobotSpec(model="spatial_arm", base_height=0.3), 3),
-    "tiago_no_hand": (RobotSpec(model="urdf", urdf=_tiago_urdf("tiago_no_hand.urdf")), 3),
+    "tiago_no_hand": (RobotSpec(model="urdf", urdf=tiago_urdf("tiago_no_hand.urdf")), 3),
 }
 
 

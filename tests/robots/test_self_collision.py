@@ -5,7 +5,6 @@ of ``ltlabs check`` uses exactly that set (TIAGo passes with all joints at 0).""
 
 from __future__ import annotations
 
-import importlib.metadata
 from itertools import combinations
 
 import coal
@@ -13,19 +12,13 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import yaml
+from robot_oracles import tiago_urdf
 
 from ltlabs.abstraction.assumptions import check_assumptions
 from ltlabs.cli import main
 from ltlabs.robots import build_robot
 from ltlabs.spec import load_mission
 from ltlabs.spec.model import LinkSpec, RobotSpec
-
-
-def _tiago_urdf(name) -> str:
-    dist = importlib.metadata.distribution("example-robot-data")
-    files = [f for f in dist.files if str(f).endswith(f"tiago_description/robots/{name}")]
-    assert files, f"example-robot-data does not ship {name}"
-    return str(dist.locate_file(files[0]))
 
 
 def _coal_distance(c1, R1, s1, c2, R2, s2) -> float:
@@ -78,8 +71,8 @@ CASES = {
     "planar_arm": (RobotSpec(model="planar_arm"), 2),
     "planar_arm_padded": (PLANAR_PADDED, 2),
     "spatial_arm": (RobotSpec(model="spatial_arm", base_height=0.3), 3),
-    "tiago": (RobotSpec(model="urdf", urdf=_tiago_urdf("tiago.urdf")), 3),
-    "tiago_no_hand": (RobotSpec(model="urdf", urdf=_tiago_urdf("tiago_no_hand.urdf")), 3),
+    "tiago": (RobotSpec(model="urdf", urdf=tiago_urdf("tiago.urdf")), 3),
+    "tiago_no_hand": (RobotSpec(model="urdf", urdf=tiago_urdf("tiago_no_hand.urdf")), 3),
 }
 
 
@@ -122,7 +115,7 @@ def _tiago_spec(tmp_path, urdf_name, joints=None):
     n = robot.nq - robot.n_base
     joints = [0.0] * n if joints is None else joints
     agent = {
-        "robot": {"urdf": _tiago_urdf(urdf_name)},
+        "robot": {"urdf": tiago_urdf(urdf_name)},
         "sensing_radius": 13.0,
     }
     spec = {

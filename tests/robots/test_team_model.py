@@ -2,23 +2,14 @@
 concatenation and one ``pin.aba`` on it equals ``pin.aba`` on every agent's own model (the
 independent check: Pinocchio's forward dynamics of each robot alone, default convention)."""
 
-import importlib.metadata
-
 import numpy as np
 import pinocchio as pin
 import pytest
+from robot_oracles import tiago_urdf
 
 from ltlabs.robots import build_robot
 from ltlabs.robots.team_model import TeamDynamics
 from ltlabs.spec.model import LinkSpec, RobotSpec
-
-
-def _tiago_urdf(name) -> str:
-    dist = importlib.metadata.distribution("example-robot-data")
-    files = [f for f in dist.files if str(f).endswith(f"tiago_description/robots/{name}")]
-    assert files, f"example-robot-data does not ship {name}"
-    return str(dist.locate_file(files[0]))
-
 
 KINDS = {
     "paper": (RobotSpec(model="paper"), 2),
@@ -31,7 +22,7 @@ KINDS = {
         2,
     ),
     "spatial": (RobotSpec(model="spatial_arm", base_height=0.3), 3),
-    "tiago_no_hand": (RobotSpec(model="urdf", urdf=_tiago_urdf("tiago_no_hand.urdf")), 3),
+    "tiago_no_hand": (RobotSpec(model="urdf", urdf=tiago_urdf("tiago_no_hand.urdf")), 3),
 }
 
 TEAMS = {

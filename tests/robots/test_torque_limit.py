@@ -66,8 +66,8 @@ def test_bad_limits_are_placed(value, where, says):
 
 
 def test_urdf_list_length_checked_at_build():
-    from test_self_collision import _tiago_urdf
+    from robot_oracles import tiago_urdf
 
-    spec = RobotSpec(model="urdf", urdf=_tiago_urdf("tiago_no_hand.urdf"), torque_limit=(1.0,) * 4)
+    spec = RobotSpec(model="urdf", urdf=tiago_urdf("tiago_no_hand.urdf"), torque_limit=(1.0,) * 4)
     with pytest.raises(SpecError, match=r"robot.torque_limit.*expected one number or 11"):
         build_robot(spec, 3)

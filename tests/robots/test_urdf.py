@@ -3,14 +3,13 @@ enclose every collision geometry (checked by evaluating points, at several confi
 
 from __future__ import annotations
 
-import importlib.metadata
 from pathlib import Path
 
 import coal
 import numpy as np
 import pinocchio as pin
 import pytest
-from robot_oracles import inside, skew, sphere_directions, surface_points
+from robot_oracles import inside, skew, sphere_directions, surface_points, tiago_urdf
 
 from ltlabs.errors import SpecError
 from ltlabs.robots import build_robot
@@ -18,16 +17,9 @@ from ltlabs.robots.urdf import ellipsoids_separated
 from ltlabs.spec.model import RobotSpec
 
 
-def _tiago_urdf(name="tiago.urdf") -> str:
-    dist = importlib.metadata.distribution("example-robot-data")
-    files = [f for f in dist.files if str(f).endswith(f"tiago_description/robots/{name}")]
-    assert files, "example-robot-data does not ship TIAGo"
-    return str(dist.locate_file(files[0]))
-
-
 @pytest.fixture(scope="module")
 def tiago():
-    return build_robot(RobotSpec(model="urdf", urdf=_tiago_urdf()), 3)
+    return build_robot(RobotSpec(model="urdf", urdf=tiago_urdf()), 3)
 
 
 def _geometry_points(obj, rng):
@@ -150,10 +142,10 @@ def test_urdf_errors(tmp_path):
     with pytest.raises(SpecError, match="no such file"):
         build_robot(RobotSpec(model="urdf", urdf=str(tmp_path / "none.urdf")), 3)
     with pytest.raises(SpecError, match="dim: 3"):
-        build_robot(RobotSpec(model="urdf", urdf=_tiago_urdf()), 2)
+        build_robot(RobotSpec(model="urdf", urdf=tiago_urdf()), 2)
     with pytest.raises(SpecError, match="no such joints"):
         build_robot(
-            RobotSpec(model="urdf", urdf=_tiago_urdf("tiago_no_hand.urdf")),
+            RobotSpec(model="urdf", urdf=tiago_urdf("tiago_no_hand.urdf")),
             3,
             lock_joints=["elbow"],
         )
@@ -161,7 +153,7 @@ def test_urdf_errors(tmp_path):
 
 def test_lock_joints_and_length_fallback():
     robot = build_robot(
-        RobotSpec(model="urdf", urdf=_tiago_urdf("tiago_no_hand.urdf"), ellipsoids_from="length"),
+        RobotSpec(model="urdf", urdf=tiago_urdf("tiago_no_hand.urdf"), ellipsoids_from="length"),
         3,
         lock_joints=["head_1_joint", "head_2_joint"],
         end_effector="arm_tool_link",
@@ -172,7 +164,7 @@ def test_lock_joints_and_length_fallback():
 
 
 def test_urdf_build_is_cached_with_fresh_data(tiago):
-    again = build_robot(RobotSpec(model="urdf", urdf=_tiago_urdf()), 3)
+    again = build_robot(RobotSpec(model="urdf", urdf=tiago_urdf()), 3)
     assert again.model is tiago.model and again.data is not tiago.data
     np.testing.assert_array_equal(again.link_semi_axes, tiago.link_semi_axes)
 
@@ -181,7 +173,7 @@ def test_ellipsoids_enclose_the_geometry_of_an_independent_load(tiago):
     """Pinocchio loads the URDF again, untouched (wheels and torso at neutral): every collision
     object is there, and its points, placed by this independent model at q = 0 and lifted to
     the base height, lie in the ellipsoid of the link it belongs to."""
-    path = _tiago_urdf()
+    path = tiago_urdf()
     model = pin.buildModelFromUrdf(path)
     pkg = [str(p) for p in Path(path).resolve().parents]
     geom = pin.buildGeomFromUrdf(model, path, pin.GeometryType.COLLISION, package_dirs=pkg)
