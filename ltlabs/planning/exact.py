@@ -61,9 +61,9 @@ class ExactResult:
 
 def _closure(r: np.ndarray) -> np.ndarray:
     """Reflexive-transitive closure of a bool (Q, Q) relation (repeated squaring)."""
-    c = r | np.eye(r.shape[0], dtype=bool)
+    c: np.ndarray = r | np.eye(r.shape[0], dtype=bool)
     while True:
-        n = (c.astype(np.uint8) @ c.astype(np.uint8)) > 0
+        n: np.ndarray = (c.astype(np.uint8) @ c.astype(np.uint8)) > 0
         if (n == c).all():
             return c
         c = n
