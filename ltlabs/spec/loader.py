@@ -11,6 +11,7 @@ initial neighbours in range, …) are in :mod:`ltlabs.abstraction.assumptions`.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 import reprlib
@@ -23,10 +24,10 @@ from ltlabs.errors import SpecError
 if TYPE_CHECKING:
     import spot
 from ltlabs.spec.ltl import (
-    IDENTIFIER,
     LtlSyntaxError,
     atomic_propositions,
     is_constant,
+    is_identifier,
     parse_ltl,
     reads_as_itself,
     suggest,
@@ -46,7 +47,7 @@ from ltlabs.spec.model import (
 )
 from ltlabs.spec.yamlio import read_yaml
 
-__all__ = ["BUILTIN_MODELS", "default_links", "load_mission", "parse_mission"]
+__all__ = ["BUILTIN_MODELS", "default_links", "load_mission", "parse_mission", "revalidate"]
 
 URDF_BASES = ("planar",)
 ELLIPSOIDS_FROM = ("collision", "visual", "length")
@@ -271,11 +272,18 @@ class _Parser:
         return str(value)
 
     def name(self, value: object, loc: str, what: str) -> str:
-        if not isinstance(value, str) or not IDENTIFIER.match(value):
+        if not is_identifier(value):
+            hint = ""
+            if isinstance(value, bool) or value is None:
+                # YAML 1.1 reads unquoted on/off/yes/no/y/n/true/false as booleans, ~/null as null
+                hint = (
+                    "; YAML reads an unquoted on, off, yes, no, true, false (or null, ~) as "
+                    "that value, not as a name: quote it, e.g. 'on'"
+                )
             raise self.fail(
                 loc,
                 f"{what} {_show(value)} is not a valid name (letters, digits and '_', "
-                "not starting with a digit)",
+                f"not starting with a digit){hint}",
             )
         return value
 
@@ -639,25 +647,45 @@ class _Parser:
 
     def team_task(self, value: object, agents: tuple[AgentSpec, ...], labels: list[str]) -> str:
         loc = "team_task"
-        f = self.formula(value, loc)
         names = [a.name for a in agents]
+        try:
+            f = self.formula(value, loc, labels)
+        except SpecError as exc:
+            raise self.fail(loc, exc.message + self.operator_agents(names, value, labels)) from None
         for prop in atomic_propositions(f):
             agent, dot, label = prop.partition(".")
             if not dot:
                 raise self.fail(
                     loc,
                     f"proposition {prop!r} must name an agent: write agent.label "
-                    f"(e.g. {names[0]}.{prop})",
+                    f"(e.g. {names[0]}.{prop}){self.operator_agents(names, value, labels)}",
                 )
             if agent not in names:
                 raise self.fail(
                     loc,
                     f"proposition {prop!r}: {agent!r} is not an agent{suggest(agent, names)} "
-                    f"(agents: {', '.join(names)})",
+                    f"(agents: {', '.join(names)}){self.operator_agents(names, value, labels)}",
                 )
             if label not in labels:
                 self.unknown_label(loc, label, labels, str(value), f"proposition {prop!r}: label")
         return str(value)
+
+    @staticmethod
+    def operator_agents(names: list[str], text: object, labels: list[str]) -> str:
+        """The hint to quote ``agent.label`` for the first agent named in ``text`` whose name
+        Spot reads as an operator (``Fa.pi1`` is ``F a.pi1``; ``X.pi1`` is ``X .pi1``)."""
+        if not isinstance(text, str):
+            return ""
+        for name in names:
+            used = re.search(rf"(?<![\w.\"]){re.escape(name)}\.(\w*)", text)
+            if used:
+                example = f"{name}.{used.group(1) or (labels[0] if labels else 'label')}"
+                if not reads_as_itself(example):
+                    return (
+                        f"\n(Spot reads agent {name!r} as an LTL operator applied to the rest: "
+                        f'quote its propositions, e.g. "{example}")'
+                    )
+        return ""
 
     def planner(self, value: object, controller: object = None) -> PlannerOptions:
         p = self.mapping(value, "planner", _PLANNER)
@@ -844,3 +872,59 @@ class _Parser:
             ),
             "replan": replan,
         }
+
+
+def revalidate(mission: Mission) -> Mission:
+    """``mission`` with its ``planner``, ``controller`` and ``simulation`` sections read again by
+    the loader, from their values written back as the file's keys: what ``ltlabs sweep`` varies
+    (``--vary controller.k=nan``, ``simulation.sample_dt=1e-6``) passes the same checks, with
+    the same messages, as the file. Raises :class:`SpecError` (location ``controller.k``, …).
+
+    >>> from ltlabs.spec import load_mission
+    >>> import dataclasses
+    >>> m = load_mission("specs/paper_cdc2017.yaml")
+    >>> revalidate(m) == m
+    True
+    >>> bad = dataclasses.replace(m, controller=dataclasses.replace(m.controller, k=-1.0))
+    >>> revalidate(bad)
+    Traceback (most recent call last):
+    ...
+    ltlabs.errors.SpecError: specs/paper_cdc2017.yaml: controller.k: expected a positive number, got -1.0
+    """
+    p, c, s = mission.planner, mission.controller, mission.simulation
+    planner = {
+        "suffix_weight": p.suffix_weight,
+        "stay_cost": p.stay_cost,
+        "connectivity": p.connectivity,
+        "connectivity_margin": p.connectivity_margin,
+        "time_limit": p.time_limit,
+    }
+    controller: dict[str, Any] = {
+        ("lambda" if f.name == "lambda_" else f.name): getattr(c, f.name)
+        for f in dataclasses.fields(c)
+        if not (f.name == "length" and c.length is None)
+    }
+    simulation: dict[str, Any] = {
+        f.name: getattr(s, f.name)
+        for f in dataclasses.fields(s)
+        if not f.name.startswith(("disturbance_", "stall_")) and f.name not in ("friction", "replan")
+    }
+    simulation["friction"] = dict(s.friction)
+    simulation["disturbance"] = {
+        "kind": s.disturbance_kind,
+        "bound": s.disturbance_bound,
+        "frequency": s.disturbance_frequency,
+    }
+    simulation["stall"] = {
+        "window": s.stall_window,
+        "progress": s.stall_progress,
+        "speed": s.stall_speed,
+        "replan": s.replan,
+    }
+    parser = _Parser(mission.source or "")
+    return dataclasses.replace(
+        mission,
+        planner=parser.planner(planner),
+        controller=parser.controller(controller),
+        simulation=parser.simulation(simulation, list(mission.agent_names)),
+    )

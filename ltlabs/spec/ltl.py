@@ -17,6 +17,7 @@ from __future__ import annotations
 import difflib
 import re
 from collections.abc import Iterable
+from typing import TypeGuard
 
 import spot
 
@@ -25,13 +26,26 @@ __all__ = [
     "LtlSyntaxError",
     "atomic_propositions",
     "is_constant",
+    "is_identifier",
     "parse_ltl",
     "reads_as_itself",
     "suggest",
 ]
 
-#: Names of regions, labels and agents: usable as Spot atomic propositions.
+#: Names of regions, labels and agents: usable as Spot atomic propositions. Match it with
+#: ``fullmatch`` (:func:`is_identifier`): Python's ``$`` also matches before a final newline, so
+#: ``match`` passes ``"a2\n"``. (The pattern keeps ``^…$`` for the JSON Schema, whose ECMA ``$``
+#: is the end of the text.)
 IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+
+def is_identifier(name: object) -> TypeGuard[str]:
+    r"""Whether ``name`` is a valid region, label or agent name (the whole text, no newline).
+
+    >>> is_identifier("a2"), is_identifier("a2\n"), is_identifier("2a")
+    (True, False, False)
+    """
+    return isinstance(name, str) and IDENTIFIER.fullmatch(name) is not None
 
 
 class LtlSyntaxError(ValueError):

@@ -14,6 +14,8 @@ key").
 PyYAML follows YAML 1.1, where ``1e-3`` (no dot, no sign in the exponent) is a *string*; users
 write it as a number, so the loader adds the YAML 1.2 float pattern. Duplicate keys are silently
 overwritten by PyYAML; here they are an error, since one of the two entries would be ignored.
+Merge keys (``a2: {<<: *a1, start: {base: [6, 0]}}``) work as YAML defines them: a key of the
+mapping overrides the merged one (that is not a duplicate).
 """
 
 from __future__ import annotations
@@ -56,12 +58,20 @@ for _cls in (_Loader, _PyLoader):
     _cls.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_12, list("-+0123456789."))
 
 
+_MERGE_TAG = "tag:yaml.org,2002:merge"
+
+
 def _construct_mapping(
     loader: _Loader, node: yaml.MappingNode, deep: bool = False
 ) -> dict[Any, Any]:
+    # Duplicates are looked for among the mapping's own keys, before the merge keys (<<: *a1)
+    # bring theirs in: YAML lets a key of the mapping override a merged one (merged keys come
+    # first after flatten_mapping, so the mapping's own value wins), and a duplicate inside the
+    # merged mapping is found when that mapping itself is constructed.
+    own = [key_node for key_node, _ in node.value if key_node.tag != _MERGE_TAG]
     loader.flatten_mapping(node)
     seen: dict[Any, bool] = {}
-    for key_node, _ in node.value:
+    for key_node in own:
         key = loader.construct_object(key_node, deep=deep)
         try:
             hash(key)
@@ -218,7 +228,9 @@ def read_yaml(path: str | Path) -> object:
         problem = exc.problem or exc.context or "invalid YAML"
         hint = ""
         line = text.splitlines()[mark.line] if mark and mark.line < len(text.splitlines()) else ""
-        if re.search(r":\s+[!&*@`%]", line) or ("tag" in problem and "!" in problem):
+        if problem.startswith("duplicate key"):
+            hint = ""
+        elif re.search(r":\s+[!&*@`%]", line) or ("tag" in problem and "!" in problem):
             hint = (
                 " (a value starting with '!', '&' or '*' means something else in YAML: quote "
                 'it, e.g. task: "!pi1 & F pi2")'
