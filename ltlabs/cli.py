@@ -1,8 +1,11 @@
 """Command line: ``ltlabs {check,plan,product,run,sweep} SPEC``.
 
-Exit codes: 0 ok; 1 invalid spec or bad input; 2 no plan exists; 3 a monitored guarantee was
-violated during execution (``run``) or an internal error (a bug: a traceback is printed);
-130 interrupted.
+Exit codes: 0 ok; 1 invalid spec or bad input, a usage error of the command line included (an
+unknown option, ``--runs 0``: argparse's own code would be 2, which here means "no plan"); 2 no
+plan exists; 3 a monitored guarantee was violated during execution (``run``) or an internal error
+(a bug: a traceback is printed); 130 interrupted by Ctrl-C (SIGINT); 143 (128 + 15) stopped by
+SIGTERM, which batch schedulers and CI timeouts send: handled as Ctrl-C is (``run`` saves the
+trace so far, ``sweep`` the runs finished), then exit 143.
 """
 
 from __future__ import annotations
@@ -12,6 +15,7 @@ import contextlib
 import gc
 import json
 import os
+import signal
 import sys
 import traceback
 import warnings
@@ -19,9 +23,28 @@ import warnings
 from ltlabs import __version__
 from ltlabs.errors import LtlabsError, SpecError
 
+#: Exit code of a usage error (bad option or value on the command line): bad input, as a bad spec.
+USAGE_ERROR = 1
+#: Exit codes of an interrupt: SIGINT (Ctrl-C) and SIGTERM, 128 + the signal number.
+EXIT_SIGINT = 130
+EXIT_SIGTERM = 128 + signal.SIGTERM
+
+
+class _ArgumentParser(argparse.ArgumentParser):
+    """argparse, with usage errors exiting :data:`USAGE_ERROR` (argparse's 2 is "no plan")."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.print_usage(sys.stderr)
+        self.exit(USAGE_ERROR, f"{self.prog}: error: {message}\n")
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the signal arrives; a KeyboardInterrupt, so every place that saves
+    work on Ctrl-C (the run's partial trace, the sweep's finished runs) does so for it too."""
+
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _ArgumentParser(
         prog="ltlabs",
         description="Plan and execute LTL missions for teams of mobile manipulators.",
     )
@@ -65,7 +88,12 @@ def build_parser() -> argparse.ArgumentParser:
         "sweep", help="Monte Carlo robustness: many runs under sampled perturbations"
     )
     p.add_argument("spec", help="YAML spec file")
-    p.add_argument("--runs", type=int, default=10, help="runs (per grid point; default 10)")
+    p.add_argument(
+        "--runs",
+        type=_count("--runs", 1, MAX_SWEEP_RUNS),
+        default=10,
+        help=f"runs (per grid point; default 10; 1 to {MAX_SWEEP_RUNS:,})",
+    )
     p.add_argument(
         "--vary",
         action="append",
@@ -74,8 +102,16 @@ def build_parser() -> argparse.ArgumentParser:
         "start-jitter (repeatable)",
     )
     p.add_argument("--dask", metavar="ADDRESS", help="Dask scheduler (tcp://host:8786) or 'local'")
-    p.add_argument("--workers", type=int, help="processes (default: all cores)")
-    p.add_argument("--seed", type=int, help="base seed (default: simulation.seed)")
+    p.add_argument(
+        "--workers",
+        type=_count("--workers", 1, MAX_WORKERS),
+        help=f"processes (default: all cores; 1 to {MAX_WORKERS})",
+    )
+    p.add_argument(
+        "--seed",
+        type=_count("--seed", 0, MAX_SEED),
+        help="base seed, an integer ≥ 0 (default: simulation.seed)",
+    )
     p.add_argument("--out", help="directory for sweep.csv, sweep.json, sweep.png, failed/")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
@@ -86,6 +122,31 @@ def _json_error(exc: LtlabsError) -> dict:
     if isinstance(exc, SpecError):
         return {"status": "invalid", "message": str(exc), "location": exc.location}
     return {"status": "error", "message": str(exc)}
+
+
+#: Bounds of ``ltlabs sweep``'s numbers: runs as ltlabs.sweep.study.MAX_RUNS; workers far above
+#: any machine's cores (each is a process); seeds non-negative, as numpy's (run r: seed + r).
+MAX_SWEEP_RUNS = 100_000
+MAX_WORKERS = 1024
+MAX_SEED = 2**31 - 1
+
+
+def _count(option: str, lo: int, hi: int):
+    """An argparse type: an integer from ``lo`` to ``hi``, the rule named in the message."""
+
+    def parse(text: str) -> int:
+        try:
+            n = int(text)
+        except ValueError:
+            n = None
+        if n is None or not lo <= n <= hi:
+            raise argparse.ArgumentTypeError(
+                f"expected an integer from {lo:,} to {hi:,}, got {text!r}"
+            )
+        return n
+
+    parse.__name__ = option  # argparse names the type in some messages
+    return parse
 
 
 def _seconds(text: str) -> float:
@@ -103,12 +164,43 @@ def main(argv: list[str] | None = None) -> int:
     code. Called with ``argv=None`` (the ``ltlabs`` script, ``python -m ltlabs``) the command is
     the whole process, and runs under :func:`process_gc`."""
     args = build_parser().parse_args(argv)
-    with process_gc() if argv is None else contextlib.nullcontext():
+    with process_gc() if argv is None else contextlib.nullcontext(), _sigterm_handled() as term:
         # Numerical warnings (numpy overflow in a barrier far from its domain, matplotlib's font
         # fallback) are not the user's business: every guarantee is monitored and reported.
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            return _dispatch(args)
+            rc = _dispatch(args)
+        if term.received and rc == EXIT_SIGINT:
+            print("ltlabs: stopped by SIGTERM", file=sys.stderr)
+            return EXIT_SIGTERM
+        return rc
+
+
+class _SigtermState:
+    received = False
+
+
+@contextlib.contextmanager
+def _sigterm_handled():
+    """SIGTERM raises :class:`Terminated` while the command runs (main thread only; the previous
+    handler is restored after)."""
+    state = _SigtermState()
+
+    def handler(signum, frame):
+        if state.received:  # a second SIGTERM while the first one's work is saved: let it finish
+            return
+        state.received = True
+        raise Terminated()
+
+    try:
+        previous = signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not the main thread: leave the signal alone
+        yield state
+        return
+    try:
+        yield state
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 #: Allocations between two young-generation collections while a command is the whole process
@@ -169,9 +261,12 @@ def _dispatch(args: argparse.Namespace) -> int:
             from ltlabs.commands.sweep import run_sweep
 
             return run_sweep(args)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
+        if isinstance(exc, Terminated):
+            print("ltlabs: stopped by SIGTERM", file=sys.stderr)
+            return EXIT_SIGTERM
         print("ltlabs: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_SIGINT
     except BrokenPipeError:
         # The reader went away (`ltlabs plan --json x | head`): not an error of ours.
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())

@@ -20,6 +20,7 @@ transition did not happen); 130 interrupted.
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import logging
 import math
@@ -68,10 +69,25 @@ FILE_NOTES = {
 }
 
 
-def default_out_dir(mission_name: str) -> Path:
-    """``out/<mission name>/``, the name reduced to characters safe in a file name."""
+#: Most characters of the mission's name in a default output folder (``out/<name>``); a longer
+#: name is cut and given 8 hex digits of its hash, so two long names still get two folders.
+MAX_DIR_NAME = 64
+
+
+def default_out_dir(mission_name: str, suffix: str = "") -> Path:
+    """``out/<mission name><suffix>/``, the name reduced to characters safe in a file name and
+    to :data:`MAX_DIR_NAME` characters (a file name has at most 255 bytes).
+
+    >>> default_out_dir("paper-cdc2017"), default_out_dir("a b/c", "-sweep")
+    (PosixPath('out/paper-cdc2017'), PosixPath('out/a_b_c-sweep'))
+    >>> len(default_out_dir("x" * 300).name)
+    64
+    """
     safe = re.sub(r"[^\w.-]+", "_", mission_name).strip("._") or "mission"
-    return Path("out") / safe
+    if len(safe) > MAX_DIR_NAME or len(safe.encode()) > 4 * MAX_DIR_NAME - 40:
+        digest = hashlib.sha256(mission_name.encode("utf-8", "replace")).hexdigest()[:8]
+        safe = f"{safe[: MAX_DIR_NAME - 9]}-{digest}"
+    return Path("out") / f"{safe}{suffix}"
 
 
 class ProgressLine:

@@ -13,7 +13,6 @@ input; 130 interrupted (the runs finished so far are written).
 from __future__ import annotations
 
 import logging
-import re
 import sys
 import time
 from pathlib import Path
@@ -51,7 +50,7 @@ def format_aggregate(agg: dict) -> str:
 
 
 def run_sweep(args) -> int:
-    from ltlabs.commands.run import run_log
+    from ltlabs.commands.run import default_out_dir, run_log
     from ltlabs.sweep import make_tasks, parse_vary
     from ltlabs.sweep.study import prepare_sweep_dir
 
@@ -59,9 +58,10 @@ def run_sweep(args) -> int:
     require_valid(mission)
     varies = [parse_vary(v) for v in args.vary or []]
     seed = mission.simulation.seed if args.seed is None else args.seed
-    safe = re.sub(r"[^\w.-]+", "_", mission.name).strip("._") or "mission"
-    out = prepare_sweep_dir(Path(args.out) if args.out else Path("out") / f"{safe}-sweep")
-    tasks = make_tasks(mission, varies, args.runs, seed)
+    tasks = make_tasks(mission, varies, args.runs, seed)  # every varied value checked first
+    out = prepare_sweep_dir(
+        Path(args.out) if args.out is not None else default_out_dir(mission.name, "-sweep")
+    )
     engine = f"dask {args.dask}" if args.dask else "process pool"
     print(f"sweep: {len(tasks)} runs of {mission.name} on {engine}", flush=True)
     with run_log(out / SWEEP_LOG):

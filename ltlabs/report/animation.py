@@ -42,6 +42,7 @@ from ltlabs.report.plots import (
     text_height,
     wrap,
 )
+from ltlabs.report.text import title_text
 from ltlabs.sim.trace import Trace
 
 MAX_FRAMES = 120
@@ -121,7 +122,7 @@ def write_animation(
         + (", each agent in the plane of its reach" if arms else "")
         + "; shadows"
     )
-    head = wrap(mission.name + (views if three_d else ""), side + 0.8, 9)
+    head = wrap(title_text(mission.name) + (views if three_d else ""), side + 0.8, 9)
     top = 0.1 + text_height(head + "\nround", 9)
     inside = N <= LEGEND_INSIDE
     bottom = 0.5 + (0.0 if inside else legend_rows_height(trace.agents, 0.7 + side + 0.2))

@@ -541,7 +541,9 @@ def workspace_figure(mission, trace: Trace) -> Figure:
             else f"; top view xy over side view xz (shadows; arm views: ≤ {ARM_VIEWS_MAX} agents)"
         )
     width_in = 0.8 + ncols * side + 0.75 * (ncols - 1) + 0.25  # grid()'s default margins
-    title = wrap(f"{mission.name}: {what}", width_in - 0.3, TITLE_PT)
+    from ltlabs.report.text import title_text  # the name as plain, short text (mathtext: $)
+
+    title = wrap(f"{title_text(mission.name)}: {what}", width_in - 0.3, TITLE_PT)
     top = 0.15 + text_height(title, TITLE_PT) + 0.1 + text_height("x", PANEL_PT)
     bottom = 0.5 + (0.0 if inside else legend_rows_height(trace.agents, width_in))
     arms = three_d and 0 < N <= ARM_VIEWS_MAX

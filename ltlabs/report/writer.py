@@ -90,6 +90,7 @@ def prepare_out_dir(out_dir: str | Path) -> Path:
     if str(out_dir) == "":
         raise LtlabsError("--out: expected a directory name, got an empty string")
     out = Path(out_dir)
+    check_out_path(out)
     if out.exists() and not out.is_dir():
         raise _bad_out(out, "exists and is not a directory; choose another --out")
     if out.is_dir():
@@ -110,13 +111,61 @@ def prepare_out_dir(out_dir: str | Path) -> Path:
                     f"holds {', '.join(foreign)}, which its summary.json does not list as "
                     "written by ltlabs; refusing to overwrite (choose another --out)",
                 )
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise _bad_out(out, f"cannot create the directory: {exc.strerror}") from None
+    make_out_dir(out)
     if not os.access(out, os.W_OK | os.X_OK):
         raise _bad_out(out, "directory is not writable")
     return out
+
+
+#: Longest file name (one path component), in bytes, where the file system does not say.
+NAME_MAX = 255
+
+
+def make_out_dir(out: Path, option: str = "--out") -> None:
+    """``mkdir -p out``, every failure a clear :class:`LtlabsError` naming ``option``: a path
+    component longer than the file system's limit (255 bytes), a dangling symbolic link, no
+    permission, below a file."""
+    check_out_path(out, option)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise LtlabsError(
+            f"{option} {_short(str(out))!r}: cannot create the directory: {exc.strerror}"
+        ) from None
+
+
+def check_out_path(out: Path, option: str = "--out") -> None:
+    """Refuse, before anything looks at it, an output path the file system cannot hold (a
+    component of more than 255 bytes: ENAMETOOLONG) or that goes through a dangling symbolic
+    link (mkdir's "File exists")."""
+    for part in out.parts:
+        size = len(os.fsencode(part))
+        if size > _name_max(out):
+            raise LtlabsError(
+                f"{option} {_short(str(out))!r}: a path component of {size:,} bytes; a file "
+                f"name has at most {_name_max(out)} bytes on this file system (choose a shorter "
+                f"{option})"
+            )
+    for p in [*reversed(out.parents), out]:
+        if p.is_symlink() and not p.exists():
+            raise LtlabsError(
+                f"{option} {_short(str(out))!r}: {str(p)!r} is a symbolic link to "
+                f"{os.readlink(p)!r}, which does not exist (create its target or choose another "
+                f"{option})"
+            )
+
+
+def _name_max(out: Path) -> int:
+    """The file system's NAME_MAX at the deepest existing ancestor of ``out``."""
+    for p in [out, *out.parents]:
+        with contextlib.suppress(OSError, ValueError):
+            if p.exists():
+                return int(os.pathconf(p, "PC_NAME_MAX"))
+    return NAME_MAX
+
+
+def _short(text: str, limit: int = 120) -> str:
+    return text if len(text) <= limit else text[: limit - 1] + "…"
 
 
 @contextlib.contextmanager
@@ -214,38 +263,58 @@ def write_report(
         summary["files"] = planned
         _write_json(out / SUMMARY, summary)
 
-        _atomic(out / TRACE, trace.save)
-        files = [SUMMARY, TRACE]
-        if trace.t.size:
-            from ltlabs.report import plots
-
-            for name, function in PLOTS.items():
-                plot = getattr(plots, function)
-                if function == "plot_workspace":
-                    _atomic(out / name, lambda tmp, _p=plot: _p(mission, trace, tmp))
-                elif function == "plot_tau":  # draws robot.torque_limit
-                    _atomic(out / name, lambda tmp, _p=plot: _p(trace, tmp, mission=mission))
-                else:
-                    _atomic(out / name, lambda tmp, _p=plot: _p(trace, tmp))
-                files.append(name)
-            if animation:
-                from ltlabs.report.animation import MAX_FRAMES, write_animation
-
-                frames = MAX_FRAMES if max_frames is None else max_frames
-                name = "animation" + animation_suffix()
-                _atomic(
-                    out / name,
-                    lambda tmp: write_animation(mission, trace, tmp, max_frames=frames),
-                )
-                files.append(name)
-
-        if previous is not None:
-            for name in previous["files"]:
-                stale = out / name
-                if name in OUTPUT_NAMES and name not in files and stale.is_file():
-                    stale.unlink()
+        files = [SUMMARY]
+        try:
+            _write_files(mission, trace, out, files, animation, max_frames)
+        except BaseException:
+            # Ctrl-C / SIGTERM (or a failure) while writing: the summary must not list files
+            # never written nor say "ok" of a report that is not complete; files of the previous
+            # run that this one did not get to rewrite go, so the directory holds one run
+            _remove_stale(out, previous, files)
+            summary["execution_status"] = summary["status"]
+            summary["status"] = "interrupted"
+            summary["files"] = files
+            _write_json(out / SUMMARY, summary)
+            raise
+        _remove_stale(out, previous, files)
         summary["files"] = files
         summary["complete"] = True
         summary["report_seconds"] = round(time.perf_counter() - start, 3)
         _write_json(out / SUMMARY, summary)
     return summary
+
+
+def _remove_stale(out: Path, previous: dict | None, files: list[str]) -> None:
+    if previous is not None:
+        for name in previous["files"]:
+            stale = out / name
+            if name in OUTPUT_NAMES and name not in files and stale.is_file():
+                stale.unlink()
+
+
+def _write_files(mission, trace: Trace, out: Path, files: list[str], animation, max_frames):
+    """The trace, plots and animation, each name appended to ``files`` once it is in place."""
+    _atomic(out / TRACE, trace.save)
+    files.append(TRACE)
+    if trace.t.size:
+        from ltlabs.report import plots
+
+        for name, function in PLOTS.items():
+            plot = getattr(plots, function)
+            if function == "plot_workspace":
+                _atomic(out / name, lambda tmp, _p=plot: _p(mission, trace, tmp))
+            elif function == "plot_tau":  # draws robot.torque_limit
+                _atomic(out / name, lambda tmp, _p=plot: _p(trace, tmp, mission=mission))
+            else:
+                _atomic(out / name, lambda tmp, _p=plot: _p(trace, tmp))
+            files.append(name)
+        if animation:
+            from ltlabs.report.animation import MAX_FRAMES, write_animation
+
+            frames = MAX_FRAMES if max_frames is None else max_frames
+            name = "animation" + animation_suffix()
+            _atomic(
+                out / name,
+                lambda tmp: write_animation(mission, trace, tmp, max_frames=frames),
+            )
+            files.append(name)

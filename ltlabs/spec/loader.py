@@ -886,10 +886,11 @@ def revalidate(mission: Mission) -> Mission:
     >>> revalidate(m) == m
     True
     >>> bad = dataclasses.replace(m, controller=dataclasses.replace(m.controller, k=-1.0))
-    >>> revalidate(bad)
-    Traceback (most recent call last):
-    ...
-    ltlabs.errors.SpecError: specs/paper_cdc2017.yaml: controller.k: expected a positive number, got -1.0
+    >>> try:
+    ...     revalidate(bad)
+    ... except SpecError as exc:
+    ...     print(exc.location, "|", exc.message)
+    controller.k | expected a positive number, got -1.0
     """
     p, c, s = mission.planner, mission.controller, mission.simulation
     planner = {
@@ -907,7 +908,8 @@ def revalidate(mission: Mission) -> Mission:
     simulation: dict[str, Any] = {
         f.name: getattr(s, f.name)
         for f in dataclasses.fields(s)
-        if not f.name.startswith(("disturbance_", "stall_")) and f.name not in ("friction", "replan")
+        if not f.name.startswith(("disturbance_", "stall_"))
+        and f.name not in ("friction", "replan")
     }
     simulation["friction"] = dict(s.friction)
     simulation["disturbance"] = {

@@ -18,6 +18,9 @@ from typing import Any
 
 import numpy as np
 
+from ltlabs.errors import SpecError
+from ltlabs.spec.loader import revalidate
+
 # figures compared across engines (wall times are not)
 RESULT_KEYS = (
     "run",
@@ -57,26 +60,29 @@ def _replace_section(mission, section: str, key: str, value):
     obj = getattr(mission, section)
     names = {f.name for f in dataclasses.fields(obj)}
     attr = "lambda_" if (section == "controller" and key == "lambda") else key
+    # values pass unconverted: revalidate (the loader) checks and converts them
     if section == "simulation" and key == "friction":
-        value = tuple((a, float(value)) for a in mission.agent_names)
+        value = tuple((a, value) for a in mission.agent_names)
     elif section == "simulation" and key == "disturbance":
         return dataclasses.replace(
             mission,
             simulation=dataclasses.replace(
                 obj,
-                disturbance_bound=float(value),
+                disturbance_bound=value,
                 disturbance_kind=obj.disturbance_kind
                 if obj.disturbance_kind != "none"
                 else "sinusoidal",
             ),
         )
     if attr not in names:
-        raise KeyError(f"{section}.{key}")
+        raise SpecError(f"{section}.{key}", "unknown key", source=mission.source)
     return dataclasses.replace(mission, **{section: dataclasses.replace(obj, **{attr: value})})
 
 
 def apply_params(mission, params, rng):
-    """``mission`` with each ``(key, value)`` of ``params`` applied:
+    """``mission`` with each ``(key, value)`` of ``params`` applied, then its options read again
+    by the loader (:func:`ltlabs.spec.loader.revalidate`: a value the spec file could not hold
+    raises :class:`~ltlabs.errors.SpecError`, as it would in the file):
 
     - ``simulation.<key>`` / ``controller.<key>``: that option (``simulation.friction``: the same
       c_i for every agent; ``simulation.disturbance``: the bound, sinusoidal unless the spec says);
@@ -111,9 +117,9 @@ def apply_params(mission, params, rng):
         else:
             section, _, name = key.partition(".")
             if section not in ("simulation", "controller") or not name:
-                raise KeyError(key)
+                raise SpecError(key, "unknown key", source=mission.source)
             mission = _replace_section(mission, section, name, value)
-    return mission
+    return revalidate(mission) if params else mission
 
 
 def _start_region(mission, p, d_bar):

@@ -16,6 +16,7 @@ alone from its seed and the study's options.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import itertools
 import json
 import math
@@ -25,6 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from ltlabs.errors import LtlabsError
+from ltlabs.spec.loader import MAX_MAGNITUDE
+from ltlabs.spec.ltl import suggest
 from ltlabs.sweep.runs import RESULT_KEYS, RunTask
 
 SWEEP_FORMAT = "ltlabs-sweep/1"
@@ -56,22 +59,47 @@ def parse_vary(text: str) -> Vary:
     key = key.strip()
     if not eq or not key or not rest.strip():
         raise LtlabsError(f"--vary {text!r}: expected KEY=LO:HI, KEY=A,B,C or KEY=VALUE")
-    if key not in NUMERIC_SPECIAL and not key.startswith(("simulation.", "controller.")):
+    if key not in NUMERIC_SPECIAL and key not in _variable_keys():
+        section = key.partition(".")[0]
+        known = sorted(k for k in _variable_keys() if k.startswith(section + "."))
+        hint = suggest(key, known) if known else ""
         raise LtlabsError(
-            f"--vary {text!r}: unknown key {key!r} (expected simulation.<key>, controller.<key>, "
-            "friction-scale or start-jitter)"
+            f"--vary {text!r}: unknown key {key!r}{hint} (expected simulation.<key>, "
+            "controller.<key>, friction-scale or start-jitter)"
         )
     if ":" in rest:
         lo, _, hi = rest.partition(":")
         a, b = _value(lo), _value(hi)
-        if not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in (a, b)):
-            raise LtlabsError(f"--vary {text!r}: a range LO:HI needs two numbers")
+        if not all(_finite(x) for x in (a, b)):
+            raise LtlabsError(f"--vary {text!r}: a range LO:HI needs two finite numbers")
         if b < a:
             raise LtlabsError(f"--vary {text!r}: empty range ({b} < {a})")
-        return Vary(key, "range", (float(a), float(b)))
-    if "," in rest:
-        return Vary(key, "grid", tuple(_value(x) for x in rest.split(",")))
-    return Vary(key, "const", (_value(rest),))
+        vary = Vary(key, "range", (float(a), float(b)))
+    elif "," in rest:
+        vary = Vary(key, "grid", tuple(_value(x) for x in rest.split(",")))
+    else:
+        vary = Vary(key, "const", (_value(rest),))
+    if key in NUMERIC_SPECIAL:
+        for x in vary.values:
+            if not (_finite(x) and 0 <= x <= MAX_MAGNITUDE):
+                raise LtlabsError(
+                    f"--vary {text!r}: {key} takes numbers from 0 to {MAX_MAGNITUDE:g}, got {x!r}"
+                )
+    return vary
+
+
+def _finite(x: object) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _variable_keys() -> set[str]:
+    """``simulation.<key>`` / ``controller.<key>`` that ``--vary`` can set: the spec's keys of
+    those sections that hold one value (:func:`ltlabs.sweep.runs.apply_params`)."""
+    from ltlabs.spec.model import ControllerOptions, SimulationOptions
+
+    sim = {f.name for f in dataclasses.fields(SimulationOptions)} | {"disturbance"}
+    ctl = {f.name for f in dataclasses.fields(ControllerOptions)} - {"lambda_"} | {"lambda"}
+    return {f"simulation.{k}" for k in sim} | {f"controller.{k}" for k in ctl}
 
 
 def make_tasks(mission, varies, runs: int, seed: int, *, keep_traces=True) -> list[RunTask]:
@@ -85,6 +113,12 @@ def make_tasks(mission, varies, runs: int, seed: int, *, keep_traces=True) -> li
         )
     tasks = []
     r = 0
+    text = {v.key: _vary_text(v) for v in varies}
+    for v in varies:
+        if v.kind == "range" and v.key not in NUMERIC_SPECIAL:
+            # the loader's checks of a number are bounds: both ends pass, so does every sample
+            for end, x in zip(("LO", "HI"), v.values, strict=True):
+                _check_params(mission, [(v.key, x)], f"the range's {end}", text)
     for point in points:
         for _ in range(runs):
             rng = np.random.default_rng([seed, r])
@@ -96,9 +130,40 @@ def make_tasks(mission, varies, runs: int, seed: int, *, keep_traces=True) -> li
                     params.append((v.key, v.values[0]))
             params.extend((g.key, x) for g, x in zip(grid, point, strict=True))
             label = " ".join(f"{g.key}={x}" for g, x in zip(grid, point, strict=True))
+            _check_params(mission, params, f"run {r}", text)
             tasks.append(RunTask(r, seed + r, mission, tuple(params), keep_traces, label))
             r += 1
     return tasks
+
+
+def _vary_text(v: Vary) -> str:
+    if v.kind == "range":
+        return f"{v.key}={v.values[0]:g}:{v.values[1]:g}"
+    return f"{v.key}={','.join(str(x) for x in v.values)}"
+
+
+def _check_params(mission, params, where: str, text: dict[str, str]) -> None:
+    """The varied values ``params`` (of a run, or a range's end: ``where``) through the loader's
+    checks of the spec file, before any run starts (start-jitter moves the bases inside their
+    start regions: checked in the run)."""
+    from ltlabs.errors import SpecError
+    from ltlabs.sweep.runs import apply_params
+
+    options = [(k, x) for k, x in params if k != "start-jitter"]
+    if not options:
+        return
+    try:
+        apply_params(mission, options, None)
+    except SpecError as exc:
+        loc = exc.location
+        keys = [k for k, _ in options if loc == k or loc.startswith(k + ".")]
+        if not keys and loc.startswith("simulation.friction") and "friction-scale" in text:
+            keys = ["friction-scale"]
+        key = keys[0] if keys else options[0][0]
+        raise LtlabsError(
+            f"--vary {text.get(key, key)!r}: {loc}: {exc.message} ({where}; the check the "
+            "spec file gets)"
+        ) from None
 
 
 def _quantiles(xs) -> dict | None:
@@ -159,6 +224,9 @@ def comparable(results: list[dict]) -> list[tuple]:
 
 def prepare_sweep_dir(out: Path) -> Path:
     """Create ``out``; refuse a non-empty directory that holds no previous sweep."""
+    from ltlabs.report.writer import check_out_path, make_out_dir
+
+    check_out_path(out)
     if out.exists() and not out.is_dir():
         raise LtlabsError(f"{out}: exists and is not a directory; choose another --out")
     # sweep.log alone: a sweep that ended before writing its results (commands/sweep.py)
@@ -173,7 +241,7 @@ def prepare_sweep_dir(out: Path) -> Path:
                 f"{out}: directory is not empty and holds no sweep.json of a previous ltlabs "
                 "sweep; refusing to write into it (choose another --out, or empty it)"
             )
-    out.mkdir(parents=True, exist_ok=True)
+    make_out_dir(out)
     return out
 
 

@@ -120,9 +120,53 @@ def test_cli_sweep_writes_csv_json_plot_and_failed_traces(spec, tmp_path, capsys
             "controller.<key>, friction-scale or start-jitter)",
         ),
         ("friction-scale=5:1", "--vary 'friction-scale=5:1': empty range (1 < 5)"),
+        # issue 21: every varied value passes the loader's checks of the spec file
+        (
+            "controller.k=nan",
+            "--vary 'controller.k=nan': controller.k: expected a positive number, got nan "
+            "(run 0; the check the spec file gets)",
+        ),
+        (
+            "simulation.rtol=-1",
+            "--vary 'simulation.rtol=-1': simulation.rtol: expected a positive number, got -1 "
+            "(run 0; the check the spec file gets)",
+        ),
+        (
+            "simulation.sample_dt=1e-6",
+            "--vary 'simulation.sample_dt=1e-06': simulation.sample_dt: 1e-06 s gives "
+            "120,000,000 samples in a round of max_time_per_round = 120 s; at most 100,000 "
+            "(sample_dt ≥ 0.0012 s) (run 0; the check the spec file gets)",
+        ),
+        (  # a range: both ends checked, whatever the samples
+            "simulation.sample_dt=1e-6:0.1",
+            "--vary 'simulation.sample_dt=1e-06:0.1': simulation.sample_dt: 1e-06 s gives "
+            "120,000,000 samples in a round of max_time_per_round = 120 s; at most 100,000 "
+            "(sample_dt ≥ 0.0012 s) (the range's LO; the check the spec file gets)",
+        ),
+        (
+            "simulation.method=RK45,Euler",
+            "--vary 'simulation.method=RK45,Euler': simulation.method: expected one of 'auto', "
+            "'RK45', 'RK23', 'DOP853', 'Radau', 'BDF', 'LSODA', got 'Euler' (run 2; the check "
+            "the spec file gets)",
+        ),
+        (
+            "simulation.rtl=1",
+            "--vary 'simulation.rtl=1': unknown key 'simulation.rtl'; did you mean "
+            "'simulation.rtol'? (expected simulation.<key>, controller.<key>, friction-scale or "
+            "start-jitter)",
+        ),
+        (
+            "start-jitter=-1",
+            "--vary 'start-jitter=-1': start-jitter takes numbers from 0 to 1e+06, got -1",
+        ),
+        (
+            "friction-scale=nan:1",
+            "--vary 'friction-scale=nan:1': a range LO:HI needs two finite numbers",
+        ),
     ],
 )
 def test_bad_vary_is_refused_with_its_text(spec, tmp_path, capsys, vary, msg):
-    rc = main(["sweep", str(spec), "--runs", "1", "--out", str(tmp_path / "o"), "--vary", vary])
+    rc = main(["sweep", str(spec), "--runs", "2", "--out", str(tmp_path / "o"), "--vary", vary])
     assert rc == 1
     assert capsys.readouterr().err.strip() == f"ltlabs: {msg}"
+    assert not (tmp_path / "o").exists()  # refused before the output directory is made
