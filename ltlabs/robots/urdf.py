@@ -25,9 +25,13 @@ Loading (``RobotSpec(model="urdf", urdf=path, urdf_base="planar", ellipsoids_fro
 
 from __future__ import annotations
 
+import contextlib
 import os
+import re
+import sys
 from pathlib import Path
 from typing import Any
+from xml.etree import ElementTree
 
 import coal
 import numpy as np
@@ -145,22 +149,31 @@ def build_urdf(
         raise SpecError("robot.urdf", f"no such file: {spec.urdf!r}")
     path = str(Path(spec.urdf).resolve())
     pkg = list(package_dirs) if package_dirs is not None else default_package_dirs(path)
-    try:
-        urdf_model = pin.buildModelFromUrdf(path)
-        col0 = pin.buildGeomFromUrdf(urdf_model, path, pin.GeometryType.COLLISION, package_dirs=pkg)
-        # Visual meshes are large: load them only where they are used.
-        with_col = {o.parentJoint for o in col0.geometryObjects}
-        need_vis = spec.ellipsoids_from == "visual" or (
-            spec.ellipsoids_from == "collision" and len(with_col) < urdf_model.njoints
-        )
-        vis0 = (
-            pin.buildGeomFromUrdf(urdf_model, path, pin.GeometryType.VISUAL, package_dirs=pkg)
-            if need_vis
-            else pin.GeometryModel()
-        )
-        geoms = [col0, vis0]
-    except (RuntimeError, ValueError) as exc:
-        raise SpecError("robot.urdf", f"{path}: {exc}") from exc
+    with _stderr_captured() as parser_said:
+        try:
+            urdf_model = pin.buildModelFromUrdf(path)
+            col0 = pin.buildGeomFromUrdf(
+                urdf_model, path, pin.GeometryType.COLLISION, package_dirs=pkg
+            )
+            # Visual meshes are large: load them only where they are used.
+            with_col = {o.parentJoint for o in col0.geometryObjects}
+            need_vis = spec.ellipsoids_from == "visual" or (
+                spec.ellipsoids_from == "collision" and len(with_col) < urdf_model.njoints
+            )
+            vis0 = (
+                pin.buildGeomFromUrdf(urdf_model, path, pin.GeometryType.VISUAL, package_dirs=pkg)
+                if need_vis
+                else pin.GeometryModel()
+            )
+            geoms = [col0, vis0]
+        except (RuntimeError, ValueError) as exc:
+            failure: Exception | None = exc
+        else:
+            failure = None
+    if failure is not None:
+        said = _parser_message(parser_said())
+        raise SpecError("robot.urdf", f"{path}: {failure}{said}") from None
+    check_inertias(path)
     lock = _lock_list(urdf_model, set(lock_joints))
     locked_names = tuple(urdf_model.names[j] for j in lock)
     root_inertia = urdf_model.inertias[0].copy()
@@ -180,6 +193,7 @@ def build_urdf(
     col, vis = merged
     if model.inertias[jy].mass <= 0.0 and root_inertia.mass > 0.0:
         model.appendBodyToJoint(jy, root_inertia, pin.SE3.Identity())
+    _check_moving_bodies(model, jy, mount, path)
 
     order = {"collision": (col, vis), "visual": (vis, col), "length": ()}[spec.ellipsoids_from]
     by_joint: dict[int, dict[int, list[Any]]] = {}
@@ -244,6 +258,114 @@ def build_urdf(
     robot.urdf_path = path
     robot.locked_joints = locked_names
     return robot
+
+
+#: Relative rounding allowed in the inertia checks (CAD exports print 4–6 digits).
+INERTIA_RTOL = 1e-6
+
+
+def check_inertias(path: str) -> None:
+    """Refuse a URDF link whose ``<inertial>`` no body can have: a negative mass, or a negative
+    principal moment typed in (``ixx``, ``iyy`` or ``izz`` < 0). Massless links (frames, sensors:
+    mass 0) are common and allowed here; what the dynamics needs of the bodies they make up is
+    :func:`_check_moving_bodies`'s. (TIAGo's 1 mg antenna links have slightly indefinite tensors
+    from rounding; welded to the base they change nothing, so link tensors are not refused for
+    that.)"""
+    try:
+        root = ElementTree.parse(path).getroot()
+    except (ElementTree.ParseError, OSError):
+        return  # Pinocchio parsed it; its own checks stand
+    for link in root.iter("link"):
+        inertial = link.find("inertial")
+        if inertial is None:
+            continue
+        name = link.get("name", "?")
+        mass = inertial.find("mass")
+        if mass is not None and _number(mass.get("value")) < 0:
+            raise SpecError(
+                "robot.urdf",
+                f"{path}: link {name!r}: mass {mass.get('value')} kg; a link's mass must be ≥ 0",
+            )
+        tensor = inertial.find("inertia")
+        if tensor is not None:
+            for key in ("ixx", "iyy", "izz"):
+                if _number(tensor.get(key, "0")) < 0:
+                    raise SpecError(
+                        "robot.urdf",
+                        f"{path}: link {name!r}: inertia {key} = {tensor.get(key)}; a principal "
+                        "moment of inertia is never negative",
+                    )
+
+
+def _number(text: str | None) -> float:
+    try:
+        return float(text) if text is not None else 0.0
+    except ValueError:
+        return 0.0  # not a number: Pinocchio's parser says so
+
+
+def _check_moving_bodies(model: pin.Model, jy: int, mount: int, path: str) -> None:
+    """Every body the dynamics moves (the base's, and each unlocked joint's: URDF links welded
+    by fixed joints merged, as Pinocchio merges them) must be physical: mass > 0 (else M(q) is
+    singular: the run reached ‖τ‖ = 10²⁰ at t = 0.9 s on a URDF with mass −5), its inertia about
+    the centre of mass positive definite, and its principal moments I1 ≤ I2 ≤ I3 with
+    I1 + I2 ≥ I3 (the triangle inequality every rigid body satisfies), to :data:`INERTIA_RTOL`."""
+    for j in range(jy, model.njoints):
+        inertia = model.inertias[j]
+        name = _body_name(model, j) if j != jy else _body_name(model, jy, after=mount)
+        where = f"{path}: link {name!r} (the body moved by joint {model.names[j]!r})"
+        mass = float(inertia.mass)
+        if not mass > 0:
+            raise SpecError(
+                "robot.urdf",
+                f"{where}: mass {mass:g} kg; a moving body needs a positive mass (the mass "
+                "matrix M(q) would be singular)",
+            )
+        moments = np.linalg.eigvalsh(np.asarray(inertia.inertia, dtype=float))
+        scale = max(float(np.max(np.abs(moments))), 1e-300)
+        if not moments[0] > 1e-12 * scale:  # 0 or negative, beyond rounding
+            raise SpecError(
+                "robot.urdf",
+                f"{where}: inertia about the centre of mass not positive definite (principal "
+                f"moments {', '.join(f'{x:.3g}' for x in moments)} kg·m²)",
+            )
+        if moments[0] + moments[1] < moments[2] * (1 - INERTIA_RTOL):
+            raise SpecError(
+                "robot.urdf",
+                f"{where}: principal moments of inertia {', '.join(f'{x:.3g}' for x in moments)} "
+                "kg·m² break the triangle inequality I1 + I2 ≥ I3 that every rigid body keeps",
+            )
+
+
+@contextlib.contextmanager
+def _stderr_captured():
+    """File descriptor 2 redirected into a temporary file while the block runs (urdfdom, inside
+    Pinocchio, prints its own "Error: … at line 103 in /project/urdfdom/…" there before
+    Pinocchio raises); yields a function that returns what was written."""
+    import tempfile
+
+    sys.stderr.flush()
+    with tempfile.TemporaryFile(mode="w+b") as sink:
+        saved = os.dup(2)
+        try:
+            os.dup2(sink.fileno(), 2)
+            text: list[str] = []
+            yield lambda: "".join(text)
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            sink.seek(0)
+            text.append(sink.read(20_000).decode("utf-8", "replace"))
+
+
+def _parser_message(text: str) -> str:
+    """urdfdom's words, without its source location: ' (Error=XML_ERROR_… Line number=2: …)'."""
+    lines = [
+        line.strip().removeprefix("Error:").strip()
+        for line in text.splitlines()
+        if line.strip() and not re.match(r"\s*at line \d+ in ", line)
+    ]
+    return f" ({'; '.join(lines)[:500]})" if lines else ""
 
 
 def _body_name(model: pin.Model, joint: int, after: int | None = None) -> str:
