@@ -34,7 +34,6 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
-from itertools import combinations
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -135,6 +134,17 @@ def _n(count: int, noun: str) -> str:
     return f"{count} {noun}{'s' * (count != 1)}"
 
 
+#: Most items a passed check lists in its detail (500 agents made one line of 20 kB).
+MAX_LISTED = 10
+
+
+def _listed(items: list[str]) -> str:
+    """``items`` joined by commas, the first :data:`MAX_LISTED` of them and how many more."""
+    if len(items) <= MAX_LISTED:
+        return ", ".join(items)
+    return ", ".join(items[:MAX_LISTED]) + f", … ({len(items) - MAX_LISTED} more)"
+
+
 class _Agents:
     """Robot models and start configurations, built once per agent."""
 
@@ -180,6 +190,9 @@ class _Context:
         self.mission = mission
         self.r0 = mission.workspace.radius
         self.centers = {r.name: np.asarray(r.center, dtype=float) for r in mission.regions}
+        #: (K, dim) region centres and (K,) radii, in the spec's order
+        self.center_array = np.array([r.center for r in mission.regions], dtype=float)
+        self.radii = np.array([r.radius for r in mission.regions], dtype=float)
 
     @cached_property
     def agents(self) -> _Agents:
@@ -197,16 +210,28 @@ class _Context:
     def start_region(self) -> dict[str, str]:
         """The region each agent starts in (Definition 1), nearest centre first."""
         out = {}
+        names = self.mission.region_names
         for a in self.mission.agents:
-            p = self.agents.base(a)
-            inside = [
-                (float(np.linalg.norm(p - self.centers[r.name])), r.name)
-                for r in self.mission.regions
-                if np.linalg.norm(p - self.centers[r.name]) <= r.radius - self.d_bar[a.name] + TOL
-            ]
-            if inside:
-                out[a.name] = min(inside)[1]
+            dist = np.linalg.norm(self.center_array - self.agents.base(a), axis=1)
+            inside = np.flatnonzero(dist <= self.radii - self.d_bar[a.name] + TOL)
+            if inside.size:
+                # nearest centre; on a tie the first name in sort order (as min over tuples)
+                best = min((float(dist[k]), names[k]) for k in inside)
+                out[a.name] = best[1]
         return out
+
+    @cached_property
+    def link_spheres(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """Per agent, its links' bounding spheres at the start: centres (L, dim) and radii (L,)
+        (an ellipsoid lies in the ball of its largest semi-axis about its centre). Pairs whose
+        spheres are apart are disjoint: the pre-filter of the exact separation tests."""
+        return {
+            name: (
+                np.array([e.center for e in links], dtype=float).reshape(len(links), -1),
+                np.array([float(np.max(e.semi_axes)) for e in links], dtype=float),
+            )
+            for name, links in self.links.items()
+        }
 
     @cached_property
     def links(self) -> dict[str, list[Ellipsoid]]:
@@ -290,26 +315,29 @@ def _regions_separated(ctx: _Context) -> Outcome:
     """‖p_k − p_k'‖ ≥ 2 max d̄_B + r_k + r_k' + ε_p, ε_p > 0 (strict). Overlapping regions are
     fatal: an agent could then be in two regions at once, so T_i's labels (one region's) would
     hide propositions that hold, and a plan would be unsound."""
-    fails, slack, overlap = [], [], False
-    centers = ctx.centers
-    for a, b in combinations(ctx.mission.regions, 2):
-        dist = float(np.linalg.norm(centers[a.name] - centers[b.name]))
-        need = 2 * ctx.d_max + a.radius + b.radius
-        slack.append((dist - need, f"{a.name}–{b.name}"))
-        if dist - need <= TOL:
-            kind = "overlap" if dist <= a.radius + b.radius else "are too close"
-            overlap |= kind == "overlap"
-            fails.append(
-                (
-                    f"regions.{b.name}.center",
-                    f"{a.name} and {b.name} {kind}: ‖p_k − p_k'‖ = {_m(dist)}, need more than "
-                    f"2 max d̄_B + r_k + r_k' = {_m(need)}",
-                )
+    fails, overlap = [], False
+    regions, c, r = ctx.mission.regions, ctx.center_array, ctx.radii
+    if len(regions) < 2:
+        return Outcome([], "one region")
+    # all pairs at once (K ≤ MAX_REGIONS = 1,000: 5·10⁵ pairs), in the order of combinations()
+    ia, ib = np.triu_indices(len(regions), k=1)
+    dist = np.linalg.norm(c[ia] - c[ib], axis=1)
+    need = 2 * ctx.d_max + r[ia] + r[ib]
+    slack = dist - need
+    for n in np.flatnonzero(slack <= TOL):
+        a, b = regions[ia[n]], regions[ib[n]]
+        kind = "overlap" if dist[n] <= a.radius + b.radius else "are too close"
+        overlap |= kind == "overlap"
+        fails.append(
+            (
+                f"regions.{b.name}.center",
+                f"{a.name} and {b.name} {kind}: ‖p_k − p_k'‖ = {_m(float(dist[n]))}, need more "
+                f"than 2 max d̄_B + r_k + r_k' = {_m(float(need[n]))}",
             )
-    detail = "one region"
-    if slack:
-        s, worst = min(slack)
-        detail = f"‖p_k − p_k'‖ − (2 max d̄_B + r_k + r_k') ≥ {_m(s)} ({worst})"
+        )
+    worst = int(np.argmin(slack))
+    pair = f"{regions[ia[worst]].name}–{regions[ib[worst]].name}"
+    detail = f"‖p_k − p_k'‖ − (2 max d̄_B + r_k + r_k') ≥ {_m(float(slack[worst]))} ({pair})"
     return Outcome(fails, detail, fatal=overlap)
 
 
@@ -322,17 +350,19 @@ def _regions_fit(ctx: _Context) -> Outcome:
     that :func:`ltlabs.abstraction.placement.place_round` places.)"""
     m, d_bar = ctx.mission, ctx.d_bar
     eps = m.controller.epsilon
-    fails = [
-        (
-            f"regions.{r.name}.radius",
-            f"{a.name} does not fit in {r.name}: r_k − d̄_B = {r.radius:g} − "
-            f"{d_bar[a.name]:.3f} = {_m(r.radius - d_bar[a.name])} < controller.epsilon = "
-            f"{_m(eps)}",
+    bars = np.array([d_bar[a.name] for a in m.agents])
+    misfit = ctx.radii[:, None] - bars[None, :] < eps - TOL  # (K, N), regions outer as before
+    fails = []
+    for k, i in np.argwhere(misfit):
+        r, a = m.regions[k], m.agents[i]
+        fails.append(
+            (
+                f"regions.{r.name}.radius",
+                f"{a.name} does not fit in {r.name}: r_k − d̄_B = {r.radius:g} − "
+                f"{d_bar[a.name]:.3f} = {_m(r.radius - d_bar[a.name])} < controller.epsilon = "
+                f"{_m(eps)}",
+            )
         )
-        for r in m.regions
-        for a in m.agents
-        if r.radius - d_bar[a.name] < eps - TOL
-    ]
     if m.workspace.dim == 3:
         # The base keeps to its plane z = base_height: the goal disc is the plane's cut of
         # B(p_k, r_k − d̄_B − ε), empty when |z_k − base_height| exceeds that radius.
@@ -395,7 +425,7 @@ def _start_in_region(ctx: _Context) -> Outcome:
                 f"centre, more than r_k − d̄_B = {_m(r.radius - d_bar)}",
             )
         )
-    return Outcome(fails, ", ".join(placed))
+    return Outcome(fails, _listed(placed))
 
 
 @_assumption("start clear of other regions (Def. 3)", fatal=True)
@@ -405,18 +435,64 @@ def _start_clear_of_regions(ctx: _Context) -> Outcome:
     from ltlabs.geometry import separated, sphere
 
     fails = []
+    regions = ctx.mission.regions
     for a in ctx.mission.agents:
-        for r in ctx.mission.regions:
+        centres, radii = ctx.link_spheres[a.name]
+        # pre-filter (sound): a link whose bounding sphere misses the region's ball is disjoint
+        # from it; the exact test runs only on the rest (500 agents × 1,000 regions: 5·10⁵ exact
+        # tests took 321 s, with the filter ~10³)
+        gap = np.linalg.norm(centres[:, None, :] - ctx.center_array[None, :, :], axis=2)
+        near = gap <= radii[:, None] + ctx.radii[None, :] + _FILTER_MARGIN  # (L, K)
+        for k in np.flatnonzero(near.any(axis=0)):
+            r = regions[k]
             if r.name == ctx.start_region.get(a.name):
                 continue
-            ball = sphere(ctx.centers[r.name], r.radius)
-            hit = [m for m, e in enumerate(ctx.links[a.name]) if not separated(e, ball)]
+            ball = sphere(ctx.center_array[k], r.radius)
+            hit = [
+                m for m, e in enumerate(ctx.links[a.name]) if near[m, k] and not separated(e, ball)
+            ]
             if hit:
                 names = ", ".join(ctx.agents.robot[a.name].link_names[m] for m in hit)
                 fails.append(
                     (f"agents.{a.name}.start", f"{a.name} intrudes into {r.name} ({names})")
                 )
     return Outcome(fails, "no link meets a region other than its agent's start region")
+
+
+#: Slack of the bounding-sphere pre-filters, in metres: pairs closer than this are tested exactly
+#: (far above rounding, far below any clearance that matters).
+_FILTER_MARGIN = 1e-6
+
+
+def _near_link_pairs(ctx: _Context) -> list[tuple[int, int, int, int]]:
+    """(agent i, link m, agent j, link n) with i < j whose links' bounding spheres meet (the
+    others are disjoint), in the order of the loops over agent pairs then links; found with a
+    KD-tree over every link centre (a pair of spheres meets only if their centres are within
+    twice the largest radius)."""
+    from scipy.spatial import cKDTree
+
+    owner, index, centres, radii = [], [], [], []
+    for i, a in enumerate(ctx.mission.agents):
+        c, r = ctx.link_spheres[a.name]
+        owner += [i] * len(r)
+        index += range(len(r))
+        centres.append(c)
+        radii.append(r)
+    if not owner:
+        return []
+    C, R = np.vstack(centres), np.concatenate(radii)
+    tree = cKDTree(C)
+    candidates = tree.query_pairs(r=2 * float(R.max()) + _FILTER_MARGIN, output_type="ndarray")
+    out = []
+    for u, v in candidates:
+        if owner[u] == owner[v]:
+            continue
+        if np.linalg.norm(C[u] - C[v]) > R[u] + R[v] + _FILTER_MARGIN:
+            continue
+        if owner[u] > owner[v]:
+            u, v = v, u
+        out.append((owner[u], index[u], owner[v], index[v]))
+    return sorted(out)
 
 
 @_assumption("start collision-free (Problem 1)", fatal=True)
@@ -427,17 +503,16 @@ def _start_collision_free(ctx: _Context) -> Outcome:
 
     agents, robot, links = ctx.mission.agents, ctx.agents.robot, ctx.links
     fails = []
-    for a, b in combinations(agents, 2):
-        for m, ea in enumerate(links[a.name]):
-            for n, eb in enumerate(links[b.name]):
-                if not separated(ea, eb):
-                    fails.append(
-                        (
-                            f"agents.{b.name}.start",
-                            f"{a.name}.{robot[a.name].link_names[m]} and "
-                            f"{b.name}.{robot[b.name].link_names[n]} collide",
-                        )
-                    )
+    for i, m, j, n in _near_link_pairs(ctx):
+        a, b = agents[i], agents[j]
+        if not separated(links[a.name][m], links[b.name][n]):
+            fails.append(
+                (
+                    f"agents.{b.name}.start",
+                    f"{a.name}.{robot[a.name].link_names[m]} and "
+                    f"{b.name}.{robot[b.name].link_names[n]} collide",
+                )
+            )
     # Within an agent: Robot.self_collision_pairs, the non-adjacent pairs minus those touching
     # at q = 0 (SRDF convention), the same set as the controller's β and the monitors.
     pairs = excluded = 0
@@ -507,12 +582,18 @@ def _initial_neighbours(ctx: _Context) -> Outcome:
                     f"{other} is {_m(dist)} from {owner} at the start, {text}",
                 )
             )
-    return Outcome(fails, ", ".join(shown) if shown else "no must-stay pairs")
+    return Outcome(fails, _listed(shown) if shown else "no must-stay pairs")
 
 
-def check_assumptions(mission: Mission) -> list[Check]:
+def check_assumptions(
+    mission: Mission, progress: Callable[[str, int, int], None] | None = None
+) -> list[Check]:
     """Check the paper's assumptions on ``mission``; one :class:`Check` per entry of
-    :data:`ASSUMPTIONS`.
+    :data:`ASSUMPTIONS`. ``progress(name, k, total)`` is called before the k-th (from 1).
+
+    Pairwise checks (region pairs, agent–region and link pairs) are vectorised, and the exact
+    separation tests run only on pairs whose bounding spheres meet (a sound pre-filter): 500
+    agents × 1,000 regions check in ~1.5 s of CPU (``benchmarks/check_bench.py``; 321 s before).
 
     Needs the robot models (:func:`ltlabs.robots.build_robot`) for d̄_B, the link ellipsoids and
     the manipulability of the start configurations. When a robot model cannot be built or the
@@ -520,14 +601,18 @@ def check_assumptions(mission: Mission) -> list[Check]:
     """
     ctx = _Context(mission)
     checks: list[Check] = []
-    for assumption in ASSUMPTIONS.values():
+    for k, assumption in enumerate(ASSUMPTIONS.values(), start=1):
+        if progress is not None:
+            progress(assumption.name, k, len(ASSUMPTIONS))
         if assumption.needs_robots and ctx.agents.errors:
             continue
         checks.append(assumption.run(ctx))
     return checks
 
 
-def require_valid(mission: Mission) -> list[Check]:
+def require_valid(
+    mission: Mission, progress: Callable[[str, int, int], None] | None = None
+) -> list[Check]:
     """Run :func:`check_assumptions`; raise on a failure that makes planning meaningless.
 
     Raises
@@ -538,7 +623,7 @@ def require_valid(mission: Mission) -> list[Check]:
         in no region, a start that meets another region, collides or is singular, an initial
         neighbour not strictly in range).
     """
-    checks = check_assumptions(mission)
+    checks = check_assumptions(mission, progress)
     for c in checks:
         if c.fatal and not c.passed:
             loc, msg = c.failures[0]

@@ -5,6 +5,7 @@ Exit codes: 0 every check passed; 1 the spec is invalid or a check failed.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import sys
 
@@ -21,10 +22,42 @@ def load_valid(path: str) -> Mission:
     ``ltlabs: warning: FILE: LOCATION: MESSAGE (CHECK)`` (the plan is computed, but the paper's
     guarantees assume the check)."""
     mission = load_mission(path)
-    for loc, msg, name in warnings_of(require_valid(mission)):
+    with check_progress(mission) as progress:
+        checks = require_valid(mission, progress)
+    for loc, msg, name in warnings_of(checks):
         where = ": ".join(x for x in (path, loc) if x)
         print(f"ltlabs: warning: {where}: {msg} ({name})", file=sys.stderr)
     return mission
+
+
+#: Agents × regions from which the checks show which one runs (on a terminal, on stderr).
+PROGRESS_FROM = 20_000
+
+
+@contextlib.contextmanager
+def check_progress(mission: Mission):
+    """A ``progress`` callback for the assumption checks of a big spec (a line on stderr,
+    rewritten, cleared at the end), or None for a small one or off a terminal."""
+    size = len(mission.agents) * len(mission.regions)
+    if size < PROGRESS_FROM or not sys.stderr.isatty():
+        yield None
+        return
+    width = 0
+
+    def show(name: str, k: int, total: int) -> None:
+        nonlocal width
+        text = f"checking {len(mission.agents)} agents × {len(mission.regions)} regions: {name}"
+        text += f" ({k} of {total})"
+        sys.stderr.write("\r" + text.ljust(width))
+        sys.stderr.flush()
+        width = max(width, len(text))
+
+    try:
+        yield show
+    finally:
+        if width:
+            sys.stderr.write("\r" + " " * width + "\r")
+            sys.stderr.flush()
 
 
 def _marks() -> tuple[str, str]:
@@ -75,7 +108,8 @@ def run_check(args) -> int:
             raise
         checks = [Check("spec file valid", False, str(exc), True, ((exc.location, exc.message),))]
     else:
-        checks = [_spec_check(mission), *check_assumptions(mission)]
+        with check_progress(mission) as progress:
+            checks = [_spec_check(mission), *check_assumptions(mission, progress)]
     if args.json:
         print(json.dumps([c.as_dict() for c in checks], indent=2, ensure_ascii=False))
     else:

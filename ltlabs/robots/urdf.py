@@ -306,21 +306,29 @@ def _number(text: str | None) -> float:
 
 def _check_moving_bodies(model: pin.Model, jy: int, mount: int, path: str) -> None:
     """Every body the dynamics moves (the base's, and each unlocked joint's: URDF links welded
-    by fixed joints merged, as Pinocchio merges them) must be physical: mass > 0 (else M(q) is
-    singular: the run reached ‖τ‖ = 10²⁰ at t = 0.9 s on a URDF with mass −5), its inertia about
-    the centre of mass positive definite, and its principal moments I1 ≤ I2 ≤ I3 with
-    I1 + I2 ≥ I3 (the triangle inequality every rigid body satisfies), to :data:`INERTIA_RTOL`."""
+    by fixed joints merged, as Pinocchio merges them) must be physical: a mass ≥ 0, and > 0 for
+    it and the bodies it carries together (else that coordinate has no inertia and M(q) is
+    singular: the run reached ‖τ‖ = 10²⁰ at t = 0.9 s on a URDF with mass −5); a body with mass
+    needs its inertia about the centre of mass positive definite and its principal moments
+    I1 ≤ I2 ≤ I3 with I1 + I2 ≥ I3 (the triangle inequality every rigid body satisfies), to
+    :data:`INERTIA_RTOL`. (A massless body carried along by its children, as an intermediate
+    link between two joints, is fine.)"""
+    carried = [float(model.inertias[j].mass) for j in range(model.njoints)]
+    for j in range(model.njoints - 1, 0, -1):  # parents come before their children
+        carried[model.parents[j]] += carried[j]
     for j in range(jy, model.njoints):
         inertia = model.inertias[j]
         name = _body_name(model, j) if j != jy else _body_name(model, jy, after=mount)
         where = f"{path}: link {name!r} (the body moved by joint {model.names[j]!r})"
         mass = float(inertia.mass)
-        if not mass > 0:
+        if mass < 0 or not carried[j] > 0:
             raise SpecError(
                 "robot.urdf",
-                f"{where}: mass {mass:g} kg; a moving body needs a positive mass (the mass "
-                "matrix M(q) would be singular)",
+                f"{where}: mass {mass:g} kg, {carried[j]:g} kg with the bodies it carries; a "
+                "moving body needs a positive mass (the mass matrix M(q) would be singular)",
             )
+        if mass == 0:
+            continue
         moments = np.linalg.eigvalsh(np.asarray(inertia.inertia, dtype=float))
         scale = max(float(np.max(np.abs(moments))), 1e-300)
         if not moments[0] > 1e-12 * scale:  # 0 or negative, beyond rounding

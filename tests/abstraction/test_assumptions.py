@@ -207,13 +207,18 @@ def test_singular_start():
     assert [loc for loc, _ in c.failures] == ["agents.up.start.joints"]
 
 
-URDF = """<?xml version="1.0"?>
+INERTIAL = (
+    '<inertial><mass value="1"/>'
+    '<inertia ixx="0.02" iyy="0.02" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>'
+)
+URDF = f"""<?xml version="1.0"?>
 <robot name="two_link">
-  <link name="base"><collision><geometry><box size="0.4 0.4 0.2"/></geometry></collision></link>
+  <link name="base"><collision><geometry><box size="0.4 0.4 0.2"/></geometry></collision>
+    {INERTIAL}</link>
   <link name="upper"><collision><origin xyz="0 0 0.25"/>
-    <geometry><cylinder radius="0.05" length="0.5"/></geometry></collision></link>
+    <geometry><cylinder radius="0.05" length="0.5"/></geometry></collision>{INERTIAL}</link>
   <link name="fore"><collision><origin xyz="0 0 0.2"/>
-    <geometry><cylinder radius="0.04" length="0.4"/></geometry></collision></link>
+    <geometry><cylinder radius="0.04" length="0.4"/></geometry></collision>{INERTIAL}</link>
   <joint name="shoulder" type="revolute"><parent link="base"/><child link="upper"/>
     <origin xyz="0 0 0.1"/><axis xyz="0 1 0"/>
     <limit lower="-3" upper="3" effort="10" velocity="1"/></joint>

@@ -67,8 +67,8 @@ def test_negative_principal_moment_is_refused(tmp_path):
 def test_massless_moving_body_is_refused(tmp_path):
     msg = refusal(tmp_path, mass=0, ixx=0, iyy=0, izz=0)
     assert msg.endswith(
-        "link 'arm_link' (the body moved by joint 'j1'): mass 0 kg; a moving body needs a "
-        "positive mass (the mass matrix M(q) would be singular)"
+        "link 'arm_link' (the body moved by joint 'j1'): mass 0 kg, 0 kg with the bodies it "
+        "carries; a moving body needs a positive mass (the mass matrix M(q) would be singular)"
     )
 
 
