@@ -413,7 +413,7 @@ def test_hostile_mission_names_reach_plots_and_folders_as_plain_short_text(tmp_p
     (folder,) = (tmp_path / "out").iterdir()
     assert len(folder.name) == 64 and folder.name.startswith("swap_of_a_1_2_arms_long_long")
     summary = json.loads((folder / "summary.json").read_text())
-    assert summary["complete"] and summary["mission"] == name.strip()
+    assert summary["complete"] and summary["mission"] == name
     assert set(summary["files"]) >= {"workspace.png", "beta.png", "animation.gif"}
     with Image.open(folder / "workspace.png") as im:
         assert im.size[1] < 1200  # the 8 kB name made it 2,968 px tall
