@@ -33,7 +33,7 @@ EXIT_SIGTERM = 128 + signal.SIGTERM
 class _ArgumentParser(argparse.ArgumentParser):
     """argparse, with usage errors exiting :data:`USAGE_ERROR` (argparse's 2 is "no plan")."""
 
-    def error(self, message: str):  # type: ignore[override]
+    def error(self, message: str):
         self.print_usage(sys.stderr)
         self.exit(USAGE_ERROR, f"{self.prog}: error: {message}\n")
 

@@ -471,7 +471,10 @@ def _near_link_pairs(ctx: _Context) -> list[tuple[int, int, int, int]]:
     twice the largest radius)."""
     from scipy.spatial import cKDTree
 
-    owner, index, centres, radii = [], [], [], []
+    owner: list[int] = []
+    index: list[int] = []
+    centres: list[np.ndarray] = []
+    radii: list[np.ndarray] = []
     for i, a in enumerate(ctx.mission.agents):
         c, r = ctx.link_spheres[a.name]
         owner += [i] * len(r)
