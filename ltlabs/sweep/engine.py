@@ -52,6 +52,11 @@ def run_pool(
         except KeyboardInterrupt:
             for f in futures:
                 f.cancel()
+            # Ctrl-C reaches the workers too (the terminal's process group); SIGTERM (a batch
+            # scheduler, CI) only this process: end the runs in progress rather than wait
+            # for them (their results would be dropped anyway)
+            for process in list((getattr(pool, "_processes", None) or {}).values()):
+                process.terminate()
             raise
         finally:
             if bar is not None:

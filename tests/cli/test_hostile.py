@@ -459,3 +459,35 @@ def test_sigterm_saves_the_run_like_ctrl_c(tmp_path):
     assert summary["partial"] is True and summary["complete"] is True
     assert Trace.load(out / "trace.npz").t.size > 0
     assert "exit code 130" in log.read_text()  # the log is complete, not cut off
+
+
+@pytest.mark.slow
+def test_sigterm_ends_a_sweep_with_its_finished_runs(tmp_path):
+    out = tmp_path / "sw"
+    cmd = ["sweep", str(PAPER), "--runs", "40", "--workers", "2", "--out", str(out), "--quiet"]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "ltlabs", *cmd],
+        cwd=ROOT,
+        preexec_fn=run_limits,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    log = out / "sweep.log"
+    deadline = time.monotonic() + 600.0
+    while "run " not in (log.read_text() if log.exists() else ""):
+        assert proc.poll() is None and time.monotonic() < deadline, "no run finished"
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGTERM)
+    stopped = time.monotonic()
+    _stdout, stderr = proc.communicate(timeout=300)
+    # the runs in progress are ended, not waited for (40 runs take minutes)
+    assert time.monotonic() - stopped < 120
+    assert proc.returncode == 143, stderr
+    done = json.loads((out / "sweep.json").read_text())
+    n = len(done["results"])
+    assert done["interrupted"] is True and 1 <= n < 40
+    assert stderr.splitlines()[-2:] == [
+        f"ltlabs: interrupted after {n} of 40 runs",
+        "ltlabs: stopped by SIGTERM",
+    ]
