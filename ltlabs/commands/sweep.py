@@ -13,6 +13,7 @@ input; 130 interrupted (the runs finished so far are written).
 from __future__ import annotations
 
 import logging
+import math
 import sys
 import time
 from pathlib import Path
@@ -58,6 +59,9 @@ def run_sweep(args) -> int:
     require_valid(mission)
     varies = [parse_vary(v) for v in args.vary or []]
     seed = mission.simulation.seed if args.seed is None else args.seed
+    planned = args.runs * math.prod(len(v.values) for v in varies if v.kind == "grid")
+    if planned >= 5000:  # the loader's checks take ~0.5 ms a run
+        print(f"sweep: checking the varied values of {planned:,} runs ...", file=sys.stderr)
     tasks = make_tasks(mission, varies, args.runs, seed)  # every varied value checked first
     out = prepare_sweep_dir(
         Path(args.out) if args.out is not None else default_out_dir(mission.name, "-sweep")

@@ -94,3 +94,11 @@ def test_crowded_draws_exercise_both_checks():
     # agent–region and link pairs close but apart (which the pre-filter must not skip wrongly)
     found = [brute_force(crowded_mission(s, 2)) for s in range(6)]
     assert sum(len(i) for i, _ in found) >= 10 and sum(len(c) for _, c in found) >= 5
+
+
+def test_progress_names_every_check_in_order():
+    seen = []
+    check_assumptions(crowded_mission(0, 2), lambda name, k, total: seen.append((k, total, name)))
+    from ltlabs.abstraction.assumptions import ASSUMPTIONS
+
+    assert seen == [(k, len(ASSUMPTIONS), n) for k, n in enumerate(ASSUMPTIONS, start=1)]
