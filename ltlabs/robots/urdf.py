@@ -185,9 +185,14 @@ def build_urdf(
     merged = []
     model: pin.Model | None = None
     for g in geoms:
-        model, gm = pin.appendModel(
-            base, urdf_model, pin.GeometryModel(), g, mount, pin.SE3.Identity()
-        )
+        try:
+            model, gm = pin.appendModel(
+                base, urdf_model, pin.GeometryModel(), g, mount, pin.SE3.Identity()
+            )
+        except (RuntimeError, ValueError) as exc:  # e.g. a link and a joint of one name (z1)
+            raise SpecError(
+                "robot.urdf", f"{path}: Pinocchio cannot mount it on the planar base: {exc}"
+            ) from None
         merged.append(gm)
     assert model is not None  # geoms holds the collision and the visual model
     col, vis = merged
