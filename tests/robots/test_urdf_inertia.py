@@ -104,3 +104,16 @@ def test_urdfdom_output_is_kept_off_stderr(tmp_path, capfd):
         info.value
     )
     assert "/project/urdfdom" not in str(info.value)
+
+
+def test_a_urdf_pinocchio_cannot_mount_is_a_spec_error():
+    # example-robot-data's z1 names a link and a joint alike: Pinocchio's appendModel raises
+    # ValueError, which was an internal error (a traceback)
+    from ltlabs.spec.packages import resolve_example
+
+    path = resolve_example("z1")
+    with pytest.raises(SpecError) as info:
+        build_urdf(RobotSpec(model="urdf", links=(), urdf=str(path)), 3)
+    assert info.value.message.startswith(
+        f"{path.resolve()}: Pinocchio cannot mount it on the planar base: Several frames match"
+    )
