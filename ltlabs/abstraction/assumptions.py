@@ -466,11 +466,9 @@ _FILTER_MARGIN = 1e-6
 
 def _near_link_pairs(ctx: _Context) -> list[tuple[int, int, int, int]]:
     """(agent i, link m, agent j, link n) with i < j whose links' bounding spheres meet (the
-    others are disjoint), in the order of the loops over agent pairs then links; found with a
-    KD-tree over every link centre (a pair of spheres meets only if their centres are within
-    twice the largest radius)."""
-    from scipy.spatial import cKDTree
-
+    others are disjoint), in the order of the loops over agent pairs then links. Found on a grid
+    of cells as wide as the largest sphere's diameter: two spheres meet only if their centres lie
+    in the same or adjacent cells (numpy only: ``check`` does not load scipy)."""
     owner: list[int] = []
     index: list[int] = []
     centres: list[np.ndarray] = []
@@ -483,18 +481,31 @@ def _near_link_pairs(ctx: _Context) -> list[tuple[int, int, int, int]]:
         radii.append(r)
     if not owner:
         return []
-    C, R = np.vstack(centres), np.concatenate(radii)
-    tree = cKDTree(C)
-    candidates = tree.query_pairs(r=2 * float(R.max()) + _FILTER_MARGIN, output_type="ndarray")
+    C, R, who = np.vstack(centres), np.concatenate(radii), np.asarray(owner)
+    size = 2 * float(R.max()) + _FILTER_MARGIN
+    cells: dict[tuple[int, ...], list[int]] = {}
+    for u, key in enumerate(map(tuple, np.floor(C / size).astype(np.int64).tolist())):
+        cells.setdefault(key, []).append(u)
+    members = {key: np.asarray(v) for key, v in cells.items()}
+    offsets = [np.array(o) for o in np.ndindex(*(3,) * C.shape[1])]
     out = []
-    for u, v in candidates:
-        if owner[u] == owner[v]:
-            continue
-        if np.linalg.norm(C[u] - C[v]) > R[u] + R[v] + _FILTER_MARGIN:
-            continue
-        if owner[u] > owner[v]:
-            u, v = v, u
-        out.append((owner[u], index[u], owner[v], index[v]))
+    for key, us in members.items():
+        for off in offsets:
+            other = tuple(int(k) for k in np.asarray(key) + off - 1)
+            if other < key or other not in members:  # each pair of cells once
+                continue
+            vs = members[other]
+            d = np.linalg.norm(C[us][:, None, :] - C[vs][None, :, :], axis=2)
+            hit = (d <= R[us][:, None] + R[vs][None, :] + _FILTER_MARGIN) & (
+                who[us][:, None] != who[vs][None, :]
+            )
+            for a, b in zip(*np.nonzero(hit), strict=True):
+                u, v = int(us[a]), int(vs[b])
+                if other == key and u >= v:
+                    continue
+                if owner[u] > owner[v]:
+                    u, v = v, u
+                out.append((owner[u], index[u], owner[v], index[v]))
     return sorted(out)
 
 
