@@ -147,12 +147,21 @@ def check_out_path(out: Path, option: str = "--out") -> None:
                 f"{option})"
             )
     for p in [*reversed(out.parents), out]:
-        if p.is_symlink() and not p.exists():
+        if _dangling(p):
             raise LtlabsError(
                 f"{option} {_short(str(out))!r}: {str(p)!r} is a symbolic link to "
                 f"{os.readlink(p)!r}, which does not exist (create its target or choose another "
                 f"{option})"
             )
+
+
+def _dangling(p: Path) -> bool:
+    """Whether ``p`` is a symbolic link whose target does not exist (False where it cannot be
+    looked at: mkdir then says why)."""
+    try:
+        return p.is_symlink() and not p.exists()
+    except OSError:
+        return False
 
 
 def _name_max(out: Path) -> int:
