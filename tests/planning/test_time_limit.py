@@ -36,5 +36,5 @@ def test_plan_json_reports_bound_and_gap_and_honours_the_limit(tmp_path, capsys)
 def test_time_limit_flag_rejects_non_positive(capsys):
     with pytest.raises(SystemExit) as exc:
         main(["plan", "--time-limit", "0", str(SPECS / "paper_cdc2017.yaml")])
-    assert exc.value.code == 2
+    assert exc.value.code == 1  # a usage error: bad input (2 is "no plan"; issue 21)
     assert "expected a positive number of seconds, got '0'" in capsys.readouterr().err
