@@ -180,11 +180,22 @@ class _SigtermState:
     received = False
 
 
+#: Set while a command runs, when SIGTERM arrived (:func:`exit_code`).
+_current = _SigtermState()
+
+
+def exit_code(rc: int) -> int:
+    """The process's exit code for a command's ``rc``: an interrupt (130) by SIGTERM is 143 (for
+    ``run.log``, which logs the code before the CLI returns it)."""
+    return EXIT_SIGTERM if rc == EXIT_SIGINT and _current.received else rc
+
+
 @contextlib.contextmanager
 def _sigterm_handled():
     """SIGTERM raises :class:`Terminated` while the command runs (main thread only; the previous
     handler is restored after)."""
-    state = _SigtermState()
+    global _current
+    state = _current = _SigtermState()
 
     def handler(signum, frame):
         if state.received:  # a second SIGTERM while the first one's work is saved: let it finish

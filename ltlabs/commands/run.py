@@ -234,7 +234,9 @@ def run_run(args) -> int:
     with locked_out_dir(target) as out, run_log(out / RUN_LOG):
         log.info("ltlabs run %s: mission %s, output %s/", args.spec, mission.name, out)
         rc = _plan_execute_report(args, mission, out)
-        log.info("exit code %d", rc)
+        from ltlabs.cli import exit_code  # 143 when SIGTERM interrupted the run
+
+        log.info("exit code %d", exit_code(rc))
         return rc
 
 

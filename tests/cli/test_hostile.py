@@ -458,7 +458,7 @@ def test_sigterm_saves_the_run_like_ctrl_c(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["partial"] is True and summary["complete"] is True
     assert Trace.load(out / "trace.npz").t.size > 0
-    assert "exit code 130" in log.read_text()  # the log is complete, not cut off
+    assert log.read_text().splitlines()[-1].endswith("INFO exit code 143")  # not cut off
 
 
 @pytest.mark.slow
