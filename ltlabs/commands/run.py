@@ -14,7 +14,9 @@ verification, so a long run started off a terminal (nohup, CI, a batch job) can 
 Exit codes: 0 every round completed with every monitored guarantee kept; 1 invalid spec or an
 output directory ltlabs may not write into; 2 no plan exists; 3 a monitored guarantee was
 violated, or a round timed out before every agent arrived (the transition of Def. agent
-transition did not happen); 130 interrupted.
+transition did not happen), or a torque status, or Spot's verification of the executed run
+failed (status ``verification failed``: a task violated or the executed word incomplete although
+every monitored guarantee held); 130 interrupted.
 """
 
 from __future__ import annotations
@@ -225,7 +227,7 @@ def run_run(args) -> int:
 def _plan_execute_report(args, mission, out: Path) -> int:
     from ltlabs.planning import plan_mission
     from ltlabs.report import format_table, write_report
-    from ltlabs.report.summary import format_events, format_verification
+    from ltlabs.report.summary import VERIFICATION_FAILED, format_events, format_verification
     from ltlabs.sim import execute
 
     try:
@@ -281,8 +283,9 @@ def _plan_execute_report(args, mission, out: Path) -> int:
             print(events)
         print(format_verification(summary))
 
-    # exit 3 exactly when the summary's status is not "ok" (run_status: "violated", or "timeout"
-    # for guarantee "time limit"); execute() records what failed as trace.violation
+    # exit 3 exactly when the summary's status is not "ok" (run_status: "violated", "timeout"
+    # for guarantee "time limit", a torque status, or "verification failed" when Spot rejects the
+    # executed run); execute() records what failed as trace.violation
     v = summary["violation"]
     if v is not None:
         log.warning(
@@ -295,6 +298,14 @@ def _plan_execute_report(args, mission, out: Path) -> int:
         print(
             f"ltlabs: guarantee violated: agent {v['agent']} at t = {v['time']:.3f} s: "
             f"{v['guarantee']}: {v['message']}",
+            file=sys.stderr,
+        )
+    if summary["status"] == VERIFICATION_FAILED:
+        log.warning("verification failed: %s", summary["verification"]["status"])
+        print(
+            "ltlabs: verification failed: every monitored guarantee held, but Spot does not "
+            f"accept the executed run ({summary['verification']['status']}; see the "
+            "verification lines above)",
             file=sys.stderr,
         )
     if summary.get("partial"):

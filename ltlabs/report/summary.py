@@ -21,11 +21,25 @@ from ltlabs.sim.trace import Trace
 SUMMARY_FORMAT = "ltlabs-run-summary/1"
 
 
-def run_status(trace: Trace) -> str:
+#: The status of a run that kept every monitored guarantee but whose executed run Spot does not
+#: accept (a task violated, or the word incomplete): exit code 3 like the other failures.
+VERIFICATION_FAILED = "verification failed"
+
+
+def run_status(trace: Trace, verification: dict | None = None) -> str:
     """``"violated"`` if a monitored guarantee failed, ``"timeout"`` if a round ran out of time
     before every agent arrived (Def. agent transition not completed), ``"torque limit"`` /
     ``"torque alarm"`` if a round's torques were clipped by a robot's limit or exceeded
-    ``simulation.torque_alarm``, else ``"ok"``."""
+    ``simulation.torque_alarm``; otherwise, with ``verification`` given
+    (:func:`ltlabs.verification.verify_trace`), ``"verification failed"`` unless Spot accepts the
+    executed run for every task; else ``"ok"``."""
+    status = _monitored_status(trace)
+    if status == "ok" and verification is not None and verification["status"] != "satisfied":
+        return VERIFICATION_FAILED
+    return status
+
+
+def _monitored_status(trace: Trace) -> str:
     v = trace.violation
     if getattr(trace, "partial", False):
         return "interrupted"
@@ -153,11 +167,12 @@ def summary_dict(mission, plan, trace: Trace) -> dict:
     from ltlabs.verification import verify_trace
 
     t = trace.t
+    verification = verify_trace(mission, plan, trace)
     return {
         "format": SUMMARY_FORMAT,
         "mission": mission.name,
         "source": mission.source,
-        "status": run_status(trace),
+        "status": run_status(trace, verification),
         "agents": list(trace.agents),
         "c_true": {a: float(c) for a, c in zip(trace.agents, trace.c_true, strict=True)},
         "plan": plan_dict(plan),
@@ -165,7 +180,7 @@ def summary_dict(mission, plan, trace: Trace) -> dict:
         "rounds": round_summaries(trace),
         "violation": asdict(trace.violation) if trace.violation is not None else None,
         "partial": bool(getattr(trace, "partial", False)),
-        "verification": verify_trace(mission, plan, trace),
+        "verification": verification,
         "events": [asdict(e) for e in getattr(trace, "events", [])],
         "simulated_seconds": float(t[-1] - t[0]) if t.size else 0.0,
         "samples": int(t.size),

@@ -168,7 +168,7 @@ def run_one(task: RunTask) -> dict:
     kinds = [e.kind for e in trace.events]
     recs = trace.rounds
     out.update(
-        status=run_status(trace),
+        status=run_status(trace, ver),  # "verification failed" as ltlabs run says
         verification=ver["status"],
         guarantee=trace.violation.guarantee if trace.violation else None,
         rounds=len(recs),
