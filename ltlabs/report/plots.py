@@ -666,6 +666,10 @@ def torque_limits(mission, name: str, n: int) -> np.ndarray | None:
         return None
     if lim is None:
         return None
+    if isinstance(lim, str):  # "urdf": the model's effort limits (inf on the base)
+        from ltlabs.robots import build_robot
+
+        lim = build_robot(mission.agent(name).robot, mission.workspace.dim).torque_limit
     out = np.broadcast_to(np.asarray(lim, dtype=float), (n,))
     return out if out.shape == (n,) else None
 
@@ -712,13 +716,14 @@ def tau_figure(trace: Trace, mission=None) -> Figure:
         Tb = _broken(tau, cuts)
         lines = [ax.plot(t, Tb[:, c], color=f"C{c % 10}", lw=1.0)[0] for c in range(tau.shape[1])]
         lim = limits[name]
-        if lim is not None:
+        if lim is not None and np.isfinite(lim).any():  # unlimited components get no line
             peak = float(np.max(np.abs(tau))) if tau.size else 0.0
-            if np.max(lim) > 3.0 * max(peak, 1e-300):
+            top = float(np.max(lim[np.isfinite(lim)]))
+            if top > 3.0 * max(peak, 1e-300):
                 ax.text(
                     0.01,
                     0.04,
-                    f"limit ±{np.max(lim):g} (off scale)",
+                    f"limit ±{top:g} (off scale)",
                     transform=ax.transAxes,
                     fontsize=SMALL_PT,
                     color="0.3",
@@ -727,7 +732,8 @@ def tau_figure(trace: Trace, mission=None) -> Figure:
                 ax.hlines([lim[0], -lim[0]], t_lo, t_hi, colors="crimson", lw=0.9, ls="--")
             else:
                 for c, v in enumerate(lim):
-                    ax.hlines([v, -v], t_lo, t_hi, colors=f"C{c % 10}", lw=0.8, ls="--")
+                    if np.isfinite(v):
+                        ax.hlines([v, -v], t_lo, t_hi, colors=f"C{c % 10}", lw=0.8, ls="--")
         # Many panels: round labels on the top row only, four y ticks (text is the cost).
         mark_rounds(ax, trace, labels=k < ncols)
         mark_events(ax, trace, labels=k < ncols)

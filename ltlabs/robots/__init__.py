@@ -61,7 +61,17 @@ def torque_limits(spec: RobotSpec, robot: Robot) -> np.ndarray | None:
     lim = spec.torque_limit
     if lim is None:
         return None
-    if isinstance(lim, (int, float)):
+    if isinstance(lim, str):  # "urdf": the URDF's effort limits, located errors in urdf.py
+        from ltlabs.robots.urdf import effort_limits
+
+        if spec.model != "urdf":
+            raise SpecError(
+                "robot.torque_limit",
+                f"{lim!r} takes the limits from a URDF's effort attributes; this robot is the "
+                f"built-in model {spec.model!r}, not a URDF",
+            )
+        out = effort_limits(robot)
+    elif isinstance(lim, (int, float)):
         out = np.full(robot.nq, float(lim))
     else:
         out = np.asarray(lim, dtype=float)

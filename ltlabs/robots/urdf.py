@@ -246,6 +246,38 @@ def build_urdf(
     return robot
 
 
+def effort_limits(robot: Robot) -> np.ndarray:
+    """``robot.torque_limit: urdf``: one |τ_k| bound per coordinate of q from the URDF joints'
+    ``<limit effort=...>`` (Pinocchio's ``model.effortLimit``; joints locked by the build are
+    gone with their limits). The planar base the URDF is mounted on is not in the URDF: its
+    coordinates are unlimited (inf). A joint without a positive, finite effort (no ``<limit>``,
+    or ``effort="0"``) cannot be bounded this way: :class:`SpecError` names it."""
+    model = robot.model
+    out = np.array(model.effortLimit, dtype=float)
+    n_base = 2
+    out[:n_base] = np.inf
+    missing = []
+    for j in range(1, model.njoints):
+        k = model.joints[j].idx_v
+        if k < n_base:
+            continue
+        if not (0.0 < out[k] < _NO_EFFORT):
+            missing.append(f"{model.names[j]} ({'none' if out[k] >= _NO_EFFORT else out[k]:g})")
+    if missing:
+        where = getattr(robot, "urdf_path", "the URDF")
+        raise SpecError(
+            "robot.torque_limit",
+            f"'urdf' needs a positive <limit effort=...> on every joint of {where}; missing or "
+            f"not positive: {', '.join(missing)}; give the limits as numbers instead "
+            f"({robot.nq}: base x, base y, then one per joint)",
+        )
+    return out
+
+
+# Pinocchio's effortLimit of a joint whose URDF gives none (the largest double).
+_NO_EFFORT = 1e300
+
+
 def _body_name(model: pin.Model, joint: int, after: int | None = None) -> str:
     """Name of the first URDF link (BODY frame) carried by ``joint`` (after frame ``after``)."""
     for f, fr in enumerate(model.frames):

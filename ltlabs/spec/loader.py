@@ -44,6 +44,7 @@ from ltlabs.spec.model import (
     SimulationOptions,
     Workspace,
 )
+from ltlabs.spec.model import URDF_TORQUE_LIMIT
 from ltlabs.spec.yamlio import read_yaml
 
 __all__ = ["BUILTIN_MODELS", "default_links", "load_mission", "parse_mission"]
@@ -479,15 +480,28 @@ class _Parser:
             )
         return out
 
-    def torque_limit(self, value: object, loc: str, count: int | None) -> float | tuple[float, ...]:
+    def torque_limit(
+        self, value: object, loc: str, count: int | None
+    ) -> float | tuple[float, ...] | str:
         """One positive number, or one per coordinate of q (``count``; None: a URDF robot, whose
-        count is checked when the model is built)."""
+        count is checked when the model is built), or ``"urdf"`` (a URDF robot only: the joints'
+        ``effort`` attributes, read when the model is built)."""
         if _is_number(value):
             return self.number(value, loc, kind="positive")
+        if value == URDF_TORQUE_LIMIT:
+            if count is not None:
+                raise self.fail(
+                    loc,
+                    "'urdf' takes the limits from a URDF's <limit effort=...> attributes; this "
+                    f"robot is a built-in model, not a URDF (robot.urdf or robot.example): give "
+                    f"a positive number or a list of {count} numbers",
+                )
+            return URDF_TORQUE_LIMIT
         what = f"{count} numbers (base x, base y, then one per joint)" if count else "numbers"
         if not isinstance(value, (list, tuple)) or not value:
+            also = "" if count else f", or {URDF_TORQUE_LIMIT!r} (the URDF's effort limits)"
             raise self.fail(
-                loc, f"expected a positive number or a list of {what}, got {_show(value)}"
+                loc, f"expected a positive number or a list of {what}{also}, got {_show(value)}"
             )
         if count is not None and len(value) != count:
             raise self.fail(loc, f"expected {what}, got {len(value)}")

@@ -77,9 +77,10 @@ class RobotSpec:
         :mod:`ltlabs.spec.packages`) mounted on the base.
 
     ``torque_limit``: None (no limit), one positive number (|τ_k| ≤ it for every coordinate: base
-    forces in N, joint torques in N·m) or one per coordinate of q (base x, base y, then the joints
-    in the order of ``start.joints``). The built :class:`~ltlabs.robots.Robot` carries it as the
-    (nq,) array ``robot.torque_limit`` (or None).
+    forces in N, joint torques in N·m), one per coordinate of q (base x, base y, then the joints
+    in the order of ``start.joints``), or ``"urdf"`` (URDF robots: each joint's ``<limit
+    effort=...>``; the base, which the URDF does not describe, unlimited). The built
+    :class:`~ltlabs.robots.Robot` carries it as the (nq,) array ``robot.torque_limit`` (or None).
     """
 
     model: str = "paper"
@@ -90,7 +91,11 @@ class RobotSpec:
     urdf: str | None = None
     urdf_base: str = "planar"
     ellipsoids_from: str = "collision"
-    torque_limit: float | tuple[float, ...] | None = None
+    torque_limit: float | tuple[float, ...] | str | None = None
+
+
+#: ``robot.torque_limit: urdf``: the limits are the URDF joints' ``effort`` attributes.
+URDF_TORQUE_LIMIT = "urdf"
 
 
 @dataclass(frozen=True)

@@ -102,7 +102,13 @@ _TYPES: dict[str, dict[str, Schema]] = {
         "base_mass": _num("positive", L.MIN_MASS),
         "base_height": _num("non-negative"),
         "example": {"type": "string", "minLength": 1, "description": "example-robot-data name"},
-        "torque_limit": {"anyOf": [_num("positive"), {"type": "array", "items": _num("positive")}]},
+        "torque_limit": {
+            "anyOf": [
+                _num("positive"),
+                {"type": "array", "items": _num("positive")},
+                {"const": "urdf", "description": "URDF robots: the joints' effort limits"},
+            ]
+        },
     },
     "planner": {
         "suffix_weight": _num("non-negative"),
