@@ -93,6 +93,11 @@ def _sweep(args, mission, varies, seed, out, tasks, engine) -> int:
 
     interrupted = False
     try:
+        # compile (or load) the kernels once here, into the cache the workers load, instead of
+        # in every worker at once (ltlabs.geometry.jit says so while it compiles)
+        from ltlabs.sim.warmup import warm_up
+
+        warm_up()
         if args.dask:
             results = run_dask(
                 tasks, args.dask, workers=args.workers, quiet=args.quiet, on_result=finished

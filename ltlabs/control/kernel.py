@@ -26,9 +26,9 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
-from numba import njit
 
 from ltlabs.geometry.compiled import barrier_row_2d, barrier_row_3d
+from ltlabs.geometry.jit import njit  # numba, with the shared cache (jit.py)
 from ltlabs.robots.compiled import team_kinematics_into
 
 NEG_INF = -np.inf

@@ -25,9 +25,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from ltlabs.geometry.barriers import Barrier, _pairs
+from ltlabs.geometry.jit import njit  # numba, with the shared cache (jit.py)
 
 _jit = njit(cache=True, error_model="numpy")
 _BIG = np.finfo(np.float64).max

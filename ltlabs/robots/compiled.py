@@ -31,9 +31,9 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
 from ltlabs.errors import SpecError
+from ltlabs.geometry.jit import njit  # numba, with the shared cache (jit.py)
 
 REVOLUTE, PRISMATIC = 0, 1
 

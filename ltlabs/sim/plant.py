@@ -8,7 +8,8 @@ dissipative friction f_i = c_i ‖q_i‖ R_i q̇_i of :mod:`ltlabs.sim.dynamics`
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from ltlabs.geometry.jit import njit  # numba, with the shared cache (jit.py)
 
 
 @njit(cache=True)

@@ -34,6 +34,7 @@ from ltlabs.spec.ltl import (
 from ltlabs.spec.model import (
     BUILTIN_MODELS,
     DEFAULT_LINKS,
+    URDF_TORQUE_LIMIT,
     AgentSpec,
     ControllerOptions,
     LinkSpec,
@@ -44,7 +45,6 @@ from ltlabs.spec.model import (
     SimulationOptions,
     Workspace,
 )
-from ltlabs.spec.model import URDF_TORQUE_LIMIT
 from ltlabs.spec.yamlio import read_yaml
 
 __all__ = ["BUILTIN_MODELS", "default_links", "load_mission", "parse_mission"]

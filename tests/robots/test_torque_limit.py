@@ -111,7 +111,10 @@ def test_urdf_limit_from_a_spec(tmp_path):
     spec = {
         "name": "t",
         "workspace": {"radius": 12.0, "dim": 3},
-        "regions": {"a": {"center": [-5, 0, 0], "radius": 3}, "b": {"center": [5, 0, 0], "radius": 3}},
+        "regions": {
+            "a": {"center": [-5, 0, 0], "radius": 3},
+            "b": {"center": [5, 0, 0], "radius": 3},
+        },
         "agents": {
             "r1": {
                 "robot": {"urdf": tiago_urdf("tiago_no_hand.urdf"), "torque_limit": "urdf"},

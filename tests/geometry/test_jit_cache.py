@@ -1,0 +1,89 @@
+"""The shared numba cache of ``ltlabs.geometry.jit`` (issue 15: ``pip install .`` and every sweep
+worker compiled again, silently).
+
+Checked from outside: the cache files appear under ``$LTLABS_CACHE_DIR`` (not in ``__pycache__``
+beside the sources); a first process says on stderr that it compiles; a second process running a
+*copy* of the package from another path (another install of the same code) loads those files
+(numba's own cache debug lines name them) and compiles nothing.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import ltlabs
+
+PKG = Path(ltlabs.__file__).resolve().parent
+CALL = (
+    "import numpy as np\n"
+    "from ltlabs.geometry.compiled import pair_barriers\n"
+    "I = np.eye(2)[None]\n"
+    "v = pair_barriers(np.zeros((1, 2)), I.copy(), np.ones((1, 2)),\n"
+    "                  np.array([[3.0, 0.0]]), I.copy(), np.ones((1, 2)))[0]\n"
+    "assert v[0] > 0\n"
+)
+
+
+def _run(code, env, cwd):
+    return subprocess.run(
+        [sys.executable, "-c", code], env=env, cwd=cwd, capture_output=True, text=True, timeout=900
+    )
+
+
+def test_cache_dir_follows_the_environment(monkeypatch, tmp_path):
+    from ltlabs.geometry import jit
+
+    monkeypatch.setenv("LTLABS_CACHE_DIR", str(tmp_path / "c"))
+    assert jit.cache_dir() == tmp_path / "c"
+    monkeypatch.delenv("LTLABS_CACHE_DIR")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert jit.cache_dir() == tmp_path / "xdg" / "ltlabs"
+    assert jit.shared_cache_path().parent == tmp_path / "xdg" / "ltlabs" / "numba"
+
+
+def test_locator_takes_ltlabs_modules_only():
+    from ltlabs.geometry import jit
+
+    assert jit.LOCATOR_INSTALLED  # no NUMBA_CACHE_DIR / NUMBA_CACHE_LOCATOR_CLASSES in the tests
+    from ltlabs.sim import plant
+
+    loc = jit.SharedCacheLocator.from_function(
+        plant.plant_torque.py_func, plant.plant_torque.py_func.__code__.co_filename
+    )
+    assert loc is not None
+    assert Path(loc.get_cache_path()) == jit.shared_cache_path() / "sim"
+
+    def elsewhere():
+        return 1
+
+    assert jit.SharedCacheLocator.from_function(elsewhere, __file__) is None
+
+
+@pytest.mark.slow
+def test_compile_is_announced_once_and_shared_by_another_install(tmp_path):
+    env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_CACHE")}
+    env["LTLABS_CACHE_DIR"] = str(tmp_path / "cache")
+    env["PYTHONPATH"] = str(PKG.parent)
+    first = _run(CALL, env, tmp_path)
+    assert first.returncode == 0, first.stderr
+    assert "compiling the simulator's numba kernels" in first.stderr
+    files = sorted((tmp_path / "cache" / "numba").rglob("*.nbc"))
+    assert any("geometry" in str(f) for f in files), files
+
+    # another install of the same code: a copy of the package at another path
+    other = tmp_path / "other"
+    shutil.copytree(PKG, other / "ltlabs", ignore=shutil.ignore_patterns("__pycache__"))
+    env2 = dict(env, PYTHONPATH=str(other), NUMBA_DEBUG_CACHE="1")
+    second = _run(CALL + "import ltlabs; print(ltlabs.__file__)\n", env2, tmp_path)
+    assert second.returncode == 0, second.stderr
+    assert str(other) in second.stdout  # the copy ran, not the original
+    assert "compiling" not in second.stderr
+    out = second.stdout + second.stderr
+    assert "data loaded from" in out and str(tmp_path / "cache") in out
+    assert sorted((tmp_path / "cache" / "numba").rglob("*.nbc")) == files  # nothing new
