@@ -1,5 +1,8 @@
 """``ltlabs check SPEC [--json]``: validate a spec and print the paper's assumption checks.
 
+After the checks, the controller's predicted ‖τ_i‖ at the start of the plan's first moving round,
+with what drives it (:mod:`ltlabs.sim.start_torque`; advisory, not a check).
+
 Exit codes: 0 every check passed; 1 the spec is invalid or a check failed.
 """
 
@@ -12,7 +15,7 @@ from ltlabs.abstraction.assumptions import Check, check_assumptions, require_val
 from ltlabs.errors import SpecError
 from ltlabs.spec import Mission, load_mission
 
-__all__ = ["format_checks", "load_valid", "run_check"]
+__all__ = ["format_checks", "load_valid", "run_check", "start_torques"]
 
 
 def load_valid(path: str) -> Mission:
@@ -76,8 +79,50 @@ def run_check(args) -> int:
         checks = [Check("spec file valid", False, str(exc), True, ((exc.location, exc.message),))]
     else:
         checks = [_spec_check(mission), *check_assumptions(mission)]
+    # the controller at the start of the plan's first round (advisory: not a check, exit code
+    # unchanged); only for a spec that plan and run accept
+    torques = None
+    if all(c.passed or not c.fatal for c in checks):
+        torques = start_torques(mission)
     if args.json:
-        print(json.dumps([c.as_dict() for c in checks], indent=2, ensure_ascii=False))
+        items = [c.as_dict() for c in checks]
+        if torques is not None:
+            items.append(torques[1])
+        print(json.dumps(items, indent=2, ensure_ascii=False))
     else:
         print(format_checks(checks, args.spec))
+        if torques is not None:
+            print(torques[0])
     return 0 if all(c.passed for c in checks) else 1
+
+
+def start_torques(mission: Mission, plan=None) -> tuple[str, dict]:
+    """The predicted ‖τ_i‖ at the start of the plan's first moving round
+    (:mod:`ltlabs.sim.start_torque`) as text and as a JSON item (``"advisory": true``); the plan
+    is computed when not given (the spec's planner options, as ``run`` plans)."""
+    from ltlabs.errors import LtlabsError
+    from ltlabs.sim.start_torque import format_start_torques, predict_plan_start
+
+    item: dict = {"name": "predicted start torques", "advisory": True}
+    try:
+        if plan is None:
+            from ltlabs.planning import plan_mission
+
+            plan = plan_mission(mission)
+        pred = predict_plan_start(mission, plan)
+    except LtlabsError as exc:  # no plan, no goal placement: what run would say too
+        item.update(passed=False, detail=f"not predicted: {exc}")
+        return f"predicted start torques: not predicted: {exc}", item
+    if pred is None:
+        item.update(passed=True, detail="no agent moves")
+        return "predicted start torques: no agent moves in the plan", item
+    k, preds = pred
+    where = f"round {k}, from the start configuration at rest"
+    item.update(
+        passed=not any(p.over_alarm for p in preds),
+        round=k,
+        alarm=preds[0].alarm,
+        agents=[p.to_dict() for p in preds],
+        detail="; ".join(p.text() for p in preds),
+    )
+    return format_start_torques(preds, where), item

@@ -90,8 +90,12 @@ def run_plan(args) -> int:
             raise
         print(json.dumps(exc.to_dict(), indent=1, ensure_ascii=False))
         return exc.exit_code
+    from ltlabs.commands.check import start_torques
+
+    text, item = start_torques(mission, plan)  # the controller at the first round's start
     if args.json:
-        print(json.dumps(plan.to_dict(), indent=1, ensure_ascii=False))
+        print(json.dumps({**plan.to_dict(), "start_torques": item}, indent=1, ensure_ascii=False))
     else:
         print(format_plan(mission, plan))
+        print(text)
     return 0

@@ -182,6 +182,8 @@ def summary_dict(mission, plan, trace: Trace) -> dict:
         "partial": bool(getattr(trace, "partial", False)),
         "verification": verification,
         "events": [asdict(e) for e in getattr(trace, "events", [])],
+        # the controller's ‖τ_i‖ at each round's start, with its driver (ltlabs.sim.start_torque)
+        "start_torques": list(getattr(trace, "start_torques", [])),
         "simulated_seconds": float(t[-1] - t[0]) if t.size else 0.0,
         "samples": int(t.size),
         "wall_seconds": float(trace.wall_seconds),

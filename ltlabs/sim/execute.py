@@ -22,6 +22,7 @@ finally (``simulation.stall.replan``) the rest of the task is replanned. Perturb
 
 from __future__ import annotations
 
+import logging
 import time
 from collections.abc import Callable
 from typing import Any
@@ -49,6 +50,7 @@ from ltlabs.sim.recovery import (
 )
 from ltlabs.sim.trace import Event, RoundRecord, Trace, Violation
 
+log = logging.getLogger("ltlabs.sim")
 LN_BETA_MIN = np.log(1e-200)
 # An agent that stays in its region in the next round (source = target there) arrives only
 # STAY_DEPTH·ε inside its target's Definition-1 disc, ‖p_B − p_k'‖ ≤ r_k' − d̄_B − STAY_DEPTH·ε
@@ -262,6 +264,7 @@ class Execution:
         self.staying_next: set[str] = set()  # agents arriving STAY_DEPTH·ε inside
         self.current = None  # (ode, RoundRecord) of the attempt being integrated
         self.stay_reported: set[tuple[int, str]] = set()  # (round, agent) "stay unguaranteed"
+        self.start_torques: list[dict] = []  # predicted ‖τ_i‖ at each round's start
 
     def trace(self, wall: float) -> Trace:
         tr = self.recorder.trace(self.mission, self.c_true, self.records, self.violation, wall)
@@ -269,6 +272,7 @@ class Execution:
         tr.partial = self.partial
         tr.replan_offset = self.index_offset
         tr.final_plan = getattr(self, "final_plan", None)  # the plan the run ended on (not saved)
+        tr.start_torques = list(self.start_torques)  # predicted at each round start (summary)
         return tr
 
     def event(self, kind, message, agents=()):
@@ -288,6 +292,7 @@ class Execution:
         )
         t_limit = self.t + self.sim.max_time_per_round
         self.start_round(sources, targets)
+        self.predict_start_torques(index)
         attempt, queue, ended = 0, None, None
         ode, y_end = None, np.concatenate([*self.q, *self.dq, self.c_hat])
         while True:
@@ -366,6 +371,19 @@ class Execution:
                 )
         self.records.append(rr)
         return rr
+
+    def predict_start_torques(self, index):
+        """The controller's ‖τ_i‖ at the round's start and what drives it
+        (:mod:`ltlabs.sim.start_torque`): logged, kept for the summary (``start_torques``), and
+        an event ``start torque`` for the agents predicted over ``simulation.torque_alarm``."""
+        from ltlabs.sim.start_torque import predict_start_torques
+
+        preds = predict_start_torques(self.ctrl, self.q, self.dq, self.c_hat, self.sim.torque_alarm)
+        self.start_torques.append({"round": index, "agents": [p.to_dict() for p in preds]})
+        log.info("round %d start: predicted %s", index, "; ".join(p.text() for p in preds))
+        over = [p for p in preds if p.over_alarm]
+        if over:
+            self.event("start torque", "; ".join(p.text() for p in over), [p.agent for p in over])
 
     def arrival_depth(self, a) -> float:
         """How far inside its target's Definition-1 disc agent a arrives (``STAY_DEPTH``)."""

@@ -52,8 +52,12 @@ def test_paper_spec_passes_as_json():
 def test_text_output_and_verdict(capsys):
     assert main(["check", str(ROOT / "specs/paper_cdc2017.yaml")]) == 0
     lines = capsys.readouterr().out.splitlines()
+    # the checks, the verdict, then the predicted start torques (a heading and one per agent)
+    cut = next(k for k, line in enumerate(lines) if line.startswith("predicted start torques"))
+    lines, torques = lines[:cut], lines[cut:]
     assert all(line.startswith("✓ ") for line in lines[:-1])
     assert lines[-1] == f"{ROOT / 'specs/paper_cdc2017.yaml'}: all {len(lines) - 1} checks passed"
+    assert [t.split(":")[0].strip() for t in torques[1:]] == ["a1", "a2", "a3"]
 
 
 def test_failed_check_exits_1(capsys):

@@ -105,7 +105,6 @@ def test_urdf_limits_are_the_joints_efforts():
 
 def test_urdf_limit_from_a_spec(tmp_path):
     import yaml
-
     from robot_oracles import tiago_urdf
 
     spec = {
@@ -142,7 +141,8 @@ def test_urdf_limit_refused_for_a_builtin_robot():
 _NO_EFFORT_URDF = """<?xml version="1.0"?>
 <robot name="two">
   <link name="root">
-    <inertial><mass value="2"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial>
+    <inertial><mass value="2"/>
+      <inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial>
     <collision><geometry><box size="0.4 0.4 0.2"/></geometry></collision>
   </link>
   <link name="arm">

@@ -1,0 +1,331 @@
+"""Predicted inputs at a round's start: ‖τ_i‖ of the controller at the start state, what drives
+it, and the start margin that would bring it under ``simulation.torque_alarm`` (issue 15).
+
+The paper's τ_i grows without bound as β_i → 0: a start 0.1 m inside the sensing radius gave
+‖τ(0)‖ = 1.67·10⁶. One evaluation of the controller at the start state says so before anything
+is integrated. Everything here is the controller's own law (:meth:`TeamController.
+evaluate_reference`, the numpy form of the compiled kernel, tested equal to it; no numba, so
+``ltlabs check`` and ``plan`` stay light) and its own factor functions; nothing of the law is
+written again.
+
+Per agent: ‖τ_i‖; the *driver*, either the smallest factor of β_i (paper eq. betas: a link pair
+with a sensed agent's link, an own link pair, a link–region pair, connectivity with a must-stay
+neighbour, the workspace, the stay factor, or the manipulability) when the β part of ∇φ
+dominates τ_i, or the pull toward the goal (the γ_i part); and for a driver that a start
+position changes, the margin of that constraint now (connectivity d_con − ‖p_Bi − p_Bj‖,
+workspace / stay disc margin, link clearance) and the margin at which ‖τ_i‖ would fall to the
+alarm: agent i's base is moved away from the constraint (the goals and the round's constants
+kept) and the controller evaluated again, a bracket then bisection on the distance moved.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ltlabs.control.controller import _disc_log_factors
+from ltlabs.control.navigation import navigation
+from ltlabs.control.saturation import phi_c
+
+__all__ = ["StartTorque", "format_start_torques", "predict_plan_start", "predict_start_torques"]
+
+#: Drivers that are not a factor of β_i.
+NOT_A_FACTOR = ("goal pull", "gravity and damping")
+#: Bisection steps on the distance an agent's base is moved (2⁻²⁴ of the bracket).
+BISECTION_STEPS = 24
+
+
+@dataclass
+class StartTorque:
+    """The prediction for one agent. ``driver_kind``: ``pair``, ``own pair``, ``region``,
+    ``connectivity``, ``workspace``, ``stay``, ``singularity``, ``goal pull`` or ``gravity and
+    damping``; ``factor``: that factor of β_i (1 for the last two); ``margin_name`` /
+    ``margin`` [m]: the constraint's margin now (None where no base position changes it);
+    ``needed_margin`` [m]: the margin at which ‖τ_i‖ would be at ``alarm`` (None: already
+    under it, or no position along the way brings it under)."""
+
+    agent: str
+    tau_norm: float
+    beta: float
+    alarm: float
+    driver_kind: str
+    driver: str
+    factor: float
+    margin_name: str | None = None
+    margin: float | None = None
+    needed_margin: float | None = None
+
+    @property
+    def over_alarm(self) -> bool:
+        return not self.tau_norm <= self.alarm
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["over_alarm"] = self.over_alarm
+        return {
+            k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in d.items()
+        }
+
+    def text(self) -> str:
+        head = f"{self.agent}: ‖τ‖ = {self.tau_norm:.4g}"
+        if self.over_alarm:
+            head += f" > alarm {self.alarm:g}"
+        what = (
+            self.driver
+            if self.driver_kind in NOT_A_FACTOR
+            else (f"{self.driver} (factor {self.factor:.3g} of β = {self.beta:.3g})")
+        )
+        out = f"{head}; driven by {what}"
+        if self.margin is not None:
+            out += f"; {self.margin_name} {self.margin:.3f} m now"
+            if self.over_alarm:
+                out += (
+                    f", ≥ {self.needed_margin:.3f} m would bring it under the alarm"
+                    if self.needed_margin is not None
+                    else ", and no start farther along brings it under the alarm"
+                )
+        return out
+
+
+def format_start_torques(preds: list[StartTorque], where: str) -> str:
+    """``predicted start torques (WHERE): …``, one line per agent."""
+    lines = [f"predicted start torques ({where}; simulation.torque_alarm {preds[0].alarm:g}):"]
+    lines += [f"  {p.text()}" for p in preds]
+    return "\n".join(lines)
+
+
+# ------------------------------------------------------------------------ the factors of β_i
+def _factors(ctrl, q):
+    """Every factor of every agent's β (ln value, kind, name, details) at configuration q
+    (list of (n_i,) arrays), from the controller's own pieces; Σ of an agent's ln is ln β_i."""
+    N, names = ctrl.N, ctrl.names
+    link_name = ctrl.team.link_names
+    region_names = ctrl.mission.region_names
+    poses = [r.link_poses(qi) for r, qi in zip(ctrl.robots, q, strict=True)]
+    centers = np.concatenate([p[0] for p in poses])
+    rotations = np.concatenate([p[1] for p in poses])
+    qa = np.concatenate(q)
+    base = ctrl.base0.copy()
+    base[:, :2] = qa[ctrl.base_idx].reshape(N, 2)
+    out: list[list[tuple]] = [[] for _ in range(N)]
+    near = ctrl._near_pairs(centers, ctrl._sensing(base))
+    if near.size:
+        G = ctrl._add_pair_factors(np.zeros(N), near, centers, rotations)
+        nl = near.n_link
+        for p in range(near.size):
+            a = int(near.a[p])
+            i = int(ctrl.link_agent[a])
+            if p < near.n_inter:
+                b = int(near.b[p])
+                j = int(ctrl.link_agent[b])
+                d = {"other_center": centers[b], "link": a, "other": ("link", b)}
+                out[i].append((G.ln[p], "pair", f"links {link_name[a]} – {link_name[b]}", d))
+                d2 = {"other_center": centers[a], "link": b, "other": ("link", a)}
+                out[j].append((G.ln[p], "pair", f"links {link_name[b]} – {link_name[a]}", d2))
+            elif p < nl:
+                b = int(near.b[p])
+                out[i].append(
+                    (G.ln[p], "own pair", f"own links {link_name[a]} – {link_name[b]}", {})
+                )
+            else:
+                k = int(near.region[p - nl])
+                d = {"other_center": ctrl.region_c[k], "link": a, "other": ("region", k)}
+                out[i].append(
+                    (G.ln[p], "region", f"link {link_name[a]} – region {region_names[k]}", d)
+                )
+    ln_w, _ = _disc_log_factors(base, ctrl.ws_R2)
+    for i in range(N):
+        margin = math.sqrt(ctrl.ws_R2[i]) - float(np.linalg.norm(base[i]))
+        out[i].append((ln_w[i], "workspace", "the workspace boundary", {"margin": margin}))
+    for ci, cj, d2 in zip(ctrl.conn_i, ctrl.conn_j, ctrl.conn_d2, strict=True):
+        e = base[ci] - base[cj]
+        f = float(phi_c(np.array(1.0 - float(e @ e) / d2))[0])
+        ln = math.log(f) if f > 0.0 else -math.inf
+        margin = math.sqrt(d2) - float(np.linalg.norm(e))
+        out[ci].append(
+            (
+                ln,
+                "connectivity",
+                f"connectivity {names[ci]}–{names[cj]}",
+                {"margin": margin, "j": cj},
+            )
+        )
+    if ctrl.stay_agent.size:
+        ln_s, _ = _disc_log_factors(base[ctrl.stay_agent] - ctrl.stay_c, ctrl.stay_R2)
+        for s, i in enumerate(ctrl.stay_agent):
+            c = ctrl.stay_c[s]
+            margin = math.sqrt(ctrl.stay_R2[s]) - float(np.linalg.norm(base[i] - c))
+            out[i].append(
+                (ln_s[s], "stay", "its stay region's Definition-1 edge", {"margin": margin, "c": c})
+            )
+    man_ln = np.zeros(N)
+    man, _ = ctrl._add_manipulability_factors(man_ln, q)
+    for i in range(N):
+        out[i].append(
+            (man_ln[i], "singularity", f"its manipulability (det J Jᵀ = {man[i]:.3g})", {})
+        )
+    return out, base, centers, rotations
+
+
+# ------------------------------------------------------------------------ the prediction
+def _tau_norms(ctrl, q, dq, c_hat):
+    ev = ctrl.evaluate_reference(q, dq, c_hat)
+    return np.array([float(np.linalg.norm(t)) for t in ev.tau]), ev
+
+
+def _shifted(q, i, shift_xy):
+    q2 = [x.copy() for x in q]
+    q2[i][:2] += shift_xy
+    return q2
+
+
+def _direction(kind, d, i, base, centers):
+    """Unit xy direction in which agent i's base moves to gain margin on the factor."""
+    if kind == "connectivity":
+        u = base[d["j"], :2] - base[i, :2]
+    elif kind == "workspace":
+        u = -base[i, :2]
+    elif kind == "stay":
+        u = d["c"][:2] - base[i, :2]
+    elif kind in ("pair", "region"):
+        u = centers[d["link"], :2] - np.asarray(d["other_center"])[:2]
+    else:
+        return None
+    n = float(np.linalg.norm(u))
+    return u / n if n > 0.0 else None
+
+
+def _margin_after(ctrl, kind, d, i, q):
+    """The factor's margin [m] at configuration q (the same measure as reported)."""
+    facs, *_ = _factors(ctrl, q)
+    if kind in ("connectivity", "workspace", "stay"):
+        for _ln, k, _name, dd in facs[i]:
+            if k == kind and (kind != "connectivity" or dd["j"] == d["j"]):
+                return dd["margin"]
+        return None
+    return _clearance(ctrl, d, q)
+
+
+def _clearance(ctrl, d, q):
+    from ltlabs.geometry import Ellipsoid, clearance
+
+    poses = [r.link_poses(qi) for r, qi in zip(ctrl.robots, q, strict=True)]
+    C = np.concatenate([p[0] for p in poses])
+    R = np.concatenate([p[1] for p in poses])
+    a = d["link"]
+    ea = Ellipsoid(ctrl.semi[a], R[a], C[a])
+    kind, b = d["other"]
+    if kind == "link":
+        eb = Ellipsoid(ctrl.semi[b], R[b], C[b])
+    else:
+        dim = ctrl.dim
+        eb = Ellipsoid(np.full(dim, ctrl.region_r[b]), np.eye(dim), ctrl.region_c[b])
+    return float(clearance(ea, eb))
+
+
+def predict_start_torques(ctrl, q, dq, c_hat, alarm: float) -> list[StartTorque]:
+    """The prediction for every agent of ``ctrl`` (a :class:`TeamController` whose round is
+    set) at state (q, q̇, ĉ) (lists of (n_i,) arrays, (N,))."""
+    q = [np.asarray(x, float) for x in q]
+    dq = [np.asarray(x, float) for x in dq]
+    c_hat = np.asarray(c_hat, float)
+    norms, ev = _tau_norms(ctrl, q, dq, c_hat)
+    facs, base, centers, _ = _factors(ctrl, q)
+    g = ctrl.gains
+    _, dphi_dg, _ = navigation(ev.gamma, ev.beta, k=g.k, rho=g.rho, E0=ctrl.E0)
+    out = []
+    for i, name in enumerate(ctrl.names):
+        sl = slice(ctrl.q_off[i], ctrl.q_off[i + 1])
+        pull = dphi_dg[i] * 2.0 * ctrl.scale2_all[sl] * (ctrl.goal_all[sl] - q[i])
+        grad = ev.grad_all[sl]
+        ln, kind, what, d = min(facs[i], key=lambda f: f[0])
+        pred = StartTorque(
+            name,
+            float(norms[i]),
+            float(ev.beta[i]),
+            float(alarm),
+            kind,
+            what,
+            float(math.exp(ln)) if ln > -math.inf else 0.0,
+        )
+        rest = ev.tau_all[sl] + grad  # g_i − ĉ_i‖q_i‖q̇_i − Λ_i q̇_i: not the potential
+        if float(np.linalg.norm(rest)) > float(np.linalg.norm(grad)):
+            pred.driver_kind, pred.factor = "gravity and damping", 1.0
+            pred.driver = "gravity compensation and damping (‖g_i − ĉ_i‖q_i‖q̇_i − Λ_i q̇_i‖ > ‖∇φ‖)"
+            out.append(pred)
+            continue
+        if float(np.linalg.norm(pull)) >= float(np.linalg.norm(grad + pull)):
+            # the goal's pull is the larger part of ∇φ (the β part is smaller): no factor drives it
+            pred.driver_kind, pred.factor = "goal pull", 1.0
+            pred.driver = f"the pull toward its goal (γ_i = {ev.gamma[i]:.3g})"
+            out.append(pred)
+            continue
+        u = _direction(kind, d, i, base, centers)
+        if u is not None:
+            pred.margin_name = {
+                "connectivity": "connectivity margin d_con − ‖p_Bi − p_Bj‖ =",
+                "workspace": "workspace margin",
+                "stay": "stay margin",
+            }.get(kind, "clearance")
+            pred.margin = _margin_after(ctrl, kind, d, i, q)
+            if pred.over_alarm:
+                pred.needed_margin = _needed_margin(ctrl, q, dq, c_hat, i, u, kind, d, base, alarm)
+        out.append(pred)
+    return out
+
+
+def _needed_margin(ctrl, q, dq, c_hat, i, u, kind, d, base, alarm):
+    """Move agent i's base along u until ‖τ_i‖ ≤ alarm (bracket by doubling, then bisection);
+    the factor's margin there, or None."""
+
+    def over(s):
+        return not _tau_norms(ctrl, _shifted(q, i, s * u), dq, c_hat)[0][i] <= alarm
+
+    s_max = 2.0 * float(ctrl.d_B[i]) + 1.0
+    if kind == "connectivity":
+        s_max = float(np.linalg.norm(base[d["j"], :2] - base[i, :2]))
+    lo, hi = 0.0, 1e-3
+    while over(hi):
+        lo, hi = hi, 2.0 * hi
+        if hi > s_max:
+            return None
+    for _ in range(BISECTION_STEPS):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if over(mid) else (lo, mid)
+    return _margin_after(ctrl, kind, d, i, _shifted(q, i, hi * u))
+
+
+def first_moving_round(mission, plan):
+    """(index, sources, targets) of the first round of ``plan`` in which some agent moves."""
+    for k, step in enumerate(plan.rounds()):
+        if any(s != t for s, t in step.values()):
+            return k, {a: s for a, (s, _t) in step.items()}, {a: t for a, (_s, t) in step.items()}
+    return None
+
+
+def predict_plan_start(mission, plan) -> tuple[int, list[StartTorque]] | None:
+    """The prediction at the start of ``plan``'s first moving round, from the mission's start
+    configuration at rest with ĉ = ĉ(0): the goals and round constants ``ltlabs run`` sets
+    (:func:`ltlabs.sim.goals.goal_configurations` with the simulation seed). None when no agent
+    ever moves."""
+    from ltlabs.control.controller import TeamController
+    from ltlabs.robots.team import build_team
+    from ltlabs.sim.goals import goal_configurations
+
+    first = first_moving_round(mission, plan)
+    if first is None:
+        return None
+    index, sources, targets = first
+    team = build_team(mission)
+    ctrl = TeamController(team)
+    q = team.start_configurations()
+    q_now = dict(zip(team.names, q, strict=True))
+    goals = goal_configurations(
+        team, q_now, targets, gains=ctrl.gains, seed=mission.simulation.seed
+    )
+    ctrl.set_round(goals, sources, targets, q_now)
+    dq = [np.zeros_like(x) for x in q]
+    c_hat = np.full(team.N, ctrl.gains.c_hat0)
+    return index, predict_start_torques(ctrl, q, dq, c_hat, mission.simulation.torque_alarm)
