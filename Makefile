@@ -23,7 +23,10 @@ $(VENV)/.installed-test: pyproject.toml $(wildcard $(LOCK)) | $(BIN)/python
 	$(BIN)/python -m pip install --quiet $(PIN) -e '.[test]'
 	touch $@ $(VENV)/.installed
 
+# The warm-up compiles the numba kernels once into the shared cache (~/.cache/ltlabs, announced;
+# a load of it when warm), so that the run itself does not.
 demo: $(VENV)/.installed
+	$(BIN)/python -m ltlabs.sim.warmup
 	$(BIN)/ltlabs run specs/paper_cdc2017.yaml --out $(OUT)
 
 lint: $(VENV)/.installed-test

@@ -734,6 +734,7 @@ def tau_figure(trace: Trace, mission=None) -> Figure:
                 for c, v in enumerate(lim):
                     if np.isfinite(v):
                         ax.hlines([v, -v], t_lo, t_hi, colors=f"C{c % 10}", lw=0.8, ls="--")
+        _mark_integration_peak(ax, trace, name, tau)
         # Many panels: round labels on the top row only, four y ticks (text is the cost).
         mark_rounds(ax, trace, labels=k < ncols)
         mark_events(ax, trace, labels=k < ncols)
@@ -758,6 +759,32 @@ def tau_figure(trace: Trace, mission=None) -> Figure:
     for ax in flat[N:]:
         ax.set_axis_off()
     return fig
+
+
+def _mark_integration_peak(ax, trace: Trace, name: str, tau: np.ndarray) -> None:
+    """The run's peak ‖τ_i‖ (every accepted integration stage, ``RoundRecord.max_tau``) when it
+    lies between the samples and above their largest norm: a triangle on the top edge at its
+    time and its value in the panel (the 0.05 s samples miss such peaks)."""
+    best, when = 0.0, None
+    for rec in trace.rounds:
+        v = rec.max_tau.get(name, 0.0)
+        t = getattr(rec, "max_tau_time", {}).get(name)
+        if v > best and t is not None:
+            best, when = v, t
+    sampled = float(np.max(np.linalg.norm(tau, axis=1))) if tau.size else 0.0
+    if when is None or best <= sampled * (1.0 + 1e-9):
+        return
+    trans = ax.get_xaxis_transform()
+    ax.plot([when], [1.0], marker="v", color="crimson", ms=5, transform=trans, clip_on=False)
+    ax.text(
+        0.99,
+        0.04,
+        f"▼ peak ‖τ‖ {best:.4g} at t = {when:.3f} s (integration; samples ≤ {sampled:.4g})",
+        transform=ax.transAxes,
+        fontsize=SMALL_PT,
+        color="crimson",
+        ha="right",
+    )
 
 
 def c_tilde_figure(trace: Trace) -> Figure:

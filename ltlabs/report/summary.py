@@ -92,6 +92,8 @@ def round_summaries(trace: Trace) -> list[dict]:
             "stiffness": rec.stiffness,
             "min_beta": {},
             "max_tau": {},
+            # when max_tau was reached [s] (an integration stage between samples, or a sample)
+            "max_tau_time": {a: float(x) for a, x in getattr(rec, "max_tau_time", {}).items()},
             "c_tilde_final": {},
             # accepted RHS evaluations whose τ the robot's torque_limit clipped (the simulator's)
             "tau_saturated": {a: int(n) for a, n in rec.tau_saturated.items()},

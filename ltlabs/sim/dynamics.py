@@ -78,6 +78,8 @@ class TeamODE:
             )
         )
         self.peak_tau = np.zeros(N)  # max ‖τ_i‖ over the accepted steps' evaluations
+        self.peak_tau_t = np.zeros(N)  # the time of each agent's peak (of the stage evaluated)
+        self._pending_t: list[float] = []
         self.saturated = np.zeros(N, int)  # accepted evaluations in which the limit clipped τ_i
         self._pending_norm: list[np.ndarray] = []
         self._pending_sat: list[np.ndarray] = []
@@ -164,6 +166,7 @@ class TeamODE:
             sat,
         )
         self._pending_norm.append(norm)
+        self._pending_t.append(float(t))
         if self.tau_limit is not None:
             self._pending_sat.append(sat)
         if not self._own_friction:
@@ -184,18 +187,26 @@ class TeamODE:
     def discard_pending(self):
         """Forget the evaluations since the last accepted step (probes, not integration)."""
         self._pending_norm.clear()
+        self._pending_t.clear()
         self._pending_sat.clear()
 
     def accept(self, last: int | None = None):
         """The integrator accepted a step: fold the ``last`` pending evaluations (all if None)
         into ``peak_tau`` and ``saturated``; drop the others (rejected trials)."""
         norms = self._pending_norm if last is None else self._pending_norm[-last:]
+        times = self._pending_t if last is None else self._pending_t[-last:]
         if norms:
-            self.peak_tau = np.maximum(self.peak_tau, np.max(norms, axis=0))
+            arr = np.array(norms)
+            k = np.argmax(arr, axis=0)
+            top = arr[k, np.arange(arr.shape[1])]
+            higher = top > self.peak_tau
+            self.peak_tau_t = np.where(higher, np.asarray(times)[k], self.peak_tau_t)
+            self.peak_tau = np.maximum(self.peak_tau, top)
         if self._pending_sat:
             sats = self._pending_sat if last is None else self._pending_sat[-last:]
             self.saturated += np.sum(sats, axis=0)
         self._pending_norm.clear()
+        self._pending_t.clear()
         self._pending_sat.clear()
 
 

@@ -675,6 +675,15 @@ class Execution:
             n: min(rr.min_beta.get(n, np.inf), float(min_beta[i])) for i, n in enumerate(names)
         }
         max_tau = np.maximum(tau_norm.max(axis=0), ode.peak_tau)
+        # when: the integration's peak stage, or the sample if a sample is as high
+        at = np.where(
+            tau_norm.max(axis=0) >= ode.peak_tau,
+            np.asarray(ts, float)[np.argmax(tau_norm, axis=0)],
+            ode.peak_tau_t,
+        )
+        for i, n in enumerate(names):
+            if float(max_tau[i]) > rr.max_tau.get(n, -1.0):
+                rr.max_tau_time[n] = float(at[i])
         rr.max_tau = {
             n: max(rr.max_tau.get(n, 0.0), float(max_tau[i])) for i, n in enumerate(names)
         }

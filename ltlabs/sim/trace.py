@@ -39,6 +39,7 @@ class RoundRecord:
     # peak commanded ‖τ_i‖ over every RHS evaluation of the accepted integration steps and the
     # samples (not only the samples); tau_saturated: accepted evaluations the limit clipped
     max_tau: dict[str, float] = field(default_factory=dict)
+    max_tau_time: dict[str, float] = field(default_factory=dict)  # when max_tau was reached [s]
     tau_saturated: dict[str, int] = field(default_factory=dict)
     c_tilde_final: dict[str, float] = field(default_factory=dict)
     rhs_evaluations: int = 0
