@@ -17,10 +17,12 @@ $(BIN)/python:
 
 $(VENV)/.installed: pyproject.toml $(wildcard $(LOCK)) | $(BIN)/python
 	$(BIN)/python -m pip install --quiet $(PIN) -e .
+	$(BIN)/python -m compileall -q ltlabs  # bytecode now: an editable install writes none
 	touch $@
 
 $(VENV)/.installed-test: pyproject.toml $(wildcard $(LOCK)) | $(BIN)/python
 	$(BIN)/python -m pip install --quiet $(PIN) -e '.[test]'
+	$(BIN)/python -m compileall -q ltlabs
 	touch $@ $(VENV)/.installed
 
 # The warm-up compiles the numba kernels once into the shared cache (~/.cache/ltlabs, announced;
