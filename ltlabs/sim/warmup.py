@@ -8,7 +8,7 @@ kernels (≈ 1 s).
 
 The kernels are compiled by what a run does: one right-hand side of a two-agent team of the
 paper's agent and (``spatial=True``, the default; ``--planar`` skips it) of two spatial arms in
-3-D, whose light links add the capped damping kernel.
+3-D, whose light links add the capped damping kernel; and the monitors' pair barrier.
 """
 
 from __future__ import annotations
@@ -59,7 +59,17 @@ def warm_up(*, spatial: bool = True) -> float:
     _one_rhs(2)
     if spatial:
         _one_rhs(3)
+    _monitor_barrier()
     return time.perf_counter() - t0
+
+
+def _monitor_barrier() -> None:
+    """The monitors' compiled pair barrier (``ltlabs.sim.monitors``; a run without it compiled
+    it on its first checked sample: 3.5 s at load 7)."""
+    from ltlabs.sim.monitors import _barrier
+
+    eye = np.eye(2)[None]
+    _barrier(np.zeros((1, 2)), eye, np.ones((1, 2)), np.array([[3.0, 0.0]]), eye, np.ones((1, 2)))
 
 
 def main() -> int:

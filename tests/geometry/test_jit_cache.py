@@ -87,3 +87,35 @@ def test_compile_is_announced_once_and_shared_by_another_install(tmp_path):
     out = second.stdout + second.stderr
     assert "data loaded from" in out and str(tmp_path / "cache") in out
     assert sorted((tmp_path / "cache" / "numba").rglob("*.nbc")) == files  # nothing new
+
+
+@pytest.mark.slow
+def test_a_run_after_the_warm_up_compiles_nothing(tmp_path):
+    """``python -m ltlabs.sim.warmup`` (``make demo``'s first step) leaves nothing for the run to
+    compile: the run's stderr has no compile notice (the cache is the user's, as for make demo)."""
+    env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_CACHE")}
+    warm = subprocess.run(
+        [sys.executable, "-m", "ltlabs.sim.warmup"], env=env, capture_output=True, text=True
+    )
+    assert warm.returncode == 0, warm.stderr
+    assert "numba kernels ready in" in warm.stdout
+    spec = PKG.parent / "specs" / "paper_cdc2017.yaml"
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "ltlabs",
+            "run",
+            str(spec),
+            "--no-animation",
+            "--quiet",
+            "--out",
+            str(tmp_path / "out"),
+        ],
+        env=env,
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
+    assert run.returncode == 0, run.stderr
+    assert "compiling" not in run.stderr and "compiled" not in run.stderr
