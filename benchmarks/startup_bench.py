@@ -7,8 +7,9 @@ whole ``run`` ≤ 2.8 s wall, i.e. ≥ 10× real time for its 28 s simulated (it
 Median of 7 runs of each (5 of ``run``), user + system CPU of the child process
 (resource.getrusage) and its wall time, after one run of each that is not counted (it also
 fills numba's cache, so the kernels are loaded, not compiled, as on every run after the first).
-``--run-only`` times ``run`` alone. The children run with bytecode caching on, as a user's Python
-does: with ``PYTHONDONTWRITEBYTECODE`` set (as in some CI and agent shells) ltlabs's own modules
+``--run-only`` times ``run`` alone; ``--cold`` times the one-time numba compile
+(``python -m ltlabs.sim.warmup`` into an empty cache) and the run after it. The children run
+with bytecode caching on, as a user's Python does: with ``PYTHONDONTWRITEBYTECODE`` set (as in some CI and agent shells) ltlabs's own modules
 would be compiled from source at every start (measured +0.14 s CPU for ``check``, 1.18× → 1.25×),
 while numpy, Spot and Pinocchio come with their ``.pyc`` from pip.
 """
@@ -79,8 +80,39 @@ def bench_run() -> None:
     )
 
 
+RUN_ARGS = [sys.executable, "-m", "ltlabs", "run", "specs/paper_cdc2017.yaml", "--no-animation"]
+
+
+def bench_cold() -> None:
+    """The one-time compile: ``python -m ltlabs.sim.warmup`` into an empty numba cache (a fresh
+    ``LTLABS_CACHE_DIR``, as on a new machine), then one run in that cache (what ``make demo``
+    does after its install), each once, wall and CPU with the load beside them."""
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(ENV, LTLABS_CACHE_DIR=str(Path(tmp) / "cache"))
+        out = Path(tmp) / "paper"
+        steps = [
+            ("warm-up, cold cache (compiles)", [sys.executable, "-m", "ltlabs.sim.warmup"]),
+            (
+                "ltlabs run specs/paper_cdc2017.yaml --no-animation after it",
+                [*RUN_ARGS, "--out", str(out)],
+            ),
+        ]
+        for name, cmd in steps:
+            load = os.getloadavg()[0]
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
+            start = time.perf_counter()
+            subprocess.run(cmd, cwd=ROOT, capture_output=True, check=True, env=env)
+            wall = time.perf_counter() - start
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            cpu = after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime
+            print(f"{name}: {wall:.1f} s wall, {cpu:.1f} s CPU; load average {load:.1f}")
+
+
 def main() -> None:
     py = sys.executable
+    if "--cold" in sys.argv:
+        bench_cold()
+        return
     if "--run-only" not in sys.argv:
         base = cpu_seconds([py, "-c", "import numpy, spot, pinocchio"])
         print(f"import numpy, spot, pinocchio: {base:.3f} s CPU (median of {RUNS})")
