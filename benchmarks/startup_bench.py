@@ -9,9 +9,10 @@ Median of 7 runs of each (5 of ``run``), user + system CPU of the child process
 fills numba's cache, so the kernels are loaded, not compiled, as on every run after the first).
 ``--run-only`` times ``run`` alone; ``--cold`` times the one-time numba compile
 (``python -m ltlabs.sim.warmup`` into an empty cache) and the run after it. The children run
-with bytecode caching on, as a user's Python does: with ``PYTHONDONTWRITEBYTECODE`` set (as in some CI and agent shells) ltlabs's own modules
-would be compiled from source at every start (measured +0.14 s CPU for ``check``, 1.18× → 1.25×),
-while numpy, Spot and Pinocchio come with their ``.pyc`` from pip.
+with bytecode caching on, as a user's Python does: with ``PYTHONDONTWRITEBYTECODE`` set (as in
+some CI and agent shells) ltlabs's own modules would be compiled from source at every start
+(measured +0.14 s CPU for ``check``, 1.18× → 1.25×), while numpy, Spot and Pinocchio come with
+their ``.pyc`` from pip.
 """
 
 from __future__ import annotations
