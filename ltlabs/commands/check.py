@@ -90,9 +90,11 @@ def run_check(args) -> int:
             items.append(torques[1])
         print(json.dumps(items, indent=2, ensure_ascii=False))
     else:
-        print(format_checks(checks, args.spec))
-        if torques is not None:
-            print(torques[0])
+        text = format_checks(checks, args.spec)
+        if torques is not None:  # before the verdict, which stays the last line
+            head, _, verdict = text.rpartition("\n")
+            text = f"{head}\n{torques[0]}\n{verdict}"
+        print(text)
     return 0 if all(c.passed for c in checks) else 1
 
 
@@ -103,7 +105,14 @@ def start_torques(mission: Mission, plan=None) -> tuple[str, dict]:
     from ltlabs.errors import LtlabsError
     from ltlabs.sim.start_torque import format_start_torques, predict_plan_start
 
-    item: dict = {"name": "predicted start torques", "advisory": True}
+    # shaped like a check; advisory: it never fails (``over_alarm`` says whether it is above)
+    item: dict = {
+        "name": "predicted start torques",
+        "passed": True,
+        "fatal": False,
+        "failures": [],
+        "advisory": True,
+    }
     try:
         if plan is None:
             from ltlabs.planning import plan_mission
@@ -111,15 +120,15 @@ def start_torques(mission: Mission, plan=None) -> tuple[str, dict]:
             plan = plan_mission(mission)
         pred = predict_plan_start(mission, plan)
     except LtlabsError as exc:  # no plan, no goal placement: what run would say too
-        item.update(passed=False, detail=f"not predicted: {exc}")
+        item.update(detail=f"not predicted: {exc}")
         return f"predicted start torques: not predicted: {exc}", item
     if pred is None:
-        item.update(passed=True, detail="no agent moves")
+        item.update(detail="no agent moves")
         return "predicted start torques: no agent moves in the plan", item
     k, preds = pred
     where = f"round {k}, from the start configuration at rest"
     item.update(
-        passed=not any(p.over_alarm for p in preds),
+        over_alarm=any(p.over_alarm for p in preds),
         round=k,
         alarm=preds[0].alarm,
         agents=[p.to_dict() for p in preds],

@@ -52,9 +52,10 @@ def test_paper_spec_passes_as_json():
 def test_text_output_and_verdict(capsys):
     assert main(["check", str(ROOT / "specs/paper_cdc2017.yaml")]) == 0
     lines = capsys.readouterr().out.splitlines()
-    # the checks, the verdict, then the predicted start torques (a heading and one per agent)
+    # the checks, the predicted start torques (a heading and one line per agent), the verdict
     cut = next(k for k, line in enumerate(lines) if line.startswith("predicted start torques"))
-    lines, torques = lines[:cut], lines[cut:]
+    torques = lines[cut:-1]
+    lines = [*lines[:cut], lines[-1]]
     assert all(line.startswith("✓ ") for line in lines[:-1])
     assert lines[-1] == f"{ROOT / 'specs/paper_cdc2017.yaml'}: all {len(lines) - 1} checks passed"
     assert [t.split(":")[0].strip() for t in torques[1:]] == ["a1", "a2", "a3"]
