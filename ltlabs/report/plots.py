@@ -668,6 +668,10 @@ def torque_limits(mission, name: str, n: int) -> np.ndarray | None:
         return None
     if lim is None:
         return None
+    if isinstance(lim, str):  # "urdf": the model's effort limits (inf on the base)
+        from ltlabs.robots import build_robot
+
+        lim = build_robot(mission.agent(name).robot, mission.workspace.dim).torque_limit
     out = np.broadcast_to(np.asarray(lim, dtype=float), (n,))
     return out if out.shape == (n,) else None
 
@@ -714,13 +718,14 @@ def tau_figure(trace: Trace, mission=None) -> Figure:
         Tb = _broken(tau, cuts)
         lines = [ax.plot(t, Tb[:, c], color=f"C{c % 10}", lw=1.0)[0] for c in range(tau.shape[1])]
         lim = limits[name]
-        if lim is not None:
+        if lim is not None and np.isfinite(lim).any():  # unlimited components get no line
             peak = float(np.max(np.abs(tau))) if tau.size else 0.0
-            if np.max(lim) > 3.0 * max(peak, 1e-300):
+            top = float(np.max(lim[np.isfinite(lim)]))
+            if top > 3.0 * max(peak, 1e-300):
                 ax.text(
                     0.01,
                     0.04,
-                    f"limit ±{np.max(lim):g} (off scale)",
+                    f"limit ±{top:g} (off scale)",
                     transform=ax.transAxes,
                     fontsize=SMALL_PT,
                     color="0.3",
@@ -729,7 +734,9 @@ def tau_figure(trace: Trace, mission=None) -> Figure:
                 ax.hlines([lim[0], -lim[0]], t_lo, t_hi, colors="crimson", lw=0.9, ls="--")
             else:
                 for c, v in enumerate(lim):
-                    ax.hlines([v, -v], t_lo, t_hi, colors=f"C{c % 10}", lw=0.8, ls="--")
+                    if np.isfinite(v):
+                        ax.hlines([v, -v], t_lo, t_hi, colors=f"C{c % 10}", lw=0.8, ls="--")
+        _mark_integration_peak(ax, trace, name, tau)
         # Many panels: round labels on the top row only, four y ticks (text is the cost).
         mark_rounds(ax, trace, labels=k < ncols)
         mark_events(ax, trace, labels=k < ncols)
@@ -754,6 +761,32 @@ def tau_figure(trace: Trace, mission=None) -> Figure:
     for ax in flat[N:]:
         ax.set_axis_off()
     return fig
+
+
+def _mark_integration_peak(ax, trace: Trace, name: str, tau: np.ndarray) -> None:
+    """The run's peak ‖τ_i‖ (every accepted integration stage, ``RoundRecord.max_tau``) when it
+    lies between the samples and above their largest norm: a triangle on the top edge at its
+    time and its value in the panel (the 0.05 s samples miss such peaks)."""
+    best, when = 0.0, None
+    for rec in trace.rounds:
+        v = rec.max_tau.get(name, 0.0)
+        t = getattr(rec, "max_tau_time", {}).get(name)
+        if v > best and t is not None:
+            best, when = v, t
+    sampled = float(np.max(np.linalg.norm(tau, axis=1))) if tau.size else 0.0
+    if when is None or best <= sampled * (1.0 + 1e-9):
+        return
+    trans = ax.get_xaxis_transform()
+    ax.plot([when], [1.0], marker="v", color="crimson", ms=5, transform=trans, clip_on=False)
+    ax.text(
+        0.99,
+        0.04,
+        f"▼ peak ‖τ‖ {best:.4g} at t = {when:.3f} s (integration; samples ≤ {sampled:.4g})",
+        transform=ax.transAxes,
+        fontsize=SMALL_PT,
+        color="crimson",
+        ha="right",
+    )
 
 
 def c_tilde_figure(trace: Trace) -> Figure:
