@@ -132,10 +132,17 @@ def run_check(args) -> int:
     return 0 if all(c.passed for c in checks) else 1
 
 
+#: ``check`` and ``plan`` predict start torques for teams of at most this many agents: above it the
+#: plan that ``check`` would need takes the planner's whole time limit (500 agents: 146 s CPU,
+#: against 0.9 s for the checks themselves); ``run`` still predicts at every round start.
+MAX_PREDICT_AGENTS = 24
+
+
 def start_torques(mission: Mission, plan=None) -> tuple[str, dict]:
     """The predicted ‖τ_i‖ at the start of the plan's first moving round
     (:mod:`ltlabs.sim.start_torque`) as text and as a JSON item (``"advisory": true``); the plan
-    is computed when not given (the spec's planner options, as ``run`` plans)."""
+    is computed when not given (the spec's planner options, as ``run`` plans). Teams of more than
+    :data:`MAX_PREDICT_AGENTS` agents are not predicted (the item says so)."""
     from ltlabs.errors import LtlabsError
     from ltlabs.sim.start_torque import format_start_torques, predict_plan_start
 
@@ -147,6 +154,13 @@ def start_torques(mission: Mission, plan=None) -> tuple[str, dict]:
         "failures": [],
         "advisory": True,
     }
+    if len(mission.agents) > MAX_PREDICT_AGENTS:
+        why = (
+            f"not predicted: {len(mission.agents)} agents, more than the {MAX_PREDICT_AGENTS} "
+            "for which check and plan evaluate the controller (run predicts every round start)"
+        )
+        item.update(detail=why)
+        return f"predicted start torques: {why}", item
     try:
         if plan is None:
             from ltlabs.planning import plan_mission
