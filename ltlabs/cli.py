@@ -1,4 +1,4 @@
-"""Command line: ``ltlabs {check,plan,product,run,sweep} SPEC``.
+"""Command line: ``ltlabs {check,plan,product,run,sweep} SPEC``, ``ltlabs view RUN_DIR``.
 
 Exit codes: 0 ok; 1 invalid spec or bad input; 2 no plan exists; 3 a monitored guarantee was
 violated during execution (``run``) or an internal error (a bug: a traceback is printed);
@@ -50,7 +50,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="print the task's Büchi automaton alone (--agent A's task, else the team task)",
     )
-    p.add_argument("--format", choices=("hoa", "dot", "json"), default="hoa")
+    p.add_argument("--format", choices=("hoa", "dot", "json", "html"), default="hoa")
 
     sub.add_parser("schema", help="print the JSON Schema of the spec format (for editors)")
 
@@ -59,7 +59,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="directory for trace, summary, plots and animation")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--no-animation", action="store_true", help="skip the animation")
+    p.add_argument("--no-view", action="store_true", help="skip view.html (the run viewer)")
     p.add_argument("--quiet", action="store_true", help="no progress line")
+
+    p = sub.add_parser("view", help="write a run's view.html: one offline page to scrub through")
+    p.add_argument("run_dir", metavar="RUN_DIR", help="output directory of ltlabs run")
+    p.add_argument("--out", metavar="FILE", help="the page (default: RUN_DIR/view.html)")
+    p.add_argument("--spec", help="the run's spec (default: summary.json's source)")
 
     p = sub.add_parser(
         "sweep", help="Monte Carlo robustness: many runs under sampled perturbations"
@@ -165,6 +171,10 @@ def _dispatch(args: argparse.Namespace) -> int:
             from ltlabs.commands.run import run_run
 
             return run_run(args)
+        if args.command == "view":
+            from ltlabs.commands.view import run_view
+
+            return run_view(args)
         if args.command == "sweep":
             from ltlabs.commands.sweep import run_sweep
 

@@ -93,6 +93,11 @@ def run_product(args) -> int:
     from ltlabs.commands.plan import _load
 
     mission = _load(args.spec)
+    if args.format == "html":  # drawings of B_i and T_i ⊗ B_i with the plan's lasso
+        from ltlabs.report.automata import product_html
+
+        print(product_html(mission, args.agent), end="")
+        return 0
     if getattr(args, "buchi", False):
         _print_buchi(buchi_of(mission, args.agent), args.format)
         return 0

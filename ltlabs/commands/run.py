@@ -1,4 +1,4 @@
-"""``ltlabs run SPEC [--out DIR] [--json] [--no-animation] [--quiet]``: plan, execute, report.
+"""``ltlabs run SPEC [--out DIR] [--json] [--no-animation] [--no-view] [--quiet]``: plan, execute, report.
 
 Steps: load and validate the spec, check the output directory (before any long computation),
 plan (printed briefly), execute every round in simulation (a progress line on stderr when it is
@@ -65,6 +65,7 @@ FILE_NOTES = {
     "V.png": "V(t), round boundaries dashed",
     "animation.gif": "the agents' ellipsoids moving through the rounds",
     "animation.mp4": "the agents' ellipsoids moving through the rounds",
+    "view.html": "the run viewer: 3-D scene, timeline, plan, automata (offline, one file)",
 }
 
 
@@ -206,6 +207,8 @@ def _print_files(out: Path, files: list[str]) -> None:
     pictures = [f for f in files if f.endswith((".png", ".gif", ".mp4"))]
     if pictures:
         print(f"plots are in {out}/: {', '.join(pictures)}")
+    if "view.html" in files:
+        print(f"run viewer (open in a browser, offline): {out}/view.html")
 
 
 def run_run(args) -> int:
@@ -258,7 +261,14 @@ def _plan_execute_report(args, mission, out: Path) -> int:
         if progress is not None:
             progress.show(f"writing the report to {out}/ ...")
         log.info("writing the report to %s/", out)
-        summary = write_report(mission, plan, trace, out, animation=not args.no_animation)
+        summary = write_report(
+            mission,
+            plan,
+            trace,
+            out,
+            animation=not args.no_animation,
+            view=not getattr(args, "no_view", False),
+        )
     finally:
         if progress is not None:
             progress.close()

@@ -30,6 +30,8 @@ from ltlabs.sim.trace import Trace
 
 SUMMARY = "summary.json"
 TRACE = "trace.npz"
+#: The run viewer (ltlabs.report.viewer): one offline HTML page.
+VIEW = "view.html"
 #: The plots, file name → function of :mod:`ltlabs.report.plots` (imported when they are drawn:
 #: matplotlib is not loaded before the run has a trace to draw).
 PLOTS = {
@@ -39,7 +41,7 @@ PLOTS = {
     "c_tilde.png": "plot_c_tilde",
     "V.png": "plot_V",
 }
-OUTPUT_NAMES = frozenset({SUMMARY, TRACE, *PLOTS, "animation.gif", "animation.mp4"})
+OUTPUT_NAMES = frozenset({SUMMARY, TRACE, *PLOTS, "animation.gif", "animation.mp4", VIEW})
 
 #: Directories this process has locked (a second flock conflicts even within one process).
 _HELD: dict[Path, int] = {}
@@ -188,6 +190,7 @@ def write_report(
     *,
     animation: bool = True,
     max_frames: int | None = None,
+    view: bool = True,
 ) -> dict:
     """Write ``summary.json``, ``trace.npz``, the plots and (unless ``animation=False``) the
     animation into ``out_dir``; return the summary dict (the content of ``summary.json``).
@@ -199,7 +202,8 @@ def write_report(
     are removed, so the directory never mixes two runs. The directory is locked meanwhile
     (:func:`locked_out_dir`). ``max_frames``: of the animation (default
     :data:`ltlabs.report.animation.MAX_FRAMES`); the animation module (and its imports) is
-    loaded only when an animation is written.
+    loaded only when an animation is written. ``view``: also write ``view.html``
+    (:mod:`ltlabs.report.viewer`), last, from the finished summary.
     """
     start = time.perf_counter()
     with locked_out_dir(out_dir) as out:
@@ -210,6 +214,8 @@ def write_report(
             planned += list(PLOTS)
             if animation:
                 planned.append("animation" + animation_suffix())
+            if view:
+                planned.append(VIEW)
         summary["complete"] = False
         summary["files"] = planned
         _write_json(out / SUMMARY, summary)
@@ -238,6 +244,13 @@ def write_report(
                     lambda tmp: write_animation(mission, trace, tmp, max_frames=frames),
                 )
                 files.append(name)
+            if view:
+                from ltlabs.report.viewer import write_view
+
+                # the page shows the summary's figures and verdict: written with the final list
+                final = {**summary, "files": [*files, VIEW], "complete": True}
+                _atomic(out / VIEW, lambda tmp: write_view(mission, trace, final, tmp))
+                files.append(VIEW)
 
         if previous is not None:
             for name in previous["files"]:

@@ -1,0 +1,316 @@
+"""``view.html``: one self-contained, offline page to scrub through a run.
+
+The page holds its data inline (JSON, float arrays as base64 little-endian float32) and its own
+renderer (``viewer_page.js``, Canvas 2D): no file or network request is made, so it works from a
+``file://`` URL, attached to a mail or on a machine without a GPU. The 3-D scene is an
+orthographic view that the user orbits, pans and zooms; an ellipsoid {c + A^{1/2}u : ‖u‖ ≤ 1}
+(A = R diag(s²) Rᵀ) projects to the ellipse of the 2×2 block P A Pᵀ on the view plane P — the
+shadow the static plots draw, exact for any view direction, so no mesh is tessellated. Why
+Canvas 2D rather than three.js or WebGL: docs/report.md, "Viewer".
+
+Samples are decimated in time to :data:`MAX_BYTES` (every agent and link is kept): the first and
+last sample of every round and every event's instant are always in.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import math
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from ltlabs.sim.trace import Trace
+
+#: Largest view.html written (bytes); the trace is decimated in time to fit.
+MAX_BYTES = 9_000_000
+#: Most samples kept (a scrubber has about this many pixels).
+MAX_SAMPLES = 2_000
+
+EVENT_COLORS = {
+    "stall": "#dc143c",
+    "retry": "#ff8c00",
+    "replan": "#800080",
+    "recovered": "#2e8b57",
+    "interrupt": "#000000",
+    "lyapunov unchecked": "#777777",
+    "stay unguaranteed": "#777777",
+}
+
+
+def _hex(rgba) -> str:
+    return "#" + "".join(f"{round(255 * float(c)):02x}" for c in rgba[:3])
+
+
+def _b64(a: np.ndarray) -> str:
+    a = np.nan_to_num(np.asarray(a, dtype="<f4"), nan=np.nan)
+    return base64.b64encode(np.ascontiguousarray(a).tobytes()).decode("ascii")
+
+
+def keep_samples(trace: Trace, budget: int) -> np.ndarray:
+    """Indices of at most about ``budget`` samples, evenly spaced in time, with the first and last
+    sample of each round and the samples at events always kept (sorted, unique)."""
+    T = trace.t.size
+    if T <= budget:
+        return np.arange(T)
+    must = {0, T - 1}
+    r = np.asarray(trace.round)
+    change = np.flatnonzero(r[1:] != r[:-1])
+    must |= set(change.tolist()) | set((change + 1).tolist())
+    for e in trace.events:
+        k = int(np.searchsorted(trace.t, e.time))
+        must |= {min(k, T - 1), max(k - 1, 0)}
+    n = max(budget - len(must), 2)
+    grid = np.linspace(trace.t[0], trace.t[-1], n)
+    near = np.clip(np.searchsorted(trace.t, grid), 0, T - 1)
+    return np.unique(np.concatenate([near, np.array(sorted(must), dtype=int)]))
+
+
+def coordinate_names(mission, agent: str, n: int) -> list[str]:
+    """Names of agent ``agent``'s coordinates q_i: base x, base y, then the robot model's joint
+    names (θ for the paper's agent, whose one joint is the link angle)."""
+    try:
+        from ltlabs.robots.team import robot_of
+
+        spec = mission.agent(agent).robot
+        robot = robot_of(spec, mission.workspace.dim)
+        names = []
+        for j in range(1, robot.model.njoints):
+            jn = str(robot.model.names[j])
+            k = robot.model.joints[j].nq
+            names += [jn] if k == 1 else [f"{jn}[{i}]" for i in range(k)]
+        names = [{"base_x": "base x", "base_y": "base y"}.get(x, x) for x in names]
+        if robot.kind == "paper" and len(names) == 3:
+            names[2] = "θ"
+    except Exception:  # a model that cannot be built here: numbered components
+        names = []
+    if len(names) != n:
+        names = ["base x", "base y", *[f"q[{i}]" for i in range(2, n)]][:n]
+    return names
+
+
+def _plan_rows(summary: dict) -> tuple[list[dict], int]:
+    """The plan's rounds (``summary["plan"]["rounds"]``) as table rows, and the suffix length."""
+    plan = summary.get("plan") or {}
+    steps = plan.get("rounds") or []
+    agents = plan.get("agents") or {}
+    suffix = max((len(a.get("suffix", [])) for a in agents.values()), default=1)
+    n_pre = len(steps) - suffix
+    rows = []
+    for i, step in enumerate(steps):
+        rows.append(
+            {
+                "index": i,
+                "phase": "prefix" if i < n_pre else "suffix",
+                "cells": {a: f"{s}→{d}" if s != d else s for a, (s, d) in step.items()},
+            }
+        )
+    return rows, max(suffix, 1)
+
+
+def _row_of(index: int, n_rows: int, suffix: int) -> int:
+    """The plan row of executed round number ``index`` (the suffix repeats)."""
+    if index < n_rows:
+        return index
+    start = n_rows - suffix
+    return start + (index - start) % suffix
+
+
+def _automata(mission, summary: dict, rows: list[dict]) -> list[dict]:
+    """Each agent's Büchi automaton as SVG and its lasso states per plan row (and the team's)."""
+    from ltlabs.errors import LtlabsError
+    from ltlabs.logic import translate
+    from ltlabs.report.automata import agent_lasso, buchi_svg, team_lasso
+
+    plan = summary.get("plan") or {}
+    out = []
+    for a in mission.agent_names:
+        task = mission.agent(a).task
+        if not task or a not in plan.get("agents", {}):
+            continue
+        entry: dict = {"subject": a, "formula": task}
+        try:
+            b = translate(task, location=f"agents.{a}.task")
+            lasso = agent_lasso(mission, a, plan["agents"][a], b)
+            entry["svg"] = buchi_svg(b, lasso=lasso, prefix=f"b-{a}")
+            # during plan row i the agent has read positions 0..i (its source region)
+            entry["states"] = [lasso.states_at(i) for i in range(len(rows) + 1)]
+        except LtlabsError as exc:
+            entry["note"] = str(exc)
+        out.append(entry)
+    if mission.team_task and plan.get("agents"):
+        entry = {"subject": "team", "formula": mission.team_task}
+        try:
+            b = translate(mission.team_task, location="team_task")
+            lasso = team_lasso(mission, plan, b)
+            entry["svg"] = buchi_svg(b, lasso=lasso, prefix="b-team")
+            entry["states"] = [lasso.states_at(i) for i in range(len(rows) + 1)]
+        except LtlabsError as exc:
+            entry["note"] = str(exc)
+        out.append(entry)
+    return out
+
+
+def _shapes(trace: Trace, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Link centres (S, L, 3) and shape matrices A = R diag(s²) Rᵀ as (S, L, 6): xx yy zz xy xz
+    yz. 2-D links get a z semi-axis equal to their smaller one (drawn as flat ellipsoids)."""
+    c = np.asarray(trace.link_center[idx], dtype=float)
+    R = np.asarray(trace.link_rotation[idx], dtype=float)
+    s = np.asarray(trace.link_semi_axes, dtype=float)
+    S, L, d = c.shape
+    A = np.einsum("tlij,lj,tlkj->tlik", R, s**2, R)
+    if d == 2:
+        c3 = np.zeros((S, L, 3))
+        c3[..., :2] = c
+        A3 = np.zeros((S, L, 3, 3))
+        A3[..., :2, :2] = A
+        A3[..., 2, 2] = np.min(s, axis=1)[None, :] ** 2
+        c, A = c3, A3
+    six = np.stack(
+        [A[..., 0, 0], A[..., 1, 1], A[..., 2, 2], A[..., 0, 1], A[..., 0, 2], A[..., 1, 2]],
+        axis=-1,
+    )
+    return c, six
+
+
+def _bytes_per_sample(trace: Trace) -> float:
+    L, N = trace.link_center.shape[1], len(trace.agents)
+    return (L * 9 + N * 4 + 3) * 4 * 4 / 3 + 40
+
+
+def view_data(mission, trace: Trace, summary: dict, *, max_bytes: int = MAX_BYTES) -> dict:
+    """Everything the page shows, as one JSON-able dict (see the module docstring)."""
+    from ltlabs.report.plots import agent_colors, base_link_indices
+
+    fixed = 400_000 + 2_000 * len(trace.agents)
+    budget = int(min(MAX_SAMPLES, max(20, (max_bytes - fixed) // _bytes_per_sample(trace))))
+    idx = keep_samples(trace, budget)
+    centers, shapes = _shapes(trace, idx)
+    N = len(trace.agents)
+    tau_norm = np.stack(
+        [np.linalg.norm(np.asarray(trace.tau[a], float), axis=1) for a in trace.agents], axis=1
+    ) if N else np.zeros((trace.t.size, 0))
+    rows, suffix = _plan_rows(summary)
+    dim = mission.workspace.dim
+    regions = []
+    for name in mission.region_names:
+        reg = mission.region(name)
+        c = [float(x) for x in reg.center] + [0.0] * (3 - len(reg.center))
+        regions.append(
+            {"name": name, "c": c, "r": float(reg.radius), "labels": sorted(reg.labels)}
+        )
+    colors = [_hex(c) for c in agent_colors(N)]
+    rounds = []
+    for k, rec in enumerate(trace.rounds):
+        samples = np.flatnonzero(np.asarray(trace.round)[idx] == k)
+        rounds.append(
+            {
+                "index": rec.index,
+                "phase": rec.phase,
+                "t0": rec.t_start,
+                "t1": rec.t_end,
+                "status": rec.status,
+                "row": _row_of(rec.index, len(rows), suffix) if rows else -1,
+                "sources": rec.sources,
+                "targets": rec.targets,
+                # the peak over every RHS evaluation of the accepted steps (RoundRecord.max_tau):
+                # the samples alone can miss it
+                "peak_tau": [
+                    _finite(rec.max_tau.get(a)) for a in trace.agents
+                ],
+                "end": int(samples[-1]) if samples.size else -1,
+            }
+        )
+    ver = summary.get("verification") or {}
+    verdicts = [*(ver.get("agents") or {}).values(), *([ver["team"]] if ver.get("team") else [])]
+    from ltlabs.report.summary import format_verification
+
+    data = {
+        "format": "ltlabs-view/1",
+        "mission": mission.name,
+        "dim": dim,
+        "r0": float(mission.workspace.radius),
+        "status": summary.get("status"),
+        "verification": {
+            "status": ver.get("status", "none"),
+            "text": format_verification(summary),
+            "verdicts": [
+                {
+                    "subject": v["subject"],
+                    "formula": v["formula"],
+                    "status": v["status"],
+                    "first_time": v.get("first_time"),
+                    "reason": v.get("reason", ""),
+                }
+                for v in verdicts
+            ],
+        },
+        "violation": summary.get("violation"),
+        "regions": regions,
+        "agents": [
+            {
+                "name": a,
+                "color": colors[i],
+                "base": int(base_link_indices(trace)[i]),
+                "c_true": float(trace.c_true[i]),
+            }
+            for i, a in enumerate(trace.agents)
+        ],
+        "link_agent": [int(x) for x in trace.link_agent],
+        "link_name": list(trace.link_name),
+        "samples": int(idx.size),
+        "samples_total": int(trace.t.size),
+        "t": [round(float(x), 4) for x in trace.t[idx]],
+        "round": [int(x) for x in np.asarray(trace.round)[idx]],
+        "centers": _b64(centers),
+        "shapes": _b64(shapes),
+        "series": {
+            "beta": _b64(trace.beta[idx]),
+            "tau": _b64(tau_norm[idx]),
+            "ctilde": _b64(trace.c_tilde[idx]),
+            "V": _b64(trace.V[idx]),
+        },
+        "rounds": rounds,
+        "events": [
+            {"kind": e.kind, "time": e.time, "message": e.message, "round": e.round}
+            for e in trace.events
+        ],
+        "plan_rows": rows,
+        "plan_agents": list((summary.get("plan") or {}).get("agents", {}) or trace.agents),
+        "cost": summary.get("cost"),
+        "automata": _automata(mission, summary, rows),
+        "event_colors": EVENT_COLORS,
+    }
+    return data
+
+
+def _finite(x) -> float | None:
+    return float(x) if x is not None and math.isfinite(float(x)) else None
+
+
+def _resource(name: str) -> str:
+    return resources.files("ltlabs.report").joinpath(name).read_text(encoding="utf-8")
+
+
+def view_html(mission, trace: Trace, summary: dict, *, max_bytes: int = MAX_BYTES) -> str:
+    """The page as text (see :func:`write_view`)."""
+    data = view_data(mission, trace, summary, max_bytes=max_bytes)
+    # "</" never appears inside the script element: JSON escapes it as "<\/"
+    blob = json.dumps(data, ensure_ascii=False, separators=(",", ":")).replace("</", "<\\/")
+    page = _resource("viewer_page.html")
+    return (
+        page.replace("%%TITLE%%", html.escape(f"{mission.name}: ltlabs run"))
+        .replace("%%CSS%%", _resource("viewer_page.css"))
+        .replace("%%DATA%%", blob)
+        .replace("%%JS%%", _resource("viewer_page.js"))
+    )
+
+
+def write_view(mission, trace: Trace, summary: dict, path: str | Path, **kw) -> Path:
+    """Write ``view.html`` for a run to ``path`` and return it."""
+    path = Path(path)
+    path.write_text(view_html(mission, trace, summary, **kw), encoding="utf-8")
+    return path
