@@ -79,6 +79,7 @@ def test_write_report_files(report_dir):
         "c_tilde.png",
         "V.png",
         "animation.gif",
+        "view.html",
     }
     assert set(summary["files"]) == expected
     assert {p.name for p in out.iterdir()} == expected

@@ -1,0 +1,199 @@
+"""view.html (ltlabs.report.viewer), the automata drawings (ltlabs.report.automata) and the page in
+a real headless Chromium (tests/report/browser.py)."""
+
+from __future__ import annotations
+
+import base64
+import itertools
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from browser import check_view, summary_of
+from report_synthetic import make_team
+
+from ltlabs.cli import main
+from ltlabs.errors import LtlabsError
+from ltlabs.report import automata
+from ltlabs.report.viewer import keep_samples, view_data, view_html
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _data(page: str) -> dict:
+    m = re.search(r'<script id="data" type="application/json">(.*?)</script>', page, re.S)
+    assert m
+    return json.loads(m.group(1))
+
+
+def _f32(b64: str) -> np.ndarray:
+    return np.frombuffer(base64.b64decode(b64), dtype="<f4")
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory, synthetic):
+    from ltlabs.report import write_report
+
+    mission, plan, trace = synthetic
+    out = tmp_path_factory.mktemp("view")
+    summary = write_report(mission, plan, trace, out, animation=False)
+    return out, summary
+
+
+def test_page_is_self_contained(report):
+    out, summary = report
+    page = (out / "view.html").read_text(encoding="utf-8")
+    # nothing the browser would fetch: no src/href attribute, no url(), no import, no fetch
+    assert not re.search(r"\b(src|href)\s*=", page)
+    assert not re.search(r"url\(|@import|\bfetch\(|XMLHttpRequest|import\s*\(", page)
+    assert "default-src 'none'" in page  # and the page forbids it (CSP)
+    d = _data(page)
+    assert d["samples"] == d["samples_total"] == summary["samples"]
+    assert d["verification"]["status"] == summary["verification"]["status"]
+
+
+def test_page_data_equal_the_trace(report, synthetic):
+    """Independent oracle: the trace's arrays, decoded from the page's base64."""
+    out, _ = report
+    _, _, trace = synthetic
+    d = _data((out / "view.html").read_text(encoding="utf-8"))
+    T, L = trace.t.size, trace.link_center.shape[1]
+    c = _f32(d["centers"]).reshape(T, L, 3)
+    np.testing.assert_allclose(c[..., :2], trace.link_center, rtol=1e-6, atol=1e-5)
+    A = _f32(d["shapes"]).reshape(T, L, 6)
+    for k, l in itertools.product((0, T // 2, T - 1), range(L)):
+        R, s = trace.link_rotation[k, l], trace.link_semi_axes[l]
+        M = R @ np.diag(s**2) @ R.T  # 2-D: the ellipse's shape matrix
+        np.testing.assert_allclose(A[k, l, [0, 1, 3]], [M[0, 0], M[1, 1], M[0, 1]], atol=1e-5)
+    tau = _f32(d["series"]["tau"]).reshape(T, -1)
+    for i, a in enumerate(trace.agents):
+        np.testing.assert_allclose(tau[:, i], np.sqrt((trace.tau[a] ** 2).sum(1)), rtol=1e-5)
+    assert [r["peak_tau"] for r in d["rounds"]] == [[None] * 3] * 2  # the synthetic has none
+
+
+def test_page_carries_the_integration_peak(synthetic):
+    """RoundRecord.max_tau (the peak over every RHS evaluation, above the samples' peak) is what
+    the ‖τ‖ chart's dashed line shows, per round and agent."""
+    from report_synthetic import make_mission, make_trace
+
+    trace = make_trace()
+    for k, rec in enumerate(trace.rounds):
+        rec.max_tau = {a: 100.0 * (k + 1) + i for i, a in enumerate(trace.agents)}
+    d = view_data(make_mission(), trace, {"status": "ok", "plan": {}, "verification": None})
+    assert [r["peak_tau"] for r in d["rounds"]] == [[100.0, 101.0, 102.0], [200.0, 201.0, 202.0]]
+
+
+def test_decimation_keeps_rounds_and_events():
+    _, trace = make_team(3, per_round=500, rounds=4)
+    idx = keep_samples(trace, 60)
+    assert idx.size <= 60 + 2 * 4 + 2
+    r = trace.round
+    for k in range(4):
+        sel = np.flatnonzero(r == k)
+        assert sel[0] in idx and sel[-1] in idx
+    assert np.all(np.diff(idx) > 0)
+
+
+def test_hundred_agents_decimate_in_time_not_agents(tmp_path):
+    mission, trace = make_team(100, per_round=400, rounds=4)
+    from ltlabs.report.summary import summary_dict
+    from report_synthetic import FakePlan
+
+    plan = FakePlan(agents={}, cost=0.0)
+    summary = {"status": "ok", "plan": {}, "verification": None}
+    budget = 2_000_000
+    page = view_html(mission, trace, summary, max_bytes=budget)
+    assert len(page.encode()) <= budget
+    d = _data(page)
+    assert len(d["agents"]) == 100 and len(d["link_agent"]) == trace.link_center.shape[1]
+    assert d["samples"] < trace.t.size
+    assert summary_dict is not None and plan is not None
+
+
+def test_lasso_against_spot(tmp_path):
+    """The lasso's word is accepted by Spot (Buchi.accepts), every lasso node is on a path back
+    to an accepting node, and a word B rejects has an empty lasso."""
+    from ltlabs.logic import translate
+    from ltlabs.spec import load_mission
+
+    mission = load_mission(ROOT / "specs" / "paper_cdc2017.yaml")
+    b = translate(mission.agent("a3").task)
+    plan = {"prefix": ["pi1", "pi3", "pi2"], "suffix": ["pi2"]}
+    lasso = automata.agent_lasso(mission, "a3", plan, b)
+    lab = [frozenset(mission.region(r).labels) for r in lasso.regions]
+    assert b.accepts(lab[: lasso.loop], lab[lasso.loop :])
+    assert lasso.nodes and any(b.accepting[q] for _, q in lasso.nodes)
+    # states_at agrees with Spot-driven stepping from q0 (Buchi.states_after) at every position
+    for p in range(len(lab)):
+        reach = set(np.flatnonzero(b.states_after(lab[: p + 1])).tolist())
+        assert set(lasso.states_at(p)) <= reach and lasso.states_at(p)
+    bad = automata.agent_lasso(mission, "a3", {"prefix": ["pi1", "pi2"], "suffix": ["pi2"]}, b)
+    assert not bad.nodes
+
+
+def test_product_html_and_its_refusal(tmp_path, capsys, monkeypatch):
+    spec = str(ROOT / "specs" / "paper_cdc2017.yaml")
+    assert main(["product", spec, "--format", "html", "--agent", "a1"]) == 0
+    page = capsys.readouterr().out
+    assert page.startswith("<!DOCTYPE html>") and "<script" not in page
+    # a1's plan word pi1 pi2 (pi1)^ω: lasso states are (pi1, ·), (pi2, ·) only, ≥ 1 accepting
+    hot = re.findall(r'<g class="st lasso" id="p-a1-(\w+)-q(\d+)"', page)
+    assert {r for r, _ in hot} == {"pi1", "pi2"}
+    monkeypatch.setattr(automata, "MAX_STATES", 2)
+    assert main(["product", spec, "--format", "html", "--agent", "a1"]) == 1
+    err = capsys.readouterr().err
+    assert "has 3 states and" in err and "readable up to 2 states" in err
+    with pytest.raises(LtlabsError):
+        automata.product_html(__import__("ltlabs.spec", fromlist=["x"]).load_mission(spec), "zz")
+
+
+def test_view_command(report, tmp_path, capsys):
+    out, _ = report
+    # the synthetic run names no spec file: the command says so
+    assert main(["view", str(out)]) == 1
+    assert "give --spec" in capsys.readouterr().err
+    foreign = tmp_path / "mine.html"
+    foreign.write_text("mine")
+    assert main(["view", str(tmp_path)]) == 1  # no summary
+    assert "no summary.json" in capsys.readouterr().err
+    assert foreign.read_text() == "mine"
+
+
+def test_view_in_chromium(report, tmp_path):
+    """The synthetic report's page in headless Chromium: file://, no network request, no
+    console error, a drawn canvas, the scrubber moves the frame and the plan row, the verdict is
+    summary.json's."""
+    out, summary = report
+    m = check_view(out / "view.html", summary_of(out), tmp_path / "profile")
+    # the synthetic's second round is plan round 2 of a 2-round suffix plan: it wraps to row 0
+    assert m["rows"] == ("0", "0")
+
+
+@pytest.mark.slow
+def test_a_real_run_in_chromium(tmp_path):
+    """``ltlabs run`` (team_meeting: 5 executed rounds, about 6 s simulated wall time) writes a
+    view.html that passes the browser checks, with the plan row following the cursor and the
+    agents' automaton states highlighted."""
+    out = tmp_path / "run"
+    spec = str(ROOT / "specs" / "team_meeting.yaml")
+    assert main(["run", spec, "--out", str(out), "--no-animation", "--quiet"]) == 0
+    summary = summary_of(out)
+    assert "view.html" in summary["files"]
+    m = check_view(out / "view.html", summary, tmp_path / "profile")
+    assert m["rows"][0] != m["rows"][1]
+    assert m["automata"][0] >= 1 and m["automata"][1] >= 1
+    # ltlabs view rewrites the same page from the run directory
+    (out / "view.html").unlink()
+    assert main(["view", str(out), "--spec", spec]) == 0
+    assert (out / "view.html").stat().st_size > 10_000
+
+
+def test_view_data_for_3d(synthetic):
+    from report_synthetic import make_mission, make_trace
+
+    mission, trace = make_mission(dim=3), make_trace(dim=3, per_round=20)
+    d = view_data(mission, trace, {"status": "ok", "plan": {}, "verification": None})
+    c = _f32(d["centers"]).reshape(trace.t.size, -1, 3)
+    np.testing.assert_allclose(c, trace.link_center, atol=1e-5)
