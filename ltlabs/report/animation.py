@@ -74,6 +74,31 @@ def frame_indices(t: np.ndarray, max_frames: int = MAX_FRAMES, rounds=None) -> n
     return np.array(keep, dtype=int)
 
 
+#: Agents whose colours get fixed GIF palette entries (two each); the rest of the 256 entries
+#: come from a median cut of the first frame.
+PALETTE_AGENTS = 60
+
+
+def gif_palette(first: Image.Image, colors) -> Image.Image:
+    """One palette for all frames: each agent's colour as drawn (opaque edge, and the 0.8-alpha
+    fill over white) as fixed entries, then a 128-colour median cut of the first frame.
+
+    A median cut alone (the palette before) gave a small agent's purple no entry of its own, so
+    Pillow mapped it to the nearest grey: a5 turned grey. Quantising to this palette maps an
+    agent's pixels to its own entries in every frame."""
+    fixed = []
+    for c in list(colors)[:PALETTE_AGENTS]:
+        rgb = [float(x) for x in c[:3]]
+        fixed.append([round(255 * x) for x in rgb])
+        fixed.append([round(255 * (0.8 * x + 0.2)) for x in rgb])
+    rest = first.quantize(colors=128, method=Image.Quantize.MEDIANCUT).getpalette() or []
+    flat = [v for rgb in fixed for v in rgb] + rest[: 3 * 128]
+    flat = flat[: 3 * 256]
+    pal = Image.new("P", (1, 1))
+    pal.putpalette(flat + [0] * (3 * 256 - len(flat)))
+    return pal
+
+
 def write_animation(
     mission,
     trace: Trace,
@@ -246,8 +271,7 @@ def write_animation(
         ).convert("RGB")
         ImageDraw.Draw(im).text(title_xy, title.get_text(), fill="black", font=font, anchor="ma")
         images.append(im)
-    # One palette for all frames (from the first, which shows every agent's colour).
-    palette = images[0].quantize(colors=128, method=Image.Quantize.MEDIANCUT)
+    palette = gif_palette(images[0], colors)
     frames_p = [im.quantize(palette=palette, dither=Image.Dither.NONE) for im in images]
     frames_p[0].save(
         path,

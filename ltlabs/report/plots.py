@@ -542,7 +542,11 @@ def workspace_figure(mission, trace: Trace) -> Figure:
         )
     width_in = 0.8 + ncols * side + 0.75 * (ncols - 1) + 0.25  # grid()'s default margins
     title = wrap(f"{mission.name}: {what}", width_in - 0.3, TITLE_PT)
-    top = 0.15 + text_height(title, TITLE_PT) + 0.1 + text_height("x", PANEL_PT)
+    # the per-round legend of moves sits between the panel title and the top view, outside the
+    # axes (inside, it covered the workspace); sized for the longest move label
+    moves_w = [f"{a}: {'x' * 12}→{'x' * 12}" for a in trace.agents]
+    leg_h = legend_rows_height(moves_w, side) if inside else 0.0
+    top = 0.15 + text_height(title, TITLE_PT) + 0.1 + text_height("x", PANEL_PT) + leg_h
     bottom = 0.5 + (0.0 if inside else legend_rows_height(trace.agents, width_in))
     arms = three_d and 0 < N <= ARM_VIEWS_MAX
     per_row, arm_w = arm_panel_size(N, side)
@@ -552,10 +556,10 @@ def workspace_figure(mission, trace: Trace) -> Figure:
         z_lo, z_hi, ratio = side_view_limits(mission, trace, x_half)
         # Per round: top view, side view under it (x labels only between them), arm views.
         heights = [side, side * ratio, *[arm_w] * arm_rows] * nrows
-        gaps = [0.5, *[head_gap] * arm_rows, head_gap] * nrows
+        gaps = [0.5, *[head_gap] * arm_rows, head_gap + leg_h] * nrows
         gaps = gaps[: len(heights) - 1]
     else:
-        heights, gaps = [side] * nrows, [head_gap] * (nrows - 1)
+        heights, gaps = [side] * nrows, [head_gap + leg_h] * (nrows - 1)
     fig = new_figure(1.0, 1.0)
     axes = grid(fig, [side] * ncols, heights, top=top, bottom=bottom, hgaps=gaps)
     colors = agent_colors(N)
@@ -588,7 +592,7 @@ def workspace_figure(mission, trace: Trace) -> Figure:
                 head = f"{label}, t = {trace.t[idx[0]]:.1f}–{trace.t[idx[-1]]:.1f} s"
                 if rec is not None and rec.status != "ok":
                     head += f" [{rec.status}]"
-                ax.set_title(head, fontsize=PANEL_PT)
+                ax.set_title(head, fontsize=PANEL_PT, pad=4 + 72 * leg_h)
                 if inside:
                     moves = [
                         f"{name}: {rec.sources.get(name, '?')}→{rec.targets.get(name, '?')}"
@@ -596,7 +600,18 @@ def workspace_figure(mission, trace: Trace) -> Figure:
                         else name
                         for name in trace.agents
                     ]
-                    ax.legend(handles, moves, fontsize=SMALL_PT, loc="upper right", framealpha=0.8)
+                    ax.legend(
+                        handles,
+                        moves,
+                        fontsize=SMALL_PT,
+                        loc="lower center",
+                        bbox_to_anchor=(0.5, 1.0),
+                        ncols=legend_columns(moves_w, side),
+                        frameon=False,
+                        handlelength=1.5,
+                        columnspacing=1.2,
+                        borderaxespad=0.2,
+                    )
         for a in range(arm_rows):
             row = list(range(a * per_row, min(N, (a + 1) * per_row)))
             panels = split_axes(fig, axes[per * r + len(planes) + a][c], len(row), ARM_GAP, arm_w)
@@ -614,14 +629,51 @@ def workspace_figure(mission, trace: Trace) -> Figure:
     return fig
 
 
+def legend_width(labels, points: float = SMALL_PT, columns: int = 1) -> float:
+    """Inches a legend of ``labels`` in ``columns`` columns takes beside an axes (handle,
+    padding and the longest label)."""
+    if not labels:
+        return 0.0
+    em = points / 72.0
+    entry = (max(len(str(x)) for x in labels) * CHAR_EM + 1.5 + 0.8 + 1.2) * em
+    return columns * entry + 0.25
+
+
+def legend_right(ax, handles, labels, columns: int = 1, title: str | None = None):
+    """A legend just right of ``ax``, outside its data area (legends never cover curves)."""
+    return ax.legend(
+        handles,
+        labels,
+        loc="upper left",
+        bbox_to_anchor=(1.01, 1.0),
+        borderaxespad=0.0,
+        fontsize=SMALL_PT,
+        title=title,
+        title_fontsize=SMALL_PT,
+        ncols=columns,
+        frameon=False,
+        handlelength=1.5,
+        columnspacing=1.2,
+        alignment="left",
+    )
+
+
 def _time_axes(title: str, labels=(), height: float = 2.8, width: float = 6.2):
-    """One time-series axes with its title wrapped to fit; the legend goes under the figure
-    when it has more than :data:`LEGEND_INSIDE` entries."""
-    text = wrap(title, width, TITLE_PT)
-    fig = new_figure(1.0, 1.0)
+    """One time-series axes with its title wrapped to fit; the legend goes right of the axes,
+    or under the figure when it has more than :data:`LEGEND_INSIDE` entries."""
     below = len(labels) > LEGEND_INSIDE
-    bottom = 0.5 + (legend_rows_height(labels, 0.8 + width + 0.25) if below else 0.0)
-    ((ax,),) = grid(fig, [width], [height], top=0.12 + text_height(text, TITLE_PT), bottom=bottom)
+    right = 0.25 + (0.0 if below else legend_width(labels))
+    text = wrap(title, width + right - 0.25, TITLE_PT)
+    fig = new_figure(1.0, 1.0)
+    bottom = 0.5 + (legend_rows_height(labels, 0.8 + width + right) if below else 0.0)
+    ((ax,),) = grid(
+        fig,
+        [width],
+        [height],
+        top=0.12 + text_height(text, TITLE_PT),
+        bottom=bottom,
+        right=right,
+    )
     figure_title(fig, text, 0.08)
     return fig, ax
 
@@ -636,7 +688,7 @@ def _agent_series(fig, ax, trace: Trace, Y: np.ndarray, labels) -> None:
     if len(labels) > LEGEND_INSIDE:
         legend_below(fig, lines, labels)
     else:
-        ax.legend(lines, labels, fontsize=8, loc="upper right", framealpha=0.8)
+        legend_right(ax, lines, labels)
 
 
 def beta_figure(trace: Trace) -> Figure:
@@ -670,11 +722,99 @@ def torque_limits(mission, name: str, n: int) -> np.ndarray | None:
     return out if out.shape == (n,) else None
 
 
+#: Colours of τ components beyond tab10's ten (drawn dashed, so no two components look alike).
+EXTRA_COLORS = (
+    "#000000", "#8b0000", "#000080", "#008080", "#b8860b",
+    "#6b8e23", "#c71585", "#4b0082", "#a0522d", "#708090",
+)
+
+
+def component_style(c: int) -> tuple[str, str]:
+    """(colour, line style) of component ``c``: tab10 solid for the first ten, then ten other
+    colours dashed, then dotted (TIAGo has 11 coordinates: τ[0] and τ[10] must differ)."""
+    if c < 10:
+        return f"C{c}", "-"
+    return EXTRA_COLORS[(c - 10) % 10], "--" if c < 20 else ":"
+
+
+def coordinate_names(mission, agent: str, n: int) -> list[str]:
+    """Names of agent ``agent``'s n coordinates q_i: base x, base y, then the robot model's joint
+    names (θ for the paper's agent, q = (x, y, θ)); ``q[k]`` where no model can be built."""
+    names: list[str] = []
+    if mission is not None:
+        try:
+            from ltlabs.robots.team import robot_of
+
+            robot = robot_of(mission.agent(agent).robot, mission.workspace.dim)
+            for j in range(1, robot.model.njoints):
+                jn, k = str(robot.model.names[j]), int(robot.model.joints[j].nq)
+                names += [jn] if k == 1 else [f"{jn}[{i}]" for i in range(k)]
+            names = [{"base_x": "base x", "base_y": "base y"}.get(x, x) for x in names]
+            if robot.kind == "paper" and len(names) == 3:
+                names[2] = "θ"
+        except Exception:  # a robot that cannot be built here (e.g. a missing URDF package)
+            names = []
+    if len(names) != n:
+        names = ["base x", "base y", *[f"q[{i}]" for i in range(2, n)]][:n]
+    return names
+
+
+#: A τ panel's y-axis is clipped to the central samples when all of them span more than this
+#: many times the 0.5–99.5 % quantile range (one spike at a retry set the axis to ±2000).
+CLIP_RATIO = 5.0
+
+
+def robust_limits(values: np.ndarray) -> tuple[float, float] | None:
+    """y-limits showing the 0.5–99.5 % quantile range of ``values`` widened by half of it on each
+    side (so the tails of the curve stay in; only outliers go beyond), or None
+    when every value fits within :data:`CLIP_RATIO` times that range (no clipping needed)."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if v.size < 20:
+        return None
+    lo, hi = np.quantile(v, [0.005, 0.995])
+    span = hi - lo
+    if span <= 0 or v.max() - v.min() <= CLIP_RATIO * span:
+        return None
+    return float(lo - 0.5 * span), float(hi + 0.5 * span)
+
+
+def _mark_clipped(ax, t, Y, lim, styles) -> str | None:
+    """Triangles on the axis edge at the samples beyond ``lim``; the legend title names the
+    extreme values (so nothing is hidden, only drawn at the edge)."""
+    lo, hi = lim
+    notes = []
+    for c in range(Y.shape[1]):
+        col = Y[:, c]
+        for side, mask, y in (("▲", col > hi, hi), ("▼", col < lo, lo)):
+            if np.any(mask):
+                ax.plot(
+                    t[mask],
+                    np.full(int(mask.sum()), y),
+                    ls="none",
+                    marker="^" if side == "▲" else "v",
+                    ms=4,
+                    color=styles[c][0],
+                    clip_on=False,
+                    zorder=5,
+                    gid="clipped",
+                )
+    above, below = Y > hi, Y < lo
+    if np.any(above):
+        notes.append(f"▲ {int(above.sum())} beyond, max {np.nanmax(Y):.4g}")
+    if np.any(below):
+        notes.append(f"▼ {int(below.sum())} beyond, min {np.nanmin(Y):.4g}")
+    return "axis clipped:\n" + "\n".join(notes) if notes else None
+
+
 def tau_figure(trace: Trace, mission=None) -> Figure:
-    """τ_i(t), one panel per agent, one line per component of q_i (eq. control law; the paper's
-    Fig. "inputs"). With ``mission`` given, each agent's ``robot.torque_limit`` is drawn as
-    dashed ±limit lines (one per component when they differ), or named in the panel when it is
-    more than 3× above the peak (a line there would flatten the plot)."""
+    """τ_i(t), one panel per agent, one line per coordinate of q_i named after it (base x,
+    base y, the robot's joint names; eq. control law, the paper's Fig. "inputs"), the legend
+    right of the panel. A panel whose samples span more than :data:`CLIP_RATIO` times their
+    0.5–99.5 % range is clipped to it, the samples beyond marked on the edge and named in the
+    legend title. With ``mission`` given, each agent's ``robot.torque_limit`` is drawn as dashed
+    ±limit lines (one per component when they differ), or named in the panel when it is more
+    than 3× above the peak (a line there would flatten the plot)."""
     names = trace.agents
     N = len(names)
     ncols = 1 if N <= 4 else min(3, math.ceil(N / 8))
@@ -682,14 +822,23 @@ def tau_figure(trace: Trace, mission=None) -> Figure:
     width = 6.2 if ncols == 1 else 3.6
     height = 1.9 if N <= 4 else 1.45
     limits = {name: torque_limits(mission, name, trace.tau[name].shape[1]) for name in names}
+    comp = {
+        name: coordinate_names(mission, name, trace.tau[name].shape[1]) for name in names
+    }
+    rows_fit = max(1, int((height * 72.0 - 6) // (SMALL_PT * 1.45)))
+    legend_cols = {name: max(1, math.ceil(len(comp[name]) / rows_fit)) for name in names}
+    clip_lines = ["axis clipped:", "▲ 9999 beyond, max -1.234e+05"]
+    leg_w = max(
+        legend_width([*comp[name], *clip_lines], columns=legend_cols[name]) for name in names
+    ) if N else 0.0
     title = wrap(
-        "control inputs τ_i(t) (components in the order of q_i"
+        "control inputs τ_i(t), one line per coordinate of q_i"
         + (
-            "; commanded τ, dashed: the robot's torque limit ±τ_max, which the plant clips to)"
+            "; commanded τ, dashed: the robot's torque limit ±τ_max, which the plant clips to"
             if any(v is not None for v in limits.values())
-            else ")"
+            else ""
         ),
-        ncols * (width + 0.75),
+        ncols * (width + leg_w + 0.75),
         TITLE_PT,
     )
     fig = new_figure(1.0, 1.0)
@@ -700,6 +849,8 @@ def tau_figure(trace: Trace, mission=None) -> Figure:
         top=0.12 + text_height(title, TITLE_PT),
         hgaps=[0.3] * (nrows - 1),
         left=0.85,
+        wgap=0.75 + leg_w,
+        right=0.1 + leg_w,
     )
     figure_title(fig, title, 0.08)
     cuts = _round_cuts(trace)
@@ -710,8 +861,13 @@ def tau_figure(trace: Trace, mission=None) -> Figure:
     for k, (ax, name) in enumerate(zip(flat, names, strict=False)):
         tau = trace.tau[name]
         Tb = _broken(tau, cuts)
-        lines = [ax.plot(t, Tb[:, c], color=f"C{c % 10}", lw=1.0)[0] for c in range(tau.shape[1])]
+        styles = [component_style(c) for c in range(tau.shape[1])]
+        lines = [
+            ax.plot(t, Tb[:, c], color=styles[c][0], ls=styles[c][1], lw=1.0)[0]
+            for c in range(tau.shape[1])
+        ]
         lim = limits[name]
+        clip = robust_limits(tau)
         if lim is not None:
             peak = float(np.max(np.abs(tau))) if tau.size else 0.0
             if np.max(lim) > 3.0 * max(peak, 1e-300):
@@ -727,7 +883,11 @@ def tau_figure(trace: Trace, mission=None) -> Figure:
                 ax.hlines([lim[0], -lim[0]], t_lo, t_hi, colors="crimson", lw=0.9, ls="--")
             else:
                 for c, v in enumerate(lim):
-                    ax.hlines([v, -v], t_lo, t_hi, colors=f"C{c % 10}", lw=0.8, ls="--")
+                    ax.hlines([v, -v], t_lo, t_hi, colors=styles[c][0], lw=0.8, ls="--")
+        note = None
+        if clip is not None:
+            ax.set_ylim(*clip)
+            note = _mark_clipped(ax, np.asarray(trace.t, dtype=float), tau, clip, styles)
         # Many panels: round labels on the top row only, four y ticks (text is the cost).
         mark_rounds(ax, trace, labels=k < ncols)
         mark_events(ax, trace, labels=k < ncols)
@@ -736,15 +896,11 @@ def tau_figure(trace: Trace, mission=None) -> Figure:
         if N > 4:
             ax.yaxis.set_major_locator(MaxNLocator(4))
         ax.set_xlim(t_lo, t_hi)
-        if k == 0 or (ncols > 1 and k < ncols):
-            ax.legend(
-                lines,
-                [f"τ[{c}]" for c in range(tau.shape[1])],
-                fontsize=SMALL_PT,
-                loc="upper right",
-                ncols=min(tau.shape[1], 6),
-                framealpha=0.8,
-            )
+        # every panel its legend (robots differ between agents), unless it repeats the one of
+        # the panel above (same robot) in a large team
+        above = comp.get(names[k - ncols]) if k >= ncols else None
+        if N <= 4 or above != comp[name] or note is not None:
+            legend_right(ax, lines, comp[name], columns=legend_cols[name], title=note)
         if k < N - ncols:
             ax.tick_params(labelbottom=False)
         else:

@@ -246,3 +246,64 @@ def test_3d_gif_has_both_views(tmp_path):
     # Moving content in the lower (side view) part too: the links change height.
     lower = slice(int(0.8 * h), int(0.95 * h))
     assert not np.array_equal(first[lower], last[lower])
+
+
+@pytest.mark.parametrize("case", list(CASES))
+@pytest.mark.parametrize("name", FIGURES)
+def test_legends_never_cover_data(case, name):
+    """Every legend (of an axes or of the figure) lies outside every axes' data area."""
+    mission, trace = CASES[case]()
+    fig = build(name, mission, trace)
+    renderer = fig.canvas.get_renderer()
+    fig.draw(renderer)
+    legends = [*fig.legends, *(ax.get_legend() for ax in fig.axes if ax.get_legend())]
+    areas = [ax.get_window_extent(renderer) for ax in fig.axes if ax.axison]
+    for leg in legends:
+        box = leg.get_window_extent(renderer)
+        for area in areas:
+            ox = min(box.x1, area.x1) - max(box.x0, area.x0)
+            oy = min(box.y1, area.y1) - max(box.y0, area.y0)
+            assert not (ox > 1.0 and oy > 1.0), [t.get_text() for t in leg.get_texts()][:3]
+
+
+def test_tau_components_are_named_styled_apart_and_clipped_visibly():
+    """Components carry the robot's coordinate names (paper agent: base x, base y, θ); 11
+    components get 11 distinct (colour, style) pairs; one spike no longer sets the axis, and the
+    samples beyond it are marked on the edge."""
+    mission, trace = make_team(1, per_round=200, rounds=2)
+    name = trace.agents[0]
+    assert plots.coordinate_names(mission, name, 3) == ["base x", "base y", "θ"]
+    styles = {plots.component_style(c) for c in range(11)}
+    assert len(styles) == 11
+    trace.tau[name][0, 0] = -2000.0  # a t = 0 outlier
+    fig = plots.tau_figure(trace, mission)
+    ax = fig.axes[0]
+    legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert legend == ["base x", "base y", "θ"]
+    lo, hi = ax.get_ylim()
+    rest = np.abs(trace.tau[name][1:]).max()
+    assert lo > -3 * rest and hi < 3 * rest  # the curve, not the spike, sets the axis
+    marks = [ln for ln in ax.get_lines() if ln.get_gid() == "clipped"]
+    assert len(marks) == 1 and marks[0].get_xdata()[0] == trace.t[0]
+    assert "min -2000" in ax.get_legend().get_title().get_text()
+
+
+def test_gif_keeps_every_agents_colour_in_every_frame(tmp_path):
+    """The GIF palette holds each agent's colour as drawn (the 0.8-alpha fill over white), so
+    every frame shows every agent in its own colour (a median cut alone turned a5 grey)."""
+    from PIL import Image, ImageSequence
+
+    mission, trace = make_team(8, per_round=20, rounds=2)
+    path = write_animation(mission, trace, tmp_path / "a.gif", max_frames=6)
+    fills = [
+        tuple(round(255 * (0.8 * float(x) + 0.2)) for x in c[:3])
+        for c in plots.agent_colors(len(trace.agents))
+    ]
+    with Image.open(path) as im:
+        frames = [np.asarray(f.convert("RGB")).reshape(-1, 3) for f in ImageSequence.Iterator(im)]
+    assert len(frames) == 6
+    for px in frames:
+        present = np.unique(px, axis=0).astype(int)
+        # Agg's blending may round the fill by a level or two; a mapped-away colour is far off
+        missing = [f for f in fills if np.abs(present - np.array(f)).max(axis=1).min() > 3]
+        assert not missing
