@@ -227,8 +227,18 @@ def write_results(out: Path, header: dict, results: list[dict]) -> list[str]:
 
 
 def plot_sweep(results: list[dict], path: Path) -> None:
+    """Write :func:`sweep_figure` to ``path``."""
+    import matplotlib.pyplot as plt
+
+    fig = sweep_figure(results)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def sweep_figure(results: list[dict]):
     """Histograms of min clearance, min connectivity margin and peak ‖τ‖, ok runs and failed
-    runs stacked; and, when a number was varied, each run's outcome against it."""
+    runs stacked; and, when a number was varied, each run's outcome against it (a jittered strip
+    plot: one dot per run)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -262,20 +272,42 @@ def plot_sweep(results: list[dict], path: Path) -> None:
         )
         ax.set_xlabel(title)
         ax.set_ylabel("runs")
-    axes[0][0].legend(fontsize=8)
+    # above the axes, not over the bars
+    axes[0][0].legend(fontsize=8, loc="lower left", bbox_to_anchor=(0.0, 1.01), ncols=2)
     if numeric:
+        # a strip plot: every run one dot, its outcome row jittered vertically and its value
+        # sideways (by a fifth of the smallest grid step), so the runs of one grid point spread
+        # out instead of collapsing into one dot
         ax = axes[0][-1]
         k = numeric[0]
-        for status, color in (("ok", "tab:green"), ("timeout", "tab:orange")):
-            xs = [r["params"][k] for r in results if r["status"] == status]
-            ax.scatter(xs, [status] * len(xs), color=color, s=12)
-        xs = [r["params"][k] for r in results if r["status"] not in ("ok", "timeout")]
-        ax.scatter(xs, ["failed"] * len(xs), color="tab:red", s=12)
+        rng = np.random.default_rng(0)
+        values = sorted({float(r["params"][k]) for r in results})
+        steps = np.diff(values)
+        dx = 0.2 * float(steps.min()) if steps.size else 0.0
+        rows = (("ok", "tab:green"), ("timeout", "tab:orange"), ("failed", "tab:red"))
+        for y, (status, color) in enumerate(rows):
+            sel = [
+                r
+                for r in results
+                if (r["status"] == status)
+                or (status == "failed" and r["status"] not in ("ok", "timeout"))
+            ]
+            xs = np.array([float(r["params"][k]) for r in sel])
+            if not xs.size:
+                continue
+            ax.scatter(
+                xs + rng.uniform(-dx, dx, xs.size),
+                y + rng.uniform(-0.3, 0.3, xs.size),
+                color=color,
+                s=12,
+                alpha=0.8,
+            )
+        ax.set_yticks(range(len(rows)), [s for s, _ in rows])
+        ax.set_ylim(-0.6, len(rows) - 0.4)
         ax.set_xlabel(k)
-        ax.set_title("outcome per run", fontsize=9)
+        ax.set_title("outcome per run (jittered: one dot per run)", fontsize=9)
     n = len(results)
     ok = sum(r["status"] == "ok" for r in results)
     fig.suptitle(f"{n} runs: {ok} ok ({100.0 * ok / n:.0f} %)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    return fig
