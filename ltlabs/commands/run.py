@@ -1,4 +1,5 @@
-"""``ltlabs run SPEC [--out DIR] [--json] [--no-animation] [--no-view] [--quiet]``: plan, execute, report.
+"""``ltlabs run SPEC [--out DIR] [--json] [--no-animation] [--no-view] [--quiet]``: plan,
+execute, report.
 
 Steps: load and validate the spec, check the output directory (before any long computation),
 plan (printed briefly), execute every round in simulation (a progress line on stderr when it is

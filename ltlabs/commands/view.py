@@ -34,7 +34,9 @@ def run_view(args) -> int:
 
     run_dir = Path(args.run_dir)
     if not run_dir.is_dir():
-        raise LtlabsError(f"{run_dir}: not a directory (expected the --out directory of ltlabs run)")
+        raise LtlabsError(
+            f"{run_dir}: not a directory (expected the --out directory of ltlabs run)"
+        )
     summary = read_own_summary(run_dir)
     if summary is None:
         raise LtlabsError(f"{run_dir}: holds no {SUMMARY} of an ltlabs run")

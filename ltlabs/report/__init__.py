@@ -15,6 +15,7 @@ from ltlabs._lazy import lazy_attributes
 
 if TYPE_CHECKING:
     from ltlabs.report.animation import frame_indices, write_animation
+    from ltlabs.report.automata import product_html
     from ltlabs.report.plots import (
         ellipse_xy,
         plot_beta,
@@ -24,6 +25,7 @@ if TYPE_CHECKING:
         plot_workspace,
     )
     from ltlabs.report.summary import format_table, round_summaries, run_status, summary_dict
+    from ltlabs.report.viewer import view_html, write_view
     from ltlabs.report.writer import OUTPUT_NAMES, prepare_out_dir, read_own_summary, write_report
 
 #: name → the module that defines it.
@@ -37,13 +39,16 @@ _NAMES = {
     "plot_c_tilde": "ltlabs.report.plots",
     "plot_tau": "ltlabs.report.plots",
     "plot_workspace": "ltlabs.report.plots",
+    "product_html": "ltlabs.report.automata",
     "prepare_out_dir": "ltlabs.report.writer",
     "read_own_summary": "ltlabs.report.writer",
     "round_summaries": "ltlabs.report.summary",
     "run_status": "ltlabs.report.summary",
     "summary_dict": "ltlabs.report.summary",
+    "view_html": "ltlabs.report.viewer",
     "write_animation": "ltlabs.report.animation",
     "write_report": "ltlabs.report.writer",
+    "write_view": "ltlabs.report.viewer",
 }
 
 __all__ = [
@@ -57,12 +62,15 @@ __all__ = [
     "plot_tau",
     "plot_workspace",
     "prepare_out_dir",
+    "product_html",
     "read_own_summary",
     "round_summaries",
     "run_status",
     "summary_dict",
+    "view_html",
     "write_animation",
     "write_report",
+    "write_view",
 ]
 
 

@@ -141,14 +141,14 @@ def _esc(text: str) -> str:
 
 
 def _arrow_defs() -> str:
-    return (
-        "<defs>"
-        '<marker id="ah" viewBox="0 0 10 10" refX="9" refY="5" markerWidth="9" markerHeight="9" markerUnits="userSpaceOnUse"'
-        ' orient="auto-start-reverse"><path d="M0,0L10,5L0,10z" fill="#555"/></marker>'
-        '<marker id="ahl" viewBox="0 0 10 10" refX="9" refY="5" markerWidth="9" markerHeight="9" markerUnits="userSpaceOnUse"'
-        f' orient="auto-start-reverse"><path d="M0,0L10,5L0,10z" fill="{LASSO}"/></marker>'
-        "</defs>"
-    )
+    def marker(name: str, fill: str) -> str:
+        return (
+            f'<marker id="{name}" viewBox="0 0 10 10" refX="9" refY="5" markerWidth="9" '
+            'markerHeight="9" markerUnits="userSpaceOnUse" orient="auto-start-reverse">'
+            f'<path d="M0,0L10,5L0,10z" fill="{fill}"/></marker>'
+        )
+
+    return "<defs>" + marker("ah", "#555") + marker("ahl", LASSO) + "</defs>"
 
 
 def _edge_path(x1, y1, x2, y2, r, bend=0.0) -> tuple[str, float, float]:
@@ -160,11 +160,12 @@ def _edge_path(x1, y1, x2, y2, r, bend=0.0) -> tuple[str, float, float]:
             f"C{x1 - 1.6 * r:.1f},{y1 - 2.8 * r:.1f} {x1 + 1.6 * r:.1f},{y1 - 2.8 * r:.1f} "
             f"{x1 + 0.5 * r:.1f},{y1 - 0.85 * r:.1f}"
         )
-        return d, x1, y1 - 2.3 * r
+        return d, x1 + 1.2 * r + 16, y1 - 1.9 * r  # beside the loop, off the edges above
     dx, dy = x2 - x1, y2 - y1
     L = math.hypot(dx, dy)
     ux, uy = dx / L, dy / L
     mx, my = (x1 + x2) / 2 - uy * bend, (y1 + y2) / 2 + ux * bend
+
     # start and end on the circles, towards the control point
     def toward(x, y, tx, ty):
         vx, vy = tx - x, ty - y
@@ -214,8 +215,10 @@ def buchi_svg(buchi, *, lasso: Lasso | None = None, prefix: str = "b") -> str:
     H = 2 * R + 120
     cx, cy = W / 2, H / 2 + 10
     pos = {
-        q: (cx + R * math.cos(2 * math.pi * q / nq - math.pi / 2),
-            cy + R * math.sin(2 * math.pi * q / nq - math.pi / 2))
+        q: (
+            cx + R * math.cos(2 * math.pi * q / nq - math.pi / 2),
+            cy + R * math.sin(2 * math.pi * q / nq - math.pi / 2),
+        )
         for q in range(nq)
     }
     on = {(a[1], b[1]) for a, b in lasso.edges} if lasso else set()
@@ -282,11 +285,13 @@ def product_svg(prod, *, lasso: Lasso | None = None, prefix: str = "p") -> str:
     hot_states: set[int] = set()
     hot_edges: set[tuple[int, int]] = set()
     if lasso is not None:
-        key = {(prod.system.name(int(prod.state_sys[s])), int(prod.state_q[s])): s for s in range(n)}
+        key = {
+            (prod.system.name(int(prod.state_sys[s])), int(prod.state_q[s])): s for s in range(n)
+        }
         for p, q in lasso.nodes:
-            s = key.get((lasso.regions[p], q))
-            if s is not None:
-                hot_states.add(s)
+            hit = key.get((lasso.regions[p], q))
+            if hit is not None:
+                hot_states.add(hit)
         for (p, q), (p2, q2) in lasso.edges:
             a, b = key.get((lasso.regions[p], q)), key.get((lasso.regions[p2], q2))
             if a is not None and b is not None:

@@ -724,8 +724,16 @@ def torque_limits(mission, name: str, n: int) -> np.ndarray | None:
 
 #: Colours of τ components beyond tab10's ten (drawn dashed, so no two components look alike).
 EXTRA_COLORS = (
-    "#000000", "#8b0000", "#000080", "#008080", "#b8860b",
-    "#6b8e23", "#c71585", "#4b0082", "#a0522d", "#708090",
+    "#000000",
+    "#8b0000",
+    "#000080",
+    "#008080",
+    "#b8860b",
+    "#6b8e23",
+    "#c71585",
+    "#4b0082",
+    "#a0522d",
+    "#708090",
 )
 
 
@@ -822,15 +830,15 @@ def tau_figure(trace: Trace, mission=None) -> Figure:
     width = 6.2 if ncols == 1 else 3.6
     height = 1.9 if N <= 4 else 1.45
     limits = {name: torque_limits(mission, name, trace.tau[name].shape[1]) for name in names}
-    comp = {
-        name: coordinate_names(mission, name, trace.tau[name].shape[1]) for name in names
-    }
+    comp = {name: coordinate_names(mission, name, trace.tau[name].shape[1]) for name in names}
     rows_fit = max(1, int((height * 72.0 - 6) // (SMALL_PT * 1.45)))
     legend_cols = {name: max(1, math.ceil(len(comp[name]) / rows_fit)) for name in names}
     clip_lines = ["axis clipped:", "▲ 9999 beyond, max -1.234e+05"]
-    leg_w = max(
-        legend_width([*comp[name], *clip_lines], columns=legend_cols[name]) for name in names
-    ) if N else 0.0
+    leg_w = (
+        max(legend_width([*comp[name], *clip_lines], columns=legend_cols[name]) for name in names)
+        if N
+        else 0.0
+    )
     title = wrap(
         "control inputs τ_i(t), one line per coordinate of q_i"
         + (

@@ -69,29 +69,6 @@ def keep_samples(trace: Trace, budget: int) -> np.ndarray:
     return np.unique(np.concatenate([near, np.array(sorted(must), dtype=int)]))
 
 
-def coordinate_names(mission, agent: str, n: int) -> list[str]:
-    """Names of agent ``agent``'s coordinates q_i: base x, base y, then the robot model's joint
-    names (θ for the paper's agent, whose one joint is the link angle)."""
-    try:
-        from ltlabs.robots.team import robot_of
-
-        spec = mission.agent(agent).robot
-        robot = robot_of(spec, mission.workspace.dim)
-        names = []
-        for j in range(1, robot.model.njoints):
-            jn = str(robot.model.names[j])
-            k = robot.model.joints[j].nq
-            names += [jn] if k == 1 else [f"{jn}[{i}]" for i in range(k)]
-        names = [{"base_x": "base x", "base_y": "base y"}.get(x, x) for x in names]
-        if robot.kind == "paper" and len(names) == 3:
-            names[2] = "θ"
-    except Exception:  # a model that cannot be built here: numbered components
-        names = []
-    if len(names) != n:
-        names = ["base x", "base y", *[f"q[{i}]" for i in range(2, n)]][:n]
-    return names
-
-
 def _plan_rows(summary: dict) -> tuple[list[dict], int]:
     """The plan's rounds (``summary["plan"]["rounds"]``) as table rows, and the suffix length."""
     plan = summary.get("plan") or {}
@@ -190,18 +167,20 @@ def view_data(mission, trace: Trace, summary: dict, *, max_bytes: int = MAX_BYTE
     idx = keep_samples(trace, budget)
     centers, shapes = _shapes(trace, idx)
     N = len(trace.agents)
-    tau_norm = np.stack(
-        [np.linalg.norm(np.asarray(trace.tau[a], float), axis=1) for a in trace.agents], axis=1
-    ) if N else np.zeros((trace.t.size, 0))
+    tau_norm = (
+        np.stack(
+            [np.linalg.norm(np.asarray(trace.tau[a], float), axis=1) for a in trace.agents], axis=1
+        )
+        if N
+        else np.zeros((trace.t.size, 0))
+    )
     rows, suffix = _plan_rows(summary)
     dim = mission.workspace.dim
     regions = []
     for name in mission.region_names:
         reg = mission.region(name)
         c = [float(x) for x in reg.center] + [0.0] * (3 - len(reg.center))
-        regions.append(
-            {"name": name, "c": c, "r": float(reg.radius), "labels": sorted(reg.labels)}
-        )
+        regions.append({"name": name, "c": c, "r": float(reg.radius), "labels": sorted(reg.labels)})
     colors = [_hex(c) for c in agent_colors(N)]
     rounds = []
     for k, rec in enumerate(trace.rounds):
@@ -218,9 +197,7 @@ def view_data(mission, trace: Trace, summary: dict, *, max_bytes: int = MAX_BYTE
                 "targets": rec.targets,
                 # the peak over every RHS evaluation of the accepted steps (RoundRecord.max_tau):
                 # the samples alone can miss it
-                "peak_tau": [
-                    _finite(rec.max_tau.get(a)) for a in trace.agents
-                ],
+                "peak_tau": [_finite(rec.max_tau.get(a)) for a in trace.agents],
                 "end": int(samples[-1]) if samples.size else -1,
             }
         )

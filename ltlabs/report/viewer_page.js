@@ -105,14 +105,31 @@
     return "rgb(" + ch.join(",") + ")";
   }
 
+  // the default view fits what moves and the regions (a 1.3 m arm in a 24 m workspace is a few
+  // pixels otherwise); the "workspace" view shows the whole workspace ball
+  const fit = (function () {
+    const lo = [Infinity, Infinity, Infinity], hi = [-Infinity, -Infinity, -Infinity];
+    const add = (p, r) => { for (let i = 0; i < 3; i++) { lo[i] = Math.min(lo[i], p[i] - r); hi[i] = Math.max(hi[i], p[i] + r); } };
+    D.regions.forEach((reg) => add(reg.c, reg.r));
+    for (let j = 0; j < S * L; j++) {
+      const r = Math.sqrt(Math.max(A[j * 6], A[j * 6 + 1], A[j * 6 + 2]));
+      add([C[j * 3], C[j * 3 + 1], C[j * 3 + 2]], r);
+    }
+    if (!Number.isFinite(lo[0])) return { c: [0, 0, 0], r: D.r0 };
+    const c = [0, 1, 2].map((i) => 0.5 * (lo[i] + hi[i]));
+    const r = 0.5 * Math.hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
+    return { c, r: Math.min(Math.max(r, 1e-3), D.r0) };
+  })();
+  let view = { c: fit.c, r: fit.r };
   function fitScale(W, H) {
-    return (0.46 * Math.min(W, H)) / (1.05 * D.r0) * cam.zoom;
+    return (0.46 * Math.min(W, H)) / (1.05 * view.r) * cam.zoom;
   }
 
   function drawScene() {
     const W = cv.width, H = cv.height, B = basis(), s = fitScale(W, H);
-    const X = (p) => W / 2 + s * (dot(p, B.u) - cam.px);
-    const Y = (p) => H / 2 - s * (dot(p, B.v) - cam.py);
+    const cu = dot(view.c, B.u), cv2 = dot(view.c, B.v);
+    const X = (p) => W / 2 + s * (dot(p, B.u) - cu - cam.px);
+    const Y = (p) => H / 2 - s * (dot(p, B.v) - cv2 - cam.py);
     g.setTransform(1, 0, 0, 1, 0, 0);
     g.fillStyle = "#fff";
     g.fillRect(0, 0, W, H);
@@ -261,6 +278,8 @@
     else if (v === "side") { cam.yaw = -Math.PI / 2; cam.pitch = 0; }
     else { cam.yaw = -0.9; cam.pitch = 0.45; }
     cam.px = cam.py = 0; cam.zoom = 1;
+    view = v === "all" ? { c: [0, 0, 0], r: D.r0 } : { c: fit.c, r: fit.r };
+    if (v === "all") { cam.yaw = D.dim === 3 ? -0.9 : -Math.PI / 2; cam.pitch = D.dim === 3 ? 0.45 : Math.PI / 2; }
     drawScene();
   }));
 
@@ -316,17 +335,18 @@
   // ---------------------------------------------------------------- charts
   // robust limits: the 1st..99th percentile widened by 10 %, unless everything fits in 3x that
   // span; points outside are drawn on the edge as open triangles ("clipped")
-  function limits(vals) {
+  function limits(vals, clip = true) {
     const f = Array.from(vals).filter(Number.isFinite).sort((a, b) => a - b);
     if (!f.length) return [0, 1, false];
     const q = (p) => f[Math.min(f.length - 1, Math.max(0, Math.round(p * (f.length - 1))))];
     let lo = f[0], hi = f[f.length - 1];
-    const a = q(0.01), b = q(0.99), span = Math.max(b - a, 1e-12);
+    const a = q(0.005), b = q(0.995), span = Math.max(b - a, 1e-12);
     let clipped = false;
-    if (hi - lo > 3 * span) { lo = a - 0.1 * span; hi = b + 0.1 * span; clipped = true; }
+    // the rule of the static τ plot (plots.robust_limits): clip when everything spans > 5x
+    if (clip && hi - lo > 5 * span) { lo = Math.max(a - 0.5 * span, f[0]); hi = Math.min(b + 0.5 * span, hi); clipped = true; }
     if (hi - lo < 1e-12) { lo -= 0.5; hi += 0.5; }
     const pad = 0.04 * (hi - lo);
-    return [lo - pad, hi + pad, clipped];
+    return [f[0] >= 0 ? Math.max(lo - pad, 0) : lo - pad, hi + pad, clipped];
   }
   const charts = [];
   function addChart(key, title, cols, labels, extra) {
@@ -336,8 +356,8 @@
     div.firstChild.textContent = title;
     $("charts").appendChild(div);
     const v = SER[key];
-    const lim = limits(v);
-    if (lim[2]) div.children[1].textContent = "  (axis clipped to the 1–99 % range; ▲▼ mark points beyond)";
+    const lim = extra === "peak" ? limits(v) : limits(v, false);
+    if (lim[2]) div.children[1].textContent = "  (axis clipped to the central samples; ▲▼ mark points beyond)";
     charts.push({ key, div, cv: div.querySelector("canvas"), cols, labels, lim, extra });
   }
   addChart("beta", "β_i(t)  (> 0 safe)", N, D.agents.map((a) => a.name));
@@ -476,5 +496,6 @@
   });
   window.addEventListener("resize", () => seek(k));
   seek(0);
-  window.ltlabsView = { seek, sample: () => k, samples: S };
+  // first frame drawn, ms after navigation start (the browser test reports it)
+  window.ltlabsView = { seek, sample: () => k, samples: S, readyMs: performance.now() };
 })();

@@ -123,6 +123,7 @@ def test_paper_spec_end_to_end(tmp_path):
         "tau.png",
         "c_tilde.png",
         "V.png",
+        "view.html",
         "run.log",
     }
     summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
@@ -131,7 +132,8 @@ def test_paper_spec_end_to_end(tmp_path):
     assert "INFO executing: round 0 (rounds 0–" in (out / "run.log").read_text()
     assert summary["complete"] is True
     lines = proc.stdout.strip().splitlines()
-    assert lines[-2].startswith(f"plots are in {out}/: workspace.png, beta.png")
+    assert lines[-3].startswith(f"plots are in {out}/: workspace.png, beta.png")
+    assert lines[-2] == f"run viewer (open in a browser, offline): {out}/view.html"
     # the last line: Spot's verdict on the executed run (issue 8)
     assert lines[-1] == (
         "verification (Spot): the executed run satisfies every task (a1, a2, a3, team)"

@@ -94,6 +94,7 @@ def check_view(page_path: Path, summary: dict, user_data_dir: Path, screenshot: 
             page.on("pageerror", lambda e: errors.append(str(e)))
             page.goto(url, wait_until="load", timeout=30_000)
             page.wait_for_function("window.ltlabsView !== undefined", timeout=10_000)
+            ready_ms = page.evaluate("window.ltlabsView.readyMs")
             scene = page.locator("#scene")
             first = scene.screenshot()
             row0 = page.eval_on_selector("#plan tr.current", "el => el.dataset.row")
@@ -127,6 +128,7 @@ def check_view(page_path: Path, summary: dict, user_data_dir: Path, screenshot: 
         "verdict": (shown, text),
         "sample": (k, n),
         "automata": (automata, automata_cur),
+        "ready_ms": ready_ms,
     }
     assert not aborted, f"the page tried the network: {aborted}"
     assert all(u.startswith("file://") for u in requests), requests

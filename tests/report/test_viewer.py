@@ -98,8 +98,9 @@ def test_decimation_keeps_rounds_and_events():
 
 def test_hundred_agents_decimate_in_time_not_agents(tmp_path):
     mission, trace = make_team(100, per_round=400, rounds=4)
-    from ltlabs.report.summary import summary_dict
     from report_synthetic import FakePlan
+
+    from ltlabs.report.summary import summary_dict
 
     plan = FakePlan(agents={}, cost=0.0)
     summary = {"status": "ok", "plan": {}, "verification": None}
@@ -165,7 +166,7 @@ def test_view_in_chromium(report, tmp_path):
     """The synthetic report's page in headless Chromium: file://, no network request, no
     console error, a drawn canvas, the scrubber moves the frame and the plan row, the verdict is
     summary.json's."""
-    out, summary = report
+    out, _ = report
     m = check_view(out / "view.html", summary_of(out), tmp_path / "profile")
     # the synthetic's second round is plan round 2 of a 2-round suffix plan: it wraps to row 0
     assert m["rows"] == ("0", "0")
