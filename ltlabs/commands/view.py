@@ -3,12 +3,14 @@
 Reads ``RUN_DIR/summary.json`` and ``RUN_DIR/trace.npz`` of an ``ltlabs run``; the regions and
 robots come from the spec the run was made from (summary ``source``, or ``--spec``). The page is
 :func:`ltlabs.report.viewer.write_view`'s. Default output ``RUN_DIR/view.html``; a file there
-that the run's summary does not list is not overwritten (exit 1), and ``--out`` never replaces an
-existing file that is not an ltlabs view.
+that is not an ltlabs view is not overwritten (exit 1), nor is any such file at ``--out``. Written
+into RUN_DIR, the page is added to the summary's ``files`` (under the run directory's lock), so a
+later ``ltlabs run`` into the directory replaces it.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 from pathlib import Path
 
@@ -23,13 +25,20 @@ def _is_view(path: Path) -> bool:
             head = f.read(4096)
     except OSError:
         return False
-    return b'<script id="data" type="application/json">' in head or b"ltlabs view" in head
+    return b'<meta name="generator" content="ltlabs view">' in head
 
 
 def run_view(args) -> int:
     from ltlabs.commands.check import load_valid
     from ltlabs.report.viewer import write_view
-    from ltlabs.report.writer import SUMMARY, TRACE, VIEW, read_own_summary
+    from ltlabs.report.writer import (
+        SUMMARY,
+        TRACE,
+        VIEW,
+        locked_out_dir,
+        read_own_summary,
+        write_json,
+    )
     from ltlabs.sim.trace import Trace
 
     run_dir = Path(args.run_dir)
@@ -69,11 +78,18 @@ def run_view(args) -> int:
             f"--out {str(out)!r}: exists and is not a view ltlabs wrote; refusing to overwrite"
         )
     tmp = out.with_name(f".{out.name}.partial-{os.getpid()}")
-    try:
-        write_view(mission, trace, summary, tmp)
-        os.replace(tmp, out)
-    finally:
-        tmp.unlink(missing_ok=True)
+    in_run_dir = out.resolve() == (run_dir / VIEW).resolve()
+    # in the run directory: under the run's lock, and listed in its summary (else a later
+    # ltlabs run into it would refuse the unlisted view.html)
+    with locked_out_dir(run_dir) if in_run_dir else contextlib.nullcontext():
+        try:
+            write_view(mission, trace, summary, tmp)
+            os.replace(tmp, out)
+        finally:
+            tmp.unlink(missing_ok=True)
+        if in_run_dir and VIEW not in summary.get("files", []):
+            summary["files"] = [*summary.get("files", []), VIEW]
+            write_json(run_dir / SUMMARY, summary)
     size = out.stat().st_size
     print(f"wrote {out} ({size / 1e6:.2f} MB): open it in a browser (offline, no server needed)")
     return 0

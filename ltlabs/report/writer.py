@@ -177,7 +177,8 @@ def animation_suffix() -> str:
     return ".mp4" if shutil.which("ffmpeg") else ".gif"
 
 
-def _write_json(path: Path, data: dict) -> None:
+def write_json(path: Path, data: dict) -> None:
+    """``data`` as indented UTF-8 JSON at ``path``, atomically (temporary name, rename)."""
     text = json.dumps(data, indent=2, ensure_ascii=False) + "\n"
     _atomic(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
 
@@ -218,7 +219,7 @@ def write_report(
                 planned.append(VIEW)
         summary["complete"] = False
         summary["files"] = planned
-        _write_json(out / SUMMARY, summary)
+        write_json(out / SUMMARY, summary)
 
         _atomic(out / TRACE, trace.save)
         files = [SUMMARY, TRACE]
@@ -260,5 +261,5 @@ def write_report(
         summary["files"] = files
         summary["complete"] = True
         summary["report_seconds"] = round(time.perf_counter() - start, 3)
-        _write_json(out / SUMMARY, summary)
+        write_json(out / SUMMARY, summary)
     return summary

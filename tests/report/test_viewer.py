@@ -198,3 +198,38 @@ def test_view_data_for_3d(synthetic):
     d = view_data(mission, trace, {"status": "ok", "plan": {}, "verification": None})
     c = _f32(d["centers"]).reshape(trace.t.size, -1, 3)
     np.testing.assert_allclose(c, trace.link_center, atol=1e-5)
+
+
+def test_view_into_a_no_view_run_dir_is_listed_and_replaceable(tmp_path, capsys):
+    """``ltlabs run --no-view`` then ``ltlabs view``: the page is added to summary.json's files,
+    so a later run into the directory may replace it; a foreign view.html is never overwritten."""
+    from report_synthetic import make_mission, make_plan, make_trace
+
+    from ltlabs.report import write_report
+    from ltlabs.report.writer import prepare_out_dir
+
+    out = tmp_path / "run"
+    write_report(
+        make_mission(), make_plan(), make_trace(per_round=30), out, animation=False, view=False
+    )
+    assert not (out / "view.html").exists()
+    spec = tmp_path / "spec.yaml"  # the synthetic mission as a spec file, for --spec
+    spec.write_text(
+        "name: synthetic\nworkspace: {radius: 12.0, dim: 2}\nregions:\n"
+        "  p1: {center: [-5, -5], radius: 4}\n  p2: {center: [6, -4], radius: 4}\n"
+        "  p3: {center: [-3, 6], radius: 4}\nagents:\n"
+        + "".join(
+            f"  {a}:\n    start: {{base: [{x}, {y}], joints: [0.0]}}\n    sensing_radius: 8.0\n"
+            for a, (x, y) in {"a1": (-3, -4), "a2": (3, -4), "a3": (-4, -5)}.items()
+        )
+    )
+    rc = main(["view", str(out), "--spec", str(spec)])
+    err = capsys.readouterr().err
+    if rc != 0:  # the synthetic starts may fail the spec checks: say why, do not hide it
+        pytest.fail(err)
+    assert "view.html" in summary_of(out)["files"]
+    prepare_out_dir(out)  # a later run may write here (nothing unlisted)
+    foreign = tmp_path / "other.html"
+    foreign.write_text("<html>mine</html>")
+    assert main(["view", str(out), "--spec", str(spec), "--out", str(foreign)]) == 1
+    assert foreign.read_text() == "<html>mine</html>"
