@@ -174,7 +174,12 @@ def _edge_path(x1, y1, x2, y2, r, bend=0.0) -> tuple[str, float, float]:
 
     sx, sy = toward(x1, y1, mx, my)
     ex, ey = toward(x2, y2, mx, my)
-    return f"M{sx:.1f},{sy:.1f} Q{mx:.1f},{my:.1f} {ex:.1f},{ey:.1f}", mx, my
+    # the label on the curve a third of the way from its source (B(1/3)): edges that cross in
+    # the middle of the circle keep their labels apart, each near the state it leaves
+    t = 1.0 / 3.0
+    lx = (1 - t) ** 2 * sx + 2 * t * (1 - t) * mx + t * t * ex
+    ly = (1 - t) ** 2 * sy + 2 * t * (1 - t) * my + t * t * ey
+    return f"M{sx:.1f},{sy:.1f} Q{mx:.1f},{my:.1f} {ex:.1f},{ey:.1f}", lx, ly
 
 
 def _state_svg(sid, x, y, r, text, accepting, initial, title, cls="st") -> str:
@@ -210,7 +215,8 @@ def buchi_svg(buchi, *, lasso: Lasso | None = None, prefix: str = "b") -> str:
     nq = buchi.num_states
     _refuse(f"the Büchi automaton of {buchi.formula!r}", nq, len(edges))
     r = 16.0
-    R = 0.0 if nq == 1 else max(60.0, nq * 2.6 * r / (2 * math.pi))
+    # room for the guards: about 130 px of circumference per state, at least 110 px radius
+    R = 0.0 if nq == 1 else max(110.0, nq * 130.0 / (2 * math.pi))
     W = 2 * R + 220
     H = 2 * R + 120
     cx, cy = W / 2, H / 2 + 10
@@ -231,12 +237,13 @@ def buchi_svg(buchi, *, lasso: Lasso | None = None, prefix: str = "b") -> str:
     ]
     pairs = {(s, d) for s, _, d in edges}
     for s, guard, d in edges:
-        bend = 18.0 if (d, s) in pairs and s != d else 0.0
+        bend = 26.0 if (d, s) in pairs and s != d else 0.0
         path, lx, ly = _edge_path(*pos[s], *pos[d], r, bend)
         hot = (s, d) in on
         color = LASSO if hot else "#555"
         parts.append(
-            f'<g class="edge{" lasso" if hot else ""}"><path d="{path}" fill="none" '
+            f'<g class="edge{" lasso" if hot else ""}"><title>q{s} → q{d}: {_esc(guard)}</title>'
+            f'<path d="{path}" fill="none" '
             f'stroke="{color}" stroke-width="{2.2 if hot else 1}" '
             f'marker-end="url(#{"ahl" if hot else "ah"})"/>'
             f'<text x="{lx:.1f}" y="{ly - 3:.1f}" text-anchor="middle" font-size="9" '
