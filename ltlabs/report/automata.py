@@ -215,8 +215,8 @@ def buchi_svg(buchi, *, lasso: Lasso | None = None, prefix: str = "b") -> str:
     nq = buchi.num_states
     _refuse(f"the Büchi automaton of {buchi.formula!r}", nq, len(edges))
     r = 16.0
-    # room for the guards: about 130 px of circumference per state, at least 110 px radius
-    R = 0.0 if nq == 1 else max(110.0, nq * 130.0 / (2 * math.pi))
+    # room for the guards: about 130 px of circumference per state, at least 75 px radius
+    R = 0.0 if nq == 1 else max(75.0, nq * 130.0 / (2 * math.pi))
     W = 2 * R + 220
     H = 2 * R + 120
     cx, cy = W / 2, H / 2 + 10

@@ -134,9 +134,14 @@ def _automata(mission, summary: dict, rows: list[dict]) -> list[dict]:
 def _shapes(trace: Trace, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Link centres (S, L, 3) and shape matrices A = R diag(s²) Rᵀ as (S, L, 6): xx yy zz xy xz
     yz. 2-D links get a z semi-axis equal to their smaller one (drawn as flat ellipsoids)."""
-    c = np.asarray(trace.link_center[idx], dtype=float)
-    R = np.asarray(trace.link_rotation[idx], dtype=float)
-    s = np.asarray(trace.link_semi_axes, dtype=float)
+    return shapes_of(trace.link_center[idx], trace.link_rotation[idx], trace.link_semi_axes)
+
+
+def shapes_of(centers, rotations, semi_axes) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_shapes` of link centres (S, L, d), rotations (S, L, d, d), semi-axes (L, d)."""
+    c = np.asarray(centers, dtype=float)
+    R = np.asarray(rotations, dtype=float)
+    s = np.asarray(semi_axes, dtype=float)
     S, L, d = c.shape
     A = np.einsum("tlij,lj,tlkj->tlik", R, s**2, R)
     if d == 2:
@@ -151,6 +156,55 @@ def _shapes(trace: Trace, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         axis=-1,
     )
     return c, six
+
+
+#: Teams up to this size get their goal configurations recomputed for the page (the sampler of
+#: ltlabs.sim.goals runs once per round; beyond, the round-end configuration stands in).
+GOALS_MAX_AGENTS = 24
+
+
+def goal_links(mission, trace: Trace) -> list[dict | None]:
+    """Per executed round, the link ellipsoids (centres (L, 3), shapes (L, 6) as in
+    :func:`_shapes`) at the goal configurations of the round's *first attempt*: what
+    :func:`ltlabs.sim.goals.goal_configurations` returns from the round's first sample with the
+    mission's gains and seed, as the simulator's ``start_round`` calls it without a retry.
+    None for a round whose goals cannot be recomputed so (a retry or replan changed them within
+    it, or the sampler fails); all None for teams above :data:`GOALS_MAX_AGENTS`."""
+    rounds = trace.rounds
+    if not rounds or len(trace.agents) > GOALS_MAX_AGENTS:
+        return [None] * len(rounds)
+    from ltlabs.robots.team import build_team
+    from ltlabs.sim.goals import goal_configurations
+
+    try:
+        team = build_team(mission)
+    except Exception:  # a robot that cannot be built here
+        return [None] * len(rounds)
+    r = np.asarray(trace.round)
+    changed = {e.round for e in trace.events if e.kind in ("retry", "replan")}
+    out: list[dict | None] = []
+    d = trace.link_center.shape[2]
+    for k, rec in enumerate(rounds):
+        idx = np.flatnonzero(r == k)
+        if not idx.size or k in changed or k >= trace.replan_offset > 0:
+            out.append(None)
+            continue
+        q_now = {a: np.asarray(trace.q[a][idx[0]], dtype=float) for a in trace.agents}
+        try:
+            goals = goal_configurations(team, q_now, dict(rec.targets))
+        except Exception:  # GoalError, or a round given by hand
+            out.append(None)
+            continue
+        centers, rotations = [], []
+        for a, robot in zip(trace.agents, team.robots, strict=True):
+            c, R = robot.link_poses(goals[a])
+            centers.append(c)
+            rotations.append(R)
+        c3, six = shapes_of(
+            np.concatenate(centers)[None], np.concatenate(rotations)[None], trace.link_semi_axes
+        )
+        out.append({"centers": _b64(c3[0]), "shapes": _b64(six[0]), "dim": d})
+    return out
 
 
 def _bytes_per_sample(trace: Trace) -> float:
@@ -259,6 +313,7 @@ def view_data(mission, trace: Trace, summary: dict, *, max_bytes: int = MAX_BYTE
         "plan_agents": list((summary.get("plan") or {}).get("agents", {}) or trace.agents),
         "cost": summary.get("cost"),
         "automata": _automata(mission, summary, rows),
+        "goals": goal_links(mission, trace),
         "event_colors": EVENT_COLORS,
     }
     return data

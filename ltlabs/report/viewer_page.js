@@ -14,6 +14,7 @@
   }
   const S = D.samples, N = D.agents.length, L = D.link_agent.length;
   const T = D.t, C = f32(D.centers), A = f32(D.shapes);
+  const GOALS = (D.goals || []).map((g) => (g ? { c: f32(g.centers), a: f32(g.shapes) } : null));
   const SER = {};
   for (const k in D.series) SER[k] = f32(D.series[k]);
   let k = 0; // current sample
@@ -40,7 +41,7 @@
   });
   const note = document.createElement("span");
   note.className = "hint";
-  note.textContent = "dashed: the round's end configuration; lines: base paths (bold: so far)";
+  note.textContent = "dotted: the round's goals (first attempt), else dashed: its end; lines: base paths";
   legend.appendChild(note);
 
   // ---------------------------------------------------------------- plan table
@@ -182,10 +183,14 @@
     const items = [];
     D.regions.forEach((reg) => items.push({ d: dot(reg.c, B.w), kind: 0, reg }));
     const end = r >= 0 && r < D.rounds.length ? D.rounds[r].end : -1;
+    const goal = r >= 0 && r < GOALS.length ? GOALS[r] : null;
     for (let l = 0; l < L; l++) {
       const c = C.subarray((k * L + l) * 3, (k * L + l) * 3 + 3);
       items.push({ d: dot(c, B.w), kind: 1, l, j: k });
-      if (end >= 0 && end !== k) {
+      if (goal) {
+        // the goal configuration of the round's first attempt (dotted)
+        items.push({ d: dot(goal.c.subarray(l * 3, l * 3 + 3), B.w), kind: 3, l });
+      } else if (end >= 0 && end !== k) {
         const ce = C.subarray((end * L + l) * 3, (end * L + l) * 3 + 3);
         items.push({ d: dot(ce, B.w), kind: 2, l, j: end });
       }
@@ -203,8 +208,15 @@
         g.beginPath(); g.arc(x, y, rr, 0, 2 * Math.PI); g.fill(); g.stroke();
       } else {
         const a = D.agents[D.link_agent[it.l]];
-        const base = (it.j * L + it.l);
-        const c = C.subarray(base * 3, base * 3 + 3), M = A.subarray(base * 6, base * 6 + 6);
+        let c, M;
+        if (it.kind === 3) {
+          c = goal.c.subarray(it.l * 3, it.l * 3 + 3);
+          M = goal.a.subarray(it.l * 6, it.l * 6 + 6);
+        } else {
+          const base = it.j * L + it.l;
+          c = C.subarray(base * 3, base * 3 + 3);
+          M = A.subarray(base * 6, base * 6 + 6);
+        }
         const e = ellipse2(M, B), x = X(c), y = Y(c);
         const rx = Math.max(e[0] * s, 0.8), ry = Math.max(e[1] * s, 0.8);
         g.beginPath();
@@ -221,9 +233,9 @@
           g.lineWidth = 0.8;
           g.stroke();
         } else {
-          g.setLineDash([3, 3]);
+          g.setLineDash(it.kind === 3 ? [1.5, 2.5] : [4, 3]);
           g.strokeStyle = a.color;
-          g.lineWidth = 1;
+          g.lineWidth = it.kind === 3 ? 1.4 : 1;
           g.stroke();
           g.setLineDash([]);
         }

@@ -233,3 +233,63 @@ def test_view_into_a_no_view_run_dir_is_listed_and_replaceable(tmp_path, capsys)
     foreign.write_text("<html>mine</html>")
     assert main(["view", str(out), "--spec", str(spec), "--out", str(foreign)]) == 1
     assert foreign.read_text() == "<html>mine</html>"
+
+
+def test_goal_configurations_lie_in_their_target_regions():
+    """The page's goals (first attempt of each round) put every agent's base link inside its
+    round's target region, Definition 1's disc r_k − d̄_B (checked from the spec's numbers)."""
+    from ltlabs.planning import d_bars_of, plan_mission
+    from ltlabs.report.viewer import goal_links
+    from ltlabs.sim.trace import RoundRecord, Trace
+    from ltlabs.spec import load_mission
+
+    mission = load_mission(ROOT / "specs" / "paper_cdc2017.yaml")
+    plan = plan_mission(mission)
+    d_bar = d_bars_of(mission)
+    from ltlabs.robots.team import build_team
+
+    team = build_team(mission)
+    q0 = {
+        a.name: team.robots[i].q_from(a.start_base, a.start_joints)
+        for i, a in enumerate(mission.agents)
+    }
+    steps = plan.rounds()
+    poses = [team.robots[i].link_poses(q0[a]) for i, a in enumerate(mission.agent_names)]
+    c, R = [p[0] for p in poses], [p[1] for p in poses]
+    centers, rots = np.concatenate(c)[None], np.concatenate(R)[None]
+    L = centers.shape[1]
+    trace = Trace(
+        agents=tuple(mission.agent_names),
+        t=np.zeros(1),
+        round=np.zeros(1, dtype=int),
+        q={a: q0[a][None] for a in q0},
+        dq={a: 0 * q0[a][None] for a in q0},
+        tau={a: 0 * q0[a][None] for a in q0},
+        c_hat=np.zeros((1, 3)),
+        c_true=np.zeros(3),
+        beta=np.ones((1, 3)),
+        gamma=np.ones((1, 3)),
+        V=np.ones(1),
+        link_center=centers,
+        link_rotation=rots,
+        link_semi_axes=np.concatenate([r.link_semi_axes for r in team.robots]),
+        link_agent=np.repeat(np.arange(3), [len(r.link_names) for r in team.robots]),
+        link_name=tuple(f"l{i}" for i in range(L)),
+        rounds=[
+            RoundRecord(
+                0,
+                "prefix",
+                {a: s for a, (s, _) in steps[0].items()},
+                {a: d for a, (_, d) in steps[0].items()},
+                0.0,
+                1.0,
+            )
+        ],
+    )
+    (g,) = goal_links(mission, trace)
+    assert g is not None
+    gc = _f32(g["centers"]).reshape(L, 3)
+    for i, a in enumerate(mission.agent_names):
+        base = gc[int(np.flatnonzero(trace.link_agent == i)[0]), :2]
+        reg = mission.region(steps[0][a][1])
+        assert np.linalg.norm(base - np.asarray(reg.center[:2])) <= reg.radius - d_bar[a] + 1e-9
