@@ -30,6 +30,8 @@ from ltlabs.sim.trace import Trace
 
 SUMMARY = "summary.json"
 TRACE = "trace.npz"
+#: The run viewer (ltlabs.report.viewer): one offline HTML page.
+VIEW = "view.html"
 #: The plots, file name → function of :mod:`ltlabs.report.plots` (imported when they are drawn:
 #: matplotlib is not loaded before the run has a trace to draw).
 PLOTS = {
@@ -39,7 +41,7 @@ PLOTS = {
     "c_tilde.png": "plot_c_tilde",
     "V.png": "plot_V",
 }
-OUTPUT_NAMES = frozenset({SUMMARY, TRACE, *PLOTS, "animation.gif", "animation.mp4"})
+OUTPUT_NAMES = frozenset({SUMMARY, TRACE, *PLOTS, "animation.gif", "animation.mp4", VIEW})
 
 #: Directories this process has locked (a second flock conflicts even within one process).
 _HELD: dict[Path, int] = {}
@@ -233,7 +235,8 @@ def animation_suffix() -> str:
     return ".mp4" if shutil.which("ffmpeg") else ".gif"
 
 
-def _write_json(path: Path, data: dict) -> None:
+def write_json(path: Path, data: dict) -> None:
+    """``data`` as indented UTF-8 JSON at ``path``, atomically (temporary name, rename)."""
     text = json.dumps(data, indent=2, ensure_ascii=False) + "\n"
     _atomic(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
 
@@ -246,6 +249,7 @@ def write_report(
     *,
     animation: bool = True,
     max_frames: int | None = None,
+    view: bool = True,
 ) -> dict:
     """Write ``summary.json``, ``trace.npz``, the plots and (unless ``animation=False``) the
     animation into ``out_dir``; return the summary dict (the content of ``summary.json``).
@@ -257,7 +261,8 @@ def write_report(
     are removed, so the directory never mixes two runs. The directory is locked meanwhile
     (:func:`locked_out_dir`). ``max_frames``: of the animation (default
     :data:`ltlabs.report.animation.MAX_FRAMES`); the animation module (and its imports) is
-    loaded only when an animation is written.
+    loaded only when an animation is written. ``view``: also write ``view.html``
+    (:mod:`ltlabs.report.viewer`), last, from the finished summary.
     """
     start = time.perf_counter()
     with locked_out_dir(out_dir) as out:
@@ -268,13 +273,15 @@ def write_report(
             planned += list(PLOTS)
             if animation:
                 planned.append("animation" + animation_suffix())
+            if view:
+                planned.append(VIEW)
         summary["complete"] = False
         summary["files"] = planned
-        _write_json(out / SUMMARY, summary)
+        write_json(out / SUMMARY, summary)
 
         files = [SUMMARY]
         try:
-            _write_files(mission, trace, out, files, animation, max_frames)
+            _write_files(mission, trace, out, files, animation, max_frames, view, summary)
         except BaseException:
             # Ctrl-C / SIGTERM (or a failure) while writing: the summary must not list files
             # never written nor say "ok" of a report that is not complete; files of the previous
@@ -283,13 +290,13 @@ def write_report(
             summary["execution_status"] = summary["status"]
             summary["status"] = "interrupted"
             summary["files"] = files
-            _write_json(out / SUMMARY, summary)
+            write_json(out / SUMMARY, summary)
             raise
         _remove_stale(out, previous, files)
         summary["files"] = files
         summary["complete"] = True
         summary["report_seconds"] = round(time.perf_counter() - start, 3)
-        _write_json(out / SUMMARY, summary)
+        write_json(out / SUMMARY, summary)
     return summary
 
 
@@ -301,8 +308,10 @@ def _remove_stale(out: Path, previous: dict | None, files: list[str]) -> None:
                 stale.unlink()
 
 
-def _write_files(mission, trace: Trace, out: Path, files: list[str], animation, max_frames):
-    """The trace, plots and animation, each name appended to ``files`` once it is in place."""
+def _write_files(
+    mission, trace: Trace, out: Path, files: list[str], animation, max_frames, view, summary
+):
+    """The trace, plots, animation and view, each name appended to ``files`` once in place."""
     _atomic(out / TRACE, trace.save)
     files.append(TRACE)
     if trace.t.size:
@@ -327,3 +336,10 @@ def _write_files(mission, trace: Trace, out: Path, files: list[str], animation, 
                 lambda tmp: write_animation(mission, trace, tmp, max_frames=frames),
             )
             files.append(name)
+        if view:
+            from ltlabs.report.viewer import write_view
+
+            # the page shows the summary's figures and verdict: written with the final list
+            final = {**summary, "files": [*files, VIEW], "complete": True}
+            _atomic(out / VIEW, lambda tmp: write_view(mission, trace, final, tmp))
+            files.append(VIEW)
