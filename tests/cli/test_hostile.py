@@ -302,7 +302,7 @@ def test_usage_errors_exit_1_not_2():
     usage_error(
         ltlabs("frobnicate"),
         "argument COMMAND: invalid choice: 'frobnicate' (choose "
-        "from 'check', 'plan', 'product', 'schema', 'run', 'sweep')",
+        "from 'check', 'plan', 'product', 'schema', 'run', 'view', 'sweep')",
     )
     usage_error(
         ltlabs("plan", str(PAPER), "--time-limit", "-1"),
