@@ -11,6 +11,7 @@ import json
 
 from ltlabs.errors import PlanningError
 from ltlabs.planning import TeamPlan, plan_mission
+from ltlabs.planning.planner import EXACT_OVER
 from ltlabs.spec.model import Mission
 
 __all__ = ["format_plan", "run_plan"]
@@ -58,15 +59,22 @@ def format_plan(mission: Mission, plan: TeamPlan) -> str:
     )
     if plan.optimality == "exact":
         lines.append(
-            f"optimality: exact (optimal over all region lassos; lower bound "
-            f"{plan.lower_bound:.3f}, gap 0)"
+            f"optimality: exact (lower bound {plan.lower_bound:.3f}, gap 0; optimal over "
+            f"{EXACT_OVER})"
         )
     else:
+        why = []
         over = ",".join(a for g in plan.groups if g.optimality != "exact" for a in g.agents)
+        if over:
+            why.append(f"not proven optimal for {over} within the time limit or the search budget")
+        if plan.alignment_cost > 0:
+            why.append(
+                f"aligning the groups' cycles to one suffix of {len(states) - 1 - n_pre} rounds "
+                f"costs {plan.alignment_cost:.3f} more than the groups' own plans"
+            )
         lines.append(
             f"optimality: bounded (lower bound {plan.lower_bound:.3f}, gap "
-            f"{100 * plan.gap:.1f} % of the groups' cost; not proven optimal for {over} "
-            f"within the time limit or the search budget)"
+            f"{100 * plan.gap:.1f} %; {'; '.join(why)})"
         )
     for g in plan.groups:
         if g.method == "anytime":

@@ -84,6 +84,14 @@ _Hist = dict[str, tuple[str, ...]]
 _T = TypeVar("_T")
 
 
+#: What "exact" is optimal over (printed by ``ltlabs plan`` and in its JSON).
+EXACT_OVER = (
+    "lassos of joint regions whose every round passes the pairwise connectivity test and "
+    "place_round (a sufficient placement test: a round it cannot place is never planned, "
+    "even when some placement exists)"
+)
+
+
 @dataclass(frozen=True)
 class AgentPlan:
     """One agent's regions: ``prefix`` (``prefix[0]`` = start region), then ``suffix`` forever;
@@ -125,6 +133,10 @@ class GroupPlan:
     def gap(self) -> float:
         """(cost − lower_bound) / cost, 0 when the cost is 0."""
         return _gap(self.cost.total, self.lower_bound)
+
+
+#: Relative tolerance of "the cost meets the bound".
+_TOL = 1e-9
 
 
 def _gap(cost: float, lower: float) -> float:
@@ -176,21 +188,30 @@ class TeamPlan:
 
     @property
     def optimality(self) -> str:
-        """ "exact" when every group's plan is optimal over region lassos, else "bounded" (see
-        :attr:`GroupPlan.optimality`)."""
+        """ "exact" when every group's plan is optimal over region lassos (see
+        :attr:`GroupPlan.optimality`) and aligning them cost nothing (the team's cost is the sum
+        of the groups' costs), else "bounded"."""
         ok = all(g.optimality == "exact" for g in self.groups)
-        return "exact" if ok else "bounded"
+        return "exact" if ok and self.alignment_cost <= _TOL * max(1.0, self.cost.total) else (
+            "bounded"
+        )
+
+    @property
+    def alignment_cost(self) -> float:
+        """What the team plan costs more than its groups' own plans: repeated cycles and prefix
+        rounds that alignment added (0 when the cycles could be padded for free)."""
+        return max(0.0, self.cost.total - float(sum(g.cost.total for g in self.groups)))
 
     @property
     def lower_bound(self) -> float:
-        """Σ of the groups' lower bounds: no team plan's groups cost less in total."""
+        """Σ of the groups' lower bounds: the team plan restricted to a group is a plan of the
+        group, so no team plan costs less."""
         return float(sum(g.lower_bound for g in self.groups))
 
     @property
     def gap(self) -> float:
-        """(Σ group costs − :attr:`lower_bound`) / Σ group costs. Relative to the groups' own
-        costs, which alignment repeats but does not change (module docstring)."""
-        return _gap(float(sum(g.cost.total for g in self.groups)), self.lower_bound)
+        """(cost − :attr:`lower_bound`) / cost, of the team plan as printed."""
+        return _gap(self.cost.total, self.lower_bound)
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -211,6 +232,8 @@ class TeamPlan:
             "optimality": self.optimality,
             "lower_bound": round(self.lower_bound, 9),
             "gap": round(self.gap, 9),
+            "alignment_cost": round(self.alignment_cost, 9),
+            "exact_over": EXACT_OVER,
             "groups": [
                 {
                     "agents": list(g.agents),
@@ -566,23 +589,110 @@ def _solve(
     return _Solved(plans, cost, lasso.prefix_cost + w * lasso.suffix_cost, optimality, lower)
 
 
-def align(plans: Sequence[Mapping[str, AgentPlan]]) -> dict[str, AgentPlan]:
-    """One prefix length (the longest) and one suffix length (lcm of the cycle lengths) for all
-    groups, without changing any agent's ω-word (module docstring)."""
-    n_p = max(len(next(iter(p.values())).prefix) for p in plans)
-    n_s = math.lcm(*[len(next(iter(p.values())).suffix) for p in plans])
+def align(
+    plans: Sequence[Mapping[str, AgentPlan]],
+    *,
+    paddable: Sequence[bool] | None = None,
+    lap_costs: Sequence[float] | None = None,
+    stay_cost: float = 0.0,
+    cost_of: Callable[[Mapping[str, AgentPlan]], float] | None = None,
+) -> dict[str, AgentPlan]:
+    """One prefix length (the longest) and one suffix length L for all groups (module
+    docstring, "Alignment"), without changing any agent's ω-word up to stuttering.
+
+    A group whose ``paddable`` flag is set (its tasks are stutter invariant) may have its cycle
+    padded with idle rounds (all its agents stay; ``stay_cost`` each, against ``lap_costs``, the
+    cost of one lap of each group's cycle) and its prefix lengthened by idling at a round end; the others repeat their cycle (L a multiple of its length) and
+    continue around it in the prefix. L is the length of least total suffix cost (one group's
+    cycle of 2 rounds and another's of 3 give L = 3 with one idle round at stay cost 0, not
+    lcm = 6). ``cost_of`` (aligned plans of one group → its cost) chooses the cheapest prefix
+    extension; without it the groups continue around their cycles.
+
+    >>> g1 = {"x": AgentPlan(("a",), ("b", "a"))}
+    >>> g2 = {"y": AgentPlan(("a",), ("b", "c", "a"))}
+    >>> align([g1, g2])["x"].suffix            # lcm: the 2-round cycle three times
+    ('b', 'a', 'b', 'a', 'b', 'a')
+    >>> align([g1, g2], paddable=[True, True])["x"].suffix   # one idle round instead
+    ('b', 'a', 'a')
+    """
+    if paddable is None:
+        paddable = [False] * len(plans)
+    if lap_costs is None:
+        lap_costs = [0.0] * len(plans)
+    firsts = [next(iter(p.values())) for p in plans]
+    n_p = max(len(f.prefix) for f in firsts)
+    lens = [len(f.suffix) for f in firsts]
+    sizes = [len(p) for p in plans]
+    n_s = _cycle_length(sizes, lens, paddable, lap_costs, stay_cost)
     out: dict[str, AgentPlan] = {}
-    for p in plans:
-        for a, ap in p.items():
-            pre, cyc = list(ap.prefix), list(ap.suffix)
-
-            def at(k: int, pre: list[str] = pre, cyc: list[str] = cyc) -> str:
-                return pre[k] if k < len(pre) else cyc[(k - len(pre)) % len(cyc)]
-
-            out[a] = AgentPlan(
-                tuple(at(k) for k in range(n_p)), tuple(at(k) for k in range(n_p, n_p + n_s))
-            )
+    for p, n_c, pad, lap in zip(plans, lens, paddable, lap_costs, strict=True):
+        laps, idle = n_s // n_c, n_s % n_c
+        if pad and idle == 0 and laps > 1:
+            laps, idle = _laps_or_idle(len(p), n_c, laps, lap, stay_cost)
+        elif pad:
+            laps, idle = 1, n_s - n_c
+        cyc = {a: list(ap.suffix) * laps + [ap.suffix[-1]] * idle for a, ap in p.items()}
+        pre = {a: list(ap.prefix) for a, ap in p.items()}
+        extra = n_p - len(next(iter(pre.values())))
+        # j rounds along the cycle, then extra − j idle rounds in a round end: j ≥ 1 when the
+        # prefix is the start alone, which need not be feasible for the group's pairs (one
+        # agent has no pair: it may idle at its start)
+        lo = 0 if len(next(iter(pre.values()))) > 1 or len(p) == 1 else min(1, extra)
+        choices = range(lo, extra + 1) if pad and cost_of is not None else [extra]
+        best: tuple[float, dict[str, AgentPlan]] | None = None
+        for j in choices:
+            cand: dict[str, AgentPlan] = {}
+            for a in p:
+                c = cyc[a]
+                hold = c[j - 1] if j > 0 else pre[a][-1]
+                new_pre = pre[a] + c[:j] + [hold] * (extra - j)
+                cand[a] = AgentPlan(tuple(new_pre), tuple(c[j:] + c[:j]))
+            cost = cost_of(cand) if cost_of is not None and len(choices) > 1 else 0.0
+            if best is None or cost < best[0] - 1e-12:
+                best = (cost, cand)
+        assert best is not None
+        out.update(best[1])
     return out
+
+
+def _laps_or_idle(n_agents: int, n_c: int, laps: int, lap: float, stay_cost: float) -> tuple[int, int]:
+    """(laps, idle rounds) filling laps · n_c rounds: the laps, or one lap and idle rounds when
+    that is cheaper (a positive stay cost may make repeating the cycle the cheaper)."""
+    idle = stay_cost * n_agents * (laps - 1) * n_c
+    return (1, (laps - 1) * n_c) if idle < (laps - 1) * lap else (laps, 0)
+
+
+def _cycle_length(
+    sizes: Sequence[int],
+    lens: Sequence[int],
+    paddable: Sequence[bool],
+    laps: Sequence[float],
+    stay_cost: float,
+) -> int:
+    """The team's cycle length: lcm of the cycles that cannot be padded, then the length of
+    least Σ suffix cost up to lcm of all (padded groups pay ``stay_cost`` per agent per idle
+    round, the others repeat their cycle)."""
+    full = math.lcm(*lens)
+    if not any(paddable):
+        return full
+    fixed = math.lcm(*[n for n, pad in zip(lens, paddable, strict=True) if not pad] or [1])
+    longest = max(lens)
+    best = (math.inf, full)
+    n = fixed * max(1, -(-longest // fixed))  # the least multiple of fixed ≥ longest
+    for _ in range(10_000):
+        if n > full:
+            break
+        total = 0.0
+        for size, n_c, pad, lap in zip(sizes, lens, paddable, laps, strict=True):
+            if n % n_c == 0:
+                rep = (n // n_c) * lap
+                total += min(rep, lap + stay_cost * size * (n - n_c)) if pad else rep
+            else:  # only padded groups get here (fixed divides n)
+                total += lap + stay_cost * size * (n - n_c)
+        if total < best[0] - 1e-12:
+            best = (total, n)
+        n += fixed
+    return best[1]
 
 
 def plan_cost(mission: Mission, plans: Mapping[str, AgentPlan]) -> PlanCost:
@@ -872,20 +982,18 @@ def plan_mission(
                 mission, agents, tss, d_bars, hist, alone, relaxed, w, deadline
             )
         groups = [done[g] for g in parts]
-        aligned = align([g.plans for g in groups])
-        aligned = {a: aligned[a] for a in mission.agent_names}
-        plan = TeamPlan(
-            agents=aligned,
-            cost=plan_cost(mission, aligned),
-            groups=tuple(groups),
-            neighbours=must_stay_neighbours(mission),
-            seconds=time.perf_counter() - t0,
-            connectivity=mission.planner.connectivity,
-        )
+        pad = [_stutter_invariant(mission, g.agents) for g in groups]
+        plan = _team_plan(mission, groups, pad, t0)
         # groups planned apart may crowd one region in the same round: plan the groups that
         # meet there as one (its product keeps only placeable rounds), until every round places
         try:
-            check_placeable(mission, plan, d_bars)
+            try:
+                check_placeable(mission, plan, d_bars)
+            except PlacementError:
+                if not any(pad):
+                    raise
+                plan = _team_plan(mission, groups, [False] * len(groups), t0)  # no idle rounds
+                check_placeable(mission, plan, d_bars)
         except PlacementError as exc:
             diag = exc.diagnosis
             crowd = {a for a, r in diag["targets"].items() if r == diag["region"]}
@@ -897,6 +1005,57 @@ def plan_mission(
             parts.sort(key=lambda g: mission.agent_names.index(g[0]))
             continue
         return plan
+
+
+def _team_plan(
+    mission: Mission, groups: Sequence[GroupPlan], pad: Sequence[bool], t0: float
+) -> TeamPlan:
+    """The groups' plans aligned (:func:`align`, idle rounds where ``pad`` allows) as one."""
+
+    def cost_of(plans: Mapping[str, AgentPlan]) -> float:
+        return plan_cost(mission, plans).total
+
+    aligned = align(
+        [g.plans for g in groups],
+        paddable=pad,
+        lap_costs=[g.cost.suffix for g in groups],
+        stay_cost=mission.planner.stay_cost,
+        cost_of=cost_of,
+    )
+    aligned = {a: aligned[a] for a in mission.agent_names}
+    return TeamPlan(
+        agents=aligned,
+        cost=plan_cost(mission, aligned),
+        groups=tuple(groups),
+        neighbours=must_stay_neighbours(mission),
+        seconds=time.perf_counter() - t0,
+        connectivity=mission.planner.connectivity,
+    )
+
+
+def _stutter_invariant(mission: Mission, agents: Sequence[str]) -> bool:
+    """Whether the group's formula is stutter invariant (Spot), so that idle rounds of the whole
+    group keep every agent's word accepted: each task (and the team task, if it concerns the
+    group) is; a conjunction of stutter-invariant formulas is."""
+    texts = [mission.agent(a).task for a in agents]
+    if _has_team_task(mission, agents):
+        texts.append(mission.team_task)
+    return all(_stutter_invariant_text(t) for t in texts if t)
+
+
+_STUTTER: dict[str, bool] = {}
+
+
+def _stutter_invariant_text(text: str) -> bool:
+    if text not in _STUTTER:
+        f = parse_formula(text)
+        # X-free formulas are stutter invariant (syntactic, instant); others are decided by
+        # Spot only when small, else not padded
+        _STUTTER[text] = bool(
+            f.is_syntactic_stutter_invariant()
+            or (spot.length(f) <= 40 and spot.is_stutter_invariant(f))
+        )
+    return _STUTTER[text]
 
 
 def _sub(hist: _Hist | None, agents: Sequence[str]) -> _Hist | None:
@@ -984,7 +1143,7 @@ def _plan_group(
             if res is None:
                 _diagnose_group(mission, agents, tss, d_bars)
             return _group_plan(agents, prod, res, "product", relaxed)
-    return _anytime_group(mission, agents, tss, d_bars, hist, alone, relaxed, w, deadline)
+    return _anytime_group(mission, agents, tss, d_bars, hist, alone, relaxed, w, deadline, joint)
 
 
 def _anytime_group(
@@ -997,6 +1156,7 @@ def _anytime_group(
     relaxed: float,
     w: float,
     deadline: float,
+    joint: float = math.inf,
 ) -> GroupPlan:
     from ltlabs.planning import anytime as at
 
@@ -1042,14 +1202,8 @@ def _anytime_group(
             ):
                 best = lasso
     if best is None:
-        from ltlabs.errors import PlanningError
-
-        raise PlanningError(
-            f"no plan found for the group {', '.join(agents)} ({len(agents)} coupled agents) "
-            f"within the time limit (planner.time_limit / --time-limit) after {tried} rollouts "
-            f"of the anytime search; its tasks are satisfiable alone. Raise the time limit, or "
-            f"loosen the must-stay links",
-            diagnosis={"kind": "search-limit", "agents": list(agents), "rollouts": tried},
+        return _after_failed_rollouts(
+            mission, agents, tss, d_bars, hist, relaxed, w, deadline, joint, tried
         )
     names = tss[agents[0]].states
     rows = [tuple(names[k] for k in r) for r in best.regions]
@@ -1070,6 +1224,70 @@ def _anytime_group(
         int(np.isfinite(md.H).sum()) for md in models
     )  # the agents' own products, all that was searched
     return dataclasses.replace(g, formula=_formula_text(mission, agents), product_states=n_states)
+
+
+#: When every rollout of the anytime search fails, a group with at most this many feasible joint
+#: regions is planned on its product instead (complete: it finds a plan whenever one exists).
+FALLBACK_MAX_JOINT = 20_000
+
+
+def _after_failed_rollouts(
+    mission: Mission,
+    agents: tuple[str, ...],
+    tss: Mapping[str, TransitionSystem],
+    d_bars: Mapping[str, float],
+    hist: _Hist | None,
+    relaxed: float,
+    w: float,
+    deadline: float,
+    joint: float,
+    tried: int,
+) -> GroupPlan:
+    """The rollouts are incomplete (a greedy round choice can lead where no lap closes): fall
+    back to the complete product search when the group fits it, else say what stopped."""
+    from ltlabs.errors import PlanningError
+    from ltlabs.planning import anytime as at
+
+    why = ""
+    if joint <= FALLBACK_MAX_JOINT:
+        left = max(1.0, deadline - time.perf_counter())
+        try:
+            prod = group_product(
+                mission, agents, tss, d_bars, history=_sub(hist, agents), time_limit=left
+            )
+        except LtlabsError as exc:
+            why = f"; the product search it falls back to could not run: {exc}"
+        else:
+            res = _solve(prod, w, exact=True, deadline=max(deadline, time.perf_counter() + 1.0))
+            if res is None:
+                _diagnose_group(mission, agents, tss, d_bars)
+            return _group_plan(agents, prod, res, "product", relaxed)
+    else:
+        why = (
+            f"; the group has {joint:,.0f} feasible joint regions, more than the "
+            f"{FALLBACK_MAX_JOINT:,} of the complete product search"
+        )
+    out_of_time = time.perf_counter() > deadline
+    stop = (
+        "within the time limit (planner.time_limit / --time-limit)"
+        if out_of_time
+        else f"after all {tried} rollouts it tries (anytime.MAX_ROLLOUTS = {at.MAX_ROLLOUTS})"
+    )
+    hint = (
+        "Raise the time limit, or loosen the must-stay links"
+        if out_of_time
+        else "More time does not help; loosen the must-stay links or split the group"
+    )
+    raise PlanningError(
+        f"no plan found for the group {', '.join(agents)} ({len(agents)} coupled agents) {stop}: "
+        f"the anytime search is incomplete; its tasks are satisfiable alone{why}. {hint}",
+        diagnosis={
+            "kind": "search-limit",
+            "agents": list(agents),
+            "rollouts": tried,
+            "out_of_time": out_of_time,
+        },
+    )
 
 
 def _pair_bound(

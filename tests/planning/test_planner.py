@@ -295,23 +295,56 @@ def test_team_task_unsatisfiable_and_conflict():
     assert exc.value.diagnosis["kind"] == "team-conflict"
 
 
+def _stutter_free(word):
+    return [x for k, x in enumerate(word) if k == 0 or x != word[k - 1]]
+
+
 def test_uncoupled_groups_are_aligned():
-    # r0 cycles a → b (2 rounds), r1 cycles a → b → c (3 rounds): suffix lcm = 6
+    # r0 cycles a → b (2 rounds), r1 cycles a → b → c (3 rounds). Stay cost 0 and stutter-
+    # invariant tasks: r0 idles one round, the team suffix has 3 rounds and costs what the
+    # groups cost (lcm = 6 rounds would repeat both cycles: 1177.359 against 488.680 in issue 16)
     m = _mission(["GF a & GF b & G !c", "GF a & GF b & GF c"])
     plan = plan_mission(m, d_bars={"r0": D, "r1": D})
-    lens = {len(p.suffix) for p in plan.agents.values()}
-    assert lens == {6}
+    assert {len(p.suffix) for p in plan.agents.values()} == {3}
     assert len({len(p.prefix) for p in plan.agents.values()}) == 1
     for a, p in plan.agents.items():
         assert p.prefix[-1] == p.suffix[-1]
         g = next(g for g in plan.groups if a in g.agents).plans[a]
-        # the same ω-word as the group's own plan
+        # the same ω-word as the group's own plan, up to stuttering
         word = lambda x, n: [*x.prefix, *(x.suffix * n)][:n]  # noqa: E731
-        assert word(p, 30) == word(g, 30)
+        assert _stutter_free(word(p, 60))[:20] == _stutter_free(word(g, 60))[:20]
     assert [len(g.plans[g.agents[0]].suffix) for g in plan.groups] == [2, 3]
-    rounds = plan.rounds()
-    assert len(rounds) == len(plan.agents["r0"].prefix) - 1 + 6
-    assert rounds[0]["r0"][0] == "a"
+    assert plan.cost.total == pytest.approx(sum(g.cost.total for g in plan.groups))
+    assert plan.optimality == "exact" and plan.gap == 0.0
+    assert plan.cost.total == pytest.approx(plan.lower_bound)
+
+
+def test_aligned_team_plan_labels_describe_the_printed_plan():
+    """With X (not stutter invariant) the cycles cannot be padded and are repeated to lcm = 2·3;
+    with a stay cost an idle round costs. Either way the team plan costs more than its groups,
+    so it must not say "exact": its gap is that of the printed cost, and its bound, the groups'
+    bounds summed, is below the brute-force optimum of the team (independent lassos over both
+    agents' joint regions, acceptance by Spot)."""
+    cases = [
+        (["GF a & GF b & G(b -> X a)", "GF a & GF b & GF c & G(b -> X c)"], 0.0),
+        (["GF a & GF b & G !c", "GF a & GF b & GF c"], 0.5),
+    ]
+    for tasks, stay in cases:
+        m = _mission(tasks, stay=stay)
+        plan = plan_mission(m, d_bars={"r0": D, "r1": D})
+        groups = sum(g.cost.total for g in plan.groups)
+        assert plan.cost.total > groups + 1e-6 and plan.alignment_cost > 0
+        assert plan.optimality == "bounded"
+        assert plan.gap == pytest.approx((plan.cost.total - plan.lower_bound) / plan.cost.total)
+        assert plan.to_dict()["optimality"] == "bounded"
+        f = " & ".join(f"({_ren(spot.formula(t), n)})" for t, n in zip(tasks, ("r0", "r1")))
+        _, best = _brute_force(f, ["r0", "r1"], ("a", "a"), 10.0, stay, lambda t: True, 1, 4)
+        assert plan.lower_bound <= best + 1e-6
+        for a in ("r0", "r1"):
+            aut = spot.translate(m.agent(a).task)
+            aps = [p.ap_name() for p in aut.ap()]
+            p = plan.agents[a]
+            assert _accepts(aut, aps, [a], [(r,) for r in p.prefix], [(r,) for r in p.suffix])
 
 
 def test_stay_forever_plan_format():
