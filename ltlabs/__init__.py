@@ -13,6 +13,10 @@ cheap)::
     plan = ltlabs.plan_mission(mission)    # ltlabs.planning
     trace = ltlabs.execute(mission, plan)  # ltlabs.sim
     summary = ltlabs.write_report(mission, plan, trace, "out/paper")   # ltlabs.report
+
+The product automata the planner searched, to inspect (``ltlabs product`` prints them)::
+
+    products = ltlabs.mission_products(mission)   # one per group; agent="a1" for T_i ⊗ B_i
 """
 
 from __future__ import annotations
@@ -36,6 +40,7 @@ _FACADE = {
     "check_assumptions": "ltlabs.abstraction.assumptions",
     "require_valid": "ltlabs.abstraction.assumptions",
     "plan_mission": "ltlabs.planning",
+    "mission_products": "ltlabs.planning",
     "execute": "ltlabs.sim.execute",
     "write_report": "ltlabs.report.writer",
 }

@@ -33,11 +33,11 @@ def products_of(mission, agent: str | None = None):
         _agent_named(mission, agent)
         task = mission.agent(agent).task or "true"
         return [product(tss[agent], translate(task, location=f"agents.{agent}.task"))]
-    from ltlabs.planning.planner import _joint_count
+    from ltlabs.planning.large import joint_count
 
     out = []
     for g in groups_of(mission):
-        n = _joint_count(mission, g, d_bars) if len(g) > 1 else len(mission.region_names)
+        n = joint_count(mission, g, d_bars) if len(g) > 1 else len(mission.region_names)
         if n > EXPORT_MAX_JOINT:
             raise LtlabsError(
                 f"the product of the group {', '.join(g)} has {n:,.0f} feasible joint regions, "

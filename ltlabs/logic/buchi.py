@@ -109,26 +109,73 @@ class Buchi:
                         out[s, li, e.dst] = True
         return out
 
-    def states_after(self, letters: Iterable[Iterable[str]]) -> npt.NDArray[np.bool_]:
+    def _letter_set(self, labels: Iterable[str], ignore_unknown: bool, where: str) -> set[str]:
+        """``labels`` as a set of propositions, checked: a string is refused (it would be read
+        character by character), and so is a proposition outside :attr:`aps` unless
+        ``ignore_unknown`` (a region label the formula does not mention)."""
+        if isinstance(labels, (str, bytes)) or not isinstance(labels, Iterable):
+            raise TypeError(
+                f"{where}: a letter is a set of propositions (e.g. {{'pi1'}}, or set() for none), "
+                f"got {labels!r}; a word is a sequence of such sets, one per region visited"
+            )
+        true = set(labels)
+        bad = [p for p in true if not isinstance(p, str)]
+        if bad:
+            raise TypeError(f"{where}: propositions are strings, got {bad[0]!r} in {labels!r}")
+        unknown = sorted(true - set(self.aps))
+        if unknown and not ignore_unknown:
+            raise ValueError(
+                f"{where}: proposition{'s' if len(unknown) > 1 else ''} "
+                f"{', '.join(map(repr, unknown))} not in the automaton's alphabet "
+                f"({', '.join(self.aps) or 'none'}) of {self.formula!r}; pass "
+                f"ignore_unknown=True to drop labels the formula does not mention"
+            )
+        return true
+
+    def _word(
+        self, word: Iterable[Iterable[str]], ignore_unknown: bool, where: str
+    ) -> list[set[str]]:
+        if isinstance(word, (str, bytes)) or not isinstance(word, Iterable):
+            raise TypeError(
+                f"{where}: a word is a sequence of letters (sets of propositions, e.g. "
+                f"[{{'pi1'}}, set()]), got {word!r}; for region names, map them to their labels "
+                f"first (mission.region(name).labels)"
+            )
+        return [self._letter_set(x, ignore_unknown, f"{where}[{n}]") for n, x in enumerate(word)]
+
+    def states_after(
+        self, letters: Iterable[Iterable[str]], *, ignore_unknown: bool = False
+    ) -> npt.NDArray[np.bool_]:
         """Bool mask over Q: the states reachable from q0 reading ``letters`` (label sets), in
         order. The first letter is the start region's label (B&K Def. 4.62, as in
-        :mod:`ltlabs.logic.product`); an all-false mask means no run survives the word.
+        :mod:`ltlabs.logic.product`); an all-false mask means no run survives the word. Letters
+        are checked as in :meth:`accepts`.
 
         >>> b = translate("a U b")
         >>> bool(b.states_after([{"a"}, {"a"}]).any()), bool(b.states_after([set()]).any())
         (True, False)
         """
+        word = self._word(letters, ignore_unknown, "states_after: letters")
         mask = np.zeros(self.num_states, dtype=bool)
         mask[self.init] = True
-        for letter in letters:
+        for letter in word:
             step = self.delta([frozenset(letter)])[:, 0, :]
             mask = np.asarray(step[mask].any(axis=0))
         return mask
 
-    def letter(self, labels: Iterable[str]) -> str:
+    def letter(self, labels: Iterable[str], *, ignore_unknown: bool = False) -> str:
         """The full valuation of :attr:`aps` in which exactly ``labels`` hold, as a Spot formula
-        string (``"1"`` without propositions)."""
-        true = set(labels)
+        string (``"1"`` without propositions).
+
+        >>> b = translate("GF pi1 & GF pi2")
+        >>> b.letter({"pi2"})
+        '!pi1 & pi2'
+        >>> b.letter("pi2")
+        Traceback (most recent call last):
+        ...
+        TypeError: letter: a letter is a set of propositions (e.g. {'pi1'}, ... got 'pi2'; ...
+        """
+        true = self._letter_set(labels, ignore_unknown, "letter")
         lits = [spot.formula.ap(p) for p in self.aps]
         f = spot.formula.And([a if a.ap_name() in true else spot.formula.Not(a) for a in lits])
         return str(f)
@@ -139,18 +186,28 @@ class Buchi:
         cycle: Sequence[Iterable[str]],
         *,
         start: int | None = None,
+        ignore_unknown: bool = False,
     ) -> bool:
         """Whether the ω-word prefix · cycle^ω (label sets) is accepted from state ``start``
         (default q0): Spot's ``parse_word(...).as_automaton()`` intersected with the automaton.
 
+        A word is a sequence of letters, each a set of propositions: a string (a region name, or
+        a plan's list of region names) is refused with a :class:`TypeError`, and a proposition
+        outside :attr:`aps` with a :class:`ValueError` unless ``ignore_unknown`` (then dropped,
+        as labels the formula does not mention are).
+
         >>> b = translate("GF a & GF b")
         >>> b.accepts([{"a"}], [{"b"}, {"a"}]), b.accepts([{"a"}], [{"a"}])
         (True, False)
+        >>> b.accepts([{"a", "dock"}], [{"b"}, {"a"}], ignore_unknown=True)
+        True
         """
-        if not cycle:
+        pre_w = self._word(prefix, ignore_unknown, "accepts: prefix")
+        cyc_w = self._word(cycle, ignore_unknown, "accepts: cycle")
+        if not cyc_w:
             raise ValueError("an ω-word needs a non-empty cycle")
-        pre = "; ".join(self.letter(x) for x in prefix)
-        cyc = "cycle{" + "; ".join(self.letter(x) for x in cycle) + "}"
+        pre = "; ".join(self.letter(x, ignore_unknown=True) for x in pre_w)
+        cyc = "cycle{" + "; ".join(self.letter(x, ignore_unknown=True) for x in cyc_w) + "}"
         word = spot.parse_word(f"{pre}; {cyc}" if pre else cyc, self.aut.get_dict())
         aut = self.aut
         if start is not None and start != self.init:

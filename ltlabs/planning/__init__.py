@@ -13,6 +13,7 @@ from ltlabs.planning.planner import (
     d_bars_of,
     group_product,
     groups_of,
+    mission_products,
     plan_cost,
     plan_mission,
 )
@@ -25,6 +26,7 @@ __all__ = [
     "d_bars_of",
     "group_product",
     "groups_of",
+    "mission_products",
     "plan_cost",
     "plan_mission",
 ]

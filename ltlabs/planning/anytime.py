@@ -121,7 +121,7 @@ class JointLasso:
     n_prefix: int
 
 
-class _Tree:
+class MustStayTree:
     """The must-stay graph of a group as a spanning forest plus the pairs off the forest."""
 
     def __init__(
@@ -168,7 +168,9 @@ class _Tree:
         return self.joint is None or bool(self.joint(np.asarray(ks)[None, :])[0])
 
 
-def _min_sum(tree: _Tree, U: np.ndarray, root: int) -> tuple[np.ndarray, _Solver, list[_Forest]]:
+def _min_sum(
+    tree: MustStayTree, U: np.ndarray, root: int
+) -> tuple[np.ndarray, _Solver, list[_Forest]]:
     """Exact min-sum over the spanning forest of Σ_i U[i, k_i] subject to the forest pairs.
 
     Returns (root_values (K,), solve(k_root) -> (m,) regions or None): root_values[k] is the
@@ -205,7 +207,7 @@ def _min_sum(tree: _Tree, U: np.ndarray, root: int) -> tuple[np.ndarray, _Solver
 MAX_CUT_ASSIGNMENTS = 4096
 
 
-def _min_sum_all(tree: _Tree, U: np.ndarray, root: int) -> tuple[np.ndarray, _Solver]:
+def _min_sum_all(tree: MustStayTree, U: np.ndarray, root: int) -> tuple[np.ndarray, _Solver]:
     """Exact min-sum subject to *every* must-stay pair, also when the must-stay graph has cycles:
     one endpoint of each pair off the spanning forest is cut, and for every assignment of the cut
     agents (at most :data:`MAX_CUT_ASSIGNMENTS`) the off-forest pairs become unary restrictions
@@ -250,7 +252,7 @@ def _min_sum_all(tree: _Tree, U: np.ndarray, root: int) -> tuple[np.ndarray, _So
 def rollout(
     models: Sequence[AgentModel],
     C: np.ndarray,
-    tree: _Tree,
+    tree: MustStayTree,
     order: Sequence[int],
     *,
     follower_weight: float = 1.0,
@@ -336,7 +338,7 @@ def best_response(
     i: int,
     lasso: JointLasso,
     C: np.ndarray,
-    tree: _Tree,
+    tree: MustStayTree,
     w: float,
 ) -> tuple[np.ndarray, np.ndarray, float] | None:
     """Agent i's cheapest rounds with everyone else's fixed (module docstring): (regions (T,),
@@ -445,7 +447,7 @@ def improve(
     models: Sequence[AgentModel],
     lasso: JointLasso,
     C: np.ndarray,
-    tree: _Tree,
+    tree: MustStayTree,
     w: float,
     deadline: float,
 ) -> JointLasso:

@@ -11,7 +11,7 @@ from ltlabs.abstraction.transition_system import transition_system
 from ltlabs.commands.plan import format_plan
 from ltlabs.errors import InfeasibleError, UnsatisfiableError
 from ltlabs.planning import group_product, plan_mission
-from ltlabs.planning.planner import _solve
+from ltlabs.planning.solve import solve as _solve
 from ltlabs.spec.model import AgentSpec, Mission, PlannerOptions, Region, RobotSpec, Workspace
 
 D = 1.0
@@ -337,7 +337,9 @@ def test_aligned_team_plan_labels_describe_the_printed_plan():
         assert plan.optimality == "bounded"
         assert plan.gap == pytest.approx((plan.cost.total - plan.lower_bound) / plan.cost.total)
         assert plan.to_dict()["optimality"] == "bounded"
-        f = " & ".join(f"({_ren(spot.formula(t), n)})" for t, n in zip(tasks, ("r0", "r1")))
+        f = " & ".join(
+            f"({_ren(spot.formula(t), n)})" for t, n in zip(tasks, ("r0", "r1"), strict=True)
+        )
         _, best = _brute_force(f, ["r0", "r1"], ("a", "a"), 10.0, stay, lambda t: True, 1, 4)
         assert plan.lower_bound <= best + 1e-6
         for a in ("r0", "r1"):

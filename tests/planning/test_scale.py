@@ -146,7 +146,7 @@ def test_forest_matching_against_all_matchings():
     import itertools
     import random
 
-    from ltlabs.planning.planner import _forest_matching
+    from ltlabs.planning.bounds import forest_matching as _forest_matching
 
     rng = random.Random(3)
     for _ in range(40):
@@ -174,7 +174,7 @@ def test_pruned_single_agent_product_keeps_the_optimum():
     import numpy as np
 
     from ltlabs.abstraction import transition_system
-    from ltlabs.planning.planner import _solve
+    from ltlabs.planning.solve import solve as _solve
     from ltlabs.spec.model import AgentSpec, Mission, Region, RobotSpec, Workspace
 
     rng = random.Random(5)

@@ -1,0 +1,224 @@
+"""Admissible lower bounds of a large coupled group's cost (docs/planning.md, "Optimality, lower
+bound and gap"): dilated bounds along the must-stay graph and a matching of must-stay pairs
+planned alone."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+import spot
+
+from ltlabs.abstraction.feasibility import feasibility_matrix
+from ltlabs.abstraction.transition_system import (
+    TransitionSystem,
+    must_stay_neighbours,
+)
+from ltlabs.errors import (
+    LtlabsError,
+)
+from ltlabs.logic.buchi import parse_formula, translate
+from ltlabs.logic.groups import group_product, must_stay_pairs
+from ltlabs.logic.product import Product, product
+from ltlabs.planning.replan import History, sub_history
+from ltlabs.planning.solve import Solved, solve
+from ltlabs.spec.model import Mission
+
+
+def pair_bound(
+    mission: Mission,
+    agents: tuple[str, ...],
+    tss: Mapping[str, TransitionSystem],
+    d_bars: Mapping[str, float],
+    hist: History | None,
+    alone: Mapping[str, tuple[Solved, Product]],
+    w: float,
+    deadline: float,
+) -> float:
+    """A lower bound at least the relaxed one: for a matching M of must-stay pairs,
+    Σ_{(i,j) ∈ M} opt_ij + Σ_{i unmatched} opt_i, opt_ij the optimum of the pair alone (its two
+    tasks, connectivity between the two only; a lower bound of it when its exact search stops
+    early). The group's plan restricted to a pair is a plan of the pair, so this is admissible;
+    the matching of most gain (opt_ij − opt_i − opt_j) among the pairs of a spanning forest of
+    the must-stay graph is taken (exact tree DP; on a chain, all pairs)."""
+    single = {a: (alone[a][0].lower_bound if a in alone else 0.0) for a in agents}
+    dil = dilated_bounds(mission, agents, tss, d_bars, hist, w, deadline)
+    single = {a: max(single[a], dil.get(a, 0.0)) for a in agents}
+    gains: dict[tuple[str, str], float] = {}
+    pairs = [p for p in must_stay_pairs(mission) if p[0] in agents and p[1] in agents]
+    for i, j in pairs:
+        if time.perf_counter() > deadline:
+            break
+        left = max(0.5, deadline - time.perf_counter())
+        try:
+            prod = group_product(
+                mission,
+                (i, j),
+                tss,
+                d_bars,
+                pairs=[(i, j)],
+                team=False,
+                history=sub_history(hist, (i, j)),
+                time_limit=left,
+            )
+        except LtlabsError:
+            continue
+        res = solve(prod, w, exact=True, deadline=deadline)
+        if res is None:
+            continue
+        gain = res.lower_bound - single[i] - single[j]
+        if gain > 1e-9:
+            gains[(i, j)] = gains[(j, i)] = gain
+    return float(sum(single.values()) + forest_matching(agents, gains))
+
+
+def is_positive(f: spot.formula) -> bool:
+    """Whether no proposition occurs negated in the negative normal form of f (f is then
+    monotone: making more propositions true keeps a word accepted)."""
+    nnf = spot.negative_normal_form(f)
+    found: list[spot.formula] = []
+
+    def walk(g: spot.formula) -> None:
+        if g.kind() == spot.op_Not:
+            found.append(g)
+        for c in g:
+            walk(c)
+
+    walk(nnf)
+    return not found
+
+
+def dilated_bounds(
+    mission: Mission,
+    agents: Sequence[str],
+    tss: Mapping[str, TransitionSystem],
+    d_bars: Mapping[str, float],
+    hist: History | None,
+    w: float,
+    deadline: float,
+) -> dict[str, float]:
+    """Per agent j, a lower bound on its own cost in any plan of the group: the largest over
+    witnesses i (agents with a task φ_i in which no proposition is negated) of j's optimum for
+    φ_j ∧ φ_i dilated along the must-stay path i → j.
+
+    Every round ends feasible for each pair of the path, so when i is in region k', j is in a
+    region k with R[k', k], R the composition of the pairs' feasibility matrices along the path.
+    Renaming each proposition p of φ_i to one that holds where some p-region relates by R gives
+    a formula j's word satisfies whenever i's satisfies φ_i, since φ_i is monotone (the start
+    letter, not constrained by feasibility, gets every renamed proposition, which monotonicity
+    allows). So j's optimum for the conjunction bounds j's cost: the chain's tip patrolling both
+    ends forces the agents behind it to sweep too, which the relaxed bound does not see."""
+    mode = mission.planner.connectivity
+    nb = {a: [b for b in must_stay_neighbours(mission)[a] if b in agents] for a in agents}
+    names = mission.region_names
+    k_n = len(names)
+    feas: dict[tuple[str, str], np.ndarray] = {}
+
+    def mask(a: str, b: str) -> np.ndarray:
+        if (a, b) not in feas:
+            feas[(a, b)] = feasibility_matrix(mission, d_bars, a, b, mode)
+        return feas[(a, b)]
+
+    out: dict[str, float] = {}
+    witnesses: list[tuple[str, spot.formula]] = []
+    for i in agents:
+        task = mission.agent(i).task
+        if task:
+            f = parse_formula(task, location=f"agents.{i}.task", source=mission.source)
+            if is_positive(f):
+                witnesses.append((i, f))
+    for i, f_i in witnesses:
+        parent: dict[str, str | None] = {i: None}  # BFS tree of the must-stay graph from i
+        queue = [i]
+        for u in queue:
+            for v in nb[u]:
+                if v not in parent:
+                    parent[v] = u
+                    queue.append(v)
+        rel = {i: np.eye(k_n, dtype=bool)}
+        for v in queue[1:]:
+            pv = parent[v]
+            assert pv is not None  # only i has no parent
+            rel[v] = (rel[pv].astype(np.uint8) @ mask(pv, v).astype(np.uint8)) > 0
+        labels_i = [r.labels for r in mission.regions]
+        aps = sorted(p.ap_name() for p in spot.atomic_prop_collect(f_i))
+        for j in queue[1:]:
+            if time.perf_counter() > deadline:
+                return out
+            # where the renamed proposition "@p" holds for j: regions related to a p-region
+            holds = {
+                p: np.asarray(rel[j][[k for k in range(k_n) if p in labels_i[k]]].any(axis=0))
+                for p in aps
+            }
+            if all(h.all() for h in holds.values()):
+                continue  # dilated to "everywhere": nothing to learn
+            ren = {p: f"@{i}.{p}" for p in aps}
+
+            def sub(g: spot.formula, ren: dict[str, str] = ren) -> spot.formula:
+                if g.kind() == spot.op_ap:
+                    return spot.formula.ap(ren[g.ap_name()])
+                return g.map(sub)
+
+            parts = [sub(f_i)]
+            task_j = mission.agent(j).task
+            if task_j:
+                parts.append(parse_formula(task_j, location=f"agents.{j}.task"))
+            ts = tss[j]
+            new_labels = tuple(
+                frozenset(ts.labels[k] | {ren[p] for p in aps if holds[p][k]}) for k in range(k_n)
+            )
+            ts2 = dataclasses.replace(ts, labels=new_labels)
+            left = max(0.5, deadline - time.perf_counter())
+            try:
+                buchi = translate(spot.formula.And(parts), location=f"agents.{j}", time_limit=left)
+            except LtlabsError:
+                continue
+            # the start letter (and any executed round) gets every renamed proposition
+            past = [hist[j][t] for t in range(len(hist[j]))] if hist else [sorted(ts.initial)[0]]
+            letters = [set(mission.region(r).labels) | set(ren.values()) for r in past]
+            start = buchi.states_after(letters, ignore_unknown=True)
+            res = solve(product(ts2, buchi, start, prune=True), w, exact=True, deadline=deadline)
+            if res is None:  # cannot happen when the group has a plan; no bound from it
+                continue
+            out[j] = max(out.get(j, 0.0), res.lower_bound)
+    return out
+
+
+def forest_matching(agents: Sequence[str], gains: Mapping[tuple[str, str], float]) -> float:
+    """Largest total gain of a matching among the edges of a BFS spanning forest of the graph
+    ``gains`` (both directions listed): the tree DP "v matched to a child or not"."""
+    adj: dict[str, list[str]] = {a: [] for a in agents}
+    for i, j in gains:
+        adj[i].append(j)
+    seen: set[str] = set()
+    total = 0.0
+    for r in agents:
+        if r in seen:
+            continue
+        order = [r]
+        parent: dict[str, str | None] = {r: None}
+        seen.add(r)
+        for u in order:  # BFS (the list grows while read)
+            for v in adj[u]:
+                if v not in seen:
+                    seen.add(v)
+                    parent[v] = u
+                    order.append(v)
+        free = dict.fromkeys(order, 0.0)  # best of the subtree with v unmatched
+        best = dict.fromkeys(order, 0.0)  # best of the subtree
+        for v in reversed(order):
+            kids = [c for c in adj[v] if parent.get(c) == v]
+            free[v] = sum(best[c] for c in kids)
+            best[v] = max([free[v]] + [free[v] - best[c] + free[c] + gains[(v, c)] for c in kids])
+        total += best[r]
+    return total
+
+
+__all__ = [
+    "dilated_bounds",
+    "forest_matching",
+    "is_positive",
+    "pair_bound",
+]

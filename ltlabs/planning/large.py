@@ -1,0 +1,258 @@
+"""Large coupled groups: the anytime search of :mod:`ltlabs.planning.anytime` wrapped into a
+group plan (checked by Spot and the feasibility test), with the product search as its fallback
+when the rollouts find nothing and the group fits."""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+import time
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+import spot
+
+from ltlabs.abstraction.feasibility import feasibility_matrix
+from ltlabs.abstraction.transition_system import (
+    TransitionSystem,
+)
+from ltlabs.errors import (
+    LtlabsError,
+    PlanningError,
+)
+from ltlabs.logic.buchi import parse_formula
+from ltlabs.logic.groups import group_product, must_stay_pairs, placeable_rows
+from ltlabs.logic.product import Product
+from ltlabs.planning import anytime as at
+from ltlabs.planning.anytime import AgentModel, MustStayTree, masks_of
+from ltlabs.planning.bounds import pair_bound
+from ltlabs.planning.diagnosis import diagnose_group
+from ltlabs.planning.replan import History, sub_history
+from ltlabs.planning.results import AgentPlan, GroupPlan, Joint, PlanCost
+from ltlabs.planning.solve import Solved, drop_idle_rounds, group_plan, shorten, solve
+from ltlabs.spec.model import Mission
+
+
+def joint_count(mission: Mission, agents: Sequence[str], d_bars: Mapping[str, float]) -> float:
+    """Number of joint regions feasible for the group's must-stay pairs along a spanning forest
+    (exact for a tree, an upper bound otherwise), counted without enumerating them."""
+
+    pairs = [p for p in must_stay_pairs(mission) if p[0] in agents and p[1] in agents]
+    mode = mission.planner.connectivity
+    masks = masks_of(agents, {p: feasibility_matrix(mission, d_bars, *p, mode) for p in pairs})
+    tree = MustStayTree(len(agents), masks)
+    k = len(mission.region_names)
+    total = 1.0
+    for order, parent in tree.orders(0):
+        cnt = {v: np.ones(k) for v in order}
+        for v in reversed(order[1:]):
+            u = parent[v]
+            cnt[u] = cnt[u] * (tree.adj[u][v].astype(float) @ cnt[v])
+        total *= float(cnt[order[0]].sum())
+    return total
+
+
+def anytime_group(
+    mission: Mission,
+    agents: tuple[str, ...],
+    tss: Mapping[str, TransitionSystem],
+    d_bars: Mapping[str, float],
+    hist: History | None,
+    alone: Mapping[str, tuple[Solved, Product]],
+    relaxed: float,
+    w: float,
+    deadline: float,
+    joint: float = math.inf,
+) -> GroupPlan:
+
+    models = []
+    for a in agents:
+        if a in alone:
+            prod = alone[a][1]
+        else:
+            prod = group_product(
+                mission, (a,), tss, d_bars, tasks=False, team=False, history=sub_history(hist, (a,))
+            )
+        models.append(at.agent_model(prod))
+    pairs = [p for p in must_stay_pairs(mission) if p[0] in agents and p[1] in agents]
+    mode = mission.planner.connectivity
+    masks = at.masks_of(agents, {p: feasibility_matrix(mission, d_bars, *p, mode) for p in pairs})
+    tree = at.MustStayTree(len(agents), masks, placeable_rows(mission, agents, d_bars))
+    C = tss[agents[0]].cost_matrix()
+    best = None
+    tried = 0
+    # first plan: the first rollout that succeeds, improved by best responses
+    for order, lam in zip(at.orders_to_try(models), itertools.cycle((1.0, 0.5, 0.0))):
+        if time.perf_counter() > deadline or tried >= at.MAX_ROLLOUTS:
+            break
+        tried += 1
+        lasso = at.rollout(models, C, tree, order, follower_weight=lam, deadline=deadline)
+        if lasso is not None:
+            best = at.improve(models, lasso, C, tree, w, deadline)
+            break
+    if best is not None:
+        relaxed = max(relaxed, pair_bound(mission, agents, tss, d_bars, hist, alone, w, deadline))
+        for order, lam in zip(at.orders_to_try(models, seed=1), itertools.cycle((1.0, 0.5, 0.0))):
+            if time.perf_counter() > deadline or tried >= at.MAX_ROLLOUTS:
+                break
+            if at.lasso_cost(C, best.regions, best.n_prefix, w) <= relaxed + 1e-9:
+                break
+            tried += 1
+            lasso = at.rollout(models, C, tree, order, follower_weight=lam, deadline=deadline)
+            if lasso is None:
+                continue
+            lasso = at.improve(models, lasso, C, tree, w, deadline)
+            if at.lasso_cost(C, lasso.regions, lasso.n_prefix, w) < at.lasso_cost(
+                C, best.regions, best.n_prefix, w
+            ):
+                best = lasso
+    if best is None:
+        return after_failed_rollouts(
+            mission, agents, tss, d_bars, hist, relaxed, w, deadline, joint, tried
+        )
+    names = tss[agents[0]].states
+    rows = [tuple(names[k] for k in r) for r in best.regions]
+    pre, cyc = shorten(rows[: best.n_prefix], rows[best.n_prefix :])
+    tasks = [mission.agent(a).task for a in agents]
+    if all(spot.is_stutter_invariant(parse_formula(t)) for t in tasks if t):
+        pre, cyc = drop_idle_rounds(pre, cyc)
+    check_plan(mission, agents, models, alone, tss, d_bars, pre, cyc, hist)
+    fake = JointCost(tss[agents[0]])
+    cost = fake.cost(pre, cyc, w)
+    plans = {
+        a: AgentPlan(tuple(r[i] for r in pre), tuple(r[i] for r in cyc))
+        for i, a in enumerate(agents)
+    }
+    res = Solved(plans, cost, cost.total, "bounded", 0.0)
+    g = group_plan(agents, None, res, "anytime", relaxed)
+    n_states = sum(
+        int(np.isfinite(md.H).sum()) for md in models
+    )  # the agents' own products, all that was searched
+    return dataclasses.replace(g, formula=formula_text(mission, agents), product_states=n_states)
+
+
+#: When every rollout of the anytime search fails, a group with at most this many feasible joint
+#: regions is planned on its product instead (complete: it finds a plan whenever one exists).
+FALLBACK_MAX_JOINT = 20_000
+
+
+def after_failed_rollouts(
+    mission: Mission,
+    agents: tuple[str, ...],
+    tss: Mapping[str, TransitionSystem],
+    d_bars: Mapping[str, float],
+    hist: History | None,
+    relaxed: float,
+    w: float,
+    deadline: float,
+    joint: float,
+    tried: int,
+) -> GroupPlan:
+    """The rollouts are incomplete (a greedy round choice can lead where no lap closes): fall
+    back to the complete product search when the group fits it, else say what stopped."""
+
+    why = ""
+    if joint <= FALLBACK_MAX_JOINT:
+        left = max(1.0, deadline - time.perf_counter())
+        try:
+            prod = group_product(
+                mission, agents, tss, d_bars, history=sub_history(hist, agents), time_limit=left
+            )
+        except LtlabsError as exc:
+            why = f"; the product search it falls back to could not run: {exc}"
+        else:
+            res = solve(prod, w, exact=True, deadline=max(deadline, time.perf_counter() + 1.0))
+            if res is None:
+                diagnose_group(mission, agents, tss, d_bars)
+            return group_plan(agents, prod, res, "product", relaxed)
+    else:
+        why = (
+            f"; the group has {joint:,.0f} feasible joint regions, more than the "
+            f"{FALLBACK_MAX_JOINT:,} of the complete product search"
+        )
+    out_of_time = time.perf_counter() > deadline
+    stop = (
+        "within the time limit (planner.time_limit / --time-limit)"
+        if out_of_time
+        else f"after all {tried} rollouts it tries (anytime.MAX_ROLLOUTS = {at.MAX_ROLLOUTS})"
+    )
+    hint = (
+        "Raise the time limit, or loosen the must-stay links"
+        if out_of_time
+        else "More time does not help; loosen the must-stay links or split the group"
+    )
+    raise PlanningError(
+        f"no plan found for the group {', '.join(agents)} ({len(agents)} coupled agents) {stop}: "
+        f"the anytime search is incomplete; its tasks are satisfiable alone{why}. {hint}",
+        diagnosis={
+            "kind": "search-limit",
+            "agents": list(agents),
+            "rollouts": tried,
+            "out_of_time": out_of_time,
+        },
+    )
+
+
+def formula_text(mission: Mission, agents: Sequence[str]) -> str:
+    return " & ".join(f"({mission.agent(a).task}) for {a}" for a in agents if mission.agent(a).task)
+
+
+class JointCost:
+    def __init__(self, ts: TransitionSystem) -> None:
+        self.names = {r: k for k, r in enumerate(ts.states)}
+        self.C = ts.cost_matrix()
+
+    def cost(self, pre: Sequence[Joint], cyc: Sequence[Joint], w: float) -> PlanCost:
+        def step(x: Joint, y: Joint) -> float:
+            return float(
+                sum(self.C[self.names[u], self.names[v]] for u, v in zip(x, y, strict=True))
+            )
+
+        p = sum(step(x, y) for x, y in itertools.pairwise(pre))
+        q = sum(step(x, y) for x, y in itertools.pairwise([pre[-1], *cyc]))
+        return PlanCost(p, q, p + w * q, w)
+
+
+def check_plan(
+    mission: Mission,
+    agents: tuple[str, ...],
+    models: Sequence[AgentModel],
+    alone: Mapping[str, tuple[Solved, Product]],
+    tss: Mapping[str, TransitionSystem],
+    d_bars: Mapping[str, float],
+    pre: Sequence[Joint],
+    cyc: Sequence[Joint],
+    hist: History | None,
+) -> None:
+    """The anytime plan is valid: every agent's ω-word accepted by its automaton (Spot), every
+    round feasible for every must-stay pair. A failure is a bug, not bad input."""
+    mode = mission.planner.connectivity
+    names = tss[agents[0]].states
+    idx = {r: k for k, r in enumerate(names)}
+    for i, j in [p for p in must_stay_pairs(mission) if p[0] in agents and p[1] in agents]:
+        mk = feasibility_matrix(mission, d_bars, i, j, mode)
+        ia, ib = agents.index(i), agents.index(j)
+        for row in [*pre[1:], *cyc]:
+            if not mk[idx[row[ia]], idx[row[ib]]]:
+                raise AssertionError(f"anytime plan: round ending in {row} infeasible for {i}–{j}")
+    for n, a in enumerate(agents):
+        if a not in alone:
+            continue
+        buchi = alone[a][1].buchi
+        past = list(hist[a][:-1]) if hist else []
+        word_pre = [mission.region(r).labels for r in [*past, *(row[n] for row in pre)]]
+        word_cyc = [mission.region(row[n]).labels for row in cyc]
+        if not buchi.accepts(word_pre, word_cyc, ignore_unknown=True):
+            raise AssertionError(f"anytime plan: agent {a}'s word is not accepted by its task")
+
+
+__all__ = [
+    "FALLBACK_MAX_JOINT",
+    "JointCost",
+    "after_failed_rollouts",
+    "anytime_group",
+    "check_plan",
+    "formula_text",
+    "joint_count",
+]
