@@ -76,9 +76,11 @@ def align(
             cand: dict[str, AgentPlan] = {}
             for a in p:
                 c = cyc[a]
-                hold = c[j - 1] if j > 0 else pre[a][-1]
-                new_pre = pre[a] + c[:j] + [hold] * (extra - j)
-                cand[a] = AgentPlan(tuple(new_pre), tuple(c[j:] + c[:j]))
+                along = [c[k % len(c)] for k in range(j)]  # around the cycle, laps if need be
+                hold = along[-1] if j > 0 else pre[a][-1]
+                r = j % len(c)
+                new_pre = pre[a] + along + [hold] * (extra - j)
+                cand[a] = AgentPlan(tuple(new_pre), tuple(c[r:] + c[:r]))
             cost = cost_of(cand) if cost_of is not None and len(choices) > 1 else 0.0
             if best is None or cost < best[0] - 1e-12:
                 best = (cost, cand)
