@@ -235,7 +235,9 @@ class _Oracle:
                 continue
             dist[(t, qs)] = d
             for u in joint:
-                nq = tuple(a.step(q, self.letter(c, u)) for (c, a), q in zip(self.auts, qs))
+                nq = tuple(
+                    a.step(q, self.letter(c, u)) for (c, a), q in zip(self.auts, qs, strict=True)
+                )
                 if any(not q for q in nq) or (u, nq) in dist:
                     continue
                 heapq.heappush(heap, (d + self.step_cost(t, u), u, nq))
