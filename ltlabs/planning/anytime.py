@@ -249,6 +249,46 @@ def _min_sum_all(tree: MustStayTree, U: np.ndarray, root: int) -> tuple[np.ndarr
     return best, solve_all
 
 
+#: Root regions per round whose arrangement :func:`_repair` tries to mend when it fails the
+#: whole-round test.
+REPAIR_ROOTS = 3
+
+
+def _repair(
+    tree: MustStayTree, U: np.ndarray, root: int, k_root: int, cand: np.ndarray
+) -> np.ndarray | None:
+    """An arrangement with the root in ``k_root`` that passes the whole-round test, from one that
+    fails it: the min-sum DP knows the pairs but not how many agents a region holds, so it sends
+    followers together into the cheapest region (seven agents starting in one region all stay).
+    Repeatedly forbid the most crowded region to the agent (not the root) whose cost rises least
+    by leaving it, and solve again; None when that leaves no arrangement."""
+    Ur = U.copy()
+    for _ in range(2 * tree.m):
+        counts = np.bincount(cand, minlength=U.shape[1])
+        crowded = int(np.argmax(counts))
+        if counts[crowded] <= 1:
+            return None  # not a crowding problem
+        movers = [i for i in range(tree.m) if cand[i] == crowded and i != root]
+        if not movers:
+            return None
+        rise = []
+        for i in movers:
+            others = np.delete(Ur[i], crowded)
+            rise.append(float(np.min(others)) - float(Ur[i, crowded]) if others.size else np.inf)
+        i = movers[int(np.argmin(rise))]
+        Ur[i, crowded] = np.inf
+        val, solve = _min_sum_all(tree, Ur, root)
+        if not np.isfinite(val[k_root]):
+            return None
+        nxt = solve(k_root)
+        if nxt is None:
+            return None
+        cand = nxt
+        if tree.feasible(cand):
+            return cand
+    return None
+
+
 def rollout(
     models: Sequence[AgentModel],
     C: np.ndarray,
@@ -301,10 +341,12 @@ def rollout(
             Up[p] = C[ks[p]] + H2[p]
             Up[p][~(H2[p] < h_now - 1e-12)] = np.inf  # p must make progress
             root_val, solve = _min_sum_all(tree, Up, p)
-            for kp in np.argsort(root_val, kind="stable").tolist():
+            for n_kp, kp in enumerate(np.argsort(root_val, kind="stable").tolist()):
                 if not np.isfinite(root_val[kp]):
                     break
                 cand = solve(kp)
+                if cand is not None and not tree.feasible(cand) and n_kp < REPAIR_ROOTS:
+                    cand = _repair(tree, Up, p, kp, cand)
                 if cand is not None and tree.feasible(cand):
                     chosen = cand
                     break
