@@ -297,9 +297,11 @@ def rollout(
     *,
     follower_weight: float = 1.0,
     deadline: float = np.inf,
+    repair: bool = False,
 ) -> JointLasso | None:
     """A first plan by the prioritised rollout (module docstring), or None (no progress, or no
-    repeated lap within the round limit)."""
+    repeated lap within the round limit). ``repair``: mend arrangements that fail the
+    whole-round test (:func:`_repair`; slower, tried when plain rollouts find nothing)."""
     m = len(models)
     k_n = C.shape[0]
     ks = np.array([md.start_region for md in models], dtype=np.int64)
@@ -345,7 +347,7 @@ def rollout(
                 if not np.isfinite(root_val[kp]):
                     break
                 cand = solve(kp)
-                if cand is not None and not tree.feasible(cand) and n_kp < REPAIR_ROOTS:
+                if repair and n_kp < REPAIR_ROOTS and cand is not None and not tree.feasible(cand):
                     cand = _repair(tree, Up, p, kp, cand)
                 if cand is not None and tree.feasible(cand):
                     chosen = cand

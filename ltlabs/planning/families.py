@@ -44,7 +44,11 @@ def _starts(n: int, k: int) -> list[int]:
     return out
 
 
-def _agents(n: int, k: int, tasks: list[str | None]) -> dict[str, dict[str, Any]]:
+def _agents(
+    n: int, k: int, tasks: list[str | None], links: dict[int, int] | None = None
+) -> dict[str, dict[str, Any]]:
+    """The agents; agent i must stay connected to agent ``links[i]`` (default: the chain
+    i → i + 1)."""
     regions = _line(k)
     names = list(regions)
     starts = _starts(n, k)
@@ -60,8 +64,10 @@ def _agents(n: int, k: int, tasks: list[str | None]) -> dict[str, dict[str, Any]
             "start": {"base": [cx, dy], "joints": [math.copysign(math.pi / 2, dy) if dy else 0.0]},
             "sensing_radius": SENSING,
         }
-        if i + 1 < n:
+        if links is None and i + 1 < n:
             a["connected_to"] = [f"a{i + 2}"]
+        elif links is not None and i in links:
+            a["connected_to"] = [f"a{links[i] + 1}"]
         if task:
             a["task"] = task
         agents[f"a{i + 1}"] = a
@@ -69,14 +75,19 @@ def _agents(n: int, k: int, tasks: list[str | None]) -> dict[str, dict[str, Any]
 
 
 def _spec(
-    name: str, n: int, k: int, tasks: list[str | None], time_limit: float | None
+    name: str,
+    n: int,
+    k: int,
+    tasks: list[str | None],
+    time_limit: float | None,
+    links: dict[int, int] | None = None,
 ) -> dict[str, Any]:
     """The spec dict shared by both families: K regions on a line, N agents in a chain."""
     spec: dict[str, Any] = {
         "name": name,
         "workspace": {"radius": SPACING * (k - 1) / 2 + 2 * RADIUS + 2, "dim": 2},
         "regions": _line(k),
-        "agents": _agents(n, k, tasks),
+        "agents": _agents(n, k, tasks, links),
     }
     if time_limit is not None:
         spec["planner"] = {"time_limit": time_limit}
@@ -104,4 +115,45 @@ def team_spec(n: int, k: int, *, time_limit: float | None = None) -> dict[str, A
     return _spec(f"team-{n}x{k}", n, k, tasks, time_limit)
 
 
-__all__ = ["chain_spec", "team_spec"]
+def multipatrol_spec(n: int, k: int, *, time_limit: float | None = None) -> dict[str, Any]:
+    """The multi-patrol chain N × K: the chain of the other families, every third agent patrols
+    its start region and its mirror image (``GF r_s & GF r_(K+1−s)``; the next region when the
+    mirror is its own), the others have no task. Patrols across the line pull the whole chain
+    along with them, several at once (issue 16's 24 × 10: gap 64 % at 15 s)."""
+    starts = _starts(n, k)
+    tasks: list[str | None] = []
+    for i, s in enumerate(starts):
+        if i % 3 == 0:
+            far = k - 1 - s if k - 1 - s != s else (s + 1) % k
+            tasks.append(f"GF r{s + 1} & GF r{far + 1}")
+        else:
+            tasks.append(None)
+    return _spec(f"multipatrol-{n}x{k}", n, k, tasks, time_limit)
+
+
+def tree_spec(n: int, k: int, *, time_limit: float | None = None) -> dict[str, Any]:
+    """The must-stay tree N × K: the line of the other families, agent i > 1 must stay connected
+    to agent ⌊i / 2⌋ (a binary tree rooted at a1, whose subtrees start spread along the line);
+    every third agent patrols its start region and the region two further along, as in the
+    team family, and the others visit the mirror image of their start region once."""
+    starts = _starts(n, k)
+    tasks: list[str | None] = []
+    for i, s in enumerate(starts):
+        if i % 3 == 0:
+            far = s + 2 if s + 2 < k else s - 2
+            tasks.append(f"GF r{s + 1} & GF r{far + 1}")
+        else:
+            tasks.append(f"F r{k - s}")
+    links = {i: (i - 1) // 2 for i in range(1, n)}
+    return _spec(f"tree-{n}x{k}", n, k, tasks, time_limit, links)
+
+
+#: The families by name.
+FAMILIES = {
+    "chain": chain_spec,
+    "team": team_spec,
+    "multipatrol": multipatrol_spec,
+    "tree": tree_spec,
+}
+
+__all__ = ["FAMILIES", "chain_spec", "multipatrol_spec", "team_spec", "tree_spec"]

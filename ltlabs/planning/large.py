@@ -82,19 +82,26 @@ def anytime_group(
     C = tss[agents[0]].cost_matrix()
     best = None
     tried = 0
-    # first plan: the first rollout that succeeds, improved by best responses
-    for order, lam in zip(at.orders_to_try(models), itertools.cycle((1.0, 0.5, 0.0))):
-        if time.perf_counter() > deadline or tried >= at.MAX_ROLLOUTS:
-            break
-        tried += 1
-        lasso = at.rollout(models, C, tree, order, follower_weight=lam, deadline=deadline)
-        if lasso is not None:
-            best = at.improve(models, lasso, C, tree, w, deadline)
+    # first plan: the first rollout that succeeds, improved by best responses; when plain
+    # rollouts find none, rollouts that repair crowded arrangements (slower) get as many tries
+    for repair in (False, True):
+        cap = tried + at.MAX_ROLLOUTS
+        for order, lam in zip(at.orders_to_try(models), itertools.cycle((1.0, 0.5, 0.0))):
+            if time.perf_counter() > deadline or tried >= cap:
+                break
+            tried += 1
+            lasso = at.rollout(
+                models, C, tree, order, follower_weight=lam, deadline=deadline, repair=repair
+            )
+            if lasso is not None:
+                best = at.improve(models, lasso, C, tree, w, deadline)
+                break
+        if best is not None:
             break
     if best is not None:
         relaxed = max(relaxed, pair_bound(mission, agents, tss, d_bars, hist, alone, w, deadline))
         for order, lam in zip(at.orders_to_try(models, seed=1), itertools.cycle((1.0, 0.5, 0.0))):
-            if time.perf_counter() > deadline or tried >= at.MAX_ROLLOUTS:
+            if time.perf_counter() > deadline or tried >= 2 * at.MAX_ROLLOUTS:
                 break
             if at.lasso_cost(C, best.regions, best.n_prefix, w) <= relaxed + 1e-9:
                 break
@@ -175,7 +182,8 @@ def after_failed_rollouts(
     stop = (
         "within the time limit (planner.time_limit / --time-limit)"
         if out_of_time
-        else f"after all {tried} rollouts it tries (anytime.MAX_ROLLOUTS = {at.MAX_ROLLOUTS})"
+        else f"after all {tried} rollouts it tries (2 × anytime.MAX_ROLLOUTS = {at.MAX_ROLLOUTS}: "
+        "plain, then repairing crowded rounds)"
     )
     hint = (
         "Raise the time limit, or loosen the must-stay links"
