@@ -133,6 +133,9 @@ class MustStayTree:
         self.m = m
         # the whole-round test on (N, m) joint regions (planner.placeable_rows), or None
         self.joint = joint
+        #: capacity[k]: most agents of the group the whole-round test places in region k alone
+        #: (set by the caller; None: unknown, no repair)
+        self.capacity: np.ndarray | None = None
         self.adj: list[dict[int, np.ndarray]] = [{} for _ in range(m)]
         for (i, j), mk in masks.items():
             # mask[k_i, k_j]; store both directions, combining repeated pairs
@@ -164,6 +167,11 @@ class MustStayTree:
     def feasible(self, ks: np.ndarray) -> bool:
         """Joint regions (m,) that end a round: every pair's mask, then the whole round."""
         if not all(mk[ks[i], ks[j]] for i, j, mk in self.pairs):
+            return False
+        if (
+            self.capacity is not None
+            and (np.bincount(ks, minlength=self.capacity.size) > self.capacity).any()
+        ):
             return False
         return self.joint is None or bool(self.joint(np.asarray(ks)[None, :])[0])
 
@@ -250,33 +258,34 @@ def _min_sum_all(tree: MustStayTree, U: np.ndarray, root: int) -> tuple[np.ndarr
 
 
 #: Root regions per round whose arrangement :func:`_repair` tries to mend when it fails the
-#: whole-round test.
+#: whole-round test, and re-solves per repair.
 REPAIR_ROOTS = 3
+REPAIR_STEPS = 6
 
 
 def _repair(
     tree: MustStayTree, U: np.ndarray, root: int, k_root: int, cand: np.ndarray
 ) -> np.ndarray | None:
     """An arrangement with the root in ``k_root`` that passes the whole-round test, from one that
-    fails it: the min-sum DP knows the pairs but not how many agents a region holds, so it sends
-    followers together into the cheapest region (seven agents starting in one region all stay).
-    Repeatedly forbid the most crowded region to the agent (not the root) whose cost rises least
-    by leaving it, and solve again; None when that leaves no arrangement."""
+    fails it: the min-sum DP knows the pairs but not how many agents a region holds
+    (:attr:`MustStayTree.capacity`), so it sends followers together into the cheapest region
+    (seven agents starting in one region all stay). Forbid each overfull region to the agents
+    (not the root) whose cost rises least by leaving it, as many as it holds too many, and solve
+    again; None when that leaves no arrangement or the round fails for another reason."""
+    cap = tree.capacity
+    if cap is None:
+        return None
     Ur = U.copy()
-    for _ in range(2 * tree.m):
+    for _ in range(REPAIR_STEPS):
         counts = np.bincount(cand, minlength=U.shape[1])
-        crowded = int(np.argmax(counts))
-        if counts[crowded] <= 1:
-            return None  # not a crowding problem
-        movers = [i for i in range(tree.m) if cand[i] == crowded and i != root]
-        if not movers:
-            return None
-        rise = []
-        for i in movers:
-            others = np.delete(Ur[i], crowded)
-            rise.append(float(np.min(others)) - float(Ur[i, crowded]) if others.size else np.inf)
-        i = movers[int(np.argmin(rise))]
-        Ur[i, crowded] = np.inf
+        over = np.flatnonzero(counts > cap)
+        if over.size == 0:
+            return cand if tree.feasible(cand) else None
+        for r in over.tolist():
+            movers = [i for i in range(tree.m) if cand[i] == r and i != root]
+            alt = [float(np.min(np.delete(Ur[i], r))) - float(Ur[i, r]) for i in movers]
+            for n in np.argsort(alt, kind="stable")[: counts[r] - cap[r]].tolist():
+                Ur[movers[n], r] = np.inf
         val, solve = _min_sum_all(tree, Ur, root)
         if not np.isfinite(val[k_root]):
             return None
@@ -284,8 +293,6 @@ def _repair(
         if nxt is None:
             return None
         cand = nxt
-        if tree.feasible(cand):
-            return cand
     return None
 
 

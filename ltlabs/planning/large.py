@@ -14,6 +14,7 @@ import numpy as np
 import spot
 
 from ltlabs.abstraction.feasibility import feasibility_matrix
+from ltlabs.abstraction.placement import place_round
 from ltlabs.abstraction.transition_system import (
     TransitionSystem,
 )
@@ -79,12 +80,13 @@ def anytime_group(
     mode = mission.planner.connectivity
     masks = at.masks_of(agents, {p: feasibility_matrix(mission, d_bars, *p, mode) for p in pairs})
     tree = at.MustStayTree(len(agents), masks, placeable_rows(mission, agents, d_bars))
+    tree.capacity = region_capacity(mission, agents, d_bars)
     C = tss[agents[0]].cost_matrix()
     best = None
     tried = 0
     # first plan: the first rollout that succeeds, improved by best responses; when plain
     # rollouts find none, rollouts that repair crowded arrangements (slower) get as many tries
-    for repair in (False, True):
+    for repair in REPAIR_PHASES:
         cap = tried + at.MAX_ROLLOUTS
         for order, lam in zip(at.orders_to_try(models), itertools.cycle((1.0, 0.5, 0.0))):
             if time.perf_counter() > deadline or tried >= cap:
@@ -137,6 +139,28 @@ def anytime_group(
         int(np.isfinite(md.H).sum()) for md in models
     )  # the agents' own products, all that was searched
     return dataclasses.replace(g, formula=formula_text(mission, agents), product_states=n_states)
+
+
+def region_capacity(
+    mission: Mission, agents: Sequence[str], d_bars: Mapping[str, float]
+) -> np.ndarray:
+    """(K,) the most agents of ``agents`` that ``place_round`` places in each region alone (no
+    pair kept), taking the agents of least d̄_B first: the rollout's DP cannot see it."""
+    by_size = sorted(agents, key=lambda a: d_bars[a])
+    out = np.zeros(len(mission.region_names), dtype=np.int64)
+    for k, r in enumerate(mission.region_names):
+        c = 0
+        while c < len(by_size):
+            targets = dict.fromkeys(by_size[: c + 1], r)
+            if not place_round(mission, d_bars, targets, pairs=()).ok:
+                break
+            c += 1
+        out[k] = c
+    return out
+
+
+#: Rollout phases: repairing crowded rounds (:func:`ltlabs.planning.anytime._repair`), then plain.
+REPAIR_PHASES = (True, False)
 
 
 #: When every rollout of the anytime search fails, a group with at most this many feasible joint
