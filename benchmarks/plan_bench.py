@@ -13,7 +13,12 @@ users have today (ltl_automaton_core, P_MAS_TG): the product built by BFS into a
 DiGraph in Python, searched with networkx Dijkstra (one search from the initial state, one per
 reachable accepting state for the cycle). Both must find the same optimal cost.
 
-Run: ``.venv/bin/python benchmarks/plan_bench.py``
+The multi-patrol chain and the must-stay tree families (issue 16) run at the default time limit
+with targets ≤ 60 s and ≤ 1 GB at 24 × 10 (and a gap ≤ 5 %, the issue's target, not met: see the
+README). ``--peer``: ``plan_mission`` end to end against the networkx baseline, and the whole
+``ltlabs plan`` process against its import floor.
+
+Run: ``.venv/bin/python benchmarks/plan_bench.py [--large | --peer]``
 """
 
 from __future__ import annotations
@@ -32,11 +37,10 @@ import yaml
 from spot import buddy
 
 from ltlabs.abstraction import feasibility_matrix, transition_system
-from ltlabs.logic import product, team_product, translate
+from ltlabs.logic import group_formula, must_stay_pairs, product, team_product, translate
 from ltlabs.planning import plan_mission
-from ltlabs.planning.families import chain_spec, team_spec
+from ltlabs.planning.families import FAMILIES
 from ltlabs.planning.lasso import optimal_lasso
-from ltlabs.planning.planner import group_formula, must_stay_pairs
 from ltlabs.spec.model import AgentSpec, Mission, PlannerOptions, Region, RobotSpec, Workspace
 
 D_BAR = 1.0
@@ -173,6 +177,12 @@ LARGE = [
     ("team", 10, 6, 20),
     ("team", 16, 8, 60),
     ("team", 24, 10, 120),
+    ("multipatrol", 10, 6, 20),
+    ("multipatrol", 16, 8, 60),
+    ("multipatrol", 24, 10, 60),
+    ("tree", 10, 6, 20),
+    ("tree", 16, 8, 60),
+    ("tree", 24, 10, 60),
 ]
 
 
@@ -201,19 +211,67 @@ def large(time_limit: float | None = None):
         + (f" (--time-limit {time_limit:g})" if time_limit else " (default time limit)")
     )
     print(
-        f"{'family':7s} {'N×K':>6s} {'seconds':>8s} {'target':>7s} {'peak MB':>8s} "
+        f"{'family':11s} {'N×K':>6s} {'seconds':>8s} {'target':>7s} {'peak MB':>8s} "
         f"{'cost':>9s} {'lower bound':>12s} {'gap':>6s}  optimality  method"
     )
     for fam, n, k, target in LARGE:
-        spec = (chain_spec if fam == "chain" else team_spec)(n, k)
-        plan, sec, peak = whole_process(spec, time_limit)
+        spec = FAMILIES[fam](n, k)
+        try:
+            plan, sec, peak = whole_process(spec, time_limit)
+        except RuntimeError as exc:
+            print(f"{fam:11s} {f'{n}×{k}':>6s}  no plan: {str(exc)[:160]}", flush=True)
+            continue
         (g,) = plan["groups"]
         print(
-            f"{fam:7s} {f'{n}×{k}':>6s} {sec:8.1f} {target:7d} {peak:8.0f} "
+            f"{fam:11s} {f'{n}×{k}':>6s} {sec:8.1f} {target:7d} {peak:8.0f} "
             f"{plan['cost']['total']:9.1f} {plan['lower_bound']:12.1f} "
             f"{100 * plan['gap']:5.1f}%  {plan['optimality']:10s}  {g['method']}",
             flush=True,
         )
+
+
+def peer_end_to_end():
+    """In process, end to end (``plan_mission``: T_i, Spot, product, lasso, shortening, the exact
+    pass) against the networkx baseline on the same instance (issue 16: ≥ 100×)."""
+    patrol = " & ".join(f"GF r{i}" for i in range(1, 6))
+    seq = "F(r1 & F(r2 & F(r3 & F(r4 & F(r5 & F(r6 & F(r7 & F r8)))))))"
+    print("plan_mission end to end against the networkx baseline, best of 3 / once")
+    for k, name, task in ((200, "patrol-5", patrol), (100, "visit-8", seq)):
+        m = ring_mission(k, [("a1", 0, (), task)], 100.0)
+        sec, plan = timed(lambda m=m: plan_mission(m, d_bars={"a1": D_BAR}))
+        ts = transition_system(m, "a1", d_bar=D_BAR)
+        bsec, bcost = timed(
+            lambda m=m, ts=ts, task=task: baseline(ts, translate(task), m.planner.suffix_weight),
+            repeat=1,
+        )
+        print(
+            f"K={k:4d} {name:8s} ltlabs {sec * 1e3:7.1f} ms cost {plan.cost.total:8.2f} "
+            f"({plan.optimality}) | networkx {bsec:6.2f} s cost {bcost:8.2f}  ({bsec / sec:.0f}x)",
+            flush=True,
+        )
+
+
+def whole_process_ratio():
+    """``ltlabs plan`` as a process against its import floor (``python -c "import numpy, spot,
+    pinocchio"``) plus the in-process planning time it prints (issue 16: ≤ 1.5×), best of 3."""
+    exe = Path(sys.executable).with_name("ltlabs")
+    spec = Path(__file__).resolve().parents[1] / "specs" / "paper_cdc2017.yaml"
+
+    def run(cmd):
+        t = time.perf_counter()
+        out = subprocess.run(cmd, capture_output=True, text=True, check=True)
+        return time.perf_counter() - t, out.stdout
+
+    floor = min(run([sys.executable, "-c", "import numpy, spot, pinocchio"])[0] for _ in range(3))
+    best, inproc = math.inf, 0.0
+    for _ in range(3):
+        sec, out = run([str(exe), "plan", "--json", str(spec)])
+        if sec < best:
+            best, inproc = sec, json.loads(out)["seconds"]
+    print(
+        f"ltlabs plan {spec.name}: {best:.2f} s wall; import floor {floor:.2f} s + planning "
+        f"{inproc:.3f} s = {floor + inproc:.2f} s: {best / (floor + inproc):.2f}x (target 1.5x)"
+    )
 
 
 def big_maps():
@@ -236,7 +294,13 @@ def main():
     if "--large" in sys.argv:
         large()
         return
+    if "--peer" in sys.argv:
+        peer_end_to_end()
+        whole_process_ratio()
+        return
     large()
+    peer_end_to_end()
+    whole_process_ratio()
     big_maps()
     patrol = " & ".join(f"GF r{i}" for i in range(1, 6))
     seq = "F(r1 & F(r2 & F(r3 & F(r4 & F(r5 & F(r6 & F(r7 & F r8)))))))"

@@ -119,9 +119,11 @@ class TransitionSystem:
 
 def cost_matrix(centers: np.ndarray, stay_cost: float) -> np.ndarray:
     """C[k, k'] = ‖p_k' − p_k‖ for k ≠ k', ``stay_cost`` on the diagonal."""
-    from scipy.spatial.distance import cdist
-
-    c = cdist(centers, centers) if len(centers) else np.zeros((0, 0))
+    # numpy, not scipy.spatial.distance.cdist: importing scipy.spatial costs 0.5 s of start-up
+    centers = np.asarray(centers, dtype=float)
+    if centers.size == 0:
+        return np.zeros((0, 0))
+    c = np.sqrt(((centers[:, None, :] - centers[None, :, :]) ** 2).sum(axis=-1))
     np.fill_diagonal(c, stay_cost)
     return c
 
