@@ -45,13 +45,17 @@ def _starts(n: int, k: int) -> list[int]:
 
 
 def _agents(
-    n: int, k: int, tasks: list[str | None], links: dict[int, int] | None = None
+    n: int,
+    k: int,
+    tasks: list[str | None],
+    links: dict[int, int] | None = None,
+    starts: list[int] | None = None,
 ) -> dict[str, dict[str, Any]]:
     """The agents; agent i must stay connected to agent ``links[i]`` (default: the chain
-    i → i + 1)."""
+    i → i + 1), starting in region ``starts[i]`` (default :func:`_starts`)."""
     regions = _line(k)
     names = list(regions)
-    starts = _starts(n, k)
+    starts = _starts(n, k) if starts is None else starts
     per = {r: starts.count(r) for r in set(starts)}
     seen: dict[int, int] = {}
     agents: dict[str, dict[str, Any]] = {}
@@ -81,13 +85,14 @@ def _spec(
     tasks: list[str | None],
     time_limit: float | None,
     links: dict[int, int] | None = None,
+    starts: list[int] | None = None,
 ) -> dict[str, Any]:
     """The spec dict shared by both families: K regions on a line, N agents in a chain."""
     spec: dict[str, Any] = {
         "name": name,
         "workspace": {"radius": SPACING * (k - 1) / 2 + 2 * RADIUS + 2, "dim": 2},
         "regions": _line(k),
-        "agents": _agents(n, k, tasks, links),
+        "agents": _agents(n, k, tasks, links, starts),
     }
     if time_limit is not None:
         spec["planner"] = {"time_limit": time_limit}
@@ -132,11 +137,19 @@ def multipatrol_spec(n: int, k: int, *, time_limit: float | None = None) -> dict
 
 
 def tree_spec(n: int, k: int, *, time_limit: float | None = None) -> dict[str, Any]:
-    """The must-stay tree N × K: the line of the other families, agent i > 1 must stay connected
-    to agent ⌊i / 2⌋ (a binary tree rooted at a1, whose subtrees start spread along the line);
-    every third agent patrols its start region and the region two further along, as in the
-    team family, and the others visit the mirror image of their start region once."""
-    starts = _starts(n, k)
+    """The must-stay tree N × K (N ≤ 3K): a spine a1 … aK along the line, one agent a region and
+    each connected to the next, and the other agents as leaves, leaf t (t = 0, 1, …) connected
+    to spine agent t mod K and starting in its region (a comb; every spine agent has up to two
+    leaves). Every third agent patrols its start region and the region two further along, as in
+    the team family; the others visit the mirror image of their start region once."""
+    if n > 3 * k:
+        raise ValueError(f"{n} agents do not fit on {k} regions (3 a region at most)")
+    spine = min(n, k)
+    starts = [round(i * (k - 1) / max(1, spine - 1)) for i in range(spine)]
+    links = {i: i + 1 for i in range(spine - 1)}
+    for t in range(n - spine):
+        links[spine + t] = t % spine
+        starts.append(starts[t % spine])
     tasks: list[str | None] = []
     for i, s in enumerate(starts):
         if i % 3 == 0:
@@ -144,8 +157,7 @@ def tree_spec(n: int, k: int, *, time_limit: float | None = None) -> dict[str, A
             tasks.append(f"GF r{s + 1} & GF r{far + 1}")
         else:
             tasks.append(f"F r{k - s}")
-    links = {i: (i - 1) // 2 for i in range(1, n)}
-    return _spec(f"tree-{n}x{k}", n, k, tasks, time_limit, links)
+    return _spec(f"tree-{n}x{k}", n, k, tasks, time_limit, links, starts)
 
 
 #: The families by name.
