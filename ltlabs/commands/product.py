@@ -90,9 +90,9 @@ def _print_buchi(b, fmt: str) -> None:
 
 
 def run_product(args) -> int:
-    from ltlabs.commands.plan import _load
+    from ltlabs.commands.check import load_valid
 
-    mission = _load(args.spec)
+    mission = load_valid(args.spec)
     if getattr(args, "buchi", False):
         _print_buchi(buchi_of(mission, args.agent), args.format)
         return 0
