@@ -109,7 +109,12 @@ def dilated_bounds(
     a formula j's word satisfies whenever i's satisfies φ_i, since φ_i is monotone (the start
     letter, not constrained by feasibility, gets every renamed proposition, which monotonicity
     allows). So j's optimum for the conjunction bounds j's cost: the chain's tip patrolling both
-    ends forces the agents behind it to sweep too, which the relaxed bound does not see."""
+    ends forces the agents behind it to sweep too, which the relaxed bound does not see.
+
+    Several patrols at once: j's word satisfies every witness's dilated formula, so j's
+    optimum for φ_j ∧ all of them (those of the recurrence class, ``GF …``, whose conjunction
+    stays small; 2ⁿ states for n ``F`` tasks) bounds j's cost too, and sees that an agent
+    between several patrollers is pulled by each."""
     mode = mission.planner.connectivity
     nb = {a: [b for b in must_stay_neighbours(mission)[a] if b in agents] for a in agents}
     names = mission.region_names
@@ -122,6 +127,31 @@ def dilated_bounds(
         return feas[(a, b)]
 
     out: dict[str, float] = {}
+
+    def own_bound(j: str, formulas: list[spot.formula], extra: list[set[str]]) -> float | None:
+        """j's optimum for φ_j ∧ the dilated ``formulas``, whose renamed propositions hold in
+        region k as ``extra[k]`` says (None when it cannot be computed in time)."""
+        parts = list(formulas)
+        task_j = mission.agent(j).task
+        if task_j:
+            parts.append(parse_formula(task_j, location=f"agents.{j}.task"))
+        ts = tss[j]
+        ts2 = dataclasses.replace(
+            ts, labels=tuple(frozenset(ts.labels[k] | extra[k]) for k in range(k_n))
+        )
+        left = max(0.5, deadline - time.perf_counter())
+        try:
+            buchi = translate(spot.formula.And(parts), location=f"agents.{j}", time_limit=left)
+        except LtlabsError:
+            return None
+        # the start letter (and any executed round) gets every renamed proposition
+        renamed = set().union(*extra)
+        past = [hist[j][t] for t in range(len(hist[j]))] if hist else [sorted(ts.initial)[0]]
+        letters = [set(mission.region(r).labels) | renamed for r in past]
+        start = buchi.states_after(letters, ignore_unknown=True)
+        res = solve(product(ts2, buchi, start, prune=True), w, exact=True, deadline=deadline)
+        return None if res is None else res.lower_bound  # None cannot happen with a plan
+
     witnesses: list[tuple[str, spot.formula]] = []
     for i in agents:
         task = mission.agent(i).task
@@ -129,6 +159,8 @@ def dilated_bounds(
             f = parse_formula(task, location=f"agents.{i}.task", source=mission.source)
             if is_positive(f):
                 witnesses.append((i, f))
+    # (formula dilated to j, where its renamed propositions hold) per target j and witness i
+    items: dict[str, list[tuple[str, spot.formula, list[set[str]], list[np.ndarray] | None]]] = {}
     for i, f_i in witnesses:
         parent: dict[str, str | None] = {i: None}  # BFS tree of the must-stay graph from i
         queue = [i]
@@ -144,9 +176,8 @@ def dilated_bounds(
             rel[v] = (rel[pv].astype(np.uint8) @ mask(pv, v).astype(np.uint8)) > 0
         labels_i = [r.labels for r in mission.regions]
         aps = sorted(p.ap_name() for p in spot.atomic_prop_collect(f_i))
+        atoms = gf_atoms(f_i)  # f_i = ⋀ GF p: joined with the other patrols below
         for j in queue[1:]:
-            if time.perf_counter() > deadline:
-                return out
             # where the renamed proposition "@p" holds for j: regions related to a p-region
             holds = {
                 p: np.asarray(rel[j][[k for k in range(k_n) if p in labels_i[k]]].any(axis=0))
@@ -161,29 +192,65 @@ def dilated_bounds(
                     return spot.formula.ap(ren[g.ap_name()])
                 return g.map(sub)
 
-            parts = [sub(f_i)]
-            task_j = mission.agent(j).task
-            if task_j:
-                parts.append(parse_formula(task_j, location=f"agents.{j}.task"))
-            ts = tss[j]
-            new_labels = tuple(
-                frozenset(ts.labels[k] | {ren[p] for p in aps if holds[p][k]}) for k in range(k_n)
-            )
-            ts2 = dataclasses.replace(ts, labels=new_labels)
-            left = max(0.5, deadline - time.perf_counter())
-            try:
-                buchi = translate(spot.formula.And(parts), location=f"agents.{j}", time_limit=left)
-            except LtlabsError:
+            extra = [{ren[p] for p in aps if holds[p][k]} for k in range(k_n)]
+            masks = None if atoms is None else [holds[p] for p in atoms]
+            items.setdefault(j, []).append((i, sub(f_i), extra, masks))
+    # several patrols at once first (j's word satisfies every dilated formula, so their
+    # conjunction; it is at least each of its members' bound), then the other witnesses one
+    # by one, the same dilated formula and labels solved once
+    done: dict[tuple[str, str, tuple[frozenset[str], ...]], float | None] = {}
+    joint_ok: set[str] = set()
+    for j, its in items.items():
+        masks = [mk for _, _, _, ms in its if ms is not None for mk in ms]
+        if len({i for i, _, _, ms in its if ms is not None}) < 2 or time.perf_counter() > deadline:
+            continue
+        # GF over a region set that contains another one's is implied by it: keep the least
+        uniq = {mk.tobytes(): mk for mk in masks}.values()
+        least = [a for a in uniq if not any((b <= a).all() and (b != a).any() for b in uniq)]
+        props = [spot.formula.ap(f"@gf{n}") for n in range(len(least))]
+        gf = [spot.formula.G(spot.formula.F(p)) for p in props]
+        extra = [{f"@gf{n}" for n, mk in enumerate(least) if mk[k]} for k in range(k_n)]
+        bound = own_bound(j, gf, extra)
+        if bound is not None:
+            out[j] = max(out.get(j, 0.0), bound)
+            joint_ok.add(j)
+    for j, its in items.items():
+        for i, f, extra, ms in its:
+            if ms is not None and j in joint_ok:
                 continue
-            # the start letter (and any executed round) gets every renamed proposition
-            past = [hist[j][t] for t in range(len(hist[j]))] if hist else [sorted(ts.initial)[0]]
-            letters = [set(mission.region(r).labels) | set(ren.values()) for r in past]
-            start = buchi.states_after(letters, ignore_unknown=True)
-            res = solve(product(ts2, buchi, start, prune=True), w, exact=True, deadline=deadline)
-            if res is None:  # cannot happen when the group has a plan; no bound from it
-                continue
-            out[j] = max(out.get(j, 0.0), res.lower_bound)
+            if time.perf_counter() > deadline:
+                return out
+            canon = str(f).replace(f"@{i}.", "@.")
+            key = (j, canon, tuple(frozenset(x.replace(f"@{i}.", "@.") for x in e) for e in extra))
+            if key not in done:
+                done[key] = own_bound(j, [f], extra)
+            bound = done[key]
+            if bound is not None:
+                out[j] = max(out.get(j, 0.0), bound)
     return out
+
+
+def gf_atoms(f: spot.formula) -> list[str] | None:
+    """The propositions p_1 … p_n when f is syntactically ⋀ GF p_i (Spot writes ``GF a & GF b``
+    as ``G(Fa & Fb)``), else None.
+
+    >>> gf_atoms(spot.formula("GF a & GF b")), gf_atoms(spot.formula("GF a & F b"))
+    (['a', 'b'], None)
+    """
+    if f.kind() == spot.op_And:
+        out: list[str] = []
+        for g in f:
+            sub = gf_atoms(g)
+            if sub is None:
+                return None
+            out += sub
+        return out
+    if f.kind() == spot.op_G:
+        (g,) = list(f)
+        parts = list(g) if g.kind() == spot.op_And else [g]
+        if all(x.kind() == spot.op_F and next(iter(x)).kind() == spot.op_ap for x in parts):
+            return [next(iter(x)).ap_name() for x in parts]
+    return None
 
 
 def forest_matching(agents: Sequence[str], gains: Mapping[tuple[str, str], float]) -> float:
@@ -219,6 +286,7 @@ def forest_matching(agents: Sequence[str], gains: Mapping[tuple[str, str], float
 __all__ = [
     "dilated_bounds",
     "forest_matching",
+    "gf_atoms",
     "is_positive",
     "pair_bound",
 ]

@@ -273,3 +273,46 @@ def test_random_chains_anytime_valid_and_bound_below_the_optimum(monkeypatch):
             assert plan.cost.total >= exact.cost.total - 1e-6
             compared += 1
     assert compared >= 4
+
+
+def test_dilated_bound_sees_two_patrols_at_once(monkeypatch):
+    """a1 patrols r1, a3 patrols r4, a2 between them on a line where only neighbouring regions
+    can be connected: a2 can stay near either patrol alone at no cost, not near both. The joint
+    dilated bound (GF near r1 ∧ GF near r4 for a2) sees it, the single ones do not; the bound
+    stays below the product search's optimum."""
+    from ltlabs.abstraction.transition_system import transition_system
+    from ltlabs.planning.bounds import dilated_bounds
+
+    regions = {f"r{i + 1}": {"center": [12.0 * i, 0.0], "radius": 4.0} for i in range(4)}
+    agents = {
+        "a1": {
+            "start": {"base": [0.0, 0.0]},
+            "sensing_radius": 14.0,
+            "task": "GF r1",
+            "connected_to": ["a2"],
+        },
+        "a2": {"start": {"base": [12.0, 0.0]}, "sensing_radius": 14.0, "connected_to": ["a3"]},
+        "a3": {"start": {"base": [24.0, 0.0]}, "sensing_radius": 14.0, "task": "GF r4"},
+    }
+    spec = {
+        "name": "two-patrols",
+        "workspace": {"radius": 50.0, "dim": 2},
+        "regions": regions,
+        "agents": agents,
+        "planner": {"suffix_weight": 1.0},
+    }
+    m = parse_mission(spec, source="two-patrols")
+    d = dict.fromkeys(m.agent_names, 1.0)
+    tss = {a: transition_system(m, a, d_bar=1.0) for a in m.agent_names}
+    w = m.planner.suffix_weight
+    joint = dilated_bounds(m, m.agent_names, tss, d, None, w, float("inf"))
+    assert joint["a2"] >= 24.0 - 1e-6  # r2 → r3 → r2 at least, once a cycle
+    monkeypatch.setattr(planner, "EXACT_MAX_JOINT", 0)
+    plan = plan_mission(m, d_bars=d)
+    assert plan.groups[0].method == "anytime"
+    _assert_valid(m, plan, d)
+    monkeypatch.setattr(planner, "EXACT_MAX_JOINT", 10_000)
+    exact = plan_mission(m, d_bars=d)
+    assert exact.optimality == "exact"
+    assert plan.lower_bound <= exact.cost.total + 1e-6
+    assert plan.lower_bound >= 24.0 + 24.0 + 24.0 - 1e-6  # a1 and a3 pulled too, and a2
