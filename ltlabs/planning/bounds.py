@@ -36,6 +36,7 @@ def pair_bound(
     alone: Mapping[str, tuple[Solved, Product]],
     w: float,
     deadline: float,
+    dil: Mapping[str, float] | None = None,
 ) -> float:
     """A lower bound at least the relaxed one: for a matching M of must-stay pairs,
     Σ_{(i,j) ∈ M} opt_ij + Σ_{i unmatched} opt_i, opt_ij the optimum of the pair alone (its two
@@ -44,7 +45,8 @@ def pair_bound(
     the matching of most gain (opt_ij − opt_i − opt_j) among the pairs of a spanning forest of
     the must-stay graph is taken (exact tree DP; on a chain, all pairs)."""
     single = {a: (alone[a][0].lower_bound if a in alone else 0.0) for a in agents}
-    dil = dilated_bounds(mission, agents, tss, d_bars, hist, w, deadline)
+    if dil is None:
+        dil = dilated_bounds(mission, agents, tss, d_bars, hist, w, deadline)
     single = {a: max(single[a], dil.get(a, 0.0)) for a in agents}
     gains: dict[tuple[str, str], float] = {}
     pairs = [p for p in must_stay_pairs(mission) if p[0] in agents and p[1] in agents]

@@ -27,7 +27,7 @@ from ltlabs.logic.groups import group_product, must_stay_pairs, placeable_rows
 from ltlabs.logic.product import Product
 from ltlabs.planning import anytime as at
 from ltlabs.planning.anytime import AgentModel, MustStayTree, masks_of
-from ltlabs.planning.bounds import pair_bound
+from ltlabs.planning.bounds import dilated_bounds, pair_bound
 from ltlabs.planning.diagnosis import diagnose_group
 from ltlabs.planning.replan import History, sub_history
 from ltlabs.planning.results import AgentPlan, GroupPlan, Joint, PlanCost
@@ -84,6 +84,10 @@ def anytime_group(
     C = tss[agents[0]].cost_matrix()
     best = None
     tried = 0
+    # the dilated bounds first, on a share of the time: with a slow first plan (24 × 10 under
+    # load) they would otherwise get none
+    share = time.perf_counter() + BOUND_SHARE * max(0.0, deadline - time.perf_counter())
+    dil = dilated_bounds(mission, agents, tss, d_bars, hist, w, min(share, deadline))
     # first plan: the first rollout that succeeds, improved by best responses; when plain
     # rollouts find none, rollouts that repair crowded arrangements (slower) get as many tries
     for repair in REPAIR_PHASES:
@@ -101,7 +105,8 @@ def anytime_group(
         if best is not None:
             break
     if best is not None:
-        relaxed = max(relaxed, pair_bound(mission, agents, tss, d_bars, hist, alone, w, deadline))
+        pairs_lb = pair_bound(mission, agents, tss, d_bars, hist, alone, w, deadline, dil)
+        relaxed = max(relaxed, pairs_lb)
         for order, lam in zip(at.orders_to_try(models, seed=1), itertools.cycle((1.0, 0.5, 0.0))):
             if time.perf_counter() > deadline or tried >= 2 * at.MAX_ROLLOUTS:
                 break
@@ -158,6 +163,9 @@ def region_capacity(
         out[k] = c
     return out
 
+
+#: Share of the time left that the dilated bounds may take before the first plan.
+BOUND_SHARE = 0.3
 
 #: Rollout phases: repairing crowded rounds (:func:`ltlabs.planning.anytime._repair`), then plain.
 REPAIR_PHASES = (True, False)
