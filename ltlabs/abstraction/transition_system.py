@@ -123,7 +123,7 @@ def cost_matrix(centers: np.ndarray, stay_cost: float) -> np.ndarray:
     centers = np.asarray(centers, dtype=float)
     if centers.size == 0:
         return np.zeros((0, 0))
-    c = np.sqrt(((centers[:, None, :] - centers[None, :, :]) ** 2).sum(axis=-1))
+    c: np.ndarray = np.sqrt(((centers[:, None, :] - centers[None, :, :]) ** 2).sum(axis=-1))
     np.fill_diagonal(c, stay_cost)
     return c
 
