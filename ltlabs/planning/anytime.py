@@ -121,7 +121,7 @@ class JointLasso:
     n_prefix: int
 
 
-class _Tree:
+class MustStayTree:
     """The must-stay graph of a group as a spanning forest plus the pairs off the forest."""
 
     def __init__(
@@ -133,6 +133,9 @@ class _Tree:
         self.m = m
         # the whole-round test on (N, m) joint regions (planner.placeable_rows), or None
         self.joint = joint
+        #: capacity[k]: most agents of the group the whole-round test places in region k alone
+        #: (set by the caller; None: unknown, no repair)
+        self.capacity: np.ndarray | None = None
         self.adj: list[dict[int, np.ndarray]] = [{} for _ in range(m)]
         for (i, j), mk in masks.items():
             # mask[k_i, k_j]; store both directions, combining repeated pairs
@@ -165,10 +168,17 @@ class _Tree:
         """Joint regions (m,) that end a round: every pair's mask, then the whole round."""
         if not all(mk[ks[i], ks[j]] for i, j, mk in self.pairs):
             return False
+        if (
+            self.capacity is not None
+            and (np.bincount(ks, minlength=self.capacity.size) > self.capacity).any()
+        ):
+            return False
         return self.joint is None or bool(self.joint(np.asarray(ks)[None, :])[0])
 
 
-def _min_sum(tree: _Tree, U: np.ndarray, root: int) -> tuple[np.ndarray, _Solver, list[_Forest]]:
+def _min_sum(
+    tree: MustStayTree, U: np.ndarray, root: int
+) -> tuple[np.ndarray, _Solver, list[_Forest]]:
     """Exact min-sum over the spanning forest of Σ_i U[i, k_i] subject to the forest pairs.
 
     Returns (root_values (K,), solve(k_root) -> (m,) regions or None): root_values[k] is the
@@ -205,7 +215,7 @@ def _min_sum(tree: _Tree, U: np.ndarray, root: int) -> tuple[np.ndarray, _Solver
 MAX_CUT_ASSIGNMENTS = 4096
 
 
-def _min_sum_all(tree: _Tree, U: np.ndarray, root: int) -> tuple[np.ndarray, _Solver]:
+def _min_sum_all(tree: MustStayTree, U: np.ndarray, root: int) -> tuple[np.ndarray, _Solver]:
     """Exact min-sum subject to *every* must-stay pair, also when the must-stay graph has cycles:
     one endpoint of each pair off the spanning forest is cut, and for every assignment of the cut
     agents (at most :data:`MAX_CUT_ASSIGNMENTS`) the off-forest pairs become unary restrictions
@@ -247,17 +257,58 @@ def _min_sum_all(tree: _Tree, U: np.ndarray, root: int) -> tuple[np.ndarray, _So
     return best, solve_all
 
 
+#: Root regions per round whose arrangement :func:`_repair` tries to mend when it fails the
+#: whole-round test, and re-solves per repair.
+REPAIR_ROOTS = 3
+REPAIR_STEPS = 6
+
+
+def _repair(
+    tree: MustStayTree, U: np.ndarray, root: int, k_root: int, cand: np.ndarray
+) -> np.ndarray | None:
+    """An arrangement with the root in ``k_root`` that passes the whole-round test, from one that
+    fails it: the min-sum DP knows the pairs but not how many agents a region holds
+    (:attr:`MustStayTree.capacity`), so it sends followers together into the cheapest region
+    (seven agents starting in one region all stay). Forbid each overfull region to the agents
+    (not the root) whose cost rises least by leaving it, as many as it holds too many, and solve
+    again; None when that leaves no arrangement or the round fails for another reason."""
+    cap = tree.capacity
+    if cap is None:
+        return None
+    Ur = U.copy()
+    for _ in range(REPAIR_STEPS):
+        counts = np.bincount(cand, minlength=U.shape[1])
+        over = np.flatnonzero(counts > cap)
+        if over.size == 0:
+            return cand if tree.feasible(cand) else None
+        for r in over.tolist():
+            movers = [i for i in range(tree.m) if cand[i] == r and i != root]
+            alt = [float(np.min(np.delete(Ur[i], r))) - float(Ur[i, r]) for i in movers]
+            for n in np.argsort(alt, kind="stable")[: counts[r] - cap[r]].tolist():
+                Ur[movers[n], r] = np.inf
+        val, solve = _min_sum_all(tree, Ur, root)
+        if not np.isfinite(val[k_root]):
+            return None
+        nxt = solve(k_root)
+        if nxt is None:
+            return None
+        cand = nxt
+    return None
+
+
 def rollout(
     models: Sequence[AgentModel],
     C: np.ndarray,
-    tree: _Tree,
+    tree: MustStayTree,
     order: Sequence[int],
     *,
     follower_weight: float = 1.0,
     deadline: float = np.inf,
+    repair: bool = False,
 ) -> JointLasso | None:
     """A first plan by the prioritised rollout (module docstring), or None (no progress, or no
-    repeated lap within the round limit)."""
+    repeated lap within the round limit). ``repair``: mend arrangements that fail the
+    whole-round test (:func:`_repair`; slower, tried when plain rollouts find nothing)."""
     m = len(models)
     k_n = C.shape[0]
     ks = np.array([md.start_region for md in models], dtype=np.int64)
@@ -299,10 +350,12 @@ def rollout(
             Up[p] = C[ks[p]] + H2[p]
             Up[p][~(H2[p] < h_now - 1e-12)] = np.inf  # p must make progress
             root_val, solve = _min_sum_all(tree, Up, p)
-            for kp in np.argsort(root_val, kind="stable").tolist():
+            for n_kp, kp in enumerate(np.argsort(root_val, kind="stable").tolist()):
                 if not np.isfinite(root_val[kp]):
                     break
                 cand = solve(kp)
+                if repair and n_kp < REPAIR_ROOTS and cand is not None and not tree.feasible(cand):
+                    cand = _repair(tree, Up, p, kp, cand)
                 if cand is not None and tree.feasible(cand):
                     chosen = cand
                     break
@@ -336,7 +389,7 @@ def best_response(
     i: int,
     lasso: JointLasso,
     C: np.ndarray,
-    tree: _Tree,
+    tree: MustStayTree,
     w: float,
 ) -> tuple[np.ndarray, np.ndarray, float] | None:
     """Agent i's cheapest rounds with everyone else's fixed (module docstring): (regions (T,),
@@ -445,7 +498,7 @@ def improve(
     models: Sequence[AgentModel],
     lasso: JointLasso,
     C: np.ndarray,
-    tree: _Tree,
+    tree: MustStayTree,
     w: float,
     deadline: float,
 ) -> JointLasso:
