@@ -59,7 +59,7 @@ from ltlabs.control.dbar import (
 )
 from ltlabs.control.navigation import navigation
 from ltlabs.control.params import Gains
-from ltlabs.control.saturation import phi_c
+from ltlabs.control.saturation import connectivity_degree, phi_conn
 from ltlabs.control.scaling import TeamDamping
 from ltlabs.geometry import pair_barrier
 
@@ -221,6 +221,11 @@ class TeamController:
         ci, cj = np.nonzero(self.must)
         self.conn_i, self.conn_j = ci.astype(int), cj.astype(int)
         self.conn_d2 = self.d_con[ci, cj] ** 2
+        # degree m of each connectivity factor 1 − (1 − η/d_con²)^m: acts within ≈ the
+        # activation distance of d_con (ltlabs.control.saturation.connectivity_degree)
+        self.conn_m = np.array(
+            [connectivity_degree(float(d), g.activation) for d in self.d_con[ci, cj]], float
+        )
         # (N, C): +1 at (i, c), −1 at (j, c) for connectivity term c = (i, j)
         self._conn_scatter = np.zeros((self.N, len(ci)))
         self._conn_scatter[ci, np.arange(len(ci))] += 1.0
@@ -458,7 +463,8 @@ class TeamController:
         d2 = self.d_con[i, j] ** 2
         e = pi - pj
         u = 1.0 - float(e @ e) / d2
-        f_arr, fp_arr = phi_c(np.array(u))
+        m = self.conn_m[np.flatnonzero((self.conn_i == i) & (self.conn_j == j))[0]]
+        f_arr, fp_arr = phi_conn(np.array(u), m)
         f, fp = float(f_arr), float(fp_arr)
         if f <= 0.0:
             return _NEG_INF, np.zeros_like(e)
@@ -673,7 +679,7 @@ class TeamController:
         if ci.size:
             e = base[ci] - base[cj]
             d2 = self.conn_d2
-            fc, fpc = phi_c(1.0 - np.einsum("pd,pd->p", e, e) / d2)
+            fc, fpc = phi_conn(1.0 - np.einsum("pd,pd->p", e, e) / d2, self.conn_m)
             if fc.min() > 0.0:
                 ln_beta += np.bincount(ci, weights=np.log(fc), minlength=self.N)
                 G_conn = (fpc / fc * (-2.0 / d2))[:, None] * e

@@ -53,6 +53,15 @@ def phi_c(u):
     return u * u * u * (10.0 - 15.0 * u + 6.0 * u * u), 30.0 * u * u * (1.0 - u) * (1.0 - u)
 
 
+@njit(cache=True, inline="always")
+def phi_conn(u, m):
+    """Connectivity saturation 1 − (1 − u)^m on [0, 1] and its slope (``control/saturation.py``)."""
+    if u < 0.0:
+        return 0.0, 0.0
+    w = min(max(1.0 - u, 0.0), 1.0)
+    return 1.0 - w**m, m * w ** (m - 1.0)
+
+
 # ---------------------------------------------------------------------------- 2. sensing
 @njit(cache=True)
 def base_positions(q_all, q_off, base0, base):
@@ -324,7 +333,9 @@ def disc_log_factor(e2, R2):
 
 
 @njit(cache=True)
-def base_factors(base, base_other, ws_R2, conn_i, conn_j, conn_d2, ln_beta, G_own, G_conn):
+def base_factors(
+    base, base_other, ws_R2, conn_i, conn_j, conn_d2, conn_m, ln_beta, G_own, G_conn
+):
     """ln β_iw (workspace) and ln β_{ij,c} (connectivity) added to ln β; their base gradients.
     Agent i's connectivity factor reads its own base from ``base`` and neighbour j's from
     ``base_other`` (the same array without sensing noise; the sensed bases with it)."""
@@ -343,7 +354,7 @@ def base_factors(base, base_other, ws_R2, conn_i, conn_j, conn_d2, ln_beta, G_ow
         for x in range(d):
             e = base[i, x] - base_other[j, x]
             e2 += e * e
-        fc, fpc = phi_c(1.0 - e2 / conn_d2[c])
+        fc, fpc = phi_conn(1.0 - e2 / conn_d2[c], conn_m[c])
         if fc > 0.0:
             ln_beta[i] += np.log(fc)
             k = fpc / fc * (-2.0 / conn_d2[c])
@@ -629,14 +640,15 @@ def finish(counts, q_all, v_all, c_hat, C, rows, g, bar_out, G, kin, base, base_
     """Steps 5–9 from the barrier values of the rows; fills ``out`` (``base_other``: the
     neighbours' bases as sensed, :func:`base_factors`)."""
     P, n_inter, n_link = counts
-    (q_off, l_off, link_agent, coord_agent, scale2, goal, E0, ws_R2, conn_i, conn_j, conn_d2) = C[0]
+    (q_off, l_off, link_agent, coord_agent, scale2, goal, E0, ws_R2) = C[0][:8]
+    (conn_i, conn_j, conn_d2, conn_m) = C[0][8:]
     k, rho, sigma, lambda_ = C[1]
     ln_man, man_grad = man[0], man[1]
     tau, c_dot, beta, gamma, phi, grad, q_norm, G_own, G_conn, dphi_dg, dphi_db = out
     N = len(c_hat)
     ln_beta = ln_man.copy()
     pair_factors(P, n_inter, link_agent, rows, g, bar_out, ln_beta, G)
-    base_factors(base, base_other, ws_R2, conn_i, conn_j, conn_d2, ln_beta, G_own, G_conn)
+    base_factors(base, base_other, ws_R2, conn_i, conn_j, conn_d2, conn_m, ln_beta, G_own, G_conn)
     stay_agent, stay_c, stay_R2 = C[2]
     stay_factors(base, stay_agent, stay_c, stay_R2, ln_beta, G_own)
     for i in range(N):
@@ -892,6 +904,7 @@ class TeamKernel:
                 _i(c.conn_i),
                 _i(c.conn_j),
                 _f(c.conn_d2),
+                _f(c.conn_m),
             ),
             (*self.gains, self.lambda_),
             (_i(c.stay_agent), _f(c.stay_c, (-1, d)), _f(c.stay_R2)),

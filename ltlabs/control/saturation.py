@@ -47,3 +47,36 @@ def phi_c(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     value = u**3 * (10.0 - 15.0 * u + 6.0 * u**2)
     slope = 30.0 * u**2 * (1.0 - u) ** 2
     return value, slope
+
+
+def connectivity_degree(d_con: float, band: float) -> int:
+    """Degree m of the connectivity saturation :func:`phi_conn` for a sensing radius ``d_con``:
+    the factor 1 − (1 − u)^m, u = η / d_con², differs from 1 by e^{−2mδ/d_con} at δ inside
+    d_con, so m = ⌈d_con / (2 band)⌉ makes it act within ≈ ``band`` of d_con; at least 3 (C² at
+    the saturation u = 1).
+
+    >>> connectivity_degree(8.0, 0.5), connectivity_degree(1.0, 0.5)
+    (8, 3)
+    """
+    return max(3, int(np.ceil(d_con / (2.0 * band) - 1e-9)))
+
+
+def phi_conn(u: np.ndarray, m: np.ndarray | int) -> tuple[np.ndarray, np.ndarray]:
+    """Connectivity saturation h(u) = 1 − (1 − u)^m on [0, 1] (0 below, 1 above) and h'(u).
+
+    Strictly increasing on [0, 1], h(0) = 0, h(1) = 1 with its first m − 1 derivatives 0 there
+    (C² at the saturation η = d_con²). At η = 0 (connectivity lost) it is linear, h'(0) = m, like
+    ``phi_a`` at contact: the set η ≤ 0 lies outside the domain D_i (β_i = 0, φ_i = ∞), and the
+    barrier's log-gradient near it is ≈ 1/δ instead of the smoothstep's 3/δ (δ the distance to
+    d_con); docs/control.md, "Connectivity factor".
+
+    >>> v, d = phi_conn(np.array([-1.0, 0.0, 0.5, 1.0, 2.0]), 3)
+    >>> v.tolist(), d.tolist()
+    ([0.0, 0.0, 0.875, 1.0, 1.0], [0.0, 3.0, 0.75, 0.0, 0.0])
+    """
+    u = np.asarray(u, dtype=float)
+    m = np.asarray(m, dtype=float)
+    w = np.clip(1.0 - u, 0.0, 1.0)
+    value = np.where(u < 0.0, 0.0, 1.0 - w**m)
+    slope = np.where(u < 0.0, 0.0, m * w ** (m - 1.0))
+    return value, slope
