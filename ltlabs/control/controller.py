@@ -87,6 +87,11 @@ def _disc_log_factors(e, R2):
     return np.where(ok, np.log(safe), _NEG_INF), np.where(ok, -2.0 / (R2 * safe), 0.0)[:, None] * e
 
 
+# The mass [kg] of the paper's Section V agent (10 kg base, 1 kg link), for which E0 is given:
+# agent i's navigation function has energy scale E0 m_i / REFERENCE_MASS (docs/control.md,
+# "Energy scale per mass": with E0 alone a 65 kg TIAGo crawled into its goal at 0.03 m/s).
+REFERENCE_MASS = 11.0
+
 # Teams larger than this find sensed agent pairs with a k-d tree of the bases (scipy cKDTree)
 # instead of all N(N−1)/2 base distances.
 KD_TREE_AGENTS = 32
@@ -230,6 +235,11 @@ class TeamController:
         self._conn_scatter = np.zeros((self.N, len(ci)))
         self._conn_scatter[ci, np.arange(len(ci))] += 1.0
         self._conn_scatter[cj, np.arange(len(ci))] -= 1.0
+        # m_i / m_ref, m_i the mass the base force moves (M_i[0, 0], constant: the first
+        # coordinate is the base's prismatic x): φ_i's energy scale is E0 per 11 kg
+        self.mass_ratio = np.array(
+            [float(r.mass_matrix(np.zeros(r.nq))[0, 0]) / REFERENCE_MASS for r in self.robots]
+        )
         self.L = float(g.length) if g.length else self.r0  # until a round sets L_i
         self._set_scales([self.L] * self.N)
         self._build_pairs()
@@ -347,8 +357,11 @@ class TeamController:
         d̄_B / L_i."""
         g = self.gains
         self.lengths = np.asarray(lengths, float)
-        # per-agent energy scale: E0, grown with L_i² beyond stiff_length (see Gains)
-        self.E0 = g.E0 * np.maximum(1.0, self.lengths / g.stiff_length) ** 2
+        # per-agent energy scale: E0 per REFERENCE_MASS of the agent's translational mass (the
+        # same accelerations for every robot), grown with L_i² beyond stiff_length (see Gains)
+        self.E0 = (
+            g.E0 * self.mass_ratio * np.maximum(1.0, self.lengths / g.stiff_length) ** 2
+        )
         self.scale2 = []
         for r, L in zip(self.robots, self.lengths, strict=True):
             s = np.full(r.nq, r.d_B_bar / L)
