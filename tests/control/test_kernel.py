@@ -316,7 +316,8 @@ def test_kernel_with_sensing_noise_equals_the_decentralized_law(kind):
             a, b = ev[f], getattr(ref, f)
             scale = max(1.0, float(np.max(np.abs(b))))
             np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9 * scale, err_msg=f)
-        acting += int(np.sum(ref.beta < 0.999))
+        # some factor other than (det J Jᵀ)² acts (that one can exceed 1)
+        acting += int(np.sum(ref.beta < 0.999 * ref.manipulability**2))
     assert acting > 0
     # no noise: the views are the one team evaluation
     q, dq, c_hat = _stay_state(ctrl, bases, rng, 1.0)
