@@ -50,7 +50,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ltlabs.control.dbar import (
-    activation_bar,
+    activation_bars,
     inter_activation,
     pair_log_factors,
     reach,
@@ -289,19 +289,16 @@ class TeamController:
         else:
             self.self_act = np.zeros(0)
         self.inter_bar = np.array(
-            [
-                activation_bar(_tup(self.semi[a]), _tup(self.semi[b]), 0.0, float(x))
+            activation_bars(
+                (_tup(self.semi[a]), _tup(self.semi[b]), 0.0, float(x))
                 for a, b, x in zip(self.inter_a, self.inter_b, self.inter_act, strict=True)
-            ]
+            )
         )
-        self.self_bar = np.array(
-            [
-                self_bar(activation_bar(_tup(self.semi[a]), _tup(self.semi[b]), 0.0, float(x)), v)
-                for a, b, x, v in zip(
-                    self.self_a, self.self_b, self.self_act, delta_ref, strict=True
-                )
-            ]
+        own = activation_bars(
+            (_tup(self.semi[a]), _tup(self.semi[b]), 0.0, float(x))
+            for a, b, x in zip(self.self_a, self.self_b, self.self_act, strict=True)
         )
+        self.self_bar = np.array([self_bar(x, v) for x, v in zip(own, delta_ref, strict=True)])
         # F = 1 exactly from bounding-sphere gap 2 a_ab on (ltlabs.control.dbar)
         self.inter_act2 = (self.inter_rho + 2.0 * self.inter_act) ** 2
         self.self_act2 = (self.self_rho + 2.0 * self.self_act) ** 2
@@ -359,9 +356,7 @@ class TeamController:
         self.lengths = np.asarray(lengths, float)
         # per-agent energy scale: E0 per REFERENCE_MASS of the agent's translational mass (the
         # same accelerations for every robot), grown with L_i² beyond stiff_length (see Gains)
-        self.E0 = (
-            g.E0 * self.mass_ratio * np.maximum(1.0, self.lengths / g.stiff_length) ** 2
-        )
+        self.E0 = g.E0 * self.mass_ratio * np.maximum(1.0, self.lengths / g.stiff_length) ** 2
         self.scale2 = []
         for r, L in zip(self.robots, self.lengths, strict=True):
             s = np.full(r.nq, r.d_B_bar / L)
@@ -421,10 +416,10 @@ class TeamController:
         self.reg_center = self.region_c[self.reg_k]
         self.reg_act2 = (self.rho[self.reg_link] + self.region_r[self.reg_k] + 2.0 * act) ** 2
         self.reg_bar = np.array(
-            [
-                activation_bar(_tup(self.semi[a]), None, float(self.region_r[k]), act)
+            activation_bars(
+                (_tup(self.semi[a]), None, float(self.region_r[k]), act)
                 for a, k in zip(self.reg_link, self.reg_k, strict=True)
-            ]
+            )
         )
 
     def _set_stays(self, sources, targets, q_start):

@@ -164,6 +164,59 @@ def _random_directions(rng, n, dim):
     return v / np.linalg.norm(v, axis=1, keepdims=True)
 
 
+# Δ̄ of every (sa, sb, rb, activation) computed so far (activation_bars fills it in batches)
+_BARS: dict[tuple, float] = {}
+# pairs per batched pair_barrier call (× N_SAMPLES rows)
+_BATCH = 64
+
+
+def activation_bars(keys) -> list[float]:
+    """:func:`activation_bar` of every key ``(sa, sb, rb, activation)``, the uncomputed ones in
+    batched ``pair_barrier`` calls (TIAGo with its hand: 1117 distinct link-shape pairs, 15 s
+    one by one). Every key draws the same seeded orientations, so the values equal
+    :func:`activation_bar`'s."""
+    keys = [
+        (tuple(sa), None if sb is None else tuple(sb), float(rb), float(a))
+        for sa, sb, rb, a in keys
+    ]
+    todo = list(dict.fromkeys(k for k in keys if k not in _BARS))
+    groups: dict[tuple, list] = {}
+    for k in todo:
+        groups.setdefault((len(k[0]), k[1] is None), []).append(k)
+    n = N_SAMPLES
+    for (dim, region), ks in groups.items():
+        rng = np.random.default_rng(12345)
+        Ra = _random_rotations(rng, n, dim)
+        Rb = (
+            np.broadcast_to(np.eye(dim), (n, dim, dim))
+            if region
+            else _random_rotations(rng, n, dim)
+        )
+        dirs = _random_directions(rng, n, dim)
+        for s in range(0, len(ks), _BATCH):
+            chunk = ks[s : s + _BATCH]
+            m = len(chunk)
+            sa_ = np.repeat(np.array([k[0] for k in chunk], float), n, axis=0)
+            if region:
+                sb_ = np.repeat(np.array([[k[2]] * dim for k in chunk], float), n, axis=0)
+                dist = np.array([max(k[0]) + k[2] + k[3] for k in chunk])
+            else:
+                sb_ = np.repeat(np.array([k[1] for k in chunk], float), n, axis=0)
+                dist = np.array([max(k[0]) + max(k[1]) + k[3] for k in chunk])
+            cb = (dirs[None, :, :] * dist[:, None, None]).reshape(m * n, dim)
+            v = pair_barrier(
+                np.zeros((m * n, dim)),
+                np.tile(Ra, (m, 1, 1)),
+                sa_,
+                cb,
+                np.tile(Rb, (m, 1, 1)),
+                sb_,
+            ).value.reshape(m, n)
+            for k, x in zip(chunk, v.min(axis=1), strict=True):
+                _BARS[k] = float(x)
+    return [_BARS[k] for k in keys]
+
+
 @lru_cache(maxsize=4096)
 def activation_bar(sa: tuple, sb: tuple | None, rb: float, activation: float) -> float:
     """Δ̄ (a scale, see the module docstring) for a link with semi-axes ``sa`` against a link

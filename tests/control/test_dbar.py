@@ -202,3 +202,20 @@ def test_activation_distances():
     c = arm.kinematics(np.zeros(arm.nq)).centers
     rho = np.max(np.asarray(arm.link_semi_axes), axis=1)
     assert np.linalg.norm(c[2] - c[0]) - rho[0] - rho[2] == pytest.approx(0.2)
+
+
+def test_batched_activation_bars_equal_one_by_one():
+    """activation_bars (batched pair_barrier calls, duplicates and already-known keys mixed in)
+    gives activation_bar's value for link–link pairs in 2-D and 3-D and link–region pairs."""
+    from ltlabs.control.dbar import activation_bar, activation_bars
+
+    rng = np.random.default_rng(5)
+    keys = [(tuple(rng.uniform(0.05, 0.4, 3)), tuple(rng.uniform(0.05, 0.4, 3)), 0.0, 0.5)]
+    keys += [(tuple(rng.uniform(0.05, 0.4, 3)), None, 2.5, 0.4) for _ in range(3)]
+    keys += [(tuple(rng.uniform(0.05, 0.4, 2)), tuple(rng.uniform(0.05, 0.4, 2)), 0.0, 0.3)]
+    keys += [(tuple(rng.uniform(0.05, 0.4, 3)), tuple(rng.uniform(0.05, 0.4, 3)), 0.0, 0.2)] * 2
+    keys += keys[:2]
+    got = activation_bars(keys)
+    want = [activation_bar(*k) for k in keys]
+    np.testing.assert_allclose(got, want, rtol=1e-12)
+    assert activation_bars(keys[:1]) == got[:1]
