@@ -105,6 +105,18 @@ def lyapunov(ctrl, q, dq, c_hat, c_true, phi) -> float:
     return float(V[0])
 
 
+def task_energy(ctrl, q, dq, phi) -> float:
+    """Σ φ_i + ½ q̇_iᵀ M_i q̇_i: V without the parameter error c̃_i²/(2σ_i), the part of V that
+    vanishes when every agent rests at its goal (what the stall detector measures)."""
+    return float(
+        np.sum(phi)
+        + sum(
+            kinetic_energies(r, np.asarray(qi, float)[None], np.asarray(vi, float)[None])[0]
+            for r, qi, vi in zip(ctrl.robots, q, dq, strict=True)
+        )
+    )
+
+
 def lyapunov_samples(ctrl, q, dq, c_hat, c_true, phi) -> np.ndarray:
     """:func:`lyapunov` at T samples: ``q``, ``dq`` per agent (T, n_i), ``c_hat`` and ``phi``
     (T, N); M_i(q_i) from each robot's model."""
@@ -551,8 +563,11 @@ class Execution:
         per = [self.arrival_event(targets, [a]) for a in self.names]
 
         def V_of(y):
-            qs, dqs, ch = ode.unpack(y)
-            return lyapunov(ctrl, qs, dqs, ch, self.c_true, ode.evaluate(y).phi)
+            # progress is measured on Σ φ_i + ½ q̇ᵀMq̇, V without c̃²/(2σ): that term does not
+            # vanish on arrival (ĉ only grows) and hid real progress (patrol, round 4: 72 of
+            # V = 75.5 J while φ fell by half in 10 s, a stall was declared 0.09 s before arrival)
+            qs, dqs, _ch = ode.unpack(y)
+            return task_energy(ctrl, qs, dqs, ode.evaluate(y).phi)
 
         def speeds_of(y):  # ‖q̇_i‖ of every agent
             v = y[nq : 2 * nq]

@@ -4,9 +4,11 @@ Multi-agent navigation functions have local minima: two agents sent into one reg
 same side can stop at its edge for good (measured: 1 of 18 random missions). A round is
 **stalled** at time t when, while some agent is not yet in its target (Definition 1),
 
-- V made no progress over the last ``stall_window`` seconds: V(t − W) − V(t) ≤ ``stall_progress``
-  · |V(t − W)| (V the Lyapunov function of the paper's proof, evaluated on the accepted steps of
-  the integrator), and
+- the task energy E = Σ φ_i + ½ q̇ᵀMq̇ made no progress over the last ``stall_window`` seconds:
+  E(t − W) − E(t) ≤ ``stall_progress`` · E(t − W), evaluated on the accepted steps of the
+  integrator. E is the paper's Lyapunov function V without the parameter error c̃_i²/(2σ_i):
+  that term does not vanish on arrival (ĉ only grows) and can dominate V (patrol, round 4: 72 of
+  75.5 J), so a relative test on V called a steady approach a stall (docs/robustness.md), and
 - every agent not yet arrived is nearly at rest: ‖q̇_i‖ ≤ ``stall_speed`` (in the units of q:
   m/s for the base, rad/s for joints),
 - and the round has run for at least ``stall_window`` seconds.
@@ -47,7 +49,7 @@ GOAL_SEED_STRIDE = 1009  # seed offset of the goal sampler per retry (a prime: n
 class StallDetector:
     """A terminal ``solve_ivp`` event: +1 while the round progresses, −1 once it is stalled.
 
-    ``V_of(y)``: V at state y; ``speeds_of(y)``: ‖q̇_i‖ per agent; ``pending(y)``: mask of the
+    ``V_of(y)``: the task energy Σ φ_i + ½ q̇ᵀMq̇ at state y; ``speeds_of(y)``: ‖q̇_i‖ per agent; ``pending(y)``: mask of the
     agents not yet in their target. The history of V is kept at increasing times (root finding
     may call back at earlier times inside the last step)."""
 
@@ -97,7 +99,7 @@ class StallDetector:
         if float(np.max(sp)) > self.speed:
             return 1.0
         self.reason = (
-            f"V fell by {drop:.3g} (≤ {self.progress:g} × {abs(V_old):.4g}) "
+            f"Σφ + kinetic energy fell by {drop:.3g} (≤ {self.progress:g} × {abs(V_old):.4g}) "
             f"in {t - self.ts[k]:.3g} s "
             f"and max ‖q̇_i‖ = {float(np.max(sp)):.3g} ≤ {self.speed:g} among agents not arrived"
         )

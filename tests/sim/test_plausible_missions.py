@@ -1,0 +1,107 @@
+"""Missions a user would plausibly write run with the spec's defaults (no integrator, no gains
+named) to status ok, verified by Spot, with every peak ‖τ_i‖ under the default torque alarm.
+
+The shipped specs of issue 15 (full runs: benchmarks/robot_kinds_bench.py), each checked from
+outside the run as well: the start torques from the numpy reference evaluation (not the
+compiled kernel the run uses), the Spot verdict of the executed trace, the trace's own samples.
+"""
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ltlabs.planning import plan_mission
+from ltlabs.sim import execute
+from ltlabs.sim.execute import Execution, schedule
+from ltlabs.spec import load_mission
+from ltlabs.verification import verify_trace
+
+SPECS = Path(__file__).resolve().parents[2] / "specs"
+ALARM = 1e5  # simulation.torque_alarm's default
+
+
+def _start_torques(mission, plan):
+    """‖τ_i(t0)‖ of round 0's first moving round from the numpy reference evaluation."""
+    run = Execution(mission)
+    for _phase, moves in schedule(mission, plan):
+        src = {a: moves[a][0] for a in run.names}
+        tgt = {a: moves[a][1] for a in run.names}
+        if any(src[a] != tgt[a] for a in run.names):
+            break
+    run.start_round(src, tgt)
+    ev = run.ctrl.evaluate_reference(run.q, run.dq, run.c_hat)
+    return np.array([np.linalg.norm(t) for t in ev.tau]), ev.beta
+
+
+def _assert_ok_verified_bounded(mission, plan, trace):
+    assert mission.simulation.method == "auto" and mission.controller == type(mission.controller)()
+    assert trace.violation is None, trace.violation
+    assert all(r.status == "ok" for r in trace.rounds), [r.status for r in trace.rounds]
+    assert not [e for e in trace.events if e.kind == "stall"], trace.events
+    peak = max(max(r.max_tau.values()) for r in trace.rounds)
+    assert peak <= ALARM, peak
+    # the samples agree that the inputs stayed bounded and β_i > 0 on every sample
+    for n in trace.agents:
+        assert np.max(np.linalg.norm(trace.tau[n], axis=1)) <= peak * (1 + 1e-9)
+    assert np.all(trace.beta > 0.0)
+    verdict = verify_trace(mission, plan, trace)
+    assert verdict["satisfied"] and verdict["status"] == "satisfied", verdict
+
+
+def test_spatial_arms_crossing_from_the_sensing_limit():
+    """Two spatial arms start 0.1 m inside their sensing radius and swap docks (their paths
+    cross). With the quintic connectivity factor ‖τ(0)‖ was 1.1·10⁵ (1.67·10⁶ in the issue's
+    variant) and the run ended with a torque alarm at 1.1·10⁸."""
+    mission = load_mission(SPECS / "spatial_arms_crossing.yaml")
+    a, b = mission.agents
+    gap = np.linalg.norm(np.subtract(a.start_base, b.start_base))
+    assert a.sensing_radius - gap == pytest.approx(0.1)
+    plan = plan_mission(mission)
+    tau0, beta0 = _start_torques(mission, plan)
+    assert np.all(tau0 < 2e3) and np.all(beta0 > 1e-2), (tau0, beta0)
+    trace = execute(mission, plan)
+    _assert_ok_verified_bounded(mission, plan, trace)
+    base = {n: trace.q[n][:, :2] for n in trace.agents}
+    # they did cross: a ends east of where b ends, and the pair stayed connected throughout
+    assert base["a"][-1, 0] > 0.0 > base["b"][-1, 0]
+    assert np.all(np.linalg.norm(base["a"] - base["b"], axis=1) < a.sensing_radius)
+
+
+@pytest.mark.slow
+def test_planar_arm_swap_runs_with_defaults():
+    mission = load_mission(SPECS / "planar_arm_swap.yaml")
+    plan = plan_mission(mission)
+    trace = execute(mission, plan)
+    _assert_ok_verified_bounded(mission, plan, trace)
+    assert len(trace.rounds) == 2  # there and back
+
+
+@pytest.mark.slow
+def test_mixed_team_tiago_beside_the_staying_panda():
+    """Short variant of specs/mixed_team_3d.yaml: TIAGo starts past the spatial arm's region
+    (its start moved to (3.5, −2.5), the full crossing is in the benchmark) and drives into the
+    region the Panda stays in. Before the energy scale per mass it crept at the region's edge at
+    0.03 m/s until the time limit."""
+    mission = load_mission(SPECS / "mixed_team_3d.yaml")
+    agents = tuple(
+        dataclasses.replace(a, start_base=(3.5, -2.5, 0.0)) if a.name == "tiago" else a
+        for a in mission.agents
+    )
+    mission = dataclasses.replace(mission, agents=agents)
+    plan = plan_mission(mission)
+    trace = execute(mission, plan)
+    _assert_ok_verified_bounded(mission, plan, trace)
+    assert trace.rounds[0].duration < 40.0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["patrol", "sequenced_visits", "relay_chain"])
+def test_shipped_spec_runs_without_stall(name):
+    """These specs stalled and recovered by retry (a stall found 0.09–7 s before arrival: the
+    test on V was dominated by c̃²/(2σ), which does not vanish on arrival)."""
+    mission = load_mission(SPECS / f"{name}.yaml")
+    plan = plan_mission(mission)
+    trace = execute(mission, plan)
+    _assert_ok_verified_bounded(mission, plan, trace)
