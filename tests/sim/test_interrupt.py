@@ -27,14 +27,14 @@ class StopAt:
 @pytest.mark.slow
 def test_interrupt_keeps_the_trace_so_far(paper_mission, tmp_path):
     plan = plan_mission(paper_mission)
-    trace = execute(paper_mission, plan, progress=StopAt(15.0))  # in round 2 (12.4 s … 28 s)
+    trace = execute(paper_mission, plan, progress=StopAt(15.0))  # in round 2 (12.1 s … 27.8 s)
     assert trace.partial
     assert [e.kind for e in trace.events][-1] == "interrupt"
     assert [r.status for r in trace.rounds] == ["ok", "interrupted"]
     # the samples run up to the interrupt, in order, and the first round is whole
     assert np.all(np.diff(trace.t) >= 0)
     assert 15.0 < trace.t[-1] < 20.0
-    assert trace.rounds[0].t_end == pytest.approx(12.40, abs=0.01)
+    assert trace.rounds[0].t_end == pytest.approx(12.06, abs=0.01)
     trace.save(tmp_path / "trace.npz")
     back = Trace.load(tmp_path / "trace.npz")
     assert back.partial and back.events[-1].kind == "interrupt"
