@@ -333,9 +333,7 @@ def disc_log_factor(e2, R2):
 
 
 @njit(cache=True)
-def base_factors(
-    base, base_other, ws_R2, conn_i, conn_j, conn_d2, conn_m, ln_beta, G_own, G_conn
-):
+def base_factors(base, base_other, ws_R2, conn_i, conn_j, conn_d2, conn_m, ln_beta, G_own, G_conn):
     """ln β_iw (workspace) and ln β_{ij,c} (connectivity) added to ln β; their base gradients.
     Agent i's connectivity factor reads its own base from ``base`` and neighbour j's from
     ``base_other`` (the same array without sensing noise; the sensed bases with it)."""

@@ -49,9 +49,10 @@ GOAL_SEED_STRIDE = 1009  # seed offset of the goal sampler per retry (a prime: n
 class StallDetector:
     """A terminal ``solve_ivp`` event: +1 while the round progresses, −1 once it is stalled.
 
-    ``V_of(y)``: the task energy Σ φ_i + ½ q̇ᵀMq̇ at state y; ``speeds_of(y)``: ‖q̇_i‖ per agent; ``pending(y)``: mask of the
-    agents not yet in their target. The history of V is kept at increasing times (root finding
-    may call back at earlier times inside the last step)."""
+    ``V_of(y)``: the task energy Σ φ_i + ½ q̇ᵀMq̇ at state y (module docstring);
+    ``speeds_of(y)``: ‖q̇_i‖ per agent; ``pending(y)``: mask of the agents not yet in their
+    target. The history is kept at increasing times (root finding may call back at earlier
+    times inside the last step)."""
 
     def __init__(self, t0, V_of, speeds_of, pending, *, window, progress, speed):
         self.t0 = float(t0)

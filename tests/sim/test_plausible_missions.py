@@ -97,6 +97,15 @@ def test_mixed_team_tiago_beside_the_staying_panda():
 
 
 @pytest.mark.slow
+def test_tiago_drives_into_a_station():
+    mission = load_mission(SPECS / "tiago_station.yaml")
+    plan = plan_mission(mission)
+    trace = execute(mission, plan)
+    _assert_ok_verified_bounded(mission, plan, trace)
+    assert trace.rounds[0].method == "LSODA"  # chosen: TIAGo's wrist modes are stiff
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["patrol", "sequenced_visits", "relay_chain"])
 def test_shipped_spec_runs_without_stall(name):
     """These specs stalled and recovered by retry (a stall found 0.09–7 s before arrival: the
