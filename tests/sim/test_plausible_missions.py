@@ -35,8 +35,9 @@ def _start_torques(mission, plan):
     return np.array([np.linalg.norm(t) for t in ev.tau]), ev.beta
 
 
-def _assert_ok_verified_bounded(mission, plan, trace):
-    assert mission.simulation.method == "auto" and mission.controller == type(mission.controller)()
+def _assert_ok_verified_bounded(mission, plan, trace, *, defaults=True):
+    assert mission.simulation.method == "auto"
+    assert mission.controller == type(mission.controller)() or not defaults
     assert trace.violation is None, trace.violation
     assert all(r.status == "ok" for r in trace.rounds), [r.status for r in trace.rounds]
     assert not [e for e in trace.events if e.kind == "stall"], trace.events
@@ -81,19 +82,21 @@ def test_planar_arm_swap_runs_with_defaults():
 @pytest.mark.slow
 def test_mixed_team_tiago_beside_the_staying_panda():
     """Short variant of specs/mixed_team_3d.yaml: TIAGo starts past the spatial arm's region
-    (its start moved to (3.5, −2.5), the full crossing is in the benchmark) and drives into the
-    region the Panda stays in. Before the energy scale per mass it crept at the region's edge at
-    0.03 m/s until the time limit."""
-    mission = load_mission(SPECS / "mixed_team_3d.yaml")
+    (at (3.5, −2.5); the full crossing is in the benchmark) with the adaptive estimate the
+    crossing leaves it (ĉ ≈ 4.6), and drives into the region the Panda stays in. With E0 not
+    scaled by TIAGo's 65 kg this approach took 18.1 s (damping λ + ĉ‖q‖ ≈ 50 against a weak
+    potential: the full mission crept at 0.03 m/s to the 120 s limit); now 3.1 s."""
+    full = load_mission(SPECS / "mixed_team_3d.yaml")
+    plan = plan_mission(full)  # the start moved below is in no region: plan from the spec's
     agents = tuple(
         dataclasses.replace(a, start_base=(3.5, -2.5, 0.0)) if a.name == "tiago" else a
-        for a in mission.agents
+        for a in full.agents
     )
-    mission = dataclasses.replace(mission, agents=agents)
-    plan = plan_mission(mission)
+    controller = dataclasses.replace(full.controller, c_hat0=4.6)
+    mission = dataclasses.replace(full, agents=agents, controller=controller)
     trace = execute(mission, plan)
-    _assert_ok_verified_bounded(mission, plan, trace)
-    assert trace.rounds[0].duration < 40.0
+    _assert_ok_verified_bounded(mission, plan, trace, defaults=False)
+    assert trace.rounds[0].duration < 10.0
 
 
 @pytest.mark.slow
