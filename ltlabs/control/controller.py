@@ -18,7 +18,8 @@ length L_i of :meth:`TeamController.set_round`):
           · Π_{m, k∈L̃} Δ_{i_m,π_k} [· β_i,stay]
 
 - β_iw = 1 − ‖p_Bi‖² / (r0 − d̄_Bi)² (paper: (r_w − d̄)² − ‖p_B‖², r_w meaning r0);
-- β_{ij,c} = φ_c(η_{ij,c} / d_con²), η_{ij,c} = d_con² − ‖p_Bi − p_Bj‖² (quintic, C² everywhere);
+- β_{ij,c} = 1 − (1 − η_{ij,c} / d_con²)^m, η_{ij,c} = d_con² − ‖p_Bi − p_Bj‖²
+  (``saturation.phi_conn``; m = ⌈d_con / (2 activation)⌉: it acts within ≈ activation of d_con);
 - β_{i_m,j_l} = φ_a(Δ_{i_m,j_l} / Δ̄) over links of sensed agents j and over the agent's own
   monitored self-collision pairs (``Robot.self_collision_pairs``: non-adjacent pairs minus those
   touching at the reference pose, the SRDF convention; ``Team.self_a/self_b``); Δ is the geometry

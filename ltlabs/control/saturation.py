@@ -9,10 +9,14 @@ these (a constant factor, which changes neither the zeros, nor smoothness, nor d
 - ``phi_a``: cubic h(u) = 1 − (1 − u)³ = 3u − 3u² + u³ on [0, 1), 1 beyond.
   h(1) = 1, h'(1) = h''(1) = 0 (C² at the saturation point), h'(u) = 3(1 − u)² > 0 on [0, 1),
   h(0) = 0 with h'(0) = 3: the barrier vanishes linearly at contact (Δ ≥ 0 is the domain).
+- ``phi_conn``: h(u) = 1 − (1 − u)^m, the connectivity factor β_{ij,c} (m from
+  :func:`connectivity_degree`): C² at the saturation, linear at η = 0 like ``phi_a`` at contact
+  (outside the domain D_i either way). It replaced the quintic below for β_{ij,c} (issue 15:
+  ≈ 10u³ near the sensing limit, so a start 0.1 m inside d_con gave β_i ≈ 4·10⁻⁵ and
+  ‖τ(0)‖ ≈ 10⁵; docs/control.md, "Connectivity factor").
 - ``phi_c``: quintic smoothstep h(u) = 10u³ − 15u⁴ + 6u⁵ on [0, 1), 0 below, 1 beyond.
-  h(0) = h'(0) = h''(0) = 0 and h(1) = 1, h'(1) = h''(1) = 0, so β_{ij,c} is C² everywhere,
-  including at η = 0 where the paper's definition switches to 0; h'(u) = 30u²(1 − u)² > 0 on
-  (0, 1).
+  h(0) = h'(0) = h''(0) = 0 and h(1) = 1, h'(1) = h''(1) = 0; h'(u) = 30u²(1 − u)² > 0 on
+  (0, 1). Used as the C² cutoff of the pair factors (:mod:`ltlabs.control.dbar`).
 """
 
 from __future__ import annotations
