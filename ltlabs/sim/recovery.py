@@ -8,7 +8,10 @@ same side can stop at its edge for good (measured: 1 of 18 random missions). A r
   E(t − W) − E(t) ≤ ``stall_progress`` · E(t − W), evaluated on the accepted steps of the
   integrator. E is the paper's Lyapunov function V without the parameter error c̃_i²/(2σ_i):
   that term does not vanish on arrival (ĉ only grows) and can dominate V (patrol, round 4: 72 of
-  75.5 J), so a relative test on V called a steady approach a stall (docs/robustness.md), and
+  75.5 J), so a relative test on V called a steady approach a stall (docs/robustness.md),
+- or E settles: extrapolated geometrically from the last two windows (Aitken's Δ²), less than
+  ``SETTLING_FACTOR`` × ``stall_progress`` of it is still to fall (a local minimum settles at
+  E* > 0, an approach to the goal at 0), and
 - every agent not yet arrived is nearly at rest: ‖q̇_i‖ ≤ ``stall_speed`` (in the units of q:
   m/s for the base, rad/s for joints),
 - and the round has run for at least ``stall_window`` seconds.
@@ -44,6 +47,10 @@ RETRIES = ("new goals", "arrival order")
 CHECKS_PER_WINDOW = 20  # V samples per stall window
 MAX_REPLANS = 3  # per run: a stall that comes back after as many replans ends the run
 GOAL_SEED_STRIDE = 1009  # seed offset of the goal sampler per retry (a prime: no overlap)
+# A task energy that settles geometrically with less than SETTLING_FACTOR × progress of it still
+# to fall is stalled (StallDetector._settling): the two-agent column of test_recovery_two is then
+# found at ≈ 43 s instead of 59.5 s of its 60 s round (the relative-drop test alone).
+SETTLING_FACTOR = 10.0
 
 
 class StallDetector:
@@ -91,7 +98,8 @@ class StallDetector:
             return 1.0
         V_old = self.Vs[k]
         drop = V_old - V
-        if drop > self.progress * max(abs(V_old), 1e-12):
+        settling = self._settling(t, V, k)
+        if drop > self.progress * max(abs(V_old), 1e-12) and settling is None:
             return 1.0
         mask = self.pending(y)
         if not np.any(mask):
@@ -99,12 +107,34 @@ class StallDetector:
         sp = np.asarray(self.speeds_of(y))[mask]
         if float(np.max(sp)) > self.speed:
             return 1.0
+        how = (
+            f"fell by {drop:.3g} (≤ {self.progress:g} × {abs(V_old):.4g}) in {t - self.ts[k]:.3g} s"
+            if settling is None
+            else f"settles at {settling:.4g}: it fell by {drop:.3g} in {t - self.ts[k]:.3g} s, "
+            f"geometrically slower, and will fall by < {SETTLING_FACTOR * self.progress:g} of it"
+        )
         self.reason = (
-            f"Σφ + kinetic energy fell by {drop:.3g} (≤ {self.progress:g} × {abs(V_old):.4g}) "
-            f"in {t - self.ts[k]:.3g} s "
+            f"Σφ + kinetic energy {how} "
             f"and max ‖q̇_i‖ = {float(np.max(sp)):.3g} ≤ {self.speed:g} among agents not arrived"
         )
         return -1.0
+
+    def _settling(self, t, E, k):
+        """The limit E* of the task energy if it settles geometrically at a positive value: from
+        E at t − 2W, t − W and t (drops d1 > d2 > 0), Aitken's Δ² extrapolation
+        E* = E − d2² / (d1 − d2); returned when the fall still to come, E − E*, is below
+        ``SETTLING_FACTOR`` × ``progress`` of E (an approach to the goal settles at 0, a local
+        minimum at E* > 0); else None."""
+        k2 = bisect.bisect_right(self.ts, t - 2.0 * self.window) - 1
+        if k2 < 0 or k2 >= k:
+            return None
+        d1, d2 = self.Vs[k2] - self.Vs[k], self.Vs[k] - E
+        if not d1 > d2 > 0.0:
+            return None
+        rest = d2 * d2 / (d1 - d2)
+        if rest > SETTLING_FACTOR * self.progress * E:
+            return None
+        return E - rest
 
 
 def arrival_order(names, distances, pending) -> list[str]:

@@ -34,7 +34,21 @@ def test_constant_V_at_rest_is_a_stall_one_window_after_it_began():
     # V decreases until t = 12, then stays at 5 with the agent at rest
     det = detector(lambda t: 5.0 + max(12.0 - t, 0.0), lambda t: 0.0 if t > 12 else 1.0)
     t = first_stall(det)
-    assert 22.0 <= t <= 22.0 + 10.0 / 20 + 0.05  # one window after the stop, within a check step
+    # one window after the stop, within a check step; the settling test (E(t − 2W), E(t − W),
+    # E(t): drops 10 and 0.5, E* = 4.97) can find it half a window sooner
+    assert 21.0 <= t <= 22.0 + 10.0 / 20 + 0.05
+
+
+def test_energy_settling_at_a_positive_value_is_a_stall_and_one_decaying_to_zero_is_not():
+    # E → 0.39 with time constant 6 s, the agent creeping (0.01 m/s): the relative drop per 10 s
+    # reaches 1e-3 only at t ≈ 60 s; the settling test finds it when < 1 % of E is left to fall
+    settle = detector(lambda t: 0.39 + 0.3 * np.exp(-t / 6.0), lambda t: 0.01)
+    t = first_stall(settle, t_end=120.0)
+    rest = 0.3 * np.exp(-t / 6.0)
+    assert t is not None and t < 40.0 and rest <= 0.01 * (0.39 + rest)
+    # the same approach decaying to 0 (an agent arriving slowly, time constant 60 s): never
+    arrive = detector(lambda t: 0.69 * np.exp(-t / 60.0), lambda t: 0.01)
+    assert first_stall(arrive, t_end=120.0) is None
 
 
 def test_progress_above_the_threshold_is_not_a_stall():

@@ -56,11 +56,10 @@ def test_two_agents_entering_one_region_stall_and_the_retry_completes_the_round(
     assert kinds == ["stall", "retry", "recovered"]
     stall = tr.events[0]
     assert stall.agents == ("a2",)  # a1 is in, a2 is stuck
-    # before the 60 s round limit. Found at 38.5 s while the test was on V, whose c̃²/(2σ) part
-    # (not vanishing on arrival) made steady approaches look stalled in patrol, relay_chain and
-    # sequenced_visits; on Σφ + kinetic energy (0.39 J here, still falling by 0.1 % per 5 s while
-    # a2 settles into the local minimum) it is found at 59.5 s (docs/robustness.md, "Stalls")
-    assert stall.time < 60.0
+    # long before the 60 s round limit: 43.7 s, by the settling test on Σφ + kinetic energy
+    # (38.5 s on V, whose c̃²/(2σ) part made steady approaches look stalled elsewhere; 59.5 s on
+    # the relative drop of the task energy alone: docs/robustness.md, "Stalls")
+    assert stall.time < 45.0
     # independently, from the trace at the stall: a2 at rest just outside east's Definition-1
     # disc (at its edge, beside a1), a1 inside it
     k = np.flatnonzero(tr.t <= stall.time)[-1]
