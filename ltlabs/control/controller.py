@@ -18,7 +18,8 @@ length L_i of :meth:`TeamController.set_round`):
           · Π_{m, k∈L̃} Δ_{i_m,π_k} [· β_i,stay]
 
 - β_iw = 1 − ‖p_Bi‖² / (r0 − d̄_Bi)² (paper: (r_w − d̄)² − ‖p_B‖², r_w meaning r0);
-- β_{ij,c} = φ_c(η_{ij,c} / d_con²), η_{ij,c} = d_con² − ‖p_Bi − p_Bj‖² (quintic, C² everywhere);
+- β_{ij,c} = 1 − (1 − η_{ij,c} / d_con²)^m, η_{ij,c} = d_con² − ‖p_Bi − p_Bj‖²
+  (``saturation.phi_conn``; m = ⌈d_con / (2 activation)⌉: it acts within ≈ activation of d_con);
 - β_{i_m,j_l} = φ_a(Δ_{i_m,j_l} / Δ̄) over links of sensed agents j and over the agent's own
   monitored self-collision pairs (``Robot.self_collision_pairs``: non-adjacent pairs minus those
   touching at the reference pose, the SRDF convention; ``Team.self_a/self_b``); Δ is the geometry
@@ -50,7 +51,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ltlabs.control.dbar import (
-    activation_bar,
+    activation_bars,
     inter_activation,
     pair_log_factors,
     reach,
@@ -59,7 +60,7 @@ from ltlabs.control.dbar import (
 )
 from ltlabs.control.navigation import navigation
 from ltlabs.control.params import Gains
-from ltlabs.control.saturation import phi_c
+from ltlabs.control.saturation import connectivity_degree, phi_conn
 from ltlabs.control.scaling import TeamDamping
 from ltlabs.geometry import pair_barrier
 
@@ -86,6 +87,11 @@ def _disc_log_factors(e, R2):
     safe = np.where(ok, val, 1.0)
     return np.where(ok, np.log(safe), _NEG_INF), np.where(ok, -2.0 / (R2 * safe), 0.0)[:, None] * e
 
+
+# The mass [kg] of the paper's Section V agent (10 kg base, 1 kg link), for which E0 is given:
+# agent i's navigation function has energy scale E0 m_i / REFERENCE_MASS (docs/control.md,
+# "Energy scale per mass": with E0 alone a 65 kg TIAGo crawled into its goal at 0.03 m/s).
+REFERENCE_MASS = 11.0
 
 # Teams larger than this find sensed agent pairs with a k-d tree of the bases (scipy cKDTree)
 # instead of all N(N−1)/2 base distances.
@@ -221,10 +227,20 @@ class TeamController:
         ci, cj = np.nonzero(self.must)
         self.conn_i, self.conn_j = ci.astype(int), cj.astype(int)
         self.conn_d2 = self.d_con[ci, cj] ** 2
+        # degree m of each connectivity factor 1 − (1 − η/d_con²)^m: acts within ≈ the
+        # activation distance of d_con (ltlabs.control.saturation.connectivity_degree)
+        self.conn_m = np.array(
+            [connectivity_degree(float(d), g.activation) for d in self.d_con[ci, cj]], float
+        )
         # (N, C): +1 at (i, c), −1 at (j, c) for connectivity term c = (i, j)
         self._conn_scatter = np.zeros((self.N, len(ci)))
         self._conn_scatter[ci, np.arange(len(ci))] += 1.0
         self._conn_scatter[cj, np.arange(len(ci))] -= 1.0
+        # m_i / m_ref, m_i the mass the base force moves (M_i[0, 0], constant: the first
+        # coordinate is the base's prismatic x): φ_i's energy scale is E0 per 11 kg
+        self.mass_ratio = np.array(
+            [float(r.mass_matrix(np.zeros(r.nq))[0, 0]) / REFERENCE_MASS for r in self.robots]
+        )
         self.L = float(g.length) if g.length else self.r0  # until a round sets L_i
         self._set_scales([self.L] * self.N)
         self._build_pairs()
@@ -274,19 +290,16 @@ class TeamController:
         else:
             self.self_act = np.zeros(0)
         self.inter_bar = np.array(
-            [
-                activation_bar(_tup(self.semi[a]), _tup(self.semi[b]), 0.0, float(x))
+            activation_bars(
+                (_tup(self.semi[a]), _tup(self.semi[b]), 0.0, float(x))
                 for a, b, x in zip(self.inter_a, self.inter_b, self.inter_act, strict=True)
-            ]
+            )
         )
-        self.self_bar = np.array(
-            [
-                self_bar(activation_bar(_tup(self.semi[a]), _tup(self.semi[b]), 0.0, float(x)), v)
-                for a, b, x, v in zip(
-                    self.self_a, self.self_b, self.self_act, delta_ref, strict=True
-                )
-            ]
+        own = activation_bars(
+            (_tup(self.semi[a]), _tup(self.semi[b]), 0.0, float(x))
+            for a, b, x in zip(self.self_a, self.self_b, self.self_act, strict=True)
         )
+        self.self_bar = np.array([self_bar(x, v) for x, v in zip(own, delta_ref, strict=True)])
         # F = 1 exactly from bounding-sphere gap 2 a_ab on (ltlabs.control.dbar)
         self.inter_act2 = (self.inter_rho + 2.0 * self.inter_act) ** 2
         self.self_act2 = (self.self_rho + 2.0 * self.self_act) ** 2
@@ -342,8 +355,9 @@ class TeamController:
         d̄_B / L_i."""
         g = self.gains
         self.lengths = np.asarray(lengths, float)
-        # per-agent energy scale: E0, grown with L_i² beyond stiff_length (see Gains)
-        self.E0 = g.E0 * np.maximum(1.0, self.lengths / g.stiff_length) ** 2
+        # per-agent energy scale: E0 per REFERENCE_MASS of the agent's translational mass (the
+        # same accelerations for every robot), grown with L_i² beyond stiff_length (see Gains)
+        self.E0 = g.E0 * self.mass_ratio * np.maximum(1.0, self.lengths / g.stiff_length) ** 2
         self.scale2 = []
         for r, L in zip(self.robots, self.lengths, strict=True):
             s = np.full(r.nq, r.d_B_bar / L)
@@ -403,10 +417,10 @@ class TeamController:
         self.reg_center = self.region_c[self.reg_k]
         self.reg_act2 = (self.rho[self.reg_link] + self.region_r[self.reg_k] + 2.0 * act) ** 2
         self.reg_bar = np.array(
-            [
-                activation_bar(_tup(self.semi[a]), None, float(self.region_r[k]), act)
+            activation_bars(
+                (_tup(self.semi[a]), None, float(self.region_r[k]), act)
                 for a, k in zip(self.reg_link, self.reg_k, strict=True)
-            ]
+            )
         )
 
     def _set_stays(self, sources, targets, q_start):
@@ -458,7 +472,8 @@ class TeamController:
         d2 = self.d_con[i, j] ** 2
         e = pi - pj
         u = 1.0 - float(e @ e) / d2
-        f_arr, fp_arr = phi_c(np.array(u))
+        m = self.conn_m[np.flatnonzero((self.conn_i == i) & (self.conn_j == j))[0]]
+        f_arr, fp_arr = phi_conn(np.array(u), m)
         f, fp = float(f_arr), float(fp_arr)
         if f <= 0.0:
             return _NEG_INF, np.zeros_like(e)
@@ -673,7 +688,7 @@ class TeamController:
         if ci.size:
             e = base[ci] - base[cj]
             d2 = self.conn_d2
-            fc, fpc = phi_c(1.0 - np.einsum("pd,pd->p", e, e) / d2)
+            fc, fpc = phi_conn(1.0 - np.einsum("pd,pd->p", e, e) / d2, self.conn_m)
             if fc.min() > 0.0:
                 ln_beta += np.bincount(ci, weights=np.log(fc), minlength=self.N)
                 G_conn = (fpc / fc * (-2.0 / d2))[:, None] * e
