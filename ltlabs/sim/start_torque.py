@@ -27,7 +27,7 @@ import numpy as np
 
 from ltlabs.control.controller import _disc_log_factors
 from ltlabs.control.navigation import navigation
-from ltlabs.control.saturation import phi_c
+from ltlabs.control.saturation import phi_conn
 
 __all__ = ["StartTorque", "format_start_torques", "predict_plan_start", "predict_start_torques"]
 
@@ -139,9 +139,9 @@ def _factors(ctrl, q):
     for i in range(N):
         margin = math.sqrt(ctrl.ws_R2[i]) - float(np.linalg.norm(base[i]))
         out[i].append((ln_w[i], "workspace", "the workspace boundary", {"margin": margin}))
-    for ci, cj, d2 in zip(ctrl.conn_i, ctrl.conn_j, ctrl.conn_d2, strict=True):
+    for ci, cj, d2, m in zip(ctrl.conn_i, ctrl.conn_j, ctrl.conn_d2, ctrl.conn_m, strict=True):
         e = base[ci] - base[cj]
-        f = float(phi_c(np.array(1.0 - float(e @ e) / d2))[0])
+        f = float(phi_conn(np.array(1.0 - float(e @ e) / d2), int(m))[0])  # the law's factor
         ln = math.log(f) if f > 0.0 else -math.inf
         margin = math.sqrt(d2) - float(np.linalg.norm(e))
         out[ci].append(

@@ -3,7 +3,7 @@
 Independent checks: τ_i at rest in 2-D is −∇_{q_i} Σ_j φ_j (eq. control law with q̇ = 0, no
 gravity), so central finite differences of the controller's φ (values only, not its gradient
 code) must give the predicted ‖τ_i‖; in a run, the simulator's τ at the first sample (the
-compiled kernel) must equal the prediction (the numpy law); a start 0.1 m inside the sensing
+compiled kernel) must equal the prediction (the numpy law); a start 0.01 m inside the sensing
 radius must predict a torque over the alarm driven by that connectivity pair, and moving the
 agent to the margin the prediction names brings the torque to the alarm.
 """
@@ -23,6 +23,11 @@ from ltlabs.sim.start_torque import predict_plan_start, predict_start_torques
 from ltlabs.spec import parse_mission
 
 D_CON = 8.0
+
+
+#: How far inside d_con the near start is: 14,014 N predicted, over the 10⁴ alarm (0.1 m gives
+#: 707 N since the connectivity factor acts within ≈ activation of d_con).
+NEAR = 0.01
 
 
 def _pair_spec(inside: float):
@@ -95,7 +100,7 @@ def test_prediction_is_the_finite_difference_torque(inside):
 
 def test_start_near_dcon_predicts_a_large_torque_named_by_its_pair():
     far = parse_mission(_pair_spec(2.0), source="far")
-    near = parse_mission(_pair_spec(0.1), source="near")
+    near = parse_mission(_pair_spec(NEAR), source="near")
     alarm = 1e4
     ctrl, q = _controller(near)
     zero = [np.zeros_like(x) for x in q]
@@ -107,7 +112,7 @@ def test_start_near_dcon_predicts_a_large_torque_named_by_its_pair():
         assert p.tau_norm > 50 * r.tau_norm  # the same mission 2 m inside: far smaller
         assert p.driver_kind == "connectivity"
         assert p.driver in ("connectivity a1–a2", "connectivity a2–a1")
-        assert p.margin == pytest.approx(0.1, abs=1e-9)
+        assert p.margin == pytest.approx(NEAR, abs=1e-9)
         assert p.needed_margin is not None and p.needed_margin > p.margin
     # the margin it names: a1 moved toward a2 until d_con − ‖p1 − p2‖ = needed_margin gives
     # ‖τ_a1‖ at the alarm, 1 cm less gives more (finite differences, not the predictor's law)
@@ -131,8 +136,10 @@ def test_goal_pull_and_factor_names_on_the_paper_spec():
     assert k == 0 and [p.agent for p in preds] == ["a1", "a2", "a3"]
     assert all(not p.over_alarm and p.needed_margin is None for p in preds)
     # a2 and a3 start 0.929 m inside their connectivity limit (README's conn column)
-    a3 = preds[2]
-    assert a3.driver_kind == "connectivity" and a3.margin == pytest.approx(0.929, abs=1e-3)
+    # that far inside the connectivity factor 1 − (1 − u)^m is ≈ 1 (docs/control.md): the goal
+    # pull drives every agent's start torque, and no margin is named
+    assert [p.driver_kind for p in preds] == ["goal pull"] * 3
+    assert all(p.margin is None for p in preds)
 
 
 def test_check_and_plan_print_the_prediction(tmp_path, capsys):
@@ -141,7 +148,7 @@ def test_check_and_plan_print_the_prediction(tmp_path, capsys):
     from ltlabs.cli import main
 
     spec = tmp_path / "near.yaml"
-    spec.write_text(yaml.safe_dump(_pair_spec(0.1)))
+    spec.write_text(yaml.safe_dump(_pair_spec(NEAR)))
     assert main(["check", str(spec)]) == 0  # advisory: the exit code is the checks'
     out = capsys.readouterr().out
     assert "predicted start torques (round 0" in out
@@ -156,7 +163,7 @@ def test_run_records_the_prediction_and_it_matches_the_simulated_start(tmp_path)
     from ltlabs.report.summary import summary_dict
     from ltlabs.sim import execute
 
-    spec = copy.deepcopy(_pair_spec(0.1))
+    spec = copy.deepcopy(_pair_spec(NEAR))
     spec["simulation"]["max_time_per_round"] = 2.0  # the start is what is checked
     mission = parse_mission(spec, source="near")
     plan = plan_mission(mission)
