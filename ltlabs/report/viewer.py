@@ -163,7 +163,45 @@ def shapes_of(centers, rotations, semi_axes) -> tuple[np.ndarray, np.ndarray]:
 GOALS_MAX_AGENTS = 24
 
 
-def goal_links(mission, trace: Trace) -> list[dict | None]:
+def _team(mission, trace: Trace):
+    """The team the trace was run with (None when it cannot be built here)."""
+    from ltlabs.robots.team import build_team
+
+    try:
+        return build_team(mission)
+    except Exception:  # a robot that cannot be built here (e.g. example-robot-data missing)
+        return None
+
+
+def mesh_data(team, trace: Trace) -> list[dict]:
+    """The URDF robots' decimated visual meshes (:func:`ltlabs.report.meshes.robot_meshes`) with
+    the trace's global link index: ``{"name", "link", "vertices" (n, 3) in the link's ellipsoid
+    frame, "faces" (m, 3), "color"}``; empty for a team without URDF robots."""
+    from ltlabs.report.meshes import robot_meshes
+
+    if team is None:
+        return []
+    out: list[dict] = []
+    offset = 0
+    cache: dict = {}
+    for robot in team.robots:
+        n = len(robot.links)
+        if getattr(robot, "urdf_path", ""):
+            key = (robot.urdf_path, tuple(li.semi_axes for li in robot.links))
+            if key not in cache:  # the same URDF twice (two TIAGos): load its meshes once
+                cache[key] = robot_meshes(robot)
+            out += [{**m, "link": m["link"] + offset} for m in cache[key]]
+        offset += n
+    if offset != trace.link_center.shape[1]:  # not the team of this trace
+        return []
+    return out
+
+
+def _u16(a: np.ndarray) -> str:
+    return base64.b64encode(np.ascontiguousarray(a, dtype="<u2").tobytes()).decode("ascii")
+
+
+def goal_links(mission, trace: Trace, team=None) -> list[dict | None]:
     """Per executed round, the link ellipsoids (centres (L, 3), shapes (L, 6) as in
     :func:`_shapes`) at the goal configurations of the round's *first attempt*: what
     :func:`ltlabs.sim.goals.goal_configurations` returns from the round's first sample with the
@@ -173,12 +211,10 @@ def goal_links(mission, trace: Trace) -> list[dict | None]:
     rounds = trace.rounds
     if not rounds or len(trace.agents) > GOALS_MAX_AGENTS:
         return [None] * len(rounds)
-    from ltlabs.robots.team import build_team
     from ltlabs.sim.goals import goal_configurations
 
-    try:
-        team = build_team(mission)
-    except Exception:  # a robot that cannot be built here
+    team = team if team is not None else _team(mission, trace)
+    if team is None:
         return [None] * len(rounds)
     r = np.asarray(trace.round)
     changed = {e.round for e in trace.events if e.kind in ("retry", "replan")}
@@ -207,17 +243,22 @@ def goal_links(mission, trace: Trace) -> list[dict | None]:
     return out
 
 
-def _bytes_per_sample(trace: Trace) -> float:
+def _bytes_per_sample(trace: Trace, mesh_links: int = 0) -> float:
     L, N = trace.link_center.shape[1], len(trace.agents)
-    return (L * 9 + N * 4 + 3) * 4 * 4 / 3 + 40
+    return (L * 9 + mesh_links * 9 + N * 4 + 3) * 4 * 4 / 3 + 40
 
 
 def view_data(mission, trace: Trace, summary: dict, *, max_bytes: int = MAX_BYTES) -> dict:
     """Everything the page shows, as one JSON-able dict (see the module docstring)."""
     from ltlabs.report.plots import agent_colors, base_link_indices
 
-    fixed = 400_000 + 2_000 * len(trace.agents)
-    budget = int(min(MAX_SAMPLES, max(20, (max_bytes - fixed) // _bytes_per_sample(trace))))
+    team = _team(mission, trace) if trace.link_center.shape[2] == 3 else None
+    meshes = mesh_data(team, trace)
+    mesh_links = sorted({m["link"] for m in meshes})
+    mesh_bytes = sum(m["vertices"].size * 16 / 3 + m["faces"].size * 8 / 3 + 80 for m in meshes)
+    fixed = 400_000 + 2_000 * len(trace.agents) + mesh_bytes
+    per = _bytes_per_sample(trace, len(mesh_links))
+    budget = int(min(MAX_SAMPLES, max(20, (max_bytes - fixed) // per)))
     idx = keep_samples(trace, budget)
     centers, shapes = _shapes(trace, idx)
     N = len(trace.agents)
@@ -313,7 +354,21 @@ def view_data(mission, trace: Trace, summary: dict, *, max_bytes: int = MAX_BYTE
         "plan_agents": list((summary.get("plan") or {}).get("agents", {}) or trace.agents),
         "cost": summary.get("cost"),
         "automata": _automata(mission, summary, rows),
-        "goals": goal_links(mission, trace),
+        "goals": goal_links(mission, trace, team),
+        # URDF visual meshes in their link's ellipsoid frame; the page places them with the
+        # link's centre and rotation at each sample (rows of R, mesh_links order)
+        "meshes": [
+            {
+                "name": m["name"],
+                "link": int(m["link"]),
+                "v": _b64(m["vertices"]),
+                "f": _u16(m["faces"]),
+                "color": _hex(m["color"]),
+            }
+            for m in meshes
+        ],
+        "mesh_links": mesh_links,
+        "rotations": _b64(trace.link_rotation[idx][:, mesh_links]) if mesh_links else "",
         "event_colors": EVENT_COLORS,
     }
     return data

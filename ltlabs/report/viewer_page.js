@@ -15,6 +15,19 @@
   const S = D.samples, N = D.agents.length, L = D.link_agent.length;
   const T = D.t, C = f32(D.centers), A = f32(D.shapes);
   const GOALS = (D.goals || []).map((g) => (g ? { c: f32(g.centers), a: f32(g.shapes) } : null));
+  // URDF visual meshes: vertices in their link's ellipsoid frame, placed per sample by the
+  // link's centre (C) and rotation (ROT, for the links in D.mesh_links)
+  function u16(b64) {
+    const s = atob(b64);
+    const u = new Uint8Array(s.length);
+    for (let i = 0; i < s.length; i++) u[i] = s.charCodeAt(i);
+    return new Uint16Array(u.buffer);
+  }
+  const MESHES = (D.meshes || []).map((m) => ({ link: m.link, v: f32(m.v), f: u16(m.f), color: m.color }));
+  const ML = (D.mesh_links || []).length;
+  const ROT = ML ? f32(D.rotations) : new Float32Array(0);
+  const meshSlot = new Map((D.mesh_links || []).map((l, i) => [l, i]));
+  let showMeshes = MESHES.length > 0;
   const SER = {};
   for (const k in D.series) SER[k] = f32(D.series[k]);
   let k = 0; // current sample
@@ -122,6 +135,17 @@
     return { c, r: Math.min(Math.max(r, 1e-3), D.r0) };
   })();
   let view = { c: fit.c, r: fit.r };
+  // the "robots" view: the links at the current sample (a close look at the arms and meshes)
+  function fitNow() {
+    const lo = [Infinity, Infinity, Infinity], hi = [-Infinity, -Infinity, -Infinity];
+    for (let l = 0; l < L; l++) {
+      const j = k * L + l, r = Math.sqrt(Math.max(A[j * 6], A[j * 6 + 1], A[j * 6 + 2]));
+      for (let i = 0; i < 3; i++) { lo[i] = Math.min(lo[i], C[j * 3 + i] - r); hi[i] = Math.max(hi[i], C[j * 3 + i] + r); }
+    }
+    if (!Number.isFinite(lo[0])) return { c: fit.c, r: fit.r };
+    const c = [0, 1, 2].map((i) => 0.5 * (lo[i] + hi[i]));
+    return { c, r: Math.max(0.5 * Math.hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]), 1e-3) };
+  }
   function fitScale(W, H) {
     return (0.46 * Math.min(W, H)) / (1.05 * view.r) * cam.zoom;
   }
@@ -184,9 +208,11 @@
     D.regions.forEach((reg) => items.push({ d: dot(reg.c, B.w), kind: 0, reg }));
     const end = r >= 0 && r < D.rounds.length ? D.rounds[r].end : -1;
     const goal = r >= 0 && r < GOALS.length ? GOALS[r] : null;
+    const meshed = showMeshes ? meshSlot : null;
+    if (meshed) meshTriangles(items, B, X, Y);
     for (let l = 0; l < L; l++) {
       const c = C.subarray((k * L + l) * 3, (k * L + l) * 3 + 3);
-      items.push({ d: dot(c, B.w), kind: 1, l, j: k });
+      if (!meshed || !meshed.has(l)) items.push({ d: dot(c, B.w), kind: 1, l, j: k });
       if (goal) {
         // the goal configuration of the round's first attempt (dotted)
         items.push({ d: dot(goal.c.subarray(l * 3, l * 3 + 3), B.w), kind: 3, l });
@@ -197,6 +223,14 @@
     }
     items.sort((p, q) => p.d - q.d);
     for (const it of items) {
+      if (it.kind === 4) {
+        g.fillStyle = it.fill;
+        g.strokeStyle = it.fill;
+        g.lineWidth = 0.5;
+        g.beginPath(); g.moveTo(it.p[0], it.p[1]); g.lineTo(it.p[2], it.p[3]); g.lineTo(it.p[4], it.p[5]); g.closePath();
+        g.fill(); g.stroke();
+        continue;
+      }
       if (it.kind === 0) {
         const reg = it.reg, x = X(reg.c), y = Y(reg.c), rr = reg.r * s;
         const gr = g.createRadialGradient(x - 0.3 * rr, y - 0.3 * rr, 0, x, y, rr);
@@ -266,6 +300,52 @@
     g.fillText((rec ? "round " + rec.index + " (" + rec.phase + ")" : "") + "  t = " + T[k].toFixed(2) + " s", 8, 16);
   }
 
+  // the meshes' triangles at sample k, flat-shaded (Lambert on the face normal, light from the
+  // viewer and above), as depth items at their centroid's depth
+  const meshColors = MESHES.map((m) => {
+    const n = parseInt(m.color.slice(1), 16), a = parseInt(D.agents[D.link_agent[m.link]].color.slice(1), 16);
+    return [16, 8, 0].map((sh) => 0.5 * ((n >> sh) & 255) + 0.5 * ((a >> sh) & 255));
+  });
+  function meshTriangles(items, B, X, Y) {
+    const light = [B.w[0] + 0.6 * B.v[0], B.w[1] + 0.6 * B.v[1], B.w[2] + 0.6 * B.v[2]];
+    const ln = Math.hypot(light[0], light[1], light[2]);
+    MESHES.forEach((m, mi) => {
+      const l = m.link, slot = meshSlot.get(l);
+      const c = C.subarray((k * L + l) * 3, (k * L + l) * 3 + 3);
+      const R = ROT.subarray((k * ML + slot) * 9, (k * ML + slot) * 9 + 9);
+      const nv = m.v.length / 3, P = new Float32Array(nv * 3), Q = new Float32Array(nv * 3);
+      for (let i = 0; i < nv; i++) {
+        const x = m.v[3 * i], y = m.v[3 * i + 1], z = m.v[3 * i + 2];
+        const p = [c[0] + R[0] * x + R[1] * y + R[2] * z, c[1] + R[3] * x + R[4] * y + R[5] * z, c[2] + R[6] * x + R[7] * y + R[8] * z];
+        P[3 * i] = p[0]; P[3 * i + 1] = p[1]; P[3 * i + 2] = p[2];
+        Q[3 * i] = X(p); Q[3 * i + 1] = Y(p); Q[3 * i + 2] = dot(p, B.w);
+      }
+      const col = meshColors[mi];
+      for (let t = 0; t < m.f.length; t += 3) {
+        const a = 3 * m.f[t], b = 3 * m.f[t + 1], e = 3 * m.f[t + 2];
+        const u = [P[b] - P[a], P[b + 1] - P[a + 1], P[b + 2] - P[a + 2]];
+        const w = [P[e] - P[a], P[e + 1] - P[a + 1], P[e + 2] - P[a + 2]];
+        const n = [u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]];
+        const nn = Math.hypot(n[0], n[1], n[2]) || 1;
+        const f = 0.35 + 0.65 * Math.abs(dot(n, light)) / (nn * ln);
+        items.push({
+          d: (Q[a + 2] + Q[b + 2] + Q[e + 2]) / 3, kind: 4,
+          p: [Q[a], Q[a + 1], Q[b], Q[b + 1], Q[e], Q[e + 1]],
+          fill: "rgb(" + Math.round(col[0] * f) + "," + Math.round(col[1] * f) + "," + Math.round(col[2] * f) + ")",
+        });
+      }
+    });
+  }
+  const mt = $("meshes");
+  if (MESHES.length) {
+    const ntri = MESHES.reduce((s, m) => s + m.f.length / 3, 0);
+    mt.hidden = false;
+    mt.title = "URDF visual meshes (example-robot-data, " + ntri + " triangles after decimation) or the fitted link ellipsoids the controller uses";
+    const label = () => (mt.textContent = showMeshes ? "show ellipsoids" : "show meshes");
+    label();
+    mt.addEventListener("click", () => { showMeshes = !showMeshes; label(); drawScene(); });
+  }
+
   // mouse: orbit, pan, zoom
   let drag = null;
   cv.addEventListener("mousedown", (e) => { drag = { x: e.clientX, y: e.clientY, shift: e.shiftKey }; cv.style.cursor = "grabbing"; });
@@ -284,13 +364,13 @@
     drawScene();
   });
   cv.addEventListener("wheel", (e) => { e.preventDefault(); cam.zoom *= Math.exp(-e.deltaY * 0.001); drawScene(); }, { passive: false });
-  document.querySelectorAll("#views button").forEach((b) => b.addEventListener("click", () => {
+  document.querySelectorAll("#views button[data-view]").forEach((b) => b.addEventListener("click", () => {
     const v = b.dataset.view;
     if (v === "top") { cam.yaw = -Math.PI / 2; cam.pitch = Math.PI / 2; }
     else if (v === "side") { cam.yaw = -Math.PI / 2; cam.pitch = 0; }
     else { cam.yaw = -0.9; cam.pitch = 0.45; }
     cam.px = cam.py = 0; cam.zoom = 1;
-    view = v === "all" ? { c: [0, 0, 0], r: D.r0 } : { c: fit.c, r: fit.r };
+    view = v === "all" ? { c: [0, 0, 0], r: D.r0 } : v === "robots" ? fitNow() : { c: fit.c, r: fit.r };
     if (v === "all") { cam.yaw = D.dim === 3 ? -0.9 : -Math.PI / 2; cam.pitch = D.dim === 3 ? 0.45 : Math.PI / 2; }
     drawScene();
   }));
@@ -509,5 +589,5 @@
   window.addEventListener("resize", () => seek(k));
   seek(0);
   // first frame drawn, ms after navigation start (the browser test reports it)
-  window.ltlabsView = { seek, sample: () => k, samples: S, readyMs: performance.now() };
+  window.ltlabsView = { seek, sample: () => k, samples: S, readyMs: performance.now(), meshes: () => showMeshes };
 })();

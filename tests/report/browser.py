@@ -57,9 +57,17 @@ def _diff(a: bytes, b: bytes) -> float:
     return float(np.mean(np.any(A != B, axis=-1)))
 
 
-def check_view(page_path: Path, summary: dict, user_data_dir: Path, screenshot: Path | None = None):
+def check_view(
+    page_path: Path,
+    summary: dict,
+    user_data_dir: Path,
+    screenshot: Path | None = None,
+    *,
+    meshes: bool = False,
+):
     """Open ``page_path`` from file:// with every non-file request aborted and check what a user
-    sees; returns a dict of the measured values (for messages)."""
+    sees; returns a dict of the measured values (for messages). ``meshes``: the page has URDF
+    visual meshes, shown first, and its toggle to the ellipsoids changes the rendered frame."""
     try:
         from playwright.sync_api import sync_playwright
     except ImportError:
@@ -108,6 +116,20 @@ def check_view(page_path: Path, summary: dict, user_data_dir: Path, screenshot: 
             k = page.evaluate("window.ltlabsView.sample()")
             n = page.evaluate("window.ltlabsView.samples")
             row1 = page.eval_on_selector("#plan tr.current", "el => el.dataset.row")
+            toggle = page.locator("#meshes")
+            has_toggle = toggle.is_visible()
+            mesh_first = page.evaluate("window.ltlabsView.meshes()")
+            mesh_changed = None
+            if has_toggle:
+                # close up (the robots at this sample fill the view), then meshes → ellipsoids
+                page.locator('#views button[data-view="robots"]').click()
+                close = scene.screenshot()
+                toggle.click()
+                ellipsoids = scene.screenshot()
+                mesh_changed = _diff(close, ellipsoids)
+                mesh_after = page.evaluate("window.ltlabsView.meshes()")
+                toggle.click()
+                assert mesh_after != mesh_first
             automata_cur = page.evaluate("document.querySelectorAll('.st.cur').length")
             automata = page.evaluate("document.querySelectorAll('svg.automaton').length")
             if screenshot is not None:
@@ -129,6 +151,7 @@ def check_view(page_path: Path, summary: dict, user_data_dir: Path, screenshot: 
         "sample": (k, n),
         "automata": (automata, automata_cur),
         "ready_ms": ready_ms,
+        "mesh_toggle": (has_toggle, mesh_first, mesh_changed),
     }
     assert not aborted, f"the page tried the network: {aborted}"
     assert all(u.startswith("file://") for u in requests), requests
@@ -137,6 +160,9 @@ def check_view(page_path: Path, summary: dict, user_data_dir: Path, screenshot: 
     assert measured["variance_first"] > 100.0, measured  # not a blank canvas
     assert k == n - 1
     assert measured["changed"] > 0.002, measured  # the scene moved with the cursor
+    assert has_toggle == mesh_first == meshes, measured["mesh_toggle"]
+    if meshes:  # meshes and ellipsoids are different pictures of the same frame
+        assert mesh_changed is not None and mesh_changed > 0.002, measured["mesh_toggle"]
     ver = summary["verification"]["status"]
     assert shown == ver and ver in text, (shown, text, ver)
     # the plan row of the first and of the last executed round (plan numbers, below the suffix
