@@ -96,14 +96,16 @@ def _row_of(index: int, n_rows: int, suffix: int) -> int:
     return start + (index - start) % suffix
 
 
-def _automata(mission, summary: dict, rows: list[dict]) -> list[dict]:
-    """Each agent's Büchi automaton as SVG and its lasso states per plan row (and the team's)."""
+def _automata(mission, summary: dict, rows: list[dict], team=None) -> list[dict]:
+    """Each agent's Büchi automaton B_i and product T_i ⊗ B_i as SVG with their lasso states
+    per plan row (and the team task's Büchi automaton)."""
     from ltlabs.errors import LtlabsError
     from ltlabs.logic import translate
     from ltlabs.report.automata import agent_lasso, buchi_svg, team_lasso
 
     plan = summary.get("plan") or {}
     out = []
+    d_bars = None
     for a in mission.agent_names:
         task = mission.agent(a).task
         if not task or a not in plan.get("agents", {}):
@@ -117,6 +119,11 @@ def _automata(mission, summary: dict, rows: list[dict]) -> list[dict]:
             entry["states"] = [lasso.states_at(i) for i in range(len(rows) + 1)]
         except LtlabsError as exc:
             entry["note"] = str(exc)
+            out.append(entry)
+            continue
+        if d_bars is None:
+            d_bars = _d_bars(mission, team)
+        entry.update(_product_entry(mission, a, b, lasso, d_bars, len(rows) + 1))
         out.append(entry)
     if mission.team_task and plan.get("agents"):
         entry = {"subject": "team", "formula": mission.team_task}
@@ -129,6 +136,41 @@ def _automata(mission, summary: dict, rows: list[dict]) -> list[dict]:
             entry["note"] = str(exc)
         out.append(entry)
     return out
+
+
+def _d_bars(mission, team) -> dict:
+    if team is not None:
+        return dict(team.d_bar)
+    from ltlabs.planning import d_bars_of
+
+    return d_bars_of(mission)
+
+
+def _product_entry(mission, agent: str, buchi, lasso, d_bars: dict, n_rows: int) -> dict:
+    """``product_svg``: T_i ⊗ B_i drawn with the lasso (the plan word's accepting runs), and per
+    plan row the ids of the product states (region read at that position, Büchi state) the
+    agent is in; or ``product_note`` naming the size when it is above the drawable limit
+    (:data:`ltlabs.report.automata.MAX_STATES` / ``MAX_EDGES``, as ``product --format html``)."""
+    from ltlabs.abstraction import transition_system
+    from ltlabs.errors import LtlabsError
+    from ltlabs.logic import product
+    from ltlabs.report.automata import product_svg
+
+    try:
+        ts = transition_system(mission, agent, d_bar=d_bars[agent])
+        p = product(ts, buchi)
+        svg = product_svg(p, lasso=lasso, prefix=f"p-{agent}")
+    except (LtlabsError, KeyError) as exc:
+        return {"product_note": f"product T_{agent} ⊗ B_{agent}: {exc}"}
+    ids = []
+    for i in range(n_rows):
+        region = lasso.regions[lasso.position(i)]
+        ids.append([f"p-{agent}-{region}-q{q}" for q in lasso.states_at(i)])
+    return {
+        "product_svg": svg,
+        "product_size": [int(p.num_states), int(p.num_edges)],
+        "product_states": ids,
+    }
 
 
 def _shapes(trace: Trace, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -252,7 +294,7 @@ def view_data(mission, trace: Trace, summary: dict, *, max_bytes: int = MAX_BYTE
     """Everything the page shows, as one JSON-able dict (see the module docstring)."""
     from ltlabs.report.plots import agent_colors, base_link_indices
 
-    team = _team(mission, trace) if trace.link_center.shape[2] == 3 else None
+    team = _team(mission, trace)
     meshes = mesh_data(team, trace)
     mesh_links = sorted({m["link"] for m in meshes})
     mesh_bytes = sum(m["vertices"].size * 16 / 3 + m["faces"].size * 8 / 3 + 80 for m in meshes)
@@ -353,7 +395,7 @@ def view_data(mission, trace: Trace, summary: dict, *, max_bytes: int = MAX_BYTE
         "plan_rows": rows,
         "plan_agents": list((summary.get("plan") or {}).get("agents", {}) or trace.agents),
         "cost": summary.get("cost"),
-        "automata": _automata(mission, summary, rows),
+        "automata": _automata(mission, summary, rows, team),
         "goals": goal_links(mission, trace, team),
         # URDF visual meshes in their link's ellipsoid frame; the page places them with the
         # link's centre and rotation at each sample (rows of R, mesh_links order)

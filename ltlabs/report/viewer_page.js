@@ -90,6 +90,22 @@
       p.textContent = au.note;
       div.appendChild(p);
     }
+    // the product T_i ⊗ B_i (grid: a column per region, a row per Büchi state)
+    if (au.product_svg || au.product_note) {
+      const ph = document.createElement("div");
+      ph.className = "note";
+      ph.textContent = au.product_svg
+        ? "product T_" + au.subject + " ⊗ B_" + au.subject + " (" + au.product_size[0] + " states, " + au.product_size[1] + " edges; column: region, row: Büchi state)"
+        : au.product_note;
+      div.appendChild(ph);
+    }
+    if (au.product_svg) {
+      const holder = document.createElement("div");
+      holder.className = "product";
+      holder.innerHTML = au.product_svg; // drawn by ltlabs.report.automata (escaped there)
+      div.appendChild(holder);
+      au.productEl = holder;
+    }
     autoBox.appendChild(div);
   });
   if (!D.automata.length) autoBox.textContent = "no task";
@@ -541,6 +557,12 @@
         const q = Number(el.id.slice(el.id.lastIndexOf("-q") + 2));
         el.classList.toggle("cur", now.has(q));
       });
+    });
+    D.automata.forEach((au) => {
+      if (!au.product_svg) return;
+      const pos = row >= 0 ? row : 0;
+      const now = new Set(au.product_states[Math.min(pos, au.product_states.length - 1)] || []);
+      au.productEl.querySelectorAll("g.st").forEach((el) => el.classList.toggle("cur", now.has(el.id)));
     });
     const evs = D.events.filter((e) => Math.abs(e.time - T[k]) < 0.02 * (t1 - t0));
     const broken = D.verification.verdicts.filter((v) => v.first_time !== null && v.first_time !== undefined && v.first_time <= T[k]);
