@@ -293,3 +293,183 @@ def test_goal_configurations_lie_in_their_target_regions():
         base = gc[int(np.flatnonzero(trace.link_agent == i)[0]), :2]
         reg = mission.region(steps[0][a][1])
         assert np.linalg.norm(base - np.asarray(reg.center[:2])) <= reg.radius - d_bar[a] + 1e-9
+
+
+def test_cluster_decimation_keeps_the_surface():
+    """Vertex clustering of a fine sphere (11,760 triangles) to 300: at most the target, every
+    kept vertex near the unit sphere (a cluster's mean lies inside the hull of its cell's
+    vertices), and the shape still encloses most of the ball's volume (divergence theorem)."""
+    from ltlabs.report.meshes import cluster_decimate
+
+    nu, nv = 60, 100
+    th, ph = np.meshgrid(np.linspace(0, np.pi, nu), np.linspace(0, 2 * np.pi, nv, endpoint=False))
+    V = np.stack([np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph), np.cos(th)], -1).reshape(-1, 3)
+    idx = np.arange(nu * nv).reshape(nv, nu)
+    F = []
+    for i in range(nv):
+        for j in range(nu - 1):
+            a, b, c, d = idx[i, j], idx[(i + 1) % nv, j], idx[(i + 1) % nv, j + 1], idx[i, j + 1]
+            F += [[a, b, c], [a, c, d]]
+    F = np.array(F)
+    W, G = cluster_decimate(V, F, 300)
+    assert 50 <= G.shape[0] <= 300 < F.shape[0]
+    r = np.linalg.norm(W, axis=1)
+    assert r.max() <= 1 + 1e-9 and r.min() > 0.85
+    vol = abs(np.einsum("ij,ij->i", W[G[:, 0]], np.cross(W[G[:, 1]], W[G[:, 2]])).sum()) / 6
+    assert 0.8 * 4 / 3 * np.pi < vol <= 4 / 3 * np.pi
+
+
+@pytest.fixture(scope="module")
+def tiago_team():
+    from ltlabs.robots.team import build_team
+    from ltlabs.spec import load_mission
+
+    mission = load_mission(ROOT / "specs" / "tiago_station.yaml")
+    return mission, build_team(mission)
+
+
+def test_meshes_follow_the_robot_model(tiago_team):
+    """The page's mesh placement (link ellipsoid centre c and rotation R of the trace, vertex
+    v_link: c + R v_link) against Pinocchio's own placement of the same visual geometry
+    (buildGeomFromUrdf VISUAL, reduced with the robot's locked joints, mounted on the planar
+    base as a fresh model, updateGeometryPlacements) at a random configuration: each object's
+    decimated vertices lie on Pinocchio's placed mesh (within its decimation), and each link's
+    mesh centroid lies inside its fitted ellipsoid."""
+    import pinocchio as pin
+
+    from ltlabs.report.meshes import robot_meshes
+    from ltlabs.robots.builtin import base_model
+    from ltlabs.robots.urdf import default_package_dirs
+
+    _, team = tiago_team
+    (robot,) = team.robots
+    meshes = robot_meshes(robot)
+    assert len(meshes) >= 20  # TIAGo's base, casters, wheels, torso, 7 arm links, head
+    n_src = sum(m["triangles_source"] for m in meshes)
+    n_tri = sum(m["faces"].shape[0] for m in meshes)
+    assert n_tri <= 3200 and n_src > 30 * n_tri  # decimated: 105,705 → about 2,500 triangles
+    # Pinocchio's placement, built here from the URDF
+    path = robot.urdf_path
+    raw = pin.buildModelFromUrdf(path)
+    vis = pin.buildGeomFromUrdf(
+        raw, path, pin.GeometryType.VISUAL, package_dirs=default_package_dirs(path)
+    )
+    lock = [raw.getJointId(n) for n in robot.locked_joints]
+    red, (vis_red,) = pin.buildReducedModel(raw, [vis], lock, pin.neutral(raw))
+    base, jy = base_model(3, robot.base_height)
+    mount = base.addFrame(pin.Frame("m", jy, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
+    model, gm = pin.appendModel(base, red, pin.GeometryModel(), vis_red, mount, pin.SE3.Identity())
+    assert model.nq == robot.nq
+    rng = np.random.default_rng(3)
+    lo, hi = np.maximum(model.lowerPositionLimit, -2.0), np.minimum(model.upperPositionLimit, 2.0)
+    q = rng.uniform(lo, hi)
+    q[:2] = [1.5, -0.7]
+    data, gdata = model.createData(), gm.createData()
+    pin.updateGeometryPlacements(model, data, gm, gdata, q)
+    centers, rotations = robot.link_poses(q)
+    semi = np.asarray(robot.link_semi_axes)
+    by_link: dict[int, list] = {}
+    for m in meshes:
+        c, R = centers[m["link"]], rotations[m["link"]]
+        world = m["vertices"] @ R.T + c  # what the page draws
+        k = gm.getGeometryId(m["name"])
+        o = gm.geometryObjects[k]
+        M = gdata.oMg[k]
+        if hasattr(o.geometry, "vertices"):
+            ref = np.asarray(o.geometry.vertices(), float).reshape(-1, 3) @ M.rotation.T
+            ref += M.translation
+        else:
+            ref = M.translation[None]  # a primitive: its centre
+        size = float(np.max(np.ptp(ref, axis=0))) if ref.shape[0] > 1 else 0.0
+        if ref.shape[0] > 1:
+            # every drawn vertex near the true mesh: within a quarter of the object's size
+            d = np.min(np.linalg.norm(world[:, None, :] - ref[None], axis=2), axis=1)
+            assert d.max() <= 0.25 * size + 0.01, (m["name"], d.max(), size)
+            # cluster means stay inside the true mesh's box and span most of it
+            assert (world.min(0) >= ref.min(0) - 1e-6).all(), m["name"]
+            assert (world.max(0) <= ref.max(0) + 1e-6).all(), m["name"]
+            assert np.max(np.ptp(world, axis=0)) >= 0.5 * size, m["name"]
+        else:
+            box = (world.min(0) - 1e-6 <= ref[0]) & (ref[0] <= world.max(0) + 1e-6)
+            assert box.all(), m["name"]  # the primitive's centre inside its tessellation's box
+        by_link.setdefault(m["link"], []).append(world)
+    for link, parts in by_link.items():
+        x = np.vstack(parts).mean(0) - centers[link]
+        y = rotations[link].T @ x / semi[link]
+        assert float(y @ y) <= 1.0, (robot.link_names[link], float(y @ y))
+
+
+def test_tiago_page_carries_meshes_and_products(tiago_team, tmp_path):
+    """view_data of a one-sample TIAGo trace: meshes with their links and the rotations of the
+    meshed links; the product T_t ⊗ B_t drawn, its highlighted states among the SVG's lasso
+    states, the region of each being the plan word's at that row."""
+    from ltlabs.planning import plan_mission
+    from ltlabs.report.summary import plan_dict
+    from ltlabs.sim.trace import Trace
+
+    mission, team = tiago_team
+    (robot,) = team.robots
+    a = mission.agents[0]
+    q0 = robot.q_from(a.start_base, a.start_joints)
+    c, R = robot.link_poses(q0)
+    L = c.shape[0]
+    trace = Trace(
+        agents=(a.name,),
+        t=np.zeros(1),
+        round=np.zeros(1, dtype=int),
+        q={a.name: q0[None]},
+        dq={a.name: 0 * q0[None]},
+        tau={a.name: 0 * q0[None]},
+        c_hat=np.zeros((1, 1)),
+        c_true=np.zeros(1),
+        beta=np.ones((1, 1)),
+        gamma=np.ones((1, 1)),
+        V=np.ones(1),
+        link_center=c[None],
+        link_rotation=R[None],
+        link_semi_axes=np.asarray(robot.link_semi_axes),
+        link_agent=np.zeros(L, dtype=int),
+        link_name=tuple(robot.link_names),
+        rounds=[],
+    )
+    plan = plan_dict(plan_mission(mission))
+    d = view_data(mission, trace, {"status": "ok", "plan": plan, "verification": None})
+    assert d["meshes"] and d["mesh_links"] == sorted({m["link"] for m in d["meshes"]})
+    rot = _f32(d["rotations"]).reshape(1, len(d["mesh_links"]), 3, 3)
+    np.testing.assert_allclose(rot[0], R[d["mesh_links"]], atol=1e-6)
+    (au,) = d["automata"]
+    svg = au["product_svg"]
+    lasso_ids = set(re.findall(r'<g class="st lasso" id="([^"]+)"', svg))
+    word = plan["agents"][a.name]["prefix"] + plan["agents"][a.name]["suffix"]
+    for row, ids in enumerate(au["product_states"]):
+        assert ids and set(ids) <= lasso_ids
+        region = word[min(row, len(word) - 1)]
+        assert all(i.startswith(f"p-{a.name}-{region}-q") for i in ids)
+
+
+def test_product_in_the_page_is_refused_above_the_limit(tiago_team, monkeypatch):
+    from ltlabs.logic import translate
+    from ltlabs.report.viewer import _product_entry
+
+    mission, team = tiago_team
+    a = mission.agents[0]
+    b = translate(a.task)
+    lasso = automata.agent_lasso(mission, a.name, {"prefix": ["dock"], "suffix": ["station"]}, b)
+    monkeypatch.setattr(automata, "MAX_STATES", 1)
+    out = _product_entry(mission, a.name, b, lasso, dict(team.d_bar), 2)
+    assert "product_svg" not in out
+    assert "states and" in out["product_note"] and "readable up to 1 states" in out["product_note"]
+
+
+@pytest.mark.slow
+def test_a_urdf_run_in_chromium(tmp_path):
+    """``ltlabs run specs/tiago_station.yaml`` (one TIAGo, one round of 6 s simulated): its
+    view.html shows the visual meshes first, the toggle to the ellipsoids changes the rendered
+    frame, and both automata (B_t and T_t ⊗ B_t) are drawn with a highlighted state."""
+    out = tmp_path / "run"
+    spec = str(ROOT / "specs" / "tiago_station.yaml")
+    assert main(["run", spec, "--out", str(out), "--no-animation", "--quiet"]) == 0
+    summary = summary_of(out)
+    m = check_view(out / "view.html", summary, tmp_path / "profile", meshes=True)
+    assert m["automata"][0] == 2 and m["automata"][1] >= 2
+    assert (out / "view.html").stat().st_size <= 10_000_000
