@@ -5,8 +5,10 @@ renderer (``viewer_page.js``, Canvas 2D): no file or network request is made, so
 ``file://`` URL, attached to a mail or on a machine without a GPU. The 3-D scene is an
 orthographic view that the user orbits, pans and zooms; an ellipsoid {c + A^{1/2}u : ‖u‖ ≤ 1}
 (A = R diag(s²) Rᵀ) projects to the ellipse of the 2×2 block P A Pᵀ on the view plane P — the
-shadow the static plots draw, exact for any view direction, so no mesh is tessellated. Why
-Canvas 2D rather than three.js or WebGL: docs/report.md, "Viewer".
+shadow the static plots draw, exact for any view direction, so no ellipsoid is tessellated. URDF
+robots' visual meshes (:mod:`ltlabs.report.meshes`, decimated) are sent once in their link's
+ellipsoid frame and placed per sample by the trace's link centre and rotation. Why Canvas 2D
+rather than three.js or WebGL: docs/report.md, "Run viewer".
 
 Samples are decimated in time to :data:`MAX_BYTES` (every agent and link is kept): the first and
 last sample of every round and every event's instant are always in.
