@@ -4,6 +4,7 @@ a real headless Chromium (tests/report/browser.py)."""
 from __future__ import annotations
 
 import base64
+import dataclasses
 import itertools
 import json
 import re
@@ -439,6 +440,26 @@ def test_tiago_page_carries_meshes_and_products(tiago_team, tmp_path):
     np.testing.assert_allclose(rot[0], R[d["mesh_links"]], atol=1e-6)
     (au,) = d["automata"]
     svg = au["product_svg"]
+    # the byte budget counts the meshes and their rotations: 3,000 samples into 1.5 MB
+    T = 3000
+    long = dataclasses.replace(
+        trace,
+        t=np.linspace(0.0, 30.0, T),
+        round=np.zeros(T, dtype=int),
+        q={a.name: np.repeat(q0[None], T, 0)},
+        dq={a.name: np.zeros((T, q0.size))},
+        tau={a.name: np.zeros((T, q0.size))},
+        c_hat=np.zeros((T, 1)),
+        beta=np.ones((T, 1)),
+        gamma=np.ones((T, 1)),
+        V=np.ones(T),
+        link_center=np.repeat(c[None], T, 0),
+        link_rotation=np.repeat(R[None], T, 0),
+    )
+    page = view_html(
+        mission, long, {"status": "ok", "plan": plan, "verification": None}, max_bytes=1_500_000
+    )
+    assert len(page.encode()) <= 1_500_000 and 20 < _data(page)["samples"] < T
     lasso_ids = set(re.findall(r'<g class="st lasso" id="([^"]+)"', svg))
     word = plan["agents"][a.name]["prefix"] + plan["agents"][a.name]["suffix"]
     for row, ids in enumerate(au["product_states"]):
