@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 #: Triangles kept per robot, shared among its visual objects by surface area.
-TRIANGLES_PER_ROBOT = 3000
+TRIANGLES_PER_ROBOT = 2000
 #: Fewest triangles an object keeps (a small part stays recognisable).
 MIN_TRIANGLES = 12
 

@@ -225,7 +225,8 @@
     const end = r >= 0 && r < D.rounds.length ? D.rounds[r].end : -1;
     const goal = r >= 0 && r < GOALS.length ? GOALS[r] : null;
     const meshed = showMeshes ? meshSlot : null;
-    if (meshed) meshTriangles(items, B, X, Y);
+    if (meshed) meshTriangles(B, X, Y);
+    triNext = meshed ? 0 : NT;
     for (let l = 0; l < L; l++) {
       const c = C.subarray((k * L + l) * 3, (k * L + l) * 3 + 3);
       if (!meshed || !meshed.has(l)) items.push({ d: dot(c, B.w), kind: 1, l, j: k });
@@ -239,14 +240,7 @@
     }
     items.sort((p, q) => p.d - q.d);
     for (const it of items) {
-      if (it.kind === 4) {
-        g.fillStyle = it.fill;
-        g.strokeStyle = it.fill;
-        g.lineWidth = 0.5;
-        g.beginPath(); g.moveTo(it.p[0], it.p[1]); g.lineTo(it.p[2], it.p[3]); g.lineTo(it.p[4], it.p[5]); g.closePath();
-        g.fill(); g.stroke();
-        continue;
-      }
+      drawTrianglesUpTo(it.d); // the meshes' triangles behind this item
       if (it.kind === 0) {
         const reg = it.reg, x = X(reg.c), y = Y(reg.c), rr = reg.r * s;
         const gr = g.createRadialGradient(x - 0.3 * rr, y - 0.3 * rr, 0, x, y, rr);
@@ -291,6 +285,7 @@
         }
       }
     }
+    drawTrianglesUpTo(Infinity);
     // labels on top
     g.font = "12px sans-serif";
     g.textAlign = "center";
@@ -317,40 +312,73 @@
   }
 
   // the meshes' triangles at sample k, flat-shaded (Lambert on the face normal, light from the
-  // viewer and above), as depth items at their centroid's depth
+  // viewer and above, 12 shade levels so that fill styles are cached and runs of triangles of
+  // one style are filled as one path), sorted by their centroid's depth in typed arrays
   const meshColors = MESHES.map((m) => {
     const n = parseInt(m.color.slice(1), 16), a = parseInt(D.agents[D.link_agent[m.link]].color.slice(1), 16);
     return [16, 8, 0].map((sh) => 0.5 * ((n >> sh) & 255) + 0.5 * ((a >> sh) & 255));
   });
-  function meshTriangles(items, B, X, Y) {
+  const LEVELS = 12;
+  const fills = MESHES.map((m, mi) => Array.from({ length: LEVELS }, (_, i) => {
+    const f = 0.35 + 0.65 * i / (LEVELS - 1), c = meshColors[mi];
+    return "rgb(" + Math.round(c[0] * f) + "," + Math.round(c[1] * f) + "," + Math.round(c[2] * f) + ")";
+  }));
+  const NT = MESHES.reduce((s, m) => s + m.f.length / 3, 0);
+  const triXY = new Float32Array(NT * 6), triD = new Float32Array(NT), triStyle = new Uint16Array(NT);
+  const triMesh = new Uint16Array(NT), triOrder = new Uint32Array(NT);
+  const styleOf = (mi, lev) => fills[mi][lev];
+  function meshTriangles(B, X, Y) {
     const light = [B.w[0] + 0.6 * B.v[0], B.w[1] + 0.6 * B.v[1], B.w[2] + 0.6 * B.v[2]];
     const ln = Math.hypot(light[0], light[1], light[2]);
+    let t0 = 0;
     MESHES.forEach((m, mi) => {
       const l = m.link, slot = meshSlot.get(l);
       const c = C.subarray((k * L + l) * 3, (k * L + l) * 3 + 3);
       const R = ROT.subarray((k * ML + slot) * 9, (k * ML + slot) * 9 + 9);
       const nv = m.v.length / 3, P = new Float32Array(nv * 3), Q = new Float32Array(nv * 3);
+      const p = [0, 0, 0];
       for (let i = 0; i < nv; i++) {
         const x = m.v[3 * i], y = m.v[3 * i + 1], z = m.v[3 * i + 2];
-        const p = [c[0] + R[0] * x + R[1] * y + R[2] * z, c[1] + R[3] * x + R[4] * y + R[5] * z, c[2] + R[6] * x + R[7] * y + R[8] * z];
+        p[0] = c[0] + R[0] * x + R[1] * y + R[2] * z;
+        p[1] = c[1] + R[3] * x + R[4] * y + R[5] * z;
+        p[2] = c[2] + R[6] * x + R[7] * y + R[8] * z;
         P[3 * i] = p[0]; P[3 * i + 1] = p[1]; P[3 * i + 2] = p[2];
         Q[3 * i] = X(p); Q[3 * i + 1] = Y(p); Q[3 * i + 2] = dot(p, B.w);
       }
-      const col = meshColors[mi];
-      for (let t = 0; t < m.f.length; t += 3) {
+      for (let t = 0; t < m.f.length; t += 3, t0++) {
         const a = 3 * m.f[t], b = 3 * m.f[t + 1], e = 3 * m.f[t + 2];
-        const u = [P[b] - P[a], P[b + 1] - P[a + 1], P[b + 2] - P[a + 2]];
-        const w = [P[e] - P[a], P[e + 1] - P[a + 1], P[e + 2] - P[a + 2]];
-        const n = [u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]];
-        const nn = Math.hypot(n[0], n[1], n[2]) || 1;
-        const f = 0.35 + 0.65 * Math.abs(dot(n, light)) / (nn * ln);
-        items.push({
-          d: (Q[a + 2] + Q[b + 2] + Q[e + 2]) / 3, kind: 4,
-          p: [Q[a], Q[a + 1], Q[b], Q[b + 1], Q[e], Q[e + 1]],
-          fill: "rgb(" + Math.round(col[0] * f) + "," + Math.round(col[1] * f) + "," + Math.round(col[2] * f) + ")",
-        });
+        const u0 = P[b] - P[a], u1 = P[b + 1] - P[a + 1], u2 = P[b + 2] - P[a + 2];
+        const w0 = P[e] - P[a], w1 = P[e + 1] - P[a + 1], w2 = P[e + 2] - P[a + 2];
+        const n0 = u1 * w2 - u2 * w1, n1 = u2 * w0 - u0 * w2, n2 = u0 * w1 - u1 * w0;
+        const nn = Math.hypot(n0, n1, n2) || 1;
+        const f = Math.abs(n0 * light[0] + n1 * light[1] + n2 * light[2]) / (nn * ln);
+        triStyle[t0] = Math.min(LEVELS - 1, Math.round(f * (LEVELS - 1)));
+        triMesh[t0] = mi;
+        triD[t0] = (Q[a + 2] + Q[b + 2] + Q[e + 2]) / 3;
+        const o = 6 * t0;
+        triXY[o] = Q[a]; triXY[o + 1] = Q[a + 1]; triXY[o + 2] = Q[b];
+        triXY[o + 3] = Q[b + 1]; triXY[o + 4] = Q[e]; triXY[o + 5] = Q[e + 1];
       }
     });
+    for (let i = 0; i < NT; i++) triOrder[i] = i;
+    triOrder.sort((i, j) => triD[i] - triD[j]);
+  }
+  // draw the sorted triangles with depth in [from, to), runs of one style as one path
+  let triNext = 0;
+  function drawTrianglesUpTo(depth) {
+    let style = null;
+    while (triNext < NT && triD[triOrder[triNext]] < depth) {
+      const t = triOrder[triNext++], st = styleOf(triMesh[t], triStyle[t]);
+      if (st !== style) {
+        if (style !== null) { g.fill(); g.stroke(); }
+        style = st;
+        g.fillStyle = st; g.strokeStyle = st; g.lineWidth = 0.5;
+        g.beginPath();
+      }
+      const o = 6 * t;
+      g.moveTo(triXY[o], triXY[o + 1]); g.lineTo(triXY[o + 2], triXY[o + 3]); g.lineTo(triXY[o + 4], triXY[o + 5]); g.closePath();
+    }
+    if (style !== null) { g.fill(); g.stroke(); }
   }
   const mt = $("meshes");
   if (MESHES.length) {

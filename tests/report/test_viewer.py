@@ -348,7 +348,7 @@ def test_meshes_follow_the_robot_model(tiago_team):
     assert len(meshes) >= 20  # TIAGo's base, casters, wheels, torso, 7 arm links, head
     n_src = sum(m["triangles_source"] for m in meshes)
     n_tri = sum(m["faces"].shape[0] for m in meshes)
-    assert n_tri <= 3200 and n_src > 30 * n_tri  # decimated: 105,705 → about 2,500 triangles
+    assert n_tri <= 2100 and n_src > 50 * n_tri  # decimated: 105,909 → 1,788 triangles
     # Pinocchio's placement, built here from the URDF
     path = robot.urdf_path
     raw = pin.buildModelFromUrdf(path)
