@@ -5,8 +5,10 @@ renderer (``viewer_page.js``, Canvas 2D): no file or network request is made, so
 ``file://`` URL, attached to a mail or on a machine without a GPU. The 3-D scene is an
 orthographic view that the user orbits, pans and zooms; an ellipsoid {c + A^{1/2}u : ‖u‖ ≤ 1}
 (A = R diag(s²) Rᵀ) projects to the ellipse of the 2×2 block P A Pᵀ on the view plane P — the
-shadow the static plots draw, exact for any view direction, so no mesh is tessellated. Why
-Canvas 2D rather than three.js or WebGL: docs/report.md, "Viewer".
+shadow the static plots draw, exact for any view direction, so no ellipsoid is tessellated. URDF
+robots' visual meshes (:mod:`ltlabs.report.meshes`, decimated) are sent once in their link's
+ellipsoid frame and placed per sample by the trace's link centre and rotation. Why Canvas 2D
+rather than three.js or WebGL: docs/report.md, "Run viewer".
 
 Samples are decimated in time to :data:`MAX_BYTES` (every agent and link is kept): the first and
 last sample of every round and every event's instant are always in.
@@ -96,14 +98,16 @@ def _row_of(index: int, n_rows: int, suffix: int) -> int:
     return start + (index - start) % suffix
 
 
-def _automata(mission, summary: dict, rows: list[dict]) -> list[dict]:
-    """Each agent's Büchi automaton as SVG and its lasso states per plan row (and the team's)."""
+def _automata(mission, summary: dict, rows: list[dict], team=None) -> list[dict]:
+    """Each agent's Büchi automaton B_i and product T_i ⊗ B_i as SVG with their lasso states
+    per plan row (and the team task's Büchi automaton)."""
     from ltlabs.errors import LtlabsError
     from ltlabs.logic import translate
     from ltlabs.report.automata import agent_lasso, buchi_svg, team_lasso
 
     plan = summary.get("plan") or {}
     out = []
+    d_bars = None
     for a in mission.agent_names:
         task = mission.agent(a).task
         if not task or a not in plan.get("agents", {}):
@@ -117,6 +121,11 @@ def _automata(mission, summary: dict, rows: list[dict]) -> list[dict]:
             entry["states"] = [lasso.states_at(i) for i in range(len(rows) + 1)]
         except LtlabsError as exc:
             entry["note"] = str(exc)
+            out.append(entry)
+            continue
+        if d_bars is None:
+            d_bars = _d_bars(mission, team)
+        entry.update(_product_entry(mission, a, b, lasso, d_bars, len(rows) + 1))
         out.append(entry)
     if mission.team_task and plan.get("agents"):
         entry = {"subject": "team", "formula": mission.team_task}
@@ -129,6 +138,41 @@ def _automata(mission, summary: dict, rows: list[dict]) -> list[dict]:
             entry["note"] = str(exc)
         out.append(entry)
     return out
+
+
+def _d_bars(mission, team) -> dict:
+    if team is not None:
+        return dict(team.d_bar)
+    from ltlabs.planning import d_bars_of
+
+    return d_bars_of(mission)
+
+
+def _product_entry(mission, agent: str, buchi, lasso, d_bars: dict, n_rows: int) -> dict:
+    """``product_svg``: T_i ⊗ B_i drawn with the lasso (the plan word's accepting runs), and per
+    plan row the ids of the product states (region read at that position, Büchi state) the
+    agent is in; or ``product_note`` naming the size when it is above the drawable limit
+    (:data:`ltlabs.report.automata.MAX_STATES` / ``MAX_EDGES``, as ``product --format html``)."""
+    from ltlabs.abstraction import transition_system
+    from ltlabs.errors import LtlabsError
+    from ltlabs.logic import product
+    from ltlabs.report.automata import product_svg
+
+    try:
+        ts = transition_system(mission, agent, d_bar=d_bars[agent])
+        p = product(ts, buchi)
+        svg = product_svg(p, lasso=lasso, prefix=f"p-{agent}")
+    except (LtlabsError, KeyError) as exc:
+        return {"product_note": f"product T_{agent} ⊗ B_{agent}: {exc}"}
+    ids = []
+    for i in range(n_rows):
+        region = lasso.regions[lasso.position(i)]
+        ids.append([f"p-{agent}-{region}-q{q}" for q in lasso.states_at(i)])
+    return {
+        "product_svg": svg,
+        "product_size": [int(p.num_states), int(p.num_edges)],
+        "product_states": ids,
+    }
 
 
 def _shapes(trace: Trace, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -163,7 +207,45 @@ def shapes_of(centers, rotations, semi_axes) -> tuple[np.ndarray, np.ndarray]:
 GOALS_MAX_AGENTS = 24
 
 
-def goal_links(mission, trace: Trace) -> list[dict | None]:
+def _team(mission, trace: Trace):
+    """The team the trace was run with (None when it cannot be built here)."""
+    from ltlabs.robots.team import build_team
+
+    try:
+        return build_team(mission)
+    except Exception:  # a robot that cannot be built here (e.g. example-robot-data missing)
+        return None
+
+
+def mesh_data(team, trace: Trace) -> list[dict]:
+    """The URDF robots' decimated visual meshes (:func:`ltlabs.report.meshes.robot_meshes`) with
+    the trace's global link index: ``{"name", "link", "vertices" (n, 3) in the link's ellipsoid
+    frame, "faces" (m, 3), "color"}``; empty for a team without URDF robots."""
+    from ltlabs.report.meshes import robot_meshes
+
+    if team is None:
+        return []
+    out: list[dict] = []
+    offset = 0
+    cache: dict = {}
+    for robot in team.robots:
+        n = len(robot.links)
+        if getattr(robot, "urdf_path", ""):
+            key = (robot.urdf_path, tuple(li.semi_axes for li in robot.links))
+            if key not in cache:  # the same URDF twice (two TIAGos): load its meshes once
+                cache[key] = robot_meshes(robot)
+            out += [{**m, "link": m["link"] + offset} for m in cache[key]]
+        offset += n
+    if offset != trace.link_center.shape[1]:  # not the team of this trace
+        return []
+    return out
+
+
+def _u16(a: np.ndarray) -> str:
+    return base64.b64encode(np.ascontiguousarray(a, dtype="<u2").tobytes()).decode("ascii")
+
+
+def goal_links(mission, trace: Trace, team=None) -> list[dict | None]:
     """Per executed round, the link ellipsoids (centres (L, 3), shapes (L, 6) as in
     :func:`_shapes`) at the goal configurations of the round's *first attempt*: what
     :func:`ltlabs.sim.goals.goal_configurations` returns from the round's first sample with the
@@ -173,12 +255,10 @@ def goal_links(mission, trace: Trace) -> list[dict | None]:
     rounds = trace.rounds
     if not rounds or len(trace.agents) > GOALS_MAX_AGENTS:
         return [None] * len(rounds)
-    from ltlabs.robots.team import build_team
     from ltlabs.sim.goals import goal_configurations
 
-    try:
-        team = build_team(mission)
-    except Exception:  # a robot that cannot be built here
+    team = team if team is not None else _team(mission, trace)
+    if team is None:
         return [None] * len(rounds)
     r = np.asarray(trace.round)
     changed = {e.round for e in trace.events if e.kind in ("retry", "replan")}
@@ -207,17 +287,22 @@ def goal_links(mission, trace: Trace) -> list[dict | None]:
     return out
 
 
-def _bytes_per_sample(trace: Trace) -> float:
+def _bytes_per_sample(trace: Trace, mesh_links: int = 0) -> float:
     L, N = trace.link_center.shape[1], len(trace.agents)
-    return (L * 9 + N * 4 + 3) * 4 * 4 / 3 + 40
+    return (L * 9 + mesh_links * 9 + N * 4 + 3) * 4 * 4 / 3 + 40
 
 
 def view_data(mission, trace: Trace, summary: dict, *, max_bytes: int = MAX_BYTES) -> dict:
     """Everything the page shows, as one JSON-able dict (see the module docstring)."""
     from ltlabs.report.plots import agent_colors, base_link_indices
 
-    fixed = 400_000 + 2_000 * len(trace.agents)
-    budget = int(min(MAX_SAMPLES, max(20, (max_bytes - fixed) // _bytes_per_sample(trace))))
+    team = _team(mission, trace)
+    meshes = mesh_data(team, trace)
+    mesh_links = sorted({m["link"] for m in meshes})
+    mesh_bytes = sum(m["vertices"].size * 16 / 3 + m["faces"].size * 8 / 3 + 80 for m in meshes)
+    fixed = 400_000 + 2_000 * len(trace.agents) + mesh_bytes
+    per = _bytes_per_sample(trace, len(mesh_links))
+    budget = int(min(MAX_SAMPLES, max(20, (max_bytes - fixed) // per)))
     idx = keep_samples(trace, budget)
     centers, shapes = _shapes(trace, idx)
     N = len(trace.agents)
@@ -312,8 +397,22 @@ def view_data(mission, trace: Trace, summary: dict, *, max_bytes: int = MAX_BYTE
         "plan_rows": rows,
         "plan_agents": list((summary.get("plan") or {}).get("agents", {}) or trace.agents),
         "cost": summary.get("cost"),
-        "automata": _automata(mission, summary, rows),
-        "goals": goal_links(mission, trace),
+        "automata": _automata(mission, summary, rows, team),
+        "goals": goal_links(mission, trace, team),
+        # URDF visual meshes in their link's ellipsoid frame; the page places them with the
+        # link's centre and rotation at each sample (rows of R, mesh_links order)
+        "meshes": [
+            {
+                "name": m["name"],
+                "link": int(m["link"]),
+                "v": _b64(m["vertices"]),
+                "f": _u16(m["faces"]),
+                "color": _hex(m["color"]),
+            }
+            for m in meshes
+        ],
+        "mesh_links": mesh_links,
+        "rotations": _b64(trace.link_rotation[idx][:, mesh_links]) if mesh_links else "",
         "event_colors": EVENT_COLORS,
     }
     return data

@@ -15,6 +15,19 @@
   const S = D.samples, N = D.agents.length, L = D.link_agent.length;
   const T = D.t, C = f32(D.centers), A = f32(D.shapes);
   const GOALS = (D.goals || []).map((g) => (g ? { c: f32(g.centers), a: f32(g.shapes) } : null));
+  // URDF visual meshes: vertices in their link's ellipsoid frame, placed per sample by the
+  // link's centre (C) and rotation (ROT, for the links in D.mesh_links)
+  function u16(b64) {
+    const s = atob(b64);
+    const u = new Uint8Array(s.length);
+    for (let i = 0; i < s.length; i++) u[i] = s.charCodeAt(i);
+    return new Uint16Array(u.buffer);
+  }
+  const MESHES = (D.meshes || []).map((m) => ({ link: m.link, v: f32(m.v), f: u16(m.f), color: m.color }));
+  const ML = (D.mesh_links || []).length;
+  const ROT = ML ? f32(D.rotations) : new Float32Array(0);
+  const meshSlot = new Map((D.mesh_links || []).map((l, i) => [l, i]));
+  let showMeshes = MESHES.length > 0;
   const SER = {};
   for (const k in D.series) SER[k] = f32(D.series[k]);
   let k = 0; // current sample
@@ -77,6 +90,22 @@
       p.textContent = au.note;
       div.appendChild(p);
     }
+    // the product T_i ⊗ B_i (grid: a column per region, a row per Büchi state)
+    if (au.product_svg || au.product_note) {
+      const ph = document.createElement("div");
+      ph.className = "note";
+      ph.textContent = au.product_svg
+        ? "product T_" + au.subject + " ⊗ B_" + au.subject + " (" + au.product_size[0] + " states, " + au.product_size[1] + " edges; column: region, row: Büchi state)"
+        : au.product_note;
+      div.appendChild(ph);
+    }
+    if (au.product_svg) {
+      const holder = document.createElement("div");
+      holder.className = "product";
+      holder.innerHTML = au.product_svg; // drawn by ltlabs.report.automata (escaped there)
+      div.appendChild(holder);
+      au.productEl = holder;
+    }
     autoBox.appendChild(div);
   });
   if (!D.automata.length) autoBox.textContent = "no task";
@@ -122,6 +151,17 @@
     return { c, r: Math.min(Math.max(r, 1e-3), D.r0) };
   })();
   let view = { c: fit.c, r: fit.r };
+  // the "robots" view: the links at the current sample (a close look at the arms and meshes)
+  function fitNow() {
+    const lo = [Infinity, Infinity, Infinity], hi = [-Infinity, -Infinity, -Infinity];
+    for (let l = 0; l < L; l++) {
+      const j = k * L + l, r = Math.sqrt(Math.max(A[j * 6], A[j * 6 + 1], A[j * 6 + 2]));
+      for (let i = 0; i < 3; i++) { lo[i] = Math.min(lo[i], C[j * 3 + i] - r); hi[i] = Math.max(hi[i], C[j * 3 + i] + r); }
+    }
+    if (!Number.isFinite(lo[0])) return { c: fit.c, r: fit.r };
+    const c = [0, 1, 2].map((i) => 0.5 * (lo[i] + hi[i]));
+    return { c, r: Math.max(0.5 * Math.hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]), 1e-3) };
+  }
   function fitScale(W, H) {
     return (0.46 * Math.min(W, H)) / (1.05 * view.r) * cam.zoom;
   }
@@ -184,9 +224,12 @@
     D.regions.forEach((reg) => items.push({ d: dot(reg.c, B.w), kind: 0, reg }));
     const end = r >= 0 && r < D.rounds.length ? D.rounds[r].end : -1;
     const goal = r >= 0 && r < GOALS.length ? GOALS[r] : null;
+    const meshed = showMeshes ? meshSlot : null;
+    if (meshed) meshTriangles(B, X, Y);
+    triNext = meshed ? 0 : NT;
     for (let l = 0; l < L; l++) {
       const c = C.subarray((k * L + l) * 3, (k * L + l) * 3 + 3);
-      items.push({ d: dot(c, B.w), kind: 1, l, j: k });
+      if (!meshed || !meshed.has(l)) items.push({ d: dot(c, B.w), kind: 1, l, j: k });
       if (goal) {
         // the goal configuration of the round's first attempt (dotted)
         items.push({ d: dot(goal.c.subarray(l * 3, l * 3 + 3), B.w), kind: 3, l });
@@ -197,6 +240,7 @@
     }
     items.sort((p, q) => p.d - q.d);
     for (const it of items) {
+      drawTrianglesUpTo(it.d); // the meshes' triangles behind this item
       if (it.kind === 0) {
         const reg = it.reg, x = X(reg.c), y = Y(reg.c), rr = reg.r * s;
         const gr = g.createRadialGradient(x - 0.3 * rr, y - 0.3 * rr, 0, x, y, rr);
@@ -241,6 +285,7 @@
         }
       }
     }
+    drawTrianglesUpTo(Infinity);
     // labels on top
     g.font = "12px sans-serif";
     g.textAlign = "center";
@@ -266,6 +311,85 @@
     g.fillText((rec ? "round " + rec.index + " (" + rec.phase + ")" : "") + "  t = " + T[k].toFixed(2) + " s", 8, 16);
   }
 
+  // the meshes' triangles at sample k, flat-shaded (Lambert on the face normal, light from the
+  // viewer and above, 12 shade levels so that fill styles are cached and runs of triangles of
+  // one style are filled as one path), sorted by their centroid's depth in typed arrays
+  const meshColors = MESHES.map((m) => {
+    const n = parseInt(m.color.slice(1), 16), a = parseInt(D.agents[D.link_agent[m.link]].color.slice(1), 16);
+    return [16, 8, 0].map((sh) => 0.5 * ((n >> sh) & 255) + 0.5 * ((a >> sh) & 255));
+  });
+  const LEVELS = 12;
+  const fills = MESHES.map((m, mi) => Array.from({ length: LEVELS }, (_, i) => {
+    const f = 0.35 + 0.65 * i / (LEVELS - 1), c = meshColors[mi];
+    return "rgb(" + Math.round(c[0] * f) + "," + Math.round(c[1] * f) + "," + Math.round(c[2] * f) + ")";
+  }));
+  const NT = MESHES.reduce((s, m) => s + m.f.length / 3, 0);
+  const triXY = new Float32Array(NT * 6), triD = new Float32Array(NT), triStyle = new Uint16Array(NT);
+  const triMesh = new Uint16Array(NT), triOrder = new Uint32Array(NT);
+  const styleOf = (mi, lev) => fills[mi][lev];
+  function meshTriangles(B, X, Y) {
+    const light = [B.w[0] + 0.6 * B.v[0], B.w[1] + 0.6 * B.v[1], B.w[2] + 0.6 * B.v[2]];
+    const ln = Math.hypot(light[0], light[1], light[2]);
+    let t0 = 0;
+    MESHES.forEach((m, mi) => {
+      const l = m.link, slot = meshSlot.get(l);
+      const c = C.subarray((k * L + l) * 3, (k * L + l) * 3 + 3);
+      const R = ROT.subarray((k * ML + slot) * 9, (k * ML + slot) * 9 + 9);
+      const nv = m.v.length / 3, P = new Float32Array(nv * 3), Q = new Float32Array(nv * 3);
+      const p = [0, 0, 0];
+      for (let i = 0; i < nv; i++) {
+        const x = m.v[3 * i], y = m.v[3 * i + 1], z = m.v[3 * i + 2];
+        p[0] = c[0] + R[0] * x + R[1] * y + R[2] * z;
+        p[1] = c[1] + R[3] * x + R[4] * y + R[5] * z;
+        p[2] = c[2] + R[6] * x + R[7] * y + R[8] * z;
+        P[3 * i] = p[0]; P[3 * i + 1] = p[1]; P[3 * i + 2] = p[2];
+        Q[3 * i] = X(p); Q[3 * i + 1] = Y(p); Q[3 * i + 2] = dot(p, B.w);
+      }
+      for (let t = 0; t < m.f.length; t += 3, t0++) {
+        const a = 3 * m.f[t], b = 3 * m.f[t + 1], e = 3 * m.f[t + 2];
+        const u0 = P[b] - P[a], u1 = P[b + 1] - P[a + 1], u2 = P[b + 2] - P[a + 2];
+        const w0 = P[e] - P[a], w1 = P[e + 1] - P[a + 1], w2 = P[e + 2] - P[a + 2];
+        const n0 = u1 * w2 - u2 * w1, n1 = u2 * w0 - u0 * w2, n2 = u0 * w1 - u1 * w0;
+        const nn = Math.hypot(n0, n1, n2) || 1;
+        const f = Math.abs(n0 * light[0] + n1 * light[1] + n2 * light[2]) / (nn * ln);
+        triStyle[t0] = Math.min(LEVELS - 1, Math.round(f * (LEVELS - 1)));
+        triMesh[t0] = mi;
+        triD[t0] = (Q[a + 2] + Q[b + 2] + Q[e + 2]) / 3;
+        const o = 6 * t0;
+        triXY[o] = Q[a]; triXY[o + 1] = Q[a + 1]; triXY[o + 2] = Q[b];
+        triXY[o + 3] = Q[b + 1]; triXY[o + 4] = Q[e]; triXY[o + 5] = Q[e + 1];
+      }
+    });
+    for (let i = 0; i < NT; i++) triOrder[i] = i;
+    triOrder.sort((i, j) => triD[i] - triD[j]);
+  }
+  // draw the sorted triangles with depth in [from, to), runs of one style as one path
+  let triNext = 0;
+  function drawTrianglesUpTo(depth) {
+    let style = null;
+    while (triNext < NT && triD[triOrder[triNext]] < depth) {
+      const t = triOrder[triNext++], st = styleOf(triMesh[t], triStyle[t]);
+      if (st !== style) {
+        if (style !== null) { g.fill(); g.stroke(); }
+        style = st;
+        g.fillStyle = st; g.strokeStyle = st; g.lineWidth = 0.5;
+        g.beginPath();
+      }
+      const o = 6 * t;
+      g.moveTo(triXY[o], triXY[o + 1]); g.lineTo(triXY[o + 2], triXY[o + 3]); g.lineTo(triXY[o + 4], triXY[o + 5]); g.closePath();
+    }
+    if (style !== null) { g.fill(); g.stroke(); }
+  }
+  const mt = $("meshes");
+  if (MESHES.length) {
+    const ntri = MESHES.reduce((s, m) => s + m.f.length / 3, 0);
+    mt.hidden = false;
+    mt.title = "URDF visual meshes (example-robot-data, " + ntri + " triangles after decimation) or the fitted link ellipsoids the controller uses";
+    const label = () => (mt.textContent = showMeshes ? "show ellipsoids" : "show meshes");
+    label();
+    mt.addEventListener("click", () => { showMeshes = !showMeshes; label(); drawScene(); });
+  }
+
   // mouse: orbit, pan, zoom
   let drag = null;
   cv.addEventListener("mousedown", (e) => { drag = { x: e.clientX, y: e.clientY, shift: e.shiftKey }; cv.style.cursor = "grabbing"; });
@@ -284,13 +408,13 @@
     drawScene();
   });
   cv.addEventListener("wheel", (e) => { e.preventDefault(); cam.zoom *= Math.exp(-e.deltaY * 0.001); drawScene(); }, { passive: false });
-  document.querySelectorAll("#views button").forEach((b) => b.addEventListener("click", () => {
+  document.querySelectorAll("#views button[data-view]").forEach((b) => b.addEventListener("click", () => {
     const v = b.dataset.view;
     if (v === "top") { cam.yaw = -Math.PI / 2; cam.pitch = Math.PI / 2; }
     else if (v === "side") { cam.yaw = -Math.PI / 2; cam.pitch = 0; }
     else { cam.yaw = -0.9; cam.pitch = 0.45; }
     cam.px = cam.py = 0; cam.zoom = 1;
-    view = v === "all" ? { c: [0, 0, 0], r: D.r0 } : { c: fit.c, r: fit.r };
+    view = v === "all" ? { c: [0, 0, 0], r: D.r0 } : v === "robots" ? fitNow() : { c: fit.c, r: fit.r };
     if (v === "all") { cam.yaw = D.dim === 3 ? -0.9 : -Math.PI / 2; cam.pitch = D.dim === 3 ? 0.45 : Math.PI / 2; }
     drawScene();
   }));
@@ -462,6 +586,12 @@
         el.classList.toggle("cur", now.has(q));
       });
     });
+    D.automata.forEach((au) => {
+      if (!au.product_svg) return;
+      const pos = row >= 0 ? row : 0;
+      const now = new Set(au.product_states[Math.min(pos, au.product_states.length - 1)] || []);
+      au.productEl.querySelectorAll("g.st").forEach((el) => el.classList.toggle("cur", now.has(el.id)));
+    });
     const evs = D.events.filter((e) => Math.abs(e.time - T[k]) < 0.02 * (t1 - t0));
     const broken = D.verification.verdicts.filter((v) => v.first_time !== null && v.first_time !== undefined && v.first_time <= T[k]);
     let text = rec ? "round " + rec.index + " (" + rec.phase + ", " + rec.status + "): " +
@@ -509,5 +639,5 @@
   window.addEventListener("resize", () => seek(k));
   seek(0);
   // first frame drawn, ms after navigation start (the browser test reports it)
-  window.ltlabsView = { seek, sample: () => k, samples: S, readyMs: performance.now() };
+  window.ltlabsView = { seek, sample: () => k, samples: S, readyMs: performance.now(), meshes: () => showMeshes };
 })();
