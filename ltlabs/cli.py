@@ -84,6 +84,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-animation", action="store_true", help="skip the animation")
     p.add_argument("--no-view", action="store_true", help="skip view.html (the run viewer)")
     p.add_argument("--quiet", action="store_true", help="no progress line")
+    p.add_argument(
+        "--no-replan",
+        action="store_true",
+        help="a round that stalls after its retries ends the run instead of being replanned",
+    )
 
     p = sub.add_parser("view", help="write a run's view.html: one offline page to scrub through")
     p.add_argument("run_dir", metavar="RUN_DIR", help="output directory of ltlabs run")

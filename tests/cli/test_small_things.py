@@ -105,3 +105,21 @@ def test_process_gc_tunes_the_collector_for_one_command_and_restores_it():
         assert gc.get_freeze_count() > 0
     finally:
         gc.unfreeze()
+
+
+def test_every_option_the_readme_lists_for_run_parses():
+    """The README's command table is the user's reference: each ``[--option VALUE]`` of the
+    ``ltlabs run`` row must parse (``--no-replan`` was listed but never defined)."""
+    import re
+    from pathlib import Path
+
+    from ltlabs.cli import build_parser
+
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
+    row = next(line for line in readme.splitlines() if line.startswith("| `ltlabs run SPEC"))
+    usage = row.split("`")[1]
+    options = re.findall(r"\[(--[a-z-]+)(?: ([A-Z]+))?\]", usage)
+    assert ("--no-replan", "") in options and len(options) >= 5
+    for flag, value in options:
+        args = build_parser().parse_args(["run", "spec.yaml", flag, *(["x"] if value else [])])
+        assert getattr(args, flag[2:].replace("-", "_")) not in (None, False)
