@@ -2,7 +2,9 @@
 with a lower bound and gap.
 
 Exit codes: 0 a plan was found; 1 invalid spec; 2 no plan exists (status ``unsatisfiable`` or
-``infeasible``, with the diagnosis); 130 interrupted (handled by :mod:`ltlabs.cli`).
+``infeasible``, with the diagnosis); 4 a plan that violates hard tasks, planned with them as soft
+(``planner.on_infeasible: min-violation``, warned on stderr); 130 interrupted (handled by
+:mod:`ltlabs.cli`).
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ import json
 from ltlabs.errors import PlanningError
 from ltlabs.planning import TeamPlan, plan_mission
 from ltlabs.planning.planner import EXACT_OVER
+from ltlabs.planning.soft import relaxed_exit, soft_lines
 from ltlabs.spec.model import Mission
 
 __all__ = ["format_plan", "run_plan"]
@@ -54,8 +57,10 @@ def format_plan(mission: Mission, plan: TeamPlan) -> str:
         f"({span}) repeats forever"
     )
     c = plan.cost
+    what = "objective (cost + soft_weight × violation)" if plan.soft is not None else "cost"
     lines.append(
-        f"cost: prefix {c.prefix:.3f} + {c.suffix_weight:g} × suffix {c.suffix:.3f} = {c.total:.3f}"
+        f"{what}: prefix {c.prefix:.3f} + {c.suffix_weight:g} × suffix {c.suffix:.3f} = "
+        f"{c.total:.3f}"
     )
     if plan.optimality == "exact":
         lines.append(
@@ -85,6 +90,7 @@ def format_plan(mission: Mission, plan: TeamPlan) -> str:
             f"group {','.join(g.agents)}: {g.formula}  ({how}; cost {g.cost.total:.3f}, "
             f"{g.optimality}, lower bound {g.lower_bound:.3f})"
         )
+    lines += soft_lines(plan)  # soft tasks: ltlabs.planning.soft
     lines.append(f"planned in {plan.seconds:.3f} s")
     return "\n".join(lines)
 
@@ -106,4 +112,4 @@ def run_plan(args) -> int:
     else:
         print(format_plan(mission, plan))
         print(text)
-    return 0
+    return relaxed_exit(plan)  # 4: hard tasks violated under on_infeasible: min-violation

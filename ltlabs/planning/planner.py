@@ -149,6 +149,16 @@ def plan_mission(
     PlanningError
         (kind ``search-limit``) the anytime search of a large group found no plan in time.
     """
+    from ltlabs.planning import soft  # soft tasks, on_infeasible: min-violation
+
+    if soft.takes_over(mission):
+        return soft.plan_mission_soft(
+            mission,
+            d_bars=d_bars,
+            start_regions=start_regions,
+            history=history,
+            time_limit=time_limit,
+        )
     t0 = time.perf_counter()
     if time_limit is None:
         time_limit = mission.planner.time_limit

@@ -82,6 +82,9 @@ class TeamPlan:
     neighbours: dict[str, tuple[str, ...]]
     seconds: float = 0.0
     connectivity: str = "exists"
+    #: Soft tasks (:class:`ltlabs.planning.soft.SoftResult`): then ``cost`` is the objective,
+    #: plan cost + soft_weight · violation, and the labels below are the objective's.
+    soft: Any = None
 
     @property
     def product_states(self) -> int:
@@ -180,6 +183,7 @@ class TeamPlan:
                 }
                 for g in self.groups
             ],
+            **({"soft": self.soft.to_dict()} if self.soft is not None else {}),
         }
 
 

@@ -46,6 +46,7 @@ from ltlabs.spec.model import (
     SimulationOptions,
     Workspace,
 )
+from ltlabs.spec.soft import apply_soft, soft_planner_options
 from ltlabs.spec.yamlio import read_yaml
 
 __all__ = ["BUILTIN_MODELS", "default_links", "load_mission", "parse_mission", "revalidate"]
@@ -63,13 +64,14 @@ _TOP = (
     "regions",
     "agents",
     "team_task",
+    "team_soft_task",
     "planner",
     "controller",
     "simulation",
 )
 _WORKSPACE = ("radius", "dim")
 _REGION = ("center", "radius", "labels")
-_AGENT = ("robot", "start", "sensing_radius", "connected_to", "task")
+_AGENT = ("robot", "start", "sensing_radius", "connected_to", "task", "soft_task")
 _START = ("base", "joints")
 _LINK = ("length", "mass", "width", "pad")
 _ROBOT_BUILTIN = ("model", "links", "base_semi_axes", "base_mass", "base_height", "torque_limit")
@@ -83,7 +85,15 @@ _ROBOT_URDF = (
     "base_height",
     "torque_limit",
 )
-_PLANNER = ("suffix_weight", "stay_cost", "connectivity", "connectivity_margin", "time_limit")
+_PLANNER = (
+    "suffix_weight",
+    "stay_cost",
+    "connectivity",
+    "connectivity_margin",
+    "time_limit",
+    "soft_weight",
+    "on_infeasible",
+)
 _CONTROLLER = (
     "k",
     "lambda",
@@ -329,7 +339,7 @@ class _Parser:
         team_task = None
         if top.get("team_task") is not None:
             team_task = self.team_task(top["team_task"], agents, labels)
-        return Mission(
+        mission = Mission(
             name=name,
             workspace=workspace,
             regions=regions,
@@ -340,6 +350,7 @@ class _Parser:
             simulation=self.simulation(top.get("simulation", {}), [a.name for a in agents]),
             source=self.source,
         )
+        return apply_soft(self, top, mission)  # soft tasks: ltlabs.spec.soft
 
     def workspace(self, value: object) -> Workspace:
         ws = self.mapping(value, "workspace", _WORKSPACE, ("radius",))
@@ -721,7 +732,7 @@ class _Parser:
                     "(goal_connect_margin is a deprecated alias)",
                 )
             margin = old
-        return PlannerOptions(
+        options = PlannerOptions(
             suffix_weight=self.number(
                 p.get("suffix_weight", d.suffix_weight),
                 "planner.suffix_weight",
@@ -742,6 +753,7 @@ class _Parser:
                 p.get("time_limit", d.time_limit), "planner.time_limit", kind="positive"
             ),
         )
+        return soft_planner_options(self, p, options)  # soft tasks: ltlabs.spec.soft
 
     def controller(self, value: object) -> ControllerOptions:
         c = self.mapping(value, "controller", _CONTROLLER)
@@ -913,6 +925,8 @@ def revalidate(mission: Mission) -> Mission:
         "connectivity": p.connectivity,
         "connectivity_margin": p.connectivity_margin,
         "time_limit": p.time_limit,
+        "soft_weight": p.soft_weight,
+        "on_infeasible": p.on_infeasible,
     }
     controller: dict[str, Any] = {
         ("lambda" if f.name == "lambda_" else f.name): getattr(c, f.name)

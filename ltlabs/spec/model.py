@@ -113,6 +113,9 @@ class AgentSpec:
     # ``connected_to`` is symmetric (a pair listed by either agent binds both, in agent order);
     # ``declared_connected_to`` is the list exactly as this agent's entry in the file wrote it.
     declared_connected_to: tuple[str, ...] = ()
+    #: A soft task (Spot syntax over region labels): satisfied when the hard tasks allow, else
+    #: violated as little as possible (:mod:`ltlabs.planning.soft`).
+    soft_task: str | None = None
 
 
 @dataclass(frozen=True)
@@ -131,6 +134,11 @@ class PlannerOptions:
     connectivity: str = "exists"
     connectivity_margin: float = 0.1
     time_limit: float = 15.0
+    #: Soft tasks (:mod:`ltlabs.planning.soft`): the objective is cost + ``soft_weight`` ·
+    #: violation; ``on_infeasible``: ``"error"`` (exit 2) or ``"min-violation"`` (the hard tasks
+    #: are treated as soft when no plan satisfies them).
+    soft_weight: float = 1000.0
+    on_infeasible: str = "error"
 
 
 @dataclass(frozen=True)
@@ -235,6 +243,8 @@ class Mission:
     controller: ControllerOptions = field(default_factory=ControllerOptions)
     simulation: SimulationOptions = field(default_factory=SimulationOptions)
     source: str | None = None
+    #: The team's soft task over ``agent.label`` propositions (:mod:`ltlabs.planning.soft`).
+    team_soft_task: str | None = None
 
     def region(self, name: str) -> Region:
         for r in self.regions:

@@ -64,6 +64,7 @@ _TYPES: dict[str, dict[str, Schema]] = {
     "top": {
         "name": {"type": "string", "minLength": 1},
         "team_task": {"anyOf": [_LTL, {"type": "null"}]},
+        "team_soft_task": {"anyOf": [_LTL, {"type": "null"}]},
     },
     "workspace": {"radius": _num("positive"), "dim": {"enum": [2, 3]}},
     "region": {
@@ -75,6 +76,7 @@ _TYPES: dict[str, dict[str, Schema]] = {
         "sensing_radius": _num("positive"),
         "connected_to": _NAMES,
         "task": {"anyOf": [_LTL, {"type": "null"}]},
+        "soft_task": {"anyOf": [_LTL, {"type": "null"}]},
     },
     "start": {"base": _VECTOR, "joints": {"type": "array", "items": _num()}},
     "link": {
@@ -116,6 +118,8 @@ _TYPES: dict[str, dict[str, Schema]] = {
         "connectivity": _enum(L.CONNECTIVITY),
         "connectivity_margin": _num("non-negative"),
         "time_limit": _num("positive"),
+        "soft_weight": _num("positive"),
+        "on_infeasible": _enum(("error", "min-violation")),
     },
     "controller": {
         "k": _num("positive"),

@@ -1,0 +1,77 @@
+"""Soft tasks in a spec file: ``agents.A.soft_task``, ``team_soft_task``, ``planner.soft_weight``
+and ``planner.on_infeasible`` (the planning side: :mod:`ltlabs.planning.soft`).
+
+The loader calls :func:`apply_soft` on the mission it built and :func:`soft_planner_options` on
+the planner options it read (its two hooks), so every check and message of a hard task applies to
+a soft one too (syntax with Spot's caret, unknown propositions with a suggestion, ``agent.label``
+in a team formula), at the soft key's own location.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from typing import Any
+
+from ltlabs.errors import SpecError
+from ltlabs.spec.model import Mission, PlannerOptions
+
+#: ``planner.on_infeasible``: exit 2 with the diagnosis, or plan with the hard tasks as soft.
+ON_INFEASIBLE = ("error", "min-violation")
+
+__all__ = ["ON_INFEASIBLE", "apply_soft", "soft_planner_options"]
+
+
+def _satisfiable(parser: Any, text: str, loc: str) -> None:
+    """A soft task no word satisfies has no violation measure (no edit of the word helps)."""
+    import spot
+
+    from ltlabs.spec.ltl import parse_ltl
+
+    if spot.translate(parse_ltl(text), "Buchi", "sbacc").is_empty():
+        raise parser.fail(
+            loc,
+            f"the soft task {text!r} is unsatisfiable (no word satisfies it, so no plan can "
+            "come closer to it than another); write a satisfiable formula",
+        )
+
+
+def apply_soft(parser: Any, top: Mapping[str, Any], mission: Mission) -> Mission:
+    """``mission`` with the soft tasks of the file's ``agents.A.soft_task`` and
+    ``team_soft_task`` (validated as ``task`` and ``team_task`` are, at their own locations)."""
+    labels = sorted(set().union(*(r.labels for r in mission.regions)))
+    raw_agents = top["agents"]
+    agents = []
+    for a in mission.agents:
+        entry = raw_agents[a.name]
+        value = entry.get("soft_task") if isinstance(entry, Mapping) else None
+        if value is None:
+            agents.append(a)
+            continue
+        loc = f"agents.{a.name}.soft_task"
+        text = parser.agent_task(value, loc, labels)
+        _satisfiable(parser, text, loc)
+        agents.append(dataclasses.replace(a, soft_task=text))
+    team_soft = None
+    if top.get("team_soft_task") is not None:
+        try:
+            team_soft = parser.team_task(top["team_soft_task"], mission.agents, labels)
+        except SpecError as exc:  # the team task's checks, located at this key
+            raise parser.fail("team_soft_task", exc.message) from None
+        _satisfiable(parser, team_soft, "team_soft_task")
+    return dataclasses.replace(mission, agents=tuple(agents), team_soft_task=team_soft)
+
+
+def soft_planner_options(
+    parser: Any, section: Mapping[str, Any], options: PlannerOptions
+) -> PlannerOptions:
+    """``options`` with ``planner.soft_weight`` (a positive number) and ``planner.on_infeasible``
+    (one of :data:`ON_INFEASIBLE`) from the file's ``planner`` section."""
+    d = PlannerOptions()
+    weight = parser.number(
+        section.get("soft_weight", d.soft_weight), "planner.soft_weight", kind="positive"
+    )
+    mode = parser.choice(
+        section.get("on_infeasible", d.on_infeasible), "planner.on_infeasible", ON_INFEASIBLE
+    )
+    return dataclasses.replace(options, soft_weight=weight, on_infeasible=mode)
