@@ -261,6 +261,10 @@ def _plan_execute_report(args, mission, out: Path) -> int:
         return exc.exit_code
     check_sample_budget(mission, plan)
     brief = format_plan_brief(plan, mission.simulation.suffix_repeats)
+    from ltlabs.planning.soft import relaxed_exit, soft_lines  # soft tasks
+
+    brief = "\n".join([brief, *soft_lines(plan)])
+    relaxed_exit(plan)  # the warning on stderr when hard tasks were relaxed
     log.info("%s", brief)
     if not args.json:
         print(brief, flush=True)

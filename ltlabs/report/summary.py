@@ -281,7 +281,13 @@ def round_events(summary: dict) -> list[str]:
 
 def format_verification(summary: dict) -> str:
     """``verification (Spot): …``: one line when every task holds, else one per verdict that does
-    not, with what broke it first."""
+    not, with what broke it first; then the soft tasks' verdicts (not counted)."""
+    from ltlabs.verification.soft import soft_verification_lines
+
+    return "\n".join([_format_hard(summary), *soft_verification_lines(summary.get("verification"))])
+
+
+def _format_hard(summary: dict) -> str:
     ver = summary.get("verification")
     items = [*ver["agents"].values(), *([ver["team"]] if ver.get("team") else [])] if ver else []
     if not items:

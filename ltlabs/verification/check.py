@@ -147,11 +147,14 @@ def verify_trace(mission, plan, trace, *, robots=None) -> dict:
         word = executed_word(mission, plan, trace, kind=_kind(f), letters=letters)
         team = decide(mission, f, word, trace.t, team=True).to_dict()
     verdicts = [*agents_out.values(), *([team] if team else [])]
+    from ltlabs.verification.soft import soft_verdicts  # reported apart, never counted
+
     return {
         "agents": agents_out,
         "team": team,
         "satisfied": all(v["satisfied"] for v in verdicts),
         "status": _overall(verdicts),
+        "soft": soft_verdicts(mission, plan, trace, letters),
     }
 
 
