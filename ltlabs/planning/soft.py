@@ -354,7 +354,7 @@ def measure(
         u, v = (u[1:], v) if u else ([], v[1:] + v[:1])
     w = mission.planner.suffix_weight
     total, pre, cyc = lasso_violation(buchi, u, v, w, start=start)
-    return SoftVerdict(task, total, pre, cyc)
+    return SoftVerdict(task, float(total), float(pre), float(cyc))
 
 
 # ------------------------------------------------------------------------------ the search

@@ -59,6 +59,14 @@ def apply_soft(parser: Any, top: Mapping[str, Any], mission: Mission) -> Mission
         except SpecError as exc:  # the team task's checks, located at this key
             raise parser.fail("team_soft_task", exc.message) from None
         _satisfiable(parser, team_soft, "team_soft_task")
+    soft = team_soft is not None or any(a.soft_task for a in agents)
+    if mission.planner.suffix_weight == 0 and (soft or mission.planner.on_infeasible != "error"):
+        raise parser.fail(
+            "planner.suffix_weight",
+            "0 with soft tasks (or on_infeasible: min-violation): a violation in the repeated "
+            "cycle would cost nothing (violation = prefix flips + suffix_weight × cycle flips); "
+            "use a positive suffix_weight",
+        )
     return dataclasses.replace(mission, agents=tuple(agents), team_soft_task=team_soft)
 
 
