@@ -56,15 +56,14 @@ def format_plan(mission: Mission, plan: TeamPlan) -> str:
         f"prefix: {n_pre} round{'s' if n_pre != 1 else ''}, then the {n_suf}-round suffix "
         f"({span}) repeats forever"
     )
-    c = plan.cost
-    what = "objective (cost + soft_weight × violation)" if plan.soft is not None else "cost"
+    c = plan.cost if plan.soft is None else plan.soft.plan_cost  # soft: the objective below
     lines.append(
-        f"{what}: prefix {c.prefix:.3f} + {c.suffix_weight:g} × suffix {c.suffix:.3f} = "
-        f"{c.total:.3f}"
+        f"cost: prefix {c.prefix:.3f} + {c.suffix_weight:g} × suffix {c.suffix:.3f} = {c.total:.3f}"
     )
+    of = "" if plan.soft is None else " of the objective"
     if plan.optimality == "exact":
         lines.append(
-            f"optimality: exact (lower bound {plan.lower_bound:.3f}, gap 0; optimal over "
+            f"optimality{of}: exact (lower bound {plan.lower_bound:.3f}, gap 0; optimal over "
             f"{EXACT_OVER})"
         )
     else:
@@ -78,16 +77,17 @@ def format_plan(mission: Mission, plan: TeamPlan) -> str:
                 f"costs {plan.alignment_cost:.3f} more than the groups' own plans"
             )
         lines.append(
-            f"optimality: bounded (lower bound {plan.lower_bound:.3f}, gap "
+            f"optimality{of}: bounded (lower bound {plan.lower_bound:.3f}, gap "
             f"{100 * plan.gap:.1f} %; {'; '.join(why)})"
         )
+    what = "cost" if plan.soft is None else "objective"
     for g in plan.groups:
         if g.method == "anytime":
             how = f"anytime search on the agents' own products, {g.product_states} states"
         else:
             how = f"product {g.product_states} states, {g.product_edges} edges"
         lines.append(
-            f"group {','.join(g.agents)}: {g.formula}  ({how}; cost {g.cost.total:.3f}, "
+            f"group {','.join(g.agents)}: {g.formula}  ({how}; {what} {g.cost.total:.3f}, "
             f"{g.optimality}, lower bound {g.lower_bound:.3f})"
         )
     lines += soft_lines(plan)  # soft tasks: ltlabs.planning.soft

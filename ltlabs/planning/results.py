@@ -146,13 +146,14 @@ class TeamPlan:
         return relative_gap(self.cost.total, self.lower_bound)
 
     def to_dict(self) -> dict[str, Any]:
+        c = self.cost if self.soft is None else self.soft.plan_cost  # soft: the movement cost
         return {
             "status": "ok",
             "cost": {
-                "prefix": round(self.cost.prefix, 9),
-                "suffix": round(self.cost.suffix, 9),
-                "total": round(self.cost.total, 9),
-                "suffix_weight": self.cost.suffix_weight,
+                "prefix": round(c.prefix, 9),
+                "suffix": round(c.suffix, 9),
+                "total": round(c.total, 9),
+                "suffix_weight": c.suffix_weight,
             },
             "agents": {
                 a: {"prefix": list(p.prefix), "suffix": list(p.suffix)}
@@ -183,7 +184,7 @@ class TeamPlan:
                 }
                 for g in self.groups
             ],
-            **({"soft": self.soft.to_dict()} if self.soft is not None else {}),
+            **({"soft": self.soft.to_dict(self.cost)} if self.soft is not None else {}),
         }
 
 

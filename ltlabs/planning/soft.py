@@ -148,12 +148,19 @@ class SoftResult:
                 return v
         return None
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self, objective: PlanCost) -> dict[str, Any]:
+        """The ``soft`` entry of ``plan --json``; ``objective``: ``TeamPlan.cost``."""
         c = self.plan_cost
         return {
-            "objective": "cost = plan cost + soft_weight * violation (Guo & Dimarogonas 2015 "
-            "relaxed product; violation: fewest proposition flips, prefix + suffix_weight * one "
-            "cycle, that make the plan's word satisfy the task)",
+            "objective": "plan cost + soft_weight * violation (Guo & Dimarogonas 2015 relaxed "
+            "product; violation: fewest proposition flips, prefix + suffix_weight * one cycle, "
+            "that make the plan's word satisfy the task); optimality, lower_bound, gap and "
+            "alignment_cost are the objective's",
+            "objective_cost": {
+                "prefix": round(objective.prefix, 9),
+                "suffix": round(objective.suffix, 9),
+                "total": round(objective.total, 9),
+            },
             "soft_weight": self.weight,
             "plan_cost": {
                 "prefix": round(c.prefix, 9),

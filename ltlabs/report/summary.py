@@ -117,6 +117,8 @@ def _part(agent_plan, name: str, index: int):
 def plan_cost(plan) -> float:
     """The plan's total cost (``TeamPlan.cost.total``, or a plain number)."""
     cost = plan.cost
+    if getattr(plan, "soft", None) is not None:  # soft tasks: cost is the objective
+        cost = plan.soft.plan_cost  # the movement cost, as in plan --json
     return float(cost.total) if hasattr(cost, "total") else float(cost)
 
 

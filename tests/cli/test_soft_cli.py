@@ -41,7 +41,8 @@ def test_plan_json_reports_each_soft_task(capsys):
     # a1 enters the hazard zone once per lap: 1 flip per cycle × suffix_weight 10
     assert tasks["a1"]["violation"] == 10.0 and tasks["a1"]["cycle_flips"] == 1.0
     assert soft["violation"] == 10.0 and soft["hard_tasks_relaxed"] is False
-    assert out["cost"]["total"] == pytest.approx(soft["plan_cost"]["total"] + 1000 * 10.0)
+    assert soft["plan_cost"] == {k: out["cost"][k] for k in ("prefix", "suffix", "total")}
+    assert soft["objective_cost"]["total"] == pytest.approx(out["cost"]["total"] + 1000 * 10.0)
     assert out["optimality"] == "exact" and out["gap"] == 0
     for a in m.agents:  # hard tasks hold (Spot on the plan's word); the soft verdicts are true
         p = out["agents"][a.name]

@@ -43,7 +43,7 @@ def test_unknown_key_without_close_match(spec):
     spec["agents"]["a1"]["colour"] = "red"
     assert message(spec) == (
         "x.yaml: agents.a1: unknown key 'colour' "
-        "(expected one of: robot, start, sensing_radius, connected_to, task)"
+        "(expected one of: robot, start, sensing_radius, connected_to, task, soft_task)"
     )
 
 
