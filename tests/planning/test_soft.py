@@ -17,7 +17,7 @@ import pytest
 import spot
 
 from ltlabs.abstraction.placement import place_round
-from ltlabs.errors import InfeasibleError, UnsatisfiableError
+from ltlabs.errors import InfeasibleError, SpecError, UnsatisfiableError
 from ltlabs.logic.buchi import translate
 from ltlabs.planning import d_bars_of, plan_mission
 from ltlabs.planning.soft import lasso_violation
@@ -416,3 +416,66 @@ def test_min_violation_cannot_relax_a_contradiction():
     )
     with pytest.raises(UnsatisfiableError):  # no edit satisfies an empty language: today's error
         plan_mission(m)
+
+
+def test_min_violation_with_soft_tasks_reports_both_kinds():
+    import dataclasses
+
+    base = two_agents("F G x", "F G y", "G !z", None, None, connected=True, sensing=3.0)
+    m = dataclasses.replace(
+        base, planner=dataclasses.replace(base.planner, on_infeasible="min-violation")
+    )
+    plan = plan_mission(m)
+    kinds = {(v.task.location, v.task.kind): v.violation for v in plan.soft.verdicts}
+    assert set(kinds) == {
+        ("agents.r1.task", "hard"),
+        ("agents.r1.soft_task", "soft"),
+        ("agents.r2.task", "hard"),
+    }
+    assert kinds[("agents.r1.soft_task", "soft")] == 0.0  # nobody needs z
+    assert sorted([kinds[("agents.r1.task", "hard")], kinds[("agents.r2.task", "hard")]]) == [
+        0.0,
+        1.0,
+    ]
+
+
+def test_replanning_keeps_the_soft_tasks():
+    """From the executed word (a1 already in the hazard zone) the rest is planned with the least
+    violation: the past letters are not charged, the cycle still enters the zone once per lap;
+    the measure is that of the word read after the current letter (brute force)."""
+    from pathlib import Path
+
+    from ltlabs.spec import load_mission
+
+    m = load_mission(Path(__file__).resolve().parents[2] / "specs" / "soft_violated.yaml")
+    hist = {"a1": ["dock", "shelf", "lab"], "a2": ["dock", "shelf", "dock"]}
+    plan = plan_mission(m, history=hist)
+    assert plan.agents["a1"].prefix[0] == "lab" and plan.agents["a2"].prefix[0] == "dock"
+    by = {v.task.subject: v for v in plan.soft.verdicts}
+    assert by["a2"].satisfied and by["a1"].violation == 10.0
+    st = plan.states()
+    a1 = [s["a1"] for s in st]
+    n = plan.num_prefix_rounds
+    word = [frozenset(m.region(r).labels) for r in a1]
+    # the lasso's letters after the current one (already read): u = prefix[1 … n−1], one lap
+    # (suffix[-1], suffix[0 … m−2]); with no prefix round the lap starts at suffix[0]
+    u, v = (word[1:n], [word[n], *word[n + 1 : -1]]) if n else ([], word[1:])
+    assert brute_violation("G !hazard", u, v, m.planner.suffix_weight) == 10.0
+
+
+def test_revalidate_keeps_the_soft_options():
+    from pathlib import Path
+
+    from ltlabs.spec import load_mission
+    from ltlabs.spec.loader import revalidate
+
+    m = load_mission(Path(__file__).resolve().parents[2] / "specs" / "soft_violated.yaml")
+    import dataclasses
+
+    m2 = dataclasses.replace(
+        m, planner=dataclasses.replace(m.planner, soft_weight=7.0, on_infeasible="min-violation")
+    )
+    assert revalidate(m2) == m2
+    bad = dataclasses.replace(m, planner=dataclasses.replace(m.planner, soft_weight=-1.0))
+    with pytest.raises(SpecError, match=r"planner\.soft_weight: expected a positive number"):
+        revalidate(bad)
