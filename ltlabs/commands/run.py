@@ -264,7 +264,7 @@ def _plan_execute_report(args, mission, out: Path) -> int:
     from ltlabs.planning.soft import relaxed_exit, soft_lines  # soft tasks
 
     brief = "\n".join([brief, *soft_lines(plan)])
-    relaxed_exit(plan)  # the warning on stderr when hard tasks were relaxed
+    relaxed_exit(plan, note_exit=False)  # the warning on stderr when hard tasks were relaxed
     log.info("%s", brief)
     if not args.json:
         print(brief, flush=True)

@@ -756,8 +756,9 @@ def plan_mission_soft(
 RELAXED_EXIT = 4
 
 
-def relaxed_exit(plan: TeamPlan) -> int:
-    """0, or :data:`RELAXED_EXIT` (after a warning on stderr) when the plan relaxed hard tasks."""
+def relaxed_exit(plan: TeamPlan, *, note_exit: bool = True) -> int:
+    """0, or :data:`RELAXED_EXIT` (after a warning on stderr, saying the exit code when
+    ``note_exit``) when the plan relaxed hard tasks."""
     import sys
 
     soft = getattr(plan, "soft", None)
@@ -771,7 +772,7 @@ def relaxed_exit(plan: TeamPlan) -> int:
             for v in soft.verdicts
             if v.task.kind == "hard" and not v.satisfied
         )
-        + f" (exit {RELAXED_EXIT})",
+        + (f" (exit {RELAXED_EXIT})" if note_exit else ""),
         file=sys.stderr,
     )
     return RELAXED_EXIT
