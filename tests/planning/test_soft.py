@@ -17,7 +17,7 @@ import pytest
 import spot
 
 from ltlabs.abstraction.placement import place_round
-from ltlabs.errors import InfeasibleError, SpecError, UnsatisfiableError
+from ltlabs.errors import InfeasibleError, LtlabsError, SpecError, UnsatisfiableError
 from ltlabs.logic.buchi import translate
 from ltlabs.planning import d_bars_of, plan_mission
 from ltlabs.planning.soft import lasso_violation
@@ -479,3 +479,24 @@ def test_revalidate_keeps_the_soft_options():
     bad = dataclasses.replace(m, planner=dataclasses.replace(m.planner, soft_weight=-1.0))
     with pytest.raises(SpecError, match=r"planner\.soft_weight: expected a positive number"):
         revalidate(bad)
+
+
+def test_too_many_soft_propositions_is_refused_with_the_numbers():
+    regions = {f"r{k}": {"center": [7.0 * k - 21, 0], "radius": 2} for k in range(7)}
+    m = parse_mission(
+        {
+            "workspace": {"radius": 30.0},
+            "regions": regions,
+            "agents": {
+                "a": {
+                    "start": {"base": [-21, 0]},
+                    "sensing_radius": 4,
+                    "soft_task": " & ".join(f"GF r{k}" for k in range(7)),
+                }
+            },
+        },
+        source="big.yaml",
+    )
+    with pytest.raises(LtlabsError) as exc:
+        plan_mission(m)
+    assert "mention 7 propositions: 128 flip combinations per state, more than 64" in str(exc.value)
