@@ -500,3 +500,25 @@ def test_too_many_soft_propositions_is_refused_with_the_numbers():
     with pytest.raises(LtlabsError) as exc:
         plan_mission(m)
     assert "mention 7 propositions: 128 flip combinations per state, more than 64" in str(exc.value)
+
+
+def test_labels_with_the_exact_pass_starved(monkeypatch):
+    """With no budget for the exact pass the label is "bounded" unless the cost meets its lower
+    bound; either way it is true of the objective: "exact" plans are at the brute-force optimum,
+    "bounded" ones have a lower bound at most the optimum."""
+    import ltlabs.planning.exact as exact
+
+    monkeypatch.setattr(exact, "MAX_EXPANDED", 0)
+    labels = []
+    for task, soft in CASES[:8]:
+        m = one_agent(task, soft)
+        plan = plan_mission(m)
+        obj, _ = check_plan_one(m, plan)
+        best, _, _ = oracle_one(m, max_pre=3 if "X" in soft else 2)
+        labels.append(plan.optimality)
+        assert plan.lower_bound <= best + 1e-6
+        if plan.optimality == "exact":
+            assert obj == pytest.approx(best, abs=1e-6)
+        else:
+            assert plan.gap > 0 and obj >= best - 1e-6
+    assert "bounded" in labels
