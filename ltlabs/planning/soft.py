@@ -23,9 +23,10 @@ every edited word, decided by Spot.
 Σ violation, one scalar, so the planner's searches (product lasso, re-prefix, the exact pass over
 region lassos of :mod:`ltlabs.planning.exact`) and its labels ``exact`` / ``bounded`` with a
 lower bound and gap apply to it unchanged. A lexicographic order (violation first) is the limit
-of a large weight; with a scalar it is exactly that whenever soft_weight · δ exceeds the extra
-cost of the cheapest soft-satisfying plan, δ = min(1, w) the least positive violation: then the
-soft task is satisfied whenever a plan satisfying hard and soft exists (default weight 1000).
+of a large weight: a violated plan costs at least C_h + soft_weight · δ (C_h the cheapest hard
+plan, δ = min(1, w) the least positive violation), so when soft_weight · δ > C_s − C_h (C_s the
+cheapest plan satisfying hard and soft) the soft tasks are satisfied whenever such a plan exists
+(default weight 1000).
 
 **Search.** Each soft task j gets a *flip column* in the system: a system state is (joint region,
 f_1, …, f_S), f_j ⊆ AP_j the propositions of task j flipped in that state, and the automaton is
