@@ -500,10 +500,11 @@ def _start_mask(
 
     letters = history_letters(mission, agents, hist, prefixed=True)
     free = _valuations(soft)
+    free_set = set(soft)
     mask = np.zeros(buchi.num_states, dtype=bool)
     mask[buchi.init] = True
     for letter in letters:
-        hard = frozenset(p for p in letter if p in buchi.aps)
+        hard = frozenset(p for p in letter if p in buchi.aps and p not in free_set)
         step: np.ndarray = np.asarray(buchi.delta([hard | f for f in free]).any(axis=1))
         mask = np.asarray(step[mask].any(axis=0))
     return mask
@@ -693,6 +694,27 @@ def _with_soft(
     return dataclasses.replace(plan, cost=cost, soft=soft)
 
 
+def _systems(
+    mission: Mission,
+    d_bars: Mapping[str, float],
+    start_regions: Mapping[str, str] | None,
+    history: Mapping[str, Sequence[str]] | None,
+) -> tuple[dict[str, TransitionSystem], dict[str, tuple[str, ...]] | None]:
+    """Every agent's T_i, started in its current region, and the executed words (None without
+    ``history``: with ``start_regions`` alone the tasks start afresh, the start letter counts)."""
+    from ltlabs.planning.replan import validated_history
+
+    hist = validated_history(mission, start_regions, history)
+    tss = {a: transition_system(mission, a, d_bar=d_bars[a]) for a in mission.agent_names}
+    if not hist:
+        return tss, None
+    tss = {a: (ts.starting_in(hist[a][-1]) if a in hist else ts) for a, ts in tss.items()}
+    if history is None:
+        return tss, None
+    n = len(next(iter(hist.values())))
+    return tss, {a: hist.get(a, (sorted(tss[a].initial)[0],) * n) for a in mission.agent_names}
+
+
 def plan_mission_soft(
     mission: Mission,
     *,
@@ -704,7 +726,6 @@ def plan_mission_soft(
     """:func:`ltlabs.planning.plan_mission` for a mission with soft tasks or
     ``on_infeasible: min-violation`` (module docstring); raises as it does otherwise."""
     from ltlabs.planning.planner import d_bars_of, plan_mission
-    from ltlabs.planning.replan import validated_history
 
     t0 = time.perf_counter()
     limit = mission.planner.time_limit if time_limit is None else float(time_limit)
@@ -720,12 +741,7 @@ def plan_mission_soft(
     try:
         if not has_soft(mission):
             return plan_mission(hard_only(mission), **kw)
-        hist = validated_history(mission, start_regions, history)
-        tss = {a: transition_system(mission, a, d_bar=d_bars[a]) for a in mission.agent_names}
-        if hist:
-            tss = {a: (ts.starting_in(hist[a][-1]) if a in hist else ts) for a, ts in tss.items()}
-            n = len(next(iter(hist.values())))
-            hist = {a: hist.get(a, (sorted(tss[a].initial)[0],) * n) for a in mission.agent_names}
+        tss, hist = _systems(mission, d_bars, start_regions, history)
         tasks = soft_tasks(mission)
         plan = _plan_soft(mission, tasks, d_bars, tss, hist, deadline, t0)
         if plan is None:  # no plan satisfies the hard tasks: today's planner says why
@@ -739,12 +755,7 @@ def plan_mission_soft(
             raise
         relaxed = _relaxed(mission)
         tasks = soft_tasks(mission, relax_hard=True)
-        hist = validated_history(mission, start_regions, history)
-        tss = {a: transition_system(mission, a, d_bar=d_bars[a]) for a in mission.agent_names}
-        if hist:
-            tss = {a: (ts.starting_in(hist[a][-1]) if a in hist else ts) for a, ts in tss.items()}
-            n = len(next(iter(hist.values())))
-            hist = {a: hist.get(a, (sorted(tss[a].initial)[0],) * n) for a in mission.agent_names}
+        tss, hist = _systems(mission, d_bars, start_regions, history)
         plan = _plan_soft(relaxed, tasks, d_bars, tss, hist, deadline, t0)
         if plan is None:
             raise

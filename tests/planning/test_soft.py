@@ -453,6 +453,9 @@ def test_replanning_keeps_the_soft_tasks():
     assert plan.agents["a1"].prefix[0] == "lab" and plan.agents["a2"].prefix[0] == "dock"
     by = {v.task.subject: v for v in plan.soft.verdicts}
     assert by["a2"].satisfied and by["a1"].violation == 10.0
+    # the search's objective (the groups') is the measured one: nothing lost to alignment
+    assert plan.optimality == "exact" and plan.alignment_cost == 0.0
+    assert plan.cost.total == pytest.approx(plan.soft.plan_cost.total + 1000.0 * 10.0)
     st = plan.states()
     a1 = [s["a1"] for s in st]
     n = plan.num_prefix_rounds
@@ -522,3 +525,19 @@ def test_labels_with_the_exact_pass_starved(monkeypatch):
         else:
             assert plan.gap > 0 and obj >= best - 1e-6
     assert "bounded" in labels
+
+
+def test_start_regions_start_the_soft_tasks_afresh():
+    """Planning from given regions (no executed word) counts the start letter: from rb the soft
+    task G !b is violated at position 0 (one prefix flip) even though the plan leaves at once."""
+    m = one_agent("GF a", "G !b")
+    plan = plan_mission(m, start_regions={"r": "rb"})
+    (v,) = plan.soft.verdicts
+    ap = plan.agents["r"]
+    assert ap.prefix[0] == "rb"
+    u, w = lasso_words(m, list(ap.prefix), list(ap.suffix), lambda r: frozenset(m.region(r).labels))
+    assert v.violation == brute_violation("G !b", u, w, 1.0) == 1.0
+    # after an executed word ending in rb, that letter is past: the rest satisfies G !b
+    again = plan_mission(m, history={"r": ["rb"]})
+    assert again.soft.verdicts[0].violation == 0.0 and again.optimality == "exact"
+    assert again.cost.total == pytest.approx(again.soft.plan_cost.total)
