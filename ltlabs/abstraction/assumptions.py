@@ -38,6 +38,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ltlabs import rules
 from ltlabs.errors import LtlabsError, SpecError
 from ltlabs.robots.robot import SINGULAR  # det(J Jᵀ) ≤ SINGULAR: singular, as the run's monitor
 from ltlabs.spec.model import AgentSpec, Mission
@@ -56,7 +57,7 @@ __all__ = [
 ]
 
 #: Rounding allowance of every comparison, in metres.
-TOL = 1e-9
+TOL = rules.TOL
 
 
 Failures = list[tuple[str, str]]
@@ -212,8 +213,11 @@ class _Context:
         out = {}
         names = self.mission.region_names
         for a in self.mission.agents:
-            dist = np.linalg.norm(self.center_array - self.agents.base(a), axis=1)
-            inside = np.flatnonzero(dist <= self.radii - self.d_bar[a.name] + TOL)
+            base = self.agents.base(a)
+            dist = np.linalg.norm(self.center_array - base, axis=1)
+            inside = np.flatnonzero(
+                rules.in_region(base, self.center_array, self.radii, self.d_bar[a.name])
+            )
             if inside.size:
                 # nearest centre; on a tie the first name in sort order (as min over tuples)
                 best = min((float(dist[k]), names[k]) for k in inside)
@@ -351,7 +355,8 @@ def _regions_fit(ctx: _Context) -> Outcome:
     m, d_bar = ctx.mission, ctx.d_bar
     eps = m.controller.epsilon
     bars = np.array([d_bar[a.name] for a in m.agents])
-    misfit = ctx.radii[:, None] - bars[None, :] < eps - TOL  # (K, N), regions outer as before
+    # (K, N), regions outer as before
+    misfit = rules.definition1_radius(ctx.radii[:, None], bars[None, :]) < eps - TOL
     fails = []
     for k, i in np.argwhere(misfit):
         r, a = m.regions[k], m.agents[i]
@@ -359,8 +364,8 @@ def _regions_fit(ctx: _Context) -> Outcome:
             (
                 f"regions.{r.name}.radius",
                 f"{a.name} does not fit in {r.name}: r_k − d̄_B = {r.radius:g} − "
-                f"{d_bar[a.name]:.3f} = {_m(r.radius - d_bar[a.name])} < controller.epsilon = "
-                f"{_m(eps)}",
+                f"{d_bar[a.name]:.3f} = {_m(rules.definition1_radius(r.radius, d_bar[a.name]))}"
+                f" < controller.epsilon = {_m(eps)}",
             )
         )
     if m.workspace.dim == 3:
@@ -371,7 +376,7 @@ def _regions_fit(ctx: _Context) -> Outcome:
         for a in m.agents:
             cut = goal_discs(m, d_bar, a.name)[1]
             for k, r in enumerate(m.regions):
-                rho = r.radius - d_bar[a.name] - eps
+                rho = rules.goal_disc_radius(r.radius, d_bar[a.name], eps)
                 if rho >= -TOL and cut[k] < 0:
                     h = a.robot.base_height
                     fails.append(
@@ -383,9 +388,8 @@ def _regions_fit(ctx: _Context) -> Outcome:
                         )
                     )
     small = min(m.regions, key=lambda r: r.radius)
-    return Outcome(
-        fails, f"r_k − max d̄_B − ε ≥ {_m(small.radius - ctx.d_max - eps)} ({small.name})"
-    )
+    least = rules.goal_disc_radius(small.radius, ctx.d_max, eps)
+    return Outcome(fails, f"r_k − max d̄_B − ε ≥ {_m(least)} ({small.name})")
 
 
 @_assumption("sensing radius (Section III)")
@@ -414,7 +418,8 @@ def _start_in_region(ctx: _Context) -> Outcome:
         if a.name in ctx.start_region:
             r = ctx.mission.region(ctx.start_region[a.name])
             d = float(np.linalg.norm(p - ctx.centers[r.name]))
-            placed.append(f"{a.name} in {r.name} ({_m(d)} ≤ {_m(r.radius - d_bar)})")
+            limit = rules.definition1_radius(r.radius, d_bar)
+            placed.append(f"{a.name} in {r.name} ({_m(d)} ≤ {_m(limit)})")
             continue
         dists = [(float(np.linalg.norm(p - ctx.centers[r.name])), r) for r in ctx.mission.regions]
         d, r = min(dists, key=lambda t: t[0] - t[1].radius)
@@ -422,7 +427,7 @@ def _start_in_region(ctx: _Context) -> Outcome:
             (
                 f"agents.{a.name}.start.base",
                 f"{a.name} is in no region: nearest is {r.name}, base {_m(d)} from its "
-                f"centre, more than r_k − d̄_B = {_m(r.radius - d_bar)}",
+                f"centre, more than r_k − d̄_B = {_m(rules.definition1_radius(r.radius, d_bar))}",
             )
         )
     return Outcome(fails, _listed(placed))
@@ -579,7 +584,7 @@ def _initial_neighbours(ctx: _Context) -> Outcome:
         ai, aj = m.agent(i), m.agent(j)
         diff = ctx.agents.base(ai) - ctx.agents.base(aj)
         dist = float(np.linalg.norm(diff))
-        d_con = min(ai.sensing_radius, aj.sensing_radius)
+        d_con = rules.pair_d_con(ai.sensing_radius, aj.sensing_radius)
         shown.append(f"{i}–{j} {_m(dist)} < {_m(d_con)}")
         if not d_con * d_con - float(diff @ diff) > 0:
             owner = i if j in ai.declared_connected_to else j

@@ -41,6 +41,7 @@ from typing import TYPE_CHECKING, cast
 import numpy as np
 import numpy.typing as npt
 
+from ltlabs import rules
 from ltlabs.errors import SpecError
 from ltlabs.spec.model import Mission
 
@@ -72,7 +73,7 @@ def _mode(mission: Mission, mode: str | None) -> str:
 
 def pair_d_con(mission: Mission, i: str, j: str) -> float:
     """d_con of the pair: min of the two sensing radii."""
-    return min(mission.agent(i).sensing_radius, mission.agent(j).sensing_radius)
+    return float(rules.pair_d_con(mission.agent(i).sensing_radius, mission.agent(j).sensing_radius))
 
 
 def feasibility_matrix(
@@ -117,12 +118,11 @@ def goal_discs(
     """
     eps = mission.controller.epsilon
     p = np.array([r.center for r in mission.regions], dtype=float)
-    rho = np.array([r.radius for r in mission.regions], dtype=float) - _d_bar(robots, agent) - eps
+    radii = np.array([r.radius for r in mission.regions], dtype=float)
     if mission.workspace.dim == 2:
-        return p, rho, 0.0
+        return p, rules.goal_disc_radius(radii, _d_bar(robots, agent), eps), 0.0
     h = float(mission.agent(agent).robot.base_height)
-    dz = np.abs(p[:, 2] - h)
-    cut = np.where(rho >= dz, np.sqrt(np.maximum(rho**2 - dz**2, 0.0)), -1.0)
+    cut = rules.goal_disc_radius(radii, _d_bar(robots, agent), eps, height_offset=p[:, 2] - h)
     return p[:, :2], cut, h
 
 

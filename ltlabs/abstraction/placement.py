@@ -38,13 +38,14 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
+from ltlabs import rules
 from ltlabs.abstraction.feasibility import DBars, _d_bar, pair_d_con
 from ltlabs.spec.model import Mission
 
 __all__ = ["Placement", "place_round"]
 
 #: Rounding allowance of every constraint, in metres (the pairwise test's boundary must place).
-ROUNDING = 1e-9
+ROUNDING = rules.TOL
 #: Candidate rings per disc and points per ring at most (keeps one agent's step ≈ 0.1 ms).
 MAX_RINGS = 10
 MAX_RING_POINTS = 72
@@ -95,12 +96,11 @@ def _round(
     for n, a in enumerate(names):
         reg = mission.region(targets[a])
         c = np.asarray(reg.center, dtype=float)
-        r = reg.radius - _d_bar(d_bars, a) - epsilon
+        dz = None
         if mission.workspace.dim == 3:
-            h = float(mission.agent(a).robot.base_height)
-            dz = abs(float(c[2]) - h)
-            r = math.sqrt(max(r * r - dz * dz, 0.0)) if r >= dz else -1.0
-            height[n] = h
+            height[n] = float(mission.agent(a).robot.base_height)
+            dz = float(c[2]) - height[n]
+        r = rules.goal_disc_radius(reg.radius, _d_bar(d_bars, a), epsilon, height_offset=dz)
         centre[n], rho[n] = c[:2], r
     dbar = np.array([_d_bar(d_bars, a) for a in names])
     sep = dbar[:, None] + dbar[None, :] + clearance
@@ -297,7 +297,7 @@ def place_round(
             return Placement(
                 {},
                 f"{a} does not fit in {reg.name}: r_k − d̄_B − ε = "
-                f"{reg.radius - _d_bar(d_bars, a) - eps:.3f} m < 0"
+                f"{rules.goal_disc_radius(reg.radius, _d_bar(d_bars, a), eps):.3f} m < 0"
                 + (" in its base plane" if mission.workspace.dim == 3 else ""),
                 a,
                 reg.name,

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ltlabs import rules
 from ltlabs.errors import SpecError
 from ltlabs.spec.model import Mission
 
@@ -53,7 +54,7 @@ def start_regions(mission: Mission, agent: str, d_bar: float) -> frozenset[str]:
     inside = set()
     for r in mission.regions:
         c = np.asarray(r.center, dtype=float)
-        if np.linalg.norm(base[: c.size] - c) <= r.radius - d_bar + 1e-9:
+        if rules.in_region(base[: c.size], c, r.radius, d_bar):
             inside.add(r.name)
     return frozenset(inside)
 

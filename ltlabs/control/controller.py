@@ -50,6 +50,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ltlabs import rules
 from ltlabs.control.dbar import (
     activation_bars,
     inter_activation,
@@ -211,7 +212,7 @@ class TeamController:
     def __init__(self, team, gains: Gains | None = None):
         self.team = team
         self.mission = mission = team.mission
-        self.gains = g = gains or mission.controller
+        self.gains = g = Gains.resolve(mission, gains)
         self.robots = list(team.robots)
         self.N = team.N
         self.dim = team.dim
@@ -434,10 +435,10 @@ class TeamController:
                 continue
             reg = self.mission.region(sources[n])
             c = np.asarray(reg.center, float)
-            R = reg.radius - self.d_B[i]
+            R = rules.definition1_radius(reg.radius, self.d_B[i])
             if q_start is not None:
                 p = self.robots[i].base_position(np.asarray(q_start[n], float))
-                if not (R > 0.0 and float(np.linalg.norm(p - c)) < R):
+                if not rules.strictly_inside(p, c, reg.radius, self.d_B[i]):
                     self.stay_dropped.append(n)
                     continue
             agents.append(i)

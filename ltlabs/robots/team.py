@@ -21,6 +21,7 @@ from functools import cached_property, lru_cache
 
 import numpy as np
 
+from ltlabs import rules
 from ltlabs.robots import Robot, build_robot
 from ltlabs.robots.team_model import TeamDynamics
 from ltlabs.spec.model import Mission
@@ -154,7 +155,7 @@ def _build_team(mission) -> Team:
         link_agent=link_agent,
         semi=semi,
         rho=np.max(semi, axis=1) if len(semi) else np.zeros(0),
-        d_con=np.minimum(d_con_i[:, None], d_con_i[None, :]),
+        d_con=rules.pair_d_con(d_con_i[:, None], d_con_i[None, :]),
         must=must,
         inter_a=inter_a,
         inter_b=inter_b,

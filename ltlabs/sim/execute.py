@@ -30,8 +30,9 @@ from typing import Any
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from ltlabs import rules
 from ltlabs.control.controller import TeamController
-from ltlabs.control.params import Gains
+from ltlabs.control.params import Gains, with_gains
 from ltlabs.errors import GuaranteeViolation
 from ltlabs.robots.team import build_team
 from ltlabs.sim.dynamics import TeamODE, accepting
@@ -60,7 +61,7 @@ LN_BETA_MIN = np.log(1e-200)
 # would be 0 (β_i = 0), and its gradient, ≈ 1/depth, sets the input at that round's start
 # (docs/robustness.md: ε/100 gave peaks of 2.5·10⁵ N).
 STAY_DEPTH = 0.1
-ROOT_TOL = 1e-9  # m: the arrival event's root is found to rounding, a base there counts as in
+ROOT_TOL = rules.TOL  # m: the arrival event's root is found to rounding, a base there counts as in
 
 
 def terminal_event(
@@ -247,7 +248,8 @@ class Execution:
     named steps; :func:`execute` drives it round by round."""
 
     def __init__(self, mission, *, gains=None, method=None, progress=None):
-        self.mission = mission
+        # one set of gains for the whole run: goals, replanning and the controller read it
+        self.mission = mission = with_gains(mission, Gains.resolve(mission, gains))
         self.sim = sim = mission.simulation
         self.team = team = build_team(mission)
         self.ctrl = TeamController(team, gains)
@@ -365,7 +367,7 @@ class Execution:
                     pending,
                 )
             else:
-                dist = [self.target_distance(a, targets) for a in self.names]
+                dist = [-self.target_depth(a, targets) for a in self.names]
                 queue = arrival_order(self.names, dist, [a in pending for a in self.names])
                 self.event("retry", f"round {index}: arrival order {' → '.join(queue)}", pending)
                 self.hold_all_but(queue[0], sources, targets)
@@ -404,23 +406,21 @@ class Execution:
     def in_target(self, a, targets) -> bool:
         """Arrived (:meth:`arrival_depth` inside the target's Definition-1 disc, to 1e-9 m: the
         arrival event's root is found to rounding)."""
-        return self.target_distance(a, targets) <= ROOT_TOL - self.arrival_depth(a)
+        return self.target_depth(a, targets) >= self.arrival_depth(a) - ROOT_TOL
 
     def in_region(self, a, region) -> bool:
         """Definition 1 for agent a in ``region`` (to the arrival event's rounding)."""
-        return self.target_distance(a, {a: region}) <= ROOT_TOL
+        return self.target_depth(a, {a: region}) >= -ROOT_TOL
 
     def all_arrived(self, targets) -> bool:
         return all(self.in_target(a, targets) for a in self.names)
 
-    def target_distance(self, a, targets) -> float:
-        """‖p_B − p_k'‖ − (r_k' − d̄_B): ≤ 0 when agent a is in its target (Definition 1)."""
+    def target_depth(self, a, targets) -> float:
+        """(r_k' − d̄_B) − ‖p_B − p_k'‖: ≥ 0 when agent a is in its target (Definition 1)."""
         i = self.names.index(a)
         reg = self.mission.region(targets[a])
         p = self.team.robots[i].base_position(self.q[i])
-        return float(np.linalg.norm(p - np.asarray(reg.center, float))) - (
-            reg.radius - self.team.d_B[i]
-        )
+        return float(rules.depth(p, reg.center, reg.radius, self.team.d_B[i]))
 
     def hold_all_but(self, mover, sources, targets):
         """Goals of an arrival-order step: ``mover`` to its goal, every other agent holds its
@@ -543,7 +543,7 @@ class Execution:
         mission, team = self.mission, self.team
         tgt_c = [np.asarray(mission.region(targets[a]).center, float) for a in self.names]
         tgt_r = [
-            mission.region(targets[a]).radius - d - self.arrival_depth(a)
+            rules.definition1_radius(mission.region(targets[a]).radius, d) - self.arrival_depth(a)
             for a, d in zip(self.names, team.d_B, strict=True)
         ]
         who = [i for i, a in enumerate(self.names) if movers is None or a in movers]

@@ -24,7 +24,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ltlabs.abstraction.placement import ROUNDING, place_round
+from ltlabs import rules
+from ltlabs.abstraction.placement import place_round
+from ltlabs.control.params import Gains
 from ltlabs.errors import PlacementError
 from ltlabs.geometry import Ellipsoid, clearance
 
@@ -39,12 +41,11 @@ class GoalError(PlacementError):
 def _disc(mission, robot, region, epsilon):
     """Centre (d,), radius of the set of admissible base positions, in the base's plane."""
     c = np.asarray(region.center, float)
-    R = region.radius - robot.d_B_bar - epsilon
-    if mission.workspace.dim == 3:
-        dz = robot.base_height - c[2]
-        R = np.sqrt(max(R * R - dz * dz, 0.0)) if R >= abs(dz) else -1.0  # as goal_discs
-        c = np.array([c[0], c[1], robot.base_height])
-    return c, R
+    if mission.workspace.dim == 2:
+        return c, rules.goal_disc_radius(region.radius, robot.d_B_bar, epsilon)
+    dz = robot.base_height - c[2]
+    R = rules.goal_disc_radius(region.radius, robot.d_B_bar, epsilon, height_offset=dz)
+    return np.array([c[0], c[1], robot.base_height]), R
 
 
 def _candidates(center, R, current, rng):
@@ -90,7 +91,7 @@ def goal_configurations(team, q_now, targets, *, gains=None, seed=None):
         hand, or gains other than the mission's, get here)
     """
     mission, robots = team.mission, team.robots
-    g = gains or mission.controller
+    g = Gains.resolve(mission, gains)
     eps = g.epsilon
     seed = mission.simulation.seed if seed is None else seed
     names = list(mission.agent_names)
@@ -111,9 +112,10 @@ def goal_configurations(team, q_now, targets, *, gains=None, seed=None):
             region = mission.region(targets[name])
             center, R = _disc(mission, robot, region, eps)
             if R < 0:
+                flat = rules.goal_disc_radius(region.radius, robot.d_B_bar, eps)
                 raise GoalError(
                     f"region {region.name} is too small for agent {name} "
-                    f"(r − d̄_B − ε = {region.radius - robot.d_B_bar - eps:.3f} m)"
+                    f"(r − d̄_B − ε = {flat:.3f} m)"
                 )
             q0 = np.asarray(q_now[name], float)
             toward = anchor_of(name, placed, robot.base_position(q0))
@@ -125,7 +127,7 @@ def goal_configurations(team, q_now, targets, *, gains=None, seed=None):
                     continue
                 if any(
                     np.linalg.norm(robot.base_position(q) - robot_of[o].base_position(placed[o]))
-                    > min(d_con[name], d_con[o]) - connect_margin + ROUNDING
+                    > rules.pair_d_con(d_con[name], d_con[o]) - connect_margin + rules.TOL
                     for o in placed
                     if (name, o) in must or (o, name) in must
                 ):

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ltlabs import rules
 from ltlabs.control.dbar import pair_log_factors
 from ltlabs.geometry import Barrier, Ellipsoid, clearance, pair_separated
 from ltlabs.robots.robot import SINGULAR as MIN_MANIPULABILITY
@@ -167,10 +168,11 @@ class Monitor:
             if sources[n] != targets[n]:
                 continue
             reg = self.m.region(sources[n])
-            centre, R = np.asarray(reg.center, float), reg.radius - self.c.d_B[i]
+            centre = np.asarray(reg.center, float)
+            R = rules.definition1_radius(reg.radius, self.c.d_B[i])
             if q_start is not None:
                 p = self.c.robots[i].base_position(np.asarray(q_start[n], float))
-                if not (R > 0.0 and float(np.linalg.norm(p - centre)) < R):
+                if not rules.strictly_inside(p, centre, reg.radius, self.c.d_B[i]):
                     continue
             self.stays.append((i, centre, R, reg.name))
 
@@ -178,7 +180,7 @@ class Monitor:
         """The first staying agent outside its region's Definition-1 disc at this sample."""
         for i, c, R, name in self.stays:
             dist = float(np.linalg.norm(base[i] - c))
-            if dist > R:
+            if not rules.in_region(base[i], c, R, 0.0):  # R is r − d̄_B already
                 return Violation(
                     self.names[i],
                     float(t),
@@ -345,7 +347,7 @@ class Monitor:
         c = self.c
         bad = np.any(np.linalg.norm(base, axis=-1) + c.d_B >= c.r0, axis=1)
         for i, centre, R, _name in self.stays:
-            bad |= np.linalg.norm(base[:, i] - centre, axis=-1) > R
+            bad |= ~rules.in_region(base[:, i], centre, R, 0.0)
         bad |= np.any(manip <= MIN_MANIPULABILITY, axis=1)
         bad |= ~np.all(beta > 0.0, axis=1)
         if self.check_lyapunov:

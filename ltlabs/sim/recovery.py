@@ -43,6 +43,8 @@ import bisect
 
 import numpy as np
 
+from ltlabs import rules
+
 RETRIES = ("new goals", "arrival order")
 CHECKS_PER_WINDOW = 20  # V samples per stall window
 MAX_REPLANS = 3  # per run: a stall that comes back after as many replans ends the run
@@ -168,7 +170,7 @@ def retry_anchor(team, q_now, targets, rng, pending=None) -> dict:
         if pending is not None and a not in pending:
             out[a] = q
             continue
-        R = max(reg.radius - robot.d_B_bar, 0.0)
+        R = max(rules.definition1_radius(reg.radius, robot.d_B_bar), 0.0)
         th, r = rng.uniform(0.0, 2.0 * np.pi), R * np.sqrt(rng.uniform())
         q[0] = reg.center[0] + r * np.cos(th)
         q[1] = reg.center[1] + r * np.sin(th)

@@ -12,6 +12,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from ltlabs.errors import SpecError
+
 
 @dataclass(frozen=True)
 class Workspace:
@@ -184,6 +186,30 @@ class ControllerOptions:
 
         options: ControllerOptions = replace(mission.controller, **overrides)
         return options
+
+    @classmethod
+    def resolve(
+        cls, mission: Mission, gains: ControllerOptions | None = None, /, **overrides: Any
+    ) -> ControllerOptions:
+        """The one path to a run's controller parameters: ``gains`` (a whole set a caller
+        gives, e.g. ``execute(gains=...)``) or else the mission's ``controller:`` section, with
+        ``overrides`` (field names) replaced. A run resolves them once and carries them in its
+        mission (:func:`ltlabs.control.params.with_gains`), so goal placement, the planner's
+        feasibility, placement and assumption checks (when it replans) and the controller read
+        one ε. Values from a user go through the loader's checks (``spec.loader.revalidate``).
+        """
+        from dataclasses import fields, replace
+
+        base = mission.controller if gains is None else gains
+        known = {f.name for f in fields(cls)}
+        for name in overrides:
+            if name not in known:
+                raise SpecError(
+                    f"controller.{name}",
+                    f"unknown controller option (expected one of {', '.join(sorted(known))})",
+                    source=mission.source,
+                )
+        return replace(base, **overrides) if overrides else base
 
 
 @dataclass(frozen=True)

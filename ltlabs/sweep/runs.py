@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from ltlabs import rules
 from ltlabs.errors import SpecError
 from ltlabs.spec.loader import revalidate
 
@@ -108,7 +109,7 @@ def apply_params(mission, params, rng):
                 new = p + d
                 if reg is not None:
                     c = np.asarray(reg.center, float)
-                    lim = reg.radius - robot.d_B_bar - 1e-6
+                    lim = rules.definition1_radius(reg.radius, robot.d_B_bar) - rules.TOL
                     off = new - c
                     if np.linalg.norm(off) > lim:
                         new = c + off * (lim / np.linalg.norm(off))
@@ -124,7 +125,7 @@ def apply_params(mission, params, rng):
 
 def _start_region(mission, p, d_bar):
     for r in mission.regions:
-        if np.linalg.norm(p - np.asarray(r.center, float)) <= r.radius - d_bar + 1e-9:
+        if rules.in_region(p, r.center, r.radius, d_bar):
             return r
     return None
 

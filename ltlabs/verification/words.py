@@ -24,6 +24,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ltlabs import rules
+
 TRANSIT = None  # the region of a sample in no region (the transit letter)
 # round statuses in which every agent reached its target (a torque status still arrived)
 NOT_ARRIVED = ("timeout", "violated", "stalled", "interrupted")
@@ -69,8 +71,7 @@ def executed_letters(mission, trace, robots=None) -> dict[str, list]:
         if len(q) == 0:  # nothing was executed (every round idle): the team at its start
             q = [robot.q_from(ag.start_base, ag.start_joints)]
         base = np.array([robot.base_position(x) for x in q]).reshape(len(q), -1)
-        dist = np.linalg.norm(base[:, None, :] - centers[None, :, :], axis=-1)
-        inside = dist <= (radii - robot.d_B_bar)[None, :] + 1e-9
+        inside = rules.in_region(base[:, None, :], centers[None, :, :], radii, robot.d_B_bar)
         out[a] = [names[int(np.argmax(row))] if row.any() else TRANSIT for row in inside]
     return out
 
