@@ -179,7 +179,9 @@ def rhs_cost(name, mission, plan, repeats=1000):
     team = build_team(mission)
     ctrl = TeamController(team)
     rnd = plan.rounds()[0]  # {agent: (from, to)}: the avoided regions of the first round
-    ctrl.set_round(None, {a: v[0] for a, v in rnd.items()}, {a: v[1] for a, v in rnd.items()})
+    ctrl.start_round(
+        ctrl.round_setup(None, {a: v[0] for a, v in rnd.items()}, {a: v[1] for a, v in rnd.items()})
+    )
     q = np.concatenate(team.start_configurations())
     v = np.random.default_rng(0).normal(scale=0.1, size=q.size)
     y = np.concatenate([q, v, np.zeros(team.N)])
@@ -218,7 +220,9 @@ def aba_ab(name, mission, plan, blocks=15):
     team = build_team(mission)
     ctrl = TeamController(team)
     rnd = plan.rounds()[0]
-    ctrl.set_round(None, {a: v[0] for a, v in rnd.items()}, {a: v[1] for a, v in rnd.items()})
+    ctrl.start_round(
+        ctrl.round_setup(None, {a: v[0] for a, v in rnd.items()}, {a: v[1] for a, v in rnd.items()})
+    )
     q = np.concatenate(team.start_configurations())
     v = np.random.default_rng(0).normal(scale=0.1, size=q.size)
     y = np.concatenate([q, v, np.zeros(team.N)])

@@ -99,7 +99,7 @@ def test_every_stage_reads_the_rules():
         "abstraction/assumptions.py",
         "abstraction/feasibility.py",
         "abstraction/placement.py",
-        "control/controller.py",
+        "control/round.py",
         "robots/team.py",
         "sim/execute.py",
         "sim/goals.py",

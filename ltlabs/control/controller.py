@@ -45,12 +45,10 @@ so that τ_i cancels ∇_{q_i}φ_j): the neighbourhood uses d_con_ij = min(d_con
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ltlabs import rules
 from ltlabs.control.dbar import (
     activation_bars,
     inter_activation,
@@ -59,8 +57,10 @@ from ltlabs.control.dbar import (
     self_activation,
     self_bar,
 )
+from ltlabs.control.evaluation import BetaFactors, LocalPotential, NearPairs, TeamEval
 from ltlabs.control.navigation import navigation
 from ltlabs.control.params import Gains
+from ltlabs.control.round import RoundSetup, round_setup
 from ltlabs.control.saturation import connectivity_degree, phi_conn
 from ltlabs.control.scaling import TeamDamping
 from ltlabs.geometry import pair_barrier
@@ -89,68 +89,9 @@ def _disc_log_factors(e, R2):
     return np.where(ok, np.log(safe), _NEG_INF), np.where(ok, -2.0 / (R2 * safe), 0.0)[:, None] * e
 
 
-# The mass [kg] of the paper's Section V agent (10 kg base, 1 kg link), for which E0 is given:
-# agent i's navigation function has energy scale E0 m_i / REFERENCE_MASS (docs/control.md,
-# "Energy scale per mass": with E0 alone a 65 kg TIAGo crawled into its goal at 0.03 m/s).
-REFERENCE_MASS = 11.0
-
 # Teams larger than this find sensed agent pairs with a k-d tree of the bases (scipy cKDTree)
 # instead of all N(N−1)/2 base distances.
 KD_TREE_AGENTS = 32
-
-
-@dataclass
-class TeamEval:
-    """Everything the team evaluation computes at one configuration (arrays over agents).
-
-    τ and the potential gradient are kept as one team vector (what the simulator consumes);
-    ``tau`` and ``grad`` give the per-agent views.
-    """
-
-    tau_all: np.ndarray  # (Σ n_i,)
-    c_hat_dot: np.ndarray  # (N,)
-    beta: np.ndarray  # (N,)
-    gamma: np.ndarray  # (N,)
-    phi: np.ndarray  # (N,)
-    grad_all: np.ndarray  # (Σ n_i,) ∇_{q_i}φ_i + Σ_{j∈N_i} ∇_{q_i}φ_j
-    centers: np.ndarray  # (Lt,d)
-    rotations: np.ndarray  # (Lt,d,d)
-    base: np.ndarray  # (N,d)
-    sensed_pairs: np.ndarray  # (S, 2) agent pairs (i < j) within sensing radius of each other
-    manipulability: np.ndarray  # (N,)
-    q_norm: np.ndarray  # (N,) ‖q_i‖
-    q_off: np.ndarray  # (N+1,) offsets of each agent's coordinates in the team vectors
-
-    @property
-    def sensed(self) -> np.ndarray:
-        """(N,N) bool: sensed[i, j] iff j's base is within d_con_ij of i's (i ≠ j)."""
-        N = len(self.q_off) - 1
-        out = np.zeros((N, N), bool)
-        i, j = self.sensed_pairs.T
-        out[i, j] = out[j, i] = True
-        return out
-
-    @property
-    def tau(self) -> list[np.ndarray]:
-        """τ_i of every agent (views into ``tau_all``)."""
-        return np.split(self.tau_all, self.q_off[1:-1])
-
-    @property
-    def grad(self) -> list[np.ndarray]:
-        """∇_{q_i}φ_i + Σ_{j∈N_i} ∇_{q_i}φ_j of every agent (views into ``grad_all``)."""
-        return np.split(self.grad_all, self.q_off[1:-1])
-
-
-@dataclass
-class LocalPotential:
-    """What agent i computes from its own sensing: φ_i, β_i, γ_i, ∇_{q_i}φ_i and, for every sensed
-    agent j, ∇_{q_j}φ_i (the message it sends to j)."""
-
-    phi: float
-    beta: float
-    gamma: float
-    grad_self: np.ndarray
-    grad_neighbours: dict[int, np.ndarray]
 
 
 def _tup(x) -> tuple:
@@ -176,28 +117,6 @@ def _constant_manipulability(robot, samples: int = 16):
     if np.ptp(vals) > 1e-12 * max(1.0, np.max(np.abs(vals))):
         return None
     return float(np.mean(vals)), np.zeros(robot.nq)
-
-
-@dataclass
-class _NearPairs:
-    """The pair factors of β that act at one configuration: rows ``[0, n_inter)`` are link pairs
-    of two agents, ``[n_inter, n_link)`` own link pairs, ``[n_link, P)`` link–region pairs."""
-
-    a: np.ndarray  # (P,) first link of every row
-    b: np.ndarray  # (n_link,) second link of the link rows
-    region: np.ndarray  # (P − n_link,) region of the link–region rows
-    bar: np.ndarray  # (P,) Δ̄ of every row
-    act: np.ndarray  # (P,) activation distance a_ab of every row
-    rho_sum: np.ndarray  # (P,) sum of the two bounding-sphere radii of every row
-    n_inter: int
-
-    @property
-    def n_link(self) -> int:
-        return len(self.b)
-
-    @property
-    def size(self) -> int:
-        return len(self.a)
 
 
 class TeamController:
@@ -237,21 +156,13 @@ class TeamController:
         self._conn_scatter = np.zeros((self.N, len(ci)))
         self._conn_scatter[ci, np.arange(len(ci))] += 1.0
         self._conn_scatter[cj, np.arange(len(ci))] -= 1.0
-        # m_i / m_ref, m_i the mass the base force moves (M_i[0, 0], constant: the first
-        # coordinate is the base's prismatic x): φ_i's energy scale is E0 per 11 kg
-        self.mass_ratio = np.array(
-            [float(r.mass_matrix(np.zeros(r.nq))[0, 0]) / REFERENCE_MASS for r in self.robots]
-        )
-        self.L = float(g.length) if g.length else self.r0  # until a round sets L_i
-        self._set_scales([self.L] * self.N)
         self._build_pairs()
         self._build_sensing()
         self._build_manipulability()
         # Λ_i(q) q̇_i: λ_i I, capped along light modes (ltlabs.control.scaling)
         self.damping = TeamDamping(self.robots, g.lambda_, g.damping_rate_cap, self.q_off)
-        self.goals = [np.zeros(n) for n in self.n]
         self._kernel: TeamKernel | None = None  # the compiled evaluation, built on first use
-        self.set_round(None, None, None)
+        self.round = self.round_setup(None, None, None)  # until a round starts
 
     # ------------------------------------------------------------------ team constants
     def _build_pairs(self):
@@ -350,111 +261,25 @@ class TeamController:
         self.const_man = np.array([np.nan if c is None else c[0] for c in self.const_manip])
         self.varying_manip = np.flatnonzero([c is None for c in self.const_manip])
 
-    def _set_scales(self, lengths):
-        """γ_i metric (paper eq. gamma_i in normalised lengths): base translations / L_i; a joint
-        angle moves points of the agent by at most d̄_B per radian, so joints are weighted
-        d̄_B / L_i."""
-        g = self.gains
-        self.lengths = np.asarray(lengths, float)
-        # per-agent energy scale: E0 per REFERENCE_MASS of the agent's translational mass (the
-        # same accelerations for every robot), grown with L_i² beyond stiff_length (see Gains)
-        self.E0 = g.E0 * self.mass_ratio * np.maximum(1.0, self.lengths / g.stiff_length) ** 2
-        self.scale2 = []
-        for r, L in zip(self.robots, self.lengths, strict=True):
-            s = np.full(r.nq, r.d_B_bar / L)
-            s[: r.n_base] = 1.0 / L
-            self.scale2.append(s**2)
-        self.scale2_all = np.concatenate(self.scale2)
-
-    # ------------------------------------------------------------------ round constants
-    def set_round(self, goals, sources, targets, q_start=None):
-        """Fix the round's goal configurations q_{k'_i}, the regions L̃ each agent avoids (every
-        region other than its current and target one) and the length scales L_i of γ_i.
-
-        L_i = ``Gains.length`` if set, else max(f ‖p_B(q_i(t0)) − p_B(q_{k'_i})‖, r_{k'_i}) with
-        f = ``Gains.length_factor``: every moving agent starts its round at γ_i ≈ 1/f² whatever
-        the distance, so the navigation function has the same shape (and the agents similar
-        transit times) in a 12 m and a 100 m workspace.
-        """
-        if goals is not None:
-            self.goals = [np.asarray(goals[n], float) for n in self.names]
-        self.goal_all = np.concatenate(self.goals)
-        self._set_round_lengths(targets, q_start)
-        self._set_avoided_regions(sources, targets)
-        self._set_stays(sources, targets, q_start)
+    # ------------------------------------------------------------------ the round
+    def start_round(self, setup: RoundSetup) -> None:
+        """Use the round set-up ``setup`` (:func:`ltlabs.control.round.round_setup`: goals,
+        γ scales, avoided link–region pairs, stays) from now on, here and in the kernel."""
+        self.round = setup
         if self._kernel is not None:
-            self._kernel.set_round()
+            self._kernel.start_round(setup)
 
-    def _set_round_lengths(self, targets, q_start):
-        g = self.gains
-        if g.length:
-            self._set_scales([float(g.length)] * self.N)
-        elif q_start is not None and targets is not None:
-            L = []
-            for i, n in enumerate(self.names):
-                r = self.robots[i]
-                dist = np.linalg.norm(r.base_position(q_start[n]) - r.base_position(self.goals[i]))
-                L.append(max(g.length_factor * dist, self.mission.region(targets[n]).radius))
-            self._set_scales(L)
-
-    def _set_avoided_regions(self, sources, targets):
-        """Link–region pairs of the round (every region but the agent's source and target)."""
-        names = self.mission.region_names
-        K = len(names)
-        rl_link, rl_reg = [], []
-        for i, n in enumerate(self.names):
-            skip = set()
-            if sources is not None:
-                skip = {names.index(sources[n]), names.index(targets[n])}
-            for k in range(K):
-                if k in skip:
-                    continue
-                for link in range(self.l_off[i], self.l_off[i + 1]):
-                    rl_link.append(link)
-                    rl_reg.append(k)
-        act = self.gains.activation
-        self.reg_link = np.array(rl_link, int)
-        self.reg_k = np.array(rl_reg, int)
-        self.reg_center = self.region_c[self.reg_k]
-        self.reg_act2 = (self.rho[self.reg_link] + self.region_r[self.reg_k] + 2.0 * act) ** 2
-        self.reg_bar = np.array(
-            activation_bars(
-                (_tup(self.semi[a]), None, float(self.region_r[k]), act)
-                for a, k in zip(self.reg_link, self.reg_k, strict=True)
-            )
-        )
-
-    def _set_stays(self, sources, targets, q_start):
-        """The stay factors of the round (module docstring): every agent whose source and
-        target region are the same, unless it starts on or beyond that region's Definition-1
-        disc (listed in ``stay_dropped``: the factor would be ≤ 0 at the round's start)."""
-        agents, centers, radii = [], [], []
-        self.stay_dropped: list[str] = []
-        for i, n in enumerate(self.names):
-            if sources is None or sources[n] != targets[n]:
-                continue
-            reg = self.mission.region(sources[n])
-            c = np.asarray(reg.center, float)
-            R = rules.definition1_radius(reg.radius, self.d_B[i])
-            if q_start is not None:
-                p = self.robots[i].base_position(np.asarray(q_start[n], float))
-                if not rules.strictly_inside(p, c, reg.radius, self.d_B[i]):
-                    self.stay_dropped.append(n)
-                    continue
-            agents.append(i)
-            centers.append(c)
-            radii.append(R)
-        self.stay_agent = np.array(agents, int)
-        self.stay_c = np.array(centers, float).reshape(-1, self.dim)
-        self.stay_R2 = np.array(radii, float) ** 2
+    def round_setup(self, goals, sources, targets, q_start=None) -> RoundSetup:
+        """:func:`~ltlabs.control.round.round_setup` of this controller's team and gains."""
+        return round_setup(self.team, self.gains, goals, sources, targets, q_start)
 
     # ------------------------------------------------------------------ helpers
     def split(self, y_q):
         return [y_q[self.q_off[i] : self.q_off[i + 1]] for i in range(self.N)]
 
     def _gamma(self, i, q):
-        e = q - self.goals[i]
-        s2 = self.scale2[i]
+        e = q - self.round.goals[i]
+        s2 = self.round.scale2[i]
         return float(np.sum(s2 * e * e)), 2.0 * s2 * e
 
     def _workspace(self, i, p, Jb):
@@ -463,10 +288,10 @@ class TeamController:
 
     def _stay(self, i, p, Jb):
         """ln β_i,stay and its gradient in q_i (0 and zeros when agent i does not stay)."""
-        s = np.flatnonzero(self.stay_agent == i)
+        s = np.flatnonzero(self.round.stay_agent == i)
         if not s.size:
             return 0.0, np.zeros(Jb.shape[1])
-        return _disc_log_factor(p - self.stay_c[s[0]], self.stay_R2[s[0]], Jb)
+        return _disc_log_factor(p - self.round.stay_c[s[0]], self.round.stay_R2[s[0]], Jb)
 
     def _connect(self, i, j, pi, pj):
         """ln β_{ij,c} and d ln / d p_Bi (d ln / d p_Bj is its negative)."""
@@ -537,11 +362,13 @@ class TeamController:
         G_base = self._add_base_factors(ln_beta, base)
         man, man_grad = self._add_manipulability_factors(ln_beta, q)
         beta = np.exp(ln_beta)
-        err = qa - self.goal_all
-        gamma = np.bincount(self.coord_agent, weights=self.scale2_all * err * err, minlength=N)
-        phi, dphi_dg, dphi_db = navigation(gamma, beta, k=g.k, rho=g.rho, E0=self.E0)
+        err = qa - self.round.goal_all
+        gamma = np.bincount(
+            self.coord_agent, weights=self.round.scale2_all * err * err, minlength=N
+        )
+        phi, dphi_dg, dphi_db = navigation(gamma, beta, k=g.k, rho=g.rho, E0=self.round.E0)
         w = dphi_db * beta  # coefficient of ∇ ln β_i in ∇φ_i
-        grad_all = (dphi_dg[self.coord_agent] * 2.0 * self.scale2_all) * err
+        grad_all = (dphi_dg[self.coord_agent] * 2.0 * self.round.scale2_all) * err
         self._add_beta_gradient(grad_all, w, G_base, man_grad, near, B, q, kin)
         tau_all, c_dot, qn = self._control_law(q, qa, np.concatenate(dq), c_hat, grad_all)
         return TeamEval(
@@ -605,6 +432,38 @@ class TeamController:
             q_off=self.q_off,
         )
 
+    def beta_factors(self, q) -> BetaFactors:
+        """Every factor of every agent's β_i (paper eq. betas) at configuration ``q`` (list of
+        (n_i,) arrays), as ln values from the same pieces the numpy law uses: Σ of an agent's
+        terms is its ln β_i (:mod:`ltlabs.sim.start_torque` names the smallest)."""
+        N = self.N
+        poses = [r.link_poses(qi) for r, qi in zip(self.robots, q, strict=True)]
+        centers = np.concatenate([p[0] for p in poses])
+        rotations = np.concatenate([p[1] for p in poses])
+        base = self.base0.copy()
+        base[:, :2] = np.concatenate(q)[self.base_idx].reshape(N, 2)
+        near = self._near_pairs(centers, self._sensing(base))
+        G = self._add_pair_factors(np.zeros(N), near, centers, rotations)
+        si = self.round.stay_agent
+        manip_ln = np.zeros(N)
+        manip, _ = self._add_manipulability_factors(manip_ln, q)
+        return BetaFactors(
+            near=near,
+            pair_ln=np.zeros(0) if G is None else G.ln,
+            workspace_ln=_disc_log_factors(base, self.ws_R2)[0],
+            connectivity_ln=self._connectivity_factors(base)[0]
+            if self.conn_i.size
+            else np.zeros(0),
+            stay_ln=_disc_log_factors(base[si] - self.round.stay_c, self.round.stay_R2)[0]
+            if si.size
+            else np.zeros(0),
+            manipulability_ln=manip_ln,
+            manipulability=manip,
+            centers=centers,
+            rotations=rotations,
+            base=base,
+        )
+
     def _sensing(self, base):
         """Indices (dense order i < j) of the agent pairs whose bases are within d_con_ij. Large
         teams: candidates from a k-d tree of the bases (no all-pairs distance)."""
@@ -621,7 +480,7 @@ class TeamController:
         e = base[self.ap_i] - base[self.ap_j]
         return np.flatnonzero(np.einsum("pd,pd->p", e, e) <= self.ap_dcon2)
 
-    def _near_pairs(self, centers, sensed) -> _NearPairs:
+    def _near_pairs(self, centers, sensed) -> NearPairs:
         """The pair factors that act: link pairs of sensed agents, own link pairs and link–region
         pairs whose bounding spheres are closer than ``activation``. The others are saturated
         (factor 1, no gradient: see :mod:`ltlabs.control.dbar`) and skipped."""
@@ -640,16 +499,16 @@ class TeamController:
             bars.append(self.self_bar[s_act])
             acts.append(self.self_act[s_act])
             rhos.append(self.self_rho[s_act])
-        region = self.reg_k[:0]
-        if len(self.reg_link):
-            dr = centers[self.reg_link] - self.reg_center
-            r_act = np.einsum("pd,pd->p", dr, dr) < self.reg_act2
-            a_parts.append(self.reg_link[r_act])
-            region = self.reg_k[r_act]
-            bars.append(self.reg_bar[r_act])
+        region = self.round.reg_k[:0]
+        if len(self.round.reg_link):
+            dr = centers[self.round.reg_link] - self.round.reg_center
+            r_act = np.einsum("pd,pd->p", dr, dr) < self.round.reg_act2
+            a_parts.append(self.round.reg_link[r_act])
+            region = self.round.reg_k[r_act]
+            bars.append(self.round.reg_bar[r_act])
             acts.append(np.full(len(region), self.gains.activation))
-            rhos.append(self.rho[self.reg_link[r_act]] + self.region_r[region])
-        return _NearPairs(
+            rhos.append(self.rho[self.round.reg_link[r_act]] + self.region_r[region])
+        return NearPairs(
             a=np.concatenate(a_parts),
             b=np.concatenate(b_parts),
             region=region,
@@ -659,7 +518,7 @@ class TeamController:
             n_inter=n_inter,
         )
 
-    def _add_pair_factors(self, ln_beta, near: _NearPairs, centers, rotations):
+    def _add_pair_factors(self, ln_beta, near: NearPairs, centers, rotations):
         """Add ln F of every acting pair (F = 1 − (1 − φ_a(Δ/Δ̄)) w(gap/a_ab),
         :mod:`ltlabs.control.dbar`) to ln β of the agents it belongs to (an inter-agent pair to
         both, an own pair once); return the pose gradients of ln F."""
@@ -684,30 +543,31 @@ class TeamController:
         of each agent's ln β in its base position as (own term (N, d), connectivity terms)."""
         ln_w, G_own = _disc_log_factors(base, self.ws_R2)
         ln_beta += ln_w
-        ci, cj = self.conn_i, self.conn_j
         G_conn = None
-        if ci.size:
-            e = base[ci] - base[cj]
-            d2 = self.conn_d2
-            fc, fpc = phi_conn(1.0 - np.einsum("pd,pd->p", e, e) / d2, self.conn_m)
-            if fc.min() > 0.0:
-                ln_beta += np.bincount(ci, weights=np.log(fc), minlength=self.N)
-                G_conn = (fpc / fc * (-2.0 / d2))[:, None] * e
-            else:
-                okc = fc > 0.0
-                fs = np.where(okc, fc, 1.0)
-                lnc = np.where(okc, np.log(fs), _NEG_INF)
-                ln_beta += np.bincount(ci, weights=lnc, minlength=self.N)
-                G_conn = np.where(okc, fpc / fs * (-2.0 / d2), 0.0)[:, None] * e
+        if self.conn_i.size:
+            ln_c, G_conn = self._connectivity_factors(base)
+            ln_beta += np.bincount(self.conn_i, weights=ln_c, minlength=self.N)
         self._add_stay_factors(ln_beta, base, G_own)
         return G_own, G_conn
 
+    def _connectivity_factors(self, base):
+        """ln β_{ij,c} of every connectivity term (i, j) = (``conn_i``, ``conn_j``) and its
+        gradient in p_Bi (−∞ and zeros where the factor is ≤ 0: connectivity lost)."""
+        e = base[self.conn_i] - base[self.conn_j]
+        d2 = self.conn_d2
+        fc, fpc = phi_conn(1.0 - np.einsum("pd,pd->p", e, e) / d2, self.conn_m)
+        okc = fc > 0.0
+        fs = np.where(okc, fc, 1.0)
+        return np.where(okc, np.log(fs), _NEG_INF), np.where(okc, fpc / fs * (-2.0 / d2), 0.0)[
+            :, None
+        ] * e
+
     def _add_stay_factors(self, ln_beta, base, G_own):
         """Add ln β_i,stay of the staying agents to ln β and its base gradient to ``G_own``."""
-        si = self.stay_agent
+        si = self.round.stay_agent
         if not si.size:
             return
-        ln_s, G_s = _disc_log_factors(base[si] - self.stay_c, self.stay_R2)
+        ln_s, G_s = _disc_log_factors(base[si] - self.round.stay_c, self.round.stay_R2)
         ln_beta[si] += ln_s
         G_own[si] += G_s
 
@@ -727,7 +587,7 @@ class TeamController:
                 ln_beta[i] = _NEG_INF
         return man, man_grad
 
-    def _add_beta_gradient(self, grad, w, G_base, man_grad, near: _NearPairs, B, q, kin):
+    def _add_beta_gradient(self, grad, w, G_base, man_grad, near: NearPairs, B, q, kin):
         """Add Σ_j w_j ∇_{q_i} ln β_j of every agent i to ``grad`` (team vector): the base
         factors through the base coordinates, the pair factors through the link frame
         Jacobians."""
@@ -814,9 +674,9 @@ class TeamController:
                 rows.append(
                     (a - self.l_off[i], i, b - self.l_off[i], self.self_bar[p], self.self_act[p])
                 )
-        for p, (a, k) in enumerate(zip(self.reg_link, self.reg_k, strict=True)):
+        for p, (a, k) in enumerate(zip(self.round.reg_link, self.round.reg_k, strict=True)):
             if self.link_agent[a] == i:
-                rows.append((a - self.l_off[i], -1, k, self.reg_bar[p], g.activation))
+                rows.append((a - self.l_off[i], -1, k, self.round.reg_bar[p], g.activation))
         if rows:
             m_idx = np.array([r[0] for r in rows])
             cb, Rb, sb = [], [], []
@@ -881,7 +741,9 @@ class TeamController:
             d_nb[j] -= gc @ kin_j[j].J_base
         beta = float(np.exp(ln_beta))
         gamma, dgam = self._gamma(i, np.asarray(q_i, float))
-        phi, dg, db = navigation(np.array(gamma), np.array(beta), k=g.k, rho=g.rho, E0=self.E0[i])
+        phi, dg, db = navigation(
+            np.array(gamma), np.array(beta), k=g.k, rho=g.rho, E0=self.round.E0[i]
+        )
         w = float(db) * beta
         return LocalPotential(
             phi=float(phi),

@@ -27,9 +27,10 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from ltlabs.control.evaluation import TeamEval
 from ltlabs.geometry.compiled import barrier_row_2d, barrier_row_3d
 from ltlabs.geometry.jit import njit  # numba, with the shared cache (jit.py)
-from ltlabs.robots.compiled import team_kinematics_into
+from ltlabs.robots.compiled import TeamKinematics, team_kinematics_into
 
 NEG_INF = -np.inf
 #: teams above this many agents find their sensed pairs by sort and sweep (:func:`sense`)
@@ -724,14 +725,15 @@ def evaluate_team_views(q_all, q_sensed, v_all, c_hat, K, V, R, C, work, man, ou
 
 
 # ---------------------------------------------------------------------------- the driver
-def region_groups(c, d):
-    """The link–region pairs of the round (``c.reg_link``, ``c.reg_k``: per agent, per avoided
-    region, the agent's links) as groups (agent i, region k) for :func:`near_rows`: first pair
-    and count of every group, its squared bound (d̄_B,i + max activation distance of its pairs,
-    with a relative margin of 1e-9 against rounding), the group of every (i, k) (−1: none), the
-    regions sorted along the horizontal axis of larger spread, their coordinates on it, the
-    region centres and the largest bound (the window of the axis search)."""
-    reg_link, reg_k = np.asarray(c.reg_link, np.int64), np.asarray(c.reg_k, np.int64)
+def region_groups(c, r, d):
+    """The link–region pairs of the round set-up ``r`` (``r.reg_link``, ``r.reg_k``: per agent,
+    per avoided region, the agent's links) as groups (agent i, region k) for
+    :func:`near_rows`: first pair and count of every group, its squared bound (d̄_B,i + max
+    activation distance of its pairs, with a relative margin of 1e-9 against rounding), the
+    group of every (i, k) (−1: none), the regions sorted along the horizontal axis of larger
+    spread, their coordinates on it, the region centres and the largest bound (the window of
+    the axis search)."""
+    reg_link, reg_k = np.asarray(r.reg_link, np.int64), np.asarray(r.reg_k, np.int64)
     region_c = _f(c.region_c, (-1, d))
     K = region_c.shape[0]
     group_of = np.full((c.N, max(K, 1)), -1, np.int64)
@@ -742,7 +744,7 @@ def region_groups(c, d):
         count = np.diff(np.r_[start, len(reg_link)])
         g_agent, g_k = agent[start], reg_k[start]
         reach = np.asarray(c.d_B, float)[g_agent] + np.maximum.reduceat(
-            np.sqrt(np.asarray(c.reg_act2, float)), start
+            np.sqrt(np.asarray(r.reg_act2, float)), start
         )
         reach = reach * (1.0 + 1e-9) + 1e-9
         group_of[g_agent, g_k] = np.arange(len(start))
@@ -780,8 +782,6 @@ class TeamKernel:
     preallocated work arrays."""
 
     def __init__(self, ctrl):
-        from ltlabs.robots.compiled import TeamKinematics
-
         self.ctrl = c = ctrl
         self.d = d = c.dim
         self.N = N = c.N
@@ -873,21 +873,21 @@ class TeamKernel:
             self.sensed,
             d,
         )
-        self.set_round()
+        self.start_round(c.round)
 
-    def set_round(self):
-        """Refresh the round's constants (goals, γ scales, E0, avoided regions) and the row
-        buffers sized for every possible acting row."""
-        c, d = self.ctrl, self.d
+    def start_round(self, setup):
+        """Use the round set-up ``setup`` (:class:`ltlabs.control.round.RoundSetup`: goals, γ
+        scales, E0, avoided regions, stays) and size the row buffers for every acting row."""
+        c, d, r = self.ctrl, self.d, setup
         self.R = (
-            _i(c.reg_link),
-            _i(c.reg_k),
-            _f(c.reg_center, (-1, d)),
-            _f(c.reg_act2),
-            _f(c.reg_bar),
+            _i(r.reg_link),
+            _i(r.reg_k),
+            _f(r.reg_center, (-1, d)),
+            _f(r.reg_act2),
+            _f(r.reg_bar),
             float(c.gains.activation),
             _f(c.region_r),
-            region_groups(c, d),
+            region_groups(c, r, d),
         )
         self.C = (
             (
@@ -895,9 +895,9 @@ class TeamKernel:
                 _i(c.l_off),
                 _i(c.link_agent),
                 _i(c.coord_agent),
-                _f(c.scale2_all),
-                _f(c.goal_all),
-                _f(c.E0),
+                _f(r.scale2_all),
+                _f(r.goal_all),
+                _f(r.E0),
                 _f(np.broadcast_to(c.ws_R2, (self.N,))),
                 _i(c.conn_i),
                 _i(c.conn_j),
@@ -905,9 +905,9 @@ class TeamKernel:
                 _f(c.conn_m),
             ),
             (*self.gains, self.lambda_),
-            (_i(c.stay_agent), _f(c.stay_c, (-1, d)), _f(c.stay_R2)),
+            (_i(r.stay_agent), _f(r.stay_c, (-1, d)), _f(r.stay_R2)),
         )
-        own = len(c.self_a) + len(c.reg_link)
+        own = len(c.self_a) + len(r.reg_link)
         self.rows, self.g, self.G, self.bar_out = self._row_buffers(len(c.inter_a) + own)
         self.work = (self.T, self.rows, self.semi, self.region_c, self.g, self.bar_out, self.G)
         # with sensing noise an inter-agent link pair is a row in each agent's view
@@ -998,8 +998,6 @@ class TeamKernel:
     def make_eval(self, raw):
         """The ``TeamEval`` of :meth:`evaluate_raw`'s result ``raw``; only valid before the next
         evaluation (link poses, bases and sensed pairs are read from the work arrays)."""
-        from ltlabs.control.controller import TeamEval
-
         out, S, man, call = raw
         if call < 0:
             raise RuntimeError("make_eval of a sensing-noise evaluation: there is no one team view")

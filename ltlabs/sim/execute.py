@@ -431,11 +431,13 @@ class Execution:
         self.set_round(goals, sources, targets, q_now)
 
     def set_round(self, goals, sources, targets, q_now):
-        """The controller's and the monitors' round constants (each decides from ``q_now``
-        which staying agents get their stay guaranteed); a staying agent without it is an event."""
-        self.ctrl.set_round(goals, sources, targets, q_now)
-        self.monitor.new_round(sources, targets, q_now)
-        for a in self.ctrl.stay_dropped:
+        """The round set-up (:func:`ltlabs.control.round.round_setup`: from ``q_now`` it decides
+        which staying agents get their stay guaranteed), given to the controller and the
+        monitors; a staying agent without it is an event."""
+        setup = self.ctrl.round_setup(goals, sources, targets, q_now)
+        self.ctrl.start_round(setup)
+        self.monitor.start_round(setup)
+        for a in setup.stay_dropped:
             if (len(self.records), a) in self.stay_reported:
                 continue  # an attempt of the same round: said once
             self.stay_reported.add((len(self.records), a))

@@ -115,7 +115,7 @@ class Monitor:
         self.v_rtol = v_rtol
         # False outside the paper's assumptions (σ = 0, disturbance, noise): V only recorded
         self.check_lyapunov = check_lyapunov
-        self.prev_V = None
+        self.start_round(controller.round)
         pa, pb = [], []
         pa.extend(controller.inter_a.tolist())
         pb.extend(controller.inter_b.tolist())
@@ -134,47 +134,15 @@ class Monitor:
             if i > j and not controller.must[j, i]
         ]
 
-    def new_round(self, sources, targets, q_start=None):
-        """Call after ``controller.set_round`` for the same round; ``q_start`` ({agent: q}) is
-        where the round starts (the stay check's exemptions, :meth:`set_stays`)."""
-        c_ = self.c
-        self.prev_V = None
-        regs = self.m.region_names
-        links, ks = [], []
-        for i, n in enumerate(self.names):
-            for k, r in enumerate(regs):
-                if r in (sources[n], targets[n]):
-                    continue
-                for link in range(self.c.l_off[i], self.c.l_off[i + 1]):
-                    links.append(link)
-                    ks.append(k)
-        self.avoid_link = np.array(links, int)
-        self.avoid_k = np.array(ks, int)
-        # Δ̄ of each (link, region) pair, as the controller set it for this round
-        bars = {
-            (int(a), int(k)): b for a, k, b in zip(c_.reg_link, c_.reg_k, c_.reg_bar, strict=True)
-        }
-        self.reg_bar = np.array([bars[(int(a), int(k))] for a, k in zip(links, ks, strict=True)])
-        self.set_stays(sources, targets, q_start)
-
-    def set_stays(self, sources, targets, q_start=None):
-        """The staying agents of the round (source = target) with their region's centre and
-        Definition-1 radius r_k − d̄_B, from the mission. An agent whose base (robot model's
-        forward kinematics of ``q_start``) starts the round on or beyond that radius is not
-        checked: the paper's argument needs β_i > 0 at the start, and no stay factor is positive
-        there (the controller drops it too; the run records a "stay unguaranteed" event)."""
-        self.stays = []
-        for i, n in enumerate(self.names):
-            if sources[n] != targets[n]:
-                continue
-            reg = self.m.region(sources[n])
-            centre = np.asarray(reg.center, float)
-            R = rules.definition1_radius(reg.radius, self.c.d_B[i])
-            if q_start is not None:
-                p = self.c.robots[i].base_position(np.asarray(q_start[n], float))
-                if not rules.strictly_inside(p, centre, reg.radius, self.c.d_B[i]):
-                    continue
-            self.stays.append((i, centre, R, reg.name))
+    def start_round(self, setup) -> None:
+        """Check the round of the set-up ``setup`` (:class:`ltlabs.control.round.RoundSetup`, the
+        one the controller uses): its avoided link–region pairs with their Δ̄, and its stays (a
+        staying agent that starts the round outside its stay factor's open disc is not checked:
+        the paper's argument needs β_i > 0 at the start; the run records a "stay unguaranteed"
+        event). V is compared within the round only."""
+        self.prev_V: float | None = None
+        self.avoid_link, self.avoid_k, self.reg_bar = setup.reg_link, setup.reg_k, setup.reg_bar
+        self.stays = setup.stays
 
     def stay_violation(self, t, base) -> Violation | None:
         """The first staying agent outside its region's Definition-1 disc at this sample."""

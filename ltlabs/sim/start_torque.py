@@ -25,9 +25,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ltlabs.control.controller import _disc_log_factors
 from ltlabs.control.navigation import navigation
-from ltlabs.control.saturation import phi_conn
 
 __all__ = ["StartTorque", "format_start_torques", "predict_plan_start", "predict_start_torques"]
 
@@ -99,74 +97,58 @@ def format_start_torques(preds: list[StartTorque], where: str) -> str:
 # ------------------------------------------------------------------------ the factors of β_i
 def _factors(ctrl, q):
     """Every factor of every agent's β (ln value, kind, name, details) at configuration q
-    (list of (n_i,) arrays), from the controller's own pieces; Σ of an agent's ln is ln β_i."""
+    (list of (n_i,) arrays), from the controller's own terms (``TeamController.beta_factors``);
+    Σ of an agent's ln is ln β_i."""
     N, names = ctrl.N, ctrl.names
     link_name = ctrl.team.link_names
     region_names = ctrl.mission.region_names
-    poses = [r.link_poses(qi) for r, qi in zip(ctrl.robots, q, strict=True)]
-    centers = np.concatenate([p[0] for p in poses])
-    rotations = np.concatenate([p[1] for p in poses])
-    qa = np.concatenate(q)
-    base = ctrl.base0.copy()
-    base[:, :2] = qa[ctrl.base_idx].reshape(N, 2)
+    F = ctrl.beta_factors(q)
+    near, centers, base = F.near, F.centers, F.base
     out: list[list[tuple]] = [[] for _ in range(N)]
-    near = ctrl._near_pairs(centers, ctrl._sensing(base))
-    if near.size:
-        G = ctrl._add_pair_factors(np.zeros(N), near, centers, rotations)
-        nl = near.n_link
-        for p in range(near.size):
-            a = int(near.a[p])
-            i = int(ctrl.link_agent[a])
-            if p < near.n_inter:
-                b = int(near.b[p])
-                j = int(ctrl.link_agent[b])
-                d = {"other_center": centers[b], "link": a, "other": ("link", b)}
-                out[i].append((G.ln[p], "pair", f"links {link_name[a]} – {link_name[b]}", d))
-                d2 = {"other_center": centers[a], "link": b, "other": ("link", a)}
-                out[j].append((G.ln[p], "pair", f"links {link_name[b]} – {link_name[a]}", d2))
-            elif p < nl:
-                b = int(near.b[p])
-                out[i].append(
-                    (G.ln[p], "own pair", f"own links {link_name[a]} – {link_name[b]}", {})
-                )
-            else:
-                k = int(near.region[p - nl])
-                d = {"other_center": ctrl.region_c[k], "link": a, "other": ("region", k)}
-                out[i].append(
-                    (G.ln[p], "region", f"link {link_name[a]} – region {region_names[k]}", d)
-                )
-    ln_w, _ = _disc_log_factors(base, ctrl.ws_R2)
+    nl = near.n_link
+    for p in range(near.size):
+        a = int(near.a[p])
+        i = int(ctrl.link_agent[a])
+        ln = F.pair_ln[p]
+        if p < near.n_inter:
+            b = int(near.b[p])
+            j = int(ctrl.link_agent[b])
+            d = {"other_center": centers[b], "link": a, "other": ("link", b)}
+            out[i].append((ln, "pair", f"links {link_name[a]} – {link_name[b]}", d))
+            d2 = {"other_center": centers[a], "link": b, "other": ("link", a)}
+            out[j].append((ln, "pair", f"links {link_name[b]} – {link_name[a]}", d2))
+        elif p < nl:
+            b = int(near.b[p])
+            out[i].append((ln, "own pair", f"own links {link_name[a]} – {link_name[b]}", {}))
+        else:
+            k = int(near.region[p - nl])
+            d = {"other_center": ctrl.region_c[k], "link": a, "other": ("region", k)}
+            out[i].append((ln, "region", f"link {link_name[a]} – region {region_names[k]}", d))
     for i in range(N):
         margin = math.sqrt(ctrl.ws_R2[i]) - float(np.linalg.norm(base[i]))
-        out[i].append((ln_w[i], "workspace", "the workspace boundary", {"margin": margin}))
-    for ci, cj, d2, m in zip(ctrl.conn_i, ctrl.conn_j, ctrl.conn_d2, ctrl.conn_m, strict=True):
-        e = base[ci] - base[cj]
-        f = float(phi_conn(np.array(1.0 - float(e @ e) / d2), int(m))[0])  # the law's factor
-        ln = math.log(f) if f > 0.0 else -math.inf
-        margin = math.sqrt(d2) - float(np.linalg.norm(e))
-        out[ci].append(
-            (
-                ln,
-                "connectivity",
-                f"connectivity {names[ci]}–{names[cj]}",
-                {"margin": margin, "j": cj},
-            )
-        )
-    if ctrl.stay_agent.size:
-        ln_s, _ = _disc_log_factors(base[ctrl.stay_agent] - ctrl.stay_c, ctrl.stay_R2)
-        for s, i in enumerate(ctrl.stay_agent):
-            c = ctrl.stay_c[s]
-            margin = math.sqrt(ctrl.stay_R2[s]) - float(np.linalg.norm(base[i] - c))
-            out[i].append(
-                (ln_s[s], "stay", "its stay region's Definition-1 edge", {"margin": margin, "c": c})
-            )
-    man_ln = np.zeros(N)
-    man, _ = ctrl._add_manipulability_factors(man_ln, q)
-    for i in range(N):
         out[i].append(
-            (man_ln[i], "singularity", f"its manipulability (det J Jᵀ = {man[i]:.3g})", {})
+            (F.workspace_ln[i], "workspace", "the workspace boundary", {"margin": margin})
         )
-    return out, base, centers, rotations
+    for c, (ci, cj, d2) in enumerate(zip(ctrl.conn_i, ctrl.conn_j, ctrl.conn_d2, strict=True)):
+        margin = math.sqrt(d2) - float(np.linalg.norm(base[ci] - base[cj]))
+        what = f"connectivity {names[ci]}–{names[cj]}"
+        out[ci].append((F.connectivity_ln[c], "connectivity", what, {"margin": margin, "j": cj}))
+    r = ctrl.round
+    for s, i in enumerate(r.stay_agent):
+        c = r.stay_c[s]
+        margin = float(r.stay_R[s]) - float(np.linalg.norm(base[i] - c))
+        out[i].append(
+            (
+                F.stay_ln[s],
+                "stay",
+                "its stay region's Definition-1 edge",
+                {"margin": margin, "c": c},
+            )
+        )
+    for i in range(N):
+        what = f"its manipulability (det J Jᵀ = {F.manipulability[i]:.3g})"
+        out[i].append((F.manipulability_ln[i], "singularity", what, {}))
+    return out, base, centers, F.rotations
 
 
 # ------------------------------------------------------------------------ the prediction
@@ -234,11 +216,11 @@ def predict_start_torques(ctrl, q, dq, c_hat, alarm: float) -> list[StartTorque]
     norms, ev = _tau_norms(ctrl, q, dq, c_hat)
     facs, base, centers, _ = _factors(ctrl, q)
     g = ctrl.gains
-    _, dphi_dg, _ = navigation(ev.gamma, ev.beta, k=g.k, rho=g.rho, E0=ctrl.E0)
+    _, dphi_dg, _ = navigation(ev.gamma, ev.beta, k=g.k, rho=g.rho, E0=ctrl.round.E0)
     out = []
     for i, name in enumerate(ctrl.names):
         sl = slice(ctrl.q_off[i], ctrl.q_off[i + 1])
-        pull = dphi_dg[i] * 2.0 * ctrl.scale2_all[sl] * (ctrl.goal_all[sl] - q[i])
+        pull = dphi_dg[i] * 2.0 * ctrl.round.scale2_all[sl] * (ctrl.round.goal_all[sl] - q[i])
         grad = ev.grad_all[sl]
         ln, kind, what, d = min(facs[i], key=lambda f: f[0])
         pred = StartTorque(
@@ -325,7 +307,7 @@ def predict_plan_start(mission, plan) -> tuple[int, list[StartTorque]] | None:
     goals = goal_configurations(
         team, q_now, targets, gains=ctrl.gains, seed=mission.simulation.seed
     )
-    ctrl.set_round(goals, sources, targets, q_now)
+    ctrl.start_round(ctrl.round_setup(goals, sources, targets, q_now))
     dq = [np.zeros_like(x) for x in q]
     c_hat = np.full(team.N, ctrl.gains.c_hat0)
     return index, predict_start_torques(ctrl, q, dq, c_hat, mission.simulation.torque_alarm)

@@ -64,12 +64,13 @@ def warm_up(*, spatial: bool = True) -> float:
 
 
 def _monitor_barrier() -> None:
-    """The monitors' compiled pair barrier (``ltlabs.sim.monitors``; a run without it compiled
-    it on its first checked sample: 3.5 s at load 7)."""
-    from ltlabs.sim.monitors import _barrier
+    """The compiled pair barrier the monitors call (``geometry.compiled.pair_barriers``; a run
+    without it compiled it on its first checked sample: 3.5 s at load 7)."""
+    from ltlabs.geometry.compiled import pair_barriers
 
     eye = np.eye(2)[None]
-    _barrier(np.zeros((1, 2)), eye, np.ones((1, 2)), np.array([[3.0, 0.0]]), eye, np.ones((1, 2)))
+    one = np.ones((1, 2))
+    pair_barriers(np.zeros((1, 2)), eye, one, np.array([[3.0, 0.0]]), eye, one)
 
 
 def main() -> int:

@@ -53,7 +53,7 @@ def _team(mission, seed=0, joint_spread=1.2):
     }
     src = {a.name: "r1" for a in mission.agents}
     tgt = {a.name: "r2" for a in mission.agents}
-    ctrl.set_round(goals, src, tgt)
+    ctrl.start_round(ctrl.round_setup(goals, src, tgt))
     return robots, ctrl, q
 
 
@@ -172,8 +172,8 @@ def test_batched_equals_per_agent_with_staying_agents(seed):
     moving = ctrl.evaluate(q, dq, c_hat)
     src = {a: "r1" for a in ctrl.names}
     tgt = {"a0": "r2", "a1": "r1", "a2": "r1", "a3": "r2"}
-    ctrl.set_round(None, src, tgt)
-    assert list(ctrl.stay_agent) == [1, 2]
+    ctrl.start_round(ctrl.round_setup(None, src, tgt))
+    assert list(ctrl.round.stay_agent) == [1, 2]
     ev = ctrl.evaluate(q, dq, c_hat)
     _assert_batched_is_per_agent(ctrl, ev, q, dq, c_hat)
     assert ev.beta[1] < moving.beta[1] and ev.beta[2] < moving.beta[2]
@@ -312,9 +312,9 @@ def test_near_goal_stiffness_does_not_fade_on_long_transits():
         goals["a0"] = q[0] + np.r_[0.3, 0.0, np.zeros(q[0].size - 2)]
         start = {a.name: qi.copy() for a, qi in zip(mission.agents, q, strict=True)}
         start["a0"] = goals["a0"] + np.r_[transit, 0.0, np.zeros(q[0].size - 2)]
-        ctrl.set_round(goals, src, src, q_start=start)
+        ctrl.start_round(ctrl.round_setup(goals, src, src, q_start=start))
         zero = [np.zeros(x.size) for x in q]
-        return ctrl.evaluate(q, zero, np.zeros(ctrl.N)).grad[0][:2], ctrl.lengths[0]
+        return ctrl.evaluate(q, zero, np.zeros(ctrl.N)).grad[0][:2], ctrl.round.lengths[0]
 
     f_60, L_60 = force_on_a0(20.0)
     f_150, L_150 = force_on_a0(50.0)

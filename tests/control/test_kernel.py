@@ -73,7 +73,7 @@ def _controller(mission, seed):
     }
     src = {a.name: "r1" for a in mission.agents}
     tgt = {a.name: "r2" for a in mission.agents}
-    ctrl.set_round(goals, src, tgt)
+    ctrl.start_round(ctrl.round_setup(goals, src, tgt))
     return ctrl
 
 
@@ -181,8 +181,8 @@ def _stay_round(kind, seed):
     goals = {f"a{i}": rng.normal(scale=1.0, size=r.nq) for i, r in enumerate(ctrl.robots)}
     src = {f"a{i}": "r1" for i in range(4)}
     tgt = {"a0": "r1", "a1": "r1", "a2": "r2", "a3": "r2"}
-    ctrl.set_round(goals, src, tgt)
-    assert list(ctrl.stay_agent) == [0, 1]
+    ctrl.start_round(ctrl.round_setup(goals, src, tgt))
+    assert list(ctrl.round.stay_agent) == [0, 1]
     return ctrl, bases
 
 
@@ -233,12 +233,10 @@ def test_stay_factor_is_the_definition_1_disc(kind):
     for radius in (0.0, 1.0, 2.0, 0.9 * _stay_radius(ctrl, 0)):
         q, dq, c_hat = _stay_state(ctrl, bases, rng, radius)
         with_stay = ctrl.evaluate(q, dq, c_hat).beta
-        keep = ctrl.stay_agent, ctrl.stay_c, ctrl.stay_R2
-        ctrl.stay_agent, ctrl.stay_c, ctrl.stay_R2 = keep[0][1:], keep[1][1:], keep[2][1:]
-        ctrl.kernel.set_round()
+        keep = ctrl.round
+        ctrl.start_round(keep.only_stays(slice(1, None)))
         without = ctrl.evaluate(q, dq, c_hat).beta
-        ctrl.stay_agent, ctrl.stay_c, ctrl.stay_R2 = keep
-        ctrl.kernel.set_round()
+        ctrl.start_round(keep)
         import pinocchio as pin
 
         pin.framesForwardKinematics(robot.model, robot.data, q[0])

@@ -51,7 +51,7 @@ def test_every_field_is_a_spec_key_and_reaches_the_controller():
     ctrl = TeamController(build_team(m))
     assert ctrl.gains is m.controller and Gains is ControllerOptions
     # the fixed length scale and the energy scale reach γ_i and φ_i
-    assert list(ctrl.lengths) == [9.0, 9.0] and list(ctrl.E0) == [321.0, 321.0]
+    assert list(ctrl.round.lengths) == [9.0, 9.0] and list(ctrl.round.E0) == [321.0, 321.0]
     # the activation clearance sets which pairs are evaluated (bounding spheres + 2 × 0.4 m)
     rho = ctrl.rho
     assert ctrl.inter_act2 == pytest.approx((rho[ctrl.inter_a] + rho[ctrl.inter_b] + 0.8) ** 2)

@@ -66,7 +66,7 @@ def test_link_region_rows_are_every_pair_within_its_activation(kind):
     for trial in range(8):
         src = {a: names[int(rng.integers(len(names)))] for a in team.names}
         tgt = {a: names[int(rng.integers(len(names)))] for a in team.names}
-        ctrl.set_round(None, src, tgt)
+        ctrl.start_round(ctrl.round_setup(None, src, tgt))
         k = ctrl.kernel
         # bases near (within a few metres of) random regions, some right at a region's edge
         q = []
@@ -84,10 +84,12 @@ def test_link_region_rows_are_every_pair_within_its_activation(kind):
         centres = np.concatenate(
             [r.kinematics(qi).centers for r, qi in zip(team.robots, q, strict=True)]
         )
-        e2 = np.sum((centres[ctrl.reg_link] - team.region_c[ctrl.reg_k]) ** 2, axis=1)
-        hit = e2 < ctrl.reg_act2
-        want = sorted(zip(ctrl.reg_link[hit].tolist(), ctrl.reg_k[hit].tolist(), strict=True))
+        e2 = np.sum((centres[ctrl.round.reg_link] - team.region_c[ctrl.round.reg_k]) ** 2, axis=1)
+        hit = e2 < ctrl.round.reg_act2
+        want = sorted(
+            zip(ctrl.round.reg_link[hit].tolist(), ctrl.round.reg_k[hit].tolist(), strict=True)
+        )
         assert got == want
-        assert rows[0][n_link:P].tolist() == ctrl.reg_link[hit].tolist()  # and in pair order
+        assert rows[0][n_link:P].tolist() == ctrl.round.reg_link[hit].tolist()  # and in pair order
         if trial == 0:
             assert len(want) > 0  # the check has pairs to find

@@ -44,7 +44,9 @@ def _round_start_ode(spec):
     q = dict(zip(team.names, team.start_configurations(), strict=True))
     src = {a: moves[a][0] for a in team.names}
     tgt = {a: moves[a][1] for a in team.names}
-    ctrl.set_round(goal_configurations(team, q, tgt, gains=ctrl.gains), src, tgt, q)
+    ctrl.start_round(
+        ctrl.round_setup(goal_configurations(team, q, tgt, gains=ctrl.gains), src, tgt, q)
+    )
     ode = TeamODE(ctrl, [m.simulation.friction_of(n) for n in team.names])
     y0 = np.concatenate([*q.values(), np.zeros(team.nq), np.zeros(team.N)])
     return ode, y0

@@ -14,9 +14,9 @@ TGT = {"a1": "pi2", "a2": "pi1", "a3": "pi3"}
 def _check(mission, bases, joints=(0.0, 0.0, 0.0), V=(1.0, 1.0)):
     ctrl = TeamController(build_team(mission))
     robots = ctrl.robots
-    ctrl.set_round(None, SRC, TGT)
+    ctrl.start_round(ctrl.round_setup(None, SRC, TGT))
     mon = Monitor(ctrl)
-    mon.new_round(SRC, TGT)
+    mon.start_round(ctrl.round)
     q = [r.q_from(b, (j,)) for r, b, j in zip(robots, bases, joints, strict=True)]
     zero = [np.zeros(3)] * 3
     out = None
@@ -92,20 +92,20 @@ def test_unsaturated_skipped_pair_is_reported(paper_mission):
     bases = (START[0], START[1], (4.0, 0.5))
     ctrl = TeamController(build_team(paper_mission))
     robots = ctrl.robots
-    ctrl.set_round(None, SRC, TGT)
+    ctrl.start_round(ctrl.round_setup(None, SRC, TGT))
     ctrl.inter_act = ctrl.inter_act * 100.0
     ctrl.inter_bar = ctrl.inter_bar * 1e30
     mon = Monitor(ctrl)
-    mon.new_round(SRC, TGT)
+    mon.start_round(ctrl.round)
     q = [r.q_from(b, (j,)) for r, b, j in zip(robots, bases, (0.785, 0.0, -2.356), strict=True)]
     ev = ctrl.evaluate(q, [np.zeros(3)] * 3, np.zeros(3))
     res = mon.check(0.0, ev.centers, ev.rotations, ev.base, ev.beta, ev.manipulability, 1.0)
     assert res.violation is not None and res.violation.guarantee == "decentralization"
     # with the activation distances the controller computed, nothing is reported
     ctrl = TeamController(build_team(paper_mission))
-    ctrl.set_round(None, SRC, TGT)
+    ctrl.start_round(ctrl.round_setup(None, SRC, TGT))
     mon = Monitor(ctrl)
-    mon.new_round(SRC, TGT)
+    mon.start_round(ctrl.round)
     ev = ctrl.evaluate(q, [np.zeros(3)] * 3, np.zeros(3))
     res = mon.check(0.0, ev.centers, ev.rotations, ev.base, ev.beta, ev.manipulability, 1.0)
     assert res.violation is None
@@ -115,7 +115,7 @@ def _samples(mission, bases_from, bases_to, joints, T):
     """T samples of the paper team moving on straight lines from ``bases_from`` to
     ``bases_to`` (joints fixed): the controller's link poses, bases, β, det J Jᵀ per sample."""
     ctrl = TeamController(build_team(mission))
-    ctrl.set_round(None, SRC, TGT)
+    ctrl.start_round(ctrl.round_setup(None, SRC, TGT))
     zero = [np.zeros(3)] * 3
     rows = []
     for s in np.linspace(0.0, 1.0, T):
@@ -132,7 +132,7 @@ def _samples(mission, bases_from, bases_to, joints, T):
 def _loop(ctrl, ts, arrays, V, prev_V=None):
     """The sample-by-sample reference: Monitor.check on each sample until the first violation."""
     mon = Monitor(ctrl)
-    mon.new_round(SRC, TGT)
+    mon.start_round(ctrl.round)
     mon.prev_V = prev_V
     best, margin = np.inf, np.inf
     for k, t in enumerate(ts):
@@ -205,7 +205,7 @@ def test_batch_check_agrees_with_the_sample_loop(
     V = 100.0 + V_step * np.arange(25)
     best, margin, viol, end = _loop(ctrl, ts, arrays, V)
     mon = Monitor(ctrl)
-    mon.new_round(SRC, TGT)
+    mon.start_round(ctrl.round)
     got = mon.check_samples(ts, *arrays, V)
     assert got.end == end
     assert (got.violation is None) == (guarantee is None) == (viol is None)
@@ -223,7 +223,7 @@ def test_batch_check_compares_V_with_the_previous_batch(paper_mission):
     """V of a batch's first sample is checked against the last sample of the batch before."""
     ctrl, arrays = _samples(paper_mission, START, START, (0.785398, 0.0, -2.356194), 3)
     mon = Monitor(ctrl)
-    mon.new_round(SRC, TGT)
+    mon.start_round(ctrl.round)
     assert mon.check_samples(np.zeros(3), *arrays, np.array([5.0, 4.0, 3.0])).violation is None
     got = mon.check_samples(np.ones(3), *arrays, np.array([3.5, 3.0, 2.0]))
     assert got.end == 0 and got.violation.guarantee == "lyapunov"
@@ -264,7 +264,7 @@ def test_batch_check_sees_a_staying_agent_leave_its_region(paper_mission):
     stay_src = {"a1": "pi1", "a2": "pi2", "a3": "pi1"}
     stay_tgt = {"a1": "pi2", "a2": "pi2", "a3": "pi3"}
     ctrl = TeamController(build_team(paper_mission))
-    ctrl.set_round(None, SRC, TGT)
+    ctrl.start_round(ctrl.round_setup(None, SRC, TGT))
     joints = (0.785398, 0.0, -2.356194)
     rows = []
     for x in np.linspace(3.5, 2.5, 20):  # a2 from 2.5 m to 3.5 m left of pi2's centre (6, -4)
@@ -278,8 +278,8 @@ def test_batch_check_sees_a_staying_agent_leave_its_region(paper_mission):
     monitors = []
     for _ in range(2):
         mon = Monitor(ctrl)
-        mon.new_round(SRC, TGT)
-        mon.set_stays(stay_src, stay_tgt)
+        mon.start_round(ctrl.round)
+        mon.stays = ctrl.round_setup(None, stay_src, stay_tgt).stays
         monitors.append(mon)
     loop, batch = monitors
     for k in range(20):

@@ -209,7 +209,9 @@ def test_sensing_noise_acts_on_neighbours_only(a2_base, a1_senses):
     ctrl = TeamController(team)
     q = team.start_configurations()
     goals = {a: qi + np.r_[1.0, -0.5, 0.2] for a, qi in zip(team.names, q, strict=True)}
-    ctrl.set_round(goals, dict.fromkeys(team.names, "A"), dict.fromkeys(team.names, "B"))
+    ctrl.start_round(
+        ctrl.round_setup(goals, dict.fromkeys(team.names, "A"), dict.fromkeys(team.names, "B"))
+    )
     rng = np.random.default_rng(5)
     dq = [rng.normal(scale=0.3, size=x.size) for x in q]
     c_hat = np.full(team.N, 0.1)

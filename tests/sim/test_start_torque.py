@@ -67,7 +67,7 @@ def _controller(mission):
     sources = {"a1": "west", "a2": "east"}
     targets = {"a1": "east", "a2": "west"}
     goals = goal_configurations(team, q_now, targets, gains=ctrl.gains, seed=0)
-    ctrl.set_round(goals, sources, targets, q_now)
+    ctrl.start_round(ctrl.round_setup(goals, sources, targets, q_now))
     return ctrl, q
 
 

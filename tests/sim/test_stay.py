@@ -96,25 +96,23 @@ def test_stay_factor_dropped_for_an_agent_starting_on_the_edge():
     mission = parse_mission(spec, source="stay")
     run = Execution(mission)
     run.start_round({"a1": "home", "a2": "west"}, {"a1": "home", "a2": "north"})
-    assert run.ctrl.stay_dropped == ["a1"] and run.ctrl.stay_agent.size == 0
+    assert run.ctrl.round.stay_dropped == ("a1",) and run.ctrl.round.stay_agent.size == 0
     assert [e.kind for e in run.events] == ["stay unguaranteed"]
     assert run.monitor.stays == []
-    # the monitor decides from the start configuration alone, not from the controller's list
-    from ltlabs.sim.monitors import Monitor
-
-    run.ctrl.stay_dropped = []
-    mon = Monitor(run.ctrl)
-    mon.new_round(
+    # the controller and the monitor read one set-up, decided from the start configuration
+    setup = run.ctrl.round_setup(
+        None,
         {"a1": "home", "a2": "west"},
         {"a1": "home", "a2": "north"},
         dict(zip(run.names, run.q, strict=True)),
     )
-    assert mon.stays == []
+    assert setup.stays == [] and setup.stay_dropped == ("a1",)
+    assert run.ctrl.round_setup(None, *[{"a1": "home", "a2": "west"}] * 2).stay_dropped == ()
     # strictly inside: the factor applies and the monitor checks the stay
     spec["agents"]["a1"]["start"]["base"] = [1.99, 0.0]
     run = Execution(parse_mission(spec, source="stay"))
     run.start_round({"a1": "home", "a2": "west"}, {"a1": "home", "a2": "north"})
-    assert list(run.ctrl.stay_agent) == [0] and run.ctrl.stay_dropped == []
+    assert list(run.ctrl.round.stay_agent) == [0] and run.ctrl.round.stay_dropped == ()
     assert [s[0] for s in run.monitor.stays] == [0]
 
 
@@ -160,8 +158,7 @@ def test_monitor_flags_a_staying_agent_outside_its_region():
     run = Execution(parse_mission(_spec(0.0, 0), source="stay"))
     run.start_round({"a1": "home", "a2": "west"}, {"a1": "home", "a2": "north"})
     assert [s[0] for s in run.monitor.stays] == [0]
-    run.ctrl._set_stays(None, None, None)  # the controller without the factor
-    run.ctrl.kernel.set_round()
+    run.ctrl.start_round(run.ctrl.round.only_stays([]))  # the controller without the factor
     zero = [np.zeros(x.size) for x in run.q]
     samples = []
     for x in (1.9, 1.99, 2.01, 2.1):  # a1's base; the limit is 2 m
