@@ -66,7 +66,7 @@ from ltlabs.control.scaling import TeamDamping
 from ltlabs.geometry import pair_barrier
 
 if TYPE_CHECKING:
-    from ltlabs.control.kernel import TeamKernel
+    from ltlabs.control.team_kernel import TeamKernel
 
 # ln of a factor ≤ 0 (collision, connectivity loss, singularity): β_i = 0, outside D_i.
 _NEG_INF = -np.inf
@@ -323,10 +323,10 @@ class TeamController:
 
     @property
     def kernel(self):
-        """The compiled evaluation (:class:`ltlabs.control.kernel.TeamKernel`), built on first
+        """The compiled evaluation (:class:`ltlabs.control.team_kernel.TeamKernel`), built on first
         use (numba is imported then, not by ``ltlabs check`` or ``plan``)."""
         if self._kernel is None:
-            from ltlabs.control.kernel import TeamKernel
+            from ltlabs.control.team_kernel import TeamKernel
 
             self._kernel = TeamKernel(self)
         return self._kernel

@@ -1,0 +1,318 @@
+"""The driver of the compiled control law (:mod:`ltlabs.control.kernel`): :class:`TeamKernel`
+holds the typed tables the ``@njit`` functions read (the team's, built once; the round's, from
+the :class:`~ltlabs.control.round.RoundSetup` at :meth:`TeamKernel.start_round`) and the
+preallocated work arrays, and turns one call into a :class:`~ltlabs.control.evaluation.TeamEval`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from ltlabs.control.evaluation import TeamEval
+from ltlabs.control.kernel import capped_damping_force, evaluate_team, evaluate_team_views
+from ltlabs.robots.compiled import TeamKinematics
+
+__all__ = ["TeamKernel", "region_groups"]
+
+
+def region_groups(c, r, d):
+    """The link–region pairs of the round set-up ``r`` (``r.reg_link``, ``r.reg_k``: per agent,
+    per avoided region, the agent's links) as groups (agent i, region k) for
+    :func:`near_rows`: first pair and count of every group, its squared bound (d̄_B,i + max
+    activation distance of its pairs, with a relative margin of 1e-9 against rounding), the
+    group of every (i, k) (−1: none), the regions sorted along the horizontal axis of larger
+    spread, their coordinates on it, the region centres and the largest bound (the window of
+    the axis search)."""
+    reg_link, reg_k = np.asarray(r.reg_link, np.int64), np.asarray(r.reg_k, np.int64)
+    region_c = _f(c.region_c, (-1, d))
+    K = region_c.shape[0]
+    group_of = np.full((c.N, max(K, 1)), -1, np.int64)
+    if len(reg_link):
+        agent = np.asarray(c.link_agent, np.int64)[reg_link]
+        new = np.r_[True, (agent[1:] != agent[:-1]) | (reg_k[1:] != reg_k[:-1])]
+        start = np.flatnonzero(new)
+        count = np.diff(np.r_[start, len(reg_link)])
+        g_agent, g_k = agent[start], reg_k[start]
+        reach = np.asarray(c.d_B, float)[g_agent] + np.maximum.reduceat(
+            np.sqrt(np.asarray(r.reg_act2, float)), start
+        )
+        reach = reach * (1.0 + 1e-9) + 1e-9
+        group_of[g_agent, g_k] = np.arange(len(start))
+    else:
+        start = count = np.zeros(0, np.int64)
+        reach = np.zeros(0)
+    spread = np.ptp(region_c[:, :2], axis=0) if K else np.zeros(2)
+    axis = 0 if spread[0] >= spread[1] else 1
+    order = np.argsort(region_c[:, axis], kind="stable") if K else np.zeros(0, np.int64)
+    return (
+        _i(start),
+        _i(count),
+        _f(reach * reach),
+        group_of,
+        _i(order),
+        _f(region_c[order, axis]) if K else np.zeros(0),
+        region_c,
+        float(reach.max()) if len(reach) else 0.0,
+        int(axis),
+    )
+
+
+def _f(x, shape=None):
+    a = np.ascontiguousarray(x, dtype=np.float64)
+    return a if shape is None else a.reshape(shape)
+
+
+def _i(x):
+    return np.ascontiguousarray(x, dtype=np.int64)
+
+
+class TeamKernel:
+    """The compiled evaluation of one :class:`~ltlabs.control.controller.TeamController`: the
+    team's constant tables (built once), the round's (rebuilt by :meth:`set_round`) and the
+    preallocated work arrays."""
+
+    def __init__(self, ctrl):
+        self.ctrl = c = ctrl
+        self.d = d = c.dim
+        self.N = N = c.N
+        self.nq = nq = int(c.q_off[-1])
+        self.kinematics = K = TeamKinematics(c.robots, c.q_off, with_ee=True)
+        self.kin = (K.oR, K.ot, K.rotations, K.centers, K.J_lin, K.J_ang)
+        self.q_off = _i(c.q_off)
+        self.base0 = _f(c.base0)
+        self.A = (_i(c.ap_i), _i(c.ap_j), _f(c.ap_dcon2))
+        self.T = (
+            (
+                _i(c.ap_start),
+                _i(c.ap_count),
+                _i(c.inter_a),
+                _i(c.inter_b),
+                _f(c.inter_bar),
+                _f(c.inter_act),
+                _f(c.inter_rho),
+                _f(c.inter_act2),
+            ),
+            (
+                _i(c.self_a),
+                _i(c.self_b),
+                _f(c.self_bar),
+                _f(c.self_act),
+                _f(c.self_rho),
+                _f(c.self_act2),
+            ),
+            (_f(c.rho),),
+        )
+        self.semi = _f(c.semi)
+        self.region_c = _f(c.region_c, (-1, d))
+        self.sensed = np.empty(len(c.ap_i), np.int64)
+        self.base = np.empty((N, d))
+        w = 1 if d == 2 else 3
+        self.w = w
+        self.G_own = np.empty((N, d))
+        self.G_conn = np.empty((len(c.conn_i), d))
+        self.dphi_dg = np.empty(N)
+        self.dphi_db = np.empty(N)
+        self.ln_man = np.array(c.const_ln_man, dtype=np.float64)  # own copy: written per call
+        self.man_grad = np.zeros(nq)
+        self.gains = (float(c.gains.k), float(c.gains.rho), float(c.gains.sigma))
+        self.lambda_ = float(c.gains.lambda_)
+        self.capped = list(c.damping.capped)
+        self.scratch = (self.G_own, self.G_conn, self.dphi_dg, self.dphi_db)
+        # manipulability of the agents where it varies: their end-effector rows follow the links
+        self.man_val = np.array(c.const_man, dtype=np.float64)
+        rows = np.zeros((N, 6), np.int64)
+        n_rows = np.zeros(N, np.int64)
+        for i, r in enumerate(c.robots):
+            rows[i, : len(r.task_rows)] = r.task_rows
+            n_rows[i] = len(r.task_rows)
+        self.man = (
+            self.ln_man,
+            self.man_grad,
+            self.man_val,
+            _i(c.varying_manip),
+            rows,
+            n_rows,
+            int(c.l_off[-1]),
+        )
+        self.calls = 0
+        self.Lt = Lt = int(c.l_off[-1])
+        # sensing noise on neighbours (evaluate_team_views): link rows true at [0, L), sensed at
+        # [L, 2L) (L = links + end effectors, the kinematics' rows)
+        L = K.centers.shape[0]
+        n_max = K.J_lin.shape[2]
+        self.view_kin = (
+            K.oR,
+            K.ot,
+            np.empty((2 * L, 3, 3)),
+            np.empty((2 * L, 3)),
+            np.empty((2 * L, 3, n_max)),
+            np.empty((2 * L, 3, n_max)),
+        )
+        self.view_semi = np.zeros((2 * L, d))
+        self.view_semi[:Lt] = self.view_semi[L : L + Lt] = self.semi
+        self.view_link_agent = np.zeros(2 * L, np.int64)
+        self.view_link_agent[:Lt] = self.view_link_agent[L : L + Lt] = c.link_agent
+        self.V = (self.view_kin, np.empty((N, d)), L)
+        self.K = (
+            K.tables_j,
+            K.tables_l,
+            self.kin,
+            self.base0,
+            self.base,
+            self.A,
+            self.sensed,
+            d,
+        )
+        self.start_round(c.round)
+
+    def start_round(self, setup):
+        """Use the round set-up ``setup`` (:class:`ltlabs.control.round.RoundSetup`: goals, γ
+        scales, E0, avoided regions, stays) and size the row buffers for every acting row."""
+        c, d, r = self.ctrl, self.d, setup
+        self.R = (
+            _i(r.reg_link),
+            _i(r.reg_k),
+            _f(r.reg_center, (-1, d)),
+            _f(r.reg_act2),
+            _f(r.reg_bar),
+            float(c.gains.activation),
+            _f(c.region_r),
+            region_groups(c, r, d),
+        )
+        self.C = (
+            (
+                self.q_off,
+                _i(c.l_off),
+                _i(c.link_agent),
+                _i(c.coord_agent),
+                _f(r.scale2_all),
+                _f(r.goal_all),
+                _f(r.E0),
+                _f(np.broadcast_to(c.ws_R2, (self.N,))),
+                _i(c.conn_i),
+                _i(c.conn_j),
+                _f(c.conn_d2),
+                _f(c.conn_m),
+            ),
+            (*self.gains, self.lambda_),
+            (_i(r.stay_agent), _f(r.stay_c, (-1, d)), _f(r.stay_R2)),
+        )
+        own = len(c.self_a) + len(r.reg_link)
+        self.rows, self.g, self.G, self.bar_out = self._row_buffers(len(c.inter_a) + own)
+        self.work = (self.T, self.rows, self.semi, self.region_c, self.g, self.bar_out, self.G)
+        # with sensing noise an inter-agent link pair is a row in each agent's view
+        rows, g, G, bar_out = self._row_buffers(2 * len(c.inter_a) + own)
+        self.view_work = (self.T, rows, self.view_semi, self.region_c, g, bar_out, G)
+        C0 = self.C[0]
+        self.view_C = ((C0[0], C0[1], self.view_link_agent, *C0[3:]), *self.C[1:])
+
+    def _row_buffers(self, P):
+        """Row arrays (link a, link b, region, Δ̄, activation, bounding radii), barrier inputs,
+        pose gradients and barrier outputs for up to ``P`` acting rows."""
+        d, w = self.d, self.w
+        P = max(1, P)
+        rows = (
+            np.empty(P, np.int64),
+            np.empty(P, np.int64),
+            np.empty(P, np.int64),
+            np.empty(P),
+            np.empty(P),
+            np.empty(P),
+        )
+        g = (
+            np.empty((P, d)),
+            np.empty((P, d, d)),
+            np.empty((P, d)),
+            np.empty((P, d)),
+            np.empty((P, d, d)),
+            np.empty((P, d)),
+        )
+        G = (np.empty((P, d)), np.empty((P, w)), np.empty((P, d)), np.empty((P, w)))
+        bar_out = (
+            np.empty(P),
+            np.empty((P, d)),
+            np.empty((P, w)),
+            np.empty((P, d)),
+            np.empty((P, w)),
+        )
+        return rows, g, G, bar_out
+
+    def evaluate_raw(self, q_all, v_all, c_hat, q_sensed=None):
+        """τ and the other team outputs at (q, q̇, ĉ) (team vectors) without building a
+        ``TeamEval`` (the right-hand side needs τ and ĉ̇ only): a tuple for :meth:`make_eval`.
+
+        ``q_sensed`` (sensing noise): the configurations the agents sense of each other; every
+        agent's own terms use its true configuration in ``q_all`` (:func:`evaluate_team_views`).
+        Such a result has no ``TeamEval`` (:meth:`make_eval` refuses it)."""
+        c, N, nq = self.ctrl, self.N, self.nq
+        q_all = _f(q_all)
+        v_all = _f(v_all)
+        man = self.man_val.copy()
+        buf = np.empty(2 * nq + 5 * N)
+        tau, grad = buf[:nq], buf[nq : 2 * nq]
+        o = 2 * nq
+        c_dot, beta, gamma, phi, q_norm = (buf[o + k * N : o + (k + 1) * N] for k in range(5))
+        out = (tau, c_dot, beta, gamma, phi, grad, q_norm, *self.scratch)
+        M = (*self.man[:2], man, *self.man[3:])
+        if q_sensed is None:
+            S = evaluate_team(q_all, v_all, _f(c_hat), self.K, self.R, self.C, self.work, M, out)
+        else:
+            S = evaluate_team_views(
+                q_all,
+                _f(q_sensed),
+                v_all,
+                _f(c_hat),
+                self.K,
+                self.V,
+                self.R,
+                self.view_C,
+                self.view_work,
+                M,
+                out,
+            )
+        if self.capped or self.d == 3:
+            q = c.split(q_all)
+            lam, cap = self.lambda_, c.damping.rate_cap
+            for i in self.capped:  # Λ_i(q) q̇_i instead of λ q̇_i along capped light modes
+                sl = slice(self.q_off[i], self.q_off[i + 1])
+                M = pin.crba(c.robots[i].model, c.robots[i].data, q[i])
+                damp = -lam * v_all[sl]
+                capped_damping_force(M, lam, cap, v_all[sl], damp)
+                tau[sl] -= damp
+            if self.d == 3:
+                for i, r in enumerate(c.robots):
+                    tau[self.q_off[i] : self.q_off[i + 1]] += r.gravity(q[i])
+        self.calls += 1
+        return out, S, man, self.calls if q_sensed is None else -self.calls
+
+    def make_eval(self, raw):
+        """The ``TeamEval`` of :meth:`evaluate_raw`'s result ``raw``; only valid before the next
+        evaluation (link poses, bases and sensed pairs are read from the work arrays)."""
+        out, S, man, call = raw
+        if call < 0:
+            raise RuntimeError("make_eval of a sensing-noise evaluation: there is no one team view")
+        if call != self.calls:
+            raise RuntimeError("make_eval after a later evaluation: the work arrays moved on")
+        c, d = self.ctrl, self.d
+        sensed = self.sensed[:S]
+        K = self.kinematics
+        return TeamEval(
+            tau_all=out[0],
+            c_hat_dot=out[1],
+            beta=out[2],
+            gamma=out[3],
+            phi=out[4],
+            grad_all=out[5],
+            centers=K.centers[: self.Lt, :d].copy(),
+            rotations=K.rotations[: self.Lt, :d, :d].copy(),
+            base=self.base.copy(),
+            sensed_pairs=np.stack([c.ap_i[sensed], c.ap_j[sensed]], axis=1),
+            manipulability=np.array(man, float),
+            q_norm=out[6],
+            q_off=c.q_off,
+        )
+
+    def evaluate(self, q_all, v_all, c_hat):
+        """The team evaluation at (q, q̇, ĉ) (team vectors): a ``TeamEval``."""
+        return self.make_eval(self.evaluate_raw(q_all, v_all, c_hat))
