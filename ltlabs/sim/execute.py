@@ -428,9 +428,9 @@ class Execution:
         q_now = dict(zip(self.names, self.q, strict=True))
         goals = goal_configurations(self.team, q_now, targets, gains=self.ctrl.gains)
         goals = {a: (goals[a] if a == mover else np.array(q_now[a])) for a in self.names}
-        self.set_round(goals, sources, targets, q_now)
+        self.use_round(goals, sources, targets, q_now)
 
-    def set_round(self, goals, sources, targets, q_now):
+    def use_round(self, goals, sources, targets, q_now):
         """The round set-up (:func:`ltlabs.control.round.round_setup`: from ``q_now`` it decides
         which staying agents get their stay guaranteed), given to the controller and the
         monitors; a staying agent without it is an event."""
@@ -536,7 +536,7 @@ class Execution:
             rng = np.random.default_rng(seed)
             near = retry_anchor(self.team, q_now, targets, rng, pending)
         goals = goal_configurations(self.team, near, targets, gains=self.ctrl.gains, seed=seed)
-        self.set_round(goals, sources, targets, q_now)
+        self.use_round(goals, sources, targets, q_now)
 
     def arrival_event(self, targets, movers=None):
         """max_i (‖p_B − p_k'‖ − (r_k' − d̄_B − δ_i)) over ``movers`` (all agents by default),

@@ -28,7 +28,10 @@ evaluations, independent of the team size), and the round is integrated with
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
+import numpy.typing as npt
 
 #: spectral radius [1/s] above which a round counts as stiff (measured, docs/control.md)
 STIFF_RATE = 100.0
@@ -39,7 +42,14 @@ POWER_STEPS = 24
 NONSTIFF, STIFF = "RK45", "LSODA"
 
 
-def spectral_radius(f, t, y, *, steps: int = POWER_STEPS, seed: int = 0) -> float:
+def spectral_radius(
+    f: Callable[[float, np.ndarray], np.ndarray],
+    t: float,
+    y: npt.ArrayLike,
+    *,
+    steps: int = POWER_STEPS,
+    seed: int = 0,
+) -> float:
     """Estimate of the spectral radius of ∂f/∂y at (t, y) by power iteration on
     J v ≈ (f(t, y + εv) − f(t, y)) / ε (ε relative to ‖y‖).
 
@@ -73,7 +83,9 @@ def stiff_rate(n_states: int) -> float:
     return STIFF_RATE * max(1.0, n_states / REFERENCE_STATES)
 
 
-def choose_method(requested: str, f, t, y) -> tuple[str, float | None]:
+def choose_method(
+    requested: str, f: Callable[[float, np.ndarray], np.ndarray], t: float, y: npt.ArrayLike
+) -> tuple[str, float | None]:
     """The method of a round and the stiffness estimate it was chosen on (None if the user
     named the method)."""
     if requested != "auto":

@@ -13,7 +13,17 @@ from ltlabs.geometry.jit import njit  # numba, with the shared cache (jit.py)
 
 
 @njit(cache=True)
-def plant_torque(y, tau, q_off, c_true, rot_cs, limit, friction, tau_norm, saturated):
+def plant_torque(
+    y: np.ndarray,
+    tau: np.ndarray,
+    q_off: np.ndarray,
+    c_true: np.ndarray,
+    rot_cs: np.ndarray,
+    limit: np.ndarray,
+    friction: bool,
+    tau_norm: np.ndarray,
+    saturated: np.ndarray,
+) -> None:
     """τ − f at state ``y`` (team vectors) into ``tau`` (overwritten); ‖τ_i‖ of the commanded
     (finite) τ into ``tau_norm``, and whether the limit clipped agent i into ``saturated``.
 

@@ -114,7 +114,8 @@ class Trace:
     @property
     def c_tilde(self) -> np.ndarray:
         """c̃_i = ĉ_i − c_i (paper, proof of the main theorem), (T, N)."""
-        return self.c_hat - self.c_true[None, :]
+        out: np.ndarray = self.c_hat - self.c_true[None, :]
+        return out
 
     def save(self, path: str | Path) -> None:
         """Write ``trace.npz``; per-agent arrays are stored as ``q__<agent>`` etc.
