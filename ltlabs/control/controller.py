@@ -642,22 +642,43 @@ class TeamController:
         beyond d_con_ij is ignored (agent i cannot sense it), so the result depends only on agents
         within the sensing radius.
         """
-        g, d = self.gains, self.dim
-        r_i = self.robots[i]
-        k_i = r_i.kinematics(q_i)
-        kin_j, sensed = {}, []
+        g = self.gains
+        k_i = self.robots[i].kinematics(q_i)
+        kin_j = self._local_sensed(i, k_i, others)
+        d_self = np.zeros(self.n[i])  # d ln β_i / d q_i
+        d_nb = {j: np.zeros(self.n[j]) for j in kin_j}
+        ln_beta = self._local_pair_terms(i, k_i, kin_j, 0.0, d_self, d_nb)
+        ln_beta = self._local_base_terms(i, q_i, k_i, kin_j, ln_beta, d_self, d_nb)
+        beta = float(np.exp(ln_beta))
+        gamma, dgam = self._gamma(i, np.asarray(q_i, float))
+        phi, dg, db = navigation(
+            np.array(gamma), np.array(beta), k=g.k, rho=g.rho, E0=self.round.E0[i]
+        )
+        w = float(db) * beta
+        return LocalPotential(
+            phi=float(phi),
+            beta=beta,
+            gamma=gamma,
+            grad_self=float(dg) * dgam + w * d_self,
+            grad_neighbours={j: w * v for j, v in d_nb.items()},
+        )
+
+    def _local_sensed(self, i, k_i, others):
+        """Kinematics of the agents agent i senses (base within d_con_ij), by index, in order."""
+        kin_j = {}
         for j, q_j in sorted(others.items()):
             if j == i:
                 continue
             p_j = self.robots[j].base_position(q_j)
             if np.linalg.norm(k_i.base - p_j) <= self.d_con[i, j]:
                 kin_j[j] = self.robots[j].kinematics(q_j)
-                sensed.append(j)
-        n_i = self.n[i]
-        ln_beta = 0.0
-        d_self = np.zeros(n_i)  # d ln β_i / d q_i
-        d_nb = {j: np.zeros(self.n[j]) for j in sensed}
-        # own links vs sensed agents' links, own monitored pairs, avoided regions
+        return kin_j
+
+    def _local_rows(self, i, sensed):
+        """Agent i's pair factors: own links vs sensed agents' links, own monitored pairs,
+        avoided regions, as (own link m, source j | i | −1 for a region, link l | region k,
+        Δ̄, activation distance)."""
+        g, r_i = self.gains, self.robots[i]
         L_i = len(r_i.link_names)
         rows = []  # (m, source, l_or_k, Δ̄, activation distance)
         for j in sensed:
@@ -677,6 +698,13 @@ class TeamController:
         for p, (a, k) in enumerate(zip(self.round.reg_link, self.round.reg_k, strict=True)):
             if self.link_agent[a] == i:
                 rows.append((a - self.l_off[i], -1, k, self.round.reg_bar[p], g.activation))
+        return rows
+
+    def _local_pair_terms(self, i, k_i, kin_j, ln_beta, d_self, d_nb):
+        """Add agent i's pair factors to ``ln_beta`` (returned) and their gradients to
+        ``d_self`` (in q_i) and ``d_nb[j]`` (in q_j, the messages), in place."""
+        d = self.dim
+        rows = self._local_rows(i, list(kin_j))
         if rows:
             m_idx = np.array([r[0] for r in rows])
             cb, Rb, sb = [], [], []
@@ -718,6 +746,12 @@ class TeamController:
                     d_self += gb
                 else:
                     d_nb[src] += gb
+        return ln_beta
+
+    def _local_base_terms(self, i, q_i, k_i, kin_j, ln_beta, d_self, d_nb):
+        """Add agent i's workspace, stay, manipulability and connectivity factors to
+        ``ln_beta`` (returned) and their gradients to ``d_self`` and ``d_nb``, in place."""
+        r_i = self.robots[i]
         lw, gw = self._workspace(i, k_i.base, k_i.J_base)
         ln_beta += lw
         d_self += gw
@@ -739,19 +773,7 @@ class TeamController:
             ln_beta += lc
             d_self += gc @ k_i.J_base
             d_nb[j] -= gc @ kin_j[j].J_base
-        beta = float(np.exp(ln_beta))
-        gamma, dgam = self._gamma(i, np.asarray(q_i, float))
-        phi, dg, db = navigation(
-            np.array(gamma), np.array(beta), k=g.k, rho=g.rho, E0=self.round.E0[i]
-        )
-        w = float(db) * beta
-        return LocalPotential(
-            phi=float(phi),
-            beta=beta,
-            gamma=gamma,
-            grad_self=float(dg) * dgam + w * d_self,
-            grad_neighbours={j: w * v for j, v in d_nb.items()},
-        )
+        return ln_beta
 
     def agent_torque(self, i, q_i, dq_i, c_hat_i, local: LocalPotential, messages) -> np.ndarray:
         """τ_i of eq. (control law):

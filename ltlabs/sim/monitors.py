@@ -357,11 +357,35 @@ class Monitor:
         return _link_ellipsoid(self.c.semi[a], rotations[a], centers[a])
 
     def check(self, t, centers, rotations, base, beta, manip, V) -> SampleCheck:
-        """Check one sample (time ``t``) and return its minima and first violation."""
-        c, names = self.c, self.names
+        """Check one sample (time ``t``) and return its minima and first violation. The first
+        violation in this order is reported: collisions (exact separation, then coal's
+        clearance), region intrusion, workspace boundary and singularity, connectivity, stay in
+        region, decentralization, β_i > 0, V non-increasing."""
         t = float(t)
-        # --- link pairs: exact separation, then clearance in order of the bounding lower bound.
-        # Disjoint bounding spheres prove separation; the exact test runs on the other pairs.
+        lb, sep, viol = self._separation(t, centers, rotations)
+        dviol = self._skipped_pairs(t, centers, rotations, base, lb, sep)
+        best, cviol = self._min_clearance_of_sample(t, centers, rotations, lb)
+        viol = viol or cviol
+        rviol, dviol = self._regions_of_sample(t, centers, rotations, dviol)
+        viol = viol or rviol
+        margin, aviol = self._agents_of_sample(t, base, manip)
+        viol = viol or aviol or self.stay_violation(t, base) or dviol
+        # --- the controller's own claims: β_i > 0, V non-increasing within the round
+        for i in range(self.c.N):
+            if not (beta[i] > 0.0) and viol is None:
+                viol = Violation(self.names[i], t, "beta positive", f"β = {beta[i]:.3g}")
+        if self.check_lyapunov and self.prev_V is not None and viol is None:
+            tol = self.v_rtol * (1.0 + abs(self.prev_V))
+            if V > self.prev_V + tol:
+                viol = Violation("team", t, "lyapunov", f"V rose from {self.prev_V:.9g} to {V:.9g}")
+        self.prev_V = V
+        return SampleCheck(best, margin, viol)
+
+    def _separation(self, t, centers, rotations):
+        """Link pairs of one sample: the bounding-sphere lower bounds of their clearance, whether
+        each is separated (disjoint spheres prove it, the exact test decides the others) and the
+        first collision."""
+        c, names = self.c, self.names
         dc = np.linalg.norm(centers[self.pa] - centers[self.pb], axis=1)
         lb = dc - self.rho[self.pa] - self.rho[self.pb]
         sep = lb > 0.0
@@ -371,20 +395,29 @@ class Monitor:
             sep[near] = pair_separated(
                 centers[a], rotations[a], c.semi[a], centers[b], rotations[b], c.semi[b]
             )
-        viol = None
         bad = np.flatnonzero(~sep)
-        if bad.size:
-            p = bad[0]
-            a, b = self.pa[p], self.pb[p]
-            kind = "inter-agent collision" if p < self.n_inter else "self collision"
-            viol = Violation(
+        if not bad.size:
+            return lb, sep, None
+        p = bad[0]
+        a, b = self.pa[p], self.pb[p]
+        kind = "inter-agent collision" if p < self.n_inter else "self collision"
+        return (
+            lb,
+            sep,
+            Violation(
                 names[c.link_agent[a]],
                 t,
                 kind,
                 f"links {a} and {b} ({names[c.link_agent[a]]}, {names[c.link_agent[b]]}) "
                 "are not separated",
-            )
-        # --- the controller's skipping is sound here: skipped near-ish pairs are saturated
+            ),
+        )
+
+    def _skipped_pairs(self, t, centers, rotations, base, lb, sep):
+        """The controller's skipping is sound at this sample: every link pair it skips
+        (beyond the sensing radius, or bounding spheres ≥ 2 a apart) within the checked window
+        has factor 1; the first that does not, as a "decentralization" violation."""
+        c, names = self.c, self.names
         act = c.gains.activation
         sensed = np.ones(len(self.pa), bool)
         base_d = np.linalg.norm(base[:, None] - base[None], axis=-1)
@@ -395,29 +428,31 @@ class Monitor:
         window[: self.n_inter] = np.maximum(window[: self.n_inter], c.d_con[ia, ib])
         skipped = (~sensed | (lb >= 2.0 * self.pair_act)) & (lb < window) & sep
         chk = np.flatnonzero(skipped)
-        dviol = None
-        if chk.size:
-            a, b = self.pa[chk], self.pb[chk]
-            B = _barrier(centers[a], rotations[a], c.semi[a], centers[b], rotations[b], c.semi[b])
-            F = pair_log_factors(
-                B,
-                self.bar[chk],
-                centers[a],
-                centers[b],
-                self.rho[a] + self.rho[b],
-                self.pair_act[chk],
-            ).ln
-            low = np.flatnonzero(F < 0.0)
-            if low.size:
-                p = chk[low[0]]
-                dviol = Violation(
-                    names[c.link_agent[self.pa[p]]],
-                    t,
-                    "decentralization",
-                    f"skipped pair {self.pa[p]}, {self.pb[p]} is not saturated "
-                    f"(factor {np.exp(F[low[0]]):.6g} < 1, Δ = {B.value[low[0]]:.3g})",
-                )
-        best = np.inf
+        if not chk.size:
+            return None
+        a, b = self.pa[chk], self.pb[chk]
+        B = _barrier(centers[a], rotations[a], c.semi[a], centers[b], rotations[b], c.semi[b])
+        F = pair_log_factors(
+            B, self.bar[chk], centers[a], centers[b], self.rho[a] + self.rho[b], self.pair_act[chk]
+        ).ln
+        low = np.flatnonzero(F < 0.0)
+        if not low.size:
+            return None
+        p = chk[low[0]]
+        return Violation(
+            names[c.link_agent[self.pa[p]]],
+            t,
+            "decentralization",
+            f"skipped pair {self.pa[p]}, {self.pb[p]} is not saturated "
+            f"(factor {np.exp(F[low[0]]):.6g} < 1, Δ = {B.value[low[0]]:.3g})",
+        )
+
+    def _min_clearance_of_sample(self, t, centers, rotations, lb):
+        """The smallest clearance over the link pairs (coal, in the order of the bounding lower
+        bound ``lb``: a pair whose bound is above the best found cannot be nearer) and the first
+        pair found at clearance ≤ 0."""
+        c, names = self.c, self.names
+        best, viol = np.inf, None
         for p in np.argsort(lb):
             if lb[p] >= best:
                 break
@@ -429,7 +464,13 @@ class Monitor:
                 viol = Violation(
                     names[c.link_agent[a]], t, kind, f"clearance {cl:.3g} m between links {a}, {b}"
                 )
-        # --- regions other than current and target
+        return best, viol
+
+    def _regions_of_sample(self, t, centers, rotations, dviol):
+        """Regions other than current and target: the first intrusion, and (if ``dviol`` is
+        None) a skipped link–region pair that is not saturated."""
+        c, names = self.c, self.names
+        act = c.gains.activation
         al, ak = self.avoid_link, self.avoid_k
         gap = np.linalg.norm(centers[al] - c.region_c[ak], axis=1) - self.rho[al] - c.region_r[ak]
         rchk = np.flatnonzero((gap >= 2.0 * act) & (gap < 10.0 * act))
@@ -444,6 +485,7 @@ class Monitor:
                     "decentralization",
                     f"skipped link–region pair is not saturated (Δ = {B.value[low[0]]:.3g})",
                 )
+        viol = None
         for p in np.flatnonzero(gap <= 0.0):
             link, k = al[p], ak[p]
             i = c.link_agent[link]
@@ -458,7 +500,13 @@ class Monitor:
                     f"link {c.robots[i].link_names[link - c.l_off[i]]} enters region "
                     f"{self.m.regions[k].name} (clearance {cl:.3g} m)",
                 )
-        # --- workspace boundary (Problem 1, item 2), connectivity (item 3), singularity (item 4)
+        return viol, dviol
+
+    def _agents_of_sample(self, t, base, manip):
+        """Workspace boundary (Problem 1, item 2), singularity (item 4) and connectivity
+        (item 3) of one sample: the smallest connectivity margin and the first violation."""
+        c, names = self.c, self.names
+        viol = None
         for i in range(c.N):
             r = np.linalg.norm(base[i]) + c.d_B[i]
             if r >= c.r0 and viol is None:
@@ -473,17 +521,4 @@ class Monitor:
                 viol = Violation(
                     names[i], t, "connectivity", f"{names[i]}–{names[j]} {-mg:.3f} m beyond d_con"
                 )
-        if viol is None:
-            viol = self.stay_violation(t, base)
-        if viol is None:
-            viol = dviol
-        # --- the controller's own claims: β_i > 0, V non-increasing within the round
-        for i in range(c.N):
-            if not (beta[i] > 0.0) and viol is None:
-                viol = Violation(names[i], t, "beta positive", f"β = {beta[i]:.3g}")
-        if self.check_lyapunov and self.prev_V is not None and viol is None:
-            tol = self.v_rtol * (1.0 + abs(self.prev_V))
-            if V > self.prev_V + tol:
-                viol = Violation("team", t, "lyapunov", f"V rose from {self.prev_V:.9g} to {V:.9g}")
-        self.prev_V = V
-        return SampleCheck(best, margin, viol)
+        return margin, viol
