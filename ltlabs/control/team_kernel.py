@@ -69,7 +69,7 @@ def _i(x):
 
 class TeamKernel:
     """The compiled evaluation of one :class:`~ltlabs.control.controller.TeamController`: the
-    team's constant tables (built once), the round's (rebuilt by :meth:`set_round`) and the
+    team's constant tables (built once), the round's (from its set-up, :meth:`start_round`) and the
     preallocated work arrays."""
 
     def __init__(self, ctrl):
@@ -82,7 +82,32 @@ class TeamKernel:
         self.q_off = _i(c.q_off)
         self.base0 = _f(c.base0)
         self.A = (_i(c.ap_i), _i(c.ap_j), _f(c.ap_dcon2))
-        self.T = (
+        self.T = self._pair_tables()
+        self.semi = _f(c.semi)
+        self.region_c = _f(c.region_c, (-1, d))
+        self.sensed = np.empty(len(c.ap_i), np.int64)
+        self.base = np.empty((N, d))
+        self.w = 1 if d == 2 else 3
+        self.G_own = np.empty((N, d))
+        self.G_conn = np.empty((len(c.conn_i), d))
+        self.dphi_dg = np.empty(N)
+        self.dphi_db = np.empty(N)
+        self.man_grad = np.zeros(nq)
+        self.gains = (float(c.gains.k), float(c.gains.rho), float(c.gains.sigma))
+        self.lambda_ = float(c.gains.lambda_)
+        self.capped = list(c.damping.capped)
+        self.scratch = (self.G_own, self.G_conn, self.dphi_dg, self.dphi_db)
+        self.man = self._manipulability_tables()
+        self.calls = 0
+        self.Lt = int(c.l_off[-1])
+        self.V = self._view_tables()
+        self.K = (K.tables_j, K.tables_l, self.kin, self.base0, self.base, self.A, self.sensed, d)
+        self.start_round(c.round)
+
+    def _pair_tables(self):
+        """The team's link-pair tables: inter-agent pairs (by agent pair), own pairs, radii."""
+        c = self.ctrl
+        return (
             (
                 _i(c.ap_start),
                 _i(c.ap_count),
@@ -103,30 +128,19 @@ class TeamKernel:
             ),
             (_f(c.rho),),
         )
-        self.semi = _f(c.semi)
-        self.region_c = _f(c.region_c, (-1, d))
-        self.sensed = np.empty(len(c.ap_i), np.int64)
-        self.base = np.empty((N, d))
-        w = 1 if d == 2 else 3
-        self.w = w
-        self.G_own = np.empty((N, d))
-        self.G_conn = np.empty((len(c.conn_i), d))
-        self.dphi_dg = np.empty(N)
-        self.dphi_db = np.empty(N)
+
+    def _manipulability_tables(self):
+        """det J Jᵀ of the agents where it varies (their end-effector rows follow the links) and
+        the constant ones: ln (det)², gradient buffer, values, the varying agents, task rows."""
+        c, N = self.ctrl, self.N
         self.ln_man = np.array(c.const_ln_man, dtype=np.float64)  # own copy: written per call
-        self.man_grad = np.zeros(nq)
-        self.gains = (float(c.gains.k), float(c.gains.rho), float(c.gains.sigma))
-        self.lambda_ = float(c.gains.lambda_)
-        self.capped = list(c.damping.capped)
-        self.scratch = (self.G_own, self.G_conn, self.dphi_dg, self.dphi_db)
-        # manipulability of the agents where it varies: their end-effector rows follow the links
         self.man_val = np.array(c.const_man, dtype=np.float64)
         rows = np.zeros((N, 6), np.int64)
         n_rows = np.zeros(N, np.int64)
         for i, r in enumerate(c.robots):
             rows[i, : len(r.task_rows)] = r.task_rows
             n_rows[i] = len(r.task_rows)
-        self.man = (
+        return (
             self.ln_man,
             self.man_grad,
             self.man_val,
@@ -135,10 +149,11 @@ class TeamKernel:
             n_rows,
             int(c.l_off[-1]),
         )
-        self.calls = 0
-        self.Lt = Lt = int(c.l_off[-1])
-        # sensing noise on neighbours (evaluate_team_views): link rows true at [0, L), sensed at
-        # [L, 2L) (L = links + end effectors, the kinematics' rows)
+
+    def _view_tables(self):
+        """Sensing noise on neighbours (evaluate_team_views): link rows true at [0, L), sensed at
+        [L, 2L) (L = links + end effectors, the kinematics' rows)."""
+        c, d, K, Lt = self.ctrl, self.d, self.kinematics, self.Lt
         L = K.centers.shape[0]
         n_max = K.J_lin.shape[2]
         self.view_kin = (
@@ -153,18 +168,7 @@ class TeamKernel:
         self.view_semi[:Lt] = self.view_semi[L : L + Lt] = self.semi
         self.view_link_agent = np.zeros(2 * L, np.int64)
         self.view_link_agent[:Lt] = self.view_link_agent[L : L + Lt] = c.link_agent
-        self.V = (self.view_kin, np.empty((N, d)), L)
-        self.K = (
-            K.tables_j,
-            K.tables_l,
-            self.kin,
-            self.base0,
-            self.base,
-            self.A,
-            self.sensed,
-            d,
-        )
-        self.start_round(c.round)
+        return (self.view_kin, np.empty((self.N, d)), L)
 
     def start_round(self, setup):
         """Use the round set-up ``setup`` (:class:`ltlabs.control.round.RoundSetup`: goals, γ

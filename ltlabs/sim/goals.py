@@ -90,74 +90,74 @@ def goal_configurations(team, q_now, targets, *, gains=None, seed=None):
         the round cannot be placed (the planner refuses such rounds, so only a round given by
         hand, or gains other than the mission's, get here)
     """
-    mission, robots = team.mission, team.robots
+    mission = team.mission
     g = Gains.resolve(mission, gains)
-    eps = g.epsilon
     seed = mission.simulation.seed if seed is None else seed
     names = list(mission.agent_names)
-    robot_of = dict(zip(names, robots, strict=True))
-    d_con = {a.name: a.sensing_radius for a in mission.agents}
-    must = {(a.name, b) for a in mission.agents for b in a.connected_to}
     rng = np.random.default_rng(seed)
-
-    connect_margin = mission.planner.connectivity_margin
-    d_bar = {n: robot_of[n].d_B_bar for n in names}
-
-    def place(order, anchor_of):
-        """Greedy placement in ``order``; None when an agent cannot be placed."""
-        placed: dict[str, np.ndarray] = {}
-        ells: dict[str, list] = {}
-        for name in order:
-            robot = robot_of[name]
-            region = mission.region(targets[name])
-            center, R = _disc(mission, robot, region, eps)
-            if R < 0:
-                flat = rules.goal_disc_radius(region.radius, robot.d_B_bar, eps)
-                raise GoalError(
-                    f"region {region.name} is too small for agent {name} "
-                    f"(r − d̄_B − ε = {flat:.3f} m)"
-                )
-            q0 = np.asarray(q_now[name], float)
-            toward = anchor_of(name, placed, robot.base_position(q0))
-            found = None
-            for p in _candidates(center, R, toward, rng):
-                q = q0.copy()
-                q[:2] = p[:2]
-                if robot.manipulability(q)[0] <= g.goal_min_manipulability:
-                    continue
-                if any(
-                    np.linalg.norm(robot.base_position(q) - robot_of[o].base_position(placed[o]))
-                    > rules.pair_d_con(d_con[name], d_con[o]) - connect_margin + rules.TOL
-                    for o in placed
-                    if (name, o) in must or (o, name) in must
-                ):
-                    continue
-                mine = _ellipsoids(robot, q)
-                if any(
-                    clearance(a, b) < g.goal_clearance
-                    for o in placed
-                    for a in mine
-                    for b in ells[o]
-                ):
-                    continue
-                found = q
-                break
-            if found is None:
-                return None
-            placed[name] = found
-            ells[name] = _ellipsoids(robot, found)
-        return {n: placed[n] for n in names}
-
-    def own_base(name, placed, current):
-        return current
-
     order = list(names)
     for _attempt in range(20):
-        goals = place(order, own_base)
+        goals = _place_greedy(team, q_now, targets, g, order, rng)
         if goals is not None:
             return goals
         order = list(rng.permutation(names))
+    d_bar = {n: r.d_B_bar for n, r in zip(names, team.robots, strict=True)}
     return _shared_placement(team, q_now, targets, g, d_bar)
+
+
+def _fits(robot, q, name, placed, ells, ctx, g):
+    """Whether goal ``q`` of agent ``name`` is admissible against the agents already placed
+    (module docstring): not singular, within d_con − margin of its placed must-stay partners,
+    link clearance ≥ ``goal_clearance`` from every placed agent."""
+    robot_of, d_con, must, connect_margin = ctx
+    if robot.manipulability(q)[0] <= g.goal_min_manipulability:
+        return False
+    if any(
+        np.linalg.norm(robot.base_position(q) - robot_of[o].base_position(placed[o]))
+        > rules.pair_d_con(d_con[name], d_con[o]) - connect_margin + rules.TOL
+        for o in placed
+        if (name, o) in must or (o, name) in must
+    ):
+        return False
+    mine = _ellipsoids(robot, q)
+    return not any(
+        clearance(a, b) < g.goal_clearance for o in placed for a in mine for b in ells[o]
+    )
+
+
+def _place_greedy(team, q_now, targets, g, order, rng):
+    """Greedy placement in ``order``, each agent at its first admissible candidate (nearest to
+    its current base first); None when an agent cannot be placed."""
+    mission, eps = team.mission, g.epsilon
+    names = list(mission.agent_names)
+    robot_of = dict(zip(names, team.robots, strict=True))
+    d_con = {a.name: a.sensing_radius for a in mission.agents}
+    must = {(a.name, b) for a in mission.agents for b in a.connected_to}
+    ctx = (robot_of, d_con, must, mission.planner.connectivity_margin)
+    placed: dict[str, np.ndarray] = {}
+    ells: dict[str, list] = {}
+    for name in order:
+        robot = robot_of[name]
+        region = mission.region(targets[name])
+        center, R = _disc(mission, robot, region, eps)
+        if R < 0:
+            flat = rules.goal_disc_radius(region.radius, robot.d_B_bar, eps)
+            raise GoalError(
+                f"region {region.name} is too small for agent {name} (r − d̄_B − ε = {flat:.3f} m)"
+            )
+        q0 = np.asarray(q_now[name], float)
+        found = None
+        for p in _candidates(center, R, robot.base_position(q0), rng):
+            q = q0.copy()
+            q[:2] = p[:2]
+            if _fits(robot, q, name, placed, ells, ctx, g):
+                found = q
+                break
+        if found is None:
+            return None
+        placed[name] = found
+        ells[name] = _ellipsoids(robot, found)
+    return {n: placed[n] for n in names}
 
 
 def _shared_placement(team, q_now, targets, g, d_bar):
