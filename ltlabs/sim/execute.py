@@ -323,20 +323,7 @@ class Execution:
             if t_limit - self.t < self.sim.sample_dt:  # the round's time is up
                 ended = None
                 break
-            ts, ys, ended, stall = self.integrate(ode, targets, movers, t_limit)
-            rr.rhs_evaluations += ode.evaluations
-            rr.rhs_seconds += ode.rhs_seconds
-            rr.method, rr.stiffness = self.round_method, self.round_stiffness
-            rr.t_end = ts[-1]
-            y_end = self.check_samples(ode, ts, ys, rr)
-            q, dq, c_hat = ode.unpack(np.array(y_end))
-            self.q, self.dq, self.c_hat = (
-                [x.copy() for x in q],
-                [x.copy() for x in dq],
-                c_hat.copy(),
-            )
-            self.t = rr.t_end
-            self.current = None
+            ended, stall, y_end = self.run_attempt(ode, rr, targets, movers, t_limit)
             if self.violation is not None:
                 break
             if ended == "arrived" and queue:  # one agent of the arrival order is in: next one
@@ -356,21 +343,17 @@ class Execution:
             if attempt >= len(RETRIES):
                 rr.status = "stalled"
                 break
-            how = RETRIES[attempt]
             attempt += 1
-            if how == "new goals":
-                self.start_round(sources, targets, seed_offset=attempt)
-                self.event(
-                    "retry",
-                    f"round {index}: new goal configurations (seed offset "
-                    f"{attempt * GOAL_SEED_STRIDE})",
-                    pending,
-                )
-            else:
-                dist = [-self.target_depth(a, targets) for a in self.names]
-                queue = arrival_order(self.names, dist, [a in pending for a in self.names])
-                self.event("retry", f"round {index}: arrival order {' → '.join(queue)}", pending)
-                self.hold_all_but(queue[0], sources, targets)
+            queue = (
+                self.retry(RETRIES[attempt - 1], index, attempt, pending, sources, targets) or queue
+            )
+        self.end_round(rr, ode, ended, y_end, targets, attempt)
+        return rr
+
+    def end_round(self, rr, ode, ended, y_end, targets, attempt):
+        """The round's record: c̃ at its end, its status (unless it stalled) and, after
+        retries, whether it recovered."""
+        index = rr.index
         rr.c_tilde_final = {
             n: float(self.c_hat[i] - self.c_true[i]) for i, n in enumerate(self.names)
         }
@@ -384,7 +367,40 @@ class Execution:
                     f"round {index} completed after {attempt} retr{'y' if attempt == 1 else 'ies'}",
                 )
         self.records.append(rr)
-        return rr
+
+    def run_attempt(self, ode, rr, targets, movers, t_limit):
+        """Integrate one attempt of a round and check its samples; the team state moves to its
+        end. Returns (how it ended, the stall if it stalled, the end state)."""
+        ts, ys, ended, stall = self.integrate(ode, targets, movers, t_limit)
+        rr.rhs_evaluations += ode.evaluations
+        rr.rhs_seconds += ode.rhs_seconds
+        rr.method, rr.stiffness = self.round_method, self.round_stiffness
+        rr.t_end = ts[-1]
+        y_end = self.check_samples(ode, ts, ys, rr)
+        q, dq, c_hat = ode.unpack(np.array(y_end))
+        self.q, self.dq, self.c_hat = ([x.copy() for x in q], [x.copy() for x in dq], c_hat.copy())
+        self.t = rr.t_end
+        self.current = None
+        return ended, stall, y_end
+
+    def retry(self, how, index, attempt, pending, sources, targets):
+        """Retry ``attempt`` of a stalled round (:data:`ltlabs.sim.recovery.RETRIES`): new goals,
+        or an arrival order (returned: the queue of agents, one moving at a time; else None,
+        and the queue is kept)."""
+        if how == "new goals":
+            self.start_round(sources, targets, seed_offset=attempt)
+            self.event(
+                "retry",
+                f"round {index}: new goal configurations (seed offset "
+                f"{attempt * GOAL_SEED_STRIDE})",
+                pending,
+            )
+            return None
+        dist = [-self.target_depth(a, targets) for a in self.names]
+        queue = arrival_order(self.names, dist, [a in pending for a in self.names])
+        self.event("retry", f"round {index}: arrival order {' → '.join(queue)}", pending)
+        self.hold_all_but(queue[0], sources, targets)
+        return queue
 
     def predict_start_torques(self, index):
         """The controller's ‖τ_i‖ at the round's start and what drives it
