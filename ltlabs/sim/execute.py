@@ -30,8 +30,9 @@ from typing import Any
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from ltlabs import rules
 from ltlabs.control.controller import TeamController
-from ltlabs.control.params import Gains
+from ltlabs.control.params import Gains, with_gains
 from ltlabs.errors import GuaranteeViolation
 from ltlabs.robots.team import build_team
 from ltlabs.sim.dynamics import TeamODE, accepting
@@ -60,7 +61,7 @@ LN_BETA_MIN = np.log(1e-200)
 # would be 0 (β_i = 0), and its gradient, ≈ 1/depth, sets the input at that round's start
 # (docs/robustness.md: ε/100 gave peaks of 2.5·10⁵ N).
 STAY_DEPTH = 0.1
-ROOT_TOL = 1e-9  # m: the arrival event's root is found to rounding, a base there counts as in
+ROOT_TOL = rules.TOL  # m: the arrival event's root is found to rounding, a base there counts as in
 
 
 def terminal_event(
@@ -247,7 +248,8 @@ class Execution:
     named steps; :func:`execute` drives it round by round."""
 
     def __init__(self, mission, *, gains=None, method=None, progress=None):
-        self.mission = mission
+        # one set of gains for the whole run: goals, replanning and the controller read it
+        self.mission = mission = with_gains(mission, Gains.resolve(mission, gains))
         self.sim = sim = mission.simulation
         self.team = team = build_team(mission)
         self.ctrl = TeamController(team, gains)
@@ -321,20 +323,7 @@ class Execution:
             if t_limit - self.t < self.sim.sample_dt:  # the round's time is up
                 ended = None
                 break
-            ts, ys, ended, stall = self.integrate(ode, targets, movers, t_limit)
-            rr.rhs_evaluations += ode.evaluations
-            rr.rhs_seconds += ode.rhs_seconds
-            rr.method, rr.stiffness = self.round_method, self.round_stiffness
-            rr.t_end = ts[-1]
-            y_end = self.check_samples(ode, ts, ys, rr)
-            q, dq, c_hat = ode.unpack(np.array(y_end))
-            self.q, self.dq, self.c_hat = (
-                [x.copy() for x in q],
-                [x.copy() for x in dq],
-                c_hat.copy(),
-            )
-            self.t = rr.t_end
-            self.current = None
+            ended, stall, y_end = self.run_attempt(ode, rr, targets, movers, t_limit)
             if self.violation is not None:
                 break
             if ended == "arrived" and queue:  # one agent of the arrival order is in: next one
@@ -354,21 +343,17 @@ class Execution:
             if attempt >= len(RETRIES):
                 rr.status = "stalled"
                 break
-            how = RETRIES[attempt]
             attempt += 1
-            if how == "new goals":
-                self.start_round(sources, targets, seed_offset=attempt)
-                self.event(
-                    "retry",
-                    f"round {index}: new goal configurations (seed offset "
-                    f"{attempt * GOAL_SEED_STRIDE})",
-                    pending,
-                )
-            else:
-                dist = [self.target_distance(a, targets) for a in self.names]
-                queue = arrival_order(self.names, dist, [a in pending for a in self.names])
-                self.event("retry", f"round {index}: arrival order {' → '.join(queue)}", pending)
-                self.hold_all_but(queue[0], sources, targets)
+            queue = (
+                self.retry(RETRIES[attempt - 1], index, attempt, pending, sources, targets) or queue
+            )
+        self.end_round(rr, ode, ended, y_end, targets, attempt)
+        return rr
+
+    def end_round(self, rr, ode, ended, y_end, targets, attempt):
+        """The round's record: c̃ at its end, its status (unless it stalled) and, after
+        retries, whether it recovered."""
+        index = rr.index
         rr.c_tilde_final = {
             n: float(self.c_hat[i] - self.c_true[i]) for i, n in enumerate(self.names)
         }
@@ -382,7 +367,40 @@ class Execution:
                     f"round {index} completed after {attempt} retr{'y' if attempt == 1 else 'ies'}",
                 )
         self.records.append(rr)
-        return rr
+
+    def run_attempt(self, ode, rr, targets, movers, t_limit):
+        """Integrate one attempt of a round and check its samples; the team state moves to its
+        end. Returns (how it ended, the stall if it stalled, the end state)."""
+        ts, ys, ended, stall = self.integrate(ode, targets, movers, t_limit)
+        rr.rhs_evaluations += ode.evaluations
+        rr.rhs_seconds += ode.rhs_seconds
+        rr.method, rr.stiffness = self.round_method, self.round_stiffness
+        rr.t_end = ts[-1]
+        y_end = self.check_samples(ode, ts, ys, rr)
+        q, dq, c_hat = ode.unpack(np.array(y_end))
+        self.q, self.dq, self.c_hat = ([x.copy() for x in q], [x.copy() for x in dq], c_hat.copy())
+        self.t = rr.t_end
+        self.current = None
+        return ended, stall, y_end
+
+    def retry(self, how, index, attempt, pending, sources, targets):
+        """Retry ``attempt`` of a stalled round (:data:`ltlabs.sim.recovery.RETRIES`): new goals,
+        or an arrival order (returned: the queue of agents, one moving at a time; else None,
+        and the queue is kept)."""
+        if how == "new goals":
+            self.start_round(sources, targets, seed_offset=attempt)
+            self.event(
+                "retry",
+                f"round {index}: new goal configurations (seed offset "
+                f"{attempt * GOAL_SEED_STRIDE})",
+                pending,
+            )
+            return None
+        dist = [-self.target_depth(a, targets) for a in self.names]
+        queue = arrival_order(self.names, dist, [a in pending for a in self.names])
+        self.event("retry", f"round {index}: arrival order {' → '.join(queue)}", pending)
+        self.hold_all_but(queue[0], sources, targets)
+        return queue
 
     def predict_start_torques(self, index):
         """The controller's ‖τ_i‖ at the round's start and what drives it
@@ -404,23 +422,21 @@ class Execution:
     def in_target(self, a, targets) -> bool:
         """Arrived (:meth:`arrival_depth` inside the target's Definition-1 disc, to 1e-9 m: the
         arrival event's root is found to rounding)."""
-        return self.target_distance(a, targets) <= ROOT_TOL - self.arrival_depth(a)
+        return self.target_depth(a, targets) >= self.arrival_depth(a) - ROOT_TOL
 
     def in_region(self, a, region) -> bool:
         """Definition 1 for agent a in ``region`` (to the arrival event's rounding)."""
-        return self.target_distance(a, {a: region}) <= ROOT_TOL
+        return self.target_depth(a, {a: region}) >= -ROOT_TOL
 
     def all_arrived(self, targets) -> bool:
         return all(self.in_target(a, targets) for a in self.names)
 
-    def target_distance(self, a, targets) -> float:
-        """‖p_B − p_k'‖ − (r_k' − d̄_B): ≤ 0 when agent a is in its target (Definition 1)."""
+    def target_depth(self, a, targets) -> float:
+        """(r_k' − d̄_B) − ‖p_B − p_k'‖: ≥ 0 when agent a is in its target (Definition 1)."""
         i = self.names.index(a)
         reg = self.mission.region(targets[a])
         p = self.team.robots[i].base_position(self.q[i])
-        return float(np.linalg.norm(p - np.asarray(reg.center, float))) - (
-            reg.radius - self.team.d_B[i]
-        )
+        return float(rules.depth(p, reg.center, reg.radius, self.team.d_B[i]))
 
     def hold_all_but(self, mover, sources, targets):
         """Goals of an arrival-order step: ``mover`` to its goal, every other agent holds its
@@ -428,14 +444,16 @@ class Execution:
         q_now = dict(zip(self.names, self.q, strict=True))
         goals = goal_configurations(self.team, q_now, targets, gains=self.ctrl.gains)
         goals = {a: (goals[a] if a == mover else np.array(q_now[a])) for a in self.names}
-        self.set_round(goals, sources, targets, q_now)
+        self.use_round(goals, sources, targets, q_now)
 
-    def set_round(self, goals, sources, targets, q_now):
-        """The controller's and the monitors' round constants (each decides from ``q_now``
-        which staying agents get their stay guaranteed); a staying agent without it is an event."""
-        self.ctrl.set_round(goals, sources, targets, q_now)
-        self.monitor.new_round(sources, targets, q_now)
-        for a in self.ctrl.stay_dropped:
+    def use_round(self, goals, sources, targets, q_now):
+        """The round set-up (:func:`ltlabs.control.round.round_setup`: from ``q_now`` it decides
+        which staying agents get their stay guaranteed), given to the controller and the
+        monitors; a staying agent without it is an event."""
+        setup = self.ctrl.round_setup(goals, sources, targets, q_now)
+        self.ctrl.start_round(setup)
+        self.monitor.start_round(setup)
+        for a in setup.stay_dropped:
             if (len(self.records), a) in self.stay_reported:
                 continue  # an attempt of the same round: said once
             self.stay_reported.add((len(self.records), a))
@@ -534,7 +552,7 @@ class Execution:
             rng = np.random.default_rng(seed)
             near = retry_anchor(self.team, q_now, targets, rng, pending)
         goals = goal_configurations(self.team, near, targets, gains=self.ctrl.gains, seed=seed)
-        self.set_round(goals, sources, targets, q_now)
+        self.use_round(goals, sources, targets, q_now)
 
     def arrival_event(self, targets, movers=None):
         """max_i (‖p_B − p_k'‖ − (r_k' − d̄_B − δ_i)) over ``movers`` (all agents by default),
@@ -543,7 +561,7 @@ class Execution:
         mission, team = self.mission, self.team
         tgt_c = [np.asarray(mission.region(targets[a]).center, float) for a in self.names]
         tgt_r = [
-            mission.region(targets[a]).radius - d - self.arrival_depth(a)
+            rules.definition1_radius(mission.region(targets[a]).radius, d) - self.arrival_depth(a)
             for a, d in zip(self.names, team.d_B, strict=True)
         ]
         who = [i for i, a in enumerate(self.names) if movers is None or a in movers]

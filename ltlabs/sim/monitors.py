@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ltlabs import rules
 from ltlabs.control.dbar import pair_log_factors
 from ltlabs.geometry import Barrier, Ellipsoid, clearance, pair_separated
 from ltlabs.robots.robot import SINGULAR as MIN_MANIPULABILITY
@@ -114,7 +115,7 @@ class Monitor:
         self.v_rtol = v_rtol
         # False outside the paper's assumptions (σ = 0, disturbance, noise): V only recorded
         self.check_lyapunov = check_lyapunov
-        self.prev_V = None
+        self.start_round(controller.round)
         pa, pb = [], []
         pa.extend(controller.inter_a.tolist())
         pb.extend(controller.inter_b.tolist())
@@ -133,52 +134,21 @@ class Monitor:
             if i > j and not controller.must[j, i]
         ]
 
-    def new_round(self, sources, targets, q_start=None):
-        """Call after ``controller.set_round`` for the same round; ``q_start`` ({agent: q}) is
-        where the round starts (the stay check's exemptions, :meth:`set_stays`)."""
-        c_ = self.c
-        self.prev_V = None
-        regs = self.m.region_names
-        links, ks = [], []
-        for i, n in enumerate(self.names):
-            for k, r in enumerate(regs):
-                if r in (sources[n], targets[n]):
-                    continue
-                for link in range(self.c.l_off[i], self.c.l_off[i + 1]):
-                    links.append(link)
-                    ks.append(k)
-        self.avoid_link = np.array(links, int)
-        self.avoid_k = np.array(ks, int)
-        # Δ̄ of each (link, region) pair, as the controller set it for this round
-        bars = {
-            (int(a), int(k)): b for a, k, b in zip(c_.reg_link, c_.reg_k, c_.reg_bar, strict=True)
-        }
-        self.reg_bar = np.array([bars[(int(a), int(k))] for a, k in zip(links, ks, strict=True)])
-        self.set_stays(sources, targets, q_start)
-
-    def set_stays(self, sources, targets, q_start=None):
-        """The staying agents of the round (source = target) with their region's centre and
-        Definition-1 radius r_k − d̄_B, from the mission. An agent whose base (robot model's
-        forward kinematics of ``q_start``) starts the round on or beyond that radius is not
-        checked: the paper's argument needs β_i > 0 at the start, and no stay factor is positive
-        there (the controller drops it too; the run records a "stay unguaranteed" event)."""
-        self.stays = []
-        for i, n in enumerate(self.names):
-            if sources[n] != targets[n]:
-                continue
-            reg = self.m.region(sources[n])
-            centre, R = np.asarray(reg.center, float), reg.radius - self.c.d_B[i]
-            if q_start is not None:
-                p = self.c.robots[i].base_position(np.asarray(q_start[n], float))
-                if not (R > 0.0 and float(np.linalg.norm(p - centre)) < R):
-                    continue
-            self.stays.append((i, centre, R, reg.name))
+    def start_round(self, setup) -> None:
+        """Check the round of the set-up ``setup`` (:class:`ltlabs.control.round.RoundSetup`, the
+        one the controller uses): its avoided link–region pairs with their Δ̄, and its stays (a
+        staying agent that starts the round outside its stay factor's open disc is not checked:
+        the paper's argument needs β_i > 0 at the start; the run records a "stay unguaranteed"
+        event). V is compared within the round only."""
+        self.prev_V: float | None = None
+        self.avoid_link, self.avoid_k, self.reg_bar = setup.reg_link, setup.reg_k, setup.reg_bar
+        self.stays = setup.stays
 
     def stay_violation(self, t, base) -> Violation | None:
         """The first staying agent outside its region's Definition-1 disc at this sample."""
         for i, c, R, name in self.stays:
             dist = float(np.linalg.norm(base[i] - c))
-            if dist > R:
+            if not rules.in_region(base[i], c, R, 0.0):  # R is r − d̄_B already
                 return Violation(
                     self.names[i],
                     float(t),
@@ -345,7 +315,7 @@ class Monitor:
         c = self.c
         bad = np.any(np.linalg.norm(base, axis=-1) + c.d_B >= c.r0, axis=1)
         for i, centre, R, _name in self.stays:
-            bad |= np.linalg.norm(base[:, i] - centre, axis=-1) > R
+            bad |= ~rules.in_region(base[:, i], centre, R, 0.0)
         bad |= np.any(manip <= MIN_MANIPULABILITY, axis=1)
         bad |= ~np.all(beta > 0.0, axis=1)
         if self.check_lyapunov:
@@ -387,11 +357,35 @@ class Monitor:
         return _link_ellipsoid(self.c.semi[a], rotations[a], centers[a])
 
     def check(self, t, centers, rotations, base, beta, manip, V) -> SampleCheck:
-        """Check one sample (time ``t``) and return its minima and first violation."""
-        c, names = self.c, self.names
+        """Check one sample (time ``t``) and return its minima and first violation. The first
+        violation in this order is reported: collisions (exact separation, then coal's
+        clearance), region intrusion, workspace boundary and singularity, connectivity, stay in
+        region, decentralization, β_i > 0, V non-increasing."""
         t = float(t)
-        # --- link pairs: exact separation, then clearance in order of the bounding lower bound.
-        # Disjoint bounding spheres prove separation; the exact test runs on the other pairs.
+        lb, sep, viol = self._separation(t, centers, rotations)
+        dviol = self._skipped_pairs(t, centers, rotations, base, lb, sep)
+        best, cviol = self._min_clearance_of_sample(t, centers, rotations, lb)
+        viol = viol or cviol
+        rviol, dviol = self._regions_of_sample(t, centers, rotations, dviol)
+        viol = viol or rviol
+        margin, aviol = self._agents_of_sample(t, base, manip)
+        viol = viol or aviol or self.stay_violation(t, base) or dviol
+        # --- the controller's own claims: β_i > 0, V non-increasing within the round
+        for i in range(self.c.N):
+            if not (beta[i] > 0.0) and viol is None:
+                viol = Violation(self.names[i], t, "beta positive", f"β = {beta[i]:.3g}")
+        if self.check_lyapunov and self.prev_V is not None and viol is None:
+            tol = self.v_rtol * (1.0 + abs(self.prev_V))
+            if V > self.prev_V + tol:
+                viol = Violation("team", t, "lyapunov", f"V rose from {self.prev_V:.9g} to {V:.9g}")
+        self.prev_V = V
+        return SampleCheck(best, margin, viol)
+
+    def _separation(self, t, centers, rotations):
+        """Link pairs of one sample: the bounding-sphere lower bounds of their clearance, whether
+        each is separated (disjoint spheres prove it, the exact test decides the others) and the
+        first collision."""
+        c, names = self.c, self.names
         dc = np.linalg.norm(centers[self.pa] - centers[self.pb], axis=1)
         lb = dc - self.rho[self.pa] - self.rho[self.pb]
         sep = lb > 0.0
@@ -401,20 +395,29 @@ class Monitor:
             sep[near] = pair_separated(
                 centers[a], rotations[a], c.semi[a], centers[b], rotations[b], c.semi[b]
             )
-        viol = None
         bad = np.flatnonzero(~sep)
-        if bad.size:
-            p = bad[0]
-            a, b = self.pa[p], self.pb[p]
-            kind = "inter-agent collision" if p < self.n_inter else "self collision"
-            viol = Violation(
+        if not bad.size:
+            return lb, sep, None
+        p = bad[0]
+        a, b = self.pa[p], self.pb[p]
+        kind = "inter-agent collision" if p < self.n_inter else "self collision"
+        return (
+            lb,
+            sep,
+            Violation(
                 names[c.link_agent[a]],
                 t,
                 kind,
                 f"links {a} and {b} ({names[c.link_agent[a]]}, {names[c.link_agent[b]]}) "
                 "are not separated",
-            )
-        # --- the controller's skipping is sound here: skipped near-ish pairs are saturated
+            ),
+        )
+
+    def _skipped_pairs(self, t, centers, rotations, base, lb, sep):
+        """The controller's skipping is sound at this sample: every link pair it skips
+        (beyond the sensing radius, or bounding spheres ≥ 2 a apart) within the checked window
+        has factor 1; the first that does not, as a "decentralization" violation."""
+        c, names = self.c, self.names
         act = c.gains.activation
         sensed = np.ones(len(self.pa), bool)
         base_d = np.linalg.norm(base[:, None] - base[None], axis=-1)
@@ -425,29 +428,31 @@ class Monitor:
         window[: self.n_inter] = np.maximum(window[: self.n_inter], c.d_con[ia, ib])
         skipped = (~sensed | (lb >= 2.0 * self.pair_act)) & (lb < window) & sep
         chk = np.flatnonzero(skipped)
-        dviol = None
-        if chk.size:
-            a, b = self.pa[chk], self.pb[chk]
-            B = _barrier(centers[a], rotations[a], c.semi[a], centers[b], rotations[b], c.semi[b])
-            F = pair_log_factors(
-                B,
-                self.bar[chk],
-                centers[a],
-                centers[b],
-                self.rho[a] + self.rho[b],
-                self.pair_act[chk],
-            ).ln
-            low = np.flatnonzero(F < 0.0)
-            if low.size:
-                p = chk[low[0]]
-                dviol = Violation(
-                    names[c.link_agent[self.pa[p]]],
-                    t,
-                    "decentralization",
-                    f"skipped pair {self.pa[p]}, {self.pb[p]} is not saturated "
-                    f"(factor {np.exp(F[low[0]]):.6g} < 1, Δ = {B.value[low[0]]:.3g})",
-                )
-        best = np.inf
+        if not chk.size:
+            return None
+        a, b = self.pa[chk], self.pb[chk]
+        B = _barrier(centers[a], rotations[a], c.semi[a], centers[b], rotations[b], c.semi[b])
+        F = pair_log_factors(
+            B, self.bar[chk], centers[a], centers[b], self.rho[a] + self.rho[b], self.pair_act[chk]
+        ).ln
+        low = np.flatnonzero(F < 0.0)
+        if not low.size:
+            return None
+        p = chk[low[0]]
+        return Violation(
+            names[c.link_agent[self.pa[p]]],
+            t,
+            "decentralization",
+            f"skipped pair {self.pa[p]}, {self.pb[p]} is not saturated "
+            f"(factor {np.exp(F[low[0]]):.6g} < 1, Δ = {B.value[low[0]]:.3g})",
+        )
+
+    def _min_clearance_of_sample(self, t, centers, rotations, lb):
+        """The smallest clearance over the link pairs (coal, in the order of the bounding lower
+        bound ``lb``: a pair whose bound is above the best found cannot be nearer) and the first
+        pair found at clearance ≤ 0."""
+        c, names = self.c, self.names
+        best, viol = np.inf, None
         for p in np.argsort(lb):
             if lb[p] >= best:
                 break
@@ -459,7 +464,13 @@ class Monitor:
                 viol = Violation(
                     names[c.link_agent[a]], t, kind, f"clearance {cl:.3g} m between links {a}, {b}"
                 )
-        # --- regions other than current and target
+        return best, viol
+
+    def _regions_of_sample(self, t, centers, rotations, dviol):
+        """Regions other than current and target: the first intrusion, and (if ``dviol`` is
+        None) a skipped link–region pair that is not saturated."""
+        c, names = self.c, self.names
+        act = c.gains.activation
         al, ak = self.avoid_link, self.avoid_k
         gap = np.linalg.norm(centers[al] - c.region_c[ak], axis=1) - self.rho[al] - c.region_r[ak]
         rchk = np.flatnonzero((gap >= 2.0 * act) & (gap < 10.0 * act))
@@ -474,6 +485,7 @@ class Monitor:
                     "decentralization",
                     f"skipped link–region pair is not saturated (Δ = {B.value[low[0]]:.3g})",
                 )
+        viol = None
         for p in np.flatnonzero(gap <= 0.0):
             link, k = al[p], ak[p]
             i = c.link_agent[link]
@@ -488,7 +500,13 @@ class Monitor:
                     f"link {c.robots[i].link_names[link - c.l_off[i]]} enters region "
                     f"{self.m.regions[k].name} (clearance {cl:.3g} m)",
                 )
-        # --- workspace boundary (Problem 1, item 2), connectivity (item 3), singularity (item 4)
+        return viol, dviol
+
+    def _agents_of_sample(self, t, base, manip):
+        """Workspace boundary (Problem 1, item 2), singularity (item 4) and connectivity
+        (item 3) of one sample: the smallest connectivity margin and the first violation."""
+        c, names = self.c, self.names
+        viol = None
         for i in range(c.N):
             r = np.linalg.norm(base[i]) + c.d_B[i]
             if r >= c.r0 and viol is None:
@@ -503,17 +521,4 @@ class Monitor:
                 viol = Violation(
                     names[i], t, "connectivity", f"{names[i]}–{names[j]} {-mg:.3f} m beyond d_con"
                 )
-        if viol is None:
-            viol = self.stay_violation(t, base)
-        if viol is None:
-            viol = dviol
-        # --- the controller's own claims: β_i > 0, V non-increasing within the round
-        for i in range(c.N):
-            if not (beta[i] > 0.0) and viol is None:
-                viol = Violation(names[i], t, "beta positive", f"β = {beta[i]:.3g}")
-        if self.check_lyapunov and self.prev_V is not None and viol is None:
-            tol = self.v_rtol * (1.0 + abs(self.prev_V))
-            if V > self.prev_V + tol:
-                viol = Violation("team", t, "lyapunov", f"V rose from {self.prev_V:.9g} to {V:.9g}")
-        self.prev_V = V
-        return SampleCheck(best, margin, viol)
+        return margin, viol
