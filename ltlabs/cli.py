@@ -73,6 +73,12 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="print the task's Büchi automaton alone (--agent A's task, else the team task)",
     )
+    p.add_argument(
+        "--strategy",
+        action="store_true",
+        help="print the synthesized strategy (Mealy machine) of a reactive spec's groups "
+        "(--agent A: A's group)",
+    )
     p.add_argument("--format", choices=("hoa", "dot", "json", "html"), default="hoa")
 
     sub.add_parser("schema", help="print the JSON Schema of the spec format (for editors)")

@@ -91,6 +91,10 @@ def format_plan(mission: Mission, plan: TeamPlan) -> str:
 
 def run_plan(args) -> int:
     mission = _load(args.spec)
+    if getattr(mission, "environment", None) is not None:  # reactive: a strategy (issue 18)
+        from ltlabs.commands.reactive import run_reactive_plan
+
+        return run_reactive_plan(args, mission)
     try:
         plan = plan_mission(mission, time_limit=getattr(args, "time_limit", None))
     except PlanningError as exc:

@@ -261,6 +261,11 @@ def _plan_execute_report(args, mission, out: Path) -> int:
         return exc.exit_code
     check_sample_budget(mission, plan)
     brief = format_plan_brief(plan, mission.simulation.suffix_repeats)
+    reactive = bool(getattr(plan, "input_names", ()))  # issue 18: a strategy's play
+    if reactive:
+        from ltlabs.commands.reactive import reactive_brief
+
+        brief = reactive_brief(plan)
     log.info("%s", brief)
     if not args.json:
         print(brief, flush=True)
@@ -269,7 +274,7 @@ def _plan_execute_report(args, mission, out: Path) -> int:
     if not args.quiet and sys.stderr.isatty():
         progress = ProgressLine(sys.stderr)
     try:
-        replan = False if getattr(args, "no_replan", False) else None  # None: the spec's
+        replan = False if getattr(args, "no_replan", False) or reactive else None  # None: spec's
         trace = execute(mission, plan, progress=ProgressLog(log, then=progress), replan=replan)
         log.info(
             "executed: %d rounds, %.2f s simulated in %.1f s wall",

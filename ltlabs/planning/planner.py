@@ -149,6 +149,11 @@ def plan_mission(
     PlanningError
         (kind ``search-limit``) the anytime search of a large group found no plan in time.
     """
+    if getattr(mission, "environment", None) is not None:  # reactive (issue 18): a strategy
+        from ltlabs.planning.strategy import reactive_plan
+
+        replanning = bool(history or start_regions)
+        return reactive_plan(mission, time_limit=time_limit, replanning=replanning)
     t0 = time.perf_counter()
     if time_limit is None:
         time_limit = mission.planner.time_limit

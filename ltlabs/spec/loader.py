@@ -23,6 +23,7 @@ from ltlabs.errors import SpecError
 
 if TYPE_CHECKING:
     import spot
+from ltlabs.spec.environment import EnvironmentSpec, parse_environment
 from ltlabs.spec.ltl import (
     LtlSyntaxError,
     atomic_propositions,
@@ -66,6 +67,7 @@ _TOP = (
     "planner",
     "controller",
     "simulation",
+    "environment",
 )
 _WORKSPACE = ("radius", "dim")
 _REGION = ("center", "radius", "labels")
@@ -325,7 +327,9 @@ class _Parser:
         workspace = self.workspace(top["workspace"])
         regions = self.regions(top["regions"], workspace.dim)
         labels = sorted(set().union(*(r.labels for r in regions)))
-        agents = self.agents(top["agents"], workspace.dim, labels)
+        environment = self.environment(top.get("environment"), regions, labels, top["agents"])
+        self.inputs = environment.inputs if environment else ()
+        agents = self.agents(top["agents"], workspace.dim, labels + list(self.inputs))
         team_task = None
         if top.get("team_task") is not None:
             team_task = self.team_task(top["team_task"], agents, labels)
@@ -339,6 +343,22 @@ class _Parser:
             controller=self.controller(top.get("controller", {})),
             simulation=self.simulation(top.get("simulation", {}), [a.name for a in agents]),
             source=self.source,
+            environment=environment,
+        )
+
+    def environment(
+        self, value: object, regions: tuple[Region, ...], labels: list[str], agents: object
+    ) -> EnvironmentSpec | None:
+        """The ``environment:`` section of a reactive mission (:mod:`ltlabs.spec.environment`)."""
+        if value is None:
+            return None
+        names = [str(k) for k in agents] if isinstance(agents, Mapping) else []
+        return parse_environment(
+            value,
+            source=self.source,
+            region_names=[r.name for r in regions],
+            labels=labels,
+            agent_names=names,
         )
 
     def workspace(self, value: object) -> Workspace:
@@ -668,6 +688,8 @@ class _Parser:
             raise self.fail(loc, exc.message + self.operator_agents(names, value, labels)) from None
         for prop in atomic_propositions(f):
             agent, dot, label = prop.partition(".")
+            if not dot and prop in getattr(self, "inputs", ()):
+                continue  # an input of the environment (ltlabs.spec.environment)
             if not dot:
                 raise self.fail(
                     loc,

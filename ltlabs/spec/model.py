@@ -10,7 +10,10 @@ Fields may be added (with defaults); existing names are the contract between the
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from ltlabs.spec.environment import EnvironmentSpec
 
 
 @dataclass(frozen=True)
@@ -235,6 +238,8 @@ class Mission:
     controller: ControllerOptions = field(default_factory=ControllerOptions)
     simulation: SimulationOptions = field(default_factory=SimulationOptions)
     source: str | None = None
+    #: The inputs of a reactive mission (issue 18; None: a closed mission, planned as a lasso).
+    environment: EnvironmentSpec | None = None
 
     def region(self, name: str) -> Region:
         for r in self.regions:

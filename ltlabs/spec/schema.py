@@ -18,6 +18,7 @@ from __future__ import annotations
 from typing import Any
 
 from ltlabs.spec import loader as L
+from ltlabs.spec.environment import environment_schema
 from ltlabs.spec.ltl import IDENTIFIER
 
 __all__ = ["SCHEMA_ID", "spec_schema"]
@@ -226,6 +227,7 @@ def spec_schema() -> Schema:
             disturbance=_section("disturbance", L._DISTURBANCE),
             stall=_section("stall", L._STALL),
         ),
+        environment=environment_schema(_LTL, _NAMES),  # issue 18, ltlabs.spec.environment
     )
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",

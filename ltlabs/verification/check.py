@@ -132,6 +132,10 @@ def verify_trace(mission, plan, trace, *, robots=None) -> dict:
     """``{"agents": {name: verdict dict}, "team": verdict dict or None, "satisfied": bool}``:
     Spot's decision on the executed lasso of each agent task and of the team's specification.
     ``satisfied`` is True when every verdict is satisfied."""
+    if getattr(mission, "environment", None) is not None:  # reactive (issue 18): with inputs
+        from ltlabs.verification.reactive import verify_reactive
+
+        return verify_reactive(mission, plan, trace, robots=robots)
     plan = getattr(trace, "final_plan", None) or plan  # after a replan: the plan it ended on
     letters = executed_letters(mission, trace, robots)
     agents_out = {}

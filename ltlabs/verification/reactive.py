@@ -1,0 +1,153 @@
+"""Spot's verdict on the executed run of a reactive mission (issue 18): the executed word, with
+the environment's inputs, against ``assume -> tasks``.
+
+The word has one letter per round boundary (:func:`ltlabs.verification.words.executed_word`
+with ``kind="rounds"``: where every agent stands by Definition 1 at the end of each executed
+round, the start first), and letter k also holds the inputs of round k + 1 (the inputs set at
+word position k, :mod:`ltlabs.spec.environment`). The inputs are a lasso and so is the play, so
+the executed prefix and the last executed repetition of the cycle make the ω-word
+u·v^ω that the strategies produce forever against those inputs; Spot decides it
+(``aut.intersects(word.as_automaton())``) for the team (``assume ->`` every task, over
+``agent.label`` and the inputs) and for every agent's own ``assume -> task``. A round that did
+not end in its targets ends the word (status ``incomplete`` unless a bad prefix came first).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import spot
+from spot import buddy
+
+from ltlabs.verification.check import Verdict
+from ltlabs.verification.words import TRANSIT, executed_letters, executed_word
+
+__all__ = ["reactive_word", "verify_reactive"]
+
+
+def _formula(mission: Any, agents: list[str] | None) -> spot.formula:
+    from ltlabs.logic.groups import has_team_task
+    from ltlabs.logic.synthesis import rename_except
+
+    env = mission.environment
+    inputs = set(env.inputs)
+    parts = []
+    team = agents is None
+    for a in mission.agents:
+        if a.task and (agents is None or a.name in agents):
+            f = spot.formula(a.task)
+            parts.append(rename_except(f, a.name, inputs) if team else f)
+    if team and mission.team_task and has_team_task(mission, mission.agent_names):
+        parts.append(spot.formula(mission.team_task))
+    goal = spot.formula.And(parts) if parts else spot.formula.tt()
+    if env.assume:
+        return spot.formula.Implies(spot.formula(env.assume), goal)
+    return goal
+
+
+def reactive_word(mission: Any, plan: Any, trace: Any, *, robots: Any = None, agents=None):
+    """The executed rounds word of ``agents`` (all by default) and the inputs of each letter:
+    (word, prefix inputs, cycle inputs)."""
+    letters = executed_letters(mission, trace, robots)
+    word = executed_word(mission, plan, trace, kind="rounds", letters=letters, agents=agents)
+    pre = [plan.inputs_at(k) for k in range(len(word.prefix))]
+    base = len(word.prefix)
+    cyc = [plan.inputs_at(base + k) for k in range(len(word.cycle))]
+    return word, pre, cyc
+
+
+def _props(mission: Any, agents: tuple[str, ...], letter: tuple, prefixed: bool) -> set[str]:
+    out = set()
+    for a, region in zip(agents, letter, strict=True):
+        if region is TRANSIT:
+            continue
+        for lab in mission.region(region).labels:
+            out.add(f"{a}.{lab}" if prefixed else lab)
+    return out
+
+
+def _decide(mission: Any, f: spot.formula, word, pre_in, cyc_in, t, subject: str) -> Verdict:
+    prefixed = subject == "team"
+    aut = spot.translate(f, "Buchi", "sbacc")
+    aut.purge_dead_states()
+    d = aut.get_dict()
+    aps = [p.ap_name() for p in aut.ap()]
+
+    def val(true: set[str]) -> buddy.bdd:
+        v = buddy.bddtrue
+        for p in aps:
+            var = d.varnum(spot.formula.ap(p))
+            v &= buddy.bdd_ithvar(var) if p in true else buddy.bdd_nithvar(var)
+        return v
+
+    n = len(word.prefix) + len(word.cycle)
+    verdict = Verdict(subject, str(f), "satisfied", "rounds", n)
+    seq = [
+        (x, s, ins)
+        for (x, s), ins in zip(
+            [
+                *zip(word.prefix, word.prefix_samples, strict=True),
+                *zip(word.cycle, word.cycle_samples, strict=True),
+            ],
+            [*pre_in, *cyc_in],
+            strict=True,
+        )
+    ]
+    states = {aut.get_init_state_number()} if aut.num_states() else set()
+    for k, (letter, sample, ins) in enumerate(seq):
+        v = val(_props(mission, word.agents, letter, prefixed) | set(ins))
+        states = {e.dst for s in states for e in aut.out(s) if (e.cond & v) != buddy.bddfalse}
+        if not states:
+            verdict.status = "violated"
+            verdict.first_sample = int(sample)
+            verdict.first_time = float(t[sample]) if len(t) else 0.0
+            verdict.reason = (
+                f"no continuation satisfies assume -> tasks after word position {k} "
+                f"(t = {verdict.first_time:.2f} s, inputs {sorted(ins)})"
+            )
+            return verdict
+    if not word.complete:
+        verdict.status = "incomplete"
+        verdict.reason = "the run stopped before its play ended; no bad prefix so far"
+        return verdict
+    w = spot.twa_word(d)
+    for letter, ins in zip(word.prefix, pre_in, strict=True):
+        w.prefix.append(val(_props(mission, word.agents, letter, prefixed) | set(ins)))
+    for letter, ins in zip(word.cycle, cyc_in, strict=True):
+        w.cycle.append(val(_props(mission, word.agents, letter, prefixed) | set(ins)))
+    if not aut.intersects(w.as_automaton()):
+        verdict.status = "violated"
+        verdict.reason = "the executed cycle with its inputs, repeated forever, violates it"
+    return verdict
+
+
+def verify_reactive(mission: Any, plan: Any, trace: Any, *, robots: Any = None) -> dict:
+    """The verification dict of :func:`ltlabs.verification.verify_trace` for a reactive run:
+    ``agents`` (each agent's ``assume -> task``), ``team`` (``assume ->`` all tasks), ``inputs``
+    (per letter of the team's word)."""
+    robots = robots if robots is not None else None
+    agents_out = {}
+    for a in mission.agents:
+        if not a.task:
+            continue
+        word, pre, cyc = reactive_word(mission, plan, trace, robots=robots, agents=[a.name])
+        f = _formula(mission, [a.name])
+        agents_out[a.name] = _decide(mission, f, word, pre, cyc, trace.t, a.name).to_dict()
+    word, pre, cyc = reactive_word(mission, plan, trace, robots=robots)
+    team = _decide(mission, _formula(mission, None), word, pre, cyc, trace.t, "team").to_dict()
+    verdicts = [*agents_out.values(), team]
+    status = "satisfied"
+    if any(v["status"] == "violated" for v in verdicts):
+        status = "violated"
+    elif any(v["status"] == "incomplete" for v in verdicts):
+        status = "incomplete"
+    return {
+        "agents": agents_out,
+        "team": team,
+        "satisfied": status == "satisfied",
+        "status": status,
+        "inputs": {
+            "prefix": [sorted(x) for x in pre],
+            "cycle": [sorted(x) for x in cyc],
+        },
+    }
