@@ -17,6 +17,12 @@ cheap)::
 The product automata the planner searched, to inspect (``ltlabs product`` prints them)::
 
     products = ltlabs.mission_products(mission)   # one per group; agent="a1" for T_i ⊗ B_i
+
+A reactive mission (an ``environment:`` section): the strategies, one Mealy machine per group
+(``plan_mission`` returns their play against the spec's inputs)::
+
+    synthesis = ltlabs.synthesize(mission)
+    machine = synthesis.groups[0].result.mealy()   # a Spot twa_graph; spot.is_mealy(machine)
 """
 
 from __future__ import annotations
@@ -43,6 +49,7 @@ _FACADE = {
     "mission_products": "ltlabs.planning",
     "execute": "ltlabs.sim.execute",
     "write_report": "ltlabs.report.writer",
+    "synthesize": "ltlabs.planning.strategy",  # reactive missions (issue 18)
 }
 
 __all__ = [

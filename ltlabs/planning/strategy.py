@@ -497,6 +497,37 @@ def reactive_plan(
     return play(mission, synthesize(mission, time_limit=time_limit))
 
 
+def environment_seed(mission: Mission, value: object, rng: Any) -> Mission:
+    """``ltlabs sweep --vary environment.seed=…``: the mission with ``environment.random.seed``
+    set to ``value`` (an integer ≥ 0; a range's sample is rounded), or with ``value == "run"``
+    to the run's own seed (``--seed`` + run number, the seed ``rng`` was made from; ``rng`` None:
+    only checked). Raises :class:`SpecError` at ``environment.seed`` for a mission without a
+    random environment or a bad value."""
+    from ltlabs.errors import SpecError
+
+    env = mission.environment
+    if env is None or env.mode != "random":
+        what = "has no environment: section" if env is None else "draws its inputs from a script"
+        raise SpecError(
+            "environment.seed",
+            f"the mission {what}; environment.seed varies environment.random.seed",
+            source=mission.source,
+        )
+    if value == "run":
+        if rng is None:
+            return mission
+        seed = int(rng.bit_generator.seed_seq.entropy)
+    elif isinstance(value, (int, float)) and not isinstance(value, bool) and value >= 0:
+        seed = round(float(value))
+    else:
+        raise SpecError(
+            "environment.seed",
+            f"expected an integer ≥ 0 or 'run' (the run's seed), got {value!r}",
+            source=mission.source,
+        )
+    return with_seed(mission, seed)
+
+
 def with_seed(mission: Mission, seed: int) -> Mission:
     """The mission with ``environment.random.seed`` replaced (``ltlabs sweep``)."""
     env = mission.environment

@@ -114,6 +114,10 @@ def apply_params(mission, params, rng):
                         new = c + off * (lim / np.linalg.norm(off))
                 agents.append(dataclasses.replace(a, start_base=tuple(float(x) for x in new)))
             mission = dataclasses.replace(mission, agents=tuple(agents))
+        elif key == "environment.seed":  # reactive missions (issue 18)
+            from ltlabs.planning.strategy import environment_seed
+
+            mission = environment_seed(mission, value, rng)
         else:
             section, _, name = key.partition(".")
             if section not in ("simulation", "controller") or not name:

@@ -99,7 +99,8 @@ def _variable_keys() -> set[str]:
 
     sim = {f.name for f in dataclasses.fields(SimulationOptions)} | {"disturbance"}
     ctl = {f.name for f in dataclasses.fields(ControllerOptions)} - {"lambda_"} | {"lambda"}
-    return {f"simulation.{k}" for k in sim} | {f"controller.{k}" for k in ctl}
+    reactive = {"environment.seed"}  # issue 18: ltlabs.planning.strategy.environment_seed
+    return {f"simulation.{k}" for k in sim} | {f"controller.{k}" for k in ctl} | reactive
 
 
 def make_tasks(mission, varies, runs: int, seed: int, *, keep_traces=True) -> list[RunTask]:

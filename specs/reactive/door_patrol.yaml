@@ -6,7 +6,7 @@
 #         (G (door -> X !pi3)); the environment promises to open it infinitely often (assume).
 #   call: a request at the counter: a2 must be at pi2 then or later (G (call -> F pi2)).
 # The strategy of the pair is synthesized with Spot (ltlabs plan prints it); the inputs are drawn
-# at random (seed 0, p 0.5, 6 rounds repeated), so the play closes a cycle and Spot verifies the
+# at random (seed 0, p 0.5, 4 rounds repeated), so the play closes a cycle and Spot verifies the
 # executed run against assume -> tasks.
 name: door-patrol
 workspace: {radius: 12.0, dim: 2}
@@ -27,7 +27,7 @@ agents:
 environment:
   inputs: [door, call]
   assume: "GF !door"
-  random: {seed: 0, p: 0.5, length: 6}
+  random: {seed: 0, p: 0.5, length: 4}
 planner: {connectivity: exists, connectivity_margin: 0.2}
 controller: {k: 5, lambda: 10, rho: 1, sigma: 0.01, c_hat0: 0.0, epsilon: 0.25}
 simulation:

@@ -219,12 +219,13 @@ def test_mealy_export_is_a_spot_mealy_machine():
 
 
 def test_greedy_prefers_cheap_moves():
-    """G(r -> F g): staying put (cost 0) whenever no request is pending wins; the optimised
-    strategy never moves without a request outstanding, Spot's raw one may."""
+    """G(r -> F g): with no request the cheapest winning move is to stay (cost 0); with one, it
+    is to grant it: the strategy is positional in (state, automaton state), and staying with a
+    request pending would stay forever against an environment that keeps requesting."""
     system = _system(["g"])
     res = solve_game(_shift("G(r -> F g)", ["g"]), ["r"], system)
     s0, q0 = 0, res.init_memory  # state {} (g false)
     s1, _ = res.step(s0, q0, set())
     assert s1 == s0  # no request: stay (cost 0)
-    s2, q2 = res.step(s0, q0, {"r"})
+    s2, _ = res.step(s0, q0, {"r"})
     assert system.labels[s2] == {"g"}  # a request: grant it at once (cheapest winning)
