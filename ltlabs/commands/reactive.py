@@ -51,7 +51,9 @@ def format_reactive_plan(mission, plan) -> str:
         f"cost of the play: prefix {c.prefix:.3f} + {c.suffix_weight:g} × cycle {c.suffix:.3f} "
         f"= {c.total:.3f}"
     )
-    lines.append("strategy moves: greedy cheapest winning round per decision (docs/reactive.md)")
+    lines.append(
+        "strategy moves: greedy, least round cost + cost-to-go per decision (docs/reactive.md)"
+    )
     lines.append(f"synthesized in {syn.seconds:.3f} s")
     return "\n".join(lines)
 

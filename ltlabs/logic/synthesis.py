@@ -21,10 +21,12 @@ state.
 
 Among winning strategies, :func:`solve_game` prefers cheap rounds (``optimise=True``): the
 decisions a play can reach are visited breadth-first from the start, and each is fixed to the
-cheapest move (round cost) with which the start is still won, given the decisions fixed before it
-(re-solving the restricted game; a move that loses once loses for good, since later fixes only
-restrict the agents). That is a greedy, per-decision preference; it does not minimise the worst
-case or the mean cost of a play. It stops at the time limit, keeping Spot's moves for the rest.
+move with the least round cost + cost-to-go (the cheapest way, the environment cooperating, to
+the automaton's next odd colour: :func:`_cost_to_go`) among those with which the start is still
+won, given the decisions fixed before it (re-solving the restricted game; a move that loses once
+loses for good, since later fixes only restrict the agents). That is a greedy, per-decision
+preference; it does not minimise the worst case or the mean cost of a play. It stops at the time
+limit, keeping Spot's moves for the rest.
 
 When the environment wins, :func:`solve_game` returns its winning strategy (inputs as a function
 of the agents' state and the DPA state) and, when one exists among the short ones, an *open-loop*
@@ -485,6 +487,7 @@ def solve_game(
     optimised = "none"
     if optimise:
         optimised = "greedy"
+        togo = _cost_to_go(arena)
         fixed: set[int] = set()
         while True:
             pending = [v for v in _reachable_ctrl(arena, strategy) if v not in fixed]
@@ -493,8 +496,8 @@ def solve_game(
             v = pending[0]
             moves = allowed.get(v, arena.ctrl_moves[v])
             current = strategy[v]
-            cost_now = next(c for t, _, c in moves if t == current)
-            cheaper = [m for m in moves if m[2] < cost_now - 1e-12]
+            key = {m[0]: m[2] + togo[m[1]] for m in moves}
+            cheaper = sorted((m for m in moves if key[m[0]] < key[current] - 1e-12), key=_by(key))
             chosen = None
             for m in cheaper:
                 if deadline is not None and time.monotonic() > deadline:
@@ -524,6 +527,43 @@ def solve_game(
         solves=solves,
         **common,
     )
+
+
+def _by(key: dict[int, float]) -> Callable[[tuple[int, int, float]], float]:
+    return lambda m: key[m[0]]
+
+
+def _cost_to_go(arena: _Arena) -> list[float]:
+    """For every vertex, the least cost of the agents' moves on a path to an environment vertex
+    with an edge of odd colour (the automaton's progress in a max-odd game), the environment
+    cooperating: Dijkstra on the reversed arena. The greedy pass orders a decision's moves by
+    round cost + this, so it heads for the next obligation instead of the cheapest next round."""
+    import heapq
+
+    n = len(arena.keys)
+    back: list[list[tuple[int, float]]] = [[] for _ in range(n)]
+    dist = [float("inf")] * n
+    heap: list[tuple[float, int]] = []
+    for v, edges in arena.env_edges.items():
+        for w, _, _ in edges:
+            back[w].append((v, 0.0))
+        if any(colour % 2 == 1 for _, colour, _ in edges):
+            dist[v] = 0.0
+            heap.append((0.0, v))
+    for v, moves in arena.ctrl_moves.items():
+        for _, w, c in moves:
+            back[w].append((v, c))
+    heapq.heapify(heap)
+    while heap:
+        d, v = heapq.heappop(heap)
+        if d > dist[v]:
+            continue
+        for u, c in back[v]:
+            if d + c < dist[u]:
+                dist[u] = d + c
+                heapq.heappush(heap, (d + c, u))
+    big = 1e18
+    return [x if x < float("inf") else big for x in dist]
 
 
 def _strategy(

@@ -59,9 +59,10 @@ __all__ = [
 
 #: What a reactive plan's strategy optimises (printed by ``plan`` and in its JSON).
 OPTIMISES = (
-    "greedy: each decision a play can reach, breadth-first from the start, takes the cheapest "
-    "round (sum of the agents' round costs) that keeps the game won given the decisions before "
-    "it; not the least worst-case or mean cost"
+    "greedy: each decision a play can reach, breadth-first from the start, takes the winning "
+    "move (given the decisions before it) of least round cost (sum of the agents' round costs) "
+    "+ cost-to-go (the cheapest way to the automaton's next odd colour if the environment "
+    "cooperated); not the least worst-case or mean cost"
 )
 
 
