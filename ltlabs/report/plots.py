@@ -594,6 +594,9 @@ def workspace_figure(mission, trace: Trace) -> Figure:
                 head = f"{label}, t = {trace.t[idx[0]]:.1f}–{trace.t[idx[-1]]:.1f} s"
                 if rec is not None and rec.status != "ok":
                     head += f" [{rec.status}]"
+                inputs_of = getattr(trace, "inputs_of", None)  # reactive runs (issue 18)
+                if inputs_of is not None and rec is not None:
+                    head += f"; inputs: {', '.join(sorted(inputs_of(rec.index))) or 'none'}"
                 ax.set_title(head, fontsize=PANEL_PT, pad=4 + 72 * leg_h)
                 if inside:
                     moves = [

@@ -61,3 +61,22 @@ def test_synthesize_is_in_the_facade():
     from ltlabs.planning.strategy import synthesize
 
     assert ltlabs.synthesize is synthesize
+
+
+@pytest.mark.slow
+def test_tiago_fetch_runs_and_verifies():
+    """Two TIAGo (11 coordinates each): one request, t1 fetches from the shelf and returns while
+    t2 keeps the pair connected from the dock; two moving rounds (≈ 12 s simulated)."""
+    from ltlabs.sim import execute
+
+    m = ltlabs.load_mission(PATROL.parent / "tiago_fetch.yaml")
+    plan = ltlabs.plan_mission(m)
+    moving = [st for st in plan.rounds() if any(s != d for s, d in st.values())]
+    assert moving == [
+        {"t1": ("desk", "shelf"), "t2": ("dock", "dock")},
+        {"t1": ("shelf", "desk"), "t2": ("dock", "dock")},
+    ]
+    trace = execute(m, plan, replan=False)
+    assert trace.violation is None and all(r.status == "ok" for r in trace.rounds)
+    ver = verify_trace(m, plan, trace)
+    assert ver["status"] == "satisfied" and ver["team"]["formula"].startswith("G(!request")
