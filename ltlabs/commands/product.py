@@ -93,10 +93,12 @@ def run_product(args) -> int:
     from ltlabs.commands.check import load_valid
 
     mission = load_valid(args.spec)
-    if getattr(args, "strategy", False):  # a reactive group's Mealy machine (issue 18)
+    if getattr(args, "strategy", False) or mission.environment is not None:  # issue 18
         from ltlabs.commands.reactive import run_strategy
 
-        return run_strategy(args, mission)
+        rc = run_strategy(args, mission)
+        if rc >= 0:
+            return rc
     if args.format == "html":  # drawings of B_i and T_i ⊗ B_i with the plan's lasso
         from ltlabs.report.automata import product_html
 

@@ -111,6 +111,14 @@ def strategies_of(mission, agent: str | None = None):
 
 
 def run_strategy(args, mission) -> int:
+    if not getattr(args, "strategy", False):
+        if getattr(args, "buchi", False):
+            return -1  # a task's Büchi automaton: as for any spec
+        raise LtlabsError(
+            "the spec is reactive (environment:): its groups play games against the inputs, "
+            "they do not plan on products; --strategy prints their strategies, --buchi a "
+            "task's automaton"
+        )
     if args.format == "html":
         raise LtlabsError("--strategy: formats hoa, dot or json (not html)")
     groups = strategies_of(mission, args.agent)

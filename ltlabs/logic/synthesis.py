@@ -430,7 +430,7 @@ def _build_arena(
 def estimate_arena(num_targets: int, dpa_states: int, num_states: int) -> int:
     """An upper bound on the arena's edges before it is built: every controller vertex (state ×
     DPA state) has one edge per target."""
-    return num_states * dpa_states * (num_targets + 2**0) + num_targets * dpa_states
+    return num_states * dpa_states * (num_targets + 1)
 
 
 def solve_game(

@@ -138,3 +138,23 @@ def test_product_strategy_formats(capsys):
     closed = Path(__file__).resolve().parents[2] / "specs" / "patrol.yaml"
     assert main(["product", str(closed), "--strategy"]) == 1
     assert "no environment: section" in capsys.readouterr().err
+
+
+def test_product_of_a_reactive_spec_points_to_strategy(capsys):
+    assert main(["product", str(PATROL)]) == 1
+    assert "--strategy prints their strategies" in capsys.readouterr().err
+    assert main(["product", str(PATROL), "--buchi", "--agent", "a1", "--format", "json"]) == 0
+    assert "door" in json.loads(capsys.readouterr().out)["aps"]
+
+
+def test_a_too_large_game_is_refused_with_its_size():
+    import numpy as np
+
+    from ltlabs.errors import LtlabsError
+    from ltlabs.logic.synthesis import GameSystem, solve_game
+
+    n = 4000
+    labels = tuple(frozenset({"p"}) if k % 2 else frozenset() for k in range(n))
+    system = GameSystem(tuple(map(str, range(n))), labels, 0, np.arange(n), lambda s: np.zeros(n))
+    with pytest.raises(LtlabsError, match=r"would have up to [\d,]+ edges \(4,000 agent states"):
+        solve_game("G(r -> F p) & G(q -> F !p)", ["r", "q"], system, location="group (x)")
