@@ -171,3 +171,32 @@ def test_script_hold_and_cycle(tmp_path):
     assert input_word(m) == ([], [{"call"}, {"door"}, frozenset()])
     plan = play(m, synthesize(m))
     assert [plan.inputs_at(k) for k in range(7)] == [{"call"}, {"door"}, set()] * 2 + [{"call"}]
+
+
+def test_a_play_longer_than_max_rounds_is_refused():
+    from ltlabs.errors import LtlabsError
+
+    raw = read_yaml(SPECS / "door_patrol.yaml")
+    raw["environment"]["max_rounds"] = 3
+    m = parse_mission(raw, source="x.yaml")
+    with pytest.raises(LtlabsError, match=r"environment\.max_rounds: the play .* within 3 rounds"):
+        play(m, synthesize(m))
+
+
+def test_sweep_environment_seed():
+    import numpy as np
+
+    from ltlabs.errors import SpecError
+    from ltlabs.sweep.runs import apply_params
+
+    m = load_mission(SPECS / "door_patrol.yaml")
+    assert (
+        apply_params(m, [("environment.seed", "run")], np.random.default_rng(17)).environment.seed
+        == 17
+    )
+    assert apply_params(m, [("environment.seed", 5)], None).environment.seed == 5
+    scripted = load_mission(SPECS / "tiago_fetch.yaml")
+    with pytest.raises(SpecError, match="draws its inputs from a script"):
+        apply_params(scripted, [("environment.seed", "run")], None)
+    with pytest.raises(SpecError, match="expected an integer ≥ 0 or 'run'"):
+        apply_params(m, [("environment.seed", "x")], None)
