@@ -278,6 +278,7 @@ def _plan_execute_report(args, mission, out: Path) -> int:
         trace = execute(mission, plan, progress=ProgressLog(log, then=progress), replan=replan)
         if reactive:  # the inputs of every round, for the workspace panels (issue 18)
             trace.inputs_of = plan.inputs_at  # type: ignore[attr-defined]
+            trace.reactive = plan.to_dict()["reactive"]["rounds"]  # type: ignore[attr-defined]
         log.info(
             "executed: %d rounds, %.2f s simulated in %.1f s wall",
             len(trace.rounds),

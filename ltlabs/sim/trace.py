@@ -146,6 +146,8 @@ class Trace:
             "partial": np.array(bool(self.partial)),
             "replan_offset": np.array(int(self.replan_offset)),
         }
+        if getattr(self, "reactive", None) is not None:  # issue 18: inputs and choices per round
+            arrays["reactive_json"] = np.array(json.dumps(self.reactive))  # type: ignore[attr-defined]
         for name in self.agents:
             arrays[f"q__{name}"] = self.q[name]
             arrays[f"dq__{name}"] = self.dq[name]
@@ -170,7 +172,7 @@ class Trace:
         with np.load(path, allow_pickle=False) as z:
             agents = tuple(str(a) for a in z["agents"])
             violation = json.loads(str(z["violation_json"]))
-            return cls(
+            trace = cls(
                 agents=agents,
                 t=z["t"],
                 round=z["round"],
@@ -196,3 +198,6 @@ class Trace:
                 partial=bool(z["partial"]) if "partial" in z else False,
                 replan_offset=int(z["replan_offset"]) if "replan_offset" in z else 0,
             )
+            if "reactive_json" in z:  # issue 18
+                trace.reactive = json.loads(str(z["reactive_json"]))  # type: ignore[attr-defined]
+            return trace

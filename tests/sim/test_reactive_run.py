@@ -41,6 +41,7 @@ def test_patrol_runs_and_verifies(tmp_path, capsys):
         {a: d for a, (_, d) in st.items()} for st in plan.rounds()
     ]
     trace = Trace.load(out / "trace.npz")
+    assert trace.reactive == rounds  # the inputs and choices are in the trace too
     assert verify_trace(m, plan, trace)["satisfied"]
     enter = [k for k, st in enumerate(plan.rounds()) if st["a1"] == ("pi2", "pi3")]
     enter += [k for k, st in enumerate(plan.rounds()) if st["a1"][1] == "pi3"]
