@@ -229,3 +229,17 @@ def test_greedy_prefers_cheap_moves():
     assert s1 == s0  # no request: stay (cost 0)
     s2, _ = res.step(s0, q0, {"r"})
     assert system.labels[s2] == {"g"}  # a request: grant it at once (cheapest winning)
+
+
+def test_verdicts_agree_on_random_formulas():
+    """60 random formulas (Spot's randltl, seeded) over inputs r1, r2 and outputs g1, g2."""
+    ins, outs = ["r1", "r2"], ["g1", "g2"]
+    system = _system(outs)
+    gen = spot.randltl(ins + outs, seed=7, tree_size=(8, 14), simplify=3)
+    verdicts = []
+    for _ in range(60):
+        f = next(gen)
+        mine = solve_game(_shift(str(f), outs), ins, system, optimise=False, counter=False)
+        assert mine.realizable == _spot_realizable(str(f), outs), str(f)
+        verdicts.append(mine.realizable)
+    assert 0 < sum(verdicts) < len(verdicts)  # both verdicts occur
