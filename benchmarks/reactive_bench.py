@@ -65,9 +65,21 @@ def sweep(runs: int, workers: int) -> int:
     statuses: dict[str, int] = {}
     for r in res:
         statuses[r["status"]] = statuses.get(r["status"], 0) + 1
+    # runs whose random inputs break environment.assume (their verdict is vacuous)
+    from ltlabs.planning.strategy import reactive_plan, with_seed
+    from ltlabs.spec import load_mission
+    from ltlabs.verification.reactive import assumption_status
+
+    m = load_mission(SPECS / "door_patrol.yaml")
+    vacuous = [
+        r["run"]
+        for r in res
+        if assumption_status(m, reactive_plan(with_seed(m, r["seed"]))) == "violated"
+    ]
     print(
         f"{len(res)} runs: verified {verified}, guarantee violations {violated}, statuses "
-        f"{statuses}; {wall:.1f} s wall (exit {rc}); files in {out}/sweep"
+        f"{statuses}; inputs breaking the assumption (vacuous): {len(vacuous)} {vacuous}; "
+        f"{wall:.1f} s wall (exit {rc}); files in {out}/sweep"
     )
     return 0 if verified == len(res) == runs and violated == 0 else 1
 

@@ -135,6 +135,12 @@ def verify_reactive(mission: Any, plan: Any, trace: Any, *, robots: Any = None) 
         agents_out[a.name] = _decide(mission, f, word, pre, cyc, trace.t, a.name).to_dict()
     word, pre, cyc = reactive_word(mission, plan, trace, robots=robots)
     team = _decide(mission, _formula(mission, None), word, pre, cyc, trace.t, "team").to_dict()
+    assumption = assumption_status(mission, plan)
+    if assumption == "violated" and team["status"] == "satisfied":
+        team["reason"] = (
+            "vacuously: the inputs violate environment.assume, so assume -> tasks holds "
+            "whatever the agents do"
+        )
     verdicts = [*agents_out.values(), team]
     status = "satisfied"
     if any(v["status"] == "violated" for v in verdicts):
@@ -150,4 +156,31 @@ def verify_reactive(mission: Any, plan: Any, trace: Any, *, robots: Any = None) 
             "prefix": [sorted(x) for x in pre],
             "cycle": [sorted(x) for x in cyc],
         },
+        "assumption": assumption,
     }
+
+
+def assumption_status(mission: Any, plan: Any) -> str:
+    """Whether the play's input word satisfies ``environment.assume`` (Spot): ``"held"``,
+    ``"violated"`` (the run's verdict is then vacuous), or ``"none"`` without an assumption."""
+    env = mission.environment
+    if not env.assume:
+        return "none"
+    f = spot.formula(env.assume)
+    aut = spot.translate(f)
+    d = aut.get_dict()
+
+    def val(true: frozenset[str]) -> buddy.bdd:
+        v = buddy.bddtrue
+        for p in aut.ap():
+            var = d.varnum(p)
+            v &= buddy.bdd_ithvar(var) if p.ap_name() in true else buddy.bdd_nithvar(var)
+        return v
+
+    n_p = plan.num_prefix_rounds
+    w = spot.twa_word(d)
+    for x in plan.inputs[:n_p]:
+        w.prefix.append(val(x))
+    for x in plan.inputs[n_p:-1]:
+        w.cycle.append(val(x))
+    return "held" if aut.intersects(w.as_automaton()) else "violated"

@@ -200,3 +200,17 @@ def test_sweep_environment_seed():
         apply_params(scripted, [("environment.seed", "run")], None)
     with pytest.raises(SpecError, match="expected an integer ≥ 0 or 'run'"):
         apply_params(m, [("environment.seed", "x")], None)
+
+
+def test_an_environment_breaking_its_assumption_is_reported():
+    """Seed 20 draws the door closed in all 4 rounds of its cycle: GF !door fails, the agents
+    idle (assume -> tasks holds vacuously) and the verification says so."""
+    from ltlabs.planning.strategy import with_seed
+    from ltlabs.verification.reactive import assumption_status
+
+    m = load_mission(SPECS / "door_patrol.yaml")
+    assert assumption_status(m, plan_mission(with_seed(m, 0))) == "held"
+    plan = plan_mission(with_seed(m, 20))
+    assert all("door" in x for x in plan.inputs)
+    assert assumption_status(m, plan) == "violated"
+    assert all(s == d for st in plan.rounds() for s, d in st.values())
