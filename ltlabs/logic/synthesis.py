@@ -257,7 +257,8 @@ def _cube(aut: spot.twa_graph, true: set[str], only: Sequence[str] | None) -> bu
     """The conjunction fixing every proposition of ``aut`` (or of ``only``) true iff in ``true``."""
     d = aut.get_dict()
     v = buddy.bddtrue
-    names = only if only is not None else [p.ap_name() for p in aut.ap()]
+    known = [p.ap_name() for p in aut.ap()]
+    names = known if only is None else [p for p in only if p in known]  # inputs it never reads
     for p in names:
         var = d.varnum(spot.formula.ap(p))
         v &= buddy.bdd_ithvar(var) if p in true else buddy.bdd_nithvar(var)

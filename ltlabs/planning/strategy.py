@@ -114,31 +114,26 @@ def group_game(
 ) -> tuple[GameSystem, np.ndarray]:
     """The agents' side of a group's game, and its (states, agents) region-index table. One
     agent: its T_i (every region). A group: the joint regions a round may end in (pairwise
-    connectivity and ``place_round``, as the planner's products), plus the start."""
+    connectivity and ``place_round``, as the planner's products), plus the start. Labels are
+    ``agent.label`` in both cases (:func:`group_tasks` renames every task so)."""
     trivial = translate("1", location="true")
     if len(agents) == 1 and not has_team_task(mission, agents):
         system = agent_system(tss[agents[0]], trivial)
-        prefixed = False
     else:
         pairs = [p for p in must_stay_pairs(mission) if p[0] in agents and p[1] in agents]
         feas = {(i, j): feasibility_matrix(mission, d_bars, i, j, None) for i, j in pairs}
         joint = placeable_rows(mission, agents, d_bars, pairs)
         system = group_system([tss[a] for a in agents], trivial, feas, joint)
-        prefixed = True
     names = mission.region_names
     tuples = np.asarray(system.tuples, dtype=np.int64)
-    labels = []
-    for row in tuples.tolist():
-        if prefixed:
-            labels.append(
-                frozenset(
-                    f"{a}.{lab}"
-                    for a, k in zip(agents, row, strict=True)
-                    for lab in mission.region(names[k]).labels
-                )
-            )
-        else:
-            labels.append(frozenset(mission.region(names[row[0]]).labels))
+    labels = [  # agent.label, as group_tasks names every task's propositions
+        frozenset(
+            f"{a}.{lab}"
+            for a, k in zip(agents, row, strict=True)
+            for lab in mission.region(names[k]).labels
+        )
+        for row in tuples.tolist()
+    ]
     targets = np.flatnonzero(np.asarray(system.targets, dtype=bool))
     C = np.asarray(system.C, dtype=float)
     ttab = tuples[targets]

@@ -214,3 +214,25 @@ def test_an_environment_breaking_its_assumption_is_reported():
     assert all("door" in x for x in plan.inputs)
     assert assumption_status(m, plan) == "violated"
     assert all(s == d for st in plan.rounds() for s, d in st.values())
+
+
+@pytest.mark.parametrize(
+    "script", [[["call"], ["door"], [], ["door", "call"]], [["door"]], [[], ["call"]]]
+)
+def test_uncoupled_agents_are_separate_games_and_their_play_wins(script):
+    """Two agents without a must-stay link: two games (one ignores the input 'call'); the
+    combined play against a script satisfies every task under Spot."""
+    raw = read_yaml(SPECS / "door_patrol.yaml")
+    del raw["agents"]["a1"]["connected_to"]
+    raw["agents"]["a1"]["task"] = "G (call -> F pi3) & GF pi1"
+    raw["agents"]["a2"]["task"] = "G (door -> X pi2)"
+    raw["environment"] = {"inputs": ["door", "call"], "script": script}
+    m = parse_mission(raw, source="two.yaml")
+    syn = synthesize(m)
+    assert [g.agents for g in syn.groups] == [("a1",), ("a2",)]
+    plan = play(m, syn)
+    states = plan.states()
+    letters = [_joint_letter(m, st, plan.inputs[k]) for k, st in enumerate(states[:-1])]
+    n_p = plan.num_prefix_rounds
+    for agents in (("a1",), ("a2",)):
+        assert _accepts(reactive_formula(m, agents), letters[:n_p], letters[n_p:])
