@@ -80,7 +80,8 @@ class GameSystem:
 @dataclass(frozen=True)
 class CounterStrategy:
     """The environment's win. ``table``: (state name, DPA state, inputs) rows of its strategy,
-    for the vertices a play against it can reach; ``lasso``: an input lasso (prefix, cycle, each a
+    for the vertices a play against it can reach where the inputs make a difference (elsewhere
+    any inputs do); ``lasso``: an input lasso (prefix, cycle, each a
     list of input sets) that beats every agent move sequence, or None when none of length at most
     :data:`COUNTER_LASSO_LENGTH` does (``lasso_searched`` candidates tried)."""
 
@@ -646,7 +647,8 @@ def _counter(
         kind, s, q = arena.keys[v]
         if kind == "E":
             w, val = env_choice[v]
-            table.append((system.names[s], q, val))
+            if len(arena.env_edges[v]) > 1 or not table:  # rows where the inputs matter
+                table.append((system.names[s], q, val))
             nxt = [w]
         else:
             nxt = [w for _, w, _ in arena.ctrl_moves[v]]

@@ -319,7 +319,10 @@ def format_counter(res: GameResult, inputs: Sequence[str], max_rows: int = 24) -
             f"({c.lasso_searched} tried): the environment must react to where they are, so its "
             f"strategy is the counter-example:"
         )
-    lines.append("  environment strategy (inputs chosen from the agents' regions and the memory):")
+    lines.append(
+        "  environment strategy (inputs by the agents' regions and the memory; where no row "
+        "is listed, any inputs win):"
+    )
     width = max([len("agents in")] + [len(s) for s, _, _ in c.table[:max_rows]])
     lines.append(f"    {'agents in'.ljust(width)}  memory  inputs true")
     for s, q, v in c.table[:max_rows]:
