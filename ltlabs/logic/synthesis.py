@@ -641,7 +641,7 @@ def _counter(
     # the vertices a play against the environment's strategy reaches (all agent moves)
     seen = {0}
     queue = deque([0])
-    table = []
+    table: list[tuple[str, int, frozenset[str]]] = []
     while queue:
         v = queue.popleft()
         kind, s, q = arena.keys[v]
