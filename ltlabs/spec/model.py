@@ -10,9 +10,12 @@ Fields may be added (with defaults); existing names are the contract between the
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ltlabs.errors import SpecError
+
+if TYPE_CHECKING:
+    from ltlabs.spec.environment import EnvironmentSpec
 
 
 @dataclass(frozen=True)
@@ -271,6 +274,8 @@ class Mission:
     source: str | None = None
     #: The team's soft task over ``agent.label`` propositions (:mod:`ltlabs.planning.soft`).
     team_soft_task: str | None = None
+    #: The inputs of a reactive mission (issue 18; None: a closed mission, planned as a lasso).
+    environment: EnvironmentSpec | None = None
 
     def region(self, name: str) -> Region:
         for r in self.regions:

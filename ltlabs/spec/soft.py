@@ -67,6 +67,22 @@ def apply_soft(parser: Any, top: Mapping[str, Any], mission: Mission) -> Mission
             "cycle would cost nothing (violation = prefix flips + suffix_weight × cycle flips); "
             "use a positive suffix_weight",
         )
+    if mission.environment is not None and (soft or mission.planner.on_infeasible != "error"):
+        where = (
+            "team_soft_task"
+            if team_soft is not None
+            else (
+                next(
+                    (f"agents.{a.name}.soft_task" for a in agents if a.soft_task),
+                    "planner.on_infeasible",
+                )
+            )
+        )
+        raise parser.fail(
+            where,
+            "soft tasks and on_infeasible: min-violation are planned for closed missions only; "
+            "this mission is reactive (environment:), whose strategies satisfy hard tasks only",
+        )
     return dataclasses.replace(mission, agents=tuple(agents), team_soft_task=team_soft)
 
 

@@ -102,3 +102,22 @@ def test_schema_has_the_keys():
     planner = s["properties"]["planner"]["properties"]
     assert planner["soft_weight"]["exclusiveMinimum"] == 0
     assert planner["on_infeasible"]["enum"] == ["error", "min-violation"]
+
+
+@pytest.mark.parametrize("key", ["agent", "team", "relax"])
+def test_soft_tasks_refused_in_reactive_missions(spec, key):
+    # a reactive strategy satisfies hard tasks only: soft tasks there would be ignored silently
+    spec["environment"] = {"inputs": ["door"], "script": [["door"], []]}
+    if key == "agent":
+        spec["agents"]["a1"]["soft_task"] = "G !dock"
+        where = "agents.a1.soft_task"
+    elif key == "team":
+        spec["team_soft_task"] = "GF a1.pi1"
+        where = "team_soft_task"
+    else:
+        spec["planner"] = {"on_infeasible": "min-violation"}
+        where = "planner.on_infeasible"
+    text = message(spec)
+    assert text.startswith(f"x.yaml: {where}: ") and "reactive (environment:)" in text
+    del spec["environment"]
+    parse_mission(spec, source="x.yaml")  # the same keys are fine in a closed mission
