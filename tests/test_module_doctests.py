@@ -25,7 +25,7 @@ MODULES = sorted(
 #: per-package doctest files that asked for this are folded in here.
 WITH_EXAMPLES = {
     "ltlabs.spec",
-    "ltlabs.abstraction.transition_system",
+    "ltlabs.abstraction.system",
     "ltlabs.abstraction.feasibility",
     "ltlabs.abstraction.placement",
     "ltlabs.logic.buchi",

@@ -7,9 +7,10 @@ from ltlabs.abstraction.feasibility import (
     pair_d_con,
     round_feasible,
 )
-from ltlabs.abstraction.transition_system import (
+from ltlabs.abstraction.system import (
     TransitionSystem,
     cost_matrix,
+    d_bars_of,
     must_stay_neighbours,
     start_regions,
     transition_system,
@@ -21,6 +22,7 @@ __all__ = [
     "TransitionSystem",
     "check_assumptions",
     "cost_matrix",
+    "d_bars_of",
     "explain_pair",
     "feasibility_matrix",
     "must_stay_neighbours",

@@ -29,7 +29,7 @@ be d̄_B_i + d̄_B_j apart. With three or more agents in one region the pairwise
 prove that all of them fit; that is Assumption 2(i), checked with the spec.
 
 d_con of a pair is min(d_con_i, d_con_j): Ñ is symmetric (see
-:func:`ltlabs.abstraction.transition_system.must_stay_neighbours`), so j must be within agent i's
+:func:`ltlabs.abstraction.system.must_stay_neighbours`), so j must be within agent i's
 sensing radius and i within agent j's.
 """
 
@@ -53,7 +53,8 @@ DBars = Mapping[str, "float | Robot"]
 MODES = ("exists", "strict")
 
 
-def _d_bar(robots: DBars, agent: str) -> float:
+def d_bar_of(robots: DBars, agent: str) -> float:
+    """d̄_B of ``agent``: the float given, or the ``d_B_bar`` of the ``Robot`` given."""
     r = robots[agent]
     # a Robot's d_B_bar, else the float itself
     return float(cast("float", getattr(r, "d_B_bar", r)))
@@ -91,7 +92,7 @@ def feasibility_matrix(
         ok: npt.NDArray[np.bool_] = dist + r[:, None] + r[None, :] <= d_con + 1e-12
         return ok
     margin = mission.planner.connectivity_margin
-    di, dj = _d_bar(robots, i), _d_bar(robots, j)
+    di, dj = d_bar_of(robots, i), d_bar_of(robots, j)
     ci, rho_i, hi = goal_discs(mission, robots, i)
     cj, rho_j, hj = goal_discs(mission, robots, j)
     plane = np.linalg.norm(ci[:, None, :] - cj[None, :, :], axis=-1)  # between disc centres
@@ -117,7 +118,7 @@ def goal_discs(
     """
     eps = mission.controller.epsilon
     p = np.array([r.center for r in mission.regions], dtype=float)
-    rho = np.array([r.radius for r in mission.regions], dtype=float) - _d_bar(robots, agent) - eps
+    rho = np.array([r.radius for r in mission.regions], dtype=float) - d_bar_of(robots, agent) - eps
     if mission.workspace.dim == 2:
         return p, rho, 0.0
     h = float(mission.agent(agent).robot.base_height)
@@ -175,7 +176,7 @@ def explain_pair(
             f"{ri.radius:g} + {rj.radius:g} = {lhs:.2f} > d_con = {d_con:g} (strict)"
         )
     margin = mission.planner.connectivity_margin
-    di, dj = _d_bar(robots, i), _d_bar(robots, j)
+    di, dj = d_bar_of(robots, i), d_bar_of(robots, j)
     names = mission.region_names
     ki, kj = names.index(region_i), names.index(region_j)
     ci, cut_i, hi = goal_discs(mission, robots, i)

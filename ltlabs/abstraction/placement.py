@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
-from ltlabs.abstraction.feasibility import DBars, _d_bar, pair_d_con
+from ltlabs.abstraction.feasibility import DBars, d_bar_of, pair_d_con
 from ltlabs.spec.model import Mission
 
 __all__ = ["Placement", "place_round"]
@@ -95,14 +95,14 @@ def _round(
     for n, a in enumerate(names):
         reg = mission.region(targets[a])
         c = np.asarray(reg.center, dtype=float)
-        r = reg.radius - _d_bar(d_bars, a) - epsilon
+        r = reg.radius - d_bar_of(d_bars, a) - epsilon
         if mission.workspace.dim == 3:
             h = float(mission.agent(a).robot.base_height)
             dz = abs(float(c[2]) - h)
             r = math.sqrt(max(r * r - dz * dz, 0.0)) if r >= dz else -1.0
             height[n] = h
         centre[n], rho[n] = c[:2], r
-    dbar = np.array([_d_bar(d_bars, a) for a in names])
+    dbar = np.array([d_bar_of(d_bars, a) for a in names])
     sep = dbar[:, None] + dbar[None, :] + clearance
     reach = np.full((m, m), np.inf)
     partners: list[list[int]] = [[] for _ in names]
@@ -297,7 +297,7 @@ def place_round(
             return Placement(
                 {},
                 f"{a} does not fit in {reg.name}: r_k − d̄_B − ε = "
-                f"{reg.radius - _d_bar(d_bars, a) - eps:.3f} m < 0"
+                f"{reg.radius - d_bar_of(d_bars, a) - eps:.3f} m < 0"
                 + (" in its base plane" if mission.workspace.dim == 3 else ""),
                 a,
                 reg.name,

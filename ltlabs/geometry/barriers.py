@@ -79,7 +79,8 @@ def _batch(c, R, s):
     return c, R, s
 
 
-def _pairs(ca, Ra, sa, cb, Rb, sb):
+def broadcast_pairs(ca, Ra, sa, cb, Rb, sb):
+    """The two sides of P pairs as arrays of one batch size P (a single ellipsoid broadcast)."""
     ca, Ra, sa = _batch(ca, Ra, sa)
     cb, Rb, sb = _batch(cb, Rb, sb)
     P = max(ca.shape[0], cb.shape[0])
@@ -314,7 +315,7 @@ def pencil_separated(ca, Ra, sa, cb, Rb, sb) -> np.ndarray:
     negative roots iff it is positive somewhere on μ < 0, i.e. iff max over its negative
     critical points is > 0 (Wang, Wang & Kim 2001, Thm. 1; Choi et al. 2009 in 2D).
     """
-    ca, Ra, sa, cb, Rb, sb = _pairs(ca, Ra, sa, cb, Rb, sb)
+    ca, Ra, sa, cb, Rb, sb = broadcast_pairs(ca, Ra, sa, cb, Rb, sb)
     Qp, cp, _, adjQ, det = _relative(ca, Ra, sa, cb, Rb, sb)
     coef, _, _ = _pencil_poly(Qp, cp, adjQ, det)
     return _critical_max(coef)[1] > 0
@@ -468,7 +469,7 @@ def pair_barrier(ca, Ra, sa, cb, Rb, sb, *, kind: str = "auto") -> Barrier:
     """
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
-    ca, Ra, sa, cb, Rb, sb = _pairs(ca, Ra, sa, cb, Rb, sb)
+    ca, Ra, sa, cb, Rb, sb = broadcast_pairs(ca, Ra, sa, cb, Rb, sb)
     d = ca.shape[1]
     if kind == "auto":
         kind = "gated" if d == 2 else "pencil"
@@ -522,7 +523,7 @@ def pair_separated(ca, Ra, sa, cb, Rb, sb) -> np.ndarray:
     sign and keeps Q − c cᵀ accurate far from the origin.
     3D: :func:`pencil_separated` (Wang, Wang & Kim 2001).
     """
-    ca, Ra, sa, cb, Rb, sb = _pairs(ca, Ra, sa, cb, Rb, sb)
+    ca, Ra, sa, cb, Rb, sb = broadcast_pairs(ca, Ra, sa, cb, Rb, sb)
     if ca.shape[1] == 3:
         return pencil_separated(ca, Ra, sa, cb, Rb, sb)
     ca, sa, cb, sb, _ = _unit_pairs(ca, sa, cb, sb)

@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from ltlabs.geometry.barriers import Barrier, _pairs
+from ltlabs.geometry.barriers import Barrier, broadcast_pairs
 from ltlabs.geometry.jit import njit  # numba, with the shared cache (jit.py)
 
 _jit = njit(cache=True, error_model="numpy")
@@ -513,5 +513,7 @@ def pair_barrier_compiled(ca, Ra, sa, cb, Rb, sb) -> Barrier:
 
     Same inputs (single poses broadcast) and the same :class:`~ltlabs.geometry.Barrier`.
     """
-    pose = [np.ascontiguousarray(x, dtype=np.float64) for x in _pairs(ca, Ra, sa, cb, Rb, sb)]
+    pose = [
+        np.ascontiguousarray(x, dtype=np.float64) for x in broadcast_pairs(ca, Ra, sa, cb, Rb, sb)
+    ]
     return Barrier(*pair_barriers(*pose))

@@ -18,7 +18,7 @@ import spot
 
 from ltlabs.abstraction.feasibility import feasibility_matrix
 from ltlabs.abstraction.placement import place_round
-from ltlabs.abstraction.transition_system import TransitionSystem, transition_system
+from ltlabs.abstraction.system import TransitionSystem, transition_system
 from ltlabs.errors import LtlabsError
 from ltlabs.logic.buchi import parse_formula, rename_aps, translate
 from ltlabs.logic.product import Product, product, team_product

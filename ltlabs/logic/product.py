@@ -43,7 +43,7 @@ import numpy.typing as npt
 import spot
 from scipy.sparse import csr_matrix
 
-from ltlabs.abstraction.transition_system import TransitionSystem
+from ltlabs.abstraction.system import TransitionSystem
 from ltlabs.errors import LtlabsError
 from ltlabs.logic.buchi import Buchi
 

@@ -11,7 +11,7 @@ from collections.abc import Callable, Mapping, Sequence
 import numpy as np
 import spot
 
-from ltlabs.abstraction.transition_system import (
+from ltlabs.abstraction.system import (
     must_stay_neighbours,
 )
 from ltlabs.logic.buchi import parse_formula

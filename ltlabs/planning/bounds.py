@@ -12,7 +12,7 @@ import numpy as np
 import spot
 
 from ltlabs.abstraction.feasibility import feasibility_matrix
-from ltlabs.abstraction.transition_system import (
+from ltlabs.abstraction.system import (
     TransitionSystem,
     must_stay_neighbours,
 )

@@ -8,7 +8,7 @@ from typing import NoReturn
 
 from ltlabs.abstraction.feasibility import explain_pair, feasibility_matrix
 from ltlabs.abstraction.placement import place_round
-from ltlabs.abstraction.transition_system import (
+from ltlabs.abstraction.system import (
     TransitionSystem,
     must_stay_neighbours,
 )

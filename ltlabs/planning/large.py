@@ -15,7 +15,7 @@ import spot
 
 from ltlabs.abstraction.feasibility import feasibility_matrix
 from ltlabs.abstraction.placement import place_round
-from ltlabs.abstraction.transition_system import (
+from ltlabs.abstraction.system import (
     TransitionSystem,
 )
 from ltlabs.errors import (

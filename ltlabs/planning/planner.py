@@ -61,7 +61,7 @@ from __future__ import annotations
 import time
 from collections.abc import Mapping, Sequence
 
-from ltlabs.abstraction.transition_system import TransitionSystem, transition_system
+from ltlabs.abstraction.system import TransitionSystem, d_bars_of, transition_system
 from ltlabs.errors import LtlabsError, PlacementError
 from ltlabs.logic import groups as _groups
 from ltlabs.logic.groups import (
@@ -80,13 +80,6 @@ from ltlabs.planning.replan import History, reached_states, sub_history, validat
 from ltlabs.planning.results import EXACT_OVER, AgentPlan, GroupPlan, PlanCost, TeamPlan
 from ltlabs.planning.solve import Solved, group_plan, solve
 from ltlabs.spec.model import Mission
-
-
-def d_bars_of(mission: Mission) -> dict[str, float]:
-    """d̄_B_i of every agent, from its robot model (the mission's ``Team``, built once)."""
-    from ltlabs.robots.team import build_team
-
-    return build_team(mission).d_bar
 
 
 def mission_products(

@@ -406,7 +406,7 @@ class Robot:
         for j in range(base_joint + 1, model.njoints):
             t = model.jointPlacements[j].translation[:d]
             r = reach[model.parents[j]] + float(np.linalg.norm(t))
-            if _is_prismatic(model.joints[j]):
+            if is_prismatic(model.joints[j]):
                 i = model.joints[j].idx_q
                 lim = max(abs(model.lowerPositionLimit[i]), abs(model.upperPositionLimit[i]))
                 r += float(lim) if np.isfinite(lim) else np.inf
@@ -428,7 +428,7 @@ _ROT90 = np.array([[0.0, -1.0], [1.0, 0.0]])
 _ONES3 = np.ones(3)
 
 
-def _is_prismatic(joint) -> bool:
+def is_prismatic(joint) -> bool:
     name = joint.shortname()
     return name in ("JointModelPX", "JointModelPY", "JointModelPZ") or "Prismatic" in name
 

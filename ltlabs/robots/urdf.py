@@ -41,7 +41,7 @@ from ltlabs.errors import SpecError
 from ltlabs.geometry import pair_separated
 from ltlabs.robots.builtin import base_model
 from ltlabs.robots.fitting import circumscribed_polygon, enclosing_ellipsoid
-from ltlabs.robots.robot import LinkInfo, Robot, _is_prismatic
+from ltlabs.robots.robot import LinkInfo, Robot, is_prismatic
 from ltlabs.spec.model import RobotSpec
 
 
@@ -103,7 +103,7 @@ def _lock_list(model: pin.Model, names) -> list[int]:
     lock = []
     for j in range(1, model.njoints):
         jm = model.joints[j]
-        if jm.nq != jm.nv or _is_prismatic(jm) or model.names[j] in names:
+        if jm.nq != jm.nv or is_prismatic(jm) or model.names[j] in names:
             lock.append(j)
     missing = set(names) - {model.names[j] for j in range(1, model.njoints)}
     if missing:

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ltlabs.sim.dynamics import friction_mixing
-from ltlabs.spec.loader import DISTURBANCE_KINDS, FRICTION_MODELS
+from ltlabs.spec.model import DISTURBANCE_KINDS, FRICTION_MODELS
 
 RANDOM_COMPONENTS = 5  # sinusoids in a band-limited random signal
 

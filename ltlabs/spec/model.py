@@ -186,6 +186,13 @@ class ControllerOptions:
         return options
 
 
+#: The perturbation models a spec may name (``simulation.friction_model``,
+#: ``simulation.disturbance.kind``); each is implemented in :mod:`ltlabs.sim.perturbation`, whose
+#: registries must hold exactly these names (tests/sim/test_perturbation.py).
+FRICTION_MODELS = ("dissipative", "adversarial")
+DISTURBANCE_KINDS = ("none", "sinusoidal", "random")
+
+
 @dataclass(frozen=True)
 class SimulationOptions:
     """Simulation settings. ``friction`` maps agent name → the true c_i of Assumption 1 (never given

@@ -199,32 +199,32 @@ def _named(item: Schema, limit: int) -> Schema:
 
 def spec_schema() -> Schema:
     """The JSON Schema of a spec file (a dict, ready for ``json.dumps``)."""
-    link = _section("link", L._LINK, ("length",))
+    link = _section("link", L.LINK_KEYS, ("length",))
     builtin = _section(
         "robot",
-        L._ROBOT_BUILTIN,
+        L.ROBOT_BUILTIN_KEYS,
         links={"type": "array", "minItems": 1, "items": link},
     )
-    urdf = _section("robot", L._ROBOT_URDF)
+    urdf = _section("robot", L.ROBOT_URDF_KEYS)
     urdf["anyOf"] = [{"required": ["urdf"]}, {"required": ["example"]}]
     robot = {"anyOf": [{"type": "null"}, _enum(L.BUILTIN_MODELS), builtin, urdf]}
-    start = _section("start", L._START, ("base",))
-    agent = _section("agent", L._AGENT, ("start", "sensing_radius"), robot=robot, start=start)
-    region = _section("region", L._REGION, ("center", "radius"))
+    start = _section("start", L.START_KEYS, ("base",))
+    agent = _section("agent", L.AGENT_KEYS, ("start", "sensing_radius"), robot=robot, start=start)
+    region = _section("region", L.REGION_KEYS, ("center", "radius"))
     schema = _section(
         "top",
-        L._TOP,
+        L.TOP_KEYS,
         ("workspace", "regions", "agents"),
-        workspace=_section("workspace", L._WORKSPACE, ("radius",)),
+        workspace=_section("workspace", L.WORKSPACE_KEYS, ("radius",)),
         regions=_named(region, L.MAX_REGIONS),
         agents=_named(agent, L.MAX_AGENTS),
-        planner=_section("planner", L._PLANNER),
-        controller=_section("controller", L._CONTROLLER),
+        planner=_section("planner", L.PLANNER_KEYS),
+        controller=_section("controller", L.CONTROLLER_KEYS),
         simulation=_section(
             "simulation",
-            L._SIMULATION,
-            disturbance=_section("disturbance", L._DISTURBANCE),
-            stall=_section("stall", L._STALL),
+            L.SIMULATION_KEYS,
+            disturbance=_section("disturbance", L.DISTURBANCE_KEYS),
+            stall=_section("stall", L.STALL_KEYS),
         ),
     )
     return {

@@ -7,7 +7,7 @@ import pytest
 import spot
 from spot import buddy
 
-from ltlabs.abstraction.transition_system import transition_system
+from ltlabs.abstraction.system import transition_system
 from ltlabs.commands.plan import format_plan
 from ltlabs.errors import InfeasibleError, UnsatisfiableError
 from ltlabs.planning import group_product, plan_mission

@@ -280,7 +280,7 @@ def test_dilated_bound_sees_two_patrols_at_once(monkeypatch):
     can be connected: a2 can stay near either patrol alone at no cost, not near both. The joint
     dilated bound (GF near r1 ∧ GF near r4 for a2) sees it, the single ones do not; the bound
     stays below the product search's optimum."""
-    from ltlabs.abstraction.transition_system import transition_system
+    from ltlabs.abstraction.system import transition_system
     from ltlabs.planning.bounds import dilated_bounds
 
     regions = {f"r{i + 1}": {"center": [12.0 * i, 0.0], "radius": 4.0} for i in range(4)}

@@ -128,10 +128,13 @@ def cost_matrix(centers: np.ndarray, stay_cost: float) -> np.ndarray:
     return c
 
 
-def _d_bar_of(mission: Mission, agent: str) -> float:
+def d_bars_of(mission: Mission) -> dict[str, float]:
+    """d̄_B_i of every agent, from its robot model (the mission's ``Team``, built once): the
+    abstraction is where the robot models enter the discrete half (the planner reads d̄_B from
+    here, never from ``ltlabs.robots``)."""
     from ltlabs.robots.team import build_team
 
-    return build_team(mission).d_bar[agent]
+    return build_team(mission).d_bar
 
 
 def transition_system(
@@ -166,7 +169,7 @@ def transition_system(
     """
     spec = mission.agent(agent)
     if d_bar is None:
-        d_bar = _d_bar_of(mission, agent)
+        d_bar = d_bars_of(mission)[agent]
     initial = start_regions(mission, agent, d_bar)
     if not initial:
         raise SpecError(
