@@ -104,8 +104,6 @@ PENDING_STRUCTURE: frozenset[str] = frozenset(
     {
         "long-function ltlabs.geometry.barriers._pencil",
         "long-function ltlabs.geometry.barriers.pair_barrier",
-        "long-function ltlabs.robots.builtin.build_builtin",
-        "long-function ltlabs.robots.urdf.build_urdf",
         "long-function ltlabs.sweep.runs.run_one",
         "long-function ltlabs.sweep.study.sweep_figure",
         "long-function ltlabs.verification.words.executed_word",

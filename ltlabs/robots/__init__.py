@@ -18,7 +18,7 @@ from ltlabs.spec.model import RobotSpec
 
 __all__ = ["Kinematics", "LinkInfo", "Robot", "build_robot"]
 
-from ltlabs.spec.model import BUILTIN_MODELS
+from ltlabs.spec.model import ROBOT_KINDS
 
 # Loading a URDF and fitting its ellipsoids takes 0.1–1 s; several packages build the same robot.
 _URDF_CACHE: dict = {}
@@ -30,7 +30,7 @@ def build_robot(spec: RobotSpec, dim: int, **urdf_options) -> Robot:
     Parameters
     ----------
     spec : RobotSpec
-        ``model`` is ``"paper"``, ``"planar_arm"``, ``"spatial_arm"`` or ``"urdf"``.
+        ``model`` is a built-in kind (:data:`~ltlabs.spec.model.ROBOT_KINDS`) or ``"urdf"``.
     dim : int
         Workspace dimension, 2 or 3 (``spatial_arm`` and ``urdf`` need 3).
     **urdf_options
@@ -39,7 +39,7 @@ def build_robot(spec: RobotSpec, dim: int, **urdf_options) -> Robot:
     """
     if dim not in (2, 3):
         raise SpecError("workspace.dim", f"expected 2 or 3, got {dim!r}")
-    if spec.model in BUILTIN_MODELS:
+    if spec.model in ROBOT_KINDS:
         if urdf_options:
             raise TypeError(f"options {sorted(urdf_options)} apply to urdf robots only")
         from ltlabs.robots.builtin import build_builtin
@@ -50,7 +50,7 @@ def build_robot(spec: RobotSpec, dim: int, **urdf_options) -> Robot:
     else:
         raise SpecError(
             "robot.model",
-            f"unknown model {spec.model!r}; expected one of {[*BUILTIN_MODELS, 'urdf']}",
+            f"unknown model {spec.model!r}; expected one of {[*ROBOT_KINDS, 'urdf']}",
         )
     robot.torque_limit = torque_limits(spec, robot)
     return robot

@@ -136,6 +136,35 @@ def build_urdf(
         Frame whose Jacobian :meth:`Robot.manipulability` uses; default: the last body frame on
         the deepest joint (most joints between it and the base).
     """
+    path = _checked_path(spec, dim)
+    pkg = list(package_dirs) if package_dirs is not None else default_package_dirs(path)
+    urdf_model, geoms = _read_urdf(path, pkg, spec.ellipsoids_from)
+    check_inertias(path)
+    model, col, vis, jy, mount, locked = _mount_on_planar_base(
+        urdf_model, geoms, lock_joints, dim, spec.base_height, path
+    )
+    order = {"collision": (col, vis), "visual": (vis, col), "length": ()}[spec.ellipsoids_from]
+    infos, link_joint, link_geoms = _fit_link_ellipsoids(model, order, col, jy, mount, path)
+    robot = UrdfRobot(
+        model,
+        infos,
+        dim=dim,
+        n_base=2,
+        base_height=spec.base_height,
+        ee_frame=_end_effector(model, end_effector),
+        adjacent_pairs=_adjacent_links(model, link_joint, jy),
+        kind="urdf",
+        collision_model=col,
+        d_B_bar_exact=False,
+    )
+    robot.link_geometries = tuple(link_geoms)
+    robot.urdf_path = path
+    robot.locked_joints = locked
+    return robot
+
+
+def _checked_path(spec: RobotSpec, dim: int) -> str:
+    """The URDF's resolved path, after the spec fields a URDF robot needs are checked."""
     if dim != 3:
         raise SpecError("robot.model", "urdf robots need workspace.dim: 3")
     if spec.urdf_base != "planar":
@@ -147,8 +176,14 @@ def build_urdf(
         )
     if not spec.urdf or not Path(spec.urdf).is_file():
         raise SpecError("robot.urdf", f"no such file: {spec.urdf!r}")
-    path = str(Path(spec.urdf).resolve())
-    pkg = list(package_dirs) if package_dirs is not None else default_package_dirs(path)
+    return str(Path(spec.urdf).resolve())
+
+
+def _read_urdf(
+    path: str, pkg: list[str], ellipsoids_from: str
+) -> tuple[pin.Model, list[pin.GeometryModel]]:
+    """The URDF's kinematic model and its [collision, visual] geometry (the visual one empty
+    unless the ellipsoids need it); the parser's own complaint in the error when it fails."""
     with _stderr_captured() as parser_said:
         try:
             urdf_model = pin.buildModelFromUrdf(path)
@@ -157,15 +192,14 @@ def build_urdf(
             )
             # Visual meshes are large: load them only where they are used.
             with_col = {o.parentJoint for o in col0.geometryObjects}
-            need_vis = spec.ellipsoids_from == "visual" or (
-                spec.ellipsoids_from == "collision" and len(with_col) < urdf_model.njoints
+            need_vis = ellipsoids_from == "visual" or (
+                ellipsoids_from == "collision" and len(with_col) < urdf_model.njoints
             )
             vis0 = (
                 pin.buildGeomFromUrdf(urdf_model, path, pin.GeometryType.VISUAL, package_dirs=pkg)
                 if need_vis
                 else pin.GeometryModel()
             )
-            geoms = [col0, vis0]
         except (RuntimeError, ValueError) as exc:
             failure: Exception | None = exc
         else:
@@ -173,14 +207,26 @@ def build_urdf(
     if failure is not None:
         said = _parser_message(parser_said())
         raise SpecError("robot.urdf", f"{path}: {failure}{said}") from None
-    check_inertias(path)
+    return urdf_model, [col0, vis0]
+
+
+def _mount_on_planar_base(
+    urdf_model: pin.Model,
+    geoms: list[pin.GeometryModel],
+    lock_joints: Any,
+    dim: int,
+    base_height: float,
+    path: str,
+) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryModel, int, int, tuple[str, ...]]:
+    """The robot with its locked joints removed, mounted on the chained planar base: (model,
+    collision and visual geometry, the base's last joint jy, the mount frame, locked names)."""
     lock = _lock_list(urdf_model, set(lock_joints))
     locked_names = tuple(urdf_model.names[j] for j in lock)
     root_inertia = urdf_model.inertias[0].copy()
     if lock:
         urdf_model, geoms = pin.buildReducedModel(urdf_model, geoms, lock, pin.neutral(urdf_model))
         geoms = list(geoms)
-    base, jy = base_model(dim, spec.base_height)
+    base, jy = base_model(dim, base_height)
     mount = base.addFrame(pin.Frame("base_mount", jy, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
     merged = []
     model: pin.Model | None = None
@@ -199,10 +245,22 @@ def build_urdf(
     if model.inertias[jy].mass <= 0.0 and root_inertia.mass > 0.0:
         model.appendBodyToJoint(jy, root_inertia, pin.SE3.Identity())
     _check_moving_bodies(model, jy, mount, path)
+    return model, col, vis, jy, mount, locked_names
 
-    order = {"collision": (col, vis), "visual": (vis, col), "length": ()}[spec.ellipsoids_from]
+
+def _fit_link_ellipsoids(
+    model: pin.Model,
+    order: tuple[pin.GeometryModel, ...],
+    col: pin.GeometryModel,
+    jy: int,
+    mount: int,
+    path: str,
+) -> tuple[list[LinkInfo], list[int], list[tuple[str, ...]]]:
+    """One ellipsoid frame per joint from the base's on (``order``: the geometry models tried in
+    turn; none or no geometry: the segment to its children), added to ``model``; the links, their
+    joints and the collision objects each encloses."""
     by_joint: dict[int, dict[int, list[Any]]] = {}
-    for gm in (col, vis):
+    for gm in order:
         groups = by_joint[id(gm)] = {}
         for o in gm.geometryObjects:
             groups.setdefault(o.parentJoint, []).append(o)
@@ -216,10 +274,7 @@ def build_urdf(
                 P = np.vstack([p for p, _ in parts])
                 balls = [b for _, bs in parts for b in bs]
                 fitted = enclosing_ellipsoid(P, balls)
-                if gm is col:
-                    link_geoms.append(tuple(o.name for o in objs))
-                else:
-                    link_geoms.append(())
+                link_geoms.append(tuple(o.name for o in objs) if gm is col else ())
                 break
         if fitted is None:
             children = [k for k in range(j + 1, model.njoints) if model.parents[k] == j]
@@ -237,7 +292,11 @@ def build_urdf(
         )
         infos.append(LinkInfo(name, fid, (float(s[0]), float(s[1]), float(s[2]))))
         link_joint.append(j)
+    return infos, link_joint, link_geoms
 
+
+def _adjacent_links(model: pin.Model, link_joint: list[int], jy: int) -> list[tuple[int, int]]:
+    """(parent link, link) for every link but the base: the nearest ancestor joint with a link."""
     joint_link = {j: m for m, j in enumerate(link_joint)}
     adjacent = []
     for m, j in enumerate(link_joint[1:], start=1):
@@ -245,24 +304,7 @@ def build_urdf(
         while p not in joint_link and p > jy:
             p = model.parents[p]
         adjacent.append((joint_link.get(p, 0), m))
-
-    ee = _end_effector(model, end_effector)
-    robot = UrdfRobot(
-        model,
-        infos,
-        dim=dim,
-        n_base=2,
-        base_height=spec.base_height,
-        ee_frame=ee,
-        adjacent_pairs=adjacent,
-        kind="urdf",
-        collision_model=col,
-        d_B_bar_exact=False,
-    )
-    robot.link_geometries = tuple(link_geoms)
-    robot.urdf_path = path
-    robot.locked_joints = locked_names
-    return robot
+    return adjacent
 
 
 #: Relative rounding allowed in the inertia checks (CAD exports print 4–6 digits).

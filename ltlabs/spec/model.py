@@ -46,20 +46,78 @@ class LinkSpec:
     pad: float = 0.0
 
 
-#: Built-in robot models (``robot.model``); a URDF robot is given by ``robot.urdf`` instead.
-BUILTIN_MODELS = ("paper", "planar_arm", "spatial_arm")
+@dataclass(frozen=True)
+class RobotKind:
+    """A built-in robot model (``robot.model: NAME``) as the spec knows it: the links it gets when
+    the spec gives none and the link counts and workspace dimensions it accepts. Its Pinocchio
+    model is built by the arm builder of the same name in :data:`ltlabs.robots.builtin.ARMS`.
+
+    A new kind: one row of :data:`ROBOT_KINDS`, its arm builder in ``ltlabs/robots/builtin.py``
+    and a line in docs/spec.md (and its test, e.g. in tests/robots/test_builtin.py)."""
+
+    name: str
+    summary: str
+    default_links: tuple[LinkSpec, ...]
+    min_links: int = 1
+    max_links: int | None = None
+    dims: tuple[int, ...] = (2, 3)
+
+    def links_problem(self, count: int) -> str | None:
+        """What is wrong with ``count`` links for this kind, or None (the loader and
+        :mod:`ltlabs.robots.builtin` both say it)."""
+        if self.max_links == self.min_links and count != self.min_links:
+            exactly = "one link" if self.min_links == 1 else f"{self.min_links} links"
+            return f"the {self.name!r} model has exactly {exactly}, got {count}"
+        if count < self.min_links:
+            return f"the {self.name!r} model needs at least {self.min_links} links, got {count}"
+        if self.max_links is not None and count > self.max_links:
+            return f"the {self.name!r} model has at most {self.max_links} links, got {count}"
+        return None
+
+    def dim_problem(self, dim: int) -> str | None:
+        """What is wrong with workspace.dim ``dim`` for this kind, or None."""
+        if dim in self.dims:
+            return None
+        return f"{self.name!r} needs workspace.dim {' or '.join(map(str, self.dims))}, got {dim}"
+
+
+#: The built-in robot kinds (``robot.model``); a URDF robot is given by ``robot.urdf`` instead.
+ROBOT_KINDS: dict[str, RobotKind] = {
+    k.name: k
+    for k in (
+        # The paper's Section V agent: d̄_B = 1.0 m exactly (link 1 m from the base centre).
+        RobotKind(
+            "paper",
+            "the paper's agent, an omnidirectional planar base and one revolute link",
+            (LinkSpec(length=1.0, mass=1.0, width=0.1),),
+            max_links=1,
+        ),
+        RobotKind(
+            "planar_arm",
+            "planar base + n revolute links (axes along z)",
+            (LinkSpec(length=0.5, mass=1.0, width=0.05),) * 3,
+        ),
+        RobotKind(
+            "spatial_arm",
+            "planar base moving in 3D + an arm of ≥ 3 joints (yaw, then pitch axes)",
+            (
+                LinkSpec(length=0.4, mass=2.0, width=0.06),
+                LinkSpec(length=0.5, mass=1.0, width=0.05),
+                LinkSpec(length=0.4, mass=0.5, width=0.04),
+            ),
+            min_links=3,
+            dims=(3,),
+        ),
+    )
+}
+
+#: Built-in robot models (``robot.model``), the names of :data:`ROBOT_KINDS`.
+BUILTIN_MODELS = tuple(ROBOT_KINDS)
 
 #: The links a built-in model gets when the spec gives none (the one source: the loader writes
 #: them into the Mission, ``ltlabs.robots`` builds them).
 DEFAULT_LINKS: dict[str, tuple[LinkSpec, ...]] = {
-    # The paper's Section V agent: d̄_B = 1.0 m exactly (link 1 m from the base centre).
-    "paper": (LinkSpec(length=1.0, mass=1.0, width=0.1),),
-    "planar_arm": (LinkSpec(length=0.5, mass=1.0, width=0.05),) * 3,
-    "spatial_arm": (
-        LinkSpec(length=0.4, mass=2.0, width=0.06),
-        LinkSpec(length=0.5, mass=1.0, width=0.05),
-        LinkSpec(length=0.4, mass=0.5, width=0.04),
-    ),
+    name: kind.default_links for name, kind in ROBOT_KINDS.items()
 }
 
 
@@ -68,13 +126,10 @@ class RobotSpec:
     """The robot model of one agent, as the spec gives it (the Pinocchio model is built in
     :mod:`ltlabs.robots`).
 
-    ``model``:
-      - ``"paper"``: the paper's agent, an omnidirectional planar base and one revolute link;
-      - ``"planar_arm"``: planar base + n revolute links (axes along z);
-      - ``"spatial_arm"``: planar base moving in 3D + an arm of ≥ 3 joints (yaw, then pitch axes);
-      - ``"urdf"``: a URDF file (``urdf``, resolved to an absolute path; the spec gives a path,
-        a ``package://`` URI or ``example: NAME`` of example-robot-data, see
-        :mod:`ltlabs.spec.packages`) mounted on the base.
+    ``model``: a built-in kind of :data:`ROBOT_KINDS` (``"paper"``, ``"planar_arm"``,
+    ``"spatial_arm"``), or ``"urdf"``: a URDF file (``urdf``, resolved to an absolute path; the
+    spec gives a path, a ``package://`` URI or ``example: NAME`` of example-robot-data, see
+    :mod:`ltlabs.spec.packages`) mounted on the base.
 
     ``torque_limit``: None (no limit), one positive number (|τ_k| ≤ it for every coordinate: base
     forces in N, joint torques in N·m), one per coordinate of q (base x, base y, then the joints

@@ -1,8 +1,7 @@
 """The ``robot:`` of an agent in a spec (a built-in model with its links, or a URDF file or an
 example-robot-data name) and the agent's start joints, read into a
-:class:`~ltlabs.spec.model.RobotSpec`. A new built-in robot kind is registered in
-:mod:`ltlabs.robots.kinds`; its name comes from there through
-:data:`~ltlabs.spec.model.BUILTIN_MODELS`.
+:class:`~ltlabs.spec.model.RobotSpec`. The built-in kinds, their default links, link counts and
+dimensions are the rows of :data:`~ltlabs.spec.model.ROBOT_KINDS`.
 """
 
 from __future__ import annotations
@@ -11,7 +10,12 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from ltlabs.spec.model import BUILTIN_MODELS, DEFAULT_LINKS, URDF_TORQUE_LIMIT, LinkSpec, RobotSpec
+from ltlabs.spec.model import (
+    ROBOT_KINDS,
+    URDF_TORQUE_LIMIT,
+    LinkSpec,
+    RobotSpec,
+)
 from ltlabs.spec.values import MIN_LENGTH, MIN_MASS, ValueReader, is_number, show
 
 __all__ = ["ROBOT_BUILTIN_KEYS", "ROBOT_URDF_KEYS", "RobotReader", "default_links"]
@@ -41,7 +45,7 @@ ROBOT_URDF_KEYS = (
 
 def default_links(model: str) -> tuple[LinkSpec, ...]:
     """The links a built-in ``model`` gets when the spec gives none
-    (:data:`~ltlabs.spec.model.DEFAULT_LINKS`, written into the Mission so it is explicit).
+    (:data:`~ltlabs.spec.model.ROBOT_KINDS`, written into the Mission so it is explicit).
 
     ``paper``: one link of 1.0 m (d̄_B = 1.0 m); ``planar_arm``: three links of 0.5 m;
     ``spatial_arm``: links of 0.4, 0.5 and 0.4 m.
@@ -49,9 +53,9 @@ def default_links(model: str) -> tuple[LinkSpec, ...]:
     >>> [link.length for link in default_links("spatial_arm")]
     [0.4, 0.5, 0.4]
     """
-    if model not in DEFAULT_LINKS:
+    if model not in ROBOT_KINDS:
         raise ValueError(model)
-    return DEFAULT_LINKS[model]
+    return ROBOT_KINDS[model].default_links
 
 
 class RobotReader(ValueReader):
@@ -69,9 +73,10 @@ class RobotReader(ValueReader):
                 if key in ROBOT_URDF_KEYS and key not in ROBOT_BUILTIN_KEYS:
                     raise self.fail(loc, f"key {key!r} applies to URDF robots only (robot.urdf)")
         r = self.mapping(value, loc, ROBOT_BUILTIN_KEYS, what="a mapping or a model name")
-        model = self.choice(r.get("model", "paper"), f"{loc}.model", BUILTIN_MODELS)
-        if model == "spatial_arm" and dim != 3:
-            raise self.fail(f"{loc}.model", f"'spatial_arm' needs workspace.dim 3, got {dim}")
+        model = self.choice(r.get("model", "paper"), f"{loc}.model", tuple(ROBOT_KINDS))
+        problem = ROBOT_KINDS[model].dim_problem(dim)
+        if problem:
+            raise self.fail(f"{loc}.model", problem)
         links = default_links(model)
         if "links" in r:
             links = self.links(r["links"], f"{loc}.links", model)
@@ -200,12 +205,9 @@ class RobotReader(ValueReader):
     def links(self, value: object, loc: str, model: str) -> tuple[LinkSpec, ...]:
         if not isinstance(value, (list, tuple)) or not value:
             raise self.fail(loc, f"expected a non-empty list of links, got {show(value)}")
-        if model == "paper" and len(value) != 1:
-            raise self.fail(loc, f"the 'paper' model has exactly one link, got {len(value)}")
-        if model == "spatial_arm" and len(value) < 3:
-            raise self.fail(
-                loc, f"the 'spatial_arm' model needs at least 3 links, got {len(value)}"
-            )
+        problem = ROBOT_KINDS[model].links_problem(len(value))
+        if problem:
+            raise self.fail(loc, problem)
         out = []
         for n, item in enumerate(value):
             sub = f"{loc}[{n}]"

@@ -205,7 +205,7 @@ def test_d_B_bar_is_the_supremum(kind, dim):
 
 
 def test_spec_errors():
-    with pytest.raises(SpecError, match=r"workspace\.dim: 3"):
+    with pytest.raises(SpecError, match=r"workspace\.dim 3, got 2"):
         _robot("spatial_arm", 2)
     with pytest.raises(SpecError, match="unknown model"):
         _robot("hexapod", 2)
@@ -277,3 +277,48 @@ def test_barrier_gradient_in_q_through_frame_jacobians(kind, dim):
         for e in np.eye(robot.nq)
     ]
     np.testing.assert_allclose(grad, fd, rtol=1e-5, atol=1e-7 * np.abs(grad).max())
+
+
+def test_every_robot_kind_has_an_arm_builder():
+    from ltlabs.robots.builtin import ARMS
+    from ltlabs.spec.model import BUILTIN_MODELS, ROBOT_KINDS
+
+    assert set(ARMS) == set(ROBOT_KINDS) == set(BUILTIN_MODELS)
+
+
+def test_a_new_robot_kind_is_one_row_and_one_builder(monkeypatch):
+    """The registry's claim (docs/architecture.md, "to add X"): a kind registered in
+    ``ROBOT_KINDS`` with its builder in ``ARMS`` is read from a spec, with its link-count rule,
+    and built, with no other file knowing it."""
+    from ltlabs.robots import builtin
+    from ltlabs.spec import parse_mission
+    from ltlabs.spec.model import ROBOT_KINDS, RobotKind
+
+    def two_link_arm(model, parent, links, infos, sa):  # the planar arm, at most two links
+        return builtin.planar_arm(model, parent, links, infos, sa)
+
+    kind = RobotKind(
+        "two_link",
+        "a planar arm of one or two links",
+        ROBOT_KINDS["paper"].default_links * 2,
+        max_links=2,
+    )
+    monkeypatch.setitem(ROBOT_KINDS, "two_link", kind)
+    monkeypatch.setitem(builtin.ARMS, "two_link", two_link_arm)
+
+    def spec(robot):
+        return {
+            "workspace": {"radius": 10},
+            "regions": {"home": {"center": [0, 0], "radius": 4}},
+            "agents": {"a1": {"robot": robot, "start": {"base": [0, 0]}, "sensing_radius": 4}},
+        }
+
+    mission = parse_mission(spec("two_link"), source="new_kind.yaml")
+    robot = build_robot(mission.agent("a1").robot, 2)
+    assert robot.kind == "two_link" and robot.link_names == ("base", "link1", "link2")
+    assert robot.d_B_bar == pytest.approx(2.0)  # two links of 1 m from the base centre
+    three = {"model": "two_link", "links": [{"length": 0.5}] * 3}
+    with pytest.raises(SpecError, match="at most 2 links, got 3"):
+        parse_mission(spec(three), source="new_kind.yaml")
+    with pytest.raises(SpecError, match="expected one of"):
+        parse_mission(spec("three_link"), source="new_kind.yaml")
