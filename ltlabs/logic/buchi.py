@@ -156,12 +156,46 @@ class Buchi:
         (True, False)
         """
         word = self._word(letters, ignore_unknown, "states_after: letters")
-        mask = np.zeros(self.num_states, dtype=bool)
-        mask[self.init] = True
+        mask = self.initial_states()
         for letter in word:
-            step = self.delta([frozenset(letter)])[:, 0, :]
-            mask = np.asarray(step[mask].any(axis=0))
+            mask = self._step(mask, letter)
         return mask
+
+    def initial_states(self) -> npt.NDArray[np.bool_]:
+        """Bool mask over Q of {q0} (all false for an automaton without states)."""
+        mask = np.zeros(self.num_states, dtype=bool)
+        if self.num_states:
+            mask[self.init] = True
+        return mask
+
+    def step(
+        self, states: npt.NDArray[np.bool_], labels: Iterable[str], *, ignore_unknown: bool = False
+    ) -> npt.NDArray[np.bool_]:
+        """Bool mask over Q: the successors of the ``states`` mask on one letter (a label set,
+        checked as in :meth:`accepts`); a run letter by letter, as :meth:`states_after` does.
+
+        >>> b = translate("a U b")
+        >>> b.step(b.initial_states(), {"b"}).any(), b.step(b.initial_states(), set()).any()
+        (np.True_, np.False_)
+        """
+        return self._step(states, self._letter_set(labels, ignore_unknown, "step: labels"))
+
+    def _step(self, states: npt.NDArray[np.bool_], true: set[str]) -> npt.NDArray[np.bool_]:
+        v = self.valuation_bdd(true)
+        out = np.zeros(self.num_states, dtype=bool)
+        for s in np.flatnonzero(states):
+            for e in self.aut.out(int(s)):
+                if (e.cond & v) != buddy.bddfalse:
+                    out[e.dst] = True
+        return out
+
+    def without_dead_states(self) -> Buchi:
+        """The same language on the automaton trimmed of the states from which no accepting run
+        exists (Spot's ``purge_dead_states``): a run with no state left has read a bad prefix."""
+        aut = spot.make_twa_graph(self.aut, spot.twa_prop_set.all())
+        aut.purge_dead_states()
+        acc = np.array([aut.state_is_accepting(s) for s in range(aut.num_states())], dtype=bool)
+        return Buchi(self.formula, aut, self.aps, aut.get_init_state_number(), acc)
 
     def letter(self, labels: Iterable[str], *, ignore_unknown: bool = False) -> str:
         """The full valuation of :attr:`aps` in which exactly ``labels`` hold, as a Spot formula

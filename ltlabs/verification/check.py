@@ -2,12 +2,13 @@
 
 For every agent with a task (over its region labels) and for the team (the conjunction of every
 agent task, renamed ``agent.label``, and the team task), the executed word of
-:mod:`ltlabs.verification.words` becomes a Spot ``twa_word`` (prefix; cycle{...}) whose letters
-are full valuations of the formula's propositions, and ``aut.intersects(word.as_automaton())``
-decides acceptance (Spot's own emptiness check of the product).
+:mod:`ltlabs.verification.words` is decided by the formula's :class:`~ltlabs.logic.buchi.Buchi`
+(the planner's automaton class): :meth:`~ltlabs.logic.buchi.Buchi.accepts` on the lasso
+(prefix; cycle{...}) of full valuations, Spot's own emptiness check of the product.
 
 The first sample that breaks a task: the automaton of the formula, trimmed of the states from
-which no accepting run exists (``purge_dead_states``), is run on the letters; the first letter
+which no accepting run exists (:meth:`~ltlabs.logic.buchi.Buchi.without_dead_states`), is run
+on the letters (:meth:`~ltlabs.logic.buchi.Buchi.step`); the first letter
 after which no state is left is a *bad prefix*: nothing the team could do afterwards would
 satisfy the task. A task can also be broken only by the cycle (``F b`` never met, ``GF b`` not
 in the cycle): then there is no bad prefix and the verdict says so.
@@ -18,9 +19,8 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import spot
-from spot import buddy
 
-from ltlabs.logic.buchi import rename_aps
+from ltlabs.logic.buchi import rename_aps, translate
 from ltlabs.verification.words import TRANSIT, executed_letters, executed_word
 
 
@@ -62,15 +62,6 @@ def _labels(mission, agents, letter, team: bool) -> set[str]:
     return out
 
 
-def _valuation(aut, aps, true: set[str]):
-    d = aut.get_dict()
-    v = buddy.bddtrue
-    for p in aps:
-        var = d.varnum(spot.formula.ap(p))
-        v &= buddy.bdd_ithvar(var) if p in true else buddy.bdd_nithvar(var)
-    return v
-
-
 def _describe(agents, letter) -> str:
     return ", ".join(
         f"{a} {'transit' if r is TRANSIT else 'in ' + r}"
@@ -82,17 +73,15 @@ def decide(mission, formula, word, t, *, team: bool) -> Verdict:
     """Spot's verdict on one formula over one executed word (see module docstring)."""
     agents = word.agents
     subject = "team" if team else agents[0]
-    aut = spot.translate(formula, "Buchi", "sbacc")
-    aut.purge_dead_states()
-    aps = [str(ap.ap_name()) for ap in aut.ap()]
+    buchi = translate(formula, time_limit=None).without_dead_states()
     n_letters = len(word.prefix) + len(word.cycle)
     verdict = Verdict(subject, str(formula), "satisfied", word.kind, n_letters)
     # the first bad prefix, by running the trimmed automaton on the letters
-    states = {aut.get_init_state_number()} if aut.num_states() else set()
+    states = buchi.initial_states()
     for letter, sample, _in_cycle in word.letters():
-        v = _valuation(aut, aps, _labels(mission, agents, letter, team))
-        states = {e.dst for s in states for e in aut.out(s) if (e.cond & v) != buddy.bddfalse}
-        if not states:
+        labels = _labels(mission, agents, letter, team)
+        states = buchi.step(states, labels, ignore_unknown=True)
+        if not states.any():
             verdict.status = "violated"
             verdict.first_sample = int(sample)
             verdict.first_time = float(t[sample]) if len(t) else 0.0
@@ -105,12 +94,9 @@ def decide(mission, formula, word, t, *, team: bool) -> Verdict:
         verdict.status = "incomplete"
         verdict.reason = "the run stopped before its plan ended; no bad prefix so far"
         return verdict
-    w = spot.twa_word(aut.get_dict())
-    for letter in word.prefix:
-        w.prefix.append(_valuation(aut, aps, _labels(mission, agents, letter, team)))
-    for letter in word.cycle:
-        w.cycle.append(_valuation(aut, aps, _labels(mission, agents, letter, team)))
-    if not aut.intersects(w.as_automaton()):
+    prefix = [_labels(mission, agents, letter, team) for letter in word.prefix]
+    cycle = [_labels(mission, agents, letter, team) for letter in word.cycle]
+    if not buchi.accepts(prefix, cycle, ignore_unknown=True):
         verdict.status = "violated"
         verdict.reason = "the executed suffix cycle, repeated forever, does not satisfy the task"
     return verdict
