@@ -9,6 +9,7 @@ import dataclasses
 from collections.abc import Mapping
 from typing import Any
 
+from ltlabs.errors import SpecError
 from ltlabs.spec.ltl import suggest
 from ltlabs.spec.model import (
     DISTURBANCE_KINDS,
@@ -26,7 +27,16 @@ from ltlabs.spec.values import (
     show,
 )
 
-__all__ = ["CONTROLLER_KEYS", "PLANNER_KEYS", "SIMULATION_KEYS", "OptionsReader", "revalidate"]
+__all__ = [
+    "CONTROLLER_KEYS",
+    "PLANNER_KEYS",
+    "SIMULATION_KEYS",
+    "OptionsReader",
+    "option_keys",
+    "revalidate",
+    "with_options",
+    "written_options",
+]
 
 CONNECTIVITY = ("exists", "strict")
 METHODS = ("auto", "RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
@@ -262,9 +272,9 @@ class OptionsReader(ValueReader):
 
 def revalidate(mission: Mission) -> Mission:
     """``mission`` with its ``planner``, ``controller`` and ``simulation`` sections read again by
-    the loader, from their values written back as the file's keys: what ``ltlabs sweep`` varies
-    (``--vary controller.k=nan``, ``simulation.sample_dt=1e-6``) passes the same checks, with
-    the same messages, as the file. Raises :class:`SpecError` (location ``controller.k``, …).
+    the loader, from their values written back as the file's keys (:func:`with_options` with no
+    override): a Mission whose options were replaced in Python passes the same checks, with the
+    same messages, as the file. Raises :class:`SpecError` (location ``controller.k``, …).
 
     >>> from ltlabs.errors import SpecError
     >>> from ltlabs.spec import load_mission
@@ -279,6 +289,57 @@ def revalidate(mission: Mission) -> Mission:
     ...     print(exc.location, "|", exc.message)
     controller.k | expected a positive number, got -1.0
     """
+    return with_options(mission, {})
+
+
+def with_options(mission: Mission, overrides: Mapping[str, object]) -> Mission:
+    """``mission`` with each option of ``overrides`` set as the spec file would set it, by its
+    dotted key in the file (``controller.lambda``, ``simulation.friction`` (one c_i for every
+    agent, or a mapping), ``simulation.disturbance.bound``), then its option sections read by
+    the loader: a value the file could not hold raises the file's :class:`SpecError` (an unknown
+    key too, with the keys it could be). What ``ltlabs sweep --vary`` applies.
+
+    >>> from ltlabs.spec import load_mission
+    >>> m = load_mission("specs/paper_cdc2017.yaml")
+    >>> varied = with_options(m, {"controller.lambda": 2, "simulation.disturbance.bound": 0.5})
+    >>> varied.controller.lambda_, varied.simulation.disturbance_bound
+    (2.0, 0.5)
+    >>> try:
+    ...     with_options(m, {"controller.lamda": 2})
+    ... except SpecError as exc:
+    ...     print(exc.location, "|", exc.message)
+    controller | unknown key 'lamda'; did you mean 'lambda'?
+    """
+    sections = written_options(mission)
+    for key, value in overrides.items():
+        section, _, rest = key.partition(".")
+        if section not in sections or not rest:
+            raise SpecError(
+                key,
+                f"expected {', '.join(f'{s}.<key>' for s in sections)}",
+                source=mission.source,
+            )
+        node = sections[section]
+        *path, last = rest.split(".")
+        for n, part in enumerate(path):
+            child = node.get(part)
+            if not isinstance(child, dict):
+                where = ".".join([section, *path[: n + 1]])
+                raise SpecError(key, f"{where} is not a section of keys", source=mission.source)
+            node = child
+        node[last] = value
+    reader = OptionsReader(mission.source or "")
+    return dataclasses.replace(
+        mission,
+        planner=reader.planner(sections["planner"]),
+        controller=reader.controller(sections["controller"]),
+        simulation=reader.simulation(sections["simulation"], list(mission.agent_names)),
+    )
+
+
+def written_options(mission: Mission) -> dict[str, dict[str, Any]]:
+    """The ``planner``, ``controller`` and ``simulation`` sections of ``mission`` as the spec
+    file's keys and values (what the loader reads back to the same options)."""
     p, c, s = mission.planner, mission.controller, mission.simulation
     planner = {
         "suffix_weight": p.suffix_weight,
@@ -310,10 +371,19 @@ def revalidate(mission: Mission) -> Mission:
         "speed": s.stall_speed,
         "replan": s.replan,
     }
-    parser = OptionsReader(mission.source or "")
-    return dataclasses.replace(
-        mission,
-        planner=parser.planner(planner),
-        controller=parser.controller(controller),
-        simulation=parser.simulation(simulation, list(mission.agent_names)),
-    )
+    return {"planner": planner, "controller": controller, "simulation": simulation}
+
+
+def option_keys(section: str) -> tuple[str, ...]:
+    """Every dotted file key of one value in ``section`` (``planner``, ``controller`` or
+    ``simulation``; ``simulation.disturbance.kind``, …): what :func:`with_options` can set."""
+    if section == "planner":
+        return tuple(f"planner.{k}" for k in PLANNER_KEYS)
+    if section == "controller":
+        return tuple(f"controller.{k}" for k in CONTROLLER_KEYS)
+    nested = {"disturbance": DISTURBANCE_KEYS, "stall": STALL_KEYS}
+    out = []
+    for k in SIMULATION_KEYS:
+        keys = nested.get(k)
+        out += [f"simulation.{k}.{n}" for n in keys] if keys else [f"simulation.{k}"]
+    return tuple(out)

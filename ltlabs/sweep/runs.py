@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from ltlabs.errors import SpecError
-from ltlabs.spec.loader import revalidate
+from ltlabs.spec.options import with_options
 
 # figures compared across engines (wall times are not)
 RESULT_KEYS = (
@@ -56,36 +56,26 @@ class RunTask:
     extra: dict = field(default_factory=dict)
 
 
-def _replace_section(mission, section: str, key: str, value):
-    obj = getattr(mission, section)
-    names = {f.name for f in dataclasses.fields(obj)}
-    attr = "lambda_" if (section == "controller" and key == "lambda") else key
-    # values pass unconverted: revalidate (the loader) checks and converts them
-    if section == "simulation" and key == "friction":
-        value = tuple((a, value) for a in mission.agent_names)
-    elif section == "simulation" and key == "disturbance":
-        return dataclasses.replace(
-            mission,
-            simulation=dataclasses.replace(
-                obj,
-                disturbance_bound=value,
-                disturbance_kind=obj.disturbance_kind
-                if obj.disturbance_kind != "none"
-                else "sinusoidal",
-            ),
-        )
-    if attr not in names:
-        raise SpecError(f"{section}.{key}", "unknown key", source=mission.source)
-    return dataclasses.replace(mission, **{section: dataclasses.replace(obj, **{attr: value})})
+def _option(mission, key: str, value) -> dict[str, object]:
+    """The spec-file override(s) of ``--vary key=value``: the key itself, but for the shorthand
+    ``simulation.disturbance=B`` (the bound, sinusoidal unless the spec names a kind)."""
+    if key == "simulation.disturbance":
+        kind = mission.simulation.disturbance_kind
+        return {
+            "simulation.disturbance.bound": value,
+            "simulation.disturbance.kind": kind if kind != "none" else "sinusoidal",
+        }
+    return {key: value}
 
 
 def apply_params(mission, params, rng):
-    """``mission`` with each ``(key, value)`` of ``params`` applied, then its options read again
-    by the loader (:func:`ltlabs.spec.loader.revalidate`: a value the spec file could not hold
-    raises :class:`~ltlabs.errors.SpecError`, as it would in the file):
+    """``mission`` with each ``(key, value)`` of ``params`` applied in order:
 
-    - ``simulation.<key>`` / ``controller.<key>``: that option (``simulation.friction``: the same
-      c_i for every agent; ``simulation.disturbance``: the bound, sinusoidal unless the spec says);
+    - ``simulation.<key>`` / ``controller.<key>`` (the spec file's dotted keys, e.g.
+      ``controller.lambda``, ``simulation.disturbance.kind``): set as the file would set it and
+      read by the loader (:func:`ltlabs.spec.options.with_options`: a value the file could not
+      hold raises its :class:`~ltlabs.errors.SpecError`); ``simulation.friction``: the same c_i
+      for every agent; ``simulation.disturbance``: the bound, sinusoidal unless the spec says;
     - ``friction-scale``: every agent's c_i of the spec multiplied by the value;
     - ``start-jitter``: every start base moved by a random vector of norm ≤ the value (uniform in
       the disc/ball), kept inside its start region's Definition-1 disc.
@@ -115,11 +105,10 @@ def apply_params(mission, params, rng):
                 agents.append(dataclasses.replace(a, start_base=tuple(float(x) for x in new)))
             mission = dataclasses.replace(mission, agents=tuple(agents))
         else:
-            section, _, name = key.partition(".")
-            if section not in ("simulation", "controller") or not name:
+            if key.partition(".")[0] not in ("simulation", "controller"):
                 raise SpecError(key, "unknown key", source=mission.source)
-            mission = _replace_section(mission, section, name, value)
-    return revalidate(mission) if params else mission
+            mission = with_options(mission, _option(mission, key, value))
+    return mission
 
 
 def _start_region(mission, p, d_bar):

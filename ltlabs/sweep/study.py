@@ -16,7 +16,6 @@ alone from its seed and the study's options.
 from __future__ import annotations
 
 import csv
-import dataclasses
 import itertools
 import json
 import math
@@ -93,13 +92,12 @@ def _finite(x: object) -> bool:
 
 
 def _variable_keys() -> set[str]:
-    """``simulation.<key>`` / ``controller.<key>`` that ``--vary`` can set: the spec's keys of
-    those sections that hold one value (:func:`ltlabs.sweep.runs.apply_params`)."""
-    from ltlabs.spec.model import ControllerOptions, SimulationOptions
+    """``simulation.<key>`` / ``controller.<key>`` that ``--vary`` can set: the spec file's
+    dotted keys of one value in those sections (:func:`ltlabs.spec.options.option_keys`), and
+    the shorthand ``simulation.disturbance`` (:func:`ltlabs.sweep.runs.apply_params`)."""
+    from ltlabs.spec.options import option_keys
 
-    sim = {f.name for f in dataclasses.fields(SimulationOptions)} | {"disturbance"}
-    ctl = {f.name for f in dataclasses.fields(ControllerOptions)} - {"lambda_"} | {"lambda"}
-    return {f"simulation.{k}" for k in sim} | {f"controller.{k}" for k in ctl}
+    return {*option_keys("simulation"), *option_keys("controller"), "simulation.disturbance"}
 
 
 def make_tasks(mission, varies, runs: int, seed: int, *, keep_traces=True) -> list[RunTask]:

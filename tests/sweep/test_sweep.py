@@ -170,3 +170,34 @@ def test_bad_vary_is_refused_with_its_text(spec, tmp_path, capsys, vary, msg):
     assert rc == 1
     assert capsys.readouterr().err.strip() == f"ltlabs: {msg}"
     assert not (tmp_path / "o").exists()  # refused before the output directory is made
+
+
+def test_overrides_are_the_spec_files_keys_read_by_the_loader(spec):
+    """``--vary`` sets what the spec file would set, by its key (no re-mapped names), and the
+    loader reads it: its checks and messages, its conversions (an int becomes a float)."""
+    from ltlabs.errors import SpecError
+    from ltlabs.sweep import apply_params
+
+    m = load_mission(spec)
+    varied = apply_params(
+        m,
+        [
+            ("controller.lambda", 2),
+            ("simulation.disturbance.kind", "random"),
+            ("simulation.disturbance.bound", 1),
+            ("simulation.friction", 0.25),
+        ],
+        None,
+    )
+    assert varied.controller.lambda_ == 2.0 and isinstance(varied.controller.lambda_, float)
+    sim = varied.simulation
+    assert (sim.disturbance_kind, sim.disturbance_bound) == ("random", 1.0)
+    assert dict(sim.friction) == dict.fromkeys(m.agent_names, 0.25)
+    shorthand = apply_params(m, [("simulation.disturbance", 0.5)], None).simulation
+    assert (shorthand.disturbance_kind, shorthand.disturbance_bound) == ("sinusoidal", 0.5)
+    with pytest.raises(SpecError, match=r"simulation\.disturbance\.kind: expected one of"):
+        apply_params(m, [("simulation.disturbance.kind", "gusty")], None)
+    with pytest.raises(SpecError, match=r"controller\.lambda: expected a positive number"):
+        apply_params(m, [("controller.lambda", 0)], None)
+    with pytest.raises(SpecError, match="unknown key 'lambda_'"):  # the dataclass name is not a key
+        apply_params(m, [("controller.lambda_", 1.0)], None)
