@@ -22,6 +22,10 @@
   agent that senses j sees the same q_j + n_j(t) (one measurement of j, shared). The plant, the
   monitors and the trace use the true q.
 
+A new model is one entry of :data:`FRICTION_MODELS` or :data:`DISTURBANCES` here, its name in
+the tuple of the same name in :mod:`ltlabs.spec.model` (what the loader accepts), a line in
+docs/spec.md, and its test in tests/sim/test_perturbation.py.
+
 The paper's Lyapunov argument (V non-increasing) holds for both friction models and any initial
 velocity when σ > 0; it does not cover σ = 0 (no adaptation), a disturbance or sensing noise.
 :func:`lyapunov_applies` says whether the run is within those assumptions; outside them the V
@@ -30,23 +34,34 @@ monitor records V without failing the run.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from ltlabs.sim.dynamics import friction_mixing
-from ltlabs.spec.model import DISTURBANCE_KINDS, FRICTION_MODELS
 
 RANDOM_COMPONENTS = 5  # sinusoids in a band-limited random signal
 
 
+def adversarial_friction(n: int) -> np.ndarray:
+    """−I: f_i = −c_i ‖q_i‖ q̇_i pushes along the velocity (the worst case Assumption 1 allows)."""
+    return -np.eye(n)
+
+
+#: Friction models (``simulation.friction_model``): name → the (n, n) matrix A_i of
+#: f_i = c_i ‖q_i‖ A_i q̇_i for an agent of n coordinates, with ‖A_i‖ = 1.
+FRICTION_MODELS: dict[str, Callable[[int], np.ndarray]] = {
+    "dissipative": friction_mixing,  # R_i, a rotation by 60° on coordinate pairs
+    "adversarial": adversarial_friction,
+}
+
+
 def friction_matrix(model: str, n: int) -> np.ndarray:
-    """The matrix A_i of f_i = c_i ‖q_i‖ A_i q̇_i: R_i (dissipative) or −I (adversarial)."""
-    if model == "dissipative":
-        return friction_mixing(n)
-    if model == "adversarial":
-        return -np.eye(n)
-    raise ValueError(f"friction model {model!r}: expected one of {', '.join(FRICTION_MODELS)}")
+    """The matrix A_i of f_i = c_i ‖q_i‖ A_i q̇_i (:data:`FRICTION_MODELS`)."""
+    if model not in FRICTION_MODELS:
+        raise ValueError(f"friction model {model!r}: expected one of {', '.join(FRICTION_MODELS)}")
+    return FRICTION_MODELS[model](n)
 
 
 @dataclass(frozen=True)
@@ -73,27 +88,44 @@ def _unit(rng, n):
     return v / max(np.linalg.norm(v), 1e-12)
 
 
+def sinusoidal_disturbance(bound: float, frequency: float, n: int, rng) -> Signal:
+    """bound · u sin(2π f t + φ), a fixed random unit direction u."""
+    return Signal(
+        np.array([bound]),
+        np.array([frequency]),
+        rng.uniform(0.0, 2 * np.pi, 1),
+        _unit(rng, n)[None, :],
+    )
+
+
+def random_disturbance(bound: float, frequency: float, n: int, rng) -> Signal:
+    """Σ_m a_m u_m sin(2π f_m t + φ_m), random f_m ≤ ``frequency``, unit u_m, Σ a_m = bound."""
+    M = RANDOM_COMPONENTS
+    a = rng.uniform(0.2, 1.0, M)
+    return Signal(
+        bound * a / a.sum(),
+        rng.uniform(0.1 * frequency, frequency, M),
+        rng.uniform(0.0, 2 * np.pi, M),
+        np.array([_unit(rng, n) for _ in range(M)]),
+    )
+
+
+#: Disturbance kinds (``simulation.disturbance.kind``) but ``none``: name → the signal d_i(t)
+#: of one agent, f(bound, frequency, n coordinates, rng) with ‖d_i(t)‖ ≤ bound at every t.
+DISTURBANCES: dict[str, Callable[..., Signal]] = {
+    "sinusoidal": sinusoidal_disturbance,
+    "random": random_disturbance,
+}
+
+
 def disturbance_signal(kind: str, bound: float, frequency: float, n: int, rng) -> Signal | None:
-    """d_i(t) with ‖d_i(t)‖ ≤ ``bound`` (see module docstring), or None for ``none``/bound 0."""
+    """d_i(t) with ‖d_i(t)‖ ≤ ``bound`` (:data:`DISTURBANCES`), or None for ``none``/bound 0."""
     if kind == "none" or bound <= 0.0:
         return None
-    if kind == "sinusoidal":
-        return Signal(
-            np.array([bound]),
-            np.array([frequency]),
-            rng.uniform(0.0, 2 * np.pi, 1),
-            _unit(rng, n)[None, :],
-        )
-    if kind == "random":
-        M = RANDOM_COMPONENTS
-        a = rng.uniform(0.2, 1.0, M)
-        return Signal(
-            bound * a / a.sum(),
-            rng.uniform(0.1 * frequency, frequency, M),
-            rng.uniform(0.0, 2 * np.pi, M),
-            np.array([_unit(rng, n) for _ in range(M)]),
-        )
-    raise ValueError(f"disturbance kind {kind!r}: expected one of {', '.join(DISTURBANCE_KINDS)}")
+    if kind not in DISTURBANCES:
+        known = ", ".join(["none", *DISTURBANCES])
+        raise ValueError(f"disturbance kind {kind!r}: expected one of {known}")
+    return DISTURBANCES[kind](bound, frequency, n, rng)
 
 
 def noise_signal(bound: float, n: int, rng, frequency: float = 2.0) -> Signal | None:

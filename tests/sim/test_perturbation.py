@@ -10,7 +10,14 @@ import numpy as np
 import pytest
 
 from ltlabs.errors import SpecError
-from ltlabs.sim.perturbation import Perturbation, friction_matrix, lyapunov_applies
+from ltlabs.sim.perturbation import (
+    DISTURBANCES,
+    FRICTION_MODELS,
+    Perturbation,
+    friction_matrix,
+    lyapunov_applies,
+)
+from ltlabs.spec import model as spec_model
 from ltlabs.spec import parse_mission
 from ltlabs.spec.model import SimulationOptions
 
@@ -20,7 +27,12 @@ def team(sim, n=(3, 5), c=(0.5, 2.0)):
     return Perturbation(sim, n, coord, c)
 
 
-@pytest.mark.parametrize("model", ["dissipative", "adversarial"])
+def test_the_registries_hold_the_names_the_spec_accepts():
+    assert tuple(FRICTION_MODELS) == spec_model.FRICTION_MODELS
+    assert ("none", *DISTURBANCES) == spec_model.DISTURBANCE_KINDS
+
+
+@pytest.mark.parametrize("model", sorted(FRICTION_MODELS))
 def test_friction_meets_assumption_1_with_equality_and_its_energy_sign(model):
     p = team(SimulationOptions(friction_model=model))
     rng = np.random.default_rng(1)
@@ -34,7 +46,7 @@ def test_friction_meets_assumption_1_with_equality_and_its_energy_sign(model):
             power = float(dq @ f[a:b])  # the power the friction force takes out of the agent
             if model == "adversarial":
                 assert power == pytest.approx(-bound * np.linalg.norm(dq), rel=1e-12)
-            else:
+            elif model == "dissipative":
                 assert power >= 0.0
 
 
@@ -43,7 +55,7 @@ def test_unknown_friction_model_is_refused():
         friction_matrix("sticky", 3)
 
 
-@pytest.mark.parametrize("kind", ["sinusoidal", "random"])
+@pytest.mark.parametrize("kind", sorted(DISTURBANCES))
 def test_disturbance_stays_within_its_bound_and_reaches_it(kind):
     sim = SimulationOptions(disturbance_kind=kind, disturbance_bound=5.0, seed=3)
     p = team(sim)
@@ -60,7 +72,7 @@ def test_disturbance_stays_within_its_bound_and_reaches_it(kind):
     assert norms.max() <= 5.0 + 1e-12
     if kind == "sinusoidal":
         assert norms.max() > 4.99  # |sin| reaches 1 on this grid
-    else:
+    elif kind == "random":
         assert norms.max() > 2.0  # a sum of sinusoids: far from zero, never above the bound
 
 
