@@ -99,18 +99,7 @@ PENDING_UNOWNED: frozenset[str] = frozenset(
     }
 )
 
-#: This branch's own, still being split (emptied before the branch is done).
-PENDING_STRUCTURE: frozenset[str] = frozenset(
-    {
-        "long-function ltlabs.geometry.barriers._pencil",
-        "long-function ltlabs.geometry.barriers.pair_barrier",
-        "long-function ltlabs.sweep.runs.run_one",
-        "long-function ltlabs.sweep.study.sweep_figure",
-        "long-function ltlabs.verification.words.executed_word",
-    }
-)
-
-PENDING = PENDING_STRUCTURE | PENDING_RUNTIME | PENDING_PLANNING | PENDING_SPEED | PENDING_UNOWNED
+PENDING = PENDING_RUNTIME | PENDING_PLANNING | PENDING_SPEED | PENDING_UNOWNED
 
 
 # ---------------------------------------------------------------------------------------------

@@ -12,7 +12,7 @@ Two barrier kinds:
     Σ_s δ(Δ^s) over the shadows on the xy, xz, yz planes (one plane in 2D), Δ^s the
     discriminant of det(λE^s_a − E^s_b) with both conics normalised to |det| = 1
     (paper eq. (delta) and Δ_{i_m,j_l}, Section III). Sound in 2D; **not** sound in 3D (see
-    :func:`pair_barrier`).
+    below).
 ``"pencil"``
     r = (μ1 − μ2)² / (μ1 μ2) built on the two negative roots μ1 < μ2 < 0 of the full
     (d+1)×(d+1) pencil det(μE_a − E_b) (Wang, Wang & Kim 2001; Choi et al. 2009 in 2D).
@@ -20,6 +20,47 @@ Two barrier kinds:
 
 Default ``"auto"``: in 2D the paper's barrier (what the paper simulates), set to 0 on pairs the
 exact test finds overlapping; in 3D the pencil barrier, because the paper's is unsound there.
+
+Why each kind is sound or not (:func:`pair_barrier`)
+----------------------------------------------------
+
+``"paper"``: Δ_{i_m,j_l} = Σ_s δ(Δ^s), δ(x) = x³ for x > 0 (paper eq. (delta)), Δ^s the
+discriminant of the shadow pencil on plane s, both shadow conics scaled to |det| = 1.
+With unit |det|, Δ^s is invariant under any affine map applied to both shadows; it grows
+like (distance/size)⁸, so δ(Δ^s) like (distance/size)²⁴: the controller must saturate it
+(β with Δ̄, paper eq. (betas)). In 2D (one plane) this is sound along continuous motion:
+from a separated start, Δ first vanishes at external tangency (paper Prop. "ellipsoids").
+It is not an instantaneous test: a four-point crossing or one ellipse inside the other also
+has Δ > 0, which is why "auto" multiplies it by the exact separation indicator (continuous,
+and C², because δ(Δ) and its first two derivatives vanish at tangency, the only place where
+the indicator switches along a continuous motion).
+
+In 3D it is **not** sound as a barrier. (i) It is only sufficient: the disjoint unit spheres
+at 0 and (1.3, 1.3, 1.3) have all three shadows overlapping, so the value is 0 on a
+separated pair. (ii) A shadow whose two ellipses already cross in four points has Δ^s > 0
+although they overlap; e.g. two crossed needles above each other keep Δ^xy > 0 while they
+are lowered into each other, so Σ_s δ(Δ^s) stays > 0 through the collision.
+
+``"pencil"``: let μ1 < μ2 < 0 be the two negative roots of det(μE_a − E_b) (they exist and
+are distinct iff the pair is separated: Wang, Wang & Kim 2001 in 3D, Choi et al. 2009 in
+2D). The value is r = (μ1 − μ2)² / (μ1 μ2). Claims and proof:
+
+* r > 0 iff separated: μ1 ≠ μ2 and μ1 μ2 > 0 exactly when two distinct negative roots exist;
+  otherwise the value is defined as 0.
+* r → 0 at tangency, linearly: at external tangency μ1 = μ2 (a negative double root). The
+  two roots near the double root are the roots of an analytic quadratic factor
+  μ² − S μ + Π of the pencil polynomial, so r = S²/Π − 4 is analytic across tangency and
+  changes sign there (the pair becomes complex); its gradient stays bounded.
+* Sound along continuous motion: roots move continuously with the pose; leaving the
+  separated set requires the two negative roots to meet (r = 0) since none can cross 0
+  (the polynomial is nonzero at 0) nor escape to −∞ (the leading coefficient is det E_a ≠ 0).
+* r depends only on the roots, which are invariant under positive rescaling of either
+  quadric and under any affine map applied to both, so no normalisation is needed; r is
+  symmetric in (a, b) (μ ↦ 1/μ) and grows like (distance/size)⁴ (unit spheres: 0.33 at
+  gap 0.02, 45 at gap 1, 9.6e3 at centre distance 10), far below δ(Δ) (4.8e10 at gap 1).
+* Reported as 0 on non-separated pairs, the value is continuous everywhere and smooth on
+  the separated set; it is not C¹ across tangency (slope > 0 outside, 0 inside). Compose
+  with δ (paper eq. (delta)) if a C² extension by zero is wanted.
 """
 
 from __future__ import annotations
@@ -321,6 +362,47 @@ def pencil_separated(ca, Ra, sa, cb, Rb, sb) -> np.ndarray:
     return _critical_max(coef)[1] > 0
 
 
+def _pencil_invariant_gradient(sigma, cs, mu1, mu2, inv, Q, c):
+    """∂r/∂Q' (H) and ∂r/∂c' (hv) in a's unit frame, from the roots μ1 < μ2 < 0 of the pencil
+    polynomial ``cs`` through its invariants (``inv`` of :func:`_pencil_poly`)."""
+    d = Q.shape[-1]
+    # r = μ1/μ2 + μ2/μ1 − 2; dμ_i = −σ ∂p(μ_i) / q'(μ_i) (implicit function theorem).
+    w1 = -sigma * (1 / mu2 - mu2 / mu1**2) / horner(cs, mu1)[1]
+    w2 = -sigma * (1 / mu1 - mu1 / mu2**2) / horner(cs, mu2)[1]
+    # Σ_i w_i μ_i^k for k = 0…3: every ∂p/∂(invariant) is a polynomial in μ.
+    m1 = w1 + w2
+    m2 = w1 * mu1 + w2 * mu2
+    m3 = w1 * mu1**2 + w2 * mu2**2
+    m4 = w1 * mu1**3 + w2 * mu2**3
+    eye = np.eye(d)[None]
+    e = lambda x: x[:, None, None]  # noqa: E731
+    if d == 3:
+        # p = −μ⁴ + (1+t1−k0)μ³ − (t1+t2+k1)μ² + (t2+t3−k2)μ − t3.
+        pt1, pt2, pt3 = m4 - m3, m2 - m3, m2 - m1
+        pk0, pk1, pk2 = -m4, -m3, -m2
+        t1, k0, adjQ = inv["t1"], inv["k0"], inv["adjQ"]
+        ccT = c[:, :, None] * c[:, None, :]
+        # Σ of ∂p/∂t1 I + ∂p/∂t2 (t1 I − Q) + ∂p/∂t3 adj Q + ∂p/∂k1 (c cᵀ − k0 I)
+        #   + ∂p/∂k2 (adj(Q + c cᵀ) − adj Q), grouped to keep (P,3,3) temporaries few.
+        H = e(pt3 - pk2) * adjQ - e(pt2) * Q + e(pk1) * ccT + e(pk2) * cof3(Q + ccT)
+        diag = pt1 + pt2 * t1 - pk1 * k0
+        H[:, [0, 1, 2], [0, 1, 2]] += diag[:, None]
+        hv = (
+            2 * pk0[:, None] * c
+            + pk1[:, None] * (2 * inv["Qc"] - 2 * t1[:, None] * c)
+            + 2 * pk2[:, None] * inv["aQc"]
+        )
+    else:
+        # p = −μ³ + (1+t1−k0)μ² + (k2−t1−t2)μ + t2.
+        pt1, pt2 = m3 - m2, m1 - m2
+        pk0, pk2 = -m3, m2
+        k0 = inv["k0"]
+        ccT = c[:, :, None] * c[:, None, :]
+        H = e(pt1) * eye + e(pt2) * inv["adjQ"] + e(pk2) * (e(k0) * eye - ccT)
+        hv = 2 * pk0[:, None] * c + 2 * pk2[:, None] * inv["aQc"]
+    return H, hv
+
+
 def _pencil(ca, Ra, sa, cb, Rb, sb, *, grad=True):
     P, d = ca.shape
     w = 1 if d == 2 else 3
@@ -351,42 +433,9 @@ def _pencil(ca, Ra, sa, cb, Rb, sb, *, grad=True):
     value[sel] = (mu1 - mu2) ** 2 / (mu1 * mu2)
     if not grad:
         return out
-    # r = μ1/μ2 + μ2/μ1 − 2; dμ_i = −σ ∂p(μ_i) / q'(μ_i) (implicit function theorem).
-    w1 = -sigma * (1 / mu2 - mu2 / mu1**2) / horner(cs, mu1)[1]
-    w2 = -sigma * (1 / mu1 - mu1 / mu2**2) / horner(cs, mu2)[1]
-    # Σ_i w_i μ_i^k for k = 0…3: every ∂p/∂(invariant) is a polynomial in μ.
-    m1 = w1 + w2
-    m2 = w1 * mu1 + w2 * mu2
-    m3 = w1 * mu1**2 + w2 * mu2**2
-    m4 = w1 * mu1**3 + w2 * mu2**3
     inv = {k: v[sel] for k, v in inv.items()}
     Q, c = Qp[sel], cp[sel]
-    eye = np.eye(d)[None]
-    e = lambda x: x[:, None, None]  # noqa: E731
-    if d == 3:
-        # p = −μ⁴ + (1+t1−k0)μ³ − (t1+t2+k1)μ² + (t2+t3−k2)μ − t3.
-        pt1, pt2, pt3 = m4 - m3, m2 - m3, m2 - m1
-        pk0, pk1, pk2 = -m4, -m3, -m2
-        t1, k0, adjQ = inv["t1"], inv["k0"], inv["adjQ"]
-        ccT = c[:, :, None] * c[:, None, :]
-        # Σ of ∂p/∂t1 I + ∂p/∂t2 (t1 I − Q) + ∂p/∂t3 adj Q + ∂p/∂k1 (c cᵀ − k0 I)
-        #   + ∂p/∂k2 (adj(Q + c cᵀ) − adj Q), grouped to keep (P,3,3) temporaries few.
-        H = e(pt3 - pk2) * adjQ - e(pt2) * Q + e(pk1) * ccT + e(pk2) * cof3(Q + ccT)
-        diag = pt1 + pt2 * t1 - pk1 * k0
-        H[:, [0, 1, 2], [0, 1, 2]] += diag[:, None]
-        hv = (
-            2 * pk0[:, None] * c
-            + pk1[:, None] * (2 * inv["Qc"] - 2 * t1[:, None] * c)
-            + 2 * pk2[:, None] * inv["aQc"]
-        )
-    else:
-        # p = −μ³ + (1+t1−k0)μ² + (k2−t1−t2)μ + t2.
-        pt1, pt2 = m3 - m2, m1 - m2
-        pk0, pk2 = -m3, m2
-        k0 = inv["k0"]
-        ccT = c[:, :, None] * c[:, None, :]
-        H = e(pt1) * eye + e(pt2) * inv["adjQ"] + e(pk2) * (e(k0) * eye - ccT)
-        hv = 2 * pk0[:, None] * c + 2 * pk2[:, None] * inv["aQc"]
+    H, hv = _pencil_invariant_gradient(sigma, cs, mu1, mu2, inv, Q, c)
     # Back to the world: Q' = A⁻¹ Q_b A⁻ᵀ, c' = A⁻¹ (c_b − c_a) with A = R_a S_a.
     # G_b = A⁻ᵀ H A⁻¹ and Q_b = A Q' Aᵀ, so Q_b G_b = R_a (S_a Q' H S_a⁻¹) R_aᵀ, and the axial
     # vector of R X Rᵀ is R axial(X).
@@ -423,45 +472,8 @@ def pair_barrier(ca, Ra, sa, cb, Rb, sb, *, kind: str = "auto") -> Barrier:
     Barrier
         ``value`` > 0 on separated pairs, 0 when not separated, → 0 at tangency.
 
-    Notes
-    -----
-    ``"paper"``: Δ_{i_m,j_l} = Σ_s δ(Δ^s), δ(x) = x³ for x > 0 (paper eq. (delta)), Δ^s the
-    discriminant of the shadow pencil on plane s, both shadow conics scaled to |det| = 1.
-    With unit |det|, Δ^s is invariant under any affine map applied to both shadows; it grows
-    like (distance/size)⁸, so δ(Δ^s) like (distance/size)²⁴: the controller must saturate it
-    (β with Δ̄, paper eq. (betas)). In 2D (one plane) this is sound along continuous motion:
-    from a separated start, Δ first vanishes at external tangency (paper Prop. "ellipsoids").
-    It is not an instantaneous test: a four-point crossing or one ellipse inside the other also
-    has Δ > 0, which is why "auto" multiplies it by the exact separation indicator (continuous,
-    and C², because δ(Δ) and its first two derivatives vanish at tangency, the only place where
-    the indicator switches along a continuous motion).
-
-    In 3D it is **not** sound as a barrier. (i) It is only sufficient: the disjoint unit spheres
-    at 0 and (1.3, 1.3, 1.3) have all three shadows overlapping, so the value is 0 on a
-    separated pair. (ii) A shadow whose two ellipses already cross in four points has Δ^s > 0
-    although they overlap; e.g. two crossed needles above each other keep Δ^xy > 0 while they
-    are lowered into each other, so Σ_s δ(Δ^s) stays > 0 through the collision.
-
-    ``"pencil"``: let μ1 < μ2 < 0 be the two negative roots of det(μE_a − E_b) (they exist and
-    are distinct iff the pair is separated: Wang, Wang & Kim 2001 in 3D, Choi et al. 2009 in
-    2D). The value is r = (μ1 − μ2)² / (μ1 μ2). Claims and proof:
-
-    * r > 0 iff separated: μ1 ≠ μ2 and μ1 μ2 > 0 exactly when two distinct negative roots exist;
-      otherwise the value is defined as 0.
-    * r → 0 at tangency, linearly: at external tangency μ1 = μ2 (a negative double root). The
-      two roots near the double root are the roots of an analytic quadratic factor
-      μ² − S μ + Π of the pencil polynomial, so r = S²/Π − 4 is analytic across tangency and
-      changes sign there (the pair becomes complex); its gradient stays bounded.
-    * Sound along continuous motion: roots move continuously with the pose; leaving the
-      separated set requires the two negative roots to meet (r = 0) since none can cross 0
-      (the polynomial is nonzero at 0) nor escape to −∞ (the leading coefficient is det E_a ≠ 0).
-    * r depends only on the roots, which are invariant under positive rescaling of either
-      quadric and under any affine map applied to both, so no normalisation is needed; r is
-      symmetric in (a, b) (μ ↦ 1/μ) and grows like (distance/size)⁴ (unit spheres: 0.33 at
-      gap 0.02, 45 at gap 1, 9.6e3 at centre distance 10), far below δ(Δ) (4.8e10 at gap 1).
-    * Reported as 0 on non-separated pairs, the value is continuous everywhere and smooth on
-      the separated set; it is not C¹ across tangency (slope > 0 outside, 0 inside). Compose
-      with δ (paper eq. (delta)) if a C² extension by zero is wanted.
+    The kinds, their claims and their proofs: the module docstring, "Why each kind is sound
+    or not".
 
     Gradients: d_c w.r.t. the centres, d_w w.r.t. world-frame infinitesimal rotations about
     each centre (Ṙ = [ω]×R), by the chain rule (implicit differentiation of the roots for the

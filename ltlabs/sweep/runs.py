@@ -128,7 +128,6 @@ def run_one(task: RunTask) -> dict:
     from ltlabs.abstraction.assumptions import require_valid
     from ltlabs.errors import LtlabsError
     from ltlabs.planning import plan_mission
-    from ltlabs.report.summary import run_status
     from ltlabs.sim import execute
     from ltlabs.verification import verify_trace
 
@@ -160,9 +159,28 @@ def run_one(task: RunTask) -> dict:
             cpu_seconds=time.thread_time() - cpu0,
         )
         return out
+    out.update(_figures(plan, trace, ver))
+    out.update(
+        wall_seconds=time.perf_counter() - wall0,
+        # CPU time of the thread that ran it: unlike the wall time, independent of the load
+        # and of the engine (engines are compared on it)
+        cpu_seconds=time.thread_time() - cpu0,
+    )
+    failed = out["status"] != "ok" or out["verification"] != "satisfied"
+    if failed and task.keep_trace:
+        buf = io.BytesIO()
+        _save_trace(trace, buf)
+        out["trace_npz"] = buf.getvalue()
+    return out
+
+
+def _figures(plan, trace, ver: dict) -> dict[str, Any]:
+    """The outcome of an executed run: its status, events and extreme values (RESULT_KEYS)."""
+    from ltlabs.report.summary import run_status
+
     kinds = [e.kind for e in trace.events]
     recs = trace.rounds
-    out.update(
+    return dict(
         status=run_status(trace, ver),  # "verification failed" as ltlabs run says
         verification=ver["status"],
         guarantee=trace.violation.guarantee if trace.violation else None,
@@ -179,17 +197,7 @@ def run_one(task: RunTask) -> dict:
         max_abs_c_tilde=_finite(np.max(np.abs(trace.c_tilde))) if trace.t.size else None,
         simulated_seconds=float(trace.t[-1]) if trace.t.size else 0.0,
         plan_cost=_plan_cost(plan),
-        wall_seconds=time.perf_counter() - wall0,
-        # CPU time of the thread that ran it: unlike the wall time, independent of the load
-        # and of the engine (engines are compared on it)
-        cpu_seconds=time.thread_time() - cpu0,
     )
-    failed = out["status"] != "ok" or out["verification"] != "satisfied"
-    if failed and task.keep_trace:
-        buf = io.BytesIO()
-        _save_trace(trace, buf)
-        out["trace_npz"] = buf.getvalue()
-    return out
 
 
 def _plan_cost(plan) -> float:

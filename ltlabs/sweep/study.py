@@ -310,15 +310,7 @@ def sweep_figure(results: list[dict]):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    numeric = sorted(
-        {
-            k
-            for r in results
-            for k, v in r.get("params", {}).items()
-            if isinstance(v, (int, float)) and not isinstance(v, bool)
-        }
-    )
-    numeric = [k for k in numeric if len({r["params"].get(k) for r in results}) > 1]
+    numeric = _varied_numbers(results)
     panels = [
         ("min_clearance", "min clearance [m]"),
         ("min_connectivity_margin", "min connectivity margin [m]"),
@@ -341,39 +333,54 @@ def sweep_figure(results: list[dict]):
     # above the axes, not over the bars
     axes[0][0].legend(fontsize=8, loc="lower left", bbox_to_anchor=(0.0, 1.01), ncols=2)
     if numeric:
-        # a strip plot: every run one dot, its outcome row jittered vertically and its value
-        # sideways (by a fifth of the smallest grid step), so the runs of one grid point spread
-        # out instead of collapsing into one dot
-        ax = axes[0][-1]
-        k = numeric[0]
-        rng = np.random.default_rng(0)
-        values = sorted({float(r["params"][k]) for r in results})
-        steps = np.diff(values)
-        dx = 0.2 * float(steps.min()) if steps.size else 0.0
-        rows = (("ok", "tab:green"), ("timeout", "tab:orange"), ("failed", "tab:red"))
-        for y, (status, color) in enumerate(rows):
-            sel = [
-                r
-                for r in results
-                if (r["status"] == status)
-                or (status == "failed" and r["status"] not in ("ok", "timeout"))
-            ]
-            xs = np.array([float(r["params"][k]) for r in sel])
-            if not xs.size:
-                continue
-            ax.scatter(
-                xs + rng.uniform(-dx, dx, xs.size),
-                y + rng.uniform(-0.3, 0.3, xs.size),
-                color=color,
-                s=12,
-                alpha=0.8,
-            )
-        ax.set_yticks(range(len(rows)), [s for s, _ in rows])
-        ax.set_ylim(-0.6, len(rows) - 0.4)
-        ax.set_xlabel(k)
-        ax.set_title("outcome per run (jittered: one dot per run)", fontsize=9)
+        _outcome_strip(axes[0][-1], results, numeric[0])
     n = len(results)
     ok = sum(r["status"] == "ok" for r in results)
     fig.suptitle(f"{n} runs: {ok} ok ({100.0 * ok / n:.0f} %)", fontsize=10)
     fig.tight_layout()
     return fig
+
+
+def _varied_numbers(results: list[dict]) -> list[str]:
+    """The numeric parameters that take more than one value over the runs, sorted."""
+    numeric = sorted(
+        {
+            k
+            for r in results
+            for k, v in r.get("params", {}).items()
+            if isinstance(v, (int, float)) and not isinstance(v, bool)
+        }
+    )
+    return [k for k in numeric if len({r["params"].get(k) for r in results}) > 1]
+
+
+def _outcome_strip(ax, results: list[dict], k: str) -> None:
+    """A strip plot: every run one dot, its outcome row jittered vertically and its value ``k``
+    sideways (by a fifth of the smallest grid step), so the runs of one grid point spread out
+    instead of collapsing into one dot."""
+    rng = np.random.default_rng(0)
+    values = sorted({float(r["params"][k]) for r in results})
+    steps = np.diff(values)
+    dx = 0.2 * float(steps.min()) if steps.size else 0.0
+    rows = (("ok", "tab:green"), ("timeout", "tab:orange"), ("failed", "tab:red"))
+    for y, (status, color) in enumerate(rows):
+        sel = [
+            r
+            for r in results
+            if (r["status"] == status)
+            or (status == "failed" and r["status"] not in ("ok", "timeout"))
+        ]
+        xs = np.array([float(r["params"][k]) for r in sel])
+        if not xs.size:
+            continue
+        ax.scatter(
+            xs + rng.uniform(-dx, dx, xs.size),
+            y + rng.uniform(-0.3, 0.3, xs.size),
+            color=color,
+            s=12,
+            alpha=0.8,
+        )
+    ax.set_yticks(range(len(rows)), [s for s, _ in rows])
+    ax.set_ylim(-0.6, len(rows) - 0.4)
+    ax.set_xlabel(k)
+    ax.set_title("outcome per run (jittered: one dot per run)", fontsize=9)

@@ -112,25 +112,39 @@ def executed_word(mission, plan, trace, *, kind="samples", letters=None, agents=
     if T == 0:
         return word
     if kind == "samples":
-        # the boundary: last sample of the last executed round before the final cycle
-        boundary = 0
-        for pos, r in enumerate(recs):
-            if r.index < cycle_from:
-                boundary = max(boundary, _last_sample(trace, pos))
-        pre = range(0, boundary + 1) if complete else range(T)
-        _collapse(joint, pre, word.prefix, word.prefix_samples)
-        if complete:
-            # the cycle starts where the prefix ends: a repeat of that letter is stutter
-            cyc, at = [word.prefix[-1]], [word.prefix_samples[-1]]
-            _collapse(joint, range(boundary + 1, T), cyc, at)
-            word.cycle, word.cycle_samples = cyc[1:], at[1:]
-            if not word.cycle:  # the suffix is "stay": the last letter forever
-                word.cycle, word.cycle_samples = [joint[-1]], [T - 1]
-        return word
-    # kind == "rounds": the letter at the end of every schedule round
+        _sample_lasso(word, trace, joint, recs, cycle_from)
+    else:
+        _round_lasso(word, trace, joint, recs, offset + n_sched, cycle_from)
+    return word
+
+
+def _sample_lasso(word: ExecutedWord, trace, joint: list, recs: list, cycle_from: int) -> None:
+    """``kind="samples"``: every sample's letter, stutter collapsed; the cycle is the last
+    executed repetition of the suffix."""
+    T = len(joint)
+    # the boundary: last sample of the last executed round before the final cycle
+    boundary = 0
+    for pos, r in enumerate(recs):
+        if r.index < cycle_from:
+            boundary = max(boundary, _last_sample(trace, pos))
+    pre = range(0, boundary + 1) if word.complete else range(T)
+    _collapse(joint, pre, word.prefix, word.prefix_samples)
+    if word.complete:
+        # the cycle starts where the prefix ends: a repeat of that letter is stutter
+        cyc, at = [word.prefix[-1]], [word.prefix_samples[-1]]
+        _collapse(joint, range(boundary + 1, T), cyc, at)
+        word.cycle, word.cycle_samples = cyc[1:], at[1:]
+        if not word.cycle:  # the suffix is "stay": the last letter forever
+            word.cycle, word.cycle_samples = [joint[-1]], [T - 1]
+
+
+def _round_lasso(
+    word: ExecutedWord, trace, joint: list, recs: list, n_rounds: int, cycle_from: int
+) -> None:
+    """``kind="rounds"``: the letter at the end of every schedule round."""
     by_index = {r.index: pos for pos, r in enumerate(recs)}
     seq, at = [joint[0]], [0]
-    for k in range(offset + n_sched):
+    for k in range(n_rounds):
         if k in by_index:
             s = _last_sample(trace, by_index[k])
             if s < 0 or recs[by_index[k]].status in NOT_ARRIVED:
@@ -142,13 +156,12 @@ def executed_word(mission, plan, trace, *, kind="samples", letters=None, agents=
         else:
             seq.append(seq[-1])
             at.append(at[-1])
-    if complete:
+    if word.complete:
         c = 1 + cycle_from
         word.prefix, word.prefix_samples = seq[:c], at[:c]
         word.cycle, word.cycle_samples = seq[c:] or [seq[-1]], at[c:] or [at[-1]]
     else:
         word.prefix, word.prefix_samples = seq, at
-    return word
 
 
 def _plan_finished(mission, plan, recs, offset=0) -> bool:
