@@ -19,6 +19,9 @@ import signal
 import sys
 import traceback
 import warnings
+from collections.abc import Callable, Iterator
+from types import FrameType
+from typing import Any, NoReturn
 
 from ltlabs import __version__
 from ltlabs.errors import LtlabsError, SpecError
@@ -33,7 +36,7 @@ EXIT_SIGTERM = 128 + signal.SIGTERM
 class _ArgumentParser(argparse.ArgumentParser):
     """argparse, with usage errors exiting :data:`USAGE_ERROR` (argparse's 2 is "no plan")."""
 
-    def error(self, message: str):
+    def error(self, message: str) -> NoReturn:
         self.print_usage(sys.stderr)
         self.exit(USAGE_ERROR, f"{self.prog}: error: {message}\n")
 
@@ -128,7 +131,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _json_error(exc: LtlabsError) -> dict:
+def _json_error(exc: LtlabsError) -> dict[str, Any]:
     """The ``--json`` form of an error that ends a command before it has a result."""
     if isinstance(exc, SpecError):
         return {"status": "invalid", "message": str(exc), "location": exc.location}
@@ -142,7 +145,7 @@ MAX_WORKERS = 1024
 MAX_SEED = 2**31 - 1
 
 
-def _count(option: str, lo: int, hi: int):
+def _count(option: str, lo: int, hi: int) -> Callable[[str], int]:
     """An argparse type: an integer from ``lo`` to ``hi``, the rule named in the message."""
 
     def parse(text: str) -> int:
@@ -202,13 +205,13 @@ def exit_code(rc: int) -> int:
 
 
 @contextlib.contextmanager
-def _sigterm_handled():
+def _sigterm_handled() -> Iterator[_SigtermState]:
     """SIGTERM raises :class:`Terminated` while the command runs (main thread only; the previous
     handler is restored after)."""
     global _current
     state = _current = _SigtermState()
 
-    def handler(signum, frame):
+    def handler(signum: int, frame: FrameType | None) -> None:
         if state.received:  # a second SIGTERM while the first one's work is saved: let it finish
             return
         state.received = True
@@ -231,7 +234,7 @@ YOUNG_GC_THRESHOLD = 50_000
 
 
 @contextlib.contextmanager
-def process_gc():
+def process_gc() -> Iterator[None]:
     """The garbage collector tuned for one command that is the whole process.
 
     ``ltlabs run`` imports numba's typing and target tables, scipy and matplotlib: some

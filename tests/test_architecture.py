@@ -76,11 +76,6 @@ PENDING_SPEED: frozenset[str] = frozenset(
         "flow ltlabs.commands.run -> ltlabs.cli",
         "flow ltlabs.report.summary -> ltlabs",
         "long-module ltlabs.report.plots",
-        "long-function ltlabs.cli.build_parser",
-        "long-function ltlabs.commands.plan.format_plan",
-        "long-function ltlabs.commands.run._plan_execute_report",
-        "long-function ltlabs.commands.sweep._sweep",
-        "long-function ltlabs.commands.view.run_view",
         "long-function ltlabs.report.animation.write_animation",
         "long-function ltlabs.report.automata.buchi_svg",
         "long-function ltlabs.report.automata.product_svg",
@@ -92,14 +87,20 @@ PENDING_SPEED: frozenset[str] = frozenset(
     }
 )
 
-#: Shared files no helper of this session restructures (logic/product.py is a hook file).
-PENDING_UNOWNED: frozenset[str] = frozenset(
+#: Shared hook files (cli.py, commands/*.py, logic/product.py): five helpers of this session add
+#: a few lines each to them, so they are split after the merge, not on a branch.
+PENDING_SHARED: frozenset[str] = frozenset(
     {
+        "long-function ltlabs.cli.build_parser",
+        "long-function ltlabs.commands.plan.format_plan",
+        "long-function ltlabs.commands.run._plan_execute_report",
+        "long-function ltlabs.commands.sweep._sweep",
+        "long-function ltlabs.commands.view.run_view",
         "long-function ltlabs.logic.product.build_product",
     }
 )
 
-PENDING = PENDING_RUNTIME | PENDING_PLANNING | PENDING_SPEED | PENDING_UNOWNED
+PENDING = PENDING_RUNTIME | PENDING_PLANNING | PENDING_SPEED | PENDING_SHARED
 
 
 # ---------------------------------------------------------------------------------------------

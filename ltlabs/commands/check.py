@@ -8,13 +8,19 @@ Exit codes: 0 every check passed; 1 the spec is invalid or a check failed.
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import json
 import sys
+from collections.abc import Callable, Iterator
+from typing import TYPE_CHECKING, Any
 
 from ltlabs.abstraction.assumptions import Check, check_assumptions, require_valid, warnings_of
 from ltlabs.errors import SpecError
 from ltlabs.spec import Mission, load_mission
+
+if TYPE_CHECKING:
+    from ltlabs.planning import TeamPlan
 
 __all__ = ["format_checks", "load_valid", "run_check", "start_torques"]
 
@@ -38,7 +44,7 @@ PROGRESS_FROM = 20_000
 
 
 @contextlib.contextmanager
-def check_progress(mission: Mission):
+def check_progress(mission: Mission) -> Iterator[Callable[[str, int, int], None] | None]:
     """A ``progress`` callback for the assumption checks of a big spec (a line on stderr,
     rewritten, cleared at the end), or None for a small one or off a terminal."""
     size = len(mission.agents) * len(mission.regions)
@@ -98,7 +104,7 @@ def format_checks(checks: list[Check], source: str) -> str:
     return "\n".join(lines)
 
 
-def run_check(args) -> int:
+def run_check(args: argparse.Namespace) -> int:
     """Load ``args.spec``, run :func:`~ltlabs.abstraction.assumptions.check_assumptions`, print.
 
     An invalid spec prints its error (to stderr, or as a one-item JSON list with ``--json``) and
@@ -138,7 +144,7 @@ def run_check(args) -> int:
 MAX_PREDICT_AGENTS = 24
 
 
-def start_torques(mission: Mission, plan=None) -> tuple[str, dict]:
+def start_torques(mission: Mission, plan: TeamPlan | None = None) -> tuple[str, dict[str, Any]]:
     """The predicted ‖τ_i‖ at the start of the plan's first moving round
     (:mod:`ltlabs.sim.start_torque`) as text and as a JSON item (``"advisory": true``); the plan
     is computed when not given (the spec's planner options, as ``run`` plans). Teams of more than
@@ -147,7 +153,7 @@ def start_torques(mission: Mission, plan=None) -> tuple[str, dict]:
     from ltlabs.sim.start_torque import format_start_torques, predict_plan_start
 
     # shaped like a check; advisory: it never fails (``over_alarm`` says whether it is above)
-    item: dict = {
+    item: dict[str, Any] = {
         "name": "predicted start torques",
         "passed": True,
         "fatal": False,

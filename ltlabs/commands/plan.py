@@ -7,6 +7,7 @@ Exit codes: 0 a plan was found; 1 invalid spec; 2 no plan exists (status ``unsat
 
 from __future__ import annotations
 
+import argparse
 import json
 
 from ltlabs.errors import PlanningError
@@ -31,7 +32,7 @@ def format_plan(mission: Mission, plan: TeamPlan) -> str:
     states = plan.states()
     n_pre = plan.num_prefix_rounds
 
-    def cell(a, st):
+    def cell(a: str, st: dict[str, str]) -> str:
         f = plan.F(a, st)
         return st[a] + (f"  F=({','.join(f)})" if f else "")
 
@@ -89,7 +90,7 @@ def format_plan(mission: Mission, plan: TeamPlan) -> str:
     return "\n".join(lines)
 
 
-def run_plan(args) -> int:
+def run_plan(args: argparse.Namespace) -> int:
     mission = _load(args.spec)
     try:
         plan = plan_mission(mission, time_limit=getattr(args, "time_limit", None))

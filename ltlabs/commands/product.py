@@ -9,13 +9,20 @@ Spot's own HOA or DOT, or as JSON (states, initial state, accepting states, edge
 
 from __future__ import annotations
 
+import argparse
 import difflib
 import json
+from typing import TYPE_CHECKING
 
 from ltlabs.abstraction import transition_system
 from ltlabs.errors import LtlabsError
 from ltlabs.logic import product, translate
 from ltlabs.planning import d_bars_of, group_product, groups_of
+
+if TYPE_CHECKING:
+    from ltlabs.logic.buchi import Buchi
+    from ltlabs.logic.product import Product
+    from ltlabs.spec.model import Mission
 
 __all__ = ["buchi_of", "products_of", "run_product"]
 
@@ -25,7 +32,7 @@ EXPORT_MAX_JOINT = 1_500
 EXPORT_MAX_EDGES = 2_000_000
 
 
-def products_of(mission, agent: str | None = None):
+def products_of(mission: Mission, agent: str | None = None) -> list[Product]:
     """The products ``ltlabs product`` prints."""
     d_bars = d_bars_of(mission)
     tss = {a: transition_system(mission, a, d_bar=d_bars[a]) for a in mission.agent_names}
@@ -56,7 +63,7 @@ def products_of(mission, agent: str | None = None):
     return out
 
 
-def buchi_of(mission, agent: str | None = None):
+def buchi_of(mission: Mission, agent: str | None = None) -> Buchi:
     """The Büchi automaton of ``agent``'s task, or of the team task when ``agent`` is None."""
     if agent is not None:
         _agent_named(mission, agent)
@@ -66,7 +73,7 @@ def buchi_of(mission, agent: str | None = None):
     return translate(mission.team_task, location="team_task")
 
 
-def _agent_named(mission, agent: str) -> None:
+def _agent_named(mission: Mission, agent: str) -> None:
     if agent not in mission.agent_names:
         near = difflib.get_close_matches(agent, mission.agent_names, n=1)
         hint = f"; did you mean {near[0]!r}?" if near else ""
@@ -74,7 +81,7 @@ def _agent_named(mission, agent: str) -> None:
         raise LtlabsError(f"--agent: no agent named {agent!r}{hint} (agents: {names})")
 
 
-def _print_buchi(b, fmt: str) -> None:
+def _print_buchi(b: Buchi, fmt: str) -> None:
     if fmt == "json":
         data = {
             "formula": b.formula,
@@ -89,7 +96,7 @@ def _print_buchi(b, fmt: str) -> None:
         print(b.aut.to_str(fmt), end="\n")
 
 
-def run_product(args) -> int:
+def run_product(args: argparse.Namespace) -> int:
     from ltlabs.commands.check import load_valid
 
     mission = load_valid(args.spec)

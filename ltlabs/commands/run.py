@@ -22,6 +22,7 @@ every monitored guarantee held); 130 interrupted.
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import hashlib
 import json
@@ -30,10 +31,16 @@ import math
 import re
 import sys
 import time
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import IO, TYPE_CHECKING
 
 from ltlabs.commands.check import load_valid
 from ltlabs.errors import LtlabsError, PlanningError
+
+if TYPE_CHECKING:
+    from ltlabs.planning import TeamPlan
+    from ltlabs.spec.model import Mission
 
 __all__ = [
     "LOG_INTERVAL",
@@ -100,7 +107,7 @@ class ProgressLine:
     by :meth:`close`. ``round_index`` counts from 0, as the plan and the table number rounds.
     """
 
-    def __init__(self, stream, *, min_interval: float = 0.1):
+    def __init__(self, stream: IO[str], *, min_interval: float = 0.1):
         self.stream = stream
         self.min_interval = min_interval
         self._start = time.monotonic()
@@ -136,7 +143,13 @@ class ProgressLog:
     every ``interval`` wall seconds (the first one at once), then passes the call on to ``then``
     (a :class:`ProgressLine`, or None)."""
 
-    def __init__(self, logger: logging.Logger, *, interval: float = LOG_INTERVAL, then=None):
+    def __init__(
+        self,
+        logger: logging.Logger,
+        *,
+        interval: float = LOG_INTERVAL,
+        then: Callable[[int, int, float], None] | None = None,
+    ):
         self.logger, self.interval, self.then = logger, interval, then
         self._start = time.monotonic()
         self._last = -float("inf")
@@ -157,7 +170,7 @@ class ProgressLog:
 
 
 @contextlib.contextmanager
-def run_log(path: Path):
+def run_log(path: Path) -> Iterator[logging.FileHandler]:
     """Log records of ``ltlabs.*`` into ``path`` (replaced) while the block runs."""
     handler = logging.FileHandler(path, mode="w", encoding="utf-8")
     handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
@@ -177,7 +190,7 @@ def run_log(path: Path):
         handler.close()
 
 
-def format_plan_brief(plan, suffix_repeats: int = 1) -> str:
+def format_plan_brief(plan: TeamPlan, suffix_repeats: int = 1) -> str:
     """Cost, then one line per round of the plan (prefix rounds, one suffix cycle):
     ``agent src→dst`` for every agent; rounds in which no agent moves are marked."""
     rounds = plan.rounds()
@@ -196,7 +209,7 @@ def format_plan_brief(plan, suffix_repeats: int = 1) -> str:
     return "\n".join(lines)
 
 
-def check_sample_budget(mission, plan) -> int:
+def check_sample_budget(mission: Mission, plan: TeamPlan) -> int:
     """The worst-case number of samples of executing ``plan`` (rounds in which some agent moves
     × ``max_time_per_round / sample_dt``); raises when it exceeds :data:`MAX_SAMPLES_PER_RUN`,
     before any simulation (memory grows with it)."""
@@ -215,7 +228,7 @@ def check_sample_budget(mission, plan) -> int:
             f"the {MAX_SAMPLES_PER_RUN:,} a run may store; raise simulation.sample_dt or lower "
             "simulation.suffix_repeats"
         )
-    return moving * per_round
+    return int(moving * per_round)
 
 
 def _print_files(out: Path, files: list[str]) -> None:
@@ -230,7 +243,7 @@ def _print_files(out: Path, files: list[str]) -> None:
         print(f"run viewer (open in a browser, offline): {out}/view.html")
 
 
-def run_run(args) -> int:
+def run_run(args: argparse.Namespace) -> int:
     """Run ``ltlabs run`` for parsed ``args`` (see :func:`ltlabs.cli.build_parser`)."""
     from ltlabs.report.writer import locked_out_dir
 
@@ -246,7 +259,7 @@ def run_run(args) -> int:
         return rc
 
 
-def _plan_execute_report(args, mission, out: Path) -> int:
+def _plan_execute_report(args: argparse.Namespace, mission: Mission, out: Path) -> int:
     from ltlabs.planning import plan_mission
     from ltlabs.report import format_table, write_report
     from ltlabs.report.summary import VERIFICATION_FAILED, format_events, format_verification

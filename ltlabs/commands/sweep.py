@@ -12,26 +12,33 @@ input; 130 interrupted (the runs finished so far are written).
 
 from __future__ import annotations
 
+import argparse
 import logging
 import math
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from ltlabs.abstraction.assumptions import require_valid
 from ltlabs.spec import load_mission
+
+if TYPE_CHECKING:
+    from ltlabs.spec.model import Mission
+    from ltlabs.sweep import RunTask
+    from ltlabs.sweep.study import Vary
 
 SWEEP_LOG = "sweep.log"
 log = logging.getLogger("ltlabs.sweep")
 
 
-def _fmt_q(q: dict | None, fmt: str) -> str:
+def _fmt_q(q: dict[str, float] | None, fmt: str) -> str:
     if not q:
         return "—"
     return f"min {q['min']:{fmt}}, median {q['median']:{fmt}}, max {q['max']:{fmt}}"
 
 
-def format_aggregate(agg: dict) -> str:
+def format_aggregate(agg: dict[str, Any]) -> str:
     n = agg["runs"]
     lines = [
         f"runs: {n}; ok {agg['ok']} ({100 * (agg['success_rate'] or 0):.1f} %), verified by Spot "
@@ -50,7 +57,7 @@ def format_aggregate(agg: dict) -> str:
     return "\n".join(lines)
 
 
-def run_sweep(args) -> int:
+def run_sweep(args: argparse.Namespace) -> int:
     from ltlabs.commands.run import default_out_dir, run_log
     from ltlabs.sweep import make_tasks, parse_vary
     from ltlabs.sweep.study import prepare_sweep_dir
@@ -75,13 +82,21 @@ def run_sweep(args) -> int:
         return _sweep(args, mission, varies, seed, out, tasks, engine)
 
 
-def _sweep(args, mission, varies, seed, out, tasks, engine) -> int:
+def _sweep(
+    args: argparse.Namespace,
+    mission: Mission,
+    varies: list[Vary],
+    seed: int,
+    out: Path,
+    tasks: list[RunTask],
+    engine: str,
+) -> int:
     from ltlabs.sweep import aggregate, by_label, run_dask, run_pool, write_results
 
     wall0 = time.perf_counter()
-    done: list[dict] = []
+    done: list[dict[str, Any]] = []
 
-    def finished(r: dict) -> None:
+    def finished(r: dict[str, Any]) -> None:
         done.append(r)
         log.info(
             "run %d done (%d of %d, %d ok): %s, verification %s, %.1f s wall%s",

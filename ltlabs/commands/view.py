@@ -10,6 +10,7 @@ later ``ltlabs run`` into the directory replaces it.
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import os
 from pathlib import Path
@@ -28,7 +29,7 @@ def _is_view(path: Path) -> bool:
     return b'<meta name="generator" content="ltlabs view">' in head
 
 
-def run_view(args) -> int:
+def run_view(args: argparse.Namespace) -> int:
     from ltlabs.commands.check import load_valid
     from ltlabs.report.viewer import write_view
     from ltlabs.report.writer import (

@@ -16,12 +16,28 @@ in the cycle): then there is no bad prefix and the verdict says so.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING, Any
 
+import numpy as np
+import numpy.typing as npt
 import spot
 
 from ltlabs.logic.buchi import rename_aps, translate
-from ltlabs.verification.words import TRANSIT, executed_letters, executed_word
+from ltlabs.verification.words import (
+    TRANSIT,
+    ExecutedWord,
+    Letter,
+    executed_letters,
+    executed_word,
+)
+
+if TYPE_CHECKING:
+    from ltlabs.planning.results import TeamPlan
+    from ltlabs.robots import Robot
+    from ltlabs.sim.trace import Trace
+    from ltlabs.spec.model import Mission
 
 
 @dataclass
@@ -44,13 +60,13 @@ class Verdict:
     def satisfied(self) -> bool:
         return self.status == "satisfied"
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["satisfied"] = self.satisfied
         return d
 
 
-def _labels(mission, agents, letter, team: bool) -> set[str]:
+def _labels(mission: Mission, agents: Sequence[str], letter: Letter, team: bool) -> set[str]:
     """The propositions true on a joint letter: ``label`` in an agent's own task,
     ``agent.label`` in the team's vocabulary."""
     out = set()
@@ -62,14 +78,21 @@ def _labels(mission, agents, letter, team: bool) -> set[str]:
     return out
 
 
-def _describe(agents, letter) -> str:
+def _describe(agents: Sequence[str], letter: Letter) -> str:
     return ", ".join(
         f"{a} {'transit' if r is TRANSIT else 'in ' + r}"
         for a, r in zip(agents, letter, strict=True)
     )
 
 
-def decide(mission, formula, word, t, *, team: bool) -> Verdict:
+def decide(
+    mission: Mission,
+    formula: spot.formula,
+    word: ExecutedWord,
+    t: npt.NDArray[np.float64],
+    *,
+    team: bool,
+) -> Verdict:
     """Spot's verdict on one formula over one executed word (see module docstring)."""
     agents = word.agents
     subject = "team" if team else agents[0]
@@ -102,7 +125,7 @@ def decide(mission, formula, word, t, *, team: bool) -> Verdict:
     return verdict
 
 
-def team_formula(mission):
+def team_formula(mission: Mission) -> spot.formula | None:
     """Every agent's task (renamed ``agent.label``) and the team task, conjoined (or None)."""
     parts = [rename_aps(spot.formula(a.task), a.name) for a in mission.agents if a.task]
     if mission.team_task:
@@ -110,11 +133,13 @@ def team_formula(mission):
     return spot.formula.And(parts) if parts else None
 
 
-def _kind(f) -> str:
+def _kind(f: spot.formula) -> str:
     return "samples" if spot.is_stutter_invariant(f) else "rounds"
 
 
-def verify_trace(mission, plan, trace, *, robots=None) -> dict:
+def verify_trace(
+    mission: Mission, plan: TeamPlan, trace: Trace, *, robots: Sequence[Robot] | None = None
+) -> dict[str, Any]:
     """``{"agents": {name: verdict dict}, "team": verdict dict or None, "satisfied": bool}``:
     Spot's decision on the executed lasso of each agent task and of the team's specification.
     ``satisfied`` is True when every verdict is satisfied."""
@@ -141,7 +166,7 @@ def verify_trace(mission, plan, trace, *, robots=None) -> dict:
     }
 
 
-def _overall(verdicts) -> str:
+def _overall(verdicts: Sequence[dict[str, Any]]) -> str:
     if any(v["status"] == "violated" for v in verdicts):
         return "violated"
     if any(v["status"] == "incomplete" for v in verdicts):

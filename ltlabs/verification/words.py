@@ -20,11 +20,21 @@ round repeats the letter before it).
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+if TYPE_CHECKING:
+    from ltlabs.planning.results import TeamPlan
+    from ltlabs.robots import Robot
+    from ltlabs.sim.trace import RoundRecord, Trace
+    from ltlabs.spec.model import Mission
+
 TRANSIT = None  # the region of a sample in no region (the transit letter)
+#: The region (or TRANSIT) of each agent of a word at one sample.
+Letter = tuple[str | None, ...]
 # round statuses in which every agent reached its target (a torque status still arrived)
 NOT_ARRIVED = ("timeout", "violated", "stalled", "interrupted")
 
@@ -38,36 +48,38 @@ class ExecutedWord:
 
     agents: tuple[str, ...]
     kind: str  # "samples" (every sample, transit letters) or "rounds" (one letter per round)
-    prefix: list[tuple] = field(default_factory=list)
+    prefix: list[Letter] = field(default_factory=list)
     prefix_samples: list[int] = field(default_factory=list)
-    cycle: list[tuple] = field(default_factory=list)
+    cycle: list[Letter] = field(default_factory=list)
     cycle_samples: list[int] = field(default_factory=list)
     complete: bool = True
 
-    def letters(self):
+    def letters(self) -> Iterator[tuple[Letter, int, bool]]:
         """(letter, first sample, in_cycle) of the prefix, then of the cycle."""
         yield from ((x, s, False) for x, s in zip(self.prefix, self.prefix_samples, strict=True))
         yield from ((x, s, True) for x, s in zip(self.cycle, self.cycle_samples, strict=True))
 
 
-def _robots(mission):
+def _robots(mission: Mission) -> list[Robot]:
     from ltlabs.robots import build_robot
 
     return [build_robot(a.robot, mission.workspace.dim) for a in mission.agents]
 
 
-def executed_letters(mission, trace, robots=None) -> dict[str, list]:
+def executed_letters(
+    mission: Mission, trace: Trace, robots: Sequence[Robot] | None = None
+) -> dict[str, list[str | None]]:
     """Per agent, the region (name, or ``TRANSIT``) holding it by Definition 1 at every sample."""
     robots = robots if robots is not None else _robots(mission)
     centers = np.array([r.center for r in mission.regions], float)
     radii = np.array([r.radius for r in mission.regions], float)
     names = mission.region_names
-    out = {}
+    out: dict[str, list[str | None]] = {}
     for ag, robot in zip(mission.agents, robots, strict=True):
         a = ag.name
-        q = trace.q[a]
+        q = np.asarray(trace.q[a])
         if len(q) == 0:  # nothing was executed (every round idle): the team at its start
-            q = [robot.q_from(ag.start_base, ag.start_joints)]
+            q = np.array([robot.q_from(ag.start_base, ag.start_joints)])
         base = np.array([robot.base_position(x) for x in q]).reshape(len(q), -1)
         dist = np.linalg.norm(base[:, None, :] - centers[None, :, :], axis=-1)
         inside = dist <= (radii - robot.d_B_bar)[None, :] + 1e-9
@@ -75,7 +87,7 @@ def executed_letters(mission, trace, robots=None) -> dict[str, list]:
     return out
 
 
-def _schedule_shape(mission, plan) -> tuple[int, int]:
+def _schedule_shape(mission: Mission, plan: TeamPlan) -> tuple[int, int]:
     """(rounds in the executed schedule, rounds of one suffix cycle)."""
     rounds = plan.rounds()
     n_p = getattr(plan, "num_prefix_rounds", len(rounds))
@@ -83,12 +95,20 @@ def _schedule_shape(mission, plan) -> tuple[int, int]:
     return n_p + mission.simulation.suffix_repeats * n_s, n_s
 
 
-def _last_sample(trace, pos: int) -> int:
+def _last_sample(trace: Trace, pos: int) -> int:
     sel = np.flatnonzero(trace.round == pos)
     return int(sel[-1]) if sel.size else -1
 
 
-def executed_word(mission, plan, trace, *, kind="samples", letters=None, agents=None):
+def executed_word(
+    mission: Mission,
+    plan: TeamPlan,
+    trace: Trace,
+    *,
+    kind: str = "samples",
+    letters: dict[str, list[str | None]] | None = None,
+    agents: Sequence[str] | None = None,
+) -> ExecutedWord:
     """The executed lasso of ``agents`` (all by default), see the module docstring.
 
     ``letters``: :func:`executed_letters` of the trace (computed when not given).
@@ -118,7 +138,9 @@ def executed_word(mission, plan, trace, *, kind="samples", letters=None, agents=
     return word
 
 
-def _sample_lasso(word: ExecutedWord, trace, joint: list, recs: list, cycle_from: int) -> None:
+def _sample_lasso(
+    word: ExecutedWord, trace: Trace, joint: list[Letter], recs: list[RoundRecord], cycle_from: int
+) -> None:
     """``kind="samples"``: every sample's letter, stutter collapsed; the cycle is the last
     executed repetition of the suffix."""
     T = len(joint)
@@ -139,7 +161,12 @@ def _sample_lasso(word: ExecutedWord, trace, joint: list, recs: list, cycle_from
 
 
 def _round_lasso(
-    word: ExecutedWord, trace, joint: list, recs: list, n_rounds: int, cycle_from: int
+    word: ExecutedWord,
+    trace: Trace,
+    joint: list[Letter],
+    recs: list[RoundRecord],
+    n_rounds: int,
+    cycle_from: int,
 ) -> None:
     """``kind="rounds"``: the letter at the end of every schedule round."""
     by_index = {r.index: pos for pos, r in enumerate(recs)}
@@ -164,7 +191,9 @@ def _round_lasso(
         word.prefix, word.prefix_samples = seq, at
 
 
-def _plan_finished(mission, plan, recs, offset=0) -> bool:
+def _plan_finished(
+    mission: Mission, plan: TeamPlan, recs: list[RoundRecord], offset: int = 0
+) -> bool:
     """Whether the trace's rounds reach the last non-idle round of the schedule, all ok (after a
     replan: the new plan's rounds, numbered from ``offset``)."""
     from ltlabs.sim.execute import schedule
@@ -181,7 +210,9 @@ def _plan_finished(mission, plan, recs, offset=0) -> bool:
     return bool(recs) and recs[-1].index == moving[-1]
 
 
-def _collapse(joint, samples, out_letters, out_first) -> None:
+def _collapse(
+    joint: list[Letter], samples: range, out_letters: list[Letter], out_first: list[int]
+) -> None:
     for s in samples:
         if not out_letters or joint[s] != out_letters[-1]:
             out_letters.append(joint[s])
