@@ -10,9 +10,13 @@ from __future__ import annotations
 import os
 import sys
 from collections.abc import Callable, Sequence
+from typing import Any
 
 from ltlabs.errors import LtlabsError
-from ltlabs.sweep.runs import RunTask, run_one
+from ltlabs.sweep.runs import Result, RunTask, run_one
+
+#: Called with each run's results as it arrives.
+OnResult = Callable[[Result], None]
 
 
 def default_workers() -> int:
@@ -23,7 +27,7 @@ def default_workers() -> int:
         return os.cpu_count() or 1
 
 
-def _progress(total: int, quiet: bool):
+def _progress(total: int, quiet: bool) -> Any:
     if quiet:
         return None
     from tqdm import tqdm  # type: ignore[import-untyped]
@@ -36,14 +40,18 @@ def _progress(total: int, quiet: bool):
 
 
 def run_pool(
-    tasks: Sequence[RunTask], *, workers: int | None = None, quiet=False, on_result=None
-) -> list[dict]:
+    tasks: Sequence[RunTask],
+    *,
+    workers: int | None = None,
+    quiet: bool = False,
+    on_result: OnResult | None = None,
+) -> list[Result]:
     """Run ``tasks`` on a process pool of ``workers`` processes (all cores by default)."""
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     workers = workers or default_workers()
     bar = _progress(len(tasks), quiet)
-    out: list[dict] = []
+    out: list[Result] = []
     with ProcessPoolExecutor(max_workers=min(workers, max(1, len(tasks)))) as pool:
         futures = [pool.submit(run_one, t) for t in tasks]
         try:
@@ -69,9 +77,9 @@ def run_dask(
     address: str,
     *,
     workers: int | None = None,
-    quiet=False,
-    on_result=None,
-) -> list[dict]:
+    quiet: bool = False,
+    on_result: OnResult | None = None,
+) -> list[Result]:
     """Run ``tasks`` on the Dask cluster at ``address`` (``local``: a ``LocalCluster`` of
     ``workers`` single-threaded worker processes, all cores by default)."""
     try:
@@ -83,35 +91,35 @@ def run_dask(
     cluster = None
     try:
         if address == "local":
-            cluster = LocalCluster(
+            cluster = LocalCluster(  # type: ignore[no-untyped-call]
                 n_workers=workers or default_workers(),
                 threads_per_worker=1,  # the simulation is single-threaded numpy/pinocchio
                 processes=True,
                 dashboard_address=None,
             )
-            client = Client(cluster)
+            client = Client(cluster)  # type: ignore[no-untyped-call]
         else:
             try:
-                client = Client(address, timeout="20s")
+                client = Client(address, timeout="20s")  # type: ignore[no-untyped-call]
             except OSError as exc:
                 raise LtlabsError(f"--dask {address}: cannot reach the scheduler ({exc})") from None
         bar = _progress(len(tasks), quiet)
-        out: list[dict] = []
+        out: list[Result] = []
         try:
             futures = client.map(run_one, list(tasks), pure=False)
-            for f in as_completed(futures):
+            for f in as_completed(futures):  # type: ignore[no-untyped-call]
                 _collect(f.result(), out, bar, on_result)
         finally:
             if bar is not None:
                 bar.close()
-            client.close()
+            client.close()  # type: ignore[no-untyped-call]
     finally:
         if cluster is not None:
             cluster.close()
     return sorted(out, key=lambda r: r["run"])
 
 
-def _collect(result: dict, out: list, bar, on_result: Callable | None):
+def _collect(result: Result, out: list[Result], bar: Any, on_result: OnResult | None) -> None:
     out.append(result)
     if on_result is not None:
         on_result(result)

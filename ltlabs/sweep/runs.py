@@ -13,13 +13,23 @@ import dataclasses
 import io
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
+import numpy.typing as npt
 
 from ltlabs.errors import SpecError
 from ltlabs.spec.options import with_options
+
+if TYPE_CHECKING:
+    from ltlabs.planning import TeamPlan
+    from ltlabs.sim.trace import Trace
+    from ltlabs.spec.model import Mission, Region
+
+#: One run's results (RESULT_KEYS and more), a plain dict that pickles across engines.
+Result = dict[str, Any]
 
 # figures compared across engines (wall times are not)
 RESULT_KEYS = (
@@ -49,14 +59,14 @@ class RunTask:
 
     run: int
     seed: int
-    mission: object
+    mission: Mission
     params: tuple[tuple[str, object], ...] = ()
     keep_trace: bool = True  # return the trace bytes of a failed run
     label: str = ""
-    extra: dict = field(default_factory=dict)
+    extra: dict[str, Any] = field(default_factory=dict)
 
 
-def _option(mission, key: str, value) -> dict[str, object]:
+def _option(mission: Mission, key: str, value: object) -> dict[str, object]:
     """The spec-file override(s) of ``--vary key=value``: the key itself, but for the shorthand
     ``simulation.disturbance=B`` (the bound, sinusoidal unless the spec names a kind)."""
     if key == "simulation.disturbance":
@@ -68,7 +78,11 @@ def _option(mission, key: str, value) -> dict[str, object]:
     return {key: value}
 
 
-def apply_params(mission, params, rng):
+def apply_params(
+    mission: Mission,
+    params: Sequence[tuple[str, Any]],
+    rng: np.random.Generator | None,
+) -> Mission:
     """``mission`` with each ``(key, value)`` of ``params`` applied in order:
 
     - ``simulation.<key>`` / ``controller.<key>`` (the spec file's dotted keys, e.g.
@@ -88,6 +102,7 @@ def apply_params(mission, params, rng):
             fr = tuple((a, sim.friction_of(a) * float(value)) for a in mission.agent_names)
             mission = dataclasses.replace(mission, simulation=dataclasses.replace(sim, friction=fr))
         elif key == "start-jitter":
+            assert rng is not None, "start-jitter samples: a run's rng"
             agents = []
             for a in mission.agents:
                 p = np.asarray(a.start_base, float)
@@ -111,19 +126,19 @@ def apply_params(mission, params, rng):
     return mission
 
 
-def _start_region(mission, p, d_bar):
+def _start_region(mission: Mission, p: npt.NDArray[np.float64], d_bar: float) -> Region | None:
     for r in mission.regions:
         if np.linalg.norm(p - np.asarray(r.center, float)) <= r.radius - d_bar + 1e-9:
             return r
     return None
 
 
-def _finite(x):
+def _finite(x: float) -> float | None:
     x = float(x)
     return x if math.isfinite(x) else None
 
 
-def run_one(task: RunTask) -> dict:
+def run_one(task: RunTask) -> Result:
     """Plan, execute and verify one run; never raises for a failed run (``status`` says)."""
     from ltlabs.abstraction.assumptions import require_valid
     from ltlabs.errors import LtlabsError
@@ -174,7 +189,7 @@ def run_one(task: RunTask) -> dict:
     return out
 
 
-def _figures(plan, trace, ver: dict) -> dict[str, Any]:
+def _figures(plan: TeamPlan, trace: Trace, ver: dict[str, Any]) -> Result:
     """The outcome of an executed run: its status, events and extreme values (RESULT_KEYS)."""
     from ltlabs.report.summary import run_status
 
@@ -200,12 +215,12 @@ def _figures(plan, trace, ver: dict) -> dict[str, Any]:
     )
 
 
-def _plan_cost(plan) -> float:
+def _plan_cost(plan: TeamPlan) -> float:
     cost: Any = plan.cost
     return float(cost.total) if hasattr(cost, "total") else float(cost)
 
 
-def _save_trace(trace, fileobj) -> None:
+def _save_trace(trace: Trace, fileobj: IO[bytes]) -> None:
     """``Trace.save`` into a file object (the bytes of ``trace.npz``)."""
     import tempfile
     from pathlib import Path

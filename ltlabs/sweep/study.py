@@ -19,15 +19,23 @@ import csv
 import itertools
 import json
 import math
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ltlabs.errors import LtlabsError
 from ltlabs.spec.loader import MAX_MAGNITUDE
 from ltlabs.spec.ltl import suggest
-from ltlabs.sweep.runs import RESULT_KEYS, RunTask
+from ltlabs.sweep.runs import RESULT_KEYS, Result, RunTask
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from ltlabs.spec.model import Mission
 
 SWEEP_FORMAT = "ltlabs-sweep/1"
 MAX_RUNS = 100_000
@@ -38,10 +46,10 @@ NUMERIC_SPECIAL = ("friction-scale", "start-jitter")
 class Vary:
     key: str
     kind: str  # "range", "grid" or "const"
-    values: tuple
+    values: tuple[Any, ...]
 
 
-def _value(text: str):
+def _value(text: str) -> Any:
     t = text.strip()
     if t.lower() in ("true", "false"):
         return t.lower() == "true"
@@ -100,7 +108,9 @@ def _variable_keys() -> set[str]:
     return {*option_keys("simulation"), *option_keys("controller"), "simulation.disturbance"}
 
 
-def make_tasks(mission, varies, runs: int, seed: int, *, keep_traces=True) -> list[RunTask]:
+def make_tasks(
+    mission: Mission, varies: Sequence[Vary], runs: int, seed: int, *, keep_traces: bool = True
+) -> list[RunTask]:
     """The runs of the study: ``runs`` at every grid point, run numbers 0, 1, …"""
     grid = [v for v in varies if v.kind == "grid"]
     points = list(itertools.product(*(v.values for v in grid))) or [()]
@@ -140,7 +150,9 @@ def _vary_text(v: Vary) -> str:
     return f"{v.key}={','.join(str(x) for x in v.values)}"
 
 
-def _check_params(mission, params, where: str, text: dict[str, str]) -> None:
+def _check_params(
+    mission: Mission, params: Sequence[tuple[str, object]], where: str, text: dict[str, str]
+) -> None:
     """The varied values ``params`` (of a run, or a range's end: ``where``) through the loader's
     checks of the spec file, before any run starts (start-jitter moves the bases inside their
     start regions: checked in the run)."""
@@ -164,7 +176,7 @@ def _check_params(mission, params, where: str, text: dict[str, str]) -> None:
         ) from None
 
 
-def _quantiles(xs) -> dict | None:
+def _quantiles(xs: Iterable[float | None]) -> dict[str, float] | None:
     xs = np.array([x for x in xs if x is not None and math.isfinite(x)], float)
     if not xs.size:
         return None
@@ -172,7 +184,7 @@ def _quantiles(xs) -> dict | None:
     return dict(zip(("min", "p5", "median", "p95", "max"), (float(x) for x in q), strict=True))
 
 
-def aggregate(results: list[dict]) -> dict:
+def aggregate(results: list[Result]) -> Result:
     """Counts and rates of a list of run results, and the distributions of the margins."""
     n = len(results)
     status: dict[str, int] = {}
@@ -207,15 +219,15 @@ def aggregate(results: list[dict]) -> dict:
     }
 
 
-def by_label(results: list[dict]) -> dict[str, dict]:
+def by_label(results: list[Result]) -> dict[str, Result]:
     """:func:`aggregate` per grid point (its label), in run order."""
-    groups: dict[str, list] = {}
+    groups: dict[str, list[Result]] = {}
     for r in results:
         groups.setdefault(r.get("label", ""), []).append(r)
     return {k: aggregate(v) for k, v in groups.items()}
 
 
-def comparable(results: list[dict]) -> list[tuple]:
+def comparable(results: list[Result]) -> list[tuple[Any, ...]]:
     """The engine-independent part of the results (no wall times, no trace bytes)."""
     return [(*(r.get(k) for k in RESULT_KEYS), r.get("label")) for r in results]
 
@@ -243,7 +255,7 @@ def prepare_sweep_dir(out: Path) -> Path:
     return out
 
 
-def write_results(out: Path, header: dict, results: list[dict]) -> list[str]:
+def write_results(out: Path, header: dict[str, Any], results: list[Result]) -> list[str]:
     """``sweep.csv``, ``sweep.json``, ``failed/run_NNNN.npz`` (traces of failed runs) and
     ``sweep.png``; returns the file names written."""
     files = []
@@ -292,7 +304,7 @@ def write_results(out: Path, header: dict, results: list[dict]) -> list[str]:
     return files
 
 
-def plot_sweep(results: list[dict], path: Path) -> None:
+def plot_sweep(results: list[Result], path: Path) -> None:
     """Write :func:`sweep_figure` to ``path``."""
     import matplotlib.pyplot as plt
 
@@ -301,7 +313,7 @@ def plot_sweep(results: list[dict], path: Path) -> None:
     plt.close(fig)
 
 
-def sweep_figure(results: list[dict]):
+def sweep_figure(results: list[Result]) -> Figure:
     """Histograms of min clearance, min connectivity margin and peak ‖τ‖, ok runs and failed
     runs stacked; and, when a number was varied, each run's outcome against it (a jittered strip
     plot: one dot per run)."""
@@ -341,7 +353,7 @@ def sweep_figure(results: list[dict]):
     return fig
 
 
-def _varied_numbers(results: list[dict]) -> list[str]:
+def _varied_numbers(results: list[Result]) -> list[str]:
     """The numeric parameters that take more than one value over the runs, sorted."""
     numeric = sorted(
         {
@@ -354,7 +366,7 @@ def _varied_numbers(results: list[dict]) -> list[str]:
     return [k for k in numeric if len({r["params"].get(k) for r in results}) > 1]
 
 
-def _outcome_strip(ax, results: list[dict], k: str) -> None:
+def _outcome_strip(ax: Axes, results: list[Result], k: str) -> None:
     """A strip plot: every run one dot, its outcome row jittered vertically and its value ``k``
     sideways (by a fifth of the smallest grid step), so the runs of one grid point spread out
     instead of collapsing into one dot."""
