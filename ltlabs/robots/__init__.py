@@ -9,6 +9,7 @@
 from __future__ import annotations
 
 import copy
+from typing import Any
 
 import numpy as np
 
@@ -21,10 +22,10 @@ __all__ = ["Kinematics", "LinkInfo", "Robot", "build_robot"]
 from ltlabs.spec.model import ROBOT_KINDS
 
 # Loading a URDF and fitting its ellipsoids takes 0.1–1 s; several packages build the same robot.
-_URDF_CACHE: dict = {}
+_URDF_CACHE: dict[tuple[Any, ...], Robot] = {}
 
 
-def build_robot(spec: RobotSpec, dim: int, **urdf_options) -> Robot:
+def build_robot(spec: RobotSpec, dim: int, **urdf_options: Any) -> Robot:
     """The :class:`Robot` of one agent.
 
     Parameters
@@ -87,7 +88,7 @@ def torque_limits(spec: RobotSpec, robot: Robot) -> np.ndarray | None:
     return out
 
 
-def _cached_urdf(spec: RobotSpec, dim: int, options: dict) -> Robot:
+def _cached_urdf(spec: RobotSpec, dim: int, options: dict[str, Any]) -> Robot:
     """A URDF robot built once per (spec, dim, options); each call gets its own Pinocchio data
     (the model is shared and never modified after the build)."""
     from ltlabs.robots.urdf import build_urdf
@@ -101,7 +102,7 @@ def _cached_urdf(spec: RobotSpec, dim: int, options: dict) -> Robot:
     return twin
 
 
-def _freeze(value):
+def _freeze(value: Any) -> Any:
     if isinstance(value, (list, tuple)):
         return tuple(value)
     return value

@@ -47,7 +47,9 @@ def base_model(dim: int, base_height: float) -> tuple[pin.Model, int]:
     return model, jy
 
 
-def _add_link(model, joint, name, link: LinkSpec, axis_rot):
+def _add_link(
+    model: pin.Model, joint: int, name: str, link: LinkSpec, axis_rot: np.ndarray
+) -> LinkInfo:
     """Body and ellipsoid frame of one link lying along ``axis_rot @ e_x`` from its joint."""
     a = 0.5 * link.length
     centre = axis_rot @ np.array([a, 0.0, 0.0])
@@ -58,7 +60,7 @@ def _add_link(model, joint, name, link: LinkSpec, axis_rot):
     return LinkInfo(name, fid, (a + link.pad, link.width, link.width))
 
 
-def _check_links(spec: RobotSpec, links) -> None:
+def _check_links(spec: RobotSpec, links: tuple[LinkSpec, ...]) -> None:
     for m, link in enumerate(links):
         loc = f"robot.links[{m}]"
         if link.length <= 0 or link.width <= 0 or link.mass <= 0 or link.pad < 0:
@@ -71,7 +73,11 @@ Arm = tuple[int, pin.SE3, "tuple[int, ...] | None", bool]
 
 
 def planar_arm(
-    model: pin.Model, parent: int, links: tuple[LinkSpec, ...], infos: list[LinkInfo], sa
+    model: pin.Model,
+    parent: int,
+    links: tuple[LinkSpec, ...],
+    infos: list[LinkInfo],
+    sa: tuple[float, float, float],
 ) -> Arm:
     """Revolute-z joints; joint 1 at the base centre (paper Section V: link of length 1 from the
     base, d̄_B = 1)."""
@@ -86,7 +92,11 @@ def planar_arm(
 
 
 def spatial_arm(
-    model: pin.Model, parent: int, links: tuple[LinkSpec, ...], infos: list[LinkInfo], sa
+    model: pin.Model,
+    parent: int,
+    links: tuple[LinkSpec, ...],
+    infos: list[LinkInfo],
+    sa: tuple[float, float, float],
 ) -> Arm:
     """Yaw joint on top of the base with a vertical first link, then pitch joints; at q = 0 the
     arm is stretched horizontally along the base's x."""

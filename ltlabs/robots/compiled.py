@@ -28,12 +28,16 @@ numba is imported by this module: import it only where a run integrates (``ltlab
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
 from ltlabs.errors import SpecError
 from ltlabs.geometry.jit import njit  # numba, with the shared cache (jit.py)
+
+if TYPE_CHECKING:
+    from ltlabs.robots.robot import Robot
 
 REVOLUTE, PRISMATIC = 0, 1
 
@@ -70,7 +74,7 @@ class KinematicTables(NamedTuple):
     n_max: int  # largest n_i (columns of the Jacobian arrays)
 
 
-def _frame_tables(model, frames):
+def _frame_tables(model: Any, frames: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     n = len(frames)
     joint = np.empty(n, np.int64)
     R = np.empty((n, 3, 3))
@@ -83,7 +87,7 @@ def _frame_tables(model, frames):
     return joint, R, t
 
 
-def robot_tables(robot) -> tuple:
+def robot_tables(robot: Robot) -> tuple[np.ndarray, ...]:
     """The per-joint and per-link-frame tables of one robot's Pinocchio model (refuses a joint
     kind it does not support, naming it)."""
     model = robot.model
@@ -119,7 +123,7 @@ def robot_tables(robot) -> tuple:
     return parent, kind, axis, place_R, place_t, coord, link_joint, link_R, link_t
 
 
-def kinematic_tables(robots, with_ee: bool = False) -> KinematicTables:
+def kinematic_tables(robots: Sequence[Robot], with_ee: bool = False) -> KinematicTables:
     """The concatenated tables of a team (built once, at controller construction). With
     ``with_ee`` every agent's end-effector frame follows all the links (row Lt + i)."""
     parts = [robot_tables(r) for r in robots]
@@ -149,7 +153,7 @@ def kinematic_tables(robots, with_ee: bool = False) -> KinematicTables:
 
 
 @njit(cache=True)
-def _axis_rotation(a, theta, out):
+def _axis_rotation(a: np.ndarray, theta: float, out: np.ndarray) -> None:
     """Rodrigues: rotation by ``theta`` about the unit axis ``a`` (3×3 into ``out``)."""
     c, s = np.cos(theta), np.sin(theta)
     t = 1.0 - c
@@ -166,7 +170,9 @@ def _axis_rotation(a, theta, out):
 
 
 @njit(cache=True)
-def joint_placements(q_all, q_off, j_off, parent, kind, axis, place_R, place_t, coord, oR, ot):
+def joint_placements(  # type: ignore[no-untyped-def]  # numba arrays
+    q_all, q_off, j_off, parent, kind, axis, place_R, place_t, coord, oR, ot
+):
     """World placements (oR (J,3,3), ot (J,3)) of every joint of the team at ``q_all``."""
     M = np.empty((3, 3))
     A = np.empty((3, 3))
@@ -210,7 +216,7 @@ def joint_placements(q_all, q_off, j_off, parent, kind, axis, place_R, place_t, 
 
 
 @njit(cache=True)
-def link_frames(oR, ot, link_joint, link_R, link_t, cR, cp):
+def link_frames(oR, ot, link_joint, link_R, link_t, cR, cp):  # type: ignore[no-untyped-def]
     """World rotation (Lt,3,3) and origin (Lt,3) of every link frame."""
     for m in range(len(link_joint)):
         j = link_joint[m]
@@ -230,7 +236,9 @@ def link_frames(oR, ot, link_joint, link_R, link_t, cR, cp):
 
 
 @njit(cache=True)
-def link_jacobian(m, oR, ot, cp, parent, kind, axis, coord, link_joint, J_lin, J_ang):
+def link_jacobian(  # type: ignore[no-untyped-def]
+    m, oR, ot, cp, parent, kind, axis, coord, link_joint, J_lin, J_ang
+):
     """LOCAL_WORLD_ALIGNED Jacobian of link frame ``m`` (columns in its agent's own q) into
     ``J_lin[m]``, ``J_ang[m]`` (3, n_max); columns of joints off its chain are 0."""
     for r in range(3):
@@ -261,7 +269,9 @@ def link_jacobian(m, oR, ot, cp, parent, kind, axis, coord, link_joint, J_lin, J
 
 
 @njit(cache=True)
-def team_kinematics_into(q_all, q_off, tables_j, tables_l, oR, ot, cR, cp, J_lin, J_ang):
+def team_kinematics_into(  # type: ignore[no-untyped-def]
+    q_all, q_off, tables_j, tables_l, oR, ot, cR, cp, J_lin, J_ang
+):
     """Link frames of the whole team and the Jacobians of every link (see the module doc)."""
     j_off, parent, kind, axis, place_R, place_t, coord = tables_j
     link_joint, link_R, link_t = tables_l
@@ -275,7 +285,7 @@ class TeamKinematics:
     """Preallocated buffers and the compiled call of a team's kinematics (3-D arrays; a planar
     team reads the xy rows, the 2×2 rotation block and the z angular row)."""
 
-    def __init__(self, robots, q_off, with_ee: bool = False):
+    def __init__(self, robots: Sequence[Robot], q_off: Any, with_ee: bool = False):
         t = kinematic_tables(robots, with_ee)
         self.tables = t
         self.q_off = np.asarray(q_off, np.int64)
@@ -289,7 +299,7 @@ class TeamKinematics:
         self.J_lin = np.empty((L, 3, t.n_max))
         self.J_ang = np.empty((L, 3, t.n_max))
 
-    def __call__(self, q_all):
+    def __call__(self, q_all: Any) -> TeamKinematics:
         """Fill the buffers at the team configuration ``q_all`` (Σ n_i,); returns self."""
         team_kinematics_into(
             np.ascontiguousarray(q_all, float),

@@ -6,6 +6,9 @@ An ellipsoid here is ``(center (3,), rotation (3,3), semi_axes (3,))``: the set 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import Any
+
 import numpy as np
 
 # Smallest semi-axis given to a fitted ellipsoid: flat geometry (a single face, a thin plate)
@@ -13,7 +16,7 @@ import numpy as np
 MIN_SEMI_AXIS = 1e-3
 
 
-def farthest_distance(offset, semi_axes):
+def farthest_distance(offset: Any, semi_axes: Any) -> float:
     """max over the ellipsoid of the distance to a point, exactly.
 
     Parameters
@@ -64,7 +67,7 @@ def farthest_distance(offset, semi_axes):
     return scale * float(np.linalg.norm(d + s * u))
 
 
-def _principal(A_shape):
+def _principal(A_shape: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Rotation and semi-axes of {x : x^T A x <= 1}, longest axis first, det(R) = +1."""
     w, V = np.linalg.eigh(A_shape)
     semi = 1.0 / np.sqrt(np.maximum(w, 1e-300))
@@ -75,7 +78,9 @@ def _principal(A_shape):
     return V, semi
 
 
-def _khachiyan(P, eps=1e-2, max_iter=20000):
+def _khachiyan(
+    P: np.ndarray, eps: float = 1e-2, max_iter: int = 20000
+) -> tuple[np.ndarray, np.ndarray]:
     """Minimum-volume enclosing ellipsoid of the rows of P (Khachiyan's algorithm).
 
     Stops when max_i M_i <= (d + 1)(1 + eps), the duality gap criterion, so the volume is within
@@ -99,7 +104,7 @@ def _khachiyan(P, eps=1e-2, max_iter=20000):
     return c, np.linalg.inv(cov) / d
 
 
-def _box_ellipsoid(P):
+def _box_ellipsoid(P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """PCA box ellipsoid: axes of the point covariance, semi-axes sqrt(d) x box half-extents."""
     d = P.shape[1]
     mean = P.mean(axis=0)
@@ -115,7 +120,9 @@ def _box_ellipsoid(P):
     return center, A
 
 
-def enclosing_ellipsoid(points, balls=()):
+def enclosing_ellipsoid(
+    points: Any, balls: Sequence[tuple[Any, float]] = ()
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """An ellipsoid that contains every point and every ball given.
 
     Parameters
@@ -161,7 +168,7 @@ def enclosing_ellipsoid(points, balls=()):
     return center, R, semi * scale * (1.0 + 1e-9)
 
 
-def circumscribed_polygon(center, axis, radius, n=16):
+def circumscribed_polygon(center: Any, axis: Any, radius: float, n: int = 16) -> np.ndarray:
     """Vertices of a regular n-gon whose inscribed circle is the circle (center, axis, radius)."""
     axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
     t = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
@@ -170,4 +177,7 @@ def circumscribed_polygon(center, axis, radius, n=16):
     e2 = np.cross(axis, e1)
     ang = 2.0 * np.pi * np.arange(n) / n
     rc = radius / np.cos(np.pi / n)
-    return np.asarray(center) + rc * (np.outer(np.cos(ang), e1) + np.outer(np.sin(ang), e2))
+    out: np.ndarray = np.asarray(center) + rc * (
+        np.outer(np.cos(ang), e1) + np.outer(np.sin(ang), e2)
+    )
+    return out

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -29,7 +29,7 @@ SINGULAR = 1e-9
 SPATIAL_TASK_ROW_CANDIDATES = ((0, 1, 2, 3, 4, 5), (0, 1, 2, 5), (0, 1, 2))
 
 
-def _lapack():
+def _lapack() -> tuple[Any, Any]:
     """scipy's LAPACK Cholesky, imported on first use: scipy.linalg costs ≈ 0.4 s of start-up
     that ``ltlabs check`` and ``plan`` do not need."""
     global _LAPACK
@@ -40,7 +40,7 @@ def _lapack():
     return _LAPACK
 
 
-_LAPACK: tuple | None = None
+_LAPACK: tuple[Any, Any] | None = None
 
 
 class Kinematics(NamedTuple):
@@ -171,7 +171,7 @@ class Robot:
         )
 
     # ----------------------------------------------------------------- configuration
-    def q_from(self, base, joints=()) -> np.ndarray:
+    def q_from(self, base: Any, joints: Any = ()) -> np.ndarray:
         """q from a base position (x, y) (or (x, y, z) in 3D, z = the fixed base height) and the
         arm joints (empty: all zero)."""
         base = np.asarray(base, dtype=float).ravel()
@@ -192,14 +192,14 @@ class Robot:
             raise SpecError("start_joints", f"expected {n_arm} joint values, got {joints.size}")
         return np.concatenate([base, joints])
 
-    def base_position(self, q) -> np.ndarray:
+    def base_position(self, q: Any) -> np.ndarray:
         """p_B(q): the base centre, (x, y) in 2D and (x, y, base_height) in 3D."""
-        base = self._base0.copy()
+        base: np.ndarray = self._base0.copy()
         base[:2] = np.asarray(q, dtype=float)[:2]
         return base
 
     # ----------------------------------------------------------------- kinematics
-    def kinematics(self, q) -> Kinematics:
+    def kinematics(self, q: Any) -> Kinematics:
         """Link ellipsoid poses T_{i_m}(q) and their frame Jacobians (LOCAL_WORLD_ALIGNED).
 
         One ``computeJointJacobians`` (forward kinematics included) and one
@@ -221,7 +221,7 @@ class Robot:
         base[:2] = q[:2]
         return Kinematics(H[:, :d, 3], H[:, :d, :d], J[:, :d], J[:, self._ang], base, self._J_base)
 
-    def link_poses(self, q) -> tuple[np.ndarray, np.ndarray]:
+    def link_poses(self, q: Any) -> tuple[np.ndarray, np.ndarray]:
         """Centres (L,d) and rotations (L,d,d) of the link ellipsoids: forward kinematics only
         (the controller asks for Jacobians only of the links whose pair factors act)."""
         model, data, d = self.model, self.data, self.dim
@@ -233,7 +233,7 @@ class Robot:
             H[l] = oMf[f].homogeneous
         return H[:, :d, 3], H[:, :d, :d]
 
-    def link_jacobians(self, q, links) -> tuple[np.ndarray, np.ndarray]:
+    def link_jacobians(self, q: Any, links: Any) -> tuple[np.ndarray, np.ndarray]:
         """J_lin (m,d,nq) and J_ang (m,w,nq) (LOCAL_WORLD_ALIGNED) of the links ``links``."""
         model, data = self.model, self.data
         pin.computeJointJacobians(model, data, np.asarray(q, dtype=float))
@@ -243,13 +243,14 @@ class Robot:
             J[m] = jac(model, data, frames[l], LWA)
         return J[:, : self.dim], J[:, self._ang]
 
-    def ee_jacobian(self, q) -> np.ndarray:
+    def ee_jacobian(self, q: Any) -> np.ndarray:
         """The 6×nq LOCAL_WORLD_ALIGNED Jacobian J_i(q) of the end effector."""
         pin.computeJointJacobians(self.model, self.data, np.asarray(q, dtype=float))
         pin.updateFramePlacements(self.model, self.data)
-        return pin.getFrameJacobian(self.model, self.data, self.ee_frame, LWA)
+        J: np.ndarray = pin.getFrameJacobian(self.model, self.data, self.ee_frame, LWA)
+        return J
 
-    def manipulability(self, q) -> tuple[float, np.ndarray]:
+    def manipulability(self, q: Any) -> tuple[float, np.ndarray]:
         """det(J Jᵀ) on the task rows (paper: the singular set S_i, the factor (det J Jᵀ)² of
         eq. betas) and its exact gradient in q.
 
@@ -297,7 +298,7 @@ class Robot:
         Wt = C @ self._sums  # (3, 2n): [S1 + S3 | P]
         return float(det), (_ONES3 @ (Zf.take(I5) * Wt)) @ self._fold
 
-    def _setup_manipulability(self):
+    def _setup_manipulability(self) -> None:
         n = self.nq
         idx = np.arange(n)
         U = (idx[:, None] >= idx[None, :]).astype(float)  # [i, k] = 1 for i >= k
@@ -317,7 +318,7 @@ class Robot:
         pairs = ((v_row, g_row), (g_row, w_row), (w_row, h_row))
         cols = np.arange(n)
 
-        def table(first, second):
+        def table(first: int, second: int) -> np.ndarray:
             # [a, p n + i] -> flat index of component (a + first) % 3 of X_p (second = 0) or
             # Y_p (second = 1) in column i.
             return np.array(
@@ -335,35 +336,41 @@ class Robot:
         self._fold = 2.0 * np.vstack([np.eye(n), np.eye(n)])
 
     # ----------------------------------------------------------------- dynamics
-    def mass_matrix(self, q) -> np.ndarray:
+    def mass_matrix(self, q: Any) -> np.ndarray:
         """M(q) of paper eq. dynamics (crba, symmetrised)."""
         # The Python binding of crba fills the lower triangle too (checked in the tests).
-        return pin.crba(self.model, self.data, np.asarray(q, dtype=float)).copy()
+        M: np.ndarray = pin.crba(self.model, self.data, np.asarray(q, dtype=float)).copy()
+        return M
 
-    def coriolis_matrix(self, q, v) -> np.ndarray:
+    def coriolis_matrix(self, q: Any, v: Any) -> np.ndarray:
         """N(q, q̇) of paper eq. dynamics, with Ṁ − 2N skew-symmetric (computeCoriolisMatrix)."""
-        return pin.computeCoriolisMatrix(
+        N: np.ndarray = pin.computeCoriolisMatrix(
             self.model, self.data, np.asarray(q, dtype=float), np.asarray(v, dtype=float)
         ).copy()
+        return N
 
-    def gravity(self, q) -> np.ndarray:
+    def gravity(self, q: Any) -> np.ndarray:
         """g(q) of paper eq. dynamics (zero for planar robots: gravity is along −z)."""
-        return pin.computeGeneralizedGravity(
+        g: np.ndarray = pin.computeGeneralizedGravity(
             self.model, self.data, np.asarray(q, dtype=float)
         ).copy()
+        return g
 
-    def forward_dynamics(self, q, v, tau) -> np.ndarray:
+    def forward_dynamics(self, q: Any, v: Any, tau: Any) -> np.ndarray:
         """q̈ = M⁻¹(τ − N q̇ − g) (aba)."""
-        return pin.aba(
+        ddq: np.ndarray = pin.aba(
             self.model,
             self.data,
             np.asarray(q, dtype=float),
             np.asarray(v, dtype=float),
             np.asarray(tau, dtype=float),
         ).copy()
+        return ddq
 
     # ----------------------------------------------------------------- build-time helpers
-    def _self_collision_pairs(self):
+    def _self_collision_pairs(
+        self,
+    ) -> tuple[tuple[tuple[int, int], ...], tuple[tuple[int, int], ...]]:
         """(touching, monitored): the non-adjacent link pairs split by whether their ellipsoids
         overlap at the reference pose q = 0 (one vectorised exact test)."""
         from ltlabs.geometry import pair_separated
@@ -428,12 +435,13 @@ _ROT90 = np.array([[0.0, -1.0], [1.0, 0.0]])
 _ONES3 = np.ones(3)
 
 
-def is_prismatic(joint) -> bool:
+def is_prismatic(joint: Any) -> bool:
+    """Whether a Pinocchio joint model translates (PX/PY/PZ or a prismatic kind)."""
     name = joint.shortname()
     return name in ("JointModelPX", "JointModelPY", "JointModelPZ") or "Prismatic" in name
 
 
-def _det_adj3(A):
+def _det_adj3(A: np.ndarray) -> tuple[float, np.ndarray]:
     """det(A) and adj(A) of a 3×3 matrix by cofactors, in Python floats (2 µs, no LAPACK)."""
     (a, b, c), (d, e, f), (g, h, i) = A.tolist()
     c00, c01, c02 = e * i - f * h, f * g - d * i, d * h - e * g
@@ -447,11 +455,12 @@ def _det_adj3(A):
     return a * c00 + b * c01 + c * c02, adj
 
 
-def _adjugate_spd(A, det):
+def _adjugate_spd(A: np.ndarray, det: float) -> np.ndarray:
     """adj(A) of a symmetric positive semidefinite A, also where A is singular."""
     if det > 1e-10 * max(np.trace(A), 1e-300) ** A.shape[0]:
         return det * np.linalg.inv(A)
     w, V = np.linalg.eigh(A)
     k = A.shape[0]
     prod = np.array([np.prod(np.delete(w, i)) for i in range(k)])
-    return (V * prod) @ V.T
+    adj: np.ndarray = (V * prod) @ V.T
+    return adj

@@ -23,7 +23,7 @@ import numpy as np
 
 from ltlabs.robots import Robot, build_robot
 from ltlabs.robots.team_model import TeamDynamics
-from ltlabs.spec.model import Mission
+from ltlabs.spec.model import Mission, RobotSpec
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,7 +87,7 @@ class Team:
     def index(self, name: str) -> int:
         return self.names.index(name)
 
-    def split(self, y_q) -> list[np.ndarray]:
+    def split(self, y_q: np.ndarray) -> list[np.ndarray]:
         """Per-agent views of a team coordinate vector."""
         return [y_q[self.q_off[i] : self.q_off[i + 1]] for i in range(self.N)]
 
@@ -99,21 +99,21 @@ class Team:
         ]
 
 
-def build_team(mission) -> Team:
+def build_team(mission: Mission) -> Team:
     """The :class:`Team` of ``mission`` (built once per mission and process; robot models are
     shared by agents with the same robot spec)."""
     return _build_team(mission)
 
 
 @lru_cache(maxsize=64)
-def robot_of(spec, dim: int) -> Robot:
+def robot_of(spec: RobotSpec, dim: int) -> Robot:
     """The :class:`Robot` of a robot spec, built once per process (agents and missions with the
     same spec share it; its methods are called one agent at a time)."""
     return build_robot(spec, dim)
 
 
 @lru_cache(maxsize=8)
-def _build_team(mission) -> Team:
+def _build_team(mission: Mission) -> Team:
     dim = mission.workspace.dim
     robots = [robot_of(a.robot, dim) for a in mission.agents]
     N = len(robots)
@@ -170,7 +170,7 @@ def _build_team(mission) -> Team:
     return team
 
 
-def _inter_pairs(l_off):
+def _inter_pairs(l_off: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Every (link of agent i, link of agent j), i < j, as two index arrays."""
     ia, ib = [], []
     N = len(l_off) - 1
@@ -185,7 +185,7 @@ def _inter_pairs(l_off):
     return np.concatenate(ia).astype(int), np.concatenate(ib).astype(int)
 
 
-def _self_pairs(robots, l_off):
+def _self_pairs(robots: list[Robot], l_off: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     sa, sb = [], []
     for i, r in enumerate(robots):
         for m, l in r.self_collision_pairs:

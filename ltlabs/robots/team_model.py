@@ -25,6 +25,8 @@ M⁻¹(τ − h) by crba and rnea to 2e-9).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import pinocchio as pin
 
@@ -113,14 +115,15 @@ class TeamDynamics:
         (Pinocchio's or this object's), overwritten by the next call: copy it to keep it."""
         if len(self.blocks) == 1:  # Pinocchio's own result array (data.ddq)
             model, data, _ = self.blocks[0]
-            return pin.aba(model, data, q, v, tau)
+            ddq: np.ndarray = pin.aba(model, data, q, v, tau)
+            return ddq
         out = self._out
         for model, data, sl in self.blocks:
             out[sl] = pin.aba(model, data, q[sl], v[sl], tau[sl])
         return out
 
 
-def _check_layout(model: pin.Model, robots, q_off: np.ndarray) -> None:
+def _check_layout(model: pin.Model, robots: Sequence[Robot], q_off: np.ndarray) -> None:
     """Agent i's joint j sits at coordinate q_off[i] + (its own idx_q) of the block (same for v):
     team vectors go to Pinocchio as they are."""
     if model.nq != int(q_off[-1]) or model.nv != model.nq:

@@ -29,6 +29,7 @@ import contextlib
 import os
 import re
 import sys
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 from xml.etree import ElementTree
@@ -58,12 +59,14 @@ class UrdfRobot(Robot):
 LENGTH_RADIUS = 0.05
 
 
-def default_package_dirs(urdf_path: str | os.PathLike) -> list[str]:
+def default_package_dirs(urdf_path: str | os.PathLike[str]) -> list[str]:
     """Every ancestor directory of the URDF file (``package://name/...`` is searched in each)."""
     return [str(p) for p in Path(urdf_path).resolve().parents]
 
 
-def geometry_points(obj: pin.GeometryObject):
+def geometry_points(
+    obj: pin.GeometryObject,
+) -> tuple[np.ndarray, list[tuple[np.ndarray, float]]]:
     """Points and balls, in the parent joint's frame, whose convex hull contains ``obj``."""
     g = obj.geometry
     M = obj.placement
@@ -99,7 +102,7 @@ def geometry_points(obj: pin.GeometryObject):
     return P, balls
 
 
-def _lock_list(model: pin.Model, names) -> list[int]:
+def _lock_list(model: pin.Model, names: set[str]) -> list[int]:
     lock = []
     for j in range(1, model.njoints):
         jm = model.joints[j]
@@ -115,8 +118,8 @@ def build_urdf(
     spec: RobotSpec,
     dim: int,
     *,
-    package_dirs=None,
-    lock_joints=(),
+    package_dirs: Sequence[str] | None = None,
+    lock_joints: Sequence[str] = (),
     end_effector: str | None = None,
 ) -> Robot:
     """A URDF robot on the chained planar base (see the module docstring for every step).
@@ -393,7 +396,7 @@ def _check_moving_bodies(model: pin.Model, jy: int, mount: int, path: str) -> No
 
 
 @contextlib.contextmanager
-def _stderr_captured():
+def _stderr_captured() -> Iterator[Callable[[], str]]:
     """File descriptor 2 redirected into a temporary file while the block runs (urdfdom, inside
     Pinocchio, prints its own "Error: … at line 103 in /project/urdfdom/…" there before
     Pinocchio raises); yields a function that returns what was written."""
@@ -463,15 +466,15 @@ def _body_name(model: pin.Model, joint: int, after: int | None = None) -> str:
             and fr.type == pin.FrameType.BODY
             and (after is None or f > after)
         ):
-            return fr.name
-    return model.names[joint]
+            return str(fr.name)
+    return str(model.names[joint])
 
 
 def _end_effector(model: pin.Model, name: str | None) -> int:
     if name is not None:
         if not model.existFrame(name):
             raise SpecError("robot.end_effector", f"no frame named {name!r}")
-        return model.getFrameId(name)
+        return int(model.getFrameId(name))
     depth = [len(model.supports[j]) for j in range(model.njoints)]
     deepest = max(range(model.njoints), key=lambda j: (depth[j], j))
     bodies = [
@@ -486,7 +489,7 @@ def _end_effector(model: pin.Model, name: str | None) -> int:
     )
 
 
-def ellipsoids_separated(a, b) -> bool:
+def ellipsoids_separated(a: tuple[Any, Any, Any], b: tuple[Any, Any, Any]) -> bool:
     """Whether two ellipsoids ``(center, rotation, semi_axes)`` are disjoint: the exact pencil
     test of :func:`ltlabs.geometry.pair_separated` (Wang, Wang & Kim 2001)."""
     return bool(pair_separated(*a, *b)[0])
