@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 
 def det2(X: np.ndarray) -> np.ndarray:
     """Determinant of (..., 2, 2) matrices."""
-    return X[..., 0, 0] * X[..., 1, 1] - X[..., 0, 1] * X[..., 1, 0]
+    result: np.ndarray = X[..., 0, 0] * X[..., 1, 1] - X[..., 0, 1] * X[..., 1, 0]
+    return result
 
 
 def adj2(X: np.ndarray) -> np.ndarray:
@@ -22,7 +25,8 @@ def adj2(X: np.ndarray) -> np.ndarray:
 
 def inv2(X: np.ndarray) -> np.ndarray:
     """Inverse of (..., 2, 2) matrices."""
-    return adj2(X) / det2(X)[..., None, None]
+    result: np.ndarray = adj2(X) / det2(X)[..., None, None]
+    return result
 
 
 def cof3(X: np.ndarray) -> np.ndarray:
@@ -68,32 +72,37 @@ def gram(M: np.ndarray) -> np.ndarray:
 
 def det3(X: np.ndarray) -> np.ndarray:
     """Determinant of (..., 3, 3) matrices."""
-    return (
+    result: np.ndarray = (
         X[..., 0, 0] * (X[..., 1, 1] * X[..., 2, 2] - X[..., 1, 2] * X[..., 2, 1])
         - X[..., 0, 1] * (X[..., 1, 0] * X[..., 2, 2] - X[..., 1, 2] * X[..., 2, 0])
         + X[..., 0, 2] * (X[..., 1, 0] * X[..., 2, 1] - X[..., 1, 1] * X[..., 2, 0])
     )
+    return result
 
 
 def inner(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
     """Frobenius inner product ⟨X, Y⟩ = tr(Xᵀ Y) over the last two axes."""
-    return np.sum(X * Y, axis=(-2, -1))
+    result: np.ndarray = np.sum(X * Y, axis=(-2, -1))
+    return result
 
 
 def matmul(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
     """Batched product of small matrices."""
-    return np.matmul(X, Y)
+    result: np.ndarray = np.matmul(X, Y)
+    return result
 
 
 def matvec(X: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Batched matrix-vector product (..., n, n) × (..., n)."""
-    return np.matmul(X, v[..., None])[..., 0]
+    result: np.ndarray = np.matmul(X, v[..., None])[..., 0]
+    return result
 
 
 def axial(M: np.ndarray) -> np.ndarray:
     """m with tr([ω]× M) = ω·m for all ω: (..., 3, 3) → (..., 3); (..., 2, 2) → (..., 1)."""
     if M.shape[-1] == 2:
-        return (M[..., 0, 1] - M[..., 1, 0])[..., None]
+        result: np.ndarray = (M[..., 0, 1] - M[..., 1, 0])[..., None]
+        return result
     return np.stack(
         [M[..., 1, 2] - M[..., 2, 1], M[..., 2, 0] - M[..., 0, 2], M[..., 0, 1] - M[..., 1, 0]],
         axis=-1,
@@ -103,7 +112,8 @@ def axial(M: np.ndarray) -> np.ndarray:
 def cross2(r: np.ndarray, v: np.ndarray) -> np.ndarray:
     """r × v: (..., 3) → (..., 3); planar (..., 2) → (..., 1) (the z component)."""
     if r.shape[-1] == 2:
-        return (r[..., 0] * v[..., 1] - r[..., 1] * v[..., 0])[..., None]
+        result: np.ndarray = (r[..., 0] * v[..., 1] - r[..., 1] * v[..., 0])[..., None]
+        return result
     return np.cross(r, v)
 
 
@@ -112,7 +122,7 @@ def horner(coef: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return _horner_t(coef.T, x)
 
 
-def real_roots_quadratic(a, b, c):
+def real_roots_quadratic(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     """Real roots of a x² + b x + c (a ≠ 0) as (P, 2), NaN where complex."""
     disc = b * b - 4 * a * c
     sq = np.sqrt(np.where(disc >= 0, disc, np.nan))
@@ -124,7 +134,9 @@ def real_roots_quadratic(a, b, c):
     return np.stack([r1, r2], axis=-1)
 
 
-def smallest_real_root_cubic(a, b, c, d):
+def smallest_real_root_cubic(
+    a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray
+) -> np.ndarray:
     """Smallest real root of a x³ + b x² + c x + d (a ≠ 0), vectorised.
 
     Closed form (trigonometric branch k = 2 for three real roots, Cardano for one), then two
@@ -152,10 +164,11 @@ def smallest_real_root_cubic(a, b, c, d):
         with np.errstate(divide="ignore", invalid="ignore"):
             step = f / df
         x = x - np.where(np.isfinite(step), step, 0.0)
-    return x
+    result: np.ndarray = x
+    return result
 
 
-def _horner_t(coefT, x):
+def _horner_t(coefT: np.ndarray, x: Any) -> tuple[Any, Any]:
     """Value and derivative for coefficients given as (n+1, P) rows (highest degree first)."""
     f = coefT[0] * np.ones_like(x)
     df = np.zeros_like(x)
@@ -165,7 +178,7 @@ def _horner_t(coefT, x):
     return f, df
 
 
-def _root_scalar(coef, lo, hi, x, iters=100):
+def _root_scalar(coef: Any, lo: float, hi: float, x: float, iters: int = 100) -> float:
     """Scalar twin of :func:`bracketed_root` (same steps, same stopping rule)."""
     flo = 0.0
     for c in coef:
@@ -196,7 +209,9 @@ def _root_scalar(coef, lo, hi, x, iters=100):
     return x
 
 
-def _newton_bisect_step(coefT, x, lo, hi, neg_lo):
+def _newton_bisect_step(
+    coefT: np.ndarray, x: np.ndarray, lo: np.ndarray, hi: np.ndarray, neg_lo: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """One safeguarded Newton step: shrink the bracket to the sign change, then take the Newton
     step, or bisect where it leaves the bracket. Returns (x, lo, hi, f(x before the step))."""
     f, df = _horner_t(coefT, x)
@@ -209,7 +224,9 @@ def _newton_bisect_step(coefT, x, lo, hi, neg_lo):
     return np.where(f == 0, x, np.where(bad, 0.5 * (lo + hi), xn)), lo, hi, f
 
 
-def bracketed_root(coef, lo, hi, x0, *, iters=100):
+def bracketed_root(
+    coef: np.ndarray, lo: np.ndarray, hi: np.ndarray, x0: np.ndarray, *, iters: int = 100
+) -> np.ndarray:
     """Root of each polynomial ``coef (P, n+1)`` in (lo, hi) where it changes sign.
 
     Safeguarded Newton: a step that leaves the current bracket is replaced by bisection, so the
@@ -247,4 +264,5 @@ def bracketed_root(coef, lo, hi, x0, *, iters=100):
         keep = ~last[act]
         last[act] = small
         act = act[keep]
-    return x
+    result: np.ndarray = x
+    return result

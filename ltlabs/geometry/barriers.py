@@ -65,7 +65,7 @@ are distinct iff the pair is separated: Wang, Wang & Kim 2001 in 3D, Choi et al.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -104,7 +104,7 @@ class Barrier(NamedTuple):
     d_wb: np.ndarray
 
 
-def _batch(c, R, s):
+def _batch(c: Any, R: Any, s: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     c = np.asarray(c, dtype=float)
     R = np.asarray(R, dtype=float)
     s = np.asarray(s, dtype=float)
@@ -120,7 +120,7 @@ def _batch(c, R, s):
     return c, R, s
 
 
-def broadcast_pairs(ca, Ra, sa, cb, Rb, sb):
+def broadcast_pairs(ca: Any, Ra: Any, sa: Any, cb: Any, Rb: Any, sb: Any) -> list[np.ndarray]:
     """The two sides of P pairs as arrays of one batch size P (a single ellipsoid broadcast)."""
     ca, Ra, sa = _batch(ca, Ra, sa)
     cb, Rb, sb = _batch(cb, Rb, sb)
@@ -135,7 +135,7 @@ def broadcast_pairs(ca, Ra, sa, cb, Rb, sb):
     ]
 
 
-def _shape(R, s):
+def _shape(R: np.ndarray, s: np.ndarray) -> np.ndarray:
     """Q = R diag(s²) Rᵀ (P,d,d)."""
     return gram(R * s[:, None, :])
 
@@ -143,7 +143,9 @@ def _shape(R, s):
 # --------------------------------------------------------------------------- paper kind
 
 
-def _dual_pose_grad(G, GQ, Q, cs, ix, d):
+def _dual_pose_grad(
+    G: np.ndarray, GQ: np.ndarray, Q: np.ndarray, cs: np.ndarray, ix: Any, d: int
+) -> tuple[np.ndarray, np.ndarray]:
     """Pose gradient of ⟨G, dD^s⟩ + ⟨GQ, dQ^s⟩ for the shadow dual D^s on axes ``ix``.
 
     D^s = [[Q_s − c_s c_sᵀ, −c_s], [−c_sᵀ, −1]]: a translation dc changes the off-diagonal and
@@ -161,7 +163,9 @@ def _dual_pose_grad(G, GQ, Q, cs, ix, d):
     return d_c, d_w
 
 
-def _unit_pairs(ca, sa, cb, sb):
+def _unit_pairs(
+    ca: np.ndarray, sa: np.ndarray, cb: np.ndarray, sb: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Both ellipsoids of each pair moved by −(c_a + c_b)/2 and scaled by 1/L, L the pair's
     largest semi-axis; returns (ca, sa, cb, sb, L).
 
@@ -175,7 +179,9 @@ def _unit_pairs(ca, sa, cb, sb):
     return (ca - o) * inv, sa * inv, (cb - o) * inv, sb * inv, L
 
 
-def _shadow_cubic(Qas, Qbs, cas, cbs):
+def _shadow_cubic(
+    Qas: np.ndarray, Qbs: np.ndarray, cas: np.ndarray, cbs: np.ndarray
+) -> tuple[Any, ...]:
     """Duals D of two shadows (or planar ellipses), their cofactors and the coefficients
     (c3, c2, c1, c0) of det(λD_a − D_b) (see :func:`characteristic_cubic`).
 
@@ -189,13 +195,24 @@ def _shadow_cubic(Qas, Qbs, cas, cbs):
     return Da, Db, Ca, Cb, (-det2(Qas), -inner(Ca, Db), inner(Da, Cb), det2(Qbs))
 
 
-def _all_roots_positive(c3, c2, c1):
+def _all_roots_positive(c3: np.ndarray, c2: np.ndarray, c1: np.ndarray) -> np.ndarray:
     """With Δ > 0 (three distinct real roots, one positive): the other two are positive too
     (overlap) iff −c2/c3 > 0 and c1/c3 > 0 (proof in :func:`pair_separated`)."""
-    return (-c2 / c3 > 0) & (c1 / c3 > 0)
+    result: np.ndarray = (-c2 / c3 > 0) & (c1 / c3 > 0)
+    return result
 
 
-def _paper(ca, Ra, sa, cb, Rb, sb, *, grad=True, gate=False):
+def _paper(
+    ca: np.ndarray,
+    Ra: np.ndarray,
+    sa: np.ndarray,
+    cb: np.ndarray,
+    Rb: np.ndarray,
+    sb: np.ndarray,
+    *,
+    grad: bool = True,
+    gate: bool = False,
+) -> Barrier:
     P, d = ca.shape
     ca, sa, cb, sb, L = _unit_pairs(ca, sa, cb, sb)
     Qa, Qb = _shape(Ra, sa), _shape(Rb, sb)
@@ -230,7 +247,10 @@ def _paper(ca, Ra, sa, cb, Rb, sb, *, grad=True, gate=False):
         D0 = 18 * c3 * c2 * c1 - 4 * c2**3 - 54 * c3**2 * c0
         # ∂⟨cof A, B⟩/∂A = cof(A+B) − cof A − cof B (polarised cofactor, 3×3).
         Pm = cof3(Da + Db) - Ca - Cb
-        e = lambda x: x[:, None, None]  # noqa: E731
+
+        def e(x: np.ndarray) -> np.ndarray:  # a (P,) factor on (P, d, d) matrices
+            return x[:, None, None]
+
         GA = e(D3) * Ca - e(D2) * Pm + e(D1) * Cb
         GB = -e(D2) * Ca + e(D1) * Pm - e(D0) * Cb
         f = e(fac * norm)
@@ -253,7 +273,9 @@ def _paper(ca, Ra, sa, cb, Rb, sb, *, grad=True, gate=False):
 # -------------------------------------------------------------------------- pencil kind
 
 
-def _relative(ca, Ra, sa, cb, Rb, sb):
+def _relative(
+    ca: np.ndarray, Ra: np.ndarray, sa: np.ndarray, cb: np.ndarray, Rb: np.ndarray, sb: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """b in a's unit frame (a = unit ball at 0): shape Q' = N Nᵀ, centre c', adj Q', det Q'.
 
     det Q' = (Π s_b / Π s_a)² and, in 3D, adj Q' = det Q' · M Mᵀ with M = N⁻ᵀ = S_a R_aᵀ R_b S_b⁻¹
@@ -275,7 +297,9 @@ def _relative(ca, Ra, sa, cb, Rb, sb):
     return Qp, cp, r, adjQ, det
 
 
-def _pencil_poly(Qp, cp, adjQ, det):
+def _pencil_poly(
+    Qp: np.ndarray, cp: np.ndarray, adjQ: np.ndarray, det: np.ndarray
+) -> tuple[np.ndarray, float, dict[str, np.ndarray]]:
     """q(μ) with the roots of det(μE_a − E_b), signed so that q(0) < 0 and q(−∞) = −∞.
 
     In a's unit frame the dual pencil det(μJ − D') (J = diag(1,…,1,−1), D' = b's dual) is
@@ -307,7 +331,7 @@ def _pencil_poly(Qp, cp, adjQ, det):
     return coef, -1.0, inv
 
 
-def _critical_max(coef):
+def _critical_max(coef: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(μ*, q(μ*)) with μ* the smallest real critical point of q, or 0 if it is not negative.
 
     max_{μ<0} q > 0 iff the pair is separated, and then the maximiser is the smallest critical
@@ -325,7 +349,9 @@ def _critical_max(coef):
     return crit, horner(coef, crit)[0]
 
 
-def _smallest_root_after(cs, mu2, lo, ms, h):
+def _smallest_root_after(
+    cs: np.ndarray, mu2: np.ndarray, lo: np.ndarray, ms: np.ndarray, h: np.ndarray
+) -> np.ndarray:
     """μ1 < μ* from q = (μ − μ2) g: the smallest root of the cubic g (all roots of q are real
     when separated, and μ1 is the smallest), one Newton polish on q; bracketed Newton where the
     closed form leaves (lo, μ*)."""
@@ -346,10 +372,11 @@ def _smallest_root_after(cs, mu2, lo, ms, h):
     bad = ~(np.isfinite(mu1) & (mu1 >= lo) & (mu1 < ms))
     if bad.any():
         mu1[bad] = bracketed_root(cs[bad], lo[bad], ms[bad], ms[bad] - h[bad])
-    return mu1
+    result: np.ndarray = mu1
+    return result
 
 
-def pencil_separated(ca, Ra, sa, cb, Rb, sb) -> np.ndarray:
+def pencil_separated(ca: Any, Ra: Any, sa: Any, cb: Any, Rb: Any, sb: Any) -> np.ndarray:
     """Exact separation by the pencil: separated ⇔ det(μE_a − E_b) has two distinct negative roots.
 
     The normalised q (q(0) < 0, q → −∞ as μ → −∞, at most two negative roots) has two distinct
@@ -362,7 +389,15 @@ def pencil_separated(ca, Ra, sa, cb, Rb, sb) -> np.ndarray:
     return _critical_max(coef)[1] > 0
 
 
-def _pencil_invariant_gradient(sigma, cs, mu1, mu2, inv, Q, c):
+def _pencil_invariant_gradient(
+    sigma: float,
+    cs: np.ndarray,
+    mu1: np.ndarray,
+    mu2: np.ndarray,
+    inv: dict[str, np.ndarray],
+    Q: np.ndarray,
+    c: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
     """∂r/∂Q' (H) and ∂r/∂c' (hv) in a's unit frame, from the roots μ1 < μ2 < 0 of the pencil
     polynomial ``cs`` through its invariants (``inv`` of :func:`_pencil_poly`)."""
     d = Q.shape[-1]
@@ -375,7 +410,10 @@ def _pencil_invariant_gradient(sigma, cs, mu1, mu2, inv, Q, c):
     m3 = w1 * mu1**2 + w2 * mu2**2
     m4 = w1 * mu1**3 + w2 * mu2**3
     eye = np.eye(d)[None]
-    e = lambda x: x[:, None, None]  # noqa: E731
+
+    def e(x: np.ndarray) -> np.ndarray:  # a (P,) factor on (P, d, d) matrices
+        return x[:, None, None]
+
     if d == 3:
         # p = −μ⁴ + (1+t1−k0)μ³ − (t1+t2+k1)μ² + (t2+t3−k2)μ − t3.
         pt1, pt2, pt3 = m4 - m3, m2 - m3, m2 - m1
@@ -403,7 +441,16 @@ def _pencil_invariant_gradient(sigma, cs, mu1, mu2, inv, Q, c):
     return H, hv
 
 
-def _pencil(ca, Ra, sa, cb, Rb, sb, *, grad=True):
+def _pencil(
+    ca: np.ndarray,
+    Ra: np.ndarray,
+    sa: np.ndarray,
+    cb: np.ndarray,
+    Rb: np.ndarray,
+    sb: np.ndarray,
+    *,
+    grad: bool = True,
+) -> Barrier:
     P, d = ca.shape
     w = 1 if d == 2 else 3
     Qp, cp, r, adjQ, det = _relative(ca, Ra, sa, cb, Rb, sb)
@@ -456,7 +503,9 @@ def _pencil(ca, Ra, sa, cb, Rb, sb, *, grad=True):
 # ------------------------------------------------------------------------------ public
 
 
-def pair_barrier(ca, Ra, sa, cb, Rb, sb, *, kind: str = "auto") -> Barrier:
+def pair_barrier(
+    ca: Any, Ra: Any, sa: Any, cb: Any, Rb: Any, sb: Any, *, kind: str = "auto"
+) -> Barrier:
     """Collision barrier of P ellipsoid pairs with analytic pose gradients.
 
     Parameters
@@ -504,7 +553,9 @@ def _finite(B: Barrier) -> Barrier:
     return Barrier(value, *grads)
 
 
-def region_barrier(ca, Ra, sa, centers, radii, *, kind: str = "auto") -> Barrier:
+def region_barrier(
+    ca: Any, Ra: Any, sa: Any, centers: Any, radii: Any, *, kind: str = "auto"
+) -> Barrier:
     """Barrier between link ellipsoids and region spheres π_k (paper's Δ_{i_m,π_k}).
 
     The sphere is an ellipsoid with identity rotation (``sphere``); ``d_cb`` is the gradient
@@ -521,7 +572,7 @@ def region_barrier(ca, Ra, sa, centers, radii, *, kind: str = "auto") -> Barrier
     return out._replace(d_wb=np.zeros_like(out.d_wb))
 
 
-def pair_separated(ca, Ra, sa, cb, Rb, sb) -> np.ndarray:
+def pair_separated(ca: Any, Ra: Any, sa: Any, cb: Any, Rb: Any, sb: Any) -> np.ndarray:
     """Exact separation test over P pairs (bool (P,)).
 
     2D: the root-sign test on the cubic det(λE_a − E_b) (computed on the normalised duals,
@@ -542,7 +593,8 @@ def pair_separated(ca, Ra, sa, cb, Rb, sb) -> np.ndarray:
     *_, c = _shadow_cubic(_shape(Ra, sa), _shape(Rb, sb), ca, cb)
     # Positive rescaling of either conic keeps the signs of Δ, −c2/c3 and c1/c3: no |det|
     # normalisation is needed for the test itself.
-    return (discriminant(*c) > 0) & ~_all_roots_positive(*c[:3])
+    result: np.ndarray = (discriminant(*c) > 0) & ~_all_roots_positive(*c[:3])
+    return result
 
 
 def separated(a: Ellipsoid, b: Ellipsoid) -> bool:

@@ -23,8 +23,10 @@ tuples (row-major), never arrays: an array allocation costs ≈ 0.1 µs, the who
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from ltlabs.geometry.barriers import Barrier, broadcast_pairs
 from ltlabs.geometry.jit import njit  # numba, with the shared cache (jit.py)
@@ -33,12 +35,17 @@ _jit = njit(cache=True, error_model="numpy")
 _BIG = np.finfo(np.float64).max
 _TWO_PI_3 = 2.0 * np.pi / 3.0
 
+Array = npt.NDArray[np.float64]
+#: A 3×3 matrix as its 9 entries, row by row (numba keeps them in registers).
+M9 = tuple[float, float, float, float, float, float, float, float, float]
+V3 = tuple[float, float, float]
+
 
 # ------------------------------------------------------- 3×3 matrices as row-major 9-tuples
 
 
 @_jit
-def _mat(X, p):
+def _mat(X: Array, p: int) -> M9:
     """Row p of a (P,3,3) array as a 9-tuple."""
     return (
         X[p, 0, 0], X[p, 0, 1], X[p, 0, 2],
@@ -48,7 +55,7 @@ def _mat(X, p):
 
 
 @_jit
-def _mm(A, B):
+def _mm(A: M9, B: M9) -> M9:
     """A B."""
     return (
         A[0] * B[0] + A[1] * B[3] + A[2] * B[6],
@@ -64,7 +71,7 @@ def _mm(A, B):
 
 
 @_jit
-def _mtm(A, B):
+def _mtm(A: M9, B: M9) -> M9:
     """Aᵀ B."""
     return (
         A[0] * B[0] + A[3] * B[3] + A[6] * B[6],
@@ -80,7 +87,7 @@ def _mtm(A, B):
 
 
 @_jit
-def _gram(M):
+def _gram(M: M9) -> M9:
     """M Mᵀ (``_linalg.gram``)."""
     g00 = M[0] * M[0] + M[1] * M[1] + M[2] * M[2]
     g11 = M[3] * M[3] + M[4] * M[4] + M[5] * M[5]
@@ -92,7 +99,7 @@ def _gram(M):
 
 
 @_jit
-def _mv(A, v0, v1, v2):
+def _mv(A: M9, v0: float, v1: float, v2: float) -> V3:
     """A v."""
     return (
         A[0] * v0 + A[1] * v1 + A[2] * v2,
@@ -102,7 +109,7 @@ def _mv(A, v0, v1, v2):
 
 
 @_jit
-def _cof3(X):
+def _cof3(X: M9) -> M9:
     """Cofactor matrix (``_linalg.cof3``; symmetric stays symmetric)."""
     a, b, c, d, e, f, g, h, i = X
     return (
@@ -113,7 +120,7 @@ def _cof3(X):
 
 
 @_jit
-def _inner(X, Y):
+def _inner(X: M9, Y: M9) -> float:
     """Frobenius inner product ⟨X, Y⟩."""
     return (
         X[0] * Y[0] + X[1] * Y[1] + X[2] * Y[2]
@@ -123,7 +130,7 @@ def _inner(X, Y):
 
 
 @_jit
-def _add(X, Y):
+def _add(X: M9, Y: M9) -> M9:
     return (
         X[0] + Y[0], X[1] + Y[1], X[2] + Y[2],
         X[3] + Y[3], X[4] + Y[4], X[5] + Y[5],
@@ -132,7 +139,7 @@ def _add(X, Y):
 
 
 @_jit
-def _scale(x, X):
+def _scale(x: float, X: M9) -> M9:
     return (
         x * X[0], x * X[1], x * X[2],
         x * X[3], x * X[4], x * X[5],
@@ -141,7 +148,7 @@ def _scale(x, X):
 
 
 @_jit
-def _comb(x, X, y, Y, z, Z):
+def _comb(x: float, X: M9, y: float, Y: M9, z: float, Z: M9) -> M9:
     """x X + y Y + z Z, entry by entry, summed left to right."""
     return (
         x * X[0] + y * Y[0] + z * Z[0], x * X[1] + y * Y[1] + z * Z[1],
@@ -156,7 +163,7 @@ def _comb(x, X, y, Y, z, Z):
 
 
 @_jit
-def _horner(coef, x):
+def _horner(coef: tuple[float, ...], x: float) -> tuple[float, float]:
     """Value and derivative at x of the polynomial ``coef`` (a tuple, highest degree first)."""
     f = coef[0]
     df = 0.0
@@ -167,7 +174,7 @@ def _horner(coef, x):
 
 
 @_jit
-def _root_scalar(coef, lo, hi, x):
+def _root_scalar(coef: tuple[float, ...], lo: float, hi: float, x: float) -> float:
     """Safeguarded Newton root of ``coef`` in (lo, hi) where it changes sign: a step that
     leaves the bracket bisects instead; stops one step after a step ≤ 1e-9 |x|
     (``_linalg._root_scalar``, same steps and stopping rule)."""
@@ -201,7 +208,7 @@ def _root_scalar(coef, lo, hi, x):
 
 
 @_jit
-def _smallest_real_root_cubic(a, b, c, d):
+def _smallest_real_root_cubic(a: float, b: float, c: float, d: float) -> float:
     """Smallest real root of a x³ + b x² + c x + d (``_linalg.smallest_real_root_cubic``):
     trigonometric form for three real roots, Cardano for one, then two Newton steps."""
     B, C, D = b / a, c / a, d / a
@@ -234,14 +241,14 @@ def _smallest_real_root_cubic(a, b, c, d):
 
 
 @_jit
-def _clean(g, p):
+def _clean(g: Array, p: int) -> None:
     for k in range(g.shape[1]):
         if not math.isfinite(g[p, k]):
             g[p, k] = 0.0
 
 
 @_jit
-def _finite_row(p, value, d_ca, d_wa, d_cb, d_wb):
+def _finite_row(p: int, value: Array, d_ca: Array, d_wa: Array, d_cb: Array, d_wb: Array) -> None:
     """``barriers._finite`` on row p: NaN value → 0, +inf → largest float, −inf → 0; every
     non-finite gradient entry → 0."""
     v = value[p]
@@ -256,7 +263,7 @@ def _finite_row(p, value, d_ca, d_wa, d_cb, d_wb):
 
 
 @_jit
-def _zero_row(p, value, d_ca, d_wa, d_cb, d_wb):
+def _zero_row(p: int, value: Array, d_ca: Array, d_wa: Array, d_cb: Array, d_wb: Array) -> None:
     value[p] = 0.0
     d_ca[p, :] = 0.0
     d_wa[p, :] = 0.0
@@ -268,7 +275,19 @@ def _zero_row(p, value, d_ca, d_wa, d_cb, d_wb):
 
 
 @_jit
-def _unit_side(c0, c1, o0, o1, s0, s1, R00, R01, R10, R11, inv):
+def _unit_side(
+    c0: float,
+    c1: float,
+    o0: float,
+    o1: float,
+    s0: float,
+    s1: float,
+    R00: float,
+    R01: float,
+    R10: float,
+    R11: float,
+    inv: float,
+) -> tuple[float, float, float, float, float, M9]:
     """One ellipse of the unit pair (``barriers._unit_pairs``): centre (c − o)/L, shape
     Q = R diag((s/L)²) Rᵀ (entry by entry as ``gram``), and its dual
     [[Q − c cᵀ, −c], [−cᵀ, −1]] (``ellipsoid.dual_matrix``)."""
@@ -290,7 +309,20 @@ def _unit_side(c0, c1, o0, o1, s0, s1, R00, R01, R10, R11, inv):
 
 
 @_jit
-def _dual_pose_grad2(f, G, g, q00, q01, q11, x0, x1, L, d_c, d_w, p):
+def _dual_pose_grad2(
+    f: float,
+    G: M9,
+    g: float,
+    q00: float,
+    q01: float,
+    q11: float,
+    x0: float,
+    x1: float,
+    L: float,
+    d_c: Array,
+    d_w: Array,
+    p: int,
+) -> None:
     """Pose gradient of ⟨f G, dD⟩ + ⟨g Q⁻¹, dQ⟩ of a planar dual D (``barriers._dual_pose_grad``):
     d_c = −2 (G11 c + g12) / L (back from unit-pair coordinates), d_w = 2 axial(Q (G11 + g Q⁻¹))."""
     G00, G01, G02 = f * G[0], f * G[1], f * G[2]
@@ -307,7 +339,20 @@ def _dual_pose_grad2(f, G, g, q00, q01, q11, x0, x1, L, d_c, d_w, p):
 
 
 @_jit
-def barrier_row_2d(p, ca, Ra, sa, cb, Rb, sb, value, d_ca, d_wa, d_cb, d_wb):
+def barrier_row_2d(
+    p: int,
+    ca: Array,
+    Ra: Array,
+    sa: Array,
+    cb: Array,
+    Rb: Array,
+    sb: Array,
+    value: Array,
+    d_ca: Array,
+    d_wa: Array,
+    d_cb: Array,
+    d_wb: Array,
+) -> None:
     """Row p of ``pair_barrier(..., kind="auto")`` in 2D: δ(Δ) gated by the exact test.
 
     Inputs ca, cb (P,2), Ra, Rb (P,2,2), sa, sb (P,2); outputs value (P,), d_ca, d_cb (P,2),
@@ -370,7 +415,20 @@ def barrier_row_2d(p, ca, Ra, sa, cb, Rb, sb, value, d_ca, d_wa, d_cb, d_wb):
 
 
 @_jit
-def barrier_row_3d(p, ca, Ra, sa, cb, Rb, sb, value, d_ca, d_wa, d_cb, d_wb):
+def barrier_row_3d(
+    p: int,
+    ca: Array,
+    Ra: Array,
+    sa: Array,
+    cb: Array,
+    Rb: Array,
+    sb: Array,
+    value: Array,
+    d_ca: Array,
+    d_wa: Array,
+    d_cb: Array,
+    d_wb: Array,
+) -> None:
     """Row p of ``pair_barrier(..., kind="auto")`` in 3D: the pencil barrier.
 
     Inputs ca, cb (P,3), Ra, Rb (P,3,3), sa, sb (P,3); outputs value (P,), d_ca, d_cb, d_wa,
@@ -487,7 +545,9 @@ def barrier_row_3d(p, ca, Ra, sa, cb, Rb, sb, value, d_ca, d_wa, d_cb, d_wb):
 
 
 @_jit
-def pair_barriers(ca, Ra, sa, cb, Rb, sb):
+def pair_barriers(
+    ca: Array, Ra: Array, sa: Array, cb: Array, Rb: Array, sb: Array
+) -> tuple[Array, Array, Array, Array, Array]:
     """(value, d_ca, d_wa, d_cb, d_wb) of P pairs, row by row; the dimension from ``ca``.
 
     ca, cb (P,d), Ra, Rb (P,d,d), sa, sb (P,d) float64 C-contiguous, d = 2 or 3; a region
@@ -508,7 +568,7 @@ def pair_barriers(ca, Ra, sa, cb, Rb, sb):
     return value, d_ca, d_wa, d_cb, d_wb
 
 
-def pair_barrier_compiled(ca, Ra, sa, cb, Rb, sb) -> Barrier:
+def pair_barrier_compiled(ca: Any, Ra: Any, sa: Any, cb: Any, Rb: Any, sb: Any) -> Barrier:
     """``pair_barrier(..., kind="auto")`` through the compiled rows, from Python.
 
     Same inputs (single poses broadcast) and the same :class:`~ltlabs.geometry.Barrier`.

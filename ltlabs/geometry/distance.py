@@ -7,13 +7,15 @@ the closed form on spheres: gaps within 1e-9, depths within 1e-6).
 
 from __future__ import annotations
 
+from typing import Any
+
 import coal
 import numpy as np
 
 from ltlabs.geometry.ellipsoid import Ellipsoid
 
 
-def _coal_shape(e: Ellipsoid, extrude: float):
+def _coal_shape(e: Ellipsoid, extrude: float) -> tuple[Any, Any]:
     if e.dim == 3:
         return coal.Ellipsoid(*e.semi_axes), coal.Transform3s(e.rotation, e.center)
     R = np.eye(3)
@@ -66,11 +68,12 @@ def _planar_depth(a: Ellipsoid, b: Ellipsoid, n: int = 720) -> float:
     golden-section search between the neighbours of every local minimum of the grid."""
     dc = b.center - a.center
 
-    def g(th):
+    def g(th: np.ndarray) -> np.ndarray:
         u = np.stack([np.cos(th), np.sin(th)], axis=-1)
         ha = np.linalg.norm((u @ a.rotation) * a.semi_axes, axis=-1)
         hb = np.linalg.norm((u @ b.rotation) * b.semi_axes, axis=-1)
-        return ha + hb - u @ dc
+        support: np.ndarray = ha + hb - u @ dc
+        return support
 
     step = 2 * np.pi / n
     th = step * np.arange(n)

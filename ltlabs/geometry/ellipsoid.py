@@ -9,6 +9,7 @@ Q = R diag(s²) Rᵀ, which is why every kernel here works on duals.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -38,7 +39,7 @@ class Ellipsoid:
     rotation: np.ndarray
     center: np.ndarray
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         s = np.asarray(self.semi_axes, dtype=float).reshape(-1)
         R = np.asarray(self.rotation, dtype=float)
         c = np.asarray(self.center, dtype=float).reshape(-1)
@@ -63,7 +64,8 @@ class Ellipsoid:
 
     def shape_matrix(self) -> np.ndarray:
         """Q = R diag(s²) Rᵀ (the dual's top-left block plus c cᵀ)."""
-        return (self.rotation * self.semi_axes**2) @ self.rotation.T
+        result: np.ndarray = (self.rotation * self.semi_axes**2) @ self.rotation.T
+        return result
 
     def quadric(self) -> np.ndarray:
         """E = T⁻ᵀ diag(s⁻², −1) T⁻¹, (d+1)×(d+1); zᵀ E z ≤ 0 inside (paper Sec. II)."""
@@ -81,13 +83,13 @@ class Ellipsoid:
         """E⁻¹ = T diag(s², −1) Tᵀ = [[Q − c cᵀ, −c], [−cᵀ, −1]]."""
         return dual_matrix(self.shape_matrix(), self.center)
 
-    def contains(self, p) -> bool:
+    def contains(self, p: Any) -> bool:
         """Whether the point p lies in the closed ellipsoid."""
         z = np.append(np.asarray(p, dtype=float), 1.0)
         return bool(z @ self.quadric() @ z <= 0)
 
 
-def sphere(center, radius: float) -> Ellipsoid:
+def sphere(center: Any, radius: float) -> Ellipsoid:
     """Region sphere π_k = B(p_k, r_k) as an ellipsoid (identity rotation), dimension of ``center``.
 
     The paper's eq. (region matrix) writes T_{π_k} = [[I, p_k], [0, −r_k²]]; that matrix is not
@@ -136,10 +138,13 @@ def shadow(e: Ellipsoid, plane: str) -> Ellipsoid:
 def normalize_conic(M: np.ndarray) -> np.ndarray:
     """M / |det M|^{1/n}: a positive rescaling to unit |det| (keeps the sign that the tests use)."""
     n = M.shape[-1]
-    return M / np.abs(np.linalg.det(M))[..., None, None] ** (1.0 / n)
+    result: np.ndarray = M / np.abs(np.linalg.det(M))[..., None, None] ** (1.0 / n)
+    return result
 
 
-def characteristic_cubic(A: np.ndarray, B: np.ndarray):
+def characteristic_cubic(
+    A: np.ndarray, B: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Coefficients (c3, c2, c1, c0) of f(λ) = det(λA − B) for 3×3 conics (batched).
 
     c3 = det A, c2 = −tr(adj(A) B), c1 = tr(A adj(B)), c0 = −det B (paper Prop. "cubic").
@@ -147,7 +152,7 @@ def characteristic_cubic(A: np.ndarray, B: np.ndarray):
     return det3(A), -inner(cof3(A), B), inner(A, cof3(B)), -det3(B)
 
 
-def discriminant(c3, c2, c1, c0):
+def discriminant(c3: Any, c2: Any, c1: Any, c0: Any) -> Any:
     """Δ = 18 c3c2c1c0 − 4c2³c0 + c2²c1² − 4c3c1³ − 27c3²c0² (= c3⁴ Π (λi−λj)²).
 
     >>> float(discriminant(1.0, -6.0, 11.0, -6.0))   # roots 1, 2, 3: (1·1·2)² = 4
@@ -162,7 +167,7 @@ def discriminant(c3, c2, c1, c0):
     )
 
 
-def delta(x):
+def delta(x: Any) -> np.ndarray:
     """δ(x) = x³ for x > 0, 0 otherwise: C² at 0 (paper eq. (delta) with φ_δ(x) = x³)."""
     x = np.asarray(x, dtype=float)
     return np.where(x > 0, x**3, 0.0)

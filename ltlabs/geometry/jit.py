@@ -27,6 +27,8 @@ import os
 import sys
 import time
 from pathlib import Path
+from types import FunctionType
+from typing import Any
 
 import numba
 from numba.core import caching
@@ -74,21 +76,21 @@ class SharedCacheLocator(caching._SourceFileBackedLocatorMixin, caching._CacheLo
     """numba cache locator of ltlabs's modules: :func:`shared_cache_path` / module folder,
     whatever the install path (numba's own locators key the cache by the source's path)."""
 
-    def __init__(self, py_func, py_file):
+    def __init__(self, py_func: FunctionType, py_file: str):
         self._py_file = py_file
         self._lineno = py_func.__code__.co_firstlineno
         rel = Path(py_file).resolve().relative_to(_PACKAGE)
         self._cache_path = str(shared_cache_path() / rel.parent)
 
-    def get_cache_path(self):
+    def get_cache_path(self) -> str:
         return self._cache_path
 
-    def get_source_stamp(self):
+    def get_source_stamp(self) -> str:
         # the content, not the mtime: a fresh copy of the same file is the same source
         return hashlib.sha256(Path(self._py_file).read_bytes()).hexdigest()
 
     @classmethod
-    def from_function(cls, py_func, py_file):
+    def from_function(cls, py_func: FunctionType, py_file: str) -> SharedCacheLocator | None:
         try:
             rel = Path(py_file).resolve().relative_to(_PACKAGE)
         except (ValueError, OSError):
@@ -116,17 +118,17 @@ class _CompileNotice(numba_event.Listener):
     """Says on stderr when numba starts compiling ltlabs's kernels and how long each top-level
     compilation took (cache loads emit no compile event, so a warm run says nothing)."""
 
-    def __init__(self):
+    def __init__(self) -> None:
         self.depth = 0
         self.started = 0.0
         self.announced = False
 
     @staticmethod
-    def _ours(ev) -> bool:
+    def _ours(ev: Any) -> bool:
         func = getattr(ev.data.get("dispatcher"), "py_func", None)
         return getattr(func, "__module__", "").startswith("ltlabs.")
 
-    def on_start(self, ev):
+    def on_start(self, ev: Any) -> None:
         if not self._ours(ev):
             return
         if self.depth == 0:
@@ -140,7 +142,7 @@ class _CompileNotice(numba_event.Listener):
                 )
         self.depth += 1
 
-    def on_end(self, ev):
+    def on_end(self, ev: Any) -> None:
         if not self._ours(ev):
             return
         self.depth -= 1
