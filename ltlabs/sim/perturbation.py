@@ -36,10 +36,14 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ltlabs.sim.dynamics import friction_mixing
+
+if TYPE_CHECKING:
+    from ltlabs.spec.model import SimulationOptions
 
 RANDOM_COMPONENTS = 5  # sinusoids in a band-limited random signal
 
@@ -76,19 +80,23 @@ class Signal:
 
     def __call__(self, t: float) -> np.ndarray:
         w = self.amp * np.sin(2.0 * np.pi * self.freq * t + self.phase)
-        return w @ self.dirs
+        s: np.ndarray = w @ self.dirs
+        return s
 
     @property
     def bound(self) -> float:
         return float(np.sum(self.amp))
 
 
-def _unit(rng, n):
+def _unit(rng: np.random.Generator, n: int) -> np.ndarray:
     v = rng.normal(size=n)
-    return v / max(np.linalg.norm(v), 1e-12)
+    u: np.ndarray = v / max(float(np.linalg.norm(v)), 1e-12)
+    return u
 
 
-def sinusoidal_disturbance(bound: float, frequency: float, n: int, rng) -> Signal:
+def sinusoidal_disturbance(
+    bound: float, frequency: float, n: int, rng: np.random.Generator
+) -> Signal:
     """bound · u sin(2π f t + φ), a fixed random unit direction u."""
     return Signal(
         np.array([bound]),
@@ -98,7 +106,7 @@ def sinusoidal_disturbance(bound: float, frequency: float, n: int, rng) -> Signa
     )
 
 
-def random_disturbance(bound: float, frequency: float, n: int, rng) -> Signal:
+def random_disturbance(bound: float, frequency: float, n: int, rng: np.random.Generator) -> Signal:
     """Σ_m a_m u_m sin(2π f_m t + φ_m), random f_m ≤ ``frequency``, unit u_m, Σ a_m = bound."""
     M = RANDOM_COMPONENTS
     a = rng.uniform(0.2, 1.0, M)
@@ -118,7 +126,9 @@ DISTURBANCES: dict[str, Callable[..., Signal]] = {
 }
 
 
-def disturbance_signal(kind: str, bound: float, frequency: float, n: int, rng) -> Signal | None:
+def disturbance_signal(
+    kind: str, bound: float, frequency: float, n: int, rng: np.random.Generator
+) -> Signal | None:
     """d_i(t) with ‖d_i(t)‖ ≤ ``bound`` (:data:`DISTURBANCES`), or None for ``none``/bound 0."""
     if kind == "none" or bound <= 0.0:
         return None
@@ -128,7 +138,9 @@ def disturbance_signal(kind: str, bound: float, frequency: float, n: int, rng) -
     return DISTURBANCES[kind](bound, frequency, n, rng)
 
 
-def noise_signal(bound: float, n: int, rng, frequency: float = 2.0) -> Signal | None:
+def noise_signal(
+    bound: float, n: int, rng: np.random.Generator, frequency: float = 2.0
+) -> Signal | None:
     """n(t) with |n_k(t)| ≤ ``bound`` per coordinate, band-limited to ``frequency`` Hz."""
     if bound <= 0.0:
         return None
@@ -151,7 +163,9 @@ class Perturbation:
     model on does not change the samples of another.
     """
 
-    def __init__(self, sim, n_per_agent, coord_agent, c_true):
+    def __init__(
+        self, sim: SimulationOptions, n_per_agent: Any, coord_agent: Any, c_true: Any
+    ) -> None:
         self.sim = sim
         self.n = [int(x) for x in n_per_agent]
         self.off = np.concatenate([[0], np.cumsum(self.n)]).astype(int)
@@ -182,11 +196,12 @@ class Perturbation:
     def has_disturbance(self) -> bool:
         return any(d is not None for d in self._dist)
 
-    def friction(self, y) -> np.ndarray:
+    def friction(self, y: np.ndarray) -> np.ndarray:
         """f_i = c_i ‖q_i‖ A_i q̇_i of every agent (team vector, Assumption 1 with equality)."""
         nq, ca = self.nq, self.coord_agent
         qn = np.sqrt(np.bincount(ca, weights=y[:nq] ** 2, minlength=self.N))
-        return (self.c_coord * qn[ca]) * (self.A_all @ y[nq : 2 * nq])
+        f: np.ndarray = (self.c_coord * qn[ca]) * (self.A_all @ y[nq : 2 * nq])
+        return f
 
     def disturbance(self, t: float) -> np.ndarray | None:
         if not self.has_disturbance:
@@ -207,7 +222,7 @@ class Perturbation:
         return [self._rng_v.uniform(-v, v, ni) for ni in self.n]
 
 
-def lyapunov_applies(sim, sigma: float) -> tuple[bool, str]:
+def lyapunov_applies(sim: SimulationOptions, sigma: float) -> tuple[bool, str]:
     """Whether the paper's V argument covers this run, and why not (empty when it does)."""
     why = []
     if sigma <= 0.0:
