@@ -170,9 +170,19 @@ def _axis_rotation(a: np.ndarray, theta: float, out: np.ndarray) -> None:
 
 
 @njit(cache=True)
-def joint_placements(  # type: ignore[no-untyped-def]  # numba arrays
-    q_all, q_off, j_off, parent, kind, axis, place_R, place_t, coord, oR, ot
-):
+def joint_placements(
+    q_all: np.ndarray,
+    q_off: np.ndarray,
+    j_off: np.ndarray,
+    parent: np.ndarray,
+    kind: np.ndarray,
+    axis: np.ndarray,
+    place_R: np.ndarray,
+    place_t: np.ndarray,
+    coord: np.ndarray,
+    oR: np.ndarray,
+    ot: np.ndarray,
+) -> None:
     """World placements (oR (J,3,3), ot (J,3)) of every joint of the team at ``q_all``."""
     M = np.empty((3, 3))
     A = np.empty((3, 3))
@@ -216,7 +226,15 @@ def joint_placements(  # type: ignore[no-untyped-def]  # numba arrays
 
 
 @njit(cache=True)
-def link_frames(oR, ot, link_joint, link_R, link_t, cR, cp):  # type: ignore[no-untyped-def]
+def link_frames(
+    oR: np.ndarray,
+    ot: np.ndarray,
+    link_joint: np.ndarray,
+    link_R: np.ndarray,
+    link_t: np.ndarray,
+    cR: np.ndarray,
+    cp: np.ndarray,
+) -> None:
     """World rotation (Lt,3,3) and origin (Lt,3) of every link frame."""
     for m in range(len(link_joint)):
         j = link_joint[m]
@@ -236,9 +254,19 @@ def link_frames(oR, ot, link_joint, link_R, link_t, cR, cp):  # type: ignore[no-
 
 
 @njit(cache=True)
-def link_jacobian(  # type: ignore[no-untyped-def]
-    m, oR, ot, cp, parent, kind, axis, coord, link_joint, J_lin, J_ang
-):
+def link_jacobian(
+    m: int,
+    oR: np.ndarray,
+    ot: np.ndarray,
+    cp: np.ndarray,
+    parent: np.ndarray,
+    kind: np.ndarray,
+    axis: np.ndarray,
+    coord: np.ndarray,
+    link_joint: np.ndarray,
+    J_lin: np.ndarray,
+    J_ang: np.ndarray,
+) -> None:
     """LOCAL_WORLD_ALIGNED Jacobian of link frame ``m`` (columns in its agent's own q) into
     ``J_lin[m]``, ``J_ang[m]`` (3, n_max); columns of joints off its chain are 0."""
     for r in range(3):
@@ -269,9 +297,18 @@ def link_jacobian(  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def team_kinematics_into(  # type: ignore[no-untyped-def]
-    q_all, q_off, tables_j, tables_l, oR, ot, cR, cp, J_lin, J_ang
-):
+def team_kinematics_into(
+    q_all: np.ndarray,
+    q_off: np.ndarray,
+    tables_j: tuple[np.ndarray, ...],
+    tables_l: tuple[np.ndarray, ...],
+    oR: np.ndarray,
+    ot: np.ndarray,
+    cR: np.ndarray,
+    cp: np.ndarray,
+    J_lin: np.ndarray,
+    J_ang: np.ndarray,
+) -> None:
     """Link frames of the whole team and the Jacobians of every link (see the module doc)."""
     j_off, parent, kind, axis, place_R, place_t, coord = tables_j
     link_joint, link_R, link_t = tables_l
