@@ -29,6 +29,10 @@ MAX_LONG_FUNCTIONS = 8
 
 #: The long functions the package keeps (at most MAX_LONG_FUNCTIONS), each with why.
 LONG_FUNCTIONS_KEPT: dict[str, str] = {
+    "ltlabs.geometry.compiled.barrier_row_2d": (
+        "numba kernel of the 2-D gated paper barrier and its gradient (twelve typed array "
+        "arguments); one straight-line body, as barrier_row_3d"
+    ),
     "ltlabs.geometry.compiled.barrier_row_3d": (
         "numba kernel of the 3-D pencil barrier and its gradient; one straight-line body so that "
         "the compiled hot loop keeps its locals in registers"

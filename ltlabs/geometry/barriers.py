@@ -202,6 +202,23 @@ def _all_roots_positive(c3: np.ndarray, c2: np.ndarray, c1: np.ndarray) -> np.nd
     return result
 
 
+def _per_pair(x: np.ndarray) -> np.ndarray:
+    """A (P,) factor shaped to scale (P, d, d) matrices."""
+    return x[:, None, None]
+
+
+def _discriminant_partials(
+    c3: np.ndarray, c2: np.ndarray, c1: np.ndarray, c0: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """∂Δ/∂c3, ∂Δ/∂c2, ∂Δ/∂c1, ∂Δ/∂c0 of the cubic's discriminant (``ellipsoid.discriminant``)."""
+    return (
+        18 * c2 * c1 * c0 - 4 * c1**3 - 54 * c3 * c0**2,
+        18 * c3 * c1 * c0 - 12 * c2**2 * c0 + 2 * c2 * c1**2,
+        18 * c3 * c2 * c0 + 2 * c2**2 * c1 - 12 * c3 * c1**2,
+        18 * c3 * c2 * c1 - 4 * c2**3 - 54 * c3**2 * c0,
+    )
+
+
 def _paper(
     ca: np.ndarray,
     Ra: np.ndarray,
@@ -241,16 +258,10 @@ def _paper(
         if not grad:
             continue
         fac = np.where(pos, 3 * Dn**2, 0.0)
-        D3 = 18 * c2 * c1 * c0 - 4 * c1**3 - 54 * c3 * c0**2
-        D2 = 18 * c3 * c1 * c0 - 12 * c2**2 * c0 + 2 * c2 * c1**2
-        D1 = 18 * c3 * c2 * c0 + 2 * c2**2 * c1 - 12 * c3 * c1**2
-        D0 = 18 * c3 * c2 * c1 - 4 * c2**3 - 54 * c3**2 * c0
+        D3, D2, D1, D0 = _discriminant_partials(c3, c2, c1, c0)
         # ∂⟨cof A, B⟩/∂A = cof(A+B) − cof A − cof B (polarised cofactor, 3×3).
         Pm = cof3(Da + Db) - Ca - Cb
-
-        def e(x: np.ndarray) -> np.ndarray:  # a (P,) factor on (P, d, d) matrices
-            return x[:, None, None]
-
+        e = _per_pair
         GA = e(D3) * Ca - e(D2) * Pm + e(D1) * Cb
         GB = -e(D2) * Ca + e(D1) * Pm - e(D0) * Cb
         f = e(fac * norm)
@@ -411,9 +422,7 @@ def _pencil_invariant_gradient(
     m4 = w1 * mu1**3 + w2 * mu2**3
     eye = np.eye(d)[None]
 
-    def e(x: np.ndarray) -> np.ndarray:  # a (P,) factor on (P, d, d) matrices
-        return x[:, None, None]
-
+    e = _per_pair
     if d == 3:
         # p = −μ⁴ + (1+t1−k0)μ³ − (t1+t2+k1)μ² + (t2+t3−k2)μ − t3.
         pt1, pt2, pt3 = m4 - m3, m2 - m3, m2 - m1
