@@ -11,7 +11,7 @@ import pytest
 
 from ltlabs import rules
 from ltlabs.abstraction.assumptions import check_assumptions
-from ltlabs.abstraction.transition_system import start_regions
+from ltlabs.abstraction.system import start_regions
 from ltlabs.spec.model import AgentSpec, Mission, Region, RobotSpec, Workspace
 
 PACKAGE = Path(rules.__file__).parent
@@ -95,7 +95,7 @@ def test_no_stage_recomputes_a_rule():
 
 def test_every_stage_reads_the_rules():
     users = {
-        "abstraction/transition_system.py",
+        "abstraction/system.py",
         "abstraction/assumptions.py",
         "abstraction/feasibility.py",
         "abstraction/placement.py",

@@ -39,7 +39,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ltlabs import rules
-from ltlabs.abstraction.feasibility import DBars, _d_bar, pair_d_con
+from ltlabs.abstraction.feasibility import DBars, d_bar_of, pair_d_con
 from ltlabs.spec.model import Mission
 
 __all__ = ["Placement", "place_round"]
@@ -100,9 +100,9 @@ def _round(
         if mission.workspace.dim == 3:
             height[n] = float(mission.agent(a).robot.base_height)
             dz = float(c[2]) - height[n]
-        r = rules.goal_disc_radius(reg.radius, _d_bar(d_bars, a), epsilon, height_offset=dz)
+        r = rules.goal_disc_radius(reg.radius, d_bar_of(d_bars, a), epsilon, height_offset=dz)
         centre[n], rho[n] = c[:2], r
-    dbar = np.array([_d_bar(d_bars, a) for a in names])
+    dbar = np.array([d_bar_of(d_bars, a) for a in names])
     sep = dbar[:, None] + dbar[None, :] + clearance
     reach = np.full((m, m), np.inf)
     partners: list[list[int]] = [[] for _ in names]
@@ -297,7 +297,7 @@ def place_round(
             return Placement(
                 {},
                 f"{a} does not fit in {reg.name}: r_k − d̄_B − ε = "
-                f"{rules.goal_disc_radius(reg.radius, _d_bar(d_bars, a), eps):.3f} m < 0"
+                f"{rules.goal_disc_radius(reg.radius, d_bar_of(d_bars, a), eps):.3f} m < 0"
                 + (" in its base plane" if mission.workspace.dim == 3 else ""),
                 a,
                 reg.name,

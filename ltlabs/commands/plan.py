@@ -9,6 +9,7 @@ Exit codes: 0 a plan was found; 1 invalid spec; 2 no plan exists (status ``unsat
 
 from __future__ import annotations
 
+import argparse
 import json
 
 from ltlabs.errors import PlanningError
@@ -34,7 +35,7 @@ def format_plan(mission: Mission, plan: TeamPlan) -> str:
     states = plan.states()
     n_pre = plan.num_prefix_rounds
 
-    def cell(a, st):
+    def cell(a: str, st: dict[str, str]) -> str:
         f = plan.F(a, st)
         return st[a] + (f"  F=({','.join(f)})" if f else "")
 
@@ -95,7 +96,7 @@ def format_plan(mission: Mission, plan: TeamPlan) -> str:
     return "\n".join(lines)
 
 
-def run_plan(args) -> int:
+def run_plan(args: argparse.Namespace) -> int:
     mission = _load(args.spec)
     if getattr(mission, "environment", None) is not None:  # reactive: a strategy (issue 18)
         from ltlabs.commands.reactive import run_reactive_plan

@@ -9,20 +9,27 @@ group's strategy as a Spot Mealy machine (HOA, DOT) or JSON.
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
+from typing import TYPE_CHECKING
 
 from ltlabs.errors import LtlabsError, PlanningError
+
+if TYPE_CHECKING:
+    from ltlabs.planning.strategy import GroupStrategy, ReactivePlan
+    from ltlabs.spec.model import Mission
 
 __all__ = ["format_reactive_plan", "reactive_brief", "run_reactive_plan", "run_strategy"]
 
 
-def format_reactive_plan(mission, plan) -> str:
+def format_reactive_plan(mission: Mission, plan: ReactivePlan) -> str:
     """Strategies, then the play: one row per round with its inputs and where it ends."""
-    syn = plan.synthesis
+    syn, env = plan.synthesis, mission.environment
+    assert syn is not None and env is not None, "a reactive plan of a reactive mission"
     lines = [
         f"{mission.name}: reactive mission, inputs {', '.join(plan.input_names)}"
-        + (f"; assume {mission.environment.assume}" if mission.environment.assume else "")
+        + (f"; assume {env.assume}" if env.assume else "")
     ]
     for g in syn.groups:
         r = g.result
@@ -33,7 +40,6 @@ def format_reactive_plan(mission, plan) -> str:
             f"end in; strategy {len(r.machine()[0])} states; moves {r.optimised} "
             f"({r.solves} solves, {r.seconds:.3f} s)"
         )
-    env = mission.environment
     how = (
         f"script ({len(env.script)} rounds, then {env.after})"
         if env.mode == "script"
@@ -58,7 +64,7 @@ def format_reactive_plan(mission, plan) -> str:
     return "\n".join(lines)
 
 
-def reactive_brief(plan, *, header: bool = True) -> str:
+def reactive_brief(plan: ReactivePlan, *, header: bool = True) -> str:
     """One line per round: its inputs, then every agent's move."""
     rounds = plan.rounds()
     lines = []
@@ -76,7 +82,7 @@ def reactive_brief(plan, *, header: bool = True) -> str:
     return "\n".join(lines)
 
 
-def run_reactive_plan(args, mission) -> int:
+def run_reactive_plan(args: argparse.Namespace, mission: Mission) -> int:
     from ltlabs.planning.strategy import reactive_plan
 
     try:
@@ -93,7 +99,7 @@ def run_reactive_plan(args, mission) -> int:
     return 0
 
 
-def strategies_of(mission, agent: str | None = None):
+def strategies_of(mission: Mission, agent: str | None = None) -> list[GroupStrategy]:
     """The solved games ``product --strategy`` prints: the group of ``agent``, or every group."""
     from ltlabs.planning.strategy import is_reactive, synthesize
 
@@ -110,7 +116,7 @@ def strategies_of(mission, agent: str | None = None):
     return [g for g in syn.groups if agent is None or agent in g.agents]
 
 
-def run_strategy(args, mission) -> int:
+def run_strategy(args: argparse.Namespace, mission: Mission) -> int:
     if not getattr(args, "strategy", False):
         if getattr(args, "buchi", False):
             return -1  # a task's Büchi automaton: as for any spec

@@ -12,7 +12,7 @@ Two barrier kinds:
     Σ_s δ(Δ^s) over the shadows on the xy, xz, yz planes (one plane in 2D), Δ^s the
     discriminant of det(λE^s_a − E^s_b) with both conics normalised to |det| = 1
     (paper eq. (delta) and Δ_{i_m,j_l}, Section III). Sound in 2D; **not** sound in 3D (see
-    :func:`pair_barrier`).
+    below).
 ``"pencil"``
     r = (μ1 − μ2)² / (μ1 μ2) built on the two negative roots μ1 < μ2 < 0 of the full
     (d+1)×(d+1) pencil det(μE_a − E_b) (Wang, Wang & Kim 2001; Choi et al. 2009 in 2D).
@@ -20,11 +20,52 @@ Two barrier kinds:
 
 Default ``"auto"``: in 2D the paper's barrier (what the paper simulates), set to 0 on pairs the
 exact test finds overlapping; in 3D the pencil barrier, because the paper's is unsound there.
+
+Why each kind is sound or not (:func:`pair_barrier`)
+----------------------------------------------------
+
+``"paper"``: Δ_{i_m,j_l} = Σ_s δ(Δ^s), δ(x) = x³ for x > 0 (paper eq. (delta)), Δ^s the
+discriminant of the shadow pencil on plane s, both shadow conics scaled to |det| = 1.
+With unit |det|, Δ^s is invariant under any affine map applied to both shadows; it grows
+like (distance/size)⁸, so δ(Δ^s) like (distance/size)²⁴: the controller must saturate it
+(β with Δ̄, paper eq. (betas)). In 2D (one plane) this is sound along continuous motion:
+from a separated start, Δ first vanishes at external tangency (paper Prop. "ellipsoids").
+It is not an instantaneous test: a four-point crossing or one ellipse inside the other also
+has Δ > 0, which is why "auto" multiplies it by the exact separation indicator (continuous,
+and C², because δ(Δ) and its first two derivatives vanish at tangency, the only place where
+the indicator switches along a continuous motion).
+
+In 3D it is **not** sound as a barrier. (i) It is only sufficient: the disjoint unit spheres
+at 0 and (1.3, 1.3, 1.3) have all three shadows overlapping, so the value is 0 on a
+separated pair. (ii) A shadow whose two ellipses already cross in four points has Δ^s > 0
+although they overlap; e.g. two crossed needles above each other keep Δ^xy > 0 while they
+are lowered into each other, so Σ_s δ(Δ^s) stays > 0 through the collision.
+
+``"pencil"``: let μ1 < μ2 < 0 be the two negative roots of det(μE_a − E_b) (they exist and
+are distinct iff the pair is separated: Wang, Wang & Kim 2001 in 3D, Choi et al. 2009 in
+2D). The value is r = (μ1 − μ2)² / (μ1 μ2). Claims and proof:
+
+* r > 0 iff separated: μ1 ≠ μ2 and μ1 μ2 > 0 exactly when two distinct negative roots exist;
+  otherwise the value is defined as 0.
+* r → 0 at tangency, linearly: at external tangency μ1 = μ2 (a negative double root). The
+  two roots near the double root are the roots of an analytic quadratic factor
+  μ² − S μ + Π of the pencil polynomial, so r = S²/Π − 4 is analytic across tangency and
+  changes sign there (the pair becomes complex); its gradient stays bounded.
+* Sound along continuous motion: roots move continuously with the pose; leaving the
+  separated set requires the two negative roots to meet (r = 0) since none can cross 0
+  (the polynomial is nonzero at 0) nor escape to −∞ (the leading coefficient is det E_a ≠ 0).
+* r depends only on the roots, which are invariant under positive rescaling of either
+  quadric and under any affine map applied to both, so no normalisation is needed; r is
+  symmetric in (a, b) (μ ↦ 1/μ) and grows like (distance/size)⁴ (unit spheres: 0.33 at
+  gap 0.02, 45 at gap 1, 9.6e3 at centre distance 10), far below δ(Δ) (4.8e10 at gap 1).
+* Reported as 0 on non-separated pairs, the value is continuous everywhere and smooth on
+  the separated set; it is not C¹ across tangency (slope > 0 outside, 0 inside). Compose
+  with δ (paper eq. (delta)) if a C² extension by zero is wanted.
 """
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -63,7 +104,7 @@ class Barrier(NamedTuple):
     d_wb: np.ndarray
 
 
-def _batch(c, R, s):
+def _batch(c: Any, R: Any, s: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     c = np.asarray(c, dtype=float)
     R = np.asarray(R, dtype=float)
     s = np.asarray(s, dtype=float)
@@ -79,7 +120,8 @@ def _batch(c, R, s):
     return c, R, s
 
 
-def _pairs(ca, Ra, sa, cb, Rb, sb):
+def broadcast_pairs(ca: Any, Ra: Any, sa: Any, cb: Any, Rb: Any, sb: Any) -> list[np.ndarray]:
+    """The two sides of P pairs as arrays of one batch size P (a single ellipsoid broadcast)."""
     ca, Ra, sa = _batch(ca, Ra, sa)
     cb, Rb, sb = _batch(cb, Rb, sb)
     P = max(ca.shape[0], cb.shape[0])
@@ -93,7 +135,7 @@ def _pairs(ca, Ra, sa, cb, Rb, sb):
     ]
 
 
-def _shape(R, s):
+def _shape(R: np.ndarray, s: np.ndarray) -> np.ndarray:
     """Q = R diag(s²) Rᵀ (P,d,d)."""
     return gram(R * s[:, None, :])
 
@@ -101,7 +143,9 @@ def _shape(R, s):
 # --------------------------------------------------------------------------- paper kind
 
 
-def _dual_pose_grad(G, GQ, Q, cs, ix, d):
+def _dual_pose_grad(
+    G: np.ndarray, GQ: np.ndarray, Q: np.ndarray, cs: np.ndarray, ix: Any, d: int
+) -> tuple[np.ndarray, np.ndarray]:
     """Pose gradient of ⟨G, dD^s⟩ + ⟨GQ, dQ^s⟩ for the shadow dual D^s on axes ``ix``.
 
     D^s = [[Q_s − c_s c_sᵀ, −c_s], [−c_sᵀ, −1]]: a translation dc changes the off-diagonal and
@@ -119,7 +163,9 @@ def _dual_pose_grad(G, GQ, Q, cs, ix, d):
     return d_c, d_w
 
 
-def _unit_pairs(ca, sa, cb, sb):
+def _unit_pairs(
+    ca: np.ndarray, sa: np.ndarray, cb: np.ndarray, sb: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Both ellipsoids of each pair moved by −(c_a + c_b)/2 and scaled by 1/L, L the pair's
     largest semi-axis; returns (ca, sa, cb, sb, L).
 
@@ -133,7 +179,9 @@ def _unit_pairs(ca, sa, cb, sb):
     return (ca - o) * inv, sa * inv, (cb - o) * inv, sb * inv, L
 
 
-def _shadow_cubic(Qas, Qbs, cas, cbs):
+def _shadow_cubic(
+    Qas: np.ndarray, Qbs: np.ndarray, cas: np.ndarray, cbs: np.ndarray
+) -> tuple[Any, ...]:
     """Duals D of two shadows (or planar ellipses), their cofactors and the coefficients
     (c3, c2, c1, c0) of det(λD_a − D_b) (see :func:`characteristic_cubic`).
 
@@ -147,13 +195,41 @@ def _shadow_cubic(Qas, Qbs, cas, cbs):
     return Da, Db, Ca, Cb, (-det2(Qas), -inner(Ca, Db), inner(Da, Cb), det2(Qbs))
 
 
-def _all_roots_positive(c3, c2, c1):
+def _all_roots_positive(c3: np.ndarray, c2: np.ndarray, c1: np.ndarray) -> np.ndarray:
     """With Δ > 0 (three distinct real roots, one positive): the other two are positive too
     (overlap) iff −c2/c3 > 0 and c1/c3 > 0 (proof in :func:`pair_separated`)."""
-    return (-c2 / c3 > 0) & (c1 / c3 > 0)
+    result: np.ndarray = (-c2 / c3 > 0) & (c1 / c3 > 0)
+    return result
 
 
-def _paper(ca, Ra, sa, cb, Rb, sb, *, grad=True, gate=False):
+def _per_pair(x: np.ndarray) -> np.ndarray:
+    """A (P,) factor shaped to scale (P, d, d) matrices."""
+    return x[:, None, None]
+
+
+def _discriminant_partials(
+    c3: np.ndarray, c2: np.ndarray, c1: np.ndarray, c0: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """∂Δ/∂c3, ∂Δ/∂c2, ∂Δ/∂c1, ∂Δ/∂c0 of the cubic's discriminant (``ellipsoid.discriminant``)."""
+    return (
+        18 * c2 * c1 * c0 - 4 * c1**3 - 54 * c3 * c0**2,
+        18 * c3 * c1 * c0 - 12 * c2**2 * c0 + 2 * c2 * c1**2,
+        18 * c3 * c2 * c0 + 2 * c2**2 * c1 - 12 * c3 * c1**2,
+        18 * c3 * c2 * c1 - 4 * c2**3 - 54 * c3**2 * c0,
+    )
+
+
+def _paper(
+    ca: np.ndarray,
+    Ra: np.ndarray,
+    sa: np.ndarray,
+    cb: np.ndarray,
+    Rb: np.ndarray,
+    sb: np.ndarray,
+    *,
+    grad: bool = True,
+    gate: bool = False,
+) -> Barrier:
     P, d = ca.shape
     ca, sa, cb, sb, L = _unit_pairs(ca, sa, cb, sb)
     Qa, Qb = _shape(Ra, sa), _shape(Rb, sb)
@@ -182,13 +258,10 @@ def _paper(ca, Ra, sa, cb, Rb, sb, *, grad=True, gate=False):
         if not grad:
             continue
         fac = np.where(pos, 3 * Dn**2, 0.0)
-        D3 = 18 * c2 * c1 * c0 - 4 * c1**3 - 54 * c3 * c0**2
-        D2 = 18 * c3 * c1 * c0 - 12 * c2**2 * c0 + 2 * c2 * c1**2
-        D1 = 18 * c3 * c2 * c0 + 2 * c2**2 * c1 - 12 * c3 * c1**2
-        D0 = 18 * c3 * c2 * c1 - 4 * c2**3 - 54 * c3**2 * c0
+        D3, D2, D1, D0 = _discriminant_partials(c3, c2, c1, c0)
         # ∂⟨cof A, B⟩/∂A = cof(A+B) − cof A − cof B (polarised cofactor, 3×3).
         Pm = cof3(Da + Db) - Ca - Cb
-        e = lambda x: x[:, None, None]  # noqa: E731
+        e = _per_pair
         GA = e(D3) * Ca - e(D2) * Pm + e(D1) * Cb
         GB = -e(D2) * Ca + e(D1) * Pm - e(D0) * Cb
         f = e(fac * norm)
@@ -211,7 +284,9 @@ def _paper(ca, Ra, sa, cb, Rb, sb, *, grad=True, gate=False):
 # -------------------------------------------------------------------------- pencil kind
 
 
-def _relative(ca, Ra, sa, cb, Rb, sb):
+def _relative(
+    ca: np.ndarray, Ra: np.ndarray, sa: np.ndarray, cb: np.ndarray, Rb: np.ndarray, sb: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """b in a's unit frame (a = unit ball at 0): shape Q' = N Nᵀ, centre c', adj Q', det Q'.
 
     det Q' = (Π s_b / Π s_a)² and, in 3D, adj Q' = det Q' · M Mᵀ with M = N⁻ᵀ = S_a R_aᵀ R_b S_b⁻¹
@@ -233,7 +308,9 @@ def _relative(ca, Ra, sa, cb, Rb, sb):
     return Qp, cp, r, adjQ, det
 
 
-def _pencil_poly(Qp, cp, adjQ, det):
+def _pencil_poly(
+    Qp: np.ndarray, cp: np.ndarray, adjQ: np.ndarray, det: np.ndarray
+) -> tuple[np.ndarray, float, dict[str, np.ndarray]]:
     """q(μ) with the roots of det(μE_a − E_b), signed so that q(0) < 0 and q(−∞) = −∞.
 
     In a's unit frame the dual pencil det(μJ − D') (J = diag(1,…,1,−1), D' = b's dual) is
@@ -265,7 +342,7 @@ def _pencil_poly(Qp, cp, adjQ, det):
     return coef, -1.0, inv
 
 
-def _critical_max(coef):
+def _critical_max(coef: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(μ*, q(μ*)) with μ* the smallest real critical point of q, or 0 if it is not negative.
 
     max_{μ<0} q > 0 iff the pair is separated, and then the maximiser is the smallest critical
@@ -283,7 +360,9 @@ def _critical_max(coef):
     return crit, horner(coef, crit)[0]
 
 
-def _smallest_root_after(cs, mu2, lo, ms, h):
+def _smallest_root_after(
+    cs: np.ndarray, mu2: np.ndarray, lo: np.ndarray, ms: np.ndarray, h: np.ndarray
+) -> np.ndarray:
     """μ1 < μ* from q = (μ − μ2) g: the smallest root of the cubic g (all roots of q are real
     when separated, and μ1 is the smallest), one Newton polish on q; bracketed Newton where the
     closed form leaves (lo, μ*)."""
@@ -304,23 +383,83 @@ def _smallest_root_after(cs, mu2, lo, ms, h):
     bad = ~(np.isfinite(mu1) & (mu1 >= lo) & (mu1 < ms))
     if bad.any():
         mu1[bad] = bracketed_root(cs[bad], lo[bad], ms[bad], ms[bad] - h[bad])
-    return mu1
+    result: np.ndarray = mu1
+    return result
 
 
-def pencil_separated(ca, Ra, sa, cb, Rb, sb) -> np.ndarray:
+def pencil_separated(ca: Any, Ra: Any, sa: Any, cb: Any, Rb: Any, sb: Any) -> np.ndarray:
     """Exact separation by the pencil: separated ⇔ det(μE_a − E_b) has two distinct negative roots.
 
     The normalised q (q(0) < 0, q → −∞ as μ → −∞, at most two negative roots) has two distinct
     negative roots iff it is positive somewhere on μ < 0, i.e. iff max over its negative
     critical points is > 0 (Wang, Wang & Kim 2001, Thm. 1; Choi et al. 2009 in 2D).
     """
-    ca, Ra, sa, cb, Rb, sb = _pairs(ca, Ra, sa, cb, Rb, sb)
+    ca, Ra, sa, cb, Rb, sb = broadcast_pairs(ca, Ra, sa, cb, Rb, sb)
     Qp, cp, _, adjQ, det = _relative(ca, Ra, sa, cb, Rb, sb)
     coef, _, _ = _pencil_poly(Qp, cp, adjQ, det)
     return _critical_max(coef)[1] > 0
 
 
-def _pencil(ca, Ra, sa, cb, Rb, sb, *, grad=True):
+def _pencil_invariant_gradient(
+    sigma: float,
+    cs: np.ndarray,
+    mu1: np.ndarray,
+    mu2: np.ndarray,
+    inv: dict[str, np.ndarray],
+    Q: np.ndarray,
+    c: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """∂r/∂Q' (H) and ∂r/∂c' (hv) in a's unit frame, from the roots μ1 < μ2 < 0 of the pencil
+    polynomial ``cs`` through its invariants (``inv`` of :func:`_pencil_poly`)."""
+    d = Q.shape[-1]
+    # r = μ1/μ2 + μ2/μ1 − 2; dμ_i = −σ ∂p(μ_i) / q'(μ_i) (implicit function theorem).
+    w1 = -sigma * (1 / mu2 - mu2 / mu1**2) / horner(cs, mu1)[1]
+    w2 = -sigma * (1 / mu1 - mu1 / mu2**2) / horner(cs, mu2)[1]
+    # Σ_i w_i μ_i^k for k = 0…3: every ∂p/∂(invariant) is a polynomial in μ.
+    m1 = w1 + w2
+    m2 = w1 * mu1 + w2 * mu2
+    m3 = w1 * mu1**2 + w2 * mu2**2
+    m4 = w1 * mu1**3 + w2 * mu2**3
+    eye = np.eye(d)[None]
+
+    e = _per_pair
+    if d == 3:
+        # p = −μ⁴ + (1+t1−k0)μ³ − (t1+t2+k1)μ² + (t2+t3−k2)μ − t3.
+        pt1, pt2, pt3 = m4 - m3, m2 - m3, m2 - m1
+        pk0, pk1, pk2 = -m4, -m3, -m2
+        t1, k0, adjQ = inv["t1"], inv["k0"], inv["adjQ"]
+        ccT = c[:, :, None] * c[:, None, :]
+        # Σ of ∂p/∂t1 I + ∂p/∂t2 (t1 I − Q) + ∂p/∂t3 adj Q + ∂p/∂k1 (c cᵀ − k0 I)
+        #   + ∂p/∂k2 (adj(Q + c cᵀ) − adj Q), grouped to keep (P,3,3) temporaries few.
+        H = e(pt3 - pk2) * adjQ - e(pt2) * Q + e(pk1) * ccT + e(pk2) * cof3(Q + ccT)
+        diag = pt1 + pt2 * t1 - pk1 * k0
+        H[:, [0, 1, 2], [0, 1, 2]] += diag[:, None]
+        hv = (
+            2 * pk0[:, None] * c
+            + pk1[:, None] * (2 * inv["Qc"] - 2 * t1[:, None] * c)
+            + 2 * pk2[:, None] * inv["aQc"]
+        )
+    else:
+        # p = −μ³ + (1+t1−k0)μ² + (k2−t1−t2)μ + t2.
+        pt1, pt2 = m3 - m2, m1 - m2
+        pk0, pk2 = -m3, m2
+        k0 = inv["k0"]
+        ccT = c[:, :, None] * c[:, None, :]
+        H = e(pt1) * eye + e(pt2) * inv["adjQ"] + e(pk2) * (e(k0) * eye - ccT)
+        hv = 2 * pk0[:, None] * c + 2 * pk2[:, None] * inv["aQc"]
+    return H, hv
+
+
+def _pencil(
+    ca: np.ndarray,
+    Ra: np.ndarray,
+    sa: np.ndarray,
+    cb: np.ndarray,
+    Rb: np.ndarray,
+    sb: np.ndarray,
+    *,
+    grad: bool = True,
+) -> Barrier:
     P, d = ca.shape
     w = 1 if d == 2 else 3
     Qp, cp, r, adjQ, det = _relative(ca, Ra, sa, cb, Rb, sb)
@@ -350,42 +489,9 @@ def _pencil(ca, Ra, sa, cb, Rb, sb, *, grad=True):
     value[sel] = (mu1 - mu2) ** 2 / (mu1 * mu2)
     if not grad:
         return out
-    # r = μ1/μ2 + μ2/μ1 − 2; dμ_i = −σ ∂p(μ_i) / q'(μ_i) (implicit function theorem).
-    w1 = -sigma * (1 / mu2 - mu2 / mu1**2) / horner(cs, mu1)[1]
-    w2 = -sigma * (1 / mu1 - mu1 / mu2**2) / horner(cs, mu2)[1]
-    # Σ_i w_i μ_i^k for k = 0…3: every ∂p/∂(invariant) is a polynomial in μ.
-    m1 = w1 + w2
-    m2 = w1 * mu1 + w2 * mu2
-    m3 = w1 * mu1**2 + w2 * mu2**2
-    m4 = w1 * mu1**3 + w2 * mu2**3
     inv = {k: v[sel] for k, v in inv.items()}
     Q, c = Qp[sel], cp[sel]
-    eye = np.eye(d)[None]
-    e = lambda x: x[:, None, None]  # noqa: E731
-    if d == 3:
-        # p = −μ⁴ + (1+t1−k0)μ³ − (t1+t2+k1)μ² + (t2+t3−k2)μ − t3.
-        pt1, pt2, pt3 = m4 - m3, m2 - m3, m2 - m1
-        pk0, pk1, pk2 = -m4, -m3, -m2
-        t1, k0, adjQ = inv["t1"], inv["k0"], inv["adjQ"]
-        ccT = c[:, :, None] * c[:, None, :]
-        # Σ of ∂p/∂t1 I + ∂p/∂t2 (t1 I − Q) + ∂p/∂t3 adj Q + ∂p/∂k1 (c cᵀ − k0 I)
-        #   + ∂p/∂k2 (adj(Q + c cᵀ) − adj Q), grouped to keep (P,3,3) temporaries few.
-        H = e(pt3 - pk2) * adjQ - e(pt2) * Q + e(pk1) * ccT + e(pk2) * cof3(Q + ccT)
-        diag = pt1 + pt2 * t1 - pk1 * k0
-        H[:, [0, 1, 2], [0, 1, 2]] += diag[:, None]
-        hv = (
-            2 * pk0[:, None] * c
-            + pk1[:, None] * (2 * inv["Qc"] - 2 * t1[:, None] * c)
-            + 2 * pk2[:, None] * inv["aQc"]
-        )
-    else:
-        # p = −μ³ + (1+t1−k0)μ² + (k2−t1−t2)μ + t2.
-        pt1, pt2 = m3 - m2, m1 - m2
-        pk0, pk2 = -m3, m2
-        k0 = inv["k0"]
-        ccT = c[:, :, None] * c[:, None, :]
-        H = e(pt1) * eye + e(pt2) * inv["adjQ"] + e(pk2) * (e(k0) * eye - ccT)
-        hv = 2 * pk0[:, None] * c + 2 * pk2[:, None] * inv["aQc"]
+    H, hv = _pencil_invariant_gradient(sigma, cs, mu1, mu2, inv, Q, c)
     # Back to the world: Q' = A⁻¹ Q_b A⁻ᵀ, c' = A⁻¹ (c_b − c_a) with A = R_a S_a.
     # G_b = A⁻ᵀ H A⁻¹ and Q_b = A Q' Aᵀ, so Q_b G_b = R_a (S_a Q' H S_a⁻¹) R_aᵀ, and the axial
     # vector of R X Rᵀ is R axial(X).
@@ -406,7 +512,9 @@ def _pencil(ca, Ra, sa, cb, Rb, sb, *, grad=True):
 # ------------------------------------------------------------------------------ public
 
 
-def pair_barrier(ca, Ra, sa, cb, Rb, sb, *, kind: str = "auto") -> Barrier:
+def pair_barrier(
+    ca: Any, Ra: Any, sa: Any, cb: Any, Rb: Any, sb: Any, *, kind: str = "auto"
+) -> Barrier:
     """Collision barrier of P ellipsoid pairs with analytic pose gradients.
 
     Parameters
@@ -422,45 +530,8 @@ def pair_barrier(ca, Ra, sa, cb, Rb, sb, *, kind: str = "auto") -> Barrier:
     Barrier
         ``value`` > 0 on separated pairs, 0 when not separated, → 0 at tangency.
 
-    Notes
-    -----
-    ``"paper"``: Δ_{i_m,j_l} = Σ_s δ(Δ^s), δ(x) = x³ for x > 0 (paper eq. (delta)), Δ^s the
-    discriminant of the shadow pencil on plane s, both shadow conics scaled to |det| = 1.
-    With unit |det|, Δ^s is invariant under any affine map applied to both shadows; it grows
-    like (distance/size)⁸, so δ(Δ^s) like (distance/size)²⁴: the controller must saturate it
-    (β with Δ̄, paper eq. (betas)). In 2D (one plane) this is sound along continuous motion:
-    from a separated start, Δ first vanishes at external tangency (paper Prop. "ellipsoids").
-    It is not an instantaneous test: a four-point crossing or one ellipse inside the other also
-    has Δ > 0, which is why "auto" multiplies it by the exact separation indicator (continuous,
-    and C², because δ(Δ) and its first two derivatives vanish at tangency, the only place where
-    the indicator switches along a continuous motion).
-
-    In 3D it is **not** sound as a barrier. (i) It is only sufficient: the disjoint unit spheres
-    at 0 and (1.3, 1.3, 1.3) have all three shadows overlapping, so the value is 0 on a
-    separated pair. (ii) A shadow whose two ellipses already cross in four points has Δ^s > 0
-    although they overlap; e.g. two crossed needles above each other keep Δ^xy > 0 while they
-    are lowered into each other, so Σ_s δ(Δ^s) stays > 0 through the collision.
-
-    ``"pencil"``: let μ1 < μ2 < 0 be the two negative roots of det(μE_a − E_b) (they exist and
-    are distinct iff the pair is separated: Wang, Wang & Kim 2001 in 3D, Choi et al. 2009 in
-    2D). The value is r = (μ1 − μ2)² / (μ1 μ2). Claims and proof:
-
-    * r > 0 iff separated: μ1 ≠ μ2 and μ1 μ2 > 0 exactly when two distinct negative roots exist;
-      otherwise the value is defined as 0.
-    * r → 0 at tangency, linearly: at external tangency μ1 = μ2 (a negative double root). The
-      two roots near the double root are the roots of an analytic quadratic factor
-      μ² − S μ + Π of the pencil polynomial, so r = S²/Π − 4 is analytic across tangency and
-      changes sign there (the pair becomes complex); its gradient stays bounded.
-    * Sound along continuous motion: roots move continuously with the pose; leaving the
-      separated set requires the two negative roots to meet (r = 0) since none can cross 0
-      (the polynomial is nonzero at 0) nor escape to −∞ (the leading coefficient is det E_a ≠ 0).
-    * r depends only on the roots, which are invariant under positive rescaling of either
-      quadric and under any affine map applied to both, so no normalisation is needed; r is
-      symmetric in (a, b) (μ ↦ 1/μ) and grows like (distance/size)⁴ (unit spheres: 0.33 at
-      gap 0.02, 45 at gap 1, 9.6e3 at centre distance 10), far below δ(Δ) (4.8e10 at gap 1).
-    * Reported as 0 on non-separated pairs, the value is continuous everywhere and smooth on
-      the separated set; it is not C¹ across tangency (slope > 0 outside, 0 inside). Compose
-      with δ (paper eq. (delta)) if a C² extension by zero is wanted.
+    The kinds, their claims and their proofs: the module docstring, "Why each kind is sound
+    or not".
 
     Gradients: d_c w.r.t. the centres, d_w w.r.t. world-frame infinitesimal rotations about
     each centre (Ṙ = [ω]×R), by the chain rule (implicit differentiation of the roots for the
@@ -468,7 +539,7 @@ def pair_barrier(ca, Ra, sa, cb, Rb, sb, *, kind: str = "auto") -> Barrier:
     """
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
-    ca, Ra, sa, cb, Rb, sb = _pairs(ca, Ra, sa, cb, Rb, sb)
+    ca, Ra, sa, cb, Rb, sb = broadcast_pairs(ca, Ra, sa, cb, Rb, sb)
     d = ca.shape[1]
     if kind == "auto":
         kind = "gated" if d == 2 else "pencil"
@@ -491,7 +562,9 @@ def _finite(B: Barrier) -> Barrier:
     return Barrier(value, *grads)
 
 
-def region_barrier(ca, Ra, sa, centers, radii, *, kind: str = "auto") -> Barrier:
+def region_barrier(
+    ca: Any, Ra: Any, sa: Any, centers: Any, radii: Any, *, kind: str = "auto"
+) -> Barrier:
     """Barrier between link ellipsoids and region spheres π_k (paper's Δ_{i_m,π_k}).
 
     The sphere is an ellipsoid with identity rotation (``sphere``); ``d_cb`` is the gradient
@@ -508,7 +581,7 @@ def region_barrier(ca, Ra, sa, centers, radii, *, kind: str = "auto") -> Barrier
     return out._replace(d_wb=np.zeros_like(out.d_wb))
 
 
-def pair_separated(ca, Ra, sa, cb, Rb, sb) -> np.ndarray:
+def pair_separated(ca: Any, Ra: Any, sa: Any, cb: Any, Rb: Any, sb: Any) -> np.ndarray:
     """Exact separation test over P pairs (bool (P,)).
 
     2D: the root-sign test on the cubic det(λE_a − E_b) (computed on the normalised duals,
@@ -522,14 +595,15 @@ def pair_separated(ca, Ra, sa, cb, Rb, sb) -> np.ndarray:
     sign and keeps Q − c cᵀ accurate far from the origin.
     3D: :func:`pencil_separated` (Wang, Wang & Kim 2001).
     """
-    ca, Ra, sa, cb, Rb, sb = _pairs(ca, Ra, sa, cb, Rb, sb)
+    ca, Ra, sa, cb, Rb, sb = broadcast_pairs(ca, Ra, sa, cb, Rb, sb)
     if ca.shape[1] == 3:
         return pencil_separated(ca, Ra, sa, cb, Rb, sb)
     ca, sa, cb, sb, _ = _unit_pairs(ca, sa, cb, sb)
     *_, c = _shadow_cubic(_shape(Ra, sa), _shape(Rb, sb), ca, cb)
     # Positive rescaling of either conic keeps the signs of Δ, −c2/c3 and c1/c3: no |det|
     # normalisation is needed for the test itself.
-    return (discriminant(*c) > 0) & ~_all_roots_positive(*c[:3])
+    result: np.ndarray = (discriminant(*c) > 0) & ~_all_roots_positive(*c[:3])
+    return result
 
 
 def separated(a: Ellipsoid, b: Ellipsoid) -> bool:

@@ -55,7 +55,7 @@ import numpy as np
 import spot
 
 from ltlabs.abstraction.feasibility import feasibility_matrix
-from ltlabs.abstraction.transition_system import TransitionSystem, transition_system
+from ltlabs.abstraction.system import TransitionSystem, transition_system
 from ltlabs.errors import (
     InfeasibleError,
     LtlabsError,

@@ -30,7 +30,7 @@ import numpy as np
 import spot
 
 from ltlabs.abstraction.feasibility import feasibility_matrix
-from ltlabs.abstraction.transition_system import TransitionSystem, transition_system
+from ltlabs.abstraction.system import TransitionSystem, transition_system
 from ltlabs.errors import LtlabsError, PlanningError
 from ltlabs.logic.buchi import parse_formula, translate
 from ltlabs.logic.groups import groups_of, has_team_task, must_stay_pairs, placeable_rows

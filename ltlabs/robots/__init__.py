@@ -9,6 +9,7 @@
 from __future__ import annotations
 
 import copy
+from typing import Any
 
 import numpy as np
 
@@ -18,19 +19,19 @@ from ltlabs.spec.model import RobotSpec
 
 __all__ = ["Kinematics", "LinkInfo", "Robot", "build_robot"]
 
-from ltlabs.spec.model import BUILTIN_MODELS
+from ltlabs.spec.model import ROBOT_KINDS
 
 # Loading a URDF and fitting its ellipsoids takes 0.1–1 s; several packages build the same robot.
-_URDF_CACHE: dict = {}
+_URDF_CACHE: dict[tuple[Any, ...], Robot] = {}
 
 
-def build_robot(spec: RobotSpec, dim: int, **urdf_options) -> Robot:
+def build_robot(spec: RobotSpec, dim: int, **urdf_options: Any) -> Robot:
     """The :class:`Robot` of one agent.
 
     Parameters
     ----------
     spec : RobotSpec
-        ``model`` is ``"paper"``, ``"planar_arm"``, ``"spatial_arm"`` or ``"urdf"``.
+        ``model`` is a built-in kind (:data:`~ltlabs.spec.model.ROBOT_KINDS`) or ``"urdf"``.
     dim : int
         Workspace dimension, 2 or 3 (``spatial_arm`` and ``urdf`` need 3).
     **urdf_options
@@ -39,7 +40,7 @@ def build_robot(spec: RobotSpec, dim: int, **urdf_options) -> Robot:
     """
     if dim not in (2, 3):
         raise SpecError("workspace.dim", f"expected 2 or 3, got {dim!r}")
-    if spec.model in BUILTIN_MODELS:
+    if spec.model in ROBOT_KINDS:
         if urdf_options:
             raise TypeError(f"options {sorted(urdf_options)} apply to urdf robots only")
         from ltlabs.robots.builtin import build_builtin
@@ -50,7 +51,7 @@ def build_robot(spec: RobotSpec, dim: int, **urdf_options) -> Robot:
     else:
         raise SpecError(
             "robot.model",
-            f"unknown model {spec.model!r}; expected one of {[*BUILTIN_MODELS, 'urdf']}",
+            f"unknown model {spec.model!r}; expected one of {[*ROBOT_KINDS, 'urdf']}",
         )
     robot.torque_limit = torque_limits(spec, robot)
     return robot
@@ -87,7 +88,7 @@ def torque_limits(spec: RobotSpec, robot: Robot) -> np.ndarray | None:
     return out
 
 
-def _cached_urdf(spec: RobotSpec, dim: int, options: dict) -> Robot:
+def _cached_urdf(spec: RobotSpec, dim: int, options: dict[str, Any]) -> Robot:
     """A URDF robot built once per (spec, dim, options); each call gets its own Pinocchio data
     (the model is shared and never modified after the build)."""
     from ltlabs.robots.urdf import build_urdf
@@ -101,7 +102,7 @@ def _cached_urdf(spec: RobotSpec, dim: int, options: dict) -> Robot:
     return twin
 
 
-def _freeze(value):
+def _freeze(value: Any) -> Any:
     if isinstance(value, (list, tuple)):
         return tuple(value)
     return value

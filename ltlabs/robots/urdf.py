@@ -29,6 +29,7 @@ import contextlib
 import os
 import re
 import sys
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 from xml.etree import ElementTree
@@ -41,7 +42,7 @@ from ltlabs.errors import SpecError
 from ltlabs.geometry import pair_separated
 from ltlabs.robots.builtin import base_model
 from ltlabs.robots.fitting import circumscribed_polygon, enclosing_ellipsoid
-from ltlabs.robots.robot import LinkInfo, Robot, _is_prismatic
+from ltlabs.robots.robot import LinkInfo, Robot, is_prismatic
 from ltlabs.spec.model import RobotSpec
 
 
@@ -58,12 +59,14 @@ class UrdfRobot(Robot):
 LENGTH_RADIUS = 0.05
 
 
-def default_package_dirs(urdf_path: str | os.PathLike) -> list[str]:
+def default_package_dirs(urdf_path: str | os.PathLike[str]) -> list[str]:
     """Every ancestor directory of the URDF file (``package://name/...`` is searched in each)."""
     return [str(p) for p in Path(urdf_path).resolve().parents]
 
 
-def geometry_points(obj: pin.GeometryObject):
+def geometry_points(
+    obj: pin.GeometryObject,
+) -> tuple[np.ndarray, list[tuple[np.ndarray, float]]]:
     """Points and balls, in the parent joint's frame, whose convex hull contains ``obj``."""
     g = obj.geometry
     M = obj.placement
@@ -99,11 +102,11 @@ def geometry_points(obj: pin.GeometryObject):
     return P, balls
 
 
-def _lock_list(model: pin.Model, names) -> list[int]:
+def _lock_list(model: pin.Model, names: set[str]) -> list[int]:
     lock = []
     for j in range(1, model.njoints):
         jm = model.joints[j]
-        if jm.nq != jm.nv or _is_prismatic(jm) or model.names[j] in names:
+        if jm.nq != jm.nv or is_prismatic(jm) or model.names[j] in names:
             lock.append(j)
     missing = set(names) - {model.names[j] for j in range(1, model.njoints)}
     if missing:
@@ -115,8 +118,8 @@ def build_urdf(
     spec: RobotSpec,
     dim: int,
     *,
-    package_dirs=None,
-    lock_joints=(),
+    package_dirs: Sequence[str] | None = None,
+    lock_joints: Sequence[str] = (),
     end_effector: str | None = None,
 ) -> Robot:
     """A URDF robot on the chained planar base (see the module docstring for every step).
@@ -136,6 +139,35 @@ def build_urdf(
         Frame whose Jacobian :meth:`Robot.manipulability` uses; default: the last body frame on
         the deepest joint (most joints between it and the base).
     """
+    path = _checked_path(spec, dim)
+    pkg = list(package_dirs) if package_dirs is not None else default_package_dirs(path)
+    urdf_model, geoms = _read_urdf(path, pkg, spec.ellipsoids_from)
+    check_inertias(path)
+    model, col, vis, jy, mount, locked = _mount_on_planar_base(
+        urdf_model, geoms, lock_joints, dim, spec.base_height, path
+    )
+    order = {"collision": (col, vis), "visual": (vis, col), "length": ()}[spec.ellipsoids_from]
+    infos, link_joint, link_geoms = _fit_link_ellipsoids(model, order, col, jy, mount, path)
+    robot = UrdfRobot(
+        model,
+        infos,
+        dim=dim,
+        n_base=2,
+        base_height=spec.base_height,
+        ee_frame=_end_effector(model, end_effector),
+        adjacent_pairs=_adjacent_links(model, link_joint, jy),
+        kind="urdf",
+        collision_model=col,
+        d_B_bar_exact=False,
+    )
+    robot.link_geometries = tuple(link_geoms)
+    robot.urdf_path = path
+    robot.locked_joints = locked
+    return robot
+
+
+def _checked_path(spec: RobotSpec, dim: int) -> str:
+    """The URDF's resolved path, after the spec fields a URDF robot needs are checked."""
     if dim != 3:
         raise SpecError("robot.model", "urdf robots need workspace.dim: 3")
     if spec.urdf_base != "planar":
@@ -147,8 +179,14 @@ def build_urdf(
         )
     if not spec.urdf or not Path(spec.urdf).is_file():
         raise SpecError("robot.urdf", f"no such file: {spec.urdf!r}")
-    path = str(Path(spec.urdf).resolve())
-    pkg = list(package_dirs) if package_dirs is not None else default_package_dirs(path)
+    return str(Path(spec.urdf).resolve())
+
+
+def _read_urdf(
+    path: str, pkg: list[str], ellipsoids_from: str
+) -> tuple[pin.Model, list[pin.GeometryModel]]:
+    """The URDF's kinematic model and its [collision, visual] geometry (the visual one empty
+    unless the ellipsoids need it); the parser's own complaint in the error when it fails."""
     with _stderr_captured() as parser_said:
         try:
             urdf_model = pin.buildModelFromUrdf(path)
@@ -157,15 +195,14 @@ def build_urdf(
             )
             # Visual meshes are large: load them only where they are used.
             with_col = {o.parentJoint for o in col0.geometryObjects}
-            need_vis = spec.ellipsoids_from == "visual" or (
-                spec.ellipsoids_from == "collision" and len(with_col) < urdf_model.njoints
+            need_vis = ellipsoids_from == "visual" or (
+                ellipsoids_from == "collision" and len(with_col) < urdf_model.njoints
             )
             vis0 = (
                 pin.buildGeomFromUrdf(urdf_model, path, pin.GeometryType.VISUAL, package_dirs=pkg)
                 if need_vis
                 else pin.GeometryModel()
             )
-            geoms = [col0, vis0]
         except (RuntimeError, ValueError) as exc:
             failure: Exception | None = exc
         else:
@@ -173,14 +210,26 @@ def build_urdf(
     if failure is not None:
         said = _parser_message(parser_said())
         raise SpecError("robot.urdf", f"{path}: {failure}{said}") from None
-    check_inertias(path)
+    return urdf_model, [col0, vis0]
+
+
+def _mount_on_planar_base(
+    urdf_model: pin.Model,
+    geoms: list[pin.GeometryModel],
+    lock_joints: Any,
+    dim: int,
+    base_height: float,
+    path: str,
+) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryModel, int, int, tuple[str, ...]]:
+    """The robot with its locked joints removed, mounted on the chained planar base: (model,
+    collision and visual geometry, the base's last joint jy, the mount frame, locked names)."""
     lock = _lock_list(urdf_model, set(lock_joints))
     locked_names = tuple(urdf_model.names[j] for j in lock)
     root_inertia = urdf_model.inertias[0].copy()
     if lock:
         urdf_model, geoms = pin.buildReducedModel(urdf_model, geoms, lock, pin.neutral(urdf_model))
         geoms = list(geoms)
-    base, jy = base_model(dim, spec.base_height)
+    base, jy = base_model(dim, base_height)
     mount = base.addFrame(pin.Frame("base_mount", jy, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
     merged = []
     model: pin.Model | None = None
@@ -199,10 +248,22 @@ def build_urdf(
     if model.inertias[jy].mass <= 0.0 and root_inertia.mass > 0.0:
         model.appendBodyToJoint(jy, root_inertia, pin.SE3.Identity())
     _check_moving_bodies(model, jy, mount, path)
+    return model, col, vis, jy, mount, locked_names
 
-    order = {"collision": (col, vis), "visual": (vis, col), "length": ()}[spec.ellipsoids_from]
+
+def _fit_link_ellipsoids(
+    model: pin.Model,
+    order: tuple[pin.GeometryModel, ...],
+    col: pin.GeometryModel,
+    jy: int,
+    mount: int,
+    path: str,
+) -> tuple[list[LinkInfo], list[int], list[tuple[str, ...]]]:
+    """One ellipsoid frame per joint from the base's on (``order``: the geometry models tried in
+    turn; none or no geometry: the segment to its children), added to ``model``; the links, their
+    joints and the collision objects each encloses."""
     by_joint: dict[int, dict[int, list[Any]]] = {}
-    for gm in (col, vis):
+    for gm in order:
         groups = by_joint[id(gm)] = {}
         for o in gm.geometryObjects:
             groups.setdefault(o.parentJoint, []).append(o)
@@ -216,10 +277,7 @@ def build_urdf(
                 P = np.vstack([p for p, _ in parts])
                 balls = [b for _, bs in parts for b in bs]
                 fitted = enclosing_ellipsoid(P, balls)
-                if gm is col:
-                    link_geoms.append(tuple(o.name for o in objs))
-                else:
-                    link_geoms.append(())
+                link_geoms.append(tuple(o.name for o in objs) if gm is col else ())
                 break
         if fitted is None:
             children = [k for k in range(j + 1, model.njoints) if model.parents[k] == j]
@@ -237,7 +295,11 @@ def build_urdf(
         )
         infos.append(LinkInfo(name, fid, (float(s[0]), float(s[1]), float(s[2]))))
         link_joint.append(j)
+    return infos, link_joint, link_geoms
 
+
+def _adjacent_links(model: pin.Model, link_joint: list[int], jy: int) -> list[tuple[int, int]]:
+    """(parent link, link) for every link but the base: the nearest ancestor joint with a link."""
     joint_link = {j: m for m, j in enumerate(link_joint)}
     adjacent = []
     for m, j in enumerate(link_joint[1:], start=1):
@@ -245,24 +307,7 @@ def build_urdf(
         while p not in joint_link and p > jy:
             p = model.parents[p]
         adjacent.append((joint_link.get(p, 0), m))
-
-    ee = _end_effector(model, end_effector)
-    robot = UrdfRobot(
-        model,
-        infos,
-        dim=dim,
-        n_base=2,
-        base_height=spec.base_height,
-        ee_frame=ee,
-        adjacent_pairs=adjacent,
-        kind="urdf",
-        collision_model=col,
-        d_B_bar_exact=False,
-    )
-    robot.link_geometries = tuple(link_geoms)
-    robot.urdf_path = path
-    robot.locked_joints = locked_names
-    return robot
+    return adjacent
 
 
 #: Relative rounding allowed in the inertia checks (CAD exports print 4–6 digits).
@@ -351,7 +396,7 @@ def _check_moving_bodies(model: pin.Model, jy: int, mount: int, path: str) -> No
 
 
 @contextlib.contextmanager
-def _stderr_captured():
+def _stderr_captured() -> Iterator[Callable[[], str]]:
     """File descriptor 2 redirected into a temporary file while the block runs (urdfdom, inside
     Pinocchio, prints its own "Error: … at line 103 in /project/urdfdom/…" there before
     Pinocchio raises); yields a function that returns what was written."""
@@ -421,15 +466,15 @@ def _body_name(model: pin.Model, joint: int, after: int | None = None) -> str:
             and fr.type == pin.FrameType.BODY
             and (after is None or f > after)
         ):
-            return fr.name
-    return model.names[joint]
+            return str(fr.name)
+    return str(model.names[joint])
 
 
 def _end_effector(model: pin.Model, name: str | None) -> int:
     if name is not None:
         if not model.existFrame(name):
             raise SpecError("robot.end_effector", f"no frame named {name!r}")
-        return model.getFrameId(name)
+        return int(model.getFrameId(name))
     depth = [len(model.supports[j]) for j in range(model.njoints)]
     deepest = max(range(model.njoints), key=lambda j: (depth[j], j))
     bodies = [
@@ -444,7 +489,7 @@ def _end_effector(model: pin.Model, name: str | None) -> int:
     )
 
 
-def ellipsoids_separated(a, b) -> bool:
+def ellipsoids_separated(a: tuple[Any, Any, Any], b: tuple[Any, Any, Any]) -> bool:
     """Whether two ellipsoids ``(center, rotation, semi_axes)`` are disjoint: the exact pencil
     test of :func:`ltlabs.geometry.pair_separated` (Wang, Wang & Kim 2001)."""
     return bool(pair_separated(*a, *b)[0])

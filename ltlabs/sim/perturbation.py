@@ -22,6 +22,10 @@
   agent that senses j sees the same q_j + n_j(t) (one measurement of j, shared). The plant, the
   monitors and the trace use the true q.
 
+A new model is one entry of :data:`FRICTION_MODELS` or :data:`DISTURBANCES` here, its name in
+the tuple of the same name in :mod:`ltlabs.spec.model` (what the loader accepts), a line in
+docs/spec.md, and its test in tests/sim/test_perturbation.py.
+
 The paper's Lyapunov argument (V non-increasing) holds for both friction models and any initial
 velocity when σ > 0; it does not cover σ = 0 (no adaptation), a disturbance or sensing noise.
 :func:`lyapunov_applies` says whether the run is within those assumptions; outside them the V
@@ -30,23 +34,38 @@ monitor records V without failing the run.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ltlabs.sim.dynamics import friction_mixing
-from ltlabs.spec.loader import DISTURBANCE_KINDS, FRICTION_MODELS
+
+if TYPE_CHECKING:
+    from ltlabs.spec.model import SimulationOptions
 
 RANDOM_COMPONENTS = 5  # sinusoids in a band-limited random signal
 
 
+def adversarial_friction(n: int) -> np.ndarray:
+    """−I: f_i = −c_i ‖q_i‖ q̇_i pushes along the velocity (the worst case Assumption 1 allows)."""
+    return -np.eye(n)
+
+
+#: Friction models (``simulation.friction_model``): name → the (n, n) matrix A_i of
+#: f_i = c_i ‖q_i‖ A_i q̇_i for an agent of n coordinates, with ‖A_i‖ = 1.
+FRICTION_MODELS: dict[str, Callable[[int], np.ndarray]] = {
+    "dissipative": friction_mixing,  # R_i, a rotation by 60° on coordinate pairs
+    "adversarial": adversarial_friction,
+}
+
+
 def friction_matrix(model: str, n: int) -> np.ndarray:
-    """The matrix A_i of f_i = c_i ‖q_i‖ A_i q̇_i: R_i (dissipative) or −I (adversarial)."""
-    if model == "dissipative":
-        return friction_mixing(n)
-    if model == "adversarial":
-        return -np.eye(n)
-    raise ValueError(f"friction model {model!r}: expected one of {', '.join(FRICTION_MODELS)}")
+    """The matrix A_i of f_i = c_i ‖q_i‖ A_i q̇_i (:data:`FRICTION_MODELS`)."""
+    if model not in FRICTION_MODELS:
+        raise ValueError(f"friction model {model!r}: expected one of {', '.join(FRICTION_MODELS)}")
+    return FRICTION_MODELS[model](n)
 
 
 @dataclass(frozen=True)
@@ -61,42 +80,67 @@ class Signal:
 
     def __call__(self, t: float) -> np.ndarray:
         w = self.amp * np.sin(2.0 * np.pi * self.freq * t + self.phase)
-        return w @ self.dirs
+        s: np.ndarray = w @ self.dirs
+        return s
 
     @property
     def bound(self) -> float:
         return float(np.sum(self.amp))
 
 
-def _unit(rng, n):
+def _unit(rng: np.random.Generator, n: int) -> np.ndarray:
     v = rng.normal(size=n)
-    return v / max(np.linalg.norm(v), 1e-12)
+    u: np.ndarray = v / max(float(np.linalg.norm(v)), 1e-12)
+    return u
 
 
-def disturbance_signal(kind: str, bound: float, frequency: float, n: int, rng) -> Signal | None:
-    """d_i(t) with ‖d_i(t)‖ ≤ ``bound`` (see module docstring), or None for ``none``/bound 0."""
+def sinusoidal_disturbance(
+    bound: float, frequency: float, n: int, rng: np.random.Generator
+) -> Signal:
+    """bound · u sin(2π f t + φ), a fixed random unit direction u."""
+    return Signal(
+        np.array([bound]),
+        np.array([frequency]),
+        rng.uniform(0.0, 2 * np.pi, 1),
+        _unit(rng, n)[None, :],
+    )
+
+
+def random_disturbance(bound: float, frequency: float, n: int, rng: np.random.Generator) -> Signal:
+    """Σ_m a_m u_m sin(2π f_m t + φ_m), random f_m ≤ ``frequency``, unit u_m, Σ a_m = bound."""
+    M = RANDOM_COMPONENTS
+    a = rng.uniform(0.2, 1.0, M)
+    return Signal(
+        bound * a / a.sum(),
+        rng.uniform(0.1 * frequency, frequency, M),
+        rng.uniform(0.0, 2 * np.pi, M),
+        np.array([_unit(rng, n) for _ in range(M)]),
+    )
+
+
+#: Disturbance kinds (``simulation.disturbance.kind``) but ``none``: name → the signal d_i(t)
+#: of one agent, f(bound, frequency, n coordinates, rng) with ‖d_i(t)‖ ≤ bound at every t.
+DISTURBANCES: dict[str, Callable[..., Signal]] = {
+    "sinusoidal": sinusoidal_disturbance,
+    "random": random_disturbance,
+}
+
+
+def disturbance_signal(
+    kind: str, bound: float, frequency: float, n: int, rng: np.random.Generator
+) -> Signal | None:
+    """d_i(t) with ‖d_i(t)‖ ≤ ``bound`` (:data:`DISTURBANCES`), or None for ``none``/bound 0."""
     if kind == "none" or bound <= 0.0:
         return None
-    if kind == "sinusoidal":
-        return Signal(
-            np.array([bound]),
-            np.array([frequency]),
-            rng.uniform(0.0, 2 * np.pi, 1),
-            _unit(rng, n)[None, :],
-        )
-    if kind == "random":
-        M = RANDOM_COMPONENTS
-        a = rng.uniform(0.2, 1.0, M)
-        return Signal(
-            bound * a / a.sum(),
-            rng.uniform(0.1 * frequency, frequency, M),
-            rng.uniform(0.0, 2 * np.pi, M),
-            np.array([_unit(rng, n) for _ in range(M)]),
-        )
-    raise ValueError(f"disturbance kind {kind!r}: expected one of {', '.join(DISTURBANCE_KINDS)}")
+    if kind not in DISTURBANCES:
+        known = ", ".join(["none", *DISTURBANCES])
+        raise ValueError(f"disturbance kind {kind!r}: expected one of {known}")
+    return DISTURBANCES[kind](bound, frequency, n, rng)
 
 
-def noise_signal(bound: float, n: int, rng, frequency: float = 2.0) -> Signal | None:
+def noise_signal(
+    bound: float, n: int, rng: np.random.Generator, frequency: float = 2.0
+) -> Signal | None:
     """n(t) with |n_k(t)| ≤ ``bound`` per coordinate, band-limited to ``frequency`` Hz."""
     if bound <= 0.0:
         return None
@@ -119,7 +163,9 @@ class Perturbation:
     model on does not change the samples of another.
     """
 
-    def __init__(self, sim, n_per_agent, coord_agent, c_true):
+    def __init__(
+        self, sim: SimulationOptions, n_per_agent: Any, coord_agent: Any, c_true: Any
+    ) -> None:
         self.sim = sim
         self.n = [int(x) for x in n_per_agent]
         self.off = np.concatenate([[0], np.cumsum(self.n)]).astype(int)
@@ -150,11 +196,12 @@ class Perturbation:
     def has_disturbance(self) -> bool:
         return any(d is not None for d in self._dist)
 
-    def friction(self, y) -> np.ndarray:
+    def friction(self, y: np.ndarray) -> np.ndarray:
         """f_i = c_i ‖q_i‖ A_i q̇_i of every agent (team vector, Assumption 1 with equality)."""
         nq, ca = self.nq, self.coord_agent
         qn = np.sqrt(np.bincount(ca, weights=y[:nq] ** 2, minlength=self.N))
-        return (self.c_coord * qn[ca]) * (self.A_all @ y[nq : 2 * nq])
+        f: np.ndarray = (self.c_coord * qn[ca]) * (self.A_all @ y[nq : 2 * nq])
+        return f
 
     def disturbance(self, t: float) -> np.ndarray | None:
         if not self.has_disturbance:
@@ -175,7 +222,7 @@ class Perturbation:
         return [self._rng_v.uniform(-v, v, ni) for ni in self.n]
 
 
-def lyapunov_applies(sim, sigma: float) -> tuple[bool, str]:
+def lyapunov_applies(sim: SimulationOptions, sigma: float) -> tuple[bool, str]:
     """Whether the paper's V argument covers this run, and why not (empty when it does)."""
     why = []
     if sigma <= 0.0:

@@ -13,14 +13,24 @@ import dataclasses
 import io
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
+import numpy.typing as npt
 
 from ltlabs import rules
 from ltlabs.errors import SpecError
-from ltlabs.spec.loader import revalidate
+from ltlabs.spec.options import with_options
+
+if TYPE_CHECKING:
+    from ltlabs.planning import TeamPlan
+    from ltlabs.sim.trace import Trace
+    from ltlabs.spec.model import Mission, Region
+
+#: One run's results (RESULT_KEYS and more), a plain dict that pickles across engines.
+Result = dict[str, Any]
 
 # figures compared across engines (wall times are not)
 RESULT_KEYS = (
@@ -50,43 +60,37 @@ class RunTask:
 
     run: int
     seed: int
-    mission: object
+    mission: Mission
     params: tuple[tuple[str, object], ...] = ()
     keep_trace: bool = True  # return the trace bytes of a failed run
     label: str = ""
-    extra: dict = field(default_factory=dict)
+    extra: dict[str, Any] = field(default_factory=dict)
 
 
-def _replace_section(mission, section: str, key: str, value):
-    obj = getattr(mission, section)
-    names = {f.name for f in dataclasses.fields(obj)}
-    attr = "lambda_" if (section == "controller" and key == "lambda") else key
-    # values pass unconverted: revalidate (the loader) checks and converts them
-    if section == "simulation" and key == "friction":
-        value = tuple((a, value) for a in mission.agent_names)
-    elif section == "simulation" and key == "disturbance":
-        return dataclasses.replace(
-            mission,
-            simulation=dataclasses.replace(
-                obj,
-                disturbance_bound=value,
-                disturbance_kind=obj.disturbance_kind
-                if obj.disturbance_kind != "none"
-                else "sinusoidal",
-            ),
-        )
-    if attr not in names:
-        raise SpecError(f"{section}.{key}", "unknown key", source=mission.source)
-    return dataclasses.replace(mission, **{section: dataclasses.replace(obj, **{attr: value})})
+def _option(mission: Mission, key: str, value: object) -> dict[str, object]:
+    """The spec-file override(s) of ``--vary key=value``: the key itself, but for the shorthand
+    ``simulation.disturbance=B`` (the bound, sinusoidal unless the spec names a kind)."""
+    if key == "simulation.disturbance":
+        kind = mission.simulation.disturbance_kind
+        return {
+            "simulation.disturbance.bound": value,
+            "simulation.disturbance.kind": kind if kind != "none" else "sinusoidal",
+        }
+    return {key: value}
 
 
-def apply_params(mission, params, rng):
-    """``mission`` with each ``(key, value)`` of ``params`` applied, then its options read again
-    by the loader (:func:`ltlabs.spec.loader.revalidate`: a value the spec file could not hold
-    raises :class:`~ltlabs.errors.SpecError`, as it would in the file):
+def apply_params(
+    mission: Mission,
+    params: Sequence[tuple[str, Any]],
+    rng: np.random.Generator | None,
+) -> Mission:
+    """``mission`` with each ``(key, value)`` of ``params`` applied in order:
 
-    - ``simulation.<key>`` / ``controller.<key>``: that option (``simulation.friction``: the same
-      c_i for every agent; ``simulation.disturbance``: the bound, sinusoidal unless the spec says);
+    - ``simulation.<key>`` / ``controller.<key>`` (the spec file's dotted keys, e.g.
+      ``controller.lambda``, ``simulation.disturbance.kind``): set as the file would set it and
+      read by the loader (:func:`ltlabs.spec.options.with_options`: a value the file could not
+      hold raises its :class:`~ltlabs.errors.SpecError`); ``simulation.friction``: the same c_i
+      for every agent; ``simulation.disturbance``: the bound, sinusoidal unless the spec says;
     - ``friction-scale``: every agent's c_i of the spec multiplied by the value;
     - ``start-jitter``: every start base moved by a random vector of norm ≤ the value (uniform in
       the disc/ball), kept inside its start region's Definition-1 disc.
@@ -99,6 +103,7 @@ def apply_params(mission, params, rng):
             fr = tuple((a, sim.friction_of(a) * float(value)) for a in mission.agent_names)
             mission = dataclasses.replace(mission, simulation=dataclasses.replace(sim, friction=fr))
         elif key == "start-jitter":
+            assert rng is not None, "start-jitter samples: a run's rng"
             agents = []
             for a in mission.agents:
                 p = np.asarray(a.start_base, float)
@@ -120,31 +125,29 @@ def apply_params(mission, params, rng):
 
             mission = environment_seed(mission, value, rng)
         else:
-            section, _, name = key.partition(".")
-            if section not in ("simulation", "controller") or not name:
+            if key.partition(".")[0] not in ("simulation", "controller"):
                 raise SpecError(key, "unknown key", source=mission.source)
-            mission = _replace_section(mission, section, name, value)
-    return revalidate(mission) if params else mission
+            mission = with_options(mission, _option(mission, key, value))
+    return mission
 
 
-def _start_region(mission, p, d_bar):
+def _start_region(mission: Mission, p: npt.NDArray[np.float64], d_bar: float) -> Region | None:
     for r in mission.regions:
         if rules.in_region(p, r.center, r.radius, d_bar):
             return r
     return None
 
 
-def _finite(x):
+def _finite(x: float) -> float | None:
     x = float(x)
     return x if math.isfinite(x) else None
 
 
-def run_one(task: RunTask) -> dict:
+def run_one(task: RunTask) -> Result:
     """Plan, execute and verify one run; never raises for a failed run (``status`` says)."""
     from ltlabs.abstraction.assumptions import require_valid
     from ltlabs.errors import LtlabsError
     from ltlabs.planning import plan_mission
-    from ltlabs.report.summary import run_status
     from ltlabs.sim import execute
     from ltlabs.verification import verify_trace
 
@@ -176,9 +179,28 @@ def run_one(task: RunTask) -> dict:
             cpu_seconds=time.thread_time() - cpu0,
         )
         return out
+    out.update(_figures(plan, trace, ver))
+    out.update(
+        wall_seconds=time.perf_counter() - wall0,
+        # CPU time of the thread that ran it: unlike the wall time, independent of the load
+        # and of the engine (engines are compared on it)
+        cpu_seconds=time.thread_time() - cpu0,
+    )
+    failed = out["status"] != "ok" or out["verification"] != "satisfied"
+    if failed and task.keep_trace:
+        buf = io.BytesIO()
+        _save_trace(trace, buf)
+        out["trace_npz"] = buf.getvalue()
+    return out
+
+
+def _figures(plan: TeamPlan, trace: Trace, ver: dict[str, Any]) -> Result:
+    """The outcome of an executed run: its status, events and extreme values (RESULT_KEYS)."""
+    from ltlabs.report.summary import run_status
+
     kinds = [e.kind for e in trace.events]
     recs = trace.rounds
-    out.update(
+    return dict(
         status=run_status(trace, ver),  # "verification failed" as ltlabs run says
         verification=ver["status"],
         guarantee=trace.violation.guarantee if trace.violation else None,
@@ -195,25 +217,15 @@ def run_one(task: RunTask) -> dict:
         max_abs_c_tilde=_finite(np.max(np.abs(trace.c_tilde))) if trace.t.size else None,
         simulated_seconds=float(trace.t[-1]) if trace.t.size else 0.0,
         plan_cost=_plan_cost(plan),
-        wall_seconds=time.perf_counter() - wall0,
-        # CPU time of the thread that ran it: unlike the wall time, independent of the load
-        # and of the engine (engines are compared on it)
-        cpu_seconds=time.thread_time() - cpu0,
     )
-    failed = out["status"] != "ok" or out["verification"] != "satisfied"
-    if failed and task.keep_trace:
-        buf = io.BytesIO()
-        _save_trace(trace, buf)
-        out["trace_npz"] = buf.getvalue()
-    return out
 
 
-def _plan_cost(plan) -> float:
+def _plan_cost(plan: TeamPlan) -> float:
     cost: Any = plan.cost
     return float(cost.total) if hasattr(cost, "total") else float(cost)
 
 
-def _save_trace(trace, fileobj) -> None:
+def _save_trace(trace: Trace, fileobj: IO[bytes]) -> None:
     """``Trace.save`` into a file object (the bytes of ``trace.npz``)."""
     import tempfile
     from pathlib import Path

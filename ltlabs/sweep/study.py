@@ -16,19 +16,26 @@ alone from its seed and the study's options.
 from __future__ import annotations
 
 import csv
-import dataclasses
 import itertools
 import json
 import math
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ltlabs.errors import LtlabsError
 from ltlabs.spec.loader import MAX_MAGNITUDE
 from ltlabs.spec.ltl import suggest
-from ltlabs.sweep.runs import RESULT_KEYS, RunTask
+from ltlabs.sweep.runs import RESULT_KEYS, Result, RunTask
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from ltlabs.spec.model import Mission
 
 SWEEP_FORMAT = "ltlabs-sweep/1"
 MAX_RUNS = 100_000
@@ -39,10 +46,10 @@ NUMERIC_SPECIAL = ("friction-scale", "start-jitter")
 class Vary:
     key: str
     kind: str  # "range", "grid" or "const"
-    values: tuple
+    values: tuple[Any, ...]
 
 
-def _value(text: str):
+def _value(text: str) -> Any:
     t = text.strip()
     if t.lower() in ("true", "false"):
         return t.lower() == "true"
@@ -93,17 +100,23 @@ def _finite(x: object) -> bool:
 
 
 def _variable_keys() -> set[str]:
-    """``simulation.<key>`` / ``controller.<key>`` that ``--vary`` can set: the spec's keys of
-    those sections that hold one value (:func:`ltlabs.sweep.runs.apply_params`)."""
-    from ltlabs.spec.model import ControllerOptions, SimulationOptions
+    """``simulation.<key>`` / ``controller.<key>`` that ``--vary`` can set: the spec file's
+    dotted keys of one value in those sections (:func:`ltlabs.spec.options.option_keys`), and
+    the shorthand ``simulation.disturbance`` (:func:`ltlabs.sweep.runs.apply_params`)."""
+    from ltlabs.spec.options import option_keys
 
-    sim = {f.name for f in dataclasses.fields(SimulationOptions)} | {"disturbance"}
-    ctl = {f.name for f in dataclasses.fields(ControllerOptions)} - {"lambda_"} | {"lambda"}
     reactive = {"environment.seed"}  # issue 18: ltlabs.planning.strategy.environment_seed
-    return {f"simulation.{k}" for k in sim} | {f"controller.{k}" for k in ctl} | reactive
+    return {
+        *option_keys("simulation"),
+        *option_keys("controller"),
+        "simulation.disturbance",
+        *reactive,
+    }
 
 
-def make_tasks(mission, varies, runs: int, seed: int, *, keep_traces=True) -> list[RunTask]:
+def make_tasks(
+    mission: Mission, varies: Sequence[Vary], runs: int, seed: int, *, keep_traces: bool = True
+) -> list[RunTask]:
     """The runs of the study: ``runs`` at every grid point, run numbers 0, 1, …"""
     grid = [v for v in varies if v.kind == "grid"]
     points = list(itertools.product(*(v.values for v in grid))) or [()]
@@ -143,7 +156,9 @@ def _vary_text(v: Vary) -> str:
     return f"{v.key}={','.join(str(x) for x in v.values)}"
 
 
-def _check_params(mission, params, where: str, text: dict[str, str]) -> None:
+def _check_params(
+    mission: Mission, params: Sequence[tuple[str, object]], where: str, text: dict[str, str]
+) -> None:
     """The varied values ``params`` (of a run, or a range's end: ``where``) through the loader's
     checks of the spec file, before any run starts (start-jitter moves the bases inside their
     start regions: checked in the run)."""
@@ -167,7 +182,7 @@ def _check_params(mission, params, where: str, text: dict[str, str]) -> None:
         ) from None
 
 
-def _quantiles(xs) -> dict | None:
+def _quantiles(xs: Iterable[float | None]) -> dict[str, float] | None:
     xs = np.array([x for x in xs if x is not None and math.isfinite(x)], float)
     if not xs.size:
         return None
@@ -175,7 +190,7 @@ def _quantiles(xs) -> dict | None:
     return dict(zip(("min", "p5", "median", "p95", "max"), (float(x) for x in q), strict=True))
 
 
-def aggregate(results: list[dict]) -> dict:
+def aggregate(results: list[Result]) -> Result:
     """Counts and rates of a list of run results, and the distributions of the margins."""
     n = len(results)
     status: dict[str, int] = {}
@@ -210,15 +225,15 @@ def aggregate(results: list[dict]) -> dict:
     }
 
 
-def by_label(results: list[dict]) -> dict[str, dict]:
+def by_label(results: list[Result]) -> dict[str, Result]:
     """:func:`aggregate` per grid point (its label), in run order."""
-    groups: dict[str, list] = {}
+    groups: dict[str, list[Result]] = {}
     for r in results:
         groups.setdefault(r.get("label", ""), []).append(r)
     return {k: aggregate(v) for k, v in groups.items()}
 
 
-def comparable(results: list[dict]) -> list[tuple]:
+def comparable(results: list[Result]) -> list[tuple[Any, ...]]:
     """The engine-independent part of the results (no wall times, no trace bytes)."""
     return [(*(r.get(k) for k in RESULT_KEYS), r.get("label")) for r in results]
 
@@ -246,7 +261,7 @@ def prepare_sweep_dir(out: Path) -> Path:
     return out
 
 
-def write_results(out: Path, header: dict, results: list[dict]) -> list[str]:
+def write_results(out: Path, header: dict[str, Any], results: list[Result]) -> list[str]:
     """``sweep.csv``, ``sweep.json``, ``failed/run_NNNN.npz`` (traces of failed runs) and
     ``sweep.png``; returns the file names written."""
     files = []
@@ -295,7 +310,7 @@ def write_results(out: Path, header: dict, results: list[dict]) -> list[str]:
     return files
 
 
-def plot_sweep(results: list[dict], path: Path) -> None:
+def plot_sweep(results: list[Result], path: Path) -> None:
     """Write :func:`sweep_figure` to ``path``."""
     import matplotlib.pyplot as plt
 
@@ -304,7 +319,7 @@ def plot_sweep(results: list[dict], path: Path) -> None:
     plt.close(fig)
 
 
-def sweep_figure(results: list[dict]):
+def sweep_figure(results: list[Result]) -> Figure:
     """Histograms of min clearance, min connectivity margin and peak ‖τ‖, ok runs and failed
     runs stacked; and, when a number was varied, each run's outcome against it (a jittered strip
     plot: one dot per run)."""
@@ -313,15 +328,7 @@ def sweep_figure(results: list[dict]):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    numeric = sorted(
-        {
-            k
-            for r in results
-            for k, v in r.get("params", {}).items()
-            if isinstance(v, (int, float)) and not isinstance(v, bool)
-        }
-    )
-    numeric = [k for k in numeric if len({r["params"].get(k) for r in results}) > 1]
+    numeric = _varied_numbers(results)
     panels = [
         ("min_clearance", "min clearance [m]"),
         ("min_connectivity_margin", "min connectivity margin [m]"),
@@ -344,39 +351,54 @@ def sweep_figure(results: list[dict]):
     # above the axes, not over the bars
     axes[0][0].legend(fontsize=8, loc="lower left", bbox_to_anchor=(0.0, 1.01), ncols=2)
     if numeric:
-        # a strip plot: every run one dot, its outcome row jittered vertically and its value
-        # sideways (by a fifth of the smallest grid step), so the runs of one grid point spread
-        # out instead of collapsing into one dot
-        ax = axes[0][-1]
-        k = numeric[0]
-        rng = np.random.default_rng(0)
-        values = sorted({float(r["params"][k]) for r in results})
-        steps = np.diff(values)
-        dx = 0.2 * float(steps.min()) if steps.size else 0.0
-        rows = (("ok", "tab:green"), ("timeout", "tab:orange"), ("failed", "tab:red"))
-        for y, (status, color) in enumerate(rows):
-            sel = [
-                r
-                for r in results
-                if (r["status"] == status)
-                or (status == "failed" and r["status"] not in ("ok", "timeout"))
-            ]
-            xs = np.array([float(r["params"][k]) for r in sel])
-            if not xs.size:
-                continue
-            ax.scatter(
-                xs + rng.uniform(-dx, dx, xs.size),
-                y + rng.uniform(-0.3, 0.3, xs.size),
-                color=color,
-                s=12,
-                alpha=0.8,
-            )
-        ax.set_yticks(range(len(rows)), [s for s, _ in rows])
-        ax.set_ylim(-0.6, len(rows) - 0.4)
-        ax.set_xlabel(k)
-        ax.set_title("outcome per run (jittered: one dot per run)", fontsize=9)
+        _outcome_strip(axes[0][-1], results, numeric[0])
     n = len(results)
     ok = sum(r["status"] == "ok" for r in results)
     fig.suptitle(f"{n} runs: {ok} ok ({100.0 * ok / n:.0f} %)", fontsize=10)
     fig.tight_layout()
     return fig
+
+
+def _varied_numbers(results: list[Result]) -> list[str]:
+    """The numeric parameters that take more than one value over the runs, sorted."""
+    numeric = sorted(
+        {
+            k
+            for r in results
+            for k, v in r.get("params", {}).items()
+            if isinstance(v, (int, float)) and not isinstance(v, bool)
+        }
+    )
+    return [k for k in numeric if len({r["params"].get(k) for r in results}) > 1]
+
+
+def _outcome_strip(ax: Axes, results: list[Result], k: str) -> None:
+    """A strip plot: every run one dot, its outcome row jittered vertically and its value ``k``
+    sideways (by a fifth of the smallest grid step), so the runs of one grid point spread out
+    instead of collapsing into one dot."""
+    rng = np.random.default_rng(0)
+    values = sorted({float(r["params"][k]) for r in results})
+    steps = np.diff(values)
+    dx = 0.2 * float(steps.min()) if steps.size else 0.0
+    rows = (("ok", "tab:green"), ("timeout", "tab:orange"), ("failed", "tab:red"))
+    for y, (status, color) in enumerate(rows):
+        sel = [
+            r
+            for r in results
+            if (r["status"] == status)
+            or (status == "failed" and r["status"] not in ("ok", "timeout"))
+        ]
+        xs = np.array([float(r["params"][k]) for r in sel])
+        if not xs.size:
+            continue
+        ax.scatter(
+            xs + rng.uniform(-dx, dx, xs.size),
+            y + rng.uniform(-0.3, 0.3, xs.size),
+            color=color,
+            s=12,
+            alpha=0.8,
+        )
+    ax.set_yticks(range(len(rows)), [s for s, _ in rows])
+    ax.set_ylim(-0.6, len(rows) - 0.4)
+    ax.set_xlabel(k)
+    ax.set_title("outcome per run (jittered: one dot per run)", fontsize=9)

@@ -45,7 +45,9 @@ def _formula(mission: Any, agents: list[str] | None) -> spot.formula:
     return goal
 
 
-def reactive_word(mission: Any, plan: Any, trace: Any, *, robots: Any = None, agents=None):
+def reactive_word(
+    mission: Any, plan: Any, trace: Any, *, robots: Any = None, agents: Any = None
+) -> tuple[Any, list[Any], list[Any]]:
     """The executed rounds word of ``agents`` (all by default) and the inputs of each letter:
     (word, prefix inputs, cycle inputs)."""
     letters = executed_letters(mission, trace, robots)
@@ -56,7 +58,9 @@ def reactive_word(mission: Any, plan: Any, trace: Any, *, robots: Any = None, ag
     return word, pre, cyc
 
 
-def _props(mission: Any, agents: tuple[str, ...], letter: tuple, prefixed: bool) -> set[str]:
+def _props(
+    mission: Any, agents: tuple[str, ...], letter: tuple[str | None, ...], prefixed: bool
+) -> set[str]:
     out = set()
     for a, region in zip(agents, letter, strict=True):
         if region is TRANSIT:
@@ -66,7 +70,9 @@ def _props(mission: Any, agents: tuple[str, ...], letter: tuple, prefixed: bool)
     return out
 
 
-def _decide(mission: Any, f: spot.formula, word, pre_in, cyc_in, t, subject: str) -> Verdict:
+def _decide(
+    mission: Any, f: spot.formula, word: Any, pre_in: Any, cyc_in: Any, t: Any, subject: str
+) -> Verdict:
     prefixed = subject == "team"
     aut = spot.translate(f, "Buchi", "sbacc")
     aut.purge_dead_states()
@@ -121,7 +127,7 @@ def _decide(mission: Any, f: spot.formula, word, pre_in, cyc_in, t, subject: str
     return verdict
 
 
-def verify_reactive(mission: Any, plan: Any, trace: Any, *, robots: Any = None) -> dict:
+def verify_reactive(mission: Any, plan: Any, trace: Any, *, robots: Any = None) -> dict[str, Any]:
     """The verification dict of :func:`ltlabs.verification.verify_trace` for a reactive run:
     ``agents`` (each agent's ``assume -> task``), ``team`` (``assume ->`` all tasks), ``inputs``
     (per letter of the team's word)."""

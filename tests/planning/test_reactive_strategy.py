@@ -138,7 +138,7 @@ def test_unrealizable_patrol_names_group_tasks_and_counter_lasso():
     assert d["counter_strategy"]["lasso"] == {"prefix": [], "cycle": [["door"]]}
     assert "group (a1, a2)" in str(e) and "door" in str(e)
     # the lasso beats random agent move sequences (Spot decides each word)
-    from ltlabs.abstraction.transition_system import transition_system
+    from ltlabs.abstraction.system import transition_system
     from ltlabs.planning.strategy import group_game
 
     d_bars = d_bars_of(m)
