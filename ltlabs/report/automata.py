@@ -21,7 +21,6 @@ import html
 import math
 from dataclasses import dataclass
 
-import networkx as nx
 import numpy as np
 
 from ltlabs.errors import LtlabsError
@@ -67,33 +66,68 @@ def plan_word(agent_plan: dict) -> tuple[list[str], int]:
 
 
 def lasso_of(buchi, letters: list[frozenset[str]], loop: int) -> Lasso:
-    """The accepting runs of ``buchi`` over the lasso word ``letters[:loop] (letters[loop:])^ω``."""
+    """The accepting runs of ``buchi`` over the lasso word ``letters[:loop] (letters[loop:])^ω``.
+
+    The word graph's strongly connected components come from scipy's csgraph (loaded with the
+    planner already; networkx cost 0.2–0.5 s of start-up for this one call)."""
     n = len(letters)
     delta = buchi.delta(letters)  # (Q, n, Q)
-    g = nx.DiGraph()
     # node (p, q): at word position p with q ∈ Büchi states after reading letter p, the pairing
-    # of the product's states (region of position p, q)
-    stack = [(0, int(q)) for q in np.flatnonzero(delta[int(buchi.init), 0]).tolist()]
-    g.add_nodes_from(stack)
+    # of the product's states (region of position p, q); every node is reachable from the start
+    start = [(0, int(q)) for q in np.flatnonzero(delta[int(buchi.init), 0]).tolist()]
+    index = {v: i for i, v in enumerate(start)}
+    nodes = list(start)
+    edges: set[tuple[int, int]] = set()
+    stack = list(start)
     while stack:
         p, q = stack.pop()
         nxt = p + 1 if p + 1 < n else loop
         for q2 in np.flatnonzero(delta[q, nxt]).tolist():
             v = (nxt, int(q2))
-            if v not in g:
+            if v not in index:
+                index[v] = len(nodes)
+                nodes.append(v)
                 stack.append(v)
-            g.add_edge((p, q), v)
-    good: set = set()
-    for comp in nx.strongly_connected_components(g):
-        some = next(iter(comp))
-        nontrivial = len(comp) > 1 or g.has_edge(some, some)
-        if nontrivial and any(buchi.accepting[q] for _, q in comp):
-            good |= comp
+            edges.add((index[(p, q)], index[v]))
+    good = _accepting_cycles(nodes, edges, buchi.accepting)
+    # every node from which an accepting cycle is reachable: backwards from the cycles
+    into: dict[int, list[int]] = {}
+    for a, b in edges:
+        into.setdefault(b, []).append(a)
     keep = set(good)
-    for v in good:
-        keep |= nx.ancestors(g, v)
-    edges = {(a, b) for a, b in g.edges if a in keep and b in keep}
-    return Lasso(regions=[], loop=loop, nodes=keep, edges=edges)
+    stack = list(good)
+    while stack:
+        for a in into.get(stack.pop(), ()):
+            if a not in keep:
+                keep.add(a)
+                stack.append(a)
+    return Lasso(
+        regions=[],
+        loop=loop,
+        nodes={nodes[i] for i in keep},
+        edges={(nodes[a], nodes[b]) for a, b in edges if a in keep and b in keep},
+    )
+
+
+def _accepting_cycles(nodes: list, edges: set[tuple[int, int]], accepting) -> set[int]:
+    """Indices of the nodes in a non-trivial strongly connected component (one with an edge)
+    that holds an accepting Büchi state."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    if not edges:
+        return set()
+    a, b = np.array(sorted(edges)).T
+    g = csr_matrix((np.ones(a.size), (a, b)), shape=(len(nodes), len(nodes)))
+    _, comp = connected_components(g, directed=True, connection="strong")
+    size = np.bincount(comp, minlength=len(nodes))
+    nontrivial = size[comp] > 1
+    nontrivial[a[a == b]] = True  # a self-loop
+    ok = np.zeros(int(comp.max()) + 1, dtype=bool)
+    for i, (_, q) in enumerate(nodes):
+        if nontrivial[i] and accepting[q]:
+            ok[comp[i]] = True
+    return {int(i) for i in np.flatnonzero(ok[comp] & nontrivial)}
 
 
 def agent_lasso(mission, agent: str, agent_plan: dict, buchi) -> Lasso:

@@ -25,6 +25,17 @@ TRIANGLES_PER_ROBOT = 2000
 MIN_TRIANGLES = 12
 
 
+def _row_keys(rows: np.ndarray) -> np.ndarray:
+    """One int64 per row of a non-negative int64 array (n, 3) that sorts as the rows sort
+    lexicographically: ``np.unique`` of these is the ``np.unique(rows, axis=0)`` order, ≈ 10×
+    faster (axis=0 sorts a structured view). Rows with a value ≥ 2**21 get their exact
+    lexicographic rank instead."""
+    if rows.size and int(rows.max()) >= 1 << 21:
+        _, rank = np.unique(rows, axis=0, return_inverse=True)
+        return rank.reshape(-1).astype(np.int64)
+    return (rows[:, 0] << 42) | (rows[:, 1] << 21) | rows[:, 2]
+
+
 def cluster_decimate(V: np.ndarray, F: np.ndarray, target: int) -> tuple[np.ndarray, np.ndarray]:
     """Vertex clustering of the triangle mesh (V (n, 3), F (m, 3)) to at most ``target``
     triangles (when the grid can reach it; the coarsest grid tried is one cell per axis of the
@@ -39,7 +50,7 @@ def cluster_decimate(V: np.ndarray, F: np.ndarray, target: int) -> tuple[np.ndar
 
     def run(h: float):
         cells = np.floor((V - V.min(0)) / h).astype(np.int64)
-        _, inv = np.unique(cells, axis=0, return_inverse=True)
+        _, inv = np.unique(_row_keys(cells), return_inverse=True)
         inv = inv.reshape(-1)
         n = int(inv.max()) + 1
         W = np.zeros((n, 3))
@@ -50,8 +61,7 @@ def cluster_decimate(V: np.ndarray, F: np.ndarray, target: int) -> tuple[np.ndar
         G = G[ok]
         if G.size:
             # drop duplicates (same vertex set), keeping the first orientation
-            key = np.sort(G, axis=1)
-            _, first = np.unique(key, axis=0, return_index=True)
+            _, first = np.unique(_row_keys(np.sort(G, axis=1)), return_index=True)
             G = G[np.sort(first)]
         used = np.unique(G)
         remap = np.full(n, -1, dtype=np.int64)
