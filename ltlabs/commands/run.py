@@ -232,21 +232,22 @@ def _print_files(out: Path, files: list[str]) -> None:
 
 def run_run(args) -> int:
     """Run ``ltlabs run`` for parsed ``args`` (see :func:`ltlabs.cli.build_parser`)."""
+    from ltlabs.report.parallel import drawing_processes
     from ltlabs.report.writer import locked_out_dir
 
     mission = load_valid(args.spec)
     target = args.out if args.out is not None else default_out_dir(mission.name)
     # refuse a foreign or busy directory before planning and simulating; hold it until the end
-    with locked_out_dir(target) as out, run_log(out / RUN_LOG):
+    with locked_out_dir(target) as out, run_log(out / RUN_LOG), drawing_processes() as drawers:
         log.info("ltlabs run %s: mission %s, output %s/", args.spec, mission.name, out)
-        rc = _plan_execute_report(args, mission, out)
+        rc = _plan_execute_report(args, mission, out, drawers=drawers)
         from ltlabs.cli import exit_code  # 143 when SIGTERM interrupted the run
 
         log.info("exit code %d", exit_code(rc))
         return rc
 
 
-def _plan_execute_report(args, mission, out: Path) -> int:
+def _plan_execute_report(args, mission, out: Path, drawers=None) -> int:
     from ltlabs.planning import plan_mission
     from ltlabs.report import format_table, write_report
     from ltlabs.report.summary import VERIFICATION_FAILED, format_events, format_verification
@@ -289,6 +290,7 @@ def _plan_execute_report(args, mission, out: Path) -> int:
             out,
             animation=not args.no_animation,
             view=not getattr(args, "no_view", False),
+            drawers=drawers,  # the figures drawn beside the view (ltlabs.report.parallel)
         )
     finally:
         if progress is not None:

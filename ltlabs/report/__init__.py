@@ -17,13 +17,13 @@ if TYPE_CHECKING:
     from ltlabs.report.animation import frame_indices, write_animation
     from ltlabs.report.automata import product_html
     from ltlabs.report.plots import (
-        ellipse_xy,
         plot_beta,
         plot_c_tilde,
         plot_tau,
         plot_V,
         plot_workspace,
     )
+    from ltlabs.report.scene import ellipse_xy
     from ltlabs.report.summary import format_table, round_summaries, run_status, summary_dict
     from ltlabs.report.viewer import view_html, write_view
     from ltlabs.report.writer import OUTPUT_NAMES, prepare_out_dir, read_own_summary, write_report
@@ -31,7 +31,7 @@ if TYPE_CHECKING:
 #: name → the module that defines it.
 _NAMES = {
     "OUTPUT_NAMES": "ltlabs.report.writer",
-    "ellipse_xy": "ltlabs.report.plots",
+    "ellipse_xy": "ltlabs.report.scene",
     "format_table": "ltlabs.report.summary",
     "frame_indices": "ltlabs.report.animation",
     "plot_V": "ltlabs.report.plots",

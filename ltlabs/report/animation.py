@@ -19,29 +19,29 @@ from matplotlib.collections import EllipseCollection, LineCollection
 from matplotlib.lines import Line2D
 from PIL import Image, ImageDraw, ImageFont
 
-from ltlabs.report.plots import (
-    ARM_GAP,
-    ARM_VIEWS_MAX,
+from ltlabs.report.layout import (
     LEGEND_INSIDE,
-    agent_colors,
-    arm_axes_style,
-    arm_panel_size,
-    arm_view,
-    arm_view_limits,
-    base_link_indices,
-    draw_workspace,
-    ellipse_collection,
-    ellipse_shadow,
     grid,
     legend_below,
     legend_rows_height,
     new_figure,
-    round_segments,
-    side_view_limits,
     split_axes,
     text_height,
     wrap,
 )
+from ltlabs.report.scene import (
+    ARM_GAP,
+    ARM_VIEWS_MAX,
+    arm_axes_style,
+    arm_panel_size,
+    arm_view,
+    arm_view_limits,
+    draw_workspace,
+    ellipse_collection,
+    ellipse_shadow,
+    side_view_limits,
+)
+from ltlabs.report.style import agent_colors, base_link_indices, round_segments
 from ltlabs.report.text import title_text
 from ltlabs.sim.trace import Trace
 

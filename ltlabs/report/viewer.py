@@ -294,7 +294,7 @@ def _bytes_per_sample(trace: Trace, mesh_links: int = 0) -> float:
 
 def view_data(mission, trace: Trace, summary: dict, *, max_bytes: int = MAX_BYTES) -> dict:
     """Everything the page shows, as one JSON-able dict (see the module docstring)."""
-    from ltlabs.report.plots import agent_colors, base_link_indices
+    from ltlabs.report.style import agent_colors, base_link_indices
 
     team = _team(mission, trace)
     meshes = mesh_data(team, trace)

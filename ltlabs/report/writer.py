@@ -250,6 +250,7 @@ def write_report(
     animation: bool = True,
     max_frames: int | None = None,
     view: bool = True,
+    drawers=None,
 ) -> dict:
     """Write ``summary.json``, ``trace.npz``, the plots and (unless ``animation=False``) the
     animation into ``out_dir``; return the summary dict (the content of ``summary.json``).
@@ -262,7 +263,9 @@ def write_report(
     (:func:`locked_out_dir`). ``max_frames``: of the animation (default
     :data:`ltlabs.report.animation.MAX_FRAMES`); the animation module (and its imports) is
     loaded only when an animation is written. ``view``: also write ``view.html``
-    (:mod:`ltlabs.report.viewer`), last, from the finished summary.
+    (:mod:`ltlabs.report.viewer`), last, from the finished summary. ``drawers``: the run's
+    :class:`ltlabs.report.parallel.Drawers`, which then draw the plots and the animation while
+    this process writes the view (the same files).
     """
     start = time.perf_counter()
     with locked_out_dir(out_dir) as out:
@@ -281,7 +284,8 @@ def write_report(
 
         files = [SUMMARY]
         try:
-            _write_files(mission, trace, out, files, animation, max_frames, view, summary)
+            figures = _figures(trace, animation)
+            _write_files(mission, trace, out, files, figures, max_frames, view, summary, drawers)
         except BaseException:
             # Ctrl-C / SIGTERM (or a failure) while writing: the summary must not list files
             # never written nor say "ok" of a report that is not complete; files of the previous
@@ -308,38 +312,74 @@ def _remove_stale(out: Path, previous: dict | None, files: list[str]) -> None:
                 stale.unlink()
 
 
-def _write_files(
-    mission, trace: Trace, out: Path, files: list[str], animation, max_frames, view, summary
-):
-    """The trace, plots, animation and view, each name appended to ``files`` once in place."""
-    _atomic(out / TRACE, trace.save)
-    files.append(TRACE)
-    if trace.t.size:
+def held_lock_fds() -> list[int]:
+    """The descriptors of the directory locks this process holds (a forked drawing process
+    closes its copies: :mod:`ltlabs.report.parallel`)."""
+    return list(_HELD.values())
+
+
+def _figures(trace: Trace, animation: bool) -> list[str]:
+    """The plots and the animation a report of ``trace`` draws (none for an empty trace)."""
+    if not trace.t.size:
+        return []
+    return [*PLOTS, *(["animation" + animation_suffix()] if animation else [])]
+
+
+def draw_figure(mission, trace: Trace, out: Path, name: str, max_frames: int | None) -> None:
+    """Draw the plot or animation ``name`` (a :data:`PLOTS` name, ``animation.gif`` or
+    ``animation.mp4``) of ``trace`` into ``out / name``, atomically."""
+    if name in PLOTS:
         from ltlabs.report import plots
 
-        for name, function in PLOTS.items():
-            plot = getattr(plots, function)
-            if function == "plot_workspace":
-                _atomic(out / name, lambda tmp, _p=plot: _p(mission, trace, tmp))
-            elif function == "plot_tau":  # draws robot.torque_limit
-                _atomic(out / name, lambda tmp, _p=plot: _p(trace, tmp, mission=mission))
-            else:
-                _atomic(out / name, lambda tmp, _p=plot: _p(trace, tmp))
-            files.append(name)
-        if animation:
-            from ltlabs.report.animation import MAX_FRAMES, write_animation
+        plot = getattr(plots, PLOTS[name])
+        if name == "workspace.png":
+            _atomic(out / name, lambda tmp: plot(mission, trace, tmp))
+        elif name == "tau.png":  # draws robot.torque_limit
+            _atomic(out / name, lambda tmp: plot(trace, tmp, mission=mission))
+        else:
+            _atomic(out / name, lambda tmp: plot(trace, tmp))
+        return
+    from ltlabs.report.animation import MAX_FRAMES, write_animation
 
-            frames = MAX_FRAMES if max_frames is None else max_frames
-            name = "animation" + animation_suffix()
-            _atomic(
-                out / name,
-                lambda tmp: write_animation(mission, trace, tmp, max_frames=frames),
-            )
+    frames = MAX_FRAMES if max_frames is None else max_frames
+    _atomic(out / name, lambda tmp: write_animation(mission, trace, tmp, max_frames=frames))
+
+
+def _write_files(
+    mission, trace: Trace, out: Path, files: list[str], figures, max_frames, view, summary, drawers
+):
+    """The trace, figures and view, each name appended to ``files`` once in place; the figures
+    by ``drawers`` while the view is written, where they are given."""
+    _atomic(out / TRACE, trace.save)
+    files.append(TRACE)
+    if not figures:
+        return
+    final = {**summary, "files": [*files, *figures, VIEW], "complete": True}
+    if drawers is not None and drawers.submit(mission, trace, out, figures, max_frames):
+        try:
+            if view:
+                _write_view(mission, trace, out, final)
+            drawn = drawers.collect()
+        except BaseException:
+            with contextlib.suppress(FileNotFoundError):
+                (out / VIEW).unlink()  # listed after the figures only
+            raise
+        for name in figures:
+            if drawn is None or name not in drawn:  # the drawing process was killed
+                draw_figure(mission, trace, out, name, max_frames)
+            files.append(name)
+    else:
+        for name in figures:
+            draw_figure(mission, trace, out, name, max_frames)
             files.append(name)
         if view:
-            from ltlabs.report.viewer import write_view
+            _write_view(mission, trace, out, final)
+    if view:
+        files.append(VIEW)
 
-            # the page shows the summary's figures and verdict: written with the final list
-            final = {**summary, "files": [*files, VIEW], "complete": True}
-            _atomic(out / VIEW, lambda tmp: write_view(mission, trace, final, tmp))
-            files.append(VIEW)
+
+def _write_view(mission, trace: Trace, out: Path, final: dict) -> None:
+    from ltlabs.report.viewer import write_view
+
+    # the page shows the summary's figures and verdict: written with the final list
+    _atomic(out / VIEW, lambda tmp: write_view(mission, trace, final, tmp))

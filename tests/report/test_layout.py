@@ -8,7 +8,7 @@ import pytest
 from matplotlib.collections import LineCollection
 from report_synthetic import make_mission, make_team, make_trace
 
-from ltlabs.report import plots
+from ltlabs.report import plots, scene, style
 from ltlabs.report.animation import write_animation
 
 FIGURES = ("workspace", "beta", "tau", "c_tilde", "V")
@@ -16,7 +16,7 @@ FIGURES = ("workspace", "beta", "tau", "c_tilde", "V")
 
 def build(name, mission, trace):
     if name == "workspace":
-        return plots.workspace_figure(mission, trace)
+        return scene.workspace_figure(mission, trace)
     if name == "tau":
         return plots.tau_figure(trace, mission)
     return getattr(plots, f"{name}_figure")(trace)
@@ -82,7 +82,7 @@ def test_nothing_clipped_or_overlapping(case, name):
 
 def test_3d_side_view_shows_every_height():
     mission, trace = make_team(5, dim=3, rounds=2, per_round=30)
-    fig = plots.workspace_figure(mission, trace)
+    fig = scene.workspace_figure(mission, trace)
     side = [ax for ax in fig.axes if (ax.get_xlabel(), ax.get_ylabel()) == ("x [m]", "z [m]")]
     top = [ax for ax in fig.axes if ax.get_ylabel() == "y [m]"]
     assert len(side) == len(top) == 2  # one side view under each round's top view
@@ -128,7 +128,7 @@ def test_3d_arm_views_hold_each_agents_links_large():
     point of its links (brute force, every sample) inside, equal scales, and the links span at
     least half the panel (on the xz view of the whole workspace they span a few per cent)."""
     mission, trace = make_team(3, dim=3, rounds=2, per_round=15)
-    fig = plots.workspace_figure(mission, trace)
+    fig = scene.workspace_figure(mission, trace)
     arm = [ax for ax in fig.axes if ax.get_gid() == "arm view"]
     assert [ax.get_title() for ax in arm] == list(trace.agents) * 2
     rng = np.random.default_rng(1)
@@ -148,7 +148,7 @@ def test_3d_arm_views_hold_each_agents_links_large():
 
     end = int(np.flatnonzero(trace.round == 0)[-1])
     pts = reach_plane_points(trace, 0, end, rng)
-    c, w, h, ang, ext = plots.arm_view(trace, 0, [end])
+    c, w, h, ang, ext = scene.arm_view(trace, 0, [end])
     assert (c[0, :, 0] + ext[0, :, 0]).max() == pytest.approx(pts[:, 0].max(), rel=0.01)
     # the drawn ellipses' support along the reach axis is that half-extent
     a = np.radians(ang[0])
@@ -160,10 +160,10 @@ def test_3d_arm_views_hold_each_agents_links_large():
 
 
 def test_large_3d_team_has_no_arm_views_and_says_so():
-    mission, trace = make_team(plots.ARM_VIEWS_MAX + 1, dim=3, rounds=1, per_round=10)
-    fig = plots.workspace_figure(mission, trace)
+    mission, trace = make_team(scene.ARM_VIEWS_MAX + 1, dim=3, rounds=1, per_round=10)
+    fig = scene.workspace_figure(mission, trace)
     assert not [ax for ax in fig.axes if ax.get_gid() == "arm view"]
-    assert f"arm views: ≤ {plots.ARM_VIEWS_MAX} agents" in fig.texts[0].get_text().replace(
+    assert f"arm views: ≤ {scene.ARM_VIEWS_MAX} agents" in fig.texts[0].get_text().replace(
         "\n", " "
     )
 
@@ -177,7 +177,7 @@ def test_shadow_on_xz_is_the_projection():
     u = rng.normal(size=(40000, 3))
     u /= np.linalg.norm(u, axis=1, keepdims=True)
     pts = c + (u * s) @ Q.T
-    cc, w, h, ang = plots.ellipse_shadow(c, Q, s, plane=(0, 2))
+    cc, w, h, ang = scene.ellipse_shadow(c, Q, s, plane=(0, 2))
     np.testing.assert_allclose(cc, c[[0, 2]])
     e1 = np.array([np.cos(np.radians(ang)), np.sin(np.radians(ang))])
     e2 = np.array([-e1[1], e1[0]])
@@ -297,7 +297,7 @@ def test_gif_keeps_every_agents_colour_in_every_frame(tmp_path):
     path = write_animation(mission, trace, tmp_path / "a.gif", max_frames=6)
     fills = [
         tuple(round(255 * (0.8 * float(x) + 0.2)) for x in c[:3])
-        for c in plots.agent_colors(len(trace.agents))
+        for c in style.agent_colors(len(trace.agents))
     ]
     with Image.open(path) as im:
         frames = [np.asarray(f.convert("RGB")).reshape(-1, 3) for f in ImageSequence.Iterator(im)]
@@ -307,3 +307,17 @@ def test_gif_keeps_every_agents_colour_in_every_frame(tmp_path):
         # Agg's blending may round the fill by a level or two; a mapped-away colour is far off
         missing = [f for f in fills if np.abs(present - np.array(f)).max(axis=1).min() > 3]
         assert not missing
+
+
+@pytest.mark.parametrize("n", [1, 3, 10, 11, 24, 60, 61, 130])
+def test_agent_colours_are_matplotlibs_tab_maps(n):
+    """The colour tables (kept out of matplotlib so view.html needs no matplotlib) are
+    matplotlib's tab10 (≤ 10 agents), then tab20, tab20b and tab20c, cycled."""
+    from matplotlib import colormaps
+
+    if n <= 10:
+        expected = [tuple(colormaps["tab10"](i)) for i in range(n)]
+    else:
+        pool = [tuple(colormaps[m](k)) for m in ("tab20", "tab20b", "tab20c") for k in range(20)]
+        expected = [pool[i % 60] for i in range(n)]
+    assert style.agent_colors(n) == expected

@@ -1,0 +1,269 @@
+"""The report's figures drawn in forked processes while the run plans and simulates.
+
+``ltlabs run`` spends about as much CPU on its report as on its simulation: matplotlib's import
+(≈ 0.4–0.8 s), five PNGs and the GIF (≈ 1–2 s), all single-threaded. On a machine with a second
+core idle during the simulation, :func:`drawing_processes` forks one process *before* planning
+(numba and the simulator not yet loaded, so no threads of theirs are copied) that imports
+matplotlib and Pillow beside the simulation, then waits. Once the trace exists,
+:meth:`Drawers.submit` sends it (pickled: the same arrays and records the serial path draws
+from) with the figure names; that process forks once more, and the two draw their halves of the
+figures while the run's own process writes ``view.html``. Every file is still written by
+``ltlabs.report.writer.draw_figure`` (temporary name, rename), so the files are the same bytes as
+the serial report's.
+
+Not used (the serial path in ``write_report``) when fewer than two processors are available to
+this process, when ``os.fork`` does not exist, or when ``LTLABS_REPORT_PROCESSES=0`` (e.g. a
+machine whose other cores are busy: the fork then only adds its few milliseconds).
+
+A failure in a drawing process comes back as the same exception type where it pickles
+(else :class:`DrawingError` with the child's traceback text) and is raised by
+:meth:`Drawers.collect`; Ctrl-C / SIGTERM reach the drawing processes as KeyboardInterrupt, so
+their temporary files are removed as the serial path's are, and :meth:`Drawers.close` stops
+and reaps them on every way out of the run.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import pickle
+import signal
+import struct
+import sys
+import traceback
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+#: Environment variable: ``0`` turns the drawing processes off (figures drawn in the run's own
+#: process, after the simulation).
+ENV_PROCESSES = "LTLABS_REPORT_PROCESSES"
+
+#: The figures of the second drawing process (forked from the first at drawing time); the rest
+#: are the first one's. Balanced on the paper spec's report (CPU, load 2: animation 0.76 s; tau
+#: 0.46, workspace 0.33, c_tilde 0.20, beta 0.15, V 0.12 s).
+SECOND = frozenset({"workspace.png", "tau.png", "c_tilde.png"})
+
+_HEADER = struct.Struct("<Q")
+
+
+class DrawingError(RuntimeError):
+    """A drawing process failed with an exception that does not pickle (its traceback text)."""
+
+
+def processors() -> int:
+    """Processors this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
+def enabled() -> bool:
+    """Whether :func:`drawing_processes` forks (see the module docstring)."""
+    return hasattr(os, "fork") and processors() >= 2 and os.environ.get(ENV_PROCESSES) != "0"
+
+
+def _send(fd: int, obj: object) -> None:
+    data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+    view = memoryview(_HEADER.pack(len(data)) + data)
+    while view:
+        view = view[os.write(fd, view) :]
+
+
+def _read_exactly(fd: int, n: int) -> bytes | None:
+    chunks, got = [], 0
+    while got < n:
+        chunk = os.read(fd, min(n - got, 1 << 20))
+        if not chunk:
+            return None  # the other end closed
+        chunks.append(chunk)
+        got += len(chunk)
+    return b"".join(chunks)
+
+
+def _receive(fd: int) -> Any:
+    """The next object on ``fd``, or None at end of file."""
+    head = _read_exactly(fd, _HEADER.size)
+    if head is None:
+        return None
+    data = _read_exactly(fd, _HEADER.unpack(head)[0])
+    return None if data is None else pickle.loads(data)
+
+
+def _failure(exc: BaseException) -> tuple[str, object]:
+    """What a drawing process sends back for ``exc``: the exception if it pickles, else its
+    traceback text."""
+    try:
+        pickle.loads(pickle.dumps(exc))
+    except Exception:
+        return ("error", "".join(traceback.format_exception(exc)))
+    return ("error", exc)
+
+
+def _terminate(signum, frame):
+    raise KeyboardInterrupt
+
+
+def _draw(mission, trace, out: Path, names: Sequence[str], max_frames: int | None) -> list[str]:
+    from ltlabs.report.writer import draw_figure
+
+    for name in names:
+        draw_figure(mission, trace, out, name, max_frames)
+    return list(names)
+
+
+def _child_main(recv: int, send: int) -> None:
+    """The first drawing process: import, wait for the job, draw (with one more fork)."""
+    from ltlabs.report import writer
+
+    for fd in writer.held_lock_fds():  # the run's directory lock stays the parent's alone
+        os.close(fd)
+    signal.signal(signal.SIGTERM, _terminate)
+    # Ctrl-C while the run simulates: the run saves its partial trace and reports it, drawn here
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    helper = None
+    try:
+        import ltlabs.report.animation
+        import ltlabs.report.plots  # noqa: F401
+
+        job = _receive(recv)
+        if job is None:  # the run ended without a trace to draw
+            return
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        mission, trace, out, names, max_frames = job
+        first = [n for n in names if n not in SECOND]
+        second = [n for n in names if n in SECOND]
+        if first and second:
+            helper = _fork_helper(mission, trace, out, second, max_frames)
+        else:
+            first = list(names)
+        done = _draw(mission, trace, out, first, max_frames)
+        if helper is not None:
+            pid, r = helper
+            reply = _receive(r)
+            os.close(r)
+            os.waitpid(pid, 0)
+            helper = None
+            if reply is None:
+                raise DrawingError("the second drawing process ended without a reply")
+            if reply[0] != "ok":
+                _send(send, reply)
+                return
+            done += reply[1]
+        _send(send, ("ok", [n for n in names if n in done]))
+    except BaseException as exc:
+        if helper is not None:  # interrupted or failed: the helper must not write on
+            with contextlib.suppress(OSError):
+                os.kill(helper[0], signal.SIGTERM)
+                os.waitpid(helper[0], 0)
+        with contextlib.suppress(OSError):
+            _send(send, _failure(exc))
+
+
+def _fork_helper(mission, trace, out: Path, names: list[str], max_frames) -> tuple[int, int]:
+    """Fork the second drawing process (matplotlib already imported); (pid, reply pipe)."""
+    r, w = os.pipe()
+    pid = os.fork()
+    if pid == 0:
+        os.close(r)
+        try:
+            _send(w, ("ok", _draw(mission, trace, out, names, max_frames)))
+        except BaseException as exc:
+            with contextlib.suppress(OSError):
+                _send(w, _failure(exc))
+        finally:
+            os._exit(0)
+    os.close(w)
+    return pid, r
+
+
+class Drawers:
+    """The forked drawing process of one run (:func:`drawing_processes`)."""
+
+    def __init__(self, pid: int, send: int, recv: int):
+        self.pid: int | None = pid
+        self.send: int | None = send
+        self.recv: int | None = recv
+        self.submitted = False
+        self.replied = False
+
+    def submit(self, mission, trace, out: Path, names: Sequence[str], max_frames) -> bool:
+        """Send the figures ``names`` of ``trace`` to be drawn into ``out``; False when the
+        drawing process is gone (the caller draws them itself)."""
+        assert self.send is not None and not self.submitted
+        try:
+            _send(self.send, (mission, trace, Path(out), list(names), max_frames))
+        except OSError:
+            self.close()
+            return False
+        os.close(self.send)
+        self.send = None
+        self.submitted = True
+        return True
+
+    def collect(self) -> list[str] | None:
+        """Wait for the submitted figures: their names in the submitted order, or None when the
+        drawing process ended without a reply (killed: the caller draws them itself). Raises
+        what the drawing failed with."""
+        assert self.recv is not None and self.submitted
+        reply = _receive(self.recv)
+        self.replied = reply is not None
+        self.close()
+        if reply is None:
+            return None
+        status, value = reply
+        if status == "ok":
+            return list(value)
+        if isinstance(value, BaseException):
+            raise value
+        raise DrawingError(f"drawing the report failed:\n{value}")
+
+    def close(self) -> None:
+        """Stop the drawing process unless it has replied (the run failed or was interrupted
+        before its figures were collected) and reap it."""
+        for attr in ("send", "recv"):
+            fd = getattr(self, attr)
+            if fd is not None:
+                os.close(fd)
+                setattr(self, attr, None)
+        if self.pid is not None:
+            pid, self.pid = self.pid, None
+            if not self.replied:
+                with contextlib.suppress(ProcessLookupError):
+                    os.kill(pid, signal.SIGTERM)
+            with contextlib.suppress(ChildProcessError):
+                os.waitpid(pid, 0)
+
+
+def start() -> Drawers | None:
+    """Fork the drawing process (None where :func:`enabled` says no)."""
+    if not enabled():
+        return None
+    to_child_r, to_child_w = os.pipe()
+    to_parent_r, to_parent_w = os.pipe()
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()  # nothing buffered is written twice
+    pid = os.fork()
+    if pid == 0:
+        os.close(to_child_w)
+        os.close(to_parent_r)
+        try:
+            _child_main(to_child_r, to_parent_w)
+        finally:
+            os._exit(0)
+    os.close(to_child_r)
+    os.close(to_parent_w)
+    return Drawers(pid, to_child_w, to_parent_r)
+
+
+@contextlib.contextmanager
+def drawing_processes() -> Iterator[Drawers | None]:
+    """:func:`start`, and :meth:`Drawers.close` on the way out."""
+    drawers = start()
+    try:
+        yield drawers
+    finally:
+        if drawers is not None:
+            drawers.close()
