@@ -11,9 +11,11 @@ figures while the run's own process writes ``view.html``. Every file is still wr
 ``ltlabs.report.writer.draw_figure`` (temporary name, rename), so the files are the same bytes as
 the serial report's.
 
-Not used (the serial path in ``write_report``) when fewer than two processors are available to
-this process, when ``os.fork`` does not exist, or when ``LTLABS_REPORT_PROCESSES=0`` (e.g. a
-machine whose other cores are busy: the fork then only adds its few milliseconds).
+Used when two processors are available to this process, ``os.fork`` exists and the 1-minute
+load average is below the processor count; ``LTLABS_REPORT_PROCESSES=0`` never, ``=2`` always.
+On a machine whose cores are all busy the drawing processes only compete with the simulation:
+measured at load 9–10 on 2 cores (paper spec, five runs each), the whole process took ≈ 10 % more
+CPU and 5 % more wall than drawing in the run's own process.
 
 A failure in a drawing process comes back as the same exception type where it pickles
 (else :class:`DrawingError` with the child's traceback text) and is raised by
@@ -36,7 +38,7 @@ from pathlib import Path
 from typing import Any
 
 #: Environment variable: ``0`` turns the drawing processes off (figures drawn in the run's own
-#: process, after the simulation).
+#: process, after the simulation), ``2`` on whatever the load; unset: by the load average.
 ENV_PROCESSES = "LTLABS_REPORT_PROCESSES"
 
 #: The figures of the second drawing process (forked from the first at drawing time); the rest
@@ -60,8 +62,15 @@ def processors() -> int:
 
 
 def enabled() -> bool:
-    """Whether :func:`drawing_processes` forks (see the module docstring)."""
-    return hasattr(os, "fork") and processors() >= 2 and os.environ.get(ENV_PROCESSES) != "0"
+    """Whether :func:`drawing_processes` forks (see the module docstring): ``os.fork`` exists,
+    two processors are available, and :data:`ENV_PROCESSES` is ``2``, or unset while the load
+    average is below the processor count (a core is idle for the drawing)."""
+    if not hasattr(os, "fork") or processors() < 2:
+        return False
+    choice = os.environ.get(ENV_PROCESSES, "")
+    if choice in ("0", "2"):
+        return choice == "2"
+    return os.getloadavg()[0] < processors()
 
 
 def _send(fd: int, obj: object) -> None:
@@ -91,30 +100,34 @@ def _receive(fd: int) -> Any:
     return None if data is None else pickle.loads(data)
 
 
-def _failure(exc: BaseException) -> tuple[str, object]:
+def _payload(exc: BaseException | None) -> object:
     """What a drawing process sends back for ``exc``: the exception if it pickles, else its
-    traceback text."""
+    traceback text (None: no failure)."""
+    if exc is None:
+        return None
     try:
         pickle.loads(pickle.dumps(exc))
     except Exception:
-        return ("error", "".join(traceback.format_exception(exc)))
-    return ("error", exc)
+        return "".join(traceback.format_exception(exc))
+    return exc
 
 
 def _terminate(signum, frame):
     raise KeyboardInterrupt
 
 
-def _draw(mission, trace, out: Path, names: Sequence[str], max_frames: int | None) -> list[str]:
+def _draw(mission, trace, out: Path, names: Sequence[str], max_frames, done: list[str]) -> None:
+    """Draw ``names`` in turn, each appended to ``done`` once its file is in place."""
     from ltlabs.report.writer import draw_figure
 
     for name in names:
         draw_figure(mission, trace, out, name, max_frames)
-    return list(names)
+        done.append(name)
 
 
 def _child_main(recv: int, send: int) -> None:
-    """The first drawing process: import, wait for the job, draw (with one more fork)."""
+    """The first drawing process: import, wait for the job, draw (with one more fork), reply
+    (names drawn, failure or None)."""
     from ltlabs.report import writer
 
     for fd in writer.held_lock_fds():  # the run's directory lock stays the parent's alone
@@ -122,43 +135,42 @@ def _child_main(recv: int, send: int) -> None:
     signal.signal(signal.SIGTERM, _terminate)
     # Ctrl-C while the run simulates: the run saves its partial trace and reports it, drawn here
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # matplotlib and Pillow, imported while the run simulates
+    import ltlabs.report.animation
+    import ltlabs.report.plots  # noqa: F401
+
+    job = _receive(recv)
+    if job is None:  # the run ended without a trace to draw
+        return
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    mission, trace, out, names, max_frames = job
+    first = [n for n in names if n not in SECOND]
+    second = [n for n in names if n in SECOND]
+    if not first:
+        first, second = second, []
+    done: list[str] = []
+    error: BaseException | None = None
     helper = None
     try:
-        import ltlabs.report.animation
-        import ltlabs.report.plots  # noqa: F401
-
-        job = _receive(recv)
-        if job is None:  # the run ended without a trace to draw
-            return
-        signal.signal(signal.SIGINT, signal.default_int_handler)
-        mission, trace, out, names, max_frames = job
-        first = [n for n in names if n not in SECOND]
-        second = [n for n in names if n in SECOND]
-        if first and second:
+        if second:
             helper = _fork_helper(mission, trace, out, second, max_frames)
-        else:
-            first = list(names)
-        done = _draw(mission, trace, out, first, max_frames)
-        if helper is not None:
-            pid, r = helper
-            reply = _receive(r)
-            os.close(r)
-            os.waitpid(pid, 0)
-            helper = None
-            if reply is None:
-                raise DrawingError("the second drawing process ended without a reply")
-            if reply[0] != "ok":
-                _send(send, reply)
-                return
-            done += reply[1]
-        _send(send, ("ok", [n for n in names if n in done]))
+        _draw(mission, trace, out, first, max_frames, done)
     except BaseException as exc:
-        if helper is not None:  # interrupted or failed: the helper must not write on
-            with contextlib.suppress(OSError):
-                os.kill(helper[0], signal.SIGTERM)
-                os.waitpid(helper[0], 0)
-        with contextlib.suppress(OSError):
-            _send(send, _failure(exc))
+        error = exc
+    if helper is not None:
+        pid, r = helper
+        if error is not None:  # interrupted or failed: the helper must not write on
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGTERM)
+        reply = _receive(r)
+        os.close(r)
+        os.waitpid(pid, 0)
+        if reply is not None:
+            done += reply[0]
+            error = error or reply[1]
+        elif error is None:
+            error = DrawingError("the second drawing process ended without a reply")
+    _send(send, ([n for n in names if n in done], _payload(error)))
 
 
 def _fork_helper(mission, trace, out: Path, names: list[str], max_frames) -> tuple[int, int]:
@@ -167,11 +179,13 @@ def _fork_helper(mission, trace, out: Path, names: list[str], max_frames) -> tup
     pid = os.fork()
     if pid == 0:
         os.close(r)
+        done: list[str] = []
         try:
-            _send(w, ("ok", _draw(mission, trace, out, names, max_frames)))
+            _draw(mission, trace, out, names, max_frames, done)
+            _send(w, (done, None))
         except BaseException as exc:
             with contextlib.suppress(OSError):
-                _send(w, _failure(exc))
+                _send(w, (done, _payload(exc)))
         finally:
             os._exit(0)
     os.close(w)
@@ -202,22 +216,20 @@ class Drawers:
         self.submitted = True
         return True
 
-    def collect(self) -> list[str] | None:
-        """Wait for the submitted figures: their names in the submitted order, or None when the
-        drawing process ended without a reply (killed: the caller draws them itself). Raises
-        what the drawing failed with."""
+    def collect(self) -> tuple[list[str], BaseException | None] | None:
+        """Wait for the submitted figures: (the names drawn, in the submitted order; the
+        failure that stopped the others, or None), or None when the drawing process ended
+        without a reply (killed: the caller draws the figures itself)."""
         assert self.recv is not None and self.submitted
         reply = _receive(self.recv)
         self.replied = reply is not None
         self.close()
         if reply is None:
             return None
-        status, value = reply
-        if status == "ok":
-            return list(value)
-        if isinstance(value, BaseException):
-            raise value
-        raise DrawingError(f"drawing the report failed:\n{value}")
+        done, failure = reply
+        if isinstance(failure, str):
+            failure = DrawingError(f"drawing the report failed:\n{failure}")
+        return list(done), failure
 
     def close(self) -> None:
         """Stop the drawing process unless it has replied (the run failed or was interrupted

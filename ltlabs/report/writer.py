@@ -360,14 +360,18 @@ def _write_files(
             if view:
                 _write_view(mission, trace, out, final)
             drawn = drawers.collect()
+            if drawn is not None:
+                files += drawn[0]  # each drawn figure listed, also when another one failed
+                if drawn[1] is not None:
+                    raise drawn[1]
         except BaseException:
             with contextlib.suppress(FileNotFoundError):
                 (out / VIEW).unlink()  # listed after the figures only
             raise
-        for name in figures:
-            if drawn is None or name not in drawn:  # the drawing process was killed
+        if drawn is None:  # the drawing process was killed: draw them here
+            for name in figures:
                 draw_figure(mission, trace, out, name, max_frames)
-            files.append(name)
+                files.append(name)
     else:
         for name in figures:
             draw_figure(mission, trace, out, name, max_frames)
