@@ -9,9 +9,10 @@ PATH.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import cast
+from typing import Any, cast
 
 import numpy as np
 from matplotlib import animation, font_manager
@@ -22,6 +23,7 @@ from matplotlib.collections import EllipseCollection, LineCollection
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.text import Text
+from numpy.typing import ArrayLike
 from PIL import Image, ImageDraw, ImageFont
 
 from ltlabs.report.layout import (
@@ -37,6 +39,8 @@ from ltlabs.report.layout import (
 from ltlabs.report.scene import (
     ARM_GAP,
     ARM_VIEWS_MAX,
+    Plane,
+    Shadows,
     arm_axes_style,
     arm_panel_size,
     arm_view,
@@ -46,7 +50,7 @@ from ltlabs.report.scene import (
     ellipse_shadow,
     side_view_limits,
 )
-from ltlabs.report.style import agent_colors, base_link_indices, round_segments
+from ltlabs.report.style import Color, agent_colors, base_link_indices, round_segments
 from ltlabs.report.text import title_text
 from ltlabs.sim.trace import RoundRecord, Trace
 from ltlabs.spec.model import Mission
@@ -54,7 +58,9 @@ from ltlabs.spec.model import Mission
 MAX_FRAMES = 120
 
 
-def frame_indices(t: np.ndarray, max_frames: int = MAX_FRAMES, rounds=None) -> np.ndarray:
+def frame_indices(
+    t: ArrayLike, max_frames: int = MAX_FRAMES, rounds: ArrayLike | None = None
+) -> np.ndarray:
     """Sample indices of the frames: all samples if there are at most ``max_frames``, else the
     samples nearest to ``max_frames`` evenly spaced instants. Samples that would show the same
     title (same round and the same time to 0.01 s, e.g. an event sample next to a grid sample)
@@ -86,7 +92,7 @@ def frame_indices(t: np.ndarray, max_frames: int = MAX_FRAMES, rounds=None) -> n
 PALETTE_AGENTS = 60
 
 
-def gif_palette(first: Image.Image, colors) -> Image.Image:
+def gif_palette(first: Image.Image, colors: Sequence[Color]) -> Image.Image:
     """One palette for all frames: each agent's colour as drawn (opaque edge, and the 0.8-alpha
     fill over white) as fixed entries, then a 128-colour median cut of the first frame.
 
@@ -161,11 +167,6 @@ def animation_layout(mission: Mission, trace: Trace) -> AnimationLayout:
     )
 
 
-#: Per moving collection, its shadows at every frame: centres (F, L, 2), widths, heights and
-#: angles (F, L).
-Shadows = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
-
-
 @dataclass
 class AnimationScene:
     """The drawn figure and what moves in it: ellipse collections with their shadows at every
@@ -211,7 +212,13 @@ class AnimationScene:
         return [*self.ellipses, *(lines for _, lines in self.trails)]
 
 
-def _views(mission: Mission, trace: Trace, layout: AnimationLayout, frames: np.ndarray, colors):
+def _views(
+    mission: Mission,
+    trace: Trace,
+    layout: AnimationLayout,
+    frames: np.ndarray,
+    colors: Sequence[Color],
+) -> tuple[list[EllipseCollection], list[Shadows], list[tuple[Plane, LineCollection]]]:
     """The top (and side) views: workspace, regions, every link's ellipse collection with its
     shadows at all frames (one vectorised call), and all agents' trails as one collection."""
     ells, shadows, trails = [], [], []
@@ -239,11 +246,16 @@ def _views(mission: Mission, trace: Trace, layout: AnimationLayout, frames: np.n
     return ells, shadows, trails
 
 
-def _arm_views(trace: Trace, layout: AnimationLayout, frames: np.ndarray, colors):
+def _arm_views(
+    trace: Trace, layout: AnimationLayout, frames: np.ndarray, colors: Sequence[Color]
+) -> tuple[list[EllipseCollection], list[Shadows]]:
     """One collection per agent's arm view, the shadows of all frames computed at once."""
-    ells, shadows = [], []
+    ells: list[EllipseCollection] = []
+    shadows: list[Shadows] = []
     axes = layout.arm_axes
-    limits = arm_view_limits([arm_view(trace, i) for i in range(len(axes))]) if axes else None
+    if not axes:
+        return ells, shadows
+    limits = arm_view_limits([arm_view(trace, i) for i in range(len(axes))])
     for i, ax in enumerate(axes):
         arm_axes_style(ax, trace.agents[i], limits, first=i % layout.per_row == 0)
         c, w, h, ang, _ = arm_view(trace, i, frames)
@@ -321,6 +333,11 @@ def write_animation(
     return path
 
 
+def pixels(canvas: FigureCanvasAgg) -> Any:
+    """The canvas's RGBA buffer (a memoryview; untyped in matplotlib's stubs)."""
+    return canvas.buffer_rgba()  # type: ignore[no-untyped-call]
+
+
 def write_gif(scene: AnimationScene, path: Path, fps: int, dpi: int) -> None:
     """The GIF: the static part (workspace, regions, axes, legend) drawn once, only the moving
     artists blitted on it per frame (3x faster than PillowWriter's full redraw of every frame).
@@ -334,8 +351,8 @@ def write_gif(scene: AnimationScene, path: Path, fps: int, dpi: int) -> None:
     for artist in moving:
         artist.set_animated(True)
     canvas = cast(FigureCanvasAgg, fig.canvas)  # new_figure attaches an Agg canvas
-    canvas.draw()
-    background = canvas.copy_from_bbox(fig.bbox)
+    canvas.draw()  # type: ignore[no-untyped-call]  # (matplotlib's stubs leave it untyped)
+    background = canvas.copy_from_bbox(fig.bbox)  # type: ignore[no-untyped-call]
     font = ImageFont.truetype(
         font_manager.findfont(title.get_fontproperties()), round(9 * dpi / 72.0)
     )
@@ -344,11 +361,11 @@ def write_gif(scene: AnimationScene, path: Path, fps: int, dpi: int) -> None:
     images = []
     for k in scene.frames:
         scene.update(int(k))
-        canvas.restore_region(background)
+        canvas.restore_region(background)  # type: ignore[no-untyped-call]
         for artist in moving:
             fig.draw_artist(artist)
         im = Image.frombuffer(
-            "RGBA", (width_px, height_px), canvas.buffer_rgba(), "raw", "RGBA", 0, 1
+            "RGBA", (width_px, height_px), pixels(canvas), "raw", "RGBA", 0, 1
         ).convert("RGB")
         ImageDraw.Draw(im).text(title_xy, title.get_text(), fill="black", font=font, anchor="ma")
         images.append(im)

@@ -20,10 +20,16 @@ from __future__ import annotations
 import html
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ltlabs.errors import LtlabsError
+
+if TYPE_CHECKING:
+    from ltlabs.logic.buchi import Buchi
+    from ltlabs.spec.model import Mission
+
 
 #: Largest automata drawn (states, edges); above, the drawing refuses with the size.
 MAX_STATES = 150
@@ -58,14 +64,14 @@ class Lasso:
         return self.loop + (pos - self.loop) % cyc
 
 
-def plan_word(agent_plan: dict) -> tuple[list[str], int]:
+def plan_word(agent_plan: dict[str, Any]) -> tuple[list[str], int]:
     """(regions, loop) of a plan dict ``{"prefix": [...], "suffix": [...]}``: the word is
     ``prefix + suffix`` with the cycle starting at ``len(prefix)``."""
     prefix, suffix = list(agent_plan["prefix"]), list(agent_plan["suffix"])
     return prefix + suffix, len(prefix)
 
 
-def lasso_of(buchi, letters: list[frozenset[str]], loop: int) -> Lasso:
+def lasso_of(buchi: Buchi, letters: list[frozenset[str]], loop: int) -> Lasso:
     """The accepting runs of ``buchi`` over the lasso word ``letters[:loop] (letters[loop:])^ω``.
 
     The word graph's strongly connected components come from scipy's csgraph (loaded with the
@@ -95,12 +101,12 @@ def lasso_of(buchi, letters: list[frozenset[str]], loop: int) -> Lasso:
     for a, b in edges:
         into.setdefault(b, []).append(a)
     keep = set(good)
-    stack = list(good)
-    while stack:
-        for a in into.get(stack.pop(), ()):
+    back = list(good)
+    while back:
+        for a in into.get(back.pop(), []):
             if a not in keep:
                 keep.add(a)
-                stack.append(a)
+                back.append(a)
     return Lasso(
         regions=[],
         loop=loop,
@@ -109,7 +115,9 @@ def lasso_of(buchi, letters: list[frozenset[str]], loop: int) -> Lasso:
     )
 
 
-def _accepting_cycles(nodes: list, edges: set[tuple[int, int]], accepting) -> set[int]:
+def _accepting_cycles(
+    nodes: list[tuple[int, int]], edges: set[tuple[int, int]], accepting: np.ndarray
+) -> set[int]:
     """Indices of the nodes in a non-trivial strongly connected component (one with an edge)
     that holds an accepting Büchi state."""
     from scipy.sparse import csr_matrix
@@ -130,7 +138,7 @@ def _accepting_cycles(nodes: list, edges: set[tuple[int, int]], accepting) -> se
     return {int(i) for i in np.flatnonzero(ok[comp] & nontrivial)}
 
 
-def agent_lasso(mission, agent: str, agent_plan: dict, buchi) -> Lasso:
+def agent_lasso(mission: Mission, agent: str, agent_plan: dict[str, Any], buchi: Buchi) -> Lasso:
     """The lasso of ``agent``'s plan word in its own B_i (labels of the agent's regions)."""
     regions, loop = plan_word(agent_plan)
     letters = [frozenset(mission.region(r).labels) & set(buchi.aps) for r in regions]
@@ -139,7 +147,7 @@ def agent_lasso(mission, agent: str, agent_plan: dict, buchi) -> Lasso:
     return out
 
 
-def team_lasso(mission, plan: dict, buchi) -> Lasso:
+def team_lasso(mission: Mission, plan: dict[str, Any], buchi: Buchi) -> Lasso:
     """The lasso of the team word (propositions ``agent.label``) in the team task's automaton."""
     agents = list(plan["agents"])
     words = {a: plan_word(plan["agents"][a]) for a in agents}
@@ -185,7 +193,9 @@ def _arrow_defs() -> str:
     return "<defs>" + marker("ah", "#555") + marker("ahl", LASSO) + "</defs>"
 
 
-def _edge_path(x1, y1, x2, y2, r, bend=0.0) -> tuple[str, float, float]:
+def _edge_path(
+    x1: float, y1: float, x2: float, y2: float, r: float, bend: float = 0.0
+) -> tuple[str, float, float]:
     """An SVG path from circle (x1, y1) to circle (x2, y2) of radius r, bent sideways by
     ``bend`` (px); a self loop when both are the same. Returns (d, label x, label y)."""
     if (x1, y1) == (x2, y2):
@@ -201,7 +211,7 @@ def _edge_path(x1, y1, x2, y2, r, bend=0.0) -> tuple[str, float, float]:
     mx, my = (x1 + x2) / 2 - uy * bend, (y1 + y2) / 2 + ux * bend
 
     # start and end on the circles, towards the control point
-    def toward(x, y, tx, ty):
+    def toward(x: float, y: float, tx: float, ty: float) -> tuple[float, float]:
         vx, vy = tx - x, ty - y
         n = math.hypot(vx, vy) or 1.0
         return x + r * vx / n, y + r * vy / n
@@ -216,7 +226,17 @@ def _edge_path(x1, y1, x2, y2, r, bend=0.0) -> tuple[str, float, float]:
     return f"M{sx:.1f},{sy:.1f} Q{mx:.1f},{my:.1f} {ex:.1f},{ey:.1f}", lx, ly
 
 
-def _state_svg(sid, x, y, r, text, accepting, initial, title, cls="st") -> str:
+def _state_svg(
+    sid: str,
+    x: float,
+    y: float,
+    r: float,
+    text: str,
+    accepting: bool,
+    initial: bool,
+    title: str,
+    cls: str = "st",
+) -> str:
     ring = (
         f'<circle cx="{x:.1f}" cy="{y:.1f}" r="{r - 3:.1f}" fill="none" stroke="#333"/>'
         if accepting
@@ -236,7 +256,7 @@ def _state_svg(sid, x, y, r, text, accepting, initial, title, cls="st") -> str:
     )
 
 
-def buchi_svg(buchi, *, lasso: Lasso | None = None, prefix: str = "b") -> str:
+def buchi_svg(buchi: Buchi, *, lasso: Lasso | None = None, prefix: str = "b") -> str:
     """B as SVG: states ``id="{prefix}-q{k}"`` on a circle, edges with their guards; states and
     edges on the lasso's runs drawn in the lasso colour.
 
@@ -301,7 +321,7 @@ def buchi_svg(buchi, *, lasso: Lasso | None = None, prefix: str = "b") -> str:
     return "".join(parts)
 
 
-def product_svg(prod, *, lasso: Lasso | None = None, prefix: str = "p") -> str:
+def product_svg(prod: Any, *, lasso: Lasso | None = None, prefix: str = "p") -> str:
     """T ⊗ B as SVG on a grid (column: region, row: Büchi state); states
     ``id="{prefix}-{region}-q{k}"``; the lasso's states and edges in the lasso colour.
 
@@ -392,7 +412,7 @@ svg.automaton{border:1px solid #ddd;background:#fcfcfc;max-width:100%;height:aut
 """
 
 
-def product_page(mission, agents: list[str], plan: dict) -> str:
+def product_page(mission: Mission, agents: list[str], plan: dict[str, Any]) -> str:
     """``ltlabs product SPEC --format html``: one page with each agent's B_i and T_i ⊗ B_i, the
     plan's lasso highlighted (see the module docstring). Self-contained, no script.
 
@@ -436,7 +456,7 @@ def product_page(mission, agents: list[str], plan: dict) -> str:
     )
 
 
-def product_html(mission, agent: str | None = None) -> str:
+def product_html(mission: Mission, agent: str | None = None) -> str:
     """The page of ``ltlabs product SPEC --format html [--agent A]``: plans the mission, then
     :func:`product_page` for agent A, or every agent with a task.
 

@@ -12,10 +12,14 @@ from __future__ import annotations
 
 import math
 import textwrap
+from collections.abc import Sequence
 from pathlib import Path
 
+from matplotlib.artist import Artist
+from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.legend import Legend
 
 DPI = 100
 
@@ -64,16 +68,16 @@ def text_height(text: str, points: float) -> float:
 
 def grid(
     fig: Figure,
-    col_widths,
-    row_heights,
+    col_widths: Sequence[float],
+    row_heights: Sequence[float],
     *,
-    left=0.8,
-    right=0.25,
-    top=0.45,
-    bottom=0.5,
-    wgap=0.75,
-    hgaps=None,
-):
+    left: float = 0.8,
+    right: float = 0.25,
+    top: float = 0.45,
+    bottom: float = 0.5,
+    wgap: float = 0.75,
+    hgaps: Sequence[float] | None = None,
+) -> list[list[Axes]]:
     """Axes on a fixed grid given in inches; sets the figure size and returns rows × columns of
     axes (a list of lists). ``hgaps``: the gap above each row after the first (default 0.55)."""
     hgaps = list(hgaps) if hgaps is not None else [0.55] * (len(row_heights) - 1)
@@ -99,7 +103,7 @@ def figure_title(fig: Figure, text: str, top_in: float) -> None:
     fig.text(0.5, 1.0 - top_in / H, text, ha="center", va="top", fontsize=TITLE_PT)
 
 
-def legend_columns(labels, width_in: float) -> int:
+def legend_columns(labels: Sequence[object], width_in: float) -> int:
     """Columns of a :func:`legend_below` of ``labels`` that fit ``width_in`` inches (at most
     :data:`LEGEND_COLUMNS`)."""
     em = SMALL_PT / 72.0
@@ -107,7 +111,9 @@ def legend_columns(labels, width_in: float) -> int:
     return int(max(1, min(len(labels), LEGEND_COLUMNS, (width_in - 0.2) // entry)))
 
 
-def legend_below(fig: Figure, handles, labels, bottom_in: float = 0.05) -> None:
+def legend_below(
+    fig: Figure, handles: Sequence[Artist], labels: Sequence[str], bottom_in: float = 0.05
+) -> None:
     """A legend in rows along the bottom of the figure (:func:`legend_columns` per row)."""
     W, H = fig.get_size_inches()
     fig.legend(
@@ -123,13 +129,13 @@ def legend_below(fig: Figure, handles, labels, bottom_in: float = 0.05) -> None:
     )
 
 
-def legend_rows_height(labels, width_in: float) -> float:
+def legend_rows_height(labels: Sequence[object], width_in: float) -> float:
     """Inches a :func:`legend_below` of ``labels`` takes on a figure ``width_in`` wide."""
     rows = math.ceil(len(labels) / legend_columns(labels, width_in))
     return rows * SMALL_PT * 1.55 / 72.0 + 0.1
 
 
-def legend_width(labels, points: float = SMALL_PT, columns: int = 1) -> float:
+def legend_width(labels: Sequence[object], points: float = SMALL_PT, columns: int = 1) -> float:
     """Inches a legend of ``labels`` in ``columns`` columns takes beside an axes (handle,
     padding and the longest label)."""
     if not labels:
@@ -139,7 +145,13 @@ def legend_width(labels, points: float = SMALL_PT, columns: int = 1) -> float:
     return columns * entry + 0.25
 
 
-def legend_right(ax, handles, labels, columns: int = 1, title: str | None = None):
+def legend_right(
+    ax: Axes,
+    handles: Sequence[Artist],
+    labels: Sequence[str],
+    columns: int = 1,
+    title: str | None = None,
+) -> Legend:
     """A legend just right of ``ax``, outside its data area (legends never cover curves)."""
     return ax.legend(
         handles,
@@ -158,7 +170,7 @@ def legend_right(ax, handles, labels, columns: int = 1, title: str | None = None
     )
 
 
-def split_axes(fig: Figure, ax, n: int, gap_in: float, panel_in: float) -> list:
+def split_axes(fig: Figure, ax: Axes, n: int, gap_in: float, panel_in: float) -> list[Axes]:
     """Replace ``ax`` by ``n`` axes ``panel_in`` inches wide, ``gap_in`` apart, from its left
     edge (a short last row of panels keeps the others' size and columns)."""
     W = fig.get_size_inches()[0]

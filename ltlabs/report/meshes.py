@@ -17,7 +17,13 @@ object has at most its share of :data:`TRIANGLES_PER_ROBOT` (shares by surface a
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
+from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:
+    from ltlabs.robots.robot import Robot
 
 #: Triangles kept per robot, shared among its visual objects by surface area.
 TRIANGLES_PER_ROBOT = 2000
@@ -33,7 +39,8 @@ def _row_keys(rows: np.ndarray) -> np.ndarray:
     if rows.size and int(rows.max()) >= 1 << 21:
         _, rank = np.unique(rows, axis=0, return_inverse=True)
         return rank.reshape(-1).astype(np.int64)
-    return (rows[:, 0] << 42) | (rows[:, 1] << 21) | rows[:, 2]
+    keys: np.ndarray = (rows[:, 0] << 42) | (rows[:, 1] << 21) | rows[:, 2]
+    return keys
 
 
 def cluster_decimate(V: np.ndarray, F: np.ndarray, target: int) -> tuple[np.ndarray, np.ndarray]:
@@ -48,7 +55,7 @@ def cluster_decimate(V: np.ndarray, F: np.ndarray, target: int) -> tuple[np.ndar
     span = float(np.max(V.max(0) - V.min(0))) or 1.0
     lo, hi = span * 1e-4, span / 2
 
-    def run(h: float):
+    def run(h: float) -> tuple[np.ndarray, np.ndarray]:
         cells = np.floor((V - V.min(0)) / h).astype(np.int64)
         _, inv = np.unique(_row_keys(cells), return_inverse=True)
         inv = inv.reshape(-1)
@@ -81,7 +88,7 @@ def cluster_decimate(V: np.ndarray, F: np.ndarray, target: int) -> tuple[np.ndar
     return best
 
 
-def _box(half) -> tuple[np.ndarray, np.ndarray]:
+def _box(half: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     h = np.asarray(half, dtype=float)
     V = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float) * h
     F = np.array(
@@ -111,7 +118,7 @@ def _cylinder(radius: float, half: float, n: int = 16) -> tuple[np.ndarray, np.n
     return V, np.array(F)
 
 
-def object_triangles(obj) -> tuple[np.ndarray, np.ndarray] | None:
+def object_triangles(obj: Any) -> tuple[np.ndarray, np.ndarray] | None:
     """(vertices, faces) of a visual geometry object in its own frame; None for a shape drawn
     nowhere else either (planes, octrees)."""
     import coal
@@ -140,7 +147,7 @@ def _area(V: np.ndarray, F: np.ndarray) -> float:
     )
 
 
-def robot_meshes(robot, *, budget: int = TRIANGLES_PER_ROBOT) -> list[dict]:
+def robot_meshes(robot: Robot, *, budget: int = TRIANGLES_PER_ROBOT) -> list[dict[str, Any]]:
     """The visual meshes of a URDF robot (``ltlabs.robots.urdf.UrdfRobot``) per visual object:
     ``{"name", "link" (the robot's link index), "vertices" (n, 3) in that link's ellipsoid
     frame, "faces" (m, 3), "color" (RGBA of the URDF material), "triangles_source"}``.

@@ -35,7 +35,12 @@ import sys
 import traceback
 from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from ltlabs.sim.trace import Trace
+    from ltlabs.spec.model import Mission
+
 
 #: Environment variable: ``0`` turns the drawing processes off (figures drawn in the run's own
 #: process, after the simulation), ``2`` on whatever the load; unset: by the load average.
@@ -112,11 +117,18 @@ def _payload(exc: BaseException | None) -> object:
     return exc
 
 
-def _terminate(signum, frame):
+def _terminate(signum: int, frame: object) -> None:
     raise KeyboardInterrupt
 
 
-def _draw(mission, trace, out: Path, names: Sequence[str], max_frames, done: list[str]) -> None:
+def _draw(
+    mission: Mission,
+    trace: Trace,
+    out: Path,
+    names: Sequence[str],
+    max_frames: int | None,
+    done: list[str],
+) -> None:
     """Draw ``names`` in turn, each appended to ``done`` once its file is in place."""
     from ltlabs.report.writer import draw_figure
 
@@ -173,7 +185,9 @@ def _child_main(recv: int, send: int) -> None:
     _send(send, ([n for n in names if n in done], _payload(error)))
 
 
-def _fork_helper(mission, trace, out: Path, names: list[str], max_frames) -> tuple[int, int]:
+def _fork_helper(
+    mission: Mission, trace: Trace, out: Path, names: list[str], max_frames: int | None
+) -> tuple[int, int]:
     """Fork the second drawing process (matplotlib already imported); (pid, reply pipe)."""
     r, w = os.pipe()
     pid = os.fork()
@@ -202,7 +216,14 @@ class Drawers:
         self.submitted = False
         self.replied = False
 
-    def submit(self, mission, trace, out: Path, names: Sequence[str], max_frames) -> bool:
+    def submit(
+        self,
+        mission: Mission,
+        trace: Trace,
+        out: Path,
+        names: Sequence[str],
+        max_frames: int | None,
+    ) -> bool:
         """Send the figures ``names`` of ``trace`` to be drawn into ``out``; False when the
         drawing process is gone (the caller draws them itself)."""
         assert self.send is not None and not self.submitted

@@ -19,11 +19,14 @@ The workspace figure (and its 3-D views) is drawn by :mod:`ltlabs.report.scene`.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
+from numpy.typing import ArrayLike
 
 from ltlabs.report.layout import (
     LEGEND_INSIDE,
@@ -42,7 +45,8 @@ from ltlabs.report.layout import (
 )
 from ltlabs.report.scene import workspace_figure
 from ltlabs.report.style import agent_colors
-from ltlabs.sim.trace import Trace
+from ltlabs.sim.trace import Event, Trace
+from ltlabs.spec.model import Mission
 
 #: Events drawn on the time plots, with their colours; the others (``"lyapunov unchecked"``,
 #: ``"stay unguaranteed"``) are about a whole run or round and are listed in the table only.
@@ -63,7 +67,7 @@ EVENT_LABEL_GAP = 0.02
 GOAL_CHANGES = ("retry", "replan")
 
 
-def timed_events(trace: Trace) -> list:
+def timed_events(trace: Trace) -> list[Event]:
     """The trace's events drawn on the time plots (kinds of :data:`EVENT_COLORS`), by time."""
     events = [e for e in getattr(trace, "events", []) if e.kind in EVENT_COLORS]
     return sorted(events, key=lambda e: e.time)
@@ -86,13 +90,13 @@ def _round_cuts(trace: Trace) -> np.ndarray:
     return np.array(sorted(cuts), dtype=int)
 
 
-def _broken(values, cuts) -> np.ndarray:
+def _broken(values: ArrayLike, cuts: np.ndarray) -> np.ndarray:
     """``values`` (T, ...) with a NaN row before each round start: one line, gaps between
     rounds."""
     return np.insert(np.asarray(values, dtype=float), cuts, np.nan, axis=0)
 
 
-def mark_rounds(ax, trace: Trace, labels: bool = True) -> None:
+def mark_rounds(ax: Axes, trace: Trace, labels: bool = True) -> None:
     """Dashed vertical lines at round starts (one collection), labelled with the round index
     (at most 12 labels; with more rounds every k-th; none with ``labels=False``)."""
     if not trace.rounds:
@@ -115,7 +119,7 @@ def mark_rounds(ax, trace: Trace, labels: bool = True) -> None:
         )
 
 
-def event_groups(trace: Trace) -> list[tuple[float, list]]:
+def event_groups(trace: Trace) -> list[tuple[float, list[Event]]]:
     """:func:`timed_events` in groups that share one label: each group starts at its first
     event's time and holds the events less than :data:`EVENT_LABEL_GAP` of the time span after
     it (a stall and its retry happen at the same instant)."""
@@ -124,7 +128,7 @@ def event_groups(trace: Trace) -> list[tuple[float, list]]:
         return []
     t = np.asarray(trace.t, dtype=float)
     span = float(t[-1] - t[0]) if t.size > 1 else 1.0
-    groups: list[tuple[float, list]] = []
+    groups: list[tuple[float, list[Event]]] = []
     for e in events:
         if groups and e.time - groups[-1][0] < EVENT_LABEL_GAP * max(span, 1e-9):
             groups[-1][1].append(e)
@@ -133,12 +137,12 @@ def event_groups(trace: Trace) -> list[tuple[float, list]]:
     return groups
 
 
-def event_label(events) -> str:
+def event_label(events: Sequence[Event]) -> str:
     """``stall + retry`` for a group of events (each kind once, in order)."""
     return " + ".join(dict.fromkeys(e.kind for e in events))
 
 
-def mark_events(ax, trace: Trace, labels: bool = True) -> None:
+def mark_events(ax: Axes, trace: Trace, labels: bool = True) -> None:
     """Stalls, retries, replans, recoveries and interrupts (:class:`~ltlabs.sim.trace.Event`)
     as dotted vertical lines in their colours (one collection), each group labelled along its
     line at the bottom of the axes (``labels=False``: lines only)."""
@@ -172,7 +176,7 @@ def mark_events(ax, trace: Trace, labels: bool = True) -> None:
         )
 
 
-def _auto_log(ax, values: np.ndarray) -> None:
+def _auto_log(ax: Axes, values: np.ndarray) -> None:
     """Log y-axis when the data are all positive and span more than three decades."""
     v = np.asarray(values, dtype=float)
     v = v[np.isfinite(v)]
@@ -180,7 +184,9 @@ def _auto_log(ax, values: np.ndarray) -> None:
         ax.set_yscale("log")
 
 
-def _time_axes(title: str, labels=(), height: float = 2.8, width: float = 6.2):
+def _time_axes(
+    title: str, labels: Sequence[str] = (), height: float = 2.8, width: float = 6.2
+) -> tuple[Figure, Axes]:
     """One time-series axes with its title wrapped to fit; the legend goes right of the axes,
     or under the figure when it has more than :data:`LEGEND_INSIDE` entries."""
     below = len(labels) > LEGEND_INSIDE
@@ -200,7 +206,9 @@ def _time_axes(title: str, labels=(), height: float = 2.8, width: float = 6.2):
     return fig, ax
 
 
-def _agent_series(fig, ax, trace: Trace, Y: np.ndarray, labels) -> None:
+def _agent_series(
+    fig: Figure, ax: Axes, trace: Trace, Y: np.ndarray, labels: Sequence[str]
+) -> None:
     """One line per agent (columns of ``Y``), broken at round boundaries, with the legend."""
     cuts = _round_cuts(trace)
     t = _broken(trace.t, cuts)
@@ -230,7 +238,7 @@ def beta_figure(trace: Trace) -> Figure:
     return fig
 
 
-def torque_limits(mission, name: str, n: int) -> np.ndarray | None:
+def torque_limits(mission: Mission | None, name: str, n: int) -> np.ndarray | None:
     """The (n,) |τ| bounds of agent ``name`` from its ``robot.torque_limit``, or None."""
     if mission is None:
         return None
@@ -243,8 +251,13 @@ def torque_limits(mission, name: str, n: int) -> np.ndarray | None:
     if isinstance(lim, str):  # "urdf": the model's effort limits (inf on the base)
         from ltlabs.robots import build_robot
 
-        lim = build_robot(mission.agent(name).robot, mission.workspace.dim).torque_limit
-    out = np.broadcast_to(np.asarray(lim, dtype=float), (n,))
+        robot = build_robot(mission.agent(name).robot, mission.workspace.dim)
+        if robot.torque_limit is None:
+            return None
+        bounds = np.asarray(robot.torque_limit, dtype=float)
+    else:
+        bounds = np.asarray(lim, dtype=float)
+    out = np.broadcast_to(bounds, (n,))
     return out if out.shape == (n,) else None
 
 
@@ -271,7 +284,7 @@ def component_style(c: int) -> tuple[str, str]:
     return EXTRA_COLORS[(c - 10) % 10], "--" if c < 20 else ":"
 
 
-def coordinate_names(mission, agent: str, n: int) -> list[str]:
+def coordinate_names(mission: Mission | None, agent: str, n: int) -> list[str]:
     """Names of agent ``agent``'s n coordinates q_i: base x, base y, then the robot model's joint
     names (θ for the paper's agent, q = (x, y, θ)); ``q[k]`` where no model can be built."""
     names: list[str] = []
@@ -313,7 +326,13 @@ def robust_limits(values: np.ndarray) -> tuple[float, float] | None:
     return float(lo - 0.5 * span), float(hi + 0.5 * span)
 
 
-def _mark_clipped(ax, t, Y, lim, styles) -> str | None:
+def _mark_clipped(
+    ax: Axes,
+    t: np.ndarray,
+    Y: np.ndarray,
+    lim: tuple[float, float],
+    styles: Sequence[tuple[str, str]],
+) -> str | None:
     """Triangles on the axis edge at the samples beyond ``lim``; the legend title names the
     extreme values (so nothing is hidden, only drawn at the edge)."""
     lo, hi = lim
@@ -341,7 +360,7 @@ def _mark_clipped(ax, t, Y, lim, styles) -> str | None:
     return "axis clipped:\n" + "\n".join(notes) if notes else None
 
 
-def tau_figure(trace: Trace, mission=None) -> Figure:
+def tau_figure(trace: Trace, mission: Mission | None = None) -> Figure:
     """τ_i(t), one panel per agent, one line per coordinate of q_i named after it (base x,
     base y, the robot's joint names; eq. control law, the paper's Fig. "inputs"), the legend
     right of the panel. A panel whose samples span more than :data:`CLIP_RATIO` times their
@@ -447,7 +466,7 @@ def tau_figure(trace: Trace, mission=None) -> Figure:
     return fig
 
 
-def _mark_integration_peak(ax, trace: Trace, name: str, tau: np.ndarray) -> None:
+def _mark_integration_peak(ax: Axes, trace: Trace, name: str, tau: np.ndarray) -> None:
     """The run's peak ‖τ_i‖ (every accepted integration stage, ``RoundRecord.max_tau``) when it
     lies between the samples and above their largest norm: a triangle on the top edge at its
     time and its value in the panel (the 0.05 s samples miss such peaks)."""
@@ -499,7 +518,7 @@ def V_figure(trace: Trace) -> Figure:
     return fig
 
 
-def plot_workspace(mission, trace: Trace, path: str | Path) -> Path:
+def plot_workspace(mission: Mission, trace: Trace, path: str | Path) -> Path:
     """Write :func:`workspace_figure` to ``path`` (PNG)."""
     return save(workspace_figure(mission, trace), path)
 
@@ -509,7 +528,7 @@ def plot_beta(trace: Trace, path: str | Path) -> Path:
     return save(beta_figure(trace), path)
 
 
-def plot_tau(trace: Trace, path: str | Path, mission=None) -> Path:
+def plot_tau(trace: Trace, path: str | Path, mission: Mission | None = None) -> Path:
     """Write :func:`tau_figure` to ``path`` (PNG)."""
     return save(tau_figure(trace, mission), path)
 

@@ -9,12 +9,17 @@ show shadows (:func:`ellipse_shadow`), not slices.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import Any
+
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.collections import EllipseCollection, LineCollection, PatchCollection
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
 from matplotlib.ticker import MaxNLocator
+from numpy.typing import ArrayLike
 
 from ltlabs.report.layout import (
     LEGEND_INSIDE,
@@ -31,11 +36,23 @@ from ltlabs.report.layout import (
     text_height,
     wrap,
 )
-from ltlabs.report.style import agent_colors, base_link_indices, round_segments
+from ltlabs.report.style import Color, agent_colors, base_link_indices, round_segments
 from ltlabs.sim.trace import Trace
+from ltlabs.spec.model import Mission, Region
+
+#: A coordinate plane, as the indices of its two axes: (0, 1) is xy, (0, 2) xz.
+Plane = tuple[int, int]
+#: Shadows of ellipsoids on a plane: centres (..., 2), full widths, heights, angles in degrees.
+Shadows = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+#: :func:`arm_view`: the shadows and the half-extents along the view's two axes.
+ArmView = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+#: (low, high) of the horizontal and the vertical axis.
+Limits = tuple[tuple[float, float], tuple[float, float]]
 
 
-def ellipse_shadow(center, rotation, semi_axes, plane=(0, 1)):
+def ellipse_shadow(
+    center: ArrayLike, rotation: ArrayLike, semi_axes: ArrayLike, plane: Plane = (0, 1)
+) -> Shadows:
     """The shadow of ellipsoids {c + R diag(s) u : ‖u‖ ≤ 1} on a coordinate plane, vectorised.
 
     The shadow (every point of the plane some point of the ellipsoid projects to, not the slice)
@@ -62,7 +79,9 @@ def ellipse_shadow(center, rotation, semi_axes, plane=(0, 1)):
     return center[..., [i, j]], 2.0 * np.sqrt(big), 2.0 * np.sqrt(small), angle
 
 
-def ellipse_xy(center, rotation, semi_axes) -> tuple[np.ndarray, float, float, float]:
+def ellipse_xy(
+    center: ArrayLike, rotation: ArrayLike, semi_axes: ArrayLike
+) -> tuple[np.ndarray, float, float, float]:
     """The xy shadow of one ellipsoid (or the ellipse itself in 2D); see :func:`ellipse_shadow`.
 
     >>> c, w, h, ang = ellipse_xy([1.0, 2.0], np.eye(2), [3.0, 1.0])
@@ -73,12 +92,12 @@ def ellipse_xy(center, rotation, semi_axes) -> tuple[np.ndarray, float, float, f
     return c.copy(), float(w), float(h), float(ang)
 
 
-def region_label(region) -> str:
+def region_label(region: Region) -> str:
     labels = ",".join(sorted(region.labels))
     return region.name if not labels or labels == region.name else f"{region.name}\n{{{labels}}}"
 
 
-def draw_workspace(ax, mission, plane=(0, 1), labels=True) -> None:
+def draw_workspace(ax: Axes, mission: Mission, plane: Plane = (0, 1), labels: bool = True) -> None:
     """Workspace boundary (the shadow of the ball of radius r0: a circle) and the regions of
     interest on ``plane`` (their shadows are circles too), labelled in the top view."""
     r0 = mission.workspace.radius
@@ -108,7 +127,9 @@ def draw_workspace(ax, mission, plane=(0, 1), labels=True) -> None:
     ax.set_ylabel(f"{names[j]} [m]")
 
 
-def ellipse_collection(ax, trace: Trace, k: int, colors, plane=(0, 1), **kw) -> EllipseCollection:
+def ellipse_collection(
+    ax: Axes, trace: Trace, k: int, colors: Sequence[Color], plane: Plane = (0, 1), **kw: Any
+) -> EllipseCollection:
     """All link ellipses (shadows on ``plane``) at sample ``k`` as one collection, coloured by
     agent."""
     c, w, h, ang = ellipse_shadow(
@@ -123,7 +144,7 @@ def ellipse_collection(ax, trace: Trace, k: int, colors, plane=(0, 1), **kw) -> 
     return coll
 
 
-def side_view_limits(mission, trace: Trace, x_half: float) -> tuple[float, float, float]:
+def side_view_limits(mission: Mission, trace: Trace, x_half: float) -> tuple[float, float, float]:
     """z limits of the side view (xz) and the height/width ratio of its axes: every region's
     ball and every link ellipsoid's height range fit, with equal scales on x and z."""
     zs = [(r.center[2] - r.radius, r.center[2] + r.radius) for r in mission.regions]
@@ -155,7 +176,7 @@ ARM_VIEWS_PER_ROW = 3
 ARM_GAP = 0.45
 
 
-def arm_view(trace: Trace, agent: int, samples=None):
+def arm_view(trace: Trace, agent: int, samples: ArrayLike | None = None) -> ArmView:
     """Agent ``agent``'s links seen from the side, in the vertical plane of its reach: the
     horizontal axis points from the base's centre to the link centre farthest from it (0 at the
     base), the vertical axis is the height z. This is the view of an arm pose that a top view
@@ -191,7 +212,7 @@ def arm_view(trace: Trace, agent: int, samples=None):
     return c, w, h, ang, np.sqrt(np.sum(P**2, axis=-1))
 
 
-def arm_view_limits(views) -> tuple[tuple[float, float], tuple[float, float]]:
+def arm_view_limits(views: Sequence[ArmView]) -> Limits:
     """Reach and z limits that hold every link of every agent in ``views`` (:func:`arm_view`
     of each agent over the whole run), padded: one scale for all agents, rounds and frames, so
     arm poses compare at a glance."""
@@ -204,7 +225,7 @@ def arm_view_limits(views) -> tuple[tuple[float, float], tuple[float, float]]:
     )
 
 
-def arm_axes_style(ax, agent_name: str, limits, first: bool) -> None:
+def arm_axes_style(ax: Axes, agent_name: str, limits: Limits, first: bool) -> None:
     """Equal scales on a square panel (the shorter range grows about its middle), the floor,
     the agent as title; axis labels and the z tick labels on the ``first`` panel of a row only
     (the panels share the limits)."""
@@ -232,7 +253,9 @@ def arm_panel_size(n_agents: int, width_in: float) -> tuple[int, float]:
     return k, min((width_in - ARM_GAP * (k - 1)) / k, 1.8)
 
 
-def draw_arm_view(ax, trace: Trace, agent: int, color, view, start: int, end: int) -> None:
+def draw_arm_view(
+    ax: Axes, trace: Trace, agent: int, color: Color, view: ArmView, start: int, end: int
+) -> None:
     """The agent's links at two samples of :func:`arm_view` output ``view``: ``start`` dashed,
     ``end`` filled."""
     c, w, h, ang, _ = view
@@ -249,7 +272,7 @@ def draw_arm_view(ax, trace: Trace, agent: int, color, view, start: int, end: in
         ax.add_collection(coll)
 
 
-def workspace_figure(mission, trace: Trace) -> Figure:
+def workspace_figure(mission: Mission, trace: Trace) -> Figure:
     """The paper's Fig. "navigation": one panel per round with the workspace, the labelled
     regions, each agent's base path and its link ellipsoids at the start (dashed) and end
     (filled) of the round. In 3D each round also gets the side view (xz) under its top view."""
@@ -346,8 +369,7 @@ def workspace_figure(mission, trace: Trace) -> Figure:
         for a in range(arm_rows):
             row = list(range(a * per_row, min(N, (a + 1) * per_row)))
             panels = split_axes(fig, axes[per * r + len(planes) + a][c], len(row), ARM_GAP, arm_w)
-            panels += [None] * (per_row - len(row))
-            for i, ax in zip(row, panels, strict=False):
+            for i, ax in zip(row, panels, strict=True):
                 arm_axes_style(ax, trace.agents[i], view_limits, first=i == row[0])
                 draw_arm_view(ax, trace, i, colors[i], views[i], int(idx[0]), int(idx[-1]))
     for s in range(len(segs), nrows * ncols):

@@ -11,12 +11,17 @@ at least as densely as the trace.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import asdict
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ltlabs.sim.trace import Trace
+
+if TYPE_CHECKING:
+    from ltlabs.spec.model import Mission
+
 
 SUMMARY_FORMAT = "ltlabs-run-summary/1"
 
@@ -26,7 +31,7 @@ SUMMARY_FORMAT = "ltlabs-run-summary/1"
 VERIFICATION_FAILED = "verification failed"
 
 
-def run_status(trace: Trace, verification: dict | None = None) -> str:
+def run_status(trace: Trace, verification: dict[str, Any] | None = None) -> str:
     """``"violated"`` if a monitored guarantee failed, ``"timeout"`` if a round ran out of time
     before every agent arrived (Def. agent transition not completed), ``"torque limit"`` /
     ``"torque alarm"`` if a round's torques were clipped by a robot's limit or exceeded
@@ -60,7 +65,7 @@ def _finite(x: float) -> float | None:
     return x if math.isfinite(x) else None
 
 
-def round_summaries(trace: Trace) -> list[dict]:
+def round_summaries(trace: Trace) -> list[dict[str, Any]]:
     """One dict per round of ``trace.rounds``: timing, targets and the table's figures.
 
     ``min_beta``, ``max_tau`` (peak ‖τ_i‖₂ over every accepted RHS evaluation and the
@@ -109,18 +114,18 @@ def round_summaries(trace: Trace) -> list[dict]:
     return out
 
 
-def _part(agent_plan, name: str, index: int):
+def _part(agent_plan: Any, name: str, index: int) -> Any:
     """``AgentPlan.prefix``/``.suffix``, or item 0/1 of a plain ``(prefix, suffix)`` pair."""
     return getattr(agent_plan, name) if hasattr(agent_plan, name) else agent_plan[index]
 
 
-def plan_cost(plan) -> float:
+def plan_cost(plan: Any) -> float:
     """The plan's total cost (``TeamPlan.cost.total``, or a plain number)."""
     cost = plan.cost
     return float(cost.total) if hasattr(cost, "total") else float(cost)
 
 
-def plan_dict(plan) -> dict:
+def plan_dict(plan: Any) -> dict[str, Any]:
     """The plan as JSON: ``TeamPlan.to_dict()`` where the plan has it (cost breakdown, product
     size, groups), else per-agent prefix/suffix and the cost; plus the executed ``rounds``."""
     if hasattr(plan, "to_dict"):
@@ -142,7 +147,7 @@ def plan_dict(plan) -> dict:
     return out
 
 
-def dependency_versions() -> dict:
+def dependency_versions() -> dict[str, Any]:
     """Versions of the libraries that decide the results (Spot, Pinocchio, numpy, scipy)."""
     import numpy
     import pinocchio
@@ -160,7 +165,7 @@ def dependency_versions() -> dict:
     }
 
 
-def summary_dict(mission, plan, trace: Trace) -> dict:
+def summary_dict(mission: Mission, plan: Any, trace: Trace) -> dict[str, Any]:
     """The content of ``summary.json`` (without the ``files`` list, which the writer adds).
 
     ``verification``: Spot's verdict on the executed run, per agent task and for the team
@@ -194,7 +199,7 @@ def summary_dict(mission, plan, trace: Trace) -> dict:
     }
 
 
-def _transition(row: dict, agent: str) -> str:
+def _transition(row: dict[str, Any], agent: str) -> str:
     return f"{row['sources'].get(agent, '?')}→{row['targets'].get(agent, '?')}"
 
 
@@ -202,7 +207,7 @@ def _num(x: float | None, fmt: str) -> str:
     return "—" if x is None else format(x, fmt)
 
 
-def format_table(summary: dict) -> str:
+def format_table(summary: dict[str, Any]) -> str:
     """The per-round table ``ltlabs run`` prints: one line per round and agent; the round-wide
     columns on the round's first line: duration ``dur``, min signed clearance ``clear`` and min
     connectivity margin ``conn`` over the round. Per agent: ``move`` (source→target), min β_i,
@@ -258,7 +263,7 @@ def format_table(summary: dict) -> str:
     ]
     numeric = {3, 4, 5, 8, 9, 10, *([11] if clipped else [])}
 
-    def line(cells):
+    def line(cells: Sequence[str]) -> str:
         return "  ".join(
             c.rjust(w) if j in numeric else c.ljust(w)
             for j, (c, w) in enumerate(zip(cells, widths, strict=True))
@@ -267,7 +272,7 @@ def format_table(summary: dict) -> str:
     return "\n".join([line(head), line(["-" * w for w in widths]), *(line(r) for r in rows)])
 
 
-def round_events(summary: dict) -> list[str]:
+def round_events(summary: dict[str, Any]) -> list[str]:
     """Per row of ``summary["rounds"]``, its events as ``stall 14.52, retry 14.52`` (kind and
     time [s]), or ''. An event's ``round`` is its round's position in the list; one before any
     round (-1, e.g. "lyapunov unchecked") goes with the first, one after the last with the last."""
@@ -279,7 +284,7 @@ def round_events(summary: dict) -> list[str]:
     return [", ".join(x) for x in out]
 
 
-def format_verification(summary: dict) -> str:
+def format_verification(summary: dict[str, Any]) -> str:
     """``verification (Spot): …``: one line when every task holds, else one per verdict that does
     not, with what broke it first."""
     ver = summary.get("verification")
@@ -302,7 +307,7 @@ def format_verification(summary: dict) -> str:
     return "\n".join(lines)
 
 
-def format_events(summary: dict) -> str:
+def format_events(summary: dict[str, Any]) -> str:
     """One line per event of the run (stall, retry, replan, interrupt, …), or ''."""
     return "\n".join(
         f"event: {e['kind']} at t = {e['time']:.2f} s: {e['message']}"

@@ -20,12 +20,21 @@ import base64
 import html
 import json
 import math
+from collections.abc import Sequence
 from importlib import resources
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ltlabs.sim.trace import Trace
+
+if TYPE_CHECKING:
+    from ltlabs.logic.buchi import Buchi
+    from ltlabs.report.automata import Lasso
+    from ltlabs.robots.team import Team
+    from ltlabs.spec.model import Mission
+
 
 #: Largest view.html written (bytes); the trace is decimated in time to fit.
 MAX_BYTES = 9_000_000
@@ -43,7 +52,7 @@ EVENT_COLORS = {
 }
 
 
-def _hex(rgba) -> str:
+def _hex(rgba: Sequence[float]) -> str:
     return "#" + "".join(f"{round(255 * float(c)):02x}" for c in rgba[:3])
 
 
@@ -71,7 +80,7 @@ def keep_samples(trace: Trace, budget: int) -> np.ndarray:
     return np.unique(np.concatenate([near, np.array(sorted(must), dtype=int)]))
 
 
-def _plan_rows(summary: dict) -> tuple[list[dict], int]:
+def _plan_rows(summary: dict[str, Any]) -> tuple[list[dict[str, Any]], int]:
     """The plan's rounds (``summary["plan"]["rounds"]``) as table rows, and the suffix length."""
     plan = summary.get("plan") or {}
     steps = plan.get("rounds") or []
@@ -98,7 +107,9 @@ def _row_of(index: int, n_rows: int, suffix: int) -> int:
     return start + (index - start) % suffix
 
 
-def _automata(mission, summary: dict, rows: list[dict], team=None) -> list[dict]:
+def _automata(
+    mission: Mission, summary: dict[str, Any], rows: list[dict[str, Any]], team: Team | None = None
+) -> list[dict[str, Any]]:
     """Each agent's Büchi automaton B_i and product T_i ⊗ B_i as SVG with their lasso states
     per plan row (and the team task's Büchi automaton)."""
     from ltlabs.errors import LtlabsError
@@ -112,7 +123,7 @@ def _automata(mission, summary: dict, rows: list[dict], team=None) -> list[dict]
         task = mission.agent(a).task
         if not task or a not in plan.get("agents", {}):
             continue
-        entry: dict = {"subject": a, "formula": task}
+        entry: dict[str, Any] = {"subject": a, "formula": task}
         try:
             b = translate(task, location=f"agents.{a}.task")
             lasso = agent_lasso(mission, a, plan["agents"][a], b)
@@ -140,7 +151,7 @@ def _automata(mission, summary: dict, rows: list[dict], team=None) -> list[dict]
     return out
 
 
-def _d_bars(mission, team) -> dict:
+def _d_bars(mission: Mission, team: Team | None) -> dict[str, Any]:
     if team is not None:
         return dict(team.d_bar)
     from ltlabs.planning import d_bars_of
@@ -148,7 +159,9 @@ def _d_bars(mission, team) -> dict:
     return d_bars_of(mission)
 
 
-def _product_entry(mission, agent: str, buchi, lasso, d_bars: dict, n_rows: int) -> dict:
+def _product_entry(
+    mission: Mission, agent: str, buchi: Buchi, lasso: Lasso, d_bars: dict[str, Any], n_rows: int
+) -> dict[str, Any]:
     """``product_svg``: T_i ⊗ B_i drawn with the lasso (the plan word's accepting runs), and per
     plan row the ids of the product states (region read at that position, Büchi state) the
     agent is in; or ``product_note`` naming the size when it is above the drawable limit
@@ -181,7 +194,9 @@ def _shapes(trace: Trace, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return shapes_of(trace.link_center[idx], trace.link_rotation[idx], trace.link_semi_axes)
 
 
-def shapes_of(centers, rotations, semi_axes) -> tuple[np.ndarray, np.ndarray]:
+def shapes_of(
+    centers: np.ndarray, rotations: np.ndarray, semi_axes: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """:func:`_shapes` of link centres (S, L, d), rotations (S, L, d, d), semi-axes (L, d)."""
     c = np.asarray(centers, dtype=float)
     R = np.asarray(rotations, dtype=float)
@@ -207,7 +222,7 @@ def shapes_of(centers, rotations, semi_axes) -> tuple[np.ndarray, np.ndarray]:
 GOALS_MAX_AGENTS = 24
 
 
-def _team(mission, trace: Trace):
+def _team(mission: Mission, trace: Trace) -> Team | None:
     """The team the trace was run with (None when it cannot be built here)."""
     from ltlabs.robots.team import build_team
 
@@ -217,7 +232,7 @@ def _team(mission, trace: Trace):
         return None
 
 
-def mesh_data(team, trace: Trace) -> list[dict]:
+def mesh_data(team: Team | None, trace: Trace) -> list[dict[str, Any]]:
     """The URDF robots' decimated visual meshes (:func:`ltlabs.report.meshes.robot_meshes`) with
     the trace's global link index: ``{"name", "link", "vertices" (n, 3) in the link's ellipsoid
     frame, "faces" (m, 3), "color"}``; empty for a team without URDF robots."""
@@ -225,13 +240,14 @@ def mesh_data(team, trace: Trace) -> list[dict]:
 
     if team is None:
         return []
-    out: list[dict] = []
+    out: list[dict[str, Any]] = []
     offset = 0
-    cache: dict = {}
+    cache: dict[tuple[str, tuple[tuple[float, float, float], ...]], list[dict[str, Any]]] = {}
     for robot in team.robots:
         n = len(robot.links)
-        if getattr(robot, "urdf_path", ""):
-            key = (robot.urdf_path, tuple(li.semi_axes for li in robot.links))
+        urdf_path = str(getattr(robot, "urdf_path", ""))
+        if urdf_path:
+            key = (urdf_path, tuple(li.semi_axes for li in robot.links))
             if key not in cache:  # the same URDF twice (two TIAGos): load its meshes once
                 cache[key] = robot_meshes(robot)
             out += [{**m, "link": m["link"] + offset} for m in cache[key]]
@@ -245,7 +261,9 @@ def _u16(a: np.ndarray) -> str:
     return base64.b64encode(np.ascontiguousarray(a, dtype="<u2").tobytes()).decode("ascii")
 
 
-def goal_links(mission, trace: Trace, team=None) -> list[dict | None]:
+def goal_links(
+    mission: Mission, trace: Trace, team: Team | None = None
+) -> list[dict[str, Any] | None]:
     """Per executed round, the link ellipsoids (centres (L, 3), shapes (L, 6) as in
     :func:`_shapes`) at the goal configurations of the round's *first attempt*: what
     :func:`ltlabs.sim.goals.goal_configurations` returns from the round's first sample with the
@@ -262,7 +280,7 @@ def goal_links(mission, trace: Trace, team=None) -> list[dict | None]:
         return [None] * len(rounds)
     r = np.asarray(trace.round)
     changed = {e.round for e in trace.events if e.kind in ("retry", "replan")}
-    out: list[dict | None] = []
+    out: list[dict[str, Any] | None] = []
     d = trace.link_center.shape[2]
     for k, rec in enumerate(rounds):
         idx = np.flatnonzero(r == k)
@@ -271,7 +289,7 @@ def goal_links(mission, trace: Trace, team=None) -> list[dict | None]:
             continue
         q_now = {a: np.asarray(trace.q[a][idx[0]], dtype=float) for a in trace.agents}
         try:
-            goals = goal_configurations(team, q_now, dict(rec.targets))
+            goals = goal_configurations(team, q_now, dict(rec.targets))  # type: ignore[no-untyped-call]
         except Exception:  # GoalError, or a round given by hand
             out.append(None)
             continue
@@ -289,10 +307,12 @@ def goal_links(mission, trace: Trace, team=None) -> list[dict | None]:
 
 def _bytes_per_sample(trace: Trace, mesh_links: int = 0) -> float:
     L, N = trace.link_center.shape[1], len(trace.agents)
-    return (L * 9 + mesh_links * 9 + N * 4 + 3) * 4 * 4 / 3 + 40
+    return float((L * 9 + mesh_links * 9 + N * 4 + 3) * 4 * 4 / 3 + 40)
 
 
-def view_data(mission, trace: Trace, summary: dict, *, max_bytes: int = MAX_BYTES) -> dict:
+def view_data(
+    mission: Mission, trace: Trace, summary: dict[str, Any], *, max_bytes: int = MAX_BYTES
+) -> dict[str, Any]:
     """Everything the page shows, as one JSON-able dict (see the module docstring)."""
     from ltlabs.report.style import agent_colors, base_link_indices
 
@@ -418,7 +438,7 @@ def view_data(mission, trace: Trace, summary: dict, *, max_bytes: int = MAX_BYTE
     return data
 
 
-def _finite(x) -> float | None:
+def _finite(x: float | None) -> float | None:
     return float(x) if x is not None and math.isfinite(float(x)) else None
 
 
@@ -426,7 +446,9 @@ def _resource(name: str) -> str:
     return resources.files("ltlabs.report").joinpath(name).read_text(encoding="utf-8")
 
 
-def view_html(mission, trace: Trace, summary: dict, *, max_bytes: int = MAX_BYTES) -> str:
+def view_html(
+    mission: Mission, trace: Trace, summary: dict[str, Any], *, max_bytes: int = MAX_BYTES
+) -> str:
     """The page as text (see :func:`write_view`)."""
     data = view_data(mission, trace, summary, max_bytes=max_bytes)
     # "</" never appears inside the script element: JSON escapes it as "<\/"
@@ -440,7 +462,9 @@ def view_html(mission, trace: Trace, summary: dict, *, max_bytes: int = MAX_BYTE
     )
 
 
-def write_view(mission, trace: Trace, summary: dict, path: str | Path, **kw) -> Path:
+def write_view(
+    mission: Mission, trace: Trace, summary: dict[str, Any], path: str | Path, **kw: Any
+) -> Path:
     """Write ``view.html`` for a run to ``path`` and return it."""
     path = Path(path)
     path.write_text(view_html(mission, trace, summary, **kw), encoding="utf-8")

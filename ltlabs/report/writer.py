@@ -21,12 +21,18 @@ import json
 import os
 import shutil
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from ltlabs.errors import LtlabsError
 from ltlabs.report.summary import SUMMARY_FORMAT, summary_dict
 from ltlabs.sim.trace import Trace
+
+if TYPE_CHECKING:
+    from ltlabs.report.parallel import Drawers
+    from ltlabs.spec.model import Mission
+
 
 SUMMARY = "summary.json"
 TRACE = "trace.npz"
@@ -47,7 +53,7 @@ OUTPUT_NAMES = frozenset({SUMMARY, TRACE, *PLOTS, "animation.gif", "animation.mp
 _HELD: dict[Path, int] = {}
 
 
-def read_own_summary(out_dir: Path) -> dict | None:
+def read_own_summary(out_dir: Path) -> dict[str, Any] | None:
     """The ``summary.json`` of a previous ltlabs run in ``out_dir``, or None if there is none
     (or it is not one: it must carry the format line and the list of the files it wrote)."""
     f = out_dir / SUMMARY
@@ -218,7 +224,7 @@ def locked_out_dir(out_dir: str | Path) -> Iterator[Path]:
         os.close(fd)  # closing the last descriptor releases the flock
 
 
-def _atomic(path: Path, write) -> None:
+def _atomic(path: Path, write: Callable[[Path], object]) -> None:
     """``write(tmp)`` to a temporary name beside ``path`` (same suffix, so writers that choose
     the format by it still do), then rename it over ``path``."""
     tmp = path.with_name(f".{path.stem}.partial-{os.getpid()}{path.suffix}")
@@ -235,23 +241,23 @@ def animation_suffix() -> str:
     return ".mp4" if shutil.which("ffmpeg") else ".gif"
 
 
-def write_json(path: Path, data: dict) -> None:
+def write_json(path: Path, data: dict[str, Any]) -> None:
     """``data`` as indented UTF-8 JSON at ``path``, atomically (temporary name, rename)."""
     text = json.dumps(data, indent=2, ensure_ascii=False) + "\n"
     _atomic(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
 
 
 def write_report(
-    mission,
-    plan,
+    mission: Mission,
+    plan: Any,
     trace: Trace,
     out_dir: str | Path,
     *,
     animation: bool = True,
     max_frames: int | None = None,
     view: bool = True,
-    drawers=None,
-) -> dict:
+    drawers: Drawers | None = None,
+) -> dict[str, Any]:
     """Write ``summary.json``, ``trace.npz``, the plots and (unless ``animation=False``) the
     animation into ``out_dir``; return the summary dict (the content of ``summary.json``).
 
@@ -304,7 +310,7 @@ def write_report(
     return summary
 
 
-def _remove_stale(out: Path, previous: dict | None, files: list[str]) -> None:
+def _remove_stale(out: Path, previous: dict[str, Any] | None, files: list[str]) -> None:
     if previous is not None:
         for name in previous["files"]:
             stale = out / name
@@ -325,7 +331,9 @@ def _figures(trace: Trace, animation: bool) -> list[str]:
     return [*PLOTS, *(["animation" + animation_suffix()] if animation else [])]
 
 
-def draw_figure(mission, trace: Trace, out: Path, name: str, max_frames: int | None) -> None:
+def draw_figure(
+    mission: Mission, trace: Trace, out: Path, name: str, max_frames: int | None
+) -> None:
     """Draw the plot or animation ``name`` (a :data:`PLOTS` name, ``animation.gif`` or
     ``animation.mp4``) of ``trace`` into ``out / name``, atomically."""
     if name in PLOTS:
@@ -346,8 +354,16 @@ def draw_figure(mission, trace: Trace, out: Path, name: str, max_frames: int | N
 
 
 def _write_files(
-    mission, trace: Trace, out: Path, files: list[str], figures, max_frames, view, summary, drawers
-):
+    mission: Mission,
+    trace: Trace,
+    out: Path,
+    files: list[str],
+    figures: list[str],
+    max_frames: int | None,
+    view: bool,
+    summary: dict[str, Any],
+    drawers: Drawers | None,
+) -> None:
     """The trace, figures and view, each name appended to ``files`` once in place; the figures
     by ``drawers`` while the view is written, where they are given."""
     _atomic(out / TRACE, trace.save)
@@ -382,7 +398,7 @@ def _write_files(
         files.append(VIEW)
 
 
-def _write_view(mission, trace: Trace, out: Path, final: dict) -> None:
+def _write_view(mission: Mission, trace: Trace, out: Path, final: dict[str, Any]) -> None:
     from ltlabs.report.viewer import write_view
 
     # the page shows the summary's figures and verdict: written with the final list
