@@ -292,17 +292,7 @@ def buchi_svg(buchi: Buchi, *, lasso: Lasso | None = None, prefix: str = "b") ->
     pairs = {(s, d) for s, _, d in edges}
     for s, guard, d in edges:
         bend = 26.0 if (d, s) in pairs and s != d else 0.0
-        path, lx, ly = _edge_path(*pos[s], *pos[d], r, bend)
-        hot = (s, d) in on
-        color = LASSO if hot else "#555"
-        parts.append(
-            f'<g class="edge{" lasso" if hot else ""}"><title>q{s} → q{d}: {_esc(guard)}</title>'
-            f'<path d="{path}" fill="none" '
-            f'stroke="{color}" stroke-width="{2.2 if hot else 1}" '
-            f'marker-end="url(#{"ahl" if hot else "ah"})"/>'
-            f'<text x="{lx:.1f}" y="{ly - 3:.1f}" text-anchor="middle" font-size="9" '
-            f'fill="#226">{_esc(guard if len(guard) <= 28 else guard[:26] + "…")}</text></g>'
-        )
+        parts.append(_guarded_edge_svg(s, guard, d, _edge_path(*pos[s], *pos[d], r, bend), on))
     for q in range(nq):
         x, y = pos[q]
         parts.append(
@@ -319,6 +309,42 @@ def buchi_svg(buchi: Buchi, *, lasso: Lasso | None = None, prefix: str = "b") ->
         )
     parts.append("</svg>")
     return "".join(parts)
+
+
+def _guarded_edge_svg(
+    s: int, guard: str, d: int, path: tuple[str, float, float], on: set[tuple[int, int]]
+) -> str:
+    """One Büchi edge s → d with its guard as label (the lasso colour when (s, d) is on it)."""
+    d_attr, lx, ly = path
+    hot = (s, d) in on
+    color = LASSO if hot else "#555"
+    return (
+        f'<g class="edge{" lasso" if hot else ""}"><title>q{s} → q{d}: {_esc(guard)}</title>'
+        f'<path d="{d_attr}" fill="none" '
+        f'stroke="{color}" stroke-width="{2.2 if hot else 1}" '
+        f'marker-end="url(#{"ahl" if hot else "ah"})"/>'
+        f'<text x="{lx:.1f}" y="{ly - 3:.1f}" text-anchor="middle" font-size="9" '
+        f'fill="#226">{_esc(guard if len(guard) <= 28 else guard[:26] + "…")}</text></g>'
+    )
+
+
+def _lasso_in_product(prod: Any, lasso: Lasso | None) -> tuple[set[int], set[tuple[int, int]]]:
+    """The product states and edges of the lasso's runs (both empty without a lasso)."""
+    hot_states: set[int] = set()
+    hot_edges: set[tuple[int, int]] = set()
+    if lasso is None:
+        return hot_states, hot_edges
+    n = prod.num_states
+    key = {(prod.system.name(int(prod.state_sys[s])), int(prod.state_q[s])): s for s in range(n)}
+    for p, q in lasso.nodes:
+        hit = key.get((lasso.regions[p], q))
+        if hit is not None:
+            hot_states.add(hit)
+    for (p, q), (p2, q2) in lasso.edges:
+        a, b = key.get((lasso.regions[p], q)), key.get((lasso.regions[p2], q2))
+        if a is not None and b is not None:
+            hot_edges.add((a, b))
+    return hot_states, hot_edges
 
 
 def product_svg(prod: Any, *, lasso: Lasso | None = None, prefix: str = "p") -> str:
@@ -343,32 +369,20 @@ def product_svg(prod: Any, *, lasso: Lasso | None = None, prefix: str = "p") -> 
         col = names.index(prod.system.name(int(prod.state_sys[s])))
         row = qs.index(int(prod.state_q[s]))
         pos[s] = (60 + dx * col, 60 + dy * row)
-    hot_states: set[int] = set()
-    hot_edges: set[tuple[int, int]] = set()
-    if lasso is not None:
-        key = {
-            (prod.system.name(int(prod.state_sys[s])), int(prod.state_q[s])): s for s in range(n)
-        }
-        for p, q in lasso.nodes:
-            hit = key.get((lasso.regions[p], q))
-            if hit is not None:
-                hot_states.add(hit)
-        for (p, q), (p2, q2) in lasso.edges:
-            a, b = key.get((lasso.regions[p], q)), key.get((lasso.regions[p2], q2))
-            if a is not None and b is not None:
-                hot_edges.add((a, b))
+    hot_states, hot_edges = _lasso_in_product(prod, lasso)
     parts = [
         f'<svg xmlns="http://www.w3.org/2000/svg" class="automaton" width="{W:.0f}" '
         f'height="{H:.0f}" viewBox="0 0 {W:.0f} {H:.0f}">',
         _arrow_defs(),
     ]
-    for k, name in enumerate(names):
-        parts.append(
-            f'<text x="{60 + dx * k:.0f}" y="18" text-anchor="middle" font-size="11" '
-            f'font-weight="bold">{_esc(name)}</text>'
-        )
-    for k, q in enumerate(qs):
-        parts.append(f'<text x="8" y="{64 + dy * k:.0f}" font-size="11">q{q}</text>')
+    parts += [
+        f'<text x="{60 + dx * k:.0f}" y="18" text-anchor="middle" font-size="11" '
+        f'font-weight="bold">{_esc(name)}</text>'
+        for k, name in enumerate(names)
+    ]
+    parts += [
+        f'<text x="8" y="{64 + dy * k:.0f}" font-size="11">q{q}</text>' for k, q in enumerate(qs)
+    ]
     pairs = set(zip(prod.src.tolist(), prod.dst.tolist(), strict=True))
     # lasso edges last, so they are drawn on top
     order = sorted(pairs, key=lambda e: e in hot_edges)
@@ -381,11 +395,22 @@ def product_svg(prod: Any, *, lasso: Lasso | None = None, prefix: str = "p") -> 
             f'stroke="{LASSO if hot else "#999"}" stroke-width="{2.4 if hot else 0.8}" '
             f'marker-end="url(#{"ahl" if hot else "ah"})"/>'
         )
+    parts += _product_states_svg(prod, pos, r, prefix, hot_states)
+    parts.append("</svg>")
+    return "".join(parts)
+
+
+def _product_states_svg(
+    prod: Any, pos: dict[int, tuple[float, float]], r: float, prefix: str, hot: set[int]
+) -> list[str]:
+    """The product's states as circles, ``id="{prefix}-{region}-q{k}"``, the lasso's (``hot``)
+    in the lasso class."""
     initial = set(prod.initial.tolist())
-    for s in range(n):
+    out = []
+    for s in range(prod.num_states):
         x, y = pos[s]
         reg, q = prod.system.name(int(prod.state_sys[s])), int(prod.state_q[s])
-        parts.append(
+        out.append(
             _state_svg(
                 f"{prefix}-{reg}-q{q}",
                 x,
@@ -395,11 +420,10 @@ def product_svg(prod: Any, *, lasso: Lasso | None = None, prefix: str = "p") -> 
                 bool(prod.accepting[s]),
                 s in initial,
                 f"({reg}, q{q})" + (" accepting" if prod.accepting[s] else ""),
-                cls="st lasso" if s in hot_states else "st",
+                cls="st lasso" if s in hot else "st",
             )
         )
-    parts.append("</svg>")
-    return "".join(parts)
+    return out
 
 
 PAGE_CSS = """

@@ -147,6 +147,10 @@ def _area(V: np.ndarray, F: np.ndarray) -> float:
     )
 
 
+#: A visual object of :func:`robot_meshes` before decimation: (object, link, V, F, area).
+Part = tuple[Any, int, np.ndarray, np.ndarray, float]
+
+
 def robot_meshes(robot: Robot, *, budget: int = TRIANGLES_PER_ROBOT) -> list[dict[str, Any]]:
     """The visual meshes of a URDF robot (``ltlabs.robots.urdf.UrdfRobot``) per visual object:
     ``{"name", "link" (the robot's link index), "vertices" (n, 3) in that link's ellipsoid
@@ -175,7 +179,7 @@ def robot_meshes(robot: Robot, *, budget: int = TRIANGLES_PER_ROBOT) -> list[dic
         if model.frames[f].type == pin.FrameType.BODY
     }
     link_of_joint = {model.frames[li.frame_id].parentJoint: m for m, li in enumerate(robot.links)}
-    parts = []
+    parts: list[Part] = []
     for o in vis.geometryObjects:
         tri = object_triangles(o)
         raw_frame = raw.frames[o.parentFrame]
@@ -191,6 +195,12 @@ def robot_meshes(robot: Robot, *, budget: int = TRIANGLES_PER_ROBOT) -> list[dic
         V, F = tri
         V = V @ M.rotation.T + M.translation
         parts.append((o, link, V, F, _area(V, F)))
+    return _decimated(parts, budget)
+
+
+def _decimated(parts: list[Part], budget: int) -> list[dict[str, Any]]:
+    """:func:`robot_meshes`'s entries: each (object, link, V, F, area) decimated to its share
+    of ``budget`` by area."""
     total = sum(p[4] for p in parts) or 1.0
     out = []
     for o, link, V, F, area in parts:

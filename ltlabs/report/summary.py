@@ -207,25 +207,47 @@ def _num(x: float | None, fmt: str) -> str:
     return "—" if x is None else format(x, fmt)
 
 
+#: The columns of :func:`format_table` before the optional ones.
+TABLE_HEAD = (
+    "round",
+    "phase",
+    "status",
+    "dur[s]",
+    "clear[m]",
+    "conn[m]",
+    "agent",
+    "move",
+    "min β_i",
+    "max‖τ_i‖",
+    "c̃_i end",
+)
+
+
+def _table_row(r: dict[str, Any], agent: str, first: bool) -> tuple[str, ...]:
+    """One line of :func:`format_table`: the round-wide cells on its ``first`` line only."""
+    tau = r["max_tau"].get(agent)
+    return (
+        str(r["index"]) if first else "",
+        r["phase"] if first else "",
+        r["status"] if first else "",
+        f"{r['duration']:.2f}" if first else "",
+        _num(r["min_clearance"], ".3f") if first else "",
+        _num(r["min_connectivity_margin"], ".3f") if first else "",
+        agent,
+        _transition(r, agent),
+        _num(r["min_beta"].get(agent), ".3e"),
+        _num(tau, ".2f" if r["max_tau"].get(agent, 0) < 1e6 else ".3e"),
+        _num(r["c_tilde_final"].get(agent), "+.4f"),
+    )
+
+
 def format_table(summary: dict[str, Any]) -> str:
     """The per-round table ``ltlabs run`` prints: one line per round and agent; the round-wide
     columns on the round's first line: duration ``dur``, min signed clearance ``clear`` and min
     connectivity margin ``conn`` over the round. Per agent: ``move`` (source→target), min β_i,
     max ‖τ_i‖ and c̃_i at the end of the round; when some robot's ``torque_limit`` clipped τ, a
     last column ``τ clipped`` (accepted RHS evaluations clipped, per agent and round)."""
-    head: tuple[str, ...] = (
-        "round",
-        "phase",
-        "status",
-        "dur[s]",
-        "clear[m]",
-        "conn[m]",
-        "agent",
-        "move",
-        "min β_i",
-        "max‖τ_i‖",
-        "c̃_i end",
-    )
+    head: tuple[str, ...] = TABLE_HEAD
     clipped = any(sum(r.get("tau_saturated", {}).values()) for r in summary["rounds"])
     if clipped:
         head = (*head, "τ clipped")
@@ -236,24 +258,7 @@ def format_table(summary: dict[str, Any]) -> str:
     for pos, r in enumerate(summary["rounds"]):
         for k, agent in enumerate(summary["agents"]):
             first = k == 0
-            rows.append(
-                (
-                    str(r["index"]) if first else "",
-                    r["phase"] if first else "",
-                    r["status"] if first else "",
-                    f"{r['duration']:.2f}" if first else "",
-                    _num(r["min_clearance"], ".3f") if first else "",
-                    _num(r["min_connectivity_margin"], ".3f") if first else "",
-                    agent,
-                    _transition(r, agent),
-                    _num(r["min_beta"].get(agent), ".3e"),
-                    _num(
-                        r["max_tau"].get(agent),
-                        ".2f" if r["max_tau"].get(agent, 0) < 1e6 else ".3e",
-                    ),
-                    _num(r["c_tilde_final"].get(agent), "+.4f"),
-                )
-            )
+            rows.append(_table_row(r, agent, first))
             if clipped:
                 rows[-1] = (*rows[-1], str(r.get("tau_saturated", {}).get(agent, 0)))
             if any(events):

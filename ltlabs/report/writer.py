@@ -277,20 +277,14 @@ def write_report(
     with locked_out_dir(out_dir) as out:
         previous = read_own_summary(out)
         summary = summary_dict(mission, plan, trace)
-        planned = [SUMMARY, TRACE]
-        if trace.t.size:
-            planned += list(PLOTS)
-            if animation:
-                planned.append("animation" + animation_suffix())
-            if view:
-                planned.append(VIEW)
+        figures = _figures(trace, animation)
+        planned = [SUMMARY, TRACE, *figures, *([VIEW] if figures and view else [])]
         summary["complete"] = False
         summary["files"] = planned
         write_json(out / SUMMARY, summary)
 
         files = [SUMMARY]
         try:
-            figures = _figures(trace, animation)
             _write_files(mission, trace, out, files, figures, max_frames, view, summary, drawers)
         except BaseException:
             # Ctrl-C / SIGTERM (or a failure) while writing: the summary must not list files
