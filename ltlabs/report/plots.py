@@ -360,22 +360,16 @@ def _mark_clipped(
     return "axis clipped:\n" + "\n".join(notes) if notes else None
 
 
-def tau_figure(trace: Trace, mission: Mission | None = None) -> Figure:
-    """τ_i(t), one panel per agent, one line per coordinate of q_i named after it (base x,
-    base y, the robot's joint names; eq. control law, the paper's Fig. "inputs"), the legend
-    right of the panel. A panel whose samples span more than :data:`CLIP_RATIO` times their
-    0.5–99.5 % range is clipped to it, the samples beyond marked on the edge and named in the
-    legend title. With ``mission`` given, each agent's ``robot.torque_limit`` is drawn as dashed
-    ±limit lines (one per component when they differ), or named in the panel when it is more
-    than 3× above the peak (a line there would flatten the plot)."""
+def _tau_layout(
+    trace: Trace, ncols: int, comp: dict[str, list[str]], limited: bool
+) -> tuple[Figure, list[list[Axes]], dict[str, int]]:
+    """The τ figure's grid of panels, its title, and each agent's legend columns (the legend
+    right of each panel is sized for the longest, clip note included)."""
     names = trace.agents
     N = len(names)
-    ncols = 1 if N <= 4 else min(3, math.ceil(N / 8))
     nrows = math.ceil(N / ncols)
     width = 6.2 if ncols == 1 else 3.6
     height = 1.9 if N <= 4 else 1.45
-    limits = {name: torque_limits(mission, name, trace.tau[name].shape[1]) for name in names}
-    comp = {name: coordinate_names(mission, name, trace.tau[name].shape[1]) for name in names}
     rows_fit = max(1, int((height * 72.0 - 6) // (SMALL_PT * 1.45)))
     legend_cols = {name: max(1, math.ceil(len(comp[name]) / rows_fit)) for name in names}
     clip_lines = ["axis clipped:", "▲ 9999 beyond, max -1.234e+05"]
@@ -388,7 +382,7 @@ def tau_figure(trace: Trace, mission: Mission | None = None) -> Figure:
         "control inputs τ_i(t), one line per coordinate of q_i"
         + (
             "; commanded τ, dashed: the robot's torque limit ±τ_max, which the plant clips to"
-            if any(v is not None for v in limits.values())
+            if limited
             else ""
         ),
         ncols * (width + leg_w + 0.75),
@@ -406,6 +400,25 @@ def tau_figure(trace: Trace, mission: Mission | None = None) -> Figure:
         right=0.1 + leg_w,
     )
     figure_title(fig, title, 0.08)
+    return fig, axes, legend_cols
+
+
+def tau_figure(trace: Trace, mission: Mission | None = None) -> Figure:
+    """τ_i(t), one panel per agent, one line per coordinate of q_i named after it (base x,
+    base y, the robot's joint names; eq. control law, the paper's Fig. "inputs"), the legend
+    right of the panel. A panel whose samples span more than :data:`CLIP_RATIO` times their
+    0.5–99.5 % range is clipped to it, the samples beyond marked on the edge and named in the
+    legend title. With ``mission`` given, each agent's ``robot.torque_limit`` is drawn as dashed
+    ±limit lines (one per component when they differ), or named in the panel when it is more
+    than 3× above the peak (a line there would flatten the plot)."""
+    names = trace.agents
+    N = len(names)
+    ncols = 1 if N <= 4 else min(3, math.ceil(N / 8))
+    limits = {name: torque_limits(mission, name, trace.tau[name].shape[1]) for name in names}
+    comp = {name: coordinate_names(mission, name, trace.tau[name].shape[1]) for name in names}
+    fig, axes, legend_cols = _tau_layout(
+        trace, ncols, comp, any(v is not None for v in limits.values())
+    )
     cuts = _round_cuts(trace)
     t = _broken(trace.t, cuts)
     flat = [ax for row in axes for ax in row]
@@ -419,26 +432,8 @@ def tau_figure(trace: Trace, mission: Mission | None = None) -> Figure:
             ax.plot(t, Tb[:, c], color=styles[c][0], ls=styles[c][1], lw=1.0)[0]
             for c in range(tau.shape[1])
         ]
-        lim = limits[name]
         clip = robust_limits(tau)
-        if lim is not None and np.isfinite(lim).any():  # unlimited components get no line
-            peak = float(np.max(np.abs(tau))) if tau.size else 0.0
-            top = float(np.max(lim[np.isfinite(lim)]))
-            if top > 3.0 * max(peak, 1e-300):
-                ax.text(
-                    0.01,
-                    0.04,
-                    f"limit ±{top:g} (off scale)",
-                    transform=ax.transAxes,
-                    fontsize=SMALL_PT,
-                    color="0.3",
-                )
-            elif np.all(lim == lim[0]):
-                ax.hlines([lim[0], -lim[0]], t_lo, t_hi, colors="crimson", lw=0.9, ls="--")
-            else:
-                for c, v in enumerate(lim):
-                    if np.isfinite(v):
-                        ax.hlines([v, -v], t_lo, t_hi, colors=styles[c][0], lw=0.8, ls="--")
+        _draw_torque_limit(ax, tau, limits[name], styles, (t_lo, t_hi))
         note = None
         if clip is not None:
             ax.set_ylim(*clip)
@@ -464,6 +459,38 @@ def tau_figure(trace: Trace, mission: Mission | None = None) -> Figure:
     for ax in flat[N:]:
         ax.set_axis_off()
     return fig
+
+
+def _draw_torque_limit(
+    ax: Axes,
+    tau: np.ndarray,
+    lim: np.ndarray | None,
+    styles: Sequence[tuple[str, str]],
+    span: tuple[float, float],
+) -> None:
+    """The robot's torque limit as dashed ±lines over ``span`` (one per component when they
+    differ), or named in the panel when it is more than 3× above the peak; unlimited components
+    get no line."""
+    if lim is None or not np.isfinite(lim).any():
+        return
+    t_lo, t_hi = span
+    peak = float(np.max(np.abs(tau))) if tau.size else 0.0
+    top = float(np.max(lim[np.isfinite(lim)]))
+    if top > 3.0 * max(peak, 1e-300):
+        ax.text(
+            0.01,
+            0.04,
+            f"limit ±{top:g} (off scale)",
+            transform=ax.transAxes,
+            fontsize=SMALL_PT,
+            color="0.3",
+        )
+    elif np.all(lim == lim[0]):
+        ax.hlines([lim[0], -lim[0]], t_lo, t_hi, colors="crimson", lw=0.9, ls="--")
+    else:
+        for c, v in enumerate(lim):
+            if np.isfinite(v):
+                ax.hlines([v, -v], t_lo, t_hi, colors=styles[c][0], lw=0.8, ls="--")
 
 
 def _mark_integration_peak(ax: Axes, trace: Trace, name: str, tau: np.ndarray) -> None:

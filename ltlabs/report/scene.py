@@ -10,6 +10,7 @@ show shadows (:func:`ellipse_shadow`), not slices.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -272,17 +273,38 @@ def draw_arm_view(
         ax.add_collection(coll)
 
 
-def workspace_figure(mission: Mission, trace: Trace) -> Figure:
-    """The paper's Fig. "navigation": one panel per round with the workspace, the labelled
-    regions, each agent's base path and its link ellipsoids at the start (dashed) and end
-    (filled) of the round. In 3D each round also gets the side view (xz) under its top view."""
-    segs = round_segments(trace)
-    n = max(len(segs), 1)
+@dataclass
+class WorkspaceLayout:
+    """The workspace figure's fixed layout: per round a top view, in 3-D the side view under it
+    and the arm-view rows (``per`` rows of axes a round, ``ncols`` rounds a row)."""
+
+    fig: Figure
+    axes: list[list[Axes]]
+    ncols: int
+    nrows: int
+    planes: list[Plane]
+    arm_rows: int
+    per_row: int
+    arm_w: float
+    side: float
+    z_limits: tuple[float, float] | None
+    title: str
+    inside: bool
+    moves_w: list[str]
+    leg_h: float
+
+    @property
+    def per(self) -> int:
+        return len(self.planes) + self.arm_rows
+
+
+def workspace_layout(mission: Mission, trace: Trace, n_rounds: int) -> WorkspaceLayout:
+    """The panels of :func:`workspace_figure`, their title and legend space, in inches."""
+    n = max(n_rounds, 1)
     ncols = min(n, 3)
     nrows = -(-n // ncols)
     three_d = mission.workspace.dim == 3
     side = 3.6 if ncols > 1 else 4.4
-    x_half = 1.05 * mission.workspace.radius
     N = len(trace.agents)
     inside = N <= LEGEND_INSIDE
     what = "base paths; links at the round's start (dashed) and end (filled)"
@@ -302,12 +324,13 @@ def workspace_figure(mission: Mission, trace: Trace) -> Figure:
     leg_h = legend_rows_height(moves_w, side) if inside else 0.0
     top = 0.15 + text_height(title, TITLE_PT) + 0.1 + text_height("x", PANEL_PT) + leg_h
     bottom = 0.5 + (0.0 if inside else legend_rows_height(trace.agents, width_in))
-    arms = three_d and 0 < N <= ARM_VIEWS_MAX
     per_row, arm_w = arm_panel_size(N, side)
-    arm_rows = -(-N // per_row) if arms else 0
+    arm_rows = -(-N // per_row) if three_d and 0 < N <= ARM_VIEWS_MAX else 0
     head_gap = 0.55 + text_height("x", PANEL_PT)  # tick and axis labels, then a panel title
+    z_limits = None
     if three_d:
-        z_lo, z_hi, ratio = side_view_limits(mission, trace, x_half)
+        z_lo, z_hi, ratio = side_view_limits(mission, trace, 1.05 * mission.workspace.radius)
+        z_limits = (z_lo, z_hi)
         # Per round: top view, side view under it (x labels only between them), arm views.
         heights = [side, side * ratio, *[arm_w] * arm_rows] * nrows
         gaps = [0.5, *[head_gap] * arm_rows, head_gap + leg_h] * nrows
@@ -316,67 +339,105 @@ def workspace_figure(mission: Mission, trace: Trace) -> Figure:
         heights, gaps = [side] * nrows, [head_gap + leg_h] * (nrows - 1)
     fig = new_figure(1.0, 1.0)
     axes = grid(fig, [side] * ncols, heights, top=top, bottom=bottom, hgaps=gaps)
-    colors = agent_colors(N)
-    bases = base_link_indices(trace)
-    records = dict(enumerate(trace.rounds))  # trace.round indexes trace.rounds
     planes = [(0, 1), (0, 2)] if three_d else [(0, 1)]
-    per = len(planes) + arm_rows
-    if arms:
-        views = [arm_view(trace, i) for i in range(N)]
-        view_limits = arm_view_limits(views)
+    return WorkspaceLayout(
+        fig, axes, ncols, nrows, planes, arm_rows, per_row, arm_w, side, z_limits, title,
+        inside, moves_w, leg_h,
+    )  # fmt: skip
+
+
+def _round_views(
+    lay: WorkspaceLayout,
+    mission: Mission,
+    trace: Trace,
+    s: int,
+    segment: tuple[int, np.ndarray],
+    handles: list[Line2D],
+) -> None:
+    """Round ``s``'s top (and side) view: workspace, links at its first (dashed) and last
+    (filled) sample, base paths; its title and the legend of its moves on the top view."""
+    ri, idx = segment
+    r, c = divmod(s, lay.ncols)
+    rec = dict(enumerate(trace.rounds)).get(ri)  # trace.round indexes trace.rounds
+    colors = agent_colors(len(trace.agents))
+    bases = base_link_indices(trace)
+    for p, plane in enumerate(lay.planes):
+        ax = lay.axes[lay.per * r + p][c]
+        draw_workspace(ax, mission, plane, labels=p == 0)
+        if p == 1 and lay.z_limits is not None:
+            ax.set_ylim(*lay.z_limits)
+        ellipse_collection(
+            ax, trace, idx[0], colors, plane, facecolors="none", lw=1.0, ls="--", zorder=3
+        )
+        ellipse_collection(ax, trace, idx[-1], colors, plane, alpha=0.75, lw=0.5, zorder=4)
+        paths = trace.link_center[idx][:, bases][:, :, list(plane)]  # (samples, N, 2)
+        ax.add_collection(
+            LineCollection(list(np.swapaxes(paths, 0, 1)), colors=colors, lw=1.2, zorder=2)
+        )
+        if p != 0:
+            continue
+        label = f"round {rec.index} ({rec.phase})" if rec is not None else f"round {ri}"
+        head = f"{label}, t = {trace.t[idx[0]]:.1f}–{trace.t[idx[-1]]:.1f} s"
+        if rec is not None and rec.status != "ok":
+            head += f" [{rec.status}]"
+        ax.set_title(head, fontsize=PANEL_PT, pad=4 + 72 * lay.leg_h)
+        if lay.inside:
+            moves = [
+                f"{name}: {rec.sources.get(name, '?')}→{rec.targets.get(name, '?')}"
+                if rec is not None
+                else name
+                for name in trace.agents
+            ]
+            ax.legend(
+                handles,
+                moves,
+                fontsize=SMALL_PT,
+                loc="lower center",
+                bbox_to_anchor=(0.5, 1.0),
+                ncols=legend_columns(lay.moves_w, lay.side),
+                frameon=False,
+                handlelength=1.5,
+                columnspacing=1.2,
+                borderaxespad=0.2,
+            )
+
+
+def _round_arm_views(
+    lay: WorkspaceLayout, trace: Trace, s: int, idx: np.ndarray, views: list[ArmView]
+) -> None:
+    """Round ``s``'s arm views: each agent at the round's first and last sample."""
+    r, c = divmod(s, lay.ncols)
+    N = len(trace.agents)
+    colors = agent_colors(N)
+    view_limits = arm_view_limits(views)
+    for a in range(lay.arm_rows):
+        row = list(range(a * lay.per_row, min(N, (a + 1) * lay.per_row)))
+        host = lay.axes[lay.per * r + len(lay.planes) + a][c]
+        panels = split_axes(lay.fig, host, len(row), ARM_GAP, lay.arm_w)
+        for i, ax in zip(row, panels, strict=True):
+            arm_axes_style(ax, trace.agents[i], view_limits, first=i == row[0])
+            draw_arm_view(ax, trace, i, colors[i], views[i], int(idx[0]), int(idx[-1]))
+
+
+def workspace_figure(mission: Mission, trace: Trace) -> Figure:
+    """The paper's Fig. "navigation": one panel per round with the workspace, the labelled
+    regions, each agent's base path and its link ellipsoids at the start (dashed) and end
+    (filled) of the round. In 3D each round also gets the side view (xz) under its top view."""
+    segs = round_segments(trace)
+    lay = workspace_layout(mission, trace, len(segs))
+    N = len(trace.agents)
+    colors = agent_colors(N)
+    views = [arm_view(trace, i) for i in range(N)] if lay.arm_rows else []
     handles = [Line2D([], [], color=colors[i], lw=1.2) for i in range(N)]
-    for s, (ri, idx) in enumerate(segs):
-        r, c = divmod(s, ncols)
-        rec = records.get(ri)
-        for p, plane in enumerate(planes):
-            ax = axes[per * r + p][c]
-            draw_workspace(ax, mission, plane, labels=p == 0)
-            if p == 1:
-                ax.set_ylim(z_lo, z_hi)
-            ellipse_collection(
-                ax, trace, idx[0], colors, plane, facecolors="none", lw=1.0, ls="--", zorder=3
-            )
-            ellipse_collection(ax, trace, idx[-1], colors, plane, alpha=0.75, lw=0.5, zorder=4)
-            paths = trace.link_center[idx][:, bases][:, :, list(plane)]  # (samples, N, 2)
-            ax.add_collection(
-                LineCollection(list(np.swapaxes(paths, 0, 1)), colors=colors, lw=1.2, zorder=2)
-            )
-            if p == 0:
-                label = f"round {rec.index} ({rec.phase})" if rec is not None else f"round {ri}"
-                head = f"{label}, t = {trace.t[idx[0]]:.1f}–{trace.t[idx[-1]]:.1f} s"
-                if rec is not None and rec.status != "ok":
-                    head += f" [{rec.status}]"
-                ax.set_title(head, fontsize=PANEL_PT, pad=4 + 72 * leg_h)
-                if inside:
-                    moves = [
-                        f"{name}: {rec.sources.get(name, '?')}→{rec.targets.get(name, '?')}"
-                        if rec is not None
-                        else name
-                        for name in trace.agents
-                    ]
-                    ax.legend(
-                        handles,
-                        moves,
-                        fontsize=SMALL_PT,
-                        loc="lower center",
-                        bbox_to_anchor=(0.5, 1.0),
-                        ncols=legend_columns(moves_w, side),
-                        frameon=False,
-                        handlelength=1.5,
-                        columnspacing=1.2,
-                        borderaxespad=0.2,
-                    )
-        for a in range(arm_rows):
-            row = list(range(a * per_row, min(N, (a + 1) * per_row)))
-            panels = split_axes(fig, axes[per * r + len(planes) + a][c], len(row), ARM_GAP, arm_w)
-            for i, ax in zip(row, panels, strict=True):
-                arm_axes_style(ax, trace.agents[i], view_limits, first=i == row[0])
-                draw_arm_view(ax, trace, i, colors[i], views[i], int(idx[0]), int(idx[-1]))
-    for s in range(len(segs), nrows * ncols):
-        r, c = divmod(s, ncols)
-        for p in range(per):
-            axes[per * r + p][c].set_axis_off()
-    figure_title(fig, title, 0.15)
-    if not inside:
-        legend_below(fig, handles, list(trace.agents))
-    return fig
+    for s, segment in enumerate(segs):
+        _round_views(lay, mission, trace, s, segment, handles)
+        if lay.arm_rows:
+            _round_arm_views(lay, trace, s, segment[1], views)
+    for s in range(len(segs), lay.nrows * lay.ncols):
+        r, c = divmod(s, lay.ncols)
+        for p in range(lay.per):
+            lay.axes[lay.per * r + p][c].set_axis_off()
+    figure_title(lay.fig, lay.title, 0.15)
+    if not lay.inside:
+        legend_below(lay.fig, handles, list(trace.agents))
+    return lay.fig

@@ -319,73 +319,19 @@ def view_data(
     team = _team(mission, trace)
     meshes = mesh_data(team, trace)
     mesh_links = sorted({m["link"] for m in meshes})
-    mesh_bytes = sum(m["vertices"].size * 16 / 3 + m["faces"].size * 8 / 3 + 80 for m in meshes)
-    fixed = 400_000 + 2_000 * len(trace.agents) + mesh_bytes
-    per = _bytes_per_sample(trace, len(mesh_links))
-    budget = int(min(MAX_SAMPLES, max(20, (max_bytes - fixed) // per)))
-    idx = keep_samples(trace, budget)
+    idx = keep_samples(trace, _sample_budget(trace, meshes, len(mesh_links), max_bytes))
     centers, shapes = _shapes(trace, idx)
-    N = len(trace.agents)
-    tau_norm = (
-        np.stack(
-            [np.linalg.norm(np.asarray(trace.tau[a], float), axis=1) for a in trace.agents], axis=1
-        )
-        if N
-        else np.zeros((trace.t.size, 0))
-    )
     rows, suffix = _plan_rows(summary)
-    dim = mission.workspace.dim
-    regions = []
-    for name in mission.region_names:
-        reg = mission.region(name)
-        c = [float(x) for x in reg.center] + [0.0] * (3 - len(reg.center))
-        regions.append({"name": name, "c": c, "r": float(reg.radius), "labels": sorted(reg.labels)})
-    colors = [_hex(c) for c in agent_colors(N)]
-    rounds = []
-    for k, rec in enumerate(trace.rounds):
-        samples = np.flatnonzero(np.asarray(trace.round)[idx] == k)
-        rounds.append(
-            {
-                "index": rec.index,
-                "phase": rec.phase,
-                "t0": rec.t_start,
-                "t1": rec.t_end,
-                "status": rec.status,
-                "row": _row_of(rec.index, len(rows), suffix) if rows else -1,
-                "sources": rec.sources,
-                "targets": rec.targets,
-                # the peak over every RHS evaluation of the accepted steps (RoundRecord.max_tau):
-                # the samples alone can miss it
-                "peak_tau": [_finite(rec.max_tau.get(a)) for a in trace.agents],
-                "end": int(samples[-1]) if samples.size else -1,
-            }
-        )
-    ver = summary.get("verification") or {}
-    verdicts = [*(ver.get("agents") or {}).values(), *([ver["team"]] if ver.get("team") else [])]
-    from ltlabs.report.summary import format_verification
-
+    colors = [_hex(c) for c in agent_colors(len(trace.agents))]
     data = {
         "format": "ltlabs-view/1",
         "mission": mission.name,
-        "dim": dim,
+        "dim": mission.workspace.dim,
         "r0": float(mission.workspace.radius),
         "status": summary.get("status"),
-        "verification": {
-            "status": ver.get("status", "none"),
-            "text": format_verification(summary),
-            "verdicts": [
-                {
-                    "subject": v["subject"],
-                    "formula": v["formula"],
-                    "status": v["status"],
-                    "first_time": v.get("first_time"),
-                    "reason": v.get("reason", ""),
-                }
-                for v in verdicts
-            ],
-        },
+        "verification": _verification(summary),
         "violation": summary.get("violation"),
-        "regions": regions,
+        "regions": _regions(mission),
         "agents": [
             {
                 "name": a,
@@ -403,13 +349,8 @@ def view_data(
         "round": [int(x) for x in np.asarray(trace.round)[idx]],
         "centers": _b64(centers),
         "shapes": _b64(shapes),
-        "series": {
-            "beta": _b64(trace.beta[idx]),
-            "tau": _b64(tau_norm[idx]),
-            "ctilde": _b64(trace.c_tilde[idx]),
-            "V": _b64(trace.V[idx]),
-        },
-        "rounds": rounds,
+        "series": _series(trace, idx),
+        "rounds": _rounds(trace, idx, rows, suffix),
         "events": [
             {"kind": e.kind, "time": e.time, "message": e.message, "round": e.round}
             for e in trace.events
@@ -421,21 +362,111 @@ def view_data(
         "goals": goal_links(mission, trace, team),
         # URDF visual meshes in their link's ellipsoid frame; the page places them with the
         # link's centre and rotation at each sample (rows of R, mesh_links order)
-        "meshes": [
-            {
-                "name": m["name"],
-                "link": int(m["link"]),
-                "v": _b64(m["vertices"]),
-                "f": _u16(m["faces"]),
-                "color": _hex(m["color"]),
-            }
-            for m in meshes
-        ],
+        "meshes": _mesh_entries(meshes),
         "mesh_links": mesh_links,
         "rotations": _b64(trace.link_rotation[idx][:, mesh_links]) if mesh_links else "",
         "event_colors": EVENT_COLORS,
     }
     return data
+
+
+def _sample_budget(
+    trace: Trace, meshes: list[dict[str, Any]], mesh_links: int, max_bytes: int
+) -> int:
+    """How many samples the page can hold within ``max_bytes`` beside its fixed part and the
+    meshes (at most :data:`MAX_SAMPLES`, at least 20)."""
+    mesh_bytes = sum(m["vertices"].size * 16 / 3 + m["faces"].size * 8 / 3 + 80 for m in meshes)
+    fixed = 400_000 + 2_000 * len(trace.agents) + mesh_bytes
+    per = _bytes_per_sample(trace, mesh_links)
+    return int(min(MAX_SAMPLES, max(20, (max_bytes - fixed) // per)))
+
+
+def _mesh_entries(meshes: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The meshes of :func:`mesh_data` as the page reads them (base64 vertices and faces)."""
+    return [
+        {
+            "name": m["name"],
+            "link": int(m["link"]),
+            "v": _b64(m["vertices"]),
+            "f": _u16(m["faces"]),
+            "color": _hex(m["color"]),
+        }
+        for m in meshes
+    ]
+
+
+def _regions(mission: Mission) -> list[dict[str, Any]]:
+    out = []
+    for name in mission.region_names:
+        reg = mission.region(name)
+        c = [float(x) for x in reg.center] + [0.0] * (3 - len(reg.center))
+        out.append({"name": name, "c": c, "r": float(reg.radius), "labels": sorted(reg.labels)})
+    return out
+
+
+def _verification(summary: dict[str, Any]) -> dict[str, Any]:
+    """The summary's Spot verdicts, as the page shows them."""
+    from ltlabs.report.summary import format_verification
+
+    ver = summary.get("verification") or {}
+    verdicts = [*(ver.get("agents") or {}).values(), *([ver["team"]] if ver.get("team") else [])]
+    return {
+        "status": ver.get("status", "none"),
+        "text": format_verification(summary),
+        "verdicts": [
+            {
+                "subject": v["subject"],
+                "formula": v["formula"],
+                "status": v["status"],
+                "first_time": v.get("first_time"),
+                "reason": v.get("reason", ""),
+            }
+            for v in verdicts
+        ],
+    }
+
+
+def _series(trace: Trace, idx: np.ndarray) -> dict[str, str]:
+    """β_i, ‖τ_i‖, c̃_i and V at the kept samples ``idx``, base64 float32."""
+    tau_norm = (
+        np.stack(
+            [np.linalg.norm(np.asarray(trace.tau[a], float), axis=1) for a in trace.agents], axis=1
+        )
+        if trace.agents
+        else np.zeros((trace.t.size, 0))
+    )
+    return {
+        "beta": _b64(trace.beta[idx]),
+        "tau": _b64(tau_norm[idx]),
+        "ctilde": _b64(trace.c_tilde[idx]),
+        "V": _b64(trace.V[idx]),
+    }
+
+
+def _rounds(
+    trace: Trace, idx: np.ndarray, rows: list[dict[str, Any]], suffix: int
+) -> list[dict[str, Any]]:
+    """Per executed round: its times, status, plan row, moves, peak ‖τ_i‖ and last kept sample."""
+    out = []
+    for k, rec in enumerate(trace.rounds):
+        samples = np.flatnonzero(np.asarray(trace.round)[idx] == k)
+        out.append(
+            {
+                "index": rec.index,
+                "phase": rec.phase,
+                "t0": rec.t_start,
+                "t1": rec.t_end,
+                "status": rec.status,
+                "row": _row_of(rec.index, len(rows), suffix) if rows else -1,
+                "sources": rec.sources,
+                "targets": rec.targets,
+                # the peak over every RHS evaluation of the accepted steps (RoundRecord.max_tau):
+                # the samples alone can miss it
+                "peak_tau": [_finite(rec.max_tau.get(a)) for a in trace.agents],
+                "end": int(samples[-1]) if samples.size else -1,
+            }
+        )
+    return out
 
 
 def _finite(x: float | None) -> float | None:
