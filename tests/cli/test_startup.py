@@ -89,3 +89,18 @@ def test_the_packages_import_their_names_on_first_use():
     assert callable(ltlabs.report.write_report) and callable(ltlabs.report.plot_V)
     with pytest.raises(AttributeError):
         _ = ltlabs.sim.no_such_name
+
+
+def test_import_ltlabs_and_the_cli_load_no_dependency():
+    """``import ltlabs`` and the CLI's parser (``ltlabs --help``) load none of numpy, Spot,
+    Pinocchio, scipy, YAML or the heavy modules: each command imports what it needs."""
+    loaded = modules_of("ltlabs, ltlabs.cli")
+    assert not loaded_of(loaded, (*HEAVY, "numpy", "spot", "pinocchio", "scipy", "yaml"))
+    assert "ltlabs.cli" in loaded  # the check sees what was imported
+
+
+def test_the_viewer_and_the_drawing_processes_need_no_matplotlib():
+    """view.html is written in the run's own process while the figures are drawn in forked ones
+    (ltlabs.report.parallel): its modules load neither matplotlib, Pillow nor networkx."""
+    loaded = modules_of("ltlabs.report.viewer, ltlabs.report.parallel, ltlabs.report.style")
+    assert not loaded_of(loaded, ("matplotlib", "PIL", "networkx"))
