@@ -12,10 +12,10 @@ figures while the run's own process writes ``view.html``. Every file is still wr
 the serial report's.
 
 Used when two processors are available to this process, ``os.fork`` exists and the 1-minute
-load average is below the processor count; ``LTLABS_REPORT_PROCESSES=0`` never, ``=2`` always.
-On a machine whose cores are all busy the drawing processes only compete with the simulation:
-measured at load 9–10 on 2 cores (paper spec, five runs each), the whole process took ≈ 10 % more
-CPU and 5 % more wall than drawing in the run's own process.
+load average is below twice the processor count; ``LTLABS_REPORT_PROCESSES=0`` never, ``=2``
+always. Measured on 2 cores (paper spec, whole process, five paired runs each): at load 2.4–3.6
+3.97 s wall against 4.73 s drawn after the simulation (0.86×, CPU 1.06×); at load 9–10 the
+drawing processes only compete with the simulation (1.08× wall, 1.10× CPU).
 
 A failure in a drawing process comes back as the same exception type where it pickles
 (else :class:`DrawingError` with the child's traceback text) and is raised by
@@ -69,13 +69,15 @@ def processors() -> int:
 def enabled() -> bool:
     """Whether :func:`drawing_processes` forks (see the module docstring): ``os.fork`` exists,
     two processors are available, and :data:`ENV_PROCESSES` is ``2``, or unset while the load
-    average is below the processor count (a core is idle for the drawing)."""
+    average is below twice the processor count (measured on 2 cores, paper spec: at load
+    2.4–3.6 drawing beside took 0.86× the wall of drawing after the simulation, at load 9–10
+    1.08×)."""
     if not hasattr(os, "fork") or processors() < 2:
         return False
     choice = os.environ.get(ENV_PROCESSES, "")
     if choice in ("0", "2"):
         return choice == "2"
-    return os.getloadavg()[0] < processors()
+    return os.getloadavg()[0] < 2 * processors()
 
 
 def _send(fd: int, obj: object) -> None:

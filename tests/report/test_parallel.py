@@ -71,7 +71,7 @@ def test_enabled_follows_the_variable_and_the_load(monkeypatch):
     monkeypatch.setenv(parallel.ENV_PROCESSES, "2")
     assert parallel.enabled()
     monkeypatch.delenv(parallel.ENV_PROCESSES)
-    monkeypatch.setattr(parallel.os, "getloadavg", lambda: (50.0, 0.0, 0.0))
+    monkeypatch.setattr(parallel.os, "getloadavg", lambda: (2.0 * parallel.processors(), 0, 0))
     assert not parallel.enabled()
     monkeypatch.setattr(parallel.os, "getloadavg", lambda: (0.0, 0.0, 0.0))
     assert parallel.enabled()
