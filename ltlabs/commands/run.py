@@ -40,6 +40,7 @@ from ltlabs.errors import LtlabsError, PlanningError
 
 if TYPE_CHECKING:
     from ltlabs.planning import TeamPlan
+    from ltlabs.report.parallel import Drawers
     from ltlabs.spec.model import Mission
 
 __all__ = [
@@ -245,21 +246,24 @@ def _print_files(out: Path, files: list[str]) -> None:
 
 def run_run(args: argparse.Namespace) -> int:
     """Run ``ltlabs run`` for parsed ``args`` (see :func:`ltlabs.cli.build_parser`)."""
+    from ltlabs.report.parallel import drawing_processes
     from ltlabs.report.writer import locked_out_dir
 
     mission = load_valid(args.spec)
     target = args.out if args.out is not None else default_out_dir(mission.name)
     # refuse a foreign or busy directory before planning and simulating; hold it until the end
-    with locked_out_dir(target) as out, run_log(out / RUN_LOG):
+    with locked_out_dir(target) as out, run_log(out / RUN_LOG), drawing_processes() as drawers:
         log.info("ltlabs run %s: mission %s, output %s/", args.spec, mission.name, out)
-        rc = _plan_execute_report(args, mission, out)
+        rc = _plan_execute_report(args, mission, out, drawers=drawers)
         from ltlabs.cli import exit_code  # 143 when SIGTERM interrupted the run
 
         log.info("exit code %d", exit_code(rc))
         return rc
 
 
-def _plan_execute_report(args: argparse.Namespace, mission: Mission, out: Path) -> int:
+def _plan_execute_report(
+    args: argparse.Namespace, mission: Mission, out: Path, drawers: Drawers | None = None
+) -> int:
     from ltlabs.planning import plan_mission
     from ltlabs.report import format_table, write_report
     from ltlabs.report.summary import VERIFICATION_FAILED, format_events, format_verification
@@ -296,7 +300,10 @@ def _plan_execute_report(args: argparse.Namespace, mission: Mission, out: Path) 
         replan = False if getattr(args, "no_replan", False) or reactive else None  # None: spec's
         trace = execute(mission, plan, progress=ProgressLog(log, then=progress), replan=replan)
         if reactive:  # the inputs of every round, for the workspace panels (issue 18)
-            trace.inputs_of = plan.inputs_at  # type: ignore[attr-defined]
+            # plain data, not the plan's method: the trace is pickled to the drawing process
+            trace.round_inputs = {  # type: ignore[attr-defined]
+                rec.index: tuple(sorted(plan.inputs_at(rec.index))) for rec in trace.rounds
+            }
             trace.reactive = plan.to_dict()["reactive"]["rounds"]  # type: ignore[attr-defined]
         log.info(
             "executed: %d rounds, %.2f s simulated in %.1f s wall",
@@ -316,6 +323,7 @@ def _plan_execute_report(args: argparse.Namespace, mission: Mission, out: Path) 
             out,
             animation=not args.no_animation,
             view=not getattr(args, "no_view", False),
+            drawers=drawers,  # the figures drawn beside the view (ltlabs.report.parallel)
         )
     finally:
         if progress is not None:

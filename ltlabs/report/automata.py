@@ -20,11 +20,16 @@ from __future__ import annotations
 import html
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
-import networkx as nx
 import numpy as np
 
 from ltlabs.errors import LtlabsError
+
+if TYPE_CHECKING:
+    from ltlabs.logic.buchi import Buchi
+    from ltlabs.spec.model import Mission
+
 
 #: Largest automata drawn (states, edges); above, the drawing refuses with the size.
 MAX_STATES = 150
@@ -59,44 +64,81 @@ class Lasso:
         return self.loop + (pos - self.loop) % cyc
 
 
-def plan_word(agent_plan: dict) -> tuple[list[str], int]:
+def plan_word(agent_plan: dict[str, Any]) -> tuple[list[str], int]:
     """(regions, loop) of a plan dict ``{"prefix": [...], "suffix": [...]}``: the word is
     ``prefix + suffix`` with the cycle starting at ``len(prefix)``."""
     prefix, suffix = list(agent_plan["prefix"]), list(agent_plan["suffix"])
     return prefix + suffix, len(prefix)
 
 
-def lasso_of(buchi, letters: list[frozenset[str]], loop: int) -> Lasso:
-    """The accepting runs of ``buchi`` over the lasso word ``letters[:loop] (letters[loop:])^ω``."""
+def lasso_of(buchi: Buchi, letters: list[frozenset[str]], loop: int) -> Lasso:
+    """The accepting runs of ``buchi`` over the lasso word ``letters[:loop] (letters[loop:])^ω``.
+
+    The word graph's strongly connected components come from scipy's csgraph (loaded with the
+    planner already; networkx cost 0.2–0.5 s of start-up for this one call)."""
     n = len(letters)
     delta = buchi.delta(letters)  # (Q, n, Q)
-    g = nx.DiGraph()
     # node (p, q): at word position p with q ∈ Büchi states after reading letter p, the pairing
-    # of the product's states (region of position p, q)
-    stack = [(0, int(q)) for q in np.flatnonzero(delta[int(buchi.init), 0]).tolist()]
-    g.add_nodes_from(stack)
+    # of the product's states (region of position p, q); every node is reachable from the start
+    start = [(0, int(q)) for q in np.flatnonzero(delta[int(buchi.init), 0]).tolist()]
+    index = {v: i for i, v in enumerate(start)}
+    nodes = list(start)
+    edges: set[tuple[int, int]] = set()
+    stack = list(start)
     while stack:
         p, q = stack.pop()
         nxt = p + 1 if p + 1 < n else loop
         for q2 in np.flatnonzero(delta[q, nxt]).tolist():
             v = (nxt, int(q2))
-            if v not in g:
+            if v not in index:
+                index[v] = len(nodes)
+                nodes.append(v)
                 stack.append(v)
-            g.add_edge((p, q), v)
-    good: set = set()
-    for comp in nx.strongly_connected_components(g):
-        some = next(iter(comp))
-        nontrivial = len(comp) > 1 or g.has_edge(some, some)
-        if nontrivial and any(buchi.accepting[q] for _, q in comp):
-            good |= comp
+            edges.add((index[(p, q)], index[v]))
+    good = _accepting_cycles(nodes, edges, buchi.accepting)
+    # every node from which an accepting cycle is reachable: backwards from the cycles
+    into: dict[int, list[int]] = {}
+    for a, b in edges:
+        into.setdefault(b, []).append(a)
     keep = set(good)
-    for v in good:
-        keep |= nx.ancestors(g, v)
-    edges = {(a, b) for a, b in g.edges if a in keep and b in keep}
-    return Lasso(regions=[], loop=loop, nodes=keep, edges=edges)
+    back = list(good)
+    while back:
+        for a in into.get(back.pop(), []):
+            if a not in keep:
+                keep.add(a)
+                back.append(a)
+    return Lasso(
+        regions=[],
+        loop=loop,
+        nodes={nodes[i] for i in keep},
+        edges={(nodes[a], nodes[b]) for a, b in edges if a in keep and b in keep},
+    )
 
 
-def agent_lasso(mission, agent: str, agent_plan: dict, buchi) -> Lasso:
+def _accepting_cycles(
+    nodes: list[tuple[int, int]], edges: set[tuple[int, int]], accepting: np.ndarray
+) -> set[int]:
+    """Indices of the nodes in a non-trivial strongly connected component (one with an edge)
+    that holds an accepting Büchi state."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    if not edges:
+        return set()
+    a, b = np.array(sorted(edges)).T
+    g = csr_matrix((np.ones(a.size), (a, b)), shape=(len(nodes), len(nodes)))
+    _, comp = connected_components(g, directed=True, connection="strong")
+    size = np.bincount(comp, minlength=len(nodes))
+    nontrivial = size[comp] > 1
+    nontrivial[a[a == b]] = True  # a self-loop
+    ok = np.zeros(int(comp.max()) + 1, dtype=bool)
+    for i, (_, q) in enumerate(nodes):
+        if nontrivial[i] and accepting[q]:
+            ok[comp[i]] = True
+    return {int(i) for i in np.flatnonzero(ok[comp] & nontrivial)}
+
+
+def agent_lasso(mission: Mission, agent: str, agent_plan: dict[str, Any], buchi: Buchi) -> Lasso:
     """The lasso of ``agent``'s plan word in its own B_i (labels of the agent's regions)."""
     regions, loop = plan_word(agent_plan)
     letters = [frozenset(mission.region(r).labels) & set(buchi.aps) for r in regions]
@@ -105,7 +147,7 @@ def agent_lasso(mission, agent: str, agent_plan: dict, buchi) -> Lasso:
     return out
 
 
-def team_lasso(mission, plan: dict, buchi) -> Lasso:
+def team_lasso(mission: Mission, plan: dict[str, Any], buchi: Buchi) -> Lasso:
     """The lasso of the team word (propositions ``agent.label``) in the team task's automaton."""
     agents = list(plan["agents"])
     words = {a: plan_word(plan["agents"][a]) for a in agents}
@@ -151,7 +193,9 @@ def _arrow_defs() -> str:
     return "<defs>" + marker("ah", "#555") + marker("ahl", LASSO) + "</defs>"
 
 
-def _edge_path(x1, y1, x2, y2, r, bend=0.0) -> tuple[str, float, float]:
+def _edge_path(
+    x1: float, y1: float, x2: float, y2: float, r: float, bend: float = 0.0
+) -> tuple[str, float, float]:
     """An SVG path from circle (x1, y1) to circle (x2, y2) of radius r, bent sideways by
     ``bend`` (px); a self loop when both are the same. Returns (d, label x, label y)."""
     if (x1, y1) == (x2, y2):
@@ -167,7 +211,7 @@ def _edge_path(x1, y1, x2, y2, r, bend=0.0) -> tuple[str, float, float]:
     mx, my = (x1 + x2) / 2 - uy * bend, (y1 + y2) / 2 + ux * bend
 
     # start and end on the circles, towards the control point
-    def toward(x, y, tx, ty):
+    def toward(x: float, y: float, tx: float, ty: float) -> tuple[float, float]:
         vx, vy = tx - x, ty - y
         n = math.hypot(vx, vy) or 1.0
         return x + r * vx / n, y + r * vy / n
@@ -182,7 +226,17 @@ def _edge_path(x1, y1, x2, y2, r, bend=0.0) -> tuple[str, float, float]:
     return f"M{sx:.1f},{sy:.1f} Q{mx:.1f},{my:.1f} {ex:.1f},{ey:.1f}", lx, ly
 
 
-def _state_svg(sid, x, y, r, text, accepting, initial, title, cls="st") -> str:
+def _state_svg(
+    sid: str,
+    x: float,
+    y: float,
+    r: float,
+    text: str,
+    accepting: bool,
+    initial: bool,
+    title: str,
+    cls: str = "st",
+) -> str:
     ring = (
         f'<circle cx="{x:.1f}" cy="{y:.1f}" r="{r - 3:.1f}" fill="none" stroke="#333"/>'
         if accepting
@@ -202,7 +256,7 @@ def _state_svg(sid, x, y, r, text, accepting, initial, title, cls="st") -> str:
     )
 
 
-def buchi_svg(buchi, *, lasso: Lasso | None = None, prefix: str = "b") -> str:
+def buchi_svg(buchi: Buchi, *, lasso: Lasso | None = None, prefix: str = "b") -> str:
     """B as SVG: states ``id="{prefix}-q{k}"`` on a circle, edges with their guards; states and
     edges on the lasso's runs drawn in the lasso colour.
 
@@ -238,17 +292,7 @@ def buchi_svg(buchi, *, lasso: Lasso | None = None, prefix: str = "b") -> str:
     pairs = {(s, d) for s, _, d in edges}
     for s, guard, d in edges:
         bend = 26.0 if (d, s) in pairs and s != d else 0.0
-        path, lx, ly = _edge_path(*pos[s], *pos[d], r, bend)
-        hot = (s, d) in on
-        color = LASSO if hot else "#555"
-        parts.append(
-            f'<g class="edge{" lasso" if hot else ""}"><title>q{s} → q{d}: {_esc(guard)}</title>'
-            f'<path d="{path}" fill="none" '
-            f'stroke="{color}" stroke-width="{2.2 if hot else 1}" '
-            f'marker-end="url(#{"ahl" if hot else "ah"})"/>'
-            f'<text x="{lx:.1f}" y="{ly - 3:.1f}" text-anchor="middle" font-size="9" '
-            f'fill="#226">{_esc(guard if len(guard) <= 28 else guard[:26] + "…")}</text></g>'
-        )
+        parts.append(_guarded_edge_svg(s, guard, d, _edge_path(*pos[s], *pos[d], r, bend), on))
     for q in range(nq):
         x, y = pos[q]
         parts.append(
@@ -267,7 +311,43 @@ def buchi_svg(buchi, *, lasso: Lasso | None = None, prefix: str = "b") -> str:
     return "".join(parts)
 
 
-def product_svg(prod, *, lasso: Lasso | None = None, prefix: str = "p") -> str:
+def _guarded_edge_svg(
+    s: int, guard: str, d: int, path: tuple[str, float, float], on: set[tuple[int, int]]
+) -> str:
+    """One Büchi edge s → d with its guard as label (the lasso colour when (s, d) is on it)."""
+    d_attr, lx, ly = path
+    hot = (s, d) in on
+    color = LASSO if hot else "#555"
+    return (
+        f'<g class="edge{" lasso" if hot else ""}"><title>q{s} → q{d}: {_esc(guard)}</title>'
+        f'<path d="{d_attr}" fill="none" '
+        f'stroke="{color}" stroke-width="{2.2 if hot else 1}" '
+        f'marker-end="url(#{"ahl" if hot else "ah"})"/>'
+        f'<text x="{lx:.1f}" y="{ly - 3:.1f}" text-anchor="middle" font-size="9" '
+        f'fill="#226">{_esc(guard if len(guard) <= 28 else guard[:26] + "…")}</text></g>'
+    )
+
+
+def _lasso_in_product(prod: Any, lasso: Lasso | None) -> tuple[set[int], set[tuple[int, int]]]:
+    """The product states and edges of the lasso's runs (both empty without a lasso)."""
+    hot_states: set[int] = set()
+    hot_edges: set[tuple[int, int]] = set()
+    if lasso is None:
+        return hot_states, hot_edges
+    n = prod.num_states
+    key = {(prod.system.name(int(prod.state_sys[s])), int(prod.state_q[s])): s for s in range(n)}
+    for p, q in lasso.nodes:
+        hit = key.get((lasso.regions[p], q))
+        if hit is not None:
+            hot_states.add(hit)
+    for (p, q), (p2, q2) in lasso.edges:
+        a, b = key.get((lasso.regions[p], q)), key.get((lasso.regions[p2], q2))
+        if a is not None and b is not None:
+            hot_edges.add((a, b))
+    return hot_states, hot_edges
+
+
+def product_svg(prod: Any, *, lasso: Lasso | None = None, prefix: str = "p") -> str:
     """T ⊗ B as SVG on a grid (column: region, row: Büchi state); states
     ``id="{prefix}-{region}-q{k}"``; the lasso's states and edges in the lasso colour.
 
@@ -289,32 +369,20 @@ def product_svg(prod, *, lasso: Lasso | None = None, prefix: str = "p") -> str:
         col = names.index(prod.system.name(int(prod.state_sys[s])))
         row = qs.index(int(prod.state_q[s]))
         pos[s] = (60 + dx * col, 60 + dy * row)
-    hot_states: set[int] = set()
-    hot_edges: set[tuple[int, int]] = set()
-    if lasso is not None:
-        key = {
-            (prod.system.name(int(prod.state_sys[s])), int(prod.state_q[s])): s for s in range(n)
-        }
-        for p, q in lasso.nodes:
-            hit = key.get((lasso.regions[p], q))
-            if hit is not None:
-                hot_states.add(hit)
-        for (p, q), (p2, q2) in lasso.edges:
-            a, b = key.get((lasso.regions[p], q)), key.get((lasso.regions[p2], q2))
-            if a is not None and b is not None:
-                hot_edges.add((a, b))
+    hot_states, hot_edges = _lasso_in_product(prod, lasso)
     parts = [
         f'<svg xmlns="http://www.w3.org/2000/svg" class="automaton" width="{W:.0f}" '
         f'height="{H:.0f}" viewBox="0 0 {W:.0f} {H:.0f}">',
         _arrow_defs(),
     ]
-    for k, name in enumerate(names):
-        parts.append(
-            f'<text x="{60 + dx * k:.0f}" y="18" text-anchor="middle" font-size="11" '
-            f'font-weight="bold">{_esc(name)}</text>'
-        )
-    for k, q in enumerate(qs):
-        parts.append(f'<text x="8" y="{64 + dy * k:.0f}" font-size="11">q{q}</text>')
+    parts += [
+        f'<text x="{60 + dx * k:.0f}" y="18" text-anchor="middle" font-size="11" '
+        f'font-weight="bold">{_esc(name)}</text>'
+        for k, name in enumerate(names)
+    ]
+    parts += [
+        f'<text x="8" y="{64 + dy * k:.0f}" font-size="11">q{q}</text>' for k, q in enumerate(qs)
+    ]
     pairs = set(zip(prod.src.tolist(), prod.dst.tolist(), strict=True))
     # lasso edges last, so they are drawn on top
     order = sorted(pairs, key=lambda e: e in hot_edges)
@@ -327,11 +395,22 @@ def product_svg(prod, *, lasso: Lasso | None = None, prefix: str = "p") -> str:
             f'stroke="{LASSO if hot else "#999"}" stroke-width="{2.4 if hot else 0.8}" '
             f'marker-end="url(#{"ahl" if hot else "ah"})"/>'
         )
+    parts += _product_states_svg(prod, pos, r, prefix, hot_states)
+    parts.append("</svg>")
+    return "".join(parts)
+
+
+def _product_states_svg(
+    prod: Any, pos: dict[int, tuple[float, float]], r: float, prefix: str, hot: set[int]
+) -> list[str]:
+    """The product's states as circles, ``id="{prefix}-{region}-q{k}"``, the lasso's (``hot``)
+    in the lasso class."""
     initial = set(prod.initial.tolist())
-    for s in range(n):
+    out = []
+    for s in range(prod.num_states):
         x, y = pos[s]
         reg, q = prod.system.name(int(prod.state_sys[s])), int(prod.state_q[s])
-        parts.append(
+        out.append(
             _state_svg(
                 f"{prefix}-{reg}-q{q}",
                 x,
@@ -341,11 +420,10 @@ def product_svg(prod, *, lasso: Lasso | None = None, prefix: str = "p") -> str:
                 bool(prod.accepting[s]),
                 s in initial,
                 f"({reg}, q{q})" + (" accepting" if prod.accepting[s] else ""),
-                cls="st lasso" if s in hot_states else "st",
+                cls="st lasso" if s in hot else "st",
             )
         )
-    parts.append("</svg>")
-    return "".join(parts)
+    return out
 
 
 PAGE_CSS = """
@@ -358,7 +436,7 @@ svg.automaton{border:1px solid #ddd;background:#fcfcfc;max-width:100%;height:aut
 """
 
 
-def product_page(mission, agents: list[str], plan: dict) -> str:
+def product_page(mission: Mission, agents: list[str], plan: dict[str, Any]) -> str:
     """``ltlabs product SPEC --format html``: one page with each agent's B_i and T_i ⊗ B_i, the
     plan's lasso highlighted (see the module docstring). Self-contained, no script.
 
@@ -402,7 +480,7 @@ def product_page(mission, agents: list[str], plan: dict) -> str:
     )
 
 
-def product_html(mission, agent: str | None = None) -> str:
+def product_html(mission: Mission, agent: str | None = None) -> str:
     """The page of ``ltlabs product SPEC --format html [--agent A]``: plans the mission, then
     :func:`product_page` for agent A, or every agent with a task.
 

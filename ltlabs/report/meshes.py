@@ -17,12 +17,30 @@ object has at most its share of :data:`TRIANGLES_PER_ROBOT` (shares by surface a
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
+from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:
+    from ltlabs.robots.robot import Robot
 
 #: Triangles kept per robot, shared among its visual objects by surface area.
 TRIANGLES_PER_ROBOT = 2000
 #: Fewest triangles an object keeps (a small part stays recognisable).
 MIN_TRIANGLES = 12
+
+
+def _row_keys(rows: np.ndarray) -> np.ndarray:
+    """One int64 per row of a non-negative int64 array (n, 3) that sorts as the rows sort
+    lexicographically: ``np.unique`` of these is the ``np.unique(rows, axis=0)`` order, ≈ 10×
+    faster (axis=0 sorts a structured view). Rows with a value ≥ 2**21 get their exact
+    lexicographic rank instead."""
+    if rows.size and int(rows.max()) >= 1 << 21:
+        _, rank = np.unique(rows, axis=0, return_inverse=True)
+        return rank.reshape(-1).astype(np.int64)
+    keys: np.ndarray = (rows[:, 0] << 42) | (rows[:, 1] << 21) | rows[:, 2]
+    return keys
 
 
 def cluster_decimate(V: np.ndarray, F: np.ndarray, target: int) -> tuple[np.ndarray, np.ndarray]:
@@ -37,9 +55,9 @@ def cluster_decimate(V: np.ndarray, F: np.ndarray, target: int) -> tuple[np.ndar
     span = float(np.max(V.max(0) - V.min(0))) or 1.0
     lo, hi = span * 1e-4, span / 2
 
-    def run(h: float):
+    def run(h: float) -> tuple[np.ndarray, np.ndarray]:
         cells = np.floor((V - V.min(0)) / h).astype(np.int64)
-        _, inv = np.unique(cells, axis=0, return_inverse=True)
+        _, inv = np.unique(_row_keys(cells), return_inverse=True)
         inv = inv.reshape(-1)
         n = int(inv.max()) + 1
         W = np.zeros((n, 3))
@@ -50,8 +68,7 @@ def cluster_decimate(V: np.ndarray, F: np.ndarray, target: int) -> tuple[np.ndar
         G = G[ok]
         if G.size:
             # drop duplicates (same vertex set), keeping the first orientation
-            key = np.sort(G, axis=1)
-            _, first = np.unique(key, axis=0, return_index=True)
+            _, first = np.unique(_row_keys(np.sort(G, axis=1)), return_index=True)
             G = G[np.sort(first)]
         used = np.unique(G)
         remap = np.full(n, -1, dtype=np.int64)
@@ -71,7 +88,7 @@ def cluster_decimate(V: np.ndarray, F: np.ndarray, target: int) -> tuple[np.ndar
     return best
 
 
-def _box(half) -> tuple[np.ndarray, np.ndarray]:
+def _box(half: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     h = np.asarray(half, dtype=float)
     V = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float) * h
     F = np.array(
@@ -101,7 +118,7 @@ def _cylinder(radius: float, half: float, n: int = 16) -> tuple[np.ndarray, np.n
     return V, np.array(F)
 
 
-def object_triangles(obj) -> tuple[np.ndarray, np.ndarray] | None:
+def object_triangles(obj: Any) -> tuple[np.ndarray, np.ndarray] | None:
     """(vertices, faces) of a visual geometry object in its own frame; None for a shape drawn
     nowhere else either (planes, octrees)."""
     import coal
@@ -130,7 +147,11 @@ def _area(V: np.ndarray, F: np.ndarray) -> float:
     )
 
 
-def robot_meshes(robot, *, budget: int = TRIANGLES_PER_ROBOT) -> list[dict]:
+#: A visual object of :func:`robot_meshes` before decimation: (object, link, V, F, area).
+Part = tuple[Any, int, np.ndarray, np.ndarray, float]
+
+
+def robot_meshes(robot: Robot, *, budget: int = TRIANGLES_PER_ROBOT) -> list[dict[str, Any]]:
     """The visual meshes of a URDF robot (``ltlabs.robots.urdf.UrdfRobot``) per visual object:
     ``{"name", "link" (the robot's link index), "vertices" (n, 3) in that link's ellipsoid
     frame, "faces" (m, 3), "color" (RGBA of the URDF material), "triangles_source"}``.
@@ -158,7 +179,7 @@ def robot_meshes(robot, *, budget: int = TRIANGLES_PER_ROBOT) -> list[dict]:
         if model.frames[f].type == pin.FrameType.BODY
     }
     link_of_joint = {model.frames[li.frame_id].parentJoint: m for m, li in enumerate(robot.links)}
-    parts = []
+    parts: list[Part] = []
     for o in vis.geometryObjects:
         tri = object_triangles(o)
         raw_frame = raw.frames[o.parentFrame]
@@ -174,6 +195,12 @@ def robot_meshes(robot, *, budget: int = TRIANGLES_PER_ROBOT) -> list[dict]:
         V, F = tri
         V = V @ M.rotation.T + M.translation
         parts.append((o, link, V, F, _area(V, F)))
+    return _decimated(parts, budget)
+
+
+def _decimated(parts: list[Part], budget: int) -> list[dict[str, Any]]:
+    """:func:`robot_meshes`'s entries: each (object, link, V, F, area) decimated to its share
+    of ``budget`` by area."""
     total = sum(p[4] for p in parts) or 1.0
     out = []
     for o, link, V, F, area in parts:

@@ -21,12 +21,18 @@ import json
 import os
 import shutil
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from ltlabs.errors import LtlabsError
 from ltlabs.report.summary import SUMMARY_FORMAT, summary_dict
 from ltlabs.sim.trace import Trace
+
+if TYPE_CHECKING:
+    from ltlabs.report.parallel import Drawers
+    from ltlabs.spec.model import Mission
+
 
 SUMMARY = "summary.json"
 TRACE = "trace.npz"
@@ -47,7 +53,7 @@ OUTPUT_NAMES = frozenset({SUMMARY, TRACE, *PLOTS, "animation.gif", "animation.mp
 _HELD: dict[Path, int] = {}
 
 
-def read_own_summary(out_dir: Path) -> dict | None:
+def read_own_summary(out_dir: Path) -> dict[str, Any] | None:
     """The ``summary.json`` of a previous ltlabs run in ``out_dir``, or None if there is none
     (or it is not one: it must carry the format line and the list of the files it wrote)."""
     f = out_dir / SUMMARY
@@ -218,7 +224,7 @@ def locked_out_dir(out_dir: str | Path) -> Iterator[Path]:
         os.close(fd)  # closing the last descriptor releases the flock
 
 
-def _atomic(path: Path, write) -> None:
+def _atomic(path: Path, write: Callable[[Path], object]) -> None:
     """``write(tmp)`` to a temporary name beside ``path`` (same suffix, so writers that choose
     the format by it still do), then rename it over ``path``."""
     tmp = path.with_name(f".{path.stem}.partial-{os.getpid()}{path.suffix}")
@@ -235,22 +241,23 @@ def animation_suffix() -> str:
     return ".mp4" if shutil.which("ffmpeg") else ".gif"
 
 
-def write_json(path: Path, data: dict) -> None:
+def write_json(path: Path, data: dict[str, Any]) -> None:
     """``data`` as indented UTF-8 JSON at ``path``, atomically (temporary name, rename)."""
     text = json.dumps(data, indent=2, ensure_ascii=False) + "\n"
     _atomic(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
 
 
 def write_report(
-    mission,
-    plan,
+    mission: Mission,
+    plan: Any,
     trace: Trace,
     out_dir: str | Path,
     *,
     animation: bool = True,
     max_frames: int | None = None,
     view: bool = True,
-) -> dict:
+    drawers: Drawers | None = None,
+) -> dict[str, Any]:
     """Write ``summary.json``, ``trace.npz``, the plots and (unless ``animation=False``) the
     animation into ``out_dir``; return the summary dict (the content of ``summary.json``).
 
@@ -262,26 +269,23 @@ def write_report(
     (:func:`locked_out_dir`). ``max_frames``: of the animation (default
     :data:`ltlabs.report.animation.MAX_FRAMES`); the animation module (and its imports) is
     loaded only when an animation is written. ``view``: also write ``view.html``
-    (:mod:`ltlabs.report.viewer`), last, from the finished summary.
+    (:mod:`ltlabs.report.viewer`), last, from the finished summary. ``drawers``: the run's
+    :class:`ltlabs.report.parallel.Drawers`, which then draw the plots and the animation while
+    this process writes the view (the same files).
     """
     start = time.perf_counter()
     with locked_out_dir(out_dir) as out:
         previous = read_own_summary(out)
         summary = summary_dict(mission, plan, trace)
-        planned = [SUMMARY, TRACE]
-        if trace.t.size:
-            planned += list(PLOTS)
-            if animation:
-                planned.append("animation" + animation_suffix())
-            if view:
-                planned.append(VIEW)
+        figures = _figures(trace, animation)
+        planned = [SUMMARY, TRACE, *figures, *([VIEW] if figures and view else [])]
         summary["complete"] = False
         summary["files"] = planned
         write_json(out / SUMMARY, summary)
 
         files = [SUMMARY]
         try:
-            _write_files(mission, trace, out, files, animation, max_frames, view, summary)
+            _write_files(mission, trace, out, files, figures, max_frames, view, summary, drawers)
         except BaseException:
             # Ctrl-C / SIGTERM (or a failure) while writing: the summary must not list files
             # never written nor say "ok" of a report that is not complete; files of the previous
@@ -300,7 +304,7 @@ def write_report(
     return summary
 
 
-def _remove_stale(out: Path, previous: dict | None, files: list[str]) -> None:
+def _remove_stale(out: Path, previous: dict[str, Any] | None, files: list[str]) -> None:
     if previous is not None:
         for name in previous["files"]:
             stale = out / name
@@ -308,38 +312,88 @@ def _remove_stale(out: Path, previous: dict | None, files: list[str]) -> None:
                 stale.unlink()
 
 
-def _write_files(
-    mission, trace: Trace, out: Path, files: list[str], animation, max_frames, view, summary
-):
-    """The trace, plots, animation and view, each name appended to ``files`` once in place."""
-    _atomic(out / TRACE, trace.save)
-    files.append(TRACE)
-    if trace.t.size:
+def held_lock_fds() -> list[int]:
+    """The descriptors of the directory locks this process holds (a forked drawing process
+    closes its copies: :mod:`ltlabs.report.parallel`)."""
+    return list(_HELD.values())
+
+
+def _figures(trace: Trace, animation: bool) -> list[str]:
+    """The plots and the animation a report of ``trace`` draws (none for an empty trace)."""
+    if not trace.t.size:
+        return []
+    return [*PLOTS, *(["animation" + animation_suffix()] if animation else [])]
+
+
+def draw_figure(
+    mission: Mission, trace: Trace, out: Path, name: str, max_frames: int | None
+) -> None:
+    """Draw the plot or animation ``name`` (a :data:`PLOTS` name, ``animation.gif`` or
+    ``animation.mp4``) of ``trace`` into ``out / name``, atomically."""
+    if name in PLOTS:
         from ltlabs.report import plots
 
-        for name, function in PLOTS.items():
-            plot = getattr(plots, function)
-            if function == "plot_workspace":
-                _atomic(out / name, lambda tmp, _p=plot: _p(mission, trace, tmp))
-            elif function == "plot_tau":  # draws robot.torque_limit
-                _atomic(out / name, lambda tmp, _p=plot: _p(trace, tmp, mission=mission))
-            else:
-                _atomic(out / name, lambda tmp, _p=plot: _p(trace, tmp))
-            files.append(name)
-        if animation:
-            from ltlabs.report.animation import MAX_FRAMES, write_animation
+        plot = getattr(plots, PLOTS[name])
+        if name == "workspace.png":
+            _atomic(out / name, lambda tmp: plot(mission, trace, tmp))
+        elif name == "tau.png":  # draws robot.torque_limit
+            _atomic(out / name, lambda tmp: plot(trace, tmp, mission=mission))
+        else:
+            _atomic(out / name, lambda tmp: plot(trace, tmp))
+        return
+    from ltlabs.report.animation import MAX_FRAMES, write_animation
 
-            frames = MAX_FRAMES if max_frames is None else max_frames
-            name = "animation" + animation_suffix()
-            _atomic(
-                out / name,
-                lambda tmp: write_animation(mission, trace, tmp, max_frames=frames),
-            )
+    frames = MAX_FRAMES if max_frames is None else max_frames
+    _atomic(out / name, lambda tmp: write_animation(mission, trace, tmp, max_frames=frames))
+
+
+def _write_files(
+    mission: Mission,
+    trace: Trace,
+    out: Path,
+    files: list[str],
+    figures: list[str],
+    max_frames: int | None,
+    view: bool,
+    summary: dict[str, Any],
+    drawers: Drawers | None,
+) -> None:
+    """The trace, figures and view, each name appended to ``files`` once in place; the figures
+    by ``drawers`` while the view is written, where they are given."""
+    _atomic(out / TRACE, trace.save)
+    files.append(TRACE)
+    if not figures:
+        return
+    final = {**summary, "files": [*files, *figures, VIEW], "complete": True}
+    if drawers is not None and drawers.submit(mission, trace, out, figures, max_frames):
+        try:
+            if view:
+                _write_view(mission, trace, out, final)
+            drawn = drawers.collect()
+            if drawn is not None:
+                files += drawn[0]  # each drawn figure listed, also when another one failed
+                if drawn[1] is not None:
+                    raise drawn[1]
+        except BaseException:
+            with contextlib.suppress(FileNotFoundError):
+                (out / VIEW).unlink()  # listed after the figures only
+            raise
+        if drawn is None:  # the drawing process was killed: draw them here
+            for name in figures:
+                draw_figure(mission, trace, out, name, max_frames)
+                files.append(name)
+    else:
+        for name in figures:
+            draw_figure(mission, trace, out, name, max_frames)
             files.append(name)
         if view:
-            from ltlabs.report.viewer import write_view
+            _write_view(mission, trace, out, final)
+    if view:
+        files.append(VIEW)
 
-            # the page shows the summary's figures and verdict: written with the final list
-            final = {**summary, "files": [*files, VIEW], "complete": True}
-            _atomic(out / VIEW, lambda tmp: write_view(mission, trace, final, tmp))
-            files.append(VIEW)
+
+def _write_view(mission: Mission, trace: Trace, out: Path, final: dict[str, Any]) -> None:
+    from ltlabs.report.viewer import write_view
+
+    # the page shows the summary's figures and verdict: written with the final list
+    _atomic(out / VIEW, lambda tmp: write_view(mission, trace, final, tmp))
