@@ -14,10 +14,12 @@ initial states is built.
 
 For one agent the system is T_i (paper eq. (TS)): s ranges over regions. With ``prune=True``
 (what the planner uses) and stay cost 0, the product of one agent leaves out the edges between
-two *distinct* regions with the same label set L(s) ∩ AP (self-loops kept): in any lasso, a move
-x → y between such regions can be replaced by staying in x, which keeps the ω-word (same letter,
-so the same Büchi runs) and does not raise the cost (‖x − z‖ ≤ ‖x − y‖ + ‖y − z‖ for the next
-region z; the cycle is replaced lap by lap). So optimal costs are unchanged, and on a map of many
+two *distinct* regions with the same label set L(s) ∩ AP (self-loops kept): in a lasso, a run of
+such regions can be replaced by its first region (the same ω-word, so the same Büchi runs, and no
+higher cost: ‖x − z‖ ≤ ‖x − y‖ + ‖y − z‖), except the run that ends at the loop point, which
+needs one move into it as the prefix's last round. The planner's searches add that move
+(:func:`ltlabs.planning.lasso.prefix_distances`; without it, issue 16: 264 instead of 252). So
+optimal costs are unchanged, and on a map of many
 regions, most of which no task mentions, the product has O(K · labelled regions) edges instead of
 K². (Not for groups: y may be needed to stay connected.)
 

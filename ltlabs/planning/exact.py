@@ -23,10 +23,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from scipy.sparse.csgraph import dijkstra
 
 from ltlabs.logic.product import Product
-from ltlabs.planning.lasso import ROUND_TIE
+from ltlabs.planning.lasso import ROUND_TIE, prefix_distances
 
 #: Budget per group: expanded search nodes, and successors examined from them (those within the
 #: cost limit), which is what the time follows (≈ 1 µs each); beyond either the fast plan is kept,
@@ -112,7 +111,7 @@ def exact_lasso(
         return ExactResult(True, 0, lower_bound=bound)
     g = prod.csr().copy()
     g.data = g.data + ROUND_TIE
-    d0, pred, _ = dijkstra(g, indices=prod.initial, min_only=True, return_predecessors=True)
+    d0, pred = prefix_distances(prod, g)
     dq = np.full((m, q_n), np.inf)
     dq[prod.state_sys, prod.state_q] = d0
     sid = np.full((m, q_n), -1, dtype=np.int64)

@@ -20,6 +20,7 @@ import itertools
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
 
 from ltlabs.logic.product import Product
@@ -49,6 +50,69 @@ def _path(pred: np.ndarray, target: int) -> list[int]:
     return out[::-1]
 
 
+#: Target regions per block of the same-label relaxation of :func:`prefix_distances`.
+_RELAX_BLOCK = 512
+
+
+def prefix_distances(prod: Product, g: csr_matrix | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """dist(init, ·) and the shortest-path predecessors over *prefixes* of lassos (each round
+    with the tie-break :data:`ROUND_TIE`).
+
+    On a product that leaves out the moves between distinct regions of one label set
+    (``prune=True``, :mod:`ltlabs.logic.product`), a cycle never needs such a move and a prefix
+    needs at most one, as its last round: the run of same-label regions that ends at the loop
+    point s is replaced by its first region followed by one move into s (triangle inequality; the
+    word is unchanged). Dropping that last move too, as the pruned product alone would, is wrong
+    when the loop point matters (A, B labelled a, C labelled b on a line 12 m apart, start A,
+    ``GF a & GF b``, w = 10: A→B then (C B)^ω costs 252; without the move 264). So after
+    Dijkstra on the pruned product, every state (k, q) is relaxed once over the states (k', q')
+    of its label class with an edge (k', q') → (k, q) of the full product: cost C[k', k]; the
+    predecessor of a relaxed state is then (k', q'), joined by a move the product does not
+    list."""
+    if g is None:
+        g = prod.csr().copy()
+        g.data = g.data + ROUND_TIE
+    d0, pred, _ = dijkstra(g, indices=prod.initial, min_only=True, return_predecessors=True)
+    sysm = prod.system
+    if not getattr(sysm, "prune_same_label", False) or prod.num_states == 0:
+        return d0, pred
+    d0 = d0.copy()
+    pred = pred.copy()
+    lab = sysm.valuation  # label class of each region
+    k_sys = prod.state_sys
+    C = sysm.C
+    delta = prod.buchi.delta(sysm.valuations)  # (Q, Λ, Q)
+    base = d0.copy()  # relax from the Dijkstra distances only: one extra move
+    for v in np.unique(lab[k_sys]).tolist():
+        states = np.flatnonzero(lab[k_sys] == v)
+        for q1 in np.unique(prod.state_q[states]).tolist():
+            src = states[(prod.state_q[states] == q1) & np.isfinite(base[states])]
+            if src.size == 0:
+                continue
+            ks = k_sys[src]
+            for q2 in np.flatnonzero(delta[q1, v]).tolist():
+                dst = states[prod.state_q[states] == q2]
+                for lo in range(0, dst.size, _RELAX_BLOCK):
+                    blk = dst[lo : lo + _RELAX_BLOCK]
+                    kd = k_sys[blk]
+                    via = base[src][:, None] + C[ks][:, kd] + ROUND_TIE  # (src, blk)
+                    via[ks[:, None] == kd[None, :]] = np.inf  # a distinct region
+                    arg = via.argmin(axis=0)
+                    val = via[arg, np.arange(blk.size)]
+                    better = val < d0[blk] - 1e-12
+                    d0[blk[better]] = val[better]
+                    pred[blk[better]] = src[arg[better]]
+    return d0, pred
+
+
+def step_cost(prod: Product, a: int, b: int) -> float:
+    """Cost of the round from product state a to b, also for the same-label move of a
+    relaxed prefix (:func:`prefix_distances`), which the product does not list."""
+    sysm = prod.system
+    ta, tb = sysm.tuples[prod.state_sys[a]], sysm.tuples[prod.state_sys[b]]
+    return float(sum(sysm.C[x, y] for x, y in zip(ta, tb, strict=True)))
+
+
 def optimal_lasso(prod: Product, suffix_weight: float) -> Lasso | None:
     """The lasso of least prefix + ``suffix_weight`` · suffix cost, or None if the product has no
     accepting run (its language is empty)."""
@@ -58,7 +122,7 @@ def optimal_lasso(prod: Product, suffix_weight: float) -> Lasso | None:
     exact = prod.csr()
     g = exact.copy()
     g.data = g.data + ROUND_TIE
-    d0, pred0, _ = dijkstra(g, indices=prod.initial, min_only=True, return_predecessors=True)
+    d0, pred0 = prefix_distances(prod, g)
     acc = np.flatnonzero(prod.accepting & np.isfinite(d0))
     if acc.size == 0:
         return None
@@ -103,7 +167,9 @@ def optimal_lasso(prod: Product, suffix_weight: float) -> Lasso | None:
     cycle = [t]
     while cycle[-1] != s:
         cycle.append(int(pr[cycle[-1]]))
-    pre_cost = sum(float(exact[a, b]) for a, b in itertools.pairwise(prefix))
+    pre_cost = sum(
+        float(exact[a, b]) or step_cost(prod, a, b) for a, b in itertools.pairwise(prefix)
+    )
     ring = [s, *cycle]
     suf_cost = sum(float(exact[a, b]) for a, b in itertools.pairwise(ring))
     return Lasso(tuple(prefix), tuple(cycle), pre_cost, suf_cost)

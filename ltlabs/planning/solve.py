@@ -16,7 +16,7 @@ import numpy as np
 
 from ltlabs.logic.product import Product
 from ltlabs.planning.exact import exact_lasso
-from ltlabs.planning.lasso import ROUND_TIE, optimal_lasso
+from ltlabs.planning.lasso import optimal_lasso, prefix_distances
 from ltlabs.planning.results import AgentPlan, GroupPlan, Joint, PlanCost
 
 _T = TypeVar("_T")
@@ -88,11 +88,7 @@ def reprefix(
     For a fixed cycle this prefix is optimal; the lasso found is one of the candidates, so the
     cost never rises.
     """
-    from scipy.sparse.csgraph import dijkstra
-
-    g = prod.csr().copy()
-    g.data = g.data + ROUND_TIE  # fewer rounds among equal costs
-    d0, pred, _ = dijkstra(g, indices=prod.initial, min_only=True, return_predecessors=True)
+    d0, pred = prefix_distances(prod)  # fewer rounds among equal costs (ROUND_TIE)
     here = joint_cost(prod, pre, cyc, w)
     best = (here.total, pre, cyc)
     sys_of = {tuple(t): n for n, t in enumerate(prod.system.tuples.tolist())}
