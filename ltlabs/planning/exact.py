@@ -128,6 +128,7 @@ def exact_lasso(
     Cz = C.copy()
     np.fill_diagonal(Cz, 0.0)  # h: a path back to s0 costs at least the direct distances
     slack = 1e-9 * max(1.0, abs(bound)) if np.isfinite(bound) else 0.0
+    pruned = bool(getattr(sysn, "prune_same_label", False))
 
     heap: list[tuple[float, float, int, _Key]] = []
     best: dict[_Key, _Entry] = {}  # key -> (cost, parent key, system state, R, A)
@@ -178,7 +179,10 @@ def exact_lasso(
             memo[key[2:]] = per_lab
         lim = (top[0] - dmin[s0]) / w if w > 0 else np.inf
         new = cost + c_row + ROUND_TIE
-        ok = np.flatnonzero(new + h_row < lim) if w > 0 else np.arange(tgt.size)
+        within = new + h_row < lim if w > 0 else np.ones(tgt.size, dtype=bool)
+        if pruned:  # a cycle never needs a move within one label class (lasso.prefix_distances)
+            within &= (labs_t != lab[s]) | (tgt == s)
+        ok = np.flatnonzero(within)
         scanned += ok.size
         for i in ok.tolist():
             pl = per_lab.get(int(labs_t[i]))

@@ -9,6 +9,7 @@ import itertools
 import math
 import time
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import spot
@@ -26,9 +27,16 @@ from ltlabs.logic.buchi import parse_formula
 from ltlabs.logic.groups import group_product, must_stay_pairs, placeable_rows
 from ltlabs.logic.product import Product
 from ltlabs.planning import anytime as at
-from ltlabs.planning.anytime import AgentModel, MustStayTree, masks_of
+from ltlabs.planning.anytime import AgentModel, JointLasso, MustStayTree, masks_of
 from ltlabs.planning.bounds import dilated_bounds, pair_bound
 from ltlabs.planning.diagnosis import diagnose_group
+from ltlabs.planning.milp import (
+    Visits,
+    milp_plans,
+    neighbourhood_search,
+    visits_of,
+    without_idle_rounds,
+)
 from ltlabs.planning.replan import History, sub_history
 from ltlabs.planning.results import AgentPlan, GroupPlan, Joint, PlanCost
 from ltlabs.planning.solve import Solved, drop_idle_rounds, group_plan, shorten, solve
@@ -54,6 +62,72 @@ def joint_count(mission: Mission, agents: Sequence[str], d_bars: Mapping[str, fl
     return total
 
 
+@dataclass
+class _Search:
+    """The anytime search of one group: its agents' models, the must-stay tree, the best plan
+    so far and the rollouts tried."""
+
+    models: list[AgentModel]
+    C: np.ndarray
+    tree: MustStayTree
+    w: float
+    deadline: float
+    best: JointLasso | None = None
+    tried: int = 0
+
+    def cost(self, lasso: JointLasso | None) -> float:
+        if lasso is None:
+            return math.inf
+        return at.lasso_cost(self.C, lasso.regions, lasso.n_prefix, self.w)
+
+    def keep(self, lasso: JointLasso | None) -> None:
+        """``lasso`` improved by best responses replaces the best plan when cheaper."""
+        if lasso is None:
+            return
+        lasso = at.improve(self.models, lasso, self.C, self.tree, self.w, self.deadline)
+        if self.cost(lasso) < self.cost(self.best) - 1e-9:
+            self.best = lasso
+
+    def first_rollout(self) -> None:
+        """The first rollout that succeeds; when plain rollouts find none, rollouts that repair
+        crowded arrangements (slower) get as many tries."""
+        for repair in REPAIR_PHASES:
+            cap = self.tried + at.MAX_ROLLOUTS
+            for order, lam in zip(at.orders_to_try(self.models), itertools.cycle(LAMBDAS)):
+                if time.perf_counter() > self.deadline or self.tried >= cap:
+                    break
+                self.tried += 1
+                lasso = self._rollout(order, lam, repair)
+                if lasso is not None:
+                    self.keep(lasso)
+                    return
+
+    def more_rollouts(self, bound: float) -> None:
+        """Further rollouts (other orders and weights) while the plan is above ``bound``."""
+        for order, lam in zip(at.orders_to_try(self.models, seed=1), itertools.cycle(LAMBDAS)):
+            if time.perf_counter() > self.deadline or self.tried >= 2 * at.MAX_ROLLOUTS:
+                break
+            if self.cost(self.best) <= bound + 1e-9:
+                break
+            self.tried += 1
+            self.keep(self._rollout(order, lam, False))
+
+    def _rollout(self, order: list[int], lam: float, repair: bool) -> JointLasso | None:
+        return at.rollout(
+            self.models,
+            self.C,
+            self.tree,
+            order,
+            follower_weight=lam,
+            deadline=self.deadline,
+            repair=repair,
+        )
+
+
+#: Follower weights λ of the rollouts, cycled.
+LAMBDAS = (1.0, 0.5, 0.0)
+
+
 def anytime_group(
     mission: Mission,
     agents: tuple[str, ...],
@@ -66,7 +140,58 @@ def anytime_group(
     deadline: float,
     joint: float = math.inf,
 ) -> GroupPlan:
+    """A large group by the anytime search (docs/planning.md): the bounds, time-expanded
+    programmes over few rounds, rollouts, large-neighbourhood search; checked before it is
+    returned."""
+    search = _Search(
+        _models(mission, agents, tss, d_bars, hist, alone),
+        _cost_of(tss, agents),
+        _tree(mission, agents, d_bars),
+        w,
+        deadline,
+    )
+    # the dilated bounds first, on a share of the time: with a slow first plan (24 × 10 under
+    # load) they would otherwise get none
+    share = time.perf_counter() + BOUND_SHARE * max(0.0, deadline - time.perf_counter())
+    dil = dilated_bounds(mission, agents, tss, d_bars, hist, w, min(share, deadline))
+    single = [max(alone[a][0].lower_bound if a in alone else 0.0, dil.get(a, 0.0)) for a in agents]
+    relaxed = max(relaxed, sum(single))
+    tasks = [milp_task(mission, a, tss[a]) for a in agents]
+    # programmes over few rounds first: they move the whole chain at once, which rollouts and
+    # best responses cannot (multipatrol 24 × 10: 20,148 = the bound, against 28,656)
+    until = time.perf_counter() + MILP_SHARE * max(0.0, deadline - time.perf_counter())
+    search.keep(milp_plans(search.models, tasks, search.C, search.tree, w, relaxed, until))
+    if search.cost(search.best) > relaxed + 1e-9:
+        search.first_rollout()
+    if search.best is None:
+        return after_failed_rollouts(
+            mission, agents, tss, d_bars, hist, relaxed, w, deadline, joint, search.tried
+        )
+    relaxed = max(relaxed, pair_bound(mission, agents, tss, d_bars, hist, alone, w, deadline, dil))
+    texts = [mission.agent(a).task for a in agents]
+    stutter = all(spot.is_stutter_invariant(parse_formula(t)) for t in texts if t)
+    if search.cost(search.best) > relaxed + 1e-9:
+        assert search.best is not None
+        start = without_idle_rounds(search.best) if stutter else search.best
+        until = time.perf_counter() + LNS_SHARE * max(0.0, deadline - time.perf_counter())
+        search.keep(
+            neighbourhood_search(
+                search.models, tasks, search.C, search.tree, w, start, single, until
+            )
+        )
+    search.more_rollouts(relaxed)
+    return _finish(mission, agents, tss, d_bars, hist, alone, search, relaxed, stutter)
 
+
+def _models(
+    mission: Mission,
+    agents: tuple[str, ...],
+    tss: Mapping[str, TransitionSystem],
+    d_bars: Mapping[str, float],
+    hist: History | None,
+    alone: Mapping[str, tuple[Solved, Product]],
+) -> list[AgentModel]:
+    """Each agent's T_i ⊗ B_i as arrays (agents without a task: the automaton of true)."""
     models = []
     for a in agents:
         if a in alone:
@@ -76,73 +201,52 @@ def anytime_group(
                 mission, (a,), tss, d_bars, tasks=False, team=False, history=sub_history(hist, (a,))
             )
         models.append(at.agent_model(prod))
+    return models
+
+
+def _cost_of(tss: Mapping[str, TransitionSystem], agents: tuple[str, ...]) -> np.ndarray:
+    return tss[agents[0]].cost_matrix()
+
+
+def _tree(mission: Mission, agents: tuple[str, ...], d_bars: Mapping[str, float]) -> MustStayTree:
+    """The group's must-stay pairs with their feasibility matrices, the whole-round test and
+    the regions' capacities."""
     pairs = [p for p in must_stay_pairs(mission) if p[0] in agents and p[1] in agents]
     mode = mission.planner.connectivity
     masks = at.masks_of(agents, {p: feasibility_matrix(mission, d_bars, *p, mode) for p in pairs})
     tree = at.MustStayTree(len(agents), masks, placeable_rows(mission, agents, d_bars))
     tree.capacity = region_capacity(mission, agents, d_bars)
-    C = tss[agents[0]].cost_matrix()
-    best = None
-    tried = 0
-    # the dilated bounds first, on a share of the time: with a slow first plan (24 × 10 under
-    # load) they would otherwise get none
-    share = time.perf_counter() + BOUND_SHARE * max(0.0, deadline - time.perf_counter())
-    dil = dilated_bounds(mission, agents, tss, d_bars, hist, w, min(share, deadline))
-    # first plan: the first rollout that succeeds, improved by best responses; when plain
-    # rollouts find none, rollouts that repair crowded arrangements (slower) get as many tries
-    for repair in REPAIR_PHASES:
-        cap = tried + at.MAX_ROLLOUTS
-        for order, lam in zip(at.orders_to_try(models), itertools.cycle((1.0, 0.5, 0.0))):
-            if time.perf_counter() > deadline or tried >= cap:
-                break
-            tried += 1
-            lasso = at.rollout(
-                models, C, tree, order, follower_weight=lam, deadline=deadline, repair=repair
-            )
-            if lasso is not None:
-                best = at.improve(models, lasso, C, tree, w, deadline)
-                break
-        if best is not None:
-            break
-    if best is not None:
-        pairs_lb = pair_bound(mission, agents, tss, d_bars, hist, alone, w, deadline, dil)
-        relaxed = max(relaxed, pairs_lb)
-        for order, lam in zip(at.orders_to_try(models, seed=1), itertools.cycle((1.0, 0.5, 0.0))):
-            if time.perf_counter() > deadline or tried >= 2 * at.MAX_ROLLOUTS:
-                break
-            if at.lasso_cost(C, best.regions, best.n_prefix, w) <= relaxed + 1e-9:
-                break
-            tried += 1
-            lasso = at.rollout(models, C, tree, order, follower_weight=lam, deadline=deadline)
-            if lasso is None:
-                continue
-            lasso = at.improve(models, lasso, C, tree, w, deadline)
-            if at.lasso_cost(C, lasso.regions, lasso.n_prefix, w) < at.lasso_cost(
-                C, best.regions, best.n_prefix, w
-            ):
-                best = lasso
-    if best is None:
-        return after_failed_rollouts(
-            mission, agents, tss, d_bars, hist, relaxed, w, deadline, joint, tried
-        )
+    return tree
+
+
+def _finish(
+    mission: Mission,
+    agents: tuple[str, ...],
+    tss: Mapping[str, TransitionSystem],
+    d_bars: Mapping[str, float],
+    hist: History | None,
+    alone: Mapping[str, tuple[Solved, Product]],
+    search: _Search,
+    relaxed: float,
+    stutter: bool,
+) -> GroupPlan:
+    """The best plan shortened, without idle rounds when allowed, checked, as a group plan."""
+    best = search.best
+    assert best is not None
     names = tss[agents[0]].states
     rows = [tuple(names[k] for k in r) for r in best.regions]
     pre, cyc = shorten(rows[: best.n_prefix], rows[best.n_prefix :])
-    tasks = [mission.agent(a).task for a in agents]
-    if all(spot.is_stutter_invariant(parse_formula(t)) for t in tasks if t):
+    if stutter:
         pre, cyc = drop_idle_rounds(pre, cyc)
-    check_plan(mission, agents, models, alone, tss, d_bars, pre, cyc, hist)
-    fake = JointCost(tss[agents[0]])
-    cost = fake.cost(pre, cyc, w)
+    check_plan(mission, agents, search.models, alone, tss, d_bars, pre, cyc, hist)
+    cost = JointCost(tss[agents[0]]).cost(pre, cyc, search.w)
     plans = {
         a: AgentPlan(tuple(r[i] for r in pre), tuple(r[i] for r in cyc))
         for i, a in enumerate(agents)
     }
     res = Solved(plans, cost, cost.total, "bounded", 0.0)
     g = group_plan(agents, None, res, "anytime", relaxed)
-    n_states = sum(
-        int(np.isfinite(md.H).sum()) for md in models
-    )  # the agents' own products, all that was searched
+    n_states = sum(int(np.isfinite(md.H).sum()) for md in search.models)  # all that was searched
     return dataclasses.replace(g, formula=formula_text(mission, agents), product_states=n_states)
 
 
@@ -166,6 +270,19 @@ def region_capacity(
 
 #: Share of the time left that the dilated bounds may take before the first plan.
 BOUND_SHARE = 0.3
+#: Share of the time left after them that the time-expanded programmes may take.
+MILP_SHARE = 0.4
+#: Share of the time left after the first plan and the pair bound that the large-neighbourhood
+#: search may take (the rest: more rollouts).
+LNS_SHARE = 0.8
+
+
+def milp_task(mission: Mission, agent: str, ts: TransitionSystem) -> Visits | None:
+    """The agent's task as visits of region sets for :mod:`ltlabs.planning.milp`, or None."""
+    task = mission.agent(agent).task
+    f = parse_formula(task, location=f"agents.{agent}.task") if task else None
+    return visits_of(f, ts.labels)
+
 
 #: Rollout phases: repairing crowded rounds (:func:`ltlabs.planning.anytime._repair`), then plain.
 REPAIR_PHASES = (True, False)

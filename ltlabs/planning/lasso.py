@@ -69,9 +69,18 @@ def prefix_distances(prod: Product, g: csr_matrix | None = None) -> tuple[np.nda
     of its label class with an edge (k', q') → (k, q) of the full product: cost C[k', k]; the
     predecessor of a relaxed state is then (k', q'), joined by a move the product does not
     list."""
+    cached: tuple[np.ndarray, np.ndarray] | None = getattr(prod, "_prefix_distances", None)
+    if cached is not None:
+        return cached
     if g is None:
         g = prod.csr().copy()
         g.data = g.data + ROUND_TIE
+    out = _prefix_distances(prod, g)
+    prod._prefix_distances = out  # type: ignore[attr-defined]  # the three searches share it
+    return out
+
+
+def _prefix_distances(prod: Product, g: csr_matrix) -> tuple[np.ndarray, np.ndarray]:
     d0, pred, _ = dijkstra(g, indices=prod.initial, min_only=True, return_predecessors=True)
     sysm = prod.system
     if not getattr(sysm, "prune_same_label", False) or prod.num_states == 0:
