@@ -19,6 +19,7 @@ pruned against the best plan known, so the search stops early. A budget (:data:`
 from __future__ import annotations
 
 import heapq
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -76,6 +77,76 @@ def _good(r: np.ndarray, a: np.ndarray) -> np.ndarray:
     return good
 
 
+class _LapSearch:
+    """The arrays and memo tables of one exact search (module docstring)."""
+
+    def __init__(self, prod: Product, w: float, bound: float) -> None:
+        sysn = prod.system
+        q_n = prod.buchi.num_states
+        m = len(sysn.tuples)
+        self.prod, self.w = prod, w
+        g = prod.csr().copy()
+        g.data = g.data + ROUND_TIE
+        d0, self.pred = prefix_distances(prod, g)
+        self.dq = np.full((m, q_n), np.inf)
+        self.dq[prod.state_sys, prod.state_q] = d0
+        self.sid = np.full((m, q_n), -1, dtype=np.int64)
+        self.sid[prod.state_sys, prod.state_q] = np.arange(prod.num_states)
+        self.dmin = self.dq.min(axis=1)
+        # (Λ, Q, Q)
+        self.delta = prod.buchi.delta(sysn.valuations).transpose(1, 0, 2).astype(np.uint8)
+        self.acc = prod.buchi.accepting
+        self.lab = sysn.valuation
+        self.tgt = np.flatnonzero(sysn.targets)
+        self.labs_t = self.lab[self.tgt]
+        self.uniq_l = np.unique(self.labs_t)
+        self.tup = sysn.tuples
+        self.C = sysn.C
+        self.Cz = self.C.copy()
+        np.fill_diagonal(self.Cz, 0.0)  # h: a path back to s0 costs at least the direct way
+        self.slack = 1e-9 * max(1.0, abs(bound)) if np.isfinite(bound) else 0.0
+        self.pruned = bool(getattr(sysn, "prune_same_label", False))
+        self.memo: dict[tuple[bytes, bytes], dict[int, _Lap]] = {}  # (R, A) -> {label: lap}
+        self.goods: dict[tuple[bytes, bytes], npt.NDArray[np.bool_]] = {}  # (R, A) -> mask
+
+    def rows(self, s0: int, s: int) -> tuple[np.ndarray, np.ndarray]:
+        """Round costs s → every target, and the direct way back from each target to s0."""
+        c_row = np.zeros(self.tgt.size)
+        h_row = np.zeros(self.tgt.size)
+        for k in range(self.tup.shape[1]):
+            c_row += self.C[self.tup[s, k], self.tup[self.tgt, k]]
+            h_row += self.Cz[self.tup[self.tgt, k], self.tup[s0, k]]
+        return c_row, h_row
+
+    def laps(self, key: tuple[bytes, bytes], r: np.ndarray, a: np.ndarray) -> dict[int, _Lap]:
+        """The lap relations after one more letter, per label (shared by every node with the
+        same (R, A))."""
+        per_lab = self.memo.get(key)
+        if per_lab is None:
+            ru, au = r.astype(np.uint8), a.astype(np.uint8)
+            per_lab = {}
+            for li in self.uniq_l.tolist():
+                r2 = (ru @ self.delta[li]) > 0
+                if not r2.any():
+                    continue
+                a2 = ((au @ self.delta[li]) > 0) | (r2 & self.acc[None, :])
+                per_lab[li] = (r2, a2, r2.tobytes(), a2.tobytes())
+            self.memo[key] = per_lab
+        return per_lab
+
+    def closing(self, s0: int, k2: _Key, r2: np.ndarray, a2: np.ndarray) -> tuple[float, int]:
+        """Back at s0: the cheapest prefix to a Büchi state from which the lap is accepted
+        (its cost, the state), or (∞, −1)."""
+        good = self.goods.get(k2[2:])
+        if good is None:
+            good = self.goods[k2[2:]] = _good(r2, a2)
+        good = good & np.isfinite(self.dq[s0])
+        if not good.any():
+            return np.inf, -1
+        q = int(np.argmin(np.where(good, self.dq[s0], np.inf)))
+        return float(self.dq[s0, q]), q
+
+
 def exact_lasso(
     prod: Product,
     suffix_weight: float,
@@ -87,63 +158,29 @@ def exact_lasso(
 ) -> ExactResult:
     """The cheapest region lasso of cost below ``bound`` (module docstring), if any.
 
-    Parameters
-    ----------
-    prod : Product
-    suffix_weight : float
-    bound : float
-        The cost of a plan already known (the fast lasso); only cheaper lassos are searched.
-    max_expanded, max_scanned : int
-        Budget of expanded nodes and of successors examined (default :data:`MAX_EXPANDED`,
-        :data:`MAX_SCANNED`); when either runs out the result has ``complete=False``.
-    deadline : float
-        ``time.perf_counter()`` value past which the search stops (``complete=False``).
+    ``bound``: the cost of a plan already known (the fast lasso); only cheaper lassos are
+    searched. ``max_expanded``, ``max_scanned``: budget of expanded nodes and of successors
+    examined (default :data:`MAX_EXPANDED`, :data:`MAX_SCANNED`); when either runs out, or
+    ``deadline`` (a ``time.perf_counter()`` value) passes, the result has ``complete=False``.
     """
-    import time
-
     max_expanded = MAX_EXPANDED if max_expanded is None else max_expanded
     max_scanned = MAX_SCANNED if max_scanned is None else max_scanned
     w = float(suffix_weight)
-    sysn = prod.system
-    q_n = prod.buchi.num_states
-    m = len(sysn.tuples)
     if prod.num_states == 0 or prod.initial.size == 0:
         return ExactResult(True, 0, lower_bound=bound)
-    g = prod.csr().copy()
-    g.data = g.data + ROUND_TIE
-    d0, pred = prefix_distances(prod, g)
-    dq = np.full((m, q_n), np.inf)
-    dq[prod.state_sys, prod.state_q] = d0
-    sid = np.full((m, q_n), -1, dtype=np.int64)
-    sid[prod.state_sys, prod.state_q] = np.arange(prod.num_states)
-    dmin = dq.min(axis=1)
-    delta = prod.buchi.delta(sysn.valuations).transpose(1, 0, 2).astype(np.uint8)  # (Λ, Q, Q)
-    acc = prod.buchi.accepting
-    lab = sysn.valuation
-    tgt = np.flatnonzero(sysn.targets)
-    labs_t = lab[tgt]
-    uniq_l = np.unique(labs_t)
-    tup = sysn.tuples
-    C = sysn.C
-    Cz = C.copy()
-    np.fill_diagonal(Cz, 0.0)  # h: a path back to s0 costs at least the direct distances
-    slack = 1e-9 * max(1.0, abs(bound)) if np.isfinite(bound) else 0.0
-    pruned = bool(getattr(sysn, "prune_same_label", False))
-
+    st = _LapSearch(prod, w, bound)
     heap: list[tuple[float, float, int, _Key]] = []
     best: dict[_Key, _Entry] = {}  # key -> (cost, parent key, system state, R, A)
-    memo: dict[tuple[bytes, bytes], dict[int, _Lap]] = {}  # (R, A) bytes -> {label: lap}
-    goods: dict[tuple[bytes, bytes], npt.NDArray[np.bool_]] = {}  # (R, A) bytes -> mask
-    counter = 0
-    for s0 in np.flatnonzero(np.isfinite(dmin) & (dmin < bound - slack)).tolist():
-        r0 = np.diag(np.isfinite(dq[s0]))
+    q_n = prod.buchi.num_states
+    for s0 in np.flatnonzero(np.isfinite(st.dmin) & (st.dmin < bound - st.slack)).tolist():
+        r0 = np.diag(np.isfinite(st.dq[s0]))
         a0 = np.zeros((q_n, q_n), dtype=bool)
         key: _Key = (s0, s0, r0.tobytes(), a0.tobytes())
         best[key] = (0.0, None, s0, r0, a0)
-        heap.append((float(dmin[s0]), 0.0, counter, key))
-        counter += 1
+        heap.append((float(st.dmin[s0]), 0.0, len(heap), key))
     heapq.heapify(heap)
-    top: tuple[float, _Key | None, int] = (bound - slack, None, -1)  # total, node key, q
+    counter = len(heap)
+    top: tuple[float, _Key | None, int] = (bound - st.slack, None, -1)  # total, node key, q
     expanded = scanned = 0
     while heap:
         lb, cost, _, key = heapq.heappop(heap)
@@ -153,7 +190,6 @@ def exact_lasso(
         if entry[0] < cost:
             continue
         s0, s = key[0], key[1]
-        _, _, _, r, a = entry
         if (
             expanded >= max_expanded
             or scanned >= max_scanned
@@ -161,34 +197,20 @@ def exact_lasso(
         ):
             return ExactResult(False, expanded, scanned, lower_bound=min(lb, top[0]))
         expanded += 1
-        c_row = np.zeros(tgt.size)
-        h_row = np.zeros(tgt.size)
-        for k in range(tup.shape[1]):
-            c_row += C[tup[s, k], tup[tgt, k]]
-            h_row += Cz[tup[tgt, k], tup[s0, k]]
-        per_lab = memo.get(key[2:])
-        if per_lab is None:  # lap relations depend only on (R, A): shared by many nodes
-            ru, au = r.astype(np.uint8), a.astype(np.uint8)
-            per_lab = {}
-            for li in uniq_l.tolist():
-                r2 = (ru @ delta[li]) > 0
-                if not r2.any():
-                    continue
-                a2 = ((au @ delta[li]) > 0) | (r2 & acc[None, :])
-                per_lab[li] = (r2, a2, r2.tobytes(), a2.tobytes())
-            memo[key[2:]] = per_lab
-        lim = (top[0] - dmin[s0]) / w if w > 0 else np.inf
+        c_row, h_row = st.rows(s0, s)
+        per_lab = st.laps((key[2], key[3]), entry[3], entry[4])
+        lim = (top[0] - st.dmin[s0]) / w if w > 0 else np.inf
         new = cost + c_row + ROUND_TIE
-        within = new + h_row < lim if w > 0 else np.ones(tgt.size, dtype=bool)
-        if pruned:  # a cycle never needs a move within one label class (lasso.prefix_distances)
-            within &= (labs_t != lab[s]) | (tgt == s)
+        within = new + h_row < lim if w > 0 else np.ones(st.tgt.size, dtype=bool)
+        if st.pruned:  # a cycle never needs a move within one label class (prefix_distances)
+            within &= (st.labs_t != st.lab[s]) | (st.tgt == s)
         ok = np.flatnonzero(within)
         scanned += ok.size
         for i in ok.tolist():
-            pl = per_lab.get(int(labs_t[i]))
+            pl = per_lab.get(int(st.labs_t[i]))
             if pl is None:
                 continue
-            s2 = int(tgt[i])
+            s2 = int(st.tgt[i])
             c2 = float(new[i])
             k2 = (s0, s2, pl[2], pl[3])
             old = best.get(k2)
@@ -196,17 +218,24 @@ def exact_lasso(
                 continue
             best[k2] = (c2, key, s2, pl[0], pl[1])
             if s2 == s0:
-                good = goods.get(k2[2:])
-                if good is None:
-                    good = goods[k2[2:]] = _good(pl[0], pl[1])
-                good = good & np.isfinite(dq[s0])
-                if good.any():
-                    q = int(np.argmin(np.where(good, dq[s0], np.inf)))
-                    total = float(dq[s0, q]) + w * c2
-                    if total < top[0]:
-                        top = (total, k2, q)
-            heapq.heappush(heap, (float(dmin[s0]) + w * (c2 + h_row[i]), c2, counter, k2))
+                pre, q = st.closing(s0, k2, pl[0], pl[1])
+                if pre + w * c2 < top[0]:
+                    top = (pre + w * c2, k2, q)
+            heapq.heappush(heap, (float(st.dmin[s0]) + w * (c2 + h_row[i]), c2, counter, k2))
             counter += 1
+    return _result(st, best, top, expanded, scanned, bound)
+
+
+def _result(
+    st: _LapSearch,
+    best: dict[_Key, _Entry],
+    top: tuple[float, _Key | None, int],
+    expanded: int,
+    scanned: int,
+    bound: float,
+) -> ExactResult:
+    """The finished search's lasso, backtracked: the cycle through the search tree, the prefix
+    through the product's shortest-path tree."""
     total, node, q = top
     if node is None:
         return ExactResult(True, expanded, scanned, lower_bound=bound)
@@ -215,9 +244,9 @@ def exact_lasso(
         cycle.append(best[node][2])
         node = parent
     cycle = cycle[::-1]
-    path = [int(sid[cycle[-1], q])]
-    while pred[path[-1]] >= 0:
-        path.append(int(pred[path[-1]]))
+    path = [int(st.sid[cycle[-1], q])]
+    while st.pred[path[-1]] >= 0:
+        path.append(int(st.pred[path[-1]]))
     return ExactResult(
         True, expanded, scanned, total, tuple(path[::-1]), tuple(cycle), lower_bound=total
     )

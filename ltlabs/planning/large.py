@@ -31,8 +31,8 @@ from ltlabs.planning.anytime import AgentModel, JointLasso, MustStayTree, masks_
 from ltlabs.planning.bounds import dilated_bounds, pair_bound
 from ltlabs.planning.diagnosis import diagnose_group
 from ltlabs.planning.milp import (
+    MilpJob,
     Visits,
-    milp_plans,
     neighbourhood_search,
     visits_of,
     without_idle_rounds,
@@ -157,30 +157,48 @@ def anytime_group(
     single = [max(alone[a][0].lower_bound if a in alone else 0.0, dil.get(a, 0.0)) for a in agents]
     relaxed = max(relaxed, sum(single))
     tasks = [milp_task(mission, a, tss[a]) for a in agents]
-    # programmes over few rounds first: they move the whole chain at once, which rollouts and
-    # best responses cannot (multipatrol 24 × 10: 20,148 = the bound, against 28,656)
-    until = time.perf_counter() + MILP_SHARE * max(0.0, deadline - time.perf_counter())
-    search.keep(milp_plans(search.models, tasks, search.C, search.tree, w, relaxed, until))
-    if search.cost(search.best) > relaxed + 1e-9:
-        search.first_rollout()
-    if search.best is None:
-        return after_failed_rollouts(
-            mission, agents, tss, d_bars, hist, relaxed, w, deadline, joint, search.tried
-        )
-    relaxed = max(relaxed, pair_bound(mission, agents, tss, d_bars, hist, alone, w, deadline, dil))
-    texts = [mission.agent(a).task for a in agents]
-    stutter = all(spot.is_stutter_invariant(parse_formula(t)) for t in texts if t)
-    if search.cost(search.best) > relaxed + 1e-9:
-        assert search.best is not None
-        start = without_idle_rounds(search.best) if stutter else search.best
-        until = time.perf_counter() + LNS_SHARE * max(0.0, deadline - time.perf_counter())
-        search.keep(
-            neighbourhood_search(
-                search.models, tasks, search.C, search.tree, w, start, single, until
+    # programmes over few rounds in a child process beside the rollouts: they move the whole
+    # chain at once, which rollouts and best responses cannot (multipatrol 24 × 10: 20,148 =
+    # the bound, against 28,656)
+    job = MilpJob(search.models, tasks, search.C, search.tree, w, relaxed, _left(deadline))
+    try:
+        # the first shape alone (no rollout competing for the CPU): often the answer
+        for lasso in job.poll(wait=FIRST_SHAPE_SHARE * _left(deadline), first_shape=True):
+            search.keep(lasso)
+        if search.cost(search.best) > relaxed + 1e-9:
+            search.first_rollout()
+        for lasso in job.poll(wait=0.0 if search.best is not None else _left(deadline)):
+            search.keep(lasso)
+        if search.best is None:
+            return after_failed_rollouts(
+                mission, agents, tss, d_bars, hist, relaxed, w, deadline, joint, search.tried
             )
+        relaxed = max(
+            relaxed, pair_bound(mission, agents, tss, d_bars, hist, alone, w, deadline, dil)
         )
-    search.more_rollouts(relaxed)
+        texts = [mission.agent(a).task for a in agents]
+        stutter = all(spot.is_stutter_invariant(parse_formula(t)) for t in texts if t)
+        for lasso in job.poll():
+            search.keep(lasso)
+        if search.cost(search.best) > relaxed + 1e-9:
+            assert search.best is not None
+            start = without_idle_rounds(search.best) if stutter else search.best
+            until = time.perf_counter() + LNS_SHARE * _left(deadline)
+            search.keep(
+                neighbourhood_search(
+                    search.models, tasks, search.C, search.tree, w, start, single, until
+                )
+            )
+        search.more_rollouts(relaxed)
+        for lasso in job.poll():
+            search.keep(lasso)
+    finally:
+        job.stop()
     return _finish(mission, agents, tss, d_bars, hist, alone, search, relaxed, stutter)
+
+
+def _left(deadline: float) -> float:
+    return max(0.0, deadline - time.perf_counter())
 
 
 def _models(
@@ -270,8 +288,8 @@ def region_capacity(
 
 #: Share of the time left that the dilated bounds may take before the first plan.
 BOUND_SHARE = 0.3
-#: Share of the time left after them that the time-expanded programmes may take.
-MILP_SHARE = 0.4
+#: Share of the time left that the first programme may take alone, before the rollouts start.
+FIRST_SHAPE_SHARE = 0.4
 #: Share of the time left after the first plan and the pair bound that the large-neighbourhood
 #: search may take (the rest: more rollouts).
 LNS_SHARE = 0.8

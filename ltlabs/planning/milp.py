@@ -31,13 +31,16 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from multiprocessing.connection import Connection
+from typing import TYPE_CHECKING
 
 import numpy as np
 import spot
-from scipy.optimize import Bounds, LinearConstraint, milp
 from scipy.sparse import coo_matrix
 
 from ltlabs.planning.anytime import AgentModel, JointLasso, MustStayTree
+
+if TYPE_CHECKING:  # scipy.optimize takes ≈ 1 s to import: only the anytime search needs it
+    from scipy.optimize import LinearConstraint
 
 #: Binary variables one programme may have (beyond, it is not built).
 MAX_VARIABLES = 400_000
@@ -120,6 +123,8 @@ class _Rows:
         return uniq
 
     def constraint(self, n_vars: int) -> LinearConstraint:
+        from scipy.optimize import LinearConstraint
+
         a = coo_matrix(
             (np.concatenate(self.v), (np.concatenate(self.r), np.concatenate(self.c))),
             shape=(self.n, n_vars),
@@ -147,7 +152,9 @@ class _Agent:
 HIGHS_SHARE = 0.7
 
 
-def _highs_child(c: np.ndarray, cons: LinearConstraint, limit: float, conn: Connection) -> None:
+def _highs(c: np.ndarray, cons: LinearConstraint, limit: float) -> np.ndarray | None:
+    from scipy.optimize import Bounds, milp
+
     res = milp(
         c,
         constraints=cons,
@@ -155,7 +162,11 @@ def _highs_child(c: np.ndarray, cons: LinearConstraint, limit: float, conn: Conn
         bounds=Bounds(0.0, 1.0),
         options={"time_limit": limit, "disp": False},
     )
-    conn.send(None if res.x is None else np.asarray(res.x))
+    return None if res.x is None else np.asarray(res.x)
+
+
+def _highs_child(c: np.ndarray, cons: LinearConstraint, limit: float, conn: Connection) -> None:
+    conn.send(_highs(c, cons, limit))
     conn.close()
 
 
@@ -300,12 +311,14 @@ def milp_lasso(
     *,
     fixed: JointLasso | None = None,
     free: Sequence[int] | None = None,
+    here: bool = False,
 ) -> JointLasso | None:
     """The cheapest team lasso of ``n_prefix`` prefix layers (start included) and ``n_cycle``
     cycle rounds (module docstring), or None (none found in time, too large, or failing the
     whole-round test). ``tasks[i]``: agent i's task as :class:`Visits`, or None (product).
     With ``fixed`` (of ``n_prefix + n_cycle`` layers) and ``free``: only the agents ``free``
-    move, the others keep their rounds of ``fixed`` (a large-neighbourhood step)."""
+    move, the others keep their rounds of ``fixed`` (a large-neighbourhood step). ``here``:
+    run HiGHS in this process (already a child, :class:`MilpJob`) instead of a forked one."""
     m = len(models)
     P, T = n_prefix, n_prefix + n_cycle
     ids = list(range(m)) if free is None else sorted(free)
@@ -325,7 +338,8 @@ def milp_lasso(
     left = deadline - time.perf_counter()
     if left <= 0.1 or n_vars == 0:
         return None
-    sol = _solve_in_child(np.concatenate(costs), rows.constraint(n_vars), left)
+    c, cons = np.concatenate(costs), rows.constraint(n_vars)
+    sol = _highs(c, cons, HIGHS_SHARE * left) if here else _solve_in_child(c, cons, left)
     if sol is None:
         return None
     x = sol > 0.5
@@ -343,38 +357,93 @@ def milp_lasso(
     return JointLasso(regions, qs, P)
 
 
-#: (prefix layers, cycle rounds) of the programmes tried, in order, by :func:`milp_plans`.
+#: (prefix layers, cycle rounds) of the programmes tried, in order, by :class:`MilpJob`.
 SHAPES = ((2, 2), (1, 2), (2, 3), (1, 3), (3, 3))
 
 
-def milp_plans(
+def _job_child(
     models: Sequence[AgentModel],
     tasks: Sequence[Visits | None],
     C: np.ndarray,
     tree: MustStayTree,
     w: float,
     lower_bound: float,
-    deadline: float,
-) -> JointLasso | None:
-    """The cheapest of the programmes of :data:`SHAPES` solved before ``deadline`` (each gets
-    70 % of the time left, at least 1 s), stopping at one that meets ``lower_bound``."""
+    seconds: float,
+    conn: Connection,
+) -> None:
     from ltlabs.planning.anytime import lasso_cost
 
-    best: tuple[float, JointLasso | None] = (np.inf, None)
+    end = time.perf_counter() + seconds
     for P, L in SHAPES:
         now = time.perf_counter()
-        if deadline - now < 0.2:
+        if end - now < 0.2:
             break
-        until = min(deadline, now + max(1.0, 0.7 * (deadline - now)))
-        got = milp_lasso(models, tasks, C, tree, w, P, L, until)
+        until = min(end, now + max(1.0, 0.7 * (end - now)))
+        got = milp_lasso(models, tasks, C, tree, w, P, L, until, here=True)
+        conn.send(("shape", got))
         if got is None:
             continue
-        cost = lasso_cost(C, got.regions, got.n_prefix, w)
-        if cost < best[0] - 1e-9:
-            best = (cost, got)
-        if best[0] <= lower_bound + 1e-6 * max(1.0, lower_bound):
+        if lasso_cost(C, got.regions, got.n_prefix, w) <= lower_bound + 1e-6 * max(
+            1.0, lower_bound
+        ):
             break
-    return best[1]
+    conn.send(None)  # done
+    conn.close()
+
+
+class MilpJob:
+    """The programmes of :data:`SHAPES` solved one after the other in a forked child while the
+    caller goes on (rollouts): each shape gets 70 % of the time left (at least 1 s), and the
+    child stops at a plan that meets ``lower_bound``. :meth:`poll` collects the plans found so
+    far; :meth:`stop` ends the child."""
+
+    def __init__(
+        self,
+        models: Sequence[AgentModel],
+        tasks: Sequence[Visits | None],
+        C: np.ndarray,
+        tree: MustStayTree,
+        w: float,
+        lower_bound: float,
+        seconds: float,
+    ) -> None:
+        ctx = multiprocessing.get_context("fork")
+        self.recv, send = ctx.Pipe(duplex=False)
+        args = (models, tasks, C, tree, w, lower_bound, seconds, send)
+        self.child = ctx.Process(target=_job_child, args=args, daemon=True)
+        self.child.start()
+        send.close()
+        self.done = False
+
+    def poll(self, wait: float = 0.0, *, first_shape: bool = False) -> list[JointLasso]:
+        """The plans sent since the last call; with ``wait``, waiting up to that many seconds
+        for the first plan (``first_shape``: for the first shape's answer, plan or none) or
+        for the child to finish."""
+        out: list[JointLasso] = []
+        end = time.perf_counter() + wait
+        answered = False
+        while not self.done:
+            stop_waiting = bool(out) or (first_shape and answered)
+            left = 0.0 if stop_waiting else end - time.perf_counter()
+            if not self.recv.poll(max(0.0, left)):
+                break
+            try:
+                msg = self.recv.recv()
+            except EOFError:
+                msg = None
+            if msg is None:
+                self.done = True
+            else:
+                answered = True
+                if msg[1] is not None:
+                    out.append(msg[1])
+        return out
+
+    def stop(self) -> None:
+        if self.child.is_alive():
+            self.child.kill()
+        self.child.join()
+        self.recv.close()
 
 
 #: Agents freed together per large-neighbourhood step (:func:`neighbourhood_search`).
@@ -447,9 +516,9 @@ __all__ = [
     "MAX_VARIABLES",
     "SHAPES",
     "WINDOW",
+    "MilpJob",
     "Visits",
     "milp_lasso",
-    "milp_plans",
     "neighbourhood_search",
     "visits_of",
     "without_idle_rounds",

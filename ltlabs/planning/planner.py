@@ -62,7 +62,7 @@ import time
 from collections.abc import Mapping, Sequence
 
 from ltlabs.abstraction.transition_system import TransitionSystem, transition_system
-from ltlabs.errors import LtlabsError, PlacementError
+from ltlabs.errors import PlacementError
 from ltlabs.logic import groups as _groups
 from ltlabs.logic.groups import (
     group_formula,
@@ -73,9 +73,10 @@ from ltlabs.logic.groups import (
     team_task_agents,
 )
 from ltlabs.logic.product import Product
+from ltlabs.planning.algorithms import GroupProblem, plan_group
 from ltlabs.planning.alignment import align, plan_cost, stutter_invariant, team_plan
-from ltlabs.planning.diagnosis import check_placeable, diagnose_group, unsat_agent
-from ltlabs.planning.large import anytime_group, joint_count
+from ltlabs.planning.diagnosis import check_placeable, unsat_agent
+from ltlabs.planning.large import joint_count
 from ltlabs.planning.replan import History, reached_states, sub_history, validated_history
 from ltlabs.planning.results import EXACT_OVER, AgentPlan, GroupPlan, PlanCost, TeamPlan
 from ltlabs.planning.solve import Solved, group_plan, solve
@@ -118,6 +119,7 @@ def plan_mission(
     start_regions: Mapping[str, str] | None = None,
     history: Mapping[str, Sequence[str]] | None = None,
     time_limit: float | None = None,
+    algorithm: str | None = None,
 ) -> TeamPlan:
     """A connectivity-feasible team lasso plan, optimal or with a stated bound (module docstring).
 
@@ -137,6 +139,10 @@ def plan_mission(
     time_limit : float, optional
         Seconds (default ``mission.planner.time_limit``) after which the search stops improving
         and returns the best plan with its bound; Spot's translations share it.
+    algorithm : str, optional
+        Plan every coupled group with this registered algorithm
+        (:mod:`ltlabs.planning.algorithms`: ``"product"``, ``"anytime"``, …) instead of the
+        first that applies.
 
     Raises
     ------
@@ -150,22 +156,54 @@ def plan_mission(
         (kind ``search-limit``) the anytime search of a large group found no plan in time.
     """
     t0 = time.perf_counter()
-    if time_limit is None:
-        time_limit = mission.planner.time_limit
-    deadline = t0 + float(time_limit)
-    if d_bars is None:
-        d_bars = d_bars_of(mission)
-    d_bars = dict(d_bars)
+    deadline = t0 + float(mission.planner.time_limit if time_limit is None else time_limit)
+    d_bars = dict(d_bars_of(mission) if d_bars is None else d_bars)
+    tss, hist = _systems(mission, d_bars, start_regions, history)
+    alone = _alone_plans(mission, tss, d_bars, hist, w := mission.planner.suffix_weight, deadline)
+    done: dict[tuple[str, ...], GroupPlan] = {}
+    parts = groups_of(mission)
+    while True:
+        for agents in parts:
+            if agents not in done:
+                done[agents] = _plan_group(
+                    mission, agents, tss, d_bars, hist, alone, w, deadline, algorithm
+                )
+        merged = _placeable_team(mission, [done[g] for g in parts], parts, d_bars, t0)
+        if isinstance(merged, TeamPlan):
+            return merged
+        parts = merged
+
+
+def _systems(
+    mission: Mission,
+    d_bars: Mapping[str, float],
+    start_regions: Mapping[str, str] | None,
+    history: Mapping[str, Sequence[str]] | None,
+) -> tuple[dict[str, TransitionSystem], History | None]:
+    """Every agent's T_i, started where the history (or ``start_regions``) leaves it, and the
+    validated history (agents it omits stay at their start, with a word of the same length)."""
     hist = validated_history(mission, start_regions, history)
     tss = {a: transition_system(mission, a, d_bar=d_bars[a]) for a in mission.agent_names}
     if hist:
         tss = {a: (ts.starting_in(hist[a][-1]) if a in hist else ts) for a, ts in tss.items()}
         missing = [a for a in mission.agent_names if a not in hist]
-        if missing:  # the others stay where the spec starts them, word of the same length
+        if missing:
             n = len(next(iter(hist.values())))
             for a in missing:
                 hist[a] = (sorted(tss[a].initial)[0],) * n
-    w = mission.planner.suffix_weight
+    return tss, hist
+
+
+def _alone_plans(
+    mission: Mission,
+    tss: Mapping[str, TransitionSystem],
+    d_bars: Mapping[str, float],
+    hist: History | None,
+    w: float,
+    deadline: float,
+) -> dict[str, tuple[Solved, Product]]:
+    """Each tasked agent's own optimum on T_i ⊗ B_i (pruned product), connectivity relaxed:
+    an uncoupled agent's plan and every group's relaxed bound."""
     alone: dict[str, tuple[Solved, Product]] = {}
     for a in mission.agent_names:
         if mission.agent(a).task:
@@ -183,46 +221,39 @@ def plan_mission(
             if res is None:
                 unsat_agent(mission, a, tss[a], replanning=hist is not None)
             alone[a] = (res, prod)
-    done: dict[tuple[str, ...], GroupPlan] = {}
-    parts = groups_of(mission)
-    while True:
-        for agents in parts:
-            if agents in done:
-                continue
-            single_alone = len(agents) == 1 and agents[0] in alone
-            # a team task over no agent ("false") concerns every group, so no shortcut then
-            if single_alone and not has_team_task(mission, agents):
-                res, prod = alone[agents[0]]
-                done[agents] = group_plan(agents, prod, res, "product")
-                continue
-            relaxed = float(sum(alone[a][0].lower_bound for a in agents if a in alone))
-            done[agents] = _plan_group(
-                mission, agents, tss, d_bars, hist, alone, relaxed, w, deadline
-            )
-        groups = [done[g] for g in parts]
-        pad = [stutter_invariant(mission, g.agents) for g in groups]
-        plan = team_plan(mission, groups, pad, t0)
-        # groups planned apart may crowd one region in the same round: plan the groups that
-        # meet there as one (its product keeps only placeable rounds), until every round places
+    return alone
+
+
+def _placeable_team(
+    mission: Mission,
+    groups: list[GroupPlan],
+    parts: list[tuple[str, ...]],
+    d_bars: Mapping[str, float],
+    t0: float,
+) -> TeamPlan | list[tuple[str, ...]]:
+    """The aligned team plan when every round places; else the groups planned apart that
+    crowd one region in the same round merged into one (its product keeps only placeable
+    rounds): the new list of groups to plan."""
+    pad = [stutter_invariant(mission, g.agents) for g in groups]
+    plan = team_plan(mission, groups, pad, t0)
+    try:
         try:
-            try:
-                check_placeable(mission, plan, d_bars)
-            except PlacementError:
-                if not any(pad):
-                    raise
-                plan = team_plan(mission, groups, [False] * len(groups), t0)  # no idle rounds
-                check_placeable(mission, plan, d_bars)
-        except PlacementError as exc:
-            diag = exc.diagnosis
-            crowd = {a for a, r in diag["targets"].items() if r == diag["region"]}
-            meet = [g for g in parts if crowd & set(g)]
-            if len(meet) < 2:
+            check_placeable(mission, plan, d_bars)
+        except PlacementError:
+            if not any(pad):
                 raise
-            merged = tuple(a for a in mission.agent_names if any(a in g for g in meet))
-            parts = [g for g in parts if g not in meet] + [merged]
-            parts.sort(key=lambda g: mission.agent_names.index(g[0]))
-            continue
-        return plan
+            plan = team_plan(mission, groups, [False] * len(groups), t0)  # no idle rounds
+            check_placeable(mission, plan, d_bars)
+    except PlacementError as exc:
+        diag = exc.diagnosis
+        crowd = {a for a, r in diag["targets"].items() if r == diag["region"]}
+        meet = [g for g in parts if crowd & set(g)]
+        if len(meet) < 2:
+            raise
+        merged = tuple(a for a in mission.agent_names if any(a in g for g in meet))
+        parts = [g for g in parts if g not in meet] + [merged]
+        return sorted(parts, key=lambda g: mission.agent_names.index(g[0]))
+    return plan
 
 
 def _plan_group(
@@ -232,40 +263,32 @@ def _plan_group(
     d_bars: Mapping[str, float],
     hist: History | None,
     alone: Mapping[str, tuple[Solved, Product]],
-    relaxed: float,
     w: float,
     deadline: float,
+    algorithm: str | None = None,
 ) -> GroupPlan:
-    """One coupled group: on its product when that is small enough, else the anytime search."""
-    tasked = [a for a in agents if mission.agent(a).task]
+    """One group: an uncoupled agent's own plan, else the registered algorithms
+    (:mod:`ltlabs.planning.algorithms`)."""
     team = has_team_task(mission, agents)
-    joint = joint_count(mission, agents, d_bars)
-    small = joint <= EXACT_MAX_JOINT and len(tasked) <= EXACT_MAX_TASKED
-    if small or team:
-        left = deadline - time.perf_counter()
-        # the conjunction's automaton may blow up: leave the anytime search time when it does
-        spot_time = max(1.0, left if team else left / 4)
-        try:
-            prod = group_product(
-                mission,
-                agents,
-                tss,
-                d_bars,
-                history=sub_history(hist, agents),
-                time_limit=spot_time,
-            )
-        except LtlabsError as exc:
-            if team:
-                raise LtlabsError(
-                    f"the group {', '.join(agents)} has a team task, which only the product "
-                    f"search handles, and its product cannot be built: {exc}"
-                ) from None
-        else:
-            res = solve(prod, w, exact=True, deadline=deadline)
-            if res is None:
-                diagnose_group(mission, agents, tss, d_bars)
-            return group_plan(agents, prod, res, "product", relaxed)
-    return anytime_group(mission, agents, tss, d_bars, hist, alone, relaxed, w, deadline, joint)
+    # a team task over no agent ("false") concerns every group, so no shortcut then
+    if len(agents) == 1 and agents[0] in alone and not team:
+        res, prod = alone[agents[0]]
+        return group_plan(agents, prod, res, "product")
+    relaxed = float(sum(alone[a][0].lower_bound for a in agents if a in alone))
+    problem = GroupProblem(
+        mission,
+        agents,
+        tss,
+        d_bars,
+        hist,
+        alone,
+        relaxed,
+        w,
+        deadline,
+        joint_count(mission, agents, d_bars),
+        team,
+    )
+    return plan_group(problem, algorithm)
 
 
 __all__ = [

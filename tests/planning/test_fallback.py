@@ -21,6 +21,19 @@ def _chain():
     return _mission(TASKS, connected=True, w=3.0, d_con=8.0)
 
 
+class _NoProgrammes:
+    """The time-expanded programmes finding nothing (they would plan these chains)."""
+
+    def __init__(self, *args, **kwargs):
+        pass
+
+    def poll(self, wait=0.0, **kwargs):
+        return []
+
+    def stop(self):
+        pass
+
+
 def test_failed_rollouts_fall_back_to_the_product_search(monkeypatch):
     m = _chain()
     d = dict.fromkeys(m.agent_names, 1.0)
@@ -28,7 +41,7 @@ def test_failed_rollouts_fall_back_to_the_product_search(monkeypatch):
     assert reference.groups[0].method == "product" and reference.optimality == "exact"
     monkeypatch.setattr(planner, "EXACT_MAX_JOINT", 0)  # force the anytime search …
     monkeypatch.setattr(anytime, "rollout", lambda *a, **k: None)  # … and make it find nothing
-    monkeypatch.setattr(large, "milp_plans", lambda *a, **k: None)
+    monkeypatch.setattr(large, "MilpJob", _NoProgrammes)
     plan = plan_mission(m, d_bars=d)
     (g,) = plan.groups
     assert g.method == "product"  # the fallback
@@ -43,7 +56,7 @@ def test_a_group_beyond_the_fallback_says_more_time_does_not_help(monkeypatch):
     monkeypatch.setattr(planner, "EXACT_MAX_JOINT", 0)
     monkeypatch.setattr(large, "FALLBACK_MAX_JOINT", 0)
     monkeypatch.setattr(anytime, "rollout", lambda *a, **k: None)
-    monkeypatch.setattr(large, "milp_plans", lambda *a, **k: None)
+    monkeypatch.setattr(large, "MilpJob", _NoProgrammes)
     with pytest.raises(PlanningError) as err:
         plan_mission(m, d_bars=d, time_limit=300.0)
     text = str(err.value)
