@@ -100,10 +100,15 @@ class _LapSearch:
         self.tgt = np.flatnonzero(sysn.targets)
         self.labs_t = self.lab[self.tgt]
         self.uniq_l = np.unique(self.labs_t)
+        self.delta_u = self.delta[self.uniq_l]
         self.tup = sysn.tuples
         self.C = sysn.C
-        self.Cz = self.C.copy()
-        np.fill_diagonal(self.Cz, 0.0)  # h: a path back to s0 costs at least the direct way
+        cz = self.C.copy()
+        np.fill_diagonal(cz, 0.0)  # h: a path back to s0 costs at least the direct way
+        # per agent k: C[region, target's region k] and Cz[target's region k, region], so a
+        # node's rows are a few row lookups
+        self.c_to = [self.C[:, self.tup[self.tgt, k]] for k in range(self.tup.shape[1])]
+        self.h_to = [cz[self.tup[self.tgt, k], :].T.copy() for k in range(self.tup.shape[1])]
         self.slack = 1e-9 * max(1.0, abs(bound)) if np.isfinite(bound) else 0.0
         self.pruned = bool(getattr(sysn, "prune_same_label", False))
         self.memo: dict[tuple[bytes, bytes], dict[int, _Lap]] = {}  # (R, A) -> {label: lap}
@@ -111,26 +116,27 @@ class _LapSearch:
 
     def rows(self, s0: int, s: int) -> tuple[np.ndarray, np.ndarray]:
         """Round costs s → every target, and the direct way back from each target to s0."""
-        c_row = np.zeros(self.tgt.size)
-        h_row = np.zeros(self.tgt.size)
-        for k in range(self.tup.shape[1]):
-            c_row += self.C[self.tup[s, k], self.tup[self.tgt, k]]
-            h_row += self.Cz[self.tup[self.tgt, k], self.tup[s0, k]]
-        return c_row, h_row
+        ts, t0 = self.tup[s], self.tup[s0]
+        if len(self.c_to) == 1:
+            return self.c_to[0][ts[0]], self.h_to[0][t0[0]]
+        c_row = sum(ct[ts[k]] for k, ct in enumerate(self.c_to))
+        h_row = sum(ht[t0[k]] for k, ht in enumerate(self.h_to))
+        return np.asarray(c_row), np.asarray(h_row)
 
     def laps(self, key: tuple[bytes, bytes], r: np.ndarray, a: np.ndarray) -> dict[int, _Lap]:
         """The lap relations after one more letter, per label (shared by every node with the
         same (R, A))."""
         per_lab = self.memo.get(key)
         if per_lab is None:
-            ru, au = r.astype(np.uint8), a.astype(np.uint8)
-            per_lab = {}
-            for li in self.uniq_l.tolist():
-                r2 = (ru @ self.delta[li]) > 0
-                if not r2.any():
-                    continue
-                a2 = ((au @ self.delta[li]) > 0) | (r2 & self.acc[None, :])
-                per_lab[li] = (r2, a2, r2.tobytes(), a2.tobytes())
+            d = self.delta_u  # (labels, Q, Q) of the targets' labels
+            r2s = np.matmul(r.astype(np.uint8), d) > 0
+            a2s = (np.matmul(a.astype(np.uint8), d) > 0) | (r2s & self.acc[None, None, :])
+            live = r2s.any(axis=(1, 2))
+            per_lab = {
+                li: (r2s[n], a2s[n], r2s[n].tobytes(), a2s[n].tobytes())
+                for n, li in enumerate(self.uniq_l.tolist())
+                if live[n]
+            }
             self.memo[key] = per_lab
         return per_lab
 

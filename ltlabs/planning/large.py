@@ -292,7 +292,7 @@ BOUND_SHARE = 0.3
 FIRST_SHAPE_SHARE = 0.4
 #: Share of the time left after the first plan and the pair bound that the large-neighbourhood
 #: search may take (the rest: more rollouts).
-LNS_SHARE = 0.8
+LNS_SHARE = 0.3
 
 
 def milp_task(mission: Mission, agent: str, ts: TransitionSystem) -> Visits | None:

@@ -358,7 +358,7 @@ def milp_lasso(
 
 
 #: (prefix layers, cycle rounds) of the programmes tried, in order, by :class:`MilpJob`.
-SHAPES = ((2, 2), (1, 2), (2, 3), (1, 3), (3, 3))
+SHAPES = ((2, 2), (1, 2))
 
 
 def _job_child(
