@@ -52,8 +52,9 @@ bounds summed as its lower bound, so its label, bound and gap describe the print
 Modules: :mod:`ltlabs.planning.results` (result types), :mod:`ltlabs.logic.groups`
 (decomposition and group products), :mod:`ltlabs.planning.solve` (a group on its product),
 :mod:`ltlabs.planning.large` (large groups, anytime), :mod:`ltlabs.planning.bounds`,
-:mod:`ltlabs.planning.alignment`, :mod:`ltlabs.planning.diagnosis`, :mod:`ltlabs.planning.replan`;
-this module dispatches.
+:mod:`ltlabs.planning.alignment`, :mod:`ltlabs.planning.diagnosis`, :mod:`ltlabs.planning.replan`,
+:mod:`ltlabs.planning.milp` (time-expanded programmes of the anytime search);
+:mod:`ltlabs.planning.algorithms` holds the registered group algorithms; this module dispatches.
 """
 
 from __future__ import annotations
