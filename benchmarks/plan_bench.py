@@ -15,8 +15,9 @@ reachable accepting state for the cycle). Both must find the same optimal cost.
 
 The multi-patrol chain and the must-stay tree families (issue 16) run at the default time limit
 with targets ≤ 60 s and ≤ 1 GB at 24 × 10 and a gap ≤ 5 % (the issue's target: met by the
-multi-patrol chain, exact at every size; not by the tree, see docs/planning.md, Speed). ``--peer``: ``plan_mission`` end to end against the networkx baseline, and the whole
-``ltlabs plan`` process against its import floor.
+multi-patrol chain, exact at every size; not by the tree, see docs/planning.md, Speed).
+``--peer``: ``plan_mission`` end to end against the networkx baseline, and the whole ``ltlabs
+plan`` process against its import floor.
 
 Run: ``.venv/bin/python benchmarks/plan_bench.py [--large | --peer]``
 """
