@@ -72,6 +72,8 @@ class _Search:
     tree: MustStayTree
     w: float
     deadline: float
+    #: every task stutter invariant: rounds in which nobody moves may be dropped
+    stutter: bool = False
     best: JointLasso | None = None
     tried: int = 0
 
@@ -84,6 +86,8 @@ class _Search:
         """``lasso`` improved by best responses replaces the best plan when cheaper."""
         if lasso is None:
             return
+        if self.stutter:  # fewer layers for the best responses (tree 24 × 10: 74 rounds → 14)
+            lasso = without_idle_rounds(lasso)
         lasso = at.improve(self.models, lasso, self.C, self.tree, self.w, self.deadline)
         if self.cost(lasso) < self.cost(self.best) - 1e-9:
             self.best = lasso
@@ -150,6 +154,8 @@ def anytime_group(
         w,
         deadline,
     )
+    texts = [mission.agent(a).task for a in agents]
+    search.stutter = all(spot.is_stutter_invariant(parse_formula(t)) for t in texts if t)
     # the dilated bounds first, on a share of the time: with a slow first plan (24 × 10 under
     # load) they would otherwise get none
     share = time.perf_counter() + BOUND_SHARE * max(0.0, deadline - time.perf_counter())
@@ -176,8 +182,7 @@ def anytime_group(
         relaxed = max(
             relaxed, pair_bound(mission, agents, tss, d_bars, hist, alone, w, deadline, dil)
         )
-        texts = [mission.agent(a).task for a in agents]
-        stutter = all(spot.is_stutter_invariant(parse_formula(t)) for t in texts if t)
+        stutter = search.stutter
         for lasso in job.poll():
             search.keep(lasso)
         if search.cost(search.best) > relaxed + 1e-9:
@@ -302,8 +307,11 @@ def milp_task(mission: Mission, agent: str, ts: TransitionSystem) -> Visits | No
     return visits_of(f, ts.labels)
 
 
-#: Rollout phases: repairing crowded rounds (:func:`ltlabs.planning.anytime._repair`), then plain.
-REPAIR_PHASES = (True, False)
+#: Rollout phases: plain, then repairing crowded rounds (:func:`ltlabs.planning.anytime._repair`).
+#: Plain first: a plain rollout that dies in a crowded round does so in its first rounds (cheap),
+#: while a failing repairing rollout of the tree 24 × 10 took 3.5–4.7 s at load 7, so with
+#: repairing rollouts first it found no plan in 15 s; plain first: a plan after 2 s.
+REPAIR_PHASES = (False, True)
 
 
 #: When every rollout of the anytime search fails, a group with at most this many feasible joint
