@@ -301,8 +301,9 @@ def _plan_execute_report(
         trace = execute(mission, plan, progress=ProgressLog(log, then=progress), replan=replan)
         if reactive:  # the inputs of every round, for the workspace panels (issue 18)
             # plain data, not the plan's method: the trace is pickled to the drawing process
+            inputs_at = plan.inputs_at  # type: ignore[attr-defined]
             trace.round_inputs = {  # type: ignore[attr-defined]
-                rec.index: tuple(sorted(plan.inputs_at(rec.index))) for rec in trace.rounds
+                rec.index: tuple(sorted(inputs_at(rec.index))) for rec in trace.rounds
             }
             trace.reactive = plan.to_dict()["reactive"]["rounds"]  # type: ignore[attr-defined]
         log.info(

@@ -299,7 +299,7 @@ def format_verification(summary: dict[str, Any]) -> str:
     return "\n".join([_format_hard(summary), *soft_verification_lines(summary.get("verification"))])
 
 
-def _format_hard(summary: dict) -> str:
+def _format_hard(summary: dict[str, Any]) -> str:
     ver = summary.get("verification")
     items = [*ver["agents"].values(), *([ver["team"]] if ver.get("team") else [])] if ver else []
     if not items:
