@@ -42,21 +42,10 @@ LONG_FUNCTIONS_KEPT: dict[str, str] = {
 #: The runtime core (control/, sim/ but sim/perturbation.py): the "runtime" helper's branch.
 PENDING_RUNTIME: frozenset[str] = frozenset(
     {
-        "cycle ltlabs.control.controller ltlabs.control.kernel",
-        "long-module ltlabs.control.controller",
-        "long-module ltlabs.control.kernel",
-        "long-function ltlabs.control.controller.TeamController.local_potential",
-        "long-function ltlabs.control.kernel.TeamKernel.__init__",
         "long-function ltlabs.control.kernel.beta_gradient",
         "long-function ltlabs.control.kernel.manipulability_factors",
         "long-function ltlabs.control.kernel.near_rows",
         "long-function ltlabs.sim.execute.Execution.check_samples",
-        "long-function ltlabs.sim.execute.Execution.run_round",
-        "long-function ltlabs.sim.goals.goal_configurations",
-        "long-function ltlabs.sim.monitors.Monitor.check",
-        "long-function ltlabs.sim.start_torque._factors",
-        "private ltlabs.sim.start_torque <- ltlabs.control.controller._disc_log_factors",
-        "private ltlabs.sim.warmup <- ltlabs.sim.monitors._barrier",
     }
 )
 
@@ -79,15 +68,6 @@ PENDING_SPEED: frozenset[str] = frozenset(
         "cycle ltlabs.cli ltlabs.commands.run ltlabs.commands.sweep",
         "flow ltlabs.commands.run -> ltlabs.cli",
         "flow ltlabs.report.summary -> ltlabs",
-        "long-module ltlabs.report.plots",
-        "long-function ltlabs.report.animation.write_animation",
-        "long-function ltlabs.report.automata.buchi_svg",
-        "long-function ltlabs.report.automata.product_svg",
-        "long-function ltlabs.report.meshes.robot_meshes",
-        "long-function ltlabs.report.plots.tau_figure",
-        "long-function ltlabs.report.plots.workspace_figure",
-        "long-function ltlabs.report.summary.format_table",
-        "long-function ltlabs.report.viewer.view_data",
     }
 )
 
@@ -402,7 +382,9 @@ def test_the_table_is_a_layering(layers: Layers) -> None:
     assert nx.is_directed_acyclic_graph(graph), list(nx.simple_cycles(graph))
     packages = {p.parent for p in (ROOT / "ltlabs").rglob("__init__.py")}
     names = {".".join(p.relative_to(ROOT).parts) for p in packages}
-    assert names <= set(layers.may_import) | {"ltlabs"}
+    rows = set(layers.may_import) | {"ltlabs"}
+    # a subpackage (ltlabs.planning.algorithms) belongs to its package's row
+    assert {n for n in names if n not in rows and layers.package_of(n) in (None, "ltlabs")} == set()
 
 
 def test_abstraction_facade_keeps_its_names() -> None:

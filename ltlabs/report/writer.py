@@ -21,16 +21,15 @@ import json
 import os
 import shutil
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 from ltlabs.errors import LtlabsError
 from ltlabs.report.summary import SUMMARY_FORMAT, summary_dict
 from ltlabs.sim.trace import Trace
 
 if TYPE_CHECKING:
-    from ltlabs.report.parallel import Drawers
     from ltlabs.spec.model import Mission
 
 
@@ -310,6 +309,23 @@ def _remove_stale(out: Path, previous: dict[str, Any] | None, files: list[str]) 
             stale = out / name
             if name in OUTPUT_NAMES and name not in files and stale.is_file():
                 stale.unlink()
+
+
+class Drawers(Protocol):
+    """What :func:`write_report` needs of the run's drawing processes
+    (:class:`ltlabs.report.parallel.Drawers`; a protocol, so that the writer does not import the
+    module that imports it)."""
+
+    def submit(
+        self,
+        mission: Mission,
+        trace: Trace,
+        out: Path,
+        names: Sequence[str],
+        max_frames: int | None,
+    ) -> bool: ...
+
+    def collect(self) -> tuple[list[str], BaseException | None] | None: ...
 
 
 def held_lock_fds() -> list[int]:
