@@ -451,20 +451,12 @@ def solve_game(
     deadline = None if time_limit is None else t0 + time_limit
     f = spot.formula(formula) if isinstance(formula, str) else formula
     dpa = parity_automaton(f, time_limit=time_limit, location=location)
-    bound = estimate_arena(len(system.targets), int(dpa.num_states()), len(system.names))
-    if bound > 4 * MAX_ARENA_EDGES:
-        raise LtlabsError(
-            f"{location}: the game arena would have up to {bound:,} edges ({len(system.names):,} "
-            f"agent states × {dpa.num_states():,} parity-automaton states × "
-            f"{len(system.targets):,} moves), more than {4 * MAX_ARENA_EDGES:,}: use fewer "
-            f"regions or agents per coupled group, or split the tasks"
-        )
+    _refuse_large_arena(system, dpa, location)
     input_set = set(inputs)
     agent_aps = [p.ap_name() for p in dpa.ap() if p.ap_name() not in input_set]
     arena = _build_arena(dpa, system, agent_aps, deadline, location)
     bdict = dpa.get_dict()
-    allowed: dict[int, list[tuple[int, int, float]]] = {}
-    g, edge_of = arena.spot_game(allowed, bdict)
+    g, edge_of = arena.spot_game({}, bdict)
     won = bool(spot.solve_parity_game(g))
     solves = 1
     common = {
@@ -485,40 +477,11 @@ def solve_game(
             optimised="none",
             **common,
         )
-    strategy = _strategy(arena, g, edge_of, allowed)
+    strategy = _strategy(arena, g, edge_of, {})
     optimised = "none"
     if optimise:
-        optimised = "greedy"
-        togo = _cost_to_go(arena)
-        fixed: set[int] = set()
-        while True:
-            pending = [v for v in _reachable_ctrl(arena, strategy) if v not in fixed]
-            if not pending:
-                break
-            v = pending[0]
-            moves = allowed.get(v, arena.ctrl_moves[v])
-            current = strategy[v]
-            key = {m[0]: m[2] + togo[m[1]] for m in moves}
-            cheaper = sorted((m for m in moves if key[m[0]] < key[current] - 1e-12), key=_by(key))
-            chosen = None
-            for m in cheaper:
-                if deadline is not None and time.monotonic() > deadline:
-                    optimised = "partial (time limit)"
-                    break
-                trial = dict(allowed)
-                trial[v] = [m]
-                g2, e2 = arena.spot_game(trial, bdict)
-                solves += 1
-                if spot.solve_parity_game(g2):
-                    chosen, allowed, g, edge_of = m, trial, g2, e2
-                    break
-            if chosen is None:
-                allowed[v] = [next(m for m in moves if m[0] == current)]
-            if chosen is not None:
-                strategy = _strategy(arena, g, edge_of, allowed)
-            fixed.add(v)
-            if optimised != "greedy":
-                break
+        strategy, optimised, extra = _greedy_strategy(arena, strategy, g, edge_of, bdict, deadline)
+        solves += extra
     move = {(arena.keys[v][1], arena.keys[v][2]): t for v, t in strategy.items()}
     return GameResult(
         realizable=True,
@@ -529,6 +492,65 @@ def solve_game(
         solves=solves,
         **common,
     )
+
+
+def _refuse_large_arena(system: GameSystem, dpa: spot.twa_graph, location: str) -> None:
+    """Refuse, before building it, an arena whose edge bound exceeds 4 × MAX_ARENA_EDGES."""
+    bound = estimate_arena(len(system.targets), int(dpa.num_states()), len(system.names))
+    if bound > 4 * MAX_ARENA_EDGES:
+        raise LtlabsError(
+            f"{location}: the game arena would have up to {bound:,} edges ({len(system.names):,} "
+            f"agent states × {dpa.num_states():,} parity-automaton states × "
+            f"{len(system.targets):,} moves), more than {4 * MAX_ARENA_EDGES:,}: use fewer "
+            f"regions or agents per coupled group, or split the tasks"
+        )
+
+
+def _greedy_strategy(
+    arena: _Arena,
+    strategy: dict[int, int],
+    g: spot.twa_graph,
+    edge_of: list[tuple[int, int]],
+    bdict: spot.bdd_dict,
+    deadline: float | None,
+) -> tuple[dict[int, int], str, int]:
+    """The greedy pass of the module docstring over Spot's winning ``strategy`` (of game ``g``,
+    no moves restricted yet): returns the strategy, ``"greedy"`` or ``"partial (time limit)"``,
+    and the number of games re-solved."""
+    allowed: dict[int, list[tuple[int, int, float]]] = {}
+    optimised = "greedy"
+    solves = 0
+    togo = _cost_to_go(arena)
+    fixed: set[int] = set()
+    while True:
+        pending = [v for v in _reachable_ctrl(arena, strategy) if v not in fixed]
+        if not pending:
+            break
+        v = pending[0]
+        moves = allowed.get(v, arena.ctrl_moves[v])
+        current = strategy[v]
+        key = {m[0]: m[2] + togo[m[1]] for m in moves}
+        cheaper = sorted((m for m in moves if key[m[0]] < key[current] - 1e-12), key=_by(key))
+        chosen = None
+        for m in cheaper:
+            if deadline is not None and time.monotonic() > deadline:
+                optimised = "partial (time limit)"
+                break
+            trial = dict(allowed)
+            trial[v] = [m]
+            g2, e2 = arena.spot_game(trial, bdict)
+            solves += 1
+            if spot.solve_parity_game(g2):
+                chosen, allowed, g, edge_of = m, trial, g2, e2
+                break
+        if chosen is None:
+            allowed[v] = [next(m for m in moves if m[0] == current)]
+        if chosen is not None:
+            strategy = _strategy(arena, g, edge_of, allowed)
+        fixed.add(v)
+        if optimised != "greedy":
+            break
+    return strategy, optimised, solves
 
 
 def _by(key: dict[int, float]) -> Callable[[tuple[int, int, float]], float]:

@@ -30,8 +30,8 @@ import numpy as np
 import spot
 
 from ltlabs.abstraction.feasibility import feasibility_matrix
-from ltlabs.abstraction.system import TransitionSystem, transition_system
-from ltlabs.errors import LtlabsError, PlanningError
+from ltlabs.abstraction.system import TransitionSystem, d_bars_of, transition_system
+from ltlabs.errors import LtlabsError, PlanningError, SpecError
 from ltlabs.logic.buchi import parse_formula, translate
 from ltlabs.logic.groups import groups_of, has_team_task, must_stay_pairs, placeable_rows
 from ltlabs.logic.product import agent_system, group_system
@@ -203,8 +203,6 @@ def synthesize(
     before building (:func:`ltlabs.logic.synthesis.solve_game`). ``group``: only the group with
     these agents. Raises :class:`UnrealizableError` naming the group, its tasks (and which of
     them are unrealizable alone) and the environment's counter-strategy."""
-    from ltlabs.planning.planner import d_bars_of
-
     if not is_reactive(mission):
         raise LtlabsError(f"{mission.source}: the mission has no environment: section to react to")
     env = mission.environment
@@ -397,9 +395,54 @@ class ReactivePlan(TeamPlan):
         return out
 
 
+@dataclass(frozen=True)
+class _Play:
+    """Word positions 0..rounds of a play: every group's state and memory and the inputs at each;
+    position ``rounds`` repeats position ``loop`` (the cycle's start)."""
+
+    states: list[list[int]]
+    memory: list[tuple[int, ...]]
+    inputs: list[frozenset[str]]
+    rounds: int
+    loop: int
+
+
 def play(mission: Mission, synthesis: Synthesis) -> ReactivePlan:
     """The play of the strategies against the mission's inputs (:func:`input_word`), followed
     until it closes its cycle; refused beyond ``environment.max_rounds`` rounds."""
+    env = mission.environment
+    assert env is not None
+    run = _follow(mission, synthesis)
+    seq: dict[str, list[str]] = {a: [] for a in mission.agent_names}
+    for st in run.states:
+        for gi, g in enumerate(synthesis.groups):
+            for a, r in g.regions(st[gi], mission).items():
+                seq[a].append(r)
+    loop = run.loop
+    agents = {a: AgentPlan(tuple(seq[a][: loop + 1]), tuple(seq[a][loop + 1 :])) for a in seq}
+    w = mission.planner.suffix_weight
+    gplans = [_played_group_plan(run, gi, g, agents, w) for gi, g in enumerate(synthesis.groups)]
+    prefix_cost = suffix_cost = 0.0
+    for gp in gplans:  # in group order, as plain float additions
+        prefix_cost += gp.cost.prefix
+        suffix_cost += gp.cost.suffix
+    return ReactivePlan(
+        agents=agents,
+        cost=PlanCost(prefix_cost, suffix_cost, prefix_cost + w * suffix_cost, w),
+        groups=tuple(gplans),
+        neighbours=dict(mission.neighbours),
+        seconds=synthesis.seconds,
+        connectivity=mission.planner.connectivity,
+        inputs=tuple(run.inputs),
+        memory=tuple(run.memory),
+        synthesis=synthesis,
+        input_names=env.inputs,
+    )
+
+
+def _follow(mission: Mission, synthesis: Synthesis) -> _Play:
+    """Play every group's strategy round by round against :func:`input_word` until the state
+    (states, memories, position in the inputs' cycle) repeats."""
     env = mission.environment
     assert env is not None
     pre, cyc = input_word(mission)
@@ -434,52 +477,33 @@ def play(mission: Mission, synthesis: Synthesis) -> ReactivePlan:
     pos_states.append(list(pos_states[loop]))
     pos_mems.append(pos_mems[loop])
     pos_inputs.append(pos_inputs[loop])
-    seq: dict[str, list[str]] = {a: [] for a in mission.agent_names}
-    for st in pos_states:
-        for gi, g in enumerate(synthesis.groups):
-            for a, r in g.regions(st[gi], mission).items():
-                seq[a].append(r)
-    agents = {a: AgentPlan(tuple(seq[a][: loop + 1]), tuple(seq[a][loop + 1 :])) for a in seq}
-    w = mission.planner.suffix_weight
-    prefix_cost = suffix_cost = 0.0
-    gplans = []
-    for gi, g in enumerate(synthesis.groups):
-        sysg = g.result.system
-        pc = sc = 0.0
-        for t in range(k):
-            s, s2 = pos_states[t][gi], pos_states[t + 1][gi]
-            row = sysg.cost(s)
-            c = float(row[int(np.flatnonzero(sysg.targets == s2)[0])])
-            if t < loop:
-                pc += c
-            else:
-                sc += c
-        prefix_cost += pc
-        suffix_cost += sc
-        gplans.append(
-            GroupPlan(
-                agents=g.agents,
-                formula=g.result.formula,
-                plans={a: agents[a] for a in g.agents},
-                cost=PlanCost(pc, sc, pc + w * sc, w),
-                product_states=g.result.arena_states,
-                product_edges=g.result.arena_edges,
-                optimality="bounded",
-                lower_bound=0.0,
-                method="strategy",
-            )
-        )
-    return ReactivePlan(
-        agents=agents,
-        cost=PlanCost(prefix_cost, suffix_cost, prefix_cost + w * suffix_cost, w),
-        groups=tuple(gplans),
-        neighbours=dict(mission.neighbours),
-        seconds=synthesis.seconds,
-        connectivity=mission.planner.connectivity,
-        inputs=tuple(pos_inputs),
-        memory=tuple(pos_mems),
-        synthesis=synthesis,
-        input_names=env.inputs,
+    return _Play(pos_states, pos_mems, pos_inputs, k, loop)
+
+
+def _played_group_plan(
+    run: _Play, gi: int, g: GroupStrategy, agents: Mapping[str, AgentPlan], w: float
+) -> GroupPlan:
+    """Group ``gi``'s plan in the play: its rounds' costs before and in the cycle."""
+    sysg = g.result.system
+    pc = sc = 0.0
+    for t in range(run.rounds):
+        s, s2 = run.states[t][gi], run.states[t + 1][gi]
+        row = sysg.cost(s)
+        c = float(row[int(np.flatnonzero(sysg.targets == s2)[0])])
+        if t < run.loop:
+            pc += c
+        else:
+            sc += c
+    return GroupPlan(
+        agents=g.agents,
+        formula=g.result.formula,
+        plans={a: agents[a] for a in g.agents},
+        cost=PlanCost(pc, sc, pc + w * sc, w),
+        product_states=g.result.arena_states,
+        product_edges=g.result.arena_edges,
+        optimality="bounded",
+        lower_bound=0.0,
+        method="strategy",
     )
 
 
@@ -502,8 +526,6 @@ def environment_seed(mission: Mission, value: object, rng: Any) -> Mission:
     to the run's own seed (``--seed`` + run number, the seed ``rng`` was made from; ``rng`` None:
     only checked). Raises :class:`SpecError` at ``environment.seed`` for a mission without a
     random environment or a bad value."""
-    from ltlabs.errors import SpecError
-
     env = mission.environment
     if env is None or env.mode != "random":
         what = "has no environment: section" if env is None else "draws its inputs from a script"

@@ -25,7 +25,7 @@ Without ``script`` or ``random`` the default is ``random: {seed: 0, p: 0.5, leng
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 from ltlabs.errors import SpecError
@@ -49,6 +49,9 @@ MAX_ROUNDS = 10_000
 
 _KEYS = ("inputs", "assume", "script", "after", "random", "max_rounds")
 _RANDOM = ("seed", "p", "length")
+
+#: Builds the located error: fail(location, message).
+_Fail = Callable[[str, str], SpecError]
 
 
 @dataclass(frozen=True)
@@ -103,7 +106,45 @@ def parse_environment(
             raise fail("environment", f"unknown key {_show(key)}{hint}")
     if "inputs" not in value:
         raise fail("environment", "missing required key 'inputs' (the names the environment sets)")
-    raw = value["inputs"]
+    inputs = _inputs(value["inputs"], fail, set(region_names), set(labels), set(agent_names))
+    assume = None
+    if value.get("assume") is not None:
+        assume = _assume(value["assume"], inputs, fail)
+    has_script, has_random = "script" in value, "random" in value
+    if has_script and has_random:
+        raise fail("environment", "give either 'script' or 'random', not both")
+    after = value.get("after", "cycle")
+    if after not in ("cycle", "hold"):
+        raise fail("environment.after", f"expected 'cycle' or 'hold', got {_show(after)}")
+    if "after" in value and not has_script:
+        raise fail("environment.after", "applies to a 'script' only")
+    max_rounds = _max_rounds(value.get("max_rounds", 200), fail)
+    if has_script:
+        script = _script(value["script"], inputs, fail)
+        return EnvironmentSpec(
+            tuple(inputs),
+            assume,
+            mode="script",
+            script=script,
+            after=str(after),
+            max_rounds=max_rounds,
+        )
+    seed, probs, length = _random(value.get("random", {}), inputs, fail)
+    return EnvironmentSpec(
+        tuple(inputs),
+        assume,
+        mode="random",
+        seed=seed,
+        p=probs,
+        length=length,
+        max_rounds=max_rounds,
+    )
+
+
+def _inputs(
+    raw: object, fail: _Fail, regions: set[str], labels: set[str], agents: set[str]
+) -> list[str]:
+    """``environment.inputs``: distinct valid names, none a region, label or agent name."""
     if not isinstance(raw, (list, tuple)) or not raw:
         raise fail("environment.inputs", f"expected a non-empty list of names, got {_show(raw)}")
     if len(raw) > MAX_INPUTS:
@@ -125,40 +166,28 @@ def parse_environment(
             raise fail(loc, f"{name!r} is a constant in LTL, not usable as an input")
         if name in inputs:
             raise fail("environment.inputs", f"{name!r} is listed twice")
-        if name in region_names:
+        if name in regions:
             raise fail(loc, f"input {name!r} is also a region name; rename one of them")
         if name in labels:
             raise fail(loc, f"input {name!r} is also a region label; rename one of them")
-        if name in agent_names:
+        if name in agents:
             raise fail(loc, f"input {name!r} is also an agent name; rename one of them")
         inputs.append(name)
-    assume = None
-    if value.get("assume") is not None:
-        assume = _assume(value["assume"], inputs, fail)
-    has_script, has_random = "script" in value, "random" in value
-    if has_script and has_random:
-        raise fail("environment", "give either 'script' or 'random', not both")
-    after = value.get("after", "cycle")
-    if after not in ("cycle", "hold"):
-        raise fail("environment.after", f"expected 'cycle' or 'hold', got {_show(after)}")
-    if "after" in value and not has_script:
-        raise fail("environment.after", "applies to a 'script' only")
-    max_rounds = value.get("max_rounds", 200)
-    if isinstance(max_rounds, bool) or not isinstance(max_rounds, int) or max_rounds < 1:
-        raise fail("environment.max_rounds", f"expected an integer ≥ 1, got {_show(max_rounds)}")
-    if max_rounds > MAX_ROUNDS:
-        raise fail("environment.max_rounds", f"expected at most {MAX_ROUNDS:,}, got {max_rounds}")
-    if has_script:
-        script = _script(value["script"], inputs, fail)
-        return EnvironmentSpec(
-            tuple(inputs),
-            assume,
-            mode="script",
-            script=script,
-            after=str(after),
-            max_rounds=int(max_rounds),
-        )
-    rnd = value.get("random", {})
+    return inputs
+
+
+def _max_rounds(value: object, fail: _Fail) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise fail("environment.max_rounds", f"expected an integer ≥ 1, got {_show(value)}")
+    if value > MAX_ROUNDS:
+        raise fail("environment.max_rounds", f"expected at most {MAX_ROUNDS:,}, got {value}")
+    return int(value)
+
+
+def _random(
+    rnd: object, inputs: list[str], fail: _Fail
+) -> tuple[int, tuple[tuple[str, float], ...], int]:
+    """``environment.random`` (absent or null: the defaults): (seed, per-input p, length)."""
     if rnd is None:
         rnd = {}
     if not isinstance(rnd, Mapping):
@@ -193,15 +222,7 @@ def parse_environment(
     else:
         x = _probability(p_raw, "environment.random.p", fail)
         probs = tuple((n, x) for n in inputs)
-    return EnvironmentSpec(
-        tuple(inputs),
-        assume,
-        mode="random",
-        seed=int(seed),
-        p=probs,
-        length=int(length),
-        max_rounds=int(max_rounds),
-    )
+    return int(seed), probs, int(length)
 
 
 def _probability(x: object, loc: str, fail) -> float:  # type: ignore[no-untyped-def]
