@@ -152,6 +152,8 @@ def plan_mission(
     if soft.takes_over(mission):
         return soft.plan_mission_soft(
             mission,
+            hard=plan_mission,
+            max_joint=EXACT_MAX_JOINT,
             d_bars=d_bars,
             start_regions=start_regions,
             history=history,

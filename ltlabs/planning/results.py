@@ -82,7 +82,7 @@ class TeamPlan:
     neighbours: dict[str, tuple[str, ...]]
     seconds: float = 0.0
     connectivity: str = "exists"
-    #: Soft tasks (:class:`ltlabs.planning.soft.SoftResult`): then ``cost`` is the objective,
+    #: Soft tasks (:class:`ltlabs.planning.soft_tasks.SoftResult`): then ``cost`` is the objective,
     #: plan cost + soft_weight · violation, and the labels below are the objective's.
     soft: Any = None
 

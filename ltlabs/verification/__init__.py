@@ -7,7 +7,8 @@ forever satisfies each agent's task and the team's specification (every agent ta
 task). See :mod:`ltlabs.verification.words` and :mod:`ltlabs.verification.check`.
 """
 
-from ltlabs.verification.check import Verdict, verify_trace
+from ltlabs.verification.check import verify_trace
+from ltlabs.verification.verdict import Verdict
 from ltlabs.verification.words import TRANSIT, ExecutedWord, executed_letters, executed_word
 
 __all__ = [

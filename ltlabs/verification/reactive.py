@@ -19,7 +19,7 @@ from typing import Any
 import spot
 from spot import buddy
 
-from ltlabs.verification.check import Verdict
+from ltlabs.verification.verdict import Verdict
 from ltlabs.verification.words import TRANSIT, executed_letters, executed_word
 
 __all__ = ["reactive_word", "verify_reactive"]

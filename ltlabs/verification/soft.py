@@ -1,7 +1,7 @@
 """Spot's verdict on the soft tasks of an executed run (:mod:`ltlabs.planning.soft`).
 
 Each soft task is decided on the executed word exactly as a hard task is
-(:func:`ltlabs.verification.check.decide`), but its verdict is reported apart, under
+(:func:`ltlabs.verification.verdict.decide`), but its verdict is reported apart, under
 ``verification.soft``, and never makes the run's verification fail: a soft task may be violated
 by design (the plan says by how much).
 """
@@ -12,6 +12,7 @@ from typing import Any
 
 import spot
 
+from ltlabs.verification.verdict import decide, word_kind
 from ltlabs.verification.words import executed_word
 
 __all__ = ["soft_verdicts", "soft_verification_lines"]
@@ -20,8 +21,6 @@ __all__ = ["soft_verdicts", "soft_verification_lines"]
 def soft_verdicts(mission: Any, plan: Any, trace: Any, letters: Any) -> list[dict[str, Any]]:
     """One verdict dict per soft task (``subject``, ``status``, …, plus ``location`` and the
     plan's ``planned_violation`` when the plan measured it)."""
-    from ltlabs.verification.check import _kind, decide
-
     planned: dict[str, float] = {}
     soft = getattr(plan, "soft", None)
     if soft is not None:
@@ -38,7 +37,7 @@ def soft_verdicts(mission: Any, plan: Any, trace: Any, letters: Any) -> list[dic
             mission,
             plan,
             trace,
-            kind=_kind(f),
+            kind=word_kind(f),
             letters=letters,
             **({} if team else {"agents": [subject]}),
         )
