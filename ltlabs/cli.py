@@ -15,22 +15,18 @@ import contextlib
 import gc
 import json
 import os
-import signal
 import sys
 import traceback
 import warnings
 from collections.abc import Callable, Iterator
-from types import FrameType
 from typing import Any, NoReturn
 
 from ltlabs import __version__
+from ltlabs.commands.interrupts import EXIT_SIGINT, EXIT_SIGTERM, Terminated, sigterm_handled
 from ltlabs.errors import LtlabsError, SpecError
 
 #: Exit code of a usage error (bad option or value on the command line): bad input, as a bad spec.
 USAGE_ERROR = 1
-#: Exit codes of an interrupt: SIGINT (Ctrl-C) and SIGTERM, 128 + the signal number.
-EXIT_SIGINT = 130
-EXIT_SIGTERM = 128 + signal.SIGTERM
 
 
 class _ArgumentParser(argparse.ArgumentParser):
@@ -39,11 +35,6 @@ class _ArgumentParser(argparse.ArgumentParser):
     def error(self, message: str) -> NoReturn:
         self.print_usage(sys.stderr)
         self.exit(USAGE_ERROR, f"{self.prog}: error: {message}\n")
-
-
-class Terminated(KeyboardInterrupt):
-    """SIGTERM, raised where the signal arrives; a KeyboardInterrupt, so every place that saves
-    work on Ctrl-C (the run's partial trace, the sweep's finished runs) does so for it too."""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -184,7 +175,7 @@ def main(argv: list[str] | None = None) -> int:
     code. Called with ``argv=None`` (the ``ltlabs`` script, ``python -m ltlabs``) the command is
     the whole process, and runs under :func:`process_gc`."""
     args = build_parser().parse_args(argv)
-    with process_gc() if argv is None else contextlib.nullcontext(), _sigterm_handled() as term:
+    with process_gc() if argv is None else contextlib.nullcontext(), sigterm_handled() as term:
         # Numerical warnings (numpy overflow in a barrier far from its domain, matplotlib's font
         # fallback) are not the user's business: every guarantee is monitored and reported.
         with warnings.catch_warnings():
@@ -194,44 +185,6 @@ def main(argv: list[str] | None = None) -> int:
             print("ltlabs: stopped by SIGTERM", file=sys.stderr)
             return EXIT_SIGTERM
         return rc
-
-
-class _SigtermState:
-    received = False
-
-
-#: Set while a command runs, when SIGTERM arrived (:func:`exit_code`).
-_current = _SigtermState()
-
-
-def exit_code(rc: int) -> int:
-    """The process's exit code for a command's ``rc``: an interrupt (130) by SIGTERM is 143 (for
-    ``run.log``, which logs the code before the CLI returns it)."""
-    return EXIT_SIGTERM if rc == EXIT_SIGINT and _current.received else rc
-
-
-@contextlib.contextmanager
-def _sigterm_handled() -> Iterator[_SigtermState]:
-    """SIGTERM raises :class:`Terminated` while the command runs (main thread only; the previous
-    handler is restored after)."""
-    global _current
-    state = _current = _SigtermState()
-
-    def handler(signum: int, frame: FrameType | None) -> None:
-        if state.received:  # a second SIGTERM while the first one's work is saved: let it finish
-            return
-        state.received = True
-        raise Terminated()
-
-    try:
-        previous = signal.signal(signal.SIGTERM, handler)
-    except ValueError:  # not the main thread: leave the signal alone
-        yield state
-        return
-    try:
-        yield state
-    finally:
-        signal.signal(signal.SIGTERM, previous)
 
 
 #: Allocations between two young-generation collections while a command is the whole process

@@ -63,13 +63,7 @@ PENDING_PLANNING: frozenset[str] = frozenset(
 )
 
 #: report/ and the import structure of cli/commands: the "speed" helper's branch (issue 15).
-PENDING_SPEED: frozenset[str] = frozenset(
-    {
-        "cycle ltlabs.cli ltlabs.commands.run ltlabs.commands.sweep",
-        "flow ltlabs.commands.run -> ltlabs.cli",
-        "flow ltlabs.report.summary -> ltlabs",
-    }
-)
+PENDING_SPEED: frozenset[str] = frozenset({})
 
 #: Shared hook files (cli.py, commands/*.py, logic/product.py): five helpers of this session add
 #: a few lines each to them, so they are split after the merge, not on a branch.

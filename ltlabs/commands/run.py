@@ -255,7 +255,7 @@ def run_run(args: argparse.Namespace) -> int:
     with locked_out_dir(target) as out, run_log(out / RUN_LOG), drawing_processes() as drawers:
         log.info("ltlabs run %s: mission %s, output %s/", args.spec, mission.name, out)
         rc = _plan_execute_report(args, mission, out, drawers=drawers)
-        from ltlabs.cli import exit_code  # 143 when SIGTERM interrupted the run
+        from ltlabs.commands.interrupts import exit_code  # 143 when SIGTERM interrupted the run
 
         log.info("exit code %d", exit_code(rc))
         return rc

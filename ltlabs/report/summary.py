@@ -151,15 +151,15 @@ def plan_dict(plan: Any) -> dict[str, Any]:
 
 def dependency_versions() -> dict[str, Any]:
     """Versions of the libraries that decide the results (Spot, Pinocchio, numpy, scipy)."""
+    from importlib.metadata import version
+
     import numpy
     import pinocchio
     import scipy
     import spot
 
-    import ltlabs
-
     return {
-        "ltlabs": ltlabs.__version__,
+        "ltlabs": version("ltlabs"),
         "spot": spot.version(),
         "pinocchio": pinocchio.__version__,
         "numpy": numpy.__version__,
