@@ -44,11 +44,20 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"ltlabs {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for add in (_add_check, _add_plan, _add_product, _add_schema, _add_run, _add_view, _add_sweep):
+        add(sub)
+    return parser
 
+
+def _add_check(sub: Any) -> None:
+    """The ``check`` subcommand and its arguments."""
     p = sub.add_parser("check", help="validate a spec and print the paper's assumption checks")
     p.add_argument("spec", help="YAML spec file")
     p.add_argument("--json", action="store_true", help="print the checks as JSON")
 
+
+def _add_plan(sub: Any) -> None:
+    """The ``plan`` subcommand and its arguments."""
     p = sub.add_parser("plan", help="find an optimal connectivity-feasible team plan")
     p.add_argument("spec", help="YAML spec file")
     p.add_argument("--json", action="store_true", help="print the plan as JSON")
@@ -59,6 +68,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="stop improving an unproven plan after this long (default: planner.time_limit)",
     )
 
+
+def _add_product(sub: Any) -> None:
+    """The ``product`` subcommand and its arguments."""
     p = sub.add_parser("product", help="print a product automaton (T_i ⊗ B_i, or the team's)")
     p.add_argument("spec", help="YAML spec file")
     p.add_argument("--agent", help="agent whose product T_i ⊗ B_i to print (default: the team)")
@@ -75,8 +87,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--format", choices=("hoa", "dot", "json", "html"), default="hoa")
 
+
+def _add_schema(sub: Any) -> None:
+    """The ``schema`` subcommand and its arguments."""
     sub.add_parser("schema", help="print the JSON Schema of the spec format (for editors)")
 
+
+def _add_run(sub: Any) -> None:
+    """The ``run`` subcommand and its arguments."""
     p = sub.add_parser("run", help="plan, then execute the plan in simulation and report")
     p.add_argument("spec", help="YAML spec file")
     p.add_argument("--out", help="directory for trace, summary, plots and animation")
@@ -90,11 +108,17 @@ def build_parser() -> argparse.ArgumentParser:
         help="a round that stalls after its retries ends the run instead of being replanned",
     )
 
+
+def _add_view(sub: Any) -> None:
+    """The ``view`` subcommand and its arguments."""
     p = sub.add_parser("view", help="write a run's view.html: one offline page to scrub through")
     p.add_argument("run_dir", metavar="RUN_DIR", help="output directory of ltlabs run")
     p.add_argument("--out", metavar="FILE", help="the page (default: RUN_DIR/view.html)")
     p.add_argument("--spec", help="the run's spec (default: summary.json's source)")
 
+
+def _add_sweep(sub: Any) -> None:
+    """The ``sweep`` subcommand and its arguments."""
     p = sub.add_parser(
         "sweep", help="Monte Carlo robustness: many runs under sampled perturbations"
     )
@@ -125,7 +149,6 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--out", help="directory for sweep.csv, sweep.json, sweep.png, failed/")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    return parser
 
 
 def _json_error(exc: LtlabsError) -> dict[str, Any]:

@@ -69,11 +69,7 @@ PENDING_SPEED: frozenset[str] = frozenset({})
 #: a few lines each to them, so they are split after the merge, not on a branch.
 PENDING_SHARED: frozenset[str] = frozenset(
     {
-        "long-function ltlabs.cli.build_parser",
-        "long-function ltlabs.commands.plan.format_plan",
         "long-function ltlabs.commands.run._plan_execute_report",
-        "long-function ltlabs.commands.sweep._sweep",
-        "long-function ltlabs.commands.view.run_view",
         "long-function ltlabs.logic.product.build_product",
     }
 )

@@ -61,26 +61,39 @@ def format_plan(mission: Mission, plan: TeamPlan) -> str:
     lines.append(
         f"cost: prefix {c.prefix:.3f} + {c.suffix_weight:g} × suffix {c.suffix:.3f} = {c.total:.3f}"
     )
+    lines.append(_optimality_line(plan, len(states) - 1 - n_pre))
+    lines += _group_lines(plan)
+    lines += soft_lines(plan)  # soft tasks: ltlabs.planning.soft
+    lines.append(f"planned in {plan.seconds:.3f} s")
+    return "\n".join(lines)
+
+
+def _optimality_line(plan: TeamPlan, n_suf: int) -> str:
+    """What the plan's label claims: exact, or bounded with the lower bound, the gap and why."""
     of = "" if plan.soft is None else " of the objective"
     if plan.optimality == "exact":
-        lines.append(
+        return (
             f"optimality{of}: exact (lower bound {plan.lower_bound:.3f}, gap 0; optimal over "
             f"{EXACT_OVER})"
         )
-    else:
-        why = []
-        over = ",".join(a for g in plan.groups if g.optimality != "exact" for a in g.agents)
-        if over:
-            why.append(f"not proven optimal for {over} within the time limit or the search budget")
-        if plan.alignment_cost > 0:
-            why.append(
-                f"aligning the groups' cycles to one suffix of {len(states) - 1 - n_pre} rounds "
-                f"costs {plan.alignment_cost:.3f} more than the groups' own plans"
-            )
-        lines.append(
-            f"optimality{of}: bounded (lower bound {plan.lower_bound:.3f}, gap "
-            f"{100 * plan.gap:.1f} %; {'; '.join(why)})"
+    why = []
+    over = ",".join(a for g in plan.groups if g.optimality != "exact" for a in g.agents)
+    if over:
+        why.append(f"not proven optimal for {over} within the time limit or the search budget")
+    if plan.alignment_cost > 0:
+        why.append(
+            f"aligning the groups' cycles to one suffix of {n_suf} rounds "
+            f"costs {plan.alignment_cost:.3f} more than the groups' own plans"
         )
+    return (
+        f"optimality{of}: bounded (lower bound {plan.lower_bound:.3f}, gap "
+        f"{100 * plan.gap:.1f} %; {'; '.join(why)})"
+    )
+
+
+def _group_lines(plan: TeamPlan) -> list[str]:
+    """One line per coupled group: its formula, how it was searched, its cost and label."""
+    lines = []
     what = "cost" if plan.soft is None else "objective"
     for g in plan.groups:
         if g.method == "anytime":
@@ -91,9 +104,7 @@ def format_plan(mission: Mission, plan: TeamPlan) -> str:
             f"group {','.join(g.agents)}: {g.formula}  ({how}; {what} {g.cost.total:.3f}, "
             f"{g.optimality}, lower bound {g.lower_bound:.3f})"
         )
-    lines += soft_lines(plan)  # soft tasks: ltlabs.planning.soft
-    lines.append(f"planned in {plan.seconds:.3f} s")
-    return "\n".join(lines)
+    return lines
 
 
 def run_plan(args: argparse.Namespace) -> int:

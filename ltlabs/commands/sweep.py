@@ -82,6 +82,43 @@ def run_sweep(args: argparse.Namespace) -> int:
         return _sweep(args, mission, varies, seed, out, tasks, engine)
 
 
+def _log_run(r: dict[str, Any], done: list[dict[str, Any]], total: int) -> None:
+    """One line of ``sweep.log`` per finished run."""
+    log.info(
+        "run %d done (%d of %d, %d ok): %s, verification %s, %.1f s wall%s",
+        r["run"],
+        len(done),
+        total,
+        sum(x["status"] == "ok" for x in done),
+        r["status"],
+        r.get("verification"),
+        r.get("wall_seconds") or 0.0,
+        f", {r['label']}" if r.get("label") else "",
+    )
+
+
+def _print_results(results: list[dict[str, Any]], wall: float, out: Path, files: list[str]) -> None:
+    """The aggregate table, the per-grid-point lines and where the files are."""
+    from ltlabs.sweep import aggregate, by_label
+
+    text = format_aggregate(aggregate(results))
+    log.info("%d runs in %.1f s wall\n%s", len(results), wall, text)
+    print(text)
+    groups = by_label(results)
+    if len(groups) > 1:
+        print("per grid point:")
+        for label, agg in groups.items():
+            print(
+                f"  {label}: ok {agg['ok']}/{agg['runs']}, verified {agg['verified']}, "
+                f"timeouts {agg['timeouts']}, stalls {agg['stalls']}"
+            )
+    print(
+        f"{len(results)} runs in {wall:.1f} s wall; files in {out}/: "
+        f"{', '.join([*files[:3], SWEEP_LOG])}"
+        + (f" and {len(files) - 3} failed traces under failed/" if len(files) > 3 else "")
+    )
+
+
 def _sweep(
     args: argparse.Namespace,
     mission: Mission,
@@ -91,24 +128,14 @@ def _sweep(
     tasks: list[RunTask],
     engine: str,
 ) -> int:
-    from ltlabs.sweep import aggregate, by_label, run_dask, run_pool, write_results
+    from ltlabs.sweep import run_dask, run_pool, write_results
 
     wall0 = time.perf_counter()
     done: list[dict[str, Any]] = []
 
     def finished(r: dict[str, Any]) -> None:
         done.append(r)
-        log.info(
-            "run %d done (%d of %d, %d ok): %s, verification %s, %.1f s wall%s",
-            r["run"],
-            len(done),
-            len(tasks),
-            sum(x["status"] == "ok" for x in done),
-            r["status"],
-            r.get("verification"),
-            r.get("wall_seconds") or 0.0,
-            f", {r['label']}" if r.get("label") else "",
-        )
+        _log_run(r, done, len(tasks))
 
     interrupted = False
     try:
@@ -139,22 +166,7 @@ def _sweep(
         "wall_seconds": round(wall, 3),
     }
     files = write_results(out, header, results)
-    text = format_aggregate(aggregate(results))
-    log.info("%d runs in %.1f s wall\n%s", len(results), wall, text)
-    print(text)
-    groups = by_label(results)
-    if len(groups) > 1:
-        print("per grid point:")
-        for label, agg in groups.items():
-            print(
-                f"  {label}: ok {agg['ok']}/{agg['runs']}, verified {agg['verified']}, "
-                f"timeouts {agg['timeouts']}, stalls {agg['stalls']}"
-            )
-    print(
-        f"{len(results)} runs in {wall:.1f} s wall; files in {out}/: "
-        f"{', '.join([*files[:3], SWEEP_LOG])}"
-        + (f" and {len(files) - 3} failed traces under failed/" if len(files) > 3 else "")
-    )
+    _print_results(results, wall, out, files)
     if interrupted:
         log.warning("interrupted after %d of %d runs", len(results), len(tasks))
         print(f"ltlabs: interrupted after {len(results)} of {len(tasks)} runs", file=sys.stderr)

@@ -14,8 +14,13 @@ import argparse
 import contextlib
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from ltlabs.errors import LtlabsError
+
+if TYPE_CHECKING:
+    from ltlabs.sim.trace import Trace
+    from ltlabs.spec.model import Mission
 
 __all__ = ["run_view"]
 
@@ -29,20 +34,13 @@ def _is_view(path: Path) -> bool:
     return b'<meta name="generator" content="ltlabs view">' in head
 
 
-def run_view(args: argparse.Namespace) -> int:
+def _run_of(run_dir: Path, spec_arg: str | None) -> tuple[Mission, Trace, dict[str, Any]]:
+    """The mission, trace and summary of the run in ``run_dir`` (its spec: ``spec_arg`` or the
+    summary's source), each refused with what is wrong and what to give instead."""
     from ltlabs.commands.check import load_valid
-    from ltlabs.report.viewer import write_view
-    from ltlabs.report.writer import (
-        SUMMARY,
-        TRACE,
-        VIEW,
-        locked_out_dir,
-        read_own_summary,
-        write_json,
-    )
+    from ltlabs.report.writer import SUMMARY, TRACE, read_own_summary
     from ltlabs.sim.trace import Trace
 
-    run_dir = Path(args.run_dir)
     if not run_dir.is_dir():
         raise LtlabsError(
             f"{run_dir}: not a directory (expected the --out directory of ltlabs run)"
@@ -52,7 +50,7 @@ def run_view(args: argparse.Namespace) -> int:
         raise LtlabsError(f"{run_dir}: holds no {SUMMARY} of an ltlabs run")
     if not (run_dir / TRACE).is_file():
         raise LtlabsError(f"{run_dir}: holds no {TRACE} (the run wrote none)")
-    spec = args.spec or summary.get("source")
+    spec = spec_arg or summary.get("source")
     if not spec:
         raise LtlabsError(f"{run_dir / SUMMARY}: names no spec file (source); give --spec SPEC")
     if not os.path.isfile(spec):
@@ -70,6 +68,15 @@ def run_view(args: argparse.Namespace) -> int:
             f"{spec}: agents {', '.join(mission.agent_names)} differ from the trace's "
             f"({', '.join(trace.agents)}): not the spec of this run; give --spec SPEC"
         )
+    return mission, trace, summary
+
+
+def run_view(args: argparse.Namespace) -> int:
+    from ltlabs.report.viewer import write_view
+    from ltlabs.report.writer import SUMMARY, VIEW, locked_out_dir, write_json
+
+    run_dir = Path(args.run_dir)
+    mission, trace, summary = _run_of(run_dir, args.spec)
     out = Path(args.out) if args.out else run_dir / VIEW
     if out.is_dir():
         raise LtlabsError(f"--out {str(out)!r}: is a directory; expected a file name")
