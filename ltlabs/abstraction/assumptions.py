@@ -649,3 +649,7 @@ def warnings_of(checks: list[Check]) -> list[tuple[str, str, str]]:
     """(location, message, check name) of every non-fatal failure: what ``plan`` and ``run``
     print as warnings."""
     return [(loc, msg, c.name) for c in checks if not c.passed for loc, msg in c.failures]
+
+
+# actions: registers "actions reachable (inverse kinematics)" (after every assumption above)
+from ltlabs.abstraction import action_reach as _action_reach  # noqa: E402, F401

@@ -23,11 +23,13 @@ too (paper Section V lists Ñ_1 = {2}, Ñ_2 = {1, 3}, Ñ_3 = {2}, which is symme
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
+from ltlabs.abstraction.actions import SITE, has_sites, site_costs
 from ltlabs.errors import SpecError
 from ltlabs.spec.model import Mission
 
@@ -75,6 +77,10 @@ class TransitionSystem:
     neighbours: tuple[str, ...]
     d_bar: float
     stay_cost: float = 0.0
+    #: With actions (:mod:`ltlabs.abstraction.actions`): the round costs over ``states`` (sites
+    #: included, ∞ where there is no transition) and the states this agent may enter.
+    costs: np.ndarray | None = None
+    enterable: np.ndarray | None = None
 
     @property
     def transitions(self) -> set[tuple[str, str]]:
@@ -89,6 +95,8 @@ class TransitionSystem:
         return self.labels[self.states.index(region)]
 
     def cost(self, u: str, v: str) -> float:
+        if self.costs is not None:
+            return float(self.costs[self.index(u), self.index(v)])
         if u == v:
             return float(self.stay_cost)
         return float(np.linalg.norm(self.centers[self.index(u)] - self.centers[self.index(v)]))
@@ -108,6 +116,8 @@ class TransitionSystem:
 
     def cost_matrix(self) -> np.ndarray:
         """(K, K) round costs C[k, k'] of one agent, in :attr:`states` order."""
+        if self.costs is not None:
+            return self.costs
         return cost_matrix(self.centers, self.stay_cost)
 
     def starting_in(self, region: str) -> TransitionSystem:
@@ -175,9 +185,10 @@ def transition_system(
             f"‖p_B − p_k‖ ≤ r_k − d̄_B = r_k − {d_bar:g} for some region",
             source=mission.source,
         )
+    initial = frozenset(r for r in initial if SITE not in r)  # a site is no start (actions)
     stay = float(mission.planner.stay_cost)
     ap = frozenset().union(*(r.labels for r in mission.regions)) if mission.regions else frozenset()
-    return TransitionSystem(
+    ts = TransitionSystem(
         agent=agent,
         states=mission.region_names,
         labels=tuple(frozenset(r.labels) for r in mission.regions),
@@ -190,3 +201,7 @@ def transition_system(
         d_bar=float(d_bar),
         stay_cost=stay,
     )
+    if has_sites(mission):  # the action self-loops (ltlabs.abstraction.actions)
+        costs, enterable = site_costs(mission, agent, ts.states, ts.cost_matrix())
+        ts = dataclasses.replace(ts, costs=costs, enterable=enterable)
+    return ts

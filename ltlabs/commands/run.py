@@ -67,6 +67,7 @@ FILE_NOTES = {
     "tau.png": "τ_i(t), per agent and component",
     "c_tilde.png": "c̃_i(t) = ĉ_i − c_i",
     "V.png": "V(t), round boundaries dashed",
+    "ee_error.png": "end-effector error of every action over its round (spec actions:)",
     "animation.gif": "the agents' ellipsoids moving through the rounds",
     "animation.mp4": "the agents' ellipsoids moving through the rounds",
     "view.html": "the run viewer: 3-D scene, timeline, plan, automata (offline, one file)",

@@ -142,7 +142,7 @@ def agent_system(ts: TransitionSystem, buchi: Buchi) -> System:
         ts.states,
         tuples,
         initial,
-        np.ones(k, bool),
+        np.ones(k, bool) if ts.enterable is None else ts.enterable.copy(),  # actions
         val,
         vals,
         ts.cost_matrix(),
@@ -199,6 +199,9 @@ def group_system(
         key, mk = ((a, b), mask) if a < b else ((b, a), mask.T)
         masks[key] = masks[key] & mk if key in masks else mk
     tuples = feasible_tuples(k, m, masks)
+    for a, ts in enumerate(tss):  # actions: no agent enters a site it may not act at
+        if ts.enterable is not None:
+            tuples = tuples[ts.enterable[tuples[:, a]]]
     if joint is not None and len(tuples):
         tuples = tuples[np.asarray(joint(tuples), dtype=bool)]
     targets = np.ones(len(tuples), dtype=bool)
@@ -418,9 +421,10 @@ def _block(
         c = np.zeros((s_tup.shape[0], p_ids.size))
         for a in range(tuples.shape[1]):
             c += system.C[s_tup[:, a][:, None], p_tup[:, a][None, :]]
-        src_l.append(np.repeat(s_ids[blk], p_ids.size))
-        dst_l.append(np.tile(p_ids, s_tup.shape[0]))
-        cost_l.append(c.ravel())
+        fin = np.isfinite(c.ravel())  # ∞: no transition (an action site from elsewhere)
+        src_l.append(np.repeat(s_ids[blk], p_ids.size)[fin])
+        dst_l.append(np.tile(p_ids, s_tup.shape[0])[fin])
+        cost_l.append(c.ravel()[fin])
 
 
 def build_product(system: System, buchi: Buchi, start: np.ndarray | None = None) -> Product:
@@ -536,7 +540,8 @@ def product(
     11
     """
     system = agent_system(ts, buchi)
-    system.prune_same_label = prune and ts.stay_cost == 0.0
+    # with action sites C is no metric (∞ into a site from elsewhere): the pruning argument fails
+    system.prune_same_label = prune and ts.stay_cost == 0.0 and ts.costs is None
     return build_product(system, buchi, start)
 
 

@@ -11,6 +11,7 @@ from collections.abc import Callable, Mapping, Sequence
 import numpy as np
 import spot
 
+from ltlabs.abstraction.actions import plan_step
 from ltlabs.abstraction.transition_system import (
     must_stay_neighbours,
 )
@@ -138,9 +139,10 @@ def plan_cost(mission: Mission, plans: Mapping[str, AgentPlan]) -> PlanCost:
     p = np.array([r.center for r in mission.regions], dtype=float)
     stay = mission.planner.stay_cost
 
-    def step(u: str, v: str) -> float:
+    def region_step(u: str, v: str) -> float:
         return stay if u == v else float(np.linalg.norm(p[idx[u]] - p[idx[v]]))
 
+    step = plan_step(mission, region_step)  # action rounds cost their action (actions)
     pre = suf = 0.0
     for ap in plans.values():
         pre += sum(step(u, v) for u, v in itertools.pairwise(ap.prefix))

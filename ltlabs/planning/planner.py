@@ -61,6 +61,7 @@ from __future__ import annotations
 import time
 from collections.abc import Mapping, Sequence
 
+from ltlabs.abstraction.actions import planning_mission
 from ltlabs.abstraction.transition_system import TransitionSystem, transition_system
 from ltlabs.errors import LtlabsError, PlacementError
 from ltlabs.logic import groups as _groups
@@ -156,6 +157,7 @@ def plan_mission(
     if d_bars is None:
         d_bars = d_bars_of(mission)
     d_bars = dict(d_bars)
+    mission = planning_mission(mission)  # actions: their sites as regions (abstraction.actions)
     hist = validated_history(mission, start_regions, history)
     tss = {a: transition_system(mission, a, d_bar=d_bars[a]) for a in mission.agent_names}
     if hist:

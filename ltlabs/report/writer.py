@@ -25,6 +25,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from ltlabs.errors import LtlabsError
+from ltlabs.report.action_plots import EE_PLOT, action_summary, plot_ee_error
 from ltlabs.report.summary import SUMMARY_FORMAT, summary_dict
 from ltlabs.sim.trace import Trace
 
@@ -41,7 +42,9 @@ PLOTS = {
     "c_tilde.png": "plot_c_tilde",
     "V.png": "plot_V",
 }
-OUTPUT_NAMES = frozenset({SUMMARY, TRACE, *PLOTS, "animation.gif", "animation.mp4", VIEW})
+OUTPUT_NAMES = frozenset(
+    {SUMMARY, TRACE, *PLOTS, "animation.gif", "animation.mp4", VIEW, EE_PLOT}  # EE_PLOT: actions
+)
 
 #: Directories this process has locked (a second flock conflicts even within one process).
 _HELD: dict[Path, int] = {}
@@ -268,9 +271,10 @@ def write_report(
     with locked_out_dir(out_dir) as out:
         previous = read_own_summary(out)
         summary = summary_dict(mission, plan, trace)
+        summary.update(action_summary(trace))  # actions performed (ltlabs.report.action_plots)
         planned = [SUMMARY, TRACE]
         if trace.t.size:
-            planned += list(PLOTS)
+            planned += list(PLOTS) + ([EE_PLOT] if "actions" in summary else [])
             if animation:
                 planned.append("animation" + animation_suffix())
             if view:
@@ -326,6 +330,9 @@ def _write_files(
             else:
                 _atomic(out / name, lambda tmp, _p=plot: _p(trace, tmp))
             files.append(name)
+        if "actions" in summary:  # end-effector error of every action (action_plots)
+            _atomic(out / EE_PLOT, lambda tmp: plot_ee_error(mission, trace, tmp))
+            files.append(EE_PLOT)
         if animation:
             from ltlabs.report.animation import MAX_FRAMES, write_animation
 

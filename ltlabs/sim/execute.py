@@ -34,6 +34,7 @@ from ltlabs.control.controller import TeamController
 from ltlabs.control.params import Gains
 from ltlabs.errors import GuaranteeViolation
 from ltlabs.robots.team import build_team
+from ltlabs.sim.actions import round_kind, run_action_round, split_moves, staying_next_sites
 from ltlabs.sim.dynamics import TeamODE, accepting
 from ltlabs.sim.goals import goal_configurations
 from ltlabs.sim.integrator import choose_method
@@ -216,12 +217,14 @@ def execute(
         while k < len(plan_rounds):
             index, (phase, moves) = k, plan_rounds[k]
             k += 1
-            sources = {a: moves[a][0] for a in run.names}
-            targets = {a: moves[a][1] for a in run.names}
-            if all(sources[a] == targets[a] for a in run.names):
+            # plan states may be action sites π@a (ltlabs.sim.actions): regions + actions
+            sources, targets, acts = split_moves(moves, run.names)
+            kind = round_kind(moves)
+            if kind == "idle":
                 continue
-            run.staying_next = staying_next(plan_rounds[k:], run.names)
-            rr = run.run_round(index + run.index_offset, len(plan_rounds), phase, sources, targets)
+            run.staying_next = staying_next_sites(plan_rounds[k:], run.names)
+            at = (index + run.index_offset, len(plan_rounds), phase, sources, targets)
+            rr = run.run_round(*at) if kind == "move" else run_action_round(run, *at, acts)
             if rr.status == "stalled":
                 if not replan:
                     run.give_up(rr)
@@ -285,6 +288,7 @@ class Execution:
         tr.replan_offset = self.index_offset
         tr.final_plan = getattr(self, "final_plan", None)  # the plan the run ended on (not saved)
         tr.start_torques = list(self.start_torques)  # predicted at each round start (summary)
+        tr.actions = list(getattr(self, "action_records", []))  # ltlabs.sim.actions (summary)
         return tr
 
     def event(self, kind, message, agents=()):

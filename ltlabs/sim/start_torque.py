@@ -299,7 +299,11 @@ def _needed_margin(ctrl, q, dq, c_hat, i, u, kind, d, base, alarm):
 
 def first_moving_round(mission, plan):
     """(index, sources, targets) of the first round of ``plan`` in which some agent moves."""
-    for k, step in enumerate(plan.rounds()):
+    from ltlabs.abstraction.actions import split_site
+
+    for k, sites in enumerate(plan.rounds()):
+        # action sites π@a are their regions here (the prediction is of a region round)
+        step = {a: (split_site(s)[0], split_site(t)[0]) for a, (s, t) in sites.items()}
         if any(s != t for s, t in step.values()):
             return k, {a: s for a, (s, _t) in step.items()}, {a: t for a, (_s, t) in step.items()}
     return None

@@ -23,6 +23,7 @@ from ltlabs.errors import SpecError
 
 if TYPE_CHECKING:
     import spot
+from ltlabs.spec import actions as _actions
 from ltlabs.spec.ltl import (
     LtlSyntaxError,
     atomic_propositions,
@@ -66,6 +67,7 @@ _TOP = (
     "planner",
     "controller",
     "simulation",
+    "actions",
 )
 _WORKSPACE = ("radius", "dim")
 _REGION = ("center", "radius", "labels")
@@ -325,10 +327,15 @@ class _Parser:
         workspace = self.workspace(top["workspace"])
         regions = self.regions(top["regions"], workspace.dim)
         labels = sorted(set().union(*(r.labels for r in regions)))
+        # actions (ltlabs.spec.actions): their names are propositions of the tasks too
+        labels += _actions.action_names(self, top.get("actions"), labels)
         agents = self.agents(top["agents"], workspace.dim, labels)
         team_task = None
         if top.get("team_task") is not None:
             team_task = self.team_task(top["team_task"], agents, labels)
+        actions = _actions.parse_actions(
+            self, top.get("actions"), workspace.dim, regions, agents, team_task
+        )
         return Mission(
             name=name,
             workspace=workspace,
@@ -339,6 +346,7 @@ class _Parser:
             controller=self.controller(top.get("controller", {})),
             simulation=self.simulation(top.get("simulation", {}), [a.name for a in agents]),
             source=self.source,
+            actions=actions,
         )
 
     def workspace(self, value: object) -> Workspace:

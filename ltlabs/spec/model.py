@@ -223,6 +223,24 @@ class SimulationOptions:
 
 
 @dataclass(frozen=True)
+class ActionSpec:
+    """A manipulation action (the spec's ``actions:``, :mod:`ltlabs.spec.actions`): done at any of
+    ``regions`` by any of ``agents``, in one round that stays in the region; the end-effector link
+    (``end_effector``, None: the robot's last link) reaches ``reach`` (relative to the region's
+    centre; 2 or 3 coordinates) within ``tolerance`` [m] and holds it ``duration`` [s]; ``cost``
+    is added to the plan's cost. The action's name is a proposition of the tasks."""
+
+    name: str
+    regions: tuple[str, ...]
+    agents: tuple[str, ...]
+    reach: tuple[float, ...]
+    duration: float = 2.0
+    cost: float = 1.0
+    tolerance: float = 0.05
+    end_effector: str | None = None
+
+
+@dataclass(frozen=True)
 class Mission:
     """A validated spec file. ``source`` is the path it was read from (for messages)."""
 
@@ -235,11 +253,18 @@ class Mission:
     controller: ControllerOptions = field(default_factory=ControllerOptions)
     simulation: SimulationOptions = field(default_factory=SimulationOptions)
     source: str | None = None
+    actions: tuple[ActionSpec, ...] = ()
 
     def region(self, name: str) -> Region:
+        """The region called ``name``; an action site ``region@action`` of a plan
+        (:mod:`ltlabs.abstraction.actions`) is its region with the action's label added."""
         for r in self.regions:
             if r.name == name:
                 return r
+        base, sep, act = name.partition("@")
+        if sep and act in {a.name for a in self.actions}:
+            r = self.region(base)
+            return Region(name, r.center, r.radius, frozenset(r.labels | {act}))
         raise KeyError(name)
 
     def agent(self, name: str) -> AgentSpec:

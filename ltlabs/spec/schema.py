@@ -18,6 +18,7 @@ from __future__ import annotations
 from typing import Any
 
 from ltlabs.spec import loader as L
+from ltlabs.spec.actions import ACTION_KEYS, MAX_ACTIONS
 from ltlabs.spec.ltl import IDENTIFIER
 
 __all__ = ["SCHEMA_ID", "spec_schema"]
@@ -77,6 +78,15 @@ _TYPES: dict[str, dict[str, Schema]] = {
         "task": {"anyOf": [_LTL, {"type": "null"}]},
     },
     "start": {"base": _VECTOR, "joints": {"type": "array", "items": _num()}},
+    "action": {  # ltlabs.spec.actions
+        "regions": {**_NAMES, "minItems": 1},
+        "agents": {**_NAMES, "minItems": 1},
+        "reach": _VECTOR,
+        "tolerance": _num("positive"),
+        "duration": _num("non-negative"),
+        "cost": _num("non-negative"),
+        "end_effector": {"type": "string", "minLength": 1},
+    },
     "link": {
         "length": _num("positive", L.MIN_LENGTH),
         "mass": _num("positive", L.MIN_MASS),
@@ -219,6 +229,7 @@ def spec_schema() -> Schema:
         regions=_named(region, L.MAX_REGIONS),
         agents=_named(agent, L.MAX_AGENTS),
         planner=_section("planner", L._PLANNER),
+        actions=_named(_section("action", ACTION_KEYS, ("regions", "reach")), MAX_ACTIONS),
         controller=_section("controller", L._CONTROLLER),
         simulation=_section(
             "simulation",

@@ -72,7 +72,9 @@ def executed_letters(mission, trace, robots=None) -> dict[str, list]:
         dist = np.linalg.norm(base[:, None, :] - centers[None, :, :], axis=-1)
         inside = dist <= (radii - robot.d_B_bar)[None, :] + 1e-9
         out[a] = [names[int(np.argmax(row))] if row.any() else TRANSIT for row in inside]
-    return out
+    from ltlabs.sim.actions import action_letters
+
+    return action_letters(trace, out)  # the action propositions of the holds (actions)
 
 
 def _schedule_shape(mission, plan) -> tuple[int, int]:
@@ -159,7 +161,7 @@ def _plan_finished(mission, plan, recs, offset=0) -> bool:
     moving = [
         offset + k
         for k, (_, mv) in enumerate(schedule(mission, plan))
-        if any(s != d for s, d in mv.values())
+        if any(s != d for s, d in mv.values())  # action and release rounds are executed too
     ]
     if any(r.status in NOT_ARRIVED for r in recs if r.index >= offset):
         return False

@@ -1,0 +1,451 @@
+"""Executing action rounds (issue 17 §3): the end effector reaches the action's target and holds it.
+
+A plan state ``π@a`` (:mod:`ltlabs.abstraction.actions`) is agent i doing action a at region π
+in that round. The round is run by the same decentralized controller with every barrier active;
+only the goal configuration of the acting agent differs: its q_{k'_i} (what the navigation
+potential φ_i drives to, :mod:`ltlabs.sim.goals`) is an inverse-kinematics solution
+(:func:`ltlabs.robots.ik.solve_ik`, solved once at the round's start from the agent's current
+configuration) with the end effector on the target, the base in the region's goal disc
+(Definition 1 with ε, as every goal), every joint within its limits, not self-colliding, not
+singular and its links ``controller.goal_clearance`` clear of the other agents' goals. The others
+go to their own targets (or hold their region) as in any round.
+
+Two phases, one :class:`~ltlabs.sim.trace.RoundRecord`:
+
+1. *reach*: until every agent is in its target region (Definition 1) and every actor's end
+   effector is within :data:`REACH_FRACTION` × tolerance of its target with ‖q̇_i‖ ≤
+   :data:`REACH_SPEED` (a terminal event), or the round's time limit (status ``timeout``);
+2. *hold*: ``duration`` seconds more under the same goals.
+
+The monitors check every sample as in any round (clearances, connectivity, workspace,
+singularity, β, V) and, for each actor, the new guarantee ``end effector held``: ‖p_ee(q(t)) −
+target‖ ≤ tolerance at every sample of [t_reach, t_reach + duration]. Each action performed is an
+:class:`ActionRecord` in ``trace.actions`` (in ``summary.json`` as ``actions``), from which the
+executed word gets the action propositions (:mod:`ltlabs.verification.words`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from ltlabs.abstraction.actions import action_of, action_target, goal_disc, site_name, split_site
+from ltlabs.robots.ik import end_effector_frame, end_effector_position, goal_problem, solve_ik
+from ltlabs.sim.dynamics import TeamODE, accepting
+from ltlabs.sim.goals import goal_configurations
+from ltlabs.sim.integrator import choose_method
+from ltlabs.sim.trace import RoundRecord, Violation
+
+__all__ = [
+    "REACH_FRACTION",
+    "REACH_SPEED",
+    "RELEASE_SAMPLES",
+    "ActionRecord",
+    "action_letters",
+    "round_kind",
+    "run_action_round",
+    "split_moves",
+    "staying_next_sites",
+]
+
+#: The reach phase ends when the end effector is this fraction of the tolerance from the target
+#: (the hold then has the rest of the tolerance as its margin) ...
+REACH_FRACTION = 0.5
+#: ... and the actor moves slower than this (‖q̇_i‖, rad/s and m/s): arriving fast overshoots.
+REACH_SPEED = 0.05
+#: The IK's own tolerance, a fraction of the action's (as the check's).
+IK_FRACTION = 0.1
+#: An actor's base is first brought this fraction of ε inside its Definition-1 disc (_settle).
+SETTLE_FRACTION = 0.9
+#: A release round (an agent leaves an action site without moving) lasts this many samples.
+RELEASE_SAMPLES = 2
+
+
+@dataclass
+class ActionRecord:
+    """One action performed: who, what, where, in which round; ``t_reach`` (the hold begins),
+    ``t_end`` (t_reach + duration, or where the run stopped), the target and tolerance, the end
+    effector's frame, the largest error over the hold (``max_error``) and ``held`` (the
+    guarantee ``end effector held`` was met for the whole duration)."""
+
+    agent: str
+    action: str
+    region: str
+    round: int
+    t_start: float
+    t_reach: float
+    t_end: float
+    duration: float
+    target: list[float]
+    tolerance: float
+    frame: str
+    max_error: float = float("nan")
+    held: bool = False
+    ik_error: float = float("nan")
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        return {k: (round(v, 6) if isinstance(v, float) else v) for k, v in d.items()}
+
+
+def split_moves(
+    moves: dict[str, tuple[str, str]], names
+) -> tuple[dict[str, str], dict[str, str], dict[str, str]]:
+    """A schedule round {agent: (from, to)} of plan states → (sources, targets) as regions and
+    the actions {agent: action} performed in it (the target states that are sites)."""
+    sources, targets, acts = {}, {}, {}
+    for a in names:
+        src, dst = moves[a]
+        sources[a] = split_site(src)[0]
+        targets[a], act = split_site(dst)
+        if act is not None:
+            acts[a] = act
+    return sources, targets, acts
+
+
+def round_kind(moves: dict[str, tuple[str, str]]) -> str:
+    """How a schedule round is executed: ``"action"`` (some agent performs an action: an
+    action round), ``"release"`` (nobody moves or acts, but an agent leaves an action site, so
+    the word changes: a short round of :data:`RELEASE_SAMPLES` samples that reads the plain
+    letters), ``"move"`` (some agent changes region: an ordinary round) or ``"idle"``."""
+    if any(split_site(v)[1] is not None for _, v in moves.values()):
+        return "action"
+    if any(split_site(u)[0] != v for u, v in moves.values()):
+        return "move"
+    if any(u != v for u, v in moves.values()):
+        return "release"
+    return "idle"
+
+
+def staying_next_sites(rest, names) -> set[str]:
+    """``staying_next`` over plan states: the agents that stay in their region in the next
+    round that is executed (an action round counts: its agents stay in their regions)."""
+    for _phase, moves in rest:
+        if round_kind(moves) in ("action", "move"):
+            return {a for a in names if split_site(moves[a][0])[0] == split_site(moves[a][1])[0]}
+    return set()
+
+
+def action_letters(trace, letters: dict[str, list]) -> dict[str, list]:
+    """The executed letters (region names per sample, :func:`executed_letters
+    <ltlabs.verification.words.executed_letters>`) with the action propositions: a sample in
+    [t_reach, t_end] of an action the agent performed, in the action's region, reads the site
+    ``region@action`` (its labels are the region's and the action's)."""
+    recs = getattr(trace, "actions", None) or []
+    if not recs:
+        return letters
+    t = np.asarray(trace.t, float)
+    out = {a: list(v) for a, v in letters.items()}
+    for r in recs:
+        rec = r if isinstance(r, dict) else asdict(r)  # unrounded times
+        row = out.get(rec["agent"])
+        if row is None or len(row) != len(t):
+            continue
+        # summary.json rounds the times to 1 µs
+        sel = np.flatnonzero((t >= rec["t_reach"] - 1e-6) & (t <= rec["t_end"] + 1e-6))
+        for s in sel:
+            if row[s] == rec["region"]:
+                row[s] = site_name(rec["region"], rec["action"])
+    return out
+
+
+def _terminal(fn):
+    fn.terminal = True
+    fn.direction = -1
+    return fn
+
+
+class _Actor:
+    """One acting agent of the round: robot, frame, target, its tolerance and duration."""
+
+    def __init__(self, run, agent, action_name, region):
+        m = run.mission
+        self.agent, self.i = agent, run.names.index(agent)
+        self.robot = run.team.robots[self.i]
+        self.spec = action_of(m, action_name)
+        self.region = region
+        self.frame = end_effector_frame(self.robot, self.spec.end_effector)
+        self.frame_name = self.spec.end_effector or self.robot.model.frames[self.frame].name
+        self.target = action_target(m, self.spec, region)
+        self.ik_error = float("nan")  # set when the goal is solved
+        off = run.team.q_off
+        self.q_at = slice(int(off[self.i]), int(off[self.i + 1]))
+        nq = int(off[-1])
+        self.v_at = slice(nq + int(off[self.i]), nq + int(off[self.i + 1]))
+
+    def error(self, y) -> float:
+        p = end_effector_position(self.robot, y[self.q_at], self.frame)
+        return float(np.linalg.norm(p - self.target))
+
+
+def _solve_goal(run, actor: _Actor, goals: dict, q_now: dict) -> tuple[np.ndarray | None, str]:
+    """The actor's goal configuration (module docstring), or None and why."""
+    from ltlabs.geometry import Ellipsoid, clearance
+
+    m, g = run.mission, run.ctrl.gains
+    robot = actor.robot
+    centre, radius = goal_disc(m, actor.region, robot.d_B_bar, robot.base_height, g.epsilon)
+    others_regions = [r for r in m.regions if r.name != actor.region]
+
+    def ellipsoids(r, q):
+        k = r.kinematics(q)
+        return [
+            Ellipsoid(r.link_semi_axes[n], k.rotations[n], k.centers[n])
+            for n in range(len(r.link_names))
+        ]
+
+    theirs = [
+        e
+        for j, a in enumerate(run.names)
+        if a != actor.agent
+        for e in ellipsoids(run.team.robots[j], goals[a])
+    ]
+
+    def accept(q):
+        why = goal_problem(
+            robot,
+            q,
+            regions=others_regions,
+            workspace_radius=m.workspace.radius,
+            min_manipulability=g.goal_min_manipulability,
+        )
+        if why:
+            return why
+        mine = ellipsoids(robot, q)
+        gap = min((clearance(a, b) for a in mine for b in theirs), default=np.inf)
+        if gap < g.goal_clearance:
+            return f"{gap:.3f} m from another agent's goal (< goal_clearance {g.goal_clearance:g})"
+        return ""
+
+    res = solve_ik(
+        robot,
+        actor.target,
+        frame=actor.frame,
+        disc=(centre, radius),
+        q0=np.asarray(q_now[actor.agent], float),
+        tol=IK_FRACTION * actor.spec.tolerance,
+        accept=accept,
+        seed=m.simulation.seed,
+    )
+    actor.ik_error = res.error
+    if not res.ok:
+        return None, (
+            f"no goal configuration puts {actor.frame_name} within "
+            f"{IK_FRACTION * actor.spec.tolerance:g} m of the target: nearest {res.error:.3f} m "
+            f"({res.seeds} IK seeds){'; ' + res.reason if res.reason else ''}"
+        )
+    return res.q, ""
+
+
+def run_action_round(run, index, n_rounds, phase, sources, targets, acts) -> RoundRecord:
+    """One round in which the agents of ``acts`` ({agent: action}) perform their actions, on the
+    :class:`~ltlabs.sim.execute.Execution` ``run`` (module docstring). Appends the round record
+    to ``run.records`` and the actions to ``run.action_records``; sets ``run.violation`` when a
+    guarantee (``end effector held`` among them) is violated."""
+    sim = run.sim
+    records = run.__dict__.setdefault("action_records", [])
+    run.action_progress = (index, n_rounds)
+    rr = RoundRecord(
+        index=index,
+        phase=phase,
+        sources=sources,
+        targets=targets,
+        t_start=float(run.t),
+        t_end=float(run.t),
+    )
+    t_limit = run.t + sim.max_time_per_round
+    actors = [_Actor(run, a, act, targets[a]) for a, act in acts.items()]
+    if actors:
+        _settle(run, actors, sources, targets, rr)
+        if run.violation is not None:
+            run.close_round(rr, None, None, None, targets)
+            run.records.append(rr)
+            return rr
+    q_now = dict(zip(run.names, run.q, strict=True))
+    goals = goal_configurations(run.team, q_now, targets, gains=run.ctrl.gains, seed=sim.seed)
+    for actor in actors:
+        q_goal, why = _solve_goal(run, actor, goals, q_now)
+        if q_goal is None:
+            run.violation = Violation(
+                actor.agent, float(run.t), "action reachable", f"{actor.spec.name}: {why}"
+            )
+            rr.status = "violated"
+            run.records.append(rr)
+            return rr
+        goals[actor.agent] = q_goal
+    run.set_round(goals, sources, targets, q_now)
+    run.predict_start_torques(index)
+    if run.progress is not None:
+        run.progress(index, n_rounds, run.t)
+
+    if not actors:  # a release round: the letters change, nobody moves
+        ode, ts, ys, ended = _integrate(run, [], run.t + RELEASE_SAMPLES * sim.sample_dt, rr)
+        y_end = run.check_samples(ode, ts, ys, rr)
+        _advance(run, ode, y_end, rr)
+        rr.c_tilde_final = {n: float(run.c_hat[i] - run.c_true[i]) for i, n in enumerate(run.names)}
+        run.close_round(rr, ode, "arrived" if ended is None else ended, y_end, targets)
+        run.records.append(rr)
+        return rr
+    arrived = run.arrival_event(targets)
+
+    def reached(t, y):
+        worst = max(
+            max(
+                a.error(y) / (REACH_FRACTION * a.spec.tolerance),
+                float(np.linalg.norm(y[a.v_at])) / REACH_SPEED,
+            )
+            for a in actors
+        )
+        return max(arrived(t, y), worst - 1.0)
+
+    ode, ts, ys, ended = _integrate(run, [_terminal(reached)], t_limit, rr)
+    y_end = run.check_samples(ode, ts, ys, rr)
+    _advance(run, ode, y_end, rr)
+    t_reach = float(run.t)
+    holds = [
+        ActionRecord(
+            agent=a.agent,
+            action=a.spec.name,
+            region=a.region,
+            round=len(run.records),
+            t_start=rr.t_start,
+            t_reach=t_reach,
+            t_end=t_reach,
+            duration=a.spec.duration,
+            target=[float(x) for x in a.target],
+            tolerance=a.spec.tolerance,
+            frame=a.frame_name,
+            ik_error=float(a.ik_error),
+        )
+        for a in actors
+    ]
+    if run.violation is None and ended == "reached":
+        hold_for = max(a.spec.duration for a in actors)
+        if hold_for > 0:
+            ode, ts, ys, h_end = _integrate(run, [], run.t + hold_for, rr)
+            y_end = run.check_samples(ode, ts, ys, rr)
+            _advance(run, ode, y_end, rr)
+            ended = "reached" if h_end is None else h_end
+            hold_ts, hold_ys = ts, ys
+        else:
+            hold_ts, hold_ys = [t_reach], [y_end]
+        _monitor_holds(run, actors, holds, np.asarray(hold_ts), hold_ys, t_reach)
+    records.extend(holds)
+    rr.c_tilde_final = {n: float(run.c_hat[i] - run.c_true[i]) for i, n in enumerate(run.names)}
+    run.close_round(rr, ode, "arrived" if ended == "reached" else ended, y_end, targets)
+    run.records.append(rr)
+    return rr
+
+
+def _depth(run, actor, y) -> float:
+    """How far inside its region's Definition-1 disc the actor's base is [m]."""
+    r = run.mission.region(actor.region)
+    base = actor.robot.base_position(y[actor.q_at])
+    c = np.asarray(r.center, float)
+    return float(r.radius - actor.robot.d_B_bar - np.linalg.norm(base - c))
+
+
+def _settle(run, actors, sources, targets, rr):
+    """Before the arm reaches: the round's own goals (:func:`goal_configurations`, bases ε inside
+    the Definition-1 discs, joints kept) until every actor's base is :data:`SETTLE_FRACTION` × ε
+    inside its disc. An agent arrives only STAY_DEPTH·ε inside a region it stays in, where the
+    stay factor's gradient is ≈ 1/depth; the arm's distance to its goal multiplies it in τ_i
+    (measured: 1.2·10⁶ N at 0.025 m on a planar arm, under the alarm from 0.09 m)."""
+    depth_goal = SETTLE_FRACTION * run.ctrl.gains.epsilon
+    y0 = np.concatenate([*run.q, *run.dq, run.c_hat])
+    if all(_depth(run, a, y0) >= depth_goal for a in actors):
+        return
+    q_now = dict(zip(run.names, run.q, strict=True))
+    goals = goal_configurations(run.team, q_now, targets, gains=run.ctrl.gains, seed=run.sim.seed)
+    run.set_round(goals, sources, targets, q_now)
+
+    def settled(t, y):
+        return max(depth_goal - _depth(run, a, y) for a in actors)
+
+    ode, ts, ys, _ended = _integrate(
+        run, [_terminal(settled)], rr.t_start + run.sim.max_time_per_round, rr
+    )
+    y_end = run.check_samples(ode, ts, ys, rr)
+    _advance(run, ode, y_end, rr)
+
+
+def _integrate(run, events, t_limit, rr):
+    """solve_ivp from the run's state to ``t_limit`` with the guarantee event and ``events``;
+    samples every ``sample_dt`` plus the terminal event's state."""
+    sim, t0 = run.sim, run.t
+    tick = getattr(run, "action_progress", None)  # (index, n_rounds) of the round
+    ode = TeamODE(
+        run.ctrl,
+        run.c_true,
+        progress=(lambda tt: run.progress(*tick, tt)) if run.progress and tick else None,
+        perturbation=run.pert,
+    )
+    run.current = (ode, rr)
+    y0 = np.concatenate([*run.q, *run.dq, run.c_hat])
+    run.round_method, run.round_stiffness = choose_method(run.method, ode, t0, y0)
+    ode.discard_pending()
+    grid = t0 + np.arange(0.0, max(t_limit - t0, 0.0), sim.sample_dt)
+    if t_limit - t0 <= 0:
+        return ode, [float(t0)], [y0], None
+    all_events = [run.guarantee_event(ode), *events]
+    sol = solve_ivp(
+        ode,
+        (t0, t_limit),
+        y0,
+        method=accepting(run.round_method, ode),
+        rtol=sim.rtol,
+        atol=sim.atol,
+        events=all_events,
+        t_eval=np.append(grid, t_limit) if grid[-1] < t_limit - 1e-9 else grid,
+    )
+    ts, ys = [float(x) for x in sol.t], list(sol.y.T)
+    ended = None
+    for name, t_ev, y_ev in zip(
+        ("guarantee", "reached")[: len(all_events)], sol.t_events, sol.y_events, strict=True
+    ):
+        if t_ev.size:
+            ended = name
+            ts.append(float(t_ev[0]))
+            ys.append(y_ev[0])
+            break
+    if not ts:
+        ts, ys = [float(t0)], [y0]
+    rr.rhs_evaluations += ode.evaluations
+    rr.rhs_seconds += ode.rhs_seconds
+    rr.method, rr.stiffness = run.round_method, run.round_stiffness
+    rr.t_end = ts[-1]
+    return ode, ts, ys, ended
+
+
+def _advance(run, ode, y_end, rr):
+    """The run's state after an integration (``check_samples`` set ``rr.t_end`` to its last
+    sample, or to the first violating one)."""
+    q, dq, c_hat = ode.unpack(np.array(y_end))
+    run.q, run.dq, run.c_hat = [x.copy() for x in q], [x.copy() for x in dq], c_hat.copy()
+    run.t = float(rr.t_end)
+    run.current = None
+
+
+def _monitor_holds(run, actors, holds, ts, ys, t_reach):
+    """The guarantee ``end effector held``: every sample of [t_reach, t_reach + duration] within
+    the tolerance (sets ``run.violation`` at the first sample that is not)."""
+    for a, h in zip(actors, holds, strict=True):
+        inside = ts <= t_reach + a.spec.duration + 1e-9
+        errs = np.array([a.error(y) for y, ok in zip(ys, inside, strict=True) if ok])
+        t_in = ts[inside]
+        h.t_end = float(t_in[-1]) if t_in.size else t_reach
+        h.max_error = float(errs.max()) if errs.size else a.error(ys[0])
+        bad = np.flatnonzero(errs > a.spec.tolerance)
+        h.held = bool(bad.size == 0 and h.t_end >= t_reach + a.spec.duration - 1e-6)
+        if bad.size and run.violation is None:
+            k = int(bad[0])
+            run.violation = Violation(
+                a.agent,
+                float(t_in[k]),
+                "end effector held",
+                f"{a.spec.name} at {a.region}: {a.frame_name} {errs[k]:.4f} m from the target "
+                f"(> tolerance {a.spec.tolerance:g} m) {t_in[k] - t_reach:.3f} s into the hold "
+                f"of {a.spec.duration:g} s",
+            )
