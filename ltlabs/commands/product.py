@@ -13,6 +13,7 @@ import difflib
 import json
 
 from ltlabs.abstraction import transition_system
+from ltlabs.abstraction.actions import planning_mission
 from ltlabs.errors import LtlabsError
 from ltlabs.logic import product, translate
 from ltlabs.planning import d_bars_of, group_product, groups_of
@@ -28,6 +29,7 @@ EXPORT_MAX_EDGES = 2_000_000
 def products_of(mission, agent: str | None = None):
     """The products ``ltlabs product`` prints."""
     d_bars = d_bars_of(mission)
+    mission = planning_mission(mission)  # actions: the sites π@a (ltlabs.abstraction.actions)
     tss = {a: transition_system(mission, a, d_bar=d_bars[a]) for a in mission.agent_names}
     if agent is not None:
         _agent_named(mission, agent)

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 import spot
 
+from ltlabs.abstraction.actions import planning_mission
 from ltlabs.abstraction.feasibility import feasibility_matrix
 from ltlabs.abstraction.placement import place_round
 from ltlabs.abstraction.transition_system import TransitionSystem, transition_system
@@ -194,6 +195,7 @@ def mission_products(
     >>> p.system.agents, p.buchi.formula
     (('r0', 'r1'), 'G(Fr0.b & Fr1.a)')
     """
+    mission = planning_mission(mission)  # actions: the sites π@a (ltlabs.abstraction.actions)
     tss = {a: transition_system(mission, a, d_bar=d_bars[a]) for a in mission.agent_names}
     if agent is not None:
         if agent not in mission.agent_names:

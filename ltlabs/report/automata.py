@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import networkx as nx
 import numpy as np
 
+from ltlabs.abstraction.actions import planning_mission
 from ltlabs.errors import LtlabsError
 
 #: Largest automata drawn (states, edges); above, the drawing refuses with the size.
@@ -381,7 +382,7 @@ def product_page(mission, agents: list[str], plan: dict) -> str:
     for a in agents:
         task = mission.agent(a).task or "true"
         b = translate(task, location=f"agents.{a}.task")
-        ts = transition_system(mission, a, d_bar=d_bars[a])
+        ts = transition_system(planning_mission(mission), a, d_bar=d_bars[a])  # action sites
         p = product(ts, b)
         lasso = agent_lasso(mission, a, plan["agents"][a], b)
         word = " ".join(lasso.regions[: lasso.loop]) + " (" + " ".join(lasso.regions[lasso.loop :])

@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ltlabs.abstraction.actions import planning_mission
 from ltlabs.sim.trace import Trace
 
 #: Largest view.html written (bytes); the trace is decimated in time to fit.
@@ -159,7 +160,7 @@ def _product_entry(mission, agent: str, buchi, lasso, d_bars: dict, n_rows: int)
     from ltlabs.report.automata import product_svg
 
     try:
-        ts = transition_system(mission, agent, d_bar=d_bars[agent])
+        ts = transition_system(planning_mission(mission), agent, d_bar=d_bars[agent])  # actions
         p = product(ts, buchi)
         svg = product_svg(p, lasso=lasso, prefix=f"p-{agent}")
     except (LtlabsError, KeyError) as exc:
