@@ -96,11 +96,13 @@ def solve_ik(
     accept: Callable[[np.ndarray], str] | None = None,
     seeds: int = SEEDS,
     seed: int = 0,
+    starts=(),
 ) -> IkResult:
     """A configuration with the end effector ``frame`` at ``target`` (module docstring).
 
     ``disc``: (centre (2,), radius) of the base positions allowed (in the base plane);
-    ``q0``: the first seed; ``accept(q)`` returns "" for an acceptable configuration or why not.
+    ``q0``: the first seed (``starts``: more, tried next); ``accept(q)`` returns "" for an
+    acceptable configuration or why not.
 
     >>> from ltlabs.robots import build_robot
     >>> from ltlabs.spec.model import RobotSpec
@@ -117,16 +119,18 @@ def solve_ik(
     n = robot.nq
     rows = slice(0, robot.dim)
     best: tuple[float, np.ndarray, str] = (np.inf, np.asarray(q0, float), "")
+    extra = starts
     starts = [np.asarray(q0, float).copy()]
     zero = starts[0].copy()
     zero[robot.n_base :] = np.clip(0.0, lo[robot.n_base :], hi[robot.n_base :])
+    starts += [np.asarray(x, float).copy() for x in extra]
     starts.append(zero)
     # random seeds: within the limits, and within one turn where a joint is (nearly) free
     span_lo, span_hi = np.maximum(lo, -np.pi), np.minimum(hi, np.pi)
     odd = span_lo >= span_hi  # limits outside [−π, π]
     span_lo[odd], span_hi[odd] = lo[odd], hi[odd]
     tried = 0
-    for k in range(seeds):
+    for k in range(max(seeds, len(starts))):
         if k < len(starts):
             q = starts[k]
         else:

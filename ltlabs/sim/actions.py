@@ -196,6 +196,11 @@ def _solve_goal(run, actor: _Actor, goals: dict, q_now: dict) -> tuple[np.ndarra
             for n in range(len(r.link_names))
         ]
 
+    i = run.names.index(actor.agent)
+    partners = [
+        (run.names.index(b), float(run.team.d_con[i, run.names.index(b)]))
+        for b in m.neighbours[actor.agent]
+    ]
     theirs = [
         e
         for j, a in enumerate(run.names)
@@ -213,6 +218,13 @@ def _solve_goal(run, actor: _Actor, goals: dict, q_now: dict) -> tuple[np.ndarra
         )
         if why:
             return why
+        base = robot.base_position(q)
+        for j, d_con in partners:  # must-stay neighbours: as goal placement keeps them
+            far = float(
+                np.linalg.norm(base - run.team.robots[j].base_position(goals[run.names[j]]))
+            )
+            if far > d_con - m.planner.connectivity_margin:
+                return f"{far:.3f} m from {run.names[j]}'s goal (d_con {d_con:g} − margin)"
         mine = ellipsoids(robot, q)
         gap = min((clearance(a, b) for a in mine for b in theirs), default=np.inf)
         if gap < g.goal_clearance:
@@ -228,6 +240,7 @@ def _solve_goal(run, actor: _Actor, goals: dict, q_now: dict) -> tuple[np.ndarra
         tol=IK_FRACTION * actor.spec.tolerance,
         accept=accept,
         seed=m.simulation.seed,
+        starts=[goals[actor.agent]],  # the round's own goal: its base is placed connected
     )
     actor.ik_error = res.error
     if not res.ok:
