@@ -135,3 +135,35 @@ def test_end_effector_held_comes_out_false_beyond_the_tolerance():
     assert "0.0510 m from the target (> tolerance 0.05 m) 0.400 s into the hold" in v.message
     v, rec = hold(ok[:6], ts[:6])  # stopped after 0.5 s of a 1 s hold
     assert v is None and not rec.held
+
+
+@pytest.mark.slow
+def test_tiago_pick_short_variant(tmp_path, capsys):
+    # the CI variant of specs/tiago_pick_place.yaml: TIAGo alone, one short pick near its arm's
+    # rest pose (wrist_ft_tool_link at (0.108, -0.801, 0.707) from the base at q = 0)
+    data = {
+        "name": "tiago-pick-ci",
+        "workspace": {"radius": 8.0, "dim": 3},
+        "regions": {"shelf": {"center": [0.0, 0.0, 0.0], "radius": 3.0}},
+        "actions": {
+            "pick": {"regions": ["shelf"], "reach": [0.15, -0.7, 0.8], "duration": 0.5},
+        },
+        "agents": {
+            "t": {
+                "robot": {"example": "tiago_no_hand"},
+                "start": {"base": [0.0, 0.0, 0.0], "joints": [0.0] * 9},
+                "sensing_radius": 6.0,
+                "task": "F pick",
+            }
+        },
+        "simulation": {"friction": {"t": 0.3}, "max_time_per_round": 60},
+    }
+    spec = tmp_path / "tiago_pick.yaml"
+    spec.write_text(yaml.safe_dump(data))
+    code, summary = run(spec, tmp_path / "out", capsys)
+    assert code == 0, summary.get("violation")
+    assert summary["status"] == "ok"
+    assert summary["verification"]["status"] == "satisfied"
+    (rec,) = summary["actions"]
+    assert rec["frame"] == "wrist_ft_tool_link" and rec["held"]
+    check_holds(load_mission(spec), Trace.load(tmp_path / "out" / "trace.npz"), summary)
