@@ -114,3 +114,6 @@ def action_reach(ctx: _Context) -> Outcome:
                     )
                 )
     return Outcome(fails, "; ".join(shown))
+
+
+action_reach.only_with_actions = True  # type: ignore[attr-defined]  # (check_assumptions)

@@ -620,6 +620,8 @@ def check_assumptions(
             progress(assumption.name, k, len(ASSUMPTIONS))
         if assumption.needs_robots and ctx.agents.errors:
             continue
+        if getattr(assumption.check, "only_with_actions", False) and not mission.actions:
+            continue  # the actions' check is listed only for a spec with actions
         checks.append(assumption.run(ctx))
     return checks
 

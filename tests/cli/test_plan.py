@@ -214,8 +214,18 @@ def test_plan_json_contract_on_every_shipped_spec(path, capsys):
     planner = raw.get("planner") or {}
     w, stay = planner.get("suffix_weight", 10), planner.get("stay_cost", 0)
 
+    actions = raw.get("actions") or {}
+
     def step(u, v):
-        return stay if u == v else math.dist(regions[u]["center"], regions[v]["center"])
+        # an action site "region@action" (spec actions:): entered from its region at the
+        # action's cost, left like its region (into it: a stay)
+        (ru, _, au), (rv, _, av) = u.partition("@"), v.partition("@")
+        if av:
+            assert ru == rv, f"{u} → {v}: an action is a round that stays in its region"
+            return actions[av].get("cost", 1.0)
+        if au and ru == rv:
+            return stay
+        return stay if u == v else math.dist(regions[ru]["center"], regions[rv]["center"])
 
     assert set(out) >= {"status", "cost", "agents", "product", "seconds"}
     assert out["status"] == "ok" and set(out["agents"]) == set(agents)
