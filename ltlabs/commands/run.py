@@ -34,6 +34,7 @@ from pathlib import Path
 
 from ltlabs.commands.check import load_valid
 from ltlabs.errors import LtlabsError, PlanningError
+from ltlabs.report.action_plots import format_actions
 
 __all__ = [
     "LOG_INTERVAL",
@@ -307,6 +308,7 @@ def _plan_execute_report(args, mission, out: Path) -> int:
             f"{summary['wall_seconds']:.2f} s wall"
         )
         print(format_table(summary))
+        print(format_actions(summary), end="")  # the actions performed (report.action_plots)
         _print_files(out, [*summary["files"], RUN_LOG])
         events = format_events(summary)
         if events:

@@ -14,7 +14,14 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["EE_PLOT", "MAX_PANELS", "action_summary", "ee_errors", "plot_ee_error"]
+__all__ = [
+    "EE_PLOT",
+    "MAX_PANELS",
+    "action_summary",
+    "ee_errors",
+    "format_actions",
+    "plot_ee_error",
+]
 
 EE_PLOT = "ee_error.png"
 #: Most actions drawn (one panel each); the figure says how many more there were.
@@ -37,6 +44,22 @@ def action_summary(trace) -> dict[str, Any]:
         "actions": recs,
         "actions_held": all(r["held"] for r in recs),
     }
+
+
+def format_actions(summary: dict[str, Any]) -> str:
+    """One line per action performed (what ``ltlabs run`` prints under the round table), or ""."""
+    recs = summary.get("actions") or []
+    if not recs:
+        return ""
+    lines = ["actions (guarantee: end effector held):"]
+    for r in recs:
+        verdict = "held" if r["held"] else "NOT held"
+        lines.append(
+            f"  round {r['round']}: {r['agent']} {r['action']} at {r['region']}: {verdict} "
+            f"{r['duration']:g} s within {r['tolerance']:g} m (max error "
+            f"{r['max_error'] * 1e3:.1f} mm, t = {r['t_reach']:.2f}–{r['t_end']:.2f} s)"
+        )
+    return "\n".join(lines) + "\n"
 
 
 def ee_errors(mission, trace, record: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
