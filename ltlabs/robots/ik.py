@@ -97,12 +97,16 @@ def solve_ik(
     seeds: int = SEEDS,
     seed: int = 0,
     starts=(),
+    nearest: np.ndarray | None = None,
 ) -> IkResult:
     """A configuration with the end effector ``frame`` at ``target`` (module docstring).
 
     ``disc``: (centre (2,), radius) of the base positions allowed (in the base plane);
     ``q0``: the first seed (``starts``: more, tried next); ``accept(q)`` returns "" for an
-    acceptable configuration or why not.
+    acceptable configuration or why not. ``nearest`` (weights per coordinate): try every seed
+    and return the acceptable configuration nearest ``q0`` in that weighted norm (execution: the
+    controller's γ_i metric, so the arm's pull at the round's start is the least), instead of
+    the first one found.
 
     >>> from ltlabs.robots import build_robot
     >>> from ltlabs.spec.model import RobotSpec
@@ -130,6 +134,7 @@ def solve_ik(
     odd = span_lo >= span_hi  # limits outside [−π, π]
     span_lo[odd], span_hi[odd] = lo[odd], hi[odd]
     tried = 0
+    found: tuple[float, np.ndarray, float] | None = None
     for k in range(max(seeds, len(starts))):
         if k < len(starts):
             q = starts[k]
@@ -158,9 +163,16 @@ def solve_ik(
         if not why and accept is not None:
             why = accept(q)
         if not why:
-            return IkResult(q, err, True, tried)
+            if nearest is None:
+                return IkResult(q, err, True, tried)
+            d = float(np.linalg.norm(np.asarray(nearest) * (q - starts[0])))
+            if found is None or d < found[0]:
+                found = (d, q, err)
+            continue
         if err < best[0] - 1e-12 or (best[2] and not why):
             best = (err, q, why)
+    if found is not None:
+        return IkResult(found[1], found[2], True, tried)
     return IkResult(best[1], best[0], False, tried, best[2])
 
 

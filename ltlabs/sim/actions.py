@@ -59,6 +59,8 @@ REACH_SPEED = 0.05
 IK_FRACTION = 0.1
 #: An actor's base is first brought this fraction of ε inside its Definition-1 disc (_settle).
 SETTLE_FRACTION = 0.9
+#: Longest time on one intermediate goal of the reach (_waypoints) [s].
+WAYPOINT_TIME = 10.0
 #: A release round (an agent leaves an action site without moving) lasts this many samples.
 RELEASE_SAMPLES = 2
 
@@ -241,6 +243,7 @@ def _solve_goal(run, actor: _Actor, goals: dict, q_now: dict) -> tuple[np.ndarra
         accept=accept,
         seed=m.simulation.seed,
         starts=[goals[actor.agent]],  # the round's own goal: its base is placed connected
+        nearest=np.sqrt(run.ctrl.scale2[actor.i]),  # γ_i's metric: the least pull at the start
     )
     actor.ik_error = res.error
     if not res.ok:
@@ -288,6 +291,13 @@ def run_action_round(run, index, n_rounds, phase, sources, targets, acts) -> Rou
             run.records.append(rr)
             return rr
         goals[actor.agent] = q_goal
+    if actors:
+        _waypoints(run, actors, goals, sources, targets, q_now, rr, t_limit)
+    if run.violation is not None:
+        run.close_round(rr, None, None, None, targets)
+        run.records.append(rr)
+        return rr
+    q_now = dict(zip(run.names, run.q, strict=True))
     run.set_round(goals, sources, targets, q_now)
     run.predict_start_torques(index)
     if run.progress is not None:
@@ -382,6 +392,59 @@ def _settle(run, actors, sources, targets, rr):
     )
     y_end = run.check_samples(ode, ts, ys, rr)
     _advance(run, ode, y_end, rr)
+
+
+def _gamma_distance(run, actor, q_from, q_to) -> float:
+    """‖q_to − q_from‖ in the metric of the controller's γ_i for a round of this goal: base
+    coordinates / L_i, joints d̄_B / L_i, L_i = max(length_factor × base distance, r_target)
+    (:meth:`ltlabs.control.controller.TeamController.set_round`)."""
+    g, robot = run.ctrl.gains, actor.robot
+    dq = np.asarray(q_to, float) - np.asarray(q_from, float)
+    nb = robot.n_base
+    L = g.length or max(g.length_factor * float(np.linalg.norm(dq[:nb])), _radius(run, actor))
+    w = np.full(robot.nq, robot.d_B_bar / L)
+    w[:nb] = 1.0 / L
+    return float(np.linalg.norm(w * dq))
+
+
+def _radius(run, actor) -> float:
+    return float(run.mission.region(actor.region).radius)
+
+
+def _waypoints(run, actors, goals, sources, targets, q_now, rr, t_limit):
+    """Intermediate goals on the straight line from each actor's configuration to its IK goal,
+    each at most 1 / ``length_factor`` away in γ_i's metric: every sub-goal starts at
+    γ_i ≤ 1/f², as an ordinary round does. (One jump to an IK goal 2 rad of arm motion away
+    starts at γ_i ≈ 1.3; its pull, times a stay or singularity factor below 1, gave 2.7·10⁴ N on
+    a planar arm and a predicted 4·10⁷ N on a spatial arm.) A sub-goal is left when the actors
+    are within half a step of it, or after :data:`WAYPOINT_TIME` s."""
+    step = 1.0 / run.ctrl.gains.length_factor
+    final = {a.agent: np.asarray(goals[a.agent], float) for a in actors}
+    start = {a.agent: np.asarray(q_now[a.agent], float) for a in actors}
+    n = max(
+        int(np.ceil(_gamma_distance(run, a, start[a.agent], final[a.agent]) / step)) for a in actors
+    )
+    for k in range(1, n):
+        sub = dict(goals)
+        for a in actors:
+            sub[a.agent] = start[a.agent] + (k / n) * (final[a.agent] - start[a.agent])
+        here = dict(zip(run.names, run.q, strict=True))
+        run.set_round(sub, sources, targets, here)
+
+        def near(t, y, sub=sub):
+            return max(
+                _gamma_distance(run, a, y[a.q_at], sub[a.agent]) - 0.5 * step for a in actors
+            )
+
+        until = min(t_limit, run.t + WAYPOINT_TIME)
+        ode, ts, ys, ended = _integrate(run, [_terminal(near)], until, rr)
+        y_end = run.check_samples(ode, ts, ys, rr)
+        _advance(run, ode, y_end, rr)
+        if run.violation is not None or ended == "guarantee":
+            if run.violation is None:
+                i = int(np.argmin(ode.evaluate(np.array(y_end)).beta))
+                run.violation = Violation(run.names[i], rr.t_end, "beta positive", "β_i reached 0")
+            return
 
 
 def _integrate(run, events, t_limit, rr):
