@@ -39,12 +39,12 @@ agents:
   t:
     robot: {example: tiago_no_hand}
     start: {base: [-5.0, -3.0, 0], joints: [0, 0, 0, 0, 0, 0, 0, 0, 0]}
-    sensing_radius: 14.0
+    sensing_radius: 15.0
     task: "F (shelf & pick & F (dock & place)) & G (pick -> X (!pick U place)) & F G dock"
   f:
     robot: spatial_arm
     start: {base: [5.0, 5.5, 0], joints: [0.3, 0.4, 0.5]}
-    sensing_radius: 14.0
+    sensing_radius: 15.0
     connected_to: [t]
     task: "F (store & fetch) & F G depot"
 simulation:
