@@ -59,6 +59,9 @@ REACH_SPEED = 0.05
 IK_FRACTION = 0.1
 #: An actor's base is first brought this fraction of ε inside its Definition-1 disc (_settle).
 SETTLE_FRACTION = 0.9
+#: Spacing of the intermediate goals of the reach, in units of 1 / length_factor of γ_i's metric;
+#: a goal is left half a spacing before it, so the next one starts ≤ 0.75 / f away.
+WAYPOINT_STEP = 0.5
 #: Longest time on one intermediate goal of the reach (_waypoints) [s].
 WAYPOINT_TIME = 10.0
 #: A release round (an agent leaves an action site without moving) lasts this many samples.
@@ -418,7 +421,7 @@ def _waypoints(run, actors, goals, sources, targets, q_now, rr, t_limit):
     starts at γ_i ≈ 1.3; its pull, times a stay or singularity factor below 1, gave 2.7·10⁴ N on
     a planar arm and a predicted 4·10⁷ N on a spatial arm.) A sub-goal is left when the actors
     are within half a step of it, or after :data:`WAYPOINT_TIME` s."""
-    step = 1.0 / run.ctrl.gains.length_factor
+    step = WAYPOINT_STEP / run.ctrl.gains.length_factor
     final = {a.agent: np.asarray(goals[a.agent], float) for a in actors}
     start = {a.agent: np.asarray(q_now[a.agent], float) for a in actors}
     n = max(
