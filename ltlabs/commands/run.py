@@ -37,6 +37,7 @@ from typing import IO, TYPE_CHECKING
 
 from ltlabs.commands.check import load_valid
 from ltlabs.errors import LtlabsError, PlanningError
+from ltlabs.report.action_plots import format_actions
 
 if TYPE_CHECKING:
     from ltlabs.planning import TeamPlan
@@ -75,6 +76,7 @@ FILE_NOTES = {
     "tau.png": "τ_i(t), per agent and component",
     "c_tilde.png": "c̃_i(t) = ĉ_i − c_i",
     "V.png": "V(t), round boundaries dashed",
+    "ee_error.png": "end-effector error of every action over its round (spec actions:)",
     "animation.gif": "the agents' ellipsoids moving through the rounds",
     "animation.mp4": "the agents' ellipsoids moving through the rounds",
     "view.html": "the run viewer: 3-D scene, timeline, plan, automata (offline, one file)",
@@ -342,6 +344,7 @@ def _plan_execute_report(
             f"{summary['wall_seconds']:.2f} s wall"
         )
         print(format_table(summary))
+        print(format_actions(summary), end="")  # the actions performed (report.action_plots)
         _print_files(out, [*summary["files"], RUN_LOG])
         events = format_events(summary)
         if events:

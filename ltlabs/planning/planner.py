@@ -62,6 +62,7 @@ from __future__ import annotations
 import time
 from collections.abc import Mapping, Sequence
 
+from ltlabs.abstraction.actions import planning_mission
 from ltlabs.abstraction.system import TransitionSystem, d_bars_of, transition_system
 from ltlabs.errors import PlacementError
 from ltlabs.logic import groups as _groups
@@ -169,6 +170,7 @@ def plan_mission(
     t0 = time.perf_counter()
     deadline = t0 + float(mission.planner.time_limit if time_limit is None else time_limit)
     d_bars = dict(d_bars_of(mission) if d_bars is None else d_bars)
+    mission = planning_mission(mission)  # actions: their sites as regions (abstraction.actions)
     tss, hist = _systems(mission, d_bars, start_regions, history)
     alone = _alone_plans(mission, tss, d_bars, hist, w := mission.planner.suffix_weight, deadline)
     done: dict[tuple[str, ...], GroupPlan] = {}

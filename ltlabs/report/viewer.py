@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ltlabs.abstraction.actions import planning_mission
 from ltlabs.sim.trace import Trace
 
 if TYPE_CHECKING:
@@ -172,7 +173,7 @@ def _product_entry(
     from ltlabs.report.automata import product_svg
 
     try:
-        ts = transition_system(mission, agent, d_bar=d_bars[agent])
+        ts = transition_system(planning_mission(mission), agent, d_bar=d_bars[agent])  # actions
         p = product(ts, buchi)
         svg = product_svg(p, lasso=lasso, prefix=f"p-{agent}")
     except (LtlabsError, KeyError) as exc:

@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
 
 from ltlabs.errors import LtlabsError
+from ltlabs.report.action_plots import EE_PLOT, action_summary, plot_ee_error
 from ltlabs.report.summary import SUMMARY_FORMAT, summary_dict
 from ltlabs.sim.trace import Trace
 
@@ -46,7 +47,9 @@ PLOTS = {
     "c_tilde.png": "plot_c_tilde",
     "V.png": "plot_V",
 }
-OUTPUT_NAMES = frozenset({SUMMARY, TRACE, *PLOTS, "animation.gif", "animation.mp4", VIEW})
+OUTPUT_NAMES = frozenset(
+    {SUMMARY, TRACE, *PLOTS, "animation.gif", "animation.mp4", VIEW, EE_PLOT}  # EE_PLOT: actions
+)
 
 #: Directories this process has locked (a second flock conflicts even within one process).
 _HELD: dict[Path, int] = {}
@@ -276,7 +279,8 @@ def write_report(
     with locked_out_dir(out_dir) as out:
         previous = read_own_summary(out)
         summary = summary_dict(mission, plan, trace)
-        figures = _figures(trace, animation)
+        summary.update(action_summary(trace))  # actions performed (ltlabs.report.action_plots)
+        figures = _figures(trace, animation, actions="actions" in summary)
         planned = [SUMMARY, TRACE, *figures, *([VIEW] if figures and view else [])]
         summary["complete"] = False
         summary["files"] = planned
@@ -334,11 +338,13 @@ def held_lock_fds() -> list[int]:
     return list(_HELD.values())
 
 
-def _figures(trace: Trace, animation: bool) -> list[str]:
-    """The plots and the animation a report of ``trace`` draws (none for an empty trace)."""
+def _figures(trace: Trace, animation: bool, *, actions: bool = False) -> list[str]:
+    """The plots (the end-effector error too where ``actions`` were performed) and the
+    animation a report of ``trace`` draws (none for an empty trace)."""
     if not trace.t.size:
         return []
-    return [*PLOTS, *(["animation" + animation_suffix()] if animation else [])]
+    ee = [EE_PLOT] if actions else []
+    return [*PLOTS, *ee, *(["animation" + animation_suffix()] if animation else [])]
 
 
 def draw_figure(
@@ -346,6 +352,9 @@ def draw_figure(
 ) -> None:
     """Draw the plot or animation ``name`` (a :data:`PLOTS` name, ``animation.gif`` or
     ``animation.mp4``) of ``trace`` into ``out / name``, atomically."""
+    if name == EE_PLOT:  # end-effector error of every action (ltlabs.report.action_plots)
+        _atomic(out / EE_PLOT, lambda tmp: plot_ee_error(mission, trace, tmp))
+        return
     if name in PLOTS:
         from ltlabs.report import plots
 

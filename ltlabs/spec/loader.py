@@ -20,6 +20,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from pathlib import Path
 
+from ltlabs.spec import actions as action_fields
 from ltlabs.spec.environment import EnvironmentSpec, parse_environment
 from ltlabs.spec.ltl import is_constant, suggest
 from ltlabs.spec.model import BUILTIN_MODELS, AgentSpec, Mission, Region, Workspace
@@ -103,6 +104,7 @@ TOP_KEYS = (
     "simulation",
     "team_soft_task",
     "environment",
+    "actions",
 )
 WORKSPACE_KEYS = ("radius", "dim")
 REGION_KEYS = ("center", "radius", "labels")
@@ -152,12 +154,23 @@ class MissionReader(RobotReader, TaskReader, OptionsReader):
         workspace = self.workspace(top["workspace"])
         regions = self.regions(top["regions"], workspace.dim)
         labels = sorted(set().union(*(r.labels for r in regions)))
+        # actions (ltlabs.spec.actions): their names are propositions of the tasks too
+        labels += action_fields.action_names(self, top.get("actions"), labels)
         environment = self.environment(top.get("environment"), regions, labels, top["agents"])
         self.inputs = environment.inputs if environment else ()
         agents = self.agents(top["agents"], workspace.dim, labels + list(self.inputs))
         team_task = None
         if top.get("team_task") is not None:
             team_task = self.team_task(top["team_task"], agents, labels)
+        actions = action_fields.parse_actions(
+            self, top.get("actions"), workspace.dim, regions, agents, team_task
+        )
+        if actions and (environment is not None or _has_soft(top)):
+            raise self.fail(
+                "actions",
+                "actions are planned for closed missions with hard tasks only; this mission "
+                + ("is reactive (environment:)" if environment is not None else "has soft tasks"),
+            )
         mission = Mission(
             name=name,
             workspace=workspace,
@@ -169,6 +182,7 @@ class MissionReader(RobotReader, TaskReader, OptionsReader):
             simulation=self.simulation(top.get("simulation", {}), [a.name for a in agents]),
             source=self.source,
             environment=environment,
+            actions=actions,
         )
         return apply_soft(self, top, mission)  # soft tasks: ltlabs.spec.soft
 
@@ -279,3 +293,19 @@ class MissionReader(RobotReader, TaskReader, OptionsReader):
             )
             for name, robot, base, joints, sensing, declared, task in parsed
         )
+
+
+def _has_soft(top: Mapping[str, object]) -> bool:
+    """Whether the file sets a soft task, a team soft task or ``on_infeasible``."""
+    agents = top.get("agents")
+    planner = top.get("planner")
+    return (
+        top.get("team_soft_task") is not None
+        or (isinstance(planner, Mapping) and planner.get("on_infeasible") not in (None, "error"))
+        or (
+            isinstance(agents, Mapping)
+            and any(
+                isinstance(a, Mapping) and a.get("soft_task") is not None for a in agents.values()
+            )
+        )
+    )

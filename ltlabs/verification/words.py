@@ -85,7 +85,9 @@ def executed_letters(
         base = np.array([robot.base_position(x) for x in q]).reshape(len(q), -1)
         inside = rules.in_region(base[:, None, :], centers[None, :, :], radii, robot.d_B_bar)
         out[a] = [names[int(np.argmax(row))] if row.any() else TRANSIT for row in inside]
-    return out
+    from ltlabs.sim.actions import action_letters
+
+    return action_letters(trace, out)  # the action propositions of the holds (actions)
 
 
 def _schedule_shape(mission: Mission, plan: TeamPlan) -> tuple[int, int]:
@@ -202,7 +204,7 @@ def _plan_finished(
     moving = [
         offset + k
         for k, (_, mv) in enumerate(schedule(mission, plan))
-        if any(s != d for s, d in mv.values())
+        if any(s != d for s, d in mv.values())  # action and release rounds are executed too
     ]
     if any(r.status in NOT_ARRIVED for r in recs if r.index >= offset):
         return False
