@@ -69,7 +69,6 @@ PENDING_SPEED: frozenset[str] = frozenset({})
 #: a few lines each to them, so they are split after the merge, not on a branch.
 PENDING_SHARED: frozenset[str] = frozenset(
     {
-        "long-function ltlabs.commands.run._plan_execute_report",
         "long-function ltlabs.logic.product.build_product",
     }
 )

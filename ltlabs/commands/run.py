@@ -33,7 +33,7 @@ import sys
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import IO, TYPE_CHECKING
+from typing import IO, TYPE_CHECKING, Any
 
 from ltlabs.commands.check import load_valid
 from ltlabs.errors import LtlabsError, PlanningError
@@ -254,7 +254,8 @@ def run_run(args: argparse.Namespace) -> int:
     mission = load_valid(args.spec)
     target = args.out if args.out is not None else default_out_dir(mission.name)
     # refuse a foreign or busy directory before planning and simulating; hold it until the end
-    with locked_out_dir(target) as out, run_log(out / RUN_LOG), drawing_processes() as drawers:
+    drawing = drawing_processes(animation=not args.no_animation)
+    with locked_out_dir(target) as out, run_log(out / RUN_LOG), drawing as drawers:
         log.info("ltlabs run %s: mission %s, output %s/", args.spec, mission.name, out)
         rc = _plan_execute_report(args, mission, out, drawers=drawers)
         from ltlabs.commands.interrupts import exit_code  # 143 when SIGTERM interrupted the run
@@ -266,10 +267,23 @@ def run_run(args: argparse.Namespace) -> int:
 def _plan_execute_report(
     args: argparse.Namespace, mission: Mission, out: Path, drawers: Drawers | None = None
 ) -> int:
+    from ltlabs.report.summary import format_verification
+
+    planned = _plan_and_brief(args, mission)
+    if isinstance(planned, int):
+        return planned  # no plan: --json printed the error
+    plan, reactive = planned
+    summary = _execute_and_report(args, mission, plan, reactive, out, drawers)
+    log.info("execution: %s; files: %s", summary["status"], ", ".join(summary["files"]))
+    log.info("%s", format_verification(summary))
+    _print_summary(args, summary, out)
+    return _exit_status(summary)
+
+
+def _plan_and_brief(args: argparse.Namespace, mission: Mission) -> tuple[TeamPlan, bool] | int:
+    """The plan (and whether it is a reactive play), its brief printed and logged; the exit code
+    when there is none and ``--json`` printed the error."""
     from ltlabs.planning import plan_mission
-    from ltlabs.report import format_table, write_report
-    from ltlabs.report.summary import VERIFICATION_FAILED, format_events, format_verification
-    from ltlabs.sim import execute
 
     try:
         plan = plan_mission(mission)
@@ -294,6 +308,20 @@ def _plan_execute_report(
     log.info("%s", brief)
     if not args.json:
         print(brief, flush=True)
+    return plan, reactive
+
+
+def _execute_and_report(
+    args: argparse.Namespace,
+    mission: Mission,
+    plan: TeamPlan,
+    reactive: bool,
+    out: Path,
+    drawers: Drawers | None,
+) -> dict[str, Any]:
+    """Execute ``plan`` with the progress line, then write the report; the summary."""
+    from ltlabs.report import write_report
+    from ltlabs.sim import execute
 
     progress = None
     if not args.quiet and sys.stderr.isatty():
@@ -331,8 +359,14 @@ def _plan_execute_report(
     finally:
         if progress is not None:
             progress.close()
-    log.info("execution: %s; files: %s", summary["status"], ", ".join(summary["files"]))
-    log.info("%s", format_verification(summary))
+    return summary
+
+
+def _print_summary(args: argparse.Namespace, summary: dict[str, Any], out: Path) -> None:
+    """The summary as JSON, or the execution line, the round table, actions, files, events and
+    the verification lines."""
+    from ltlabs.report import format_table
+    from ltlabs.report.summary import format_events, format_verification
 
     if args.json:
         print(json.dumps(summary, indent=2, ensure_ascii=False))
@@ -350,6 +384,11 @@ def _plan_execute_report(
         if events:
             print(events)
         print(format_verification(summary))
+
+
+def _exit_status(summary: dict[str, Any]) -> int:
+    """The run's exit code, with the violation or the failed verification on stderr."""
+    from ltlabs.report.summary import VERIFICATION_FAILED
 
     # exit 3 exactly when the summary's status is not "ok" (run_status: "violated", "timeout"
     # for guarantee "time limit", a torque status, or "verification failed" when Spot rejects the

@@ -139,7 +139,7 @@ def _draw(
         done.append(name)
 
 
-def _child_main(recv: int, send: int) -> None:
+def _child_main(recv: int, send: int, animation: bool = True) -> None:
     """The first drawing process: import, wait for the job, draw (with one more fork), reply
     (names drawn, failure or None)."""
     from ltlabs.report import writer
@@ -149,9 +149,11 @@ def _child_main(recv: int, send: int) -> None:
     signal.signal(signal.SIGTERM, _terminate)
     # Ctrl-C while the run simulates: the run saves its partial trace and reports it, drawn here
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    # matplotlib and Pillow, imported while the run simulates
-    import ltlabs.report.animation
+    # matplotlib (and Pillow when the run writes an animation), imported while the run simulates
     import ltlabs.report.plots  # noqa: F401
+
+    if animation:
+        import ltlabs.report.animation  # noqa: F401
 
     job = _receive(recv)
     if job is None:  # the run ended without a trace to draw
@@ -271,7 +273,7 @@ class Drawers:
                 os.waitpid(pid, 0)
 
 
-def start() -> Drawers | None:
+def start(animation: bool = True) -> Drawers | None:
     """Fork the drawing process (None where :func:`enabled` says no)."""
     if not enabled():
         return None
@@ -285,7 +287,7 @@ def start() -> Drawers | None:
         os.close(to_child_w)
         os.close(to_parent_r)
         try:
-            _child_main(to_child_r, to_parent_w)
+            _child_main(to_child_r, to_parent_w, animation)
         finally:
             os._exit(0)
     os.close(to_child_r)
@@ -294,9 +296,10 @@ def start() -> Drawers | None:
 
 
 @contextlib.contextmanager
-def drawing_processes() -> Iterator[Drawers | None]:
-    """:func:`start`, and :meth:`Drawers.close` on the way out."""
-    drawers = start()
+def drawing_processes(animation: bool = True) -> Iterator[Drawers | None]:
+    """:func:`start` (preloading the animation's modules only when the run writes one), and
+    :meth:`Drawers.close` on the way out."""
+    drawers = start(animation)
     try:
         yield drawers
     finally:
