@@ -150,7 +150,7 @@ def _child_main(recv: int, send: int, animation: bool = True) -> None:
     # Ctrl-C while the run simulates: the run saves its partial trace and reports it, drawn here
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     # matplotlib (and Pillow when the run writes an animation), imported while the run simulates
-    import ltlabs.report.plots  # noqa: F401
+    import ltlabs.report.plots
 
     if animation:
         import ltlabs.report.animation  # noqa: F401
