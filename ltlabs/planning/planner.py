@@ -150,23 +150,9 @@ def plan_mission(
     PlanningError
         (kind ``search-limit``) the anytime search of a large group found no plan in time.
     """
-    if getattr(mission, "environment", None) is not None:  # reactive (issue 18): a strategy
-        from ltlabs.planning.strategy import reactive_plan
-
-        replanning = bool(history or start_regions)
-        return reactive_plan(mission, time_limit=time_limit, replanning=replanning)
-    from ltlabs.planning import soft  # soft tasks, on_infeasible: min-violation
-
-    if soft.takes_over(mission):
-        return soft.plan_mission_soft(
-            mission,
-            hard=plan_mission,
-            max_joint=EXACT_MAX_JOINT,
-            d_bars=d_bars,
-            start_regions=start_regions,
-            history=history,
-            time_limit=time_limit,
-        )
+    other = _other_planner(mission, d_bars, start_regions, history, time_limit)
+    if other is not None:  # a reactive mission's strategy, or soft tasks
+        return other
     t0 = time.perf_counter()
     deadline = t0 + float(mission.planner.time_limit if time_limit is None else time_limit)
     d_bars = dict(d_bars_of(mission) if d_bars is None else d_bars)
@@ -185,6 +171,36 @@ def plan_mission(
         if isinstance(merged, TeamPlan):
             return merged
         parts = merged
+
+
+def _other_planner(
+    mission: Mission,
+    d_bars: Mapping[str, float] | None,
+    start_regions: Mapping[str, str] | None,
+    history: Mapping[str, Sequence[str]] | None,
+    time_limit: float | None,
+) -> TeamPlan | None:
+    """The plan of a mission the lasso planner below does not plan itself: a reactive mission's
+    strategy play (:mod:`ltlabs.planning.strategy`), soft tasks or ``on_infeasible:
+    min-violation`` (:mod:`ltlabs.planning.soft`); None for every other mission."""
+    if getattr(mission, "environment", None) is not None:  # reactive (issue 18): a strategy
+        from ltlabs.planning.strategy import reactive_plan
+
+        replanning = bool(history or start_regions)
+        return reactive_plan(mission, time_limit=time_limit, replanning=replanning)
+    from ltlabs.planning import soft  # soft tasks, on_infeasible: min-violation
+
+    if soft.takes_over(mission):
+        return soft.plan_mission_soft(
+            mission,
+            hard=plan_mission,
+            max_joint=EXACT_MAX_JOINT,
+            d_bars=d_bars,
+            start_regions=start_regions,
+            history=history,
+            time_limit=time_limit,
+        )
+    return None
 
 
 def _systems(
