@@ -14,7 +14,8 @@ d̄_B being the agent's reach, so the last two hold by construction; they are ch
 The check is fatal: a plan could route an agent to an action it cannot do. It asks every
 *allowed* agent, which is stricter than "some agent can": an agent that cannot reach the target
 is to be removed from ``actions.A.agents`` (the message says so), so the planner never assigns
-it the action. Registered in :data:`ltlabs.abstraction.assumptions.ASSUMPTIONS` on import.
+it the action. :mod:`ltlabs.abstraction.assumptions` registers it in
+:data:`ltlabs.abstraction.check_registry.ASSUMPTIONS`, after the paper's checks.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from ltlabs.abstraction.actions import action_target, goal_disc
-from ltlabs.abstraction.assumptions import Outcome, _assumption, _Context
+from ltlabs.abstraction.check_registry import Context, Outcome
 from ltlabs.errors import SpecError
 from ltlabs.spec.model import Mission, Region
 
@@ -50,8 +51,7 @@ def _acceptor(robot: Any, others: list[Region], m: Mission) -> Callable[[np.ndar
     return accept
 
 
-@_assumption("actions reachable (inverse kinematics)", fatal=True)
-def action_reach(ctx: _Context) -> Outcome:
+def action_reach(ctx: Context) -> Outcome:
     from ltlabs.robots.ik import end_effector_frame, solve_ik
 
     m = ctx.mission
@@ -114,6 +114,3 @@ def action_reach(ctx: _Context) -> Outcome:
                     )
                 )
     return Outcome(fails, "; ".join(shown))
-
-
-action_reach.only_with_actions = True  # type: ignore[attr-defined]  # (check_assumptions)

@@ -32,19 +32,23 @@ other failures are the warnings ``plan`` and ``run`` print.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
-from functools import cached_property
-from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ltlabs import rules
-from ltlabs.errors import LtlabsError, SpecError
+from ltlabs.abstraction.action_reach import action_reach
+from ltlabs.abstraction.check_registry import (
+    ASSUMPTIONS,
+    Assumption,
+    Check,
+    Context,
+    Outcome,
+    assumption_check,
+    plural,
+)
+from ltlabs.errors import SpecError
 from ltlabs.robots.robot import SINGULAR  # det(J Jᵀ) ≤ SINGULAR: singular, as the run's monitor
-from ltlabs.spec.model import AgentSpec, Mission
-
-if TYPE_CHECKING:
-    from ltlabs.geometry import Ellipsoid
+from ltlabs.spec.model import Mission
 
 __all__ = [
     "ASSUMPTIONS",
@@ -60,79 +64,8 @@ __all__ = [
 TOL = rules.TOL
 
 
-Failures = list[tuple[str, str]]
-
-
-@dataclass(frozen=True)
-class Check:
-    """One named check. ``failures`` lists (location in the spec file, message) per failing item;
-    ``fatal`` failures make planning meaningless (:func:`require_valid` raises on them)."""
-
-    name: str
-    passed: bool
-    detail: str
-    fatal: bool = False
-    failures: tuple[tuple[str, str], ...] = field(default=())
-
-    def as_dict(self) -> dict[str, Any]:
-        return {
-            "name": self.name,
-            "passed": self.passed,
-            "detail": self.detail,
-            "fatal": self.fatal,
-            "failures": [{"location": loc, "message": msg} for loc, msg in self.failures],
-        }
-
-
-@dataclass(frozen=True)
-class Outcome:
-    """What one assumption function returns: its failures, the detail printed when it passes, and
-    whether the failures are fatal (None: the assumption's default)."""
-
-    failures: Failures
-    detail: str
-    fatal: bool | None = None
-
-
-@dataclass(frozen=True)
-class Assumption:
-    """A registered check: ``check(ctx) -> Outcome``; ``needs_robots`` checks are left out when a
-    robot model cannot be built."""
-
-    name: str
-    check: Callable[[_Context], Outcome]
-    fatal: bool
-    needs_robots: bool
-
-    def run(self, ctx: _Context) -> Check:
-        out = self.check(ctx)
-        fatal = self.fatal if out.fatal is None else out.fatal
-        if out.failures:
-            detail = "; ".join(m for _, m in out.failures)
-            return Check(self.name, False, detail, fatal, tuple(out.failures))
-        return Check(self.name, True, out.detail, fatal)
-
-
-#: Every assumption check, by name, in the order they run and print.
-ASSUMPTIONS: dict[str, Assumption] = {}
-
-
-def _assumption(
-    name: str, *, fatal: bool = False, needs_robots: bool = True
-) -> Callable[[Callable[[_Context], Outcome]], Callable[[_Context], Outcome]]:
-    def register(fn: Callable[[_Context], Outcome]) -> Callable[[_Context], Outcome]:
-        ASSUMPTIONS[name] = Assumption(name, fn, fatal, needs_robots)
-        return fn
-
-    return register
-
-
 def _m(x: float) -> str:
     return f"{x:.3f} m"
-
-
-def _n(count: int, noun: str) -> str:
-    return f"{count} {noun}{'s' * (count != 1)}"
 
 
 #: Most items a passed check lists in its detail (500 agents made one line of 20 kB).
@@ -146,119 +79,8 @@ def _listed(items: list[str]) -> str:
     return ", ".join(items[:MAX_LISTED]) + f", … ({len(items) - MAX_LISTED} more)"
 
 
-class _Agents:
-    """Robot models and start configurations, built once per agent."""
-
-    def __init__(self, mission: Mission):
-        from ltlabs.robots.team import robot_of
-
-        dim = mission.workspace.dim
-        self.robot: dict[str, Any] = {}
-        self.q: dict[str, np.ndarray] = {}
-        self.errors: Failures = []
-        cache: dict[Any, Any] = {}
-        for a in mission.agents:
-            loc = f"agents.{a.name}.robot"
-            try:
-                if a.robot not in cache:
-                    cache[a.robot] = robot_of(a.robot, dim)
-                robot = cache[a.robot]
-            except LtlabsError as exc:
-                msg = exc.message if isinstance(exc, SpecError) else str(exc)
-                self.errors.append((loc, f"{a.name}: cannot build the robot model: {msg}"))
-                continue
-            self.robot[a.name] = robot
-            n_joints = robot.nq - robot.n_base
-            if len(a.start_joints) != n_joints:
-                self.errors.append(
-                    (
-                        f"agents.{a.name}.start.joints",
-                        f"{a.name}: the robot has {_n(n_joints, 'joint')}, start.joints gives "
-                        f"{len(a.start_joints)}",
-                    )
-                )
-                continue
-            self.q[a.name] = robot.q_from(np.asarray(a.start_base), np.asarray(a.start_joints))
-
-    def base(self, a: AgentSpec) -> np.ndarray:
-        return np.asarray(self.robot[a.name].base_position(self.q[a.name]), dtype=float)
-
-
-class _Context:
-    """What the checks share, each part computed once when first asked for."""
-
-    def __init__(self, mission: Mission):
-        self.mission = mission
-        self.r0 = mission.workspace.radius
-        self.centers = {r.name: np.asarray(r.center, dtype=float) for r in mission.regions}
-        #: (K, dim) region centres and (K,) radii, in the spec's order
-        self.center_array = np.array([r.center for r in mission.regions], dtype=float)
-        self.radii = np.array([r.radius for r in mission.regions], dtype=float)
-
-    @cached_property
-    def agents(self) -> _Agents:
-        return _Agents(self.mission)
-
-    @cached_property
-    def d_bar(self) -> dict[str, float]:
-        return {a.name: float(self.agents.robot[a.name].d_B_bar) for a in self.mission.agents}
-
-    @cached_property
-    def d_max(self) -> float:
-        return max(self.d_bar.values())
-
-    @cached_property
-    def start_region(self) -> dict[str, str]:
-        """The region each agent starts in (Definition 1), nearest centre first."""
-        out = {}
-        names = self.mission.region_names
-        for a in self.mission.agents:
-            base = self.agents.base(a)
-            dist = np.linalg.norm(self.center_array - base, axis=1)
-            inside = np.flatnonzero(
-                rules.in_region(base, self.center_array, self.radii, self.d_bar[a.name])
-            )
-            if inside.size:
-                # nearest centre; on a tie the first name in sort order (as min over tuples)
-                best = min((float(dist[k]), names[k]) for k in inside)
-                out[a.name] = best[1]
-        return out
-
-    @cached_property
-    def link_spheres(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-        """Per agent, its links' bounding spheres at the start: centres (L, dim) and radii (L,)
-        (an ellipsoid lies in the ball of its largest semi-axis about its centre). Pairs whose
-        spheres are apart are disjoint: the pre-filter of the exact separation tests."""
-        return {
-            name: (
-                np.array([e.center for e in links], dtype=float).reshape(len(links), -1),
-                np.array([float(np.max(e.semi_axes)) for e in links], dtype=float),
-            )
-            for name, links in self.links.items()
-        }
-
-    @cached_property
-    def links(self) -> dict[str, list[Ellipsoid]]:
-        """Every agent's link ellipsoids at its start configuration."""
-        from ltlabs.geometry import Ellipsoid
-
-        out = {}
-        for a in self.mission.agents:
-            robot = self.agents.robot[a.name]
-            kin = robot.kinematics(self.agents.q[a.name])
-            out[a.name] = [
-                Ellipsoid(
-                    semi_axes=np.asarray(robot.link_semi_axes[m], dtype=float),
-                    rotation=np.asarray(kin.rotations[m], dtype=float),
-                    center=np.asarray(kin.centers[m], dtype=float),
-                )
-                for m in range(len(robot.link_names))
-            ]
-        return out
-
-
-@_assumption("regions inside workspace", fatal=True, needs_robots=False)
-def _regions_inside(ctx: _Context) -> Outcome:
+@assumption_check("regions inside workspace", fatal=True, needs_robots=False)
+def _regions_inside(ctx: Context) -> Outcome:
     """π_k ⊂ W for the open ball W: r0 − ‖p_k‖ − r_k > 0 (a plan into a region outside W could
     never be executed)."""
     fails, slack = [], []
@@ -283,21 +105,21 @@ def _regions_inside(ctx: _Context) -> Outcome:
     return Outcome(fails, f"r0 − ‖p_k‖ − r_k ≥ {_m(gap)} ({worst})")
 
 
-@_assumption("robot models and start joints", fatal=True, needs_robots=False)
-def _robot_models(ctx: _Context) -> Outcome:
+@assumption_check("robot models and start joints", fatal=True, needs_robots=False)
+def _robot_models(ctx: Context) -> Outcome:
     groups: dict[str, list[str]] = {}
     for a in ctx.mission.agents:
         if a.name in ctx.agents.robot:
             robot = ctx.agents.robot[a.name]
             n = len(robot.link_names) - 1
-            kind = f"{a.robot.model} ({_n(n, 'link')}, d̄_B = {_m(robot.d_B_bar)})"
+            kind = f"{a.robot.model} ({plural(n, 'link')}, d̄_B = {_m(robot.d_B_bar)})"
             groups.setdefault(kind, []).append(a.name)
     detail = "; ".join(f"{', '.join(names)}: {kind}" for kind, names in groups.items())
     return Outcome(ctx.agents.errors, detail)
 
 
-@_assumption("region-boundary margin (Assumption 2(ii))")
-def _boundary_margin(ctx: _Context) -> Outcome:
+@assumption_check("region-boundary margin (Assumption 2(ii))")
+def _boundary_margin(ctx: Context) -> Outcome:
     """Assumption 2(ii), boundary part, as the paper writes it: r0 − ‖p_k‖ ≥ 2 max_i d̄_B_i."""
     fails, slack = [], []
     for r in ctx.mission.regions:
@@ -314,8 +136,8 @@ def _boundary_margin(ctx: _Context) -> Outcome:
     return Outcome(fails, f"r0 − ‖p_k‖ − 2 max d̄_B ≥ {_m(s)} ({worst})")
 
 
-@_assumption("regions disjoint and separated (Assumption 2(ii))")
-def _regions_separated(ctx: _Context) -> Outcome:
+@assumption_check("regions disjoint and separated (Assumption 2(ii))")
+def _regions_separated(ctx: Context) -> Outcome:
     """‖p_k − p_k'‖ ≥ 2 max d̄_B + r_k + r_k' + ε_p, ε_p > 0 (strict). Overlapping regions are
     fatal: an agent could then be in two regions at once, so T_i's labels (one region's) would
     hide propositions that hold, and a plan would be unsound."""
@@ -345,8 +167,8 @@ def _regions_separated(ctx: _Context) -> Outcome:
     return Outcome(fails, detail, fatal=overlap)
 
 
-@_assumption("regions fit an agent (Assumption 2(i))", fatal=True)
-def _regions_fit(ctx: _Context) -> Outcome:
+@assumption_check("regions fit an agent (Assumption 2(i))", fatal=True)
+def _regions_fit(ctx: Context) -> Outcome:
     """Assumption 2(i), its one-agent part: the goal disc of Definition 1, shrunk by the
     controller's ε (paper eq. gamma_i), is non-empty for every agent in every region. Fatal: T_i
     lets every agent enter every region, so a plan could send an agent where no goal exists.
@@ -392,8 +214,8 @@ def _regions_fit(ctx: _Context) -> Outcome:
     return Outcome(fails, f"r_k − max d̄_B − ε ≥ {_m(least)} ({small.name})")
 
 
-@_assumption("sensing radius (Section III)")
-def _sensing_radius(ctx: _Context) -> Outcome:
+@assumption_check("sensing radius (Section III)")
+def _sensing_radius(ctx: Context) -> Outcome:
     """Section III: d_con_i ≥ 2 max d̄_B + ε_d, ε_d > 0 (strict)."""
     agents, d_max = ctx.mission.agents, ctx.d_max
     fails = [
@@ -408,8 +230,8 @@ def _sensing_radius(ctx: _Context) -> Outcome:
     return Outcome(fails, f"d_con − 2 max d̄_B ≥ {_m(low.sensing_radius - 2 * d_max)} ({low.name})")
 
 
-@_assumption("agents start in a region (Definition 1)", fatal=True)
-def _start_in_region(ctx: _Context) -> Outcome:
+@assumption_check("agents start in a region (Definition 1)", fatal=True)
+def _start_in_region(ctx: Context) -> Outcome:
     """Definition 1: A_i(q_i(0)) ∈ π_k ⇔ ‖p_B − p_k‖ ≤ r_k − d̄_B (base form)."""
     fails, placed = [], []
     for a in ctx.mission.agents:
@@ -433,8 +255,8 @@ def _start_in_region(ctx: _Context) -> Outcome:
     return Outcome(fails, _listed(placed))
 
 
-@_assumption("start clear of other regions (Def. 3)", fatal=True)
-def _start_clear_of_regions(ctx: _Context) -> Outcome:
+@assumption_check("start clear of other regions (Def. 3)", fatal=True)
+def _start_clear_of_regions(ctx: Context) -> Outcome:
     """Def. agent transition: no link meets a region other than the agent's own (the run's
     region-intrusion monitor would stop at t = 0)."""
     from ltlabs.geometry import separated, sphere
@@ -469,7 +291,7 @@ def _start_clear_of_regions(ctx: _Context) -> Outcome:
 _FILTER_MARGIN = 1e-6
 
 
-def _near_link_pairs(ctx: _Context) -> list[tuple[int, int, int, int]]:
+def _near_link_pairs(ctx: Context) -> list[tuple[int, int, int, int]]:
     """(agent i, link m, agent j, link n) with i < j whose links' bounding spheres meet (the
     others are disjoint), in the order of the loops over agent pairs then links. Found on a grid
     of cells as wide as the largest sphere's diameter: two spheres meet only if their centres lie
@@ -514,8 +336,8 @@ def _near_link_pairs(ctx: _Context) -> list[tuple[int, int, int, int]]:
     return sorted(out)
 
 
-@_assumption("start collision-free (Problem 1)", fatal=True)
-def _start_collision_free(ctx: _Context) -> Outcome:
+@assumption_check("start collision-free (Problem 1)", fatal=True)
+def _start_collision_free(ctx: Context) -> Outcome:
     """Problem 1: A_i ≢ A_j for i ≠ j, and non-adjacent links of one agent disjoint (β_i = 0 on a
     colliding start, so the run could not begin)."""
     from ltlabs.geometry import separated
@@ -551,13 +373,13 @@ def _start_collision_free(ctx: _Context) -> Outcome:
     return Outcome(
         fails,
         f"{n_links} link ellipsoids: all pairs of different agents and "
-        f"{_n(pairs, 'self-collision pair')} within agents separated"
+        f"{plural(pairs, 'self-collision pair')} within agents separated"
         + (f" ({excluded} touching at q = 0 not monitored)" if excluded else ""),
     )
 
 
-@_assumption("start non-singular (Problem 1)", fatal=True)
-def _start_non_singular(ctx: _Context) -> Outcome:
+@assumption_check("start non-singular (Problem 1)", fatal=True)
+def _start_non_singular(ctx: Context) -> Outcome:
     """Problem 1: det(J_i J_iᵀ) ≠ 0 at q_i(0) (β_i holds (det J Jᵀ)² as a factor)."""
     fails, dets = [], []
     for a in ctx.mission.agents:
@@ -574,8 +396,8 @@ def _start_non_singular(ctx: _Context) -> Outcome:
     return Outcome(fails, f"det(J Jᵀ) ≥ {det:.3g} ({who})")
 
 
-@_assumption("initial neighbours within sensing radius (Problem 1)", fatal=True)
-def _initial_neighbours(ctx: _Context) -> Outcome:
+@assumption_check("initial neighbours within sensing radius (Problem 1)", fatal=True)
+def _initial_neighbours(ctx: Context) -> Outcome:
     """Problem 1: Ñ_i ⊆ N_i(q(0)), symmetric, and strict as the controller needs it:
     η_ij,c = d_con² − ‖p_Bi − p_Bj‖² > 0 with d_con = min(d_con_i, d_con_j), else β_ij,c = 0."""
     m = ctx.mission
@@ -618,14 +440,14 @@ def check_assumptions(
     the manipulability of the start configurations. When a robot model cannot be built or the
     start joints do not fit it, the checks that need it are left out (that failure is fatal).
     """
-    ctx = _Context(mission)
+    ctx = Context(mission)
     checks: list[Check] = []
     for k, assumption in enumerate(ASSUMPTIONS.values(), start=1):
         if progress is not None:
             progress(assumption.name, k, len(ASSUMPTIONS))
         if assumption.needs_robots and ctx.agents.errors:
             continue
-        if getattr(assumption.check, "only_with_actions", False) and not mission.actions:
+        if assumption.only_with_actions and not mission.actions:
             continue  # the actions' check is listed only for a spec with actions
         checks.append(assumption.run(ctx))
     return checks
@@ -658,5 +480,7 @@ def warnings_of(checks: list[Check]) -> list[tuple[str, str, str]]:
     return [(loc, msg, c.name) for c in checks if not c.passed for loc, msg in c.failures]
 
 
-# actions: registers "actions reachable (inverse kinematics)" (after every assumption above)
-from ltlabs.abstraction import action_reach as _action_reach  # noqa: E402, F401
+# registered after every assumption above, so ``ltlabs check`` prints it last
+assumption_check("actions reachable (inverse kinematics)", fatal=True, only_with_actions=True)(
+    action_reach
+)
