@@ -148,6 +148,20 @@ def d_bars_of(mission: Mission) -> dict[str, float]:
     return build_team(mission).d_bar
 
 
+def _initial_states(mission: Mission, agent: str, d_bar: float) -> frozenset[str]:
+    """Π_i0 without the action sites (a site is no start); SpecError when the start base is in
+    no region (Definition 1)."""
+    initial = start_regions(mission, agent, d_bar)
+    if not initial:
+        raise SpecError(
+            f"agents.{agent}.start.base",
+            f"the base {list(mission.agent(agent).start_base)} is in no region: Definition 1 "
+            f"needs ‖p_B − p_k‖ ≤ r_k − d̄_B = r_k − {d_bar:g} for some region",
+            source=mission.source,
+        )
+    return frozenset(r for r in initial if SITE not in r)
+
+
 def transition_system(
     mission: Mission, agent: str, *, d_bar: float | None = None
 ) -> TransitionSystem:
@@ -178,18 +192,9 @@ def transition_system(
     >>> sorted(ts.transitions)
     [('p1', 'p1'), ('p1', 'p2'), ('p2', 'p1'), ('p2', 'p2')]
     """
-    spec = mission.agent(agent)
     if d_bar is None:
         d_bar = d_bars_of(mission)[agent]
-    initial = start_regions(mission, agent, d_bar)
-    if not initial:
-        raise SpecError(
-            f"agents.{agent}.start.base",
-            f"the base {list(spec.start_base)} is in no region: Definition 1 needs "
-            f"‖p_B − p_k‖ ≤ r_k − d̄_B = r_k − {d_bar:g} for some region",
-            source=mission.source,
-        )
-    initial = frozenset(r for r in initial if SITE not in r)  # a site is no start (actions)
+    initial = _initial_states(mission, agent, d_bar)
     stay = float(mission.planner.stay_cost)
     ap = frozenset().union(*(r.labels for r in mission.regions)) if mission.regions else frozenset()
     ts = TransitionSystem(

@@ -127,48 +127,19 @@ def solve_ik(
     centre, radius = np.asarray(disc[0], float)[:2], max(float(disc[1]), 0.0)
     lo, hi = _limits(robot)
     rng = np.random.default_rng(seed)
-    n = robot.nq
-    rows = slice(0, robot.dim)
     best: tuple[float, np.ndarray, str] = (np.inf, np.asarray(q0, float), "")
-    extra = starts
-    starts = [np.asarray(q0, float).copy()]
-    zero = starts[0].copy()
-    zero[robot.n_base :] = np.clip(0.0, lo[robot.n_base :], hi[robot.n_base :])
-    starts += [np.asarray(x, float).copy() for x in extra]
-    starts.append(zero)
-    # random seeds: within the limits, and within one turn where a joint is (nearly) free
-    span_lo, span_hi = np.maximum(lo, -np.pi), np.minimum(hi, np.pi)
-    odd = span_lo >= span_hi  # limits outside [−π, π]
-    span_lo[odd], span_hi[odd] = lo[odd], hi[odd]
+    starts = _fixed_starts(robot, q0, starts, lo, hi)
+    span = _random_span(lo, hi)
     tried = 0
     found: tuple[float, np.ndarray, float] | None = None
     for k in range(max(seeds, len(starts))):
-        if k < len(starts):
-            q = starts[k]
-        else:
-            q = rng.uniform(span_lo, span_hi)
-            th, rr = rng.uniform(0, 2 * np.pi), radius * np.sqrt(rng.uniform())
-            q[:2] = centre + rr * np.array([np.cos(th), np.sin(th)])
+        q = starts[k] if k < len(starts) else _random_start(rng, span, centre, radius)
         q = _project(q.copy(), lo, hi, centre, radius)
         tried += 1
-        err = np.inf
-        for _ in range(ITERATIONS):
-            pin.computeJointJacobians(robot.model, robot.data, q)
-            pin.updateFramePlacements(robot.model, robot.data)
-            e = target - robot.data.oMf[frame].translation[: robot.dim]
-            err = float(np.linalg.norm(e))
-            if err <= tol * 0.1:
-                break
-            J = pin.getFrameJacobian(robot.model, robot.data, frame, LWA)[rows]
-            dq = J.T @ np.linalg.solve(J @ J.T + DAMPING**2 * np.eye(robot.dim), e)
-            step = float(np.max(np.abs(dq))) if n else 0.0
-            if step > MAX_STEP:
-                dq *= MAX_STEP / step
-            q = _project(q + dq, lo, hi, centre, radius)
+        q = _descend(robot, q, target, frame, tol, (lo, hi), (centre, radius))
         err = float(np.linalg.norm(end_effector_position(robot, q, frame) - target))
-        why = "" if err <= tol else f"end effector {err:.3f} m from the target"
-        if not why and accept is not None:
-            why = accept(q)
+        far = f"end effector {err:.3f} m from the target"
+        why = far if not err <= tol else accept(q) if accept is not None else ""
         if not why:
             if nearest is None:
                 return IkResult(q, err, True, tried)
@@ -181,6 +152,70 @@ def solve_ik(
     if found is not None:
         return IkResult(found[1], found[2], True, tried)
     return IkResult(best[1], best[0], False, tried, best[2])
+
+
+def _random_span(lo: Vector, hi: Vector) -> tuple[Vector, Vector]:
+    """Where random seeds draw the joints: within the limits, and within one turn where a joint
+    is (nearly) free."""
+    span_lo, span_hi = np.maximum(lo, -np.pi), np.minimum(hi, np.pi)
+    odd = span_lo >= span_hi  # limits outside [−π, π]
+    span_lo[odd], span_hi[odd] = lo[odd], hi[odd]
+    return span_lo, span_hi
+
+
+def _random_start(
+    rng: np.random.Generator, span: tuple[Vector, Vector], centre: Vector, radius: float
+) -> Vector:
+    """A random seed: joints uniform in ``span``, the base uniform in the disc."""
+    q: Vector = rng.uniform(span[0], span[1])
+    th, rr = rng.uniform(0, 2 * np.pi), radius * np.sqrt(rng.uniform())
+    q[:2] = centre + rr * np.array([np.cos(th), np.sin(th)])
+    return q
+
+
+def _fixed_starts(
+    robot: Robot,
+    q0: Sequence[float] | Vector,
+    extra: Sequence[Vector],
+    lo: Vector,
+    hi: Vector,
+) -> list[np.ndarray]:
+    """The seeds tried before the random ones: ``q0``, the caller's ``extra``, then ``q0`` with
+    the joints at zero (clipped to their limits)."""
+    starts = [np.asarray(q0, float).copy()]
+    zero = starts[0].copy()
+    zero[robot.n_base :] = np.clip(0.0, lo[robot.n_base :], hi[robot.n_base :])
+    starts += [np.asarray(x, float).copy() for x in extra]
+    starts.append(zero)
+    return starts
+
+
+def _descend(
+    robot: Robot,
+    q: Vector,
+    target: Vector,
+    frame: int,
+    tol: float,
+    limits: tuple[Vector, Vector],
+    disc: tuple[Vector, float],
+) -> Vector:
+    """The projected damped-least-squares iterations from ``q`` (module docstring), until the
+    end effector is within a tenth of ``tol`` of ``target`` or :data:`ITERATIONS` steps."""
+    (lo, hi), (centre, radius) = limits, disc
+    rows = slice(0, robot.dim)
+    for _ in range(ITERATIONS):
+        pin.computeJointJacobians(robot.model, robot.data, q)
+        pin.updateFramePlacements(robot.model, robot.data)
+        e = target - robot.data.oMf[frame].translation[: robot.dim]
+        if float(np.linalg.norm(e)) <= tol * 0.1:
+            break
+        J = pin.getFrameJacobian(robot.model, robot.data, frame, LWA)[rows]
+        dq = J.T @ np.linalg.solve(J @ J.T + DAMPING**2 * np.eye(robot.dim), e)
+        step = float(np.max(np.abs(dq))) if robot.nq else 0.0
+        if step > MAX_STEP:
+            dq *= MAX_STEP / step
+        q = _project(q + dq, lo, hi, centre, radius)
+    return q
 
 
 def goal_problem(
