@@ -185,22 +185,26 @@ class _Actor:
         return float(np.linalg.norm(p - self.target))
 
 
-def _solve_goal(run, actor: _Actor, goals: dict, q_now: dict) -> tuple[np.ndarray | None, str]:
-    """The actor's goal configuration (module docstring), or None and why."""
-    from ltlabs.geometry import Ellipsoid, clearance
+def _ellipsoids(robot, q) -> list:
+    """The robot's link ellipsoids at ``q``."""
+    from ltlabs.geometry import Ellipsoid
+
+    k = robot.kinematics(q)
+    return [
+        Ellipsoid(robot.link_semi_axes[n], k.rotations[n], k.centers[n])
+        for n in range(len(robot.link_names))
+    ]
+
+
+def _goal_acceptor(run, actor: _Actor, goals: dict):
+    """``accept(q)`` for the actor's IK: "" when ``q`` is a usable goal (goal_problem, its
+    must-stay neighbours' goals within d_con − margin, goal_clearance from the other agents'
+    goals), else why not."""
+    from ltlabs.geometry import clearance
 
     m, g = run.mission, run.ctrl.gains
     robot = actor.robot
-    centre, radius = goal_disc(m, actor.region, robot.d_B_bar, robot.base_height, g.epsilon)
     others_regions = [r for r in m.regions if r.name != actor.region]
-
-    def ellipsoids(r, q):
-        k = r.kinematics(q)
-        return [
-            Ellipsoid(r.link_semi_axes[n], k.rotations[n], k.centers[n])
-            for n in range(len(r.link_names))
-        ]
-
     i = run.names.index(actor.agent)
     partners = [
         (run.names.index(b), float(run.team.d_con[i, run.names.index(b)]))
@@ -210,7 +214,7 @@ def _solve_goal(run, actor: _Actor, goals: dict, q_now: dict) -> tuple[np.ndarra
         e
         for j, a in enumerate(run.names)
         if a != actor.agent
-        for e in ellipsoids(run.team.robots[j], goals[a])
+        for e in _ellipsoids(run.team.robots[j], goals[a])
     ]
 
     def accept(q):
@@ -230,12 +234,21 @@ def _solve_goal(run, actor: _Actor, goals: dict, q_now: dict) -> tuple[np.ndarra
             )
             if far > d_con - m.planner.connectivity_margin:
                 return f"{far:.3f} m from {run.names[j]}'s goal (d_con {d_con:g} − margin)"
-        mine = ellipsoids(robot, q)
+        mine = _ellipsoids(robot, q)
         gap = min((clearance(a, b) for a in mine for b in theirs), default=np.inf)
         if gap < g.goal_clearance:
             return f"{gap:.3f} m from another agent's goal (< goal_clearance {g.goal_clearance:g})"
         return ""
 
+    return accept
+
+
+def _solve_goal(run, actor: _Actor, goals: dict, q_now: dict) -> tuple[np.ndarray | None, str]:
+    """The actor's goal configuration (module docstring), or None and why."""
+    m, robot = run.mission, actor.robot
+    centre, radius = goal_disc(
+        m, actor.region, robot.d_B_bar, robot.base_height, run.ctrl.gains.epsilon
+    )
     res = solve_ik(
         robot,
         actor.target,
@@ -243,7 +256,7 @@ def _solve_goal(run, actor: _Actor, goals: dict, q_now: dict) -> tuple[np.ndarra
         disc=(centre, radius),
         q0=np.asarray(q_now[actor.agent], float),
         tol=IK_FRACTION * actor.spec.tolerance,
-        accept=accept,
+        accept=_goal_acceptor(run, actor, goals),
         seed=m.simulation.seed,
         starts=[goals[actor.agent]],  # the round's own goal: its base is placed connected
         nearest=np.sqrt(run.ctrl.scale2[actor.i]),  # γ_i's metric: the least pull at the start
@@ -263,7 +276,6 @@ def run_action_round(run, index, n_rounds, phase, sources, targets, acts) -> Rou
     :class:`~ltlabs.sim.execute.Execution` ``run`` (module docstring). Appends the round record
     to ``run.records`` and the actions to ``run.action_records``; sets ``run.violation`` when a
     guarantee (``end effector held`` among them) is violated."""
-    sim = run.sim
     records = run.__dict__.setdefault("action_records", [])
     run.action_progress = (index, n_rounds)
     rr = RoundRecord(
@@ -274,30 +286,10 @@ def run_action_round(run, index, n_rounds, phase, sources, targets, acts) -> Rou
         t_start=float(run.t),
         t_end=float(run.t),
     )
-    t_limit = run.t + sim.max_time_per_round
+    t_limit = run.t + run.sim.max_time_per_round
     actors = [_Actor(run, a, act, targets[a]) for a, act in acts.items()]
-    if actors:
-        _settle(run, actors, sources, targets, rr)
-        if run.violation is not None:
-            run.close_round(rr, None, None, None, targets)
-            run.records.append(rr)
-            return rr
-    q_now = dict(zip(run.names, run.q, strict=True))
-    goals = goal_configurations(run.team, q_now, targets, gains=run.ctrl.gains, seed=sim.seed)
-    for actor in actors:
-        q_goal, why = _solve_goal(run, actor, goals, q_now)
-        if q_goal is None:
-            run.violation = Violation(
-                actor.agent, float(run.t), "action reachable", f"{actor.spec.name}: {why}"
-            )
-            rr.status = "violated"
-            run.records.append(rr)
-            return rr
-        goals[actor.agent] = q_goal
-    if actors:
-        _waypoints(run, actors, goals, sources, targets, q_now, rr, t_limit)
-    if run.violation is not None:
-        run.close_round(rr, None, None, None, targets)
+    goals = _round_goals(run, actors, sources, targets, rr, t_limit)
+    if goals is None:  # the round ended before its motion (run.violation says why)
         run.records.append(rr)
         return rr
     q_now = dict(zip(run.names, run.q, strict=True))
@@ -305,15 +297,50 @@ def run_action_round(run, index, n_rounds, phase, sources, targets, acts) -> Rou
     run.predict_start_torques(index)
     if run.progress is not None:
         run.progress(index, n_rounds, run.t)
-
-    if not actors:  # a release round: the letters change, nobody moves
-        ode, ts, ys, ended = _integrate(run, [], run.t + RELEASE_SAMPLES * sim.sample_dt, rr)
+    if actors:
+        ode, status, y_end = _reach_and_hold(run, actors, rr, targets, t_limit, records)
+    else:  # a release round: the letters change, nobody moves
+        ode, ts, ys, ended = _integrate(run, [], run.t + RELEASE_SAMPLES * run.sim.sample_dt, rr)
         y_end = run.check_samples(ode, ts, ys, rr)
         _advance(run, ode, y_end, rr)
-        rr.c_tilde_final = {n: float(run.c_hat[i] - run.c_true[i]) for i, n in enumerate(run.names)}
-        run.close_round(rr, ode, "arrived" if ended is None else ended, y_end, targets)
-        run.records.append(rr)
-        return rr
+        status = "arrived" if ended is None else ended
+    rr.c_tilde_final = {n: float(run.c_hat[i] - run.c_true[i]) for i, n in enumerate(run.names)}
+    run.close_round(rr, ode, status, y_end, targets)
+    run.records.append(rr)
+    return rr
+
+
+def _round_goals(run, actors, sources, targets, rr, t_limit) -> dict | None:
+    """The round's goal configurations, the actors' solved by IK after they settle and with the
+    waypoints driven; None when the round ended first (a violation; ``rr`` is closed)."""
+    if actors:
+        _settle(run, actors, sources, targets, rr)
+        if run.violation is not None:
+            run.close_round(rr, None, None, None, targets)
+            return None
+    q_now = dict(zip(run.names, run.q, strict=True))
+    goals = goal_configurations(run.team, q_now, targets, gains=run.ctrl.gains, seed=run.sim.seed)
+    for actor in actors:
+        q_goal, why = _solve_goal(run, actor, goals, q_now)
+        if q_goal is None:
+            run.violation = Violation(
+                actor.agent, float(run.t), "action reachable", f"{actor.spec.name}: {why}"
+            )
+            rr.status = "violated"
+            return None
+        goals[actor.agent] = q_goal
+    if actors:
+        _waypoints(run, actors, goals, sources, targets, q_now, rr, t_limit)
+    if run.violation is not None:
+        run.close_round(rr, None, None, None, targets)
+        return None
+    return goals
+
+
+def _reach_and_hold(run, actors, rr, targets, t_limit, records):
+    """Drive until every actor's end effector is on its target and at rest (and the team at its
+    goals), then hold for the longest duration; the holds go to ``records``. Returns (ode, the
+    round's status, the final state)."""
     arrived = run.arrival_event(targets)
 
     def reached(t, y):
@@ -330,7 +357,25 @@ def run_action_round(run, index, n_rounds, phase, sources, targets, acts) -> Rou
     y_end = run.check_samples(ode, ts, ys, rr)
     _advance(run, ode, y_end, rr)
     t_reach = float(run.t)
-    holds = [
+    holds = _action_records(run, actors, rr, t_reach)
+    if run.violation is None and ended == "reached":
+        hold_for = max(a.spec.duration for a in actors)
+        if hold_for > 0:
+            ode, ts, ys, h_end = _integrate(run, [], run.t + hold_for, rr)
+            y_end = run.check_samples(ode, ts, ys, rr)
+            _advance(run, ode, y_end, rr)
+            ended = "reached" if h_end is None else h_end
+            hold_ts, hold_ys = ts, ys
+        else:
+            hold_ts, hold_ys = [t_reach], [y_end]
+        _monitor_holds(run, actors, holds, np.asarray(hold_ts), hold_ys, t_reach)
+    records.extend(holds)
+    return ode, "arrived" if ended == "reached" else ended, y_end
+
+
+def _action_records(run, actors, rr, t_reach) -> list[ActionRecord]:
+    """One record per actor, reached at ``t_reach`` (the hold's end set by the monitor)."""
+    return [
         ActionRecord(
             agent=a.agent,
             action=a.spec.name,
@@ -347,22 +392,6 @@ def run_action_round(run, index, n_rounds, phase, sources, targets, acts) -> Rou
         )
         for a in actors
     ]
-    if run.violation is None and ended == "reached":
-        hold_for = max(a.spec.duration for a in actors)
-        if hold_for > 0:
-            ode, ts, ys, h_end = _integrate(run, [], run.t + hold_for, rr)
-            y_end = run.check_samples(ode, ts, ys, rr)
-            _advance(run, ode, y_end, rr)
-            ended = "reached" if h_end is None else h_end
-            hold_ts, hold_ys = ts, ys
-        else:
-            hold_ts, hold_ys = [t_reach], [y_end]
-        _monitor_holds(run, actors, holds, np.asarray(hold_ts), hold_ys, t_reach)
-    records.extend(holds)
-    rr.c_tilde_final = {n: float(run.c_hat[i] - run.c_true[i]) for i, n in enumerate(run.names)}
-    run.close_round(rr, ode, "arrived" if ended == "reached" else ended, y_end, targets)
-    run.records.append(rr)
-    return rr
 
 
 def _depth(run, actor, y) -> float:
