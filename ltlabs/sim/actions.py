@@ -259,7 +259,7 @@ def _solve_goal(run, actor: _Actor, goals: dict, q_now: dict) -> tuple[np.ndarra
         accept=_goal_acceptor(run, actor, goals),
         seed=m.simulation.seed,
         starts=[goals[actor.agent]],  # the round's own goal: its base is placed connected
-        nearest=np.sqrt(run.ctrl.scale2[actor.i]),  # γ_i's metric: the least pull at the start
+        nearest=np.sqrt(run.ctrl.round.scale2[actor.i]),  # γ_i's metric: least pull at the start
     )
     actor.ik_error = res.error
     if not res.ok:
@@ -293,7 +293,7 @@ def run_action_round(run, index, n_rounds, phase, sources, targets, acts) -> Rou
         run.records.append(rr)
         return rr
     q_now = dict(zip(run.names, run.q, strict=True))
-    run.set_round(goals, sources, targets, q_now)
+    run.use_round(goals, sources, targets, q_now)
     run.predict_start_torques(index)
     if run.progress is not None:
         run.progress(index, n_rounds, run.t)
@@ -414,7 +414,7 @@ def _settle(run, actors, sources, targets, rr):
         return
     q_now = dict(zip(run.names, run.q, strict=True))
     goals = goal_configurations(run.team, q_now, targets, gains=run.ctrl.gains, seed=run.sim.seed)
-    run.set_round(goals, sources, targets, q_now)
+    run.use_round(goals, sources, targets, q_now)
 
     def settled(t, y):
         return max(depth_goal - _depth(run, a, y) for a in actors)
@@ -429,7 +429,7 @@ def _settle(run, actors, sources, targets, rr):
 def _gamma_distance(run, actor, q_from, q_to) -> float:
     """‖q_to − q_from‖ in the metric of the controller's γ_i for a round of this goal: base
     coordinates / L_i, joints d̄_B / L_i, L_i = max(length_factor × base distance, r_target)
-    (:meth:`ltlabs.control.controller.TeamController.set_round`)."""
+    (:func:`ltlabs.control.round.round_setup`)."""
     g, robot = run.ctrl.gains, actor.robot
     dq = np.asarray(q_to, float) - np.asarray(q_from, float)
     nb = robot.n_base
@@ -461,7 +461,7 @@ def _waypoints(run, actors, goals, sources, targets, q_now, rr, t_limit):
         for a in actors:
             sub[a.agent] = start[a.agent] + (k / n) * (final[a.agent] - start[a.agent])
         here = dict(zip(run.names, run.q, strict=True))
-        run.set_round(sub, sources, targets, here)
+        run.use_round(sub, sources, targets, here)
 
         def near(t, y, sub=sub):
             return max(
