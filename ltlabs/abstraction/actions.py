@@ -26,6 +26,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from ltlabs import rules
 from ltlabs.spec.model import ActionSpec, Mission, Region
 
 __all__ = [
@@ -176,8 +177,5 @@ def goal_disc(
     condition, ‖p_B − p_k‖ ≤ r_k − d̄_B − ε, cut by the base plane in 3-D (radius < 0: empty)."""
     r = mission.region(region)
     c = np.asarray(r.center, float)
-    R = r.radius - d_bar - epsilon
-    if mission.workspace.dim == 3:
-        dz = base_height - c[2]
-        R = math.sqrt(R * R - dz * dz) if R >= abs(dz) else -1.0
-    return c[:2], float(R)
+    dz = base_height - c[2] if mission.workspace.dim == 3 else None
+    return c[:2], float(rules.goal_disc_radius(r.radius, d_bar, epsilon, height_offset=dz))
