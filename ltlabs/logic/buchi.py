@@ -259,10 +259,37 @@ class Buchi:
         ]
 
 
-def _translate_child(text: str, conn: Connection) -> None:  # pragma: no cover (runs in the child)
-    aut = spot.translate(spot.formula(text), "Buchi", "sbacc")
+def _translate_child(
+    text: str, options: tuple[str, ...], conn: Connection
+) -> None:  # pragma: no cover (runs in the child)
+    aut = spot.translate(spot.formula(text), *options)
     conn.send(aut.to_str("hoa"))
     conn.close()
+
+
+def translate_in_child(
+    f: spot.formula, options: tuple[str, ...], time_limit: float, location: str, too_slow: str
+) -> spot.twa_graph:
+    """``spot.translate(f, *options)`` in a forked child, killed after ``time_limit`` seconds:
+    then an :class:`LtlabsError` ``"{location}: {too_slow}"`` (the caller says what was
+    translated and what to do); one that dies (out of memory) is an error too."""
+    ctx = multiprocessing.get_context("fork")
+    recv, send = ctx.Pipe(duplex=False)
+    child = ctx.Process(target=_translate_child, args=(str(f), options, send), daemon=True)
+    child.start()
+    send.close()
+    try:
+        if not recv.poll(time_limit):
+            raise LtlabsError(f"{location}: {too_slow}")
+        hoa = recv.recv()
+    except EOFError:
+        raise LtlabsError(f"{location}: Spot's translation failed (out of memory?)") from None
+    finally:
+        if child.is_alive():
+            child.kill()
+        child.join()
+        recv.close()
+    return spot.automaton(hoa)
 
 
 def _spot_translate(
@@ -273,30 +300,18 @@ def _spot_translate(
     n_aps = len(spot.atomic_prop_collect(f))
     if time_limit is None or (spot.length(f) <= IN_PROCESS_LENGTH and n_aps <= IN_PROCESS_APS):
         return spot.translate(f, "Buchi", "sbacc")
-    ctx = multiprocessing.get_context("fork")
-    recv, send = ctx.Pipe(duplex=False)
-    child = ctx.Process(target=_translate_child, args=(str(f), send), daemon=True)
-    child.start()
-    send.close()
-    try:
-        if not recv.poll(time_limit):
-            text = str(f)
-            short = text if len(text) <= 200 else text[:200] + " …"
-            raise LtlabsError(
-                f"{location}: Spot's translation of the formula ({spot.length(f)} operators, "
-                f"{n_aps} propositions) did not finish within {time_limit:g} s "
-                f"(planner.time_limit / --time-limit): {short}; split the task into smaller "
-                f"formulas (fewer propositions, fewer nested operators)"
-            )
-        hoa = recv.recv()
-    except EOFError:
-        raise LtlabsError(f"{location}: Spot's translation failed (out of memory?)") from None
-    finally:
-        if child.is_alive():
-            child.kill()
-        child.join()
-        recv.close()
-    return spot.automaton(hoa)
+    text = str(f)
+    short = text if len(text) <= 200 else text[:200] + " …"
+    return translate_in_child(
+        f,
+        ("Buchi", "sbacc"),
+        time_limit,
+        location,
+        f"Spot's translation of the formula ({spot.length(f)} operators, "
+        f"{n_aps} propositions) did not finish within {time_limit:g} s "
+        f"(planner.time_limit / --time-limit): {short}; split the task into smaller "
+        f"formulas (fewer propositions, fewer nested operators)",
+    )
 
 
 def translate(

@@ -39,7 +39,6 @@ them, and the result says so.
 from __future__ import annotations
 
 import itertools
-import multiprocessing
 import time
 from collections import deque
 from collections.abc import Callable, Iterable, Sequence
@@ -51,6 +50,7 @@ import spot
 from spot import buddy
 
 from ltlabs.errors import LtlabsError
+from ltlabs.logic.buchi import translate_in_child
 
 #: Most arena edges built (environment and controller edges together): ≈ 100 bytes each in Spot
 #: and in the Python tables, so ≈ 0.6 GB at the limit.
@@ -281,12 +281,8 @@ def _env_edges(
     return out
 
 
-def _dpa_child(text: str, conn: Any) -> None:  # pragma: no cover (runs in the child)
-    aut = spot.translate(
-        spot.formula(text), "parity max odd", "deterministic", "complete", "colored"
-    )
-    conn.send(aut.to_str("hoa"))
-    conn.close()
+#: Spot's options of the deterministic parity automaton of a game.
+DPA_OPTIONS = ("parity max odd", "deterministic", "complete", "colored")
 
 
 def parity_automaton(
@@ -295,29 +291,17 @@ def parity_automaton(
     """Spot's deterministic, complete, colored parity-max-odd automaton of ``f``; in a forked
     child stopped after ``time_limit`` seconds when the formula is large."""
     if time_limit is None or spot.length(f) <= _IN_PROCESS_LENGTH:
-        aut = spot.translate(f, "parity max odd", "deterministic", "complete", "colored")
+        aut = spot.translate(f, *DPA_OPTIONS)
     else:
-        ctx = multiprocessing.get_context("fork")
-        recv, send = ctx.Pipe(duplex=False)
-        child = ctx.Process(target=_dpa_child, args=(str(f), send), daemon=True)
-        child.start()
-        send.close()
-        try:
-            if not recv.poll(time_limit):
-                raise LtlabsError(
-                    f"{location}: Spot's translation of assume -> tasks to a deterministic parity "
-                    f"automaton ({spot.length(f)} operators) did not finish within "
-                    f"{time_limit:g} s (planner.time_limit / --time-limit)"
-                )
-            hoa = recv.recv()
-        except EOFError:
-            raise LtlabsError(f"{location}: Spot's translation failed (out of memory?)") from None
-        finally:
-            if child.is_alive():
-                child.kill()
-            child.join()
-            recv.close()
-        aut = spot.automaton(hoa)
+        aut = translate_in_child(
+            f,
+            DPA_OPTIONS,
+            time_limit,
+            location,
+            f"Spot's translation of assume -> tasks to a deterministic parity automaton "
+            f"({spot.length(f)} operators) did not finish within {time_limit:g} s "
+            f"(planner.time_limit / --time-limit)",
+        )
     if aut.num_states() > MAX_DPA_STATES:
         raise LtlabsError(
             f"{location}: the deterministic parity automaton of assume -> tasks has "
