@@ -95,7 +95,12 @@ def _spec_check(mission: Mission) -> Check:
 def format_checks(checks: list[Check], source: str) -> str:
     """The text ``ltlabs check`` prints: one line per check, then the verdict."""
     ok, bad = _marks()
-    lines = [f"{ok if c.passed else bad} {c.name}: {c.detail}" for c in checks]
+    lines = []
+    for c in checks:
+        lines.append(f"{ok if c.passed else bad} {c.name}: {c.detail}")
+        where = list(dict.fromkeys(loc for loc, _ in c.failures if loc)) if not c.passed else []
+        if where:  # the places in the file, as plan and run name them
+            lines.append(f"    at {source}: {'; '.join(where)}")
     failed = [c.name for c in checks if not c.passed]
     if failed:
         lines.append(f"{source}: {len(failed)} of {len(checks)} checks failed")

@@ -127,6 +127,8 @@ def test_unreachable_reach_exits_1_with_numbers(tmp_path, capsys, command):
     text = out.err + out.out
     if command == "plan":  # check lists the failed checks; plan and run stop at the first
         assert "m.yaml: actions.pick.reach: pick at shelf" in out.err
+    else:  # under the failed check, the place in the file
+        assert f"    at {tmp_path / 'm.yaml'}: actions.pick.reach" in out.out.splitlines()
     assert "pick at shelf: arm cannot put ee within 0.005 m of the target (-9.000, 0.000)" in text
     assert "nearest 1.250 m" in text
     assert "goal disc (radius 1.250 m" in text
