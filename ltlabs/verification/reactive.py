@@ -17,8 +17,8 @@ from __future__ import annotations
 from typing import Any
 
 import spot
-from spot import buddy
 
+from ltlabs.logic.buchi import translate
 from ltlabs.verification.verdict import Verdict
 from ltlabs.verification.words import TRANSIT, executed_letters, executed_word
 
@@ -73,37 +73,26 @@ def _props(
 def _decide(
     mission: Any, f: spot.formula, word: Any, pre_in: Any, cyc_in: Any, t: Any, subject: str
 ) -> Verdict:
+    """Spot's verdict on the executed rounds word with its inputs: the first bad prefix (a run of
+    the trimmed automaton that has no state left), else whether the cycle is accepted."""
     prefixed = subject == "team"
-    aut = spot.translate(f, "Buchi", "sbacc")
-    aut.purge_dead_states()
-    d = aut.get_dict()
-    aps = [p.ap_name() for p in aut.ap()]
+    buchi = translate(f, time_limit=None).without_dead_states()
 
-    def val(true: set[str]) -> buddy.bdd:
-        v = buddy.bddtrue
-        for p in aps:
-            var = d.varnum(spot.formula.ap(p))
-            v &= buddy.bdd_ithvar(var) if p in true else buddy.bdd_nithvar(var)
-        return v
+    def labels(letters: Any, inputs: Any) -> list[set[str]]:
+        return [
+            _props(mission, word.agents, x, prefixed) | set(ins)
+            for x, ins in zip(letters, inputs, strict=True)
+        ]
 
-    n = len(word.prefix) + len(word.cycle)
-    verdict = Verdict(subject, str(f), "satisfied", "rounds", n)
-    seq = [
-        (x, s, ins)
-        for (x, s), ins in zip(
-            [
-                *zip(word.prefix, word.prefix_samples, strict=True),
-                *zip(word.cycle, word.cycle_samples, strict=True),
-            ],
-            [*pre_in, *cyc_in],
-            strict=True,
-        )
-    ]
-    states = {aut.get_init_state_number()} if aut.num_states() else set()
-    for k, (letter, sample, ins) in enumerate(seq):
-        v = val(_props(mission, word.agents, letter, prefixed) | set(ins))
-        states = {e.dst for s in states for e in aut.out(s) if (e.cond & v) != buddy.bddfalse}
-        if not states:
+    prefix, cycle = labels(word.prefix, pre_in), labels(word.cycle, cyc_in)
+    samples = [*word.prefix_samples, *word.cycle_samples]
+    verdict = Verdict(subject, str(f), "satisfied", "rounds", len(prefix) + len(cycle))
+    states = buchi.initial_states()
+    for k, (letter, sample, ins) in enumerate(
+        zip([*prefix, *cycle], samples, [*pre_in, *cyc_in], strict=True)
+    ):
+        states = buchi.step(states, letter, ignore_unknown=True)
+        if not states.any():
             verdict.status = "violated"
             verdict.first_sample = int(sample)
             verdict.first_time = float(t[sample]) if len(t) else 0.0
@@ -116,12 +105,7 @@ def _decide(
         verdict.status = "incomplete"
         verdict.reason = "the run stopped before its play ended; no bad prefix so far"
         return verdict
-    w = spot.twa_word(d)
-    for letter, ins in zip(word.prefix, pre_in, strict=True):
-        w.prefix.append(val(_props(mission, word.agents, letter, prefixed) | set(ins)))
-    for letter, ins in zip(word.cycle, cyc_in, strict=True):
-        w.cycle.append(val(_props(mission, word.agents, letter, prefixed) | set(ins)))
-    if not aut.intersects(w.as_automaton()):
+    if not buchi.accepts(prefix, cycle, ignore_unknown=True):
         verdict.status = "violated"
         verdict.reason = "the executed cycle with its inputs, repeated forever, violates it"
     return verdict
@@ -172,21 +156,8 @@ def assumption_status(mission: Any, plan: Any) -> str:
     env = mission.environment
     if not env.assume:
         return "none"
-    f = spot.formula(env.assume)
-    aut = spot.translate(f)
-    d = aut.get_dict()
-
-    def val(true: frozenset[str]) -> buddy.bdd:
-        v = buddy.bddtrue
-        for p in aut.ap():
-            var = d.varnum(p)
-            v &= buddy.bdd_ithvar(var) if p.ap_name() in true else buddy.bdd_nithvar(var)
-        return v
-
     n_p = plan.num_prefix_rounds
-    w = spot.twa_word(d)
-    for x in plan.inputs[:n_p]:
-        w.prefix.append(val(x))
-    for x in plan.inputs[n_p:-1]:
-        w.cycle.append(val(x))
-    return "held" if aut.intersects(w.as_automaton()) else "violated"
+    prefix = [set(x) for x in plan.inputs[:n_p]]
+    cycle = [set(x) for x in plan.inputs[n_p:-1]]
+    held = translate(env.assume, time_limit=None).accepts(prefix, cycle, ignore_unknown=True)
+    return "held" if held else "violated"
