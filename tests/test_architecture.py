@@ -57,7 +57,6 @@ PENDING_PLANNING: frozenset[str] = frozenset(
         "long-function ltlabs.planning.anytime.rollout",
         "long-function ltlabs.planning.bounds.dilated_bounds",
         "long-function ltlabs.planning.exact.exact_lasso",
-        "long-function ltlabs.planning.large.anytime_group",
         "long-function ltlabs.planning.planner.plan_mission",
     }
 )

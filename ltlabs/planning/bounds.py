@@ -20,54 +20,45 @@ from ltlabs.errors import (
     LtlabsError,
 )
 from ltlabs.logic.buchi import parse_formula, translate
-from ltlabs.logic.groups import group_product, must_stay_pairs
-from ltlabs.logic.product import Product, product
+from ltlabs.logic.groups import group_product
+from ltlabs.logic.product import product
+from ltlabs.planning.problem import GroupProblem
 from ltlabs.planning.replan import History, sub_history
-from ltlabs.planning.solve import Solved, solve
+from ltlabs.planning.solve import solve
 from ltlabs.spec.model import Mission
 
 
-def pair_bound(
-    mission: Mission,
-    agents: tuple[str, ...],
-    tss: Mapping[str, TransitionSystem],
-    d_bars: Mapping[str, float],
-    hist: History | None,
-    alone: Mapping[str, tuple[Solved, Product]],
-    w: float,
-    deadline: float,
-    dil: Mapping[str, float] | None = None,
-) -> float:
+def pair_bound(p: GroupProblem, dil: Mapping[str, float] | None = None) -> float:
     """A lower bound at least the relaxed one: for a matching M of must-stay pairs,
     Σ_{(i,j) ∈ M} opt_ij + Σ_{i unmatched} opt_i, opt_ij the optimum of the pair alone (its two
     tasks, connectivity between the two only; a lower bound of it when its exact search stops
     early). The group's plan restricted to a pair is a plan of the pair, so this is admissible;
     the matching of most gain (opt_ij − opt_i − opt_j) among the pairs of a spanning forest of
     the must-stay graph is taken (exact tree DP; on a chain, all pairs)."""
-    single = {a: (alone[a][0].lower_bound if a in alone else 0.0) for a in agents}
+    agents, deadline = p.agents, p.deadline
+    single = {a: (p.alone[a][0].lower_bound if a in p.alone else 0.0) for a in agents}
     if dil is None:
-        dil = dilated_bounds(mission, agents, tss, d_bars, hist, w, deadline)
+        dil = dilated_bounds(p.mission, agents, p.tss, p.d_bars, p.hist, p.w, deadline)
     single = {a: max(single[a], dil.get(a, 0.0)) for a in agents}
     gains: dict[tuple[str, str], float] = {}
-    pairs = [p for p in must_stay_pairs(mission) if p[0] in agents and p[1] in agents]
-    for i, j in pairs:
+    for i, j in p.pairs:
         if time.perf_counter() > deadline:
             break
         left = max(0.5, deadline - time.perf_counter())
         try:
             prod = group_product(
-                mission,
+                p.mission,
                 (i, j),
-                tss,
-                d_bars,
+                p.tss,
+                p.d_bars,
                 pairs=[(i, j)],
                 team=False,
-                history=sub_history(hist, (i, j)),
+                history=sub_history(p.hist, (i, j)),
                 time_limit=left,
             )
         except LtlabsError:
             continue
-        res = solve(prod, w, exact=True, deadline=deadline)
+        res = solve(prod, p.w, exact=True, deadline=deadline)
         if res is None:
             continue
         gain = res.lower_bound - single[i] - single[j]

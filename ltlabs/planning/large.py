@@ -37,6 +37,7 @@ from ltlabs.planning.milp import (
     visits_of,
     without_idle_rounds,
 )
+from ltlabs.planning.problem import GroupProblem
 from ltlabs.planning.replan import History, sub_history
 from ltlabs.planning.results import AgentPlan, GroupPlan, Joint, PlanCost
 from ltlabs.planning.solve import Solved, drop_idle_rounds, group_plan, shorten, solve
@@ -132,137 +133,131 @@ class _Search:
 LAMBDAS = (1.0, 0.5, 0.0)
 
 
-def anytime_group(
-    mission: Mission,
-    agents: tuple[str, ...],
-    tss: Mapping[str, TransitionSystem],
-    d_bars: Mapping[str, float],
-    hist: History | None,
-    alone: Mapping[str, tuple[Solved, Product]],
-    relaxed: float,
-    w: float,
-    deadline: float,
-    joint: float = math.inf,
-) -> GroupPlan:
+def anytime_group(p: GroupProblem) -> GroupPlan:
     """A large group by the anytime search (docs/planning.md): the bounds, time-expanded
     programmes over few rounds, rollouts, large-neighbourhood search; checked before it is
     returned."""
-    search = _Search(
-        _models(mission, agents, tss, d_bars, hist, alone),
-        _cost_of(tss, agents),
-        _tree(mission, agents, d_bars),
-        w,
-        deadline,
-    )
-    texts = [mission.agent(a).task for a in agents]
+    search = _Search(_models(p), _cost_of(p), _tree(p), p.w, p.deadline)
+    texts = [p.mission.agent(a).task for a in p.agents]
     search.stutter = all(spot.is_stutter_invariant(parse_formula(t)) for t in texts if t)
-    # the dilated bounds first, on a share of the time: with a slow first plan (24 × 10 under
-    # load) they would otherwise get none
-    share = time.perf_counter() + BOUND_SHARE * max(0.0, deadline - time.perf_counter())
-    dil = dilated_bounds(mission, agents, tss, d_bars, hist, w, min(share, deadline))
-    single = [max(alone[a][0].lower_bound if a in alone else 0.0, dil.get(a, 0.0)) for a in agents]
-    relaxed = max(relaxed, sum(single))
-    tasks = [milp_task(mission, a, tss[a]) for a in agents]
+    dil, single = _first_bounds(p)
+    relaxed = max(p.relaxed, sum(single))
+    tasks = [milp_task(p.mission, a, p.tss[a]) for a in p.agents]
     # programmes over few rounds in a child process beside the rollouts: they move the whole
     # chain at once, which rollouts and best responses cannot (multipatrol 24 × 10: 20,148 =
     # the bound, against 28,656)
-    job = MilpJob(search.models, tasks, search.C, search.tree, w, relaxed, _left(deadline))
+    job = MilpJob(search.models, tasks, search.C, search.tree, p.w, relaxed, _left(p.deadline))
     try:
-        # the first shape alone (no rollout competing for the CPU): often the answer
-        for lasso in job.poll(wait=FIRST_SHAPE_SHARE * _left(deadline), first_shape=True):
-            search.keep(lasso)
-        if search.cost(search.best) > relaxed + 1e-9:
-            search.first_rollout()
-        for lasso in job.poll(wait=0.0 if search.best is not None else _left(deadline)):
-            search.keep(lasso)
+        _first_plan(search, job, relaxed)
         if search.best is None:
-            return after_failed_rollouts(
-                mission, agents, tss, d_bars, hist, relaxed, w, deadline, joint, search.tried
-            )
-        relaxed = max(
-            relaxed, pair_bound(mission, agents, tss, d_bars, hist, alone, w, deadline, dil)
-        )
-        stutter = search.stutter
-        for lasso in job.poll():
-            search.keep(lasso)
-        if search.cost(search.best) > relaxed + 1e-9:
-            assert search.best is not None
-            start = without_idle_rounds(search.best) if stutter else search.best
-            until = time.perf_counter() + LNS_SHARE * _left(deadline)
-            search.keep(
-                neighbourhood_search(
-                    search.models, tasks, search.C, search.tree, w, start, single, until
-                )
-            )
-        search.more_rollouts(relaxed)
-        for lasso in job.poll():
-            search.keep(lasso)
+            return after_failed_rollouts(p, relaxed, search.tried)
+        relaxed = max(relaxed, pair_bound(p, dil))
+        _better_plan(search, job, tasks, single, relaxed)
     finally:
         job.stop()
-    return _finish(mission, agents, tss, d_bars, hist, alone, search, relaxed, stutter)
+    return _finish(p, search, relaxed)
 
 
 def _left(deadline: float) -> float:
     return max(0.0, deadline - time.perf_counter())
 
 
-def _models(
-    mission: Mission,
-    agents: tuple[str, ...],
-    tss: Mapping[str, TransitionSystem],
-    d_bars: Mapping[str, float],
-    hist: History | None,
-    alone: Mapping[str, tuple[Solved, Product]],
-) -> list[AgentModel]:
+def _first_bounds(p: GroupProblem) -> tuple[dict[str, float], list[float]]:
+    """The dilated bounds, and per agent the larger of them and its own optimum. They come
+    first, on a share of the time: with a slow first plan (24 × 10 under load) they would
+    otherwise get none."""
+    share = time.perf_counter() + BOUND_SHARE * _left(p.deadline)
+    dil = dilated_bounds(p.mission, p.agents, p.tss, p.d_bars, p.hist, p.w, min(share, p.deadline))
+    alone = p.alone
+    single = [
+        max(alone[a][0].lower_bound if a in alone else 0.0, dil.get(a, 0.0)) for a in p.agents
+    ]
+    return dil, single
+
+
+def _first_plan(search: _Search, job: MilpJob, relaxed: float) -> None:
+    """The first programme alone (no rollout competing for the CPU: often the answer), the
+    rollouts when it is above the bound, then what the other programmes found meanwhile."""
+    for lasso in job.poll(wait=FIRST_SHAPE_SHARE * _left(search.deadline), first_shape=True):
+        search.keep(lasso)
+    if search.cost(search.best) > relaxed + 1e-9:
+        search.first_rollout()
+    for lasso in job.poll(wait=0.0 if search.best is not None else _left(search.deadline)):
+        search.keep(lasso)
+
+
+def _better_plan(
+    search: _Search,
+    job: MilpJob,
+    tasks: Sequence[Visits | None],
+    single: Sequence[float],
+    relaxed: float,
+) -> None:
+    """Improve the first plan while it is above ``relaxed``: the programmes' plans, a
+    large-neighbourhood search on a share of the time, more rollouts, the programmes again."""
+    for lasso in job.poll():
+        search.keep(lasso)
+    if search.cost(search.best) > relaxed + 1e-9:
+        assert search.best is not None
+        start = without_idle_rounds(search.best) if search.stutter else search.best
+        until = time.perf_counter() + LNS_SHARE * _left(search.deadline)
+        search.keep(
+            neighbourhood_search(
+                search.models, tasks, search.C, search.tree, search.w, start, single, until
+            )
+        )
+    search.more_rollouts(relaxed)
+    for lasso in job.poll():
+        search.keep(lasso)
+
+
+def _models(p: GroupProblem) -> list[AgentModel]:
     """Each agent's T_i ⊗ B_i as arrays (agents without a task: the automaton of true)."""
     models = []
-    for a in agents:
-        if a in alone:
-            prod = alone[a][1]
+    for a in p.agents:
+        if a in p.alone:
+            prod = p.alone[a][1]
         else:
             prod = group_product(
-                mission, (a,), tss, d_bars, tasks=False, team=False, history=sub_history(hist, (a,))
+                p.mission,
+                (a,),
+                p.tss,
+                p.d_bars,
+                tasks=False,
+                team=False,
+                history=sub_history(p.hist, (a,)),
             )
         models.append(at.agent_model(prod))
     return models
 
 
-def _cost_of(tss: Mapping[str, TransitionSystem], agents: tuple[str, ...]) -> np.ndarray:
-    return tss[agents[0]].cost_matrix()
+def _cost_of(p: GroupProblem) -> np.ndarray:
+    return p.tss[p.agents[0]].cost_matrix()
 
 
-def _tree(mission: Mission, agents: tuple[str, ...], d_bars: Mapping[str, float]) -> MustStayTree:
+def _tree(p: GroupProblem) -> MustStayTree:
     """The group's must-stay pairs with their feasibility matrices, the whole-round test and
     the regions' capacities."""
-    pairs = [p for p in must_stay_pairs(mission) if p[0] in agents and p[1] in agents]
+    mission, agents, d_bars = p.mission, p.agents, p.d_bars
     mode = mission.planner.connectivity
-    masks = at.masks_of(agents, {p: feasibility_matrix(mission, d_bars, *p, mode) for p in pairs})
+    masks = at.masks_of(agents, {q: feasibility_matrix(mission, d_bars, *q, mode) for q in p.pairs})
     tree = at.MustStayTree(len(agents), masks, placeable_rows(mission, agents, d_bars))
     tree.capacity = region_capacity(mission, agents, d_bars)
     return tree
 
 
-def _finish(
-    mission: Mission,
-    agents: tuple[str, ...],
-    tss: Mapping[str, TransitionSystem],
-    d_bars: Mapping[str, float],
-    hist: History | None,
-    alone: Mapping[str, tuple[Solved, Product]],
-    search: _Search,
-    relaxed: float,
-    stutter: bool,
-) -> GroupPlan:
+def _finish(p: GroupProblem, search: _Search, relaxed: float) -> GroupPlan:
     """The best plan shortened, without idle rounds when allowed, checked, as a group plan."""
     best = search.best
     assert best is not None
-    names = tss[agents[0]].states
+    agents = p.agents
+    names = p.tss[agents[0]].states
     rows = [tuple(names[k] for k in r) for r in best.regions]
     pre, cyc = shorten(rows[: best.n_prefix], rows[best.n_prefix :])
-    if stutter:
+    if search.stutter:
         pre, cyc = drop_idle_rounds(pre, cyc)
-    check_plan(mission, agents, search.models, alone, tss, d_bars, pre, cyc, hist)
-    cost = JointCost(tss[agents[0]]).cost(pre, cyc, search.w)
+    check_plan(p.mission, agents, search.models, p.alone, p.tss, p.d_bars, pre, cyc, p.hist)
+    cost = JointCost(p.tss[agents[0]]).cost(pre, cyc, search.w)
     plans = {
         a: AgentPlan(tuple(r[i] for r in pre), tuple(r[i] for r in cyc))
         for i, a in enumerate(agents)
@@ -270,7 +265,7 @@ def _finish(
     res = Solved(plans, cost, cost.total, "bounded", 0.0)
     g = group_plan(agents, None, res, "anytime", relaxed)
     n_states = sum(int(np.isfinite(md.H).sum()) for md in search.models)  # all that was searched
-    return dataclasses.replace(g, formula=formula_text(mission, agents), product_states=n_states)
+    return dataclasses.replace(g, formula=formula_text(p.mission, agents), product_states=n_states)
 
 
 def region_capacity(
@@ -319,34 +314,29 @@ REPAIR_PHASES = (False, True)
 FALLBACK_MAX_JOINT = 20_000
 
 
-def after_failed_rollouts(
-    mission: Mission,
-    agents: tuple[str, ...],
-    tss: Mapping[str, TransitionSystem],
-    d_bars: Mapping[str, float],
-    hist: History | None,
-    relaxed: float,
-    w: float,
-    deadline: float,
-    joint: float,
-    tried: int,
-) -> GroupPlan:
+def after_failed_rollouts(p: GroupProblem, relaxed: float, tried: int) -> GroupPlan:
     """The rollouts are incomplete (a greedy round choice can lead where no lap closes): fall
     back to the complete product search when the group fits it, else say what stopped."""
 
+    agents, deadline, joint = p.agents, p.deadline, p.joint
     why = ""
     if joint <= FALLBACK_MAX_JOINT:
         left = max(1.0, deadline - time.perf_counter())
         try:
             prod = group_product(
-                mission, agents, tss, d_bars, history=sub_history(hist, agents), time_limit=left
+                p.mission,
+                agents,
+                p.tss,
+                p.d_bars,
+                history=sub_history(p.hist, agents),
+                time_limit=left,
             )
         except LtlabsError as exc:
             why = f"; the product search it falls back to could not run: {exc}"
         else:
-            res = solve(prod, w, exact=True, deadline=max(deadline, time.perf_counter() + 1.0))
+            res = solve(prod, p.w, exact=True, deadline=max(deadline, time.perf_counter() + 1.0))
             if res is None:
-                diagnose_group(mission, agents, tss, d_bars)
+                diagnose_group(p.mission, agents, p.tss, p.d_bars)
             return group_plan(agents, prod, res, "product", relaxed)
     else:
         why = (

@@ -53,7 +53,8 @@ Modules: :mod:`ltlabs.planning.results` (result types), :mod:`ltlabs.logic.group
 (decomposition and group products), :mod:`ltlabs.planning.solve` (a group on its product),
 :mod:`ltlabs.planning.large` (large groups, anytime), :mod:`ltlabs.planning.bounds`,
 :mod:`ltlabs.planning.alignment`, :mod:`ltlabs.planning.diagnosis`, :mod:`ltlabs.planning.replan`,
-:mod:`ltlabs.planning.milp` (time-expanded programmes of the anytime search);
+:mod:`ltlabs.planning.milp` (time-expanded programmes of the anytime search),
+:mod:`ltlabs.planning.problem` (the group to plan, built once, read by all of them);
 :mod:`ltlabs.planning.algorithms` holds the registered group algorithms; this module dispatches.
 """
 
@@ -75,10 +76,11 @@ from ltlabs.logic.groups import (
     team_task_agents,
 )
 from ltlabs.logic.product import Product
-from ltlabs.planning.algorithms import GroupProblem, plan_group
+from ltlabs.planning.algorithms import plan_group
 from ltlabs.planning.alignment import align, plan_cost, stutter_invariant, team_plan
 from ltlabs.planning.diagnosis import check_placeable, unsat_agent
 from ltlabs.planning.large import joint_count
+from ltlabs.planning.problem import GroupProblem
 from ltlabs.planning.replan import History, reached_states, sub_history, validated_history
 from ltlabs.planning.results import EXACT_OVER, AgentPlan, GroupPlan, PlanCost, TeamPlan
 from ltlabs.planning.solve import Solved, group_plan, solve

@@ -4,6 +4,7 @@ on small instances of the benchmark families."""
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -17,6 +18,7 @@ from ltlabs.planning import large, planner
 from ltlabs.planning import milp as lm
 from ltlabs.planning.bounds import dilated_bounds
 from ltlabs.planning.families import FAMILIES
+from ltlabs.planning.problem import GroupProblem
 from ltlabs.planning.solve import solve
 from ltlabs.spec.loader import parse_mission
 
@@ -42,8 +44,10 @@ def _pieces(fam: str, n: int, k: int):
         if m.agent(a).task:
             prod = group_product(m, (a,), tss, d_bars, team=False, prune=True)
             alone[a] = (solve(prod, w, exact=True), prod)
-    models = large._models(m, agents, tss, d_bars, None, alone)
-    tree = large._tree(m, agents, d_bars)
+    relaxed = sum(alone[a][0].lower_bound for a in alone)
+    joint = large.joint_count(m, agents, d_bars)
+    p = GroupProblem(m, agents, tss, d_bars, None, alone, relaxed, w, math.inf, joint, False)
+    models, tree = large._models(p), large._tree(p)
     tasks = [large.milp_task(m, a, tss[a]) for a in agents]
     return m, d_bars, tss, agents, alone, models, tree, tasks, tss[agents[0]].cost_matrix(), w
 

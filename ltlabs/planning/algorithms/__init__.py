@@ -18,40 +18,11 @@ from __future__ import annotations
 
 import importlib
 import pkgutil
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass
 
-from ltlabs.abstraction.system import TransitionSystem
-from ltlabs.logic.product import Product
-from ltlabs.planning.replan import History
+from ltlabs.planning.problem import GroupProblem
 from ltlabs.planning.results import GroupPlan
-from ltlabs.planning.solve import Solved
-from ltlabs.spec.model import Mission
-
-
-@dataclass(frozen=True)
-class GroupProblem:
-    """One coupled group to plan: the mission, the group's agents, every agent's T_i, d̄_B, the
-    executed word (replanning) or None, each tasked agent's own plan on T_i ⊗ B_i (``alone``),
-    the relaxed lower bound (Σ of those), the suffix weight, the deadline
-    (``time.perf_counter()``), the number of feasible joint regions (a count over the
-    must-stay tree), and whether a team task concerns the group."""
-
-    mission: Mission
-    agents: tuple[str, ...]
-    tss: Mapping[str, TransitionSystem]
-    d_bars: Mapping[str, float]
-    hist: History | None
-    alone: Mapping[str, tuple[Solved, Product]]
-    relaxed: float
-    w: float
-    deadline: float
-    joint: float
-    team: bool
-
-    @property
-    def tasked(self) -> list[str]:
-        return [a for a in self.agents if self.mission.agent(a).task]
 
 
 class NotApplicable(Exception):

@@ -17,6 +17,4 @@ from ltlabs.planning.results import GroupPlan
     summary="anytime search on the agents' own products (bounded)",
 )
 def plan_anytime(p: GroupProblem) -> GroupPlan:
-    return anytime_group(
-        p.mission, p.agents, p.tss, p.d_bars, p.hist, p.alone, p.relaxed, p.w, p.deadline, p.joint
-    )
+    return anytime_group(p)
