@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 import spot
@@ -108,22 +108,34 @@ def dilated_bounds(
     optimum for φ_j ∧ all of them (those of the recurrence class, ``GF …``, whose conjunction
     stays small; 2ⁿ states for n ``F`` tasks) bounds j's cost too, and sees that an agent
     between several patrollers is pulled by each."""
-    mode = mission.planner.connectivity
-    nb = {a: [b for b in must_stay_neighbours(mission)[a] if b in agents] for a in agents}
-    names = mission.region_names
-    k_n = len(names)
-    feas: dict[tuple[str, str], np.ndarray] = {}
-
-    def mask(a: str, b: str) -> np.ndarray:
-        if (a, b) not in feas:
-            feas[(a, b)] = feasibility_matrix(mission, d_bars, a, b, mode)
-        return feas[(a, b)]
-
+    own_bound = _own_bound_solver(mission, tss, hist, w, deadline)
+    items = _dilated_tasks(mission, agents, d_bars)
     out: dict[str, float] = {}
+    joint_ok = _patrols_at_once(items, own_bound, out, len(mission.region_names), deadline)
+    _witnesses_one_by_one(items, own_bound, out, joint_ok, deadline)
+    return out
+
+
+#: One witness i's task dilated to a target j: (i, the dilated formula, the renamed propositions
+#: that hold in each region, and for φ_i = ⋀ GF p the regions where each p's renaming holds).
+_Dilated = tuple[str, spot.formula, list[set[str]], list[np.ndarray] | None]
+#: own_bound(j, formulas, extra): j's optimum for φ_j ∧ the formulas, or None.
+_OwnBound = Callable[[str, list[spot.formula], list[set[str]]], float | None]
+
+
+def _own_bound_solver(
+    mission: Mission,
+    tss: Mapping[str, TransitionSystem],
+    hist: History | None,
+    w: float,
+    deadline: float,
+) -> _OwnBound:
+    """own_bound(j, formulas, extra): j's optimum for φ_j ∧ the dilated ``formulas``, whose
+    renamed propositions hold in region k as ``extra[k]`` says (None when it cannot be computed
+    in time)."""
+    k_n = len(mission.region_names)
 
     def own_bound(j: str, formulas: list[spot.formula], extra: list[set[str]]) -> float | None:
-        """j's optimum for φ_j ∧ the dilated ``formulas``, whose renamed propositions hold in
-        region k as ``extra[k]`` says (None when it cannot be computed in time)."""
         parts = list(formulas)
         task_j = mission.agent(j).task
         if task_j:
@@ -145,53 +157,110 @@ def dilated_bounds(
         res = solve(product(ts2, buchi, start, prune=True), w, exact=True, deadline=deadline)
         return None if res is None else res.lower_bound  # None cannot happen with a plan
 
-    witnesses: list[tuple[str, spot.formula]] = []
+    return own_bound
+
+
+def _dilated_tasks(
+    mission: Mission, agents: Sequence[str], d_bars: Mapping[str, float]
+) -> dict[str, list[_Dilated]]:
+    """Per target j, every monotone witness task dilated along the must-stay path to j (those
+    dilated to "everywhere" left out: nothing to learn)."""
+    mode = mission.planner.connectivity
+    nb = {a: [b for b in must_stay_neighbours(mission)[a] if b in agents] for a in agents}
+    k_n = len(mission.region_names)
+    feas: dict[tuple[str, str], np.ndarray] = {}
+
+    def mask(a: str, b: str) -> np.ndarray:
+        if (a, b) not in feas:
+            feas[(a, b)] = feasibility_matrix(mission, d_bars, a, b, mode)
+        return feas[(a, b)]
+
+    labels = [r.labels for r in mission.regions]
+    items: dict[str, list[_Dilated]] = {}
+    for i, f_i in _monotone_tasks(mission, agents):
+        queue, rel = _relations_from(i, nb, mask, k_n)
+        aps = sorted(p.ap_name() for p in spot.atomic_prop_collect(f_i))
+        atoms = gf_atoms(f_i)  # f_i = ⋀ GF p: joined with the other patrols
+        for j in queue[1:]:
+            dilated = _dilated_to(i, f_i, aps, atoms, rel[j], labels)
+            if dilated is not None:
+                items.setdefault(j, []).append(dilated)
+    return items
+
+
+def _monotone_tasks(mission: Mission, agents: Sequence[str]) -> list[tuple[str, spot.formula]]:
+    """The witnesses: agents whose task negates no proposition, with the parsed task."""
+    out: list[tuple[str, spot.formula]] = []
     for i in agents:
         task = mission.agent(i).task
         if task:
             f = parse_formula(task, location=f"agents.{i}.task", source=mission.source)
             if is_positive(f):
-                witnesses.append((i, f))
-    # (formula dilated to j, where its renamed propositions hold) per target j and witness i
-    items: dict[str, list[tuple[str, spot.formula, list[set[str]], list[np.ndarray] | None]]] = {}
-    for i, f_i in witnesses:
-        parent: dict[str, str | None] = {i: None}  # BFS tree of the must-stay graph from i
-        queue = [i]
-        for u in queue:
-            for v in nb[u]:
-                if v not in parent:
-                    parent[v] = u
-                    queue.append(v)
-        rel = {i: np.eye(k_n, dtype=bool)}
-        for v in queue[1:]:
-            pv = parent[v]
-            assert pv is not None  # only i has no parent
-            rel[v] = (rel[pv].astype(np.uint8) @ mask(pv, v).astype(np.uint8)) > 0
-        labels_i = [r.labels for r in mission.regions]
-        aps = sorted(p.ap_name() for p in spot.atomic_prop_collect(f_i))
-        atoms = gf_atoms(f_i)  # f_i = ⋀ GF p: joined with the other patrols below
-        for j in queue[1:]:
-            # where the renamed proposition "@p" holds for j: regions related to a p-region
-            holds = {
-                p: np.asarray(rel[j][[k for k in range(k_n) if p in labels_i[k]]].any(axis=0))
-                for p in aps
-            }
-            if all(h.all() for h in holds.values()):
-                continue  # dilated to "everywhere": nothing to learn
-            ren = {p: f"@{i}.{p}" for p in aps}
+                out.append((i, f))
+    return out
 
-            def sub(g: spot.formula, ren: dict[str, str] = ren) -> spot.formula:
-                if g.kind() == spot.op_ap:
-                    return spot.formula.ap(ren[g.ap_name()])
-                return g.map(sub)
 
-            extra = [{ren[p] for p in aps if holds[p][k]} for k in range(k_n)]
-            masks = None if atoms is None else [holds[p] for p in atoms]
-            items.setdefault(j, []).append((i, sub(f_i), extra, masks))
-    # several patrols at once first (j's word satisfies every dilated formula, so their
-    # conjunction; it is at least each of its members' bound), then the other witnesses one
-    # by one, the same dilated formula and labels solved once
-    done: dict[tuple[str, str, tuple[frozenset[str], ...]], float | None] = {}
+def _relations_from(
+    i: str,
+    nb: Mapping[str, Sequence[str]],
+    mask: Callable[[str, str], np.ndarray],
+    k_n: int,
+) -> tuple[list[str], dict[str, np.ndarray]]:
+    """The agents reached from i in BFS order along the must-stay graph, and per agent v the
+    relation R[k_i, k_v] composed of the pairs' feasibility matrices along its BFS path."""
+    parent: dict[str, str | None] = {i: None}
+    queue = [i]
+    for u in queue:
+        for v in nb[u]:
+            if v not in parent:
+                parent[v] = u
+                queue.append(v)
+    rel = {i: np.eye(k_n, dtype=bool)}
+    for v in queue[1:]:
+        pv = parent[v]
+        assert pv is not None  # only i has no parent
+        rel[v] = (rel[pv].astype(np.uint8) @ mask(pv, v).astype(np.uint8)) > 0
+    return queue, rel
+
+
+def _dilated_to(
+    i: str,
+    f_i: spot.formula,
+    aps: Sequence[str],
+    atoms: Sequence[str] | None,
+    rel_j: np.ndarray,
+    labels: Sequence[frozenset[str]],
+) -> _Dilated | None:
+    """φ_i with each proposition p renamed to "@i.p", which holds for j in the regions related
+    by ``rel_j`` to a p-region; None when every renamed proposition holds everywhere."""
+    k_n = rel_j.shape[0]
+    holds = {
+        p: np.asarray(rel_j[[k for k in range(k_n) if p in labels[k]]].any(axis=0)) for p in aps
+    }
+    if all(h.all() for h in holds.values()):
+        return None
+    ren = {p: f"@{i}.{p}" for p in aps}
+
+    def sub(g: spot.formula) -> spot.formula:
+        if g.kind() == spot.op_ap:
+            return spot.formula.ap(ren[g.ap_name()])
+        return g.map(sub)
+
+    extra = [{ren[p] for p in aps if holds[p][k]} for k in range(k_n)]
+    masks = None if atoms is None else [holds[p] for p in atoms]
+    return i, sub(f_i), extra, masks
+
+
+def _patrols_at_once(
+    items: Mapping[str, list[_Dilated]],
+    own_bound: _OwnBound,
+    out: dict[str, float],
+    k_n: int,
+    deadline: float,
+) -> set[str]:
+    """Several patrols at once first (j's word satisfies every dilated formula, so their
+    conjunction; it is at least each of its members' bound): raise ``out[j]`` for every j with
+    two or more patrolling witnesses; the targets so bounded."""
     joint_ok: set[str] = set()
     for j, its in items.items():
         masks = [mk for _, _, _, ms in its if ms is not None for mk in ms]
@@ -207,12 +276,25 @@ def dilated_bounds(
         if bound is not None:
             out[j] = max(out.get(j, 0.0), bound)
             joint_ok.add(j)
+    return joint_ok
+
+
+def _witnesses_one_by_one(
+    items: Mapping[str, list[_Dilated]],
+    own_bound: _OwnBound,
+    out: dict[str, float],
+    joint_ok: set[str],
+    deadline: float,
+) -> None:
+    """The other witnesses one by one, raising ``out[j]``; the same dilated formula and labels
+    (witness names aside) solved once."""
+    done: dict[tuple[str, str, tuple[frozenset[str], ...]], float | None] = {}
     for j, its in items.items():
         for i, f, extra, ms in its:
             if ms is not None and j in joint_ok:
                 continue
             if time.perf_counter() > deadline:
-                return out
+                return
             canon = str(f).replace(f"@{i}.", "@.")
             key = (j, canon, tuple(frozenset(x.replace(f"@{i}.", "@.") for x in e) for e in extra))
             if key not in done:
@@ -220,7 +302,6 @@ def dilated_bounds(
             bound = done[key]
             if bound is not None:
                 out[j] = max(out.get(j, 0.0), bound)
-    return out
 
 
 def gf_atoms(f: spot.formula) -> list[str] | None:
