@@ -311,17 +311,13 @@ def rollout(
     whole-round test (:func:`_repair`; slower, tried when plain rollouts find nothing)."""
     m = len(models)
     k_n = C.shape[0]
-    ks = np.array([md.start_region for md in models], dtype=np.int64)
-    qs = np.array(
-        [int(np.argmin(np.where(md.start_q, md.H[md.start_region], np.inf))) for md in models],
-        dtype=np.int64,
-    )
-    if not all(np.isfinite(md.H[ks[i], qs[i]]) for i, md in enumerate(models)):
+    start = _rollout_start(models)
+    if start is None:
         return None
-    acc = np.array([md.accepting[qs[i]] for i, md in enumerate(models)])
-    seen = acc.copy()
+    ks, qs = start
+    seen = np.array([md.accepting[qs[i]] for i, md in enumerate(models)])
     regions, states = [ks.copy()], [qs.copy()]
-    laps: dict[bytes, int] = {}
+    laps: dict[bytes, int] = {}  # joint state at a lap's end → its round
     if seen.all():
         laps[ks.tobytes() + qs.tobytes()] = 0
         seen[:] = False
@@ -329,38 +325,8 @@ def rollout(
     for t in range(1, max_rounds + 1):
         if time.perf_counter() > deadline:
             return None
-        # per agent and target region: the best Büchi successor and the unary cost
-        U = np.empty((m, k_n))
-        Q2 = np.empty((m, k_n), dtype=np.int64)
-        H2 = np.empty((m, k_n))
-        for i, md in enumerate(models):
-            hq = np.where(md.succ[qs[i]], md.H, np.inf)  # (K, Q)
-            Q2[i] = hq.argmin(axis=1)
-            H2[i] = hq[np.arange(k_n), Q2[i]]
-            # ∞ stays ∞ (no live successor) whatever the weight, also for λ = 0 (no 0 · ∞)
-            live = np.isfinite(H2[i])
-            U[i] = np.inf
-            U[i][live] = C[ks[i]][live] + follower_weight * H2[i][live]
-        chosen = None
-        for p in [i for i in order if not seen[i]]:
-            h_now = models[p].H[ks[p], qs[p]]
-            if models[p].accepting[qs[p]]:
-                h_now = np.inf  # accepting now, at a lap's start: any live successor is progress
-            Up = U.copy()
-            Up[p] = C[ks[p]] + H2[p]
-            Up[p][~(H2[p] < h_now - 1e-12)] = np.inf  # p must make progress
-            root_val, solve = _min_sum_all(tree, Up, p)
-            for n_kp, kp in enumerate(np.argsort(root_val, kind="stable").tolist()):
-                if not np.isfinite(root_val[kp]):
-                    break
-                cand = solve(kp)
-                if repair and n_kp < REPAIR_ROOTS and cand is not None and not tree.feasible(cand):
-                    cand = _repair(tree, Up, p, kp, cand)
-                if cand is not None and tree.feasible(cand):
-                    chosen = cand
-                    break
-            if chosen is not None:
-                break
+        U, Q2, H2 = _follower_costs(models, C, ks, qs, follower_weight)
+        chosen = _next_round(models, C, tree, order, seen, ks, qs, U, H2, repair)
         if chosen is None:
             return None
         ks = chosen
@@ -375,6 +341,77 @@ def rollout(
                 return JointLasso(np.array(regions[: t + 1]), np.array(states[: t + 1]), t1 + 1)
             laps[key] = t
             seen[:] = False
+    return None
+
+
+def _rollout_start(models: Sequence[AgentModel]) -> tuple[np.ndarray, np.ndarray] | None:
+    """Every agent's start region and its start Büchi state nearest acceptance, or None when
+    some agent's task cannot be satisfied from its start."""
+    ks = np.array([md.start_region for md in models], dtype=np.int64)
+    qs = np.array(
+        [int(np.argmin(np.where(md.start_q, md.H[md.start_region], np.inf))) for md in models],
+        dtype=np.int64,
+    )
+    if not all(np.isfinite(md.H[ks[i], qs[i]]) for i, md in enumerate(models)):
+        return None
+    return ks, qs
+
+
+def _follower_costs(
+    models: Sequence[AgentModel],
+    C: np.ndarray,
+    ks: np.ndarray,
+    qs: np.ndarray,
+    follower_weight: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per agent and target region: the unary cost U = C + λ · H of a follower, the best Büchi
+    successor Q2 and its H2 (all (m, K))."""
+    m, k_n = len(models), C.shape[0]
+    U = np.empty((m, k_n))
+    Q2 = np.empty((m, k_n), dtype=np.int64)
+    H2 = np.empty((m, k_n))
+    for i, md in enumerate(models):
+        hq = np.where(md.succ[qs[i]], md.H, np.inf)  # (K, Q)
+        Q2[i] = hq.argmin(axis=1)
+        H2[i] = hq[np.arange(k_n), Q2[i]]
+        # ∞ stays ∞ (no live successor) whatever the weight, also for λ = 0 (no 0 · ∞)
+        live = np.isfinite(H2[i])
+        U[i] = np.inf
+        U[i][live] = C[ks[i]][live] + follower_weight * H2[i][live]
+    return U, Q2, H2
+
+
+def _next_round(
+    models: Sequence[AgentModel],
+    C: np.ndarray,
+    tree: MustStayTree,
+    order: Sequence[int],
+    seen: np.ndarray,
+    ks: np.ndarray,
+    qs: np.ndarray,
+    U: np.ndarray,
+    H2: np.ndarray,
+    repair: bool,
+) -> np.ndarray | None:
+    """The regions ending the next round: the first priority agent p (in ``order``, not yet
+    accepting this lap) with a feasible arrangement in which it makes progress, its regions
+    tried by increasing root value; None when no agent can."""
+    for p in [i for i in order if not seen[i]]:
+        h_now = models[p].H[ks[p], qs[p]]
+        if models[p].accepting[qs[p]]:
+            h_now = np.inf  # accepting now, at a lap's start: any live successor is progress
+        Up = U.copy()
+        Up[p] = C[ks[p]] + H2[p]
+        Up[p][~(H2[p] < h_now - 1e-12)] = np.inf  # p must make progress
+        root_val, solve = _min_sum_all(tree, Up, p)
+        for n_kp, kp in enumerate(np.argsort(root_val, kind="stable").tolist()):
+            if not np.isfinite(root_val[kp]):
+                break
+            cand = solve(kp)
+            if repair and n_kp < REPAIR_ROOTS and cand is not None and not tree.feasible(cand):
+                cand = _repair(tree, Up, p, kp, cand)
+            if cand is not None and tree.feasible(cand):
+                return cand
     return None
 
 
@@ -395,31 +432,12 @@ def best_response(
     """Agent i's cheapest rounds with everyone else's fixed (module docstring): (regions (T,),
     Büchi states (T,), its cost) or None when it has no valid rounds (cannot happen when the
     current ones are valid)."""
-    regs = lasso.regions
-    T, n_p = len(regs), lasso.n_prefix
-    k_n, q_n = md.H.shape
-    allowed = np.ones((T, k_n), dtype=bool)
-    for j, mk in tree.adj[i].items():
-        allowed &= mk[:, regs[:, j]].T  # mask[k_i, k_j(t)]
-    allowed[0] = False
-    allowed[0, md.start_region] = True
+    T, n_p = len(lasso.regions), lasso.n_prefix
+    allowed = _allowed_regions(md, i, lasso, tree)
     live = np.isfinite(md.H)  # states with an accepting continuation
-    succ = md.succ & live[None, :, :]  # (Q, K, Q)
-
-    def step(D: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """D (.., K, Q) → min over (k, q) of D + C[k, k'] entering (k', q'): (.., K, Q)."""
-        # E[.., q, k'] = min_k D[.., k, q] + C[k, k']
-        Dq = np.moveaxis(D, -1, -2)  # (.., Q, K)
-        full = Dq[..., :, :, None] + C  # (.., Q, K, K')
-        arg_k = full.argmin(axis=-2)
-        E = np.take_along_axis(full, arg_k[..., None, :], axis=-2)[..., 0, :]  # (.., Q, K')
-        # F[.., k', q'] = min_q E[.., q, k'] where succ[q, k', q']
-        F = np.where(succ, E[..., :, :, None], np.inf)  # (.., Q, K', Q')
-        arg_q = F.argmin(axis=-3)
-        return F.min(axis=-3), arg_q, arg_k
-
+    step = _layer_step(md.succ & live[None, :, :], C)
     # prefix layers 0 … n_p − 1
-    D = np.full((k_n, q_n), np.inf)
+    D = np.full(md.H.shape, np.inf)
     D[md.start_region, md.start_q & live[md.start_region]] = 0.0
     back: list[tuple[np.ndarray, np.ndarray]] = []
     for t in range(1, n_p):
@@ -430,18 +448,76 @@ def best_response(
     loops = np.argwhere(np.isfinite(D))  # candidate loop states (k*, q*)
     if loops.size == 0:
         return None
+    best = _best_cycle(md, step, allowed, D, loops, n_p, T, w)
+    if best is None:
+        return None
+    total, b, lp, cback = best
+    cyc_k, cyc_q = _cycle_back(cback, b, int(lp[b, 0]), int(lp[b, 1]), n_p, T)
+    pre_k, pre_q = _prefix_back(back, cyc_k[0], cyc_q[0], n_p)
+    ks = np.array(pre_k + cyc_k[1:], dtype=np.int64)
+    qv = np.array(pre_q + cyc_q[1:], dtype=np.int64)
+    return ks, qv, total
+
+
+#: One layer of a best-response DP: D (.., K, Q) → (D', argmin q, argmin k).
+_Step = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
+#: Back pointers of one cycle layer: (argmin q, argmin k, the "accepting seen" flag before).
+_CycleBack = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+def _allowed_regions(md: AgentModel, i: int, lasso: JointLasso, tree: MustStayTree) -> np.ndarray:
+    """(T, K): the regions agent i may end round t in, feasible with its neighbours' fixed
+    regions (round 0: its start)."""
+    regs = lasso.regions
+    allowed = np.ones((len(regs), md.H.shape[0]), dtype=bool)
+    for j, mk in tree.adj[i].items():
+        allowed &= mk[:, regs[:, j]].T  # mask[k_i, k_j(t)]
+    allowed[0] = False
+    allowed[0, md.start_region] = True
+    return allowed
+
+
+def _layer_step(succ: np.ndarray, C: np.ndarray) -> _Step:
+    """The DP layer over T_i ⊗ B_i: min over (k, q) of D + C[k, k'] entering (k', q') along
+    ``succ`` (Q, K, Q), with the argmins to backtrack."""
+
+    def step(D: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        # E[.., q, k'] = min_k D[.., k, q] + C[k, k']
+        Dq = np.moveaxis(D, -1, -2)  # (.., Q, K)
+        full = Dq[..., :, :, None] + C  # (.., Q, K, K')
+        arg_k = full.argmin(axis=-2)
+        E = np.take_along_axis(full, arg_k[..., None, :], axis=-2)[..., 0, :]  # (.., Q, K')
+        # F[.., k', q'] = min_q E[.., q, k'] where succ[q, k', q']
+        F = np.where(succ, E[..., :, :, None], np.inf)  # (.., Q, K', Q')
+        arg_q = F.argmin(axis=-3)
+        return F.min(axis=-3), arg_q, arg_k
+
+    return step
+
+
+def _best_cycle(
+    md: AgentModel,
+    step: _Step,
+    allowed: np.ndarray,
+    D: np.ndarray,
+    loops: np.ndarray,
+    n_p: int,
+    T: int,
+    w: float,
+) -> tuple[float, int, np.ndarray, list[_CycleBack]] | None:
+    """The cheapest cycle layers n_p … T−1 back to a loop state (k*, q*) through an accepting
+    state, over the candidate ``loops`` in chunks of :data:`_DP_CELLS`: (prefix + w · cycle,
+    the loop's index in its chunk, the chunk's loops, the cycle's back pointers), or None."""
+    k_n, q_n = md.H.shape
     chunk = max(1, _DP_CELLS // (2 * q_n * k_n * k_n))
-    # total, loop index in chunk, chunk loops, cycle back
-    best: tuple[
-        float, int | None, np.ndarray | None, list[tuple[np.ndarray, np.ndarray, np.ndarray]] | None
-    ] = (np.inf, None, None, None)
+    best: tuple[float, int, np.ndarray, list[_CycleBack]] | None = None
     for lo in range(0, len(loops), chunk):
         lp = loops[lo : lo + chunk]
         L = len(lp)
         # cycle layers n_p … T−1 from each loop state, with a flag "accepting seen"
         Z = np.full((L, 2, k_n, q_n), np.inf)
         Z[np.arange(L), 0, lp[:, 0], lp[:, 1]] = 0.0
-        cback: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        cback: list[_CycleBack] = []
         for t in range(n_p, T):
             Z2, aq, ak = step(Z)  # (L, 2, K, Q)
             Z2[:, :, ~allowed[t]] = np.inf
@@ -454,16 +530,17 @@ def best_response(
         cyc = Z[np.arange(L), 1, lp[:, 0], lp[:, 1]]
         total = D[lp[:, 0], lp[:, 1]] + w * cyc
         b = int(np.argmin(total))
-        if total[b] < best[0]:
+        if total[b] < (np.inf if best is None else best[0]):
             best = (float(total[b]), b, lp, cback)
-    _, b_best, lp_best, cback_best = best
-    if b_best is None:
-        return None
-    assert lp_best is not None and cback_best is not None  # set with the loop index
-    b, lp, cback = b_best, lp_best, cback_best
-    loops = lp
-    # backtrack the cycle
-    kk, qq, ff = int(loops[b, 0]), int(loops[b, 1]), 1
+    return best
+
+
+def _cycle_back(
+    cback: Sequence[_CycleBack], b: int, kk: int, qq: int, n_p: int, T: int
+) -> tuple[list[int], list[int]]:
+    """The cycle's regions and Büchi states, layers n_p − 1 (the loop state) … T−1, backtracked
+    from the loop state (kk, qq) with the flag set."""
+    ff = 1
     rk, rq = [kk], [qq]
     for t in range(T - 1, n_p - 1, -1):
         aq, ak, src_flag = cback[t - n_p]
@@ -473,9 +550,14 @@ def best_response(
         kk, qq, ff = k_prev, q_prev, f_prev
         rk.append(kk)
         rq.append(qq)
-    # rk now runs from layer T−1 back to layer n_p − 1 (the loop state)
-    cyc_k, cyc_q = rk[::-1], rq[::-1]
-    kk, qq = cyc_k[0], cyc_q[0]
+    return rk[::-1], rq[::-1]
+
+
+def _prefix_back(
+    back: Sequence[tuple[np.ndarray, np.ndarray]], kk: int, qq: int, n_p: int
+) -> tuple[list[int], list[int]]:
+    """The prefix's regions and Büchi states, layers 0 … n_p − 1, backtracked from the loop
+    state (kk, qq)."""
     pk, pq = [kk], [qq]
     for t in range(n_p - 1, 0, -1):
         aq, ak = back[t - 1]
@@ -484,9 +566,7 @@ def best_response(
         kk, qq = k_prev, q_prev
         pk.append(kk)
         pq.append(qq)
-    ks = np.array(pk[::-1] + cyc_k[1:], dtype=np.int64)
-    qv = np.array(pq[::-1] + cyc_q[1:], dtype=np.int64)
-    return ks, qv, best[0]
+    return pk[::-1], pq[::-1]
 
 
 def agent_cost(C: np.ndarray, ks: np.ndarray, n_prefix: int, w: float) -> float:
