@@ -53,7 +53,6 @@ PENDING_RUNTIME: frozenset[str] = frozenset(
 PENDING_PLANNING: frozenset[str] = frozenset(
     {
         "long-function ltlabs.planning.alignment.align",
-        "long-function ltlabs.planning.exact.exact_lasso",
         "long-function ltlabs.planning.planner.plan_mission",
     }
 )

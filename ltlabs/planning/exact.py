@@ -152,6 +152,37 @@ class _LapSearch:
         q = int(np.argmin(np.where(good, self.dq[s0], np.inf)))
         return float(self.dq[s0, q]), q
 
+    def expand(self, fr: _Frontier, key: _Key, entry: _Entry, cost: float) -> int:
+        """The successors of node ``key`` (reached at ``cost``) within the cost limit of the
+        best closed lasso: kept when cheaper than their node's best entry, closing a lap when
+        back at s0, pushed. Returns how many successors were examined."""
+        s0, s, w = key[0], key[1], self.w
+        c_row, h_row = self.rows(s0, s)
+        per_lab = self.laps((key[2], key[3]), entry[3], entry[4])
+        lim = (fr.top[0] - self.dmin[s0]) / w if w > 0 else np.inf
+        new = cost + c_row + ROUND_TIE
+        within = new + h_row < lim if w > 0 else np.ones(self.tgt.size, dtype=bool)
+        if self.pruned:  # a cycle never needs a move within one label class (prefix_distances)
+            within &= (self.labs_t != self.lab[s]) | (self.tgt == s)
+        ok = np.flatnonzero(within)
+        for i in ok.tolist():
+            pl = per_lab.get(int(self.labs_t[i]))
+            if pl is None:
+                continue
+            s2 = int(self.tgt[i])
+            c2 = float(new[i])
+            k2 = (s0, s2, pl[2], pl[3])
+            old = fr.best.get(k2)
+            if old is not None and old[0] <= c2:
+                continue
+            fr.best[k2] = (c2, key, s2, pl[0], pl[1])
+            if s2 == s0:
+                pre, q = self.closing(s0, k2, pl[0], pl[1])
+                if pre + w * c2 < fr.top[0]:
+                    fr.top = (pre + w * c2, k2, q)
+            fr.push(float(self.dmin[s0]) + w * (c2 + h_row[i]), c2, k2)
+        return int(ok.size)
+
 
 def exact_lasso(
     prod: Product,
@@ -175,9 +206,47 @@ def exact_lasso(
     if prod.num_states == 0 or prod.initial.size == 0:
         return ExactResult(True, 0, lower_bound=bound)
     st = _LapSearch(prod, w, bound)
+    fr = _start_nodes(st, bound)
+    expanded = scanned = 0
+    while fr.heap:
+        lb, cost, _, key = heapq.heappop(fr.heap)
+        if lb >= fr.top[0]:
+            break
+        entry = fr.best[key]
+        if entry[0] < cost:
+            continue
+        if (
+            expanded >= max_expanded
+            or scanned >= max_scanned
+            or (expanded % 256 == 0 and time.perf_counter() > deadline)
+        ):
+            return ExactResult(False, expanded, scanned, lower_bound=min(lb, fr.top[0]))
+        expanded += 1
+        scanned += st.expand(fr, key, entry, cost)
+    return _result(st, fr.best, fr.top, expanded, scanned, bound)
+
+
+@dataclass
+class _Frontier:
+    """The open nodes (a heap by A* key, then cost, then insertion), the best entry per node,
+    and the best closed lasso so far: (total, node key, q)."""
+
+    heap: list[tuple[float, float, int, _Key]]
+    best: dict[_Key, _Entry]
+    top: tuple[float, _Key | None, int]
+    counter: int = 0
+
+    def push(self, lb: float, cost: float, key: _Key) -> None:
+        heapq.heappush(self.heap, (lb, cost, self.counter, key))
+        self.counter += 1
+
+
+def _start_nodes(st: _LapSearch, bound: float) -> _Frontier:
+    """One start node (s0, s0, Id, ∅) per base state s0 whose cheapest prefix is below the
+    bound."""
+    q_n = st.prod.buchi.num_states
     heap: list[tuple[float, float, int, _Key]] = []
-    best: dict[_Key, _Entry] = {}  # key -> (cost, parent key, system state, R, A)
-    q_n = prod.buchi.num_states
+    best: dict[_Key, _Entry] = {}
     for s0 in np.flatnonzero(np.isfinite(st.dmin) & (st.dmin < bound - st.slack)).tolist():
         r0 = np.diag(np.isfinite(st.dq[s0]))
         a0 = np.zeros((q_n, q_n), dtype=bool)
@@ -185,51 +254,7 @@ def exact_lasso(
         best[key] = (0.0, None, s0, r0, a0)
         heap.append((float(st.dmin[s0]), 0.0, len(heap), key))
     heapq.heapify(heap)
-    counter = len(heap)
-    top: tuple[float, _Key | None, int] = (bound - st.slack, None, -1)  # total, node key, q
-    expanded = scanned = 0
-    while heap:
-        lb, cost, _, key = heapq.heappop(heap)
-        if lb >= top[0]:
-            break
-        entry = best[key]
-        if entry[0] < cost:
-            continue
-        s0, s = key[0], key[1]
-        if (
-            expanded >= max_expanded
-            or scanned >= max_scanned
-            or (expanded % 256 == 0 and time.perf_counter() > deadline)
-        ):
-            return ExactResult(False, expanded, scanned, lower_bound=min(lb, top[0]))
-        expanded += 1
-        c_row, h_row = st.rows(s0, s)
-        per_lab = st.laps((key[2], key[3]), entry[3], entry[4])
-        lim = (top[0] - st.dmin[s0]) / w if w > 0 else np.inf
-        new = cost + c_row + ROUND_TIE
-        within = new + h_row < lim if w > 0 else np.ones(st.tgt.size, dtype=bool)
-        if st.pruned:  # a cycle never needs a move within one label class (prefix_distances)
-            within &= (st.labs_t != st.lab[s]) | (st.tgt == s)
-        ok = np.flatnonzero(within)
-        scanned += ok.size
-        for i in ok.tolist():
-            pl = per_lab.get(int(st.labs_t[i]))
-            if pl is None:
-                continue
-            s2 = int(st.tgt[i])
-            c2 = float(new[i])
-            k2 = (s0, s2, pl[2], pl[3])
-            old = best.get(k2)
-            if old is not None and old[0] <= c2:
-                continue
-            best[k2] = (c2, key, s2, pl[0], pl[1])
-            if s2 == s0:
-                pre, q = st.closing(s0, k2, pl[0], pl[1])
-                if pre + w * c2 < top[0]:
-                    top = (pre + w * c2, k2, q)
-            heapq.heappush(heap, (float(st.dmin[s0]) + w * (c2 + h_row[i]), c2, counter, k2))
-            counter += 1
-    return _result(st, best, top, expanded, scanned, bound)
+    return _Frontier(heap, best, (bound - st.slack, None, -1), len(heap))
 
 
 def _result(
