@@ -59,35 +59,55 @@ def align(
     n_s = cycle_length(sizes, lens, paddable, lap_costs, stay_cost)
     out: dict[str, AgentPlan] = {}
     for p, n_c, pad, lap in zip(plans, lens, paddable, lap_costs, strict=True):
-        laps, idle = n_s // n_c, n_s % n_c
-        if pad and idle == 0 and laps > 1:
-            laps, idle = laps_or_idle(len(p), n_c, laps, lap, stay_cost)
-        elif pad:
-            laps, idle = 1, n_s - n_c
-        cyc = {a: list(ap.suffix) * laps + [ap.suffix[-1]] * idle for a, ap in p.items()}
-        pre = {a: list(ap.prefix) for a, ap in p.items()}
-        extra = n_p - len(next(iter(pre.values())))
-        # j rounds along the cycle, then extra − j idle rounds in a round end: j ≥ 1 when the
-        # prefix is the start alone, which need not be feasible for the group's pairs (one
-        # agent has no pair: it may idle at its start)
-        lo = 0 if len(next(iter(pre.values()))) > 1 or len(p) == 1 else min(1, extra)
-        choices = range(lo, extra + 1) if pad and cost_of is not None else [extra]
-        best: tuple[float, dict[str, AgentPlan]] | None = None
-        for j in choices:
-            cand: dict[str, AgentPlan] = {}
-            for a in p:
-                c = cyc[a]
-                along = [c[k % len(c)] for k in range(j)]  # around the cycle, laps if need be
-                hold = along[-1] if j > 0 else pre[a][-1]
-                r = j % len(c)
-                new_pre = pre[a] + along + [hold] * (extra - j)
-                cand[a] = AgentPlan(tuple(new_pre), tuple(c[r:] + c[:r]))
-            cost = cost_of(cand) if cost_of is not None and len(choices) > 1 else 0.0
-            if best is None or cost < best[0] - 1e-12:
-                best = (cost, cand)
-        assert best is not None
-        out.update(best[1])
+        cyc = _group_cycle(p, n_c, n_s, pad, lap, stay_cost)
+        out.update(_longer_prefix(p, cyc, n_p, pad, cost_of))
     return out
+
+
+def _group_cycle(
+    p: Mapping[str, AgentPlan], n_c: int, n_s: int, pad: bool, lap: float, stay_cost: float
+) -> dict[str, list[str]]:
+    """Each agent's cycle of the group stretched from ``n_c`` to ``n_s`` rounds: laps of it,
+    and idle rounds at its end when the group may be padded."""
+    laps, idle = n_s // n_c, n_s % n_c
+    if pad and idle == 0 and laps > 1:
+        laps, idle = laps_or_idle(len(p), n_c, laps, lap, stay_cost)
+    elif pad:
+        laps, idle = 1, n_s - n_c
+    return {a: list(ap.suffix) * laps + [ap.suffix[-1]] * idle for a, ap in p.items()}
+
+
+def _longer_prefix(
+    p: Mapping[str, AgentPlan],
+    cyc: Mapping[str, list[str]],
+    n_p: int,
+    pad: bool,
+    cost_of: Callable[[Mapping[str, AgentPlan]], float] | None,
+) -> dict[str, AgentPlan]:
+    """The group's prefix lengthened to ``n_p`` rounds: j rounds along the cycle, then the
+    rest idle in a round end; the cheapest j by ``cost_of`` when the group may be padded, else
+    all along the cycle."""
+    pre = {a: list(ap.prefix) for a, ap in p.items()}
+    extra = n_p - len(next(iter(pre.values())))
+    # j ≥ 1 when the prefix is the start alone, which need not be feasible for the group's
+    # pairs (one agent has no pair: it may idle at its start)
+    lo = 0 if len(next(iter(pre.values()))) > 1 or len(p) == 1 else min(1, extra)
+    choices = range(lo, extra + 1) if pad and cost_of is not None else [extra]
+    best: tuple[float, dict[str, AgentPlan]] | None = None
+    for j in choices:
+        cand: dict[str, AgentPlan] = {}
+        for a in p:
+            c = cyc[a]
+            along = [c[k % len(c)] for k in range(j)]  # around the cycle, laps if need be
+            hold = along[-1] if j > 0 else pre[a][-1]
+            r = j % len(c)
+            new_pre = pre[a] + along + [hold] * (extra - j)
+            cand[a] = AgentPlan(tuple(new_pre), tuple(c[r:] + c[:r]))
+        cost = cost_of(cand) if cost_of is not None and len(choices) > 1 else 0.0
+        if best is None or cost < best[0] - 1e-12:
+            best = (cost, cand)
+    assert best is not None
+    return best[1]
 
 
 def laps_or_idle(
