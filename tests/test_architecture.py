@@ -52,7 +52,6 @@ PENDING_RUNTIME: frozenset[str] = frozenset(
 #: planning/: the "bounds" helper's branch (issue 16).
 PENDING_PLANNING: frozenset[str] = frozenset(
     {
-        "long-function ltlabs.planning.planner.plan_mission",
     }
 )
 

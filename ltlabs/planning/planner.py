@@ -61,7 +61,7 @@ Modules: :mod:`ltlabs.planning.results` (result types), :mod:`ltlabs.logic.group
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 from ltlabs.abstraction.actions import planning_mission
 from ltlabs.abstraction.system import TransitionSystem, d_bars_of, transition_system
@@ -161,14 +161,27 @@ def plan_mission(
     mission = planning_mission(mission)  # actions: their sites as regions (abstraction.actions)
     tss, hist = _systems(mission, d_bars, start_regions, history)
     alone = _alone_plans(mission, tss, d_bars, hist, w := mission.planner.suffix_weight, deadline)
+
+    def plan(agents: tuple[str, ...]) -> GroupPlan:
+        return _plan_group(mission, agents, tss, d_bars, hist, alone, w, deadline, algorithm)
+
+    return _placeable_team_plan(mission, plan, d_bars, t0)
+
+
+def _placeable_team_plan(
+    mission: Mission,
+    plan_group: Callable[[tuple[str, ...]], GroupPlan],
+    d_bars: Mapping[str, float],
+    t0: float,
+) -> TeamPlan:
+    """Every group planned once, and groups planned apart that crowd one region merged and
+    planned anew (:func:`_placeable_team`), until the aligned team plan places."""
     done: dict[tuple[str, ...], GroupPlan] = {}
     parts = groups_of(mission)
     while True:
         for agents in parts:
             if agents not in done:
-                done[agents] = _plan_group(
-                    mission, agents, tss, d_bars, hist, alone, w, deadline, algorithm
-                )
+                done[agents] = plan_group(agents)
         merged = _placeable_team(mission, [done[g] for g in parts], parts, d_bars, t0)
         if isinstance(merged, TeamPlan):
             return merged
