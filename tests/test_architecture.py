@@ -50,10 +50,7 @@ PENDING_RUNTIME: frozenset[str] = frozenset(
 )
 
 #: planning/: the "bounds" helper's branch (issue 16).
-PENDING_PLANNING: frozenset[str] = frozenset(
-    {
-    }
-)
+PENDING_PLANNING: frozenset[str] = frozenset()
 
 #: report/ and the import structure of cli/commands: the "speed" helper's branch (issue 15).
 PENDING_SPEED: frozenset[str] = frozenset({})
