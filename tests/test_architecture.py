@@ -57,11 +57,7 @@ PENDING_SPEED: frozenset[str] = frozenset({})
 
 #: Shared hook files (cli.py, commands/*.py, logic/product.py): five helpers of this session add
 #: a few lines each to them, so they are split after the merge, not on a branch.
-PENDING_SHARED: frozenset[str] = frozenset(
-    {
-        "long-function ltlabs.logic.product.build_product",
-    }
-)
+PENDING_SHARED: frozenset[str] = frozenset()
 
 PENDING = PENDING_RUNTIME | PENDING_PLANNING | PENDING_SPEED | PENDING_SHARED
 

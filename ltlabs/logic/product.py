@@ -435,16 +435,51 @@ def build_product(system: System, buchi: Buchi, start: np.ndarray | None = None)
     ``start`` (bool mask over Q) replaces δ(q0, L(s0)) for the initial states: the Büchi states
     reached by reading an executed word whose last letter is L(s0) (replanning,
     :meth:`ltlabs.logic.buchi.Buchi.states_after`)."""
-    m = len(system.tuples)
     q_n = buchi.num_states
     delta = buchi.delta(system.valuations)  # (Q, Λ, Q)
-    lab = system.valuation
     tgt = np.flatnonzero(system.targets)
-    present = np.zeros((m, q_n), dtype=bool)
+    present, init_mask, reach = _product_states(system, buchi, delta, tgt, start)
+    ts_, qs_ = np.nonzero(present)
+    sid = np.full((len(system.tuples), q_n), -1, dtype=np.int64)
+    sid[ts_, qs_] = np.arange(ts_.size)
+    if tgt.size:
+        n_edges = _edge_count(system, delta, present, reach, tgt)
+        if n_edges > MAX_EDGES:
+            raise LtlabsError(
+                f"the product of {', '.join(system.agents)} would have {n_edges:,} edges "
+                f"({len(tgt):,} feasible joint regions × {q_n} Büchi states), more than "
+                f"{MAX_EDGES:,}: split the group (fewer connected_to links or a smaller team "
+                f"task) or use fewer regions"
+            )
+    src, dst, cost = _product_edges(system, delta, present, reach, tgt, sid)
+    return Product(
+        system=system,
+        buchi=buchi,
+        state_sys=ts_.astype(np.int64),
+        state_q=qs_.astype(np.int64),
+        initial=np.sort(sid[init_mask]),
+        accepting=buchi.accepting[qs_],
+        src=src,
+        dst=dst,
+        cost=cost,
+    )
+
+
+def _product_states(
+    system: System,
+    buchi: Buchi,
+    delta: np.ndarray,
+    tgt: np.ndarray,
+    start: np.ndarray | None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The product states as a (system states, Q) mask, the initial ones, and the Büchi states
+    reachable: the closure of the initial ones under the labels of feasible targets."""
+    lab = system.valuation
+    q_n = buchi.num_states
+    present = np.zeros((len(system.tuples), q_n), dtype=bool)
     for t in system.initial:
         present[t, delta[buchi.init, lab[t]] if start is None else start] = True
     init_mask = present.copy()
-    # Büchi states reachable: closure of the initial ones under the labels of feasible targets
     step = (
         np.asarray(delta[:, np.unique(lab[tgt]), :].any(axis=1))
         if tgt.size
@@ -459,30 +494,41 @@ def build_product(system: System, buchi: Buchi, start: np.ndarray | None = None)
     if tgt.size and reach.any():
         by_lab = delta[reach].any(axis=0)  # (Λ, Q): entered from some reachable q
         present[tgt] |= by_lab[lab[tgt]]
-    ts_, qs_ = np.nonzero(present)
-    sid = np.full((m, q_n), -1, dtype=np.int64)
-    sid[ts_, qs_] = np.arange(ts_.size)
+    return present, init_mask, reach
+
+
+def _edge_count(
+    system: System, delta: np.ndarray, present: np.ndarray, reach: np.ndarray, tgt: np.ndarray
+) -> int:
+    """The number of edges :func:`_product_edges` will build, counted without building them."""
+    lab = system.valuation
+    if not system.prune_same_label:
+        out_deg = delta[:, lab[tgt], :].sum(axis=(1, 2))  # product successors per Büchi state
+        return int(present.sum(axis=0) @ out_deg)
+    # per Büchi state and source label set: targets of another label set, + self
+    n_edges = 0
+    n_lab = len(system.valuations)
+    tgt_lab = np.bincount(lab[tgt], minlength=n_lab)
+    for q in np.flatnonzero(reach):
+        succ_q = delta[q].sum(axis=1)  # successors per label set entered
+        src_lab = np.bincount(lab[present[:, q]], minlength=n_lab)
+        to_all = int(succ_q @ tgt_lab)
+        n_edges += int(src_lab @ (to_all - succ_q * tgt_lab + succ_q))
+    return n_edges
+
+
+def _product_edges(
+    system: System,
+    delta: np.ndarray,
+    present: np.ndarray,
+    reach: np.ndarray,
+    tgt: np.ndarray,
+    sid: npt.NDArray[np.int64],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(src, dst, cost) of every product edge, one Büchi state at a time; with
+    ``prune_same_label`` per source label class, without moves within it but the stays."""
+    lab = system.valuation
     prune = system.prune_same_label
-    if tgt.size:
-        if prune:  # per Büchi state and source label set: targets of another label set, + self
-            n_edges = 0
-            n_lab = len(system.valuations)
-            tgt_lab = np.bincount(lab[tgt], minlength=n_lab)
-            for q in np.flatnonzero(reach):
-                succ_q = delta[q].sum(axis=1)  # successors per label set entered
-                src_lab = np.bincount(lab[present[:, q]], minlength=n_lab)
-                to_all = int(succ_q @ tgt_lab)
-                n_edges += int(src_lab @ (to_all - succ_q * tgt_lab + succ_q))
-        else:
-            out_deg = delta[:, lab[tgt], :].sum(axis=(1, 2))  # product successors per Büchi state
-            n_edges = int(present.sum(axis=0) @ out_deg)
-        if n_edges > MAX_EDGES:
-            raise LtlabsError(
-                f"the product of {', '.join(system.agents)} would have {n_edges:,} edges "
-                f"({len(tgt):,} feasible joint regions × {q_n} Büchi states), more than "
-                f"{MAX_EDGES:,}: split the group (fewer connected_to links or a smaller team "
-                f"task) or use fewer regions"
-            )
     src_l: list[np.ndarray] = []
     dst_l: list[np.ndarray] = []
     cost_l: list[np.ndarray] = []
@@ -509,17 +555,7 @@ def build_product(system: System, buchi: Buchi, start: np.ndarray | None = None)
     def cat(xs: list[np.ndarray], dt: npt.DTypeLike) -> np.ndarray:
         return np.concatenate(xs).astype(dt) if xs else np.zeros(0, dt)
 
-    return Product(
-        system=system,
-        buchi=buchi,
-        state_sys=ts_.astype(np.int64),
-        state_q=qs_.astype(np.int64),
-        initial=np.sort(sid[init_mask]),
-        accepting=buchi.accepting[qs_],
-        src=cat(src_l, np.int64),
-        dst=cat(dst_l, np.int64),
-        cost=cat(cost_l, float),
-    )
+    return cat(src_l, np.int64), cat(dst_l, np.int64), cat(cost_l, float)
 
 
 def product(
