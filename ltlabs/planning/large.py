@@ -24,7 +24,7 @@ from ltlabs.errors import (
     PlanningError,
 )
 from ltlabs.logic.buchi import parse_formula
-from ltlabs.logic.groups import group_product, must_stay_pairs, placeable_rows
+from ltlabs.logic.groups import group_product, placeable_rows
 from ltlabs.logic.product import Product
 from ltlabs.planning import anytime as at
 from ltlabs.planning.anytime import AgentModel, JointLasso, MustStayTree, masks_of
@@ -37,7 +37,7 @@ from ltlabs.planning.milp import (
     visits_of,
     without_idle_rounds,
 )
-from ltlabs.planning.problem import GroupProblem
+from ltlabs.planning.problem import GroupProblem, group_pairs
 from ltlabs.planning.replan import History, sub_history
 from ltlabs.planning.results import AgentPlan, GroupPlan, Joint, PlanCost
 from ltlabs.planning.solve import Solved, drop_idle_rounds, group_plan, shorten, solve
@@ -48,10 +48,7 @@ def joint_count(mission: Mission, agents: Sequence[str], d_bars: Mapping[str, fl
     """Number of joint regions feasible for the group's must-stay pairs along a spanning forest
     (exact for a tree, an upper bound otherwise), counted without enumerating them."""
 
-    pairs = [p for p in must_stay_pairs(mission) if p[0] in agents and p[1] in agents]
-    mode = mission.planner.connectivity
-    masks = masks_of(agents, {p: feasibility_matrix(mission, d_bars, *p, mode) for p in pairs})
-    tree = MustStayTree(len(agents), masks)
+    tree = MustStayTree(len(agents), _pair_masks(mission, agents, d_bars))
     k = len(mission.region_names)
     total = 1.0
     for order, parent in tree.orders(0):
@@ -239,11 +236,19 @@ def _tree(p: GroupProblem) -> MustStayTree:
     """The group's must-stay pairs with their feasibility matrices, the whole-round test and
     the regions' capacities."""
     mission, agents, d_bars = p.mission, p.agents, p.d_bars
-    mode = mission.planner.connectivity
-    masks = at.masks_of(agents, {q: feasibility_matrix(mission, d_bars, *q, mode) for q in p.pairs})
+    masks = _pair_masks(mission, agents, d_bars)
     tree = at.MustStayTree(len(agents), masks, placeable_rows(mission, agents, d_bars))
     tree.capacity = region_capacity(mission, agents, d_bars)
     return tree
+
+
+def _pair_masks(
+    mission: Mission, agents: Sequence[str], d_bars: Mapping[str, float]
+) -> dict[tuple[int, int], np.ndarray]:
+    """The feasibility matrix of each must-stay pair of the group, by agent indices."""
+    mode = mission.planner.connectivity
+    pairs = group_pairs(mission, agents)
+    return masks_of(agents, {q: feasibility_matrix(mission, d_bars, *q, mode) for q in pairs})
 
 
 def _finish(p: GroupProblem, search: _Search, relaxed: float) -> GroupPlan:
@@ -403,7 +408,7 @@ def check_plan(
     mode = mission.planner.connectivity
     names = tss[agents[0]].states
     idx = {r: k for k, r in enumerate(names)}
-    for i, j in [p for p in must_stay_pairs(mission) if p[0] in agents and p[1] in agents]:
+    for i, j in group_pairs(mission, agents):
         mk = feasibility_matrix(mission, d_bars, i, j, mode)
         ia, ib = agents.index(i), agents.index(j)
         for row in [*pre[1:], *cyc]:

@@ -5,7 +5,7 @@ the same ten arguments handed from function to function."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 from ltlabs.abstraction.system import TransitionSystem
@@ -43,8 +43,13 @@ class GroupProblem:
     @property
     def pairs(self) -> list[tuple[str, str]]:
         """The must-stay pairs within the group."""
-        inside = set(self.agents)
-        return [p for p in must_stay_pairs(self.mission) if p[0] in inside and p[1] in inside]
+        return group_pairs(self.mission, self.agents)
 
 
-__all__ = ["GroupProblem"]
+def group_pairs(mission: Mission, agents: Sequence[str]) -> list[tuple[str, str]]:
+    """The must-stay pairs of ``mission`` with both agents in ``agents``."""
+    inside = set(agents)
+    return [p for p in must_stay_pairs(mission) if p[0] in inside and p[1] in inside]
+
+
+__all__ = ["GroupProblem", "group_pairs"]
