@@ -2,7 +2,7 @@
 # Two full TIAGo robots (tiago.urdf from example-robot-data with the hand: 47 coordinates, 2 base
 # + 7 arm + 2 head + 36 finger joints) swap two regions 12 m apart and stay connected. No
 # integrator or gains are named. Needs pip install 'ltlabs[robots]'.
-# Known to run at ≈ 0.04× real time (issue 15, not solved; docs/control.md, "The full TIAGo").
+# The hand (36 joints) is held rigid at its start angles by default (robot.hold_joints).
 name: tiago-full-swap
 workspace: {radius: 15.0, dim: 3}
 regions:

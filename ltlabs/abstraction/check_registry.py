@@ -131,7 +131,7 @@ class Agents:
                 self.errors.append((loc, f"{a.name}: cannot build the robot model: {msg}"))
                 continue
             self.robot[a.name] = robot
-            n_joints = robot.nq - robot.n_base
+            n_joints = robot.n_start_joints  # held joints (robot.hold_joints) are listed too
             if len(a.start_joints) != n_joints:
                 self.errors.append(
                     (

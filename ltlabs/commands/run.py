@@ -302,8 +302,9 @@ def _plan_and_brief(args: argparse.Namespace, mission: Mission) -> tuple[TeamPla
         assert isinstance(plan, ReactivePlan)
         brief = reactive_brief(plan)
     from ltlabs.planning.soft import relaxed_exit, soft_lines  # soft tasks
+    from ltlabs.robots.team import held_joint_notes  # joints the model holds (robot.hold_joints)
 
-    brief = "\n".join([brief, *soft_lines(plan)])
+    brief = "\n".join([brief, *soft_lines(plan), *held_joint_notes(mission)])
     relaxed_exit(plan, note_exit=False)  # the warning on stderr when hard tasks were relaxed
     log.info("%s", brief)
     if not args.json:

@@ -9,6 +9,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 from typing import Any
 
 import numpy as np
@@ -93,13 +94,31 @@ def _cached_urdf(spec: RobotSpec, dim: int, options: dict[str, Any]) -> Robot:
     (the model is shared and never modified after the build)."""
     from ltlabs.robots.urdf import build_urdf
 
-    key = (spec, dim, tuple(sorted((k, _freeze(v)) for k, v in options.items())))
+    opts = tuple(sorted((k, _freeze(v)) for k, v in options.items()))
+    key = (spec, dim, opts)
     robot = _URDF_CACHE.get(key)
     if robot is None:
-        robot = _URDF_CACHE[key] = build_urdf(spec, dim, **options)
+        # agents whose held joints start alike share one model (their other start joints differ)
+        plain = dataclasses.replace(spec, hold_at=())
+        probe = _URDF_CACHE.get((plain, dim, opts, "any"))
+        if probe is not None:
+            robot = _URDF_CACHE.get((plain, dim, opts, _held_values(probe, spec.hold_at)))
+        if robot is None:
+            robot = build_urdf(spec, dim, **options)
+            _URDF_CACHE[(plain, dim, opts, "any")] = robot
+            _URDF_CACHE[(plain, dim, opts, _held_values(robot, spec.hold_at))] = robot
+        _URDF_CACHE[key] = robot
     twin = copy.copy(robot)
     twin.data = robot.model.createData()
     return twin
+
+
+def _held_values(robot: Robot, hold_at: tuple[float, ...]) -> tuple[float, ...]:
+    """The start angles of ``robot``'s held joints in ``hold_at`` (its start joints; ``()``
+    when there are none or the count is not the robot's)."""
+    if len(hold_at) != robot.n_start_joints:
+        return ()
+    return tuple(float(hold_at[k]) for k, _ in robot.held_start)
 
 
 def _freeze(value: Any) -> Any:

@@ -171,9 +171,19 @@ class Robot:
         )
 
     # ----------------------------------------------------------------- configuration
+    #: Joints the model holds rigid (URDF ``robot.hold_joints``): (position in ``start.joints``,
+    #: the angle it is held at); ``start.joints`` lists them, q does not.
+    held_start: tuple[tuple[int, float], ...] = ()
+
+    @property
+    def n_start_joints(self) -> int:
+        """How many joint angles ``start.joints`` gives: q's joints and the held ones."""
+        return int(self.nq) - self.n_base + len(self.held_start)
+
     def q_from(self, base: Any, joints: Any = ()) -> np.ndarray:
         """q from a base position (x, y) (or (x, y, z) in 3D, z = the fixed base height) and the
-        arm joints (empty: all zero)."""
+        arm joints (empty: all zero; or :attr:`n_start_joints` of them, the held joints'
+        entries at the angles the model holds them at)."""
         base = np.asarray(base, dtype=float).ravel()
         if base.size == 3 and self.dim == 3:
             if abs(base[2] - self.base_height) > 1e-9:
@@ -188,9 +198,22 @@ class Robot:
         n_arm = self.nq - self.n_base
         if joints.size == 0:
             joints = np.zeros(n_arm)
+        if self.held_start and joints.size == self.n_start_joints:
+            joints = self._without_held(joints)
         if joints.size != n_arm:
             raise SpecError("start_joints", f"expected {n_arm} joint values, got {joints.size}")
         return np.concatenate([base, joints])
+
+    def _without_held(self, joints: np.ndarray) -> np.ndarray:
+        """The start joints without the held ones, which must be at the angles held."""
+        for k, value in self.held_start:
+            if abs(joints[k] - value) > 1e-9:
+                raise SpecError(
+                    "start_joints",
+                    f"joint {k} is held at {value:g} (robot.hold_joints), got {joints[k]:g}",
+                )
+        held = {k for k, _ in self.held_start}
+        return np.array([x for k, x in enumerate(joints) if k not in held])
 
     def base_position(self, q: Any) -> np.ndarray:
         """p_B(q): the base centre, (x, y) in 2D and (x, y, base_height) in 3D."""

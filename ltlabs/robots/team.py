@@ -193,3 +193,25 @@ def _self_pairs(robots: list[Robot], l_off: np.ndarray) -> tuple[np.ndarray, np.
             sa.append(l_off[i] + m)
             sb.append(l_off[i] + l)
     return np.array(sa, int), np.array(sb, int)
+
+
+def held_joint_notes(mission: Mission) -> list[str]:
+    """One line per agent whose robot holds joints rigid (URDF ``robot.hold_joints``): which, and
+    why; what the run prints and logs with its plan."""
+    lines = []
+    for a in mission.agents:
+        robot = robot_of(a.robot, mission.workspace.dim)
+        held: tuple[str, ...] = getattr(robot, "held_joints", ())
+        if not held:
+            continue
+        shown = ", ".join(held[:3]) + (", …" if len(held) > 3 else "")
+        count = f"{len(held)} joint{'s' * (len(held) != 1)}"
+        if getattr(robot, "held_by_default", False):
+            why = (
+                "the hand is driven by its own servos, not by this controller "
+                "(robot.hold_joints: [] controls them as joints)"
+            )
+        else:
+            why = "robot.hold_joints"
+        lines.append(f"{a.name}: {count} held rigid at their start angles ({shown}): {why}")
+    return lines

@@ -9,7 +9,12 @@ Loading (``RobotSpec(model="urdf", urdf=path, urdf_base="planar", ellipsoids_fro
 2. Joints are locked at their neutral value with ``buildReducedModel``: continuous joints
    (nq = 2, not Euclidean; on a mobile base these are the wheels, replaced by the planar base),
    prismatic joints (a prismatic joint makes d̄_B unbounded over q ∈ ℝⁿ, paper Section III;
-   TIAGo's torso lift stays at 0), and any joint named in ``lock_joints``.
+   TIAGo's torso lift stays at 0), and any joint named in ``lock_joints``. The joints of
+   ``robot.hold_joints`` (default: the hand's, :data:`HAND_JOINTS`) are held rigid the same way,
+   at their start angles (``RobotSpec.hold_at``): a hand is driven by its own servos, not by the
+   base and arm controller (TIAGo's Hey5 hand: 3 motors for its 36 URDF joints), and its 10-g
+   finger links made the closed loop stiff (docs/control.md, "The full TIAGo"). Their collision
+   geometry stays, welded to the link that carries the hand.
 3. The reduced model is appended (``appendModel``) on the base's y joint at (x, y, base_height):
    p_B is where the URDF root frame sits (TIAGo: ``base_footprint``, on the floor).
 4. Links: URDF links welded by fixed joints form one Pinocchio body; each body with geometry gets
@@ -26,6 +31,7 @@ Loading (``RobotSpec(model="urdf", urdf=path, urdf_base="planar", ellipsoids_fro
 from __future__ import annotations
 
 import contextlib
+import fnmatch
 import os
 import re
 import sys
@@ -49,14 +55,24 @@ from ltlabs.spec.model import RobotSpec
 class UrdfRobot(Robot):
     """A :class:`Robot` built from a URDF, with what it was built from: the collision object
     names per link (``()`` for a link fitted from visual meshes or joint offsets), the joints
-    locked at 0 and the resolved file path."""
+    locked at 0, the joints held at their start angles (``held_joints``; ``start_joint_names``:
+    the joints ``start.joints`` lists, held ones included) and the resolved file path."""
 
     link_geometries: tuple[tuple[str, ...], ...] = ()
     locked_joints: tuple[str, ...] = ()
+    held_joints: tuple[str, ...] = ()
+    start_joint_names: tuple[str, ...] = ()
+    #: whether ``held_joints`` come from the default (:data:`HAND_JOINTS`), not the spec
+    held_by_default: bool = False
     urdf_path: str = ""
 
 
 LENGTH_RADIUS = 0.05
+
+#: ``robot.hold_joints`` when the spec names none: the joints of a hand or gripper, by the names
+#: URDFs give them (TIAGo's ``hand_*``; ``*finger*``, ``*gripper*`` elsewhere). Prismatic ones
+#: (Panda's fingers) are locked anyway.
+HAND_JOINTS = ("hand_*", "*_hand_*", "*finger*", "*gripper*")
 
 
 def default_package_dirs(urdf_path: str | os.PathLike[str]) -> list[str]:
@@ -114,6 +130,42 @@ def _lock_list(model: pin.Model, names: set[str]) -> list[int]:
     return lock
 
 
+def _hold_list(model: pin.Model, lock: list[int], spec: RobotSpec, path: str) -> list[int]:
+    """The joints of ``spec.hold_joints`` (names or glob patterns; None: :data:`HAND_JOINTS`)
+    among those not locked already, in model order. A pattern the spec names that matches no
+    joint of the URDF is refused with the URDF's joints."""
+    patterns = HAND_JOINTS if spec.hold_joints is None else spec.hold_joints
+    names = [model.names[j] for j in range(1, model.njoints)]
+    if spec.hold_joints is not None:
+        for n, pat in enumerate(patterns):
+            if not fnmatch.filter(names, pat):
+                raise SpecError(
+                    f"robot.hold_joints[{n}]",
+                    f"no joint of {path} matches {pat!r}; its joints: {', '.join(names)}",
+                )
+    return [
+        j
+        for j in range(1, model.njoints)
+        if j not in lock and any(fnmatch.fnmatchcase(model.names[j], p) for p in patterns)
+    ]
+
+
+def _held_configuration(
+    model: pin.Model, lock: list[int], hold: list[int], hold_at: Sequence[float]
+) -> np.ndarray:
+    """The configuration the reduced model is built at: neutral, the held joints at their
+    start angles (``hold_at``: one per joint not in ``lock``, in model order; any other length
+    is the spec's start.joints count error, reported by the start check: the held joints then
+    sit at neutral)."""
+    q = pin.neutral(model)
+    free = [j for j in range(1, model.njoints) if j not in lock]
+    if len(hold_at) == len(free):
+        for j, value in zip(free, hold_at, strict=True):
+            if j in hold:
+                q[model.joints[j].idx_q] = float(value)
+    return np.asarray(q, dtype=float)
+
+
 def build_urdf(
     spec: RobotSpec,
     dim: int,
@@ -143,8 +195,13 @@ def build_urdf(
     pkg = list(package_dirs) if package_dirs is not None else default_package_dirs(path)
     urdf_model, geoms = _read_urdf(path, pkg, spec.ellipsoids_from)
     check_inertias(path)
+    lock = _lock_list(urdf_model, set(lock_joints))
+    hold = _hold_list(urdf_model, lock, spec, path)
+    q_ref = _held_configuration(urdf_model, lock, hold, spec.hold_at)
+    start_names = tuple(urdf_model.names[j] for j in range(1, urdf_model.njoints) if j not in lock)
+    held_names = tuple(urdf_model.names[j] for j in hold)
     model, col, vis, jy, mount, locked = _mount_on_planar_base(
-        urdf_model, geoms, lock_joints, dim, spec.base_height, path
+        urdf_model, geoms, (lock, hold, q_ref), dim, spec.base_height, path
     )
     order = {"collision": (col, vis), "visual": (vis, col), "length": ()}[spec.ellipsoids_from]
     infos, link_joint, link_geoms = _fit_link_ellipsoids(model, order, col, jy, mount, path)
@@ -163,6 +220,14 @@ def build_urdf(
     robot.link_geometries = tuple(link_geoms)
     robot.urdf_path = path
     robot.locked_joints = locked
+    robot.held_joints = held_names
+    robot.held_by_default = spec.hold_joints is None
+    robot.start_joint_names = start_names
+    robot.held_start = tuple(
+        (k, float(q_ref[urdf_model.joints[urdf_model.getJointId(name)].idx_q]))
+        for k, name in enumerate(start_names)
+        if name in held_names
+    )
     return robot
 
 
@@ -216,18 +281,19 @@ def _read_urdf(
 def _mount_on_planar_base(
     urdf_model: pin.Model,
     geoms: list[pin.GeometryModel],
-    lock_joints: Any,
+    reduction: tuple[list[int], list[int], np.ndarray],
     dim: int,
     base_height: float,
     path: str,
 ) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryModel, int, int, tuple[str, ...]]:
-    """The robot with its locked joints removed, mounted on the chained planar base: (model,
-    collision and visual geometry, the base's last joint jy, the mount frame, locked names)."""
-    lock = _lock_list(urdf_model, set(lock_joints))
+    """The robot with its locked and held joints removed (``reduction``: locked, held, the
+    configuration they are fixed at), mounted on the chained planar base: (model, collision and
+    visual geometry, the base's last joint jy, the mount frame, locked names)."""
+    lock, hold, q_ref = reduction
     locked_names = tuple(urdf_model.names[j] for j in lock)
     root_inertia = urdf_model.inertias[0].copy()
-    if lock:
-        urdf_model, geoms = pin.buildReducedModel(urdf_model, geoms, lock, pin.neutral(urdf_model))
+    if lock or hold:
+        urdf_model, geoms = pin.buildReducedModel(urdf_model, geoms, sorted(lock + hold), q_ref)
         geoms = list(geoms)
     base, jy = base_model(dim, base_height)
     mount = base.addFrame(pin.Frame("base_mount", jy, pin.SE3.Identity(), pin.FrameType.OP_FRAME))

@@ -255,6 +255,7 @@ class MissionReader(RobotReader, TaskReader, OptionsReader):
                     f"{robot.base_height:g}",
                 )
             joints = self.joints(start.get("joints"), f"{loc}.start.joints", robot)
+            robot = self.held_at_start(robot, joints)  # held joints keep their start angles
             sensing = self.number(a["sensing_radius"], f"{loc}.sensing_radius", kind="positive")
             declared = self.string_list(
                 a.get("connected_to", []), f"{loc}.connected_to", "agent names"

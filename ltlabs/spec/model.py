@@ -141,6 +141,12 @@ class RobotSpec:
     in the order of ``start.joints``), or ``"urdf"`` (URDF robots: each joint's ``<limit
     effort=...>``; the base, which the URDF does not describe, unlimited). The built
     :class:`~ltlabs.robots.Robot` carries it as the (nq,) array ``robot.torque_limit`` (or None).
+
+    ``hold_joints`` (URDF robots): joints (names or glob patterns) held rigid at their start
+    angles, which the controller does not drive (a hand driven by its own servos); None: the
+    default, the hand's joints (:data:`ltlabs.robots.urdf.HAND_JOINTS`); ``()``: none.
+    ``hold_at``: the agent's start joints the held ones take their angles from (the loader sets
+    it; empty: 0).
     """
 
     model: str = "paper"
@@ -152,6 +158,8 @@ class RobotSpec:
     urdf_base: str = "planar"
     ellipsoids_from: str = "collision"
     torque_limit: float | tuple[float, ...] | str | None = None
+    hold_joints: tuple[str, ...] | None = None
+    hold_at: tuple[float, ...] = ()
 
 
 #: ``robot.torque_limit: urdf``: the limits are the URDF joints' ``effort`` attributes.

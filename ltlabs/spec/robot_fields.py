@@ -7,6 +7,7 @@ dimensions are the rows of :data:`~ltlabs.spec.model.ROBOT_KINDS`.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -40,6 +41,7 @@ ROBOT_URDF_KEYS = (
     "base_mass",
     "base_height",
     "torque_limit",
+    "hold_joints",
 )
 
 
@@ -115,8 +117,27 @@ class RobotReader(ValueReader):
             ellipsoids_from=self.choice(
                 r.get("ellipsoids_from", "collision"), f"{loc}.ellipsoids_from", ELLIPSOIDS_FROM
             ),
+            hold_joints=self.hold_joints(r, loc),
             **self.base_fields(r, loc, dim),
         )
+
+    def hold_joints(self, r: Mapping[str, Any], loc: str) -> tuple[str, ...] | None:
+        """``robot.hold_joints``: joint names or glob patterns (``[]``: none; absent: None, the
+        hand's joints, :data:`ltlabs.robots.urdf.HAND_JOINTS`). Checked against the URDF's
+        joints when the model is built."""
+        if "hold_joints" not in r:
+            return None
+        names = self.string_list(r["hold_joints"], f"{loc}.hold_joints", "joint names")
+        for n, name in enumerate(names):
+            if not name.strip():
+                raise self.fail(f"{loc}.hold_joints[{n}]", "expected a joint name, got ''")
+        return tuple(names)
+
+    @staticmethod
+    def held_at_start(robot: RobotSpec, joints: tuple[float, ...]) -> RobotSpec:
+        """A URDF robot's spec with the agent's start joints, where its held joints take their
+        angles from (``RobotSpec.hold_at``)."""
+        return replace(robot, hold_at=joints) if robot.model == "urdf" else robot
 
     def example_urdf(self, name: object, loc: str) -> Path:
         from ltlabs.spec.packages import resolve_example

@@ -115,6 +115,12 @@ _TYPES: dict[str, dict[str, Schema]] = {
         "base_mass": _num("positive", L.MIN_MASS),
         "base_height": _num("non-negative"),
         "example": {"type": "string", "minLength": 1, "description": "example-robot-data name"},
+        "hold_joints": {
+            "type": "array",
+            "items": {"type": "string", "minLength": 1},
+            "description": "URDF joints (names, glob patterns) held at their start angles; "
+            "default: the hand's",
+        },
         "torque_limit": {
             "anyOf": [
                 _num("positive"),

@@ -71,7 +71,7 @@ CASES = {
     "planar_arm": (RobotSpec(model="planar_arm"), 2),
     "planar_arm_padded": (PLANAR_PADDED, 2),
     "spatial_arm": (RobotSpec(model="spatial_arm", base_height=0.3), 3),
-    "tiago": (RobotSpec(model="urdf", urdf=tiago_urdf("tiago.urdf")), 3),
+    "tiago": (RobotSpec(model="urdf", urdf=tiago_urdf("tiago.urdf"), hold_joints=()), 3),
     "tiago_no_hand": (RobotSpec(model="urdf", urdf=tiago_urdf("tiago_no_hand.urdf")), 3),
 }
 
@@ -115,7 +115,8 @@ def _tiago_spec(tmp_path, urdf_name, joints=None):
     n = robot.nq - robot.n_base
     joints = [0.0] * n if joints is None else joints
     agent = {
-        "robot": {"urdf": tiago_urdf(urdf_name)},
+        # the full model (the hand's joints not held: robot.hold_joints: [])
+        "robot": {"urdf": tiago_urdf(urdf_name), "hold_joints": []},
         "sensing_radius": 13.0,
     }
     spec = {

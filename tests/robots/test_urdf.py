@@ -19,7 +19,7 @@ from ltlabs.spec.model import RobotSpec
 
 @pytest.fixture(scope="module")
 def tiago():
-    return build_robot(RobotSpec(model="urdf", urdf=tiago_urdf()), 3)
+    return build_robot(RobotSpec(model="urdf", urdf=tiago_urdf(), hold_joints=()), 3)
 
 
 def _geometry_points(obj, rng):
@@ -164,7 +164,7 @@ def test_lock_joints_and_length_fallback():
 
 
 def test_urdf_build_is_cached_with_fresh_data(tiago):
-    again = build_robot(RobotSpec(model="urdf", urdf=tiago_urdf()), 3)
+    again = build_robot(RobotSpec(model="urdf", urdf=tiago_urdf(), hold_joints=()), 3)
     assert again.model is tiago.model and again.data is not tiago.data
     np.testing.assert_array_equal(again.link_semi_axes, tiago.link_semi_axes)
 
