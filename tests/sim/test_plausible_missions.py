@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from ltlabs.planning import plan_mission
+from ltlabs.robots import build_robot
 from ltlabs.sim import execute
 from ltlabs.sim.execute import Execution, schedule
 from ltlabs.spec import load_mission
@@ -117,3 +118,21 @@ def test_shipped_spec_runs_without_stall(name):
     plan = plan_mission(mission)
     trace = execute(mission, plan)
     _assert_ok_verified_bounded(mission, plan, trace)
+
+
+def test_full_tiago_swap_with_the_hand_held():
+    """specs/tiago_full_swap.yaml as shipped (two tiago.urdf with the hand, 12 m swap, connected):
+    the hand's 36 joints are held rigid by default (robot.hold_joints; 11 coordinates each) and
+    the swap finishes in ≈ 12.6 s simulated (it ran at 0.04× real time with the 36 finger joints
+    controlled: docs/control.md, "The full TIAGo"). The hand's geometry is still there: the held
+    model carries all of tiago.urdf's collision objects."""
+    mission = load_mission(SPECS / "tiago_full_swap.yaml")
+    team_robots = [build_robot(a.robot, 3) for a in mission.agents]
+    for r in team_robots:
+        assert r.nq == 11 and len(r.held_joints) == 36 and r.collision_model.ngeoms >= 60
+    plan = plan_mission(mission)
+    trace = execute(mission, plan)
+    _assert_ok_verified_bounded(mission, plan, trace)
+    assert sum(r.duration for r in trace.rounds) < 30.0
+    # the swap happened: each base ended in the other's start region
+    assert trace.q["t1"][-1, 0] > 2.5 and trace.q["t2"][-1, 0] < -2.5
