@@ -36,5 +36,6 @@ agents:
     sensing_radius: 14.0
     task: "GF far & GF home"
 # a5's rounds are 36 m transits past the occupied regions m2 and m1; with the paper's damping
-# (λ + ĉ‖q‖, ĉ adapting up to ≈ 4 here) they take a few minutes of simulated time.
+# (λ + ĉ‖q‖, ĉ adapting up to ≈ 4 here) they take a few minutes of simulated time (the cause:
+# docs/control.md, "relay_chain: why a5 crawls").
 simulation: {friction: 0.4, max_time_per_round: 400}

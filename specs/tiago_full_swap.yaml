@@ -1,8 +1,10 @@
 # yaml-language-server: $schema=spec.schema.json
-# Two full TIAGo robots (tiago.urdf from example-robot-data with the hand: 47 coordinates, 2 base
-# + 7 arm + 2 head + 36 finger joints) swap two regions 12 m apart and stay connected. No
+# Two full TIAGo robots (tiago.urdf from example-robot-data with the hand: 2 base + 7 arm + 2 head
+# + 36 hand joints; start.joints lists all 45) swap two regions 12 m apart and stay connected. No
 # integrator or gains are named. Needs pip install 'ltlabs[robots]'.
-# The hand (36 joints) is held rigid at its start angles by default (robot.hold_joints).
+# The hand's 36 joints are held rigid at their start angles by default (robot.hold_joints: its own
+# servos drive it), so each robot has 11 coordinates; robot.hold_joints: [] controls all 47
+# (0.05x real time: docs/control.md, "The full TIAGo").
 name: tiago-full-swap
 workspace: {radius: 15.0, dim: 3}
 regions:
