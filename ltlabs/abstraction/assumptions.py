@@ -112,7 +112,9 @@ def _robot_models(ctx: Context) -> Outcome:
         if a.name in ctx.agents.robot:
             robot = ctx.agents.robot[a.name]
             n = len(robot.link_names) - 1
-            kind = f"{a.robot.model} ({plural(n, 'link')}, d̄_B = {_m(robot.d_B_bar)})"
+            held = len(getattr(robot, "held_joints", ()))  # robot.hold_joints (a hand)
+            also = f", {plural(held, 'joint')} held rigid" if held else ""
+            kind = f"{a.robot.model} ({plural(n, 'link')}{also}, d̄_B = {_m(robot.d_B_bar)})"
             groups.setdefault(kind, []).append(a.name)
     detail = "; ".join(f"{', '.join(names)}: {kind}" for kind, names in groups.items())
     return Outcome(ctx.agents.errors, detail)

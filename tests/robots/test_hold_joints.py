@@ -157,6 +157,8 @@ def test_spec_field_the_run_note_and_the_start_count(tmp_path, capsys):
     assert note.startswith("t: 36 joints held rigid at their start angles (hand_")
     assert "own servos" in note and "robot.hold_joints: []" in note
     assert mission.agents[0].robot.hold_at == (0.0,) * 45
+    assert main(["check", str(_spec(tmp_path, {}, [0.0] * 45))]) == 0
+    assert "t: urdf (9 links, 36 joints held rigid, d̄_B = " in capsys.readouterr().out
     opted_out = load_mission(_spec(tmp_path, {"hold_joints": []}, [0.0] * 45))
     assert held_joint_notes(opted_out) == []
     # start.joints counts the held joints too: 9 (the free ones only) is refused by check
