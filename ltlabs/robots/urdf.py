@@ -198,8 +198,6 @@ def build_urdf(
     lock = _lock_list(urdf_model, set(lock_joints))
     hold = _hold_list(urdf_model, lock, spec, path)
     q_ref = _held_configuration(urdf_model, lock, hold, spec.hold_at)
-    start_names = tuple(urdf_model.names[j] for j in range(1, urdf_model.njoints) if j not in lock)
-    held_names = tuple(urdf_model.names[j] for j in hold)
     model, col, vis, jy, mount, locked = _mount_on_planar_base(
         urdf_model, geoms, (lock, hold, q_ref), dim, spec.base_height, path
     )
@@ -220,15 +218,22 @@ def build_urdf(
     robot.link_geometries = tuple(link_geoms)
     robot.urdf_path = path
     robot.locked_joints = locked
-    robot.held_joints = held_names
+    _record_held(robot, urdf_model, lock, hold, q_ref)
     robot.held_by_default = spec.hold_joints is None
-    robot.start_joint_names = start_names
-    robot.held_start = tuple(
-        (k, float(q_ref[urdf_model.joints[urdf_model.getJointId(name)].idx_q]))
-        for k, name in enumerate(start_names)
-        if name in held_names
-    )
     return robot
+
+
+def _record_held(
+    robot: UrdfRobot, urdf_model: pin.Model, lock: list[int], hold: list[int], q_ref: np.ndarray
+) -> None:
+    """The held joints on ``robot``: their names, the joints ``start.joints`` lists (all but
+    the locked ones, in the URDF model's order) and each held one's place there and angle."""
+    start = [j for j in range(1, urdf_model.njoints) if j not in lock]
+    robot.start_joint_names = tuple(urdf_model.names[j] for j in start)
+    robot.held_joints = tuple(urdf_model.names[j] for j in hold)
+    robot.held_start = tuple(
+        (k, float(q_ref[urdf_model.joints[j].idx_q])) for k, j in enumerate(start) if j in hold
+    )
 
 
 def _checked_path(spec: RobotSpec, dim: int) -> str:
