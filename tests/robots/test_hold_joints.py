@@ -167,3 +167,20 @@ def test_spec_field_the_run_note_and_the_start_count(tmp_path, capsys):
     assert "the robot has 45 joints, start.joints gives 9" in out.out + out.err
     with pytest.raises(SpecError, match="expected a list of joint names"):
         load_mission(_spec(tmp_path, {"hold_joints": "hand_*"}, [0.0] * 45))
+
+
+def test_models_are_shared_when_the_held_angles_agree():
+    """The held angles are part of the model, the other start joints are not: two starts that
+    differ in the arm share one model, two that differ in the hand do not."""
+    model, _ = _full_urdf_model()
+    names = _start_names(model)
+    arm = tuple(0.3 if n == "arm_1_joint" else 0.0 for n in names)
+    hand = tuple(0.3 if n == "hand_index_joint" else 0.0 for n in names)
+    zero = (0.0,) * len(names)
+    build = [
+        build_robot(RobotSpec(model="urdf", urdf=tiago_urdf(), hold_at=s), 3)
+        for s in (zero, arm, hand)
+    ]
+    assert build[0].model is build[1].model
+    assert build[2].model is not build[0].model
+    assert dict(build[2].held_start)[names.index("hand_index_joint")] == 0.3
