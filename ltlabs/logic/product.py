@@ -38,12 +38,14 @@ import itertools
 import json
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
 import spot
-from scipy.sparse import csr_matrix
+
+if TYPE_CHECKING:  # imported by csr() only: scipy.sparse costs ≈ 0.1 s of every start-up
+    from scipy.sparse import csr_matrix
 
 from ltlabs.abstraction.system import TransitionSystem
 from ltlabs.errors import LtlabsError
@@ -273,6 +275,8 @@ class Product:
     def csr(self) -> csr_matrix:
         """The weighted adjacency matrix (explicit zeros are edges for scipy's csgraph)."""
         if self._csr is None:
+            from scipy.sparse import csr_matrix
+
             n = self.num_states
             self._csr = csr_matrix((self.cost, (self.src, self.dst)), shape=(n, n))
         return self._csr

@@ -48,10 +48,9 @@ from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse.csgraph import connected_components, dijkstra
 
 from ltlabs.logic.product import Product
-from ltlabs.planning.lasso import ROUND_TIE
+from ltlabs.planning.lasso import distances_to_accepting_cycles
 
 #: Rollouts (agent orders × follower weights) tried at most per group.
 MAX_ROLLOUTS = 12
@@ -93,16 +92,7 @@ def agent_model(prod: Product) -> AgentModel:
     n = prod.num_states
     H = np.full((k_n, q_n), np.inf)
     if n:
-        g = prod.csr().copy()
-        g.data = g.data + ROUND_TIE
-        _, comp = connected_components(g, directed=True, connection="strong")
-        size = np.bincount(comp)
-        loop = np.zeros(n, dtype=bool)
-        loop[prod.src[prod.src == prod.dst]] = True
-        good = np.flatnonzero(prod.accepting & ((size[comp] > 1) | loop))
-        if good.size:
-            d = dijkstra(g.T.tocsr(), indices=good, min_only=True)
-            H[prod.state_sys, prod.state_q] = d
+        H[prod.state_sys, prod.state_q] = distances_to_accepting_cycles(prod)
     init = prod.initial
     start_region = int(prod.state_sys[init[0]]) if init.size else int(sysm.initial[0])
     start_q = np.zeros(q_n, dtype=bool)

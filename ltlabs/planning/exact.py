@@ -85,9 +85,7 @@ class _LapSearch:
         q_n = prod.buchi.num_states
         m = len(sysn.tuples)
         self.prod, self.w = prod, w
-        g = prod.csr().copy()
-        g.data = g.data + ROUND_TIE
-        d0, self.pred = prefix_distances(prod, g)
+        d0, self.pred = prefix_distances(prod)
         self.dq = np.full((m, q_n), np.inf)
         self.dq[prod.state_sys, prod.state_q] = d0
         self.sid = np.full((m, q_n), -1, dtype=np.int64)

@@ -1,4 +1,4 @@
-"""Optimal accepting lasso of a product automaton, vectorised with scipy's csgraph.
+"""Optimal accepting lasso of a product automaton (Dijkstra and SCCs of :mod:`.graphs`).
 
 A lasso is a path from an initial product state to an accepting state s (the prefix) followed by
 a cycle through s (the suffix), repeated forever. Its cost is prefix + w · suffix, so the optimum
@@ -20,10 +20,9 @@ import itertools
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components, dijkstra
 
 from ltlabs.logic.product import Product
+from ltlabs.planning.graphs import Graph, dijkstra, on_cycle, product_graph
 
 _BATCH = 16
 #: Added to every round's cost so that, among lassos of equal cost, one with fewer rounds wins
@@ -54,7 +53,7 @@ def _path(pred: np.ndarray, target: int) -> list[int]:
 _RELAX_BLOCK = 512
 
 
-def prefix_distances(prod: Product, g: csr_matrix | None = None) -> tuple[np.ndarray, np.ndarray]:
+def prefix_distances(prod: Product, g: Graph | None = None) -> tuple[np.ndarray, np.ndarray]:
     """dist(init, ·) and the shortest-path predecessors over *prefixes* of lassos (each round
     with the tie-break :data:`ROUND_TIE`).
 
@@ -72,16 +71,13 @@ def prefix_distances(prod: Product, g: csr_matrix | None = None) -> tuple[np.nda
     cached: tuple[np.ndarray, np.ndarray] | None = getattr(prod, "_prefix_distances", None)
     if cached is not None:
         return cached
-    if g is None:
-        g = prod.csr().copy()
-        g.data = g.data + ROUND_TIE
-    out = _prefix_distances(prod, g)
+    out = _prefix_distances(prod, g if g is not None else product_graph(prod, ROUND_TIE))
     prod._prefix_distances = out  # type: ignore[attr-defined]  # the three searches share it
     return out
 
 
-def _prefix_distances(prod: Product, g: csr_matrix) -> tuple[np.ndarray, np.ndarray]:
-    d0, pred, _ = dijkstra(g, indices=prod.initial, min_only=True, return_predecessors=True)
+def _prefix_distances(prod: Product, g: Graph) -> tuple[np.ndarray, np.ndarray]:
+    d0, pred = dijkstra(g, indices=prod.initial, min_only=True, return_predecessors=True)
     sysm = prod.system
     if not getattr(sysm, "prune_same_label", False) or prod.num_states == 0:
         return d0, pred
@@ -128,22 +124,17 @@ def optimal_lasso(prod: Product, suffix_weight: float) -> Lasso | None:
     n = prod.num_states
     if n == 0 or prod.initial.size == 0 or not prod.accepting.any():
         return None
-    exact = prod.csr()
-    g = exact.copy()
-    g.data = g.data + ROUND_TIE
+    exact = product_graph(prod)
+    g = product_graph(prod, ROUND_TIE)
     d0, pred0 = prefix_distances(prod, g)
     acc = np.flatnonzero(prod.accepting & np.isfinite(d0))
     if acc.size == 0:
         return None
-    _, comp = connected_components(g, directed=True, connection="strong")
-    size = np.bincount(comp)
-    loop = np.zeros(n, dtype=bool)
-    loop[prod.src[prod.src == prod.dst]] = True
-    acc = acc[(size[comp[acc]] > 1) | loop[acc]]
+    acc = acc[on_cycle(g, prod.src, prod.dst)[acc]]
     if acc.size == 0:
         return None
     acc = acc[np.argsort(d0[acc], kind="stable")]
-    rev = g.T.tocsr()
+    rev = g.reversed()
     indptr, indices, data = g.indptr, g.indices, g.data
     w = float(suffix_weight)
     # total, s, t, reverse predecessors, cycle
@@ -176,9 +167,20 @@ def optimal_lasso(prod: Product, suffix_weight: float) -> Lasso | None:
     cycle = [t]
     while cycle[-1] != s:
         cycle.append(int(pr[cycle[-1]]))
-    pre_cost = sum(
-        float(exact[a, b]) or step_cost(prod, a, b) for a, b in itertools.pairwise(prefix)
-    )
+    pre_cost = sum(exact.cost(a, b) or step_cost(prod, a, b) for a, b in itertools.pairwise(prefix))
     ring = [s, *cycle]
-    suf_cost = sum(float(exact[a, b]) for a, b in itertools.pairwise(ring))
+    suf_cost = sum(exact.cost(a, b) for a, b in itertools.pairwise(ring))
     return Lasso(tuple(prefix), tuple(cycle), pre_cost, suf_cost)
+
+
+def distances_to_accepting_cycles(prod: Product) -> np.ndarray:
+    """Per product state, the least cost (each round + :data:`ROUND_TIE`) of a path to an
+    accepting state on a cycle (``inf`` if none): the anytime search's heuristic H_i."""
+    out = np.full(prod.num_states, np.inf)
+    if prod.num_states == 0:
+        return out
+    g = product_graph(prod, ROUND_TIE)
+    good = np.flatnonzero(prod.accepting & on_cycle(g, prod.src, prod.dst))
+    if good.size:
+        out = dijkstra(g.reversed(), indices=good, min_only=True)
+    return out

@@ -35,11 +35,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import spot
-from scipy.sparse import coo_matrix
 
 from ltlabs.planning.anytime import AgentModel, JointLasso, MustStayTree
 
-if TYPE_CHECKING:  # scipy.optimize takes ≈ 1 s to import: only the anytime search needs it
+if TYPE_CHECKING:  # scipy.optimize takes ≈ 1 s to import, scipy.sparse 0.1 s: only HiGHS needs them
     from scipy.optimize import LinearConstraint
 
 #: Binary variables one programme may have (beyond, it is not built).
@@ -124,6 +123,7 @@ class _Rows:
 
     def constraint(self, n_vars: int) -> LinearConstraint:
         from scipy.optimize import LinearConstraint
+        from scipy.sparse import coo_matrix
 
         a = coo_matrix(
             (np.concatenate(self.v), (np.concatenate(self.r), np.concatenate(self.c))),
