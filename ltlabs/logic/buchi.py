@@ -18,10 +18,9 @@ is much smaller than ``spot.product`` of the per-agent automata followed by
 
 from __future__ import annotations
 
-import multiprocessing
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from multiprocessing.connection import Connection
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -29,6 +28,9 @@ import spot
 from spot import buddy
 
 from ltlabs.errors import LtlabsError, SpecError
+
+if TYPE_CHECKING:  # multiprocessing costs ≈ 10 ms of start-up; small formulas need no child
+    from multiprocessing.connection import Connection
 
 #: Formulas up to this length (``spot.length``) and this many propositions are translated in
 #: process; larger ones in a forked child process that is stopped after ``time_limit`` seconds
@@ -273,6 +275,8 @@ def translate_in_child(
     """``spot.translate(f, *options)`` in a forked child, killed after ``time_limit`` seconds:
     then an :class:`LtlabsError` ``"{location}: {too_slow}"`` (the caller says what was
     translated and what to do); one that dies (out of memory) is an error too."""
+    import multiprocessing
+
     ctx = multiprocessing.get_context("fork")
     recv, send = ctx.Pipe(duplex=False)
     child = ctx.Process(target=_translate_child, args=(str(f), options, send), daemon=True)

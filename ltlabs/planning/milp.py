@@ -26,11 +26,9 @@ stops early; the planner keeps the result only when it is strictly cheaper, and 
 
 from __future__ import annotations
 
-import multiprocessing
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
-from multiprocessing.connection import Connection
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -39,6 +37,8 @@ import spot
 from ltlabs.planning.anytime import AgentModel, JointLasso, MustStayTree
 
 if TYPE_CHECKING:  # scipy.optimize takes ≈ 1 s to import, scipy.sparse 0.1 s: only HiGHS needs them
+    from multiprocessing.connection import Connection
+
     from scipy.optimize import LinearConstraint
 
 #: Binary variables one programme may have (beyond, it is not built).
@@ -173,6 +173,8 @@ def _highs_child(c: np.ndarray, cons: LinearConstraint, limit: float, conn: Conn
 def _solve_in_child(c: np.ndarray, cons: LinearConstraint, seconds: float) -> np.ndarray | None:
     """HiGHS on the programme in a forked child stopped after ``seconds``: its solution, or
     None (infeasible, nothing found, or stopped)."""
+    import multiprocessing  # ≈ 10 ms of start-up: only the child jobs need it
+
     ctx = multiprocessing.get_context("fork")
     recv, send = ctx.Pipe(duplex=False)
     child = ctx.Process(
@@ -407,6 +409,8 @@ class MilpJob:
         lower_bound: float,
         seconds: float,
     ) -> None:
+        import multiprocessing
+
         ctx = multiprocessing.get_context("fork")
         self.recv, send = ctx.Pipe(duplex=False)
         args = (models, tasks, C, tree, w, lower_bound, seconds, send)

@@ -45,8 +45,11 @@ def loaded_of(loaded: set[str], packages) -> set[str]:
         # check and plan predict the start torques (issue 15): the planner, the goals and the
         # controller's numpy law, never the integrator, the simulator or numba
         (["check", SPEC], (*HEAVY, "ltlabs.sim.execute", "ltlabs.control.kernel", "ltlabs.report")),
-        # plan uses scipy.sparse.csgraph (Dijkstra) and scipy.spatial (cdist of region centres)
-        (["plan", SPEC], (*HEAVY, "ltlabs.sim.execute", "ltlabs.control.kernel", "ltlabs.report")),
+        # plan's small products are searched without scipy (issue 16: ≈ 0.2 s CPU of imports)
+        (
+            ["plan", SPEC],
+            (*HEAVY, "scipy", "ltlabs.sim.execute", "ltlabs.control.kernel", "ltlabs.report"),
+        ),
         (["product", SPEC], (*HEAVY, "ltlabs.sim", "ltlabs.control", "ltlabs.report")),
         # schema loads ltlabs.spec, whose LTL parser imports spot (not the robots: no pinocchio)
         (["schema"], (*HEAVY, "scipy", "networkx", "pinocchio", "ltlabs.robots")),
