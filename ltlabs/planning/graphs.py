@@ -3,14 +3,15 @@
 Importing ``scipy.sparse.csgraph`` costs ≈ 0.2 s of CPU (``scipy.sparse`` and its array-API layer,
 then ``scipy.sparse.linalg`` and ``scipy.linalg`` through csgraph's Laplacian module) while the
 products of the shipped specs have 3 to ≈ 2,000 edges and are searched in a millisecond. So
-graphs of at most :data:`SMALL_EDGES` edges are searched here with ``heapq`` (Dijkstra) and an
-iterative Tarjan (SCCs), larger ones with :mod:`scipy.sparse.csgraph`, imported then. Both give the
-same distances (tests/planning/test_graphs.py checks them against scipy and networkx on random
-graphs); among paths of equal cost the predecessors may differ.
+searches of at most :data:`SMALL_WORK` edges × sources are done here with ``heapq`` (Dijkstra)
+and an iterative Tarjan (SCCs), larger ones with :mod:`scipy.sparse.csgraph`, imported then. Both
+give the same distances (tests/planning/test_graphs.py checks them against scipy and networkx on
+random graphs); among paths of equal cost the predecessors may differ.
 
 :class:`Graph` is a compressed sparse row adjacency (the layout of ``scipy.sparse.csr_matrix``):
 row u's edges are ``indices[indptr[u]:indptr[u + 1]]`` with costs ``data[...]``. Parallel edges
-are summed as ``csr_matrix`` sums them; a product has none.
+are summed as ``csr_matrix`` sums them; a product has none. Graphs beyond :data:`SMALL_WORK` edges
+are built and transposed by scipy (faster than numpy's lexsort there).
 """
 
 from __future__ import annotations
@@ -27,11 +28,13 @@ if TYPE_CHECKING:
 
     from ltlabs.logic.product import Product
 
-#: Largest graph (in edges) searched without scipy. A Python Dijkstra relaxes ≈ 2–4 · 10⁶ edges
-#: a second, csgraph's ≈ 10⁸, so at 20,000 edges one search costs ≈ 5–10 ms here against the
-#: ≈ 200 ms of CPU that importing csgraph costs; larger products are searched many times
-#: (the lasso's cycle searches), so they go to scipy.
-SMALL_EDGES = 20_000
+#: Largest search done without scipy, in edges × sources (one Dijkstra from each source, or
+#: one SCC pass). Measured (load 7.5): here ≈ 1 µs an edge (Dijkstra 17–24 ms, SCCs 12 ms on 20,000
+#: edges), csgraph ≈ 0.02 µs; importing csgraph costs ≈ 0.1–0.2 s of CPU. So searches of up to
+#: ≈ 40 ms are done here, larger ones (the lasso's batches of 16 cycle searches on a product of
+#: a few thousand edges, every map of 100 regions) by scipy. The choice depends on the graph and
+#: the sources only, so one product is always searched the same way.
+SMALL_WORK = 40_000
 #: scipy's "no predecessor".
 NO_PRED = -9999
 
@@ -54,6 +57,11 @@ class Graph:
         src = np.asarray(src, dtype=np.int64)
         dst = np.asarray(dst, dtype=np.int64)
         cost = np.asarray(cost, dtype=float)
+        if src.size > SMALL_WORK:  # searched by scipy anyway: its C++ conversion (a lexsort
+            from scipy.sparse import csr_matrix  # of 200,000 edges takes 57 ms)
+
+            sp = csr_matrix((cost, (src, dst)), shape=(num_nodes, num_nodes))
+            return cls(num_nodes, sp.indptr, sp.indices, sp.data, _scipy=sp)
         order = np.lexsort((dst, src))
         s, d, c = src[order], dst[order], cost[order]
         if s.size > 1:
@@ -70,15 +78,18 @@ class Graph:
     def num_edges(self) -> int:
         return int(self.indices.size)
 
-    @property
-    def small(self) -> bool:
-        return self.num_edges <= SMALL_EDGES
+    def small(self, sources: int = 1) -> bool:
+        """Whether a search from ``sources`` sources (one at a time) is done without scipy."""
+        return self.num_edges * max(1, sources) <= SMALL_WORK
 
     def with_added(self, delta: float) -> Graph:
         """The same graph with ``delta`` added to every edge cost."""
         return Graph(self.num_nodes, self.indptr, self.indices, self.data + delta)
 
     def reversed(self) -> Graph:
+        if self.num_edges > SMALL_WORK:  # as from_edges
+            sp = self.to_scipy().T.tocsr()
+            return Graph(self.num_nodes, sp.indptr, sp.indices, sp.data, _scipy=sp)
         src = np.repeat(np.arange(self.num_nodes), np.diff(self.indptr))
         return Graph.from_edges(self.num_nodes, self.indices, src, self.data)
 
@@ -148,7 +159,7 @@ def dijkstra(
     :data:`NO_PRED` where there is none. With ``min_only`` and ``return_predecessors`` it
     returns (dist, pred) (scipy also returns the sources)."""
     idx = np.atleast_1d(np.asarray(indices, dtype=np.int64))
-    if not g.small:
+    if not g.small(1 if min_only else idx.size):
         from scipy.sparse.csgraph import dijkstra as sp_dijkstra
 
         out = sp_dijkstra(
@@ -179,7 +190,7 @@ def dijkstra(
 def strong_components(g: Graph) -> np.ndarray:
     """A label per node, equal for nodes of one strongly connected component (as
     ``connected_components(directed=True, connection="strong")``, up to renaming)."""
-    if not g.small:
+    if not g.small():
         from scipy.sparse.csgraph import connected_components
 
         return np.asarray(connected_components(g.to_scipy(), directed=True, connection="strong")[1])

@@ -1,6 +1,6 @@
 """The planner's own Dijkstra and SCCs (:mod:`ltlabs.planning.graphs`) against scipy's csgraph and
 networkx on random graphs: the same distances, predecessors that lie on shortest paths, the same
-strongly connected components; and the scipy path above :data:`SMALL_EDGES`."""
+strongly connected components; and the scipy path above :data:`SMALL_WORK`."""
 
 from __future__ import annotations
 
@@ -61,7 +61,7 @@ def test_dijkstra_and_scc_match_scipy_and_networkx():
     for rng, n, density, zero_costs in _cases():
         src, dst, cost = _random_graph(rng, n, density, zero_costs)
         g = Graph.from_edges(n, src, dst, cost)
-        assert g.small
+        assert g.small(3)
         sp = csr_matrix((cost, (src, dst)), shape=(n, n))
         ref_g = _nx(n, src, dst, cost)
         srcs = rng.choice(n, size=min(n, 3), replace=False)
@@ -109,16 +109,19 @@ def test_large_graphs_go_to_scipy(monkeypatch: pytest.MonkeyPatch):
     rng = np.random.default_rng(3)
     src, dst, cost = _random_graph(rng, 200, 0.1, False)
     small = Graph.from_edges(200, src, dst, cost)
-    monkeypatch.setattr(graphs, "SMALL_EDGES", 10)
+    monkeypatch.setattr(graphs, "SMALL_WORK", 10)
     large = Graph.from_edges(200, src, dst, cost)
-    assert not large.small and not small.small  # decided per call, on the module's limit
+    assert not large.small() and not small.small()  # decided per call, on the module's limit
     d_large, p_large = dijkstra(large, [0, 5], min_only=True, return_predecessors=True)
-    monkeypatch.setattr(graphs, "SMALL_EDGES", 10**9)
+    monkeypatch.setattr(graphs, "SMALL_WORK", 10**9)
     d_small, _ = dijkstra(small, [0, 5], min_only=True, return_predecessors=True)
     np.testing.assert_allclose(d_large, d_small, rtol=1e-12)
     _check_preds(d_large, p_large, large, {0, 5})
-    monkeypatch.setattr(graphs, "SMALL_EDGES", 10)
+    sp = csr_matrix((cost, (src, dst)), shape=(200, 200))
+    rd = dijkstra(large.reversed(), [7], min_only=True)  # transposed by scipy
+    np.testing.assert_allclose(rd, sp_dijkstra(sp.T.tocsr(), indices=[7], min_only=True))
+    monkeypatch.setattr(graphs, "SMALL_WORK", 10)
     a = strong_components(large)
-    monkeypatch.setattr(graphs, "SMALL_EDGES", 10**9)
+    monkeypatch.setattr(graphs, "SMALL_WORK", 10**9)
     b = strong_components(large)
     assert len({(int(x), int(y)) for x, y in zip(a, b, strict=True)}) == len(set(a.tolist()))
