@@ -3,14 +3,14 @@
 Importing ``scipy.sparse.csgraph`` costs ≈ 0.2 s of CPU (``scipy.sparse`` and its array-API layer,
 then ``scipy.sparse.linalg`` and ``scipy.linalg`` through csgraph's Laplacian module) while the
 products of the shipped specs have 3 to ≈ 2,000 edges and are searched in a millisecond. So
-searches of at most :data:`SMALL_WORK` edges × sources are done here with ``heapq`` (Dijkstra)
+graphs of at most :data:`SMALL_EDGES` edges are searched here with ``heapq`` (Dijkstra)
 and an iterative Tarjan (SCCs), larger ones with :mod:`scipy.sparse.csgraph`, imported then. Both
 give the same distances (tests/planning/test_graphs.py checks them against scipy and networkx on
 random graphs); among paths of equal cost the predecessors may differ.
 
 :class:`Graph` is a compressed sparse row adjacency (the layout of ``scipy.sparse.csr_matrix``):
 row u's edges are ``indices[indptr[u]:indptr[u + 1]]`` with costs ``data[...]``. Parallel edges
-are summed as ``csr_matrix`` sums them; a product has none. Graphs beyond :data:`SMALL_WORK` edges
+are summed as ``csr_matrix`` sums them; a product has none. Graphs beyond :data:`SMALL_EDGES` edges
 are built and transposed by scipy (faster than numpy's lexsort there).
 """
 
@@ -28,12 +28,13 @@ if TYPE_CHECKING:
 
     from ltlabs.logic.product import Product
 
-#: Largest search done without scipy, in edges × sources (one Dijkstra from each source, or
-#: one SCC pass). Measured (load 7.5): here ≈ 1 µs an edge (Dijkstra 17–24 ms, SCCs 12 ms on 20,000
-#: edges), csgraph ≈ 0.02 µs; importing csgraph costs ≈ 0.1–0.2 s of CPU. So searches of up to
-#: ≈ 40 ms are done here, larger ones (the lasso's batches of 16 cycle searches on a product of
-#: a few thousand edges, every map of 100 regions) by scipy. The choice depends on the graph and
-#: the sources only, so one product is always searched the same way.
+#: Largest graph searched without scipy, and the most edges × sources of one search here.
+#: Measured (load 7.5): here ≈ 1 µs an edge (Dijkstra 17–24 ms, SCCs 12 ms on 20,000 edges),
+#: csgraph ≈ 0.02 µs; importing csgraph costs ≈ 0.1–0.2 s of CPU. The products of the shipped
+#: specs have ≤ 2,121 edges; the peer benchmark's (K = 200 patrol-5, K = 100 visit-8, pruned)
+#: 10,050 and 12,324, searched in a warm process, where scipy is the faster. The choice depends
+#: on the graph and the sources only, so one product is always searched the same way.
+SMALL_EDGES = 5_000
 SMALL_WORK = 40_000
 #: scipy's "no predecessor".
 NO_PRED = -9999
@@ -57,7 +58,7 @@ class Graph:
         src = np.asarray(src, dtype=np.int64)
         dst = np.asarray(dst, dtype=np.int64)
         cost = np.asarray(cost, dtype=float)
-        if src.size > SMALL_WORK:  # searched by scipy anyway: its C++ conversion (a lexsort
+        if src.size > SMALL_EDGES:  # searched by scipy anyway: its C++ conversion (a lexsort
             from scipy.sparse import csr_matrix  # of 200,000 edges takes 57 ms)
 
             sp = csr_matrix((cost, (src, dst)), shape=(num_nodes, num_nodes))
@@ -79,15 +80,16 @@ class Graph:
         return int(self.indices.size)
 
     def small(self, sources: int = 1) -> bool:
-        """Whether a search from ``sources`` sources (one at a time) is done without scipy."""
-        return self.num_edges * max(1, sources) <= SMALL_WORK
+        """Whether searches from ``sources`` sources (one at a time) are done without scipy."""
+        e = self.num_edges
+        return e <= SMALL_EDGES and e * max(1, sources) <= SMALL_WORK
 
     def with_added(self, delta: float) -> Graph:
         """The same graph with ``delta`` added to every edge cost."""
         return Graph(self.num_nodes, self.indptr, self.indices, self.data + delta)
 
     def reversed(self) -> Graph:
-        if self.num_edges > SMALL_WORK:  # as from_edges
+        if self.num_edges > SMALL_EDGES:  # as from_edges
             sp = self.to_scipy().T.tocsr()
             return Graph(self.num_nodes, sp.indptr, sp.indices, sp.data, _scipy=sp)
         src = np.repeat(np.arange(self.num_nodes), np.diff(self.indptr))
@@ -152,14 +154,18 @@ def dijkstra(
     min_only: bool = False,
     limit: float = math.inf,
     return_predecessors: bool = False,
+    use_scipy: bool | None = None,
 ) -> Any:
     """``scipy.sparse.csgraph.dijkstra`` on ``g`` (same arguments and results, ``indices`` a
     1-D array): with ``min_only`` the distance from the nearest source, (n,); otherwise one row
     per source, (len(indices), n). Nodes farther than ``limit`` get ``inf``; predecessors are
     :data:`NO_PRED` where there is none. With ``min_only`` and ``return_predecessors`` it
-    returns (dist, pred) (scipy also returns the sources)."""
+    returns (dist, pred) (scipy also returns the sources). ``use_scipy`` overrides the choice
+    by size (:meth:`Graph.small`), for a caller that searches one graph many times."""
     idx = np.atleast_1d(np.asarray(indices, dtype=np.int64))
-    if not g.small(1 if min_only else idx.size):
+    if use_scipy is None:
+        use_scipy = not g.small(1 if min_only else idx.size)
+    if use_scipy:
         from scipy.sparse.csgraph import dijkstra as sp_dijkstra
 
         out = sp_dijkstra(

@@ -137,10 +137,14 @@ def optimal_lasso(prod: Product, suffix_weight: float) -> Lasso | None:
     rev = g.reversed()
     indptr, indices, data = g.indptr, g.indices, g.data
     w = float(suffix_weight)
+    # one cycle search at a time without scipy (each with the limit the last one left), in
+    # batches with it (:mod:`.graphs`)
+    use_scipy = not g.small(acc.size)
+    step = _BATCH if use_scipy else 1
     # total, s, t, reverse predecessors, cycle
     best: tuple[float, int, int, np.ndarray | None, float] = (np.inf, -1, -1, None, np.inf)
-    for lo in range(0, acc.size, _BATCH):
-        batch = acc[lo : lo + _BATCH]
+    for lo in range(0, acc.size, step):
+        batch = acc[lo : lo + step]
         batch = batch[d0[batch] < best[0]]
         if batch.size == 0:
             break
@@ -148,7 +152,9 @@ def optimal_lasso(prod: Product, suffix_weight: float) -> Lasso | None:
             limit = float(np.max((best[0] - d0[batch]) / w)) * (1 + 1e-9) + 1e-9
         else:
             limit = np.inf
-        dr, pr = dijkstra(rev, indices=batch, limit=limit, return_predecessors=True)
+        dr, pr = dijkstra(
+            rev, indices=batch, limit=limit, return_predecessors=True, use_scipy=use_scipy
+        )
         for b, s in enumerate(batch):
             row = slice(indptr[s], indptr[s + 1])
             tot = data[row] + dr[b, indices[row]]

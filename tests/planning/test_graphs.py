@@ -1,9 +1,10 @@
 """The planner's own Dijkstra and SCCs (:mod:`ltlabs.planning.graphs`) against scipy's csgraph and
 networkx on random graphs: the same distances, predecessors that lie on shortest paths, the same
-strongly connected components; and the scipy path above :data:`SMALL_WORK`."""
+strongly connected components; and the scipy path above :data:`SMALL_EDGES`."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import networkx as nx
@@ -109,19 +110,63 @@ def test_large_graphs_go_to_scipy(monkeypatch: pytest.MonkeyPatch):
     rng = np.random.default_rng(3)
     src, dst, cost = _random_graph(rng, 200, 0.1, False)
     small = Graph.from_edges(200, src, dst, cost)
-    monkeypatch.setattr(graphs, "SMALL_WORK", 10)
+    monkeypatch.setattr(graphs, "SMALL_EDGES", 10)
     large = Graph.from_edges(200, src, dst, cost)
     assert not large.small() and not small.small()  # decided per call, on the module's limit
     d_large, p_large = dijkstra(large, [0, 5], min_only=True, return_predecessors=True)
-    monkeypatch.setattr(graphs, "SMALL_WORK", 10**9)
+    monkeypatch.setattr(graphs, "SMALL_EDGES", 10**9)
     d_small, _ = dijkstra(small, [0, 5], min_only=True, return_predecessors=True)
     np.testing.assert_allclose(d_large, d_small, rtol=1e-12)
     _check_preds(d_large, p_large, large, {0, 5})
     sp = csr_matrix((cost, (src, dst)), shape=(200, 200))
     rd = dijkstra(large.reversed(), [7], min_only=True)  # transposed by scipy
     np.testing.assert_allclose(rd, sp_dijkstra(sp.T.tocsr(), indices=[7], min_only=True))
-    monkeypatch.setattr(graphs, "SMALL_WORK", 10)
+    monkeypatch.setattr(graphs, "SMALL_EDGES", 10)
     a = strong_components(large)
-    monkeypatch.setattr(graphs, "SMALL_WORK", 10**9)
+    monkeypatch.setattr(graphs, "SMALL_EDGES", 10**9)
     b = strong_components(large)
     assert len({(int(x), int(y)) for x, y in zip(a, b, strict=True)}) == len(set(a.tolist()))
+
+
+@pytest.mark.parametrize(
+    "task",
+    [
+        "GF r1 & GF r4",
+        "F(r2 & F(r5 & F r3))",
+        "GF r2 & G(r3 -> X r4)",
+        "F r1 & F G r6",
+        "(!r2 U r5) & GF r7",
+    ],
+)
+def test_optimal_lasso_is_the_same_with_and_without_scipy(monkeypatch: pytest.MonkeyPatch, task):
+    """The lasso search on one agent's product (8 regions on a ring), with every search done by
+    scipy and with every one done here: the same cost and a path of that cost."""
+    from ltlabs.abstraction import transition_system
+    from ltlabs.logic import product, translate
+    from ltlabs.planning.lasso import optimal_lasso, step_cost
+    from ltlabs.spec.model import AgentSpec, Mission, PlannerOptions, Region, RobotSpec, Workspace
+
+    rad = 8.0 * 8 / (2 * math.pi)
+    regs = tuple(
+        Region(
+            f"r{i + 1}",
+            (rad * math.cos(2 * math.pi * i / 8), rad * math.sin(2 * math.pi * i / 8)),
+            2.0,
+            frozenset({f"r{i + 1}"}),
+        )
+        for i in range(8)
+    )
+    agent = AgentSpec("a1", RobotSpec(), regs[0].center, (0.0,), 100.0, (), task)
+    m = Mission("t", Workspace(rad + 10, 2), regs, (agent,), planner=PlannerOptions())
+    ts = transition_system(m, "a1", d_bar=1.0)
+    out = []
+    for limit in (0, 10**9):  # every search by scipy, then every one here
+        monkeypatch.setattr(graphs, "SMALL_EDGES", limit)
+        prod = product(ts, translate(task))
+        lasso = optimal_lasso(prod, 10.0)
+        assert lasso is not None
+        ring = [*lasso.prefix, *lasso.cycle]
+        walked = sum(step_cost(prod, a, b) for a, b in itertools.pairwise(ring))
+        assert math.isclose(walked, lasso.prefix_cost + lasso.suffix_cost, abs_tol=1e-9)
+        out.append(lasso.prefix_cost + 10.0 * lasso.suffix_cost)
+    assert math.isclose(out[0], out[1], rel_tol=1e-12)
