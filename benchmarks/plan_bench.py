@@ -19,6 +19,13 @@ multi-patrol chain, exact at every size; not by the tree, see docs/planning.md, 
 ``--peer``: ``plan_mission`` end to end against the networkx baseline, and the whole ``ltlabs
 plan`` process against its import floor.
 
+Measured 2026-12-21 (issue 16; docs/planning.md, Speed): ``--peer`` at load 7.8, patrol-5
+289.3 ms against 41.34 s (143×), visit-8 146.8 ms against 64.10 s (437×); the whole
+``ltlabs plan specs/paper_cdc2017.yaml`` process at load 3.5–4.5 (paired medians of 9) 0.328 s
+CPU / 0.579 s wall against the floor's 0.199 / 0.316 s + 0.014 s planned: 1.54× CPU, 1.75×
+wall (target 1.5×, not met; 2.2× before, when scipy.sparse was imported); tree 24 × 10 at load
+4.9: 9,384 against 8,172 (12.9 %, target 5 %, not met).
+
 Run: ``.venv/bin/python benchmarks/plan_bench.py [--large | --peer]``
 """
 
