@@ -8,9 +8,10 @@ is
     cycle(s) = min over edges s → t of  c(s, t) + dist(t, s).
 
 dist(init, ·) is one multi-source Dijkstra. dist(·, s) for the candidate states s comes from
-Dijkstra on the reversed graph, from a batch of sources per call. Only accepting states in a
+Dijkstra on the reversed graph, one source per call on a graph small enough to be searched
+without scipy, a batch of 16 with it (:mod:`.graphs`). Only accepting states in a
 non-trivial strongly connected component (or with a self-loop) are candidates; they are taken in
-increasing dist(init, s), each batch with Dijkstra's ``limit`` set to what could still beat the best
+increasing dist(init, s), each call with Dijkstra's ``limit`` set to what could still beat the best
 lasso found so far, and the search stops once dist(init, s) alone reaches it.
 """
 
