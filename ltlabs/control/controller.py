@@ -45,11 +45,14 @@ so that τ_i cancels ∇_{q_i}φ_j): the neighbourhood uses d_con_ij = min(d_con
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 
 from ltlabs.control.dbar import (
+    PairFactors,
     activation_bars,
     inter_activation,
     pair_log_factors,
@@ -60,28 +63,35 @@ from ltlabs.control.dbar import (
 from ltlabs.control.evaluation import BetaFactors, LocalPotential, NearPairs, TeamEval
 from ltlabs.control.navigation import navigation
 from ltlabs.control.params import Gains
-from ltlabs.control.round import RoundSetup, round_setup
+from ltlabs.control.round import F64, I64, RoundSetup, round_setup
 from ltlabs.control.saturation import connectivity_degree, phi_conn
 from ltlabs.control.scaling import TeamDamping
 from ltlabs.geometry import pair_barrier
 
 if TYPE_CHECKING:
     from ltlabs.control.team_kernel import TeamKernel
+    from ltlabs.robots.robot import Kinematics, Robot
+    from ltlabs.robots.team import Team
+
+#: agent i's pair factors in :meth:`TeamController.local_potential`: (own link m, source j | i |
+#: −1 for a region, link l | region k, Δ̄, activation distance)
+LocalRow = tuple[int, int, int, float, float]
 
 # ln of a factor ≤ 0 (collision, connectivity loss, singularity): β_i = 0, outside D_i.
 _NEG_INF = -np.inf
 
 
-def _disc_log_factor(e, R2, Jb):
+def _disc_log_factor(e: F64, R2: float, Jb: F64) -> tuple[float, F64]:
     """ln(1 − ‖e‖²/R2) of a disc factor (workspace β_iw: e = p_Bi; stay β_i,stay: e = p_Bi − p_k)
     and its gradient in q_i through the base Jacobian ``Jb``; (−∞, zeros) outside the disc."""
     val = 1.0 - float(e @ e) / R2
     if val <= 0.0:
         return _NEG_INF, np.zeros(Jb.shape[1])
-    return np.log(val), (-2.0 / (R2 * val)) * (e @ Jb)
+    grad: F64 = (-2.0 / (R2 * val)) * (e @ Jb)
+    return float(np.log(val)), grad
 
 
-def _disc_log_factors(e, R2):
+def _disc_log_factors(e: F64, R2: F64) -> tuple[F64, F64]:
     """:func:`_disc_log_factor` of n discs at once: ln (n,) and the gradients in p_B (n, d)."""
     val = 1.0 - np.einsum("nd,nd->n", e, e) / R2
     ok = val > 0.0
@@ -94,11 +104,11 @@ def _disc_log_factors(e, R2):
 KD_TREE_AGENTS = 32
 
 
-def _tup(x) -> tuple:
-    return tuple(float(v) for v in x)
+def _tup(x: npt.ArrayLike) -> tuple[float, ...]:
+    return tuple(float(v) for v in np.asarray(x, float))
 
 
-def _constant_manipulability(robot, samples: int = 16):
+def _constant_manipulability(robot: Robot, samples: int = 16) -> tuple[float, F64] | None:
     """(det J Jᵀ, zero gradient) if the robot's manipulability does not depend on q, else None.
 
     E.g. the paper's agent (planar base + one revolute link, task rows x, y, yaw): J is unit upper
@@ -128,7 +138,7 @@ class TeamController:
     gains : Gains, optional (the mission's ``controller:`` options)
     """
 
-    def __init__(self, team, gains: Gains | None = None):
+    def __init__(self, team: Team, gains: Gains | None = None) -> None:
         self.team = team
         self.mission = mission = team.mission
         self.gains = g = Gains.resolve(mission, gains)
@@ -165,7 +175,7 @@ class TeamController:
         self.round = self.round_setup(None, None, None)  # until a round starts
 
     # ------------------------------------------------------------------ team constants
-    def _build_pairs(self):
+    def _build_pairs(self) -> None:
         """Link-pair lists of the team with their activation distances a_ab and Δ̄ (cached per
         pair of link shapes; :mod:`ltlabs.control.dbar`) and the squared centre distances below
         which each pair is evaluated (beyond them its factor is exactly 1)."""
@@ -216,7 +226,7 @@ class TeamController:
         self.inter_act2 = (self.inter_rho + 2.0 * self.inter_act) ** 2
         self.self_act2 = (self.self_rho + 2.0 * self.self_act) ** 2
 
-    def _build_sensing(self):
+    def _build_sensing(self) -> None:
         """Agent pairs (i < j) in the order of the team's inter-agent link pairs, the range of
         each pair's link pairs, the base coordinates in q, and (large teams) the k-d tree radius."""
         N, t = self.N, self.team
@@ -236,7 +246,7 @@ class TeamController:
         self.use_tree = N > KD_TREE_AGENTS
         assert np.array_equal(t.inter_a, self._range_pairs(np.arange(len(ai)))[0])
 
-    def _range_pairs(self, pairs):
+    def _range_pairs(self, pairs: I64) -> tuple[I64, I64]:
         """Indices into the inter-agent link pairs of the given agent pairs (dense order)."""
         counts = self.ap_count[pairs]
         total = int(counts.sum())
@@ -247,7 +257,7 @@ class TeamController:
         idx = np.arange(total) + np.repeat(starts - (ends - counts), counts)
         return self.inter_a[idx], idx
 
-    def _build_manipulability(self):
+    def _build_manipulability(self) -> None:
         """Which agents have a constant det J Jᵀ (their factor is a constant of the team)."""
         self.const_manip = [_constant_manipulability(r) for r in self.robots]
         # ln (det J Jᵀ)² and det J Jᵀ of the constant-manipulability agents (0 and nan where it
@@ -269,31 +279,37 @@ class TeamController:
         if self._kernel is not None:
             self._kernel.start_round(setup)
 
-    def round_setup(self, goals, sources, targets, q_start=None) -> RoundSetup:
+    def round_setup(
+        self,
+        goals: Mapping[str, npt.ArrayLike] | None,
+        sources: Mapping[str, str] | None,
+        targets: Mapping[str, str] | None,
+        q_start: Mapping[str, npt.ArrayLike] | None = None,
+    ) -> RoundSetup:
         """:func:`~ltlabs.control.round.round_setup` of this controller's team and gains."""
         return round_setup(self.team, self.gains, goals, sources, targets, q_start)
 
     # ------------------------------------------------------------------ helpers
-    def split(self, y_q):
+    def split(self, y_q: F64) -> list[F64]:
         return [y_q[self.q_off[i] : self.q_off[i + 1]] for i in range(self.N)]
 
-    def _gamma(self, i, q):
+    def _gamma(self, i: int, q: F64) -> tuple[float, F64]:
         e = q - self.round.goals[i]
         s2 = self.round.scale2[i]
         return float(np.sum(s2 * e * e)), 2.0 * s2 * e
 
-    def _workspace(self, i, p, Jb):
+    def _workspace(self, i: int, p: F64, Jb: F64) -> tuple[float, F64]:
         """ln β_iw and its gradient in q_i."""
         return _disc_log_factor(p, self.ws_R2[i], Jb)
 
-    def _stay(self, i, p, Jb):
+    def _stay(self, i: int, p: F64, Jb: F64) -> tuple[float, F64]:
         """ln β_i,stay and its gradient in q_i (0 and zeros when agent i does not stay)."""
         s = np.flatnonzero(self.round.stay_agent == i)
         if not s.size:
             return 0.0, np.zeros(Jb.shape[1])
         return _disc_log_factor(p - self.round.stay_c[s[0]], self.round.stay_R2[s[0]], Jb)
 
-    def _connect(self, i, j, pi, pj):
+    def _connect(self, i: int, j: int, pi: F64, pj: F64) -> tuple[float, F64]:
         """ln β_{ij,c} and d ln / d p_Bi (d ln / d p_Bj is its negative)."""
         d2 = self.d_con[i, j] ** 2
         e = pi - pj
@@ -306,7 +322,7 @@ class TeamController:
         return np.log(f), (fp / f) * (-2.0 / d2) * e
 
     # ------------------------------------------------------------------ team evaluation
-    def evaluate(self, q, dq, c_hat) -> TeamEval:
+    def evaluate(self, q: Sequence[F64], dq: Sequence[F64], c_hat: npt.ArrayLike) -> TeamEval:
         """τ_i and ĉ̇_i of every agent (eq. control law, eq. adaptation law), batched: the
         compiled kernel (:mod:`ltlabs.control.kernel`, numba, imported on first use).
 
@@ -317,12 +333,13 @@ class TeamController:
         """
         return self.evaluate_state(np.concatenate(q), np.concatenate(dq), c_hat)
 
-    def evaluate_state(self, q_all, v_all, c_hat) -> TeamEval:
+    def evaluate_state(self, q_all: F64, v_all: F64, c_hat: npt.ArrayLike) -> TeamEval:
         """:meth:`evaluate` from team vectors q (Σ n_i,), q̇ (Σ n_i,) and ĉ (N,)."""
-        return self.kernel.evaluate(q_all, v_all, c_hat)
+        ev: TeamEval = self.kernel.evaluate(q_all, v_all, c_hat)
+        return ev
 
     @property
-    def kernel(self):
+    def kernel(self) -> TeamKernel:
         """The compiled evaluation (:class:`ltlabs.control.team_kernel.TeamKernel`), built on first
         use (numba is imported then, not by ``ltlabs check`` or ``plan``)."""
         if self._kernel is None:
@@ -331,7 +348,15 @@ class TeamController:
             self._kernel = TeamKernel(self)
         return self._kernel
 
-    def evaluate_reference(self, q, dq, c_hat, *, kin=None, q_sensed=None) -> TeamEval:
+    def evaluate_reference(
+        self,
+        q: Sequence[F64],
+        dq: Sequence[F64],
+        c_hat: npt.ArrayLike,
+        *,
+        kin: Sequence[Kinematics] | None = None,
+        q_sensed: Sequence[F64] | None = None,
+    ) -> TeamEval:
         """The same as :meth:`evaluate` in numpy (the reference the kernel is tested against).
 
         Parameters
@@ -387,13 +412,20 @@ class TeamController:
             q_off=self.q_off,
         )
 
-    def evaluate_views(self, q, dq, c_hat, q_sensed) -> TeamEval:
+    def evaluate_views(
+        self,
+        q: Sequence[npt.ArrayLike],
+        dq: Sequence[npt.ArrayLike],
+        c_hat: npt.ArrayLike,
+        q_sensed: Sequence[npt.ArrayLike],
+    ) -> TeamEval:
         """The team under sensing noise on neighbours only, by the decentralized law itself:
         agent i computes :meth:`local_potential` from its true q_i and the sensed q̃_j of the
         others, and τ_i (:meth:`agent_torque`) from the messages ∇_{q_i}φ_j each agent j
         computed in its own view. The kernel's ``evaluate_raw(q, q̇, ĉ, q_sensed)`` equals it."""
         N = self.N
         q = [np.asarray(x, float) for x in q]
+        c_hat = np.asarray(c_hat, float)
         local = [
             self.local_potential(i, q[i], {j: q_sensed[j] for j in range(N) if j != i})
             for i in range(N)
@@ -403,7 +435,7 @@ class TeamController:
             msgs = {
                 j: local[j].grad_neighbours[i] for j in range(N) if i in local[j].grad_neighbours
             }
-            taus.append(self.agent_torque(i, q[i], dq[i], c_hat[i], local[i], msgs))
+            taus.append(self.agent_torque(i, q[i], dq[i], float(c_hat[i]), local[i], msgs))
             grads.append(local[i].grad_self + sum(msgs.values(), np.zeros_like(q[i])))
         pairs = [
             (i, j)
@@ -432,7 +464,7 @@ class TeamController:
             q_off=self.q_off,
         )
 
-    def beta_factors(self, q) -> BetaFactors:
+    def beta_factors(self, q: Sequence[F64]) -> BetaFactors:
         """Every factor of every agent's β_i (paper eq. betas) at configuration ``q`` (list of
         (n_i,) arrays), as ln values from the same pieces the numpy law uses: Σ of an agent's
         terms is its ln β_i (:mod:`ltlabs.sim.start_torque` names the smallest)."""
@@ -464,7 +496,7 @@ class TeamController:
             base=base,
         )
 
-    def _sensing(self, base):
+    def _sensing(self, base: F64) -> I64:
         """Indices (dense order i < j) of the agent pairs whose bases are within d_con_ij. Large
         teams: candidates from a k-d tree of the bases (no all-pairs distance)."""
         if self.use_tree:
@@ -480,7 +512,7 @@ class TeamController:
         e = base[self.ap_i] - base[self.ap_j]
         return np.flatnonzero(np.einsum("pd,pd->p", e, e) <= self.ap_dcon2)
 
-    def _near_pairs(self, centers, sensed) -> NearPairs:
+    def _near_pairs(self, centers: F64, sensed: I64) -> NearPairs:
         """The pair factors that act: link pairs of sensed agents, own link pairs and link–region
         pairs whose bounding spheres are closer than ``activation``. The others are saturated
         (factor 1, no gradient: see :mod:`ltlabs.control.dbar`) and skipped."""
@@ -518,7 +550,9 @@ class TeamController:
             n_inter=n_inter,
         )
 
-    def _add_pair_factors(self, ln_beta, near: NearPairs, centers, rotations):
+    def _add_pair_factors(
+        self, ln_beta: F64, near: NearPairs, centers: F64, rotations: F64
+    ) -> PairFactors | None:
         """Add ln F of every acting pair (F = 1 − (1 − φ_a(Δ/Δ̄)) w(gap/a_ab),
         :mod:`ltlabs.control.dbar`) to ln β of the agents it belongs to (an inter-agent pair to
         both, an own pair once); return the pose gradients of ln F."""
@@ -538,7 +572,7 @@ class TeamController:
         ln_beta += np.bincount(self.link_agent[pb[inter]], weights=G.ln[inter], minlength=self.N)
         return G
 
-    def _add_base_factors(self, ln_beta, base):
+    def _add_base_factors(self, ln_beta: F64, base: F64) -> tuple[F64, F64 | None]:
         """Add ln β_iw (workspace) and ln β_{ij,c} (connectivity) to ln β; return the gradient
         of each agent's ln β in its base position as (own term (N, d), connectivity terms)."""
         ln_w, G_own = _disc_log_factors(base, self.ws_R2)
@@ -550,7 +584,7 @@ class TeamController:
         self._add_stay_factors(ln_beta, base, G_own)
         return G_own, G_conn
 
-    def _connectivity_factors(self, base):
+    def _connectivity_factors(self, base: F64) -> tuple[F64, F64]:
         """ln β_{ij,c} of every connectivity term (i, j) = (``conn_i``, ``conn_j``) and its
         gradient in p_Bi (−∞ and zeros where the factor is ≤ 0: connectivity lost)."""
         e = base[self.conn_i] - base[self.conn_j]
@@ -562,7 +596,7 @@ class TeamController:
             :, None
         ] * e
 
-    def _add_stay_factors(self, ln_beta, base, G_own):
+    def _add_stay_factors(self, ln_beta: F64, base: F64, G_own: F64) -> None:
         """Add ln β_i,stay of the staying agents to ln β and its base gradient to ``G_own``."""
         si = self.round.stay_agent
         if not si.size:
@@ -571,13 +605,15 @@ class TeamController:
         ln_beta[si] += ln_s
         G_own[si] += G_s
 
-    def _add_manipulability_factors(self, ln_beta, q):
+    def _add_manipulability_factors(
+        self, ln_beta: F64, q: Sequence[F64]
+    ) -> tuple[F64, dict[int, F64]]:
         """Add ln (det J_i J_iᵀ)² to ln β; return det J Jᵀ of every agent and the gradient of
         its ln² for the agents where it varies."""
         ln_beta += self.const_ln_man
         man = self.const_man.copy()
-        man_grad = {}
-        for i in self.varying_manip:
+        man_grad: dict[int, F64] = {}
+        for i in self.varying_manip.tolist():
             m, gm = self.robots[i].manipulability(q[i])
             man[i] = m
             if m > 0.0:
@@ -587,7 +623,17 @@ class TeamController:
                 ln_beta[i] = _NEG_INF
         return man, man_grad
 
-    def _add_beta_gradient(self, grad, w, G_base, man_grad, near: NearPairs, B, q, kin):
+    def _add_beta_gradient(
+        self,
+        grad: F64,
+        w: F64,
+        G_base: tuple[F64, F64 | None],
+        man_grad: Mapping[int, F64],
+        near: NearPairs,
+        B: PairFactors | None,
+        q: Sequence[F64],
+        kin: Sequence[Kinematics] | None,
+    ) -> None:
         """Add Σ_j w_j ∇_{q_i} ln β_j of every agent i to ``grad`` (team vector): the base
         factors through the base coordinates, the pair factors through the link frame
         Jacobians."""
@@ -602,6 +648,7 @@ class TeamController:
             grad[self.q_off[i] : self.q_off[i + 1]] += w[i] * gm
         if not near.size:
             return
+        assert B is not None  # rows act, so _add_pair_factors gave their factors
         pa, pb, nl = near.a, near.b, near.n_link
         inter = slice(0, near.n_inter)
         coef = w[self.link_agent[pa]]
@@ -622,7 +669,9 @@ class TeamController:
                 "pdn,pd->n", J_lin, Gc[mine]
             ) + np.einsum("pwn,pw->n", J_ang, Gw[mine])
 
-    def _control_law(self, q, qa, v_all, c_hat, grad_all):
+    def _control_law(
+        self, q: Sequence[F64], qa: F64, v_all: F64, c_hat: npt.ArrayLike, grad_all: F64
+    ) -> tuple[F64, F64, F64]:
         """τ (eq. control law) and ĉ̇ (eq. adaptation law) of every agent, and ‖q_i‖."""
         g, N, ca = self.gains, self.N, self.coord_agent
         c_hat = np.asarray(c_hat, float)
@@ -635,7 +684,9 @@ class TeamController:
         return tau_all, c_dot, qn
 
     # ------------------------------------------------------------------ decentralized form
-    def local_potential(self, i: int, q_i, others: dict[int, np.ndarray]) -> LocalPotential:
+    def local_potential(
+        self, i: int, q_i: npt.ArrayLike, others: Mapping[int, npt.ArrayLike]
+    ) -> LocalPotential:
         """φ_i, β_i, γ_i and their gradients, computed by agent i from what it senses.
 
         ``others`` maps agent index → q_j for agents whose state i may receive; any whose base is
@@ -663,7 +714,9 @@ class TeamController:
             grad_neighbours={j: w * v for j, v in d_nb.items()},
         )
 
-    def _local_sensed(self, i, k_i, others):
+    def _local_sensed(
+        self, i: int, k_i: Kinematics, others: Mapping[int, npt.ArrayLike]
+    ) -> dict[int, Kinematics]:
         """Kinematics of the agents agent i senses (base within d_con_ij), by index, in order."""
         kin_j = {}
         for j, q_j in sorted(others.items()):
@@ -674,7 +727,7 @@ class TeamController:
                 kin_j[j] = self.robots[j].kinematics(q_j)
         return kin_j
 
-    def _local_rows(self, i, sensed):
+    def _local_rows(self, i: int, sensed: Sequence[int]) -> list[LocalRow]:
         """Agent i's pair factors: own links vs sensed agents' links, own monitored pairs,
         avoided regions, as (own link m, source j | i | −1 for a region, link l | region k,
         Δ̄, activation distance)."""
@@ -700,7 +753,15 @@ class TeamController:
                 rows.append((a - self.l_off[i], -1, k, self.round.reg_bar[p], g.activation))
         return rows
 
-    def _local_pair_terms(self, i, k_i, kin_j, ln_beta, d_self, d_nb):
+    def _local_pair_terms(
+        self,
+        i: int,
+        k_i: Kinematics,
+        kin_j: Mapping[int, Kinematics],
+        ln_beta: float,
+        d_self: F64,
+        d_nb: dict[int, F64],
+    ) -> float:
         """Add agent i's pair factors to ``ln_beta`` (returned) and their gradients to
         ``d_self`` (in q_i) and ``d_nb[j]`` (in q_j, the messages), in place."""
         d = self.dim
@@ -748,7 +809,16 @@ class TeamController:
                     d_nb[src] += gb
         return ln_beta
 
-    def _local_base_terms(self, i, q_i, k_i, kin_j, ln_beta, d_self, d_nb):
+    def _local_base_terms(
+        self,
+        i: int,
+        q_i: npt.ArrayLike,
+        k_i: Kinematics,
+        kin_j: Mapping[int, Kinematics],
+        ln_beta: float,
+        d_self: F64,
+        d_nb: dict[int, F64],
+    ) -> float:
         """Add agent i's workspace, stay, manipulability and connectivity factors to
         ``ln_beta`` (returned) and their gradients to ``d_self`` and ``d_nb``, in place."""
         r_i = self.robots[i]
@@ -775,7 +845,15 @@ class TeamController:
             d_nb[j] -= gc @ kin_j[j].J_base
         return ln_beta
 
-    def agent_torque(self, i, q_i, dq_i, c_hat_i, local: LocalPotential, messages) -> np.ndarray:
+    def agent_torque(
+        self,
+        i: int,
+        q_i: npt.ArrayLike,
+        dq_i: npt.ArrayLike,
+        c_hat_i: float,
+        local: LocalPotential,
+        messages: Mapping[int, F64],
+    ) -> F64:
         """τ_i of eq. (control law):
         g_i − ∇_{q_i}φ_i − Σ_{j∈N_i} ∇_{q_i}φ_j − ĉ_i‖q_i‖q̇_i − Λ_i(q_i) q̇_i
         (Λ_i = λ_i I unless a light mode is capped, :mod:`ltlabs.control.scaling`).
@@ -787,9 +865,10 @@ class TeamController:
         v = np.asarray(dq_i, float)
         gr = local.grad_self + sum(messages.values(), np.zeros_like(q_i))
         grav = self.robots[i].gravity(q_i) if self.dim == 3 else 0.0
-        return grav - gr - c_hat_i * np.linalg.norm(q_i) * v - self.damping.agent(i, q_i, v)
+        tau: F64 = grav - gr - c_hat_i * np.linalg.norm(q_i) * v - self.damping.agent(i, q_i, v)
+        return tau
 
-    def adaptation(self, q_i, dq_i) -> float:
+    def adaptation(self, q_i: npt.ArrayLike, dq_i: npt.ArrayLike) -> float:
         """ĉ̇_i = σ_i ‖q̇_i‖² ‖q_i‖ (eq. adaptation law)."""
         v = np.asarray(dq_i, float)
         return self.gains.sigma * float(v @ v) * float(np.linalg.norm(q_i))

@@ -37,13 +37,22 @@ found no longer matters for soundness.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from functools import lru_cache
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
+import numpy.typing as npt
 
 from ltlabs.control.saturation import phi_a, phi_c
-from ltlabs.geometry import pair_barrier
+from ltlabs.geometry import Barrier, pair_barrier
+
+if TYPE_CHECKING:
+    from ltlabs.robots.robot import Robot
+
+F64 = npt.NDArray[np.float64]
+#: Δ̄'s key: semi-axes of link a, of link b (None: a region sphere), region radius, activation
+BarKey = tuple[tuple[float, ...], tuple[float, ...] | None, float, float]
 
 N_SAMPLES = 256
 
@@ -69,7 +78,9 @@ def cutoff(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return 1.0 - s, -ds
 
 
-def pair_log_factors(B, bar, ca, cb, rho_sum, act) -> PairFactors:
+def pair_log_factors(
+    B: Barrier, bar: F64, ca: F64, cb: F64, rho_sum: F64, act: F64 | float
+) -> PairFactors:
     """ln F_ab and its gradients from the barrier ``B`` (values and pose gradients of Δ) of
     P pairs with centres ``ca``, ``cb`` (P,d), bounding-radius sums ``rho_sum`` (P,),
     saturation constants ``bar`` and activation distances ``act`` (P,).
@@ -99,11 +110,11 @@ def pair_log_factors(B, bar, ca, cb, rho_sum, act) -> PairFactors:
     )
 
 
-def reach(robot) -> np.ndarray:
+def reach(robot: Robot) -> F64:
     """R_m for every link m of ``robot``: a sound bound of ‖c_m − p_B‖ + ρ_m over all q
     (d̄_B − s_min,m + ρ_m; the base ellipsoid is centred at p_B: R = ρ_base)."""
     semi = np.asarray(robot.link_semi_axes, float)
-    R = robot.d_B_bar - semi.min(axis=1) + semi.max(axis=1)
+    R: F64 = robot.d_B_bar - semi.min(axis=1) + semi.max(axis=1)
     R[0] = semi[0].max()
     return R
 
@@ -146,7 +157,7 @@ def self_bar(bar: float, reference_value: float) -> float:
     return float(bar)
 
 
-def _random_rotations(rng, n, dim):
+def _random_rotations(rng: np.random.Generator, n: int, dim: int) -> F64:
     if dim == 2:
         th = rng.uniform(-np.pi, np.pi, n)
         c, s = np.cos(th), np.sin(th)
@@ -156,31 +167,35 @@ def _random_rotations(rng, n, dim):
     Q = Q * np.sign(np.diagonal(R, axis1=1, axis2=2))[:, None, :]
     det = np.linalg.det(Q)
     Q[det < 0, :, 0] *= -1.0
-    return Q
+    out: F64 = Q
+    return out
 
 
-def _random_directions(rng, n, dim):
+def _random_directions(rng: np.random.Generator, n: int, dim: int) -> F64:
     v = rng.normal(size=(n, dim))
-    return v / np.linalg.norm(v, axis=1, keepdims=True)
+    out: F64 = v / np.linalg.norm(v, axis=1, keepdims=True)
+    return out
 
 
 # Δ̄ of every (sa, sb, rb, activation) computed so far (activation_bars fills it in batches)
-_BARS: dict[tuple, float] = {}
+_BARS: dict[BarKey, float] = {}
 # pairs per batched pair_barrier call (× N_SAMPLES rows)
 _BATCH = 64
 
 
-def activation_bars(keys) -> list[float]:
+def activation_bars(
+    keys: Iterable[tuple[npt.ArrayLike, npt.ArrayLike | None, float, float]],
+) -> list[float]:
     """:func:`activation_bar` of every key ``(sa, sb, rb, activation)``, the uncomputed ones in
     batched ``pair_barrier`` calls (TIAGo with its hand: 1117 distinct link-shape pairs, 15 s
     one by one). Every key draws the same seeded orientations, so the values equal
     :func:`activation_bar`'s."""
-    keys = [
-        (tuple(sa), None if sb is None else tuple(sb), float(rb), float(a))
+    keyed: list[BarKey] = [
+        (_floats(sa), None if sb is None else _floats(sb), float(rb), float(a))
         for sa, sb, rb, a in keys
     ]
-    todo = list(dict.fromkeys(k for k in keys if k not in _BARS))
-    groups: dict[tuple, list] = {}
+    todo = list(dict.fromkeys(k for k in keyed if k not in _BARS))
+    groups: dict[tuple[int, bool], list[BarKey]] = {}
     for k in todo:
         groups.setdefault((len(k[0]), k[1] is None), []).append(k)
     n = N_SAMPLES
@@ -201,8 +216,8 @@ def activation_bars(keys) -> list[float]:
                 sb_ = np.repeat(np.array([[k[2]] * dim for k in chunk], float), n, axis=0)
                 dist = np.array([max(k[0]) + k[2] + k[3] for k in chunk])
             else:
-                sb_ = np.repeat(np.array([k[1] for k in chunk], float), n, axis=0)
-                dist = np.array([max(k[0]) + max(k[1]) + k[3] for k in chunk])
+                sb_ = np.repeat(np.array([_other(k) for k in chunk], float), n, axis=0)
+                dist = np.array([max(k[0]) + max(_other(k)) + k[3] for k in chunk])
             cb = (dirs[None, :, :] * dist[:, None, None]).reshape(m * n, dim)
             v = pair_barrier(
                 np.zeros((m * n, dim)),
@@ -214,11 +229,23 @@ def activation_bars(keys) -> list[float]:
             ).value.reshape(m, n)
             for k, x in zip(chunk, v.min(axis=1), strict=True):
                 _BARS[k] = float(x)
-    return [_BARS[k] for k in keys]
+    return [_BARS[k] for k in keyed]
+
+
+def _floats(x: npt.ArrayLike) -> tuple[float, ...]:
+    return tuple(float(v) for v in np.asarray(x, float).ravel())
+
+
+def _other(key: BarKey) -> tuple[float, ...]:
+    """The semi-axes of link b of a link-pair key."""
+    assert key[1] is not None
+    return key[1]
 
 
 @lru_cache(maxsize=4096)
-def activation_bar(sa: tuple, sb: tuple | None, rb: float, activation: float) -> float:
+def activation_bar(
+    sa: tuple[float, ...], sb: tuple[float, ...] | None, rb: float, activation: float
+) -> float:
     """Δ̄ (a scale, see the module docstring) for a link with semi-axes ``sa`` against a link
     ``sb`` or (``sb`` None) a region sphere of radius ``rb``: the smallest barrier value found
     over seeded random orientations and directions at bounding-sphere gap ``activation``."""

@@ -25,6 +25,7 @@ steps, each a small ``@njit`` function:
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 from ltlabs.geometry.compiled import barrier_row_2d, barrier_row_3d
 from ltlabs.geometry.jit import njit  # numba, with the shared cache (jit.py)
@@ -34,10 +35,58 @@ NEG_INF = -np.inf
 #: teams above this many agents find their sensed pairs by sort and sweep (:func:`sense`)
 SWEEP_AGENTS = 32
 
+# The typed tables the compiled functions read (numba takes tuples of arrays; the names say
+# which tuple is which, in the order ``ltlabs.control.team_kernel`` builds them).
+F64 = npt.NDArray[np.float64]
+I64 = npt.NDArray[np.int64]
+#: ap_start, ap_count, inter_a, inter_b, inter_bar, inter_act, inter_rho, inter_act2
+InterPairTable = tuple[I64, I64, I64, I64, F64, F64, F64, F64]
+#: self_a, self_b, self_bar, self_act, self_rho, self_act2
+OwnPairTable = tuple[I64, I64, F64, F64, F64, F64]
+#: (inter-agent pairs, own pairs, (bounding radius ρ of every link,))
+PairTables = tuple[InterPairTable, OwnPairTable, tuple[F64]]
+#: g_start, g_count, g_reach2, group_of, order, axis_at, region_c, reach, axis (``region_groups``)
+RegionGroups = tuple[I64, I64, F64, I64, I64, F64, F64, float, int]
+#: reg_link, reg_k, reg_center, reg_act2, reg_bar, activation, region_r, region groups
+RegionTables = tuple[I64, I64, F64, F64, F64, float, F64, RegionGroups]
+#: row_a, row_b, row_reg, row_bar, row_act, row_rho (the acting pair factors, :func:`near_rows`)
+Rows = tuple[I64, I64, I64, F64, F64, F64]
+#: ca, Ra, sa, cb, Rb, sb (barrier inputs of the rows)
+BarrierInputs = tuple[F64, F64, F64, F64, F64, F64]
+#: value, d_ca, d_wa, d_cb, d_wb (barrier outputs of the rows)
+BarrierOutputs = tuple[F64, F64, F64, F64, F64]
+#: gca, gwa, gcb, gwb (pose gradients of ln F of the rows)
+PoseGradients = tuple[F64, F64, F64, F64]
+#: oR, ot, rotations, centers, J_lin, J_ang (``TeamKinematics`` buffers)
+KinematicsBuffers = tuple[F64, F64, F64, F64, F64, F64]
+#: ln (det)², ∇ ln (det)², det, varying agents, task rows, number of task rows, Lt
+ManipulabilityTables = tuple[F64, F64, F64, I64, I64, I64, int]
+#: q_off, l_off, link_agent, coord_agent, scale2, goal, E0, ws_R2, conn_i, conn_j, conn_d2, conn_m
+LawTables = tuple[I64, I64, I64, I64, F64, F64, F64, F64, I64, I64, F64, F64]
+#: (law tables, (k, ρ, σ, λ), (stay_agent, stay_c, stay_R2))
+Constants = tuple[LawTables, tuple[float, float, float, float], tuple[I64, F64, F64]]
+#: tables_j, tables_l, kinematics buffers, base0, base, (ap_i, ap_j, ap_dcon2), sensed, d
+KinematicsInputs = tuple[
+    tuple[npt.NDArray[np.generic], ...],
+    tuple[npt.NDArray[np.generic], ...],
+    KinematicsBuffers,
+    F64,
+    F64,
+    tuple[I64, I64, F64],
+    I64,
+    int,
+]
+#: pair tables, rows, semi-axes, region centres, barrier inputs, barrier outputs, gradients
+Work = tuple[PairTables, Rows, F64, F64, BarrierInputs, BarrierOutputs, PoseGradients]
+#: (kinematics buffers of the true and the sensed rows, sensed bases, offset of the sensed rows)
+ViewTables = tuple[KinematicsBuffers, F64, int]
+#: tau, c_dot, beta, gamma, phi, grad, q_norm, G_own, G_conn, dphi_dg, dphi_db
+Outputs = tuple[F64, F64, F64, F64, F64, F64, F64, F64, F64, F64, F64]
+
 
 # ---------------------------------------------------------------------------- saturations
 @njit(cache=True, inline="always")
-def phi_a(u):
+def phi_a(u: float) -> tuple[float, float]:
     """Cubic saturation 1 − (1 − u)³ on [0, 1] and its slope (``control/saturation.py``)."""
     if u < 0.0:
         return 0.0, 0.0
@@ -46,14 +95,14 @@ def phi_a(u):
 
 
 @njit(cache=True, inline="always")
-def phi_c(u):
+def phi_c(u: float) -> tuple[float, float]:
     """Quintic smoothstep clipped to [0, 1] and its slope (``control/saturation.py``)."""
     u = min(max(u, 0.0), 1.0)
     return u * u * u * (10.0 - 15.0 * u + 6.0 * u * u), 30.0 * u * u * (1.0 - u) * (1.0 - u)
 
 
 @njit(cache=True, inline="always")
-def phi_conn(u, m):
+def phi_conn(u: float, m: float) -> tuple[float, float]:
     """Connectivity saturation 1 − (1 − u)^m on [0, 1] and its slope (``control/saturation.py``)."""
     if u < 0.0:
         return 0.0, 0.0
@@ -63,7 +112,7 @@ def phi_conn(u, m):
 
 # ---------------------------------------------------------------------------- 2. sensing
 @njit(cache=True)
-def base_positions(q_all, q_off, base0, base):
+def base_positions(q_all: F64, q_off: I64, base0: F64, base: F64) -> None:
     """p_Bi = (q_i0, q_i1[, base height]) (the robot contract: base coordinates first)."""
     for i in range(base.shape[0]):
         for k in range(base.shape[1]):
@@ -73,7 +122,7 @@ def base_positions(q_all, q_off, base0, base):
 
 
 @njit(cache=True)
-def sense(base, ap_i, ap_j, ap_dcon2, sensed):
+def sense(base: F64, ap_i: I64, ap_j: I64, ap_dcon2: F64, sensed: I64) -> int:
     """Indices (dense order i < j, ascending) of the agent pairs within d_con_ij into ``sensed``;
     their count.
 
@@ -122,7 +171,19 @@ def sense(base, ap_i, ap_j, ap_dcon2, sensed):
 
 
 @njit(cache=True)
-def sense_views(base, base_s, ap_i, ap_j, ap_dcon2, T0, centers, d, off, sensed, rows):
+def sense_views(
+    base: F64,
+    base_s: F64,
+    ap_i: I64,
+    ap_j: I64,
+    ap_dcon2: F64,
+    T0: InterPairTable,
+    centers: F64,
+    d: int,
+    off: int,
+    sensed: I64,
+    rows: Rows,
+) -> tuple[int, int]:
     """Sensing noise on the neighbours only: agent i sees agent j at its sensed base p̃_Bj and
     links (the rows ``off`` + m of ``centers``), itself at the true ones. Each link pair of two
     agents gives one row per agent that senses the other (‖p_Bi − p̃_Bj‖ ≤ d_con_ij): own link
@@ -163,7 +224,7 @@ def sense_views(base, base_s, ap_i, ap_j, ap_dcon2, T0, centers, d, off, sensed,
 
 # ---------------------------------------------------------------------------- 3. near rows
 @njit(cache=True, inline="always")
-def _dist2(c, a, b, d):
+def _dist2(c: F64, a: int, b: int, d: int) -> float:
     s = 0.0
     for k in range(d):
         x = c[a, k] - c[b, k]
@@ -172,7 +233,16 @@ def _dist2(c, a, b, d):
 
 
 @njit(cache=True)
-def near_rows(centers, d, sensed, S, T, R, rows, base):
+def near_rows(
+    centers: F64,
+    d: int,
+    sensed: I64,
+    S: int,
+    T: PairTables,
+    R: RegionTables,
+    rows: Rows,
+    base: F64,
+) -> tuple[int, int, int]:
     """Gather the acting pair factors as rows: link a, link b (−1 for a region row), region (−1
     for a link row), Δ̄, activation distance, sum of the bounding radii. Returns (P, n_inter,
     n_link).
@@ -247,7 +317,16 @@ def near_rows(centers, d, sensed, S, T, R, rows, base):
 
 
 @njit(cache=True)
-def gather_rows(P, centers, rotations, semi, region_c, region_r, rows, g):
+def gather_rows(
+    P: int,
+    centers: F64,
+    rotations: F64,
+    semi: F64,
+    region_c: F64,
+    region_r: F64,
+    rows: Rows,
+    g: BarrierInputs,
+) -> None:
     """The barrier inputs of rows [0, P): (ca, Ra, sa, cb, Rb, sb) into the arrays ``g``."""
     row_a, row_b, row_reg = rows[0], rows[1], rows[2]
     ca, Ra, sa, cb, Rb, sb = g
@@ -277,7 +356,16 @@ def gather_rows(P, centers, rotations, semi, region_c, region_r, rows, g):
 
 # ---------------------------------------------------------------------------- 5. pair factors
 @njit(cache=True)
-def pair_factors(P, n_inter, link_agent, rows, g, bar_out, ln_beta, G):
+def pair_factors(
+    P: int,
+    n_inter: int,
+    link_agent: I64,
+    rows: Rows,
+    g: BarrierInputs,
+    bar_out: BarrierOutputs,
+    ln_beta: F64,
+    G: PoseGradients,
+) -> None:
     """ln F of every row (F = 1 − (1 − φ_a(Δ/Δ̄)) w(gap/a), ``dbar.pair_log_factors``) added to
     ln β of its agents (an inter-agent row to both); its pose gradients into ``G``."""
     row_a, row_b = rows[0], rows[1]
@@ -322,7 +410,7 @@ def pair_factors(P, n_inter, link_agent, rows, g, bar_out, ln_beta, G):
 
 # ---------------------------------------------------------------------------- 6. base factors
 @njit(cache=True)
-def disc_log_factor(e2, R2):
+def disc_log_factor(e2: float, R2: float) -> tuple[float, float]:
     """ln(1 − e2/R2) of a disc factor (workspace β_iw, stay β_i,stay: e2 = ‖p_Bi − c‖², R2 the
     disc's squared radius) and k with ∇_{p_Bi} ln = k (p_Bi − c); (−∞, 0) outside the disc."""
     val = 1.0 - e2 / R2
@@ -332,7 +420,18 @@ def disc_log_factor(e2, R2):
 
 
 @njit(cache=True)
-def base_factors(base, base_other, ws_R2, conn_i, conn_j, conn_d2, conn_m, ln_beta, G_own, G_conn):
+def base_factors(
+    base: F64,
+    base_other: F64,
+    ws_R2: F64,
+    conn_i: I64,
+    conn_j: I64,
+    conn_d2: F64,
+    conn_m: F64,
+    ln_beta: F64,
+    G_own: F64,
+    G_conn: F64,
+) -> None:
     """ln β_iw (workspace) and ln β_{ij,c} (connectivity) added to ln β; their base gradients.
     Agent i's connectivity factor reads its own base from ``base`` and neighbour j's from
     ``base_other`` (the same array without sensing noise; the sensed bases with it)."""
@@ -363,7 +462,9 @@ def base_factors(base, base_other, ws_R2, conn_i, conn_j, conn_d2, conn_m, ln_be
 
 
 @njit(cache=True)
-def stay_factors(base, stay_agent, stay_c, stay_R2, ln_beta, G_own):
+def stay_factors(
+    base: F64, stay_agent: I64, stay_c: F64, stay_R2: F64, ln_beta: F64, G_own: F64
+) -> None:
     """ln β_i,stay = ln(1 − ‖p_Bi − c_r‖² / (r − d̄_Bi)²) of every agent that stays in region r
     this round (its source and target), added to ln β and to the own base gradient ``G_own``."""
     d = base.shape[1]
@@ -380,7 +481,7 @@ def stay_factors(base, stay_agent, stay_c, stay_R2, ln_beta, G_own):
 
 
 @njit(cache=True)
-def _det_adj(A, r):
+def _det_adj(A: F64, r: int) -> tuple[float, F64]:
     """det A and adj A of the symmetric positive semidefinite r×r ``A`` (``Robot.manipulability``:
     cofactors for r = 3, else det·A⁻¹, or the eigen-decomposition where A is singular)."""
     adj = np.empty((r, r))
@@ -414,7 +515,7 @@ def _det_adj(A, r):
 
 
 @njit(cache=True)
-def manipulability_factors(M, q_off, J_lin, J_ang):
+def manipulability_factors(M: ManipulabilityTables, q_off: I64, J_lin: F64, J_ang: F64) -> None:
     """det J_i J_iᵀ on the task rows and ln (det)², ∇ ln (det)² of the agents where it varies
     (``Robot.manipulability``: ∂det/∂q_k = 2 Σ_c G_c · ∂J_c/∂q_k, G = adj(J Jᵀ) J, with
     ∂J_c/∂q_k = (ω_k × v_c, ω_k × ω_c) for k ≤ c and (ω_c × v_k, 0) for k > c along the chain;
@@ -479,7 +580,16 @@ def manipulability_factors(M, q_off, J_lin, J_ang):
 
 # ---------------------------------------------------------------------------- 7. navigation
 @njit(cache=True)
-def navigation_values(gamma, beta, k, rho, E0, phi, dphi_dg, dphi_db):
+def navigation_values(
+    gamma: F64,
+    beta: F64,
+    k: float,
+    rho: float,
+    E0: F64,
+    phi: F64,
+    dphi_dg: F64,
+    dphi_db: F64,
+) -> None:
     """φ_i, ∂φ/∂γ, ∂φ/∂β (``control/navigation.py``; inf and zero derivatives where β ≤ 0)."""
     k_int = k == np.floor(k) and k >= 1.0
     for i in range(len(gamma)):
@@ -509,8 +619,18 @@ def navigation_values(gamma, beta, k, rho, E0, phi, dphi_dg, dphi_db):
 # ---------------------------------------------------------------------------- 8. β gradient
 @njit(cache=True)
 def beta_gradient(
-    w, q_off, l_off, link_agent, G_own, G_conn, conn_i, conn_j, man_grad, pairs, grad
-):
+    w: F64,
+    q_off: I64,
+    l_off: I64,
+    link_agent: I64,
+    G_own: F64,
+    G_conn: F64,
+    conn_i: I64,
+    conn_j: I64,
+    man_grad: F64,
+    pairs: tuple[int, int, int, Rows, PoseGradients, F64, F64],
+    grad: F64,
+) -> None:
     """Σ_j w_j ∇_{q_i} ln β_j of every agent into ``grad``: base factors through the base
     coordinates, manipulability, and the pair factors through the link frame Jacobians."""
     N = len(w)
@@ -574,7 +694,21 @@ def beta_gradient(
 
 
 @njit(cache=True, inline="always")
-def _add_link_gradient(grad, o, n, J_lin, J_ang, m, coef, gc, gw, p, d, nw, a0):
+def _add_link_gradient(
+    grad: F64,
+    o: int,
+    n: int,
+    J_lin: F64,
+    J_ang: F64,
+    m: int,
+    coef: float,
+    gc: F64,
+    gw: F64,
+    p: int,
+    d: int,
+    nw: int,
+    a0: int,
+) -> None:
     for col in range(n):
         acc = 0.0
         for x in range(d):
@@ -586,7 +720,18 @@ def _add_link_gradient(grad, o, n, J_lin, J_ang, m, coef, gc, gw, p, d, nw, a0):
 
 # ---------------------------------------------------------------------------- 9. control law
 @njit(cache=True)
-def control_law(q_all, v_all, c_hat, q_off, grad, sigma, lambda_, tau, c_dot, q_norm):
+def control_law(
+    q_all: F64,
+    v_all: F64,
+    c_hat: F64,
+    q_off: I64,
+    grad: F64,
+    sigma: float,
+    lambda_: float,
+    tau: F64,
+    c_dot: F64,
+    q_norm: F64,
+) -> None:
     """τ = −∇ − ĉ_i‖q_i‖q̇_i − λ q̇_i (eq. control law without g and the capped damping) and
     ĉ̇_i = σ ‖q̇_i‖² ‖q_i‖ (eq. adaptation law)."""
     for i in range(len(c_hat)):
@@ -604,7 +749,7 @@ def control_law(q_all, v_all, c_hat, q_off, grad, sigma, lambda_, tau, c_dot, q_
 
 
 @njit(cache=True)
-def capped_damping_force(M, lambda_, rate_cap, v, out):
+def capped_damping_force(M: F64, lambda_: float, rate_cap: float, v: F64, out: F64) -> None:
     """Λ(q) q̇ with Λ = V diag(min(λ, κ m_k)) Vᵀ, M = V diag(m_k) Vᵀ (``control/scaling.py``
     ``capped_damping``) into ``out``."""
     m, V = np.linalg.eigh(M)
@@ -620,7 +765,24 @@ def capped_damping_force(M, lambda_, rate_cap, v, out):
 
 # ---------------------------------------------------------------------------- the two halves
 @njit(cache=True)
-def prepare(q_all, q_off, d, KJ, KL, kin, base0, base, A, sensed, T, R, rows, semi, region_c, g):
+def prepare(
+    q_all: F64,
+    q_off: I64,
+    d: int,
+    KJ: tuple[npt.NDArray[np.generic], ...],
+    KL: tuple[npt.NDArray[np.generic], ...],
+    kin: KinematicsBuffers,
+    base0: F64,
+    base: F64,
+    A: tuple[I64, I64, F64],
+    sensed: I64,
+    T: PairTables,
+    R: RegionTables,
+    rows: Rows,
+    semi: F64,
+    region_c: F64,
+    g: BarrierInputs,
+) -> tuple[int, int, int, int]:
     """Steps 1–3: kinematics, sensing, acting rows and their barrier inputs; returns
     (S, P, n_inter, n_link)."""
     oR, ot, cR, cp, J_lin, J_ang = kin
@@ -633,7 +795,22 @@ def prepare(q_all, q_off, d, KJ, KL, kin, base0, base, A, sensed, T, R, rows, se
 
 
 @njit(cache=True)
-def finish(counts, q_all, v_all, c_hat, C, rows, g, bar_out, G, kin, base, base_other, man, out):
+def finish(
+    counts: tuple[int, int, int],
+    q_all: F64,
+    v_all: F64,
+    c_hat: F64,
+    C: Constants,
+    rows: Rows,
+    g: BarrierInputs,
+    bar_out: BarrierOutputs,
+    G: PoseGradients,
+    kin: KinematicsBuffers,
+    base: F64,
+    base_other: F64,
+    man: ManipulabilityTables,
+    out: Outputs,
+) -> None:
     """Steps 5–9 from the barrier values of the rows; fills ``out`` (``base_other``: the
     neighbours' bases as sensed, :func:`base_factors`)."""
     P, n_inter, n_link = counts
@@ -665,7 +842,7 @@ def finish(counts, q_all, v_all, c_hat, C, rows, g, bar_out, G, kin, base, base_
 
 # ---------------------------------------------------------------------------- 4. barriers
 @njit(cache=True)
-def barrier_rows(P, g, bar_out):
+def barrier_rows(P: int, g: BarrierInputs, bar_out: BarrierOutputs) -> None:
     """Δ and its pose gradients of rows [0, P) (``ltlabs.geometry.compiled``, the compiled
     twins of ``pair_barrier(kind="auto")``)."""
     ca, Ra, sa, cb, Rb, sb = g
@@ -678,10 +855,21 @@ def barrier_rows(P, g, bar_out):
 
 
 @njit(cache=True)
-def evaluate_team(q_all, v_all, c_hat, K, R, C, work, man, out):
+def evaluate_team(
+    q_all: F64,
+    v_all: F64,
+    c_hat: F64,
+    K: KinematicsInputs,
+    R: RegionTables,
+    C: Constants,
+    work: Work,
+    man: ManipulabilityTables,
+    out: Outputs,
+) -> int:
     """The whole evaluation (steps 1–9) in one call; returns the number of sensed agent pairs."""
     KJ, KL, kin, base0, base, A, sensed, d = K
     T, rows, semi, region_c, g, bar_out, G = work
+    S: int  # (numba's njit is untyped for mypy: the count's type, no code)
     S, P, n_inter, n_link = prepare(
         q_all, C[0][0], d, KJ, KL, kin, base0, base, A, sensed, T, R, rows, semi, region_c, g
     )
@@ -693,7 +881,19 @@ def evaluate_team(q_all, v_all, c_hat, K, R, C, work, man, out):
 
 
 @njit(cache=True)
-def evaluate_team_views(q_all, q_sensed, v_all, c_hat, K, V, R, C, work, man, out):
+def evaluate_team_views(
+    q_all: F64,
+    q_sensed: F64,
+    v_all: F64,
+    c_hat: F64,
+    K: KinematicsInputs,
+    V: ViewTables,
+    R: RegionTables,
+    C: Constants,
+    work: Work,
+    man: ManipulabilityTables,
+    out: Outputs,
+) -> int:
     """:func:`evaluate_team` with sensing noise on the neighbours only: every agent's own terms
     (own links and pairs, regions, workspace, stay, singularity, γ_i, its law) at the true
     ``q_all``, the neighbours it senses at ``q_sensed`` (:func:`sense_views`). The kinematics
@@ -709,6 +909,7 @@ def evaluate_team_views(q_all, q_sensed, v_all, c_hat, K, V, R, C, work, man, ou
     )
     base_positions(q_all, q_off, base0, base)
     base_positions(q_sensed, q_off, base0, base_s)
+    S: int
     S, D = sense_views(base, base_s, A[0], A[1], A[2], T[0], cp, d, off, sensed, rows)
     rest = (rows[0][D:], rows[1][D:], rows[2][D:], rows[3][D:], rows[4][D:], rows[5][D:])
     P, _n_inter, n_link = near_rows(cp, d, sensed, 0, T, R, rest, base)  # own pairs, regions

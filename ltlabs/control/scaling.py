@@ -23,12 +23,23 @@ the friction bound ‖f_i‖ ≤ c_i‖q_i‖‖q̇_i‖ in the Euclidean norm.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
 import numpy as np
+import numpy.typing as npt
+
+if TYPE_CHECKING:
+    from ltlabs.robots.robot import Robot
+
+F64 = npt.NDArray[np.float64]
 
 CHECK_SAMPLES = 16
 
 
-def needs_damping_cap(robot, lambda_: float, rate_cap: float, q_start=None) -> bool:
+def needs_damping_cap(
+    robot: Robot, lambda_: float, rate_cap: float, q_start: npt.ArrayLike | None = None
+) -> bool:
     """Whether some mode of ``robot`` decays faster than ``rate_cap`` under λ I: checked at
     ``q_start`` and at seeded random joint configurations (a mass matrix depends on the joints
     only). Robots for which this is False keep Λ = λ I (no per-evaluation cost)."""
@@ -42,7 +53,7 @@ def needs_damping_cap(robot, lambda_: float, rate_cap: float, q_start=None) -> b
     return lambda_ / m_min > rate_cap
 
 
-def capped_damping(M: np.ndarray, lambda_: float, rate_cap: float) -> np.ndarray:
+def capped_damping(M: F64, lambda_: float, rate_cap: float) -> F64:
     """Λ(q) = V diag(min(λ, κ m_k)) Vᵀ for the mass matrix ``M`` = V diag(m_k) Vᵀ.
 
     >>> M = np.diag([10.0, 0.01])
@@ -50,7 +61,8 @@ def capped_damping(M: np.ndarray, lambda_: float, rate_cap: float) -> np.ndarray
     [[10.0, 0.0], [0.0, 0.4]]
     """
     m, V = np.linalg.eigh(M)
-    return (V * np.minimum(lambda_, rate_cap * m)) @ V.T
+    out: F64 = (V * np.minimum(lambda_, rate_cap * m)) @ V.T
+    return out
 
 
 class TeamDamping:
@@ -60,31 +72,42 @@ class TeamDamping:
     their mass matrix (Pinocchio CRBA) at every evaluation.
     """
 
-    def __init__(self, robots, lambda_: float, rate_cap: float, q_off, q_start=None):
+    def __init__(
+        self,
+        robots: Sequence[Robot],
+        lambda_: float,
+        rate_cap: float,
+        q_off: npt.ArrayLike,
+        q_start: Sequence[npt.ArrayLike | None] | None = None,
+    ) -> None:
         self.robots = list(robots)
         self.lambda_ = float(lambda_)
         self.rate_cap = float(rate_cap)
         self.q_off = np.asarray(q_off, int)
-        starts = q_start if q_start is not None else [None] * len(self.robots)
+        starts: Sequence[npt.ArrayLike | None] = (
+            q_start if q_start is not None else [None] * len(self.robots)
+        )
         self.capped = [
             i
             for i, (r, q0) in enumerate(zip(self.robots, starts, strict=True))
             if needs_damping_cap(r, self.lambda_, self.rate_cap, q0)
         ]
 
-    def __call__(self, q, v_all: np.ndarray) -> np.ndarray:
+    def __call__(self, q: Sequence[F64], v_all: F64) -> F64:
         """Λ q̇ (Σ n_i,) from the agents' configurations ``q`` (list) and velocities ``v_all``."""
-        out = self.lambda_ * v_all
+        out: F64 = self.lambda_ * v_all
         for i in self.capped:
             sl = slice(self.q_off[i], self.q_off[i + 1])
             M = self.robots[i].mass_matrix(q[i])
             out[sl] = capped_damping(M, self.lambda_, self.rate_cap) @ v_all[sl]
         return out
 
-    def agent(self, i: int, q_i, v_i) -> np.ndarray:
+    def agent(self, i: int, q_i: npt.ArrayLike, v_i: npt.ArrayLike) -> F64:
         """Λ_i(q_i) q̇_i of one agent (the decentralized form)."""
-        v_i = np.asarray(v_i, float)
+        v = np.asarray(v_i, float)
         if i not in self.capped:
-            return self.lambda_ * v_i
+            out: F64 = self.lambda_ * v
+            return out
         M = self.robots[i].mass_matrix(np.asarray(q_i, float))
-        return capped_damping(M, self.lambda_, self.rate_cap) @ v_i
+        damp: F64 = capped_damping(M, self.lambda_, self.rate_cap) @ v
+        return damp

@@ -21,11 +21,22 @@ kept) and the controller evaluated again, a bracket then bisection on the distan
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
+import numpy.typing as npt
 
 from ltlabs.control.navigation import navigation
+
+if TYPE_CHECKING:
+    from ltlabs.control.controller import TeamController
+    from ltlabs.control.evaluation import TeamEval
+    from ltlabs.planning import TeamPlan
+    from ltlabs.spec.model import Mission
+
+F64 = npt.NDArray[np.float64]
 
 __all__ = ["StartTorque", "format_start_torques", "predict_plan_start", "predict_start_torques"]
 
@@ -59,7 +70,7 @@ class StartTorque:
     def over_alarm(self) -> bool:
         return not self.tau_norm <= self.alarm
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["over_alarm"] = self.over_alarm
         return {
@@ -95,7 +106,26 @@ def format_start_torques(preds: list[StartTorque], where: str) -> str:
 
 
 # ------------------------------------------------------------------------ the factors of β_i
-def _factors(ctrl, q):
+@dataclass(frozen=True)
+class Factor:
+    """One factor of agent i's β_i: its ln value, kind (as :attr:`StartTorque.driver_kind`),
+    name, and what moving the base changes: ``margin`` [m] (connectivity, workspace, stay),
+    ``j`` the connectivity neighbour, ``c`` the stay region's centre, and for a pair or region
+    factor agent i's ``link``, the ``other`` end (``("link", b)`` or ``("region", k)``) and its
+    centre ``other_center``."""
+
+    ln: float
+    kind: str
+    name: str
+    margin: float | None = None
+    j: int | None = None
+    c: F64 | None = None
+    link: int | None = None
+    other: tuple[str, int] | None = None
+    other_center: F64 | None = None
+
+
+def _factors(ctrl: TeamController, q: Sequence[F64]) -> tuple[list[list[Factor]], F64, F64, F64]:
     """Every factor of every agent's β (ln value, kind, name, details) at configuration q
     (list of (n_i,) arrays), from the controller's own terms (``TeamController.beta_factors``);
     Σ of an agent's ln is ln β_i."""
@@ -104,101 +134,107 @@ def _factors(ctrl, q):
     region_names = ctrl.mission.region_names
     F = ctrl.beta_factors(q)
     near, centers, base = F.near, F.centers, F.base
-    out: list[list[tuple]] = [[] for _ in range(N)]
+    out: list[list[Factor]] = [[] for _ in range(N)]
     nl = near.n_link
     for p in range(near.size):
         a = int(near.a[p])
         i = int(ctrl.link_agent[a])
-        ln = F.pair_ln[p]
+        ln = float(F.pair_ln[p])
         if p < near.n_inter:
             b = int(near.b[p])
             j = int(ctrl.link_agent[b])
-            d = {"other_center": centers[b], "link": a, "other": ("link", b)}
-            out[i].append((ln, "pair", f"links {link_name[a]} – {link_name[b]}", d))
-            d2 = {"other_center": centers[a], "link": b, "other": ("link", a)}
-            out[j].append((ln, "pair", f"links {link_name[b]} – {link_name[a]}", d2))
+            name = f"links {link_name[a]} – {link_name[b]}"
+            out[i].append(
+                Factor(ln, "pair", name, link=a, other=("link", b), other_center=centers[b])
+            )
+            name = f"links {link_name[b]} – {link_name[a]}"
+            out[j].append(
+                Factor(ln, "pair", name, link=b, other=("link", a), other_center=centers[a])
+            )
         elif p < nl:
             b = int(near.b[p])
-            out[i].append((ln, "own pair", f"own links {link_name[a]} – {link_name[b]}", {}))
+            out[i].append(Factor(ln, "own pair", f"own links {link_name[a]} – {link_name[b]}"))
         else:
             k = int(near.region[p - nl])
-            d = {"other_center": ctrl.region_c[k], "link": a, "other": ("region", k)}
-            out[i].append((ln, "region", f"link {link_name[a]} – region {region_names[k]}", d))
+            name = f"link {link_name[a]} – region {region_names[k]}"
+            out[i].append(
+                Factor(
+                    ln, "region", name, link=a, other=("region", k), other_center=ctrl.region_c[k]
+                )
+            )
     for i in range(N):
         margin = math.sqrt(ctrl.ws_R2[i]) - float(np.linalg.norm(base[i]))
         out[i].append(
-            (F.workspace_ln[i], "workspace", "the workspace boundary", {"margin": margin})
+            Factor(float(F.workspace_ln[i]), "workspace", "the workspace boundary", margin=margin)
         )
     for c, (ci, cj, d2) in enumerate(zip(ctrl.conn_i, ctrl.conn_j, ctrl.conn_d2, strict=True)):
         margin = math.sqrt(d2) - float(np.linalg.norm(base[ci] - base[cj]))
         what = f"connectivity {names[ci]}–{names[cj]}"
-        out[ci].append((F.connectivity_ln[c], "connectivity", what, {"margin": margin, "j": cj}))
+        ln = float(F.connectivity_ln[c])
+        out[ci].append(Factor(ln, "connectivity", what, margin=margin, j=int(cj)))
     r = ctrl.round
     for s, i in enumerate(r.stay_agent):
-        c = r.stay_c[s]
-        margin = float(r.stay_R[s]) - float(np.linalg.norm(base[i] - c))
-        out[i].append(
-            (
-                F.stay_ln[s],
-                "stay",
-                "its stay region's Definition-1 edge",
-                {"margin": margin, "c": c},
-            )
-        )
+        centre = r.stay_c[s]
+        margin = float(r.stay_R[s]) - float(np.linalg.norm(base[i] - centre))
+        what = "its stay region's Definition-1 edge"
+        out[i].append(Factor(float(F.stay_ln[s]), "stay", what, margin=margin, c=centre))
     for i in range(N):
         what = f"its manipulability (det J Jᵀ = {F.manipulability[i]:.3g})"
-        out[i].append((F.manipulability_ln[i], "singularity", what, {}))
+        out[i].append(Factor(float(F.manipulability_ln[i]), "singularity", what))
     return out, base, centers, F.rotations
 
 
 # ------------------------------------------------------------------------ the prediction
-def _tau_norms(ctrl, q, dq, c_hat):
+def _tau_norms(
+    ctrl: TeamController, q: Sequence[F64], dq: Sequence[F64], c_hat: F64
+) -> tuple[F64, TeamEval]:
     ev = ctrl.evaluate_reference(q, dq, c_hat)
     return np.array([float(np.linalg.norm(t)) for t in ev.tau]), ev
 
 
-def _shifted(q, i, shift_xy):
+def _shifted(q: Sequence[F64], i: int, shift_xy: F64) -> list[F64]:
     q2 = [x.copy() for x in q]
     q2[i][:2] += shift_xy
     return q2
 
 
-def _direction(kind, d, i, base, centers):
-    """Unit xy direction in which agent i's base moves to gain margin on the factor."""
-    if kind == "connectivity":
-        u = base[d["j"], :2] - base[i, :2]
-    elif kind == "workspace":
+def _direction(f: Factor, i: int, base: F64, centers: F64) -> F64 | None:
+    """Unit xy direction in which agent i's base moves to gain margin on the factor ``f``."""
+    if f.kind == "connectivity" and f.j is not None:
+        u = base[f.j, :2] - base[i, :2]
+    elif f.kind == "workspace":
         u = -base[i, :2]
-    elif kind == "stay":
-        u = d["c"][:2] - base[i, :2]
-    elif kind in ("pair", "region"):
-        u = centers[d["link"], :2] - np.asarray(d["other_center"])[:2]
+    elif f.kind == "stay" and f.c is not None:
+        u = f.c[:2] - base[i, :2]
+    elif f.kind in ("pair", "region") and f.link is not None and f.other_center is not None:
+        u = centers[f.link, :2] - np.asarray(f.other_center)[:2]
     else:
         return None
     n = float(np.linalg.norm(u))
     return u / n if n > 0.0 else None
 
 
-def _margin_after(ctrl, kind, d, i, q):
+def _margin_after(ctrl: TeamController, f: Factor, i: int, q: Sequence[F64]) -> float | None:
     """The factor's margin [m] at configuration q (the same measure as reported)."""
     facs, *_ = _factors(ctrl, q)
-    if kind in ("connectivity", "workspace", "stay"):
-        for _ln, k, _name, dd in facs[i]:
-            if k == kind and (kind != "connectivity" or dd["j"] == d["j"]):
-                return dd["margin"]
+    if f.kind in ("connectivity", "workspace", "stay"):
+        for now in facs[i]:
+            if now.kind == f.kind and (f.kind != "connectivity" or now.j == f.j):
+                return now.margin
         return None
-    return _clearance(ctrl, d, q)
+    return _clearance(ctrl, f, q)
 
 
-def _clearance(ctrl, d, q):
+def _clearance(ctrl: TeamController, f: Factor, q: Sequence[F64]) -> float:
     from ltlabs.geometry import Ellipsoid, clearance
 
+    assert f.link is not None and f.other is not None  # a pair or region factor
     poses = [r.link_poses(qi) for r, qi in zip(ctrl.robots, q, strict=True)]
     C = np.concatenate([p[0] for p in poses])
     R = np.concatenate([p[1] for p in poses])
-    a = d["link"]
+    a = f.link
     ea = Ellipsoid(ctrl.semi[a], R[a], C[a])
-    kind, b = d["other"]
+    kind, b = f.other
     if kind == "link":
         eb = Ellipsoid(ctrl.semi[b], R[b], C[b])
     else:
@@ -207,12 +243,18 @@ def _clearance(ctrl, d, q):
     return float(clearance(ea, eb))
 
 
-def predict_start_torques(ctrl, q, dq, c_hat, alarm: float) -> list[StartTorque]:
+def predict_start_torques(
+    ctrl: TeamController,
+    q_start: Sequence[npt.ArrayLike],
+    dq_start: Sequence[npt.ArrayLike],
+    c_hat_start: npt.ArrayLike,
+    alarm: float,
+) -> list[StartTorque]:
     """The prediction for every agent of ``ctrl`` (a :class:`TeamController` whose round is
     set) at state (q, q̇, ĉ) (lists of (n_i,) arrays, (N,))."""
-    q = [np.asarray(x, float) for x in q]
-    dq = [np.asarray(x, float) for x in dq]
-    c_hat = np.asarray(c_hat, float)
+    q = [np.asarray(x, float) for x in q_start]
+    dq = [np.asarray(x, float) for x in dq_start]
+    c_hat = np.asarray(c_hat_start, float)
     norms, ev = _tau_norms(ctrl, q, dq, c_hat)
     facs, base, centers, _ = _factors(ctrl, q)
     g = ctrl.gains
@@ -222,14 +264,15 @@ def predict_start_torques(ctrl, q, dq, c_hat, alarm: float) -> list[StartTorque]
         sl = slice(ctrl.q_off[i], ctrl.q_off[i + 1])
         pull = dphi_dg[i] * 2.0 * ctrl.round.scale2_all[sl] * (ctrl.round.goal_all[sl] - q[i])
         grad = ev.grad_all[sl]
-        ln, kind, what, d = min(facs[i], key=lambda f: f[0])
+        low = min(facs[i], key=lambda f: f.ln)
+        kind, ln = low.kind, low.ln
         pred = StartTorque(
             name,
             float(norms[i]),
             float(ev.beta[i]),
             float(alarm),
             kind,
-            what,
+            low.name,
             float(math.exp(ln)) if ln > -math.inf else 0.0,
         )
         rest = ev.tau_all[sl] + grad  # g_i − ĉ_i‖q_i‖q̇_i − Λ_i q̇_i: not the potential
@@ -244,30 +287,40 @@ def predict_start_torques(ctrl, q, dq, c_hat, alarm: float) -> list[StartTorque]
             pred.driver = f"the pull toward its goal (γ_i = {ev.gamma[i]:.3g})"
             out.append(pred)
             continue
-        u = _direction(kind, d, i, base, centers)
+        u = _direction(low, i, base, centers)
         if u is not None:
             pred.margin_name = {
                 "connectivity": "connectivity margin d_con − ‖p_Bi − p_Bj‖ =",
                 "workspace": "workspace margin",
                 "stay": "stay margin",
             }.get(kind, "clearance")
-            pred.margin = _margin_after(ctrl, kind, d, i, q)
+            pred.margin = _margin_after(ctrl, low, i, q)
             if pred.over_alarm:
-                pred.needed_margin = _needed_margin(ctrl, q, dq, c_hat, i, u, kind, d, base, alarm)
+                state = (q, dq, c_hat)
+                pred.needed_margin = _needed_margin(ctrl, state, i, u, low, base, alarm)
         out.append(pred)
     return out
 
 
-def _needed_margin(ctrl, q, dq, c_hat, i, u, kind, d, base, alarm):
-    """Move agent i's base along u until ‖τ_i‖ ≤ alarm (bracket by doubling, then bisection);
-    the factor's margin there, or None."""
+def _needed_margin(
+    ctrl: TeamController,
+    state: tuple[Sequence[F64], Sequence[F64], F64],
+    i: int,
+    u: F64,
+    f: Factor,
+    base: F64,
+    alarm: float,
+) -> float | None:
+    """Move agent i's base along u from ``state`` (q, q̇, ĉ) until ‖τ_i‖ ≤ alarm (bracket by
+    doubling, then bisection); the factor's margin there, or None."""
+    q, dq, c_hat = state
 
-    def over(s):
+    def over(s: float) -> bool:
         return not _tau_norms(ctrl, _shifted(q, i, s * u), dq, c_hat)[0][i] <= alarm
 
     s_max = 2.0 * float(ctrl.d_B[i]) + 1.0
-    if kind == "connectivity":
-        s_max = float(np.linalg.norm(base[d["j"], :2] - base[i, :2]))
+    if f.kind == "connectivity" and f.j is not None:
+        s_max = float(np.linalg.norm(base[f.j, :2] - base[i, :2]))
     lo, hi = 0.0, 1e-3
     while over(hi):
         lo, hi = hi, 2.0 * hi
@@ -276,10 +329,12 @@ def _needed_margin(ctrl, q, dq, c_hat, i, u, kind, d, base, alarm):
     for _ in range(BISECTION_STEPS):
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if over(mid) else (lo, mid)
-    return _margin_after(ctrl, kind, d, i, _shifted(q, i, hi * u))
+    return _margin_after(ctrl, f, i, _shifted(q, i, hi * u))
 
 
-def first_moving_round(mission, plan):
+def first_moving_round(
+    mission: Mission, plan: TeamPlan
+) -> tuple[int, dict[str, str], dict[str, str]] | None:
     """(index, sources, targets) of the first round of ``plan`` in which some agent moves."""
     from ltlabs.abstraction.actions import split_site
 
@@ -291,7 +346,7 @@ def first_moving_round(mission, plan):
     return None
 
 
-def predict_plan_start(mission, plan) -> tuple[int, list[StartTorque]] | None:
+def predict_plan_start(mission: Mission, plan: TeamPlan) -> tuple[int, list[StartTorque]] | None:
     """The prediction at the start of ``plan``'s first moving round, from the mission's start
     configuration at rest with ĉ = ĉ(0): the goals and round constants ``ltlabs run`` sets
     (:func:`ltlabs.sim.goals.goal_configurations` with the simulation seed). None when no agent
@@ -308,9 +363,9 @@ def predict_plan_start(mission, plan) -> tuple[int, list[StartTorque]] | None:
     ctrl = TeamController(team)
     q = team.start_configurations()
     q_now = dict(zip(team.names, q, strict=True))
-    goals = goal_configurations(
-        team, q_now, targets, gains=ctrl.gains, seed=mission.simulation.seed
-    )
+    # goal_configurations is typed on another branch this session (issue 20): its type here
+    place = cast("Callable[..., dict[str, F64]]", goal_configurations)
+    goals = place(team, q_now, targets, gains=ctrl.gains, seed=mission.simulation.seed)
     ctrl.start_round(ctrl.round_setup(goals, sources, targets, q_now))
     dq = [np.zeros_like(x) for x in q]
     c_hat = np.full(team.N, ctrl.gains.c_hat0)
