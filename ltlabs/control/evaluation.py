@@ -93,7 +93,8 @@ class BetaFactors:
     ``pair_ln`` per acting row of ``near`` (an inter-agent row belongs to both agents),
     ``workspace_ln`` (N,), ``connectivity_ln`` per connectivity term (``conn_i``, ``conn_j`` of
     the controller), ``stay_ln`` per stay of the round, ``manipulability_ln`` (N,) =
-    ln (det J Jᵀ)² with ``manipulability`` = det J Jᵀ; the link poses and bases used."""
+    ln (det J Jᵀ)² with ``manipulability`` = det J Jᵀ; the link poses and bases used;
+    ``dphi_dgamma`` (N,) ∂φ_i/∂γ_i there (the slope of the goal's pull)."""
 
     near: NearPairs
     pair_ln: np.ndarray
@@ -105,3 +106,4 @@ class BetaFactors:
     centers: np.ndarray
     rotations: np.ndarray
     base: np.ndarray
+    dphi_dgamma: np.ndarray

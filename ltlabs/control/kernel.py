@@ -24,64 +24,38 @@ steps, each a small ``@njit`` function:
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import numpy.typing as npt
 
 from ltlabs.geometry.compiled import barrier_row_2d, barrier_row_3d
 from ltlabs.geometry.jit import njit  # numba, with the shared cache (jit.py)
 from ltlabs.robots.compiled import team_kinematics_into
 
+if TYPE_CHECKING:  # the names of the typed tables (numba takes tuples of arrays)
+    from ltlabs.control.tables import (
+        F64,
+        I64,
+        BarrierInputs,
+        BarrierOutputs,
+        Constants,
+        InterPairTable,
+        KinematicsBuffers,
+        KinematicsInputs,
+        ManipulabilityTables,
+        Outputs,
+        PairTables,
+        PoseGradients,
+        RegionTables,
+        Rows,
+        Tables,
+        ViewTables,
+        Work,
+    )
+
 NEG_INF = -np.inf
 #: teams above this many agents find their sensed pairs by sort and sweep (:func:`sense`)
 SWEEP_AGENTS = 32
-
-# The typed tables the compiled functions read (numba takes tuples of arrays; the names say
-# which tuple is which, in the order ``ltlabs.control.team_kernel`` builds them).
-F64 = npt.NDArray[np.float64]
-I64 = npt.NDArray[np.int64]
-#: ap_start, ap_count, inter_a, inter_b, inter_bar, inter_act, inter_rho, inter_act2
-InterPairTable = tuple[I64, I64, I64, I64, F64, F64, F64, F64]
-#: self_a, self_b, self_bar, self_act, self_rho, self_act2
-OwnPairTable = tuple[I64, I64, F64, F64, F64, F64]
-#: (inter-agent pairs, own pairs, (bounding radius ρ of every link,))
-PairTables = tuple[InterPairTable, OwnPairTable, tuple[F64]]
-#: g_start, g_count, g_reach2, group_of, order, axis_at, region_c, reach, axis (``region_groups``)
-RegionGroups = tuple[I64, I64, F64, I64, I64, F64, F64, float, int]
-#: reg_link, reg_k, reg_center, reg_act2, reg_bar, activation, region_r, region groups
-RegionTables = tuple[I64, I64, F64, F64, F64, float, F64, RegionGroups]
-#: row_a, row_b, row_reg, row_bar, row_act, row_rho (the acting pair factors, :func:`near_rows`)
-Rows = tuple[I64, I64, I64, F64, F64, F64]
-#: ca, Ra, sa, cb, Rb, sb (barrier inputs of the rows)
-BarrierInputs = tuple[F64, F64, F64, F64, F64, F64]
-#: value, d_ca, d_wa, d_cb, d_wb (barrier outputs of the rows)
-BarrierOutputs = tuple[F64, F64, F64, F64, F64]
-#: gca, gwa, gcb, gwb (pose gradients of ln F of the rows)
-PoseGradients = tuple[F64, F64, F64, F64]
-#: oR, ot, rotations, centers, J_lin, J_ang (``TeamKinematics`` buffers)
-KinematicsBuffers = tuple[F64, F64, F64, F64, F64, F64]
-#: ln (det)², ∇ ln (det)², det, varying agents, task rows, number of task rows, Lt
-ManipulabilityTables = tuple[F64, F64, F64, I64, I64, I64, int]
-#: q_off, l_off, link_agent, coord_agent, scale2, goal, E0, ws_R2, conn_i, conn_j, conn_d2, conn_m
-LawTables = tuple[I64, I64, I64, I64, F64, F64, F64, F64, I64, I64, F64, F64]
-#: (law tables, (k, ρ, σ, λ), (stay_agent, stay_c, stay_R2))
-Constants = tuple[LawTables, tuple[float, float, float, float], tuple[I64, F64, F64]]
-#: tables_j, tables_l, kinematics buffers, base0, base, (ap_i, ap_j, ap_dcon2), sensed, d
-KinematicsInputs = tuple[
-    tuple[npt.NDArray[np.generic], ...],
-    tuple[npt.NDArray[np.generic], ...],
-    KinematicsBuffers,
-    F64,
-    F64,
-    tuple[I64, I64, F64],
-    I64,
-    int,
-]
-#: pair tables, rows, semi-axes, region centres, barrier inputs, barrier outputs, gradients
-Work = tuple[PairTables, Rows, F64, F64, BarrierInputs, BarrierOutputs, PoseGradients]
-#: (kinematics buffers of the true and the sensed rows, sensed bases, offset of the sensed rows)
-ViewTables = tuple[KinematicsBuffers, F64, int]
-#: tau, c_dot, beta, gamma, phi, grad, q_norm, G_own, G_conn, dphi_dg, dphi_db
-Outputs = tuple[F64, F64, F64, F64, F64, F64, F64, F64, F64, F64, F64]
 
 
 # ---------------------------------------------------------------------------- saturations
@@ -172,18 +146,9 @@ def sense(base: F64, ap_i: I64, ap_j: I64, ap_dcon2: F64, sensed: I64) -> int:
 
 @njit(cache=True)
 def sense_views(
-    base: F64,
-    base_s: F64,
-    ap_i: I64,
-    ap_j: I64,
-    ap_dcon2: F64,
-    T0: InterPairTable,
-    centers: F64,
-    d: int,
-    off: int,
-    sensed: I64,
-    rows: Rows,
-) -> tuple[int, int]:
+    base: F64, base_s: F64, ap_i: I64, ap_j: I64, ap_dcon2: F64, T0: InterPairTable, centers: F64,
+    d: int, off: int, sensed: I64, rows: Rows,
+) -> tuple[int, int]:  # fmt: skip
     """Sensing noise on the neighbours only: agent i sees agent j at its sensed base p̃_Bj and
     links (the rows ``off`` + m of ``centers``), itself at the true ones. Each link pair of two
     agents gives one row per agent that senses the other (‖p_Bi − p̃_Bj‖ ≤ d_con_ij): own link
@@ -234,14 +199,7 @@ def _dist2(c: F64, a: int, b: int, d: int) -> float:
 
 @njit(cache=True)
 def near_rows(
-    centers: F64,
-    d: int,
-    sensed: I64,
-    S: int,
-    T: PairTables,
-    R: RegionTables,
-    rows: Rows,
-    base: F64,
+    centers: F64, d: int, sensed: I64, S: int, T: PairTables, R: RegionTables, rows: Rows, base: F64
 ) -> tuple[int, int, int]:
     """Gather the acting pair factors as rows: link a, link b (−1 for a region row), region (−1
     for a link row), Δ̄, activation distance, sum of the bounding radii. Returns (P, n_inter,
@@ -318,15 +276,9 @@ def near_rows(
 
 @njit(cache=True)
 def gather_rows(
-    P: int,
-    centers: F64,
-    rotations: F64,
-    semi: F64,
-    region_c: F64,
-    region_r: F64,
-    rows: Rows,
+    P: int, centers: F64, rotations: F64, semi: F64, region_c: F64, region_r: F64, rows: Rows,
     g: BarrierInputs,
-) -> None:
+) -> None:  # fmt: skip
     """The barrier inputs of rows [0, P): (ca, Ra, sa, cb, Rb, sb) into the arrays ``g``."""
     row_a, row_b, row_reg = rows[0], rows[1], rows[2]
     ca, Ra, sa, cb, Rb, sb = g
@@ -357,15 +309,9 @@ def gather_rows(
 # ---------------------------------------------------------------------------- 5. pair factors
 @njit(cache=True)
 def pair_factors(
-    P: int,
-    n_inter: int,
-    link_agent: I64,
-    rows: Rows,
-    g: BarrierInputs,
-    bar_out: BarrierOutputs,
-    ln_beta: F64,
-    G: PoseGradients,
-) -> None:
+    P: int, n_inter: int, link_agent: I64, rows: Rows, g: BarrierInputs, bar_out: BarrierOutputs,
+    ln_beta: F64, G: PoseGradients,
+) -> None:  # fmt: skip
     """ln F of every row (F = 1 − (1 − φ_a(Δ/Δ̄)) w(gap/a), ``dbar.pair_log_factors``) added to
     ln β of its agents (an inter-agent row to both); its pose gradients into ``G``."""
     row_a, row_b = rows[0], rows[1]
@@ -421,17 +367,9 @@ def disc_log_factor(e2: float, R2: float) -> tuple[float, float]:
 
 @njit(cache=True)
 def base_factors(
-    base: F64,
-    base_other: F64,
-    ws_R2: F64,
-    conn_i: I64,
-    conn_j: I64,
-    conn_d2: F64,
-    conn_m: F64,
-    ln_beta: F64,
-    G_own: F64,
-    G_conn: F64,
-) -> None:
+    base: F64, base_other: F64, ws_R2: F64, conn_i: I64, conn_j: I64, conn_d2: F64, conn_m: F64,
+    ln_beta: F64, G_own: F64, G_conn: F64,
+) -> None:  # fmt: skip
     """ln β_iw (workspace) and ln β_{ij,c} (connectivity) added to ln β; their base gradients.
     Agent i's connectivity factor reads its own base from ``base`` and neighbour j's from
     ``base_other`` (the same array without sensing noise; the sensed bases with it)."""
@@ -581,14 +519,7 @@ def manipulability_factors(M: ManipulabilityTables, q_off: I64, J_lin: F64, J_an
 # ---------------------------------------------------------------------------- 7. navigation
 @njit(cache=True)
 def navigation_values(
-    gamma: F64,
-    beta: F64,
-    k: float,
-    rho: float,
-    E0: F64,
-    phi: F64,
-    dphi_dg: F64,
-    dphi_db: F64,
+    gamma: F64, beta: F64, k: float, rho: float, E0: F64, phi: F64, dphi_dg: F64, dphi_db: F64
 ) -> None:
     """φ_i, ∂φ/∂γ, ∂φ/∂β (``control/navigation.py``; inf and zero derivatives where β ≤ 0)."""
     k_int = k == np.floor(k) and k >= 1.0
@@ -619,18 +550,10 @@ def navigation_values(
 # ---------------------------------------------------------------------------- 8. β gradient
 @njit(cache=True)
 def beta_gradient(
-    w: F64,
-    q_off: I64,
-    l_off: I64,
-    link_agent: I64,
-    G_own: F64,
-    G_conn: F64,
-    conn_i: I64,
-    conn_j: I64,
-    man_grad: F64,
-    pairs: tuple[int, int, int, Rows, PoseGradients, F64, F64],
+    w: F64, q_off: I64, l_off: I64, link_agent: I64, G_own: F64, G_conn: F64, conn_i: I64,
+    conn_j: I64, man_grad: F64, pairs: tuple[int, int, int, Rows, PoseGradients, F64, F64],
     grad: F64,
-) -> None:
+) -> None:  # fmt: skip
     """Σ_j w_j ∇_{q_i} ln β_j of every agent into ``grad``: base factors through the base
     coordinates, manipulability, and the pair factors through the link frame Jacobians."""
     N = len(w)
@@ -695,20 +618,9 @@ def beta_gradient(
 
 @njit(cache=True, inline="always")
 def _add_link_gradient(
-    grad: F64,
-    o: int,
-    n: int,
-    J_lin: F64,
-    J_ang: F64,
-    m: int,
-    coef: float,
-    gc: F64,
-    gw: F64,
-    p: int,
-    d: int,
-    nw: int,
-    a0: int,
-) -> None:
+    grad: F64, o: int, n: int, J_lin: F64, J_ang: F64, m: int, coef: float, gc: F64, gw: F64,
+    p: int, d: int, nw: int, a0: int,
+) -> None:  # fmt: skip
     for col in range(n):
         acc = 0.0
         for x in range(d):
@@ -721,17 +633,9 @@ def _add_link_gradient(
 # ---------------------------------------------------------------------------- 9. control law
 @njit(cache=True)
 def control_law(
-    q_all: F64,
-    v_all: F64,
-    c_hat: F64,
-    q_off: I64,
-    grad: F64,
-    sigma: float,
-    lambda_: float,
-    tau: F64,
-    c_dot: F64,
-    q_norm: F64,
-) -> None:
+    q_all: F64, v_all: F64, c_hat: F64, q_off: I64, grad: F64, sigma: float, lambda_: float,
+    tau: F64, c_dot: F64, q_norm: F64,
+) -> None:  # fmt: skip
     """τ = −∇ − ĉ_i‖q_i‖q̇_i − λ q̇_i (eq. control law without g and the capped damping) and
     ĉ̇_i = σ ‖q̇_i‖² ‖q_i‖ (eq. adaptation law)."""
     for i in range(len(c_hat)):
@@ -766,23 +670,10 @@ def capped_damping_force(M: F64, lambda_: float, rate_cap: float, v: F64, out: F
 # ---------------------------------------------------------------------------- the two halves
 @njit(cache=True)
 def prepare(
-    q_all: F64,
-    q_off: I64,
-    d: int,
-    KJ: tuple[npt.NDArray[np.generic], ...],
-    KL: tuple[npt.NDArray[np.generic], ...],
-    kin: KinematicsBuffers,
-    base0: F64,
-    base: F64,
-    A: tuple[I64, I64, F64],
-    sensed: I64,
-    T: PairTables,
-    R: RegionTables,
-    rows: Rows,
-    semi: F64,
-    region_c: F64,
-    g: BarrierInputs,
-) -> tuple[int, int, int, int]:
+    q_all: F64, q_off: I64, d: int, KJ: Tables, KL: Tables, kin: KinematicsBuffers, base0: F64,
+    base: F64, A: tuple[I64, I64, F64], sensed: I64, T: PairTables, R: RegionTables, rows: Rows,
+    semi: F64, region_c: F64, g: BarrierInputs,
+) -> tuple[int, int, int, int]:  # fmt: skip
     """Steps 1–3: kinematics, sensing, acting rows and their barrier inputs; returns
     (S, P, n_inter, n_link)."""
     oR, ot, cR, cp, J_lin, J_ang = kin
@@ -796,21 +687,10 @@ def prepare(
 
 @njit(cache=True)
 def finish(
-    counts: tuple[int, int, int],
-    q_all: F64,
-    v_all: F64,
-    c_hat: F64,
-    C: Constants,
-    rows: Rows,
-    g: BarrierInputs,
-    bar_out: BarrierOutputs,
-    G: PoseGradients,
-    kin: KinematicsBuffers,
-    base: F64,
-    base_other: F64,
-    man: ManipulabilityTables,
-    out: Outputs,
-) -> None:
+    counts: tuple[int, int, int], q_all: F64, v_all: F64, c_hat: F64, C: Constants, rows: Rows,
+    g: BarrierInputs, bar_out: BarrierOutputs, G: PoseGradients, kin: KinematicsBuffers, base: F64,
+    base_other: F64, man: ManipulabilityTables, out: Outputs,
+) -> None:  # fmt: skip
     """Steps 5–9 from the barrier values of the rows; fills ``out`` (``base_other``: the
     neighbours' bases as sensed, :func:`base_factors`)."""
     P, n_inter, n_link = counts
@@ -856,16 +736,9 @@ def barrier_rows(P: int, g: BarrierInputs, bar_out: BarrierOutputs) -> None:
 
 @njit(cache=True)
 def evaluate_team(
-    q_all: F64,
-    v_all: F64,
-    c_hat: F64,
-    K: KinematicsInputs,
-    R: RegionTables,
-    C: Constants,
-    work: Work,
-    man: ManipulabilityTables,
-    out: Outputs,
-) -> int:
+    q_all: F64, v_all: F64, c_hat: F64, K: KinematicsInputs, R: RegionTables, C: Constants,
+    work: Work, man: ManipulabilityTables, out: Outputs,
+) -> int:  # fmt: skip
     """The whole evaluation (steps 1–9) in one call; returns the number of sensed agent pairs."""
     KJ, KL, kin, base0, base, A, sensed, d = K
     T, rows, semi, region_c, g, bar_out, G = work
@@ -882,18 +755,9 @@ def evaluate_team(
 
 @njit(cache=True)
 def evaluate_team_views(
-    q_all: F64,
-    q_sensed: F64,
-    v_all: F64,
-    c_hat: F64,
-    K: KinematicsInputs,
-    V: ViewTables,
-    R: RegionTables,
-    C: Constants,
-    work: Work,
-    man: ManipulabilityTables,
-    out: Outputs,
-) -> int:
+    q_all: F64, q_sensed: F64, v_all: F64, c_hat: F64, K: KinematicsInputs, V: ViewTables,
+    R: RegionTables, C: Constants, work: Work, man: ManipulabilityTables, out: Outputs,
+) -> int:  # fmt: skip
     """:func:`evaluate_team` with sensing noise on the neighbours only: every agent's own terms
     (own links and pairs, regions, workspace, stay, singularity, γ_i, its law) at the true
     ``q_all``, the neighbours it senses at ``q_sensed`` (:func:`sense_views`). The kinematics

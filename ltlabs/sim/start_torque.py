@@ -3,10 +3,10 @@ it, and the start margin that would bring it under ``simulation.torque_alarm`` (
 
 The paper's τ_i grows without bound as β_i → 0: a start 0.1 m inside the sensing radius gave
 ‖τ(0)‖ = 1.67·10⁶. One evaluation of the controller at the start state says so before anything
-is integrated. Everything here is the controller's own law (:meth:`TeamController.
-evaluate_reference`, the numpy form of the compiled kernel, tested equal to it; no numba, so
-``ltlabs check`` and ``plan`` stay light) and its own factor functions; nothing of the law is
-written again.
+is integrated. Everything here is the controller's own law, the compiled kernel
+(:meth:`TeamController.evaluate` for τ, :meth:`TeamController.beta_factors` for the factors,
+from the kernel's own factor functions); nothing of the law is written again. ``ltlabs check``
+and ``plan`` therefore load the kernels (numba's cache; compiled once per version of ltlabs).
 
 Per agent: ‖τ_i‖; the *driver*, either the smallest factor of β_i (paper eq. betas: a link pair
 with a sensed agent's link, an own link pair, a link–region pair, connectivity with a must-stay
@@ -27,8 +27,6 @@ from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 import numpy.typing as npt
-
-from ltlabs.control.navigation import navigation
 
 if TYPE_CHECKING:
     from ltlabs.control.controller import TeamController
@@ -125,7 +123,9 @@ class Factor:
     other_center: F64 | None = None
 
 
-def _factors(ctrl: TeamController, q: Sequence[F64]) -> tuple[list[list[Factor]], F64, F64, F64]:
+def _factors(
+    ctrl: TeamController, q: Sequence[F64]
+) -> tuple[list[list[Factor]], F64, F64, F64, F64]:
     """Every factor of every agent's β (ln value, kind, name, details) at configuration q
     (list of (n_i,) arrays), from the controller's own terms (``TeamController.beta_factors``);
     Σ of an agent's ln is ln β_i."""
@@ -181,14 +181,14 @@ def _factors(ctrl: TeamController, q: Sequence[F64]) -> tuple[list[list[Factor]]
     for i in range(N):
         what = f"its manipulability (det J Jᵀ = {F.manipulability[i]:.3g})"
         out[i].append(Factor(float(F.manipulability_ln[i]), "singularity", what))
-    return out, base, centers, F.rotations
+    return out, base, centers, F.rotations, F.dphi_dgamma
 
 
 # ------------------------------------------------------------------------ the prediction
 def _tau_norms(
     ctrl: TeamController, q: Sequence[F64], dq: Sequence[F64], c_hat: F64
 ) -> tuple[F64, TeamEval]:
-    ev = ctrl.evaluate_reference(q, dq, c_hat)
+    ev = ctrl.evaluate(q, dq, c_hat)
     return np.array([float(np.linalg.norm(t)) for t in ev.tau]), ev
 
 
@@ -256,9 +256,7 @@ def predict_start_torques(
     dq = [np.asarray(x, float) for x in dq_start]
     c_hat = np.asarray(c_hat_start, float)
     norms, ev = _tau_norms(ctrl, q, dq, c_hat)
-    facs, base, centers, _ = _factors(ctrl, q)
-    g = ctrl.gains
-    _, dphi_dg, _ = navigation(ev.gamma, ev.beta, k=g.k, rho=g.rho, E0=ctrl.round.E0)
+    facs, base, centers, _, dphi_dg = _factors(ctrl, q)
     out = []
     for i, name in enumerate(ctrl.names):
         sl = slice(ctrl.q_off[i], ctrl.q_off[i + 1])

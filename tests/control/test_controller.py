@@ -4,6 +4,8 @@ import itertools
 
 import numpy as np
 import pytest
+from reference_law import evaluate_reference, sensing
+from reference_law import local_potential as reference_potential
 
 from ltlabs.control import Gains, TeamController
 from ltlabs.control.dbar import pair_log_factors
@@ -80,12 +82,28 @@ def _active_pairs(ctrl, q):
     return int(np.sum((v < ctrl.inter_bar) & (gap < 2.0 * ctrl.inter_act)))
 
 
+def _assert_same_potential(got, want):
+    """Agent i's potential by the compiled law (``got``) is the numpy oracle's (``want``)."""
+    assert np.isclose(got.beta, want.beta, rtol=1e-10, atol=1e-300)
+    assert np.isclose(got.gamma, want.gamma, rtol=1e-12)
+    assert np.isclose(got.phi, want.phi, rtol=1e-10)
+    scale = 1.0 + np.abs(want.grad_self).max()
+    assert np.allclose(got.grad_self, want.grad_self, rtol=1e-9, atol=1e-9 * scale)
+    assert sorted(got.grad_neighbours) == sorted(want.grad_neighbours)
+    for j, g in want.grad_neighbours.items():
+        assert np.allclose(got.grad_neighbours[j], g, rtol=1e-9, atol=1e-9 * scale)
+
+
 def _local_team(ctrl, q, dq, c_hat):
-    """Every agent computes its potential from what it senses, then τ_i from the messages."""
+    """Every agent computes its potential from what it senses, then τ_i from the messages (the
+    compiled law for one agent, checked against the numpy oracle's)."""
     local = [
         ctrl.local_potential(i, q[i], {j: q[j] for j in range(ctrl.N) if j != i})
         for i in range(ctrl.N)
     ]
+    for i in range(ctrl.N):
+        want = reference_potential(ctrl, i, q[i], {j: q[j] for j in range(ctrl.N) if j != i})
+        _assert_same_potential(local[i], want)
     taus = []
     for i in range(ctrl.N):
         msgs = {
@@ -334,9 +352,9 @@ def test_kd_tree_sensing_equals_all_pairs():
     rng = np.random.default_rng(3)
     dq = [rng.normal(size=x.size) for x in q]
     c_hat = rng.uniform(0, 1, ctrl.N)
-    dense = ctrl.evaluate_reference(q, dq, c_hat)
+    dense = evaluate_reference(ctrl, q, dq, c_hat)
     ctrl.use_tree = True
-    tree = ctrl.evaluate_reference(q, dq, c_hat)
+    tree = evaluate_reference(ctrl, q, dq, c_hat)
     assert np.array_equal(dense.sensed_pairs, tree.sensed_pairs)
     assert np.array_equal(dense.tau_all, tree.tau_all)
     # brute force over random base clouds, agents at the sensing boundary included
@@ -345,5 +363,5 @@ def test_kd_tree_sensing_equals_all_pairs():
         base[1] = base[0] + [5.0, 0.0]  # exactly d_con apart: sensed (≤)
         d = np.linalg.norm(base[:, None] - base[None], axis=-1)
         want = [(i, j) for i in range(ctrl.N) for j in range(i + 1, ctrl.N) if d[i, j] <= 5.0]
-        got = ctrl._sensing(base)
+        got = sensing(ctrl, base)
         assert [(ctrl.ap_i[p], ctrl.ap_j[p]) for p in got] == want

@@ -1,5 +1,5 @@
 """The compiled team evaluation (ltlabs.control.kernel, what ``TeamController.evaluate`` runs)
-equals the numpy reference (``TeamController.evaluate_reference``): τ, ĉ̇, β, γ, φ and the
+equals the numpy reference (``tests/control/reference_law.py``): τ, ĉ̇, β, γ, φ and the
 potential gradient to ~1e-9 relative, on seeded random configurations of every robot kind,
 including pairs near contact, agents at the sensing radius and configurations outside D_i."""
 
@@ -7,6 +7,8 @@ import importlib.metadata
 
 import numpy as np
 import pytest
+from reference_law import KD_TREE_AGENTS, evaluate_reference
+from reference_law import beta_factors as reference_factors
 
 from ltlabs.control import Gains, TeamController
 from ltlabs.robots.team import build_team
@@ -89,7 +91,7 @@ def _state(ctrl, bases, rng, spread):
 
 def _assert_equal_to_reference(ctrl, q, dq, c_hat, rtol=1e-9):
     ev = ctrl.evaluate(q, dq, c_hat)
-    ref = ctrl.evaluate_reference(q, dq, c_hat)
+    ref = evaluate_reference(ctrl, q, dq, c_hat)
     for f in FIELDS:
         a, b = getattr(ev, f), getattr(ref, f)
         fin = np.isfinite(b)
@@ -132,7 +134,7 @@ def test_kernel_equals_reference_near_contact_and_outside_D(kind):
     outside = steep = False
     for s in np.linspace(1.0, 0.0, 81):
         q[1][:2] = q[0][:2] + s * (_cluster(spacing)[1] - q[0][:2])
-        ref = ctrl.evaluate_reference(q, dq, c_hat)
+        ref = evaluate_reference(ctrl, q, dq, c_hat)
         if np.min(ref.beta) > BETA_CONDITIONED:
             # ln F amplifies the two barrier codes' different rounding of Δ by 1/Δ
             rtol = 1e-9 if np.min(ref.beta) > 1e-6 else 1e-6
@@ -165,7 +167,7 @@ def test_kernel_equals_reference_on_a_large_team():
     g = np.arange(40)
     bases = np.stack([(g % 8) * 1.6 - 5.6, (g // 8) * 1.7 - 3.4], axis=1)
     ctrl = _controller(_mission("paper", bases), 7)
-    assert ctrl.use_tree
+    assert ctrl.N > KD_TREE_AGENTS
     rng = np.random.default_rng(8)
     for _ in range(3):
         q, dq, c_hat = _state(ctrl, bases + rng.normal(scale=0.1, size=bases.shape), rng, 3.0)
@@ -194,7 +196,7 @@ def _stay_state(ctrl, bases, rng, radius):
         th = rng.uniform(np.pi, 1.5 * np.pi)
         b[0] = radius * np.array([np.cos(th), np.sin(th)])
         q, dq, c_hat = _state(ctrl, b, rng, 1.0)
-        beta = ctrl.evaluate_reference(q, dq, c_hat).beta
+        beta = evaluate_reference(ctrl, q, dq, c_hat).beta
         if np.all(beta[1:] > 1e-6) and (beta[0] > 1e-6 or radius >= _stay_radius(ctrl, 0)):
             return q, dq, c_hat
     raise AssertionError("no well-conditioned state in 100 draws")
@@ -307,7 +309,7 @@ def test_kernel_with_sensing_noise_equals_the_decentralized_law(kind):
         q, dq, c_hat = _stay_state(ctrl, bases, rng, radius)
         q_s = [x + rng.uniform(-0.05, 0.05, x.size) for x in q]
         ev = _views(ctrl, q, dq, c_hat, q_s)
-        ref = ctrl.evaluate_reference(q, dq, c_hat, q_sensed=q_s)
+        ref = evaluate_reference(ctrl, q, dq, c_hat, q_sensed=q_s)
         if np.min(ref.beta) < 1e-6:
             continue
         for f in FIELDS:
@@ -323,3 +325,35 @@ def test_kernel_with_sensing_noise_equals_the_decentralized_law(kind):
     one = ctrl.evaluate(q, dq, c_hat)
     for f in FIELDS:
         np.testing.assert_allclose(ev[f], getattr(one, f), rtol=1e-12, atol=1e-12, err_msg=f)
+
+
+@pytest.mark.parametrize("kind", ["paper", "planar3", "spatial"])
+def test_beta_factors_equal_the_reference_factor_by_factor(kind):
+    """``TeamController.beta_factors`` (each factor from the kernel's own function of its kind)
+    equals the numpy oracle's factors one by one, with a staying agent and a must-stay pair; the
+    factors of an agent sum to its ln β_i of the team evaluation."""
+    ctrl, bases = _stay_round(kind, 21)
+    rng = np.random.default_rng(22)
+    acting = 0
+    for radius in np.linspace(0.0, 0.9 * _stay_radius(ctrl, 0), 4):
+        q, dq, c_hat = _stay_state(ctrl, bases, rng, radius)
+        got, want = ctrl.beta_factors(q), reference_factors(ctrl, q)
+        for f in ("a", "b", "region"):
+            assert np.array_equal(getattr(got.near, f), getattr(want.near, f)), f
+        assert got.near.n_inter == want.near.n_inter
+        for f in ("pair_ln", "workspace_ln", "connectivity_ln", "stay_ln", "manipulability_ln"):
+            a, b = getattr(got, f), getattr(want, f)
+            assert np.array_equal(np.isfinite(a), np.isfinite(b)), f
+            ok = np.isfinite(b)
+            assert np.allclose(a[ok], b[ok], rtol=1e-9, atol=1e-12), f
+        assert np.allclose(got.dphi_dgamma, want.dphi_dgamma, rtol=1e-10)
+        ln = got.workspace_ln + got.manipulability_ln
+        np.add.at(ln, ctrl.conn_i, got.connectivity_ln)
+        np.add.at(ln, ctrl.round.stay_agent, got.stay_ln)
+        np.add.at(ln, ctrl.link_agent[got.near.a], got.pair_ln)
+        inter = slice(0, got.near.n_inter)
+        np.add.at(ln, ctrl.link_agent[got.near.b[inter]], got.pair_ln[inter])
+        beta = ctrl.evaluate(q, dq, c_hat).beta
+        assert np.allclose(np.exp(ln), beta, rtol=1e-12, atol=0)
+        acting += int(np.sum(got.pair_ln < 0.0))
+    assert acting > 0  # some pair factors act (< 1)

@@ -8,6 +8,7 @@ import copy
 
 import numpy as np
 import pytest
+from reference_law import evaluate_reference
 
 from ltlabs.errors import SpecError
 from ltlabs.sim.perturbation import (
@@ -231,7 +232,7 @@ def test_sensing_noise_acts_on_neighbours_only(a2_base, a1_senses):
     pert = Perturbation(m.simulation, team.n, ctrl.coord_agent, c_true)
     ode = TeamODE(ctrl, c_true, perturbation=pert)
     nq = int(ctrl.q_off[-1])
-    ref = ctrl.evaluate_reference(q, dq, c_hat)  # no noise
+    ref = evaluate_reference(ctrl, q, dq, c_hat)  # no noise
     r1 = team.robots[0]
     for t in (0.1, 0.7, 1.3):
         assert np.max(np.abs(pert.noise(t))) > 1e-3  # the noise is on

@@ -14,6 +14,7 @@ import copy
 
 import numpy as np
 import pytest
+from reference_law import evaluate_reference
 
 from ltlabs.control.controller import TeamController
 from ltlabs.planning import plan_mission
@@ -81,8 +82,8 @@ def _fd_torque(ctrl, q, i, h=1e-6):
         qm = [x.copy() for x in q]
         qp[i][k] += h
         qm[i][k] -= h
-        fp = ctrl.evaluate_reference(qp, zero, c0).phi.sum()
-        fm = ctrl.evaluate_reference(qm, zero, c0).phi.sum()
+        fp = evaluate_reference(ctrl, qp, zero, c0).phi.sum()
+        fm = evaluate_reference(ctrl, qm, zero, c0).phi.sum()
         out[k] = -(fp - fm) / (2 * h)
     return out
 
