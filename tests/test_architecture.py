@@ -42,9 +42,6 @@ LONG_FUNCTIONS_KEPT: dict[str, str] = {
 #: The runtime core (control/, sim/ but sim/perturbation.py): the "runtime" helper's branch.
 PENDING_RUNTIME: frozenset[str] = frozenset(
     {
-        "long-function ltlabs.control.kernel.beta_gradient",
-        "long-function ltlabs.control.kernel.manipulability_factors",
-        "long-function ltlabs.control.kernel.near_rows",
         "long-function ltlabs.sim.execute.Execution.check_samples",
     }
 )

@@ -1,6 +1,7 @@
 """What one evaluation of the control law returns: :class:`TeamEval` (the whole team, from the
-compiled kernel or the numpy reference) and :class:`LocalPotential` (one agent's decentralized
-view). Data only: the controller and the kernel both import it, neither imports the other."""
+compiled kernel or its numpy oracle in the tests) and :class:`LocalPotential` (one agent's
+decentralized view). Data only: the controller and the kernel both import it, neither imports
+the other."""
 
 from __future__ import annotations
 
@@ -89,7 +90,7 @@ class NearPairs:
 
 @dataclass
 class BetaFactors:
-    """ln of every factor of β_i at one configuration (paper eq. betas), from the numpy law:
+    """ln of every factor of β_i at one configuration (paper eq. betas), from the kernel:
     ``pair_ln`` per acting row of ``near`` (an inter-agent row belongs to both agents),
     ``workspace_ln`` (N,), ``connectivity_ln`` per connectivity term (``conn_i``, ``conn_j`` of
     the controller), ``stay_ln`` per stay of the round, ``manipulability_ln`` (N,) =

@@ -1,6 +1,6 @@
 """The whole team's controller evaluation (``TeamController.evaluate``) as compiled numba calls.
 
-The same law as the numpy reference (``TeamController.evaluate_reference``), in the same named
+The law, written once (its numpy oracle is ``tests/control/reference_law.py``), in the named
 steps, each a small ``@njit`` function:
 
 1. ``team_kinematics_into`` (:mod:`ltlabs.robots.compiled`): link frames and Jacobians;
@@ -46,6 +46,7 @@ if TYPE_CHECKING:  # the names of the typed tables (numba takes tuples of arrays
         Outputs,
         PairTables,
         PoseGradients,
+        RegionGroups,
         RegionTables,
         Rows,
         Tables,
@@ -211,7 +212,6 @@ def near_rows(
     (ap_start, ap_count, inter_a, inter_b, inter_bar, inter_act, inter_rho, inter_act2) = T[0]
     self_a, self_b, self_bar, self_act, self_rho, self_act2 = T[1]
     rho = T[2][0]
-    reg_link, reg_k, reg_center, reg_act2, reg_bar, activation, region_r = R[:7]
     row_a, row_b, row_reg, row_bar, row_act, row_rho = rows
     P = 0
     for s in range(S):
@@ -230,27 +230,24 @@ def near_rows(
             row_bar[P], row_act[P], row_rho[P] = self_bar[c], self_act[c], self_rho[c]
             P += 1
     n_link = P
-    # link–region pairs, grouped by (agent i, region k) in pair order: only the groups of the
-    # regions within the largest group reach of p_Bi along the sorted axis, and of those only
-    # the groups whose bound ‖p_Bi − p_k‖ < d̄_B,i + max activation distance holds (a link
-    # centre is within d̄_B,i of p_Bi, so outside it no pair of the group acts)
-    g_start, g_count, g_reach2, group_of, order, axis_at, region_c, reach, axis = R[7]
+    P = _region_rows(centers, d, R, rho, rows, base, P)
+    return P, n_inter, n_link
+
+
+@njit(cache=True, inline="always")
+def _region_rows(
+    centers: F64, d: int, R: RegionTables, rho: F64, rows: Rows, base: F64, P: int
+) -> int:
+    """:func:`near_rows`' link–region rows from row ``P`` on; the new row count. The pairs are
+    grouped by (agent i, region k) in pair order: only the groups of :func:`_near_groups`, and
+    of those only the groups whose bound ‖p_Bi − p_k‖ < d̄_B,i + max activation distance holds
+    (a link centre is within d̄_B,i of p_Bi, so outside it no pair of the group acts)."""
+    reg_link, reg_k, reg_center, reg_act2, reg_bar, activation, region_r = R[:7]
+    g_start, g_count, g_reach2, _group_of, order, _axis_at, region_c, _reach, axis = R[7]
+    row_a, row_b, row_reg, row_bar, row_act, row_rho = rows
     cand = np.empty(max(len(order), 1), np.int64)
     for i in range(base.shape[0]):
-        lo = np.searchsorted(axis_at, base[i, axis] - reach)
-        hi = np.searchsorted(axis_at, base[i, axis] + reach, side="right")
-        m = 0
-        for t in range(lo, hi):
-            gi = group_of[i, order[t]]
-            if gi >= 0:
-                cand[m] = gi
-                m += 1
-        for t in range(1, m):  # insertion sort (a few groups): pair order, as a full scan
-            g_t, u = cand[t], t - 1
-            while u >= 0 and cand[u] > g_t:
-                cand[u + 1] = cand[u]
-                u -= 1
-            cand[u + 1] = g_t
+        m = _near_groups(i, base[i, axis], R[7], cand)
         for t in range(m):
             gi = cand[t]
             k = reg_k[g_start[gi]]
@@ -271,7 +268,29 @@ def near_rows(
                     row_bar[P], row_act[P] = reg_bar[c], activation
                     row_rho[P] = rho[a] + region_r[k]
                     P += 1
-    return P, n_inter, n_link
+    return P
+
+
+@njit(cache=True, inline="always")
+def _near_groups(i: int, b: float, G: RegionGroups, cand: I64) -> int:
+    """The groups (agent i, region k) of the regions within the largest group reach of agent
+    i's base coordinate ``b`` along the sorted axis, into ``cand`` in pair order; their count."""
+    _g_start, _g_count, _g_reach2, group_of, order, axis_at, _region_c, reach, _axis = G
+    lo = np.searchsorted(axis_at, b - reach)
+    hi = np.searchsorted(axis_at, b + reach, side="right")
+    m = 0
+    for t in range(lo, hi):
+        gi = group_of[i, order[t]]
+        if gi >= 0:
+            cand[m] = gi
+            m += 1
+    for t in range(1, m):  # insertion sort (a few groups): pair order, as a full scan
+        g_t, u = cand[t], t - 1
+        while u >= 0 and cand[u] > g_t:
+            cand[u + 1] = cand[u]
+            u -= 1
+        cand[u + 1] = g_t
+    return m
 
 
 @njit(cache=True)
@@ -493,27 +512,33 @@ def manipulability_factors(M: ManipulabilityTables, q_off: I64, J_lin: F64, J_an
                 man_grad[o + col] = 0.0
             continue
         ln_man[i] = 2.0 * np.log(det)
-        for k in range(n):
-            wk0, wk1, wk2 = J6[3, k], J6[4, k], J6[5, k]
-            acc = 0.0
-            for c in range(n):
-                g0, g1, g2 = G6[0, c], G6[1, c], G6[2, c]
-                u0, u1, u2 = J6[3, c], J6[4, c], J6[5, c]
-                if c >= k:  # g_c · (ω_k × v_c) + h_c · (ω_k × ω_c)
-                    v0, v1, v2 = J6[0, c], J6[1, c], J6[2, c]
-                    acc += g0 * (wk1 * v2 - wk2 * v1)
-                    acc += g1 * (wk2 * v0 - wk0 * v2)
-                    acc += g2 * (wk0 * v1 - wk1 * v0)
-                    acc += G6[3, c] * (wk1 * u2 - wk2 * u1)
-                    acc += G6[4, c] * (wk2 * u0 - wk0 * u2)
-                    acc += G6[5, c] * (wk0 * u1 - wk1 * u0)
-                else:  # g_c · (ω_c × v_k)
-                    v0, v1, v2 = J6[0, k], J6[1, k], J6[2, k]
-                    acc += g0 * (u1 * v2 - u2 * v1)
-                    acc += g1 * (u2 * v0 - u0 * v2)
-                    acc += g2 * (u0 * v1 - u1 * v0)
-            # ∇ ln det² = 2 ∇det / det with ∇det = 2 acc
-            man_grad[o + k] = 4.0 * acc / det
+        for k in range(n):  # ∇ ln det² = 2 ∇det / det with ∇det = 2 Σ_c G_c · ∂J_c/∂q_k
+            man_grad[o + k] = 4.0 * _det_slope(J6, G6, k, n) / det
+
+
+@njit(cache=True, inline="always")
+def _det_slope(J6: F64, G6: F64, k: int, n: int) -> float:
+    """Σ_c G_c · ∂J_c/∂q_k (:func:`manipulability_factors`) for the 6-row Jacobian ``J6`` and
+    G = adj(J Jᵀ) J on its rows ``G6``."""
+    wk0, wk1, wk2 = J6[3, k], J6[4, k], J6[5, k]
+    acc = 0.0
+    for c in range(n):
+        g0, g1, g2 = G6[0, c], G6[1, c], G6[2, c]
+        u0, u1, u2 = J6[3, c], J6[4, c], J6[5, c]
+        if c >= k:  # g_c · (ω_k × v_c) + h_c · (ω_k × ω_c)
+            v0, v1, v2 = J6[0, c], J6[1, c], J6[2, c]
+            acc += g0 * (wk1 * v2 - wk2 * v1)
+            acc += g1 * (wk2 * v0 - wk0 * v2)
+            acc += g2 * (wk0 * v1 - wk1 * v0)
+            acc += G6[3, c] * (wk1 * u2 - wk2 * u1)
+            acc += G6[4, c] * (wk2 * u0 - wk0 * u2)
+            acc += G6[5, c] * (wk0 * u1 - wk1 * u0)
+        else:  # g_c · (ω_c × v_k)
+            v0, v1, v2 = J6[0, k], J6[1, k], J6[2, k]
+            acc += g0 * (u1 * v2 - u2 * v1)
+            acc += g1 * (u2 * v0 - u0 * v2)
+            acc += g2 * (u0 * v1 - u1 * v0)
+    return acc
 
 
 # ---------------------------------------------------------------------------- 7. navigation
@@ -581,39 +606,13 @@ def beta_gradient(
         coef = w[ia]
         if p < n_inter:
             coef += w[link_agent[row_b[p]]]
-        _add_link_gradient(
-            grad,
-            q_off[ia],
-            q_off[ia + 1] - q_off[ia],
-            J_lin,
-            J_ang,
-            a,
-            coef,
-            gca,
-            gwa,
-            p,
-            d,
-            nw,
-            a0,
-        )
+        oa, na = q_off[ia], q_off[ia + 1] - q_off[ia]
+        _add_link_gradient(grad, oa, na, J_lin, J_ang, a, coef, gca, gwa, p, d, nw, a0)
         if p < n_link:
             b = row_b[p]
             ib = link_agent[b]
-            _add_link_gradient(
-                grad,
-                q_off[ib],
-                q_off[ib + 1] - q_off[ib],
-                J_lin,
-                J_ang,
-                b,
-                coef,
-                gcb,
-                gwb,
-                p,
-                d,
-                nw,
-                a0,
-            )
+            ob, nb = q_off[ib], q_off[ib + 1] - q_off[ib]
+            _add_link_gradient(grad, ob, nb, J_lin, J_ang, b, coef, gcb, gwb, p, d, nw, a0)
 
 
 @njit(cache=True, inline="always")
