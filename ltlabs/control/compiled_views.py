@@ -37,7 +37,7 @@ from ltlabs.control.kernel import (
 )
 
 if TYPE_CHECKING:
-    from ltlabs.control.tables import F64, ManipulabilityTables, Outputs
+    from ltlabs.control.tables import F64, ManipulabilityTables, Outputs, TeamTables
     from ltlabs.control.team_kernel import TeamKernel
 
 __all__ = ["FAR", "agent_potential", "factor_values"]
@@ -90,7 +90,6 @@ def team_pass(kern: TeamKernel, q_all: F64, v_all: F64, c_hat: F64) -> TeamPass:
 def _team_vector(kern: TeamKernel, i: int, q_i: F64, others: Mapping[int, npt.ArrayLike]) -> F64:
     """The team configuration agent i sees: its own q_i, the others it may receive, the rest
     :data:`FAR` away."""
-    c = kern.ctrl
     q_all = np.zeros(kern.nq)
     for j in range(kern.N):
         sl = slice(int(kern.q_off[j]), int(kern.q_off[j + 1]))
@@ -101,7 +100,6 @@ def _team_vector(kern: TeamKernel, i: int, q_i: F64, others: Mapping[int, npt.Ar
         else:
             q_all[sl] = 0.0
             q_all[sl.start : sl.start + 2] = FAR * (1.0 + j), FAR
-    assert q_all.shape == (int(c.q_off[-1]),)
     return q_all
 
 
@@ -128,7 +126,8 @@ def agent_potential(
     beta_gradient(
         w, q_off, l_off, link_agent, G_own, G_conn, conn_i, conn_j, tp.man[1], pairs, grad
     )
-    ap_i, ap_j = kern.ctrl.ap_i, kern.ctrl.ap_j
+    tables: TeamTables = kern.ctrl.tables
+    ap_i, ap_j = tables.ap_i, tables.ap_j
     sensed = kern.sensed[: tp.S]
     nb = [int(ap_j[p]) if ap_i[p] == i else int(ap_i[p]) for p in sensed if i in (ap_i[p], ap_j[p])]
     return LocalPotential(
@@ -145,7 +144,7 @@ def agent_potential(
 def factor_values(kern: TeamKernel, q: Sequence[npt.ArrayLike]) -> BetaFactors:
     """ln of every factor of every agent's β_i at configuration ``q`` (list of (n_i,) arrays),
     each from its own compiled function; Σ of an agent's factors is its ln β_i."""
-    c = kern.ctrl
+    dim = kern.d
     N, nq = kern.N, kern.nq
     q_all = np.ascontiguousarray(np.concatenate([np.asarray(x, float) for x in q]))
     tp = team_pass(kern, q_all, np.zeros(nq), np.zeros(N))
@@ -171,8 +170,8 @@ def factor_values(kern: TeamKernel, q: Sequence[npt.ArrayLike]) -> BetaFactors:
         stay_ln=stay_ln,
         manipulability_ln=tp.man[0].copy(),
         manipulability=tp.man[2].copy(),
-        centers=K.centers[: kern.Lt, : c.dim].copy(),
-        rotations=K.rotations[: kern.Lt, : c.dim, : c.dim].copy(),
+        centers=K.centers[: kern.Lt, :dim].copy(),
+        rotations=K.rotations[: kern.Lt, :dim, :dim].copy(),
         base=base.copy(),
         dphi_dgamma=tp.out[9].copy(),
     )

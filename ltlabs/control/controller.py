@@ -49,6 +49,7 @@ so that τ_i cancels ∇_{q_i}φ_j): the neighbourhood uses d_con_ij = min(d_con
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
 
@@ -61,6 +62,7 @@ from ltlabs.control.params import Gains
 from ltlabs.control.round import F64, I64, RoundSetup, round_setup
 from ltlabs.control.saturation import connectivity_degree
 from ltlabs.control.scaling import TeamDamping
+from ltlabs.control.tables import TeamTables
 from ltlabs.geometry import pair_barrier
 
 if TYPE_CHECKING:
@@ -134,15 +136,12 @@ class TeamController:
         self.conn_m = np.array(
             [connectivity_degree(float(d), g.activation) for d in self.d_con[ci, cj]], float
         )
-        # (N, C): +1 at (i, c), −1 at (j, c) for connectivity term c = (i, j)
-        self._conn_scatter = np.zeros((self.N, len(ci)))
-        self._conn_scatter[ci, np.arange(len(ci))] += 1.0
-        self._conn_scatter[cj, np.arange(len(ci))] -= 1.0
         self._build_pairs()
         self._build_sensing()
         self._build_manipulability()
         # Λ_i(q) q̇_i: λ_i I, capped along light modes (ltlabs.control.scaling)
         self.damping = TeamDamping(self.robots, g.lambda_, g.damping_rate_cap, self.q_off)
+        self.tables = self._tables()
         self._kernel: TeamKernel | None = None  # the compiled evaluation, built on first use
         self.round = self.round_setup(None, None, None)  # until a round starts
 
@@ -240,6 +239,11 @@ class TeamController:
         )
         self.const_man = np.array([np.nan if c is None else c[0] for c in self.const_manip])
         self.varying_manip = np.flatnonzero([c is None for c in self.const_manip])
+
+    def _tables(self) -> TeamTables:
+        """The team's tables of the law as one typed, frozen object (what the kernel reads)."""
+        names = [f.name for f in dataclasses.fields(TeamTables)]
+        return TeamTables(**{n: getattr(self, n) for n in names})
 
     # ------------------------------------------------------------------ the round
     def start_round(self, setup: RoundSetup) -> None:

@@ -389,7 +389,10 @@ def _add_beta_gradient(
     Gb = w[:, None] * G_own
     if G_conn is not None:
         wc = w[ctrl.conn_i][:, None] * G_conn
-        Gb += ctrl._conn_scatter @ wc
+        scatter = np.zeros((ctrl.N, len(ctrl.conn_i)))  # +1 at (i, c), −1 at (j, c)
+        scatter[ctrl.conn_i, np.arange(len(ctrl.conn_i))] += 1.0
+        scatter[ctrl.conn_j, np.arange(len(ctrl.conn_i))] -= 1.0
+        Gb += scatter @ wc
     # p_B = (q_0, q_1[, h]): ∇_q of a base term is its x, y components (robot contract)
     grad[ctrl.base_idx] += Gb[:, :2].ravel()
     for i, gm in man_grad.items():

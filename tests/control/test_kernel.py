@@ -357,3 +357,37 @@ def test_beta_factors_equal_the_reference_factor_by_factor(kind):
         assert np.allclose(np.exp(ln), beta, rtol=1e-12, atol=0)
         acting += int(np.sum(got.pair_ln < 0.0))
     assert acting > 0  # some pair factors act (< 1)
+
+
+def test_team_tables_are_what_the_kernel_reads():
+    """``TeamController.tables`` is frozen, its arrays have the dtypes its fields name, and a
+    ``TeamKernel`` that reads only it (and the round) evaluates exactly as the controller's."""
+    import dataclasses
+    import types
+
+    from ltlabs.control.tables import TeamTables
+    from ltlabs.control.team_kernel import TeamKernel
+
+    bases = _cluster(KINDS["planar3"][3])
+    ctrl = _controller(_mission("planar3", bases), 31)
+    t = ctrl.tables
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        t.N = 0
+    for f in dataclasses.fields(TeamTables):
+        v = getattr(t, f.name)
+        if f.type == "F64":
+            assert v.dtype == np.float64, f.name
+        elif f.type == "I64":
+            assert v.dtype == np.int64, f.name
+    view = types.SimpleNamespace(
+        **{f.name: getattr(t, f.name) for f in dataclasses.fields(TeamTables)},
+        split=t.split,
+        round=ctrl.round,
+    )
+    kern = TeamKernel(view)
+    rng = np.random.default_rng(32)
+    q, dq, c_hat = _state(ctrl, bases, rng, 1.0)
+    q_all, v_all = np.concatenate(q), np.concatenate(dq)
+    a, b = kern.evaluate(q_all, v_all, c_hat), ctrl.evaluate(q, dq, c_hat)
+    for f in FIELDS:
+        assert np.array_equal(getattr(a, f), getattr(b, f)), f

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from reference_law import evaluate_reference  # the numpy oracle (tests/control)
 
 from ltlabs.planning import plan_mission
 from ltlabs.sim import execute
@@ -31,7 +32,7 @@ def _start_torques(mission, plan):
         if any(src[a] != tgt[a] for a in run.names):
             break
     run.start_round(src, tgt)
-    ev = run.ctrl.evaluate_reference(run.q, run.dq, run.c_hat)
+    ev = evaluate_reference(run.ctrl, run.q, run.dq, run.c_hat)
     return np.array([np.linalg.norm(t) for t in ev.tau]), ev.beta
 
 
