@@ -202,6 +202,7 @@ def _base_log_factors(kern: TeamKernel, base: F64) -> tuple[F64, F64, F64]:
     G_own = np.empty((N, d))
     base_factors(base, base, ws_R2, none_i, none_i, none_f, none_f, ws, G_own, np.empty((0, d)))
     no_disc = np.full(N, np.inf)  # ln(1 − e²/∞) = 0: the workspace factor drops out
+    no_disc.flags.writeable = False  # as the kernel's ws_R2: the same compiled signature
     conn = np.zeros(len(conn_i))
     for k in range(len(conn_i)):
         ln, one = np.zeros(N), slice(k, k + 1)
