@@ -5,8 +5,9 @@ is written once (the numpy form is the tests' oracle, ``tests/control/reference_
 
 - :func:`agent_potential`: φ_i, β_i, γ_i, ∇_{q_i}φ_i and the messages ∇_{q_j}φ_i of agent i from
   its own state and the states it senses (``TeamController.local_potential``): the team pass
-  (steps 1–7 of the kernel) at the configuration agent i sees, then step 8 (``beta_gradient``)
-  with the weight of agent i alone (w_j = 0 for j ≠ i), which is Σ_j w_j ∇ ln β_j = w_i ∇ ln β_i;
+  (the kernel's ``evaluate_team``) at the configuration agent i sees, then its step 8
+  (``beta_gradient``) again with the weight of agent i alone (w_j = 0 for j ≠ i), which is
+  Σ_j w_j ∇ ln β_j = w_i ∇ ln β_i;
 - :func:`factor_values`: ln of every factor of every β_i (``TeamController.beta_factors``): each
   factor kind's compiled function (``pair_factors``, ``base_factors``, ``stay_factors``) applied
   to one row or term at a time, so that each sum holds one factor.
@@ -26,13 +27,10 @@ import numpy.typing as npt
 
 from ltlabs.control.evaluation import BetaFactors, LocalPotential, NearPairs
 from ltlabs.control.kernel import (
-    barrier_rows,
     base_factors,
     beta_gradient,
-    finish,
-    manipulability_factors,
+    evaluate_team,
     pair_factors,
-    prepare,
     stay_factors,
 )
 
@@ -60,17 +58,13 @@ class TeamPass:
 
 
 def team_pass(kern: TeamKernel, q_all: F64, v_all: F64, c_hat: F64) -> TeamPass:
-    """The kernel's evaluation (``evaluate_team``: prepare, barriers, manipulability, finish) on
-    its own work arrays, keeping the row counts."""
-    KJ, KL, kin, base0, base, A, sensed, d = kern.K
-    T, rows, semi, region_c, g, bar_out, G = kern.work
-    q_off = kern.q_off
-    S, P, n_inter, n_link = prepare(
-        q_all, q_off, d, KJ, KL, kin, base0, base, A, sensed, T, kern.R, rows, semi, region_c, g
-    )
-    barrier_rows(P, g, bar_out)
+    """The kernel's evaluation (``evaluate_team``, the simulator's one call, already loaded in a
+    run) on its own work arrays, and the row counts it left: rows [0, n_inter) pair links of two
+    agents, [n_inter, n_link) of one agent, [n_link, P) a link with a region (row b = −1); the
+    first unwritten row keeps the −1 it is given here."""
+    rows = kern.work[1]
+    rows[0][:] = -1
     man: ManipulabilityTables = (*kern.man[:2], kern.man_val.copy(), *kern.man[3:])
-    manipulability_factors(man, q_off, kin[4], kin[5])
     N, nq = kern.N, kern.nq
     out: Outputs = (
         np.empty(nq),
@@ -82,9 +76,14 @@ def team_pass(kern: TeamKernel, q_all: F64, v_all: F64, c_hat: F64) -> TeamPass:
         np.empty(N),
         *kern.scratch,
     )
-    counts = (P, n_inter, n_link)
-    finish(counts, q_all, v_all, c_hat, kern.C, rows, g, bar_out, G, kin, base, base, man, out)
-    return TeamPass(int(S), int(P), int(n_inter), int(n_link), out, man)
+    S = evaluate_team(q_all, v_all, c_hat, kern.K, kern.R, kern.C, kern.work, man, out)
+    row_a, row_b = rows[0], rows[1]
+    P = int(np.argmax(row_a < 0)) if np.any(row_a < 0) else len(row_a)
+    n_link = int(np.count_nonzero(row_b[:P] >= 0))
+    link_agent = kern.C[0][2]
+    own = link_agent[row_a[:n_link]] == link_agent[row_b[:n_link]]
+    n_inter = int(np.argmax(own)) if np.any(own) else n_link
+    return TeamPass(int(S), P, n_inter, n_link, out, man)
 
 
 def _team_vector(kern: TeamKernel, i: int, q_i: F64, others: Mapping[int, npt.ArrayLike]) -> F64:
