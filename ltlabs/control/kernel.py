@@ -1,6 +1,6 @@
 """The whole team's controller evaluation (``TeamController.evaluate``) as compiled numba calls.
 
-The same law as the numpy reference (``TeamController.evaluate_reference``), in the same named
+The law, written once (its numpy oracle is ``tests/control/reference_law.py``), in the named
 steps, each a small ``@njit`` function:
 
 1. ``team_kinematics_into`` (:mod:`ltlabs.robots.compiled`): link frames and Jacobians;
@@ -24,11 +24,35 @@ steps, each a small ``@njit`` function:
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ltlabs.geometry.compiled import barrier_row_2d, barrier_row_3d
 from ltlabs.geometry.jit import njit  # numba, with the shared cache (jit.py)
 from ltlabs.robots.compiled import team_kinematics_into
+
+if TYPE_CHECKING:  # the names of the typed tables (numba takes tuples of arrays)
+    from ltlabs.control.tables import (
+        F64,
+        I64,
+        BarrierInputs,
+        BarrierOutputs,
+        Constants,
+        InterPairTable,
+        KinematicsBuffers,
+        KinematicsInputs,
+        ManipulabilityTables,
+        Outputs,
+        PairTables,
+        PoseGradients,
+        RegionGroups,
+        RegionTables,
+        Rows,
+        Tables,
+        ViewTables,
+        Work,
+    )
 
 NEG_INF = -np.inf
 #: teams above this many agents find their sensed pairs by sort and sweep (:func:`sense`)
@@ -37,7 +61,7 @@ SWEEP_AGENTS = 32
 
 # ---------------------------------------------------------------------------- saturations
 @njit(cache=True, inline="always")
-def phi_a(u):
+def phi_a(u: float) -> tuple[float, float]:
     """Cubic saturation 1 − (1 − u)³ on [0, 1] and its slope (``control/saturation.py``)."""
     if u < 0.0:
         return 0.0, 0.0
@@ -46,14 +70,14 @@ def phi_a(u):
 
 
 @njit(cache=True, inline="always")
-def phi_c(u):
+def phi_c(u: float) -> tuple[float, float]:
     """Quintic smoothstep clipped to [0, 1] and its slope (``control/saturation.py``)."""
     u = min(max(u, 0.0), 1.0)
     return u * u * u * (10.0 - 15.0 * u + 6.0 * u * u), 30.0 * u * u * (1.0 - u) * (1.0 - u)
 
 
 @njit(cache=True, inline="always")
-def phi_conn(u, m):
+def phi_conn(u: float, m: float) -> tuple[float, float]:
     """Connectivity saturation 1 − (1 − u)^m on [0, 1] and its slope (``control/saturation.py``)."""
     if u < 0.0:
         return 0.0, 0.0
@@ -63,7 +87,7 @@ def phi_conn(u, m):
 
 # ---------------------------------------------------------------------------- 2. sensing
 @njit(cache=True)
-def base_positions(q_all, q_off, base0, base):
+def base_positions(q_all: F64, q_off: I64, base0: F64, base: F64) -> None:
     """p_Bi = (q_i0, q_i1[, base height]) (the robot contract: base coordinates first)."""
     for i in range(base.shape[0]):
         for k in range(base.shape[1]):
@@ -73,7 +97,7 @@ def base_positions(q_all, q_off, base0, base):
 
 
 @njit(cache=True)
-def sense(base, ap_i, ap_j, ap_dcon2, sensed):
+def sense(base: F64, ap_i: I64, ap_j: I64, ap_dcon2: F64, sensed: I64) -> int:
     """Indices (dense order i < j, ascending) of the agent pairs within d_con_ij into ``sensed``;
     their count.
 
@@ -122,7 +146,10 @@ def sense(base, ap_i, ap_j, ap_dcon2, sensed):
 
 
 @njit(cache=True)
-def sense_views(base, base_s, ap_i, ap_j, ap_dcon2, T0, centers, d, off, sensed, rows):
+def sense_views(
+    base: F64, base_s: F64, ap_i: I64, ap_j: I64, ap_dcon2: F64, T0: InterPairTable, centers: F64,
+    d: int, off: int, sensed: I64, rows: Rows,
+) -> tuple[int, int]:  # fmt: skip
     """Sensing noise on the neighbours only: agent i sees agent j at its sensed base p̃_Bj and
     links (the rows ``off`` + m of ``centers``), itself at the true ones. Each link pair of two
     agents gives one row per agent that senses the other (‖p_Bi − p̃_Bj‖ ≤ d_con_ij): own link
@@ -163,7 +190,7 @@ def sense_views(base, base_s, ap_i, ap_j, ap_dcon2, T0, centers, d, off, sensed,
 
 # ---------------------------------------------------------------------------- 3. near rows
 @njit(cache=True, inline="always")
-def _dist2(c, a, b, d):
+def _dist2(c: F64, a: int, b: int, d: int) -> float:
     s = 0.0
     for k in range(d):
         x = c[a, k] - c[b, k]
@@ -172,7 +199,9 @@ def _dist2(c, a, b, d):
 
 
 @njit(cache=True)
-def near_rows(centers, d, sensed, S, T, R, rows, base):
+def near_rows(
+    centers: F64, d: int, sensed: I64, S: int, T: PairTables, R: RegionTables, rows: Rows, base: F64
+) -> tuple[int, int, int]:
     """Gather the acting pair factors as rows: link a, link b (−1 for a region row), region (−1
     for a link row), Δ̄, activation distance, sum of the bounding radii. Returns (P, n_inter,
     n_link).
@@ -183,7 +212,6 @@ def near_rows(centers, d, sensed, S, T, R, rows, base):
     (ap_start, ap_count, inter_a, inter_b, inter_bar, inter_act, inter_rho, inter_act2) = T[0]
     self_a, self_b, self_bar, self_act, self_rho, self_act2 = T[1]
     rho = T[2][0]
-    reg_link, reg_k, reg_center, reg_act2, reg_bar, activation, region_r = R[:7]
     row_a, row_b, row_reg, row_bar, row_act, row_rho = rows
     P = 0
     for s in range(S):
@@ -202,27 +230,24 @@ def near_rows(centers, d, sensed, S, T, R, rows, base):
             row_bar[P], row_act[P], row_rho[P] = self_bar[c], self_act[c], self_rho[c]
             P += 1
     n_link = P
-    # link–region pairs, grouped by (agent i, region k) in pair order: only the groups of the
-    # regions within the largest group reach of p_Bi along the sorted axis, and of those only
-    # the groups whose bound ‖p_Bi − p_k‖ < d̄_B,i + max activation distance holds (a link
-    # centre is within d̄_B,i of p_Bi, so outside it no pair of the group acts)
-    g_start, g_count, g_reach2, group_of, order, axis_at, region_c, reach, axis = R[7]
+    P = _region_rows(centers, d, R, rho, rows, base, P)
+    return P, n_inter, n_link
+
+
+@njit(cache=True, inline="always")
+def _region_rows(
+    centers: F64, d: int, R: RegionTables, rho: F64, rows: Rows, base: F64, P: int
+) -> int:
+    """:func:`near_rows`' link–region rows from row ``P`` on; the new row count. The pairs are
+    grouped by (agent i, region k) in pair order: only the groups of :func:`_near_groups`, and
+    of those only the groups whose bound ‖p_Bi − p_k‖ < d̄_B,i + max activation distance holds
+    (a link centre is within d̄_B,i of p_Bi, so outside it no pair of the group acts)."""
+    reg_link, reg_k, reg_center, reg_act2, reg_bar, activation, region_r = R[:7]
+    g_start, g_count, g_reach2, _group_of, order, _axis_at, region_c, _reach, axis = R[7]
+    row_a, row_b, row_reg, row_bar, row_act, row_rho = rows
     cand = np.empty(max(len(order), 1), np.int64)
     for i in range(base.shape[0]):
-        lo = np.searchsorted(axis_at, base[i, axis] - reach)
-        hi = np.searchsorted(axis_at, base[i, axis] + reach, side="right")
-        m = 0
-        for t in range(lo, hi):
-            gi = group_of[i, order[t]]
-            if gi >= 0:
-                cand[m] = gi
-                m += 1
-        for t in range(1, m):  # insertion sort (a few groups): pair order, as a full scan
-            g_t, u = cand[t], t - 1
-            while u >= 0 and cand[u] > g_t:
-                cand[u + 1] = cand[u]
-                u -= 1
-            cand[u + 1] = g_t
+        m = _near_groups(i, base[i, axis], R[7], cand)
         for t in range(m):
             gi = cand[t]
             k = reg_k[g_start[gi]]
@@ -243,11 +268,36 @@ def near_rows(centers, d, sensed, S, T, R, rows, base):
                     row_bar[P], row_act[P] = reg_bar[c], activation
                     row_rho[P] = rho[a] + region_r[k]
                     P += 1
-    return P, n_inter, n_link
+    return P
+
+
+@njit(cache=True, inline="always")
+def _near_groups(i: int, b: float, G: RegionGroups, cand: I64) -> int:
+    """The groups (agent i, region k) of the regions within the largest group reach of agent
+    i's base coordinate ``b`` along the sorted axis, into ``cand`` in pair order; their count."""
+    _g_start, _g_count, _g_reach2, group_of, order, axis_at, _region_c, reach, _axis = G
+    lo = np.searchsorted(axis_at, b - reach)
+    hi = np.searchsorted(axis_at, b + reach, side="right")
+    m = 0
+    for t in range(lo, hi):
+        gi = group_of[i, order[t]]
+        if gi >= 0:
+            cand[m] = gi
+            m += 1
+    for t in range(1, m):  # insertion sort (a few groups): pair order, as a full scan
+        g_t, u = cand[t], t - 1
+        while u >= 0 and cand[u] > g_t:
+            cand[u + 1] = cand[u]
+            u -= 1
+        cand[u + 1] = g_t
+    return m
 
 
 @njit(cache=True)
-def gather_rows(P, centers, rotations, semi, region_c, region_r, rows, g):
+def gather_rows(
+    P: int, centers: F64, rotations: F64, semi: F64, region_c: F64, region_r: F64, rows: Rows,
+    g: BarrierInputs,
+) -> None:  # fmt: skip
     """The barrier inputs of rows [0, P): (ca, Ra, sa, cb, Rb, sb) into the arrays ``g``."""
     row_a, row_b, row_reg = rows[0], rows[1], rows[2]
     ca, Ra, sa, cb, Rb, sb = g
@@ -277,7 +327,10 @@ def gather_rows(P, centers, rotations, semi, region_c, region_r, rows, g):
 
 # ---------------------------------------------------------------------------- 5. pair factors
 @njit(cache=True)
-def pair_factors(P, n_inter, link_agent, rows, g, bar_out, ln_beta, G):
+def pair_factors(
+    P: int, n_inter: int, link_agent: I64, rows: Rows, g: BarrierInputs, bar_out: BarrierOutputs,
+    ln_beta: F64, G: PoseGradients,
+) -> None:  # fmt: skip
     """ln F of every row (F = 1 − (1 − φ_a(Δ/Δ̄)) w(gap/a), ``dbar.pair_log_factors``) added to
     ln β of its agents (an inter-agent row to both); its pose gradients into ``G``."""
     row_a, row_b = rows[0], rows[1]
@@ -322,7 +375,7 @@ def pair_factors(P, n_inter, link_agent, rows, g, bar_out, ln_beta, G):
 
 # ---------------------------------------------------------------------------- 6. base factors
 @njit(cache=True)
-def disc_log_factor(e2, R2):
+def disc_log_factor(e2: float, R2: float) -> tuple[float, float]:
     """ln(1 − e2/R2) of a disc factor (workspace β_iw, stay β_i,stay: e2 = ‖p_Bi − c‖², R2 the
     disc's squared radius) and k with ∇_{p_Bi} ln = k (p_Bi − c); (−∞, 0) outside the disc."""
     val = 1.0 - e2 / R2
@@ -332,7 +385,10 @@ def disc_log_factor(e2, R2):
 
 
 @njit(cache=True)
-def base_factors(base, base_other, ws_R2, conn_i, conn_j, conn_d2, conn_m, ln_beta, G_own, G_conn):
+def base_factors(
+    base: F64, base_other: F64, ws_R2: F64, conn_i: I64, conn_j: I64, conn_d2: F64, conn_m: F64,
+    ln_beta: F64, G_own: F64, G_conn: F64,
+) -> None:  # fmt: skip
     """ln β_iw (workspace) and ln β_{ij,c} (connectivity) added to ln β; their base gradients.
     Agent i's connectivity factor reads its own base from ``base`` and neighbour j's from
     ``base_other`` (the same array without sensing noise; the sensed bases with it)."""
@@ -363,7 +419,9 @@ def base_factors(base, base_other, ws_R2, conn_i, conn_j, conn_d2, conn_m, ln_be
 
 
 @njit(cache=True)
-def stay_factors(base, stay_agent, stay_c, stay_R2, ln_beta, G_own):
+def stay_factors(
+    base: F64, stay_agent: I64, stay_c: F64, stay_R2: F64, ln_beta: F64, G_own: F64
+) -> None:
     """ln β_i,stay = ln(1 − ‖p_Bi − c_r‖² / (r − d̄_Bi)²) of every agent that stays in region r
     this round (its source and target), added to ln β and to the own base gradient ``G_own``."""
     d = base.shape[1]
@@ -380,7 +438,7 @@ def stay_factors(base, stay_agent, stay_c, stay_R2, ln_beta, G_own):
 
 
 @njit(cache=True)
-def _det_adj(A, r):
+def _det_adj(A: F64, r: int) -> tuple[float, F64]:
     """det A and adj A of the symmetric positive semidefinite r×r ``A`` (``Robot.manipulability``:
     cofactors for r = 3, else det·A⁻¹, or the eigen-decomposition where A is singular)."""
     adj = np.empty((r, r))
@@ -414,7 +472,7 @@ def _det_adj(A, r):
 
 
 @njit(cache=True)
-def manipulability_factors(M, q_off, J_lin, J_ang):
+def manipulability_factors(M: ManipulabilityTables, q_off: I64, J_lin: F64, J_ang: F64) -> None:
     """det J_i J_iᵀ on the task rows and ln (det)², ∇ ln (det)² of the agents where it varies
     (``Robot.manipulability``: ∂det/∂q_k = 2 Σ_c G_c · ∂J_c/∂q_k, G = adj(J Jᵀ) J, with
     ∂J_c/∂q_k = (ω_k × v_c, ω_k × ω_c) for k ≤ c and (ω_c × v_k, 0) for k > c along the chain;
@@ -454,32 +512,40 @@ def manipulability_factors(M, q_off, J_lin, J_ang):
                 man_grad[o + col] = 0.0
             continue
         ln_man[i] = 2.0 * np.log(det)
-        for k in range(n):
-            wk0, wk1, wk2 = J6[3, k], J6[4, k], J6[5, k]
-            acc = 0.0
-            for c in range(n):
-                g0, g1, g2 = G6[0, c], G6[1, c], G6[2, c]
-                u0, u1, u2 = J6[3, c], J6[4, c], J6[5, c]
-                if c >= k:  # g_c · (ω_k × v_c) + h_c · (ω_k × ω_c)
-                    v0, v1, v2 = J6[0, c], J6[1, c], J6[2, c]
-                    acc += g0 * (wk1 * v2 - wk2 * v1)
-                    acc += g1 * (wk2 * v0 - wk0 * v2)
-                    acc += g2 * (wk0 * v1 - wk1 * v0)
-                    acc += G6[3, c] * (wk1 * u2 - wk2 * u1)
-                    acc += G6[4, c] * (wk2 * u0 - wk0 * u2)
-                    acc += G6[5, c] * (wk0 * u1 - wk1 * u0)
-                else:  # g_c · (ω_c × v_k)
-                    v0, v1, v2 = J6[0, k], J6[1, k], J6[2, k]
-                    acc += g0 * (u1 * v2 - u2 * v1)
-                    acc += g1 * (u2 * v0 - u0 * v2)
-                    acc += g2 * (u0 * v1 - u1 * v0)
-            # ∇ ln det² = 2 ∇det / det with ∇det = 2 acc
-            man_grad[o + k] = 4.0 * acc / det
+        for k in range(n):  # ∇ ln det² = 2 ∇det / det with ∇det = 2 Σ_c G_c · ∂J_c/∂q_k
+            man_grad[o + k] = 4.0 * _det_slope(J6, G6, k, n) / det
+
+
+@njit(cache=True, inline="always")
+def _det_slope(J6: F64, G6: F64, k: int, n: int) -> float:
+    """Σ_c G_c · ∂J_c/∂q_k (:func:`manipulability_factors`) for the 6-row Jacobian ``J6`` and
+    G = adj(J Jᵀ) J on its rows ``G6``."""
+    wk0, wk1, wk2 = J6[3, k], J6[4, k], J6[5, k]
+    acc = 0.0
+    for c in range(n):
+        g0, g1, g2 = G6[0, c], G6[1, c], G6[2, c]
+        u0, u1, u2 = J6[3, c], J6[4, c], J6[5, c]
+        if c >= k:  # g_c · (ω_k × v_c) + h_c · (ω_k × ω_c)
+            v0, v1, v2 = J6[0, c], J6[1, c], J6[2, c]
+            acc += g0 * (wk1 * v2 - wk2 * v1)
+            acc += g1 * (wk2 * v0 - wk0 * v2)
+            acc += g2 * (wk0 * v1 - wk1 * v0)
+            acc += G6[3, c] * (wk1 * u2 - wk2 * u1)
+            acc += G6[4, c] * (wk2 * u0 - wk0 * u2)
+            acc += G6[5, c] * (wk0 * u1 - wk1 * u0)
+        else:  # g_c · (ω_c × v_k)
+            v0, v1, v2 = J6[0, k], J6[1, k], J6[2, k]
+            acc += g0 * (u1 * v2 - u2 * v1)
+            acc += g1 * (u2 * v0 - u0 * v2)
+            acc += g2 * (u0 * v1 - u1 * v0)
+    return acc
 
 
 # ---------------------------------------------------------------------------- 7. navigation
 @njit(cache=True)
-def navigation_values(gamma, beta, k, rho, E0, phi, dphi_dg, dphi_db):
+def navigation_values(
+    gamma: F64, beta: F64, k: float, rho: float, E0: F64, phi: F64, dphi_dg: F64, dphi_db: F64
+) -> None:
     """φ_i, ∂φ/∂γ, ∂φ/∂β (``control/navigation.py``; inf and zero derivatives where β ≤ 0)."""
     k_int = k == np.floor(k) and k >= 1.0
     for i in range(len(gamma)):
@@ -509,8 +575,10 @@ def navigation_values(gamma, beta, k, rho, E0, phi, dphi_dg, dphi_db):
 # ---------------------------------------------------------------------------- 8. β gradient
 @njit(cache=True)
 def beta_gradient(
-    w, q_off, l_off, link_agent, G_own, G_conn, conn_i, conn_j, man_grad, pairs, grad
-):
+    w: F64, q_off: I64, l_off: I64, link_agent: I64, G_own: F64, G_conn: F64, conn_i: I64,
+    conn_j: I64, man_grad: F64, pairs: tuple[int, int, int, Rows, PoseGradients, F64, F64],
+    grad: F64,
+) -> None:  # fmt: skip
     """Σ_j w_j ∇_{q_i} ln β_j of every agent into ``grad``: base factors through the base
     coordinates, manipulability, and the pair factors through the link frame Jacobians."""
     N = len(w)
@@ -538,43 +606,20 @@ def beta_gradient(
         coef = w[ia]
         if p < n_inter:
             coef += w[link_agent[row_b[p]]]
-        _add_link_gradient(
-            grad,
-            q_off[ia],
-            q_off[ia + 1] - q_off[ia],
-            J_lin,
-            J_ang,
-            a,
-            coef,
-            gca,
-            gwa,
-            p,
-            d,
-            nw,
-            a0,
-        )
+        oa, na = q_off[ia], q_off[ia + 1] - q_off[ia]
+        _add_link_gradient(grad, oa, na, J_lin, J_ang, a, coef, gca, gwa, p, d, nw, a0)
         if p < n_link:
             b = row_b[p]
             ib = link_agent[b]
-            _add_link_gradient(
-                grad,
-                q_off[ib],
-                q_off[ib + 1] - q_off[ib],
-                J_lin,
-                J_ang,
-                b,
-                coef,
-                gcb,
-                gwb,
-                p,
-                d,
-                nw,
-                a0,
-            )
+            ob, nb = q_off[ib], q_off[ib + 1] - q_off[ib]
+            _add_link_gradient(grad, ob, nb, J_lin, J_ang, b, coef, gcb, gwb, p, d, nw, a0)
 
 
 @njit(cache=True, inline="always")
-def _add_link_gradient(grad, o, n, J_lin, J_ang, m, coef, gc, gw, p, d, nw, a0):
+def _add_link_gradient(
+    grad: F64, o: int, n: int, J_lin: F64, J_ang: F64, m: int, coef: float, gc: F64, gw: F64,
+    p: int, d: int, nw: int, a0: int,
+) -> None:  # fmt: skip
     for col in range(n):
         acc = 0.0
         for x in range(d):
@@ -586,7 +631,10 @@ def _add_link_gradient(grad, o, n, J_lin, J_ang, m, coef, gc, gw, p, d, nw, a0):
 
 # ---------------------------------------------------------------------------- 9. control law
 @njit(cache=True)
-def control_law(q_all, v_all, c_hat, q_off, grad, sigma, lambda_, tau, c_dot, q_norm):
+def control_law(
+    q_all: F64, v_all: F64, c_hat: F64, q_off: I64, grad: F64, sigma: float, lambda_: float,
+    tau: F64, c_dot: F64, q_norm: F64,
+) -> None:  # fmt: skip
     """τ = −∇ − ĉ_i‖q_i‖q̇_i − λ q̇_i (eq. control law without g and the capped damping) and
     ĉ̇_i = σ ‖q̇_i‖² ‖q_i‖ (eq. adaptation law)."""
     for i in range(len(c_hat)):
@@ -604,7 +652,7 @@ def control_law(q_all, v_all, c_hat, q_off, grad, sigma, lambda_, tau, c_dot, q_
 
 
 @njit(cache=True)
-def capped_damping_force(M, lambda_, rate_cap, v, out):
+def capped_damping_force(M: F64, lambda_: float, rate_cap: float, v: F64, out: F64) -> None:
     """Λ(q) q̇ with Λ = V diag(min(λ, κ m_k)) Vᵀ, M = V diag(m_k) Vᵀ (``control/scaling.py``
     ``capped_damping``) into ``out``."""
     m, V = np.linalg.eigh(M)
@@ -620,7 +668,11 @@ def capped_damping_force(M, lambda_, rate_cap, v, out):
 
 # ---------------------------------------------------------------------------- the two halves
 @njit(cache=True)
-def prepare(q_all, q_off, d, KJ, KL, kin, base0, base, A, sensed, T, R, rows, semi, region_c, g):
+def prepare(
+    q_all: F64, q_off: I64, d: int, KJ: Tables, KL: Tables, kin: KinematicsBuffers, base0: F64,
+    base: F64, A: tuple[I64, I64, F64], sensed: I64, T: PairTables, R: RegionTables, rows: Rows,
+    semi: F64, region_c: F64, g: BarrierInputs,
+) -> tuple[int, int, int, int]:  # fmt: skip
     """Steps 1–3: kinematics, sensing, acting rows and their barrier inputs; returns
     (S, P, n_inter, n_link)."""
     oR, ot, cR, cp, J_lin, J_ang = kin
@@ -633,7 +685,11 @@ def prepare(q_all, q_off, d, KJ, KL, kin, base0, base, A, sensed, T, R, rows, se
 
 
 @njit(cache=True)
-def finish(counts, q_all, v_all, c_hat, C, rows, g, bar_out, G, kin, base, base_other, man, out):
+def finish(
+    counts: tuple[int, int, int], q_all: F64, v_all: F64, c_hat: F64, C: Constants, rows: Rows,
+    g: BarrierInputs, bar_out: BarrierOutputs, G: PoseGradients, kin: KinematicsBuffers, base: F64,
+    base_other: F64, man: ManipulabilityTables, out: Outputs,
+) -> None:  # fmt: skip
     """Steps 5–9 from the barrier values of the rows; fills ``out`` (``base_other``: the
     neighbours' bases as sensed, :func:`base_factors`)."""
     P, n_inter, n_link = counts
@@ -665,7 +721,7 @@ def finish(counts, q_all, v_all, c_hat, C, rows, g, bar_out, G, kin, base, base_
 
 # ---------------------------------------------------------------------------- 4. barriers
 @njit(cache=True)
-def barrier_rows(P, g, bar_out):
+def barrier_rows(P: int, g: BarrierInputs, bar_out: BarrierOutputs) -> None:
     """Δ and its pose gradients of rows [0, P) (``ltlabs.geometry.compiled``, the compiled
     twins of ``pair_barrier(kind="auto")``)."""
     ca, Ra, sa, cb, Rb, sb = g
@@ -678,10 +734,14 @@ def barrier_rows(P, g, bar_out):
 
 
 @njit(cache=True)
-def evaluate_team(q_all, v_all, c_hat, K, R, C, work, man, out):
+def evaluate_team(
+    q_all: F64, v_all: F64, c_hat: F64, K: KinematicsInputs, R: RegionTables, C: Constants,
+    work: Work, man: ManipulabilityTables, out: Outputs,
+) -> int:  # fmt: skip
     """The whole evaluation (steps 1–9) in one call; returns the number of sensed agent pairs."""
     KJ, KL, kin, base0, base, A, sensed, d = K
     T, rows, semi, region_c, g, bar_out, G = work
+    S: int  # (numba's njit is untyped for mypy: the count's type, no code)
     S, P, n_inter, n_link = prepare(
         q_all, C[0][0], d, KJ, KL, kin, base0, base, A, sensed, T, R, rows, semi, region_c, g
     )
@@ -693,7 +753,10 @@ def evaluate_team(q_all, v_all, c_hat, K, R, C, work, man, out):
 
 
 @njit(cache=True)
-def evaluate_team_views(q_all, q_sensed, v_all, c_hat, K, V, R, C, work, man, out):
+def evaluate_team_views(
+    q_all: F64, q_sensed: F64, v_all: F64, c_hat: F64, K: KinematicsInputs, V: ViewTables,
+    R: RegionTables, C: Constants, work: Work, man: ManipulabilityTables, out: Outputs,
+) -> int:  # fmt: skip
     """:func:`evaluate_team` with sensing noise on the neighbours only: every agent's own terms
     (own links and pairs, regions, workspace, stay, singularity, γ_i, its law) at the true
     ``q_all``, the neighbours it senses at ``q_sensed`` (:func:`sense_views`). The kinematics
@@ -709,6 +772,7 @@ def evaluate_team_views(q_all, q_sensed, v_all, c_hat, K, V, R, C, work, man, ou
     )
     base_positions(q_all, q_off, base0, base)
     base_positions(q_sensed, q_off, base0, base_s)
+    S: int
     S, D = sense_views(base, base_s, A[0], A[1], A[2], T[0], cp, d, off, sensed, rows)
     rest = (rows[0][D:], rows[1][D:], rows[2][D:], rows[3][D:], rows[4][D:], rows[5][D:])
     P, _n_inter, n_link = near_rows(cp, d, sensed, 0, T, R, rest, base)  # own pairs, regions
