@@ -62,6 +62,12 @@ def _add_plan(sub: Any) -> None:
     p.add_argument("spec", help="YAML spec file")
     p.add_argument("--json", action="store_true", help="print the plan as JSON")
     p.add_argument(
+        "--torques",
+        action="store_true",
+        help="also predict the start torques of the first moving round (loads the compiled "
+        "controller: about 1 s; check always predicts them)",
+    )
+    p.add_argument(
         "--time-limit",
         type=_seconds,
         metavar="SECONDS",

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from typing import Any
 
 from ltlabs.errors import PlanningError
 from ltlabs.planning import TeamPlan, plan_mission
@@ -107,6 +108,25 @@ def _group_lines(plan: TeamPlan) -> list[str]:
     return lines
 
 
+#: what plan prints without --torques: the prediction needs the compiled controller (numba and
+#: its cached kernels cost ≈ 1 s of start-up, several times a small plan's whole process)
+TORQUES_HINT = (
+    "predicted start torques: not computed (ltlabs check, or plan --torques; loads the compiled "
+    "controller)"
+)
+
+
+def _start_torques(
+    mission: Mission, plan: TeamPlan, wanted: bool
+) -> tuple[str, dict[str, Any] | None]:
+    """The predicted start torques of the plan's first moving round when ``wanted``."""
+    if not wanted:
+        return TORQUES_HINT, None
+    from ltlabs.commands.check import start_torques
+
+    return start_torques(mission, plan)  # the controller at the first round's start
+
+
 def run_plan(args: argparse.Namespace) -> int:
     mission = _load(args.spec)
     if getattr(mission, "environment", None) is not None:  # reactive: a strategy (issue 18)
@@ -120,11 +140,10 @@ def run_plan(args: argparse.Namespace) -> int:
             raise
         print(json.dumps(exc.to_dict(), indent=1, ensure_ascii=False))
         return exc.exit_code
-    from ltlabs.commands.check import start_torques
-
-    text, item = start_torques(mission, plan)  # the controller at the first round's start
+    text, item = _start_torques(mission, plan, getattr(args, "torques", False))
     if args.json:
-        print(json.dumps({**plan.to_dict(), "start_torques": item}, indent=1, ensure_ascii=False))
+        extra = {} if item is None else {"start_torques": item}
+        print(json.dumps({**plan.to_dict(), **extra}, indent=1, ensure_ascii=False))
     else:
         print(format_plan(mission, plan))
         print(text)

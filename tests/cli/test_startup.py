@@ -42,10 +42,14 @@ def loaded_of(loaded: set[str], packages) -> set[str]:
 @pytest.mark.parametrize(
     ("args", "unused"),
     [
-        # check and plan predict the start torques (issue 15): the planner, the goals and the
-        # controller's numpy law, never the integrator, the simulator or numba
-        (["check", SPEC], (*HEAVY, "ltlabs.sim.execute", "ltlabs.control.kernel", "ltlabs.report")),
-        # plan's small products are searched without scipy (issue 16: ≈ 0.2 s CPU of imports)
+        # check predicts the start torques (issue 15) with the controller's one law, the compiled
+        # kernel (issue 20), so it loads numba, never the integrator, the simulator or the plots
+        (
+            ["check", SPEC],
+            ("matplotlib", "scipy.integrate", "PIL", "ltlabs.sim.execute", "ltlabs.report"),
+        ),
+        # plan predicts them only with --torques; its small products are searched without
+        # scipy (issue 16: ≈ 0.2 s CPU of imports)
         (
             ["plan", SPEC],
             (*HEAVY, "scipy", "ltlabs.sim.execute", "ltlabs.control.kernel", "ltlabs.report"),

@@ -155,8 +155,11 @@ def test_check_and_plan_print_the_prediction(tmp_path, capsys):
     assert "predicted start torques (round 0" in out
     assert "> alarm 10000; driven by connectivity a1–a2" in out
     assert "would bring it under the alarm" in out
-    assert main(["plan", str(spec)]) == 0
+    assert main(["plan", "--torques", str(spec)]) == 0
     assert "driven by connectivity a2–a1" in capsys.readouterr().out
+    assert main(["plan", str(spec)]) == 0  # without --torques: no compiled controller loaded
+    out = capsys.readouterr().out
+    assert "driven by" not in out and "plan --torques" in out
 
 
 @pytest.mark.slow
