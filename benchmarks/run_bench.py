@@ -1,8 +1,9 @@
 """Whole-process ``ltlabs run SPEC`` with the defaults (plots, GIF, view.html), and where its
 time goes.
 
-Run: ``.venv/bin/python benchmarks/run_bench.py [SPEC ...] [--runs N] [--phases] [--ab]``
-(default specs: ``specs/paper_cdc2017.yaml`` and ``specs/tiago_station.yaml``).
+Run: ``.venv/bin/python benchmarks/run_bench.py [SPEC ...] [--runs N] [--phases] [--ab]
+[--lean] [--vs CHECKOUT]`` (default specs: ``specs/paper_cdc2017.yaml`` and
+``specs/tiago_station.yaml``).
 
 - For each spec: the median of ``--runs`` (default 5) whole processes after one warm-up run
   (numba's cache and the bytecode written), wall and CPU (user + system of the process and the
@@ -12,6 +13,10 @@ Run: ``.venv/bin/python benchmarks/run_bench.py [SPEC ...] [--runs N] [--phases]
 - ``--ab``: the same, alternating runs with the figures drawn beside the simulation
   (``LTLABS_REPORT_PROCESSES=2``) and in the run's own process (``=0``), paired, so the ratio
   holds while the machine's speed drifts.
+- ``--lean``: ``ltlabs run --no-animation --no-view`` (issue 15's 10× figure is of this run).
+- ``--vs CHECKOUT``: the same, alternating runs of this checkout and of another one (its
+  ``ltlabs`` package first on ``PYTHONPATH``, e.g. a ``git worktree`` of main), paired: the
+  wall and CPU ratios this / other hold while the machine's speed drifts.
 - ``--phases``: one run in-process with a timer on each step (imports, load and checks, plan,
   execute, summary, each figure, the view): wall and CPU per phase, serial drawing (the
   drawing processes' own CPU is not in this process's clock).
@@ -41,10 +46,12 @@ SPECS = ("specs/paper_cdc2017.yaml", "specs/tiago_station.yaml")
 ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
 
 
-def once(spec: str, out: Path, env: dict[str, str]) -> tuple[float, float, float]:
+def once(
+    spec: str, out: Path, env: dict[str, str], extra: tuple[str, ...] = ()
+) -> tuple[float, float, float]:
     """(wall, CPU, simulated seconds) of one whole ``ltlabs run``."""
     shutil.rmtree(out, ignore_errors=True)
-    cmd = [sys.executable, "-m", "ltlabs", "run", spec, "--out", str(out), "--quiet"]
+    cmd = [sys.executable, "-m", "ltlabs", "run", spec, "--out", str(out), "--quiet", *extra]
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, check=True)
@@ -55,20 +62,25 @@ def once(spec: str, out: Path, env: dict[str, str]) -> tuple[float, float, float
     return wall, cpu, simulated
 
 
-def bench(spec: str, runs: int, tmp: Path, ab: bool) -> None:
+def bench(
+    spec: str, runs: int, tmp: Path, ab: bool, extra: tuple[str, ...] = (), vs: Path | None = None
+) -> None:
     variants = {"": ENV}
     if ab:
         variants = {
             "beside": {**ENV, "LTLABS_REPORT_PROCESSES": "2"},
             "serial": {**ENV, "LTLABS_REPORT_PROCESSES": "0"},
         }
+    if vs is not None:
+        other = os.pathsep.join([str(vs.resolve()), *filter(None, [ENV.get("PYTHONPATH")])])
+        variants = {"this": ENV, "other": {**ENV, "PYTHONPATH": other}}
     for env in variants.values():
-        once(spec, tmp / "warm", env)
+        once(spec, tmp / "warm", env, extra)
     load0 = os.getloadavg()[0]
     results: dict[str, list[tuple[float, float, float]]] = {k: [] for k in variants}
     for _ in range(runs):
         for name, env in variants.items():
-            results[name].append(once(spec, tmp / (name or "run"), env))
+            results[name].append(once(spec, tmp / (name or "run"), env, extra))
     load1 = os.getloadavg()[0]
     for name, rows in results.items():
         wall = statistics.median(r[0] for r in rows)
@@ -81,9 +93,11 @@ def bench(spec: str, runs: int, tmp: Path, ab: bool) -> None:
             f"real time, {cpu:.2f} s CPU; load {load0:.1f} → {load1:.1f}",
             flush=True,
         )
-    if ab:
-        ratios = [a[0] / b[0] for a, b in zip(results["beside"], results["serial"], strict=True)]
-        print(f"  wall beside / serial, paired: median {statistics.median(ratios):.3f}")
+    if ab or vs is not None:
+        a, b = ("beside", "serial") if ab else ("this", "other")
+        for k, what in ((0, "wall"), (1, "CPU")):
+            ratios = [x[k] / y[k] for x, y in zip(results[a], results[b], strict=True)]
+            print(f"  {what} {a} / {b}, paired: median {statistics.median(ratios):.3f}")
 
 
 def phases(spec: str, out: Path) -> None:
@@ -153,6 +167,8 @@ def main(argv: list[str]) -> None:
     ap.add_argument("specs", nargs="*", default=list(SPECS))
     ap.add_argument("--runs", type=int, default=5)
     ap.add_argument("--ab", action="store_true", help="figures beside vs serial, paired")
+    ap.add_argument("--lean", action="store_true", help="run --no-animation --no-view")
+    ap.add_argument("--vs", type=Path, help="another checkout, paired A/B (PYTHONPATH)")
     ap.add_argument("--phases", action="store_true", help="one in-process run, timed by step")
     ap.add_argument("--phases-here", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--out", type=Path, help=argparse.SUPPRESS)
@@ -166,7 +182,8 @@ def main(argv: list[str]) -> None:
             if args.phases:
                 phases(spec, tmp / "phases")
             else:
-                bench(spec, args.runs, tmp, args.ab)
+                extra = ("--no-animation", "--no-view") if args.lean else ()
+                bench(spec, args.runs, tmp, args.ab, extra, args.vs)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 

@@ -2,21 +2,66 @@
 holds the typed tables the ``@njit`` functions read (the team's, built once; the round's, from
 the :class:`~ltlabs.control.round.RoundSetup` at :meth:`TeamKernel.start_round`) and the
 preallocated work arrays, and turns one call into a :class:`~ltlabs.control.evaluation.TeamEval`.
+
+The terms of the control law that need Pinocchio (the capped damping's mass matrices, gravity
+compensation in 3-D) are fetched into fixed arrays first (:meth:`TeamKernel.fetch_dynamics`, the
+only Python per evaluation) and added by the compiled :func:`add_dynamics_terms`, which the
+right-hand side of the closed loop (``ltlabs.sim.plant.closed_loop_rhs``) calls inside its one
+compiled call: one implementation of those terms for the samples and the integration.
 """
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
 from ltlabs.control.evaluation import TeamEval
 from ltlabs.control.kernel import capped_damping_force, evaluate_team, evaluate_team_views
+from ltlabs.geometry.jit import njit  # numba, with the shared cache (jit.py)
 from ltlabs.robots.compiled import TeamKinematics
 
-__all__ = ["TeamKernel", "region_groups"]
+if TYPE_CHECKING:
+    from ltlabs.control.round import RoundSetup
+
+#: the controller whose team tables the kernel reads (``TeamController``: not imported, the
+#: controller imports this module and the two must not import each other)
+TeamController = Any
+
+__all__ = ["TeamKernel", "add_dynamics_terms", "region_groups"]
+
+#: the tuples of typed tables the ``@njit`` functions take (their layouts are the kernel's)
+Tables = tuple[Any, ...]
 
 
-def region_groups(c, r, d):
+@njit(cache=True)
+def add_dynamics_terms(v_all: np.ndarray, q_off: np.ndarray, X: Tables, tau: np.ndarray) -> None:
+    """The control law's Pinocchio terms into τ (team vectors): for every capped agent i,
+    −(Λ_i(q) − λ I) q̇_i (the kernel's law applied λ q̇_i; ``capped_damping_force``), then
+    + g(q) when the team is 3-D. ``X`` = (capped agents, offsets of their M_i in ``M_flat``,
+    M_flat (row-major blocks), λ, rate cap, g (team vector), whether to add g), filled by
+    :meth:`TeamKernel.fetch_dynamics` at the same q."""
+    capped, m_off, M_flat, lam, rate_cap, grav, with_g = X
+    for j in range(len(capped)):
+        i = capped[j]
+        a, b = q_off[i], q_off[i + 1]
+        n = b - a
+        M = np.empty((n, n))
+        for r in range(n):
+            for c in range(n):
+                M[r, c] = M_flat[m_off[j] + r * n + c]
+        damp = -lam * v_all[a:b]
+        capped_damping_force(M, lam, rate_cap, v_all[a:b], damp)
+        for r in range(n):
+            tau[a + r] -= damp[r]
+    if with_g:
+        for k in range(len(tau)):
+            tau[k] += grav[k]
+
+
+def region_groups(c: TeamController, r: RoundSetup, d: int) -> Tables:
     """The link–region pairs of the round set-up ``r`` (``r.reg_link``, ``r.reg_k``: per agent,
     per avoided region, the agent's links) as groups (agent i, region k) for
     :func:`near_rows`: first pair and count of every group, its squared bound (d̄_B,i + max
@@ -58,12 +103,12 @@ def region_groups(c, r, d):
     )
 
 
-def _f(x, shape=None):
+def _f(x: npt.ArrayLike, shape: tuple[int, ...] | None = None) -> np.ndarray:
     a = np.ascontiguousarray(x, dtype=np.float64)
     return a if shape is None else a.reshape(shape)
 
 
-def _i(x):
+def _i(x: npt.ArrayLike) -> np.ndarray:
     return np.ascontiguousarray(x, dtype=np.int64)
 
 
@@ -72,7 +117,7 @@ class TeamKernel:
     team's constant tables (built once), the round's (from its set-up, :meth:`start_round`) and the
     preallocated work arrays."""
 
-    def __init__(self, ctrl):
+    def __init__(self, ctrl: TeamController) -> None:
         self.ctrl = c = ctrl
         self.d = d = c.dim
         self.N = N = c.N
@@ -98,13 +143,20 @@ class TeamKernel:
         self.capped = list(c.damping.capped)
         self.scratch = (self.G_own, self.G_conn, self.dphi_dg, self.dphi_db)
         self.man = self._manipulability_tables()
+        self.X = self._dynamics_tables()
+        self._fetch = bool(self.capped) or d == 3
         self.calls = 0
         self.Lt = int(c.l_off[-1])
         self.V = self._view_tables()
         self.K = (K.tables_j, K.tables_l, self.kin, self.base0, self.base, self.A, self.sensed, d)
+        # the right-hand side's outputs (``ltlabs.sim.plant.closed_loop_rhs``): written in place
+        # by every step; :meth:`make_eval` copies them
+        self.rhs_out = self._outputs()
+        self.rhs_man_val = self.man_val.copy()
+        self.rhs_man = (*self.man[:2], self.rhs_man_val, *self.man[3:])
         self.start_round(c.round)
 
-    def _pair_tables(self):
+    def _pair_tables(self) -> Tables:
         """The team's link-pair tables: inter-agent pairs (by agent pair), own pairs, radii."""
         c = self.ctrl
         return (
@@ -129,7 +181,7 @@ class TeamKernel:
             (_f(c.rho),),
         )
 
-    def _manipulability_tables(self):
+    def _manipulability_tables(self) -> Tables:
         """det J Jᵀ of the agents where it varies (their end-effector rows follow the links) and
         the constant ones: ln (det)², gradient buffer, values, the varying agents, task rows."""
         c, N = self.ctrl, self.N
@@ -150,7 +202,49 @@ class TeamKernel:
             int(c.l_off[-1]),
         )
 
-    def _view_tables(self):
+    def _outputs(self) -> tuple[np.ndarray, ...]:
+        """(τ, ĉ̇, β, γ, φ, ∇φ, ‖q_i‖, scratch …): the output tuple of one evaluation."""
+        N, nq = self.N, self.nq
+        buf = np.empty(2 * nq + 5 * N)
+        tau, grad = buf[:nq], buf[nq : 2 * nq]
+        o = 2 * nq
+        c_dot, beta, gamma, phi, q_norm = (buf[o + k * N : o + (k + 1) * N] for k in range(5))
+        return (tau, c_dot, beta, gamma, phi, grad, q_norm, *self.scratch)
+
+    def _dynamics_tables(self) -> Tables:
+        """Arrays of :func:`add_dynamics_terms` (filled by :meth:`fetch_dynamics`)."""
+        c = self.ctrl
+        n = [int(c.q_off[i + 1] - c.q_off[i]) for i in self.capped]
+        m_off = np.concatenate([[0], np.cumsum([k * k for k in n])]).astype(np.int64)
+        return (
+            _i(self.capped),
+            m_off[:-1].copy(),
+            np.zeros(int(m_off[-1])),
+            self.lambda_,
+            float(c.damping.rate_cap),
+            np.zeros(self.nq),
+            self.d == 3,
+        )
+
+    def fetch_dynamics(self, q_all: np.ndarray) -> None:
+        """M_i(q_i) of the capped agents (crba) and g(q) in 3-D (Pinocchio) into the arrays of
+        :func:`add_dynamics_terms`; nothing to do for a planar team without capped agents."""
+        if not self._fetch:
+            return
+        robots, off = self.ctrl.robots, self.q_off
+        capped, m_off, M_flat, grav = self.X[0], self.X[1], self.X[2], self.X[5]
+        for j in range(len(capped)):
+            i = capped[j]
+            a, b = off[i], off[i + 1]
+            r = robots[i]
+            M = pin.crba(r.model, r.data, q_all[a:b])
+            M_flat[m_off[j] : m_off[j] + (b - a) ** 2] = M.reshape(-1)
+        if self.d == 3:
+            for i, r in enumerate(robots):
+                a, b = off[i], off[i + 1]
+                grav[a:b] = pin.computeGeneralizedGravity(r.model, r.data, q_all[a:b])
+
+    def _view_tables(self) -> Tables:
         """Sensing noise on neighbours (evaluate_team_views): link rows true at [0, L), sensed at
         [L, 2L) (L = links + end effectors, the kinematics' rows)."""
         c, d, K, Lt = self.ctrl, self.d, self.kinematics, self.Lt
@@ -170,7 +264,7 @@ class TeamKernel:
         self.view_link_agent[:Lt] = self.view_link_agent[L : L + Lt] = c.link_agent
         return (self.view_kin, np.empty((self.N, d)), L)
 
-    def start_round(self, setup):
+    def start_round(self, setup: RoundSetup) -> None:
         """Use the round set-up ``setup`` (:class:`ltlabs.control.round.RoundSetup`: goals, γ
         scales, E0, avoided regions, stays) and size the row buffers for every acting row."""
         c, d, r = self.ctrl, self.d, setup
@@ -210,8 +304,10 @@ class TeamKernel:
         self.view_work = (self.T, rows, self.view_semi, self.region_c, g, bar_out, G)
         C0 = self.C[0]
         self.view_C = ((C0[0], C0[1], self.view_link_agent, *C0[3:]), *self.C[1:])
+        # the arguments of the right-hand side's kernel call after the state (sim/plant.py)
+        self.rhs = (self.K, self.R, self.C, self.work, self.rhs_man, self.rhs_out, self.X)
 
-    def _row_buffers(self, P):
+    def _row_buffers(self, P: int) -> tuple[Tables, Tables, Tables, Tables]:
         """Row arrays (link a, link b, region, Δ̄, activation, bounding radii), barrier inputs,
         pose gradients and barrier outputs for up to ``P`` acting rows."""
         d, w = self.d, self.w
@@ -242,22 +338,24 @@ class TeamKernel:
         )
         return rows, g, G, bar_out
 
-    def evaluate_raw(self, q_all, v_all, c_hat, q_sensed=None):
+    def evaluate_raw(
+        self,
+        q_all: npt.ArrayLike,
+        v_all: npt.ArrayLike,
+        c_hat: npt.ArrayLike,
+        q_sensed: npt.ArrayLike | None = None,
+    ) -> Tables:
         """τ and the other team outputs at (q, q̇, ĉ) (team vectors) without building a
         ``TeamEval`` (the right-hand side needs τ and ĉ̇ only): a tuple for :meth:`make_eval`.
 
         ``q_sensed`` (sensing noise): the configurations the agents sense of each other; every
         agent's own terms use its true configuration in ``q_all`` (:func:`evaluate_team_views`).
         Such a result has no ``TeamEval`` (:meth:`make_eval` refuses it)."""
-        c, N, nq = self.ctrl, self.N, self.nq
         q_all = _f(q_all)
         v_all = _f(v_all)
         man = self.man_val.copy()
-        buf = np.empty(2 * nq + 5 * N)
-        tau, grad = buf[:nq], buf[nq : 2 * nq]
-        o = 2 * nq
-        c_dot, beta, gamma, phi, q_norm = (buf[o + k * N : o + (k + 1) * N] for k in range(5))
-        out = (tau, c_dot, beta, gamma, phi, grad, q_norm, *self.scratch)
+        out = self._outputs()
+        tau = out[0]
         M = (*self.man[:2], man, *self.man[3:])
         if q_sensed is None:
             S = evaluate_team(q_all, v_all, _f(c_hat), self.K, self.R, self.C, self.work, M, out)
@@ -275,22 +373,13 @@ class TeamKernel:
                 M,
                 out,
             )
-        if self.capped or self.d == 3:
-            q = c.split(q_all)
-            lam, cap = self.lambda_, c.damping.rate_cap
-            for i in self.capped:  # Λ_i(q) q̇_i instead of λ q̇_i along capped light modes
-                sl = slice(self.q_off[i], self.q_off[i + 1])
-                M = pin.crba(c.robots[i].model, c.robots[i].data, q[i])
-                damp = -lam * v_all[sl]
-                capped_damping_force(M, lam, cap, v_all[sl], damp)
-                tau[sl] -= damp
-            if self.d == 3:
-                for i, r in enumerate(c.robots):
-                    tau[self.q_off[i] : self.q_off[i + 1]] += r.gravity(q[i])
+        if self._fetch:
+            self.fetch_dynamics(q_all)
+            add_dynamics_terms(v_all, self.q_off, self.X, tau)
         self.calls += 1
         return out, S, man, self.calls if q_sensed is None else -self.calls
 
-    def make_eval(self, raw):
+    def make_eval(self, raw: Tables) -> TeamEval:
         """The ``TeamEval`` of :meth:`evaluate_raw`'s result ``raw``; only valid before the next
         evaluation (link poses, bases and sensed pairs are read from the work arrays)."""
         out, S, man, call = raw
@@ -301,6 +390,8 @@ class TeamKernel:
         c, d = self.ctrl, self.d
         sensed = self.sensed[:S]
         K = self.kinematics
+        if out is self.rhs_out:  # the right-hand side's arrays: the next step overwrites them
+            out = tuple(a.copy() for a in out[:7])
         return TeamEval(
             tau_all=out[0],
             c_hat_dot=out[1],
@@ -317,6 +408,8 @@ class TeamKernel:
             q_off=c.q_off,
         )
 
-    def evaluate(self, q_all, v_all, c_hat):
+    def evaluate(
+        self, q_all: npt.ArrayLike, v_all: npt.ArrayLike, c_hat: npt.ArrayLike
+    ) -> TeamEval:
         """The team evaluation at (q, q̇, ĉ) (team vectors): a ``TeamEval``."""
         return self.make_eval(self.evaluate_raw(q_all, v_all, c_hat))

@@ -1,7 +1,8 @@
 """numba for ltlabs's compiled modules: one shared on-disk cache and a word while compiling.
 
 Every ``@njit`` of ltlabs (``ltlabs.geometry.compiled``, ``ltlabs.robots.compiled``,
-``ltlabs.control.kernel``, ``ltlabs.sim.plant``) comes from :data:`njit` here, so that:
+``ltlabs.control.kernel``, ``ltlabs.control.team_kernel``, ``ltlabs.sim.plant``) comes from
+:data:`njit` here, so that:
 
 - **One cache for every install and process.** numba's default cache lives in ``__pycache__``
   beside each source file, so a second checkout, ``pip install .`` into a venv or a wheel
@@ -42,6 +43,7 @@ COMPILED_MODULES = (
     "geometry/jit.py",
     "robots/compiled.py",
     "control/kernel.py",
+    "control/team_kernel.py",
     "sim/plant.py",
 )
 _PACKAGE = Path(__file__).resolve().parents[1]
@@ -162,7 +164,24 @@ def _say(text: str) -> None:
         pass
 
 
+def _load_without_refresh(self: Any, sig: Any, target_context: Any) -> Any:
+    """numba's ``Cache.load_overload`` for ltlabs's kernels without its ``refresh()`` of the
+    whole target context (importing and installing every lowering registry: 0.21 s CPU of a
+    0.6 s warm-cache load); a cached kernel needs only the runtime (NRT). A cache miss compiles,
+    and numba's compiler refreshes the context itself."""
+    if not isinstance(self._impl.locator, SharedCacheLocator):
+        return _numba_load_overload(self, sig, target_context)
+    from numba.core.runtime import rtsys
+
+    rtsys.initialize(target_context)
+    with self._guard_against_spurious_io_errors():
+        return self._load_overload(sig, target_context)
+
+
+_numba_load_overload = caching.Cache.load_overload
 LOCATOR_INSTALLED = _install_locator()
+if LOCATOR_INSTALLED:
+    caching.Cache.load_overload = _load_without_refresh
 numba_event.register("numba:compile", _CompileNotice())
 
 njit = numba.njit

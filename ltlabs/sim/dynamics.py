@@ -27,14 +27,36 @@ trajectory whose RK45 stages peak at 8.5e3).
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
+import numpy.typing as npt
 from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, OdeSolver, Radau
 from scipy.integrate._ivp.rk import RungeKutta
+
+if TYPE_CHECKING:
+    from ltlabs.control.controller import TeamController
+    from ltlabs.control.evaluation import TeamEval
+    from ltlabs.control.team_kernel import TeamKernel
 
 SOLVERS = {"RK45": RK45, "RK23": RK23, "DOP853": DOP853, "Radau": Radau, "BDF": BDF, "LSODA": LSODA}
 
 FRICTION_ANGLE = np.pi / 3
+
+
+class Perturbation(Protocol):
+    """What the right-hand side reads of :class:`ltlabs.sim.perturbation.Perturbation` (not
+    imported: that module imports this one)."""
+
+    A_all: np.ndarray  # block-diagonal friction matrices A_i of the model
+
+    @property
+    def has_disturbance(self) -> bool: ...
+
+    def disturbance(self, t: float) -> np.ndarray | None: ...
+
+    def noise(self, t: float) -> np.ndarray | None: ...
 
 
 def friction_mixing(n: int) -> np.ndarray:
@@ -52,27 +74,35 @@ class TeamODE:
     ``perturbation`` (:class:`ltlabs.sim.perturbation.Perturbation`, optional): the friction
     model, the external disturbance d(t) (added to τ) and the sensing noise n(t) (each agent senses
     its neighbours at q + n(t), itself at q; :meth:`evaluate`, which the monitors and the trace
-    use, stays at the true state)."""
+    use, stays at the true state).
 
-    def __init__(self, controller, c_true, progress=None, perturbation=None):
+    One evaluation is one compiled call (:func:`ltlabs.sim.plant.closed_loop_rhs`: controller,
+    plant torque, ẏ but q̈) between Pinocchio's terms of the law (``TeamKernel.fetch_dynamics``)
+    and its forward dynamics; with sensing noise the controller's call is the kernel's
+    ``evaluate_raw(…, q_sensed)`` and the plant :func:`ltlabs.sim.plant.plant_into`."""
+
+    def __init__(
+        self,
+        controller: TeamController,
+        c_true: npt.ArrayLike,
+        progress: Callable[[float], object] | None = None,
+        perturbation: Perturbation | None = None,
+    ) -> None:
+        from ltlabs.sim import plant  # numba: imported here, at run time
+
+        self._plant = plant
         self.ctrl = controller
         self.c_true = np.asarray(c_true, float)
-        self.nq = int(controller.q_off[-1])
-        # R_i rotates coordinate pairs (a, a+1) of each agent: the team's pairs as index arrays
-        first = [
-            controller.q_off[i] + a for i, n in enumerate(controller.n) for a in range(0, n - 1, 2)
-        ]
-        self.rot_a = np.array(first, int)
-        self.rot_b = self.rot_a + 1
-        self.c_coord = self.c_true[controller.coord_agent]
+        self.nq = nq = int(controller.q_off[-1])
         self.N = N = controller.N
+        off = np.asarray(controller.q_off, np.int64)
         lims = [r.torque_limit for r in controller.robots]
-        self.tau_limit = (
+        self.tau_limit: np.ndarray | None = (
             None
             if all(lim is None for lim in lims)
             else np.concatenate(
                 [
-                    np.full(n, np.inf) if lim is None else lim
+                    np.full(n, np.inf) if lim is None else np.asarray(lim, float)
                     for lim, n in zip(lims, controller.n, strict=True)
                 ]
             )
@@ -85,44 +115,47 @@ class TeamODE:
         self._pending_sat: list[np.ndarray] = []
         self.evaluations = 0
         self.rhs_seconds = 0.0  # wall time inside __call__ (benchmarks: per-RHS cost)
-        self.last_y = None
-        self.last_eval = None
+        self.last_t = 0.0
+        self.last_rhs_y: np.ndarray | None = None  # where an interrupted run stops
+        self.last_y: np.ndarray | None = None
+        self.last_eval: TeamEval | None = None
         self.progress = progress
         self.perturbation = perturbation
-        # the compiled controller evaluation and plant torque (numba: imported here, at run time)
-        from ltlabs.sim.plant import plant_torque
-
-        self._plant = plant_torque
-        self.kernel = controller.kernel
-        self._last_raw: tuple | None = None  # the kernel's output of the last state
-        self._q_off = np.asarray(controller.q_off, np.int64)
-        self._rot_cs = np.array([np.cos(FRICTION_ANGLE), np.sin(FRICTION_ANGLE)])
-        self._limit = np.full(self.nq, np.inf) if self.tau_limit is None else self.tau_limit
-        self._own_friction = perturbation is None or perturbation.friction_model == "dissipative"
-        self._team_dynamics = controller.team.dynamics
+        self.kernel: TeamKernel = controller.kernel
+        self._last_raw: tuple[Any, ...] | None = None  # the kernel's output of the last state
+        # friction blocks A_i (the model's; R_i by default), row-major, and the plant's tables
+        blocks = [
+            friction_mixing(n) if perturbation is None else perturbation.A_all[a:b, a:b]
+            for n, a, b in zip(controller.n, off[:-1], off[1:], strict=True)
+        ]
+        self._A = np.concatenate([b.reshape(-1) for b in blocks]) if blocks else np.zeros(0)
+        self._a_off = np.concatenate([[0], np.cumsum([b.size for b in blocks])])[:-1]
+        self._a_off = self._a_off.astype(np.int64)
         self._disturbed = perturbation is not None and perturbation.has_disturbance
+        self._noisy = perturbation is not None
+        self._dist = np.zeros(nq)
+        limit = np.full(nq, np.inf) if self.tau_limit is None else self.tau_limit
+        self._P = (off, self.c_true, self._A, self._a_off, limit, self._dist, self._disturbed)
+        self._tau = np.empty(nq)  # the plant's τ (input of the forward dynamics)
+        self._forward = controller.team.dynamics.forward_dynamics
+        self._tables_of: tuple[Any, ...] | None = None  # the kernel's rhs the tables hold
+        self._tables: Any = None
 
-    def unpack(self, y):
-        nq, N = self.nq, self.N
-        q = self.ctrl.split(y[:nq])
-        dq = self.ctrl.split(y[nq : 2 * nq])
+    def unpack(self, y: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray], np.ndarray]:
+        nq, N, off = self.nq, self.N, self._P[0]
+        q = [y[off[i] : off[i + 1]] for i in range(N)]
+        dq = [y[nq + off[i] : nq + off[i + 1]] for i in range(N)]
         return q, dq, y[2 * nq : 2 * nq + N]
 
-    def friction(self, y) -> np.ndarray:
-        """f of every agent (team vector): f_i = c_i ‖q_i‖ R_i q̇_i (Assumption 1)."""
-        if self.perturbation is not None and self.perturbation.friction_model != "dissipative":
-            return self.perturbation.friction(y)
-        nq, ca = self.nq, self.ctrl.coord_agent
-        qn = np.sqrt(np.bincount(ca, weights=y[:nq] ** 2, minlength=self.N))
-        v = y[nq : 2 * nq]
-        Rv = v.copy()
-        a, b = self.rot_a, self.rot_b
-        c, s = np.cos(FRICTION_ANGLE), np.sin(FRICTION_ANGLE)
-        Rv[a] = c * v[a] - s * v[b]
-        Rv[b] = s * v[a] + c * v[b]
-        return (self.c_coord * qn[ca]) * Rv
+    def friction(self, y: np.ndarray) -> np.ndarray:
+        """f of every agent (team vector): f_i = c_i ‖q_i‖ A_i q̇_i (Assumption 1), the plant's
+        own function (:func:`ltlabs.sim.plant.friction_into`)."""
+        f = np.zeros(self.nq)
+        y = np.ascontiguousarray(y, dtype=float)
+        self._plant.friction_into(y, self._P[0], self.c_true, self._A, self._a_off, 1.0, f)
+        return f
 
-    def evaluate(self, y):
+    def evaluate(self, y: np.ndarray) -> TeamEval:
         """The controller's evaluation at state ``y`` (cached for the last state: the events and
         the monitors ask again for the state the integrator just evaluated)."""
         if self.last_y is not None and np.array_equal(y, self.last_y):
@@ -137,60 +170,54 @@ class TeamODE:
         self.last_eval = ev
         return ev
 
-    def __call__(self, t, y):
+    def __call__(self, t: float, y: np.ndarray) -> np.ndarray:
         start = time.perf_counter()
         self.evaluations += 1
-        self.last_t, self.last_rhs_y = t, y  # where an interrupted run stops
-        nq, N = self.nq, self.N
-        pert = self.perturbation
-        noise = pert.noise(t) if pert is not None else None
-        # each agent reads its own q and its neighbours' q + n(t); the plant moves with the true q
-        q_sensed = None if noise is None else y[:nq] + noise
-        raw = self.kernel.evaluate_raw(y[:nq], y[nq : 2 * nq], y[2 * nq : 2 * nq + N], q_sensed)
-        if noise is None:  # evaluate(y) of this state builds its TeamEval only if asked
-            self.last_y = np.array(y, copy=True)
-            self.last_eval = None
-            self._last_raw = raw
-        tau = raw[0][0].copy()
+        self.last_t, self.last_rhs_y = t, y
+        nq, N, k, tau = self.nq, self.N, self.kernel, self._tau
+        y = np.ascontiguousarray(y, dtype=float)
+        if self._disturbed:
+            self._dist[:] = self.perturbation.disturbance(t)  # type: ignore[union-attr]
+        out = np.empty_like(y)
         norm = np.empty(N)
         sat = np.empty(N, np.bool_)
-        self._plant(
-            y,
-            tau,
-            self._q_off,
-            self.c_true,
-            self._rot_cs,
-            self._limit,
-            self._own_friction,
-            norm,
-            sat,
-        )
+        noise = self.perturbation.noise(t) if self._noisy else None  # type: ignore[union-attr]
+        if noise is None:
+            if k.rhs is not self._tables_of:  # a new round set-up: new tables
+                self._tables_of = k.rhs
+                self._tables = self._plant.closed_loop_tables(k.rhs, self._P)
+            k.fetch_dynamics(y[:nq])
+            S = self._plant.closed_loop_rhs(y, nq, self._tables, tau, norm, sat, out)
+            k.calls += 1
+            # evaluate(y) of this state builds its TeamEval from the kernel's arrays if asked
+            self.last_y = np.array(y, copy=True)
+            self.last_eval = None
+            self._last_raw = (k.rhs_out, S, k.rhs_man_val, k.calls)
+        else:
+            # each agent reads its own q and its neighbours' q + n(t); the plant moves with
+            # the true q
+            raw = k.evaluate_raw(y[:nq], y[nq : 2 * nq], y[2 * nq : 2 * nq + N], y[:nq] + noise)
+            self._plant.plant_into(y, raw[0][0], self._P, tau, norm, sat)
+            out[:nq] = y[nq : 2 * nq]
+            out[2 * nq :] = raw[0][1]
         self._pending_norm.append(norm)
         self._pending_t.append(float(t))
         if self.tau_limit is not None:
             self._pending_sat.append(sat)
-        if not self._own_friction:
-            tau -= self.friction(y)
-        d = pert.disturbance(t) if self._disturbed else None
-        if d is not None:  # the external disturbance acts on the plant, not through the motors
-            tau += d
-        out = np.empty_like(y)
-        out[:nq] = y[nq : 2 * nq]
         # every agent's q̈ in one ABA on the team model (its result is copied into ``out``)
-        out[nq : 2 * nq] = self._team_dynamics.forward_dynamics(y[:nq], y[nq : 2 * nq], tau)
-        out[2 * nq :] = raw[0][1]
+        out[nq : 2 * nq] = self._forward(y[:nq], y[nq : 2 * nq], tau)
         self.rhs_seconds += time.perf_counter() - start
         if self.progress is not None and self.evaluations % 400 == 0:
             self.progress(t)
         return out
 
-    def discard_pending(self):
+    def discard_pending(self) -> None:
         """Forget the evaluations since the last accepted step (probes, not integration)."""
         self._pending_norm.clear()
         self._pending_t.clear()
         self._pending_sat.clear()
 
-    def accept(self, last: int | None = None):
+    def accept(self, last: int | None = None) -> None:
         """The integrator accepted a step: fold the ``last`` pending evaluations (all if None)
         into ``peak_tau`` and ``saturated``; drop the others (rejected trials)."""
         norms = self._pending_norm if last is None else self._pending_norm[-last:]
@@ -210,7 +237,7 @@ class TeamODE:
         self._pending_sat.clear()
 
 
-def accepting(method, ode: TeamODE) -> type[OdeSolver]:
+def accepting(method: str | type[OdeSolver], ode: TeamODE) -> type[OdeSolver]:
     """The solver class ``method`` (a name of :data:`SOLVERS` or an ``OdeSolver`` class) with a
     hook that calls ``ode.accept`` after every accepted step (module docstring: explicit
     Runge–Kutta folds the accepted trial's stages, the other methods τ at the accepted state)."""
@@ -219,7 +246,7 @@ def accepting(method, ode: TeamODE) -> type[OdeSolver]:
 
     # a base class chosen at run time: mypy cannot check it (python/mypy#2477)
     class Accepting(base):  # type: ignore[valid-type, misc]
-        def _step_impl(self):
+        def _step_impl(self) -> tuple[bool, str | None]:
             ok, msg = super()._step_impl()
             if explicit_rk:
                 if ok:

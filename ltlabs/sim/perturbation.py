@@ -197,10 +197,19 @@ class Perturbation:
         return any(d is not None for d in self._dist)
 
     def friction(self, y: np.ndarray) -> np.ndarray:
-        """f_i = c_i ‖q_i‖ A_i q̇_i of every agent (team vector, Assumption 1 with equality)."""
-        nq, ca = self.nq, self.coord_agent
-        qn = np.sqrt(np.bincount(ca, weights=y[:nq] ** 2, minlength=self.N))
-        f: np.ndarray = (self.c_coord * qn[ca]) * (self.A_all @ y[nq : 2 * nq])
+        """f_i = c_i ‖q_i‖ A_i q̇_i of every agent (team vector, Assumption 1 with equality), by
+        the plant's own function (:func:`ltlabs.sim.plant.friction_into`)."""
+        from ltlabs.sim.plant import friction_into
+
+        blocks = [
+            self.A_all[a:b, a:b].ravel() for a, b in zip(self.off[:-1], self.off[1:], strict=True)
+        ]
+        a_off = np.cumsum([0] + [n * n for n in self.n[:-1]]).astype(np.int64)
+        f = np.zeros(self.nq)
+        y = np.ascontiguousarray(y, dtype=float)
+        friction_into(
+            y, self.off.astype(np.int64), self.c_true, np.concatenate(blocks), a_off, 1.0, f
+        )
         return f
 
     def disturbance(self, t: float) -> np.ndarray | None:

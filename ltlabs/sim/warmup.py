@@ -15,13 +15,17 @@ from __future__ import annotations
 
 import sys
 import time
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from ltlabs.spec.model import Mission
 
 __all__ = ["warm_up"]
 
 
-def _mission(dim: int):
+def _mission(dim: int) -> Mission:
     from ltlabs.spec import parse_mission
 
     z = [0.0] if dim == 3 else []
@@ -47,7 +51,7 @@ def _one_rhs(dim: int) -> None:
     from ltlabs.sim.dynamics import TeamODE
     from ltlabs.sim.execute import Execution
 
-    run = Execution(_mission(dim))
+    run = cast(Any, Execution)(_mission(dim))  # Execution is not annotated yet (issue 20)
     run.start_round({"a1": "west", "a2": "east"}, {"a1": "east", "a2": "west"})
     ode = TeamODE(run.ctrl, run.c_true, perturbation=run.pert)
     ode(0.0, np.concatenate([*run.q, *run.dq, run.c_hat]))

@@ -54,7 +54,7 @@ def test_locator_takes_ltlabs_modules_only():
     from ltlabs.sim import plant
 
     loc = jit.SharedCacheLocator.from_function(
-        plant.plant_torque.py_func, plant.plant_torque.py_func.__code__.co_filename
+        plant.plant_into.py_func, plant.plant_into.py_func.__code__.co_filename
     )
     assert loc is not None
     assert Path(loc.get_cache_path()) == jit.shared_cache_path() / "sim"
