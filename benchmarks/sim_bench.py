@@ -243,7 +243,7 @@ def aba_ab(name, mission, plan, blocks=15):
 
     loop = PerAgent()
     before = TeamODE(ctrl, np.zeros(team.N))
-    before._team_dynamics = loop
+    before._forward = loop.forward_dynamics
     after = TeamODE(ctrl, np.zeros(team.N))
     tau = np.random.default_rng(1).normal(size=nq)
     qv = (y[:nq], y[nq : 2 * nq], tau)

@@ -90,6 +90,32 @@ def test_compile_is_announced_once_and_shared_by_another_install(tmp_path):
 
 
 @pytest.mark.slow
+def test_a_kernel_loaded_without_the_registry_refresh_runs_and_numba_still_compiles(tmp_path):
+    """jit.py loads ltlabs's cached kernels without numba's target-context refresh: the loaded
+    kernel gives the same value as compiled, and a function compiled afterwards in the same
+    process (numpy operations: the lowering registries the load skipped) is still right."""
+    env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_CACHE")}
+    env["LTLABS_CACHE_DIR"] = str(tmp_path / "cache")
+    env["PYTHONPATH"] = str(PKG.parent)
+    value = CALL.replace("assert v[0] > 0\n", "print(repr(float(v[0])))\n")
+    first = _run(value, env, tmp_path)
+    assert first.returncode == 0, first.stderr
+    later = (
+        "from numba import njit\n"
+        "f = njit(lambda x: np.linalg.norm(x @ x.T) + np.sort(x[0])[1])\n"
+        "x = np.arange(6.0).reshape(2, 3)\n"
+        "print(repr(float(f(x))), repr(float(np.linalg.norm(x @ x.T) + np.sort(x[0])[1])))\n"
+    )
+    second = _run(value + later, dict(env, NUMBA_DEBUG_CACHE="1"), tmp_path)
+    assert second.returncode == 0, second.stderr
+    lines = second.stdout.strip().splitlines()
+    assert "data loaded from" in second.stdout + second.stderr  # from the cache, not compiled
+    assert lines[-2] == first.stdout.strip().splitlines()[-1]  # the cached kernel's value
+    got, want = lines[-1].split()
+    assert float(got) == pytest.approx(float(want), rel=1e-15)
+
+
+@pytest.mark.slow
 def test_a_run_after_the_warm_up_compiles_nothing(tmp_path):
     """``python -m ltlabs.sim.warmup`` (``make demo``'s first step) leaves nothing for the run to
     compile: the run's stderr has no compile notice (the cache is the user's, as for make demo)."""
