@@ -157,18 +157,42 @@ class TeamODE:
 
     def evaluate(self, y: np.ndarray) -> TeamEval:
         """The controller's evaluation at state ``y`` (cached for the last state: the events and
-        the monitors ask again for the state the integrator just evaluated)."""
+        the monitors ask again for the state the integrator just evaluated). Computed by the
+        right-hand side's compiled call (the same kernel; no second compiled library to load),
+        its plant outputs dropped."""
         if self.last_y is not None and np.array_equal(y, self.last_y):
             raw = self._last_raw
             if self.last_eval is None and raw is not None and raw[-1] == self.kernel.calls:
                 self.last_eval = self.kernel.make_eval(raw)
             if self.last_eval is not None:
                 return self.last_eval
-        nq, N = self.nq, self.N
-        ev = self.ctrl.evaluate_state(y[:nq], y[nq : 2 * nq], y[2 * nq : 2 * nq + N])
+        y = np.ascontiguousarray(y, dtype=float)
+        k = self.kernel
+        S = self._closed_loop(y, np.empty(self.nq), np.empty(self.N), np.empty(self.N, np.bool_))
+        ev = k.make_eval((k.rhs_out, S, k.rhs_man_val, k.calls))
         self.last_y = np.array(y, copy=True)
         self.last_eval = ev
         return ev
+
+    def _closed_loop(
+        self,
+        y: np.ndarray,
+        tau: np.ndarray,
+        norm: np.ndarray,
+        sat: np.ndarray,
+        out: np.ndarray | None = None,
+    ) -> int:
+        """One compiled closed-loop call at ``y`` (``plant.closed_loop_rhs``; ẏ but q̈ into
+        ``out`` when given); the controller's outputs stay in ``kernel.rhs_out``."""
+        k = self.kernel
+        if k.rhs is not self._tables_of:  # a new round set-up: new tables
+            self._tables_of = k.rhs
+            self._tables = self._plant.closed_loop_tables(k.rhs, self._P)
+        k.fetch_dynamics(y[: self.nq])
+        ydot = np.empty_like(y) if out is None else out
+        S: int = self._plant.closed_loop_rhs(y, self.nq, self._tables, tau, norm, sat, ydot)
+        k.calls += 1
+        return S
 
     def __call__(self, t: float, y: np.ndarray) -> np.ndarray:
         start = time.perf_counter()
@@ -183,12 +207,7 @@ class TeamODE:
         sat = np.empty(N, np.bool_)
         noise = self.perturbation.noise(t) if self._noisy else None  # type: ignore[union-attr]
         if noise is None:
-            if k.rhs is not self._tables_of:  # a new round set-up: new tables
-                self._tables_of = k.rhs
-                self._tables = self._plant.closed_loop_tables(k.rhs, self._P)
-            k.fetch_dynamics(y[:nq])
-            S = self._plant.closed_loop_rhs(y, nq, self._tables, tau, norm, sat, out)
-            k.calls += 1
+            S = self._closed_loop(y, tau, norm, sat, out)
             # evaluate(y) of this state builds its TeamEval from the kernel's arrays if asked
             self.last_y = np.array(y, copy=True)
             self.last_eval = None
