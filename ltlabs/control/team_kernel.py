@@ -144,7 +144,6 @@ class TeamKernel:
         self.scratch = (self.G_own, self.G_conn, self.dphi_dg, self.dphi_db)
         self.man = self._manipulability_tables()
         self.X = self._dynamics_tables()
-        self._fetch = bool(self.capped) or d == 3
         self.calls = 0
         self.Lt = int(c.l_off[-1])
         self.V = self._view_tables()
@@ -212,37 +211,37 @@ class TeamKernel:
         return (tau, c_dot, beta, gamma, phi, grad, q_norm, *self.scratch)
 
     def _dynamics_tables(self) -> Tables:
-        """Arrays of :func:`add_dynamics_terms` (filled by :meth:`fetch_dynamics`)."""
+        """Arrays of :func:`add_dynamics_terms` (filled by :meth:`fetch_dynamics`), and the
+        Pinocchio calls that fill them: (function, model, data, q slice, destination view)."""
         c = self.ctrl
         n = [int(c.q_off[i + 1] - c.q_off[i]) for i in self.capped]
         m_off = np.concatenate([[0], np.cumsum([k * k for k in n])]).astype(np.int64)
+        M_flat = np.zeros(int(m_off[-1]))
+        grav = np.zeros(self.nq)
+        self._fetches: list[tuple[Any, Any, Any, slice, np.ndarray]] = []
+        for j, i in enumerate(self.capped):
+            r, sl = c.robots[i], slice(int(c.q_off[i]), int(c.q_off[i + 1]))
+            M_i = M_flat[m_off[j] : m_off[j + 1]].reshape(n[j], n[j])  # a view, row-major
+            self._fetches.append((pin.crba, r.model, r.data, sl, M_i))
+        if self.d == 3:
+            for i, r in enumerate(c.robots):
+                sl = slice(int(c.q_off[i]), int(c.q_off[i + 1]))
+                self._fetches.append((pin.computeGeneralizedGravity, r.model, r.data, sl, grav[sl]))
         return (
             _i(self.capped),
             m_off[:-1].copy(),
-            np.zeros(int(m_off[-1])),
+            M_flat,
             self.lambda_,
             float(c.damping.rate_cap),
-            np.zeros(self.nq),
+            grav,
             self.d == 3,
         )
 
     def fetch_dynamics(self, q_all: np.ndarray) -> None:
         """M_i(q_i) of the capped agents (crba) and g(q) in 3-D (Pinocchio) into the arrays of
         :func:`add_dynamics_terms`; nothing to do for a planar team without capped agents."""
-        if not self._fetch:
-            return
-        robots, off = self.ctrl.robots, self.q_off
-        capped, m_off, M_flat, grav = self.X[0], self.X[1], self.X[2], self.X[5]
-        for j in range(len(capped)):
-            i = capped[j]
-            a, b = off[i], off[i + 1]
-            r = robots[i]
-            M = pin.crba(r.model, r.data, q_all[a:b])
-            M_flat[m_off[j] : m_off[j] + (b - a) ** 2] = M.reshape(-1)
-        if self.d == 3:
-            for i, r in enumerate(robots):
-                a, b = off[i], off[i + 1]
-                grav[a:b] = pin.computeGeneralizedGravity(r.model, r.data, q_all[a:b])
+        for f, model, data, sl, dest in self._fetches:
+            dest[...] = f(model, data, q_all[sl])
 
     def _view_tables(self) -> Tables:
         """Sensing noise on neighbours (evaluate_team_views): link rows true at [0, L), sensed at
@@ -373,7 +372,7 @@ class TeamKernel:
                 M,
                 out,
             )
-        if self._fetch:
+        if self._fetches:
             self.fetch_dynamics(q_all)
             add_dynamics_terms(v_all, self.q_off, self.X, tau)
         self.calls += 1

@@ -140,6 +140,7 @@ class TeamODE:
         self._forward = controller.team.dynamics.forward_dynamics
         self._tables_of: tuple[Any, ...] | None = None  # the kernel's rhs the tables hold
         self._tables: Any = None
+        self._rhs = self._plant.closed_loop_rhs
 
     def unpack(self, y: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray], np.ndarray]:
         nq, N, off = self.nq, self.N, self._P[0]
@@ -207,7 +208,12 @@ class TeamODE:
         sat = np.empty(N, np.bool_)
         noise = self.perturbation.noise(t) if self._noisy else None  # type: ignore[union-attr]
         if noise is None:
-            S = self._closed_loop(y, tau, norm, sat, out)
+            if k.rhs is not self._tables_of:
+                self._tables_of = k.rhs
+                self._tables = self._plant.closed_loop_tables(k.rhs, self._P)
+            k.fetch_dynamics(y[:nq])
+            S = self._rhs(y, nq, self._tables, tau, norm, sat, out)  # the _closed_loop call
+            k.calls += 1
             # evaluate(y) of this state builds its TeamEval from the kernel's arrays if asked
             self.last_y = np.array(y, copy=True)
             self.last_eval = None
