@@ -71,6 +71,16 @@ def _spatial_pair():
     )
 
 
+def _reference(ctrl, q, dq, c_hat):
+    """The numpy law (the controller's method here; the oracle module of tests/control once the
+    law has one source, issue 20)."""
+    if hasattr(ctrl, "evaluate_reference"):
+        return ctrl.evaluate_reference(q, dq, c_hat)
+    from reference_law import evaluate_reference  # tests/control on pytest's pythonpath
+
+    return evaluate_reference(ctrl, q, dq, c_hat)
+
+
 def test_compiled_rhs_of_a_3d_team_with_capped_damping_matches_the_numpy_law():
     """One compiled call (controller, capped damping, gravity, friction) against the numpy
     reference law and Pinocchio's M, N, g: M q̈ + N q̇ + g + f = τ_reference."""
@@ -93,7 +103,7 @@ def test_compiled_rhs_of_a_3d_team_with_capped_damping_matches_the_numpy_law():
     ode = TeamODE(ctrl, c_true)
     y = np.concatenate([*q, *dq, c_hat])
     out = ode(0.0, y)
-    ref = ctrl.evaluate_reference(q, dq, c_hat)
+    ref = _reference(ctrl, q, dq, c_hat)
     nq = ode.nq
     for i, r in enumerate(robots):
         sl = slice(ctrl.q_off[i], ctrl.q_off[i + 1])
