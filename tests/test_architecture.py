@@ -45,7 +45,6 @@ PENDING_RUNTIME: frozenset[str] = frozenset(
         "long-function ltlabs.control.kernel.beta_gradient",
         "long-function ltlabs.control.kernel.manipulability_factors",
         "long-function ltlabs.control.kernel.near_rows",
-        "long-function ltlabs.sim.execute.Execution.check_samples",
     }
 )
 

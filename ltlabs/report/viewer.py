@@ -290,7 +290,7 @@ def goal_links(
             continue
         q_now = {a: np.asarray(trace.q[a][idx[0]], dtype=float) for a in trace.agents}
         try:
-            goals = goal_configurations(team, q_now, dict(rec.targets))  # type: ignore[no-untyped-call]
+            goals = goal_configurations(team, q_now, dict(rec.targets))
         except Exception:  # GoalError, or a round given by hand
             out.append(None)
             continue

@@ -26,7 +26,9 @@ executed word gets the action propositions (:mod:`ltlabs.verification.words`).
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -38,6 +40,15 @@ from ltlabs.sim.dynamics import TeamODE, accepting
 from ltlabs.sim.goals import goal_configurations
 from ltlabs.sim.integrator import choose_method
 from ltlabs.sim.trace import RoundRecord, Violation
+
+if TYPE_CHECKING:
+    from ltlabs.control.controller import TeamController
+    from ltlabs.geometry import Ellipsoid
+    from ltlabs.robots.robot import Robot
+    from ltlabs.robots.team import Team
+    from ltlabs.sim.perturbation import Perturbation
+    from ltlabs.sim.trace import Trace
+    from ltlabs.spec.model import Mission, SimulationOptions
 
 __all__ = [
     "REACH_FRACTION",
@@ -68,6 +79,10 @@ WAYPOINT_TIME = 10.0
 #: A release round (an agent leaves an action site without moving) lasts this many samples.
 RELEASE_SAMPLES = 2
 
+#: a terminal ``solve_ivp`` event of (t, y)
+EventFn = Callable[[float, np.ndarray], float]
+Goals = dict[str, np.ndarray]
+
 
 @dataclass
 class ActionRecord:
@@ -91,13 +106,71 @@ class ActionRecord:
     held: bool = False
     ik_error: float = float("nan")
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
         return {k: (round(v, 6) if isinstance(v, float) else v) for k, v in d.items()}
 
 
+class ActionRun(Protocol):
+    """What an action round reads and sets of the run: :class:`ltlabs.sim.execute.Execution`
+    (which imports this module, so it is described here, not imported)."""
+
+    mission: Mission
+    sim: SimulationOptions
+    team: Team
+    ctrl: TeamController
+    names: tuple[str, ...]
+    method: str
+    progress: Callable[[int, int, float], None] | None
+    c_true: np.ndarray
+    pert: Perturbation
+    q: list[np.ndarray]
+    dq: list[np.ndarray]
+    c_hat: np.ndarray
+    t: float
+    records: list[RoundRecord]
+    violation: Violation | None
+    current: tuple[TeamODE, RoundRecord] | None
+    round_method: str
+    round_stiffness: float | None
+    action_records: list[ActionRecord]
+    action_progress: tuple[int, int] | None
+
+    def new_record(
+        self, index: int, phase: str, sources: dict[str, str], targets: dict[str, str]
+    ) -> tuple[RoundRecord, float]: ...
+
+    def use_round(
+        self,
+        goals: Mapping[str, np.ndarray],
+        sources: dict[str, str],
+        targets: dict[str, str],
+        q_now: Mapping[str, np.ndarray],
+    ) -> None: ...
+
+    def predict_start_torques(self, index: int) -> None: ...
+
+    def check_samples(
+        self, ode: TeamODE, ts: Sequence[float], ys: Sequence[np.ndarray], rr: RoundRecord
+    ) -> np.ndarray: ...
+
+    def close_round(
+        self,
+        rr: RoundRecord,
+        ode: TeamODE | None,
+        ended: str | None,
+        y_end: np.ndarray | None,
+        targets: dict[str, str],
+    ) -> None: ...
+
+    def arrival_event(self, targets: Mapping[str, str], movers: Any = None) -> EventFn: ...
+
+    @staticmethod
+    def guarantee_event(ode: TeamODE) -> EventFn: ...
+
+
 def split_moves(
-    moves: dict[str, tuple[str, str]], names
+    moves: Mapping[str, tuple[str, str]], names: Sequence[str]
 ) -> tuple[dict[str, str], dict[str, str], dict[str, str]]:
     """A schedule round {agent: (from, to)} of plan states → (sources, targets) as regions and
     the actions {agent: action} performed in it (the target states that are sites)."""
@@ -111,7 +184,7 @@ def split_moves(
     return sources, targets, acts
 
 
-def round_kind(moves: dict[str, tuple[str, str]]) -> str:
+def round_kind(moves: Mapping[str, tuple[str, str]]) -> str:
     """How a schedule round is executed: ``"action"`` (some agent performs an action: an
     action round), ``"release"`` (nobody moves or acts, but an agent leaves an action site, so
     the word changes: a short round of :data:`RELEASE_SAMPLES` samples that reads the plain
@@ -125,7 +198,9 @@ def round_kind(moves: dict[str, tuple[str, str]]) -> str:
     return "idle"
 
 
-def staying_next_sites(rest, names) -> set[str]:
+def staying_next_sites(
+    rest: Sequence[tuple[str, Mapping[str, tuple[str, str]]]], names: Sequence[str]
+) -> set[str]:
     """``staying_next`` over plan states: the agents that stay in their region in the next
     round that is executed (an action round counts: its agents stay in their regions)."""
     for _phase, moves in rest:
@@ -134,7 +209,9 @@ def staying_next_sites(rest, names) -> set[str]:
     return set()
 
 
-def action_letters(trace, letters: dict[str, list]) -> dict[str, list]:
+def action_letters(
+    trace: Trace, letters: dict[str, list[str | None]]
+) -> dict[str, list[str | None]]:
     """The executed letters (region names per sample, :func:`executed_letters
     <ltlabs.verification.words.executed_letters>`) with the action propositions: a sample in
     [t_reach, t_end] of an action the agent performed, in the action's region, reads the site
@@ -157,16 +234,16 @@ def action_letters(trace, letters: dict[str, list]) -> dict[str, list]:
     return out
 
 
-def _terminal(fn):
-    fn.terminal = True
-    fn.direction = -1
+def _terminal(fn: EventFn) -> EventFn:
+    fn.terminal = True  # type: ignore[attr-defined]
+    fn.direction = -1  # type: ignore[attr-defined]
     return fn
 
 
 class _Actor:
     """One acting agent of the round: robot, frame, target, its tolerance and duration."""
 
-    def __init__(self, run, agent, action_name, region):
+    def __init__(self, run: ActionRun, agent: str, action_name: str, region: str) -> None:
         m = run.mission
         self.agent, self.i = agent, run.names.index(agent)
         self.robot = run.team.robots[self.i]
@@ -181,12 +258,12 @@ class _Actor:
         nq = int(off[-1])
         self.v_at = slice(nq + int(off[self.i]), nq + int(off[self.i + 1]))
 
-    def error(self, y) -> float:
+    def error(self, y: np.ndarray) -> float:
         p = end_effector_position(self.robot, y[self.q_at], self.frame)
         return float(np.linalg.norm(p - self.target))
 
 
-def _ellipsoids(robot, q) -> list:
+def _ellipsoids(robot: Robot, q: np.ndarray) -> list[Ellipsoid]:
     """The robot's link ellipsoids at ``q``."""
     from ltlabs.geometry import Ellipsoid
 
@@ -197,7 +274,7 @@ def _ellipsoids(robot, q) -> list:
     ]
 
 
-def _goal_acceptor(run, actor: _Actor, goals: dict):
+def _goal_acceptor(run: ActionRun, actor: _Actor, goals: Goals) -> Callable[[np.ndarray], str]:
     """``accept(q)`` for the actor's IK: "" when ``q`` is a usable goal (goal_problem, its
     must-stay neighbours' goals within d_con − margin, goal_clearance from the other agents'
     goals), else why not."""
@@ -218,7 +295,7 @@ def _goal_acceptor(run, actor: _Actor, goals: dict):
         for e in _ellipsoids(run.team.robots[j], goals[a])
     ]
 
-    def accept(q):
+    def accept(q: np.ndarray) -> str:
         why = goal_problem(
             robot,
             q,
@@ -244,7 +321,9 @@ def _goal_acceptor(run, actor: _Actor, goals: dict):
     return accept
 
 
-def _solve_goal(run, actor: _Actor, goals: dict, q_now: dict) -> tuple[np.ndarray | None, str]:
+def _solve_goal(
+    run: ActionRun, actor: _Actor, goals: Goals, q_now: Mapping[str, np.ndarray]
+) -> tuple[np.ndarray | None, str]:
     """The actor's goal configuration (module docstring), or None and why."""
     m, robot = run.mission, actor.robot
     centre, radius = goal_disc(
@@ -272,22 +351,22 @@ def _solve_goal(run, actor: _Actor, goals: dict, q_now: dict) -> tuple[np.ndarra
     return res.q, ""
 
 
-def run_action_round(run, index, n_rounds, phase, sources, targets, acts) -> RoundRecord:
+def run_action_round(
+    run: ActionRun,
+    index: int,
+    n_rounds: int,
+    phase: str,
+    sources: dict[str, str],
+    targets: dict[str, str],
+    acts: Mapping[str, str],
+) -> RoundRecord:
     """One round in which the agents of ``acts`` ({agent: action}) perform their actions, on the
     :class:`~ltlabs.sim.execute.Execution` ``run`` (module docstring). Appends the round record
     to ``run.records`` and the actions to ``run.action_records``; sets ``run.violation`` when a
     guarantee (``end effector held`` among them) is violated."""
-    records = run.__dict__.setdefault("action_records", [])
+    records = run.action_records
     run.action_progress = (index, n_rounds)
-    rr = RoundRecord(
-        index=index,
-        phase=phase,
-        sources=sources,
-        targets=targets,
-        t_start=float(run.t),
-        t_end=float(run.t),
-    )
-    t_limit = run.t + run.sim.max_time_per_round
+    rr, t_limit = run.new_record(index, phase, sources, targets)
     actors = [_Actor(run, a, act, targets[a]) for a, act in acts.items()]
     goals = _round_goals(run, actors, sources, targets, rr, t_limit)
     if goals is None:  # the round ended before its motion (run.violation says why)
@@ -311,7 +390,14 @@ def run_action_round(run, index, n_rounds, phase, sources, targets, acts) -> Rou
     return rr
 
 
-def _round_goals(run, actors, sources, targets, rr, t_limit) -> dict | None:
+def _round_goals(
+    run: ActionRun,
+    actors: Sequence[_Actor],
+    sources: dict[str, str],
+    targets: dict[str, str],
+    rr: RoundRecord,
+    t_limit: float,
+) -> Goals | None:
     """The round's goal configurations, the actors' solved by IK after they settle and with the
     waypoints driven; None when the round ended first (a violation; ``rr`` is closed)."""
     if actors:
@@ -338,13 +424,20 @@ def _round_goals(run, actors, sources, targets, rr, t_limit) -> dict | None:
     return goals
 
 
-def _reach_and_hold(run, actors, rr, targets, t_limit, records):
+def _reach_and_hold(
+    run: ActionRun,
+    actors: Sequence[_Actor],
+    rr: RoundRecord,
+    targets: dict[str, str],
+    t_limit: float,
+    records: list[ActionRecord],
+) -> tuple[TeamODE, str | None, np.ndarray]:
     """Drive until every actor's end effector is on its target and at rest (and the team at its
     goals), then hold for the longest duration; the holds go to ``records``. Returns (ode, the
     round's status, the final state)."""
     arrived = run.arrival_event(targets)
 
-    def reached(t, y):
+    def reached(t: float, y: np.ndarray) -> float:
         worst = max(
             max(
                 a.error(y) / (REACH_FRACTION * a.spec.tolerance),
@@ -374,7 +467,9 @@ def _reach_and_hold(run, actors, rr, targets, t_limit, records):
     return ode, "arrived" if ended == "reached" else ended, y_end
 
 
-def _action_records(run, actors, rr, t_reach) -> list[ActionRecord]:
+def _action_records(
+    run: ActionRun, actors: Sequence[_Actor], rr: RoundRecord, t_reach: float
+) -> list[ActionRecord]:
     """One record per actor, reached at ``t_reach`` (the hold's end set by the monitor)."""
     return [
         ActionRecord(
@@ -395,14 +490,20 @@ def _action_records(run, actors, rr, t_reach) -> list[ActionRecord]:
     ]
 
 
-def _depth(run, actor, y) -> float:
+def _depth(run: ActionRun, actor: _Actor, y: np.ndarray) -> float:
     """How far inside its region's Definition-1 disc the actor's base is [m]."""
     r = run.mission.region(actor.region)
     base = actor.robot.base_position(y[actor.q_at])
     return float(rules.depth(base, r.center, r.radius, actor.robot.d_B_bar))
 
 
-def _settle(run, actors, sources, targets, rr):
+def _settle(
+    run: ActionRun,
+    actors: Sequence[_Actor],
+    sources: dict[str, str],
+    targets: dict[str, str],
+    rr: RoundRecord,
+) -> None:
     """Before the arm reaches: the round's own goals (:func:`goal_configurations`, bases ε inside
     the Definition-1 discs, joints kept) until every actor's base is :data:`SETTLE_FRACTION` × ε
     inside its disc. An agent arrives only STAY_DEPTH·ε inside a region it stays in, where the
@@ -416,7 +517,7 @@ def _settle(run, actors, sources, targets, rr):
     goals = goal_configurations(run.team, q_now, targets, gains=run.ctrl.gains, seed=run.sim.seed)
     run.use_round(goals, sources, targets, q_now)
 
-    def settled(t, y):
+    def settled(t: float, y: np.ndarray) -> float:
         return max(depth_goal - _depth(run, a, y) for a in actors)
 
     ode, ts, ys, _ended = _integrate(
@@ -426,7 +527,7 @@ def _settle(run, actors, sources, targets, rr):
     _advance(run, ode, y_end, rr)
 
 
-def _gamma_distance(run, actor, q_from, q_to) -> float:
+def _gamma_distance(run: ActionRun, actor: _Actor, q_from: Any, q_to: Any) -> float:
     """‖q_to − q_from‖ in the metric of the controller's γ_i for a round of this goal: base
     coordinates / L_i, joints d̄_B / L_i, L_i = max(length_factor × base distance, r_target)
     (:func:`ltlabs.control.round.round_setup`)."""
@@ -439,11 +540,20 @@ def _gamma_distance(run, actor, q_from, q_to) -> float:
     return float(np.linalg.norm(w * dq))
 
 
-def _radius(run, actor) -> float:
+def _radius(run: ActionRun, actor: _Actor) -> float:
     return float(run.mission.region(actor.region).radius)
 
 
-def _waypoints(run, actors, goals, sources, targets, q_now, rr, t_limit):
+def _waypoints(
+    run: ActionRun,
+    actors: Sequence[_Actor],
+    goals: Goals,
+    sources: dict[str, str],
+    targets: dict[str, str],
+    q_now: Mapping[str, np.ndarray],
+    rr: RoundRecord,
+    t_limit: float,
+) -> None:
     """Intermediate goals on the straight line from each actor's configuration to its IK goal,
     each at most 1 / ``length_factor`` away in γ_i's metric: every sub-goal starts at
     γ_i ≤ 1/f², as an ordinary round does. (One jump to an IK goal 2 rad of arm motion away
@@ -463,7 +573,7 @@ def _waypoints(run, actors, goals, sources, targets, q_now, rr, t_limit):
         here = dict(zip(run.names, run.q, strict=True))
         run.use_round(sub, sources, targets, here)
 
-        def near(t, y, sub=sub):
+        def near(t: float, y: np.ndarray, sub: Goals = sub) -> float:
             return max(
                 _gamma_distance(run, a, y[a.q_at], sub[a.agent]) - 0.5 * step for a in actors
             )
@@ -479,17 +589,21 @@ def _waypoints(run, actors, goals, sources, targets, q_now, rr, t_limit):
             return
 
 
-def _integrate(run, events, t_limit, rr):
+def _integrate(
+    run: ActionRun, events: Sequence[EventFn], t_limit: float, rr: RoundRecord
+) -> tuple[TeamODE, list[float], list[np.ndarray], str | None]:
     """solve_ivp from the run's state to ``t_limit`` with the guarantee event and ``events``;
     samples every ``sample_dt`` plus the terminal event's state."""
     sim, t0 = run.sim, run.t
-    tick = getattr(run, "action_progress", None)  # (index, n_rounds) of the round
-    ode = TeamODE(
-        run.ctrl,
-        run.c_true,
-        progress=(lambda tt: run.progress(*tick, tt)) if run.progress and tick else None,
-        perturbation=run.pert,
-    )
+    tick, report = run.action_progress, run.progress  # (index, n_rounds) of the round
+    progress = None
+    if report is not None and tick is not None:
+        index, n_rounds = tick
+
+        def progress(tt: float) -> None:
+            report(index, n_rounds, tt)
+
+    ode = TeamODE(run.ctrl, run.c_true, progress=progress, perturbation=run.pert)
     run.current = (ode, rr)
     y0 = np.concatenate([*run.q, *run.dq, run.c_hat])
     run.round_method, run.round_stiffness = choose_method(run.method, ode, t0, y0)
@@ -527,7 +641,7 @@ def _integrate(run, events, t_limit, rr):
     return ode, ts, ys, ended
 
 
-def _advance(run, ode, y_end, rr):
+def _advance(run: ActionRun, ode: TeamODE, y_end: np.ndarray, rr: RoundRecord) -> None:
     """The run's state after an integration (``check_samples`` set ``rr.t_end`` to its last
     sample, or to the first violating one)."""
     q, dq, c_hat = ode.unpack(np.array(y_end))
@@ -536,7 +650,14 @@ def _advance(run, ode, y_end, rr):
     run.current = None
 
 
-def _monitor_holds(run, actors, holds, ts, ys, t_reach):
+def _monitor_holds(
+    run: ActionRun,
+    actors: Sequence[_Actor],
+    holds: Sequence[ActionRecord],
+    ts: np.ndarray,
+    ys: Sequence[np.ndarray],
+    t_reach: float,
+) -> None:
     """The guarantee ``end effector held``: every sample of [t_reach, t_reach + duration] within
     the tolerance (sets ``run.violation`` at the first sample that is not)."""
     for a, h in zip(actors, holds, strict=True):

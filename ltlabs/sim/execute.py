@@ -24,8 +24,8 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Callable
-from typing import Any
+from collections.abc import Callable, Collection, Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -35,12 +35,25 @@ from ltlabs.control.controller import TeamController
 from ltlabs.control.params import Gains, with_gains
 from ltlabs.errors import GuaranteeViolation
 from ltlabs.robots.team import build_team
-from ltlabs.sim.actions import round_kind, run_action_round, split_moves, staying_next_sites
+from ltlabs.sim.actions import (
+    ActionRecord,
+    round_kind,
+    run_action_round,
+    split_moves,
+    staying_next_sites,
+)
 from ltlabs.sim.dynamics import TeamODE, accepting
 from ltlabs.sim.goals import goal_configurations
 from ltlabs.sim.integrator import choose_method
-from ltlabs.sim.monitors import Monitor, kinetic_energies, model_manipulability
+from ltlabs.sim.monitors import (
+    Monitor,
+    lyapunov,
+    lyapunov_samples,
+    model_manipulability,
+    task_energy,
+)
 from ltlabs.sim.perturbation import Perturbation, lyapunov_applies
+from ltlabs.sim.recorder import Recorder
 from ltlabs.sim.recovery import (
     GOAL_SEED_STRIDE,
     MAX_REPLANS,
@@ -52,8 +65,24 @@ from ltlabs.sim.recovery import (
 )
 from ltlabs.sim.trace import Event, RoundRecord, Trace, Violation
 
+if TYPE_CHECKING:
+    from ltlabs.control.evaluation import TeamEval
+    from ltlabs.planning.results import TeamPlan
+    from ltlabs.spec.model import Mission
+
+#: a round of the schedule: {agent: (from, to)} (plan states: regions or action sites π@a)
+Moves = dict[str, tuple[str, str]]
+#: (phase, moves) of every round to execute
+Schedule = list[tuple[str, Moves]]
+#: progress(round index, number of rounds, simulated time)
+Progress = Callable[[int, int, float], None]
+#: agent → region name (a round's sources or targets)
+Regions = dict[str, str]
+#: a terminal ``solve_ivp`` event of (t, y)
+EventFn = Callable[[float, np.ndarray], float]
+
 log = logging.getLogger("ltlabs.sim")
-LN_BETA_MIN = np.log(1e-200)
+LN_BETA_MIN = float(np.log(1e-200))
 # An agent that stays in its region in the next round (source = target there) arrives only
 # STAY_DEPTH·ε inside its target's Definition-1 disc, ‖p_B − p_k'‖ ≤ r_k' − d̄_B − STAY_DEPTH·ε
 # (goals lie ε inside, so it is reached); the others on the disc itself (Definition 1, the
@@ -74,7 +103,7 @@ def terminal_event(
     return fn
 
 
-def schedule(mission, plan) -> list[tuple[str, dict[str, tuple[str, str]]]]:
+def schedule(mission: Mission, plan: TeamPlan) -> Schedule:
     """(phase, {agent: (from, to)}) of every round to execute, idle rounds included."""
     rounds = plan.rounds()
     n_p = getattr(plan, "num_prefix_rounds", len(rounds))
@@ -84,7 +113,7 @@ def schedule(mission, plan) -> list[tuple[str, dict[str, tuple[str, str]]]]:
     return out
 
 
-def staying_next(rest, names) -> set[str]:
+def staying_next(rest: Schedule, names: Sequence[str]) -> set[str]:
     """The agents that stay in their region (source = target) in the first round of ``rest``
     (schedule entries) in which some agent moves."""
     for _phase, moves in rest:
@@ -93,103 +122,14 @@ def staying_next(rest, names) -> set[str]:
     return set()
 
 
-def lyapunov(ctrl, q, dq, c_hat, c_true, phi) -> float:
-    """V = Σ φ_i + ½ q̇_iᵀ M_i q̇_i + c̃_i² / (2σ_i) (paper, proof of the theorem).
-
-    With σ = 0 (no adaptation, ĉ constant) the last term is dropped: V is then only recorded,
-    the paper's argument does not cover that case (:func:`lyapunov_applies`)."""
-    V = lyapunov_samples(
-        ctrl,
-        [np.asarray(x, float)[None] for x in q],
-        [np.asarray(x, float)[None] for x in dq],
-        np.asarray(c_hat, float)[None],
-        c_true,
-        np.asarray(phi, float)[None],
-    )
-    return float(V[0])
-
-
-def task_energy(ctrl, q, dq, phi) -> float:
-    """Σ φ_i + ½ q̇_iᵀ M_i q̇_i: V without the parameter error c̃_i²/(2σ_i), the part of V that
-    vanishes when every agent rests at its goal (what the stall detector measures)."""
-    return float(
-        np.sum(phi)
-        + sum(
-            kinetic_energies(r, np.asarray(qi, float)[None], np.asarray(vi, float)[None])[0]
-            for r, qi, vi in zip(ctrl.robots, q, dq, strict=True)
-        )
-    )
-
-
-def lyapunov_samples(ctrl, q, dq, c_hat, c_true, phi) -> np.ndarray:
-    """:func:`lyapunov` at T samples: ``q``, ``dq`` per agent (T, n_i), ``c_hat`` and ``phi``
-    (T, N); M_i(q_i) from each robot's model."""
-    V = np.sum(phi, axis=1) + sum(
-        kinetic_energies(r, qi, vi) for r, qi, vi in zip(ctrl.robots, q, dq, strict=True)
-    )
-    if ctrl.gains.sigma <= 0.0:
-        return V
-    ct = np.asarray(c_hat) - c_true
-    return V + np.sum(ct * ct, axis=1) / (2.0 * ctrl.gains.sigma)
-
-
-class _Recorder:
-    def __init__(self, ctrl):
-        self.ctrl = ctrl
-        keys = ("t", "round", "c_hat", "beta", "gamma", "V", "lc", "lr")
-        self.rows: dict[str, list[Any]] = {k: [] for k in keys}
-        self.q: list[list[np.ndarray]] = [[] for _ in range(ctrl.N)]
-        self.dq: list[list[np.ndarray]] = [[] for _ in range(ctrl.N)]
-        self.tau: list[list[np.ndarray]] = [[] for _ in range(ctrl.N)]
-
-    def add(self, t, r, q, dq, c_hat, ev, V):
-        R = self.rows
-        R["t"].append(t)
-        R["round"].append(r)
-        R["c_hat"].append(np.array(c_hat))
-        R["beta"].append(ev.beta)
-        R["gamma"].append(ev.gamma)
-        R["V"].append(V)
-        R["lc"].append(ev.centers)
-        R["lr"].append(ev.rotations)
-        for i, tau in enumerate(ev.tau):
-            self.q[i].append(np.array(q[i]))
-            self.dq[i].append(np.array(dq[i]))
-            self.tau[i].append(tau)
-
-    def trace(self, mission, c_true, rounds, violation, wall):
-        c, R, N = self.ctrl, self.rows, self.ctrl.N
-        names = mission.agent_names
-        d = c.dim
-
-        def arr(key, shape):
-            return np.array(R[key]) if R[key] else np.zeros((0, *shape))
-
-        return Trace(
-            agents=tuple(names),
-            t=np.array(R["t"], float),
-            round=np.array(R["round"], int),
-            q={n: np.array(self.q[i]).reshape(-1, c.n[i]) for i, n in enumerate(names)},
-            dq={n: np.array(self.dq[i]).reshape(-1, c.n[i]) for i, n in enumerate(names)},
-            tau={n: np.array(self.tau[i]).reshape(-1, c.n[i]) for i, n in enumerate(names)},
-            c_hat=arr("c_hat", (N,)),
-            c_true=np.asarray(c_true, float),
-            beta=arr("beta", (N,)),
-            gamma=arr("gamma", (N,)),
-            V=np.array(R["V"], float),
-            link_center=arr("lc", (c.Lt, d)),
-            link_rotation=arr("lr", (c.Lt, d, d)),
-            link_semi_axes=c.semi.copy(),
-            link_agent=c.link_agent.copy(),
-            link_name=c.team.link_names,
-            rounds=rounds,
-            violation=violation,
-            wall_seconds=wall,
-        )
-
-
 def execute(
-    mission, plan, *, progress=None, gains: Gains | None = None, method=None, replan=None
+    mission: Mission,
+    plan: TeamPlan,
+    *,
+    progress: Progress | None = None,
+    gains: Gains | None = None,
+    method: str | None = None,
+    replan: bool | None = None,
 ) -> Trace:
     """Execute every round of ``plan`` on the team's dynamics and return the :class:`Trace`.
 
@@ -227,14 +167,7 @@ def execute(
             at = (index + run.index_offset, len(plan_rounds), phase, sources, targets)
             rr = run.run_round(*at) if kind == "move" else run_action_round(run, *at, acts)
             if rr.status == "stalled":
-                if not replan:
-                    run.give_up(rr)
-                    break
-                if run.replans >= MAX_REPLANS:
-                    run.give_up(rr, f"stalled again after {MAX_REPLANS} replans")
-                    break
-                run.replans += 1
-                new = run.replan(plan_rounds[k - 1 :], rr)
+                new = run.after_stall(rr, plan_rounds[k - 1 :], replan)
                 if new is None:
                     break
                 plan_rounds, k = new, 0
@@ -250,7 +183,14 @@ class Execution:
     """The state of one run (team, controller, monitors, the team state between rounds) and its
     named steps; :func:`execute` drives it round by round."""
 
-    def __init__(self, mission, *, gains=None, method=None, progress=None):
+    def __init__(
+        self,
+        mission: Mission,
+        *,
+        gains: Gains | None = None,
+        method: str | None = None,
+        progress: Progress | None = None,
+    ) -> None:
         # one set of gains for the whole run: goals, replanning and the controller read it
         self.mission = mission = with_gains(mission, Gains.resolve(mission, gains))
         self.sim = sim = mission.simulation
@@ -266,49 +206,60 @@ class Execution:
         self.c_hat = np.full(team.N, self.ctrl.gains.c_hat0)
         v_applies, v_why = lyapunov_applies(sim, self.ctrl.gains.sigma)
         self.monitor = Monitor(self.ctrl, check_lyapunov=v_applies)
-        self.recorder = _Recorder(self.ctrl)
+        self.recorder = Recorder(self.ctrl)
         self.records: list[RoundRecord] = []
         self.events: list[Event] = []
         if not v_applies:
             self.events.append(
                 Event("lyapunov unchecked", 0.0, -1, f"V recorded, not checked: {v_why}")
             )
-        self.violation = None
+        self.violation: Violation | None = None
         self.partial = False
         self.t = 0.0
         self.replans = 0
         self.index_offset = 0  # schedule indices of a replanned rest continue after the old ones
         self.staying_next: set[str] = set()  # agents arriving STAY_DEPTH·ε inside
-        self.current = None  # (ode, RoundRecord) of the attempt being integrated
+        # (ode, RoundRecord) of the attempt being integrated
+        self.current: tuple[TeamODE, RoundRecord] | None = None
         self.stay_reported: set[tuple[int, str]] = set()  # (round, agent) "stay unguaranteed"
-        self.start_torques: list[dict] = []  # predicted ‖τ_i‖ at each round's start
+        self.start_torques: list[dict[str, Any]] = []  # predicted ‖τ_i‖ at each round's start
+        self.final_plan: TeamPlan | None = None  # set by a replan: the plan the run ended on
+        self.action_records: list[ActionRecord] = []  # ltlabs.sim.actions
+        self.action_progress: tuple[int, int] | None = None  # (index, n_rounds) of its round
+        self.round_method: str = self.method
+        self.round_stiffness: float | None = None
 
     def trace(self, wall: float) -> Trace:
         tr = self.recorder.trace(self.mission, self.c_true, self.records, self.violation, wall)
         tr.events = list(self.events)
         tr.partial = self.partial
         tr.replan_offset = self.index_offset
-        tr.final_plan = getattr(self, "final_plan", None)  # the plan the run ended on (not saved)
+        tr.final_plan = self.final_plan  # the plan the run ended on (not saved)
         tr.start_torques = list(self.start_torques)  # predicted at each round start (summary)
-        tr.actions = list(getattr(self, "action_records", []))  # ltlabs.sim.actions (summary)
+        tr.actions = list(self.action_records)  # ltlabs.sim.actions (summary)
         return tr
 
-    def event(self, kind, message, agents=()):
+    def event(self, kind: str, message: str, agents: Sequence[str] = ()) -> None:
         self.events.append(Event(kind, float(self.t), len(self.records), message, tuple(agents)))
 
-    def run_round(self, index, n_rounds, phase, sources, targets) -> RoundRecord:
+    def new_record(
+        self, index: int, phase: str, sources: Regions, targets: Regions
+    ) -> tuple[RoundRecord, float]:
+        """The record of a round starting now and the time by which it must end
+        (``max_time_per_round`` from now): how every kind of round starts."""
+        t = float(self.t)
+        rr = RoundRecord(
+            index=index, phase=phase, sources=sources, targets=targets, t_start=t, t_end=t
+        )
+        return rr, self.t + self.sim.max_time_per_round
+
+    def run_round(
+        self, index: int, n_rounds: int, phase: str, sources: Regions, targets: Regions
+    ) -> RoundRecord:
         """One round: goals, integration to arrival, checks of every sample, the round record.
         A stalled attempt is retried (:data:`ltlabs.sim.recovery.RETRIES`) from where it
         stopped; after the last retry the round's status is ``"stalled"``."""
-        rr = RoundRecord(
-            index=index,
-            phase=phase,
-            sources=sources,
-            targets=targets,
-            t_start=float(self.t),
-            t_end=float(self.t),
-        )
-        t_limit = self.t + self.sim.max_time_per_round
+        rr, t_limit = self.new_record(index, phase, sources, targets)
         self.start_round(sources, targets)
         self.predict_start_torques(index)
         attempt, queue, ended = 0, None, None
@@ -354,7 +305,15 @@ class Execution:
         self.end_round(rr, ode, ended, y_end, targets, attempt)
         return rr
 
-    def end_round(self, rr, ode, ended, y_end, targets, attempt):
+    def end_round(
+        self,
+        rr: RoundRecord,
+        ode: TeamODE | None,
+        ended: str | None,
+        y_end: np.ndarray,
+        targets: Regions,
+        attempt: int,
+    ) -> None:
         """The round's record: c̃ at its end, its status (unless it stalled) and, after
         retries, whether it recovered."""
         index = rr.index
@@ -372,7 +331,14 @@ class Execution:
                 )
         self.records.append(rr)
 
-    def run_attempt(self, ode, rr, targets, movers, t_limit):
+    def run_attempt(
+        self,
+        ode: TeamODE,
+        rr: RoundRecord,
+        targets: Regions,
+        movers: Sequence[str],
+        t_limit: float,
+    ) -> tuple[str | None, StallDetector, np.ndarray]:
         """Integrate one attempt of a round and check its samples; the team state moves to its
         end. Returns (how it ended, the stall if it stalled, the end state)."""
         ts, ys, ended, stall = self.integrate(ode, targets, movers, t_limit)
@@ -387,7 +353,15 @@ class Execution:
         self.current = None
         return ended, stall, y_end
 
-    def retry(self, how, index, attempt, pending, sources, targets):
+    def retry(
+        self,
+        how: str,
+        index: int,
+        attempt: int,
+        pending: Sequence[str],
+        sources: Regions,
+        targets: Regions,
+    ) -> list[str] | None:
         """Retry ``attempt`` of a stalled round (:data:`ltlabs.sim.recovery.RETRIES`): new goals,
         or an arrival order (returned: the queue of agents, one moving at a time; else None,
         and the queue is kept)."""
@@ -406,7 +380,7 @@ class Execution:
         self.hold_all_but(queue[0], sources, targets)
         return queue
 
-    def predict_start_torques(self, index):
+    def predict_start_torques(self, index: int) -> None:
         """The controller's ‖τ_i‖ at the round's start and what drives it
         (:mod:`ltlabs.sim.start_torque`): logged, kept for the summary (``start_torques``), and
         an event ``start torque`` for the agents predicted over ``simulation.torque_alarm``."""
@@ -419,30 +393,30 @@ class Execution:
         if over:
             self.event("start torque", "; ".join(p.text() for p in over), [p.agent for p in over])
 
-    def arrival_depth(self, a) -> float:
+    def arrival_depth(self, a: str) -> float:
         """How far inside its target's Definition-1 disc agent a arrives (``STAY_DEPTH``)."""
         return STAY_DEPTH * float(self.ctrl.gains.epsilon) if a in self.staying_next else 0.0
 
-    def in_target(self, a, targets) -> bool:
+    def in_target(self, a: str, targets: Mapping[str, str]) -> bool:
         """Arrived (:meth:`arrival_depth` inside the target's Definition-1 disc, to 1e-9 m: the
         arrival event's root is found to rounding)."""
         return self.target_depth(a, targets) >= self.arrival_depth(a) - ROOT_TOL
 
-    def in_region(self, a, region) -> bool:
+    def in_region(self, a: str, region: str) -> bool:
         """Definition 1 for agent a in ``region`` (to the arrival event's rounding)."""
         return self.target_depth(a, {a: region}) >= -ROOT_TOL
 
-    def all_arrived(self, targets) -> bool:
+    def all_arrived(self, targets: Mapping[str, str]) -> bool:
         return all(self.in_target(a, targets) for a in self.names)
 
-    def target_depth(self, a, targets) -> float:
+    def target_depth(self, a: str, targets: Mapping[str, str]) -> float:
         """(r_k' − d̄_B) − ‖p_B − p_k'‖: ≥ 0 when agent a is in its target (Definition 1)."""
         i = self.names.index(a)
         reg = self.mission.region(targets[a])
         p = self.team.robots[i].base_position(self.q[i])
         return float(rules.depth(p, reg.center, reg.radius, self.team.d_B[i]))
 
-    def hold_all_but(self, mover, sources, targets):
+    def hold_all_but(self, mover: str, sources: Regions, targets: Regions) -> None:
         """Goals of an arrival-order step: ``mover`` to its goal, every other agent holds its
         current configuration."""
         q_now = dict(zip(self.names, self.q, strict=True))
@@ -450,7 +424,13 @@ class Execution:
         goals = {a: (goals[a] if a == mover else np.array(q_now[a])) for a in self.names}
         self.use_round(goals, sources, targets, q_now)
 
-    def use_round(self, goals, sources, targets, q_now):
+    def use_round(
+        self,
+        goals: Mapping[str, np.ndarray],
+        sources: Regions,
+        targets: Regions,
+        q_now: Mapping[str, np.ndarray],
+    ) -> None:
         """The round set-up (:func:`ltlabs.control.round.round_setup`: from ``q_now`` it decides
         which staying agents get their stay guaranteed), given to the controller and the
         monitors; a staying agent without it is an event."""
@@ -468,7 +448,20 @@ class Execution:
                 (a,),
             )
 
-    def give_up(self, rr, why="replanning off"):
+    def after_stall(self, rr: RoundRecord, rest: Schedule, replan: bool) -> Schedule | None:
+        """A round stalled after its retries: the rest of the task replanned (the new
+        schedule), or None when the run ends here (replanning off, ``MAX_REPLANS`` reached, or
+        no new plan)."""
+        if not replan:
+            self.give_up(rr)
+            return None
+        if self.replans >= MAX_REPLANS:
+            self.give_up(rr, f"stalled again after {MAX_REPLANS} replans")
+            return None
+        self.replans += 1
+        return self.replan(rest, rr)
+
+    def give_up(self, rr: RoundRecord, why: str = "replanning off") -> None:
         """A stalled round that is not replanned ends the run like a timeout."""
         self.violation = Violation(
             "team",
@@ -478,7 +471,7 @@ class Execution:
         )
         rr.status = "timeout"
 
-    def replan(self, rest, rr):
+    def replan(self, rest: Schedule, rr: RoundRecord) -> Schedule | None:
         """A new schedule for the rest of the task from the team's current regions and the
         reached automaton states; None (and the run ends as timed out) when there is none."""
         from ltlabs.errors import PlanningError
@@ -513,7 +506,7 @@ class Execution:
         self.final_plan = plan
         return schedule(self.mission, plan)
 
-    def interrupted(self):
+    def interrupted(self) -> None:
         """Ctrl-C: close the round in progress at the last state the integrator evaluated."""
         self.partial = True
         if self.current is not None:
@@ -540,7 +533,7 @@ class Execution:
             self.current = None
         self.event("interrupt", "interrupted (Ctrl-C): the trace ends here")
 
-    def start_round(self, sources, targets, seed_offset=0):
+    def start_round(self, sources: Regions, targets: Regions, seed_offset: int = 0) -> None:
         """Goal configurations of the round; the controller's and monitors' round constants.
         ``seed_offset`` > 0 (a retry): other goal points, the ones the sampler finds nearest to a
         random point of each target disc instead of nearest to the agent (the sampler's first
@@ -558,7 +551,9 @@ class Execution:
         goals = goal_configurations(self.team, near, targets, gains=self.ctrl.gains, seed=seed)
         self.use_round(goals, sources, targets, q_now)
 
-    def arrival_event(self, targets, movers=None):
+    def arrival_event(
+        self, targets: Mapping[str, str], movers: Collection[str] | None = None
+    ) -> EventFn:
         """max_i (‖p_B − p_k'‖ − (r_k' − d̄_B − δ_i)) over ``movers`` (all agents by default),
         δ_i = :meth:`arrival_depth`: crosses 0 downwards when the last of them arrives
         (Definition 1; δ_i inside for an agent that stays next round)."""
@@ -576,7 +571,7 @@ class Execution:
         centre = np.array([tgt_c[i] for i in who])
         radius = np.array([tgt_r[i] for i in who])
 
-        def arrived(t, y):
+        def arrived(t: float, y: np.ndarray) -> float:
             base[:, 0] = y[x_at]
             base[:, 1] = y[x_at + 1]
             return float(np.max(np.sqrt(np.sum((base - centre) ** 2, axis=1)) - radius))
@@ -584,10 +579,10 @@ class Execution:
         return terminal_event(arrived)
 
     @staticmethod
-    def guarantee_event(ode):
+    def guarantee_event(ode: TeamODE) -> EventFn:
         """ln min_i β_i − ln 1e-200: crosses 0 when the controller leaves its domain."""
 
-        def guarantee(t, y):
+        def guarantee(t: float, y: np.ndarray) -> float:
             ev = ode.evaluate(y)
             with np.errstate(divide="ignore"):
                 lb = np.log(np.maximum(ev.beta, 0.0))
@@ -595,25 +590,25 @@ class Execution:
 
         return terminal_event(guarantee)
 
-    def stall_event(self, ode, targets):
+    def stall_event(self, ode: TeamODE, targets: Regions) -> StallDetector:
         """The ``stalled`` terminal event of :mod:`ltlabs.sim.recovery` for this attempt."""
         ctrl, sim, off = self.ctrl, self.sim, self.team.q_off
         nq = int(off[-1])
         arrived = self.arrival_event(targets)
         per = [self.arrival_event(targets, [a]) for a in self.names]
 
-        def V_of(y):
+        def V_of(y: np.ndarray) -> float:
             # progress is measured on Σ φ_i + ½ q̇ᵀMq̇, V without c̃²/(2σ): that term does not
             # vanish on arrival (ĉ only grows) and hid real progress (patrol, round 4: 72 of
             # V = 75.5 J while φ fell by half in 10 s, a stall was declared 0.09 s before arrival)
             qs, dqs, _ch = ode.unpack(y)
             return task_energy(ctrl, qs, dqs, ode.evaluate(y).phi)
 
-        def speeds_of(y):  # ‖q̇_i‖ of every agent
+        def speeds_of(y: np.ndarray) -> np.ndarray:  # ‖q̇_i‖ of every agent
             v = y[nq : 2 * nq]
             return np.sqrt(np.add.reduceat(v * v, np.asarray(off[:-1], int)))
 
-        def pending(y):
+        def pending(y: np.ndarray) -> np.ndarray:
             if arrived(0.0, y) <= 0.0:
                 return np.zeros(self.team.N, bool)
             return np.array([f(0.0, y) > 0.0 for f in per])
@@ -628,7 +623,13 @@ class Execution:
             speed=sim.stall_speed,
         )
 
-    def integrate(self, ode, targets, movers=None, t_limit=None):
+    def integrate(
+        self,
+        ode: TeamODE,
+        targets: Regions,
+        movers: Sequence[str] | None = None,
+        t_limit: float | None = None,
+    ) -> tuple[list[float], list[np.ndarray], str | None, StallDetector]:
         """solve_ivp of the round (or of one attempt of it, until ``t_limit``); the samples every
         ``sample_dt`` plus the terminal event's state, how it ended (``arrived``, ``guarantee``,
         ``stalled`` or None: time limit) and the stall detector."""
@@ -665,23 +666,23 @@ class Execution:
             ts, ys = [float(t0)], [y0]
         return ts, ys, ended, stall
 
-    def check_samples(self, ode, ts, ys, rr):
+    def check_samples(
+        self, ode: TeamODE, ts: Sequence[float], ys: Sequence[np.ndarray], rr: RoundRecord
+    ) -> np.ndarray:
         """Record and monitor every sample; fill the round's minima and maxima. Returns the
         state the round ends in (the first violating sample, or the last one).
 
         The controller's evaluation (τ, β, φ, link poses) is per sample; V, det J Jᵀ (from the
         robot model, not the controller's, which caches a constant one) and every monitor run
         on all samples at once (:meth:`Monitor.check_samples`)."""
-        names, robots, ctrl = self.names, self.team.robots, self.ctrl
+        robots, off, N = self.team.robots, self.team.q_off, self.team.N
         evs = [ode.evaluate(y) for y in ys]
         Y = np.array(ys, float)
-        nq, N, off = ode.nq, ode.N, self.team.q_off
         q = [Y[:, off[i] : off[i + 1]] for i in range(N)]
-        dq = [Y[:, nq + off[i] : nq + off[i + 1]] for i in range(N)]
-        c_hat = Y[:, 2 * nq : 2 * nq + N]
+        dq = [Y[:, ode.nq + off[i] : ode.nq + off[i + 1]] for i in range(N)]
         beta = np.array([ev.beta for ev in evs])
         phi = np.array([ev.phi for ev in evs])
-        V = lyapunov_samples(ctrl, q, dq, c_hat, self.c_true, phi)
+        V = lyapunov_samples(self.ctrl, q, dq, Y[:, 2 * ode.nq : 2 * ode.nq + N], self.c_true, phi)
         manip = np.stack([model_manipulability(r, qi) for r, qi in zip(robots, q, strict=True)], 1)
         chk = self.monitor.check_samples(
             np.asarray(ts, float),
@@ -697,17 +698,31 @@ class Execution:
         for k in range(end + 1):
             qs, dqs, ch = ode.unpack(ys[k])
             self.recorder.add(ts[k], round_index, qs, dqs, ch, evs[k], float(V[k]))
-        tau = np.array([ev.tau_all for ev in evs[: end + 1]])
-        tau_norm = np.stack(
-            [np.linalg.norm(tau[:, off[i] : off[i + 1]], axis=1) for i in range(N)], axis=1
-        )
         rr.min_clearance = min(rr.min_clearance, chk.min_clearance)
         rr.min_connectivity_margin = min(rr.min_connectivity_margin, chk.min_connectivity_margin)
         if chk.violation is not None:
             self.violation = chk.violation
             rr.t_end = ts[end]
-        # minima and maxima over every attempt of the round (a retried round has several)
-        min_beta = beta[: end + 1].min(axis=0)
+        self.round_extrema(rr, ode, ts, evs[: end + 1], beta[: end + 1])
+        return ys[end]
+
+    def round_extrema(
+        self,
+        rr: RoundRecord,
+        ode: TeamODE,
+        ts: Sequence[float],
+        evs: Sequence[TeamEval],
+        beta: np.ndarray,
+    ) -> None:
+        """min β_i, max ‖τ_i‖ (and when) and the saturation count of the round's record, over
+        the checked samples ``evs`` (and their β) and the integration's peak stage, accumulated
+        over every attempt of the round (a retried round has several)."""
+        names, off = self.names, self.team.q_off
+        tau = np.array([ev.tau_all for ev in evs])
+        tau_norm = np.stack(
+            [np.linalg.norm(tau[:, off[i] : off[i + 1]], axis=1) for i in range(self.team.N)], 1
+        )
+        min_beta = beta.min(axis=0)
         rr.min_beta = {
             n: min(rr.min_beta.get(n, np.inf), float(min_beta[i])) for i, n in enumerate(names)
         }
@@ -727,12 +742,19 @@ class Execution:
         rr.tau_saturated = {
             n: rr.tau_saturated.get(n, 0) + int(ode.saturated[i]) for i, n in enumerate(names)
         }
-        return ys[end]
 
-    def close_round(self, rr, ode, ended, y_end, targets):
+    def close_round(
+        self,
+        rr: RoundRecord,
+        ode: TeamODE | None,
+        ended: str | None,
+        y_end: np.ndarray | None,
+        targets: Regions,
+    ) -> None:
         """The round's status: ``ok``, ``violated`` (a guarantee, or β reached 0) or ``timeout``."""
         if self.violation is None and ended != "arrived":
             if ended == "guarantee":
+                assert ode is not None  # "guarantee" is how an integration ended
                 i = int(np.argmin(ode.evaluate(np.array(y_end)).beta))
                 self.violation = Violation(
                     self.names[i], rr.t_end, "beta positive", "β_i reached 0"
@@ -754,8 +776,8 @@ class Execution:
             rr.status = "torque alarm"
 
 
-def plan_cost_of(plan) -> float:
-    cost = plan.cost
+def plan_cost_of(plan: TeamPlan) -> float:
+    cost: Any = plan.cost
     return float(cost.total) if hasattr(cost, "total") else float(cost)
 
 

@@ -22,6 +22,9 @@ round's targets and what did not fit.
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
 from ltlabs import rules
@@ -30,7 +33,16 @@ from ltlabs.control.params import Gains
 from ltlabs.errors import PlacementError
 from ltlabs.geometry import Ellipsoid, clearance
 
+if TYPE_CHECKING:
+    from ltlabs.robots.robot import Robot
+    from ltlabs.robots.team import Team
+    from ltlabs.spec.model import Mission, Region
+
 N_CANDIDATES = 400
+#: (robot of each agent, its sensing radius, the must-stay pairs, the planner's connectivity
+#: margin): what a candidate goal is checked against (:func:`_fits`)
+PlacementContext = tuple[dict[str, "Robot"], dict[str, float], set[tuple[str, str]], float]
+Goals = dict[str, np.ndarray]
 
 
 class GoalError(PlacementError):
@@ -38,7 +50,9 @@ class GoalError(PlacementError):
     not the spec, is at fault)."""
 
 
-def _disc(mission, robot, region, epsilon):
+def _disc(
+    mission: Mission, robot: Robot, region: Region, epsilon: float
+) -> tuple[np.ndarray, float]:
     """Centre (d,), radius of the set of admissible base positions, in the base's plane."""
     c = np.asarray(region.center, float)
     if mission.workspace.dim == 2:
@@ -48,7 +62,9 @@ def _disc(mission, robot, region, epsilon):
     return np.array([c[0], c[1], robot.base_height]), R
 
 
-def _candidates(center, R, current, rng):
+def _candidates(
+    center: np.ndarray, R: float, current: np.ndarray, rng: np.random.Generator
+) -> list[np.ndarray]:
     """Base positions in the disc, nearest to ``current`` first."""
     d = center.size
     planar = 2
@@ -65,7 +81,7 @@ def _candidates(center, R, current, rng):
     return [first, *pts[order]] if d else [first]
 
 
-def _ellipsoids(robot, q):
+def _ellipsoids(robot: Robot, q: np.ndarray) -> list[Ellipsoid]:
     k = robot.kinematics(q)
     return [
         Ellipsoid(robot.link_semi_axes[m], k.rotations[m], k.centers[m])
@@ -73,7 +89,14 @@ def _ellipsoids(robot, q):
     ]
 
 
-def goal_configurations(team, q_now, targets, *, gains=None, seed=None):
+def goal_configurations(
+    team: Team,
+    q_now: Mapping[str, Any],
+    targets: Mapping[str, str],
+    *,
+    gains: Gains | None = None,
+    seed: int | None = None,
+) -> Goals:
     """q_{k'_i} for every agent (dict name → (n_i,) array), deterministic for a given seed.
 
     Parameters
@@ -105,7 +128,15 @@ def goal_configurations(team, q_now, targets, *, gains=None, seed=None):
     return _shared_placement(team, q_now, targets, g, d_bar)
 
 
-def _fits(robot, q, name, placed, ells, ctx, g):
+def _fits(
+    robot: Robot,
+    q: np.ndarray,
+    name: str,
+    placed: Goals,
+    ells: dict[str, list[Ellipsoid]],
+    ctx: PlacementContext,
+    g: Gains,
+) -> bool:
     """Whether goal ``q`` of agent ``name`` is admissible against the agents already placed
     (module docstring): not singular, within d_con − margin of its placed must-stay partners,
     link clearance ≥ ``goal_clearance`` from every placed agent."""
@@ -125,7 +156,14 @@ def _fits(robot, q, name, placed, ells, ctx, g):
     )
 
 
-def _place_greedy(team, q_now, targets, g, order, rng):
+def _place_greedy(
+    team: Team,
+    q_now: Mapping[str, Any],
+    targets: Mapping[str, str],
+    g: Gains,
+    order: Sequence[str],
+    rng: np.random.Generator,
+) -> Goals | None:
     """Greedy placement in ``order``, each agent at its first admissible candidate (nearest to
     its current base first); None when an agent cannot be placed."""
     mission, eps = team.mission, g.epsilon
@@ -135,7 +173,7 @@ def _place_greedy(team, q_now, targets, g, order, rng):
     must = {(a.name, b) for a in mission.agents for b in a.connected_to}
     ctx = (robot_of, d_con, must, mission.planner.connectivity_margin)
     placed: dict[str, np.ndarray] = {}
-    ells: dict[str, list] = {}
+    ells: dict[str, list[Ellipsoid]] = {}
     for name in order:
         robot = robot_of[name]
         region = mission.region(targets[name])
@@ -160,7 +198,13 @@ def _place_greedy(team, q_now, targets, g, order, rng):
     return {n: placed[n] for n in names}
 
 
-def _shared_placement(team, q_now, targets, g, d_bar):
+def _shared_placement(
+    team: Team,
+    q_now: Mapping[str, Any],
+    targets: Mapping[str, str],
+    g: Gains,
+    d_bar: dict[str, float],
+) -> Goals:
     """The bases of the planner's whole-round test; the arm joints keep their values (det J Jᵀ
     does not depend on the base position, the footprints keep the ellipsoids apart)."""
     mission = team.mission
@@ -171,7 +215,7 @@ def _shared_placement(team, q_now, targets, g, d_bar):
             f"no goal configurations for the round {shown}: {res.reason}",
             diagnosis={"kind": "placement", "targets": dict(targets), "reason": res.reason},
         )
-    goals = {}
+    goals: Goals = {}
     for name, robot in zip(mission.agent_names, team.robots, strict=True):
         q = np.asarray(q_now[name], float).copy()
         q[:2] = res.bases[name]

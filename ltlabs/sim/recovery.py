@@ -40,10 +40,16 @@ Every stall, retry and replan is an :class:`~ltlabs.sim.trace.Event` of the trac
 from __future__ import annotations
 
 import bisect
+from collections.abc import Callable, Collection, Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ltlabs import rules
+
+if TYPE_CHECKING:
+    from ltlabs.robots.team import Team
+    from ltlabs.sim.trace import RoundRecord
 
 RETRIES = ("new goals", "arrival order")
 CHECKS_PER_WINDOW = 20  # V samples per stall window
@@ -63,18 +69,28 @@ class StallDetector:
     target. The history is kept at increasing times (root finding may call back at earlier
     times inside the last step)."""
 
-    def __init__(self, t0, V_of, speeds_of, pending, *, window, progress, speed):
+    def __init__(
+        self,
+        t0: float,
+        V_of: Callable[[np.ndarray], float],
+        speeds_of: Callable[[np.ndarray], np.ndarray],
+        pending: Callable[[np.ndarray], np.ndarray],
+        *,
+        window: float,
+        progress: float,
+        speed: float,
+    ) -> None:
         self.t0 = float(t0)
         self.V_of, self.speeds_of, self.pending = V_of, speeds_of, pending
         self.window, self.progress, self.speed = float(window), float(progress), float(speed)
         self.ts: list[float] = []
         self.Vs: list[float] = []
         self.reason = ""
-        self.t_stall = None
+        self.t_stall: float | None = None
         self.terminal = True
         self.direction = -1
 
-    def __call__(self, t, y) -> float:
+    def __call__(self, t: float, y: np.ndarray) -> float:
         # V is evaluated every window / CHECKS_PER_WINDOW seconds of simulated time only (the
         # mass matrices cost about as much as a right-hand side). The value is a step at the
         # time the stall was found (+1 before, −1 from then on), so the integrator's root
@@ -92,7 +108,7 @@ class StallDetector:
             return -1.0
         return 1.0
 
-    def _verdict(self, t, V, y) -> float:
+    def _verdict(self, t: float, V: float, y: np.ndarray) -> float:
         if t - self.t0 < self.window:
             return 1.0
         k = bisect.bisect_right(self.ts, t - self.window) - 1
@@ -121,7 +137,7 @@ class StallDetector:
         )
         return -1.0
 
-    def _settling(self, t, E, k):
+    def _settling(self, t: float, E: float, k: int) -> float | None:
         """The limit E* of the task energy if it settles geometrically at a positive value: from
         E at t − 2W, t − W and t (drops d1 > d2 > 0), Aitken's Δ² extrapolation
         E* = E − d2² / (d1 − d2); returned when the fall still to come, E − E*, is below
@@ -139,13 +155,17 @@ class StallDetector:
         return E - rest
 
 
-def arrival_order(names, distances, pending) -> list[str]:
+def arrival_order(
+    names: Sequence[str], distances: Sequence[float], pending: Sequence[bool]
+) -> list[str]:
     """The agents not yet arrived, nearest to its target first (the order of retry 2)."""
     idx = [i for i in range(len(names)) if pending[i]]
     return [names[i] for i in sorted(idx, key=lambda i: (distances[i], i))]
 
 
-def executed_history(records, start_regions, names) -> dict[str, list[str]]:
+def executed_history(
+    records: Sequence[RoundRecord], start_regions: Mapping[str, str], names: Sequence[str]
+) -> dict[str, list[str]]:
     """Each agent's executed region word for replanning: its start region, then the target of
     every completed round (the region it is in), one letter per round."""
     hist = {a: [start_regions[a]] for a in names}
@@ -156,14 +176,20 @@ def executed_history(records, start_regions, names) -> dict[str, list[str]]:
     return hist
 
 
-def retry_anchor(team, q_now, targets, rng, pending=None) -> dict:
+def retry_anchor(
+    team: Team,
+    q_now: Mapping[str, Any],
+    targets: Mapping[str, str],
+    rng: np.random.Generator,
+    pending: Collection[str] | None = None,
+) -> dict[str, np.ndarray]:
     """Configurations whose bases sit at a random point of each pending agent's target disc (the
     joints as now): the goal sampler, asked for goals nearest to them, returns other goal points
     than the stalled ones (retry 1, ``new goals``). An agent already in its target (``pending``
     given and it is not in it) keeps its own configuration as anchor, so its new goal is the one
     nearest to where it is: a random goal across its region gave a staying agent near its stay
     factor's edge inputs of 10⁷ N (docs/robustness.md)."""
-    out = {}
+    out: dict[str, np.ndarray] = {}
     for a, robot in zip(team.names, team.robots, strict=True):
         reg = team.mission.region(targets[a])
         q = np.array(q_now[a], float)

@@ -110,6 +110,10 @@ class Trace:
     # memory only; summary.json records it)
     replan_offset: int = 0
     final_plan: object = None
+    # not saved in trace.npz (summary.json has them): the predicted ‖τ_i‖ at each round's start
+    # and the actions performed (ltlabs.sim.actions.ActionRecord; that module imports this one)
+    start_torques: list[dict[str, Any]] = field(default_factory=list)
+    actions: list[Any] = field(default_factory=list)
 
     @property
     def c_tilde(self) -> np.ndarray:

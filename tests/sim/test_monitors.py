@@ -289,3 +289,115 @@ def test_batch_check_sees_a_staying_agent_leave_its_region(paper_mission):
     assert want is not None and want.guarantee == "stay in region" and want.agent == "a2"
     got = batch.check_samples(ts, *arrays, V)
     assert got.end == k > 0 and got.violation == want
+
+
+def _agree(ctrl, ts, arrays, V):
+    """Monitor.check sample by sample and Monitor.check_samples on the same trace: the same end
+    sample, violation and minima (returned)."""
+    best, margin, viol, end = _loop(ctrl, ts, arrays, V)
+    mon = Monitor(ctrl)
+    mon.start_round(ctrl.round)
+    got = mon.check_samples(ts, *arrays, V)
+    assert (got.end, got.violation) == (end, viol)
+    assert got.min_clearance == pytest.approx(best, abs=1e-12)
+    assert got.min_connectivity_margin == pytest.approx(margin, abs=1e-12)
+    return got
+
+
+@pytest.mark.parametrize(
+    ("column", "agent", "value", "guarantee"),
+    [(4, 1, 1e-12, "singularity"), (3, 2, 0.0, "beta positive"), (3, 0, -1.0, "beta positive")],
+)
+def test_both_paths_report_singularity_and_beta(paper_mission, column, agent, value, guarantee):
+    """det J Jᵀ ≤ SINGULAR or β_i ≤ 0 from sample 10 of a clean trace on: both paths end at
+    sample 10 with that guarantee and agent."""
+    ctrl, arrays = _samples(paper_mission, START, START, (0.785398, 0.0, -2.356194), 16)
+    arrays[column][10:, agent] = value
+    ts, V = np.linspace(0.0, 1.5, 16), 100.0 - np.arange(16.0)
+    got = _agree(ctrl, ts, arrays, V)
+    assert got.end == 10 and got.violation.guarantee == guarantee
+    assert got.violation.agent == ctrl.team.names[agent]
+
+
+@pytest.mark.parametrize("spec", ["planar_arms", "spatial_arms_3d"])
+def test_both_paths_report_a_self_collision(spec):
+    """From sample 6 of a trace standing at the start, the second link of the first monitored
+    self-collision pair is moved onto the first one (a fold the arm cannot do, so only the
+    geometry decides): both paths report "self collision" of that agent at sample 6."""
+    from pathlib import Path
+
+    from ltlabs import rules
+    from ltlabs.spec import load_mission
+
+    mission = load_mission(Path(__file__).parents[2] / "specs" / f"{spec}.yaml")
+    ctrl = TeamController(build_team(mission))
+    team = ctrl.team
+    q = team.start_configurations()
+    home = {  # every agent stays in the region it starts in (Definition 1)
+        a: next(
+            r.name
+            for r in mission.regions
+            if rules.in_region(team.robots[i].base_position(q[i]), r.center, r.radius, team.d_B[i])
+        )
+        for i, a in enumerate(team.names)
+    }
+    ctrl.start_round(ctrl.round_setup(None, home, home, dict(zip(team.names, q, strict=True))))
+    ev = ctrl.evaluate(q, [np.zeros_like(x) for x in q], np.zeros(team.N))
+    man = [r.manipulability(x)[0] for r, x in zip(team.robots, q, strict=True)]
+    one = (ev.centers, ev.rotations, ev.base, ev.beta, man)
+    arrays = [np.repeat(np.asarray(x, float)[None], 10, 0) for x in one]
+    a, b = int(team.self_a[0]), int(team.self_b[0])
+    arrays[0][6:, b] = arrays[0][6:, a]
+    ts, V = np.arange(10) / 10.0, 100.0 - np.arange(10.0)
+    got = _agree(ctrl, ts, arrays, V)
+    assert got.end == 6 and got.violation.guarantee == "self collision"
+    assert got.violation.agent == team.names[int(team.link_agent[a])]
+
+
+#: where each guarantee of monitors.GUARANTEES is broken on purpose and both paths compared
+BROKEN_BY = {
+    "inter-agent collision": "test_batch_check_agrees_with_the_sample_loop",
+    "connectivity": "test_batch_check_agrees_with_the_sample_loop",
+    "lyapunov": "test_batch_check_agrees_with_the_sample_loop",
+    "workspace boundary": "test_batch_check_agrees_with_the_sample_loop",
+    "region intrusion": "test_batch_check_agrees_with_the_sample_loop",
+    "singularity": "test_both_paths_report_singularity_and_beta",
+    "beta positive": "test_both_paths_report_singularity_and_beta",
+    "stay in region": "test_batch_check_sees_a_staying_agent_leave_its_region",
+    "decentralization": "test_unsaturated_skipped_pair_is_reported",
+    "self collision": "test_both_paths_report_a_self_collision",
+}
+
+
+def test_every_guarantee_has_a_trace_that_breaks_it():
+    """A guarantee added to the registry without a trace that breaks it fails here."""
+    from ltlabs.sim import monitors
+
+    names = {n for g in monitors.GUARANTEES for n in g.names}
+    assert names <= set(BROKEN_BY), sorted(names - set(BROKEN_BY))
+
+
+@pytest.mark.parametrize("entry", range(10))
+def test_each_guarantee_is_evaluated_by_both_paths(paper_mission, entry, monkeypatch):
+    """Entry ``entry`` of the registry replaced by a check that breaks at sample 5 (and only
+    there) of a clean trace: the sample-by-sample check and the batch both report it, the batch
+    from a later window than the first (windows of 4). A guarantee that only one of the two
+    paths evaluated would be missing from the other."""
+    from ltlabs.sim import monitors
+    from ltlabs.sim.trace import Violation
+
+    assert len(monitors.GUARANTEES) == 10  # one test per entry: update the range with the list
+
+    def breaks_at_5(w, n):
+        k = 5 - round(float(w.s.t[0]) * 10)  # sample 5 of the trace, in this window's indices
+        return (k, Violation("a2", w.time(k), "planted", "")) if 0 <= k < n else None
+
+    planted = monitors.Guarantee(("planted",), breaks_at_5)
+    reg = list(monitors.GUARANTEES)
+    reg[entry] = planted
+    monkeypatch.setattr(monitors, "GUARANTEES", tuple(reg))
+    monkeypatch.setattr(monitors, "SCREEN_CHUNK", 4)
+    ctrl, arrays = _samples(paper_mission, START, START, (0.785398, 0.0, -2.356194), 9)
+    ts, V = np.arange(9) / 10.0, 100.0 - np.arange(9.0)
+    got = _agree(ctrl, ts, arrays, V)
+    assert got.end == 5 and got.violation.guarantee == "planted"
