@@ -5,7 +5,7 @@ import pytest
 
 from ltlabs.control import TeamController
 from ltlabs.sim import build_team
-from ltlabs.sim.monitors import Monitor
+from ltlabs.sim.monitors import GUARANTEES, Monitor
 
 SRC = {"a1": "pi1", "a2": "pi2", "a3": "pi1"}
 TGT = {"a1": "pi2", "a2": "pi1", "a3": "pi3"}
@@ -377,7 +377,7 @@ def test_every_guarantee_has_a_trace_that_breaks_it():
     assert names <= set(BROKEN_BY), sorted(names - set(BROKEN_BY))
 
 
-@pytest.mark.parametrize("entry", range(10))
+@pytest.mark.parametrize("entry", range(len(GUARANTEES)))
 def test_each_guarantee_is_evaluated_by_both_paths(paper_mission, entry, monkeypatch):
     """Entry ``entry`` of the registry replaced by a check that breaks at sample 5 (and only
     there) of a clean trace: the sample-by-sample check and the batch both report it, the batch
@@ -385,8 +385,6 @@ def test_each_guarantee_is_evaluated_by_both_paths(paper_mission, entry, monkeyp
     paths evaluated would be missing from the other."""
     from ltlabs.sim import monitors
     from ltlabs.sim.trace import Violation
-
-    assert len(monitors.GUARANTEES) == 10  # one test per entry: update the range with the list
 
     def breaks_at_5(w, n):
         k = 5 - round(float(w.s.t[0]) * 10)  # sample 5 of the trace, in this window's indices
