@@ -3,9 +3,9 @@
 The controller's own barrier values are not trusted here: collisions are checked with the exact
 separation test (``pair_separated``) and the signed clearance (coal, ``clearance``) of the link
 ellipsoids; region intrusion, the workspace boundary and connectivity from the base positions and
-ellipsoids; singularity from det J Jᵀ of the robot model (``Robot.manipulability``, computed per
-sample by the simulator, not taken from the controller). Only β_i > 0 and V(t) come from the
-controller's evaluation (they are what the paper claims about it).
+ellipsoids; singularity from det J Jᵀ of the robot model (``Robot.ee_jacobian`` on its task rows,
+the value of ``Robot.manipulability``, per sample, not taken from the controller). Only β_i > 0
+and V(t) come from the controller's evaluation (they are what the paper claims about it).
 
 Each guarantee is written once, as a function over a window of T samples that returns the first
 sample breaking it (and the :class:`~ltlabs.sim.trace.Violation` it reports there); they are
@@ -93,10 +93,17 @@ class SamplesCheck:
 
 
 def model_manipulability(robot: Robot, Q: Any) -> np.ndarray:
-    """det(J Jᵀ) on the robot's task rows at each configuration of ``Q`` (T, n):
-    :meth:`ltlabs.robots.robot.Robot.manipulability` of the robot model (the monitors do not
-    trust the controller's value, which it may cache)."""
-    return np.array([robot.manipulability(q)[0] for q in np.asarray(Q, float)], float)
+    """det(J Jᵀ) on the robot's task rows (``Robot.task_rows``) at each configuration of ``Q``
+    (T, n), J the end effector's Jacobian from :meth:`ltlabs.robots.robot.Robot.ee_jacobian`:
+    the value of :meth:`~ltlabs.robots.robot.Robot.manipulability` (tested equal) without its
+    exact gradient, which costs 4–5× the Jacobian (``sim_bench --quick``, 24 paper agents:
+    2.63 → 2.96 s CPU when the monitors called ``manipulability``). The monitors do not trust
+    the controller's value, which it may cache."""
+    Q = np.asarray(Q, float)
+    rows = np.asarray(robot.task_rows, int)
+    J = np.array([robot.ee_jacobian(q)[rows] for q in Q]).reshape(len(Q), len(rows), -1)
+    out: np.ndarray = np.linalg.det(J @ J.transpose(0, 2, 1))
+    return out
 
 
 def kinetic_energies(robot: Robot, Q: Any, dQ: Any) -> np.ndarray:

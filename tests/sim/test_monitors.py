@@ -229,7 +229,7 @@ def test_batch_check_compares_V_with_the_previous_batch(paper_mission):
     assert got.end == 0 and got.violation.guarantee == "lyapunov"
 
 
-@pytest.mark.parametrize(("kind", "dim"), [("planar_arm", 2), ("spatial_arm", 3)])
+@pytest.mark.parametrize(("kind", "dim"), [("planar_arm", 2), ("spatial_arm", 3), ("paper", 2)])
 def test_model_manipulability_and_kinetic_energy_are_pinocchios(kind, dim):
     """det J Jᵀ on the task rows against Pinocchio's computeFrameJacobian, ½ q̇ᵀ M q̇ against
     Pinocchio's computeKineticEnergy, at random configurations."""
@@ -253,6 +253,9 @@ def test_model_manipulability_and_kinetic_energy_are_pinocchios(kind, dim):
         want_det.append(np.linalg.det(J @ J.T))
         want_kin.append(pin.computeKineticEnergy(robot.model, robot.model.createData(), q, v))
     np.testing.assert_allclose(model_manipulability(robot, Q), want_det, rtol=1e-10, atol=1e-12)
+    # the robot's own definition of the value (Robot.manipulability, with its gradient)
+    own = [robot.manipulability(q)[0] for q in Q]
+    np.testing.assert_allclose(model_manipulability(robot, Q), own, rtol=1e-10, atol=1e-12)
     np.testing.assert_allclose(kinetic_energies(robot, Q, dQ), want_kin, rtol=1e-12)
 
 
