@@ -40,11 +40,7 @@ LONG_FUNCTIONS_KEPT: dict[str, str] = {
 }
 
 #: The runtime core (control/, sim/ but sim/perturbation.py): the "runtime" helper's branch.
-PENDING_RUNTIME: frozenset[str] = frozenset(
-    {
-        "long-function ltlabs.sim.execute.Execution.check_samples",
-    }
-)
+PENDING_RUNTIME: frozenset[str] = frozenset()
 
 #: planning/: the "bounds" helper's branch (issue 16).
 PENDING_PLANNING: frozenset[str] = frozenset()
