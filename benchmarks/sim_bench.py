@@ -29,6 +29,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import sys
 import time
 from pathlib import Path
 
@@ -202,7 +203,10 @@ def rhs_cost(name, mission, plan, repeats=1000):
     states = [y + 1e-12 * k for k in range(repeats)]  # distinct states: no cache hit
     it = iter(states * 6)
     kernel = per_call(lambda: ode(0.0, next(it)), repeats)
-    ref = per_call(lambda: ctrl.evaluate_reference(qs, vs, c0), max(20, repeats // 20))
+    sys.path.insert(0, str(ROOT / "tests" / "control"))  # the numpy law is the tests' oracle
+    from reference_law import evaluate_reference
+
+    ref = per_call(lambda: evaluate_reference(ctrl, qs, vs, c0), max(20, repeats // 20))
     print(f"{name:<16} {team.N:>3}  RHS {kernel:>9.1f} µs   numpy controller alone {ref:>9.1f} µs")
 
 
