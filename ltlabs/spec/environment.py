@@ -225,14 +225,14 @@ def _random(
     return int(seed), probs, int(length)
 
 
-def _probability(x: object, loc: str, fail) -> float:  # type: ignore[no-untyped-def]
+def _probability(x: object, loc: str, fail: _Fail) -> float:
     ok = isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(float(x))
     if not ok or not 0.0 <= float(x) <= 1.0:  # type: ignore[arg-type]
         raise fail(loc, f"expected a probability from 0 to 1, got {_show(x)}")
     return float(x)  # type: ignore[arg-type]
 
 
-def _assume(text: object, inputs: list[str], fail) -> str:  # type: ignore[no-untyped-def]
+def _assume(text: object, inputs: list[str], fail: _Fail) -> str:
     loc = "environment.assume"
     if not isinstance(text, str) or not text.strip():
         raise fail(loc, f"expected an LTL formula over the inputs (a string), got {_show(text)}")
@@ -250,7 +250,7 @@ def _assume(text: object, inputs: list[str], fail) -> str:  # type: ignore[no-un
     return text
 
 
-def _script(value: object, inputs: list[str], fail) -> tuple[frozenset[str], ...]:  # type: ignore[no-untyped-def]
+def _script(value: object, inputs: list[str], fail: _Fail) -> tuple[frozenset[str], ...]:
     loc = "environment.script"
     if not isinstance(value, (list, tuple)) or not value:
         raise fail(
