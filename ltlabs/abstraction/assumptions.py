@@ -385,7 +385,7 @@ def _start_non_singular(ctx: Context) -> Outcome:
     """Problem 1: det(J_i J_iᵀ) ≠ 0 at q_i(0) (β_i holds (det J Jᵀ)² as a factor)."""
     fails, dets = [], []
     for a in ctx.mission.agents:
-        det = float(ctx.agents.robot[a.name].manipulability(ctx.agents.q[a.name])[0])
+        det = ctx.agents.robot[a.name].manipulability_det(ctx.agents.q[a.name])
         dets.append((det, a.name))
         if not det > SINGULAR:
             fails.append(

@@ -273,6 +273,12 @@ class Robot:
         J: np.ndarray = pin.getFrameJacobian(self.model, self.data, self.ee_frame, LWA)
         return J
 
+    def manipulability_det(self, q: Any) -> float:
+        """det(J Jᵀ) on the task rows, without its gradient (numpy's LU: no scipy import, which
+        ``check`` and ``plan`` would otherwise pay ≈ 0.35 s for at a 3-D arm's start check)."""
+        Jr = self.ee_jacobian(q).take(self._rows, 0)
+        return float(np.linalg.det(Jr @ Jr.T))
+
     def manipulability(self, q: Any) -> tuple[float, np.ndarray]:
         """det(J Jᵀ) on the task rows (paper: the singular set S_i, the factor (det J Jᵀ)² of
         eq. betas) and its exact gradient in q.

@@ -54,6 +54,8 @@ def loaded_of(loaded: set[str], packages) -> set[str]:
             ["plan", SPEC],
             (*HEAVY, "scipy", "ltlabs.sim.execute", "ltlabs.control.kernel", "ltlabs.report"),
         ),
+        # nor for a 3-D arm's start check (det J Jᵀ without scipy.linalg's Cholesky)
+        (["plan", "specs/spatial_arms_3d.yaml"], (*HEAVY, "scipy", "ltlabs.control.kernel")),
         (["product", SPEC], (*HEAVY, "ltlabs.sim", "ltlabs.control", "ltlabs.report")),
         # schema loads ltlabs.spec, whose LTL parser imports spot (not the robots: no pinocchio)
         (["schema"], (*HEAVY, "scipy", "networkx", "pinocchio", "ltlabs.robots")),

@@ -101,6 +101,20 @@ def test_manipulability_gradient_matches_finite_differences(kind, dim):
         np.testing.assert_allclose(grad, fd, atol=1e-7 * max(1.0, abs(det)))
 
 
+@pytest.mark.parametrize(("kind", "dim"), CASES)
+def test_the_det_alone_equals_the_det_with_its_gradient(kind, dim):
+    """``manipulability_det`` (numpy's LU, what the start check uses) is the value of
+    ``manipulability`` (closed form or LAPACK Cholesky), at random and near-singular q."""
+    robot = _robot(kind, dim)
+    for seed in range(4):
+        q = _rng_q(robot, seed)
+        for scale in (1.0, 1e-4):  # scale: joints near the zero (stretched, singular) pose
+            qs = q.copy()
+            qs[robot.n_base :] *= scale
+            det = robot.manipulability(qs)[0]
+            assert robot.manipulability_det(qs) == pytest.approx(det, rel=1e-9, abs=1e-12)
+
+
 def test_planar_arm_manipulability_by_hand():
     lengths = (0.5, 0.4, 0.3)
     links = tuple(LinkSpec(length=l, mass=1.0, width=0.05) for l in lengths)
