@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import os
-import re
 import resource
 import signal
 import subprocess
@@ -428,10 +427,12 @@ def test_sigterm_saves_the_run_like_ctrl_c(tmp_path):
         .read_text()
         .replace(
             "simulation: {friction: 0.4, max_time_per_round: 400}",
-            "simulation: {friction: 0.4, max_time_per_round: 400, suffix_repeats: 4}",
+            # long in wall time: with 400 s a round round 3 times out (exit 3, relay_chain's
+            # crawl, issue 15), which the faster simulator reached in < 10 s on a quiet machine
+            "simulation: {friction: 0.4, max_time_per_round: 1200, suffix_repeats: 8}",
         ),
     )
-    assert "suffix_repeats: 4" in spec.read_text()
+    assert "suffix_repeats: 8" in spec.read_text()
     out = tmp_path / "out"
     proc = subprocess.Popen(
         [sys.executable, "-m", "ltlabs", "run", str(spec), "--out", str(out), "--no-animation"],
@@ -443,11 +444,11 @@ def test_sigterm_saves_the_run_like_ctrl_c(tmp_path):
     )
     log = out / "run.log"
     deadline = time.monotonic() + 600.0
-    while not re.search(
-        r"t = (?!0\.00 )[0-9.]+ s simulated", log.read_text() if log.exists() else ""
-    ):
-        assert proc.poll() is None and time.monotonic() < deadline, "no simulation progress"
+    while "t = 0.00 s simulated" not in (log.read_text() if log.exists() else ""):
+        assert proc.poll() is None and time.monotonic() < deadline, "the run did not start"
         time.sleep(0.2)
+    time.sleep(4.0)  # into round 0's integration (it takes ≈ 10 s of wall time here)
+    assert proc.poll() is None, "the run ended before it could be interrupted"
     proc.send_signal(signal.SIGTERM)
     _stdout, stderr = proc.communicate(timeout=600)
     assert proc.returncode == 143, stderr
